@@ -1,0 +1,238 @@
+"""The block contract: ports, parameters, states, rates and the `Block` base.
+
+A block is a *class* that declares, once, what it is (class attributes) and computes with
+pure static functions over arrays with a leading batch axis ``B`` (one row per scenario):
+
+    output(t, x, u, p)        -> tuple of output arrays, in declared order
+    derivative(t, x, u, p)    -> dx/dt, shape (B, nx)            (continuous blocks)
+    update(t, x, u, p, w)     -> x at the next sample, (B, nx)   (discrete blocks)
+
+``t`` is the simulation time in seconds (a float, common to the batch), ``x`` the block's
+state (B, nx) owned by the runtime, ``u`` a namedtuple of input arrays (field = port name,
+each (B, *shape)), ``p`` a namedtuple of parameter arrays (each (B, *shape)) and ``w`` a
+(B, noise) array of standard-normal draws that the runtime makes from a per-scenario
+seeded generator. Blocks hold no run-time values and no solver; the same kernels run in the
+interpreted scheduler and, compiled with numba, in a fused loop.
+"""
+
+from __future__ import annotations
+
+from collections import namedtuple
+from dataclasses import dataclass
+from typing import Any, ClassVar
+
+import numpy as np
+
+REQUIRED = object()
+"""Sentinel default of a parameter that has no default."""
+
+
+@dataclass(frozen=True)
+class In:
+    """An input port.
+
+    ``shape``: a tuple of ints, ``"like:<input>"`` (same shape as another input) or
+    ``"param:<name>"`` (shape of a parameter's value). ``unit`` None accepts any unit.
+    """
+
+    name: str
+    shape: tuple[int, ...] | str = ()
+    unit: str | None = None
+    dtype: str = "float64"
+    doc: str = ""
+
+
+@dataclass(frozen=True)
+class Out:
+    """An output port.
+
+    ``depends_on``: the inputs this output reads directly (feedthrough). None, the
+    default, means *all* inputs (conservative, as in Drake); ``()`` means state/time only.
+    ``unit`` may be ``"like:<input>"`` to pass an input's unit through.
+    """
+
+    name: str
+    shape: tuple[int, ...] | str = ()
+    unit: str | None = None
+    dtype: str = "float64"
+    depends_on: tuple[str, ...] | None = None
+    doc: str = ""
+
+
+@dataclass(frozen=True)
+class Param:
+    """A parameter: default, unit and bounds (``low``/``high``, inclusive unless *_open)."""
+
+    name: str
+    default: Any = REQUIRED
+    unit: str = "1"
+    kind: str = "float"  # "float", "int", "bool" or "array"
+    low: float | None = None
+    high: float | None = None
+    low_open: bool = False
+    high_open: bool = False
+    doc: str = ""
+
+    def check(self, value: Any) -> str | None:
+        """Return a one-line complaint about ``value`` or None when it is acceptable."""
+        arr = _as_array(value, self.kind)
+        if isinstance(arr, str):
+            return arr
+        if self.kind != "array" and arr.ndim != 0:
+            return f"expected a single {self.kind}, got shape {arr.shape}"
+        if not np.all(np.isfinite(arr)):
+            return "must be finite (got NaN or inf)"
+        if self.low is not None:
+            bad = arr <= self.low if self.low_open else arr < self.low
+            if np.any(bad):
+                return f"must be {'>' if self.low_open else '>='} {self.low:g}, got {value!r}"
+        if self.high is not None:
+            bad = arr >= self.high if self.high_open else arr > self.high
+            if np.any(bad):
+                return f"must be {'<' if self.high_open else '<='} {self.high:g}, got {value!r}"
+        return None
+
+
+def _as_array(value: Any, kind: str) -> np.ndarray | str:
+    """Convert a parameter value to a float64 array, or return a complaint."""
+    if isinstance(value, str):
+        return f"expected a number, got the string {value!r}"
+    if kind == "bool":
+        if not isinstance(value, bool | np.bool_ | int) or value not in (0, 1):
+            return f"expected true or false, got {value!r}"
+        return np.asarray(float(value))
+    if kind == "int" and not (isinstance(value, int | np.integer) and not isinstance(value, bool)):
+        if not (isinstance(value, float) and value.is_integer()):
+            return f"expected an integer, got {value!r}"
+    if isinstance(value, bool) and kind != "bool":
+        return f"expected a number, got {value!r}"
+    try:
+        arr = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError):
+        return f"expected a number or a list of numbers, got {value!r}"
+    if arr.size > 1_000_000:
+        return f"array too large ({arr.size} elements)"
+    return arr
+
+
+@dataclass(frozen=True)
+class StateVar:
+    """One named element block of the state vector; ``initial`` is a number or a param name."""
+
+    name: str
+    unit: str = "1"
+    initial: float | str = 0.0
+    size: int = 1
+
+
+@dataclass(frozen=True)
+class Rate:
+    """When a block runs.
+
+    kind ``continuous``: integrated, outputs evaluated at every integrator stage.
+    kind ``discrete``: updated every ``period`` seconds (a number or a parameter name);
+    the period must be an integer number of base steps. Outputs are held between hits.
+    kind ``inherited``: stateless; runs at the fastest rate of what drives it.
+    """
+
+    kind: str
+    period: float | str | None = None
+
+    @staticmethod
+    def continuous() -> Rate:
+        return Rate("continuous")
+
+    @staticmethod
+    def discrete(period: float | str) -> Rate:
+        return Rate("discrete", period)
+
+    @staticmethod
+    def inherited() -> Rate:
+        return Rate("inherited")
+
+
+class Block:
+    """Abstract base of every block type. Subclasses declare the class attributes below."""
+
+    inputs: ClassVar[tuple[In, ...]] = ()
+    outputs: ClassVar[tuple[Out, ...]] = ()
+    params: ClassVar[tuple[Param, ...]] = ()
+    states: ClassVar[tuple[StateVar, ...]] = ()
+    rate: ClassVar[Rate] = Rate.inherited()
+    noise: ClassVar[int | str] = 0
+    """Standard-normal draws per scenario per update: an int or ``"param:<name>"`` (the size
+    of that parameter's value). Random blocks only."""
+    compiled: ClassVar[bool] = True
+    """False when the kernels are not numba-compatible (forces the interpreted backend)."""
+
+    InputTuple: ClassVar[type]
+    ParamTuple: ClassVar[type]
+
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        super().__init_subclass__(**kwargs)
+        # Kernel argument types: plain namedtuples, which numba also accepts.
+        cls.InputTuple = namedtuple(f"{cls.__name__}Inputs", [i.name for i in cls.inputs])
+        cls.ParamTuple = namedtuple(f"{cls.__name__}Params", [q.name for q in cls.params])
+
+    # ----- kernels (pure; overridden by concrete blocks) -----
+    @staticmethod
+    def output(t, x, u, p):  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    @staticmethod
+    def derivative(t, x, u, p):  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    @staticmethod
+    def update(t, x, u, p, w):  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    # ----- declarations helpers (class-level, no run-time values) -----
+    @classmethod
+    def param(cls, name: str) -> Param:
+        for q in cls.params:
+            if q.name == name:
+                return q
+        raise KeyError(name)
+
+    @classmethod
+    def state_size(cls, values: dict[str, Any]) -> int:
+        """Number of state elements for these (unbatched) parameter values."""
+        return sum(s.size for s in cls.states)
+
+    @classmethod
+    def initial_state(cls, values: dict[str, np.ndarray], batch: int) -> np.ndarray:
+        """Initial state (B, nx) from batched parameter arrays ``values`` (name -> (B, ...))."""
+        cols = []
+        for s in cls.states:
+            v = values[s.initial] if isinstance(s.initial, str) else np.full(batch, s.initial)
+            cols.append(np.broadcast_to(np.asarray(v, float).reshape(batch, -1), (batch, s.size)))
+        if not cols:
+            return np.zeros((batch, 0))
+        return np.concatenate(cols, axis=1).astype(np.float64)
+
+    @classmethod
+    def noise_size(cls, values: dict[str, Any]) -> int:
+        """Number of standard-normal draws per update for these parameter values."""
+        if isinstance(cls.noise, str):
+            return int(np.size(values[cls.noise.partition(":")[2]]))
+        return int(cls.noise)
+
+    @classmethod
+    def period_s(cls, values: dict[str, Any]) -> float | None:
+        """The discrete period in seconds, or None for non-discrete blocks."""
+        if cls.rate.kind != "discrete":
+            return None
+        per = cls.rate.period
+        return float(values[per]) if isinstance(per, str) else float(per)
+
+
+def depends(out: Out, block: type[Block]) -> tuple[str, ...]:
+    """The inputs an output reads directly (resolving the conservative default)."""
+    if out.depends_on is None:
+        return tuple(i.name for i in block.inputs)
+    return out.depends_on
+
+
+DOC_SECTIONS = ("Ports", "State", "Parameters", "Rate", "Feedthrough", "Example")
+"""Sections every block docstring must have (checked by tests/test_meta.py)."""
