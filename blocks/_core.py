@@ -31,8 +31,10 @@ REQUIRED = object()
 class In:
     """An input port.
 
-    ``shape``: a tuple of ints, ``"like:<input>"`` (same shape as another input) or
-    ``"param:<name>"`` (shape of a parameter's value). ``unit`` None accepts any unit.
+    ``shape``: a tuple of ints, ``"like:<input>"`` (same shape as another input),
+    ``"param:<name>"`` (shape of a parameter's value) or ``"rows:<name>"`` /
+    ``"cols:<name>"`` (a vector as long as a matrix parameter's rows / columns; a scalar
+    when the parameter has fewer than two dimensions). ``unit`` None accepts any unit.
     """
 
     name: str
@@ -194,6 +196,27 @@ class Block:
             if q.name == name:
                 return q
         raise KeyError(name)
+
+    @classmethod
+    def check_values(cls, values: dict[str, Any]) -> str | None:
+        """A complaint about a *combination* of resolved, unbatched parameter values, or None.
+
+        Per-parameter bounds live on :class:`Param`; this hook is for checks that span
+        parameters (``lower <= upper``, matrix dimensions). Parameter resolution raises
+        the complaint as a ``ParamError``.
+        """
+        return None
+
+    @classmethod
+    def feedthrough_for(cls, values: dict[str, Any]) -> dict[str, tuple[str, ...]]:
+        """The inputs each output reads directly, for resolved unbatched parameter values.
+
+        Defaults to the static declarations (:func:`depends`). A block whose feedthrough
+        depends on its parameters (StateSpace with D = 0, a strictly proper
+        TransferFunction) narrows it here, so that a feedback loop through it is not taken
+        for an algebraic loop. It may narrow the declarations, never widen them.
+        """
+        return {o.name: depends(o, cls) for o in cls.outputs}
 
     @classmethod
     def state_size(cls, values: dict[str, Any]) -> int:

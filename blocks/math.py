@@ -44,5 +44,145 @@ class Gain(Block):
 
     @staticmethod
     def output(t, x, u, p):
-        k = p.k.reshape(p.k.shape + (1,) * (u.u.ndim - 1))
-        return (k * u.u,)
+        # (B, *s).T is (*s[::-1], B), so a (B,) parameter broadcasts along the batch axis
+        # whatever the signal's shape; this form also compiles with numba.
+        return ((u.u.T * p.k).T.copy(),)
+
+
+class Sum(Block):
+    """Signed sum of two inputs.  y = sign_a·a + sign_b·b
+
+    Ports
+    -----
+    a : in, float64, any shape, any unit
+    b : in, float64, shape of a, any unit (should be a's unit)
+    y : out, float64, shape of a, unit of a
+
+    State
+    -----
+    None.
+
+    Parameters
+    ----------
+    sign_a : float, default 1.0, unit 1 (weight of a; +1 or -1 for a plain sum/difference)
+    sign_b : float, default 1.0, unit 1 (weight of b; -1.0 makes y = a - b)
+
+    Rate
+    ----
+    Inherited.
+
+    Feedthrough
+    -----------
+    y depends on a and b.
+
+    Example
+    -------
+    ``error: {type: Sum, params: {sign_a: 1.0, sign_b: -1.0}}``
+    """
+
+    inputs = (In("a", shape="like:a"), In("b", shape="like:a"))
+    outputs = (Out("y", shape="like:a", unit="like:a", depends_on=("a", "b")),)
+    params = (
+        Param("sign_a", 1.0, unit="1", doc="weight of a"),
+        Param("sign_b", 1.0, unit="1", doc="weight of b"),
+    )
+    rate = Rate.inherited()
+
+    @staticmethod
+    def output(t, x, u, p):
+        return ((u.a.T * p.sign_a + u.b.T * p.sign_b).T.copy(),)
+
+
+class Product(Block):
+    """Element-wise product of two inputs.  y = a·b
+
+    Ports
+    -----
+    a : in, float64, any shape, any unit
+    b : in, float64, shape of a, any unit
+    y : out, float64, shape of a, unit not derived (a's unit times b's)
+
+    State
+    -----
+    None.
+
+    Parameters
+    ----------
+    None.
+
+    Rate
+    ----
+    Inherited.
+
+    Feedthrough
+    -----------
+    y depends on a and b.
+
+    Example
+    -------
+    ``power: {type: Product, params: {}}``
+    """
+
+    inputs = (In("a", shape="like:a"), In("b", shape="like:a"))
+    outputs = (Out("y", shape="like:a", depends_on=("a", "b")),)
+    params = ()
+    rate = Rate.inherited()
+
+    @staticmethod
+    def output(t, x, u, p):
+        return (u.a * u.b,)
+
+
+class Saturation(Block):
+    """Clip the input to [lower, upper].  y = min(max(u, lower), upper)
+
+    Ports
+    -----
+    u : in, float64, any shape, any unit
+    y : out, float64, shape of u, unit of u
+
+    State
+    -----
+    None.
+
+    Parameters
+    ----------
+    lower : float, default -1.0, unit of u (lower limit)
+    upper : float, default 1.0, unit of u (upper limit; lower <= upper is checked when the
+        parameters are resolved)
+
+    Rate
+    ----
+    Inherited.
+
+    Feedthrough
+    -----------
+    y depends on u.
+
+    Example
+    -------
+    ``torque_limit: {type: Saturation, params: {lower: -0.2, upper: 0.2}}``
+    """
+
+    inputs = (In("u", shape="like:u"),)
+    outputs = (Out("y", shape="like:u", unit="like:u", depends_on=("u",)),)
+    params = (
+        Param("lower", -1.0, unit="1", doc="lower limit, in u's unit"),
+        Param("upper", 1.0, unit="1", doc="upper limit, in u's unit"),
+    )
+    rate = Rate.inherited()
+
+    @classmethod
+    def check_values(cls, values):
+        lower, upper = float(values["lower"]), float(values["upper"])
+        if lower > upper:
+            return f"lower must be <= upper, got lower={lower:g} > upper={upper:g}"
+        return None
+
+    @staticmethod
+    def output(t, x, u, p):
+        return (np.minimum(np.maximum(u.u.T, p.lower), p.upper).T.copy(),)
+
+
+BLOCKS = (Gain, Sum, Product, Saturation)
+"""The math blocks, for the registry."""

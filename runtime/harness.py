@@ -15,9 +15,9 @@ from typing import Any
 
 import numpy as np
 
-from acsflow.blocks._core import Block, depends
+from acsflow.blocks._core import Block
 from acsflow.runtime.integrators import INTEGRATORS
-from acsflow.runtime.params import batch_params, resolve_params
+from acsflow.runtime.params import ParamError, batch_params, resolve_params
 from acsflow.runtime.shapes import declared_shape
 
 
@@ -29,6 +29,10 @@ class BlockHarness:
         self.batched = scenarios is not None
         scenarios = scenarios if scenarios is not None else [params]
         self.values = [resolve_params(block, s) for s in scenarios]
+        for values in self.values:  # cross-parameter checks (until resolve_params does them)
+            problem = block.check_values(values)
+            if problem:
+                raise ParamError(f"parameters of {block.__name__}: {problem}")
         self.batch = len(self.values)
         self.p, self.arrays = batch_params(block, self.values)
 
@@ -103,7 +107,12 @@ class BlockHarness:
         return found
 
     def declared_feedthrough(self) -> dict[str, set[str]]:
-        return {o.name: set(depends(o, self.block)) for o in self.block.outputs}
+        """Declared feedthrough for these parameters (union over the scenarios)."""
+        found = {o.name: set() for o in self.block.outputs}
+        for values in self.values:
+            for name, ins in self.block.feedthrough_for(values).items():
+                found[name] |= set(ins)
+        return found
 
     # ----- one block over time -----
     def simulate(

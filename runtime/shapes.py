@@ -1,4 +1,12 @@
-"""Port shapes and units from declarations: fixed, ``like:<input>`` or ``param:<name>``."""
+"""Port shapes and units from declarations.
+
+A shape spec is a tuple of ints, ``like:<input>`` (another input's shape), ``param:<name>``
+(the shape of a parameter's value), or ``rows:<name>`` / ``cols:<name>``: a vector as long as
+a matrix parameter has rows / columns, i.e. ``(shape[0],)`` / ``(shape[1],)``. A parameter
+given with fewer than two dimensions is one row (for ``rows:``) or one column (for
+``cols:``), so the port is a scalar ``()``: this is how StateSpace takes a flat ``B``
+(n,) as a single scalar input and a flat ``C`` (n,) as a single scalar output.
+"""
 
 from __future__ import annotations
 
@@ -18,6 +26,9 @@ def declared_shape(spec, values: dict[str, Any], input_shapes: dict[str, tuple])
         return input_shapes.get(ref)
     if kind == "param":
         return tuple(np.shape(values[ref]))
+    if kind in ("rows", "cols"):
+        dims = np.shape(values[ref])
+        return (dims[0 if kind == "rows" else 1],) if len(dims) >= 2 else ()
     raise ValueError(f"bad shape declaration {spec!r}")
 
 

@@ -1,0 +1,363 @@
+"""Continuous-time blocks: Integrator, FirstOrderLag, StateSpace, TransferFunction."""
+
+from __future__ import annotations
+
+from functools import lru_cache
+
+import numpy as np
+
+from acsflow.blocks._core import Block, In, Out, Param, Rate, StateVar
+
+
+class Integrator(Block):
+    """Integrate the input.  ẋ = u,  y = x
+
+    Ports
+    -----
+    u : in, float64, shape of x0, any unit
+    y : out, float64, shape of x0, u's unit times s
+
+    State
+    -----
+    x : float64, shape of x0 (flattened), initial value x0
+
+    Parameters
+    ----------
+    x0 : array, default 0.0, unit of y (initial state; a list makes a vector integrator)
+
+    Rate
+    ----
+    Continuous.
+
+    Feedthrough
+    -----------
+    y depends on no input (state only).
+
+    Example
+    -------
+    ``angle: {type: Integrator, params: {x0: 0.0}}``
+    """
+
+    inputs = (In("u", shape="param:x0"),)
+    outputs = (Out("y", shape="param:x0", depends_on=()),)
+    params = (Param("x0", 0.0, unit="1", kind="array", doc="initial state, in y's unit"),)
+    states = (StateVar("x", initial="x0"),)
+    rate = Rate.continuous()
+
+    @classmethod
+    def state_size(cls, values):
+        return int(np.size(values["x0"]))
+
+    @classmethod
+    def initial_state(cls, values, batch):
+        return np.asarray(values["x0"], np.float64).reshape(batch, -1).copy()
+
+    @staticmethod
+    def derivative(t, x, u, p):
+        return u.u.reshape(x.shape).copy()
+
+    @staticmethod
+    def output(t, x, u, p):
+        return (x.reshape(p.x0.shape).copy(),)
+
+
+class FirstOrderLag(Block):
+    """y follows u with time constant tau_s.  ẋ = (u − x)/tau_s,  y = x
+
+    Ports
+    -----
+    u : in, float64, shape of x0, any unit
+    y : out, float64, shape of x0, unit of u
+
+    State
+    -----
+    x : float64, shape of x0 (flattened), initial value x0
+
+    Parameters
+    ----------
+    tau_s : float, default 1.0, unit s, > 0 (time constant)
+    x0 : array, default 0.0, unit of u (initial state; a list makes a vector lag)
+
+    Rate
+    ----
+    Continuous.
+
+    Feedthrough
+    -----------
+    y depends on no input (state only).
+
+    Example
+    -------
+    ``sensor_lag: {type: FirstOrderLag, params: {tau_s: 0.05, x0: 0.0}}``
+    """
+
+    inputs = (In("u", shape="param:x0"),)
+    outputs = (Out("y", shape="param:x0", unit="like:u", depends_on=()),)
+    params = (
+        Param("tau_s", 1.0, unit="s", low=0.0, low_open=True, doc="time constant"),
+        Param("x0", 0.0, unit="1", kind="array", doc="initial state, in u's unit"),
+    )
+    states = (StateVar("x", initial="x0"),)
+    rate = Rate.continuous()
+
+    @classmethod
+    def state_size(cls, values):
+        return int(np.size(values["x0"]))
+
+    @classmethod
+    def initial_state(cls, values, batch):
+        return np.asarray(values["x0"], np.float64).reshape(batch, -1).copy()
+
+    @staticmethod
+    def derivative(t, x, u, p):
+        return ((u.u.reshape(x.shape) - x).T / p.tau_s).T.copy()
+
+    @staticmethod
+    def output(t, x, u, p):
+        return (x.reshape(p.x0.shape).copy(),)
+
+
+def _ss_dims(values) -> tuple[int, int, int] | str:
+    """(n, m, p) of unbatched StateSpace matrices, or a complaint about their shapes."""
+    a, b, c, d, x0 = (np.asarray(values[k]) for k in ("A", "B", "C", "D", "x0"))
+    if a.ndim == 0:
+        n = 1
+    elif a.ndim == 2 and a.shape[0] == a.shape[1]:
+        n = a.shape[0]
+    else:
+        return f"A must be a square (n, n) matrix, got shape {a.shape}"
+    if b.ndim == 2 and b.shape[0] == n:
+        m = b.shape[1]
+    elif b.ndim < 2 and b.size == n:
+        m = 1
+    else:
+        return f"B must be ({n}, m) (or a flat list of {n} for one scalar input), got {b.shape}"
+    if c.ndim == 2 and c.shape[1] == n:
+        q = c.shape[0]
+    elif c.ndim < 2 and c.size == n:
+        q = 1
+    else:
+        return f"C must be (p, {n}) (or a flat list of {n} for one scalar output), got {c.shape}"
+    if d.shape != (q, m) and not (d.ndim < 2 and d.size == q * m and 1 in (q, m)):
+        return f"D must be ({q}, {m}) to match B and C, got {d.shape}"
+    if x0.size not in (1, n):
+        return f"x0 must be a number or a list of {n}, got shape {x0.shape}"
+    return n, m, q
+
+
+def _ss_matrices(x, p):
+    """Batched (B, n, n), (B, n, m), (B, p, n), (B, p, m) views of A, B, C, D."""
+    nb, n = x.shape
+    m = p.B.shape[2] if p.B.ndim == 3 else 1
+    q = p.C.shape[1] if p.C.ndim == 3 else 1
+    return (
+        p.A.reshape(nb, n, n),
+        p.B.reshape(nb, n, m),
+        p.C.reshape(nb, q, n),
+        p.D.reshape(nb, q, m),
+    )
+
+
+class StateSpace(Block):
+    """A linear time-invariant system.  ẋ = A·x + B·u,  y = C·x + D·u
+
+    Ports
+    -----
+    u : in, float64, shape (m,) for B (n, m); scalar when B is a flat list of n
+    y : out, float64, shape (p,) for C (p, n); scalar when C is a flat list of n
+
+    State
+    -----
+    x : float64, shape (n,) from A (n, n), initial value x0
+
+    Parameters
+    ----------
+    A : array (n, n), required, unit 1/s (a number for n = 1)
+    B : array (n, m) or flat (n,), required, unit of x per unit of u per s
+    C : array (p, n) or flat (n,), required, unit of y per unit of x
+    D : array (p, m), required, unit of y per unit of u (a number for scalar in and out)
+    x0 : array (n,) or a number (all states), default 0.0, unit of x
+
+    Rate
+    ----
+    Continuous.
+
+    Feedthrough
+    -----------
+    y depends on u when any element of D is non-zero, otherwise on the state only.
+
+    Example
+    -------
+    ``plant: {type: StateSpace, params: {A: [[0, 1], [-4, -0.4]], B: [0, 1], C: [1, 0], D: 0}}``
+    """
+
+    inputs = (In("u", shape="cols:B"),)
+    outputs = (Out("y", shape="rows:C", depends_on=("u",)),)
+    params = (
+        Param("A", unit="1/s", kind="array", doc="state matrix (n, n)"),
+        Param("B", unit="1", kind="array", doc="input matrix (n, m)"),
+        Param("C", unit="1", kind="array", doc="output matrix (p, n)"),
+        Param("D", unit="1", kind="array", doc="feedthrough matrix (p, m)"),
+        Param("x0", 0.0, unit="1", kind="array", doc="initial state (n,)"),
+    )
+    states = (StateVar("x", initial="x0"),)
+    rate = Rate.continuous()
+    compiled = False  # np.einsum and shape-dependent branches
+
+    @classmethod
+    def check_values(cls, values):
+        dims = _ss_dims(values)
+        return dims if isinstance(dims, str) else None
+
+    @classmethod
+    def feedthrough_for(cls, values):
+        return {"y": ("u",) if np.any(np.asarray(values["D"]) != 0) else ()}
+
+    @classmethod
+    def state_size(cls, values):
+        a = np.asarray(values["A"])
+        return 1 if a.ndim == 0 else a.shape[0]
+
+    @classmethod
+    def initial_state(cls, values, batch):
+        a = np.asarray(values["A"])
+        n = 1 if a.ndim == 1 else a.shape[1]
+        x0 = np.asarray(values["x0"], np.float64).reshape(batch, -1)
+        return np.ascontiguousarray(np.broadcast_to(x0, (batch, n)))
+
+    @staticmethod
+    def derivative(t, x, u, p):
+        a, b, _, _ = _ss_matrices(x, p)
+        uu = u.u.reshape(x.shape[0], b.shape[2])
+        return np.einsum("bij,bj->bi", a, x) + np.einsum("bij,bj->bi", b, uu)
+
+    @staticmethod
+    def output(t, x, u, p):
+        _, b, c, d = _ss_matrices(x, p)
+        uu = u.u.reshape(x.shape[0], b.shape[2])
+        y = np.einsum("bij,bj->bi", c, x) + np.einsum("bij,bj->bi", d, uu)
+        return (y if p.C.ndim == 3 else y[:, 0],)
+
+
+def _tf_problem(num, den) -> str | None:
+    """A complaint about unbatched transfer-function coefficients, or None."""
+    num, den = np.atleast_1d(num), np.atleast_1d(den)
+    if num.ndim != 1 or den.ndim != 1:
+        return "num and den must be flat lists of coefficients, highest power of s first"
+    if den[0] == 0:
+        return f"den[0] (the highest power of s) must be non-zero, got den={den.tolist()}"
+    nz = np.flatnonzero(num)
+    deg_num = num.size - 1 - nz[0] if nz.size else 0
+    if deg_num > den.size - 1:
+        return (
+            f"the transfer function is improper (numerator degree {deg_num} > denominator "
+            f"degree {den.size - 1}); only proper transfer functions have a state-space "
+            "realisation"
+        )
+    return None
+
+
+@lru_cache(maxsize=256)
+def _realise(num: tuple[float, ...], den: tuple[float, ...]):
+    """(A, B, C, D) of ``num/den`` by ``control.tf2ss`` (scipy's controller canonical form).
+
+    ``method="scipy"`` keeps the order len(den) - 1 whether or not slycot is installed
+    (slycot's route also cancels common roots, which would change the state size).
+    Memoised: a pure function of the coefficients, computed once per distinct scenario.
+    """
+    import control  # lazily: python-control takes about a second to import
+
+    sys = control.tf2ss(control.tf(list(num), list(den)), method="scipy")
+    mats = tuple(np.array(m, dtype=np.float64) for m in (sys.A, sys.B, sys.C, sys.D))
+    for m in mats:
+        m.setflags(write=False)
+    return mats
+
+
+def _tf_row(p, b):
+    return _realise(tuple(np.atleast_1d(p.num[b])), tuple(np.atleast_1d(p.den[b])))
+
+
+class TransferFunction(Block):
+    """A proper SISO transfer function.  Y(s)/U(s) = num(s)/den(s)
+
+    Ports
+    -----
+    u : in, float64, scalar, any unit
+    y : out, float64, scalar, unit set by num/den
+
+    State
+    -----
+    x : float64, shape (len(den) - 1,), initial value 0: the state of the realisation
+        ``control.tf2ss(tf(num, den), method="scipy")`` (controller canonical form)
+
+    Parameters
+    ----------
+    num : array, required, unit 1 (numerator coefficients, highest power of s first; its
+        degree must not exceed den's)
+    den : array, required, unit 1 (denominator coefficients, highest power of s first;
+        den[0] != 0)
+
+    Rate
+    ----
+    Continuous.
+
+    Feedthrough
+    -----------
+    y depends on u when the transfer function is biproper (deg num = deg den), otherwise
+    (strictly proper) on the state only.
+
+    Example
+    -------
+    ``motor: {type: TransferFunction, params: {num: [2.0], den: [0.5, 1.0]}}``
+    """
+
+    inputs = (In("u", shape=()),)
+    outputs = (Out("y", shape=(), depends_on=("u",)),)
+    params = (
+        Param("num", unit="1", kind="array", doc="numerator, highest power first"),
+        Param("den", unit="1", kind="array", doc="denominator, highest power first"),
+    )
+    states = (StateVar("x"),)
+    rate = Rate.continuous()
+    compiled = False  # calls python-control to build the realisation
+
+    @classmethod
+    def check_values(cls, values):
+        return _tf_problem(values["num"], values["den"])
+
+    @classmethod
+    def feedthrough_for(cls, values):
+        _, _, _, d = _realise(
+            tuple(np.atleast_1d(values["num"])), tuple(np.atleast_1d(values["den"]))
+        )
+        return {"y": ("u",) if np.any(d != 0) else ()}
+
+    @classmethod
+    def state_size(cls, values):
+        return int(np.size(values["den"])) - 1
+
+    @classmethod
+    def initial_state(cls, values, batch):
+        den = np.asarray(values["den"])
+        return np.zeros((batch, den.shape[1] - 1 if den.ndim == 2 else 0))
+
+    @staticmethod
+    def derivative(t, x, u, p):
+        dx = np.empty_like(x)
+        for b in range(x.shape[0]):
+            a, bm, _, _ = _tf_row(p, b)
+            dx[b] = a @ x[b] + bm[:, 0] * u.u[b]
+        return dx
+
+    @staticmethod
+    def output(t, x, u, p):
+        y = np.empty(x.shape[0])
+        for b in range(x.shape[0]):
+            _, _, c, d = _tf_row(p, b)
+            y[b] = c[0] @ x[b] + d[0, 0] * u.u[b]
+        return (y,)
+
+
+BLOCKS = (Integrator, FirstOrderLag, StateSpace, TransferFunction)
+"""The continuous blocks, for the registry."""

@@ -1,0 +1,185 @@
+"""Attitude controller and sensors: PID (eq 2.36), ideal sensor (eq 2.7), lagged sensor (eq 2.6)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from acsflow.blocks._core import Block, In, Out, Param, Rate, StateVar
+
+
+class PID(Block):
+    """Thesis PID, derivative on measurement.  u = K_d·((z1 + z2)·e + z1·z2·∫e dt - Ω)
+
+    With e = setpoint - angle and Ω the measured body rate. This is the thesis's
+    C(s) = K_d·(s + z_c1)·(s + z_c2)/s (eq 2.36), i.e. K_p = K_d·(z1 + z2), K_i = K_d·z1·z2 and
+    derivative gain K_d, with the derivative acting on the measurement (-Ω = de/dt for a
+    constant setpoint) instead of on the error. Eq 2.38's derivative-on-error form is the
+    linear design model only: its response relies on a derivative kick that the wheel's
+    ±5 V clip removes (reaction_wheel.md 1.7). K_d is negative because of F_w's minus sign
+    (eq 2.13). Anti-windup by conditional integration: the integral is frozen while
+    |u| > u_limit and e would drive u further out (u·K_d·z1·z2·e > 0). The output is not
+    clipped here; MotorTorqueControl clips it.
+
+    Defaults (z1 = 0.15 1/s, z2 = 0.002 1/s, K_d = -1000·I/22 V·s/rad for I = 22 kg·m²,
+    reaction_wheel.md 1.7: ~4 % overshoot, 16-21 s settling, e_ss < 0.13°) are what
+    ``acsflow design-pid`` computes; scale K_d with the axis inertia.
+
+    Ports
+    -----
+    setpoint : in, float64, shape (), unit rad (commanded angle θ_c)
+    angle : in, float64, shape (), unit rad (measured angle θ_s)
+    rate : in, float64, shape (), unit rad/s (measured body rate Ω)
+    command : out, float64, shape (), unit V (torque command voltage, unclipped)
+
+    State
+    -----
+    integral : ∫e dt, unit rad*s, initial ``integral0``.
+
+    Parameters
+    ----------
+    kd : float, default -1000.0, unit V*s/rad (derivative gain K_d; negative)
+    z1 : float, default 0.15, unit 1/s (controller zero z_c1)
+    z2 : float, default 0.002, unit 1/s (controller zero z_c2)
+    u_limit : float, default 5.0, unit V, > 0 (command level beyond which integration stops)
+    integral0 : float, default 0.0, unit rad*s (initial integral)
+
+    Rate
+    ----
+    Continuous.
+
+    Feedthrough
+    -----------
+    command depends on setpoint, angle and rate.
+
+    Example
+    -------
+    ``pid: {type: PID, params: {kd: -1000.0, z1: 0.15, z2: 0.002}}``
+    """
+
+    inputs = (
+        In("setpoint", (), "rad", doc="commanded angle"),
+        In("angle", (), "rad", doc="measured angle"),
+        In("rate", (), "rad/s", doc="measured body rate"),
+    )
+    outputs = (
+        Out("command", (), "V", depends_on=("setpoint", "angle", "rate"), doc="command voltage"),
+    )
+    params = (
+        Param("kd", -1000.0, unit="V*s/rad", doc="derivative gain K_d"),
+        Param("z1", 0.15, unit="1/s", doc="controller zero z_c1"),
+        Param("z2", 0.002, unit="1/s", doc="controller zero z_c2"),
+        Param("u_limit", 5.0, unit="V", low=0.0, low_open=True, doc="anti-windup level"),
+        Param("integral0", 0.0, unit="rad*s", doc="initial integral of the error"),
+    )
+    states = (StateVar("integral", "rad*s", "integral0"),)
+    rate = Rate.continuous()
+
+    @staticmethod
+    def output(t, x, u, p):
+        e = u.setpoint - u.angle
+        cmd = p.kd * ((p.z1 + p.z2) * e + p.z1 * p.z2 * x[:, 0] - u.rate)
+        return (cmd,)
+
+    @staticmethod
+    def derivative(t, x, u, p):
+        e = u.setpoint - u.angle
+        cmd = p.kd * ((p.z1 + p.z2) * e + p.z1 * p.z2 * x[:, 0] - u.rate)
+        winding = (np.abs(cmd) > p.u_limit) & (cmd * (p.kd * p.z1 * p.z2 * e) > 0.0)
+        return np.where(winding, 0.0, e).reshape(x.shape[0], 1)
+
+
+class Sensor(Block):
+    """Ideal attitude sensor.  y = K_s·u  (eq 2.7; the thesis uses K_s = 1)
+
+    Ports
+    -----
+    u : in, float64, any shape, any unit (true value)
+    y : out, float64, shape of u, unit of u (measured value)
+
+    State
+    -----
+    None.
+
+    Parameters
+    ----------
+    ks : float, default 1.0, unit 1 (sensor gain K_s)
+
+    Rate
+    ----
+    Inherited.
+
+    Feedthrough
+    -----------
+    y depends on u.
+
+    Example
+    -------
+    ``sensor: {type: Sensor, params: {ks: 1.0}}``
+    """
+
+    inputs = (In("u", shape="like:u", doc="true value"),)
+    outputs = (Out("y", shape="like:u", unit="like:u", depends_on=("u",), doc="measurement"),)
+    params = (Param("ks", 1.0, unit="1", doc="sensor gain K_s"),)
+    rate = Rate.inherited()
+
+    @staticmethod
+    def output(t, x, u, p):
+        batch = u.u.shape[0]
+        flat = np.ascontiguousarray(u.u).reshape((batch, u.u.size // max(batch, 1)))
+        y = flat * p.ks.reshape((batch, 1))
+        return (y.reshape(u.u.shape),)
+
+
+class LaggedSensor(Block):
+    """First-order lag sensor.  T_s·dy/dt = K_s·u - y,  F_s = K_s/(1 + T_s·s)  (eq 2.6)
+
+    Scalar only (one axis per block).
+
+    Ports
+    -----
+    u : in, float64, shape (), any unit (true value)
+    y : out, float64, shape (), unit of u (measured value, state)
+
+    State
+    -----
+    y : the sensor output, unit of u, initial ``y0``.
+
+    Parameters
+    ----------
+    ks : float, default 1.0, unit 1 (sensor gain K_s)
+    tau_s : float, default 0.1, unit s, > 0 (sensor time constant T_s)
+    y0 : float, default 0.0, unit of u (initial output)
+
+    Rate
+    ----
+    Continuous.
+
+    Feedthrough
+    -----------
+    None: y is the state.
+
+    Example
+    -------
+    ``sensor: {type: LaggedSensor, params: {tau_s: 0.1}}``
+    """
+
+    inputs = (In("u", (), doc="true value"),)
+    outputs = (Out("y", (), unit="like:u", depends_on=(), doc="measurement"),)
+    params = (
+        Param("ks", 1.0, unit="1", doc="sensor gain K_s"),
+        Param("tau_s", 0.1, unit="s", low=0.0, low_open=True, doc="time constant T_s"),
+        Param("y0", 0.0, unit="1", doc="initial output (unit of u)"),
+    )
+    states = (StateVar("y", "1", "y0"),)
+    rate = Rate.continuous()
+
+    @staticmethod
+    def output(t, x, u, p):
+        return (x[:, 0].copy(),)
+
+    @staticmethod
+    def derivative(t, x, u, p):
+        return ((p.ks * u.u - x[:, 0]) / p.tau_s).reshape(x.shape[0], 1)
+
+
+BLOCKS = (PID, Sensor, LaggedSensor)

@@ -1,0 +1,168 @@
+"""Discrete-time blocks: ZeroOrderHold, UnitDelay, DiscreteDerivative.
+
+At every sample hit (t = k·period_s) the runtime calls ``output(t, x, u, p)`` and then
+``update(t, x, u, p, w)`` for the next state; between hits the outputs are held.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from acsflow.blocks._core import Block, In, Out, Param, Rate, StateVar
+
+_PERIOD = Param("period_s", unit="s", low=0.0, low_open=True, doc="sample period")
+
+
+class ZeroOrderHold(Block):
+    """Sample u every period_s and hold it.  y(t) = u(t_k) for t_k <= t < t_k + period_s
+
+    Ports
+    -----
+    u : in, float64, any shape, any unit
+    y : out, float64, shape of u, unit of u
+
+    State
+    -----
+    None (the runtime holds the output between sample hits).
+
+    Parameters
+    ----------
+    period_s : float, required, unit s, > 0 (sample period; an integer number of base steps)
+
+    Rate
+    ----
+    Discrete, every period_s.
+
+    Feedthrough
+    -----------
+    y depends on u (y = u at each sample hit, as Simulink's Zero-Order Hold; use UnitDelay
+    for a one-sample delay, which breaks algebraic loops).
+
+    Example
+    -------
+    ``adc: {type: ZeroOrderHold, params: {period_s: 0.1}}``
+    """
+
+    inputs = (In("u", shape="like:u"),)
+    outputs = (Out("y", shape="like:u", unit="like:u", depends_on=("u",)),)
+    params = (_PERIOD,)
+    rate = Rate.discrete("period_s")
+
+    @staticmethod
+    def output(t, x, u, p):
+        return (u.u.copy(),)
+
+    @staticmethod
+    def update(t, x, u, p, w):
+        return x.copy()
+
+
+class UnitDelay(Block):
+    """Delay u by one sample.  y[k] = x[k],  x[k+1] = u[k]  (so y[k] = u[k−1], y[0] = x0)
+
+    Ports
+    -----
+    u : in, float64, shape of x0, any unit
+    y : out, float64, shape of x0, unit of u
+
+    State
+    -----
+    x : float64, shape of x0 (flattened), initial value x0: the previous sample of u
+
+    Parameters
+    ----------
+    period_s : float, required, unit s, > 0 (sample period; an integer number of base steps)
+    x0 : array, default 0.0, unit of u (output before the first sample has passed)
+
+    Rate
+    ----
+    Discrete, every period_s.
+
+    Feedthrough
+    -----------
+    y depends on no input (state only).
+
+    Example
+    -------
+    ``delay: {type: UnitDelay, params: {period_s: 0.1, x0: 0.0}}``
+    """
+
+    inputs = (In("u", shape="param:x0"),)
+    outputs = (Out("y", shape="param:x0", unit="like:u", depends_on=()),)
+    params = (_PERIOD, Param("x0", 0.0, unit="1", kind="array", doc="initial output"))
+    states = (StateVar("x", initial="x0"),)
+    rate = Rate.discrete("period_s")
+
+    @classmethod
+    def state_size(cls, values):
+        return int(np.size(values["x0"]))
+
+    @classmethod
+    def initial_state(cls, values, batch):
+        return np.asarray(values["x0"], np.float64).reshape(batch, -1).copy()
+
+    @staticmethod
+    def output(t, x, u, p):
+        return (x.reshape(p.x0.shape).copy(),)
+
+    @staticmethod
+    def update(t, x, u, p, w):
+        return u.u.reshape(x.shape).copy()
+
+
+class DiscreteDerivative(Block):
+    """Backward-difference derivative.  y[k] = (u[k] − u[k−1]) / period_s,  x[k+1] = u[k]
+
+    Ports
+    -----
+    u : in, float64, shape of u0, any unit
+    y : out, float64, shape of u0, u's unit per s
+
+    State
+    -----
+    x : float64, shape of u0 (flattened), initial value u0: the previous sample of u
+
+    Parameters
+    ----------
+    period_s : float, required, unit s, > 0 (sample period; an integer number of base steps)
+    u0 : array, default 0.0, unit of u (the sample assumed before the first, u[−1])
+
+    Rate
+    ----
+    Discrete, every period_s.
+
+    Feedthrough
+    -----------
+    y depends on u.
+
+    Example
+    -------
+    ``rate_est: {type: DiscreteDerivative, params: {period_s: 0.01, u0: 0.0}}``
+    """
+
+    inputs = (In("u", shape="param:u0"),)
+    outputs = (Out("y", shape="param:u0", depends_on=("u",)),)
+    params = (_PERIOD, Param("u0", 0.0, unit="1", kind="array", doc="previous input at start"))
+    states = (StateVar("x", initial="u0"),)
+    rate = Rate.discrete("period_s")
+
+    @classmethod
+    def state_size(cls, values):
+        return int(np.size(values["u0"]))
+
+    @classmethod
+    def initial_state(cls, values, batch):
+        return np.asarray(values["u0"], np.float64).reshape(batch, -1).copy()
+
+    @staticmethod
+    def output(t, x, u, p):
+        du = u.u - x.reshape(p.u0.shape)
+        return ((du.T / p.period_s).T.copy(),)
+
+    @staticmethod
+    def update(t, x, u, p, w):
+        return u.u.reshape(x.shape).copy()
+
+
+BLOCKS = (ZeroOrderHold, UnitDelay, DiscreteDerivative)
+"""The discrete blocks, for the registry."""

@@ -1,0 +1,227 @@
+"""Scenario sources: external disturbance torque (eq 2.34), setpoint and fault schedules."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from acsflow.blocks._core import Block, Out, Param, Rate, StateVar
+
+
+class RowsParam(Param):
+    """An array parameter read as rows of three numbers (its size must be a multiple of 3)."""
+
+    def check(self, value):
+        problem = super().check(value)
+        if problem:
+            return problem
+        if np.size(value) % 3 != 0:
+            return f"must be rows of [onset_min, removal_min, value], got {np.size(value)} numbers"
+        return None
+
+
+class Disturbance(Block):
+    """External disturbance torque, held Gaussian.  d = σ·w,  w ~ N(0, 1), new every sample_s
+
+    The thesis models the external disturbance as zero-mean Gaussian with standard deviation
+    DIS = 5.68e-5 N*m (eq 2.34, the sum of the gravity-gradient, solar, magnetic and
+    aerodynamic bounds), but gives no correlation time. **[R]** A new sample is drawn every
+    ``sample_s`` seconds and held in between. This choice matters: with nothing dumping
+    momentum, the wheel speed random-walks with a spread that grows with √sample_s
+    (reaction_wheel.md 1.7). ``sigma`` may be a scalar or an array (e.g. three axes); the
+    output has its shape. The held sample starts at 0 and the first draw is made at t = 0.
+    The state layout is one element per element of ``sigma`` (``state_size`` overrides the
+    nominal size-1 StateVar).
+
+    Ports
+    -----
+    disturbance : out, float64, shape of sigma, unit N*m (held disturbance torque)
+
+    State
+    -----
+    held : the held sample, size of sigma, unit N*m, initial 0.
+
+    Parameters
+    ----------
+    sigma : float or array, default 5.68e-5, unit N*m, >= 0 (standard deviation, eq 2.34)
+    sample_s : float, default 0.1, unit s, > 0 (hold time of each sample)
+
+    Rate
+    ----
+    Discrete, every ``sample_s`` seconds; size-of-sigma standard-normal draws per update.
+
+    Feedthrough
+    -----------
+    None (a source; output is the held state).
+
+    Example
+    -------
+    ``disturbance: {type: Disturbance, params: {sigma: 5.68e-5, sample_s: 0.1}}``
+    """
+
+    inputs = ()
+    outputs = (
+        Out("disturbance", "param:sigma", "N*m", depends_on=(), doc="held disturbance torque"),
+    )
+    params = (
+        Param("sigma", 5.68e-5, unit="N*m", kind="array", low=0.0, doc="standard deviation"),
+        Param("sample_s", 0.1, unit="s", low=0.0, low_open=True, doc="hold time"),
+    )
+    states = (StateVar("held", "N*m", 0.0, 1),)
+    rate = Rate.discrete("sample_s")
+    noise = "param:sigma"
+
+    @classmethod
+    def state_size(cls, values):
+        return int(np.size(values["sigma"]))
+
+    @classmethod
+    def initial_state(cls, values, batch):
+        n = int(np.size(values["sigma"])) // max(batch, 1)
+        return np.zeros((batch, n))
+
+    @staticmethod
+    def output(t, x, u, p):
+        return (x.copy().reshape(p.sigma.shape),)
+
+    @staticmethod
+    def update(t, x, u, p, w):
+        return p.sigma.reshape(w.shape) * w
+
+
+class SetpointSchedule(Block):
+    """Piecewise-constant setpoint.  θ_c = angles_deg[i]·π/180, last i with times_min[i] ≤ t/60
+
+    Before the first switching time the output is ``initial_deg``. "Last" is by list order
+    (write the times ascending). Entries beyond the shorter of the two lists are ignored.
+
+    Ports
+    -----
+    angle : out, float64, shape (), unit rad (setpoint angle)
+
+    State
+    -----
+    None.
+
+    Parameters
+    ----------
+    times_min : array, default [], unit min (switching times)
+    angles_deg : array, default [], unit deg (setpoint from each switching time on)
+    initial_deg : float, default 0.0, unit deg (setpoint before the first switching time)
+
+    Rate
+    ----
+    Inherited.
+
+    Feedthrough
+    -----------
+    None (a source; depends on time only).
+
+    Example
+    -------
+    ``setpoint: {type: SetpointSchedule, params: {times_min: [0, 50], angles_deg: [5, -5]}}``
+    """
+
+    inputs = ()
+    outputs = (Out("angle", (), "rad", depends_on=(), doc="setpoint angle"),)
+    params = (
+        Param("times_min", [], unit="min", kind="array", doc="switching times"),
+        Param("angles_deg", [], unit="deg", kind="array", doc="setpoints"),
+        Param("initial_deg", 0.0, unit="deg", doc="setpoint before the first switch"),
+    )
+    rate = Rate.inherited()
+
+    @staticmethod
+    def output(t, x, u, p):
+        batch = p.initial_deg.shape[0]
+        times = p.times_min.reshape((batch, p.times_min.size // max(batch, 1)))
+        angles = p.angles_deg.reshape((batch, p.angles_deg.size // max(batch, 1)))
+        n = min(times.shape[1], angles.shape[1])
+        t_min = t / 60.0
+        out = np.empty(batch)
+        for b in range(batch):
+            value = p.initial_deg[b]
+            for i in range(n):
+                if times[b, i] <= t_min:
+                    value = angles[b, i]
+            out[b] = value * (np.pi / 180.0)
+        return (out,)
+
+
+class FaultSchedule(Block):
+    """Bus-voltage and current-limit faults.  v = min(active fault values), else nominal
+
+    A fault row [onset_min, removal_min, value] is active for onset ≤ t/60 < removal.
+    Overlapping faults are allowed; the most severe (minimum) active value wins, even if it
+    is above nominal. With no active fault the output is the nominal value. An empty list
+    means no faults. ``v_bus`` drives EMFTorqueLimiting, ``i_max`` MotorTorqueControl
+    (reaction_wheel.md 1.5).
+
+    Ports
+    -----
+    v_bus : out, float64, shape (), unit V (bus voltage)
+    i_max : out, float64, shape (), unit A (motor current limit)
+
+    State
+    -----
+    None.
+
+    Parameters
+    ----------
+    v_bus_nominal : float, default 8.0, unit V, >= 0 (nominal bus voltage, Table 2.3)
+    i_max_nominal : float, default 1.0, unit A, >= 0 (nominal current limit)
+    vbus_faults : array of rows [onset_min, removal_min, value_V], default [] (bus faults)
+    current_faults : array of rows [onset_min, removal_min, value_A], default [] (current
+        faults)
+
+    Rate
+    ----
+    Inherited.
+
+    Feedthrough
+    -----------
+    None (a source; depends on time only).
+
+    Example
+    -------
+    ``faults: {type: FaultSchedule, params: {vbus_faults: [[50, 150, 2.0]]}}``
+    """
+
+    inputs = ()
+    outputs = (
+        Out("v_bus", (), "V", depends_on=(), doc="bus voltage"),
+        Out("i_max", (), "A", depends_on=(), doc="motor current limit"),
+    )
+    params = (
+        Param("v_bus_nominal", 8.0, unit="V", low=0.0, doc="nominal bus voltage"),
+        Param("i_max_nominal", 1.0, unit="A", low=0.0, doc="nominal current limit"),
+        RowsParam("vbus_faults", [], unit="1", kind="array", doc="[onset_min, removal_min, V]"),
+        RowsParam("current_faults", [], unit="1", kind="array",
+                  doc="[onset_min, removal_min, A]"),
+    )
+    rate = Rate.inherited()
+
+    @staticmethod
+    def output(t, x, u, p):
+        t_min = t / 60.0
+        batch = p.v_bus_nominal.shape[0]
+        nv = p.vbus_faults.size // (3 * max(batch, 1))
+        ni = p.current_faults.size // (3 * max(batch, 1))
+        vf = p.vbus_faults.reshape((batch, nv, 3))
+        cf = p.current_faults.reshape((batch, ni, 3))
+        v_bus = np.empty(batch)
+        i_max = np.empty(batch)
+        for b in range(batch):
+            v = np.inf
+            for k in range(nv):
+                if vf[b, k, 0] <= t_min and t_min < vf[b, k, 1]:
+                    v = min(v, vf[b, k, 2])
+            v_bus[b] = p.v_bus_nominal[b] if v == np.inf else v
+            c = np.inf
+            for k in range(ni):
+                if cf[b, k, 0] <= t_min and t_min < cf[b, k, 1]:
+                    c = min(c, cf[b, k, 2])
+            i_max[b] = p.i_max_nominal[b] if c == np.inf else c
+        return (v_bus, i_max)
+
+
+BLOCKS = (Disturbance, SetpointSchedule, FaultSchedule)

@@ -1,0 +1,37 @@
+"""The explicit registry of block types: name in diagram files -> class.
+
+Each family module lists its blocks in ``BLOCKS``; nothing is discovered at import time.
+Packages that add blocks (``acsflow.fdi``) build their own registry from this one.
+"""
+
+from __future__ import annotations
+
+from acsflow.blocks import (
+    body,
+    continuous,
+    control,
+    discrete,
+    environment,
+    math,
+    routing,
+    sinks,
+    sources,
+    wheel,
+)
+from acsflow.blocks._core import Block
+
+FAMILIES = (sources, math, continuous, discrete, routing, sinks, wheel, body, control, environment)
+
+
+def build_registry(*families) -> dict[str, type[Block]]:
+    """Name -> class for the blocks of ``families``; duplicate names are an error."""
+    out: dict[str, type[Block]] = {}
+    for family in families:
+        for block in family.BLOCKS:
+            if block.__name__ in out:
+                raise ValueError(f"block type {block.__name__} registered twice")
+            out[block.__name__] = block
+    return out
+
+
+REGISTRY = build_registry(*FAMILIES)

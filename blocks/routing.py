@@ -1,0 +1,97 @@
+"""Signal routing: Mux (three scalars into a 3-vector) and Demux (a 3-vector into scalars)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from acsflow.blocks._core import Block, In, Out, Rate
+
+
+class Mux(Block):
+    """Stack three scalars into a vector.  y = [a, b, c]
+
+    Ports
+    -----
+    a : in, float64, scalar, any unit
+    b : in, float64, scalar, any unit
+    c : in, float64, scalar, any unit
+    y : out, float64, shape (3,), unit of a (a, b and c should share it)
+
+    State
+    -----
+    None.
+
+    Parameters
+    ----------
+    None.
+
+    Rate
+    ----
+    Inherited.
+
+    Feedthrough
+    -----------
+    y depends on a, b and c.
+
+    Example
+    -------
+    ``rates: {type: Mux, params: {}}``
+    """
+
+    inputs = (In("a", shape=()), In("b", shape=()), In("c", shape=()))
+    outputs = (Out("y", shape=(3,), unit="like:a", depends_on=("a", "b", "c")),)
+    params = ()
+    rate = Rate.inherited()
+
+    @staticmethod
+    def output(t, x, u, p):
+        return (np.stack((u.a, u.b, u.c), axis=1),)
+
+
+class Demux(Block):
+    """Split a 3-vector into scalars.  x = u[0],  y = u[1],  z = u[2]
+
+    Ports
+    -----
+    u : in, float64, shape (3,), any unit
+    x : out, float64, scalar, unit of u
+    y : out, float64, scalar, unit of u
+    z : out, float64, scalar, unit of u
+
+    State
+    -----
+    None.
+
+    Parameters
+    ----------
+    None.
+
+    Rate
+    ----
+    Inherited.
+
+    Feedthrough
+    -----------
+    x, y and z depend on u.
+
+    Example
+    -------
+    ``axes: {type: Demux, params: {}}``
+    """
+
+    inputs = (In("u", shape=(3,)),)
+    outputs = (
+        Out("x", shape=(), unit="like:u", depends_on=("u",)),
+        Out("y", shape=(), unit="like:u", depends_on=("u",)),
+        Out("z", shape=(), unit="like:u", depends_on=("u",)),
+    )
+    params = ()
+    rate = Rate.inherited()
+
+    @staticmethod
+    def output(t, x, u, p):
+        return (u.u[:, 0].copy(), u.u[:, 1].copy(), u.u[:, 2].copy())
+
+
+BLOCKS = (Mux, Demux)
+"""The routing blocks, for the registry."""

@@ -1,0 +1,130 @@
+"""Source blocks (no inputs): Constant, Step, Clock."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from acsflow.blocks._core import Block, Out, Param, Rate
+
+
+class Constant(Block):
+    """A constant signal.  y = value
+
+    Ports
+    -----
+    y : out, float64, shape of ``value``, any unit
+
+    State
+    -----
+    None.
+
+    Parameters
+    ----------
+    value : array, default 1.0, unit 1 (a number or a nested list; its shape is y's shape)
+
+    Rate
+    ----
+    Inherited.
+
+    Feedthrough
+    -----------
+    y depends on no input (the block has none).
+
+    Example
+    -------
+    ``bias: {type: Constant, params: {value: [0.0, 0.0, 1.0]}}``
+    """
+
+    outputs = (Out("y", shape="param:value", depends_on=()),)
+    params = (Param("value", 1.0, unit="1", kind="array", doc="the constant output"),)
+    rate = Rate.inherited()
+
+    @staticmethod
+    def output(t, x, u, p):
+        return (p.value.copy(),)
+
+
+class Step(Block):
+    """A step at step_time_s.  y = final if t >= step_time_s else initial
+
+    Ports
+    -----
+    y : out, float64, scalar, any unit
+
+    State
+    -----
+    None.
+
+    Parameters
+    ----------
+    step_time_s : float, default 1.0, unit s (time of the step; y = final from then on,
+        t >= step_time_s)
+    initial : float, default 0.0, unit 1 (y before the step)
+    final : float, default 1.0, unit 1 (y at and after the step)
+
+    Rate
+    ----
+    Inherited.
+
+    Feedthrough
+    -----------
+    y depends on no input (the block has none); it reads only t.
+
+    Example
+    -------
+    ``cmd: {type: Step, params: {step_time_s: 2.0, initial: 0.0, final: 0.5}}``
+    """
+
+    outputs = (Out("y", shape=(), depends_on=()),)
+    params = (
+        Param("step_time_s", 1.0, unit="s", doc="time of the step"),
+        Param("initial", 0.0, unit="1", doc="value before the step"),
+        Param("final", 1.0, unit="1", doc="value at and after the step"),
+    )
+    rate = Rate.inherited()
+
+    @staticmethod
+    def output(t, x, u, p):
+        return (np.where(t >= p.step_time_s, p.final, p.initial),)
+
+
+class Clock(Block):
+    """The simulation time.  y = t
+
+    Ports
+    -----
+    y : out, float64, scalar, unit s
+
+    State
+    -----
+    None.
+
+    Parameters
+    ----------
+    None.
+
+    Rate
+    ----
+    Inherited.
+
+    Feedthrough
+    -----------
+    y depends on no input (the block has none); it reads only t.
+
+    Example
+    -------
+    ``clock: {type: Clock, params: {}}``
+    """
+
+    outputs = (Out("y", shape=(), unit="s", depends_on=()),)
+    params = ()
+    rate = Rate.inherited()
+
+    @staticmethod
+    def output(t, x, u, p):
+        # The batch size comes from the state array, which is (B, 0) for a stateless block.
+        return (np.full(x.shape[0], t),)
+
+
+BLOCKS = (Constant, Step, Clock)
+"""The source blocks, for the registry."""

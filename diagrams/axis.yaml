@@ -1,0 +1,49 @@
+# One closed attitude loop (thesis Figure 2.2): setpoint -> PID -> reaction wheel -> body,
+# ideal sensor (eq 2.7), Gaussian external disturbance (eq 2.34), fault schedule on the
+# wheel's bus voltage and current limit. The FDI signals (torque command voltage and
+# reaction torque) are also averaged over each 0.1-min sample (integral + difference), so
+# the 143 Hz ripple does not alias into the 6-s samples.
+schema: 1
+diagram: axis
+description: single-axis attitude loop with the high-fidelity wheel
+parameters:
+  inertia: 22.0         # kg*m^2 (yaw, Table 2.3)
+  setpoint_deg: 5.0     # setpoint step at t = 0, deg
+  omega0: 25.0          # initial wheel speed, rad/s
+  rate0: 0.0            # initial body rate, rad/s (Table 2.3: within 1e-4)
+  kd: -1000.0           # PID gain K_d, V*s/rad (acsflow design-pid)
+  z1: 0.15              # PID zero, 1/s
+  z2: 0.002             # PID zero, 1/s
+  sample_s: 6.0         # FDI sample period (0.1 min), s
+  dt: 0.01              # base step, s
+blocks:
+  setpoint:    {type: SetpointSchedule, params: {times_min: [0.0], angles_deg: [$setpoint_deg]}}
+  faults:      {type: FaultSchedule}
+  pid:         {type: PID, params: {kd: $kd, z1: $z1, z2: $z2}}
+  wheel:       {type: wheel.yaml, params: {omega0: $omega0, period_s: $dt}}
+  body:        {type: Body1Axis, params: {inertia: $inertia, rate0: $rate0}}
+  sensor:      {type: Sensor}
+  disturbance: {type: Disturbance}
+  command_int: {type: Integrator}
+  command_avg: {type: DiscreteDerivative, params: {period_s: $sample_s}}
+  torque_int:  {type: Integrator}
+  torque_avg:  {type: DiscreteDerivative, params: {period_s: $sample_s}}
+connections:
+  - setpoint.angle -> pid.setpoint
+  - body.angle -> sensor.u
+  - sensor.y -> pid.angle
+  - body.rate -> pid.rate
+  - pid.command -> wheel.command
+  - faults.v_bus -> wheel.v_bus
+  - faults.i_max -> wheel.i_max
+  - wheel.torque -> body.torque
+  - disturbance.disturbance -> body.disturbance
+  - pid.command -> command_int.u
+  - command_int.y -> command_avg.u
+  - wheel.torque -> torque_int.u
+  - torque_int.y -> torque_avg.u
+simulation: {dt: $dt, duration: 600.0, integrator: rk4, seed: 1}
+log:
+  every: 6.0
+  signals: [body.angle, body.rate, setpoint.angle, pid.command, wheel.torque, wheel.speed,
+            wheel.current, faults.v_bus, faults.i_max, command_avg.y, torque_avg.y]

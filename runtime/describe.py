@@ -1,0 +1,37 @@
+"""Text descriptions of block types, from their declarations (``acsflow blocks``)."""
+
+from __future__ import annotations
+
+from acsflow.blocks._core import REQUIRED, Block, depends
+
+
+def _shape(spec) -> str:
+    if isinstance(spec, tuple):
+        return "scalar" if spec == () else "x".join(map(str, spec))
+    return spec
+
+
+def describe_block(name: str, block: type[Block]) -> str:
+    """Summary line, ports, parameters with units and bounds, rate: one block."""
+    doc = (block.__doc__ or "").strip().splitlines()
+    lines = [f"{name}: {doc[0] if doc else ''}"]
+    rate = block.rate.kind + (f" (period {block.rate.period})" if block.rate.period else "")
+    lines.append(f"  rate: {rate}")
+    for i in block.inputs:
+        lines.append(f"  in   {i.name:<16s} {_shape(i.shape):<12s} [{i.unit or 'any'}]")
+    for o in block.outputs:
+        dep = ", ".join(depends(o, block)) or "state only"
+        lines.append(f"  out  {o.name:<16s} {_shape(o.shape):<12s} [{o.unit or 'any'}]"
+                     f"  depends on: {dep}")
+    for s in block.states:
+        lines.append(f"  state {s.name:<15s} size {s.size:<7d} [{s.unit}]")
+    for q in block.params:
+        default = "required" if q.default is REQUIRED else repr(q.default)
+        bounds = []
+        if q.low is not None:
+            bounds.append(f"{'>' if q.low_open else '>='} {q.low:g}")
+        if q.high is not None:
+            bounds.append(f"{'<' if q.high_open else '<='} {q.high:g}")
+        lines.append(f"  param {q.name:<15s} = {default:<14s} [{q.unit}] {' '.join(bounds)}"
+                     + (f"  {q.doc}" if q.doc else ""))
+    return "\n".join(lines)

@@ -1,0 +1,353 @@
+"""Resolution of a flat diagram with networkx: the checks, the execution order, the rates.
+
+Checklist, every problem collected before raising (each names file, line and key):
+  1. every input driven exactly once;
+  2. shapes, dtypes and units agree on every wire (``like:`` ports inherit);
+  3. rates: discrete periods are whole numbers of base steps, inherited blocks take the
+     fastest rate of what drives them (non-harmonic discrete periods are a mismatch);
+  4. no algebraic loop: no cycle through direct-feedthrough ports (printed hop by hop);
+  5. a deterministic call schedule (lexicographic topological sort of the port graph).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import networkx as nx
+import numpy as np
+
+from acsflow.blocks._core import Block, depends
+from acsflow.runtime.errors import ErrorCollector, Where
+from acsflow.runtime.loader import FlatDiagram, PortRef
+from acsflow.runtime.params import ParamError, batch_params
+from acsflow.runtime.shapes import declared_shape, declared_unit
+
+CONTINUOUS = "continuous"
+DISCRETE = "discrete"
+
+
+@dataclass(frozen=True)
+class Node:
+    """A leaf block ready to run: batched parameters, wiring by index, rate in ticks."""
+
+    index: int
+    path: str
+    block: type[Block]
+    params: Any  # the block's ParamTuple of (B, ...) arrays
+    arrays: dict[str, np.ndarray]
+    values: dict[str, Any]  # scenario 0's parameter values (for shapes)
+    inputs: tuple[tuple[int, int], ...]  # per input port: (source node index, output index)
+    kind: str  # CONTINUOUS or DISCRETE (inherited blocks resolved)
+    every: int  # ticks between hits for DISCRETE, 1 otherwise
+    stateful: bool  # has a continuous state (CONTINUOUS) or a discrete update (DISCRETE)
+    x0: np.ndarray  # (B, nx)
+    noise: int
+    output_shapes: tuple[tuple[int, ...], ...]
+    output_units: tuple[str | None, ...]
+
+
+@dataclass(frozen=True)
+class LoggedSignal:
+    key: str
+    node: int
+    output: int
+    shape: tuple[int, ...]
+    unit: str | None
+
+
+@dataclass(frozen=True)
+class Plan:
+    """The resolved diagram: what a scheduler (interpreted or compiled) executes."""
+
+    diagram: FlatDiagram
+    nodes: tuple[Node, ...]  # by first call; Node.index is the position
+    schedule: tuple[int, ...]  # node indices in call order (a node may appear twice)
+    dt: float
+    n_steps: int
+    log_every: int
+    logged: tuple[LoggedSignal, ...]
+
+    @property
+    def batch(self) -> int:
+        return self.diagram.batch
+
+    def node(self, path: str) -> Node:
+        for n in self.nodes:
+            if n.path == path:
+                return n
+        raise KeyError(path)
+
+    def describe(self) -> str:
+        """Execution order and rates, one block per line (``acsflow check``)."""
+        lines = [f"{self.diagram.name}: {len(self.nodes)} blocks, dt = {self.dt:g} s, "
+                 f"{self.n_steps} steps, batch {self.batch}"]
+        for n in self.nodes:
+            calls = self.schedule.count(n.index)
+            rate = (f"discrete every {n.every} steps ({n.every * self.dt:g} s)"
+                    if n.kind == DISCRETE else "continuous")
+            lines.append(f"  {n.index:3d}  {n.path:<28s} {n.block.__name__:<20s} {rate}"
+                         + (f", called {calls}x per step" if calls > 1 else ""))
+        return "\n".join(lines)
+
+    def connection_table(self) -> str:
+        rows = []
+        for n in self.nodes:
+            for inp, (src, k) in zip(n.block.inputs, n.inputs, strict=True):
+                s = self.nodes[src]
+                rows.append(f"{s.path}.{s.block.outputs[k].name} -> {n.path}.{inp.name}")
+        return "\n".join(rows)
+
+
+def _is_multiple(period: float, dt: float) -> int | None:
+    ratio = period / dt
+    k = round(ratio)
+    return k if k >= 1 and abs(ratio - k) <= 1e-9 * max(1.0, ratio) else None
+
+
+def port_graph(diagram: FlatDiagram) -> nx.DiGraph:
+    """Ports as nodes; wires out->in, declared feedthrough in->out (for loop detection)."""
+    g = nx.DiGraph()
+    for path, node in diagram.nodes.items():
+        for o in node.block.outputs:
+            for i in depends(o, node.block):
+                g.add_edge(("in", path, i), ("out", path, o.name))
+    for w in diagram.wires:
+        g.add_edge(("out", w.src.path, w.src.port), ("in", w.dst.path, w.dst.port), where=w.where)
+    return g
+
+
+def resolve(diagram: FlatDiagram) -> Plan:
+    """Check ``diagram`` and produce its Plan, or raise DiagramError listing every problem."""
+    errors = ErrorCollector()
+    nodes = diagram.nodes
+    dt = diagram.simulation.dt
+
+    # 1. every input driven exactly once
+    driver: dict[PortRef, PortRef] = {}
+    wire_at: dict[PortRef, Where] = {}
+    for w in diagram.wires:
+        if w.dst in driver:
+            errors.add(w.where, f"input {w.dst} is driven twice: by {driver[w.dst]} and by {w.src}")
+            continue
+        driver[w.dst] = w.src
+        wire_at[w.dst] = w.where
+    for path, node in nodes.items():
+        for i in node.block.inputs:
+            if PortRef(path, i.name) not in driver:
+                errors.add(node.where, f"input {path}.{i.name} is not connected")
+
+    # 2. shapes, units, dtypes (fixed point: like: ports inherit from their drivers)
+    in_shape: dict[str, dict[str, tuple]] = {p: {} for p in nodes}
+    in_unit: dict[str, dict[str, str | None]] = {p: {} for p in nodes}
+    out_shape: dict[PortRef, tuple | None] = {}
+    out_unit: dict[PortRef, str | None] = {}
+    for _ in range(len(nodes) + 2):
+        changed = False
+        for path, node in nodes.items():
+            values = node.params[0]
+            for i in node.block.inputs:
+                shape = declared_shape(i.shape, values, in_shape[path])
+                src = driver.get(PortRef(path, i.name))
+                if shape is None and src is not None:
+                    shape = out_shape.get(src)
+                if shape is not None and in_shape[path].get(i.name) != shape:
+                    in_shape[path][i.name] = shape
+                    changed = True
+                unit = i.unit if i.unit is not None else (out_unit.get(src) if src else None)
+                if in_unit[path].get(i.name) != unit:
+                    in_unit[path][i.name] = unit
+                    changed = True
+            for o in node.block.outputs:
+                ref = PortRef(path, o.name)
+                shape = declared_shape(o.shape, values, in_shape[path])
+                unit = declared_unit(o.unit, in_unit[path])
+                if out_shape.get(ref) != shape or out_unit.get(ref) != unit:
+                    out_shape[ref], out_unit[ref] = shape, unit
+                    changed = True
+        if not changed:
+            break
+    for dst, src in driver.items():
+        node, snode = nodes[dst.path], nodes[src.path]
+        i = next(p for p in node.block.inputs if p.name == dst.port)
+        o = next(p for p in snode.block.outputs if p.name == src.port)
+        want = declared_shape(i.shape, node.params[0], {})
+        got = out_shape.get(src)
+        if got is None:
+            errors.add(wire_at[dst], f"cannot infer the shape of {src}")
+        elif want is not None and tuple(want) != tuple(got):
+            errors.add(wire_at[dst], f"shape mismatch: {src} is {tuple(got)}, "
+                                     f"{dst} expects {tuple(want)}")
+        if i.dtype != o.dtype:
+            errors.add(wire_at[dst], f"dtype mismatch: {src} is {o.dtype}, {dst} expects {i.dtype}")
+        su = out_unit.get(src)
+        if i.unit is not None and su is not None and su != i.unit:
+            errors.add(wire_at[dst], f"unit mismatch: {src} is in {su}, {dst} expects {i.unit}")
+
+    # 4. algebraic loops (port level); also gives the block-level order graph
+    pg = port_graph(diagram)
+    try:
+        cycle = nx.find_cycle(pg)
+    except nx.NetworkXNoCycle:
+        cycle = None
+    if cycle:
+        hops = [f"{a[1]}.{a[2]}" for a, _ in cycle if a[0] == "out"]
+        first = next((pg.edges[e].get("where") for e in cycle if pg.edges[e].get("where")), None)
+        errors.add(first or Where(diagram.file, None, "connections"),
+                   "algebraic loop: " + " -> ".join(hops + hops[:1])
+                   + " (every hop is direct feedthrough; declare depends_on if an output "
+                     "does not really read that input, or add a delay/state)")
+    errors.raise_if_any()
+
+    schedule_paths = call_schedule(diagram, pg)
+    order = list(dict.fromkeys(schedule_paths))
+    index = {p: k for k, p in enumerate(order)}
+
+    # 3. rates (in execution order, so inherited blocks see their drivers' rates)
+    kind: dict[str, str] = {}
+    every: dict[str, int] = {}
+    for _ in range(2):  # inherited blocks fed through state-only edges need a second pass
+        for path in order:
+            node = nodes[path]
+            r = node.block.rate
+            if r.kind == "continuous":
+                kind[path], every[path] = CONTINUOUS, 1
+            elif r.kind == "discrete":
+                period = node.block.period_s(node.params[0])
+                k = _is_multiple(period, dt)
+                if k is None:
+                    key = r.period if isinstance(r.period, str) else ""
+                    errors.add(node.param_where.get(key, node.where),
+                               f"rate mismatch: {path} has period {period:g} s, not a whole "
+                               f"number of base steps dt = {dt:g} s")
+                    k = 1
+                kind[path], every[path] = DISCRETE, k
+            else:
+                srcs = [driver[PortRef(path, i.name)].path for i in node.block.inputs]
+                known = [s for s in srcs if s in kind]
+                if not srcs or any(kind[s] == CONTINUOUS for s in known) or len(known) < len(srcs):
+                    kind[path], every[path] = CONTINUOUS, 1
+                else:
+                    periods = sorted({every[s] for s in known})
+                    if any(p % periods[0] for p in periods):
+                        errors.add(node.where, f"rate mismatch: {path} is driven at periods "
+                                               f"{[p * dt for p in periods]} s that are not "
+                                               "multiples of one another")
+                    kind[path], every[path] = DISCRETE, periods[0]
+    errors.raise_if_any()
+
+    # 5. build the nodes
+    built = []
+    for path in order:
+        node = nodes[path]
+        try:
+            params, arrays = batch_params(node.block, node.params)
+        except ParamError as exc:
+            errors.add(node.where, str(exc))
+            continue
+        batch = len(node.params)
+        x0 = node.block.initial_state(arrays, batch)
+        outs = [PortRef(path, o.name) for o in node.block.outputs]
+        r = node.block.rate.kind
+        built.append(Node(
+            index=index[path], path=path, block=node.block, params=params, arrays=arrays,
+            values=node.params[0],
+            inputs=tuple(
+                (index[driver[PortRef(path, i.name)].path],
+                 [o.name for o in nodes[driver[PortRef(path, i.name)].path].block.outputs]
+                 .index(driver[PortRef(path, i.name)].port))
+                for i in node.block.inputs
+            ),
+            kind=kind[path], every=every[path],
+            stateful=r in ("continuous", "discrete") and (r == "discrete" or x0.shape[1] > 0),
+            x0=x0, noise=node.block.noise_size(node.params[0]),
+            output_shapes=tuple(tuple(out_shape[o]) for o in outs),
+            output_units=tuple(out_unit[o] for o in outs),
+        ))
+    errors.raise_if_any()
+
+    sim = diagram.simulation
+    n_steps = int(round(sim.duration / dt))
+    log_every = 1
+    if diagram.log.every_s is not None:
+        k = _is_multiple(diagram.log.every_s, dt)
+        if k is None:
+            errors.add(Where(diagram.file, None, "log.every"),
+                       f"log.every = {diagram.log.every_s:g} s is not a whole number of steps "
+                       f"of dt = {dt:g} s")
+        else:
+            log_every = k
+    logged = []
+    for key, ref in diagram.log.signals:
+        n = built[index[ref.path]]
+        k = [o.name for o in n.block.outputs].index(ref.port)
+        logged.append(LoggedSignal(key, n.index, k, n.output_shapes[k], n.output_units[k]))
+    errors.raise_if_any()
+    if not math.isfinite(n_steps) or n_steps < 1:
+        n_steps = 1
+    schedule = tuple(index[p] for p in schedule_paths)
+    return Plan(diagram, tuple(built), schedule, dt, n_steps, log_every, tuple(logged))
+
+
+def call_schedule(diagram: FlatDiagram, pg: nx.DiGraph) -> list[str]:
+    """Block calls per tick in dependency order, a block repeated only where it must be.
+
+    A block's ``output`` computes all its outputs at once, so blocks are ordered by a
+    block graph (edge a -> b when b has an output reading a's signal). A cycle in that graph
+    without an algebraic loop arises when a block has outputs that read only its state and
+    others that read inputs fed back from those (the rotor: its angle drives the ripple
+    block, whose ripple drives the rotor's reaction torque). Such a strongly connected set
+    is scheduled by rounds: call each member whose pending outputs are all computable; if
+    none is, call the one that can already give the most pending outputs (its state
+    outputs) and call it again later. Ties break by name, so the schedule is fixed.
+    """
+    nodes = diagram.nodes
+    driver = {(w.dst.path, w.dst.port): (w.src.path, w.src.port) for w in diagram.wires}
+    bg = nx.DiGraph()
+    bg.add_nodes_from(nodes)
+    for (dpath, dport), (spath, _) in driver.items():
+        block = nodes[dpath].block
+        if any(dport in depends(o, block) for o in block.outputs):
+            bg.add_edge(spath, dpath)
+    cond = nx.condensation(bg)
+    key = {c: min(cond.nodes[c]["members"]) for c in cond}
+    valid: set[tuple[str, str]] = set()
+    calls: list[str] = []
+
+    def ready(path, out):
+        return all(driver.get((path, i)) in valid for i in depends(out, nodes[path].block))
+
+    def call(path):
+        calls.append(path)
+        for o in nodes[path].block.outputs:
+            if ready(path, o):
+                valid.add((path, o.name))
+
+    for comp in nx.lexicographical_topological_sort(cond, key=lambda c: key[c]):
+        members = sorted(cond.nodes[comp]["members"])
+        pending = {m: {o.name for o in nodes[m].block.outputs} for m in members}
+        while any(pending.values()):
+            progressed = False
+            for m in members:
+                outs = [o for o in nodes[m].block.outputs if o.name in pending[m]]
+                if outs and all(ready(m, o) for o in outs):
+                    call(m)
+                    pending[m] = set()
+                    progressed = True
+            if progressed:
+                continue
+            # No member is complete: call the one that unblocks most signals now.
+            gain = {m: sum(ready(m, o) for o in nodes[m].block.outputs if o.name in pending[m])
+                    for m in members}
+            best = max(members, key=lambda m: (gain[m], [-ord(c) for c in m]))
+            if gain[best]:
+                call(best)
+                pending[best] -= {n for (p, n) in valid if p == best}
+                progressed = True
+            if not progressed:  # unreachable: the port graph has no cycle here
+                raise RuntimeError(f"cannot schedule {members}")
+        for m in members:
+            if m not in calls:
+                calls.append(m)
+    return calls

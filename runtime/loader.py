@@ -1,0 +1,500 @@
+"""Diagram files into a flat diagram: schema checks, parameters, subsystems, wiring.
+
+A diagram file (``diagrams/*.yaml``) is data only. Its keys::
+
+    schema: 1
+    diagram: axis
+    description: free text
+    parameters: {inertia: 22.0}          # referenced as $inertia; overridable
+    inports:  {command: [motor.command]} # when used as a subsystem: inport -> inputs inside
+    outports: {torque: rotor.reaction_torque}
+    blocks:
+      body: {type: Body1Axis, params: {inertia: $inertia}}
+      wheel: {type: wheel.yaml, params: {v_bus: 8.0}}   # a diagram file used as a block
+    connections:
+      - pid.command -> wheel.command
+    simulation: {dt: 0.01, duration: 600, integrator: rk4, seed: 1}
+    log: {every: 6.0, signals: [body.angle, wheel.torque]}   # or signals: all
+
+Flattening gives every leaf block a path (``wheel/motor``) and resolves subsystem ports to
+leaf ports. Every problem is collected with its file, line and key before raising.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+from dataclasses import dataclass, field
+from typing import Any
+
+from acsflow.blocks._core import Block
+from acsflow.runtime.errors import DiagramError, ErrorCollector, Where
+from acsflow.runtime.params import ParamError, resolve_params, suggest
+from acsflow.runtime.yamlfile import LineDict, load_yaml, line_of
+
+SCHEMA = 1
+TOP_KEYS = (
+    "schema", "diagram", "description", "parameters", "inports", "outports",
+    "blocks", "connections", "simulation", "log",
+)
+SIM_DEFAULTS = {"dt": 0.01, "duration": 10.0, "integrator": "rk4", "seed": 0}
+MAX_DEPTH = 16
+NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
+WIRE = re.compile(r"^\s*([^\s>-][^\s]*)\s*->\s*([^\s]+)\s*$")
+
+
+@dataclass(frozen=True)
+class PortRef:
+    """A port of a leaf block: ``path`` like ``wheel/motor`` and the port name."""
+
+    path: str
+    port: str
+
+    def __str__(self) -> str:
+        return f"{self.path}.{self.port}"
+
+
+@dataclass
+class LeafNode:
+    """A leaf block of the flattened diagram, with its parameter values per scenario."""
+
+    path: str
+    block: type[Block]
+    where: Where
+    params: list[dict[str, Any]] = field(default_factory=list)  # one dict per scenario
+    param_where: dict[str, Where] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class Wire:
+    src: PortRef
+    dst: PortRef
+    where: Where
+
+
+@dataclass(frozen=True)
+class Simulation:
+    dt: float
+    duration: float
+    integrator: str
+    seeds: tuple[int, ...]  # one per scenario
+
+
+@dataclass(frozen=True)
+class LogSpec:
+    every_s: float | None  # None: every base step
+    signals: tuple[tuple[str, PortRef], ...]  # (result key, leaf port)
+
+
+@dataclass
+class FlatDiagram:
+    """A diagram with subsystems expanded: what the graph resolver checks and orders."""
+
+    name: str
+    file: str
+    nodes: dict[str, LeafNode]
+    wires: list[Wire]
+    simulation: Simulation
+    log: LogSpec
+    parameters: dict[str, Any]
+
+    @property
+    def batch(self) -> int:
+        return len(self.simulation.seeds)
+
+
+# --------------------------------------------------------------------------------------
+class _FileScope:
+    """What one file (at one prefix) exports to its parent after flattening."""
+
+    def __init__(self) -> None:
+        self.inports: dict[str, list[PortRef]] = {}
+        self.outports: dict[str, PortRef] = {}
+
+
+class _Flattener:
+    """One pass over the file tree for one scenario's overrides."""
+
+    def __init__(self, registry: dict[str, type[Block]], overrides: dict[str, Any]):
+        self.registry = registry
+        self.overrides = overrides
+        self.used: set[str] = set()
+        self.errors = ErrorCollector()
+        self.nodes: dict[str, LeafNode] = {}
+        self.wires: list[Wire] = []
+        self.scopes: dict[str, _FileScope] = {}
+        self.top: LineDict | None = None
+        self.top_params: dict[str, Any] = {}
+
+    # ----- helpers -----
+    def where(self, file, container, key, path: str) -> Where:
+        return Where(file, line_of(container, key), path)
+
+    def subst(self, value, params, file, container, key, path):
+        """Replace ``$name`` by the file's parameter value (recursively in lists)."""
+        if isinstance(value, str) and value.startswith("$"):
+            name = value[1:]
+            if name not in params:
+                self.errors.add(
+                    self.where(file, container, key, path),
+                    f"unknown parameter reference {value!r}{suggest(name, params)}",
+                )
+                return None
+            return params[name]
+        if isinstance(value, list):
+            return [self.subst(v, params, file, value, i, path) for i, v in enumerate(value)]
+        return value
+
+    # ----- one file -----
+    def load(self, file: str, prefix: str, given: dict[str, Any], stack: tuple[str, ...],
+             where_in_parent: Where | None) -> _FileScope:
+        scope = _FileScope()
+        real = os.path.realpath(file)
+        if real in stack:
+            chain = " -> ".join(os.path.basename(s) for s in (*stack, real))
+            self.errors.add(where_in_parent or Where(file, None, ""),
+                            f"subsystem includes itself: {chain}")
+            return scope
+        if len(stack) >= MAX_DEPTH:
+            self.errors.add(where_in_parent or Where(file, None, ""),
+                            f"subsystems nested deeper than {MAX_DEPTH} levels")
+            return scope
+        try:
+            data = load_yaml(file)
+        except DiagramError as exc:
+            for w, msg in exc.problems:
+                self.errors.add(w, msg)
+            return scope
+        if not isinstance(data, dict):
+            self.errors.add(Where(file, 1, ""), "a diagram file must be a mapping of keys")
+            return scope
+        if prefix == "":
+            self.top = data
+        for key in data:
+            if key not in TOP_KEYS:
+                self.errors.add(self.where(file, data, key, str(key)),
+                                f"unknown key{suggest(str(key), TOP_KEYS)}")
+        if data.get("schema") != SCHEMA:
+            self.errors.add(self.where(file, data, "schema", "schema"),
+                            f"schema must be {SCHEMA}, got {data.get('schema')!r}")
+        params = self.parameters(file, data, prefix, given, where_in_parent)
+        if prefix == "":
+            self.top_params = params
+        blocks = data.get("blocks", {})
+        if not isinstance(blocks, dict) or not blocks:
+            self.errors.add(self.where(file, data, "blocks", "blocks"),
+                            "must be a non-empty mapping of block names to {type, params}")
+            blocks = {}
+        subs: dict[str, _FileScope] = {}
+        for name, spec in blocks.items():
+            self.block(file, prefix, blocks, name, spec, params, subs, stack + (real,))
+        scope.inports = self.inports(file, data, prefix, subs)
+        for w in self.connections(file, data, prefix, subs):
+            self.wires.append(w)
+        scope.outports = self.outports(file, data, prefix, subs)
+        self.scopes[prefix] = scope
+        return scope
+
+    def parameters(self, file, data, prefix, given, where_in_parent) -> dict[str, Any]:
+        declared = data.get("parameters", {}) or {}
+        if not isinstance(declared, dict):
+            self.errors.add(self.where(file, data, "parameters", "parameters"), "must be a mapping")
+            declared = {}
+        values = dict(declared)
+        for key, value in given.items():
+            if key not in declared:
+                self.errors.add(where_in_parent or Where(file, None, "parameters"),
+                                f"{file} has no parameter {key!r}{suggest(key, declared)}")
+            values[key] = value
+        head = prefix[:-1]
+        for key in declared:
+            cli = f"{head}.{key}" if head else key
+            if cli in self.overrides:
+                values[key] = self.overrides[cli]
+                self.used.add(cli)
+        return values
+
+    def block(self, file, prefix, blocks, name, spec, params, subs, stack) -> None:
+        path = f"{prefix}{name}"
+        here = self.where(file, blocks, name, f"blocks.{name}")
+        if not isinstance(name, str) or not NAME.match(name):
+            self.errors.add(here, "block names are letters, digits and _ (not starting with a digit)")
+            return
+        if not isinstance(spec, dict) or "type" not in spec:
+            self.errors.add(here, "a block is a mapping with a 'type' (and optional 'params')")
+            return
+        for key in spec:
+            if key not in ("type", "params"):
+                self.errors.add(self.where(file, spec, key, f"blocks.{name}.{key}"),
+                                f"unknown key{suggest(str(key), ('type', 'params'))}")
+        given = spec.get("params", {}) or {}
+        if not isinstance(given, dict):
+            self.errors.add(self.where(file, spec, "params", f"blocks.{name}.params"),
+                            "must be a mapping of parameter names to values")
+            given = {}
+        values = {
+            k: self.subst(v, params, file, given, k, f"blocks.{name}.params.{k}")
+            for k, v in given.items()
+        }
+        kind = spec["type"]
+        if isinstance(kind, str) and kind.endswith((".yaml", ".yml")):
+            sub = os.path.join(os.path.dirname(file), kind)
+            if not os.path.isfile(sub):
+                self.errors.add(self.where(file, spec, "type", f"blocks.{name}.type"),
+                                f"subsystem file not found: {sub}")
+                return
+            subs[name] = self.load(sub, f"{path}/", values, stack, here)
+            return
+        block = self.registry.get(kind) if isinstance(kind, str) else None
+        if block is None:
+            self.errors.add(self.where(file, spec, "type", f"blocks.{name}.type"),
+                            f"unknown block type {kind!r}{suggest(str(kind), self.registry)}")
+            return
+        param_where = {
+            k: self.where(file, given, k, f"blocks.{name}.params.{k}") for k in given
+        }
+        for q in block.params:
+            cli = f"{path}.{q.name}"
+            if cli in self.overrides:
+                values[q.name] = self.overrides[cli]
+                param_where[q.name] = Where("--set", None, cli)
+                self.used.add(cli)
+        try:
+            resolved = resolve_params(block, values)
+        except ParamError as exc:
+            bad = re.search(r"parameter '([^']+)'", str(exc))
+            key = bad.group(1) if bad else ""
+            self.errors.add(param_where.get(key, here), str(exc))
+            return
+        self.nodes[path] = LeafNode(path, block, here, [resolved], param_where)
+
+    def endpoint(self, file, container, key, path, text, prefix, subs, side) -> list[PortRef]:
+        """Resolve ``block.port`` in this file to leaf ports (one, or several for inports)."""
+        here = self.where(file, container, key, path)
+        if not isinstance(text, str) or "." not in text:
+            self.errors.add(here, f"expected 'block.port', got {text!r}")
+            return []
+        name, _, port = text.rpartition(".")
+        if name in subs:
+            scope = subs[name]
+            table = scope.outports if side == "src" else scope.inports
+            if port not in table:
+                kind = "outport" if side == "src" else "inport"
+                self.errors.add(here, f"subsystem {name!r} has no {kind} {port!r}"
+                                      f"{suggest(port, table)}")
+                return []
+            found = table[port]
+            return [found] if isinstance(found, PortRef) else list(found)
+        node = self.nodes.get(f"{prefix}{name}")
+        if node is None:
+            known = [n[len(prefix):] for n in self.nodes if n.startswith(prefix)] + list(subs)
+            self.errors.add(here, f"unknown block {name!r}{suggest(name, known)}")
+            return []
+        ports = node.block.outputs if side == "src" else node.block.inputs
+        names = [p.name for p in ports]
+        if port not in names:
+            kind = "output" if side == "src" else "input"
+            self.errors.add(here, f"{node.block.__name__} {name!r} has no {kind} {port!r}"
+                                  f"{suggest(port, names)} (it has: {', '.join(names) or 'none'})")
+            return []
+        return [PortRef(node.path, port)]
+
+    def connections(self, file, data, prefix, subs) -> list[Wire]:
+        conns = data.get("connections", []) or []
+        if not isinstance(conns, list):
+            self.errors.add(self.where(file, data, "connections", "connections"),
+                            "must be a list of 'a.port -> b.port' strings")
+            return []
+        wires = []
+        for i, text in enumerate(conns):
+            key = f"connections[{i}]"
+            here = self.where(file, conns, i, key)
+            m = WIRE.match(text) if isinstance(text, str) else None
+            if not m:
+                self.errors.add(here, f"expected 'a.port -> b.port', got {text!r}")
+                continue
+            srcs = self.endpoint(file, conns, i, key, m.group(1), prefix, subs, "src")
+            dsts = self.endpoint(file, conns, i, key, m.group(2), prefix, subs, "dst")
+            wires += [Wire(s, d, here) for s in srcs for d in dsts]
+        return wires
+
+    def inports(self, file, data, prefix, subs) -> dict[str, list[PortRef]]:
+        table = data.get("inports", {}) or {}
+        if not isinstance(table, dict):
+            self.errors.add(self.where(file, data, "inports", "inports"), "must be a mapping")
+            return {}
+        out = {}
+        for name, targets in table.items():
+            targets = targets if isinstance(targets, list) else [targets]
+            refs = []
+            for j, t in enumerate(targets):
+                container = table[name] if isinstance(table[name], list) else table
+                key = j if isinstance(table[name], list) else name
+                refs += self.endpoint(file, container, key, f"inports.{name}", t, prefix, subs, "dst")
+            out[str(name)] = refs
+        return out
+
+    def outports(self, file, data, prefix, subs) -> dict[str, PortRef]:
+        table = data.get("outports", {}) or {}
+        if not isinstance(table, dict):
+            self.errors.add(self.where(file, data, "outports", "outports"), "must be a mapping")
+            return {}
+        out = {}
+        for name, src in table.items():
+            refs = self.endpoint(file, table, name, f"outports.{name}", src, prefix, subs, "src")
+            if refs:
+                out[str(name)] = refs[0]
+        return out
+
+    # ----- top-level sections -----
+    def simulation(self, file, data, duration=None) -> tuple[float, float, str, int]:
+        sim = data.get("simulation", {}) or {}
+        if not isinstance(sim, dict):
+            self.errors.add(self.where(file, data, "simulation", "simulation"), "must be a mapping")
+            sim = {}
+        for key in sim:
+            if key not in SIM_DEFAULTS:
+                self.errors.add(self.where(file, sim, key, f"simulation.{key}"),
+                                f"unknown key{suggest(str(key), SIM_DEFAULTS)}")
+        got = {}
+        for key, default in SIM_DEFAULTS.items():
+            value = self.subst(sim.get(key, default), self.top_params, file, sim, key,
+                               f"simulation.{key}")
+            cli = f"simulation.{key}"
+            if cli in self.overrides:
+                value = self.overrides[cli]
+                self.used.add(cli)
+            got[key] = value
+        if duration is not None:
+            got["duration"] = duration
+        for key in ("dt", "duration"):
+            v = got[key]
+            if isinstance(v, bool) or not isinstance(v, int | float) or not v > 0 or v == float("inf"):
+                self.errors.add(self.where(file, sim, key, f"simulation.{key}"),
+                                f"must be a positive finite number of seconds, got {v!r}")
+                got[key] = SIM_DEFAULTS[key]
+        if got["integrator"] not in ("euler", "rk4"):
+            self.errors.add(self.where(file, sim, "integrator", "simulation.integrator"),
+                            f"must be 'euler' or 'rk4', got {got['integrator']!r}")
+        seed = got["seed"]
+        if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+            self.errors.add(self.where(file, sim, "seed", "simulation.seed"),
+                            f"must be a non-negative integer, got {seed!r}")
+            got["seed"] = 0
+        if got["duration"] / got["dt"] > 5e9:
+            self.errors.add(self.where(file, sim, "duration", "simulation.duration"),
+                            "more than 5e9 steps: raise dt or shorten the run")
+        return float(got["dt"]), float(got["duration"]), got["integrator"], int(got["seed"])
+
+    def resolve_signal(self, text: str) -> PortRef | str:
+        """A logged signal ``a/b.port`` (leaf or subsystem outport) or a complaint."""
+        if not isinstance(text, str) or "." not in text:
+            return f"expected 'block.port', got {text!r}"
+        path, _, port = text.rpartition(".")
+        node = self.nodes.get(path)
+        if node is not None:
+            names = [o.name for o in node.block.outputs]
+            if port in names:
+                return PortRef(path, port)
+            return f"{node.block.__name__} {path!r} has no output {port!r}{suggest(port, names)}"
+        scope = self.scopes.get(f"{path}/")
+        if scope is not None:
+            if port in scope.outports:
+                return scope.outports[port]
+            return f"subsystem {path!r} has no outport {port!r}{suggest(port, scope.outports)}"
+        known = list(self.nodes) + [p[:-1] for p in self.scopes if p]
+        return f"unknown block {path!r}{suggest(path, known)}"
+
+    def log(self, file, data) -> LogSpec:
+        spec = data.get("log", {}) or {}
+        if not isinstance(spec, dict):
+            self.errors.add(self.where(file, data, "log", "log"), "must be a mapping")
+            spec = {}
+        for key in spec:
+            if key not in ("every", "signals"):
+                self.errors.add(self.where(file, spec, key, f"log.{key}"),
+                                f"unknown key{suggest(str(key), ('every', 'signals'))}")
+        every = self.subst(spec.get("every"), self.top_params, file, spec, "every", "log.every")
+        if every is not None and (isinstance(every, bool) or not isinstance(every, int | float)
+                                  or not 0 < every < float("inf")):
+            self.errors.add(self.where(file, spec, "every", "log.every"),
+                            f"must be a positive number of seconds, got {every!r}")
+            every = None
+        signals = spec.get("signals", "all")
+        out: list[tuple[str, PortRef]] = []
+        if signals == "all":
+            for path, node in self.nodes.items():
+                out += [(f"{path}.{o.name}", PortRef(path, o.name)) for o in node.block.outputs]
+        elif isinstance(signals, list):
+            for i, text in enumerate(signals):
+                ref = self.resolve_signal(text)
+                if isinstance(ref, str):
+                    self.errors.add(self.where(file, signals, i, f"log.signals[{i}]"), ref)
+                elif text not in dict(out):
+                    out.append((text, ref))
+        else:
+            self.errors.add(self.where(file, spec, "signals", "log.signals"),
+                            "must be a list of 'block.port' or the word all")
+        return LogSpec(float(every) if every is not None else None, tuple(out))
+
+
+def _flatten(path, registry, overrides, duration):
+    fl = _Flattener(registry, overrides)
+    fl.load(path, "", {}, (), None)
+    sim = (SIM_DEFAULTS["dt"], SIM_DEFAULTS["duration"], "rk4", 0)
+    log = LogSpec(None, ())
+    if fl.top is not None:
+        sim = fl.simulation(path, fl.top, duration)
+        log = fl.log(path, fl.top)
+    for key in overrides:
+        if key not in fl.used:
+            names = list(fl.nodes) + list(fl.top_params)
+            fl.errors.add(Where("--set", None, key),
+                          f"nothing in the diagram takes this parameter{suggest(key, names)}")
+    fl.errors.raise_if_any()
+    return fl, sim, log
+
+
+def load_diagram(
+    path: str,
+    registry: dict[str, type[Block]],
+    scenarios: list[dict[str, Any]] | None = None,
+    duration: float | None = None,
+) -> FlatDiagram:
+    """Load and flatten ``path``; ``scenarios`` are per-scenario overrides (``--set`` keys).
+
+    An override key is ``name`` (a top-level diagram parameter), ``sub.name`` (a
+    subsystem's parameter), ``path/block.param`` (a leaf parameter), ``simulation.dt``
+    etc., or ``seed`` (the scenario's noise seed).
+    """
+    scenarios = scenarios or [{}]
+    first = None
+    seeds = []
+    for i, over in enumerate(scenarios):
+        over = dict(over)
+        seed = over.pop("seed", None)
+        fl, sim, log = _flatten(path, registry, over, duration)
+        seeds.append(sim[3] if seed is None else seed)
+        if first is None:
+            first = (fl, sim, log)
+            continue
+        fl0, sim0, _ = first
+        if list(fl.nodes) != list(fl0.nodes) or fl.wires != fl0.wires or sim[:3] != sim0[:3]:
+            raise DiagramError([(Where(path, None, f"scenario {i}"),
+                                 "batched scenarios must share the diagram's structure and step")])
+        for p, node in fl.nodes.items():
+            fl0.nodes[p].params.append(node.params[0])
+    fl, sim, log = first
+    name = fl.top.get("diagram", os.path.basename(path)) if fl.top else os.path.basename(path)
+    for s in seeds:
+        if isinstance(s, bool) or not isinstance(s, int) or s < 0:
+            raise DiagramError([(Where("--batch", None, "seed"), f"seeds are integers >= 0, got {s!r}")])
+    return FlatDiagram(
+        name=str(name),
+        file=path,
+        nodes=fl.nodes,
+        wires=fl.wires,
+        simulation=Simulation(sim[0], sim[1], sim[2], tuple(int(s) for s in seeds)),
+        log=log,
+        parameters=fl.top_params,
+    )

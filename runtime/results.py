@@ -1,0 +1,61 @@
+"""Simulation results: logged signals with time and units, batch axis kept; npz files."""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+MANIFEST_KEY = "_manifest"
+
+
+@dataclass
+class Results:
+    """``time`` (T,) in s; ``signals[key]`` (T, B, *shape); ``units[key]``; ``meta`` dict."""
+
+    time: np.ndarray
+    signals: dict[str, np.ndarray]
+    units: dict[str, str | None]
+    meta: dict[str, Any] = field(default_factory=dict)
+
+    def __getitem__(self, key: str) -> np.ndarray:
+        return self.signals[key]
+
+    def scenario(self, b: int) -> Results:
+        """The results of scenario ``b`` alone (batch axis of length 1)."""
+        return Results(self.time, {k: v[:, b : b + 1] for k, v in self.signals.items()},
+                       dict(self.units), dict(self.meta))
+
+    def save(self, path: str) -> None:
+        """Write an .npz atomically: keys ``time``, each signal ``block.port``, and the
+        manifest (JSON: units, metadata) under ``_manifest``."""
+        manifest = json.dumps({"units": self.units, "meta": self.meta}, default=str)
+        arrays = {"time": self.time, **self.signals, MANIFEST_KEY: np.array(manifest)}
+        atomic_write(path, lambda fh: np.savez_compressed(fh, **arrays))
+
+    @staticmethod
+    def load(path: str) -> Results:
+        with np.load(path, allow_pickle=False) as data:
+            manifest = json.loads(str(data[MANIFEST_KEY])) if MANIFEST_KEY in data else {}
+            signals = {k: data[k] for k in data.files if k not in ("time", MANIFEST_KEY)}
+            return Results(data["time"], signals, manifest.get("units", {}),
+                           manifest.get("meta", {}))
+
+
+def atomic_write(path: str, write) -> None:
+    """Call ``write(fh)`` on a temporary file beside ``path``, then rename it into place."""
+    folder = os.path.dirname(os.path.abspath(path))
+    os.makedirs(folder, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=folder, prefix=".tmp-", suffix=os.path.splitext(path)[1])
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            write(fh)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise

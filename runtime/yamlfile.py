@@ -1,0 +1,96 @@
+"""Safe YAML loading that remembers the line of every key and list item.
+
+Only plain data is built (PyYAML's SafeLoader: tags such as ``!!python/object`` are refused).
+Aliases are refused too, so a file cannot expand into an exponential structure, and
+duplicate keys are an error rather than a silent overwrite.
+"""
+
+from __future__ import annotations
+
+import yaml
+
+from acsflow.runtime.errors import DiagramError, Where
+
+MAX_BYTES = 2_000_000
+
+
+class LineDict(dict):
+    """A dict from YAML; ``lines[key]`` is the 1-based line of each key."""
+
+    lines: dict
+
+
+class LineList(list):
+    """A list from YAML; ``lines[i]`` is the 1-based line of item i."""
+
+    lines: list
+
+
+class _Loader(yaml.SafeLoader):
+    def compose_node(self, parent, index):
+        if self.check_event(yaml.AliasEvent):
+            event = self.peek_event()
+            raise yaml.MarkedYAMLError(
+                problem="YAML aliases (*name) are not supported in diagram files",
+                problem_mark=event.start_mark,
+            )
+        return super().compose_node(parent, index)
+
+    def construct_mapping(self, node, deep=False):
+        out = LineDict()
+        out.lines = {}
+        for key_node, value_node in node.value:
+            key = self.construct_object(key_node, deep=True)
+            if not isinstance(key, str | int | float | bool) or key is None:
+                raise yaml.MarkedYAMLError(
+                    problem=f"keys must be plain names, got {key!r}", problem_mark=key_node.start_mark
+                )
+            if key in out:
+                raise yaml.MarkedYAMLError(
+                    problem=f"duplicate key {key!r}", problem_mark=key_node.start_mark
+                )
+            out[key] = self.construct_object(value_node, deep=True)
+            out.lines[key] = key_node.start_mark.line + 1
+        return out
+
+    def construct_sequence(self, node, deep=False):
+        out = LineList(self.construct_object(child, deep=True) for child in node.value)
+        out.lines = [child.start_mark.line + 1 for child in node.value]
+        return out
+
+
+_Loader.add_constructor("tag:yaml.org,2002:map", _Loader.construct_mapping)
+_Loader.add_constructor("tag:yaml.org,2002:seq", _Loader.construct_sequence)
+
+
+def load_yaml(path: str):
+    """Parse ``path`` into LineDict/LineList data or raise a one-line DiagramError."""
+    try:
+        with open(path, "rb") as fh:
+            raw = fh.read(MAX_BYTES + 1)
+    except OSError as exc:
+        raise DiagramError([(Where(path, None, ""), f"cannot read file: {exc.strerror}")]) from None
+    if len(raw) > MAX_BYTES:
+        raise DiagramError([(Where(path, None, ""), f"file larger than {MAX_BYTES} bytes")])
+    try:
+        text = raw.decode("utf-8")
+        return yaml.load(text, Loader=_Loader)  # noqa: S506 - _Loader is a SafeLoader
+    except UnicodeDecodeError:
+        raise DiagramError([(Where(path, None, ""), "file is not UTF-8 text")]) from None
+    except yaml.MarkedYAMLError as exc:
+        mark = exc.problem_mark or exc.context_mark
+        line = mark.line + 1 if mark else None
+        problem = " ".join(str(exc.problem or exc.context or "invalid YAML").split())
+        raise DiagramError([(Where(path, line, ""), problem)]) from None
+    except (yaml.YAMLError, RecursionError) as exc:
+        raise DiagramError([(Where(path, None, ""), f"invalid YAML: {type(exc).__name__}")]) from None
+
+
+def line_of(container, key) -> int | None:
+    """The line of ``key`` (or list index) in a LineDict/LineList, when known."""
+    lines = getattr(container, "lines", None)
+    if lines is None:
+        return None
+    if isinstance(lines, dict):
+        return lines.get(key)
+    return lines[key] if isinstance(key, int) and 0 <= key < len(lines) else None
