@@ -21,13 +21,15 @@ class CLIError(Exception):
 
 def parse_assignments(items: list[str], option: str) -> dict:
     """``key=value`` pairs; values are parsed as YAML scalars/lists (never as code)."""
+    from acsflow.runtime.yamlfile import load_value
+
     out = {}
     for item in items or []:
         key, eq, text = item.partition("=")
         if not eq or not key:
             raise CLIError(f"{option} {item!r}: expected key=value")
         try:
-            out[key.strip()] = yaml.safe_load(text)
+            out[key.strip()] = load_value(text)
         except yaml.YAMLError:
             raise CLIError(f"{option} {item!r}: cannot read the value") from None
     return out
@@ -76,6 +78,8 @@ def cmd_check(args) -> int:
 
 
 def cmd_run(args) -> int:
+    import numpy as np
+
     from acsflow.runtime.scheduler import NonFiniteError, RunOptions, simulate
 
     plan = load_plan(args)
@@ -86,7 +90,10 @@ def cmd_run(args) -> int:
         sinks.append(RerunSink(plan.diagram.name, path=args.rerun, url=args.rerun_connect))
     options = RunOptions(on_nonfinite=args.on_nonfinite, progress=not args.quiet)
     try:
-        results = simulate(plan, sinks, options)
+        # NaN/inf are reported by the scheduler (block, port, scenario, time) in one line;
+        # numpy's own floating-point warnings would only add lines to stderr.
+        with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+            results = simulate(plan, sinks, options)
     except NonFiniteError as exc:
         if args.out:
             exc.results.save(args.out)

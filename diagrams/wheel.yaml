@@ -10,10 +10,10 @@ parameters:
   temperature_c: 23.0   # bearing temperature, degC (Table 2.3)
   period_s: 0.01        # sample period of the driver and ripple blocks = base step, s
   ripple_scale: 1.0     # multiplier on the torque ripple (noise robustness study)
-inports:
-  command: [motor.command]
-  v_bus: [emf.v_bus]
-  i_max: [motor.i_max]
+inports:                # values: what drives them when this file runs on its own
+  command: {to: [motor.command], value: 2.0}   # torque command voltage, V
+  v_bus: {to: [emf.v_bus], value: 8.0}         # bus voltage, V
+  i_max: {to: [motor.i_max], value: 1.0}       # motor current limit, A
 outports:
   torque: rotor.reaction_torque
   speed: rotor.speed

@@ -18,7 +18,7 @@ from typing import Any
 import networkx as nx
 import numpy as np
 
-from acsflow.blocks._core import Block, depends
+from acsflow.blocks._core import Block
 from acsflow.runtime.errors import ErrorCollector, Where
 from acsflow.runtime.loader import FlatDiagram, PortRef
 from acsflow.runtime.params import ParamError, batch_params
@@ -106,13 +106,22 @@ def _is_multiple(period: float, dt: float) -> int | None:
     return k if k >= 1 and abs(ratio - k) <= 1e-9 * max(1.0, ratio) else None
 
 
+def feedthrough(node) -> dict[str, tuple[str, ...]]:
+    """What each output of a leaf reads directly, for its parameters (all scenarios)."""
+    found: dict[str, set[str]] = {o.name: set() for o in node.block.outputs}
+    for values in node.params:
+        for out, ins in node.block.feedthrough_for(values).items():
+            found[out] |= set(ins)
+    return {o: tuple(sorted(i)) for o, i in found.items()}
+
+
 def port_graph(diagram: FlatDiagram) -> nx.DiGraph:
     """Ports as nodes; wires out->in, declared feedthrough in->out (for loop detection)."""
     g = nx.DiGraph()
     for path, node in diagram.nodes.items():
-        for o in node.block.outputs:
-            for i in depends(o, node.block):
-                g.add_edge(("in", path, i), ("out", path, o.name))
+        for out, ins in feedthrough(node).items():
+            for i in ins:
+                g.add_edge(("in", path, i), ("out", path, out))
     for w in diagram.wires:
         g.add_edge(("out", w.src.path, w.src.port), ("in", w.dst.path, w.dst.port), where=w.where)
     return g
@@ -172,7 +181,7 @@ def resolve(diagram: FlatDiagram) -> Plan:
         node, snode = nodes[dst.path], nodes[src.path]
         i = next(p for p in node.block.inputs if p.name == dst.port)
         o = next(p for p in snode.block.outputs if p.name == src.port)
-        want = declared_shape(i.shape, node.params[0], {})
+        want = declared_shape(i.shape, node.params[0], in_shape[dst.path])
         got = out_shape.get(src)
         if got is None:
             errors.add(wire_at[dst], f"cannot infer the shape of {src}")
@@ -304,11 +313,11 @@ def call_schedule(diagram: FlatDiagram, pg: nx.DiGraph) -> list[str]:
     """
     nodes = diagram.nodes
     driver = {(w.dst.path, w.dst.port): (w.src.path, w.src.port) for w in diagram.wires}
+    reads = {p: feedthrough(n) for p, n in nodes.items()}
     bg = nx.DiGraph()
     bg.add_nodes_from(nodes)
     for (dpath, dport), (spath, _) in driver.items():
-        block = nodes[dpath].block
-        if any(dport in depends(o, block) for o in block.outputs):
+        if any(dport in ins for ins in reads[dpath].values()):
             bg.add_edge(spath, dpath)
     cond = nx.condensation(bg)
     key = {c: min(cond.nodes[c]["members"]) for c in cond}
@@ -316,7 +325,7 @@ def call_schedule(diagram: FlatDiagram, pg: nx.DiGraph) -> list[str]:
     calls: list[str] = []
 
     def ready(path, out):
-        return all(driver.get((path, i)) in valid for i in depends(out, nodes[path].block))
+        return all(driver.get((path, i)) in valid for i in reads[path][out.name])
 
     def call(path):
         calls.append(path)

@@ -17,7 +17,7 @@ import numpy as np
 
 from acsflow.blocks._core import Block
 from acsflow.runtime.integrators import INTEGRATORS
-from acsflow.runtime.params import ParamError, batch_params, resolve_params
+from acsflow.runtime.params import batch_params, resolve_params
 from acsflow.runtime.shapes import declared_shape
 
 
@@ -29,10 +29,6 @@ class BlockHarness:
         self.batched = scenarios is not None
         scenarios = scenarios if scenarios is not None else [params]
         self.values = [resolve_params(block, s) for s in scenarios]
-        for values in self.values:  # cross-parameter checks (until resolve_params does them)
-            problem = block.check_values(values)
-            if problem:
-                raise ParamError(f"parameters of {block.__name__}: {problem}")
         self.batch = len(self.values)
         self.p, self.arrays = batch_params(block, self.values)
 

@@ -7,6 +7,7 @@ A diagram file (``diagrams/*.yaml``) is data only. Its keys::
     description: free text
     parameters: {inertia: 22.0}          # referenced as $inertia; overridable
     inports:  {command: [motor.command]} # when used as a subsystem: inport -> inputs inside
+                                         # ({to: [...], value: v}: its value when run alone)
     outports: {torque: rotor.reaction_torque}
     blocks:
       body: {type: Body1Axis, params: {inertia: $inertia}}
@@ -123,6 +124,7 @@ class _Flattener:
         self.nodes: dict[str, LeafNode] = {}
         self.wires: list[Wire] = []
         self.scopes: dict[str, _FileScope] = {}
+        self.failed: set[str] = set()  # blocks already reported: no follow-up complaints
         self.top: LineDict | None = None
         self.top_params: dict[str, Any] = {}
 
@@ -188,7 +190,7 @@ class _Flattener:
         subs: dict[str, _FileScope] = {}
         for name, spec in blocks.items():
             self.block(file, prefix, blocks, name, spec, params, subs, stack + (real,))
-        scope.inports = self.inports(file, data, prefix, subs)
+        scope.inports = self.inports(file, data, prefix, subs, params)
         for w in self.connections(file, data, prefix, subs):
             self.wires.append(w)
         scope.outports = self.outports(file, data, prefix, subs)
@@ -222,6 +224,7 @@ class _Flattener:
             return
         if not isinstance(spec, dict) or "type" not in spec:
             self.errors.add(here, "a block is a mapping with a 'type' (and optional 'params')")
+            self.failed.add(path)
             return
         for key in spec:
             if key not in ("type", "params"):
@@ -242,6 +245,7 @@ class _Flattener:
             if not os.path.isfile(sub):
                 self.errors.add(self.where(file, spec, "type", f"blocks.{name}.type"),
                                 f"subsystem file not found: {sub}")
+                self.failed.add(path)
                 return
             subs[name] = self.load(sub, f"{path}/", values, stack, here)
             return
@@ -249,6 +253,7 @@ class _Flattener:
         if block is None:
             self.errors.add(self.where(file, spec, "type", f"blocks.{name}.type"),
                             f"unknown block type {kind!r}{suggest(str(kind), self.registry)}")
+            self.failed.add(path)
             return
         param_where = {
             k: self.where(file, given, k, f"blocks.{name}.params.{k}") for k in given
@@ -265,6 +270,7 @@ class _Flattener:
             bad = re.search(r"parameter '([^']+)'", str(exc))
             key = bad.group(1) if bad else ""
             self.errors.add(param_where.get(key, here), str(exc))
+            self.failed.add(path)
             return
         self.nodes[path] = LeafNode(path, block, here, [resolved], param_where)
 
@@ -286,6 +292,8 @@ class _Flattener:
             found = table[port]
             return [found] if isinstance(found, PortRef) else list(found)
         node = self.nodes.get(f"{prefix}{name}")
+        if node is None and f"{prefix}{name}" in self.failed:
+            return []
         if node is None:
             known = [n[len(prefix):] for n in self.nodes if n.startswith(prefix)] + list(subs)
             self.errors.add(here, f"unknown block {name!r}{suggest(name, known)}")
@@ -318,21 +326,57 @@ class _Flattener:
             wires += [Wire(s, d, here) for s in srcs for d in dsts]
         return wires
 
-    def inports(self, file, data, prefix, subs) -> dict[str, list[PortRef]]:
+    def inports(self, file, data, prefix, subs, params) -> dict[str, list[PortRef]]:
+        """``name: [targets]`` or ``name: {to: [targets], value: v}``.
+
+        Run as the top-level diagram, a file's inports are driven by constants (``value``,
+        default 0), so a subsystem file can be checked and simulated on its own.
+        """
         table = data.get("inports", {}) or {}
         if not isinstance(table, dict):
             self.errors.add(self.where(file, data, "inports", "inports"), "must be a mapping")
             return {}
         out = {}
-        for name, targets in table.items():
-            targets = targets if isinstance(targets, list) else [targets]
+        for name, spec in table.items():
+            value = 0.0
+            container, targets = table, spec
+            if isinstance(spec, dict):
+                for key in spec:
+                    if key not in ("to", "value"):
+                        self.errors.add(self.where(file, spec, key, f"inports.{name}.{key}"),
+                                        f"unknown key{suggest(str(key), ('to', 'value'))}")
+                value = self.subst(spec.get("value", 0.0), params, file, spec, "value",
+                                   f"inports.{name}.value")
+                container, targets = spec, spec.get("to", [])
+            if not isinstance(targets, list):
+                targets = [targets]
+            else:
+                container = targets
             refs = []
             for j, t in enumerate(targets):
-                container = table[name] if isinstance(table[name], list) else table
-                key = j if isinstance(table[name], list) else name
-                refs += self.endpoint(file, container, key, f"inports.{name}", t, prefix, subs, "dst")
+                key = j if container is targets else name
+                refs += self.endpoint(file, container, key, f"inports.{name}", t, prefix, subs,
+                                      "dst")
             out[str(name)] = refs
+            if prefix == "" and refs:
+                self.inport_source(file, table, name, value, refs)
         return out
+
+    def inport_source(self, file, table, name, value, refs) -> None:
+        """A Constant driving a top-level inport (path ``inports/<name>``)."""
+        constant = self.registry.get("Constant")
+        here = self.where(file, table, name, f"inports.{name}")
+        if constant is None:
+            self.errors.add(here, "running a subsystem alone needs the Constant block")
+            return
+        try:
+            values = resolve_params(constant, {"value": value})
+        except ParamError as exc:
+            self.errors.add(here, str(exc))
+            return
+        path = f"inports/{name}"
+        self.nodes[path] = LeafNode(path, constant, here, [values], {"value": here})
+        self.wires.extend(Wire(PortRef(path, "y"), r, here) for r in refs)
 
     def outports(self, file, data, prefix, subs) -> dict[str, PortRef]:
         table = data.get("outports", {}) or {}
@@ -386,11 +430,14 @@ class _Flattener:
                             "more than 5e9 steps: raise dt or shorten the run")
         return float(got["dt"]), float(got["duration"]), got["integrator"], int(got["seed"])
 
-    def resolve_signal(self, text: str) -> PortRef | str:
-        """A logged signal ``a/b.port`` (leaf or subsystem outport) or a complaint."""
+    def resolve_signal(self, text: str) -> PortRef | str | None:
+        """A logged signal ``a/b.port`` (leaf or subsystem outport), a complaint, or None
+        when the block has already been reported."""
         if not isinstance(text, str) or "." not in text:
             return f"expected 'block.port', got {text!r}"
         path, _, port = text.rpartition(".")
+        if path in self.failed:
+            return None
         node = self.nodes.get(path)
         if node is not None:
             names = [o.name for o in node.block.outputs]
@@ -428,6 +475,8 @@ class _Flattener:
         elif isinstance(signals, list):
             for i, text in enumerate(signals):
                 ref = self.resolve_signal(text)
+                if ref is None:
+                    continue
                 if isinstance(ref, str):
                     self.errors.add(self.where(file, signals, i, f"log.signals[{i}]"), ref)
                 elif text not in dict(out):

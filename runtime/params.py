@@ -47,6 +47,9 @@ def resolve_params(block: type[Block], given: dict[str, Any]) -> dict[str, Any]:
         if problem:
             raise ParamError(f"parameter {q.name!r} of {block.__name__} {problem}")
         values[q.name] = value
+    problem = block.check_values(values)
+    if problem:
+        raise ParamError(f"parameters of {block.__name__}: {problem}")
     return values
 
 

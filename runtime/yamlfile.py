@@ -7,6 +7,8 @@ duplicate keys are an error rather than a silent overwrite.
 
 from __future__ import annotations
 
+import re
+
 import yaml
 
 from acsflow.runtime.errors import DiagramError, Where
@@ -61,6 +63,17 @@ class _Loader(yaml.SafeLoader):
 
 _Loader.add_constructor("tag:yaml.org,2002:map", _Loader.construct_mapping)
 _Loader.add_constructor("tag:yaml.org,2002:seq", _Loader.construct_sequence)
+# YAML 1.1 (PyYAML) reads 1e-3 and 5e2 as strings: an exponent without a dot is a float here.
+_Loader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"^[-+]?[0-9][0-9_]*(?:\.[0-9_]*)?[eE][-+]?[0-9]+$"),
+    list("-+0123456789"),
+)
+
+
+def load_value(text: str):
+    """One value given on the command line (``--set k=1e-3``), read like a diagram value."""
+    return yaml.load(text, Loader=_Loader)  # noqa: S506 - _Loader is a SafeLoader
 
 
 def load_yaml(path: str):

@@ -9,6 +9,7 @@ import control
 import numba
 import numpy as np
 import pytest
+import yaml
 
 from acsflow.blocks.continuous import (
     BLOCKS,
@@ -171,8 +172,8 @@ def test_state_space_requires_its_matrices():
 def test_state_space_batch_equals_separate_harnesses():
     scen = [
         dict(OSC, x0=[1.0, 0.0]),
-        dict(OSC, A=[[0.0, 1.0], [-1.0, -1.0]], D=0.2),
-        dict(OSC, A=[[-3.0, 0.0], [0.0, -0.1]], C=[2.0, -1.0], x0=0.5),
+        dict(OSC, A=[[0.0, 1.0], [-1.0, -1.0]], D=0.2, x0=[0.0, -1.0]),
+        dict(OSC, A=[[-3.0, 0.0], [0.0, -0.1]], C=[2.0, -1.0], x0=[0.5, 0.5]),
     ]
     batched = BlockHarness(StateSpace, scenarios=scen).simulate(3.0, dt=1e-2, u=1.0)
     assert batched["y"].shape == (301, 3)
@@ -280,3 +281,12 @@ def test_kernels_compile_with_numba(block):
 
 def test_matrix_blocks_are_marked_interpreted():
     assert not StateSpace.compiled and not TransferFunction.compiled
+
+
+@pytest.mark.parametrize("block", BLOCKS)
+def test_docstring_example_builds(block):
+    """The one-line YAML Example names the block and its parameters resolve."""
+    example = block.__doc__.split("Example")[-1].split("``")[1]
+    ((_, spec),) = yaml.safe_load(example).items()
+    assert spec["type"] == block.__name__
+    BlockHarness(block, **spec["params"])

@@ -3,6 +3,7 @@
 import numba
 import numpy as np
 import pytest
+import yaml
 
 from acsflow.blocks.math import BLOCKS, Gain, Product, Saturation, Sum
 from acsflow.runtime.harness import BlockHarness
@@ -109,3 +110,12 @@ def test_kernels_compile_with_numba(block):
     got = numba.njit(block.output)(0.0, h.initial_state(), u, h.p)
     for a, b in zip(want, got, strict=True):
         np.testing.assert_array_equal(a, b)
+
+
+@pytest.mark.parametrize("block", BLOCKS)
+def test_docstring_example_builds(block):
+    """The one-line YAML Example names the block and its parameters resolve."""
+    example = block.__doc__.split("Example")[-1].split("``")[1]
+    ((_, spec),) = yaml.safe_load(example).items()
+    assert spec["type"] == block.__name__
+    BlockHarness(block, **spec["params"])

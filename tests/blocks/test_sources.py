@@ -3,6 +3,7 @@
 import numba
 import numpy as np
 import pytest
+import yaml
 
 from acsflow.blocks.sources import BLOCKS, Clock, Constant, Step
 from acsflow.runtime.harness import BlockHarness
@@ -93,3 +94,12 @@ def test_kernels_compile_with_numba(block, params):
         got = numba.njit(block.output)(t, x, u, h.p)
         for a, b in zip(want, got, strict=True):
             np.testing.assert_array_equal(a, b)
+
+
+@pytest.mark.parametrize("block", BLOCKS)
+def test_docstring_example_builds(block):
+    """The one-line YAML Example names the block and its parameters resolve."""
+    example = block.__doc__.split("Example")[-1].split("``")[1]
+    ((_, spec),) = yaml.safe_load(example).items()
+    assert spec["type"] == block.__name__
+    BlockHarness(block, **spec["params"])

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import math
 
+import numba
 import numpy as np
 import pytest
-
 from acsflow.blocks import wheel
 from acsflow.blocks._core import DOC_SECTIONS
 from acsflow.blocks.wheel import (
@@ -150,7 +150,7 @@ def test_motor_steady_current_and_full_scale():
 
 def test_motor_feedback_voltages_and_current_limit():
     h = BlockHarness(MotorTorqueControl)
-    # V_in = clip(command) - v_speed + v_emf
+    # the input voltage is the clipped command minus v_speed plus v_emf
     got = h.update(x=[0.0], **_motor_inputs(7.0, v_speed=1.0, v_emf=-0.5))[0]
     assert got == pytest.approx(GD * (5.0 - 1.0 - 0.5), rel=1e-8)
     # current fault: limit binds in both directions
@@ -367,3 +367,29 @@ def test_wheel_spins_up_to_friction_equilibrium():
         i_m = motor.update(t, x=i_m, **_motor_inputs(0.4 / GD, i_max=1.0))
         x = x + dt * rotor.derivative(t, x=x, **u)
     assert x[0] == pytest.approx(25.0 - 5.0 * math.exp(-7.5), abs=0.02)
+
+
+def _check_numba(blk, params=None, x=None, t=1.3, **inputs):
+    """The kernels compile with numba.njit and agree with the interpreted ones (batch of 2)."""
+    h = BlockHarness(blk, scenarios=[params or {}, params or {}])
+    u = h._inputs({k: np.broadcast_to(np.asarray(v, float), (2, *np.shape(v)))
+                   for k, v in inputs.items()})
+    x = h.block.initial_state(h.arrays, 2) if x is None else np.tile(np.asarray(x, float), (2, 1))
+    pairs = [(blk.output, (t, x, u, h.p))]
+    if blk.rate.kind == "continuous":
+        pairs.append((blk.derivative, (t, x, u, h.p)))
+    if blk.rate.kind == "discrete":
+        w = np.full((2, blk.noise_size(h.values[0])), 0.7)
+        pairs.append((blk.update, (t, x, u, h.p, w)))
+    for kernel, args in pairs:
+        want = kernel(*args)
+        got = numba.njit(kernel)(*args)
+        for a, b in zip(want if isinstance(want, tuple) else (want,),
+                        got if isinstance(got, tuple) else (got,), strict=True):
+            np.testing.assert_allclose(b, a, rtol=1e-13, atol=0)
+
+
+@pytest.mark.parametrize("blk", wheel.BLOCKS, ids=lambda b: b.__name__)
+def test_kernels_compile_with_numba(blk):
+    point = {k: v for k, v in FEEDTHROUGH_POINTS[blk].items() if k != "t"}
+    _check_numba(blk, **point)

@@ -1,0 +1,31 @@
+# acsflow: `make demo` runs the main job, `make test` the tests. Each creates .venv when missing.
+PYTHON ?= python3
+VENV   ?= .venv
+BIN     = $(VENV)/bin
+STAMP   = $(VENV)/.installed-stamp
+OUT    ?= out
+
+.PHONY: demo test bench results models lint clean
+
+$(STAMP): pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/pip install --quiet --upgrade pip
+	# Exactly torch==2.13.0 first: it is the CPU build on these machines (platform.md).
+	$(BIN)/pip install --quiet torch==2.13.0
+	$(BIN)/pip install --quiet -e '.[dev,dask]'
+	touch $(STAMP)
+
+demo: $(STAMP)
+	$(BIN)/acsflow demo --out $(OUT)/demo
+
+test: $(STAMP)
+	$(BIN)/pytest
+
+bench: $(STAMP)
+	$(BIN)/python benchmarks/run.py --out docs/performance.md
+
+lint: $(STAMP)
+	$(BIN)/ruff check blocks runtime fdi acsflow tests
+
+clean:
+	rm -rf $(OUT) .pytest_cache

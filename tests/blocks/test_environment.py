@@ -1,0 +1,186 @@
+"""Tests of the disturbance and schedule sources."""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+import pytest
+from acsflow.blocks import environment
+from acsflow.blocks._core import DOC_SECTIONS
+from acsflow.blocks.environment import Disturbance, FaultSchedule, SetpointSchedule
+from acsflow.runtime.harness import BlockHarness
+from acsflow.runtime.params import ParamError
+
+SIGMA = 5.68e-5
+
+
+@pytest.mark.parametrize("blk", environment.BLOCKS, ids=lambda b: b.__name__)
+def test_docstring_sections(blk):
+    for section in DOC_SECTIONS:
+        assert f"\n    {section}\n    {'-' * len(section)}\n" in blk.__doc__, section
+    assert f"type: {blk.__name__}" in blk.__doc__
+
+
+@pytest.mark.parametrize("blk", environment.BLOCKS, ids=lambda b: b.__name__)
+def test_declared_feedthrough_matches_measured(blk):
+    h = BlockHarness(blk)
+    assert h.feedthrough(t=30.0) == h.declared_feedthrough()
+    assert all(v == set() for v in h.declared_feedthrough().values())
+
+
+@pytest.mark.parametrize(
+    "blk, bad",
+    [
+        (Disturbance, {"sample_s": 0.0}),
+        (Disturbance, {"sigma": -1e-5}),
+        (Disturbance, {"sigma": [1e-5, -1e-5]}),
+        (SetpointSchedule, {"times_min": [0.0, float("nan")]}),
+        (FaultSchedule, {"v_bus_nominal": -8.0}),
+        (FaultSchedule, {"i_max_nominal": -1.0}),
+        (FaultSchedule, {"vbus_faults": [10.0, 20.0]}),
+        (FaultSchedule, {"current_faults": [[10.0, 20.0, 0.3], [1.0, 2.0]]}),
+        (FaultSchedule, {"vbus_fault": []}),
+    ],
+)
+def test_bad_params_rejected(blk, bad):
+    with pytest.raises(ParamError):
+        BlockHarness(blk, **bad)
+
+
+# ----------------------------------------------------------------- Disturbance
+def test_disturbance_update_and_hold():
+    h = BlockHarness(Disturbance)
+    assert h.values[0]["sigma"] == SIGMA and h.values[0]["sample_s"] == 0.1
+    np.testing.assert_array_equal(h.initial_state(), [0.0])
+    nxt = h.update(x=[0.0], w=[2.0])
+    assert nxt[0] == pytest.approx(2.0 * SIGMA)
+    assert h.outputs(x=nxt)["disturbance"] == pytest.approx(2.0 * SIGMA)
+    assert np.shape(h.outputs(x=nxt)["disturbance"]) == ()
+    # held between samples: the output changes only every sample_s = 10 base steps
+    sim = h.simulate(2.0, dt=0.01, seed=3)
+    d = sim["disturbance"]
+    assert np.all(d[:10] == 0.0)
+    changes = np.flatnonzero(np.diff(d)) + 1
+    assert set(changes) <= set(range(10, 201, 10)) and len(changes) >= 18
+
+
+def test_disturbance_statistics():
+    h = BlockHarness(Disturbance)
+    sim = h.simulate(2000.0, dt=0.1, seed=7)  # one draw per step
+    d = sim["disturbance"][1:]  # the first output is the initial hold (0)
+    assert len(d) == 20000
+    assert np.std(d) == pytest.approx(SIGMA, rel=0.03)
+    assert abs(np.mean(d)) < 4 * SIGMA / math.sqrt(len(d))
+    # independent draws: lag-1 autocorrelation near zero
+    assert abs(np.corrcoef(d[:-1], d[1:])[0, 1]) < 0.05
+
+
+def test_disturbance_reproducible_per_seed():
+    h = BlockHarness(Disturbance)
+    a = h.simulate(5.0, dt=0.1, seed=1)["disturbance"]
+    b = h.simulate(5.0, dt=0.1, seed=1)["disturbance"]
+    c = h.simulate(5.0, dt=0.1, seed=2)["disturbance"]
+    np.testing.assert_array_equal(a, b)
+    assert not np.array_equal(a, c)
+    hb = BlockHarness(Disturbance, scenarios=[{}, {}])
+    both = hb.simulate(5.0, dt=0.1, seed=1)["disturbance"]
+    np.testing.assert_array_equal(both[:, 0], a)
+    assert not np.array_equal(both[:, 0], both[:, 1])
+
+
+def test_disturbance_array_sigma():
+    sig = [1e-5, 2e-5, 3e-5]
+    h = BlockHarness(Disturbance, sigma=sig, sample_s=0.5)
+    assert Disturbance.noise_size(h.values[0]) == 3
+    assert Disturbance.state_size(h.values[0]) == 3
+    assert Disturbance.period_s(h.values[0]) == 0.5
+    np.testing.assert_allclose(h.update(x=[0, 0, 0], w=[1.0, -1.0, 2.0]), [1e-5, -2e-5, 6e-5])
+    sim = h.simulate(5000.0, dt=0.5, seed=0)
+    d = sim["disturbance"][1:]
+    assert d.shape == (10000, 3)
+    np.testing.assert_allclose(np.std(d, axis=0), sig, rtol=0.04)
+
+
+# ----------------------------------------------------------------- SetpointSchedule
+def test_setpoint_piecewise():
+    h = BlockHarness(SetpointSchedule, times_min=[0.0, 10.0, 20.0], angles_deg=[5.0, -5.0, 2.5],
+                     initial_deg=1.0)
+    deg = math.pi / 180
+    for t, angle in [(0.0, 5.0), (599.9, 5.0), (600.0, -5.0), (1199.0, -5.0), (1200.0, 2.5),
+                     (1e6, 2.5)]:
+        assert h.outputs(t=t)["angle"] == pytest.approx(angle * deg, rel=1e-15), t
+    late = BlockHarness(SetpointSchedule, times_min=[5.0], angles_deg=[7.0], initial_deg=-2.0)
+    assert late.outputs(t=299.0)["angle"] == pytest.approx(-2.0 * deg)
+    assert late.outputs(t=300.0)["angle"] == pytest.approx(7.0 * deg)
+    assert BlockHarness(SetpointSchedule).outputs(t=100.0)["angle"] == 0.0
+
+
+def test_setpoint_last_entry_wins():
+    h = BlockHarness(SetpointSchedule, times_min=[0.0, 10.0, 5.0], angles_deg=[1.0, 2.0, 3.0])
+    assert h.outputs(t=400.0)["angle"] == pytest.approx(3.0 * math.pi / 180)
+    assert h.outputs(t=700.0)["angle"] == pytest.approx(3.0 * math.pi / 180)
+
+
+# ----------------------------------------------------------------- FaultSchedule
+def test_fault_schedule_nominal_and_windows():
+    h = BlockHarness(FaultSchedule)
+    assert h.outputs(t=1e5) == {"v_bus": 8.0, "i_max": 1.0}
+    h = BlockHarness(FaultSchedule, vbus_faults=[[10.0, 20.0, 2.0]],
+                     current_faults=[15.0, 30.0, 0.3])
+    for t_min, v, i in [(0.0, 8.0, 1.0), (9.99, 8.0, 1.0), (10.0, 2.0, 1.0), (15.0, 2.0, 0.3),
+                        (19.99, 2.0, 0.3), (20.0, 8.0, 0.3), (30.0, 8.0, 1.0)]:
+        out = h.outputs(t=t_min * 60.0)
+        assert (out["v_bus"], out["i_max"]) == (v, i), t_min
+
+
+def test_fault_schedule_overlap_takes_minimum():
+    rows = [[10.0, 40.0, 5.0], [20.0, 30.0, 0.5], [25.0, 50.0, 3.0]]
+    h = BlockHarness(FaultSchedule, vbus_faults=rows, current_faults=[[0, 100, 0.6],
+                                                                      [50, 60, 0.4]])
+    for t_min, v in [(5, 8.0), (15, 5.0), (22, 0.5), (27, 0.5), (35, 3.0), (45, 3.0), (55, 8.0)]:
+        assert h.outputs(t=t_min * 60.0)["v_bus"] == v, t_min
+    assert h.outputs(t=55 * 60.0)["i_max"] == 0.4
+    assert h.outputs(t=65 * 60.0)["i_max"] == 0.6
+    # flat and nested rows are the same schedule
+    flat = BlockHarness(FaultSchedule, vbus_faults=[x for r in rows for x in r])
+    for t_min in (5, 15, 22, 35, 55):
+        assert flat.outputs(t=t_min * 60.0)["v_bus"] == h.outputs(t=t_min * 60.0)["v_bus"]
+
+
+def test_fault_schedule_batched():
+    hb = BlockHarness(FaultSchedule, scenarios=[{"vbus_faults": [[1, 2, 3.0]]},
+                                                {"vbus_faults": [[0, 5, 0.5]]}])
+    np.testing.assert_array_equal(hb.outputs(t=90.0)["v_bus"], [3.0, 0.5])
+    np.testing.assert_array_equal(hb.outputs(t=200.0)["v_bus"], [8.0, 0.5])
+
+
+def _check_numba(blk, params=None, x=None, t=1.3, **inputs):
+    """The kernels compile with numba.njit and agree with the interpreted ones (batch of 2)."""
+    h = BlockHarness(blk, scenarios=[params or {}, params or {}])
+    u = h._inputs({k: np.broadcast_to(np.asarray(v, float), (2, *np.shape(v)))
+                   for k, v in inputs.items()})
+    x = h.block.initial_state(h.arrays, 2) if x is None else np.tile(np.asarray(x, float), (2, 1))
+    pairs = [(blk.output, (t, x, u, h.p))]
+    if blk.rate.kind == "continuous":
+        pairs.append((blk.derivative, (t, x, u, h.p)))
+    if blk.rate.kind == "discrete":
+        w = np.full((2, blk.noise_size(h.values[0])), 0.7)
+        pairs.append((blk.update, (t, x, u, h.p, w)))
+    for kernel, args in pairs:
+        want = kernel(*args)
+        got = numba.njit(kernel)(*args)
+        for a, b in zip(want if isinstance(want, tuple) else (want,),
+                        got if isinstance(got, tuple) else (got,), strict=True):
+            np.testing.assert_allclose(b, a, rtol=1e-13, atol=0)
+
+
+def test_kernels_compile_with_numba():
+    _check_numba(Disturbance, x=[1e-5])
+    _check_numba(Disturbance, {"sigma": [1e-5, 2e-5, 3e-5]}, x=[1e-5, 0.0, 2e-5])
+    _check_numba(SetpointSchedule, {"times_min": [0.0, 1.0], "angles_deg": [2.0, 3.0]}, t=70.0)
+    _check_numba(SetpointSchedule)
+    _check_numba(FaultSchedule, {"vbus_faults": [[0.0, 2.0, 3.0], [1.0, 5.0, 2.0]],
+                                 "current_faults": [0.5, 3.0, 0.3]}, t=70.0)
+    _check_numba(FaultSchedule)

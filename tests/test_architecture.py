@@ -1,0 +1,104 @@
+"""Import direction: blocks <- runtime <- fdi, checked on the source (ast), not at run time.
+
+blocks/ imports nothing from acsflow.runtime, acsflow.fdi or acsflow.cli, and neither torch
+nor rerun; runtime/ imports nothing from acsflow.fdi or acsflow.cli. Imports inside
+functions count too (a lazy import is still a dependency).
+"""
+
+from __future__ import annotations
+
+import ast
+import os
+
+import pytest
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+PACKAGES = {"blocks": "acsflow.blocks", "runtime": "acsflow.runtime", "fdi": "acsflow.fdi"}
+FORBIDDEN = {
+    "blocks": ("acsflow.runtime", "acsflow.fdi", "acsflow.cli", "torch", "rerun"),
+    "runtime": ("acsflow.fdi", "acsflow.cli"),
+}
+
+
+def imported_modules(source: str, package: str) -> set[str]:
+    """Absolute names of every module ``source`` (a module of ``package``) imports."""
+    found: set[str] = set()
+    for node in ast.walk(ast.parse(source)):
+        if isinstance(node, ast.Import):
+            found |= {alias.name for alias in node.names}
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:
+                parts = package.split(".")
+                base = ".".join(parts[: len(parts) - node.level + 1])
+                module = f"{base}.{node.module}" if node.module else base
+            else:
+                module = node.module or ""
+            found.add(module)
+            # ``from acsflow import runtime`` imports the subpackage
+            found |= {f"{module}.{alias.name}" for alias in node.names}
+    return found
+
+
+def violations(names: set[str], forbidden: tuple[str, ...]) -> list[str]:
+    return sorted(n for n in names for f in forbidden if n == f or n.startswith(f + "."))
+
+
+def sources(folder: str) -> list[tuple[str, str]]:
+    """(path, package) of every .py under ``folder`` (subpackages included)."""
+    out = []
+    base = os.path.join(ROOT, folder)
+    for here, _, names in os.walk(base):
+        rel = os.path.relpath(here, base)
+        package = PACKAGES[folder] + ("" if rel == "." else "." + rel.replace(os.sep, "."))
+        out += [(os.path.join(here, n), package) for n in sorted(names) if n.endswith(".py")]
+    return out
+
+
+ALL = [(folder, path, pkg) for folder in PACKAGES for path, pkg in sources(folder)]
+
+
+def test_every_package_has_sources():
+    for folder in PACKAGES:
+        assert any(f == folder for f, _, _ in ALL), folder
+    assert any(p.endswith(os.path.join("runtime", "integrators", "rk4.py")) for _, p, _ in ALL)
+
+
+@pytest.mark.parametrize("folder,path,package", ALL,
+                         ids=[os.path.relpath(p, ROOT) for _, p, _ in ALL])
+def test_import_direction(folder, path, package):
+    with open(path, encoding="utf-8") as fh:
+        names = imported_modules(fh.read(), package)
+    bad = violations(names, FORBIDDEN.get(folder, ()))
+    assert not bad, f"{os.path.relpath(path, ROOT)} imports {bad}"
+
+
+# ----- the checker itself catches what it must ---------------------------------------
+@pytest.mark.parametrize("source", [
+    "from acsflow.runtime.graph import resolve",
+    "import acsflow.runtime.loader",
+    "from acsflow import runtime",
+    "from ..runtime import graph",
+    "from .. import fdi",
+    "def f():\n    import rerun as rr\n",
+    "import torch.nn",
+    "from acsflow.cli import main",
+])
+def test_checker_finds_forbidden_imports_in_blocks(source):
+    names = imported_modules(source, "acsflow.blocks")
+    assert violations(names, FORBIDDEN["blocks"])
+
+
+@pytest.mark.parametrize("source", [
+    "from acsflow.blocks._core import Block",
+    "from . import _core",
+    "from ._core import Block",
+    "import numpy as np",
+    "import torchvision_like_name_but_not_torch",
+])
+def test_checker_allows_the_rest_in_blocks(source):
+    assert not violations(imported_modules(source, "acsflow.blocks"), FORBIDDEN["blocks"])
+
+
+def test_checker_relative_import_in_subpackage():
+    names = imported_modules("from ...fdi import x", "acsflow.runtime.integrators")
+    assert violations(names, FORBIDDEN["runtime"]) == ["acsflow.fdi", "acsflow.fdi.x"]

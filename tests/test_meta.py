@@ -1,0 +1,136 @@
+"""Every registered block: complete docstring, documented parameters and ports, a test
+file that names it, valid defaults and an example that loads, unknown parameters refused."""
+
+from __future__ import annotations
+
+import inspect
+import os
+import re
+
+import pytest
+
+from acsflow.blocks import registry
+from acsflow.blocks._core import DOC_SECTIONS, REQUIRED, Block
+from acsflow.blocks.registry import REGISTRY
+from acsflow.runtime.params import ParamError, resolve_params
+from acsflow.runtime.yamlfile import load_value
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+BLOCKS = sorted(REGISTRY.items())
+IDS = [name for name, _ in BLOCKS]
+
+
+def sections(block: type[Block]) -> dict[str, str]:
+    """Numpy-style sections of the docstring: header line, then a line of dashes."""
+    lines = inspect.cleandoc(block.__doc__ or "").splitlines()
+    found: dict[str, list[str]] = {}
+    current = None
+    for i, line in enumerate(lines):
+        nxt = lines[i + 1] if i + 1 < len(lines) else ""
+        if line.strip() and re.fullmatch(r"-{3,}", nxt.strip()) and len(nxt.strip()) >= len(
+                line.strip()):
+            current = line.strip()
+            found[current] = []
+        elif current is not None and not re.fullmatch(r"-{3,}", line.strip()):
+            found[current].append(line)
+    return {k: "\n".join(v).strip() for k, v in found.items()}
+
+
+def mentions(text: str, word: str) -> bool:
+    return re.search(rf"(?<![A-Za-z0-9_]){re.escape(word)}(?![A-Za-z0-9_])", text) is not None
+
+
+def test_registry_is_complete():
+    assert len(REGISTRY) >= 20
+    for name, block in REGISTRY.items():
+        assert name == block.__name__
+        assert issubclass(block, Block)
+    listed = {b for family in registry.FAMILIES for b in family.BLOCKS}
+    assert listed == set(REGISTRY.values())
+
+
+@pytest.mark.parametrize("name,block", BLOCKS, ids=IDS)
+def test_docstring_has_every_section(name, block):
+    found = sections(block)
+    missing = [s for s in DOC_SECTIONS if s not in found]
+    assert not missing, f"{name} docstring lacks sections {missing}"
+    empty = [s for s in DOC_SECTIONS if not found[s]]
+    assert not empty, f"{name} docstring has empty sections {empty}"
+    first = inspect.cleandoc(block.__doc__).splitlines()[0]
+    assert first.strip() and first not in DOC_SECTIONS  # a summary line comes first
+
+
+@pytest.mark.parametrize("name,block", BLOCKS, ids=IDS)
+def test_every_parameter_documented(name, block):
+    text = sections(block).get("Parameters", "")
+    missing = [q.name for q in block.params if not mentions(text, q.name)]
+    assert not missing, f"{name}: parameters {missing} not in its Parameters section"
+
+
+@pytest.mark.parametrize("name,block", BLOCKS, ids=IDS)
+def test_every_port_documented(name, block):
+    text = sections(block).get("Ports", "")
+    ports = [p.name for p in (*block.inputs, *block.outputs)]
+    missing = [p for p in ports if not mentions(text, p)]
+    assert not missing, f"{name}: ports {missing} not in its Ports section"
+
+
+@pytest.mark.parametrize("name,block", BLOCKS, ids=IDS)
+def test_every_block_has_a_test_file_naming_it(name, block):
+    family = block.__module__.rpartition(".")[2]
+    path = os.path.join(ROOT, "tests", "blocks", f"test_{family}.py")
+    assert os.path.isfile(path), f"{name}: no {os.path.relpath(path, ROOT)}"
+    with open(path, encoding="utf-8") as fh:
+        assert mentions(fh.read(), name), f"{os.path.relpath(path, ROOT)} never names {name}"
+
+
+@pytest.mark.parametrize("name,block", BLOCKS, ids=IDS)
+def test_defaults_are_valid(name, block):
+    for q in block.params:
+        if q.default is not REQUIRED:
+            assert q.check(q.default) is None, f"{name}.{q.name} default {q.default!r}"
+
+
+@pytest.mark.parametrize("name,block", BLOCKS, ids=IDS)
+def test_example_loads(name, block):
+    """The Example section's ``name: {type: X, params: {...}}`` is X with valid params."""
+    text = sections(block).get("Example", "")
+    snippets = re.findall(r"``(.+?)``", text, flags=re.S)
+    specs = [load_value(s) for s in snippets]
+    specs = [v for s in specs if isinstance(s, dict) for v in s.values()
+             if isinstance(v, dict) and v.get("type") == name]
+    assert specs, f"{name}: no ``blk: {{type: {name}, ...}}`` in its Example section"
+    for spec in specs:
+        values = resolve_params(block, spec.get("params") or {})
+        assert block.check_values(values) is None
+
+
+@pytest.mark.parametrize("name,block", BLOCKS, ids=IDS)
+def test_unknown_parameter_rejected(name, block):
+    with pytest.raises(ParamError, match=rf"unknown parameter 'no_such_param' of {name}"):
+        resolve_params(block, {"no_such_param": 1.0})
+    if block.params:
+        near = block.params[0].name + "x"
+        with pytest.raises(ParamError, match=rf"did you mean '{block.params[0].name}'"):
+            resolve_params(block, {near: 1.0})
+
+
+class _Undocumented(Block):
+    """A summary line.
+
+    Ports
+    -----
+    u : in
+
+    Parameters
+    ----------
+    gain : the gain
+    """
+
+
+def test_section_checks_can_fail():
+    found = sections(_Undocumented)
+    assert set(found) == {"Ports", "Parameters"}
+    assert [s for s in DOC_SECTIONS if s not in found] == ["State", "Rate", "Feedthrough",
+                                                          "Example"]
+    assert mentions(found["Parameters"], "gain") and not mentions(found["Parameters"], "gai")
