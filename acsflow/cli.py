@@ -89,11 +89,21 @@ def cmd_run(args) -> int:
 
         sinks.append(RerunSink(plan.diagram.name, path=args.rerun, url=args.rerun_connect))
     options = RunOptions(on_nonfinite=args.on_nonfinite, progress=not args.quiet)
+    run = simulate
+    if args.backend == "compiled":
+        from acsflow.runtime.compiled import compiled_support, simulate_compiled
+
+        blockers = compiled_support(plan)
+        if blockers:
+            print("acsflow: using the interpreted backend; not compilable: "
+                  + ", ".join(blockers), file=sys.stderr)
+        else:
+            run = simulate_compiled
     try:
         # NaN/inf are reported by the scheduler (block, port, scenario, time) in one line;
         # numpy's own floating-point warnings would only add lines to stderr.
         with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
-            results = simulate(plan, sinks, options)
+            results = run(plan, sinks, options)
     except NonFiniteError as exc:
         if args.out:
             exc.results.save(args.out)
@@ -104,7 +114,9 @@ def cmd_run(args) -> int:
     meta = results.meta
     status = "interrupted" if meta.get("interrupted") else "done"
     print(f"{status}: {plan.diagram.name}, {len(results.time)} samples x {plan.batch} "
-          f"scenario(s), {meta['wall_time_s']:.2f} s wall"
+          f"scenario(s), {meta['wall_time_s']:.2f} s wall ({meta['backend']}"
+          + (f", compile {meta['compile_time_s']:.2f} s" if "compile_time_s" in meta else "")
+          + ")"
           + (f" -> {args.out}" if args.out else "") + (f", {args.rerun}" if args.rerun else ""))
     for failure in meta.get("failures", []):
         print(f"scenario failed: {failure}", file=sys.stderr)
@@ -155,6 +167,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--on-nonfinite", choices=("stop", "mark"), default="stop",
                    help="stop at a NaN/inf, or mark that scenario failed and go on")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--backend", choices=("compiled", "interpreted"), default="compiled",
+                   help="fused numba loop (default, where every block compiles) or the "
+                        "interpreted reference scheduler")
     p.set_defaults(func=cmd_run)
 
     p = sub.add_parser("check", help="validate a diagram; print its execution order and rates")

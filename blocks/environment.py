@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+
 from acsflow.blocks._core import Block, Out, Param, Rate, StateVar
 
 

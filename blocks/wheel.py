@@ -21,6 +21,7 @@ algebraic loop I_m -> I_BUS -> V_h -> V_in (reaction_wheel.md 1.6).
 from __future__ import annotations
 
 import numpy as np
+
 from acsflow.blocks._core import Block, In, Out, Param, Rate, StateVar
 
 EMF_DENOMINATOR_EPS_V = 1e-3

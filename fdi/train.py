@@ -240,7 +240,7 @@ def _run_adam(net_cfg: NetConfig, cfg: AdamConfig, seqs_n, val_n, seed, report):
             loss.backward()
         opt.step()
         net.clamp_delays_()
-        curve.append(float(loss))
+        curve.append(loss.item())
         if it % cfg.val_every == 0 or it == cfg.iters:
             v = recurrent_mse(net.to_model(), val_n)
             if v < best[0]:
@@ -282,7 +282,12 @@ def _restarts(method, net_cfg, cfg, seqs_n, val_n, seeds, n_jobs, progress) -> l
     n_jobs = max(1, min(n_jobs or 1, len(seeds), os.cpu_count() or 1))
     if n_jobs == 1:
         fn = _run_thesis if method == "thesis" else _run_adam
-        return [fn(net_cfg, cfg, seqs_n, val_n, s, cb) for s in seeds]
+        threads = torch.get_num_threads()
+        torch.set_num_threads(1)  # tiny tensors: threads only add overhead
+        try:
+            return [fn(net_cfg, cfg, seqs_n, val_n, s, cb) for s in seeds]
+        finally:
+            torch.set_num_threads(threads)
     import multiprocessing as mp
     ctx = mp.get_context("spawn")
     q = ctx.Manager().Queue()

@@ -31,7 +31,7 @@ from typing import Any
 from acsflow.blocks._core import Block
 from acsflow.runtime.errors import DiagramError, ErrorCollector, Where
 from acsflow.runtime.params import ParamError, resolve_params, suggest
-from acsflow.runtime.yamlfile import LineDict, load_yaml, line_of
+from acsflow.runtime.yamlfile import LineDict, line_of, load_yaml
 
 SCHEMA = 1
 TOP_KEYS = (

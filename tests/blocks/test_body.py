@@ -5,6 +5,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 import pytest
+
 from acsflow.blocks import body
 from acsflow.blocks._core import DOC_SECTIONS
 from acsflow.blocks.body import Body1Axis, Body3Axis

@@ -7,6 +7,7 @@ import math
 import numba
 import numpy as np
 import pytest
+
 from acsflow.blocks import environment
 from acsflow.blocks._core import DOC_SECTIONS
 from acsflow.blocks.environment import Disturbance, FaultSchedule, SetpointSchedule

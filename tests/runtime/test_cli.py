@@ -15,24 +15,9 @@ import pytest
 from acsflow.blocks.registry import REGISTRY
 from acsflow.cli import main
 from acsflow.runtime.results import Results
-from acsflow.runtime.yamlfile import load_yaml
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 DIAGRAMS = sorted(glob.glob(os.path.join(ROOT, "diagrams", "**", "*.yaml"), recursive=True))
-
-
-def subsystem_files() -> set[str]:
-    """Files of diagrams/ that another file of diagrams/ uses as a block type."""
-    used = set()
-    for path in DIAGRAMS:
-        for spec in (load_yaml(path).get("blocks") or {}).values():
-            kind = spec.get("type") if isinstance(spec, dict) else None
-            if isinstance(kind, str) and kind.endswith((".yaml", ".yml")):
-                used.add(os.path.realpath(os.path.join(os.path.dirname(path), kind)))
-    return used
-
-
-TOP_LEVEL = [p for p in DIAGRAMS if os.path.realpath(p) not in subsystem_files()]
 
 
 def write(folder, name: str, text: str) -> str:
@@ -66,21 +51,17 @@ log: {signals: [g.y, lag.y]}
 
 
 # ----- check --------------------------------------------------------------------------
-def test_diagrams_folder_has_top_level_diagrams():
-    assert any(p.endswith("axis.yaml") for p in TOP_LEVEL)
+def test_diagrams_folder_has_the_thesis_diagrams():
+    names = {os.path.basename(p) for p in DIAGRAMS}
+    assert {"axis.yaml", "wheel.yaml"} <= names
 
 
-@pytest.mark.parametrize("path", TOP_LEVEL, ids=os.path.basename)
-def test_check_passes_on_every_top_level_diagram(path, capsys):
+@pytest.mark.parametrize("path", DIAGRAMS, ids=os.path.basename)
+def test_check_passes_on_every_diagram(path, capsys):
+    """Subsystem files too: run alone, their inports are driven by their ``value``s."""
     code, out, err = cli(capsys, "check", path)
     assert (code, err) == (0, "")
     assert out.strip().endswith(f"ok: {path}")
-
-
-def test_every_subsystem_file_is_checked_through_a_top_level_diagram():
-    for sub in subsystem_files():
-        assert os.path.isfile(sub)
-    assert subsystem_files() <= {os.path.realpath(p) for p in DIAGRAMS}
 
 
 def test_check_prints_execution_order(tmp_path, capsys):

@@ -1,0 +1,73 @@
+"""ATDNNObserver: the block's recall equals the standalone recall; feedthrough; params."""
+
+import numpy as np
+import pytest
+
+from acsflow.fdi.atdnn import ATDNN
+from acsflow.fdi.model import save_model
+from acsflow.fdi.normalise import MinMax
+from acsflow.fdi.observer import ATDNNObserver, observer_params
+from acsflow.fdi.recall import recall
+from acsflow.runtime.harness import BlockHarness
+from acsflow.runtime.params import ParamError
+
+T, PERIOD = 300, 6.0
+
+
+def _model_file(tmp_path, **kw):
+    net = ATDNN(**kw).init_(3, w_range=1.0, tau_range=(0.0, 12.0))
+    E = 1 + net.spec.n_extra
+    model = net.to_model(in_norm=MinMax(np.full(E, -5.0), np.full(E, 5.0)),
+                         out_norm=MinMax(np.array([-0.02]), np.array([0.03])),
+                         u0=np.ones(E), y0=0.001)
+    return model, save_model(model, tmp_path / "obs.npz")
+
+
+@pytest.mark.parametrize("u_lag", [1, 0])
+def test_block_equals_standalone_recall(tmp_path, u_lag):
+    model, path = _model_file(tmp_path, u_lag=u_lag)
+    rng = np.random.default_rng(1)
+    u, tq = rng.uniform(-5, 5, T), rng.normal(0, 0.01, T)
+    h = BlockHarness(ATDNNObserver, period_s=PERIOD, sign=-1.0, **observer_params(path))
+    res = h.simulate((T - 1) * PERIOD, dt=PERIOD, command=lambda t: u[round(t / PERIOD)],
+                     torque=lambda t: tq[round(t / PERIOD)])
+    want = recall(model, u, y0=0.001, exo0=[1.0])[0]
+    assert np.max(np.abs(res["estimate"] - want)) < 1e-9
+    assert np.max(np.abs(res["residual"] - (want - tq))) < 1e-9
+
+
+def test_block_batched_over_scenarios(tmp_path):
+    model, path = _model_file(tmp_path)
+    pars = observer_params(path)
+    h = BlockHarness(ATDNNObserver, scenarios=[dict(pars, y0=0.0), dict(pars, y0=0.01)])
+    u = np.random.default_rng(2).uniform(-5, 5, (T, 2))
+    x = h.initial_state()
+    est = []
+    for n in range(T):
+        est.append(h.outputs(x=x, command=u[n], torque=np.zeros(2))["estimate"])
+        x = h.update(x=x, command=u[n], torque=np.zeros(2))
+    want = recall(model, u.T, y0=np.array([0.0, 0.01]), exo0=[1.0])
+    assert np.max(np.abs(np.array(est).T - want)) < 1e-9
+
+
+def test_feedthrough_declared_matches_actual(tmp_path):
+    for u_lag in (1, 0):
+        _, path = _model_file(tmp_path, u_lag=u_lag)
+        pars = observer_params(path)
+        pars["delays"] = [0.3] * len(pars["delays"])  # every path within one sample
+        h = BlockHarness(ATDNNObserver, **pars)
+        actual = h.feedthrough(command=1.0, torque=0.002)
+        declared = h.declared_feedthrough()
+        assert actual == declared
+        assert ("command" in declared["estimate"]) == (u_lag == 0)
+
+
+def test_inconsistent_parameters_refused():
+    with pytest.raises(ParamError, match="weights has 3 elements"):
+        BlockHarness(ATDNNObserver, weights=[1.0, 2.0, 3.0])
+
+
+def test_model_with_extra_inputs_refused_by_observer_params(tmp_path):
+    _, path = _model_file(tmp_path, n_extra=1)
+    with pytest.raises(ValueError, match="extra inputs"):
+        observer_params(path)
