@@ -33,7 +33,8 @@ class PID(Block):
 
     State
     -----
-    integral : ∫e dt, unit rad*s, initial ``integral0``.
+    integral : ∫e dt, unit rad*s, initial u0/(K_d·z1·z2) (0 when K_d·z1·z2 = 0), so that
+    the command is ``u0`` at zero error and rate.
 
     Parameters
     ----------
@@ -41,7 +42,9 @@ class PID(Block):
     z1 : float, default 0.15, unit 1/s (controller zero z_c1)
     z2 : float, default 0.002, unit 1/s (controller zero z_c2)
     u_limit : float, default 5.0, unit V, > 0 (command level beyond which integration stops)
-    integral0 : float, default 0.0, unit rad*s (initial integral)
+    u0 : float, default 0.0, unit V (initial command at zero error and rate: the friction
+        trim (τ_v·ω0 + τ_c)/(k_t·G_d), 2.105 V at ω0 = 25 rad/s; starting at 0 instead
+        gives a large friction transient, ~19 % overshoot and > 120 s settling)
 
     Rate
     ----
@@ -53,7 +56,7 @@ class PID(Block):
 
     Example
     -------
-    ``pid: {type: PID, params: {kd: -1000.0, z1: 0.15, z2: 0.002}}``
+    ``pid: {type: PID, params: {kd: -1000.0, z1: 0.15, z2: 0.002, u0: 2.105}}``
     """
 
     inputs = (
@@ -69,10 +72,18 @@ class PID(Block):
         Param("z1", 0.15, unit="1/s", doc="controller zero z_c1"),
         Param("z2", 0.002, unit="1/s", doc="controller zero z_c2"),
         Param("u_limit", 5.0, unit="V", low=0.0, low_open=True, doc="anti-windup level"),
-        Param("integral0", 0.0, unit="rad*s", doc="initial integral of the error"),
+        Param("u0", 0.0, unit="V", doc="initial command at zero error and rate (the friction trim)"),
     )
-    states = (StateVar("integral", "rad*s", "integral0"),)
+    states = (StateVar("integral", "rad*s", "u0"),)
     rate = Rate.continuous()
+
+    @classmethod
+    def initial_state(cls, values, batch):
+        """integral0 = u0/(K_d·z1·z2), so that u = u0 at zero error and rate."""
+        ki = np.asarray(values["kd"] * values["z1"] * values["z2"], float).reshape(batch)
+        u0 = np.asarray(values["u0"], float).reshape(batch)
+        safe = np.where(ki != 0.0, ki, 1.0)
+        return np.where(ki != 0.0, u0 / safe, 0.0).reshape(batch, 1)
 
     @staticmethod
     def output(t, x, u, p):

@@ -10,6 +10,7 @@ from acsflow.blocks import (
     body,
     continuous,
     control,
+    detection,
     discrete,
     environment,
     math,
@@ -20,7 +21,8 @@ from acsflow.blocks import (
 )
 from acsflow.blocks._core import Block
 
-FAMILIES = (sources, math, continuous, discrete, routing, sinks, wheel, body, control, environment)
+FAMILIES = (sources, math, continuous, discrete, routing, sinks, wheel, body, control, environment,
+            detection)
 
 
 def build_registry(*families) -> dict[str, type[Block]]:

@@ -108,8 +108,9 @@ class ATDNNModel:
 
     def describe(self) -> str:
         """A small readable listing of every weight and delay (66 numbers for 6x3x1)."""
-        lines = [f"ATDNN {'x'.join(map(str, self.layers))}, inputs u{'' if self.u_lag else '(t)'}"
-                 f"{', y(t-1)' if self.use_y else ''}{', +%d extra' % self.n_extra if self.n_extra else ''}"]
+        extra = f", +{self.n_extra} extra" if self.n_extra else ""
+        lines = [f"ATDNN {'x'.join(map(str, self.layers))}, inputs u(t-{self.u_lag})"
+                 f"{', y(t-1)' if self.use_y else ''}{extra}  (weight@delay [samples])"]
         for li, (w, d) in enumerate(zip(self.weights, self.delays, strict=True), start=1):
             for i in range(w.shape[0]):
                 pairs = "  ".join(f"{w[i, j]:+.4f}@{d[i, j]:.3f}" for j in range(w.shape[1]))
@@ -173,7 +174,8 @@ def load_model(path: str | Path) -> ATDNNModel:
             arrays = {k: z[k] for k in z.files}
         man = json.loads(bytes(arrays.pop("manifest")).decode("utf-8"))
     except (OSError, EOFError, ValueError, KeyError, zipfile.BadZipFile, UnicodeDecodeError) as e:
-        raise ValueError(f"{path}: not a readable ATDNN model file ({type(e).__name__}: {e})") from None
+        raise ValueError(
+            f"{path}: not a readable ATDNN model file ({type(e).__name__}: {e})") from None
     if man.get("format") != FORMAT:
         raise ValueError(f"{path}: not an ATDNN model file (format {man.get('format')!r})")
     if man.get("format_version") != FORMAT_VERSION:

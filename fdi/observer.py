@@ -10,7 +10,7 @@ from acsflow.fdi.model import load_model
 
 
 class ATDNNObserver(Block):
-    """Recurrent ATDNN torque estimate.  ŷ(n) = net(u(n − lag − τ), ŷ(n − 1 − τ)),  r = sign·(torque − ŷ)
+    """Recurrent ATDNN torque estimate.  ŷ(n) = net(u(n−lag−τ), ŷ(n−1−τ)),  r = sign·(torque − ŷ)
 
     The network (fdi/atdnn.py, fdi/recall.py) runs in parallel mode: its y(t−1) input is its
     own previous estimate, never the measurement. Inputs are scaled to [−1, 1] with the
@@ -107,7 +107,8 @@ class ATDNNObserver(Block):
         for key, want in (("weights", nw), ("delays", nw), ("biases", int(lay[1:].sum())),
                           ("input_lags", int(lay[0]))):
             if np.size(values[key]) != want:
-                return f"{key} has {np.size(values[key])} elements, layout {lay.tolist()} needs {want}"
+                return (f"{key} has {np.size(values[key])} elements, "
+                        f"layout {lay.tolist()} needs {want}")
         if np.size(values["exo_index"]) != 1 or np.size(values["in_lo"]) != 1:
             return "ATDNNObserver takes one exogenous input (the command)"
         if float(values["out_hi"]) <= float(values["out_lo"]):

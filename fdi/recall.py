@@ -42,7 +42,6 @@ class Packed(NamedTuple):
 
 def pack(model: ATDNNModel) -> Packed:
     f = np.float64
-    L = len(model.layers)
     return Packed(
         layout=np.asarray([model.n_inputs, *model.layers], f),
         weights=np.concatenate([np.asarray(w, f).ravel() for w in model.weights]),
@@ -205,7 +204,8 @@ def recall(model: ATDNNModel, exo, y0=None, exo0=None, normalised: bool = False,
     if exo0 is None:
         exo0_n = exo_n[:, 0]
     else:
-        e0 = np.broadcast_to(np.asarray(exo0, np.float64).reshape(-1, exo.shape[2]), (B, exo.shape[2]))
+        e0 = np.asarray(exo0, np.float64).reshape(-1, exo.shape[2])
+        e0 = np.broadcast_to(e0, (B, exo.shape[2]))
         exo0_n = e0 if normalised else 2.0 * (e0 - lo) / (hi - lo) - 1.0
     y0 = np.broadcast_to(np.asarray(model.y0 if y0 is None else y0, np.float64), (B,))
     y0n = y0 if normalised else 2.0 * (y0 - olo) / (ohi - olo) - 1.0

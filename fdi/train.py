@@ -231,7 +231,8 @@ def _run_adam(net_cfg: NetConfig, cfg: AdamConfig, seqs_n, val_n, seed, report):
     curve, best = [], (np.inf, net.flat(), 0)
     for it in range(1, cfg.iters + 1):
         opt.zero_grad()
-        loss = sum(((net.series(x, x0) - y) ** 2).sum() for (x, x0), (_, y) in zip(ins, tens)) / n_all
+        loss = sum(((net.series(x, x0) - y) ** 2).sum()
+                   for (x, x0), (_, y) in zip(ins, tens, strict=True)) / n_all
         if cfg.parallel_weight > 0:
             rec = sum(((net.parallel(e, y0=y[:, 0], detach_every=cfg.detach_every) - y) ** 2).sum()
                       for e, y in tens) / n_all

@@ -96,8 +96,8 @@ def generate(plan: Plan, key: str = "") -> str:
     lines: list[str] = []
     emit = lines.append
 
-    def inputs(nd, states):
-        """The In_<i>(...) expression; ``states`` maps node -> its state variable name."""
+    def inputs(nd):
+        """The In_<i>(...) expression: node nd's input signals as the kernels see them."""
         return f"In_{nd.index}(" + "".join(f"o{s}_{k}, " for s, k in nd.inputs) + ")"
 
     def call_outputs(nd, x, indent):
@@ -105,7 +105,7 @@ def generate(plan: Plan, key: str = "") -> str:
         if not outs:  # a pure kernel with nothing to return (Scope): nothing to do
             return
         target = ", ".join(outs) + ("," if len(outs) == 1 else "")
-        emit(f"{indent}{target} = out_{nd.index}(t_, {x}, {inputs(nd, None)}, p{nd.index})")
+        emit(f"{indent}{target} = out_{nd.index}(t_, {x}, {inputs(nd)}, p{nd.index})")
 
     sig = ", ".join(a.name for a in args)
     emit(f"@numba.njit(cache=True)\ndef run(k0, k1, n, dt, resume, failed, w_empty, {sig}):")
@@ -153,7 +153,7 @@ def generate(plan: Plan, key: str = "") -> str:
         if nd.every > 1:
             emit(f"        if k % {nd.every} == 0:")
             pad = " " * 12
-        emit(f"{pad}x{i} = upd_{i}(t_, x{i}, {inputs(nd, None)}, p{i}, {w})")
+        emit(f"{pad}x{i} = upd_{i}(t_, x{i}, {inputs(nd)}, p{i}, {w})")
         if nd.noise:
             emit(f"{pad}nw{i} += 1")
     if ints:
@@ -170,31 +170,38 @@ def generate(plan: Plan, key: str = "") -> str:
 
 
 def _integrate(plan, ints, method, emit, call_outputs) -> None:
-    """Emit one integrator step (same expressions, same order as the integrator modules)."""
+    """Emit one integrator step (same expressions, same order as the integrator modules).
+
+    ``d<i>`` is node i's latest derivative. RK4's stages 2-4 are a loop (a third of the
+    code to compile); its sum keeps rk4.py's order, ((k1 + 2·k2) + 2·k3) + k4, and
+    ``c * dt`` equals rk4.py's ``0.5 * dt`` and ``dt``, so results are bit-identical.
+    """
     nodes = plan.nodes
     cont = [i for i in plan.schedule if nodes[i].kind == CONTINUOUS]
-    pad = " " * 8
 
-    def derivatives(stage, x_of):
+    def derivatives(x_of, pad):
         for i in ints:
-            nd = nodes[i]
-            emit(f"{pad}d{stage}_{i} = der_{i}(t_, {x_of(i)}, "
-                 + "In_%d(" % i + "".join(f"o{s}_{k}, " for s, k in nd.inputs) + f"), p{i})")
+            ins = "".join(f"o{s}_{k}, " for s, k in nodes[i].inputs)
+            emit(f"{pad}d{i} = der_{i}(t_, {x_of(i)}, In_{i}({ins}), p{i})")
 
-    def stage_outputs(x_of):
-        for i in cont:
-            call_outputs(nodes[i], x_of(i), pad)
-
-    derivatives(1, lambda i: f"x{i}")  # at (t, x) with this tick's outputs
+    pad = " " * 8
+    derivatives(lambda i: f"x{i}", pad)  # k1: at (t, x) with this tick's outputs
     if method == "euler":
         for i in ints:
-            emit(f"{pad}x{i} = x{i} + dt * d1_{i}")
+            emit(f"{pad}x{i} = x{i} + dt * d{i}")
         return
-    for stage, (c, prev) in enumerate((("0.5", 1), ("0.5", 2), ("1.0", 3)), start=2):
-        for i in ints:
-            emit(f"{pad}s{i} = x{i} + {c + ' * dt' if c != '1.0' else 'dt'} * d{prev}_{i}")
-        emit(f"{pad}t_ = k * dt + {c + ' * dt' if c != '1.0' else 'dt'}")
-        stage_outputs(lambda i: f"s{i}" if i in ints else f"x{i}")
-        derivatives(stage, lambda i: f"s{i}")
     for i in ints:
-        emit(f"{pad}x{i} = x{i} + (dt / 6.0) * (d1_{i} + 2.0 * d2_{i} + 2.0 * d3_{i} + d4_{i})")
+        emit(f"{pad}acc{i} = d{i}")
+    emit(f"{pad}for stage in range(3):  # k2, k3, k4")
+    emit(f"{pad}    c = 0.5 if stage < 2 else 1.0")
+    emit(f"{pad}    weight = 2.0 if stage < 2 else 1.0")
+    for i in ints:
+        emit(f"{pad}    s{i} = x{i} + c * dt * d{i}")
+    emit(f"{pad}    t_ = k * dt + c * dt")
+    for i in cont:  # only continuous-kind outputs are re-evaluated at the stages
+        call_outputs(nodes[i], f"s{i}" if i in ints else f"x{i}", pad + "    ")
+    derivatives(lambda i: f"s{i}", pad + "    ")
+    for i in ints:
+        emit(f"{pad}    acc{i} = acc{i} + weight * d{i}")
+    for i in ints:
+        emit(f"{pad}x{i} = x{i} + (dt / 6.0) * acc{i}")

@@ -52,8 +52,22 @@ def test_bad_params_rejected(blk, bad):
 
 def test_pid_defaults_from_reaction_wheel_md():
     v = BlockHarness(PID).values[0]
-    assert (v["kd"], v["z1"], v["z2"], v["u_limit"], v["integral0"]) == (
+    assert (v["kd"], v["z1"], v["z2"], v["u_limit"], v["u0"]) == (
         -1000.0 * 22 / 22, 0.15, 0.002, 5.0, 0.0)
+
+
+def test_pid_u0_sets_the_initial_command():
+    """u0 is the command at zero error and rate: integral0 = u0/(K_d z1 z2)."""
+    trim = (3.84e-4 * 25.0 + 0.002) / (0.029 * 0.19)  # friction trim at 25 rad/s, 2.105 V
+    h = BlockHarness(PID, u0=trim)
+    x0 = h.initial_state()
+    assert x0[0] == pytest.approx(trim / (KD * Z1 * Z2), rel=1e-14)
+    assert x0[0] == pytest.approx(-7.0175, abs=1e-3)
+    assert h.outputs(x=x0, setpoint=0.0, angle=0.0, rate=0.0)["command"] == pytest.approx(trim)
+    # batched, per-scenario gains
+    hb = BlockHarness(PID, scenarios=[{"u0": 2.0, "kd": -500.0}, {"u0": -1.0}, {"u0": 1.0, "z2": 0.0}])
+    np.testing.assert_allclose(hb.initial_state()[:, 0],
+                               [2.0 / (-500 * Z1 * Z2), -1.0 / (KD * Z1 * Z2), 0.0], rtol=1e-14)
 
 
 def test_pid_output_formula():

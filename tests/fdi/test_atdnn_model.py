@@ -22,8 +22,8 @@ def _model(**kw):
 def _same(a: ATDNNModel, b: ATDNNModel):
     assert a.layers == b.layers and a.n_extra == b.n_extra and a.u_lag == b.u_lag
     assert a.use_y == b.use_y and a.tau_max == b.tau_max and a.y0 == b.y0
-    for x, y in zip(a.weights + a.delays + (a.biases or []), b.weights + b.delays + (b.biases or []),
-                    strict=True):
+    mine, theirs = a.weights + a.delays + (a.biases or []), b.weights + b.delays + (b.biases or [])
+    for x, y in zip(mine, theirs, strict=True):
         assert np.array_equal(x, y)
     assert (a.biases is None) == (b.biases is None)
     for m, n in ((a.in_norm, b.in_norm), (a.out_norm, b.out_norm)):

@@ -1,0 +1,113 @@
+"""MovingAverage, ThresholdComparator and PersistenceDecision against hand-computed values."""
+
+import numpy as np
+import pytest
+
+from acsflow.blocks.detection import MovingAverage, PersistenceDecision, ThresholdComparator
+from acsflow.runtime.harness import BlockHarness
+from acsflow.runtime.params import ParamError
+
+
+def run_discrete(h, inputs_per_step, period):
+    """Step a discrete block by hand: output then update at each sample."""
+    x = h.initial_state()
+    outs = []
+    for k, inputs in enumerate(inputs_per_step):
+        t = k * period
+        outs.append(h.outputs(t, x, **inputs))
+        x = h.update(t, x, **inputs)
+    return outs
+
+
+def test_moving_average_matches_numpy_window_mean():
+    rng = np.random.default_rng(3)
+    u = rng.standard_normal(40)
+    h = BlockHarness(MovingAverage, window=7, period_s=6.0)
+    got = [o["y"] for o in run_discrete(h, [{"u": v} for v in u], 6.0)]
+    want = [u[max(0, k - 6): k + 1].mean() for k in range(len(u))]
+    np.testing.assert_allclose(got, want, rtol=0, atol=1e-14)
+
+
+def test_moving_average_window_one_is_identity_and_window_validated():
+    h = BlockHarness(MovingAverage, window=1)
+    got = [o["y"] for o in run_discrete(h, [{"u": v} for v in (3.0, -1.0, 2.5)], 6.0)]
+    assert got == [3.0, -1.0, 2.5]
+    with pytest.raises(ParamError):
+        BlockHarness(MovingAverage, window=0)
+    with pytest.raises(ParamError):
+        BlockHarness(MovingAverage, window=2.5)
+
+
+def test_moving_average_feedthrough():
+    h = BlockHarness(MovingAverage, window=3)
+    assert h.feedthrough(u=1.0) == h.declared_feedthrough() == {"y": {"u"}}
+
+
+CURVE = {"times_min": [0.0, 10.0, 20.0], "upper": [3.0, 1.0, 1.0], "lower": [-3.0, -1.0, -1.0]}
+
+
+def test_threshold_curve_follows_time_since_setpoint_change():
+    h = BlockHarness(ThresholdComparator, **CURVE, period_s=60.0)
+    # setpoint changes at minute 5; thresholds restart from the curve's start there
+    steps = [{"residual": 0.0, "setpoint": 0.0 if k < 5 else 0.1} for k in range(12)]
+    outs = run_discrete(h, steps, 60.0)
+    uppers = [o["upper"] for o in outs]
+    assert uppers[:5] == pytest.approx([3.0, 2.8, 2.6, 2.4, 2.2])
+    assert uppers[5:] == pytest.approx([3.0, 2.8, 2.6, 2.4, 2.2, 2.0, 1.8])
+    assert [o["lower"] for o in outs][5] == pytest.approx(-3.0)
+
+
+def test_threshold_comparator_flags_both_sides():
+    h = BlockHarness(ThresholdComparator, **CURVE)
+    assert h.outputs(0.0, None, residual=3.5, setpoint=0.0)["outside"] == 1.0
+    assert h.outputs(0.0, None, residual=-3.5, setpoint=0.0)["outside"] == 1.0
+    assert h.outputs(0.0, None, residual=2.9, setpoint=0.0)["outside"] == 0.0
+
+
+def test_threshold_curves_validated():
+    with pytest.raises(ParamError, match="same length"):
+        BlockHarness(ThresholdComparator, times_min=[0, 1], upper=[1.0], lower=[-1.0, -1.0])
+    with pytest.raises(ParamError, match="increasing"):
+        BlockHarness(ThresholdComparator, times_min=[1, 0], upper=[1, 1], lower=[-1, -1])
+    with pytest.raises(ParamError, match="exceed"):
+        BlockHarness(ThresholdComparator, times_min=[0], upper=[-1.0], lower=[1.0])
+
+
+def test_threshold_feedthrough():
+    h = BlockHarness(ThresholdComparator, **CURVE)
+    measured = h.feedthrough(1.0, None, residual=2.9, setpoint=0.0)
+    assert measured["outside"] == {"residual"}
+    declared = h.declared_feedthrough()
+    assert all(measured[k] <= declared[k] for k in declared)
+    # the setpoint moves the thresholds after time has passed since the last change
+    x = np.array([0.0, 0.0])
+    moved = h.feedthrough(300.0, x, residual=0.0, setpoint=0.0)
+    assert moved["upper"] == {"setpoint"}
+
+
+def test_persistence_declares_after_exactly_twenty_minutes():
+    h = BlockHarness(PersistenceDecision, persist_min=20.0, period_s=6.0)
+    outside = [0.0] * 10 + [1.0] * 205
+    outs = run_discrete(h, [{"outside": v} for v in outside], 6.0)
+    flags = np.array([o["flag"] for o in outs])
+    first = int(np.argmax(flags))
+    assert (first - 10) * 6.0 == pytest.approx(1200.0)  # declared 20 min after the crossing
+    assert outs[first]["onset_min"] == pytest.approx(10 * 6.0 / 60.0)
+    assert flags[first:].all() and not flags[:first].any()
+
+
+def test_persistence_resets_on_a_short_excursion_and_is_not_latched():
+    h = BlockHarness(PersistenceDecision, persist_min=1.0, period_s=6.0)
+    pattern = [1.0] * 5 + [0.0] + [1.0] * 11 + [0.0] * 2
+    flags = [o["flag"] for o in run_discrete(h, [{"outside": v} for v in pattern], 6.0)]
+    assert flags[:16] == [0.0] * 16          # 5 samples then a break: no flag
+    assert flags[16] == 1.0                  # 10 samples after the restart = 60 s
+    assert flags[17:] == [0.0, 0.0]          # back inside: flag drops
+    onset = run_discrete(h, [{"outside": 0.0}], 6.0)[0]["onset_min"]
+    assert onset == -1.0
+
+
+def test_persistence_feedthrough():
+    h = BlockHarness(PersistenceDecision)
+    measured = h.feedthrough(1200.0, np.array([0.0]), outside=1.0)
+    assert measured == h.declared_feedthrough() == {"flag": {"outside"}, "onset_min": {"outside"}}
