@@ -9,17 +9,23 @@ description: single-axis attitude loop with the high-fidelity wheel
 parameters:
   inertia: 22.0         # kg*m^2 (yaw, Table 2.3)
   setpoint_deg: 5.0     # setpoint step at t = 0, deg
-  omega0: 25.0          # initial wheel speed, rad/s
+  omega0: 25.0          # initial wheel speed, rad/s (Table 2.3: 20-30)
+  # friction trim: the steady command that holds the wheel at omega0,
+  #   trim_v = (tau_v*omega0 + tau_c)/(k_t*G_d),  tau_v = 3.84e-4 N*m*s (eq 2.21 at 23 degC),
+  #   tau_c = 0.002 N*m, k_t*G_d = 0.029*0.19 = 0.00551 N*m/V  ->  2.105 V at 25 rad/s
+  #   (20 rad/s: 1.757 V, 30 rad/s: 2.454 V). Recompute it when overriding omega0.
+  trim_v: 2.105
   rate0: 0.0            # initial body rate, rad/s (Table 2.3: within 1e-4)
   kd: -1000.0           # PID gain K_d, V*s/rad (acsflow design-pid)
   z1: 0.15              # PID zero, 1/s
   z2: 0.002             # PID zero, 1/s
   sample_s: 6.0         # FDI sample period (0.1 min), s
   dt: 0.01              # base step, s
+  log_s: 6.0            # logging period, s (0.1 for step-response checks)
 blocks:
   setpoint:    {type: SetpointSchedule, params: {times_min: [0.0], angles_deg: [$setpoint_deg]}}
   faults:      {type: FaultSchedule}
-  pid:         {type: PID, params: {kd: $kd, z1: $z1, z2: $z2}}
+  pid:         {type: PID, params: {kd: $kd, z1: $z1, z2: $z2, u0: $trim_v}}
   wheel:       {type: wheel.yaml, params: {omega0: $omega0, period_s: $dt}}
   body:        {type: Body1Axis, params: {inertia: $inertia, rate0: $rate0}}
   sensor:      {type: Sensor}
@@ -44,6 +50,6 @@ connections:
   - torque_int.y -> torque_avg.u
 simulation: {dt: $dt, duration: 600.0, integrator: rk4, seed: 1}
 log:
-  every: 6.0
+  every: $log_s
   signals: [body.angle, body.rate, setpoint.angle, pid.command, wheel.torque, wheel.speed,
             wheel.current, faults.v_bus, faults.i_max, command_avg.y, torque_avg.y]

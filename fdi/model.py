@@ -110,7 +110,7 @@ class ATDNNModel:
         """A small readable listing of every weight and delay (66 numbers for 6x3x1)."""
         extra = f", +{self.n_extra} extra" if self.n_extra else ""
         lines = [f"ATDNN {'x'.join(map(str, self.layers))}, inputs u(t-{self.u_lag})"
-                 f"{', y(t-1)' if self.use_y else ''}{extra}  (weight@delay [samples])"]
+                 f"{', y(t-1)' if self.use_y else ''}{extra}  (entries: weight, delay in samples)"]
         for li, (w, d) in enumerate(zip(self.weights, self.delays, strict=True), start=1):
             for i in range(w.shape[0]):
                 pairs = "  ".join(f"{w[i, j]:+.4f}@{d[i, j]:.3f}" for j in range(w.shape[1]))
