@@ -1,0 +1,283 @@
+"""The compiled backend agrees with the interpreted scheduler (bit for bit where possible).
+
+Compiled code is cached (``$ACSFLOW_CACHE`` or ~/.cache/acsflow), so only the first run of
+this file pays numba's compile time.
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+import textwrap
+
+import numpy as np
+import pytest
+
+from acsflow.blocks._core import Block, In, Out, Rate
+from acsflow.blocks.registry import REGISTRY
+from acsflow.runtime.compiled import compiled_support, simulate_compiled
+from acsflow.runtime.graph import resolve
+from acsflow.runtime.loader import load_diagram
+from acsflow.runtime.scheduler import NonFiniteError, RunOptions, simulate
+
+pytest.importorskip("numba")
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+DIAGRAMS = os.path.join(ROOT, "diagrams")
+RTOL = 1e-12
+
+
+def plan_of(path, scenarios=None, duration=None, registry=REGISTRY):
+    return resolve(load_diagram(path, registry, scenarios, duration))
+
+
+def write(folder, text: str) -> str:
+    path = os.path.join(str(folder), "d.yaml")
+    with open(path, "w", encoding="utf-8") as fh:
+        fh.write(textwrap.dedent(text).lstrip("\n"))
+    return path
+
+
+def assert_agree(a, b):
+    assert list(a.signals) == list(b.signals)
+    np.testing.assert_array_equal(a.time, b.time)
+    for key in a.signals:
+        x, y = a[key], b[key]
+        assert x.shape == y.shape, key
+        scale = np.maximum(np.abs(x), np.abs(y))
+        bad = np.abs(x - y) > RTOL * scale
+        assert not bad.any(), f"{key}: max diff {np.max(np.abs(x - y))}"
+
+
+def both(plan, options=None, sinks_i=(), sinks_c=()):
+    ri = simulate(plan, sinks_i, options)
+    rc = simulate_compiled(plan, sinks_c, options)
+    assert rc.meta["backend"] == "compiled" and ri.meta["backend"] == "interpreted"
+    return ri, rc
+
+
+def test_axis_batch_agrees():
+    scen = [{"seed": 1}, {"seed": 7, "inertia": 15.0, "kd": -700.0}, {"seed": 3, "omega0": -20.0}]
+    plan = plan_of(os.path.join(DIAGRAMS, "axis.yaml"), scen, duration=30.0)
+    assert compiled_support(plan) == []
+    ri, rc = both(plan)
+    assert_agree(ri, rc)
+    assert not np.array_equal(rc["body.angle"][:, 0], rc["body.angle"][:, 1])
+
+
+def test_wheel_agrees_and_batch_size_reuses_code():
+    path = os.path.join(DIAGRAMS, "wheel.yaml")
+    plan = plan_of(path, [{"omega0": 25.0}, {"omega0": 10.0, "temperature_c": -5.0}], 20.0)
+    ri, rc = both(plan)
+    assert_agree(ri, rc)
+    one = simulate_compiled(plan_of(path, [{"omega0": 10.0, "temperature_c": -5.0}], 20.0))
+    assert one.meta["compile_time_s"] < 5.0  # same structure: no new compile
+    np.testing.assert_array_equal(one["rotor.speed"][:, 0], rc["rotor.speed"][:, 1])
+
+
+SMALL = """
+schema: 1
+blocks:
+  clock: {type: Clock}
+  step:  {type: Step, params: {step_time_s: 0.13, final: 2.0}}
+  sum:   {type: Sum, params: {sign_b: -1.0}}
+  gain:  {type: Gain, params: {k: 3.0}}
+  lag:   {type: FirstOrderLag, params: {tau_s: 0.2, x0: 0.5}}
+  integ: {type: Integrator, params: {x0: [0.0, 1.0, 2.0]}}
+  mux:   {type: Mux}
+  demux: {type: Demux}
+  zoh:   {type: ZeroOrderHold, params: {period_s: 0.03}}
+  delay: {type: UnitDelay, params: {period_s: 0.05, x0: 0.1}}
+  deriv: {type: DiscreteDerivative, params: {period_s: 0.02}}
+  sat:   {type: Saturation, params: {lower: -0.5, upper: 0.7}}
+  dist:  {type: Disturbance, params: {sigma: [1.0, 2.0, 0.5], sample_s: 0.03}}
+  scope: {type: Scope}
+connections:
+  - step.y -> sum.a
+  - lag.y -> sum.b
+  - sum.y -> gain.u
+  - gain.y -> lag.u
+  - clock.y -> mux.a
+  - zoh.y -> mux.b
+  - delay.y -> mux.c
+  - mux.y -> integ.u
+  - integ.y -> demux.u
+  - demux.x -> zoh.u
+  - demux.y -> deriv.u
+  - deriv.y -> delay.u
+  - dist.disturbance -> scope.u
+  - lag.y -> sat.u
+simulation: {dt: 0.01, duration: 1.0, integrator: INTEGRATOR, seed: 4}
+log:
+  every: 0.02
+  signals: [lag.y, integ.y, zoh.y, delay.y, deriv.y, sat.y, dist.disturbance, clock.y]
+"""
+
+
+@pytest.mark.parametrize("integrator", ["rk4", "euler"])
+def test_small_diagram_multirate_noise_and_chunks(tmp_path, integrator):
+    path = write(tmp_path, SMALL.replace("INTEGRATOR", integrator))
+    plan = plan_of(path, [{"seed": 4}, {"seed": 9, "gain/k": 1.5}])
+    reference = simulate(plan)
+    for chunk in (0, 7, 1):  # chunk edges between discrete hits and noise draws
+        result = simulate_compiled(plan, options=RunOptions(chunk_steps=chunk))
+        assert_agree(reference, result)
+        np.testing.assert_array_equal(reference["dist.disturbance"], result["dist.disturbance"])
+
+
+class Blow(Block):
+    """Test block: y = u·k, with k per scenario (drives an integrator to overflow)."""
+
+    inputs = (In("u", ()),)
+    outputs = (Out("y", (), depends_on=("u",)),)
+    params = (Block.params + (__import__("acsflow.blocks._core", fromlist=["Param"])
+                              .Param("k", 1.0),))
+    rate = Rate.inherited()
+
+    @staticmethod
+    def output(t, x, u, p):
+        return (u.u * p.k,)
+
+
+BLOW = """
+schema: 1
+blocks:
+  clock: {type: Clock}
+  blow:  {type: Blow, params: {k: 1.0e300}}
+  integ: {type: Integrator}
+  sq:    {type: Product}
+connections:
+  - clock.y -> blow.u
+  - blow.y -> integ.u
+  - integ.y -> sq.a
+  - integ.y -> sq.b
+simulation: {dt: 0.01, duration: 3.0, integrator: rk4}
+log: {every: 0.1, signals: [integ.y, sq.y]}
+"""
+
+
+def test_nonfinite_stop_and_mark_match(tmp_path):
+    registry = dict(REGISTRY, Blow=Blow)
+    path = write(tmp_path, BLOW)
+    plan = plan_of(path, [{"blow/k": 1.0}, {"blow/k": 1.0e300}], registry=registry)
+    errors = []
+    for run in (simulate, simulate_compiled):
+        with pytest.raises(NonFiniteError) as exc:
+            run(plan)
+        errors.append(exc.value)
+    assert str(errors[0]) == str(errors[1])
+    assert_agree(errors[0].results, errors[1].results)
+    ri, rc = both(plan, RunOptions(on_nonfinite="mark"))
+    assert ri.meta["failures"] == rc.meta["failures"]
+    assert rc.meta["failed_scenarios"] == [1]
+    assert_agree(ri, rc)
+
+
+class NotNumba(Block):
+    """Test block whose kernel numba cannot type (a Python dict)."""
+
+    inputs = (In("u", ()),)
+    outputs = (Out("y", (), depends_on=("u",)),)
+    rate = Rate.inherited()
+
+    @staticmethod
+    def output(t, x, u, p):
+        table = {"a": object()}
+        return (u.u * len(table),)
+
+
+def test_compiled_support_names_blocks(tmp_path):
+    path = write(tmp_path, """
+        schema: 1
+        blocks:
+          step: {type: Step}
+          tf:   {type: TransferFunction, params: {num: [1.0], den: [1.0, 1.0]}}
+          odd:  {type: NotNumba}
+        connections:
+          - step.y -> tf.u
+          - tf.y -> odd.u
+        simulation: {dt: 0.01, duration: 0.1}
+    """)
+    plan = plan_of(path, registry=dict(REGISTRY, NotNumba=NotNumba))
+    problems = compiled_support(plan)
+    assert any(p.startswith("tf (TransferFunction)") for p in problems)
+    assert not any(p.startswith("odd") for p in problems)  # declarations first
+    tf_free = write(tmp_path, """
+        schema: 1
+        blocks:
+          step: {type: Step}
+          odd:  {type: NotNumba}
+        connections:
+          - step.y -> odd.u
+        simulation: {dt: 0.01, duration: 0.1}
+    """)
+    problems = compiled_support(plan_of(tf_free, registry=dict(REGISTRY, NotNumba=NotNumba)))
+    assert len(problems) == 1 and problems[0].startswith("odd (NotNumba.output")
+
+
+def test_cli_falls_back_and_reports_backend(tmp_path, capsys):
+    from acsflow.cli import main
+
+    path = write(tmp_path, """
+        schema: 1
+        blocks:
+          step: {type: Step}
+          tf:   {type: TransferFunction, params: {num: [1.0], den: [1.0, 1.0]}}
+        connections:
+          - step.y -> tf.u
+        simulation: {dt: 0.01, duration: 0.1}
+        log: {signals: [tf.y]}
+    """)
+    assert main(["run", path, "--quiet"]) == 0
+    out, err = capsys.readouterr()
+    assert "interpreted" in out and "tf (TransferFunction)" in err
+    assert main(["run", path, "--quiet", "--backend", "interpreted"]) == 0
+    out, err = capsys.readouterr()
+    assert "(interpreted" in out and err == ""
+
+
+class Interrupt:
+    """A sink that presses Ctrl-C at its second write."""
+
+    def __init__(self):
+        self.calls = 0
+
+    def write(self, results, filled):
+        self.calls += 1
+        if self.calls == 2:
+            raise KeyboardInterrupt
+
+    def close(self, results):
+        pass
+
+
+def test_interrupt_returns_partial_results(tmp_path):
+    path = write(tmp_path, SMALL.replace("INTEGRATOR", "rk4"))
+    plan = plan_of(path)
+    full = simulate(plan)
+    rc = simulate_compiled(plan, [Interrupt()], RunOptions(chunk_steps=10))
+    assert rc.meta["interrupted"]
+    rows = len(rc.time)
+    assert 0 < rows < len(full.time)
+    for key in full.signals:
+        np.testing.assert_array_equal(rc[key], full[key][:rows])
+
+
+def test_cache_serves_a_new_process(tmp_path):
+    path = write(tmp_path, SMALL.replace("INTEGRATOR", "euler").replace("duration: 1.0",
+                                                                         "duration: 0.5"))
+    script = textwrap.dedent(f"""
+        from acsflow.blocks.registry import REGISTRY
+        from acsflow.runtime.compiled import simulate_compiled
+        from acsflow.runtime.graph import resolve
+        from acsflow.runtime.loader import load_diagram
+        r = simulate_compiled(resolve(load_diagram({path!r}, REGISTRY)))
+        print(r.meta["compile_cached"], r.meta["compile_time_s"])
+    """)
+    env = dict(os.environ, ACSFLOW_CACHE=str(tmp_path / "cache"))
+    runs = [subprocess.run([sys.executable, "-c", script], env=env, capture_output=True,
+                           text=True, check=True).stdout.split() for _ in range(2)]
+    assert runs[0][0] == "False" and runs[1][0] == "True"
+    assert float(runs[1][1]) < float(runs[0][1])
+    assert any(f.endswith(".py") for f in os.listdir(tmp_path / "cache" / "compiled"))
