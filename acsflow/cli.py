@@ -53,7 +53,7 @@ def scenarios_from(args) -> list[dict]:
 
 
 def registry():
-    from acsflow.blocks.registry import REGISTRY
+    from acsflow.fdi.registry import REGISTRY
 
     return REGISTRY
 
@@ -184,6 +184,10 @@ def build_parser() -> argparse.ArgumentParser:
     diagram_args(p)
     p.add_argument("--out", default="diagram.png", help="FILE.png or FILE.svg")
     p.set_defaults(func=cmd_graph)
+
+    from acsflow.design_pid import add_parser as add_design_pid
+
+    add_design_pid(sub)
     return parser
 
 

@@ -87,11 +87,11 @@ class Param:
         if self.low is not None:
             bad = arr <= self.low if self.low_open else arr < self.low
             if np.any(bad):
-                return f"must be {'>' if self.low_open else '>='} {self.low:g}, got {value!r}"
+                return f"must be {'>' if self.low_open else '>='} {self.low:g}, got {_short(value)}"
         if self.high is not None:
             bad = arr >= self.high if self.high_open else arr > self.high
             if np.any(bad):
-                return f"must be {'<' if self.high_open else '<='} {self.high:g}, got {value!r}"
+                return f"must be {'<' if self.high_open else '<='} {self.high:g}, got {_short(value)}"
         return None
 
 
@@ -101,20 +101,31 @@ def _as_array(value: Any, kind: str) -> np.ndarray | str:
         return f"expected a number, got the string {value!r}"
     if kind == "bool":
         if not isinstance(value, bool | np.bool_ | int) or value not in (0, 1):
-            return f"expected true or false, got {value!r}"
+            return f"expected true or false, got {_short(value)}"
         return np.asarray(float(value))
     if kind == "int" and not (isinstance(value, int | np.integer) and not isinstance(value, bool)):
         if not (isinstance(value, float) and value.is_integer()):
-            return f"expected an integer, got {value!r}"
+            return f"expected an integer, got {_short(value)}"
     if isinstance(value, bool) and kind != "bool":
-        return f"expected a number, got {value!r}"
+        return f"expected a number, got {_short(value)}"
     try:
         arr = np.asarray(value, dtype=np.float64)
+    except OverflowError:
+        return f"number too large for a float64 (got {_short(value)})"
     except (TypeError, ValueError):
-        return f"expected a number or a list of numbers, got {value!r}"
+        return f"expected a number or a list of numbers, got {_short(value)}"
     if arr.size > 1_000_000:
         return f"array too large ({arr.size} elements)"
     return arr
+
+
+def _short(value: Any, limit: int = 80) -> str:
+    """``repr(value)``, cut to ``limit`` characters (values may be huge lists or numbers)."""
+    try:
+        text = repr(value)
+    except ValueError:  # an int too long to print
+        return f"an integer of more than {limit} digits"
+    return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
 @dataclass(frozen=True)

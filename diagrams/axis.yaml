@@ -8,7 +8,11 @@ diagram: axis
 description: single-axis attitude loop with the high-fidelity wheel
 parameters:
   inertia: 22.0         # kg*m^2 (yaw, Table 2.3)
-  setpoint_deg: 5.0     # setpoint step at t = 0, deg
+  setpoint_deg: 5.0     # setpoint commanded from t = 0 (a step from the initial 0), deg
+  changes_min: []       # later setpoint changes: times, min (e.g. [200])
+  changes_deg: []       #   and the setpoints from those times on, deg (e.g. [6])
+  vbus_faults: []       # bus-voltage faults, rows [onset_min, removal_min, V] (nominal 8 V)
+  current_faults: []    # current-limit faults, rows [onset_min, removal_min, A] (nominal 1 A)
   omega0: 25.0          # initial wheel speed, rad/s (Table 2.3: 20-30)
   # friction trim: the steady command that holds the wheel at omega0,
   #   trim_v = (tau_v*omega0 + tau_c)/(k_t*G_d),  tau_v = 3.84e-4 N*m*s (eq 2.21 at 23 degC),
@@ -16,15 +20,16 @@ parameters:
   #   (20 rad/s: 1.757 V, 30 rad/s: 2.454 V). Recompute it when overriding omega0.
   trim_v: 2.105
   rate0: 0.0            # initial body rate, rad/s (Table 2.3: within 1e-4)
-  kd: -1000.0           # PID gain K_d, V*s/rad (acsflow design-pid)
-  z1: 0.15              # PID zero, 1/s
+  kd: -1320.0           # PID gain K_d, V*s/rad (acsflow design-pid; -60*I)
+  z1: 0.2               # PID zero, 1/s
   z2: 0.002             # PID zero, 1/s
   sample_s: 6.0         # FDI sample period (0.1 min), s
   dt: 0.01              # base step, s
   log_s: 6.0            # logging period, s (0.1 for step-response checks)
 blocks:
-  setpoint:    {type: SetpointSchedule, params: {times_min: [0.0], angles_deg: [$setpoint_deg]}}
-  faults:      {type: FaultSchedule}
+  setpoint:    {type: SetpointSchedule,
+                params: {initial_deg: $setpoint_deg, times_min: $changes_min, angles_deg: $changes_deg}}
+  faults:      {type: FaultSchedule, params: {vbus_faults: $vbus_faults, current_faults: $current_faults}}
   pid:         {type: PID, params: {kd: $kd, z1: $z1, z2: $z2, u0: $trim_v}}
   wheel:       {type: wheel.yaml, params: {omega0: $omega0, period_s: $dt}}
   body:        {type: Body1Axis, params: {inertia: $inertia, rate0: $rate0}}

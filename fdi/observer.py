@@ -66,7 +66,7 @@ class ATDNNObserver(Block):
     -------
     ``observer: {type: ATDNNObserver, params: {period_s: 6.0, layout: [2, 1],
     weights: [0.8, 0.5], delays: [1.5, 0.0], out_lo: -0.02, out_hi: 0.02}}``
-    (in Python: ``ATDNNObserver`` with ``**observer_params("models/x.npz")``)
+    (from a model file, the parameters are observer_params("models/yaw.npz")).
     """
 
     inputs = (

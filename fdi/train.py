@@ -290,8 +290,8 @@ def _restarts(method, net_cfg, cfg, seqs_n, val_n, seeds, n_jobs, progress) -> l
         finally:
             torch.set_num_threads(threads)
     import multiprocessing as mp
-    ctx = mp.get_context("spawn")
-    q = ctx.Manager().Queue()
+    ctx = mp.get_context("spawn")  # scripts calling this need an ``if __name__ == "__main__"``
+    q = ctx.Queue()
     with ProcessPoolExecutor(n_jobs, mp_context=ctx, initializer=_init_worker,
                              initargs=(q,)) as ex:
         futs = [ex.submit(_worker, method, net_cfg, cfg, seqs_n, val_n, s) for s in seeds]
@@ -300,9 +300,14 @@ def _restarts(method, net_cfg, cfg, seqs_n, val_n, seeds, n_jobs, progress) -> l
                 cb(*q.get(timeout=0.2))
             except queue_mod.Empty:
                 pass
-        while not q.empty():
-            cb(*q.get())
-        return [f.result() for f in futs]
+        results = [f.result() for f in futs]
+    while True:
+        try:
+            cb(*q.get(timeout=0.05))
+        except queue_mod.Empty:
+            break
+    q.close()
+    return results
 
 
 def choose_final(net_cfg: NetConfig, runs: list[RunResult], val_n, fields: dict,

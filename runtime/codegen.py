@@ -127,6 +127,8 @@ def generate(plan: Plan, key: str = "") -> str:
     emit("            # 1. outputs in schedule order (discrete nodes only at their hits)")
     for i in plan.schedule:
         nd = nodes[i]
+        if not nd.block.outputs:
+            continue
         if nd.kind == DISCRETE and nd.every > 1:
             emit(f"            if k % {nd.every} == 0:")
             call_outputs(nd, f"x{i}", " " * 16)

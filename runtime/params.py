@@ -21,7 +21,8 @@ class ParamError(ValueError):
 
 def suggest(name: str, choices) -> str:
     """' (did you mean X?)' for the nearest of ``choices``, or ''."""
-    near = difflib.get_close_matches(name, list(choices), n=1, cutoff=0.6)
+    # Keys read from YAML may be numbers or booleans: compare their text.
+    near = difflib.get_close_matches(str(name), [str(c) for c in choices], n=1, cutoff=0.6)
     return f" (did you mean {near[0]!r}?)" if near else ""
 
 

@@ -95,8 +95,17 @@ def load_yaml(path: str):
         line = mark.line + 1 if mark else None
         problem = " ".join(str(exc.problem or exc.context or "invalid YAML").split())
         raise DiagramError([(Where(path, line, ""), problem)]) from None
-    except (yaml.YAMLError, RecursionError) as exc:
-        raise DiagramError([(Where(path, None, ""), f"invalid YAML: {type(exc).__name__}")]) from None
+    except yaml.reader.ReaderError as exc:
+        # Control characters (NUL, ESC, ...): no mark, but a character position.
+        line = text.count("\n", 0, max(exc.position, 0)) + 1
+        char = exc.character if isinstance(exc.character, int) else ord(str(exc.character)[:1] or "?")
+        raise DiagramError([(Where(path, line, ""),
+                             f"character #x{char:04x} is not allowed in a YAML file")]) from None
+    except RecursionError:
+        raise DiagramError([(Where(path, None, ""), "YAML nested too deeply")]) from None
+    except yaml.YAMLError as exc:
+        problem = " ".join(str(exc).split()) or "unreadable YAML"
+        raise DiagramError([(Where(path, None, ""), f"invalid YAML: {problem}")]) from None
 
 
 def line_of(container, key) -> int | None:

@@ -10,8 +10,9 @@ import re
 import pytest
 
 from acsflow.blocks import registry
+from acsflow.fdi import observer
 from acsflow.blocks._core import DOC_SECTIONS, REQUIRED, Block
-from acsflow.blocks.registry import REGISTRY
+from acsflow.fdi.registry import REGISTRY
 from acsflow.runtime.params import ParamError, resolve_params
 from acsflow.runtime.yamlfile import load_value
 
@@ -45,7 +46,7 @@ def test_registry_is_complete():
     for name, block in REGISTRY.items():
         assert name == block.__name__
         assert issubclass(block, Block)
-    listed = {b for family in registry.FAMILIES for b in family.BLOCKS}
+    listed = {b for family in (*registry.FAMILIES, observer) for b in family.BLOCKS}
     assert listed == set(REGISTRY.values())
 
 
@@ -77,8 +78,8 @@ def test_every_port_documented(name, block):
 
 @pytest.mark.parametrize("name,block", BLOCKS, ids=IDS)
 def test_every_block_has_a_test_file_naming_it(name, block):
-    family = block.__module__.rpartition(".")[2]
-    path = os.path.join(ROOT, "tests", "blocks", f"test_{family}.py")
+    package, _, family = block.__module__.removeprefix("acsflow.").rpartition(".")
+    path = os.path.join(ROOT, "tests", package, f"test_{family}.py")
     assert os.path.isfile(path), f"{name}: no {os.path.relpath(path, ROOT)}"
     with open(path, encoding="utf-8") as fh:
         assert mentions(fh.read(), name), f"{os.path.relpath(path, ROOT)} never names {name}"

@@ -14,7 +14,7 @@ import textwrap
 import numpy as np
 import pytest
 
-from acsflow.blocks._core import Block, In, Out, Rate
+from acsflow.blocks._core import Block, In, Out, Param, Rate
 from acsflow.blocks.registry import REGISTRY
 from acsflow.runtime.compiled import compiled_support, simulate_compiled
 from acsflow.runtime.graph import resolve
@@ -44,10 +44,7 @@ def assert_agree(a, b):
     np.testing.assert_array_equal(a.time, b.time)
     for key in a.signals:
         x, y = a[key], b[key]
-        assert x.shape == y.shape, key
-        scale = np.maximum(np.abs(x), np.abs(y))
-        bad = np.abs(x - y) > RTOL * scale
-        assert not bad.any(), f"{key}: max diff {np.max(np.abs(x - y))}"
+        np.testing.assert_allclose(y, x, rtol=RTOL, atol=0.0, err_msg=key)  # NaNs must match
 
 
 def both(plan, options=None, sinks_i=(), sinks_c=()):
@@ -118,7 +115,7 @@ log:
 @pytest.mark.parametrize("integrator", ["rk4", "euler"])
 def test_small_diagram_multirate_noise_and_chunks(tmp_path, integrator):
     path = write(tmp_path, SMALL.replace("INTEGRATOR", integrator))
-    plan = plan_of(path, [{"seed": 4}, {"seed": 9, "gain/k": 1.5}])
+    plan = plan_of(path, [{"seed": 4}, {"seed": 9, "gain.k": 1.5}])
     reference = simulate(plan)
     for chunk in (0, 7, 1):  # chunk edges between discrete hits and noise draws
         result = simulate_compiled(plan, options=RunOptions(chunk_steps=chunk))
@@ -131,8 +128,7 @@ class Blow(Block):
 
     inputs = (In("u", ()),)
     outputs = (Out("y", (), depends_on=("u",)),)
-    params = (Block.params + (__import__("acsflow.blocks._core", fromlist=["Param"])
-                              .Param("k", 1.0),))
+    params = (Param("k", 1.0),)
     rate = Rate.inherited()
 
     @staticmethod
@@ -160,7 +156,7 @@ log: {every: 0.1, signals: [integ.y, sq.y]}
 def test_nonfinite_stop_and_mark_match(tmp_path):
     registry = dict(REGISTRY, Blow=Blow)
     path = write(tmp_path, BLOW)
-    plan = plan_of(path, [{"blow/k": 1.0}, {"blow/k": 1.0e300}], registry=registry)
+    plan = plan_of(path, [{"blow.k": 1.0}, {"blow.k": 1.0e300}], registry=registry)
     errors = []
     for run in (simulate, simulate_compiled):
         with pytest.raises(NonFiniteError) as exc:

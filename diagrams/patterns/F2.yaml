@@ -1,0 +1,67 @@
+# Fault pattern F2 of the thesis, section 4.2 (Figures 4.16-4.18; the rows below are
+# shared/reference/thesis_tables/patterns.yaml, F2): five setpoints held 600 min each
+# (0 -> 2.6 -> 6.5 -> 4.3 -> 3.2 -> 5.7 deg at t = 0, 600, 1200, 1800, 2400 min) on all three axes,
+# 3000 min in all, with bus-voltage and current faults on one wheel.
+# The three-axis ACS is diagrams/acs.yaml, used as a subsystem; every schedule is a parameter.
+# Case 1 (4.2.1): faults on the yaw wheel only (the default). Cases 2 and 3 (4.2.2, 4.2.3):
+# give the same rows to roll_*/pitch_* as well, e.g.
+#   acsflow run diagrams/patterns/F2.yaml --set 'pitch_vbus_faults=[[200,400,3],...]' ...
+# (the loader has no parameter-to-parameter references, so the rows are written per axis).
+# 18M base steps at dt = 0.01 s: run it with the compiled backend.
+schema: 1
+diagram: F2
+description: thesis fault pattern F2 (section 4.2), three axes, 3000 min
+parameters:
+  setpoint_deg: 2.6                      # segment 1, from t = 0 (from 0 deg)
+  changes_min: [600, 1200, 1800, 2400]   # segments 2-5 start, min
+  changes_deg: [6.5, 4.3, 3.2, 5.7]      # their setpoints, deg
+  # [onset_min, removal_min, value]; nominal V_bus 8 V, current limit 1 A
+  yaw_vbus_faults:
+    - [200, 400, 3.0]     # F2-2  8 -> 3 V: the thesis gives no target (only its Figure 4.16);
+                          #   3 V is chosen because the residual "responded immediately"
+                          #   (crossed the bounds 5 and 12 min after onset, 4.2.1.2), like the
+                          #   8 -> 3 V single faults (Table 4.1: 0.9-2.8 min), unlike 4 V (>20 min)
+    - [700, 1000, 4.0]    # F2-3  8 -> 4 V
+    - [1350, 1550, 5.0]   # F2-6  8 -> 5 V
+    - [2050, 2150, 3.0]   # F2-8  8 -> 3 V
+    - [2650, 2800, 4.0]   # F2-10 8 -> 4 V
+  yaw_current_faults:
+    - [100, 350, 0.4]     # F2-1  1 -> 0.4 A
+    - [850, 950, 0.4]     # F2-4  1 -> 0.4 A
+    - [1300, 1450, 0.3]   # F2-5  1 -> 0.3 A
+    - [1750, 1900, 0.4]   # F2-7  1 -> 0.4 A (carried over into segment 4)
+    - [2500, 2650, 0.4]   # F2-9  1 -> 0.4 A
+  roll_vbus_faults: []
+  roll_current_faults: []
+  pitch_vbus_faults: []
+  pitch_current_faults: []
+  omega0: 25.0            # initial wheel speeds, rad/s (Table 2.3: 20-30)
+  trim_v: 2.105           # friction trim at omega0 (formula in acs.yaml)
+  dt: 0.01                # base step, s
+blocks:
+  acs:
+    type: ../acs.yaml
+    params:
+      omega0: $omega0
+      trim_v: $trim_v
+      dt: $dt
+      roll_setpoint_deg: $setpoint_deg
+      roll_changes_min: $changes_min
+      roll_changes_deg: $changes_deg
+      pitch_setpoint_deg: $setpoint_deg
+      pitch_changes_min: $changes_min
+      pitch_changes_deg: $changes_deg
+      yaw_setpoint_deg: $setpoint_deg
+      yaw_changes_min: $changes_min
+      yaw_changes_deg: $changes_deg
+      roll_vbus_faults: $roll_vbus_faults
+      roll_current_faults: $roll_current_faults
+      pitch_vbus_faults: $pitch_vbus_faults
+      pitch_current_faults: $pitch_current_faults
+      yaw_vbus_faults: $yaw_vbus_faults
+      yaw_current_faults: $yaw_current_faults
+simulation: {dt: $dt, duration: 180000.0, integrator: rk4, seed: 1}   # 3000 min
+log:
+  every: 6.0              # 0.1 min, the thesis's sampling period
+  signals: [acs.angle, acs.setpoint, acs.command_avg, acs.torque_avg, acs.wheel_speed,
+            acs.wheel_current, acs.v_bus, acs.i_max]

@@ -1,0 +1,8 @@
+"""The block registry with the FDI blocks added (the CLI loads diagrams with this one)."""
+
+from __future__ import annotations
+
+from acsflow.blocks.registry import FAMILIES, build_registry
+from acsflow.fdi import observer
+
+REGISTRY = build_registry(*FAMILIES, observer)

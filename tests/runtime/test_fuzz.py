@@ -1,0 +1,403 @@
+"""Property-based fuzzing of `acsflow check` on mutated copies of every file in diagrams/.
+
+Each example copies diagrams/ into a temporary folder (so ``type: wheel.yaml`` references
+resolve), mutates one file as data (keys removed, renamed or retyped; values replaced by
+strings, lists, NaN, inf, huge or negative numbers, None, dates; connections duplicated,
+reversed or dangling; subsystems nested deeply or including themselves) and sometimes as
+text (YAML anchors and aliases, tags such as ``!!python/object/apply:os.system``, cuts,
+control characters), then runs ``acsflow check`` on it. The contract: within a time bound,
+exit 0 (stdout ends ``ok: <file>``) or exit 2 with every stderr line of the form
+``acsflow: error: <file>[:<line>]: ...`` naming a real file; never a traceback, never a
+Python exception name (that would mean the loader did not validate), never a hang, never
+code run by a YAML tag (a marker file stays absent).
+
+Deterministic (``derandomize=True``), a fixed budget of examples, a deadline per example.
+"""
+
+from __future__ import annotations
+
+import datetime
+import glob
+import math
+import os
+import random
+import re
+import shutil
+import signal
+import subprocess
+import sys
+import tempfile
+import traceback
+
+import pytest
+import yaml
+from hypothesis import HealthCheck, Phase, given, settings
+from hypothesis import strategies as st
+
+from acsflow.cli import main
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+DIAGRAM_DIR = os.path.join(ROOT, "diagrams")
+FILES = sorted(os.path.relpath(p, DIAGRAM_DIR)
+               for p in glob.glob(os.path.join(DIAGRAM_DIR, "**", "*.yaml"), recursive=True))
+EXAMPLES = 520          # mutated diagrams checked in process (>= 500 in total)
+TIME_BOUND_S = 10.0     # one `acsflow check`, in process (SIGALRM) or in a subprocess
+MARKER = "FUZZ_MARKER_RAN"
+
+LINE = re.compile(r"^acsflow: error: (?P<file>[^:\n]+?)(?::(?P<line>[1-9][0-9]*))?: (?P<msg>\S.*)$")
+# A message naming a Python exception means that something was not validated.
+GENERIC = re.compile(
+    r"Traceback|internal error|\b[A-Z][A-Za-z]*(?:Error|Exception)\b(?!\w)|object has no attribute"
+    r"|unhashable|not subscriptable|NoneType|is not iterable|unsupported operand"
+    r"|positional argument|referenced before assignment|can't multiply|not supported between"
+)
+
+# ----- the mutator (plain Python on a random.Random, so hypothesis or a seed drives it) ----
+WORDS = ["x", "", "1abc", "a.b", "a/b", "$k", "blocks", "type", "params", "schema",
+         "simulation", "connections", "inports", "outports", "log", "dt", "duration",
+         "seed", "every", "signals", "value", "to", "rk4", "all", "ünï", "<<", "~", "null"]
+VALUES = [
+    "text", "", "$nope", "$", "$inertia", "$dt", "all", "rk4", "euler", "a.b", "a.b -> c.d",
+    "wheel.yaml", "nope.yaml", "../x.yaml", "/etc/passwd", "1e-3", "0x1F", "Constant", "Gain",
+    [], [1, 2], [[1], [2, 3]], [[1, 2], [3, 4]], ["a", "b"], [None], [[[[[1]]]]],
+    {}, {"a": 1}, {"type": "Gain"}, {"to": ["x.y"], "value": 1},
+    math.nan, math.inf, -math.inf, 1e308, -1e308, 10**400, -(10**400), 2**63, 2**64,
+    -1, -1e9, 0, 0.0, -0.0, 5e-324, 1e-300, 1e300, 3, 36, 0.5, True, False, None,
+    datetime.date(2020, 1, 1), datetime.datetime(2020, 1, 1, 12, 0),
+    [math.nan, 1.0], [math.inf], [10**400], [-1.0, -2.0], [[0.0, 1.0, -8.0]],
+    [[0.0, 1.0, 2.0], [3.0, 2.0]], [[1.0, 0.5, 4.0]], list(range(200)),
+]
+TAGS = [
+    f'!!python/object/apply:os.system ["touch {MARKER}"]',
+    f'!!python/object/new:os.system ["touch {MARKER}"]',
+    f"!!python/object/apply:subprocess.call [[touch, {MARKER}]]",
+    "!!python/name:os.system", "!!python/module:os", "!!python/tuple [1, 2]",
+    "!ruby/object {}", "!custom 1", "!!binary aGVsbG8=", "!!set {a, b}",
+    "!!timestamp 2001-12-14", "!!omap [a: 1, b: 2]", "!!pairs [a: 1]", "!!float nan",
+    "!!int 0x1F", "!!str 1", "!!bool yes", "!!null ''", "!!map {a: 1}", "!!seq [1]",
+    "!<tag:yaml.org,2002:python/object/apply:os.system> [touch X]", "!!merge x",
+]
+
+
+def positions(node, out=None):
+    """Every (container, key) in a YAML data tree."""
+    out = [] if out is None else out
+    if isinstance(node, dict):
+        for k in list(node):
+            out.append((node, k))
+            positions(node[k], out)
+    elif isinstance(node, list):
+        for i in range(len(node)):
+            out.append((node, i))
+            positions(node[i], out)
+    return out
+
+
+def pick_value(rnd: random.Random, old):
+    roll = rnd.random()
+    if roll < 0.6:
+        return rnd.choice(VALUES)
+    if roll < 0.7:
+        return [old]
+    if roll < 0.8:
+        return {"value": old}
+    if isinstance(old, int | float) and not isinstance(old, bool):
+        return rnd.choice([-old, old * 1e300, old * 1e-300, old + 0.5, -1, 0])
+    if isinstance(old, str):
+        return rnd.choice([old[:-1], old + "x", old.upper(), "$" + old, old + ".yaml", old * 50])
+    return rnd.choice(VALUES)
+
+
+def mutate_data(rnd: random.Random, data, own: str) -> list[tuple[str, str]]:
+    """Mutate ``data`` in place; return extra files (name, text) it refers to."""
+    extra: list[tuple[str, str]] = []
+    where = positions(data)
+    op = rnd.choice(["remove", "rename", "retype", "value", "value", "value", "conn", "conn",
+                     "subsystem", "params"])
+    blocks = data.get("blocks") if isinstance(data, dict) else None
+    conns = data.get("connections") if isinstance(data, dict) else None
+    if op in ("remove", "rename", "retype", "value") and where:
+        box, key = rnd.choice(where)
+        if op == "remove":
+            del box[key]
+        elif op == "rename" and isinstance(box, dict):
+            word = rnd.choice(WORDS + [str(key)[:-1], str(key) + "_", str(key).upper()])
+            if word not in box:
+                box[word] = box.pop(key)
+        elif op == "retype" and isinstance(box, dict):
+            new = rnd.choice([1, 2.5, True, False, None, -7, 10**30, math.nan])
+            if new not in box:
+                box[new] = box.pop(key)
+        else:
+            box[key] = pick_value(rnd, box[key])
+    elif op == "conn" and isinstance(conns, list) and conns:
+        i = rnd.randrange(len(conns))
+        text = conns[i]
+        kind = rnd.choice(["dup", "reverse", "dangling", "malformed"])
+        if kind == "dup":
+            conns.insert(rnd.randrange(len(conns) + 1), text)
+        elif kind == "reverse" and isinstance(text, str) and "->" in text:
+            a, _, b = text.partition("->")
+            conns[i] = f"{b.strip()} -> {a.strip()}"
+        elif kind == "dangling" and isinstance(text, str):
+            conns[i] = rnd.choice([
+                re.sub(r"^\s*\w+", "ghost", text), re.sub(r"\.\w+\s*$", ".nope", text),
+                text + " -> c.d", text.replace(" ", ""), text.replace(".", "", 1),
+                text.split("->")[0] + "->", "-> " + text, text.replace("->", "=>"),
+            ])
+        else:
+            conns[i] = rnd.choice(["a -> b", "", "->", " . -> . ", 1, None, ["a.b", "c.d"]])
+    elif op == "subsystem" and isinstance(blocks, dict) and blocks:
+        name = rnd.choice(list(blocks))
+        kind = rnd.choice(["self", "self", "mutual", "deep", "missing", "not-a-diagram"])
+        spec = {"type": None}
+        if kind == "self":
+            spec["type"] = rnd.choice([own, "./" + own, "../" + os.path.basename(
+                os.path.dirname(os.path.abspath(own))) + "/" + own])
+        elif kind == "mutual":
+            extra.append(("mutual_b.yaml",
+                          f"schema: 1\nblocks:\n  back: {{type: {os.path.basename(own)}}}\n"))
+            spec["type"] = "mutual_b.yaml"
+        elif kind == "deep":
+            depth = rnd.choice([1, 3, 15, 16, 17, 40])
+            for d in range(depth):
+                inner = f"{{type: deep_{d + 1}.yaml}}" if d + 1 < depth else "{type: Gain}"
+                port = "inner.u" if d + 1 < depth else "inner.u"
+                extra.append((f"deep_{d}.yaml",
+                              f"schema: 1\ninports: {{u: [{port}]}}\noutports: {{y: inner.y}}\n"
+                              f"blocks:\n  inner: {inner}\n"))
+            spec["type"] = "deep_0.yaml"
+        elif kind == "missing":
+            spec["type"] = rnd.choice(["nope.yaml", "/nonexistent/x.yml", "dir.yaml", ".yaml"])
+        else:
+            body = rnd.choice(["- 1\n- 2\n", "", "null\n", "just text\n", "schema: 1\n",
+                               "schema: 1\nblocks: {g: {type: Gain}}\noutports: {y: [g.y]}\n",
+                               "\x00\x01binary"])
+            extra.append(("odd.yaml", body))
+            spec["type"] = "odd.yaml"
+        if rnd.random() < 0.5:
+            spec["params"] = rnd.choice([{}, {"k": 1}, {"omega0": "$omega0"}, None, [1]])
+        blocks[name] = spec
+    elif op == "params" and isinstance(blocks, dict) and blocks:
+        spec = blocks[rnd.choice(list(blocks))]
+        if isinstance(spec, dict):
+            params = spec.setdefault("params", {})
+            if isinstance(params, dict):
+                key = rnd.choice(list(params) + ["inertia", "period_s", "tau_s", "sample_s",
+                                                 "vbus_faults", "current_faults", "times_min",
+                                                 "value", "k", "poles", "window", "zz"])
+                params[key] = rnd.choice(VALUES)
+    return extra
+
+
+def mutate_text(rnd: random.Random, text: str) -> str:
+    """Raw mutations that data cannot express: tags, anchors/aliases, cuts, odd bytes."""
+    lines = text.splitlines()
+    values = [i for i, ln in enumerate(lines) if re.search(r":\s+\S", ln) and not ln.lstrip().startswith("#")]
+    op = rnd.choice(["tag", "tag", "alias", "alias", "cut", "bytes", "deep", "dupkey", "multi",
+                     "laughs", "indent", "complexkey"])
+    if op == "tag" and values:
+        i = rnd.choice(values)
+        tag = rnd.choice(TAGS)
+        where = rnd.random()
+        if where < 0.6:
+            lines[i] = re.sub(r":\s+.*$", ": " + tag, lines[i], count=1)
+        elif where < 0.8:
+            lines[i] = re.sub(r"^(\s*)[^:\s]+:", lambda m: m.group(1) + "? " + tag + "\n"
+                              + m.group(1) + ":", lines[i], count=1)
+        else:
+            lines.insert(0, "--- " + tag if rnd.random() < 0.5 else "%TAG !e! tag:example.com,2000:")
+    elif op == "alias" and len(values) >= 2:
+        i, j = sorted(rnd.sample(values, 2))
+        lines[i] = re.sub(r":\s+", ": &a1 ", lines[i], count=1)
+        lines[j] = re.sub(r":\s+.*$", rnd.choice([": *a1", ": [*a1, *a1]", ": *undefined"]),
+                          lines[j], count=1)
+        if rnd.random() < 0.3:
+            lines.insert(j, re.match(r"^\s*", lines[j]).group(0) + "<<: *a1")
+    elif op == "cut" and text:
+        return text[: rnd.randrange(len(text))]
+    elif op == "bytes" and lines:
+        i = rnd.randrange(len(lines))
+        lines[i] = lines[i] + rnd.choice(["\x00", "\x07", "\ufeff", "\t", "\x1b[31m", "\u2028",
+                                          " # \udcff"[:3], "\\", "'", '"', "{", "[", "&", "*",
+                                          "|", ">", "%", "@", "`"])
+    elif op == "deep":
+        n = rnd.choice([50, 500, 5000])
+        lines.append("description: " + "[" * n + "]" * n)
+    elif op == "dupkey" and values:
+        i = rnd.choice(values)
+        lines.insert(i, lines[i])
+    elif op == "multi":
+        lines.append(rnd.choice(["---", "--- \nschema: 1", "...", "--- !!python/none"]))
+    elif op == "laughs":
+        lines = ["a: &a [x, x, x, x, x, x, x, x, x]", "b: &b [*a, *a, *a, *a, *a, *a, *a, *a]",
+                 "c: &c [*b, *b, *b, *b, *b, *b, *b, *b]", "d: [*c, *c, *c, *c, *c, *c, *c]",
+                 *lines]
+    elif op == "indent" and lines:
+        i = rnd.randrange(len(lines))
+        lines[i] = rnd.choice(["   ", "\t", " "]) + lines[i]
+    elif op == "complexkey" and values:
+        i = rnd.choice(values)
+        lines[i] = re.sub(r"^(\s*)[^:\s]+:", lambda m: m.group(1) + "? [a, b]\n" + m.group(1)
+                          + ":", lines[i], count=1)
+    return "\n".join(lines) + "\n"
+
+
+def dump(data) -> str:
+    return yaml.safe_dump(data, sort_keys=False, allow_unicode=True, width=10_000)
+
+
+def make_case(rnd: random.Random, folder: str, rel: str) -> str:
+    """Copy diagrams/ into ``folder``, mutate ``rel`` there (and maybe a sibling); return it."""
+    shutil.copytree(DIAGRAM_DIR, folder, dirs_exist_ok=True)
+    targets = [rel]
+    if len(FILES) > 1 and rnd.random() < 0.25:
+        targets.append(rnd.choice([f for f in FILES if f != rel]))
+    for t in targets:
+        path = os.path.join(folder, t)
+        with open(path, encoding="utf-8") as fh:
+            text = fh.read()
+        data = yaml.safe_load(text)
+        extra = []
+        for _ in range(rnd.randint(1, 4)):
+            extra += mutate_data(rnd, data, os.path.basename(t))
+        text = dump(data)
+        if rnd.random() < 0.35:
+            text = mutate_text(rnd, text)
+        with open(path, "w", encoding="utf-8", errors="surrogatepass") as fh:
+            fh.write(text)
+        for name, body in extra:
+            with open(os.path.join(os.path.dirname(path), name), "w", encoding="utf-8") as fh:
+                fh.write(body)
+    os.makedirs(os.path.join(folder, "dir.yaml"), exist_ok=True)
+    return os.path.join(folder, rel)
+
+
+# ----- the contract -----------------------------------------------------------------------
+def assert_contract(code: int, out: str, err: str, path: str, folder: str) -> None:
+    with open(path, "rb") as fh:
+        shown = fh.read().decode("utf-8", "replace")
+    context = f"\n--- {path}\n{shown[:3000]}\n--- stderr\n{err}"
+    assert not os.path.exists(os.path.join(folder, MARKER)), "a YAML tag ran code" + context
+    assert not os.path.exists(MARKER), "a YAML tag ran code" + context
+    assert "Traceback" not in err + out, context
+    if code == 0:
+        assert err == "", context
+        assert out.rstrip().endswith(f"ok: {path}"), context
+        return
+    assert code == 2, f"exit {code}" + context
+    assert out == "", context
+    lines = err.splitlines()
+    assert lines, context
+    for line in lines:
+        m = LINE.match(line)
+        assert m, f"not 'acsflow: error: <file>[:<line>]: ...': {line!r}" + context
+        assert os.path.isfile(m["file"]), f"no such file named: {line!r}" + context
+        if m["line"]:
+            with open(m["file"], "rb") as fh:
+                n_lines = fh.read().count(b"\n") + 1
+            assert int(m["line"]) <= n_lines, f"line beyond the file: {line!r}" + context
+        assert not GENERIC.search(m["msg"]), f"unvalidated input: {line!r}" + context
+
+
+class Hang(BaseException):
+    """Raised by SIGALRM: not an Exception, so the CLI's catch-all cannot swallow it."""
+
+
+def _alarm(signum, frame):
+    raise Hang(f"acsflow check took longer than {TIME_BOUND_S} s")
+
+
+def check_in_process(capsys, path: str) -> tuple[int, str, str]:
+    capsys.readouterr()
+    old = signal.signal(signal.SIGALRM, _alarm)
+    signal.setitimer(signal.ITIMER_REAL, TIME_BOUND_S)
+    try:
+        code = main(["check", path])
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, old)
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def debug_traceback(path: str) -> str:
+    """The traceback behind a generic message (ACSFLOW_DEBUG=1 re-raises), for the report."""
+    os.environ["ACSFLOW_DEBUG"] = "1"
+    try:
+        main(["check", path])
+    except Exception:  # noqa: BLE001 - only shown in a failure message
+        return traceback.format_exc()
+    finally:
+        del os.environ["ACSFLOW_DEBUG"]
+    return ""
+
+
+STATS = {"examples": 0, "exit0": 0, "exit2": 0}
+
+
+@pytest.fixture
+def in_tmp_cwd(tmp_path, monkeypatch):
+    """Relative MARKER paths land in tmp_path, where the contract looks for them."""
+    monkeypatch.chdir(tmp_path)
+    return tmp_path
+
+
+def test_fuzz_check_never_crashes(capsys, in_tmp_cwd):
+    assert FILES, "diagrams/ has no .yaml file"
+
+    @settings(max_examples=EXAMPLES, derandomize=True, database=None, deadline=3000,
+              phases=(Phase.explicit, Phase.generate, Phase.shrink),
+              suppress_health_check=[HealthCheck.function_scoped_fixture,
+                                     HealthCheck.too_slow, HealthCheck.data_too_large])
+    @given(rel=st.sampled_from(FILES), seed=st.integers(0, 2**32 - 1))
+    def one(rel, seed):
+        rnd = random.Random(seed)
+        with tempfile.TemporaryDirectory(dir=str(in_tmp_cwd)) as folder:
+            path = make_case(rnd, folder, rel)
+            code, out, err = check_in_process(capsys, path)
+            try:
+                assert_contract(code, out, err, path, folder)
+            except AssertionError as exc:
+                raise AssertionError(f"{exc}\n{debug_traceback(path)}") from None
+            STATS["examples"] += 1
+            STATS["exit0" if code == 0 else "exit2"] += 1
+
+    STATS.update(examples=0, exit0=0, exit2=0)
+    one()
+    assert STATS["examples"] >= EXAMPLES, STATS
+    # The mutations must mostly break the diagrams, and the fuzzer must still reach exit 0.
+    assert STATS["exit2"] > STATS["examples"] // 2, STATS
+    print(f"fuzz: {STATS}")
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_fuzz_check_subprocess(seed, tmp_path):
+    """A handful through a real process: same contract, and a hard timeout."""
+    rnd = random.Random(seed)
+    folder = str(tmp_path / "d")
+    path = make_case(rnd, folder, FILES[seed % len(FILES)])
+    env = {k: v for k, v in os.environ.items() if k != "ACSFLOW_DEBUG"}
+    proc = subprocess.run([sys.executable, "-m", "acsflow", "check", path], capture_output=True,
+                          text=True, env=env, timeout=TIME_BOUND_S + 20, cwd=str(tmp_path))
+    assert_contract(proc.returncode, proc.stdout, proc.stderr, path, str(tmp_path))
+
+
+def test_tag_mutation_is_refused_not_run(tmp_path, capsys, monkeypatch):
+    """The worst tag, placed as a value, a key and a document tag: refused, nothing runs."""
+    monkeypatch.chdir(tmp_path)
+    folder = str(tmp_path / "d")
+    shutil.copytree(DIAGRAM_DIR, folder)
+    for rel in FILES:
+        path = os.path.join(folder, rel)
+        with open(path, encoding="utf-8") as fh:
+            text = fh.read()
+        for variant in (re.sub(r"^schema: 1", f"schema: {TAGS[0]}", text, flags=re.M),
+                        f"--- {TAGS[0]}\n" + text, f"? {TAGS[0]}\n: 1\n" + text):
+            with open(path, "w", encoding="utf-8") as fh:
+                fh.write(variant)
+            code, out, err = check_in_process(capsys, path)
+            assert code == 2
+            assert_contract(code, out, err, path, str(tmp_path))
+        with open(path, "w", encoding="utf-8") as fh:
+            fh.write(text)
