@@ -17,7 +17,8 @@ The best linear candidates (fastest derivative-on-measurement settling) are then
 in the nonlinear loop (diagrams/axis.yaml: the full wheel, +-5 V clip, trimmed start) for
 setpoint steps of +2.5, +5, +7.5 and -5 deg in one batched run; the first that meets the specs
 there is the axis's design. ``--write`` puts the gains into the ``parameters:`` of
-diagrams/axis.yaml (yaw) and diagrams/acs.yaml, changing only the numbers.
+diagrams/acs.yaml (per axis) and of axis.yaml, training.yaml, setpoint.yaml (yaw), changing
+only the numbers.
 """
 
 from __future__ import annotations
@@ -172,6 +173,13 @@ def report(name, inertia, kd, z1, z2, fig, rows, echo=print) -> None:
              f"final |error| {e:.4f} deg")
 
 
+def _number(m: re.Match, value: float) -> str:
+    """The matched ``key: number  `` with the new number, padded to keep the comment column."""
+    text = repr(value)
+    width = len(m.group(2)) + len(m.group(3))
+    return m.group(1) + text + " " * max(width - len(text), 1 if m.group(3) else 0)
+
+
 def write_gains(path: str, gains: dict[str, tuple[float, float, float]]) -> bool:
     """Replace the numbers of ``kd:``/``z1:``/``z2:`` (axis.yaml, yaw) or ``<axis>_kd:`` etc.
     (acs.yaml) lines in the file's ``parameters:``; comments and layout are kept."""
@@ -181,9 +189,7 @@ def write_gains(path: str, gains: dict[str, tuple[float, float, float]]) -> bool
         for key, value in zip(("kd", "z1", "z2"), values, strict=True):
             for name in (f"{axis}_{key}",) + ((key,) if axis == "yaw" else ()):
                 new = re.sub(rf"(?m)^(  {name}:\s*)([-+0-9.eE]+)( *)",
-                             lambda m, v=repr(float(value)): m.group(1) + v
-                             + " " * max(len(m.group(2)) + len(m.group(3)) - len(v), 1 if m.group(3) else 0),
-                             new)
+                             lambda m, v=float(value): _number(m, v), new)
     if new != text:
         with open(path, "w") as fh:
             fh.write(new)
@@ -196,7 +202,7 @@ def add_parser(sub) -> None:
     p.add_argument("--axis", choices=tuple(AXES), action="append",
                    help="only this axis (repeatable; default all three)")
     p.add_argument("--write", action="store_true",
-                   help="write the gains into diagrams/axis.yaml and diagrams/acs.yaml")
+                   help="write the gains into the parameters of the diagrams")
     p.add_argument("--backend", choices=("interpreted", "compiled"), default="interpreted",
                    help="backend of the nonlinear check")
     p.set_defaults(func=cmd_design_pid)
@@ -216,7 +222,7 @@ def cmd_design_pid(args) -> int:
         report(name, inertia, kd, z1, z2, fig, rows)
         gains[name] = (kd, z1, z2)
     if args.write and gains:
-        for f in ("axis.yaml", "acs.yaml"):
+        for f in ("axis.yaml", "acs.yaml", "training.yaml", "setpoint.yaml"):
             path = os.path.join(DIAGRAMS, f)
             if os.path.isfile(path):
                 print(f"{'updated' if write_gains(path, gains) else 'unchanged'}: {path}")

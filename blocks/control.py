@@ -72,7 +72,8 @@ class PID(Block):
         Param("z1", 0.15, unit="1/s", doc="controller zero z_c1"),
         Param("z2", 0.002, unit="1/s", doc="controller zero z_c2"),
         Param("u_limit", 5.0, unit="V", low=0.0, low_open=True, doc="anti-windup level"),
-        Param("u0", 0.0, unit="V", doc="initial command at zero error and rate (the friction trim)"),
+        Param("u0", 0.0, unit="V",
+              doc="initial command at zero error and rate (the friction trim)"),
     )
     states = (StateVar("integral", "rad*s", "u0"),)
     rate = Rate.continuous()

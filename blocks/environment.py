@@ -169,9 +169,10 @@ class FaultSchedule(Block):
     ----------
     v_bus_nominal : float, default 8.0, unit V, >= 0 (nominal bus voltage, Table 2.3)
     i_max_nominal : float, default 1.0, unit A, >= 0 (nominal current limit)
-    vbus_faults : array of rows [onset_min, removal_min, value_V], default [] (bus faults)
+    vbus_faults : array of rows [onset_min, removal_min, value_V], default [] (bus faults;
+        value_V >= 0)
     current_faults : array of rows [onset_min, removal_min, value_A], default [] (current
-        faults)
+        faults; value_A >= 0)
 
     Rate
     ----
@@ -199,6 +200,17 @@ class FaultSchedule(Block):
                   doc="[onset_min, removal_min, A]"),
     )
     rate = Rate.inherited()
+
+    @classmethod
+    def check_values(cls, values):
+        """A fault value is a bus voltage or a current limit: never negative."""
+        for name, what in (("vbus_faults", "V_bus"), ("current_faults", "i_max")):
+            rows = np.asarray(values[name], float).reshape(-1, 3)
+            if (rows[:, 2] < 0).any():
+                bad = rows[rows[:, 2] < 0][0]
+                return (f"{name}: the {what} of a fault row must be >= 0, got row "
+                        f"[{bad[0]:g}, {bad[1]:g}, {bad[2]:g}]")
+        return None
 
     @staticmethod
     def output(t, x, u, p):

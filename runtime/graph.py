@@ -102,6 +102,8 @@ class Plan:
 
 def _is_multiple(period: float, dt: float) -> int | None:
     ratio = period / dt
+    if not math.isfinite(ratio):  # a period of 1e308 s: no whole number of steps
+        return None
     k = round(ratio)
     return k if k >= 1 and abs(ratio - k) <= 1e-9 * max(1.0, ratio) else None
 
@@ -256,7 +258,12 @@ def resolve(diagram: FlatDiagram) -> Plan:
             errors.add(node.where, str(exc))
             continue
         batch = len(node.params)
-        x0 = node.block.initial_state(arrays, batch)
+        with np.errstate(all="ignore"):  # extreme parameters: reported below, not warned
+            x0 = node.block.initial_state(arrays, batch)
+        if not np.isfinite(x0).all():
+            errors.add(node.where, f"the initial state of {path} ({node.block.__name__}) is not "
+                                   "finite for these parameter values (NaN or inf)")
+            continue
         outs = [PortRef(path, o.name) for o in node.block.outputs]
         r = node.block.rate.kind
         built.append(Node(

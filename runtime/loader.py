@@ -23,6 +23,7 @@ leaf ports. Every problem is collected with its file, line and key before raisin
 
 from __future__ import annotations
 
+import math
 import os
 import re
 from dataclasses import dataclass, field
@@ -413,7 +414,7 @@ class _Flattener:
             got["duration"] = duration
         for key in ("dt", "duration"):
             v = got[key]
-            if isinstance(v, bool) or not isinstance(v, int | float) or not v > 0 or v == float("inf"):
+            if not _positive_finite(v):
                 self.errors.add(self.where(file, sim, key, f"simulation.{key}"),
                                 f"must be a positive finite number of seconds, got {v!r}")
                 got[key] = SIM_DEFAULTS[key]
@@ -462,8 +463,7 @@ class _Flattener:
                 self.errors.add(self.where(file, spec, key, f"log.{key}"),
                                 f"unknown key{suggest(str(key), ('every', 'signals'))}")
         every = self.subst(spec.get("every"), self.top_params, file, spec, "every", "log.every")
-        if every is not None and (isinstance(every, bool) or not isinstance(every, int | float)
-                                  or not 0 < every < float("inf")):
+        if every is not None and not _positive_finite(every):
             self.errors.add(self.where(file, spec, "every", "log.every"),
                             f"must be a positive number of seconds, got {every!r}")
             every = None
@@ -485,6 +485,16 @@ class _Flattener:
             self.errors.add(self.where(file, spec, "signals", "log.signals"),
                             "must be a list of 'block.port' or the word all")
         return LogSpec(float(every) if every is not None else None, tuple(out))
+
+
+def _positive_finite(value) -> bool:
+    """A number > 0 that is finite as a float64 (YAML ints may be far beyond 1e308)."""
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        return False
+    try:
+        return math.isfinite(float(value)) and value > 0
+    except OverflowError:
+        return False
 
 
 def _flatten(path, registry, overrides, duration):

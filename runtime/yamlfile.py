@@ -38,6 +38,18 @@ class _Loader(yaml.SafeLoader):
             )
         return super().compose_node(parent, index)
 
+    def construct_object(self, node, deep=False):
+        # Scalars that match a YAML type but are out of range (2001-13-45, a 5000-digit int)
+        # raise ValueError/OverflowError inside PyYAML: report them at their line.
+        try:
+            return super().construct_object(node, deep=deep)
+        except (ValueError, OverflowError) as exc:
+            text = str(node.value) if isinstance(node, yaml.ScalarNode) else node.tag
+            text = text if len(text) <= 40 else text[:37] + "..."
+            reason = str(exc).split(":")[0]
+            raise yaml.MarkedYAMLError(problem=f"cannot read the value {text!r} ({reason})",
+                                       problem_mark=node.start_mark) from None
+
     def construct_mapping(self, node, deep=False):
         out = LineDict()
         out.lines = {}

@@ -65,7 +65,8 @@ def test_pid_u0_sets_the_initial_command():
     assert x0[0] == pytest.approx(-7.0175, abs=1e-3)
     assert h.outputs(x=x0, setpoint=0.0, angle=0.0, rate=0.0)["command"] == pytest.approx(trim)
     # batched, per-scenario gains
-    hb = BlockHarness(PID, scenarios=[{"u0": 2.0, "kd": -500.0}, {"u0": -1.0}, {"u0": 1.0, "z2": 0.0}])
+    hb = BlockHarness(PID, scenarios=[{"u0": 2.0, "kd": -500.0}, {"u0": -1.0},
+                                      {"u0": 1.0, "z2": 0.0}])
     np.testing.assert_allclose(hb.initial_state()[:, 0],
                                [2.0 / (-500 * Z1 * Z2), -1.0 / (KD * Z1 * Z2), 0.0], rtol=1e-14)
 

@@ -28,12 +28,14 @@ import subprocess
 import sys
 import tempfile
 import traceback
+import warnings
 
 import pytest
 import yaml
 from hypothesis import HealthCheck, Phase, given, settings
 from hypothesis import strategies as st
 
+from acsflow.blocks.registry import REGISTRY
 from acsflow.cli import main
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
@@ -47,7 +49,7 @@ MARKER = "FUZZ_MARKER_RAN"
 LINE = re.compile(r"^acsflow: error: (?P<file>[^:\n]+?)(?::(?P<line>[1-9][0-9]*))?: (?P<msg>\S.*)$")
 # A message naming a Python exception means that something was not validated.
 GENERIC = re.compile(
-    r"Traceback|internal error|\b[A-Z][A-Za-z]*(?:Error|Exception)\b(?!\w)|object has no attribute"
+    r"Traceback|internal error|\b[A-Z][A-Za-z]*(?:Error|Exception|Warning)\b(?!\w)|object has no attribute"
     r"|unhashable|not subscriptable|NoneType|is not iterable|unsupported operand"
     r"|positional argument|referenced before assignment|can't multiply|not supported between"
 )
@@ -76,6 +78,8 @@ TAGS = [
     "!!timestamp 2001-12-14", "!!omap [a: 1, b: 2]", "!!pairs [a: 1]", "!!float nan",
     "!!int 0x1F", "!!str 1", "!!bool yes", "!!null ''", "!!map {a: 1}", "!!seq [1]",
     "!<tag:yaml.org,2002:python/object/apply:os.system> [touch X]", "!!merge x",
+    "1" * 5000, "2001-13-45", "2001-02-29 25:61:61", "0o999", "0b102", "1_000", ".NaN", "-.inf",
+    "0x" + "f" * 400, "1e99999", "[1, 2", "{a: 1", "'unclosed", "*alias", "&anchor", "|", ">-",
 ]
 
 
@@ -93,8 +97,15 @@ def positions(node, out=None):
     return out
 
 
+NUMBERS = [math.nan, math.inf, -math.inf, 1e308, -1e308, 1.7e308, 10**400, 2**63, -(2**63),
+           -1, -1e9, 0, 0.0, -0.0, 5e-324, 1e-300, 1e300, 1e15, 0.5, 3, 36, 1, True, None,
+           [], [0.0], [math.nan], [1e308, 1e308], [-1.0], [[1.0, 2.0, -3.0]], [[0.0, 1e300, 1.0]]]
+
+
 def pick_value(rnd: random.Random, old):
     roll = rnd.random()
+    if roll < 0.3 or (roll < 0.6 and isinstance(old, int | float)):
+        return rnd.choice(NUMBERS)
     if roll < 0.6:
         return rnd.choice(VALUES)
     if roll < 0.7:
@@ -108,12 +119,31 @@ def pick_value(rnd: random.Random, old):
     return rnd.choice(VALUES)
 
 
+def leaf_ports(blocks) -> tuple[list[str], list[str]]:
+    """``block.port`` outputs and inputs of the registered blocks in a ``blocks`` table."""
+    outs, ins = [], []
+    for name, spec in (blocks or {}).items() if isinstance(blocks, dict) else ():
+        kind = spec.get("type") if isinstance(spec, dict) else None
+        block = REGISTRY.get(kind) if isinstance(kind, str) else None
+        if block is not None:
+            outs += [f"{name}.{o.name}" for o in block.outputs]
+            ins += [f"{name}.{i.name}" for i in block.inputs]
+    return outs, ins
+
+
 def mutate_data(rnd: random.Random, data, own: str) -> list[tuple[str, str]]:
     """Mutate ``data`` in place; return extra files (name, text) it refers to."""
     extra: list[tuple[str, str]] = []
     where = positions(data)
     op = rnd.choice(["remove", "rename", "retype", "value", "value", "value", "conn", "conn",
-                     "subsystem", "params"])
+                     "subsystem", "params", "params", "params", "sim", "number", "number"])
+    if op == "number":  # a numeric leaf anywhere (parameters, params, simulation, rows)
+        numeric = [(b, k) for b, k in where
+                   if isinstance(b[k], int | float) and not isinstance(b[k], bool)]
+        if numeric:
+            box, key = rnd.choice(numeric)
+            box[key] = rnd.choice(NUMBERS)
+        return extra
     blocks = data.get("blocks") if isinstance(data, dict) else None
     conns = data.get("connections") if isinstance(data, dict) else None
     if op in ("remove", "rename", "retype", "value") and where:
@@ -133,8 +163,16 @@ def mutate_data(rnd: random.Random, data, own: str) -> list[tuple[str, str]]:
     elif op == "conn" and isinstance(conns, list) and conns:
         i = rnd.randrange(len(conns))
         text = conns[i]
-        kind = rnd.choice(["dup", "reverse", "dangling", "malformed"])
-        if kind == "dup":
+        kind = rnd.choice(["dup", "reverse", "dangling", "malformed", "rewire", "rewire", "rewire"])
+        ports = leaf_ports(blocks)
+        if kind == "rewire" and isinstance(text, str) and "->" in text and ports[0] and ports[1]:
+            a, _, b = (x.strip() for x in text.partition("->"))
+            if rnd.random() < 0.5:
+                a = rnd.choice(ports[0])
+            else:
+                b = rnd.choice(ports[1])
+            conns[i] = f"{a} -> {b}"
+        elif kind == "dup":
             conns.insert(rnd.randrange(len(conns) + 1), text)
         elif kind == "reverse" and isinstance(text, str) and "->" in text:
             a, _, b = text.partition("->")
@@ -178,15 +216,22 @@ def mutate_data(rnd: random.Random, data, own: str) -> list[tuple[str, str]]:
         if rnd.random() < 0.5:
             spec["params"] = rnd.choice([{}, {"k": 1}, {"omega0": "$omega0"}, None, [1]])
         blocks[name] = spec
+    elif op == "sim" and isinstance(data, dict):
+        section, key = rnd.choice([("simulation", "dt"), ("simulation", "duration"),
+                                   ("simulation", "seed"), ("simulation", "integrator"),
+                                   ("log", "every"), ("log", "signals"), ("parameters", "dt")])
+        box = data.setdefault(section, {})
+        if isinstance(box, dict):
+            box[key] = rnd.choice(NUMBERS + VALUES)
     elif op == "params" and isinstance(blocks, dict) and blocks:
         spec = blocks[rnd.choice(list(blocks))]
         if isinstance(spec, dict):
             params = spec.setdefault("params", {})
             if isinstance(params, dict):
-                key = rnd.choice(list(params) + ["inertia", "period_s", "tau_s", "sample_s",
-                                                 "vbus_faults", "current_faults", "times_min",
-                                                 "value", "k", "poles", "window", "zz"])
-                params[key] = rnd.choice(VALUES)
+                block = REGISTRY.get(spec.get("type")) if isinstance(spec.get("type"), str) else None
+                names = [q.name for q in block.params] if block else []
+                key = rnd.choice(names + list(params) + ["inertia", "period_s", "zz"])
+                params[key] = rnd.choice(NUMBERS + VALUES)
     return extra
 
 
@@ -244,7 +289,8 @@ def mutate_text(rnd: random.Random, text: str) -> str:
 
 
 def dump(data) -> str:
-    return yaml.safe_dump(data, sort_keys=False, allow_unicode=True, width=10_000)
+    return yaml.dump(data, Dumper=getattr(yaml, "CSafeDumper", yaml.SafeDumper), sort_keys=False,
+                     allow_unicode=True, width=10_000)
 
 
 def make_case(rnd: random.Random, folder: str, rel: str) -> str:
@@ -257,9 +303,9 @@ def make_case(rnd: random.Random, folder: str, rel: str) -> str:
         path = os.path.join(folder, t)
         with open(path, encoding="utf-8") as fh:
             text = fh.read()
-        data = yaml.safe_load(text)
+        data = yaml.load(text, Loader=getattr(yaml, "CSafeLoader", yaml.SafeLoader))
         extra = []
-        for _ in range(rnd.randint(1, 4)):
+        for _ in range(rnd.choice([1, 1, 1, 2, 3, 4])):
             extra += mutate_data(rnd, data, os.path.basename(t))
         text = dump(data)
         if rnd.random() < 0.35:
@@ -313,7 +359,10 @@ def check_in_process(capsys, path: str) -> tuple[int, str, str]:
     old = signal.signal(signal.SIGALRM, _alarm)
     signal.setitimer(signal.ITIMER_REAL, TIME_BOUND_S)
     try:
-        code = main(["check", path])
+        with warnings.catch_warnings():
+            # A warning would be an extra, unformatted stderr line in a real process.
+            warnings.simplefilter("error")
+            code = main(["check", path])
     finally:
         signal.setitimer(signal.ITIMER_REAL, 0)
         signal.signal(signal.SIGALRM, old)

@@ -1,0 +1,110 @@
+"""The manifest of a run: what produced a result file, enough to re-run it bit for bit.
+
+``build_manifest`` gathers the sha256 of every diagram file the loader read (subsystems
+too), the resolved parameters of each leaf block per scenario, the seeds, the overrides
+given (``--set``/``--batch``), the run options (duration, backend), the versions of the
+numerical packages (read from their metadata, nothing is imported), the Python version,
+the git revision of the acsflow checkout (and whether it is dirty) and the command line.
+The CLI stores it in ``Results.meta['manifest']``; ``acsflow rerun`` reads it back.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+import os
+import platform
+import subprocess
+import sys
+from importlib import metadata
+from typing import Any
+
+from acsflow.runtime.graph import Plan
+
+MANIFEST_VERSION = 1
+PACKAGES = ("numpy", "scipy", "control", "networkx", "numba", "rerun-sdk", "torch", "pyyaml",
+            "acsflow")
+REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
+def file_sha256(path: str) -> str:
+    h = hashlib.sha256()
+    with open(path, "rb") as fh:
+        for block in iter(lambda: fh.read(1 << 16), b""):
+            h.update(block)
+    return h.hexdigest()
+
+
+def diagram_hashes(files) -> dict[str, Any]:
+    """Per-file sha256 and one sha256 over all of them (order of reading, top file first)."""
+    per = {}
+    for f in files:
+        try:
+            per[f] = file_sha256(f)
+        except OSError:
+            per[f] = None
+    combined = hashlib.sha256()
+    for f, digest in per.items():
+        combined.update(f"{os.path.basename(f)}\0{digest}\n".encode())
+    return {"files": per, "sha256": combined.hexdigest()}
+
+
+def package_versions(names=PACKAGES) -> dict[str, str | None]:
+    out = {}
+    for name in names:
+        try:
+            out[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            out[name] = None
+    return out
+
+
+def git_revision(folder: str = REPO) -> dict[str, Any] | None:
+    """``{"revision": sha, "dirty": bool}`` of the checkout holding acsflow, None outside one."""
+    def git(*args):
+        return subprocess.run(["git", "-C", folder, *args], capture_output=True, text=True,
+                              timeout=10, check=True).stdout.strip()
+
+    try:
+        revision = git("rev-parse", "HEAD")
+        dirty = bool(git("status", "--porcelain", "--untracked-files=no"))
+    except (OSError, subprocess.SubprocessError):
+        return None
+    return {"revision": revision, "dirty": dirty}
+
+
+def _plain(value):
+    """JSON-ready values (numpy scalars and arrays to numbers and lists)."""
+    if hasattr(value, "tolist"):
+        return value.tolist()
+    if isinstance(value, dict):
+        return {str(k): _plain(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_plain(v) for v in value]
+    if isinstance(value, float) and not math.isfinite(value):
+        return repr(value)  # 'nan', 'inf': JSON has no such numbers
+    return value
+
+
+def build_manifest(plan: Plan, *, argv: list[str], sets: list[str] | None = None,
+                   batch: list[str] | None = None, duration: float | None = None,
+                   backend: str | None = None, on_nonfinite: str | None = None) -> dict:
+    d = plan.diagram
+    files = getattr(d, "files", ()) or (d.file,)
+    return {
+        "version": MANIFEST_VERSION,
+        "diagram": {"name": d.name, "file": d.file, "path": os.path.abspath(d.file),
+                    **diagram_hashes(files)},
+        "parameters": {path: [_plain(values) for values in node.params]
+                       for path, node in d.nodes.items()},
+        "seeds": list(d.simulation.seeds),
+        "overrides": {"set": list(sets or []), "batch": list(batch or [])},
+        "run": {"duration": duration, "backend": backend, "on_nonfinite": on_nonfinite,
+                "dt": plan.dt, "n_steps": plan.n_steps, "integrator": d.simulation.integrator},
+        "packages": package_versions(),
+        "python": {"version": platform.python_version(), "implementation":
+                   platform.python_implementation(), "executable": sys.executable},
+        "git": git_revision(),
+        "command": ["acsflow", *argv],
+        "cwd": os.getcwd(),
+    }
