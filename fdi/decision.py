@@ -1,0 +1,71 @@
+"""The FDI decision chain on whole residual records (numpy, batched over scenarios).
+
+The same arithmetic as the diagram blocks MovingAverage, ThresholdComparator and
+PersistenceDecision (acsflow.blocks.detection), applied offline to (B, T) arrays sampled
+every ``sample_s``: sweeps compute residuals once and decide for many threshold settings.
+A test checks that the two give the same flags.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+def moving_average(r: np.ndarray, window: int) -> np.ndarray:
+    """Mean of the last ``window`` samples along the last axis (fewer at the start)."""
+    r = np.asarray(r, dtype=np.float64)
+    c = np.cumsum(r, axis=-1)
+    out = np.empty_like(r)
+    n = r.shape[-1]
+    head = min(window, n)
+    out[..., :head] = c[..., :head] / np.arange(1, head + 1)
+    if n > window:
+        out[..., window:] = (c[..., window:] - c[..., :-window]) / window
+    return out
+
+
+def minutes_since_change(setpoint: np.ndarray, sample_s: float) -> np.ndarray:
+    """Minutes since the last setpoint change (from t = 0 before the first)."""
+    setpoint = np.atleast_2d(setpoint)
+    b, n = setpoint.shape
+    k = np.arange(n)
+    changed = np.zeros((b, n), dtype=bool)
+    changed[:, 1:] = setpoint[:, 1:] != setpoint[:, :-1]
+    last = np.maximum.accumulate(np.where(changed, k, 0), axis=1)
+    return (k - last) * sample_s / 60.0
+
+
+@dataclass(frozen=True)
+class Decision:
+    """Per scenario and sample: outside the band, fault flag, onset of the excursion (min)."""
+
+    outside: np.ndarray
+    flag: np.ndarray
+    onset_min: np.ndarray
+
+    def first_flag_min(self, sample_s: float, after_min: float = 0.0) -> np.ndarray:
+        """Time (min) of the first flag at or after ``after_min`` per scenario (NaN: none)."""
+        t = np.arange(self.flag.shape[-1]) * sample_s / 60.0
+        hit = self.flag.astype(bool) & (t >= after_min)
+        first = np.argmax(hit, axis=-1)
+        return np.where(hit.any(axis=-1), t[first], np.nan)
+
+
+def decide(filtered: np.ndarray, since_min: np.ndarray, times_min, upper, lower,
+           sample_s: float, persist_min: float = 20.0) -> Decision:
+    """Compare with the threshold curves and apply the persistence rule (section 3.3.4)."""
+    up = np.interp(since_min, times_min, upper)
+    lo = np.interp(since_min, times_min, lower)
+    outside = (filtered > up) | (filtered < lo)
+    b, n = outside.shape
+    k = np.arange(n)
+    # start index of the current run of "outside" samples
+    breaks = np.where(~outside, k, -1)
+    last_inside = np.maximum.accumulate(breaks, axis=1)
+    start = last_inside + 1
+    lasted_s = (k - start) * sample_s
+    flag = outside & (lasted_s >= persist_min * 60.0 - 1e-9)
+    onset = np.where(outside, start * sample_s / 60.0, -1.0)
+    return Decision(outside, flag, onset)

@@ -1,0 +1,132 @@
+"""Threshold curves from fault-free residuals (thesis section 3.3.3), and their files.
+
+Fault-free runs, each starting with a setpoint change, give filtered residual records
+aligned on the time since that change. Per sample: the mean m(τ) and standard deviation
+s(τ) over runs; the band is [m + α_lower·s, m + α_upper·s] (α_lower < 0). The recall
+approach filters over 250 samples with α = +3 or +5 / -5, the training approach over 305
+with α = +25 / -9. ``search_alphas`` finds the smallest α giving no false alarm on other
+fault-free records, times a safety margin.
+"""
+
+from __future__ import annotations
+
+import json
+import zipfile
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from acsflow.fdi.decision import decide, minutes_since_change, moving_average
+from acsflow.runtime.results import atomic_write
+
+FORMAT_VERSION = 1
+APPROACHES = {"recall": (250, 5.0, -5.0), "training": (305, 25.0, -9.0)}
+"""Thesis settings by approach: (window in samples, α_upper, α_lower)."""
+
+
+@dataclass(frozen=True)
+class Thresholds:
+    """Threshold curves: ``times_min`` since the setpoint change, mean and std (N·m)."""
+
+    times_min: np.ndarray
+    mean: np.ndarray
+    std: np.ndarray
+    alpha_upper: float
+    alpha_lower: float
+    window: int
+    sample_s: float = 6.0
+    persist_min: float = 20.0
+    approach: str = "recall"
+
+    @property
+    def upper(self) -> np.ndarray:
+        return self.mean + self.alpha_upper * self.std
+
+    @property
+    def lower(self) -> np.ndarray:
+        return self.mean + self.alpha_lower * self.std
+
+    def with_alphas(self, alpha_upper: float, alpha_lower: float) -> Thresholds:
+        return Thresholds(**{**asdict(self), "alpha_upper": alpha_upper,
+                             "alpha_lower": alpha_lower})
+
+    def decide(self, residual: np.ndarray, setpoint: np.ndarray):
+        """Filter raw residuals (B, T), compare and apply the persistence rule."""
+        filtered = moving_average(residual, self.window)
+        since = minutes_since_change(setpoint, self.sample_s)
+        return decide(filtered, since, self.times_min, self.upper, self.lower,
+                      self.sample_s, self.persist_min)
+
+    def block_params(self) -> dict:
+        """Parameters of the ThresholdComparator block for these curves."""
+        return {"times_min": self.times_min.tolist(), "upper": self.upper.tolist(),
+                "lower": self.lower.tolist(), "period_s": self.sample_s}
+
+    # ----- files -----
+    def save(self, path: str) -> None:
+        meta = {k: v for k, v in asdict(self).items() if not isinstance(v, np.ndarray)}
+        meta["format_version"] = FORMAT_VERSION
+        arrays = {"times_min": self.times_min, "mean": self.mean, "std": self.std,
+                  "_manifest": np.array(json.dumps(meta))}
+        atomic_write(path, lambda fh: np.savez(fh, **arrays))
+
+    @staticmethod
+    def load(path: str) -> Thresholds:
+        try:
+            with np.load(path, allow_pickle=False) as data:
+                meta = json.loads(str(data["_manifest"]))
+                arrays = {k: np.asarray(data[k], dtype=np.float64)
+                          for k in ("times_min", "mean", "std")}
+        except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile) as exc:
+            raise ValueError(f"{path}: not a threshold file ({type(exc).__name__})") from None
+        if meta.pop("format_version", None) != FORMAT_VERSION:
+            raise ValueError(f"{path}: unsupported threshold file version")
+        n = arrays["times_min"].shape
+        if len(n) != 1 or arrays["mean"].shape != n or arrays["std"].shape != n:
+            raise ValueError(f"{path}: threshold curves of different lengths")
+        try:
+            return Thresholds(**arrays, **meta)
+        except TypeError as exc:
+            raise ValueError(f"{path}: bad threshold metadata ({exc})") from None
+
+
+def build(residual: np.ndarray, setpoint: np.ndarray, approach: str = "recall",
+          sample_s: float = 6.0, window: int | None = None, alpha_upper: float | None = None,
+          alpha_lower: float | None = None) -> Thresholds:
+    """Curves from fault-free raw residual records (B, T) that start at a setpoint change.
+
+    Samples are aligned on the time since the last setpoint change; the statistics at each
+    delay use every record that reaches it (later delays: fewer records).
+    """
+    w, au, al = APPROACHES[approach]
+    window = window or w
+    residual = np.atleast_2d(residual)
+    filtered = moving_average(residual, window)
+    since = minutes_since_change(np.atleast_2d(setpoint), sample_s)
+    index = np.rint(since * 60.0 / sample_s).astype(int)
+    n = int(index.max()) + 1
+    total = np.zeros(n)
+    squares = np.zeros(n)
+    count = np.zeros(n)
+    np.add.at(total, index, filtered)
+    np.add.at(squares, index, filtered ** 2)
+    np.add.at(count, index, 1.0)
+    mean = total / count
+    std = np.sqrt(np.maximum(squares / count - mean ** 2, 0.0))
+    return Thresholds(np.arange(n) * sample_s / 60.0, mean, std,
+                      au if alpha_upper is None else alpha_upper,
+                      al if alpha_lower is None else alpha_lower, window, sample_s,
+                      approach=approach)
+
+
+def search_alphas(th: Thresholds, residual: np.ndarray, setpoint: np.ndarray,
+                  margin: float = 1.25, grid=None) -> Thresholds:
+    """The smallest α_upper, -α_lower with no fault flag on fault-free records, x margin."""
+    grid = np.arange(0.5, 60.0, 0.25) if grid is None else np.asarray(grid)
+
+    def clean(au, al):
+        return not th.with_alphas(au, al).decide(residual, setpoint).flag.any()
+
+    upper = next((a for a in grid if clean(a, -1e9)), grid[-1])
+    lower = next((a for a in grid if clean(1e9, -a)), grid[-1])
+    return th.with_alphas(float(upper * margin), float(-lower * margin))
