@@ -104,11 +104,24 @@ def cmd_run(args) -> int:
         # numpy's own floating-point warnings would only add lines to stderr.
         with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
             results = run(plan, sinks, options)
+    except KeyboardInterrupt:  # before the run loop took over: still close the recording
+        for sink in sinks:
+            sink.close(None)
+        if args.rerun:
+            print(f"partial recording written to {args.rerun}", file=sys.stderr)
+        raise
     except NonFiniteError as exc:
+        _attach_manifest(exc.results, plan, args)
+        for sink in sinks:  # the scheduler stopped before closing them: keep the recording
+            sink.close(exc.results)
+        if args.rerun:
+            print(f"partial recording up to the failure written to {args.rerun}",
+                  file=sys.stderr)
         if args.out:
             exc.results.save(args.out)
             print(f"partial results up to the failure written to {args.out}", file=sys.stderr)
         raise CLIError(str(exc)) from None
+    _attach_manifest(results, plan, args)
     if args.out:
         results.save(args.out)
     meta = results.meta
@@ -117,10 +130,76 @@ def cmd_run(args) -> int:
           f"scenario(s), {meta['wall_time_s']:.2f} s wall ({meta['backend']}"
           + (f", compile {meta['compile_time_s']:.2f} s" if "compile_time_s" in meta else "")
           + ")"
-          + (f" -> {args.out}" if args.out else "") + (f", {args.rerun}" if args.rerun else ""))
+          + (f" -> {args.out}" if args.out else "")
+          + (f", {args.rerun}" + (" (partial recording)" if meta.get("interrupted") else "")
+             if args.rerun else ""))
     for failure in meta.get("failures", []):
         print(f"scenario failed: {failure}", file=sys.stderr)
     return 130 if meta.get("interrupted") else 0
+
+
+def _attach_manifest(results, plan, args) -> None:
+    """What produced these results (runtime/manifest.py), in ``meta['manifest']``."""
+    from acsflow.runtime.manifest import build_manifest
+
+    results.meta["manifest"] = build_manifest(
+        plan, argv=getattr(args, "argv", []), sets=args.set, batch=args.batch,
+        duration=args.duration, backend=args.backend, on_nonfinite=args.on_nonfinite)
+
+
+def cmd_rerun(args) -> int:
+    """Run again from a result file's manifest; exit 0 if bit-identical, 1 if not."""
+    from acsflow.runtime.manifest import compare_results, run_argv
+    from acsflow.runtime.results import Results
+
+    if not os.path.isfile(args.result):
+        raise CLIError(f"{args.result}: no such result file")
+    try:
+        old = Results.load(args.result)
+    except Exception as exc:  # noqa: BLE001 - any unreadable file: one line
+        raise CLIError(f"{args.result}: not a result file ({' '.join(str(exc).split())})") from None
+    manifest = old.meta.get("manifest")
+    if not isinstance(manifest, dict):
+        raise CLIError(f"{args.result}: has no manifest (written before acsflow stored one)")
+    out = args.out
+    if out is None:
+        import tempfile
+
+        fd, out = tempfile.mkstemp(prefix=".rerun-", suffix=".npz",
+                                   dir=os.path.dirname(os.path.abspath(args.result)))
+        os.close(fd)
+    try:
+        try:
+            argv, note = run_argv(manifest, out)
+        except ValueError as exc:
+            raise CLIError(f"{args.result}: {exc}") from None
+        if note:
+            print(f"acsflow: note: {note}", file=sys.stderr)
+        run_args = build_parser().parse_args(argv)
+        run_args.argv = argv
+        code = run_args.func(run_args)
+        if code != 0:
+            return code
+        diff = compare_results(old, Results.load(out))
+    finally:
+        if args.out is None and os.path.exists(out):
+            os.unlink(out)
+    if diff:
+        print(f"different: {diff}")
+        return 1
+    print(f"identical: {len(old.signals)} signals x {len(old.time)} samples are bit-identical "
+          f"to {args.result}")
+    return 0
+
+
+def cmd_view(args) -> int:
+    from acsflow.runtime.viewer import ViewerError, serve
+
+    try:
+        return serve(args.file, web_port=args.web_port, grpc_port=args.grpc_port,
+                     timeout_s=args.timeout_s)
+    except ViewerError as exc:
+        raise CLIError(str(exc)) from None
 
 
 def cmd_blocks(args) -> int:
@@ -185,6 +264,20 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", default="diagram.png", help="FILE.png or FILE.svg")
     p.set_defaults(func=cmd_graph)
 
+    p = sub.add_parser("rerun", help="run again from a result file's manifest; "
+                                     "exit 0 if the results are bit-identical")
+    p.add_argument("result", help="a result file written by `acsflow run --out`")
+    p.add_argument("--out", help="keep the new results in FILE.npz")
+    p.set_defaults(func=cmd_rerun)
+
+    p = sub.add_parser("view", help="serve the Rerun web viewer on 127.0.0.1 until Ctrl-C")
+    p.add_argument("file", nargs="?", help="a recording (FILE.rrd) to open")
+    p.add_argument("--web-port", type=int, default=9090, help="web viewer port (9090)")
+    p.add_argument("--grpc-port", type=int, default=9876,
+                   help="port that `acsflow run --rerun-connect` streams to (9876)")
+    p.add_argument("--timeout-s", type=float, help="stop after this many seconds (tests)")
+    p.set_defaults(func=cmd_view)
+
     from acsflow.design_pid import add_parser as add_design_pid
 
     add_design_pid(sub)
@@ -201,6 +294,7 @@ def main(argv: list[str] | None = None) -> int:
 
     parser = build_parser()
     args = parser.parse_args(argv)
+    args.argv = list(sys.argv[1:] if argv is None else argv)  # for the run manifest
     signal.signal(signal.SIGTERM, _sigterm)
     try:
         return args.func(args)

@@ -99,6 +99,7 @@ class FlatDiagram:
     simulation: Simulation
     log: LogSpec
     parameters: dict[str, Any]
+    files: tuple[str, ...] = ()  # every diagram file read (top first), for the manifest
 
     @property
     def batch(self) -> int:
@@ -117,7 +118,9 @@ class _FileScope:
 class _Flattener:
     """One pass over the file tree for one scenario's overrides."""
 
-    def __init__(self, registry: dict[str, type[Block]], overrides: dict[str, Any]):
+    def __init__(self, registry: dict[str, type[Block]], overrides: dict[str, Any],
+                 parsed: dict | None = None):
+        self.parsed = {} if parsed is None else parsed  # realpath -> data or DiagramError
         self.registry = registry
         self.overrides = overrides
         self.used: set[str] = set()
@@ -128,6 +131,7 @@ class _Flattener:
         self.failed: set[str] = set()  # blocks already reported: no follow-up complaints
         self.top: LineDict | None = None
         self.top_params: dict[str, Any] = {}
+        self.files: list[str] = []  # diagram files read, in order (each once)
 
     # ----- helpers -----
     def where(self, file, container, key, path: str) -> Where:
@@ -163,7 +167,16 @@ class _Flattener:
                             f"subsystems nested deeper than {MAX_DEPTH} levels")
             return scope
         try:
-            data = load_yaml(file)
+            if os.path.abspath(file) not in self.files:
+                self.files.append(os.path.abspath(file))
+            if real not in self.parsed:  # a subsystem used N times is read once
+                try:
+                    self.parsed[real] = load_yaml(file)
+                except DiagramError as exc:
+                    self.parsed[real] = exc
+            data = self.parsed[real]
+            if isinstance(data, DiagramError):
+                raise data
         except DiagramError as exc:
             for w, msg in exc.problems:
                 self.errors.add(w, msg)
@@ -497,8 +510,8 @@ def _positive_finite(value) -> bool:
         return False
 
 
-def _flatten(path, registry, overrides, duration):
-    fl = _Flattener(registry, overrides)
+def _flatten(path, registry, overrides, duration, parsed=None):
+    fl = _Flattener(registry, overrides, parsed)
     fl.load(path, "", {}, (), None)
     sim = (SIM_DEFAULTS["dt"], SIM_DEFAULTS["duration"], "rk4", 0)
     log = LogSpec(None, ())
@@ -527,12 +540,13 @@ def load_diagram(
     etc., or ``seed`` (the scenario's noise seed).
     """
     scenarios = scenarios or [{}]
+    parsed: dict = {}  # files parsed once for all scenarios (the loader never mutates them)
     first = None
     seeds = []
     for i, over in enumerate(scenarios):
         over = dict(over)
         seed = over.pop("seed", None)
-        fl, sim, log = _flatten(path, registry, over, duration)
+        fl, sim, log = _flatten(path, registry, over, duration, parsed)
         seeds.append(sim[3] if seed is None else seed)
         if first is None:
             first = (fl, sim, log)
@@ -556,4 +570,5 @@ def load_diagram(
         simulation=Simulation(sim[0], sim[1], sim[2], tuple(int(s) for s in seeds)),
         log=log,
         parameters=fl.top_params,
+        files=tuple(fl.files),
     )

@@ -11,7 +11,6 @@ The CLI stores it in ``Results.meta['manifest']``; ``acsflow rerun`` reads it ba
 from __future__ import annotations
 
 import hashlib
-import math
 import os
 import platform
 import subprocess
@@ -81,8 +80,6 @@ def _plain(value):
         return {str(k): _plain(v) for k, v in value.items()}
     if isinstance(value, list | tuple):
         return [_plain(v) for v in value]
-    if isinstance(value, float) and not math.isfinite(value):
-        return repr(value)  # 'nan', 'inf': JSON has no such numbers
     return value
 
 
@@ -108,3 +105,54 @@ def build_manifest(plan: Plan, *, argv: list[str], sets: list[str] | None = None
         "command": ["acsflow", *argv],
         "cwd": os.getcwd(),
     }
+
+
+def run_argv(manifest: dict, out: str) -> tuple[list[str], str | None]:
+    """The ``acsflow run`` arguments that repeat a manifest's run into ``out``, and a note
+    when the diagram files have changed since (the results will then likely differ)."""
+    diagram = manifest.get("diagram") or {}
+    path = diagram.get("path") or diagram.get("file")
+    if not isinstance(path, str):
+        raise ValueError("the manifest names no diagram file")
+    argv = ["run", path, "--quiet", "--out", out]
+    over = manifest.get("overrides") or {}
+    for item in over.get("set") or []:
+        argv += ["--set", str(item)]
+    for item in over.get("batch") or []:
+        argv += ["--batch", str(item)]
+    run = manifest.get("run") or {}
+    if run.get("duration") is not None:
+        argv += ["--duration", repr(float(run["duration"]))]
+    if run.get("backend"):
+        argv += ["--backend", str(run["backend"])]
+    if run.get("on_nonfinite"):
+        argv += ["--on-nonfinite", str(run["on_nonfinite"])]
+    then = diagram.get("files") or {}
+    now = diagram_hashes(then)["files"]
+    changed = [os.path.basename(f) for f in then if now.get(f) != then[f]]
+    note = f"diagram files changed since the run: {', '.join(changed)}" if changed else None
+    return argv, note
+
+
+def compare_results(old, new) -> str | None:
+    """None when ``new`` is bit-identical to ``old`` (time and every signal), else one line."""
+    if old.time.shape != new.time.shape or old.time.tobytes() != new.time.tobytes():
+        return f"time axis differs ({len(old.time)} vs {len(new.time)} samples)"
+    if set(old.signals) != set(new.signals):
+        gone = sorted(set(old.signals) ^ set(new.signals))
+        return f"the logged signals differ: {', '.join(gone[:5])}"
+    bad = [k for k in sorted(old.signals)
+           if old[k].dtype != new[k].dtype or old[k].shape != new[k].shape
+           or old[k].tobytes() != new[k].tobytes()]
+    if not bad:
+        return None
+    first = bad[0]
+    detail = ""
+    if old[first].shape == new[first].shape:
+        import numpy as np
+
+        with np.errstate(invalid="ignore"):
+            delta = np.nanmax(np.abs(old[first].astype(float) - new[first].astype(float)),
+                              initial=0.0)
+        detail = f", max |difference| {delta:.3g}"
+    return f"{len(bad)} of {len(old.signals)} signals differ (first: {first}{detail})"

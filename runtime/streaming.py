@@ -4,13 +4,20 @@ Entity paths mirror the diagram: ``/<diagram>/<block path>/<port>`` (one more le
 ``/s<b>``, after the diagram name when the batch has several scenarios). Each write sends
 the newly logged rows of every signal with one ``send_columns`` call per signal; nothing
 is sent per step. ``rerun`` is imported only when a sink is created.
+
+A recording is written to a temporary file beside ``FILE.rrd`` and renamed to it at
+``close``, so an interrupted run never leaves a half-written file under the final name
+(an interrupted run is still closed and renamed: a shorter, valid recording).
 """
 
 from __future__ import annotations
 
+import os
+import tempfile
+
 import numpy as np
 
-from acsflow.runtime.results import Results
+from acsflow.runtime.results import Results, default_mode
 
 
 def entity_path(diagram: str, key: str, scenario: int | None) -> str:
@@ -30,8 +37,16 @@ class RerunSink:
         self.rr = rr
         self.diagram = diagram
         self.rec = rr.RecordingStream("acsflow", recording_id=recording_id or diagram)
+        self.path = path
+        self.tmp = None
+        self.closed = False
         if path is not None:
-            self.rec.save(path, default_blueprint=blueprint)
+            folder = os.path.dirname(os.path.abspath(path))
+            os.makedirs(folder, exist_ok=True)
+            fd, self.tmp = tempfile.mkstemp(dir=folder, suffix=".rrd",
+                                            prefix=f".{os.path.basename(path)}.tmp-")
+            os.close(fd)
+            self.rec.save(self.tmp, default_blueprint=blueprint)
         if url is not None:
             self.rec.connect_grpc(url, default_blueprint=blueprint)
         self.sent = 0
@@ -52,8 +67,16 @@ class RerunSink:
                                       columns=rr.Scalars.columns(scalars=scalars))
         self.sent = stop
 
-    def close(self, results: Results) -> None:
+    def close(self, results: Results | None = None) -> None:
+        """Flush and close the recording, then move it under its final name (once)."""
+        if self.closed:
+            return
+        self.closed = True
         self.rec.disconnect()
+        if self.tmp is not None:
+            os.chmod(self.tmp, default_mode())
+            os.replace(self.tmp, self.path)
+            self.tmp = None
 
 
 def read_rrd(path: str) -> dict[str, tuple[np.ndarray, np.ndarray]]:

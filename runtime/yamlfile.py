@@ -110,7 +110,8 @@ def load_yaml(path: str):
     except yaml.reader.ReaderError as exc:
         # Control characters (NUL, ESC, ...): no mark, but a character position.
         line = text.count("\n", 0, max(exc.position, 0)) + 1
-        char = exc.character if isinstance(exc.character, int) else ord(str(exc.character)[:1] or "?")
+        char = exc.character
+        char = char if isinstance(char, int) else ord(str(char)[:1] or "?")
         raise DiagramError([(Where(path, line, ""),
                              f"character #x{char:04x} is not allowed in a YAML file")]) from None
     except RecursionError:

@@ -42,15 +42,15 @@ ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)
 DIAGRAM_DIR = os.path.join(ROOT, "diagrams")
 FILES = sorted(os.path.relpath(p, DIAGRAM_DIR)
                for p in glob.glob(os.path.join(DIAGRAM_DIR, "**", "*.yaml"), recursive=True))
-EXAMPLES = 520          # mutated diagrams checked in process (>= 500 in total)
+EXAMPLES = 500          # mutated diagrams checked in process (+ 6 in subprocesses)
 TIME_BOUND_S = 10.0     # one `acsflow check`, in process (SIGALRM) or in a subprocess
 MARKER = "FUZZ_MARKER_RAN"
 
 LINE = re.compile(r"^acsflow: error: (?P<file>[^:\n]+?)(?::(?P<line>[1-9][0-9]*))?: (?P<msg>\S.*)$")
 # A message naming a Python exception means that something was not validated.
 GENERIC = re.compile(
-    r"Traceback|internal error|\b[A-Z][A-Za-z]*(?:Error|Exception|Warning)\b(?!\w)|object has no attribute"
-    r"|unhashable|not subscriptable|NoneType|is not iterable|unsupported operand"
+    r"Traceback|internal error|\b[A-Z][A-Za-z]*(?:Error|Exception|Warning)\b(?!\w)"
+    r"|object has no attribute|unhashable|not subscriptable|NoneType|is not iterable|unsupported operand"
     r"|positional argument|referenced before assignment|can't multiply|not supported between"
 )
 
@@ -228,7 +228,8 @@ def mutate_data(rnd: random.Random, data, own: str) -> list[tuple[str, str]]:
         if isinstance(spec, dict):
             params = spec.setdefault("params", {})
             if isinstance(params, dict):
-                block = REGISTRY.get(spec.get("type")) if isinstance(spec.get("type"), str) else None
+                kind = spec.get("type")
+                block = REGISTRY.get(kind) if isinstance(kind, str) else None
                 names = [q.name for q in block.params] if block else []
                 key = rnd.choice(names + list(params) + ["inertia", "period_s", "zz"])
                 params[key] = rnd.choice(NUMBERS + VALUES)
@@ -238,7 +239,8 @@ def mutate_data(rnd: random.Random, data, own: str) -> list[tuple[str, str]]:
 def mutate_text(rnd: random.Random, text: str) -> str:
     """Raw mutations that data cannot express: tags, anchors/aliases, cuts, odd bytes."""
     lines = text.splitlines()
-    values = [i for i, ln in enumerate(lines) if re.search(r":\s+\S", ln) and not ln.lstrip().startswith("#")]
+    values = [i for i, ln in enumerate(lines)
+              if re.search(r":\s+\S", ln) and not ln.lstrip().startswith("#")]
     op = rnd.choice(["tag", "tag", "alias", "alias", "cut", "bytes", "deep", "dupkey", "multi",
                      "laughs", "indent", "complexkey"])
     if op == "tag" and values:
@@ -251,7 +253,8 @@ def mutate_text(rnd: random.Random, text: str) -> str:
             lines[i] = re.sub(r"^(\s*)[^:\s]+:", lambda m: m.group(1) + "? " + tag + "\n"
                               + m.group(1) + ":", lines[i], count=1)
         else:
-            lines.insert(0, "--- " + tag if rnd.random() < 0.5 else "%TAG !e! tag:example.com,2000:")
+            head = "--- " + tag if rnd.random() < 0.5 else "%TAG !e! tag:example.com,2000:"
+            lines.insert(0, head)
     elif op == "alias" and len(values) >= 2:
         i, j = sorted(rnd.sample(values, 2))
         lines[i] = re.sub(r":\s+", ": &a1 ", lines[i], count=1)

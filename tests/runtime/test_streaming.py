@@ -84,3 +84,88 @@ def test_batch_of_two_gives_scenario_paths(tmp_path, capsys):
     assert not any(p.startswith("/stream/inner") for p in streamed)
     assert not np.array_equal(streamed["/stream/s0/dist/disturbance"][1],
                               streamed["/stream/s1/dist/disturbance"][1])
+
+
+# ----- atomic recordings ------------------------------------------------------------------
+def leftovers(folder) -> list[str]:
+    return sorted(n for n in os.listdir(folder) if ".tmp-" in n)
+
+
+def test_recording_written_beside_and_renamed_at_close(tmp_path):
+    from acsflow.runtime.streaming import RerunSink
+
+    final = tmp_path / "r.rrd"
+    sink = RerunSink("atomic", path=str(final))
+    results = Results(np.arange(3) * 0.1, {"g.y": np.arange(3.0).reshape(3, 1)}, {"g.y": None})
+    sink.write(results, 3)
+    assert not final.exists()  # nothing under the final name while the run goes on
+    assert len(leftovers(tmp_path)) == 1
+    sink.close(results)
+    sink.close(results)  # idempotent
+    assert final.exists() and leftovers(tmp_path) == []
+    t, v = read_rrd(str(final))["/atomic/g/y"]
+    np.testing.assert_array_equal(v[:, 0], [0.0, 1.0, 2.0])
+
+
+def test_interrupted_run_keeps_a_closed_partial_recording(tmp_path, capsys, monkeypatch):
+    from acsflow.runtime.streaming import RerunSink
+
+    original = RerunSink.write
+    calls = {"n": 0}
+
+    def write(self, results, filled):  # Ctrl-C during the second chunk
+        calls["n"] += 1
+        if calls["n"] == 2:
+            raise KeyboardInterrupt
+        original(self, results, filled)
+
+    monkeypatch.setattr(RerunSink, "write", write)
+    rrd = str(tmp_path / "r.rrd")
+    code = main(["run", files(tmp_path), "--quiet", "--backend", "interpreted", "--rerun", rrd,
+                 "--set", "simulation.duration=20"])
+    out, _ = capsys.readouterr()
+    assert code == 130
+    assert out.startswith("interrupted: ") and "r.rrd (partial recording)" in out
+    assert leftovers(tmp_path) == []
+    t, _ = read_rrd(rrd)["/stream/lag/y"]
+    assert 0 < len(t) < 2001
+
+
+def test_nonfinite_run_keeps_a_partial_recording(tmp_path, capsys):
+    rrd = str(tmp_path / "r.rrd")
+    code = main(["run", files(tmp_path), "--quiet", "--rerun", rrd,
+                 "--set", "lag.tau_s=1e-300"])
+    _, err = capsys.readouterr()
+    assert code == 2
+    assert "partial recording up to the failure written to" in err
+    assert os.path.exists(rrd) and leftovers(tmp_path) == []
+
+
+def test_sigterm_mid_run_leaves_no_half_written_file(tmp_path):
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    top = files(tmp_path)
+    rrd = tmp_path / "r.rrd"
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "acsflow", "run", top, "--quiet", "--backend", "interpreted",
+         "--rerun", str(rrd), "--set", "simulation.duration=5000"],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.monotonic() + 30
+        while time.monotonic() < deadline and not leftovers(tmp_path):
+            time.sleep(0.05)
+        time.sleep(1.5)  # well into the run loop
+        assert leftovers(tmp_path) and not rrd.exists()
+        proc.send_signal(signal.SIGTERM)
+        out, err = proc.communicate(timeout=30)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 130, err
+    assert "partial recording" in out + err, (out, err)
+    assert rrd.exists() and leftovers(tmp_path) == []
+    t, _ = read_rrd(str(rrd))["/stream/lag/y"]
+    assert len(t) > 0

@@ -1,0 +1,117 @@
+"""Result manifests (runtime/manifest.py) and `acsflow rerun`: run, rerun, bit-identical."""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import textwrap
+
+import numpy as np
+
+from acsflow.cli import main
+from acsflow.runtime.manifest import compare_results
+from acsflow.runtime.results import Results
+
+SUB = """
+schema: 1
+parameters: {k: 2.0}
+inports: {u: [amp.u]}
+outports: {y: amp.y}
+blocks:
+  amp: {type: Gain, params: {k: $k}}
+"""
+
+TOP = """
+schema: 1
+diagram: manifest
+parameters: {tau: 0.2}
+blocks:
+  clock: {type: Clock}
+  inner: {type: sub.yaml}
+  dist: {type: Disturbance, params: {sigma: 1.0, sample_s: 0.05}}
+  lag: {type: FirstOrderLag, params: {tau_s: $tau}}
+  add: {type: Sum}
+connections:
+  - clock.y -> inner.u
+  - inner.y -> add.a
+  - dist.disturbance -> add.b
+  - add.y -> lag.u
+simulation: {dt: 0.01, duration: 0.5, seed: 3}
+log: {signals: all}
+"""
+
+
+def files(tmp_path) -> str:
+    for name, text in (("sub.yaml", SUB), ("top.yaml", TOP)):
+        (tmp_path / name).write_text(textwrap.dedent(text).lstrip())
+    return str(tmp_path / "top.yaml")
+
+
+def sha(path) -> str:
+    return hashlib.sha256(open(path, "rb").read()).hexdigest()
+
+
+def run(tmp_path, capsys, *extra) -> tuple[str, Results]:
+    out = str(tmp_path / "r.npz")
+    argv = ["run", files(tmp_path), "--quiet", "--out", out, "--batch", "seed=5,6",
+            "--set", "inner.k=3", "--batch", "lag.tau_s=0.1,0.3", *extra]
+    assert main(argv) == 0
+    capsys.readouterr()
+    return out, Results.load(out)
+
+
+def test_manifest_records_what_made_the_results(tmp_path, capsys):
+    out, r = run(tmp_path, capsys, "--backend", "interpreted", "--duration", "0.3")
+    m = r.meta["manifest"]
+    top, sub = str(tmp_path / "top.yaml"), str(tmp_path / "sub.yaml")
+    assert m["diagram"]["files"] == {top: sha(top), sub: sha(sub)}
+    assert len(m["diagram"]["sha256"]) == 64
+    assert m["seeds"] == [5, 6]
+    assert m["overrides"] == {"set": ["inner.k=3"], "batch": ["seed=5,6", "lag.tau_s=0.1,0.3"]}
+    assert m["run"]["backend"] == "interpreted" and m["run"]["duration"] == 0.3
+    assert m["parameters"]["inner/amp"] == [{"k": 3}, {"k": 3}]
+    assert [p["tau_s"] for p in m["parameters"]["lag"]] == [0.1, 0.3]
+    assert m["parameters"]["dist"][0]["sample_s"] == 0.05
+    assert m["packages"]["numpy"] == np.__version__
+    assert set(m["packages"]) >= {"numpy", "scipy", "control", "networkx", "numba", "rerun-sdk",
+                                  "torch"}
+    assert m["python"]["version"].count(".") == 2
+    git = m["git"]
+    assert git is None or (len(git["revision"]) == 40 and isinstance(git["dirty"], bool))
+    assert m["command"][:2] == ["acsflow", "run"] and "--batch" in m["command"]
+
+
+def test_rerun_is_bit_identical(tmp_path, capsys):
+    out, old = run(tmp_path, capsys)
+    new = str(tmp_path / "again.npz")
+    code = main(["rerun", out, "--out", new])
+    stdout, err = capsys.readouterr()
+    assert code == 0, err
+    assert stdout.splitlines()[-1].startswith("identical: ")
+    again = Results.load(new)
+    assert compare_results(old, again) is None
+    assert again.meta["manifest"]["overrides"] == old.meta["manifest"]["overrides"]
+    assert again["dist.disturbance"].shape == (51, 2)
+
+
+def test_rerun_reports_a_difference(tmp_path, capsys):
+    out, _ = run(tmp_path, capsys)
+    top = tmp_path / "top.yaml"
+    top.write_text(top.read_text().replace("sigma: 1.0", "sigma: 2.0"))
+    code = main(["rerun", out])
+    stdout, err = capsys.readouterr()
+    assert code == 1
+    assert stdout.splitlines()[-1].startswith("different: ")
+    assert "3 of 5 signals differ (first: add.y" in stdout
+    assert "diagram files changed since the run: top.yaml" in err
+    assert [n for n in os.listdir(tmp_path) if n.startswith(".rerun-")] == []
+
+
+def test_rerun_without_manifest_is_one_line(tmp_path, capsys):
+    path = str(tmp_path / "old.npz")
+    Results(np.arange(3.0), {"a.y": np.zeros((3, 1))}, {"a.y": None}).save(path)
+    assert main(["rerun", path]) == 2
+    _, err = capsys.readouterr()
+    assert err == f"acsflow: error: {path}: has no manifest (written before acsflow stored one)\n"
+    assert main(["rerun", str(tmp_path / "none.npz")]) == 2
+    assert capsys.readouterr()[1].endswith("no such result file\n")
