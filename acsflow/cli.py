@@ -251,6 +251,13 @@ def build_parser() -> argparse.ArgumentParser:
                         "interpreted reference scheduler")
     p.set_defaults(func=cmd_run)
 
+    p = sub.add_parser("demo", help="the main job: a simulated fault, its detection, a "
+                                    "recording and a figure")
+    p.add_argument("--out", default="out/demo", help="output folder")
+    p.add_argument("--backend", choices=("compiled", "interpreted"), default="compiled")
+    p.set_defaults(func=lambda a: __import__("acsflow.demo", fromlist=["main"]).main(
+        a.out, a.backend))
+
     p = sub.add_parser("check", help="validate a diagram; print its execution order and rates")
     diagram_args(p)
     p.set_defaults(func=cmd_check)

@@ -50,7 +50,8 @@ LINE = re.compile(r"^acsflow: error: (?P<file>[^:\n]+?)(?::(?P<line>[1-9][0-9]*)
 # A message naming a Python exception means that something was not validated.
 GENERIC = re.compile(
     r"Traceback|internal error|\b[A-Z][A-Za-z]*(?:Error|Exception|Warning)\b(?!\w)"
-    r"|object has no attribute|unhashable|not subscriptable|NoneType|is not iterable|unsupported operand"
+    r"|object has no attribute|unhashable|not subscriptable|NoneType|is not iterable"
+    r"|unsupported operand"
     r"|positional argument|referenced before assignment|can't multiply|not supported between"
 )
 
