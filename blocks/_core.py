@@ -1,18 +1,27 @@
 """The block contract: ports, parameters, states, rates and the `Block` base.
 
 A block is a *class* that declares, once, what it is (class attributes) and computes with
-pure static functions over arrays with a leading batch axis ``B`` (one row per scenario):
+pure static functions ("kernels") written for ONE scenario:
 
-    output(t, x, u, p)        -> tuple of output arrays, in declared order
-    derivative(t, x, u, p)    -> dx/dt, shape (B, nx)            (continuous blocks)
-    update(t, x, u, p, w)     -> x at the next sample, (B, nx)   (discrete blocks)
+    output(t, x, u, p)        -> tuple of output values, in declared order
+    derivative(t, x, u, p)    -> dx/dt: a tuple of nx values or an (nx,) array (continuous)
+    update(t, x, u, p, w)     -> x at the next sample: a tuple or an (nx,) array (discrete)
 
-``t`` is the simulation time in seconds (a float, common to the batch), ``x`` the block's
-state (B, nx) owned by the runtime, ``u`` a namedtuple of input arrays (field = port name,
-each (B, *shape)), ``p`` a namedtuple of parameter arrays (each (B, *shape)) and ``w`` a
-(B, noise) array of standard-normal draws that the runtime makes from a per-scenario
-seeded generator. Blocks hold no run-time values and no solver; the same kernels run in the
-interpreted scheduler and, compiled with numba, in a fused loop.
+``t`` is the simulation time in s, ``x`` the block's state (nx,) owned by the runtime,
+``u`` a namedtuple of inputs (field = port name; a float for a scalar port, an array of
+the port's shape otherwise), ``p`` a namedtuple of parameters (float, or an array of the
+parameter's shape) and ``w`` the (noise,) standard-normal draws that the runtime makes from
+a per-scenario seeded generator. Blocks hold no run-time values and no solver.
+
+Batch axis. The runtime runs B scenarios at once and keeps every state, signal and result
+with a leading batch axis. A block whose kernels are *elementwise* (``vectorized = True``,
+the default: numpy ufuncs, arithmetic, indexing of state/vector elements by their first
+index, and :mod:`acsflow.blocks.ops` for ``where``/``clip``) is called once for the whole
+batch, every argument carrying the batch as an extra LAST axis (a scalar port is a (B,)
+array, the state an (nx, B) array): numpy broadcasting does the rest. A block with
+``vectorized = False`` is called once per scenario. Both backends run the same kernels: the
+interpreter vectorised over the batch, the compiled backend as scalar code in one fused
+numba loop per scenario (no array is allocated per step, hence its speed).
 """
 
 from __future__ import annotations
@@ -177,6 +186,8 @@ class Block:
     of that parameter's value). Random blocks only."""
     compiled: ClassVar[bool] = True
     """False when the kernels are not numba-compatible (forces the interpreted backend)."""
+    vectorized: ClassVar[bool] = True
+    """True when the kernels are elementwise, so one call can serve the whole batch."""
 
     InputTuple: ClassVar[type]
     ParamTuple: ClassVar[type]

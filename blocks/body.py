@@ -74,14 +74,11 @@ class Body1Axis(Block):
 
     @staticmethod
     def output(t, x, u, p):
-        return (x[:, 0].copy(), x[:, 1].copy())
+        return (x[0], x[1])
 
     @staticmethod
     def derivative(t, x, u, p):
-        dx = np.empty_like(x)
-        dx[:, 0] = x[:, 1]
-        dx[:, 1] = (u.torque + u.disturbance) / p.inertia
-        return dx
+        return (x[1], (u.torque + u.disturbance) / p.inertia)
 
 
 class Body3Axis(Block):
@@ -142,23 +139,20 @@ class Body3Axis(Block):
 
     @staticmethod
     def output(t, x, u, p):
-        return (x[:, 0:3].copy(), x[:, 3:6].copy())
+        return (x[0:3], x[3:6])
 
     @staticmethod
     def derivative(t, x, u, p):
-        wx = x[:, 3]
-        wy = x[:, 4]
-        wz = x[:, 5]
-        ixx = p.inertia[:, 0]
-        iyy = p.inertia[:, 1]
-        izz = p.inertia[:, 2]
-        tau = u.torque + u.disturbance
-        dx = np.empty_like(x)
-        dx[:, 0:3] = x[:, 3:6]
-        dx[:, 3] = (tau[:, 0] - wy * wz * (izz - iyy)) / ixx
-        dx[:, 4] = (tau[:, 1] - wz * wx * (ixx - izz)) / iyy
-        dx[:, 5] = (tau[:, 2] - wx * wy * (iyy - ixx)) / izz
-        return dx
+        wx = x[3]
+        wy = x[4]
+        wz = x[5]
+        ixx = p.inertia[0]
+        iyy = p.inertia[1]
+        izz = p.inertia[2]
+        dwx = (u.torque[0] + u.disturbance[0] - wy * wz * (izz - iyy)) / ixx
+        dwy = (u.torque[1] + u.disturbance[1] - wz * wx * (ixx - izz)) / iyy
+        dwz = (u.torque[2] + u.disturbance[2] - wx * wy * (iyy - ixx)) / izz
+        return (wx, wy, wz, dwx, dwy, dwz)
 
 
 BLOCKS = (Body1Axis, Body3Axis)

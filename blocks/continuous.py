@@ -54,11 +54,15 @@ class Integrator(Block):
 
     @staticmethod
     def derivative(t, x, u, p):
-        return u.u.reshape(x.shape).copy()
+        if isinstance(u.u, float):  # a scalar port, one scenario (a type test: numba prunes it)
+            return (u.u,)
+        return u.u.reshape(x.shape)  # the port's shape, flattened (batch axis kept last)
 
     @staticmethod
     def output(t, x, u, p):
-        return (x.reshape(p.x0.shape).copy(),)
+        if isinstance(p.x0, float):
+            return (x[0],)
+        return (x.reshape(p.x0.shape),)
 
 
 class FirstOrderLag(Block):
@@ -110,11 +114,15 @@ class FirstOrderLag(Block):
 
     @staticmethod
     def derivative(t, x, u, p):
-        return ((u.u.reshape(x.shape) - x).T / p.tau_s).T.copy()
+        if isinstance(u.u, float):  # a scalar port, one scenario (a type test: numba prunes it)
+            return ((u.u - x[0]) / p.tau_s,)
+        return (u.u.reshape(x.shape) - x) / p.tau_s
 
     @staticmethod
     def output(t, x, u, p):
-        return (x.reshape(p.x0.shape).copy(),)
+        if isinstance(p.x0, float):
+            return (x[0],)
+        return (x.reshape(p.x0.shape),)
 
 
 def _ss_dims(values) -> tuple[int, int, int] | str:
@@ -146,16 +154,11 @@ def _ss_dims(values) -> tuple[int, int, int] | str:
 
 
 def _ss_matrices(x, p):
-    """Batched (B, n, n), (B, n, m), (B, p, n), (B, p, m) views of A, B, C, D."""
-    nb, n = x.shape
-    m = p.B.shape[2] if p.B.ndim == 3 else 1
-    q = p.C.shape[1] if p.C.ndim == 3 else 1
-    return (
-        p.A.reshape(nb, n, n),
-        p.B.reshape(nb, n, m),
-        p.C.reshape(nb, q, n),
-        p.D.reshape(nb, q, m),
-    )
+    """One scenario's A (n, n), B (n, m), C (q, n), D (q, m), whatever form they were given in."""
+    n = x.shape[0]
+    b = np.reshape(p.B, (n, -1))
+    c = np.reshape(p.C, (-1, n))
+    return np.reshape(p.A, (n, n)), b, c, np.reshape(p.D, (c.shape[0], b.shape[1]))
 
 
 class StateSpace(Block):
@@ -202,7 +205,8 @@ class StateSpace(Block):
     )
     states = (StateVar("x", initial="x0"),)
     rate = Rate.continuous()
-    compiled = False  # np.einsum and shape-dependent branches
+    compiled = False  # shape-dependent branches on the parameters' forms
+    vectorized = False  # matrix products: one scenario per call
 
     @classmethod
     def check_values(cls, values):
@@ -228,15 +232,13 @@ class StateSpace(Block):
     @staticmethod
     def derivative(t, x, u, p):
         a, b, _, _ = _ss_matrices(x, p)
-        uu = u.u.reshape(x.shape[0], b.shape[2])
-        return np.einsum("bij,bj->bi", a, x) + np.einsum("bij,bj->bi", b, uu)
+        return a @ x + b @ np.reshape(u.u, b.shape[1])
 
     @staticmethod
     def output(t, x, u, p):
         _, b, c, d = _ss_matrices(x, p)
-        uu = u.u.reshape(x.shape[0], b.shape[2])
-        y = np.einsum("bij,bj->bi", c, x) + np.einsum("bij,bj->bi", d, uu)
-        return (y if p.C.ndim == 3 else y[:, 0],)
+        y = c @ x + d @ np.reshape(u.u, b.shape[1])
+        return (y if np.ndim(p.C) == 2 else y[0],)
 
 
 def _tf_problem(num, den) -> str | None:
@@ -274,8 +276,9 @@ def _realise(num: tuple[float, ...], den: tuple[float, ...]):
     return mats
 
 
-def _tf_row(p, b):
-    return _realise(tuple(np.atleast_1d(p.num[b])), tuple(np.atleast_1d(p.den[b])))
+def _tf_matrices(p):
+    """One scenario's realisation (A, B, C, D)."""
+    return _realise(tuple(np.atleast_1d(p.num).tolist()), tuple(np.atleast_1d(p.den).tolist()))
 
 
 class TransferFunction(Block):
@@ -321,6 +324,7 @@ class TransferFunction(Block):
     states = (StateVar("x"),)
     rate = Rate.continuous()
     compiled = False  # calls python-control to build the realisation
+    vectorized = False  # a realisation (matrix products) per scenario
 
     @classmethod
     def check_values(cls, values):
@@ -344,19 +348,13 @@ class TransferFunction(Block):
 
     @staticmethod
     def derivative(t, x, u, p):
-        dx = np.empty_like(x)
-        for b in range(x.shape[0]):
-            a, bm, _, _ = _tf_row(p, b)
-            dx[b] = a @ x[b] + bm[:, 0] * u.u[b]
-        return dx
+        a, b, _, _ = _tf_matrices(p)
+        return a @ x + b[:, 0] * u.u
 
     @staticmethod
     def output(t, x, u, p):
-        y = np.empty(x.shape[0])
-        for b in range(x.shape[0]):
-            _, _, c, d = _tf_row(p, b)
-            y[b] = c[0] @ x[b] + d[0, 0] * u.u[b]
-        return (y,)
+        _, _, c, d = _tf_matrices(p)
+        return (c[0] @ x + d[0, 0] * u.u,)
 
 
 BLOCKS = (Integrator, FirstOrderLag, StateSpace, TransferFunction)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from acsflow.blocks import ops
 from acsflow.blocks._core import Block, In, Out, Param, Rate, StateVar
 
 
@@ -89,15 +90,15 @@ class PID(Block):
     @staticmethod
     def output(t, x, u, p):
         e = u.setpoint - u.angle
-        cmd = p.kd * ((p.z1 + p.z2) * e + p.z1 * p.z2 * x[:, 0] - u.rate)
+        cmd = p.kd * ((p.z1 + p.z2) * e + p.z1 * p.z2 * x[0] - u.rate)
         return (cmd,)
 
     @staticmethod
     def derivative(t, x, u, p):
         e = u.setpoint - u.angle
-        cmd = p.kd * ((p.z1 + p.z2) * e + p.z1 * p.z2 * x[:, 0] - u.rate)
+        cmd = p.kd * ((p.z1 + p.z2) * e + p.z1 * p.z2 * x[0] - u.rate)
         winding = (np.abs(cmd) > p.u_limit) & (cmd * (p.kd * p.z1 * p.z2 * e) > 0.0)
-        return np.where(winding, 0.0, e).reshape(x.shape[0], 1)
+        return (ops.where(winding, 0.0, e),)
 
 
 class Sensor(Block):
@@ -136,10 +137,7 @@ class Sensor(Block):
 
     @staticmethod
     def output(t, x, u, p):
-        batch = u.u.shape[0]
-        flat = np.ascontiguousarray(u.u).reshape((batch, u.u.size // max(batch, 1)))
-        y = flat * p.ks.reshape((batch, 1))
-        return (y.reshape(u.u.shape),)
+        return (p.ks * u.u,)
 
 
 class LaggedSensor(Block):
@@ -187,11 +185,11 @@ class LaggedSensor(Block):
 
     @staticmethod
     def output(t, x, u, p):
-        return (x[:, 0].copy(),)
+        return (x[0],)
 
     @staticmethod
     def derivative(t, x, u, p):
-        return ((p.ks * u.u - x[:, 0]) / p.tau_s).reshape(x.shape[0], 1)
+        return ((p.ks * u.u - x[0]) / p.tau_s,)
 
 
 BLOCKS = (PID, Sensor, LaggedSensor)

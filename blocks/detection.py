@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from acsflow.blocks import ops
 from acsflow.blocks._core import Block, In, Out, Param, Rate
 
 NEVER = -1.0
@@ -54,6 +55,7 @@ class MovingAverage(Block):
         Param("period_s", 6.0, unit="s", low=0.0, low_open=True, doc="sample period"),
     )
     rate = Rate.discrete("period_s")
+    vectorized = False  # a ring buffer: loops and data-dependent indexing
 
     @classmethod
     def state_size(cls, values) -> int:
@@ -65,27 +67,23 @@ class MovingAverage(Block):
 
     @staticmethod
     def output(t, x, u, p):
-        n = x.shape[1] - 2
-        y = np.empty(x.shape[0])
-        for b in range(x.shape[0]):
-            count = int(x[b, n])
-            pos = int(x[b, n + 1])
-            total = u.u[b]
-            for j in range(count):
-                if count < n or j != pos:  # the oldest sample leaves when the buffer is full
-                    total += x[b, j]
-            y[b] = total / min(count + 1, n)
-        return (y,)
+        n = x.shape[0] - 2
+        count = int(x[n])
+        pos = int(x[n + 1])
+        total = u.u
+        for j in range(count):
+            if count < n or j != pos:  # the oldest sample leaves when the buffer is full
+                total = total + x[j]  # not +=: u.u may be a view of the signal
+        return (total / min(count + 1, n),)
 
     @staticmethod
     def update(t, x, u, p, w):
-        n = x.shape[1] - 2
+        n = x.shape[0] - 2
         new = x.copy()
-        for b in range(x.shape[0]):
-            pos = int(x[b, n + 1])
-            new[b, pos] = u.u[b]
-            new[b, n] = min(x[b, n] + 1.0, n)
-            new[b, n + 1] = (pos + 1) % n
+        pos = int(x[n + 1])
+        new[pos] = u.u
+        new[n] = min(x[n] + 1.0, float(n))
+        new[n + 1] = float((pos + 1) % n)
         return new
 
 
@@ -142,6 +140,7 @@ class ThresholdComparator(Block):
         Param("period_s", 6.0, unit="s", low=0.0, low_open=True, doc="sample period"),
     )
     rate = Rate.discrete("period_s")
+    vectorized = False  # np.interp and branches on the values
 
     @classmethod
     def check_values(cls, values):
@@ -166,28 +165,19 @@ class ThresholdComparator(Block):
 
     @staticmethod
     def output(t, x, u, p):
-        batch = x.shape[0]
-        outside = np.empty(batch)
-        upper = np.empty(batch)
-        lower = np.empty(batch)
-        for b in range(batch):
-            changed = x[b, 1] != u.setpoint[b] and t > 0.0
-            since = 0.0 if changed else (t - x[b, 0]) / 60.0
-            times = p.times_min[b].ravel()
-            upper[b] = np.interp(since, times, p.upper[b].ravel())
-            lower[b] = np.interp(since, times, p.lower[b].ravel())
-            r = u.residual[b]
-            outside[b] = 1.0 if (r > upper[b] or r < lower[b]) else 0.0
+        changed = x[1] != u.setpoint and t > 0.0
+        since = 0.0 if changed else (t - x[0]) / 60.0
+        times = np.atleast_1d(p.times_min)
+        upper = np.interp(since, times, np.atleast_1d(p.upper))
+        lower = np.interp(since, times, np.atleast_1d(p.lower))
+        r = u.residual
+        outside = 1.0 if (r > upper or r < lower) else 0.0
         return outside, upper, lower
 
     @staticmethod
     def update(t, x, u, p, w):
-        new = x.copy()
-        for b in range(x.shape[0]):
-            if x[b, 1] != u.setpoint[b] and t > 0.0:
-                new[b, 0] = t
-            new[b, 1] = u.setpoint[b]
-        return new
+        changed = x[1] != u.setpoint and t > 0.0
+        return (t if changed else x[0], u.setpoint)
 
 
 class PersistenceDecision(Block):
@@ -245,16 +235,16 @@ class PersistenceDecision(Block):
     @staticmethod
     def output(t, x, u, p):
         out = u.outside > 0.5
-        start = np.where(out, np.where(x[:, 0] < 0.0, t, x[:, 0]), NEVER)
+        start = ops.where(out, ops.where(x[0] < 0.0, t, x[0]), NEVER)
         # Declared at (first sample outside) + persist_min, if still outside then.
-        lasted = np.where(out, t - start, 0.0)
-        flag = np.where(lasted >= p.persist_min * 60.0 - 1e-9, 1.0, 0.0)
-        return flag, np.where(out, start / 60.0, NEVER)
+        lasted = ops.where(out, t - start, 0.0)
+        flag = ops.where(lasted >= p.persist_min * 60.0 - 1e-9, 1.0, 0.0)
+        return flag, ops.where(out, start / 60.0, NEVER)
 
     @staticmethod
     def update(t, x, u, p, w):
         out = u.outside > 0.5
-        return np.where(out, np.where(x[:, 0] < 0.0, t, x[:, 0]), NEVER).reshape(-1, 1)
+        return (ops.where(out, ops.where(x[0] < 0.0, t, x[0]), NEVER),)
 
 
 BLOCKS = (MovingAverage, ThresholdComparator, PersistenceDecision)

@@ -50,11 +50,11 @@ class ZeroOrderHold(Block):
 
     @staticmethod
     def output(t, x, u, p):
-        return (u.u.copy(),)
+        return (u.u,)
 
     @staticmethod
     def update(t, x, u, p, w):
-        return x.copy()
+        return x  # no state
 
 
 class UnitDelay(Block):
@@ -103,11 +103,15 @@ class UnitDelay(Block):
 
     @staticmethod
     def output(t, x, u, p):
-        return (x.reshape(p.x0.shape).copy(),)
+        if isinstance(p.x0, float):  # a scalar port, one scenario (a type test: numba prunes it)
+            return (x[0],)
+        return (x.reshape(p.x0.shape),)
 
     @staticmethod
     def update(t, x, u, p, w):
-        return u.u.reshape(x.shape).copy()
+        if isinstance(u.u, float):
+            return (u.u,)
+        return u.u.reshape(x.shape)  # the port's shape, flattened (batch axis kept last)
 
 
 class DiscreteDerivative(Block):
@@ -156,12 +160,15 @@ class DiscreteDerivative(Block):
 
     @staticmethod
     def output(t, x, u, p):
-        du = u.u - x.reshape(p.u0.shape)
-        return ((du.T / p.period_s).T.copy(),)
+        if isinstance(u.u, float):  # a scalar port, one scenario (a type test: numba prunes it)
+            return ((u.u - x[0]) / p.period_s,)
+        return ((u.u - x.reshape(p.u0.shape)) / p.period_s,)
 
     @staticmethod
     def update(t, x, u, p, w):
-        return u.u.reshape(x.shape).copy()
+        if isinstance(u.u, float):
+            return (u.u,)
+        return u.u.reshape(x.shape)
 
 
 BLOCKS = (ZeroOrderHold, UnitDelay, DiscreteDerivative)

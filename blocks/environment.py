@@ -81,10 +81,17 @@ class Disturbance(Block):
 
     @staticmethod
     def output(t, x, u, p):
-        return (x.copy().reshape(p.sigma.shape),)
+        # The output has sigma's shape: a float for one scenario's scalar sigma (a type
+        # test, resolved at compile time by numba), else the state in that shape (batched,
+        # sigma carries the batch as its last axis, so the reshape keeps it there).
+        if isinstance(p.sigma, float):
+            return (x[0],)
+        return (x.reshape(np.shape(p.sigma)),)
 
     @staticmethod
     def update(t, x, u, p, w):
+        if isinstance(p.sigma, float):
+            return p.sigma * w
         return p.sigma.reshape(w.shape) * w
 
 
@@ -129,22 +136,19 @@ class SetpointSchedule(Block):
         Param("initial_deg", 0.0, unit="deg", doc="setpoint before the first switch"),
     )
     rate = Rate.inherited()
+    vectorized = False  # a loop over the schedule entries, one scenario at a time
 
     @staticmethod
     def output(t, x, u, p):
-        batch = p.initial_deg.shape[0]
-        times = p.times_min.reshape((batch, p.times_min.size // max(batch, 1)))
-        angles = p.angles_deg.reshape((batch, p.angles_deg.size // max(batch, 1)))
-        n = min(times.shape[1], angles.shape[1])
+        times = np.ravel(p.times_min)
+        angles = np.ravel(p.angles_deg)
+        n = min(times.size, angles.size)
         t_min = t / 60.0
-        out = np.empty(batch)
-        for b in range(batch):
-            value = p.initial_deg[b]
-            for i in range(n):
-                if times[b, i] <= t_min:
-                    value = angles[b, i]
-            out[b] = value * (np.pi / 180.0)
-        return (out,)
+        value = p.initial_deg
+        for i in range(n):
+            if times[i] <= t_min:
+                value = angles[i]
+        return (value * (np.pi / 180.0),)
 
 
 class FaultSchedule(Block):
@@ -200,6 +204,7 @@ class FaultSchedule(Block):
                   doc="[onset_min, removal_min, A]"),
     )
     rate = Rate.inherited()
+    vectorized = False  # loops over the fault rows, one scenario at a time
 
     @classmethod
     def check_values(cls, values):
@@ -215,24 +220,18 @@ class FaultSchedule(Block):
     @staticmethod
     def output(t, x, u, p):
         t_min = t / 60.0
-        batch = p.v_bus_nominal.shape[0]
-        nv = p.vbus_faults.size // (3 * max(batch, 1))
-        ni = p.current_faults.size // (3 * max(batch, 1))
-        vf = p.vbus_faults.reshape((batch, nv, 3))
-        cf = p.current_faults.reshape((batch, ni, 3))
-        v_bus = np.empty(batch)
-        i_max = np.empty(batch)
-        for b in range(batch):
-            v = np.inf
-            for k in range(nv):
-                if vf[b, k, 0] <= t_min and t_min < vf[b, k, 1]:
-                    v = min(v, vf[b, k, 2])
-            v_bus[b] = p.v_bus_nominal[b] if v == np.inf else v
-            c = np.inf
-            for k in range(ni):
-                if cf[b, k, 0] <= t_min and t_min < cf[b, k, 1]:
-                    c = min(c, cf[b, k, 2])
-            i_max[b] = p.i_max_nominal[b] if c == np.inf else c
+        vf = np.ravel(p.vbus_faults)  # rows [onset_min, removal_min, value], flattened
+        v = np.inf
+        for k in range(vf.size // 3):
+            if vf[3 * k] <= t_min and t_min < vf[3 * k + 1]:
+                v = min(v, vf[3 * k + 2])
+        cf = np.ravel(p.current_faults)
+        c = np.inf
+        for k in range(cf.size // 3):
+            if cf[3 * k] <= t_min and t_min < cf[3 * k + 1]:
+                c = min(c, cf[3 * k + 2])
+        v_bus = p.v_bus_nominal if v == np.inf else v
+        i_max = p.i_max_nominal if c == np.inf else c
         return (v_bus, i_max)
 
 

@@ -2,8 +2,7 @@
 
 from __future__ import annotations
 
-import numpy as np
-
+from acsflow.blocks import ops
 from acsflow.blocks._core import Block, In, Out, Param, Rate
 
 
@@ -44,9 +43,7 @@ class Gain(Block):
 
     @staticmethod
     def output(t, x, u, p):
-        # (B, *s).T is (*s[::-1], B), so a (B,) parameter broadcasts along the batch axis
-        # whatever the signal's shape; this form also compiles with numba.
-        return ((u.u.T * p.k).T.copy(),)
+        return (u.u * p.k,)
 
 
 class Sum(Block):
@@ -90,7 +87,7 @@ class Sum(Block):
 
     @staticmethod
     def output(t, x, u, p):
-        return ((u.a.T * p.sign_a + u.b.T * p.sign_b).T.copy(),)
+        return (u.a * p.sign_a + u.b * p.sign_b,)
 
 
 class Product(Block):
@@ -181,7 +178,7 @@ class Saturation(Block):
 
     @staticmethod
     def output(t, x, u, p):
-        return (np.minimum(np.maximum(u.u.T, p.lower), p.upper).T.copy(),)
+        return (ops.clip(u.u, p.lower, p.upper),)
 
 
 BLOCKS = (Gain, Sum, Product, Saturation)

@@ -45,7 +45,8 @@ class Mux(Block):
 
     @staticmethod
     def output(t, x, u, p):
-        return (np.stack((u.a, u.b, u.c), axis=1),)
+        # floats -> (3,); (B,) arrays (the batch) -> (3, B): the batch stays last
+        return (np.array([u.a, u.b, u.c]),)
 
 
 class Demux(Block):
@@ -90,7 +91,7 @@ class Demux(Block):
 
     @staticmethod
     def output(t, x, u, p):
-        return (u.u[:, 0].copy(), u.u[:, 1].copy(), u.u[:, 2].copy())
+        return (u.u[0], u.u[1], u.u[2])
 
 
 BLOCKS = (Mux, Demux)

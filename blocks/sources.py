@@ -2,8 +2,7 @@
 
 from __future__ import annotations
 
-import numpy as np
-
+from acsflow.blocks import ops
 from acsflow.blocks._core import Block, Out, Param, Rate
 
 
@@ -41,7 +40,7 @@ class Constant(Block):
 
     @staticmethod
     def output(t, x, u, p):
-        return (p.value.copy(),)
+        return (p.value + 0.0,)  # a new value: y never aliases the parameter
 
 
 class Step(Block):
@@ -85,7 +84,7 @@ class Step(Block):
 
     @staticmethod
     def output(t, x, u, p):
-        return (np.where(t >= p.step_time_s, p.final, p.initial),)
+        return (ops.where(t >= p.step_time_s, p.final, p.initial),)
 
 
 class Clock(Block):
@@ -122,8 +121,7 @@ class Clock(Block):
 
     @staticmethod
     def output(t, x, u, p):
-        # The batch size comes from the state array, which is (B, 0) for a stateless block.
-        return (np.full(x.shape[0], t),)
+        return (t,)  # the same for every scenario; the runtime broadcasts it
 
 
 BLOCKS = (Constant, Step, Clock)

@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from acsflow.blocks import ops
 from acsflow.blocks._core import Block, In, Out, Param, Rate, StateVar
 
 EMF_DENOMINATOR_EPS_V = 1e-3
@@ -102,18 +103,17 @@ class MotorTorqueControl(Block):
 
     @staticmethod
     def output(t, x, u, p):
-        current = x[:, 0].copy()
+        current = x[0]
         return (current, p.kt * current)
 
     @staticmethod
     def update(t, x, u, p, w):
-        v_cmd = np.minimum(np.maximum(u.command, -p.v_limit), p.v_limit)
+        v_cmd = ops.clip(u.command, -p.v_limit, p.v_limit)
         v_in = v_cmd - u.v_speed + u.v_emf
         a = np.exp(-p.omega_d * p.period_s)
-        current = a * x[:, 0] + (1.0 - a) * p.gd * v_in
+        current = a * x[0] + (1.0 - a) * p.gd * v_in
         i_max = np.maximum(u.i_max, 0.0)
-        current = np.minimum(np.maximum(current, -i_max), i_max)
-        return current.reshape(x.shape[0], 1)
+        return (ops.clip(current, -i_max, i_max),)
 
 
 class SpeedLimiter(Block):
@@ -162,7 +162,7 @@ class SpeedLimiter(Block):
     def output(t, x, u, p):
         w = u.speed
         active = np.abs(w) >= p.omega_s
-        v = np.where(active, p.ks * (w - p.omega_s * np.sign(w)), 0.0)
+        v = ops.where(active, p.ks * (w - p.omega_s * np.sign(w)), 0.0)
         return (v,)
 
 
@@ -263,16 +263,16 @@ class EMFTorqueLimiting(Block):
         i_m = u.current
         v_bus = u.v_bus
         d = v_bus - p.v_diode
-        d = np.where(d >= 0.0, np.maximum(d, EMF_DENOMINATOR_EPS_V),
-                     np.minimum(d, -EMF_DENOMINATOR_EPS_V))
+        d = ops.where(d >= 0.0, np.maximum(d, EMF_DENOMINATOR_EPS_V),
+                      np.minimum(d, -EMF_DENOMINATOR_EPS_V))
         power = i_m * i_m * p.r_b + p.bus_coeff * np.abs(i_m) * v_bus + p.p_q + w * i_m * p.ke
         i_bus = power / d
-        h_b = np.where(i_bus > 0.0, 1.0, 0.0)
+        h_b = ops.where(i_bus > 0.0, 1.0, 0.0)
         v_h = v_bus - h_b * (i_bus * p.r_in + p.v_diode) - p.ke * np.abs(w)
-        h_f = np.where(v_h <= 0.0, 1.0, 0.0)
+        h_f = ops.where(v_h <= 0.0, 1.0, 0.0)
         v_emf = np.sign(w) * p.k_f * v_h * h_f
         invalid = (v_bus >= p.v_diode) & (v_bus < p.v_valid_min)
-        valid = np.where(invalid, 0.0, 1.0)
+        valid = ops.where(invalid, 0.0, 1.0)
         return (v_emf, i_bus, valid, v_h)
 
 
@@ -343,15 +343,15 @@ class MotorDisturbances(Block):
     def output(t, x, u, p):
         half = 0.5 * p.poles * u.omega * p.period_s
         small = np.abs(half) < 1e-4
-        safe = np.where(small, 1.0, half)
-        sinc = np.where(small, 1.0 - half * half / 6.0, np.sin(safe) / safe)
+        safe = ops.where(small, 1.0, half)  # no 0/0 in the branch that is not taken
+        sinc = ops.where(small, 1.0 - half * half / 6.0, np.sin(safe) / safe)
         mean_sin = np.sin(p.poles * u.theta + half) * sinc
         ripple = (p.ripple_scale * p.ripple_b * u.tau_m + p.cogging_c) * mean_sin
         return (ripple,)
 
     @staticmethod
     def update(t, x, u, p, w):
-        return x.copy()
+        return ()  # no state
 
 
 class BearingFriction(Block):
@@ -494,18 +494,15 @@ class Rotor(Block):
 
     @staticmethod
     def output(t, x, u, p):
-        speed = x[:, 0].copy()
-        angle = x[:, 1].copy()
+        speed = x[0]
+        angle = x[1]
         net = u.motor_torque + u.ripple - u.friction + u.noise
         return (speed, angle, p.wheel_inertia * speed, -net)
 
     @staticmethod
     def derivative(t, x, u, p):
         net = u.motor_torque + u.ripple - u.friction + u.noise
-        dx = np.empty_like(x)
-        dx[:, 0] = net / p.wheel_inertia
-        dx[:, 1] = x[:, 0]
-        return dx
+        return (net / p.wheel_inertia, x[0])
 
 
 BLOCKS = (

@@ -97,6 +97,7 @@ class ATDNNObserver(Block):
     )
     states = (StateVar("history"),)
     rate = Rate.discrete("period_s")
+    vectorized = False  # ring buffers and a recurrent network: one scenario per call
 
     @classmethod
     def check_values(cls, values):
@@ -154,31 +155,27 @@ class ATDNNObserver(Block):
 
     @staticmethod
     def output(t, x, u, p):
-        B = x.shape[0]
-        est = np.empty(B)
-        for b in range(B):
-            cur = np.zeros(int(np.sum(p.layout[b])))
-            yn = _step(x[b], u.command[b], p, b, cur)
-            est[b] = (yn + 1.0) * 0.5 * (p.out_hi[b] - p.out_lo[b]) + p.out_lo[b]
+        cur = np.zeros(int(np.sum(p.layout)))
+        yn = _step(x, u.command, p, cur)
+        est = (yn + 1.0) * 0.5 * (p.out_hi - p.out_lo) + p.out_lo
         return est, p.sign * (u.torque - est)
 
     @staticmethod
     def update(t, x, u, p, w):
         xn = x.copy()
-        for b in range(x.shape[0]):
-            cur = np.zeros(int(np.sum(p.layout[b])))
-            _step(xn[b], u.command[b], p, b, cur)
-            rc.push(xn[b], cur, p.layout[b], p.tau_max[b])
+        cur = np.zeros(int(np.sum(p.layout)))
+        _step(xn, u.command, p, cur)
+        rc.push(xn, cur, p.layout, p.tau_max)
         return xn
 
 
 @rc.njit(cache=False)
-def _step(state, command, p, b, cur):
-    """One normalised forward step of scenario b (state unchanged; cur filled)."""
+def _step(state, command, p, cur):
+    """One normalised forward step of one scenario (state unchanged; cur filled)."""
     un = np.empty(1)
-    un[0] = 2.0 * (command - p.in_lo[b, 0]) / (p.in_hi[b, 0] - p.in_lo[b, 0]) - 1.0
-    return rc.forward_step(state, un, p.layout[b], p.weights[b], p.delays[b], p.biases[b],
-                           p.input_lags[b], p.exo_index[b], p.y_index[b], p.tau_max[b], cur)
+    un[0] = 2.0 * (command - p.in_lo[0]) / (p.in_hi[0] - p.in_lo[0]) - 1.0
+    return rc.forward_step(state, un, p.layout, p.weights, p.delays, p.biases,
+                           p.input_lags, p.exo_index, p.y_index, p.tau_max, cur)
 
 
 def observer_params(model_path) -> dict:

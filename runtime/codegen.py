@@ -1,23 +1,37 @@
-"""Source generation for the compiled backend: one fused time loop for a resolved Plan.
+"""Source generation for the compiled backend: one fused, scalar time loop for a Plan.
 
-:func:`generate` writes the Python source of a function ``run(k0, k1, n, dt, resume,
-failed, w_empty, *arrays)`` that advances the plan from tick ``k0`` to ``k1`` (exclusive)
-with exactly the interpreted scheduler's semantics (runtime/scheduler.py):
+:func:`generate` writes the Python source of a module with two numba functions:
+
+* ``one(b, k0, k1, n, dt, stop, failed, fail_tick, fail_out, w_empty, *arrays)`` runs ticks
+  ``k0 <= k < k1`` of scenario ``b`` alone, with exactly the interpreted scheduler's
+  semantics (runtime/scheduler.py):
 
   1. outputs in ``plan.schedule`` order, a discrete node only at its hits (held otherwise);
-  2. at log ticks, the logged outputs are copied into preallocated log arrays and every
-     output is checked for NaN/inf in scenarios not yet ``failed`` (an early return gives
-     the tick back to Python, which builds the message exactly as the interpreter does);
-  3. discrete updates (noise rows taken in turn from a pre-drawn buffer per random node);
+  2. at log ticks, the logged outputs are written to row ``k // log_every`` of the
+     preallocated (T, B, ...) log arrays and, unless the scenario has already failed,
+     every output is checked for NaN/inf: the first bad one (its position in node/output
+     order) and the tick are recorded in ``fail_out[b]``/``fail_tick[b]`` (Python builds
+     the interpreter's message from them); with ``stop`` the scenario stops there;
+  3. discrete updates, random nodes taking their pre-drawn rows ``W<i>[b, hit]`` in turn;
   4. one Euler or RK4 step, re-evaluating only continuous-kind outputs at the stages.
 
-The source names kernels ``out_<i>``, ``der_<i>``, ``upd_<i>`` and tuple classes ``In_<i>``,
-``Par_<i>`` (node index ``i``); :mod:`acsflow.runtime.compiled` injects them (the blocks'
-own staticmethods, njit'ed) into the module before the first call. Every run-time value
-(parameters, states, held outputs, noise, logs) is an argument, so the source depends only
-on the plan's *structure* and can be cached on disk: the same file serves any parameter
-values and any batch size. All arrays carry the leading batch axis; the function is
-vectorised over it exactly as the kernels are.
+  Every signal is a local variable: a float for a scalar port, a small preallocated 1-D
+  (or n-D) buffer for a vector port. Every state is a small local (nx,) array, and so are
+  the RK4 stage state, derivative and accumulator. Parameter namedtuples are built once
+  per scenario from rows ``P<i>_<name>[b]`` (floats for scalars, arrays otherwise). At the
+  end, states and outputs (which discrete nodes hold across chunks) go back to row ``b``
+  of the carried arrays ``X<i>`` (B, nx) and ``O<i>_<j>`` (B, *shape).
+
+* ``run(...)`` (same arguments without ``b``) calls ``one`` for every scenario in a
+  ``numba.prange`` loop: scenarios are independent, so this is deterministic. (It is used
+  for a batch of one too: measured, the parallel build of the loop runs about twice as
+  fast as a serial ``njit`` wrapper of the same ``one`` on this machine.)
+
+Kernels are the blocks' own staticmethods njit'ed with ``inline='always'`` and injected by
+:mod:`acsflow.runtime.compiled` as ``out_<i>``, ``der_<i>``, ``upd_<i>``, together with the
+tuple classes ``In_<i>`` and ``Par_<i>``: the block math exists once. Every run-time value
+is an argument, so the source depends only on the plan's *structure* (and port shapes),
+and can be cached on disk: the same file serves any parameter values and batch size.
 """
 
 from __future__ import annotations
@@ -39,33 +53,26 @@ injected by acsflow.runtime.compiled before the first call.
 import numba
 import numpy as np
 
-
-@numba.njit(cache=True)
-def _new_nonfinite(a, failed):
-    """True when a row of ``a`` (B, ...) holds a NaN/inf in a scenario not yet failed."""
-    ok = np.isfinite(a).reshape(a.shape[0], -1)
-    for b in range(ok.shape[0]):
-        if not failed[b]:
-            for j in range(ok.shape[1]):
-                if not ok[b, j]:
-                    return True
-    return False
+from acsflow.runtime.compiled import _fill, _finite, _scalar
 
 '''
+
+FIXED = ("k0", "k1", "n", "dt", "stop", "failed", "fail_tick", "fail_out", "w_empty")
+"""The leading arguments of ``run`` (``one`` takes the scenario index ``b`` first)."""
 
 
 @dataclass(frozen=True)
 class Arg:
-    """One array argument of the generated function: what it holds, for the caller."""
+    """One array argument of the generated functions: what it holds, for the caller."""
 
     name: str
-    kind: str  # "param", "state", "out", "noise" or "log"
+    kind: str  # "param" (B, ...), "state" (B, nx), "out" (B, ...), "noise" (B, hits, size), "log"
     node: int  # node index (for "log": the index into plan.logged)
     item: str | int = 0  # parameter name or output index
 
 
 def arguments(plan: Plan) -> list[Arg]:
-    """The array arguments, in order, that follow ``(k0, k1, n, dt, resume, failed, w_empty)``."""
+    """The array arguments, in order, that follow :data:`FIXED`."""
     args: list[Arg] = []
     for nd in plan.nodes:
         i = nd.index
@@ -84,6 +91,21 @@ def integrated(plan: Plan) -> list[int]:
             if nd.block.rate.kind == "continuous" and nd.x0.shape[1] > 0]
 
 
+def kernels_used(nd) -> list[str]:
+    """The kernels of node ``nd`` that the fused loop calls."""
+    names = ["output"] if nd.block.outputs else []
+    if nd.block.rate.kind == "continuous" and nd.x0.shape[1] > 0:
+        names.append("derivative")
+    if nd.block.rate.kind == "discrete":
+        names.append("update")
+    return names
+
+
+def output_codes(plan: Plan) -> list[tuple[int, int]]:
+    """(node, output) for each code the NaN check may report, in the interpreter's order."""
+    return [(nd.index, j) for nd in plan.nodes for j in range(len(nd.block.outputs))]
+
+
 def generate(plan: Plan, key: str = "") -> str:
     """The module source for ``plan`` (deterministic: equal structures give equal text)."""
     nodes = plan.nodes
@@ -96,78 +118,110 @@ def generate(plan: Plan, key: str = "") -> str:
     lines: list[str] = []
     emit = lines.append
 
+    def is_vec(i, j):
+        return nodes[i].output_shapes[j] != ()
+
     def inputs(nd):
         """The In_<i>(...) expression: node nd's input signals as the kernels see them."""
         return f"In_{nd.index}(" + "".join(f"o{s}_{k}, " for s, k in nd.inputs) + ")"
 
-    def call_outputs(nd, x, indent):
-        outs = [f"o{nd.index}_{j}" for j in range(len(nd.block.outputs))]
-        if not outs:  # a pure kernel with nothing to return (Scope): nothing to do
+    def call_outputs(nd, x, pad):
+        i = nd.index
+        if not nd.block.outputs:  # a pure kernel with nothing to return (Scope)
             return
-        target = ", ".join(outs) + ("," if len(outs) == 1 else "")
-        emit(f"{indent}{target} = out_{nd.index}(t_, {x}, {inputs(nd)}, p{nd.index})")
+        emit(f"{pad}r{i} = out_{i}(t_, {x}, {inputs(nd)}, p{i})")
+        for j in range(len(nd.block.outputs)):
+            if is_vec(i, j):
+                emit(f"{pad}_fill(o{i}_{j}, r{i}[{j}])")
+            else:
+                emit(f"{pad}o{i}_{j} = _scalar(r{i}[{j}])")
 
-    sig = ", ".join(a.name for a in args)
-    emit(f"@numba.njit(cache=True)\ndef run(k0, k1, n, dt, resume, failed, w_empty, {sig}):")
-    emit('    """Ticks k0 <= k < k1 (the last one, n, only outputs and logs); -1 or the tick of '
-         'a new non-finite output."""')
+    sig = ", ".join(FIXED + tuple(a.name for a in args))
+    emit('@numba.njit(cache=True, error_model="numpy")')
+    emit(f"def one(b, {sig}):")
+    emit('    """Ticks k0 <= k < k1 of scenario b (the last tick, n, only outputs and logs)."""')
     for nd in nodes:
         i = nd.index
-        fields = "".join(f"P{i}_{q.name}, " for q in nd.block.params)
+        fields = "".join(f"P{i}_{q.name}[b], " for q in nd.block.params)
         emit(f"    p{i} = Par_{i}({fields})  # {nd.path} ({nd.block.__name__})")
-        emit(f"    x{i} = X{i}.copy()")
+        emit(f"    x{i} = X{i}[b].copy()")
         for j in range(len(nd.block.outputs)):
-            emit(f"    o{i}_{j} = O{i}_{j}.copy()")
+            emit(f"    o{i}_{j} = O{i}_{j}[b].copy()" if is_vec(i, j) else f"    o{i}_{j} = O{i}_{j}[b]")
         if nd in updated and nd.noise:
             emit(f"    nw{i} = 0")
-    emit("    status = -1")
+    for i in ints:
+        nx = nodes[i].x0.shape[1]
+        emit(f"    d{i} = np.zeros({nx})  # derivative of x{i}")
+        if method == "rk4":
+            emit(f"    s{i} = np.zeros({nx})  # stage state")
+            emit(f"    acc{i} = np.zeros({nx})  # k1 + 2 k2 + 2 k3 + k4")
+    emit("    bad = failed[b]")
     emit("    for k in range(k0, k1):")
     emit("        t_ = k * dt")
-    emit("        if not (resume and k == k0):")
-    emit("            # 1. outputs in schedule order (discrete nodes only at their hits)")
+    emit("        # 1. outputs in schedule order (discrete nodes only at their hits)")
     for i in plan.schedule:
         nd = nodes[i]
         if not nd.block.outputs:
             continue
         if nd.kind == DISCRETE and nd.every > 1:
-            emit(f"            if k % {nd.every} == 0:")
-            call_outputs(nd, f"x{i}", " " * 16)
-        else:
+            emit(f"        if k % {nd.every} == 0:")
             call_outputs(nd, f"x{i}", " " * 12)
-    emit(f"            # 2. logging every {plan.log_every} ticks, then the non-finite check")
-    emit(f"            if k % {plan.log_every} == 0:")
-    emit(f"                row = k // {plan.log_every}")
+        else:
+            call_outputs(nd, f"x{i}", " " * 8)
+    emit(f"        # 2. logging every {plan.log_every} ticks, then the non-finite check")
+    emit(f"        if k % {plan.log_every} == 0:")
+    emit(f"            row = k // {plan.log_every}")
     for j, s in enumerate(plan.logged):
-        emit(f"                L{j}[row] = o{s.node}_{s.output}  # {s.key}")
-    checks = [f"_new_nonfinite(o{nd.index}_{j}, failed)"
-              for nd in nodes for j in range(len(nd.block.outputs))]
-    if checks:
-        emit("                if (" + "\n                        or ".join(checks) + "):")
-        emit("                    status = k")
-        emit("                    break")
+        if is_vec(s.node, s.output):
+            emit(f"            _fill(L{j}[row, b], o{s.node}_{s.output})  # {s.key}")
+        else:
+            emit(f"            L{j}[row, b] = o{s.node}_{s.output}  # {s.key}")
+    codes = output_codes(plan)
+    if codes:
+        emit("            if not bad:")
+        emit("                code = -1")
+        for c, (i, j) in enumerate(codes):
+            word = "if" if c == 0 else "elif"
+            emit(f"                {word} not _finite(o{i}_{j}):")
+            emit(f"                    code = {c}  # {nodes[i].path}.{nodes[i].block.outputs[j].name}")
+        emit("                if code >= 0:")
+        emit("                    fail_tick[b] = k")
+        emit("                    fail_out[b] = code")
+        emit("                    bad = True")
+        emit("                    if stop:")
+        emit("                        break")
     emit("        if k == n:")
     emit("            break")
     emit("        # 3. discrete updates")
     for nd in updated:
         i = nd.index
-        w = f"W{i}[nw{i}]" if nd.noise else "w_empty"
+        if not nd.x0.shape[1] and not nd.noise:
+            continue  # a pure update of no state changes nothing
+        w = f"W{i}[b, nw{i}]" if nd.noise else "w_empty"
         pad = " " * 8
         if nd.every > 1:
             emit(f"        if k % {nd.every} == 0:")
             pad = " " * 12
-        emit(f"{pad}x{i} = upd_{i}(t_, x{i}, {inputs(nd)}, p{i}, {w})")
+        emit(f"{pad}_fill(x{i}, upd_{i}(t_, x{i}, {inputs(nd)}, p{i}, {w}))")
         if nd.noise:
             emit(f"{pad}nw{i} += 1")
     if ints:
         emit(f"        # 4. {method} step of the continuous states")
         _integrate(plan, ints, method, emit, call_outputs)
-    emit("    # hand the run state back to the caller's buffers")
+    emit("    # hand the run state back to the carried arrays")
     for nd in nodes:
         i = nd.index
-        emit(f"    X{i}[:] = x{i}")
+        if nd.x0.shape[1]:
+            emit(f"    X{i}[b] = x{i}")
         for j in range(len(nd.block.outputs)):
-            emit(f"    O{i}_{j}[:] = o{i}_{j}")
-    emit("    return status")
+            emit(f"    _fill(O{i}_{j}[b], o{i}_{j})" if is_vec(i, j) else f"    O{i}_{j}[b] = o{i}_{j}")
+    emit("")
+    emit("")
+    emit('@numba.njit(parallel=True, cache=True, error_model="numpy")')
+    emit(f"def run({sig}):")
+    emit('    """Every scenario, in parallel (they are independent), over ticks k0 <= k < k1."""')
+    emit("    for b in numba.prange(failed.shape[0]):")
+    emit(f"        one(b, {sig})")
     return HEADER.format(name=plan.diagram.name, key=key) + "\n".join(lines) + "\n"
 
 
@@ -183,27 +237,44 @@ def _integrate(plan, ints, method, emit, call_outputs) -> None:
 
     def derivatives(x_of, pad):
         for i in ints:
-            ins = "".join(f"o{s}_{k}, " for s, k in nodes[i].inputs)
-            emit(f"{pad}d{i} = der_{i}(t_, {x_of(i)}, In_{i}({ins}), p{i})")
+            emit(f"{pad}_fill(d{i}, der_{i}(t_, {x_of(i)}, {_inputs(nodes[i])}, p{i}))")
+
+    def each(i, pad, body):
+        nx = nodes[i].x0.shape[1]
+        if nx == 1:
+            emit(f"{pad}{body.replace('[j]', '[0]')}")
+        else:
+            emit(f"{pad}for j in range({nx}):")
+            emit(f"{pad}    {body}")
 
     pad = " " * 8
     derivatives(lambda i: f"x{i}", pad)  # k1: at (t, x) with this tick's outputs
     if method == "euler":
         for i in ints:
-            emit(f"{pad}x{i} = x{i} + dt * d{i}")
+            each(i, pad, f"x{i}[j] = x{i}[j] + dt * d{i}[j]")
         return
     for i in ints:
-        emit(f"{pad}acc{i} = d{i}")
+        each(i, pad, f"acc{i}[j] = d{i}[j]")
     emit(f"{pad}for stage in range(3):  # k2, k3, k4")
     emit(f"{pad}    c = 0.5 if stage < 2 else 1.0")
     emit(f"{pad}    weight = 2.0 if stage < 2 else 1.0")
     for i in ints:
-        emit(f"{pad}    s{i} = x{i} + c * dt * d{i}")
+        each(i, pad + "    ", f"s{i}[j] = x{i}[j] + c * dt * d{i}[j]")
     emit(f"{pad}    t_ = k * dt + c * dt")
     for i in cont:  # only continuous-kind outputs are re-evaluated at the stages
         call_outputs(nodes[i], f"s{i}" if i in ints else f"x{i}", pad + "    ")
     derivatives(lambda i: f"s{i}", pad + "    ")
     for i in ints:
-        emit(f"{pad}    acc{i} = acc{i} + weight * d{i}")
+        each(i, pad + "    ", f"acc{i}[j] = acc{i}[j] + weight * d{i}[j]")
     for i in ints:
-        emit(f"{pad}x{i} = x{i} + (dt / 6.0) * acc{i}")
+        each(i, pad, f"x{i}[j] = x{i}[j] + (dt / 6.0) * acc{i}[j]")
+
+
+def _inputs(nd) -> str:
+    return f"In_{nd.index}(" + "".join(f"o{s}_{k}, " for s, k in nd.inputs) + ")"
+
+
+def noise_rows(every: int, a: int, b: int) -> int:
+    """Number of ticks k in [a, b) with k % every == 0 (the hits, hence noise rows)."""
+    return max(0, -(-b // every) - -(-a // every))
+

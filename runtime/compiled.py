@@ -2,19 +2,26 @@
 
 Design, in short:
 
-* :mod:`acsflow.runtime.codegen` writes the source of one function that runs ticks
-  ``[k0, k1)`` with the interpreted scheduler's exact semantics, calling each block's own
-  kernels (the staticmethods the interpreter calls, wrapped by ``numba.njit``; the block
-  math exists once).
+* :mod:`acsflow.runtime.codegen` writes the source of a function that runs ticks
+  ``[k0, k1)`` of ONE scenario with the interpreted scheduler's exact semantics, every
+  signal a local float (or a small buffer for a vector port) and every state a small local
+  array, calling each block's own kernels: the staticmethods the interpreter calls, njit'ed
+  with ``inline='always'`` (the block math exists once). An outer ``numba.prange`` loop
+  runs the scenarios of the batch in parallel (they are independent: deterministic).
 * The source depends only on the plan's structure, so it is written to a cache directory
   (``$ACSFLOW_CACHE`` or ``~/.cache/acsflow``) under a hash of that source, of the block
-  modules' source and of the numba version. It is imported from there, so numba's
-  ``cache=True`` keeps the machine code across processes. Parameter values, initial
-  states and the batch size are run-time arguments and never trigger a recompile.
+  modules' source, of ``blocks.ops``, of this module and of the numba version. It is
+  imported from there, so numba's ``cache=True`` keeps the machine code across processes.
+  Parameter values, initial states and the batch size are run-time arguments and never
+  trigger a recompile.
 * Python drives the loop in chunks (~0.5 s of work): before each chunk it pre-draws every
-  random node's noise from the same :class:`NoiseStream` generators as the interpreter;
-  after it, it flushes sinks, moves the progress bar and lets Ctrl-C through. A non-finite
-  output at a log tick returns early and is reported by the interpreter's own code.
+  random node's noise, (B, hits, size), from the same :class:`NoiseStream` generators as
+  the interpreter; after it, it reports non-finite outputs found at log ticks through the
+  interpreter's own ``_check`` (stop or mark), flushes sinks, moves the progress bar and
+  lets Ctrl-C through. States and held outputs are carried between chunks in (B, ...)
+  arrays.
+* :func:`register_ops` gives numba scalar and array implementations of
+  :func:`acsflow.blocks.ops.where` / ``clip`` (and of the generated code's helpers).
 """
 
 from __future__ import annotations
@@ -47,6 +54,121 @@ CHUNK_SECONDS = 0.5
 
 _KERNELS: dict[tuple[type, str], object] = {}  # (block class, kernel name) -> dispatcher
 _MODULES: dict[str, object] = {}  # structure hash -> imported generated module
+_REGISTERED = False
+
+
+# ----- helpers the generated source calls (numba implementations in register_ops) -----
+def _scalar(v):
+    """A kernel's value for a scalar port as a float (a float, int, bool or 0-d array)."""
+    return float(np.asarray(v).reshape(-1)[0])
+
+
+def _fill(dst, v):
+    """Copy ``v`` (array, tuple or number) element by element into the buffer ``dst``."""
+    dst.reshape(-1)[:] = np.asarray(v, dtype=np.float64).reshape(-1)
+
+
+def _finite(v):
+    """True when every element of ``v`` (float or array) is finite."""
+    return bool(np.all(np.isfinite(v)))
+
+
+def register_ops() -> None:
+    """Register numba implementations of ``blocks.ops.where``/``clip`` and of the helpers
+    above, for scalar and for array arguments. Idempotent; called before compiling."""
+    global _REGISTERED
+    if _REGISTERED:
+        return
+    import math
+
+    from numba import types
+    from numba.extending import overload
+
+    from acsflow.blocks import ops
+
+    def scalar(*tys):
+        return all(isinstance(t, types.Number | types.Boolean) for t in tys)
+
+    @overload(ops.where)
+    def _where(condition, a, b):
+        if scalar(condition, a, b):
+            def where_scalar(condition, a, b):
+                if condition:
+                    return a
+                return b
+            return where_scalar
+        return lambda condition, a, b: np.where(condition, a, b)
+
+    @overload(ops.clip)
+    def _clip(value, low, high):
+        if scalar(value, low, high):
+            return lambda value, low, high: min(max(value, low), high)
+        return lambda value, low, high: np.minimum(np.maximum(value, low), high)
+
+    @overload(_scalar)
+    def _scalar_nb(v):
+        if scalar(v):
+            return lambda v: float(v)
+        if isinstance(v, types.Array):
+            if v.ndim == 0:
+                return lambda v: float(v[()])
+            return lambda v: float(v.flat[0])
+        return None
+
+    @overload(_fill)
+    def _fill_nb(dst, v):
+        if scalar(v):
+            def fill_number(dst, v):
+                dst.reshape(-1)[0] = v
+            return fill_number
+        if isinstance(v, types.Array):
+            if v.ndim == 1 and dst.ndim == 1:
+                def fill_vector(dst, v):
+                    for j in range(dst.shape[0]):
+                        dst[j] = v[j]
+                return fill_vector
+
+            def fill_array(dst, v):
+                flat = dst.reshape(-1)
+                j = 0
+                for e in np.nditer(v):
+                    flat[j] = e.item()
+                    j += 1
+            return fill_array
+        if isinstance(v, types.BaseTuple) and len(v) == 0:
+            return lambda dst, v: None
+        if isinstance(v, types.UniTuple):
+            def fill_unituple(dst, v):
+                flat = dst.reshape(-1)
+                for j in range(len(v)):
+                    flat[j] = v[j]
+            return fill_unituple
+        if isinstance(v, types.BaseTuple):
+            from numba import literal_unroll
+
+            def fill_tuple(dst, v):
+                flat = dst.reshape(-1)
+                j = 0
+                for e in literal_unroll(v):
+                    flat[j] = e
+                    j += 1
+            return fill_tuple
+        return None
+
+    @overload(_finite)
+    def _finite_nb(v):
+        if scalar(v):
+            return lambda v: math.isfinite(v)
+        if isinstance(v, types.Array):
+            def finite_array(v):
+                for e in np.nditer(v):
+                    if not math.isfinite(e.item()):
+                        return False
+                return True
+            return finite_array
+        return None
+
+    _REGISTERED = True
 
 
 def cache_dir() -> str:
@@ -57,30 +179,32 @@ def cache_dir() -> str:
 
 
 def kernel(block: type, name: str):
-    """The numba dispatcher of ``block``'s kernel ``name`` (one per block class and kernel)."""
+    """The numba dispatcher of ``block``'s kernel ``name`` (one per block class and kernel),
+    inlined into the fused loop (``inline='always'``): the block's own function, no copy."""
     import numba
 
     if (block, name) not in _KERNELS:
-        _KERNELS[block, name] = numba.njit(getattr(block, name))
+        # error_model "numpy": x/0 gives inf or NaN as in the interpreter (no exception, and
+        # no zero test in front of every division)
+        _KERNELS[block, name] = numba.njit(inline="always", error_model="numpy")(
+            getattr(block, name))
     return _KERNELS[block, name]
 
 
-def _kernels_used(nd) -> list[str]:
-    names = ["output"] if nd.block.outputs else []
-    if nd.block.rate.kind == "continuous" and nd.x0.shape[1] > 0:
-        names.append("derivative")
-    if nd.block.rate.kind == "discrete":
-        names.append("update")
-    return names
+def _row(a: np.ndarray):
+    """Scenario 0's value of a (B, ...) array as the fused loop indexes it (``A[b]``)."""
+    return float(a[0]) if a.ndim == 1 else np.ascontiguousarray(a[0])
 
 
 def _sample_args(plan: Plan, nd, name: str):
     """Arguments like the ones the fused loop passes to a kernel (for typing checks)."""
-    zeros = [tuple(np.zeros((plan.batch, *s)) for s in m.output_shapes) for m in plan.nodes]
-    u = nd.block.InputTuple(*[zeros[s][k] for s, k in nd.inputs])
-    args = [0.0, nd.x0.copy(), u, nd.params]
+    shapes = [m.output_shapes for m in plan.nodes]
+    u = nd.block.InputTuple(*[0.0 if shapes[s][k] == () else np.zeros(shapes[s][k])
+                              for s, k in nd.inputs])
+    p = nd.block.ParamTuple(*[_row(_c(nd.arrays[q.name])) for q in nd.block.params])
+    args = [0.0, np.ascontiguousarray(nd.x0[0], dtype=np.float64), u, p]
     if name == "update":
-        args.append(np.zeros((plan.batch, nd.noise)))
+        args.append(np.zeros(nd.noise))
     return args
 
 
@@ -88,9 +212,9 @@ def compiled_support(plan: Plan) -> list[str]:
     """Blocks (``path (Type): reason``) that keep ``plan`` off the compiled backend.
 
     A block is excluded when it declares ``compiled = False`` or when numba cannot type one
-    of its kernels for the plan's arguments (compiling them here is not wasted: the fused
-    loop reuses the same dispatchers). Empty when the plan compiles. Skipped, apart from
-    the declarations, when the plan's compiled loop is already in the cache.
+    of its kernels for one scenario's arguments (compiling them here is not wasted: the
+    fused loop reuses the same dispatchers). Empty when the plan compiles. Skipped, apart
+    from the declarations, when the plan's compiled loop is already in the cache.
     """
     problems = []
     integrator = plan.diagram.simulation.integrator
@@ -104,9 +228,10 @@ def compiled_support(plan: Plan) -> list[str]:
         import numba
     except ImportError:
         return ["numba is not installed"]
+    register_ops()
     checked: dict[tuple, str | None] = {}
     for nd in plan.nodes:
-        for name in _kernels_used(nd):
+        for name in codegen.kernels_used(nd):
             args = _sample_args(plan, nd, name)
             sig = tuple(numba.typeof(a) for a in args)
             if (nd.block, name, sig) not in checked:
@@ -128,13 +253,35 @@ def _typing_problem(dispatcher, sig) -> str | None:
 
 
 def _structure_key(source: str, plan: Plan) -> str:
+    """Hash of the generated source, the numba version and every module whose code ends up
+    in the machine code (block modules, ops, this module's numba helpers)."""
     import numba
 
     h = hashlib.sha256(source.encode())
     h.update(numba.__version__.encode())
-    for module in sorted({nd.block.__module__ for nd in plan.nodes}):
+    modules = {nd.block.__module__ for nd in plan.nodes} | {"acsflow.blocks.ops", __name__}
+    for module in sorted(modules):
         h.update(inspect.getsource(sys.modules[module]).encode())
+    # The kernels themselves too: a block made at run time or a subclass that overrides a
+    # kernel need not change its module's source.
+    seen = set()
+    for nd in plan.nodes:
+        for name in codegen.kernels_used(nd):
+            fn = getattr(nd.block, name)
+            if fn not in seen:
+                seen.add(fn)
+                h.update(f"{nd.block.__qualname__}.{name}".encode())
+                h.update(_code_text(fn).encode())
     return h.hexdigest()[:20]
+
+
+def _code_text(fn) -> str:
+    """A function's source, or (made at run time) its bytecode, constants and names."""
+    try:
+        return inspect.getsource(fn)
+    except (OSError, TypeError):
+        code = fn.__code__
+        return f"{code.co_code.hex()}|{code.co_consts!r}|{code.co_names!r}"
 
 
 def _paths(plan: Plan) -> tuple[str, str]:
@@ -149,6 +296,9 @@ def _safe(name: str) -> str:
 
 def load(plan: Plan):
     """The generated module for ``plan`` (written to the cache if new), kernels injected."""
+    import acsflow.blocks.ops  # noqa: F401 - hashed by _structure_key
+
+    register_ops()
     key, base = _paths(plan)
     if key not in _MODULES:
         path = base + ".py"
@@ -169,44 +319,35 @@ def load(plan: Plan):
         setattr(module, f"In_{i}", nd.block.InputTuple)
         setattr(module, f"Par_{i}", nd.block.ParamTuple)
         for name, short in (("output", "out"), ("derivative", "der"), ("update", "upd")):
-            if name in _kernels_used(nd):
+            if name in codegen.kernels_used(nd):
                 setattr(module, f"{short}_{i}", kernel(nd.block, name))
     return module, base
 
 
-class _Draws:
-    """Pre-drawn noise rows (hits, B, size) of one random node, from its NoiseStream."""
-
-    def __init__(self, stream: NoiseStream):
-        self.gens, self.size = stream.gens, stream.size
-        self.rows = np.zeros((0, len(self.gens), self.size))
-
-    def ensure(self, hits: int) -> np.ndarray:
-        """At least ``hits`` rows ready (a generator's stream is the same however it is cut,
-        so these are the rows NoiseStream.draw() would return one by one)."""
-        more = hits - self.rows.shape[0]
-        if more > 0:
-            new = np.stack([g.standard_normal(more * self.size).reshape(more, self.size)
-                            for g in self.gens], axis=1)
-            self.rows = np.ascontiguousarray(np.concatenate([self.rows, new]))
-        return self.rows
-
-    def consume(self, hits: int) -> None:
-        self.rows = np.ascontiguousarray(self.rows[hits:])
+def _c(a) -> np.ndarray:
+    """A writable, C-contiguous float64 copy (so that argument types never change)."""
+    return np.array(a, dtype=np.float64, order="C", copy=True)
 
 
-def _hits(every: int, a: int, b: int) -> int:
-    """Number of ticks k in [a, b) with k % every == 0."""
-    return max(0, -(-b // every) - -(-a // every))
+def _draw(stream: NoiseStream, hits: int) -> np.ndarray:
+    """The next ``hits`` noise rows of every scenario, (B, hits, size): a generator's stream is
+    the same however it is cut, so these are the rows NoiseStream.draw() would give in turn."""
+    return np.stack([g.standard_normal(hits * stream.size).reshape(hits, stream.size)
+                     for g in stream.gens]) if stream.gens else np.zeros((0, hits, stream.size))
 
 
 class _View:
-    """What scheduler._check reads (nodes and their current outputs), over our buffers."""
-
-    def __init__(self, plan, outs):
-        self.nodes, self.outs = plan.nodes, outs
+    """What scheduler._check reads (nodes, outputs batch-last, batch), built from failures."""
 
     first_nonfinite = _Run.first_nonfinite
+
+    def __init__(self, plan: Plan, codes, scenarios, outs):
+        self.nodes, self.batch = plan.nodes, plan.batch
+        self.outs = [[np.zeros((*s, plan.batch)) for s in nd.output_shapes]
+                     for nd in plan.nodes]
+        for b in scenarios:
+            i, j = codes[outs[b]]
+            self.outs[i][j][..., b] = np.nan
 
 
 def simulate_compiled(plan: Plan, sinks=(), options: RunOptions | None = None) -> Results:
@@ -217,7 +358,7 @@ def simulate_compiled(plan: Plan, sinks=(), options: RunOptions | None = None) -
     """
     options = options or RunOptions()
     started = _time.perf_counter()
-    module, base = load(plan)
+    module, base = load(plan)  # numba's import and typing checks count as compile time
     dt, n, every, batch = plan.dt, plan.n_steps, plan.log_every, plan.batch
     n_log = n // every + 1
     logs = {s.key: np.full((n_log, batch, *s.shape), np.nan) for s in plan.logged}
@@ -225,63 +366,71 @@ def simulate_compiled(plan: Plan, sinks=(), options: RunOptions | None = None) -
     results = Results(np.arange(n_log) * (every * dt), logs,
                       {s.key: s.unit for s in plan.logged}, meta)
     failed = np.zeros(batch, dtype=bool)
-    xs = {nd.index: np.ascontiguousarray(nd.x0, dtype=np.float64).copy() for nd in plan.nodes}
-    outs = [tuple(np.zeros((batch, *s)) for s in nd.output_shapes) for nd in plan.nodes]
+    fail_tick = np.full(batch, -1, dtype=np.int64)
+    fail_out = np.full(batch, -1, dtype=np.int64)
     seeds = plan.diagram.simulation.seeds
-    draws = {nd.index: _Draws(NoiseStream(seeds, nd.path, nd.noise)) for nd in plan.nodes
-             if nd.block.rate.kind == "discrete" and nd.noise}
+    streams = {nd.index: NoiseStream(seeds, nd.path, nd.noise) for nd in plan.nodes
+               if nd.block.rate.kind == "discrete" and nd.noise}
+    draws_per_tick = sum(plan.nodes[i].noise / plan.nodes[i].every for i in streams)
     spec = codegen.arguments(plan)
-    w_empty = np.zeros((batch, 0))
+    codes = codegen.output_codes(plan)
+    carried = {}  # name -> array: parameters, states and outputs, (B, ...) each
+    for a in spec:
+        nd = plan.nodes[a.node]
+        if a.kind == "param":
+            carried[a.name] = _c(nd.arrays[a.item])
+        elif a.kind == "state":
+            carried[a.name] = _c(nd.x0)
+        elif a.kind == "out":
+            carried[a.name] = np.zeros((batch, *nd.output_shapes[a.item]))
+    w_empty = np.zeros(0)
+    stop = options.on_nonfinite != "mark"
+    entry = module.run
 
-    def call(k0, k1, resume):
-        stop = min(k1, n)  # the final tick n makes no update
+    def call(k0, k1):
+        last = min(k1, n)  # the final tick n makes no update
         args = []
         for a in spec:
-            nd = plan.nodes[a.node] if a.kind != "log" else None
-            if a.kind == "param":
-                args.append(nd.arrays[a.item])
-            elif a.kind == "state":
-                args.append(xs[a.node])
-            elif a.kind == "out":
-                args.append(outs[a.node][a.item])
-            elif a.kind == "noise":
-                args.append(draws[a.node].ensure(_hits(nd.every, k0, stop)))
-            else:
+            if a.kind == "noise":
+                nd = plan.nodes[a.node]
+                args.append(_draw(streams[a.node], codegen.noise_rows(nd.every, k0, last)))
+            elif a.kind == "log":
                 args.append(logs[plan.logged[a.node].key])
-        status = int(module.run(k0, k1, n, dt, resume, failed, w_empty, *args))
-        done = min(status if status >= 0 else k1, n)  # ticks whose updates were made
-        for i, d in draws.items():
-            d.consume(_hits(plan.nodes[i].every, k0, done))
-        return status
+            else:
+                args.append(carried[a.name])
+        entry(k0, k1, n, dt, stop, failed, fail_tick, fail_out, w_empty, *args)
 
-    t0 = _time.perf_counter()
-    hits_before = _cache_hits(module)
-    call(0, 0, False)  # compiles, or loads numba's cache, for these argument types
-    meta["compile_time_s"] = _time.perf_counter() - t0
-    meta["compile_cached"] = _cache_hits(module) > hits_before
+    def report(filled):
+        """Non-finite outputs found in the last chunk, reported as the interpreter does."""
+        for tick in sorted(set(fail_tick[fail_tick >= 0].tolist())):
+            view = _View(plan, codes, np.flatnonzero(fail_tick == tick), fail_out)
+            _check(view, failed, tick * dt, options, results, min(filled, tick // every + 1))
+        fail_tick[:] = -1
+
+    hits_before = _cache_hits(entry)
+    call(0, 0)  # compiles, or loads numba's cache, for these argument types
+    meta["compile_time_s"] = _time.perf_counter() - started
+    meta["compile_cached"] = _cache_hits(entry) > hits_before
     open(base + ".ok", "a").close()  # compiled_support may skip the typing checks now
 
-    view = _View(plan, outs)
-    chunk = options.chunk_steps or 2000
+    # Noise is drawn per chunk: keep its buffers to ~16 MB.
+    max_chunk = int(min(1e7, max(1000, 2e6 / max(draws_per_tick * batch, 1e-9))))
+    chunk = options.chunk_steps or min(1000, max_chunk)
     bar = _progress(n, options.progress)
-    k, resume, filled = 0, False, 0
+    k, filled = 0, 0
     try:
         while k <= n:
             k1 = min(k + chunk, n + 1)
             t_chunk = _time.perf_counter()
-            status = call(k, k1, resume)
-            end = k1 if status < 0 else status + 1  # ticks whose outputs are logged
-            filled = (end - 1) // every + 1
-            if status >= 0:
-                _check(view, failed, status * dt, options, results, filled)
-                k, resume = status, True
-            else:
-                if bar is not None:
-                    bar.update(min(k1, n) - k)
-                if not options.chunk_steps:  # aim at CHUNK_SECONDS of work per chunk
-                    rate = (k1 - k) / max(_time.perf_counter() - t_chunk, 1e-6)
-                    chunk = int(min(max(rate * CHUNK_SECONDS, 1000), 1e7))
-                k, resume = k1, False
+            call(k, k1)
+            filled = (k1 - 1) // every + 1  # rows whose ticks have all been computed
+            report(filled)
+            if bar is not None:
+                bar.update(min(k1, n) - k)
+            if not options.chunk_steps:  # aim at CHUNK_SECONDS of work per chunk
+                rate = (k1 - k) / max(_time.perf_counter() - t_chunk, 1e-6)
+                chunk = int(min(max(rate * CHUNK_SECONDS, 1000), max_chunk))
+            k = k1
             _flush(sinks, results, filled)
     except KeyboardInterrupt:
         meta["interrupted"] = True
@@ -298,5 +447,5 @@ def simulate_compiled(plan: Plan, sinks=(), options: RunOptions | None = None) -
     return results
 
 
-def _cache_hits(module) -> int:
-    return sum(module.run.stats.cache_hits.values())
+def _cache_hits(dispatcher) -> int:
+    return sum(dispatcher.stats.cache_hits.values())

@@ -4,21 +4,31 @@
     h.outputs(u=3.0)["y"]                    # -> 6.0
     h.simulate(10.0, dt=0.01, u=lambda t: 1) # one block alone over time
 
-Inputs and results are unbatched (one scenario) unless the harness is built with
-``scenarios=[{...}, ...]``, in which case every input and result has a leading batch axis.
+One scenario: the kernels are called exactly as the compiled backend calls them (floats
+for scalar ports and parameters, arrays for vector ones) and results are unbatched. Built
+with ``scenarios=[{...}, ...]``, the harness calls them as the interpreter does (the whole
+batch at once for vectorised blocks) and every input and result has a leading batch axis.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
+from types import SimpleNamespace
 from typing import Any
 
 import numpy as np
 
 from acsflow.blocks._core import Block
+from acsflow.runtime import calls
+from acsflow.runtime.calls import batch_first, batch_last
 from acsflow.runtime.integrators import INTEGRATORS
 from acsflow.runtime.params import batch_params, resolve_params
 from acsflow.runtime.shapes import declared_shape
+
+
+def _plain(a: np.ndarray):
+    """A per-scenario value: float for a scalar, array otherwise."""
+    return float(a) if np.ndim(a) == 0 else np.asarray(a, dtype=np.float64)
 
 
 class BlockHarness:
@@ -31,18 +41,9 @@ class BlockHarness:
         self.values = [resolve_params(block, s) for s in scenarios]
         self.batch = len(self.values)
         self.p, self.arrays = batch_params(block, self.values)
+        self.nw = block.noise_size(self.values[0])
 
-    # ----- conversion between the user's view and the kernels' batched arrays -----
-    def _in(self, value, shape) -> np.ndarray:
-        arr = np.asarray(value, dtype=np.float64)
-        if self.batched:
-            return np.ascontiguousarray(np.broadcast_to(arr, (self.batch, *arr.shape[1:])))
-        return np.ascontiguousarray(np.broadcast_to(arr, shape).reshape(1, *shape))
-
-    def _out(self, arr):
-        arr = np.asarray(arr)
-        return arr if self.batched else arr[0]
-
+    # ----- shapes and conversions -----
     def input_shapes(self, inputs: dict[str, Any]) -> dict[str, tuple]:
         """Input shapes: declared, or taken from the given values for ``like:`` ports."""
         shapes: dict[str, tuple] = {}
@@ -56,39 +57,81 @@ class BlockHarness:
                     shapes[i.name] = tuple(shape)
         return shapes
 
-    def _inputs(self, inputs: dict[str, Any]):
-        names = [i.name for i in self.block.inputs]
-        unknown = set(inputs) - set(names)
-        missing = set(names) - set(inputs)
-        if unknown or missing:
-            raise ValueError(f"{self.block.__name__}: inputs must be exactly {names}")
+    def _node(self, inputs: dict[str, Any]):
+        """What ``calls`` needs of a node: the block and its output shapes."""
         shapes = self.input_shapes(inputs)
-        return self.block.InputTuple(**{n: self._in(inputs[n], shapes[n]) for n in names})
+        outs = tuple(tuple(declared_shape(o.shape, self.values[0], shapes) or ())
+                     for o in self.block.outputs)
+        return SimpleNamespace(block=self.block, output_shapes=outs), shapes
+
+    def _check_names(self, inputs: dict[str, Any]) -> None:
+        names = [i.name for i in self.block.inputs]
+        if set(inputs) != set(names):
+            raise ValueError(f"{self.block.__name__}: inputs must be exactly {names}")
 
     def initial_state(self) -> np.ndarray:
-        return self._out(self.block.initial_state(self.arrays, self.batch))
+        x0 = self.block.initial_state(self.arrays, self.batch)
+        return x0 if self.batched else x0[0]
 
-    def _state(self, x):
+    def _x(self, x) -> np.ndarray:
         if x is None:
-            return self.block.initial_state(self.arrays, self.batch)
-        x = np.asarray(x, dtype=np.float64)
-        return x.copy() if self.batched else x.reshape(1, -1).copy()
+            return self.initial_state()
+        return np.array(x, dtype=np.float64).reshape(self.initial_state().shape)
 
-    # ----- kernels -----
+    # ----- kernels: one scenario directly, a batch through the runtime's calls -----
+    def _one(self, inputs, shapes):
+        u = self.block.InputTuple(*[
+            _plain(np.broadcast_to(np.asarray(inputs[i.name], float), shapes[i.name]))
+            for i in self.block.inputs
+        ])
+        p = self.block.ParamTuple(*[_plain(self.arrays[q.name][0]) for q in self.block.params])
+        return u, p
+
+    def _many(self, inputs, shapes):
+        u = [batch_last(np.ascontiguousarray(np.broadcast_to(
+            np.asarray(inputs[i.name], float), (self.batch, *shapes[i.name]))))
+            for i in self.block.inputs]
+        p = [batch_last(self.arrays[q.name]) for q in self.block.params]
+        return u, p
+
     def outputs(self, t: float = 0.0, x=None, **inputs) -> dict[str, np.ndarray]:
         """Output values at (t, x, inputs) by port name."""
-        ys = self.block.output(t, self._state(x), self._inputs(inputs), self.p)
-        return {o.name: self._out(y) for o, y in zip(self.block.outputs, ys, strict=True)}
+        self._check_names(inputs)
+        node, shapes = self._node(inputs)
+        x = self._x(x)
+        if not self.batched:
+            u, p = self._one(inputs, shapes)
+            ys = self.block.output(t, x, u, p)
+            return {o.name: np.asarray(y, dtype=np.float64).reshape(s) for o, y, s in
+                    zip(self.block.outputs, ys, node.output_shapes, strict=True)}
+        u, p = self._many(inputs, shapes)
+        ys = calls.output(node, t, x.T, u, p, self.batch)
+        return {o.name: batch_first(y) for o, y in zip(self.block.outputs, ys, strict=True)}
 
     def derivative(self, t: float = 0.0, x=None, **inputs) -> np.ndarray:
         """dx/dt of a continuous block."""
-        return self._out(self.block.derivative(t, self._state(x), self._inputs(inputs), self.p))
+        self._check_names(inputs)
+        node, shapes = self._node(inputs)
+        x = self._x(x)
+        if not self.batched:
+            u, p = self._one(inputs, shapes)
+            return np.asarray(self.block.derivative(t, x, u, p), dtype=np.float64).reshape(x.shape)
+        u, p = self._many(inputs, shapes)
+        return calls.derivative(node, t, x.T, u, p, self.batch).T
 
     def update(self, t: float = 0.0, x=None, w=None, **inputs) -> np.ndarray:
         """The next state of a discrete block; ``w`` are its standard-normal draws."""
-        nw = self.block.noise_size(self.values[0])
-        w = np.zeros((self.batch, nw)) if w is None else self._in(w, (nw,))
-        return self._out(self.block.update(t, self._state(x), self._inputs(inputs), self.p, w))
+        self._check_names(inputs)
+        node, shapes = self._node(inputs)
+        x = self._x(x)
+        if not self.batched:
+            u, p = self._one(inputs, shapes)
+            w = np.zeros(self.nw) if w is None else np.asarray(w, float).reshape(self.nw)
+            return np.asarray(self.block.update(t, x, u, p, w), dtype=np.float64).reshape(x.shape)
+        u, p = self._many(inputs, shapes)
+        w = np.zeros((self.batch, self.nw)) if w is None else np.asarray(w, float)
+        w = np.broadcast_to(w.reshape(self.batch, -1), (self.batch, self.nw))
+        return calls.update(node, t, x.T, u, p, w.T, self.batch).T
 
     def feedthrough(self, t: float = 0.0, x=None, **inputs) -> dict[str, set[str]]:
         """Which inputs each output *actually* reads, found by perturbing them one by one."""
@@ -103,11 +146,11 @@ class BlockHarness:
         return found
 
     def declared_feedthrough(self) -> dict[str, set[str]]:
-        """Declared feedthrough for these parameters (union over the scenarios)."""
+        """What the block declares each output reads (for these parameters)."""
         found = {o.name: set() for o in self.block.outputs}
         for values in self.values:
-            for name, ins in self.block.feedthrough_for(values).items():
-                found[name] |= set(ins)
+            for out, ins in self.block.feedthrough_for(values).items():
+                found[out] |= set(ins)
         return found
 
     # ----- one block over time -----
@@ -123,40 +166,53 @@ class BlockHarness:
         """Run the block alone from ``x0``; inputs are constants or functions of t (s).
 
         Returns ``time`` (n+1,), each output (n+1, ...) and ``state`` (n+1, nx), with the
-        batch axis after time when the harness is batched.
+        batch axis after time when the harness is batched. Uses the interpreter's calls.
         """
         blk = self.block
         n = int(round(duration / dt))
         period = blk.period_s(self.values[0])
         every = 1 if period is None else int(round(period / dt))
         rng = [np.random.default_rng([seed, b]) for b in range(self.batch)]
-        nw = blk.noise_size(self.values[0])
         method = INTEGRATORS[integrator]
 
         def u_at(t):
-            return {k: (f(t) if callable(f) else f) for k, f in inputs.items()}
+            given = {k: (f(t) if callable(f) else f) for k, f in inputs.items()}
+            if not self.batched:
+                given = {k: np.asarray(v, float)[None] for k, v in given.items()}
+            return given
 
-        x = self._state(x0)
-        log: dict[str, list] = {o.name: [] for o in blk.outputs}
-        log["state"] = []
-        held = None
-        for k in range(n + 1):
-            t = k * dt
-            u = self._inputs(u_at(t))
-            if blk.rate.kind != "discrete" or k % every == 0 or held is None:
-                held = blk.output(t, x, u, self.p)
-            for o, y in zip(blk.outputs, held, strict=True):
-                log[o.name].append(np.array(y))
-            log["state"].append(x.copy())
-            if k == n:
-                break
-            if blk.rate.kind == "continuous":
-                def f(tt, xs):
-                    return [blk.derivative(tt, xs[0], self._inputs(u_at(tt)), self.p)]
-                x = method.step(f, t, [x], dt)[0]
-            elif blk.rate.kind == "discrete" and k % every == 0:
-                w = np.stack([g.standard_normal(nw) for g in rng])
-                x = blk.update(t, x, u, self.p, w)
+        first = u_at(0.0)
+        self.batched, was = True, self.batched  # the batch layout from here on
+        try:
+            node, shapes = self._node(first)
+            p = [batch_last(self.arrays[q.name]) for q in blk.params]
+            start = blk.initial_state(self.arrays, self.batch)
+            if x0 is not None:
+                start = np.array(x0, dtype=np.float64).reshape(start.shape)
+            x = start.T.copy()
+            log: dict[str, list] = {o.name: [] for o in blk.outputs}
+            log["state"] = []
+            held = None
+            for k in range(n + 1):
+                t = k * dt
+                u = self._many(u_at(t), shapes)[0]
+                if blk.rate.kind != "discrete" or k % every == 0 or held is None:
+                    held = calls.output(node, t, x, u, p, self.batch)
+                for o, y in zip(blk.outputs, held, strict=True):
+                    log[o.name].append(batch_first(y).copy())
+                log["state"].append(x.T.copy())
+                if k == n:
+                    break
+                if blk.rate.kind == "continuous":
+                    def f(tt, xs):
+                        uu = self._many(u_at(tt), shapes)[0]
+                        return [calls.derivative(node, tt, xs[0], uu, p, self.batch)]
+                    x = method.step(f, t, [x], dt)[0]
+                elif blk.rate.kind == "discrete" and k % every == 0:
+                    w = np.stack([g.standard_normal(self.nw) for g in rng]).T
+                    x = calls.update(node, t, x, u, p, w, self.batch)
+        finally:
+            self.batched = was
         result = {key: np.stack(v) for key, v in log.items()}
         if not self.batched:
             result = {key: v[:, 0] for key, v in result.items()}

@@ -7,7 +7,8 @@ At each tick k (t = k·dt):
   3. discrete updates of the blocks with a hit (random blocks get their draws);
   4. the continuous states advance by dt with the integrator; at its intermediate stages
      only continuous-rate outputs are re-evaluated, discrete outputs stay held.
-The scheduler owns every run-time value; blocks are called as pure functions.
+The scheduler owns every run-time value; blocks are called as pure functions
+(vectorised over the batch where they allow it, see ``calls``).
 """
 
 from __future__ import annotations
@@ -17,6 +18,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from acsflow.runtime import calls
+from acsflow.runtime.calls import batch_first, batch_last
 from acsflow.runtime.graph import CONTINUOUS, DISCRETE, Plan
 from acsflow.runtime.integrators import INTEGRATORS
 from acsflow.runtime.noise import NoiseStream
@@ -41,18 +44,23 @@ class RunOptions:
 
 
 class _Run:
-    """Mutable run state for one simulation (never stored on blocks)."""
+    """Mutable run state for one simulation (never stored on blocks).
+
+    Values are kept batch-last, the layout vectorised kernels take (see ``calls``):
+    states (nx, B), signals (*shape, B), parameters (*shape, B).
+    """
 
     def __init__(self, plan: Plan):
         self.plan = plan
+        self.batch = plan.batch
         self.nodes = plan.nodes
         # Outputs start as zeros so that input tuples can always be built; a block never
         # reads an input its outputs do not declare (the feedthrough tests check this).
         self.outs: list = [
-            tuple(np.zeros((plan.batch, *shape)) for shape in n.output_shapes)
-            for n in plan.nodes
+            [np.zeros((*shape, plan.batch)) for shape in n.output_shapes] for n in plan.nodes
         ]
-        self.xs = [n.x0.copy() for n in plan.nodes]
+        self.xs = [np.ascontiguousarray(n.x0.T) for n in plan.nodes]
+        self.params = [[batch_last(n.arrays[q.name]) for q in n.block.params] for n in plan.nodes]
         self.calls = [plan.nodes[i] for i in plan.schedule]
         self.cont = [n for n in self.calls if n.kind == CONTINUOUS]
         self.integrated = [n for n in plan.nodes
@@ -60,40 +68,46 @@ class _Run:
         self.updated = [n for n in plan.nodes if n.block.rate.kind == "discrete"]
         seeds = plan.diagram.simulation.seeds
         self.noise = {n.index: NoiseStream(seeds, n.path, n.noise) for n in self.updated if n.noise}
-        self.empty_w = np.zeros((plan.batch, 0))
+        self.empty_w = np.zeros((0, plan.batch))
         self.method = INTEGRATORS[plan.diagram.simulation.integrator]
 
-    def inputs(self, n):
+    def inputs(self, n) -> list:
         outs = self.outs
-        return n.block.InputTuple(*[outs[s][k] for s, k in n.inputs])
+        return [outs[s][k] for s, k in n.inputs]
+
+    def evaluate(self, n, t: float) -> None:
+        i = n.index
+        self.outs[i] = calls.output(n, t, self.xs[i], self.inputs(n), self.params[i], self.batch)
 
     def outputs(self, t: float, tick: int) -> None:
-        xs, outs = self.xs, self.outs
         for n in self.calls:
             if n.kind == DISCRETE and tick % n.every:
                 continue
-            outs[n.index] = n.block.output(t, xs[n.index], self.inputs(n), n.params)
+            self.evaluate(n, t)
 
     def updates(self, t: float, tick: int) -> None:
         for n in self.updated:
             if tick % n.every == 0:
-                w = self.noise[n.index].draw() if n.noise else self.empty_w
-                self.xs[n.index] = n.block.update(t, self.xs[n.index], self.inputs(n), n.params, w)
+                i = n.index
+                w = self.noise[i].draw().T if n.noise else self.empty_w
+                self.xs[i] = calls.update(n, t, self.xs[i], self.inputs(n), self.params[i], w,
+                                          self.batch)
+
+    def _derivative(self, n, t: float):
+        i = n.index
+        return calls.derivative(n, t, self.xs[i], self.inputs(n), self.params[i], self.batch)
 
     def derivatives(self, t: float, states):
-        xs, outs = self.xs, self.outs
         for n, x in zip(self.integrated, states, strict=True):
-            xs[n.index] = x
+            self.xs[n.index] = x
         for n in self.cont:
-            outs[n.index] = n.block.output(t, xs[n.index], self.inputs(n), n.params)
-        return [n.block.derivative(t, xs[n.index], self.inputs(n), n.params)
-                for n in self.integrated]
+            self.evaluate(n, t)
+        return [self._derivative(n, t) for n in self.integrated]
 
     def integrate(self, t: float, dt: float) -> None:
         if not self.integrated:
             return
-        k1 = [n.block.derivative(t, self.xs[n.index], self.inputs(n), n.params)
-              for n in self.integrated]
+        k1 = [self._derivative(n, t) for n in self.integrated]
         states = [self.xs[n.index] for n in self.integrated]
         new = self.method.step(self.derivatives, t, states, dt, k1=k1)
         for n, x in zip(self.integrated, new, strict=True):
@@ -103,7 +117,8 @@ class _Run:
         """(node, output name, scenario) of the first non-finite output in order, else None."""
         for n in self.nodes:
             for o, y in zip(n.block.outputs, self.outs[n.index], strict=True):
-                bad = ~np.isfinite(np.asarray(y).reshape(y.shape[0], -1)).all(axis=1) & ~failed
+                finite = np.isfinite(y).reshape(-1, self.batch).all(axis=0)
+                bad = ~finite & ~failed
                 if bad.any():
                     return n, o.name, int(np.flatnonzero(bad)[0])
         return None
@@ -137,7 +152,7 @@ def simulate(plan: Plan, sinks=(), options: RunOptions | None = None) -> Results
             if k % every == 0:
                 row = k // every
                 for s in plan.logged:
-                    logs[s.key][row] = run.outs[s.node][s.output]
+                    logs[s.key][row] = batch_first(run.outs[s.node][s.output])
                 filled = row + 1
                 _check(run, failed, t, options, results, filled)
             if k == n:

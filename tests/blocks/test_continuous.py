@@ -6,7 +6,6 @@ difference is the harness's RK4 error.
 """
 
 import control
-import numba
 import numpy as np
 import pytest
 import yaml
@@ -268,19 +267,62 @@ def test_declared_feedthrough_matches_measured(block):
 
 
 @pytest.mark.parametrize("block", [Integrator, FirstOrderLag])
-def test_kernels_compile_with_numba(block):
-    assert block.compiled
-    params, point = OPERATING[block]
-    h = BlockHarness(block, scenarios=[params, params])
-    x = np.array([point["x"], point["x"]], dtype=float)
-    u = block.InputTuple(u=np.array([point["u"], point["u"]], dtype=float))
-    for kernel in (block.output, block.derivative):
-        want, got = kernel(0.0, x, u, h.p), numba.njit(kernel)(0.0, x, u, h.p)
-        np.testing.assert_array_equal(np.asarray(want), np.asarray(got))
+@pytest.mark.parametrize(
+    ("x0", "x", "u"),
+    [(0.1, [1.0], 2.0), ([0.1, 0.2], [1.0, 2.0], [0.5, -0.5]),
+     ([[0.1, 0.2], [0.3, 0.4]], [1.0, 2.0, 3.0, 4.0], [[0.5, -0.5], [1.5, 2.5]])],
+    ids=["scalar", "vector", "matrix"],
+)
+def test_kernels_compile_with_numba(block, x0, x, u, check_numba):
+    params = {"x0": x0} if block is Integrator else {"x0": x0, "tau_s": 0.3}
+    check_numba(block, params, {"u": u}, x=x)
 
 
 def test_matrix_blocks_are_marked_interpreted():
     assert not StateSpace.compiled and not TransferFunction.compiled
+    assert not StateSpace.vectorized and not TransferFunction.vectorized
+    assert Integrator.vectorized and FirstOrderLag.vectorized
+
+
+THREE = {  # three different parameter sets, states and inputs per block
+    Integrator: ([{"x0": [0.1, 0.2]}, {"x0": [-1.0, 0.0]}, {"x0": [3.0, 4.0]}],
+                 [[1.0, 2.0], [0.5, -0.5], [0.0, 9.0]],
+                 [{"u": [0.5, -0.5]}, {"u": [2.0, 1.0]}, {"u": [-3.0, 0.0]}]),
+    FirstOrderLag: ([{"tau_s": 0.3}, {"tau_s": 2.0, "x0": 1.0}, {"tau_s": 0.05, "x0": -1.0}],
+                    [[1.0], [0.0], [-2.5]], [{"u": 2.0}, {"u": -1.0}, {"u": 0.5}]),
+    StateSpace: ([dict(OSC, x0=[1.0, 0.0]),
+                  dict(OSC, A=[[0.0, 1.0], [-1.0, -1.0]], D=0.2, x0=[0.0, -1.0]),
+                  dict(OSC, A=[[-3.0, 0.0], [0.0, -0.1]], C=[2.0, -1.0], x0=[0.5, 0.5])],
+                 [[1.0, 0.5], [0.2, -0.3], [-1.0, 2.0]], [{"u": 1.0}, {"u": -0.5}, {"u": 2.0}]),
+    TransferFunction: ([{"num": [1.0, 0.0], "den": [1.0, 1.0]},
+                        {"num": [0.0, 2.0], "den": [0.5, 1.0]},
+                        {"num": [3.0, 1.0], "den": [2.0, 4.0]}],
+                       [[0.7], [-0.2], [1.5]], [{"u": 2.0}, {"u": -1.0}, {"u": 0.25}]),
+}
+
+
+@pytest.mark.parametrize("block", BLOCKS)
+def test_batch_equals_three_scenarios(block, check_batch):
+    scenarios, x, inputs = THREE[block]
+    check_batch(block, scenarios, inputs, x=x)
+
+
+def test_vector_lag_batch_equals_three_scenarios(check_batch):
+    scen = [{"tau_s": 0.5, "x0": [1.0, 2.0, 3.0]}, {"tau_s": 1.5, "x0": [0.0, 0.0, 0.0]},
+            {"tau_s": 0.1, "x0": [-1.0, 1.0, 0.5]}]
+    check_batch(FirstOrderLag, scen, [{"u": [1.0, 0.0, -1.0]}, {"u": [2.0, 2.0, 2.0]},
+                                      {"u": [0.0, 0.5, 0.25]}])
+    mimo = [MIMO, dict(MIMO, x0=[1.0, 0.0, 0.0]), dict(MIMO, D=[[1.0, 0.0], [0.0, 1.0]])]
+    check_batch(StateSpace, mimo, [{"u": [1.0, -0.5]}, {"u": [0.0, 2.0]}, {"u": [3.0, 1.0]}])
+
+
+def test_lag_over_time_batch_equals_three_scenarios():
+    scen = [{"tau_s": 0.2, "x0": 1.0}, {"tau_s": 0.7, "x0": -1.0}, {"tau_s": 3.0, "x0": 0.0}]
+    u = lambda t: [np.sin(t), 1.0, -t]  # noqa: E731
+    batched = BlockHarness(FirstOrderLag, scenarios=scen).simulate(2.0, dt=1e-2, u=u)
+    for b, s in enumerate(scen):
+        alone = BlockHarness(FirstOrderLag, **s).simulate(2.0, dt=1e-2, u=lambda t, b=b: u(t)[b])
+        np.testing.assert_array_equal(batched["y"][:, b], alone["y"])
 
 
 @pytest.mark.parametrize("block", BLOCKS)

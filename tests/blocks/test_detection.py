@@ -3,7 +3,12 @@
 import numpy as np
 import pytest
 
-from acsflow.blocks.detection import MovingAverage, PersistenceDecision, ThresholdComparator
+from acsflow.blocks.detection import (
+    NEVER,
+    MovingAverage,
+    PersistenceDecision,
+    ThresholdComparator,
+)
 from acsflow.runtime.harness import BlockHarness
 from acsflow.runtime.params import ParamError
 
@@ -111,3 +116,81 @@ def test_persistence_feedthrough():
     h = BlockHarness(PersistenceDecision)
     measured = h.feedthrough(1200.0, np.array([0.0]), outside=1.0)
     assert measured == h.declared_feedthrough() == {"flag": {"outside"}, "onset_min": {"outside"}}
+
+
+# ----- one scenario compiled, a batch vectorised or scenario by scenario -----
+
+
+def test_vectorised_flags():
+    assert not MovingAverage.vectorized and not ThresholdComparator.vectorized
+    assert PersistenceDecision.vectorized
+    assert MovingAverage.compiled and ThresholdComparator.compiled and PersistenceDecision.compiled
+
+
+@pytest.mark.parametrize(
+    "x", [None, [1.0, 2.0, 0.0, 2.0, 2.0], [1.0, 2.0, 3.0, 3.0, 1.0]],
+    ids=["empty", "filling", "full"],
+)
+def test_moving_average_compiles_with_numba(x, check_numba):
+    check_numba(MovingAverage, {"window": 3}, {"u": 0.5}, x=x)
+
+
+@pytest.mark.parametrize(
+    ("t", "x", "inputs"),
+    [(0.0, [0.0, 0.0], {"residual": 3.5, "setpoint": 0.0}),
+     (300.0, [0.0, 0.0], {"residual": 2.9, "setpoint": 0.0}),
+     (300.0, [60.0, 0.0], {"residual": -1.5, "setpoint": 0.1}),  # a setpoint change
+     (9000.0, [60.0, 0.1], {"residual": 1.5, "setpoint": 0.1})],  # past the last point
+)
+def test_threshold_comparator_compiles_with_numba(t, x, inputs, check_numba):
+    check_numba(ThresholdComparator, CURVE, inputs, x=x, t=t)
+
+
+@pytest.mark.parametrize(
+    ("t", "x", "outside"),
+    [(0.0, [NEVER], 0.0), (60.0, [NEVER], 1.0), (1200.0, [0.0], 1.0), (1200.0, [30.0], 1.0),
+     (1200.0, [0.0], 0.0)],
+)
+def test_persistence_compiles_with_numba(t, x, outside, check_numba):
+    check_numba(PersistenceDecision, {"persist_min": 20.0}, {"outside": outside}, x=x, t=t)
+
+
+def test_batch_equals_three_scenarios(check_batch):
+    check_batch(MovingAverage, [{"window": 3, "period_s": 6.0}, {"window": 3, "period_s": 1.0},
+                                {"window": 3, "period_s": 60.0}],
+                [{"u": 0.5}, {"u": -1.0}, {"u": 2.0}],
+                x=[[1.0, 2.0, 0.0, 2.0, 2.0], [1.0, 2.0, 3.0, 3.0, 1.0], [0.0, 0.0, 0.0, 0.0, 0.0]])
+    curves = [CURVE, dict(CURVE, upper=[2.0, 2.0, 0.5]), dict(CURVE, times_min=[0.0, 1.0, 2.0])]
+    for t in (0.0, 300.0):
+        check_batch(ThresholdComparator, curves,
+                    [{"residual": 2.9, "setpoint": 0.0}, {"residual": 1.9, "setpoint": 0.1},
+                     {"residual": -1.5, "setpoint": 0.0}],
+                    x=[[0.0, 0.0], [60.0, 0.0], [120.0, 0.0]], t=t)
+    check_batch(PersistenceDecision, [{"persist_min": 20.0}, {"persist_min": 1.0},
+                                      {"persist_min": 5.0}],
+                [{"outside": 1.0}, {"outside": 1.0}, {"outside": 0.0}],
+                x=[[0.0], [NEVER], [30.0]], t=1200.0)
+
+
+def test_batched_runs_equal_three_single_runs():
+    rng = np.random.default_rng(7)
+    n = 60
+    cases = [
+        (MovingAverage, [{"window": 5, "period_s": s} for s in (6.0, 6.0, 6.0)],
+         [{"u": v} for v in rng.standard_normal((n, 3))]),
+        (ThresholdComparator, [CURVE, dict(CURVE, lower=[-2.0, -2.0, -0.5]),
+                               dict(CURVE, times_min=[0.0, 2.0, 4.0])],
+         [{"residual": r, "setpoint": s} for r, s in
+          zip(rng.uniform(-3, 3, (n, 3)), np.repeat(rng.integers(0, 3, (n // 10, 3)), 10, 0),
+              strict=True)]),
+        (PersistenceDecision, [{"persist_min": m} for m in (0.5, 1.0, 2.0)],
+         [{"outside": v} for v in (rng.uniform(size=(n, 3)) < 0.8).astype(float)]),
+    ]
+    for block, scen, steps in cases:
+        hb = BlockHarness(block, scenarios=scen)
+        batched = run_discrete(hb, steps, 6.0)
+        for b, s in enumerate(scen):
+            alone = run_discrete(BlockHarness(block, **s),
+                                 [{k: v[b] for k, v in st.items()} for st in steps], 6.0)
+            for k in alone[0]:
+                np.testing.assert_array_equal([o[k][b] for o in batched], [o[k] for o in alone])

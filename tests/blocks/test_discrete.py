@@ -4,7 +4,6 @@ Tick semantics: at each sample hit t_k = k·period_s the runtime calls output(t_
 and then x_{k+1} = update(t_k, x_k, u_k); between hits the outputs are held.
 """
 
-import numba
 import numpy as np
 import pytest
 import yaml
@@ -141,17 +140,45 @@ def test_batch_equals_separate_harnesses():
 
 
 @pytest.mark.parametrize("block", BLOCKS)
-def test_kernels_compile_with_numba(block):
-    assert block.compiled
-    h = BlockHarness(block, scenarios=[{"period_s": 0.1}, {"period_s": 0.2}])
-    x, u = h.initial_state() + 0.5, block.InputTuple(u=np.array([1.0, -3.0]))
-    w = np.zeros((2, 0))
-    np.testing.assert_array_equal(
-        block.output(0.0, x, u, h.p)[0], numba.njit(block.output)(0.0, x, u, h.p)[0]
-    )
-    np.testing.assert_array_equal(
-        block.update(0.0, x, u, h.p, w), numba.njit(block.update)(0.0, x, u, h.p, w)
-    )
+@pytest.mark.parametrize(
+    ("start", "u"),
+    [(0.5, -3.0), ([0.5, -1.0], [1.0, -3.0]),
+     ([[0.5, -1.0], [2.0, 0.0]], [[1.0, 2.0], [3.0, 4.0]])],
+    ids=["scalar", "vector", "matrix"],
+)
+def test_kernels_compile_with_numba(block, start, u, check_numba):
+    key = {UnitDelay: "x0", DiscreteDerivative: "u0"}.get(block)
+    params = {"period_s": 0.2, **({key: start} if key else {})}
+    check_numba(block, params, {"u": u})
+
+
+THREE = {  # three different parameter sets and inputs per block
+    UnitDelay: [{"period_s": 0.1, "x0": 1.0}, {"period_s": 0.1, "x0": -2.0},
+                {"period_s": 0.3, "x0": 0.5}],
+    DiscreteDerivative: [{"period_s": 0.1, "u0": 0.0}, {"period_s": 0.2, "u0": 1.0},
+                         {"period_s": 0.5, "u0": -2.0}],
+    ZeroOrderHold: [{"period_s": 0.1}, {"period_s": 0.2}, {"period_s": 0.5}],
+}
+
+
+@pytest.mark.parametrize("block", BLOCKS)
+def test_batch_equals_three_scenarios(block, check_batch):
+    inputs = [{"u": 0.7}, {"u": -1.5}, {"u": 4.0}]
+    check_batch(block, THREE[block], inputs)
+    key = {UnitDelay: "x0", DiscreteDerivative: "u0"}.get(block)
+    if key:  # vector ports too
+        scen = [dict(s, **{key: [float(b), -1.0]}) for b, s in enumerate(THREE[block])]
+        check_batch(block, scen, [{"u": [0.7, 1.0]}, {"u": [-1.5, 2.0]}, {"u": [4.0, 0.0]}])
+
+
+def test_derivative_over_time_batch_equals_three_scenarios():
+    scen = [dict(s, period_s=0.1) for s in THREE[DiscreteDerivative]]  # one rate per batch
+    batched = BlockHarness(DiscreteDerivative, scenarios=scen).simulate(
+        1.0, dt=DT, u=lambda t: [t**2, np.sin(t), -t])
+    for b, s in enumerate(scen):
+        alone = BlockHarness(DiscreteDerivative, **s).simulate(
+            1.0, dt=DT, u=lambda t, b=b: [t**2, np.sin(t), -t][b])
+        np.testing.assert_array_equal(batched["y"][:, b], alone["y"])
 
 
 @pytest.mark.parametrize("block", BLOCKS)

@@ -1,6 +1,5 @@
 """Gain, Sum, Product and Saturation in isolation."""
 
-import numba
 import numpy as np
 import pytest
 import yaml
@@ -101,15 +100,47 @@ def test_kernels_return_new_arrays():
     np.testing.assert_array_equal(b, [3.0, 4.0])
 
 
+SCALAR_INPUTS = {  # the same, with scalar ports (floats in the compiled backend)
+    Gain: {"u": -1.2},
+    Sum: {"a": 0.3, "b": 1.5},
+    Product: {"a": 0.3, "b": -1.5},
+    Saturation: {"u": 2.5},  # clipped
+}
+
+PARAMS = {Gain: {"k": -2.5}, Sum: {"sign_a": 1.0, "sign_b": -1.0}, Product: {},
+          Saturation: {"lower": -0.5, "upper": 0.75}}
+
+
 @pytest.mark.parametrize("block", BLOCKS)
-def test_kernels_compile_with_numba(block):
-    assert block.compiled
-    h = BlockHarness(block, scenarios=[{}, {}])
-    u = block.InputTuple(**{k: np.array([v, v]) for k, v in INPUTS[block].items()})
-    want = block.output(0.0, h.initial_state(), u, h.p)
-    got = numba.njit(block.output)(0.0, h.initial_state(), u, h.p)
-    for a, b in zip(want, got, strict=True):
-        np.testing.assert_array_equal(a, b)
+@pytest.mark.parametrize("inputs", [INPUTS, SCALAR_INPUTS], ids=["vector", "scalar"])
+def test_kernels_compile_with_numba(block, inputs, check_numba):
+    check_numba(block, PARAMS[block], inputs[block])
+
+
+def test_saturation_compiles_below_inside_and_above(check_numba):
+    for u in (-3.0, 0.1, 3.0, [-3.0, 0.1, 3.0]):
+        check_numba(Saturation, PARAMS[Saturation], {"u": u})
+
+
+THREE = {  # three different parameter sets and inputs per block
+    Gain: ([{"k": 2.0}, {"k": -0.5}, {"k": 0.0}],
+           [{"u": [1.0, 2.0]}, {"u": [-3.0, 4.0]}, {"u": [5.0, 6.0]}]),
+    Sum: ([{"sign_a": 1.0, "sign_b": -1.0}, {"sign_a": 2.0, "sign_b": 3.0}, {}],
+          [{"a": 1.0, "b": 0.5}, {"a": -2.0, "b": 4.0}, {"a": 0.25, "b": 0.75}]),
+    Product: ([{}, {}, {}],
+              [{"a": [1.0, 2.0, 3.0], "b": [4.0, 5.0, 6.0]}, {"a": [0.5, -1.0, 0.0],
+               "b": [2.0, 2.0, 2.0]}, {"a": [-1.0, -2.0, 3.0], "b": [1.0, 0.0, -3.0]}]),
+    Saturation: ([{"lower": -1.0, "upper": 1.0}, {"lower": 0.0, "upper": 0.5},
+                  {"lower": -3.0, "upper": 3.0}],
+                 [{"u": [[-2.0, 0.2], [0.7, 5.0]]}, {"u": [[0.7, 0.2], [-0.1, 0.6]]},
+                  {"u": [[-2.0, 4.0], [2.9, -3.5]]}]),
+}
+
+
+@pytest.mark.parametrize("block", BLOCKS)
+def test_vectorised_batch_equals_three_scenarios(block, check_batch):
+    scenarios, inputs = THREE[block]
+    check_batch(block, scenarios, inputs)
 
 
 @pytest.mark.parametrize("block", BLOCKS)

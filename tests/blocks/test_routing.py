@@ -1,6 +1,5 @@
 """Mux and Demux in isolation."""
 
-import numba
 import numpy as np
 import pytest
 import yaml
@@ -64,14 +63,24 @@ def test_batch_equals_separate_harnesses():
 
 
 @pytest.mark.parametrize("block", BLOCKS)
-def test_kernels_compile_with_numba(block):
-    assert block.compiled
-    h = BlockHarness(block, scenarios=[{}, {}])
-    u = block.InputTuple(**{k: np.array([v, v], dtype=float) for k, v in POINT[block].items()})
-    want = block.output(0.0, h.initial_state(), u, h.p)
-    got = numba.njit(block.output)(0.0, h.initial_state(), u, h.p)
-    for a, b in zip(want, got, strict=True):
-        np.testing.assert_array_equal(a, b)
+def test_kernels_compile_with_numba(block, check_numba):
+    check_numba(block, {}, POINT[block])
+
+
+THREE = {
+    Mux: [{"a": 1.0, "b": -2.0, "c": 0.5}, {"a": 3.0, "b": 4.0, "c": 5.0},
+          {"a": -0.25, "b": 0.0, "c": 9.0}],
+    Demux: [{"u": [1.0, -2.0, 0.5]}, {"u": [3.0, 4.0, 5.0]}, {"u": [-0.25, 0.0, 9.0]}],
+}
+
+
+@pytest.mark.parametrize("block", BLOCKS)
+def test_vectorised_batch_equals_three_scenarios(block, check_batch):
+    got = check_batch(block, [{}, {}, {}], THREE[block])
+    if block is Mux:
+        assert got["y"].shape == (3, 3)
+        np.testing.assert_array_equal(got["y"], [[1.0, -2.0, 0.5], [3.0, 4.0, 5.0],
+                                                 [-0.25, 0.0, 9.0]])
 
 
 @pytest.mark.parametrize("block", BLOCKS)

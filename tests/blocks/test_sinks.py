@@ -42,10 +42,16 @@ def test_batch_equals_separate_harnesses():
     assert BlockHarness(Scope, scenarios=[{}, {}]).outputs(u=[1.0, 2.0]) == {}
 
 
-def test_kernels_compile_with_numba():
-    h = BlockHarness(Scope, scenarios=[{}, {}])
-    u = Scope.InputTuple(u=np.array([1.0, 2.0]))
-    assert Scope.compiled and numba.njit(Scope.output)(0.0, h.initial_state(), u, h.p) == ()
+@pytest.mark.parametrize("u", [1.0, [1.0, 2.0]])
+def test_kernels_compile_with_numba(u, check_numba):
+    check_numba(Scope, {}, {"u": u})
+    uu = Scope.InputTuple(u=np.asarray(u, dtype=float) if np.ndim(u) else u)
+    assert numba.njit(Scope.output)(0.0, np.zeros(0), uu, Scope.ParamTuple()) == ()
+
+
+def test_vectorised_batch_equals_three_scenarios(check_batch):
+    assert check_batch(Scope, [{}, {}, {}], [{"u": [1.0, 2.0]}, {"u": [3.0, 4.0]},
+                                             {"u": [5.0, 6.0]}]) == {}
 
 
 @pytest.mark.parametrize("block", BLOCKS)

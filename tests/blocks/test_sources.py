@@ -1,6 +1,5 @@
 """Constant, Step and Clock in isolation."""
 
-import numba
 import numpy as np
 import pytest
 import yaml
@@ -83,17 +82,28 @@ def test_parameter_errors():
 
 @pytest.mark.parametrize(
     ("block", "params"),
-    [(Constant, {"value": [1.0, 2.0]}), (Step, {"step_time_s": 0.5}), (Clock, {})],
+    [(Constant, {"value": [1.0, 2.0]}), (Constant, {"value": 3.5}),
+     (Constant, {"value": [[1.0, 2.0], [3.0, 4.0]]}), (Step, {"step_time_s": 0.5}), (Clock, {})],
 )
-def test_kernels_compile_with_numba(block, params):
-    assert block.compiled
-    h = BlockHarness(block, scenarios=[params, params])
-    x, u = h.initial_state(), block.InputTuple()
-    for t in (0.0, 1.0):
-        want = block.output(t, x, u, h.p)
-        got = numba.njit(block.output)(t, x, u, h.p)
-        for a, b in zip(want, got, strict=True):
-            np.testing.assert_array_equal(a, b)
+@pytest.mark.parametrize("t", [0.0, 1.0])
+def test_kernels_compile_with_numba(block, params, t, check_numba):
+    check_numba(block, params, {}, t=t)
+
+
+@pytest.mark.parametrize(
+    ("block", "scenarios"),
+    [
+        (Constant, [{"value": [1.0, 2.0]}, {"value": [3.0, -4.0]}, {"value": [0.0, 0.5]}]),
+        (Constant, [{"value": 1.0}, {"value": -2.0}, {"value": 7.5}]),
+        (Step, [{"step_time_s": 0.2, "initial": 1.0, "final": 2.0},
+                {"step_time_s": 0.8, "initial": -1.0, "final": 0.0},
+                {"step_time_s": 0.5, "initial": 4.0, "final": -4.0}]),
+        (Clock, [{}, {}, {}]),
+    ],
+)
+@pytest.mark.parametrize("t", [0.0, 0.5, 1.0])
+def test_vectorised_batch_equals_three_scenarios(block, scenarios, t, check_batch):
+    check_batch(block, scenarios, [{}, {}, {}], t=t)
 
 
 @pytest.mark.parametrize("block", BLOCKS)

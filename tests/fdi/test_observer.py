@@ -71,3 +71,53 @@ def test_model_with_extra_inputs_refused_by_observer_params(tmp_path):
     _, path = _model_file(tmp_path, n_extra=1)
     with pytest.raises(ValueError, match="extra inputs"):
         observer_params(path)
+
+
+def _scalar_args(pars, command, torque):
+    """(harness, u, p) of one scenario as the compiled backend passes them (floats, arrays)."""
+    h = BlockHarness(ATDNNObserver, **pars)
+    plain = [float(a) if np.ndim(a) == 0 else np.ascontiguousarray(a, dtype=np.float64)
+             for a in (h.arrays[q.name][0] for q in ATDNNObserver.params)]
+    return h, ATDNNObserver.InputTuple(command=command, torque=torque), \
+        ATDNNObserver.ParamTuple(*plain)
+
+
+@pytest.mark.parametrize("u_lag", [1, 0])
+def test_kernels_compile_with_numba(tmp_path, u_lag):
+    import numba
+
+    _, path = _model_file(tmp_path, u_lag=u_lag)
+    h, u, p = _scalar_args(dict(observer_params(path), sign=-1.0), 2.5, 0.004)
+    assert ATDNNObserver.compiled and not ATDNNObserver.vectorized
+    x = h.initial_state()
+    for _ in range(3):  # a few steps, so the ring buffers hold different samples
+        want = ATDNNObserver.output(6.0, x, u, p)
+        got = numba.njit(ATDNNObserver.output)(6.0, x, u, p)
+        assert all(isinstance(v, float) for v in got)
+        np.testing.assert_array_equal(np.asarray(want), np.asarray(got))
+        w = np.zeros(0)
+        nxt = numba.njit(ATDNNObserver.update)(6.0, x, u, p, w)
+        np.testing.assert_array_equal(nxt, ATDNNObserver.update(6.0, x, u, p, w))
+        x = nxt
+
+
+def test_batch_equals_three_scenarios(tmp_path):
+    _, path = _model_file(tmp_path)
+    pars = observer_params(path)
+    scen = [dict(pars, y0=0.0), dict(pars, y0=0.01, sign=-1.0),
+            dict(pars, u0=-2.0, out_hi=0.05, weights=[0.5 * v for v in pars["weights"]])]
+    hb = BlockHarness(ATDNNObserver, scenarios=scen)
+    singles = [BlockHarness(ATDNNObserver, **s) for s in scen]
+    rng = np.random.default_rng(4)
+    x, xs = hb.initial_state(), [s.initial_state() for s in singles]
+    for _ in range(40):
+        cmd, tq = rng.uniform(-5, 5, 3), rng.normal(0, 0.01, 3)
+        got = hb.outputs(x=x, command=cmd, torque=tq)
+        nxt = hb.update(x=x, command=cmd, torque=tq)
+        for b, s in enumerate(singles):
+            alone = s.outputs(x=xs[b], command=cmd[b], torque=tq[b])
+            for k, v in alone.items():
+                np.testing.assert_array_equal(got[k][b], v)
+            xs[b] = s.update(x=xs[b], command=cmd[b], torque=tq[b])
+            np.testing.assert_array_equal(nxt[b], xs[b])
+        x = nxt

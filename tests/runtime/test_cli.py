@@ -12,7 +12,7 @@ import textwrap
 import numpy as np
 import pytest
 
-from acsflow.blocks.registry import REGISTRY
+from acsflow.fdi.registry import REGISTRY
 from acsflow.cli import main
 from acsflow.runtime.results import Results
 

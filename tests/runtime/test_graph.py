@@ -109,7 +109,7 @@ class IntSource(Block):
 
     @staticmethod
     def output(t, x, u, p):
-        return (np.zeros(x.shape[0], dtype=np.int64),)
+        return (0,)
 
 
 class FloatSink(Block):
