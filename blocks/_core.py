@@ -84,6 +84,10 @@ class Param:
     high_open: bool = False
     doc: str = ""
 
+    def as_array(self, value: Any) -> np.ndarray:
+        """The value as the float64 array blocks receive (after :meth:`check` passed)."""
+        return _as_array(value, self.kind)
+
     def check(self, value: Any) -> str | None:
         """Return a one-line complaint about ``value`` or None when it is acceptable."""
         arr = _as_array(value, self.kind)

@@ -18,6 +18,17 @@ class RowsParam(Param):
             return f"must be rows of [onset_min, removal_min, value], got {np.size(value)} numbers"
         return None
 
+    def as_array(self, value):
+        """Always (rows, 3), so kernels index ``rows[k, 0]`` (an empty list: (0, 3))."""
+        return super().as_array(value).reshape(-1, 3)
+
+
+class ListParam(Param):
+    """An array parameter that is a flat list of numbers (a single number: a list of one)."""
+
+    def as_array(self, value):
+        return super().as_array(value).reshape(-1)
+
 
 class Disturbance(Block):
     """External disturbance torque, held Gaussian.  d = σ·w,  w ~ N(0, 1), new every sample_s
@@ -131,8 +142,8 @@ class SetpointSchedule(Block):
     inputs = ()
     outputs = (Out("angle", (), "rad", depends_on=(), doc="setpoint angle"),)
     params = (
-        Param("times_min", [], unit="min", kind="array", doc="switching times"),
-        Param("angles_deg", [], unit="deg", kind="array", doc="setpoints"),
+        ListParam("times_min", [], unit="min", kind="array", doc="switching times"),
+        ListParam("angles_deg", [], unit="deg", kind="array", doc="setpoints"),
         Param("initial_deg", 0.0, unit="deg", doc="setpoint before the first switch"),
     )
     rate = Rate.inherited()
@@ -140,8 +151,8 @@ class SetpointSchedule(Block):
 
     @staticmethod
     def output(t, x, u, p):
-        times = np.ravel(p.times_min)
-        angles = np.ravel(p.angles_deg)
+        times = p.times_min
+        angles = p.angles_deg
         n = min(times.size, angles.size)
         t_min = t / 60.0
         value = p.initial_deg
@@ -220,16 +231,16 @@ class FaultSchedule(Block):
     @staticmethod
     def output(t, x, u, p):
         t_min = t / 60.0
-        vf = np.ravel(p.vbus_faults)  # rows [onset_min, removal_min, value], flattened
+        vf = p.vbus_faults  # rows [onset_min, removal_min, value]
         v = np.inf
-        for k in range(vf.size // 3):
-            if vf[3 * k] <= t_min and t_min < vf[3 * k + 1]:
-                v = min(v, vf[3 * k + 2])
-        cf = np.ravel(p.current_faults)
+        for k in range(vf.shape[0]):
+            if vf[k, 0] <= t_min and t_min < vf[k, 1]:
+                v = min(v, vf[k, 2])
+        cf = p.current_faults
         c = np.inf
-        for k in range(cf.size // 3):
-            if cf[3 * k] <= t_min and t_min < cf[3 * k + 1]:
-                c = min(c, cf[3 * k + 2])
+        for k in range(cf.shape[0]):
+            if cf[k, 0] <= t_min and t_min < cf[k, 1]:
+                c = min(c, cf[k, 2])
         v_bus = p.v_bus_nominal if v == np.inf else v
         i_max = p.i_max_nominal if c == np.inf else c
         return (v_bus, i_max)

@@ -146,7 +146,8 @@ def generate(plan: Plan, key: str = "") -> str:
         emit(f"    p{i} = Par_{i}({fields})  # {nd.path} ({nd.block.__name__})")
         emit(f"    x{i} = X{i}[b].copy()")
         for j in range(len(nd.block.outputs)):
-            emit(f"    o{i}_{j} = O{i}_{j}[b].copy()" if is_vec(i, j) else f"    o{i}_{j} = O{i}_{j}[b]")
+            emit(f"    o{i}_{j} = O{i}_{j}[b].copy()" if is_vec(i, j)
+                 else f"    o{i}_{j} = O{i}_{j}[b]")
         if nd in updated and nd.noise:
             emit(f"    nw{i} = 0")
     for i in ints:
@@ -183,7 +184,8 @@ def generate(plan: Plan, key: str = "") -> str:
         for c, (i, j) in enumerate(codes):
             word = "if" if c == 0 else "elif"
             emit(f"                {word} not _finite(o{i}_{j}):")
-            emit(f"                    code = {c}  # {nodes[i].path}.{nodes[i].block.outputs[j].name}")
+            name = f"{nodes[i].path}.{nodes[i].block.outputs[j].name}"
+            emit(f"                    code = {c}  # {name}")
         emit("                if code >= 0:")
         emit("                    fail_tick[b] = k")
         emit("                    fail_out[b] = code")
@@ -214,7 +216,8 @@ def generate(plan: Plan, key: str = "") -> str:
         if nd.x0.shape[1]:
             emit(f"    X{i}[b] = x{i}")
         for j in range(len(nd.block.outputs)):
-            emit(f"    _fill(O{i}_{j}[b], o{i}_{j})" if is_vec(i, j) else f"    O{i}_{j}[b] = o{i}_{j}")
+            emit(f"    _fill(O{i}_{j}[b], o{i}_{j})" if is_vec(i, j)
+                 else f"    O{i}_{j}[b] = o{i}_{j}")
     emit("")
     emit("")
     emit('@numba.njit(parallel=True, cache=True, error_model="numpy")')

@@ -12,7 +12,7 @@ from typing import Any
 
 import numpy as np
 
-from acsflow.blocks._core import REQUIRED, Block, _as_array
+from acsflow.blocks._core import REQUIRED, Block
 
 
 class ParamError(ValueError):
@@ -58,7 +58,7 @@ def batch_params(block: type[Block], scenarios: list[dict[str, Any]]):
     """Stack per-scenario parameter dicts into the block's ParamTuple of (B, ...) arrays."""
     arrays = {}
     for q in block.params:
-        rows = [_as_array(s[q.name], q.kind) for s in scenarios]
+        rows = [q.as_array(s[q.name]) for s in scenarios]
         shapes = {r.shape for r in rows}
         if len(shapes) != 1:
             raise ParamError(
