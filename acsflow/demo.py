@@ -18,12 +18,13 @@ DIAGRAM = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__)
                        "diagrams", "setpoint.yaml")
 FAULT = (100.0, 3.0)  # onset min, V_bus after the fault (8 -> 3 V)
 HEALTHY_SETPOINTS = (2.5, 3.5, 4.5, 5.5, 6.5, 7.5)
-SEEDS = (1, 2)
+SEEDS = (1, 2, 3, 4, 5)
 
 
 def scenarios() -> list[dict]:
     """Fault-free runs (setpoints x seeds), then the faulty one (5 deg, seed 7)."""
-    runs = [{"setpoint_deg": s, "vbus_faults": [], "seed": seed}
+    never = [[1e9, 1e9, FAULT[1]]]  # a fault row that never starts: same shape as the faulty run
+    runs = [{"setpoint_deg": s, "vbus_faults": never, "seed": seed}
             for s in HEALTHY_SETPOINTS for seed in SEEDS]
     runs.append({"setpoint_deg": 5.0, "vbus_faults": [[FAULT[0], 1e9, FAULT[1]]], "seed": 7})
     return runs
@@ -54,19 +55,20 @@ def main(out: str, backend: str = "compiled") -> int:
     healthy = slice(0, plan.batch - 1)
     half = len(SEEDS) * len(HEALTHY_SETPOINTS) // 2
     th = build(r[:half], sig.setpoint[:half], window=250)
-    th = search_alphas(th, r[healthy], sig.setpoint[healthy], margin=1.25)
+    th = search_alphas(th, r[healthy], sig.setpoint[healthy], margin=1.25, floor=5.0)
     decision = th.decide(r, sig.setpoint)
     false_alarms = int(decision.flag[healthy].any(axis=1).sum())
     declared = decision.first_flag_min(sig.sample_s)[-1]
     print(f"thresholds: window {th.window} samples, alpha {th.alpha_upper:+.2f} / "
-          f"{th.alpha_lower:+.2f} (no false alarm on {plan.batch - 1} fault-free runs, x1.25)")
+          f"{th.alpha_lower:+.2f} (no false alarm on {plan.batch - 1} fault-free runs, x1.25, "
+          "at least the thesis's 5)")
     print(f"truth:    yaw wheel, V_bus 8 -> {FAULT[1]:g} V at t = {FAULT[0]:g} min")
     if np.isnan(declared):
         print("declared: none")
     else:
         onset = decision.onset_min[-1][int(round(declared * 60 / sig.sample_s)) - 1]
-        print(f"declared: yaw wheel fault at t = {declared:.1f} min (excursion from "
-              f"{onset:.1f} min; delay {declared - FAULT[0]:.1f} min after onset)")
+        print(f"declared: yaw wheel fault at t = {declared:.1f} min; the residual left its "
+              f"band at t = {onset:.1f} min, {onset - FAULT[0]:.1f} min after the onset")
     print(f"false alarms on fault-free runs: {false_alarms}")
     figure = os.path.join(out, "demo.png")
     plot(results, sig, r, th, decision, figure)
@@ -100,6 +102,10 @@ def plot(results, sig, residual, th, decision, path: str) -> None:
     ax[2].plot(t, np.interp(since, th.times_min, th.upper), "r--", label="thresholds")
     ax[2].plot(t, np.interp(since, th.times_min, th.lower), "r--")
     ax[2].set_ylabel("filtered residual (V)")
+    settled = t > 30.0  # the first minutes hold the setpoint-step transient: zoom past it
+    span = np.concatenate([filtered[:, settled].ravel(), th.upper[-1:], th.lower[-1:]])
+    pad = 0.1 * (span.max() - span.min() + 1e-9)
+    ax[2].set_ylim(span.min() - pad, span.max() + pad)
     ax[3].step(t, decision.flag[-1], where="post", label="fault flag")
     ax[3].axvline(FAULT[0], color="k", ls=":", label="fault onset")
     ax[3].set_ylabel("flag")

@@ -120,8 +120,12 @@ def build(residual: np.ndarray, setpoint: np.ndarray, approach: str = "recall",
 
 
 def search_alphas(th: Thresholds, residual: np.ndarray, setpoint: np.ndarray,
-                  margin: float = 1.25, grid=None) -> Thresholds:
-    """The smallest α_upper, -α_lower with no fault flag on fault-free records, x margin."""
+                  margin: float = 1.25, grid=None, floor: float = 0.0) -> Thresholds:
+    """The smallest α_upper, -α_lower with no fault flag on fault-free records, x margin.
+
+    ``floor`` bounds both from below (|α| >= floor): few records estimate the tails of the
+    fault-free band poorly, so a statistical floor (the thesis's 3-5) guards unseen seeds.
+    """
     grid = np.arange(0.5, 60.0, 0.25) if grid is None else np.asarray(grid)
 
     def clean(au, al):
@@ -129,4 +133,4 @@ def search_alphas(th: Thresholds, residual: np.ndarray, setpoint: np.ndarray,
 
     upper = next((a for a in grid if clean(a, -1e9)), grid[-1])
     lower = next((a for a in grid if clean(1e9, -a)), grid[-1])
-    return th.with_alphas(float(upper * margin), float(-lower * margin))
+    return th.with_alphas(float(max(upper * margin, floor)), float(-max(lower * margin, floor)))
