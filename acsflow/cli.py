@@ -80,6 +80,7 @@ def cmd_check(args) -> int:
 def cmd_run(args) -> int:
     import numpy as np
 
+    from acsflow.runtime.checkpoint import CheckpointError
     from acsflow.runtime.scheduler import NonFiniteError, RunOptions, simulate
 
     plan = load_plan(args)
@@ -88,9 +89,23 @@ def cmd_run(args) -> int:
         from acsflow.runtime.streaming import RerunSink
 
         sinks.append(RerunSink(plan.diagram.name, path=args.rerun, url=args.rerun_connect))
-    options = RunOptions(on_nonfinite=args.on_nonfinite, progress=not args.quiet)
+    options = RunOptions(on_nonfinite=args.on_nonfinite, progress=not args.quiet,
+                         checkpoint=args.checkpoint or args.resume,
+                         checkpoint_every_s=args.checkpoint_every, resume=args.resume)
+    if args.checkpoint_every < 0:
+        raise CLIError("--checkpoint-every must be >= 0")
     run = simulate
-    if args.backend == "compiled":
+    if args.dask:
+        args.executor = "dask"
+    if (args.chunk is not None and args.chunk < 1) or (args.workers is not None
+                                                       and args.workers < 1):
+        raise CLIError("--chunk and --workers must be >= 1")
+    if args.executor != "batched" or args.chunk:
+        if sinks or options.checkpoint:
+            raise CLIError("--rerun, --checkpoint and --resume need --executor batched "
+                           "without --chunk")
+        run = _executor_run(args)
+    elif args.backend == "compiled":
         from acsflow.runtime.compiled import compiled_support, simulate_compiled
 
         blockers = compiled_support(plan)
@@ -104,6 +119,8 @@ def cmd_run(args) -> int:
         # numpy's own floating-point warnings would only add lines to stderr.
         with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
             results = run(plan, sinks, options)
+    except CheckpointError as exc:
+        raise CLIError(str(exc)) from None
     except KeyboardInterrupt:  # before the run loop took over: still close the recording
         for sink in sinks:
             sink.close(None)
@@ -129,13 +146,51 @@ def cmd_run(args) -> int:
     print(f"{status}: {plan.diagram.name}, {len(results.time)} samples x {plan.batch} "
           f"scenario(s), {meta['wall_time_s']:.2f} s wall ({meta['backend']}"
           + (f", compile {meta['compile_time_s']:.2f} s" if "compile_time_s" in meta else "")
+          + (f", {meta['executor']['kind']}: {len(meta['executor']['chunks'])} chunk(s) on "
+             f"{meta['executor']['workers']} worker(s)" if "executor" in meta else "")
           + ")"
           + (f" -> {args.out}" if args.out else "")
           + (f", {args.rerun}" + (" (partial recording)" if meta.get("interrupted") else "")
              if args.rerun else ""))
     for failure in meta.get("failures", []):
         print(f"scenario failed: {failure}", file=sys.stderr)
+    _checkpoint_note(meta, args, options.checkpoint)
     return 130 if meta.get("interrupted") else 0
+
+
+def _executor_run(args):
+    """A run function (same contract as simulate) for --executor/--chunk: the scenarios are
+    run in chunks by runtime/executors.py and put back together in their order."""
+    from acsflow.runtime.executors import Batch, make_executor
+
+    def run(plan, sinks, options):
+        batch = Batch(args.diagram, scenarios_from(args), args.duration, args.backend,
+                      args.on_nonfinite)
+        try:
+            executor = make_executor(args.executor, args.dask, args.workers)
+        except ImportError as exc:
+            raise CLIError(f"--executor {args.executor}: {exc}") from None
+        with executor:
+            return executor.run([batch], chunk=args.chunk)[0]
+
+    return run
+
+
+def _checkpoint_note(meta, args, path) -> None:
+    """After an interruption: where the checkpoint is and how to go on. After a finished
+    run whose results are written: remove the checkpoint (nothing is left to resume)."""
+    if not path:
+        return
+    if meta.get("interrupted"):
+        where = meta.get("checkpoint")
+        if where:
+            print(f"checkpoint at t = {where['time_s']:g} s written to {path}; continue with "
+                  f"the same command and --resume {path}", file=sys.stderr)
+        else:
+            print("no checkpoint written (interrupted before the first step)",
+                  file=sys.stderr)
+    elif args.out and os.path.exists(path):
+        os.unlink(path)
 
 
 def _attach_manifest(results, plan, args) -> None:
@@ -249,6 +304,24 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--backend", choices=("compiled", "interpreted"), default="compiled",
                    help="fused numba loop (default, where every block compiles) or the "
                         "interpreted reference scheduler")
+    p.add_argument("--checkpoint", metavar="FILE.ckpt",
+                   help="write a checkpoint periodically and on Ctrl-C/SIGTERM/errors")
+    p.add_argument("--checkpoint-every", type=float, default=30.0, metavar="S",
+                   help="seconds of wall time between checkpoints (30)")
+    p.add_argument("--resume", metavar="FILE.ckpt",
+                   help="continue an interrupted run from its checkpoint (same diagram, "
+                        "overrides and backend); checkpoints go on into the same file "
+                        "unless --checkpoint names another")
+    p.add_argument("--executor", choices=("batched", "processes", "dask"), default="batched",
+                   help="run the scenarios in this process (one batched run, default), on a "
+                        "local process pool, or on Dask (runtime/executors.py)")
+    p.add_argument("--dask", metavar="tcp://HOST:PORT",
+                   help="the Dask scheduler (default: a local cluster started for the run)")
+    p.add_argument("--workers", type=int, metavar="N",
+                   help="worker processes (default: the cores) or local Dask workers (2)")
+    p.add_argument("--chunk", type=int, metavar="N",
+                   help="scenarios per chunk (default: all in one run when batched, else "
+                        "an even share per worker)")
     p.set_defaults(func=cmd_run)
 
     p = sub.add_parser("demo", help="the main job: a simulated fault, its detection, a "
@@ -288,6 +361,9 @@ def build_parser() -> argparse.ArgumentParser:
     from acsflow.design_pid import add_parser as add_design_pid
 
     add_design_pid(sub)
+    from acsflow.fdi.cli import add_fdi_commands
+
+    add_fdi_commands(sub)
     return parser
 
 

@@ -35,7 +35,7 @@ import time as _time
 
 import numpy as np
 
-from acsflow.runtime import codegen
+from acsflow.runtime import checkpoint, codegen
 from acsflow.runtime.graph import Plan
 from acsflow.runtime.noise import NoiseStream
 from acsflow.runtime.results import Results
@@ -418,8 +418,16 @@ def simulate_compiled(plan: Plan, sinks=(), options: RunOptions | None = None) -
     chunk = options.chunk_steps or min(1000, max_chunk)
     bar = _progress(n, options.progress)
     k, filled = 0, 0
+    ck = checkpoint.session(plan, "compiled", options)
+    if ck is not None:  # states and held outputs change in place: a snapshot copies them
+        run_state = {a.name: carried[a.name] for a in spec if a.kind in ("state", "out")}
+        ck.attach(logs, meta)
+        if ck.resume is not None:
+            k, filled = ck.restore_compiled(run_state, streams, logs, failed, meta)
     try:
         while k <= n:
+            if ck is not None:
+                ck.mark_compiled(k, filled, failed, run_state, streams)  # a chunk boundary
             k1 = min(k + chunk, n + 1)
             t_chunk = _time.perf_counter()
             call(k, k1)
@@ -433,9 +441,15 @@ def simulate_compiled(plan: Plan, sinks=(), options: RunOptions | None = None) -
             k = k1
             _flush(sinks, results, filled)
     except KeyboardInterrupt:
+        if ck is not None:
+            ck.save_last("interrupted")
         meta["interrupted"] = True
         meta["interrupted_at_s"] = float(min(k, n) * dt)
         _truncate(results, filled)
+    except BaseException:
+        if ck is not None:
+            ck.save_last("error")
+        raise
     finally:
         if bar is not None:
             bar.close()

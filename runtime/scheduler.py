@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from acsflow.runtime import calls
+from acsflow.runtime import calls, checkpoint
 from acsflow.runtime.calls import batch_first, batch_last
 from acsflow.runtime.graph import CONTINUOUS, DISCRETE, Plan
 from acsflow.runtime.integrators import INTEGRATORS
@@ -41,6 +41,9 @@ class RunOptions:
     on_nonfinite: str = "stop"
     progress: bool = False
     chunk_steps: int = 0  # sinks are called every chunk (0: ~1 % of the run)
+    checkpoint: str | None = None  # write checkpoints here (runtime/checkpoint.py)
+    checkpoint_every_s: float = 30.0  # ... every so many seconds of wall time
+    resume: str | None = None  # continue from this checkpoint
 
 
 class _Run:
@@ -128,8 +131,11 @@ def simulate(plan: Plan, sinks=(), options: RunOptions | None = None) -> Results
     """Run ``plan`` to the end and return its logged signals.
 
     ``sinks`` receive ``sink.write(results, filled)`` as logged samples accumulate (the
-    first ``filled`` rows are final) and ``sink.close(results)`` at the end. Ctrl-C stops early: the results logged
-    so far are returned with ``meta['interrupted'] = True``.
+    first ``filled`` rows are final) and ``sink.close(results)`` at the end. Ctrl-C stops
+    early: the results logged so far are returned with ``meta['interrupted'] = True``.
+    With ``options.checkpoint``, a
+    checkpoint of the last tick boundary is written periodically, on Ctrl-C and on an
+    exception; ``options.resume`` continues from one (runtime/checkpoint.py).
     """
     options = options or RunOptions()
     run = _Run(plan)
@@ -143,10 +149,18 @@ def simulate(plan: Plan, sinks=(), options: RunOptions | None = None) -> Results
     failed = np.zeros(batch, dtype=bool)
     chunk = options.chunk_steps or max(every, (n // 100) // every * every or every)
     bar = _progress(n, options.progress)
-    filled = 0
+    filled = start = 0
     started = _time.perf_counter()
+    ck = checkpoint.session(plan, "interpreted", options)
+    if ck is not None:
+        ck.attach(logs, results.meta)
+        if ck.resume is not None:
+            start, filled = ck.restore_interpreted(run, logs, failed, results.meta)
+    k = start
     try:
-        for k in range(n + 1):
+        for k in range(start, n + 1):
+            if ck is not None:
+                ck.mark_interpreted(run, k, filled, failed)  # a tick boundary
             t = k * dt
             run.outputs(t, k)
             if k % every == 0:
@@ -164,9 +178,15 @@ def simulate(plan: Plan, sinks=(), options: RunOptions | None = None) -> Results
                 if bar is not None:
                     bar.update(chunk)
     except KeyboardInterrupt:
+        if ck is not None:
+            ck.save_last("interrupted")
         results.meta["interrupted"] = True
         results.meta["interrupted_at_s"] = float(k * dt)
         _truncate(results, filled)
+    except BaseException:
+        if ck is not None:
+            ck.save_last("error")
+        raise
     finally:
         if bar is not None:
             bar.close()
