@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import math
 
-import numba
 import numpy as np
 import pytest
+from kernel_checks import check_batched, check_numba_scalar
 
 from acsflow.blocks import control
 from acsflow.blocks._core import DOC_SECTIONS
@@ -143,90 +143,30 @@ def test_lagged_sensor_step_response():
     assert math.isclose(h.initial_state()[0], 0.1)
 
 
-def _check_numba(blk, params=None, x=None, t=1.3, **inputs):
-    """Each kernel compiles with numba.njit in scalar mode (one scenario: floats for scalar
-    ports and parameters, arrays for vector ones, as the compiled backend calls it) and
-    agrees with the Python kernel; scalar outputs come back as plain floats."""
-    h = BlockHarness(blk, **(params or {}))
-    node, shapes = h._node(inputs)
-    u, p = h._one(inputs, shapes)
-    x = h.initial_state() if x is None else np.asarray(x, dtype=np.float64)
-    pairs = [("output", (t, x, u, p))]
-    if blk.rate.kind == "continuous":
-        pairs.append(("derivative", (t, x, u, p)))
-    if blk.rate.kind == "discrete":
-        pairs.append(("update", (t, x, u, p, np.full(h.nw, 0.7))))
-    for name, args in pairs:
-        kernel = getattr(blk, name)
-        want, got = kernel(*args), numba.njit(kernel)(*args)
-        if name == "output":
-            assert len(got) == len(node.output_shapes)
-            for a, b, shape in zip(want, got, node.output_shapes, strict=True):
-                assert np.shape(b) == shape and (shape or isinstance(b, float)), (name, b)
-                np.testing.assert_allclose(b, a, rtol=1e-13, atol=0)
-        else:
-            np.testing.assert_allclose(np.asarray(got, dtype=np.float64).reshape(x.shape),
-                                       np.asarray(want, dtype=np.float64).reshape(x.shape),
-                                       rtol=1e-13, atol=0)
-
-
-def _check_batched(blk, cases, t=1.3):
-    """A batched harness (one vectorised call for the whole batch) equals one single-scenario
-    harness per case; ``cases`` are dicts of params, x (optional), inputs and w (optional)."""
-    hb = BlockHarness(blk, scenarios=[c.get("params", {}) for c in cases])
-    singles = [BlockHarness(blk, **c.get("params", {})) for c in cases]
-    xs = [s.initial_state() if c.get("x") is None else np.asarray(c["x"], dtype=np.float64)
-          for c, s in zip(cases, singles, strict=True)]
-    ins = {i.name: np.stack([np.asarray(c["inputs"][i.name], dtype=np.float64) for c in cases])
-           for i in blk.inputs}
-    got = {"outputs": hb.outputs(t, x=np.stack(xs), **ins)}
-    if blk.rate.kind == "continuous":
-        got["derivative"] = hb.derivative(t, x=np.stack(xs), **ins)
-    ws = [np.asarray(c.get("w", np.full(hb.nw, 0.3 * (b + 1))), dtype=np.float64)
-          for b, c in enumerate(cases)]
-    if blk.rate.kind == "discrete":
-        got["update"] = hb.update(t, x=np.stack(xs), w=np.stack(ws), **ins)
-    assert np.stack(xs).shape == hb.initial_state().shape
-    # the cases really differ (else the comparison would prove little)
-    assert any(not np.array_equal(v[0], v[1]) or not np.array_equal(v[1], v[2])
-               for v in got["outputs"].values()) or "update" in got or "derivative" in got
-    for b, (c, s) in enumerate(zip(cases, singles, strict=True)):
-        for k, want in s.outputs(t, x=xs[b], **c["inputs"]).items():
-            assert got["outputs"][k].shape == (len(cases), *np.shape(want))
-            np.testing.assert_allclose(got["outputs"][k][b], want, rtol=1e-14, atol=0,
-                                       err_msg=f"{blk.__name__}.{k}, scenario {b}")
-        if "derivative" in got:
-            np.testing.assert_allclose(got["derivative"][b], s.derivative(t, x=xs[b],
-                                       **c["inputs"]), rtol=1e-14, atol=0)
-        if "update" in got:
-            np.testing.assert_allclose(got["update"][b], s.update(t, x=xs[b], w=ws[b],
-                                       **c["inputs"]), rtol=1e-14, atol=0)
-
-
 def test_kernels_compile_with_numba(numba_ops):
-    _check_numba(PID, x=[0.01], setpoint=0.01, angle=0.0, rate=1e-3)
-    _check_numba(PID, x=[0.01], setpoint=0.3, angle=0.0, rate=1e-3)  # anti-windup branch
-    _check_numba(Sensor, {"ks": 2.0}, u=0.3)
-    _check_numba(Sensor, {"ks": 2.0}, u=[0.3, 0.1, -0.2])
-    _check_numba(LaggedSensor, x=[0.2], u=0.3)
+    check_numba_scalar(PID, x=[0.01], setpoint=0.01, angle=0.0, rate=1e-3)
+    check_numba_scalar(PID, x=[0.01], setpoint=0.3, angle=0.0, rate=1e-3)  # anti-windup branch
+    check_numba_scalar(Sensor, {"ks": 2.0}, u=0.3)
+    check_numba_scalar(Sensor, {"ks": 2.0}, u=[0.3, 0.1, -0.2])
+    check_numba_scalar(LaggedSensor, x=[0.2], u=0.3)
 
 
 def test_batched_equals_per_scenario():
-    _check_batched(PID, [
+    check_batched(PID, [
         dict(params={}, x=[0.01], inputs=dict(setpoint=0.01, angle=0.0, rate=1e-3)),
         dict(params={"kd": -500.0, "z1": 0.1}, x=[0.0],  # saturated: integration frozen
              inputs=dict(setpoint=0.3, angle=0.0, rate=1e-3)),
         dict(params={"u0": 2.105, "u_limit": 2.0}, x=None,
              inputs=dict(setpoint=-0.02, angle=0.01, rate=-2e-3)),
     ])
-    _check_batched(Sensor, [
+    check_batched(Sensor, [
         dict(params={}, inputs=dict(u=[0.3, 0.1, -0.2])),
         dict(params={"ks": 2.0}, inputs=dict(u=[1.0, -2.0, 3.0])),
         dict(params={"ks": -0.5}, inputs=dict(u=[0.0, 4.0, 8.0])),
     ])
-    _check_batched(Sensor, [dict(params={"ks": k}, inputs=dict(u=v))
+    check_batched(Sensor, [dict(params={"ks": k}, inputs=dict(u=v))
                             for k, v in ((1.0, 0.3), (2.0, -1.0), (0.5, 7.0))])
-    _check_batched(LaggedSensor, [
+    check_batched(LaggedSensor, [
         dict(params={}, x=[0.2], inputs=dict(u=0.3)),
         dict(params={"ks": 2.0, "tau_s": 0.5}, x=[-1.0], inputs=dict(u=1.0)),
         dict(params={"y0": 0.7}, x=None, inputs=dict(u=-0.4)),

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import math
 
-import numba
 import numpy as np
 import pytest
+from kernel_checks import check_batched, check_numba_scalar
 
 from acsflow.blocks import environment
 from acsflow.blocks._core import DOC_SECTIONS
@@ -157,74 +157,14 @@ def test_fault_schedule_batched():
     np.testing.assert_array_equal(hb.outputs(t=200.0)["v_bus"], [8.0, 0.5])
 
 
-def _check_numba(blk, params=None, x=None, t=1.3, **inputs):
-    """Each kernel compiles with numba.njit in scalar mode (one scenario: floats for scalar
-    ports and parameters, arrays for vector ones, as the compiled backend calls it) and
-    agrees with the Python kernel; scalar outputs come back as plain floats."""
-    h = BlockHarness(blk, **(params or {}))
-    node, shapes = h._node(inputs)
-    u, p = h._one(inputs, shapes)
-    x = h.initial_state() if x is None else np.asarray(x, dtype=np.float64)
-    pairs = [("output", (t, x, u, p))]
-    if blk.rate.kind == "continuous":
-        pairs.append(("derivative", (t, x, u, p)))
-    if blk.rate.kind == "discrete":
-        pairs.append(("update", (t, x, u, p, np.full(h.nw, 0.7))))
-    for name, args in pairs:
-        kernel = getattr(blk, name)
-        want, got = kernel(*args), numba.njit(kernel)(*args)
-        if name == "output":
-            assert len(got) == len(node.output_shapes)
-            for a, b, shape in zip(want, got, node.output_shapes, strict=True):
-                assert np.shape(b) == shape and (shape or isinstance(b, float)), (name, b)
-                np.testing.assert_allclose(b, a, rtol=1e-13, atol=0)
-        else:
-            np.testing.assert_allclose(np.asarray(got, dtype=np.float64).reshape(x.shape),
-                                       np.asarray(want, dtype=np.float64).reshape(x.shape),
-                                       rtol=1e-13, atol=0)
-
-
-def _check_batched(blk, cases, t=1.3):
-    """A batched harness (one vectorised call for the whole batch) equals one single-scenario
-    harness per case; ``cases`` are dicts of params, x (optional), inputs and w (optional)."""
-    hb = BlockHarness(blk, scenarios=[c.get("params", {}) for c in cases])
-    singles = [BlockHarness(blk, **c.get("params", {})) for c in cases]
-    xs = [s.initial_state() if c.get("x") is None else np.asarray(c["x"], dtype=np.float64)
-          for c, s in zip(cases, singles, strict=True)]
-    ins = {i.name: np.stack([np.asarray(c["inputs"][i.name], dtype=np.float64) for c in cases])
-           for i in blk.inputs}
-    got = {"outputs": hb.outputs(t, x=np.stack(xs), **ins)}
-    if blk.rate.kind == "continuous":
-        got["derivative"] = hb.derivative(t, x=np.stack(xs), **ins)
-    ws = [np.asarray(c.get("w", np.full(hb.nw, 0.3 * (b + 1))), dtype=np.float64)
-          for b, c in enumerate(cases)]
-    if blk.rate.kind == "discrete":
-        got["update"] = hb.update(t, x=np.stack(xs), w=np.stack(ws), **ins)
-    assert np.stack(xs).shape == hb.initial_state().shape
-    # the cases really differ (else the comparison would prove little)
-    assert any(not np.array_equal(v[0], v[1]) or not np.array_equal(v[1], v[2])
-               for v in got["outputs"].values()) or "update" in got or "derivative" in got
-    for b, (c, s) in enumerate(zip(cases, singles, strict=True)):
-        for k, want in s.outputs(t, x=xs[b], **c["inputs"]).items():
-            assert got["outputs"][k].shape == (len(cases), *np.shape(want))
-            np.testing.assert_allclose(got["outputs"][k][b], want, rtol=1e-14, atol=0,
-                                       err_msg=f"{blk.__name__}.{k}, scenario {b}")
-        if "derivative" in got:
-            np.testing.assert_allclose(got["derivative"][b], s.derivative(t, x=xs[b],
-                                       **c["inputs"]), rtol=1e-14, atol=0)
-        if "update" in got:
-            np.testing.assert_allclose(got["update"][b], s.update(t, x=xs[b], w=ws[b],
-                                       **c["inputs"]), rtol=1e-14, atol=0)
-
-
 def test_kernels_compile_with_numba(numba_ops):
-    _check_numba(Disturbance, x=[1e-5])
-    _check_numba(Disturbance, {"sigma": [1e-5, 2e-5, 3e-5]}, x=[1e-5, 0.0, 2e-5])
-    _check_numba(SetpointSchedule, {"times_min": [0.0, 1.0], "angles_deg": [2.0, 3.0]}, t=70.0)
-    _check_numba(SetpointSchedule)
-    _check_numba(FaultSchedule, {"vbus_faults": [[0.0, 2.0, 3.0], [1.0, 5.0, 2.0]],
+    check_numba_scalar(Disturbance, x=[1e-5])
+    check_numba_scalar(Disturbance, {"sigma": [1e-5, 2e-5, 3e-5]}, x=[1e-5, 0.0, 2e-5])
+    check_numba_scalar(SetpointSchedule, {"times_min": [0.0, 1.0], "angles_deg": [2.0, 3.0]}, t=70.0)
+    check_numba_scalar(SetpointSchedule)
+    check_numba_scalar(FaultSchedule, {"vbus_faults": [[0.0, 2.0, 3.0], [1.0, 5.0, 2.0]],
                                  "current_faults": [0.5, 3.0, 0.3]}, t=70.0)
-    _check_numba(FaultSchedule)
+    check_numba_scalar(FaultSchedule)
 
 
 def test_vectorized_flags():
@@ -234,12 +174,12 @@ def test_vectorized_flags():
 
 
 def test_batched_equals_per_scenario():
-    _check_batched(Disturbance, [
+    check_batched(Disturbance, [
         dict(params={}, x=[1e-5], inputs={}, w=[2.0]),
         dict(params={"sigma": 1e-4}, x=[0.0], inputs={}, w=[-1.0]),
         dict(params={"sigma": 0.0, "sample_s": 0.5}, x=[3e-5], inputs={}, w=[0.5]),
     ])
-    _check_batched(Disturbance, [
+    check_batched(Disturbance, [
         dict(params={"sigma": [1e-5, 2e-5, 3e-5]}, x=[1e-5, 0.0, 2e-5], inputs={},
              w=[1.0, -1.0, 2.0]),
         dict(params={"sigma": [3e-5, 0.0, 1e-5]}, x=[0.0, 4e-5, 0.0], inputs={},
@@ -247,7 +187,7 @@ def test_batched_equals_per_scenario():
         dict(params={"sigma": [1e-6, 1e-6, 1e-6]}, x=None, inputs={}, w=[-3.0, 0.0, 3.0]),
     ])
     # a 2-D sigma: the output keeps sigma's shape (2, 2), the state is its 4 elements
-    _check_batched(Disturbance, [
+    check_batched(Disturbance, [
         dict(params={"sigma": [[1.0, 2.0], [3.0, 4.0]]}, x=[1.0, 2.0, 3.0, 4.0], inputs={},
              w=[1.0, 1.0, -1.0, 0.5]),
         dict(params={"sigma": [[0.0, 1.0], [1.0, 0.0]]}, x=[5.0, 6.0, 7.0, 8.0], inputs={},
@@ -256,14 +196,14 @@ def test_batched_equals_per_scenario():
     ])
     # same schedule lengths across the batch (a batched array parameter has one shape)
     for t in (0.0, 70.0, 400.0, 1e4):
-        _check_batched(SetpointSchedule, [
+        check_batched(SetpointSchedule, [
             dict(params={"times_min": [0.0, 1.0], "angles_deg": [2.0, 3.0]}, inputs={}),
             dict(params={"times_min": [5.0, 6.0], "angles_deg": [-1.0, 4.0],
                          "initial_deg": 0.5}, inputs={}),
             dict(params={"times_min": [1.0, 0.5], "angles_deg": [7.0, -7.0],
                          "initial_deg": -3.0}, inputs={}),
         ], t=t)
-        _check_batched(FaultSchedule, [
+        check_batched(FaultSchedule, [
             dict(params={"vbus_faults": [[0.0, 2.0, 3.0], [1.0, 5.0, 2.0]],
                          "current_faults": [[0.5, 3.0, 0.3]]}, inputs={}),
             dict(params={"vbus_faults": [[2.0, 8.0, 0.5], [3.0, 4.0, 5.0]],
