@@ -160,10 +160,11 @@ def test_fault_schedule_batched():
 def test_kernels_compile_with_numba(numba_ops):
     check_numba_scalar(Disturbance, x=[1e-5])
     check_numba_scalar(Disturbance, {"sigma": [1e-5, 2e-5, 3e-5]}, x=[1e-5, 0.0, 2e-5])
-    check_numba_scalar(SetpointSchedule, {"times_min": [0.0, 1.0], "angles_deg": [2.0, 3.0]}, t=70.0)
+    check_numba_scalar(SetpointSchedule, {"times_min": [0.0, 1.0], "angles_deg": [2.0, 3.0]},
+                       t=70.0)
     check_numba_scalar(SetpointSchedule)
     check_numba_scalar(FaultSchedule, {"vbus_faults": [[0.0, 2.0, 3.0], [1.0, 5.0, 2.0]],
-                                 "current_faults": [0.5, 3.0, 0.3]}, t=70.0)
+                                       "current_faults": [0.5, 3.0, 0.3]}, t=70.0)
     check_numba_scalar(FaultSchedule)
 
 
