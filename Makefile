@@ -24,6 +24,14 @@ test: $(STAMP)
 bench: $(STAMP)
 	$(BIN)/python benchmarks/run.py --out docs/performance.md
 
+# The committed ATDNN observers (models/README.md): Adam, 2 restarts in parallel, on the
+# envelope data set (simulated once into out/data/). A few minutes per axis on 2 cores.
+models: $(STAMP)
+	for axis in roll pitch yaw; do \
+	  $(BIN)/acsflow fdi train --axis $$axis --data envelope --restarts 2 --iters 1500 \
+	    --out models/$$axis.npz || exit 1; \
+	done
+
 lint: $(STAMP)
 	$(BIN)/ruff check blocks runtime fdi acsflow tests
 

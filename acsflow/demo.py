@@ -19,6 +19,7 @@ DIAGRAM = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__)
 FAULT = (100.0, 3.0)  # onset min, V_bus after the fault (8 -> 3 V)
 HEALTHY_SETPOINTS = (2.5, 3.5, 4.5, 5.5, 6.5, 7.5)
 SEEDS = (1, 2, 3, 4, 5)
+FIT_SEEDS = (1, 2, 3)  # thresholds come from these; seeds 4 and 5 are held out
 
 
 def scenarios() -> list[dict]:
@@ -52,16 +53,17 @@ def main(out: str, backend: str = "compiled") -> int:
     sig = axis_signals(results)
     speed = np.asarray(results.signals["axis/wheel.speed"])[1:].T
     r = baseline.residual(sig.command, speed)
-    healthy = slice(0, plan.batch - 1)
-    half = len(SEEDS) * len(HEALTHY_SETPOINTS) // 2
-    th = build(r[:half], sig.setpoint[:half], window=250)
-    th = search_alphas(th, r[healthy], sig.setpoint[healthy], margin=1.25, floor=5.0)
+    seeds = np.array([run["seed"] for run in scenarios()])
+    fit = np.isin(seeds, FIT_SEEDS)
+    held = ~fit & (np.arange(plan.batch) < plan.batch - 1)
+    th = build(r[fit], sig.setpoint[fit], window=250)
+    th = search_alphas(th, r[fit], sig.setpoint[fit], margin=1.25, floor=5.0)
     decision = th.decide(r, sig.setpoint)
-    false_alarms = int(decision.flag[healthy].any(axis=1).sum())
+    false_alarms = int(decision.flag[held].any(axis=1).sum())
     declared = decision.first_flag_min(sig.sample_s)[-1]
     print(f"thresholds: window {th.window} samples, alpha {th.alpha_upper:+.2f} / "
-          f"{th.alpha_lower:+.2f} (no false alarm on {plan.batch - 1} fault-free runs, x1.25, "
-          "at least the thesis's 5)")
+          f"{th.alpha_lower:+.2f} (from {fit.sum()} fault-free runs: no false alarm there, "
+          "x1.25, at least the thesis's 5)")
     print(f"truth:    yaw wheel, V_bus 8 -> {FAULT[1]:g} V at t = {FAULT[0]:g} min")
     if np.isnan(declared):
         print("declared: none")
@@ -69,14 +71,14 @@ def main(out: str, backend: str = "compiled") -> int:
         onset = decision.onset_min[-1][int(round(declared * 60 / sig.sample_s)) - 1]
         print(f"declared: yaw wheel fault at t = {declared:.1f} min; the residual left its "
               f"band at t = {onset:.1f} min, {onset - FAULT[0]:.1f} min after the onset")
-    print(f"false alarms on fault-free runs: {false_alarms}")
+    print(f"false alarms on {held.sum()} held-out fault-free runs: {false_alarms}")
     figure = os.path.join(out, "demo.png")
-    plot(results, sig, r, th, decision, figure)
+    plot(results, sig, r, th, decision, held, figure)
     print(f"wrote {out}/demo.npz, {rrd}, {figure} in {time.perf_counter() - started:.0f} s")
     return 0
 
 
-def plot(results, sig, residual, th, decision, path: str) -> None:
+def plot(results, sig, residual, th, decision, held, path: str) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -97,7 +99,7 @@ def plot(results, sig, residual, th, decision, path: str) -> None:
     since = minutes_since_change(sig.setpoint, sig.sample_s)[-1]
     filtered = moving_average(residual, th.window)
     ax[2].plot(t, filtered[-1], label="faulty")
-    for row in filtered[:-1]:
+    for row in filtered[held]:  # the held-out fault-free runs
         ax[2].plot(t, row, color="grey", alpha=0.3, lw=0.8)
     ax[2].plot(t, np.interp(since, th.times_min, th.upper), "r--", label="thresholds")
     ax[2].plot(t, np.interp(since, th.times_min, th.lower), "r--")

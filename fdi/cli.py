@@ -1,0 +1,223 @@
+"""``acsflow fdi ...``: train an ATDNN observer on a simulated data set, recall it on a diagram.
+
+    acsflow fdi train --axis yaw --data envelope [--speed-input] [--method adam|thesis]
+                      [--restarts 4] [--out models/yaw.npz]
+    acsflow fdi recall --model models/yaw.npz --diagram diagrams/setpoint.yaml
+                       [--set KEY=VALUE] [--batch KEY=V1,V2] --out out/recall.npz
+
+Errors are one line with exit code 2 (acsflow.cli.CLIError / ValueError).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+
+import numpy as np
+
+
+def _error(message: str):
+    from acsflow.cli import CLIError
+
+    return CLIError(message)
+
+
+# ----- train -----
+def cmd_train(args) -> int:
+    from acsflow.fdi import datasets
+    from acsflow.fdi.model import save_model
+    from acsflow.fdi.train import AdamConfig, NetConfig, ThesisConfig, train
+
+    out = args.out or os.path.join("models", f"{args.axis}.npz")
+    if not out.endswith(".npz"):
+        raise _error(f"--out {out!r}: the model file must end in .npz")
+    if args.restarts < 1:
+        raise _error("--restarts must be at least 1")
+    rec = datasets.records(args.data, args.axis, args.duration, cache_dir=args.data_dir,
+                           backend=args.backend)
+    seqs = rec.sequences(args.speed_input)
+    seeds = [c["seed"] for c in rec.cases]
+    held = max(seeds) if len(set(seeds)) > 1 else None
+    train_seqs = [s for s, sd in zip(seqs, seeds, strict=True) if sd != held]
+    val_seqs = [s for s, sd in zip(seqs, seeds, strict=True) if sd == held] or None
+    net = NetConfig(u_lag=args.u_lag, n_extra=int(args.speed_input))
+    if args.method == "thesis":
+        config = ThesisConfig(epochs=args.epochs)
+        total = args.epochs
+    else:
+        config = AdamConfig(iters=args.iters, val_every=min(100, args.iters))
+        total = args.iters
+    description = datasets.describe(args.data, args.axis, args.speed_input, args.duration)
+    if held is not None:
+        description += f"; validation: the runs of seed {held}"
+    print(f"training {args.restarts} x ATDNN 6x3x1 ({args.method}, u(t-{args.u_lag})) on "
+          f"{description}: {sum(y.size for _, y in train_seqs)} samples")
+    bar, done = _progress(args.restarts * total, args.quiet), {}
+
+    def progress(info):
+        step = info["step"]
+        bar.update(step - done.get(info["seed"], 0))
+        done[info["seed"]] = step
+        bar.set_postfix(seed=info["seed"], mse=f"{info['mse']:.3g}")
+
+    try:
+        result = train(train_seqs, val=val_seqs, method=args.method, net=net, config=config,
+                       restarts=args.restarts, seed=args.seed, n_jobs=args.n_jobs,
+                       progress=progress, data_description=description)
+    finally:
+        bar.close()
+    model = result.model
+    model.meta["command"] = "acsflow fdi " + " ".join(getattr(args, "fdi_argv", []))
+    model.meta["data_set"] = {"name": args.data, "axis": args.axis, "speed_input": args.speed_input,
+                              "duration": args.duration}
+    os.makedirs(os.path.dirname(os.path.abspath(out)), exist_ok=True)
+    save_model(model, out)
+    png = os.path.splitext(out)[0] + ".png"
+    plot_curves(result, png, f"ATDNN {args.axis}, {args.data}"
+                + (" + speed" if args.speed_input else "") + f", {args.method}")
+    for r in result.runs:
+        print(f"  seed {r.seed}: train MSE {r.train_mse:.3g}, recurrent validation MSE "
+              f"{r.val_mse:.3g} ({r.seconds:.0f} s)")
+    print(f"chosen: {result.choice} (recurrent validation MSE {result.val_mse:.3g}); "
+          f"wrote {out}, {png}")
+    return 0
+
+
+def _progress(total: int, quiet: bool):
+    from tqdm import tqdm
+
+    return tqdm(total=total, desc="restarts", unit="it", disable=quiet, leave=False)
+
+
+def plot_curves(result, path: str, title: str) -> None:
+    """Training MSE per iteration (Adam) or epoch (thesis) of every restart, log scale."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from acsflow.runtime.results import atomic_write
+
+    fig, ax = plt.subplots(figsize=(7, 4))
+    for r in result.runs:
+        curve = np.asarray(r.curve, float)
+        ax.semilogy(np.arange(1, curve.size + 1), np.maximum(curve, 1e-12),
+                    label=f"seed {r.seed} (val {r.val_mse:.2g})")
+    ax.set_xlabel("epoch" if result.model.meta.get("method") == "thesis" else "iteration")
+    ax.set_ylabel("series-parallel MSE (normalised)")
+    ax.set_title(title + f"; chosen: {result.choice}")
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    atomic_write(path, lambda fh: fig.savefig(fh, format="png", dpi=90))
+    plt.close(fig)
+
+
+# ----- recall -----
+def recall_records(model, results, prefix: str = "axis/"):
+    """(signals, estimate): the model's recurrent estimate on a simulation's FDI signals.
+
+    The same arithmetic as the ATDNNObserver block (pre-history u0, y0 of the model), run
+    offline on the logged 6-s averages, so models with the wheel-speed input work as well.
+    """
+    from acsflow.fdi.recall import recall
+    from acsflow.fdi.signals import axis_signals
+
+    sig = axis_signals(results, prefix)
+    exo = [sig.command]
+    if model.n_extra:
+        key = f"{prefix}wheel.speed"
+        if key not in results.signals:
+            raise ValueError(f"the model reads the wheel speed, but the diagram logs no {key}")
+        exo.append(np.asarray(results.signals[key], np.float64)[1:].T)
+    exo = np.stack(exo, axis=-1)
+    estimate = recall(model, exo, exo0=model.u0)
+    return sig, exo, estimate
+
+
+def cmd_recall(args) -> int:
+    from acsflow.cli import load_plan
+    from acsflow.fdi.model import load_model
+    from acsflow.runtime.backends import run
+    from acsflow.runtime.results import atomic_write
+    from acsflow.runtime.scheduler import RunOptions
+
+    if not os.path.isfile(args.model):
+        raise _error(f"{args.model}: no such model file")
+    try:
+        model = load_model(args.model)
+    except ValueError as exc:
+        raise _error(str(exc)) from None
+    plan = load_plan(args)
+    results = run(plan, options=RunOptions(progress=not args.quiet), backend=args.backend)
+    sig, exo, est = recall_records(model, results, args.prefix)
+    residual = sig.torque - est
+    meta = {"model": args.model, "diagram": args.diagram, "sets": args.set or [],
+            "batch": args.batch or [], "sample_s": sig.sample_s,
+            "residual": "measured - estimate"}
+    arrays = {"time_s": sig.time_s, "measured": sig.torque, "estimate": est,
+              "residual": residual, "command": sig.command, "setpoint": sig.setpoint,
+              "meta": np.array(json.dumps(meta))}
+    if model.n_extra:
+        arrays["speed"] = exo[..., 1]
+    os.makedirs(os.path.dirname(os.path.abspath(args.out)), exist_ok=True)
+    atomic_write(args.out, lambda fh: np.savez(fh, **arrays))
+    sd = np.std(sig.torque, axis=1)
+    rms = np.sqrt(np.mean(residual ** 2, axis=1))
+    for b in range(plan.batch):
+        print(f"  scenario {b}: residual RMS {rms[b]:.3g} N*m = {rms[b] / sd[b]:.3g} x torque sd")
+    print(f"wrote {args.out}: measured, estimate, residual ({plan.batch} x {sig.time_s.size})")
+    return 0
+
+
+def _keep_argv(func):
+    def wrapped(args):
+        argv = getattr(args, "argv", [])
+        args.fdi_argv = argv[1:] if argv[:1] == ["fdi"] else argv
+        return func(args)
+    return wrapped
+
+
+def add_fdi_commands(subparsers) -> None:
+    """Register ``fdi`` with its subcommands ``train`` and ``recall``."""
+    from acsflow.fdi.datasets import SETS
+    from acsflow.fdi.plant import AXES
+
+    fdi = subparsers.add_parser("fdi", help="ATDNN observer: train on simulated data, recall")
+    sub = fdi.add_subparsers(dest="fdi_command", required=True)
+
+    p = sub.add_parser("train", help="train an ATDNN observer for one axis")
+    p.add_argument("--axis", choices=tuple(AXES), required=True)
+    p.add_argument("--data", choices=tuple(SETS), default="envelope",
+                   help="thesis: diagrams/training.yaml; envelope: training_envelope.yaml "
+                        "over wheel speeds and temperatures")
+    p.add_argument("--speed-input", action="store_true",
+                   help="the measured wheel speed as a third network input")
+    p.add_argument("--method", choices=("adam", "thesis"), default="adam")
+    p.add_argument("--restarts", type=int, default=4)
+    p.add_argument("--iters", type=int, default=1500, help="Adam iterations per restart")
+    p.add_argument("--epochs", type=int, default=20, help="thesis-recipe epochs per restart")
+    p.add_argument("--u-lag", type=int, choices=(0, 1), default=0,
+                   help="0: the network reads u(t) (reference 2.5); 1: u(t-1) as in the thesis")
+    p.add_argument("--seed", type=int, default=0, help="first restart's seed")
+    p.add_argument("--n-jobs", type=int, default=2, help="restarts in parallel processes")
+    p.add_argument("--duration", type=float, help="override the data set's duration (s)")
+    p.add_argument("--data-dir", help="simulated-data cache (default out/data)")
+    p.add_argument("--backend", choices=("compiled", "interpreted"), default="compiled")
+    p.add_argument("--out", help="model file (default models/AXIS.npz); the MSE plot goes "
+                                 "next to it as .png")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=_keep_argv(cmd_train))
+
+    p = sub.add_parser("recall", help="simulate a diagram and run a model's recurrent recall")
+    p.add_argument("--model", required=True, help="model file (.npz from fdi train)")
+    p.add_argument("--diagram", required=True, help="diagram file (e.g. diagrams/setpoint.yaml)")
+    p.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a parameter")
+    p.add_argument("--batch", action="append", metavar="KEY=V1,V2,...",
+                   help="one scenario per value")
+    p.add_argument("--duration", type=float, help="override simulation.duration (s)")
+    p.add_argument("--prefix", default="axis/", help="path of the axis loop in the diagram")
+    p.add_argument("--backend", choices=("compiled", "interpreted"), default="compiled")
+    p.add_argument("--out", required=True, help="FILE.npz: measured, estimate, residual")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=cmd_recall)

@@ -1,0 +1,167 @@
+"""ATDNN training data sets per axis, simulated once and cached (out/data/*.npz).
+
+Two sets, each a list of sequences ``(exo (T, E), y (T,))`` for :func:`acsflow.fdi.train.train`:
+
+* ``thesis``: diagrams/training.yaml (section 3.3.2.1: 0 -> 2 -> 6 deg over 400 min,
+  wheel at 25 rad/s, 23 degC), one sequence per seed.
+* ``envelope``: diagrams/training_envelope.yaml (setpoint steps up and down between 2.5
+  and 7.5 deg, 600 min) for every initial wheel speed in {20, 25, 30} rad/s and bearing
+  temperature in {0, 23, 40} degC, each with its friction trim, for a few seeds.
+
+``exo`` holds the 6-s averaged command [V]; with ``speed=True`` also the measured wheel
+speed [rad/s] (columns [command, speed]); ``y`` is the 6-s averaged reaction torque [N*m].
+The axis (roll, pitch, yaw) sets the inertia and K_d (fdi/plant.py).
+
+    seqs = dataset("yaw", "envelope", speed=False)
+    result = train(seqs, method="adam", restarts=4)
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+from dataclasses import dataclass
+
+import numpy as np
+
+from acsflow.fdi import plant
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+DIAGRAMS = os.path.join(ROOT, "diagrams")
+CACHE_DIR = os.path.join(ROOT, "out", "data")
+CACHE_VERSION = 1
+
+SETS = {
+    "thesis": {"diagram": "training.yaml", "omega0": (25.0,), "temperature_c": (23.0,),
+               "seeds": (1,)},
+    "envelope": {"diagram": "training_envelope.yaml", "omega0": (20.0, 25.0, 30.0),
+                 "temperature_c": (0.0, 23.0, 40.0), "seeds": (11, 12)},
+}
+"""Each set: its diagram, the grid of initial wheel speeds x temperatures, the noise seeds."""
+
+TEMPERATURE_KEY = "axis/wheel.temperature_c"  # the wheel inside the axis loop of both diagrams
+
+
+@dataclass(frozen=True)
+class Records:
+    """Simulated records (B, T) of one data set, one row per case (omega0, temperature, seed)."""
+
+    command: np.ndarray
+    torque: np.ndarray
+    speed: np.ndarray
+    setpoint: np.ndarray
+    cases: list[dict]
+    sample_s: float
+
+    def sequences(self, speed: bool = False) -> list[tuple[np.ndarray, np.ndarray]]:
+        """[(exo (T, E), y (T,)), ...]: exo = [command] or [command, speed]."""
+        out = []
+        for b in range(self.command.shape[0]):
+            cols = [self.command[b]] + ([self.speed[b]] if speed else [])
+            out.append((np.stack(cols, axis=1), self.torque[b].copy()))
+        return out
+
+
+def cases(name: str, seeds=None) -> list[dict]:
+    """The scenario overrides of data set ``name`` (without the axis)."""
+    spec = _spec(name)
+    seeds = spec["seeds"] if seeds is None else tuple(seeds)
+    out = []
+    for w in spec["omega0"]:
+        for temp in spec["temperature_c"]:
+            for seed in seeds:
+                out.append({"omega0": float(w), "temperature_c": float(temp), "seed": int(seed)})
+    return out
+
+
+def _spec(name: str) -> dict:
+    if name not in SETS:
+        raise ValueError(f"unknown data set {name!r} (choose from {', '.join(SETS)})")
+    return SETS[name]
+
+
+def overrides(axis: str, case: dict) -> dict:
+    """Diagram overrides of one case on ``axis``: inertia, K_d, omega0 with its trim, temp."""
+    if axis not in plant.AXES:
+        raise ValueError(f"unknown axis {axis!r} (choose from {', '.join(plant.AXES)})")
+    w, temp = case["omega0"], case["temperature_c"]
+    return {"inertia": plant.AXES[axis], "kd": plant.kd(axis), "omega0": w,
+            "trim_v": float(plant.friction_trim_v(w, temp)), TEMPERATURE_KEY: temp,
+            "seed": case["seed"]}
+
+
+def cache_path(name: str, axis: str, duration: float | None, seeds, cache_dir: str) -> str:
+    diagram = os.path.join(DIAGRAMS, _spec(name)["diagram"])
+    with open(diagram, "rb") as fh:
+        text = fh.read()
+    key = json.dumps({"v": CACHE_VERSION, "set": name, "axis": axis, "duration": duration,
+                      "cases": cases(name, seeds),
+                      "diagram": hashlib.sha256(text).hexdigest()}, sort_keys=True)
+    digest = hashlib.sha256(key.encode()).hexdigest()[:12]
+    return os.path.join(cache_dir, f"{name}_{axis}_{digest}.npz")
+
+
+def simulate(name: str, axis: str, duration: float | None = None, seeds=None,
+             backend: str = "compiled") -> Records:
+    """Simulate every case of data set ``name`` on ``axis`` in one batched run."""
+    from acsflow.fdi.registry import REGISTRY
+    from acsflow.fdi.signals import axis_signals
+    from acsflow.runtime.backends import run
+    from acsflow.runtime.graph import resolve
+    from acsflow.runtime.loader import load_diagram
+
+    cs = cases(name, seeds)
+    diagram = os.path.join(DIAGRAMS, _spec(name)["diagram"])
+    plan = resolve(load_diagram(diagram, REGISTRY, [overrides(axis, c) for c in cs], duration))
+    results = run(plan, backend=backend)
+    sig = axis_signals(results)
+    speed = np.asarray(results.signals["axis/wheel.speed"], np.float64)[1:].T
+    return Records(sig.command, sig.torque, speed, sig.setpoint, cs, sig.sample_s)
+
+
+def records(name: str, axis: str, duration: float | None = None, seeds=None,
+            cache_dir: str | None = None, refresh: bool = False,
+            backend: str = "compiled") -> Records:
+    """The records of data set ``name`` on ``axis``, from the cache when present.
+
+    The cache file is keyed by the set, axis, duration, cases (speeds, temperatures, seeds)
+    and the diagram file's content; ``refresh`` simulates again.
+    """
+    from acsflow.runtime.results import atomic_write
+
+    cache_dir = CACHE_DIR if cache_dir is None else cache_dir
+    path = cache_path(name, axis, duration, seeds, cache_dir)
+    if not refresh and os.path.isfile(path):
+        try:
+            with np.load(path, allow_pickle=False) as z:
+                meta = json.loads(str(z["meta"]))
+                return Records(z["command"], z["torque"], z["speed"], z["setpoint"],
+                               meta["cases"], float(meta["sample_s"]))
+        except (OSError, ValueError, KeyError, EOFError):
+            pass  # a damaged cache file: simulate again
+    rec = simulate(name, axis, duration, seeds, backend)
+    os.makedirs(cache_dir, exist_ok=True)
+    meta = json.dumps({"set": name, "axis": axis, "duration": duration, "cases": rec.cases,
+                       "sample_s": rec.sample_s})
+    atomic_write(path, lambda fh: np.savez(fh, command=rec.command, torque=rec.torque,
+                                           speed=rec.speed, setpoint=rec.setpoint,
+                                           meta=np.array(meta)))
+    return rec
+
+
+def dataset(axis: str, name: str = "thesis", speed: bool = False, duration: float | None = None,
+            seeds=None, cache_dir: str | None = None,
+            backend: str = "compiled") -> list[tuple[np.ndarray, np.ndarray]]:
+    """Training sequences [(exo (T, E), y (T,)), ...] of data set ``name`` on ``axis``."""
+    return records(name, axis, duration, seeds, cache_dir, backend=backend).sequences(speed)
+
+
+def describe(name: str, axis: str, speed: bool, duration: float | None = None, seeds=None) -> str:
+    cs = cases(name, seeds)
+    spec = _spec(name)
+    return (f"{name} ({spec['diagram']}, axis {axis}, {len(cs)} runs: omega0 "
+            f"{list(spec['omega0'])} rad/s x {list(spec['temperature_c'])} degC x seeds "
+            f"{sorted({c['seed'] for c in cs})}"
+            + (f", duration {duration:g} s" if duration else "")
+            + "; inputs command" + (", wheel speed" if speed else "") + ")")

@@ -1,0 +1,48 @@
+"""Training data sets: cases, overrides with the friction trim, shapes and the cache."""
+
+import numpy as np
+import pytest
+
+from acsflow.fdi import datasets, plant
+
+
+def test_envelope_cases_cover_speeds_temperatures_and_seeds():
+    cs = datasets.cases("envelope")
+    assert len(cs) == 3 * 3 * len(datasets.SETS["envelope"]["seeds"])
+    assert {c["omega0"] for c in cs} == {20.0, 25.0, 30.0}
+    assert {c["temperature_c"] for c in cs} == {0.0, 23.0, 40.0}
+    assert len(datasets.cases("thesis")) == 1
+
+
+def test_overrides_use_axis_gains_and_trim():
+    o = datasets.overrides("roll", {"omega0": 20.0, "temperature_c": 0.0, "seed": 3})
+    assert o["inertia"] == 17.0 and o["kd"] == plant.kd("roll") == -1020.0
+    assert o["trim_v"] == pytest.approx(float(plant.friction_trim_v(20.0, 0.0)))
+    assert o[datasets.TEMPERATURE_KEY] == 0.0 and o["seed"] == 3
+    with pytest.raises(ValueError, match="unknown axis"):
+        datasets.overrides("spin", {"omega0": 20.0, "temperature_c": 0.0, "seed": 3})
+    with pytest.raises(ValueError, match="unknown data set"):
+        datasets.cases("nope")
+
+
+def test_short_simulation_shapes_and_cache(tmp_path, monkeypatch):
+    # an 18-s run of the thesis set (interpreted: no compile time) -> 3 samples of 6 s
+    rec = datasets.records("thesis", "pitch", duration=18.0, cache_dir=str(tmp_path),
+                           backend="interpreted")
+    assert rec.command.shape == rec.torque.shape == rec.speed.shape == (1, 3)
+    assert np.all((rec.speed > 10.0) & (rec.speed < 40.0))  # rad/s, around omega0 = 25
+    seqs = rec.sequences(speed=True)
+    assert seqs[0][0].shape == (3, 2) and seqs[0][1].shape == (3,)
+    assert rec.sequences()[0][0].shape == (3, 1)
+    files = list(tmp_path.glob("thesis_pitch_*.npz"))
+    assert len(files) == 1
+
+    def boom(*a, **k):
+        raise AssertionError("simulated again instead of reading the cache")
+
+    monkeypatch.setattr(datasets, "simulate", boom)
+    again = datasets.dataset("pitch", "thesis", speed=True, duration=18.0,
+                             cache_dir=str(tmp_path))
+    np.testing.assert_array_equal(again[0][0], seqs[0][0])
+    # another duration is another key
+    assert datasets.cache_path("thesis", "pitch", 60.0, None, str(tmp_path)) != str(files[0])
