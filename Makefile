@@ -22,6 +22,7 @@ test: $(STAMP)
 	$(BIN)/pytest
 
 bench: $(STAMP)
+	$(BIN)/pip install -q -e '.[bench]'
 	$(BIN)/python benchmarks/run.py --out docs/performance.md
 
 # The committed ATDNN observers (models/README.md): Adam, 2 restarts in parallel, on the

@@ -290,7 +290,8 @@ def pathsim_run(duration: float):
         Connection(ref, err[0]), Connection(angle, err[1], scope[0]),
         Connection(err, integ, kp), Connection(kp, pid[0]), Connection(integ, ki),
         Connection(ki, pid[1]), Connection(rate, pid[2]), Connection(pid, kd),
-        Connection(kd, clip), Connection(clip, hp[0], lag_err[0]), Connection(lag, hp[1], lag_err[1]),
+        Connection(kd, clip), Connection(clip, hp[0], lag_err[0]),
+        Connection(lag, hp[1], lag_err[1]),
         Connection(lag_err, lag_gain), Connection(lag_gain, lag), Connection(hp, wheel),
         Connection(wheel, acc), Connection(acc, rate), Connection(rate, angle),
     ]

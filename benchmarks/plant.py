@@ -156,13 +156,14 @@ def rerun_overhead(quick, log=print):
 
 def measure(quick=False, log=print):
     out = dict(notes=[])
-    for key, path, name in (("acs", ACS, "three-axis ACS (acs.yaml)"),
-                            ("f1", F1, "fault pattern F1 (patterns/F1.yaml)")):
+    def long(key, path, name):
         try:
             out[key] = long_run(path, name, quick, log)
         except Exception as exc:  # noqa: BLE001
             out["notes"].append(f"{name} failed: {exc!r}")
             log(f"  {name} failed: {exc!r}")
+
+    long("acs", ACS, "three-axis ACS (acs.yaml)")
     try:
         out["batch"] = batch_scaling(quick, log)
     except Exception as exc:  # noqa: BLE001
@@ -171,6 +172,10 @@ def measure(quick=False, log=print):
         out["rerun"] = rerun_overhead(quick, log)
     except Exception as exc:  # noqa: BLE001
         out["notes"].append(f"rerun overhead failed: {exc!r}")
+    if not os.environ.get("ACSFLOW_BENCH_SKIP_F1"):
+        long("f1", F1, "fault pattern F1 (patterns/F1.yaml)")
+    else:
+        out["notes"].append("F1 skipped (ACSFLOW_BENCH_SKIP_F1 set)")
     return out
 
 
