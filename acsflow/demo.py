@@ -48,7 +48,7 @@ def main(out: str, backend: str = "compiled") -> int:
     print(f"simulating {plan.diagram.name}: {plan.batch} scenarios x {plan.n_steps} steps "
           f"(dt = {plan.dt:g} s) ...")
     rrd = os.path.join(out, "demo.rrd")
-    results = run(plan, [RerunSink("demo", path=rrd)], RunOptions(progress=True), backend)
+    results = run(plan, (), RunOptions(progress=True), backend)
     results.save(os.path.join(out, "demo.npz"))
     sig = axis_signals(results)
     speed = np.asarray(results.signals["axis/wheel.speed"])[1:].T
@@ -72,10 +72,41 @@ def main(out: str, backend: str = "compiled") -> int:
         print(f"declared: yaw wheel fault at t = {declared:.1f} min; the residual left its "
               f"band at t = {onset:.1f} min, {onset - FAULT[0]:.1f} min after the onset")
     print(f"false alarms on {held.sum()} held-out fault-free runs: {false_alarms}")
+    record(results, sig, r, th, decision, rrd, RerunSink)
     figure = os.path.join(out, "demo.png")
     plot(results, sig, r, th, decision, held, figure)
     print(f"wrote {out}/demo.npz, {rrd}, {figure} in {time.perf_counter() - started:.0f} s")
     return 0
+
+
+def record(results, sig, residual, th, decision, path: str, sink_type) -> None:
+    """The faulty run and the FDI signals as a Rerun recording with a blueprint."""
+    import rerun.blueprint as rrb
+
+    from acsflow.fdi.decision import minutes_since_change, moving_average
+    from acsflow.runtime.results import Results
+
+    since = minutes_since_change(sig.setpoint, sig.sample_s)[-1]
+    last = {k: v[:, -1:] for k, v in results.signals.items()}
+    fdi = {
+        "fdi/yaw.residual": moving_average(residual, th.window)[-1],
+        "fdi/yaw.upper": np.interp(since, th.times_min, th.upper),
+        "fdi/yaw.lower": np.interp(since, th.times_min, th.lower),
+        "fdi/yaw.flag": decision.flag[-1].astype(float),
+    }
+    signals = {k: v[1:] for k, v in last.items()}
+    signals.update({k: v[:, None] for k, v in fdi.items()})
+    faulty = Results(results.time[1:], signals, {}, {})
+    views = [
+        rrb.TimeSeriesView(origin="/demo/fdi", name="yaw: filtered residual, thresholds, flag"),
+        rrb.TimeSeriesView(origin="/demo/axis/body", name="yaw attitude and rate"),
+        rrb.TimeSeriesView(origin="/demo/axis/setpoint", name="setpoint"),
+        rrb.TimeSeriesView(origin="/demo/axis/wheel", name="wheel speed and current"),
+        rrb.TimeSeriesView(origin="/demo/axis/faults", name="V_bus and current limit"),
+    ]
+    sink = sink_type("demo", path=path, blueprint=rrb.Blueprint(rrb.Vertical(*views)))
+    sink.write(faulty, len(faulty.time))
+    sink.close(faulty)
 
 
 def plot(results, sig, residual, th, decision, held, path: str) -> None:
