@@ -104,7 +104,8 @@ class Param:
         if self.high is not None:
             bad = arr >= self.high if self.high_open else arr > self.high
             if np.any(bad):
-                return f"must be {'<' if self.high_open else '<='} {self.high:g}, got {_short(value)}"
+                op = "<" if self.high_open else "<="
+                return f"must be {op} {self.high:g}, got {_short(value)}"
         return None
 
 

@@ -124,7 +124,8 @@ class ThresholdComparator(Block):
 
     Example
     -------
-    ``band: {type: ThresholdComparator, params: {times_min: [0, 60], upper: [1.0e-3, 1.0e-4], lower: [-1.0e-3, -1.0e-4]}}``
+    ``band: {type: ThresholdComparator, params: {times_min: [0, 60],
+    upper: [1.0e-3, 1.0e-4], lower: [-1.0e-3, -1.0e-4]}}``
     """
 
     inputs = (In("residual", unit="N*m"), In("setpoint", unit="rad"))

@@ -234,7 +234,7 @@ class _Flattener:
         path = f"{prefix}{name}"
         here = self.where(file, blocks, name, f"blocks.{name}")
         if not isinstance(name, str) or not NAME.match(name):
-            self.errors.add(here, "block names are letters, digits and _ (not starting with a digit)")
+            self.errors.add(here, "block names are letters, digits and _ (no leading digit)")
             return
         if not isinstance(spec, dict) or "type" not in spec:
             self.errors.add(here, "a block is a mapping with a 'type' (and optional 'params')")
@@ -561,7 +561,8 @@ def load_diagram(
     name = fl.top.get("diagram", os.path.basename(path)) if fl.top else os.path.basename(path)
     for s in seeds:
         if isinstance(s, bool) or not isinstance(s, int) or s < 0:
-            raise DiagramError([(Where("--batch", None, "seed"), f"seeds are integers >= 0, got {s!r}")])
+            raise DiagramError([(Where("--batch", None, "seed"),
+                                 f"seeds are integers >= 0, got {s!r}")])
     return FlatDiagram(
         name=str(name),
         file=path,

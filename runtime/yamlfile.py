@@ -57,7 +57,8 @@ class _Loader(yaml.SafeLoader):
             key = self.construct_object(key_node, deep=True)
             if not isinstance(key, str | int | float | bool) or key is None:
                 raise yaml.MarkedYAMLError(
-                    problem=f"keys must be plain names, got {key!r}", problem_mark=key_node.start_mark
+                    problem=f"keys must be plain names, got {key!r}",
+                    problem_mark=key_node.start_mark,
                 )
             if key in out:
                 raise yaml.MarkedYAMLError(

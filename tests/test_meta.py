@@ -10,8 +10,8 @@ import re
 import pytest
 
 from acsflow.blocks import registry
-from acsflow.fdi import observer
 from acsflow.blocks._core import DOC_SECTIONS, REQUIRED, Block
+from acsflow.fdi import observer
 from acsflow.fdi.registry import REGISTRY
 from acsflow.runtime.params import ParamError, resolve_params
 from acsflow.runtime.yamlfile import load_value

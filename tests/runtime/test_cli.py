@@ -12,8 +12,8 @@ import textwrap
 import numpy as np
 import pytest
 
-from acsflow.fdi.registry import REGISTRY
 from acsflow.cli import main
+from acsflow.fdi.registry import REGISTRY
 from acsflow.runtime.results import Results
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
