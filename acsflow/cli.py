@@ -165,7 +165,7 @@ def _executor_run(args):
 
     def run(plan, sinks, options):
         batch = Batch(args.diagram, scenarios_from(args), args.duration, args.backend,
-                      args.on_nonfinite)
+                      args.on_nonfinite, registry="acsflow.fdi.registry:REGISTRY")
         try:
             executor = make_executor(args.executor, args.dask, args.workers)
         except ImportError as exc:

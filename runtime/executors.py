@@ -27,6 +27,7 @@ results cut where the batched run would cut them (the earliest failure over all 
 
 from __future__ import annotations
 
+import importlib
 import math
 import os
 import re
@@ -51,6 +52,9 @@ class Batch:
     duration: float | None = None
     backend: str = "compiled"
     on_nonfinite: str = "stop"
+    registry: str = "acsflow.blocks.registry:REGISTRY"
+    """``module:name`` of the block registry, imported by each worker (the CLI passes the
+    one with the FDI blocks; runtime itself never imports acsflow.fdi)."""
 
     def __post_init__(self):
         object.__setattr__(self, "diagram", os.path.abspath(self.diagram))
@@ -67,7 +71,8 @@ class ChunkResult:
 
 
 def run_chunk(diagram: str, scenarios: list, duration, backend: str, on_nonfinite: str,
-              cache: str | None = None, threads: int | None = None) -> ChunkResult:
+              registry: str, cache: str | None = None, threads: int | None = None
+              ) -> ChunkResult:
     """Run one chunk of scenarios (in whatever process calls it) as one batched run."""
     if cache:
         os.environ["ACSFLOW_CACHE"] = cache  # compiled.cache_dir() reads it at each call
@@ -83,7 +88,7 @@ def run_chunk(diagram: str, scenarios: list, duration, backend: str, on_nonfinit
             numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
         except ImportError:
             pass
-    plan = resolve(load_diagram(diagram, _registry(), list(scenarios), duration))
+    plan = resolve(load_diagram(diagram, _registry(registry), list(scenarios), duration))
     error = None
     try:
         results = run(plan, (), RunOptions(on_nonfinite=on_nonfinite), backend)
@@ -97,13 +102,10 @@ def run_chunk(diagram: str, scenarios: list, duration, backend: str, on_nonfinit
     return ChunkResult(results, error, info)
 
 
-def _registry():
-    """The CLI's block registry (every block family, FDI blocks included)."""
-    try:
-        from acsflow.fdi.registry import REGISTRY
-    except ImportError:  # pragma: no cover - FDI blocks are optional for a sweep
-        from acsflow.blocks.registry import REGISTRY
-    return REGISTRY
+def _registry(spec: str) -> dict:
+    """The registry named ``module:attribute``."""
+    module, _, name = spec.partition(":")
+    return getattr(importlib.import_module(module), name)
 
 
 class Executor:
@@ -121,7 +123,8 @@ class Executor:
             size = max(1, int(chunk or self.default_chunk(len(b.scenarios))))
             for lo in range(0, len(b.scenarios), size):
                 part = b.scenarios[lo:lo + size]
-                tasks.append((b.diagram, list(part), b.duration, b.backend, b.on_nonfinite))
+                tasks.append((b.diagram, list(part), b.duration, b.backend, b.on_nonfinite,
+                              b.registry))
                 where.append((i, lo))
         done = self._map(tasks)
         out = []
