@@ -144,12 +144,22 @@ def _short(value: Any, limit: int = 80) -> str:
 
 @dataclass(frozen=True)
 class StateVar:
-    """One named element block of the state vector; ``initial`` is a number or a param name."""
+    """One named element block of the state vector; ``initial`` is a number or a param name.
+
+    ``size`` is an int or ``"param:<name>"``: as many elements as that parameter's value
+    (a vector integrator's ``x0``), which is then also the initial value.
+    """
 
     name: str
     unit: str = "1"
     initial: float | str = 0.0
-    size: int = 1
+    size: int | str = 1
+
+    def length(self, values: dict[str, Any]) -> int:
+        """Number of elements for these parameter values (unbatched, or batched (B, ...))."""
+        if isinstance(self.size, int):
+            return self.size
+        return int(np.size(values[self.size.partition(":")[2]]))
 
 
 @dataclass(frozen=True)
@@ -248,7 +258,7 @@ class Block:
     @classmethod
     def state_size(cls, values: dict[str, Any]) -> int:
         """Number of state elements for these (unbatched) parameter values."""
-        return sum(s.size for s in cls.states)
+        return sum(s.length(values) for s in cls.states)
 
     @classmethod
     def initial_state(cls, values: dict[str, np.ndarray], batch: int) -> np.ndarray:
@@ -256,7 +266,8 @@ class Block:
         cols = []
         for s in cls.states:
             v = values[s.initial] if isinstance(s.initial, str) else np.full(batch, s.initial)
-            cols.append(np.broadcast_to(np.asarray(v, float).reshape(batch, -1), (batch, s.size)))
+            size = s.length(values) // (batch if isinstance(s.size, str) else 1)
+            cols.append(np.broadcast_to(np.asarray(v, float).reshape(batch, -1), (batch, size)))
         if not cols:
             return np.zeros((batch, 0))
         return np.concatenate(cols, axis=1).astype(np.float64)

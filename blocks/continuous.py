@@ -41,16 +41,8 @@ class Integrator(Block):
     inputs = (In("u", shape="param:x0"),)
     outputs = (Out("y", shape="param:x0", depends_on=()),)
     params = (Param("x0", 0.0, unit="1", kind="array", doc="initial state, in y's unit"),)
-    states = (StateVar("x", initial="x0"),)
+    states = (StateVar("x", initial="x0", size="param:x0"),)
     rate = Rate.continuous()
-
-    @classmethod
-    def state_size(cls, values):
-        return int(np.size(values["x0"]))
-
-    @classmethod
-    def initial_state(cls, values, batch):
-        return np.asarray(values["x0"], np.float64).reshape(batch, -1).copy()
 
     @staticmethod
     def derivative(t, x, u, p):
@@ -101,16 +93,8 @@ class FirstOrderLag(Block):
         Param("tau_s", 1.0, unit="s", low=0.0, low_open=True, doc="time constant"),
         Param("x0", 0.0, unit="1", kind="array", doc="initial state, in u's unit"),
     )
-    states = (StateVar("x", initial="x0"),)
+    states = (StateVar("x", initial="x0", size="param:x0"),)
     rate = Rate.continuous()
-
-    @classmethod
-    def state_size(cls, values):
-        return int(np.size(values["x0"]))
-
-    @classmethod
-    def initial_state(cls, values, batch):
-        return np.asarray(values["x0"], np.float64).reshape(batch, -1).copy()
 
     @staticmethod
     def derivative(t, x, u, p):

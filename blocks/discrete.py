@@ -6,8 +6,6 @@ At every sample hit (t = k·period_s) the runtime calls ``output(t, x, u, p)`` a
 
 from __future__ import annotations
 
-import numpy as np
-
 from acsflow.blocks._core import Block, In, Out, Param, Rate, StateVar
 
 _PERIOD = Param("period_s", unit="s", low=0.0, low_open=True, doc="sample period")
@@ -90,16 +88,8 @@ class UnitDelay(Block):
     inputs = (In("u", shape="param:x0"),)
     outputs = (Out("y", shape="param:x0", unit="like:u", depends_on=()),)
     params = (_PERIOD, Param("x0", 0.0, unit="1", kind="array", doc="initial output"))
-    states = (StateVar("x", initial="x0"),)
+    states = (StateVar("x", initial="x0", size="param:x0"),)
     rate = Rate.discrete("period_s")
-
-    @classmethod
-    def state_size(cls, values):
-        return int(np.size(values["x0"]))
-
-    @classmethod
-    def initial_state(cls, values, batch):
-        return np.asarray(values["x0"], np.float64).reshape(batch, -1).copy()
 
     @staticmethod
     def output(t, x, u, p):
@@ -147,16 +137,8 @@ class DiscreteDerivative(Block):
     inputs = (In("u", shape="param:u0"),)
     outputs = (Out("y", shape="param:u0", depends_on=("u",)),)
     params = (_PERIOD, Param("u0", 0.0, unit="1", kind="array", doc="previous input at start"))
-    states = (StateVar("x", initial="u0"),)
+    states = (StateVar("x", initial="u0", size="param:u0"),)
     rate = Rate.discrete("period_s")
-
-    @classmethod
-    def state_size(cls, values):
-        return int(np.size(values["u0"]))
-
-    @classmethod
-    def initial_state(cls, values, batch):
-        return np.asarray(values["u0"], np.float64).reshape(batch, -1).copy()
 
     @staticmethod
     def output(t, x, u, p):
