@@ -62,7 +62,8 @@ def stretches_ok(t_min, angle, setpoint, changes, faults):
                     reason="needs the compiled backend")
 def test_f1_runs_and_holds_attitude_when_fault_free(tmp_path, request):
     if "slow" not in (request.config.getoption("-m") or "") and not os.environ.get("ACSFLOW_SLOW"):
-        pytest.skip("slow: run with -m slow or ACSFLOW_SLOW=1")
+        pytest.skip("slow (issue 3; minutes of cold numba compile): run with -m slow or "
+                    "ACSFLOW_SLOW=1")
     out = tmp_path / "f1.npz"
     done = subprocess.run([sys.executable, "-m", "acsflow", "run",
                            os.path.join(DIAGRAMS, "patterns", "F1.yaml"), "--out", str(out),
