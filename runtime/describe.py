@@ -24,7 +24,7 @@ def describe_block(name: str, block: type[Block]) -> str:
         lines.append(f"  out  {o.name:<16s} {_shape(o.shape):<12s} [{o.unit or 'any'}]"
                      f"  depends on: {dep}")
     for s in block.states:
-        lines.append(f"  state {s.name:<15s} size {s.size:<7d} [{s.unit}]")
+        lines.append(f"  state {s.name:<15s} size {str(s.size):<7s} [{s.unit}]")
     for q in block.params:
         default = "required" if q.default is REQUIRED else repr(q.default)
         bounds = []
