@@ -44,22 +44,25 @@ class BlockHarness:
         self.nw = block.noise_size(self.values[0])
 
     # ----- shapes and conversions -----
-    def input_shapes(self, inputs: dict[str, Any]) -> dict[str, tuple]:
-        """Input shapes: declared, or taken from the given values for ``like:`` ports."""
+    def input_shapes(self, inputs: dict[str, Any], batched: bool | None = None
+                     ) -> dict[str, tuple]:
+        """Input shapes: declared, or taken from the given values for ``like:`` ports
+        (which carry a leading batch axis when ``batched``, by default the harness's)."""
+        batched = self.batched if batched is None else batched
         shapes: dict[str, tuple] = {}
         for _ in range(2):  # ``like:`` chains are at most one hop long in practice
             for i in self.block.inputs:
                 shape = declared_shape(i.shape, self.values[0], shapes)
                 if shape is None and i.name in inputs:
                     given = np.shape(inputs[i.name])
-                    shape = given[1:] if self.batched else given
+                    shape = given[1:] if batched else given
                 if shape is not None:
                     shapes[i.name] = tuple(shape)
         return shapes
 
-    def _node(self, inputs: dict[str, Any]):
+    def _node(self, inputs: dict[str, Any], batched: bool | None = None):
         """What ``calls`` needs of a node: the block and its output shapes."""
-        shapes = self.input_shapes(inputs)
+        shapes = self.input_shapes(inputs, batched)
         outs = tuple(tuple(declared_shape(o.shape, self.values[0], shapes) or ())
                      for o in self.block.outputs)
         return SimpleNamespace(block=self.block, output_shapes=outs), shapes
@@ -181,38 +184,33 @@ class BlockHarness:
                 given = {k: np.asarray(v, float)[None] for k, v in given.items()}
             return given
 
-        first = u_at(0.0)
-        self.batched, was = True, self.batched  # the batch layout from here on
-        try:
-            node, shapes = self._node(first)
-            p = [batch_last(self.arrays[q.name]) for q in blk.params]
-            start = blk.initial_state(self.arrays, self.batch)
-            if x0 is not None:
-                start = np.array(x0, dtype=np.float64).reshape(start.shape)
-            x = start.T.copy()
-            log: dict[str, list] = {o.name: [] for o in blk.outputs}
-            log["state"] = []
-            held = None
-            for k in range(n + 1):
-                t = k * dt
-                u = self._many(u_at(t), shapes)[0]
-                if blk.rate.kind != "discrete" or k % every == 0 or held is None:
-                    held = calls.output(node, t, x, u, p, self.batch)
-                for o, y in zip(blk.outputs, held, strict=True):
-                    log[o.name].append(batch_first(y).copy())
-                log["state"].append(x.T.copy())
-                if k == n:
-                    break
-                if blk.rate.kind == "continuous":
-                    def f(tt, xs):
-                        uu = self._many(u_at(tt), shapes)[0]
-                        return [calls.derivative(node, tt, xs[0], uu, p, self.batch)]
-                    x = method.step(f, t, [x], dt)[0]
-                elif blk.rate.kind == "discrete" and k % every == 0:
-                    w = np.stack([g.standard_normal(self.nw) for g in rng]).T
-                    x = calls.update(node, t, x, u, p, w, self.batch)
-        finally:
-            self.batched = was
+        node, shapes = self._node(u_at(0.0), batched=True)  # batched layout from here on
+        p = [batch_last(self.arrays[q.name]) for q in blk.params]
+        start = blk.initial_state(self.arrays, self.batch)
+        if x0 is not None:
+            start = np.array(x0, dtype=np.float64).reshape(start.shape)
+        x = start.T.copy()
+        log: dict[str, list] = {o.name: [] for o in blk.outputs}
+        log["state"] = []
+        held = None
+        for k in range(n + 1):
+            t = k * dt
+            u = self._many(u_at(t), shapes)[0]
+            if blk.rate.kind != "discrete" or k % every == 0 or held is None:
+                held = calls.output(node, t, x, u, p, self.batch)
+            for o, y in zip(blk.outputs, held, strict=True):
+                log[o.name].append(batch_first(y).copy())
+            log["state"].append(x.T.copy())
+            if k == n:
+                break
+            if blk.rate.kind == "continuous":
+                def f(tt, xs):
+                    uu = self._many(u_at(tt), shapes)[0]
+                    return [calls.derivative(node, tt, xs[0], uu, p, self.batch)]
+                x = method.step(f, t, [x], dt)[0]
+            elif blk.rate.kind == "discrete" and k % every == 0:
+                w = np.stack([g.standard_normal(self.nw) for g in rng]).T
+                x = calls.update(node, t, x, u, p, w, self.batch)
         result = {key: np.stack(v) for key, v in log.items()}
         if not self.batched:
             result = {key: v[:, 0] for key, v in result.items()}
