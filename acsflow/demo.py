@@ -58,9 +58,9 @@ def main(out: str, backend: str = "compiled") -> int:
     held = ~fit & (np.arange(plan.batch) < plan.batch - 1)
     th = build(r[fit], sig.setpoint[fit], window=250)
     th = search_alphas(th, r[fit], sig.setpoint[fit], margin=1.25, floor=5.0)
-    decision = th.decide(r, sig.setpoint)
+    decision = th.decide(r, sig.setpoint, sig.time_s / 60.0)
     false_alarms = int(decision.flag[held].any(axis=1).sum())
-    declared = decision.first_flag_min(sig.sample_s)[-1]
+    declared = decision.first_flag_min()[-1]
     print(f"thresholds: window {th.window} samples, alpha {th.alpha_upper:+.2f} / "
           f"{th.alpha_lower:+.2f} (from {fit.sum()} fault-free runs: no false alarm there, "
           "x1.25, at least the thesis's 5)")
@@ -68,7 +68,7 @@ def main(out: str, backend: str = "compiled") -> int:
     if np.isnan(declared):
         print("declared: none")
     else:
-        onset = decision.onset_min[-1][int(round(declared * 60 / sig.sample_s)) - 1]
+        onset = decision.onset_min[-1][np.argmax(decision.time_min >= declared)]
         print(f"declared: yaw wheel fault at t = {declared:.1f} min; the residual left its "
               f"band at t = {onset:.1f} min, {onset - FAULT[0]:.1f} min after the onset")
     print(f"false alarms on {held.sum()} held-out fault-free runs: {false_alarms}")

@@ -160,7 +160,7 @@ def detection(residual, rec, cases, sample_s):
     th = search_alphas(th, residual[d], rec["setpoint"][d], margin=1.25, floor=5.0)
     dec = th.decide(residual, rec["setpoint"])
     flagged = dec.flag.any(axis=1)
-    first = dec.first_flag_min(sample_s, after_min=ONSET_MIN)
+    first = dec.first_flag_min(after_min=ONSET_MIN)
     out = {"alpha_upper": th.alpha_upper, "alpha_lower": th.alpha_lower, "heldout": {},
            "faults": {}}
     # separation at t = 190 min (steady state): 25-min mean residual, fault-free range vs faults

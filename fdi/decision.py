@@ -39,33 +39,39 @@ def minutes_since_change(setpoint: np.ndarray, sample_s: float) -> np.ndarray:
 
 @dataclass(frozen=True)
 class Decision:
-    """Per scenario and sample: outside the band, fault flag, onset of the excursion (min)."""
+    """Per scenario and sample: outside the band, fault flag, onset of the excursion (min);
+    ``time_min`` (T,) are the sample times."""
 
     outside: np.ndarray
     flag: np.ndarray
     onset_min: np.ndarray
+    time_min: np.ndarray
 
-    def first_flag_min(self, sample_s: float, after_min: float = 0.0) -> np.ndarray:
+    def first_flag_min(self, after_min: float = 0.0) -> np.ndarray:
         """Time (min) of the first flag at or after ``after_min`` per scenario (NaN: none)."""
-        t = np.arange(self.flag.shape[-1]) * sample_s / 60.0
+        t = self.time_min
         hit = self.flag.astype(bool) & (t >= after_min)
         first = np.argmax(hit, axis=-1)
         return np.where(hit.any(axis=-1), t[first], np.nan)
 
 
 def decide(filtered: np.ndarray, since_min: np.ndarray, times_min, upper, lower,
-           sample_s: float, persist_min: float = 20.0) -> Decision:
-    """Compare with the threshold curves and apply the persistence rule (section 3.3.4)."""
+           sample_s: float, persist_min: float = 20.0, time_min=None) -> Decision:
+    """Compare with the threshold curves and apply the persistence rule (section 3.3.4).
+
+    ``time_min`` are the sample times (default: k·sample_s from t = 0).
+    """
     up = np.interp(since_min, times_min, upper)
     lo = np.interp(since_min, times_min, lower)
     outside = (filtered > up) | (filtered < lo)
     b, n = outside.shape
     k = np.arange(n)
+    t = k * sample_s / 60.0 if time_min is None else np.asarray(time_min, dtype=float)
     # start index of the current run of "outside" samples
     breaks = np.where(~outside, k, -1)
     last_inside = np.maximum.accumulate(breaks, axis=1)
-    start = last_inside + 1
-    lasted_s = (k - start) * sample_s
-    flag = outside & (lasted_s >= persist_min * 60.0 - 1e-9)
-    onset = np.where(outside, start * sample_s / 60.0, -1.0)
-    return Decision(outside, flag, onset)
+    start = np.minimum(last_inside + 1, n - 1)
+    lasted_min = t - t[start]
+    flag = outside & (lasted_min >= persist_min - 1e-9 / 60.0)
+    onset = np.where(outside, t[start], -1.0)
+    return Decision(outside, flag, onset, t)

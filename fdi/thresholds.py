@@ -50,12 +50,13 @@ class Thresholds:
         return Thresholds(**{**asdict(self), "alpha_upper": alpha_upper,
                              "alpha_lower": alpha_lower})
 
-    def decide(self, residual: np.ndarray, setpoint: np.ndarray):
-        """Filter raw residuals (B, T), compare and apply the persistence rule."""
+    def decide(self, residual: np.ndarray, setpoint: np.ndarray, time_min=None):
+        """Filter raw residuals (B, T), compare and apply the persistence rule;
+        ``time_min`` are the sample times (default k·sample_s from t = 0)."""
         filtered = moving_average(residual, self.window)
         since = minutes_since_change(setpoint, self.sample_s)
         return decide(filtered, since, self.times_min, self.upper, self.lower,
-                      self.sample_s, self.persist_min)
+                      self.sample_s, self.persist_min, time_min)
 
     def block_params(self) -> dict:
         """Parameters of the ThresholdComparator block for these curves."""
