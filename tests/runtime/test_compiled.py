@@ -456,6 +456,7 @@ log: {every: 0.1, signals: [integ.y, sq.y]}
 """
 
 
+@pytest.mark.filterwarnings("ignore:overflow encountered:RuntimeWarning")  # the NaN is injected
 def test_nonfinite_stop_and_mark_match(tmp_path):
     registry = dict(REGISTRY, Blow=Blow)
     path = write(tmp_path, BLOW)
