@@ -1,4 +1,4 @@
-"""The ``acsflow`` command line: run, check, blocks, graph, design-pid (and fdi, later).
+"""The ``acsflow`` command line: run, demo, check, blocks, graph, rerun, view, design-pid, fdi.
 
 Every error is one line on stderr and exit code 2; set ACSFLOW_DEBUG=1 for a traceback.
 """
