@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 from acsflow.blocks import ops
-from acsflow.blocks._core import Block, In, Out, Param, Rate, StateVar
+from acsflow.blocks._core import Block, In, Out, Param, Rate
 from acsflow.blocks.registry import REGISTRY
 from acsflow.runtime.compiled import compiled_support, simulate_compiled
 from acsflow.runtime.graph import resolve
@@ -56,197 +56,6 @@ def both(plan, options=None, sinks_i=(), sinks_c=()):
 
 
 # ----- scratch blocks in the one-scenario kernel convention (independent of blocks/*.py) -----
-class TClock(Block):
-    outputs = (Out("y", (), depends_on=()),)
-
-    @staticmethod
-    def output(t, x, u, p):
-        return (t,)
-
-
-class TStep(Block):
-    outputs = (Out("y", (), depends_on=()),)
-    params = (Param("step_time_s", 1.0), Param("initial", 0.0), Param("final", 1.0))
-
-    @staticmethod
-    def output(t, x, u, p):
-        return (ops.where(t >= p.step_time_s, p.final, p.initial),)
-
-
-class TSum(Block):
-    inputs = (In("a"), In("b"))
-    outputs = (Out("y"),)
-    params = (Param("sign_b", 1.0),)
-
-    @staticmethod
-    def output(t, x, u, p):
-        return (u.a + p.sign_b * u.b,)
-
-
-class TGain(Block):
-    inputs = (In("u"),)
-    outputs = (Out("y"),)
-    params = (Param("k", 1.0),)
-
-    @staticmethod
-    def output(t, x, u, p):
-        return (u.u * p.k,)
-
-
-class TProduct(Block):
-    inputs = (In("a"), In("b"))
-    outputs = (Out("y"),)
-
-    @staticmethod
-    def output(t, x, u, p):
-        return (u.a * u.b,)
-
-
-class TLag(Block):
-    """Scalar lag: derivative as a tuple, exp() in the output."""
-
-    inputs = (In("u"),)
-    outputs = (Out("y", depends_on=()), Out("e", depends_on=()))
-    params = (Param("tau_s", 1.0, low=0.0, low_open=True), Param("x0", 0.0))
-    states = (StateVar("x", initial="x0"),)
-    rate = Rate.continuous()
-
-    @staticmethod
-    def derivative(t, x, u, p):
-        return ((u.u - x[0]) / p.tau_s,)
-
-    @staticmethod
-    def output(t, x, u, p):
-        return (x[0], np.exp(-x[0] * x[0]))
-
-
-class TInteg(Block):
-    """Vector integrator: derivative and output as arrays."""
-
-    inputs = (In("u", "param:x0"),)
-    outputs = (Out("y", "param:x0", depends_on=()),)
-    params = (Param("x0", 0.0, kind="array"),)
-    states = (StateVar("x", initial="x0"),)
-    rate = Rate.continuous()
-
-    @classmethod
-    def state_size(cls, values):
-        return int(np.size(values["x0"]))
-
-    @classmethod
-    def initial_state(cls, values, batch):
-        return np.asarray(values["x0"], np.float64).reshape(batch, -1).copy()
-
-    @staticmethod
-    def derivative(t, x, u, p):
-        return u.u * 1.0
-
-    @staticmethod
-    def output(t, x, u, p):
-        return (x,)
-
-
-class TMux(Block):
-    inputs = (In("a"), In("b"), In("c"))
-    outputs = (Out("y", (3,)),)
-
-    @staticmethod
-    def output(t, x, u, p):
-        return (np.array([u.a, u.b, u.c]),)
-
-
-class TDemux(Block):
-    inputs = (In("u", (3,)),)
-    outputs = (Out("x"), Out("y"), Out("z"))
-
-    @staticmethod
-    def output(t, x, u, p):
-        return (u.u[0], u.u[1], u.u[2])
-
-
-class TZoh(Block):
-    inputs = (In("u"),)
-    outputs = (Out("y", depends_on=("u",)),)
-    params = (Param("period_s", 0.1, low=0.0, low_open=True),)
-    rate = Rate.discrete("period_s")
-
-    @staticmethod
-    def output(t, x, u, p):
-        return (u.u,)
-
-    @staticmethod
-    def update(t, x, u, p, w):
-        return x
-
-
-class TDelay(Block):
-    inputs = (In("u"),)
-    outputs = (Out("y", depends_on=()),)
-    params = (Param("period_s", 0.1, low=0.0, low_open=True), Param("x0", 0.0))
-    states = (StateVar("x", initial="x0"),)
-    rate = Rate.discrete("period_s")
-
-    @staticmethod
-    def output(t, x, u, p):
-        return (x[0],)
-
-    @staticmethod
-    def update(t, x, u, p, w):
-        return (u.u,)
-
-
-class TDeriv(Block):
-    inputs = (In("u"),)
-    outputs = (Out("y", depends_on=("u",)),)
-    params = (Param("period_s", 0.1, low=0.0, low_open=True),)
-    states = (StateVar("prev"),)
-    rate = Rate.discrete("period_s")
-
-    @staticmethod
-    def output(t, x, u, p):
-        return ((u.u - x[0]) / p.period_s,)
-
-    @staticmethod
-    def update(t, x, u, p, w):
-        return (u.u,)
-
-
-class TSat(Block):
-    inputs = (In("u"),)
-    outputs = (Out("y"),)
-    params = (Param("lower", -1.0), Param("upper", 1.0))
-
-    @staticmethod
-    def output(t, x, u, p):
-        return (ops.clip(u.u, p.lower, p.upper),)
-
-
-class TDist(Block):
-    """Held Gaussian noise, a vector (size of sigma)."""
-
-    outputs = (Out("y", "param:sigma", depends_on=()),)
-    params = (Param("sigma", 1.0, kind="array", low=0.0), Param("sample_s", 0.1))
-    states = (StateVar("held"),)
-    rate = Rate.discrete("sample_s")
-    noise = "param:sigma"
-
-    @classmethod
-    def state_size(cls, values):
-        return int(np.size(values["sigma"]))
-
-    @classmethod
-    def initial_state(cls, values, batch):
-        return np.zeros((batch, int(np.size(values["sigma"])) // max(batch, 1)))
-
-    @staticmethod
-    def output(t, x, u, p):
-        return (x.reshape(np.shape(p.sigma)),)  # a 0-d array for a scalar sigma
-
-    @staticmethod
-    def update(t, x, u, p, w):
-        return w * p.sigma
-
-
 class TAbs(Block):
     """Not elementwise (Python control flow): called per scenario by both backends."""
 
@@ -262,30 +71,28 @@ class TAbs(Block):
         return (-u.u * p.scale,)
 
 
-TEST_BLOCKS = {b.__name__: b for b in (TClock, TStep, TSum, TGain, TProduct, TLag, TInteg, TMux,
-                                       TDemux, TZoh, TDelay, TDeriv, TSat, TDist, TAbs)}
-TREG = dict(REGISTRY, **TEST_BLOCKS)
+TREG = dict(REGISTRY, TAbs=TAbs)
 
-SCRATCH = """
+MIXED = """
 schema: 1
 blocks:
-  clock: {type: TClock}
-  step:  {type: TStep, params: {step_time_s: 0.13, final: 2.0}}
-  sum:   {type: TSum, params: {sign_b: -1.0}}
-  gain:  {type: TGain, params: {k: 3.0}}
-  lag:   {type: TLag, params: {tau_s: 0.2, x0: 0.5}}
-  integ: {type: TInteg, params: {x0: [0.0, 1.0, 2.0]}}
-  mux:   {type: TMux}
-  demux: {type: TDemux}
-  zoh:   {type: TZoh, params: {period_s: 0.03}}
-  zgain: {type: TGain, params: {k: -2.0}}
-  delay: {type: TDelay, params: {period_s: 0.05, x0: 0.1}}
-  deriv: {type: TDeriv, params: {period_s: 0.02}}
-  sat:   {type: TSat, params: {lower: -0.5, upper: 0.7}}
+  clock: {type: Clock}
+  step:  {type: Step, params: {step_time_s: 0.13, final: 2.0}}
+  sum:   {type: Sum, params: {sign_b: -1.0}}
+  gain:  {type: Gain, params: {k: 3.0}}
+  lag:   {type: FirstOrderLag, params: {tau_s: 0.2, x0: 0.5}}
+  integ: {type: Integrator, params: {x0: [0.0, 1.0, 2.0]}}
+  mux:   {type: Mux}
+  demux: {type: Demux}
+  zoh:   {type: ZeroOrderHold, params: {period_s: 0.03}}
+  zgain: {type: Gain, params: {k: -2.0}}
+  delay: {type: UnitDelay, params: {period_s: 0.05, x0: 0.1}}
+  deriv: {type: DiscreteDerivative, params: {period_s: 0.02}}
+  sat:   {type: Saturation, params: {lower: -0.5, upper: 0.7}}
   abs:   {type: TAbs}
-  dist:  {type: TDist, params: {sigma: [1.0, 2.0, 0.5], sample_s: 0.03}}
-  dist2: {type: TDist, params: {sigma: 0.3, sample_s: 0.01}}
-  prod:  {type: TProduct}
+  dist:  {type: Disturbance, params: {sigma: [1.0, 2.0, 0.5], sample_s: 0.03}}
+  dist2: {type: Disturbance, params: {sigma: 0.3, sample_s: 0.01}}
+  prod:  {type: Product}
 connections:
   - step.y -> sum.a
   - lag.y -> sum.b
@@ -303,18 +110,18 @@ connections:
   - lag.y -> sat.u
   - demux.z -> abs.u
   - abs.y -> prod.a
-  - dist2.y -> prod.b
+  - dist2.disturbance -> prod.b
 simulation: {dt: 0.01, duration: 1.0, integrator: INTEGRATOR, seed: 4}
 log:
   every: 0.02
-  signals: [lag.y, lag.e, integ.y, zoh.y, zgain.y, delay.y, deriv.y, sat.y, dist.y, clock.y,
-            prod.y]
+  signals: [lag.y, integ.y, zoh.y, zgain.y, delay.y, deriv.y, sat.y, dist.disturbance,
+            clock.y, prod.y]
 """
 
 
 @pytest.mark.parametrize("integrator", ["rk4", "euler"])
-def test_scratch_blocks_agree_multirate_noise_and_chunks(tmp_path, integrator):
-    path = write(tmp_path, SCRATCH.replace("INTEGRATOR", integrator))
+def test_library_and_per_scenario_blocks_agree_multirate_noise_and_chunks(tmp_path, integrator):
+    path = write(tmp_path, MIXED.replace("INTEGRATOR", integrator))
     plan = plan_of(path, [{"seed": 4}, {"seed": 9, "gain.k": 1.5, "lag.tau_s": 0.3},
                           {"seed": 5, "abs.scale": 2.0}], registry=TREG)
     assert compiled_support(plan) == []
@@ -322,13 +129,13 @@ def test_scratch_blocks_agree_multirate_noise_and_chunks(tmp_path, integrator):
     for chunk in (0, 7, 1):  # chunk edges between discrete hits and noise draws
         result = simulate_compiled(plan, options=RunOptions(chunk_steps=chunk))
         assert_agree(reference, result)
-        np.testing.assert_array_equal(reference["dist.y"], result["dist.y"])
+        np.testing.assert_array_equal(reference["dist.disturbance"], result["dist.disturbance"])
         np.testing.assert_array_equal(reference["integ.y"], result["integ.y"])
-    assert not np.array_equal(result["dist.y"][:, 0], result["dist.y"][:, 1])
+    assert not np.array_equal(result["dist.disturbance"][:, 0], result["dist.disturbance"][:, 1])
 
 
-def test_scratch_scenario_alone_matches_its_batch_row(tmp_path):
-    path = write(tmp_path, SCRATCH.replace("INTEGRATOR", "rk4"))
+def test_scenario_alone_matches_its_batch_row(tmp_path):
+    path = write(tmp_path, MIXED.replace("INTEGRATOR", "rk4"))
     batch = simulate_compiled(plan_of(path, [{"seed": 4}, {"seed": 9, "gain.k": 1.5}],
                                       registry=TREG))
     one = simulate_compiled(plan_of(path, [{"seed": 9, "gain.k": 1.5}], registry=TREG))
@@ -413,17 +220,6 @@ log:
   every: 0.02
   signals: [lag.y, integ.y, zoh.y, delay.y, deriv.y, sat.y, dist.disturbance, clock.y]
 """
-
-
-@pytest.mark.parametrize("integrator", ["rk4", "euler"])
-def test_small_diagram_multirate_noise_and_chunks(tmp_path, integrator):
-    path = write(tmp_path, SMALL.replace("INTEGRATOR", integrator))
-    plan = plan_of(path, [{"seed": 4}, {"seed": 9, "gain.k": 1.5}])
-    reference = simulate(plan)
-    for chunk in (0, 7, 1):  # chunk edges between discrete hits and noise draws
-        result = simulate_compiled(plan, options=RunOptions(chunk_steps=chunk))
-        assert_agree(reference, result)
-        np.testing.assert_array_equal(reference["dist.disturbance"], result["dist.disturbance"])
 
 
 class Blow(Block):
