@@ -62,27 +62,35 @@ def _rhs(th, om, xi, xl):
     return om, tau / INERTIA, e, (v - xl) / TAU_S
 
 
+def _make_loop(rhs):
+    """RK4 over the four states, logging theta and omega every step; ``rhs`` is _rhs or
+    its numba-compiled twin, so plain Python and numba run the same loop."""
+
+    def loop(n, dt, out):
+        th = om = xi = xl = 0.0
+        h2 = 0.5 * dt
+        for k in range(n + 1):
+            out[k, 0] = th
+            out[k, 1] = om
+            if k == n:
+                break
+            a1, b1, c1, d1 = rhs(th, om, xi, xl)
+            a2, b2, c2, d2 = rhs(th + h2 * a1, om + h2 * b1, xi + h2 * c1, xl + h2 * d1)
+            a3, b3, c3, d3 = rhs(th + h2 * a2, om + h2 * b2, xi + h2 * c2, xl + h2 * d2)
+            a4, b4, c4, d4 = rhs(th + dt * a3, om + dt * b3, xi + dt * c3, xl + dt * d3)
+            s = dt / 6.0
+            th += s * (a1 + 2 * a2 + 2 * a3 + a4)
+            om += s * (b1 + 2 * b2 + 2 * b3 + b4)
+            xi += s * (c1 + 2 * c2 + 2 * c3 + c4)
+            xl += s * (d1 + 2 * d2 + 2 * d3 + d4)
+        return out
+
+    return loop
+
+
 def fused_python(n: int, dt: float = DT):
     """Plain-Python RK4 over the four states; logs theta, omega every step."""
-    out = np.empty((n + 1, 2))
-    th = om = xi = xl = 0.0
-    h2 = 0.5 * dt
-    rhs = _rhs
-    for k in range(n + 1):
-        out[k, 0] = th
-        out[k, 1] = om
-        if k == n:
-            break
-        a1, b1, c1, d1 = rhs(th, om, xi, xl)
-        a2, b2, c2, d2 = rhs(th + h2 * a1, om + h2 * b1, xi + h2 * c1, xl + h2 * d1)
-        a3, b3, c3, d3 = rhs(th + h2 * a2, om + h2 * b2, xi + h2 * c2, xl + h2 * d2)
-        a4, b4, c4, d4 = rhs(th + dt * a3, om + dt * b3, xi + dt * c3, xl + dt * d3)
-        s = dt / 6.0
-        th += s * (a1 + 2 * a2 + 2 * a3 + a4)
-        om += s * (b1 + 2 * b2 + 2 * b3 + b4)
-        xi += s * (c1 + 2 * c2 + 2 * c3 + c4)
-        xl += s * (d1 + 2 * d2 + 2 * d3 + d4)
-    return out
+    return _make_loop(_rhs)(n, dt, np.empty((n + 1, 2)))
 
 
 _NUMBA = None
@@ -94,29 +102,7 @@ def numba_loop():
     if _NUMBA is None:
         import numba
 
-        rhs = numba.njit(inline="always")(_rhs)
-
-        @numba.njit(cache=False)
-        def loop(n, dt, out):
-            th = om = xi = xl = 0.0
-            h2 = 0.5 * dt
-            for k in range(n + 1):
-                out[k, 0] = th
-                out[k, 1] = om
-                if k == n:
-                    break
-                a1, b1, c1, d1 = rhs(th, om, xi, xl)
-                a2, b2, c2, d2 = rhs(th + h2 * a1, om + h2 * b1, xi + h2 * c1, xl + h2 * d1)
-                a3, b3, c3, d3 = rhs(th + h2 * a2, om + h2 * b2, xi + h2 * c2, xl + h2 * d2)
-                a4, b4, c4, d4 = rhs(th + dt * a3, om + dt * b3, xi + dt * c3, xl + dt * d3)
-                s = dt / 6.0
-                th += s * (a1 + 2 * a2 + 2 * a3 + a4)
-                om += s * (b1 + 2 * b2 + 2 * b3 + b4)
-                xi += s * (c1 + 2 * c2 + 2 * c3 + c4)
-                xl += s * (d1 + 2 * d2 + 2 * d3 + d4)
-            return out
-
-        _NUMBA = loop
+        _NUMBA = numba.njit(cache=False)(_make_loop(numba.njit(inline="always")(_rhs)))
     return _NUMBA
 
 
