@@ -81,7 +81,7 @@ def cmd_run(args) -> int:
     import numpy as np
 
     from acsflow.runtime.checkpoint import CheckpointError
-    from acsflow.runtime.scheduler import NonFiniteError, RunOptions, simulate
+    from acsflow.runtime.scheduler import NonFiniteError, RunOptions
 
     plan = load_plan(args)
     sinks = []
@@ -94,7 +94,6 @@ def cmd_run(args) -> int:
                          checkpoint_every_s=args.checkpoint_every, resume=args.resume)
     if args.checkpoint_every < 0:
         raise CLIError("--checkpoint-every must be >= 0")
-    run = simulate
     if args.dask:
         args.executor = "dask"
     if (args.chunk is not None and args.chunk < 1) or (args.workers is not None
@@ -105,15 +104,12 @@ def cmd_run(args) -> int:
             raise CLIError("--rerun, --checkpoint and --resume need --executor batched "
                            "without --chunk")
         run = _executor_run(args)
-    elif args.backend == "compiled":
-        from acsflow.runtime.compiled import compiled_support, simulate_compiled
+    else:
+        from acsflow.runtime.backends import runner
 
-        blockers = compiled_support(plan)
-        if blockers:
-            print("acsflow: using the interpreted backend; not compilable: "
-                  + ", ".join(blockers), file=sys.stderr)
-        else:
-            run = simulate_compiled
+        run, note = runner(plan, args.backend)
+        if note:
+            print(f"acsflow: {note}", file=sys.stderr)
     try:
         # NaN/inf are reported by the scheduler (block, port, scenario, time) in one line;
         # numpy's own floating-point warnings would only add lines to stderr.
