@@ -17,6 +17,7 @@ import numpy as np
 import torch
 from torch import nn
 
+from acsflow.fdi.inputs import KINDS, check
 from acsflow.fdi.model import ATDNNModel
 
 
@@ -35,11 +36,13 @@ class ATDNN(nn.Module):
     target. ``exo0`` (B, E) and ``y0`` (B,) are the pre-history (default: first samples).
     """
 
-    def __init__(self, layers=(6, 3, 1), n_extra: int = 0, u_lag: int = 1, use_y: bool = True,
-                 tau_max: float = 200.0, bias: bool = False, dtype=torch.float64):
+    def __init__(self, layers=(6, 3, 1), exo_input: str = "command", u_lag: int = 1,
+                 use_y: bool = True, tau_max: float = 200.0, bias: bool = False,
+                 dtype=torch.float64):
         super().__init__()
-        self.spec = ATDNNModel(layers=tuple(layers), n_extra=n_extra, u_lag=u_lag,
-                               use_y=use_y, tau_max=float(tau_max))
+        self.spec = ATDNNModel(layers=tuple(layers), n_extra=KINDS[check(exo_input)],
+                               exo_input=exo_input, u_lag=u_lag, use_y=use_y,
+                               tau_max=float(tau_max))
         shapes = list(zip(self.spec.layers, self.spec.fan_in(), strict=True))
         self.weights = nn.ParameterList([nn.Parameter(torch.zeros(n, m, dtype=dtype))
                                          for n, m in shapes])
@@ -93,7 +96,8 @@ class ATDNN(nn.Module):
         """The numpy model (delays clamped); ``fields`` set in_norm, out_norm, u0, y0, meta."""
         s = self.spec
         return ATDNNModel(
-            layers=s.layers, n_extra=s.n_extra, u_lag=s.u_lag, use_y=s.use_y, tau_max=s.tau_max,
+            layers=s.layers, n_extra=s.n_extra, exo_input=s.exo_input, u_lag=s.u_lag,
+            use_y=s.use_y, tau_max=s.tau_max,
             weights=[w.detach().cpu().numpy().astype(np.float64).copy() for w in self.weights],
             delays=[d.detach().clamp(0, self.tau_max).cpu().numpy().astype(np.float64).copy()
                     for d in self.delays],
@@ -103,7 +107,7 @@ class ATDNN(nn.Module):
 
     @classmethod
     def from_model(cls, model: ATDNNModel, dtype=torch.float64) -> ATDNN:
-        net = cls(model.layers, model.n_extra, model.u_lag, model.use_y, model.tau_max,
+        net = cls(model.layers, model.exo_input, model.u_lag, model.use_y, model.tau_max,
                   bias=model.biases is not None, dtype=dtype)
         with torch.no_grad():
             for li in range(len(model.layers)):

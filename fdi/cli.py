@@ -1,6 +1,6 @@
 """``acsflow fdi ...``: train an ATDNN observer on a simulated data set, recall it on a diagram.
 
-    acsflow fdi train --axis yaw --data envelope [--speed-input] [--method adam|thesis]
+    acsflow fdi train --axis yaw --data envelope [--input referenced] [--method adam|thesis]
                       [--restarts 4] [--out models/yaw.npz]
     acsflow fdi recall --model models/yaw.npz --diagram diagrams/setpoint.yaml
                        [--set KEY=VALUE] [--batch KEY=V1,V2] --out out/recall.npz
@@ -35,19 +35,19 @@ def cmd_train(args) -> int:
         raise _error("--restarts must be at least 1")
     rec = datasets.records(args.data, args.axis, args.duration, cache_dir=args.data_dir,
                            backend=args.backend)
-    seqs = rec.sequences(args.speed_input)
+    seqs = rec.sequences(args.input)
     seeds = [c["seed"] for c in rec.cases]
     held = max(seeds) if len(set(seeds)) > 1 else None
     train_seqs = [s for s, sd in zip(seqs, seeds, strict=True) if sd != held]
     val_seqs = [s for s, sd in zip(seqs, seeds, strict=True) if sd == held] or None
-    net = NetConfig(u_lag=args.u_lag, n_extra=int(args.speed_input))
+    net = NetConfig(u_lag=args.u_lag, exo_input=args.input)
     if args.method == "thesis":
         config = ThesisConfig(epochs=args.epochs)
         total = args.epochs
     else:
         config = AdamConfig(iters=args.iters, val_every=min(100, args.iters))
         total = args.iters
-    description = datasets.describe(args.data, args.axis, args.speed_input, args.duration)
+    description = datasets.describe(args.data, args.axis, args.input, args.duration)
     if held is not None:
         description += f"; validation: the runs of seed {held}"
     print(f"training {args.restarts} x ATDNN 6x3x1 ({args.method}, u(t-{args.u_lag})) on "
@@ -68,13 +68,13 @@ def cmd_train(args) -> int:
         bar.close()
     model = result.model
     model.meta["command"] = "acsflow fdi " + " ".join(getattr(args, "fdi_argv", []))
-    model.meta["data_set"] = {"name": args.data, "axis": args.axis, "speed_input": args.speed_input,
+    model.meta["data_set"] = {"name": args.data, "axis": args.axis, "input": args.input,
                               "duration": args.duration}
     os.makedirs(os.path.dirname(os.path.abspath(out)), exist_ok=True)
     save_model(model, out)
     png = os.path.splitext(out)[0] + ".png"
     plot_curves(result, png, f"ATDNN {args.axis}, {args.data}"
-                + (" + speed" if args.speed_input else "") + f", {args.method}")
+                + f", input {args.input}, {args.method}")
     for r in result.runs:
         print(f"  seed {r.seed}: train MSE {r.train_mse:.3g}, recurrent validation MSE "
               f"{r.val_mse:.3g} ({r.seconds:.0f} s)")
@@ -114,23 +114,25 @@ def plot_curves(result, path: str, title: str) -> None:
 
 
 # ----- recall -----
-def recall_records(model, results, prefix: str = "axis/"):
-    """(signals, estimate): the model's recurrent estimate on a simulation's FDI signals.
+def recall_records(model, results, prefix: str = "axis/", temperature_c: float = 23.0):
+    """(signals, exo, estimate): the model's recurrent estimate on a simulation's signals.
 
     The same arithmetic as the ATDNNObserver block (pre-history u0, y0 of the model), run
-    offline on the logged 6-s averages, so models with the wheel-speed input work as well.
+    offline on the logged 6-s averages and wheel speed (fdi/inputs.py builds the model's
+    input kind; ``temperature_c`` is the bearing temperature a ``referenced`` model assumes).
     """
+    from acsflow.fdi.inputs import exo as build_exo
     from acsflow.fdi.recall import recall
     from acsflow.fdi.signals import axis_signals
 
     sig = axis_signals(results, prefix)
-    exo = [sig.command]
-    if model.n_extra:
+    speed = np.zeros_like(sig.command)
+    if model.exo_input != "command":
         key = f"{prefix}wheel.speed"
         if key not in results.signals:
             raise ValueError(f"the model reads the wheel speed, but the diagram logs no {key}")
-        exo.append(np.asarray(results.signals[key], np.float64)[1:].T)
-    exo = np.stack(exo, axis=-1)
+        speed = np.asarray(results.signals[key], np.float64)[1:].T
+    exo = build_exo(model.exo_input, sig.command, speed, temperature_c)
     estimate = recall(model, exo, exo0=model.u0)
     return sig, exo, estimate
 
@@ -150,7 +152,7 @@ def cmd_recall(args) -> int:
         raise _error(str(exc)) from None
     plan = load_plan(args)
     results = run(plan, options=RunOptions(progress=not args.quiet), backend=args.backend)
-    sig, exo, est = recall_records(model, results, args.prefix)
+    sig, exo, est = recall_records(model, results, args.prefix, args.temperature_c)
     residual = sig.torque - est
     meta = {"model": args.model, "diagram": args.diagram, "sets": args.set or [],
             "batch": args.batch or [], "sample_s": sig.sample_s,
@@ -158,8 +160,7 @@ def cmd_recall(args) -> int:
     arrays = {"time_s": sig.time_s, "measured": sig.torque, "estimate": est,
               "residual": residual, "command": sig.command, "setpoint": sig.setpoint,
               "meta": np.array(json.dumps(meta))}
-    if model.n_extra:
-        arrays["speed"] = exo[..., 1]
+    arrays["input"] = exo
     os.makedirs(os.path.dirname(os.path.abspath(args.out)), exist_ok=True)
     atomic_write(args.out, lambda fh: np.savez(fh, **arrays))
     sd = np.std(sig.torque, axis=1)
@@ -181,6 +182,7 @@ def _keep_argv(func):
 def add_fdi_commands(subparsers) -> None:
     """Register ``fdi`` with its subcommands ``train`` and ``recall``."""
     from acsflow.fdi.datasets import SETS
+    from acsflow.fdi.inputs import KINDS
     from acsflow.fdi.plant import AXES
 
     fdi = subparsers.add_parser("fdi", help="ATDNN observer: train on simulated data, recall")
@@ -191,8 +193,9 @@ def add_fdi_commands(subparsers) -> None:
     p.add_argument("--data", choices=tuple(SETS), default="envelope",
                    help="thesis: diagrams/training.yaml; envelope: training_envelope.yaml "
                         "over wheel speeds and temperatures")
-    p.add_argument("--speed-input", action="store_true",
-                   help="the measured wheel speed as a third network input")
+    p.add_argument("--input", choices=tuple(KINDS), default="command",
+                   help="command: u as in the thesis; referenced: u minus the friction trim "
+                        "at the measured wheel speed; speed: u and the wheel speed")
     p.add_argument("--method", choices=("adam", "thesis"), default="adam")
     p.add_argument("--restarts", type=int, default=4)
     p.add_argument("--iters", type=int, default=1500, help="Adam iterations per restart")
@@ -217,6 +220,8 @@ def add_fdi_commands(subparsers) -> None:
                    help="one scenario per value")
     p.add_argument("--duration", type=float, help="override simulation.duration (s)")
     p.add_argument("--prefix", default="axis/", help="path of the axis loop in the diagram")
+    p.add_argument("--temperature-c", type=float, default=23.0,
+                   help="bearing temperature (degC) a 'referenced' model assumes")
     p.add_argument("--backend", choices=("compiled", "interpreted"), default="compiled")
     p.add_argument("--out", required=True, help="FILE.npz: measured, estimate, residual")
     p.add_argument("--quiet", action="store_true", help="no progress bar")

@@ -8,11 +8,12 @@ Two sets, each a list of sequences ``(exo (T, E), y (T,))`` for :func:`acsflow.f
   and 7.5 deg, 600 min) for every initial wheel speed in {20, 25, 30} rad/s and bearing
   temperature in {0, 23, 40} degC, each with its friction trim, for a few seeds.
 
-``exo`` holds the 6-s averaged command [V]; with ``speed=True`` also the measured wheel
-speed [rad/s] (columns [command, speed]); ``y`` is the 6-s averaged reaction torque [N*m].
+``exo`` holds the observer's input kind (fdi/inputs.py: the 6-s averaged command [V], the
+command minus the friction trim at the measured wheel speed and the case's temperature, or
+command and speed); ``y`` is the 6-s averaged reaction torque [N*m].
 The axis (roll, pitch, yaw) sets the inertia and K_d (fdi/plant.py).
 
-    seqs = dataset("yaw", "envelope", speed=False)
+    seqs = dataset("yaw", "envelope", exo_input="referenced")
     result = train(seqs, method="adam", restarts=4)
 """
 
@@ -25,7 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from acsflow.fdi import plant
+from acsflow.fdi import inputs, plant
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 DIAGRAMS = os.path.join(ROOT, "diagrams")
@@ -54,13 +55,15 @@ class Records:
     cases: list[dict]
     sample_s: float
 
-    def sequences(self, speed: bool = False) -> list[tuple[np.ndarray, np.ndarray]]:
-        """[(exo (T, E), y (T,)), ...]: exo = [command] or [command, speed]."""
-        out = []
-        for b in range(self.command.shape[0]):
-            cols = [self.command[b]] + ([self.speed[b]] if speed else [])
-            out.append((np.stack(cols, axis=1), self.torque[b].copy()))
-        return out
+    def exo(self, exo_input: str = "command") -> np.ndarray:
+        """(B, T, E) observer inputs of kind ``exo_input`` (fdi/inputs.py)."""
+        temps = [c.get("temperature_c", 23.0) for c in self.cases]
+        return inputs.exo(exo_input, self.command, self.speed, np.asarray(temps))
+
+    def sequences(self, exo_input: str = "command") -> list[tuple[np.ndarray, np.ndarray]]:
+        """[(exo (T, E), y (T,)), ...], one per case."""
+        exo = self.exo(exo_input)
+        return [(exo[b], self.torque[b].copy()) for b in range(exo.shape[0])]
 
 
 def cases(name: str, seeds=None) -> list[dict]:
@@ -150,18 +153,19 @@ def records(name: str, axis: str, duration: float | None = None, seeds=None,
     return rec
 
 
-def dataset(axis: str, name: str = "thesis", speed: bool = False, duration: float | None = None,
+def dataset(axis: str, name: str = "thesis", exo_input: str = "command",
+            duration: float | None = None,
             seeds=None, cache_dir: str | None = None,
             backend: str = "compiled") -> list[tuple[np.ndarray, np.ndarray]]:
     """Training sequences [(exo (T, E), y (T,)), ...] of data set ``name`` on ``axis``."""
-    return records(name, axis, duration, seeds, cache_dir, backend=backend).sequences(speed)
+    return records(name, axis, duration, seeds, cache_dir, backend=backend).sequences(exo_input)
 
 
-def describe(name: str, axis: str, speed: bool, duration: float | None = None, seeds=None) -> str:
+def describe(name: str, axis: str, exo_input: str, duration: float | None = None, seeds=None) -> str:
     cs = cases(name, seeds)
     spec = _spec(name)
     return (f"{name} ({spec['diagram']}, axis {axis}, {len(cs)} runs: omega0 "
             f"{list(spec['omega0'])} rad/s x {list(spec['temperature_c'])} degC x seeds "
             f"{sorted({c['seed'] for c in cs})}"
             + (f", duration {duration:g} s" if duration else "")
-            + "; inputs command" + (", wheel speed" if speed else "") + ")")
+            + f"; observer input {exo_input})")

@@ -16,6 +16,8 @@ from pathlib import Path
 
 import numpy as np
 
+from acsflow.fdi.inputs import KINDS
+
 from acsflow.fdi.normalise import MinMax
 
 FORMAT = "acsflow-atdnn"
@@ -28,13 +30,15 @@ class ATDNNModel:
 
     Input channels of layer 1 are, in order: u (the command), y (the network's target,
     lag 1: measured in training, the network's own estimate in recall) when ``use_y``, then
-    ``n_extra`` extra exogenous signals. Exogenous channels have lag ``u_lag`` (1 in the
+    ``n_extra`` extra exogenous signals; ``exo_input`` names what they are (fdi/inputs.py).
+    Exogenous channels have lag ``u_lag`` (1 in the
     thesis: u(t−1); 0 feeds u(t)). Hidden outputs have lag 0. Before n = 0 every raw signal
     holds its initial value (u0, extras0, y0) and each layer holds its static response.
     """
 
     layers: tuple[int, ...] = (6, 3, 1)
     n_extra: int = 0
+    exo_input: str = "command"
     u_lag: int = 1
     use_y: bool = True
     tau_max: float = 200.0
@@ -92,6 +96,9 @@ class ATDNNModel:
             raise ValueError(f"{name}: the output layer must have 1 neuron, got {self.layers}")
         if self.u_lag not in (0, 1):
             raise ValueError(f"{name}: u_lag must be 0 or 1, got {self.u_lag}")
+        if KINDS.get(self.exo_input) != self.n_extra:
+            raise ValueError(f"{name}: input {self.exo_input!r} does not fit n_extra "
+                             f"{self.n_extra} (inputs: {', '.join(KINDS)})")
         shapes = [(n, m) for n, m in zip(self.layers, self.fan_in(), strict=True)]
         lists = {"weights": self.weights, "delays": self.delays}
         if self.biases is not None:
@@ -147,6 +154,7 @@ def save_model(model: ATDNNModel, path: str | Path) -> Path:
     manifest = {
         "format": FORMAT, "format_version": FORMAT_VERSION,
         "layers": list(model.layers), "n_extra": model.n_extra, "u_lag": model.u_lag,
+        "exo_input": model.exo_input,
         "use_y": model.use_y, "tau_max": model.tau_max, "bias": model.biases is not None,
         "meta": model.meta,
     }
@@ -185,6 +193,7 @@ def load_model(path: str | Path) -> ATDNNModel:
         n = len(man["layers"])
         model = ATDNNModel(
             layers=tuple(man["layers"]), n_extra=int(man["n_extra"]), u_lag=int(man["u_lag"]),
+            exo_input=str(man.get("exo_input", "command")),
             use_y=bool(man["use_y"]), tau_max=float(man["tau_max"]),
             weights=[arrays[f"w{i + 1}"] for i in range(n)],
             delays=[arrays[f"tau{i + 1}"] for i in range(n)],

@@ -182,7 +182,8 @@ def observer_params(model_path) -> dict:
     """ATDNNObserver parameter values (without period_s and sign) from a model file.
 
     Raises ValueError (one line, naming the file) for an unreadable file or a model with
-    extra inputs, which this block does not take.
+    extra inputs, which this block does not take. A ``referenced`` model's command port
+    takes the TrimReference block's output (fdi/reference.py).
     """
     model = load_model(model_path)
     if model.n_extra:

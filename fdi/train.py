@@ -34,7 +34,7 @@ class NetConfig:
     """Network layout (see fdi/model.py)."""
 
     layers: tuple[int, ...] = (6, 3, 1)
-    n_extra: int = 0
+    exo_input: str = "command"  # fdi/inputs.py
     u_lag: int = 1
     use_y: bool = True
     tau_max: float = 200.0
@@ -255,7 +255,7 @@ def _run_adam(net_cfg: NetConfig, cfg: AdamConfig, seqs_n, val_n, seed, report):
 
 
 def _new_net(c: NetConfig) -> ATDNN:
-    return ATDNN(c.layers, c.n_extra, c.u_lag, c.use_y, c.tau_max, c.bias)
+    return ATDNN(c.layers, c.exo_input, c.u_lag, c.use_y, c.tau_max, c.bias)
 
 
 # ----- restarts, in processes -----

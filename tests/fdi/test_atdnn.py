@@ -68,7 +68,7 @@ def test_windowed_series_forward_equals_full():
         assert torch.allclose(net.series(xin, x0, (lo, hi)), full[:, lo:hi], atol=1e-15)
 
 
-@pytest.mark.parametrize("kw", [{}, {"u_lag": 0}, {"n_extra": 1, "bias": True}])
+@pytest.mark.parametrize("kw", [{}, {"u_lag": 0}, {"exo_input": "speed", "bias": True}])
 def test_parallel_equals_series_fed_its_own_estimate(kw):
     net = _net(**kw)
     exo, _ = _data(E=1 + net.spec.n_extra)

@@ -31,7 +31,7 @@ def _same(a: ATDNNModel, b: ATDNNModel):
     assert np.array_equal(a.u0, b.u0) and a.meta == b.meta
 
 
-@pytest.mark.parametrize("kw", [{}, {"n_extra": 1, "bias": True, "u_lag": 0}])
+@pytest.mark.parametrize("kw", [{}, {"exo_input": "speed", "bias": True, "u_lag": 0}])
 def test_round_trip_is_exact(tmp_path, kw):
     m = _model(**kw)
     _same(m, load_model(save_model(m, tmp_path / "m.npz")))

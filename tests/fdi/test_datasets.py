@@ -31,9 +31,13 @@ def test_short_simulation_shapes_and_cache(tmp_path, monkeypatch):
                            backend="interpreted")
     assert rec.command.shape == rec.torque.shape == rec.speed.shape == (1, 3)
     assert np.all((rec.speed > 10.0) & (rec.speed < 40.0))  # rad/s, around omega0 = 25
-    seqs = rec.sequences(speed=True)
+    seqs = rec.sequences("speed")
     assert seqs[0][0].shape == (3, 2) and seqs[0][1].shape == (3,)
     assert rec.sequences()[0][0].shape == (3, 1)
+    # referenced: the command minus the trim at the logged speed (the case's 23 degC)
+    ref = rec.sequences("referenced")[0][0][:, 0]
+    want = rec.command[0] - plant.friction_trim_v(rec.speed[0], 23.0)
+    np.testing.assert_allclose(ref, want, rtol=0, atol=1e-15)
     files = list(tmp_path.glob("thesis_pitch_*.npz"))
     assert len(files) == 1
 
@@ -41,7 +45,7 @@ def test_short_simulation_shapes_and_cache(tmp_path, monkeypatch):
         raise AssertionError("simulated again instead of reading the cache")
 
     monkeypatch.setattr(datasets, "simulate", boom)
-    again = datasets.dataset("pitch", "thesis", speed=True, duration=18.0,
+    again = datasets.dataset("pitch", "thesis", exo_input="speed", duration=18.0,
                              cache_dir=str(tmp_path))
     np.testing.assert_array_equal(again[0][0], seqs[0][0])
     # another duration is another key

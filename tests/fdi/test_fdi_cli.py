@@ -28,12 +28,13 @@ def stub(monkeypatch):
 
 def test_train_writes_model_and_plot(tmp_path, stub, capsys):
     out = tmp_path / "m" / "yaw.npz"
-    code = cli.main(["fdi", "train", "--axis", "yaw", "--data", "envelope", "--speed-input",
+    code = cli.main(["fdi", "train", "--axis", "yaw", "--data", "envelope", "--input", "speed",
                      "--restarts", "2", "--iters", "15", "--n-jobs", "1", "--quiet",
                      "--data-dir", str(tmp_path / "data"), "--out", str(out)])
     assert code == 0
     model = load_model(out)
     assert model.n_extra == 1 and model.u_lag == 0 and model.n_params() == (39, 39)
+    assert model.exo_input == "speed" and model.meta["data_set"]["input"] == "speed"
     assert model.meta["data_set"]["name"] == "envelope"
     assert (tmp_path / "m" / "yaw.png").stat().st_size > 1000
     assert "chosen:" in capsys.readouterr().out

@@ -68,7 +68,7 @@ def test_inconsistent_parameters_refused():
 
 
 def test_model_with_extra_inputs_refused_by_observer_params(tmp_path):
-    _, path = _model_file(tmp_path, n_extra=1)
+    _, path = _model_file(tmp_path, exo_input="speed")
     with pytest.raises(ValueError, match="extra inputs"):
         observer_params(path)
 

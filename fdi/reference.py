@@ -1,0 +1,73 @@
+"""The trim-referenced command as a block: the input of a ``referenced`` ATDNN observer."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from acsflow.blocks._core import Block, In, Out, Param, Rate
+
+
+class TrimReference(Block):
+    """Command minus the friction trim.  u_ref = u − (τ_v(T)·ω + τ_c·sgn ω)/(k_t·G_d)
+
+    The trim is the command that holds a healthy wheel at speed ω: its friction torque
+    (BearingFriction, eq 2.21 with the thesis's 10⁻² factor) over the motor's torque per
+    volt k_t·G_d (MotorTorqueControl). fdi/inputs.py explains why an observer reads this
+    instead of the raw command. The defaults are the wheel blocks'; T is the telemetered
+    bearing temperature (a parameter here).
+
+    Ports
+    -----
+    command : in, float64, shape (), unit V (torque command voltage u)
+    speed : in, float64, shape (), unit rad/s (measured wheel speed ω)
+    referenced : out, float64, shape (), unit V (u_ref)
+
+    State
+    -----
+    None.
+
+    Parameters
+    ----------
+    temperature_c : float, default 23.0, unit degC (bearing temperature T)
+    tau_c : float, default 0.002, unit N*m, >= 0 (Coulomb friction τ_c)
+    viscous_factor : float, default 0.01, unit 1, >= 0 (the 10⁻² of eq 2.21)
+    gd : float, default 0.19, unit A/V, > 0 (driver gain G_d)
+    kt : float, default 0.029, unit N*m/A, > 0 (motor torque constant k_t)
+
+    Rate
+    ----
+    Inherited.
+
+    Feedthrough
+    -----------
+    referenced depends on command and speed.
+
+    Example
+    -------
+    ``reference: {type: TrimReference, params: {temperature_c: 23.0}}``
+    """
+
+    inputs = (
+        In("command", (), "V", doc="torque command voltage"),
+        In("speed", (), "rad/s", doc="measured wheel speed"),
+    )
+    outputs = (Out("referenced", (), "V", depends_on=("command", "speed"),
+                   doc="command minus the friction trim"),)
+    params = (
+        Param("temperature_c", 23.0, unit="degC", doc="bearing temperature"),
+        Param("tau_c", 0.002, unit="N*m", low=0.0, doc="Coulomb friction"),
+        Param("viscous_factor", 0.01, unit="1", low=0.0, doc="10^-2 factor of eq 2.21"),
+        Param("gd", 0.19, unit="A/V", low=0.0, low_open=True, doc="driver gain G_d"),
+        Param("kt", 0.029, unit="N*m/A", low=0.0, low_open=True, doc="torque constant k_t"),
+    )
+    rate = Rate.inherited()
+
+    @staticmethod
+    def output(t, x, u, p):
+        tau_v = (0.049 - 0.0002 * (p.temperature_c + 30.0)) * p.viscous_factor
+        friction = tau_v * u.speed + p.tau_c * np.sign(u.speed)
+        return (u.command - friction / (p.kt * p.gd),)
+
+
+BLOCKS = (TrimReference,)
+"""For a registry built with acsflow.blocks.registry.build_registry."""

@@ -1,0 +1,56 @@
+"""TrimReference: the trim formula, the offline input builder, and a steady healthy wheel."""
+
+import numpy as np
+import pytest
+
+from acsflow.fdi import inputs, plant
+from acsflow.fdi.reference import TrimReference
+from acsflow.runtime.harness import BlockHarness
+
+
+def test_trim_at_nominal_point_and_sign():
+    h = BlockHarness(TrimReference)
+    # tau_v = (0.049 - 0.0002*53)*1e-2 = 3.84e-4; (3.84e-4*25 + 0.002) / (0.029*0.19)
+    trim = (3.84e-4 * 25.0 + 0.002) / (0.029 * 0.19)
+    assert h.outputs(command=0.0, speed=25.0)["referenced"] == pytest.approx(-trim, rel=1e-12)
+    assert h.outputs(command=0.0, speed=-25.0)["referenced"] == pytest.approx(trim, rel=1e-12)
+    assert h.outputs(command=3.0, speed=0.0)["referenced"] == 3.0  # sgn(0) = 0: no trim
+
+
+@pytest.mark.parametrize("temp", [0.0, 23.0, 40.0])
+def test_block_equals_offline_builder(temp):
+    rng = np.random.default_rng(4)
+    u, w = rng.uniform(-5, 5, 50), rng.uniform(-40, 40, 50)
+    h = BlockHarness(TrimReference, temperature_c=temp)
+    got = np.array([h.outputs(command=a, speed=b)["referenced"] for a, b in zip(u, w)])
+    np.testing.assert_allclose(got, inputs.exo("referenced", u, w, temp)[:, 0], atol=1e-14)
+    np.testing.assert_allclose(inputs.exo("speed", u, w)[:, 1], w)
+
+
+def test_unknown_input_kind_is_one_line_error():
+    with pytest.raises(ValueError, match="unknown observer input 'torque'"):
+        inputs.exo("torque", [1.0], [1.0])
+
+
+def test_referenced_command_is_zero_for_a_steady_healthy_wheel():
+    # fault-free setpoint.yaml at 20 and 30 rad/s: once the 5-deg step has settled the
+    # command is the trim at the current wheel speed: the referenced command averages to
+    # ~0 (measured 4e-5 V; its 6-s samples carry the loop's +-4e-3 V ripple correction),
+    # while the raw commands of the two runs differ by the trim change (0.70 V)
+    from acsflow.fdi.registry import REGISTRY
+    from acsflow.fdi.signals import axis_signals
+    from acsflow.runtime.backends import run
+    from acsflow.runtime.graph import resolve
+    from acsflow.runtime.loader import load_diagram
+
+    sets = [{"omega0": w, "trim_v": float(plant.friction_trim_v(w)), "vbus_faults": []}
+            for w in (20.0, 30.0)]
+    plan = resolve(load_diagram("diagrams/setpoint.yaml", REGISTRY, sets, 1800.0))
+    res = run(plan, backend="compiled")
+    sig = axis_signals(res)
+    speed = np.asarray(res.signals["axis/wheel.speed"])[1:].T
+    ref = inputs.exo("referenced", sig.command, speed)[..., 0]
+    late = slice(-50, None)  # the last 5 min
+    assert np.max(np.abs(np.mean(ref[:, late], axis=1))) < 2e-4
+    assert np.max(np.abs(ref[:, late])) < 1e-2
+    assert np.mean(sig.command[1, late]) - np.mean(sig.command[0, late]) > 0.6
