@@ -161,7 +161,8 @@ def dataset(axis: str, name: str = "thesis", exo_input: str = "command",
     return records(name, axis, duration, seeds, cache_dir, backend=backend).sequences(exo_input)
 
 
-def describe(name: str, axis: str, exo_input: str, duration: float | None = None, seeds=None) -> str:
+def describe(name: str, axis: str, exo_input: str, duration: float | None = None,
+             seeds=None) -> str:
     cs = cases(name, seeds)
     spec = _spec(name)
     return (f"{name} ({spec['diagram']}, axis {axis}, {len(cs)} runs: omega0 "

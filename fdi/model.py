@@ -17,7 +17,6 @@ from pathlib import Path
 import numpy as np
 
 from acsflow.fdi.inputs import KINDS
-
 from acsflow.fdi.normalise import MinMax
 
 FORMAT = "acsflow-atdnn"
