@@ -120,10 +120,12 @@ def simulate(axis: str, cases: list[dict], duration: float | None, cache_dir: st
 
 
 def estimate(model, rec, y0=None):
+    """The model's recall on records ``rec`` (the cases' bearing temperatures telemetered)."""
+    from acsflow.fdi.inputs import exo
     from acsflow.fdi.recall import recall
 
-    exo = [rec["command"]] + ([rec["speed"]] if model.n_extra else [])
-    return recall(model, np.stack(exo, -1), y0=y0, exo0=model.u0)
+    x = exo(model.exo_input, rec["command"], rec["speed"], rec["temp"])
+    return recall(model, x, y0=y0, exo0=model.u0)
 
 
 def rms(x, axis=-1):
@@ -156,7 +158,7 @@ def detection(residual, rec, cases, sample_s):
     # design: the fault-free runs of seeds 1 and 2 at the three wheel speeds (one seed alone
     # underestimates the noise band); held out: other seeds and temperatures
     d = np.array([c["fault"] is None and c["seed"] in (1, 2) for c in cases])
-    th = build(residual[d], rec["setpoint"][d], window=WINDOW, sample_s=sample_s)
+    th = build(residual[d], rec["setpoint"][d], window=WINDOW, sample_s=sample_s, steady_min=60.0)
     th = search_alphas(th, residual[d], rec["setpoint"][d], margin=1.25, floor=5.0)
     dec = th.decide(residual, rec["setpoint"])
     flagged = dec.flag.any(axis=1)
@@ -218,6 +220,8 @@ def main(argv=None) -> int:
     c200, clong = cases_200(), cases_long()
     rec = simulate(args.axis, c200, None, args.cache_dir)
     long = simulate(args.axis, clong, args.long_s, args.cache_dir)
+    rec["temp"] = np.array([c["temp"] for c in c200])
+    long["temp"] = np.array([c["temp"] for c in clong])
     sample_s = float(rec["sample_s"])
     report = {"axis": args.axis, "setpoints": SETPOINTS, "speeds": SPEEDS,
               "long_min": args.long_s / 60.0, "models": {}}

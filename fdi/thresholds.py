@@ -6,6 +6,13 @@ s(τ) over runs; the band is [m + α_lower·s, m + α_upper·s] (α_lower < 0). 
 approach filters over 250 samples with α = +3 or +5 / -5, the training approach over 305
 with α = +25 / -9. ``search_alphas`` finds the smallest α giving no false alarm on other
 fault-free records, times a safety margin.
+
+Beyond the thesis, s(τ) may be floored (``std_floor``) by the pooled standard deviation of
+every filtered sample from ``steady_min`` after the change on (``build(steady_min=60)``).
+An observer that explains the fault-free torque well leaves residuals that differ between
+runs by a few 1e-7 N·m at a given τ; the per-τ s(τ) of a handful of runs then
+underestimates how far an unseen run wanders, and α·s(τ) flags it. The pooled s covers the
+spread over the whole steady part at once (measured: yaw, the 'referenced' observer).
 """
 
 from __future__ import annotations
@@ -37,14 +44,19 @@ class Thresholds:
     sample_s: float = 6.0
     persist_min: float = 20.0
     approach: str = "recall"
+    std_floor: float = 0.0  # N·m; s(τ) is taken as max(s(τ), std_floor)
+
+    @property
+    def spread(self) -> np.ndarray:
+        return np.maximum(self.std, self.std_floor)
 
     @property
     def upper(self) -> np.ndarray:
-        return self.mean + self.alpha_upper * self.std
+        return self.mean + self.alpha_upper * self.spread
 
     @property
     def lower(self) -> np.ndarray:
-        return self.mean + self.alpha_lower * self.std
+        return self.mean + self.alpha_lower * self.spread
 
     def with_alphas(self, alpha_upper: float, alpha_lower: float) -> Thresholds:
         return Thresholds(**{**asdict(self), "alpha_upper": alpha_upper,
@@ -93,11 +105,13 @@ class Thresholds:
 
 def build(residual: np.ndarray, setpoint: np.ndarray, approach: str = "recall",
           sample_s: float = 6.0, window: int | None = None, alpha_upper: float | None = None,
-          alpha_lower: float | None = None) -> Thresholds:
+          alpha_lower: float | None = None, steady_min: float | None = None) -> Thresholds:
     """Curves from fault-free raw residual records (B, T) that start at a setpoint change.
 
     Samples are aligned on the time since the last setpoint change; the statistics at each
-    delay use every record that reaches it (later delays: fewer records).
+    delay use every record that reaches it (later delays: fewer records). ``steady_min``
+    (minutes) sets ``std_floor`` to the pooled std of the filtered samples from then on
+    (None: no floor, the thesis's recipe).
     """
     w, au, al = APPROACHES[approach]
     window = window or w
@@ -114,10 +128,16 @@ def build(residual: np.ndarray, setpoint: np.ndarray, approach: str = "recall",
     np.add.at(count, index, 1.0)
     mean = total / count
     std = np.sqrt(np.maximum(squares / count - mean ** 2, 0.0))
+    floor = 0.0
+    if steady_min is not None:
+        steady = since >= steady_min
+        if not steady.any():
+            raise ValueError(f"no fault-free sample {steady_min:g} min after a setpoint change")
+        floor = float(np.std(filtered[steady]))
     return Thresholds(np.arange(n) * sample_s / 60.0, mean, std,
                       au if alpha_upper is None else alpha_upper,
                       al if alpha_lower is None else alpha_lower, window, sample_s,
-                      approach=approach)
+                      approach=approach, std_floor=floor)
 
 
 def search_alphas(th: Thresholds, residual: np.ndarray, setpoint: np.ndarray,

@@ -186,7 +186,7 @@ def kernel(block: type, name: str):
     if (block, name) not in _KERNELS:
         # error_model "numpy": x/0 gives inf or NaN as in the interpreter (no exception, and
         # no zero test in front of every division)
-        _KERNELS[block, name] = numba.njit(inline=os.environ.get("ACSFLOW_INLINE", "always"), error_model="numpy")(
+        _KERNELS[block, name] = numba.njit(inline="always", error_model="numpy")(
             getattr(block, name))
     return _KERNELS[block, name]
 

@@ -22,7 +22,7 @@ def test_block_equals_offline_builder(temp):
     rng = np.random.default_rng(4)
     u, w = rng.uniform(-5, 5, 50), rng.uniform(-40, 40, 50)
     h = BlockHarness(TrimReference, temperature_c=temp)
-    got = np.array([h.outputs(command=a, speed=b)["referenced"] for a, b in zip(u, w)])
+    got = np.array([h.outputs(command=a, speed=b)["referenced"] for a, b in zip(u, w, strict=True)])
     np.testing.assert_allclose(got, inputs.exo("referenced", u, w, temp)[:, 0], atol=1e-14)
     np.testing.assert_allclose(inputs.exo("speed", u, w)[:, 1], w)
 
