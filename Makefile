@@ -25,12 +25,13 @@ bench: $(STAMP)
 	$(BIN)/pip install -q -e '.[bench]'
 	$(BIN)/python benchmarks/run.py --out docs/performance.md
 
-# The committed ATDNN observers (models/README.md): Adam, 2 restarts in parallel, on the
-# envelope data set (simulated once into out/data/). A few minutes per axis on 2 cores.
+# The committed ATDNN observers (models/README.md): the 'referenced' input (command minus
+# the friction trim at the measured wheel speed), Adam, 2 restarts, on the thesis's data set
+# (diagrams/training.yaml, simulated once into out/data/). About 30 s per axis on 2 cores.
 models: $(STAMP)
 	for axis in roll pitch yaw; do \
-	  $(BIN)/acsflow fdi train --axis $$axis --data envelope --restarts 2 --iters 1500 \
-	    --out models/$$axis.npz || exit 1; \
+	  $(BIN)/acsflow fdi train --axis $$axis --data thesis --input referenced --restarts 2 \
+	    --iters 1500 --seed 0 --quiet --out models/$$axis.npz || exit 1; \
 	done
 
 lint: $(STAMP)

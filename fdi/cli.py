@@ -180,7 +180,7 @@ def _keep_argv(func):
 
 
 def add_fdi_commands(subparsers) -> None:
-    """Register ``fdi`` with its subcommands ``train`` and ``recall``."""
+    """Register ``fdi`` with its subcommands ``train``, ``recall`` and the studies."""
     from acsflow.fdi.datasets import SETS
     from acsflow.fdi.inputs import KINDS
     from acsflow.fdi.plant import AXES
@@ -226,3 +226,7 @@ def add_fdi_commands(subparsers) -> None:
     p.add_argument("--out", required=True, help="FILE.npz: measured, estimate, residual")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_recall)
+
+    from acsflow.fdi.cli_study import add_study_commands
+
+    add_study_commands(sub)

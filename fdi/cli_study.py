@@ -1,0 +1,209 @@
+"""``acsflow fdi thresholds|table|robustness``: the one-axis studies of thesis section 4.1.
+
+    acsflow fdi thresholds [--axis yaw] [--model models/yaw.npz|baseline] [--approach recall]
+    acsflow fdi table vbus|current [--thresholds recall|training] [--axis yaw] [--model M]
+    acsflow fdi robustness [--axis yaw] [--model M]
+
+Each writes into ``--out`` (default out/fdi): a Markdown table (also printed), a CSV with
+every number, a PNG figure and a Rerun recording with a blueprint. Simulations are batched
+and cached in out/data (fdi/sweep.py); a second call with the same settings only decides.
+"""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+
+
+def observer(args):
+    """The residual generator named by ``--model``: a model file, or 'baseline'."""
+    from acsflow.cli import CLIError
+    from acsflow.fdi.model import load_model
+    from acsflow.fdi.study import Observer
+
+    path = args.model or os.path.join("models", f"{args.axis}.npz")
+    if path == "baseline":
+        return Observer("baseline")
+    if not os.path.isfile(path):
+        raise CLIError(f"{path}: no such model file (make models writes models/AXIS.npz)")
+    try:
+        return Observer(os.path.basename(path), load_model(path))
+    except ValueError as exc:
+        raise CLIError(str(exc)) from None
+
+
+def thresholds(args, obs, approach: str):
+    """Design runs -> threshold curves (cached simulation), written to the out folder."""
+    from acsflow.fdi import study
+
+    design = study.run(study.design_cases(args.axis), f"design_{args.axis}",
+                       progress=not args.quiet)
+    th = study.design_thresholds(obs, design, approach)
+    os.makedirs(args.out, exist_ok=True)
+    th.save(os.path.join(args.out, f"thresholds_{args.axis}_{approach}.npz"))
+    return th, design
+
+
+def cmd_thresholds(args) -> int:
+    from acsflow.fdi import study
+
+    obs = observer(args)
+    th, design = thresholds(args, obs, args.approach)
+    check = study.run(study.check_cases(args.axis), f"check_{args.axis}",
+                      progress=not args.quiet)
+    fa = study.false_alarms(obs, th, check)
+    path = os.path.join(args.out, f"thresholds_{args.axis}_{args.approach}.npz")
+    print(f"{obs.name} on {args.axis}: {args.approach} thresholds from {len(design.cases)} "
+          f"fault-free runs (setpoints 2.5-7.5 deg x 20/25/30 rad/s x seeds "
+          f"{study.DESIGN_SEEDS}): window {th.window}, alpha {th.alpha_upper:+.2f} / "
+          f"{th.alpha_lower:+.2f}, std floor {th.std_floor:.3g}")
+    print(f"false alarms on {len(check.cases)} unseen fault-free runs (seeds "
+          f"{study.CHECK_SEEDS[0]}-{study.CHECK_SEEDS[-1]}, wheel speeds drawn in 20-30 rad/s):"
+          f" {int(fa.sum())}")
+    print(f"wrote {path}")
+    return 0
+
+
+def cmd_table(args) -> int:
+    from acsflow.fdi import study, tables
+
+    obs = observer(args)
+    th, _ = thresholds(args, obs, args.thresholds)
+    sw = study.run(study.fault_cases(args.axis, args.kind), f"faults_{args.axis}_{args.kind}",
+                   progress=not args.quiet)
+    rows = tables.fault_table(obs, th, sw, args.kind)
+    stem = os.path.join(args.out, f"table_{args.kind}_{args.thresholds}_{args.axis}")
+    tables.write_csv(rows, stem + ".csv")
+    text = tables.markdown(rows, args.kind)
+    title = (f"# {args.kind} faults at t = 100 min, {args.axis}, {obs.name}, "
+             f"{args.thresholds} thresholds (window {th.window}, alpha "
+             f"{th.alpha_upper:+.2f} / {th.alpha_lower:+.2f})\n\n")
+    _write(stem + ".md", title + text + "\n")
+    figure(obs, th, sw, args.kind, stem + ".png", title.strip("# \n"))
+    recording(obs, th, sw, args.kind, stem + ".rrd")
+    print(title + text)
+    print(f"wrote {stem}.md, .csv, .png, .rrd")
+    return 0
+
+
+def cmd_robustness(args) -> int:
+    from acsflow.fdi import study, tables
+
+    obs = observer(args)
+    th, _ = thresholds(args, obs, "recall")
+    sw = study.run(study.noise_cases(args.axis), f"noise_{args.axis}", progress=not args.quiet)
+    rows = tables.robustness_rows(obs, th, sw)
+    stem = os.path.join(args.out, f"robustness_{args.axis}")
+    tables.write_csv(rows, stem + ".csv")
+    text = tables.robustness_markdown(rows)
+    _write(stem + ".md", f"# Ripple noise robustness, {args.axis}, {obs.name}\n\n{text}\n")
+    print(text)
+    print(f"wrote {stem}.md, .csv")
+    return 0
+
+
+def _write(path: str, text: str) -> None:
+    from acsflow.runtime.results import atomic_write
+
+    atomic_write(path, lambda fh: fh.write(text.encode()))
+
+
+def _decided(obs, th, sw):
+    from acsflow.fdi.decision import minutes_since_change, moving_average
+    from acsflow.fdi.study import setpoints
+
+    r = obs.residual(sw)
+    dec = th.decide(r, setpoints(sw), sw.time_min)
+    since = minutes_since_change(setpoints(sw), sw.sample_s)
+    return (moving_average(r, th.window), np.interp(since, th.times_min, th.upper),
+            np.interp(since, th.times_min, th.lower), dec)
+
+
+def _shown(sw, kind: str, setpoint: float = 5.0) -> list[int]:
+    return [b for b, c in enumerate(sw.cases) if c["setpoint_deg"] == setpoint]
+
+
+def figure(obs, th, sw, kind: str, path: str, title: str) -> None:
+    """Filtered residual and band of every fault value at 5 deg, one panel each."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from acsflow.fdi.tables import UNIT
+    from acsflow.runtime.results import atomic_write
+
+    filt, up, lo, dec = _decided(obs, th, sw)
+    rows = _shown(sw, kind)
+    t = sw.time_min
+    fig, axes = plt.subplots(len(rows), 1, figsize=(9, 2.0 * len(rows)), sharex=True)
+    head, unit, _ = UNIT[kind]
+    for ax, b in zip(np.atleast_1d(axes), rows, strict=True):
+        value = (sw.cases[b]["vbus_faults"] if kind == "vbus"
+                 else sw.cases[b]["current_faults"])[0][2]
+        ax.plot(t, filt[b], lw=1.0, label="filtered residual")
+        ax.plot(t, up[b], "r--", lw=0.8, label="thresholds")
+        ax.plot(t, lo[b], "r--", lw=0.8)
+        flagged = dec.flag[b].astype(bool)
+        if flagged.any():
+            ax.fill_between(t, 0, 1, where=flagged, transform=ax.get_xaxis_transform(),
+                            color="orange", alpha=0.2, label="fault flag")
+        for edge in (100, 120, 160):
+            ax.axvline(edge, color="k", lw=0.5, ls=":")
+        late = t > 60
+        span = np.concatenate([filt[b, late], up[b, late], lo[b, late]])
+        pad = 0.1 * (span.max() - span.min() + 1e-12)
+        ax.set_ylim(span.min() - pad, span.max() + pad)
+        ax.set_ylabel(f"{head} {value:g} {unit}", fontsize=8)
+        ax.grid(alpha=0.3)
+    np.atleast_1d(axes)[0].legend(fontsize=7, loc="upper left")
+    np.atleast_1d(axes)[-1].set_xlabel("time (min); phases TP 100-120, IP 120-160, SS > 160")
+    fig.suptitle(title + ", setpoint 5 deg", fontsize=9)
+    fig.tight_layout()
+    atomic_write(path, lambda fh: fig.savefig(fh, format="png", dpi=90))
+    plt.close(fig)
+
+
+def recording(obs, th, sw, kind: str, path: str) -> None:
+    from acsflow.fdi import recording as rec
+    from acsflow.fdi.tables import UNIT
+
+    filt, up, lo, dec = _decided(obs, th, sw)
+    runs = {}
+    for b in _shown(sw, kind):
+        value = (sw.cases[b]["vbus_faults"] if kind == "vbus"
+                 else sw.cases[b]["current_faults"])[0][2]
+        label = f"{kind}_{value:g}{UNIT[kind][1]}".replace(".", "p")
+        runs[label] = {"yaw": rec.axis_series(sw, b, filt[b], up[b], lo[b], dec.flag[b])}
+    rec.write(path, f"table_{kind}", sw.time_s, runs)
+
+
+def add_study_commands(sub) -> None:
+    """Register thresholds, table and robustness under ``acsflow fdi``."""
+    from acsflow.fdi.plant import AXES
+    from acsflow.fdi.thresholds import APPROACHES
+
+    def common(p):
+        p.add_argument("--axis", choices=tuple(AXES), default="yaw")
+        p.add_argument("--model", help="observer model file (default models/AXIS.npz), or "
+                                       "'baseline' for command minus trim")
+        p.add_argument("--out", default=os.path.join("out", "fdi"), help="output folder")
+        p.add_argument("--quiet", action="store_true", help="no progress bar")
+
+    p = sub.add_parser("thresholds", help="threshold curves from fault-free runs, "
+                                          "checked on unseen ones")
+    common(p)
+    p.add_argument("--approach", choices=tuple(APPROACHES), default="recall")
+    p.set_defaults(func=cmd_thresholds)
+
+    p = sub.add_parser("table", help="Tables 4.1-4.4: one fault at t = 100 min by phase")
+    p.add_argument("kind", choices=("vbus", "current"))
+    common(p)
+    p.add_argument("--thresholds", choices=tuple(APPROACHES), default="recall")
+    p.set_defaults(func=cmd_table)
+
+    p = sub.add_parser("robustness", help="Table 4.5: ripple noise +10..100 %%, false alarms")
+    common(p)
+    p.set_defaults(func=cmd_robustness)
+

@@ -1,0 +1,128 @@
+"""The one-axis FDI studies of thesis section 4.1 on diagrams/setpoint.yaml.
+
+Every study is a list of scenario overrides simulated as one cached batch (fdi/sweep.py),
+the observer's residual computed offline from the logged signals (the same arithmetic as
+the ATDNNObserver block: tests/fdi/test_observer.py) and the decision chain of
+fdi/decision.py. Scenarios:
+
+* threshold design: fault-free, setpoints 2.5-7.5 deg in 0.5 deg steps x initial wheel
+  speeds 20, 25, 30 rad/s (Table 2.3) x seeds 1-3;
+* false-alarm check: fault-free, every setpoint x seeds 4-13, each with an initial wheel
+  speed drawn uniformly from 20-30 rad/s (reproducibly), never seen in the design;
+* Tables 4.1-4.4: one fault at t = 100 min at 25 rad/s, seed 7;
+* robustness (Table 4.5): fault-free at 3, 4, 5 deg with the motor ripple raised by
+  10-100 % (the wheel's ``ripple_scale``).
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+
+import numpy as np
+
+from acsflow.fdi import inputs, plant
+from acsflow.fdi.sweep import ROOT, Sweep, simulate
+from acsflow.fdi.thresholds import Thresholds, build, search_alphas
+
+DIAGRAM = os.path.join(ROOT, "diagrams", "setpoint.yaml")
+SETPOINTS = tuple(float(s) for s in np.arange(2.5, 7.51, 0.5))
+SPEEDS = (20.0, 25.0, 30.0)
+DESIGN_SEEDS = (1, 2, 3)
+CHECK_SEEDS = tuple(range(4, 14))
+FAULT_SEED = 7
+ONSET_MIN = 100.0
+FAULT_VALUES = {"vbus": (0.0, 0.5, 2.0, 3.0, 4.0, 5.0),
+                "current": (0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6)}
+"""Tables 4.1-4.4: V_bus 8 -> x V, current limit 1 -> x A."""
+NOISE_STEPS = tuple(range(10, 101, 10))  # % ripple increase, Table 4.5
+NOISE_SETPOINTS = (3.0, 4.0, 5.0)
+NEVER = {"vbus": [[1e9, 1e9, 8.0]], "current": [[1e9, 1e9, 1.0]]}
+
+
+def case(axis: str, setpoint_deg: float, omega0: float = 25.0, seed: int = 1,
+         fault: tuple[str, float] | None = None, onset_min: float = ONSET_MIN,
+         ripple_scale: float = 1.0, temperature_c: float = 23.0) -> dict:
+    """Overrides of setpoint.yaml: ``axis``'s inertia and K_d, the trimmed start, one fault."""
+    rows = dict(NEVER)
+    if fault is not None:
+        kind, value = fault
+        rows[kind] = [[onset_min, 1e9, float(value)]]
+    out = {"setpoint_deg": float(setpoint_deg), "vbus_faults": rows["vbus"],
+           "current_faults": rows["current"], "inertia": plant.AXES[axis],
+           "kd": plant.kd(axis), "omega0": float(omega0),
+           "trim_v": float(plant.friction_trim_v(omega0, temperature_c)),
+           "axis/wheel.temperature_c": float(temperature_c), "seed": int(seed)}
+    if ripple_scale != 1.0:
+        out["axis/wheel.ripple_scale"] = float(ripple_scale)
+    return out
+
+
+def design_cases(axis: str) -> list[dict]:
+    return [case(axis, s, w, seed) for seed in DESIGN_SEEDS for w in SPEEDS for s in SETPOINTS]
+
+
+def check_cases(axis: str) -> list[dict]:
+    rng = np.random.default_rng(2026)
+    return [case(axis, s, round(float(rng.uniform(20.0, 30.0)), 3), seed)
+            for seed in CHECK_SEEDS for s in SETPOINTS]
+
+
+def fault_cases(axis: str, kind: str) -> list[dict]:
+    """Row-major: setpoint, then fault value (the thesis tables' layout)."""
+    return [case(axis, s, 25.0, FAULT_SEED, (kind, v)) for s in SETPOINTS
+            for v in FAULT_VALUES[kind]]
+
+
+def noise_cases(axis: str) -> list[dict]:
+    return [case(axis, s, 25.0, FAULT_SEED, ripple_scale=1.0 + pct / 100.0)
+            for pct in NOISE_STEPS for s in NOISE_SETPOINTS]
+
+
+def run(cases: list[dict], label: str, cache_dir: str | None = None,
+        progress: bool = True) -> Sweep:
+    return simulate(DIAGRAM, cases, cache_dir=cache_dir, label=label, progress=progress)
+
+
+# ----- residuals -----
+@dataclass(frozen=True)
+class Observer:
+    """A residual generator for one axis: an ATDNN model, or None for the trivial baseline
+    (6-s command minus the friction trim at the measured speed, fdi/baseline.py)."""
+
+    name: str
+    model: object | None = None
+
+    def residual(self, sw: Sweep, prefix: str = "axis/") -> np.ndarray:
+        """(B, T) residual: measured torque − estimate [N·m] (baseline: command − trim [V])."""
+        from acsflow.fdi.recall import recall
+
+        command, speed = sw[f"{prefix}command_avg.y"], sw[f"{prefix}wheel.speed"]
+        temps = np.array([c.get("axis/wheel.temperature_c", 23.0) for c in sw.cases])
+        if self.model is None:
+            return inputs.referenced(command, speed, temps[:, None])
+        exo = inputs.exo(self.model.exo_input, command, speed, temps)
+        return sw[f"{prefix}torque_avg.y"] - recall(self.model, exo, exo0=self.model.u0)
+
+
+def setpoints(sw: Sweep, prefix: str = "axis/") -> np.ndarray:
+    return sw[f"{prefix}setpoint.angle"]
+
+
+def design_thresholds(observer: Observer, design: Sweep, approach: str = "recall",
+                      search: bool = True) -> Thresholds:
+    """Curves from the design runs: the thesis's approach (window, α), the std floored by
+    the pooled steady spread (fdi/thresholds.py), α searched for no false alarm on the
+    design runs x 1.25 and never below the thesis's values when ``search``."""
+    r, sp = observer.residual(design), setpoints(design)
+    th = build(r, sp, approach=approach, sample_s=design.sample_s, steady_min=60.0)
+    if search:
+        found = search_alphas(th, r, sp, margin=1.25)
+        th = th.with_alphas(max(found.alpha_upper, th.alpha_upper),
+                            min(found.alpha_lower, th.alpha_lower))
+    return th
+
+
+def false_alarms(observer: Observer, th: Thresholds, sw: Sweep) -> np.ndarray:
+    """(B,) bool: a fault flag anywhere in a fault-free run."""
+    return th.decide(observer.residual(sw), setpoints(sw), sw.time_min).flag.any(axis=1)

@@ -1,0 +1,104 @@
+"""Batched simulation of many scenarios of one diagram, cached on disk by what defines them.
+
+The FDI studies (thresholds, tables, robustness, campaigns) simulate hundreds of scenarios
+of diagrams/setpoint.yaml or acs.yaml. :func:`simulate` runs them as one batched run (the
+compiled backend, a progress bar) and keeps only the logged signals the study needs, as
+(B, T[, 3]) float arrays without the t = 0 sample (fdi/signals.py). The cache file is keyed
+by the diagram's text (and every subsystem file it includes), the overrides, the duration
+and the signal list, so editing a diagram simulates again; ``refresh`` forces it.
+"""
+
+from __future__ import annotations
+
+import glob
+import hashlib
+import json
+import os
+import sys
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+CACHE_DIR = os.path.join(ROOT, "out", "data")
+AXIS_SIGNALS = ("axis/command_avg.y", "axis/torque_avg.y", "axis/setpoint.angle",
+                "axis/wheel.speed", "axis/body.angle", "axis/faults.v_bus",
+                "axis/faults.i_max", "axis/wheel.current")
+"""What the one-axis studies keep of diagrams/setpoint.yaml."""
+
+
+@dataclass(frozen=True)
+class Sweep:
+    """Logged signals of B scenarios: ``signals[name]`` (B, T[, ...]), times (T,) in s."""
+
+    time_s: np.ndarray
+    signals: dict
+    cases: list
+    sample_s: float
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        return self.signals[name]
+
+    @property
+    def time_min(self) -> np.ndarray:
+        return self.time_s / 60.0
+
+    def select(self, rows) -> Sweep:
+        rows = np.asarray(rows)
+        idx = np.flatnonzero(rows) if rows.dtype == bool else rows
+        return Sweep(self.time_s, {k: v[idx] for k, v in self.signals.items()},
+                     [self.cases[i] for i in idx], self.sample_s)
+
+
+def _diagram_hash(diagram: str) -> str:
+    """Hash of the diagram file and every .yaml beside it or under it (its subsystems)."""
+    h = hashlib.sha256()
+    folder = os.path.dirname(os.path.abspath(diagram))
+    files = [diagram] + sorted(glob.glob(os.path.join(folder, "*.yaml")))
+    for path in files:
+        with open(path, "rb") as fh:
+            h.update(fh.read())
+    return h.hexdigest()
+
+
+def simulate(diagram: str, cases: list[dict], duration_s: float | None = None,
+             signals=AXIS_SIGNALS, cache_dir: str | None = None, label: str = "sweep",
+             refresh: bool = False, progress: bool = True) -> Sweep:
+    """Run every override dict of ``cases`` as one batched simulation (cached)."""
+    from acsflow.fdi.registry import REGISTRY
+    from acsflow.runtime.backends import run
+    from acsflow.runtime.graph import resolve
+    from acsflow.runtime.loader import load_diagram
+    from acsflow.runtime.results import atomic_write
+    from acsflow.runtime.scheduler import RunOptions
+
+    cache_dir = CACHE_DIR if cache_dir is None else cache_dir
+    key = json.dumps({"diagram": _diagram_hash(diagram), "cases": cases,
+                      "duration": duration_s, "signals": list(signals)}, sort_keys=True)
+    digest = hashlib.sha256(key.encode()).hexdigest()[:12]
+    path = os.path.join(cache_dir, f"{label}_{digest}.npz")
+    if not refresh and os.path.isfile(path):
+        try:
+            with np.load(path, allow_pickle=False) as z:
+                return Sweep(z["time_s"], {s: z[s] for s in signals}, cases,
+                             float(z["sample_s"]))
+        except (OSError, ValueError, KeyError, EOFError):
+            pass  # damaged: simulate again
+    t0 = time.perf_counter()
+    plan = resolve(load_diagram(diagram, REGISTRY, cases, duration_s))
+    print(f"{label}: simulating {plan.batch} scenarios x {plan.n_steps} steps of "
+          f"{os.path.basename(diagram)} ...", file=sys.stderr)
+    res = run(plan, options=RunOptions(progress=progress))
+    time_s = np.asarray(res.time)[1:]
+    out = {}
+    for s in signals:
+        if s not in res.signals:
+            raise KeyError(f"{diagram}: no logged signal {s!r}")
+        v = np.asarray(res.signals[s], np.float64)[1:]  # (T, B, ...) -> (B, T, ...)
+        out[s] = np.moveaxis(v, 0, 1)
+    sample_s = float(time_s[1] - time_s[0])
+    os.makedirs(cache_dir, exist_ok=True)
+    atomic_write(path, lambda fh: np.savez(fh, time_s=time_s, sample_s=sample_s, **out))
+    print(f"{label}: {time.perf_counter() - t0:.0f} s -> {path}", file=sys.stderr)
+    return Sweep(time_s, out, cases, sample_s)
