@@ -32,6 +32,8 @@ models: $(STAMP)
 	for axis in roll pitch yaw; do \
 	  $(BIN)/acsflow fdi train --axis $$axis --data thesis --input referenced --restarts 2 \
 	    --iters 1500 --seed 0 --quiet --out models/$$axis.npz || exit 1; \
+	  $(BIN)/python -c "from acsflow.fdi.model import load_model as m; \
+	    print(m('models/$$axis.npz').describe())" > models/$$axis.txt || exit 1; \
 	done
 
 lint: $(STAMP)
