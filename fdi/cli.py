@@ -230,3 +230,7 @@ def add_fdi_commands(subparsers) -> None:
     from acsflow.fdi.cli_study import add_study_commands
 
     add_study_commands(sub)
+
+    from acsflow.fdi.cli_threeaxis import add_threeaxis_commands
+
+    add_threeaxis_commands(sub)

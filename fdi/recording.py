@@ -43,16 +43,25 @@ def write(path: str, name: str, time_s: np.ndarray, runs: dict[str, dict[str, di
         sink.close(results)
 
 
+AXIS_NAMES = {"angle": "axis/body.angle", "setpoint": "axis/setpoint.angle",
+              "speed": "axis/wheel.speed", "current": "axis/wheel.current",
+              "i_max": "axis/faults.i_max", "v_bus": "axis/faults.v_bus"}
+"""Where the panels' signals are in a diagrams/setpoint.yaml sweep."""
+ACS_NAMES = {"angle": "acs.angle", "setpoint": "acs.setpoint", "speed": "acs.wheel_speed",
+             "current": "acs.wheel_current", "i_max": "acs.i_max", "v_bus": "acs.v_bus"}
+"""The same in an acs.yaml-based sweep (3-vectors: pass the axis as ``component``)."""
+
+
 def axis_series(sw, b: int, residual_f: np.ndarray, upper: np.ndarray, lower: np.ndarray,
-                flag: np.ndarray, prefix: str = "axis/", component: int | None = None) -> dict:
+                flag: np.ndarray, names: dict = AXIS_NAMES, component: int | None = None) -> dict:
     """The panels of one axis of scenario ``b`` of a sweep (fdi/sweep.py)."""
-    def get(sig):
-        v = sw[prefix + sig][b]
+    def get(key):
+        v = sw[names[key]][b]
         return v if component is None else v[:, component]
 
     return {"fdi.residual": residual_f, "fdi.upper": upper, "fdi.lower": lower,
             "fdi.flag": np.asarray(flag, float),
-            "attitude.angle": np.degrees(get("body.angle")),
-            "attitude.setpoint": np.degrees(get("setpoint.angle")),
-            "wheel.speed": get("wheel.speed"), "motor.current": get("wheel.current"),
-            "motor.i_max": get("faults.i_max"), "bus.v_bus": get("faults.v_bus")}
+            "attitude.angle": np.degrees(get("angle")),
+            "attitude.setpoint": np.degrees(get("setpoint")),
+            "wheel.speed": get("speed"), "motor.current": get("current"),
+            "motor.i_max": get("i_max"), "bus.v_bus": get("v_bus")}

@@ -94,15 +94,21 @@ class Observer:
     model: object | None = None
 
     def residual(self, sw: Sweep, prefix: str = "axis/") -> np.ndarray:
-        """(B, T) residual: measured torque − estimate [N·m] (baseline: command − trim [V])."""
+        """(B, T) residual of a one-axis sweep (signals of axis.yaml under ``prefix``)."""
+        temps = np.array([c.get("axis/wheel.temperature_c", 23.0) for c in sw.cases])
+        return self.residual_of(sw[f"{prefix}command_avg.y"], sw[f"{prefix}torque_avg.y"],
+                                sw[f"{prefix}wheel.speed"], temps)
+
+    def residual_of(self, command, torque, speed, temperature_c=23.0) -> np.ndarray:
+        """Measured torque − estimate [N·m] (baseline: command − trim [V]) from (B, T)
+        records of the 6-s command [V], torque [N·m] and wheel speed [rad/s]."""
         from acsflow.fdi.recall import recall
 
-        command, speed = sw[f"{prefix}command_avg.y"], sw[f"{prefix}wheel.speed"]
-        temps = np.array([c.get("axis/wheel.temperature_c", 23.0) for c in sw.cases])
+        temps = np.broadcast_to(np.asarray(temperature_c, float), command.shape[:1])
         if self.model is None:
             return inputs.referenced(command, speed, temps[:, None])
         exo = inputs.exo(self.model.exo_input, command, speed, temps)
-        return sw[f"{prefix}torque_avg.y"] - recall(self.model, exo, exo0=self.model.u0)
+        return torque - recall(self.model, exo, exo0=self.model.u0)
 
 
 def setpoints(sw: Sweep, prefix: str = "axis/") -> np.ndarray:

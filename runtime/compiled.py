@@ -287,11 +287,7 @@ def _code_text(fn) -> str:
 def _paths(plan: Plan) -> tuple[str, str]:
     """(structure hash, path of the generated module without '.py')."""
     key = _structure_key(codegen.generate(plan), plan)
-    return key, os.path.join(cache_dir(), f"{_safe(plan.diagram.name)}_{key}")
-
-
-def _safe(name: str) -> str:
-    return "".join(c if c.isalnum() else "_" for c in name)[:40] or "plan"
+    return key, os.path.join(cache_dir(), f"plan_{key}")
 
 
 def load(plan: Plan):

@@ -1,0 +1,33 @@
+# Fault isolation study of the thesis, section 4.1.3 (Figures 4.10-4.12): the three-axis
+# ACS (acs.yaml, coupled body dynamics) with a bus-voltage fault on the roll wheel from
+# t = 80 min and a current fault on the pitch wheel from t = 120 min, overlapping; the yaw
+# wheel stays healthy and its observer must raise no flag. All axes step to setpoint_deg
+# at t = 0 (run several at once with --batch setpoint_deg=3,5,7).
+#   acsflow fdi isolation                 # runs this diagram with the three observers
+schema: 1
+diagram: isolation
+description: faults on roll (V_bus, 80 min) and pitch (current, 120 min), yaw healthy
+parameters:
+  setpoint_deg: 5.0                      # all three axes, deg
+  roll_vbus_faults: [[80, 1e9, 3.0]]     # 8 -> 3 V from t = 80 min
+  pitch_current_faults: [[120, 1e9, 0.3]]  # 1 -> 0.3 A from t = 120 min
+  omega0: 25.0                           # initial wheel speeds, rad/s
+  trim_v: 2.105                          # friction trim at omega0 (formula in acs.yaml)
+  dt: 0.01                               # base step, s
+blocks:
+  acs:
+    type: acs.yaml
+    params:
+      omega0: $omega0
+      trim_v: $trim_v
+      dt: $dt
+      roll_setpoint_deg: $setpoint_deg
+      pitch_setpoint_deg: $setpoint_deg
+      yaw_setpoint_deg: $setpoint_deg
+      roll_vbus_faults: $roll_vbus_faults
+      pitch_current_faults: $pitch_current_faults
+simulation: {dt: $dt, duration: 14400.0, integrator: rk4, seed: 1}   # 240 min
+log:
+  every: 6.0              # 0.1 min
+  signals: [acs.angle, acs.setpoint, acs.command_avg, acs.torque_avg, acs.wheel_speed,
+            acs.wheel_current, acs.v_bus, acs.i_max]

@@ -1,0 +1,205 @@
+"""``acsflow fdi isolation|case``: three observers on the coupled three-axis ACS.
+
+    acsflow fdi isolation                      # section 4.1.3, diagrams/isolation.yaml
+    acsflow fdi case F1|F2 [--case 1|2|3]      # section 4.2, diagrams/patterns/*.yaml
+
+Observers: models/roll.npz, pitch.npz, yaw.npz (``--models DIR``), each with the recall
+thresholds of its axis (fdi/study.py). Writes Markdown, a PNG and a Rerun recording into
+``--out`` (default out/fdi) and prints every declared fault against the truth.
+"""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+
+from acsflow.fdi.threeaxis import AXES
+
+
+def bank(models_dir: str, quiet: bool):
+    """Observers and threshold curves of the three axes."""
+    from acsflow.cli import CLIError
+    from acsflow.fdi import study
+    from acsflow.fdi.model import load_model
+
+    observers, thresholds = {}, {}
+    for axis in AXES:
+        path = os.path.join(models_dir, f"{axis}.npz")
+        try:
+            observers[axis] = study.Observer(axis, load_model(path))
+        except ValueError as exc:
+            raise CLIError(f"{exc} (make models writes {models_dir}/AXIS.npz)") from None
+        design = study.run(study.design_cases(axis), f"design_{axis}", progress=not quiet)
+        thresholds[axis] = study.design_thresholds(observers[axis], design)
+    return observers, thresholds
+
+
+def match(declared: list[dict], faults: list[dict], grace_min: float = 60.0):
+    """Pair each fault with the first declaration on its axis within [onset, removal +
+    grace]; the other declarations are false alarms (axis, declaration)."""
+    used, pairs = set(), []
+    for f in faults:
+        hit = None
+        for i, d in enumerate(declared):
+            if i not in used and d["axis"] == f["axis"] and \
+                    f["onset_min"] <= d["time_min"] <= f["removal_min"] + grace_min:
+                hit = i
+                break
+        if hit is not None:
+            used.add(hit)
+        pairs.append((f, declared[hit] if hit is not None else None))
+    return pairs, [d for i, d in enumerate(declared) if i not in used]
+
+
+def report_lines(pairs, extra) -> list[str]:
+    lines = ["| axis | fault | onset (min) | removal (min) | declared (min) | delay (min) "
+             "| excursion began (min) | class |", "|---|---|---|---|---|---|---|---|"]
+    for f, d in pairs:
+        what = (f"V_bus 8 -> {f['value']:g} V" if f["kind"] == "vbus"
+                else f"current 1 -> {f['value']:g} A")
+        dec = (f"{d['time_min']:.1f} | {d['time_min'] - f['onset_min']:.1f} | "
+               f"{d['onset_min']:.1f} | {d['magnitude']}" if d else "not declared | - | - | -")
+        lines.append(f"| {f['axis']} | {what} | {f['onset_min']:g} | "
+                     f"{f['removal_min']:g} | {dec} |")
+    lines += ["", f"Declarations matching no fault (false alarms): {len(extra)}"
+              + "".join(f"; {d['axis']} at t = {d['time_min']:.1f} min" for d in extra)]
+    return lines
+
+
+def declarations(views, b: int) -> list[dict]:
+    out = [{"axis": axis, **d} for axis, v in views.items() for d in v.declared(b)]
+    return sorted(out, key=lambda d: d["time_min"])
+
+
+def cmd_isolation(args) -> int:
+    from acsflow.fdi import threeaxis
+
+    observers, thresholds = bank(args.models, args.quiet)
+    sw = threeaxis.isolation(progress=not args.quiet)
+    views = threeaxis.observe(sw, observers, thresholds)
+    faults = [{"axis": "roll", "kind": "vbus", "value": 3.0, "onset_min": 80.0,
+               "removal_min": 1e9},
+              {"axis": "pitch", "kind": "current", "value": 0.3, "onset_min": 120.0,
+               "removal_min": 1e9}]
+    lines = ["# Fault isolation (section 4.1.3): roll V_bus 8 -> 3 V at 80 min, pitch current "
+             "1 -> 0.3 A at 120 min, yaw healthy", ""]
+    for b, c in enumerate(sw.cases):
+        pairs, extra = match(declarations(views, b), faults)
+        lines += [f"## all axes at {c['setpoint_deg']:g} deg", ""] + report_lines(pairs, extra)
+        lines += [""]
+    os.makedirs(args.out, exist_ok=True)
+    stem = os.path.join(args.out, "isolation")
+    _write(stem + ".md", "\n".join(lines) + "\n")
+    figure(sw, views, 1, stem + ".png", "isolation, 5 deg: faults on roll (80 min) and "
+                                         "pitch (120 min), yaw healthy")
+    recording(sw, views, stem + ".rrd", "isolation",
+              {f"sp{c['setpoint_deg']:g}".replace(".", "p"): b for b, c in enumerate(sw.cases)})
+    print("\n".join(lines))
+    print(f"wrote {stem}.md, .png, .rrd")
+    return 0
+
+
+def cmd_case(args) -> int:
+    from acsflow.fdi import threeaxis
+
+    observers, thresholds = bank(args.models, args.quiet)
+    cases = tuple(args.case) if args.case else (1, 2, 3)
+    sw = threeaxis.case_study(args.pattern, progress=not args.quiet)  # all three, one batch
+    views = threeaxis.observe(sw, observers, thresholds)
+    lines = [f"# Fault pattern {args.pattern} (section 4.2), three observers", ""]
+    for case in cases:
+        b = case - 1
+        pairs, extra = match(declarations(views, b), threeaxis.truth(args.pattern, case))
+        faulty = ", ".join(threeaxis.CASES[case])
+        lines += [f"## case {case}: faulty wheels {faulty}", ""] + report_lines(pairs, extra)
+        lines += [""]
+    os.makedirs(args.out, exist_ok=True)
+    stem = os.path.join(args.out, f"case_{args.pattern}")
+    _write(stem + ".md", "\n".join(lines) + "\n")
+    figure(sw, views, cases[0] - 1, stem + ".png",
+           f"{args.pattern} case {cases[0]} (faulty: {', '.join(threeaxis.CASES[cases[0]])})")
+    recording(sw, views, stem + ".rrd", f"case_{args.pattern}",
+              {f"case{c}": c - 1 for c in cases})
+    print("\n".join(lines))
+    print(f"wrote {stem}.md, .png, .rrd")
+    return 0
+
+
+def _write(path: str, text: str) -> None:
+    from acsflow.runtime.results import atomic_write
+
+    atomic_write(path, lambda fh: fh.write(text.encode()))
+
+
+def figure(sw, views, b: int, path: str, title: str) -> None:
+    """Per axis: attitude and setpoint, filtered residual with its band and flags."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from acsflow.runtime.results import atomic_write
+
+    t = sw.time_min
+    fig, ax = plt.subplots(6, 1, figsize=(11, 13), sharex=True)
+    for i, axis in enumerate(AXES):
+        a = ax[2 * i]
+        a.plot(t, np.degrees(sw["acs.angle"][b, :, i]), lw=0.8, label="attitude")
+        a.plot(t, np.degrees(sw["acs.setpoint"][b, :, i]), "k--", lw=0.6, label="setpoint")
+        a.set_ylabel(f"{axis} (deg)")
+        a.legend(fontsize=7, loc="upper right")
+        v, r = views[axis], ax[2 * i + 1]
+        r.plot(t, v.filtered[b], lw=0.8, label="filtered residual")
+        r.plot(t, v.upper[b], "r--", lw=0.6, label="thresholds")
+        r.plot(t, v.lower[b], "r--", lw=0.6)
+        flag = v.decision.flag[b].astype(bool)
+        if flag.any():
+            r.fill_between(t, 0, 1, where=flag, transform=r.get_xaxis_transform(),
+                           color="orange", alpha=0.25, label="fault flag")
+        faulty = (sw["acs.v_bus"][b, :, i] < 8.0) | (sw["acs.i_max"][b, :, i] < 1.0)
+        if faulty.any():
+            r.fill_between(t, 0, 0.08, where=faulty, transform=r.get_xaxis_transform(),
+                           color="k", alpha=0.5, label="fault applied")
+        span = np.concatenate([v.upper[b, t > 60], v.lower[b, t > 60]])
+        width = span.max() - span.min() + 1e-12
+        r.set_ylim(span.min() - 2 * width, span.max() + 8 * width)
+        r.set_ylabel(f"{axis} residual (N m)")
+        r.legend(fontsize=7, loc="upper right")
+    for a in ax:
+        a.grid(alpha=0.3)
+    ax[-1].set_xlabel("time (min)")
+    fig.suptitle(title, fontsize=10)
+    fig.tight_layout()
+    atomic_write(path, lambda fh: fig.savefig(fh, format="png", dpi=80))
+    plt.close(fig)
+
+
+def recording(sw, views, path: str, name: str, runs: dict[str, int]) -> None:
+    from acsflow.fdi import recording as rec
+
+    out = {}
+    for label, b in runs.items():
+        out[label] = {}
+        for i, axis in enumerate(AXES):
+            v = views[axis]
+            out[label][axis] = rec.axis_series(sw, b, v.filtered[b], v.upper[b], v.lower[b],
+                                               v.decision.flag[b], rec.ACS_NAMES, component=i)
+    rec.write(path, name, sw.time_s, out)
+
+
+def add_threeaxis_commands(sub) -> None:
+    def common(p):
+        p.add_argument("--models", default="models", help="folder with roll/pitch/yaw.npz")
+        p.add_argument("--out", default=os.path.join("out", "fdi"), help="output folder")
+        p.add_argument("--quiet", action="store_true", help="no progress bar")
+
+    p = sub.add_parser("isolation", help="section 4.1.3: faults on roll and pitch, yaw clean")
+    common(p)
+    p.set_defaults(func=cmd_isolation)
+    p = sub.add_parser("case", help="section 4.2: fault pattern F1 or F2, cases 1-3")
+    p.add_argument("pattern", choices=("F1", "F2"))
+    p.add_argument("--case", type=int, choices=(1, 2, 3), action="append",
+                   help="report this case (repeatable; default all three)")
+    common(p)
+    p.set_defaults(func=cmd_case)
