@@ -34,6 +34,8 @@ models: $(STAMP)
 	    --iters 1500 --seed 0 --quiet --out models/$$axis.npz || exit 1; \
 	  $(BIN)/python -c "from acsflow.fdi.model import load_model as m; \
 	    print(m('models/$$axis.npz').describe())" > models/$$axis.txt || exit 1; \
+	  $(BIN)/acsflow fdi thresholds --axis $$axis --quiet --out models/ || exit 1; \
+	  mv models/thresholds_$${axis}_recall.npz models/$${axis}_thresholds.npz || exit 1; \
 	done
 
 lint: $(STAMP)

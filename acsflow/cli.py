@@ -320,12 +320,13 @@ def build_parser() -> argparse.ArgumentParser:
                         "an even share per worker)")
     p.set_defaults(func=cmd_run)
 
-    p = sub.add_parser("demo", help="the main job: a simulated fault, its detection, a "
-                                    "recording and a figure")
+    p = sub.add_parser("demo", help="the main job: fault pattern F1 on the yaw wheel, three "
+                                    "observers, declared faults, a recording and a figure")
     p.add_argument("--out", default="out/demo", help="output folder")
-    p.add_argument("--backend", choices=("compiled", "interpreted"), default="compiled")
+    p.add_argument("--duration-min", type=float, default=3000.0,
+                   help="simulated minutes of the pattern (3000: all of it)")
     p.set_defaults(func=lambda a: __import__("acsflow.demo", fromlist=["main"]).main(
-        a.out, a.backend))
+        a.out, a.duration_min))
 
     p = sub.add_parser("check", help="validate a diagram; print its execution order and rates")
     diagram_args(p)

@@ -1,29 +1,28 @@
-"""The main job (`make demo`) end to end on a reduced set of fault-free runs."""
+"""The main job (`make demo`) end to end on the first 400 minutes of F1 case 1."""
 
 import os
 
 import numpy as np
 
 from acsflow import demo
-from acsflow.runtime.results import Results
 from acsflow.runtime.streaming import read_rrd
 
 
-def test_demo_detects_the_fault_and_writes_its_files(tmp_path, monkeypatch, capsys):
-    monkeypatch.setattr(demo, "HEALTHY_SETPOINTS", (4.0, 6.0))
-    monkeypatch.setattr(demo, "SEEDS", (1, 2, 3))
-    monkeypatch.setattr(demo, "FIT_SEEDS", (1, 2))
-    assert demo.main(str(tmp_path)) == 0
+def test_demo_declares_the_yaw_fault_and_writes_its_files(tmp_path, capsys):
+    assert demo.main(str(tmp_path), duration_min=400.0) == 0
     out = capsys.readouterr().out
-    assert "declared: yaw wheel fault at t = " in out
-    declared = float(out.split("declared: yaw wheel fault at t = ")[1].split(" min")[0])
-    assert demo.FAULT[0] < declared <= demo.FAULT[0] + 40.0  # after the onset, within 40 min
-    assert "false alarms on 2 held-out fault-free runs: 0" in out
+    # F1-1: V_bus 8 -> 4 V on yaw at 100-200 min is declared; F1-2 (8 -> 5 V) is not
+    row = next(line for line in out.splitlines() if line.startswith("| yaw | V_bus 8 -> 4 V"))
+    declared = float(row.split("|")[5])
+    assert 100.0 + 20.0 <= declared <= 160.0  # 20-min persistence after the onset at 100
+    assert "| yaw | V_bus 8 -> 5 V | 300 | 400 | not declared" in out
+    assert "declared 1 of 2 faults, 0 false alarms" in out
     for name in ("demo.npz", "demo.rrd", "demo.png"):
         assert os.path.getsize(tmp_path / name) > 0
-    results = Results.load(str(tmp_path / "demo.npz"))
+    with np.load(tmp_path / "demo.npz") as z:
+        flag, t = z["yaw_flag"], z["time_s"] / 60.0
+        assert t[np.argmax(flag)] == declared and not z["roll_flag"].any()
     recorded = read_rrd(str(tmp_path / "demo.rrd"))
-    t, flag = recorded["/demo/fdi/yaw/flag"]
-    assert flag.max() == 1.0 and t[np.argmax(flag[:, 0])] / 60.0 == declared
-    angle = recorded["/demo/axis/body/angle"][1][:, 0]
-    np.testing.assert_array_equal(angle, results.signals["axis/body.angle"][1:, -1])
+    tr, rflag = recorded["/demo/F1_case1/yaw/fdi/flag"]
+    np.testing.assert_array_equal(rflag[:, 0], flag)
+    assert "/demo/F1_case1/pitch/bus/v_bus" in recorded

@@ -1,0 +1,201 @@
+"""docs/results.md: our reproduction of the thesis's chapter 4, side by side with its tables.
+
+    python -m acsflow.fdi.results_doc [--out docs/results.md]     (make results)
+
+Runs (or reads from the out/data cache) every study with the committed observers
+(models/*.npz) and writes docs/results.md plus the full tables and figures under
+docs/results/. Only simulated numbers go into the Markdown (no timings, no dates), so a
+clean clone regenerates the committed file exactly.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+
+import numpy as np
+
+from acsflow.fdi import compare, study, tables, threeaxis
+from acsflow.fdi.cli_threeaxis import declarations, match
+from acsflow.fdi.model import load_model
+from acsflow.fdi.sweep import ROOT
+
+AXIS = "yaw"  # the thesis's observed axis for Tables 4.1-4.6
+
+
+def observers(models_dir: str):
+    obs, ths, designs = {}, {}, {}
+    for axis in threeaxis.AXES:
+        obs[axis] = study.Observer(axis, load_model(os.path.join(models_dir, f"{axis}.npz")))
+        designs[axis] = study.run(study.design_cases(axis), f"design_{axis}")
+        ths[axis] = study.design_thresholds(obs[axis], designs[axis])
+    return obs, ths, designs
+
+
+def false_alarm_section(obs, ths) -> list[str]:
+    lines = ["## Zero false alarms: fault-free runs never seen by the thresholds", "",
+             f"Thresholds per axis from {len(study.design_cases('yaw'))} fault-free runs "
+             "(setpoints 2.5-7.5 deg in 0.5 deg steps x initial wheel speeds 20, 25, 30 rad/s "
+             f"x seeds {study.DESIGN_SEEDS}); checked on {len(study.check_cases('yaw'))} "
+             f"others (every setpoint x seeds {study.CHECK_SEEDS[0]}-{study.CHECK_SEEDS[-1]}, "
+             "each with an initial wheel speed drawn from 20-30 rad/s).", "",
+             "| axis | observer input | window | alpha up / low | std floor (N m) "
+             "| false alarms |", "|---|---|---|---|---|---|"]
+    for axis in threeaxis.AXES:
+        check = study.run(study.check_cases(axis), f"check_{axis}")
+        fa = study.false_alarms(obs[axis], ths[axis], check)
+        th = ths[axis]
+        lines.append(f"| {axis} | {obs[axis].model.exo_input} | {th.window} | "
+                     f"{th.alpha_upper:+.2f} / {th.alpha_lower:+.2f} | {th.std_floor:.3g} | "
+                     f"{int(fa.sum())} / {fa.size} |")
+    return lines + [""]
+
+
+def tables_section(obs, ths, designs, folder: str) -> list[str]:
+    lines = ["## Tables 4.1-4.4: one fault at t = 100 min, yaw", "",
+             "Cells: setpoints (of 11) with the fault detected in the phase (D or D but "
+             "ambiguous), and the mean delay from the phase start of those that state one "
+             "(T.P. 100-120 min, I.P. 120-160, S.S. > 160). Ours | thesis. Full tables, "
+             "cell by cell with the thesis's cell under ours: docs/results/table_*.md.", ""]
+    o = obs[AXIS]
+    for kind in ("vbus", "current"):
+        sw = study.run(study.fault_cases(AXIS, kind), f"faults_{AXIS}_{kind}")
+        for approach in ("recall", "training"):
+            th = ths[AXIS] if approach == "recall" else study.design_thresholds(
+                o, designs[AXIS], approach)
+            rows = tables.fault_table(o, th, sw, kind)
+            name = f"table_{compare.TABLE[kind, approach].replace('.', '_')}"
+            full = tables.markdown(rows, kind, tables.thesis_cells(kind, approach))
+            _write(os.path.join(folder, name + ".md"),
+                   f"# Table {compare.TABLE[kind, approach]} ({kind}, {approach} thresholds: "
+                   f"window {th.window}, alpha {th.alpha_upper:+.2f} / {th.alpha_lower:+.2f})"
+                   "\n\nOurs, with the thesis's cell in italics below.\n\n" + full + "\n")
+            lines += [f"### Table {compare.TABLE[kind, approach]}: {kind}, {approach} "
+                      f"thresholds (window {th.window}, alpha {th.alpha_upper:+.2f} / "
+                      f"{th.alpha_lower:+.2f})", "", compare.side_by_side(rows, kind, approach),
+                      ""]
+    return lines
+
+
+def robustness_section(obs, ths) -> list[str]:
+    sw = study.run(study.noise_cases(AXIS), f"noise_{AXIS}")
+    rows = tables.robustness_rows(obs[AXIS], ths[AXIS], sw)
+    text = tables.robustness_markdown(rows)
+    return ["## Table 4.5: ripple noise raised 10-100 %, fault-free, yaw at 3, 4, 5 deg", "",
+            compare.robustness_side_by_side(rows), "", text.splitlines()[-1]
+            + " (thesis: up to +70 %).", ""]
+
+
+def isolation_section(obs, ths) -> list[str]:
+    sw = threeaxis.isolation()
+    views = threeaxis.observe(sw, obs, ths)
+    lines = ["## Isolation (4.1.3): roll V_bus 8 -> 3 V from 80 min, pitch 1 -> 0.3 A from "
+             "120 min, yaw healthy (coupled three-axis diagram)", "",
+             "| setpoint | roll declared (min) | pitch declared (min) | yaw flags |",
+             "|---|---|---|---|"]
+    for b, c in enumerate(sw.cases):
+        d = declarations(views, b)
+        first = {a: next((x["time_min"] for x in d if x["axis"] == a), None)
+                 for a in threeaxis.AXES}
+        yaw = sum(1 for x in d if x["axis"] == "yaw")
+        lines.append(f"| {c['setpoint_deg']:g} deg | {_t(first['roll'])} | "
+                     f"{_t(first['pitch'])} | {yaw} |")
+    return lines + [""]
+
+
+def case_section(obs, ths) -> list[str]:
+    thesis = compare._read("table_4_6.csv")
+    lines = ["## Case studies (4.2, Table 4.6): F1 and F2 over 3000 min, three observers", "",
+             "Case 1: faults on yaw; case 2: on roll and pitch (yaw healthy); case 3: on all "
+             "three. 'first crossing' is the delay from the onset to the first threshold "
+             "crossing (the thesis's 'Detected with N delay'), 'declared' the 20-min-"
+             "confirmed flag. The thesis observed yaw only.", ""]
+    for pattern in ("F1", "F2"):
+        sw = threeaxis.case_study(pattern)
+        views = threeaxis.observe(sw, obs, ths)
+        summary = []
+        for case in (1, 2, 3):
+            b = case - 1
+            pairs, extra = match(declarations(views, b), threeaxis.truth(pattern, case))
+            hit = sum(d is not None for _, d in pairs)
+            summary.append(f"case {case}: {hit}/{len(pairs)} faults declared, "
+                           f"{len(extra)} false alarms"
+                           + "".join(f" ({d['axis']} {d['time_min']:.0f} min)" for d in extra))
+        lines += [f"### {pattern}", "", "; ".join(summary) + ".", "",
+                  "| yaw fault | onset | case 1: first crossing / declared (min after onset) "
+                  "| thesis case 1 | case 3: ours | thesis case 3 |", "|---|---|---|---|---|---|"]
+        for f in threeaxis.truth(pattern, 1):
+            cells = []
+            for case in (1, 3):
+                rows = threeaxis.fault_rows(views["yaw"], case - 1,
+                                            [g for g in threeaxis.truth(pattern, case)
+                                             if g["axis"] == "yaw"], sw.time_min[-1])
+                occ = next(r["occurrence"] for r in rows if r["onset_min"] == f["onset_min"]
+                           and r["kind"] == f["kind"])
+                cells.append(f"{_t(occ.detection_delay_min)} / {_t(occ.declaration_delay_min)}")
+                th = [r for r in thesis if r["pattern"] == pattern and r["case"] == str(case)
+                      and r["event"] == "occurrence" and r["fault_kind"] == f["kind"]
+                      and float(r["fault_onset_min"]) == f["onset_min"]]
+                cells.append(("detected" if th[0]["fault_detected"] == "yes" else "undetected")
+                             + (f", {th[0]['detection_delay_min']} min"
+                                if th[0]["detection_delay_min"] else "") if th else "n/a")
+            what = (f"V_bus 8 -> {f['value']:g} V" if f["kind"] == "vbus"
+                    else f"current 1 -> {f['value']:g} A")
+            lines.append(f"| {what} | {f['onset_min']:g} | " + " | ".join(cells) + " |")
+        lines += [""]
+    return lines
+
+
+def _t(x) -> str:
+    return "-" if x is None or (isinstance(x, float) and np.isnan(x)) else f"{x:.1f}"
+
+
+def _write(path: str, text: str) -> None:
+    from acsflow.runtime.results import atomic_write
+
+    os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
+    atomic_write(path, lambda fh: fh.write(text.encode()))
+
+
+HEADER = """# Results: the thesis's chapter 4 reproduced, side by side
+
+Generated by `make results` (`python -m acsflow.fdi.results_doc`) from the committed
+observers `models/{roll,pitch,yaw}.npz` (6x3x1 ATDNN, 33 weights + 33 delays, the
+'referenced' input: command minus the friction trim at the measured wheel speed; see
+models/README.md and docs/atdnn.md) and the thesis's tables as extracted in
+`../shared/reference/thesis_tables/`. Do not edit: regenerate.
+
+Detector: residual = measured - estimated 6-s reaction torque; 25-min moving average
+(250 samples; training approach 305); threshold curves mean + alpha x std over fault-free
+runs as functions of the time since the last setpoint change, the std floored by the
+pooled steady-state spread (beyond the thesis: fdi/thresholds.py); alpha searched for no
+false alarm on the design runs x 1.25, never below the thesis's (+5/-5; +25/-9); a fault
+is declared after 20 min outside the band.
+"""
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--out", default=os.path.join(ROOT, "docs", "results.md"))
+    ap.add_argument("--models", default=os.path.join(ROOT, "models"))
+    args = ap.parse_args(argv)
+    folder = os.path.join(os.path.dirname(os.path.abspath(args.out)), "results")
+    obs, ths, designs = observers(args.models)
+    lines = [HEADER]
+    lines += false_alarm_section(obs, ths)
+    lines += tables_section(obs, ths, designs, folder)
+    lines += robustness_section(obs, ths)
+    lines += isolation_section(obs, ths)
+    lines += case_section(obs, ths)
+    notes = os.path.join(ROOT, "docs", "results_notes.md")
+    if os.path.isfile(notes):
+        with open(notes) as fh:
+            lines += [fh.read()]
+    _write(args.out, "\n".join(lines).rstrip() + "\n")
+    print(f"wrote {args.out} and {folder}/", file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
