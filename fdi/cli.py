@@ -234,3 +234,7 @@ def add_fdi_commands(subparsers) -> None:
     from acsflow.fdi.cli_threeaxis import add_threeaxis_commands
 
     add_threeaxis_commands(sub)
+
+    from acsflow.fdi.cli_campaign import add_campaign_commands
+
+    add_campaign_commands(sub)

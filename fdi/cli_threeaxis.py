@@ -37,19 +37,16 @@ def bank(models_dir: str, quiet: bool):
 
 def match(declared: list[dict], faults: list[dict], grace_min: float = 60.0):
     """Pair each fault with the first declaration on its axis within [onset, removal +
-    grace]; the other declarations are false alarms (axis, declaration)."""
-    used, pairs = set(), []
-    for f in faults:
-        hit = None
-        for i, d in enumerate(declared):
-            if i not in used and d["axis"] == f["axis"] and \
-                    f["onset_min"] <= d["time_min"] <= f["removal_min"] + grace_min:
-                hit = i
-                break
-        if hit is not None:
-            used.add(hit)
-        pairs.append((f, declared[hit] if hit is not None else None))
-    return pairs, [d for i, d in enumerate(declared) if i not in used]
+    grace]. Later declarations in that window (the residual re-entering the band, e.g. at a
+    setpoint change, and leaving it again) repeat the same fault; the declarations in no
+    fault's window are false alarms (axis, declaration)."""
+    def window(f, d):
+        return d["axis"] == f["axis"] and \
+            f["onset_min"] <= d["time_min"] <= f["removal_min"] + grace_min
+
+    pairs = [(f, next((d for d in declared if window(f, d)), None)) for f in faults]
+    extra = [d for d in declared if not any(window(f, d) for f in faults)]
+    return pairs, extra
 
 
 def report_lines(pairs, extra) -> list[str]:

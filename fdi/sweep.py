@@ -10,10 +10,10 @@ and the signal list, so editing a diagram simulates again; ``refresh`` forces it
 
 from __future__ import annotations
 
-import glob
 import hashlib
 import json
 import os
+import re
 import sys
 import time
 from dataclasses import dataclass
@@ -52,13 +52,19 @@ class Sweep:
 
 
 def _diagram_hash(diagram: str) -> str:
-    """Hash of the diagram file and every .yaml beside it or under it (its subsystems)."""
-    h = hashlib.sha256()
-    folder = os.path.dirname(os.path.abspath(diagram))
-    files = [diagram] + sorted(glob.glob(os.path.join(folder, "*.yaml")))
-    for path in files:
+    """Hash of the diagram file and of every subsystem file it includes (``type: X.yaml``),
+    recursively."""
+    h, todo, seen = hashlib.sha256(), [os.path.abspath(diagram)], set()
+    while todo:
+        path = todo.pop()
+        if path in seen:
+            continue
+        seen.add(path)
         with open(path, "rb") as fh:
-            h.update(fh.read())
+            text = fh.read()
+        h.update(text)
+        for name in re.findall(rb"type:\s*([\w./-]+\.yaml)", text):
+            todo.append(os.path.normpath(os.path.join(os.path.dirname(path), name.decode())))
     return h.hexdigest()
 
 

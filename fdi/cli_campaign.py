@@ -1,0 +1,150 @@
+"""``acsflow fdi campaign`` and ``acsflow fdi train-gru``: the Monte Carlo campaign and rivals.
+
+    acsflow fdi train-gru --axis yaw [--iters 800] [--out out/models/yaw_gru.npz]
+    acsflow fdi campaign [--n 40] [--seed 1] [--detectors atdnn,linear,baseline[,gru]]
+
+The campaign draws random fault schedules (fdi/campaign.py: axis, kind, magnitude, onset,
+duration, overlap) over random setpoints, wheel speeds and seeds, simulates every axis of
+every scenario as one batched run of diagrams/setpoint.yaml (the axes couple only through
+~1e-8 N*m gyroscopic terms; the coupled diagram is checked by ``acsflow fdi isolation``),
+and scores each detector through the same decision chain: detection rate, false alarms per
+1000 h, median and 90th-percentile delay, isolation, by kind and magnitude class.
+Detectors: ``atdnn`` (models/AXIS.npz), ``linear`` (the linear wheel model, fdi/rivals.py),
+``baseline`` (command minus trim, V), ``gru`` (out/models/AXIS_gru.npz from train-gru).
+"""
+
+from __future__ import annotations
+
+import os
+
+from acsflow.fdi.threeaxis import AXES
+
+GRU_DIR = os.path.join("out", "models")
+
+
+def cmd_train_gru(args) -> int:
+    from acsflow.fdi import datasets
+    from acsflow.fdi.rivals import save_gru, train_gru
+
+    rec = datasets.records("thesis", args.axis)
+    obs = train_gru(rec, seed=args.seed, iters=args.iters, window=200, name=f"{args.axis}_gru")
+    out = args.out or os.path.join(GRU_DIR, f"{args.axis}_gru.npz")
+    os.makedirs(os.path.dirname(os.path.abspath(out)), exist_ok=True)
+    save_gru(obs, out)
+    print(f"GRU observer ({obs.hidden} hidden) for {args.axis}: train MSE "
+          f"{obs.meta['train_mse']:.3g} (normalised), {obs.meta['seconds']:.0f} s -> {out}")
+    return 0
+
+
+def detectors(names: list[str], axis: str, models_dir: str):
+    """name -> residual generator for ``axis``."""
+    from acsflow.cli import CLIError
+    from acsflow.fdi.model import load_model
+    from acsflow.fdi.rivals import LinearObserver, load_gru
+    from acsflow.fdi.study import Observer
+
+    out = {}
+    for name in names:
+        try:
+            if name == "atdnn":
+                out[name] = Observer("atdnn", load_model(os.path.join(models_dir, f"{axis}.npz")))
+            elif name == "linear":
+                out[name] = LinearObserver()
+            elif name == "baseline":
+                out[name] = Observer("baseline")
+            elif name == "gru":
+                out[name] = load_gru(os.path.join(GRU_DIR, f"{axis}_gru.npz"))
+            else:
+                raise CLIError(f"--detectors: unknown detector {name!r} "
+                               "(choose from atdnn, linear, baseline, gru)")
+        except ValueError as exc:
+            raise CLIError(f"{exc} (make models / acsflow fdi train-gru write them)") from None
+    return out
+
+
+def run_campaign(n: int, seed: int, names: list[str], models_dir: str, progress: bool = True):
+    """{detector: Score}, the scenarios, and per detector the false alarms on the
+    unseen fault-free check runs (fdi/study.py) of each axis."""
+    from acsflow.fdi import campaign, study
+    from acsflow.fdi.sweep import simulate
+
+    scenarios = campaign.draw_scenarios(n, seed)
+    duration = max(s.duration_min for s in scenarios)
+    declared = {name: [[] for _ in scenarios] for name in names}
+    checks = {name: 0 for name in names}
+    for axis in AXES:
+        cases = [campaign.overrides(s, axis) for s in scenarios]
+        sw = simulate(study.DIAGRAM, cases, duration_s=60.0 * duration,
+                      label=f"campaign_{axis}_{seed}", progress=progress)
+        design = study.run(study.design_cases(axis), f"design_{axis}", progress=progress)
+        check = study.run(study.check_cases(axis), f"check_{axis}", progress=progress)
+        for name, det in detectors(names, axis, models_dir).items():
+            th = study.design_thresholds(det, design)
+            checks[name] += int(study.false_alarms(det, th, check).sum())
+            dec = th.decide(det.residual(sw), study.setpoints(sw), sw.time_min)
+            for b in range(len(scenarios)):
+                declared[name][b] += [campaign.Declaration(axis, t, o)
+                                      for t, o in campaign.events_from_decision(dec, b)]
+    scores = {name: campaign.score(scenarios, declared[name]) for name in names}
+    return scores, scenarios, checks
+
+
+def markdown(scores, scenarios, checks, n_check: int) -> str:
+    n_faults = sum(len(s.faults) for s in scenarios)
+    lines = [f"{len(scenarios)} scenarios of {scenarios[0].duration_min:g} min x 3 axes, "
+             f"{n_faults} faults; detectors scored through the same decision chain.", "",
+             "| detector | detection rate | false alarms / 1000 h | median delay (min) "
+             "| p90 delay (min) | isolation | false alarms on the check runs |",
+             "|---|---|---|---|---|---|---|"]
+    for name, s in scores.items():
+        lines.append(f"| {name} | {s.detection_rate:.3f} | {s.false_alarms_per_1000h:.2f} | "
+                     f"{s.median_delay_min:.1f} | {s.p90_delay_min:.1f} | "
+                     f"{s.isolation_accuracy:.3f} | {checks[name]} / {n_check} |")
+    kinds = list(next(iter(scores.values())).by_class)
+    lines += ["", "Detection rate by kind and magnitude class (faults in the class):", "",
+              "| detector | " + " | ".join(f"{k} {m}" for k, m in kinds) + " |",
+              "|---|" + "---|" * len(kinds)]
+    for name, s in scores.items():
+        lines.append(f"| {name} | " + " | ".join(
+            f"{s.by_class[c][1]:.2f} ({s.by_class[c][0]})" if s.by_class[c][0] else "-"
+            for c in kinds) + " |")
+    return "\n".join(lines)
+
+
+def cmd_campaign(args) -> int:
+    from acsflow.fdi import study
+    from acsflow.runtime.results import atomic_write
+
+    names = [x.strip() for x in args.detectors.split(",") if x.strip()]
+    scores, scenarios, checks = run_campaign(args.n, args.seed, names, args.models,
+                                             not args.quiet)
+    text = markdown(scores, scenarios, checks, 3 * len(study.check_cases("yaw")))
+    os.makedirs(args.out, exist_ok=True)
+    path = os.path.join(args.out, f"campaign_{args.seed}.md")
+    atomic_write(path, lambda fh: fh.write(f"# Monte Carlo campaign (seed {args.seed})\n\n"
+                                           f"{text}\n".encode()))
+    print(text)
+    print(f"wrote {path}")
+    return 0
+
+
+def add_campaign_commands(sub) -> None:
+    from acsflow.fdi.plant import AXES as PLANT_AXES
+
+    p = sub.add_parser("train-gru", help="train the GRU rival observer for one axis")
+    p.add_argument("--axis", choices=tuple(PLANT_AXES), required=True)
+    p.add_argument("--iters", type=int, default=800)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--out", help=f"model file (default {GRU_DIR}/AXIS_gru.npz)")
+    p.set_defaults(func=cmd_train_gru)
+
+    p = sub.add_parser("campaign", help="Monte Carlo campaign: random faults, every detector")
+    p.add_argument("--n", type=int, default=40, help="scenarios (each simulated on 3 axes)")
+    p.add_argument("--seed", type=int, default=1, help="campaign seed")
+    p.add_argument("--detectors", default="atdnn,linear,baseline",
+                   help="comma-separated: atdnn, linear, baseline, gru")
+    p.add_argument("--models", default="models", help="folder with the ATDNN models")
+    p.add_argument("--out", default=os.path.join("out", "fdi"), help="output folder")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=cmd_campaign)
+
