@@ -20,6 +20,7 @@ import os
 from acsflow.fdi.threeaxis import AXES
 
 GRU_DIR = os.path.join("out", "models")
+DETECTORS = ("atdnn", "linear", "baseline", "gru")
 
 
 def cmd_train_gru(args) -> int:
@@ -55,8 +56,7 @@ def detectors(names: list[str], axis: str, models_dir: str):
             elif name == "gru":
                 out[name] = load_gru(os.path.join(GRU_DIR, f"{axis}_gru.npz"))
             else:
-                raise CLIError(f"--detectors: unknown detector {name!r} "
-                               "(choose from atdnn, linear, baseline, gru)")
+                raise ValueError(f"unknown detector {name!r}")
         except ValueError as exc:
             raise CLIError(f"{exc} (make models / acsflow fdi train-gru write them)") from None
     return out
@@ -112,10 +112,15 @@ def markdown(scores, scenarios, checks, n_check: int) -> str:
 
 
 def cmd_campaign(args) -> int:
+    from acsflow.cli import CLIError
     from acsflow.fdi import study
     from acsflow.runtime.results import atomic_write
 
     names = [x.strip() for x in args.detectors.split(",") if x.strip()]
+    unknown = [x for x in names if x not in DETECTORS]
+    if unknown or not names:
+        what = f"unknown detector {unknown[0]!r}" if unknown else "no detector given"
+        raise CLIError(f"--detectors: {what} (choose from {', '.join(DETECTORS)})")
     scores, scenarios, checks = run_campaign(args.n, args.seed, names, args.models,
                                              not args.quiet)
     text = markdown(scores, scenarios, checks, 3 * len(study.check_cases("yaw")))

@@ -1,0 +1,44 @@
+"""Three-axis FDI helpers: case fault rows, truth, matching declarations, magnitude class."""
+
+import numpy as np
+
+from acsflow.fdi import threeaxis
+from acsflow.fdi.cli_threeaxis import match
+from acsflow.fdi.decision import decide
+
+
+def test_case_rows_have_one_shape_and_the_right_faulty_wheels():
+    rows = {c: threeaxis.case_overrides("F1", c) for c in (1, 2, 3)}
+    for key in rows[1]:
+        assert {np.shape(rows[c][key]) for c in (1, 2, 3)} == {np.shape(rows[1][key])}
+    never = lambda r: all(row[0] >= 1e9 for row in r)  # noqa: E731
+    assert never(rows[2]["yaw_vbus_faults"]) and not never(rows[2]["roll_vbus_faults"])
+    assert never(rows[1]["pitch_current_faults"]) and not never(rows[3]["pitch_current_faults"])
+    assert rows[1]["yaw_vbus_faults"][0] == [100.0, 200.0, 4.0]  # F1-1, from F1.yaml
+
+
+def test_truth_lists_every_fault_of_the_case_by_onset():
+    t3 = threeaxis.truth("F1", 3)
+    assert len(t3) == 27 and {f["axis"] for f in t3} == set(threeaxis.AXES)
+    assert [f["onset_min"] for f in t3] == sorted(f["onset_min"] for f in t3)
+    assert {f["axis"] for f in threeaxis.truth("F2", 2)} == {"roll", "pitch"}
+
+
+def test_match_counts_repeats_as_the_same_fault_and_others_as_false_alarms():
+    faults = [{"axis": "yaw", "onset_min": 100.0, "removal_min": 200.0}]
+    declared = [{"axis": "yaw", "time_min": 120.0}, {"axis": "yaw", "time_min": 190.0},
+                {"axis": "roll", "time_min": 130.0}, {"axis": "yaw", "time_min": 300.0}]
+    pairs, extra = match(declared, faults)
+    assert pairs[0][1]["time_min"] == 120.0
+    assert [(d["axis"], d["time_min"]) for d in extra] == [("roll", 130.0), ("yaw", 300.0)]
+
+
+def test_declared_gives_time_onset_and_magnitude_class():
+    t = np.arange(1, 601) * 0.1  # 60 min
+    r = np.where(t > 10.0, 50.0, 0.0)[None, :]  # 50 half-widths above the band's middle
+    up, lo = np.ones_like(r), -np.ones_like(r)
+    dec = decide(r, t[None, :], [0.0, 100.0], [1.0, 1.0], [-1.0, -1.0], 6.0, time_min=t)
+    view = threeaxis.AxisView(r, up, lo, dec)
+    (d,) = view.declared(0)
+    assert abs(d["onset_min"] - 10.1) < 1e-9 and abs(d["time_min"] - 30.1) < 1e-9
+    assert d["magnitude"] == "medium"
