@@ -38,6 +38,16 @@ models: $(STAMP)
 	  mv models/thresholds_$${axis}_recall.npz models/$${axis}_thresholds.npz || exit 1; \
 	done
 
+# docs/results.md and docs/results/: every study of the FDI issue with the committed
+# observers, side by side with ../shared/reference/thesis_tables (simulations cached in
+# out/data; the GRU rivals are trained first, into out/models). Deterministic: a clean
+# clone regenerates the committed files.
+results: $(STAMP)
+	for axis in roll pitch yaw; do \
+	  $(BIN)/acsflow fdi train-gru --axis $$axis || exit 1; \
+	done
+	$(BIN)/python -m acsflow.fdi.results_doc
+
 lint: $(STAMP)
 	$(BIN)/ruff check blocks runtime fdi acsflow tests
 

@@ -59,10 +59,10 @@ def main(out: str, duration_min: float = DURATION_MIN,
     views = threeaxis.observe(sw, observers, thresholds)
     faults = [f for f in threeaxis.truth(PATTERN, 1) if f["onset_min"] < duration_min]
     pairs, extra = match(declarations(views, 0), faults)
-    print("\n".join(report_lines(pairs, extra)))
+    print("\n".join(report_lines(pairs, extra, views, 0)))
     found = sum(d is not None for _, d in pairs)
-    print(f"declared {found} of {len(pairs)} faults, {len(extra)} false alarms "
-          "(the thesis: 8 -> 5 V, 1 -> 0.5 A and 1 -> 0.6 A are below what it detects)")
+    print(f"declared {found} of {len(pairs)} faults, {len(extra)} false alarms (8 -> 5 V, "
+          "1 -> 0.5 A and 0.6 A are below what the thesis detects, too)")
     np.savez(os.path.join(out, "demo.npz"), time_s=sw.time_s,
              **{k.replace(".", "_"): v[0] for k, v in sw.signals.items()},
              **{f"{a}_flag": v.decision.flag[0] for a, v in views.items()},

@@ -1,7 +1,8 @@
 """The ATDNN must-show report: recurrent recall stability, false alarms and detections.
 
 For each trained model (one axis; e.g. trained on the thesis set, the envelope set, and the
-envelope set with the wheel-speed input) and the trivial baseline (fdi/baseline.py):
+envelope set with the wheel-speed input) and the trivial baseline (command minus trim,
+fdi/inputs.py):
 
 1. Stability: fault-free runs of diagrams/setpoint.yaml over 3000 min (duration 180000 s,
    a never-starting fault) at setpoints 2.5, 5 and 7.5 deg x initial wheel speeds 20, 25, 30 rad/s,
@@ -210,7 +211,7 @@ def main(argv=None) -> int:
     ap.add_argument("--long-s", type=float, default=LONG_S)
     args = ap.parse_args(argv)
 
-    from acsflow.fdi import baseline
+    from acsflow.fdi import inputs
     from acsflow.fdi.model import load_model
 
     models = {}
@@ -229,7 +230,7 @@ def main(argv=None) -> int:
         return lambda r: r["torque"] - estimate(model, r)
 
     detectors = {name: observer_residual(m) for name, m in models.items()}
-    detectors["baseline"] = lambda r: baseline.residual(r["command"], r["speed"])
+    detectors["baseline"] = lambda r: inputs.referenced(r["command"], r["speed"])
     for name, fn in detectors.items():
         entry = {}
         if name in models:

@@ -49,16 +49,35 @@ def match(declared: list[dict], faults: list[dict], grace_min: float = 60.0):
     return pairs, extra
 
 
-def report_lines(pairs, extra) -> list[str]:
+def already_flagged(views, b: int, fault: dict) -> float | None:
+    """When the flag that is up on the fault's axis at its onset was raised (None: the
+    flag is down): an earlier, still-flagged fault on the same wheel covers this one."""
+    d = views[fault["axis"]].decision
+    k = int(np.searchsorted(d.time_min, fault["onset_min"]))
+    if k >= d.time_min.size or not d.flag[b, k]:
+        return None
+    j = k
+    while j > 0 and d.flag[b, j - 1]:
+        j -= 1
+    return float(d.time_min[j])
+
+
+def report_lines(pairs, extra, views=None, b: int = 0) -> list[str]:
     lines = ["| axis | fault | onset (min) | removal (min) | declared (min) | delay (min) "
              "| excursion began (min) | class |", "|---|---|---|---|---|---|---|---|"]
     for f, d in pairs:
         what = (f"V_bus 8 -> {f['value']:g} V" if f["kind"] == "vbus"
                 else f"current 1 -> {f['value']:g} A")
-        dec = (f"{d['time_min']:.1f} | {d['time_min'] - f['onset_min']:.1f} | "
-               f"{d['onset_min']:.1f} | {d['magnitude']}" if d else "not declared | - | - | -")
-        lines.append(f"| {f['axis']} | {what} | {f['onset_min']:g} | "
-                     f"{f['removal_min']:g} | {dec} |")
+        up = already_flagged(views, b, f) if views is not None and d is None else None
+        if d is not None:
+            dec = (f"{d['time_min']:.1f} | {d['time_min'] - f['onset_min']:.1f} | "
+                   f"{d['onset_min']:.1f} | {d['magnitude']}")
+        elif up is not None:
+            dec = f"flag already up (since {up:.1f}) | - | - | -"
+        else:
+            dec = "not declared | - | - | -"
+        removal = "-" if f["removal_min"] >= 1e9 else f"{f['removal_min']:g}"
+        lines.append(f"| {f['axis']} | {what} | {f['onset_min']:g} | {removal} | {dec} |")
     lines += ["", f"Declarations matching no fault (false alarms): {len(extra)}"
               + "".join(f"; {d['axis']} at t = {d['time_min']:.1f} min" for d in extra)]
     return lines
@@ -83,7 +102,8 @@ def cmd_isolation(args) -> int:
              "1 -> 0.3 A at 120 min, yaw healthy", ""]
     for b, c in enumerate(sw.cases):
         pairs, extra = match(declarations(views, b), faults)
-        lines += [f"## all axes at {c['setpoint_deg']:g} deg", ""] + report_lines(pairs, extra)
+        lines += [f"## all axes at {c['setpoint_deg']:g} deg", ""]
+        lines += report_lines(pairs, extra, views, b)
         lines += [""]
     os.makedirs(args.out, exist_ok=True)
     stem = os.path.join(args.out, "isolation")
@@ -109,8 +129,11 @@ def cmd_case(args) -> int:
         b = case - 1
         pairs, extra = match(declarations(views, b), threeaxis.truth(args.pattern, case))
         faulty = ", ".join(threeaxis.CASES[case])
-        lines += [f"## case {case}: faulty wheels {faulty}", ""] + report_lines(pairs, extra)
-        lines += [""]
+        lines += [f"## case {case}: faulty wheels {faulty}", ""]
+        lines += report_lines(pairs, extra, views, b)
+        lines += ["", "Attitude error above 90 deg: " + ("; ".join(
+            f"{a} {s:.0f}-" + (f"{e:.0f} min" if e is not None else "end (not recovered)")
+            for a, s, e in threeaxis.drifts(sw, b)) or "never"), ""]
     os.makedirs(args.out, exist_ok=True)
     stem = os.path.join(args.out, f"case_{args.pattern}")
     _write(stem + ".md", "\n".join(lines) + "\n")

@@ -17,7 +17,7 @@ import sys
 import numpy as np
 
 from acsflow.fdi import compare, study, tables, threeaxis
-from acsflow.fdi.cli_threeaxis import declarations, match
+from acsflow.fdi.cli_threeaxis import already_flagged, declarations, match
 from acsflow.fdi.model import load_model
 from acsflow.fdi.sweep import ROOT
 
@@ -78,6 +78,27 @@ def tables_section(obs, ths, designs, folder: str) -> list[str]:
     return lines
 
 
+def knife_edge_section(obs, ths) -> list[str]:
+    """1 -> 0.4 A as a function of the wheel speed (reaction_wheel.md 1.7)."""
+    from acsflow.fdi import plant
+
+    sw = study.run(study.knife_edge_cases(AXIS), f"knife_{AXIS}")
+    rows = tables.fault_table(obs[AXIS], ths[AXIS], sw, "current")
+    lines = ["### Current 1 -> 0.4 A against the initial wheel speed (yaw)", "",
+             "The limit binds only where the friction needs more than 0.4 A, above "
+             "(0.4 k_t - tau_c)/tau_v = 25.0 rad/s (reaction_wheel.md 1.7); the thesis "
+             "does not state the speed of its runs.", "",
+             "| initial speed (rad/s) | current the friction needs (A) | S.S. detected "
+             "| declared |", "|---|---|---|---|"]
+    for w in study.KNIFE_SPEEDS:
+        ss = [r for r, c in zip(rows, [c for c in sw.cases for _ in range(3)], strict=True)
+              if c["omega0"] == w and r["phase"] == "SS"]
+        need = float(plant.friction_trim_v(w)) * 0.19  # trim voltage x G_d = current
+        lines.append(f"| {w:g} | {need:.3f} | {sum(r['status'] != 'UD' for r in ss)}/"
+                     f"{len(ss)} | {sum(r['declared_min'] is not None for r in ss)}/{len(ss)} |")
+    return lines + [""]
+
+
 def robustness_section(obs, ths) -> list[str]:
     sw = study.run(study.noise_cases(AXIS), f"noise_{AXIS}")
     rows = tables.robustness_rows(obs[AXIS], ths[AXIS], sw)
@@ -117,11 +138,22 @@ def case_section(obs, ths) -> list[str]:
         summary = []
         for case in (1, 2, 3):
             b = case - 1
+            lost = threeaxis.lost_min(sw, b)
+            end = np.inf if lost is None else lost
             pairs, extra = match(declarations(views, b), threeaxis.truth(pattern, case))
+            pairs = [(f, d) for f, d in pairs if f["onset_min"] < end]
+            extra = [d for d in extra if d["time_min"] < end]
             hit = sum(d is not None for _, d in pairs)
-            summary.append(f"case {case}: {hit}/{len(pairs)} faults declared, "
-                           f"{len(extra)} false alarms"
-                           + "".join(f" ({d['axis']} {d['time_min']:.0f} min)" for d in extra))
+            covered = sum(d is None and already_flagged(views, b, f) is not None
+                          for f, d in pairs)
+            summary.append(f"case {case}: {hit} of {len(pairs)} faults declared"
+                           + (f" (+{covered} while the flag of an earlier fault was up)"
+                              if covered else "")
+                           + f", {len(extra)} false alarms"
+                           + "".join(f" ({d['axis']} {d['time_min']:.0f} min)" for d in extra)
+                           + ("" if lost is None else
+                              f"; attitude control lost for good at {lost:.0f} min (counted "
+                              "up to there)"))
         lines += [f"### {pattern}", "", "; ".join(summary) + ".", "",
                   "| yaw fault | onset | case 1: first crossing / declared (min after onset) "
                   "| thesis case 1 | case 3: ours | thesis case 3 |", "|---|---|---|---|---|---|"]
@@ -145,6 +177,30 @@ def case_section(obs, ths) -> list[str]:
             lines.append(f"| {what} | {f['onset_min']:g} | " + " | ".join(cells) + " |")
         lines += [""]
     return lines
+
+
+CAMPAIGN_N, CAMPAIGN_SEED = 40, 1
+
+
+def campaign_section(models_dir: str) -> list[str]:
+    from acsflow.fdi import cli_campaign
+
+    names = ["atdnn", "linear", "baseline"]
+    if all(os.path.isfile(os.path.join(cli_campaign.GRU_DIR, f"{a}_gru.npz"))
+           for a in threeaxis.AXES):
+        names.append("gru")
+    scores, scenarios, checks = cli_campaign.run_campaign(CAMPAIGN_N, CAMPAIGN_SEED, names,
+                                                          models_dir)
+    text = cli_campaign.markdown(scores, scenarios, checks, 3 * len(study.check_cases("yaw")))
+    return ["## Beyond the thesis: Monte Carlo campaign and rival detectors", "",
+            f"`acsflow fdi campaign --n {CAMPAIGN_N} --seed {CAMPAIGN_SEED} --detectors "
+            f"{','.join(names)}`: random fault schedules (fdi/campaign.py: 0-2 faults per "
+            "scenario on random axes, kinds and magnitudes, some overlapping in time), random "
+            "setpoints 2.5-7.5 deg and wheel speeds 20-30 rad/s. Rivals: 'linear' = the "
+            "linear wheel model driven by the referenced command (python-control; "
+            "fdi/rivals.py), 'gru' = a GRU observer (8 hidden) trained on the same data, "
+            "'baseline' = the 6-s command minus the trim (V), each with thresholds built the "
+            "same way.", "", text, ""]
 
 
 def _t(x) -> str:
@@ -185,9 +241,11 @@ def main(argv=None) -> int:
     lines = [HEADER]
     lines += false_alarm_section(obs, ths)
     lines += tables_section(obs, ths, designs, folder)
+    lines += knife_edge_section(obs, ths)
     lines += robustness_section(obs, ths)
     lines += isolation_section(obs, ths)
     lines += case_section(obs, ths)
+    lines += campaign_section(args.models)
     notes = os.path.join(ROOT, "docs", "results_notes.md")
     if os.path.isfile(notes):
         with open(notes) as fh:

@@ -74,6 +74,16 @@ def fault_cases(axis: str, kind: str) -> list[dict]:
             for v in FAULT_VALUES[kind]]
 
 
+KNIFE_SPEEDS = (20.0, 22.5, 25.0, 27.5, 30.0)  # rad/s: 1 -> 0.4 A binds above 25.0
+
+
+def knife_edge_cases(axis: str, value: float = 0.4) -> list[dict]:
+    """Current 1 -> ``value`` A at t = 100 min over initial wheel speeds x setpoints: the
+    limit binds only where the friction needs more current (reaction_wheel.md 1.7)."""
+    return [case(axis, s, w, FAULT_SEED, ("current", value)) for w in KNIFE_SPEEDS
+            for s in SETPOINTS]
+
+
 def noise_cases(axis: str) -> list[dict]:
     return [case(axis, s, 25.0, FAULT_SEED, ripple_scale=1.0 + pct / 100.0)
             for pct in NOISE_STEPS for s in NOISE_SETPOINTS]
@@ -88,7 +98,8 @@ def run(cases: list[dict], label: str, cache_dir: str | None = None,
 @dataclass(frozen=True)
 class Observer:
     """A residual generator for one axis: an ATDNN model, or None for the trivial baseline
-    (6-s command minus the friction trim at the measured speed, fdi/baseline.py)."""
+    (6-s command minus the friction trim at the measured speed, fdi/inputs.py: in closed
+    loop a compensable fault shifts the steady command by what it takes away)."""
 
     name: str
     model: object | None = None

@@ -126,6 +126,30 @@ def truth(pattern: str, case: int) -> list[dict]:
     return sorted(out, key=lambda f: (f["onset_min"], AXES.index(f["axis"])))
 
 
+def drifts(sw: Sweep, b: int, limit_deg: float = 90.0, prefix: str = "acs.") -> list[tuple]:
+    """(axis, start_min, end_min or None) of every stretch with an attitude error above
+    ``limit_deg``; None: not recovered by the record end.
+
+    A non-compensable fault (1 -> 0.3 A for 100 min in F1/F2) lets the body drift about
+    1000 deg in this small-angle model; one such wheel recovers after the removal, but
+    with two or three at once the coupled loop does not, and the wheels end on their speed
+    limiter. A residual after that reads a plant outside its envelope, not a wheel fault."""
+    out = []
+    err = np.degrees(np.abs(sw[prefix + "angle"][b] - sw[prefix + "setpoint"][b]))
+    t = sw.time_min
+    for i, axis in enumerate(AXES):
+        o = np.concatenate([[False], err[:, i] > limit_deg, [False]])
+        edges = np.flatnonzero(o[1:] != o[:-1])
+        for a, e in zip(edges[::2], edges[1::2], strict=True):
+            out.append((axis, float(t[a]), float(t[e]) if e < t.size else None))
+    return sorted(out, key=lambda d: d[1])
+
+
+def lost_min(sw: Sweep, b: int) -> float | None:
+    """When the loop was lost for good (the first unrecovered drift), or None."""
+    return min((s for _, s, e in drifts(sw, b) if e is None), default=None)
+
+
 def fault_rows(view: AxisView, b: int, faults: list[dict], end_min: float) -> list[dict]:
     """Table 4.6 quantities of each fault on one axis (fdi/events.py); the recovery window
     ends at the next fault's onset on that axis or the record end."""
