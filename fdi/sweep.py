@@ -4,12 +4,14 @@ The FDI studies (thresholds, tables, robustness, campaigns) simulate hundreds of
 of diagrams/setpoint.yaml or acs.yaml. :func:`simulate` runs them as one batched run (the
 compiled backend, a progress bar) and keeps only the logged signals the study needs, as
 (B, T[, 3]) float arrays without the t = 0 sample (fdi/signals.py). The cache file is keyed
-by the diagram's text (and every subsystem file it includes), the overrides, the duration
-and the signal list, so editing a diagram simulates again; ``refresh`` forces it.
+by the diagram's text (and every subsystem file it includes), the sources of blocks/ and
+runtime/, the overrides, the duration and the signal list, so editing a diagram or a
+kernel simulates again; ``refresh`` forces it.
 """
 
 from __future__ import annotations
 
+import glob
 import hashlib
 import json
 import os
@@ -68,6 +70,17 @@ def _diagram_hash(diagram: str) -> str:
     return h.hexdigest()
 
 
+def _code_hash() -> str:
+    """Hash of the block library's and the runtime's sources: a changed kernel or
+    scheduler is a different simulation."""
+    h = hashlib.sha256()
+    for folder in ("blocks", "runtime"):
+        for path in sorted(glob.glob(os.path.join(ROOT, folder, "**", "*.py"), recursive=True)):
+            with open(path, "rb") as fh:
+                h.update(fh.read())
+    return h.hexdigest()
+
+
 def simulate(diagram: str, cases: list[dict], duration_s: float | None = None,
              signals=AXIS_SIGNALS, cache_dir: str | None = None, label: str = "sweep",
              refresh: bool = False, progress: bool = True) -> Sweep:
@@ -80,7 +93,7 @@ def simulate(diagram: str, cases: list[dict], duration_s: float | None = None,
     from acsflow.runtime.scheduler import RunOptions
 
     cache_dir = CACHE_DIR if cache_dir is None else cache_dir
-    key = json.dumps({"diagram": _diagram_hash(diagram), "cases": cases,
+    key = json.dumps({"diagram": _diagram_hash(diagram), "code": _code_hash(), "cases": cases,
                       "duration": duration_s, "signals": list(signals)}, sort_keys=True)
     digest = hashlib.sha256(key.encode()).hexdigest()[:12]
     path = os.path.join(cache_dir, f"{label}_{digest}.npz")
