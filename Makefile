@@ -40,8 +40,9 @@ models: $(STAMP)
 
 # docs/results.md and docs/results/: every study of the FDI issue with the committed
 # observers, side by side with ../shared/reference/thesis_tables (simulations cached in
-# out/data; the GRU rivals are trained first, into out/models). Deterministic: a clean
-# clone regenerates the committed files.
+# out/data; the GRU rivals are trained first, into out/models). Needs the thesis's tables
+# in ../shared/reference/thesis_tables (or $ACSFLOW_THESIS_TABLES). Deterministic: a clean
+# clone regenerates the committed files (checked: a clone beside shared/, 15 min).
 results: $(STAMP)
 	for axis in roll pitch yaw; do \
 	  $(BIN)/acsflow fdi train-gru --axis $$axis || exit 1; \

@@ -31,7 +31,7 @@ class ListParam(Param):
 
 
 class Disturbance(Block):
-    """External disturbance torque, held Gaussian.  d = σ·w,  w ~ N(0, 1), new every sample_s
+    """External disturbance torque, held Gaussian.  d = bias + σ·w,  w ~ N(0, 1), new every sample_s
 
     The thesis models the external disturbance as zero-mean Gaussian with standard deviation
     DIS = 5.68e-5 N*m (eq 2.34, the sum of the gravity-gradient, solar, magnetic and
@@ -40,6 +40,8 @@ class Disturbance(Block):
     momentum, the wheel speed random-walks with a spread that grows with √sample_s
     (reaction_wheel.md 1.7). ``sigma`` may be a scalar or an array (e.g. three axes); the
     output has its shape. The held sample starts at 0 and the first draw is made at t = 0.
+    ``bias`` adds a constant torque (0 in the thesis; a steady load such as an unmodelled
+    gravity-gradient bias makes the wheel accelerate steadily).
     The state layout is one element per element of ``sigma`` (``state_size`` overrides the
     nominal size-1 StateVar).
 
@@ -55,6 +57,7 @@ class Disturbance(Block):
     ----------
     sigma : float or array, default 5.68e-5, unit N*m, >= 0 (standard deviation, eq 2.34)
     sample_s : float, default 0.1, unit s, > 0 (hold time of each sample)
+    bias : float, default 0.0, unit N*m (constant torque added to every sample)
 
     Rate
     ----
@@ -76,6 +79,7 @@ class Disturbance(Block):
     params = (
         Param("sigma", 5.68e-5, unit="N*m", kind="array", low=0.0, doc="standard deviation"),
         Param("sample_s", 0.1, unit="s", low=0.0, low_open=True, doc="hold time"),
+        Param("bias", 0.0, unit="N*m", doc="constant torque added to every sample"),
     )
     states = (StateVar("held", "N*m", 0.0, 1),)
     rate = Rate.discrete("sample_s")
@@ -102,8 +106,8 @@ class Disturbance(Block):
     @staticmethod
     def update(t, x, u, p, w):
         if isinstance(p.sigma, float):
-            return p.sigma * w
-        return p.sigma.reshape(w.shape) * w
+            return p.sigma * w + p.bias
+        return p.sigma.reshape(w.shape) * w + p.bias
 
 
 class SetpointSchedule(Block):

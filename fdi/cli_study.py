@@ -1,8 +1,9 @@
-"""``acsflow fdi thresholds|table|robustness``: the one-axis studies of thesis section 4.1.
+"""``acsflow fdi thresholds|table|robustness|bank``: the one-axis studies (section 4.1, 1.4).
 
     acsflow fdi thresholds [--axis yaw] [--model models/yaw.npz|baseline] [--approach recall]
     acsflow fdi table vbus|current [--thresholds recall|training] [--axis yaw] [--model M]
     acsflow fdi robustness [--axis yaw] [--model M]
+    acsflow fdi bank [--axis yaw] [--model M]         # setpoint ranges 0-10, 10-20, 20-30 deg
 
 Each writes into ``--out`` (default out/fdi): a Markdown table (also printed), a CSV with
 every number, a PNG figure and a Rerun recording with a blueprint. Simulations are batched
@@ -100,6 +101,19 @@ def cmd_robustness(args) -> int:
     _write(stem + ".md", f"# Ripple noise robustness, {args.axis}, {obs.name}\n\n{text}\n")
     print(text)
     print(f"wrote {stem}.md, .csv")
+    return 0
+
+
+def cmd_bank(args) -> int:
+    from acsflow.fdi import bank
+
+    obs = observer(args)
+    text = bank.markdown(bank.evaluate(args.axis, obs, progress=not args.quiet))
+    os.makedirs(args.out, exist_ok=True)
+    path = os.path.join(args.out, f"bank_{args.axis}.md")
+    _write(path, f"# Bank of detectors over 0-30 deg, {args.axis}, {obs.name}\n\n{text}\n")
+    print(text)
+    print(f"wrote {path}")
     return 0
 
 
@@ -206,4 +220,8 @@ def add_study_commands(sub) -> None:
     p = sub.add_parser("robustness", help="Table 4.5: ripple noise +10..100 %%, false alarms")
     common(p)
     p.set_defaults(func=cmd_robustness)
+
+    p = sub.add_parser("bank", help="one detector per setpoint range 0-10, 10-20, 20-30 deg")
+    common(p)
+    p.set_defaults(func=cmd_bank)
 

@@ -15,8 +15,11 @@ import numpy as np
 from acsflow.fdi import phases
 from acsflow.fdi.study import FAULT_VALUES
 
-THESIS_DIR = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))),
-                          os.pardir, "shared", "reference", "thesis_tables")
+THESIS_DIR = os.environ.get("ACSFLOW_THESIS_TABLES") or os.path.normpath(os.path.join(
+    os.path.dirname(os.path.dirname(os.path.abspath(__file__))), os.pardir, "shared",
+    "reference", "thesis_tables"))
+"""The thesis's tables as CSV: ``$ACSFLOW_THESIS_TABLES``, else ../shared/reference/
+thesis_tables beside the project folder."""
 TABLE = {("vbus", "recall"): "4.1", ("vbus", "training"): "4.2",
          ("current", "recall"): "4.3", ("current", "training"): "4.4"}
 

@@ -36,12 +36,19 @@ CACHE_VERSION = 1
 SETS = {
     "thesis": {"diagram": "training.yaml", "omega0": (25.0,), "temperature_c": (23.0,),
                "seeds": (1,)},
+    "loaded": {"diagram": "training.yaml", "omega0": (25.0,), "temperature_c": (23.0,),
+               "seeds": (1,), "bias": (0.0, 1e-5, -0.6e-5)},
     "envelope": {"diagram": "training_envelope.yaml", "omega0": (20.0, 25.0, 30.0),
                  "temperature_c": (0.0, 23.0, 40.0), "seeds": (11, 12)},
 }
-"""Each set: its diagram, the grid of initial wheel speeds x temperatures, the noise seeds."""
+"""Each set: its diagram, the grid of initial wheel speeds x temperatures x steady loads
+(``bias``, N·m, default none), the noise seeds. ``loaded`` is the thesis's set run also
+under a steady external torque of +1e-5 and -0.6e-5 N·m: the wheel then accelerates
+steadily (25 -> 56 and 25 -> 6 rad/s over the 400 min), so the network sees a sustained
+torque demand, which the thesis's set (steady torque ~0) never shows."""
 
 TEMPERATURE_KEY = "axis/wheel.temperature_c"  # the wheel inside the axis loop of both diagrams
+BIAS_KEY = "axis/disturbance.bias"  # the external disturbance's steady part
 
 
 @dataclass(frozen=True)
@@ -73,8 +80,12 @@ def cases(name: str, seeds=None) -> list[dict]:
     out = []
     for w in spec["omega0"]:
         for temp in spec["temperature_c"]:
-            for seed in seeds:
-                out.append({"omega0": float(w), "temperature_c": float(temp), "seed": int(seed)})
+            for bias in spec.get("bias", (0.0,)):
+                for seed in seeds:
+                    case = {"omega0": float(w), "temperature_c": float(temp), "seed": int(seed)}
+                    if bias:
+                        case["bias"] = float(bias)
+                    out.append(case)
     return out
 
 
@@ -89,9 +100,12 @@ def overrides(axis: str, case: dict) -> dict:
     if axis not in plant.AXES:
         raise ValueError(f"unknown axis {axis!r} (choose from {', '.join(plant.AXES)})")
     w, temp = case["omega0"], case["temperature_c"]
-    return {"inertia": plant.AXES[axis], "kd": plant.kd(axis), "omega0": w,
-            "trim_v": float(plant.friction_trim_v(w, temp)), TEMPERATURE_KEY: temp,
-            "seed": case["seed"]}
+    out = {"inertia": plant.AXES[axis], "kd": plant.kd(axis), "omega0": w,
+           "trim_v": float(plant.friction_trim_v(w, temp)), TEMPERATURE_KEY: temp,
+           "seed": case["seed"]}
+    if case.get("bias"):
+        out[BIAS_KEY] = case["bias"]
+    return out
 
 
 def cache_path(name: str, axis: str, duration: float | None, seeds, cache_dir: str) -> str:
@@ -168,5 +182,6 @@ def describe(name: str, axis: str, exo_input: str, duration: float | None = None
     return (f"{name} ({spec['diagram']}, axis {axis}, {len(cs)} runs: omega0 "
             f"{list(spec['omega0'])} rad/s x {list(spec['temperature_c'])} degC x seeds "
             f"{sorted({c['seed'] for c in cs})}"
+            + (f" x steady loads {list(spec['bias'])} N*m" if "bias" in spec else "")
             + (f", duration {duration:g} s" if duration else "")
             + f"; observer input {exo_input})")

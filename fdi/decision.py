@@ -63,6 +63,12 @@ def decide(filtered: np.ndarray, since_min: np.ndarray, times_min, upper, lower,
     """
     up = np.interp(since_min, times_min, upper)
     lo = np.interp(since_min, times_min, lower)
+    return decide_band(filtered, up, lo, sample_s, persist_min, time_min)
+
+
+def decide_band(filtered: np.ndarray, up: np.ndarray, lo: np.ndarray, sample_s: float,
+                persist_min: float = 20.0, time_min=None) -> Decision:
+    """The persistence rule against a band given per sample (``up``, ``lo``: (B, T))."""
     outside = (filtered > up) | (filtered < lo)
     b, n = outside.shape
     k = np.arange(n)

@@ -237,6 +237,11 @@ def main(argv=None) -> int:
     ap.add_argument("--models", default=os.path.join(ROOT, "models"))
     args = ap.parse_args(argv)
     folder = os.path.join(os.path.dirname(os.path.abspath(args.out)), "results")
+    if not os.path.isfile(os.path.join(compare.THESIS_DIR, "tables_4_1_to_4_4.csv")):
+        print(f"acsflow: error: the thesis's tables are not in {compare.THESIS_DIR} (set "
+              "ACSFLOW_THESIS_TABLES to the folder with tables_4_1_to_4_4.csv)",
+              file=sys.stderr)
+        return 2
     obs, ths, designs = observers(args.models)
     lines = [HEADER]
     lines += false_alarm_section(obs, ths)

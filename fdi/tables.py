@@ -20,9 +20,6 @@ from acsflow.fdi.sweep import Sweep
 from acsflow.fdi.thresholds import Thresholds
 
 UNIT = {"vbus": ("V_bus 8 V ->", "V", 8.0), "current": ("current 1 A ->", "A", 1.0)}
-THESIS_CSV = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))),
-                          os.pardir, "shared", "reference", "thesis_tables",
-                          "tables_4_1_to_4_4.csv")
 
 
 def fault_table(observer: Observer, th: Thresholds, sw: Sweep, kind: str) -> list[dict]:
@@ -46,8 +43,11 @@ def fault_table(observer: Observer, th: Thresholds, sw: Sweep, kind: str) -> lis
     return rows
 
 
-def thesis_cells(kind: str, approach: str, path: str = THESIS_CSV) -> dict:
+def thesis_cells(kind: str, approach: str, path: str | None = None) -> dict:
     """{(setpoint, to_value, phase): raw cell text} of the thesis's table, {} if absent."""
+    from acsflow.fdi.compare import THESIS_DIR
+
+    path = path or os.path.join(THESIS_DIR, "tables_4_1_to_4_4.csv")
     if not os.path.isfile(path):
         return {}
     with open(path, newline="") as fh:

@@ -67,6 +67,15 @@ def test_disturbance_update_and_hold():
     assert set(changes) <= set(range(10, 201, 10)) and len(changes) >= 18
 
 
+def test_disturbance_bias_is_added_to_every_sample():
+    h = BlockHarness(Disturbance, bias=2e-5, sigma=[1e-5, 3e-5])
+    nxt = h.update(x=[0.0, 0.0], w=[1.0, -2.0])
+    np.testing.assert_allclose(nxt, [2e-5 + 1e-5, 2e-5 - 6e-5], rtol=0, atol=1e-20)
+    sim = BlockHarness(Disturbance, bias=-4e-5).simulate(500.0, dt=0.1, seed=2)
+    d = sim["disturbance"][1:]
+    assert abs(np.mean(d) + 4e-5) < 4 * SIGMA / math.sqrt(len(d))
+
+
 def test_disturbance_statistics():
     h = BlockHarness(Disturbance)
     sim = h.simulate(2000.0, dt=0.1, seed=7)  # one draw per step
