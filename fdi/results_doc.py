@@ -179,6 +179,20 @@ def case_section(obs, ths) -> list[str]:
     return lines
 
 
+def bank_section(obs) -> list[str]:
+    from acsflow.fdi import bank
+
+    rows = bank.evaluate(AXIS, obs[AXIS], progress=True)
+    return ["## Beyond the thesis: a bank of detectors over 0-30 deg (yaw)", "",
+            "`acsflow fdi bank`: threshold curves per setpoint range, built from fault-free "
+            "steps to setpoints inside it (fdi/bank.py; the network is shared: its input "
+            "does not depend on the attitude), the range chosen by the current setpoint. "
+            "False alarms on unseen fault-free runs (10 seeds x the range's setpoints, "
+            "wheel speeds drawn in 20-30 rad/s), with the bank and with the 0-10-deg "
+            "thresholds alone; faults at t = 100 min at 25 rad/s: declared / runs, median "
+            "delay.", "", bank.markdown(rows), ""]
+
+
 CAMPAIGN_N, CAMPAIGN_SEED = 40, 1
 
 
@@ -250,6 +264,7 @@ def main(argv=None) -> int:
     lines += robustness_section(obs, ths)
     lines += isolation_section(obs, ths)
     lines += case_section(obs, ths)
+    lines += bank_section(obs)
     lines += campaign_section(args.models)
     notes = os.path.join(ROOT, "docs", "results_notes.md")
     if os.path.isfile(notes):
