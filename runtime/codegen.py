@@ -38,6 +38,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numpy as np
+
 from acsflow.runtime.graph import CONTINUOUS, DISCRETE, Plan
 
 INTEGRATORS = ("euler", "rk4")
@@ -54,7 +56,7 @@ injected by acsflow.runtime.compiled before the first call.
 import numba
 import numpy as np
 
-from acsflow.runtime.compiled import _fill, _finite, _scalar
+from acsflow.runtime.compiled import _buffer, _fill, _finite, _scalar
 
 '''
 
@@ -145,18 +147,25 @@ def generate(plan: Plan, key: str = "") -> str:
         i = nd.index
         fields = "".join(f"P{i}_{q.name}[b], " for q in nd.block.params)
         emit(f"    p{i} = Par_{i}({fields})  # {nd.path} ({nd.block.__name__})")
-        emit(f"    x{i} = X{i}[b].copy()")
-        for j in range(len(nd.block.outputs)):
-            emit(f"    o{i}_{j} = O{i}_{j}[b].copy()" if is_vec(i, j)
-                 else f"    o{i}_{j} = O{i}_{j}[b]")
+        emit(f"    x{i} = _buffer({nd.x0.shape[1]})")
+        if nd.x0.shape[1]:
+            emit(f"    _fill(x{i}, X{i}[b])")
+        for j, shape in enumerate(nd.output_shapes):
+            if is_vec(i, j):
+                size = int(np.prod(shape))
+                emit(f"    o{i}_{j} = _buffer({size})" if len(shape) == 1
+                     else f"    o{i}_{j} = _buffer({size}).reshape({shape})")
+                emit(f"    _fill(o{i}_{j}, O{i}_{j}[b])")
+            else:
+                emit(f"    o{i}_{j} = O{i}_{j}[b]")
         if nd in updated and nd.noise:
             emit(f"    nw{i} = 0")
     for i in ints:
         nx = nodes[i].x0.shape[1]
-        emit(f"    d{i} = np.zeros({nx})  # derivative of x{i}")
+        emit(f"    d{i} = _buffer({nx})  # derivative of x{i}")
         if method == "rk4":
-            emit(f"    s{i} = np.zeros({nx})  # stage state")
-            emit(f"    acc{i} = np.zeros({nx})  # k1 + 2 k2 + 2 k3 + k4")
+            emit(f"    s{i} = _buffer({nx})  # stage state")
+            emit(f"    acc{i} = _buffer({nx})  # k1 + 2 k2 + 2 k3 + k4")
     emit("    bad = failed[b]")
     emit("    for k in range(k0, k1):")
     emit("        t_ = k * dt")

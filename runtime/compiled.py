@@ -73,6 +73,14 @@ def _finite(v):
     return bool(np.all(np.isfinite(v)))
 
 
+def _buffer(n):
+    """A zeroed (n,) float64 work buffer (``n`` a constant). In the fused loop it lives on
+    the stack (register_ops): no allocation, and no atomic reference counting of the
+    buffer or of its views (it has no meminfo), which measured about a third of the
+    three-axis loop's time with heap buffers."""
+    return np.zeros(n)
+
+
 def register_ops() -> None:
     """Register numba implementations of ``blocks.ops.where``/``clip`` and of the helpers
     above, for scalar and for array arguments. Idempotent; called before compiling."""
@@ -115,9 +123,16 @@ def register_ops() -> None:
             return lambda v: float(v.flat[0])
         return None
 
+    # No reshape for a 1-D buffer (every state and most ports): numba's reshape calls a C
+    # helper, which measured about half of the single-axis loop's time when _fill used it.
     @overload(_fill)
     def _fill_nb(dst, v):
         if scalar(v):
+            if dst.ndim == 1:
+                def fill_number_vector(dst, v):
+                    dst[0] = v
+                return fill_number_vector
+
             def fill_number(dst, v):
                 dst.reshape(-1)[0] = v
             return fill_number
@@ -138,6 +153,12 @@ def register_ops() -> None:
         if isinstance(v, types.BaseTuple) and len(v) == 0:
             return lambda dst, v: None
         if isinstance(v, types.UniTuple):
+            if dst.ndim == 1:
+                def fill_unituple_vector(dst, v):
+                    for j in range(len(v)):
+                        dst[j] = v[j]
+                return fill_unituple_vector
+
             def fill_unituple(dst, v):
                 flat = dst.reshape(-1)
                 for j in range(len(v)):
@@ -145,6 +166,14 @@ def register_ops() -> None:
             return fill_unituple
         if isinstance(v, types.BaseTuple):
             from numba import literal_unroll
+
+            if dst.ndim == 1:
+                def fill_tuple_vector(dst, v):
+                    j = 0
+                    for e in literal_unroll(v):
+                        dst[j] = e
+                        j += 1
+                return fill_tuple_vector
 
             def fill_tuple(dst, v):
                 flat = dst.reshape(-1)
@@ -168,7 +197,42 @@ def register_ops() -> None:
             return finite_array
         return None
 
+    _register_buffer(overload, types)
     _REGISTERED = True
+
+
+def _register_buffer(overload, types) -> None:
+    """numba implementation of :func:`_buffer`: an array over a zeroed stack slot of the
+    calling function (``inline='always'``, so the slot belongs to the fused loop's frame,
+    which outlives every use: the buffers never leave it but by copy)."""
+    from llvmlite import ir
+    from numba.core import cgutils
+    from numba.extending import intrinsic
+    from numba.np.arrayobj import make_array, populate_array
+
+    @intrinsic
+    def stack(typingctx, n):
+        if not isinstance(n, types.IntegerLiteral):
+            return None
+        size = n.literal_value
+        arrty = types.Array(types.float64, 1, "C")
+
+        def codegen(context, builder, sig, args):
+            double = context.get_value_type(types.float64)
+            slot = cgutils.alloca_once(builder, ir.ArrayType(double, max(size, 1)), zfill=True)
+            ary = make_array(arrty)(context, builder)
+            itemsize = context.get_constant(types.intp, 8)
+            populate_array(ary, data=cgutils.gep_inbounds(builder, slot, 0, 0),
+                           shape=[context.get_constant(types.intp, size)],
+                           strides=[itemsize], itemsize=itemsize, meminfo=None)
+            return ary._getvalue()
+        return arrty(n), codegen
+
+    @overload(_buffer, inline="always", prefer_literal=True)
+    def _buffer_nb(n):
+        if isinstance(n, types.IntegerLiteral):
+            return lambda n: stack(n)
+        return None
 
 
 def cache_dir() -> str:

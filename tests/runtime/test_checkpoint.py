@@ -194,9 +194,11 @@ def test_cli_sigterm_then_resume_gives_the_uninterrupted_file(tmp_path):
     pytest.importorskip("numba")
     from acsflow.cli import main
 
-    # 32 scenarios on one numba thread: a few seconds, long enough to be stopped half-way.
+    # 32 scenarios on one numba thread: a few seconds, long enough to be stopped half-way
+    # (the first checkpoint is written after 1 s).
     seeds = ",".join(str(s) for s in range(1, 33))
-    args = ["run", AXIS, "--duration", "3000", "--batch", f"seed={seeds}", "--quiet"]
+    duration = 12000.0
+    args = ["run", AXIS, "--duration", f"{duration:g}", "--batch", f"seed={seeds}", "--quiet"]
     ref = os.path.join(str(tmp_path), "ref.npz")
     out = os.path.join(str(tmp_path), "a.npz")
     ckpt = os.path.join(str(tmp_path), "a.ckpt")
@@ -211,10 +213,10 @@ def test_cli_sigterm_then_resume_gives_the_uninterrupted_file(tmp_path):
     _, err = proc.communicate(timeout=120)
     assert proc.returncode == 130, err
     assert "--resume" in err
-    info = checkpoint.load(ckpt, plan_of(AXIS, [{"seed": s} for s in range(1, 33)], 3000.0),
+    info = checkpoint.load(ckpt, plan_of(AXIS, [{"seed": s} for s in range(1, 33)], duration),
                            "compiled")["info"]
     assert 0 < info["tick"] < info["n_steps"] and info["reason"] == "interrupted"
-    assert len(Results.load(out).time) < 501  # the partial results
+    assert len(Results.load(out).time) < duration / 6.0 + 1  # the partial results
     done = subprocess.run([ACSFLOW, *args, "--out", out, "--resume", ckpt], env=env,
                           capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr
