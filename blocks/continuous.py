@@ -6,6 +6,7 @@ from functools import lru_cache
 
 import numpy as np
 
+from acsflow.blocks import ops
 from acsflow.blocks._core import Block, In, Out, Param, Rate, StateVar
 
 
@@ -48,13 +49,13 @@ class Integrator(Block):
     def derivative(t, x, u, p):
         if isinstance(u.u, float):  # a scalar port, one scenario (a type test: numba prunes it)
             return (u.u,)
-        return u.u.reshape(x.shape)  # the port's shape, flattened (batch axis kept last)
+        return ops.reshape(u.u, x.shape)  # the port's shape, flattened (batch axis kept last)
 
     @staticmethod
     def output(t, x, u, p):
         if isinstance(p.x0, float):
             return (x[0],)
-        return (x.reshape(p.x0.shape),)
+        return (ops.reshape(x, p.x0.shape),)
 
 
 class FirstOrderLag(Block):
@@ -100,13 +101,13 @@ class FirstOrderLag(Block):
     def derivative(t, x, u, p):
         if isinstance(u.u, float):  # a scalar port, one scenario (a type test: numba prunes it)
             return ((u.u - x[0]) / p.tau_s,)
-        return (u.u.reshape(x.shape) - x) / p.tau_s
+        return (ops.reshape(u.u, x.shape) - x) / p.tau_s
 
     @staticmethod
     def output(t, x, u, p):
         if isinstance(p.x0, float):
             return (x[0],)
-        return (x.reshape(p.x0.shape),)
+        return (ops.reshape(x, p.x0.shape),)
 
 
 def _ss_dims(values) -> tuple[int, int, int] | str:

@@ -6,6 +6,7 @@ At every sample hit (t = k·period_s) the runtime calls ``output(t, x, u, p)`` a
 
 from __future__ import annotations
 
+from acsflow.blocks import ops
 from acsflow.blocks._core import Block, In, Out, Param, Rate, StateVar
 
 _PERIOD = Param("period_s", unit="s", low=0.0, low_open=True, doc="sample period")
@@ -95,13 +96,13 @@ class UnitDelay(Block):
     def output(t, x, u, p):
         if isinstance(p.x0, float):  # a scalar port, one scenario (a type test: numba prunes it)
             return (x[0],)
-        return (x.reshape(p.x0.shape),)
+        return (ops.reshape(x, p.x0.shape),)
 
     @staticmethod
     def update(t, x, u, p, w):
         if isinstance(u.u, float):
             return (u.u,)
-        return u.u.reshape(x.shape)  # the port's shape, flattened (batch axis kept last)
+        return ops.reshape(u.u, x.shape)  # the port's shape, flattened (batch axis kept last)
 
 
 class DiscreteDerivative(Block):
@@ -144,13 +145,13 @@ class DiscreteDerivative(Block):
     def output(t, x, u, p):
         if isinstance(u.u, float):  # a scalar port, one scenario (a type test: numba prunes it)
             return ((u.u - x[0]) / p.period_s,)
-        return ((u.u - x.reshape(p.u0.shape)) / p.period_s,)
+        return ((u.u - ops.reshape(x, p.u0.shape)) / p.period_s,)
 
     @staticmethod
     def update(t, x, u, p, w):
         if isinstance(u.u, float):
             return (u.u,)
-        return u.u.reshape(x.shape)
+        return ops.reshape(u.u, x.shape)
 
 
 BLOCKS = (ZeroOrderHold, UnitDelay, DiscreteDerivative)

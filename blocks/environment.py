@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from acsflow.blocks import ops
 from acsflow.blocks._core import Block, Out, Param, Rate, StateVar
 
 
@@ -101,13 +102,13 @@ class Disturbance(Block):
         # sigma carries the batch as its last axis, so the reshape keeps it there).
         if isinstance(p.sigma, float):
             return (x[0],)
-        return (x.reshape(np.shape(p.sigma)),)
+        return (ops.reshape(x, np.shape(p.sigma)),)
 
     @staticmethod
     def update(t, x, u, p, w):
         if isinstance(p.sigma, float):
             return p.sigma * w + p.bias
-        return p.sigma.reshape(w.shape) * w + p.bias
+        return ops.reshape(p.sigma, w.shape) * w + p.bias
 
 
 class SetpointSchedule(Block):

@@ -3,7 +3,10 @@
 ``numpy.where`` and ``numpy.clip`` return 0-d arrays for scalar arguments and numba does not
 type ``clip`` on scalars, so kernels use these instead. The compiled backend registers numba
 implementations for scalar arguments (``acsflow.runtime.compiled``); with numpy they are
-plain ``numpy`` calls.
+plain ``numpy`` calls. ``reshape`` and ``vector`` exist for the compiled loop's speed: there
+a same-shape 1-D ``reshape`` is the array itself (numba's reshape calls a C helper), and
+``vector`` of floats is a tuple that the loop copies into the port's buffer (no allocation),
+so use ``vector`` only for a value that the kernel returns as an output port.
 """
 
 from __future__ import annotations
@@ -19,3 +22,14 @@ def where(condition, a, b):
 def clip(value, low, high):
     """``value`` limited to [low, high] (elementwise); NaN passes through."""
     return np.minimum(np.maximum(value, low), high)
+
+
+def reshape(a, shape):
+    """``a.reshape(shape)`` (a view)."""
+    return np.reshape(a, shape)
+
+
+def vector(a, b, c):
+    """The 3-vector (a, b, c): floats -> (3,), (B,) arrays -> (3, B) (the batch stays last).
+    Only for returning as an output port (compiled, it is a tuple of floats)."""
+    return np.array([a, b, c])

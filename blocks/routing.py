@@ -2,8 +2,7 @@
 
 from __future__ import annotations
 
-import numpy as np
-
+from acsflow.blocks import ops
 from acsflow.blocks._core import Block, In, Out, Rate
 
 
@@ -46,7 +45,7 @@ class Mux(Block):
     @staticmethod
     def output(t, x, u, p):
         # floats -> (3,); (B,) arrays (the batch) -> (3, B): the batch stays last
-        return (np.array([u.a, u.b, u.c]),)
+        return (ops.vector(u.a, u.b, u.c),)
 
 
 class Demux(Block):

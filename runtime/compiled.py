@@ -21,7 +21,8 @@ Design, in short:
   lets Ctrl-C through. States and held outputs are carried between chunks in (B, ...)
   arrays.
 * :func:`register_ops` gives numba scalar and array implementations of
-  :func:`acsflow.blocks.ops.where` / ``clip`` (and of the generated code's helpers).
+  :func:`acsflow.blocks.ops.where` / ``clip`` / ``reshape`` / ``vector`` (and of the
+  generated code's helpers).
 """
 
 from __future__ import annotations
@@ -82,8 +83,9 @@ def _buffer(n):
 
 
 def register_ops() -> None:
-    """Register numba implementations of ``blocks.ops.where``/``clip`` and of the helpers
-    above, for scalar and for array arguments. Idempotent; called before compiling."""
+    """Register numba implementations of ``blocks.ops.where``/``clip``/``reshape``/``vector``
+    and of the helpers above, for scalar and for array arguments. Idempotent; called before
+    compiling."""
     global _REGISTERED
     if _REGISTERED:
         return
@@ -112,6 +114,23 @@ def register_ops() -> None:
         if scalar(value, low, high):
             return lambda value, low, high: min(max(value, low), high)
         return lambda value, low, high: np.minimum(np.maximum(value, low), high)
+
+    @overload(ops.reshape)
+    def _reshape(a, shape):
+        if (isinstance(a, types.Array) and a.ndim == 1 and a.layout == "C"
+                and isinstance(shape, types.UniTuple) and shape.count == 1):
+            def same_shape(a, shape):
+                if shape[0] != a.shape[0]:
+                    raise ValueError("reshape: the sizes differ")
+                return a
+            return same_shape
+        return lambda a, shape: a.reshape(shape)
+
+    @overload(ops.vector)
+    def _vector(a, b, c):
+        if scalar(a, b, c):
+            return lambda a, b, c: (float(a), float(b), float(c))
+        return None
 
     @overload(_scalar)
     def _scalar_nb(v):
