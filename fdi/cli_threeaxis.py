@@ -159,6 +159,7 @@ def figure(sw, views, b: int, path: str, title: str) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    from acsflow.fdi.decision import minutes_since_change
     from acsflow.runtime.results import atomic_write
 
     t = sw.time_min
@@ -181,9 +182,13 @@ def figure(sw, views, b: int, path: str, title: str) -> None:
         if faulty.any():
             r.fill_between(t, 0, 0.08, where=faulty, transform=r.get_xaxis_transform(),
                            color="k", alpha=0.5, label="fault applied")
-        span = np.concatenate([v.upper[b, t > 60], v.lower[b, t > 60]])
-        width = span.max() - span.min() + 1e-12
-        r.set_ylim(span.min() - 2 * width, span.max() + 8 * width)
+        # symlog: the band (~1e-6 N m) and a fault's residual (1e-4 to 1e-2) both visible;
+        # the band right after a setpoint change (wide, minutes long) is clipped
+        settled = minutes_since_change(sw["acs.setpoint"][b:b + 1, :, i], sw.sample_s)[0] > 30
+        half = np.median(0.5 * (v.upper[b] - v.lower[b])[settled])
+        r.set_yscale("symlog", linthresh=4 * half)
+        peak = np.max(np.abs(v.filtered[b][settled]))
+        r.set_ylim(-1.5 * peak - 8 * half, 1.5 * peak + 8 * half)
         r.set_ylabel(f"{axis} residual (N m)")
         r.legend(fontsize=7, loc="upper right")
     for a in ax:
