@@ -173,14 +173,24 @@ def _jsonable(obj):
     raise TypeError(f"not JSON-serialisable: {type(obj).__name__}")
 
 
+READ_ERRORS = (OSError, EOFError, ValueError, KeyError, zipfile.BadZipFile, UnicodeDecodeError)
+"""What reading a damaged or foreign .npz with a manifest can raise."""
+
+
+def read_npz(path: str | Path) -> tuple[dict, dict]:
+    """(arrays, manifest) of an .npz holding a UTF-8 JSON ``manifest``; never runs code
+    (``allow_pickle=False``); raises one of READ_ERRORS."""
+    with np.load(path, allow_pickle=False) as z:
+        arrays = {k: z[k] for k in z.files}
+    return arrays, json.loads(bytes(arrays.pop("manifest")).decode("utf-8"))
+
+
 def load_model(path: str | Path) -> ATDNNModel:
     """Read a model file; a missing, truncated, corrupt or mismatched file -> ValueError."""
     path = Path(path)
     try:
-        with np.load(path, allow_pickle=False) as z:
-            arrays = {k: z[k] for k in z.files}
-        man = json.loads(bytes(arrays.pop("manifest")).decode("utf-8"))
-    except (OSError, EOFError, ValueError, KeyError, zipfile.BadZipFile, UnicodeDecodeError) as e:
+        arrays, man = read_npz(path)
+    except READ_ERRORS as e:
         raise ValueError(
             f"{path}: not a readable ATDNN model file ({type(e).__name__}: {e})") from None
     if man.get("format") != FORMAT:

@@ -14,7 +14,6 @@ from __future__ import annotations
 import copy
 import json
 import time
-import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -25,6 +24,7 @@ from scipy.signal import lfilter
 
 from acsflow.blocks.wheel import BearingFriction, MotorTorqueControl, Rotor
 from acsflow.fdi import inputs
+from acsflow.fdi.model import READ_ERRORS, read_npz
 from acsflow.fdi.normalise import MinMax
 
 FORMAT = "acsflow-gru"
@@ -206,9 +206,7 @@ def load_gru(path: str | Path) -> GRUObserver:
     """Read a GRU file; a missing, truncated, corrupt or mismatched file -> ValueError."""
     path = Path(path)
     try:
-        with np.load(path, allow_pickle=False) as z:
-            arrays = {k: z[k] for k in z.files}
-        man = json.loads(bytes(arrays.pop("manifest")).decode("utf-8"))
+        arrays, man = read_npz(path)
         if man.get("format") != FORMAT or man.get("format_version") != FORMAT_VERSION:
             raise ValueError(f"format {man.get('format')!r} v{man.get('format_version')}")
         h = int(man["hidden"])
@@ -218,8 +216,7 @@ def load_gru(path: str | Path) -> GRUObserver:
         if got != want:
             raise ValueError(f"array shapes {got} do not fit hidden {h}")
         norms = [MinMax(arrays[f"{s}_lo"], arrays[f"{s}_hi"]) for s in ("in", "out")]
-    except (OSError, EOFError, ValueError, KeyError, TypeError, zipfile.BadZipFile,
-            UnicodeDecodeError) as e:
+    except (*READ_ERRORS, TypeError) as e:
         raise ValueError(f"{path}: not a readable GRU observer file "
                          f"({type(e).__name__}: {e})") from None
     return GRUObserver(str(man["name"]), {k: arrays[k] for k in GRU_ARRAYS}, *norms,
