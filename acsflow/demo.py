@@ -8,7 +8,7 @@ declared fault (axis, kind, time, delay) against the truth and writes the logged
 (.npz), a Rerun recording with a blueprint (.rrd) and a figure (.png).
 
 The first run on a machine compiles the three-axis diagram (a few minutes, cached in
-~/.cache/acsflow); later runs take about a minute.
+~/.cache/acsflow); later runs take about 15 s.
 """
 
 from __future__ import annotations
