@@ -5,7 +5,9 @@
     acsflow fdi recall --model models/yaw.npz --diagram diagrams/setpoint.yaml
                        [--set KEY=VALUE] [--batch KEY=V1,V2] --out out/recall.npz
 
-Errors are one line with exit code 2 (acsflow.cli.CLIError / ValueError).
+The studies register themselves from fdi/cli_study.py (thresholds, table, robustness,
+bank), fdi/cli_threeaxis.py (isolation, case) and fdi/cli_campaign.py (campaign,
+train-gru). Errors are one line with exit code 2 (acsflow.cli.CLIError / ValueError).
 """
 
 from __future__ import annotations
