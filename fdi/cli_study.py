@@ -99,9 +99,66 @@ def cmd_robustness(args) -> int:
     tables.write_csv(rows, stem + ".csv")
     text = tables.robustness_markdown(rows)
     _write(stem + ".md", f"# Ripple noise robustness, {args.axis}, {obs.name}\n\n{text}\n")
+    noise_figure(obs, th, sw, stem + ".png", f"ripple noise raised, {args.axis}, {obs.name}, "
+                                              f"fault-free at {_middle(sw):g} deg")
+    noise_recording(obs, th, sw, stem + ".rrd", args.axis)
     print(text)
-    print(f"wrote {stem}.md, .csv")
+    print(f"wrote {stem}.md, .csv, .png, .rrd")
     return 0
+
+
+def _middle(sw) -> float:
+    """The middle setpoint of a sweep (4 deg of the thesis's 3, 4, 5)."""
+    values = sorted({c["setpoint_deg"] for c in sw.cases})
+    return values[len(values) // 2]
+
+
+def _at(sw, setpoint: float) -> list[int]:
+    return [b for b, c in enumerate(sw.cases) if c["setpoint_deg"] == setpoint]
+
+
+def noise_figure(obs, th, sw, path: str, title: str) -> None:
+    """Filtered residuals of every ripple increase at the middle setpoint, with the band."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from acsflow.runtime.results import atomic_write
+
+    filt, up, lo, dec = _decided(obs, th, sw)
+    t = sw.time_min
+    fig, ax = plt.subplots(figsize=(9, 4))
+    rows = _at(sw, _middle(sw))
+    for b in rows:
+        pct = round(100 * (sw.cases[b].get("axis/wheel.ripple_scale", 1.0) - 1.0))
+        ax.plot(t, filt[b], lw=0.8, label=f"+{pct} %")
+    ax.plot(t, up[rows[0]], "r--", lw=0.8, label="thresholds")
+    ax.plot(t, lo[rows[0]], "r--", lw=0.8)
+    late = t > 30
+    span = np.concatenate([filt[rows][:, late].ravel(), up[rows[0], late], lo[rows[0], late]])
+    pad = 0.2 * (span.max() - span.min() + 1e-12)
+    ax.set_ylim(span.min() - pad, span.max() + pad)
+    ax.set_xlabel("time (min)")
+    ax.set_ylabel("filtered residual (N m)")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7, ncol=4)
+    ax.set_title(title, fontsize=9)
+    fig.tight_layout()
+    atomic_write(path, lambda fh: fig.savefig(fh, format="png", dpi=90))
+    plt.close(fig)
+
+
+def noise_recording(obs, th, sw, path: str, axis: str) -> None:
+    from acsflow.fdi import recording as rec
+
+    filt, up, lo, dec = _decided(obs, th, sw)
+    runs = {}
+    for b in _at(sw, _middle(sw)):
+        pct = round(100 * (sw.cases[b].get("axis/wheel.ripple_scale", 1.0) - 1.0))
+        runs[f"noise_plus{pct}"] = {axis: rec.axis_series(sw, b, filt[b], up[b], lo[b],
+                                                          dec.flag[b])}
+    rec.write(path, "robustness", sw.time_s, runs)
 
 
 def cmd_bank(args) -> int:

@@ -1,0 +1,45 @@
+"""``acsflow fdi thresholds|table|robustness`` end to end on a reduced grid (real runs)."""
+
+import pytest
+
+from acsflow import cli
+from acsflow.fdi import study
+from acsflow.runtime.streaming import read_rrd
+
+
+@pytest.fixture
+def small(monkeypatch, tmp_path):
+    monkeypatch.setattr(study, "SETPOINTS", (5.0,))
+    monkeypatch.setattr(study, "SPEEDS", (25.0,))
+    monkeypatch.setattr(study, "DESIGN_SEEDS", (1, 2))
+    monkeypatch.setattr(study, "CHECK_SEEDS", (4,))
+    monkeypatch.setattr(study, "NOISE_STEPS", (50,))
+    monkeypatch.setattr(study, "NOISE_SETPOINTS", (5.0,))
+    monkeypatch.setattr("acsflow.fdi.sweep.CACHE_DIR", str(tmp_path / "data"))
+    return tmp_path
+
+
+def test_table_thresholds_and_robustness_write_their_files(small, capsys):
+    out = str(small / "fdi")
+    assert cli.main(["fdi", "thresholds", "--quiet", "--out", out]) == 0
+    assert "false alarms on 1 unseen fault-free runs" in capsys.readouterr().out
+    assert cli.main(["fdi", "table", "vbus", "--quiet", "--out", out]) == 0
+    text = capsys.readouterr().out
+    row = next(line for line in text.splitlines() if line.startswith("| 5 deg | SS |"))
+    cells = [c.strip() for c in row.split("|")[3:-1]]
+    assert cells[:5] == ["D"] * 5 and cells[5] == "UD"  # 8 -> 0 .. 4 V seen, 5 V not
+    for ext in ("md", "csv", "png", "rrd"):
+        assert (small / "fdi" / f"table_vbus_recall_yaw.{ext}").stat().st_size > 0
+    recorded = read_rrd(str(small / "fdi" / "table_vbus_recall_yaw.rrd"))
+    assert "/table_vbus/vbus_4V/yaw/fdi/residual" in recorded
+    assert cli.main(["fdi", "robustness", "--quiet", "--out", out]) == 0
+    row = next(x for x in capsys.readouterr().out.splitlines() if x.startswith("| +50 % |"))
+    assert row.endswith("| no |")  # no false alarm (2 design runs: a short excursion at most)
+    assert (small / "fdi" / "robustness_yaw.png").stat().st_size > 0
+
+
+def test_missing_model_is_one_line_exit_2(tmp_path, capsys):
+    code = cli.main(["fdi", "table", "vbus", "--model", str(tmp_path / "none.npz")])
+    assert code == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "no such model file" in err[0]
