@@ -82,7 +82,7 @@ def cmd_table(args) -> int:
              f"{th.alpha_upper:+.2f} / {th.alpha_lower:+.2f})\n\n")
     _write(stem + ".md", title + text + "\n")
     figure(obs, th, sw, args.kind, stem + ".png", title.strip("# \n"))
-    recording(obs, th, sw, args.kind, stem + ".rrd")
+    recording(obs, th, sw, args.kind, stem + ".rrd", args.axis)
     print(title + text)
     print(f"wrote {stem}.md, .csv, .png, .rrd")
     return 0
@@ -101,7 +101,9 @@ def cmd_robustness(args) -> int:
     _write(stem + ".md", f"# Ripple noise robustness, {args.axis}, {obs.name}\n\n{text}\n")
     noise_figure(obs, th, sw, stem + ".png", f"ripple noise raised, {args.axis}, {obs.name}, "
                                               f"fault-free at {_middle(sw):g} deg")
-    noise_recording(obs, th, sw, stem + ".rrd", args.axis)
+    record_runs(obs, th, sw, stem + ".rrd", "robustness", args.axis, {
+        f"noise_plus{round(100 * (sw.cases[b].get('axis/wheel.ripple_scale', 1.0) - 1.0))}": b
+        for b in _at(sw, _middle(sw))})
     print(text)
     print(f"wrote {stem}.md, .csv, .png, .rrd")
     return 0
@@ -147,18 +149,6 @@ def noise_figure(obs, th, sw, path: str, title: str) -> None:
     fig.tight_layout()
     atomic_write(path, lambda fh: fig.savefig(fh, format="png", dpi=90))
     plt.close(fig)
-
-
-def noise_recording(obs, th, sw, path: str, axis: str) -> None:
-    from acsflow.fdi import recording as rec
-
-    filt, up, lo, dec = _decided(obs, th, sw)
-    runs = {}
-    for b in _at(sw, _middle(sw)):
-        pct = round(100 * (sw.cases[b].get("axis/wheel.ripple_scale", 1.0) - 1.0))
-        runs[f"noise_plus{pct}"] = {axis: rec.axis_series(sw, b, filt[b], up[b], lo[b],
-                                                          dec.flag[b])}
-    rec.write(path, "robustness", sw.time_s, runs)
 
 
 def cmd_bank(args) -> int:
@@ -236,18 +226,26 @@ def figure(obs, th, sw, kind: str, path: str, title: str) -> None:
     plt.close(fig)
 
 
-def recording(obs, th, sw, kind: str, path: str) -> None:
+def record_runs(obs, th, sw, path: str, name: str, axis: str, runs: dict[str, int]) -> None:
+    """A Rerun recording of the labelled scenarios ``runs`` (label -> index) of a sweep."""
     from acsflow.fdi import recording as rec
-    from acsflow.fdi.tables import UNIT
 
     filt, up, lo, dec = _decided(obs, th, sw)
+    rec.write(path, name, sw.time_s, {
+        label: {axis: rec.axis_series(sw, b, filt[b], up[b], lo[b], dec.flag[b])}
+        for label, b in runs.items()})
+
+
+def recording(obs, th, sw, kind: str, path: str, axis: str) -> None:
+    """The fault runs at 5 deg, one per fault value."""
+    from acsflow.fdi.tables import UNIT
+
     runs = {}
     for b in _shown(sw, kind):
         value = (sw.cases[b]["vbus_faults"] if kind == "vbus"
                  else sw.cases[b]["current_faults"])[0][2]
-        label = f"{kind}_{value:g}{UNIT[kind][1]}".replace(".", "p")
-        runs[label] = {"yaw": rec.axis_series(sw, b, filt[b], up[b], lo[b], dec.flag[b])}
-    rec.write(path, f"table_{kind}", sw.time_s, runs)
+        runs[f"{kind}_{value:g}{UNIT[kind][1]}".replace(".", "p")] = b
+    record_runs(obs, th, sw, path, f"table_{kind}", axis, runs)
 
 
 def add_study_commands(sub) -> None:
