@@ -47,6 +47,7 @@ def main(out: str, duration_min: float = DURATION_MIN,
     from acsflow.fdi import threeaxis
     from acsflow.fdi.cli_threeaxis import declarations, figure, match, recording, report_lines
     from acsflow.fdi.sweep import simulate
+    from acsflow.runtime.results import atomic_write
 
     started = time.perf_counter()
     observers, thresholds = load_bank(models_dir)
@@ -63,10 +64,10 @@ def main(out: str, duration_min: float = DURATION_MIN,
     found = sum(d is not None for _, d in pairs)
     print(f"declared {found} of {len(pairs)} faults, {len(extra)} false alarms (8 -> 5 V, "
           "1 -> 0.5 A and 0.6 A are below what the thesis detects, too)")
-    np.savez(os.path.join(out, "demo.npz"), time_s=sw.time_s,
-             **{k.replace(".", "_"): v[0] for k, v in sw.signals.items()},
-             **{f"{a}_flag": v.decision.flag[0] for a, v in views.items()},
-             **{f"{a}_residual": v.filtered[0] for a, v in views.items()})
+    arrays = {"time_s": sw.time_s, **{k.replace(".", "_"): v[0] for k, v in sw.signals.items()},
+              **{f"{a}_flag": v.decision.flag[0] for a, v in views.items()},
+              **{f"{a}_residual": v.filtered[0] for a, v in views.items()}}
+    atomic_write(os.path.join(out, "demo.npz"), lambda fh: np.savez(fh, **arrays))
     rrd, png = os.path.join(out, "demo.rrd"), os.path.join(out, "demo.png")
     recording(sw, views, rrd, "demo", {"F1_case1": 0})
     figure(sw, views, 0, png, f"acsflow demo: {PATTERN} case 1, faults on the yaw wheel, "

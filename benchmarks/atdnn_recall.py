@@ -29,13 +29,13 @@ block, which also serves the speed-input models that the block does not take.
 from __future__ import annotations
 
 import argparse
-import hashlib
 import json
 import os
 import sys
-import time
 
 import numpy as np
+
+from acsflow.fdi import study, sweep
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 SETPOINTS = (2.5, 3.5, 4.5, 5.5, 6.5, 7.5)
@@ -46,7 +46,6 @@ WINDOW = 250  # 25 min of 6-s samples
 FAULTS = (("V_bus 8->2 V", "vbus", 2.0), ("V_bus 8->3 V", "vbus", 3.0),
           ("V_bus 8->4 V", "vbus", 4.0), ("current 1->0.3 A", "current", 0.3))
 ONSET_MIN = 100.0
-NEVER_V, NEVER_I = [[1e9, 1e9, 8.0]], [[1e9, 1e9, 1.0]]
 
 
 def cases_200() -> list[dict]:
@@ -74,50 +73,20 @@ def cases_long() -> list[dict]:
 
 
 def overrides(axis: str, c: dict) -> dict:
-    from acsflow.fdi import plant
-
-    vbus, cur = NEVER_V, NEVER_I
+    fault = None
     if c["fault"] is not None:
-        kind, value = {n: (k, v) for n, k, v in FAULTS}[c["fault"]]
-        row = [[ONSET_MIN, 1e9, value]]
-        vbus, cur = (row, NEVER_I) if kind == "vbus" else (NEVER_V, row)
-    return {"setpoint_deg": c["setpoint"], "vbus_faults": vbus, "current_faults": cur,
-            "inertia": plant.AXES[axis], "kd": plant.kd(axis), "omega0": c["omega0"],
-            "trim_v": float(plant.friction_trim_v(c["omega0"], c["temp"])),
-            "axis/wheel.temperature_c": c["temp"], "seed": c["seed"]}
+        fault = next((k, v) for n, k, v in FAULTS if n == c["fault"])
+    return study.case(axis, c["setpoint"], c["omega0"], c["seed"], fault, ONSET_MIN,
+                      temperature_c=c["temp"])
 
 
 def simulate(axis: str, cases: list[dict], duration: float | None, cache_dir: str) -> dict:
-    """Records (B, T) of command, torque, speed, setpoint for ``cases``, cached by settings."""
-    from acsflow.fdi.registry import REGISTRY
-    from acsflow.fdi.signals import axis_signals
-    from acsflow.runtime.backends import run
-    from acsflow.runtime.graph import resolve
-    from acsflow.runtime.loader import load_diagram
-    from acsflow.runtime.results import atomic_write
-
-    diagram = os.path.join(ROOT, "diagrams", "setpoint.yaml")
-    with open(diagram, "rb") as fh:
-        text = fh.read()
-    key = json.dumps({"axis": axis, "cases": cases, "duration": duration,
-                      "diagram": hashlib.sha256(text).hexdigest()}, sort_keys=True)
-    digest = hashlib.sha256(key.encode()).hexdigest()[:12]
-    path = os.path.join(cache_dir, f"validate_{axis}_{digest}.npz")
-    if os.path.isfile(path):
-        with np.load(path, allow_pickle=False) as z:
-            return {k: z[k] for k in z.files}
-    t0 = time.perf_counter()
-    plan = resolve(load_diagram(diagram, REGISTRY, [overrides(axis, c) for c in cases], duration))
-    print(f"simulating {plan.batch} scenarios x {plan.n_steps} steps ...", file=sys.stderr)
-    res = run(plan)
-    sig = axis_signals(res)
-    rec = {"command": sig.command, "torque": sig.torque, "setpoint": sig.setpoint,
-           "speed": np.asarray(res.signals["axis/wheel.speed"], np.float64)[1:].T,
-           "sample_s": np.asarray(sig.sample_s)}
-    os.makedirs(cache_dir, exist_ok=True)
-    atomic_write(path, lambda fh: np.savez(fh, **rec))
-    print(f"  {time.perf_counter() - t0:.0f} s -> {path}", file=sys.stderr)
-    return rec
+    """Records (B, T) of command, torque, speed, setpoint for ``cases`` (fdi/sweep.py, cached)."""
+    sw = sweep.simulate(study.DIAGRAM, [overrides(axis, c) for c in cases], duration,
+                        cache_dir=cache_dir, label=f"validate_{axis}")
+    return {"command": sw["axis/command_avg.y"], "torque": sw["axis/torque_avg.y"],
+            "setpoint": sw["axis/setpoint.angle"], "speed": sw["axis/wheel.speed"],
+            "sample_s": np.asarray(sw.sample_s)}
 
 
 def estimate(model, rec, y0=None):

@@ -107,9 +107,7 @@ def evaluate(axis: str, observer: study.Observer, progress: bool = True) -> list
                "max_wheel_speed": float(np.abs(check["axis/wheel.speed"]).max()),
                "faults": {}}
         for kind, value in FAULTS:
-            idx = [b for b, c in enumerate(faults.cases)
-                   if (c["vbus_faults"] if kind == "vbus" else c["current_faults"])[0][2] == value
-                   and (c["vbus_faults"] if kind == "vbus" else c["current_faults"])[0][0] < 1e9]
+            idx = [b for b, c in enumerate(faults.cases) if study.fault_of(c) == (kind, value)]
             ok = [b for b in idx if not np.isnan(declared[b]) and not early[b]]
             delay = [declared[b] - study.ONSET_MIN for b in ok]
             row["faults"][f"{kind} {value:g}"] = (len(ok), len(idx),

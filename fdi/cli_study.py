@@ -181,28 +181,25 @@ def _decided(obs, th, sw):
             np.interp(since, th.times_min, th.lower), dec)
 
 
-def _shown(sw, kind: str, setpoint: float = 5.0) -> list[int]:
-    return [b for b, c in enumerate(sw.cases) if c["setpoint_deg"] == setpoint]
-
-
 def figure(obs, th, sw, kind: str, path: str, title: str) -> None:
-    """Filtered residual and band of every fault value at 5 deg, one panel each."""
+    """Filtered residual and band of every fault value at the middle setpoint (5 deg of
+    2.5-7.5), one panel each."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    from acsflow.fdi import study
     from acsflow.fdi.tables import UNIT
     from acsflow.runtime.results import atomic_write
 
     filt, up, lo, dec = _decided(obs, th, sw)
-    rows = _shown(sw, kind)
+    rows = _at(sw, _middle(sw))
     t = sw.time_min
     fig, axes = plt.subplots(len(rows), 1, figsize=(9, 2.0 * len(rows)), sharex=True)
     head, unit, _ = UNIT[kind]
     for ax, b in zip(np.atleast_1d(axes), rows, strict=True):
-        value = (sw.cases[b]["vbus_faults"] if kind == "vbus"
-                 else sw.cases[b]["current_faults"])[0][2]
+        _, value = study.fault_of(sw.cases[b])
         ax.plot(t, filt[b], lw=1.0, label="filtered residual")
         ax.plot(t, up[b], "r--", lw=0.8, label="thresholds")
         ax.plot(t, lo[b], "r--", lw=0.8)
@@ -220,7 +217,7 @@ def figure(obs, th, sw, kind: str, path: str, title: str) -> None:
         ax.grid(alpha=0.3)
     np.atleast_1d(axes)[0].legend(fontsize=7, loc="upper left")
     np.atleast_1d(axes)[-1].set_xlabel("time (min); phases TP 100-120, IP 120-160, SS > 160")
-    fig.suptitle(title + ", setpoint 5 deg", fontsize=9)
+    fig.suptitle(title + f", setpoint {_middle(sw):g} deg", fontsize=9)
     fig.tight_layout()
     atomic_write(path, lambda fh: fig.savefig(fh, format="png", dpi=90))
     plt.close(fig)
@@ -237,13 +234,13 @@ def record_runs(obs, th, sw, path: str, name: str, axis: str, runs: dict[str, in
 
 
 def recording(obs, th, sw, kind: str, path: str, axis: str) -> None:
-    """The fault runs at 5 deg, one per fault value."""
+    """The fault runs at the middle setpoint, one per fault value."""
+    from acsflow.fdi import study
     from acsflow.fdi.tables import UNIT
 
     runs = {}
-    for b in _shown(sw, kind):
-        value = (sw.cases[b]["vbus_faults"] if kind == "vbus"
-                 else sw.cases[b]["current_faults"])[0][2]
+    for b in _at(sw, _middle(sw)):
+        _, value = study.fault_of(sw.cases[b])
         runs[f"{kind}_{value:g}{UNIT[kind][1]}".replace(".", "p")] = b
     record_runs(obs, th, sw, path, f"table_{kind}", axis, runs)
 

@@ -18,20 +18,14 @@ from acsflow.fdi.threeaxis import AXES
 
 
 def bank(models_dir: str, quiet: bool):
-    """Observers and threshold curves of the three axes."""
+    """Observers and threshold curves of the three axes (threeaxis.observer_bank)."""
     from acsflow.cli import CLIError
-    from acsflow.fdi import study
-    from acsflow.fdi.model import load_model
+    from acsflow.fdi.threeaxis import observer_bank
 
-    observers, thresholds = {}, {}
-    for axis in AXES:
-        path = os.path.join(models_dir, f"{axis}.npz")
-        try:
-            observers[axis] = study.Observer(axis, load_model(path))
-        except ValueError as exc:
-            raise CLIError(f"{exc} (make models writes {models_dir}/AXIS.npz)") from None
-        design = study.run(study.design_cases(axis), f"design_{axis}", progress=not quiet)
-        thresholds[axis] = study.design_thresholds(observers[axis], design)
+    try:
+        observers, thresholds, _ = observer_bank(models_dir, progress=not quiet)
+    except ValueError as exc:
+        raise CLIError(f"{exc} (make models writes {models_dir}/AXIS.npz)") from None
     return observers, thresholds
 
 
@@ -94,10 +88,7 @@ def cmd_isolation(args) -> int:
     observers, thresholds = bank(args.models, args.quiet)
     sw = threeaxis.isolation(progress=not args.quiet)
     views = threeaxis.observe(sw, observers, thresholds)
-    faults = [{"axis": "roll", "kind": "vbus", "value": 3.0, "onset_min": 80.0,
-               "removal_min": 1e9},
-              {"axis": "pitch", "kind": "current", "value": 0.3, "onset_min": 120.0,
-               "removal_min": 1e9}]
+    faults = threeaxis.isolation_faults()
     lines = ["# Fault isolation (section 4.1.3): roll V_bus 8 -> 3 V at 80 min, pitch current "
              "1 -> 0.3 A at 120 min, yaw healthy", ""]
     for b, c in enumerate(sw.cases):

@@ -24,7 +24,8 @@ TABLE = {("vbus", "recall"): "4.1", ("vbus", "training"): "4.2",
          ("current", "recall"): "4.3", ("current", "training"): "4.4"}
 
 
-def _read(name: str) -> list[dict]:
+def read_thesis(name: str) -> list[dict]:
+    """The rows of one of the thesis's CSV tables ([] when the folder lacks it)."""
     path = os.path.join(THESIS_DIR, name)
     if not os.path.isfile(path):
         return []
@@ -48,7 +49,7 @@ def _fmt(stat) -> str:
 
 def side_by_side(rows: list[dict], kind: str, approach: str) -> str:
     """Markdown: one line per fault value, ours | thesis per phase."""
-    thesis = [r for r in _read("tables_4_1_to_4_4.csv")
+    thesis = [r for r in read_thesis("tables_4_1_to_4_4.csv")
               if r["fault_kind"] == kind and r["threshold_approach"] == approach]
     head = " | ".join(f"{p} ours | {p} thesis" for p, _, _ in phases.PHASES)
     lines = [f"| to | {head} |", "|---|" + "---|" * (2 * len(phases.PHASES))]
@@ -66,7 +67,7 @@ def side_by_side(rows: list[dict], kind: str, approach: str) -> str:
 
 def robustness_side_by_side(rows: list[dict]) -> str:
     """Per ripple increase: excursions and false alarms, ours | thesis's Table 4.5."""
-    thesis = _read("table_4_5.csv")
+    thesis = read_thesis("table_4_5.csv")
     pcts = sorted({r["noise_increase_pct"] for r in rows})
     lines = ["| ripple noise | excursions ours | false alarm ours | excursions thesis "
              "| false alarm thesis |", "|---|---|---|---|---|"]

@@ -17,15 +17,25 @@ def kd(axis: str) -> float:
     return KD_PER_INERTIA * AXES[axis]
 
 
-def friction_trim_v(omega0, temperature_c=23.0):
-    """The command (V) that holds the wheel at ``omega0`` (rad/s): friction / (k_t·G_d).
+_MOTOR = {q.name: q.default for q in MotorTorqueControl.params}
+_FRICTION = {q.name: q.default for q in BearingFriction.params}
 
-    From the block defaults: τ_v(T) = (0.049 - 0.0002·(T + 30))·10⁻² (eq 2.21 as written)
-    and τ_c; 2.105 V at 25 rad/s and 23 °C.
-    """
-    friction = {q.name: q.default for q in BearingFriction.params}
-    motor = {q.name: q.default for q in MotorTorqueControl.params}
+
+def _friction_torque(omega0, temperature_c):
+    """τ_v(T)·ω + τ_c (N·m) from the block defaults, τ_v(T) = (0.049 - 0.0002·(T + 30))·10⁻²
+    (eq 2.21 as written)."""
     t = np.asarray(temperature_c, dtype=float)
-    tau_v = (0.049 - 0.0002 * (t + 30.0)) * friction["viscous_factor"]
-    torque = tau_v * np.asarray(omega0, dtype=float) + friction["tau_c"]
-    return torque / (motor["kt"] * motor["gd"])
+    tau_v = (0.049 - 0.0002 * (t + 30.0)) * _FRICTION["viscous_factor"]
+    return tau_v * np.asarray(omega0, dtype=float) + _FRICTION["tau_c"]
+
+
+def friction_current_a(omega0, temperature_c=23.0):
+    """The motor current (A) that holds the wheel at ``omega0`` (rad/s): friction / k_t;
+    0.400 A at 25 rad/s and 23 °C."""
+    return _friction_torque(omega0, temperature_c) / _MOTOR["kt"]
+
+
+def friction_trim_v(omega0, temperature_c=23.0):
+    """The command (V) that holds the wheel at ``omega0`` (rad/s): friction / (k_t·G_d);
+    2.105 V at 25 rad/s and 23 °C."""
+    return _friction_torque(omega0, temperature_c) / (_MOTOR["kt"] * _MOTOR["gd"])

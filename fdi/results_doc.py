@@ -18,19 +18,9 @@ import numpy as np
 
 from acsflow.fdi import compare, study, tables, threeaxis
 from acsflow.fdi.cli_threeaxis import already_flagged, declarations, match
-from acsflow.fdi.model import load_model
 from acsflow.fdi.sweep import ROOT
 
 AXIS = "yaw"  # the thesis's observed axis for Tables 4.1-4.6
-
-
-def observers(models_dir: str):
-    obs, ths, designs = {}, {}, {}
-    for axis in threeaxis.AXES:
-        obs[axis] = study.Observer(axis, load_model(os.path.join(models_dir, f"{axis}.npz")))
-        designs[axis] = study.run(study.design_cases(axis), f"design_{axis}")
-        ths[axis] = study.design_thresholds(obs[axis], designs[axis])
-    return obs, ths, designs
 
 
 def false_alarm_section(obs, ths) -> list[str]:
@@ -91,9 +81,8 @@ def knife_edge_section(obs, ths) -> list[str]:
              "| initial speed (rad/s) | current the friction needs (A) | S.S. detected "
              "| declared |", "|---|---|---|---|"]
     for w in study.KNIFE_SPEEDS:
-        ss = [r for r, c in zip(rows, [c for c in sw.cases for _ in range(3)], strict=True)
-              if c["omega0"] == w and r["phase"] == "SS"]
-        need = float(plant.friction_trim_v(w)) * 0.19  # trim voltage x G_d = current
+        ss = [r for r in rows if r["omega0"] == w and r["phase"] == "SS"]
+        need = float(plant.friction_current_a(w))
         lines.append(f"| {w:g} | {need:.3f} | {sum(r['status'] != 'UD' for r in ss)}/"
                      f"{len(ss)} | {sum(r['declared_min'] is not None for r in ss)}/{len(ss)} |")
     return lines + [""]
@@ -126,7 +115,7 @@ def isolation_section(obs, ths) -> list[str]:
 
 
 def case_section(obs, ths) -> list[str]:
-    thesis = compare._read("table_4_6.csv")
+    thesis = compare.read_thesis("table_4_6.csv")
     lines = ["## Case studies (4.2, Table 4.6): F1 and F2 over 3000 min, three observers", "",
              "Case 1: faults on yaw; case 2: on roll and pitch (yaw healthy); case 3: on all "
              "three. 'first crossing' is the delay from the onset to the first threshold "
@@ -256,7 +245,7 @@ def main(argv=None) -> int:
               "ACSFLOW_THESIS_TABLES to the folder with tables_4_1_to_4_4.csv)",
               file=sys.stderr)
         return 2
-    obs, ths, designs = observers(args.models)
+    obs, ths, designs = threeaxis.observer_bank(args.models)
     lines = [HEADER]
     lines += false_alarm_section(obs, ths)
     lines += tables_section(obs, ths, designs, folder)

@@ -58,6 +58,15 @@ def case(axis: str, setpoint_deg: float, omega0: float = 25.0, seed: int = 1,
     return out
 
 
+def fault_of(case: dict) -> tuple[str, float] | None:
+    """(kind, value) of a case built by :func:`case`, or None when it is fault-free."""
+    for kind in ("vbus", "current"):
+        row = case[f"{kind}_faults"][0]
+        if row[0] < 1e9:
+            return kind, float(row[2])
+    return None
+
+
 def design_cases(axis: str) -> list[dict]:
     return [case(axis, s, w, seed) for seed in DESIGN_SEEDS for w in SPEEDS for s in SETPOINTS]
 

@@ -15,7 +15,7 @@ import os
 import numpy as np
 
 from acsflow.fdi import phases
-from acsflow.fdi.study import FAULT_VALUES, ONSET_MIN, Observer, setpoints
+from acsflow.fdi.study import FAULT_VALUES, ONSET_MIN, Observer, fault_of, setpoints
 from acsflow.fdi.sweep import Sweep
 from acsflow.fdi.thresholds import Thresholds
 
@@ -29,9 +29,10 @@ def fault_table(observer: Observer, th: Thresholds, sw: Sweep, kind: str) -> lis
     early = dec.flag[:, sw.time_min < ONSET_MIN].any(axis=1)
     rows = []
     for b, c in enumerate(sw.cases):
-        value = float((c["vbus_faults"] if kind == "vbus" else c["current_faults"])[0][2])
+        _, value = fault_of(c)
         for cell in phases.classify(sw.time_min, dec.outside[b], ONSET_MIN):
-            rows.append({"setpoint_deg": c["setpoint_deg"], "to_value": value,
+            rows.append({"setpoint_deg": c["setpoint_deg"], "omega0": c["omega0"],
+                         "to_value": value,
                          "phase": cell.phase, "status": cell.status,
                          "delay_min": cell.delay_min,
                          "ambiguous_from_min": cell.ambiguous_from_min,

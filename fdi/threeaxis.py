@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from acsflow.fdi import events
+from acsflow.fdi import events, study
 from acsflow.fdi.decision import Decision, minutes_since_change, moving_average
 from acsflow.fdi.study import Observer
 from acsflow.fdi.sweep import ROOT, Sweep, simulate
@@ -77,9 +77,33 @@ def observe(sw: Sweep, observers: dict[str, Observer], thresholds: dict[str, Thr
     return out
 
 
+def observer_bank(models_dir: str, progress: bool = True):
+    """(observers, thresholds, design sweeps) per axis: models_dir/AXIS.npz, each with the
+    recall thresholds of its own axis's fault-free design runs (fdi/study.py).
+    A missing or damaged model file raises ValueError (one line)."""
+    from acsflow.fdi.model import load_model
+
+    observers, thresholds, designs = {}, {}, {}
+    for axis in AXES:
+        observers[axis] = Observer(axis, load_model(os.path.join(models_dir, f"{axis}.npz")))
+        designs[axis] = study.run(study.design_cases(axis), f"design_{axis}", progress=progress)
+        thresholds[axis] = study.design_thresholds(observers[axis], designs[axis])
+    return observers, thresholds, designs
+
+
 # ----- isolation (4.1.3) -----
 ISOLATION = os.path.join(ROOT, "diagrams", "isolation.yaml")
 ISOLATION_SETPOINTS = (3.0, 5.0, 7.0)
+
+
+def isolation_faults() -> list[dict]:
+    """The faults diagrams/isolation.yaml applies (its ``AXIS_KIND_faults`` parameters)."""
+    from acsflow.runtime.yamlfile import load_yaml
+
+    params = load_yaml(ISOLATION)["parameters"]
+    return [{"axis": axis, "kind": kind, "value": float(row[2]), "onset_min": float(row[0]),
+             "removal_min": float(row[1])}
+            for axis in AXES for kind in KINDS for row in params.get(f"{axis}_{kind}_faults", [])]
 
 
 def isolation(label: str = "isolation", progress: bool = True) -> Sweep:
