@@ -197,7 +197,7 @@ def add_fdi_commands(subparsers) -> None:
                         "over wheel speeds and temperatures")
     p.add_argument("--input", choices=tuple(KINDS), default="command",
                    help="command: u as in the thesis; referenced: u minus the friction trim "
-                        "at the measured wheel speed; speed: u and the wheel speed")
+                        "at the sample's mean wheel speed; speed: u and the wheel speed")
     p.add_argument("--method", choices=("adam", "thesis"), default="adam")
     p.add_argument("--restarts", type=int, default=4)
     p.add_argument("--iters", type=int, default=1500, help="Adam iterations per restart")

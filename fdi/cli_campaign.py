@@ -17,10 +17,9 @@ from __future__ import annotations
 
 import os
 
+from acsflow.fdi.detectors import DETECTORS, GRU_DIR, detector
 from acsflow.fdi.threeaxis import AXES
 
-GRU_DIR = os.path.join("out", "models")
-DETECTORS = ("atdnn", "linear", "baseline", "gru")
 
 
 def cmd_train_gru(args) -> int:
@@ -40,26 +39,11 @@ def cmd_train_gru(args) -> int:
 def detectors(names: list[str], axis: str, models_dir: str):
     """name -> residual generator for ``axis``."""
     from acsflow.cli import CLIError
-    from acsflow.fdi.model import load_model
-    from acsflow.fdi.rivals import LinearObserver, load_gru
-    from acsflow.fdi.study import Observer
 
-    out = {}
-    for name in names:
-        try:
-            if name == "atdnn":
-                out[name] = Observer("atdnn", load_model(os.path.join(models_dir, f"{axis}.npz")))
-            elif name == "linear":
-                out[name] = LinearObserver()
-            elif name == "baseline":
-                out[name] = Observer("baseline")
-            elif name == "gru":
-                out[name] = load_gru(os.path.join(GRU_DIR, f"{axis}_gru.npz"))
-            else:
-                raise ValueError(f"unknown detector {name!r}")
-        except ValueError as exc:
-            raise CLIError(f"{exc} (make models / acsflow fdi train-gru write them)") from None
-    return out
+    try:
+        return {name: detector(name, axis, models_dir) for name in names}
+    except ValueError as exc:
+        raise CLIError(f"{exc} (make models / acsflow fdi train-gru write them)") from None
 
 
 def run_campaign(n: int, seed: int, names: list[str], models_dir: str, progress: bool = True):

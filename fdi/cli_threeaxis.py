@@ -3,8 +3,9 @@
     acsflow fdi isolation                      # section 4.1.3, diagrams/isolation.yaml
     acsflow fdi case F1|F2 [--case 1|2|3]      # section 4.2, diagrams/patterns/*.yaml
 
-Observers: models/roll.npz, pitch.npz, yaw.npz (``--models DIR``), each with the recall
-thresholds of its axis (fdi/study.py). Writes Markdown, a PNG and a Rerun recording into
+Observers: models/roll.npz, pitch.npz, yaw.npz (``--models DIR``), or a rival on every
+axis (``--detector linear|baseline|gru``), each with the recall thresholds of its axis
+(fdi/study.py). Writes Markdown, a PNG and a Rerun recording into
 ``--out`` (default out/fdi) and prints every declared fault against the truth.
 """
 
@@ -14,18 +15,21 @@ import os
 
 import numpy as np
 
+from acsflow.fdi.detectors import DETECTORS
 from acsflow.fdi.threeaxis import AXES
 
 
-def bank(models_dir: str, quiet: bool):
+def bank(args):
     """Observers and threshold curves of the three axes (threeaxis.observer_bank)."""
     from acsflow.cli import CLIError
     from acsflow.fdi.threeaxis import observer_bank
 
     try:
-        observers, thresholds, _ = observer_bank(models_dir, progress=not quiet)
+        observers, thresholds, _ = observer_bank(args.models, progress=not args.quiet,
+                                                 name=args.detector)
     except ValueError as exc:
-        raise CLIError(f"{exc} (make models writes {models_dir}/AXIS.npz)") from None
+        raise CLIError(f"--detector {args.detector}: {exc} (make models writes "
+                       f"{args.models}/AXIS.npz, acsflow fdi train-gru the GRUs)") from None
     return observers, thresholds
 
 
@@ -85,7 +89,7 @@ def declarations(views, b: int) -> list[dict]:
 def cmd_isolation(args) -> int:
     from acsflow.fdi import threeaxis
 
-    observers, thresholds = bank(args.models, args.quiet)
+    observers, thresholds = bank(args)
     sw = threeaxis.isolation(progress=not args.quiet)
     views = threeaxis.observe(sw, observers, thresholds)
     faults = threeaxis.isolation_faults()
@@ -97,7 +101,7 @@ def cmd_isolation(args) -> int:
         lines += report_lines(pairs, extra, views, b)
         lines += [""]
     os.makedirs(args.out, exist_ok=True)
-    stem = os.path.join(args.out, "isolation")
+    stem = os.path.join(args.out, "isolation" + _suffix(args))
     _write(stem + ".md", "\n".join(lines) + "\n")
     figure(sw, views, 1, stem + ".png", "isolation, 5 deg: faults on roll (80 min) and "
                                          "pitch (120 min), yaw healthy")
@@ -111,11 +115,12 @@ def cmd_isolation(args) -> int:
 def cmd_case(args) -> int:
     from acsflow.fdi import threeaxis
 
-    observers, thresholds = bank(args.models, args.quiet)
+    observers, thresholds = bank(args)
     cases = tuple(args.case) if args.case else (1, 2, 3)
     sw = threeaxis.case_study(args.pattern, progress=not args.quiet)  # all three, one batch
     views = threeaxis.observe(sw, observers, thresholds)
-    lines = [f"# Fault pattern {args.pattern} (section 4.2), three observers", ""]
+    lines = [f"# Fault pattern {args.pattern} (section 4.2), three {args.detector} observers",
+             ""]
     for case in cases:
         b = case - 1
         pairs, extra = match(declarations(views, b), threeaxis.truth(args.pattern, case))
@@ -126,7 +131,7 @@ def cmd_case(args) -> int:
             f"{a} {s:.0f}-" + (f"{e:.0f} min" if e is not None else "end (not recovered)")
             for a, s, e in threeaxis.drifts(sw, b)) or "never"), ""]
     os.makedirs(args.out, exist_ok=True)
-    stem = os.path.join(args.out, f"case_{args.pattern}")
+    stem = os.path.join(args.out, f"case_{args.pattern}" + _suffix(args))
     _write(stem + ".md", "\n".join(lines) + "\n")
     figure(sw, views, cases[0] - 1, stem + ".png",
            f"{args.pattern} case {cases[0]} (faulty: {', '.join(threeaxis.CASES[cases[0]])})")
@@ -135,6 +140,11 @@ def cmd_case(args) -> int:
     print("\n".join(lines))
     print(f"wrote {stem}.md, .png, .rrd")
     return 0
+
+
+def _suffix(args) -> str:
+    """Output name suffix: none for the ATDNN, ``_NAME`` for a rival detector."""
+    return "" if args.detector == "atdnn" else f"_{args.detector}"
 
 
 def _write(path: str, text: str) -> None:
@@ -209,6 +219,8 @@ def add_threeaxis_commands(sub) -> None:
         p.add_argument("--models", default="models", help="folder with roll/pitch/yaw.npz")
         p.add_argument("--out", default=os.path.join("out", "fdi"), help="output folder")
         p.add_argument("--quiet", action="store_true", help="no progress bar")
+        p.add_argument("--detector", choices=DETECTORS, default="atdnn",
+                       help="residual generator on every axis (default: the ATDNN)")
 
     p = sub.add_parser("isolation", help="section 4.1.3: faults on roll and pitch, yaw clean")
     common(p)

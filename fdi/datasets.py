@@ -9,7 +9,7 @@ Two sets, each a list of sequences ``(exo (T, E), y (T,))`` for :func:`acsflow.f
   temperature in {0, 23, 40} degC, each with its friction trim, for a few seeds.
 
 ``exo`` holds the observer's input kind (fdi/inputs.py: the 6-s averaged command [V], the
-command minus the friction trim at the measured wheel speed and the case's temperature, or
+command minus the friction trim at the sample's mean wheel speed and the case's temperature, or
 command and speed); ``y`` is the 6-s averaged reaction torque [N*m].
 The axis (roll, pitch, yaw) sets the inertia and K_d (fdi/plant.py).
 

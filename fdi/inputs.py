@@ -3,8 +3,12 @@
 Three kinds, recorded in every model file (``ATDNNModel.exo_input``):
 
 * ``command``: the 6-s averaged torque command voltage u [V], as in the thesis.
-* ``referenced`` (beyond the thesis): u minus the friction trim at the measured wheel speed,
-  u − sgn(ω)·trim(|ω|, T) [V] (fdi/plant.py friction_trim_v). In steady state a healthy
+* ``referenced`` (beyond the thesis): u minus the friction trim at the wheel speed,
+  u − sgn(ω̄)·trim(|ω̄|, T) [V] (fdi/plant.py friction_trim_v), with ω̄ the mean speed over
+  the same 6-s interval as u (the trapezoid of the sampled speeds at its two ends). Taking
+  the speed at the interval's end instead biases the input whenever the wheel accelerates:
+  by τ_v·ω̇·3 s, 15 % of the torque under a sustained load (measured on the healthy yaw
+  wheel in case 2 of the F1 study, fdi/threeaxis.py). In steady state a healthy
   wheel needs exactly its trim, so this input is ~0 at every operating point, and what is
   left is what the network must explain: the dynamic part of the command, and a fault's
   shift of it. The thesis net reads the command level instead, whose trim moves with the
@@ -34,16 +38,27 @@ def check(kind: str) -> str:
     return kind
 
 
+def interval_mean(speed) -> np.ndarray:
+    """Mean of a sampled signal over each sampling interval (trapezoid of its two ends),
+    time on the last axis; the first sample, which has no interval before it, stays."""
+    speed = np.asarray(speed, dtype=float)
+    out = speed.copy()
+    out[..., 1:] = 0.5 * (speed[..., 1:] + speed[..., :-1])
+    return out
+
+
 def referenced(command, speed, temperature_c=23.0) -> np.ndarray:
-    """u − sgn(ω)·trim(|ω|, T) [V], elementwise."""
+    """u − sgn(ω̄)·trim(|ω̄|, T) [V], elementwise: ``speed`` is the interval's mean speed ω̄
+    (:func:`interval_mean` of sampled speeds), as the TrimReference block reads it."""
     speed = np.asarray(speed, dtype=float)
     trim = np.sign(speed) * friction_trim_v(np.abs(speed), temperature_c)
     return np.asarray(command, dtype=float) - trim
 
 
 def exo(kind: str, command, speed, temperature_c=23.0) -> np.ndarray:
-    """The exogenous input records (..., E) of ``kind`` from command [V] and speed [rad/s]
-    records of equal shape; ``temperature_c`` broadcasts against their leading axes."""
+    """The exogenous input records (..., E) of ``kind`` from command [V] and sampled speed
+    [rad/s] records of equal shape, time on the last axis; ``temperature_c`` broadcasts
+    against their leading axes."""
     check(kind)
     command = np.asarray(command, dtype=float)
     if kind == "command":
@@ -51,7 +66,7 @@ def exo(kind: str, command, speed, temperature_c=23.0) -> np.ndarray:
     elif kind == "referenced":
         t = np.asarray(temperature_c, dtype=float)
         t = t.reshape(t.shape + (1,) * (command.ndim - t.ndim))
-        cols = [referenced(command, speed, t)]
+        cols = [referenced(command, interval_mean(speed), t)]
     else:
         cols = [command, np.asarray(speed, dtype=float)]
     return np.stack(cols, axis=-1)

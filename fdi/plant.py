@@ -39,3 +39,9 @@ def friction_trim_v(omega0, temperature_c=23.0):
     """The command (V) that holds the wheel at ``omega0`` (rad/s): friction / (k_t·G_d);
     2.105 V at 25 rad/s and 23 °C."""
     return _friction_torque(omega0, temperature_c) / (_MOTOR["kt"] * _MOTOR["gd"])
+
+
+def torque_per_volt() -> float:
+    """k_t·G_d [N·m/V]: the healthy wheel's steady torque per volt of command above its
+    trim (5.51e-3)."""
+    return _MOTOR["kt"] * _MOTOR["gd"]

@@ -19,7 +19,9 @@ class TrimReference(Block):
     Ports
     -----
     command : in, float64, shape (), unit V (torque command voltage u)
-    speed : in, float64, shape (), unit rad/s (measured wheel speed ω)
+    speed : in, float64, shape (), unit rad/s (wheel speed ω averaged over the command's
+        sample interval, e.g. Integrator + DiscreteDerivative like the command; offline,
+        fdi/inputs.interval_mean of the sampled speeds)
     referenced : out, float64, shape (), unit V (u_ref)
 
     State

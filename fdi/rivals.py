@@ -36,10 +36,17 @@ def _defaults(block) -> dict:
     return {p.name: p.default for p in block.params}
 
 
-def _telemetry(sw, prefix: str):
-    """(command [V], speed [rad/s], temperatures (B,) [degC]) of a Sweep."""
+def _residual(observer, sw, prefix: str) -> np.ndarray:
+    """(B, T) residual of a one-axis sweep (signals of axis.yaml under ``prefix``)."""
     temps = np.array([c.get("axis/wheel.temperature_c", 23.0) for c in sw.cases])
-    return sw[f"{prefix}command_avg.y"], sw[f"{prefix}wheel.speed"], temps
+    return observer.residual_of(sw[f"{prefix}command_avg.y"], sw[f"{prefix}torque_avg.y"],
+                                sw[f"{prefix}wheel.speed"], temps, sw.sample_s)
+
+
+def _referenced(command, speed, temperature_c) -> np.ndarray:
+    """Referenced command (B, T) [V] from sampled speeds (fdi/inputs.py)."""
+    temps = np.broadcast_to(np.asarray(temperature_c, float), np.shape(command)[:1])
+    return inputs.referenced(command, inputs.interval_mean(speed), temps[:, None])
 
 
 @dataclass(frozen=True)
@@ -51,9 +58,10 @@ class LinearObserver:
     τ_z/u_r = −G_d·k_t·ω_d·J/(J·s + J·ω_d + τ_v), a 0.5 ms lag of DC gain −5.51e-3 N·m/V.
 
     The 6-s average of the output is exact for u_r held over each sample (ZOH). The data's
-    u_r is the 6-s averaged command, clipped to ±v_limit, minus the trim at the speed at the
-    sample's end: exact in steady speed; off by up to ~3e-3 N·m in the first samples after
-    a setpoint step, where the command and speed vary within the sample.
+    u_r is the 6-s averaged command, clipped to ±v_limit, minus the trim at the sample's mean
+    speed (fdi/inputs.py): exact in steady speed and under a steady acceleration; off by
+    up to ~3e-3 N·m in the first samples after a setpoint step, where the command crosses
+    the ±5 V clip within the sample.
     """
 
     name: str = "linear"
@@ -86,10 +94,14 @@ class LinearObserver:
         return lfilter(num, den, np.asarray(referenced, float), axis=-1)
 
     def residual(self, sw, prefix: str = "axis/") -> np.ndarray:
-        command, speed, temps = _telemetry(sw, prefix)
+        return _residual(self, sw, prefix)
+
+    def residual_of(self, command, torque, speed, temperature_c=23.0,
+                    sample_s: float = 6.0) -> np.ndarray:
+        """Measured − estimated torque [N·m] from (B, T) records (study.Observer's form)."""
         limit = _defaults(MotorTorqueControl)["v_limit"]
-        ur = inputs.referenced(np.clip(command, -limit, limit), speed, temps[:, None])
-        return sw[f"{prefix}torque_avg.y"] - self.estimate(ur, sw.sample_s)
+        ur = _referenced(np.clip(command, -limit, limit), speed, temperature_c)
+        return torque - self.estimate(ur, sample_s)
 
 
 @dataclass(frozen=True, eq=False)
@@ -122,9 +134,12 @@ class GRUObserver:
         return self.out_norm.invert(y[..., None])[..., 0]
 
     def residual(self, sw, prefix: str = "axis/") -> np.ndarray:
-        command, speed, temps = _telemetry(sw, prefix)
-        ur = inputs.referenced(command, speed, temps[:, None])
-        return sw[f"{prefix}torque_avg.y"] - self.estimate(ur)
+        return _residual(self, sw, prefix)
+
+    def residual_of(self, command, torque, speed, temperature_c=23.0,
+                    sample_s: float = 6.0) -> np.ndarray:
+        """Measured − estimated torque [N·m] from (B, T) records (study.Observer's form)."""
+        return torque - self.estimate(_referenced(command, speed, temperature_c))
 
 
 def _hold(x, n: int):

@@ -107,7 +107,7 @@ def run(cases: list[dict], label: str, cache_dir: str | None = None,
 @dataclass(frozen=True)
 class Observer:
     """A residual generator for one axis: an ATDNN model, or None for the trivial baseline
-    (6-s command minus the friction trim at the measured speed, fdi/inputs.py: in closed
+    (6-s command minus the friction trim at the sample's mean speed, fdi/inputs.py: in closed
     loop a compensable fault shifts the steady command by what it takes away)."""
 
     name: str
@@ -117,16 +117,18 @@ class Observer:
         """(B, T) residual of a one-axis sweep (signals of axis.yaml under ``prefix``)."""
         temps = np.array([c.get("axis/wheel.temperature_c", 23.0) for c in sw.cases])
         return self.residual_of(sw[f"{prefix}command_avg.y"], sw[f"{prefix}torque_avg.y"],
-                                sw[f"{prefix}wheel.speed"], temps)
+                                sw[f"{prefix}wheel.speed"], temps, sw.sample_s)
 
-    def residual_of(self, command, torque, speed, temperature_c=23.0) -> np.ndarray:
+    def residual_of(self, command, torque, speed, temperature_c=23.0,
+                    sample_s: float = 6.0) -> np.ndarray:
         """Measured torque − estimate [N·m] (baseline: command − trim [V]) from (B, T)
-        records of the 6-s command [V], torque [N·m] and wheel speed [rad/s]."""
+        records of the 6-s command [V], torque [N·m] and sampled wheel speed [rad/s];
+        ``sample_s`` is the records' period (the rivals' discrete models need it)."""
         from acsflow.fdi.recall import recall
 
         temps = np.broadcast_to(np.asarray(temperature_c, float), command.shape[:1])
         if self.model is None:
-            return inputs.referenced(command, speed, temps[:, None])
+            return inputs.referenced(command, inputs.interval_mean(speed), temps[:, None])
         exo = inputs.exo(self.model.exo_input, command, speed, temps)
         return torque - recall(self.model, exo, exo0=self.model.u0)
 

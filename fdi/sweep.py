@@ -86,7 +86,7 @@ def simulate(diagram: str, cases: list[dict], duration_s: float | None = None,
              refresh: bool = False, progress: bool = True) -> Sweep:
     """Run every override dict of ``cases`` as one batched simulation (cached)."""
     from acsflow.fdi.registry import REGISTRY
-    from acsflow.runtime.backends import run
+    from acsflow.runtime.backends import run, runner
     from acsflow.runtime.graph import resolve
     from acsflow.runtime.loader import load_diagram
     from acsflow.runtime.results import atomic_write
@@ -108,6 +108,9 @@ def simulate(diagram: str, cases: list[dict], duration_s: float | None = None,
     plan = resolve(load_diagram(diagram, REGISTRY, cases, duration_s))
     print(f"{label}: simulating {plan.batch} scenarios x {plan.n_steps} steps of "
           f"{os.path.basename(diagram)} ...", file=sys.stderr)
+    note = runner(plan)[1]
+    if note:  # e.g. a block kernel numba cannot compile: hours instead of seconds
+        print(f"{label}: {note}", file=sys.stderr)
     res = run(plan, options=RunOptions(progress=progress))
     time_s = np.asarray(res.time)[1:]
     out = {}

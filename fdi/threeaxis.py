@@ -21,7 +21,6 @@ import numpy as np
 
 from acsflow.fdi import events, study
 from acsflow.fdi.decision import Decision, minutes_since_change, moving_average
-from acsflow.fdi.study import Observer
 from acsflow.fdi.sweep import ROOT, Sweep, simulate
 from acsflow.fdi.thresholds import Thresholds
 
@@ -67,7 +66,7 @@ def observe(sw: Sweep, observers: dict[str, Observer], thresholds: dict[str, Thr
         get = {k: sw[prefix + k][..., i] for k in
                ("command_avg", "torque_avg", "wheel_speed", "setpoint")}
         r = observers[axis].residual_of(get["command_avg"], get["torque_avg"],
-                                        get["wheel_speed"])
+                                        get["wheel_speed"], sample_s=sw.sample_s)
         th = thresholds[axis]
         since = minutes_since_change(get["setpoint"], sw.sample_s)
         out[axis] = AxisView(moving_average(r, th.window),
@@ -77,15 +76,16 @@ def observe(sw: Sweep, observers: dict[str, Observer], thresholds: dict[str, Thr
     return out
 
 
-def observer_bank(models_dir: str, progress: bool = True):
-    """(observers, thresholds, design sweeps) per axis: models_dir/AXIS.npz, each with the
-    recall thresholds of its own axis's fault-free design runs (fdi/study.py).
+def observer_bank(models_dir: str, progress: bool = True, name: str = "atdnn"):
+    """(observers, thresholds, design sweeps) per axis: detector ``name`` (the ATDNN of
+    models_dir/AXIS.npz or a rival, fdi/detectors.py), each with the recall
+    thresholds of its own axis's fault-free design runs (fdi/study.py).
     A missing or damaged model file raises ValueError (one line)."""
-    from acsflow.fdi.model import load_model
+    from acsflow.fdi.detectors import detector
 
     observers, thresholds, designs = {}, {}, {}
     for axis in AXES:
-        observers[axis] = Observer(axis, load_model(os.path.join(models_dir, f"{axis}.npz")))
+        observers[axis] = detector(name, axis, models_dir)
         designs[axis] = study.run(study.design_cases(axis), f"design_{axis}", progress=progress)
         thresholds[axis] = study.design_thresholds(observers[axis], designs[axis])
     return observers, thresholds, designs

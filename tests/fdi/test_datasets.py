@@ -34,9 +34,11 @@ def test_short_simulation_shapes_and_cache(tmp_path, monkeypatch):
     seqs = rec.sequences("speed")
     assert seqs[0][0].shape == (3, 2) and seqs[0][1].shape == (3,)
     assert rec.sequences()[0][0].shape == (3, 1)
-    # referenced: the command minus the trim at the logged speed (the case's 23 degC)
+    # referenced: the command minus the trim at each sample interval's mean speed (the
+    # trapezoid of the logged speeds; the case's 23 degC)
     ref = rec.sequences("referenced")[0][0][:, 0]
-    want = rec.command[0] - plant.friction_trim_v(rec.speed[0], 23.0)
+    mean = np.concatenate([rec.speed[0, :1], 0.5 * (rec.speed[0, 1:] + rec.speed[0, :-1])])
+    want = rec.command[0] - plant.friction_trim_v(mean, 23.0)
     np.testing.assert_allclose(ref, want, rtol=0, atol=1e-15)
     files = list(tmp_path.glob("thesis_pitch_*.npz"))
     assert len(files) == 1

@@ -23,8 +23,16 @@ def test_block_equals_offline_builder(temp):
     u, w = rng.uniform(-5, 5, 50), rng.uniform(-40, 40, 50)
     h = BlockHarness(TrimReference, temperature_c=temp)
     got = np.array([h.outputs(command=a, speed=b)["referenced"] for a, b in zip(u, w, strict=True)])
-    np.testing.assert_allclose(got, inputs.exo("referenced", u, w, temp)[:, 0], atol=1e-14)
+    np.testing.assert_allclose(got, inputs.referenced(u, w, temp), atol=1e-14)
     np.testing.assert_allclose(inputs.exo("speed", u, w)[:, 1], w)
+
+
+def test_offline_input_takes_the_trim_at_each_intervals_mean_speed():
+    # a wheel accelerating steadily: speed sampled at the interval ends 20, 21, 22 rad/s;
+    # the 6-s command average belongs to the interval, so its trim is the one at 20.5, 21.5
+    u, w = np.array([2.0, 2.1, 2.2]), np.array([20.0, 21.0, 22.0])
+    want = u - plant.friction_trim_v(np.array([20.0, 20.5, 21.5]))
+    np.testing.assert_allclose(inputs.exo("referenced", u, w)[:, 0], want, rtol=1e-14)
 
 
 def test_unknown_input_kind_is_one_line_error():
@@ -54,3 +62,33 @@ def test_referenced_command_is_zero_for_a_steady_healthy_wheel():
     assert np.max(np.abs(np.mean(ref[:, late], axis=1))) < 2e-4
     assert np.max(np.abs(ref[:, late])) < 1e-2
     assert np.mean(sig.command[1, late]) - np.mean(sig.command[0, late]) > 0.6
+
+
+def test_referenced_command_explains_a_sustained_load():
+    # a healthy wheel under a steady external torque of 5e-5 N*m accelerates steadily
+    # (6.5e-3 rad/s^2); its 6-s reaction torque is then -k_t*G_d times the referenced
+    # command when the trim is taken at each interval's mean speed (measured: 0.07 % of
+    # the load), not at the speed sampled at the interval's end (tau_v*dw/dt*3 s:
+    # 15 %)
+    from acsflow.fdi.registry import REGISTRY
+    from acsflow.fdi.signals import axis_signals
+    from acsflow.runtime.backends import run
+    from acsflow.runtime.graph import resolve
+    from acsflow.runtime.loader import load_diagram
+
+    load = 5e-5
+    case = {"omega0": 25.0, "trim_v": float(plant.friction_trim_v(25.0)), "vbus_faults": [],
+            "axis/disturbance.bias": load}
+    res = run(resolve(load_diagram("diagrams/setpoint.yaml", REGISTRY, [case], 1800.0)),
+              backend="compiled")
+    sig = axis_signals(res)
+    speed = np.asarray(res.signals["axis/wheel.speed"])[1:].T
+    k = 0.029 * 0.19
+    late = slice(-200, None)  # the last 20 min, the step long settled
+
+    def torque_error(ref):
+        return np.mean(sig.torque[0, late] + k * ref[0, late])
+
+    assert abs(torque_error(inputs.exo("referenced", sig.command, speed)[..., 0])) < 0.03 * load
+    end_speed = inputs.referenced(sig.command, speed)  # trim at the sampled speed
+    assert abs(torque_error(end_speed)) > 0.1 * load

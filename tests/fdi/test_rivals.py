@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from acsflow.fdi import plant, rivals
+from acsflow.fdi import inputs, plant, rivals
 from acsflow.fdi.datasets import Records
 from acsflow.fdi.sweep import Sweep
 
@@ -51,7 +51,8 @@ def test_linear_residual_zero_on_its_own_model_and_shifted_by_an_offset():
     temps = np.array([0.0, 40.0])
     ur = np.repeat(rng.uniform(-1.5, 1.5, (B, n // 4)), 4, axis=1)  # inside ±5 V +1
     ur[:, :3] = 0.0  # trimmed start
-    command = ur + plant.friction_trim_v(speed, temps[:, None])  # speed > 0
+    mean = inputs.interval_mean(speed)  # the trim belongs to each interval's mean speed
+    command = ur + plant.friction_trim_v(mean, temps[:, None])  # speed > 0
     torque = averaged_lag(ur)
     obs = rivals.LinearObserver()
     assert np.max(np.abs(obs.residual(sweep(command, torque, speed, temps)))) < 1e-12
@@ -100,3 +101,17 @@ def test_gru_truncated_file_is_refused(gru, tmp_path):
     with pytest.raises(ValueError, match="not a readable GRU observer file") as err:
         rivals.load_gru(path)
     assert "\n" not in str(err.value) and str(path) in str(err.value)
+
+
+def test_detectors_by_name_and_the_steady_state_gain():
+    from acsflow.fdi.detectors import detector
+    from acsflow.fdi.results_doc import steady_gain
+
+    linear = detector("linear", "yaw", "models")
+    # the linear wheel model under a sustained command above the trim: the healthy wheel's
+    # torque, k_t*G_d per volt times J*w_d/(J*w_d + tau_v) (its DC gain, GAIN) = 0.999975
+    np.testing.assert_allclose(steady_gain(linear), GAIN / -0.029 / 0.19, rtol=1e-9)
+    assert abs(steady_gain(linear)[0] - 1.0) < 1e-4
+    assert detector("atdnn", "yaw", "models").model.exo_input == "referenced"
+    with pytest.raises(ValueError, match=r"unknown detector 'kalman' \(choose from atdnn, "):
+        detector("kalman", "yaw", "models")
