@@ -21,7 +21,6 @@ from acsflow.fdi.detectors import DETECTORS, GRU_DIR, detector
 from acsflow.fdi.threeaxis import AXES
 
 
-
 def cmd_train_gru(args) -> int:
     from acsflow.fdi import datasets
     from acsflow.fdi.rivals import save_gru, train_gru

@@ -56,9 +56,10 @@ class AxisView:
         return out
 
 
-def observe(sw: Sweep, observers: dict[str, Observer], thresholds: dict[str, Thresholds],
+def observe(sw: Sweep, observers: dict, thresholds: dict[str, Thresholds],
             prefix: str = "acs.") -> dict[str, AxisView]:
-    """Residual, filter, band and decision of every observed axis of ``sw``."""
+    """Residual, filter, band and decision of every observed axis of ``sw``; ``observers``
+    maps an axis to a residual generator (``residual_of``: fdi/detectors.py)."""
     out = {}
     for i, axis in enumerate(AXES):
         if axis not in observers:
