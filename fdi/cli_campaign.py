@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import os
 
-from acsflow.fdi.detectors import DETECTORS, GRU_DIR, detector
+from acsflow.fdi.detectors import DETECTORS, GRU_DIR, detector, known
 from acsflow.fdi.threeaxis import AXES
 
 
@@ -100,10 +100,11 @@ def cmd_campaign(args) -> int:
     from acsflow.runtime.results import atomic_write
 
     names = [x.strip() for x in args.detectors.split(",") if x.strip()]
-    unknown = [x for x in names if x not in DETECTORS]
+    unknown = [x for x in names if not known(x)]
     if unknown or not names:
         what = f"unknown detector {unknown[0]!r}" if unknown else "no detector given"
-        raise CLIError(f"--detectors: {what} (choose from {', '.join(DETECTORS)})")
+        raise CLIError(f"--detectors: {what} (choose from {', '.join(DETECTORS)}, or A&B: "
+                       "A confirmed by B)")
     scores, scenarios, checks = run_campaign(args.n, args.seed, names, args.models,
                                              not args.quiet)
     text = markdown(scores, scenarios, checks, 3 * len(study.check_cases("yaw")))

@@ -15,7 +15,7 @@ import os
 
 import numpy as np
 
-from acsflow.fdi.detectors import DETECTORS
+from acsflow.fdi.detectors import DETECTORS, known
 from acsflow.fdi.threeaxis import AXES
 
 
@@ -142,9 +142,19 @@ def cmd_case(args) -> int:
     return 0
 
 
+def detector_name(text: str) -> str:
+    """argparse type: a detector name of fdi/detectors.py (``A`` or ``A&B``)."""
+    import argparse
+
+    if not known(text):
+        raise argparse.ArgumentTypeError(f"unknown detector {text!r} (choose from "
+                                         f"{', '.join(DETECTORS)}, or A&B)")
+    return text
+
+
 def _suffix(args) -> str:
-    """Output name suffix: none for the ATDNN, ``_NAME`` for a rival detector."""
-    return "" if args.detector == "atdnn" else f"_{args.detector}"
+    """Output name suffix: none for the ATDNN, ``_NAME`` for another detector."""
+    return "" if args.detector == "atdnn" else "_" + args.detector.replace("&", "_and_")
 
 
 def _write(path: str, text: str) -> None:
@@ -219,8 +229,9 @@ def add_threeaxis_commands(sub) -> None:
         p.add_argument("--models", default="models", help="folder with roll/pitch/yaw.npz")
         p.add_argument("--out", default=os.path.join("out", "fdi"), help="output folder")
         p.add_argument("--quiet", action="store_true", help="no progress bar")
-        p.add_argument("--detector", choices=DETECTORS, default="atdnn",
-                       help="residual generator on every axis (default: the ATDNN)")
+        p.add_argument("--detector", type=detector_name, default="atdnn",
+                       help=f"residual generator on every axis: {', '.join(DETECTORS)}, or "
+                            "A&B, A confirmed by B (e.g. 'atdnn&linear'; default: atdnn)")
 
     p = sub.add_parser("isolation", help="section 4.1.3: faults on roll and pitch, yaw clean")
     common(p)

@@ -70,9 +70,21 @@ def decide_band(filtered: np.ndarray, up: np.ndarray, lo: np.ndarray, sample_s: 
                 persist_min: float = 20.0, time_min=None) -> Decision:
     """The persistence rule against a band given per sample (``up``, ``lo``: (B, T))."""
     outside = (filtered > up) | (filtered < lo)
-    b, n = outside.shape
+    n = outside.shape[1]
+    t = np.arange(n) * sample_s / 60.0 if time_min is None else np.asarray(time_min, float)
+    return persist(outside, t, persist_min)
+
+
+def both(a: Decision, b: Decision, persist_min: float = 20.0) -> Decision:
+    """The persistence rule on samples outside both bands (a residual confirmed by a second,
+    independent one: fdi/detectors.py Confirmed)."""
+    return persist(a.outside & b.outside, a.time_min, persist_min)
+
+
+def persist(outside: np.ndarray, t: np.ndarray, persist_min: float = 20.0) -> Decision:
+    """Flag where ``outside`` (B, T) has lasted ``persist_min`` at sample times ``t`` (min)."""
+    n = outside.shape[1]
     k = np.arange(n)
-    t = k * sample_s / 60.0 if time_min is None else np.asarray(time_min, dtype=float)
     # start index of the current run of "outside" samples
     breaks = np.where(~outside, k, -1)
     last_inside = np.maximum.accumulate(breaks, axis=1)

@@ -185,11 +185,7 @@ def steady_gain(observer, levels=STEADY_LEVELS_V, samples: int = 2000) -> np.nda
 
 def healthy_axis_section(models_dir: str) -> list[str]:
     """Flags on the healthy yaw wheel (isolation study, case 2 of F1/F2) by detector."""
-    from acsflow.fdi.detectors import GRU_DIR
-
-    names = ["atdnn", "linear", "baseline"]
-    if all(os.path.isfile(os.path.join(GRU_DIR, f"{a}_gru.npz")) for a in threeaxis.AXES):
-        names.append("gru")
+    names = _detectors()
     sweeps = {"isolation": threeaxis.isolation(), **{p: threeaxis.case_study(p)
                                                      for p in ("F1", "F2")}}
     lost = {p: threeaxis.lost_min(sweeps[p], 1) for p in ("F1", "F2")}
@@ -218,6 +214,7 @@ def healthy_axis_section(models_dir: str) -> list[str]:
             t = [f"{d['time_min']:.1f}" for d in declarations(views, 1) if d["axis"] == "yaw"]
             cells.append(", ".join(t) or "none")
         cells.append("n/a (reads the command only)" if name == "baseline" else
+                     "n/a (a pair)" if "&" in name else
                      " ".join(f"{g:.2f}" for g in steady_gain(obs["yaw"])))
         lines.append(f"| {name} | " + " | ".join(cells) + " |")
     return lines + [""]
@@ -240,14 +237,21 @@ def bank_section(obs) -> list[str]:
 CAMPAIGN_N, CAMPAIGN_SEED = 40, 1
 
 
-def campaign_section(models_dir: str) -> list[str]:
-    from acsflow.fdi import cli_campaign
+def _detectors() -> list[str]:
+    """The ATDNN, its rivals (the GRU when `acsflow fdi train-gru` has written it) and the
+    ATDNN confirmed by the linear model."""
     from acsflow.fdi.detectors import GRU_DIR
 
     names = ["atdnn", "linear", "baseline"]
-    if all(os.path.isfile(os.path.join(GRU_DIR, f"{a}_gru.npz"))
-           for a in threeaxis.AXES):
+    if all(os.path.isfile(os.path.join(GRU_DIR, f"{a}_gru.npz")) for a in threeaxis.AXES):
         names.append("gru")
+    return names + ["atdnn&linear"]
+
+
+def campaign_section(models_dir: str) -> list[str]:
+    from acsflow.fdi import cli_campaign
+
+    names = _detectors()
     scores, scenarios, checks = cli_campaign.run_campaign(CAMPAIGN_N, CAMPAIGN_SEED, names,
                                                           models_dir)
     text = cli_campaign.markdown(scores, scenarios, checks, 3 * len(study.check_cases("yaw")))
@@ -259,7 +263,8 @@ def campaign_section(models_dir: str) -> list[str]:
             "linear wheel model driven by the referenced command (python-control; "
             "fdi/rivals.py), 'gru' = a GRU observer (8 hidden) trained on the same data, "
             "'baseline' = the 6-s command minus the trim (V), each with thresholds built the "
-            "same way.", "", text, ""]
+            "same way; 'atdnn&linear' = the ATDNN confirmed by the linear model (a fault "
+            "declared after 20 min outside both bands, fdi/detectors.py).", "", text, ""]
 
 
 def _t(x) -> str:

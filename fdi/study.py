@@ -22,6 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from acsflow.fdi import inputs, plant
+from acsflow.fdi.detectors import Confirmed, ConfirmedThresholds
 from acsflow.fdi.sweep import ROOT, Sweep, simulate
 from acsflow.fdi.thresholds import Thresholds, build, search_alphas
 
@@ -141,7 +142,11 @@ def design_thresholds(observer: Observer, design: Sweep, approach: str = "recall
                       search: bool = True) -> Thresholds:
     """Curves from the design runs: the thesis's approach (window, α), the std floored by
     the pooled steady spread (fdi/thresholds.py), α searched for no false alarm on the
-    design runs x 1.25 and never below the thesis's values when ``search``."""
+    design runs x 1.25 and never below the thesis's values when ``search``. A confirmed
+    pair (fdi/detectors.py) gets curves for each of its two generators."""
+    if isinstance(observer, Confirmed):
+        return ConfirmedThresholds(*(design_thresholds(o, design, approach, search)
+                                     for o in (observer.primary, observer.confirmer)))
     r, sp = observer.residual(design), setpoints(design)
     th = build(r, sp, approach=approach, sample_s=design.sample_s, steady_min=60.0)
     if search:

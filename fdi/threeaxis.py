@@ -70,7 +70,8 @@ def observe(sw: Sweep, observers: dict, thresholds: dict[str, Thresholds],
                                         get["wheel_speed"], sample_s=sw.sample_s)
         th = thresholds[axis]
         since = minutes_since_change(get["setpoint"], sw.sample_s)
-        out[axis] = AxisView(moving_average(r, th.window),
+        primary = r[0] if isinstance(r, tuple) else r  # a confirmed pair shows its primary
+        out[axis] = AxisView(moving_average(primary, th.window),
                              np.interp(since, th.times_min, th.upper),
                              np.interp(since, th.times_min, th.lower),
                              th.decide(r, get["setpoint"], sw.time_min))

@@ -115,3 +115,16 @@ def test_detectors_by_name_and_the_steady_state_gain():
     assert detector("atdnn", "yaw", "models").model.exo_input == "referenced"
     with pytest.raises(ValueError, match=r"unknown detector 'kalman' \(choose from atdnn, "):
         detector("kalman", "yaw", "models")
+
+
+def test_a_confirmed_pair_by_name():
+    import argparse
+
+    from acsflow.fdi.cli_threeaxis import detector_name
+    from acsflow.fdi.detectors import Confirmed, detector
+
+    pair = detector("atdnn&linear", "yaw", "models")
+    assert isinstance(pair, Confirmed) and pair.name == "yaw&linear"
+    assert detector_name("atdnn&linear") == "atdnn&linear"
+    with pytest.raises(argparse.ArgumentTypeError, match="unknown detector 'atdnn&kalman'"):
+        detector_name("atdnn&kalman")
