@@ -104,7 +104,7 @@ def cmd_isolation(args) -> int:
     stem = os.path.join(args.out, "isolation" + _suffix(args))
     _write(stem + ".md", "\n".join(lines) + "\n")
     figure(sw, views, 1, stem + ".png", "isolation, 5 deg: faults on roll (80 min) and "
-                                         "pitch (120 min), yaw healthy")
+                                         f"pitch (120 min), yaw healthy; detector {args.detector}")
     recording(sw, views, stem + ".rrd", "isolation",
               {f"sp{c['setpoint_deg']:g}".replace(".", "p"): b for b, c in enumerate(sw.cases)})
     print("\n".join(lines))
@@ -134,7 +134,8 @@ def cmd_case(args) -> int:
     stem = os.path.join(args.out, f"case_{args.pattern}" + _suffix(args))
     _write(stem + ".md", "\n".join(lines) + "\n")
     figure(sw, views, cases[0] - 1, stem + ".png",
-           f"{args.pattern} case {cases[0]} (faulty: {', '.join(threeaxis.CASES[cases[0]])})")
+           f"{args.pattern} case {cases[0]} (faulty: {', '.join(threeaxis.CASES[cases[0]])}), "
+           f"detector {args.detector}")
     recording(sw, views, stem + ".rrd", f"case_{args.pattern}",
               {f"case{c}": c - 1 for c in cases})
     print("\n".join(lines))
