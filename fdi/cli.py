@@ -27,7 +27,9 @@ def _error(message: str):
 # ----- train -----
 def cmd_train(args) -> int:
     from acsflow.fdi import datasets
+    from acsflow.fdi.detectors import STEADY_LEVELS_V, steady_gain
     from acsflow.fdi.model import save_model
+    from acsflow.fdi.study import Observer
     from acsflow.fdi.train import AdamConfig, NetConfig, ThesisConfig, train
 
     out = args.out or os.path.join("models", f"{args.axis}.npz")
@@ -82,6 +84,10 @@ def cmd_train(args) -> int:
               f"{r.val_mse:.3g} ({r.seconds:.0f} s)")
     print(f"chosen: {result.choice} (recurrent validation MSE {result.val_mse:.3g}); "
           f"wrote {out}, {png}")
+    gain = steady_gain(Observer(args.axis, model))
+    print("steady-state gain (1 = the healthy wheel's k_t*G_d; below it, a sustained load "
+          "reads as a fault) at " + ", ".join(f"{1e3 * v:+g}" for v in STEADY_LEVELS_V)
+          + " mV above the trim: " + " ".join(f"{g:.2f}" for g in gain))
     return 0
 
 

@@ -14,9 +14,26 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from acsflow.fdi import plant
+
 GRU_DIR = os.path.join("out", "models")
 """Where ``acsflow fdi train-gru`` writes the GRU rivals (AXIS_gru.npz); not committed."""
 DETECTORS = ("atdnn", "linear", "baseline", "gru")
+
+
+STEADY_LEVELS_V = (-0.01, -0.005, -0.002, 0.002, 0.005, 0.01)
+"""Sustained referenced commands [V] for the steady-state gain (0.01 V = 5.5e-5 N·m)."""
+
+
+def steady_gain(observer, levels=STEADY_LEVELS_V, samples: int = 2000) -> np.ndarray:
+    """Each level's steady estimate over the healthy wheel's torque, -k_t·G_d·level: the
+    observer's residual under a sustained load is (1 - gain) times that load. The command
+    is the trim at 25 rad/s plus the level, the speed steady."""
+    k = float(plant.torque_per_volt())
+    u = plant.friction_trim_v(25.0) + np.repeat(np.asarray(levels, float)[:, None], samples, 1)
+    torque = np.zeros_like(u)  # residual = 0 - estimate
+    r = observer.residual_of(u, torque, np.full_like(u, 25.0))
+    return r[:, -1] / (k * np.asarray(levels))
 
 
 def known(name: str) -> bool:

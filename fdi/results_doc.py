@@ -18,6 +18,7 @@ import numpy as np
 
 from acsflow.fdi import compare, plant, study, tables, threeaxis
 from acsflow.fdi.cli_threeaxis import already_flagged, declarations, match
+from acsflow.fdi.detectors import STEADY_LEVELS_V, steady_gain
 from acsflow.fdi.sweep import ROOT
 
 AXIS = "yaw"  # the thesis's observed axis for Tables 4.1-4.6
@@ -70,7 +71,6 @@ def tables_section(obs, ths, designs, folder: str) -> list[str]:
 
 def knife_edge_section(obs, ths) -> list[str]:
     """1 -> 0.4 A as a function of the wheel speed (reaction_wheel.md 1.7)."""
-    from acsflow.fdi import plant
 
     sw = study.run(study.knife_edge_cases(AXIS), f"knife_{AXIS}")
     rows = tables.fault_table(obs[AXIS], ths[AXIS], sw, "current")
@@ -166,21 +166,6 @@ def case_section(obs, ths) -> list[str]:
             lines.append(f"| {what} | {f['onset_min']:g} | " + " | ".join(cells) + " |")
         lines += [""]
     return lines
-
-
-STEADY_LEVELS_V = (-0.01, -0.005, -0.002, 0.002, 0.005, 0.01)
-"""Sustained referenced commands [V] for the steady-state gain (0.01 V = 5.5e-5 N·m)."""
-
-
-def steady_gain(observer, levels=STEADY_LEVELS_V, samples: int = 2000) -> np.ndarray:
-    """Each level's steady estimate over the healthy wheel's torque, -k_t·G_d·level: the
-    observer's residual under a sustained load is (1 - gain) times that load. The command
-    is the trim at 25 rad/s plus the level, the speed steady."""
-    k = float(plant.torque_per_volt())
-    u = plant.friction_trim_v(25.0) + np.repeat(np.asarray(levels, float)[:, None], samples, 1)
-    torque = np.zeros_like(u)  # residual = 0 - estimate
-    r = observer.residual_of(u, torque, np.full_like(u, 25.0))
-    return r[:, -1] / (k * np.asarray(levels))
 
 
 def healthy_axis_section(models_dir: str) -> list[str]:

@@ -104,8 +104,7 @@ def test_gru_truncated_file_is_refused(gru, tmp_path):
 
 
 def test_detectors_by_name_and_the_steady_state_gain():
-    from acsflow.fdi.detectors import detector
-    from acsflow.fdi.results_doc import steady_gain
+    from acsflow.fdi.detectors import detector, steady_gain
 
     linear = detector("linear", "yaw", "models")
     # the linear wheel model under a sustained command above the trim: the healthy wheel's

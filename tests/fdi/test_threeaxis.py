@@ -42,3 +42,32 @@ def test_declared_gives_time_onset_and_magnitude_class():
     (d,) = view.declared(0)
     assert abs(d["onset_min"] - 10.1) < 1e-9 and abs(d["time_min"] - 30.1) < 1e-9
     assert d["magnitude"] == "medium"
+
+
+def test_observe_a_confirmed_pair_flags_only_where_both_residuals_persist_outside():
+    from acsflow.fdi.detectors import Confirmed, ConfirmedThresholds
+    from acsflow.fdi.sweep import Sweep
+    from acsflow.fdi.thresholds import Thresholds
+
+    T = 600  # 60 min of 6-s samples
+    t_min = np.arange(1, T + 1) * 0.1
+
+    class Fixed:  # a residual generator returning a fixed record
+        def __init__(self, start_min, stop_min):
+            self.r = np.where((t_min > start_min) & (t_min < stop_min), 5.0, 0.0)[None, :]
+
+        def residual_of(self, command, torque, speed, temperature_c=23.0, sample_s=6.0):
+            return self.r
+
+    sw = Sweep(t_min * 60.0, {f"acs.{k}": np.zeros((1, T, 3)) for k in
+                              ("command_avg", "torque_avg", "wheel_speed", "setpoint")},
+               [{}], 6.0)
+    band = Thresholds(np.array([0.0, 100.0]), np.zeros(2), np.ones(2), 1.0, -1.0, window=1)
+    pair = Confirmed(Fixed(5.0, 50.0), Fixed(20.0, 30.0))  # both outside 20-30 min: 10 min
+    views = threeaxis.observe(sw, {"yaw": pair}, {"yaw": ConfirmedThresholds(band, band)})
+    assert not views["yaw"].decision.flag.any()  # each alone lasts >= 10 min; together 10
+    np.testing.assert_array_equal(views["yaw"].filtered, pair.primary.r)  # the primary shown
+    long = Confirmed(Fixed(5.0, 50.0), Fixed(20.0, 55.0))  # both outside from 20.1 to 49.9
+    (d,) = threeaxis.observe(sw, {"yaw": long}, {"yaw": ConfirmedThresholds(band, band)})[
+        "yaw"].declared(0)
+    assert abs(d["onset_min"] - 20.1) < 1e-9 and abs(d["time_min"] - 40.1) < 1e-9
