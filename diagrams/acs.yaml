@@ -56,6 +56,7 @@ outports:
   command: command.y            # PID command voltages, V
   torque: torque.y              # wheel reaction torques, N*m
   command_avg: command_avg.y    # 6-s averaged command, V
+  clipped_avg: clipped_avg.y    # 6-s average of the command clipped to the wheel's +-5 V, V
   torque_avg: torque_avg.y      # 6-s averaged reaction torque, N*m
   wheel_speed: wheel_speed.y    # rad/s
   wheel_current: wheel_current.y
@@ -97,6 +98,11 @@ blocks:
   command_avg:    {type: DiscreteDerivative, params: {period_s: $sample_s, u0: [0.0, 0.0, 0.0]}}
   torque_int:     {type: Integrator, params: {x0: [0.0, 0.0, 0.0]}}
   torque_avg:     {type: DiscreteDerivative, params: {period_s: $sample_s, u0: [0.0, 0.0, 0.0]}}
+  # the command as the wheels' +-5 V clip passes it, averaged the same way (read by the
+  # linear wheel model: the clip of an average is not the average of the clipped command)
+  command_clip:   {type: Saturation, params: {lower: -5.0, upper: 5.0}}
+  clipped_int:    {type: Integrator, params: {x0: [0.0, 0.0, 0.0]}}
+  clipped_avg:    {type: DiscreteDerivative, params: {period_s: $sample_s, u0: [0.0, 0.0, 0.0]}}
 connections:
   # sensing
   - body.angle -> sensor.u
@@ -152,8 +158,11 @@ connections:
   - command_int.y -> command_avg.u
   - torque.y -> torque_int.u
   - torque_int.y -> torque_avg.u
+  - command.y -> command_clip.u
+  - command_clip.y -> clipped_int.u
+  - clipped_int.y -> clipped_avg.u
 simulation: {dt: $dt, duration: 600.0, integrator: rk4, seed: 1}
 log:
   every: $log_s
   signals: [body.angle, body.rate, setpoint.y, command.y, torque.y, command_avg.y, torque_avg.y,
-            wheel_speed.y, wheel_current.y, v_bus.y, i_max.y]
+            wheel_speed.y, wheel_current.y, v_bus.y, i_max.y, clipped_avg.y]

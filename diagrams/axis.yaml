@@ -39,6 +39,11 @@ blocks:
   command_avg: {type: DiscreteDerivative, params: {period_s: $sample_s}}
   torque_int:  {type: Integrator}
   torque_avg:  {type: DiscreteDerivative, params: {period_s: $sample_s}}
+  # the command as the wheel's +-5 V clip passes it, averaged the same way (the linear
+  # wheel model reads it: the clip of an average is not the average of the clipped command)
+  command_clip: {type: Saturation, params: {lower: -5.0, upper: 5.0}}
+  clipped_int: {type: Integrator}
+  clipped_avg: {type: DiscreteDerivative, params: {period_s: $sample_s}}
 connections:
   - setpoint.angle -> pid.setpoint
   - body.angle -> sensor.u
@@ -53,8 +58,12 @@ connections:
   - command_int.y -> command_avg.u
   - wheel.torque -> torque_int.u
   - torque_int.y -> torque_avg.u
+  - pid.command -> command_clip.u
+  - command_clip.y -> clipped_int.u
+  - clipped_int.y -> clipped_avg.u
 simulation: {dt: $dt, duration: 600.0, integrator: rk4, seed: 1}
 log:
   every: $log_s
   signals: [body.angle, body.rate, setpoint.angle, pid.command, wheel.torque, wheel.speed,
-            wheel.current, faults.v_bus, faults.i_max, command_avg.y, torque_avg.y]
+            wheel.current, faults.v_bus, faults.i_max, command_avg.y, torque_avg.y,
+            clipped_avg.y]

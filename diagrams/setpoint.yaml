@@ -32,4 +32,4 @@ log:
   every: 6.0              # 0.1 min
   signals: [axis/command_avg.y, axis/torque_avg.y, axis/body.angle, axis/setpoint.angle,
             axis/faults.v_bus, axis/faults.i_max, axis/pid.command, axis/wheel.speed,
-            axis/wheel.current]
+            axis/wheel.current, axis/clipped_avg.y]

@@ -39,8 +39,9 @@ def _defaults(block) -> dict:
 def _residual(observer, sw, prefix: str) -> np.ndarray:
     """(B, T) residual of a one-axis sweep (signals of axis.yaml under ``prefix``)."""
     temps = np.array([c.get("axis/wheel.temperature_c", 23.0) for c in sw.cases])
+    clipped = sw.signals.get(f"{prefix}clipped_avg.y")
     return observer.residual_of(sw[f"{prefix}command_avg.y"], sw[f"{prefix}torque_avg.y"],
-                                sw[f"{prefix}wheel.speed"], temps, sw.sample_s)
+                                sw[f"{prefix}wheel.speed"], temps, sw.sample_s, clipped)
 
 
 def _referenced(command, speed, temperature_c) -> np.ndarray:
@@ -58,10 +59,11 @@ class LinearObserver:
     τ_z/u_r = −G_d·k_t·ω_d·J/(J·s + J·ω_d + τ_v), a 0.5 ms lag of DC gain −5.51e-3 N·m/V.
 
     The 6-s average of the output is exact for u_r held over each sample (ZOH). The data's
-    u_r is the 6-s averaged command, clipped to ±v_limit, minus the trim at the sample's mean
-    speed (fdi/inputs.py): exact in steady speed and under a steady acceleration; off by
-    up to ~3e-3 N·m in the first samples after a setpoint step, where the command crosses
-    the ±5 V clip within the sample.
+    u_r is the 6-s average of the command clipped to ±v_limit (``clipped_avg`` of axis.yaml
+    and acs.yaml) minus the trim at the sample's mean speed (fdi/inputs.py): exact in
+    steady speed and under a steady acceleration, approximate within a sample where the
+    command varies fast (after a setpoint step), and where the speed limiter acts (not
+    modelled: the wheel coming off it at full torque leaves a residual of ~1e-3 N·m).
     """
 
     name: str = "linear"
@@ -97,11 +99,15 @@ class LinearObserver:
         return _residual(self, sw, prefix)
 
     def residual_of(self, command, torque, speed, temperature_c=23.0,
-                    sample_s: float = 6.0) -> np.ndarray:
-        """Measured − estimated torque [N·m] from (B, T) records (study.Observer's form)."""
-        limit = _defaults(MotorTorqueControl)["v_limit"]
-        ur = _referenced(np.clip(command, -limit, limit), speed, temperature_c)
-        return torque - self.estimate(ur, sample_s)
+                    sample_s: float = 6.0, clipped=None) -> np.ndarray:
+        """Measured − estimated torque [N·m] from (B, T) records (study.Observer's form).
+        ``clipped``: the 6-s average of the command as the wheel's ±v_limit clip passes it;
+        without it, the average clipped instead (wrong where the command crosses the clip
+        within a sample)."""
+        if clipped is None:
+            limit = _defaults(MotorTorqueControl)["v_limit"]
+            clipped = np.clip(command, -limit, limit)
+        return torque - self.estimate(_referenced(clipped, speed, temperature_c), sample_s)
 
 
 @dataclass(frozen=True, eq=False)
@@ -137,7 +143,7 @@ class GRUObserver:
         return _residual(self, sw, prefix)
 
     def residual_of(self, command, torque, speed, temperature_c=23.0,
-                    sample_s: float = 6.0) -> np.ndarray:
+                    sample_s: float = 6.0, clipped=None) -> np.ndarray:
         """Measured − estimated torque [N·m] from (B, T) records (study.Observer's form)."""
         return torque - self.estimate(_referenced(command, speed, temperature_c))
 

@@ -121,10 +121,11 @@ class Observer:
                                 sw[f"{prefix}wheel.speed"], temps, sw.sample_s)
 
     def residual_of(self, command, torque, speed, temperature_c=23.0,
-                    sample_s: float = 6.0) -> np.ndarray:
+                    sample_s: float = 6.0, clipped=None) -> np.ndarray:
         """Measured torque − estimate [N·m] (baseline: command − trim [V]) from (B, T)
         records of the 6-s command [V], torque [N·m] and sampled wheel speed [rad/s];
-        ``sample_s`` is the records' period (the rivals' discrete models need it)."""
+        ``sample_s`` is the records' period and ``clipped`` the 6-s average of the command
+        clipped to ±5 V (both for the rivals, fdi/rivals.py)."""
         from acsflow.fdi.recall import recall
 
         temps = np.broadcast_to(np.asarray(temperature_c, float), command.shape[:1])

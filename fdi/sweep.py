@@ -26,7 +26,7 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 CACHE_DIR = os.path.join(ROOT, "out", "data")
 AXIS_SIGNALS = ("axis/command_avg.y", "axis/torque_avg.y", "axis/setpoint.angle",
                 "axis/wheel.speed", "axis/body.angle", "axis/faults.v_bus",
-                "axis/faults.i_max", "axis/wheel.current")
+                "axis/faults.i_max", "axis/wheel.current", "axis/clipped_avg.y")
 """What the one-axis studies keep of diagrams/setpoint.yaml."""
 
 

@@ -26,7 +26,8 @@ from acsflow.fdi.thresholds import Thresholds
 
 AXES = ("roll", "pitch", "yaw")
 ACS_SIGNALS = ("acs.angle", "acs.setpoint", "acs.command_avg", "acs.torque_avg",
-               "acs.wheel_speed", "acs.wheel_current", "acs.v_bus", "acs.i_max")
+               "acs.wheel_speed", "acs.wheel_current", "acs.v_bus", "acs.i_max",
+               "acs.clipped_avg")
 CASES = {1: ("yaw",), 2: ("roll", "pitch"), 3: AXES}
 """Thesis case -> faulty wheels."""
 KINDS = {"vbus": 8.0, "current": 1.0}  # nominal values
@@ -65,9 +66,10 @@ def observe(sw: Sweep, observers: dict, thresholds: dict[str, Thresholds],
         if axis not in observers:
             continue
         get = {k: sw[prefix + k][..., i] for k in
-               ("command_avg", "torque_avg", "wheel_speed", "setpoint")}
+               ("command_avg", "torque_avg", "wheel_speed", "setpoint", "clipped_avg")}
         r = observers[axis].residual_of(get["command_avg"], get["torque_avg"],
-                                        get["wheel_speed"], sample_s=sw.sample_s)
+                                        get["wheel_speed"], sample_s=sw.sample_s,
+                                        clipped=get["clipped_avg"])
         th = thresholds[axis]
         since = minutes_since_change(get["setpoint"], sw.sample_s)
         primary = r[0] if isinstance(r, tuple) else r  # a confirmed pair shows its primary

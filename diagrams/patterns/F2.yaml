@@ -63,5 +63,5 @@ blocks:
 simulation: {dt: $dt, duration: 180000.0, integrator: rk4, seed: 1}   # 3000 min
 log:
   every: 6.0              # 0.1 min, the thesis's sampling period
-  signals: [acs.angle, acs.setpoint, acs.command_avg, acs.torque_avg, acs.wheel_speed,
+  signals: [acs.angle, acs.setpoint, acs.command_avg, acs.clipped_avg, acs.torque_avg, acs.wheel_speed,
             acs.wheel_current, acs.v_bus, acs.i_max]

@@ -127,3 +127,21 @@ def test_a_confirmed_pair_by_name():
     assert detector_name("atdnn&linear") == "atdnn&linear"
     with pytest.raises(argparse.ArgumentTypeError, match="unknown detector 'atdnn&kalman'"):
         detector_name("atdnn&kalman")
+
+
+def test_linear_model_reads_the_average_of_the_clipped_command_when_logged():
+    # a sample whose command spent half its 6 s at 9 V and half at -1 V: its average is 4 V
+    # but the wheel's +-5 V clip passed 5 V and -1 V, i.e. 2 V on average; clipping the
+    # average instead (4 V, inside the clip) misreads it by 2 V
+    speed = np.full((1, 12), 25.0)
+    trim = plant.friction_trim_v(25.0)
+    command = np.full((1, 12), trim)
+    clipped = command.copy()
+    command[0, 6:] = 4.0  # the unclipped average
+    clipped[0, 6:] = 2.0  # as the clip passed it
+    torque = averaged_lag(clipped - trim)
+    obs = rivals.LinearObserver()
+    exact = obs.residual_of(command, torque, speed, 23.0, T, clipped=clipped)
+    assert np.max(np.abs(exact)) < 1e-12
+    guessed = obs.residual_of(command, torque, speed, 23.0, T)
+    assert np.allclose(guessed[0, 7:], -2.0 * GAIN, rtol=1e-3)  # 2 V misread: +1.1e-2 N*m

@@ -56,11 +56,13 @@ def test_observe_a_confirmed_pair_flags_only_where_both_residuals_persist_outsid
         def __init__(self, start_min, stop_min):
             self.r = np.where((t_min > start_min) & (t_min < stop_min), 5.0, 0.0)[None, :]
 
-        def residual_of(self, command, torque, speed, temperature_c=23.0, sample_s=6.0):
+        def residual_of(self, command, torque, speed, temperature_c=23.0, sample_s=6.0,
+                        clipped=None):
             return self.r
 
     sw = Sweep(t_min * 60.0, {f"acs.{k}": np.zeros((1, T, 3)) for k in
-                              ("command_avg", "torque_avg", "wheel_speed", "setpoint")},
+                              ("command_avg", "torque_avg", "wheel_speed", "setpoint",
+                               "clipped_avg")},
                [{}], 6.0)
     band = Thresholds(np.array([0.0, 100.0]), np.zeros(2), np.ones(2), 1.0, -1.0, window=1)
     pair = Confirmed(Fixed(5.0, 50.0), Fixed(20.0, 30.0))  # both outside 20-30 min: 10 min
