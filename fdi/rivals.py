@@ -62,8 +62,9 @@ class LinearObserver:
     u_r is the 6-s average of the command clipped to ±v_limit (``clipped_avg`` of axis.yaml
     and acs.yaml) minus the trim at the sample's mean speed (fdi/inputs.py): exact in
     steady speed and under a steady acceleration, approximate within a sample where the
-    command varies fast (after a setpoint step), and where the speed limiter acts (not
-    modelled: the wheel coming off it at full torque leaves a residual of ~1e-3 N·m).
+    command varies fast (after a setpoint step) or the speed falls by tens of rad/s within
+    a sample (the wheel coming off its 66.5-rad/s top speed at full braking torque leaves
+    a residual of ~1e-3 N·m there).
     """
 
     name: str = "linear"

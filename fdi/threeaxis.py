@@ -160,8 +160,9 @@ def drifts(sw: Sweep, b: int, limit_deg: float = 90.0, prefix: str = "acs.") -> 
 
     A non-compensable fault (1 -> 0.3 A for 100 min in F1/F2) lets the body drift about
     1000 deg in this small-angle model; one such wheel recovers after the removal, but
-    with two or three at once the coupled loop does not, and the wheels end on their speed
-    limiter. A residual after that reads a plant outside its envelope, not a wheel fault."""
+    with two or three at once the coupled loop does not, and the wheels end at their top
+    speed (66.5 rad/s: the full command only balances the friction). A residual after that
+    reads a plant outside its envelope, not a wheel fault."""
     out = []
     err = np.degrees(np.abs(sw[prefix + "angle"][b] - sw[prefix + "setpoint"][b]))
     t = sw.time_min
