@@ -199,8 +199,8 @@ def main(argv=None) -> int:
         return lambda r: r["torque"] - estimate(model, r)
 
     detectors = {name: observer_residual(m) for name, m in models.items()}
-    detectors["baseline"] = lambda r: inputs.referenced(
-        r["command"], inputs.interval_mean(r["speed"]), r["temp"][:, None])
+    detectors["baseline"] = lambda r: inputs.exo("referenced", r["command"], r["speed"],
+                                                 r["temp"])[..., 0]
     for name, fn in detectors.items():
         entry = {}
         if name in models:

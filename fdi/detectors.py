@@ -4,7 +4,8 @@ A name ``A&B`` (e.g. ``atdnn&linear``) is generator A confirmed by B (:class:`Co
 each residual is filtered and compared with its own threshold curves, and a fault is
 declared after 20 min outside *both* bands. Two residuals that fail differently are then
 needed to agree: the ATDNN mis-estimates a sustained load on a healthy wheel (its
-steady-state gain is 0.1-0.5), the linear wheel model the seconds after a setpoint step.
+steady-state gain is 0.1-0.5), the linear wheel model a sample in which the wheel's speed
+falls by tens of rad/s (coming off its 66.5-rad/s top speed at full braking torque).
 """
 
 from __future__ import annotations

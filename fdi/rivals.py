@@ -26,6 +26,7 @@ from acsflow.blocks.wheel import BearingFriction, MotorTorqueControl, Rotor
 from acsflow.fdi import inputs
 from acsflow.fdi.model import READ_ERRORS, read_npz
 from acsflow.fdi.normalise import MinMax
+from acsflow.fdi.study import sweep_residual
 
 FORMAT = "acsflow-gru"
 FORMAT_VERSION = 1
@@ -36,18 +37,9 @@ def _defaults(block) -> dict:
     return {p.name: p.default for p in block.params}
 
 
-def _residual(observer, sw, prefix: str) -> np.ndarray:
-    """(B, T) residual of a one-axis sweep (signals of axis.yaml under ``prefix``)."""
-    temps = np.array([c.get("axis/wheel.temperature_c", 23.0) for c in sw.cases])
-    clipped = sw.signals.get(f"{prefix}clipped_avg.y")
-    return observer.residual_of(sw[f"{prefix}command_avg.y"], sw[f"{prefix}torque_avg.y"],
-                                sw[f"{prefix}wheel.speed"], temps, sw.sample_s, clipped)
-
-
 def _referenced(command, speed, temperature_c) -> np.ndarray:
     """Referenced command (B, T) [V] from sampled speeds (fdi/inputs.py)."""
-    temps = np.broadcast_to(np.asarray(temperature_c, float), np.shape(command)[:1])
-    return inputs.referenced(command, inputs.interval_mean(speed), temps[:, None])
+    return inputs.exo("referenced", command, speed, temperature_c)[..., 0]
 
 
 @dataclass(frozen=True)
@@ -97,7 +89,7 @@ class LinearObserver:
         return lfilter(num, den, np.asarray(referenced, float), axis=-1)
 
     def residual(self, sw, prefix: str = "axis/") -> np.ndarray:
-        return _residual(self, sw, prefix)
+        return sweep_residual(self, sw, prefix)
 
     def residual_of(self, command, torque, speed, temperature_c=23.0,
                     sample_s: float = 6.0, clipped=None) -> np.ndarray:
@@ -141,7 +133,7 @@ class GRUObserver:
         return self.out_norm.invert(y[..., None])[..., 0]
 
     def residual(self, sw, prefix: str = "axis/") -> np.ndarray:
-        return _residual(self, sw, prefix)
+        return sweep_residual(self, sw, prefix)
 
     def residual_of(self, command, torque, speed, temperature_c=23.0,
                     sample_s: float = 6.0, clipped=None) -> np.ndarray:

@@ -105,6 +105,15 @@ def run(cases: list[dict], label: str, cache_dir: str | None = None,
 
 
 # ----- residuals -----
+def sweep_residual(observer, sw: Sweep, prefix: str = "axis/") -> np.ndarray:
+    """(B, T) residual of ``observer`` (any ``residual_of``) on a one-axis sweep (signals
+    of axis.yaml under ``prefix``), each case at its bearing temperature."""
+    temps = np.array([c.get("axis/wheel.temperature_c", 23.0) for c in sw.cases])
+    return observer.residual_of(sw[f"{prefix}command_avg.y"], sw[f"{prefix}torque_avg.y"],
+                                sw[f"{prefix}wheel.speed"], temps, sw.sample_s,
+                                sw.signals.get(f"{prefix}clipped_avg.y"))
+
+
 @dataclass(frozen=True)
 class Observer:
     """A residual generator for one axis: an ATDNN model, or None for the trivial baseline
@@ -115,10 +124,7 @@ class Observer:
     model: object | None = None
 
     def residual(self, sw: Sweep, prefix: str = "axis/") -> np.ndarray:
-        """(B, T) residual of a one-axis sweep (signals of axis.yaml under ``prefix``)."""
-        temps = np.array([c.get("axis/wheel.temperature_c", 23.0) for c in sw.cases])
-        return self.residual_of(sw[f"{prefix}command_avg.y"], sw[f"{prefix}torque_avg.y"],
-                                sw[f"{prefix}wheel.speed"], temps, sw.sample_s)
+        return sweep_residual(self, sw, prefix)
 
     def residual_of(self, command, torque, speed, temperature_c=23.0,
                     sample_s: float = 6.0, clipped=None) -> np.ndarray:
@@ -130,7 +136,7 @@ class Observer:
 
         temps = np.broadcast_to(np.asarray(temperature_c, float), command.shape[:1])
         if self.model is None:
-            return inputs.referenced(command, inputs.interval_mean(speed), temps[:, None])
+            return inputs.exo("referenced", command, speed, temps)[..., 0]
         exo = inputs.exo(self.model.exo_input, command, speed, temps)
         return torque - recall(self.model, exo, exo0=self.model.u0)
 
