@@ -31,8 +31,10 @@ import re
 
 import numpy as np
 
+from acsflow.blocks.wheel import viscous_coefficient
+
 GD, KT, J = 0.19, 0.029, 0.0077            # Table 2.2
-TAU_V = (0.049 - 0.0002 * (23 + 30)) * 1e-2  # eq 2.21 at 23 degC: 3.84e-4 N*m*s
+TAU_V = viscous_coefficient(23.0, 1e-2)      # eq 2.21 at 23 degC: 3.84e-4 N*m*s
 TAU_C = 0.002
 DIS = 5.68e-5                               # eq 2.35 step disturbance, N*m
 AXES = {"roll": 17.0, "pitch": 15.0, "yaw": 22.0}

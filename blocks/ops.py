@@ -33,3 +33,17 @@ def vector(a, b, c):
     """The 3-vector (a, b, c): floats -> (3,), (B,) arrays -> (3, B) (the batch stays last).
     Only for returning as an output port (compiled, it is a tuple of floats)."""
     return np.array([a, b, c])
+
+
+KERNEL_FUNCTIONS: list = []
+"""Plain numeric functions that kernels may call (see :func:`kernel_function`)."""
+
+
+def kernel_function(fn):
+    """Mark ``fn`` (plain numpy arithmetic, no Python objects) as callable from kernels.
+
+    With numpy it is an ordinary function; the compiled backend compiles it together with
+    the kernels that call it (numba ``register_jitable``), so one formula serves blocks,
+    studies and tools alike."""
+    KERNEL_FUNCTIONS.append(fn)
+    return fn

@@ -31,6 +31,22 @@ keeps its sign (zero counts as positive) and is bounded away from zero by this m
 singularity at V_bus = 1 V gives large but finite bus currents instead of inf/NaN."""
 
 
+@ops.kernel_function
+def viscous_coefficient(temperature_c, viscous_factor):
+    """τ_v(T) = (0.049 - 0.0002·(T + 30))·viscous_factor, N·m·s/rad (eq 2.21 as written,
+    ``viscous_factor`` = 10⁻²: 3.84e-4 at T = 23 °C); T in °C."""
+    return (0.049 - 0.0002 * (temperature_c + 30.0)) * viscous_factor
+
+
+@ops.kernel_function
+def friction_torque(speed, temperature_c, tau_c, viscous_factor):
+    """Bearing friction τ_f = τ_v(T)·ω + τ_c·sgn ω (eq 2.21), N·m; ω in rad/s, T in °C.
+
+    The one home of the friction law: the BearingFriction block, the trim reference of the
+    observers and the PID design all call it. **[R]** sgn(0) = 0 (no stiction)."""
+    return viscous_coefficient(temperature_c, viscous_factor) * speed + tau_c * np.sign(speed)
+
+
 class MotorTorqueControl(Block):
     """Motor driver current lag.  I_m+ = clip(a·I_m + (1-a)·G_d·V_in, ±I_max), τ_m = k_t·I_m
 
@@ -419,8 +435,7 @@ class BearingFriction(Block):
 
     @staticmethod
     def output(t, x, u, p):
-        tau_v = (0.049 - 0.0002 * (p.temperature_c + 30.0)) * p.viscous_factor
-        friction = tau_v * u.speed + p.tau_c * np.sign(u.speed)
+        friction = friction_torque(u.speed, p.temperature_c, p.tau_c, p.viscous_factor)
         noise = (p.noise_scale * p.wheel_inertia * p.theta_a * p.omega_a * p.omega_a
                  * np.sin(p.omega_a * t))
         return (friction, noise)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from acsflow.blocks.wheel import BearingFriction, MotorTorqueControl
+from acsflow.blocks.wheel import BearingFriction, MotorTorqueControl, friction_torque
 
 AXES = {"roll": 17.0, "pitch": 15.0, "yaw": 22.0}
 """Body inertia per axis, kg·m² (thesis Table 2.3)."""
@@ -22,11 +22,9 @@ _FRICTION = {q.name: q.default for q in BearingFriction.params}
 
 
 def _friction_torque(omega0, temperature_c):
-    """τ_v(T)·ω + τ_c (N·m) from the block defaults, τ_v(T) = (0.049 - 0.0002·(T + 30))·10⁻²
-    (eq 2.21 as written)."""
-    t = np.asarray(temperature_c, dtype=float)
-    tau_v = (0.049 - 0.0002 * (t + 30.0)) * _FRICTION["viscous_factor"]
-    return tau_v * np.asarray(omega0, dtype=float) + _FRICTION["tau_c"]
+    """Eq 2.21 (N·m) at ``omega0`` (rad/s) and ``temperature_c`` (°C), block defaults."""
+    return friction_torque(np.asarray(omega0, dtype=float), np.asarray(temperature_c, dtype=float),
+                           _FRICTION["tau_c"], _FRICTION["viscous_factor"])
 
 
 def friction_current_a(omega0, temperature_c=23.0):

@@ -2,9 +2,8 @@
 
 from __future__ import annotations
 
-import numpy as np
-
 from acsflow.blocks._core import Block, In, Out, Param, Rate
+from acsflow.blocks.wheel import friction_torque
 
 
 class TrimReference(Block):
@@ -66,8 +65,7 @@ class TrimReference(Block):
 
     @staticmethod
     def output(t, x, u, p):
-        tau_v = (0.049 - 0.0002 * (p.temperature_c + 30.0)) * p.viscous_factor
-        friction = tau_v * u.speed + p.tau_c * np.sign(u.speed)
+        friction = friction_torque(u.speed, p.temperature_c, p.tau_c, p.viscous_factor)
         return (u.command - friction / (p.kt * p.gd),)
 
 

@@ -22,7 +22,7 @@ import numpy as np
 import torch
 from scipy.signal import lfilter
 
-from acsflow.blocks.wheel import BearingFriction, MotorTorqueControl, Rotor
+from acsflow.blocks.wheel import BearingFriction, MotorTorqueControl, Rotor, viscous_coefficient
 from acsflow.fdi import inputs
 from acsflow.fdi.model import READ_ERRORS, read_npz
 from acsflow.fdi.normalise import MinMax
@@ -65,7 +65,7 @@ class LinearObserver:
         """Continuous τ_z/u_r [N·m/V] from the wheel's state space and the referencing loop."""
         m, j = _defaults(MotorTorqueControl), _defaults(Rotor)["wheel_inertia"]
         f = _defaults(BearingFriction)
-        tv = (0.049 - 0.0002 * (23.0 + 30.0)) * f["viscous_factor"]
+        tv = viscous_coefficient(f["temperature_c"], f["viscous_factor"])
         a = [[-m["omega_d"], 0.0], [m["kt"] / j, -tv / j]]  # x = (I_m [A], ω [rad/s])
         wheel = control.ss(a, [[m["omega_d"] * m["gd"]], [0.0]],
                            [[-m["kt"], tv], [0.0, 1.0]], [[0.0], [0.0]])  # u -> (τ_z, ω)

@@ -87,6 +87,7 @@ def register_ops() -> None:
     and of the helpers above, for scalar and for array arguments. Idempotent; called before
     compiling."""
     global _REGISTERED
+    _register_kernel_functions()
     if _REGISTERED:
         return
     import math
@@ -218,6 +219,22 @@ def register_ops() -> None:
 
     _register_buffer(overload, types)
     _REGISTERED = True
+
+
+_JITABLE: set = set()
+
+
+def _register_kernel_functions() -> None:
+    """Make every ``blocks.ops.kernel_function`` callable from compiled kernels (also those
+    of block modules imported after the first compile)."""
+    from numba.extending import register_jitable
+
+    from acsflow.blocks import ops
+
+    for fn in ops.KERNEL_FUNCTIONS:
+        if fn not in _JITABLE:
+            register_jitable(fn)
+            _JITABLE.add(fn)
 
 
 def _register_buffer(overload, types) -> None:
@@ -355,6 +372,11 @@ def _structure_key(source: str, plan: Plan) -> str:
                 seen.add(fn)
                 h.update(f"{nd.block.__qualname__}.{name}".encode())
                 h.update(_code_text(fn).encode())
+    from acsflow.blocks import ops
+
+    for fn in ops.KERNEL_FUNCTIONS:  # helpers kernels may call, wherever they live
+        h.update(f"{fn.__module__}.{fn.__qualname__}".encode())
+        h.update(_code_text(fn).encode())
     return h.hexdigest()[:20]
 
 
