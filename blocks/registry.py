@@ -15,6 +15,7 @@ from acsflow.blocks import (
     environment,
     math,
     routing,
+    sequential,
     sinks,
     sources,
     wheel,
@@ -22,7 +23,7 @@ from acsflow.blocks import (
 from acsflow.blocks._core import Block
 
 FAMILIES = (sources, math, continuous, discrete, routing, sinks, wheel, body, control, environment,
-            detection)
+            detection, sequential)
 
 
 def build_registry(*families) -> dict[str, type[Block]]:

@@ -1,0 +1,148 @@
+"""Sequential fault decision: a two-sided CUSUM test on the residual against its band.
+
+The thesis declares a fault after the filtered residual has stayed outside its band for
+20 minutes (section 3.3.4) and names sequential tests as the alternative (chapter 1:
+"generalized likelihood ratio test, and sequential probability ratio test"). Page's CUSUM
+is the sequential probability ratio test restarted at every sample, the optimal detector
+of a mean shift of known size (Lorden): it reacts within a few samples to a large shift and
+accumulates evidence for a small one.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from acsflow.blocks import ops
+from acsflow.blocks._core import Block, In, Out, Param, Rate
+
+
+@ops.kernel_function
+def cusum_step(g, n, s, z, k, cap):
+    """One CUSUM step on the side of evidence ``z``: (g', n', s').
+
+    g' = min(max(0, g + z - k), cap); n' counts the samples of the current run (since g
+    last was 0; 0 when g' = 0) and s' sums their z (uncapped: s'/n' estimates the shift).
+    ``z`` and ``k`` are in the same unit (here band half-widths)."""
+    grown = g + z - k
+    run = grown > 0.0
+    return (ops.clip(grown, 0.0, cap), ops.where(run, n + 1.0, 0.0), ops.where(run, s + z, 0.0))
+
+
+class CusumDecision(Block):
+    """Two-sided CUSUM on the residual in band units.  z = (r − c)/w,  g⁺ = max(0, g⁺ + z − k)
+
+    c = (U + L)/2 and w = (U − L)/2 are the centre and half-width of the residual's band
+    (the ThresholdComparator's ``upper``/``lower``, so the test follows the band's shape
+    after a setpoint change); g⁻ accumulates −z the same way. A fault is declared while
+    g⁺ ≥ h or g⁻ ≥ h. Each statistic is capped at ``cap``·h so that the flag drops within
+    a bounded number of samples once the fault is removed (the thesis's flag is not
+    latched either).
+
+    Outputs besides the flag, for isolation (thesis section 3.3, "fault location, fault
+    occurrence time and even fault magnitude symptoms such as small, medium, large"):
+
+    * ``onset_min``: Page's change-point estimate, the first sample of the current run of
+      g > 0 on the alarming side: t − (n − 1)·period (−1 while no fault is declared);
+    * ``shift``: the estimated mean shift in half-widths, the mean of z over that run
+      (0 while no fault is declared);
+    * ``severity``: 1 small, 2 medium, 3 large by |shift| against ``medium_at`` and
+      ``large_at`` (0 while no fault is declared). **[R]** The thesis names the classes but
+      gives no boundaries; the defaults put a shift the band just contains (1 half-width)
+      in "small" and the 8 -> 3 V class of faults (tens of half-widths) in "large".
+
+    Ports
+    -----
+    residual : in, float64 scalar, N*m (raw or short-averaged residual)
+    upper : in, float64 scalar, N*m (upper edge of the residual's band)
+    lower : in, float64 scalar, N*m (lower edge, below upper)
+    flag : out, float64 scalar, 1 (1.0 while a fault is declared)
+    onset_min : out, float64 scalar, min (estimated onset; -1 when none)
+    shift : out, float64 scalar, 1 (estimated shift in half-widths, signed; 0 when none)
+    severity : out, float64 scalar, 1 (0 none, 1 small, 2 medium, 3 large)
+
+    State
+    -----
+    g⁺, n⁺, s⁺, g⁻, n⁻, s⁻ (statistics in half-widths, run lengths in samples, sums of
+    ±z over the runs).
+
+    Parameters
+    ----------
+    k : float >= 0, default 0.5, 1 (drift, half-widths: half the shift tuned for)
+    h : float > 0, default 4.0, 1 (decision threshold, half-widths)
+    cap : float >= 1, default 1.5, 1 (statistics capped at cap·h)
+    medium_at : float > 0, default 3.0, 1 (|shift| from which a fault is medium)
+    large_at : float > 0, default 10.0, 1 (|shift| from which a fault is large)
+    period_s : float > 0, default 6.0, s (sample period)
+
+    Rate
+    ----
+    Discrete, every ``period_s``.
+
+    Feedthrough
+    -----------
+    Every output depends on residual, upper and lower (the current sample counts).
+
+    Example
+    -------
+    ``cusum: {type: CusumDecision, params: {k: 0.5, h: 4.0}}`` fed by a
+    ThresholdComparator's ``upper``/``lower`` and the residual.
+    """
+
+    inputs = (In("residual", unit="N*m"), In("upper", unit="N*m"), In("lower", unit="N*m"))
+    outputs = (
+        Out("flag", unit="1"),
+        Out("onset_min", unit="min"),
+        Out("shift", unit="1"),
+        Out("severity", unit="1"),
+    )
+    params = (
+        Param("k", 0.5, unit="1", low=0.0, doc="drift, band half-widths"),
+        Param("h", 4.0, unit="1", low=0.0, low_open=True, doc="decision threshold"),
+        Param("cap", 1.5, unit="1", low=1.0, doc="statistics capped at cap*h"),
+        Param("medium_at", 3.0, unit="1", low=0.0, low_open=True, doc="medium from |shift|"),
+        Param("large_at", 10.0, unit="1", low=0.0, low_open=True, doc="large from |shift|"),
+        Param("period_s", 6.0, unit="s", low=0.0, low_open=True, doc="sample period"),
+    )
+    rate = Rate.discrete("period_s")
+
+    @classmethod
+    def check_values(cls, values):
+        if np.any(np.asarray(values["large_at"]) <= np.asarray(values["medium_at"])):
+            return "large_at must exceed medium_at"
+        return None
+
+    @classmethod
+    def state_size(cls, values) -> int:
+        return 6
+
+    @classmethod
+    def initial_state(cls, values, batch) -> np.ndarray:
+        return np.zeros((batch, 6))
+
+    @staticmethod
+    def update(t, x, u, p, w):
+        half = ops.where(u.upper > u.lower, 0.5 * (u.upper - u.lower), 1e-300)
+        z = (u.residual - 0.5 * (u.upper + u.lower)) / half
+        gp, n_p, sp = cusum_step(x[0], x[1], x[2], z, p.k, p.cap * p.h)
+        gm, n_m, sm = cusum_step(x[3], x[4], x[5], -z, p.k, p.cap * p.h)
+        return (gp, n_p, sp, gm, n_m, sm)
+
+    @staticmethod
+    def output(t, x, u, p):
+        half = ops.where(u.upper > u.lower, 0.5 * (u.upper - u.lower), 1e-300)
+        z = (u.residual - 0.5 * (u.upper + u.lower)) / half
+        gp, n_p, sp = cusum_step(x[0], x[1], x[2], z, p.k, p.cap * p.h)
+        gm, n_m, sm = cusum_step(x[3], x[4], x[5], -z, p.k, p.cap * p.h)
+        up = gp >= gm  # the side with more evidence speaks
+        g = ops.where(up, gp, gm)
+        n = ops.where(up, n_p, n_m)
+        declared = g >= p.h
+        flag = ops.where(declared, 1.0, 0.0)
+        onset = ops.where(declared, (t - (n - 1.0) * p.period_s) / 60.0, -1.0)
+        size = ops.where(up, sp, sm) / ops.where(n > 0.0, n, 1.0)
+        shift = ops.where(declared, ops.where(up, size, -size), 0.0)
+        cls = ops.where(size >= p.large_at, 3.0, ops.where(size >= p.medium_at, 2.0, 1.0))
+        return flag, onset, shift, ops.where(declared, cls, 0.0)
+
+
+BLOCKS = (CusumDecision,)
