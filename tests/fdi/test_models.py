@@ -1,4 +1,12 @@
-"""The committed observers: loadable, the thesis layout, and reproduced exactly by make models."""
+"""The committed observers: loadable, the thesis layout, and reproduced by make models.
+
+What is reproducible (README, models/README.md): retraining is bit for bit on one machine
+(same CPU family, same torch thread count); across machines (Intel vs AMD: torch's BLAS
+kernels round differently) the retrained weights differ in the 4th-5th digit, so the
+retrained yaw model is checked against the committed one by what it is for: its recall
+residual on the training data (RMS within RECALL_TOL) and its FDI outcome (declared faults
+and false alarms, declaration times within DECLARE_TOL_MIN) on a short fault scenario.
+"""
 
 import os
 import shlex
@@ -7,9 +15,13 @@ import numpy as np
 import pytest
 
 from acsflow import cli
+from acsflow.fdi import datasets, study
 from acsflow.fdi.model import load_model
+from acsflow.fdi.thresholds import Thresholds
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+RECALL_TOL = 0.02  # relative: residual RMS of the retrained model vs the committed one
+DECLARE_TOL_MIN = 1.0  # declaration times of the two models [min]
 
 
 @pytest.mark.parametrize("axis", ["roll", "pitch", "yaw"])
@@ -21,16 +33,68 @@ def test_committed_model_is_the_thesis_layout(axis):
         assert fh.read().strip() == m.describe()
 
 
-def test_make_models_reproduces_yaw_exactly(tmp_path):
-    committed = load_model(os.path.join(ROOT, "models", "yaw.npz"))
-    argv = shlex.split(committed.meta["command"])[1:]  # drop the leading "acsflow"
-    out = str(tmp_path / "yaw.npz")
+def _train(argv: list[str], out: str) -> None:
+    argv = list(argv)
     argv[argv.index("--out") + 1] = out
-    argv += ["--n-jobs", "1"]  # restarts in-process: same single-threaded arithmetic
+    argv += ["--n-jobs", "1"]  # restarts in-process: one thread layout
     assert cli.main(argv) == 0
-    again = load_model(out)
-    for a, b in zip(committed.weights + committed.delays, again.weights + again.delays,
-                    strict=True):
-        np.testing.assert_array_equal(a, b)
-    np.testing.assert_array_equal(committed.in_norm.lo, again.in_norm.lo)
-    np.testing.assert_array_equal(committed.out_norm.hi, again.out_norm.hi)
+
+
+def _committed_argv() -> list[str]:
+    committed = load_model(os.path.join(ROOT, "models", "yaw.npz"))
+    return shlex.split(committed.meta["command"])[1:]  # drop the leading "acsflow"
+
+
+@pytest.fixture(scope="module")
+def retrained(tmp_path_factory):
+    """yaw retrained by the command in the committed model's manifest."""
+    out = str(tmp_path_factory.mktemp("models") / "yaw.npz")
+    _train(_committed_argv(), out)
+    return load_model(os.path.join(ROOT, "models", "yaw.npz")), load_model(out)
+
+
+def test_training_is_bit_for_bit_on_one_machine(tmp_path):
+    """Two trainings in one process (same CPU, same threads): every number equal."""
+    argv = _committed_argv()
+    argv[argv.index("--iters") + 1] = "200"
+    argv[argv.index("--restarts") + 1] = "1"
+    _train(argv, str(tmp_path / "a.npz"))
+    _train(argv, str(tmp_path / "b.npz"))
+    a, b = load_model(tmp_path / "a.npz"), load_model(tmp_path / "b.npz")
+    for x, y in zip(a.weights + a.delays, b.weights + b.delays, strict=True):
+        np.testing.assert_array_equal(x, y)
+    np.testing.assert_array_equal(a.in_norm.lo, b.in_norm.lo)
+    np.testing.assert_array_equal(a.out_norm.hi, b.out_norm.hi)
+
+
+def test_retrained_yaw_recalls_like_the_committed_model(retrained):
+    committed, again = retrained
+    rec = datasets.records("thesis", "yaw")
+    rms = []
+    for model in (committed, again):
+        r = study.Observer("yaw", model).residual_of(rec.command, rec.torque, rec.speed)
+        rms.append(float(np.sqrt(np.mean(r[:, 1:] ** 2))))
+    print(f"recall residual RMS: committed {rms[0]:.6g}, retrained {rms[1]:.6g} N*m")
+    assert abs(rms[1] - rms[0]) <= RECALL_TOL * rms[0], rms
+    # and it explains most of the torque (the residual is mostly the steps' first samples)
+    assert rms[1] < 0.5 * float(np.sqrt(np.mean(rec.torque[:, 1:] ** 2)))
+
+
+def test_retrained_yaw_gives_the_committed_models_fdi_outcome(retrained, tmp_path,
+                                                              monkeypatch):
+    """5 deg, seed 7, the committed thresholds: V_bus 8 -> 0 and 3 V (declared), 8 -> 5 V
+    (not felt) and fault-free (no alarm); same flags, same times within DECLARE_TOL_MIN."""
+    monkeypatch.setattr("acsflow.fdi.sweep.CACHE_DIR", str(tmp_path / "data"))
+    cases = [study.case("yaw", 5.0, 25.0, study.FAULT_SEED, fault)
+             for fault in (("vbus", 0.0), ("vbus", 3.0), ("vbus", 5.0), None)]
+    sw = study.run(cases, "models-fdi", progress=False)
+    th = Thresholds.load(os.path.join(ROOT, "models", "yaw_thresholds.npz"))
+    first = []
+    for model in retrained:
+        decision = th.decide(study.Observer("yaw", model).residual(sw), study.setpoints(sw),
+                             sw.time_min)
+        first.append(decision.first_flag_min())
+    declared = [np.isfinite(f) for f in first]
+    np.testing.assert_array_equal(declared[0], declared[1])
+    assert list(declared[0]) == [True, True, False, False], first  # the thesis's outcome
+    assert np.all(np.abs(first[0] - first[1])[declared[0]] <= DECLARE_TOL_MIN), first
