@@ -31,10 +31,15 @@ class ErrorCollector:
 
     def __init__(self) -> None:
         self.problems: list[tuple[Where, str]] = []
+        self._seen: set[tuple[Where, str]] = set()
 
     def add(self, where: Where, message: str) -> None:
+        """Record a problem once (a subsystem used N times reports its own lines once)."""
         # One line per problem: newlines inside a message would break the CLI's contract.
-        self.problems.append((where, " ".join(str(message).split())))
+        problem = (where, " ".join(str(message).split()))
+        if problem not in self._seen:
+            self._seen.add(problem)
+            self.problems.append(problem)
 
     def raise_if_any(self) -> None:
         if self.problems:

@@ -113,6 +113,15 @@ class _FileScope:
     def __init__(self) -> None:
         self.inports: dict[str, list[PortRef]] = {}
         self.outports: dict[str, PortRef] = {}
+        self.broken: set[str] = set()  # declared ports that failed inside: already reported
+
+
+MISSING = object()
+"""The value of a ``$name`` that names no parameter (reported once, where it is used)."""
+
+
+def _has_missing(value) -> bool:
+    return value is MISSING or (isinstance(value, list) and any(map(_has_missing, value)))
 
 
 class _Flattener:
@@ -129,24 +138,37 @@ class _Flattener:
         self.wires: list[Wire] = []
         self.scopes: dict[str, _FileScope] = {}
         self.failed: set[str] = set()  # blocks already reported: no follow-up complaints
+        self.origins_reported: set[str] = set()  # bad values already reported, by origin
+        self.keys: set[str] = set()  # every key --set could take, for suggestions
+        self.broken_ports: dict[str, set[str]] = {}  # prefix -> ports reported inside
         self.top: LineDict | None = None
         self.top_params: dict[str, Any] = {}
+        self.top_origins: dict[str, str] = {}
         self.files: list[str] = []  # diagram files read, in order (each once)
 
     # ----- helpers -----
     def where(self, file, container, key, path: str) -> Where:
         return Where(file, line_of(container, key), path)
 
+    def is_failed(self, path: str) -> bool:
+        """``path`` or a subsystem above it was reported already (or its file is broken)."""
+        if "" in self.failed:  # the top file's blocks are unusable
+            return True
+        parts = path.split("/")
+        return any("/".join(parts[:i]) in self.failed for i in range(1, len(parts) + 1))
+
     def subst(self, value, params, file, container, key, path):
-        """Replace ``$name`` by the file's parameter value (recursively in lists)."""
+        """Replace ``$name`` by the file's parameter value (recursively in lists); a name
+        that is not a parameter of the file is reported here and becomes MISSING."""
         if isinstance(value, str) and value.startswith("$"):
             name = value[1:]
             if name not in params:
                 self.errors.add(
                     self.where(file, container, key, path),
-                    f"unknown parameter reference {value!r}{suggest(name, params)}",
+                    f"missing parameter {value!r}: {os.path.basename(file)} declares no "
+                    f"parameter {name!r}{suggest(name, params)}",
                 )
-                return None
+                return MISSING
             return params[name]
         if isinstance(value, list):
             return [self.subst(v, params, file, value, i, path) for i, v in enumerate(value)]
@@ -154,18 +176,21 @@ class _Flattener:
 
     # ----- one file -----
     def load(self, file: str, prefix: str, given: dict[str, Any], stack: tuple[str, ...],
-             where_in_parent: Where | None) -> _FileScope:
+             where_in_parent: Where | None, given_origins: dict[str, str] | None = None
+             ) -> _FileScope | None:
+        """Flatten ``file`` at ``prefix``; None when the file cannot be used at all (then
+        the caller marks the block failed: nothing wired to it is reported again)."""
         scope = _FileScope()
         real = os.path.realpath(file)
         if real in stack:
             chain = " -> ".join(os.path.basename(s) for s in (*stack, real))
-            self.errors.add(where_in_parent or Where(file, None, ""),
+            self.errors.add(where_in_parent or Where(file, 1, ""),
                             f"subsystem includes itself: {chain}")
-            return scope
+            return None
         if len(stack) >= MAX_DEPTH:
-            self.errors.add(where_in_parent or Where(file, None, ""),
+            self.errors.add(where_in_parent or Where(file, 1, ""),
                             f"subsystems nested deeper than {MAX_DEPTH} levels")
-            return scope
+            return None
         try:
             if os.path.abspath(file) not in self.files:
                 self.files.append(os.path.abspath(file))
@@ -180,10 +205,10 @@ class _Flattener:
         except DiagramError as exc:
             for w, msg in exc.problems:
                 self.errors.add(w, msg)
-            return scope
+            return None
         if not isinstance(data, dict):
             self.errors.add(Where(file, 1, ""), "a diagram file must be a mapping of keys")
-            return scope
+            return None
         if prefix == "":
             self.top = data
         for key in data:
@@ -193,48 +218,67 @@ class _Flattener:
         if data.get("schema") != SCHEMA:
             self.errors.add(self.where(file, data, "schema", "schema"),
                             f"schema must be {SCHEMA}, got {data.get('schema')!r}")
-        params = self.parameters(file, data, prefix, given, where_in_parent)
-        if prefix == "":
-            self.top_params = params
         blocks = data.get("blocks", {})
-        if not isinstance(blocks, dict) or not blocks:
-            self.errors.add(self.where(file, data, "blocks", "blocks"),
-                            "must be a non-empty mapping of block names to {type, params}")
-            blocks = {}
+        usable = isinstance(blocks, dict) and bool(blocks)
+        params, origins = self.parameters(file, data, prefix, given if usable else {},
+                                          where_in_parent, given_origins or {})
+        if prefix == "":
+            self.top_params, self.top_origins = params, origins
+        if not usable:
+            if "blocks" in data:
+                self.errors.add(self.where(file, data, "blocks", "blocks"),
+                                "must be a non-empty mapping of block names to {type, params}")
+            else:
+                end = getattr(data, "end_line", 1)
+                self.errors.add(Where(file, end, "blocks"),
+                                f"missing (the file ends at line {end}): a diagram needs a "
+                                "non-empty mapping of block names to {type, params}")
+            return None  # nothing in this file (or wired to it) can be resolved
         subs: dict[str, _FileScope] = {}
         for name, spec in blocks.items():
-            self.block(file, prefix, blocks, name, spec, params, subs, stack + (real,))
+            self.block(file, prefix, blocks, name, spec, params, origins, subs,
+                       stack + (real,))
         scope.inports = self.inports(file, data, prefix, subs, params)
         for w in self.connections(file, data, prefix, subs):
             self.wires.append(w)
         scope.outports = self.outports(file, data, prefix, subs)
+        scope.broken = self.broken_ports.get(prefix, set())
         self.scopes[prefix] = scope
         return scope
 
-    def parameters(self, file, data, prefix, given, where_in_parent) -> dict[str, Any]:
+    def parameters(self, file, data, prefix, given, where_in_parent, given_origins
+                   ) -> tuple[dict[str, Any], dict[str, str]]:
+        """The file's parameter values and where each came from (``file:line`` of the
+        declaration or of the parent's value, or ``--set key``)."""
         declared = data.get("parameters", {}) or {}
         if not isinstance(declared, dict):
             self.errors.add(self.where(file, data, "parameters", "parameters"), "must be a mapping")
             declared = {}
         values = dict(declared)
+        origins = {k: f"{file}:{line_of(declared, k)}" for k in declared}
         for key, value in given.items():
             if key not in declared:
-                self.errors.add(where_in_parent or Where(file, None, "parameters"),
+                self.errors.add(where_in_parent or Where(file, 1, "parameters"),
                                 f"{file} has no parameter {key!r}{suggest(key, declared)}")
             values[key] = value
+            if key in given_origins:
+                origins[key] = given_origins[key]
         head = prefix[:-1]
         for key in declared:
             cli = f"{head}.{key}" if head else key
+            self.keys.add(cli)
             if cli in self.overrides:
                 values[key] = self.overrides[cli]
+                origins[key] = f"--set {cli}"
                 self.used.add(cli)
-        return values
+        return values, origins
 
-    def block(self, file, prefix, blocks, name, spec, params, subs, stack) -> None:
+    def block(self, file, prefix, blocks, name, spec, params, origins, subs, stack) -> None:
         path = f"{prefix}{name}"
         here = self.where(file, blocks, name, f"blocks.{name}")
         if not isinstance(name, str) or not NAME.match(name):
             self.errors.add(here, "block names are letters, digits and _ (no leading digit)")
+            self.failed.add(path)
             return
         if not isinstance(spec, dict) or "type" not in spec:
             self.errors.add(here, "a block is a mapping with a 'type' (and optional 'params')")
@@ -253,6 +297,9 @@ class _Flattener:
             k: self.subst(v, params, file, given, k, f"blocks.{name}.params.{k}")
             for k, v in given.items()
         }
+        # where each value came from: a $name carries its parameter's origin
+        value_origins = {k: origins[v[1:]] for k, v in given.items()
+                         if isinstance(v, str) and v.startswith("$") and v[1:] in origins}
         kind = spec["type"]
         if isinstance(kind, str) and kind.endswith((".yaml", ".yml")):
             sub = os.path.join(os.path.dirname(file), kind)
@@ -261,7 +308,13 @@ class _Flattener:
                                 f"subsystem file not found: {sub}")
                 self.failed.add(path)
                 return
-            subs[name] = self.load(sub, f"{path}/", values, stack, here)
+            value_origins = {k: value_origins.get(k, f"{file}:{line_of(given, k)}")
+                             for k in values}
+            scope = self.load(sub, f"{path}/", values, stack, here, value_origins)
+            if scope is None:
+                self.failed.add(path)
+            else:
+                subs[name] = scope
             return
         block = self.registry.get(kind) if isinstance(kind, str) else None
         if block is None:
@@ -274,17 +327,28 @@ class _Flattener:
         }
         for q in block.params:
             cli = f"{path}.{q.name}"
+            self.keys.add(cli)
             if cli in self.overrides:
                 values[q.name] = self.overrides[cli]
                 param_where[q.name] = Where("--set", None, cli)
+                value_origins.pop(q.name, None)
                 self.used.add(cli)
+        if any(_has_missing(v) for v in values.values()):
+            self.failed.add(path)  # a missing $name: reported where it is used
+            return
         try:
             resolved = resolve_params(block, values)
         except ParamError as exc:
+            self.failed.add(path)
             bad = re.search(r"parameter '([^']+)'", str(exc))
             key = bad.group(1) if bad else ""
+            origin = value_origins.get(key)
+            if origin is not None:  # one line per bad value, however many blocks use it
+                if origin in self.origins_reported:
+                    return
+                self.origins_reported.add(origin)
+                exc = f"{exc} (value from {origin})"
             self.errors.add(param_where.get(key, here), str(exc))
-            self.failed.add(path)
             return
         self.nodes[path] = LeafNode(path, block, here, [resolved], param_where)
 
@@ -295,9 +359,13 @@ class _Flattener:
             self.errors.add(here, f"expected 'block.port', got {text!r}")
             return []
         name, _, port = text.rpartition(".")
+        if self.is_failed(f"{prefix}{name}"):
+            return []  # its block (or this file's blocks) were reported already
         if name in subs:
             scope = subs[name]
             table = scope.outports if side == "src" else scope.inports
+            if port in scope.broken:
+                return []  # the port exists but failed inside: reported there
             if port not in table:
                 kind = "outport" if side == "src" else "inport"
                 self.errors.add(here, f"subsystem {name!r} has no {kind} {port!r}"
@@ -306,8 +374,6 @@ class _Flattener:
             found = table[port]
             return [found] if isinstance(found, PortRef) else list(found)
         node = self.nodes.get(f"{prefix}{name}")
-        if node is None and f"{prefix}{name}" in self.failed:
-            return []
         if node is None:
             known = [n[len(prefix):] for n in self.nodes if n.startswith(prefix)] + list(subs)
             self.errors.add(here, f"unknown block {name!r}{suggest(name, known)}")
@@ -372,6 +438,8 @@ class _Flattener:
                 refs += self.endpoint(file, container, key, f"inports.{name}", t, prefix, subs,
                                       "dst")
             out[str(name)] = refs
+            if not refs:
+                self.mark_broken(prefix, name)
             if prefix == "" and refs:
                 self.inport_source(file, table, name, value, refs)
         return out
@@ -380,6 +448,8 @@ class _Flattener:
         """A Constant driving a top-level inport (path ``inports/<name>``)."""
         constant = self.registry.get("Constant")
         here = self.where(file, table, name, f"inports.{name}")
+        if _has_missing(value):
+            return
         if constant is None:
             self.errors.add(here, "running a subsystem alone needs the Constant block")
             return
@@ -402,7 +472,13 @@ class _Flattener:
             refs = self.endpoint(file, table, name, f"outports.{name}", src, prefix, subs, "src")
             if refs:
                 out[str(name)] = refs[0]
+            else:
+                self.mark_broken(prefix, name)
         return out
+
+    def mark_broken(self, prefix, port) -> None:
+        """A declared port of the file at ``prefix`` that did not resolve (reported)."""
+        self.broken_ports.setdefault(prefix, set()).add(str(port))
 
     # ----- top-level sections -----
     def simulation(self, file, data, duration=None) -> tuple[float, float, str, int]:
@@ -414,30 +490,42 @@ class _Flattener:
             if key not in SIM_DEFAULTS:
                 self.errors.add(self.where(file, sim, key, f"simulation.{key}"),
                                 f"unknown key{suggest(str(key), SIM_DEFAULTS)}")
-        got = {}
+        got, where = {}, {}
         for key, default in SIM_DEFAULTS.items():
-            value = self.subst(sim.get(key, default), self.top_params, file, sim, key,
-                               f"simulation.{key}")
+            raw = sim.get(key, default)
+            value = self.subst(raw, self.top_params, file, sim, key, f"simulation.{key}")
+            where[key] = self.where(file, sim, key, f"simulation.{key}")
             cli = f"simulation.{key}"
+            self.keys.add(cli)
             if cli in self.overrides:
                 value = self.overrides[cli]
+                where[key] = Where("--set", None, cli)
                 self.used.add(cli)
+            elif isinstance(raw, str) and raw[1:] in self.top_origins:
+                origin = self.top_origins[raw[1:]]
+                if origin in self.origins_reported:  # that value was reported already
+                    value = MISSING
             got[key] = value
         if duration is not None:
             got["duration"] = duration
+        for key in SIM_DEFAULTS:
+            if got[key] is MISSING:
+                got[key] = SIM_DEFAULTS[key]
+                where[key] = None
         for key in ("dt", "duration"):
             v = got[key]
             if not _positive_finite(v):
-                self.errors.add(self.where(file, sim, key, f"simulation.{key}"),
-                                f"must be a positive finite number of seconds, got {v!r}")
+                if where[key] is not None:
+                    self.errors.add(where[key],
+                                    f"must be a positive finite number of seconds, got {v!r}")
                 got[key] = SIM_DEFAULTS[key]
-        if got["integrator"] not in ("euler", "rk4"):
-            self.errors.add(self.where(file, sim, "integrator", "simulation.integrator"),
+        if where["integrator"] is not None and got["integrator"] not in ("euler", "rk4"):
+            self.errors.add(where["integrator"],
                             f"must be 'euler' or 'rk4', got {got['integrator']!r}")
         seed = got["seed"]
         if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
-            self.errors.add(self.where(file, sim, "seed", "simulation.seed"),
-                            f"must be a non-negative integer, got {seed!r}")
+            if where["seed"] is not None:
+                self.errors.add(where["seed"], f"must be a non-negative integer, got {seed!r}")
             got["seed"] = 0
         if got["duration"] / got["dt"] > 5e9:
             self.errors.add(self.where(file, sim, "duration", "simulation.duration"),
@@ -450,7 +538,7 @@ class _Flattener:
         if not isinstance(text, str) or "." not in text:
             return f"expected 'block.port', got {text!r}"
         path, _, port = text.rpartition(".")
-        if path in self.failed:
+        if self.is_failed(path):
             return None
         node = self.nodes.get(path)
         if node is not None:
@@ -462,6 +550,8 @@ class _Flattener:
         if scope is not None:
             if port in scope.outports:
                 return scope.outports[port]
+            if port in scope.broken:
+                return None
             return f"subsystem {path!r} has no outport {port!r}{suggest(port, scope.outports)}"
         known = list(self.nodes) + [p[:-1] for p in self.scopes if p]
         return f"unknown block {path!r}{suggest(path, known)}"
@@ -476,6 +566,8 @@ class _Flattener:
                 self.errors.add(self.where(file, spec, key, f"log.{key}"),
                                 f"unknown key{suggest(str(key), ('every', 'signals'))}")
         every = self.subst(spec.get("every"), self.top_params, file, spec, "every", "log.every")
+        if every is MISSING:
+            every = None
         if every is not None and not _positive_finite(every):
             self.errors.add(self.where(file, spec, "every", "log.every"),
                             f"must be a positive number of seconds, got {every!r}")
@@ -486,13 +578,15 @@ class _Flattener:
             for path, node in self.nodes.items():
                 out += [(f"{path}.{o.name}", PortRef(path, o.name)) for o in node.block.outputs]
         elif isinstance(signals, list):
+            seen = set()
             for i, text in enumerate(signals):
                 ref = self.resolve_signal(text)
                 if ref is None:
                     continue
                 if isinstance(ref, str):
                     self.errors.add(self.where(file, signals, i, f"log.signals[{i}]"), ref)
-                elif text not in dict(out):
+                elif text not in seen:
+                    seen.add(text)
                     out.append((text, ref))
         else:
             self.errors.add(self.where(file, spec, "signals", "log.signals"),
@@ -512,17 +606,17 @@ def _positive_finite(value) -> bool:
 
 def _flatten(path, registry, overrides, duration, parsed=None):
     fl = _Flattener(registry, overrides, parsed)
-    fl.load(path, "", {}, (), None)
+    if fl.load(path, "", {}, (), None) is None:
+        fl.failed.add("")  # reported: no follow-ups about its blocks or overrides
     sim = (SIM_DEFAULTS["dt"], SIM_DEFAULTS["duration"], "rk4", 0)
     log = LogSpec(None, ())
     if fl.top is not None:
         sim = fl.simulation(path, fl.top, duration)
         log = fl.log(path, fl.top)
-    for key in overrides:
+    for key in overrides if "" not in fl.failed else ():
         if key not in fl.used:
-            names = list(fl.nodes) + list(fl.top_params)
             fl.errors.add(Where("--set", None, key),
-                          f"nothing in the diagram takes this parameter{suggest(key, names)}")
+                          f"nothing in the diagram takes this parameter{suggest(key, fl.keys)}")
     fl.errors.raise_if_any()
     return fl, sim, log
 

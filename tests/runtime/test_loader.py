@@ -144,9 +144,9 @@ def test_subsystem_file_not_found(tmp_path):
 
 def test_unknown_param_reference_suggests(tmp_path):
     p = write(tmp_path, "d.yaml", GOOD.replace("{k: $gain_k}", "{k: $gain}"))
-    with pytest.raises(DiagramError, match=r"d\.yaml:7: blocks\.g\.params\.k: unknown "
-                                           r"parameter reference '\$gain' "
-                                           r"\(did you mean 'gain_k'\?\)"):
+    with pytest.raises(DiagramError, match=r"d\.yaml:7: blocks\.g\.params\.k: missing "
+                                           r"parameter '\$gain': d\.yaml declares no "
+                                           r"parameter 'gain' \(did you mean 'gain_k'\?\)"):
         load(p)
 
 
