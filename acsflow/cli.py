@@ -77,7 +77,55 @@ def cmd_check(args) -> int:
     return 0
 
 
+def check_outputs(args) -> None:
+    """Every file the run will write can be written: checked before anything is simulated
+    (runtime/outputs.py), one line naming the option and the path as given."""
+    from acsflow.runtime.outputs import OutputError, check_writable
+
+    paths = (("--out", args.out), ("--rerun", args.rerun),
+             ("--checkpoint", args.checkpoint),
+             ("--resume", args.resume if not args.checkpoint else None))
+    for option, path in paths:
+        if path is not None:
+            try:
+                check_writable(path, option)
+            except OutputError as exc:
+                raise CLIError(str(exc)) from None
+
+
 def cmd_run(args) -> int:
+    from acsflow.runtime.outputs import OutputError, OutputLock
+
+    check_outputs(args)
+    if not args.out:
+        return _run(args)
+    try:
+        lock = OutputLock(args.out).__enter__()
+    except OutputError as exc:
+        raise CLIError(str(exc)) from None
+    try:
+        return _run(args)
+    finally:
+        lock.__exit__(None, None, None)
+
+
+def save_results(results, args, partial: str | None = None) -> tuple[str, bool]:
+    """Write ``results`` to --out, or to NAME.partial.npz when ``partial`` (why the run
+    stopped early); if that fails, to a fallback file. Returns (path written, fell back)."""
+    from acsflow.runtime.outputs import partial_path, save_or_fallback
+
+    target = args.out
+    if partial:
+        results.meta["partial"] = partial
+        target = partial_path(args.out)
+    written, reason = save_or_fallback(results.save, target)
+    if reason is not None:
+        print(f"acsflow: error: cannot write {target} ({reason}); the results are kept in "
+              f"{written}", file=sys.stderr)
+    return written, reason is not None
+
+
+def _run(args) -> int:
     import numpy as np
 
     from acsflow.runtime.checkpoint import CheckpointError
@@ -131,13 +179,15 @@ def cmd_run(args) -> int:
             print(f"partial recording up to the failure written to {args.rerun}",
                   file=sys.stderr)
         if args.out:
-            exc.results.save(args.out)
-            print(f"partial results up to the failure written to {args.out}", file=sys.stderr)
+            written, _ = save_results(exc.results, args, "non-finite")
+            print(f"partial results up to the failure written to {written}", file=sys.stderr)
         raise CLIError(str(exc)) from None
     _attach_manifest(results, plan, args)
-    if args.out:
-        results.save(args.out)
     meta = results.meta
+    written, fell_back = None, False
+    if args.out:
+        written, fell_back = save_results(results, args,
+                                          "interrupted" if meta.get("interrupted") else None)
     status = "interrupted" if meta.get("interrupted") else "done"
     print(f"{status}: {plan.diagram.name}, {len(results.time)} samples x {plan.batch} "
           f"scenario(s), {meta['wall_time_s']:.2f} s wall ({meta['backend']}"
@@ -145,13 +195,14 @@ def cmd_run(args) -> int:
           + (f", {meta['executor']['kind']}: {len(meta['executor']['chunks'])} chunk(s) on "
              f"{meta['executor']['workers']} worker(s)" if "executor" in meta else "")
           + ")"
-          + (f" -> {args.out}" if args.out else "")
+          + (f" -> {written}" + (" (partial)" if meta.get("interrupted") else "")
+             if written else "")
           + (f", {args.rerun}" + (" (partial recording)" if meta.get("interrupted") else "")
              if args.rerun else ""))
     for failure in meta.get("failures", []):
         print(f"scenario failed: {failure}", file=sys.stderr)
     _checkpoint_note(meta, args, options.checkpoint)
-    return 130 if meta.get("interrupted") else 0
+    return 130 if meta.get("interrupted") else EXIT_USAGE if fell_back else 0
 
 
 def _executor_run(args):
@@ -201,14 +252,24 @@ def _attach_manifest(results, plan, args) -> None:
 def cmd_rerun(args) -> int:
     """Run again from a result file's manifest; exit 0 if bit-identical, 1 if not."""
     from acsflow.runtime.manifest import compare_results, run_argv
-    from acsflow.runtime.results import Results
+    from acsflow.runtime.results import Results, npz_problem
 
     if not os.path.isfile(args.result):
         raise CLIError(f"{args.result}: no such result file")
+    problem = npz_problem(args.result)
+    if problem:
+        raise CLIError(f"{args.result}: not a result file ({problem})")
     try:
         old = Results.load(args.result)
     except Exception as exc:  # noqa: BLE001 - any unreadable file: one line
         raise CLIError(f"{args.result}: not a result file ({' '.join(str(exc).split())})") from None
+    from acsflow.runtime.outputs import is_partial_name
+
+    if old.meta.get("partial") or old.meta.get("interrupted") or is_partial_name(args.result):
+        at = old.meta.get("interrupted_at_s")
+        raise CLIError(f"{args.result}: partial results (the run stopped early"
+                       + (f" at t = {at:g} s" if at is not None else "")
+                       + "): nothing complete to compare; run its command again to finish it")
     manifest = old.meta.get("manifest")
     if not isinstance(manifest, dict):
         raise CLIError(f"{args.result}: has no manifest (written before acsflow stored one)")
@@ -216,8 +277,7 @@ def cmd_rerun(args) -> int:
     if out is None:
         import tempfile
 
-        fd, out = tempfile.mkstemp(prefix=".rerun-", suffix=".npz",
-                                   dir=os.path.dirname(os.path.abspath(args.result)))
+        fd, out = tempfile.mkstemp(prefix=".rerun-", suffix=".npz")
         os.close(fd)
     try:
         try:
@@ -385,6 +445,12 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("acsflow: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:  # `acsflow blocks | head`: the reader left; nothing to report
+        try:
+            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        except (OSError, ValueError):  # stdout without a file descriptor (captured)
+            pass
+        return 0
     except Exception as exc:  # noqa: BLE001 - the CLI promises one line, never a traceback
         if os.environ.get("ACSFLOW_DEBUG"):
             raise

@@ -67,3 +67,22 @@ def default_mode() -> int:
     mask = os.umask(0o022)
     os.umask(mask)
     return 0o666 & ~mask
+
+
+NPZ_MAGIC = b"PK"  # an .npz is a zip archive
+
+
+def npz_problem(path: str) -> str | None:
+    """Why ``path`` cannot be an .npz file (missing, a folder, not a zip archive), or None;
+    checked before numpy reads it, so a foreign file never gets numpy's pickle hint."""
+    try:
+        with open(path, "rb") as fh:
+            head = fh.read(4)
+    except IsADirectoryError:
+        return "is a folder, not an .npz file"
+    except OSError as exc:
+        return f"cannot read it ({exc.strerror})"
+    if not head.startswith(NPZ_MAGIC):
+        return "not an .npz file (not a zip archive)"
+    return None
+

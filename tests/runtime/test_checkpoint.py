@@ -216,7 +216,8 @@ def test_cli_sigterm_then_resume_gives_the_uninterrupted_file(tmp_path):
     info = checkpoint.load(ckpt, plan_of(AXIS, [{"seed": s} for s in range(1, 33)], duration),
                            "compiled")["info"]
     assert 0 < info["tick"] < info["n_steps"] and info["reason"] == "interrupted"
-    assert len(Results.load(out).time) < duration / 6.0 + 1  # the partial results
+    assert not os.path.exists(out)  # never a partial file under the final name
+    assert len(Results.load(out[:-4] + ".partial.npz").time) < duration / 6.0 + 1
     done = subprocess.run([ACSFLOW, *args, "--out", out, "--resume", ckpt], env=env,
                           capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr
