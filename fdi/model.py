@@ -180,6 +180,11 @@ READ_ERRORS = (OSError, EOFError, ValueError, KeyError, zipfile.BadZipFile, Unic
 def read_npz(path: str | Path) -> tuple[dict, dict]:
     """(arrays, manifest) of an .npz holding a UTF-8 JSON ``manifest``; never runs code
     (``allow_pickle=False``); raises one of READ_ERRORS."""
+    from acsflow.runtime.results import npz_problem
+
+    problem = npz_problem(str(path))
+    if problem:
+        raise ValueError(problem)
     with np.load(path, allow_pickle=False) as z:
         arrays = {k: z[k] for k in z.files}
     return arrays, json.loads(bytes(arrays.pop("manifest")).decode("utf-8"))
@@ -191,8 +196,8 @@ def load_model(path: str | Path) -> ATDNNModel:
     try:
         arrays, man = read_npz(path)
     except READ_ERRORS as e:
-        raise ValueError(
-            f"{path}: not a readable ATDNN model file ({type(e).__name__}: {e})") from None
+        raise ValueError(f"{path}: not a readable ATDNN model file "
+                         f"({' '.join(str(e).split()) or type(e).__name__})") from None
     if man.get("format") != FORMAT:
         raise ValueError(f"{path}: not an ATDNN model file (format {man.get('format')!r})")
     if man.get("format_version") != FORMAT_VERSION:
@@ -213,5 +218,53 @@ def load_model(path: str | Path) -> ATDNNModel:
         )
     except (KeyError, TypeError, ValueError, IndexError) as e:
         raise ValueError(f"{path}: incomplete ATDNN model file ({type(e).__name__}: {e})") from None
+    check_bounds(model, man, str(path))
     model.check(str(path))
     return model
+
+
+BOUNDS = {"tau_max": (0.0, 10_000.0), "neurons": (1, 256), "layers": (1, 8),
+          "n_extra": (0, 8), "weight": (-1e6, 1e6)}
+"""Sane ranges at load [R]: tau_max in samples (the recall history is tau_max + 2 samples
+per neuron: 1e12 would allocate terabytes), neurons per layer, layer count, extra inputs,
+|weights and biases|; the thesis's 6x3x1 uses tau_max = 200 and |w| < 10."""
+
+
+def check_bounds(model: ATDNNModel, manifest: dict, name: str) -> None:
+    """Raise ValueError (one line naming the file and the field) for a hyperparameter or
+    array outside BOUNDS, delays outside [0, tau_max], or scaling with hi <= lo."""
+    def bad(field, value, rule):
+        raise ValueError(f"{name}: {field} = {value!r} is out of bounds ({rule})")
+
+    lo, hi = BOUNDS["tau_max"]
+    if not (np.isfinite(model.tau_max) and lo < model.tau_max <= hi):
+        bad("tau_max", model.tau_max, f"{lo:g} < tau_max <= {hi:g} samples")
+    lo, hi = BOUNDS["layers"]
+    if not lo <= len(model.layers) <= hi:
+        bad("layers", list(model.layers), f"{lo}-{hi} layers")
+    lo, hi = BOUNDS["neurons"]
+    for n in model.layers:
+        if not lo <= n <= hi:
+            bad("layers", list(model.layers), f"{lo}-{hi} neurons per layer")
+    lo, hi = BOUNDS["n_extra"]
+    if not lo <= model.n_extra <= hi:
+        bad("n_extra", model.n_extra, f"{lo}-{hi}")
+    if not isinstance(manifest.get("use_y"), bool):
+        bad("use_y", manifest.get("use_y"), "true or false")
+    lo, hi = BOUNDS["weight"]
+    for key, arrs in (("weights", model.weights), ("biases", model.biases or [])):
+        for li, a in enumerate(arrs, start=1):
+            a = np.asarray(a, np.float64)
+            if a.size and not (np.all(np.isfinite(a)) and lo <= a.min() and a.max() <= hi):
+                bad(f"{key} of layer {li}", float(np.abs(a).max()), f"finite, |x| <= {hi:g}")
+    for li, d in enumerate(model.delays, start=1):
+        d = np.asarray(d, np.float64)
+        if d.size and not (np.all(np.isfinite(d)) and d.min() >= 0 and d.max() <= model.tau_max):
+            bad(f"delays of layer {li}", float(d.max()), f"0 <= delay <= tau_max {model.tau_max:g}")
+    for key, norm in (("in_lo/in_hi", model.in_norm), ("out_lo/out_hi", model.out_norm)):
+        lo_, hi_ = np.asarray(norm.lo, float), np.asarray(norm.hi, float)
+        if not (np.all(np.isfinite(lo_)) and np.all(np.isfinite(hi_)) and np.all(hi_ > lo_)):
+            bad(key, [lo_.tolist(), hi_.tolist()], "finite, hi > lo")
+    for key, v in (("u0", model.u0), ("y0", model.y0)):
+        if not np.all(np.isfinite(v)):
+            bad(key, np.asarray(v).tolist(), "finite")

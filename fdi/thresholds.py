@@ -85,6 +85,11 @@ class Thresholds:
 
     @staticmethod
     def load(path: str) -> Thresholds:
+        from acsflow.runtime.results import npz_problem
+
+        problem = npz_problem(path)
+        if problem:
+            raise ValueError(f"{path}: not a threshold file ({problem})")
         try:
             with np.load(path, allow_pickle=False) as data:
                 meta = json.loads(str(data["_manifest"]))
@@ -98,9 +103,49 @@ class Thresholds:
         if len(n) != 1 or arrays["mean"].shape != n or arrays["std"].shape != n:
             raise ValueError(f"{path}: threshold curves of different lengths")
         try:
-            return Thresholds(**arrays, **meta)
+            th = Thresholds(**arrays, **meta)
         except TypeError as exc:
             raise ValueError(f"{path}: bad threshold metadata ({exc})") from None
+        th.check(path)
+        return th
+
+    def check(self, name: str) -> None:
+        """Raise ValueError (one line naming the file and the field) for a value outside
+        the sane ranges [R]: a window of 1-100000 samples, a sample period of 0-3600 s, a
+        persistence of 0-10000 min, finite alphas with lower < upper, finite curves with
+        std >= 0 on increasing times, a known approach."""
+        def bad(field, value, rule):
+            raise ValueError(f"{name}: {field} = {value!r} is out of bounds ({rule})")
+
+        def number(v) -> bool:
+            return isinstance(v, int | float) and not isinstance(v, bool) and np.isfinite(v)
+
+        if not (isinstance(self.window, int) and not isinstance(self.window, bool)
+                and 1 <= self.window <= 100_000):
+            bad("window", self.window, "an integer of 1-100000 samples")
+        if not (number(self.sample_s) and 0 < self.sample_s <= 3600):
+            bad("sample_s", self.sample_s, "0 < sample_s <= 3600 s")
+        if not (number(self.persist_min) and 0 <= self.persist_min <= 10_000):
+            bad("persist_min", self.persist_min, "0-10000 min")
+        for key in ("alpha_upper", "alpha_lower"):
+            v = getattr(self, key)
+            if not (number(v) and abs(v) <= 1e6):
+                bad(key, v, "finite, |alpha| <= 1e6")
+        if not self.alpha_lower < self.alpha_upper:
+            bad("alpha_lower", self.alpha_lower, f"below alpha_upper {self.alpha_upper:g}")
+        if not (number(self.std_floor) and self.std_floor >= 0):
+            bad("std_floor", self.std_floor, "finite, >= 0")
+        if self.approach not in APPROACHES:
+            bad("approach", self.approach, f"one of {', '.join(APPROACHES)}")
+        if self.times_min.size == 0 or self.times_min.size > 10_000_000:
+            bad("times_min", f"{self.times_min.size} samples", "1-1e7 samples")
+        for key in ("times_min", "mean", "std"):
+            if not np.all(np.isfinite(getattr(self, key))):
+                bad(key, "NaN or inf", "finite")
+        if np.any(np.diff(self.times_min) <= 0):
+            bad("times_min", "not increasing", "strictly increasing")
+        if np.any(self.std < 0):
+            bad("std", float(self.std.min()), ">= 0")
 
 
 def build(residual: np.ndarray, setpoint: np.ndarray, approach: str = "recall",
