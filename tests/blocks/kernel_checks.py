@@ -50,9 +50,11 @@ def check_batched(blk, cases, t=1.3):
     if blk.rate.kind == "discrete":
         got["update"] = hb.update(t, x=np.stack(xs), w=np.stack(ws), **ins)
     assert np.stack(xs).shape == hb.initial_state().shape
-    # the cases really differ (else the comparison would prove little)
-    assert any(not np.array_equal(v[0], v[1]) or not np.array_equal(v[1], v[2])
-               for v in got["outputs"].values()) or "update" in got or "derivative" in got
+    # the cases really differ (else the comparison would prove little): some output,
+    # derivative or update differs between scenarios
+    results = [*got["outputs"].values(), *(got[k] for k in ("derivative", "update") if k in got)]
+    assert any(not np.array_equal(v[0], v[b]) for v in results for b in range(1, len(v))), \
+        f"{blk.__name__}: every case gives the same results"
     for b, (c, s) in enumerate(zip(cases, singles, strict=True)):
         for k, want in s.outputs(t, x=xs[b], **c["inputs"]).items():
             assert got["outputs"][k].shape == (len(cases), *np.shape(want))

@@ -34,11 +34,11 @@ def test_recall_in_physical_units_scales_in_and_out():
     assert np.allclose(recall(model, u), model.out_norm.invert(yn[..., None])[..., 0], atol=1e-15)
 
 
-def test_recall_of_a_long_sequence_is_fast():
-    import time
+def test_recall_of_a_long_sequence_is_causal_and_finite():
+    """Recall is causal: the first 500 samples of a 20,000-sample recall are the recall of
+    those 500 samples alone (speed is measured in benchmarks/atdnn_recall.py)."""
     model = ATDNN().init_(0).to_model()
     u = np.random.default_rng(0).uniform(-1, 1, (1, 20_000))
-    recall(model, u[:, :10])  # compile
-    t = time.perf_counter()
-    recall(model, u)
-    assert time.perf_counter() - t < 2.0
+    long = recall(model, u)
+    assert long.shape == u.shape and np.all(np.isfinite(long))
+    np.testing.assert_array_equal(long[:, :500], recall(model, u[:, :500]))

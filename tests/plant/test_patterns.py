@@ -18,7 +18,9 @@ import pytest
 import yaml
 from plant_helpers import DIAGRAMS, ROOT
 
-PATTERNS = "/work/shared/reference/thesis_tables/patterns.yaml"
+from acsflow.fdi.compare import THESIS_DIR
+
+PATTERNS = os.path.join(THESIS_DIR, "patterns.yaml")  # $ACSFLOW_THESIS_TABLES
 SETTLE_MIN = 5.0      # after a setpoint change
 RECOVER_MIN = 60.0    # after a fault's removal (a non-compensable fault lets the body drift)
 F2_2_VBUS = 3.0       # F2-2's target voltage, not given by the thesis (see F2.yaml)
