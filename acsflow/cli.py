@@ -10,8 +10,6 @@ import os
 import signal
 import sys
 
-import yaml
-
 EXIT_USAGE = 2
 
 
@@ -19,43 +17,31 @@ class CLIError(Exception):
     """A user-facing error: printed as one line, exit code 2."""
 
 
-def parse_assignments(items: list[str], option: str) -> dict:
-    """``key=value`` pairs; values are parsed as YAML scalars/lists (never as code)."""
-    from acsflow.runtime.yamlfile import load_value
+def sweep(args) -> tuple[list[dict], list[str]]:
+    """The per-scenario overrides (``--set``, ``--batch`` zipped, ``--grid`` crossed;
+    acsflow/sweeps.py) and the swept keys."""
+    from acsflow.sweeps import SweepError, parse_lists, parse_sets, scenarios
 
-    out = {}
-    for item in items or []:
-        key, eq, text = item.partition("=")
-        if not eq or not key:
-            raise CLIError(f"{option} {item!r}: expected key=value")
-        try:
-            out[key.strip()] = load_value(text)
-        except yaml.YAMLError:
-            raise CLIError(f"{option} {item!r}: cannot read the value") from None
-    return out
+    try:
+        batch = parse_lists(args.batch, "--batch")
+        grid = parse_lists(getattr(args, "grid", None), "--grid")
+        return scenarios(parse_sets(args.set), batch, grid), [*batch, *grid]
+    except SweepError as exc:
+        raise CLIError(str(exc)) from None
 
 
 def scenarios_from(args) -> list[dict]:
-    """The per-scenario overrides from ``--set`` (all) and ``--batch key=v1,v2,...``."""
-    common = parse_assignments(args.set, "--set")
-    batch = {}
-    for item in args.batch or []:
-        key, eq, text = item.partition("=")
-        if not eq:
-            raise CLIError(f"--batch {item!r}: expected key=v1,v2,...")
-        values = [parse_assignments([f"x={v}"], "--batch")["x"] for v in text.split(",")]
-        batch[key.strip()] = values
-    sizes = {len(v) for v in batch.values()}
-    if len(sizes) > 1:
-        raise CLIError("--batch lists must all have the same length")
-    n = sizes.pop() if sizes else 1
-    return [dict(common, **{k: v[b] for k, v in batch.items()}) for b in range(n)]
+    return sweep(args)[0]
 
 
-def registry():
-    from acsflow.fdi.registry import REGISTRY
+def registry(args=None):
+    """Every block the CLI knows (acsflow/registry.py), with the ``--blocks`` modules."""
+    from acsflow.registry import BlockModuleError, with_blocks
 
-    return REGISTRY
+    try:
+        return with_blocks(getattr(args, "blocks", None) or ())
+    except BlockModuleError as exc:
+        raise CLIError(f"--blocks {exc}") from None
 
 
 def load_plan(args):
@@ -64,7 +50,7 @@ def load_plan(args):
 
     if not os.path.isfile(args.diagram):
         raise CLIError(f"{args.diagram}: no such diagram file")
-    diagram = load_diagram(args.diagram, registry(), scenarios_from(args),
+    diagram = load_diagram(args.diagram, registry(args), scenarios_from(args),
                            getattr(args, "duration", None))
     return resolve(diagram)
 
@@ -159,6 +145,10 @@ def _executor_run(args):
     run in chunks by runtime/executors.py and put back together in their order."""
     from acsflow.runtime.executors import Batch, make_executor
 
+    if getattr(args, "blocks", None):
+        raise CLIError("--blocks needs --executor batched without --chunk (or name the "
+                       "modules under imports: in the diagram file)")
+
     def run(plan, sinks, options):
         batch = Batch(args.diagram, scenarios_from(args), args.duration, args.backend,
                       args.on_nonfinite, registry="acsflow.fdi.registry:REGISTRY")
@@ -192,9 +182,13 @@ def _checkpoint_note(meta, args, path) -> None:
 def _attach_manifest(results, plan, args) -> None:
     """What produced these results (runtime/manifest.py), in ``meta['manifest']``."""
     from acsflow.runtime.manifest import build_manifest
+    from acsflow.sweeps import as_batch_entries, labels
 
+    scenarios, swept = sweep(args)  # a grid is stored as the --batch lists it expands to
+    results.meta["scenarios"] = labels(scenarios, swept)
     results.meta["manifest"] = build_manifest(
-        plan, argv=getattr(args, "argv", []), sets=args.set, batch=args.batch,
+        plan, argv=getattr(args, "argv", []), sets=args.set,
+        batch=as_batch_entries(scenarios, swept),
         duration=args.duration, backend=args.backend, on_nonfinite=args.on_nonfinite)
 
 
@@ -256,14 +250,14 @@ def cmd_view(args) -> int:
 def cmd_blocks(args) -> int:
     from acsflow.runtime.describe import describe_block
 
-    reg = registry()
+    reg = registry(args)
     names = [args.name] if args.name else sorted(reg)
     for name in names:
         if name not in reg:
             from acsflow.runtime.params import suggest
 
             raise CLIError(f"unknown block type {name!r}{suggest(name, reg)}")
-        print(describe_block(name, reg[name]))
+        print(describe_block(name, reg[name], full=bool(args.name)))
     return 0
 
 
@@ -286,6 +280,11 @@ def build_parser() -> argparse.ArgumentParser:
                        help="override a parameter: name, sub.name, path/block.param, simulation.dt")
         p.add_argument("--batch", action="append", metavar="KEY=V1,V2,...",
                        help="one scenario per value (several --batch lists are zipped)")
+        p.add_argument("--grid", action="append", metavar="KEY=V1,V2,...",
+                       help="sweep: every combination of the --grid lists (times --batch)")
+        p.add_argument("--blocks", action="append", metavar="MODULE",
+                       help="block modules of one's own: FILE.py or a module name with a "
+                            "BLOCKS tuple")
 
     p = sub.add_parser("run", help="simulate a diagram")
     diagram_args(p)
@@ -333,7 +332,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_check)
 
     p = sub.add_parser("blocks", help="list block types with ports, parameters and units")
-    p.add_argument("name", nargs="?", help="one block type")
+    p.add_argument("name", nargs="?", help="one block type: its whole page")
+    p.add_argument("--blocks", action="append", metavar="MODULE",
+                   help="block modules of one's own: FILE.py or a module name")
     p.set_defaults(func=cmd_blocks)
 
     p = sub.add_parser("graph", help="draw the resolved diagram (PNG or SVG)")

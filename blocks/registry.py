@@ -1,7 +1,8 @@
 """The explicit registry of block types: name in diagram files -> class.
 
-Each family module lists its blocks in ``BLOCKS``; nothing is discovered at import time.
-Packages that add blocks (``acsflow.fdi``) build their own registry from this one.
+Each family module lists its blocks in ``BLOCKS`` (the registry contract, also for modules
+of one's own); nothing is discovered at import time. This is the library alone: every block
+the CLI and the Python API know (the FDI blocks too) is ``acsflow.registry.REGISTRY``.
 """
 
 from __future__ import annotations

@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import inspect
+import os
+
 from acsflow.blocks._core import REQUIRED, Block, depends
 
 
@@ -11,9 +14,10 @@ def _shape(spec) -> str:
     return spec
 
 
-def describe_block(name: str, block: type[Block]) -> str:
-    """Summary line, ports, parameters with units and bounds, rate: one block."""
-    doc = (block.__doc__ or "").strip().splitlines()
+def describe_block(name: str, block: type[Block], full: bool = False) -> str:
+    """Summary line, ports, parameters with units and bounds, rate: one block; ``full``
+    adds the whole docstring (with its [R] flags) and where the block is defined."""
+    doc = inspect.cleandoc(block.__doc__ or "").splitlines()
     lines = [f"{name}: {doc[0] if doc else ''}"]
     rate = block.rate.kind + (f" (period {block.rate.period})" if block.rate.period else "")
     lines.append(f"  rate: {rate}")
@@ -34,4 +38,14 @@ def describe_block(name: str, block: type[Block]) -> str:
             bounds.append(f"{'<' if q.high_open else '<='} {q.high:g}")
         lines.append(f"  param {q.name:<15s} = {default:<14s} [{q.unit}] {' '.join(bounds)}"
                      + (f"  {q.doc}" if q.doc else ""))
+    if full:
+        try:
+            where = inspect.getsourcefile(block) or ""
+            if not os.path.relpath(where).startswith(".."):
+                where = os.path.relpath(where)
+        except (TypeError, ValueError):
+            where = block.__module__
+        lines.append(f"  defined in {where} ({block.__qualname__})")
+        if len(doc) > 1:
+            lines += ["", *doc[1:]]
     return "\n".join(lines)

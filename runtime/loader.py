@@ -5,6 +5,7 @@ A diagram file (``diagrams/*.yaml``) is data only. Its keys::
     schema: 1
     diagram: axis
     description: free text
+    imports: [my_blocks.py, some.module]   # block modules of one's own (runtime/blockmodules.py)
     parameters: {inertia: 22.0}          # referenced as $inertia; overridable
     inports:  {command: [motor.command]} # when used as a subsystem: inport -> inputs inside
                                          # ({to: [...], value: v}: its value when run alone)
@@ -30,13 +31,14 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from acsflow.blocks._core import Block
+from acsflow.runtime.blockmodules import BlockModuleError, add_blocks
 from acsflow.runtime.errors import DiagramError, ErrorCollector, Where
 from acsflow.runtime.params import ParamError, resolve_params, suggest
 from acsflow.runtime.yamlfile import LineDict, line_of, load_yaml
 
 SCHEMA = 1
 TOP_KEYS = (
-    "schema", "diagram", "description", "parameters", "inports", "outports",
+    "schema", "diagram", "description", "imports", "parameters", "inports", "outports",
     "blocks", "connections", "simulation", "log",
 )
 SIM_DEFAULTS = {"dt": 0.01, "duration": 10.0, "integrator": "rk4", "seed": 0}
@@ -121,7 +123,8 @@ class _Flattener:
     def __init__(self, registry: dict[str, type[Block]], overrides: dict[str, Any],
                  parsed: dict | None = None):
         self.parsed = {} if parsed is None else parsed  # realpath -> data or DiagramError
-        self.registry = registry
+        self.registry = dict(registry)  # a copy: a file's imports add to it
+        self.bad_imports = False  # then an unknown block type is no news
         self.overrides = overrides
         self.used: set[str] = set()
         self.errors = ErrorCollector()
@@ -193,6 +196,7 @@ class _Flattener:
         if data.get("schema") != SCHEMA:
             self.errors.add(self.where(file, data, "schema", "schema"),
                             f"schema must be {SCHEMA}, got {data.get('schema')!r}")
+        self.imports(file, data)
         params = self.parameters(file, data, prefix, given, where_in_parent)
         if prefix == "":
             self.top_params = params
@@ -210,6 +214,21 @@ class _Flattener:
         scope.outports = self.outports(file, data, prefix, subs)
         self.scopes[prefix] = scope
         return scope
+
+    def imports(self, file, data) -> None:
+        """``imports: [my_blocks.py, pkg.module]``: their ``BLOCKS`` join the registry (a
+        path is relative to this file; runtime/blockmodules.py)."""
+        items = data.get("imports", []) or []
+        if not isinstance(items, list):
+            self.errors.add(self.where(file, data, "imports", "imports"),
+                            "must be a list of .py files or module names")
+            return
+        for i, spec in enumerate(items):
+            try:
+                add_blocks(self.registry, spec, os.path.dirname(os.path.abspath(file)))
+            except BlockModuleError as exc:
+                self.errors.add(self.where(file, items, i, f"imports[{i}]"), str(exc))
+                self.bad_imports = True
 
     def parameters(self, file, data, prefix, given, where_in_parent) -> dict[str, Any]:
         declared = data.get("parameters", {}) or {}
@@ -265,8 +284,9 @@ class _Flattener:
             return
         block = self.registry.get(kind) if isinstance(kind, str) else None
         if block is None:
-            self.errors.add(self.where(file, spec, "type", f"blocks.{name}.type"),
-                            f"unknown block type {kind!r}{suggest(str(kind), self.registry)}")
+            if not self.bad_imports:
+                self.errors.add(self.where(file, spec, "type", f"blocks.{name}.type"),
+                                f"unknown block type {kind!r}{suggest(str(kind), self.registry)}")
             self.failed.add(path)
             return
         param_where = {
