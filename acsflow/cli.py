@@ -1,4 +1,6 @@
-"""The ``acsflow`` command line: run, demo, check, blocks, graph, rerun, view, design-pid, fdi.
+"""The ``acsflow`` command line.
+
+Commands: run, demo, check, blocks, graph, info, plot, export, rerun, view, design-pid, fdi.
 
 Every error is one line on stderr and exit code 2; set ACSFLOW_DEBUG=1 for a traceback.
 """
@@ -70,6 +72,9 @@ def cmd_run(args) -> int:
     from acsflow.runtime.scheduler import NonFiniteError, RunOptions
 
     plan = load_plan(args)
+    if not (args.out or args.rerun or args.rerun_connect):
+        print("acsflow: warning: no --out or --rerun: the results will not be kept",
+              file=sys.stderr)
     sinks = []
     if args.rerun or args.rerun_connect:
         from acsflow.runtime.streaming import RerunSink
@@ -356,6 +361,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--timeout-s", type=float, help="stop after this many seconds (tests)")
     p.set_defaults(func=cmd_view)
 
+    from acsflow.results_cli import add_parsers as add_result_commands
+
+    add_result_commands(sub)
     from acsflow.design_pid import add_parser as add_design_pid
 
     add_design_pid(sub)

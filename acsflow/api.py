@@ -1,0 +1,95 @@
+"""The Python API: load a diagram, set/batch/grid parameters, simulate, get a Result.
+
+    import acsflow.api as af
+    d = af.load("diagrams/axis.yaml").set(log_s=1.0).grid(setpoint_deg=[2.5, 5])
+    r = d.simulate(duration=60)          # acsflow.runtime.labelled.Result
+    r["body.angle"], r.units, r.manifest, r.to_xarray(), r.plot("body.angle", out="a.png")
+
+A thin layer over the runtime the CLI uses (loader, graph, backends, manifest) with the
+same override keys as ``--set`` (``name``, ``sub.name``, ``path/block.param``,
+``simulation.dt``, ``seed``) and the same sweeps (acsflow/sweeps.py).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from dataclasses import dataclass, field, replace
+from typing import Any
+
+from acsflow.runtime.labelled import Result
+
+__all__ = ["Diagram", "Result", "load", "open_result"]
+
+
+def _merged(old: dict, new: dict | None, kw: dict) -> dict:
+    return {**old, **(new or {}), **kw}
+
+
+@dataclass(frozen=True)
+class Diagram:
+    """A diagram file with overrides; every method returns a new Diagram."""
+
+    path: str
+    blocks: tuple[str, ...] = ()  # block modules of one's own (.py files or module names)
+    sets: dict[str, Any] = field(default_factory=dict)
+    batches: dict[str, list] = field(default_factory=dict)
+    grids: dict[str, list] = field(default_factory=dict)
+
+    def set(self, values: dict | None = None, **kw) -> Diagram:
+        """Override parameters in every scenario (``--set``)."""
+        return replace(self, sets=_merged(self.sets, values, kw))
+
+    def batch(self, values: dict | None = None, **kw) -> Diagram:
+        """One scenario per list element, the lists zipped (``--batch``)."""
+        return replace(self, batches=_merged(self.batches, values, kw))
+
+    def grid(self, values: dict | None = None, **kw) -> Diagram:
+        """Every combination of the lists (``--grid``), times the batch."""
+        return replace(self, grids=_merged(self.grids, values, kw))
+
+    def scenarios(self) -> list[dict]:
+        from acsflow.sweeps import scenarios
+
+        return scenarios(self.sets, {k: list(v) for k, v in self.batches.items()},
+                         {k: list(v) for k, v in self.grids.items()})
+
+    def plan(self, duration: float | None = None):
+        """The checked, resolved diagram (raises DiagramError listing every problem)."""
+        from acsflow.registry import with_blocks
+        from acsflow.runtime.graph import resolve
+        from acsflow.runtime.loader import load_diagram
+
+        return resolve(load_diagram(self.path, with_blocks(self.blocks), self.scenarios(),
+                                    duration))
+
+    def simulate(self, duration: float | None = None, backend: str = "compiled",
+                 progress: bool = False) -> Result:
+        """Run all scenarios as one batch; the Result carries the manifest and labels."""
+        from acsflow.runtime.backends import run
+        from acsflow.runtime.manifest import build_manifest
+        from acsflow.runtime.scheduler import RunOptions
+        from acsflow.sweeps import as_batch_entries, labels
+
+        plan = self.plan(duration)
+        results = Result.of(run(plan, [], RunOptions(progress=progress), backend))
+        swept = [*self.batches, *self.grids]
+        scenarios = self.scenarios()
+        results.meta["scenarios"] = labels(scenarios, swept)
+        results.meta["manifest"] = build_manifest(
+            plan, argv=[], sets=[f"{k}={json.dumps(v)}" for k, v in self.sets.items()],
+            batch=as_batch_entries(scenarios, swept), duration=duration, backend=backend,
+            on_nonfinite="stop")
+        return results
+
+
+def load(path: str, blocks=()) -> Diagram:
+    """A diagram file; ``blocks``: modules of one's own (as ``--blocks``)."""
+    if not os.path.isfile(path):
+        raise FileNotFoundError(f"{path}: no such diagram file")
+    return Diagram(path, tuple(blocks))
+
+
+def open_result(path: str) -> Result:
+    """A result file written by ``acsflow run --out`` or ``Result.save``."""
+    return Result.load(path)
