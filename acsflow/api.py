@@ -64,17 +64,24 @@ class Diagram:
                                     duration))
 
     def simulate(self, duration: float | None = None, backend: str = "compiled",
-                 progress: bool = False) -> Result:
-        """Run all scenarios as one batch; the Result carries the manifest and labels."""
+                 progress: bool = False, rerun: str | None = None) -> Result:
+        """Run all scenarios as one batch; the Result carries the manifest and labels;
+        ``rerun``: also write a recording (FILE.rrd, with its blueprint)."""
         from acsflow.runtime.backends import run
         from acsflow.runtime.manifest import build_manifest
         from acsflow.runtime.scheduler import RunOptions
         from acsflow.sweeps import as_batch_entries, labels
 
         plan = self.plan(duration)
-        results = Result.of(run(plan, [], RunOptions(progress=progress), backend))
         swept = [*self.batches, *self.grids]
         scenarios = self.scenarios()
+        sinks = []
+        if rerun is not None:
+            from acsflow.runtime.streaming import RerunSink
+
+            sinks.append(RerunSink.for_plan(plan, path=rerun,
+                                            scenarios=labels(scenarios, swept)))
+        results = Result.of(run(plan, sinks, RunOptions(progress=progress), backend))
         results.meta["scenarios"] = labels(scenarios, swept)
         results.meta["manifest"] = build_manifest(
             plan, argv=[], sets=[f"{k}={json.dumps(v)}" for k, v in self.sets.items()],

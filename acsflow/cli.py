@@ -78,8 +78,10 @@ def cmd_run(args) -> int:
     sinks = []
     if args.rerun or args.rerun_connect:
         from acsflow.runtime.streaming import RerunSink
+        from acsflow.sweeps import labels
 
-        sinks.append(RerunSink(plan.diagram.name, path=args.rerun, url=args.rerun_connect))
+        sinks.append(RerunSink.for_plan(plan, path=args.rerun, url=args.rerun_connect,
+                                        scenarios=labels(*sweep(args))))
     options = RunOptions(on_nonfinite=args.on_nonfinite, progress=not args.quiet,
                          checkpoint=args.checkpoint or args.resume,
                          checkpoint_every_s=args.checkpoint_every, resume=args.resume)

@@ -9,7 +9,13 @@ import numpy as np
 
 from acsflow.cli import main
 from acsflow.runtime.results import Results
-from acsflow.runtime.streaming import entity_path, read_rrd
+from acsflow.runtime.streaming import (
+    entity_path,
+    read_blueprint,
+    read_rrd,
+    read_series_names,
+    scenario_parts,
+)
 
 SUB = """
 schema: 1
@@ -55,6 +61,10 @@ def run_cli(tmp_path, *extra) -> tuple[Results, dict]:
 def test_entity_path_mirrors_hierarchy():
     assert entity_path("axis", "wheel/rotor.speed", None) == "/axis/wheel/rotor/speed"
     assert entity_path("axis", "body.angle", 1) == "/axis/s1/body/angle"
+    assert scenario_parts([{"k": 2.5, "seed": 1}, {"k": 5, "seed": 1}], 2) == [
+        "k\\=2.5\\,seed\\=1", "k\\=5\\,seed\\=1"]
+    assert scenario_parts([{"k": 1}, {"k": 1}], 2) == ["s0", "s1"]  # not telling them apart
+    assert scenario_parts([{"k": 1}], 1) == [None]
 
 
 def test_rrd_equals_out_signal_by_signal(tmp_path, capsys):
@@ -76,14 +86,30 @@ def test_batch_of_two_gives_scenario_paths(tmp_path, capsys):
     assert results["lag.y"].shape == (151, 2)
     for b in (0, 1):
         for key in results.signals:
-            path = f"/stream/s{b}/{key.replace('.', '/')}"
+            path = f"/stream/seed\\={b + 1}/{key.replace('.', '/')}"
             t, values = streamed[path]
             np.testing.assert_allclose(t, results.time, rtol=0, atol=1e-9)
             np.testing.assert_array_equal(
                 values, results[key][:, b].reshape(len(results.time), -1))
     assert not any(p.startswith("/stream/inner") for p in streamed)
-    assert not np.array_equal(streamed["/stream/s0/dist/disturbance"][1],
-                              streamed["/stream/s1/dist/disturbance"][1])
+    assert not np.array_equal(streamed["/stream/seed\\=1/dist/disturbance"][1],
+                              streamed["/stream/seed\\=2/dist/disturbance"][1])
+
+
+def test_recording_has_a_blueprint_series_names_and_units(tmp_path, capsys):
+    """One view per top-level block/subsystem, every scenario in it, named with units."""
+    run_cli(tmp_path, "--grid", "seed=1,2", "--grid", "lag.tau_s=0.2,0.4")
+    rrd = str(tmp_path / "r.rrd")
+    views = read_blueprint(rrd)
+    scen = [f"seed\\={s}\\,lag.tau_s\\={t}" for s in (1, 2) for t in (0.2, 0.4)]
+    assert set(views) == {"clock [s]", "inner [any]", "dist [N*m]", "vec [any]", "lag [N*m]"}
+    assert views["lag [N*m]"] == [f"/stream/{p}/lag/y" for p in scen]
+    assert set(views["dist [N*m]"]) == {f"/stream/{p}/dist/disturbance" for p in scen}
+    names = read_series_names(rrd)
+    assert names[f"/stream/{scen[3]}/lag/y"] == ["lag.y [N*m] seed=2,lag.tau_s=0.4"]
+    assert names[f"/stream/{scen[0]}/vec/y"] == [
+        f"vec.y[{c}] [any] seed=1,lag.tau_s=0.2" for c in range(3)]
+    assert set(read_rrd(rrd)) == {p for ps in views.values() for p in ps}
 
 
 # ----- atomic recordings ------------------------------------------------------------------
