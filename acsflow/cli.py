@@ -272,8 +272,8 @@ def cmd_graph(args) -> int:
     from acsflow.runtime.picture import draw
 
     plan = load_plan(args)
-    draw(plan, args.out)
-    print(f"wrote {args.out}")
+    wires = draw(plan, args.out, expand=args.expand)
+    print(f"wrote {args.out} ({len(wires)} wires)")
     return 0
 
 
@@ -347,6 +347,8 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("graph", help="draw the resolved diagram (PNG or SVG)")
     diagram_args(p)
     p.add_argument("--out", default="diagram.png", help="FILE.png or FILE.svg")
+    p.add_argument("--expand", action="store_true",
+                   help="draw each subsystem as a cluster of its blocks (one level)")
     p.set_defaults(func=cmd_graph)
 
     p = sub.add_parser("rerun", help="run again from a result file's manifest; "
