@@ -72,9 +72,6 @@ def cmd_run(args) -> int:
     from acsflow.runtime.scheduler import NonFiniteError, RunOptions
 
     plan = load_plan(args)
-    if not (args.out or args.rerun or args.rerun_connect):
-        print("acsflow: warning: no --out or --rerun: the results will not be kept",
-              file=sys.stderr)
     sinks = []
     if args.rerun or args.rerun_connect:
         from acsflow.runtime.streaming import RerunSink
@@ -143,6 +140,9 @@ def cmd_run(args) -> int:
              if args.rerun else ""))
     for failure in meta.get("failures", []):
         print(f"scenario failed: {failure}", file=sys.stderr)
+    if not (args.out or args.rerun or args.rerun_connect):
+        print("acsflow: warning: the results were not kept (give --out FILE.npz or "
+              "--rerun FILE.rrd)", file=sys.stderr)
     _checkpoint_note(meta, args, options.checkpoint)
     return 130 if meta.get("interrupted") else 0
 

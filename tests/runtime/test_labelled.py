@@ -123,7 +123,7 @@ def test_run_warns_when_results_go_nowhere(tmp_path, capsys):
     d = tmp_path / "d.yaml"
     d.write_text(SMALL)
     assert main(["run", str(d), "--quiet", "--backend", "interpreted"]) == 0
-    assert "warning: no --out or --rerun" in capsys.readouterr().err
+    assert "warning: the results were not kept (give --out" in capsys.readouterr().err
 
 
 def test_python_api_grid_to_xarray(tmp_path):
