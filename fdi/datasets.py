@@ -1,4 +1,4 @@
-"""ATDNN training data sets per axis, simulated once and cached (out/data/*.npz).
+"""ATDNN training data sets per axis, simulated once and cached ($ACSFLOW_DATA or out/data).
 
 Two sets, each a list of sequences ``(exo (T, E), y (T,))`` for :func:`acsflow.fdi.train.train`:
 
@@ -30,8 +30,7 @@ from acsflow.fdi import inputs, plant
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 DIAGRAMS = os.path.join(ROOT, "diagrams")
-CACHE_DIR = os.path.join(ROOT, "out", "data")
-CACHE_VERSION = 1
+CACHE_VERSION = 2
 
 SETS = {
     "thesis": {"diagram": "training.yaml", "omega0": (25.0,), "temperature_c": (23.0,),
@@ -109,12 +108,20 @@ def overrides(axis: str, case: dict) -> dict:
 
 
 def cache_path(name: str, axis: str, duration: float | None, seeds, cache_dir: str) -> str:
+    """The cache file of a data set: keyed by the set, axis, duration, cases, every diagram
+    file the loader reads for it (training.yaml and its subsystems) and the sources of
+    blocks/ and runtime/ (fdi/sweep.py), so editing any of them simulates again."""
+    from acsflow.fdi.registry import REGISTRY
+    from acsflow.fdi.sweep import code_hash
+    from acsflow.runtime.loader import load_diagram
+    from acsflow.runtime.manifest import diagram_hashes
+
     diagram = os.path.join(DIAGRAMS, _spec(name)["diagram"])
-    with open(diagram, "rb") as fh:
-        text = fh.read()
+    cs = cases(name, seeds)
+    files = load_diagram(diagram, REGISTRY, [overrides(axis, cs[0])], duration).files
     key = json.dumps({"v": CACHE_VERSION, "set": name, "axis": axis, "duration": duration,
-                      "cases": cases(name, seeds),
-                      "diagram": hashlib.sha256(text).hexdigest()}, sort_keys=True)
+                      "cases": cs, "diagrams": diagram_hashes(files)["sha256"],
+                      "code": code_hash()}, sort_keys=True)
     digest = hashlib.sha256(key.encode()).hexdigest()[:12]
     return os.path.join(cache_dir, f"{name}_{axis}_{digest}.npz")
 
@@ -142,12 +149,14 @@ def records(name: str, axis: str, duration: float | None = None, seeds=None,
             backend: str = "compiled") -> Records:
     """The records of data set ``name`` on ``axis``, from the cache when present.
 
-    The cache file is keyed by the set, axis, duration, cases (speeds, temperatures, seeds)
-    and the diagram file's content; ``refresh`` simulates again.
+    The cache file (:func:`cache_path`, in ``cache_dir``, default $ACSFLOW_DATA or
+    out/data) is keyed by everything that defines the simulation; ``refresh`` simulates
+    again.
     """
+    from acsflow.fdi import sweep
     from acsflow.runtime.results import atomic_write
 
-    cache_dir = CACHE_DIR if cache_dir is None else cache_dir
+    cache_dir = sweep.CACHE_DIR if cache_dir is None else cache_dir
     path = cache_path(name, axis, duration, seeds, cache_dir)
     if not refresh and os.path.isfile(path):
         try:

@@ -23,7 +23,8 @@ from dataclasses import dataclass
 import numpy as np
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-CACHE_DIR = os.path.join(ROOT, "out", "data")
+CACHE_DIR = os.environ.get("ACSFLOW_DATA") or os.path.join(ROOT, "out", "data")
+"""Where simulated data (sweeps, training sets) are cached: $ACSFLOW_DATA, else out/data."""
 AXIS_SIGNALS = ("axis/command_avg.y", "axis/torque_avg.y", "axis/setpoint.angle",
                 "axis/wheel.speed", "axis/body.angle", "axis/faults.v_bus",
                 "axis/faults.i_max", "axis/wheel.current", "axis/clipped_avg.y")
@@ -70,7 +71,7 @@ def _diagram_hash(diagram: str) -> str:
     return h.hexdigest()
 
 
-def _code_hash() -> str:
+def code_hash() -> str:
     """Hash of the block library's and the runtime's sources: a changed kernel or
     scheduler is a different simulation."""
     h = hashlib.sha256()
@@ -93,7 +94,7 @@ def simulate(diagram: str, cases: list[dict], duration_s: float | None = None,
     from acsflow.runtime.scheduler import RunOptions
 
     cache_dir = CACHE_DIR if cache_dir is None else cache_dir
-    key = json.dumps({"diagram": _diagram_hash(diagram), "code": _code_hash(), "cases": cases,
+    key = json.dumps({"diagram": _diagram_hash(diagram), "code": code_hash(), "cases": cases,
                       "duration": duration_s, "signals": list(signals)}, sort_keys=True)
     digest = hashlib.sha256(key.encode()).hexdigest()[:12]
     path = os.path.join(cache_dir, f"{label}_{digest}.npz")

@@ -328,10 +328,11 @@ class _Flattener:
         for q in block.params:
             cli = f"{path}.{q.name}"
             self.keys.add(cli)
-            if cli in self.overrides:
+            if cli in self.overrides:  # reported at the block, naming the --set
                 values[q.name] = self.overrides[cli]
-                param_where[q.name] = Where("--set", None, cli)
-                value_origins.pop(q.name, None)
+                base = param_where.get(q.name, here)
+                param_where[q.name] = Where(base.file, base.line, f"blocks.{name}.params.{q.name}")
+                value_origins[q.name] = f"--set {cli}"
                 self.used.add(cli)
         if any(_has_missing(v) for v in values.values()):
             self.failed.add(path)  # a missing $name: reported where it is used
@@ -490,7 +491,7 @@ class _Flattener:
             if key not in SIM_DEFAULTS:
                 self.errors.add(self.where(file, sim, key, f"simulation.{key}"),
                                 f"unknown key{suggest(str(key), SIM_DEFAULTS)}")
-        got, where = {}, {}
+        got, where, note = {}, {}, dict.fromkeys(SIM_DEFAULTS, "")
         for key, default in SIM_DEFAULTS.items():
             raw = sim.get(key, default)
             value = self.subst(raw, self.top_params, file, sim, key, f"simulation.{key}")
@@ -499,7 +500,7 @@ class _Flattener:
             self.keys.add(cli)
             if cli in self.overrides:
                 value = self.overrides[cli]
-                where[key] = Where("--set", None, cli)
+                note[key] = f" (value from --set {cli})"
                 self.used.add(cli)
             elif isinstance(raw, str) and raw[1:] in self.top_origins:
                 origin = self.top_origins[raw[1:]]
@@ -516,16 +517,18 @@ class _Flattener:
             v = got[key]
             if not _positive_finite(v):
                 if where[key] is not None:
-                    self.errors.add(where[key],
-                                    f"must be a positive finite number of seconds, got {v!r}")
+                    self.errors.add(where[key], "must be a positive finite number of seconds, "
+                                                f"got {v!r}{note[key]}")
                 got[key] = SIM_DEFAULTS[key]
         if where["integrator"] is not None and got["integrator"] not in ("euler", "rk4"):
             self.errors.add(where["integrator"],
-                            f"must be 'euler' or 'rk4', got {got['integrator']!r}")
+                            f"must be 'euler' or 'rk4', got {got['integrator']!r}"
+                            f"{note['integrator']}")
         seed = got["seed"]
         if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
             if where["seed"] is not None:
-                self.errors.add(where["seed"], f"must be a non-negative integer, got {seed!r}")
+                self.errors.add(where["seed"], f"must be a non-negative integer, got {seed!r}"
+                                               f"{note['seed']}")
             got["seed"] = 0
         if got["duration"] / got["dt"] > 5e9:
             self.errors.add(self.where(file, sim, "duration", "simulation.duration"),

@@ -41,6 +41,13 @@ def check_writable(path: str, option: str) -> None:
         existing = os.path.dirname(existing)
     if not os.path.isdir(existing):
         raise OutputError(f"{option} {path}: {existing} is a file, not a folder")
+    longest = len(os.fsencode(os.path.basename(path))) + len(".partial") + len("..lock")
+    try:
+        limit = os.pathconf(existing, "PC_NAME_MAX")
+    except (OSError, ValueError):
+        limit = None  # no limit known: the probe below decides
+    if limit is not None and longest > limit:
+        raise OutputError(f"{option} {path}: file name too long")
     try:
         os.makedirs(folder, exist_ok=True)
         fd, probe = tempfile.mkstemp(dir=folder, prefix=".probe-")

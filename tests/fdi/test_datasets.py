@@ -52,3 +52,33 @@ def test_short_simulation_shapes_and_cache(tmp_path, monkeypatch):
     np.testing.assert_array_equal(again[0][0], seqs[0][0])
     # another duration is another key
     assert datasets.cache_path("thesis", "pitch", 60.0, None, str(tmp_path)) != str(files[0])
+
+
+def test_cache_key_follows_every_file_the_loader_reads(tmp_path, monkeypatch):
+    """An edit to a subsystem (wheel.yaml, read through axis.yaml) or to a block source
+    is a new cache key; the data cache folder is $ACSFLOW_DATA (fdi/sweep.py)."""
+    import shutil
+
+    from acsflow.fdi import sweep
+
+    folder = tmp_path / "diagrams"
+    shutil.copytree(datasets.DIAGRAMS, folder)
+    monkeypatch.setattr(datasets, "DIAGRAMS", str(folder))
+    before = datasets.cache_path("thesis", "yaw", None, None, "c")
+    with open(folder / "wheel.yaml", "a") as fh:
+        fh.write("# an edit\n")
+    after = datasets.cache_path("thesis", "yaw", None, None, "c")
+    assert before != after
+    monkeypatch.setattr(sweep, "code_hash", lambda: "another kernel")
+    assert datasets.cache_path("thesis", "yaw", None, None, "c") not in (before, after)
+
+
+def test_data_cache_folder_is_acsflow_data(tmp_path):
+    import subprocess
+    import sys
+
+    code = "from acsflow.fdi import sweep; print(sweep.CACHE_DIR)"
+    env = {**__import__("os").environ, "ACSFLOW_DATA": str(tmp_path)}
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True,
+                         text=True, check=True).stdout.strip()
+    assert out == str(tmp_path)

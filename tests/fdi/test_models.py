@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 from acsflow import cli
-from acsflow.fdi import datasets, study
+from acsflow.fdi import datasets, study, sweep
 from acsflow.fdi.model import load_model
 from acsflow.fdi.thresholds import Thresholds
 
@@ -80,14 +80,14 @@ def test_retrained_yaw_recalls_like_the_committed_model(retrained):
     assert rms[1] < 0.5 * float(np.sqrt(np.mean(rec.torque[:, 1:] ** 2)))
 
 
-def test_retrained_yaw_gives_the_committed_models_fdi_outcome(retrained, tmp_path,
-                                                              monkeypatch):
-    """5 deg, seed 7, the committed thresholds: V_bus 8 -> 0 and 3 V (declared), 8 -> 5 V
-    (not felt) and fault-free (no alarm); same flags, same times within DECLARE_TOL_MIN."""
-    monkeypatch.setattr("acsflow.fdi.sweep.CACHE_DIR", str(tmp_path / "data"))
+def test_retrained_yaw_gives_the_committed_models_fdi_outcome(retrained):
+    """5 deg, seed 7, 140 min, the committed thresholds: V_bus 8 -> 0 and 3 V at 100 min
+    (declared), 8 -> 5 V (not felt) and fault-free (no alarm); same flags, same times
+    within DECLARE_TOL_MIN (simulated once into the data cache, fdi/sweep.py)."""
     cases = [study.case("yaw", 5.0, 25.0, study.FAULT_SEED, fault)
              for fault in (("vbus", 0.0), ("vbus", 3.0), ("vbus", 5.0), None)]
-    sw = study.run(cases, "models-fdi", progress=False)
+    sw = sweep.simulate(study.DIAGRAM, cases, duration_s=140 * 60.0, label="models-fdi",
+                        progress=False)
     th = Thresholds.load(os.path.join(ROOT, "models", "yaw_thresholds.npz"))
     first = []
     for model in retrained:

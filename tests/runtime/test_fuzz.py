@@ -11,7 +11,16 @@ exit 0 (stdout ends ``ok: <file>``) or exit 2 with every stderr line of the form
 Python exception name (that would mean the loader did not validate), never a hang, never
 code run by a YAML tag (a marker file stays absent).
 
-Deterministic (``derandomize=True``), a fixed budget of examples, a deadline per example.
+Every stderr line must also be true: a follow-up that contradicts the files (``unknown
+block 'X'`` for a block X that the file has, ``subsystem 'S' has no outport 'P'`` for an
+outport S's file declares) is counted as false (:func:`false_followups`). Then one mutant
+per known cause (a self-including subsystem, a missing ``$param``, a bad value inside a
+subsystem used three times, a block that is not a mapping, a file cut before ``blocks:``,
+...) must give exactly one line with file:line; bad output paths (``--out``, ``--rerun``,
+``--checkpoint``) must be refused in one line before anything is loaded or simulated;
+interrupted runs leave only ``NAME.partial.npz``, which ``acsflow rerun`` calls partial.
+
+Deterministic (seeded mutants, ``derandomize=True``), a fixed budget, a time bound each.
 """
 
 from __future__ import annotations
@@ -30,6 +39,7 @@ import tempfile
 import traceback
 import warnings
 
+import numpy as np
 import pytest
 import yaml
 from hypothesis import HealthCheck, Phase, given, settings
@@ -43,6 +53,7 @@ DIAGRAM_DIR = os.path.join(ROOT, "diagrams")
 FILES = sorted(os.path.relpath(p, DIAGRAM_DIR)
                for p in glob.glob(os.path.join(DIAGRAM_DIR, "**", "*.yaml"), recursive=True))
 EXAMPLES = 500          # mutated diagrams checked in process (+ 6 in subprocesses)
+COUNTED = 400           # seeded mutants whose tracebacks, hangs and false lines are counted
 TIME_BOUND_S = 10.0     # one `acsflow check`, in process (SIGALRM) or in a subprocess
 MARKER = "FUZZ_MARKER_RAN"
 
@@ -422,6 +433,323 @@ def test_fuzz_check_never_crashes(capsys, in_tmp_cwd):
     # The mutations must mostly break the diagrams, and the fuzzer must still reach exit 0.
     assert STATS["exit2"] > STATS["examples"] // 2, STATS
     print(f"fuzz: {STATS}")
+
+
+# ----- follow-up lines that contradict the files ------------------------------------------
+def _data(path):
+    try:
+        with open(path, "rb") as fh:
+            data = yaml.load(fh, Loader=getattr(yaml, "CSafeLoader", yaml.SafeLoader))
+    except Exception:  # noqa: BLE001 - unparsable here: the loader said so itself
+        return None
+    return data if isinstance(data, dict) else None
+
+
+def _blocks(data) -> dict:
+    blocks = data.get("blocks") if isinstance(data, dict) else None
+    return blocks if isinstance(blocks, dict) else {}
+
+
+def _sub_file(file, spec):
+    kind = spec.get("type") if isinstance(spec, dict) else None
+    if isinstance(kind, str) and kind.endswith((".yaml", ".yml")):
+        sub = os.path.join(os.path.dirname(file), kind)
+        return sub if os.path.isfile(sub) else None
+    return None
+
+
+def _has_block(file, path: str, depth: int = 0) -> bool:
+    """``path`` (``a/b/c``) names a block of ``file`` (through its subsystem files)."""
+    head, _, rest = path.partition("/")
+    blocks = _blocks(_data(file))
+    if head not in blocks:
+        return False
+    if not rest:
+        return True
+    sub = _sub_file(file, blocks[head])
+    return sub is not None and depth < 20 and _has_block(sub, rest, depth + 1)
+
+
+def false_followups(err: str) -> list[str]:
+    """The stderr lines that claim something the files contradict."""
+    bad = []
+    for line in err.splitlines():
+        m = LINE.match(line)
+        if not m or not os.path.isfile(m["file"]):
+            continue
+        unknown = re.search(r"unknown block '([^']+)'", m["msg"])
+        if unknown and _has_block(m["file"], unknown.group(1)):
+            bad.append(line)
+        port = re.search(r"subsystem '([^']+)' has no (outport|inport) '([^']+)'", m["msg"])
+        if port:
+            name, kind, which = port.groups()
+            spec = _blocks(_data(m["file"])).get(name.rpartition("/")[2])
+            sub = _sub_file(m["file"], spec) if spec is not None else None
+            table = (_data(sub) or {}).get(f"{kind}s") if sub else None
+            if isinstance(table, dict) and which in table:
+                bad.append(line)
+    return bad
+
+
+def test_false_followups_oracle_can_fail(tmp_path):
+    """The oracle flags lines that contradict the files (else counting 0 proves nothing)."""
+    folder = tmp_path / "d"
+    shutil.copytree(DIAGRAM_DIR, folder)
+    axis = str(folder / "axis.yaml")
+    lies = [f"acsflow: error: {axis}:40: connections[0]: unknown block 'pid'",
+            f"acsflow: error: {axis}:70: log.signals[0]: unknown block 'wheel/rotor'",
+            f"acsflow: error: {axis}:40: connections[1]: subsystem 'wheel' has no outport "
+            "'speed'"]
+    truths = [f"acsflow: error: {axis}:40: connections[0]: unknown block 'ghost'",
+              f"acsflow: error: {axis}:40: connections[1]: subsystem 'wheel' has no outport "
+              "'nope'"]
+    assert false_followups("\n".join(lies + truths)) == lies
+
+
+def test_fuzz_counts_no_traceback_hang_or_false_line(capsys, in_tmp_cwd):
+    """COUNTED seeded mutants: each must meet the contract; tracebacks (a Python exception
+    or a malformed line), hangs and false follow-up lines are counted, all must be 0."""
+    counts = {"mutants": 0, "exit0": 0, "exit2": 0, "tracebacks": 0, "hangs": 0,
+              "false_followups": 0, "more_than_3_lines": 0}
+    examples = []
+    for seed in range(COUNTED):
+        rnd = random.Random(10_000 + seed)
+        rel = FILES[seed % len(FILES)]
+        with tempfile.TemporaryDirectory(dir=str(in_tmp_cwd)) as folder:
+            path = make_case(rnd, folder, rel)
+            counts["mutants"] += 1
+            try:
+                code, out, err = check_in_process(capsys, path)
+            except Hang:
+                counts["hangs"] += 1
+                examples.append(f"hang: seed {seed}")
+                continue
+            try:
+                assert_contract(code, out, err, path, folder)
+            except AssertionError as exc:
+                counts["tracebacks"] += 1
+                examples.append(f"seed {seed}: {str(exc)[:300]}")
+            lies = false_followups(err)
+            counts["false_followups"] += len(lies)
+            examples += [f"seed {seed}: false follow-up: {x}" for x in lies]
+            counts["exit0" if code == 0 else "exit2"] += 1
+            counts["more_than_3_lines"] += len(err.splitlines()) > 3
+    print(f"fuzz counts: {counts}")
+    assert counts["tracebacks"] == counts["hangs"] == counts["false_followups"] == 0, \
+        (counts, examples[:5])
+    assert counts["exit2"] > counts["mutants"] // 2 and counts["exit0"] > 0, counts
+
+
+# ----- one line per cause -----------------------------------------------------------------
+def _edit(folder, rel, old, new, count=1):
+    path = os.path.join(folder, rel)
+    with open(path, encoding="utf-8") as fh:
+        text = fh.read()
+    assert old in text, (rel, old)
+    with open(path, "w", encoding="utf-8") as fh:
+        fh.write(text.replace(old, new, count))
+
+
+def _set(folder, rel, key, value):
+    path = os.path.join(folder, rel)
+    with open(path, encoding="utf-8") as fh:
+        data = yaml.safe_load(fh)
+    data[key] = value
+    with open(path, "w", encoding="utf-8") as fh:
+        fh.write(dump(data))
+
+
+def _cut_before_blocks(folder, rel):
+    path = os.path.join(folder, rel)
+    with open(path, encoding="utf-8") as fh:
+        text = fh.read()
+    with open(path, "w", encoding="utf-8") as fh:
+        fh.write(text[:text.index("\nblocks:") + 1])
+
+
+CAUSES = {
+    # name: (file checked, extra argv, edit(folder), what the one line says)
+    "self-including subsystem": (
+        "axis.yaml", [], lambda f: _edit(f, "axis.yaml", "type: wheel.yaml", "type: axis.yaml"),
+        "includes itself"),
+    "mutually including subsystems": (
+        "acs.yaml", [], lambda f: _edit(f, "wheel.yaml", "type: Rotor", "type: acs.yaml"),
+        "includes itself"),
+    "missing $param at a leaf": (
+        "axis.yaml", [], lambda f: _edit(f, "axis.yaml", "kd: $kd", "kd: $kdd"),
+        "missing parameter '$kdd'"),
+    "missing $param passed to a subsystem": (
+        "setpoint.yaml", [], lambda f: _edit(f, "setpoint.yaml", "kd: $kd", "kd: $kdd"),
+        "missing parameter '$kdd'"),
+    "missing $param inside a subsystem used 3 times": (
+        "acs.yaml", [], lambda f: _edit(f, "wheel.yaml", "omega0: $omega0}", "omega0: $omg}"),
+        "missing parameter '$omg'"),
+    "--set a string into a subsystem's leaf": (
+        "axis.yaml", ["--set", "wheel/rotor.omega0=abc"], lambda f: None, "expected a number"),
+    "--set NaN into a subsystem's leaf": (
+        "axis.yaml", ["--set", "wheel/rotor.omega0=.nan"], lambda f: None, "must be finite"),
+    "--set dt=0 (used by every wheel)": (
+        "acs.yaml", ["--set", "dt=0"], lambda f: None, "--set dt"),
+    "--set a negative parameter of three subsystems": (
+        "acs.yaml", ["--set", "omega0=abc"], lambda f: None, "--set omega0"),
+    "bad literal inside a subsystem used 3 times": (
+        "acs.yaml", [], lambda f: _edit(f, "wheel.yaml", "params: {period_s: $period_s}}",
+                                        "params: {period_s: -1.0}}"), "period_s"),
+    "a block that is not a mapping": (
+        "acs.yaml", [], lambda f: _edit(f, "wheel.yaml", "{type: Rotor, params: {omega0: $omega0}}",
+                                        "5"), "a block is a mapping"),
+    "blocks that are not a mapping": (
+        "acs.yaml", [], lambda f: _set(f, "wheel.yaml", "blocks", [5]),
+        "must be a non-empty mapping"),
+    "a subsystem cut before blocks:": (
+        "acs.yaml", [], lambda f: _cut_before_blocks(f, "wheel.yaml"), "blocks: missing"),
+    "an unparsable subsystem": (
+        "acs.yaml", [], lambda f: _edit(f, "wheel.yaml", "\noutports:", "\noutports: [\n"),
+        "wheel.yaml"),
+    "a subsystem file that does not exist": (
+        "axis.yaml", [], lambda f: _edit(f, "axis.yaml", "type: wheel.yaml", "type: whel.yaml"),
+        "subsystem file not found"),
+}
+CAUSES.update({f"{rel} cut before blocks:": (rel, [], (lambda r: lambda f: _cut_before_blocks(
+    f, r))(rel), "blocks: missing") for rel in FILES})
+
+
+@pytest.mark.parametrize("cause", sorted(CAUSES))
+def test_one_line_per_cause(cause, tmp_path, capsys):
+    rel, extra, edit, says = CAUSES[cause]
+    folder = str(tmp_path / "d")
+    shutil.copytree(DIAGRAM_DIR, folder)
+    edit(folder)
+    capsys.readouterr()
+    code = main(["check", os.path.join(folder, rel), *extra])
+    out, err = capsys.readouterr()
+    lines = err.splitlines()
+    assert code == 2 and len(lines) == 1, err
+    m = LINE.match(lines[0])
+    assert m and m["line"] and os.path.isfile(m["file"]), lines[0]  # file:line, always
+    assert says in lines[0], lines[0]
+    assert false_followups(err) == []
+
+
+def test_set_suggests_the_leaf_parameter(capsys):
+    assert main(["check", os.path.join(DIAGRAM_DIR, "axis.yaml"), "--set", "pid.kdd=3"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.endswith("(did you mean 'pid.kd'?)"), err
+
+
+# ----- output paths and partial results ----------------------------------------------------
+def bad_output_paths(tmp_path) -> list[str]:
+    """Places no file can be written, as a user might type them."""
+    (tmp_path / "folder").mkdir()
+    (tmp_path / "file.txt").write_text("x")
+    paths = ["/proc/x.npz", str(tmp_path / "folder"), str(tmp_path / "file.txt" / "r.npz"),
+             str(tmp_path / ("n" * 300 + ".npz")), str(tmp_path / "file.txt" / "a" / "b.npz")]
+    if os.path.isfile("/etc/hostname"):
+        paths.append("/etc/hostname/r.npz")
+    if os.geteuid() != 0:  # root writes into read-only folders
+        ro = tmp_path / "ro"
+        ro.mkdir()
+        ro.chmod(0o555)
+        paths.append(str(ro / "r.npz"))
+    return paths
+
+
+@pytest.mark.parametrize("option", ["--out", "--rerun", "--checkpoint"])
+def test_unwritable_output_refused_before_anything_runs(option, tmp_path, capsys, monkeypatch):
+    import acsflow.cli as cli
+
+    def never(args):
+        raise AssertionError("the diagram was loaded before the output path was checked")
+
+    monkeypatch.setattr(cli, "load_plan", never)
+    axis = os.path.join(DIAGRAM_DIR, "axis.yaml")
+    for path in bad_output_paths(tmp_path):
+        capsys.readouterr()
+        code = main(["run", axis, "--duration", "1", "--quiet", option, path])
+        err = capsys.readouterr().err.splitlines()
+        assert code == 2 and len(err) == 1, (path, err)
+        assert err[0].startswith(f"acsflow: error: {option} {path}: "), err[0]
+
+
+SMALL = """\
+schema: 1
+blocks:
+  c: {type: Constant, params: {value: 2.0}}
+  g: {type: Gain, params: {k: 3.0}}
+connections: [c.y -> g.u]
+simulation: {dt: 0.1, duration: 20.0}
+log: {signals: [g.y]}
+"""
+
+
+def test_failed_write_after_the_run_keeps_the_results(tmp_path, capsys, monkeypatch):
+    from acsflow.runtime.results import Results
+
+    path = tmp_path / "small.yaml"
+    path.write_text(SMALL)
+    out = str(tmp_path / "r.npz")
+    original = Results.save
+
+    def save(self, where):  # the disk fills up just as the run ends
+        if where == out:
+            raise OSError(28, "No space left on device")
+        original(self, where)
+
+    monkeypatch.setattr(Results, "save", save)
+    monkeypatch.chdir(tmp_path)
+    code = main(["run", str(path), "--quiet", "--backend", "interpreted", "--out", out])
+    err = capsys.readouterr().err.splitlines()
+    assert code == 2 and len(err) == 1, err
+    kept = re.search(r"the results are kept in (\S+)$", err[0]).group(1)
+    assert out in err[0] and "No space left on device" in err[0]
+    np.testing.assert_array_equal(Results.load(kept)["g.y"][:, 0], 6.0)
+
+
+def test_interrupted_run_writes_only_a_partial_file_and_rerun_says_so(tmp_path, capsys,
+                                                                      monkeypatch):
+    from acsflow.runtime.results import Results
+    from acsflow.runtime.streaming import RerunSink
+
+    calls = {"n": 0}
+    original = RerunSink.write
+
+    def write(self, results, filled):  # Ctrl-C during the second chunk
+        calls["n"] += 1
+        if calls["n"] == 2:
+            raise KeyboardInterrupt
+        original(self, results, filled)
+
+    monkeypatch.setattr(RerunSink, "write", write)
+    path = tmp_path / "small.yaml"
+    path.write_text(SMALL)
+    out = tmp_path / "r.npz"
+    code = main(["run", str(path), "--quiet", "--backend", "interpreted", "--out", str(out),
+                 "--rerun", str(tmp_path / "r.rrd")])
+    assert code == 130
+    partial = tmp_path / "r.partial.npz"
+    assert not out.exists() and partial.exists()
+    assert Results.load(str(partial)).meta["partial"] == "interrupted"
+    os.rename(partial, out)  # renamed by hand: still known to be partial
+    for name in (str(out),):
+        capsys.readouterr()
+        assert main(["rerun", name]) == 2
+        err = capsys.readouterr().err.splitlines()
+        assert len(err) == 1 and "partial results" in err[0], err
+
+
+def test_second_writer_to_one_out_refuses(tmp_path, capsys):
+    from acsflow.runtime.outputs import OutputLock
+
+    path = tmp_path / "small.yaml"
+    path.write_text(SMALL)
+    out = str(tmp_path / "r.npz")
+    with OutputLock(out):  # the first run, still running
+        code = main(["run", str(path), "--quiet", "--backend", "interpreted", "--out", out])
+        err = capsys.readouterr().err.splitlines()
+        assert code == 2 and len(err) == 1 and "another run" in err[0], err
+        assert not os.path.exists(out)
+    assert main(["run", str(path), "--quiet", "--backend", "interpreted", "--out", out]) == 0
+    assert os.path.exists(out) and not os.path.exists(tmp_path / ".r.npz.lock")
 
 
 @pytest.mark.parametrize("seed", range(6))
