@@ -68,7 +68,8 @@ _Loader.add_implicit_resolver(
     re.compile(r"^[-+]?[0-9][0-9_]*(?:\.[0-9_]*)?[eE][-+]?[0-9]+$"),
     list("-+0123456789"),
 )
-_SCALARS = {f"tag:yaml.org,2002:{t}": getattr(yaml.constructor.SafeConstructor, f"construct_yaml_{t}")
+_SCALARS = {f"tag:yaml.org,2002:{t}":
+            getattr(yaml.constructor.SafeConstructor, f"construct_yaml_{t}")
             for t in ("null", "bool", "int", "float", "timestamp")}
 """Plain scalar types (besides str) a diagram may hold; any other tag is refused."""
 _STR, _MAP, _SEQ = (f"tag:yaml.org,2002:{t}" for t in ("str", "map", "seq"))
