@@ -218,8 +218,8 @@ def load_model(path: str | Path) -> ATDNNModel:
         )
     except (KeyError, TypeError, ValueError, IndexError) as e:
         raise ValueError(f"{path}: incomplete ATDNN model file ({type(e).__name__}: {e})") from None
-    check_bounds(model, man, str(path))
     model.check(str(path))
+    check_bounds(model, man, str(path))
     return model
 
 

@@ -1,4 +1,5 @@
-"""Model files: exact round trip; truncated, corrupt and mismatched files refused."""
+"""Model files: exact round trip; truncated, corrupt, mismatched and out-of-bounds files
+refused in one line naming the file (and the field)."""
 
 import json
 
@@ -89,3 +90,27 @@ def test_mismatched_file_refused(tmp_path, changes, msg):
     with pytest.raises(ValueError, match=msg) as err:
         load_model(bad)
     assert "bad.npz" in str(err.value)
+
+
+@pytest.mark.parametrize("changes,field", [
+    ({"tau_max": 1e12}, "tau_max"),  # would allocate terabytes in recall
+    ({"tau_max": -1.0}, "tau_max"),
+    ({"tau1": np.full((6, 2), 500.0)}, "delays of layer 1"),  # beyond tau_max = 200
+    ({"w1": np.full((6, 2), 1e9)}, "weights of layer 1"),
+    ({"in_hi": np.array([-5.0])}, "in_lo/in_hi"),
+    ({"use_y": "yes"}, "use_y"),
+])
+def test_out_of_bounds_file_refused_naming_file_and_field(tmp_path, changes, field):
+    path = save_model(_model(), tmp_path / "m.npz")
+    bad = _rewrite(path, tmp_path / "bad.npz", **changes)
+    with pytest.raises(ValueError, match=f"bad.npz: {field} = .* is out of bounds") as err:
+        load_model(bad)
+    assert "\n" not in str(err.value)
+
+
+def test_text_file_named_npz_gets_our_line_not_numpys_pickle_hint(tmp_path):
+    text = tmp_path / "notes.npz"
+    text.write_text("these are notes, not arrays\n")
+    with pytest.raises(ValueError, match="notes.npz: .*not an .npz file") as err:
+        load_model(text)
+    assert "pickle" not in str(err.value)

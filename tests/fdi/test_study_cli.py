@@ -43,3 +43,22 @@ def test_missing_model_is_one_line_exit_2(tmp_path, capsys):
     assert code == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "no such model file" in err[0]
+
+
+def test_model_out_of_bounds_is_one_line_naming_file_and_field(tmp_path, capsys):
+    from acsflow.fdi.model import load_model, save_model
+
+    model = load_model(cli_root("models", "yaw.npz"))
+    model.tau_max = 1e12  # recall would try to allocate terabytes
+    bad = str(tmp_path / "big.npz")
+    save_model(model, bad)
+    assert cli.main(["fdi", "table", "vbus", "--model", bad]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and f"{bad}: tau_max = " in err[0] and "out of bounds" in err[0], err
+
+
+def cli_root(*parts):
+    import os
+
+    return os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(
+        os.path.abspath(__file__)))), *parts)

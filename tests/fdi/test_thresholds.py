@@ -43,3 +43,30 @@ def test_round_trip_and_corrupt_file(tmp_path):
     open(path, "wb").write(data[: len(data) // 2])
     with pytest.raises(ValueError, match="th.npz: not a threshold file"):
         Thresholds.load(path)
+
+
+@pytest.mark.parametrize("field,value", [("window", 0), ("window", 10**9), ("sample_s", -6.0),
+                                         ("persist_min", float("nan")),
+                                         ("alpha_upper", float("inf")), ("std_floor", -1.0),
+                                         ("approach", "magic")])
+def test_out_of_bounds_threshold_file_refused_naming_the_field(tmp_path, field, value):
+    import json
+
+    path = str(tmp_path / "th.npz")
+    build(*records(6), window=30).save(path)
+    with np.load(path, allow_pickle=False) as z:
+        arrays = {k: z[k] for k in z.files}
+    meta = json.loads(str(arrays["_manifest"]))
+    meta[field] = value
+    arrays["_manifest"] = np.array(json.dumps(meta))
+    np.savez(path, **arrays)
+    with pytest.raises(ValueError, match=f"th.npz: {field} = .* is out of bounds"):
+        Thresholds.load(path)
+
+
+def test_text_file_is_not_a_threshold_file(tmp_path):
+    path = tmp_path / "th.npz"
+    path.write_text("hello")
+    with pytest.raises(ValueError, match="th.npz: not a threshold file") as err:
+        Thresholds.load(str(path))
+    assert "pickle" not in str(err.value)
