@@ -4,8 +4,10 @@
 
 Writes a chain of Gain blocks (with wires and logged signals) of about ``--mb`` MB into a
 temporary folder, then times ``load_yaml`` (the parse) and ``acsflow check`` (parse, flatten,
-resolve). ``--pure`` parses with PyYAML's pure-Python loader instead of libyaml, for the
-before/after comparison. Prints CPU and wall seconds.
+resolve). ``--pure`` feeds the same builder from PyYAML's pure-Python parser instead of libyaml.
+Prints CPU and wall seconds. Measured on 2 shared cores (CPU s, 1.74-1.99 MB): the old
+loader (PyYAML's pure-Python parser and composer) 7.3-14 s, runtime/yamlfile.py 0.4-1.0 s
+(14-18x; a float table, a Gain chain, block-style mappings, acs.yaml's commented blocks).
 """
 
 from __future__ import annotations
@@ -47,7 +49,7 @@ def main() -> None:
 
     from acsflow.runtime import yamlfile
 
-    if args.pure:  # libyaml's parser swapped for PyYAML's pure-Python one (the old way)
+    if args.pure:  # libyaml's parser swapped for PyYAML's pure-Python one
         class Pure(yaml.SafeLoader):
             pass
 

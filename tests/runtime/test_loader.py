@@ -306,8 +306,9 @@ def test_unknown_override_suggests(tmp_path):
 
 
 def test_override_out_of_bounds_names_set(tmp_path):
-    with pytest.raises(DiagramError, match=r"--set: lag\.tau_s: parameter 'tau_s' of "
-                                           r"FirstOrderLag must be > 0"):
+    with pytest.raises(DiagramError, match=r"top\.yaml:9: blocks\.lag\.params\.tau_s: "
+                                           r"parameter 'tau_s' of FirstOrderLag must be > 0, "
+                                           r"got -2\.0 \(value from --set lag\.tau_s\)$"):
         load(subsystem_files(tmp_path), scenarios=[{"lag.tau_s": -2.0}])
 
 
@@ -345,3 +346,24 @@ def test_wire_to_missing_block_suggests(tmp_path):
     with pytest.raises(DiagramError, match=r"d\.yaml:11: connections\[1\]: unknown block "
                                            r"'lagg' \(did you mean 'lag'\?\)"):
         load(p)
+
+
+def test_yaml_from_events_equals_pyyamls_own_composer_and_constructor():
+    """load_yaml builds data from libyaml's events itself; on every diagram file it equals
+    what PyYAML's composer and SafeConstructor make of the same text, with each key's line."""
+    import glob
+
+    import yaml
+
+    from acsflow.runtime import yamlfile
+
+    files = glob.glob(os.path.join(ROOT, "diagrams", "**", "*.yaml"), recursive=True)
+    assert files
+    for path in files:
+        with open(path, encoding="utf-8") as fh:
+            text = fh.read()
+        ours = yamlfile.load_yaml(path)
+        assert ours == yaml.load(text, Loader=yamlfile._Loader), path  # noqa: S506
+        node = yaml.compose(text, Loader=yamlfile._Loader)
+        lines = {k.value: k.start_mark.line + 1 for k, _ in node.value}
+        assert ours.lines == lines, path
