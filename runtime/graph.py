@@ -198,8 +198,8 @@ def resolve(diagram: FlatDiagram) -> Plan:
 
     # 4. algebraic loops (port level); also gives the block-level order graph
     pg = port_graph(diagram)
-    try:
-        cycle = nx.find_cycle(pg)
+    try:  # the DAG test is several times faster than find_cycle on large diagrams
+        cycle = None if nx.is_directed_acyclic_graph(pg) else nx.find_cycle(pg)
     except nx.NetworkXNoCycle:
         cycle = None
     if cycle:
@@ -334,8 +334,11 @@ def call_schedule(diagram: FlatDiagram, pg: nx.DiGraph) -> list[str]:
     def ready(path, out):
         return all(driver.get((path, i)) in valid for i in reads[path][out.name])
 
+    called: set[str] = set()
+
     def call(path):
         calls.append(path)
+        called.add(path)
         for o in nodes[path].block.outputs:
             if ready(path, o):
                 valid.add((path, o.name))
@@ -364,6 +367,6 @@ def call_schedule(diagram: FlatDiagram, pg: nx.DiGraph) -> list[str]:
             if not progressed:  # unreachable: the port graph has no cycle here
                 raise RuntimeError(f"cannot schedule {members}")
         for m in members:
-            if m not in calls:
+            if m not in called:
                 calls.append(m)
     return calls
