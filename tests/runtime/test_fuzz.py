@@ -20,7 +20,8 @@ subsystem used three times, a block that is not a mapping, a file cut before ``b
 ``--checkpoint``) must be refused in one line before anything is loaded or simulated;
 interrupted runs leave only ``NAME.partial.npz``, which ``acsflow rerun`` calls partial.
 
-Deterministic (seeded mutants, ``derandomize=True``), a fixed budget, a time bound each.
+Deterministic (seeded mutants, ``derandomize=True``), a fixed budget; a hang bound (SIGALRM,
+TIME_BOUND_S) per check, no other timing (a loaded machine must not fail the test).
 """
 
 from __future__ import annotations
@@ -410,7 +411,7 @@ def in_tmp_cwd(tmp_path, monkeypatch):
 def test_fuzz_check_never_crashes(capsys, in_tmp_cwd):
     assert FILES, "diagrams/ has no .yaml file"
 
-    @settings(max_examples=EXAMPLES, derandomize=True, database=None, deadline=3000,
+    @settings(max_examples=EXAMPLES, derandomize=True, database=None, deadline=None,
               phases=(Phase.explicit, Phase.generate, Phase.shrink),
               suppress_health_check=[HealthCheck.function_scoped_fixture,
                                      HealthCheck.too_slow, HealthCheck.data_too_large])
