@@ -110,8 +110,9 @@ def cmd_run(args) -> int:
 
 
 def save_results(results, args, partial: str | None = None) -> tuple[str, bool]:
-    """Write ``results`` to --out, or to NAME.partial.npz when ``partial`` (why the run
-    stopped early); if that fails, to a fallback file. Returns (path written, fell back)."""
+    """Write ``results`` to --out (removing a NAME.partial.npz it supersedes), or to
+    NAME.partial.npz when ``partial`` (why the run stopped early); if that fails, to a
+    fallback file. Returns (path written, fell back)."""
     from acsflow.runtime.outputs import partial_path, save_or_fallback
 
     target = args.out
@@ -119,6 +120,8 @@ def save_results(results, args, partial: str | None = None) -> tuple[str, bool]:
         results.meta["partial"] = partial
         target = partial_path(args.out)
     written, reason = save_or_fallback(results.save, target)
+    if written == args.out and os.path.exists(partial_path(args.out)):
+        os.unlink(partial_path(args.out))  # the finished run supersedes an interrupted one
     if reason is not None:
         print(f"acsflow: error: cannot write {target} ({reason}); the results are kept in "
               f"{written}", file=sys.stderr)

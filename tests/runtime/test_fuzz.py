@@ -730,12 +730,19 @@ def test_interrupted_run_writes_only_a_partial_file_and_rerun_says_so(tmp_path, 
     partial = tmp_path / "r.partial.npz"
     assert not out.exists() and partial.exists()
     assert Results.load(str(partial)).meta["partial"] == "interrupted"
-    os.rename(partial, out)  # renamed by hand: still known to be partial
-    for name in (str(out),):
-        capsys.readouterr()
-        assert main(["rerun", name]) == 2
-        err = capsys.readouterr().err.splitlines()
-        assert len(err) == 1 and "partial results" in err[0], err
+    capsys.readouterr()
+    assert main(["rerun", str(partial)]) == 2
+    err = capsys.readouterr().err.splitlines()
+    assert len(err) == 1 and "partial results (the run stopped early at t = " in err[0], err
+    renamed = tmp_path / "renamed.npz"
+    os.rename(partial, renamed)  # renamed by hand: still known to be partial
+    assert main(["rerun", str(renamed)]) == 2
+    err = capsys.readouterr().err.splitlines()
+    assert len(err) == 1 and "partial results" in err[0], err
+    os.rename(renamed, partial)
+    monkeypatch.setattr(RerunSink, "write", original)
+    assert main(["run", str(path), "--quiet", "--backend", "interpreted", "--out", str(out)]) == 0
+    assert out.exists() and not partial.exists()  # the finished run supersedes it
 
 
 def test_second_writer_to_one_out_refuses(tmp_path, capsys):
