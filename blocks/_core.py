@@ -43,7 +43,8 @@ class In:
     ``shape``: a tuple of ints, ``"like:<input>"`` (same shape as another input),
     ``"param:<name>"`` (shape of a parameter's value) or ``"rows:<name>"`` /
     ``"cols:<name>"`` (a vector as long as a matrix parameter's rows / columns; a scalar
-    when the parameter has fewer than two dimensions). ``unit`` None accepts any unit.
+    when the parameter has fewer than two dimensions). ``unit`` None accepts any unit;
+    ``"like:<input>"`` requires that input's unit (runtime/units.py checks units with pint).
     """
 
     name: str
@@ -59,7 +60,8 @@ class Out:
 
     ``depends_on``: the inputs this output reads directly (feedthrough). None, the
     default, means *all* inputs (conservative, as in Drake); ``()`` means state/time only.
-    ``unit`` may be ``"like:<input>"`` to pass an input's unit through.
+    ``unit`` may be ``"like:<input>"`` to pass an input's unit through, or ``"of:<expr>"``
+    to derive it from inputs and parameters (``"of:u*k"``; runtime/units.py).
     """
 
     name: str

@@ -20,8 +20,8 @@ class Gain(Block):
 
     Parameters
     ----------
-    k : float, default 1.0, unit 1 (y's unit is u's unit times k's; units are not checked
-        through a gain other than 1, so give ``unit`` when it matters)
+    k : float, default 1.0, unit free: y's unit is u's unit times k's, and k carries the
+        unit it is given (``k: "2.0 V/rad"`` turns rad into V; a plain number is unitless)
 
     Rate
     ----
@@ -33,12 +33,12 @@ class Gain(Block):
 
     Example
     -------
-    ``gain: {type: Gain, params: {k: 2.0}}``
+    ``gain: {type: Gain, params: {k: 2.0}}``, ``kp: {type: Gain, params: {k: "-60 V/rad"}}``
     """
 
     inputs = (In("u", shape="like:u"),)
-    outputs = (Out("y", shape="like:u", depends_on=("u",)),)
-    params = (Param("k", 1.0, unit="1", doc="gain"),)
+    outputs = (Out("y", shape="like:u", unit="of:u*k", depends_on=("u",)),)
+    params = (Param("k", 1.0, unit="1", doc="gain; may carry a unit: \"2 V/rad\""),)
     rate = Rate.inherited()
 
     @staticmethod
@@ -52,7 +52,7 @@ class Sum(Block):
     Ports
     -----
     a : in, float64, any shape, any unit
-    b : in, float64, shape of a, any unit (should be a's unit)
+    b : in, float64, shape of a, a's unit (checked: rad + rad/s is an error)
     y : out, float64, shape of a, unit of a
 
     State
@@ -77,7 +77,7 @@ class Sum(Block):
     ``error: {type: Sum, params: {sign_a: 1.0, sign_b: -1.0}}``
     """
 
-    inputs = (In("a", shape="like:a"), In("b", shape="like:a"))
+    inputs = (In("a", shape="like:a"), In("b", shape="like:a", unit="like:a"))
     outputs = (Out("y", shape="like:a", unit="like:a", depends_on=("a", "b")),)
     params = (
         Param("sign_a", 1.0, unit="1", doc="weight of a"),
@@ -97,7 +97,7 @@ class Product(Block):
     -----
     a : in, float64, any shape, any unit
     b : in, float64, shape of a, any unit
-    y : out, float64, shape of a, unit not derived (a's unit times b's)
+    y : out, float64, shape of a, a's unit times b's
 
     State
     -----
@@ -121,7 +121,7 @@ class Product(Block):
     """
 
     inputs = (In("a", shape="like:a"), In("b", shape="like:a"))
-    outputs = (Out("y", shape="like:a", depends_on=("a", "b")),)
+    outputs = (Out("y", shape="like:a", unit="of:a*b", depends_on=("a", "b")),)
     params = ()
     rate = Rate.inherited()
 

@@ -2,7 +2,8 @@
 
 Checklist, every problem collected before raising (each names file, line and key):
   1. every input driven exactly once;
-  2. shapes, dtypes and units agree on every wire (``like:`` ports inherit);
+  2. shapes, dtypes and units agree on every wire (``like:`` ports inherit; units are
+     compared and combined with pint, runtime/units.py);
   3. rates: discrete periods are whole numbers of base steps, inherited blocks take the
      fastest rate of what drives them (non-harmonic discrete periods are a mismatch);
   4. no algebraic loop: no cycle through direct-feedthrough ports (printed hop by hop);
@@ -22,7 +23,8 @@ from acsflow.blocks._core import Block
 from acsflow.runtime.errors import ErrorCollector, Where
 from acsflow.runtime.loader import FlatDiagram, PortRef
 from acsflow.runtime.params import ParamError, batch_params
-from acsflow.runtime.shapes import declared_shape, declared_unit
+from acsflow.runtime.shapes import declared_shape
+from acsflow.runtime.units import output_unit, same
 
 CONTINUOUS = "continuous"
 DISCRETE = "discrete"
@@ -166,14 +168,16 @@ def resolve(diagram: FlatDiagram) -> Plan:
                 if shape is not None and in_shape[path].get(i.name) != shape:
                     in_shape[path][i.name] = shape
                     changed = True
-                unit = i.unit if i.unit is not None else (out_unit.get(src) if src else None)
+                fixed = i.unit is not None and not i.unit.startswith("like:")
+                unit = i.unit if fixed else (out_unit.get(src) if src else None)
                 if in_unit[path].get(i.name) != unit:
                     in_unit[path][i.name] = unit
                     changed = True
             for o in node.block.outputs:
                 ref = PortRef(path, o.name)
                 shape = declared_shape(o.shape, values, in_shape[path])
-                unit = declared_unit(o.unit, in_unit[path])
+                units = {i.name: in_unit[path].get(i.name) for i in node.block.inputs}
+                unit = output_unit(o.unit, units, getattr(node, "param_units", {}))
                 if out_shape.get(ref) != shape or out_unit.get(ref) != unit:
                     out_shape[ref], out_unit[ref] = shape, unit
                     changed = True
@@ -193,7 +197,14 @@ def resolve(diagram: FlatDiagram) -> Plan:
         if i.dtype != o.dtype:
             errors.add(wire_at[dst], f"dtype mismatch: {src} is {o.dtype}, {dst} expects {i.dtype}")
         su = out_unit.get(src)
-        if i.unit is not None and su is not None and su != i.unit:
+        if i.unit is not None and i.unit.startswith("like:"):
+            ref = i.unit[5:]
+            other = in_unit[dst.path].get(ref)
+            if not same(su, other):
+                errors.add(wire_at[dst], f"unit mismatch: {src} is in {su}, but "
+                                         f"{node.block.__name__} {dst.path!r} needs {dst.port} "
+                                         f"in the unit of {ref} ({other})")
+        elif not same(su, i.unit):
             errors.add(wire_at[dst], f"unit mismatch: {src} is in {su}, {dst} expects {i.unit}")
 
     # 4. algebraic loops (port level); also gives the block-level order graph

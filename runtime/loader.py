@@ -34,6 +34,7 @@ from acsflow.blocks._core import Block
 from acsflow.runtime.blockmodules import BlockModuleError, add_blocks
 from acsflow.runtime.errors import DiagramError, ErrorCollector, Where
 from acsflow.runtime.params import ParamError, resolve_params, suggest
+from acsflow.runtime.units import split_quantities
 from acsflow.runtime.yamlfile import LineDict, line_of, load_yaml
 
 SCHEMA = 1
@@ -67,6 +68,7 @@ class LeafNode:
     where: Where
     params: list[dict[str, Any]] = field(default_factory=list)  # one dict per scenario
     param_where: dict[str, Where] = field(default_factory=dict)
+    param_units: dict[str, str] = field(default_factory=dict)  # "2 V/rad" given (units.py)
 
 
 @dataclass(frozen=True)
@@ -298,6 +300,12 @@ class _Flattener:
                 values[q.name] = self.overrides[cli]
                 param_where[q.name] = Where("--set", None, cli)
                 self.used.add(cli)
+        values, units, bad = split_quantities(block, values)  # k: "2 V/rad" (units.py)
+        for key, msg in bad.items():
+            self.errors.add(param_where.get(key, here), msg)
+        if bad:
+            self.failed.add(path)
+            return
         try:
             resolved = resolve_params(block, values)
         except ParamError as exc:
@@ -306,7 +314,7 @@ class _Flattener:
             self.errors.add(param_where.get(key, here), str(exc))
             self.failed.add(path)
             return
-        self.nodes[path] = LeafNode(path, block, here, [resolved], param_where)
+        self.nodes[path] = LeafNode(path, block, here, [resolved], param_where, units)
 
     def endpoint(self, file, container, key, path, text, prefix, subs, side) -> list[PortRef]:
         """Resolve ``block.port`` in this file to leaf ports (one, or several for inports)."""

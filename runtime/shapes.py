@@ -1,4 +1,4 @@
-"""Port shapes and units from declarations.
+"""Port shapes from declarations (units: runtime/units.py).
 
 A shape spec is a tuple of ints, ``like:<input>`` (another input's shape), ``param:<name>``
 (the shape of a parameter's value), or ``rows:<name>`` / ``cols:<name>``: a vector as long as
@@ -30,13 +30,6 @@ def declared_shape(spec, values: dict[str, Any], input_shapes: dict[str, tuple])
         dims = np.shape(values[ref])
         return (dims[0 if kind == "rows" else 1],) if len(dims) >= 2 else ()
     raise ValueError(f"bad shape declaration {spec!r}")
-
-
-def declared_unit(spec: str | None, input_units: dict[str, str | None]) -> str | None:
-    """The unit a port declaration gives; ``like:<input>`` passes that input's unit."""
-    if spec is not None and spec.startswith("like:"):
-        return input_units.get(spec[5:])
-    return spec
 
 
 def output_shapes(block: type[Block], values, input_shapes) -> dict[str, tuple | None]:

@@ -36,7 +36,7 @@ def test_sum_b_takes_the_shape_of_a():
     assert h.input_shapes({"a": np.zeros((2, 3)), "b": 0.0}) == {"a": (2, 3), "b": (2, 3)}
     np.testing.assert_array_equal(h.outputs(a=np.ones((2, 3)), b=1.0)["y"], np.full((2, 3), 2.0))
     assert Sum.outputs[0].unit == "like:a"
-    assert Sum.inputs[0].unit is None and Sum.inputs[1].unit is None
+    assert Sum.inputs[0].unit is None and Sum.inputs[1].unit == "like:a"  # b in a's unit
 
 
 def test_product_elementwise():

@@ -86,7 +86,8 @@ BAD = {
                                    "  - g.y -> lag.tau_m\n  - body.rate -> lag.theta\n"
                                    "  - body.rate -> lag.omega\n  - g.y -> body.torque\n"
                                    "  - g.y -> body.disturbance\n")
-                          .replace("log: {signals: [g.y, lag.y]}", ""),
+                          .replace("log: {signals: [g.y, lag.y]}", "")
+                          .replace("  k: 2.0\n", "  k: 2.0 N*m/s\n"),  # g.y in N*m
                       r"d\.yaml:13: connections\[2\]: unit mismatch: body\.rate is in rad/s, "
                       r"lag\.theta expects rad"),
     "algebraic_loop": (GOOD.replace("clock: {type: Clock}",

@@ -102,13 +102,13 @@ def test_recording_has_a_blueprint_series_names_and_units(tmp_path, capsys):
     rrd = str(tmp_path / "r.rrd")
     views = read_blueprint(rrd)
     scen = [f"seed\\={s}\\,lag.tau_s\\={t}" for s in (1, 2) for t in (0.2, 0.4)]
-    assert set(views) == {"clock [s]", "inner [any]", "dist [N*m]", "vec [any]", "lag [N*m]"}
+    assert set(views) == {"clock [s]", "inner [s]", "dist [N*m]", "vec [s]", "lag [N*m]"}
     assert views["lag [N*m]"] == [f"/stream/{p}/lag/y" for p in scen]
     assert set(views["dist [N*m]"]) == {f"/stream/{p}/dist/disturbance" for p in scen}
     names = read_series_names(rrd)
     assert names[f"/stream/{scen[3]}/lag/y"] == ["lag.y [N*m] seed=2,lag.tau_s=0.4"]
     assert names[f"/stream/{scen[0]}/vec/y"] == [
-        f"vec.y[{c}] [any] seed=1,lag.tau_s=0.2" for c in range(3)]
+        f"vec.y[{c}] [s] seed=1,lag.tau_s=0.2" for c in range(3)]
     assert set(read_rrd(rrd)) == {p for ps in views.values() for p in ps}
 
 
