@@ -86,7 +86,7 @@ class Diagram:
         results.meta["manifest"] = build_manifest(
             plan, argv=[], sets=[f"{k}={json.dumps(v)}" for k, v in self.sets.items()],
             batch=as_batch_entries(scenarios, swept), duration=duration, backend=backend,
-            on_nonfinite="stop")
+            on_nonfinite="stop", blocks=list(self.blocks))
         return results
 
 

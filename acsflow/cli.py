@@ -196,7 +196,8 @@ def _attach_manifest(results, plan, args) -> None:
     results.meta["manifest"] = build_manifest(
         plan, argv=getattr(args, "argv", []), sets=args.set,
         batch=as_batch_entries(scenarios, swept),
-        duration=args.duration, backend=args.backend, on_nonfinite=args.on_nonfinite)
+        duration=args.duration, backend=args.backend, on_nonfinite=args.on_nonfinite,
+        blocks=getattr(args, "blocks", None))
 
 
 def cmd_rerun(args) -> int:

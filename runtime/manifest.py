@@ -2,9 +2,10 @@
 
 ``build_manifest`` gathers the sha256 of every diagram file the loader read (subsystems
 too), the resolved parameters of each leaf block per scenario, the seeds, the overrides
-given (``--set``/``--batch``), the run options (duration, backend), the versions of the
-numerical packages (read from their metadata, nothing is imported), the Python version,
-the git revision of the acsflow checkout (and whether it is dirty) and the command line.
+given (``--set``, ``--batch`` and a ``--grid`` as the lists it expands to, ``--blocks``),
+the run options (duration, backend), the versions of the numerical packages (read from
+their metadata, nothing is imported), the Python version, the git revision of the acsflow
+checkout (and whether it is dirty) and the command line.
 The CLI stores it in ``Results.meta['manifest']``; ``acsflow rerun`` reads it back.
 """
 
@@ -85,7 +86,8 @@ def _plain(value):
 
 def build_manifest(plan: Plan, *, argv: list[str], sets: list[str] | None = None,
                    batch: list[str] | None = None, duration: float | None = None,
-                   backend: str | None = None, on_nonfinite: str | None = None) -> dict:
+                   backend: str | None = None, on_nonfinite: str | None = None,
+                   blocks: list[str] | None = None) -> dict:
     d = plan.diagram
     files = getattr(d, "files", ()) or (d.file,)
     return {
@@ -95,7 +97,9 @@ def build_manifest(plan: Plan, *, argv: list[str], sets: list[str] | None = None
         "parameters": {path: [_plain(values) for values in node.params]
                        for path, node in d.nodes.items()},
         "seeds": list(d.simulation.seeds),
-        "overrides": {"set": list(sets or []), "batch": list(batch or [])},
+        "overrides": {"set": list(sets or []), "batch": list(batch or []),
+                      **({"blocks": [os.path.abspath(b) if b.endswith(".py") else b
+                                     for b in blocks]} if blocks else {})},
         "run": {"duration": duration, "backend": backend, "on_nonfinite": on_nonfinite,
                 "dt": plan.dt, "n_steps": plan.n_steps, "integrator": d.simulation.integrator},
         "packages": package_versions(),
@@ -120,6 +124,8 @@ def run_argv(manifest: dict, out: str) -> tuple[list[str], str | None]:
         argv += ["--set", str(item)]
     for item in over.get("batch") or []:
         argv += ["--batch", str(item)]
+    for item in over.get("blocks") or []:
+        argv += ["--blocks", str(item)]
     run = manifest.get("run") or {}
     if run.get("duration") is not None:
         argv += ["--duration", repr(float(run["duration"]))]

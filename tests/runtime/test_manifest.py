@@ -27,12 +27,14 @@ diagram: manifest
 parameters: {tau: 0.2}
 blocks:
   clock: {type: Clock}
+  per_s: {type: Gain, params: {k: 1 N*m/s}}   # clock [s] -> N*m, the unit of dist
   inner: {type: sub.yaml}
   dist: {type: Disturbance, params: {sigma: 1.0, sample_s: 0.05}}
   lag: {type: FirstOrderLag, params: {tau_s: $tau}}
   add: {type: Sum}
 connections:
-  - clock.y -> inner.u
+  - clock.y -> per_s.u
+  - per_s.y -> inner.u
   - inner.y -> add.a
   - dist.disturbance -> add.b
   - add.y -> lag.u
@@ -102,7 +104,7 @@ def test_rerun_reports_a_difference(tmp_path, capsys):
     stdout, err = capsys.readouterr()
     assert code == 1
     assert stdout.splitlines()[-1].startswith("different: ")
-    assert "3 of 5 signals differ (first: add.y" in stdout
+    assert "3 of 6 signals differ (first: add.y" in stdout
     assert "diagram files changed since the run: top.yaml" in err
     assert [n for n in os.listdir(tmp_path) if n.startswith(".rerun-")] == []
 

@@ -91,6 +91,7 @@ def test_blocks_option_takes_a_module_name(own, capsys, monkeypatch):
     code = main(["run", str(own / "step.yaml"), "--quiet", "--blocks", "my_blocks",
                  "--out", str(own / "r.npz")])
     assert code == 0, capsys.readouterr().err
+    assert main(["rerun", str(own / "r.npz")]) == 0  # the manifest names the module
     assert main(["blocks", "LowPass", "--blocks", "my_blocks"]) == 0
     page = capsys.readouterr().out
     assert "param tau_s" in page and "my_blocks.py" in page
