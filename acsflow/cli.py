@@ -107,7 +107,7 @@ def cmd_run(args) -> int:
     else:
         from acsflow.runtime.backends import runner
 
-        run, note = runner(plan, args.backend)
+        run, note = runner(plan, args.backend, progress=not args.quiet)
         if note:
             print(f"acsflow: {note}", file=sys.stderr)
     try:
@@ -160,7 +160,8 @@ def _executor_run(args):
     from acsflow.runtime.executors import Batch, make_executor
 
     def run(plan, sinks, options):
-        batch = Batch(args.diagram, scenarios_from(args), args.duration, args.backend,
+        backend = "compiled" if args.backend == "auto" else args.backend  # no tiers per chunk
+        batch = Batch(args.diagram, scenarios_from(args), args.duration, backend,
                       args.on_nonfinite, registry="acsflow.fdi.registry:REGISTRY")
         try:
             executor = make_executor(args.executor, args.dask, args.workers)
@@ -297,9 +298,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--on-nonfinite", choices=("stop", "mark"), default="stop",
                    help="stop at a NaN/inf, or mark that scenario failed and go on")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
-    p.add_argument("--backend", choices=("compiled", "interpreted"), default="compiled",
-                   help="fused numba loop (default, where every block compiles) or the "
-                        "interpreted reference scheduler")
+    p.add_argument("--backend", choices=("auto", "compiled", "interpreted"), default="auto",
+                   help="auto (default: picks by expected work and says why), the fused numba "
+                        "loop (where every block compiles) or the interpreted reference "
+                        "scheduler")
     p.add_argument("--checkpoint", metavar="FILE.ckpt",
                    help="write a checkpoint periodically and on Ctrl-C/SIGTERM/errors")
     p.add_argument("--checkpoint-every", type=float, default=30.0, metavar="S",

@@ -31,6 +31,7 @@ from typing import Any
 
 from acsflow.blocks._core import Block
 from acsflow.runtime.errors import DiagramError, ErrorCollector, Where
+from acsflow.runtime.integrators import INTEGRATORS
 from acsflow.runtime.params import ParamError, resolve_params, suggest
 from acsflow.runtime.yamlfile import LineDict, line_of, load_yaml
 
@@ -431,9 +432,10 @@ class _Flattener:
                 self.errors.add(self.where(file, sim, key, f"simulation.{key}"),
                                 f"must be a positive finite number of seconds, got {v!r}")
                 got[key] = SIM_DEFAULTS[key]
-        if got["integrator"] not in ("euler", "rk4"):
+        if got["integrator"] not in INTEGRATORS:
+            names = " or ".join(repr(name) for name in INTEGRATORS)
             self.errors.add(self.where(file, sim, "integrator", "simulation.integrator"),
-                            f"must be 'euler' or 'rk4', got {got['integrator']!r}")
+                            f"must be {names}, got {got['integrator']!r}")
         seed = got["seed"]
         if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
             self.errors.add(self.where(file, sim, "seed", "simulation.seed"),

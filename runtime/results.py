@@ -30,12 +30,15 @@ class Results:
         return Results(self.time, {k: v[:, b : b + 1] for k, v in self.signals.items()},
                        dict(self.units), dict(self.meta))
 
-    def save(self, path: str) -> None:
+    def save(self, path: str, compress: bool = False) -> None:
         """Write an .npz atomically: keys ``time``, each signal ``block.port``, and the
-        manifest (JSON: units, metadata) under ``_manifest``."""
+        manifest (JSON: units, metadata) under ``_manifest``. Uncompressed by default:
+        zlib measured 5 s for a 16-MB every-step log that the simulation wrote in 0.3 s
+        (``np.load`` reads both)."""
         manifest = json.dumps({"units": self.units, "meta": self.meta}, default=str)
         arrays = {"time": self.time, **self.signals, MANIFEST_KEY: np.array(manifest)}
-        atomic_write(path, lambda fh: np.savez_compressed(fh, **arrays))
+        write = np.savez_compressed if compress else np.savez
+        atomic_write(path, lambda fh: write(fh, **arrays))
 
     @staticmethod
     def load(path: str) -> Results:

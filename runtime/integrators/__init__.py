@@ -1,10 +1,11 @@
-"""Fixed-step integrators, one module each. Each exposes ``step(f, t, xs, dt)``.
+"""Fixed-step integrators as Butcher tableaux (tableau.py), one module per method.
 
-``xs`` is a list of state arrays (one per continuous block) and ``f(t, xs)`` returns the
-list of their derivatives; the integrator returns the states one step later.
+Each method is a :class:`~acsflow.runtime.integrators.tableau.Tableau` whose
+``step(f, t, xs, dt)`` advances a list of state arrays (one per continuous block), ``f(t,
+xs)`` returning their derivatives; the code generator reads the same tableau.
 """
 
 from acsflow.runtime.integrators import euler, rk4
 
-INTEGRATORS = {"euler": euler, "rk4": rk4}
-"""Integrator modules by the name a diagram's ``simulation.integrator`` uses."""
+INTEGRATORS = {m.TABLEAU.name: m.TABLEAU for m in (euler, rk4)}
+"""Tableaux by the name a diagram's ``simulation.integrator`` uses."""

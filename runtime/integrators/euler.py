@@ -1,10 +1,7 @@
 """Forward Euler: x(t + dt) = x(t) + dt·f(t, x). First order."""
 
-ORDER = 1
-STAGES = (0.0,)
+from acsflow.runtime.integrators.tableau import Tableau
 
-
-def step(f, t, xs, dt, k1=None):
-    """One Euler step; ``k1`` may pass derivatives already evaluated at (t, xs)."""
-    k1 = f(t, xs) if k1 is None else k1
-    return [x + dt * k for x, k in zip(xs, k1, strict=True)]
+TABLEAU = Tableau("euler", order=1, c=(0.0,), a=((),), b=(1.0,))
+ORDER = TABLEAU.order
+step = TABLEAU.step

@@ -146,7 +146,7 @@ def test_scenario_alone_matches_its_batch_row(tmp_path):
 def test_register_ops_scalar_and_array():
     import numba
 
-    from acsflow.runtime.compiled import register_ops
+    from acsflow.runtime.jitops import register_ops
 
     register_ops()
     register_ops()  # idempotent
@@ -325,9 +325,14 @@ def test_cli_falls_back_and_reports_backend(tmp_path, capsys):
         simulation: {dt: 0.01, duration: 0.1}
         log: {signals: [tf.y]}
     """)
-    assert main(["run", path, "--quiet"]) == 0
+    assert main(["run", path, "--quiet", "--backend", "compiled"]) == 0
     out, err = capsys.readouterr()
     assert "interpreted" in out and "tf (TransferFunction)" in err
+    assert main(["run", path]) == 0  # auto says why in one line
+    out, err = capsys.readouterr()
+    assert "(interpreted" in out
+    assert err.splitlines()[0] == ("acsflow: backend auto: interpreted "
+                                   "(not compilable: tf (TransferFunction))")
     assert main(["run", path, "--quiet", "--backend", "interpreted"]) == 0
     out, err = capsys.readouterr()
     assert "(interpreted" in out and err == ""
@@ -377,3 +382,59 @@ def test_cache_serves_a_new_process(tmp_path):
     assert runs[0][0] == "False" and runs[1][0] == "True"
     assert float(runs[1][1]) < float(runs[0][1])
     assert any(f.endswith(".py") for f in os.listdir(tmp_path / "cache" / "compiled"))
+
+
+# ----- the Python tier and the tiered run (runtime/build.py) -----
+def test_python_tier_runs_the_same_loop(tmp_path):
+    """The generated loop run by Python: no compile, the numba build's results (bit for bit
+    here: SMALL's kernels are arithmetic only; libm/SIMD functions may differ in the last
+    ulp between numpy and numba, hence assert_agree for the mixed diagram)."""
+    plan = plan_of(write(tmp_path, SMALL.replace("INTEGRATOR", "rk4")))
+    python = simulate_compiled(plan, options=RunOptions(chunk_steps=7), tier="python")
+    numba_build = simulate_compiled(plan, options=RunOptions(chunk_steps=7))
+    assert python.meta["engine"] == "python" and numba_build.meta["engine"] == "compiled"
+    for key in plan_keys(plan):
+        np.testing.assert_array_equal(python[key], numba_build[key], err_msg=key)
+    mixed = plan_of(write(tmp_path, MIXED.replace("INTEGRATOR", "rk4")),
+                    [{"seed": 4}, {"seed": 9, "gain.k": 1.5}], registry=TREG)
+    assert_agree(simulate(mixed), simulate_compiled(mixed, tier="python"))
+
+
+def plan_keys(plan):
+    return [s.key for s in plan.logged]
+
+
+class WaitForBuild:
+    """A sink that holds the run at its first write until the background build is done."""
+
+    def __init__(self, plan):
+        self.plan = plan
+
+    def write(self, results, filled):
+        from acsflow.runtime import build
+
+        base = build.paths(self.plan)[1]
+        while not build.cached(self.plan) and build._builder(base) is not None:
+            import time
+
+            time.sleep(0.1)
+
+    def close(self, results):
+        pass
+
+
+def test_tiered_run_switches_to_the_build_and_agrees(tmp_path, monkeypatch):
+    monkeypatch.setenv("ACSFLOW_CACHE", str(tmp_path / "cache"))  # cold
+    plan = plan_of(write(tmp_path, SMALL.replace("INTEGRATOR", "euler")
+                         .replace("duration: 1.0", "duration: 0.6")))
+    from acsflow.runtime import backends, build
+
+    assert backends.choose(plan)[0] == "python"  # 60 steps: no compile is worth it
+    tiered = simulate_compiled(plan, [WaitForBuild(plan)], RunOptions(chunk_steps=10),
+                               tier="tiered")
+    assert tiered.meta["engine"] == "python, then compiled from t = 0.1 s"
+    assert build.cached(plan) and backends.choose(plan) == ("compiled", "cached build")
+    again = simulate_compiled(plan, options=RunOptions(chunk_steps=10), tier="tiered")
+    assert again.meta["engine"] == "compiled" and again.meta["compile_cached"]
+    for key in plan_keys(plan):
+        np.testing.assert_array_equal(tiered[key], again[key], err_msg=key)

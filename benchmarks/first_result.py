@@ -1,0 +1,145 @@
+"""Time to the first result: `acsflow run` cold (empty cache), warm, and after a rewire.
+
+    python benchmarks/first_result.py [--quick] [--json out.json]
+
+Each row is one `acsflow run DIAGRAM --duration D --quiet` in a new process with
+``ACSFLOW_CACHE`` pointed at a fresh directory (cold), then again once the background build
+has finished (warm), then on a copy of the diagrams with one connection changed (rewire:
+the sensor bypassed, a new structure, hence cold again). ``--backend auto`` (the default)
+picks the tier; a cold ``--backend compiled`` row gives the blocking compile. Wall time
+and the process's CPU time (user + sys) are both reported: the machine is shared. The
+background build's own CPU is not in the process's (it is another session); its wall time
+is in the ``background`` column (from the run's start to its ``.ok`` marker).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import resource
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+ACSFLOW = os.path.join(os.path.dirname(sys.executable), "acsflow")
+REWIRES = {"axis.yaml": ("sensor.y -> pid.angle", "body.angle -> pid.angle"),
+           "acs.yaml": ("sensor.y -> angle_split.u", "body.angle -> angle_split.u")}
+"""One connection changed per diagram (the ideal sensor bypassed); F1 uses acs.yaml."""
+
+
+def _run(path, duration, cache, backend="auto"):
+    """(wall s, CPU s, engine line) of one acsflow run in a new process."""
+    env = dict(os.environ, ACSFLOW_CACHE=cache)
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    t0 = time.perf_counter()
+    proc = subprocess.run([ACSFLOW, "run", path, "--duration", str(duration), "--quiet",
+                           "--backend", backend], env=env, capture_output=True, text=True)
+    wall = time.perf_counter() - t0
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    if proc.returncode:
+        raise RuntimeError(proc.stderr[-2000:])
+    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    note = next((ln for ln in proc.stderr.splitlines() if "backend auto" in ln), "")
+    return wall, cpu, note.replace("acsflow: backend auto: ", "")
+
+
+def _wait_build(cache, t0, timeout=1800):
+    """Seconds from t0 until a .ok marker appears in the cache (the background build)."""
+    folder = os.path.join(cache, "compiled")
+    while time.perf_counter() - t0 < timeout:
+        if os.path.isdir(folder) and any(f.endswith(".ok") for f in os.listdir(folder)) \
+                and not any(f.endswith(".building") for f in os.listdir(folder)):
+            return time.perf_counter() - t0
+        time.sleep(0.5)
+    return None
+
+
+def _rewired(tmp):
+    """A copy of diagrams/ with one connection changed in axis.yaml and acs.yaml."""
+    copy = os.path.join(tmp, "diagrams")
+    shutil.copytree(os.path.join(ROOT, "diagrams"), copy)
+    for name, (old, new) in REWIRES.items():
+        path = os.path.join(copy, name)
+        with open(path, encoding="utf-8") as fh:
+            text = fh.read()
+        assert old in text, (name, old)
+        with open(path, "w", encoding="utf-8") as fh:
+            fh.write(text.replace(old, new))
+    return copy
+
+
+def measure(cases, log=print):
+    rows = []
+    with tempfile.TemporaryDirectory(prefix="acsflow-compile-") as tmp:
+        rewired = _rewired(tmp)
+        for name, duration in cases:
+            for label, folder in (("as is", os.path.join(ROOT, "diagrams")),
+                                  ("rewired", rewired)):
+                path = os.path.join(folder, name)
+                cache = tempfile.mkdtemp(dir=tmp)
+                t0 = time.perf_counter()
+                cold = _run(path, duration, cache)
+                background = _wait_build(cache, t0)
+                warm = _run(path, duration, cache)
+                row = dict(diagram=name, variant=label, duration_s=duration,
+                           cold_wall_s=cold[0], cold_cpu_s=cold[1], cold_choice=cold[2],
+                           background_s=background, warm_wall_s=warm[0], warm_cpu_s=warm[1],
+                           warm_choice=warm[2])
+                if label == "as is":
+                    blocking = _run(path, duration, tempfile.mkdtemp(dir=tmp), "compiled")
+                    row.update(compiled_cold_wall_s=blocking[0], compiled_cold_cpu_s=blocking[1])
+                rows.append(row)
+                log(json.dumps(row))
+    return rows
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--quick", action="store_true", help="axis.yaml only")
+    ap.add_argument("--json")
+    args = ap.parse_args(argv)
+    cases = [("axis.yaml", 120.0)]
+    if not args.quick:
+        cases += [("acs.yaml", 120.0), ("patterns/F1.yaml", 180000.0)]
+    rows = measure(cases)
+    if args.json:
+        with open(args.json, "w", encoding="utf-8") as fh:
+            json.dump(rows, fh, indent=1)
+    return rows
+
+
+if __name__ == "__main__":
+    main()
+
+
+def render(rows) -> list[str]:
+    """The markdown section for docs/performance.md."""
+    def s(x):
+        return "-" if x is None else f"{x:.1f} s"
+
+    out = ["## First result: compile latency (cold, warm, rewired)", "",
+           "`benchmarks/first_result.py`: one `acsflow run DIAGRAM --duration D --quiet` per "
+           "cell, a new process each, `ACSFLOW_CACHE` a fresh directory for *cold*; *warm* "
+           "after the background build finished; *rewired* = one connection changed (`sensor.y` "
+           "bypassed: a new structure, so cold again). `--backend auto` picked the engine "
+           "(column *picked*). *background* = from the cold run's start until its background "
+           "build was in the cache. *compiled, cold* = `--backend compiled` on an empty cache "
+           "(the blocking numba build, the former default). CPU = the process's user + sys "
+           "(the background build's CPU is in its own process); the machine is shared, so "
+           "wall times are inflated by the load given above.", "",
+           "| diagram | D | variant | cold wall | cold CPU | picked (cold) | background | "
+           "warm wall | warm CPU | compiled, cold: wall / CPU |",
+           "|---|---|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        blocking = (f"{s(r['compiled_cold_wall_s'])} / {s(r['compiled_cold_cpu_s'])}"
+                    if "compiled_cold_wall_s" in r else "-")
+        picked = r["cold_choice"].split(" (")[0]
+        out.append(f"| {r['diagram']} | {r['duration_s']:g} s | {r['variant']} | "
+                   f"{s(r['cold_wall_s'])} | {s(r['cold_cpu_s'])} | {picked} | "
+                   f"{s(r['background_s'])} | {s(r['warm_wall_s'])} | {s(r['warm_cpu_s'])} | "
+                   f"{blocking} |")
+    return out + [""]

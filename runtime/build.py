@@ -1,0 +1,421 @@
+"""Building a plan's fused loop: cached, compiled here, or in the background meanwhile.
+
+* :mod:`acsflow.runtime.codegen` writes the source of ``run(b0, b1, k0, k1, ...)``, the
+  plan's whole time loop for scenarios ``[b0, b1)``. It depends only on the structure, so it
+  is written to the cache directory (``$ACSFLOW_CACHE`` or ``~/.cache/acsflow``) under a
+  hash of that source, of the block modules' source, of ``blocks.ops``, of
+  :mod:`~acsflow.runtime.jitops` and of the numba version, and imported from there, so
+  numba's ``cache=True`` keeps the machine code across processes (``<key>.ok`` marks a
+  finished build). Parameter values, initial states and the batch size are run-time
+  arguments and never trigger a recompile.
+* :func:`compiled_entry`: the numba ``run``, loaded from the cache or compiled here, with
+  a progress line that says what is compiled and for how long.
+* :func:`python_entry`: the same source executed by Python (``njit`` replaced by the
+  identity, the blocks' kernels called as they are): no compile at all, same semantics,
+  the same results bit for bit (same kernels, same floating-point operations in the same
+  order); about 30-60x slower than the fused loop, 2x faster than the interpreter at B = 1.
+* :class:`Background`: compiles the fused loop into the cache in another process (nice 5)
+  while the driver steps with the Python entry, then the driver switches at a chunk
+  boundary (the state layout is the same).
+
+Measured on the single-axis diagram (19 blocks, 2-core EPYC, empty cache): numba's typing
+and lowering of the inlined kernels take about 3/4 of a cold compile, LLVM the rest; the
+former parallel (``prange``) build compiled the loop twice and cost 60 s of CPU, this one
+about 15 s. Kernels are inlined (``inline='always'``): out-of-line, cached kernels compiled
+4 s faster but ran the loop 30 % slower.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import importlib.util
+import inspect
+import linecache
+import os
+import pickle
+import subprocess
+import sys
+import threading
+import time as _time
+
+import numpy as np
+
+from acsflow.runtime import codegen
+from acsflow.runtime.graph import Plan
+from acsflow.runtime.jitops import register_ops
+
+_KERNELS: dict[tuple[type, str], object] = {}  # (block class, kernel name) -> dispatcher
+_MODULES: dict[str, object] = {}  # structure hash -> imported generated module
+SHORTS = (("output", "out"), ("derivative", "der"), ("update", "upd"))
+"""Kernel name -> the prefix of its global in the generated source."""
+
+
+def cache_dir() -> str:
+    """Where generated sources (and numba's cache beside them) live."""
+    root = os.environ.get("ACSFLOW_CACHE") or os.path.join(
+        os.path.expanduser("~"), ".cache", "acsflow")
+    return os.path.join(root, "compiled")
+
+
+def kernel(block: type, name: str):
+    """The numba dispatcher of ``block``'s kernel ``name`` (one per block class and kernel),
+    inlined into the fused loop (``inline='always'``): the block's own function, no copy."""
+    import numba
+
+    if (block, name) not in _KERNELS:
+        # error_model "numpy": x/0 gives inf or NaN as in the interpreter (no exception, and
+        # no zero test in front of every division)
+        _KERNELS[block, name] = numba.njit(inline="always", error_model="numpy")(
+            getattr(block, name))
+    return _KERNELS[block, name]
+
+
+def c_array(a) -> np.ndarray:
+    """A writable, C-contiguous float64 copy (so that argument types never change)."""
+    return np.array(a, dtype=np.float64, order="C", copy=True)
+
+
+def _row(a: np.ndarray):
+    """Scenario 0's value of a (B, ...) array as the fused loop indexes it (``A[b]``)."""
+    return float(a[0]) if a.ndim == 1 else np.ascontiguousarray(a[0])
+
+
+def _sample_args(plan: Plan, nd, name: str):
+    """Arguments like the ones the fused loop passes to a kernel (for typing checks)."""
+    shapes = [m.output_shapes for m in plan.nodes]
+    u = nd.block.InputTuple(*[0.0 if shapes[s][k] == () else np.zeros(shapes[s][k])
+                              for s, k in nd.inputs])
+    p = nd.block.ParamTuple(*[_row(c_array(nd.arrays[q.name])) for q in nd.block.params])
+    args = [0.0, np.ascontiguousarray(nd.x0[0], dtype=np.float64), u, p]
+    if name == "update":
+        args.append(np.zeros(nd.noise))
+    return args
+
+
+def declared_problems(plan: Plan) -> list[str]:
+    """What keeps ``plan`` off the compiled backend by declaration (no numba involved)."""
+    problems = []
+    integrator = plan.diagram.simulation.integrator
+    if codegen.tableau_of(integrator) is None:
+        problems.append(f"integrator {integrator!r}")
+    return problems + [f"{nd.path} ({nd.block.__name__})" for nd in plan.nodes
+                       if not nd.block.compiled]
+
+
+def compiled_support(plan: Plan, probe=None, progress: bool = False) -> list[str]:
+    """Blocks (``path (Type): reason``) that keep ``plan`` off the compiled backend.
+
+    Declarations first (``compiled = False``, the integrator); then, unless a build is in
+    the cache, the fused loop is compiled (not wasted: the run reuses it, ``probe`` being
+    its arguments, see :func:`compiled_entry`). Only when that fails is each kernel typed
+    alone for one scenario's arguments, to name the blocks numba cannot compile. Empty when
+    the plan compiles.
+    """
+    problems = declared_problems(plan)
+    if problems or cached(plan):
+        return problems
+    try:
+        import numba
+    except ImportError:
+        return ["numba is not installed"]
+    if probe is None:
+        from acsflow.runtime.compiled import probe_args
+
+        probe = probe_args(plan)
+    try:
+        compiled_entry(plan, probe, progress)
+        return []
+    except Exception as exc:  # noqa: BLE001 - any numba failure means "not compilable"
+        fused = _first_line(exc)
+    checked: dict[tuple, str | None] = {}
+    for nd in plan.nodes:
+        for name in codegen.kernels_used(nd):
+            sig = tuple(numba.typeof(a) for a in _sample_args(plan, nd, name))
+            if (nd.block, name, sig) not in checked:
+                checked[nd.block, name, sig] = _typing_problem(
+                    numba.njit(error_model="numpy")(getattr(nd.block, name)), sig)
+            if checked[nd.block, name, sig]:
+                problems.append(f"{nd.path} ({nd.block.__name__}.{name}: "
+                                f"{checked[nd.block, name, sig]})")
+                break
+    return problems or [f"the fused loop ({fused})"]
+
+
+def _first_line(exc: BaseException) -> str:
+    first = next((ln for ln in str(exc).splitlines() if ln.strip()), type(exc).__name__)
+    return " ".join(first.split())[:160]
+
+
+def _typing_problem(dispatcher, sig) -> str | None:
+    try:
+        dispatcher.compile(sig)
+    except Exception as exc:  # noqa: BLE001 - any numba failure means "not compilable"
+        return _first_line(exc)
+    return None
+
+
+def _structure_key(source: str, plan: Plan) -> str:
+    """Hash of the generated source, the numba version and every module whose code ends up
+    in the machine code (block modules, ops, the numba helpers)."""
+    import numba
+
+    import acsflow.blocks.ops  # noqa: F401 - hashed below
+
+    h = hashlib.sha256(source.encode())
+    h.update(numba.__version__.encode())
+    modules = {nd.block.__module__ for nd in plan.nodes} | {"acsflow.blocks.ops",
+                                                             "acsflow.runtime.jitops"}
+    for module in sorted(modules):
+        h.update(inspect.getsource(sys.modules[module]).encode())
+    # The kernels themselves too: a block made at run time or a subclass that overrides a
+    # kernel need not change its module's source.
+    seen = set()
+    for nd in plan.nodes:
+        for name in codegen.kernels_used(nd):
+            fn = getattr(nd.block, name)
+            if fn not in seen:
+                seen.add(fn)
+                h.update(f"{nd.block.__qualname__}.{name}".encode())
+                h.update(_code_text(fn).encode())
+    return h.hexdigest()[:20]
+
+
+def _code_text(fn) -> str:
+    """A function's source, or (made at run time) its bytecode, constants and names."""
+    try:
+        return inspect.getsource(fn)
+    except (OSError, TypeError):
+        code = fn.__code__
+        return f"{code.co_code.hex()}|{code.co_consts!r}|{code.co_names!r}"
+
+
+def paths(plan: Plan) -> tuple[str, str]:
+    """(structure hash, path of the generated module without '.py')."""
+    key = _structure_key(codegen.generate(plan), plan)
+    return key, os.path.join(cache_dir(), f"plan_{key}")
+
+
+def cached(plan: Plan) -> bool:
+    """True when a finished build of ``plan``'s structure is in the cache."""
+    return os.path.exists(paths(plan)[1] + ".ok")
+
+
+def _write_source(plan: Plan) -> tuple[str, str]:
+    """(key, path of the generated .py), written to the cache if new."""
+    key, base = paths(plan)
+    path = base + ".py"
+    if not os.path.exists(path):
+        os.makedirs(os.path.dirname(path), exist_ok=True)
+        tmp = f"{path}.{os.getpid()}.tmp"
+        with open(tmp, "w", encoding="utf-8") as fh:
+            fh.write(codegen.generate(plan, key))
+        os.replace(tmp, path)  # atomic: concurrent processes write the same text
+    return key, path
+
+
+def _import(key: str, path: str):
+    if key not in _MODULES:
+        register_ops()
+        spec = importlib.util.spec_from_file_location(f"acsflow_plan_{key}", path)
+        module = importlib.util.module_from_spec(spec)
+        sys.modules[spec.name] = module  # numba's cache finds the module's globals by name
+        spec.loader.exec_module(module)
+        _MODULES[key] = module
+    return _MODULES[key]
+
+
+def _kernel_table(plan: Plan) -> list[tuple[int, type, list[str]]]:
+    return [(nd.index, nd.block, codegen.kernels_used(nd)) for nd in plan.nodes]
+
+
+def _inject(namespace: dict, table, make) -> None:
+    """Give the generated code its tuple classes and kernels (``make(block, name)``)."""
+    for i, block, used in table:
+        namespace[f"In_{i}"] = block.InputTuple
+        namespace[f"Par_{i}"] = block.ParamTuple
+        for name, short in SHORTS:
+            if name in used:
+                namespace[f"{short}_{i}"] = make(block, name)
+
+
+def load(plan: Plan):
+    """The generated numba module for ``plan``, kernels injected (nothing compiled yet)."""
+    key, path = _write_source(plan)
+    module = _import(key, path)
+    _inject(vars(module), _kernel_table(plan), kernel)
+    return module
+
+
+def compiled_entry(plan: Plan, probe, progress: bool = False):
+    """(numba ``run``, compile or cache-load seconds, served by numba's cache), for the
+    argument types of ``probe`` (a call that does no work). With ``progress`` a line on
+    stderr says what is compiled, whether a cached build exists, and the elapsed time."""
+    started = _time.perf_counter()
+    entry = load(plan).run
+    if entry.overloads:  # compiled in this process already
+        return entry, 0.0, True
+    hits = _cache_hits(entry)
+    verb = "loading" if cached(plan) else "compiling"
+    with _ticker(f"acsflow: {verb} {describe(plan)}", progress):
+        entry(*probe)
+    _touch(paths(plan)[1] + ".ok")
+    return entry, _time.perf_counter() - started, _cache_hits(entry) > hits
+
+
+def describe(plan: Plan) -> str:
+    """'axis (19 blocks, structure 504bd0d98503, no cached build)'."""
+    state = "cached build" if cached(plan) else "no cached build"
+    return (f"{plan.diagram.name} ({len(plan.nodes)} blocks, structure "
+            f"{paths(plan)[0][:12]}, {state})")
+
+
+class _Python:
+    """Stands in for numba where the generated source runs as Python."""
+
+    @staticmethod
+    def njit(*args, **kwargs):
+        return lambda fn: fn
+
+
+def python_entry(plan: Plan):
+    """The generated ``run`` executed by Python, calling the blocks' kernels as they are.
+
+    Scalars are numpy float64 throughout (``dt``, the parameters, every scalar signal), so
+    that x/0 and overflows give inf/NaN as in numba and in the interpreter, not a Python
+    exception.
+    """
+    key = paths(plan)[0]
+    source = codegen.generate(plan, key).replace("import numba\n", "", 1)
+    namespace = {"__name__": f"acsflow_plan_{key}_python", "numba": _Python}
+    filename = f"<acsflow plan {key}>"
+    linecache.cache[filename] = (len(source), None, source.splitlines(True), filename)
+    exec(compile(source, filename, "exec"), namespace)  # noqa: S102 - our generated code
+    _inject(namespace, _kernel_table(plan), getattr)
+    return namespace["run"]
+
+
+class Background:
+    """The fused loop compiled into the cache by another process (``nice 5``).
+
+    Raises ``pickle.PicklingError`` (or TypeError/AttributeError) when a block class cannot
+    be named by a new process (made at run time); the caller then compiles here.
+    """
+
+    def __init__(self, plan: Plan, probe):
+        key, path = _write_source(plan)
+        self.base = paths(plan)[1]
+        self.started = _time.perf_counter()
+        self.proc, self.pid = None, _builder(self.base)
+        if self.pid is not None:  # another run is compiling this structure: wait for it
+            return
+        payload = pickle.dumps({"key": key, "path": path, "table": _kernel_table(plan),
+                                "probe": probe, "base": self.base})
+        with open(self.base + ".log", "wb") as log:
+            # a session of its own: Ctrl-C stops the run, not the build (the next run uses it)
+            self.proc = subprocess.Popen(
+                [sys.executable, "-c", "from acsflow.runtime.build import _child; _child()"],
+                stdin=subprocess.PIPE, stdout=subprocess.DEVNULL, stderr=log,
+                start_new_session=True)
+        self.pid = self.proc.pid
+        with open(self.base + ".building", "w") as fh:  # the child removes it when done
+            fh.write(str(self.pid))
+        self.proc.stdin.write(payload)
+        self.proc.stdin.close()
+
+    def poll(self) -> str | None:
+        """None while compiling; then "" (built) or the last line of the failure."""
+        if os.path.exists(self.base + ".ok"):
+            return ""
+        if self.proc is None:  # another run's build
+            return None if _alive(self.pid) else "the other run's build stopped"
+        code = self.proc.poll()
+        if code is None:
+            return None
+        if code == 0:
+            return ""
+        with open(self.base + ".log", encoding="utf-8", errors="replace") as fh:
+            lines = [ln.strip() for ln in fh if ln.strip()]
+        return (lines[-1] if lines else f"exit code {code}")[:160]
+
+    @property
+    def elapsed(self) -> float:
+        return _time.perf_counter() - self.started
+
+
+def _child() -> None:
+    """The background build: compile the fused loop for the probe's types, mark it done."""
+    os.nice(5)
+    job = pickle.load(sys.stdin.buffer)
+    try:
+        module = _import(job["key"], job["path"])
+        _inject(vars(module), job["table"], kernel)
+        module.run(*job["probe"])
+        _touch(job["base"] + ".ok")
+    finally:
+        if os.path.exists(job["base"] + ".building"):
+            os.unlink(job["base"] + ".building")
+
+
+def _builder(base: str) -> int | None:
+    """The pid of a live background build of this structure, else None."""
+    try:
+        with open(base + ".building") as fh:
+            pid = int(fh.read().strip() or 0)
+    except (OSError, ValueError):
+        return None
+    return pid if _alive(pid) else None
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except (OSError, ProcessLookupError):
+        return False
+    return True
+
+
+def _touch(path: str) -> None:
+    open(path, "a").close()
+
+
+def _ticker(text: str, enabled: bool):
+    """A context that shows ``text`` and the elapsed seconds on stderr, once a second."""
+    return _Ticker(text) if enabled else _Quiet()
+
+
+class _Quiet:
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        return False
+
+
+class _Ticker:
+    def __init__(self, text: str):
+        self.text, self.stop = text, threading.Event()
+
+    def _show(self, end: str = "") -> None:
+        sys.stderr.write(f"\r{self.text}: {_time.perf_counter() - self.started:.0f} s{end}")
+        sys.stderr.flush()
+
+    def _run(self) -> None:
+        while not self.stop.wait(1.0):
+            self._show()
+
+    def __enter__(self):
+        self.started = _time.perf_counter()
+        self._show()
+        self.thread = threading.Thread(target=self._run, daemon=True)
+        self.thread.start()
+        return self
+
+    def __exit__(self, *exc):
+        self.stop.set()
+        self.thread.join()
+        self._show(" - failed\n" if exc[0] else " - done\n")
+        return False
+
+
+def _cache_hits(dispatcher) -> int:
+    return sum(dispatcher.stats.cache_hits.values())
