@@ -2,7 +2,7 @@
 
     python benchmarks/first_result.py [--quick] [--json out.json]
 
-Each row is one `acsflow run DIAGRAM --duration D --quiet` in a new process with
+Each row is one `acsflow run DIAGRAM --duration D` in a new process with
 ``ACSFLOW_CACHE`` pointed at a fresh directory (cold), then again once the background build
 has finished (warm), then on a copy of the diagrams with one connection changed (rewire:
 the sensor bypassed, a new structure, hence cold again). ``--backend auto`` (the default)
@@ -36,7 +36,8 @@ def _run(path, duration, cache, backend="auto"):
     env = dict(os.environ, ACSFLOW_CACHE=cache)
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
-    proc = subprocess.run([ACSFLOW, "run", path, "--duration", str(duration), "--quiet",
+    # not --quiet: the progress output carries auto's one-line choice
+    proc = subprocess.run([ACSFLOW, "run", path, "--duration", str(duration),
                            "--backend", backend], env=env, capture_output=True, text=True)
     wall = time.perf_counter() - t0
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
@@ -122,7 +123,7 @@ def render(rows) -> list[str]:
         return "-" if x is None else f"{x:.1f} s"
 
     out = ["## First result: compile latency (cold, warm, rewired)", "",
-           "`benchmarks/first_result.py`: one `acsflow run DIAGRAM --duration D --quiet` per "
+           "`benchmarks/first_result.py`: one `acsflow run DIAGRAM --duration D` per "
            "cell, a new process each, `ACSFLOW_CACHE` a fresh directory for *cold*; *warm* "
            "after the background build finished; *rewired* = one connection changed (`sensor.y` "
            "bypassed: a new structure, so cold again). `--backend auto` picked the engine "

@@ -432,7 +432,7 @@ class _Flattener:
                 self.errors.add(self.where(file, sim, key, f"simulation.{key}"),
                                 f"must be a positive finite number of seconds, got {v!r}")
                 got[key] = SIM_DEFAULTS[key]
-        if got["integrator"] not in INTEGRATORS:
+        if got["integrator"] not in tuple(INTEGRATORS):  # any YAML value, hashable or not
             names = " or ".join(repr(name) for name in INTEGRATORS)
             self.errors.add(self.where(file, sim, "integrator", "simulation.integrator"),
                             f"must be {names}, got {got['integrator']!r}")
