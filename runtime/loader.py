@@ -33,6 +33,7 @@ from typing import Any
 from acsflow.blocks._core import Block
 from acsflow.runtime.blockmodules import BlockModuleError, add_blocks
 from acsflow.runtime.errors import DiagramError, ErrorCollector, Where
+from acsflow.runtime.integrators import INTEGRATORS
 from acsflow.runtime.params import ParamError, resolve_params, suggest
 from acsflow.runtime.units import split_quantities
 from acsflow.runtime.yamlfile import LineDict, line_of, load_yaml
@@ -548,10 +549,10 @@ class _Flattener:
                     self.errors.add(where[key], "must be a positive finite number of seconds, "
                                                 f"got {v!r}{note[key]}")
                 got[key] = SIM_DEFAULTS[key]
-        if where["integrator"] is not None and got["integrator"] not in ("euler", "rk4"):
+        if where["integrator"] is not None and got["integrator"] not in tuple(INTEGRATORS):
+            names = " or ".join(repr(name) for name in INTEGRATORS)  # any YAML value
             self.errors.add(where["integrator"],
-                            f"must be 'euler' or 'rk4', got {got['integrator']!r}"
-                            f"{note['integrator']}")
+                            f"must be {names}, got {got['integrator']!r}{note['integrator']}")
         seed = got["seed"]
         if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
             if where["seed"] is not None:
