@@ -328,7 +328,8 @@ def test_cli_falls_back_and_reports_backend(tmp_path, capsys):
     assert main(["run", path, "--quiet"]) == 0
     out, err = capsys.readouterr()
     assert "interpreted" in out and "tf (TransferFunction)" in err
-    assert main(["run", path, "--quiet", "--backend", "interpreted"]) == 0
+    assert main(["run", path, "--quiet", "--backend", "interpreted",
+                 "--out", str(tmp_path / "r.npz")]) == 0
     out, err = capsys.readouterr()
     assert "(interpreted" in out and err == ""
 
