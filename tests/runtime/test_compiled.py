@@ -328,12 +328,13 @@ def test_cli_falls_back_and_reports_backend(tmp_path, capsys):
     assert main(["run", path, "--quiet", "--backend", "compiled"]) == 0
     out, err = capsys.readouterr()
     assert "interpreted" in out and "tf (TransferFunction)" in err
-    assert main(["run", path]) == 0  # auto says why in one line
+    assert main(["run", path, "--out", str(tmp_path / "a.npz")]) == 0  # auto says why
     out, err = capsys.readouterr()
     assert "(interpreted" in out
     assert err.splitlines()[0] == ("acsflow: backend auto: interpreted "
                                    "(not compilable: tf (TransferFunction))")
-    assert main(["run", path, "--quiet", "--backend", "interpreted"]) == 0
+    assert main(["run", path, "--quiet", "--backend", "interpreted",
+                 "--out", str(tmp_path / "r.npz")]) == 0
     out, err = capsys.readouterr()
     assert "(interpreted" in out and err == ""
 
