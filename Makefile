@@ -28,6 +28,8 @@ bench: $(STAMP)
 # The committed ATDNN observers (models/README.md): the 'referenced' input (command minus
 # the friction trim at the measured wheel speed), Adam, 2 restarts, on the thesis's data set
 # (diagrams/training.yaml, simulated once into out/data/). About 30 s per axis on 2 cores.
+# Then the threshold curves the diagrams load (diagrams/fdi/detectors/): the ATDNN's, the
+# linear wheel model's and the baseline's (models/AXIS[_linear|_baseline]_thresholds.npz).
 models: $(STAMP)
 	for axis in roll pitch yaw; do \
 	  $(BIN)/acsflow fdi train --axis $$axis --data thesis --input referenced --restarts 2 \
@@ -36,6 +38,10 @@ models: $(STAMP)
 	    print(m('models/$$axis.npz').describe())" > models/$$axis.txt || exit 1; \
 	  $(BIN)/acsflow fdi thresholds --axis $$axis --quiet --out models/ || exit 1; \
 	  mv models/thresholds_$${axis}_recall.npz models/$${axis}_thresholds.npz || exit 1; \
+	  for rival in linear baseline; do \
+	    $(BIN)/acsflow fdi thresholds --axis $$axis --model $$rival --quiet --out models/ || exit 1; \
+	    mv models/thresholds_$${axis}_recall.npz models/$${axis}_$${rival}_thresholds.npz || exit 1; \
+	  done; \
 	done
 
 # docs/results.md and docs/results/: every study of the FDI issue with the committed

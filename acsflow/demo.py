@@ -3,7 +3,9 @@
 Simulates fault pattern F1 (diagrams/patterns/F1.yaml: five setpoints over 3000 min, nine
 bus-voltage and current faults on the yaw wheel; the coupled three-axis ACS) and watches
 all three wheels with the committed ATDNN observers (models/AXIS.npz) and their threshold
-curves (models/AXIS_thresholds.npz, both written by ``make models``). Prints every
+curves (models/AXIS_thresholds.npz, both written by ``make models``), which run inside the
+pattern diagram (diagrams/fdi/acs.yaml: trim reference, observer, moving average,
+threshold comparator, 20-min decision per wheel, Figure 3.8). Prints every
 declared fault (axis, kind, time, delay) against the truth and writes the logged signals
 (.npz), a Rerun recording with a blueprint (.rrd) and a figure (.png).
 
@@ -23,41 +25,21 @@ PATTERN = "F1"
 DURATION_MIN = 3000.0
 
 
-def load_bank(models_dir: str):
-    """Observers and thresholds per axis from ``models_dir``; one-line errors."""
-    from acsflow.cli import CLIError
-    from acsflow.fdi.model import load_model
-    from acsflow.fdi.study import Observer
-    from acsflow.fdi.threeaxis import AXES
-    from acsflow.fdi.thresholds import Thresholds
-
-    observers, thresholds = {}, {}
-    for axis in AXES:
-        try:
-            observers[axis] = Observer(axis, load_model(os.path.join(models_dir, f"{axis}.npz")))
-            thresholds[axis] = Thresholds.load(
-                os.path.join(models_dir, f"{axis}_thresholds.npz"))
-        except ValueError as exc:
-            raise CLIError(f"{exc} (make models writes them)") from None
-    return observers, thresholds
-
-
-def main(out: str, duration_min: float = DURATION_MIN,
-         models_dir: str = os.path.join(ROOT, "models")) -> int:
+def main(out: str, duration_min: float = DURATION_MIN) -> int:
     from acsflow.fdi import threeaxis
     from acsflow.fdi.cli_threeaxis import declarations, figure, match, recording, report_lines
     from acsflow.fdi.sweep import simulate
     from acsflow.runtime.results import atomic_write
 
     started = time.perf_counter()
-    observers, thresholds = load_bank(models_dir)
     os.makedirs(out, exist_ok=True)
     print(f"simulating {PATTERN} case 1 ({duration_min:g} min, faults on the yaw wheel) "
           "with three ATDNN observers ...")
     sw = simulate(threeaxis.pattern_path(PATTERN), [threeaxis.case_overrides(PATTERN, 1)],
-                  duration_s=60.0 * duration_min, signals=threeaxis.ACS_SIGNALS,
+                  duration_s=60.0 * duration_min,
+                  signals=threeaxis.ACS_SIGNALS + threeaxis.FDI_SIGNALS,
                   cache_dir=os.path.join(out, "cache"), label="demo", refresh=True)
-    views = threeaxis.observe(sw, observers, thresholds)
+    views = threeaxis.views_of_run(sw)
     faults = [f for f in threeaxis.truth(PATTERN, 1) if f["onset_min"] < duration_min]
     pairs, extra = match(declarations(views, 0), faults)
     print("\n".join(report_lines(pairs, extra, views, 0)))

@@ -109,6 +109,25 @@ class Param:
         return None
 
 
+@dataclass(frozen=True)
+class FileParam:
+    """A parameter whose value is a data file (trained weights, threshold curves).
+
+    In a diagram the value is a path, relative to the diagram file that writes it (a
+    ``--set`` value: to the working directory). The loader checks that it names a regular
+    file ending in ``ext`` of at most ``max_bytes``, then calls ``read(path)``, which must
+    return the block's parameter values the file fills in (a dict; ``ValueError`` with a
+    one-line reason for a bad file). Those parameters may not also be given in the
+    diagram: a value set twice is an error, never a silent winner.
+    """
+
+    name: str
+    read: Any  # Callable[[str], dict[str, Any]]
+    ext: str = ".npz"
+    max_bytes: int = 64 * 1024 * 1024
+    doc: str = ""
+
+
 def _as_array(value: Any, kind: str) -> np.ndarray | str:
     """Convert a parameter value to a float64 array, or return a complaint."""
     if isinstance(value, str):
@@ -194,6 +213,8 @@ class Block:
     inputs: ClassVar[tuple[In, ...]] = ()
     outputs: ClassVar[tuple[Out, ...]] = ()
     params: ClassVar[tuple[Param, ...]] = ()
+    files: ClassVar[tuple[FileParam, ...]] = ()
+    """File-valued parameters, read at load time into ``params`` (never kernel arguments)."""
     states: ClassVar[tuple[StateVar, ...]] = ()
     rate: ClassVar[Rate] = Rate.inherited()
     noise: ClassVar[int | str] = 0

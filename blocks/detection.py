@@ -3,13 +3,70 @@ ThresholdComparator, PersistenceDecision. All discrete at the observer's sample 
 
 from __future__ import annotations
 
+import json
+import zipfile
+
 import numpy as np
 
 from acsflow.blocks import ops
-from acsflow.blocks._core import Block, In, Out, Param, Rate
+from acsflow.blocks._core import Block, FileParam, In, Out, Param, Rate
 
 NEVER = -1.0
 """Stored in time states that have no value yet (times are >= 0)."""
+
+THRESHOLD_FORMAT = 1
+"""Version of the threshold-curve file (fdi/thresholds.py Thresholds.save)."""
+
+START = Param("start_s", 0.0, unit="s", low=0.0,
+              doc="first sample that counts (earlier hits are skipped)")
+"""Samples before ``start_s`` are skipped: the 6-s averages have no complete interval at
+t = 0, so the FDI chain starts at t = sample_s (diagrams/fdi/)."""
+
+
+def band(mean, std, std_floor, alpha):
+    """A threshold curve: mean + α·max(std, std_floor) [N·m] (section 3.3.3)."""
+    return mean + alpha * np.maximum(std, std_floor)
+
+
+def read_threshold_file(path: str) -> tuple[dict, dict]:
+    """(arrays, metadata) of a threshold-curve file: ``times_min``, ``mean``, ``std``
+    (float64, equal lengths) and the scalar settings; ValueError (one line) when the file
+    is unreadable, of another version or inconsistent."""
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            meta = json.loads(str(data["_manifest"]))
+            arrays = {k: np.asarray(data[k], dtype=np.float64)
+                      for k in ("times_min", "mean", "std")}
+    except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile) as exc:
+        raise ValueError(f"{path}: not a threshold file ({type(exc).__name__})") from None
+    if not isinstance(meta, dict) or meta.pop("format_version", None) != THRESHOLD_FORMAT:
+        raise ValueError(f"{path}: unsupported threshold file version")
+    n = arrays["times_min"].shape
+    if len(n) != 1 or arrays["mean"].shape != n or arrays["std"].shape != n:
+        raise ValueError(f"{path}: threshold curves of different lengths")
+    return arrays, meta
+
+
+def _curves(path: str) -> dict:
+    """ThresholdComparator parameters from a threshold-curve file."""
+    arrays, meta = read_threshold_file(path)
+    try:
+        up = band(arrays["mean"], arrays["std"], float(meta.get("std_floor", 0.0)),
+                  float(meta["alpha_upper"]))
+        lo = band(arrays["mean"], arrays["std"], float(meta.get("std_floor", 0.0)),
+                  float(meta["alpha_lower"]))
+    except (KeyError, TypeError, ValueError) as exc:
+        raise ValueError(f"{path}: bad threshold metadata ({exc})") from None
+    return {"times_min": arrays["times_min"].tolist(), "upper": up.tolist(),
+            "lower": lo.tolist()}
+
+
+def _meta(path: str, key: str, kind=float):
+    meta = read_threshold_file(path)[1]
+    try:
+        return kind(meta[key])
+    except (KeyError, TypeError, ValueError):
+        raise ValueError(f"{path}: the threshold file has no valid {key!r}") from None
 
 
 class MovingAverage(Block):
@@ -33,6 +90,8 @@ class MovingAverage(Block):
     ----------
     window : int >= 1, default 250, samples
     period_s : float > 0, default 6.0, s (the sample period; 0.1 min in the thesis)
+    start_s : float >= 0, default 0.0, s (samples before it are skipped; y = u there)
+    curves : file (threshold-curve .npz, fdi/thresholds.py): sets ``window``
 
     Rate
     ----
@@ -53,7 +112,10 @@ class MovingAverage(Block):
         Param("window", 250, unit="samples", kind="int", low=1, high=100_000,
               doc="samples averaged"),
         Param("period_s", 6.0, unit="s", low=0.0, low_open=True, doc="sample period"),
+        START,
     )
+    files = (FileParam("curves", lambda path: {"window": _meta(path, "window", int)},
+                       doc="threshold-curve file: its window"),)
     rate = Rate.discrete("period_s")
     vectorized = False  # a ring buffer: loops and data-dependent indexing
 
@@ -67,6 +129,8 @@ class MovingAverage(Block):
 
     @staticmethod
     def output(t, x, u, p):
+        if t < p.start_s - 1e-9:
+            return (u.u,)
         n = x.shape[0] - 2
         count = int(x[n])
         pos = int(x[n + 1])
@@ -78,8 +142,10 @@ class MovingAverage(Block):
 
     @staticmethod
     def update(t, x, u, p, w):
-        n = x.shape[0] - 2
         new = x.copy()
+        if t < p.start_s - 1e-9:
+            return new
+        n = x.shape[0] - 2
         pos = int(x[n + 1])
         new[pos] = u.u
         new[n] = min(x[n] + 1.0, float(n))
@@ -113,6 +179,10 @@ class ThresholdComparator(Block):
     upper : array, N*m (upper threshold at each point)
     lower : array, N*m (lower threshold at each point)
     period_s : float > 0, default 6.0, s
+    start_s : float >= 0, default 0.0, s (the first sample; τ counts from it; outside = 0
+        before it)
+    curves : file (threshold-curve .npz, fdi/thresholds.py): sets times_min, upper and
+        lower (mean + α·max(σ, σ_floor))
 
     Rate
     ----
@@ -139,7 +209,9 @@ class ThresholdComparator(Block):
         Param("upper", [1.0], unit="N*m", kind="array", doc="upper threshold curve"),
         Param("lower", [-1.0], unit="N*m", kind="array", doc="lower threshold curve"),
         Param("period_s", 6.0, unit="s", low=0.0, low_open=True, doc="sample period"),
+        START,
     )
+    files = (FileParam("curves", _curves, doc="threshold-curve file: times_min, upper, lower"),)
     rate = Rate.discrete("period_s")
     vectorized = False  # np.interp and branches on the values
 
@@ -162,22 +234,24 @@ class ThresholdComparator(Block):
 
     @classmethod
     def initial_state(cls, values, batch) -> np.ndarray:
-        return np.zeros((batch, 2))
+        out = np.zeros((batch, 2))
+        out[:, 0] = np.asarray(values["start_s"], float).reshape(batch)
+        return out
 
     @staticmethod
     def output(t, x, u, p):
-        changed = x[1] != u.setpoint and t > 0.0
-        since = 0.0 if changed else (t - x[0]) / 60.0
+        changed = x[1] != u.setpoint and t > p.start_s
+        since = 0.0 if changed else max(t - x[0], 0.0) / 60.0
         times = np.atleast_1d(p.times_min)
         upper = np.interp(since, times, np.atleast_1d(p.upper))
         lower = np.interp(since, times, np.atleast_1d(p.lower))
         r = u.residual
-        outside = 1.0 if (r > upper or r < lower) else 0.0
+        outside = 1.0 if (r > upper or r < lower) and t >= p.start_s - 1e-9 else 0.0
         return outside, upper, lower
 
     @staticmethod
     def update(t, x, u, p, w):
-        changed = x[1] != u.setpoint and t > 0.0
+        changed = x[1] != u.setpoint and t > p.start_s
         return (t if changed else x[0], u.setpoint)
 
 
@@ -202,6 +276,7 @@ class PersistenceDecision(Block):
     ----------
     persist_min : float > 0, default 20.0, min
     period_s : float > 0, default 6.0, s
+    curves : file (threshold-curve .npz): sets persist_min
 
     Rate
     ----
@@ -223,6 +298,8 @@ class PersistenceDecision(Block):
               doc="required excursion length"),
         Param("period_s", 6.0, unit="s", low=0.0, low_open=True, doc="sample period"),
     )
+    files = (FileParam("curves", lambda path: {"persist_min": _meta(path, "persist_min")},
+                       doc="threshold-curve file: its persist_min"),)
     rate = Rate.discrete("period_s")
 
     @classmethod

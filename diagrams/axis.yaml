@@ -26,6 +26,13 @@ parameters:
   sample_s: 6.0         # FDI sample period (0.1 min), s
   dt: 0.01              # base step, s
   log_s: 6.0            # logging period, s (0.1 for step-response checks)
+outports:               # when used as a subsystem (diagrams/fdi/axis.yaml)
+  angle: body.angle
+  setpoint: setpoint.angle
+  command_avg: command_avg.y
+  clipped_avg: clipped_avg.y
+  torque_avg: torque_avg.y
+  wheel_speed: wheel.speed
 blocks:
   setpoint:    {type: SetpointSchedule,
                 params: {initial_deg: $setpoint_deg, times_min: $changes_min, angles_deg: $changes_deg}}

@@ -1,6 +1,6 @@
 """``acsflow fdi thresholds|table|robustness|bank``: the one-axis studies (section 4.1, 1.4).
 
-    acsflow fdi thresholds [--axis yaw] [--model models/yaw.npz|baseline] [--approach recall]
+    acsflow fdi thresholds [--axis yaw] [--model models/yaw.npz|baseline|linear] [--approach recall]
     acsflow fdi table vbus|current [--thresholds recall|training] [--axis yaw] [--model M]
     acsflow fdi robustness [--axis yaw] [--model M]
     acsflow fdi bank [--axis yaw] [--model M]         # setpoint ranges 0-10, 10-20, 20-30 deg
@@ -18,7 +18,7 @@ import numpy as np
 
 
 def observer(args):
-    """The residual generator named by ``--model``: a model file, or 'baseline'."""
+    """The residual generator named by ``--model``: a model file, 'baseline' or 'linear'."""
     from acsflow.cli import CLIError
     from acsflow.fdi.model import load_model
     from acsflow.fdi.study import Observer
@@ -26,6 +26,10 @@ def observer(args):
     path = args.model or os.path.join("models", f"{args.axis}.npz")
     if path == "baseline":
         return Observer("baseline")
+    if path == "linear":
+        from acsflow.fdi.rivals import LinearObserver
+
+        return LinearObserver()
     if not os.path.isfile(path):
         raise CLIError(f"{path}: no such model file (make models writes models/AXIS.npz)")
     try:
@@ -252,8 +256,9 @@ def add_study_commands(sub) -> None:
 
     def common(p):
         p.add_argument("--axis", choices=tuple(AXES), default="yaw")
-        p.add_argument("--model", help="observer model file (default models/AXIS.npz), or "
-                                       "'baseline' for command minus trim")
+        p.add_argument("--model", help="observer model file (default models/AXIS.npz), "
+                                       "'baseline' (command minus trim) or 'linear' (the "
+                                       "linear wheel model)")
         p.add_argument("--out", default=os.path.join("out", "fdi"), help="output folder")
         p.add_argument("--quiet", action="store_true", help="no progress bar")
 

@@ -112,13 +112,23 @@ def cmd_isolation(args) -> int:
     return 0
 
 
+def in_loop(args) -> bool:
+    """The pattern diagram's own detectors answer: the ATDNN with the committed models."""
+    return args.detector == "atdnn" and os.path.abspath(args.models) == \
+        os.path.abspath(os.path.join(os.path.dirname(os.path.dirname(__file__)), "models"))
+
+
 def cmd_case(args) -> int:
     from acsflow.fdi import threeaxis
 
-    observers, thresholds = bank(args)
     cases = tuple(args.case) if args.case else (1, 2, 3)
-    sw = threeaxis.case_study(args.pattern, progress=not args.quiet)  # all three, one batch
-    views = threeaxis.observe(sw, observers, thresholds)
+    if in_loop(args):  # the detectors inside diagrams/patterns/*.yaml (diagrams/fdi/)
+        sw = threeaxis.case_study(args.pattern, progress=not args.quiet)
+        views = threeaxis.views_of_run(sw)
+    else:  # another detector: residuals offline from the logged telemetry
+        observers, thresholds = bank(args)
+        sw = threeaxis.case_study(args.pattern, progress=not args.quiet)
+        views = threeaxis.observe(sw, observers, thresholds)
     lines = [f"# Fault pattern {args.pattern} (section 4.2), three {args.detector} observers",
              ""]
     for case in cases:
@@ -140,6 +150,49 @@ def cmd_case(args) -> int:
               {f"case{c}": c - 1 for c in cases})
     print("\n".join(lines))
     print(f"wrote {stem}.md, .png, .rrd")
+    return 0
+
+
+def sweep_of_results(path: str):
+    """A three-axis run's result file (``acsflow run ... --out F.npz``) as a Sweep: every
+    logged signal (B, T, ...) without the t = 0 sample, as the studies keep them."""
+    from acsflow.fdi.sweep import Sweep
+    from acsflow.runtime.results import Results
+
+    res = Results.load(path)
+    t = np.asarray(res.time, float)[1:]
+    sig = {k: np.moveaxis(np.asarray(v, float)[1:], 0, 1) for k, v in res.signals.items()}
+    batch = next(iter(sig.values())).shape[0]
+    return Sweep(t, sig, [{}] * batch, float(t[1] - t[0]))
+
+
+def cmd_declared(args) -> int:
+    """The declarations a pattern run's own detectors made (fdi.flag in its --out file),
+    matched against the pattern's faults when --pattern is given."""
+    from acsflow.cli import CLIError
+    from acsflow.fdi import threeaxis
+
+    try:
+        sw = sweep_of_results(args.result)
+        views = threeaxis.views_of_run(sw)
+    except (OSError, ValueError, KeyError) as exc:
+        raise CLIError(f"{args.result}: not the result of a run with detectors "
+                       f"(diagrams/fdi/acs.yaml; {type(exc).__name__}: {exc})") from None
+    lines = []
+    for b in range(sw[threeaxis.FDI_SIGNALS[-1]].shape[0]):
+        declared = declarations(views, b)
+        if args.pattern:
+            pairs, extra = match(declared, threeaxis.truth(args.pattern, args.case))
+            lines += [f"## scenario {b}: {args.pattern} case {args.case}", ""]
+            lines += report_lines(pairs, extra, views, b) + [""]
+        else:
+            lines += [f"## scenario {b}", ""] + [
+                f"{d['axis']}: declared at {d['time_min']:.1f} min (excursion from "
+                f"{d['onset_min']:.1f} min, {d['magnitude']})" for d in declared] + [""]
+    print("\n".join(lines))
+    if args.rerun:
+        recording(sw, views, args.rerun, "run", {f"scenario{b}": b for b in range(len(sw.cases))})
+        print(f"wrote {args.rerun}")
     return 0
 
 
@@ -243,3 +296,9 @@ def add_threeaxis_commands(sub) -> None:
                    help="report this case (repeatable; default all three)")
     common(p)
     p.set_defaults(func=cmd_case)
+    p = sub.add_parser("declared", help="the declarations in a pattern run's result file")
+    p.add_argument("result", help="an --out file of acsflow run diagrams/patterns/F1.yaml")
+    p.add_argument("--pattern", choices=("F1", "F2"), help="match against its faults")
+    p.add_argument("--case", type=int, choices=(1, 2, 3), default=1)
+    p.add_argument("--rerun", help="also write a Rerun recording with the FDI blueprint")
+    p.set_defaults(func=cmd_declared)

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from acsflow.blocks._core import Block, In, Out, Param, Rate, StateVar
+from acsflow.blocks._core import Block, FileParam, In, Out, Param, Rate, StateVar
+from acsflow.blocks.detection import START
 from acsflow.fdi import recall as rc
 from acsflow.fdi.model import load_model
 
@@ -48,8 +49,9 @@ class ATDNNObserver(Block):
     out_lo, out_hi : float, default −1.0, 1.0, unit N*m (min-max scaling of the torque)
     u0 : float, default 0.0, unit V (the command before the first sample)
     y0 : float, default 0.0, unit N*m (ŷ before the first sample)
-
-    Build the network parameters from a model file with ``observer_params(path)``.
+    start_s : float, default 0.0, unit s, >= 0 (samples before it are skipped: estimate y0)
+    model : file (an ATDNN model .npz, fdi/model.py): sets every parameter above from
+        layout to y0 (:func:`observer_params`)
 
     Rate
     ----
@@ -66,7 +68,7 @@ class ATDNNObserver(Block):
     -------
     ``observer: {type: ATDNNObserver, params: {period_s: 6.0, layout: [2, 1],
     weights: [0.8, 0.5], delays: [1.5, 0.0], out_lo: -0.02, out_hi: 0.02}}``
-    (from a model file, the parameters are observer_params("models/yaw.npz")).
+    (from a model file: ``params: {model: ../../models/yaw.npz, start_s: 6.0}``).
     """
 
     inputs = (
@@ -94,6 +96,7 @@ class ATDNNObserver(Block):
         Param("out_hi", 1.0, unit="N*m", doc="torque scaling high"),
         Param("u0", 0.0, unit="V", doc="command before the first sample"),
         Param("y0", 0.0, unit="N*m", doc="estimate before the first sample"),
+        START,
     )
     states = (StateVar("history"),)
     rate = Rate.discrete("period_s")
@@ -155,6 +158,8 @@ class ATDNNObserver(Block):
 
     @staticmethod
     def output(t, x, u, p):
+        if t < p.start_s - 1e-9:  # before the first sample: the pre-history's estimate
+            return p.y0, p.sign * (u.torque - p.y0)
         cur = np.zeros(int(np.sum(p.layout)))
         yn = _step(x, u.command, p, cur)
         est = (yn + 1.0) * 0.5 * (p.out_hi - p.out_lo) + p.out_lo
@@ -163,6 +168,8 @@ class ATDNNObserver(Block):
     @staticmethod
     def update(t, x, u, p, w):
         xn = x.copy()
+        if t < p.start_s - 1e-9:
+            return xn
         cur = np.zeros(int(np.sum(p.layout)))
         _step(xn, u.command, p, cur)
         rc.push(xn, cur, p.layout, p.tau_max)
@@ -200,6 +207,8 @@ def observer_params(model_path) -> dict:
         "u0": float(model.u0[0]), "y0": float(model.y0),
     }
 
+
+ATDNNObserver.files = (FileParam("model", observer_params, doc="ATDNN model file"),)
 
 BLOCKS = (ATDNNObserver,)
 """The fdi blocks, for a registry built with acsflow.blocks.registry.build_registry."""

@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
-from acsflow.blocks._core import Block, In, Out, Param, Rate
+from acsflow.blocks import ops
+from acsflow.blocks._core import Block, In, Out, Param, Rate, StateVar
+from acsflow.blocks.detection import START
 from acsflow.blocks.wheel import friction_torque
 
 
@@ -69,5 +71,58 @@ class TrimReference(Block):
         return (u.command - friction / (p.kt * p.gd),)
 
 
-BLOCKS = (TrimReference,)
-"""For a registry built with acsflow.blocks.registry.build_registry."""
+
+
+class IntervalMean(Block):
+    """Mean of a sampled signal over each sample interval.  y[k] = (u[k] + u[k−1])/2
+
+    The trapezoid of the signal's samples at the interval's two ends (fdi/inputs.py
+    interval_mean, what the observers were trained on): the wheel speed over the same 6 s
+    as the averaged command. The first sample (at ``start_s``) has no interval before it:
+    y = u there.
+
+    Ports
+    -----
+    u : in, float64, shape (), any unit
+    y : out, float64, shape (), unit of u
+
+    State
+    -----
+    the previous sample of u.
+
+    Parameters
+    ----------
+    period_s : float, default 6.0, unit s, > 0 (sample period)
+    start_s : float, default 0.0, unit s, >= 0 (the first sample; earlier hits skipped)
+
+    Rate
+    ----
+    Discrete, every period_s.
+
+    Feedthrough
+    -----------
+    y depends on u.
+
+    Example
+    -------
+    ``speed_mean: {type: IntervalMean, params: {period_s: 6.0, start_s: 6.0}}``
+    """
+
+    inputs = (In("u"),)
+    outputs = (Out("y", unit="like:u", depends_on=("u",)),)
+    params = (Param("period_s", 6.0, unit="s", low=0.0, low_open=True, doc="sample period"),
+              START)
+    states = (StateVar("previous"),)
+    rate = Rate.discrete("period_s")
+
+    @staticmethod
+    def output(t, x, u, p):
+        first = t < p.start_s + 1e-9
+        return (ops.where(first, u.u, 0.5 * (u.u + x[0])),)
+
+    @staticmethod
+    def update(t, x, u, p, w):
+        return (u.u,)
+
+
+BLOCKS = (TrimReference, IntervalMean)

@@ -54,8 +54,8 @@ class Sweep:
 
 
 def _diagram_hash(diagram: str) -> str:
-    """Hash of the diagram file and of every subsystem file it includes (``type: X.yaml``),
-    recursively."""
+    """Hash of the diagram file, of every subsystem file it includes (``type: X.yaml``),
+    recursively, and of every data file (``.npz``) they name."""
     h, todo, seen = hashlib.sha256(), [os.path.abspath(diagram)], set()
     while todo:
         path = todo.pop()
@@ -67,6 +67,11 @@ def _diagram_hash(diagram: str) -> str:
         h.update(text)
         for name in re.findall(rb"type:\s*([\w./-]+\.yaml)", text):
             todo.append(os.path.normpath(os.path.join(os.path.dirname(path), name.decode())))
+        for name in re.findall(rb"([\w./-]+\.npz)", text):  # file parameters (models, curves)
+            data = os.path.normpath(os.path.join(os.path.dirname(path), name.decode()))
+            if os.path.isfile(data):
+                with open(data, "rb") as fh:
+                    h.update(fh.read())
     return h.hexdigest()
 
 

@@ -80,6 +80,28 @@ def observe(sw: Sweep, observers: dict, thresholds: dict[str, Thresholds],
     return out
 
 
+FDI_SIGNALS = ("fdi.residual", "fdi.filtered", "fdi.upper", "fdi.lower", "fdi.flag")
+"""What the detectors inside a pattern diagram log (diagrams/fdi/acs.yaml outports)."""
+
+
+def views_of_run(sw: Sweep, persist_min: float = 20.0, prefix: str = "fdi.") -> dict[str, AxisView]:
+    """The decided axes of a run whose diagram holds the detectors (diagrams/fdi/acs.yaml):
+    filtered residual, band and flag as the blocks computed them in the loop. A flag rises
+    ``persist_min`` after its excursion began (PersistenceDecision), which gives onset_min."""
+    t = sw.time_min
+    out = {}
+    for i, axis in enumerate(AXES):
+        flag = sw[prefix + "flag"][..., i] > 0.5
+        rise = flag & ~np.concatenate([np.zeros_like(flag[:, :1]), flag[:, :-1]], axis=1)
+        began = np.where(rise, t - persist_min, -np.inf)
+        onset = np.where(flag, np.maximum.accumulate(began, axis=1), -1.0)
+        filtered = sw[prefix + "filtered"][..., i]
+        upper, lower = sw[prefix + "upper"][..., i], sw[prefix + "lower"][..., i]
+        outside = (filtered > upper) | (filtered < lower)
+        out[axis] = AxisView(filtered, upper, lower, Decision(outside, flag, onset, t))
+    return out
+
+
 def observer_bank(models_dir: str, progress: bool = True, name: str = "atdnn"):
     """(observers, thresholds, design sweeps) per axis: detector ``name`` (the ATDNN of
     models_dir/AXIS.npz or a rival, fdi/detectors.py), each with the recall
@@ -141,8 +163,11 @@ def case_overrides(pattern: str, case: int) -> dict:
 
 
 def case_study(pattern: str, cases=(1, 2, 3), progress: bool = True) -> Sweep:
+    """The pattern's cases as one batch; the pattern diagram holds the ATDNN detectors of
+    diagrams/fdi/acs.yaml, whose in-loop decisions :func:`views_of_run` reads."""
     return simulate(pattern_path(pattern), [case_overrides(pattern, c) for c in cases],
-                    signals=ACS_SIGNALS, label=f"case_{pattern}", progress=progress)
+                    signals=ACS_SIGNALS + FDI_SIGNALS, label=f"case_{pattern}",
+                    progress=progress)
 
 
 def truth(pattern: str, case: int) -> list[dict]:

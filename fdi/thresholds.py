@@ -18,15 +18,15 @@ spread over the whole steady part at once (measured: yaw, the 'referenced' obser
 from __future__ import annotations
 
 import json
-import zipfile
 from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from acsflow.blocks.detection import THRESHOLD_FORMAT, band, read_threshold_file
 from acsflow.fdi.decision import decide, minutes_since_change, moving_average
 from acsflow.runtime.results import atomic_write
 
-FORMAT_VERSION = 1
+FORMAT_VERSION = THRESHOLD_FORMAT
 APPROACHES = {"recall": (250, 5.0, -5.0), "training": (305, 25.0, -9.0)}
 """Thesis settings by approach: (window in samples, α_upper, α_lower)."""
 
@@ -52,11 +52,11 @@ class Thresholds:
 
     @property
     def upper(self) -> np.ndarray:
-        return self.mean + self.alpha_upper * self.spread
+        return band(self.mean, self.std, self.std_floor, self.alpha_upper)
 
     @property
     def lower(self) -> np.ndarray:
-        return self.mean + self.alpha_lower * self.spread
+        return band(self.mean, self.std, self.std_floor, self.alpha_lower)
 
     def with_alphas(self, alpha_upper: float, alpha_lower: float) -> Thresholds:
         return Thresholds(**{**asdict(self), "alpha_upper": alpha_upper,
@@ -85,18 +85,7 @@ class Thresholds:
 
     @staticmethod
     def load(path: str) -> Thresholds:
-        try:
-            with np.load(path, allow_pickle=False) as data:
-                meta = json.loads(str(data["_manifest"]))
-                arrays = {k: np.asarray(data[k], dtype=np.float64)
-                          for k in ("times_min", "mean", "std")}
-        except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile) as exc:
-            raise ValueError(f"{path}: not a threshold file ({type(exc).__name__})") from None
-        if meta.pop("format_version", None) != FORMAT_VERSION:
-            raise ValueError(f"{path}: unsupported threshold file version")
-        n = arrays["times_min"].shape
-        if len(n) != 1 or arrays["mean"].shape != n or arrays["std"].shape != n:
-            raise ValueError(f"{path}: threshold curves of different lengths")
+        arrays, meta = read_threshold_file(path)  # the one reader (the blocks use it too)
         try:
             return Thresholds(**arrays, **meta)
         except TypeError as exc:

@@ -29,7 +29,7 @@ import re
 from dataclasses import dataclass, field
 from typing import Any
 
-from acsflow.blocks._core import Block
+from acsflow.blocks._core import Block, FileParam
 from acsflow.runtime.errors import DiagramError, ErrorCollector, Where
 from acsflow.runtime.params import ParamError, resolve_params, suggest
 from acsflow.runtime.yamlfile import LineDict, line_of, load_yaml
@@ -43,6 +43,53 @@ SIM_DEFAULTS = {"dt": 0.01, "duration": 10.0, "integrator": "rk4", "seed": 0}
 MAX_DEPTH = 16
 NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
 WIRE = re.compile(r"^\s*([^\s>-][^\s]*)\s*->\s*([^\s]+)\s*$")
+
+
+class FileText(str):
+    """A string parameter value that remembers the folder of the diagram file writing it,
+    so a file-valued parameter resolves relative to that file (FileParam)."""
+
+    base: str
+
+    def __new__(cls, text: str, base: str):
+        out = super().__new__(cls, text)
+        out.base = base
+        return out
+
+    def __getnewargs__(self):
+        return (str(self), self.base)
+
+
+def _texts(value, base: str):
+    """``value`` with every string (also inside lists) tagged with ``base``."""
+    if isinstance(value, str) and not value.startswith("$"):
+        return FileText(value, base)
+    if isinstance(value, list):
+        return [_texts(v, base) for v in value]
+    return value
+
+
+def read_file_param(fp: FileParam, value, cache: dict) -> dict | str:
+    """The parameter values file parameter ``fp`` reads from ``value`` (a path), or a
+    one-line complaint. Reads are cached per resolved path and modification time."""
+    if not isinstance(value, str):
+        return f"file parameter {fp.name!r} takes a path, got {value!r}"
+    path = os.path.normpath(os.path.join(getattr(value, "base", os.getcwd()), value))
+    if not path.endswith(fp.ext):
+        return f"file parameter {fp.name!r}: {path} is not a {fp.ext} file"
+    if not os.path.isfile(path):
+        return f"file parameter {fp.name!r}: file not found: {path}"
+    if os.path.getsize(path) > fp.max_bytes:
+        return f"file parameter {fp.name!r}: {path} is larger than {fp.max_bytes} bytes"
+    key = ("file", fp.read, path, os.path.getmtime(path))
+    if key not in cache:
+        try:
+            got = fp.read(path)
+            cache[key] = dict(got) if isinstance(got, dict) else f"{path}: reader returned no dict"
+        except ValueError as exc:
+            cache[key] = str(exc).splitlines()[0] if str(exc) else f"{path}: unreadable"
+    got = cache[key]
+    return got if isinstance(got, str) else {**got, "__path__": path}
 
 
 @dataclass(frozen=True)
@@ -100,6 +147,7 @@ class FlatDiagram:
     log: LogSpec
     parameters: dict[str, Any]
     files: tuple[str, ...] = ()  # every diagram file read (top first), for the manifest
+    data_files: tuple[str, ...] = ()  # every file a file parameter read
 
     @property
     def batch(self) -> int:
@@ -132,6 +180,7 @@ class _Flattener:
         self.top: LineDict | None = None
         self.top_params: dict[str, Any] = {}
         self.files: list[str] = []  # diagram files read, in order (each once)
+        self.data_files: list[str] = []  # files read by file parameters (FileParam)
 
     # ----- helpers -----
     def where(self, file, container, key, path: str) -> Where:
@@ -216,7 +265,7 @@ class _Flattener:
         if not isinstance(declared, dict):
             self.errors.add(self.where(file, data, "parameters", "parameters"), "must be a mapping")
             declared = {}
-        values = dict(declared)
+        values = {k: _texts(v, os.path.dirname(os.path.abspath(file))) for k, v in declared.items()}
         for key, value in given.items():
             if key not in declared:
                 self.errors.add(where_in_parent or Where(file, None, "parameters"),
@@ -249,8 +298,9 @@ class _Flattener:
             self.errors.add(self.where(file, spec, "params", f"blocks.{name}.params"),
                             "must be a mapping of parameter names to values")
             given = {}
+        base = os.path.dirname(os.path.abspath(file))
         values = {
-            k: self.subst(v, params, file, given, k, f"blocks.{name}.params.{k}")
+            k: self.subst(_texts(v, base), params, file, given, k, f"blocks.{name}.params.{k}")
             for k, v in given.items()
         }
         kind = spec["type"]
@@ -278,6 +328,8 @@ class _Flattener:
                 values[q.name] = self.overrides[cli]
                 param_where[q.name] = Where("--set", None, cli)
                 self.used.add(cli)
+        if not self.fill_files(block, values, param_where, here, path):
+            return
         try:
             resolved = resolve_params(block, values)
         except ParamError as exc:
@@ -287,6 +339,39 @@ class _Flattener:
             self.failed.add(path)
             return
         self.nodes[path] = LeafNode(path, block, here, [resolved], param_where)
+
+    def fill_files(self, block, values, param_where, here, path) -> bool:
+        """Replace each file parameter of ``block`` in ``values`` by the values its file
+        fills in (FileParam); False (reported) on a bad file or a value set twice."""
+        ok = True
+        for fp in block.files:
+            cli = f"{path}.{fp.name}"
+            if cli in self.overrides:
+                values[fp.name] = self.overrides[cli]
+                param_where[fp.name] = Where("--set", None, cli)
+                self.used.add(cli)
+            if fp.name not in values:
+                continue
+            where = param_where.get(fp.name, here)
+            got = read_file_param(fp, values.pop(fp.name), self.parsed)
+            if isinstance(got, str):
+                self.errors.add(where, got)
+                ok = False
+                continue
+            source = got.pop("__path__")
+            if source not in self.data_files:
+                self.data_files.append(source)
+            for key, value in got.items():
+                if key in values:
+                    self.errors.add(param_where.get(key, where),
+                                    f"parameter {key!r} is set both here and by file "
+                                    f"parameter {fp.name!r} ({source})")
+                    ok = False
+                values[key] = value
+                param_where.setdefault(key, where)
+        if not ok:
+            self.failed.add(path)
+        return ok
 
     def endpoint(self, file, container, key, path, text, prefix, subs, side) -> list[PortRef]:
         """Resolve ``block.port`` in this file to leaf ports (one, or several for inports)."""
@@ -571,5 +656,6 @@ def load_diagram(
         simulation=Simulation(sim[0], sim[1], sim[2], tuple(int(s) for s in seeds)),
         log=log,
         parameters=fl.top_params,
-        files=tuple(fl.files),
+        files=tuple(fl.files + fl.data_files),
+        data_files=tuple(fl.data_files),
     )

@@ -60,8 +60,18 @@ blocks:
       pitch_current_faults: $pitch_current_faults
       yaw_vbus_faults: $yaw_vbus_faults
       yaw_current_faults: $yaw_current_faults
+  # the FDI scheme (Figure 3.8) on every wheel: ../fdi/acs.yaml, one detector per axis
+  fdi:
+    type: ../fdi/acs.yaml
+connections:
+  - acs.command_avg -> fdi.command
+  - acs.clipped_avg -> fdi.clipped
+  - acs.torque_avg -> fdi.torque
+  - acs.wheel_speed -> fdi.speed
+  - acs.setpoint -> fdi.setpoint
 simulation: {dt: $dt, duration: 180000.0, integrator: rk4, seed: 1}   # 3000 min
 log:
   every: 6.0              # 0.1 min, the thesis's sampling period
   signals: [acs.angle, acs.setpoint, acs.command_avg, acs.clipped_avg, acs.torque_avg, acs.wheel_speed,
-            acs.wheel_current, acs.v_bus, acs.i_max]
+            acs.wheel_current, acs.v_bus, acs.i_max, fdi.residual, fdi.filtered, fdi.upper,
+            fdi.lower, fdi.flag]

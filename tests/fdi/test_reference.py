@@ -92,3 +92,19 @@ def test_referenced_command_explains_a_sustained_load():
     assert abs(torque_error(inputs.exo("referenced", sig.command, speed)[..., 0])) < 0.03 * load
     end_speed = inputs.referenced(sig.command, speed)  # trim at the sampled speed
     assert abs(torque_error(end_speed)) > 0.1 * load
+
+
+def test_interval_mean_equals_the_offline_trapezoid():
+    """IntervalMean from start_s = the first sample equals inputs.interval_mean of the
+    records the studies keep (t = 0 dropped)."""
+    from acsflow.fdi.inputs import interval_mean
+    from acsflow.fdi.reference import IntervalMean
+    from acsflow.runtime.harness import BlockHarness
+
+    w = 25.0 + np.cumsum(np.random.default_rng(8).standard_normal(50))
+    h = BlockHarness(IntervalMean, start_s=6.0)
+    x, got = h.initial_state(), []
+    for k, v in enumerate(w):
+        got.append(float(np.ravel(h.outputs(6.0 * k, x, u=v)["y"])[0]))
+        x = h.update(6.0 * k, x, u=v)
+    np.testing.assert_allclose(got[1:], interval_mean(w[1:]), rtol=0, atol=1e-12)

@@ -1,0 +1,80 @@
+# FDI of the three-axis ACS (thesis section 4.1.3, the future work's three observers):
+# one detector per wheel (a residual generator slot + the decision chain of Figure 3.8),
+# each reading its own axis of the acs.yaml vectors, so a flag names the faulty wheel
+# (isolation). Used as a subsystem beside ../acs.yaml (patterns/F1.yaml, F2.yaml); the
+# detector of an axis is chosen by its `type:` line (detectors/atdnn.yaml, linear.yaml,
+# baseline.yaml). Vectors are [roll, pitch, yaw].
+schema: 1
+diagram: fdi_acs
+description: three detectors, one per wheel, on the coupled ACS's telemetry
+parameters:
+  roll_model: ../../models/roll.npz
+  roll_curves: ../../models/roll_thresholds.npz
+  roll_linear_curves: ../../models/roll_linear_thresholds.npz
+  pitch_model: ../../models/pitch.npz
+  pitch_curves: ../../models/pitch_thresholds.npz
+  pitch_linear_curves: ../../models/pitch_linear_thresholds.npz
+  yaw_model: ../../models/yaw.npz
+  yaw_curves: ../../models/yaw_thresholds.npz
+  yaw_linear_curves: ../../models/yaw_linear_thresholds.npz
+  temperature_c: 23.0          # telemetered bearing temperature, degC
+  sample_s: 6.0                # s
+inports:
+  command: {to: [command_split.u], value: [0.0, 0.0, 0.0]}
+  clipped: {to: [clipped_split.u], value: [0.0, 0.0, 0.0]}
+  torque: {to: [torque_split.u], value: [0.0, 0.0, 0.0]}
+  speed: {to: [speed_split.u], value: [0.0, 0.0, 0.0]}
+  setpoint: {to: [setpoint_split.u], value: [0.0, 0.0, 0.0]}
+outports:
+  residual: residual.y
+  filtered: filtered.y
+  upper: upper.y
+  lower: lower.y
+  flag: flag.y
+blocks:
+  command_split: {type: Demux}
+  clipped_split: {type: Demux}
+  torque_split: {type: Demux}
+  speed_split: {type: Demux}
+  setpoint_split: {type: Demux}
+  detect_roll: {type: detectors/atdnn.yaml, params: {model: $roll_model, curves: $roll_curves, temperature_c: $temperature_c, sample_s: $sample_s, start_s: $sample_s}}
+  detect_pitch: {type: detectors/atdnn.yaml, params: {model: $pitch_model, curves: $pitch_curves, temperature_c: $temperature_c, sample_s: $sample_s, start_s: $sample_s}}
+  detect_yaw: {type: detectors/atdnn.yaml, params: {model: $yaw_model, curves: $yaw_curves, temperature_c: $temperature_c, sample_s: $sample_s, start_s: $sample_s}}
+  residual: {type: Mux}
+  filtered: {type: Mux}
+  upper: {type: Mux}
+  lower: {type: Mux}
+  flag: {type: Mux}
+connections:
+  - command_split.x -> detect_roll.command
+  - clipped_split.x -> detect_roll.clipped
+  - torque_split.x -> detect_roll.torque
+  - speed_split.x -> detect_roll.speed
+  - setpoint_split.x -> detect_roll.setpoint
+  - detect_roll.residual -> residual.a
+  - detect_roll.filtered -> filtered.a
+  - detect_roll.upper -> upper.a
+  - detect_roll.lower -> lower.a
+  - detect_roll.flag -> flag.a
+  - command_split.y -> detect_pitch.command
+  - clipped_split.y -> detect_pitch.clipped
+  - torque_split.y -> detect_pitch.torque
+  - speed_split.y -> detect_pitch.speed
+  - setpoint_split.y -> detect_pitch.setpoint
+  - detect_pitch.residual -> residual.b
+  - detect_pitch.filtered -> filtered.b
+  - detect_pitch.upper -> upper.b
+  - detect_pitch.lower -> lower.b
+  - detect_pitch.flag -> flag.b
+  - command_split.z -> detect_yaw.command
+  - clipped_split.z -> detect_yaw.clipped
+  - torque_split.z -> detect_yaw.torque
+  - speed_split.z -> detect_yaw.speed
+  - setpoint_split.z -> detect_yaw.setpoint
+  - detect_yaw.residual -> residual.c
+  - detect_yaw.filtered -> filtered.c
+  - detect_yaw.upper -> upper.c
+  - detect_yaw.lower -> lower.c
+  - detect_yaw.flag -> flag.c
+simulation: {dt: 6.0, duration: 600.0, integrator: euler, seed: 0}
+log: {every: 6.0, signals: [residual.y, filtered.y, flag.y]}

@@ -1,0 +1,40 @@
+# Residual generator slot: the ATDNN observer (thesis Figure 3.8) reading the referenced
+# command (the 6-s command minus the friction trim at the interval's mean wheel speed,
+# fdi/inputs.py), recalled recurrently in the loop, then the decision chain. Every
+# detector file here has the same inports and outports, so a diagram swaps them by its
+# `type:` line (atdnn.yaml, linear.yaml, baseline.yaml).
+schema: 1
+diagram: atdnn
+description: ATDNN residual generator and decision chain of one wheel
+parameters:
+  model: ../../../models/yaw.npz            # trained observer (fdi/model.py)
+  curves: ../../../models/yaw_thresholds.npz   # its threshold curves
+  temperature_c: 23.0                       # telemetered bearing temperature, degC
+  sample_s: 6.0                             # s
+  start_s: 6.0                              # first complete 6-s sample, s
+inports:
+  command: {to: [reference.command], value: 2.105}   # 6-s averaged command, V
+  clipped: {to: [], value: 2.105}                    # 6-s average of the clipped command, V
+  torque: {to: [observer.torque], value: 0.0}        # 6-s averaged reaction torque, N*m
+  speed: {to: [speed_mean.u], value: 25.0}           # sampled wheel speed, rad/s
+  setpoint: {to: [decision.setpoint], value: 0.0}    # rad
+outports:
+  residual: observer.residual
+  filtered: decision.filtered
+  upper: decision.upper
+  lower: decision.lower
+  outside: decision.outside
+  flag: decision.flag
+blocks:
+  speed_mean: {type: IntervalMean, params: {period_s: $sample_s, start_s: $start_s}}
+  reference:  {type: TrimReference, params: {temperature_c: $temperature_c}}
+  observer:   {type: ATDNNObserver, params: {model: $model, period_s: $sample_s,
+               start_s: $start_s}}
+  decision:   {type: ../decision.yaml, params: {curves: $curves, sample_s: $sample_s,
+               start_s: $start_s}}
+connections:
+  - speed_mean.y -> reference.speed
+  - reference.referenced -> observer.command
+  - observer.residual -> decision.residual
+simulation: {dt: 6.0, duration: 600.0, integrator: euler, seed: 0}
+log: {every: 6.0, signals: [observer.residual, decision.filtered, decision.flag]}

@@ -1,0 +1,111 @@
+"""File-valued parameters (FileParam): trained weights and threshold curves loaded into
+blocks by the diagram loader, relative to the diagram file, with one-line errors."""
+
+import os
+import shutil
+
+import numpy as np
+import pytest
+
+from acsflow.blocks.detection import MovingAverage, PersistenceDecision, ThresholdComparator
+from acsflow.fdi.observer import observer_params
+from acsflow.fdi.registry import REGISTRY
+from acsflow.fdi.thresholds import Thresholds
+from acsflow.runtime.errors import DiagramError
+from acsflow.runtime.harness import BlockHarness
+from acsflow.runtime.loader import load_diagram
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+MODELS = os.path.join(ROOT, "models")
+
+DIAGRAM = """schema: 1
+diagram: t
+parameters:
+  model: {model}
+blocks:
+  src: {{type: Constant, params: {{value: 2.0}}}}
+  obs: {{type: ATDNNObserver, params: {{model: $model{extra}}}}}
+connections:
+  - src.y -> obs.command
+  - src.y -> obs.torque
+simulation: {{dt: 6.0, duration: 60.0, integrator: euler}}
+"""
+
+
+def _write(folder, model="data/yaw.npz", extra=""):
+    path = folder / "d.yaml"
+    path.write_text(DIAGRAM.format(model=model, extra=extra))
+    return str(path)
+
+
+@pytest.fixture
+def folder(tmp_path):
+    (tmp_path / "data").mkdir()
+    shutil.copy(os.path.join(MODELS, "yaw.npz"), tmp_path / "data" / "yaw.npz")
+    return tmp_path
+
+
+def test_model_file_relative_to_the_diagram(folder, monkeypatch):
+    monkeypatch.chdir(ROOT)  # not the diagram's folder: the path must not resolve from here
+    flat = load_diagram(_write(folder), REGISTRY)
+    got = flat.nodes["obs"].params[0]
+    want = observer_params(os.path.join(MODELS, "yaw.npz"))
+    for key, value in want.items():
+        np.testing.assert_array_equal(np.asarray(got[key], float), np.asarray(value, float))
+    assert os.path.join(str(folder), "data", "yaw.npz") in flat.files  # in the manifest
+
+
+@pytest.mark.parametrize("model,extra,message", [
+    ("data/none.npz", "", "file not found"),
+    ("data/yaw.txt", "", "is not a .npz file"),
+    ("data/yaw.npz", ", weights: [1.0, 2.0]", "set both here and by file parameter 'model'"),
+    ("data/bad.npz", "", "bad.npz"),
+])
+def test_bad_file_parameters_are_one_line_errors(folder, model, extra, message):
+    (folder / "data" / "bad.npz").write_bytes(b"not a zip file")
+    (folder / "data" / "yaw.txt").write_text("x")
+    with pytest.raises(DiagramError) as info:
+        load_diagram(_write(folder, model, extra), REGISTRY)
+    text = str(info.value)
+    assert message in text and "d.yaml:" in text
+    assert len(text.strip().splitlines()) == 1
+
+
+def test_threshold_file_fills_the_decision_blocks():
+    path = os.path.join(MODELS, "yaw_thresholds.npz")
+    th = Thresholds.load(path)
+    comp = ThresholdComparator.files[0].read(path)
+    np.testing.assert_array_equal(comp["upper"], th.upper)
+    np.testing.assert_array_equal(comp["lower"], th.lower)
+    assert MovingAverage.files[0].read(path) == {"window": th.window}
+    assert PersistenceDecision.files[0].read(path) == {"persist_min": th.persist_min}
+
+
+def test_chain_from_start_s_equals_the_offline_decision():
+    """The decision blocks with start_s = one sample skip t = 0 and then equal
+    Thresholds.decide on the records from t = sample_s (what the studies log)."""
+    rng = np.random.default_rng(3)
+    n, s = 500, 6.0
+    th = Thresholds(np.arange(0.0, 30.0, 0.1), np.zeros(300), np.full(300, 1.0), 3.0, -3.0,
+                    window=25)
+    setpoint = np.repeat([0.0, 0.05, 0.1], [1, 200, 299])  # the first sample is t = 0
+    residual = np.cumsum(rng.standard_normal(n)) * 0.4
+    ma = BlockHarness(MovingAverage, window=25, start_s=s)
+    cmp_ = BlockHarness(ThresholdComparator, start_s=s, times_min=th.times_min.tolist(),
+                        upper=th.upper.tolist(), lower=th.lower.tolist())
+    dec = BlockHarness(PersistenceDecision)
+    xs = [h.initial_state() for h in (ma, cmp_, dec)]
+    flags = []
+    for k in range(n):
+        t = k * s
+        y = ma.outputs(t, xs[0], u=residual[k])["y"]
+        c = cmp_.outputs(t, xs[1], residual=y, setpoint=setpoint[k])
+        f = dec.outputs(t, xs[2], outside=c["outside"])["flag"]
+        xs = [ma.update(t, xs[0], u=residual[k]),
+              cmp_.update(t, xs[1], residual=y, setpoint=setpoint[k]),
+              dec.update(t, xs[2], outside=c["outside"])]
+        flags.append(float(np.ravel(f)[0]))
+    want = th.decide(residual[None, 1:], setpoint[None, 1:], np.arange(1, n) * s / 60.0)
+    assert want.flag.any() and not want.flag.all()  # the record exercises the rule
+    np.testing.assert_array_equal(np.array(flags[1:]), want.flag[0].astype(float))
+    assert flags[0] == 0.0
