@@ -53,7 +53,7 @@ results: $(STAMP)
 	for axis in roll pitch yaw; do \
 	  $(BIN)/acsflow fdi train-gru --axis $$axis || exit 1; \
 	done
-	$(BIN)/python -m acsflow.fdi.results_doc
+	$(BIN)/python -m acsflow.results_doc
 
 lint: $(STAMP)
 	$(BIN)/ruff check blocks runtime fdi acsflow tests

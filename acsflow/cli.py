@@ -358,7 +358,7 @@ def build_parser() -> argparse.ArgumentParser:
     from acsflow.design_pid import add_parser as add_design_pid
 
     add_design_pid(sub)
-    from acsflow.fdi.cli import add_fdi_commands
+    from acsflow.fdi_commands.main import add_fdi_commands
 
     add_fdi_commands(sub)
     return parser

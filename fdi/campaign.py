@@ -19,7 +19,7 @@ import numpy as np
 
 from acsflow.fdi import plant
 
-AXES = tuple(plant.AXES)
+AXES = plant.AXES
 KINDS = ("vbus", "current")
 NOMINAL = {"vbus": 8.0, "current": 1.0}
 CLASSES = {"vbus": {"large": (0.0, 2.0), "medium": (2.0, 4.0), "small": (4.0, 5.0)},
@@ -137,7 +137,7 @@ def overrides(scenario: Scenario, axis: str | None = None, rows: int = 2) -> dic
         return {"setpoint_deg": scenario.setpoint_deg[axis],
                 "vbus_faults": _rows(scenario, axis, "vbus", rows),
                 "current_faults": _rows(scenario, axis, "current", rows),
-                "inertia": plant.AXES[axis], "kd": plant.kd(axis), "omega0": w,
+                "inertia": plant.INERTIA[axis], "kd": plant.kd(axis), "omega0": w,
                 "trim_v": float(plant.friction_trim_v(w)),
                 "seed": 3 * scenario.seed + AXES.index(axis)}
     out: dict = {"seed": scenario.seed}

@@ -17,9 +17,9 @@ Three kinds, recorded in every model file (``ATDNNModel.exo_input``):
   the trim change (0.16-0.21 V between 0 and 40 degC).
 * ``speed``: u and the measured wheel speed ω [rad/s] as a second exogenous channel.
 
-The same function serves training (fdi/datasets.py) and offline recall (fdi/cli.py,
-fdi/evaluate.py); in a diagram the ``TrimReference`` block (fdi/reference.py) computes the
-referenced command in front of the ATDNNObserver block.
+The same function serves training (fdi/datasets.py) and offline recall
+(acsflow/fdi_commands/main.py); in a diagram the ``TrimReference`` block (fdi/reference.py)
+computes the referenced command in front of the ATDNNObserver block.
 """
 
 from __future__ import annotations

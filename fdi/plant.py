@@ -6,7 +6,10 @@ import numpy as np
 
 from acsflow.blocks.wheel import BearingFriction, MotorTorqueControl, friction_torque
 
-AXES = {"roll": 17.0, "pitch": 15.0, "yaw": 22.0}
+AXES = ("roll", "pitch", "yaw")
+"""The axes, in the order of every 3-vector of the three-axis diagrams (x, y, z)."""
+
+INERTIA = {"roll": 17.0, "pitch": 15.0, "yaw": 22.0}
 """Body inertia per axis, kg·m² (thesis Table 2.3)."""
 
 KD_PER_INERTIA = -60.0
@@ -14,7 +17,7 @@ KD_PER_INERTIA = -60.0
 
 
 def kd(axis: str) -> float:
-    return KD_PER_INERTIA * AXES[axis]
+    return KD_PER_INERTIA * INERTIA[axis]
 
 
 _MOTOR = {q.name: q.default for q in MotorTorqueControl.params}

@@ -11,6 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from acsflow.fdi.plant import AXES
 from acsflow.runtime.results import Results
 
 
@@ -29,7 +30,6 @@ class AxisSignals:
                            self.setpoint[b:b + 1], self.sample_s)
 
 
-AXES = ("roll", "pitch", "yaw")
 
 
 def extract(results: Results, command: str, torque: str, setpoint: str,

@@ -19,12 +19,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from acsflow.fdi import events, study
+from acsflow.fdi import events, plant, study
 from acsflow.fdi.decision import Decision, minutes_since_change, moving_average
 from acsflow.fdi.sweep import ROOT, Sweep, simulate
 from acsflow.fdi.thresholds import Thresholds
 
-AXES = ("roll", "pitch", "yaw")
+AXES = plant.AXES
 ACS_SIGNALS = ("acs.angle", "acs.setpoint", "acs.command_avg", "acs.torque_avg",
                "acs.wheel_speed", "acs.wheel_current", "acs.v_bus", "acs.i_max",
                "acs.clipped_avg")

@@ -1,8 +1,11 @@
-"""Import direction: blocks <- runtime <- fdi, checked on the source (ast), not at run time.
+"""Import direction: blocks <- runtime <- fdi <- acsflow (the command line), checked on
+the source (ast), not at run time.
 
-blocks/ imports nothing from acsflow.runtime, acsflow.fdi or acsflow.cli, and neither torch
-nor rerun; runtime/ imports nothing from acsflow.fdi or acsflow.cli. Imports inside
-functions count too (a lazy import is still a dependency).
+blocks/ imports nothing from acsflow.runtime, acsflow.fdi or the command line, and neither
+torch nor rerun; runtime/ imports nothing from acsflow.fdi or the command line; fdi/
+imports nothing from the command line (acsflow.cli, acsflow.fdi_commands, acsflow.demo,
+acsflow.results_doc). Imports inside functions count too (a lazy import is still a
+dependency).
 """
 
 from __future__ import annotations
@@ -14,9 +17,12 @@ import pytest
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 PACKAGES = {"blocks": "acsflow.blocks", "runtime": "acsflow.runtime", "fdi": "acsflow.fdi"}
+COMMAND_LINE = ("acsflow.cli", "acsflow.fdi_commands", "acsflow.demo", "acsflow.results_doc",
+                "acsflow.design_pid")
 FORBIDDEN = {
-    "blocks": ("acsflow.runtime", "acsflow.fdi", "acsflow.cli", "torch", "rerun"),
-    "runtime": ("acsflow.fdi", "acsflow.cli"),
+    "blocks": ("acsflow.runtime", "acsflow.fdi", *COMMAND_LINE, "torch", "rerun"),
+    "runtime": ("acsflow.fdi", *COMMAND_LINE),
+    "fdi": COMMAND_LINE,
 }
 
 
@@ -97,6 +103,15 @@ def test_checker_finds_forbidden_imports_in_blocks(source):
 ])
 def test_checker_allows_the_rest_in_blocks(source):
     assert not violations(imported_modules(source, "acsflow.blocks"), FORBIDDEN["blocks"])
+
+
+@pytest.mark.parametrize("source", [
+    "from acsflow.cli import CLIError",
+    "def f():\n    from acsflow.fdi_commands.threeaxis import match\n",
+    "import acsflow.results_doc",
+])
+def test_checker_finds_the_command_line_in_fdi(source):
+    assert violations(imported_modules(source, "acsflow.fdi"), FORBIDDEN["fdi"])
 
 
 def test_checker_relative_import_in_subpackage():

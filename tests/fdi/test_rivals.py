@@ -119,8 +119,8 @@ def test_detectors_by_name_and_the_steady_state_gain():
 def test_a_confirmed_pair_by_name():
     import argparse
 
-    from acsflow.fdi.cli_threeaxis import detector_name
     from acsflow.fdi.detectors import Confirmed, detector
+    from acsflow.fdi_commands.threeaxis import detector_name
 
     pair = detector("atdnn&linear", "yaw", "models")
     assert isinstance(pair, Confirmed) and pair.name == "yaw&linear"

@@ -3,8 +3,8 @@
 import numpy as np
 
 from acsflow.fdi import threeaxis
-from acsflow.fdi.cli_threeaxis import match
 from acsflow.fdi.decision import decide
+from acsflow.fdi_commands.threeaxis import match
 
 
 def test_case_rows_have_one_shape_and_the_right_faulty_wheels():

@@ -114,8 +114,10 @@ def cmd_isolation(args) -> int:
 
 def in_loop(args) -> bool:
     """The pattern diagram's own detectors answer: the ATDNN with the committed models."""
-    return args.detector == "atdnn" and os.path.abspath(args.models) == \
-        os.path.abspath(os.path.join(os.path.dirname(os.path.dirname(__file__)), "models"))
+    from acsflow.fdi.sweep import ROOT
+
+    return args.detector == "atdnn" and \
+        os.path.abspath(args.models) == os.path.join(ROOT, "models")
 
 
 def cmd_case(args) -> int:

@@ -5,9 +5,9 @@
     acsflow fdi recall --model models/yaw.npz --diagram diagrams/setpoint.yaml
                        [--set KEY=VALUE] [--batch KEY=V1,V2] --out out/recall.npz
 
-The studies register themselves from fdi/cli_study.py (thresholds, table, robustness,
-bank), fdi/cli_threeaxis.py (isolation, case) and fdi/cli_campaign.py (campaign,
-train-gru). Errors are one line with exit code 2 (acsflow.cli.CLIError / ValueError).
+The studies register themselves from study.py (thresholds, table, robustness, bank),
+threeaxis.py (isolation, case, declared) and campaign.py (campaign, train-gru) beside this
+file. Errors are one line with exit code 2 (acsflow.cli.CLIError / ValueError).
 """
 
 from __future__ import annotations
@@ -235,14 +235,14 @@ def add_fdi_commands(subparsers) -> None:
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_recall)
 
-    from acsflow.fdi.cli_study import add_study_commands
+    from acsflow.fdi_commands.study import add_study_commands
 
     add_study_commands(sub)
 
-    from acsflow.fdi.cli_threeaxis import add_threeaxis_commands
+    from acsflow.fdi_commands.threeaxis import add_threeaxis_commands
 
     add_threeaxis_commands(sub)
 
-    from acsflow.fdi.cli_campaign import add_campaign_commands
+    from acsflow.fdi_commands.campaign import add_campaign_commands
 
     add_campaign_commands(sub)
