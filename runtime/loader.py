@@ -275,6 +275,13 @@ class _Flattener:
         for key in declared:
             cli = f"{head}.{key}" if head else key
             if cli in self.overrides:
+                if key in given:  # the parent sets it: an override here would beat it silently
+                    self.errors.add(Where("--set", None, cli),
+                                    f"the parent diagram sets {key!r} of {head} "
+                                    f"(at {where_in_parent}); override the parent's "
+                                    "parameter instead")
+                    self.used.add(cli)
+                    continue
                 values[key] = self.overrides[cli]
                 self.used.add(cli)
         return values

@@ -109,3 +109,16 @@ def test_chain_from_start_s_equals_the_offline_decision():
     assert want.flag.any() and not want.flag.all()  # the record exercises the rule
     np.testing.assert_array_equal(np.array(flags[1:]), want.flag[0].astype(float))
     assert flags[0] == 0.0
+
+
+def test_a_parameter_the_pattern_sets_cannot_be_overridden_in_its_subsystem():
+    """F1 passes its setpoint to acs.yaml: --set acs.yaw_setpoint_deg would silently beat
+    F1's own setpoint_deg, so it is a one-line error naming the parent's line."""
+    f1 = os.path.join(ROOT, "diagrams", "patterns", "F1.yaml")
+    with pytest.raises(DiagramError) as info:
+        load_diagram(f1, REGISTRY, [{"acs.yaw_setpoint_deg": 4.0}])
+    text = str(info.value)
+    assert "F1.yaml:" in text and "override the parent's parameter" in text
+    assert len(text.strip().splitlines()) == 1
+    flat = load_diagram(f1, REGISTRY, [{"acs.inertia": [17.0, 15.0, 20.0]}])  # F1 leaves it
+    assert flat.nodes["acs/body"].params[0]["inertia"] == [17.0, 15.0, 20.0]
