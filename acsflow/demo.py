@@ -27,8 +27,9 @@ DURATION_MIN = 3000.0
 
 def main(out: str, duration_min: float = DURATION_MIN) -> int:
     from acsflow.fdi import threeaxis
+    from acsflow.fdi.scoring import declarations, match
     from acsflow.fdi.sweep import simulate
-    from acsflow.fdi_commands.threeaxis import declarations, figure, match, recording, report_lines
+    from acsflow.fdi_commands.threeaxis import figure, recording, report_lines
     from acsflow.runtime.results import atomic_write
 
     started = time.perf_counter()

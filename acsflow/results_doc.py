@@ -18,8 +18,8 @@ import numpy as np
 
 from acsflow.fdi import compare, plant, study, tables, threeaxis
 from acsflow.fdi.detectors import STEADY_LEVELS_V, steady_gain
+from acsflow.fdi.scoring import already_flagged, declarations, match
 from acsflow.fdi.sweep import ROOT
-from acsflow.fdi_commands.threeaxis import already_flagged, declarations, match
 
 AXIS = "yaw"  # the thesis's observed axis for Tables 4.1-4.6
 

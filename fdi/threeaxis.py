@@ -93,7 +93,8 @@ def views_of_run(sw: Sweep, persist_min: float = 20.0, prefix: str = "fdi.") -> 
     for i, axis in enumerate(AXES):
         flag = sw[prefix + "flag"][..., i] > 0.5
         rise = flag & ~np.concatenate([np.zeros_like(flag[:, :1]), flag[:, :-1]], axis=1)
-        began = np.where(rise, t - persist_min, -np.inf)
+        back = int(round(persist_min * 60.0 / sw.sample_s))  # samples from onset to flag
+        began = np.where(rise, t[np.maximum(np.arange(t.size) - back, 0)], -np.inf)
         onset = np.where(flag, np.maximum.accumulate(began, axis=1), -1.0)
         filtered = sw[prefix + "filtered"][..., i]
         upper, lower = sw[prefix + "upper"][..., i], sw[prefix + "lower"][..., i]

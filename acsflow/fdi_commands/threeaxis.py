@@ -16,6 +16,7 @@ import os
 import numpy as np
 
 from acsflow.fdi.detectors import DETECTORS, known
+from acsflow.fdi.scoring import already_flagged, declarations, match
 from acsflow.fdi.threeaxis import AXES
 
 
@@ -31,33 +32,6 @@ def bank(args):
         raise CLIError(f"--detector {args.detector}: {exc} (make models writes "
                        f"{args.models}/AXIS.npz, acsflow fdi train-gru the GRUs)") from None
     return observers, thresholds
-
-
-def match(declared: list[dict], faults: list[dict], grace_min: float = 60.0):
-    """Pair each fault with the first declaration on its axis within [onset, removal +
-    grace]. Later declarations in that window (the residual re-entering the band, e.g. at a
-    setpoint change, and leaving it again) repeat the same fault; the declarations in no
-    fault's window are false alarms (axis, declaration)."""
-    def window(f, d):
-        return d["axis"] == f["axis"] and \
-            f["onset_min"] <= d["time_min"] <= f["removal_min"] + grace_min
-
-    pairs = [(f, next((d for d in declared if window(f, d)), None)) for f in faults]
-    extra = [d for d in declared if not any(window(f, d) for f in faults)]
-    return pairs, extra
-
-
-def already_flagged(views, b: int, fault: dict) -> float | None:
-    """When the flag that is up on the fault's axis at its onset was raised (None: the
-    flag is down): an earlier, still-flagged fault on the same wheel covers this one."""
-    d = views[fault["axis"]].decision
-    k = int(np.searchsorted(d.time_min, fault["onset_min"]))
-    if k >= d.time_min.size or not d.flag[b, k]:
-        return None
-    j = k
-    while j > 0 and d.flag[b, j - 1]:
-        j -= 1
-    return float(d.time_min[j])
 
 
 def report_lines(pairs, extra, views=None, b: int = 0) -> list[str]:
@@ -79,11 +53,6 @@ def report_lines(pairs, extra, views=None, b: int = 0) -> list[str]:
     lines += ["", f"Declarations matching no fault (false alarms): {len(extra)}"
               + "".join(f"; {d['axis']} at t = {d['time_min']:.1f} min" for d in extra)]
     return lines
-
-
-def declarations(views, b: int) -> list[dict]:
-    out = [{"axis": axis, **d} for axis, v in views.items() for d in v.declared(b)]
-    return sorted(out, key=lambda d: d["time_min"])
 
 
 def cmd_isolation(args) -> int:
@@ -121,7 +90,7 @@ def in_loop(args) -> bool:
 
 
 def cmd_case(args) -> int:
-    from acsflow.fdi import threeaxis
+    from acsflow.fdi import scoring, threeaxis
 
     cases = tuple(args.case) if args.case else (1, 2, 3)
     if in_loop(args):  # the detectors inside diagrams/patterns/*.yaml (diagrams/fdi/)
@@ -145,13 +114,16 @@ def cmd_case(args) -> int:
     os.makedirs(args.out, exist_ok=True)
     stem = os.path.join(args.out, f"case_{args.pattern}" + _suffix(args))
     _write(stem + ".md", "\n".join(lines) + "\n")
+    scored = [scoring.rows(views, c - 1, threeaxis.truth(args.pattern, c)) for c in cases]
+    scoring.write_csv([r for f, _ in scored for r in f], stem + "_faults.csv")
+    scoring.write_csv([a for _, e in scored for a in e], stem + "_false_alarms.csv")
     figure(sw, views, cases[0] - 1, stem + ".png",
            f"{args.pattern} case {cases[0]} (faulty: {', '.join(threeaxis.CASES[cases[0]])}), "
            f"detector {args.detector}")
     recording(sw, views, stem + ".rrd", f"case_{args.pattern}",
               {f"case{c}": c - 1 for c in cases})
     print("\n".join(lines))
-    print(f"wrote {stem}.md, .png, .rrd")
+    print(f"wrote {stem}.md, .png, .rrd, _faults.csv, _false_alarms.csv")
     return 0
 
 

@@ -4,7 +4,7 @@ import numpy as np
 
 from acsflow.fdi import threeaxis
 from acsflow.fdi.decision import decide
-from acsflow.fdi_commands.threeaxis import match
+from acsflow.fdi.scoring import match
 
 
 def test_case_rows_have_one_shape_and_the_right_faulty_wheels():
@@ -73,3 +73,42 @@ def test_observe_a_confirmed_pair_flags_only_where_both_residuals_persist_outsid
     (d,) = threeaxis.observe(sw, {"yaw": long}, {"yaw": ConfirmedThresholds(band, band)})[
         "yaw"].declared(0)
     assert abs(d["onset_min"] - 20.1) < 1e-9 and abs(d["time_min"] - 40.1) < 1e-9
+
+
+def test_views_of_run_read_the_in_loop_flags_like_the_offline_decision(tmp_path):
+    """Declarations from logged fdi.* signals (the blocks' flags) equal those of the
+    offline decision on the same residuals; the scored rows and CSV name each fault."""
+    from acsflow.fdi import scoring
+    from acsflow.fdi.sweep import Sweep
+    from acsflow.fdi.thresholds import Thresholds
+
+    rng = np.random.default_rng(4)
+    n = 2000
+    t = np.arange(1, n + 1) * 0.1
+    th = Thresholds(np.arange(0.0, 30.0, 0.1), np.zeros(300), np.full(300, 1.0), 3.0, -3.0,
+                    window=25)
+    residual = np.cumsum(rng.standard_normal((1, n, 3)), axis=1) * 0.2
+    setpoint = np.zeros((1, n, 3))
+    sig, offline = {}, {}
+    for i, axis in enumerate(threeaxis.AXES):
+        d = th.decide(residual[..., i], setpoint[..., i], t)
+        from acsflow.fdi.decision import moving_average
+        f = moving_average(residual[..., i], th.window)
+        offline[axis] = threeaxis.AxisView(f, np.full_like(f, th.upper[-1]),
+                                           np.full_like(f, th.lower[-1]), d)
+    for key, get in (("filtered", lambda v: v.filtered), ("upper", lambda v: v.upper),
+                     ("lower", lambda v: v.lower), ("flag", lambda v: v.decision.flag * 1.0),
+                     ("residual", lambda v: v.filtered)):
+        sig[f"fdi.{key}"] = np.stack([get(offline[a]) for a in threeaxis.AXES], axis=-1)
+    sw = Sweep(t * 60.0, sig, [{}], 6.0)
+    loop = threeaxis.views_of_run(sw)
+    want = scoring.declarations(offline, 0)
+    assert want and scoring.declarations(loop, 0) == want
+    truth = [{"axis": "yaw", "kind": "vbus", "value": 4.0, "onset_min": 0.0,
+              "removal_min": 1e9}]
+    faults, extra = scoring.rows(loop, 0, truth)
+    assert faults[0].axis == "yaw" and faults[0].declared_min == min(
+        d["time_min"] for d in want if d["axis"] == "yaw")
+    assert len(extra) == sum(d["axis"] != "yaw" for d in want)
+    scoring.write_csv(faults, str(tmp_path / "f.csv"))
+    assert (tmp_path / "f.csv").read_text().splitlines()[0].startswith("scenario,axis,kind")
