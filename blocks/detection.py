@@ -163,11 +163,11 @@ class ThresholdComparator(Block):
 
     Ports
     -----
-    residual : in, float64 scalar, N*m (the filtered residual)
+    residual : in, float64 scalar, any unit (the filtered residual: N*m, V for the baseline)
     setpoint : in, float64 scalar, rad
     outside : out, float64 scalar (1.0 outside the band, else 0.0)
-    upper : out, float64 scalar, N*m (the upper threshold now)
-    lower : out, float64 scalar, N*m (the lower threshold now)
+    upper : out, float64 scalar, unit of residual (the upper threshold now)
+    lower : out, float64 scalar, unit of residual (the lower threshold now)
 
     State
     -----
@@ -198,11 +198,11 @@ class ThresholdComparator(Block):
     upper: [1.0e-3, 1.0e-4], lower: [-1.0e-3, -1.0e-4]}}``
     """
 
-    inputs = (In("residual", unit="N*m"), In("setpoint", unit="rad"))
+    inputs = (In("residual"), In("setpoint", unit="rad"))
     outputs = (
         Out("outside", unit="1"),
-        Out("upper", unit="N*m"),
-        Out("lower", unit="N*m"),
+        Out("upper", unit="like:residual"),
+        Out("lower", unit="like:residual"),
     )
     params = (
         Param("times_min", [0.0], unit="min", kind="array", low=0.0, doc="curve abscissae"),
