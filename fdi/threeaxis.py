@@ -19,12 +19,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from acsflow.fdi import events, study
+from acsflow.fdi import events, plant, study
 from acsflow.fdi.decision import Decision, minutes_since_change, moving_average
 from acsflow.fdi.sweep import ROOT, Sweep, simulate
 from acsflow.fdi.thresholds import Thresholds
 
-AXES = ("roll", "pitch", "yaw")
+AXES = plant.AXES
 ACS_SIGNALS = ("acs.angle", "acs.setpoint", "acs.command_avg", "acs.torque_avg",
                "acs.wheel_speed", "acs.wheel_current", "acs.v_bus", "acs.i_max",
                "acs.clipped_avg")
@@ -77,6 +77,29 @@ def observe(sw: Sweep, observers: dict, thresholds: dict[str, Thresholds],
                              np.interp(since, th.times_min, th.upper),
                              np.interp(since, th.times_min, th.lower),
                              th.decide(r, get["setpoint"], sw.time_min))
+    return out
+
+
+FDI_SIGNALS = ("fdi.residual", "fdi.filtered", "fdi.upper", "fdi.lower", "fdi.flag")
+"""What the detectors inside a pattern diagram log (diagrams/fdi/acs.yaml outports)."""
+
+
+def views_of_run(sw: Sweep, persist_min: float = 20.0, prefix: str = "fdi.") -> dict[str, AxisView]:
+    """The decided axes of a run whose diagram holds the detectors (diagrams/fdi/acs.yaml):
+    filtered residual, band and flag as the blocks computed them in the loop. A flag rises
+    ``persist_min`` after its excursion began (PersistenceDecision), which gives onset_min."""
+    t = sw.time_min
+    out = {}
+    for i, axis in enumerate(AXES):
+        flag = sw[prefix + "flag"][..., i] > 0.5
+        rise = flag & ~np.concatenate([np.zeros_like(flag[:, :1]), flag[:, :-1]], axis=1)
+        back = int(round(persist_min * 60.0 / sw.sample_s))  # samples from onset to flag
+        began = np.where(rise, t[np.maximum(np.arange(t.size) - back, 0)], -np.inf)
+        onset = np.where(flag, np.maximum.accumulate(began, axis=1), -1.0)
+        filtered = sw[prefix + "filtered"][..., i]
+        upper, lower = sw[prefix + "upper"][..., i], sw[prefix + "lower"][..., i]
+        outside = (filtered > upper) | (filtered < lower)
+        out[axis] = AxisView(filtered, upper, lower, Decision(outside, flag, onset, t))
     return out
 
 
@@ -141,8 +164,11 @@ def case_overrides(pattern: str, case: int) -> dict:
 
 
 def case_study(pattern: str, cases=(1, 2, 3), progress: bool = True) -> Sweep:
+    """The pattern's cases as one batch; the pattern diagram holds the ATDNN detectors of
+    diagrams/fdi/acs.yaml, whose in-loop decisions :func:`views_of_run` reads."""
     return simulate(pattern_path(pattern), [case_overrides(pattern, c) for c in cases],
-                    signals=ACS_SIGNALS, label=f"case_{pattern}", progress=progress)
+                    signals=ACS_SIGNALS + FDI_SIGNALS, label=f"case_{pattern}",
+                    progress=progress)
 
 
 def truth(pattern: str, case: int) -> list[dict]:

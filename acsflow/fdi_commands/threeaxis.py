@@ -16,6 +16,7 @@ import os
 import numpy as np
 
 from acsflow.fdi.detectors import DETECTORS, known
+from acsflow.fdi.scoring import already_flagged, declarations, match
 from acsflow.fdi.threeaxis import AXES
 
 
@@ -31,33 +32,6 @@ def bank(args):
         raise CLIError(f"--detector {args.detector}: {exc} (make models writes "
                        f"{args.models}/AXIS.npz, acsflow fdi train-gru the GRUs)") from None
     return observers, thresholds
-
-
-def match(declared: list[dict], faults: list[dict], grace_min: float = 60.0):
-    """Pair each fault with the first declaration on its axis within [onset, removal +
-    grace]. Later declarations in that window (the residual re-entering the band, e.g. at a
-    setpoint change, and leaving it again) repeat the same fault; the declarations in no
-    fault's window are false alarms (axis, declaration)."""
-    def window(f, d):
-        return d["axis"] == f["axis"] and \
-            f["onset_min"] <= d["time_min"] <= f["removal_min"] + grace_min
-
-    pairs = [(f, next((d for d in declared if window(f, d)), None)) for f in faults]
-    extra = [d for d in declared if not any(window(f, d) for f in faults)]
-    return pairs, extra
-
-
-def already_flagged(views, b: int, fault: dict) -> float | None:
-    """When the flag that is up on the fault's axis at its onset was raised (None: the
-    flag is down): an earlier, still-flagged fault on the same wheel covers this one."""
-    d = views[fault["axis"]].decision
-    k = int(np.searchsorted(d.time_min, fault["onset_min"]))
-    if k >= d.time_min.size or not d.flag[b, k]:
-        return None
-    j = k
-    while j > 0 and d.flag[b, j - 1]:
-        j -= 1
-    return float(d.time_min[j])
 
 
 def report_lines(pairs, extra, views=None, b: int = 0) -> list[str]:
@@ -79,11 +53,6 @@ def report_lines(pairs, extra, views=None, b: int = 0) -> list[str]:
     lines += ["", f"Declarations matching no fault (false alarms): {len(extra)}"
               + "".join(f"; {d['axis']} at t = {d['time_min']:.1f} min" for d in extra)]
     return lines
-
-
-def declarations(views, b: int) -> list[dict]:
-    out = [{"axis": axis, **d} for axis, v in views.items() for d in v.declared(b)]
-    return sorted(out, key=lambda d: d["time_min"])
 
 
 def cmd_isolation(args) -> int:
@@ -112,13 +81,25 @@ def cmd_isolation(args) -> int:
     return 0
 
 
-def cmd_case(args) -> int:
-    from acsflow.fdi import threeaxis
+def in_loop(args) -> bool:
+    """The pattern diagram's own detectors answer: the ATDNN with the committed models."""
+    from acsflow.fdi.sweep import ROOT
 
-    observers, thresholds = bank(args)
+    return args.detector == "atdnn" and \
+        os.path.abspath(args.models) == os.path.join(ROOT, "models")
+
+
+def cmd_case(args) -> int:
+    from acsflow.fdi import scoring, threeaxis
+
     cases = tuple(args.case) if args.case else (1, 2, 3)
-    sw = threeaxis.case_study(args.pattern, progress=not args.quiet)  # all three, one batch
-    views = threeaxis.observe(sw, observers, thresholds)
+    if in_loop(args):  # the detectors inside diagrams/patterns/*.yaml (diagrams/fdi/)
+        sw = threeaxis.case_study(args.pattern, progress=not args.quiet)
+        views = threeaxis.views_of_run(sw)
+    else:  # another detector: residuals offline from the logged telemetry
+        observers, thresholds = bank(args)
+        sw = threeaxis.case_study(args.pattern, progress=not args.quiet)
+        views = threeaxis.observe(sw, observers, thresholds)
     lines = [f"# Fault pattern {args.pattern} (section 4.2), three {args.detector} observers",
              ""]
     for case in cases:
@@ -133,13 +114,59 @@ def cmd_case(args) -> int:
     os.makedirs(args.out, exist_ok=True)
     stem = os.path.join(args.out, f"case_{args.pattern}" + _suffix(args))
     _write(stem + ".md", "\n".join(lines) + "\n")
+    scored = [scoring.rows(views, c - 1, threeaxis.truth(args.pattern, c)) for c in cases]
+    scoring.write_csv([r for f, _ in scored for r in f], stem + "_faults.csv")
+    scoring.write_csv([a for _, e in scored for a in e], stem + "_false_alarms.csv")
     figure(sw, views, cases[0] - 1, stem + ".png",
            f"{args.pattern} case {cases[0]} (faulty: {', '.join(threeaxis.CASES[cases[0]])}), "
            f"detector {args.detector}")
     recording(sw, views, stem + ".rrd", f"case_{args.pattern}",
               {f"case{c}": c - 1 for c in cases})
     print("\n".join(lines))
-    print(f"wrote {stem}.md, .png, .rrd")
+    print(f"wrote {stem}.md, .png, .rrd, _faults.csv, _false_alarms.csv")
+    return 0
+
+
+def sweep_of_results(path: str):
+    """A three-axis run's result file (``acsflow run ... --out F.npz``) as a Sweep: every
+    logged signal (B, T, ...) without the t = 0 sample, as the studies keep them."""
+    from acsflow.fdi.sweep import Sweep
+    from acsflow.runtime.results import Results
+
+    res = Results.load(path)
+    t = np.asarray(res.time, float)[1:]
+    sig = {k: np.moveaxis(np.asarray(v, float)[1:], 0, 1) for k, v in res.signals.items()}
+    batch = next(iter(sig.values())).shape[0]
+    return Sweep(t, sig, [{}] * batch, float(t[1] - t[0]))
+
+
+def cmd_declared(args) -> int:
+    """The declarations a pattern run's own detectors made (fdi.flag in its --out file),
+    matched against the pattern's faults when --pattern is given."""
+    from acsflow.cli import CLIError
+    from acsflow.fdi import threeaxis
+
+    try:
+        sw = sweep_of_results(args.result)
+        views = threeaxis.views_of_run(sw)
+    except (OSError, ValueError, KeyError) as exc:
+        raise CLIError(f"{args.result}: not the result of a run with detectors "
+                       f"(diagrams/fdi/acs.yaml; {type(exc).__name__}: {exc})") from None
+    lines = []
+    for b in range(sw[threeaxis.FDI_SIGNALS[-1]].shape[0]):
+        declared = declarations(views, b)
+        if args.pattern:
+            pairs, extra = match(declared, threeaxis.truth(args.pattern, args.case))
+            lines += [f"## scenario {b}: {args.pattern} case {args.case}", ""]
+            lines += report_lines(pairs, extra, views, b) + [""]
+        else:
+            lines += [f"## scenario {b}", ""] + [
+                f"{d['axis']}: declared at {d['time_min']:.1f} min (excursion from "
+                f"{d['onset_min']:.1f} min, {d['magnitude']})" for d in declared] + [""]
+    print("\n".join(lines))
+    if args.rerun:
+        recording(sw, views, args.rerun, "run", {f"scenario{b}": b for b in range(len(sw.cases))})
+        print(f"wrote {args.rerun}")
     return 0
 
 
@@ -243,3 +270,9 @@ def add_threeaxis_commands(sub) -> None:
                    help="report this case (repeatable; default all three)")
     common(p)
     p.set_defaults(func=cmd_case)
+    p = sub.add_parser("declared", help="the declarations in a pattern run's result file")
+    p.add_argument("result", help="an --out file of acsflow run diagrams/patterns/F1.yaml")
+    p.add_argument("--pattern", choices=("F1", "F2"), help="match against its faults")
+    p.add_argument("--case", type=int, choices=(1, 2, 3), default=1)
+    p.add_argument("--rerun", help="also write a Rerun recording with the FDI blueprint")
+    p.set_defaults(func=cmd_declared)
