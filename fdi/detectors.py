@@ -91,8 +91,9 @@ def detector(name: str, axis: str, models_dir: str):
         primary, _, confirmer = name.partition("&")
         return Confirmed(detector(primary, axis, models_dir),
                          detector(confirmer, axis, models_dir))
+    from acsflow.fdi.gru import load_gru
     from acsflow.fdi.model import load_model
-    from acsflow.fdi.rivals import LinearObserver, load_gru
+    from acsflow.fdi.rivals import LinearObserver
     from acsflow.fdi.study import Observer
 
     if name == "atdnn":

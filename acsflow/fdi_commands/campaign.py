@@ -23,7 +23,7 @@ from acsflow.fdi.threeaxis import AXES
 
 def cmd_train_gru(args) -> int:
     from acsflow.fdi import datasets
-    from acsflow.fdi.rivals import save_gru, train_gru
+    from acsflow.fdi.gru import save_gru, train_gru
 
     rec = datasets.records("thesis", args.axis)
     obs = train_gru(rec, seed=args.seed, iters=args.iters, window=200, name=f"{args.axis}_gru")

@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 
+from acsflow.fdi import gru as gru_rival
 from acsflow.fdi import inputs, plant, rivals
 from acsflow.fdi.datasets import Records
 from acsflow.fdi.sweep import Sweep
@@ -72,7 +73,7 @@ def lag_records(seed, B=4, n=200, a=0.7):
 
 @pytest.fixture(scope="module")
 def gru():
-    return rivals.train_gru(lag_records(0), seed=1, iters=300, lr=3e-2, window=40, warmup=10)
+    return gru_rival.train_gru(lag_records(0), seed=1, iters=300, lr=3e-2, window=40, warmup=10)
 
 
 def test_gru_learns_a_first_order_lag(gru):
@@ -83,10 +84,10 @@ def test_gru_learns_a_first_order_lag(gru):
 
 
 def test_gru_save_load_round_trip_is_exact(gru, tmp_path):
-    path = rivals.save_gru(gru, tmp_path / "gru.npz")
-    back = rivals.load_gru(path)
+    path = gru_rival.save_gru(gru, tmp_path / "gru.npz")
+    back = gru_rival.load_gru(path)
     assert (back.name, back.warmup, back.meta) == (gru.name, gru.warmup, gru.meta)
-    for k in rivals.GRU_ARRAYS:
+    for k in gru_rival.GRU_ARRAYS:
         assert np.array_equal(back.arrays[k], gru.arrays[k])
     rec = lag_records(7, B=2)
     sw = sweep(rec.command, rec.torque, rec.speed, [23.0, 23.0])
@@ -95,11 +96,11 @@ def test_gru_save_load_round_trip_is_exact(gru, tmp_path):
 
 
 def test_gru_truncated_file_is_refused(gru, tmp_path):
-    path = rivals.save_gru(gru, tmp_path / "gru.npz")
+    path = gru_rival.save_gru(gru, tmp_path / "gru.npz")
     data = path.read_bytes()
     path.write_bytes(data[: len(data) // 2])
     with pytest.raises(ValueError, match="not a readable GRU observer file") as err:
-        rivals.load_gru(path)
+        gru_rival.load_gru(path)
     assert "\n" not in str(err.value) and str(path) in str(err.value)
 
 
