@@ -179,7 +179,7 @@ def test_results_save_load_round_trip(tmp_path):
     np.testing.assert_array_equal(back.time, r.time)
     for key in r.signals:
         np.testing.assert_array_equal(back[key], r[key])
-    assert back.units == r.units == {"src.y": "s", "sub/amp.y": None}
+    assert back.units == r.units == {"src.y": "s", "sub/amp.y": "s"}  # the Gain passes s on
     assert back.meta["seeds"] == [0, 0] and back.meta["batch"] == 2
     np.testing.assert_allclose(back["sub/amp.y"][:, 1], 3.0 * r.time, rtol=0, atol=1e-15)
     np.testing.assert_array_equal(back.scenario(1)["sub/amp.y"][:, 0], r["sub/amp.y"][:, 1])
