@@ -114,7 +114,7 @@ def nonlinear_figures(designs: list[tuple[float, float, float, float]], duration
     from acsflow.runtime.scheduler import RunOptions, simulate
 
     scen = [{"inertia": i, "kd": kd, "z1": z1, "z2": z2, "setpoint_deg": sp, "log_s": 0.1,
-             "dt": dt, "wheel.period_s": dt, "trim_v": trim_v(25.0), "omega0": 25.0}
+             "dt": dt, "wheel.period_s": dt, "omega0": 25.0}
             for (i, kd, z1, z2) in designs for sp in SETPOINTS_DEG]
     plan = resolve(load_diagram(os.path.join(DIAGRAMS, "axis.yaml"), REGISTRY,
                                 scen, duration))

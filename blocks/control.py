@@ -9,33 +9,36 @@ from acsflow.blocks._core import Block, In, Out, Param, Rate, StateVar
 
 
 class PID(Block):
-    """Thesis PID, derivative on measurement.  u = K_d·((z1 + z2)·e + z1·z2·∫e dt - Ω)
+    """Thesis PID, derivative on measurement.  u = u_trim + K_d·((z1 + z2)·e + z1·z2·∫e dt − Ω)
 
-    With e = setpoint - angle and Ω the measured body rate. This is the thesis's
+    With e the attitude error (setpoint − angle on one axis; the body's error rotation vector
+    on three) and Ω the measured body rate. This is the thesis's
     C(s) = K_d·(s + z_c1)·(s + z_c2)/s (eq 2.36), i.e. K_p = K_d·(z1 + z2), K_i = K_d·z1·z2 and
-    derivative gain K_d, with the derivative acting on the measurement (-Ω = de/dt for a
+    derivative gain K_d, with the derivative acting on the measurement (−Ω = de/dt for a
     constant setpoint) instead of on the error. Eq 2.38's derivative-on-error form is the
     linear design model only: its response relies on a derivative kick that the wheel's
     ±5 V clip removes (reaction_wheel.md 1.7). K_d is negative because of F_w's minus sign
-    (eq 2.13). Anti-windup by conditional integration: the integral is frozen while
-    |u| > u_limit and e would drive u further out (u·K_d·z1·z2·e > 0). The output is not
-    clipped here; MotorTorqueControl clips it.
+    (eq 2.13). ``trim`` is the friction trim u_trim, the command that holds the wheel at its
+    initial speed (the wheel's ``trim`` output, FrictionTrim): the loop starts there, the
+    integral starting at 0 (started from a zero command instead, it meets a large friction
+    transient, ~19 % overshoot and > 120 s settling). Anti-windup by conditional
+    integration: the integral is frozen while |u| > u_limit and e would drive u further out
+    (u·K_d·z1·z2·e > 0). The output is not clipped here; MotorTorqueControl clips it.
 
-    Defaults (z1 = 0.15 1/s, z2 = 0.002 1/s, K_d = -1000·I/22 V·s/rad for I = 22 kg·m²,
+    Defaults (z1 = 0.15 1/s, z2 = 0.002 1/s, K_d = −1000·I/22 V·s/rad for I = 22 kg·m²,
     reaction_wheel.md 1.7: ~4 % overshoot, 16-21 s settling, e_ss < 0.13°) are what
     ``acsflow design-pid`` computes; scale K_d with the axis inertia.
 
     Ports
     -----
-    setpoint : in, float64, shape (), unit rad (commanded angle θ_c)
-    angle : in, float64, shape (), unit rad (measured angle θ_s)
+    error : in, float64, shape (), unit rad (attitude error e = θ_c − θ_s)
     rate : in, float64, shape (), unit rad/s (measured body rate Ω)
+    trim : in, float64, shape (), unit V (friction trim u_trim, a constant)
     command : out, float64, shape (), unit V (torque command voltage, unclipped)
 
     State
     -----
-    integral : ∫e dt, unit rad*s, initial u0/(K_d·z1·z2) (0 when K_d·z1·z2 = 0), so that
-    the command is ``u0`` at zero error and rate.
+    integral : ∫e dt, unit rad*s, initial 0.
 
     Parameters
     ----------
@@ -43,9 +46,6 @@ class PID(Block):
     z1 : float, default 0.15, unit 1/s (controller zero z_c1)
     z2 : float, default 0.002, unit 1/s (controller zero z_c2)
     u_limit : float, default 5.0, unit V, > 0 (command level beyond which integration stops)
-    u0 : float, default 0.0, unit V (initial command at zero error and rate: the friction
-        trim (τ_v·ω0 + τ_c)/(k_t·G_d), 2.105 V at ω0 = 25 rad/s; starting at 0 instead
-        gives a large friction transient, ~19 % overshoot and > 120 s settling)
 
     Rate
     ----
@@ -53,50 +53,39 @@ class PID(Block):
 
     Feedthrough
     -----------
-    command depends on setpoint, angle and rate.
+    command depends on error, rate and trim.
 
     Example
     -------
-    ``pid: {type: PID, params: {kd: -1000.0, z1: 0.15, z2: 0.002, u0: 2.105}}``
+    ``pid: {type: PID, params: {kd: -1000.0, z1: 0.15, z2: 0.002}}``
     """
 
     inputs = (
-        In("setpoint", (), "rad", doc="commanded angle"),
-        In("angle", (), "rad", doc="measured angle"),
+        In("error", (), "rad", doc="attitude error"),
         In("rate", (), "rad/s", doc="measured body rate"),
+        In("trim", (), "V", doc="friction trim"),
     )
     outputs = (
-        Out("command", (), "V", depends_on=("setpoint", "angle", "rate"), doc="command voltage"),
+        Out("command", (), "V", depends_on=("error", "rate", "trim"), doc="command voltage"),
     )
     params = (
         Param("kd", -1000.0, unit="V*s/rad", doc="derivative gain K_d"),
         Param("z1", 0.15, unit="1/s", doc="controller zero z_c1"),
         Param("z2", 0.002, unit="1/s", doc="controller zero z_c2"),
         Param("u_limit", 5.0, unit="V", low=0.0, low_open=True, doc="anti-windup level"),
-        Param("u0", 0.0, unit="V",
-              doc="initial command at zero error and rate (the friction trim)"),
     )
-    states = (StateVar("integral", "rad*s", "u0"),)
+    states = (StateVar("integral", "rad*s", 0.0),)
     rate = Rate.continuous()
-
-    @classmethod
-    def initial_state(cls, values, batch):
-        """integral0 = u0/(K_d·z1·z2), so that u = u0 at zero error and rate."""
-        ki = np.asarray(values["kd"] * values["z1"] * values["z2"], float).reshape(batch)
-        u0 = np.asarray(values["u0"], float).reshape(batch)
-        safe = np.where(ki != 0.0, ki, 1.0)
-        return np.where(ki != 0.0, u0 / safe, 0.0).reshape(batch, 1)
 
     @staticmethod
     def output(t, x, u, p):
-        e = u.setpoint - u.angle
-        cmd = p.kd * ((p.z1 + p.z2) * e + p.z1 * p.z2 * x[0] - u.rate)
+        cmd = u.trim + p.kd * ((p.z1 + p.z2) * u.error + p.z1 * p.z2 * x[0] - u.rate)
         return (cmd,)
 
     @staticmethod
     def derivative(t, x, u, p):
-        e = u.setpoint - u.angle
-        cmd = p.kd * ((p.z1 + p.z2) * e + p.z1 * p.z2 * x[0] - u.rate)
+        e = u.error
+        cmd = u.trim + p.kd * ((p.z1 + p.z2) * e + p.z1 * p.z2 * x[0] - u.rate)
         winding = (np.abs(cmd) > p.u_limit) & (cmd * (p.kd * p.z1 * p.z2 * e) > 0.0)
         return (ops.where(winding, 0.0, e),)
 

@@ -32,19 +32,22 @@ class ListParam(Param):
 
 
 class Disturbance(Block):
-    """External disturbance torque, held Gaussian.  d = bias + σ·w,  w ~ N(0, 1), new every sample_s
+    """External disturbance torque.  d = bias + A·sin(2π·t/T_orb + φ) + σ·w,  w ~ N(0, 1)
 
-    The thesis models the external disturbance as zero-mean Gaussian with standard deviation
-    DIS = 5.68e-5 N*m (eq 2.34, the sum of the gravity-gradient, solar, magnetic and
-    aerodynamic bounds), but gives no correlation time. **[R]** A new sample is drawn every
-    ``sample_s`` seconds and held in between. This choice matters: with nothing dumping
-    momentum, the wheel speed random-walks with a spread that grows with √sample_s
-    (reaction_wheel.md 1.7). ``sigma`` may be a scalar or an array (e.g. three axes); the
-    output has its shape. The held sample starts at 0 and the first draw is made at t = 0.
-    ``bias`` adds a constant torque (0 in the thesis; a steady load such as an unmodelled
-    gravity-gradient bias makes the wheel accelerate steadily).
-    The state layout is one element per element of ``sigma`` (``state_size`` overrides the
-    nominal size-1 StateVar).
+    Sampled and held every ``sample_s`` seconds. The thesis models the external disturbance
+    as zero-mean Gaussian with standard deviation DIS = 5.68e-5 N*m (eq 2.34, the sum of the
+    gravity-gradient, solar, magnetic and aerodynamic bounds), but gives no correlation time.
+    **[R]** A new sample is drawn every ``sample_s`` seconds and held in between. This choice
+    matters: with nothing dumping momentum, the wheel speed random-walks with a spread that
+    grows with √sample_s (reaction_wheel.md 1.7). Beyond the thesis, a constant part
+    ``bias`` (e.g. an unmodelled gravity-gradient or aerodynamic bias) and an orbital-period
+    sinusoid of amplitude ``amplitude``, period ``orbit_period_s`` and phase ``phase``
+    (**[R]** 5700 s, a 95-min low Earth orbit, the periodic part of the magnetic and
+    gravity-gradient torques); both are 0 by default (the thesis). ``sigma`` may be a scalar
+    or an array (e.g. three axes); the output has its shape, and ``bias``, ``amplitude`` and
+    ``phase`` are each a single number or of sigma's shape. The held sample starts at 0 and
+    the first draw is made at t = 0. The state layout is one element per element of
+    ``sigma`` (``state_size`` overrides the nominal size-1 StateVar).
 
     Ports
     -----
@@ -58,7 +61,10 @@ class Disturbance(Block):
     ----------
     sigma : float or array, default 5.68e-5, unit N*m, >= 0 (standard deviation, eq 2.34)
     sample_s : float, default 0.1, unit s, > 0 (hold time of each sample)
-    bias : float, default 0.0, unit N*m (constant torque added to every sample)
+    bias : float or array, default 0.0, unit N*m (constant torque)
+    amplitude : float or array, default 0.0, unit N*m (orbital-period sinusoid amplitude A)
+    orbit_period_s : float, default 5700.0, unit s, > 0 (orbital period T_orb) [R]
+    phase : float or array, default 0.0, unit rad (sinusoid phase φ)
 
     Rate
     ----
@@ -70,7 +76,7 @@ class Disturbance(Block):
 
     Example
     -------
-    ``disturbance: {type: Disturbance, params: {sigma: 5.68e-5, sample_s: 0.1}}``
+    ``disturbance: {type: Disturbance, params: {sigma: 5.68e-5, sample_s: 0.1, bias: 1e-5}}``
     """
 
     inputs = ()
@@ -80,11 +86,25 @@ class Disturbance(Block):
     params = (
         Param("sigma", 5.68e-5, unit="N*m", kind="array", low=0.0, doc="standard deviation"),
         Param("sample_s", 0.1, unit="s", low=0.0, low_open=True, doc="hold time"),
-        Param("bias", 0.0, unit="N*m", doc="constant torque added to every sample"),
+        Param("bias", 0.0, unit="N*m", kind="array", doc="constant torque"),
+        Param("amplitude", 0.0, unit="N*m", kind="array", doc="orbital sinusoid amplitude"),
+        Param("orbit_period_s", 5700.0, unit="s", low=0.0, low_open=True,
+              doc="orbital period"),
+        Param("phase", 0.0, unit="rad", kind="array", doc="orbital sinusoid phase"),
     )
     states = (StateVar("held", "N*m", 0.0, 1),)
     rate = Rate.discrete("sample_s")
     noise = "param:sigma"
+
+    @classmethod
+    def check_values(cls, values):
+        """bias, amplitude and phase: a single number each, or sigma's shape."""
+        shape = np.shape(values["sigma"])
+        for name in ("bias", "amplitude", "phase"):
+            if np.ndim(values[name]) and np.shape(values[name]) != shape:
+                return (f"{name} must be a single number or of sigma's shape {list(shape)}, "
+                        f"got shape {list(np.shape(values[name]))}")
+        return None
 
     @classmethod
     def state_size(cls, values):
@@ -106,9 +126,10 @@ class Disturbance(Block):
 
     @staticmethod
     def update(t, x, u, p, w):
+        slow = p.bias + p.amplitude * np.sin(2.0 * np.pi * t / p.orbit_period_s + p.phase)
         if isinstance(p.sigma, float):
-            return p.sigma * w + p.bias
-        return ops.reshape(p.sigma, w.shape) * w + p.bias
+            return p.sigma * w + slow
+        return ops.reshape(p.sigma, w.shape) * w + slow
 
 
 class SetpointSchedule(Block):

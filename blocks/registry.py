@@ -14,6 +14,7 @@ from acsflow.blocks import (
     discrete,
     environment,
     math,
+    momentum,
     routing,
     sinks,
     sources,
@@ -22,7 +23,7 @@ from acsflow.blocks import (
 from acsflow.blocks._core import Block
 
 FAMILIES = (sources, math, continuous, discrete, routing, sinks, wheel, body, control, environment,
-            detection)
+            detection, momentum)
 
 
 def build_registry(*families) -> dict[str, type[Block]]:

@@ -441,6 +441,66 @@ class BearingFriction(Block):
         return (friction, noise)
 
 
+class FrictionTrim(Block):
+    """Friction trim.  u_trim = τ_f(ω0, T)/(k_t·G_d) = (τ_v(T)·ω0 + τ_c·sgn ω0)/(k_t·G_d)
+
+    The command voltage whose motor torque balances the bearing friction (eq 2.21,
+    :func:`friction_torque`) at the wheel's initial speed ω0 and temperature T: a held wheel
+    stays at ω0 (2.105 V at 25 rad/s and 23 °C; −2.105 V at −25 rad/s; ±0.363 V, the
+    Coulomb part alone, just off zero; 0 at exactly 0: **[R]** sgn(0) = 0, as in
+    :func:`friction_torque`). The PID starts from it.
+    In wheel.yaml it takes the wheel's ``omega0`` and ``temperature_c`` (so an override of
+    either moves the trim with it); the other defaults are BearingFriction's and
+    MotorTorqueControl's.
+
+    Ports
+    -----
+    trim : out, float64, shape (), unit V (the friction trim u_trim, constant)
+
+    State
+    -----
+    None.
+
+    Parameters
+    ----------
+    omega0 : float, default 25.0, unit rad/s (initial wheel speed ω0, any sign)
+    temperature_c : float, default 23.0, unit degC (bearing temperature T)
+    tau_c : float, default 0.002, unit N*m, >= 0 (Coulomb friction τ_c)
+    viscous_factor : float, default 0.01, unit 1, >= 0 (the 10⁻² of eq 2.21, flagged)
+    kt : float, default 0.029, unit N*m/A, > 0 (motor torque constant k_t)
+    gd : float, default 0.19, unit A/V, > 0 (driver gain G_d)
+
+    Rate
+    ----
+    Inherited.
+
+    Feedthrough
+    -----------
+    None (a source; depends on the parameters only).
+
+    Example
+    -------
+    ``trim: {type: FrictionTrim, params: {omega0: 25.0, temperature_c: 23.0}}``
+    """
+
+    inputs = ()
+    outputs = (Out("trim", (), "V", depends_on=(), doc="friction trim at omega0"),)
+    params = (
+        Param("omega0", 25.0, unit="rad/s", doc="initial wheel speed"),
+        Param("temperature_c", 23.0, unit="degC", doc="bearing temperature"),
+        Param("tau_c", 0.002, unit="N*m", low=0.0, doc="Coulomb friction"),
+        Param("viscous_factor", 0.01, unit="1", low=0.0, doc="10^-2 factor of eq 2.21"),
+        Param("kt", 0.029, unit="N*m/A", low=0.0, low_open=True, doc="torque constant k_t"),
+        Param("gd", 0.19, unit="A/V", low=0.0, low_open=True, doc="driver gain G_d"),
+    )
+    rate = Rate.inherited()
+
+    @staticmethod
+    def output(t, x, u, p):
+        friction = friction_torque(p.omega0, p.temperature_c, p.tau_c, p.viscous_factor)
+        return (friction / (p.kt * p.gd),)
+
+
 class Rotor(Block):
     """Flywheel dynamics.  J·dω/dt = τ_m + τ_rip - τ_f + τ_a,  dθ/dt = ω,  τ_z = -J·dω/dt
 
@@ -527,4 +587,5 @@ BLOCKS = (
     MotorDisturbances,
     BearingFriction,
     Rotor,
+    FrictionTrim,
 )

@@ -13,12 +13,11 @@ parameters:
   changes_deg: []       #   and the setpoints from those times on, deg (e.g. [6])
   vbus_faults: []       # bus-voltage faults, rows [onset_min, removal_min, V] (nominal 8 V)
   current_faults: []    # current-limit faults, rows [onset_min, removal_min, A] (nominal 1 A)
-  omega0: 25.0          # initial wheel speed, rad/s (Table 2.3: 20-30)
-  # friction trim: the steady command that holds the wheel at omega0,
-  #   trim_v = (tau_v*omega0 + tau_c)/(k_t*G_d),  tau_v = 3.84e-4 N*m*s (eq 2.21 at 23 degC),
-  #   tau_c = 0.002 N*m, k_t*G_d = 0.029*0.19 = 0.00551 N*m/V  ->  2.105 V at 25 rad/s
-  #   (20 rad/s: 1.757 V, 30 rad/s: 2.454 V). Recompute it when overriding omega0.
-  trim_v: 2.105
+  omega0: 25.0          # initial wheel speed, rad/s (Table 2.3: 20-30; any sign)
+  temperature_c: 23.0   # bearing temperature, degC (Table 2.3)
+  # The PID starts at the friction trim, the steady command that holds the wheel at omega0:
+  # (tau_v(T)*omega0 + tau_c*sgn omega0)/(k_t*G_d), 2.1053 V at 25 rad/s and 23 degC, computed
+  # by the wheel (wheel.yaml's trim outport, block FrictionTrim) from omega0 and temperature_c.
   rate0: 0.0            # initial body rate, rad/s (Table 2.3: within 1e-4)
   kd: -1320.0           # PID gain K_d, V*s/rad (acsflow design-pid; -60*I)
   z1: 0.2               # PID zero, 1/s
@@ -30,8 +29,10 @@ blocks:
   setpoint:    {type: SetpointSchedule,
                 params: {initial_deg: $setpoint_deg, times_min: $changes_min, angles_deg: $changes_deg}}
   faults:      {type: FaultSchedule, params: {vbus_faults: $vbus_faults, current_faults: $current_faults}}
-  pid:         {type: PID, params: {kd: $kd, z1: $z1, z2: $z2, u0: $trim_v}}
-  wheel:       {type: wheel.yaml, params: {omega0: $omega0, period_s: $dt}}
+  error:       {type: Sum, params: {sign_a: 1.0, sign_b: -1.0}}   # setpoint - measured angle
+  pid:         {type: PID, params: {kd: $kd, z1: $z1, z2: $z2}}
+  wheel:       {type: wheel.yaml, params: {omega0: $omega0, temperature_c: $temperature_c,
+                                           period_s: $dt}}
   body:        {type: Body1Axis, params: {inertia: $inertia, rate0: $rate0}}
   sensor:      {type: Sensor}
   disturbance: {type: Disturbance}
@@ -45,10 +46,12 @@ blocks:
   clipped_int: {type: Integrator}
   clipped_avg: {type: DiscreteDerivative, params: {period_s: $sample_s}}
 connections:
-  - setpoint.angle -> pid.setpoint
+  - setpoint.angle -> error.a
   - body.angle -> sensor.u
-  - sensor.y -> pid.angle
+  - sensor.y -> error.b
+  - error.y -> pid.error
   - body.rate -> pid.rate
+  - wheel.trim -> pid.trim
   - pid.command -> wheel.command
   - faults.v_bus -> wheel.v_bus
   - faults.i_max -> wheel.i_max

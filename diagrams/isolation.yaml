@@ -11,15 +11,27 @@ parameters:
   setpoint_deg: 5.0                      # all three axes, deg
   roll_vbus_faults: [[80, 1e9, 3.0]]     # 8 -> 3 V from t = 80 min
   pitch_current_faults: [[120, 1e9, 0.3]]  # 1 -> 0.3 A from t = 120 min
-  omega0: 25.0                           # initial wheel speeds, rad/s
-  trim_v: 2.105                          # friction trim at omega0 (formula in acs.yaml)
+  roll_omega0: 25.0                      # initial wheel speeds, rad/s (any sign); the PIDs'
+  pitch_omega0: 25.0                     #   friction trims follow (acs.yaml)
+  yaw_omega0: 25.0
+  roll_temperature_c: 23.0               # bearing temperatures, degC
+  pitch_temperature_c: 23.0
+  yaw_temperature_c: 23.0
+  gyrostat: true                         # false: the thesis's eq 2.27 body
+  momentum_dump: true                    # momentum dumping (acs.yaml MomentumDump)
   dt: 0.01                               # base step, s
 blocks:
   acs:
     type: acs.yaml
     params:
-      omega0: $omega0
-      trim_v: $trim_v
+      roll_omega0: $roll_omega0
+      pitch_omega0: $pitch_omega0
+      yaw_omega0: $yaw_omega0
+      roll_temperature_c: $roll_temperature_c
+      pitch_temperature_c: $pitch_temperature_c
+      yaw_temperature_c: $yaw_temperature_c
+      gyrostat: $gyrostat
+      momentum_dump: $momentum_dump
       dt: $dt
       roll_setpoint_deg: $setpoint_deg
       pitch_setpoint_deg: $setpoint_deg

@@ -19,14 +19,14 @@ parameters:
   inertia: 22.0                   # kg*m^2 (yaw)
   kd: -1320.0                     # PID gain K_d for that axis, V*s/rad (-60*I)
   omega0: 25.0                    # initial wheel speed, rad/s
-  trim_v: 2.105                   # friction trim at omega0 (formula in axis.yaml)
+  temperature_c: 23.0     # bearing temperature, degC (the PID's trim follows, axis.yaml)
   dt: 0.01                        # base step, s
 blocks:
   axis:
     type: axis.yaml
     params: {setpoint_deg: $setpoint_deg, vbus_faults: $vbus_faults,
              current_faults: $current_faults, inertia: $inertia, kd: $kd, omega0: $omega0,
-             trim_v: $trim_v, dt: $dt}
+             temperature_c: $temperature_c, dt: $dt}
 simulation: {dt: $dt, duration: 12000.0, integrator: rk4, seed: 1}   # 200 min
 log:
   every: 6.0              # 0.1 min

@@ -13,13 +13,13 @@ parameters:
   z1: 0.2                 # PID zero, 1/s
   z2: 0.002               # PID zero, 1/s
   omega0: 25.0            # initial wheel speed, rad/s (Table 2.3: 20-30)
-  trim_v: 2.105           # friction trim at omega0 (formula in axis.yaml)
+  temperature_c: 23.0     # bearing temperature, degC (the PID's trim follows, axis.yaml)
   rate0: 0.0              # initial body rate, rad/s (Table 2.3: within 1e-4)
   dt: 0.01                # base step, s
 blocks:
   axis:
     type: axis.yaml
-    params: {inertia: $inertia, kd: $kd, z1: $z1, z2: $z2, omega0: $omega0, trim_v: $trim_v,
+    params: {inertia: $inertia, kd: $kd, z1: $z1, z2: $z2, omega0: $omega0, temperature_c: $temperature_c,
              rate0: $rate0, dt: $dt, setpoint_deg: 2.0, changes_min: [200.0], changes_deg: [6.0]}
 simulation: {dt: $dt, duration: 24000.0, integrator: rk4, seed: 1}   # 400 min
 log:

@@ -10,12 +10,12 @@ parameters:
   inertia: 22.0           # kg*m^2 (yaw; roll 17, pitch 15)
   kd: -1320.0             # PID gain K_d for that axis, V*s/rad (-60*I)
   omega0: 25.0            # initial wheel speed, rad/s
-  trim_v: 2.105           # friction trim at omega0 (formula in axis.yaml)
+  temperature_c: 23.0     # bearing temperature, degC (the PID's trim follows, axis.yaml)
   dt: 0.01                # base step, s
 blocks:
   axis:
     type: axis.yaml
-    params: {inertia: $inertia, kd: $kd, omega0: $omega0, trim_v: $trim_v, dt: $dt,
+    params: {inertia: $inertia, kd: $kd, omega0: $omega0, temperature_c: $temperature_c, dt: $dt,
              setpoint_deg: 3.0,
              changes_min: [100.0, 200.0, 300.0, 400.0, 500.0],
              changes_deg: [6.0, 4.0, 7.5, 2.5, 5.0]}

@@ -1,12 +1,14 @@
 # The ITHACO Type A reaction wheel (thesis Figure 2.4, Bialke 1998) as a subsystem.
 # Wiring reconstructed in shared/reference/reaction_wheel.md section 1.2 ([R] choices are
 # flagged in each block's docstring). Inputs: torque command voltage, bus voltage, current
-# limit. Outputs: reaction torque on the body, wheel speed, motor current, bus current.
+# limit. Outputs: reaction torque on the body, wheel speed, momentum, motor current, bus current,
+# and the friction trim: the command that holds this wheel at its initial speed omega0 and
+# temperature (FrictionTrim, eq 2.21 through blocks.wheel.friction_torque), for the PID.
 schema: 1
 diagram: wheel
 description: reaction wheel, five sub-blocks and the rotor
 parameters:
-  omega0: 25.0          # initial wheel speed, rad/s (Table 2.3: 20-30)
+  omega0: 25.0          # initial wheel speed, rad/s (Table 2.3: 20-30; any sign)
   temperature_c: 23.0   # bearing temperature, degC (Table 2.3)
   period_s: 0.01        # sample period of the driver and ripple blocks = base step, s
   ripple_scale: 1.0     # multiplier on the torque ripple (noise robustness study)
@@ -21,6 +23,7 @@ outports:
   current: motor.current
   bus_current: emf.bus_current
   valid: emf.valid
+  trim: trim.trim       # friction trim at omega0 and temperature_c, V
 blocks:
   motor:   {type: MotorTorqueControl, params: {period_s: $period_s}}
   limiter: {type: SpeedLimiter}
@@ -28,6 +31,7 @@ blocks:
   ripple:  {type: MotorDisturbances, params: {period_s: $period_s, ripple_scale: $ripple_scale}}
   bearing: {type: BearingFriction, params: {temperature_c: $temperature_c}}
   rotor:   {type: Rotor, params: {omega0: $omega0}}
+  trim:    {type: FrictionTrim, params: {omega0: $omega0, temperature_c: $temperature_c}}
 connections:
   - rotor.speed -> limiter.speed
   - limiter.v_speed -> motor.v_speed

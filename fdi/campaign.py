@@ -128,8 +128,8 @@ def overrides(scenario: Scenario, axis: str | None = None, rows: int = 2) -> dic
     """Diagram overrides of ``scenario``, every fault list padded to ``rows`` rows.
 
     ``axis=None``: diagrams/acs.yaml (per-axis setpoints and fault lists, each wheel's
-    omega0 and its PID's friction trim u0 at 23 degC, ``seed``). One axis:
-    diagrams/setpoint.yaml (that axis' inertia, K_d, setpoint, faults, omega0, trim_v) with
+    omega0, whose friction trim the diagram derives, ``seed``). One axis:
+    diagrams/setpoint.yaml (that axis' inertia, K_d, setpoint, faults, omega0) with
     the noise seed ``3 * seed + axis index``, so the axes of a scenario get distinct noise.
     """
     if axis is not None:
@@ -138,7 +138,6 @@ def overrides(scenario: Scenario, axis: str | None = None, rows: int = 2) -> dic
                 "vbus_faults": _rows(scenario, axis, "vbus", rows),
                 "current_faults": _rows(scenario, axis, "current", rows),
                 "inertia": plant.AXES[axis], "kd": plant.kd(axis), "omega0": w,
-                "trim_v": float(plant.friction_trim_v(w)),
                 "seed": 3 * scenario.seed + AXES.index(axis)}
     out: dict = {"seed": scenario.seed}
     for a in AXES:
@@ -146,7 +145,7 @@ def overrides(scenario: Scenario, axis: str | None = None, rows: int = 2) -> dic
         out |= {f"{a}_setpoint_deg": scenario.setpoint_deg[a],
                 f"{a}_vbus_faults": _rows(scenario, a, "vbus", rows),
                 f"{a}_current_faults": _rows(scenario, a, "current", rows),
-                f"wheel_{a}.omega0": w, f"pid_{a}.u0": float(plant.friction_trim_v(w))}
+                f"wheel_{a}.omega0": w}
     return out
 
 

@@ -100,8 +100,7 @@ def overrides(axis: str, case: dict) -> dict:
     if axis not in plant.AXES:
         raise ValueError(f"unknown axis {axis!r} (choose from {', '.join(plant.AXES)})")
     w, temp = case["omega0"], case["temperature_c"]
-    out = {"inertia": plant.AXES[axis], "kd": plant.kd(axis), "omega0": w,
-           "trim_v": float(plant.friction_trim_v(w, temp)), TEMPERATURE_KEY: temp,
+    out = {"inertia": plant.AXES[axis], "kd": plant.kd(axis), "omega0": w, TEMPERATURE_KEY: temp,
            "seed": case["seed"]}
     if case.get("bias"):
         out[BIAS_KEY] = case["bias"]

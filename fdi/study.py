@@ -52,7 +52,6 @@ def case(axis: str, setpoint_deg: float, omega0: float = 25.0, seed: int = 1,
     out = {"setpoint_deg": float(setpoint_deg), "vbus_faults": rows["vbus"],
            "current_faults": rows["current"], "inertia": plant.AXES[axis],
            "kd": plant.kd(axis), "omega0": float(omega0),
-           "trim_v": float(plant.friction_trim_v(omega0, temperature_c)),
            "axis/wheel.temperature_c": float(temperature_c), "seed": int(seed)}
     if ripple_scale != 1.0:
         out["axis/wheel.ripple_scale"] = float(ripple_scale)

@@ -31,15 +31,29 @@ parameters:
   roll_current_faults: []
   pitch_vbus_faults: []
   pitch_current_faults: []
-  omega0: 25.0            # initial wheel speeds, rad/s (Table 2.3: 20-30)
-  trim_v: 2.105           # friction trim at omega0 (formula in acs.yaml)
+  roll_omega0: 25.0       # initial wheel speeds, rad/s (Table 2.3: 20-30; any sign); the
+  pitch_omega0: 25.0      #   PIDs' friction trims follow (acs.yaml)
+  yaw_omega0: 25.0
+  roll_temperature_c: 23.0   # bearing temperatures, degC
+  pitch_temperature_c: 23.0
+  yaw_temperature_c: 23.0
+  gyrostat: true          # false: the thesis's eq 2.27 body (side-by-side runs)
+  momentum_dump: true     # momentum dumping (acs.yaml MomentumDump)
+  disturbance_bias: [0.0, 0.0, 0.0]   # constant external torque, N*m per axis
   dt: 0.01                # base step, s
 blocks:
   acs:
     type: ../acs.yaml
     params:
-      omega0: $omega0
-      trim_v: $trim_v
+      roll_omega0: $roll_omega0
+      pitch_omega0: $pitch_omega0
+      yaw_omega0: $yaw_omega0
+      roll_temperature_c: $roll_temperature_c
+      pitch_temperature_c: $pitch_temperature_c
+      yaw_temperature_c: $yaw_temperature_c
+      gyrostat: $gyrostat
+      momentum_dump: $momentum_dump
+      disturbance_bias: $disturbance_bias
       dt: $dt
       roll_setpoint_deg: $setpoint_deg
       roll_changes_min: $changes_min

@@ -26,8 +26,8 @@ def test_docstring_sections(blk):
 
 def test_declared_feedthrough_matches_measured():
     h = BlockHarness(PID)
-    assert h.feedthrough(x=[0.01], setpoint=0.01, angle=0.0, rate=1e-3) == \
-        h.declared_feedthrough() == {"command": {"setpoint", "angle", "rate"}}
+    assert h.feedthrough(x=[0.01], error=0.01, trim=2.0, rate=1e-3) == \
+        h.declared_feedthrough() == {"command": {"error", "rate", "trim"}}
     s = BlockHarness(Sensor)
     assert s.feedthrough(u=0.3) == s.declared_feedthrough() == {"y": {"u"}}
     lag = BlockHarness(LaggedSensor)
@@ -52,23 +52,20 @@ def test_bad_params_rejected(blk, bad):
 
 def test_pid_defaults_from_reaction_wheel_md():
     v = BlockHarness(PID).values[0]
-    assert (v["kd"], v["z1"], v["z2"], v["u_limit"], v["u0"]) == (
-        -1000.0 * 22 / 22, 0.15, 0.002, 5.0, 0.0)
+    assert (v["kd"], v["z1"], v["z2"], v["u_limit"]) == (-1000.0 * 22 / 22, 0.15, 0.002, 5.0)
 
 
-def test_pid_u0_sets_the_initial_command():
-    """u0 is the command at zero error and rate: integral0 = u0/(K_d z1 z2)."""
+def test_pid_trim_is_the_initial_command():
+    """The loop starts at the trim: the integral starts at 0 and the command at zero error
+    and rate is the trim; the trim is a plain offset at any error."""
     trim = (3.84e-4 * 25.0 + 0.002) / (0.029 * 0.19)  # friction trim at 25 rad/s, 2.105 V
-    h = BlockHarness(PID, u0=trim)
+    h = BlockHarness(PID)
     x0 = h.initial_state()
-    assert x0[0] == pytest.approx(trim / (KD * Z1 * Z2), rel=1e-14)
-    assert x0[0] == pytest.approx(-7.0175, abs=1e-3)
-    assert h.outputs(x=x0, setpoint=0.0, angle=0.0, rate=0.0)["command"] == pytest.approx(trim)
-    # batched, per-scenario gains
-    hb = BlockHarness(PID, scenarios=[{"u0": 2.0, "kd": -500.0}, {"u0": -1.0},
-                                      {"u0": 1.0, "z2": 0.0}])
-    np.testing.assert_allclose(hb.initial_state()[:, 0],
-                               [2.0 / (-500 * Z1 * Z2), -1.0 / (KD * Z1 * Z2), 0.0], rtol=1e-14)
+    assert x0[0] == 0.0
+    assert h.outputs(x=x0, error=0.0, trim=trim, rate=0.0)["command"] == trim
+    off = h.outputs(x=[0.3], error=0.01, trim=0.0, rate=1e-3)["command"]
+    on = h.outputs(x=[0.3], error=0.01, trim=-1.5, rate=1e-3)["command"]
+    assert on - off == pytest.approx(-1.5, rel=1e-12)
 
 
 def test_pid_output_formula():
@@ -77,20 +74,20 @@ def test_pid_output_formula():
     e = sp - ang
     kp, ki = KD * (Z1 + Z2), KD * Z1 * Z2  # C(s) = K_d (s + z1)(s + z2)/s
     expected = kp * e + ki * integ - KD * rate
-    got = h.outputs(x=[integ], setpoint=sp, angle=ang, rate=rate)["command"]
+    got = h.outputs(x=[integ], error=sp - ang, trim=0.0, rate=rate)["command"]
     assert got == pytest.approx(expected, rel=1e-14)
     assert got == pytest.approx(KD * ((Z1 + Z2) * e + Z1 * Z2 * integ - rate), rel=1e-14)
     # negative K_d: a positive error commands negative voltage (positive reaction torque)
-    assert h.outputs(x=[0.0], setpoint=1e-3, angle=0.0, rate=0.0)["command"] < 0
+    assert h.outputs(x=[0.0], error=1e-3, trim=0.0, rate=0.0)["command"] < 0
     # unclipped: the wheel clips at +-5 V
-    assert h.outputs(x=[0.0], setpoint=1.0, angle=0.0, rate=0.0)["command"] == pytest.approx(-152)
+    assert h.outputs(x=[0.0], error=1.0, trim=0.0, rate=0.0)["command"] == pytest.approx(-152)
 
 
 def test_pid_matches_cs_on_a_ramp():
     """For a constant setpoint, derivative-on-measurement equals C(s) = K_d (s+z1)(s+z2)/s."""
     h = BlockHarness(PID)
     s0, a = 1e-3, 1e-4  # angle = a t, rate = a
-    sim = h.simulate(10.0, dt=0.01, setpoint=s0, angle=lambda t: a * t, rate=a)
+    sim = h.simulate(10.0, dt=0.01, error=lambda t: s0 - a * t, trim=0.0, rate=a)
     t = sim["time"]
     e = s0 - a * t
     integral = s0 * t - a * t**2 / 2
@@ -104,23 +101,23 @@ def test_pid_matches_cs_on_a_ramp():
 def test_pid_conditional_integration():
     h = BlockHarness(PID)
     # unsaturated: integrates e
-    assert h.derivative(x=[0.0], setpoint=0.01, angle=0.0, rate=0.0)[0] == pytest.approx(0.01)
+    assert h.derivative(x=[0.0], error=0.01, trim=0.0, rate=0.0)[0] == pytest.approx(0.01)
     # saturated (|u| = 15.2 V > 5 V) and e drives u further out: frozen
-    assert h.derivative(x=[0.0], setpoint=0.1, angle=0.0, rate=0.0)[0] == 0.0
-    assert h.derivative(x=[0.0], setpoint=-0.1, angle=0.0, rate=0.0)[0] == 0.0
+    assert h.derivative(x=[0.0], error=0.1, trim=0.0, rate=0.0)[0] == 0.0
+    assert h.derivative(x=[0.0], error=-0.1, trim=0.0, rate=0.0)[0] == 0.0
     # saturated by the integral but e pulls back: integrates
     integ = -20.0  # u = -1000 * 3e-4 * -20 = +6 V; e > 0 pushes u negative
-    assert h.derivative(x=[integ], setpoint=0.001, angle=0.0, rate=0.0)[0] == pytest.approx(0.001)
+    assert h.derivative(x=[integ], error=0.001, trim=0.0, rate=0.0)[0] == pytest.approx(0.001)
     # saturated by the rate term with e of the same sign as the saturation: frozen
-    cmd = h.outputs(x=[0.0], setpoint=0.001, angle=0.0, rate=0.01)["command"]
+    cmd = h.outputs(x=[0.0], error=0.001, trim=0.0, rate=0.01)["command"]
     assert cmd > 5.0  # -1000*(1.52e-4 - 0.01)
-    assert h.derivative(x=[0.0], setpoint=0.001, angle=0.0, rate=0.01)[0] == pytest.approx(0.001)
-    assert h.derivative(x=[0.0], setpoint=-0.001, angle=0.0, rate=0.01)[0] == 0.0
+    assert h.derivative(x=[0.0], error=0.001, trim=0.0, rate=0.01)[0] == pytest.approx(0.001)
+    assert h.derivative(x=[0.0], error=-0.001, trim=0.0, rate=0.01)[0] == 0.0
 
 
 def test_pid_saturated_integral_does_not_wind_up():
     h = BlockHarness(PID)
-    sim = h.simulate(100.0, dt=0.01, setpoint=0.2, angle=0.0, rate=0.0)
+    sim = h.simulate(100.0, dt=0.01, error=0.2, trim=0.0, rate=0.0)
     assert np.all(sim["state"][:, 0] == 0.0)
 
 
@@ -144,8 +141,8 @@ def test_lagged_sensor_step_response():
 
 
 def test_kernels_compile_with_numba(numba_ops):
-    check_numba_scalar(PID, x=[0.01], setpoint=0.01, angle=0.0, rate=1e-3)
-    check_numba_scalar(PID, x=[0.01], setpoint=0.3, angle=0.0, rate=1e-3)  # anti-windup branch
+    check_numba_scalar(PID, x=[0.01], error=0.01, trim=0.0, rate=1e-3)
+    check_numba_scalar(PID, x=[0.01], error=0.3, trim=0.0, rate=1e-3)  # anti-windup branch
     check_numba_scalar(Sensor, {"ks": 2.0}, u=0.3)
     check_numba_scalar(Sensor, {"ks": 2.0}, u=[0.3, 0.1, -0.2])
     check_numba_scalar(LaggedSensor, x=[0.2], u=0.3)
@@ -153,11 +150,11 @@ def test_kernels_compile_with_numba(numba_ops):
 
 def test_batched_equals_per_scenario():
     check_batched(PID, [
-        dict(params={}, x=[0.01], inputs=dict(setpoint=0.01, angle=0.0, rate=1e-3)),
+        dict(params={}, x=[0.01], inputs=dict(error=0.01, trim=0.0, rate=1e-3)),
         dict(params={"kd": -500.0, "z1": 0.1}, x=[0.0],  # saturated: integration frozen
-             inputs=dict(setpoint=0.3, angle=0.0, rate=1e-3)),
-        dict(params={"u0": 2.105, "u_limit": 2.0}, x=None,
-             inputs=dict(setpoint=-0.02, angle=0.01, rate=-2e-3)),
+             inputs=dict(error=0.3, trim=0.0, rate=1e-3)),
+        dict(params={"u_limit": 2.0}, x=None,
+             inputs=dict(error=-0.02 - 0.01, trim=2.105, rate=-2e-3)),
     ])
     check_batched(Sensor, [
         dict(params={}, inputs=dict(u=[0.3, 0.1, -0.2])),

@@ -37,6 +37,9 @@ def test_declared_feedthrough_matches_measured(blk):
         (Disturbance, {"sample_s": 0.0}),
         (Disturbance, {"sigma": -1e-5}),
         (Disturbance, {"sigma": [1e-5, -1e-5]}),
+        (Disturbance, {"sigma": [1e-5, 1e-5, 1e-5], "bias": [1e-5, 0.0]}),
+        (Disturbance, {"sigma": 1e-5, "amplitude": [1e-5, 0.0, 0.0]}),
+        (Disturbance, {"orbit_period_s": 0.0}),
         (SetpointSchedule, {"times_min": [0.0, float("nan")]}),
         (FaultSchedule, {"v_bus_nominal": -8.0}),
         (FaultSchedule, {"i_max_nominal": -1.0}),
@@ -74,6 +77,35 @@ def test_disturbance_bias_is_added_to_every_sample():
     sim = BlockHarness(Disturbance, bias=-4e-5).simulate(500.0, dt=0.1, seed=2)
     d = sim["disturbance"][1:]
     assert abs(np.mean(d) + 4e-5) < 4 * SIGMA / math.sqrt(len(d))
+
+
+def test_disturbance_orbital_sinusoid_and_bias_per_axis():
+    """d = bias + A sin(2π t/T_orb + φ) + σ w, sampled at each update time, per axis."""
+    bias, amp, phase = [1e-5, -2e-5, 0.0], [3e-5, 0.0, 1e-5], [0.0, 0.5, -1.0]
+    h = BlockHarness(Disturbance, sigma=[0.0, 0.0, 0.0], bias=bias, amplitude=amp, phase=phase,
+                     sample_s=6.0)
+    sim = h.simulate(12000.0, dt=6.0)
+    t = sim["time"][:-1]
+    want = (np.array(bias) + np.array(amp) * np.sin(2 * np.pi * t[:, None] / 5700.0
+                                                    + np.array(phase)))
+    np.testing.assert_allclose(sim["disturbance"][1:], want, rtol=1e-12, atol=1e-20)
+    # over whole orbits the sinusoid averages out, leaving the bias
+    whole = int(round(5700.0 / 6.0))
+    np.testing.assert_allclose(sim["disturbance"][1:whole + 1].mean(axis=0), bias, atol=1e-9)
+    # a single number for every axis, with Gaussian noise on top
+    h1 = BlockHarness(Disturbance, sigma=[SIGMA, SIGMA], bias=2e-5, amplitude=1e-5)
+    nxt = h1.update(t=1425.0, x=[0.0, 0.0], w=[1.0, -1.0])
+    np.testing.assert_allclose(nxt, [2e-5 + 1e-5 + SIGMA, 2e-5 + 1e-5 - SIGMA], rtol=1e-12)
+    check_batched(Disturbance, [
+        dict(params={"sigma": [SIGMA] * 3, "bias": bias, "amplitude": 0.0}, x=[0.0] * 3,
+             inputs={}, w=[1.0] * 3),
+        dict(params={"sigma": [SIGMA] * 3, "bias": [0.0] * 3, "amplitude": 1e-5}, x=[0.0] * 3,
+             inputs={}, w=[0.5, 0.2, 0.1]),
+        dict(params={"sigma": [0.0] * 3, "bias": bias, "amplitude": 2e-5, "phase": 1.0},
+             x=[0.0] * 3, inputs={}, w=[0.0] * 3),
+    ], t=700.0)
+    check_numba_scalar(Disturbance, {"sigma": [SIGMA] * 3, "bias": 1e-5, "amplitude": amp},
+                       x=[0.0] * 3, t=700.0)
 
 
 def test_disturbance_statistics():

@@ -13,6 +13,7 @@ from acsflow.blocks._core import DOC_SECTIONS
 from acsflow.blocks.wheel import (
     BearingFriction,
     EMFTorqueLimiting,
+    FrictionTrim,
     MotorDisturbances,
     MotorTorqueControl,
     Rotor,
@@ -45,6 +46,7 @@ FEEDTHROUGH_POINTS = {
     MotorDisturbances: dict(tau_m=0.01, theta=0.1, omega=25.0),
     BearingFriction: dict(t=3.0, speed=25.0),
     Rotor: dict(x=[25.0, 0.0], motor_torque=0.01, ripple=1e-3, friction=0.0116, noise=1e-5),
+    FrictionTrim: dict(t=3.0),
 }
 
 
@@ -423,9 +425,29 @@ BATCH_CASES = {
         dict(params={"omega0": 5.0}, x=None,
              inputs=dict(motor_torque=0.0, ripple=-1e-4, friction=0.004, noise=2e-5)),
     ],
+    FrictionTrim: [dict(params={"omega0": w}, inputs={}) for w in (25.0, -3.0, 0.0)],
 }
 
 
 @pytest.mark.parametrize("blk", wheel.BLOCKS, ids=lambda b: b.__name__)
 def test_batched_equals_per_scenario(blk):
     check_batched(blk, BATCH_CASES[blk], t=3.7)
+
+
+# ----------------------------------------------------------------- FrictionTrim
+@pytest.mark.parametrize("omega0, temp", [(25.0, 23.0), (-25.0, 23.0), (20.0, 23.0), (30.0, 60.0),
+                                          (0.5, 23.0), (-0.5, -10.0), (0.0, 23.0)])
+def test_friction_trim_balances_the_bearing_friction(omega0, temp):
+    """k_t·G_d·u_trim equals BearingFriction's torque at (ω0, T): the motor torque of the
+    trim holds the wheel at ω0, any sign; 2.105 V at 25 rad/s and 23 degC."""
+    trim = BlockHarness(FrictionTrim, omega0=omega0, temperature_c=temp).outputs()["trim"]
+    friction = BlockHarness(BearingFriction, temperature_c=temp).outputs(speed=omega0)["friction"]
+    assert KT * GD * trim == pytest.approx(friction, rel=1e-14, abs=1e-300)
+    tau_v = (0.049 - 0.0002 * (temp + 30.0)) * 1e-2
+    assert trim == pytest.approx((tau_v * omega0 + TAU_C * np.sign(omega0)) / (KT * GD), rel=1e-12)
+    if (omega0, temp) == (25.0, 23.0):
+        assert trim == pytest.approx(2.105, abs=5e-4)
+
+
+def test_friction_trim_compiles(numba_ops):
+    check_numba_scalar(FrictionTrim, {"omega0": -20.0, "temperature_c": 40.0})

@@ -16,7 +16,7 @@ import os
 
 import pytest
 import yaml
-from plant_helpers import DIAGRAMS, run_diagram, trim
+from plant_helpers import DIAGRAMS, run_diagram
 
 from acsflow import design_pid
 
@@ -49,7 +49,7 @@ def test_nonlinear_loop_meets_specs_on_every_axis():
     for axis, inertia in AXES.items():
         kd, z1, z2 = gains(axis)
         scen += [{"inertia": inertia, "kd": kd, "z1": z1, "z2": z2, "setpoint_deg": sp,
-                  "log_s": 0.1, "trim_v": trim(25.0), "seed": 11} for sp in SETPOINTS]
+                  "log_s": 0.1, "seed": 11} for sp in SETPOINTS]
     res = run_diagram(os.path.join(DIAGRAMS, "axis.yaml"), scen, duration=75.0)
     t, ang = res.time, res["body.angle"]
     b = 0
