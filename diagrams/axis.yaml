@@ -16,7 +16,7 @@ parameters:
   omega0: 25.0          # initial wheel speed, rad/s (Table 2.3: 20-30; any sign)
   temperature_c: 23.0   # bearing temperature, degC (Table 2.3)
   # The PID starts at the friction trim, the steady command that holds the wheel at omega0:
-  # (tau_v(T)*omega0 + tau_c*sgn omega0)/(k_t*G_d), 2.1053 V at 25 rad/s and 23 degC, computed
+  # (tau_v(T)*omega0 + tau_c*sgn omega0)/(k_t*G_d), 2.10526 V at 25 rad/s and 23 degC, computed
   # by the wheel (wheel.yaml's trim outport, block FrictionTrim) from omega0 and temperature_c.
   rate0: 0.0            # initial body rate, rad/s (Table 2.3: within 1e-4)
   kd: -1320.0           # PID gain K_d, V*s/rad (acsflow design-pid; -60*I)

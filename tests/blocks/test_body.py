@@ -135,7 +135,7 @@ def test_thesis_mode_is_eq_2_27_with_small_angles():
     assert dx[4] == (tau[0] + dis[0] - w[1] * w[2] * (22 - 15)) / 17  # eq 2.27 written out
 
     def old(t, xs):  # the thesis's body: state (θ, ω)
-        th, om = xs[0][:3], xs[0][3:]
+        om = xs[0][3:]
         d = np.array([0.0, 2e-3, 2e-3]) - np.cross(om, I3 * om)
         return [np.r_[om, d / I3]]
 

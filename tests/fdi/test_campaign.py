@@ -96,7 +96,6 @@ def test_single_axis_overrides_match_setpoint_yaml():
     assert over["current_faults"] == [[100.0, 200.0, 0.3], [NEVER, NEVER, 1.0]]
     assert over["vbus_faults"] == [[NEVER, NEVER, 8.0]] * 2
     assert over["inertia"] == 15.0 and over["kd"] == -900.0
-    assert over["trim_v"] == pytest.approx(2.105, abs=1e-3)
     assert len({overrides(s, a)["seed"] for a in AXES}) == 3
     with pytest.raises(ValueError):
         overrides(s, "pitch", rows=0)

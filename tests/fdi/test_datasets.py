@@ -17,7 +17,6 @@ def test_envelope_cases_cover_speeds_temperatures_and_seeds():
 def test_overrides_use_axis_gains_and_trim():
     o = datasets.overrides("roll", {"omega0": 20.0, "temperature_c": 0.0, "seed": 3})
     assert o["inertia"] == 17.0 and o["kd"] == plant.kd("roll") == -1020.0
-    assert o["trim_v"] == pytest.approx(float(plant.friction_trim_v(20.0, 0.0)))
     assert o[datasets.TEMPERATURE_KEY] == 0.0 and o["seed"] == 3
     with pytest.raises(ValueError, match="unknown axis"):
         datasets.overrides("spin", {"omega0": 20.0, "temperature_c": 0.0, "seed": 3})

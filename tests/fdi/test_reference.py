@@ -51,7 +51,7 @@ def test_referenced_command_is_zero_for_a_steady_healthy_wheel():
     from acsflow.runtime.graph import resolve
     from acsflow.runtime.loader import load_diagram
 
-    sets = [{"omega0": w, "trim_v": float(plant.friction_trim_v(w)), "vbus_faults": []}
+    sets = [{"omega0": w, "vbus_faults": []}
             for w in (20.0, 30.0)]
     plan = resolve(load_diagram("diagrams/setpoint.yaml", REGISTRY, sets, 1800.0))
     res = run(plan, backend="compiled")
@@ -77,7 +77,7 @@ def test_referenced_command_explains_a_sustained_load():
     from acsflow.runtime.loader import load_diagram
 
     load = 5e-5
-    case = {"omega0": 25.0, "trim_v": float(plant.friction_trim_v(25.0)), "vbus_faults": [],
+    case = {"omega0": 25.0, "vbus_faults": [],
             "axis/disturbance.bias": load}
     res = run(resolve(load_diagram("diagrams/setpoint.yaml", REGISTRY, [case], 1800.0)),
               backend="compiled")

@@ -24,7 +24,7 @@ def held():
 
 
 def test_the_loop_starts_at_its_wheels_trim(held):
-    for b, (w, temp, extra) in enumerate(CASES[:3]):
+    for b, (w, temp, _) in enumerate(CASES[:3]):
         trim = friction_torque(w, temp, 0.002, 0.01) / (KT * GD)
         assert held["pid.command"][0, b] == pytest.approx(trim, rel=1e-12)
     assert held["pid.command"][0, 0] == pytest.approx(1.757, abs=1e-3)  # README: 20 rad/s
