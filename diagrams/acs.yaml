@@ -28,10 +28,12 @@ parameters:
   roll_temperature_c: 23.0
   pitch_temperature_c: 23.0
   yaw_temperature_c: 23.0
-  # momentum dumping (MomentumDump): tau = clip(-gain*(H - J*omega0), +-torque_max) per axis
+  # momentum dumping (MomentumDump), per axis:
+  #   tau = clip(-gain*deadzone(H - J*omega0, deadband), +-torque_max)
   momentum_dump: true
   dump_gain: 5.0e-3             # 1/s
   dump_torque_max: 5.0e-4       # N*m per axis
+  dump_deadband: 0.05           # N*m*s per axis
   # PID gains per axis (acsflow design-pid --write): K_d = -60*I, z_c1 = 0.2, z_c2 = 0.002
   roll_kd: -1020.0              # V*s/rad
   roll_z1: 0.2                  # 1/s
@@ -113,7 +115,7 @@ blocks:
                    amplitude: $disturbance_amplitude, phase: $disturbance_phase,
                    orbit_period_s: $orbit_period_s}}
   dump:           {type: MomentumDump, params: {enabled: $momentum_dump, gain: $dump_gain,
-                   torque_max: $dump_torque_max,
+                   torque_max: $dump_torque_max, deadband: $dump_deadband,
                    speed_ref: [$roll_omega0, $pitch_omega0, $yaw_omega0]}}
   external:       {type: Sum}       # disturbance + dumping torque -> body
   error_split:    {type: Demux}     # measured attitude errors -> per-axis PIDs
