@@ -1,4 +1,4 @@
-"""Satellite body dynamics: one decoupled axis (eq 2.29) and three axes as a gyrostat (or eq 2.27)."""
+"""Satellite body dynamics: one decoupled axis (eq 2.29); three axes, a gyrostat (or eq 2.27)."""
 
 from __future__ import annotations
 
