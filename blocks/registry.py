@@ -15,6 +15,7 @@ from acsflow.blocks import (
     discrete,
     environment,
     math,
+    momentum,
     routing,
     sequential,
     sinks,
@@ -24,7 +25,7 @@ from acsflow.blocks import (
 from acsflow.blocks._core import Block
 
 FAMILIES = (sources, math, continuous, discrete, routing, sinks, wheel, body, control, environment,
-            detection, sequential)
+            detection, sequential, momentum)
 
 
 def build_registry(*families) -> dict[str, type[Block]]:

@@ -15,7 +15,6 @@ parameters:
   inertia: 22.0                   # kg*m^2 (yaw)
   kd: -1320.0                     # V*s/rad (-60*I)
   omega0: 25.0                    # rad/s
-  trim_v: 2.105                   # friction trim at omega0 (formula in ../axis.yaml)
   temperature_c: 23.0             # bearing temperature, degC (wheel and trim reference)
   model: ../../models/yaw.npz
   curves: ../../models/yaw_thresholds.npz
@@ -25,7 +24,7 @@ blocks:
     type: ../axis.yaml
     params: {setpoint_deg: $setpoint_deg, vbus_faults: $vbus_faults,
              current_faults: $current_faults, inertia: $inertia, kd: $kd, omega0: $omega0,
-             trim_v: $trim_v, dt: $dt}
+             temperature_c: $temperature_c, dt: $dt}
   detect: {type: detectors/atdnn.yaml, params: {model: $model, curves: $curves, temperature_c: $temperature_c}}
 connections:
   - axis.command_avg -> detect.command
