@@ -26,8 +26,8 @@ import time
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 ACSFLOW = os.path.join(os.path.dirname(sys.executable), "acsflow")
-REWIRES = {"axis.yaml": ("sensor.y -> pid.angle", "body.angle -> pid.angle"),
-           "acs.yaml": ("sensor.y -> angle_split.u", "body.angle -> angle_split.u")}
+REWIRES = {"axis.yaml": ("sensor.y -> error.b", "body.angle -> error.b"),
+           "acs.yaml": ("sensor.y -> error_split.u", "body.error -> error_split.u")}
 """One connection changed per diagram (the ideal sensor bypassed); F1 uses acs.yaml."""
 
 

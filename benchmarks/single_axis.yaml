@@ -23,7 +23,7 @@ parameters:
   kd: -700.0            # V*s/rad; |K_d| = 700, negative because F_w carries the minus sign
   z1: 0.1               # 1/s
   z2: 0.01              # 1/s
-  wheel_gain: -0.00551  # -G_d*k_t = -0.19*0.029, N*m/V
+  wheel_gain: "-0.00551 N*m/V"  # -G_d*k_t = -0.19*0.029
   tau_s: 20.0520833333  # J/tau_v = 0.0077/3.84e-4, s
   inertia: 22.0         # kg*m^2 (Body1Axis)
   v_low: -5.0           # command clip, V
@@ -36,10 +36,14 @@ blocks:
   hp:       {type: Sum, params: {sign_a: 1.0, sign_b: -1.0}}     # u - lag(u) = (tau_s s/(tau_s s + 1)) u
   wheel:    {type: Gain, params: {k: $wheel_gain}}                  # -G_d k_t
   nodist:   {type: Constant, params: {value: 0.0}}
+  notrim:   {type: Constant, params: {value: 0.0}}                # the linear wheel needs no trim
+  error:    {type: Sum, params: {sign_a: 1.0, sign_b: -1.0}}     # setpoint - angle
   body:     {type: Body1Axis, params: {inertia: $inertia}}
 connections:
-  - setpoint.y -> pid.setpoint
-  - body.angle -> pid.angle
+  - setpoint.y -> error.a
+  - body.angle -> error.b
+  - error.y -> pid.error
+  - notrim.y -> pid.trim
   - body.rate -> pid.rate
   - pid.command -> clip.u
   - clip.y -> lag.u
