@@ -145,7 +145,7 @@ def overrides(scenario: Scenario, axis: str | None = None, rows: int = 2) -> dic
         out |= {f"{a}_setpoint_deg": scenario.setpoint_deg[a],
                 f"{a}_vbus_faults": _rows(scenario, a, "vbus", rows),
                 f"{a}_current_faults": _rows(scenario, a, "current", rows),
-                f"wheel_{a}.omega0": w}
+                f"{a}_omega0": w}
     return out
 
 
