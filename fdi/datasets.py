@@ -46,7 +46,7 @@ under a steady external torque of +1e-5 and -0.6e-5 N·m: the wheel then acceler
 steadily (25 -> 56 and 25 -> 6 rad/s over the 400 min), so the network sees a sustained
 torque demand, which the thesis's set (steady torque ~0) never shows."""
 
-TEMPERATURE_KEY = "axis/wheel.temperature_c"  # the wheel inside the axis loop of both diagrams
+TEMPERATURE_KEY = "temperature_c"  # of the wheel and its derived trim, in both diagrams
 BIAS_KEY = "axis/disturbance.bias"  # the external disturbance's steady part
 
 

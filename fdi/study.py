@@ -22,6 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from acsflow.fdi import inputs, plant
+from acsflow.fdi.datasets import TEMPERATURE_KEY
 from acsflow.fdi.detectors import Confirmed, ConfirmedThresholds
 from acsflow.fdi.sweep import ROOT, Sweep, simulate
 from acsflow.fdi.thresholds import Thresholds, build, search_alphas
@@ -52,7 +53,7 @@ def case(axis: str, setpoint_deg: float, omega0: float = 25.0, seed: int = 1,
     out = {"setpoint_deg": float(setpoint_deg), "vbus_faults": rows["vbus"],
            "current_faults": rows["current"], "inertia": plant.INERTIA[axis],
            "kd": plant.kd(axis), "omega0": float(omega0),
-           "axis/wheel.temperature_c": float(temperature_c), "seed": int(seed)}
+           TEMPERATURE_KEY: float(temperature_c), "seed": int(seed)}
     if ripple_scale != 1.0:
         out["axis/wheel.ripple_scale"] = float(ripple_scale)
     return out
@@ -107,7 +108,7 @@ def run(cases: list[dict], label: str, cache_dir: str | None = None,
 def sweep_residual(observer, sw: Sweep, prefix: str = "axis/") -> np.ndarray:
     """(B, T) residual of ``observer`` (any ``residual_of``) on a one-axis sweep (signals
     of axis.yaml under ``prefix``), each case at its bearing temperature."""
-    temps = np.array([c.get("axis/wheel.temperature_c", 23.0) for c in sw.cases])
+    temps = np.array([c.get(TEMPERATURE_KEY, 23.0) for c in sw.cases])
     return observer.residual_of(sw[f"{prefix}command_avg.y"], sw[f"{prefix}torque_avg.y"],
                                 sw[f"{prefix}wheel.speed"], temps, sw.sample_s,
                                 sw.signals.get(f"{prefix}clipped_avg.y"))

@@ -379,6 +379,12 @@ class _Flattener:
         # where each value came from: a $name carries its parameter's origin
         value_origins = {k: origins[v[1:]] for k, v in given.items()
                          if isinstance(v, str) and v.startswith("$") and v[1:] in origins}
+        for k, v in given.items():  # a list of $names: the origin of its first bad item
+            if k not in value_origins and isinstance(v, list):
+                bad = [e[1:] for e in v if isinstance(e, str) and e.startswith("$")
+                       and e[1:] in origins and not _finite_number(params.get(e[1:]))]
+                if bad:
+                    value_origins[k] = origins[bad[0]]
         kind = spec["type"]
         if isinstance(kind, str) and kind.endswith((".yaml", ".yml")):
             sub = os.path.join(os.path.dirname(file), kind)
@@ -716,6 +722,12 @@ class _Flattener:
             self.errors.add(self.where(file, spec, "signals", "log.signals"),
                             "must be a list of 'block.port' or the word all")
         return LogSpec(float(every) if every is not None else None, tuple(out))
+
+
+def _finite_number(value) -> bool:
+    """A plain finite int or float (not a bool)."""
+    return (isinstance(value, int | float) and not isinstance(value, bool)
+            and math.isfinite(value))
 
 
 def _positive_finite(value) -> bool:

@@ -14,6 +14,7 @@ from acsflow.blocks._core import DOC_SECTIONS, REQUIRED, Block
 from acsflow.fdi import linear, observer, reference
 from acsflow.fdi.registry import REGISTRY
 from acsflow.runtime.params import ParamError, resolve_params
+from acsflow.runtime.units import split_quantities
 from acsflow.runtime.yamlfile import load_value
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -103,7 +104,9 @@ def test_example_loads(name, block):
              if isinstance(v, dict) and v.get("type") == name]
     assert specs, f"{name}: no ``blk: {{type: {name}, ...}}`` in its Example section"
     for spec in specs:
-        values = resolve_params(block, spec.get("params") or {})
+        given, _, bad = split_quantities(block, dict(spec.get("params") or {}))  # "2 V/rad"
+        assert not bad, bad
+        values = resolve_params(block, given)
         assert block.check_values(values) is None
 
 

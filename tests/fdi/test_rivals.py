@@ -20,7 +20,7 @@ def sweep(command, torque, speed, temps):
     return Sweep(np.arange(1, command.shape[1] + 1) * T,
                  {"axis/command_avg.y": command, "axis/torque_avg.y": torque,
                   "axis/wheel.speed": speed},
-                 [{"axis/wheel.temperature_c": float(t)} for t in temps], T)
+                 [{"temperature_c": float(t)} for t in temps], T)
 
 
 def averaged_lag(ur):

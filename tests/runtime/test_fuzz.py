@@ -591,8 +591,8 @@ CAUSES = {
         "axis.yaml", ["--set", "wheel/rotor.omega0=.nan"], lambda f: None, "must be finite"),
     "--set dt=0 (used by every wheel)": (
         "acs.yaml", ["--set", "dt=0"], lambda f: None, "--set dt"),
-    "--set a negative parameter of three subsystems": (
-        "acs.yaml", ["--set", "omega0=abc"], lambda f: None, "--set omega0"),
+    "--set a string into a subsystem's parameter (its trim block uses it too)": (
+        "acs.yaml", ["--set", "roll_omega0=abc"], lambda f: None, "--set roll_omega0"),
     "bad literal inside a subsystem used 3 times": (
         "acs.yaml", [], lambda f: _edit(f, "wheel.yaml", "params: {period_s: $period_s}}",
                                         "params: {period_s: -1.0}}"), "period_s"),

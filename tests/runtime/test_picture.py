@@ -19,10 +19,13 @@ WHEEL = os.path.join(ROOT, "diagrams", "wheel.yaml")
 
 
 def file_wires(path: str) -> list[tuple[str, str]]:
-    """(source, destination) of every connection line, read with plain PyYAML."""
+    """(source, destination) of every connection line and of every outport (drawn to its
+    tab ``out:NAME``), read with plain PyYAML."""
     with open(path) as fh:
         data = yaml.safe_load(fh)
-    return [tuple(s.strip() for s in c.split("->")) for c in data.get("connections") or []]
+    wires = [tuple(s.strip() for s in c.split("->")) for c in data.get("connections") or []]
+    return wires + [(src, f"out:{name}.{name}") for name, src in
+                    (data.get("outports") or {}).items()]
 
 
 def plan(path):
@@ -36,7 +39,6 @@ def test_axis_png_draws_every_wire_of_the_file(tmp_path, capsys):
     want = file_wires(AXIS)
     assert capsys.readouterr().out == f"wrote {png} ({len(want)} wires)\n"
     drawn = draw(plan(AXIS), str(tmp_path / "again.png"))
-    assert len(want) == 16
     assert sorted((f"{w.src}.{w.src_port}", f"{w.dst}.{w.dst_port}") for w in drawn) == \
         sorted(want)
 
@@ -49,11 +51,12 @@ def test_svg_has_one_group_per_wire(tmp_path):
 
 
 def test_the_feedback_loop_is_drawn_back():
-    """body -> sensor -> pid -> wheel -> body is a loop: at least one of its wires runs
+    """body -> sensor -> error -> pid -> wheel -> body is a loop: at least one of its wires runs
     right to left, and every wire starts at its source's right edge and ends at its
     destination's left edge."""
     level = build(plan(AXIS))
-    loop = {("body", "sensor"), ("sensor", "pid"), ("pid", "wheel"), ("wheel", "body")}
+    loop = {("body", "sensor"), ("sensor", "error"), ("error", "pid"), ("pid", "wheel"),
+            ("wheel", "body")}
     backs = []
     for w in level.wires:
         path, back = wire_path(level, w)
@@ -62,7 +65,7 @@ def test_the_feedback_loop_is_drawn_back():
         assert abs(path.vertices[-1][0] - (dst.x - dst.w / 2)) < 1e-9
         if (w.src, w.dst) in loop:
             backs.append(back)
-    assert len(backs) == 4 and any(backs) and not all(backs)
+    assert len(backs) == 5 and any(backs) and not all(backs)
 
 
 def test_boxes_do_not_overlap():
