@@ -10,8 +10,9 @@ from acsflow.blocks.body import Vec3Param
 class MomentumDump(Block):
     """Momentum dumping.  τ_d = clip(−k·dz(H − J·Ω_ref, δ), ±τ_max) per axis, if enabled
 
-    dz(x, δ) = x − clip(x, ±δ) = sgn(x)·max(|x| − δ, 0) is a dead zone. H is the total angular momentum of
-    body and wheels in body axes (Body3Axis.momentum), J·Ω_ref the momentum the wheels
+    dz(x, δ) = x − clip(x, ±δ) = sgn(x)·max(|x| − δ, 0) is a dead zone. H is the total
+    angular momentum of body and wheels in body axes (Body3Axis.momentum), J·Ω_ref the
+    momentum the wheels
     should hold (their reference speeds Ω_ref, in the diagrams the initial wheel speeds, so
     the friction trims stay valid). The torque is applied to the body as an external
     torque; the attitude loop holds the body, so the wheels take the torque up and their

@@ -47,6 +47,24 @@ def friction_torque(speed, temperature_c, tau_c, viscous_factor):
     return viscous_coefficient(temperature_c, viscous_factor) * speed + tau_c * np.sign(speed)
 
 
+@ops.kernel_function
+def friction_trim(speed, temperature_c, tau_c, viscous_factor, kt, gd):
+    """The command (V) that holds a healthy wheel at ``speed`` (rad/s): its friction
+    torque (eq 2.21) over the motor's torque per volt k_t·G_d; 2.105 V at 25 rad/s, 23 °C."""
+    return friction_torque(speed, temperature_c, tau_c, viscous_factor) / (kt * gd)
+
+
+TRIM_PARAMS = (
+    Param("temperature_c", 23.0, unit="degC", doc="bearing temperature"),
+    Param("tau_c", 0.002, unit="N*m", low=0.0, doc="Coulomb friction"),
+    Param("viscous_factor", 0.01, unit="1", low=0.0, doc="10^-2 factor of eq 2.21"),
+    Param("kt", 0.029, unit="N*m/A", low=0.0, low_open=True, doc="torque constant k_t"),
+    Param("gd", 0.19, unit="A/V", low=0.0, low_open=True, doc="driver gain G_d"),
+)
+"""The parameters of :func:`friction_trim` (the wheel blocks' defaults), for the blocks that
+compute a trim (FrictionTrim, fdi's TrimReference)."""
+
+
 class MotorTorqueControl(Block):
     """Motor driver current lag.  I_m+ = clip(a·I_m + (1-a)·G_d·V_in, ±I_max), τ_m = k_t·I_m
 
@@ -485,20 +503,13 @@ class FrictionTrim(Block):
 
     inputs = ()
     outputs = (Out("trim", (), "V", depends_on=(), doc="friction trim at omega0"),)
-    params = (
-        Param("omega0", 25.0, unit="rad/s", doc="initial wheel speed"),
-        Param("temperature_c", 23.0, unit="degC", doc="bearing temperature"),
-        Param("tau_c", 0.002, unit="N*m", low=0.0, doc="Coulomb friction"),
-        Param("viscous_factor", 0.01, unit="1", low=0.0, doc="10^-2 factor of eq 2.21"),
-        Param("kt", 0.029, unit="N*m/A", low=0.0, low_open=True, doc="torque constant k_t"),
-        Param("gd", 0.19, unit="A/V", low=0.0, low_open=True, doc="driver gain G_d"),
-    )
+    params = (Param("omega0", 25.0, unit="rad/s", doc="initial wheel speed"), *TRIM_PARAMS)
     rate = Rate.inherited()
 
     @staticmethod
     def output(t, x, u, p):
-        friction = friction_torque(p.omega0, p.temperature_c, p.tau_c, p.viscous_factor)
-        return (friction / (p.kt * p.gd),)
+        return (friction_trim(p.omega0, p.temperature_c, p.tau_c, p.viscous_factor, p.kt,
+                              p.gd),)
 
 
 class Rotor(Block):

@@ -4,7 +4,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from acsflow.blocks.wheel import BearingFriction, MotorTorqueControl, friction_torque
+from acsflow.blocks.wheel import (
+    BearingFriction,
+    MotorTorqueControl,
+    friction_torque,
+    friction_trim,
+)
 
 AXES = ("roll", "pitch", "yaw")
 """The axes, in the order of every 3-vector of the three-axis diagrams (x, y, z)."""
@@ -39,7 +44,9 @@ def friction_current_a(omega0, temperature_c=23.0):
 def friction_trim_v(omega0, temperature_c=23.0):
     """The command (V) that holds the wheel at ``omega0`` (rad/s): friction / (k_t·G_d);
     2.105 V at 25 rad/s and 23 °C."""
-    return _friction_torque(omega0, temperature_c) / (_MOTOR["kt"] * _MOTOR["gd"])
+    return friction_trim(np.asarray(omega0, dtype=float), np.asarray(temperature_c, dtype=float),
+                         _FRICTION["tau_c"], _FRICTION["viscous_factor"], _MOTOR["kt"],
+                         _MOTOR["gd"])
 
 
 def torque_per_volt() -> float:

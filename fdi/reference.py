@@ -5,7 +5,7 @@ from __future__ import annotations
 from acsflow.blocks import ops
 from acsflow.blocks._core import Block, In, Out, Param, Rate, StateVar
 from acsflow.blocks.detection import START
-from acsflow.blocks.wheel import friction_torque
+from acsflow.blocks.wheel import TRIM_PARAMS, friction_trim
 
 
 class TrimReference(Block):
@@ -34,8 +34,8 @@ class TrimReference(Block):
     temperature_c : float, default 23.0, unit degC (bearing temperature T)
     tau_c : float, default 0.002, unit N*m, >= 0 (Coulomb friction τ_c)
     viscous_factor : float, default 0.01, unit 1, >= 0 (the 10⁻² of eq 2.21)
-    gd : float, default 0.19, unit A/V, > 0 (driver gain G_d)
     kt : float, default 0.029, unit N*m/A, > 0 (motor torque constant k_t)
+    gd : float, default 0.19, unit A/V, > 0 (driver gain G_d)
 
     Rate
     ----
@@ -56,19 +56,13 @@ class TrimReference(Block):
     )
     outputs = (Out("referenced", (), "V", depends_on=("command", "speed"),
                    doc="command minus the friction trim"),)
-    params = (
-        Param("temperature_c", 23.0, unit="degC", doc="bearing temperature"),
-        Param("tau_c", 0.002, unit="N*m", low=0.0, doc="Coulomb friction"),
-        Param("viscous_factor", 0.01, unit="1", low=0.0, doc="10^-2 factor of eq 2.21"),
-        Param("gd", 0.19, unit="A/V", low=0.0, low_open=True, doc="driver gain G_d"),
-        Param("kt", 0.029, unit="N*m/A", low=0.0, low_open=True, doc="torque constant k_t"),
-    )
+    params = TRIM_PARAMS
     rate = Rate.inherited()
 
     @staticmethod
     def output(t, x, u, p):
-        friction = friction_torque(u.speed, p.temperature_c, p.tau_c, p.viscous_factor)
-        return (u.command - friction / (p.kt * p.gd),)
+        return (u.command - friction_trim(u.speed, p.temperature_c, p.tau_c, p.viscous_factor,
+                                          p.kt, p.gd),)
 
 
 
