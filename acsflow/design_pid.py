@@ -31,7 +31,7 @@ import re
 
 import numpy as np
 
-from acsflow.blocks.wheel import viscous_coefficient
+from acsflow.blocks.wheel import friction_trim, viscous_coefficient
 
 GD, KT, J = 0.19, 0.029, 0.0077            # Table 2.2
 TAU_V = viscous_coefficient(23.0, 1e-2)      # eq 2.21 at 23 degC: 3.84e-4 N*m*s
@@ -45,11 +45,6 @@ DIAGRAMS = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__
 Z1_GRID = (0.1, 0.15, 0.2)
 Z2_GRID = (0.001, 0.002, 0.003)
 KD_PER_I_GRID = (-30.0, -45.45, -60.0)      # K_d / I, V*s/(rad*kg*m^2); -1000/22 = -45.45
-
-
-def trim_v(omega0: float = 25.0) -> float:
-    """Steady command holding the wheel at omega0 against friction, V."""
-    return (TAU_V * omega0 + TAU_C) / (KT * GD)
 
 
 def loops(inertia: float, kd: float, z1: float, z2: float):
@@ -114,7 +109,7 @@ def nonlinear_figures(designs: list[tuple[float, float, float, float]], duration
     from acsflow.runtime.scheduler import RunOptions, simulate
 
     scen = [{"inertia": i, "kd": kd, "z1": z1, "z2": z2, "setpoint_deg": sp, "log_s": 0.1,
-             "dt": dt, "wheel.period_s": dt, "omega0": 25.0}
+             "dt": dt, "omega0": 25.0}  # axis.yaml feeds dt to the wheel
             for (i, kd, z1, z2) in designs for sp in SETPOINTS_DEG]
     plan = resolve(load_diagram(os.path.join(DIAGRAMS, "axis.yaml"), REGISTRY,
                                 scen, duration))
@@ -212,7 +207,8 @@ def add_parser(sub) -> None:
 
 def cmd_design_pid(args) -> int:
     print(f"specs: overshoot < {SPEC_OVERSHOOT:g} %, 5 % settling <= {SPEC_SETTLING:g} s, "
-          f"e_ss < {SPEC_ESS_DEG:g} deg under {DIS:g} N*m; trim {trim_v():.3f} V at 25 rad/s")
+          f"e_ss < {SPEC_ESS_DEG:g} deg under {DIS:g} N*m; "
+          f"trim {friction_trim(25.0, 23.0, TAU_C, 1e-2, KT, GD):.3f} V at 25 rad/s")
     gains = {}
     for name in args.axis or AXES:
         inertia = AXES[name]
