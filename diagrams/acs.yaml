@@ -29,11 +29,13 @@ parameters:
   pitch_temperature_c: 23.0
   yaw_temperature_c: 23.0
   # momentum dumping (MomentumDump), per axis:
-  #   tau = clip(-gain*deadzone(H - J*omega0, deadband), +-torque_max)
+  #   tau = clip(-gain*deadzone(H - J*omega0, deadband) - damping*inertia*rate, +-torque_max)
+  # (the rate term stops the drift of a body whose wheel cannot follow its command)
   momentum_dump: true
   dump_gain: 5.0e-3             # 1/s
   dump_torque_max: 5.0e-4       # N*m per axis
-  dump_deadband: 0.05           # N*m*s per axis
+  dump_deadband: 0.1            # N*m*s per axis
+  dump_damping: 0.03            # 1/s (0: no rate damping)
   # PID gains per axis (acsflow design-pid --write): K_d = -60*I, z_c1 = 0.2, z_c2 = 0.002
   roll_kd: -1020.0              # V*s/rad
   roll_z1: 0.2                  # 1/s
@@ -116,6 +118,7 @@ blocks:
                    orbit_period_s: $orbit_period_s}}
   dump:           {type: MomentumDump, params: {enabled: $momentum_dump, gain: $dump_gain,
                    torque_max: $dump_torque_max, deadband: $dump_deadband,
+                   damping: $dump_damping, inertia: $inertia,
                    speed_ref: [$roll_omega0, $pitch_omega0, $yaw_omega0]}}
   external:       {type: Sum}       # disturbance + dumping torque -> body
   error_split:    {type: Demux}     # measured attitude errors -> per-axis PIDs
@@ -175,6 +178,7 @@ connections:
   - wheel_yaw.momentum -> wheel_momentum.c
   - wheel_momentum.y -> body.wheel_momentum
   - body.momentum -> dump.momentum
+  - body.rate -> dump.rate
   - disturbance.disturbance -> external.a
   - dump.torque -> external.b
   - external.y -> body.disturbance

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from acsflow.fdi import events, plant, study
+from acsflow.fdi import attitude, events, plant, study
 from acsflow.fdi.decision import Decision, minutes_since_change, moving_average
 from acsflow.fdi.sweep import ROOT, Sweep, simulate
 from acsflow.fdi.thresholds import Thresholds
@@ -182,21 +182,10 @@ def truth(pattern: str, case: int) -> list[dict]:
 
 def drifts(sw: Sweep, b: int, limit_deg: float = 90.0, prefix: str = "acs.") -> list[tuple]:
     """(axis, start_min, end_min or None) of every stretch with an attitude error above
-    ``limit_deg``; None: not recovered by the record end.
-
-    A non-compensable fault (1 -> 0.3 A for 100 min in F1/F2) lets the body drift about
-    1000 deg in this small-angle model; one such wheel recovers after the removal, but
-    with two or three at once the coupled loop does not, and the wheels end at their top
-    speed (66.5 rad/s: the full command only balances the friction). A residual after that
-    reads a plant outside its envelope, not a wheel fault."""
-    out = []
-    err = np.degrees(np.abs(sw[prefix + "angle"][b] - sw[prefix + "setpoint"][b]))
-    t = sw.time_min
-    for i, axis in enumerate(AXES):
-        o = np.concatenate([[False], err[:, i] > limit_deg, [False]])
-        edges = np.flatnonzero(o[1:] != o[:-1])
-        for a, e in zip(edges[::2], edges[1::2], strict=True):
-            out.append((axis, float(t[a]), float(t[e]) if e < t.size else None))
+    ``limit_deg``; None: not recovered by the record end (fdi/attitude.py)."""
+    err = np.abs(attitude.error_deg(sw[prefix + "angle"][b], sw[prefix + "setpoint"][b]))
+    out = [(axis, s, e) for i, axis in enumerate(AXES)
+           for s, e in attitude.stretches(sw.time_min, err[:, i] > limit_deg)]
     return sorted(out, key=lambda d: d[1])
 
 

@@ -90,7 +90,7 @@ def in_loop(args) -> bool:
 
 
 def cmd_case(args) -> int:
-    from acsflow.fdi import scoring, threeaxis
+    from acsflow.fdi import attitude, scoring, threeaxis
 
     cases = tuple(args.case) if args.case else (1, 2, 3)
     if in_loop(args):  # the detectors inside diagrams/patterns/*.yaml (diagrams/fdi/)
@@ -108,9 +108,9 @@ def cmd_case(args) -> int:
         faulty = ", ".join(threeaxis.CASES[case])
         lines += [f"## case {case}: faulty wheels {faulty}", ""]
         lines += report_lines(pairs, extra, views, b)
-        lines += ["", "Attitude error above 90 deg: " + ("; ".join(
-            f"{a} {s:.0f}-" + (f"{e:.0f} min" if e is not None else "end (not recovered)")
-            for a, s, e in threeaxis.drifts(sw, b)) or "never"), ""]
+        held = attitude.summarise(sw.time_min, sw["acs.angle"][b], sw["acs.setpoint"][b],
+                                  threeaxis.truth(args.pattern, case))
+        lines += ["", "Attitude:", "", *held.lines(threeaxis.CASES[case]), ""]
     os.makedirs(args.out, exist_ok=True)
     stem = os.path.join(args.out, f"case_{args.pattern}" + _suffix(args))
     _write(stem + ".md", "\n".join(lines) + "\n")
