@@ -4,7 +4,8 @@ The error is the wrapped difference of the logged roll, pitch, yaw (3-2-1 Euler 
 Body3Axis.angle) and the setpoint, in degrees; for small roll and pitch it is each axis's
 own error (the small-angle meaning of the thesis). A fault is *non-compensable* when its
 axis leaves ``SPEC_DEG`` while the fault is applied, outside the ``STEP_MIN`` after each
-setpoint change (our definition: the wheel could not hold the attitude); its recovery time runs from the fault's removal to the first sample
+setpoint change and outside the minutes an earlier fault on the same wheel is still
+applied (our definition: the wheel could not hold the attitude); its recovery time runs from the fault's removal to the first sample
 after which the error stays within ``SETTLE_DEG`` for ``HOLD_MIN``.
 """
 
@@ -109,6 +110,9 @@ def summarise(time_min: np.ndarray, angle: np.ndarray, setpoint: np.ndarray,
     for f in faults:
         i = AXES.index(f["axis"])
         on = (time_min >= f["onset_min"]) & (time_min < f["removal_min"]) & ~stepping[:, i]
+        for g in faults:  # an earlier fault still applied on this axis owns those minutes
+            if g["axis"] == f["axis"] and g["onset_min"] < f["onset_min"]:
+                on &= ~((time_min >= g["onset_min"]) & (time_min < g["removal_min"]))
         worst = float(err[on, i].max()) if on.any() else 0.0
         rec = None
         if worst > SPEC_DEG:

@@ -42,7 +42,9 @@ def test_summary_of_a_lost_and_recovered_axis():
     faults = [{"axis": "yaw", "kind": "current", "value": 0.3, "onset_min": 100.0,
                "removal_min": 150.0},
               {"axis": "yaw", "kind": "vbus", "value": 5.0, "onset_min": 250.0,
-               "removal_min": 280.0}]
+               "removal_min": 280.0},
+              {"axis": "yaw", "kind": "vbus", "value": 6.0, "onset_min": 120.0,
+               "removal_min": 140.0}]  # inside the first: its 32 deg are the first fault's
     s = summarise(t, angle, sp, faults)
     assert s.max_error_deg["yaw"] == pytest.approx(40.0, abs=0.1)
     assert s.max_error_deg["roll"] == pytest.approx(2.0) and s.max_error_deg["pitch"] == 0.0
@@ -52,10 +54,11 @@ def test_summary_of_a_lost_and_recovered_axis():
     assert end == pytest.approx(150.0 + 5.0 * np.log(4.0), abs=0.11)
     assert s.lost["roll"] == [] and s.lost_on_healthy(("yaw",)) == 0
     assert s.lost_on_healthy(("roll",)) == 1 and LOST_DEG == 10.0
-    hard, soft = s.faults
+    hard, soft, later = s.faults
     # back within 0.1 deg at x = 5 ln 400 = 29.96 min, and it stays there
     assert not hard.compensable and hard.recovery_min == pytest.approx(5 * np.log(400), abs=0.11)
     assert soft.compensable and soft.recovery_min is None  # its 3-deg step is the setpoint's
+    assert later.compensable and later.max_error_deg == 0.0
     assert any("not recovered" not in line and "current 1 -> 0.3 A" in line
                for line in s.lines(("yaw",)))
 
