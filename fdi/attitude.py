@@ -17,8 +17,9 @@ import numpy as np
 
 from acsflow.fdi.plant import AXES
 
-LOST_DEG = 10.0
-"""An attitude error above this is a loss of control (the issue's measure)."""
+LOST_DEG, EPISODE_GAP_MIN = 10.0, 5.0
+"""An attitude error above LOST_DEG is a loss of control (the issue's measure); stretches
+less than EPISODE_GAP_MIN apart are one episode."""
 SPEC_DEG = 1.0
 """A fault whose axis leaves this while applied is non-compensable (our choice)."""
 SETTLE_DEG, HOLD_MIN = 0.1, 10.0
@@ -33,12 +34,20 @@ def error_deg(angle: np.ndarray, setpoint: np.ndarray) -> np.ndarray:
     return 180.0 - np.mod(180.0 - d, 360.0)
 
 
-def stretches(time_min: np.ndarray, above: np.ndarray) -> list[tuple[float, float | None]]:
-    """(start, end or None if still above at the record end) of every run of True."""
+def stretches(time_min: np.ndarray, above: np.ndarray,
+              merge_min: float = 0.0) -> list[tuple[float, float | None]]:
+    """(start, end or None if still above at the record end) of every run of True; runs
+    less than ``merge_min`` apart count as one (an error swinging about the limit)."""
     o = np.concatenate([[False], above, [False]])
     edges = np.flatnonzero(o[1:] != o[:-1])
-    return [(float(time_min[a]), float(time_min[e]) if e < time_min.size else None)
-            for a, e in zip(edges[::2], edges[1::2], strict=True)]
+    out: list[tuple[float, float | None]] = []
+    for a, e in zip(edges[::2], edges[1::2], strict=True):
+        end = float(time_min[e]) if e < time_min.size else None
+        if out and out[-1][1] is not None and time_min[a] - out[-1][1] < merge_min:
+            out[-1] = (out[-1][0], end)
+        else:
+            out.append((float(time_min[a]), end))
+    return out
 
 
 @dataclass(frozen=True)
@@ -104,7 +113,8 @@ def summarise(time_min: np.ndarray, angle: np.ndarray, setpoint: np.ndarray,
     changed = np.concatenate([np.zeros((1, 3), bool), np.diff(setpoint, axis=0) != 0])
     last = np.maximum.accumulate(np.where(changed, time_min[:, None], -np.inf), axis=0)
     stepping = time_min[:, None] - last < STEP_MIN
-    lost = {a: stretches(time_min, err[:, i] > LOST_DEG) for i, a in enumerate(AXES)}
+    lost = {a: stretches(time_min, err[:, i] > LOST_DEG, EPISODE_GAP_MIN)
+            for i, a in enumerate(AXES)}
     hold = max(int(round(HOLD_MIN / (time_min[1] - time_min[0]))), 1)
     rows = []
     for f in faults:

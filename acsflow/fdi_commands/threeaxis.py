@@ -144,7 +144,7 @@ def cmd_declared(args) -> int:
     """The declarations a pattern run's own detectors made (fdi.flag in its --out file),
     matched against the pattern's faults when --pattern is given."""
     from acsflow.cli import CLIError
-    from acsflow.fdi import threeaxis
+    from acsflow.fdi import attitude, threeaxis
 
     try:
         sw = sweep_of_results(args.result)
@@ -155,14 +155,25 @@ def cmd_declared(args) -> int:
     lines = []
     for b in range(sw[threeaxis.FDI_SIGNALS[-1]].shape[0]):
         declared = declarations(views, b)
+        truth = threeaxis.truth(args.pattern, args.case) if args.pattern else []
         if args.pattern:
-            pairs, extra = match(declared, threeaxis.truth(args.pattern, args.case))
+            pairs, extra = match(declared, truth)
             lines += [f"## scenario {b}: {args.pattern} case {args.case}", ""]
             lines += report_lines(pairs, extra, views, b) + [""]
         else:
             lines += [f"## scenario {b}", ""] + [
                 f"{d['axis']}: declared at {d['time_min']:.1f} min (excursion from "
                 f"{d['onset_min']:.1f} min, {d['magnitude']})" for d in declared] + [""]
+        if "acs.angle" in sw.signals and "acs.setpoint" in sw.signals:
+            held = attitude.summarise(sw.time_min, sw["acs.angle"][b], sw["acs.setpoint"][b],
+                                      truth)
+            faulty = threeaxis.CASES[args.case] if args.pattern else ()
+            lines += ["Attitude:", "", *held.lines(faulty), ""]
+        if "acs.wheel_speed" in sw.signals:
+            w = sw["acs.wheel_speed"][b]
+            lines += ["Wheel speeds (rad/s), min ... max: " + ", ".join(
+                f"{a} {w[:, i].min():.1f} ... {w[:, i].max():.1f}" for i, a in enumerate(AXES)),
+                ""]
     print("\n".join(lines))
     if args.rerun:
         recording(sw, views, args.rerun, "run", {f"scenario{b}": b for b in range(len(sw.cases))})
