@@ -17,7 +17,7 @@ def test_stretches_open_and_closed():
     t = np.arange(10.0)
     above = np.array([0, 1, 1, 0, 0, 1, 0, 0, 1, 1], bool)
     assert stretches(t, above) == [(1.0, 3.0), (5.0, 6.0), (8.0, None)]
-    assert stretches(t, above, merge_min=2.5) == [(1.0, 6.0), (8.0, None)]
+    assert stretches(t, above, merge_min=2.5) == [(1.0, None)]  # gaps of 2 min
     assert stretches(t, above, merge_min=2.0) == [(1.0, 3.0), (5.0, 6.0), (8.0, None)]
 
 
