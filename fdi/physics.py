@@ -1,0 +1,237 @@
+"""The physics-informed wheel observer: the wheel's torque law plus a trained correction.
+
+The healthy wheel's 6-s averaged reaction torque is, from the rotor (eq 2.8-2.10), the
+motor (eq 2.12, 2.17) and the bearing friction (eq 2.21, blocks.wheel.friction_torque):
+
+    τ̂ = −k_t·G_d·ū + τ_v(T)·ω̄ + τ_c·mean(sgn ω) + c·(Δτ, Δū)
+
+with ū the 6-s average of the ±5 V clipped command, ω̄ the interval's mean speed
+(trapezoid of its end samples) and mean(sgn ω) the Coulomb sign's mean over a linear speed
+ramp between them, (|ω_b| − |ω_a|)/(ω_b − ω_a). Its steady-state gain is k_t·G_d by
+construction. The correction is linear in the sample-to-sample differences of the measured
+torque and the command (two lags each), so it vanishes in steady state and leaves the gain
+untouched; it is fitted by least squares on fault-free envelope runs
+(fdi/envelope_train.py, models/physics.npz) and takes up part of what the law misses
+within a sample after a setpoint step (the speed's curvature within the interval, the
+driver lag). **[R]** The torque ripple at a zero-speed crossing (up to B·τ_m ≈ 6e-3 N·m
+for a sample, phase unknown) stays in the residual.
+
+Temperature: the bearing temperature is telemetered (``temperature_c``). When it is
+unknown (``temperature_known: false``) the residual is the distance of the measured torque
+from the set of healthy torques over ``temperature_low_c``..``temperature_high_c``: zero
+when some temperature in that range explains the sample, else the nearer end's residual
+(a set-membership residual). A fault then must exceed τ_v's spread over the range times
+the speed (8e-5 N·m·s/rad·|ω|: 2e-3 N·m at 25 rad/s, ~ the 8 -> 3 V fault's size) to show.
+"""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+
+from acsflow.blocks import ops
+from acsflow.blocks._core import Block, FileParam, In, Out, Param, Rate, StateVar
+from acsflow.blocks.detection import START
+from acsflow.blocks.wheel import TRIM_PARAMS, viscous_coefficient
+from acsflow.runtime.results import atomic_write
+
+MODEL_FORMAT = "acsflow-physics-observer/1"
+N_LAGS = 2
+"""Correction lags per input (Δτ[k], Δτ[k−1]; Δū[k], Δū[k−1])."""
+
+
+@ops.kernel_function
+def mean_sign(speed_a, speed_b):
+    """Mean of sgn ω over a linear ramp from ``speed_a`` to ``speed_b`` (rad/s), 1."""
+    d = speed_b - speed_a
+    moving = np.abs(d) > 1e-12
+    return ops.where(moving, (np.abs(speed_b) - np.abs(speed_a)) / ops.where(moving, d, 1.0),
+                     np.sign(speed_b))
+
+
+@ops.kernel_function
+def law_residual(command, torque, speed_a, speed_b, temperature_c, tau_c, viscous_factor,
+                 kt, gd):
+    """τ − τ̂_law (N·m) of one sample: the law without the correction."""
+    friction = (viscous_coefficient(temperature_c, viscous_factor) * 0.5 * (speed_a + speed_b)
+                + tau_c * mean_sign(speed_a, speed_b))
+    return torque + kt * gd * command - friction
+
+
+def save_model(path: str, c_tau, c_u, meta: dict) -> None:
+    """Write a correction (coefficients on Δτ and Δū lags) with its JSON manifest."""
+    manifest = json.dumps({"format": MODEL_FORMAT, **meta})
+    atomic_write(path, lambda fh: np.savez(fh, c_tau=np.asarray(c_tau, float),
+                                           c_u=np.asarray(c_u, float),
+                                           _manifest=np.array(manifest)))
+
+
+def read_model(path: str) -> dict:
+    """PhysicsWheelObserver parameter values (c_tau, c_u) from a model file; ValueError
+    (one line naming the file) for a damaged or foreign one."""
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            meta = json.loads(str(z["_manifest"]))
+            c_tau, c_u = np.asarray(z["c_tau"], float), np.asarray(z["c_u"], float)
+    except (OSError, ValueError, KeyError, EOFError) as exc:
+        raise ValueError(f"{path}: not a physics-observer model ({exc})") from None
+    if meta.get("format") != MODEL_FORMAT:
+        raise ValueError(f"{path}: format {meta.get('format')!r}, expected {MODEL_FORMAT!r}")
+    if c_tau.shape != (N_LAGS,) or c_u.shape != (N_LAGS,) or not (
+            np.all(np.isfinite(c_tau)) and np.all(np.isfinite(c_u))):
+        raise ValueError(f"{path}: c_tau and c_u must be {N_LAGS} finite numbers each")
+    return {"c_tau": c_tau.tolist(), "c_u": c_u.tolist()}
+
+
+class PhysicsWheelObserver(Block):
+    """Healthy-wheel torque from its law.  r = τ − (−k_t·G_d·ū + τ_f(ω̄, T) + c·Δ)
+
+    See the module docstring for the law, the correction and the unknown-temperature
+    (set-membership) residual.
+
+    Ports
+    -----
+    command : in, float64, shape (), unit V (6-s average of the ±5 V clipped command ū)
+    torque : in, float64, shape (), unit N*m (6-s averaged measured reaction torque τ)
+    speed : in, float64, shape (), unit rad/s (wheel speed sampled at the interval's end)
+    estimate : out, float64, shape (), unit N*m (τ̂; at temperature_c)
+    residual : out, float64, shape (), unit N*m (τ − τ̂; set-membership when T unknown)
+
+    State
+    -----
+    previous speed, torque, command and the previous differences Δτ, Δū.
+
+    Parameters
+    ----------
+    temperature_c : float, default 23.0, unit degC (telemetered bearing temperature)
+    temperature_known : bool, default true (false: set-membership residual over the range)
+    temperature_low_c, temperature_high_c : float, default 0.0 and 40.0, unit degC (range)
+    tau_c, viscous_factor, kt, gd : the friction and motor constants (TrimReference's)
+    c_tau : array (2), unit 1; c_u : array (2), unit N*m/V (correction, model file)
+    period_s : float, default 6.0, unit s, > 0 (sample period)
+    start_s : float, default 0.0, unit s, >= 0 (samples before it are skipped)
+
+    Rate
+    ----
+    Discrete, every period_s.
+
+    Feedthrough
+    -----------
+    estimate and residual depend on command, torque and speed.
+
+    Example
+    -------
+    ``observer: {type: PhysicsWheelObserver, params: {model: ../models/physics.npz}}``
+    """
+
+    inputs = (In("command", (), "V"), In("torque", (), "N*m"), In("speed", (), "rad/s"))
+    outputs = (Out("estimate", (), "N*m", depends_on=("command", "torque", "speed")),
+               Out("residual", (), "N*m", depends_on=("command", "torque", "speed")))
+    params = (
+        *TRIM_PARAMS,
+        Param("temperature_known", True, unit="1", kind="bool", doc="T telemetered"),
+        Param("temperature_low_c", 0.0, unit="degC", doc="T range low (T unknown)"),
+        Param("temperature_high_c", 40.0, unit="degC", doc="T range high (T unknown)"),
+        Param("c_tau", [0.0] * N_LAGS, unit="1", kind="array", doc="correction on Δτ"),
+        Param("c_u", [0.0] * N_LAGS, unit="N*m/V", kind="array", doc="correction on Δū"),
+        Param("period_s", 6.0, unit="s", low=0.0, low_open=True, doc="sample period"),
+        START,
+    )
+    states = (StateVar("history", size=6, initial=0.0),)
+    rate = Rate.discrete("period_s")
+    vectorized = False
+
+    @classmethod
+    def check_values(cls, values):
+        if np.size(values["c_tau"]) != N_LAGS or np.size(values["c_u"]) != N_LAGS:
+            return f"c_tau and c_u must have {N_LAGS} elements each"
+        if values["temperature_low_c"] > values["temperature_high_c"]:
+            return "temperature_low_c must not exceed temperature_high_c"
+        return None
+
+    @classmethod
+    def state_size(cls, values) -> int:
+        return 6
+
+    @classmethod
+    def initial_state(cls, values, batch):
+        return np.zeros((batch, 6))  # speed, torque, command, dtau, du, started
+
+    @staticmethod
+    def output(t, x, u, p):
+        if t < p.start_s - 1e-9:
+            return 0.0, u.torque
+        first = x[5] < 0.5
+        speed_a = u.speed if first else x[0]
+        dtau = 0.0 if first else u.torque - x[1]
+        du = 0.0 if first else u.command - x[2]
+        corr = p.c_tau[0] * dtau + p.c_tau[1] * x[3] + p.c_u[0] * du + p.c_u[1] * x[4]
+        r = law_residual(u.command, u.torque, speed_a, u.speed, p.temperature_c, p.tau_c,
+                         p.viscous_factor, p.kt, p.gd) - corr
+        estimate = u.torque - r
+        if p.temperature_known < 0.5:
+            lo = law_residual(u.command, u.torque, speed_a, u.speed, p.temperature_low_c,
+                              p.tau_c, p.viscous_factor, p.kt, p.gd) - corr
+            hi = law_residual(u.command, u.torque, speed_a, u.speed, p.temperature_high_c,
+                              p.tau_c, p.viscous_factor, p.kt, p.gd) - corr
+            if lo * hi <= 0.0:
+                r = 0.0
+            elif abs(lo) < abs(hi):
+                r = lo
+            else:
+                r = hi
+        return estimate, r
+
+    @staticmethod
+    def update(t, x, u, p, w):
+        new = x.copy()
+        if t < p.start_s - 1e-9:
+            return new
+        first = x[5] < 0.5
+        new[0] = u.speed
+        new[1] = u.torque
+        new[2] = u.command
+        new[3] = 0.0 if first else u.torque - x[1]
+        new[4] = 0.0 if first else u.command - x[2]
+        new[5] = 1.0
+        return new
+
+
+PhysicsWheelObserver.files = (FileParam("model", read_model, doc="correction model file"),)
+
+BLOCKS = (PhysicsWheelObserver,)
+
+
+# ----- the same arithmetic on whole records (B, T), for the studies -----
+def residual_records(command, torque, speed, temperature_c, c_tau=(0.0, 0.0), c_u=(0.0, 0.0),
+                     temperature_known=True, temperature_range_c=(0.0, 40.0),
+                     tau_c=0.002, viscous_factor=0.01, kt=0.029, gd=0.19) -> np.ndarray:
+    """(B, T) residual of PhysicsWheelObserver from 6-s records: ``command`` the clipped
+    6-s command [V], ``torque`` [N·m], ``speed`` sampled [rad/s], ``temperature_c`` (B,)."""
+    command, torque, speed = (np.asarray(a, float) for a in (command, torque, speed))
+    temps = np.broadcast_to(np.asarray(temperature_c, float), command.shape[:1])[:, None]
+    speed_a = np.concatenate([speed[:, :1], speed[:, :-1]], axis=1)
+    msgn = mean_sign(speed_a, speed)
+    dtau = np.diff(torque, axis=1, prepend=torque[:, :1])
+    du = np.diff(command, axis=1, prepend=command[:, :1])
+    lag = lambda a: np.concatenate([np.zeros_like(a[:, :1]), a[:, :-1]], axis=1)  # noqa: E731
+    corr = c_tau[0] * dtau + c_tau[1] * lag(dtau) + c_u[0] * du + c_u[1] * lag(du)
+
+    def at(temp):
+        friction = (viscous_coefficient(temp, viscous_factor) * 0.5 * (speed_a + speed)
+                    + tau_c * msgn)
+        return torque + kt * gd * command - friction - corr
+
+    if temperature_known:
+        return at(temps)
+    lo, hi = at(temperature_range_c[0]), at(temperature_range_c[1])
+    return np.where(lo * hi <= 0.0, 0.0, np.where(np.abs(lo) < np.abs(hi), lo, hi))
+
+
+def features(command, torque) -> np.ndarray:
+    """(B, T, 4) regressors of the correction: Δτ[k], Δτ[k−1], Δū[k], Δū[k−1]."""
+    dtau = np.diff(torque, axis=1, prepend=torque[:, :1])
+    du = np.diff(command, axis=1, prepend=command[:, :1])
+    lag = lambda a: np.concatenate([np.zeros_like(a[:, :1]), a[:, :-1]], axis=1)  # noqa: E731
+    return np.stack([dtau, lag(dtau), du, lag(du)], axis=-1)
