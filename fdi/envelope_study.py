@@ -12,12 +12,14 @@ import os
 
 import numpy as np
 
-from acsflow.fdi.envelope import Scenario
+from acsflow.fdi.envelope import Scenario, sample
 from acsflow.fdi.sweep import ROOT, simulate as sweep_simulate
 
 DIAGRAM = os.path.join(ROOT, "diagrams", "fdi", "envelope_axis.yaml")
 SIGNALS = ("command_avg.y", "clipped_avg.y", "torque_avg.y", "wheel.speed", "setpoint.angle",
            "body.angle", "dump.torque")
+FAULT_SIGNALS = SIGNALS + ("wheel.current", "faults.v_bus", "faults.i_max")
+"""The fault runs also keep what tells when a fault takes effect (envelope_eval)."""
 
 
 def batch_overrides(scenarios: list[Scenario]) -> list[dict]:
@@ -37,14 +39,59 @@ def batch_overrides(scenarios: list[Scenario]) -> list[dict]:
 
 
 def simulate(scenarios: list[Scenario], duration_min: float, label: str = "envelope",
-             progress: bool = False, refresh: bool = False):
+             progress: bool = False, refresh: bool = False, signals=SIGNALS):
     """Batched, cached simulation of ``scenarios`` (fdi/sweep.py Sweep, 6-s samples)."""
     return sweep_simulate(DIAGRAM, batch_overrides(scenarios), duration_min * 60.0,
-                          signals=SIGNALS, label=label, progress=progress, refresh=refresh)
+                          signals=signals, label=label, progress=progress, refresh=refresh)
 
 
 def interval_mean(speed: np.ndarray) -> np.ndarray:
     """(u[k] + u[k-1])/2 along the last axis, u[0] at the first sample (IntervalMean)."""
     out = np.array(speed, dtype=np.float64)
     out[..., 1:] = 0.5 * (speed[..., 1:] + speed[..., :-1])
+    return out
+
+
+NEVER = {"vbus_faults": [[1e9, 1e9, 8.0]], "current_faults": [[1e9, 1e9, 1.0]]}
+THESIS_FAULTS = (("vbus", 0.0), ("vbus", 0.5), ("vbus", 2.0), ("vbus", 3.0), ("vbus", 4.0),
+                 ("current", 0.1), ("current", 0.2), ("current", 0.3), ("current", 0.4))
+"""The detectable fault classes of thesis section 4.1 (8 -> x V, 1 -> x A)."""
+
+
+def with_fault(s: Scenario, kind: str | None, value: float = 0.0, onset_min: float = 0.0):
+    """``s`` with one permanent fault (``kind`` 'vbus' or 'current') from ``onset_min``;
+    None: fault-free rows (the batch needs one row per list)."""
+    from dataclasses import replace
+
+    faults = {k: [list(r) for r in v] for k, v in NEVER.items()}
+    if kind is not None:
+        faults[f"{kind}_faults"] = [[float(onset_min), 1e9, float(value)]]
+    return replace(s, faults=faults)
+
+
+def thesis_fault_scenarios(onset_min: float = 100.0) -> list[Scenario]:
+    """Thesis conditions (section 4.1: 5 deg from t = 0, 25 rad/s, 23 degC, nominal
+    disturbance, no sustained torque), every axis x THESIS_FAULTS at ``onset_min``."""
+    from acsflow.fdi.plant import AXES
+
+    base = [Scenario(axis=a, setpoint_deg=5.0, changes_min=(), changes_deg=(), omega0=25.0,
+                     temperature_c=23.0, bias=0.0, amplitude=0.0, phase=0.0,
+                     sigma_factor=1.0) for a in AXES]
+    return [with_fault(b, k, v, onset_min) for b in base for k, v in THESIS_FAULTS]
+
+
+def envelope_fault_scenarios(env, n: int, seed: int, duration_min: float,
+                             onset_range=(200.0, 600.0)) -> list[Scenario]:
+    """``n`` envelope scenarios (seed ``seed``, ``duration_min`` long), each with one fault
+    of THESIS_FAULTS (cycled) at an onset drawn from ``onset_range``."""
+    from dataclasses import replace
+
+    rng = np.random.default_rng(seed + 1000)
+    out = []
+    for i, s in enumerate(sample(env, n, seed)):
+        keep = [j for j, t in enumerate(s.changes_min) if t < duration_min]
+        s = replace(s, changes_min=tuple(s.changes_min[j] for j in keep),
+                    changes_deg=tuple(s.changes_deg[j] for j in keep))
+        kind, value = THESIS_FAULTS[i % len(THESIS_FAULTS)]
+        out.append(with_fault(s, kind, value, float(rng.uniform(*onset_range))))
     return out

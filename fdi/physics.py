@@ -7,7 +7,10 @@ motor (eq 2.12, 2.17) and the bearing friction (eq 2.21, blocks.wheel.friction_t
 
 with ū the 6-s average of the ±5 V clipped command, ω̄ the interval's mean speed
 (trapezoid of its end samples) and mean(sgn ω) the Coulomb sign's mean over a linear speed
-ramp between them, (|ω_b| − |ω_a|)/(ω_b − ω_a). Its steady-state gain is k_t·G_d by
+ramp between them, (|ω_b| − |ω_a|)/(ω_b − ω_a) (near standstill, where the simulated
+wheel sticks and its friction chatters, the Coulomb torque is taken as unknown within
+±τ_c: a set-membership residual, measured necessary: a wheel dwelling at ~0.001 rad/s
+after a slew left a fault-free residual of 1.9e-3 N·m for 1.5 min). Its steady-state gain is k_t·G_d by
 construction. The correction is linear in the sample-to-sample differences of the measured
 torque and the command (two lags each), so it vanishes in steady state and leaves the gain
 untouched; it is fitted by least squares on fault-free envelope runs
@@ -52,11 +55,17 @@ def mean_sign(speed_a, speed_b):
 
 @ops.kernel_function
 def law_residual(command, torque, speed_a, speed_b, temperature_c, tau_c, viscous_factor,
-                 kt, gd):
-    """τ − τ̂_law (N·m) of one sample: the law without the correction."""
-    friction = (viscous_coefficient(temperature_c, viscous_factor) * 0.5 * (speed_a + speed_b)
-                + tau_c * mean_sign(speed_a, speed_b))
-    return torque + kt * gd * command - friction
+                 kt, gd, zero_speed):
+    """τ − τ̂_law (N·m) of one sample: the law without the correction. Where the wheel was
+    within ``zero_speed`` (rad/s) of standstill at either end of the sample, the Coulomb
+    torque may be anything in ±τ_c (it sticks and chatters there): the residual is then
+    the distance from that interval (0 inside it)."""
+    base = torque + kt * gd * command - viscous_coefficient(temperature_c, viscous_factor) * (
+        0.5 * (speed_a + speed_b))
+    stuck = np.minimum(np.abs(speed_a), np.abs(speed_b)) < zero_speed
+    free = base - tau_c * mean_sign(speed_a, speed_b)
+    dead = np.sign(base) * np.maximum(np.abs(base) - tau_c, 0.0)
+    return ops.where(stuck, dead, free)
 
 
 def save_model(path: str, c_tau, c_u, meta: dict) -> None:
@@ -108,6 +117,8 @@ class PhysicsWheelObserver(Block):
     temperature_known : bool, default true (false: set-membership residual over the range)
     temperature_low_c, temperature_high_c : float, default 0.0 and 40.0, unit degC (range)
     tau_c, viscous_factor, kt, gd : the friction and motor constants (TrimReference's)
+    zero_speed : float, default 0.2, unit rad/s, >= 0 (standstill band: Coulomb torque
+        unknown in ±τ_c when the wheel is this close to 0 at an end of the sample) [R]
     c_tau : array (2), unit 1; c_u : array (2), unit N*m/V (correction, model file)
     period_s : float, default 6.0, unit s, > 0 (sample period)
     start_s : float, default 0.0, unit s, >= 0 (samples before it are skipped)
@@ -135,6 +146,7 @@ class PhysicsWheelObserver(Block):
         Param("temperature_high_c", 40.0, unit="degC", doc="T range high (T unknown)"),
         Param("c_tau", [0.0] * N_LAGS, unit="1", kind="array", doc="correction on Δτ"),
         Param("c_u", [0.0] * N_LAGS, unit="N*m/V", kind="array", doc="correction on Δū"),
+        Param("zero_speed", 0.2, unit="rad/s", low=0.0, doc="standstill band"),
         Param("period_s", 6.0, unit="s", low=0.0, low_open=True, doc="sample period"),
         START,
     )
@@ -168,13 +180,13 @@ class PhysicsWheelObserver(Block):
         du = 0.0 if first else u.command - x[2]
         corr = p.c_tau[0] * dtau + p.c_tau[1] * x[3] + p.c_u[0] * du + p.c_u[1] * x[4]
         r = law_residual(u.command, u.torque, speed_a, u.speed, p.temperature_c, p.tau_c,
-                         p.viscous_factor, p.kt, p.gd) - corr
+                         p.viscous_factor, p.kt, p.gd, p.zero_speed) - corr
         estimate = u.torque - r
         if p.temperature_known < 0.5:
             lo = law_residual(u.command, u.torque, speed_a, u.speed, p.temperature_low_c,
-                              p.tau_c, p.viscous_factor, p.kt, p.gd) - corr
+                              p.tau_c, p.viscous_factor, p.kt, p.gd, p.zero_speed) - corr
             hi = law_residual(u.command, u.torque, speed_a, u.speed, p.temperature_high_c,
-                              p.tau_c, p.viscous_factor, p.kt, p.gd) - corr
+                              p.tau_c, p.viscous_factor, p.kt, p.gd, p.zero_speed) - corr
             if lo * hi <= 0.0:
                 r = 0.0
             elif abs(lo) < abs(hi):
@@ -206,22 +218,21 @@ BLOCKS = (PhysicsWheelObserver,)
 # ----- the same arithmetic on whole records (B, T), for the studies -----
 def residual_records(command, torque, speed, temperature_c, c_tau=(0.0, 0.0), c_u=(0.0, 0.0),
                      temperature_known=True, temperature_range_c=(0.0, 40.0),
-                     tau_c=0.002, viscous_factor=0.01, kt=0.029, gd=0.19) -> np.ndarray:
+                     tau_c=0.002, viscous_factor=0.01, kt=0.029, gd=0.19,
+                     zero_speed=0.2) -> np.ndarray:
     """(B, T) residual of PhysicsWheelObserver from 6-s records: ``command`` the clipped
     6-s command [V], ``torque`` [N·m], ``speed`` sampled [rad/s], ``temperature_c`` (B,)."""
     command, torque, speed = (np.asarray(a, float) for a in (command, torque, speed))
     temps = np.broadcast_to(np.asarray(temperature_c, float), command.shape[:1])[:, None]
     speed_a = np.concatenate([speed[:, :1], speed[:, :-1]], axis=1)
-    msgn = mean_sign(speed_a, speed)
     dtau = np.diff(torque, axis=1, prepend=torque[:, :1])
     du = np.diff(command, axis=1, prepend=command[:, :1])
     lag = lambda a: np.concatenate([np.zeros_like(a[:, :1]), a[:, :-1]], axis=1)  # noqa: E731
     corr = c_tau[0] * dtau + c_tau[1] * lag(dtau) + c_u[0] * du + c_u[1] * lag(du)
 
     def at(temp):
-        friction = (viscous_coefficient(temp, viscous_factor) * 0.5 * (speed_a + speed)
-                    + tau_c * msgn)
-        return torque + kt * gd * command - friction - corr
+        return law_residual(command, torque, speed_a, speed, temp, tau_c, viscous_factor, kt,
+                            gd, zero_speed) - corr
 
     if temperature_known:
         return at(temps)

@@ -1,0 +1,42 @@
+# Residual generator slot: the physics-informed wheel observer (physics.yaml) with the
+# sequential decision (../decision_cusum.yaml: 1-min average, band, two-sided CUSUM) in
+# place of the 20-min persistence rule: large faults declared within a minute (docs/
+# envelope.md). Same ports as atdnn.yaml (plus onset_min, shift, severity).
+schema: 1
+diagram: physics_cusum
+description: physics-informed residual generator and CUSUM decision of one wheel
+parameters:
+  model: ../../../models/physics.npz                 # correction (fdi/physics.py)
+  curves: ../../../models/physics_cusum_thresholds.npz   # 1-min band (CUSUM)
+  k: 0.5                                             # CUSUM drift, half-widths
+  h: 17.0                                            # CUSUM threshold, half-widths
+  temperature_c: 23.0                                # telemetered bearing temperature, degC
+  temperature_known: true                            # false: telemetry lost
+  sample_s: 6.0
+  start_s: 6.0
+inports:
+  command: {to: [], value: 2.105}
+  clipped: {to: [observer.command], value: 2.105}
+  torque: {to: [observer.torque], value: 0.0}
+  speed: {to: [observer.speed], value: 25.0}
+  setpoint: {to: [decision.setpoint], value: 0.0}
+outports:
+  residual: observer.residual
+  filtered: decision.filtered
+  upper: decision.upper
+  lower: decision.lower
+  outside: decision.outside
+  flag: decision.flag
+  onset_min: decision.onset_min
+  shift: decision.shift
+  severity: decision.severity
+blocks:
+  observer: {type: PhysicsWheelObserver, params: {model: $model, temperature_c: $temperature_c,
+             temperature_known: $temperature_known, period_s: $sample_s, start_s: $start_s}}
+  decision: {type: ../decision_cusum.yaml, params: {curves: $curves, k: $k, h: $h,
+             sample_s: $sample_s,
+             start_s: $start_s}}
+connections:
+  - observer.residual -> decision.residual
+simulation: {dt: 6.0, duration: 600.0, integrator: euler, seed: 0}
+log: {every: 6.0, signals: [observer.residual, decision.filtered, decision.flag]}

@@ -1,0 +1,264 @@
+"""Scoring the detectors over the operating envelope (docs/envelope.md's numbers).
+
+Detectors: the physics observer (fdi/physics.py, models/physics*.npz) with the 20-min rule
+or the CUSUM decision, and, for comparison, the committed thesis ATDNN, linear model and
+baseline with their committed threshold curves (models/AXIS*_thresholds.npz, designed on
+the thesis's narrow data). Run sets (fdi/envelope.yaml, fdi/envelope_study.py):
+
+* ``unseen``: fault-free envelope runs, seeds 2 and up, 24 x 3000 min each (1200
+  axis-hours per seed), never used in the design (seed 1);
+* ``thesis``: thesis conditions, every axis x the section 4.1 faults at t = 100 min;
+* ``faults``: 54 envelope runs of 1000 min, seed 3, one fault each at 200-600 min.
+
+``python -m acsflow.fdi.envelope_eval`` prints every table; :func:`score` is the hook a
+campaign calls on any decision's flags.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+from dataclasses import dataclass
+
+import numpy as np
+
+from acsflow.fdi import envelope, envelope_study, envelope_train as design, physics, plant
+from acsflow.fdi.decision import minutes_since_change, moving_average
+from acsflow.fdi.sweep import ROOT
+from acsflow.fdi.thresholds import Thresholds
+
+MODELS = os.path.join(ROOT, "models")
+UNSEEN_N = 24
+CUSUM_PARAMS = {"k": 0.5, "h": 17.0}
+"""The CUSUM parameters of diagrams/fdi/detectors/physics_cusum.yaml (envelope_train)."""
+
+
+@dataclass(frozen=True)
+class Score:
+    """Per run: first flag after the onset (min, NaN: none), any flag before it."""
+
+    delay_min: np.ndarray
+    false_before: np.ndarray
+
+
+def score(flag: np.ndarray, time_min: np.ndarray, onset_min: np.ndarray) -> Score:
+    """Delays and false alarms of flags (B, T) at ``time_min`` for faults at ``onset_min``
+    (B,; inf for fault-free runs)."""
+    onset = np.asarray(onset_min, float)[:, None]
+    flag = flag.astype(bool)
+    after = flag & (time_min[None, :] >= onset)
+    first = np.where(after.any(1), time_min[np.argmax(after, 1)], np.nan)
+    return Score(first - onset[:, 0], (flag & (time_min[None, :] < onset)).any(1))
+
+
+# ----- residuals and decisions of every detector -----
+def physics_model() -> dict:
+    return physics.read_model(os.path.join(MODELS, "physics.npz"))
+
+
+def residuals(name: str, scenarios, sw, known: bool = True) -> np.ndarray:
+    """(B, T) residual of detector ``name`` (physics, atdnn, linear, baseline)."""
+    if name == "physics":
+        return design.residual(scenarios, sw, physics_model(), known)
+    from acsflow.fdi.detectors import detector
+
+    temps = np.array([s.temperature_c for s in scenarios])
+    out = np.empty_like(sw["torque_avg.y"])
+    for axis in plant.AXES:
+        rows = np.array([s.axis == axis for s in scenarios])
+        if not rows.any():
+            continue
+        obs = detector(name, axis, MODELS)
+        out[rows] = obs.residual_of(sw["command_avg.y"][rows], sw["torque_avg.y"][rows],
+                                    sw["wheel.speed"][rows], temps[rows], sw.sample_s,
+                                    sw["clipped_avg.y"][rows])
+    return out
+
+
+def thresholds(name: str, axis: str, rule: str = "rule") -> Thresholds:
+    if name == "physics":
+        return Thresholds.load(os.path.join(
+            MODELS, "physics_thresholds.npz" if rule == "rule" else "physics_cusum_thresholds.npz"))
+    suffix = {"atdnn": "", "linear": "_linear", "baseline": "_baseline"}[name]
+    return Thresholds.load(os.path.join(MODELS, f"{axis}{suffix}_thresholds.npz"))
+
+
+def decide(name: str, rule: str, scenarios, sw, r: np.ndarray) -> np.ndarray:
+    """(B, T) flags of detector ``name`` with ``rule`` ('rule': 20-min persistence,
+    'cusum': CusumDecision with CUSUM_PARAMS on the detector's 1-min band)."""
+    sp = sw["setpoint.angle"]
+    flags = np.zeros(r.shape, bool)
+    for axis in plant.AXES:
+        rows = np.array([s.axis == axis for s in scenarios])
+        if not rows.any():
+            continue
+        th = thresholds(name, axis, rule)
+        if rule == "rule":
+            flags[rows] = th.decide(r[rows], sp[rows], sw.time_min).flag.astype(bool)
+        else:
+            if name != "physics":  # the rivals' curves, 1-min window, same recipe [R]
+                th = _rival_cusum_curves(name, axis)
+            flags[rows] = design.cusum_statistic(r[rows], sp[rows], th, **CUSUM_PARAMS,
+                                                 sample_s=sw.sample_s)[0]
+    return flags
+
+
+def _rival_cusum_curves(name, axis):
+    raise NotImplementedError("the CUSUM is designed for the physics detector only")
+
+
+def excursion(name: str, scenarios, sw, r, skip_min: float = 0.0) -> float:
+    """Largest |filtered − band centre| / half-width of the 20-min rule's band, from
+    ``skip_min`` into each run on."""
+    sp = sw["setpoint.angle"]
+    since = minutes_since_change(sp, sw.sample_s)
+    worst = 0.0
+    for axis in plant.AXES:
+        rows = np.array([s.axis == axis for s in scenarios])
+        if not rows.any():
+            continue
+        th = thresholds(name, axis)
+        f = moving_average(r[rows], th.window)
+        up = np.interp(since[rows], th.times_min, th.upper)
+        lo = np.interp(since[rows], th.times_min, th.lower)
+        ex = np.abs(f - 0.5 * (up + lo)) / (0.5 * (up - lo))
+        worst = max(worst, float(ex[:, sw.time_min >= skip_min].max()))
+    return worst
+
+
+# ----- steady-state gain -----
+GAIN_SPEEDS = (-60.0, -25.0, -5.0, 5.0, 25.0, 60.0)
+GAIN_TEMPS = (0.0, 23.0, 40.0)
+GAIN_LOADS = (-1e-4, -5e-5, 5e-5, 1e-4)
+"""Sustained loads on the healthy wheel, N·m (the envelope's ±1e-4)."""
+
+
+def steady_gain(name: str, axis: str = "yaw", samples: int = 2000) -> np.ndarray:
+    """Estimate / healthy torque (1 = the wheel's k_t·G_d) for a sustained load held long
+    (``samples`` 6-s samples) on a steady wheel, over GAIN_SPEEDS x GAIN_TEMPS x GAIN_LOADS
+    (array of that shape). The command is the trim plus load/(k_t·G_d); torque −load."""
+    from acsflow.blocks.wheel import friction_trim
+
+    kg = plant.torque_per_volt()
+    grid = np.array(np.meshgrid(GAIN_SPEEDS, GAIN_TEMPS, GAIN_LOADS, indexing="ij")).reshape(3, -1)
+    w, temp, load = (np.repeat(g[:, None], samples, 1) for g in grid)
+    u = friction_trim(w, temp, 0.002, 0.01, 0.029, 0.19) + load / kg
+    torque = -load
+    if name == "physics":
+        m = physics_model()
+        r = physics.residual_records(u, torque, w, temp[:, 0], m["c_tau"], m["c_u"])
+    else:
+        from acsflow.fdi.detectors import detector
+
+        r = detector(name, axis, MODELS).residual_of(u, torque, w, temp[:, 0], 6.0, u)
+    estimate = torque - r
+    gain = estimate[:, -1] / torque[:, -1]
+    return gain.reshape(len(GAIN_SPEEDS), len(GAIN_TEMPS), len(GAIN_LOADS))
+
+
+def closed_loop_gain(name, scenarios, sw, r, steady_min: float = 30.0) -> np.ndarray:
+    """Per run: slope of the estimate's 25-min average on the measured torque's over the
+    samples ``steady_min`` after a change (sustained loads; 1 = healthy wheel's law)."""
+    since = minutes_since_change(sw["setpoint.angle"], sw.sample_s)
+    tau = moving_average(sw["torque_avg.y"], 250)
+    est = moving_average(sw["torque_avg.y"] - r, 250)
+    out = []
+    for i in range(len(scenarios)):
+        m = since[i] >= steady_min
+        x, y = tau[i, m], est[i, m]
+        out.append(float(np.polyfit(x, y, 1)[0]) if x.std() > 1e-6 else np.nan)
+    return np.array(out)
+
+
+# ----- run sets -----
+def unseen(seed: int = 2, n: int = UNSEEN_N):
+    env = envelope.load()
+    sc = envelope.sample(env, n, seed)
+    return sc, envelope_study.simulate(sc, env.duration_min, label=f"envelope_s{seed}"), \
+        np.full(n, np.inf)
+
+
+def thesis_faults():
+    sc = envelope_study.thesis_fault_scenarios()
+    return sc, envelope_study.simulate(sc, 400.0, label="envelope_thesis_faults",
+                                     signals=envelope_study.FAULT_SIGNALS), \
+        np.full(len(sc), 100.0)
+
+
+def envelope_faults():
+    env = envelope.load()
+    sc = envelope_study.envelope_fault_scenarios(env, 54, 3, 1000.0)
+    onset = np.array([min(r[0] for k in ("vbus_faults", "current_faults") for r in s.faults[k])
+                      for s in sc])
+    return sc, envelope_study.simulate(sc, 1000.0, label="envelope_faults_s3",
+                                         signals=envelope_study.FAULT_SIGNALS), onset
+
+
+def fault_class(s) -> str:
+    v = s.faults["vbus_faults"][0]
+    if v[0] < 1e9:
+        return f"8->{v[2]:g} V"
+    c = s.faults["current_faults"][0]
+    return f"1->{c[2]:g} A" if c[0] < 1e9 else "none"
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--seeds", default="2", help="unseen fault-free seeds, comma-separated")
+    a = ap.parse_args(argv)
+    names = ("physics", "atdnn", "linear", "baseline")
+    print("== steady-state gain (estimate / healthy torque) over speeds x temps x loads ==")
+    for name in names:
+        if name == "baseline":
+            continue
+        g = np.concatenate([steady_gain(name, ax).ravel() for ax in plant.AXES])
+        print(f"{name:9s} min {g.min():.4f} max {g.max():.4f} median {np.median(g):.4f}")
+    print("== unseen fault-free envelope runs ==")
+    for seed in (int(s) for s in a.seeds.split(",")):
+        sc, sw, onset = unseen(seed)
+        hours = len(sc) * sw.time_min[-1] / 60.0
+        for name in names:
+            r = residuals(name, sc, sw)
+            fa = decide(name, "rule", sc, sw, r).any(1)
+            line = (f"seed {seed} {name:9s} {hours:.0f} axis-h: 20-min rule false-alarm runs "
+                    f"{fa.sum()}/{len(sc)}, excursion/band {excursion(name, sc, sw, r):.2f} "
+                    f"(after 30 min {excursion(name, sc, sw, r, 30.0):.2f})")
+            if name in ("physics", "atdnn", "linear"):
+                g = closed_loop_gain(name, sc, sw, r)
+                line += f", closed-loop gain {np.nanmin(g):.3f}..{np.nanmax(g):.3f}"
+            if name == "physics":
+                fc = decide(name, "cusum", sc, sw, r).any(1)
+                ru = residuals(name, sc, sw, known=False)
+                fu = decide(name, "rule", sc, sw, ru).any(1)
+                line += f"; CUSUM false-alarm runs {fc.sum()}; T unknown (rule) {fu.sum()}"
+            print(line, flush=True)
+    for label, runs in (("thesis conditions", thesis_faults), ("envelope", envelope_faults)):
+        sc, sw, onset = runs()
+        classes = [fault_class(s) for s in sc]
+        print(f"== faults, {label}: delay after onset, min (median / max; - = missed) ==")
+        cols = {}
+        for name in names:
+            r = residuals(name, sc, sw)
+            cols[f"{name} rule"] = score(decide(name, "rule", sc, sw, r), sw.time_min, onset)
+            if name == "physics":
+                cols["physics cusum"] = score(decide(name, "cusum", sc, sw, r), sw.time_min, onset)
+                ru = residuals(name, sc, sw, known=False)
+                cols["physics T-unknown rule"] = score(decide(name, "rule", sc, sw, ru),
+                                                       sw.time_min, onset)
+        print("| class | " + " | ".join(cols) + " |")
+        for c in dict.fromkeys(classes):
+            rows = np.array([k == c for k in classes])
+            cells = []
+            for s in cols.values():
+                d = s.delay_min[rows]
+                hit = np.isfinite(d)
+                early = int(s.false_before[rows].sum())
+                cell = (f"{hit.sum()}/{rows.sum()}: {np.median(d[hit]):.1f} / {d[hit].max():.1f}"
+                        if hit.any() else f"0/{rows.sum()}")
+                cells.append(cell + (f" ({early} early)" if early else ""))
+            print(f"| {c} | " + " | ".join(cells) + " |")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
