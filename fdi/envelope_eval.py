@@ -194,6 +194,28 @@ def envelope_faults():
                                          signals=envelope_study.FAULT_SIGNALS), onset
 
 
+def acting(sw, onset_min: np.ndarray) -> np.ndarray:
+    """(B, T) samples at or after the onset where the fault acts on the wheel: the current
+    limit binds (|I_m| >= 0.999 i_max) or the EMF block's headroom V_h
+    (EMFTorqueLimiting, eq 2.18-2.20) is <= 0 at the faulty bus voltage. A fault that
+    never acts is undetectable by any observer of the wheel."""
+    from types import SimpleNamespace
+
+    from acsflow.blocks.wheel import EMFTorqueLimiting
+
+    p = SimpleNamespace(**{q.name: q.default for q in EMFTorqueLimiting.params})
+    u = SimpleNamespace(speed=sw["wheel.speed"], current=sw["wheel.current"],
+                        v_bus=sw["faults.v_bus"])
+    v_h = EMFTorqueLimiting.output(0.0, None, u, p)[3]
+    on = (np.abs(sw["wheel.current"]) >= 0.999 * sw["faults.i_max"]) | (
+        (v_h <= 0.0) & (sw["faults.v_bus"] < 8.0))
+    return on & (sw.time_min[None, :] >= np.asarray(onset_min)[:, None])
+
+
+SUSTAINED_SAMPLES = 10
+"""A fault 'acts' in a run when it acts on at least this many samples (1 min) [R]."""
+
+
 def fault_class(s) -> str:
     v = s.faults["vbus_faults"][0]
     if v[0] < 1e9:
@@ -235,28 +257,38 @@ def main(argv=None) -> int:
     for label, runs in (("thesis conditions", thesis_faults), ("envelope", envelope_faults)):
         sc, sw, onset = runs()
         classes = [fault_class(s) for s in sc]
-        print(f"== faults, {label}: delay after onset, min (median / max; - = missed) ==")
+        on = acting(sw, onset)
+        sustained = on.sum(1) >= SUSTAINED_SAMPLES
+        acts = np.where(on.any(1), sw.time_min[np.argmax(on, 1)], np.nan)
+        print(f"== faults, {label}: detected / runs where the fault acts >= 1 min; delay after "
+              "it first acts, min: median / max ==")
         cols = {}
         for name in names:
             r = residuals(name, sc, sw)
-            cols[f"{name} rule"] = score(decide(name, "rule", sc, sw, r), sw.time_min, onset)
+            cols[f"{name} rule"] = score(decide(name, "rule", sc, sw, r), sw.time_min, acts)
             if name == "physics":
-                cols["physics cusum"] = score(decide(name, "cusum", sc, sw, r), sw.time_min, onset)
+                cols["physics cusum"] = score(decide(name, "cusum", sc, sw, r), sw.time_min, acts)
                 ru = residuals(name, sc, sw, known=False)
                 cols["physics T-unknown rule"] = score(decide(name, "rule", sc, sw, ru),
-                                                       sw.time_min, onset)
-        print("| class | " + " | ".join(cols) + " |")
+                                                       sw.time_min, acts)
+        early = {k: score(decide(k.split()[0], "cusum" if "cusum" in k else "rule", sc, sw,
+                                 residuals(k.split()[0], sc, sw, "unknown" not in k)),
+                          sw.time_min, onset).false_before for k in cols}
+        print("| class | " + " | ".join(cols) + " | acts < 1 min | acts after onset, max min |")
         for c in dict.fromkeys(classes):
-            rows = np.array([k == c for k in classes])
+            rows = np.array([k == c for k in classes]) & sustained
+            idle = int(sum(k == c for k in classes) - rows.sum())
             cells = []
             for s in cols.values():
                 d = s.delay_min[rows]
                 hit = np.isfinite(d)
-                early = int(s.false_before[rows].sum())
-                cell = (f"{hit.sum()}/{rows.sum()}: {np.median(d[hit]):.1f} / {d[hit].max():.1f}"
-                        if hit.any() else f"0/{rows.sum()}")
-                cells.append(cell + (f" ({early} early)" if early else ""))
-            print(f"| {c} | " + " | ".join(cells) + " |")
+                cells.append(f"{hit.sum()}/{rows.sum()}: {np.median(d[hit]):.1f} / "
+                             f"{d[hit].max():.1f}" if hit.any() else f"0/{rows.sum()}")
+            lag = acts[rows] - onset[rows]
+            print(f"| {c} | " + " | ".join(cells) + f" | {idle} | "
+                  + (f"{np.max(lag):.1f}" if rows.any() else "-") + " |")
+        print("| false alarms before the onset | "
+              + " | ".join(str(int(v.sum())) for v in early.values()) + " | | |")
     return 0
 
 
