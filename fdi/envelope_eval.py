@@ -22,7 +22,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from acsflow.fdi import envelope, envelope_study, envelope_train as design, physics, plant
+from acsflow.fdi import envelope, envelope_study, physics, plant
+from acsflow.fdi import envelope_train as design
 from acsflow.fdi.decision import minutes_since_change, moving_average
 from acsflow.fdi.sweep import ROOT
 from acsflow.fdi.thresholds import Thresholds

@@ -13,7 +13,8 @@ import os
 import numpy as np
 
 from acsflow.fdi.envelope import Scenario, sample
-from acsflow.fdi.sweep import ROOT, simulate as sweep_simulate
+from acsflow.fdi.sweep import ROOT
+from acsflow.fdi.sweep import simulate as sweep_simulate
 
 DIAGRAM = os.path.join(ROOT, "diagrams", "fdi", "envelope_axis.yaml")
 SIGNALS = ("command_avg.y", "clipped_avg.y", "torque_avg.y", "wheel.speed", "setpoint.angle",

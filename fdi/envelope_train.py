@@ -45,7 +45,8 @@ def design_runs(env=None):
     env = env or envelope.load()
     seed, n = DESIGN
     scenarios = envelope.sample(env, n, seed)
-    return scenarios, envelope_study.simulate(scenarios, env.duration_min, label=f"envelope_s{seed}")
+    return scenarios, envelope_study.simulate(scenarios, env.duration_min,
+                                              label=f"envelope_s{seed}")
 
 
 def records(sw):
@@ -113,8 +114,7 @@ def cusum_statistic(r, sp, th: Thresholds, k: float, h: float, cap: float = 1.5,
     half = np.where(up > lo, 0.5 * (up - lo), 1e-300)
     z = (filtered - 0.5 * (up + lo)) / half
     b, n = z.shape
-    gp = np.zeros(b); npp = np.zeros(b); sp_ = np.zeros(b)
-    gm = np.zeros(b); nm = np.zeros(b); sm = np.zeros(b)
+    gp, npp, sp_, gm, nm, sm = (np.zeros(b) for _ in range(6))
     g = np.empty((b, n))
     for i in range(n):  # output at sample i uses the statistic updated with sample i
         gp, npp, sp_ = cusum_step(gp, npp, sp_, z[:, i], k, cap * h)
@@ -147,7 +147,8 @@ def main(argv=None) -> int:
     cus.save(os.path.join(a.out, "physics_cusum_thresholds.npz"))
     h = design_h(r, sp, cus)
     print(f"correction c_tau={c_tau.tolist()} c_u={c_u.tolist()}")
-    print(f"20-min rule: alpha {rule.alpha_upper:g}/{rule.alpha_lower:g}, floor {rule.std_floor:.3g} N*m")
+    print(f"20-min rule: alpha {rule.alpha_upper:g}/{rule.alpha_lower:g}, "
+          f"floor {rule.std_floor:.3g} N*m")
     print(f"CUSUM: window {cus.window}, alpha {CUSUM_ALPHA:g}, floor {cus.std_floor:.3g} N*m, "
           f"k {CUSUM_K:g}, h {h:.3g}")
     return 0

@@ -7,24 +7,28 @@ motor (eq 2.12, 2.17) and the bearing friction (eq 2.21, blocks.wheel.friction_t
 
 with ū the 6-s average of the ±5 V clipped command, ω̄ the interval's mean speed
 (trapezoid of its end samples) and mean(sgn ω) the Coulomb sign's mean over a linear speed
-ramp between them, (|ω_b| − |ω_a|)/(ω_b − ω_a) (near standstill, where the simulated
-wheel sticks and its friction chatters, the Coulomb torque is taken as unknown within
-±τ_c: a set-membership residual, measured necessary: a wheel dwelling at ~0.001 rad/s
-after a slew left a fault-free residual of 1.9e-3 N·m for 1.5 min). Its steady-state gain is k_t·G_d by
+ramp between them, (|ω_b| − |ω_a|)/(ω_b − ω_a). Its steady-state gain is k_t·G_d by
 construction. The correction is linear in the sample-to-sample differences of the measured
 torque and the command (two lags each), so it vanishes in steady state and leaves the gain
 untouched; it is fitted by least squares on fault-free envelope runs
 (fdi/envelope_train.py, models/physics.npz) and takes up part of what the law misses
 within a sample after a setpoint step (the speed's curvature within the interval, the
-driver lag). **[R]** The torque ripple at a zero-speed crossing (up to B·τ_m ≈ 6e-3 N·m
-for a sample, phase unknown) stays in the residual.
+driver lag): about a third of the largest post-step residual.
+
+**[R]** Near standstill (within ``zero_speed`` of 0 at either end of the sample) the
+simulated wheel sticks and its friction chatters, so the Coulomb torque is taken as
+unknown within ±τ_c there (set-membership: the residual is the distance from that
+interval). Measured necessary: a wheel dwelling at ~0.001 rad/s after a slew left a
+fault-free residual of 1.9e-3 N·m for 1.5 min. The torque ripple at a zero-speed
+crossing (up to B·τ_m ≈ 6e-3 N·m for a sample, phase unknown) stays in the residual.
 
 Temperature: the bearing temperature is telemetered (``temperature_c``). When it is
 unknown (``temperature_known: false``) the residual is the distance of the measured torque
 from the set of healthy torques over ``temperature_low_c``..``temperature_high_c``: zero
 when some temperature in that range explains the sample, else the nearer end's residual
-(a set-membership residual). A fault then must exceed τ_v's spread over the range times
-the speed (8e-5 N·m·s/rad·|ω|: 2e-3 N·m at 25 rad/s, ~ the 8 -> 3 V fault's size) to show.
+(a set-membership residual). A fault's residual then shrinks by up to τ_v's spread over
+the range times the speed (8e-5 N·m·s/rad·|ω|: 2e-3 N·m at 25 rad/s, a third of the
+8 -> 3 V fault's; docs/envelope.md: 8 -> 4 V and 8 -> 0.5 V are lost).
 """
 
 from __future__ import annotations
@@ -133,7 +137,8 @@ class PhysicsWheelObserver(Block):
 
     Example
     -------
-    ``observer: {type: PhysicsWheelObserver, params: {model: ../models/physics.npz}}``
+    ``observer: {type: PhysicsWheelObserver, params: {temperature_c: 23.0, start_s: 6.0}}``
+    (in a diagram also ``model: models/physics.npz``, the correction file)
     """
 
     inputs = (In("command", (), "V"), In("torque", (), "N*m"), In("speed", (), "rad/s"))

@@ -19,7 +19,7 @@ def _run(command, torque, speed, **pars):
     """Residuals and estimates of the block over a sequence of 6-s samples."""
     h = BlockHarness(PhysicsWheelObserver, **{**MODEL, **pars})
     x, r, e = h.initial_state(), [], []
-    for k, (u, tau, w) in enumerate(zip(command, torque, speed)):
+    for k, (u, tau, w) in enumerate(zip(command, torque, speed, strict=True)):
         out = h.outputs(6.0 * k, x, command=u, torque=tau, speed=w)
         r.append(float(np.ravel(out["residual"])[0]))
         e.append(float(np.ravel(out["estimate"])[0]))
