@@ -5,7 +5,7 @@ BIN     = $(VENV)/bin
 STAMP   = $(VENV)/.installed-stamp
 OUT    ?= out
 
-.PHONY: demo test bench results models lint clean
+.PHONY: demo test bench results models envelope lint clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -54,6 +54,14 @@ results: $(STAMP)
 	  $(BIN)/acsflow fdi train-gru --axis $$axis || exit 1; \
 	done
 	$(BIN)/python -m acsflow.results_doc
+
+# The physics detector across the operating envelope (fdi/envelope.yaml, docs/envelope.md):
+# design runs (seed 1) -> models/physics.npz, physics_thresholds.npz,
+# physics_cusum_thresholds.npz; then every detector x decision scored on unseen fault-free
+# envelope runs (seeds 2 and 4, 2400 axis-hours) and on fault runs. About 10 min on 2 cores.
+envelope: $(STAMP)
+	$(BIN)/python -m acsflow.fdi.envelope_train
+	$(BIN)/python -m acsflow.fdi.envelope_eval --seeds 2,4
 
 lint: $(STAMP)
 	$(BIN)/ruff check blocks runtime fdi acsflow tests

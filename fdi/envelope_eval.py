@@ -17,6 +17,7 @@ campaign calls on any decision's flags.
 from __future__ import annotations
 
 import argparse
+import functools
 import os
 from dataclasses import dataclass
 
@@ -58,7 +59,9 @@ def physics_model() -> dict:
 
 
 def residuals(name: str, scenarios, sw, known: bool = True) -> np.ndarray:
-    """(B, T) residual of detector ``name`` (physics, atdnn, linear, baseline)."""
+    """(B, T) residual of detector ``name`` (physics, atdnn, linear, baseline; a suffix
+    ``@env``: the same residual, decided with curves designed on the envelope runs)."""
+    name = name.removesuffix("@env")
     if name == "physics":
         return design.residual(scenarios, sw, physics_model(), known)
     from acsflow.fdi.detectors import detector
@@ -76,7 +79,34 @@ def residuals(name: str, scenarios, sw, known: bool = True) -> np.ndarray:
     return out
 
 
+@functools.cache
+def envelope_curves(name: str, axis: str) -> Thresholds:
+    """Curves for a rival redesigned like the physics detector's 20-min rule (design runs,
+    seed 1; its ``axis``'s runs; band at least ±RULE_HALF_WIDTH in torque)."""
+    sc, sw = design.design_runs()
+    rows = np.array([s.axis == axis for s in sc])
+    r = residuals(name, sc, sw)[rows]
+    half = design.RULE_HALF_WIDTH / (plant.torque_per_volt() if name == "baseline" else 1.0)
+    return design.rule_thresholds(r, sw["setpoint.angle"][rows], sw.sample_s, half)
+
+
+@functools.cache
+def envelope_cusum(name: str, axis: str) -> tuple[Thresholds, float]:
+    """A rival's CUSUM redesigned like the physics detector's: 1-min curves (band at least
+    ±CUSUM_HALF_WIDTH in torque) and h = 2 x its largest statistic on the design runs."""
+    sc, sw = design.design_runs()
+    rows = np.array([s.axis == axis for s in sc])
+    r, sp = residuals(name, sc, sw)[rows], sw["setpoint.angle"][rows]
+    half = design.CUSUM_HALF_WIDTH / (plant.torque_per_volt() if name == "baseline" else 1.0)
+    th = design.cusum_thresholds(r, sp, sw.sample_s, half)
+    return th, design.design_h(r, sp, th)
+
+
 def thresholds(name: str, axis: str, rule: str = "rule") -> Thresholds:
+    """``name``'s curves: the physics detector's (20-min rule or CUSUM), a rival's
+    committed ones, or with ``@env`` a rival's redesigned on the envelope runs."""
+    if name.endswith("@env"):
+        return envelope_curves(name.removesuffix("@env"), axis)
     if name == "physics":
         return Thresholds.load(os.path.join(
             MODELS, "physics_thresholds.npz" if rule == "rule" else "physics_cusum_thresholds.npz"))
@@ -97,15 +127,12 @@ def decide(name: str, rule: str, scenarios, sw, r: np.ndarray) -> np.ndarray:
         if rule == "rule":
             flags[rows] = th.decide(r[rows], sp[rows], sw.time_min).flag.astype(bool)
         else:
-            if name != "physics":  # the rivals' curves, 1-min window, same recipe [R]
-                th = _rival_cusum_curves(name, axis)
-            flags[rows] = design.cusum_statistic(r[rows], sp[rows], th, **CUSUM_PARAMS,
+            params = dict(CUSUM_PARAMS)
+            if name != "physics":  # a rival's CUSUM, designed the same way (@env only)
+                th, params["h"] = envelope_cusum(name.removesuffix("@env"), axis)
+            flags[rows] = design.cusum_statistic(r[rows], sp[rows], th, **params,
                                                  sample_s=sw.sample_s)[0]
     return flags
-
-
-def _rival_cusum_curves(name, axis):
-    raise NotImplementedError("the CUSUM is designed for the physics detector only")
 
 
 def excursion(name: str, scenarios, sw, r, skip_min: float = 0.0) -> float:
@@ -229,10 +256,10 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", default="2", help="unseen fault-free seeds, comma-separated")
     a = ap.parse_args(argv)
-    names = ("physics", "atdnn", "linear", "baseline")
+    names = ("physics", "atdnn", "linear", "baseline", "atdnn@env", "linear@env", "baseline@env")
     print("== steady-state gain (estimate / healthy torque) over speeds x temps x loads ==")
     for name in names:
-        if name == "baseline":
+        if name.startswith("baseline") or "@" in name:
             continue
         g = np.concatenate([steady_gain(name, ax).ravel() for ax in plant.AXES])
         print(f"{name:9s} min {g.min():.4f} max {g.max():.4f} median {np.median(g):.4f}")
@@ -249,11 +276,19 @@ def main(argv=None) -> int:
             if name in ("physics", "atdnn", "linear"):
                 g = closed_loop_gain(name, sc, sw, r)
                 line += f", closed-loop gain {np.nanmin(g):.3f}..{np.nanmax(g):.3f}"
+            if name.endswith("@env"):
+                line += f"; CUSUM false-alarm runs {decide(name, 'cusum', sc, sw, r).any(1).sum()}"
             if name == "physics":
                 fc = decide(name, "cusum", sc, sw, r).any(1)
+                _, g = design.cusum_statistic(r, sw["setpoint.angle"], thresholds(
+                    name, "yaw", "cusum"), CUSUM_PARAMS["k"], 1e12, cap=1.0)
+                t30 = sw.time_min >= 30.0
                 ru = residuals(name, sc, sw, known=False)
                 fu = decide(name, "rule", sc, sw, ru).any(1)
-                line += f"; CUSUM false-alarm runs {fc.sum()}; T unknown (rule) {fu.sum()}"
+                line += (f"; CUSUM false-alarm runs {fc.sum()}, largest statistic / h "
+                         f"{g.max() / CUSUM_PARAMS['h']:.2f} (after 30 min "
+                         f"{g[:, t30].max() / CUSUM_PARAMS['h']:.2f}); T unknown: rule "
+                         f"{fu.sum()}, CUSUM {decide(name, 'cusum', sc, sw, ru).any(1).sum()}")
             print(line, flush=True)
     for label, runs in (("thesis conditions", thesis_faults), ("envelope", envelope_faults)):
         sc, sw, onset = runs()
@@ -267,8 +302,9 @@ def main(argv=None) -> int:
         for name in names:
             r = residuals(name, sc, sw)
             cols[f"{name} rule"] = score(decide(name, "rule", sc, sw, r), sw.time_min, acts)
+            if name == "physics" or name.endswith("@env"):
+                cols[f"{name} cusum"] = score(decide(name, "cusum", sc, sw, r), sw.time_min, acts)
             if name == "physics":
-                cols["physics cusum"] = score(decide(name, "cusum", sc, sw, r), sw.time_min, acts)
                 ru = residuals(name, sc, sw, known=False)
                 cols["physics T-unknown rule"] = score(decide(name, "rule", sc, sw, ru),
                                                        sw.time_min, acts)

@@ -76,19 +76,20 @@ def residual(scenarios, sw, model: dict, known: bool = True) -> np.ndarray:
                                     model["c_u"], temperature_known=known)
 
 
-def rule_thresholds(r, sp, sample_s=6.0) -> Thresholds:
+def rule_thresholds(r, sp, sample_s=6.0, half_width=RULE_HALF_WIDTH) -> Thresholds:
     """The thesis's recall approach (25-min average, persistence 20 min); α searched for
-    no flag on the design runs x 1.25, never below 5; the band at least ±RULE_HALF_WIDTH."""
+    no flag on the design runs x 1.25, never below 5; the band at least ±half_width (the
+    residual's unit: RULE_HALF_WIDTH N·m, over k_t·G_d for a residual in V)."""
     th = build(r, sp, approach="recall", sample_s=sample_s, steady_min=60.0)
     th = search_alphas(th, r, sp, margin=1.25, floor=5.0)
-    return floored(th, RULE_HALF_WIDTH)
+    return floored(th, half_width)
 
 
-def cusum_thresholds(r, sp, sample_s=6.0) -> Thresholds:
+def cusum_thresholds(r, sp, sample_s=6.0, half_width=CUSUM_HALF_WIDTH) -> Thresholds:
     """1-min average, band mean ± CUSUM_ALPHA·s(τ), at least ± CUSUM_HALF_WIDTH."""
     th = build(r, sp, approach="recall", sample_s=sample_s, window=CUSUM_WINDOW,
                alpha_upper=CUSUM_ALPHA, alpha_lower=-CUSUM_ALPHA, steady_min=60.0)
-    return floored(th, CUSUM_HALF_WIDTH)
+    return floored(th, half_width)
 
 
 def floored(th: Thresholds, half_width: float) -> Thresholds:
