@@ -28,6 +28,7 @@ parameters:
   disturbance_amplitude: 0.0     # orbital-period sinusoid amplitude, N*m
   disturbance_phase: 0.0         # its phase, rad
   momentum_dump: true
+  dump_damping: 0.03             # 1/s, MomentumDump's rate damping (0: off)
   sample_s: 6.0         # FDI sample period, s
   dt: 0.01              # base step, s
 outports:
@@ -49,14 +50,16 @@ blocks:
   sensor:      {type: Sensor}
   disturbance: {type: Disturbance, params: {sigma: $disturbance_sigma, bias: $disturbance_bias,
                 amplitude: $disturbance_amplitude, phase: $disturbance_phase}}
-  # one-axis momentum H = I*rate + J*Omega, dumped by MomentumDump's first axis
+  # one-axis momentum H = I*rate + J*Omega and rate, into MomentumDump's first axis
   body_momentum: {type: Gain, params: {k: $inertia}}
   to_momentum: {type: Gain, params: {k: "1 N*m*s^2/rad"}}   # units only: I*rate in N*m*s
   momentum:    {type: Sum}
   zero:        {type: Constant, params: {value: 0.0}}
   momentum3:   {type: Mux}
-  dump:        {type: MomentumDump, params: {enabled: $momentum_dump,
-                speed_ref: [$omega0, $omega0, $omega0]}}
+  rate3:       {type: Mux}
+  dump:        {type: MomentumDump, params: {enabled: $momentum_dump, damping: $dump_damping,
+                speed_ref: [$omega0, $omega0, $omega0],
+                inertia: [$inertia, $inertia, $inertia]}}
   dump_axis:   {type: Demux}
   external:    {type: Sum}
   command_int: {type: Integrator}
@@ -85,6 +88,10 @@ connections:
   - zero.y -> momentum3.b
   - zero.y -> momentum3.c
   - momentum3.y -> dump.momentum
+  - body.rate -> rate3.a
+  - zero.y -> rate3.b
+  - zero.y -> rate3.c
+  - rate3.y -> dump.rate
   - dump.torque -> dump_axis.u
   - disturbance.disturbance -> external.a
   - dump_axis.x -> external.b
