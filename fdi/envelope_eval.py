@@ -31,8 +31,19 @@ from acsflow.fdi.thresholds import Thresholds
 
 MODELS = os.path.join(ROOT, "models")
 UNSEEN_N = 24
-CUSUM_PARAMS = {"k": 0.5, "h": 17.0}
-"""The CUSUM parameters of diagrams/fdi/detectors/physics_cusum.yaml (envelope_train)."""
+DETECTOR_FILE = os.path.join(ROOT, "diagrams", "fdi", "detectors", "physics_cusum.yaml")
+
+
+def _cusum_params() -> dict:
+    from acsflow.runtime.yamlfile import load_yaml
+
+    par = load_yaml(DETECTOR_FILE)["parameters"]
+    return {"k": float(par["k"]), "h": float(par["h"])}
+
+
+CUSUM_PARAMS = _cusum_params()
+"""k and h of diagrams/fdi/detectors/physics_cusum.yaml, their one home (set there from
+``python -m acsflow.fdi.envelope_train``'s design)."""
 
 
 @dataclass(frozen=True)
@@ -184,17 +195,21 @@ def steady_gain(name: str, axis: str = "yaw", samples: int = 2000) -> np.ndarray
     return gain.reshape(len(GAIN_SPEEDS), len(GAIN_TEMPS), len(GAIN_LOADS))
 
 
-def closed_loop_gain(name, scenarios, sw, r, steady_min: float = 30.0) -> np.ndarray:
-    """Per run: slope of the estimate's 25-min average on the measured torque's over the
-    samples ``steady_min`` after a change (sustained loads; 1 = healthy wheel's law)."""
+def closed_loop_gain(name, scenarios, sw, r, steady_min: float = 30.0,
+                     pooled: bool = False) -> np.ndarray:
+    """Per run: 1 − Σ r̄·τ̄ / Σ τ̄² over the 25-min averages from ``steady_min`` after each
+    change: how much of the sustained load τ̄ (bias, orbital part, dump) the estimate
+    carries (1 = all of it, the healthy wheel's law; the residual keeps 1 − gain of it)."""
     since = minutes_since_change(sw["setpoint.angle"], sw.sample_s)
     tau = moving_average(sw["torque_avg.y"], 250)
-    est = moving_average(sw["torque_avg.y"] - r, 250)
+    res = moving_average(r, 250)
+    m = since >= steady_min
+    if pooled:  # one number over every run
+        return np.array(1.0 - float(tau[m] @ res[m]) / float(tau[m] @ tau[m]))
     out = []
     for i in range(len(scenarios)):
-        m = since[i] >= steady_min
-        x, y = tau[i, m], est[i, m]
-        out.append(float(np.polyfit(x, y, 1)[0]) if x.std() > 1e-6 else np.nan)
+        x, y = tau[i, m[i]], res[i, m[i]]
+        out.append(1.0 - float(x @ y) / float(x @ x) if x.size else np.nan)
     return np.array(out)
 
 
@@ -249,7 +264,8 @@ def fault_class(s) -> str:
     if v[0] < 1e9:
         return f"8->{v[2]:g} V"
     c = s.faults["current_faults"][0]
-    return f"1->{c[2]:g} A" if c[0] < 1e9 else "none"
+    at = f" at {abs(s.omega0):g} rad/s" if not s.changes_min and s.omega0 != 25.0 else ""
+    return f"1->{c[2]:g} A{at}" if c[0] < 1e9 else "none"
 
 
 def main(argv=None) -> int:
@@ -274,8 +290,10 @@ def main(argv=None) -> int:
                     f"{fa.sum()}/{len(sc)}, excursion/band {excursion(name, sc, sw, r):.2f} "
                     f"(after 30 min {excursion(name, sc, sw, r, 30.0):.2f})")
             if name in ("physics", "atdnn", "linear"):
-                g = closed_loop_gain(name, sc, sw, r)
-                line += f", closed-loop gain {np.nanmin(g):.3f}..{np.nanmax(g):.3f}"
+                since = minutes_since_change(sw["setpoint.angle"], sw.sample_s)
+                load = moving_average(sw["torque_avg.y"], 250)[since >= 30.0]
+                line += (f", load gain pooled {closed_loop_gain(name, sc, sw, r, pooled=True):.3f}"
+                         f" (the wheel's 25-min load: {np.sqrt(np.mean(load ** 2)):.1e} N*m rms)")
             if name.endswith("@env"):
                 line += f"; CUSUM false-alarm runs {decide(name, 'cusum', sc, sw, r).any(1).sum()}"
             if name == "physics":

@@ -78,7 +78,11 @@ def thesis_fault_scenarios(onset_min: float = 100.0) -> list[Scenario]:
     base = [Scenario(axis=a, setpoint_deg=5.0, changes_min=(), changes_deg=(), omega0=25.0,
                      temperature_c=23.0, bias=0.0, amplitude=0.0, phase=0.0,
                      sigma_factor=1.0) for a in AXES]
-    return [with_fault(b, k, v, onset_min) for b in base for k, v in THESIS_FAULTS]
+    out = [with_fault(b, k, v, onset_min) for b in base for k, v in THESIS_FAULTS]
+    # 1 -> 0.4 A binds only above 25.0 rad/s (reaction_wheel.md 1.7): also at 30 rad/s
+    from dataclasses import replace
+
+    return out + [with_fault(replace(b, omega0=30.0), "current", 0.4, onset_min) for b in base]
 
 
 def envelope_fault_scenarios(env, n: int, seed: int, duration_min: float,

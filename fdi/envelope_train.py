@@ -59,15 +59,21 @@ def temperatures(scenarios) -> np.ndarray:
 
 
 def fit_correction(scenarios, sw) -> tuple[np.ndarray, np.ndarray]:
-    """Least-squares (c_tau, c_u) on the law's residual within TRANSIENT_MIN of a change."""
+    """Least-squares c_tau on the law's residual within TRANSIENT_MIN of a change; c_u = 0.
+
+    Measured: fitting the command terms too cut the largest post-step raw residual by a
+    third but gave the estimate a response to slow load changes (orbital torque, dump)
+    that left 3-6 % of the sustained load in the 25-min residual (load gain 0.94-0.97 on
+    unseen runs); without them the gain stays within 1 % of the law's on the runs with a
+    sizeable load, and no decision changed."""
     u, tau, w, sp = records(sw)
     r = physics.residual_records(u, tau, w, temperatures(scenarios))
     f = physics.features(u, tau)
     since = minutes_since_change(sp, sw.sample_s)
     use = since < TRANSIENT_MIN
     use[:, 0] = False  # the first sample has no interval before it
-    c, *_ = np.linalg.lstsq(f[use], r[use], rcond=None)
-    return c[:2], c[2:]
+    c, *_ = np.linalg.lstsq(f[use][:, :2], r[use], rcond=None)
+    return c, np.zeros(2)
 
 
 def residual(scenarios, sw, model: dict, known: bool = True) -> np.ndarray:

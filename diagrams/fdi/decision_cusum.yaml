@@ -12,7 +12,7 @@ description: short moving average, band, two-sided CUSUM (sequential decision)
 parameters:
   curves: ../../models/physics_cusum_thresholds.npz   # threshold-curve file (short window)
   k: 0.5                # CUSUM drift, band half-widths
-  h: 17.0               # decision threshold, band half-widths
+  h: 18.0               # decision threshold, band half-widths
   cap: 1.5              # statistics capped at cap*h
   sample_s: 6.0         # FDI sample period, s
   start_s: 6.0          # first sample, s

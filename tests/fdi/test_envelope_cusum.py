@@ -61,8 +61,8 @@ def test_large_fault_within_three_minutes():
 
 
 def test_diagrams_carry_the_designed_parameters():
-    """decision_cusum.yaml and detectors/physics_cusum.yaml hold CUSUM_PARAMS (the
-    studies' numbers are the diagrams')."""
+    """decision_cusum.yaml's defaults are detectors/physics_cusum.yaml's, whose k and h the
+    studies read (CUSUM_PARAMS)."""
     for rel in ("decision_cusum.yaml", "detectors/physics_cusum.yaml"):
         with open(os.path.join(ROOT, "diagrams", "fdi", rel)) as fh:
             par = yaml.safe_load(fh)["parameters"]

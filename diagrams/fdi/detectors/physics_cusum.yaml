@@ -9,7 +9,7 @@ parameters:
   model: ../../../models/physics.npz                 # correction (fdi/physics.py)
   curves: ../../../models/physics_cusum_thresholds.npz   # 1-min band (CUSUM)
   k: 0.5                                             # CUSUM drift, half-widths
-  h: 17.0                                            # CUSUM threshold, half-widths
+  h: 18.0                                            # CUSUM threshold, half-widths
   temperature_c: 23.0                                # telemetered bearing temperature, degC
   temperature_known: true                            # false: telemetry lost
   sample_s: 6.0
