@@ -8,12 +8,13 @@ motor (eq 2.12, 2.17) and the bearing friction (eq 2.21, blocks.wheel.friction_t
 with ū the 6-s average of the ±5 V clipped command, ω̄ the interval's mean speed
 (trapezoid of its end samples) and mean(sgn ω) the Coulomb sign's mean over a linear speed
 ramp between them, (|ω_b| − |ω_a|)/(ω_b − ω_a). Its steady-state gain is k_t·G_d by
-construction. The correction is linear in the sample-to-sample differences of the measured
-torque and the command (two lags each), so it vanishes in steady state and leaves the gain
-untouched; it is fitted by least squares on fault-free envelope runs
-(fdi/envelope_train.py, models/physics.npz) and takes up part of what the law misses
-within a sample after a setpoint step (the speed's curvature within the interval, the
-driver lag): about a third of the largest post-step residual.
+construction. The correction is linear in the sample-to-sample differences of the
+measured torque (``c_tau``, two lags) and of the command (``c_u``), so it vanishes in steady
+state and leaves the gain untouched; it is fitted by least squares on fault-free envelope
+runs (fdi/envelope_train.py, models/physics.npz). Measured: the law explains the healthy
+wheel so well that the fitted torque terms are nearly zero; the command terms cut the
+largest post-step residual by a third but biased the response to slow load changes by
+3-6 %, so the committed model leaves them at 0 (docs/envelope.md).
 
 **[R]** Near standstill (within ``zero_speed`` of 0 at either end of the sample) the
 simulated wheel sticks and its friction chatters, so the Coulomb torque is taken as
