@@ -725,9 +725,13 @@ class _Flattener:
 
 
 def _finite_number(value) -> bool:
-    """A plain finite int or float (not a bool)."""
-    return (isinstance(value, int | float) and not isinstance(value, bool)
-            and math.isfinite(value))
+    """A plain finite int or float (not a bool); an int beyond float64 is not."""
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        return False
+    try:
+        return math.isfinite(value)
+    except OverflowError:  # a YAML int of hundreds of digits
+        return False
 
 
 def _positive_finite(value) -> bool:

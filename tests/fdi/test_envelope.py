@@ -118,3 +118,19 @@ def test_acs_hook_merges_three_axes():
     assert o["yaw_omega0"] == next(s.omega0 for s in sc if s.axis == "yaw")
     with pytest.raises(ValueError, match="one scenario per axis"):
         envelope.acs_overrides(sc[:2])
+
+
+def test_envelope_diagram_refuses_a_huge_speed_in_one_line_per_problem():
+    """omega0 reaches MomentumDump's speed_ref as a list of $names; a YAML int beyond
+    float64 there is a one-line error naming the file, not an OverflowError."""
+    import os
+
+    import acsflow.api as af
+    from acsflow.fdi.sweep import ROOT
+
+    d = af.load(os.path.join(ROOT, "diagrams", "fdi", "envelope_axis.yaml")).set(omega0=10**400)
+    with pytest.raises(DiagramError) as e:
+        d.plan()
+    assert "too large for a float64" in str(e.value)
+    assert all("envelope_axis.yaml" in line or "wheel.yaml" in line
+               for line in str(e.value).splitlines())
