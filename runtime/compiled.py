@@ -10,12 +10,13 @@
   ``"python"`` never compiles, ``"tiered"`` steps with Python at once while a background
   process compiles, and switches to the numba build at the first chunk boundary after it
   is ready (same arguments, same state layout, same results bit for bit).
-* Python drives the entry in chunks (~0.5 s of work): before each chunk it pre-draws every
-  random node's noise, (B, hits, size), from the same :class:`NoiseStream` generators as
-  the interpreter; after it, it reports non-finite outputs found at log ticks through the
-  interpreter's own ``_check`` (stop or mark), flushes sinks, moves the progress bar and
-  lets Ctrl-C through. States and held outputs are carried between chunks in (B, ...)
-  arrays. The numba build releases the GIL: a batch is split over numba's thread count.
+* :class:`Compiled` is the entry's engine for the run driver (runtime/driver.py), which
+  calls it in chunks (~0.5 s of work) and owns logs, sinks, checkpoints and Ctrl-C: before
+  each chunk it pre-draws every random node's noise, (B, hits, size), from the same
+  :class:`NoiseStream` generators as the interpreter; after it, it hands the non-finite
+  outputs found at log ticks to the driver (stop or mark). States and held outputs are
+  carried between chunks in (B, ...) arrays; chunk boundaries are the consistent points.
+  The numba build releases the GIL: a batch is split over numba's thread count.
 """
 
 from __future__ import annotations
@@ -26,22 +27,14 @@ from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
-from acsflow.runtime import build, checkpoint, codegen
+from acsflow.runtime import build, codegen
 from acsflow.runtime.build import c_array as _c
 from acsflow.runtime.build import compiled_support  # noqa: F401 - the backend's API
+from acsflow.runtime.driver import RunOptions, drive
 from acsflow.runtime.graph import Plan
 from acsflow.runtime.jitops import register_ops  # noqa: F401 - the backend's API
 from acsflow.runtime.noise import NoiseStream
 from acsflow.runtime.results import Results
-from acsflow.runtime.scheduler import (
-    RunOptions,
-    _check,
-    _flush,
-    _meta,
-    _progress,
-    _Run,
-    _truncate,
-)
 
 CHUNK_SECONDS = 0.5
 """Target wall time of one chunk between returns to Python."""
@@ -53,20 +46,6 @@ def _draw(stream: NoiseStream, hits: int) -> np.ndarray:
     the same however it is cut, so these are the rows NoiseStream.draw() would give in turn."""
     return np.stack([g.standard_normal(hits * stream.size).reshape(hits, stream.size)
                      for g in stream.gens]) if stream.gens else np.zeros((0, hits, stream.size))
-
-
-class _View:
-    """What scheduler._check reads (nodes, outputs batch-last, batch), built from failures."""
-
-    first_nonfinite = _Run.first_nonfinite
-
-    def __init__(self, plan: Plan, codes, scenarios, outs):
-        self.nodes, self.batch = plan.nodes, plan.batch
-        self.outs = [[np.zeros((*s, plan.batch)) for s in nd.output_shapes]
-                     for nd in plan.nodes]
-        for b in scenarios:
-            i, j = codes[outs[b]]
-            self.outs[i][j][..., b] = np.nan
 
 
 def _carried(plan: Plan, spec) -> dict:
@@ -101,15 +80,47 @@ def probe_args(plan: Plan) -> tuple:
             np.zeros(0), *arrays)
 
 
-class _Engine:
-    """The entry that runs the next chunk: Python or numba, switched when a build is ready."""
+class Compiled:
+    """The generated loop as an engine of the run driver (runtime/driver.py): Python or
+    numba, switched at a chunk boundary when a background build is ready."""
 
-    def __init__(self, plan: Plan, tier: str, progress: bool, meta: dict):
+    backend = "compiled"
+
+    def __init__(self, plan: Plan, tier: str = "compiled"):
         if tier not in TIERS:
             raise ValueError(f"tier must be one of {TIERS}, got {tier!r}")
-        self.plan, self.progress, self.meta = plan, progress, meta
+        self.plan, self.tier = plan, tier
         self.background = None
         self.pool = None
+
+    def open(self, run) -> None:
+        """Pick the entry (compiling or loading it now for ``"compiled"``), set up the
+        carried arrays and noise streams."""
+        plan = self.plan
+        self.progress, self.meta = run.options.progress, run.meta
+        self.logs, self.failed = run.logs, run.failed
+        self._select(self.tier)
+        batch = plan.batch
+        seeds = plan.diagram.simulation.seeds
+        self.streams = {nd.index: NoiseStream(seeds, nd.path, nd.noise) for nd in plan.nodes
+                        if nd.block.rate.kind == "discrete" and nd.noise}
+        self.spec = codegen.arguments(plan)
+        self.codes = codegen.output_codes(plan)
+        self.carried = _carried(plan, self.spec)  # name -> (B, ...): params, states, outputs
+        self.run_state = {a.name: self.carried[a.name] for a in self.spec
+                          if a.kind in ("state", "out")}  # what changes in place
+        self.fail_tick = np.full(batch, -1, dtype=np.int64)
+        self.fail_out = np.full(batch, -1, dtype=np.int64)
+        self.w_empty = np.zeros(0)
+        self.stop = run.options.on_nonfinite != "mark"
+        self.fixed_chunk = bool(run.options.chunk_steps)
+        # Noise is drawn per chunk: keep its buffers to ~16 MB.
+        draws = sum(plan.nodes[i].noise / plan.nodes[i].every for i in self.streams)
+        self.max_chunk = int(min(1e7, max(1000, 2e6 / max(draws * batch, 1e-9))))
+        self.chunk = run.options.chunk_steps or min(self._floor(), self.max_chunk)
+
+    def _select(self, tier: str) -> None:
+        plan = self.plan
         started = _time.perf_counter()
         if tier == "tiered" and build.cached(plan):
             tier = "compiled"
@@ -126,8 +137,66 @@ class _Engine:
             self._compiled(probe_args(plan))
         else:
             self.entry, self.threaded = build.python_entry(plan), False
-            meta.update(engine="python", compile_time_s=_time.perf_counter() - started,
-                        compile_cached=False)
+            self.meta.update(engine="python", compile_time_s=_time.perf_counter() - started,
+                             compile_cached=False)
+
+    def _floor(self) -> int:
+        return 1000 if self.threaded else 100
+
+    # ----- the driver's calls -----
+    def chunk_end(self, k: int) -> int:
+        return min(k + self.chunk, self.plan.n_steps + 1)
+
+    def advance(self, run, k0: int, k1: int) -> None:
+        """Ticks [k0, k1) of every scenario, then the non-finite outputs they found."""
+        plan, n = self.plan, self.plan.n_steps
+        last = min(k1, n)  # the final tick n makes no update
+        args = []
+        for a in self.spec:
+            if a.kind == "noise":
+                nd = plan.nodes[a.node]
+                args.append(_draw(self.streams[a.node], codegen.noise_rows(nd.every, k0, last)))
+            elif a.kind == "log":
+                args.append(self.logs[plan.logged[a.node].key])
+            else:
+                args.append(self.carried[a.name])
+        step = plan.dt if self.threaded else np.float64(plan.dt)  # Python: x/0 -> inf
+        self._call(plan.batch, (k0, k1, n, step, self.stop, self.failed, self.fail_tick,
+                                self.fail_out, self.w_empty, *args))
+        for tick in sorted(set(self.fail_tick[self.fail_tick >= 0].tolist())):
+            run.nonfinite(tick, self._finder(tick))
+        self.fail_tick[:] = -1
+
+    def _finder(self, tick: int):
+        """find(failed) for tick ``tick``: the failing scenarios in the interpreter's order
+        (first output in node/output order, then scenario)."""
+        scenarios = np.flatnonzero(self.fail_tick == tick).tolist()
+        order = sorted(scenarios, key=lambda b: (int(self.fail_out[b]), b))
+        nodes = self.plan.nodes
+
+        def find(failed):
+            for b in order:
+                if not failed[b]:
+                    i, j = self.codes[self.fail_out[b]]
+                    return nodes[i], nodes[i].block.outputs[j].name, b
+            return None
+
+        return find
+
+    def timed(self, steps: int, seconds: float) -> None:
+        """Aim at CHUNK_SECONDS of work per chunk (unless the chunk size was given)."""
+        if not self.fixed_chunk:
+            rate = steps / max(seconds, 1e-6)
+            self.chunk = int(min(max(rate * CHUNK_SECONDS, self._floor()), self.max_chunk))
+
+    def before_chunk(self, k: int, bar=None) -> None:
+        self.maybe_switch(k, bar)
+
+    def mark(self, ck, k: int, filled: int, failed: np.ndarray) -> None:
+        ck.mark_compiled(k, filled, failed, self.run_state, self.streams)
+
+    def restore(self, ck, logs, failed, meta) -> tuple[int, int]:
+        return ck.restore_compiled(self.run_state, self.streams, logs, failed, meta)
 
     def _compiled(self, probe, progress: bool = True) -> None:
         self.entry, seconds, hit = build.compiled_entry(self.plan, probe,
@@ -164,7 +233,7 @@ class _Engine:
         self._note(f"acsflow: fused loop compiled in {elapsed:.1f} s (background); "
                    f"compiled from t = {t:g} s", bar)
 
-    def __call__(self, batch: int, fixed: tuple) -> None:
+    def _call(self, batch: int, fixed: tuple) -> None:
         parts = build_shares(batch) if self.threaded else [(0, batch)]
         if len(parts) == 1:
             self.entry(0, batch, *fixed)
@@ -210,95 +279,4 @@ def simulate_compiled(plan: Plan, sinks=(), options: RunOptions | None = None,
     (what the run waited for: compile or cache load) and ``compile_cached`` (numba's
     on-disk cache served the machine code).
     """
-    options = options or RunOptions()
-    started = _time.perf_counter()
-    dt, n, every, batch = plan.dt, plan.n_steps, plan.log_every, plan.batch
-    n_log = n // every + 1
-    logs = {s.key: np.full((n_log, batch, *s.shape), np.nan) for s in plan.logged}
-    meta = dict(_meta(plan), backend="compiled")
-    results = Results(np.arange(n_log) * (every * dt), logs,
-                      {s.key: s.unit for s in plan.logged}, meta)
-    engine = _Engine(plan, tier, options.progress, meta)
-    failed = np.zeros(batch, dtype=bool)
-    fail_tick = np.full(batch, -1, dtype=np.int64)
-    fail_out = np.full(batch, -1, dtype=np.int64)
-    seeds = plan.diagram.simulation.seeds
-    streams = {nd.index: NoiseStream(seeds, nd.path, nd.noise) for nd in plan.nodes
-               if nd.block.rate.kind == "discrete" and nd.noise}
-    draws_per_tick = sum(plan.nodes[i].noise / plan.nodes[i].every for i in streams)
-    spec = codegen.arguments(plan)
-    codes = codegen.output_codes(plan)
-    carried = _carried(plan, spec)  # name -> (B, ...): parameters, states and outputs
-    w_empty = np.zeros(0)
-    stop = options.on_nonfinite != "mark"
-
-    def call(k0, k1):
-        last = min(k1, n)  # the final tick n makes no update
-        args = []
-        for a in spec:
-            if a.kind == "noise":
-                nd = plan.nodes[a.node]
-                args.append(_draw(streams[a.node], codegen.noise_rows(nd.every, k0, last)))
-            elif a.kind == "log":
-                args.append(logs[plan.logged[a.node].key])
-            else:
-                args.append(carried[a.name])
-        step = dt if engine.threaded else np.float64(dt)  # Python: x/0 -> inf (python_entry)
-        engine(batch, (k0, k1, n, step, stop, failed, fail_tick, fail_out, w_empty, *args))
-
-    def report(filled):
-        """Non-finite outputs found in the last chunk, reported as the interpreter does."""
-        for tick in sorted(set(fail_tick[fail_tick >= 0].tolist())):
-            view = _View(plan, codes, np.flatnonzero(fail_tick == tick), fail_out)
-            _check(view, failed, tick * dt, options, results, min(filled, tick // every + 1))
-        fail_tick[:] = -1
-
-    # Noise is drawn per chunk: keep its buffers to ~16 MB.
-    max_chunk = int(min(1e7, max(1000, 2e6 / max(draws_per_tick * batch, 1e-9))))
-    chunk = options.chunk_steps or min(1000 if engine.threaded else 100, max_chunk)
-    bar = _progress(n, options.progress)
-    k, filled = 0, 0
-    ck = checkpoint.session(plan, "compiled", options)
-    if ck is not None:  # states and held outputs change in place: a snapshot copies them
-        run_state = {a.name: carried[a.name] for a in spec if a.kind in ("state", "out")}
-        ck.attach(logs, meta)
-        if ck.resume is not None:
-            k, filled = ck.restore_compiled(run_state, streams, logs, failed, meta)
-    try:
-        while k <= n:
-            if ck is not None:
-                ck.mark_compiled(k, filled, failed, run_state, streams)  # a chunk boundary
-            engine.maybe_switch(k, bar)
-            k1 = min(k + chunk, n + 1)
-            t_chunk = _time.perf_counter()
-            call(k, k1)
-            filled = (k1 - 1) // every + 1  # rows whose ticks have all been computed
-            report(filled)
-            if bar is not None:
-                bar.update(min(k1, n) - k)
-            if not options.chunk_steps:  # aim at CHUNK_SECONDS of work per chunk
-                rate = (k1 - k) / max(_time.perf_counter() - t_chunk, 1e-6)
-                floor = 1000 if engine.threaded else 100
-                chunk = int(min(max(rate * CHUNK_SECONDS, floor), max_chunk))
-            k = k1
-            _flush(sinks, results, filled)
-    except KeyboardInterrupt:
-        if ck is not None:
-            ck.save_last("interrupted")
-        meta["interrupted"] = True
-        meta["interrupted_at_s"] = float(min(k, n) * dt)
-        _truncate(results, filled)
-    except BaseException:
-        if ck is not None:
-            ck.save_last("error")
-        raise
-    finally:
-        if bar is not None:
-            bar.close()
-        engine.close()
-    meta["failed_scenarios"] = np.flatnonzero(failed).tolist()
-    meta["wall_time_s"] = _time.perf_counter() - started
-    _flush(sinks, results, len(results.time))
-    for sink in sinks:
-        sink.close(results)
-    return results
+    return drive(plan, Compiled(plan, tier), sinks, options)

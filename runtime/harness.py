@@ -18,11 +18,14 @@ from typing import Any
 
 import numpy as np
 
-from acsflow.blocks._core import Block
+from acsflow.blocks._core import Block, Out, Rate
 from acsflow.runtime import calls
 from acsflow.runtime.calls import batch_first, batch_last
-from acsflow.runtime.integrators import INTEGRATORS
+from acsflow.runtime.driver import RunOptions, drive
+from acsflow.runtime.graph import CONTINUOUS, DISCRETE, LoggedSignal, Node, Plan
+from acsflow.runtime.loader import Simulation
 from acsflow.runtime.params import batch_params, resolve_params
+from acsflow.runtime.scheduler import Interpreted, RunState
 from acsflow.runtime.shapes import declared_shape
 
 
@@ -169,50 +172,86 @@ class BlockHarness:
         """Run the block alone from ``x0``; inputs are constants or functions of t (s).
 
         Returns ``time`` (n+1,), each output (n+1, ...) and ``state`` (n+1, nx), with the
-        batch axis after time when the harness is batched. Uses the interpreter's calls.
+        batch axis after time when the harness is batched. The run driver and the
+        interpreter run it (runtime/driver.py, runtime/scheduler.py): the block is a node
+        named after its class, scenario ``b`` has the seed ``seed + b``, so its noise is
+        what a diagram with that block name and seed draws. Non-finite values are kept.
         """
         blk = self.block
-        n = int(round(duration / dt))
-        period = blk.period_s(self.values[0])
-        every = 1 if period is None else int(round(period / dt))
-        rng = [np.random.default_rng([seed, b]) for b in range(self.batch)]
-        method = INTEGRATORS[integrator]
-
-        def u_at(t):
-            given = {k: (f(t) if callable(f) else f) for k, f in inputs.items()}
-            if not self.batched:
-                given = {k: np.asarray(v, float)[None] for k, v in given.items()}
-            return given
-
-        node, shapes = self._node(u_at(0.0), batched=True)  # batched layout from here on
-        p = [batch_last(self.arrays[q.name]) for q in blk.params]
-        start = blk.initial_state(self.arrays, self.batch)
-        if x0 is not None:
-            start = np.array(x0, dtype=np.float64).reshape(start.shape)
-        x = start.T.copy()
-        log: dict[str, list] = {o.name: [] for o in blk.outputs}
-        log["state"] = []
-        held = None
-        for k in range(n + 1):
-            t = k * dt
-            u = self._many(u_at(t), shapes)[0]
-            if blk.rate.kind != "discrete" or k % every == 0 or held is None:
-                held = calls.output(node, t, x, u, p, self.batch)
-            for o, y in zip(blk.outputs, held, strict=True):
-                log[o.name].append(batch_first(y).copy())
-            log["state"].append(x.T.copy())
-            if k == n:
-                break
-            if blk.rate.kind == "continuous":
-                def f(tt, xs):
-                    uu = self._many(u_at(tt), shapes)[0]
-                    return [calls.derivative(node, tt, xs[0], uu, p, self.batch)]
-                x = method.step(f, t, [x], dt)[0]
-            elif blk.rate.kind == "discrete" and k % every == 0:
-                w = np.stack([g.standard_normal(self.nw) for g in rng]).T
-                x = calls.update(node, t, x, u, p, w, self.batch)
-        result = {key: np.stack(v) for key, v in log.items()}
+        given = {k: (f if callable(f) else (lambda t, v=f: v)) for k, f in inputs.items()}
+        plan = self._plan(duration, dt, integrator, seed, x0, given)
+        state = _HarnessState(plan, [given[i.name] for i in blk.inputs], self.batched)
+        res = drive(plan, Interpreted(plan, state), (), RunOptions(on_nonfinite="mark"))
+        result = dict(res.signals)
         if not self.batched:
             result = {key: v[:, 0] for key, v in result.items()}
-        result["time"] = np.arange(n + 1) * dt
+        result["time"] = res.time
         return result
+
+    def _plan(self, duration, dt, integrator, seed, x0, given) -> Plan:
+        """Input nodes (one per port, fed by ``given``), the block, and a node whose output
+        is the block's state, so that the driver logs it."""
+        blk, batch = self.block, self.batch
+        node, shapes = self._node({k: f(0.0) for k, f in given.items()})
+        m = len(blk.inputs)
+        none = np.zeros((batch, 0))
+        x = blk.initial_state(self.arrays, batch)
+        if x0 is not None:
+            x = np.array(x0, dtype=np.float64).reshape(x.shape)
+        period = blk.period_s(self.values[0])
+        discrete = blk.rate.kind == "discrete"
+
+        def aux(index, cls, shape):
+            return Node(index, f"{blk.__name__}.{cls.outputs[0].name}", cls, cls.ParamTuple(),
+                        {}, {}, (), CONTINUOUS if cls is _Given else DISCRETE, 1, False, none,
+                        0, (tuple(shape),), (None,))
+
+        nodes = [aux(i, _Given, shapes[p.name]) for i, p in enumerate(blk.inputs)]
+        nodes.append(Node(m, blk.__name__, blk, blk.ParamTuple(*self.p), self.arrays,
+                          self.values[0], tuple((i, 0) for i in range(m)),
+                          DISCRETE if discrete else CONTINUOUS,
+                          int(round(period / dt)) if discrete else 1, True, x, self.nw,
+                          node.output_shapes, (None,) * len(blk.outputs)))
+        nodes.append(aux(m + 1, _StateOf, (x.shape[1],)))
+        logged = [LoggedSignal(o.name, m, j, s, None) for j, (o, s) in
+                  enumerate(zip(blk.outputs, node.output_shapes, strict=True))]
+        logged.append(LoggedSignal("state", m + 1, 0, (x.shape[1],), None))
+        n = int(round(duration / dt))
+        sim = Simulation(dt, duration, integrator, tuple(seed + b for b in range(batch)))
+        diagram = SimpleNamespace(name=blk.__name__, file="<harness>", simulation=sim,
+                                  batch=batch)
+        return Plan(diagram, tuple(nodes), tuple(range(m + 2)), dt, n, 1, tuple(logged))
+
+
+class _Given(Block):
+    """A harness input: its output is the user's value at t (fed by _HarnessState)."""
+
+    outputs = (Out("u"),)
+    rate = Rate.continuous()
+
+
+class _StateOf(Block):
+    """The harnessed block's state as an output (fed by _HarnessState), to be logged."""
+
+    outputs = (Out("state"),)
+
+
+class _HarnessState(RunState):
+    """The interpreter's run state with the harness's inputs and state probe."""
+
+    def __init__(self, plan: Plan, given: list, batched: bool):
+        super().__init__(plan)
+        self.given, self.batched = given, batched
+        self.block = len(given)
+
+    def evaluate(self, n, t: float) -> None:
+        i = n.index
+        if i < self.block:
+            v = np.asarray(self.given[i](t), dtype=np.float64)
+            shape = n.output_shapes[0]
+            v = np.broadcast_to(v if self.batched else v[None], (self.batch, *shape))
+            self.outs[i] = [batch_last(v)]
+        elif i > self.block:
+            self.outs[i] = [self.xs[self.block]]
+        else:
+            super().evaluate(n, t)

@@ -8,45 +8,25 @@ At each tick k (t = k·dt):
   4. the continuous states advance by dt with the integrator; at its intermediate stages
      only continuous-rate outputs are re-evaluated, discrete outputs stay held.
 The scheduler owns every run-time value; blocks are called as pure functions
-(vectorised over the batch where they allow it, see ``calls``).
+(vectorised over the batch where they allow it, see ``calls``). This module is the
+interpreted *engine*; chunks, logs, non-finite reports, sinks, checkpoints and Ctrl-C
+belong to the run driver (runtime/driver.py), which the compiled engine shares.
 """
 
 from __future__ import annotations
 
-import time as _time
-from dataclasses import dataclass
-
 import numpy as np
 
-from acsflow.runtime import calls, checkpoint
+from acsflow.runtime import calls
 from acsflow.runtime.calls import batch_first, batch_last
+from acsflow.runtime.driver import NonFiniteError, RunOptions, drive  # noqa: F401 - API
 from acsflow.runtime.graph import CONTINUOUS, DISCRETE, Plan
 from acsflow.runtime.integrators import INTEGRATORS
 from acsflow.runtime.noise import NoiseStream
 from acsflow.runtime.results import Results
 
 
-class NonFiniteError(RuntimeError):
-    """A NaN or inf appeared in a signal; ``results`` holds what was computed before."""
-
-    def __init__(self, message: str, results: Results):
-        super().__init__(message)
-        self.results = results
-
-
-@dataclass
-class RunOptions:
-    """How to run: ``on_nonfinite`` is ``"stop"`` or ``"mark"`` (flag the scenario, go on)."""
-
-    on_nonfinite: str = "stop"
-    progress: bool = False
-    chunk_steps: int = 0  # sinks are called every chunk (0: ~1 % of the run)
-    checkpoint: str | None = None  # write checkpoints here (runtime/checkpoint.py)
-    checkpoint_every_s: float = 30.0  # ... every so many seconds of wall time
-    resume: str | None = None  # continue from this checkpoint
-
-
-class _Run:
+class RunState:
     """Mutable run state for one simulation (never stored on blocks).
 
     Values are kept batch-last, the layout vectorised kernels take (see ``calls``):
@@ -127,116 +107,61 @@ class _Run:
         return None
 
 
-def simulate(plan: Plan, sinks=(), options: RunOptions | None = None) -> Results:
-    """Run ``plan`` to the end and return its logged signals.
+class Interpreted:
+    """The interpreter as an engine of the run driver (runtime/driver.py): tick by tick,
+    every tick boundary a consistent point; sinks every ``chunk_steps`` ticks (default
+    ~1 % of the run, a whole number of log intervals). ``state`` may be a RunState
+    subclass (the block harness feeds its inputs that way)."""
 
-    ``sinks`` receive ``sink.write(results, filled)`` as logged samples accumulate (the
-    first ``filled`` rows are final) and ``sink.close(results)`` at the end. Ctrl-C stops
-    early: the results logged so far are returned with ``meta['interrupted'] = True``.
-    With ``options.checkpoint``, a
-    checkpoint of the last tick boundary is written periodically, on Ctrl-C and on an
-    exception; ``options.resume`` continues from one (runtime/checkpoint.py).
-    """
-    options = options or RunOptions()
-    run = _Run(plan)
-    dt, n = plan.dt, plan.n_steps
-    every = plan.log_every
-    n_log = n // every + 1
-    batch = plan.batch
-    logs = {s.key: np.full((n_log, batch, *s.shape), np.nan) for s in plan.logged}
-    results = Results(np.arange(n_log) * (every * dt), logs,
-                      {s.key: s.unit for s in plan.logged}, _meta(plan))
-    failed = np.zeros(batch, dtype=bool)
-    chunk = options.chunk_steps or max(every, (n // 100) // every * every or every)
-    bar = _progress(n, options.progress)
-    filled = start = 0
-    started = _time.perf_counter()
-    ck = checkpoint.session(plan, "interpreted", options)
-    if ck is not None:
-        ck.attach(logs, results.meta)
-        if ck.resume is not None:
-            start, filled = ck.restore_interpreted(run, logs, failed, results.meta)
-    k = start
-    try:
-        for k in range(start, n + 1):
-            if ck is not None:
-                ck.mark_interpreted(run, k, filled, failed)  # a tick boundary
+    backend = "interpreted"
+
+    def __init__(self, plan: Plan, state: RunState | None = None):
+        self.plan = plan
+        self.state = state if state is not None else RunState(plan)
+        self.chunk = 0
+
+    def open(self, run) -> None:
+        n, every = self.plan.n_steps, self.plan.log_every
+        self.chunk = run.options.chunk_steps or max(every, (n // 100) // every * every or every)
+
+    def chunk_end(self, k: int) -> int:
+        return min((k // self.chunk + 1) * self.chunk, self.plan.n_steps + 1)
+
+    def advance(self, run, k0: int, k1: int) -> None:
+        plan, state, logs = self.plan, self.state, run.logs
+        dt, n, every = plan.dt, plan.n_steps, plan.log_every
+        for k in range(k0, k1):
+            if k > k0:
+                run.boundary(k)
             t = k * dt
-            run.outputs(t, k)
+            state.outputs(t, k)
             if k % every == 0:
                 row = k // every
                 for s in plan.logged:
-                    logs[s.key][row] = batch_first(run.outs[s.node][s.output])
-                filled = row + 1
-                _check(run, failed, t, options, results, filled)
+                    logs[s.key][row] = batch_first(state.outs[s.node][s.output])
+                run.filled = row + 1
+                run.nonfinite(k, state.first_nonfinite)
             if k == n:
                 break
-            run.updates(t, k)
-            run.integrate(t, dt)
-            if (k + 1) % chunk == 0:
-                _flush(sinks, results, filled)
-                if bar is not None:
-                    bar.update(chunk)
-    except KeyboardInterrupt:
-        if ck is not None:
-            ck.save_last("interrupted")
-        results.meta["interrupted"] = True
-        results.meta["interrupted_at_s"] = float(k * dt)
-        _truncate(results, filled)
-    except BaseException:
-        if ck is not None:
-            ck.save_last("error")
-        raise
-    finally:
-        if bar is not None:
-            bar.close()
-    results.meta["failed_scenarios"] = np.flatnonzero(failed).tolist()
-    results.meta["wall_time_s"] = _time.perf_counter() - started
-    _flush(sinks, results, len(results.time))
-    for sink in sinks:
-        sink.close(results)
-    return results
+            state.updates(t, k)
+            state.integrate(t, dt)
+
+    def timed(self, steps: int, seconds: float) -> None:
+        pass
+
+    def before_chunk(self, k: int, bar=None) -> None:
+        pass
+
+    def close(self) -> None:
+        pass
+
+    def mark(self, ck, k: int, filled: int, failed: np.ndarray) -> None:
+        ck.mark_interpreted(self.state, k, filled, failed)
+
+    def restore(self, ck, logs, failed, meta) -> tuple[int, int]:
+        return ck.restore_interpreted(self.state, logs, failed, meta)
 
 
-def _check(run, failed, t, options, results, filled) -> None:
-    found = run.first_nonfinite(failed)
-    while found is not None:
-        node, port, b = found
-        message = (f"non-finite value in {node.path}.{port} ({node.block.__name__}), "
-                   f"scenario {b}, at t = {t:g} s")
-        if options.on_nonfinite != "mark":
-            results.meta["error"] = message
-            _truncate(results, filled - 1)
-            raise NonFiniteError(message, results)
-        failed[b] = True
-        results.meta.setdefault("failures", []).append(message)
-        found = run.first_nonfinite(failed)
-
-
-def _truncate(results: Results, filled: int) -> None:
-    filled = max(filled, 0)
-    results.time = results.time[:filled]
-    for key in results.signals:
-        results.signals[key] = results.signals[key][:filled]
-
-
-def _flush(sinks, results: Results, filled: int) -> None:
-    for sink in sinks:
-        sink.write(results, filled)
-
-
-def _meta(plan: Plan) -> dict:
-    sim = plan.diagram.simulation
-    return {
-        "diagram": plan.diagram.name, "file": plan.diagram.file, "dt": plan.dt,
-        "duration": sim.duration, "integrator": sim.integrator, "seeds": list(sim.seeds),
-        "batch": plan.batch, "backend": "interpreted",
-    }
-
-
-def _progress(total: int, enabled: bool):
-    if not enabled:
-        return None
-    from tqdm import tqdm
-
-    return tqdm(total=total, unit="step", unit_scale=True, leave=False, mininterval=0.5)
+def simulate(plan: Plan, sinks=(), options: RunOptions | None = None) -> Results:
+    """Run ``plan`` with the interpreter (see :func:`acsflow.runtime.driver.drive`)."""
+    return drive(plan, Interpreted(plan), sinks, options)
