@@ -74,7 +74,12 @@ class Out:
 
 @dataclass(frozen=True)
 class Param:
-    """A parameter: default, unit and bounds (``low``/``high``, inclusive unless *_open)."""
+    """A parameter: default, unit and bounds (``low``/``high``, inclusive unless *_open).
+
+    ``static``: the value fixes the block's structure (a network layout, a buffer length),
+    so one value serves the whole batch and the compiled loop bakes it in as a constant;
+    another value is another structure (another compile), never another argument.
+    """
 
     name: str
     default: Any = REQUIRED
@@ -85,6 +90,7 @@ class Param:
     low_open: bool = False
     high_open: bool = False
     doc: str = ""
+    static: bool = False
 
     def as_array(self, value: Any) -> np.ndarray:
         """The value as the float64 array blocks receive (after :meth:`check` passed)."""

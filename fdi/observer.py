@@ -35,7 +35,8 @@ class ATDNNObserver(Block):
     ----------
     period_s : float, default 6.0, unit s, > 0 (sample period; 0.1 min in the thesis)
     sign : float, default 1.0, unit 1 (+1: residual = torque − estimate; −1: the opposite)
-    layout : array, default [2, 1], unit 1 (C inputs, then neurons per layer N_1 .. N_L = 1)
+    layout : array, default [2, 1], unit 1, static (C inputs, then neurons per layer
+        N_1 .. N_L = 1; static: one value per batch, a constant of the compiled loop)
     weights : array, default [0, 0], unit 1 (layer by layer, each (N_l, M_l) row-major)
     delays : array, default [0, 0], unit samples (same layout as weights; clamped to
         [0, tau_max])
@@ -44,7 +45,7 @@ class ATDNNObserver(Block):
         u's is 1 for u(t−1) or 0 for u(t); ŷ's is 1)
     exo_index : array, default [0], unit 1 (position of u among the layer-1 inputs)
     y_index : float, default 1, unit 1 (position of ŷ among the layer-1 inputs; −1: none)
-    tau_max : float, default 200.0, unit samples, >= 1 (largest delay)
+    tau_max : float, default 200.0, unit samples, >= 1, static (largest delay)
     in_lo, in_hi : array, default [−1], [1], unit V (min-max scaling of u: lo -> −1, hi -> +1)
     out_lo, out_hi : float, default −1.0, 1.0, unit N*m (min-max scaling of the torque)
     u0 : float, default 0.0, unit V (the command before the first sample)
@@ -82,14 +83,15 @@ class ATDNNObserver(Block):
     params = (
         Param("period_s", 6.0, unit="s", low=0.0, low_open=True, doc="sample period"),
         Param("sign", 1.0, unit="1", doc="residual sign"),
-        Param("layout", [2.0, 1.0], unit="1", kind="array", doc="inputs, neurons per layer"),
+        Param("layout", [2.0, 1.0], unit="1", kind="array", doc="inputs, neurons per layer",
+              static=True),
         Param("weights", [0.0, 0.0], unit="1", kind="array", doc="flat weights"),
         Param("delays", [0.0, 0.0], unit="samples", kind="array", doc="flat delays"),
         Param("biases", [0.0], unit="1", kind="array", doc="flat biases"),
         Param("input_lags", [1.0, 1.0], unit="samples", kind="array", doc="layer-1 input lags"),
         Param("exo_index", [0.0], unit="1", kind="array", doc="position of u"),
         Param("y_index", 1.0, unit="1", doc="position of y-hat, -1 none"),
-        Param("tau_max", 200.0, unit="samples", low=1.0, doc="largest delay"),
+        Param("tau_max", 200.0, unit="samples", low=1.0, doc="largest delay", static=True),
         Param("in_lo", [-1.0], unit="V", kind="array", doc="u scaling low"),
         Param("in_hi", [1.0], unit="V", kind="array", doc="u scaling high"),
         Param("out_lo", -1.0, unit="N*m", doc="torque scaling low"),

@@ -17,7 +17,9 @@ scheduler's semantics (runtime/scheduler.py):
   Every signal is a local variable: a float for a scalar port, a small stack buffer for a
   vector port. Every state is a small local (nx,) array, and so are the RK4 stage state,
   derivative and accumulator. Parameter namedtuples are built once per scenario from rows
-  ``P<i>_<name>[b]`` (floats for scalars, arrays otherwise). At the end, states and outputs
+  ``P<i>_<name>[b]`` (floats for scalars, arrays otherwise); a static parameter
+  (``Param(static=True)``: a network layout) is a constant of the source instead, a
+  float64 literal or a module-level array ``S<i>_<name>``. At the end, states and outputs
   (which discrete nodes hold across chunks) go back to row ``b`` of the carried arrays
   ``X<i>`` (B, nx) and ``O<i>_<j>`` (B, *shape).
 
@@ -28,7 +30,8 @@ scheduler's semantics (runtime/scheduler.py):
 Kernels are the blocks' own staticmethods njit'ed with ``inline='always'`` and injected by
 :mod:`acsflow.runtime.build` as ``out_<i>``, ``der_<i>``, ``upd_<i>``, together with the
 tuple classes ``In_<i>`` and ``Par_<i>``: the block math exists once. Every run-time value
-is an argument, so the source depends only on the plan's *structure* (and port shapes),
+is an argument, so the source depends only on the plan's *structure* (port shapes and
+static parameter values included),
 and can be cached on disk: the same file serves any parameter values and batch size. The
 same source also runs as plain Python (runtime/build.py's fast-start tier).
 """
@@ -83,7 +86,8 @@ def arguments(plan: Plan) -> list[Arg]:
     args: list[Arg] = []
     for nd in plan.nodes:
         i = nd.index
-        args += [Arg(f"P{i}_{q.name}", "param", i, q.name) for q in nd.block.params]
+        args += [Arg(f"P{i}_{q.name}", "param", i, q.name) for q in nd.block.params
+                 if not q.static]
         args.append(Arg(f"X{i}", "state", i))
         args += [Arg(f"O{i}_{j}", "out", i, j) for j in range(len(nd.block.outputs))]
         if nd.block.rate.kind == "discrete" and nd.noise:
@@ -145,9 +149,10 @@ def generate(plan: Plan, key: str = "") -> str:
                 emit(f"{pad}o{i}_{j} = _scalar(r{i}[{j}])")
 
     sig = ", ".join(FIXED + tuple(a.name for a in args))
+    constants: list[str] = []
     for nd in nodes:
         i = nd.index
-        fields = "".join(f"P{i}_{q.name}[b], " for q in nd.block.params)
+        fields = "".join(_param(nd, q, constants) for q in nd.block.params)
         emit(f"    p{i} = Par_{i}({fields})  # {nd.path} ({nd.block.__name__})")
         emit(f"    x{i} = _buffer({nd.x0.shape[1]})")
         if nd.x0.shape[1]:
@@ -231,7 +236,8 @@ def generate(plan: Plan, key: str = "") -> str:
             emit(f"    _fill(O{i}_{j}[b], o{i}_{j})" if is_vec(i, j)
                  else f"    O{i}_{j}[b] = o{i}_{j}")
     body = "\n".join("    " + line if line else line for line in lines)
-    return (HEADER.format(key=key)
+    return (HEADER.format(key=key) + "".join(c + "\n" for c in constants)
+            + ("\n\n" if constants else "")
             + '@numba.njit(cache=True, nogil=True, error_model="numpy")\n'
             + f"def run(b0, b1, {sig}):\n"
             + '    """Scenarios b0 <= b < b1, ticks k0 <= k < k1 (tick n: outputs, logs)."""\n'
@@ -287,6 +293,21 @@ def _integrate(plan, ints, tab, emit, call_outputs) -> None:
         each(i, pad + "    ", f"acc{i}[j] = acc{i}[j] + weight * d{i}[j]")
     for i in ints:
         each(i, pad, f"x{i}[j] = x{i}[j] + (dt / {tab.den!r}) * acc{i}[j]")
+
+
+def _param(nd, q, constants: list[str]) -> str:
+    """Node ``nd``'s parameter ``q`` in its Par_<i>(...): scenario b's row of an argument,
+    or, for a static parameter (one value for the batch), a constant: a float64 literal
+    or a module-level array that numba freezes into the machine code."""
+    if not q.static:
+        return f"P{nd.index}_{q.name}[b], "
+    value = nd.arrays[q.name][0]
+    if value.ndim == 0:
+        return f"np.float64({float(value)!r}), "
+    name = f"S{nd.index}_{q.name}"
+    constants.append(f"{name} = np.array({value.tolist()!r}, dtype=np.float64)"
+                     f"  # {nd.path}.{q.name} (static)")
+    return f"{name}, "
 
 
 def _inputs(nd) -> str:

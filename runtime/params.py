@@ -2,7 +2,8 @@
 
 A diagram gives each block a value per parameter, either one value for every scenario or
 (through ``--batch``) one value per scenario. The runtime stores them as arrays with a
-leading batch axis and hands blocks a namedtuple of those arrays.
+leading batch axis and hands blocks a namedtuple of those arrays. A ``static`` parameter
+(``Param(static=True)``) fixes the structure: it has one value for the whole batch.
 """
 
 from __future__ import annotations
@@ -64,5 +65,8 @@ def batch_params(block: type[Block], scenarios: list[dict[str, Any]]):
             raise ParamError(
                 f"parameter {q.name!r} of {block.__name__} has different shapes across the batch"
             )
+        if q.static and any(not np.array_equal(r, rows[0]) for r in rows[1:]):
+            raise ParamError(f"parameter {q.name!r} of {block.__name__} is static (it fixes "
+                             "the structure): one value for every scenario of the batch")
         arrays[q.name] = np.ascontiguousarray(np.stack(rows).astype(np.float64))
     return block.ParamTuple(**arrays), arrays

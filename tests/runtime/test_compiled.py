@@ -439,3 +439,58 @@ def test_tiered_run_switches_to_the_build_and_agrees(tmp_path, monkeypatch):
     assert again.meta["engine"] == "compiled" and again.meta["compile_cached"]
     for key in plan_keys(plan):
         np.testing.assert_array_equal(tiered[key], again[key], err_msg=key)
+
+
+# ----- static parameters: constants of the generated source -----
+class TTerms(Block):
+    """``n`` terms of k*u/(i+1) times w[0]: ``n`` and ``w`` are static (fix the structure)."""
+
+    inputs = (In("u"),)
+    outputs = (Out("y"),)
+    params = (Param("n", 3, kind="int", static=True),
+              Param("w", [2.0, 0.5], kind="array", static=True), Param("k", 1.0))
+    vectorized = False
+
+    @staticmethod
+    def output(t, x, u, p):
+        s = 0.0
+        for i in range(int(p.n)):
+            s += u.u * p.k / (i + 1)
+        return (s * p.w[0],)
+
+
+STATIC = """
+schema: 1
+blocks:
+  clock: {type: Clock}
+  terms: {type: TTerms, params: {n: 4}}
+  integ: {type: Integrator}
+connections:
+  - clock.y -> terms.u
+  - terms.y -> integ.u
+simulation: {dt: 0.01, duration: 0.5, integrator: rk4}
+log: {signals: [terms.y, integ.y]}
+"""
+
+
+def test_static_parameters_are_constants_of_the_structure(tmp_path):
+    from acsflow.runtime import build, codegen
+    from acsflow.runtime.errors import DiagramError
+
+    registry = dict(REGISTRY, TTerms=TTerms)
+    path = write(tmp_path, STATIC)
+    plan = plan_of(path, [{"terms.k": 1.0}, {"terms.k": -0.5}], registry=registry)
+    names = [a.name for a in codegen.arguments(plan)]
+    i = plan.node("terms").index
+    assert f"P{i}_k" in names and f"P{i}_n" not in names and f"P{i}_w" not in names
+    source = codegen.generate(plan)
+    assert "np.float64(4.0)" in source and f"S{i}_w = np.array([2.0, 0.5]" in source
+    ri, rc = both(plan)
+    for key in plan_keys(plan):
+        np.testing.assert_array_equal(ri[key], rc[key], err_msg=key)
+    # another value of k: the same structure; another n: another structure
+    key = build.paths(plan)[0]
+    assert build.paths(plan_of(path, [{"terms.k": 3.0}], registry=registry))[0] == key
+    assert build.paths(plan_of(path, [{"terms.n": 2}], registry=registry))[0] != key
+    with pytest.raises(DiagramError, match=r"d.yaml:4: .*'n' of TTerms is static"):
+        plan_of(path, [{"terms.n": 2}, {"terms.n": 3}], registry=registry)
