@@ -36,6 +36,8 @@ def describe_block(name: str, block: type[Block], full: bool = False) -> str:
             bounds.append(f"{'>' if q.low_open else '>='} {q.low:g}")
         if q.high is not None:
             bounds.append(f"{'<' if q.high_open else '<='} {q.high:g}")
+        if q.static:
+            bounds.append("static")
         lines.append(f"  param {q.name:<15s} = {default:<14s} [{q.unit}] {' '.join(bounds)}"
                      + (f"  {q.doc}" if q.doc else ""))
     if full:
