@@ -12,7 +12,7 @@ a scheduler needs to go on from a consistent point of the run:
   and of the backend, so that a checkpoint of another run is refused in one line.
 
 Consistent points are tick boundaries for the interpreter and chunk boundaries for the
-compiled backend. The schedulers call :meth:`Checkpointer.mark` at each such point with a
+compiled backend. The run driver (runtime/driver.py) has the engine mark each with a
 cheap snapshot (references for the interpreter, whose values are never changed in place;
 copies of the carried arrays for the compiled loop, which writes into them); an interrupt
 or an exception saves the last snapshot, so a tick (or chunk) in progress is simply run
@@ -139,7 +139,7 @@ class Checkpointer:
 
     def mark_compiled(self, tick: int, filled: int, failed: np.ndarray, carried: dict,
                       streams: dict) -> None:
-        # the compiled driver draws from the generators directly: read them every time
+        # the compiled engine draws from the generators directly: read them every time
         self._mark(tick, filled, failed, {k: v.copy() for k, v in carried.items()},
                    _noise_snapshot(streams, None))
 
