@@ -1,6 +1,6 @@
 """Time to the first result: `acsflow run` cold (empty cache), warm, and after a rewire.
 
-    python benchmarks/first_result.py [--quick] [--json out.json]
+    python benchmarks/first_result.py [--quick] [--json out.json] [--scaling-only]
 
 Each row is one `acsflow run DIAGRAM --duration D` in a new process with
 ``ACSFLOW_CACHE`` pointed at a fresh directory (cold), then again once the background build
@@ -10,6 +10,10 @@ picks the tier; a cold ``--backend compiled`` row gives the blocking compile. Wa
 and the process's CPU time (user + sys) are both reported: the machine is shared. The
 background build's own CPU is not in the process's (it is another session); its wall time
 is in the ``background`` column (from the run's start to its ``.ok`` marker).
+
+:func:`batch_scaling` times the warm compiled axis.yaml in-process at B = 1 and B = 1000
+(the same number of scenario-steps, best of 3, compile excluded): wall and CPU ns per
+scenario-step, and the B = 1000 throughput over B = 1's.
 """
 
 from __future__ import annotations
@@ -98,15 +102,51 @@ def measure(cases, log=print):
     return rows
 
 
+def batch_scaling(path=None, steps=2_000_000, rounds=3, log=print):
+    """{"B1", "B1000": (wall ns, CPU ns) per scenario-step, "ratio": B = 1000's throughput
+    over B = 1's, "threads"}."""
+    import numba
+
+    from acsflow.registry import REGISTRY
+    from acsflow.runtime.compiled import simulate_compiled
+    from acsflow.runtime.graph import resolve
+    from acsflow.runtime.loader import load_diagram
+    from acsflow.runtime.scheduler import RunOptions
+
+    path = path or os.path.join(ROOT, "diagrams", "axis.yaml")
+    out = {"threads": numba.get_num_threads()}
+    for batch in (1, 1000):
+        dt = resolve(load_diagram(path, REGISTRY, None, 1.0)).dt
+        duration = steps // batch * dt
+        plan = resolve(load_diagram(path, REGISTRY, [{"seed": b} for b in range(batch)],
+                                    duration))
+        simulate_compiled(plan, (), RunOptions(chunk_steps=10))  # compile or load
+        best = None
+        for _ in range(rounds):
+            w0, c0 = time.perf_counter(), time.process_time()
+            res = simulate_compiled(plan, (), RunOptions())
+            wall, cpu = time.perf_counter() - w0, time.process_time() - c0
+            work = (plan.n_steps + 1) * batch
+            row = (wall / work * 1e9, cpu / work * 1e9, res.meta["compile_time_s"])
+            best = row if best is None or row[0] < best[0] else best
+        out[f"B{batch}"] = best[:2]
+        log(json.dumps({"batch": batch, "wall_ns": best[0], "cpu_ns": best[1]}))
+    out["ratio"] = out["B1"][0] / out["B1000"][0]
+    log(json.dumps({"B1000_over_B1_throughput": out["ratio"], "threads": out["threads"]}))
+    return out
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true", help="axis.yaml only")
+    ap.add_argument("--scaling-only", action="store_true", help="only batch_scaling")
     ap.add_argument("--json")
     args = ap.parse_args(argv)
     cases = [("axis.yaml", 120.0)]
     if not args.quick:
         cases += [("acs.yaml", 120.0), ("patterns/F1.yaml", 180000.0)]
-    rows = measure(cases)
+    rows = [] if args.scaling_only else measure(cases)
+    rows.append({"scaling": batch_scaling()})
     if args.json:
         with open(args.json, "w", encoding="utf-8") as fh:
             json.dump(rows, fh, indent=1)
@@ -136,6 +176,14 @@ def render(rows) -> list[str]:
            "warm wall | warm CPU | compiled, cold: wall / CPU |",
            "|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
+        if "scaling" in r:
+            sc = r["scaling"]
+            out.append("")
+            out.append(f"Batch scaling (axis.yaml, compiled, warm, {sc['threads']} threads): "
+                       f"B = 1 {sc['B1'][0]:.0f} ns, B = 1000 {sc['B1000'][0]:.0f} ns per "
+                       f"scenario-step (wall); B = 1000 gives {sc['ratio']:.2f}x B = 1's "
+                       "throughput.")
+            continue
         blocking = (f"{s(r['compiled_cold_wall_s'])} / {s(r['compiled_cold_cpu_s'])}"
                     if "compiled_cold_wall_s" in r else "-")
         picked = r["cold_choice"].split(" (")[0]
