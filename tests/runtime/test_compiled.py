@@ -1,7 +1,9 @@
 """The compiled backend agrees with the interpreted scheduler (bit for bit where possible).
 
 Compiled code is cached (``$ACSFLOW_CACHE`` or ~/.cache/acsflow), so only the first run of
-this file pays numba's compile time.
+this file pays numba's compile time. The scratch blocks live in scratch_blocks.py: a
+structure's cache key hashes its blocks' module, so editing this file recompiles nothing.
+The tests that need a cold cache of their own compile TINY (3 blocks), nothing larger.
 """
 
 from __future__ import annotations
@@ -13,9 +15,9 @@ import textwrap
 
 import numpy as np
 import pytest
+from scratch_blocks import Blow, NotNumba, TAbs, TTerms
 
 from acsflow.blocks import ops
-from acsflow.blocks._core import Block, In, Out, Param, Rate
 from acsflow.blocks.registry import REGISTRY
 from acsflow.runtime.compiled import compiled_support, simulate_compiled
 from acsflow.runtime.graph import resolve
@@ -53,22 +55,6 @@ def both(plan, options=None, sinks_i=(), sinks_c=()):
     rc = simulate_compiled(plan, sinks_c, options)
     assert rc.meta["backend"] == "compiled" and ri.meta["backend"] == "interpreted"
     return ri, rc
-
-
-# ----- scratch blocks in the one-scenario kernel convention (independent of blocks/*.py) -----
-class TAbs(Block):
-    """Not elementwise (Python control flow): called per scenario by both backends."""
-
-    inputs = (In("u"),)
-    outputs = (Out("y"),)
-    params = (Param("scale", 1.0),)
-    vectorized = False
-
-    @staticmethod
-    def output(t, x, u, p):
-        if u.u > 0.0:
-            return (u.u * p.scale,)
-        return (-u.u * p.scale,)
 
 
 TREG = dict(REGISTRY, TAbs=TAbs)
@@ -222,19 +208,6 @@ log:
 """
 
 
-class Blow(Block):
-    """Test block: y = u·k, with k per scenario (drives an integrator to overflow)."""
-
-    inputs = (In("u", ()),)
-    outputs = (Out("y", (), depends_on=("u",)),)
-    params = (Param("k", 1.0),)
-    rate = Rate.inherited()
-
-    @staticmethod
-    def output(t, x, u, p):
-        return (u.u * p.k,)
-
-
 BLOW = """
 schema: 1
 blocks:
@@ -268,19 +241,6 @@ def test_nonfinite_stop_and_mark_match(tmp_path):
     assert ri.meta["failures"] == rc.meta["failures"]
     assert rc.meta["failed_scenarios"] == [1]
     assert_agree(ri, rc)
-
-
-class NotNumba(Block):
-    """Test block whose kernel numba cannot type (a Python dict)."""
-
-    inputs = (In("u", ()),)
-    outputs = (Out("y", (), depends_on=("u",)),)
-    rate = Rate.inherited()
-
-    @staticmethod
-    def output(t, x, u, p):
-        table = {"a": object()}
-        return (u.u * len(table),)
 
 
 def test_compiled_support_names_blocks(tmp_path):
@@ -366,9 +326,22 @@ def test_interrupt_returns_partial_results(tmp_path):
         np.testing.assert_array_equal(rc[key], full[key][:rows])
 
 
+TINY = """
+schema: 1
+blocks:
+  clock: {type: Clock}
+  gain:  {type: Gain, params: {k: 2.0}}
+  integ: {type: Integrator}
+connections:
+  - clock.y -> gain.u
+  - gain.y -> integ.u
+simulation: {dt: 0.01, duration: 0.6, integrator: euler}
+log: {signals: [gain.y, integ.y]}
+"""
+
+
 def test_cache_serves_a_new_process(tmp_path):
-    path = write(tmp_path, SMALL.replace("INTEGRATOR", "euler").replace("duration: 1.0",
-                                                                         "duration: 0.5"))
+    path = write(tmp_path, TINY)
     script = textwrap.dedent(f"""
         from acsflow.blocks.registry import REGISTRY
         from acsflow.runtime.compiled import simulate_compiled
@@ -426,8 +399,7 @@ class WaitForBuild:
 
 def test_tiered_run_switches_to_the_build_and_agrees(tmp_path, monkeypatch):
     monkeypatch.setenv("ACSFLOW_CACHE", str(tmp_path / "cache"))  # cold
-    plan = plan_of(write(tmp_path, SMALL.replace("INTEGRATOR", "euler")
-                         .replace("duration: 1.0", "duration: 0.6")))
+    plan = plan_of(write(tmp_path, TINY))
     from acsflow.runtime import backends, build
 
     assert backends.choose(plan)[0] == "python"  # 60 steps: no compile is worth it
@@ -442,23 +414,6 @@ def test_tiered_run_switches_to_the_build_and_agrees(tmp_path, monkeypatch):
 
 
 # ----- static parameters: constants of the generated source -----
-class TTerms(Block):
-    """``n`` terms of k*u/(i+1) times w[0]: ``n`` and ``w`` are static (fix the structure)."""
-
-    inputs = (In("u"),)
-    outputs = (Out("y"),)
-    params = (Param("n", 3, kind="int", static=True),
-              Param("w", [2.0, 0.5], kind="array", static=True), Param("k", 1.0))
-    vectorized = False
-
-    @staticmethod
-    def output(t, x, u, p):
-        s = 0.0
-        for i in range(int(p.n)):
-            s += u.u * p.k / (i + 1)
-        return (s * p.w[0],)
-
-
 STATIC = """
 schema: 1
 blocks:
