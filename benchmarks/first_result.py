@@ -153,8 +153,6 @@ def main(argv=None):
     return rows
 
 
-if __name__ == "__main__":
-    main()
 
 
 def render(rows) -> list[str]:
@@ -192,3 +190,7 @@ def render(rows) -> list[str]:
                    f"{s(r['background_s'])} | {s(r['warm_wall_s'])} | {s(r['warm_cpu_s'])} | "
                    f"{blocking} |")
     return out + [""]
+
+
+if __name__ == "__main__":
+    main()
