@@ -67,6 +67,7 @@ def _rewired(tmp):
     """A copy of diagrams/ with one connection changed in axis.yaml and acs.yaml."""
     copy = os.path.join(tmp, "diagrams")
     shutil.copytree(os.path.join(ROOT, "diagrams"), copy)
+    os.symlink(os.path.join(ROOT, "models"), os.path.join(tmp, "models"))  # F1's observers
     for name, (old, new) in REWIRES.items():
         path = os.path.join(copy, name)
         with open(path, encoding="utf-8") as fh:
@@ -77,13 +78,15 @@ def _rewired(tmp):
     return copy
 
 
-def measure(cases, log=print):
+def measure(cases, log=print, variants=("as is", "rewired")):
     rows = []
     with tempfile.TemporaryDirectory(prefix="acsflow-compile-") as tmp:
         rewired = _rewired(tmp)
         for name, duration in cases:
             for label, folder in (("as is", os.path.join(ROOT, "diagrams")),
                                   ("rewired", rewired)):
+                if label not in variants:
+                    continue
                 path = os.path.join(folder, name)
                 cache = tempfile.mkdtemp(dir=tmp)
                 t0 = time.perf_counter()
