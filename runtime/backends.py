@@ -3,7 +3,9 @@
 ``auto`` picks by expected work (one line says why): the cached numba build when there is
 one; for a small batch the generated loop in Python, alone for a short run (about 35 us
 per block and step and scenario, measured) or while the numba build compiles in the
-background ("tiered"); for a larger batch the interpreter (vectorised over the batch) when
+background ("tiered"), unless Python would do only a sliver of a long run before the build
+is ready (then the compile runs here: stepping in Python beside it only slows it on 2
+cores); for a larger batch the interpreter (vectorised over the batch) when
 it would finish before a compile would (about 0.8 s of compile per block), else the
 compile.
 """
@@ -28,6 +30,10 @@ COMPILE_S_PER_BLOCK = 0.8
 SHORT_S = 3.0
 """A Python run expected under this many seconds starts no compile."""
 SMALL_BATCH = 4
+TIERED_MAX = 10.0
+"""Tiered only while the Python run is under this many times the compile. Measured on
+patterns/F1.yaml (80 blocks, 18M steps, load 10 on 2 cores, cold): tiered 546 s wall /
+308 s CPU (Python stepped 0.6 % of the run meanwhile), compiled here 256 s / 193 s."""
 # ACSFLOW_BACKGROUND_BUILD=0 (the test suite): compile here instead of "tiered", so that no
 # build outlives its run.
 
@@ -49,6 +55,9 @@ def choose(plan: Plan) -> tuple[str, str]:
             return "python", f"no cached build, ~{python_s:.1f} s in Python: no compile"
         if os.environ.get("ACSFLOW_BACKGROUND_BUILD") == "0":
             return "compiled", "no cached build, background builds off: compiling"
+        if python_s > TIERED_MAX * compile_s:
+            return "compiled", (f"no cached build, ~{python_s:.0f} s in Python against "
+                                f"~{compile_s:.0f} s CPU of compile: compiling first")
         return "tiered", (f"no cached build, ~{python_s:.0f} s in Python: stepping in Python "
                           f"while the fused loop compiles (~{compile_s:.0f} s CPU)")
     interpreted_s = INTERPRETED_S_PER_BLOCK_STEP * blocks * steps

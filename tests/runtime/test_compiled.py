@@ -449,3 +449,14 @@ def test_static_parameters_are_constants_of_the_structure(tmp_path):
     assert build.paths(plan_of(path, [{"terms.n": 2}], registry=registry))[0] != key
     with pytest.raises(DiagramError, match=r"d.yaml:4: .*'n' of TTerms is static"):
         plan_of(path, [{"terms.n": 2}, {"terms.n": 3}], registry=registry)
+
+
+def test_auto_steps_in_python_beside_a_compile_only_when_it_pays(tmp_path, monkeypatch):
+    from acsflow.runtime import backends
+
+    monkeypatch.setenv("ACSFLOW_CACHE", str(tmp_path / "cache"))  # no cached build
+    monkeypatch.delenv("ACSFLOW_BACKGROUND_BUILD", raising=False)
+    path = write(tmp_path, TINY)
+    picks = [backends.choose(plan_of(path, duration=d))[0] for d in (60.0, 1000.0, 1e5)]
+    assert picks == ["python", "tiered", "compiled"]
+    assert "compiling first" in backends.choose(plan_of(path, duration=1e5))[1]
