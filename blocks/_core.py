@@ -90,6 +90,11 @@ class Param:
         """The value as the float64 array blocks receive (after :meth:`check` passed)."""
         return _as_array(value, self.kind)
 
+    def stack(self, rows: list[np.ndarray]) -> np.ndarray | None:
+        """The scenarios' values (each :meth:`as_array`) as one (B, ...) array; None when
+        their shapes differ (a parameter type that can align them overrides this)."""
+        return np.stack(rows) if len({r.shape for r in rows}) == 1 else None
+
     def check(self, value: Any) -> str | None:
         """Return a one-line complaint about ``value`` or None when it is acceptable."""
         arr = _as_array(value, self.kind)

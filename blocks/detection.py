@@ -29,6 +29,38 @@ def band(mean, std, std_floor, alpha):
     return mean + alpha * np.maximum(std, std_floor)
 
 
+@ops.kernel_function
+def outside_band(r, upper, lower):
+    """1.0 where the residual ``r`` is outside [lower, upper], else 0.0 (elementwise)."""
+    return ops.where((r > upper) | (r < lower), 1.0, 0.0)
+
+
+@ops.kernel_function
+def excursion_start(outside, start, t):
+    """Start [s] of the current excursion at time ``t`` [s] given the previous ``start``
+    (NEVER: none) and ``outside`` (1.0 outside the band): NEVER when inside."""
+    return ops.where(outside > 0.5, ops.where(start < 0.0, t, start), NEVER)
+
+
+@ops.kernel_function
+def persisted(outside, start, t, persist_min):
+    """1.0 when the excursion begun at ``start`` [s] has lasted ``persist_min`` at ``t``."""
+    lasted = ops.where(outside > 0.5, t - start, 0.0)
+    return ops.where(lasted >= persist_min * 60.0 - 1e-9, 1.0, 0.0)
+
+
+def decide_records(outside: np.ndarray, time_s: np.ndarray, persist_min: float) -> np.ndarray:
+    """(B, T) flags of PersistenceDecision for ``outside`` records (B, T) sampled at
+    ``time_s`` (T,) [s]: the block's own functions stepped over the samples (threshold
+    design post-processes logged fault-free records with it)."""
+    start = np.full(outside.shape[0], NEVER)
+    flag = np.zeros(outside.shape)
+    for k, t in enumerate(np.asarray(time_s, float)):
+        start = excursion_start(outside[:, k], start, t)
+        flag[:, k] = persisted(outside[:, k], start, t, persist_min)
+    return flag
+
+
 def read_threshold_file(path: str) -> tuple[dict, dict]:
     """(arrays, metadata) of a threshold-curve file: ``times_min``, ``mean``, ``std``
     (float64, equal lengths) and the scalar settings; ValueError (one line) when the file
@@ -172,6 +204,7 @@ class ThresholdComparator(Block):
     outside : out, float64 scalar (1.0 outside the band, else 0.0)
     upper : out, float64 scalar, unit of residual (the upper threshold now)
     lower : out, float64 scalar, unit of residual (the lower threshold now)
+    since_min : out, float64 scalar, min (τ, the curves' abscissa now)
 
     State
     -----
@@ -194,7 +227,7 @@ class ThresholdComparator(Block):
 
     Feedthrough
     -----------
-    outside, upper and lower depend on residual and setpoint.
+    outside, upper, lower and since_min depend on residual and setpoint.
 
     Example
     -------
@@ -207,6 +240,7 @@ class ThresholdComparator(Block):
         Out("outside", unit="1"),
         Out("upper", unit="like:residual"),
         Out("lower", unit="like:residual"),
+        Out("since_min", unit="min"),
     )
     params = (
         Param("times_min", [0.0], unit="min", kind="array", low=0.0, doc="curve abscissae"),
@@ -249,9 +283,8 @@ class ThresholdComparator(Block):
         times = np.atleast_1d(p.times_min)
         upper = np.interp(since, times, np.atleast_1d(p.upper))
         lower = np.interp(since, times, np.atleast_1d(p.lower))
-        r = u.residual
-        outside = 1.0 if (r > upper or r < lower) and t >= p.start_s - 1e-9 else 0.0
-        return outside, upper, lower
+        outside = outside_band(u.residual, upper, lower) if t >= p.start_s - 1e-9 else 0.0
+        return outside, upper, lower, since
 
     @staticmethod
     def update(t, x, u, p, w):
@@ -316,17 +349,14 @@ class PersistenceDecision(Block):
 
     @staticmethod
     def output(t, x, u, p):
-        out = u.outside > 0.5
-        start = ops.where(out, ops.where(x[0] < 0.0, t, x[0]), NEVER)
         # Declared at (first sample outside) + persist_min, if still outside then.
-        lasted = ops.where(out, t - start, 0.0)
-        flag = ops.where(lasted >= p.persist_min * 60.0 - 1e-9, 1.0, 0.0)
-        return flag, ops.where(out, start / 60.0, NEVER)
+        start = excursion_start(u.outside, x[0], t)
+        flag = persisted(u.outside, start, t, p.persist_min)
+        return flag, ops.where(u.outside > 0.5, start / 60.0, NEVER)
 
     @staticmethod
     def update(t, x, u, p, w):
-        out = u.outside > 0.5
-        return (ops.where(out, ops.where(x[0] < 0.0, t, x[0]), NEVER),)
+        return (excursion_start(u.outside, x[0], t),)
 
 
 BLOCKS = (MovingAverage, ThresholdComparator, PersistenceDecision)

@@ -23,6 +23,13 @@ class RowsParam(Param):
         """Always (rows, 3), so kernels index ``rows[k, 0]`` (an empty list: (0, 3))."""
         return super().as_array(value).reshape(-1, 3)
 
+    def stack(self, rows):
+        """Scenarios with different numbers of rows in one batch: the shorter lists end in
+        rows that never start (onset and removal +inf), so every fault list may differ."""
+        n = max(r.shape[0] for r in rows)
+        never = np.array([[np.inf, np.inf, 0.0]])
+        return np.stack([np.vstack([r, np.repeat(never, n - r.shape[0], 0)]) for r in rows])
+
 
 class ListParam(Param):
     """An array parameter that is a flat list of numbers (a single number: a list of one)."""

@@ -38,8 +38,18 @@ blocks:
       yaw_setpoint_deg: $setpoint_deg
       roll_vbus_faults: $roll_vbus_faults
       pitch_current_faults: $pitch_current_faults
+  # the FDI scheme (Figure 3.8) on every wheel: fdi/acs.yaml, one detector per axis
+  fdi:
+    type: fdi/acs.yaml
+connections:
+  - acs.command_avg -> fdi.command
+  - acs.clipped_avg -> fdi.clipped
+  - acs.torque_avg -> fdi.torque
+  - acs.wheel_speed -> fdi.speed
+  - acs.setpoint -> fdi.setpoint
 simulation: {dt: $dt, duration: 14400.0, integrator: rk4, seed: 1}   # 240 min
 log:
   every: 6.0              # 0.1 min
   signals: [acs.angle, acs.setpoint, acs.command_avg, acs.clipped_avg, acs.torque_avg, acs.wheel_speed,
-            acs.wheel_current, acs.v_bus, acs.i_max]
+            acs.wheel_current, acs.v_bus, acs.i_max, fdi.residual, fdi.filtered, fdi.upper,
+            fdi.lower, fdi.outside, fdi.flag, fdi.onset_min]

@@ -6,20 +6,18 @@ fdi/study.py's from fault-free steps to setpoints inside that range; the network
 shared, because its input (the trim-referenced command, fdi/inputs.py) does not depend on
 the attitude, only the size of the step's transient does: a 25-deg slew keeps the command
 on its +-5 V rail for minutes and drives the wheel to 40 rad/s, a transient that the
-thresholds of 2.5-7.5-deg steps flag as a fault 20.5 min after the step (measured). At each
-sample the band of the range holding the current |setpoint| applies.
+thresholds of 2.5-7.5-deg steps flag as a fault 20.5 min after the step (measured). The
+band of the range holding the |setpoint| applies: every run here steps into one range and
+stays there, so each runs diagrams/fdi/axis.yaml with its range's curves in the loop.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 
 import numpy as np
 
 from acsflow.fdi import study
-from acsflow.fdi.decision import Decision, decide_band, minutes_since_change, moving_average
-from acsflow.fdi.sweep import Sweep
-from acsflow.fdi.thresholds import Thresholds
+from acsflow.fdi.detectors import Detector
 
 RANGES = ((0.0, 10.0), (10.0, 20.0), (20.0, 30.0))
 """Setpoint ranges (deg) of the bank."""
@@ -49,62 +47,33 @@ def fault_cases(axis: str, lo: float, hi: float) -> list[dict]:
             for f in FAULTS]
 
 
-@dataclass(frozen=True)
-class Bank:
-    """Threshold curves per range; ``decide`` picks the range of the current setpoint."""
-
-    ranges: tuple
-    thresholds: tuple  # Thresholds per range
-
-    def index(self, setpoint_rad: np.ndarray) -> np.ndarray:
-        deg = np.abs(np.degrees(setpoint_rad))
-        edges = np.array([hi for _, hi in self.ranges[:-1]])
-        return np.searchsorted(edges, deg, side="right")
-
-    def decide(self, residual: np.ndarray, setpoint: np.ndarray, time_min) -> Decision:
-        th0 = self.thresholds[0]
-        since = minutes_since_change(setpoint, th0.sample_s)
-        pick = self.index(setpoint)
-        filtered = moving_average(residual, th0.window)
-        up, lo = np.empty_like(filtered), np.empty_like(filtered)
-        for i, th in enumerate(self.thresholds):
-            m = pick == i
-            up[m] = np.interp(since[m], th.times_min, th.upper)
-            lo[m] = np.interp(since[m], th.times_min, th.lower)
-        return decide_band(filtered, up, lo, th0.sample_s, th0.persist_min, time_min)
+def curves(axis: str, detector: Detector, lo: float, hi: float, progress: bool = True):
+    """The threshold-curve file of the range [lo, hi] deg (its design runs, cached)."""
+    th = study.design_thresholds(detector, axis, cases=design_cases(axis, lo, hi),
+                                 label=_label("design", axis, lo), progress=progress)
+    return study.curves_file(th, f"bank_{axis}_{detector.name.replace('&', '+')}_{lo:g}")
 
 
-def build(axis: str, observer: study.Observer, progress: bool = True) -> Bank:
-    """The bank of ``observer`` on ``axis``: design runs per range (cached sweeps)."""
-    ths = []
-    for lo, hi in RANGES:
-        design = study.run(design_cases(axis, lo, hi), _label("design", axis, lo),
-                           progress=progress)
-        ths.append(study.design_thresholds(observer, design))
-    return Bank(RANGES, tuple(ths))
-
-
-def evaluate(axis: str, observer: study.Observer, progress: bool = True) -> list[dict]:
+def evaluate(axis: str, detector: Detector, progress: bool = True) -> list[dict]:
     """Per range: false alarms on unseen fault-free runs with the bank and with the
     2.5-7.5-deg thresholds alone, and the faults declared (of the range's setpoints)."""
-    bank = build(axis, observer, progress)
-    single = bank.thresholds[0]
+    files = [curves(axis, detector, lo, hi, progress) for lo, hi in RANGES]
     rows = []
-    for (lo, hi) in RANGES:
-        check = study.run(check_cases(axis, lo, hi), _label("check", axis, lo),
-                          progress=progress)
-        faults = study.run(fault_cases(axis, lo, hi), f"bank_faults_{axis}_{lo:g}",
-                           progress=progress)
-        r_check, r_fault = observer.residual(check), observer.residual(faults)
-        fa_bank = bank.decide(r_check, study.setpoints(check), check.time_min).flag.any(1)
-        fa_single = _single(single, r_check, check).flag.any(1)
-        dec = bank.decide(r_fault, study.setpoints(faults), faults.time_min)
+    for (lo, hi), own in zip(RANGES, files, strict=True):
+        def run(cases, label, path):
+            return study.run(cases, label, detector, axis, path, progress=progress)
+
+        check = run(check_cases(axis, lo, hi), _label("check", axis, lo), own)
+        single = check if lo == 0.0 else run(check_cases(axis, lo, hi),
+                                             _label("check", axis, lo) + "_single", files[0])
+        faults = run(fault_cases(axis, lo, hi), f"bank_faults_{axis}_{lo:g}", own)
+        dec = study.decided(faults)
         declared = dec.first_flag_min(after_min=study.ONSET_MIN)
         early = dec.flag[:, faults.time_min < study.ONSET_MIN].any(1)
         row = {"range": (lo, hi), "check_runs": len(check.cases),
-               "false_alarms_bank": int(fa_bank.sum()),
-               "false_alarms_single": int(fa_single.sum()),
-               "max_wheel_speed": float(np.abs(check["axis/wheel.speed"]).max()),
+               "false_alarms_bank": int(study.false_alarms(check).sum()),
+               "false_alarms_single": int(study.false_alarms(single).sum()),
+               "max_wheel_speed": float(np.abs(check["axis.wheel_speed"]).max()),
                "faults": {}}
         for kind, value in FAULTS:
             idx = [b for b, c in enumerate(faults.cases) if study.fault_of(c) == (kind, value)]
@@ -118,11 +87,7 @@ def evaluate(axis: str, observer: study.Observer, progress: bool = True) -> list
 
 def _label(kind: str, axis: str, lo: float) -> str:
     """Cache labels; the 0-10-deg range's design and check runs are fdi/study.py's own."""
-    return f"{kind}_{axis}" if lo == 0.0 else f"bank_{kind}_{axis}_{lo:g}"
-
-
-def _single(th: Thresholds, residual, sw: Sweep) -> Decision:
-    return th.decide(residual, study.setpoints(sw), sw.time_min)
+    return f"{kind}_{axis}_recall" if lo == 0.0 else f"bank_{kind}_{axis}_{lo:g}"
 
 
 def markdown(rows: list[dict]) -> str:

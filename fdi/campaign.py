@@ -25,8 +25,6 @@ NOMINAL = {"vbus": 8.0, "current": 1.0}
 CLASSES = {"vbus": {"large": (0.0, 2.0), "medium": (2.0, 4.0), "small": (4.0, 5.0)},
            "current": {"large": (0.0, 0.2), "medium": (0.2, 0.4), "small": (0.4, 0.6)}}
 """Magnitude class -> [low, high) of the faulty value per kind."""
-NEVER = 1e9
-"""Onset and removal (min) of the padding rows, which never start."""
 
 
 def magnitude_class(kind: str, value: float) -> str:
@@ -116,35 +114,33 @@ def draw_scenarios(n: int, rng_seed: int, duration_min: float = 480.0, settle_mi
     return out
 
 
-def _rows(scenario: Scenario, axis: str, kind: str, rows: int) -> list[list[float]]:
-    mine = [[f.onset_min, f.removal_min, f.value] for f in scenario.faults
+def _rows(scenario: Scenario, axis: str, kind: str) -> list[list[float]]:
+    return [[f.onset_min, f.removal_min, f.value] for f in scenario.faults
             if f.axis == axis and f.kind == kind]
-    if len(mine) > rows:
-        raise ValueError(f"{len(mine)} {kind} faults on {axis} do not fit in {rows} rows")
-    return mine + [[NEVER, NEVER, NOMINAL[kind]] for _ in range(rows - len(mine))]
 
 
-def overrides(scenario: Scenario, axis: str | None = None, rows: int = 2) -> dict:
-    """Diagram overrides of ``scenario``, every fault list padded to ``rows`` rows.
+def overrides(scenario: Scenario, axis: str | None = None) -> dict:
+    """Diagram overrides of ``scenario`` (fault lists of any length: FaultSchedule batches
+    them as they are).
 
     ``axis=None``: diagrams/acs.yaml (per-axis setpoints and fault lists, each wheel's
     omega0, whose friction trim the diagram derives, ``seed``). One axis:
-    diagrams/setpoint.yaml (that axis' inertia, K_d, setpoint, faults, omega0) with
+    diagrams/fdi/axis.yaml (that axis' inertia, K_d, setpoint, faults, omega0) with
     the noise seed ``3 * seed + axis index``, so the axes of a scenario get distinct noise.
     """
     if axis is not None:
         w = scenario.omega0[axis]
         return {"setpoint_deg": scenario.setpoint_deg[axis],
-                "vbus_faults": _rows(scenario, axis, "vbus", rows),
-                "current_faults": _rows(scenario, axis, "current", rows),
+                "vbus_faults": _rows(scenario, axis, "vbus"),
+                "current_faults": _rows(scenario, axis, "current"),
                 "inertia": plant.INERTIA[axis], "kd": plant.kd(axis), "omega0": w,
                 "seed": 3 * scenario.seed + AXES.index(axis)}
     out: dict = {"seed": scenario.seed}
     for a in AXES:
         w = scenario.omega0[a]
         out |= {f"{a}_setpoint_deg": scenario.setpoint_deg[a],
-                f"{a}_vbus_faults": _rows(scenario, a, "vbus", rows),
-                f"{a}_current_faults": _rows(scenario, a, "current", rows),
+                f"{a}_vbus_faults": _rows(scenario, a, "vbus"),
+                f"{a}_current_faults": _rows(scenario, a, "current"),
                 f"{a}_omega0": w}
     return out
 

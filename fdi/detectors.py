@@ -1,6 +1,9 @@
-"""The residual generators the FDI studies can run: the ATDNN and its rivals, by name.
+"""The residual generators of the detector slot, by name: their diagram files and trained files.
 
-A name ``A&B`` (e.g. ``atdnn&linear``) is generator A confirmed by B (:class:`Confirmed`):
+Every study runs a detector inside the diagrams: ``NAME`` picks
+diagrams/fdi/detectors/NAME.yaml for the ``detector`` parameter (the ``type:`` of the slot
+in diagrams/fdi/axis.yaml and acs.yaml) and the generator's trained file per axis. A name
+``A&B`` (e.g. ``atdnn&linear``) is generator A confirmed by B (detectors/confirmed.yaml):
 each residual is filtered and compared with its own threshold curves, and a fault is
 declared after 20 min outside *both* bands. Two residuals that fail differently are then
 needed to agree: the ATDNN mis-estimates a sustained load on a healthy wheel (its
@@ -16,25 +19,17 @@ from dataclasses import dataclass
 import numpy as np
 
 from acsflow.fdi import plant
+from acsflow.fdi.sweep import ROOT
 
+DETECTOR_DIR = os.path.join(ROOT, "diagrams", "fdi", "detectors")
+MODELS_DIR = os.path.join(ROOT, "models")
 GRU_DIR = os.path.join("out", "models")
 """Where ``acsflow fdi train-gru`` writes the GRU rivals (AXIS_gru.npz); not committed."""
 DETECTORS = ("atdnn", "linear", "baseline", "gru")
-
-
-STEADY_LEVELS_V = (-0.01, -0.005, -0.002, 0.002, 0.005, 0.01)
-"""Sustained referenced commands [V] for the steady-state gain (0.01 V = 5.5e-5 N·m)."""
-
-
-def steady_gain(observer, levels=STEADY_LEVELS_V, samples: int = 2000) -> np.ndarray:
-    """Each level's steady estimate over the healthy wheel's torque, -k_t·G_d·level: the
-    observer's residual under a sustained load is (1 - gain) times that load. The command
-    is the trim at 25 rad/s plus the level, the speed steady."""
-    k = float(plant.torque_per_volt())
-    u = plant.friction_trim_v(25.0) + np.repeat(np.asarray(levels, float)[:, None], samples, 1)
-    torque = np.zeros_like(u)  # residual = 0 - estimate
-    r = observer.residual_of(u, torque, np.full_like(u, 25.0))
-    return r[:, -1] / (k * np.asarray(levels))
+TRAINED = {"atdnn": "{axis}.npz", "gru": "{axis}_gru.npz"}
+"""The generators with a trained file, its name per axis."""
+NO_FILE = "none"
+"""The ``model`` of a generator without a trained file (never read)."""
 
 
 def known(name: str) -> bool:
@@ -44,64 +39,79 @@ def known(name: str) -> bool:
 
 
 @dataclass(frozen=True)
-class Confirmed:
-    """Residual generator ``primary`` confirmed by ``confirmer``: residual_of gives both."""
+class Detector:
+    """A filling of the slot: ``name`` (DETECTORS or ``A&B``), the folder of its trained
+    files (``models_dir``; GRU: out/models) or one ``model`` file for every axis."""
 
-    primary: object
-    confirmer: object
+    name: str
+    models_dir: str = MODELS_DIR
+    model: str | None = None
 
     @property
-    def name(self) -> str:
-        return f"{self.primary.name}&{self.confirmer.name}"
+    def parts(self) -> tuple[str, ...]:
+        return tuple(self.name.split("&"))
 
-    def residual(self, sw, prefix: str = "axis/") -> tuple[np.ndarray, np.ndarray]:
-        return self.primary.residual(sw, prefix), self.confirmer.residual(sw, prefix)
+    @property
+    def confirmed(self) -> bool:
+        return len(self.parts) == 2
 
-    def residual_of(self, *records, **kw) -> tuple[np.ndarray, np.ndarray]:
-        return (self.primary.residual_of(*records, **kw),
-                self.confirmer.residual_of(*records, **kw))
+    @property
+    def file(self) -> str:
+        """The detector diagram (absolute path)."""
+        return os.path.join(DETECTOR_DIR, "confirmed.yaml" if self.confirmed
+                            else f"{self.name}.yaml")
+
+    def part(self, i: int) -> Detector:
+        """Generator ``i`` of a confirmed pair as a detector of its own."""
+        return Detector(self.parts[i], self.models_dir, self.model)
+
+    def model_of(self, axis: str) -> str:
+        """The trained file of a single generator on ``axis`` (NO_FILE when it has none);
+        ValueError (one line) when it is missing."""
+        name = self.name
+        if name not in TRAINED:
+            return NO_FILE
+        folder = GRU_DIR if name == "gru" else self.models_dir
+        path = self.model or os.path.join(folder, TRAINED[name].format(axis=axis))
+        if not os.path.isfile(path):
+            raise ValueError(f"{path}: no such {name} model file")
+        return os.path.abspath(path)
+
+    def overrides(self, axis: str, curves, keys: dict | None = None,
+                  slot: str = "detect") -> dict:
+        """Parameters of the slot for ``axis``: detector file, trained file, threshold
+        curves (a confirmed pair: a tuple of two, B's going to ``slot``'s b_* parameters).
+        ``keys`` names the diagram's parameters (default diagrams/fdi/axis.yaml's)."""
+        keys = keys or {"detector": "detector", "model": "model", "curves": "curves"}
+        first = self.part(0)
+        out = {keys["detector"]: self.file, keys["model"]: first.model_of(axis)}
+        if not self.confirmed:
+            return {**out, keys["curves"]: os.path.abspath(curves)}
+        second = self.part(1)
+        return {**out, keys["curves"]: os.path.abspath(curves[0]),
+                f"{slot}.a_detector": first.file, f"{slot}.b_detector": second.file,
+                f"{slot}.b_model": second.model_of(axis),
+                f"{slot}.b_curves": os.path.abspath(curves[1])}
 
 
-@dataclass(frozen=True)
-class ConfirmedThresholds:
-    """The threshold curves of both generators of a :class:`Confirmed`; the primary's
-    curves stand for the pair in plots and tables (``window``, ``upper``, ...)."""
-
-    primary: object
-    confirmer: object
-
-    def __getattr__(self, key):
-        if key in ("primary", "confirmer"):  # not yet set (copy, unpickling)
-            raise AttributeError(key)
-        return getattr(self.primary, key)
-
-    def decide(self, residual, setpoint, time_min=None):
-        from acsflow.fdi.decision import both
-
-        a = self.primary.decide(residual[0], setpoint, time_min)
-        return both(a, self.confirmer.decide(residual[1], setpoint, time_min),
-                    self.primary.persist_min)
+def three_axis_keys(axis: str) -> dict:
+    """The slot parameters of ``axis`` in diagrams/fdi/acs.yaml (at ``fdi``)."""
+    return {"detector": "fdi.detector", "model": f"fdi.{axis}_model",
+            "curves": f"fdi.{axis}_curves"}
 
 
-def detector(name: str, axis: str, models_dir: str):
-    """The residual generator ``name`` (one of DETECTORS, or ``A&B``: A confirmed by B) for
-    ``axis``; ValueError (one line) for an unknown name or a missing or damaged model
-    file."""
-    if "&" in name:
-        primary, _, confirmer = name.partition("&")
-        return Confirmed(detector(primary, axis, models_dir),
-                         detector(confirmer, axis, models_dir))
-    from acsflow.fdi.gru import load_gru
-    from acsflow.fdi.model import load_model
-    from acsflow.fdi.rivals import LinearObserver
-    from acsflow.fdi.study import Observer
+STEADY_LEVELS_V = (-0.01, -0.005, -0.002, 0.002, 0.005, 0.01)
+"""Sustained referenced commands [V] for the steady-state gain (0.01 V = 5.5e-5 N·m)."""
 
-    if name == "atdnn":
-        return Observer(axis, load_model(os.path.join(models_dir, f"{axis}.npz")))
-    if name == "linear":
-        return LinearObserver()
-    if name == "baseline":
-        return Observer("baseline")
-    if name == "gru":
-        return load_gru(os.path.join(GRU_DIR, f"{axis}_gru.npz"))
-    raise ValueError(f"unknown detector {name!r} (choose from {', '.join(DETECTORS)})")
+
+def steady_gain(model, levels=STEADY_LEVELS_V, samples: int = 2000) -> np.ndarray:
+    """A trained ATDNN's steady estimate for each level over the healthy wheel's torque,
+    -k_t·G_d·level: its residual under a sustained load is (1 - gain) times that load. The
+    command is the trim at 25 rad/s plus the level, the speed steady (training check)."""
+    from acsflow.fdi.inputs import exo
+    from acsflow.fdi.recall import recall
+
+    k = float(plant.torque_per_volt())
+    u = plant.friction_trim_v(25.0) + np.repeat(np.asarray(levels, float)[:, None], samples, 1)
+    x = exo(model.exo_input, u, np.full_like(u, 25.0), np.full(u.shape[0], 23.0))
+    return -recall(model, x, exo0=model.u0)[:, -1] / (k * np.asarray(levels))

@@ -43,24 +43,29 @@ def write(path: str, name: str, time_s: np.ndarray, runs: dict[str, dict[str, di
         sink.close(results)
 
 
-AXIS_NAMES = {"angle": "axis/body.angle", "setpoint": "axis/setpoint.angle",
-              "speed": "axis/wheel.speed", "current": "axis/wheel.current",
-              "i_max": "axis/faults.i_max", "v_bus": "axis/faults.v_bus"}
-"""Where the panels' signals are in a diagrams/setpoint.yaml sweep."""
+AXIS_NAMES = {"angle": "axis.angle", "setpoint": "axis.setpoint", "speed": "axis.wheel_speed",
+              "current": "axis/wheel.current", "i_max": "axis/faults.i_max",
+              "v_bus": "axis/faults.v_bus", "detect": "detect."}
+"""Where the panels' signals are in a diagrams/fdi/axis.yaml sweep (fdi/study.py SIGNALS)."""
 ACS_NAMES = {"angle": "acs.angle", "setpoint": "acs.setpoint", "speed": "acs.wheel_speed",
-             "current": "acs.wheel_current", "i_max": "acs.i_max", "v_bus": "acs.v_bus"}
-"""The same in an acs.yaml-based sweep (3-vectors: pass the axis as ``component``)."""
+             "current": "acs.wheel_current", "i_max": "acs.i_max", "v_bus": "acs.v_bus",
+             "detect": "fdi."}
+"""The same in a run with diagrams/fdi/acs.yaml (3-vectors: pass the axis as ``component``)."""
 
 
-def axis_series(sw, b: int, residual_f: np.ndarray, upper: np.ndarray, lower: np.ndarray,
-                flag: np.ndarray, names: dict = AXIS_NAMES, component: int | None = None) -> dict:
-    """The panels of one axis of scenario ``b`` of a sweep (fdi/sweep.py)."""
+def axis_series(sw, b: int, names: dict = AXIS_NAMES, component: int | None = None) -> dict:
+    """The panels of one axis of scenario ``b`` of a sweep (fdi/sweep.py): the detector's
+    in-loop filtered residual, band and flag (fdi/views.py), the plant's signals."""
+    from acsflow.fdi.views import view
+
+    v = view(sw, names["detect"], component)
+
     def get(key):
-        v = sw[names[key]][b]
-        return v if component is None else v[:, component]
+        x = sw[names[key]][b]
+        return x if component is None else x[:, component]
 
-    return {"fdi.residual": residual_f, "fdi.upper": upper, "fdi.lower": lower,
-            "fdi.flag": np.asarray(flag, float),
+    return {"fdi.residual": v.filtered[b], "fdi.upper": v.upper[b], "fdi.lower": v.lower[b],
+            "fdi.flag": v.flag[b].astype(float),
             "attitude.angle": np.degrees(get("angle")),
             "attitude.setpoint": np.degrees(get("setpoint")),
             "wheel.speed": get("speed"), "motor.current": get("current"),

@@ -1,6 +1,6 @@
 """Declared faults against the true ones: matching, per-fault rows, false alarms, CSV.
 
-A declaration is ``{"axis", "time_min", "onset_min", "magnitude"}`` (threeaxis.AxisView
+A declaration is ``{"axis", "time_min", "onset_min", "magnitude"}`` (views.AxisView
 .declared), a true fault ``{"axis", "kind", "value", "onset_min", "removal_min"}``
 (threeaxis.truth, isolation_faults). Campaign-wide rates (detection, delay, false alarms
 per 1000 h, isolation accuracy) are campaign.score.
@@ -37,7 +37,7 @@ def match(declared: list[dict], faults: list[dict], grace_min: float = 60.0):
 def already_flagged(views, b: int, fault: dict) -> float | None:
     """When the flag that is up on the fault's axis at its onset was raised (None: the
     flag is down): an earlier, still-flagged fault on the same wheel covers this one."""
-    d = views[fault["axis"]].decision
+    d = views[fault["axis"]]
     k = int(np.searchsorted(d.time_min, fault["onset_min"]))
     if k >= d.time_min.size or not d.flag[b, k]:
         return None

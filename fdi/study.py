@@ -1,12 +1,14 @@
-"""The one-axis FDI studies of thesis section 4.1 on diagrams/setpoint.yaml.
+"""The one-axis FDI studies of thesis section 4.1, run on diagrams/fdi/axis.yaml.
 
-Every study is a list of scenario overrides simulated as one cached batch (fdi/sweep.py),
-the observer's residual computed offline from the logged signals (the same arithmetic as
-the ATDNNObserver block: tests/fdi/test_observer.py) and the decision chain of
-fdi/decision.py. Scenarios:
+Every study is a list of scenario overrides simulated as one cached batch (fdi/sweep.py)
+of the diagram with its detector in the loop (Figure 3.8): residual, moving average,
+threshold comparator and 20-min decision are the blocks' (the logged ``detect.*``
+signals, fdi/views.py). Scenarios:
 
 * threshold design: fault-free, setpoints 2.5-7.5 deg in 0.5 deg steps x initial wheel
-  speeds 20, 25, 30 rad/s (Table 2.3) x seeds 1-3;
+  speeds 20, 25, 30 rad/s (Table 2.3) x seeds 1-3; the curves come from the logged
+  filtered residuals (fdi/thresholds.py), the detector running with blank curves of the
+  approach's window;
 * false-alarm check: fault-free, every setpoint x seeds 4-13, each with an initial wheel
   speed drawn uniformly from 20-30 rad/s (reproducibly), never seen in the design;
 * Tables 4.1-4.4: one fault at t = 100 min at 25 rad/s, seed 7;
@@ -17,17 +19,20 @@ fdi/decision.py. Scenarios:
 from __future__ import annotations
 
 import os
-from dataclasses import dataclass
 
 import numpy as np
 
-from acsflow.fdi import inputs, plant
+from acsflow.fdi import plant, views
 from acsflow.fdi.datasets import TEMPERATURE_KEY
-from acsflow.fdi.detectors import Confirmed, ConfirmedThresholds
-from acsflow.fdi.sweep import ROOT, Sweep, simulate
-from acsflow.fdi.thresholds import Thresholds, build, search_alphas
+from acsflow.fdi.detectors import Detector
+from acsflow.fdi.sweep import CACHE_DIR, ROOT, Sweep, simulate
+from acsflow.fdi.thresholds import APPROACHES, Thresholds, blank, build, search_alphas
 
-DIAGRAM = os.path.join(ROOT, "diagrams", "setpoint.yaml")
+DIAGRAM = os.path.join(ROOT, "diagrams", "fdi", "axis.yaml")
+SIGNALS = ("axis.angle", "axis.setpoint", "axis.wheel_speed", "axis/wheel.current",
+           "axis/faults.i_max", "axis/faults.v_bus", "detect.residual", "detect.since_min",
+           *views.signals("detect."))
+"""What the one-axis studies keep of diagrams/fdi/axis.yaml."""
 SETPOINTS = tuple(float(s) for s in np.arange(2.5, 7.51, 0.5))
 SPEEDS = (20.0, 25.0, 30.0)
 DESIGN_SEEDS = (1, 2, 3)
@@ -39,14 +44,14 @@ FAULT_VALUES = {"vbus": (0.0, 0.5, 2.0, 3.0, 4.0, 5.0),
 """Tables 4.1-4.4: V_bus 8 -> x V, current limit 1 -> x A."""
 NOISE_STEPS = tuple(range(10, 101, 10))  # % ripple increase, Table 4.5
 NOISE_SETPOINTS = (3.0, 4.0, 5.0)
-NEVER = {"vbus": [[1e9, 1e9, 8.0]], "current": [[1e9, 1e9, 1.0]]}
 
 
 def case(axis: str, setpoint_deg: float, omega0: float = 25.0, seed: int = 1,
          fault: tuple[str, float] | None = None, onset_min: float = ONSET_MIN,
          ripple_scale: float = 1.0, temperature_c: float = 23.0) -> dict:
-    """Overrides of setpoint.yaml: ``axis``'s inertia and K_d, the trimmed start, one fault."""
-    rows = dict(NEVER)
+    """Overrides of fdi/axis.yaml: ``axis``'s inertia and K_d, the trimmed start, one fault
+    (fault lists of different lengths batch as they are: FaultSchedule)."""
+    rows = {"vbus": [], "current": []}
     if fault is not None:
         kind, value = fault
         rows[kind] = [[onset_min, 1e9, float(value)]]
@@ -62,9 +67,8 @@ def case(axis: str, setpoint_deg: float, omega0: float = 25.0, seed: int = 1,
 def fault_of(case: dict) -> tuple[str, float] | None:
     """(kind, value) of a case built by :func:`case`, or None when it is fault-free."""
     for kind in ("vbus", "current"):
-        row = case[f"{kind}_faults"][0]
-        if row[0] < 1e9:
-            return kind, float(row[2])
+        if case[f"{kind}_faults"]:
+            return kind, float(case[f"{kind}_faults"][0][2])
     return None
 
 
@@ -99,70 +103,60 @@ def noise_cases(axis: str) -> list[dict]:
             for pct in NOISE_STEPS for s in NOISE_SETPOINTS]
 
 
-def run(cases: list[dict], label: str, cache_dir: str | None = None,
+def run(cases: list[dict], label: str, detector: Detector, axis: str, curves,
+        duration_s: float | None = None, cache_dir: str | None = None,
         progress: bool = True) -> Sweep:
-    return simulate(DIAGRAM, cases, cache_dir=cache_dir, label=label, progress=progress)
+    """The scenarios on diagrams/fdi/axis.yaml with ``detector`` in the loop, deciding with
+    the threshold-curve file(s) ``curves`` (cached)."""
+    slot = detector.overrides(axis, curves)
+    return simulate(DIAGRAM, [{**c, **slot} for c in cases], duration_s, signals=SIGNALS,
+                    cache_dir=cache_dir, label=f"{label}_{detector.name.replace('&', '+')}",
+                    progress=progress)
 
 
-# ----- residuals -----
-def sweep_residual(observer, sw: Sweep, prefix: str = "axis/") -> np.ndarray:
-    """(B, T) residual of ``observer`` (any ``residual_of``) on a one-axis sweep (signals
-    of axis.yaml under ``prefix``), each case at its bearing temperature."""
-    temps = np.array([c.get(TEMPERATURE_KEY, 23.0) for c in sw.cases])
-    return observer.residual_of(sw[f"{prefix}command_avg.y"], sw[f"{prefix}torque_avg.y"],
-                                sw[f"{prefix}wheel.speed"], temps, sw.sample_s,
-                                sw.signals.get(f"{prefix}clipped_avg.y"))
+def decided(sw: Sweep) -> views.AxisView:
+    """The in-loop decisions of a one-axis sweep."""
+    return views.view(sw, "detect.")
 
 
-@dataclass(frozen=True)
-class Observer:
-    """A residual generator for one axis: an ATDNN model, or None for the trivial baseline
-    (6-s command minus the friction trim at the sample's mean speed, fdi/inputs.py: in closed
-    loop a compensable fault shifts the steady command by what it takes away)."""
-
-    name: str
-    model: object | None = None
-
-    def residual(self, sw: Sweep, prefix: str = "axis/") -> np.ndarray:
-        return sweep_residual(self, sw, prefix)
-
-    def residual_of(self, command, torque, speed, temperature_c=23.0,
-                    sample_s: float = 6.0, clipped=None) -> np.ndarray:
-        """Measured torque − estimate [N·m] (baseline: command − trim [V]) from (B, T)
-        records of the 6-s command [V], torque [N·m] and sampled wheel speed [rad/s];
-        ``sample_s`` is the records' period and ``clipped`` the 6-s average of the command
-        clipped to ±5 V (both for the rivals, fdi/rivals.py)."""
-        from acsflow.fdi.recall import recall
-
-        temps = np.broadcast_to(np.asarray(temperature_c, float), command.shape[:1])
-        if self.model is None:
-            return inputs.exo("referenced", command, speed, temps)[..., 0]
-        exo = inputs.exo(self.model.exo_input, command, speed, temps)
-        return torque - recall(self.model, exo, exo0=self.model.u0)
-
-
-def setpoints(sw: Sweep, prefix: str = "axis/") -> np.ndarray:
-    return sw[f"{prefix}setpoint.angle"]
-
-
-def design_thresholds(observer: Observer, design: Sweep, approach: str = "recall",
-                      search: bool = True) -> Thresholds:
-    """Curves from the design runs: the thesis's approach (window, α), the std floored by
-    the pooled steady spread (fdi/thresholds.py), α searched for no false alarm on the
-    design runs x 1.25 and never below the thesis's values when ``search``. A confirmed
-    pair (fdi/detectors.py) gets curves for each of its two generators."""
-    if isinstance(observer, Confirmed):
-        return ConfirmedThresholds(*(design_thresholds(o, design, approach, search)
-                                     for o in (observer.primary, observer.confirmer)))
-    r, sp = observer.residual(design), setpoints(design)
-    th = build(r, sp, approach=approach, sample_s=design.sample_s, steady_min=60.0)
+def design_thresholds(detector: Detector, axis: str, approach: str = "recall",
+                      search: bool = True, cases: list[dict] | None = None,
+                      label: str | None = None, progress: bool = True):
+    """Curves from the fault-free design runs (``cases``, default :func:`design_cases`):
+    the thesis's approach (window, α), the std floored by the pooled steady spread
+    (fdi/thresholds.py), α searched for no false alarm on the design runs x 1.25 and never
+    below the thesis's values when ``search``. A confirmed pair gets curves for each of its
+    generators (a tuple)."""
+    if detector.confirmed:
+        return tuple(design_thresholds(detector.part(i), axis, approach, search, cases,
+                                       label, progress) for i in range(2))
+    design = run(cases or design_cases(axis), label or f"design_{axis}_{approach}", detector,
+                 axis, blank(APPROACHES[approach][0], CACHE_DIR), progress=progress)
+    filtered, since = design["detect.filtered"], design["detect.since_min"]
+    th = build(filtered, since, approach=approach, sample_s=design.sample_s, steady_min=60.0)
     if search:
-        found = search_alphas(th, r, sp, margin=1.25)
+        found = search_alphas(th, filtered, since, design.time_s, margin=1.25)
         th = th.with_alphas(max(found.alpha_upper, th.alpha_upper),
                             min(found.alpha_lower, th.alpha_lower))
     return th
 
 
-def false_alarms(observer: Observer, th: Thresholds, sw: Sweep) -> np.ndarray:
+def curves_file(th, name: str, folder: str | None = None):
+    """``th`` saved as CACHE_DIR/curves_NAME.npz (a pair: _a, _b), for the diagrams."""
+    folder = folder or CACHE_DIR
+    os.makedirs(folder, exist_ok=True)
+    if isinstance(th, tuple):
+        return tuple(curves_file(t, f"{name}_{k}", folder) for t, k in zip(th, "ab"))
+    path = os.path.join(folder, f"curves_{name}.npz")
+    th.save(path)
+    return path
+
+
+def false_alarms(sw: Sweep) -> np.ndarray:
     """(B,) bool: a fault flag anywhere in a fault-free run."""
-    return th.decide(observer.residual(sw), setpoints(sw), sw.time_min).flag.any(axis=1)
+    return decided(sw).flag.any(axis=1)
+
+
+def primary(th) -> Thresholds:
+    """The curves that stand for a detector in plots and titles (a pair: its first)."""
+    return th[0] if isinstance(th, tuple) else th

@@ -4,8 +4,8 @@ The FDI studies (thresholds, tables, robustness, campaigns) simulate hundreds of
 of diagrams/setpoint.yaml or acs.yaml. :func:`simulate` runs them as one batched run (the
 compiled backend, a progress bar) and keeps only the logged signals the study needs, as
 (B, T[, 3]) float arrays without the t = 0 sample (fdi/signals.py). The cache file is keyed
-by the diagram's text (and every subsystem file it includes), the sources of blocks/ and
-runtime/, the overrides, the duration and the signal list, so editing a diagram or a
+by the diagram's text (and every subsystem and data file it names), the sources of blocks/
+and runtime/, the overrides and the files they name, the duration and the signal list, so editing a diagram or a
 kernel simulates again; ``refresh`` forces it.
 """
 
@@ -25,10 +25,6 @@ import numpy as np
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 CACHE_DIR = os.environ.get("ACSFLOW_DATA") or os.path.join(ROOT, "out", "data")
 """Where simulated data (sweeps, training sets) are cached: $ACSFLOW_DATA, else out/data."""
-AXIS_SIGNALS = ("axis/command_avg.y", "axis/torque_avg.y", "axis/setpoint.angle",
-                "axis/wheel.speed", "axis/body.angle", "axis/faults.v_bus",
-                "axis/faults.i_max", "axis/wheel.current", "axis/clipped_avg.y")
-"""What the one-axis studies keep of diagrams/setpoint.yaml."""
 
 
 @dataclass(frozen=True)
@@ -66,13 +62,27 @@ def _diagram_hash(diagram: str) -> str:
         with open(path, "rb") as fh:
             text = fh.read()
         h.update(text)
-        for name in re.findall(rb"type:\s*([\w./-]+\.yaml)", text):
-            todo.append(os.path.normpath(os.path.join(os.path.dirname(path), name.decode())))
+        for name in re.findall(rb"([\w./-]+\.yaml)", text):  # subsystems, $detector files
+            sub = os.path.normpath(os.path.join(os.path.dirname(path), name.decode()))
+            if os.path.isfile(sub):
+                todo.append(sub)
         for name in re.findall(rb"([\w./-]+\.npz)", text):  # file parameters (models, curves)
             data = os.path.normpath(os.path.join(os.path.dirname(path), name.decode()))
             if os.path.isfile(data):
                 with open(data, "rb") as fh:
                     h.update(fh.read())
+    return h.hexdigest()
+
+
+def _files_hash(cases: list[dict]) -> str:
+    """Hash of the files (diagrams, models, curves) that the overrides name by absolute path."""
+    h = hashlib.sha256()
+    for path in sorted({v for c in cases for v in c.values()
+                        if isinstance(v, str) and os.path.isabs(v)}):
+        h.update(path.encode())
+        if os.path.isfile(path):
+            h.update(_diagram_hash(path).encode() if path.endswith(".yaml") else
+                     open(path, "rb").read())
     return h.hexdigest()
 
 
@@ -88,7 +98,7 @@ def code_hash() -> str:
 
 
 def simulate(diagram: str, cases: list[dict], duration_s: float | None = None,
-             signals=AXIS_SIGNALS, cache_dir: str | None = None, label: str = "sweep",
+             signals=(), cache_dir: str | None = None, label: str = "sweep",
              refresh: bool = False, progress: bool = True) -> Sweep:
     """Run every override dict of ``cases`` as one batched simulation (cached)."""
     from acsflow.fdi.registry import REGISTRY
@@ -100,6 +110,7 @@ def simulate(diagram: str, cases: list[dict], duration_s: float | None = None,
 
     cache_dir = CACHE_DIR if cache_dir is None else cache_dir
     key = json.dumps({"diagram": _diagram_hash(diagram), "code": code_hash(), "cases": cases,
+                      "files": _files_hash(cases),
                       "duration": duration_s, "signals": list(signals)}, sort_keys=True)
     digest = hashlib.sha256(key.encode()).hexdigest()[:12]
     path = os.path.join(cache_dir, f"{label}_{digest}.npz")

@@ -1,7 +1,7 @@
 """Tables 4.1-4.4 reproduced: one fault per run, each cell classified by phase.
 
-``fault_table`` decides every run of a fault sweep (fdi/study.py fault_cases) and classifies
-it into the thesis's transient (100-120 min), intermediate (120-160) and steady-state
+``fault_table`` reads the in-loop decisions of every run of a fault sweep (fdi/study.py
+fault_cases) and classifies them into the thesis's transient (100-120 min), intermediate (120-160) and steady-state
 (> 160) phases (fdi/phases.py). ``markdown`` lays the cells out as the thesis does (rows:
 setpoint x phase, columns: fault value) with the thesis's own cell under ours when the
 reference table is given; ``write_csv`` keeps every number.
@@ -15,16 +15,15 @@ import os
 import numpy as np
 
 from acsflow.fdi import phases
-from acsflow.fdi.study import FAULT_VALUES, ONSET_MIN, Observer, fault_of, setpoints
+from acsflow.fdi.study import FAULT_VALUES, ONSET_MIN, decided, fault_of
 from acsflow.fdi.sweep import Sweep
-from acsflow.fdi.thresholds import Thresholds
 
 UNIT = {"vbus": ("V_bus 8 V ->", "V", 8.0), "current": ("current 1 A ->", "A", 1.0)}
 
 
-def fault_table(observer: Observer, th: Thresholds, sw: Sweep, kind: str) -> list[dict]:
+def fault_table(sw: Sweep, kind: str) -> list[dict]:
     """One row per (setpoint, fault value, phase): status, delay, interval, first flag."""
-    dec = th.decide(observer.residual(sw), setpoints(sw), sw.time_min)
+    dec = decided(sw)
     flags = dec.first_flag_min(after_min=ONSET_MIN)
     early = dec.flag[:, sw.time_min < ONSET_MIN].any(axis=1)
     rows = []
@@ -119,9 +118,9 @@ def excursions(time_min: np.ndarray, outside: np.ndarray) -> list[tuple[float, f
     return [(float(t[a]), float(t[b])) for a, b in zip(edges[::2], edges[1::2], strict=True)]
 
 
-def robustness_rows(observer: Observer, th: Thresholds, sw: Sweep) -> list[dict]:
+def robustness_rows(sw: Sweep) -> list[dict]:
     """Per (ripple increase, setpoint): band excursions, the longest, and the 20-min flag."""
-    dec = th.decide(observer.residual(sw), setpoints(sw), sw.time_min)
+    dec = decided(sw)
     rows = []
     for b, c in enumerate(sw.cases):
         exc = excursions(sw.time_min, dec.outside[b])

@@ -1,12 +1,12 @@
-"""Three observers on the coupled three-axis ACS: isolation (4.1.3) and case studies (4.2).
+"""Three detectors on the coupled three-axis ACS: isolation (4.1.3) and case studies (4.2).
 
-One ATDNN observer per wheel (the thesis built yaw only; its future work asks for all
-three), each with the threshold curves of its own axis (fdi/study.py design runs). A
-run of an acs.yaml-based diagram (diagrams/isolation.yaml, patterns/F1.yaml, F2.yaml)
-logs 3-vectors [roll, pitch, yaw]; every axis is observed and decided on its own, so a
-flag names the faulty wheel (isolation). The magnitude class of a declared fault comes
-from the filtered residual level at the declaration, relative to the band (our choice):
-small < 10 x the band's half-width, medium < 100 x, large above.
+One detector per wheel (the thesis built yaw only; its future work asks for all three),
+inside the diagrams (diagrams/fdi/acs.yaml in isolation.yaml, patterns/F1.yaml, F2.yaml),
+each with the threshold curves of its own axis: the committed models/AXIS_thresholds.npz
+of the pattern files, or, for another detector or the isolation study, the recall curves
+of its axis's one-axis design runs (fdi/study.py). A run logs 3-vectors [roll, pitch, yaw];
+every axis decides on its own, so a flag names the faulty wheel (isolation). The
+decisions are read from the logged signals (fdi/views.py).
 
 Case studies (thesis 4.2): case 1 puts the pattern's faults on the yaw wheel only, case 2
 on roll and pitch (yaw healthy), case 3 on all three wheels.
@@ -15,107 +15,37 @@ on roll and pitch (yaw healthy), case 3 on all three wheels.
 from __future__ import annotations
 
 import os
-from dataclasses import dataclass
 
 import numpy as np
 
-from acsflow.fdi import events, plant, study
-from acsflow.fdi.decision import Decision, minutes_since_change, moving_average
+from acsflow.fdi import events, plant, study, views
+from acsflow.fdi.detectors import Detector, three_axis_keys
 from acsflow.fdi.sweep import ROOT, Sweep, simulate
-from acsflow.fdi.thresholds import Thresholds
+from acsflow.fdi.views import AxisView
 
 AXES = plant.AXES
 ACS_SIGNALS = ("acs.angle", "acs.setpoint", "acs.command_avg", "acs.torque_avg",
                "acs.wheel_speed", "acs.wheel_current", "acs.v_bus", "acs.i_max",
                "acs.clipped_avg")
+FDI_SIGNALS = ("fdi.residual", *views.signals("fdi."))
+"""What the detectors of diagrams/fdi/acs.yaml log in a three-axis run."""
 CASES = {1: ("yaw",), 2: ("roll", "pitch"), 3: AXES}
 """Thesis case -> faulty wheels."""
 KINDS = {"vbus": 8.0, "current": 1.0}  # nominal values
 
 
-@dataclass(frozen=True)
-class AxisView:
-    """One axis of a three-axis sweep, decided: filtered residual, band, flags (B, T)."""
-
-    filtered: np.ndarray
-    upper: np.ndarray
-    lower: np.ndarray
-    decision: Decision
-
-    def declared(self, b: int) -> list[dict]:
-        """Rising edges of the flag: declaration time, excursion start, magnitude class."""
-        flag = self.decision.flag[b].astype(bool)
-        t = self.decision.time_min
-        out = []
-        for k in np.flatnonzero(flag & ~np.concatenate([[False], flag[:-1]])):
-            half = max(0.5 * (self.upper[b, k] - self.lower[b, k]), 1e-300)
-            mid = 0.5 * (self.upper[b, k] + self.lower[b, k])
-            level = abs(self.filtered[b, k] - mid) / half
-            size = "small" if level < 10 else "medium" if level < 100 else "large"
-            out.append({"time_min": float(t[k]), "onset_min": float(self.decision.onset_min[b, k]),
-                        "magnitude": size})
-        return out
-
-
-def observe(sw: Sweep, observers: dict, thresholds: dict[str, Thresholds],
-            prefix: str = "acs.") -> dict[str, AxisView]:
-    """Residual, filter, band and decision of every observed axis of ``sw``; ``observers``
-    maps an axis to a residual generator (``residual_of``: fdi/detectors.py)."""
+def slot(detector: Detector | None, progress: bool = True) -> dict:
+    """Overrides of the three detectors for ``detector`` with the recall curves of each
+    axis's design runs; None: the diagram's own (the ATDNN, committed curves)."""
+    if detector is None:
+        return {}
     out = {}
-    for i, axis in enumerate(AXES):
-        if axis not in observers:
-            continue
-        get = {k: sw[prefix + k][..., i] for k in
-               ("command_avg", "torque_avg", "wheel_speed", "setpoint", "clipped_avg")}
-        r = observers[axis].residual_of(get["command_avg"], get["torque_avg"],
-                                        get["wheel_speed"], sample_s=sw.sample_s,
-                                        clipped=get["clipped_avg"])
-        th = thresholds[axis]
-        since = minutes_since_change(get["setpoint"], sw.sample_s)
-        primary = r[0] if isinstance(r, tuple) else r  # a confirmed pair shows its primary
-        out[axis] = AxisView(moving_average(primary, th.window),
-                             np.interp(since, th.times_min, th.upper),
-                             np.interp(since, th.times_min, th.lower),
-                             th.decide(r, get["setpoint"], sw.time_min))
-    return out
-
-
-FDI_SIGNALS = ("fdi.residual", "fdi.filtered", "fdi.upper", "fdi.lower", "fdi.flag")
-"""What the detectors inside a pattern diagram log (diagrams/fdi/acs.yaml outports)."""
-
-
-def views_of_run(sw: Sweep, persist_min: float = 20.0, prefix: str = "fdi.") -> dict[str, AxisView]:
-    """The decided axes of a run whose diagram holds the detectors (diagrams/fdi/acs.yaml):
-    filtered residual, band and flag as the blocks computed them in the loop. A flag rises
-    ``persist_min`` after its excursion began (PersistenceDecision), which gives onset_min."""
-    t = sw.time_min
-    out = {}
-    for i, axis in enumerate(AXES):
-        flag = sw[prefix + "flag"][..., i] > 0.5
-        rise = flag & ~np.concatenate([np.zeros_like(flag[:, :1]), flag[:, :-1]], axis=1)
-        back = int(round(persist_min * 60.0 / sw.sample_s))  # samples from onset to flag
-        began = np.where(rise, t[np.maximum(np.arange(t.size) - back, 0)], -np.inf)
-        onset = np.where(flag, np.maximum.accumulate(began, axis=1), -1.0)
-        filtered = sw[prefix + "filtered"][..., i]
-        upper, lower = sw[prefix + "upper"][..., i], sw[prefix + "lower"][..., i]
-        outside = (filtered > upper) | (filtered < lower)
-        out[axis] = AxisView(filtered, upper, lower, Decision(outside, flag, onset, t))
-    return out
-
-
-def observer_bank(models_dir: str, progress: bool = True, name: str = "atdnn"):
-    """(observers, thresholds, design sweeps) per axis: detector ``name`` (the ATDNN of
-    models_dir/AXIS.npz or a rival, fdi/detectors.py), each with the recall
-    thresholds of its own axis's fault-free design runs (fdi/study.py).
-    A missing or damaged model file raises ValueError (one line)."""
-    from acsflow.fdi.detectors import detector
-
-    observers, thresholds, designs = {}, {}, {}
     for axis in AXES:
-        observers[axis] = detector(name, axis, models_dir)
-        designs[axis] = study.run(study.design_cases(axis), f"design_{axis}", progress=progress)
-        thresholds[axis] = study.design_thresholds(observers[axis], designs[axis])
-    return observers, thresholds, designs
+        th = study.design_thresholds(detector, axis, progress=progress)
+        curves = study.curves_file(th, f"{axis}_{detector.name.replace('&', '+')}")
+        out.update(detector.overrides(axis, curves, three_axis_keys(axis),
+                                      slot=f"fdi/detect_{axis}"))
+    return out
 
 
 # ----- isolation (4.1.3) -----
@@ -133,9 +63,12 @@ def isolation_faults() -> list[dict]:
             for axis in AXES for kind in KINDS for row in params.get(f"{axis}_{kind}_faults", [])]
 
 
-def isolation(label: str = "isolation", progress: bool = True) -> Sweep:
-    cases = [{"setpoint_deg": s} for s in ISOLATION_SETPOINTS]
-    return simulate(ISOLATION, cases, signals=ACS_SIGNALS, label=label, progress=progress)
+def isolation(detector: Detector, label: str = "isolation", progress: bool = True) -> Sweep:
+    """diagrams/isolation.yaml at every ISOLATION_SETPOINTS with ``detector`` on the wheels."""
+    over = slot(detector, progress)
+    cases = [{"setpoint_deg": s, **over} for s in ISOLATION_SETPOINTS]
+    return simulate(ISOLATION, cases, signals=ACS_SIGNALS + FDI_SIGNALS,
+                    label=f"{label}_{detector.name.replace('&', '+')}", progress=progress)
 
 
 # ----- case studies (4.2) -----
@@ -152,22 +85,21 @@ def pattern_faults(pattern: str) -> dict[str, list]:
 
 
 def case_overrides(pattern: str, case: int) -> dict:
-    """Fault rows of ``case`` on every axis, padded with never-starting rows to one shape."""
+    """Fault rows of ``case`` on every axis (none on the healthy wheels)."""
     faults = pattern_faults(pattern)
-    out = {}
-    for axis in AXES:
-        for kind, nominal in KINDS.items():
-            rows = faults[kind] if axis in CASES[case] else []
-            pad = len(faults[kind]) - len(rows)
-            out[f"{axis}_{kind}_faults"] = rows + [[1e9, 1e9, nominal]] * pad
-    return out
+    return {f"{axis}_{kind}_faults": faults[kind] if axis in CASES[case] else []
+            for axis in AXES for kind in KINDS}
 
 
-def case_study(pattern: str, cases=(1, 2, 3), progress: bool = True) -> Sweep:
-    """The pattern's cases as one batch; the pattern diagram holds the ATDNN detectors of
-    diagrams/fdi/acs.yaml, whose in-loop decisions :func:`views_of_run` reads."""
-    return simulate(pattern_path(pattern), [case_overrides(pattern, c) for c in cases],
-                    signals=ACS_SIGNALS + FDI_SIGNALS, label=f"case_{pattern}",
+def case_study(pattern: str, cases=(1, 2, 3), detector: Detector | None = None,
+               progress: bool = True) -> Sweep:
+    """The pattern's cases as one batch, its detectors (diagrams/fdi/acs.yaml) in the loop:
+    the pattern's own ATDNNs, or ``detector`` with its design curves (:func:`slot`)."""
+    over = slot(detector, progress)
+    name = "" if detector is None else "_" + detector.name.replace("&", "+")
+    return simulate(pattern_path(pattern), [{**case_overrides(pattern, c), **over}
+                                            for c in cases],
+                    signals=ACS_SIGNALS + FDI_SIGNALS, label=f"case_{pattern}{name}",
                     progress=progress)
 
 
@@ -208,7 +140,7 @@ def lost_min(sw: Sweep, b: int) -> float | None:
 def fault_rows(view: AxisView, b: int, faults: list[dict], end_min: float) -> list[dict]:
     """Table 4.6 quantities of each fault on one axis (fdi/events.py); the recovery window
     ends at the next fault's onset on that axis or the record end."""
-    t = view.decision.time_min
+    t = view.time_min
     out = []
     onsets = sorted(f["onset_min"] for f in faults)
     for f in sorted(faults, key=lambda f: f["onset_min"]):

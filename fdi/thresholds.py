@@ -1,7 +1,8 @@
 """Threshold curves from fault-free residuals (thesis section 3.3.3), and their files.
 
 Fault-free runs, each starting with a setpoint change, give filtered residual records
-aligned on the time since that change. Per sample: the mean m(τ) and standard deviation
+(logged in the loop: the detector's MovingAverage) aligned on the time since that change
+(the ThresholdComparator's ``since_min``). Per sample: the mean m(τ) and standard deviation
 s(τ) over runs; the band is [m + α_lower·s, m + α_upper·s] (α_lower < 0). The recall
 approach filters over 250 samples with α = +3 or +5 / -5, the training approach over 305
 with α = +25 / -9. ``search_alphas`` finds the smallest α giving no false alarm on other
@@ -18,12 +19,18 @@ spread over the whole steady part at once (measured: yaw, the 'referenced' obser
 from __future__ import annotations
 
 import json
+import os
 from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from acsflow.blocks.detection import THRESHOLD_FORMAT, band, read_threshold_file
-from acsflow.fdi.decision import decide, minutes_since_change, moving_average
+from acsflow.blocks.detection import (
+    THRESHOLD_FORMAT,
+    band,
+    decide_records,
+    outside_band,
+    read_threshold_file,
+)
 from acsflow.runtime.results import atomic_write
 
 FORMAT_VERSION = THRESHOLD_FORMAT
@@ -62,18 +69,13 @@ class Thresholds:
         return Thresholds(**{**asdict(self), "alpha_upper": alpha_upper,
                              "alpha_lower": alpha_lower})
 
-    def decide(self, residual: np.ndarray, setpoint: np.ndarray, time_min=None):
-        """Filter raw residuals (B, T), compare and apply the persistence rule;
-        ``time_min`` are the sample times (default k·sample_s from t = 0)."""
-        filtered = moving_average(residual, self.window)
-        since = minutes_since_change(setpoint, self.sample_s)
-        return decide(filtered, since, self.times_min, self.upper, self.lower,
-                      self.sample_s, self.persist_min, time_min)
-
-    def block_params(self) -> dict:
-        """Parameters of the ThresholdComparator block for these curves."""
-        return {"times_min": self.times_min.tolist(), "upper": self.upper.tolist(),
-                "lower": self.lower.tolist(), "period_s": self.sample_s}
+    def flags(self, filtered: np.ndarray, since_min: np.ndarray, time_s) -> np.ndarray:
+        """(B, T) fault flags of the decision blocks with these curves on logged records:
+        filtered residuals and their time since the setpoint change [min], at ``time_s``
+        (the comparator's interpolation and band test, the persistence's functions)."""
+        up = np.interp(since_min, self.times_min, self.upper)
+        lo = np.interp(since_min, self.times_min, self.lower)
+        return decide_records(outside_band(filtered, up, lo), time_s, self.persist_min)
 
     # ----- files -----
     def save(self, path: str) -> None:
@@ -132,22 +134,20 @@ class Thresholds:
             bad("std", float(self.std.min()), ">= 0")
 
 
-def build(residual: np.ndarray, setpoint: np.ndarray, approach: str = "recall",
-          sample_s: float = 6.0, window: int | None = None, alpha_upper: float | None = None,
+def build(filtered: np.ndarray, since_min: np.ndarray, approach: str = "recall",
+          sample_s: float = 6.0, alpha_upper: float | None = None,
           alpha_lower: float | None = None, steady_min: float | None = None) -> Thresholds:
-    """Curves from fault-free raw residual records (B, T) that start at a setpoint change.
+    """Curves from fault-free filtered residual records (B, T) that start at a setpoint
+    change, filtered over the approach's window, with their time since the last change
+    ``since_min`` (B, T) [min].
 
-    Samples are aligned on the time since the last setpoint change; the statistics at each
-    delay use every record that reaches it (later delays: fewer records). ``steady_min``
-    (minutes) sets ``std_floor`` to the pooled std of the filtered samples from then on
-    (None: no floor, the thesis's recipe).
+    The statistics at each delay use every record that reaches it (later delays: fewer
+    records). ``steady_min`` (minutes) sets ``std_floor`` to the pooled std of the filtered
+    samples from then on (None: no floor, the thesis's recipe).
     """
-    w, au, al = APPROACHES[approach]
-    window = window or w
-    residual = np.atleast_2d(residual)
-    filtered = moving_average(residual, window)
-    since = minutes_since_change(np.atleast_2d(setpoint), sample_s)
-    index = np.rint(since * 60.0 / sample_s).astype(int)
+    window, au, al = APPROACHES[approach]
+    filtered, since_min = np.atleast_2d(filtered), np.atleast_2d(since_min)
+    index = np.rint(since_min * 60.0 / sample_s).astype(int)
     n = int(index.max()) + 1
     total = np.zeros(n)
     squares = np.zeros(n)
@@ -155,11 +155,11 @@ def build(residual: np.ndarray, setpoint: np.ndarray, approach: str = "recall",
     np.add.at(total, index, filtered)
     np.add.at(squares, index, filtered ** 2)
     np.add.at(count, index, 1.0)
-    mean = total / count
-    std = np.sqrt(np.maximum(squares / count - mean ** 2, 0.0))
+    mean = total / np.maximum(count, 1.0)
+    std = np.sqrt(np.maximum(squares / np.maximum(count, 1.0) - mean ** 2, 0.0))
     floor = 0.0
     if steady_min is not None:
-        steady = since >= steady_min
+        steady = since_min >= steady_min
         if not steady.any():
             raise ValueError(f"no fault-free sample {steady_min:g} min after a setpoint change")
         floor = float(np.std(filtered[steady]))
@@ -169,18 +169,39 @@ def build(residual: np.ndarray, setpoint: np.ndarray, approach: str = "recall",
                       approach=approach, std_floor=floor)
 
 
-def search_alphas(th: Thresholds, residual: np.ndarray, setpoint: np.ndarray,
+def blank(window: int, folder: str) -> str:
+    """A threshold file that only sets the filter's ``window`` (band [0, 0]): what the
+    design runs decide with, their filtered residuals being all they give (written once)."""
+    path = os.path.join(folder, f"blank_curves_{window}.npz")
+    if not os.path.isfile(path):
+        os.makedirs(folder, exist_ok=True)
+        approach = next(a for a, v in APPROACHES.items() if v[0] == window)
+        Thresholds(np.zeros(1), np.zeros(1), np.zeros(1), 1.0, -1.0, window,
+                   approach=approach).save(path)
+    return path
+
+
+def search_alphas(th: Thresholds, filtered: np.ndarray, since_min: np.ndarray, time_s,
                   margin: float = 1.25, grid=None, floor: float = 0.0) -> Thresholds:
-    """The smallest α_upper, -α_lower with no fault flag on fault-free records, x margin.
+    """The smallest α_upper, -α_lower of ``grid`` with no fault flag on fault-free records
+    (filtered, since_min as for :func:`build`), x margin. A larger α widens the band, so
+    the flags only shrink with it: bisection over the grid.
 
     ``floor`` bounds both from below (|α| >= floor): few records estimate the tails of the
     fault-free band poorly, so a statistical floor (the thesis's 3-5) guards unseen seeds.
     """
     grid = np.arange(0.5, 60.0, 0.25) if grid is None else np.asarray(grid)
 
-    def clean(au, al):
-        return not th.with_alphas(au, al).decide(residual, setpoint).flag.any()
+    def smallest(clean) -> float:
+        lo, hi = 0, len(grid) - 1  # the answer is in [lo, hi]; grid[-1] when none is clean
+        while lo < hi:
+            mid = (lo + hi) // 2
+            lo, hi = (lo, mid) if clean(grid[mid]) else (mid + 1, hi)
+        return float(grid[lo])
 
-    upper = next((a for a in grid if clean(a, -1e9)), grid[-1])
-    lower = next((a for a in grid if clean(1e9, -a)), grid[-1])
+    def clean(au, al):
+        return not th.with_alphas(au, al).flags(filtered, since_min, time_s).any()
+
+    upper = smallest(lambda a: clean(a, -1e9))
+    lower = smallest(lambda a: clean(1e9, -a))
     return th.with_alphas(float(max(upper * margin, floor)), float(-max(lower * margin, floor)))

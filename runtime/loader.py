@@ -13,6 +13,7 @@ A diagram file (``diagrams/*.yaml``) is data only. Its keys::
     blocks:
       body: {type: Body1Axis, params: {inertia: $inertia}}
       wheel: {type: wheel.yaml, params: {v_bus: 8.0}}   # a diagram file used as a block
+      detect: {type: $detector}          # a subsystem file named by a parameter
     connections:
       - pid.command -> wheel.command
     simulation: {dt: 0.01, duration: 600, integrator: rk4, seed: 1}
@@ -385,9 +386,15 @@ class _Flattener:
                        and e[1:] in origins and not _finite_number(params.get(e[1:]))]
                 if bad:
                     value_origins[k] = origins[bad[0]]
-        kind = spec["type"]
+        kind, folder = spec["type"], os.path.dirname(file)
+        if isinstance(kind, str) and kind.startswith("$"):  # a subsystem named by a parameter:
+            kind = self.subst(kind, params, file, spec, "type", f"blocks.{name}.type")
+            folder = getattr(kind, "base", os.getcwd())  # relative to the file that wrote it
+            if kind is MISSING:
+                self.failed.add(path)
+                return
         if isinstance(kind, str) and kind.endswith((".yaml", ".yml")):
-            sub = os.path.join(os.path.dirname(file), kind)
+            sub = os.path.join(folder, kind)
             if not os.path.isfile(sub):
                 self.errors.add(self.where(file, spec, "type", f"blocks.{name}.type"),
                                 f"subsystem file not found: {sub}")

@@ -58,11 +58,10 @@ def batch_params(block: type[Block], scenarios: list[dict[str, Any]]):
     """Stack per-scenario parameter dicts into the block's ParamTuple of (B, ...) arrays."""
     arrays = {}
     for q in block.params:
-        rows = [q.as_array(s[q.name]) for s in scenarios]
-        shapes = {r.shape for r in rows}
-        if len(shapes) != 1:
+        stacked = q.stack([q.as_array(s[q.name]) for s in scenarios])
+        if stacked is None:
             raise ParamError(
                 f"parameter {q.name!r} of {block.__name__} has different shapes across the batch"
             )
-        arrays[q.name] = np.ascontiguousarray(np.stack(rows).astype(np.float64))
+        arrays[q.name] = np.ascontiguousarray(stacked.astype(np.float64))
     return block.ParamTuple(**arrays), arrays

@@ -5,11 +5,11 @@
 
 The campaign draws random fault schedules (fdi/campaign.py: axis, kind, magnitude, onset,
 duration, overlap) over random setpoints, wheel speeds and seeds, simulates every axis of
-every scenario as one batched run of diagrams/setpoint.yaml (the axes couple only through
-~1e-8 N*m gyroscopic terms; the coupled diagram is checked by ``acsflow fdi isolation``),
-and scores each detector through the same decision chain: detection rate, false alarms per
+every scenario as one batched run of diagrams/fdi/axis.yaml per detector, the detector in
+the loop (the axes couple only through ~1e-8 N*m gyroscopic terms; the coupled diagram is
+checked by ``acsflow fdi isolation``), and scores each detector's in-loop declarations: detection rate, false alarms per
 1000 h, median and 90th-percentile delay, isolation, by kind and magnitude class.
-Detectors: ``atdnn`` (models/AXIS.npz), ``linear`` (the linear wheel model, fdi/rivals.py),
+Detectors: ``atdnn`` (models/AXIS.npz), ``linear`` (the linear wheel model, fdi/linear.py),
 ``baseline`` (command minus trim, V), ``gru`` (out/models/AXIS_gru.npz from train-gru).
 """
 
@@ -17,13 +17,14 @@ from __future__ import annotations
 
 import os
 
-from acsflow.fdi.detectors import DETECTORS, GRU_DIR, detector, known
+from acsflow.fdi.detectors import DETECTORS, GRU_DIR, Detector, known
 from acsflow.fdi.threeaxis import AXES
 
 
 def cmd_train_gru(args) -> int:
     from acsflow.fdi import datasets
-    from acsflow.fdi.gru import save_gru, train_gru
+    from acsflow.fdi.gru import train_gru
+    from acsflow.fdi.gru_model import save_gru
 
     rec = datasets.records("thesis", args.axis)
     obs = train_gru(rec, seed=args.seed, iters=args.iters, window=200, name=f"{args.axis}_gru")
@@ -35,21 +36,11 @@ def cmd_train_gru(args) -> int:
     return 0
 
 
-def detectors(names: list[str], axis: str, models_dir: str):
-    """name -> residual generator for ``axis``."""
-    from acsflow.cli import CLIError
-
-    try:
-        return {name: detector(name, axis, models_dir) for name in names}
-    except ValueError as exc:
-        raise CLIError(f"{exc} (make models / acsflow fdi train-gru write them)") from None
-
-
 def run_campaign(n: int, seed: int, names: list[str], models_dir: str, progress: bool = True):
     """{detector: Score}, the scenarios, and per detector the false alarms on the
     unseen fault-free check runs (fdi/study.py) of each axis."""
+    from acsflow.cli import CLIError
     from acsflow.fdi import campaign, study
-    from acsflow.fdi.sweep import simulate
 
     scenarios = campaign.draw_scenarios(n, seed)
     duration = max(s.duration_min for s in scenarios)
@@ -57,14 +48,20 @@ def run_campaign(n: int, seed: int, names: list[str], models_dir: str, progress:
     checks = {name: 0 for name in names}
     for axis in AXES:
         cases = [campaign.overrides(s, axis) for s in scenarios]
-        sw = simulate(study.DIAGRAM, cases, duration_s=60.0 * duration,
-                      label=f"campaign_{axis}_{seed}", progress=progress)
-        design = study.run(study.design_cases(axis), f"design_{axis}", progress=progress)
-        check = study.run(study.check_cases(axis), f"check_{axis}", progress=progress)
-        for name, det in detectors(names, axis, models_dir).items():
-            th = study.design_thresholds(det, design)
-            checks[name] += int(study.false_alarms(det, th, check).sum())
-            dec = th.decide(det.residual(sw), study.setpoints(sw), sw.time_min)
+        for name in names:
+            det = Detector(name, models_dir)
+            try:
+                th = study.design_thresholds(det, axis, progress=progress)
+            except ValueError as exc:
+                raise CLIError(f"{exc} (make models / acsflow fdi train-gru write them)") \
+                    from None
+            curves = study.curves_file(th, f"{axis}_{name.replace('&', '+')}")
+            check = study.run(study.check_cases(axis), f"check_{axis}_recall", det, axis,
+                              curves, progress=progress)
+            checks[name] += int(study.false_alarms(check).sum())
+            sw = study.run(cases, f"campaign_{axis}_{seed}", det, axis, curves,
+                           duration_s=60.0 * duration, progress=progress)
+            dec = study.decided(sw)
             for b in range(len(scenarios)):
                 declared[name][b] += [campaign.Declaration(axis, t, o)
                                       for t, o in campaign.events_from_decision(dec, b)]
@@ -75,7 +72,7 @@ def run_campaign(n: int, seed: int, names: list[str], models_dir: str, progress:
 def markdown(scores, scenarios, checks, n_check: int) -> str:
     n_faults = sum(len(s.faults) for s in scenarios)
     lines = [f"{len(scenarios)} scenarios of {scenarios[0].duration_min:g} min x 3 axes, "
-             f"{n_faults} faults; detectors scored through the same decision chain.", "",
+             f"{n_faults} faults; each detector decided in the loop (diagrams/fdi/axis.yaml).", "",
              "| detector | detection rate | false alarms / 1000 h | median delay (min) "
              "| p90 delay (min) | isolation | false alarms on the check runs |",
              "|---|---|---|---|---|---|---|"]

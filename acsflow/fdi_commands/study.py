@@ -18,51 +18,49 @@ import numpy as np
 
 
 def observer(args):
-    """The residual generator named by ``--model``: a model file, 'baseline' or 'linear'."""
+    """The detector named by ``--model``: an ATDNN model file, 'baseline' or 'linear'."""
     from acsflow.cli import CLIError
-    from acsflow.fdi.model import load_model
-    from acsflow.fdi.study import Observer
+    from acsflow.fdi.detectors import Detector
 
     path = args.model or os.path.join("models", f"{args.axis}.npz")
-    if path == "baseline":
-        return Observer("baseline")
-    if path == "linear":
-        from acsflow.fdi.rivals import LinearObserver
-
-        return LinearObserver()
-    if not os.path.isfile(path):
-        raise CLIError(f"{path}: no such model file (make models writes models/AXIS.npz)")
+    if path in ("baseline", "linear"):
+        return Detector(path)
+    det = Detector("atdnn", model=path)
     try:
-        return Observer(os.path.basename(path), load_model(path))
+        det.model_of(args.axis)
     except ValueError as exc:
-        raise CLIError(str(exc)) from None
+        raise CLIError(f"{exc} (make models writes models/AXIS.npz)") from None
+    return det
 
 
-def thresholds(args, obs, approach: str):
-    """Design runs -> threshold curves (cached simulation), written to the out folder."""
+def _name(det) -> str:
+    return os.path.basename(det.model) if det.model else det.name
+
+
+def thresholds(args, det, approach: str):
+    """Design runs -> threshold curves (cached simulation), written to the out folder;
+    (curves, their file)."""
     from acsflow.fdi import study
 
-    design = study.run(study.design_cases(args.axis), f"design_{args.axis}",
-                       progress=not args.quiet)
-    th = study.design_thresholds(obs, design, approach)
+    th = study.design_thresholds(det, args.axis, approach, progress=not args.quiet)
     os.makedirs(args.out, exist_ok=True)
-    th.save(os.path.join(args.out, f"thresholds_{args.axis}_{approach}.npz"))
-    return th, design
+    path = os.path.join(args.out, f"thresholds_{args.axis}_{approach}.npz")
+    th.save(path)
+    return th, path
 
 
 def cmd_thresholds(args) -> int:
     from acsflow.fdi import study
 
-    obs = observer(args)
-    th, design = thresholds(args, obs, args.approach)
-    check = study.run(study.check_cases(args.axis), f"check_{args.axis}",
-                      progress=not args.quiet)
-    fa = study.false_alarms(obs, th, check)
-    path = os.path.join(args.out, f"thresholds_{args.axis}_{args.approach}.npz")
-    print(f"{obs.name} on {args.axis}: {args.approach} thresholds from {len(design.cases)} "
-          f"fault-free runs (setpoints 2.5-7.5 deg x 20/25/30 rad/s x seeds "
-          f"{study.DESIGN_SEEDS}): window {th.window}, alpha {th.alpha_upper:+.2f} / "
-          f"{th.alpha_lower:+.2f}, std floor {th.std_floor:.3g}")
+    det = observer(args)
+    th, path = thresholds(args, det, args.approach)
+    check = study.run(study.check_cases(args.axis), f"check_{args.axis}_{args.approach}", det,
+                      args.axis, path, progress=not args.quiet)
+    fa = study.false_alarms(check)
+    print(f"{_name(det)} on {args.axis}: {args.approach} thresholds from "
+          f"{len(study.design_cases(args.axis))} fault-free runs (setpoints 2.5-7.5 deg x "
+          f"20/25/30 rad/s x seeds {study.DESIGN_SEEDS}): window {th.window}, alpha "
+          f"{th.alpha_upper:+.2f} / {th.alpha_lower:+.2f}, std floor {th.std_floor:.3g}")
     print(f"false alarms on {len(check.cases)} unseen fault-free runs (seeds "
           f"{study.CHECK_SEEDS[0]}-{study.CHECK_SEEDS[-1]}, wheel speeds drawn in 20-30 rad/s):"
           f" {int(fa.sum())}")
@@ -73,20 +71,21 @@ def cmd_thresholds(args) -> int:
 def cmd_table(args) -> int:
     from acsflow.fdi import study, tables
 
-    obs = observer(args)
-    th, _ = thresholds(args, obs, args.thresholds)
-    sw = study.run(study.fault_cases(args.axis, args.kind), f"faults_{args.axis}_{args.kind}",
+    det = observer(args)
+    th, path = thresholds(args, det, args.thresholds)
+    sw = study.run(study.fault_cases(args.axis, args.kind),
+                   f"faults_{args.axis}_{args.kind}_{args.thresholds}", det, args.axis, path,
                    progress=not args.quiet)
-    rows = tables.fault_table(obs, th, sw, args.kind)
+    rows = tables.fault_table(sw, args.kind)
     stem = os.path.join(args.out, f"table_{args.kind}_{args.thresholds}_{args.axis}")
     tables.write_csv(rows, stem + ".csv")
     text = tables.markdown(rows, args.kind)
-    title = (f"# {args.kind} faults at t = 100 min, {args.axis}, {obs.name}, "
+    title = (f"# {args.kind} faults at t = 100 min, {args.axis}, {_name(det)}, "
              f"{args.thresholds} thresholds (window {th.window}, alpha "
              f"{th.alpha_upper:+.2f} / {th.alpha_lower:+.2f})\n\n")
     _write(stem + ".md", title + text + "\n")
-    figure(obs, th, sw, args.kind, stem + ".png", title.strip("# \n"))
-    recording(obs, th, sw, args.kind, stem + ".rrd", args.axis)
+    figure(sw, args.kind, stem + ".png", title.strip("# \n"))
+    recording(sw, args.kind, stem + ".rrd", args.axis)
     print(title + text)
     print(f"wrote {stem}.md, .csv, .png, .rrd")
     return 0
@@ -95,17 +94,18 @@ def cmd_table(args) -> int:
 def cmd_robustness(args) -> int:
     from acsflow.fdi import study, tables
 
-    obs = observer(args)
-    th, _ = thresholds(args, obs, "recall")
-    sw = study.run(study.noise_cases(args.axis), f"noise_{args.axis}", progress=not args.quiet)
-    rows = tables.robustness_rows(obs, th, sw)
+    det = observer(args)
+    _, path = thresholds(args, det, "recall")
+    sw = study.run(study.noise_cases(args.axis), f"noise_{args.axis}", det, args.axis, path,
+                   progress=not args.quiet)
+    rows = tables.robustness_rows(sw)
     stem = os.path.join(args.out, f"robustness_{args.axis}")
     tables.write_csv(rows, stem + ".csv")
     text = tables.robustness_markdown(rows)
-    _write(stem + ".md", f"# Ripple noise robustness, {args.axis}, {obs.name}\n\n{text}\n")
-    noise_figure(obs, th, sw, stem + ".png", f"ripple noise raised, {args.axis}, {obs.name}, "
-                                              f"fault-free at {_middle(sw):g} deg")
-    record_runs(obs, th, sw, stem + ".rrd", "robustness", args.axis, {
+    _write(stem + ".md", f"# Ripple noise robustness, {args.axis}, {_name(det)}\n\n{text}\n")
+    noise_figure(sw, stem + ".png", f"ripple noise raised, {args.axis}, {_name(det)}, "
+                                    f"fault-free at {_middle(sw):g} deg")
+    record_runs(sw, stem + ".rrd", "robustness", args.axis, {
         f"noise_plus{round(100 * (sw.cases[b].get('axis/wheel.ripple_scale', 1.0) - 1.0))}": b
         for b in _at(sw, _middle(sw))})
     print(text)
@@ -123,7 +123,7 @@ def _at(sw, setpoint: float) -> list[int]:
     return [b for b, c in enumerate(sw.cases) if c["setpoint_deg"] == setpoint]
 
 
-def noise_figure(obs, th, sw, path: str, title: str) -> None:
+def noise_figure(sw, path: str, title: str) -> None:
     """Filtered residuals of every ripple increase at the middle setpoint, with the band."""
     import matplotlib
 
@@ -132,7 +132,10 @@ def noise_figure(obs, th, sw, path: str, title: str) -> None:
 
     from acsflow.runtime.results import atomic_write
 
-    filt, up, lo, dec = _decided(obs, th, sw)
+    from acsflow.fdi.study import decided
+
+    v = decided(sw)
+    filt, up, lo = v.filtered, v.upper, v.lower
     t = sw.time_min
     fig, ax = plt.subplots(figsize=(9, 4))
     rows = _at(sw, _middle(sw))
@@ -158,11 +161,11 @@ def noise_figure(obs, th, sw, path: str, title: str) -> None:
 def cmd_bank(args) -> int:
     from acsflow.fdi import bank
 
-    obs = observer(args)
-    text = bank.markdown(bank.evaluate(args.axis, obs, progress=not args.quiet))
+    det = observer(args)
+    text = bank.markdown(bank.evaluate(args.axis, det, progress=not args.quiet))
     os.makedirs(args.out, exist_ok=True)
     path = os.path.join(args.out, f"bank_{args.axis}.md")
-    _write(path, f"# Bank of detectors over 0-30 deg, {args.axis}, {obs.name}\n\n{text}\n")
+    _write(path, f"# Bank of detectors over 0-30 deg, {args.axis}, {_name(det)}\n\n{text}\n")
     print(text)
     print(f"wrote {path}")
     return 0
@@ -174,18 +177,7 @@ def _write(path: str, text: str) -> None:
     atomic_write(path, lambda fh: fh.write(text.encode()))
 
 
-def _decided(obs, th, sw):
-    from acsflow.fdi.decision import minutes_since_change, moving_average
-    from acsflow.fdi.study import setpoints
-
-    r = obs.residual(sw)
-    dec = th.decide(r, setpoints(sw), sw.time_min)
-    since = minutes_since_change(setpoints(sw), sw.sample_s)
-    return (moving_average(r, th.window), np.interp(since, th.times_min, th.upper),
-            np.interp(since, th.times_min, th.lower), dec)
-
-
-def figure(obs, th, sw, kind: str, path: str, title: str) -> None:
+def figure(sw, kind: str, path: str, title: str) -> None:
     """Filtered residual and band of every fault value at the middle setpoint (5 deg of
     2.5-7.5), one panel each."""
     import matplotlib
@@ -197,24 +189,23 @@ def figure(obs, th, sw, kind: str, path: str, title: str) -> None:
     from acsflow.fdi.tables import UNIT
     from acsflow.runtime.results import atomic_write
 
-    filt, up, lo, dec = _decided(obs, th, sw)
+    v = study.decided(sw)
     rows = _at(sw, _middle(sw))
     t = sw.time_min
     fig, axes = plt.subplots(len(rows), 1, figsize=(9, 2.0 * len(rows)), sharex=True)
     head, unit, _ = UNIT[kind]
     for ax, b in zip(np.atleast_1d(axes), rows, strict=True):
         _, value = study.fault_of(sw.cases[b])
-        ax.plot(t, filt[b], lw=1.0, label="filtered residual")
-        ax.plot(t, up[b], "r--", lw=0.8, label="thresholds")
-        ax.plot(t, lo[b], "r--", lw=0.8)
-        flagged = dec.flag[b].astype(bool)
-        if flagged.any():
-            ax.fill_between(t, 0, 1, where=flagged, transform=ax.get_xaxis_transform(),
+        ax.plot(t, v.filtered[b], lw=1.0, label="filtered residual")
+        ax.plot(t, v.upper[b], "r--", lw=0.8, label="thresholds")
+        ax.plot(t, v.lower[b], "r--", lw=0.8)
+        if v.flag[b].any():
+            ax.fill_between(t, 0, 1, where=v.flag[b], transform=ax.get_xaxis_transform(),
                             color="orange", alpha=0.2, label="fault flag")
         for edge in (100, 120, 160):
             ax.axvline(edge, color="k", lw=0.5, ls=":")
         late = t > 60
-        span = np.concatenate([filt[b, late], up[b, late], lo[b, late]])
+        span = np.concatenate([v.filtered[b, late], v.upper[b, late], v.lower[b, late]])
         pad = 0.1 * (span.max() - span.min() + 1e-12)
         ax.set_ylim(span.min() - pad, span.max() + pad)
         ax.set_ylabel(f"{head} {value:g} {unit}", fontsize=8)
@@ -227,17 +218,15 @@ def figure(obs, th, sw, kind: str, path: str, title: str) -> None:
     plt.close(fig)
 
 
-def record_runs(obs, th, sw, path: str, name: str, axis: str, runs: dict[str, int]) -> None:
+def record_runs(sw, path: str, name: str, axis: str, runs: dict[str, int]) -> None:
     """A Rerun recording of the labelled scenarios ``runs`` (label -> index) of a sweep."""
     from acsflow.fdi import recording as rec
 
-    filt, up, lo, dec = _decided(obs, th, sw)
-    rec.write(path, name, sw.time_s, {
-        label: {axis: rec.axis_series(sw, b, filt[b], up[b], lo[b], dec.flag[b])}
-        for label, b in runs.items()})
+    rec.write(path, name, sw.time_s, {label: {axis: rec.axis_series(sw, b)}
+                                      for label, b in runs.items()})
 
 
-def recording(obs, th, sw, kind: str, path: str, axis: str) -> None:
+def recording(sw, kind: str, path: str, axis: str) -> None:
     """The fault runs at the middle setpoint, one per fault value."""
     from acsflow.fdi import study
     from acsflow.fdi.tables import UNIT
@@ -246,7 +235,7 @@ def recording(obs, th, sw, kind: str, path: str, axis: str) -> None:
     for b in _at(sw, _middle(sw)):
         _, value = study.fault_of(sw.cases[b])
         runs[f"{kind}_{value:g}{UNIT[kind][1]}".replace(".", "p")] = b
-    record_runs(obs, th, sw, path, f"table_{kind}", axis, runs)
+    record_runs(sw, path, f"table_{kind}", axis, runs)
 
 
 def add_study_commands(sub) -> None:

@@ -3,9 +3,10 @@
     acsflow fdi isolation                      # section 4.1.3, diagrams/isolation.yaml
     acsflow fdi case F1|F2 [--case 1|2|3]      # section 4.2, diagrams/patterns/*.yaml
 
-Observers: models/roll.npz, pitch.npz, yaw.npz (``--models DIR``), or a rival on every
-axis (``--detector linear|baseline|gru``), each with the recall thresholds of its axis
-(fdi/study.py). Writes Markdown, a PNG and a Rerun recording into
+Detectors in the loop (diagrams/fdi/acs.yaml): the ATDNNs of models/roll.npz, pitch.npz,
+yaw.npz (``--models DIR``), or a rival on every axis (``--detector linear|baseline|gru``,
+``A&B``), each with the recall thresholds of its axis's design runs (fdi/study.py); the
+patterns' default ATDNNs decide with the committed curves of the pattern files. Writes Markdown, a PNG and a Rerun recording into
 ``--out`` (default out/fdi) and prints every declared fault against the truth.
 """
 
@@ -15,23 +16,20 @@ import os
 
 import numpy as np
 
-from acsflow.fdi.detectors import DETECTORS, known
+from acsflow.fdi.detectors import DETECTORS, Detector, known
 from acsflow.fdi.scoring import already_flagged, declarations, match
 from acsflow.fdi.threeaxis import AXES
 
 
-def bank(args):
-    """Observers and threshold curves of the three axes (threeaxis.observer_bank)."""
+def _errors(func, args, *rest):
+    """``func(*rest)`` with a missing model file as a one-line CLIError."""
     from acsflow.cli import CLIError
-    from acsflow.fdi.threeaxis import observer_bank
 
     try:
-        observers, thresholds, _ = observer_bank(args.models, progress=not args.quiet,
-                                                 name=args.detector)
+        return func(*rest)
     except ValueError as exc:
         raise CLIError(f"--detector {args.detector}: {exc} (make models writes "
                        f"{args.models}/AXIS.npz, acsflow fdi train-gru the GRUs)") from None
-    return observers, thresholds
 
 
 def report_lines(pairs, extra, views=None, b: int = 0) -> list[str]:
@@ -56,72 +54,68 @@ def report_lines(pairs, extra, views=None, b: int = 0) -> list[str]:
 
 
 def cmd_isolation(args) -> int:
-    from acsflow.fdi import threeaxis
+    from acsflow.fdi import threeaxis, views
 
-    observers, thresholds = bank(args)
-    sw = threeaxis.isolation(progress=not args.quiet)
-    views = threeaxis.observe(sw, observers, thresholds)
+    sw = _errors(threeaxis.isolation, args, Detector(args.detector, args.models),
+                 "isolation", not args.quiet)
+    decided = views.views(sw)
     faults = threeaxis.isolation_faults()
     lines = ["# Fault isolation (section 4.1.3): roll V_bus 8 -> 3 V at 80 min, pitch current "
              "1 -> 0.3 A at 120 min, yaw healthy", ""]
     for b, c in enumerate(sw.cases):
-        pairs, extra = match(declarations(views, b), faults)
+        pairs, extra = match(declarations(decided, b), faults)
         lines += [f"## all axes at {c['setpoint_deg']:g} deg", ""]
-        lines += report_lines(pairs, extra, views, b)
+        lines += report_lines(pairs, extra, decided, b)
         lines += [""]
     os.makedirs(args.out, exist_ok=True)
     stem = os.path.join(args.out, "isolation" + _suffix(args))
     _write(stem + ".md", "\n".join(lines) + "\n")
-    figure(sw, views, 1, stem + ".png", "isolation, 5 deg: faults on roll (80 min) and "
-                                         f"pitch (120 min), yaw healthy; detector {args.detector}")
-    recording(sw, views, stem + ".rrd", "isolation",
+    figure(sw, decided, 1, stem + ".png", "isolation, 5 deg: faults on roll (80 min) and "
+                                          f"pitch (120 min), yaw healthy; detector {args.detector}")
+    recording(sw, stem + ".rrd", "isolation",
               {f"sp{c['setpoint_deg']:g}".replace(".", "p"): b for b, c in enumerate(sw.cases)})
     print("\n".join(lines))
     print(f"wrote {stem}.md, .png, .rrd")
     return 0
 
 
-def in_loop(args) -> bool:
-    """The pattern diagram's own detectors answer: the ATDNN with the committed models."""
-    from acsflow.fdi.sweep import ROOT
+def pattern_detector(args) -> Detector | None:
+    """None for the pattern diagram's own detectors (the ATDNN with the committed models),
+    else the detector to put in its slot."""
+    from acsflow.fdi.detectors import MODELS_DIR
 
-    return args.detector == "atdnn" and \
-        os.path.abspath(args.models) == os.path.join(ROOT, "models")
+    own = args.detector == "atdnn" and os.path.abspath(args.models) == MODELS_DIR
+    return None if own else Detector(args.detector, args.models)
 
 
 def cmd_case(args) -> int:
-    from acsflow.fdi import scoring, threeaxis
+    from acsflow.fdi import scoring, threeaxis, views
 
     cases = tuple(args.case) if args.case else (1, 2, 3)
-    if in_loop(args):  # the detectors inside diagrams/patterns/*.yaml (diagrams/fdi/)
-        sw = threeaxis.case_study(args.pattern, progress=not args.quiet)
-        views = threeaxis.views_of_run(sw)
-    else:  # another detector: residuals offline from the logged telemetry
-        observers, thresholds = bank(args)
-        sw = threeaxis.case_study(args.pattern, progress=not args.quiet)
-        views = threeaxis.observe(sw, observers, thresholds)
-    lines = [f"# Fault pattern {args.pattern} (section 4.2), three {args.detector} observers",
+    sw = _errors(threeaxis.case_study, args, args.pattern, (1, 2, 3), pattern_detector(args),
+                 not args.quiet)
+    decided = views.views(sw)
+    lines = [f"# Fault pattern {args.pattern} (section 4.2), three {args.detector} detectors",
              ""]
     for case in cases:
         b = case - 1
-        pairs, extra = match(declarations(views, b), threeaxis.truth(args.pattern, case))
+        pairs, extra = match(declarations(decided, b), threeaxis.truth(args.pattern, case))
         faulty = ", ".join(threeaxis.CASES[case])
         lines += [f"## case {case}: faulty wheels {faulty}", ""]
-        lines += report_lines(pairs, extra, views, b)
+        lines += report_lines(pairs, extra, decided, b)
         lines += ["", "Attitude error above 90 deg: " + ("; ".join(
             f"{a} {s:.0f}-" + (f"{e:.0f} min" if e is not None else "end (not recovered)")
             for a, s, e in threeaxis.drifts(sw, b)) or "never"), ""]
     os.makedirs(args.out, exist_ok=True)
     stem = os.path.join(args.out, f"case_{args.pattern}" + _suffix(args))
     _write(stem + ".md", "\n".join(lines) + "\n")
-    scored = [scoring.rows(views, c - 1, threeaxis.truth(args.pattern, c)) for c in cases]
+    scored = [scoring.rows(decided, c - 1, threeaxis.truth(args.pattern, c)) for c in cases]
     scoring.write_csv([r for f, _ in scored for r in f], stem + "_faults.csv")
     scoring.write_csv([a for _, e in scored for a in e], stem + "_false_alarms.csv")
-    figure(sw, views, cases[0] - 1, stem + ".png",
+    figure(sw, decided, cases[0] - 1, stem + ".png",
            f"{args.pattern} case {cases[0]} (faulty: {', '.join(threeaxis.CASES[cases[0]])}), "
            f"detector {args.detector}")
-    recording(sw, views, stem + ".rrd", f"case_{args.pattern}",
-              {f"case{c}": c - 1 for c in cases})
+    recording(sw, stem + ".rrd", f"case_{args.pattern}", {f"case{c}": c - 1 for c in cases})
     print("\n".join(lines))
     print(f"wrote {stem}.md, .png, .rrd, _faults.csv, _false_alarms.csv")
     return 0
@@ -146,14 +140,16 @@ def cmd_declared(args) -> int:
     from acsflow.cli import CLIError
     from acsflow.fdi import threeaxis
 
+    from acsflow.fdi import views as fdi_views
+
     try:
         sw = sweep_of_results(args.result)
-        views = threeaxis.views_of_run(sw)
+        views = fdi_views.views(sw)
     except (OSError, ValueError, KeyError) as exc:
         raise CLIError(f"{args.result}: not the result of a run with detectors "
                        f"(diagrams/fdi/acs.yaml; {type(exc).__name__}: {exc})") from None
     lines = []
-    for b in range(sw[threeaxis.FDI_SIGNALS[-1]].shape[0]):
+    for b in range(sw["fdi.flag"].shape[0]):
         declared = declarations(views, b)
         if args.pattern:
             pairs, extra = match(declared, threeaxis.truth(args.pattern, args.case))
@@ -165,7 +161,7 @@ def cmd_declared(args) -> int:
                 f"{d['onset_min']:.1f} min, {d['magnitude']})" for d in declared] + [""]
     print("\n".join(lines))
     if args.rerun:
-        recording(sw, views, args.rerun, "run", {f"scenario{b}": b for b in range(len(sw.cases))})
+        recording(sw, args.rerun, "run", {f"scenario{b}": b for b in range(len(sw.cases))})
         print(f"wrote {args.rerun}")
     return 0
 
@@ -198,7 +194,6 @@ def figure(sw, views, b: int, path: str, title: str) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from acsflow.fdi.decision import minutes_since_change
     from acsflow.runtime.results import atomic_write
 
     t = sw.time_min
@@ -213,7 +208,7 @@ def figure(sw, views, b: int, path: str, title: str) -> None:
         r.plot(t, v.filtered[b], lw=0.8, label="filtered residual")
         r.plot(t, v.upper[b], "r--", lw=0.6, label="thresholds")
         r.plot(t, v.lower[b], "r--", lw=0.6)
-        flag = v.decision.flag[b].astype(bool)
+        flag = v.flag[b]
         if flag.any():
             r.fill_between(t, 0, 1, where=flag, transform=r.get_xaxis_transform(),
                            color="orange", alpha=0.25, label="fault flag")
@@ -223,8 +218,8 @@ def figure(sw, views, b: int, path: str, title: str) -> None:
                            color="k", alpha=0.5, label="fault applied")
         # symlog: the band (~1e-6 N m) and a fault's residual (1e-4 to 1e-2) both visible;
         # the band right after a setpoint change (wide, minutes long) is clipped
-        settled = minutes_since_change(sw["acs.setpoint"][b:b + 1, :, i], sw.sample_s)[0] > 30
-        half = np.median(0.5 * (v.upper[b] - v.lower[b])[settled])
+        half = np.median(0.5 * (v.upper[b] - v.lower[b]))  # the settled band
+        settled = 0.5 * (v.upper[b] - v.lower[b]) < 4 * half
         r.set_yscale("symlog", linthresh=4 * half)
         peak = np.max(np.abs(v.filtered[b][settled]))
         r.set_ylim(-1.5 * peak - 8 * half, 1.5 * peak + 8 * half)
@@ -239,17 +234,12 @@ def figure(sw, views, b: int, path: str, title: str) -> None:
     plt.close(fig)
 
 
-def recording(sw, views, path: str, name: str, runs: dict[str, int]) -> None:
+def recording(sw, path: str, name: str, runs: dict[str, int]) -> None:
     from acsflow.fdi import recording as rec
 
-    out = {}
-    for label, b in runs.items():
-        out[label] = {}
-        for i, axis in enumerate(AXES):
-            v = views[axis]
-            out[label][axis] = rec.axis_series(sw, b, v.filtered[b], v.upper[b], v.lower[b],
-                                               v.decision.flag[b], rec.ACS_NAMES, component=i)
-    rec.write(path, name, sw.time_s, out)
+    rec.write(path, name, sw.time_s, {
+        label: {axis: rec.axis_series(sw, b, rec.ACS_NAMES, component=i)
+                for i, axis in enumerate(AXES)} for label, b in runs.items()})
 
 
 def add_threeaxis_commands(sub) -> None:

@@ -2,12 +2,13 @@
 # one detector per wheel (a residual generator slot + the decision chain of Figure 3.8),
 # each reading its own axis of the acs.yaml vectors, so a flag names the faulty wheel
 # (isolation). Used as a subsystem beside ../acs.yaml (patterns/F1.yaml, F2.yaml); the
-# detector of an axis is chosen by its `type:` line (detectors/atdnn.yaml, linear.yaml,
-# baseline.yaml). Vectors are [roll, pitch, yaw].
+# detectors are chosen by the `detector` parameter, the `type:` of the three (detectors/
+# atdnn.yaml, linear.yaml, baseline.yaml, ...; give each its *_curves). Vectors are [roll, pitch, yaw].
 schema: 1
 diagram: fdi_acs
 description: three detectors, one per wheel, on the coupled ACS's telemetry
 parameters:
+  detector: detectors/atdnn.yaml   # every wheel's residual generator (detectors/*.yaml)
   roll_model: ../../models/roll.npz
   roll_curves: ../../models/roll_thresholds.npz
   roll_linear_curves: ../../models/roll_linear_thresholds.npz
@@ -30,21 +31,25 @@ outports:
   filtered: filtered.y
   upper: upper.y
   lower: lower.y
+  outside: outside.y
   flag: flag.y
+  onset_min: onset.y
 blocks:
   command_split: {type: Demux}
   clipped_split: {type: Demux}
   torque_split: {type: Demux}
   speed_split: {type: Demux}
   setpoint_split: {type: Demux}
-  detect_roll: {type: detectors/atdnn.yaml, params: {model: $roll_model, curves: $roll_curves, temperature_c: $temperature_c, sample_s: $sample_s, start_s: $sample_s}}
-  detect_pitch: {type: detectors/atdnn.yaml, params: {model: $pitch_model, curves: $pitch_curves, temperature_c: $temperature_c, sample_s: $sample_s, start_s: $sample_s}}
-  detect_yaw: {type: detectors/atdnn.yaml, params: {model: $yaw_model, curves: $yaw_curves, temperature_c: $temperature_c, sample_s: $sample_s, start_s: $sample_s}}
+  detect_roll: {type: $detector, params: {model: $roll_model, curves: $roll_curves, temperature_c: $temperature_c, sample_s: $sample_s, start_s: $sample_s}}
+  detect_pitch: {type: $detector, params: {model: $pitch_model, curves: $pitch_curves, temperature_c: $temperature_c, sample_s: $sample_s, start_s: $sample_s}}
+  detect_yaw: {type: $detector, params: {model: $yaw_model, curves: $yaw_curves, temperature_c: $temperature_c, sample_s: $sample_s, start_s: $sample_s}}
   residual: {type: Mux}
   filtered: {type: Mux}
   upper: {type: Mux}
   lower: {type: Mux}
+  outside: {type: Mux}
   flag: {type: Mux}
+  onset: {type: Mux}
 connections:
   - command_split.x -> detect_roll.command
   - clipped_split.x -> detect_roll.clipped
@@ -55,7 +60,9 @@ connections:
   - detect_roll.filtered -> filtered.a
   - detect_roll.upper -> upper.a
   - detect_roll.lower -> lower.a
+  - detect_roll.outside -> outside.a
   - detect_roll.flag -> flag.a
+  - detect_roll.onset_min -> onset.a
   - command_split.y -> detect_pitch.command
   - clipped_split.y -> detect_pitch.clipped
   - torque_split.y -> detect_pitch.torque
@@ -65,7 +72,9 @@ connections:
   - detect_pitch.filtered -> filtered.b
   - detect_pitch.upper -> upper.b
   - detect_pitch.lower -> lower.b
+  - detect_pitch.outside -> outside.b
   - detect_pitch.flag -> flag.b
+  - detect_pitch.onset_min -> onset.b
   - command_split.z -> detect_yaw.command
   - clipped_split.z -> detect_yaw.clipped
   - torque_split.z -> detect_yaw.torque
@@ -75,6 +84,8 @@ connections:
   - detect_yaw.filtered -> filtered.c
   - detect_yaw.upper -> upper.c
   - detect_yaw.lower -> lower.c
+  - detect_yaw.outside -> outside.c
   - detect_yaw.flag -> flag.c
+  - detect_yaw.onset_min -> onset.c
 simulation: {dt: 6.0, duration: 600.0, integrator: euler, seed: 0}
 log: {every: 6.0, signals: [residual.y, filtered.y, flag.y]}

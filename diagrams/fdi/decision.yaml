@@ -19,6 +19,7 @@ outports:
   upper: band.upper
   lower: band.lower
   outside: band.outside
+  since_min: band.since_min   # min since the last setpoint change (the curves' abscissa)
   flag: decision.flag
   onset_min: decision.onset_min
 blocks:

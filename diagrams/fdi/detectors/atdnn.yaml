@@ -24,7 +24,9 @@ outports:
   upper: decision.upper
   lower: decision.lower
   outside: decision.outside
+  since_min: decision.since_min
   flag: decision.flag
+  onset_min: decision.onset_min
 blocks:
   speed_mean: {type: IntervalMean, params: {period_s: $sample_s, start_s: $start_s}}
   reference:  {type: TrimReference, params: {temperature_c: $temperature_c}}

@@ -6,6 +6,7 @@ schema: 1
 diagram: linear
 description: linear-wheel residual generator and decision chain of one wheel
 parameters:
+  model: none                               # not read: this generator has no trained file
   curves: ../../../models/yaw_linear_thresholds.npz   # its threshold curves
   temperature_c: 23.0
   sample_s: 6.0
@@ -22,7 +23,9 @@ outports:
   upper: decision.upper
   lower: decision.lower
   outside: decision.outside
+  since_min: decision.since_min
   flag: decision.flag
+  onset_min: decision.onset_min
 blocks:
   speed_mean: {type: IntervalMean, params: {period_s: $sample_s, start_s: $start_s}}
   reference:  {type: TrimReference, params: {temperature_c: $temperature_c}}
