@@ -27,6 +27,7 @@ DURATION_MIN = 3000.0
 
 def main(out: str, duration_min: float = DURATION_MIN) -> int:
     from acsflow.fdi import threeaxis
+    from acsflow.fdi import views as fdi_views
     from acsflow.fdi.scoring import declarations, match
     from acsflow.fdi.sweep import simulate
     from acsflow.fdi_commands.threeaxis import figure, recording, report_lines
@@ -40,7 +41,7 @@ def main(out: str, duration_min: float = DURATION_MIN) -> int:
                   duration_s=60.0 * duration_min,
                   signals=threeaxis.ACS_SIGNALS + threeaxis.FDI_SIGNALS,
                   cache_dir=os.path.join(out, "cache"), label="demo", refresh=True)
-    views = threeaxis.views_of_run(sw)
+    views = fdi_views.views(sw)
     faults = [f for f in threeaxis.truth(PATTERN, 1) if f["onset_min"] < duration_min]
     pairs, extra = match(declarations(views, 0), faults)
     print("\n".join(report_lines(pairs, extra, views, 0)))
@@ -48,11 +49,11 @@ def main(out: str, duration_min: float = DURATION_MIN) -> int:
     print(f"declared {found} of {len(pairs)} faults, {len(extra)} false alarms (8 -> 5 V, "
           "1 -> 0.5 A and 0.6 A are below what the thesis detects, too)")
     arrays = {"time_s": sw.time_s, **{k.replace(".", "_"): v[0] for k, v in sw.signals.items()},
-              **{f"{a}_flag": v.decision.flag[0] for a, v in views.items()},
+              **{f"{a}_flag": v.flag[0] for a, v in views.items()},
               **{f"{a}_residual": v.filtered[0] for a, v in views.items()}}
     atomic_write(os.path.join(out, "demo.npz"), lambda fh: np.savez(fh, **arrays))
     rrd, png = os.path.join(out, "demo.rrd"), os.path.join(out, "demo.png")
-    recording(sw, views, rrd, "demo", {"F1_case1": 0})
+    recording(sw, rrd, "demo", {"F1_case1": 0})
     figure(sw, views, 0, png, f"acsflow demo: {PATTERN} case 1, faults on the yaw wheel, "
                               "three ATDNN observers")
     print(f"wrote {out}/demo.npz, {rrd}, {png} in {time.perf_counter() - started:.0f} s")

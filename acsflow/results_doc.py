@@ -16,15 +16,22 @@ import sys
 
 import numpy as np
 
-from acsflow.fdi import compare, plant, study, tables, threeaxis
-from acsflow.fdi.detectors import STEADY_LEVELS_V, steady_gain
+from acsflow.fdi import compare, plant, study, tables, threeaxis, views
+from acsflow.fdi.detectors import STEADY_LEVELS_V, Detector, steady_gain
+from acsflow.fdi.model import load_model
 from acsflow.fdi.scoring import already_flagged, declarations, match
 from acsflow.fdi.sweep import ROOT
 
 AXIS = "yaw"  # the thesis's observed axis for Tables 4.1-4.6
 
 
-def false_alarm_section(obs, ths) -> list[str]:
+def _curves(det: Detector, ths: dict) -> dict:
+    """Each axis's threshold file (written to the cache) for the in-loop runs."""
+    return {a: study.curves_file(th, f"{a}_{det.name.replace('&', '+')}")
+            for a, th in ths.items()}
+
+
+def false_alarm_section(det, ths) -> list[str]:
     lines = ["## Zero false alarms: fault-free runs never seen by the thresholds", "",
              f"Thresholds per axis from {len(study.design_cases('yaw'))} fault-free runs "
              "(setpoints 2.5-7.5 deg in 0.5 deg steps x initial wheel speeds 20, 25, 30 rad/s "
@@ -33,29 +40,31 @@ def false_alarm_section(obs, ths) -> list[str]:
              "each with an initial wheel speed drawn from 20-30 rad/s).", "",
              "| axis | observer input | window | alpha up / low | std floor (N m) "
              "| false alarms |", "|---|---|---|---|---|---|"]
+    files = _curves(det, ths)
     for axis in threeaxis.AXES:
-        check = study.run(study.check_cases(axis), f"check_{axis}")
-        fa = study.false_alarms(obs[axis], ths[axis], check)
+        check = study.run(study.check_cases(axis), f"check_{axis}_recall", det, axis,
+                          files[axis])
+        fa = study.false_alarms(check)
         th = ths[axis]
-        lines.append(f"| {axis} | {obs[axis].model.exo_input} | {th.window} | "
+        lines.append(f"| {axis} | {load_model(det.model_of(axis)).exo_input} | {th.window} | "
                      f"{th.alpha_upper:+.2f} / {th.alpha_lower:+.2f} | {th.std_floor:.3g} | "
                      f"{int(fa.sum())} / {fa.size} |")
     return lines + [""]
 
 
-def tables_section(obs, ths, designs, folder: str) -> list[str]:
+def tables_section(det, ths, folder: str) -> list[str]:
     lines = ["## Tables 4.1-4.4: one fault at t = 100 min, yaw", "",
              "Cells: setpoints (of 11) with the fault detected in the phase (D or D but "
              "ambiguous), and the mean delay from the phase start of those that state one "
              "(T.P. 100-120 min, I.P. 120-160, S.S. > 160). Ours | thesis. Full tables, "
              "cell by cell with the thesis's cell under ours: docs/results/table_*.md.", ""]
-    o = obs[AXIS]
     for kind in ("vbus", "current"):
-        sw = study.run(study.fault_cases(AXIS, kind), f"faults_{AXIS}_{kind}")
         for approach in ("recall", "training"):
             th = ths[AXIS] if approach == "recall" else study.design_thresholds(
-                o, designs[AXIS], approach)
-            rows = tables.fault_table(o, th, sw, kind)
+                det, AXIS, approach)
+            sw = study.run(study.fault_cases(AXIS, kind), f"faults_{AXIS}_{kind}_{approach}",
+                           det, AXIS, study.curves_file(th, f"{AXIS}_{det.name}_{approach}"))
+            rows = tables.fault_table(sw, kind)
             name = f"table_{compare.TABLE[kind, approach].replace('.', '_')}"
             full = tables.markdown(rows, kind, tables.thesis_cells(kind, approach))
             _write(os.path.join(folder, name + ".md"),
@@ -69,11 +78,11 @@ def tables_section(obs, ths, designs, folder: str) -> list[str]:
     return lines
 
 
-def knife_edge_section(obs, ths) -> list[str]:
+def knife_edge_section(det, ths) -> list[str]:
     """1 -> 0.4 A as a function of the wheel speed (reaction_wheel.md 1.7)."""
-
-    sw = study.run(study.knife_edge_cases(AXIS), f"knife_{AXIS}")
-    rows = tables.fault_table(obs[AXIS], ths[AXIS], sw, "current")
+    sw = study.run(study.knife_edge_cases(AXIS), f"knife_{AXIS}", det, AXIS,
+                   _curves(det, ths)[AXIS])
+    rows = tables.fault_table(sw, "current")
     lines = ["### Current 1 -> 0.4 A against the initial wheel speed (yaw)", "",
              "The limit binds only where the friction needs more than 0.4 A, above "
              "(0.4 k_t - tau_c)/tau_v = 25.0 rad/s (reaction_wheel.md 1.7); the thesis "
@@ -88,24 +97,24 @@ def knife_edge_section(obs, ths) -> list[str]:
     return lines + [""]
 
 
-def robustness_section(obs, ths) -> list[str]:
-    sw = study.run(study.noise_cases(AXIS), f"noise_{AXIS}")
-    rows = tables.robustness_rows(obs[AXIS], ths[AXIS], sw)
+def robustness_section(det, ths) -> list[str]:
+    sw = study.run(study.noise_cases(AXIS), f"noise_{AXIS}", det, AXIS, _curves(det, ths)[AXIS])
+    rows = tables.robustness_rows(sw)
     text = tables.robustness_markdown(rows)
     return ["## Table 4.5: ripple noise raised 10-100 %, fault-free, yaw at 3, 4, 5 deg", "",
             compare.robustness_side_by_side(rows), "", text.splitlines()[-1]
             + " (thesis: up to +70 %).", ""]
 
 
-def isolation_section(obs, ths) -> list[str]:
-    sw = threeaxis.isolation()
-    views = threeaxis.observe(sw, obs, ths)
+def isolation_section(det) -> list[str]:
+    sw = threeaxis.isolation(det)
+    decided = views.views(sw)
     lines = ["## Isolation (4.1.3): roll V_bus 8 -> 3 V from 80 min, pitch 1 -> 0.3 A from "
              "120 min, yaw healthy (coupled three-axis diagram)", "",
              "| setpoint | roll declared (min) | pitch declared (min) | yaw flags |",
              "|---|---|---|---|"]
     for b, c in enumerate(sw.cases):
-        d = declarations(views, b)
+        d = declarations(decided, b)
         first = {a: next((x["time_min"] for x in d if x["axis"] == a), None)
                  for a in threeaxis.AXES}
         yaw = sum(1 for x in d if x["axis"] == "yaw")
@@ -114,7 +123,7 @@ def isolation_section(obs, ths) -> list[str]:
     return lines + [""]
 
 
-def case_section(obs, ths) -> list[str]:
+def case_section(det) -> list[str]:
     thesis = compare.read_thesis("table_4_6.csv")
     lines = ["## Case studies (4.2, Table 4.6): F1 and F2 over 3000 min, three observers", "",
              "Case 1: faults on yaw; case 2: on roll and pitch (yaw healthy); case 3: on all "
@@ -122,18 +131,18 @@ def case_section(obs, ths) -> list[str]:
              "crossing (the thesis's 'Detected with N delay'), 'declared' the 20-min-"
              "confirmed flag. The thesis observed yaw only.", ""]
     for pattern in ("F1", "F2"):
-        sw = threeaxis.case_study(pattern)
-        views = threeaxis.observe(sw, obs, ths)
+        sw = threeaxis.case_study(pattern, detector=det)
+        decided = views.views(sw)
         summary = []
         for case in (1, 2, 3):
             b = case - 1
             lost = threeaxis.lost_min(sw, b)
             end = np.inf if lost is None else lost
-            pairs, extra = match(declarations(views, b), threeaxis.truth(pattern, case))
+            pairs, extra = match(declarations(decided, b), threeaxis.truth(pattern, case))
             pairs = [(f, d) for f, d in pairs if f["onset_min"] < end]
             extra = [d for d in extra if d["time_min"] < end]
             hit = sum(d is not None for _, d in pairs)
-            covered = sum(d is None and already_flagged(views, b, f) is not None
+            covered = sum(d is None and already_flagged(decided, b, f) is not None
                           for f, d in pairs)
             summary.append(f"case {case}: {hit} of {len(pairs)} faults declared"
                            + (f" (+{covered} while the flag of an earlier fault was up)"
@@ -149,7 +158,7 @@ def case_section(obs, ths) -> list[str]:
         for f in threeaxis.truth(pattern, 1):
             cells = []
             for case in (1, 3):
-                rows = threeaxis.fault_rows(views["yaw"], case - 1,
+                rows = threeaxis.fault_rows(decided["yaw"], case - 1,
                                             [g for g in threeaxis.truth(pattern, case)
                                              if g["axis"] == "yaw"], sw.time_min[-1])
                 occ = next(r["occurrence"] for r in rows if r["onset_min"] == f["onset_min"]
@@ -171,9 +180,9 @@ def case_section(obs, ths) -> list[str]:
 def healthy_axis_section(models_dir: str) -> list[str]:
     """Flags on the healthy yaw wheel (isolation study, case 2 of F1/F2) by detector."""
     names = _detectors()
-    sweeps = {"isolation": threeaxis.isolation(), **{p: threeaxis.case_study(p)
-                                                     for p in ("F1", "F2")}}
-    lost = {p: threeaxis.lost_min(sweeps[p], 1) for p in ("F1", "F2")}
+    atdnn = Detector("atdnn", models_dir)
+    lost = {p: threeaxis.lost_min(threeaxis.case_study(p, detector=atdnn), 1)
+            for p in ("F1", "F2")}
     lines = ["## Isolation by detector: the healthy yaw wheel", "",
              "Declarations on the healthy yaw wheel, every detector with its own thresholds "
              "(`acsflow fdi isolation|case --detector NAME`). In case 2 both other wheels "
@@ -190,25 +199,25 @@ def healthy_axis_section(models_dir: str) -> list[str]:
              + ", ".join(f"{1e3 * v:+g}" for v in STEADY_LEVELS_V) + " mV |",
              "|---|---|---|---|---|"]
     for name in names:
-        obs, ths, _ = threeaxis.observer_bank(models_dir, name=name)
-        views = threeaxis.observe(sweeps["isolation"], obs, ths)
-        cells = ["/".join(str(sum(d["axis"] == "yaw" for d in declarations(views, b)))
-                          for b in range(len(sweeps["isolation"].cases)))]
+        det = Detector(name, models_dir)
+        iso = threeaxis.isolation(det)
+        decided = views.views(iso)
+        cells = ["/".join(str(sum(d["axis"] == "yaw" for d in declarations(decided, b)))
+                          for b in range(len(iso.cases)))]
         for p in ("F1", "F2"):
-            views = threeaxis.observe(sweeps[p], obs, ths)
-            t = [f"{d['time_min']:.1f}" for d in declarations(views, 1) if d["axis"] == "yaw"]
+            decided = views.views(threeaxis.case_study(p, detector=det))
+            t = [f"{d['time_min']:.1f}" for d in declarations(decided, 1) if d["axis"] == "yaw"]
             cells.append(", ".join(t) or "none")
-        cells.append("n/a (reads the command only)" if name == "baseline" else
-                     "n/a (a pair)" if "&" in name else
-                     " ".join(f"{g:.2f}" for g in steady_gain(obs["yaw"])))
+        cells.append(" ".join(f"{g:.2f}" for g in steady_gain(load_model(det.model_of("yaw"))))
+                     if name == "atdnn" else "n/a (not an ATDNN)")
         lines.append(f"| {name} | " + " | ".join(cells) + " |")
     return lines + [""]
 
 
-def bank_section(obs) -> list[str]:
+def bank_section(det) -> list[str]:
     from acsflow.fdi import bank
 
-    rows = bank.evaluate(AXIS, obs[AXIS], progress=True)
+    rows = bank.evaluate(AXIS, det, progress=True)
     return ["## Beyond the thesis: a bank of detectors over 0-30 deg (yaw)", "",
             "`acsflow fdi bank`: threshold curves per setpoint range, built from fault-free "
             "steps to setpoints inside it (fdi/bank.py; the network is shared: its input "
@@ -246,7 +255,7 @@ def campaign_section(models_dir: str) -> list[str]:
             "scenario on random axes, kinds and magnitudes, some overlapping in time), random "
             "setpoints 2.5-7.5 deg and wheel speeds 20-30 rad/s. Rivals: 'linear' = the "
             "linear wheel model driven by the referenced command (python-control; "
-            "fdi/rivals.py), 'gru' = a GRU observer (8 hidden) trained on the same data, "
+            "fdi/linear.py), 'gru' = a GRU observer (8 hidden) trained on the same data, "
             "'baseline' = the 6-s command minus the trim (V), each with thresholds built the "
             "same way; 'atdnn&linear' = the ATDNN confirmed by the linear model (a fault "
             "declared after 20 min outside both bands, fdi/detectors.py).", "", text, ""]
@@ -291,16 +300,17 @@ def main(argv=None) -> int:
               "ACSFLOW_THESIS_TABLES to the folder with tables_4_1_to_4_4.csv)",
               file=sys.stderr)
         return 2
-    obs, ths, designs = threeaxis.observer_bank(args.models)
+    det = Detector("atdnn", args.models)
+    ths = {axis: study.design_thresholds(det, axis) for axis in threeaxis.AXES}
     lines = [HEADER]
-    lines += false_alarm_section(obs, ths)
-    lines += tables_section(obs, ths, designs, folder)
-    lines += knife_edge_section(obs, ths)
-    lines += robustness_section(obs, ths)
-    lines += isolation_section(obs, ths)
-    lines += case_section(obs, ths)
+    lines += false_alarm_section(det, ths)
+    lines += tables_section(det, ths, folder)
+    lines += knife_edge_section(det, ths)
+    lines += robustness_section(det, ths)
+    lines += isolation_section(det)
+    lines += case_section(det)
     lines += healthy_axis_section(args.models)
-    lines += bank_section(obs)
+    lines += bank_section(det)
     lines += campaign_section(args.models)
     notes = os.path.join(ROOT, "docs", "results_notes.md")
     if os.path.isfile(notes):

@@ -32,10 +32,23 @@ class RowsParam(Param):
 
 
 class ListParam(Param):
-    """An array parameter that is a flat list of numbers (a single number: a list of one)."""
+    """An array parameter that is a flat list of numbers (a single number: a list of one).
+    Lists of different lengths batch with ``fill`` appended to the shorter ones."""
+
+    fill = 0.0
 
     def as_array(self, value):
         return super().as_array(value).reshape(-1)
+
+    def stack(self, rows):
+        n = max(r.size for r in rows)
+        return np.stack([np.concatenate([r, np.full(n - r.size, self.fill)]) for r in rows])
+
+
+class TimesParam(ListParam):
+    """A list of switching times [min]; padded with +inf, times that never come."""
+
+    fill = np.inf
 
 
 class Disturbance(Block):
@@ -175,7 +188,7 @@ class SetpointSchedule(Block):
     inputs = ()
     outputs = (Out("angle", (), "rad", depends_on=(), doc="setpoint angle"),)
     params = (
-        ListParam("times_min", [], unit="min", kind="array", doc="switching times"),
+        TimesParam("times_min", [], unit="min", kind="array", doc="switching times"),
         ListParam("angles_deg", [], unit="deg", kind="array", doc="setpoints"),
         Param("initial_deg", 0.0, unit="deg", doc="setpoint before the first switch"),
     )

@@ -13,7 +13,6 @@ stays there, so each runs diagrams/fdi/axis.yaml with its range's curves in the 
 
 from __future__ import annotations
 
-
 import numpy as np
 
 from acsflow.fdi import study

@@ -146,7 +146,7 @@ def curves_file(th, name: str, folder: str | None = None):
     folder = folder or CACHE_DIR
     os.makedirs(folder, exist_ok=True)
     if isinstance(th, tuple):
-        return tuple(curves_file(t, f"{name}_{k}", folder) for t, k in zip(th, "ab"))
+        return tuple(curves_file(t, f"{name}_{k}", folder) for t, k in zip(th, "ab", strict=True))
     path = os.path.join(folder, f"curves_{name}.npz")
     th.save(path)
     return path

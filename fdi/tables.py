@@ -1,10 +1,10 @@
 """Tables 4.1-4.4 reproduced: one fault per run, each cell classified by phase.
 
 ``fault_table`` reads the in-loop decisions of every run of a fault sweep (fdi/study.py
-fault_cases) and classifies them into the thesis's transient (100-120 min), intermediate (120-160) and steady-state
-(> 160) phases (fdi/phases.py). ``markdown`` lays the cells out as the thesis does (rows:
-setpoint x phase, columns: fault value) with the thesis's own cell under ours when the
-reference table is given; ``write_csv`` keeps every number.
+fault_cases) and classifies them into the thesis's transient (100-120 min), intermediate
+(120-160) and steady-state (> 160) phases (fdi/phases.py). ``markdown`` lays the cells out
+as the thesis does (rows: setpoint x phase, columns: fault value) with the thesis's own cell
+under ours when the reference table is given; ``write_csv`` keeps every number.
 """
 
 from __future__ import annotations

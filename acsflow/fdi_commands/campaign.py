@@ -7,8 +7,9 @@ The campaign draws random fault schedules (fdi/campaign.py: axis, kind, magnitud
 duration, overlap) over random setpoints, wheel speeds and seeds, simulates every axis of
 every scenario as one batched run of diagrams/fdi/axis.yaml per detector, the detector in
 the loop (the axes couple only through ~1e-8 N*m gyroscopic terms; the coupled diagram is
-checked by ``acsflow fdi isolation``), and scores each detector's in-loop declarations: detection rate, false alarms per
-1000 h, median and 90th-percentile delay, isolation, by kind and magnitude class.
+checked by ``acsflow fdi isolation``), and scores each detector's in-loop declarations:
+detection rate, false alarms per 1000 h, median and 90th-percentile delay, isolation, by
+kind and magnitude class.
 Detectors: ``atdnn`` (models/AXIS.npz), ``linear`` (the linear wheel model, fdi/linear.py),
 ``baseline`` (command minus trim, V), ``gru`` (out/models/AXIS_gru.npz from train-gru).
 """

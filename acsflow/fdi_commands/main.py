@@ -1,9 +1,10 @@
-"""``acsflow fdi ...``: train an ATDNN observer on a simulated data set, recall it on a diagram.
+"""``acsflow fdi ...``: train an ATDNN observer on a simulated data set.
 
     acsflow fdi train --axis yaw --data envelope [--input referenced] [--method adam|thesis]
                       [--restarts 4] [--out models/yaw.npz]
-    acsflow fdi recall --model models/yaw.npz --diagram diagrams/setpoint.yaml
-                       [--set KEY=VALUE] [--batch KEY=V1,V2] --out out/recall.npz
+
+A model recalls inside the diagrams (diagrams/fdi/axis.yaml: ``acsflow run
+diagrams/fdi/axis.yaml --set model=M.npz`` logs its residual ``detect.residual``).
 
 The studies register themselves from study.py (thresholds, table, robustness, bank),
 threeaxis.py (isolation, case, declared) and campaign.py (campaign, train-gru) beside this
@@ -12,7 +13,6 @@ file. Errors are one line with exit code 2 (acsflow.cli.CLIError / ValueError).
 
 from __future__ import annotations
 
-import json
 import os
 
 import numpy as np
@@ -29,7 +29,6 @@ def cmd_train(args) -> int:
     from acsflow.fdi import datasets
     from acsflow.fdi.detectors import STEADY_LEVELS_V, steady_gain
     from acsflow.fdi.model import save_model
-    from acsflow.fdi.study import Observer
     from acsflow.fdi.train import AdamConfig, NetConfig, ThesisConfig, train
 
     out = args.out or os.path.join("models", f"{args.axis}.npz")
@@ -84,7 +83,7 @@ def cmd_train(args) -> int:
               f"{r.val_mse:.3g} ({r.seconds:.0f} s)")
     print(f"chosen: {result.choice} (recurrent validation MSE {result.val_mse:.3g}); "
           f"wrote {out}, {png}")
-    gain = steady_gain(Observer(args.axis, model))
+    gain = steady_gain(model)
     print("steady-state gain (1 = the healthy wheel's k_t*G_d; below it, a sustained load "
           "reads as a fault) at " + ", ".join(f"{1e3 * v:+g}" for v in STEADY_LEVELS_V)
           + " mV above the trim: " + " ".join(f"{g:.2f}" for g in gain))
@@ -121,64 +120,6 @@ def plot_curves(result, path: str, title: str) -> None:
     plt.close(fig)
 
 
-# ----- recall -----
-def recall_records(model, results, prefix: str = "axis/", temperature_c: float = 23.0):
-    """(signals, exo, estimate): the model's recurrent estimate on a simulation's signals.
-
-    The same arithmetic as the ATDNNObserver block (pre-history u0, y0 of the model), run
-    offline on the logged 6-s averages and wheel speed (fdi/inputs.py builds the model's
-    input kind; ``temperature_c`` is the bearing temperature a ``referenced`` model assumes).
-    """
-    from acsflow.fdi.inputs import exo as build_exo
-    from acsflow.fdi.recall import recall
-    from acsflow.fdi.signals import axis_signals
-
-    sig = axis_signals(results, prefix)
-    speed = np.zeros_like(sig.command)
-    if model.exo_input != "command":
-        key = f"{prefix}wheel.speed"
-        if key not in results.signals:
-            raise ValueError(f"the model reads the wheel speed, but the diagram logs no {key}")
-        speed = np.asarray(results.signals[key], np.float64)[1:].T
-    exo = build_exo(model.exo_input, sig.command, speed, temperature_c)
-    estimate = recall(model, exo, exo0=model.u0)
-    return sig, exo, estimate
-
-
-def cmd_recall(args) -> int:
-    from acsflow.cli import load_plan
-    from acsflow.fdi.model import load_model
-    from acsflow.runtime.backends import run
-    from acsflow.runtime.results import atomic_write
-    from acsflow.runtime.scheduler import RunOptions
-
-    if not os.path.isfile(args.model):
-        raise _error(f"{args.model}: no such model file")
-    try:
-        model = load_model(args.model)
-    except ValueError as exc:
-        raise _error(str(exc)) from None
-    plan = load_plan(args)
-    results = run(plan, options=RunOptions(progress=not args.quiet), backend=args.backend)
-    sig, exo, est = recall_records(model, results, args.prefix, args.temperature_c)
-    residual = sig.torque - est
-    meta = {"model": args.model, "diagram": args.diagram, "sets": args.set or [],
-            "batch": args.batch or [], "sample_s": sig.sample_s,
-            "residual": "measured - estimate"}
-    arrays = {"time_s": sig.time_s, "measured": sig.torque, "estimate": est,
-              "residual": residual, "command": sig.command, "setpoint": sig.setpoint,
-              "meta": np.array(json.dumps(meta))}
-    arrays["input"] = exo
-    os.makedirs(os.path.dirname(os.path.abspath(args.out)), exist_ok=True)
-    atomic_write(args.out, lambda fh: np.savez(fh, **arrays))
-    sd = np.std(sig.torque, axis=1)
-    rms = np.sqrt(np.mean(residual ** 2, axis=1))
-    for b in range(plan.batch):
-        print(f"  scenario {b}: residual RMS {rms[b]:.3g} N*m = {rms[b] / sd[b]:.3g} x torque sd")
-    print(f"wrote {args.out}: measured, estimate, residual ({plan.batch} x {sig.time_s.size})")
-    return 0
-
-
 def _keep_argv(func):
     def wrapped(args):
         argv = getattr(args, "argv", [])
@@ -188,12 +129,12 @@ def _keep_argv(func):
 
 
 def add_fdi_commands(subparsers) -> None:
-    """Register ``fdi`` with its subcommands ``train``, ``recall`` and the studies."""
+    """Register ``fdi`` with its subcommand ``train`` and the studies."""
     from acsflow.fdi.datasets import SETS
     from acsflow.fdi.inputs import KINDS
     from acsflow.fdi.plant import AXES
 
-    fdi = subparsers.add_parser("fdi", help="ATDNN observer: train on simulated data, recall")
+    fdi = subparsers.add_parser("fdi", help="FDI: train observers, run the studies")
     sub = fdi.add_subparsers(dest="fdi_command", required=True)
 
     p = sub.add_parser("train", help="train an ATDNN observer for one axis")
@@ -219,21 +160,6 @@ def add_fdi_commands(subparsers) -> None:
                                  "next to it as .png")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_keep_argv(cmd_train))
-
-    p = sub.add_parser("recall", help="simulate a diagram and run a model's recurrent recall")
-    p.add_argument("--model", required=True, help="model file (.npz from fdi train)")
-    p.add_argument("--diagram", required=True, help="diagram file (e.g. diagrams/setpoint.yaml)")
-    p.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a parameter")
-    p.add_argument("--batch", action="append", metavar="KEY=V1,V2,...",
-                   help="one scenario per value")
-    p.add_argument("--duration", type=float, help="override simulation.duration (s)")
-    p.add_argument("--prefix", default="axis/", help="path of the axis loop in the diagram")
-    p.add_argument("--temperature-c", type=float, default=23.0,
-                   help="bearing temperature (degC) a 'referenced' model assumes")
-    p.add_argument("--backend", choices=("compiled", "interpreted"), default="compiled")
-    p.add_argument("--out", required=True, help="FILE.npz: measured, estimate, residual")
-    p.add_argument("--quiet", action="store_true", help="no progress bar")
-    p.set_defaults(func=cmd_recall)
 
     from acsflow.fdi_commands.study import add_study_commands
 

@@ -130,9 +130,8 @@ def noise_figure(sw, path: str, title: str) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from acsflow.runtime.results import atomic_write
-
     from acsflow.fdi.study import decided
+    from acsflow.runtime.results import atomic_write
 
     v = decided(sw)
     filt, up, lo = v.filtered, v.upper, v.lower

@@ -2,12 +2,14 @@
 
     acsflow fdi isolation                      # section 4.1.3, diagrams/isolation.yaml
     acsflow fdi case F1|F2 [--case 1|2|3]      # section 4.2, diagrams/patterns/*.yaml
+    acsflow fdi case FILE.yaml                 # any scenarios (diagrams/scenarios/)
 
 Detectors in the loop (diagrams/fdi/acs.yaml): the ATDNNs of models/roll.npz, pitch.npz,
 yaw.npz (``--models DIR``), or a rival on every axis (``--detector linear|baseline|gru``,
 ``A&B``), each with the recall thresholds of its axis's design runs (fdi/study.py); the
-patterns' default ATDNNs decide with the committed curves of the pattern files. Writes Markdown, a PNG and a Rerun recording into
-``--out`` (default out/fdi) and prints every declared fault against the truth.
+patterns' default ATDNNs decide with the committed curves of the pattern files. Writes
+Markdown, a PNG and a Rerun recording into ``--out`` (default out/fdi) and prints every
+declared fault against the truth.
 """
 
 from __future__ import annotations
@@ -88,9 +90,43 @@ def pattern_detector(args) -> Detector | None:
     return None if own else Detector(args.detector, args.models)
 
 
+def cmd_scenarios(args) -> int:
+    """``acsflow fdi case FILE.yaml``: every scenario of a scenario file as one batch."""
+    from acsflow.cli import CLIError
+    from acsflow.fdi import scenarios, scoring, threeaxis, views
+    from acsflow.runtime.errors import DiagramError
+
+    try:
+        sf = scenarios.load(args.pattern)
+    except DiagramError as exc:
+        raise CLIError(str(exc)) from None
+    sw = _errors(scenarios.run, args, sf, pattern_detector(args), not args.quiet)
+    decided = views.views(sw)
+    stem = os.path.join(args.out, os.path.splitext(os.path.basename(sf.path))[0]
+                        + _suffix(args))
+    lines = [f"# Scenarios of {sf.path}, three {args.detector} detectors", ""]
+    found, alarms = [], []
+    for b, sc in enumerate(sf.scenarios):
+        pairs, extra = match(declarations(decided, b), list(sc.faults))
+        lines += [f"## {sc.name}", ""] + report_lines(pairs, extra, decided, b) + [""]
+        f, a = scoring.rows(decided, b, list(sc.faults))
+        found += f
+        alarms += a
+    os.makedirs(args.out, exist_ok=True)
+    _write(stem + ".md", "\n".join(lines) + "\n")
+    scoring.write_csv(found, stem + "_faults.csv")
+    scoring.write_csv(alarms, stem + "_false_alarms.csv")
+    recording(sw, stem + ".rrd", "scenarios", {sc.name: b for b, sc in enumerate(sf.scenarios)})
+    print("\n".join(lines))
+    print(f"wrote {stem}.md, .rrd, _faults.csv, _false_alarms.csv")
+    return 0
+
+
 def cmd_case(args) -> int:
     from acsflow.fdi import scoring, threeaxis, views
 
+    if args.pattern.endswith((".yaml", ".yml")):
+        return cmd_scenarios(args)
     cases = tuple(args.case) if args.case else (1, 2, 3)
     sw = _errors(threeaxis.case_study, args, args.pattern, (1, 2, 3), pattern_detector(args),
                  not args.quiet)
@@ -139,7 +175,6 @@ def cmd_declared(args) -> int:
     matched against the pattern's faults when --pattern is given."""
     from acsflow.cli import CLIError
     from acsflow.fdi import threeaxis
-
     from acsflow.fdi import views as fdi_views
 
     try:
@@ -164,6 +199,18 @@ def cmd_declared(args) -> int:
         recording(sw, args.rerun, "run", {f"scenario{b}": b for b in range(len(sw.cases))})
         print(f"wrote {args.rerun}")
     return 0
+
+
+def _pattern(text: str) -> str:
+    """argparse type: F1, F2 or an existing scenario file."""
+    import argparse
+
+    if text in ("F1", "F2"):
+        return text
+    if text.endswith((".yaml", ".yml")) and os.path.isfile(text):
+        return text
+    raise argparse.ArgumentTypeError(f"{text!r} is neither F1, F2 nor a scenario file "
+                                     "(FILE.yaml)")
 
 
 def detector_name(text: str) -> str:
@@ -254,8 +301,10 @@ def add_threeaxis_commands(sub) -> None:
     p = sub.add_parser("isolation", help="section 4.1.3: faults on roll and pitch, yaw clean")
     common(p)
     p.set_defaults(func=cmd_isolation)
-    p = sub.add_parser("case", help="section 4.2: fault pattern F1 or F2, cases 1-3")
-    p.add_argument("pattern", choices=("F1", "F2"))
+    p = sub.add_parser("case", help="section 4.2: fault pattern F1 or F2 (cases 1-3), or "
+                                    "the scenarios of a scenario file")
+    p.add_argument("pattern", type=_pattern, help="F1, F2 or a scenario file FILE.yaml "
+                                                  "(diagrams/scenarios/, fdi/scenarios.py)")
     p.add_argument("--case", type=int, choices=(1, 2, 3), action="append",
                    help="report this case (repeatable; default all three)")
     common(p)

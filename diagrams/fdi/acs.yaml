@@ -18,7 +18,9 @@ parameters:
   yaw_model: ../../models/yaw.npz
   yaw_curves: ../../models/yaw_thresholds.npz
   yaw_linear_curves: ../../models/yaw_linear_thresholds.npz
-  temperature_c: 23.0          # telemetered bearing temperature, degC
+  roll_temperature_c: 23.0     # telemetered bearing temperatures, degC
+  pitch_temperature_c: 23.0
+  yaw_temperature_c: 23.0
   sample_s: 6.0                # s
 inports:
   command: {to: [command_split.u], value: [0.0, 0.0, 0.0]}
@@ -40,9 +42,9 @@ blocks:
   torque_split: {type: Demux}
   speed_split: {type: Demux}
   setpoint_split: {type: Demux}
-  detect_roll: {type: $detector, params: {model: $roll_model, curves: $roll_curves, temperature_c: $temperature_c, sample_s: $sample_s, start_s: $sample_s}}
-  detect_pitch: {type: $detector, params: {model: $pitch_model, curves: $pitch_curves, temperature_c: $temperature_c, sample_s: $sample_s, start_s: $sample_s}}
-  detect_yaw: {type: $detector, params: {model: $yaw_model, curves: $yaw_curves, temperature_c: $temperature_c, sample_s: $sample_s, start_s: $sample_s}}
+  detect_roll: {type: $detector, params: {model: $roll_model, curves: $roll_curves, temperature_c: $roll_temperature_c, sample_s: $sample_s, start_s: $sample_s}}
+  detect_pitch: {type: $detector, params: {model: $pitch_model, curves: $pitch_curves, temperature_c: $pitch_temperature_c, sample_s: $sample_s, start_s: $sample_s}}
+  detect_yaw: {type: $detector, params: {model: $yaw_model, curves: $yaw_curves, temperature_c: $yaw_temperature_c, sample_s: $sample_s, start_s: $sample_s}}
   residual: {type: Mux}
   filtered: {type: Mux}
   upper: {type: Mux}

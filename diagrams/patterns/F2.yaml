@@ -77,6 +77,8 @@ blocks:
   # the FDI scheme (Figure 3.8) on every wheel: ../fdi/acs.yaml, one detector per axis
   fdi:
     type: ../fdi/acs.yaml
+    params: {roll_temperature_c: $roll_temperature_c, pitch_temperature_c: $pitch_temperature_c,
+             yaw_temperature_c: $yaw_temperature_c}
 connections:
   - acs.command_avg -> fdi.command
   - acs.clipped_avg -> fdi.clipped

@@ -1,0 +1,192 @@
+"""Scenario files: any number of three-axis FDI scenarios, run as one batch.
+
+A scenario file (diagrams/scenarios/*.yaml) is data only::
+
+    schema: 1
+    duration_min: 600              # every scenario of the file (one batch)
+    scenarios:
+      - name: roll_bus_drop         # letters, digits, _
+        setpoints:                  # per axis: [[t_min, deg], ...], the first at t = 0
+          roll: [[0, 3.0], [300, 5.0]]
+        wheels:                     # per axis: initial speed [rad/s], bearing temperature [degC]
+          roll: {omega0: 22.0, temperature_c: 30.0}
+        faults:                     # per axis: any number, lists of any length
+          roll: [{kind: vbus, onset_min: 100, removal_min: 200, value: 4.0}]
+        seed: 3                     # noise seed (default 1)
+
+An axis not given holds 0 deg, starts at 25 rad/s and 23 degC and stays healthy. Each
+scenario becomes overrides of diagrams/fdi/three_axis.yaml (acs.yaml's own per-axis
+schedules), its faults the truth the declarations are scored against (fdi/scoring.py).
+A bad entry is one DiagramError line naming the file, line and key.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+from dataclasses import dataclass
+
+from acsflow.fdi.plant import AXES
+from acsflow.fdi.sweep import ROOT
+from acsflow.runtime.errors import DiagramError, ErrorCollector, Where
+from acsflow.runtime.yamlfile import line_of, load_yaml
+
+DIAGRAM = os.path.join(ROOT, "diagrams", "fdi", "three_axis.yaml")
+KINDS = ("vbus", "current")
+TOP = ("schema", "description", "duration_min", "scenarios")
+ENTRY = ("name", "setpoints", "wheels", "faults", "seed")
+WHEEL = {"omega0": 25.0, "temperature_c": 23.0}
+FAULT = ("kind", "onset_min", "removal_min", "value")
+NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """One scenario: diagram overrides and its true faults (fdi/scoring.py's dicts)."""
+
+    name: str
+    overrides: dict
+    faults: tuple
+
+
+@dataclass(frozen=True)
+class ScenarioFile:
+    path: str
+    duration_min: float
+    scenarios: tuple
+
+
+def _number(v) -> bool:
+    return isinstance(v, int | float) and not isinstance(v, bool) and v == v and abs(v) < 1e300
+
+
+def load(path: str) -> ScenarioFile:
+    """Read and check a scenario file; DiagramError with every problem (file, line, key)."""
+    data = load_yaml(path)
+    errors = ErrorCollector()
+
+    def bad(container, key, where_key: str, msg: str):
+        errors.add(Where(path, line_of(container, key), where_key), msg)
+
+    if not isinstance(data, dict):
+        raise DiagramError([(Where(path, 1, ""), "a scenario file is a mapping of keys")])
+    for key in data:
+        if key not in TOP:
+            bad(data, key, str(key), f"unknown key (keys: {', '.join(TOP)})")
+    if data.get("schema") != 1:
+        bad(data, "schema", "schema", f"schema must be 1, got {data.get('schema')!r}")
+    duration = data.get("duration_min")
+    if not (_number(duration) and duration > 0):
+        bad(data, "duration_min", "duration_min", f"must be a number > 0 (min), got {duration!r}")
+    entries = data.get("scenarios")
+    if not isinstance(entries, list) or not entries:
+        bad(data, "scenarios", "scenarios", "must be a non-empty list of scenarios")
+        entries = []
+    out, names = [], set()
+    for i, entry in enumerate(entries):
+        here = f"scenarios[{i}]"
+        if not isinstance(entry, dict):
+            bad(entries, i, here, "a scenario is a mapping (name, setpoints, wheels, faults)")
+            continue
+        for key in entry:
+            if key not in ENTRY:
+                bad(entry, key, f"{here}.{key}", f"unknown key (keys: {', '.join(ENTRY)})")
+        name = entry.get("name")
+        if not (isinstance(name, str) and NAME.match(name)) or name in names:
+            bad(entry, "name", f"{here}.name", f"a unique name of letters, digits and _, got "
+                                               f"{name!r}")
+        names.add(name)
+        over, faults = {"seed": entry.get("seed", 1)}, []
+        if not (isinstance(over["seed"], int) and not isinstance(over["seed"], bool)
+                and over["seed"] >= 0):
+            bad(entry, "seed", f"{here}.seed", f"an integer >= 0, got {over['seed']!r}")
+        for section in ("setpoints", "wheels", "faults"):
+            table = entry.get(section, {}) or {}
+            if not isinstance(table, dict):
+                bad(entry, section, f"{here}.{section}", "a mapping of axis (roll, pitch, "
+                                                         "yaw) to its entries")
+                continue
+            for axis in table:
+                if axis not in AXES:
+                    bad(table, axis, f"{here}.{section}.{axis}",
+                        f"unknown axis (axes: {', '.join(AXES)})")
+        tables = {s: entry.get(s) if isinstance(entry.get(s), dict) else {}
+                  for s in ("setpoints", "wheels", "faults")}
+        for axis in AXES:
+            sched = tables["setpoints"].get(axis, [[0, 0.0]])
+            key = f"{here}.setpoints.{axis}"
+            rows = sched if isinstance(sched, list) else []
+            ok = bool(rows) and all(isinstance(r, list) and len(r) == 2
+                                    and all(map(_number, r)) for r in rows)
+            if ok and (rows[0][0] != 0 or any(b[0] <= a[0] for a, b in zip(rows, rows[1:],
+                                                                              strict=False))):
+                ok = False
+            if not ok:
+                bad(tables["setpoints"], axis, key, "a list of [t_min, deg], the first at "
+                                                    "t = 0, times increasing")
+                rows = [[0, 0.0]]
+            over[f"acs.{axis}_setpoint_deg"] = float(rows[0][1])
+            over[f"acs.{axis}_changes_min"] = [float(r[0]) for r in rows[1:]]
+            over[f"acs.{axis}_changes_deg"] = [float(r[1]) for r in rows[1:]]
+            wheel = tables["wheels"].get(axis, {}) or {}
+            key = f"{here}.wheels.{axis}"
+            if not isinstance(wheel, dict):
+                bad(tables["wheels"], axis, key, "a mapping with omega0, temperature_c")
+                wheel = {}
+            for k in wheel:
+                if k not in WHEEL or not _number(wheel[k]):
+                    bad(wheel, k, f"{key}.{k}", f"one of {', '.join(WHEEL)}, a number")
+            values = {k: float(wheel.get(k, v)) if _number(wheel.get(k, v)) else v
+                      for k, v in WHEEL.items()}
+            over[f"acs.{axis}_omega0"] = values["omega0"]
+            over[f"{axis}_temperature_c"] = values["temperature_c"]
+            rows = {k: [] for k in KINDS}
+            listed = tables["faults"].get(axis, []) or []
+            if not isinstance(listed, list):
+                bad(tables["faults"], axis, f"{here}.faults.{axis}", "a list of faults")
+                listed = []
+            for j, f in enumerate(listed):
+                key = f"{here}.faults.{axis}[{j}]"
+                problem = _fault_problem(f)
+                if problem:
+                    bad(listed, j, key, problem)
+                    continue
+                rows[f["kind"]].append([float(f["onset_min"]), float(f["removal_min"]),
+                                        float(f["value"])])
+                faults.append({"axis": axis, "kind": f["kind"], "value": float(f["value"]),
+                               "onset_min": float(f["onset_min"]),
+                               "removal_min": float(f["removal_min"])})
+            for kind in KINDS:
+                over[f"acs.{axis}_{kind}_faults"] = rows[kind]
+        faults.sort(key=lambda f: (f["onset_min"], AXES.index(f["axis"])))
+        out.append(Scenario(str(name), over, tuple(faults)))
+    errors.raise_if_any()
+    return ScenarioFile(path, float(duration), tuple(out))
+
+
+def _fault_problem(f) -> str | None:
+    if not isinstance(f, dict) or set(f) != set(FAULT):
+        return f"a fault is a mapping with exactly {', '.join(FAULT)}"
+    if f["kind"] not in KINDS:
+        return f"kind must be one of {', '.join(KINDS)}, got {f['kind']!r}"
+    if not all(_number(f[k]) for k in FAULT[1:]):
+        return "onset_min, removal_min and value must be numbers"
+    if not 0 <= f["onset_min"] < f["removal_min"]:
+        return "needs 0 <= onset_min < removal_min"
+    if f["value"] < 0:
+        return "value (V_bus in V, current limit in A) must be >= 0"
+    return None
+
+
+def run(sf: ScenarioFile, detector=None, progress: bool = True):
+    """Every scenario of ``sf`` as one batch of diagrams/fdi/three_axis.yaml with its
+    detectors in the loop (``detector``: fdi/threeaxis.slot; None: the ATDNNs with the
+    committed curves); the Sweep's cases are the scenarios' overrides."""
+    from acsflow.fdi import threeaxis
+    from acsflow.fdi.sweep import simulate
+
+    over = threeaxis.slot(detector, progress)
+    label = "scenarios_" + os.path.splitext(os.path.basename(sf.path))[0]
+    return simulate(DIAGRAM, [{**s.overrides, **over} for s in sf.scenarios],
+                    60.0 * sf.duration_min, signals=threeaxis.ACS_SIGNALS
+                    + threeaxis.FDI_SIGNALS, label=label, progress=progress)
