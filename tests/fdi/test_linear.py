@@ -1,12 +1,29 @@
-"""LinearWheelObserver: the linear wheel model in a diagram equals the offline filter of
-fdi/rivals.py and has the closed-form DC gain."""
+"""LinearWheelObserver: the linear wheel model in a diagram, against its closed form."""
 
 import numpy as np
+import pytest
 
 from acsflow.blocks.wheel import BearingFriction, MotorTorqueControl, Rotor, viscous_coefficient
-from acsflow.fdi.linear import LinearWheelObserver, averaged_model
-from acsflow.fdi.rivals import LinearObserver
+from acsflow.fdi.linear import LinearWheelObserver, averaged_model, system
 from acsflow.runtime.harness import BlockHarness
+
+# Table 2.2 and eq 2.21 at 23 degC, written out independently of the block defaults
+GD, KT, WD, J = 0.19, 0.029, 2000.0, 0.0077
+TV = (0.049 - 0.0002 * 53.0) * 1e-2
+POLE = WD + TV / J  # 1/s
+GAIN = -GD * KT * J * WD / (J * WD + TV)  # N*m/V, tau_z/u_r at DC
+T = 6.0
+
+
+def averaged_lag(ur):
+    """Closed form: 6-s means of y' = POLE·(GAIN·u_r − y), u_r held over each sample."""
+    e, m = np.exp(-POLE * T), (1.0 - np.exp(-POLE * T)) / (POLE * T)
+    y, out = 0.0, []
+    for v in ur:
+        ss = GAIN * v
+        out.append(ss + (y - ss) * m)
+        y = ss + (y - ss) * e
+    return np.array(out)
 
 
 def _run(u, start_s=0.0, **pars):
@@ -18,17 +35,23 @@ def _run(u, start_s=0.0, **pars):
     return np.array(out)
 
 
-def test_block_equals_the_offline_linear_observer():
+def test_model_is_the_closed_form_lag():
+    sys = system()
+    assert np.allclose(sys.poles(), [-POLE], rtol=1e-9)
+    assert sys.dcgain() == pytest.approx(GAIN, rel=1e-9)
+    assert GAIN == pytest.approx(-0.00551, rel=1e-3)  # the command scale factor, Table 2.2
+
+
+def test_block_equals_the_closed_form_averages():
     u = np.random.default_rng(2).uniform(-0.5, 0.5, 200)
-    want = LinearObserver().estimate(u[None], 6.0)[0]
-    np.testing.assert_allclose(_run(u), want, rtol=1e-9, atol=1e-15)
+    np.testing.assert_allclose(_run(u), averaged_lag(u), rtol=1e-9, atol=1e-15)
     # skipping the first sample is the same model started one sample later
-    np.testing.assert_allclose(_run(u, start_s=6.0)[1:], LinearObserver().estimate(
-        u[None, 1:], 6.0)[0], rtol=1e-9, atol=1e-15)
+    np.testing.assert_allclose(_run(u, start_s=6.0)[1:], averaged_lag(u[1:]), rtol=1e-9,
+                               atol=1e-15)
 
 
 def test_dc_gain_is_the_closed_form():
-    """τ_z/u_r = −G_d·k_t·ω_d·J/(J·ω_d + τ_v) at DC (the docstring of LinearObserver)."""
+    """τ_z/u_r = −G_d·k_t·ω_d·J/(J·ω_d + τ_v) at DC, from the block defaults."""
     m = {q.name: q.default for q in MotorTorqueControl.params}
     f = {q.name: q.default for q in BearingFriction.params}
     j = {q.name: q.default for q in Rotor.params}["wheel_inertia"]

@@ -7,38 +7,46 @@ from acsflow.fdi.thresholds import Thresholds, build, search_alphas
 
 
 def records(seed, b=40, n=300, bias=0.0):
+    """Filtered fault-free records (B, T) and their minutes since the setpoint change
+    (one change at the first sample), as the detectors log them; 6-s samples."""
     rng = np.random.default_rng(seed)
-    setpoint = np.full((b, n), 0.1)  # one change before t = 0: time counts from 0
-    return bias + 0.01 * rng.standard_normal((b, n)), setpoint
+    since = np.tile(np.arange(n) * 0.1, (b, 1))
+    return bias + 0.01 * rng.standard_normal((b, n)), since
+
+
+TIME_S = np.arange(300) * 6.0
 
 
 def test_curves_are_mean_and_std_of_the_filtered_records():
-    residual, setpoint = records(1)
-    th = build(residual, setpoint, window=10, alpha_upper=3.0, alpha_lower=-4.0)
-    from acsflow.fdi.decision import moving_average
-    filtered = moving_average(residual, 10)
+    filtered, since = records(1)
+    th = build(filtered, since, alpha_upper=3.0, alpha_lower=-4.0)
     np.testing.assert_allclose(th.mean, filtered.mean(axis=0), atol=1e-15)
     np.testing.assert_allclose(th.std, filtered.std(axis=0), rtol=1e-9)
     np.testing.assert_allclose(th.upper, th.mean + 3.0 * th.std)
     np.testing.assert_allclose(th.lower, th.mean - 4.0 * th.std)
     assert th.times_min[1] == pytest.approx(0.1)
+    assert (th.window, build(filtered, since, approach="training").window) == (250, 305)
 
 
 def test_alpha_search_gives_no_false_alarm_and_detects_a_bias():
-    train, sp = records(2)
-    th = search_alphas(build(train, sp, window=25), *records(3), margin=1.25)
-    assert not th.decide(*records(4)).flag.any()               # fresh fault-free records
-    faulty, sp = records(5, bias=0.02)
-    assert th.decide(faulty, sp).flag[:, -1].all()              # a 2-sigma-raw bias is seen
+    train = build(*records(2))
+    th = search_alphas(train, *records(3), TIME_S, margin=1.25)
+    # the bisection finds the smallest clean alpha of the grid, as a linear scan would
+    grid = np.arange(0.5, 60.0, 0.25)
+    scan = next(a for a in grid
+                if not train.with_alphas(a, -1e9).flags(*records(3), TIME_S).any())
+    assert th.alpha_upper == pytest.approx(1.25 * scan)
+    assert not th.flags(*records(4), TIME_S).any()           # fresh fault-free records
+    assert th.flags(*records(5, bias=0.05), TIME_S)[:, -1].all()  # a 5-sigma bias is seen
 
 
 def test_round_trip_and_corrupt_file(tmp_path):
-    th = build(*records(6), window=30)
+    th = build(*records(6), approach="training")
     path = str(tmp_path / "th.npz")
     th.save(path)
     back = Thresholds.load(path)
     np.testing.assert_array_equal(back.upper, th.upper)
-    assert (back.window, back.approach, back.alpha_lower) == (30, "recall", -5.0)
+    assert (back.window, back.approach, back.alpha_lower) == (305, "training", -9.0)
     data = open(path, "rb").read()
     open(path, "wb").write(data[: len(data) // 2])
     with pytest.raises(ValueError, match="th.npz: not a threshold file"):
@@ -53,7 +61,7 @@ def test_out_of_bounds_threshold_file_refused_naming_the_field(tmp_path, field, 
     import json
 
     path = str(tmp_path / "th.npz")
-    build(*records(6), window=30).save(path)
+    build(*records(6)).save(path)
     with np.load(path, allow_pickle=False) as z:
         arrays = {k: z[k] for k in z.files}
     meta = json.loads(str(arrays["_manifest"]))

@@ -1,0 +1,37 @@
+"""Detectors by name: the slot's diagram file, trained files and overrides."""
+
+import argparse
+import os
+
+import pytest
+
+from acsflow.fdi.detectors import DETECTOR_DIR, MODELS_DIR, NO_FILE, Detector, three_axis_keys
+from acsflow.fdi_commands.threeaxis import detector_name
+
+
+def test_a_single_detector_fills_the_slot():
+    over = Detector("atdnn").overrides("roll", "c.npz")
+    assert over == {"detector": os.path.join(DETECTOR_DIR, "atdnn.yaml"),
+                    "model": os.path.join(MODELS_DIR, "roll.npz"),
+                    "curves": os.path.abspath("c.npz")}
+    assert Detector("linear").overrides("yaw", "c.npz")["model"] == NO_FILE
+    for name in ("atdnn", "linear", "baseline", "gru", "atdnn&linear"):
+        assert os.path.isfile(Detector(name).file)
+
+
+def test_a_confirmed_pair_gives_b_its_own_curves_in_the_slot():
+    over = Detector("atdnn&linear").overrides("pitch", ("a.npz", "b.npz"),
+                                              three_axis_keys("pitch"), "fdi/detect_pitch")
+    assert over["fdi.detector"] == os.path.join(DETECTOR_DIR, "confirmed.yaml")
+    assert over["fdi.pitch_model"] == os.path.join(MODELS_DIR, "pitch.npz")
+    assert over["fdi.pitch_curves"] == os.path.abspath("a.npz")
+    assert over["fdi/detect_pitch.b_detector"] == os.path.join(DETECTOR_DIR, "linear.yaml")
+    assert over["fdi/detect_pitch.b_curves"] == os.path.abspath("b.npz")
+
+
+def test_missing_model_and_unknown_names_are_one_line():
+    with pytest.raises(ValueError, match=r"nowhere/yaw\.npz: no such atdnn model file"):
+        Detector("atdnn", "nowhere").model_of("yaw")
+    assert detector_name("atdnn&linear") == "atdnn&linear"
+    with pytest.raises(argparse.ArgumentTypeError, match="unknown detector 'atdnn&kalman'"):
+        detector_name("atdnn&kalman")
