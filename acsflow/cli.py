@@ -125,11 +125,13 @@ def _run(args) -> int:
     plan = load_plan(args)
     sinks = []
     if args.rerun or args.rerun_connect:
+        from acsflow.fdi.recording import fdi_sink, is_fdi_run
         from acsflow.runtime.streaming import RerunSink
         from acsflow.sweeps import labels
 
-        sinks.append(RerunSink.for_plan(plan, path=args.rerun, url=args.rerun_connect,
-                                        scenarios=labels(*sweep(args))))
+        make = fdi_sink if is_fdi_run(s.key for s in plan.logged) else RerunSink.for_plan
+        sinks.append(make(plan, path=args.rerun, url=args.rerun_connect,
+                          scenarios=labels(*sweep(args))))
     options = RunOptions(on_nonfinite=args.on_nonfinite, progress=not args.quiet,
                          checkpoint=args.checkpoint or args.resume,
                          checkpoint_every_s=args.checkpoint_every, resume=args.resume)
@@ -176,6 +178,7 @@ def _run(args) -> int:
             print(f"partial results up to the failure written to {written}", file=sys.stderr)
         raise CLIError(str(exc)) from None
     _attach_manifest(results, plan, args)
+    _attach_declarations(results)
     meta = results.meta
     written, fell_back = None, False
     if args.out:
@@ -253,6 +256,17 @@ def _attach_manifest(results, plan, args) -> None:
         batch=as_batch_entries(scenarios, swept),
         duration=args.duration, backend=args.backend, on_nonfinite=args.on_nonfinite,
         blocks=getattr(args, "blocks", None))
+
+
+def _attach_declarations(results) -> None:
+    """A run with the three detectors (diagrams/fdi/acs.yaml) keeps what they declared, per
+    scenario, in ``meta['fdi_declarations']`` (``acsflow fdi declared`` reads them too)."""
+    from acsflow.fdi.recording import is_fdi_run
+
+    if is_fdi_run(results.signals) and len(results.time) > 2:
+        from acsflow.fdi.views import run_declarations
+
+        results.meta["fdi_declarations"] = run_declarations(results)
 
 
 def cmd_rerun(args) -> int:

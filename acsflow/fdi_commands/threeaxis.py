@@ -93,7 +93,7 @@ def pattern_detector(args) -> Detector | None:
 def cmd_scenarios(args) -> int:
     """``acsflow fdi case FILE.yaml``: every scenario of a scenario file as one batch."""
     from acsflow.cli import CLIError
-    from acsflow.fdi import scenarios, scoring, threeaxis, views
+    from acsflow.fdi import scenarios, scoring, views
     from acsflow.runtime.errors import DiagramError
 
     try:
@@ -157,28 +157,16 @@ def cmd_case(args) -> int:
     return 0
 
 
-def sweep_of_results(path: str):
-    """A three-axis run's result file (``acsflow run ... --out F.npz``) as a Sweep: every
-    logged signal (B, T, ...) without the t = 0 sample, as the studies keep them."""
-    from acsflow.fdi.sweep import Sweep
-    from acsflow.runtime.results import Results
-
-    res = Results.load(path)
-    t = np.asarray(res.time, float)[1:]
-    sig = {k: np.moveaxis(np.asarray(v, float)[1:], 0, 1) for k, v in res.signals.items()}
-    batch = next(iter(sig.values())).shape[0]
-    return Sweep(t, sig, [{}] * batch, float(t[1] - t[0]))
-
-
 def cmd_declared(args) -> int:
     """The declarations a pattern run's own detectors made (fdi.flag in its --out file),
     matched against the pattern's faults when --pattern is given."""
     from acsflow.cli import CLIError
     from acsflow.fdi import threeaxis
     from acsflow.fdi import views as fdi_views
+    from acsflow.runtime.results import Results
 
     try:
-        sw = sweep_of_results(args.result)
+        sw = fdi_views.sweep_of_results(Results.load(args.result))
         views = fdi_views.views(sw)
     except (OSError, ValueError, KeyError) as exc:
         raise CLIError(f"{args.result}: not the result of a run with detectors "

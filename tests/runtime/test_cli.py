@@ -17,7 +17,9 @@ from acsflow.fdi.registry import REGISTRY
 from acsflow.runtime.results import Results
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-DIAGRAMS = sorted(glob.glob(os.path.join(ROOT, "diagrams", "**", "*.yaml"), recursive=True))
+SCENARIOS = os.path.join(ROOT, "diagrams", "scenarios")  # scenario files, not diagrams
+DIAGRAMS = sorted(p for p in glob.glob(os.path.join(ROOT, "diagrams", "**", "*.yaml"),
+                                       recursive=True) if not p.startswith(SCENARIOS))
 
 
 def write(folder, name: str, text: str) -> str:

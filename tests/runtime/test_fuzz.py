@@ -52,7 +52,8 @@ from acsflow.cli import main
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 DIAGRAM_DIR = os.path.join(ROOT, "diagrams")
 FILES = sorted(os.path.relpath(p, DIAGRAM_DIR)
-               for p in glob.glob(os.path.join(DIAGRAM_DIR, "**", "*.yaml"), recursive=True))
+               for p in glob.glob(os.path.join(DIAGRAM_DIR, "**", "*.yaml"), recursive=True)
+               if not p.startswith(os.path.join(DIAGRAM_DIR, "scenarios")))  # not diagrams
 EXAMPLES = 500          # mutated diagrams checked in process (+ 6 in subprocesses)
 COUNTED = 400           # seeded mutants whose tracebacks, hangs and false lines are counted
 TIME_BOUND_S = 10.0     # one `acsflow check`, in process (SIGALRM) or in a subprocess

@@ -6,7 +6,7 @@ schema: 1
 diagram: gru
 description: GRU residual generator and decision chain of one wheel
 parameters:
-  model: ../../../out/models/yaw_gru.npz     # trained GRU (not committed: acsflow fdi train-gru)
+  model: ../../../models/yaw_gru.npz         # trained GRU (acsflow fdi train-gru)
   curves: ../../../models/yaw_thresholds.npz  # its threshold curves (design them: fdi/study.py)
   temperature_c: 23.0
   sample_s: 6.0
