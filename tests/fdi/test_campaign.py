@@ -10,7 +10,6 @@ from hypothesis import strategies as st
 
 from acsflow.fdi.campaign import (
     AXES,
-    NEVER,
     Fault,
     Scenario,
     draw_scenarios,
@@ -19,7 +18,7 @@ from acsflow.fdi.campaign import (
     overrides,
     score,
 )
-from acsflow.fdi.decision import Decision
+from acsflow.fdi.views import AxisView
 
 DIAGRAMS = os.path.join(os.path.dirname(__file__), "..", "..", "diagrams")
 FLAT = {a: 5.0 for a in AXES}
@@ -66,10 +65,11 @@ def test_draw_constraints(seed, duration, settle):
             a, b = sorted(s.faults, key=lambda f: f.onset_min)
             overlap = b.onset_min < a.removal_min
             assert a.axis != b.axis if overlap else b.onset_min >= a.removal_min + 60.0
-        for rows in (2, 3):
-            for over in [overrides(s, None, rows)] + [overrides(s, a, rows) for a in AXES]:
-                fault_lists = [v for k, v in over.items() if k.endswith("_faults")]
-                assert fault_lists and all(np.shape(v) == (rows, 3) for v in fault_lists)
+        # fault lists as they are, no padding: every fault once, on its own axis
+        assert sum(len(v) for k, v in overrides(s).items() if k.endswith("_faults")) == \
+            len(s.faults)
+        assert sum(len(overrides(s, a)["vbus_faults"]) + len(overrides(s, a)["current_faults"])
+                   for a in AXES) == len(s.faults)
 
 
 def test_draws_need_room_for_two_faults():
@@ -88,28 +88,26 @@ def test_magnitude_classes():
         Fault("yaw", "current", 0.3, 200.0, 100.0)
 
 
-def test_single_axis_overrides_match_setpoint_yaml():
+def test_single_axis_overrides_match_fdi_axis_yaml():
     s = scenario(Fault("pitch", "current", 0.3, 100.0, 200.0), Fault("yaw", "vbus", 3.0, 90, 150))
-    over = overrides(s, "pitch", rows=2)
-    params = diagram("setpoint.yaml")["parameters"]
+    over = overrides(s, "pitch")
+    params = diagram(os.path.join("fdi", "axis.yaml"))["parameters"]
     assert set(over) - {"seed"} <= set(params)
-    assert over["current_faults"] == [[100.0, 200.0, 0.3], [NEVER, NEVER, 1.0]]
-    assert over["vbus_faults"] == [[NEVER, NEVER, 8.0]] * 2
+    assert over["current_faults"] == [[100.0, 200.0, 0.3]]
+    assert over["vbus_faults"] == []
     assert over["inertia"] == 15.0 and over["kd"] == -900.0
     assert len({overrides(s, a)["seed"] for a in AXES}) == 3
-    with pytest.raises(ValueError):
-        overrides(s, "pitch", rows=0)
 
 
 def test_acs_overrides_match_acs_yaml():
     s = scenario(Fault("roll", "vbus", 1.0, 100.0, 200.0))
-    over = overrides(s, rows=1)
+    over = overrides(s)
     doc = diagram("acs.yaml")
     sub = {k.split(".")[0] for k in over if "." in k}
     assert {k for k in over if "." not in k} - {"seed"} <= set(doc["parameters"])
     assert sub <= set(doc["blocks"])
     assert over["roll_vbus_faults"] == [[100.0, 200.0, 1.0]]
-    assert over["yaw_current_faults"] == [[NEVER, NEVER, 1.0]]
+    assert over["yaw_current_faults"] == []
     assert "omega0" in diagram("wheel.yaml")["parameters"]
     assert all(doc["blocks"][f"pid_{a}"]["type"] == "PID" for a in AXES)
 
@@ -168,6 +166,6 @@ def test_events_from_decision_rising_edges():
                                      [-1, -1, -1, 0.1, -1, -1, -1, -1]]), -1.0)
     onset[0, :2] = 0.0
     t = np.arange(8) * 0.1
-    dec = Decision(flag, flag, onset, t)
+    dec = AxisView(flag * 1.0, flag * 1.0, flag * 0.0, flag, flag, onset, t)
     assert events_from_decision(dec, 0) == [(0.0, 0.0), (pytest.approx(0.4), 0.2)]
     assert events_from_decision(dec, 1) == [(pytest.approx(0.3), 0.1)]

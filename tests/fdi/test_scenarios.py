@@ -32,7 +32,8 @@ def test_example_becomes_overrides_and_truth():
     assert first.overrides["acs.pitch_vbus_faults"] == []
     assert first.overrides["acs.roll_changes_min"] == [300.0]
     assert first.overrides["acs.pitch_changes_min"] == []
-    assert (first.overrides["acs.roll_omega0"], first.overrides["roll_temperature_c"]) == (22.0, 30.0)
+    assert first.overrides["acs.roll_omega0"] == 22.0
+    assert first.overrides["roll_temperature_c"] == 30.0
     assert first.overrides["acs.pitch_omega0"] == 25.0  # not given: Table 2.3's 25 rad/s
     assert [(f["axis"], f["onset_min"]) for f in first.faults] == [("roll", 100.0),
                                                                    ("roll", 400.0)]

@@ -1,50 +1,49 @@
-"""Tables 4.1-4.5 machinery on synthetic sweeps with known answers (baseline observer)."""
+"""Tables 4.1-4.5 machinery on synthetic in-loop records with known answers."""
 
 import numpy as np
 import pytest
 
-from acsflow.fdi import plant, study, tables
+from acsflow.blocks.detection import decide_records
+from acsflow.fdi import study, tables
 from acsflow.fdi.sweep import Sweep
-from acsflow.fdi.thresholds import Thresholds
 
 T = 2000  # 200 min of 6-s samples
 
 
 def _sweep(shift_from_min, kind="vbus", ripple=1.0):
-    """Two runs at 5 deg: the command sits at the trim, + 1 V from ``shift_from_min``."""
+    """Two runs at 5 deg as a detector logs them: the filtered residual sits at 0 inside a
+    +-0.1 band; in the second run it is 1 from ``shift_from_min`` on. The flags are the
+    PersistenceDecision's (20 min)."""
     t = (np.arange(T) + 1) * 6.0
-    speed = np.full((2, T), 25.0)
-    command = np.full((2, T), float(plant.friction_trim_v(25.0)))
-    command[1, t / 60.0 >= shift_from_min] += 1.0
+    filtered = np.zeros((2, T))
+    filtered[1, t / 60.0 >= shift_from_min] = 1.0
+    outside = (np.abs(filtered) > 0.1) * 1.0
+    flag = decide_records(outside, t, 20.0)
+    start = np.where(outside > 0, shift_from_min, -1.0)
     cases = [study.case("yaw", 5.0, fault=(kind, v), ripple_scale=ripple) for v in (5.0, 3.0)]
-    sig = {"axis/command_avg.y": command, "axis/wheel.speed": speed,
-           "axis/torque_avg.y": np.zeros((2, T)),
-           "axis/setpoint.angle": np.full((2, T), np.radians(5.0))}
+    sig = {"detect.filtered": filtered, "detect.upper": np.full((2, T), 0.1),
+           "detect.lower": np.full((2, T), -0.1), "detect.outside": outside,
+           "detect.flag": flag, "detect.onset_min": start}
     return Sweep(t, sig, cases, 6.0)
-
-
-def _band(half=0.1):
-    n = 3001
-    return Thresholds(np.arange(n) * 0.1, np.zeros(n), np.full(n, half / 5.0), 5.0, -5.0, 1)
 
 
 def test_fault_table_phases_and_declaration():
     sw = _sweep(shift_from_min=110.0)
-    rows = tables.fault_table(study.Observer("baseline"), _band(), sw, "vbus")
+    rows = tables.fault_table(sw, "vbus")
     cell = {(r["to_value"], r["phase"]): r for r in rows}
     assert cell[5.0, "TP"]["status"] == cell[5.0, "SS"]["status"] == "UD"
     tp = cell[3.0, "TP"]
     assert tp["status"] == "D" and tp["delay_min"] == pytest.approx(10.0, abs=0.11)
     assert cell[3.0, "IP"]["status"] == "D" and cell[3.0, "IP"]["delay_min"] == 0.0
     assert cell[3.0, "SS"]["text"] == "D"
-    # 20-min persistence: flagged 20 min after the excursion began (window 1 sample)
+    # 20-min persistence: flagged 20 min after the excursion began
     assert cell[3.0, "SS"]["declared_min"] == pytest.approx(130.0, abs=0.11)
     s = tables.summary(rows, "vbus")
     assert s[3.0]["steady_detected"] == 1 and s[5.0]["steady_detected"] == 0
 
 
 def test_markdown_puts_the_thesis_cell_under_ours():
-    rows = tables.fault_table(study.Observer("baseline"), _band(), _sweep(110.0), "vbus")
+    rows = tables.fault_table(_sweep(110.0), "vbus")
     thesis = {(5.0, 3.0, "TP"): "D with 2.2min delay"}
     text = tables.markdown(rows, "vbus", thesis)
     assert "D with 10.0 min delay<br>*D with 2.2min delay*" in text
@@ -64,7 +63,7 @@ def test_excursions_and_robustness_rows():
     out = np.array([0, 1, 1, 0, 0, 1, 0, 0, 1, 1], bool)
     assert tables.excursions(t, out) == [(1.0, 3.0), (5.0, 6.0), (8.0, 9.0)]
     sw = _sweep(shift_from_min=150.0, ripple=1.3)
-    rows = tables.robustness_rows(study.Observer("baseline"), _band(), sw)
+    rows = tables.robustness_rows(sw)
     assert rows[0]["noise_increase_pct"] == 30 and rows[0]["excursions"] == 0
     assert rows[1]["excursions"] == 1 and rows[1]["false_alarm"]
     assert rows[1]["longest_min"] == pytest.approx(50.0, abs=0.2)
