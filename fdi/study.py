@@ -22,10 +22,10 @@ import os
 
 import numpy as np
 
-from acsflow.fdi import plant, views
+from acsflow.fdi import plant, sweep, views
 from acsflow.fdi.datasets import TEMPERATURE_KEY
 from acsflow.fdi.detectors import Detector
-from acsflow.fdi.sweep import CACHE_DIR, ROOT, Sweep, simulate
+from acsflow.fdi.sweep import ROOT, Sweep, simulate
 from acsflow.fdi.thresholds import APPROACHES, Thresholds, blank, build, search_alphas
 
 DIAGRAM = os.path.join(ROOT, "diagrams", "fdi", "axis.yaml")
@@ -131,7 +131,7 @@ def design_thresholds(detector: Detector, axis: str, approach: str = "recall",
         return tuple(design_thresholds(detector.part(i), axis, approach, search, cases,
                                        label, progress) for i in range(2))
     design = run(cases or design_cases(axis), label or f"design_{axis}_{approach}", detector,
-                 axis, blank(APPROACHES[approach][0], CACHE_DIR), progress=progress)
+                 axis, blank(APPROACHES[approach][0], sweep.CACHE_DIR), progress=progress)
     filtered, since = design["detect.filtered"], design["detect.since_min"]
     th = build(filtered, since, approach=approach, sample_s=design.sample_s, steady_min=60.0)
     if search:
@@ -143,7 +143,7 @@ def design_thresholds(detector: Detector, axis: str, approach: str = "recall",
 
 def curves_file(th, name: str, folder: str | None = None):
     """``th`` saved as CACHE_DIR/curves_NAME.npz (a pair: _a, _b), for the diagrams."""
-    folder = folder or CACHE_DIR
+    folder = folder or sweep.CACHE_DIR
     os.makedirs(folder, exist_ok=True)
     if isinstance(th, tuple):
         return tuple(curves_file(t, f"{name}_{k}", folder) for t, k in zip(th, "ab", strict=True))

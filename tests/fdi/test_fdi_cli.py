@@ -1,4 +1,4 @@
-"""``acsflow fdi train`` and ``acsflow fdi recall`` on tiny inputs (simulation stubbed)."""
+"""``acsflow fdi train`` on tiny inputs (simulation stubbed); a bad model file for a study."""
 
 import numpy as np
 import pytest
@@ -41,23 +41,6 @@ def test_train_writes_model_and_plot(tmp_path, stub, capsys):
     assert list((tmp_path / "data").glob("envelope_yaw_*.npz"))
 
 
-def test_recall_writes_the_three_signals(tmp_path, stub):
-    model = tmp_path / "roll.npz"
-    assert cli.main(["fdi", "train", "--axis", "roll", "--data", "thesis", "--restarts", "1",
-                     "--iters", "10", "--n-jobs", "1", "--quiet", "--data-dir",
-                     str(tmp_path / "data"), "--out", str(model)]) == 0
-    assert load_model(model).n_params() == (33, 33)
-    out = tmp_path / "r.npz"
-    code = cli.main(["fdi", "recall", "--model", str(model), "--diagram",
-                     "diagrams/setpoint.yaml", "--duration", "12", "--backend", "interpreted",
-                     "--batch", "setpoint_deg=2.5,5.0", "--quiet", "--out", str(out)])
-    assert code == 0
-    with np.load(out) as z:
-        for key in ("measured", "estimate", "residual"):
-            assert z[key].shape == (2, 2)
-        np.testing.assert_allclose(z["residual"], z["measured"] - z["estimate"])
-
-
 def test_truncated_model_is_one_line_exit_2(tmp_path, stub, capsys):
     model = tmp_path / "yaw.npz"
     assert cli.main(["fdi", "train", "--axis", "yaw", "--data", "thesis", "--restarts", "1",
@@ -66,8 +49,8 @@ def test_truncated_model_is_one_line_exit_2(tmp_path, stub, capsys):
     data = model.read_bytes()
     model.write_bytes(data[: len(data) // 2])
     capsys.readouterr()
-    code = cli.main(["fdi", "recall", "--model", str(model), "--diagram",
-                     "diagrams/setpoint.yaml", "--out", str(tmp_path / "r.npz")])
+    code = cli.main(["fdi", "thresholds", "--model", str(model), "--quiet",
+                     "--out", str(tmp_path / "fdi")])
     err = capsys.readouterr().err
     assert code == 2
     assert len(err.strip().splitlines()) == 1 and "not a readable ATDNN model file" in err
@@ -76,6 +59,6 @@ def test_truncated_model_is_one_line_exit_2(tmp_path, stub, capsys):
 def test_bad_arguments_exit_2(tmp_path, capsys):
     assert cli.main(["fdi", "train", "--axis", "yaw", "--restarts", "0"]) == 2
     assert "--restarts" in capsys.readouterr().err
-    assert cli.main(["fdi", "recall", "--model", str(tmp_path / "none.npz"), "--diagram",
-                     "diagrams/setpoint.yaml", "--out", str(tmp_path / "r.npz")]) == 2
-    assert "no such model file" in capsys.readouterr().err
+    assert cli.main(["fdi", "table", "vbus", "--model", str(tmp_path / "none.npz"),
+                     "--out", str(tmp_path / "fdi")]) == 2
+    assert "none.npz: no such atdnn model file" in capsys.readouterr().err

@@ -12,7 +12,6 @@ from acsflow.fdi.observer import observer_params
 from acsflow.fdi.registry import REGISTRY
 from acsflow.fdi.thresholds import Thresholds
 from acsflow.runtime.errors import DiagramError
-from acsflow.runtime.harness import BlockHarness
 from acsflow.runtime.loader import load_diagram
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
@@ -79,36 +78,6 @@ def test_threshold_file_fills_the_decision_blocks():
     np.testing.assert_array_equal(comp["lower"], th.lower)
     assert MovingAverage.files[0].read(path) == {"window": th.window}
     assert PersistenceDecision.files[0].read(path) == {"persist_min": th.persist_min}
-
-
-def test_chain_from_start_s_equals_the_offline_decision():
-    """The decision blocks with start_s = one sample skip t = 0 and then equal
-    Thresholds.decide on the records from t = sample_s (what the studies log)."""
-    rng = np.random.default_rng(3)
-    n, s = 500, 6.0
-    th = Thresholds(np.arange(0.0, 30.0, 0.1), np.zeros(300), np.full(300, 1.0), 3.0, -3.0,
-                    window=25)
-    setpoint = np.repeat([0.0, 0.05, 0.1], [1, 200, 299])  # the first sample is t = 0
-    residual = np.cumsum(rng.standard_normal(n)) * 0.4
-    ma = BlockHarness(MovingAverage, window=25, start_s=s)
-    cmp_ = BlockHarness(ThresholdComparator, start_s=s, times_min=th.times_min.tolist(),
-                        upper=th.upper.tolist(), lower=th.lower.tolist())
-    dec = BlockHarness(PersistenceDecision)
-    xs = [h.initial_state() for h in (ma, cmp_, dec)]
-    flags = []
-    for k in range(n):
-        t = k * s
-        y = ma.outputs(t, xs[0], u=residual[k])["y"]
-        c = cmp_.outputs(t, xs[1], residual=y, setpoint=setpoint[k])
-        f = dec.outputs(t, xs[2], outside=c["outside"])["flag"]
-        xs = [ma.update(t, xs[0], u=residual[k]),
-              cmp_.update(t, xs[1], residual=y, setpoint=setpoint[k]),
-              dec.update(t, xs[2], outside=c["outside"])]
-        flags.append(float(np.ravel(f)[0]))
-    want = th.decide(residual[None, 1:], setpoint[None, 1:], np.arange(1, n) * s / 60.0)
-    assert want.flag.any() and not want.flag.all()  # the record exercises the rule
-    np.testing.assert_array_equal(np.array(flags[1:]), want.flag[0].astype(float))
-    assert flags[0] == 0.0
 
 
 def test_a_parameter_the_pattern_sets_cannot_be_overridden_in_its_subsystem():

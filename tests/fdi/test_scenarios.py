@@ -1,4 +1,5 @@
-"""Scenario files: loading, errors naming file/line/key, ragged batches, the pattern rule."""
+"""Scenario files: loading, errors naming file/line/key, ragged batches (the pattern rule:
+tests/fdi/test_file_params.py)."""
 
 import os
 import textwrap
@@ -78,12 +79,3 @@ def test_a_bad_entry_is_one_line_naming_file_line_and_key(tmp_path, body, where,
         scenarios.load(path)
     lines = str(err.value).splitlines()
     assert len(lines) == 1 and lines[0].startswith(path + where) and what in lines[0]
-
-
-def test_a_pattern_parameter_set_again_in_its_subsystem_is_an_error():
-    """F1 sets acs.yaw_setpoint_deg from its own setpoint_deg: --set of the subsystem's key
-    would silently lose to it, so the loader refuses it, naming the parent's parameter."""
-    f1 = os.path.join(ROOT, "diagrams", "patterns", "F1.yaml")
-    with pytest.raises(DiagramError, match=r"--set: acs.yaw_setpoint_deg: the parent diagram "
-                                           r"sets 'yaw_setpoint_deg' of acs"):
-        load_diagram(f1, REGISTRY, [{"acs.yaw_setpoint_deg": 4.0}], duration=60.0)

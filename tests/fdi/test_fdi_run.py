@@ -1,0 +1,57 @@
+"""``acsflow run`` of the F1 pattern: per-wheel Rerun recording with its blueprint, the
+declarations in --out, identical to those of the ``acsflow fdi case`` path."""
+
+import os
+
+import numpy as np
+import pytest
+
+from acsflow.cli import main
+from acsflow.fdi import scoring, threeaxis, views
+from acsflow.fdi.sweep import simulate
+from acsflow.runtime.results import Results
+from acsflow.runtime.streaming import read_blueprint, read_rrd
+
+DURATION_S = 9000.0  # 150 min: F1-1 (8 -> 4 V on yaw, 100-200 min) is declared
+
+
+@pytest.fixture(scope="module")
+def run(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("f1")
+    rrd, npz = str(folder / "f1.rrd"), str(folder / "f1.npz")
+    code = main(["run", threeaxis.pattern_path("F1"), "--duration", str(DURATION_S),
+                 "--rerun", rrd, "--out", npz, "--quiet"])
+    assert code == 0
+    return rrd, npz, str(folder)
+
+
+def test_out_keeps_the_declarations_of_the_case_path(run):
+    _, npz, folder = run
+    declared = Results.load(npz).meta["fdi_declarations"]
+    (yaw,) = declared[0]  # one scenario, one declaration: yaw, F1-1
+    assert yaw["axis"] == "yaw" and 100.0 < yaw["onset_min"] < yaw["time_min"] < 125.0
+    assert yaw["time_min"] - yaw["onset_min"] == pytest.approx(20.0)  # the persistence
+    sw = simulate(threeaxis.pattern_path("F1"), [threeaxis.case_overrides("F1", 1)],
+                  DURATION_S, signals=threeaxis.ACS_SIGNALS + threeaxis.FDI_SIGNALS,
+                  cache_dir=os.path.join(folder, "cache"), label="case", progress=False)
+    assert scoring.declarations(views.views(sw), 0) == declared[0]
+
+
+def test_recording_has_each_wheel_with_its_blueprint(run):
+    rrd, _, _ = run
+    bp = read_blueprint(rrd)
+    assert sorted(bp) == sorted(f"{a}: {v}" for a in threeaxis.AXES for v in (
+        "attitude, setpoint (deg)", "filtered residual, band (N m)",
+        "fault applied, flag, declared"))
+    series = read_rrd(rrd)
+    t, applied = series["/F1/yaw/faults/applied"]
+    np.testing.assert_array_equal(t[applied[:, 0] > 0] / 60.0, np.arange(1000, 1501) / 10.0)
+    t, declared = series["/F1/yaw/faults/declared"]
+    assert np.count_nonzero(declared) == 1
+    for axis in ("roll", "pitch"):
+        assert not series[f"/F1/{axis}/faults/flag"][1].any()  # healthy wheels, no flag
+    t, sp = series["/F1/yaw/attitude/setpoint"]
+    assert sp[-1, 0] == pytest.approx(3.0)  # F1's first setpoint, deg
+    _, lo = series["/F1/yaw/fdi/lower"]
+    _, hi = series["/F1/yaw/fdi/upper"]
+    assert (lo[1:] < hi[1:]).all()  # a band
