@@ -74,7 +74,7 @@ class Detector:
         folder = GRU_DIR if name == "gru" else self.models_dir
         path = self.model or os.path.join(folder, TRAINED[name].format(axis=axis))
         if not os.path.isfile(path):
-            raise ValueError(f"{path}: no such {name} model file")
+            raise ValueError(f"{path}: no such model file ({name})")
         return os.path.abspath(path)
 
     def overrides(self, axis: str, curves, keys: dict | None = None,

@@ -30,7 +30,7 @@ def test_a_confirmed_pair_gives_b_its_own_curves_in_the_slot():
 
 
 def test_missing_model_and_unknown_names_are_one_line():
-    with pytest.raises(ValueError, match=r"nowhere/yaw\.npz: no such atdnn model file"):
+    with pytest.raises(ValueError, match=r"nowhere/yaw\.npz: no such model file \(atdnn\)"):
         Detector("atdnn", "nowhere").model_of("yaw")
     assert detector_name("atdnn&linear") == "atdnn&linear"
     with pytest.raises(argparse.ArgumentTypeError, match="unknown detector 'atdnn&kalman'"):

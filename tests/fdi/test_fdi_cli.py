@@ -61,4 +61,4 @@ def test_bad_arguments_exit_2(tmp_path, capsys):
     assert "--restarts" in capsys.readouterr().err
     assert cli.main(["fdi", "table", "vbus", "--model", str(tmp_path / "none.npz"),
                      "--out", str(tmp_path / "fdi")]) == 2
-    assert "none.npz: no such atdnn model file" in capsys.readouterr().err
+    assert "none.npz: no such model file" in capsys.readouterr().err

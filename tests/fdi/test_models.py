@@ -15,9 +15,11 @@ import numpy as np
 import pytest
 
 from acsflow import cli
-from acsflow.fdi import datasets, study, sweep
+from acsflow.fdi import datasets, study
+from acsflow.fdi.detectors import Detector
+from acsflow.fdi.inputs import exo
 from acsflow.fdi.model import load_model
-from acsflow.fdi.thresholds import Thresholds
+from acsflow.fdi.recall import recall
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 RECALL_TOL = 0.02  # relative: residual RMS of the retrained model vs the committed one
@@ -50,7 +52,7 @@ def retrained(tmp_path_factory):
     """yaw retrained by the command in the committed model's manifest."""
     out = str(tmp_path_factory.mktemp("models") / "yaw.npz")
     _train(_committed_argv(), out)
-    return load_model(os.path.join(ROOT, "models", "yaw.npz")), load_model(out)
+    return os.path.join(ROOT, "models", "yaw.npz"), out
 
 
 def test_training_is_bit_for_bit_on_one_machine(tmp_path):
@@ -68,11 +70,12 @@ def test_training_is_bit_for_bit_on_one_machine(tmp_path):
 
 
 def test_retrained_yaw_recalls_like_the_committed_model(retrained):
-    committed, again = retrained
     rec = datasets.records("thesis", "yaw")
     rms = []
-    for model in (committed, again):
-        r = study.Observer("yaw", model).residual_of(rec.command, rec.torque, rec.speed)
+    for path in retrained:  # the trained model's own recall on its training records
+        model = load_model(path)
+        x = exo(model.exo_input, rec.command, rec.speed, np.full(rec.command.shape[0], 23.0))
+        r = rec.torque - recall(model, x, exo0=model.u0)
         rms.append(float(np.sqrt(np.mean(r[:, 1:] ** 2))))
     print(f"recall residual RMS: committed {rms[0]:.6g}, retrained {rms[1]:.6g} N*m")
     assert abs(rms[1] - rms[0]) <= RECALL_TOL * rms[0], rms
@@ -81,19 +84,17 @@ def test_retrained_yaw_recalls_like_the_committed_model(retrained):
 
 
 def test_retrained_yaw_gives_the_committed_models_fdi_outcome(retrained):
-    """5 deg, seed 7, 140 min, the committed thresholds: V_bus 8 -> 0 and 3 V at 100 min
-    (declared), 8 -> 5 V (not felt) and fault-free (no alarm); same flags, same times
-    within DECLARE_TOL_MIN (simulated once into the data cache, fdi/sweep.py)."""
+    """5 deg, seed 7, 140 min, the committed thresholds, each model in the loop
+    (diagrams/fdi/axis.yaml): V_bus 8 -> 0 and 3 V at 100 min (declared), 8 -> 5 V (not
+    felt) and fault-free (no alarm); same flags, same times within DECLARE_TOL_MIN."""
     cases = [study.case("yaw", 5.0, 25.0, study.FAULT_SEED, fault)
              for fault in (("vbus", 0.0), ("vbus", 3.0), ("vbus", 5.0), None)]
-    sw = sweep.simulate(study.DIAGRAM, cases, duration_s=140 * 60.0, label="models-fdi",
-                        progress=False)
-    th = Thresholds.load(os.path.join(ROOT, "models", "yaw_thresholds.npz"))
+    curves = os.path.join(ROOT, "models", "yaw_thresholds.npz")
     first = []
-    for model in retrained:
-        decision = th.decide(study.Observer("yaw", model).residual(sw), study.setpoints(sw),
-                             sw.time_min)
-        first.append(decision.first_flag_min())
+    for path in retrained:
+        sw = study.run(cases, "models-fdi", Detector("atdnn", model=path), "yaw", curves,
+                       duration_s=140 * 60.0, progress=False)
+        first.append(study.decided(sw).first_flag_min())
     declared = [np.isfinite(f) for f in first]
     np.testing.assert_array_equal(declared[0], declared[1])
     assert list(declared[0]) == [True, True, False, False], first  # the thesis's outcome
