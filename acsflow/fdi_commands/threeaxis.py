@@ -123,7 +123,7 @@ def cmd_scenarios(args) -> int:
 
 
 def cmd_case(args) -> int:
-    from acsflow.fdi import scoring, threeaxis, views
+    from acsflow.fdi import attitude, scoring, threeaxis, views
 
     if args.pattern.endswith((".yaml", ".yml")):
         return cmd_scenarios(args)
@@ -139,9 +139,9 @@ def cmd_case(args) -> int:
         faulty = ", ".join(threeaxis.CASES[case])
         lines += [f"## case {case}: faulty wheels {faulty}", ""]
         lines += report_lines(pairs, extra, decided, b)
-        lines += ["", "Attitude error above 90 deg: " + ("; ".join(
-            f"{a} {s:.0f}-" + (f"{e:.0f} min" if e is not None else "end (not recovered)")
-            for a, s, e in threeaxis.drifts(sw, b)) or "never"), ""]
+        held = attitude.summarise(sw.time_min, sw["acs.angle"][b], sw["acs.setpoint"][b],
+                                  threeaxis.truth(args.pattern, case))
+        lines += ["", "Attitude:", "", *held.lines(threeaxis.CASES[case]), ""]
     os.makedirs(args.out, exist_ok=True)
     stem = os.path.join(args.out, f"case_{args.pattern}" + _suffix(args))
     _write(stem + ".md", "\n".join(lines) + "\n")
@@ -161,7 +161,7 @@ def cmd_declared(args) -> int:
     """The declarations a pattern run's own detectors made (fdi.flag in its --out file),
     matched against the pattern's faults when --pattern is given."""
     from acsflow.cli import CLIError
-    from acsflow.fdi import threeaxis
+    from acsflow.fdi import attitude, threeaxis
     from acsflow.fdi import views as fdi_views
     from acsflow.runtime.results import Results
 
@@ -174,14 +174,25 @@ def cmd_declared(args) -> int:
     lines = []
     for b in range(sw["fdi.flag"].shape[0]):
         declared = declarations(views, b)
+        truth = threeaxis.truth(args.pattern, args.case) if args.pattern else []
         if args.pattern:
-            pairs, extra = match(declared, threeaxis.truth(args.pattern, args.case))
+            pairs, extra = match(declared, truth)
             lines += [f"## scenario {b}: {args.pattern} case {args.case}", ""]
             lines += report_lines(pairs, extra, views, b) + [""]
         else:
             lines += [f"## scenario {b}", ""] + [
                 f"{d['axis']}: declared at {d['time_min']:.1f} min (excursion from "
                 f"{d['onset_min']:.1f} min, {d['magnitude']})" for d in declared] + [""]
+        if "acs.angle" in sw.signals and "acs.setpoint" in sw.signals:
+            held = attitude.summarise(sw.time_min, sw["acs.angle"][b], sw["acs.setpoint"][b],
+                                      truth)
+            faulty = threeaxis.CASES[args.case] if args.pattern else ()
+            lines += ["Attitude:", "", *held.lines(faulty), ""]
+        if "acs.wheel_speed" in sw.signals:
+            w = sw["acs.wheel_speed"][b]
+            lines += ["Wheel speeds (rad/s), min ... max: " + ", ".join(
+                f"{a} {w[:, i].min():.1f} ... {w[:, i].max():.1f}" for i, a in enumerate(AXES)),
+                ""]
     print("\n".join(lines))
     if args.rerun:
         recording(sw, args.rerun, "run", {f"scenario{b}": b for b in range(len(sw.cases))})
