@@ -25,7 +25,7 @@ def observer(args):
     path = args.model or os.path.join("models", f"{args.axis}.npz")
     if path in ("baseline", "linear"):
         return Detector(path)
-    det = Detector("atdnn", model=path)
+    det = Detector("gru" if path.endswith("_gru.npz") else "atdnn", model=path)
     try:
         det.model_of(args.axis)
     except ValueError as exc:
@@ -244,9 +244,9 @@ def add_study_commands(sub) -> None:
 
     def common(p):
         p.add_argument("--axis", choices=tuple(AXES), default="yaw")
-        p.add_argument("--model", help="observer model file (default models/AXIS.npz), "
-                                       "'baseline' (command minus trim) or 'linear' (the "
-                                       "linear wheel model)")
+        p.add_argument("--model", help="observer model file (default models/AXIS.npz; "
+                                       "a GRU: *_gru.npz), 'baseline' (command minus trim) "
+                                       "or 'linear' (the linear wheel model)")
         p.add_argument("--out", default=os.path.join("out", "fdi"), help="output folder")
         p.add_argument("--quiet", action="store_true", help="no progress bar")
 
