@@ -7,7 +7,9 @@ diagram: gru
 description: GRU residual generator and decision chain of one wheel
 parameters:
   model: ../../../models/yaw_gru.npz         # trained GRU (acsflow fdi train-gru)
-  curves: ../../../models/yaw_thresholds.npz  # its threshold curves (design them: fdi/study.py)
+  curves: ../../../models/yaw_gru_thresholds.npz   # its threshold curves (acsflow fdi thresholds
+                                                   #   --model models/yaw_gru.npz: 0 false alarms
+                                                   #   on the 110 check runs)
   temperature_c: 23.0
   sample_s: 6.0
   start_s: 6.0
