@@ -132,7 +132,7 @@ class GRUObserver(Block):
 
     Example
     -------
-    ``observer: {type: GRUObserver, params: {model: ../out/models/yaw_gru.npz}}``
+    ``observer: {type: GRUObserver, params: {model: ../../../models/yaw_gru.npz}}``
     """
 
     inputs = (In("command", (), "V"), In("torque", (), "N*m"))
