@@ -132,7 +132,8 @@ class GRUObserver(Block):
 
     Example
     -------
-    ``observer: {type: GRUObserver, params: {model: ../../../models/yaw_gru.npz}}``
+    ``observer: {type: GRUObserver, params: {period_s: 6.0, start_s: 6.0}}`` (with
+    ``model: ../../../models/yaw_gru.npz`` in a diagram file)
     """
 
     inputs = (In("command", (), "V"), In("torque", (), "N*m"))
