@@ -2,11 +2,14 @@
 
     acsflow fdi isolation                      # section 4.1.3, diagrams/isolation.yaml
     acsflow fdi case F1|F2 [--case 1|2|3]      # section 4.2, diagrams/patterns/*.yaml
+    acsflow fdi case FILE.yaml                 # any scenarios (diagrams/scenarios/)
 
-Observers: models/roll.npz, pitch.npz, yaw.npz (``--models DIR``), or a rival on every
-axis (``--detector linear|baseline|gru``), each with the recall thresholds of its axis
-(fdi/study.py). Writes Markdown, a PNG and a Rerun recording into
-``--out`` (default out/fdi) and prints every declared fault against the truth.
+Detectors in the loop (diagrams/fdi/acs.yaml): the ATDNNs of models/roll.npz, pitch.npz,
+yaw.npz (``--models DIR``), or a rival on every axis (``--detector linear|baseline|gru``,
+``A&B``), each with the recall thresholds of its axis's design runs (fdi/study.py); the
+patterns' default ATDNNs decide with the committed curves of the pattern files. Writes
+Markdown, a PNG and a Rerun recording into ``--out`` (default out/fdi) and prints every
+declared fault against the truth.
 """
 
 from __future__ import annotations
@@ -15,23 +18,20 @@ import os
 
 import numpy as np
 
-from acsflow.fdi.detectors import DETECTORS, known
+from acsflow.fdi.detectors import DETECTORS, Detector, known
 from acsflow.fdi.scoring import already_flagged, declarations, match
 from acsflow.fdi.threeaxis import AXES
 
 
-def bank(args):
-    """Observers and threshold curves of the three axes (threeaxis.observer_bank)."""
+def _errors(func, args, *rest):
+    """``func(*rest)`` with a missing model file as a one-line CLIError."""
     from acsflow.cli import CLIError
-    from acsflow.fdi.threeaxis import observer_bank
 
     try:
-        observers, thresholds, _ = observer_bank(args.models, progress=not args.quiet,
-                                                 name=args.detector)
+        return func(*rest)
     except ValueError as exc:
         raise CLIError(f"--detector {args.detector}: {exc} (make models writes "
                        f"{args.models}/AXIS.npz, acsflow fdi train-gru the GRUs)") from None
-    return observers, thresholds
 
 
 def report_lines(pairs, extra, views=None, b: int = 0) -> list[str]:
@@ -56,88 +56,105 @@ def report_lines(pairs, extra, views=None, b: int = 0) -> list[str]:
 
 
 def cmd_isolation(args) -> int:
-    from acsflow.fdi import threeaxis
+    from acsflow.fdi import threeaxis, views
 
-    observers, thresholds = bank(args)
-    sw = threeaxis.isolation(progress=not args.quiet)
-    views = threeaxis.observe(sw, observers, thresholds)
+    sw = _errors(threeaxis.isolation, args, Detector(args.detector, args.models),
+                 "isolation", not args.quiet)
+    decided = views.views(sw)
     faults = threeaxis.isolation_faults()
     lines = ["# Fault isolation (section 4.1.3): roll V_bus 8 -> 3 V at 80 min, pitch current "
              "1 -> 0.3 A at 120 min, yaw healthy", ""]
     for b, c in enumerate(sw.cases):
-        pairs, extra = match(declarations(views, b), faults)
+        pairs, extra = match(declarations(decided, b), faults)
         lines += [f"## all axes at {c['setpoint_deg']:g} deg", ""]
-        lines += report_lines(pairs, extra, views, b)
+        lines += report_lines(pairs, extra, decided, b)
         lines += [""]
     os.makedirs(args.out, exist_ok=True)
     stem = os.path.join(args.out, "isolation" + _suffix(args))
     _write(stem + ".md", "\n".join(lines) + "\n")
-    figure(sw, views, 1, stem + ".png", "isolation, 5 deg: faults on roll (80 min) and "
-                                         f"pitch (120 min), yaw healthy; detector {args.detector}")
-    recording(sw, views, stem + ".rrd", "isolation",
+    figure(sw, decided, 1, stem + ".png", "isolation, 5 deg: faults on roll (80 min) and "
+                                          f"pitch (120 min), yaw healthy; detector {args.detector}")
+    recording(sw, stem + ".rrd", "isolation",
               {f"sp{c['setpoint_deg']:g}".replace(".", "p"): b for b, c in enumerate(sw.cases)})
     print("\n".join(lines))
     print(f"wrote {stem}.md, .png, .rrd")
     return 0
 
 
-def in_loop(args) -> bool:
-    """The pattern diagram's own detectors answer: the ATDNN with the committed models."""
-    from acsflow.fdi.sweep import ROOT
+def pattern_detector(args) -> Detector | None:
+    """None for the pattern diagram's own detectors (the ATDNN with the committed models),
+    else the detector to put in its slot."""
+    from acsflow.fdi.detectors import MODELS_DIR
 
-    return args.detector == "atdnn" and \
-        os.path.abspath(args.models) == os.path.join(ROOT, "models")
+    own = args.detector == "atdnn" and os.path.abspath(args.models) == MODELS_DIR
+    return None if own else Detector(args.detector, args.models)
+
+
+def cmd_scenarios(args) -> int:
+    """``acsflow fdi case FILE.yaml``: every scenario of a scenario file as one batch."""
+    from acsflow.cli import CLIError
+    from acsflow.fdi import scenarios, scoring, views
+    from acsflow.runtime.errors import DiagramError
+
+    try:
+        sf = scenarios.load(args.pattern)
+    except DiagramError as exc:
+        raise CLIError(str(exc)) from None
+    sw = _errors(scenarios.run, args, sf, pattern_detector(args), not args.quiet)
+    decided = views.views(sw)
+    stem = os.path.join(args.out, os.path.splitext(os.path.basename(sf.path))[0]
+                        + _suffix(args))
+    lines = [f"# Scenarios of {sf.path}, three {args.detector} detectors", ""]
+    found, alarms = [], []
+    for b, sc in enumerate(sf.scenarios):
+        pairs, extra = match(declarations(decided, b), list(sc.faults))
+        lines += [f"## {sc.name}", ""] + report_lines(pairs, extra, decided, b) + [""]
+        f, a = scoring.rows(decided, b, list(sc.faults))
+        found += f
+        alarms += a
+    os.makedirs(args.out, exist_ok=True)
+    _write(stem + ".md", "\n".join(lines) + "\n")
+    scoring.write_csv(found, stem + "_faults.csv")
+    scoring.write_csv(alarms, stem + "_false_alarms.csv")
+    recording(sw, stem + ".rrd", "scenarios", {sc.name: b for b, sc in enumerate(sf.scenarios)})
+    print("\n".join(lines))
+    print(f"wrote {stem}.md, .rrd, _faults.csv, _false_alarms.csv")
+    return 0
 
 
 def cmd_case(args) -> int:
-    from acsflow.fdi import attitude, scoring, threeaxis
+    from acsflow.fdi import attitude, scoring, threeaxis, views
 
+    if args.pattern.endswith((".yaml", ".yml")):
+        return cmd_scenarios(args)
     cases = tuple(args.case) if args.case else (1, 2, 3)
-    if in_loop(args):  # the detectors inside diagrams/patterns/*.yaml (diagrams/fdi/)
-        sw = threeaxis.case_study(args.pattern, progress=not args.quiet)
-        views = threeaxis.views_of_run(sw)
-    else:  # another detector: residuals offline from the logged telemetry
-        observers, thresholds = bank(args)
-        sw = threeaxis.case_study(args.pattern, progress=not args.quiet)
-        views = threeaxis.observe(sw, observers, thresholds)
-    lines = [f"# Fault pattern {args.pattern} (section 4.2), three {args.detector} observers",
+    sw = _errors(threeaxis.case_study, args, args.pattern, (1, 2, 3), pattern_detector(args),
+                 not args.quiet)
+    decided = views.views(sw)
+    lines = [f"# Fault pattern {args.pattern} (section 4.2), three {args.detector} detectors",
              ""]
     for case in cases:
         b = case - 1
-        pairs, extra = match(declarations(views, b), threeaxis.truth(args.pattern, case))
+        pairs, extra = match(declarations(decided, b), threeaxis.truth(args.pattern, case))
         faulty = ", ".join(threeaxis.CASES[case])
         lines += [f"## case {case}: faulty wheels {faulty}", ""]
-        lines += report_lines(pairs, extra, views, b)
+        lines += report_lines(pairs, extra, decided, b)
         held = attitude.summarise(sw.time_min, sw["acs.angle"][b], sw["acs.setpoint"][b],
                                   threeaxis.truth(args.pattern, case))
         lines += ["", "Attitude:", "", *held.lines(threeaxis.CASES[case]), ""]
     os.makedirs(args.out, exist_ok=True)
     stem = os.path.join(args.out, f"case_{args.pattern}" + _suffix(args))
     _write(stem + ".md", "\n".join(lines) + "\n")
-    scored = [scoring.rows(views, c - 1, threeaxis.truth(args.pattern, c)) for c in cases]
+    scored = [scoring.rows(decided, c - 1, threeaxis.truth(args.pattern, c)) for c in cases]
     scoring.write_csv([r for f, _ in scored for r in f], stem + "_faults.csv")
     scoring.write_csv([a for _, e in scored for a in e], stem + "_false_alarms.csv")
-    figure(sw, views, cases[0] - 1, stem + ".png",
+    figure(sw, decided, cases[0] - 1, stem + ".png",
            f"{args.pattern} case {cases[0]} (faulty: {', '.join(threeaxis.CASES[cases[0]])}), "
            f"detector {args.detector}")
-    recording(sw, views, stem + ".rrd", f"case_{args.pattern}",
-              {f"case{c}": c - 1 for c in cases})
+    recording(sw, stem + ".rrd", f"case_{args.pattern}", {f"case{c}": c - 1 for c in cases})
     print("\n".join(lines))
     print(f"wrote {stem}.md, .png, .rrd, _faults.csv, _false_alarms.csv")
     return 0
-
-
-def sweep_of_results(path: str):
-    """A three-axis run's result file (``acsflow run ... --out F.npz``) as a Sweep: every
-    logged signal (B, T, ...) without the t = 0 sample, as the studies keep them."""
-    from acsflow.fdi.sweep import Sweep
-    from acsflow.runtime.results import Results
-
-    res = Results.load(path)
-    t = np.asarray(res.time, float)[1:]
-    sig = {k: np.moveaxis(np.asarray(v, float)[1:], 0, 1) for k, v in res.signals.items()}
-    batch = next(iter(sig.values())).shape[0]
-    return Sweep(t, sig, [{}] * batch, float(t[1] - t[0]))
 
 
 def cmd_declared(args) -> int:
@@ -145,15 +162,17 @@ def cmd_declared(args) -> int:
     matched against the pattern's faults when --pattern is given."""
     from acsflow.cli import CLIError
     from acsflow.fdi import attitude, threeaxis
+    from acsflow.fdi import views as fdi_views
+    from acsflow.runtime.results import Results
 
     try:
-        sw = sweep_of_results(args.result)
-        views = threeaxis.views_of_run(sw)
+        sw = fdi_views.sweep_of_results(Results.load(args.result))
+        views = fdi_views.views(sw)
     except (OSError, ValueError, KeyError) as exc:
         raise CLIError(f"{args.result}: not the result of a run with detectors "
                        f"(diagrams/fdi/acs.yaml; {type(exc).__name__}: {exc})") from None
     lines = []
-    for b in range(sw[threeaxis.FDI_SIGNALS[-1]].shape[0]):
+    for b in range(sw["fdi.flag"].shape[0]):
         declared = declarations(views, b)
         truth = threeaxis.truth(args.pattern, args.case) if args.pattern else []
         if args.pattern:
@@ -176,9 +195,21 @@ def cmd_declared(args) -> int:
                 ""]
     print("\n".join(lines))
     if args.rerun:
-        recording(sw, views, args.rerun, "run", {f"scenario{b}": b for b in range(len(sw.cases))})
+        recording(sw, args.rerun, "run", {f"scenario{b}": b for b in range(len(sw.cases))})
         print(f"wrote {args.rerun}")
     return 0
+
+
+def _pattern(text: str) -> str:
+    """argparse type: F1, F2 or an existing scenario file."""
+    import argparse
+
+    if text in ("F1", "F2"):
+        return text
+    if text.endswith((".yaml", ".yml")) and os.path.isfile(text):
+        return text
+    raise argparse.ArgumentTypeError(f"{text!r} is neither F1, F2 nor a scenario file "
+                                     "(FILE.yaml)")
 
 
 def detector_name(text: str) -> str:
@@ -209,7 +240,6 @@ def figure(sw, views, b: int, path: str, title: str) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from acsflow.fdi.decision import minutes_since_change
     from acsflow.runtime.results import atomic_write
 
     t = sw.time_min
@@ -224,7 +254,7 @@ def figure(sw, views, b: int, path: str, title: str) -> None:
         r.plot(t, v.filtered[b], lw=0.8, label="filtered residual")
         r.plot(t, v.upper[b], "r--", lw=0.6, label="thresholds")
         r.plot(t, v.lower[b], "r--", lw=0.6)
-        flag = v.decision.flag[b].astype(bool)
+        flag = v.flag[b]
         if flag.any():
             r.fill_between(t, 0, 1, where=flag, transform=r.get_xaxis_transform(),
                            color="orange", alpha=0.25, label="fault flag")
@@ -234,8 +264,8 @@ def figure(sw, views, b: int, path: str, title: str) -> None:
                            color="k", alpha=0.5, label="fault applied")
         # symlog: the band (~1e-6 N m) and a fault's residual (1e-4 to 1e-2) both visible;
         # the band right after a setpoint change (wide, minutes long) is clipped
-        settled = minutes_since_change(sw["acs.setpoint"][b:b + 1, :, i], sw.sample_s)[0] > 30
-        half = np.median(0.5 * (v.upper[b] - v.lower[b])[settled])
+        half = np.median(0.5 * (v.upper[b] - v.lower[b]))  # the settled band
+        settled = 0.5 * (v.upper[b] - v.lower[b]) < 4 * half
         r.set_yscale("symlog", linthresh=4 * half)
         peak = np.max(np.abs(v.filtered[b][settled]))
         r.set_ylim(-1.5 * peak - 8 * half, 1.5 * peak + 8 * half)
@@ -250,17 +280,12 @@ def figure(sw, views, b: int, path: str, title: str) -> None:
     plt.close(fig)
 
 
-def recording(sw, views, path: str, name: str, runs: dict[str, int]) -> None:
+def recording(sw, path: str, name: str, runs: dict[str, int]) -> None:
     from acsflow.fdi import recording as rec
 
-    out = {}
-    for label, b in runs.items():
-        out[label] = {}
-        for i, axis in enumerate(AXES):
-            v = views[axis]
-            out[label][axis] = rec.axis_series(sw, b, v.filtered[b], v.upper[b], v.lower[b],
-                                               v.decision.flag[b], rec.ACS_NAMES, component=i)
-    rec.write(path, name, sw.time_s, out)
+    rec.write(path, name, sw.time_s, {
+        label: {axis: rec.axis_series(sw, b, rec.ACS_NAMES, component=i)
+                for i, axis in enumerate(AXES)} for label, b in runs.items()})
 
 
 def add_threeaxis_commands(sub) -> None:
@@ -275,8 +300,10 @@ def add_threeaxis_commands(sub) -> None:
     p = sub.add_parser("isolation", help="section 4.1.3: faults on roll and pitch, yaw clean")
     common(p)
     p.set_defaults(func=cmd_isolation)
-    p = sub.add_parser("case", help="section 4.2: fault pattern F1 or F2, cases 1-3")
-    p.add_argument("pattern", choices=("F1", "F2"))
+    p = sub.add_parser("case", help="section 4.2: fault pattern F1 or F2 (cases 1-3), or "
+                                    "the scenarios of a scenario file")
+    p.add_argument("pattern", type=_pattern, help="F1, F2 or a scenario file FILE.yaml "
+                                                  "(diagrams/scenarios/, fdi/scenarios.py)")
     p.add_argument("--case", type=int, choices=(1, 2, 3), action="append",
                    help="report this case (repeatable; default all three)")
     common(p)

@@ -77,6 +77,8 @@ blocks:
   # the FDI scheme (Figure 3.8) on every wheel: ../fdi/acs.yaml, one detector per axis
   fdi:
     type: ../fdi/acs.yaml
+    params: {roll_temperature_c: $roll_temperature_c, pitch_temperature_c: $pitch_temperature_c,
+             yaw_temperature_c: $yaw_temperature_c}
 connections:
   - acs.command_avg -> fdi.command
   - acs.clipped_avg -> fdi.clipped
@@ -88,4 +90,4 @@ log:
   every: 6.0              # 0.1 min, the thesis's sampling period
   signals: [acs.angle, acs.setpoint, acs.command_avg, acs.clipped_avg, acs.torque_avg, acs.wheel_speed,
             acs.wheel_current, acs.v_bus, acs.i_max, fdi.residual, fdi.filtered, fdi.upper,
-            fdi.lower, fdi.flag]
+            fdi.lower, fdi.outside, fdi.flag, fdi.onset_min]

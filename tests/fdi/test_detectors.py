@@ -1,0 +1,56 @@
+"""Detectors by name: the slot's diagram file, trained files and overrides."""
+
+import argparse
+import os
+
+import pytest
+
+from acsflow.fdi.detectors import DETECTOR_DIR, MODELS_DIR, NO_FILE, Detector, three_axis_keys
+from acsflow.fdi_commands.threeaxis import detector_name
+
+
+def test_a_single_detector_fills_the_slot():
+    over = Detector("atdnn").overrides("roll", "c.npz")
+    assert over == {"detector": os.path.join(DETECTOR_DIR, "atdnn.yaml"),
+                    "model": os.path.join(MODELS_DIR, "roll.npz"),
+                    "curves": os.path.abspath("c.npz")}
+    assert Detector("linear").overrides("yaw", "c.npz")["model"] == NO_FILE
+    for name in ("atdnn", "linear", "baseline", "gru", "atdnn&linear"):
+        assert os.path.isfile(Detector(name).file)
+
+
+def test_a_confirmed_pair_gives_b_its_own_curves_in_the_slot():
+    over = Detector("atdnn&linear").overrides("pitch", ("a.npz", "b.npz"),
+                                              three_axis_keys("pitch"), "fdi/detect_pitch")
+    assert over["fdi.detector"] == os.path.join(DETECTOR_DIR, "confirmed.yaml")
+    assert over["fdi.pitch_model"] == os.path.join(MODELS_DIR, "pitch.npz")
+    assert over["fdi.pitch_curves"] == os.path.abspath("a.npz")
+    assert over["fdi/detect_pitch.b_detector"] == os.path.join(DETECTOR_DIR, "linear.yaml")
+    assert over["fdi/detect_pitch.b_curves"] == os.path.abspath("b.npz")
+
+
+def test_missing_model_and_unknown_names_are_one_line():
+    with pytest.raises(ValueError, match=r"nowhere/yaw\.npz: no such model file \(atdnn\)"):
+        Detector("atdnn", "nowhere").model_of("yaw")
+    assert detector_name("atdnn&linear") == "atdnn&linear"
+    with pytest.raises(argparse.ArgumentTypeError, match="unknown detector 'atdnn&kalman'"):
+        detector_name("atdnn&kalman")
+
+
+def test_the_slot_type_is_a_parameter_resolved_from_the_file_that_wrote_it(monkeypatch):
+    from acsflow.fdi import study
+    from acsflow.fdi.registry import REGISTRY
+    from acsflow.fdi.sweep import ROOT
+    from acsflow.runtime.errors import DiagramError
+    from acsflow.runtime.loader import load_diagram
+
+    blocks = lambda flat: {p: n.block.__name__ for p, n in flat.nodes.items()  # noqa: E731
+                           if p.startswith("detect/observer")}
+    own = load_diagram(study.DIAGRAM, REGISTRY, duration=60.0)  # detectors/atdnn.yaml
+    assert blocks(own) == {"detect/observer": "ATDNNObserver"}
+    monkeypatch.chdir(ROOT)  # a --set path is relative to the working folder
+    linear = load_diagram(study.DIAGRAM, REGISTRY, [Detector("linear").overrides(
+        "yaw", os.path.join("models", "yaw_linear_thresholds.npz"))], duration=60.0)
+    assert blocks(linear) == {"detect/observer": "LinearWheelObserver"}
+    with pytest.raises(DiagramError, match="subsystem file not found: .*nowhere.yaml"):
+        load_diagram(study.DIAGRAM, REGISTRY, [{"detector": "nowhere.yaml"}], duration=60.0)
