@@ -23,9 +23,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from acsflow.blocks.detection import moving_average_records, since_change_records
 from acsflow.fdi import envelope, envelope_study, physics, plant
 from acsflow.fdi import envelope_train as design
-from acsflow.fdi.decision import minutes_since_change, moving_average
 from acsflow.fdi.sweep import ROOT
 from acsflow.fdi.thresholds import Thresholds
 
@@ -69,24 +69,66 @@ def physics_model() -> dict:
     return physics.read_model(os.path.join(MODELS, "physics.npz"))
 
 
+def residual_of(name: str, axis: str, command, torque, speed, temperature_c,
+                sample_s: float = 6.0, clipped=None, known: bool = True) -> np.ndarray:
+    """(B, T) residual of detector ``name`` on ``axis`` from logged 6-s records: command
+    [V], torque [N·m], sampled speed [rad/s], bearing temperature (B,) [degC] and the 6-s
+    average of the ±5 V clipped command (None: the average clipped).
+
+    The envelope study's post-processing of logged telemetry: its runs are plant only
+    (diagrams/fdi/envelope_axis.yaml), so each detector's generator runs here on the
+    records with the arithmetic of its block (diagrams/fdi/detectors/NAME.yaml): physics
+    :func:`fdi.physics.residual_records` (PhysicsWheelObserver; ``known``: temperature
+    telemetered), atdnn the batched recall of fdi/recall.py (ATDNNObserver), linear the
+    averaged model of fdi/linear.py (LinearWheelObserver) on the referenced clipped
+    command, baseline the referenced command [V] (TrimReference). [To be moved into the
+    loop: a detector slot in envelope_axis.yaml.]"""
+    from acsflow.fdi import inputs
+
+    command, torque = np.asarray(command, float), np.asarray(torque, float)
+    temps = np.broadcast_to(np.asarray(temperature_c, float), command.shape[:1])
+    clipped = np.clip(command, -5.0, 5.0) if clipped is None else np.asarray(clipped, float)
+    if name == "physics":
+        m = physics_model()
+        return physics.residual_records(clipped, torque, speed, temps, m["c_tau"], m["c_u"],
+                                        temperature_known=known)
+    if name == "baseline":
+        return inputs.exo("referenced", command, speed, temps)[..., 0]
+    if name == "atdnn":
+        from acsflow.fdi.model import load_model
+        from acsflow.fdi.recall import recall
+
+        model = load_model(os.path.join(MODELS, f"{axis}.npz"))
+        x = inputs.exo(model.exo_input, command, speed, temps)
+        return torque - recall(model, x, exo0=model.u0)
+    if name == "linear":
+        import control
+        from scipy.signal import lfilter
+
+        from acsflow.fdi.linear import averaged
+
+        tf = control.tf(averaged(sample_s))
+        num, den = (np.asarray(v[0][0], float) for v in (tf.num, tf.den))
+        return torque - lfilter(num, den, inputs.exo("referenced", clipped, speed, temps)[..., 0],
+                                axis=-1)
+    raise ValueError(f"unknown detector {name!r} (physics, atdnn, linear, baseline)")
+
+
 def residuals(name: str, scenarios, sw, known: bool = True) -> np.ndarray:
     """(B, T) residual of detector ``name`` (physics, atdnn, linear, baseline; a suffix
     ``@env``: the same residual, decided with curves designed on the envelope runs)."""
     name = name.removesuffix("@env")
     if name == "physics":
         return design.residual(scenarios, sw, physics_model(), known)
-    from acsflow.fdi.detectors import detector
-
     temps = np.array([s.temperature_c for s in scenarios])
     out = np.empty_like(sw["torque_avg.y"])
     for axis in plant.AXES:
         rows = np.array([s.axis == axis for s in scenarios])
         if not rows.any():
             continue
-        obs = detector(name, axis, MODELS)
-        out[rows] = obs.residual_of(sw["command_avg.y"][rows], sw["torque_avg.y"][rows],
-                                    sw["wheel.speed"][rows], temps[rows], sw.sample_s,
-                                    sw["clipped_avg.y"][rows])
+        out[rows] = residual_of(name, axis, sw["command_avg.y"][rows], sw["torque_avg.y"][rows],
+                                sw["wheel.speed"][rows], temps[rows], sw.sample_s,
+                                sw["clipped_avg.y"][rows])
     return out
 
 
@@ -136,7 +178,8 @@ def decide(name: str, rule: str, scenarios, sw, r: np.ndarray) -> np.ndarray:
             continue
         th = thresholds(name, axis, rule)
         if rule == "rule":
-            flags[rows] = th.decide(r[rows], sp[rows], sw.time_min).flag.astype(bool)
+            flags[rows] = th.flags(*design.filtered_records(r[rows], sp[rows], th.window,
+                                                            sw.sample_s), sw.time_s) > 0.5
         else:
             params = dict(CUSUM_PARAMS)
             if name != "physics":  # a rival's CUSUM, designed the same way (@env only)
@@ -150,14 +193,14 @@ def excursion(name: str, scenarios, sw, r, skip_min: float = 0.0) -> float:
     """Largest |filtered − band centre| / half-width of the 20-min rule's band, from
     ``skip_min`` into each run on."""
     sp = sw["setpoint.angle"]
-    since = minutes_since_change(sp, sw.sample_s)
+    since = since_change_records(sp, sw.sample_s)
     worst = 0.0
     for axis in plant.AXES:
         rows = np.array([s.axis == axis for s in scenarios])
         if not rows.any():
             continue
         th = thresholds(name, axis)
-        f = moving_average(r[rows], th.window)
+        f = moving_average_records(r[rows], th.window)
         up = np.interp(since[rows], th.times_min, th.upper)
         lo = np.interp(since[rows], th.times_min, th.lower)
         ex = np.abs(f - 0.5 * (up + lo)) / (0.5 * (up - lo))
@@ -183,13 +226,7 @@ def steady_gain(name: str, axis: str = "yaw", samples: int = 2000) -> np.ndarray
     w, temp, load = (np.repeat(g[:, None], samples, 1) for g in grid)
     u = friction_trim(w, temp, 0.002, 0.01, 0.029, 0.19) + load / kg
     torque = -load
-    if name == "physics":
-        m = physics_model()
-        r = physics.residual_records(u, torque, w, temp[:, 0], m["c_tau"], m["c_u"])
-    else:
-        from acsflow.fdi.detectors import detector
-
-        r = detector(name, axis, MODELS).residual_of(u, torque, w, temp[:, 0], 6.0, u)
+    r = residual_of(name, axis, u, torque, w, temp[:, 0], 6.0, u)
     estimate = torque - r
     gain = estimate[:, -1] / torque[:, -1]
     return gain.reshape(len(GAIN_SPEEDS), len(GAIN_TEMPS), len(GAIN_LOADS))
@@ -200,9 +237,9 @@ def closed_loop_gain(name, scenarios, sw, r, steady_min: float = 30.0,
     """Per run: 1 − Σ r̄·τ̄ / Σ τ̄² over the 25-min averages from ``steady_min`` after each
     change: how much of the sustained load τ̄ (bias, orbital part, dump) the estimate
     carries (1 = all of it, the healthy wheel's law; the residual keeps 1 − gain of it)."""
-    since = minutes_since_change(sw["setpoint.angle"], sw.sample_s)
-    tau = moving_average(sw["torque_avg.y"], 250)
-    res = moving_average(r, 250)
+    since = since_change_records(sw["setpoint.angle"], sw.sample_s)
+    tau = moving_average_records(sw["torque_avg.y"], 250)
+    res = moving_average_records(r, 250)
     m = since >= steady_min
     if pooled:  # one number over every run
         return np.array(1.0 - float(tau[m] @ res[m]) / float(tau[m] @ tau[m]))
@@ -290,8 +327,8 @@ def main(argv=None) -> int:
                     f"{fa.sum()}/{len(sc)}, excursion/band {excursion(name, sc, sw, r):.2f} "
                     f"(after 30 min {excursion(name, sc, sw, r, 30.0):.2f})")
             if name in ("physics", "atdnn", "linear"):
-                since = minutes_since_change(sw["setpoint.angle"], sw.sample_s)
-                load = moving_average(sw["torque_avg.y"], 250)[since >= 30.0]
+                since = since_change_records(sw["setpoint.angle"], sw.sample_s)
+                load = moving_average_records(sw["torque_avg.y"], 250)[since >= 30.0]
                 line += (f", load gain pooled {closed_loop_gain(name, sc, sw, r, pooled=True):.3f}"
                          f" (the wheel's 25-min load: {np.sqrt(np.mean(load ** 2)):.1e} N*m rms)")
             if name.endswith("@env"):

@@ -15,10 +15,10 @@ import os
 
 import numpy as np
 
+from acsflow.blocks.detection import moving_average_records, since_change_records
 from acsflow.fdi import envelope, envelope_study, physics
-from acsflow.fdi.decision import minutes_since_change
 from acsflow.fdi.sweep import ROOT
-from acsflow.fdi.thresholds import Thresholds, build, search_alphas
+from acsflow.fdi.thresholds import APPROACHES, Thresholds, build, search_alphas
 
 MODELS = os.path.join(ROOT, "models")
 DESIGN = (1, 12)
@@ -69,7 +69,7 @@ def fit_correction(scenarios, sw) -> tuple[np.ndarray, np.ndarray]:
     u, tau, w, sp = records(sw)
     r = physics.residual_records(u, tau, w, temperatures(scenarios))
     f = physics.features(u, tau)
-    since = minutes_since_change(sp, sw.sample_s)
+    since = since_change_records(sp, sw.sample_s)
     use = since < TRANSIENT_MIN
     use[:, 0] = False  # the first sample has no interval before it
     c, *_ = np.linalg.lstsq(f[use][:, :2], r[use], rcond=None)
@@ -82,20 +82,39 @@ def residual(scenarios, sw, model: dict, known: bool = True) -> np.ndarray:
                                     model["c_u"], temperature_known=known)
 
 
+def filtered_records(r, sp, window: int, sample_s: float = 6.0):
+    """(filtered, since_min) (B, T) of raw residual and setpoint records: what the
+    decision's MovingAverage and ThresholdComparator would log. The envelope runs are
+    plant only (diagrams/fdi/envelope_axis.yaml), so the envelope study post-processes
+    their logged telemetry with the blocks' record forms (blocks/detection.py)."""
+    return moving_average_records(r, window), since_change_records(sp, sample_s)
+
+
+def sample_times_s(r, sample_s: float = 6.0) -> np.ndarray:
+    """(T,) times [s] of a record's samples from its first (the persistence only uses
+    differences)."""
+    return np.arange(np.shape(r)[-1]) * sample_s
+
+
 def rule_thresholds(r, sp, sample_s=6.0, half_width=RULE_HALF_WIDTH) -> Thresholds:
     """The thesis's recall approach (25-min average, persistence 20 min); α searched for
     no flag on the design runs x 1.25, never below 5; the band at least ±half_width (the
     residual's unit: RULE_HALF_WIDTH N·m, over k_t·G_d for a residual in V)."""
-    th = build(r, sp, approach="recall", sample_s=sample_s, steady_min=60.0)
-    th = search_alphas(th, r, sp, margin=1.25, floor=5.0)
+    filtered, since = filtered_records(r, sp, APPROACHES["recall"][0], sample_s)
+    th = build(filtered, since, approach="recall", sample_s=sample_s, steady_min=60.0)
+    th = search_alphas(th, filtered, since, sample_times_s(r, sample_s), margin=1.25,
+                       floor=5.0)
     return floored(th, half_width)
 
 
 def cusum_thresholds(r, sp, sample_s=6.0, half_width=CUSUM_HALF_WIDTH) -> Thresholds:
     """1-min average, band mean ± CUSUM_ALPHA·s(τ), at least ± CUSUM_HALF_WIDTH."""
-    th = build(r, sp, approach="recall", sample_s=sample_s, window=CUSUM_WINDOW,
+    from dataclasses import replace
+
+    filtered, since = filtered_records(r, sp, CUSUM_WINDOW, sample_s)
+    th = build(filtered, since, approach="recall", sample_s=sample_s,
                alpha_upper=CUSUM_ALPHA, alpha_lower=-CUSUM_ALPHA, steady_min=60.0)
-    return floored(th, half_width)
+    return floored(replace(th, window=CUSUM_WINDOW), half_width)
 
 
 def floored(th: Thresholds, half_width: float) -> Thresholds:
@@ -112,10 +131,8 @@ def cusum_statistic(r, sp, th: Thresholds, k: float, h: float, cap: float = 1.5,
     """The CusumDecision block's arithmetic on records: (flag, g) (B, T), g the larger of
     g⁺ and g⁻ (band half-widths)."""
     from acsflow.blocks.sequential import cusum_step
-    from acsflow.fdi.decision import moving_average
 
-    filtered = moving_average(r, th.window)
-    since = minutes_since_change(sp, sample_s)
+    filtered, since = filtered_records(r, sp, th.window, sample_s)
     up = np.interp(since, th.times_min, th.upper)
     lo = np.interp(since, th.times_min, th.lower)
     half = np.where(up > lo, 0.5 * (up - lo), 1e-300)

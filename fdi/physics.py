@@ -252,30 +252,3 @@ def features(command, torque) -> np.ndarray:
     du = np.diff(command, axis=1, prepend=command[:, :1])
     lag = lambda a: np.concatenate([np.zeros_like(a[:, :1]), a[:, :-1]], axis=1)  # noqa: E731
     return np.stack([dtau, lag(dtau), du, lag(du)], axis=-1)
-
-
-class PhysicsObserver:
-    """The studies' form of the observer (fdi/study.py Observer's ``residual_of``): a hook
-    for the three-axis campaign (fdi/detectors.py can return it for ``physics``); its
-    committed curves are models/physics_thresholds.npz (20-min rule) and
-    models/physics_cusum_thresholds.npz (CUSUM), one set for every axis."""
-
-    name = "physics"
-
-    def __init__(self, model_path: str, temperature_known: bool = True):
-        self.model = read_model(model_path)
-        self.temperature_known = temperature_known
-
-    def residual_of(self, command, torque, speed, temperature_c=23.0, sample_s: float = 6.0,
-                    clipped=None) -> np.ndarray:
-        """(B, T) residual [N·m] from 6-s records; ``clipped``: the 6-s average of the ±5 V
-        clipped command (without it, the average clipped instead)."""
-        if clipped is None:
-            clipped = np.clip(command, -5.0, 5.0)
-        return residual_records(clipped, torque, speed, temperature_c, self.model["c_tau"],
-                                self.model["c_u"], self.temperature_known)
-
-    def residual(self, sw, prefix: str = "axis/") -> np.ndarray:
-        from acsflow.fdi.study import sweep_residual
-
-        return sweep_residual(self, sw, prefix)

@@ -106,12 +106,13 @@ def test_model_file_errors_are_one_line(tmp_path):
         physics.read_model(str(other))
 
 
-def test_the_studies_form_gives_the_blocks_residual():
-    """PhysicsObserver (the campaign's hook) = the record arithmetic the studies score."""
+def test_the_envelope_studys_form_gives_the_blocks_residual():
+    """envelope_eval.residual_of (the envelope study's post-processing of logged records)
+    = the record arithmetic of the block, with the committed correction."""
     rng = np.random.default_rng(4)
     u = np.clip(rng.normal(2.1, 0.5, (2, 50)), -5, 5)
     w = 25.0 + rng.normal(0, 1, (2, 50))
     tau = -KG * u + friction_torque(w, 30.0, 0.002, 0.01)
-    obs = physics.PhysicsObserver(physics.__file__.replace("fdi/physics.py", "models/physics.npz"))
     want = physics.residual_records(u, tau, w, [30.0, 30.0], MODEL["c_tau"], MODEL["c_u"])
-    np.testing.assert_array_equal(obs.residual_of(u, tau, w, [30.0, 30.0], 6.0, u), want)
+    got = envelope_eval.residual_of("physics", "yaw", u, tau, w, [30.0, 30.0], 6.0, u)
+    np.testing.assert_array_equal(got, want)
