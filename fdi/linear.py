@@ -7,7 +7,6 @@ LinearWheelObserver block running it on the referenced clipped command.
 
 from __future__ import annotations
 
-import control
 import numpy as np
 
 from acsflow.blocks._core import Block, In, Out, Param, Rate, StateVar
@@ -19,7 +18,7 @@ def _defaults(block) -> dict:
     return {p.name: p.default for p in block.params}
 
 
-def system() -> control.TransferFunction:
+def system():
     """Continuous τ_z/u_r [N·m/V] of the linear wheel, block defaults at 23 degC.
 
     Driver lag G_d·ω_d/(s + ω_d) [A/V], k_t, rotor J·ω' = k_t·I_m − τ_v·ω, reaction torque
@@ -27,7 +26,10 @@ def system() -> control.TransferFunction:
     u_r = u − (τ_v·ω + τ_c·sgn ω)/(G_d·k_t) [V], feeds the friction back at the measured
     speed, which cancels the rotor pole of eq 2.13:
     τ_z/u_r = −G_d·k_t·ω_d·J/(J·s + J·ω_d + τ_v), a 0.5 ms lag of DC gain −5.51e-3 N·m/V.
+    A control.TransferFunction (python-control is imported here, not with the module).
     """
+    import control
+
     m, j = _defaults(MotorTorqueControl), _defaults(Rotor)["wheel_inertia"]
     f = _defaults(BearingFriction)
     tv = viscous_coefficient(f["temperature_c"], f["viscous_factor"])
@@ -38,9 +40,11 @@ def system() -> control.TransferFunction:
     return control.tf(loop[0, 0]).minreal()
 
 
-def averaged(sample_s: float) -> control.StateSpace:
+def averaged(sample_s: float):
     """Discrete u_r[k] -> mean of τ_z over sample k (u_r held over it: exact for a ZOH
-    input), period sample_s."""
+    input), period sample_s (a control.StateSpace)."""
+    import control
+
     c = control.ss(system())
     n = c.nstates
     aug = control.ss(np.block([[c.A, np.zeros((n, 1))], [c.C, np.zeros((1, 1))]]),
@@ -60,6 +64,13 @@ def averaged_model(sample_s: float = 6.0) -> dict:
             "d": float(np.asarray(d.D).ravel()[0])}
 
 
+DEFAULT_6S = {"a": [0.0], "b": [0.0004999875327784036], "c": [-0.0009183104352029993],
+              "d": -0.005509403467449175}
+"""averaged_model(6.0) at the wheel blocks' defaults, written out so that importing the
+block library does not import python-control (1 s of every run's start-up);
+tests/fdi/test_linear.py checks it against the computation."""
+
+
 class LinearWheelObserver(Block):
     """Linear-wheel torque estimate.  x[k+1] = A·x[k] + B·u_r[k],  ŷ = C·x + D·u_r,  r = τ − ŷ
 
@@ -70,7 +81,7 @@ class LinearWheelObserver(Block):
     (after a setpoint step) or the speed falls by tens of rad/s within a sample (the wheel
     coming off its 66.5-rad/s top speed at full braking torque leaves a residual of
     ~1e-3 N·m there). The default matrices
-    are computed at import from the wheel blocks' defaults for a 6-s sample [R: one
+    are :data:`DEFAULT_6S`, the wheel blocks' defaults for a 6-s sample [R: one
     operating temperature, 23 degC]; ``averaged_model(period_s)`` gives them for another.
 
     Ports
@@ -103,7 +114,7 @@ class LinearWheelObserver(Block):
     ``residual: {type: LinearWheelObserver, params: {start_s: 6.0}}``
     """
 
-    _default = averaged_model(6.0)
+    _default = DEFAULT_6S
     inputs = (In("command", (), "V"), In("torque", (), "N*m"))
     outputs = (Out("estimate", (), "N*m", depends_on=("command",)),
                Out("residual", (), "N*m", depends_on=("command", "torque")))

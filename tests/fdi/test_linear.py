@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from acsflow.blocks.wheel import BearingFriction, MotorTorqueControl, Rotor, viscous_coefficient
-from acsflow.fdi.linear import LinearWheelObserver, averaged_model, system
+from acsflow.fdi.linear import DEFAULT_6S, LinearWheelObserver, averaged_model, system
 from acsflow.runtime.harness import BlockHarness
 
 # Table 2.2 and eq 2.21 at 23 degC, written out independently of the block defaults
@@ -59,3 +59,12 @@ def test_dc_gain_is_the_closed_form():
     gain = -m["gd"] * m["kt"] * m["omega_d"] * j / (j * m["omega_d"] + tv)
     steady = _run(np.full(50, 0.2), **averaged_model(0.5), period_s=0.5)[-1]
     np.testing.assert_allclose(steady / 0.2, gain, rtol=1e-9)
+
+
+def test_written_out_default_is_the_computed_model():
+    """DEFAULT_6S (the block's defaults, kept literal so that import skips python-control)
+    is averaged_model(6.0) of the wheel blocks' defaults."""
+    want = averaged_model(6.0)
+    for key in ("a", "b", "c"):
+        np.testing.assert_allclose(DEFAULT_6S[key], want[key], rtol=1e-12, atol=1e-300)
+    assert DEFAULT_6S["d"] == pytest.approx(want["d"], rel=1e-12)
