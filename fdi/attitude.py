@@ -4,7 +4,7 @@ The error is the wrapped difference of the logged roll, pitch, yaw (3-2-1 Euler 
 Body3Axis.angle) and the setpoint, in degrees; for small roll and pitch it is each axis's
 own error (the small-angle meaning of the thesis). A fault is *non-compensable* when its
 axis leaves ``SPEC_DEG`` while the fault is applied, outside the ``STEP_MIN`` after each
-setpoint change and outside the minutes an earlier fault on the same wheel is still
+setpoint change (the record's start counts as one) and outside the minutes an earlier fault on the same wheel is still
 applied (our definition: the wheel could not hold the attitude); its recovery time runs from the fault's removal to the first sample
 after which the error stays within ``SETTLE_DEG`` for ``HOLD_MIN``.
 """
@@ -15,6 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from acsflow.blocks.detection import since_change_records
 from acsflow.fdi.plant import AXES
 
 LOST_DEG, EPISODE_GAP_MIN = 10.0, 5.0
@@ -110,9 +111,8 @@ def summarise(time_min: np.ndarray, angle: np.ndarray, setpoint: np.ndarray,
     """The attitude of one scenario: ``angle``, ``setpoint`` (T, 3) rad; ``faults`` rows
     with axis, kind, value, onset_min, removal_min (fdi.threeaxis.truth)."""
     err = np.abs(error_deg(angle, setpoint))
-    changed = np.concatenate([np.zeros((1, 3), bool), np.diff(setpoint, axis=0) != 0])
-    last = np.maximum.accumulate(np.where(changed, time_min[:, None], -np.inf), axis=0)
-    stepping = time_min[:, None] - last < STEP_MIN
+    sample_s = (time_min[1] - time_min[0]) * 60.0
+    stepping = since_change_records(np.asarray(setpoint).T, sample_s).T < STEP_MIN
     lost = {a: stretches(time_min, err[:, i] > LOST_DEG, EPISODE_GAP_MIN)
             for i, a in enumerate(AXES)}
     hold = max(int(round(HOLD_MIN / (time_min[1] - time_min[0]))), 1)
