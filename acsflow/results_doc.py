@@ -183,19 +183,21 @@ def healthy_axis_section(models_dir: str) -> list[str]:
     atdnn = Detector("atdnn", models_dir)
     lost = {p: threeaxis.lost_min(threeaxis.case_study(p, detector=atdnn), 1)
             for p in ("F1", "F2")}
+    lost_note = {p: "" if v is None else f"; loop lost at {v:.0f}" for p, v in lost.items()}
     lines = ["## Isolation by detector: the healthy yaw wheel", "",
              "Declarations on the healthy yaw wheel, every detector with its own thresholds "
              "(`acsflow fdi isolation|case --detector NAME`). In case 2 both other wheels "
-             "lose current (1 -> 0.3 A) from 1300 to 1400 min; the body then turns at ~0.2 "
-             "deg/s on roll and pitch, and the coupling term of eq 2.27 (omega_x omega_y "
-             "(I_yy - I_xx)) loads the yaw wheel with a sustained ~2.6e-5 N m, which the "
-             "healthy wheel delivers while it speeds up (25 -> 46 rad/s). The steady-state "
-             "gain is the observer's estimate under a sustained command above the trim over "
-             "the healthy wheel's torque (k_t G_d per volt): its residual under a sustained "
-             "load is (1 - gain) times the load.", "",
+             "lose current (1 -> 0.3 A) from 1300 to 1400 min: each sheds ~0.058 N m s into "
+             "the body, which turns by up to 12 deg before the momentum dump's rate term "
+             "stops it (docs/plant.md). With every wheel spinning at ~25 rad/s that rotation "
+             "moves momentum into the yaw axis: the healthy yaw wheel speeds up from 25.0 to "
+             "28.9 rad/s within 3 min and back after the removal, a healthy wheel following "
+             "its command. The steady-state gain is the observer's estimate under a sustained "
+             "command above the trim over the healthy wheel's torque (k_t G_d per volt): its "
+             "residual under a sustained load is (1 - gain) times the load.", "",
              "| detector | isolation study, yaw flags at 3/5/7 deg | F1 case 2: yaw declared "
-             f"at (min; loop lost at {lost['F1']:.0f}) | F2 case 2: yaw declared at (min; "
-             f"lost at {lost['F2']:.0f}) | steady-state gain (yaw) at "
+             f"at (min{lost_note['F1']}) | F2 case 2: yaw declared at (min{lost_note['F2']}) "
+             "| steady-state gain (yaw) at "
              + ", ".join(f"{1e3 * v:+g}" for v in STEADY_LEVELS_V) + " mV |",
              "|---|---|---|---|---|"]
     for name in names:
