@@ -31,6 +31,7 @@ outports:
   lower: decision.lower
   outside: decision.outside
   flag: decision.flag
+  onset_min: decision.onset_min
 blocks:
   observer: {type: PhysicsWheelObserver, params: {model: $model, temperature_c: $temperature_c,
              temperature_known: $temperature_known, period_s: $sample_s, start_s: $start_s}}
