@@ -219,12 +219,10 @@ def steady_gain(name: str, axis: str = "yaw", samples: int = 2000) -> np.ndarray
     """Estimate / healthy torque (1 = the wheel's k_t·G_d) for a sustained load held long
     (``samples`` 6-s samples) on a steady wheel, over GAIN_SPEEDS x GAIN_TEMPS x GAIN_LOADS
     (array of that shape). The command is the trim plus load/(k_t·G_d); torque −load."""
-    from acsflow.blocks.wheel import friction_trim
-
     kg = plant.torque_per_volt()
     grid = np.array(np.meshgrid(GAIN_SPEEDS, GAIN_TEMPS, GAIN_LOADS, indexing="ij")).reshape(3, -1)
     w, temp, load = (np.repeat(g[:, None], samples, 1) for g in grid)
-    u = friction_trim(w, temp, 0.002, 0.01, 0.029, 0.19) + load / kg
+    u = plant.friction_trim_v(w, temp) + load / kg
     torque = -load
     r = residual_of(name, axis, u, torque, w, temp[:, 0], 6.0, u)
     estimate = torque - r

@@ -224,10 +224,16 @@ BLOCKS = (PhysicsWheelObserver,)
 # ----- the same arithmetic on whole records (B, T), for the studies -----
 def residual_records(command, torque, speed, temperature_c, c_tau=(0.0, 0.0), c_u=(0.0, 0.0),
                      temperature_known=True, temperature_range_c=(0.0, 40.0),
-                     tau_c=0.002, viscous_factor=0.01, kt=0.029, gd=0.19,
+                     tau_c=None, viscous_factor=None, kt=None, gd=None,
                      zero_speed=0.2) -> np.ndarray:
     """(B, T) residual of PhysicsWheelObserver from 6-s records: ``command`` the clipped
-    6-s command [V], ``torque`` [N·m], ``speed`` sampled [rad/s], ``temperature_c`` (B,)."""
+    6-s command [V], ``torque`` [N·m], ``speed`` sampled [rad/s], ``temperature_c`` (B,);
+    the wheel constants default to the wheel blocks' (TRIM_PARAMS)."""
+    wheel = {q.name: q.default for q in TRIM_PARAMS}
+    tau_c = wheel["tau_c"] if tau_c is None else tau_c
+    viscous_factor = wheel["viscous_factor"] if viscous_factor is None else viscous_factor
+    kt = wheel["kt"] if kt is None else kt
+    gd = wheel["gd"] if gd is None else gd
     command, torque, speed = (np.asarray(a, float) for a in (command, torque, speed))
     temps = np.broadcast_to(np.asarray(temperature_c, float), command.shape[:1])[:, None]
     speed_a = np.concatenate([speed[:, :1], speed[:, :-1]], axis=1)
