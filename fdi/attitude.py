@@ -4,9 +4,10 @@ The error is the wrapped difference of the logged roll, pitch, yaw (3-2-1 Euler 
 Body3Axis.angle) and the setpoint, in degrees; for small roll and pitch it is each axis's
 own error (the small-angle meaning of the thesis). A fault is *non-compensable* when its
 axis leaves ``SPEC_DEG`` while the fault is applied, outside the ``STEP_MIN`` after each
-setpoint change (the record's start counts as one) and outside the minutes an earlier fault on the same wheel is still
-applied (our definition: the wheel could not hold the attitude); its recovery time runs from the fault's removal to the first sample
-after which the error stays within ``SETTLE_DEG`` for ``HOLD_MIN``.
+setpoint change (the record's start counts as one) and outside the minutes an earlier
+fault on the same wheel is still applied (our definition: the wheel could not hold the
+attitude); its recovery time runs from the fault's removal to the first sample after which
+the error stays within ``SETTLE_DEG`` for ``HOLD_MIN``.
 """
 
 from __future__ import annotations

@@ -68,9 +68,11 @@ def test_rate_damping_stops_a_drifting_body():
     h = BlockHarness(MomentumDump, damping=c)
     ref = J * 25.0 * np.ones(3)
     w0 = 2.8e-3  # the 1 -> 0.3 A fault's drift (ΔH ≈ 0.06 N·m·s on 22 kg·m²)
+    def f(v):
+        return h.outputs(momentum=ref, rate=[0.0, 0.0, v])["torque"][2] / inertia
+
     w, angle, dt = w0, 0.0, 0.05
     for _ in range(int(600 / dt)):  # RK2 (midpoint) on the scalar ODE
-        f = lambda v: h.outputs(momentum=ref, rate=[0.0, 0.0, v])["torque"][2] / inertia
         mid = w + 0.5 * dt * f(w)
         angle += dt * mid
         w += dt * f(mid)
