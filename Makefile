@@ -34,7 +34,7 @@ models: $(STAMP)
 	for axis in roll pitch yaw; do \
 	  $(BIN)/acsflow fdi train --axis $$axis --data thesis --input referenced --restarts 2 \
 	    --iters 1500 --seed 0 --quiet --out models/$$axis.npz || exit 1; \
-	  $(BIN)/python -c "from acsflow.fdi.model import load_model as m; \
+	  $(BIN)/python -c "from acsflow.fdi.observers.model import load_model as m; \
 	    print(m('models/$$axis.npz').describe())" > models/$$axis.txt || exit 1; \
 	  $(BIN)/acsflow fdi thresholds --axis $$axis --quiet --out models/ || exit 1; \
 	  mv models/thresholds_$${axis}_recall.npz models/$${axis}_thresholds.npz || exit 1; \
@@ -55,13 +55,13 @@ results: $(STAMP)
 	done
 	$(BIN)/python -m acsflow.results_doc
 
-# The physics detector across the operating envelope (fdi/envelope.yaml, docs/envelope.md):
+# The physics detector across the operating envelope (fdi/scenarios/envelope.yaml, docs/envelope.md):
 # design runs (seed 1) -> models/physics.npz, physics_thresholds.npz,
 # physics_cusum_thresholds.npz; then every detector x decision scored on unseen fault-free
 # envelope runs (seeds 2 and 4, 2400 axis-hours) and on fault runs. About 10 min on 2 cores.
 envelope: $(STAMP)
-	$(BIN)/python -m acsflow.fdi.envelope_train
-	$(BIN)/python -m acsflow.fdi.envelope_eval --seeds 2,4
+	$(BIN)/python -m acsflow.fdi.studies.physics_design
+	$(BIN)/python -m acsflow.fdi.studies.envelope_scores --seeds 2,4
 
 lint: $(STAMP)
 	$(BIN)/ruff check blocks runtime fdi acsflow tests

@@ -125,7 +125,7 @@ def _run(args) -> int:
     plan = load_plan(args)
     sinks = []
     if args.rerun or args.rerun_connect:
-        from acsflow.fdi.recording import fdi_sink, is_fdi_run
+        from acsflow.fdi.reports.recording import fdi_sink, is_fdi_run
         from acsflow.runtime.streaming import RerunSink
         from acsflow.sweeps import labels
 
@@ -261,10 +261,10 @@ def _attach_manifest(results, plan, args) -> None:
 def _attach_declarations(results) -> None:
     """A run with the three detectors (diagrams/fdi/acs.yaml) keeps what they declared, per
     scenario, in ``meta['fdi_declarations']`` (``acsflow fdi declared`` reads them too)."""
-    from acsflow.fdi.recording import is_fdi_run
+    from acsflow.fdi.reports.recording import is_fdi_run
 
     if is_fdi_run(results.signals) and len(results.time) > 2:
-        from acsflow.fdi.views import run_declarations
+        from acsflow.fdi.decision.views import run_declarations
 
         results.meta["fdi_declarations"] = run_declarations(results)
 

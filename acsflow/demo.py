@@ -26,10 +26,10 @@ DURATION_MIN = 3000.0
 
 
 def main(out: str, duration_min: float = DURATION_MIN) -> int:
-    from acsflow.fdi import threeaxis
-    from acsflow.fdi import views as fdi_views
-    from acsflow.fdi.scoring import declarations, match
-    from acsflow.fdi.sweep import simulate
+    from acsflow.fdi.decision import views as fdi_views
+    from acsflow.fdi.decision.scoring import declarations, match
+    from acsflow.fdi.scenarios.sweep import simulate
+    from acsflow.fdi.studies import three_axis
     from acsflow.fdi_commands.threeaxis import figure, recording, report_lines
     from acsflow.runtime.results import atomic_write
 
@@ -37,12 +37,12 @@ def main(out: str, duration_min: float = DURATION_MIN) -> int:
     os.makedirs(out, exist_ok=True)
     print(f"simulating {PATTERN} case 1 ({duration_min:g} min, faults on the yaw wheel) "
           "with three ATDNN observers ...")
-    sw = simulate(threeaxis.pattern_path(PATTERN), [threeaxis.case_overrides(PATTERN, 1)],
+    sw = simulate(three_axis.pattern_path(PATTERN), [three_axis.case_overrides(PATTERN, 1)],
                   duration_s=60.0 * duration_min,
-                  signals=threeaxis.ACS_SIGNALS + threeaxis.FDI_SIGNALS,
+                  signals=three_axis.ACS_SIGNALS + three_axis.FDI_SIGNALS,
                   cache_dir=os.path.join(out, "cache"), label="demo", refresh=True)
     views = fdi_views.views(sw)
-    faults = [f for f in threeaxis.truth(PATTERN, 1) if f["onset_min"] < duration_min]
+    faults = [f for f in three_axis.truth(PATTERN, 1) if f["onset_min"] < duration_min]
     pairs, extra = match(declarations(views, 0), faults)
     print("\n".join(report_lines(pairs, extra, views, 0)))
     found = sum(d is not None for _, d in pairs)

@@ -16,35 +16,39 @@ import sys
 
 import numpy as np
 
-from acsflow.fdi import compare, plant, study, tables, threeaxis, views
-from acsflow.fdi.detectors import STEADY_LEVELS_V, Detector, steady_gain
-from acsflow.fdi.model import load_model
-from acsflow.fdi.scoring import already_flagged, declarations, match
-from acsflow.fdi.sweep import ROOT
+from acsflow.fdi import plant
+from acsflow.fdi.decision import views
+from acsflow.fdi.decision.scoring import already_flagged, declarations, match
+from acsflow.fdi.observers.detectors import STEADY_LEVELS_V, Detector, steady_gain
+from acsflow.fdi.observers.model import load_model
+from acsflow.fdi.reports import compare, tables
+from acsflow.fdi.studies import one_axis, three_axis
+from acsflow.runtime.manifest import REPO
 
 AXIS = "yaw"  # the thesis's observed axis for Tables 4.1-4.6
 
 
 def _curves(det: Detector, ths: dict) -> dict:
     """Each axis's threshold file (written to the cache) for the in-loop runs."""
-    return {a: study.curves_file(th, f"{a}_{det.name.replace('&', '+')}")
+    return {a: one_axis.curves_file(th, f"{a}_{det.name.replace('&', '+')}")
             for a, th in ths.items()}
 
 
 def false_alarm_section(det, ths) -> list[str]:
     lines = ["## Zero false alarms: fault-free runs never seen by the thresholds", "",
-             f"Thresholds per axis from {len(study.design_cases('yaw'))} fault-free runs "
+             f"Thresholds per axis from {len(one_axis.design_cases('yaw'))} fault-free runs "
              "(setpoints 2.5-7.5 deg in 0.5 deg steps x initial wheel speeds 20, 25, 30 rad/s "
-             f"x seeds {study.DESIGN_SEEDS}); checked on {len(study.check_cases('yaw'))} "
-             f"others (every setpoint x seeds {study.CHECK_SEEDS[0]}-{study.CHECK_SEEDS[-1]}, "
+             f"x seeds {one_axis.DESIGN_SEEDS}); checked on {len(one_axis.check_cases('yaw'))} "
+             "others (every setpoint x seeds "
+             f"{one_axis.CHECK_SEEDS[0]}-{one_axis.CHECK_SEEDS[-1]}, "
              "each with an initial wheel speed drawn from 20-30 rad/s).", "",
              "| axis | observer input | window | alpha up / low | std floor (N m) "
              "| false alarms |", "|---|---|---|---|---|---|"]
     files = _curves(det, ths)
-    for axis in threeaxis.AXES:
-        check = study.run(study.check_cases(axis), f"check_{axis}_recall", det, axis,
+    for axis in three_axis.AXES:
+        check = one_axis.run(one_axis.check_cases(axis), f"check_{axis}_recall", det, axis,
                           files[axis])
-        fa = study.false_alarms(check)
+        fa = one_axis.false_alarms(check)
         th = ths[axis]
         lines.append(f"| {axis} | {load_model(det.model_of(axis)).exo_input} | {th.window} | "
                      f"{th.alpha_upper:+.2f} / {th.alpha_lower:+.2f} | {th.std_floor:.3g} | "
@@ -60,10 +64,10 @@ def tables_section(det, ths, folder: str) -> list[str]:
              "cell by cell with the thesis's cell under ours: docs/results/table_*.md.", ""]
     for kind in ("vbus", "current"):
         for approach in ("recall", "training"):
-            th = ths[AXIS] if approach == "recall" else study.design_thresholds(
+            th = ths[AXIS] if approach == "recall" else one_axis.design_thresholds(
                 det, AXIS, approach)
-            sw = study.run(study.fault_cases(AXIS, kind), f"faults_{AXIS}_{kind}_{approach}",
-                           det, AXIS, study.curves_file(th, f"{AXIS}_{det.name}_{approach}"))
+            sw = one_axis.run(one_axis.fault_cases(AXIS, kind), f"faults_{AXIS}_{kind}_{approach}",
+                           det, AXIS, one_axis.curves_file(th, f"{AXIS}_{det.name}_{approach}"))
             rows = tables.fault_table(sw, kind)
             name = f"table_{compare.TABLE[kind, approach].replace('.', '_')}"
             full = tables.markdown(rows, kind, tables.thesis_cells(kind, approach))
@@ -80,7 +84,7 @@ def tables_section(det, ths, folder: str) -> list[str]:
 
 def knife_edge_section(det, ths) -> list[str]:
     """1 -> 0.4 A as a function of the wheel speed (reaction_wheel.md 1.7)."""
-    sw = study.run(study.knife_edge_cases(AXIS), f"knife_{AXIS}", det, AXIS,
+    sw = one_axis.run(one_axis.knife_edge_cases(AXIS), f"knife_{AXIS}", det, AXIS,
                    _curves(det, ths)[AXIS])
     rows = tables.fault_table(sw, "current")
     lines = ["### Current 1 -> 0.4 A against the initial wheel speed (yaw)", "",
@@ -89,7 +93,7 @@ def knife_edge_section(det, ths) -> list[str]:
              "does not state the speed of its runs.", "",
              "| initial speed (rad/s) | current the friction needs (A) | S.S. detected "
              "| declared |", "|---|---|---|---|"]
-    for w in study.KNIFE_SPEEDS:
+    for w in one_axis.KNIFE_SPEEDS:
         ss = [r for r in rows if r["omega0"] == w and r["phase"] == "SS"]
         need = float(plant.friction_current_a(w))
         lines.append(f"| {w:g} | {need:.3f} | {sum(r['status'] != 'UD' for r in ss)}/"
@@ -98,7 +102,8 @@ def knife_edge_section(det, ths) -> list[str]:
 
 
 def robustness_section(det, ths) -> list[str]:
-    sw = study.run(study.noise_cases(AXIS), f"noise_{AXIS}", det, AXIS, _curves(det, ths)[AXIS])
+    sw = one_axis.run(one_axis.noise_cases(AXIS), f"noise_{AXIS}", det, AXIS,
+                      _curves(det, ths)[AXIS])
     rows = tables.robustness_rows(sw)
     text = tables.robustness_markdown(rows)
     return ["## Table 4.5: ripple noise raised 10-100 %, fault-free, yaw at 3, 4, 5 deg", "",
@@ -107,7 +112,7 @@ def robustness_section(det, ths) -> list[str]:
 
 
 def isolation_section(det) -> list[str]:
-    sw = threeaxis.isolation(det)
+    sw = three_axis.isolation(det)
     decided = views.views(sw)
     lines = ["## Isolation (4.1.3): roll V_bus 8 -> 3 V from 80 min, pitch 1 -> 0.3 A from "
              "120 min, yaw healthy (coupled three-axis diagram)", "",
@@ -116,7 +121,7 @@ def isolation_section(det) -> list[str]:
     for b, c in enumerate(sw.cases):
         d = declarations(decided, b)
         first = {a: next((x["time_min"] for x in d if x["axis"] == a), None)
-                 for a in threeaxis.AXES}
+                 for a in three_axis.AXES}
         yaw = sum(1 for x in d if x["axis"] == "yaw")
         lines.append(f"| {c['setpoint_deg']:g} deg | {_t(first['roll'])} | "
                      f"{_t(first['pitch'])} | {yaw} |")
@@ -131,14 +136,14 @@ def case_section(det) -> list[str]:
              "crossing (the thesis's 'Detected with N delay'), 'declared' the 20-min-"
              "confirmed flag. The thesis observed yaw only.", ""]
     for pattern in ("F1", "F2"):
-        sw = threeaxis.case_study(pattern, detector=det)
+        sw = three_axis.case_study(pattern, detector=det)
         decided = views.views(sw)
         summary = []
         for case in (1, 2, 3):
             b = case - 1
-            lost = threeaxis.lost_min(sw, b)
+            lost = three_axis.lost_min(sw, b)
             end = np.inf if lost is None else lost
-            pairs, extra = match(declarations(decided, b), threeaxis.truth(pattern, case))
+            pairs, extra = match(declarations(decided, b), three_axis.truth(pattern, case))
             pairs = [(f, d) for f, d in pairs if f["onset_min"] < end]
             extra = [d for d in extra if d["time_min"] < end]
             hit = sum(d is not None for _, d in pairs)
@@ -155,11 +160,11 @@ def case_section(det) -> list[str]:
         lines += [f"### {pattern}", "", "; ".join(summary) + ".", "",
                   "| yaw fault | onset | case 1: first crossing / declared (min after onset) "
                   "| thesis case 1 | case 3: ours | thesis case 3 |", "|---|---|---|---|---|---|"]
-        for f in threeaxis.truth(pattern, 1):
+        for f in three_axis.truth(pattern, 1):
             cells = []
             for case in (1, 3):
-                rows = threeaxis.fault_rows(decided["yaw"], case - 1,
-                                            [g for g in threeaxis.truth(pattern, case)
+                rows = three_axis.fault_rows(decided["yaw"], case - 1,
+                                            [g for g in three_axis.truth(pattern, case)
                                              if g["axis"] == "yaw"], sw.time_min[-1])
                 occ = next(r["occurrence"] for r in rows if r["onset_min"] == f["onset_min"]
                            and r["kind"] == f["kind"])
@@ -181,7 +186,7 @@ def healthy_axis_section(models_dir: str) -> list[str]:
     """Flags on the healthy yaw wheel (isolation study, case 2 of F1/F2) by detector."""
     names = _detectors()
     atdnn = Detector("atdnn", models_dir)
-    lost = {p: threeaxis.lost_min(threeaxis.case_study(p, detector=atdnn), 1)
+    lost = {p: three_axis.lost_min(three_axis.case_study(p, detector=atdnn), 1)
             for p in ("F1", "F2")}
     lost_note = {p: "" if v is None else f"; loop lost at {v:.0f}" for p, v in lost.items()}
     lines = ["## Isolation by detector: the healthy yaw wheel", "",
@@ -202,12 +207,12 @@ def healthy_axis_section(models_dir: str) -> list[str]:
              "|---|---|---|---|---|"]
     for name in names:
         det = Detector(name, models_dir)
-        iso = threeaxis.isolation(det)
+        iso = three_axis.isolation(det)
         decided = views.views(iso)
         cells = ["/".join(str(sum(d["axis"] == "yaw" for d in declarations(decided, b)))
                           for b in range(len(iso.cases)))]
         for p in ("F1", "F2"):
-            decided = views.views(threeaxis.case_study(p, detector=det))
+            decided = views.views(three_axis.case_study(p, detector=det))
             t = [f"{d['time_min']:.1f}" for d in declarations(decided, 1) if d["axis"] == "yaw"]
             cells.append(", ".join(t) or "none")
         cells.append(" ".join(f"{g:.2f}" for g in steady_gain(load_model(det.model_of("yaw"))))
@@ -217,12 +222,12 @@ def healthy_axis_section(models_dir: str) -> list[str]:
 
 
 def bank_section(det) -> list[str]:
-    from acsflow.fdi import bank
+    from acsflow.fdi.studies import bank
 
     rows = bank.evaluate(AXIS, det, progress=True)
     return ["## Beyond the thesis: a bank of detectors over 0-30 deg (yaw)", "",
             "`acsflow fdi bank`: threshold curves per setpoint range, built from fault-free "
-            "steps to setpoints inside it (fdi/bank.py; the network is shared: its input "
+            "steps to setpoints inside it (fdi/studies/bank.py; the network is shared: its input "
             "does not depend on the attitude), the range chosen by the current setpoint. "
             "False alarms on unseen fault-free runs (10 seeds x the range's setpoints, "
             "wheel speeds drawn in 20-30 rad/s), with the bank and with the 0-10-deg "
@@ -236,10 +241,10 @@ CAMPAIGN_N, CAMPAIGN_SEED = 40, 1
 def _detectors() -> list[str]:
     """The ATDNN, its rivals (the GRU when `acsflow fdi train-gru` has written it) and the
     ATDNN confirmed by the linear model."""
-    from acsflow.fdi.detectors import GRU_DIR
+    from acsflow.fdi.observers.detectors import GRU_DIR
 
     names = ["atdnn", "linear", "baseline"]
-    if all(os.path.isfile(os.path.join(GRU_DIR, f"{a}_gru.npz")) for a in threeaxis.AXES):
+    if all(os.path.isfile(os.path.join(GRU_DIR, f"{a}_gru.npz")) for a in three_axis.AXES):
         names.append("gru")
     return names + ["atdnn&linear"]
 
@@ -250,17 +255,17 @@ def campaign_section(models_dir: str) -> list[str]:
     names = _detectors()
     scores, scenarios, checks = cli_campaign.run_campaign(CAMPAIGN_N, CAMPAIGN_SEED, names,
                                                           models_dir)
-    text = cli_campaign.markdown(scores, scenarios, checks, 3 * len(study.check_cases("yaw")))
+    text = cli_campaign.markdown(scores, scenarios, checks, 3 * len(one_axis.check_cases("yaw")))
     return ["## Beyond the thesis: Monte Carlo campaign and rival detectors", "",
             f"`acsflow fdi campaign --n {CAMPAIGN_N} --seed {CAMPAIGN_SEED} --detectors "
-            f"{','.join(names)}`: random fault schedules (fdi/campaign.py: 0-2 faults per "
-            "scenario on random axes, kinds and magnitudes, some overlapping in time), random "
+            f"{','.join(names)}`: random fault schedules (fdi/scenarios/campaign.py: 0-2 faults "
+            "per scenario on random axes, kinds and magnitudes, some overlapping in time), random "
             "setpoints 2.5-7.5 deg and wheel speeds 20-30 rad/s. Rivals: 'linear' = the "
             "linear wheel model driven by the referenced command (python-control; "
-            "fdi/linear.py), 'gru' = a GRU observer (8 hidden) trained on the same data, "
+            "fdi/observers/linear.py), 'gru' = a GRU observer (8 hidden) trained on the same data, "
             "'baseline' = the 6-s command minus the trim (V), each with thresholds built the "
             "same way; 'atdnn&linear' = the ATDNN confirmed by the linear model (a fault "
-            "declared after 20 min outside both bands, fdi/detectors.py).", "", text, ""]
+            "declared after 20 min outside both bands, fdi/observers/detectors.py).", "", text, ""]
 
 
 def _t(x) -> str:
@@ -285,7 +290,7 @@ models/README.md and docs/atdnn.md) and the thesis's tables as extracted in
 Detector: residual = measured - estimated 6-s reaction torque; 25-min moving average
 (250 samples; training approach 305); threshold curves mean + alpha x std over fault-free
 runs as functions of the time since the last setpoint change, the std floored by the
-pooled steady-state spread (beyond the thesis: fdi/thresholds.py); alpha searched for no
+pooled steady-state spread (beyond the thesis: fdi/decision/thresholds.py); alpha searched for no
 false alarm on the design runs x 1.25, never below the thesis's (+5/-5; +25/-9); a fault
 is declared after 20 min outside the band.
 """
@@ -293,8 +298,8 @@ is declared after 20 min outside the band.
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--out", default=os.path.join(ROOT, "docs", "results.md"))
-    ap.add_argument("--models", default=os.path.join(ROOT, "models"))
+    ap.add_argument("--out", default=os.path.join(REPO, "docs", "results.md"))
+    ap.add_argument("--models", default=os.path.join(REPO, "models"))
     args = ap.parse_args(argv)
     folder = os.path.join(os.path.dirname(os.path.abspath(args.out)), "results")
     if not os.path.isfile(os.path.join(compare.THESIS_DIR, "tables_4_1_to_4_4.csv")):
@@ -303,7 +308,7 @@ def main(argv=None) -> int:
               file=sys.stderr)
         return 2
     det = Detector("atdnn", args.models)
-    ths = {axis: study.design_thresholds(det, axis) for axis in threeaxis.AXES}
+    ths = {axis: one_axis.design_thresholds(det, axis) for axis in three_axis.AXES}
     lines = [HEADER]
     lines += false_alarm_section(det, ths)
     lines += tables_section(det, ths, folder)
@@ -314,7 +319,7 @@ def main(argv=None) -> int:
     lines += healthy_axis_section(args.models)
     lines += bank_section(det)
     lines += campaign_section(args.models)
-    notes = os.path.join(ROOT, "docs", "results_notes.md")
+    notes = os.path.join(REPO, "docs", "results_notes.md")
     if os.path.isfile(notes):
         with open(notes) as fh:
             lines += [fh.read()]

@@ -16,7 +16,7 @@ NEVER = -1.0
 """Stored in time states that have no value yet (times are >= 0)."""
 
 THRESHOLD_FORMAT = 1
-"""Version of the threshold-curve file (fdi/thresholds.py Thresholds.save)."""
+"""Version of the threshold-curve file (fdi/decision/thresholds.py Thresholds.save)."""
 
 START = Param("start_s", 0.0, unit="s", low=0.0,
               doc="first sample that counts (earlier hits are skipped)")
@@ -157,7 +157,7 @@ class MovingAverage(Block):
     window : int >= 1, default 250, samples
     period_s : float > 0, default 6.0, s (the sample period; 0.1 min in the thesis)
     start_s : float >= 0, default 0.0, s (samples before it are skipped; y = u there)
-    curves : file (threshold-curve .npz, fdi/thresholds.py): sets ``window``
+    curves : file (threshold-curve .npz, fdi/decision/thresholds.py): sets ``window``
 
     Rate
     ----
@@ -248,7 +248,7 @@ class ThresholdComparator(Block):
     period_s : float > 0, default 6.0, s
     start_s : float >= 0, default 0.0, s (the first sample; τ counts from it; outside = 0
         before it)
-    curves : file (threshold-curve .npz, fdi/thresholds.py): sets times_min, upper and
+    curves : file (threshold-curve .npz, fdi/decision/thresholds.py): sets times_min, upper and
         lower (mean + α·max(σ, σ_floor))
 
     Rate

@@ -3,6 +3,6 @@
 from __future__ import annotations
 
 from acsflow.blocks.registry import FAMILIES, build_registry
-from acsflow.fdi import gru_model, linear, observer, physics, reference
+from acsflow.fdi.observers import gru_model, linear, observer, physics, reference
 
 REGISTRY = build_registry(*FAMILIES, observer, reference, linear, gru_model, physics)

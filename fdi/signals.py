@@ -1,4 +1,5 @@
-"""The FDI signals of a simulation: 6-s averaged command and reaction torque per axis.
+"""The FDI signals of a simulation: 6-s averaged command and reaction torque per axis, and
+the :class:`Sweep` every study holds its logged records in.
 
 Diagrams log them as ``<prefix>command_avg.y`` and ``<prefix>torque_avg.y`` (the loop of
 axis.yaml, at ``prefix`` ``axis/`` inside another diagram), each the mean over the sample
@@ -59,3 +60,35 @@ def acs_signals(results: Results, axis: str, prefix: str = "acs.") -> AxisSignal
     """One axis (roll, pitch or yaw) of the three-axis diagram acs.yaml."""
     return extract(results, f"{prefix}command_avg", f"{prefix}torque_avg",
                    f"{prefix}setpoint", AXES.index(axis))
+
+
+@dataclass(frozen=True)
+class Sweep:
+    """Logged signals of B scenarios: ``signals[name]`` (B, T[, ...]), times (T,) in s."""
+
+    time_s: np.ndarray
+    signals: dict
+    cases: list
+    sample_s: float
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        return self.signals[name]
+
+    @property
+    def time_min(self) -> np.ndarray:
+        return self.time_s / 60.0
+
+    def select(self, rows) -> Sweep:
+        rows = np.asarray(rows)
+        idx = np.flatnonzero(rows) if rows.dtype == bool else rows
+        return Sweep(self.time_s, {k: v[idx] for k, v in self.signals.items()},
+                     [self.cases[i] for i in idx], self.sample_s)
+
+    @classmethod
+    def of_results(cls, results: Results) -> Sweep:
+        """A run's Results (``acsflow run ... --out F.npz``) as a Sweep: every logged signal
+        (B, T, ...) without the t = 0 sample, as the studies keep them."""
+        t = np.asarray(results.time, float)[1:]
+        sig = {k: np.moveaxis(np.asarray(v, float)[1:], 0, 1) for k, v in results.signals.items()}
+        batch = next(iter(sig.values())).shape[0]
+        return cls(t, sig, [{}] * batch, float(t[1] - t[0]))

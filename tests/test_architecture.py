@@ -4,8 +4,9 @@ the source (ast), not at run time.
 blocks/ imports nothing from acsflow.runtime, acsflow.fdi or the command line, and neither
 torch nor rerun; runtime/ imports nothing from acsflow.fdi or the command line; fdi/
 imports nothing from the command line (acsflow.cli, acsflow.fdi_commands, acsflow.demo,
-acsflow.results_doc). Imports inside functions count too (a lazy import is still a
-dependency).
+acsflow.results_doc). Inside fdi/ the sub-packages are layered (``FDI_LAYERS``):
+observers and decision import no other sub-package, scenarios only observers, studies
+not reports. Imports inside functions count too (a lazy import is still a dependency).
 """
 
 from __future__ import annotations
@@ -24,6 +25,23 @@ FORBIDDEN = {
     "runtime": ("acsflow.fdi", *COMMAND_LINE),
     "fdi": COMMAND_LINE,
 }
+FDI_LAYERS = {  # sub-package -> the fdi sub-packages it may not import
+    "observers": ("decision", "scenarios", "studies", "reports"),
+    "decision": ("observers", "scenarios", "studies", "reports"),
+    "scenarios": ("decision", "studies", "reports"),
+    "studies": ("reports",),
+    "reports": (),
+}
+
+
+def forbidden_for(package: str) -> tuple[str, ...]:
+    """What a module of ``package`` (e.g. acsflow.fdi.studies) may not import."""
+    parts = package.split(".")
+    folder = parts[1]
+    extra = ()
+    if folder == "fdi" and len(parts) > 2:
+        extra = tuple(f"acsflow.fdi.{p}" for p in FDI_LAYERS[parts[2]])
+    return FORBIDDEN.get(folder, ()) + extra
 
 
 def imported_modules(source: str, package: str) -> set[str]:
@@ -74,7 +92,7 @@ def test_every_package_has_sources():
 def test_import_direction(folder, path, package):
     with open(path, encoding="utf-8") as fh:
         names = imported_modules(fh.read(), package)
-    bad = violations(names, FORBIDDEN.get(folder, ()))
+    bad = violations(names, forbidden_for(package))
     assert not bad, f"{os.path.relpath(path, ROOT)} imports {bad}"
 
 
@@ -117,3 +135,23 @@ def test_checker_finds_the_command_line_in_fdi(source):
 def test_checker_relative_import_in_subpackage():
     names = imported_modules("from ...fdi import x", "acsflow.runtime.integrators")
     assert violations(names, FORBIDDEN["runtime"]) == ["acsflow.fdi", "acsflow.fdi.x"]
+
+
+def test_every_fdi_subpackage_is_layered():
+    subs = {pkg.split(".")[2] for f, _, pkg in ALL if f == "fdi" and pkg.count(".") >= 2}
+    assert subs == set(FDI_LAYERS)
+
+
+@pytest.mark.parametrize("package,source", [
+    ("acsflow.fdi.observers", "from acsflow.fdi.scenarios import sweep"),
+    ("acsflow.fdi.decision", "def f():\n    from acsflow.fdi.studies import one_axis\n"),
+    ("acsflow.fdi.studies", "from acsflow.fdi.reports.tables import UNIT"),
+    ("acsflow.fdi.scenarios", "from ..studies import three_axis"),
+])
+def test_checker_finds_a_layer_violation_in_fdi(package, source):
+    assert violations(imported_modules(source, package), forbidden_for(package))
+
+
+def test_checker_allows_downward_imports_in_fdi():
+    names = imported_modules("from acsflow.fdi.observers import physics", "acsflow.fdi.studies")
+    assert not violations(names, forbidden_for("acsflow.fdi.studies"))

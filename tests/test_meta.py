@@ -11,7 +11,7 @@ import pytest
 
 from acsflow.blocks import registry
 from acsflow.blocks._core import DOC_SECTIONS, REQUIRED, Block
-from acsflow.fdi import gru_model, linear, observer, physics, reference
+from acsflow.fdi.observers import gru_model, linear, observer, physics, reference
 from acsflow.fdi.registry import REGISTRY
 from acsflow.runtime.params import ParamError, resolve_params
 from acsflow.runtime.units import split_quantities

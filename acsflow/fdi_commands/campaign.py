@@ -3,14 +3,15 @@
     acsflow fdi train-gru --axis yaw [--iters 800] [--out out/models/yaw_gru.npz]
     acsflow fdi campaign [--n 40] [--seed 1] [--detectors atdnn,linear,baseline[,gru]]
 
-The campaign draws random fault schedules (fdi/campaign.py: axis, kind, magnitude, onset,
+The campaign draws random fault schedules (fdi/scenarios/campaign.py: axis, kind, magnitude, onset,
 duration, overlap) over random setpoints, wheel speeds and seeds, simulates every axis of
 every scenario as one batched run of diagrams/fdi/axis.yaml per detector, the detector in
 the loop (the axes couple only through ~1e-8 N*m gyroscopic terms; the coupled diagram is
 checked by ``acsflow fdi isolation``), and scores each detector's in-loop declarations:
 detection rate, false alarms per 1000 h, median and 90th-percentile delay, isolation, by
 kind and magnitude class.
-Detectors: ``atdnn`` (models/AXIS.npz), ``linear`` (the linear wheel model, fdi/linear.py),
+Detectors: ``atdnn`` (models/AXIS.npz), ``linear`` (the linear wheel model,
+fdi/observers/linear.py),
 ``baseline`` (command minus trim, V), ``gru`` (out/models/AXIS_gru.npz from train-gru).
 """
 
@@ -18,14 +19,14 @@ from __future__ import annotations
 
 import os
 
-from acsflow.fdi.detectors import DETECTORS, GRU_DIR, Detector, known
-from acsflow.fdi.threeaxis import AXES
+from acsflow.fdi.observers.detectors import DETECTORS, GRU_DIR, Detector, known
+from acsflow.fdi.studies.three_axis import AXES
 
 
 def cmd_train_gru(args) -> int:
-    from acsflow.fdi import datasets
-    from acsflow.fdi.gru import train_gru
-    from acsflow.fdi.gru_model import save_gru
+    from acsflow.fdi.observers.gru import train_gru
+    from acsflow.fdi.observers.gru_model import save_gru
+    from acsflow.fdi.scenarios import datasets
 
     rec = datasets.records("thesis", args.axis)
     obs = train_gru(rec, seed=args.seed, iters=args.iters, window=200, name=f"{args.axis}_gru")
@@ -39,9 +40,10 @@ def cmd_train_gru(args) -> int:
 
 def run_campaign(n: int, seed: int, names: list[str], models_dir: str, progress: bool = True):
     """{detector: Score}, the scenarios, and per detector the false alarms on the
-    unseen fault-free check runs (fdi/study.py) of each axis."""
+    unseen fault-free check runs (fdi/studies/one_axis.py) of each axis."""
     from acsflow.cli import CLIError
-    from acsflow.fdi import campaign, study
+    from acsflow.fdi.scenarios import campaign
+    from acsflow.fdi.studies import one_axis
 
     scenarios = campaign.draw_scenarios(n, seed)
     duration = max(s.duration_min for s in scenarios)
@@ -52,17 +54,17 @@ def run_campaign(n: int, seed: int, names: list[str], models_dir: str, progress:
         for name in names:
             det = Detector(name, models_dir)
             try:
-                th = study.design_thresholds(det, axis, progress=progress)
+                th = one_axis.design_thresholds(det, axis, progress=progress)
             except ValueError as exc:
                 raise CLIError(f"{exc} (make models / acsflow fdi train-gru write them)") \
                     from None
-            curves = study.curves_file(th, f"{axis}_{name.replace('&', '+')}")
-            check = study.run(study.check_cases(axis), f"check_{axis}_recall", det, axis,
+            curves = one_axis.curves_file(th, f"{axis}_{name.replace('&', '+')}")
+            check = one_axis.run(one_axis.check_cases(axis), f"check_{axis}_recall", det, axis,
                               curves, progress=progress)
-            checks[name] += int(study.false_alarms(check).sum())
-            sw = study.run(cases, f"campaign_{axis}_{seed}", det, axis, curves,
+            checks[name] += int(one_axis.false_alarms(check).sum())
+            sw = one_axis.run(cases, f"campaign_{axis}_{seed}", det, axis, curves,
                            duration_s=60.0 * duration, progress=progress)
-            dec = study.decided(sw)
+            dec = one_axis.decided(sw)
             for b in range(len(scenarios)):
                 declared[name][b] += [campaign.Declaration(axis, t, o)
                                       for t, o in campaign.events_from_decision(dec, b)]
@@ -94,7 +96,7 @@ def markdown(scores, scenarios, checks, n_check: int) -> str:
 
 def cmd_campaign(args) -> int:
     from acsflow.cli import CLIError
-    from acsflow.fdi import study
+    from acsflow.fdi.studies import one_axis
     from acsflow.runtime.results import atomic_write
 
     names = [x.strip() for x in args.detectors.split(",") if x.strip()]
@@ -105,7 +107,7 @@ def cmd_campaign(args) -> int:
                        "A confirmed by B)")
     scores, scenarios, checks = run_campaign(args.n, args.seed, names, args.models,
                                              not args.quiet)
-    text = markdown(scores, scenarios, checks, 3 * len(study.check_cases("yaw")))
+    text = markdown(scores, scenarios, checks, 3 * len(one_axis.check_cases("yaw")))
     os.makedirs(args.out, exist_ok=True)
     path = os.path.join(args.out, f"campaign_{args.seed}.md")
     atomic_write(path, lambda fh: fh.write(f"# Monte Carlo campaign (seed {args.seed})\n\n"

@@ -26,10 +26,10 @@ def _error(message: str):
 
 # ----- train -----
 def cmd_train(args) -> int:
-    from acsflow.fdi import datasets
-    from acsflow.fdi.detectors import STEADY_LEVELS_V, steady_gain
-    from acsflow.fdi.model import save_model
-    from acsflow.fdi.train import AdamConfig, NetConfig, ThesisConfig, train
+    from acsflow.fdi.observers.detectors import STEADY_LEVELS_V, steady_gain
+    from acsflow.fdi.observers.model import save_model
+    from acsflow.fdi.observers.train import AdamConfig, NetConfig, ThesisConfig, train
+    from acsflow.fdi.scenarios import datasets
 
     out = args.out or os.path.join("models", f"{args.axis}.npz")
     if not out.endswith(".npz"):
@@ -130,9 +130,9 @@ def _keep_argv(func):
 
 def add_fdi_commands(subparsers) -> None:
     """Register ``fdi`` with its subcommand ``train`` and the studies."""
-    from acsflow.fdi.datasets import SETS
-    from acsflow.fdi.inputs import KINDS
+    from acsflow.fdi.observers.inputs import KINDS
     from acsflow.fdi.plant import AXES
+    from acsflow.fdi.scenarios.datasets import SETS
 
     fdi = subparsers.add_parser("fdi", help="FDI: train observers, run the studies")
     sub = fdi.add_subparsers(dest="fdi_command", required=True)

@@ -7,7 +7,7 @@
 
 Each writes into ``--out`` (default out/fdi): a Markdown table (also printed), a CSV with
 every number, a PNG figure and a Rerun recording with a blueprint. Simulations are batched
-and cached in out/data (fdi/sweep.py); a second call with the same settings only decides.
+and cached in out/data (fdi/scenarios/sweep.py); a second call with the same settings only decides.
 """
 
 from __future__ import annotations
@@ -20,7 +20,7 @@ import numpy as np
 def observer(args):
     """The detector named by ``--model``: an ATDNN model file, 'baseline' or 'linear'."""
     from acsflow.cli import CLIError
-    from acsflow.fdi.detectors import Detector
+    from acsflow.fdi.observers.detectors import Detector
 
     path = args.model or os.path.join("models", f"{args.axis}.npz")
     if path in ("baseline", "linear"):
@@ -40,9 +40,9 @@ def _name(det) -> str:
 def thresholds(args, det, approach: str):
     """Design runs -> threshold curves (cached simulation), written to the out folder;
     (curves, their file)."""
-    from acsflow.fdi import study
+    from acsflow.fdi.studies import one_axis
 
-    th = study.design_thresholds(det, args.axis, approach, progress=not args.quiet)
+    th = one_axis.design_thresholds(det, args.axis, approach, progress=not args.quiet)
     os.makedirs(args.out, exist_ok=True)
     path = os.path.join(args.out, f"thresholds_{args.axis}_{approach}.npz")
     th.save(path)
@@ -50,30 +50,31 @@ def thresholds(args, det, approach: str):
 
 
 def cmd_thresholds(args) -> int:
-    from acsflow.fdi import study
+    from acsflow.fdi.studies import one_axis
 
     det = observer(args)
     th, path = thresholds(args, det, args.approach)
-    check = study.run(study.check_cases(args.axis), f"check_{args.axis}_{args.approach}", det,
+    check = one_axis.run(one_axis.check_cases(args.axis), f"check_{args.axis}_{args.approach}", det,
                       args.axis, path, progress=not args.quiet)
-    fa = study.false_alarms(check)
+    fa = one_axis.false_alarms(check)
     print(f"{_name(det)} on {args.axis}: {args.approach} thresholds from "
-          f"{len(study.design_cases(args.axis))} fault-free runs (setpoints 2.5-7.5 deg x "
-          f"20/25/30 rad/s x seeds {study.DESIGN_SEEDS}): window {th.window}, alpha "
+          f"{len(one_axis.design_cases(args.axis))} fault-free runs (setpoints 2.5-7.5 deg x "
+          f"20/25/30 rad/s x seeds {one_axis.DESIGN_SEEDS}): window {th.window}, alpha "
           f"{th.alpha_upper:+.2f} / {th.alpha_lower:+.2f}, std floor {th.std_floor:.3g}")
     print(f"false alarms on {len(check.cases)} unseen fault-free runs (seeds "
-          f"{study.CHECK_SEEDS[0]}-{study.CHECK_SEEDS[-1]}, wheel speeds drawn in 20-30 rad/s):"
-          f" {int(fa.sum())}")
+          f"{one_axis.CHECK_SEEDS[0]}-{one_axis.CHECK_SEEDS[-1]}, wheel speeds drawn in "
+          f"20-30 rad/s): {int(fa.sum())}")
     print(f"wrote {path}")
     return 0
 
 
 def cmd_table(args) -> int:
-    from acsflow.fdi import study, tables
+    from acsflow.fdi.reports import tables
+    from acsflow.fdi.studies import one_axis
 
     det = observer(args)
     th, path = thresholds(args, det, args.thresholds)
-    sw = study.run(study.fault_cases(args.axis, args.kind),
+    sw = one_axis.run(one_axis.fault_cases(args.axis, args.kind),
                    f"faults_{args.axis}_{args.kind}_{args.thresholds}", det, args.axis, path,
                    progress=not args.quiet)
     rows = tables.fault_table(sw, args.kind)
@@ -92,11 +93,12 @@ def cmd_table(args) -> int:
 
 
 def cmd_robustness(args) -> int:
-    from acsflow.fdi import study, tables
+    from acsflow.fdi.reports import tables
+    from acsflow.fdi.studies import one_axis
 
     det = observer(args)
     _, path = thresholds(args, det, "recall")
-    sw = study.run(study.noise_cases(args.axis), f"noise_{args.axis}", det, args.axis, path,
+    sw = one_axis.run(one_axis.noise_cases(args.axis), f"noise_{args.axis}", det, args.axis, path,
                    progress=not args.quiet)
     rows = tables.robustness_rows(sw)
     stem = os.path.join(args.out, f"robustness_{args.axis}")
@@ -130,7 +132,7 @@ def noise_figure(sw, path: str, title: str) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from acsflow.fdi.study import decided
+    from acsflow.fdi.studies.one_axis import decided
     from acsflow.runtime.results import atomic_write
 
     v = decided(sw)
@@ -158,7 +160,7 @@ def noise_figure(sw, path: str, title: str) -> None:
 
 
 def cmd_bank(args) -> int:
-    from acsflow.fdi import bank
+    from acsflow.fdi.studies import bank
 
     det = observer(args)
     text = bank.markdown(bank.evaluate(args.axis, det, progress=not args.quiet))
@@ -184,17 +186,17 @@ def figure(sw, kind: str, path: str, title: str) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from acsflow.fdi import study
-    from acsflow.fdi.tables import UNIT
+    from acsflow.fdi.reports.tables import UNIT
+    from acsflow.fdi.studies import one_axis
     from acsflow.runtime.results import atomic_write
 
-    v = study.decided(sw)
+    v = one_axis.decided(sw)
     rows = _at(sw, _middle(sw))
     t = sw.time_min
     fig, axes = plt.subplots(len(rows), 1, figsize=(9, 2.0 * len(rows)), sharex=True)
     head, unit, _ = UNIT[kind]
     for ax, b in zip(np.atleast_1d(axes), rows, strict=True):
-        _, value = study.fault_of(sw.cases[b])
+        _, value = one_axis.fault_of(sw.cases[b])
         ax.plot(t, v.filtered[b], lw=1.0, label="filtered residual")
         ax.plot(t, v.upper[b], "r--", lw=0.8, label="thresholds")
         ax.plot(t, v.lower[b], "r--", lw=0.8)
@@ -219,7 +221,7 @@ def figure(sw, kind: str, path: str, title: str) -> None:
 
 def record_runs(sw, path: str, name: str, axis: str, runs: dict[str, int]) -> None:
     """A Rerun recording of the labelled scenarios ``runs`` (label -> index) of a sweep."""
-    from acsflow.fdi import recording as rec
+    from acsflow.fdi.reports import recording as rec
 
     rec.write(path, name, sw.time_s, {label: {axis: rec.axis_series(sw, b)}
                                       for label, b in runs.items()})
@@ -227,20 +229,20 @@ def record_runs(sw, path: str, name: str, axis: str, runs: dict[str, int]) -> No
 
 def recording(sw, kind: str, path: str, axis: str) -> None:
     """The fault runs at the middle setpoint, one per fault value."""
-    from acsflow.fdi import study
-    from acsflow.fdi.tables import UNIT
+    from acsflow.fdi.reports.tables import UNIT
+    from acsflow.fdi.studies import one_axis
 
     runs = {}
     for b in _at(sw, _middle(sw)):
-        _, value = study.fault_of(sw.cases[b])
+        _, value = one_axis.fault_of(sw.cases[b])
         runs[f"{kind}_{value:g}{UNIT[kind][1]}".replace(".", "p")] = b
     record_runs(sw, path, f"table_{kind}", axis, runs)
 
 
 def add_study_commands(sub) -> None:
     """Register thresholds, table and robustness under ``acsflow fdi``."""
+    from acsflow.fdi.decision.thresholds import APPROACHES
     from acsflow.fdi.plant import AXES
-    from acsflow.fdi.thresholds import APPROACHES
 
     def common(p):
         p.add_argument("--axis", choices=tuple(AXES), default="yaw")

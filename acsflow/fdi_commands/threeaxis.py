@@ -6,7 +6,7 @@
 
 Detectors in the loop (diagrams/fdi/acs.yaml): the ATDNNs of models/roll.npz, pitch.npz,
 yaw.npz (``--models DIR``), or a rival on every axis (``--detector linear|baseline|gru``,
-``A&B``), each with the recall thresholds of its axis's design runs (fdi/study.py); the
+``A&B``), each with the recall thresholds of its axis's design runs (fdi/studies/one_axis.py); the
 patterns' default ATDNNs decide with the committed curves of the pattern files. Writes
 Markdown, a PNG and a Rerun recording into ``--out`` (default out/fdi) and prints every
 declared fault against the truth.
@@ -18,9 +18,10 @@ import os
 
 import numpy as np
 
-from acsflow.fdi.detectors import DETECTORS, Detector, known
-from acsflow.fdi.scoring import already_flagged, declarations, match
-from acsflow.fdi.threeaxis import AXES
+from acsflow.fdi.decision.scoring import already_flagged, declarations, match
+from acsflow.fdi.observers.detectors import DETECTORS, Detector, known
+from acsflow.fdi.plant import AXES
+from acsflow.fdi.signals import Sweep
 
 
 def _errors(func, args, *rest):
@@ -56,12 +57,13 @@ def report_lines(pairs, extra, views=None, b: int = 0) -> list[str]:
 
 
 def cmd_isolation(args) -> int:
-    from acsflow.fdi import threeaxis, views
+    from acsflow.fdi.decision import views
+    from acsflow.fdi.studies import three_axis
 
-    sw = _errors(threeaxis.isolation, args, Detector(args.detector, args.models),
+    sw = _errors(three_axis.isolation, args, Detector(args.detector, args.models),
                  "isolation", not args.quiet)
     decided = views.views(sw)
-    faults = threeaxis.isolation_faults()
+    faults = three_axis.isolation_faults()
     lines = ["# Fault isolation (section 4.1.3): roll V_bus 8 -> 3 V at 80 min, pitch current "
              "1 -> 0.3 A at 120 min, yaw healthy", ""]
     for b, c in enumerate(sw.cases):
@@ -84,7 +86,7 @@ def cmd_isolation(args) -> int:
 def pattern_detector(args) -> Detector | None:
     """None for the pattern diagram's own detectors (the ATDNN with the committed models),
     else the detector to put in its slot."""
-    from acsflow.fdi.detectors import MODELS_DIR
+    from acsflow.fdi.observers.detectors import MODELS_DIR
 
     own = args.detector == "atdnn" and os.path.abspath(args.models) == MODELS_DIR
     return None if own else Detector(args.detector, args.models)
@@ -93,14 +95,16 @@ def pattern_detector(args) -> Detector | None:
 def cmd_scenarios(args) -> int:
     """``acsflow fdi case FILE.yaml``: every scenario of a scenario file as one batch."""
     from acsflow.cli import CLIError
-    from acsflow.fdi import scenarios, scoring, views
+    from acsflow.fdi.decision import scoring, views
+    from acsflow.fdi.scenarios import files as scenario_files
+    from acsflow.fdi.studies import three_axis
     from acsflow.runtime.errors import DiagramError
 
     try:
-        sf = scenarios.load(args.pattern)
+        sf = scenario_files.load(args.pattern)
     except DiagramError as exc:
         raise CLIError(str(exc)) from None
-    sw = _errors(scenarios.run, args, sf, pattern_detector(args), not args.quiet)
+    sw = _errors(three_axis.scenario_study, args, sf, pattern_detector(args), not args.quiet)
     decided = views.views(sw)
     stem = os.path.join(args.out, os.path.splitext(os.path.basename(sf.path))[0]
                         + _suffix(args))
@@ -123,33 +127,34 @@ def cmd_scenarios(args) -> int:
 
 
 def cmd_case(args) -> int:
-    from acsflow.fdi import attitude, scoring, threeaxis, views
+    from acsflow.fdi.decision import scoring, views
+    from acsflow.fdi.studies import attitude, three_axis
 
     if args.pattern.endswith((".yaml", ".yml")):
         return cmd_scenarios(args)
     cases = tuple(args.case) if args.case else (1, 2, 3)
-    sw = _errors(threeaxis.case_study, args, args.pattern, (1, 2, 3), pattern_detector(args),
+    sw = _errors(three_axis.case_study, args, args.pattern, (1, 2, 3), pattern_detector(args),
                  not args.quiet)
     decided = views.views(sw)
     lines = [f"# Fault pattern {args.pattern} (section 4.2), three {args.detector} detectors",
              ""]
     for case in cases:
         b = case - 1
-        pairs, extra = match(declarations(decided, b), threeaxis.truth(args.pattern, case))
-        faulty = ", ".join(threeaxis.CASES[case])
+        pairs, extra = match(declarations(decided, b), three_axis.truth(args.pattern, case))
+        faulty = ", ".join(three_axis.CASES[case])
         lines += [f"## case {case}: faulty wheels {faulty}", ""]
         lines += report_lines(pairs, extra, decided, b)
         held = attitude.summarise(sw.time_min, sw["acs.angle"][b], sw["acs.setpoint"][b],
-                                  threeaxis.truth(args.pattern, case))
-        lines += ["", "Attitude:", "", *held.lines(threeaxis.CASES[case]), ""]
+                                  three_axis.truth(args.pattern, case))
+        lines += ["", "Attitude:", "", *held.lines(three_axis.CASES[case]), ""]
     os.makedirs(args.out, exist_ok=True)
     stem = os.path.join(args.out, f"case_{args.pattern}" + _suffix(args))
     _write(stem + ".md", "\n".join(lines) + "\n")
-    scored = [scoring.rows(decided, c - 1, threeaxis.truth(args.pattern, c)) for c in cases]
+    scored = [scoring.rows(decided, c - 1, three_axis.truth(args.pattern, c)) for c in cases]
     scoring.write_csv([r for f, _ in scored for r in f], stem + "_faults.csv")
     scoring.write_csv([a for _, e in scored for a in e], stem + "_false_alarms.csv")
     figure(sw, decided, cases[0] - 1, stem + ".png",
-           f"{args.pattern} case {cases[0]} (faulty: {', '.join(threeaxis.CASES[cases[0]])}), "
+           f"{args.pattern} case {cases[0]} (faulty: {', '.join(three_axis.CASES[cases[0]])}), "
            f"detector {args.detector}")
     recording(sw, stem + ".rrd", f"case_{args.pattern}", {f"case{c}": c - 1 for c in cases})
     print("\n".join(lines))
@@ -161,12 +166,12 @@ def cmd_declared(args) -> int:
     """The declarations a pattern run's own detectors made (fdi.flag in its --out file),
     matched against the pattern's faults when --pattern is given."""
     from acsflow.cli import CLIError
-    from acsflow.fdi import attitude, threeaxis
-    from acsflow.fdi import views as fdi_views
+    from acsflow.fdi.decision import views as fdi_views
+    from acsflow.fdi.studies import attitude, three_axis
     from acsflow.runtime.results import Results
 
     try:
-        sw = fdi_views.sweep_of_results(Results.load(args.result))
+        sw = Sweep.of_results(Results.load(args.result))
         views = fdi_views.views(sw)
     except (OSError, ValueError, KeyError) as exc:
         raise CLIError(f"{args.result}: not the result of a run with detectors "
@@ -174,7 +179,7 @@ def cmd_declared(args) -> int:
     lines = []
     for b in range(sw["fdi.flag"].shape[0]):
         declared = declarations(views, b)
-        truth = threeaxis.truth(args.pattern, args.case) if args.pattern else []
+        truth = three_axis.truth(args.pattern, args.case) if args.pattern else []
         if args.pattern:
             pairs, extra = match(declared, truth)
             lines += [f"## scenario {b}: {args.pattern} case {args.case}", ""]
@@ -186,7 +191,7 @@ def cmd_declared(args) -> int:
         if "acs.angle" in sw.signals and "acs.setpoint" in sw.signals:
             held = attitude.summarise(sw.time_min, sw["acs.angle"][b], sw["acs.setpoint"][b],
                                       truth)
-            faulty = threeaxis.CASES[args.case] if args.pattern else ()
+            faulty = three_axis.CASES[args.case] if args.pattern else ()
             lines += ["Attitude:", "", *held.lines(faulty), ""]
         if "acs.wheel_speed" in sw.signals:
             w = sw["acs.wheel_speed"][b]
@@ -213,7 +218,7 @@ def _pattern(text: str) -> str:
 
 
 def detector_name(text: str) -> str:
-    """argparse type: a detector name of fdi/detectors.py (``A`` or ``A&B``)."""
+    """argparse type: a detector name of fdi/observers/detectors.py (``A`` or ``A&B``)."""
     import argparse
 
     if not known(text):
@@ -281,7 +286,7 @@ def figure(sw, views, b: int, path: str, title: str) -> None:
 
 
 def recording(sw, path: str, name: str, runs: dict[str, int]) -> None:
-    from acsflow.fdi import recording as rec
+    from acsflow.fdi.reports import recording as rec
 
     rec.write(path, name, sw.time_s, {
         label: {axis: rec.axis_series(sw, b, rec.ACS_NAMES, component=i)
@@ -303,7 +308,7 @@ def add_threeaxis_commands(sub) -> None:
     p = sub.add_parser("case", help="section 4.2: fault pattern F1 or F2 (cases 1-3), or "
                                     "the scenarios of a scenario file")
     p.add_argument("pattern", type=_pattern, help="F1, F2 or a scenario file FILE.yaml "
-                                                  "(diagrams/scenarios/, fdi/scenarios.py)")
+                                                  "(diagrams/scenarios/, fdi/scenarios/files.py)")
     p.add_argument("--case", type=int, choices=(1, 2, 3), action="append",
                    help="report this case (repeatable; default all three)")
     common(p)

@@ -19,7 +19,7 @@ parameters:
   detector: detectors/atdnn.yaml  # the residual generator slot: atdnn, linear, baseline, gru,
                                   #   confirmed (A confirmed by B) .yaml in detectors/
   model: ../../models/yaw.npz     # its trained file (not read by linear, baseline)
-  curves: ../../models/yaw_thresholds.npz   # its threshold curves (fdi/thresholds.py)
+  curves: ../../models/yaw_thresholds.npz   # its threshold curves (fdi/decision/thresholds.py)
   dt: 0.01                        # base step, s
 blocks:
   axis:

@@ -2,7 +2,7 @@
 # residual filtered by a moving average (250 samples = 25 min, recall approach), compared
 # with the threshold curves of the time since the last setpoint change, and a fault
 # declared after 20 min outside the band. Window, curves and persistence come from one
-# threshold-curve file (`curves`, fdi/thresholds.py; path relative to the file that sets it).
+# threshold-curve file (`curves`, fdi/decision/thresholds.py; path relative to the file that sets it).
 # The chain starts at t = start_s: the 6-s averages have no complete interval at t = 0.
 schema: 1
 diagram: decision

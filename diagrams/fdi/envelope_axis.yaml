@@ -1,9 +1,9 @@
-# One healthy or faulty axis anywhere in the operating envelope (fdi/envelope.yaml): the
+# One healthy or faulty axis anywhere in the operating envelope (fdi/scenarios/envelope.yaml): the
 # loop of ../axis.yaml (setpoint schedule, PID, wheel, body, ideal sensor, the 6-s averages)
 # with the external disturbance's constant and orbital parts and sigma exposed, and one-axis
 # momentum dumping (MomentumDump on H = I*rate + J*Omega; without it a sustained 1e-4 N*m
 # torque takes the wheel to its top speed in under an hour). Plant only: the envelope
-# studies (fdi/envelope_study.py) compute every detector's residual from its logged 6-s
+# studies (fdi/studies/envelope_runs.py) compute every detector's residual from its logged 6-s
 # signals; diagrams/fdi/envelope_check.yaml runs the physics detector in the loop. E.g.
 #   acsflow run diagrams/fdi/envelope_axis.yaml --set disturbance_bias=1e-4 --set omega0=-40
 # [R] the one-axis dump sees the axis's own momentum only (the three-axis one: acs.yaml).

@@ -1,5 +1,5 @@
 # Three scenarios of the three-axis ACS with a detector on every wheel, one batch
-# (`acsflow fdi case diagrams/scenarios/mixed.yaml`; format: fdi/scenarios.py). Fault lists
+# (`acsflow fdi case diagrams/scenarios/mixed.yaml`; format: fdi/scenarios/files.py). Fault lists
 # of different lengths per wheel and per scenario; an axis not listed holds 0 deg at
 # 25 rad/s, 23 degC, healthy.
 schema: 1

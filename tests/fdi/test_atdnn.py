@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 import torch
 
-from acsflow.fdi.atdnn import ATDNN, split_delay
-from acsflow.fdi.train import AdamConfig, NetConfig, train
+from acsflow.fdi.observers.atdnn import ATDNN, split_delay
+from acsflow.fdi.observers.train import AdamConfig, NetConfig, train
 
 F64 = torch.float64
 

@@ -6,9 +6,9 @@ import json
 import numpy as np
 import pytest
 
-from acsflow.fdi.atdnn import ATDNN
-from acsflow.fdi.model import ATDNNModel, load_model, save_model
-from acsflow.fdi.normalise import MinMax
+from acsflow.fdi.observers.atdnn import ATDNN
+from acsflow.fdi.observers.model import ATDNNModel, load_model, save_model
+from acsflow.fdi.observers.normalise import MinMax
 
 
 def _model(**kw):

@@ -4,9 +4,9 @@ import numpy as np
 import pytest
 import torch
 
-from acsflow.fdi.atdnn import ATDNN
-from acsflow.fdi.normalise import MinMax
-from acsflow.fdi.recall import recall
+from acsflow.fdi.observers.atdnn import ATDNN
+from acsflow.fdi.observers.normalise import MinMax
+from acsflow.fdi.observers.recall import recall
 
 CASES = [{}, {"u_lag": 0}, {"exo_input": "speed", "bias": True}, {"layers": (4, 1)},
          {"layers": (1,), "use_y": False, "u_lag": 0}, {"layers": (6, 3, 1), "tau_max": 20.0}]

@@ -4,9 +4,9 @@ import numpy as np
 import pytest
 import torch
 
-from acsflow.fdi.atdnn import ATDNN
-from acsflow.fdi.recall import recall
-from acsflow.fdi.train import (
+from acsflow.fdi.observers.atdnn import ATDNN
+from acsflow.fdi.observers.recall import recall
+from acsflow.fdi.observers.train import (
     AdamConfig,
     NetConfig,
     RunResult,

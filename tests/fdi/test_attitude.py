@@ -1,11 +1,11 @@
-"""Tests of the attitude summary of three-axis runs (fdi/attitude.py)."""
+"""Tests of the attitude summary of three-axis runs (fdi/studies/attitude.py)."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from acsflow.fdi.attitude import LOST_DEG, error_deg, stretches, summarise
+from acsflow.fdi.studies.attitude import LOST_DEG, error_deg, stretches, summarise
 
 
 def test_error_wraps_to_the_shortest_angle():

@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from acsflow.fdi import bank
+from acsflow.fdi.studies import bank
 
 
 def test_range_setpoints_and_cases():
@@ -10,4 +10,4 @@ def test_range_setpoints_and_cases():
     cases = bank.design_cases("yaw", 20.0, 30.0)
     assert {c["setpoint_deg"] for c in cases} == set(bank.setpoints(20.0, 30.0))
     assert bank.check_cases("yaw", 0.0, 10.0) == __import__(
-        "acsflow.fdi.study", fromlist=["x"]).check_cases("yaw")  # the study's own runs
+        "acsflow.fdi.studies.one_axis", fromlist=["x"]).check_cases("yaw")  # the study's own runs

@@ -8,7 +8,8 @@ import yaml
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from acsflow.fdi.campaign import (
+from acsflow.fdi.decision.views import AxisView
+from acsflow.fdi.scenarios.campaign import (
     AXES,
     Fault,
     Scenario,
@@ -18,7 +19,6 @@ from acsflow.fdi.campaign import (
     overrides,
     score,
 )
-from acsflow.fdi.views import AxisView
 
 DIAGRAMS = os.path.join(os.path.dirname(__file__), "..", "..", "diagrams")
 FLAT = {a: 5.0 for a in AXES}

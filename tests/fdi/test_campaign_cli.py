@@ -3,19 +3,19 @@
 import pytest
 
 from acsflow import cli
-from acsflow.fdi import study
+from acsflow.fdi.studies import one_axis
 
 
 @pytest.fixture
 def small_grid(monkeypatch):
-    monkeypatch.setattr(study, "SETPOINTS", (5.0,))
-    monkeypatch.setattr(study, "SPEEDS", (25.0,))
-    monkeypatch.setattr(study, "DESIGN_SEEDS", (1, 2))
-    monkeypatch.setattr(study, "CHECK_SEEDS", (4,))
+    monkeypatch.setattr(one_axis, "SETPOINTS", (5.0,))
+    monkeypatch.setattr(one_axis, "SPEEDS", (25.0,))
+    monkeypatch.setattr(one_axis, "DESIGN_SEEDS", (1, 2))
+    monkeypatch.setattr(one_axis, "CHECK_SEEDS", (4,))
 
 
 def test_campaign_scores_every_detector(tmp_path, small_grid, monkeypatch, capsys):
-    monkeypatch.setattr("acsflow.fdi.sweep.CACHE_DIR", str(tmp_path / "data"))
+    monkeypatch.setattr("acsflow.fdi.scenarios.sweep.CACHE_DIR", str(tmp_path / "data"))
     code = cli.main(["fdi", "campaign", "--n", "2", "--seed", "3", "--quiet",
                      "--detectors", "atdnn,linear,baseline", "--out", str(tmp_path)])
     assert code == 0

@@ -3,7 +3,8 @@
 import numpy as np
 import pytest
 
-from acsflow.fdi import datasets, plant
+from acsflow.fdi import plant
+from acsflow.fdi.scenarios import datasets
 
 
 def test_envelope_cases_cover_speeds_temperatures_and_seeds():
@@ -55,10 +56,10 @@ def test_short_simulation_shapes_and_cache(tmp_path, monkeypatch):
 
 def test_cache_key_follows_every_file_the_loader_reads(tmp_path, monkeypatch):
     """An edit to a subsystem (wheel.yaml, read through axis.yaml) or to a block source
-    is a new cache key; the data cache folder is $ACSFLOW_DATA (fdi/sweep.py)."""
+    is a new cache key; the data cache folder is $ACSFLOW_DATA (fdi/scenarios/sweep.py)."""
     import shutil
 
-    from acsflow.fdi import sweep
+    from acsflow.fdi.scenarios import sweep
 
     folder = tmp_path / "diagrams"
     shutil.copytree(datasets.DIAGRAMS, folder)
@@ -76,7 +77,7 @@ def test_data_cache_folder_is_acsflow_data(tmp_path):
     import subprocess
     import sys
 
-    code = "from acsflow.fdi import sweep; print(sweep.CACHE_DIR)"
+    code = "from acsflow.fdi.scenarios import sweep; print(sweep.CACHE_DIR)"
     env = {**__import__("os").environ, "ACSFLOW_DATA": str(tmp_path)}
     out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True,
                          text=True, check=True).stdout.strip()

@@ -3,7 +3,7 @@
 import numpy as np
 
 from acsflow.blocks.detection import PersistenceDecision, ThresholdComparator, decide_records
-from acsflow.fdi.thresholds import Thresholds
+from acsflow.fdi.decision.thresholds import Thresholds
 from acsflow.runtime.harness import BlockHarness
 
 

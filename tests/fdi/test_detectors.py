@@ -5,7 +5,13 @@ import os
 
 import pytest
 
-from acsflow.fdi.detectors import DETECTOR_DIR, MODELS_DIR, NO_FILE, Detector, three_axis_keys
+from acsflow.fdi.observers.detectors import (
+    DETECTOR_DIR,
+    MODELS_DIR,
+    NO_FILE,
+    Detector,
+    three_axis_keys,
+)
 from acsflow.fdi_commands.threeaxis import detector_name
 
 
@@ -38,19 +44,19 @@ def test_missing_model_and_unknown_names_are_one_line():
 
 
 def test_the_slot_type_is_a_parameter_resolved_from_the_file_that_wrote_it(monkeypatch):
-    from acsflow.fdi import study
     from acsflow.fdi.registry import REGISTRY
-    from acsflow.fdi.sweep import ROOT
+    from acsflow.fdi.studies import one_axis
     from acsflow.runtime.errors import DiagramError
     from acsflow.runtime.loader import load_diagram
+    from acsflow.runtime.manifest import REPO
 
     blocks = lambda flat: {p: n.block.__name__ for p, n in flat.nodes.items()  # noqa: E731
                            if p.startswith("detect/observer")}
-    own = load_diagram(study.DIAGRAM, REGISTRY, duration=60.0)  # detectors/atdnn.yaml
+    own = load_diagram(one_axis.DIAGRAM, REGISTRY, duration=60.0)  # detectors/atdnn.yaml
     assert blocks(own) == {"detect/observer": "ATDNNObserver"}
-    monkeypatch.chdir(ROOT)  # a --set path is relative to the working folder
-    linear = load_diagram(study.DIAGRAM, REGISTRY, [Detector("linear").overrides(
+    monkeypatch.chdir(REPO)  # a --set path is relative to the working folder
+    linear = load_diagram(one_axis.DIAGRAM, REGISTRY, [Detector("linear").overrides(
         "yaw", os.path.join("models", "yaw_linear_thresholds.npz"))], duration=60.0)
     assert blocks(linear) == {"detect/observer": "LinearWheelObserver"}
     with pytest.raises(DiagramError, match="subsystem file not found: .*nowhere.yaml"):
-        load_diagram(study.DIAGRAM, REGISTRY, [{"detector": "nowhere.yaml"}], duration=60.0)
+        load_diagram(one_axis.DIAGRAM, REGISTRY, [{"detector": "nowhere.yaml"}], duration=60.0)

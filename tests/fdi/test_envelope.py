@@ -1,10 +1,11 @@
-"""The operating envelope file (fdi/envelope.yaml): what it covers, its validation errors
+"""The operating envelope file (fdi/scenarios/envelope.yaml): what it covers, its validation errors
 (one line each, naming file, line and key), and the seeded sampler."""
 
 import numpy as np
 import pytest
 
-from acsflow.fdi import envelope, envelope_study
+from acsflow.fdi.scenarios import envelope
+from acsflow.fdi.studies import envelope_runs
 from acsflow.runtime.errors import DiagramError
 
 ENV = envelope.load()
@@ -100,7 +101,7 @@ def test_sampler_is_seeded_and_stays_inside():
 
 def test_batch_overrides_pad_schedules_beyond_the_run():
     sc = envelope.sample(ENV, 4, seed=1)
-    cases = envelope_study.batch_overrides(sc)
+    cases = envelope_runs.batch_overrides(sc)
     n = {len(c["changes_min"]) for c in cases}
     assert len(n) == 1
     for s, c in zip(sc, cases, strict=True):
@@ -126,9 +127,9 @@ def test_envelope_diagram_refuses_a_huge_speed_in_one_line_per_problem():
     import os
 
     import acsflow.api as af
-    from acsflow.fdi.sweep import ROOT
+    from acsflow.runtime.manifest import REPO
 
-    d = af.load(os.path.join(ROOT, "diagrams", "fdi", "envelope_axis.yaml")).set(omega0=10**400)
+    d = af.load(os.path.join(REPO, "diagrams", "fdi", "envelope_axis.yaml")).set(omega0=10**400)
     with pytest.raises(DiagramError) as e:
         d.plan()
     assert "too large for a float64" in str(e.value)

@@ -7,12 +7,12 @@ import numpy as np
 import pytest
 import yaml
 
-from acsflow.fdi import envelope_eval, envelope_train
-from acsflow.fdi.sweep import ROOT
-from acsflow.fdi.thresholds import Thresholds
+from acsflow.fdi.decision.thresholds import Thresholds
+from acsflow.fdi.studies import envelope_scores, physics_design
+from acsflow.runtime.manifest import REPO
 
-CURVES = Thresholds.load(os.path.join(ROOT, "models", "physics_cusum_thresholds.npz"))
-K, H = envelope_eval.CUSUM_PARAMS["k"], envelope_eval.CUSUM_PARAMS["h"]
+CURVES = Thresholds.load(os.path.join(REPO, "models", "physics_cusum_thresholds.npz"))
+K, H = envelope_scores.CUSUM_PARAMS["k"], envelope_scores.CUSUM_PARAMS["h"]
 N = 1500  # 6-s samples: 150 min
 ONSET = 600  # sample of the fault (60 min)
 SIZES = {"8->3 V": 6.55e-3, "8->4 V": 5e-4}
@@ -32,7 +32,7 @@ def _record(shift, seed=0):
 
 def _first_flag(shift, seed=0):
     r, sp = _record(shift, seed)
-    flag, _ = envelope_train.cusum_statistic(r, sp, CURVES, K, H)
+    flag, _ = physics_design.cusum_statistic(r, sp, CURVES, K, H)
     hits = np.flatnonzero(flag[0])
     return hits[0] if hits.size else None
 
@@ -64,7 +64,7 @@ def test_diagrams_carry_the_designed_parameters():
     """decision_cusum.yaml's defaults are detectors/physics_cusum.yaml's, whose k and h the
     studies read (CUSUM_PARAMS)."""
     for rel in ("decision_cusum.yaml", "detectors/physics_cusum.yaml"):
-        with open(os.path.join(ROOT, "diagrams", "fdi", rel)) as fh:
+        with open(os.path.join(REPO, "diagrams", "fdi", rel)) as fh:
             par = yaml.safe_load(fh)["parameters"]
         assert (par["k"], par["h"]) == (K, H), rel
 
@@ -76,7 +76,7 @@ def test_in_the_loop_large_fault_declared_with_onset_and_severity():
     within 0.5 min and calls it large; the 20-min rule needs 20 min."""
     import acsflow.api as af
 
-    d = af.load(os.path.join(ROOT, "diagrams", "fdi", "envelope_check.yaml")).set(
+    d = af.load(os.path.join(REPO, "diagrams", "fdi", "envelope_check.yaml")).set(
         vbus_faults=[[10.0, 1e9, 3.0]], omega0=-40.0, disturbance_bias=-1e-4)
     res = d.simulate(duration=40 * 60.0)
     t = res.time / 60.0

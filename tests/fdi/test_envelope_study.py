@@ -7,9 +7,11 @@ import os
 import numpy as np
 import pytest
 
-from acsflow.fdi import envelope, envelope_eval, envelope_study, envelope_train, physics
-from acsflow.fdi.sweep import ROOT
-from acsflow.fdi.thresholds import Thresholds
+from acsflow.fdi.decision.thresholds import Thresholds
+from acsflow.fdi.observers import physics
+from acsflow.fdi.scenarios import envelope
+from acsflow.fdi.studies import envelope_runs, envelope_scores, physics_design
+from acsflow.runtime.manifest import REPO
 
 pytestmark = pytest.mark.slow
 
@@ -17,18 +19,18 @@ pytestmark = pytest.mark.slow
 def test_committed_models_are_the_design_recipes():
     """models/physics*.npz regenerate from the design runs (seed 1), and the diagrams' h
     is at least the design's (2 x the largest fault-free statistic)."""
-    sc, sw = envelope_train.design_runs()
-    c_tau, c_u = envelope_train.fit_correction(sc, sw)
-    committed = physics.read_model(os.path.join(ROOT, "models", "physics.npz"))
+    sc, sw = physics_design.design_runs()
+    c_tau, c_u = physics_design.fit_correction(sc, sw)
+    committed = physics.read_model(os.path.join(REPO, "models", "physics.npz"))
     np.testing.assert_allclose(c_tau, committed["c_tau"], rtol=1e-6)
     np.testing.assert_allclose(c_u, committed["c_u"], rtol=1e-6)
-    r = envelope_train.residual(sc, sw, committed)
+    r = physics_design.residual(sc, sw, committed)
     sp = sw["setpoint.angle"]
-    rule = Thresholds.load(os.path.join(ROOT, "models", "physics_thresholds.npz"))
-    np.testing.assert_allclose(envelope_train.rule_thresholds(r, sp).upper, rule.upper)
-    cus = Thresholds.load(os.path.join(ROOT, "models", "physics_cusum_thresholds.npz"))
-    np.testing.assert_allclose(envelope_train.cusum_thresholds(r, sp).lower, cus.lower)
-    assert envelope_eval.CUSUM_PARAMS["h"] >= envelope_train.design_h(r, sp, cus)
+    rule = Thresholds.load(os.path.join(REPO, "models", "physics_thresholds.npz"))
+    np.testing.assert_allclose(physics_design.rule_thresholds(r, sp).upper, rule.upper)
+    cus = Thresholds.load(os.path.join(REPO, "models", "physics_cusum_thresholds.npz"))
+    np.testing.assert_allclose(physics_design.cusum_thresholds(r, sp).lower, cus.lower)
+    assert envelope_scores.CUSUM_PARAMS["h"] >= physics_design.design_h(r, sp, cus)
 
 
 def test_unseen_fault_free_runs_and_a_large_fault():
@@ -37,17 +39,17 @@ def test_unseen_fault_free_runs_and_a_large_fault():
     within 3 min of the fault acting on every one."""
     env = envelope.load()
     fault_free = envelope.sample(env, 6, seed=9)
-    sc = [envelope_study.with_fault(s, None) for s in fault_free] + [
-        envelope_study.with_fault(s, "vbus", 2.0, 300.0) for s in fault_free]
-    sw = envelope_study.simulate(sc, 600.0, label="envelope_test_s9",
-                                 signals=envelope_study.FAULT_SIGNALS)
-    r = envelope_eval.residuals("physics", sc, sw)
-    rule = envelope_eval.decide("physics", "rule", sc, sw, r)
-    cusum = envelope_eval.decide("physics", "cusum", sc, sw, r)
+    sc = [envelope_runs.with_fault(s, None) for s in fault_free] + [
+        envelope_runs.with_fault(s, "vbus", 2.0, 300.0) for s in fault_free]
+    sw = envelope_runs.simulate(sc, 600.0, label="envelope_test_s9",
+                                 signals=envelope_runs.FAULT_SIGNALS)
+    r = envelope_scores.residuals("physics", sc, sw)
+    rule = envelope_scores.decide("physics", "rule", sc, sw, r)
+    cusum = envelope_scores.decide("physics", "cusum", sc, sw, r)
     assert not rule[:6].any() and not cusum[:6].any()
     onset = np.full(12, 300.0)
-    acts = envelope_eval.acting(sw, onset)
+    acts = envelope_scores.acting(sw, onset)
     first_act = sw.time_min[np.argmax(acts, 1)]
-    s = envelope_eval.score(cusum, sw.time_min, first_act)
+    s = envelope_scores.score(cusum, sw.time_min, first_act)
     assert not s.false_before[6:].any()
     assert np.all(acts[6:].any(1)) and np.all(s.delay_min[6:] <= 3.0), s.delay_min[6:]

@@ -10,7 +10,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from acsflow.fdi.events import Occurrence, Recovery, fault_events, occurrence, recovery
+from acsflow.fdi.studies.events import Occurrence, Recovery, fault_events, occurrence, recovery
 
 DT = 0.1
 T = np.arange(3001) * DT  # 0 ... 300 min

@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 
 from acsflow import cli
-from acsflow.fdi import datasets
-from acsflow.fdi.model import load_model
+from acsflow.fdi.observers.model import load_model
+from acsflow.fdi.scenarios import datasets
 
 
 def _fake_records(name, axis, duration=None, seeds=None, backend="compiled"):

@@ -7,8 +7,9 @@ import numpy as np
 import pytest
 
 from acsflow.cli import main
-from acsflow.fdi import scoring, threeaxis, views
-from acsflow.fdi.sweep import simulate
+from acsflow.fdi.decision import scoring, views
+from acsflow.fdi.scenarios.sweep import simulate
+from acsflow.fdi.studies import three_axis
 from acsflow.runtime.results import Results
 from acsflow.runtime.streaming import read_blueprint, read_rrd
 
@@ -19,7 +20,7 @@ DURATION_S = 9000.0  # 150 min: F1-1 (8 -> 4 V on yaw, 100-200 min) is declared
 def run(tmp_path_factory):
     folder = tmp_path_factory.mktemp("f1")
     rrd, npz = str(folder / "f1.rrd"), str(folder / "f1.npz")
-    code = main(["run", threeaxis.pattern_path("F1"), "--duration", str(DURATION_S),
+    code = main(["run", three_axis.pattern_path("F1"), "--duration", str(DURATION_S),
                  "--rerun", rrd, "--out", npz, "--quiet"])
     assert code == 0
     return rrd, npz, str(folder)
@@ -31,8 +32,8 @@ def test_out_keeps_the_declarations_of_the_case_path(run):
     (yaw,) = declared[0]  # one scenario, one declaration: yaw, F1-1
     assert yaw["axis"] == "yaw" and 100.0 < yaw["onset_min"] < yaw["time_min"] < 125.0
     assert yaw["time_min"] - yaw["onset_min"] == pytest.approx(20.0)  # the persistence
-    sw = simulate(threeaxis.pattern_path("F1"), [threeaxis.case_overrides("F1", 1)],
-                  DURATION_S, signals=threeaxis.ACS_SIGNALS + threeaxis.FDI_SIGNALS,
+    sw = simulate(three_axis.pattern_path("F1"), [three_axis.case_overrides("F1", 1)],
+                  DURATION_S, signals=three_axis.ACS_SIGNALS + three_axis.FDI_SIGNALS,
                   cache_dir=os.path.join(folder, "cache"), label="case", progress=False)
     assert scoring.declarations(views.views(sw), 0) == declared[0]
 
@@ -40,7 +41,7 @@ def test_out_keeps_the_declarations_of_the_case_path(run):
 def test_recording_has_each_wheel_with_its_blueprint(run):
     rrd, _, _ = run
     bp = read_blueprint(rrd)
-    assert sorted(bp) == sorted(f"{a}: {v}" for a in threeaxis.AXES for v in (
+    assert sorted(bp) == sorted(f"{a}: {v}" for a in three_axis.AXES for v in (
         "attitude, setpoint (deg)", "filtered residual, band (N m)",
         "fault applied, flag, declared"))
     series = read_rrd(rrd)

@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 from acsflow.blocks.detection import MovingAverage, PersistenceDecision, ThresholdComparator
-from acsflow.fdi.observer import observer_params
+from acsflow.fdi.decision.thresholds import Thresholds
+from acsflow.fdi.observers.observer import observer_params
 from acsflow.fdi.registry import REGISTRY
-from acsflow.fdi.thresholds import Thresholds
 from acsflow.runtime.errors import DiagramError
 from acsflow.runtime.loader import load_diagram
 

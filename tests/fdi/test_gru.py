@@ -3,10 +3,10 @@
 import numpy as np
 import pytest
 
-from acsflow.fdi.datasets import Records
+from acsflow.fdi.scenarios.datasets import Records
 
-gru_train = pytest.importorskip("acsflow.fdi.gru")
-from acsflow.fdi import gru_model  # noqa: E402
+gru_train = pytest.importorskip("acsflow.fdi.observers.gru")
+from acsflow.fdi.observers import gru_model  # noqa: E402
 
 T = 6.0
 

@@ -7,8 +7,8 @@ import sys
 import numpy as np
 import pytest
 
-from acsflow.fdi.gru_model import GRU_ARRAYS, GRUModel, GRUObserver, gru_params, save_gru
-from acsflow.fdi.normalise import MinMax
+from acsflow.fdi.observers.gru_model import GRU_ARRAYS, GRUModel, GRUObserver, gru_params, save_gru
+from acsflow.fdi.observers.normalise import MinMax
 from acsflow.runtime.harness import BlockHarness
 
 
@@ -23,7 +23,7 @@ def _model(hidden=3, seed=0) -> GRUModel:
 
 
 def test_block_recall_equals_torch(tmp_path):
-    torch_gru = pytest.importorskip("acsflow.fdi.gru")
+    torch_gru = pytest.importorskip("acsflow.fdi.observers.gru")
     model = _model()
     path = save_gru(model, tmp_path / "m.npz")
     u = np.sin(np.arange(40) * 0.37) * 0.5 + 0.1
@@ -37,7 +37,7 @@ def test_block_recall_equals_torch(tmp_path):
 
 
 def test_no_torch_at_import():
-    code = ("import sys, acsflow.fdi.gru_model, acsflow.fdi.registry; "
+    code = ("import sys, acsflow.fdi.observers.gru_model, acsflow.fdi.registry; "
             "sys.exit('torch' in sys.modules)")
     env = dict(os.environ)
     assert subprocess.run([sys.executable, "-c", code], env=env).returncode == 0

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from acsflow.blocks.wheel import BearingFriction, MotorTorqueControl, Rotor, viscous_coefficient
-from acsflow.fdi.linear import DEFAULT_6S, LinearWheelObserver, averaged_model, system
+from acsflow.fdi.observers.linear import DEFAULT_6S, LinearWheelObserver, averaged_model, system
 from acsflow.runtime.harness import BlockHarness
 
 # Table 2.2 and eq 2.21 at 23 degC, written out independently of the block defaults

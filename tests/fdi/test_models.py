@@ -15,11 +15,12 @@ import numpy as np
 import pytest
 
 from acsflow import cli
-from acsflow.fdi import datasets, study
-from acsflow.fdi.detectors import Detector
-from acsflow.fdi.inputs import exo
-from acsflow.fdi.model import load_model
-from acsflow.fdi.recall import recall
+from acsflow.fdi.observers.detectors import Detector
+from acsflow.fdi.observers.inputs import exo
+from acsflow.fdi.observers.model import load_model
+from acsflow.fdi.observers.recall import recall
+from acsflow.fdi.scenarios import datasets
+from acsflow.fdi.studies import one_axis
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 RECALL_TOL = 0.02  # relative: residual RMS of the retrained model vs the committed one
@@ -87,14 +88,14 @@ def test_retrained_yaw_gives_the_committed_models_fdi_outcome(retrained):
     """5 deg, seed 7, 140 min, the committed thresholds, each model in the loop
     (diagrams/fdi/axis.yaml): V_bus 8 -> 0 and 3 V at 100 min (declared), 8 -> 5 V (not
     felt) and fault-free (no alarm); same flags, same times within DECLARE_TOL_MIN."""
-    cases = [study.case("yaw", 5.0, 25.0, study.FAULT_SEED, fault)
+    cases = [one_axis.case("yaw", 5.0, 25.0, one_axis.FAULT_SEED, fault)
              for fault in (("vbus", 0.0), ("vbus", 3.0), ("vbus", 5.0), None)]
     curves = os.path.join(ROOT, "models", "yaw_thresholds.npz")
     first = []
     for path in retrained:
-        sw = study.run(cases, "models-fdi", Detector("atdnn", model=path), "yaw", curves,
+        sw = one_axis.run(cases, "models-fdi", Detector("atdnn", model=path), "yaw", curves,
                        duration_s=140 * 60.0, progress=False)
-        first.append(study.decided(sw).first_flag_min())
+        first.append(one_axis.decided(sw).first_flag_min())
     declared = [np.isfinite(f) for f in first]
     np.testing.assert_array_equal(declared[0], declared[1])
     assert list(declared[0]) == [True, True, False, False], first  # the thesis's outcome

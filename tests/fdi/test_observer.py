@@ -3,11 +3,11 @@
 import numpy as np
 import pytest
 
-from acsflow.fdi.atdnn import ATDNN
-from acsflow.fdi.model import save_model
-from acsflow.fdi.normalise import MinMax
-from acsflow.fdi.observer import ATDNNObserver, observer_params
-from acsflow.fdi.recall import recall
+from acsflow.fdi.observers.atdnn import ATDNN
+from acsflow.fdi.observers.model import save_model
+from acsflow.fdi.observers.normalise import MinMax
+from acsflow.fdi.observers.observer import ATDNNObserver, observer_params
+from acsflow.fdi.observers.recall import recall
 from acsflow.runtime.harness import BlockHarness
 from acsflow.runtime.params import ParamError
 

@@ -5,7 +5,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from acsflow.fdi.phases import Cell, cell_text, classify, classify_batch
+from acsflow.fdi.reports.phases import Cell, cell_text, classify, classify_batch
 
 T = np.arange(2001) * 0.1  # 0 ... 200 min every 6 s
 

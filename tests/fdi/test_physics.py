@@ -2,17 +2,21 @@
 form k_t·G_d over the envelope, the block against the record arithmetic, the
 set-membership residuals (unknown temperature, standstill), its model file."""
 
+import os
+
 import numpy as np
 import pytest
 
 from acsflow.blocks.wheel import friction_torque, friction_trim
-from acsflow.fdi import envelope_eval, physics
-from acsflow.fdi.physics import PhysicsWheelObserver
+from acsflow.fdi.observers import physics
+from acsflow.fdi.observers.physics import PhysicsWheelObserver
+from acsflow.fdi.studies import envelope_scores
 from acsflow.runtime.harness import BlockHarness
+from acsflow.runtime.manifest import REPO
 
 KT, GD = 0.029, 0.19
 KG = KT * GD  # N*m/V, the closed form the gain is measured against
-MODEL = physics.read_model(physics.__file__.replace("fdi/physics.py", "models/physics.npz"))
+MODEL = physics.read_model(os.path.join(REPO, "models", "physics.npz"))
 
 
 def _run(command, torque, speed, **pars):
@@ -43,14 +47,14 @@ def test_steady_gain_is_kt_gd_over_the_envelope(speed, temperature_c):
 def test_the_thesis_atdnn_gain_is_far_from_it():
     """The committed thesis ATDNN (models/AXIS.npz) under the same sustained loads: its
     gain is what the issue measured (0.1-0.5), the physics observer's is 1."""
-    atdnn = envelope_eval.steady_gain("atdnn", "yaw", samples=400)
-    ours = envelope_eval.steady_gain("physics")
+    atdnn = envelope_scores.steady_gain("atdnn", "yaw", samples=400)
+    ours = envelope_scores.steady_gain("physics")
     assert np.all(np.abs(ours - 1.0) < 0.05)
     assert atdnn.max() < 0.6
 
 
 def test_block_equals_the_record_arithmetic():
-    """The block, sample by sample, gives what fdi.physics.residual_records gives on the
+    """The block, sample by sample, gives what fdi.observers.physics.residual_records gives on the
     whole record (the studies use the latter), through zero-speed crossings too."""
     rng = np.random.default_rng(3)
     n = 300
@@ -107,12 +111,12 @@ def test_model_file_errors_are_one_line(tmp_path):
 
 
 def test_the_envelope_studys_form_gives_the_blocks_residual():
-    """envelope_eval.residual_of (the envelope study's post-processing of logged records)
+    """envelope_scores.residual_of (the envelope study's post-processing of logged records)
     = the record arithmetic of the block, with the committed correction."""
     rng = np.random.default_rng(4)
     u = np.clip(rng.normal(2.1, 0.5, (2, 50)), -5, 5)
     w = 25.0 + rng.normal(0, 1, (2, 50))
     tau = -KG * u + friction_torque(w, 30.0, 0.002, 0.01)
     want = physics.residual_records(u, tau, w, [30.0, 30.0], MODEL["c_tau"], MODEL["c_u"])
-    got = envelope_eval.residual_of("physics", "yaw", u, tau, w, [30.0, 30.0], 6.0, u)
+    got = envelope_scores.residual_of("physics", "yaw", u, tau, w, [30.0, 30.0], 6.0, u)
     np.testing.assert_array_equal(got, want)

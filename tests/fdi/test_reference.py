@@ -3,8 +3,9 @@
 import numpy as np
 import pytest
 
-from acsflow.fdi import inputs, plant
-from acsflow.fdi.reference import TrimReference
+from acsflow.fdi import plant
+from acsflow.fdi.observers import inputs
+from acsflow.fdi.observers.reference import TrimReference
 from acsflow.runtime.harness import BlockHarness
 
 
@@ -97,8 +98,8 @@ def test_referenced_command_explains_a_sustained_load():
 def test_interval_mean_equals_the_offline_trapezoid():
     """IntervalMean from start_s = the first sample equals inputs.interval_mean of the
     records the studies keep (t = 0 dropped)."""
-    from acsflow.fdi.inputs import interval_mean
-    from acsflow.fdi.reference import IntervalMean
+    from acsflow.fdi.observers.inputs import interval_mean
+    from acsflow.fdi.observers.reference import IntervalMean
     from acsflow.runtime.harness import BlockHarness
 
     w = 25.0 + np.cumsum(np.random.default_rng(8).standard_normal(50))

@@ -8,14 +8,15 @@ import numpy as np
 import pytest
 
 from acsflow.blocks.environment import FaultSchedule, SetpointSchedule
-from acsflow.fdi import scenarios
 from acsflow.fdi.registry import REGISTRY
-from acsflow.fdi.sweep import ROOT
+from acsflow.fdi.scenarios import files as scenario_files
+from acsflow.fdi.studies.three_axis import SCENARIO_DIAGRAM
 from acsflow.runtime.errors import DiagramError
 from acsflow.runtime.harness import BlockHarness
 from acsflow.runtime.loader import load_diagram
+from acsflow.runtime.manifest import REPO
 
-EXAMPLE = os.path.join(ROOT, "diagrams", "scenarios", "mixed.yaml")
+EXAMPLE = os.path.join(REPO, "diagrams", "scenarios", "mixed.yaml")
 
 
 def write(tmp_path, text):
@@ -25,7 +26,7 @@ def write(tmp_path, text):
 
 
 def test_example_becomes_overrides_and_truth():
-    sf = scenarios.load(EXAMPLE)
+    sf = scenario_files.load(EXAMPLE)
     assert [s.name for s in sf.scenarios] == ["roll_two_bus_drops", "pitch_current_yaw_bus",
                                               "healthy"]
     first = sf.scenarios[0]
@@ -42,8 +43,8 @@ def test_example_becomes_overrides_and_truth():
 
 
 def test_one_batch_takes_fault_and_setpoint_lists_of_any_length():
-    sf = scenarios.load(EXAMPLE)
-    flat = load_diagram(scenarios.DIAGRAM, REGISTRY, [s.overrides for s in sf.scenarios],
+    sf = scenario_files.load(EXAMPLE)
+    flat = load_diagram(SCENARIO_DIAGRAM, REGISTRY, [s.overrides for s in sf.scenarios],
                         duration=60.0)
     assert flat.simulation.seeds == (1, 2, 3)
     node = flat.nodes["acs/faults_roll"]
@@ -76,6 +77,6 @@ def test_fault_schedule_pads_ragged_rows_with_faults_that_never_start():
 def test_a_bad_entry_is_one_line_naming_file_line_and_key(tmp_path, body, where, what):
     path = write(tmp_path, "schema: 1\nduration_min: 60\n# x\n# y\nscenarios:\n" + body)
     with pytest.raises(DiagramError) as err:
-        scenarios.load(path)
+        scenario_files.load(path)
     lines = str(err.value).splitlines()
     assert len(lines) == 1 and lines[0].startswith(path + where) and what in lines[0]

@@ -3,19 +3,19 @@
 import pytest
 
 from acsflow import cli
-from acsflow.fdi import study
+from acsflow.fdi.studies import one_axis
 from acsflow.runtime.streaming import read_rrd
 
 
 @pytest.fixture
 def small(monkeypatch, tmp_path):
-    monkeypatch.setattr(study, "SETPOINTS", (5.0,))
-    monkeypatch.setattr(study, "SPEEDS", (25.0,))
-    monkeypatch.setattr(study, "DESIGN_SEEDS", (1, 2))
-    monkeypatch.setattr(study, "CHECK_SEEDS", (4,))
-    monkeypatch.setattr(study, "NOISE_STEPS", (50,))
-    monkeypatch.setattr(study, "NOISE_SETPOINTS", (5.0,))
-    monkeypatch.setattr("acsflow.fdi.sweep.CACHE_DIR", str(tmp_path / "data"))
+    monkeypatch.setattr(one_axis, "SETPOINTS", (5.0,))
+    monkeypatch.setattr(one_axis, "SPEEDS", (25.0,))
+    monkeypatch.setattr(one_axis, "DESIGN_SEEDS", (1, 2))
+    monkeypatch.setattr(one_axis, "CHECK_SEEDS", (4,))
+    monkeypatch.setattr(one_axis, "NOISE_STEPS", (50,))
+    monkeypatch.setattr(one_axis, "NOISE_SETPOINTS", (5.0,))
+    monkeypatch.setattr("acsflow.fdi.scenarios.sweep.CACHE_DIR", str(tmp_path / "data"))
     return tmp_path
 
 
@@ -46,7 +46,7 @@ def test_missing_model_is_one_line_exit_2(tmp_path, capsys):
 
 
 def test_model_out_of_bounds_is_one_line_naming_file_and_field(tmp_path, capsys):
-    from acsflow.fdi.model import load_model, save_model
+    from acsflow.fdi.observers.model import load_model, save_model
 
     model = load_model(cli_root("models", "yaw.npz"))
     model.tau_max = 1e12  # recall would try to allocate terabytes

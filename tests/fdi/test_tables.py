@@ -4,8 +4,9 @@ import numpy as np
 import pytest
 
 from acsflow.blocks.detection import decide_records
-from acsflow.fdi import study, tables
-from acsflow.fdi.sweep import Sweep
+from acsflow.fdi.reports import tables
+from acsflow.fdi.signals import Sweep
+from acsflow.fdi.studies import one_axis
 
 T = 2000  # 200 min of 6-s samples
 
@@ -20,7 +21,7 @@ def _sweep(shift_from_min, kind="vbus", ripple=1.0):
     outside = (np.abs(filtered) > 0.1) * 1.0
     flag = decide_records(outside, t, 20.0)
     start = np.where(outside > 0, shift_from_min, -1.0)
-    cases = [study.case("yaw", 5.0, fault=(kind, v), ripple_scale=ripple) for v in (5.0, 3.0)]
+    cases = [one_axis.case("yaw", 5.0, fault=(kind, v), ripple_scale=ripple) for v in (5.0, 3.0)]
     sig = {"detect.filtered": filtered, "detect.upper": np.full((2, T), 0.1),
            "detect.lower": np.full((2, T), -0.1), "detect.outside": outside,
            "detect.flag": flag, "detect.onset_min": start}
@@ -72,9 +73,9 @@ def test_excursions_and_robustness_rows():
 
 
 def test_scenario_builders_cover_the_thesis_grid():
-    assert study.SETPOINTS == tuple(np.arange(2.5, 7.51, 0.5))
-    assert len(study.fault_cases("yaw", "current")) == 11 * 7
-    checks = study.check_cases("roll")
+    assert one_axis.SETPOINTS == tuple(np.arange(2.5, 7.51, 0.5))
+    assert len(one_axis.fault_cases("yaw", "current")) == 11 * 7
+    checks = one_axis.check_cases("roll")
     assert len(checks) == 11 * 10 and len({c["seed"] for c in checks}) == 10
     speeds = np.array([c["omega0"] for c in checks])
     assert speeds.min() >= 20.0 and speeds.max() <= 30.0 and speeds.std() > 2.0

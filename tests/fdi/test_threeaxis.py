@@ -2,22 +2,23 @@
 
 import numpy as np
 
-from acsflow.fdi import threeaxis, views
-from acsflow.fdi.scoring import match
+from acsflow.fdi.decision import views
+from acsflow.fdi.decision.scoring import match
+from acsflow.fdi.studies import three_axis
 
 
 def test_case_rows_put_the_faults_on_the_faulty_wheels_only():
-    rows = {c: threeaxis.case_overrides("F1", c) for c in (1, 2, 3)}
+    rows = {c: three_axis.case_overrides("F1", c) for c in (1, 2, 3)}
     assert rows[2]["yaw_vbus_faults"] == [] and len(rows[2]["roll_vbus_faults"]) == 5
     assert rows[1]["pitch_current_faults"] == [] and len(rows[3]["pitch_current_faults"]) == 4
     assert rows[1]["yaw_vbus_faults"][0] == [100.0, 200.0, 4.0]  # F1-1, from F1.yaml
 
 
 def test_truth_lists_every_fault_of_the_case_by_onset():
-    t3 = threeaxis.truth("F1", 3)
-    assert len(t3) == 27 and {f["axis"] for f in t3} == set(threeaxis.AXES)
+    t3 = three_axis.truth("F1", 3)
+    assert len(t3) == 27 and {f["axis"] for f in t3} == set(three_axis.AXES)
     assert [f["onset_min"] for f in t3] == sorted(f["onset_min"] for f in t3)
-    assert {f["axis"] for f in threeaxis.truth("F2", 2)} == {"roll", "pitch"}
+    assert {f["axis"] for f in three_axis.truth("F2", 2)} == {"roll", "pitch"}
 
 
 def test_match_counts_repeats_as_the_same_fault_and_others_as_false_alarms():
@@ -48,8 +49,8 @@ def test_declared_gives_time_onset_and_magnitude_class():
 def test_views_read_the_logged_detector_outputs_of_each_wheel(tmp_path):
     """fdi.* 3-vectors (diagrams/fdi/acs.yaml) -> one view per wheel; the scored rows and
     the CSV name each fault."""
-    from acsflow.fdi import scoring
-    from acsflow.fdi.sweep import Sweep
+    from acsflow.fdi.decision import scoring
+    from acsflow.fdi.signals import Sweep
 
     n = 600
     t = np.arange(1, n + 1) * 0.1

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from acsflow.fdi.thresholds import Thresholds, build, search_alphas
+from acsflow.fdi.decision.thresholds import Thresholds, build, search_alphas
 
 
 def records(seed, b=40, n=300, bias=0.0):

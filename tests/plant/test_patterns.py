@@ -18,7 +18,7 @@ import pytest
 import yaml
 from plant_helpers import DIAGRAMS, ROOT
 
-from acsflow.fdi.compare import THESIS_DIR
+from acsflow.fdi.reports.compare import THESIS_DIR
 
 PATTERNS = os.path.join(THESIS_DIR, "patterns.yaml")  # $ACSFLOW_THESIS_TABLES
 SETTLE_MIN = 5.0      # after a setpoint change

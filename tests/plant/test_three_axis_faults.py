@@ -23,7 +23,7 @@ def test_rate_damping_stops_the_drift_and_holds_the_healthy_axes(request):
     if "slow" not in (request.config.getoption("-m") or "") and not os.environ.get("ACSFLOW_SLOW"):
         pytest.skip("slow (a cold compile of acs.yaml): run with -m slow or ACSFLOW_SLOW=1")
     import acsflow.api as af
-    from acsflow.fdi.attitude import error_deg
+    from acsflow.fdi.studies.attitude import error_deg
 
     d = (af.load(os.path.join(DIAGRAMS, "acs.yaml"))
          .set(angle0=list(np.radians(SETPOINT_DEG)),

@@ -1,13 +1,13 @@
 # Residual generator slot: the ATDNN observer (thesis Figure 3.8) reading the referenced
 # command (the 6-s command minus the friction trim at the interval's mean wheel speed,
-# fdi/inputs.py), recalled recurrently in the loop, then the decision chain. Every
+# fdi/observers/inputs.py), recalled recurrently in the loop, then the decision chain. Every
 # detector file here has the same inports and outports, so a diagram swaps them by its
 # `type:` line (atdnn.yaml, linear.yaml, baseline.yaml).
 schema: 1
 diagram: atdnn
 description: ATDNN residual generator and decision chain of one wheel
 parameters:
-  model: ../../../models/yaw.npz            # trained observer (fdi/model.py)
+  model: ../../../models/yaw.npz            # trained observer (fdi/observers/model.py)
   curves: ../../../models/yaw_thresholds.npz   # its threshold curves
   temperature_c: 23.0                       # telemetered bearing temperature, degC
   sample_s: 6.0                             # s

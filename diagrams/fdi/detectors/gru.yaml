@@ -1,4 +1,4 @@
-# Residual generator slot: the GRU rival (fdi/gru_model.py GRUObserver, trained by
+# Residual generator slot: the GRU rival (fdi/observers/gru_model.py GRUObserver, trained by
 # `acsflow fdi train-gru`, recalled here with numpy), reading the referenced 6-s command,
 # then the decision chain with its own threshold curves.
 # Same ports as atdnn.yaml: swap them by the `type:` line.

@@ -1,4 +1,4 @@
-# Residual generator slot: the linear wheel model (fdi/linear.py LinearWheelObserver,
+# Residual generator slot: the linear wheel model (fdi/observers/linear.py LinearWheelObserver,
 # eq 2.13 with the driver lag), reading the referenced 6-s average of the command as the
 # wheel's +-5 V clip passes it, then the decision chain with its own threshold curves.
 # Same ports as atdnn.yaml: swap them by the `type:` line.

@@ -1,9 +1,9 @@
-# Residual generator slot: the physics-informed wheel observer (fdi/physics.py
+# Residual generator slot: the physics-informed wheel observer (fdi/observers/physics.py
 # PhysicsWheelObserver: the healthy wheel's torque law, eq 2.12/2.17/2.21, steady-state
 # gain k_t*G_d by construction, plus a zero-DC correction fitted on fault-free envelope runs,
 # models/physics.npz), then the thesis's decision chain (decision.yaml: 25-min average,
 # band, 20-min persistence) with its curves designed on envelope runs
-# (fdi/envelope_train.py). It reads the clipped 6-s command and the sampled wheel speed.
+# (fdi/studies/physics_design.py). It reads the clipped 6-s command and the sampled wheel speed.
 # The bearing temperature is telemetered (temperature_c); with temperature_known: false
 # the residual is set-membership over 0-40 degC (docs/envelope.md: 8 -> 4 V is then lost).
 # Same ports as atdnn.yaml: swap them by the `type:` line; physics_cusum.yaml has the
@@ -12,7 +12,7 @@ schema: 1
 diagram: physics
 description: physics-informed residual generator and 20-min decision of one wheel
 parameters:
-  model: ../../../models/physics.npz                 # correction (fdi/physics.py)
+  model: ../../../models/physics.npz                 # correction (fdi/observers/physics.py)
   curves: ../../../models/physics_thresholds.npz     # its threshold curves
   temperature_c: 23.0                                # telemetered bearing temperature, degC
   temperature_known: true                            # false: telemetry lost

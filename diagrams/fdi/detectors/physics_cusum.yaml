@@ -6,7 +6,7 @@ schema: 1
 diagram: physics_cusum
 description: physics-informed residual generator and CUSUM decision of one wheel
 parameters:
-  model: ../../../models/physics.npz                 # correction (fdi/physics.py)
+  model: ../../../models/physics.npz                 # correction (fdi/observers/physics.py)
   curves: ../../../models/physics_cusum_thresholds.npz   # 1-min band (CUSUM)
   k: 0.5                                             # CUSUM drift, half-widths
   h: 18.0                                            # CUSUM threshold, half-widths

@@ -8,7 +8,7 @@ Three kinds, recorded in every model file (``ATDNNModel.exo_input``):
   the same 6-s interval as u (the trapezoid of the sampled speeds at its two ends). Taking
   the speed at the interval's end instead biases the input whenever the wheel accelerates:
   by τ_v·ω̇·3 s, 15 % of the torque under a sustained load (measured on the healthy yaw
-  wheel in case 2 of the F1 study, fdi/threeaxis.py). In steady state a healthy
+  wheel in case 2 of the F1 study, fdi/studies/three_axis.py). In steady state a healthy
   wheel needs exactly its trim, so this input is ~0 at every operating point, and what is
   left is what the network must explain: the dynamic part of the command, and a fault's
   shift of it. The thesis net reads the command level instead, whose trim moves with the
@@ -17,8 +17,9 @@ Three kinds, recorded in every model file (``ATDNNModel.exo_input``):
   the trim change (0.16-0.21 V between 0 and 40 degC).
 * ``speed``: u and the measured wheel speed ω [rad/s] as a second exogenous channel.
 
-The same function serves training (fdi/datasets.py) and offline recall
-(acsflow/fdi_commands/main.py); in a diagram the ``TrimReference`` block (fdi/reference.py)
+The same function serves training (fdi/scenarios/datasets.py) and offline recall
+(acsflow/fdi_commands/main.py); in a diagram the ``TrimReference`` block
+(fdi/observers/reference.py)
 computes the referenced command in front of the ATDNNObserver block.
 """
 

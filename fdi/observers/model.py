@@ -16,8 +16,8 @@ from pathlib import Path
 
 import numpy as np
 
-from acsflow.fdi.inputs import KINDS
-from acsflow.fdi.normalise import MinMax
+from acsflow.fdi.observers.inputs import KINDS
+from acsflow.fdi.observers.normalise import MinMax
 
 FORMAT = "acsflow-atdnn"
 FORMAT_VERSION = 1
@@ -29,7 +29,8 @@ class ATDNNModel:
 
     Input channels of layer 1 are, in order: u (the command), y (the network's target,
     lag 1: measured in training, the network's own estimate in recall) when ``use_y``, then
-    ``n_extra`` extra exogenous signals; ``exo_input`` names what they are (fdi/inputs.py).
+    ``n_extra`` extra exogenous signals; ``exo_input`` names what they are
+    (fdi/observers/inputs.py).
     Exogenous channels have lag ``u_lag`` (1 in the
     thesis: u(t−1); 0 feeds u(t)). Hidden outputs have lag 0. Before n = 0 every raw signal
     holds its initial value (u0, extras0, y0) and each layer holds its static response.

@@ -110,7 +110,7 @@ class Summary:
 def summarise(time_min: np.ndarray, angle: np.ndarray, setpoint: np.ndarray,
               faults: list[dict]) -> Summary:
     """The attitude of one scenario: ``angle``, ``setpoint`` (T, 3) rad; ``faults`` rows
-    with axis, kind, value, onset_min, removal_min (fdi.threeaxis.truth)."""
+    with axis, kind, value, onset_min, removal_min (fdi.studies.three_axis.truth)."""
     err = np.abs(error_deg(angle, setpoint))
     sample_s = (time_min[1] - time_min[0]) * 60.0
     stepping = since_change_records(np.asarray(setpoint).T, sample_s).T < STEP_MIN

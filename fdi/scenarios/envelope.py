@@ -1,7 +1,7 @@
-"""The operating envelope as data (fdi/envelope.yaml) and a seeded sampler of scenarios.
+"""The operating envelope as data (fdi/scenarios/envelope.yaml) and a seeded sampler of scenarios.
 
 :func:`load` reads and checks an envelope file: every problem is one line naming the file,
-the line and the key (``fdi/envelope.yaml:12: wheel_speed: ...``), raised together as a
+the line and the key (``fdi/scenarios/envelope.yaml:12: wheel_speed: ...``), raised together as a
 DiagramError. :func:`sample` draws scenarios from it with a seeded generator; a
 :class:`Scenario` gives the overrides of the one-axis diagram
 (diagrams/fdi/envelope_axis.yaml, :meth:`Scenario.axis_overrides`) and of one axis of the
@@ -39,7 +39,7 @@ _RANGES = {  # key: (lowest allowed, highest allowed, unit) [R: sanity bounds of
 
 @dataclass(frozen=True)
 class Envelope:
-    """Ranges of the operating envelope ([low, high] tuples); see fdi/envelope.yaml."""
+    """Ranges of the operating envelope ([low, high] tuples); see fdi/scenarios/envelope.yaml."""
 
     duration_min: float
     axes: tuple

@@ -1,8 +1,8 @@
 # The satellite's operating envelope (issue #15): the ranges every FDI study draws its
-# fault-free and faulty scenarios from (fdi/envelope.py: load, check, sample). Ranges are
-# [low, high], inclusive. Read by fdi/envelope_study.py (one-axis runs of
+# fault-free and faulty scenarios from (fdi/scenarios/envelope.py: load, check, sample). Ranges are
+# [low, high], inclusive. Read by fdi/studies/envelope_runs.py (one-axis runs of
 # diagrams/fdi/envelope_axis.yaml) and, for the three-axis campaign, by
-# fdi.envelope.Scenario.acs_overrides (diagrams/acs.yaml parameters).
+# fdi.scenarios.envelope.Scenario.acs_overrides (diagrams/acs.yaml parameters).
 schema: 1
 envelope: satellite
 description: setpoints, slews, wheel speeds, sustained torques, temperatures, noise

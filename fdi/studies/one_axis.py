@@ -1,13 +1,13 @@
 """The one-axis FDI studies of thesis section 4.1, run on diagrams/fdi/axis.yaml.
 
-Every study is a list of scenario overrides simulated as one cached batch (fdi/sweep.py)
+Every study is a list of scenario overrides simulated as one cached batch (fdi/scenarios/sweep.py)
 of the diagram with its detector in the loop (Figure 3.8): residual, moving average,
 threshold comparator and 20-min decision are the blocks' (the logged ``detect.*``
-signals, fdi/views.py). Scenarios:
+signals, fdi/decision/views.py). Scenarios:
 
 * threshold design: fault-free, setpoints 2.5-7.5 deg in 0.5 deg steps x initial wheel
   speeds 20, 25, 30 rad/s (Table 2.3) x seeds 1-3; the curves come from the logged
-  filtered residuals (fdi/thresholds.py), the detector running with blank curves of the
+  filtered residuals (fdi/decision/thresholds.py), the detector running with blank curves of the
   approach's window;
 * false-alarm check: fault-free, every setpoint x seeds 4-13, each with an initial wheel
   speed drawn uniformly from 20-30 rad/s (reproducibly), never seen in the design;
@@ -22,13 +22,17 @@ import os
 
 import numpy as np
 
-from acsflow.fdi import plant, sweep, views
-from acsflow.fdi.datasets import TEMPERATURE_KEY
-from acsflow.fdi.detectors import Detector
-from acsflow.fdi.sweep import ROOT, Sweep, simulate
-from acsflow.fdi.thresholds import APPROACHES, Thresholds, blank, build, search_alphas
+from acsflow.fdi import plant
+from acsflow.fdi.decision import views
+from acsflow.fdi.decision.thresholds import APPROACHES, Thresholds, blank, build, search_alphas
+from acsflow.fdi.observers.detectors import Detector
+from acsflow.fdi.scenarios import sweep
+from acsflow.fdi.scenarios.datasets import TEMPERATURE_KEY
+from acsflow.fdi.scenarios.sweep import simulate
+from acsflow.fdi.signals import Sweep
+from acsflow.runtime.manifest import REPO
 
-DIAGRAM = os.path.join(ROOT, "diagrams", "fdi", "axis.yaml")
+DIAGRAM = os.path.join(REPO, "diagrams", "fdi", "axis.yaml")
 SIGNALS = ("axis.angle", "axis.setpoint", "axis.wheel_speed", "axis/wheel.current",
            "axis/faults.i_max", "axis/faults.v_bus", "detect.residual", "detect.since_min",
            *views.signals("detect."))
@@ -124,7 +128,7 @@ def design_thresholds(detector: Detector, axis: str, approach: str = "recall",
                       label: str | None = None, progress: bool = True):
     """Curves from the fault-free design runs (``cases``, default :func:`design_cases`):
     the thesis's approach (window, α), the std floored by the pooled steady spread
-    (fdi/thresholds.py), α searched for no false alarm on the design runs x 1.25 and never
+    (fdi/decision/thresholds.py), α searched for no false alarm on the design runs x 1.25 and never
     below the thesis's values when ``search``. A confirmed pair gets curves for each of its
     generators (a tuple)."""
     if detector.confirmed:

@@ -14,8 +14,8 @@ import time
 import numpy as np
 import torch
 
-from acsflow.fdi.gru_model import GRU_ARRAYS, GRUModel
-from acsflow.fdi.normalise import MinMax
+from acsflow.fdi.observers.gru_model import GRU_ARRAYS, GRUModel
+from acsflow.fdi.observers.normalise import MinMax
 
 
 def estimate(model: GRUModel, referenced) -> np.ndarray:

@@ -6,14 +6,15 @@ import numpy as np
 
 from acsflow.blocks._core import Block, FileParam, In, Out, Param, Rate, StateVar
 from acsflow.blocks.detection import START
-from acsflow.fdi import recall as rc
-from acsflow.fdi.model import load_model
+from acsflow.fdi.observers import recall as rc
+from acsflow.fdi.observers.model import load_model
 
 
 class ATDNNObserver(Block):
     """Recurrent ATDNN torque estimate.  ŷ(n) = net(u(n−lag−τ), ŷ(n−1−τ)),  r = sign·(torque − ŷ)
 
-    The network (fdi/atdnn.py, fdi/recall.py) runs in parallel mode: its y(t−1) input is its
+    The network (fdi/observers/atdnn.py, fdi/observers/recall.py) runs in parallel mode: its
+    y(t−1) input is its
     own previous estimate, never the measurement. Inputs are scaled to [−1, 1] with the
     model's min-max factors and the estimate is scaled back to N·m.
 
@@ -51,7 +52,7 @@ class ATDNNObserver(Block):
     u0 : float, default 0.0, unit V (the command before the first sample)
     y0 : float, default 0.0, unit N*m (ŷ before the first sample)
     start_s : float, default 0.0, unit s, >= 0 (samples before it are skipped: estimate y0)
-    model : file (an ATDNN model .npz, fdi/model.py): sets every parameter above from
+    model : file (an ATDNN model .npz, fdi/observers/model.py): sets every parameter above from
         layout to y0 (:func:`observer_params`)
 
     Rate
@@ -192,7 +193,7 @@ def observer_params(model_path) -> dict:
 
     Raises ValueError (one line, naming the file) for an unreadable file or a model with
     extra inputs, which this block does not take. A ``referenced`` model's command port
-    takes the TrimReference block's output (fdi/reference.py).
+    takes the TrimReference block's output (fdi/observers/reference.py).
     """
     model = load_model(model_path)
     if model.n_extra:

@@ -18,36 +18,14 @@ import os
 import re
 import sys
 import time
-from dataclasses import dataclass
 
 import numpy as np
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-CACHE_DIR = os.environ.get("ACSFLOW_DATA") or os.path.join(ROOT, "out", "data")
+from acsflow.fdi.signals import Sweep
+from acsflow.runtime.manifest import REPO
+
+CACHE_DIR = os.environ.get("ACSFLOW_DATA") or os.path.join(REPO, "out", "data")
 """Where simulated data (sweeps, training sets) are cached: $ACSFLOW_DATA, else out/data."""
-
-
-@dataclass(frozen=True)
-class Sweep:
-    """Logged signals of B scenarios: ``signals[name]`` (B, T[, ...]), times (T,) in s."""
-
-    time_s: np.ndarray
-    signals: dict
-    cases: list
-    sample_s: float
-
-    def __getitem__(self, name: str) -> np.ndarray:
-        return self.signals[name]
-
-    @property
-    def time_min(self) -> np.ndarray:
-        return self.time_s / 60.0
-
-    def select(self, rows) -> Sweep:
-        rows = np.asarray(rows)
-        idx = np.flatnonzero(rows) if rows.dtype == bool else rows
-        return Sweep(self.time_s, {k: v[idx] for k, v in self.signals.items()},
-                     [self.cases[i] for i in idx], self.sample_s)
 
 
 def _diagram_hash(diagram: str) -> str:
@@ -91,7 +69,7 @@ def code_hash() -> str:
     scheduler is a different simulation."""
     h = hashlib.sha256()
     for folder in ("blocks", "runtime"):
-        for path in sorted(glob.glob(os.path.join(ROOT, folder, "**", "*.py"), recursive=True)):
+        for path in sorted(glob.glob(os.path.join(REPO, folder, "**", "*.py"), recursive=True)):
             with open(path, "rb") as fh:
                 h.update(fh.read())
     return h.hexdigest()

@@ -14,7 +14,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from acsflow.fdi.model import ATDNNModel
+from acsflow.fdi.observers.model import ATDNNModel
 
 try:  # numba is a project dependency; the plain-Python fallback is slow but correct.
     from numba import njit

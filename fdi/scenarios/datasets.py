@@ -1,6 +1,7 @@
 """ATDNN training data sets per axis, simulated once and cached ($ACSFLOW_DATA or out/data).
 
-Two sets, each a list of sequences ``(exo (T, E), y (T,))`` for :func:`acsflow.fdi.train.train`:
+Two sets, each a list of sequences ``(exo (T, E), y (T,))`` for
+:func:`acsflow.fdi.observers.train.train`:
 
 * ``thesis``: diagrams/training.yaml (section 3.3.2.1: 0 -> 2 -> 6 deg over 400 min,
   wheel at 25 rad/s, 23 degC), one sequence per seed.
@@ -8,7 +9,7 @@ Two sets, each a list of sequences ``(exo (T, E), y (T,))`` for :func:`acsflow.f
   and 7.5 deg, 600 min) for every initial wheel speed in {20, 25, 30} rad/s and bearing
   temperature in {0, 23, 40} degC, each with its friction trim, for a few seeds.
 
-``exo`` holds the observer's input kind (fdi/inputs.py: the 6-s averaged command [V], the
+``exo`` holds the observer's input kind (fdi/observers/inputs.py: the 6-s averaged command [V], the
 command minus the friction trim at the sample's mean wheel speed and the case's temperature, or
 command and speed); ``y`` is the 6-s averaged reaction torque [N*m].
 The axis (roll, pitch, yaw) sets the inertia and K_d (fdi/plant.py).
@@ -26,10 +27,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from acsflow.fdi import inputs, plant
+from acsflow.fdi import plant
+from acsflow.fdi.observers import inputs
+from acsflow.runtime.manifest import REPO
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-DIAGRAMS = os.path.join(ROOT, "diagrams")
+DIAGRAMS = os.path.join(REPO, "diagrams")
 CACHE_VERSION = 2
 
 SETS = {
@@ -62,7 +64,7 @@ class Records:
     sample_s: float
 
     def exo(self, exo_input: str = "command") -> np.ndarray:
-        """(B, T, E) observer inputs of kind ``exo_input`` (fdi/inputs.py)."""
+        """(B, T, E) observer inputs of kind ``exo_input`` (fdi/observers/inputs.py)."""
         temps = [c.get("temperature_c", 23.0) for c in self.cases]
         return inputs.exo(exo_input, self.command, self.speed, np.asarray(temps))
 
@@ -109,9 +111,9 @@ def overrides(axis: str, case: dict) -> dict:
 def cache_path(name: str, axis: str, duration: float | None, seeds, cache_dir: str) -> str:
     """The cache file of a data set: keyed by the set, axis, duration, cases, every diagram
     file the loader reads for it (training.yaml and its subsystems) and the sources of
-    blocks/ and runtime/ (fdi/sweep.py), so editing any of them simulates again."""
+    blocks/ and runtime/ (fdi/scenarios/sweep.py), so editing any of them simulates again."""
     from acsflow.fdi.registry import REGISTRY
-    from acsflow.fdi.sweep import code_hash
+    from acsflow.fdi.scenarios.sweep import code_hash
     from acsflow.runtime.loader import load_diagram
     from acsflow.runtime.manifest import diagram_hashes
 
@@ -152,7 +154,7 @@ def records(name: str, axis: str, duration: float | None = None, seeds=None,
     out/data) is keyed by everything that defines the simulation; ``refresh`` simulates
     again.
     """
-    from acsflow.fdi import sweep
+    from acsflow.fdi.scenarios import sweep
     from acsflow.runtime.results import atomic_write
 
     cache_dir = sweep.CACHE_DIR if cache_dir is None else cache_dir

@@ -1,7 +1,8 @@
 """One-axis envelope runs: simulate sampled scenarios, compute every detector's residual.
 
-:func:`simulate` runs scenarios (fdi/envelope.py) of diagrams/fdi/envelope_axis.yaml as one
-batched, cached run (fdi/sweep.py) and keeps the 6-s signals the detectors read. The
+:func:`simulate` runs scenarios (fdi/scenarios/envelope.py) of diagrams/fdi/envelope_axis.yaml
+as one
+batched, cached run (fdi/scenarios/sweep.py) and keeps the 6-s signals the detectors read. The
 residuals are computed offline from them, the same arithmetic as the detector blocks
 (tests/fdi/test_envelope_observer.py checks the physics detector in the loop against it).
 """
@@ -12,11 +13,11 @@ import os
 
 import numpy as np
 
-from acsflow.fdi.envelope import Scenario, sample
-from acsflow.fdi.sweep import ROOT
-from acsflow.fdi.sweep import simulate as sweep_simulate
+from acsflow.fdi.scenarios.envelope import Scenario, sample
+from acsflow.fdi.scenarios.sweep import simulate as sweep_simulate
+from acsflow.runtime.manifest import REPO
 
-DIAGRAM = os.path.join(ROOT, "diagrams", "fdi", "envelope_axis.yaml")
+DIAGRAM = os.path.join(REPO, "diagrams", "fdi", "envelope_axis.yaml")
 SIGNALS = ("command_avg.y", "clipped_avg.y", "torque_avg.y", "wheel.speed", "setpoint.angle",
            "body.angle", "dump.torque")
 FAULT_SIGNALS = SIGNALS + ("wheel.current", "faults.v_bus", "faults.i_max")
@@ -41,7 +42,7 @@ def batch_overrides(scenarios: list[Scenario]) -> list[dict]:
 
 def simulate(scenarios: list[Scenario], duration_min: float, label: str = "envelope",
              progress: bool = False, refresh: bool = False, signals=SIGNALS):
-    """Batched, cached simulation of ``scenarios`` (fdi/sweep.py Sweep, 6-s samples)."""
+    """Batched, cached simulation of ``scenarios`` (fdi/scenarios/sweep.py Sweep, 6-s samples)."""
     return sweep_simulate(DIAGRAM, batch_overrides(scenarios), duration_min * 60.0,
                           signals=signals, label=label, progress=progress, refresh=refresh)
 

@@ -11,7 +11,7 @@ ramp between them, (|ω_b| − |ω_a|)/(ω_b − ω_a). Its steady-state gain is
 construction. The correction is linear in the sample-to-sample differences of the
 measured torque (``c_tau``, two lags) and of the command (``c_u``), so it vanishes in steady
 state and leaves the gain untouched; it is fitted by least squares on fault-free envelope
-runs (fdi/envelope_train.py, models/physics.npz). Measured: the law explains the healthy
+runs (fdi/studies/physics_design.py, models/physics.npz). Measured: the law explains the healthy
 wheel so well that the fitted torque terms are nearly zero; the command terms cut the
 largest post-step residual by a third but biased the response to slow load changes by
 3-6 %, so the committed model leaves them at 0 (docs/envelope.md).

@@ -19,10 +19,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from acsflow.fdi import plant
-from acsflow.fdi.sweep import ROOT
+from acsflow.runtime.manifest import REPO
 
-DETECTOR_DIR = os.path.join(ROOT, "diagrams", "fdi", "detectors")
-MODELS_DIR = os.path.join(ROOT, "models")
+DETECTOR_DIR = os.path.join(REPO, "diagrams", "fdi", "detectors")
+MODELS_DIR = os.path.join(REPO, "models")
 GRU_DIR = os.path.join("out", "models")
 """Where ``acsflow fdi train-gru`` writes the GRU rivals (AXIS_gru.npz); not committed."""
 DETECTORS = ("atdnn", "linear", "baseline", "gru")
@@ -108,8 +108,8 @@ def steady_gain(model, levels=STEADY_LEVELS_V, samples: int = 2000) -> np.ndarra
     """A trained ATDNN's steady estimate for each level over the healthy wheel's torque,
     -k_t·G_d·level: its residual under a sustained load is (1 - gain) times that load. The
     command is the trim at 25 rad/s plus the level, the speed steady (training check)."""
-    from acsflow.fdi.inputs import exo
-    from acsflow.fdi.recall import recall
+    from acsflow.fdi.observers.inputs import exo
+    from acsflow.fdi.observers.recall import recall
 
     k = float(plant.torque_per_volt())
     u = plant.friction_trim_v(25.0) + np.repeat(np.asarray(levels, float)[:, None], samples, 1)

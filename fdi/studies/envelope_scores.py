@@ -1,16 +1,16 @@
 """Scoring the detectors over the operating envelope (docs/envelope.md's numbers).
 
-Detectors: the physics observer (fdi/physics.py, models/physics*.npz) with the 20-min rule
+Detectors: the physics observer (fdi/observers/physics.py, models/physics*.npz) with the 20-min rule
 or the CUSUM decision, and, for comparison, the committed thesis ATDNN, linear model and
 baseline with their committed threshold curves (models/AXIS*_thresholds.npz, designed on
-the thesis's narrow data). Run sets (fdi/envelope.yaml, fdi/envelope_study.py):
+the thesis's narrow data). Run sets (fdi/scenarios/envelope.yaml, fdi/studies/envelope_runs.py):
 
 * ``unseen``: fault-free envelope runs, seeds 2 and up, 24 x 3000 min each (1200
   axis-hours per seed), never used in the design (seed 1);
 * ``thesis``: thesis conditions, every axis x the section 4.1 faults at t = 100 min;
 * ``faults``: 54 envelope runs of 1000 min, seed 3, one fault each at 200-600 min.
 
-``python -m acsflow.fdi.envelope_eval`` prints every table; :func:`score` is the hook a
+``python -m acsflow.fdi.studies.envelope_scores`` prints every table; :func:`score` is the hook a
 campaign calls on any decision's flags.
 """
 
@@ -24,14 +24,17 @@ from dataclasses import dataclass
 import numpy as np
 
 from acsflow.blocks.detection import moving_average_records, since_change_records
-from acsflow.fdi import envelope, envelope_study, physics, plant
-from acsflow.fdi import envelope_train as design
-from acsflow.fdi.sweep import ROOT
-from acsflow.fdi.thresholds import Thresholds
+from acsflow.fdi import plant
+from acsflow.fdi.decision.thresholds import Thresholds
+from acsflow.fdi.observers import physics
+from acsflow.fdi.scenarios import envelope
+from acsflow.fdi.studies import envelope_runs
+from acsflow.fdi.studies import physics_design as design
+from acsflow.runtime.manifest import REPO
 
-MODELS = os.path.join(ROOT, "models")
+MODELS = os.path.join(REPO, "models")
 UNSEEN_N = 24
-DETECTOR_FILE = os.path.join(ROOT, "diagrams", "fdi", "detectors", "physics_cusum.yaml")
+DETECTOR_FILE = os.path.join(REPO, "diagrams", "fdi", "detectors", "physics_cusum.yaml")
 
 
 def _cusum_params() -> dict:
@@ -43,7 +46,7 @@ def _cusum_params() -> dict:
 
 CUSUM_PARAMS = _cusum_params()
 """k and h of diagrams/fdi/detectors/physics_cusum.yaml, their one home (set there from
-``python -m acsflow.fdi.envelope_train``'s design)."""
+``python -m acsflow.fdi.studies.physics_design``'s design)."""
 
 
 @dataclass(frozen=True)
@@ -78,12 +81,12 @@ def residual_of(name: str, axis: str, command, torque, speed, temperature_c,
     The envelope study's post-processing of logged telemetry: its runs are plant only
     (diagrams/fdi/envelope_axis.yaml), so each detector's generator runs here on the
     records with the arithmetic of its block (diagrams/fdi/detectors/NAME.yaml): physics
-    :func:`fdi.physics.residual_records` (PhysicsWheelObserver; ``known``: temperature
-    telemetered), atdnn the batched recall of fdi/recall.py (ATDNNObserver), linear the
-    averaged model of fdi/linear.py (LinearWheelObserver) on the referenced clipped
+    :func:`fdi.observers.physics.residual_records` (PhysicsWheelObserver; ``known``: temperature
+    telemetered), atdnn the batched recall of fdi/observers/recall.py (ATDNNObserver), linear the
+    averaged model of fdi/observers/linear.py (LinearWheelObserver) on the referenced clipped
     command, baseline the referenced command [V] (TrimReference). [To be moved into the
     loop: a detector slot in envelope_axis.yaml.]"""
-    from acsflow.fdi import inputs
+    from acsflow.fdi.observers import inputs
 
     command, torque = np.asarray(command, float), np.asarray(torque, float)
     temps = np.broadcast_to(np.asarray(temperature_c, float), command.shape[:1])
@@ -95,8 +98,8 @@ def residual_of(name: str, axis: str, command, torque, speed, temperature_c,
     if name == "baseline":
         return inputs.exo("referenced", command, speed, temps)[..., 0]
     if name == "atdnn":
-        from acsflow.fdi.model import load_model
-        from acsflow.fdi.recall import recall
+        from acsflow.fdi.observers.model import load_model
+        from acsflow.fdi.observers.recall import recall
 
         model = load_model(os.path.join(MODELS, f"{axis}.npz"))
         x = inputs.exo(model.exo_input, command, speed, temps)
@@ -105,7 +108,7 @@ def residual_of(name: str, axis: str, command, torque, speed, temperature_c,
         import control
         from scipy.signal import lfilter
 
-        from acsflow.fdi.linear import averaged
+        from acsflow.fdi.observers.linear import averaged
 
         tf = control.tf(averaged(sample_s))
         num, den = (np.asarray(v[0][0], float) for v in (tf.num, tf.den))
@@ -252,24 +255,24 @@ def closed_loop_gain(name, scenarios, sw, r, steady_min: float = 30.0,
 def unseen(seed: int = 2, n: int = UNSEEN_N):
     env = envelope.load()
     sc = envelope.sample(env, n, seed)
-    return sc, envelope_study.simulate(sc, env.duration_min, label=f"envelope_s{seed}"), \
+    return sc, envelope_runs.simulate(sc, env.duration_min, label=f"envelope_s{seed}"), \
         np.full(n, np.inf)
 
 
 def thesis_faults():
-    sc = envelope_study.thesis_fault_scenarios()
-    return sc, envelope_study.simulate(sc, 400.0, label="envelope_thesis_faults",
-                                     signals=envelope_study.FAULT_SIGNALS), \
+    sc = envelope_runs.thesis_fault_scenarios()
+    return sc, envelope_runs.simulate(sc, 400.0, label="envelope_thesis_faults",
+                                     signals=envelope_runs.FAULT_SIGNALS), \
         np.full(len(sc), 100.0)
 
 
 def envelope_faults():
     env = envelope.load()
-    sc = envelope_study.envelope_fault_scenarios(env, 54, 3, 1000.0)
+    sc = envelope_runs.envelope_fault_scenarios(env, 54, 3, 1000.0)
     onset = np.array([min(r[0] for k in ("vbus_faults", "current_faults") for r in s.faults[k])
                       for s in sc])
-    return sc, envelope_study.simulate(sc, 1000.0, label="envelope_faults_s3",
-                                         signals=envelope_study.FAULT_SIGNALS), onset
+    return sc, envelope_runs.simulate(sc, 1000.0, label="envelope_faults_s3",
+                                         signals=envelope_runs.FAULT_SIGNALS), onset
 
 
 def acting(sw, onset_min: np.ndarray) -> np.ndarray:

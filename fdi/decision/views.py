@@ -16,6 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from acsflow.fdi.plant import AXES
+from acsflow.fdi.signals import Sweep
 
 DETECT = ("filtered", "upper", "lower", "outside", "flag", "onset_min")
 """The outports of a detector a view reads."""
@@ -54,7 +55,7 @@ class AxisView:
 
 
 def view(sw, prefix: str = "detect.", component: int | None = None) -> AxisView:
-    """The detector outports ``prefix + name`` of a sweep (fdi/sweep.py), or their
+    """The detector outports ``prefix + name`` of a sweep (fdi/scenarios/sweep.py), or their
     ``component`` of a three-axis run."""
     get = {k: sw[prefix + k] if component is None else sw[prefix + k][..., component]
            for k in DETECT}
@@ -72,22 +73,11 @@ def signals(prefix: str = "detect.") -> tuple[str, ...]:
     return tuple(prefix + k for k in DETECT)
 
 
-def sweep_of_results(results):
-    """A run's Results (``acsflow run ... --out F.npz``) as a Sweep (fdi/sweep.py): every
-    logged signal (B, T, ...) without the t = 0 sample, as the studies keep them."""
-    from acsflow.fdi.sweep import Sweep
-
-    t = np.asarray(results.time, float)[1:]
-    sig = {k: np.moveaxis(np.asarray(v, float)[1:], 0, 1) for k, v in results.signals.items()}
-    batch = next(iter(sig.values())).shape[0]
-    return Sweep(t, sig, [{}] * batch, float(t[1] - t[0]))
-
-
 def run_declarations(results) -> list[list[dict]]:
     """Per scenario of a three-axis run with detectors, every declaration (axis, time,
     excursion start, magnitude class) by time: what ``acsflow run --out`` keeps in its
     metadata (``fdi_declarations``)."""
-    from acsflow.fdi.scoring import declarations
+    from acsflow.fdi.decision.scoring import declarations
 
-    decided = views(sweep_of_results(results))
+    decided = views(Sweep.of_results(results))
     return [declarations(decided, b) for b in range(decided[AXES[0]].flag.shape[0])]

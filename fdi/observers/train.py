@@ -1,7 +1,7 @@
 """Training the ATDNN: the thesis's online recipe and a modern Adam trainer, with restarts.
 
 Both train the series-parallel network (y(t−1) measured) on normalised data and select by
-the *recurrent* validation error (parallel mode, fdi/recall.py), since a good one-step
+the *recurrent* validation error (parallel mode, fdi/observers/recall.py), since a good one-step
 predictor can still limit-cycle in recall (reference/atdnn.md §2.5). Errors are MSEs in
 normalised units ([-1, 1]). Restarts run in separate processes when ``n_jobs`` > 1.
 
@@ -23,18 +23,18 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 import torch
 
-from acsflow.fdi.atdnn import ATDNN
-from acsflow.fdi.model import ATDNNModel
-from acsflow.fdi.normalise import MinMax
-from acsflow.fdi.recall import recall
+from acsflow.fdi.observers.atdnn import ATDNN
+from acsflow.fdi.observers.model import ATDNNModel
+from acsflow.fdi.observers.normalise import MinMax
+from acsflow.fdi.observers.recall import recall
 
 
 @dataclass
 class NetConfig:
-    """Network layout (see fdi/model.py)."""
+    """Network layout (see fdi/observers/model.py)."""
 
     layers: tuple[int, ...] = (6, 3, 1)
-    exo_input: str = "command"  # fdi/inputs.py
+    exo_input: str = "command"  # fdi/observers/inputs.py
     u_lag: int = 1
     use_y: bool = True
     tau_max: float = 200.0

@@ -13,7 +13,7 @@ class TrimReference(Block):
 
     The trim is the command that holds a healthy wheel at speed ω: its friction torque
     (BearingFriction, eq 2.21 with the thesis's 10⁻² factor) over the motor's torque per
-    volt k_t·G_d (MotorTorqueControl). fdi/inputs.py explains why an observer reads this
+    volt k_t·G_d (MotorTorqueControl). fdi/observers/inputs.py explains why an observer reads this
     instead of the raw command. The defaults are the wheel blocks'; T is the telemetered
     bearing temperature (a parameter here).
 
@@ -70,7 +70,7 @@ class TrimReference(Block):
 class IntervalMean(Block):
     """Mean of a sampled signal over each sample interval.  y[k] = (u[k] + u[k−1])/2
 
-    The trapezoid of the signal's samples at the interval's two ends (fdi/inputs.py
+    The trapezoid of the signal's samples at the interval's two ends (fdi/observers/inputs.py
     interval_mean, what the observers were trained on): the wheel speed over the same 6 s
     as the averaged command. The first sample (at ``start_s``) has no interval before it:
     y = u there.

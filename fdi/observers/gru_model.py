@@ -1,8 +1,9 @@
-"""The GRU rival's file (.npz + JSON manifest, like fdi/model.py) and its block, numpy only.
+"""The GRU rival's file (.npz + JSON manifest, like fdi/observers/model.py) and its block,
+numpy only.
 
 :class:`GRUModel` holds torch's GRU weights (gate order r, z, n) and the linear head
-(:data:`GRU_ARRAYS`), min-max factors (fdi/normalise.py) and the warm-up length;
-:func:`save_gru`/:func:`load_gru` write and read it (fdi/gru.py trains it, with torch);
+(:data:`GRU_ARRAYS`), min-max factors (fdi/observers/normalise.py) and the warm-up length;
+:func:`save_gru`/:func:`load_gru` write and read it (fdi/observers/gru.py trains it, with torch);
 the :class:`GRUObserver` block recalls it one sample at a time inside a diagram
 (diagrams/fdi/detectors/gru.yaml), never importing torch.
 """
@@ -18,8 +19,8 @@ import numpy as np
 from acsflow.blocks import ops
 from acsflow.blocks._core import Block, FileParam, In, Out, Param, Rate, StateVar
 from acsflow.blocks.detection import START
-from acsflow.fdi.model import READ_ERRORS, read_npz
-from acsflow.fdi.normalise import MinMax
+from acsflow.fdi.observers.model import READ_ERRORS, read_npz
+from acsflow.fdi.observers.normalise import MinMax
 
 FORMAT = "acsflow-gru"
 FORMAT_VERSION = 1

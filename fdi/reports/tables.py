@@ -1,8 +1,8 @@
 """Tables 4.1-4.4 reproduced: one fault per run, each cell classified by phase.
 
-``fault_table`` reads the in-loop decisions of every run of a fault sweep (fdi/study.py
+``fault_table`` reads the in-loop decisions of every run of a fault sweep (fdi/studies/one_axis.py
 fault_cases) and classifies them into the thesis's transient (100-120 min), intermediate
-(120-160) and steady-state (> 160) phases (fdi/phases.py). ``markdown`` lays the cells out
+(120-160) and steady-state (> 160) phases (fdi/reports/phases.py). ``markdown`` lays the cells out
 as the thesis does (rows: setpoint x phase, columns: fault value) with the thesis's own cell
 under ours when the reference table is given; ``write_csv`` keeps every number.
 """
@@ -14,9 +14,9 @@ import os
 
 import numpy as np
 
-from acsflow.fdi import phases
-from acsflow.fdi.study import FAULT_VALUES, ONSET_MIN, decided, fault_of
-from acsflow.fdi.sweep import Sweep
+from acsflow.fdi.reports import phases
+from acsflow.fdi.signals import Sweep
+from acsflow.fdi.studies.one_axis import FAULT_VALUES, ONSET_MIN, decided, fault_of
 
 UNIT = {"vbus": ("V_bus 8 V ->", "V", 8.0), "current": ("current 1 A ->", "A", 1.0)}
 
@@ -45,7 +45,7 @@ def fault_table(sw: Sweep, kind: str) -> list[dict]:
 
 def thesis_cells(kind: str, approach: str, path: str | None = None) -> dict:
     """{(setpoint, to_value, phase): raw cell text} of the thesis's table, {} if absent."""
-    from acsflow.fdi.compare import THESIS_DIR
+    from acsflow.fdi.reports.compare import THESIS_DIR
 
     path = path or os.path.join(THESIS_DIR, "tables_4_1_to_4_4.csv")
     if not os.path.isfile(path):

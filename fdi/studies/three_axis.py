@@ -4,9 +4,10 @@ One detector per wheel (the thesis built yaw only; its future work asks for all 
 inside the diagrams (diagrams/fdi/acs.yaml in isolation.yaml, patterns/F1.yaml, F2.yaml),
 each with the threshold curves of its own axis: the committed models/AXIS_thresholds.npz
 of the pattern files, or, for another detector or the isolation study, the recall curves
-of its axis's one-axis design runs (fdi/study.py). A run logs 3-vectors [roll, pitch, yaw];
+of its axis's one-axis design runs (fdi/studies/one_axis.py). A run logs 3-vectors [roll,
+pitch, yaw];
 every axis decides on its own, so a flag names the faulty wheel (isolation). The
-decisions are read from the logged signals (fdi/views.py).
+decisions are read from the logged signals (fdi/decision/views.py).
 
 Case studies (thesis 4.2): case 1 puts the pattern's faults on the yaw wheel only, case 2
 on roll and pitch (yaw healthy), case 3 on all three wheels.
@@ -18,10 +19,15 @@ import os
 
 import numpy as np
 
-from acsflow.fdi import attitude, events, plant, study, views
-from acsflow.fdi.detectors import Detector, three_axis_keys
-from acsflow.fdi.sweep import ROOT, Sweep, simulate
-from acsflow.fdi.views import AxisView
+from acsflow.fdi import plant
+from acsflow.fdi.decision import views
+from acsflow.fdi.decision.views import AxisView
+from acsflow.fdi.observers.detectors import Detector, three_axis_keys
+from acsflow.fdi.scenarios.files import ScenarioFile
+from acsflow.fdi.scenarios.sweep import simulate
+from acsflow.fdi.signals import Sweep
+from acsflow.fdi.studies import attitude, events, one_axis
+from acsflow.runtime.manifest import REPO
 
 AXES = plant.AXES
 ACS_SIGNALS = ("acs.angle", "acs.setpoint", "acs.command_avg", "acs.torque_avg",
@@ -41,16 +47,18 @@ def slot(detector: Detector | None, progress: bool = True) -> dict:
         return {}
     out = {}
     for axis in AXES:
-        th = study.design_thresholds(detector, axis, progress=progress)
-        curves = study.curves_file(th, f"{axis}_{detector.name.replace('&', '+')}")
+        th = one_axis.design_thresholds(detector, axis, progress=progress)
+        curves = one_axis.curves_file(th, f"{axis}_{detector.name.replace('&', '+')}")
         out.update(detector.overrides(axis, curves, three_axis_keys(axis),
                                       slot=f"fdi/detect_{axis}"))
     return out
 
 
 # ----- isolation (4.1.3) -----
-ISOLATION = os.path.join(ROOT, "diagrams", "isolation.yaml")
+ISOLATION = os.path.join(REPO, "diagrams", "isolation.yaml")
 ISOLATION_SETPOINTS = (3.0, 5.0, 7.0)
+SCENARIO_DIAGRAM = os.path.join(REPO, "diagrams", "fdi", "three_axis.yaml")
+"""The diagram a scenario file (fdi/scenarios/files.py) runs on."""
 
 
 def isolation_faults() -> list[dict]:
@@ -73,7 +81,7 @@ def isolation(detector: Detector, label: str = "isolation", progress: bool = Tru
 
 # ----- case studies (4.2) -----
 def pattern_path(pattern: str) -> str:
-    return os.path.join(ROOT, "diagrams", "patterns", f"{pattern}.yaml")
+    return os.path.join(REPO, "diagrams", "patterns", f"{pattern}.yaml")
 
 
 def pattern_faults(pattern: str) -> dict[str, list]:
@@ -103,6 +111,17 @@ def case_study(pattern: str, cases=(1, 2, 3), detector: Detector | None = None,
                     progress=progress)
 
 
+def scenario_study(sf: ScenarioFile, detector=None, progress: bool = True):
+    """Every scenario of ``sf`` as one batch of diagrams/fdi/three_axis.yaml with its
+    detectors in the loop (``detector``: :func:`slot`; None: the ATDNNs with the
+    committed curves); the Sweep's cases are the scenarios' overrides."""
+    over = slot(detector, progress)
+    label = "scenarios_" + os.path.splitext(os.path.basename(sf.path))[0]
+    return simulate(SCENARIO_DIAGRAM, [{**s.overrides, **over} for s in sf.scenarios],
+                    60.0 * sf.duration_min, signals=ACS_SIGNALS
+                    + FDI_SIGNALS, label=label, progress=progress)
+
+
 def truth(pattern: str, case: int) -> list[dict]:
     """Every fault of the case: axis, kind, value, onset, removal (min), by onset."""
     out = [{"axis": axis, "kind": kind, "value": row[2], "onset_min": row[0],
@@ -114,7 +133,7 @@ def truth(pattern: str, case: int) -> list[dict]:
 
 def drifts(sw: Sweep, b: int, limit_deg: float = 90.0, prefix: str = "acs.") -> list[tuple]:
     """(axis, start_min, end_min or None) of every stretch with an attitude error above
-    ``limit_deg``; None: not recovered by the record end (fdi/attitude.py)."""
+    ``limit_deg``; None: not recovered by the record end (fdi/studies/attitude.py)."""
     err = np.abs(attitude.error_deg(sw[prefix + "angle"][b], sw[prefix + "setpoint"][b]))
     out = [(axis, s, e) for i, axis in enumerate(AXES)
            for s, e in attitude.stretches(sw.time_min, err[:, i] > limit_deg)]
@@ -127,7 +146,7 @@ def lost_min(sw: Sweep, b: int) -> float | None:
 
 
 def fault_rows(view: AxisView, b: int, faults: list[dict], end_min: float) -> list[dict]:
-    """Table 4.6 quantities of each fault on one axis (fdi/events.py); the recovery window
+    """Table 4.6 quantities of each fault on one axis (fdi/studies/events.py); the recovery window
     ends at the next fault's onset on that axis or the record end."""
     t = view.time_min
     out = []

@@ -48,7 +48,8 @@ def write(path: str, name: str, time_s: np.ndarray, runs: dict[str, dict[str, di
 AXIS_NAMES = {"angle": "axis.angle", "setpoint": "axis.setpoint", "speed": "axis.wheel_speed",
               "current": "axis/wheel.current", "i_max": "axis/faults.i_max",
               "v_bus": "axis/faults.v_bus", "detect": "detect."}
-"""Where the panels' signals are in a diagrams/fdi/axis.yaml sweep (fdi/study.py SIGNALS)."""
+"""Where the panels' signals are in a diagrams/fdi/axis.yaml sweep (fdi/studies/one_axis.py
+SIGNALS)."""
 ACS_NAMES = {"angle": "acs.angle", "setpoint": "acs.setpoint", "speed": "acs.wheel_speed",
              "current": "acs.wheel_current", "i_max": "acs.i_max", "v_bus": "acs.v_bus",
              "detect": "fdi."}
@@ -56,9 +57,9 @@ ACS_NAMES = {"angle": "acs.angle", "setpoint": "acs.setpoint", "speed": "acs.whe
 
 
 def axis_series(sw, b: int, names: dict = AXIS_NAMES, component: int | None = None) -> dict:
-    """The panels of one axis of scenario ``b`` of a sweep (fdi/sweep.py): the detector's
-    in-loop filtered residual, band and flag (fdi/views.py), the plant's signals."""
-    from acsflow.fdi.views import view
+    """The panels of one axis of scenario ``b`` of a sweep (fdi/scenarios/sweep.py): the detector's
+    in-loop filtered residual, band and flag (fdi/decision/views.py), the plant's signals."""
+    from acsflow.fdi.decision.views import view
 
     v = view(sw, names["detect"], component)
 

@@ -4,7 +4,7 @@ Neuron i of layer l:  o_i(n) = tansig(sum_j w_ij · x_j(n − lag_j − tau_ij) 
 tansig = tanh. A real delay tau (samples) is read by linear interpolation on the sample
 grid: with k = floor(tau), a = tau − k,  x(n − tau) = (1 − a)·x[n−k] + a·x[n−k−1], so
 autograd gives ∂/∂tau = x[n−k−1] − x[n−k] (a backward difference). Delays are clamped
-to [0, tau_max]; k is capped at tau_max − 1 (a = 1 at tau_max), as in fdi/recall.py.
+to [0, tau_max]; k is capped at tau_max − 1 (a = 1 at tau_max), as in fdi/observers/recall.py.
 
 ``forward`` is series-parallel (training: y(t−1) is the measured target) and vectorised
 over time, layer by layer. ``parallel`` is the recurrent network (recall: y(t−1) is its
@@ -17,8 +17,8 @@ import numpy as np
 import torch
 from torch import nn
 
-from acsflow.fdi.inputs import KINDS, check
-from acsflow.fdi.model import ATDNNModel
+from acsflow.fdi.observers.inputs import KINDS, check
+from acsflow.fdi.observers.model import ATDNNModel
 
 
 def split_delay(tau: torch.Tensor, tau_max: float) -> tuple[torch.Tensor, torch.Tensor]:

@@ -16,22 +16,19 @@ A scenario file (diagrams/scenarios/*.yaml) is data only::
 
 An axis not given holds 0 deg, starts at 25 rad/s and 23 degC and stays healthy. Each
 scenario becomes overrides of diagrams/fdi/three_axis.yaml (acs.yaml's own per-axis
-schedules), its faults the truth the declarations are scored against (fdi/scoring.py).
+schedules), its faults the truth the declarations are scored against (fdi/decision/scoring.py).
 A bad entry is one DiagramError line naming the file, line and key.
 """
 
 from __future__ import annotations
 
-import os
 import re
 from dataclasses import dataclass
 
 from acsflow.fdi.plant import AXES
-from acsflow.fdi.sweep import ROOT
 from acsflow.runtime.errors import DiagramError, ErrorCollector, Where
 from acsflow.runtime.yamlfile import line_of, load_yaml
 
-DIAGRAM = os.path.join(ROOT, "diagrams", "fdi", "three_axis.yaml")
 KINDS = ("vbus", "current")
 TOP = ("schema", "description", "duration_min", "scenarios")
 ENTRY = ("name", "setpoints", "wheels", "faults", "seed")
@@ -42,7 +39,7 @@ NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
 
 @dataclass(frozen=True)
 class Scenario:
-    """One scenario: diagram overrides and its true faults (fdi/scoring.py's dicts)."""
+    """One scenario: diagram overrides and its true faults (fdi/decision/scoring.py's dicts)."""
 
     name: str
     overrides: dict
@@ -176,17 +173,3 @@ def _fault_problem(f) -> str | None:
     if f["value"] < 0:
         return "value (V_bus in V, current limit in A) must be >= 0"
     return None
-
-
-def run(sf: ScenarioFile, detector=None, progress: bool = True):
-    """Every scenario of ``sf`` as one batch of diagrams/fdi/three_axis.yaml with its
-    detectors in the loop (``detector``: fdi/threeaxis.slot; None: the ATDNNs with the
-    committed curves); the Sweep's cases are the scenarios' overrides."""
-    from acsflow.fdi import threeaxis
-    from acsflow.fdi.sweep import simulate
-
-    over = threeaxis.slot(detector, progress)
-    label = "scenarios_" + os.path.splitext(os.path.basename(sf.path))[0]
-    return simulate(DIAGRAM, [{**s.overrides, **over} for s in sf.scenarios],
-                    60.0 * sf.duration_min, signals=threeaxis.ACS_SIGNALS
-                    + threeaxis.FDI_SIGNALS, label=label, progress=progress)

@@ -1,9 +1,9 @@
 """Design of the physics detector on fault-free envelope runs: its correction, its threshold
 curves for the 20-min rule and for the CUSUM decision, and the CUSUM's threshold.
 
-Everything is designed on the design runs (``DESIGN``: seed 1 of fdi/envelope.yaml) only;
-the studies check it on unseen seeds (fdi/envelope_eval.py). ``python -m
-acsflow.fdi.envelope_train`` writes models/physics.npz, models/physics_thresholds.npz and
+Everything is designed on the design runs (``DESIGN``: seed 1 of fdi/scenarios/envelope.yaml) only;
+the studies check it on unseen seeds (fdi/studies/envelope_scores.py). ``python -m
+acsflow.fdi.studies.physics_design`` writes models/physics.npz, models/physics_thresholds.npz and
 models/physics_cusum_thresholds.npz and prints the CUSUM parameters that
 diagrams/fdi/detectors/physics_cusum.yaml carries.
 """
@@ -16,11 +16,13 @@ import os
 import numpy as np
 
 from acsflow.blocks.detection import moving_average_records, since_change_records
-from acsflow.fdi import envelope, envelope_study, physics
-from acsflow.fdi.sweep import ROOT
-from acsflow.fdi.thresholds import APPROACHES, Thresholds, build, search_alphas
+from acsflow.fdi.decision.thresholds import APPROACHES, Thresholds, build, search_alphas
+from acsflow.fdi.observers import physics
+from acsflow.fdi.scenarios import envelope
+from acsflow.fdi.studies import envelope_runs
+from acsflow.runtime.manifest import REPO
 
-MODELS = os.path.join(ROOT, "models")
+MODELS = os.path.join(REPO, "models")
 DESIGN = (1, 12)
 """(seed, scenarios) of the design runs: 12 x 3000 min = 600 axis-hours, 4 per axis."""
 TRANSIENT_MIN = 5.0
@@ -45,7 +47,7 @@ def design_runs(env=None):
     env = env or envelope.load()
     seed, n = DESIGN
     scenarios = envelope.sample(env, n, seed)
-    return scenarios, envelope_study.simulate(scenarios, env.duration_min,
+    return scenarios, envelope_runs.simulate(scenarios, env.duration_min,
                                               label=f"envelope_s{seed}")
 
 
@@ -161,7 +163,8 @@ def main(argv=None) -> int:
     c_tau, c_u = fit_correction(scenarios, sw)
     model = {"c_tau": c_tau.tolist(), "c_u": c_u.tolist()}
     physics.save_model(os.path.join(a.out, "physics.npz"), c_tau, c_u,
-                       {"trained_on": f"fdi/envelope.yaml seed {DESIGN[0]}, {DESIGN[1]} runs",
+                       {"trained_on": f"fdi/scenarios/envelope.yaml seed {DESIGN[0]}, "
+                                     f"{DESIGN[1]} runs",
                         "fit": f"least squares, samples < {TRANSIENT_MIN:g} min after a change"})
     r = residual(scenarios, sw, model)
     sp = sw["setpoint.angle"]

@@ -2,8 +2,8 @@
 
 The thesis proposes one observer per setpoint range, selected by the commanded attitude.
 Here every range (0-10, 10-20, 20-30 deg) gets its own threshold curves, built like
-fdi/study.py's from fault-free steps to setpoints inside that range; the network is
-shared, because its input (the trim-referenced command, fdi/inputs.py) does not depend on
+fdi/studies/one_axis.py's from fault-free steps to setpoints inside that range; the network is
+shared, because its input (the trim-referenced command, fdi/observers/inputs.py) does not depend on
 the attitude, only the size of the step's transient does: a 25-deg slew keeps the command
 on its +-5 V rail for minutes and drives the wheel to 40 rad/s, a transient that the
 thresholds of 2.5-7.5-deg steps flag as a fault 20.5 min after the step (measured). The
@@ -15,8 +15,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from acsflow.fdi import study
-from acsflow.fdi.detectors import Detector
+from acsflow.fdi.observers.detectors import Detector
+from acsflow.fdi.studies import one_axis
 
 RANGES = ((0.0, 10.0), (10.0, 20.0), (20.0, 30.0))
 """Setpoint ranges (deg) of the bank."""
@@ -28,29 +28,29 @@ def setpoints(lo: float, hi: float) -> tuple[float, ...]:
 
 
 def design_cases(axis: str, lo: float, hi: float) -> list[dict]:
-    return [study.case(axis, s, w, seed) for seed in study.DESIGN_SEEDS for w in study.SPEEDS
-            for s in setpoints(lo, hi)]
+    return [one_axis.case(axis, s, w, seed) for seed in one_axis.DESIGN_SEEDS
+            for w in one_axis.SPEEDS for s in setpoints(lo, hi)]
 
 
 def check_cases(axis: str, lo: float, hi: float) -> list[dict]:
     rng = np.random.default_rng(int(2026 + lo))
-    return [study.case(axis, s, round(float(rng.uniform(20.0, 30.0)), 3), seed)
-            for seed in study.CHECK_SEEDS for s in setpoints(lo, hi)]
+    return [one_axis.case(axis, s, round(float(rng.uniform(20.0, 30.0)), 3), seed)
+            for seed in one_axis.CHECK_SEEDS for s in setpoints(lo, hi)]
 
 
 FAULTS = (("vbus", 3.0), ("vbus", 4.0), ("vbus", 5.0), ("current", 0.3), ("current", 0.5))
 
 
 def fault_cases(axis: str, lo: float, hi: float) -> list[dict]:
-    return [study.case(axis, s, 25.0, study.FAULT_SEED, f) for s in setpoints(lo, hi)
+    return [one_axis.case(axis, s, 25.0, one_axis.FAULT_SEED, f) for s in setpoints(lo, hi)
             for f in FAULTS]
 
 
 def curves(axis: str, detector: Detector, lo: float, hi: float, progress: bool = True):
     """The threshold-curve file of the range [lo, hi] deg (its design runs, cached)."""
-    th = study.design_thresholds(detector, axis, cases=design_cases(axis, lo, hi),
+    th = one_axis.design_thresholds(detector, axis, cases=design_cases(axis, lo, hi),
                                  label=_label("design", axis, lo), progress=progress)
-    return study.curves_file(th, f"bank_{axis}_{detector.name.replace('&', '+')}_{lo:g}")
+    return one_axis.curves_file(th, f"bank_{axis}_{detector.name.replace('&', '+')}_{lo:g}")
 
 
 def evaluate(axis: str, detector: Detector, progress: bool = True) -> list[dict]:
@@ -60,24 +60,24 @@ def evaluate(axis: str, detector: Detector, progress: bool = True) -> list[dict]
     rows = []
     for (lo, hi), own in zip(RANGES, files, strict=True):
         def run(cases, label, path):
-            return study.run(cases, label, detector, axis, path, progress=progress)
+            return one_axis.run(cases, label, detector, axis, path, progress=progress)
 
         check = run(check_cases(axis, lo, hi), _label("check", axis, lo), own)
         single = check if lo == 0.0 else run(check_cases(axis, lo, hi),
                                              _label("check", axis, lo) + "_single", files[0])
         faults = run(fault_cases(axis, lo, hi), f"bank_faults_{axis}_{lo:g}", own)
-        dec = study.decided(faults)
-        declared = dec.first_flag_min(after_min=study.ONSET_MIN)
-        early = dec.flag[:, faults.time_min < study.ONSET_MIN].any(1)
+        dec = one_axis.decided(faults)
+        declared = dec.first_flag_min(after_min=one_axis.ONSET_MIN)
+        early = dec.flag[:, faults.time_min < one_axis.ONSET_MIN].any(1)
         row = {"range": (lo, hi), "check_runs": len(check.cases),
-               "false_alarms_bank": int(study.false_alarms(check).sum()),
-               "false_alarms_single": int(study.false_alarms(single).sum()),
+               "false_alarms_bank": int(one_axis.false_alarms(check).sum()),
+               "false_alarms_single": int(one_axis.false_alarms(single).sum()),
                "max_wheel_speed": float(np.abs(check["axis.wheel_speed"]).max()),
                "faults": {}}
         for kind, value in FAULTS:
-            idx = [b for b, c in enumerate(faults.cases) if study.fault_of(c) == (kind, value)]
+            idx = [b for b, c in enumerate(faults.cases) if one_axis.fault_of(c) == (kind, value)]
             ok = [b for b in idx if not np.isnan(declared[b]) and not early[b]]
-            delay = [declared[b] - study.ONSET_MIN for b in ok]
+            delay = [declared[b] - one_axis.ONSET_MIN for b in ok]
             row["faults"][f"{kind} {value:g}"] = (len(ok), len(idx),
                                                   float(np.median(delay)) if delay else None)
         rows.append(row)
@@ -85,7 +85,8 @@ def evaluate(axis: str, detector: Detector, progress: bool = True) -> list[dict]
 
 
 def _label(kind: str, axis: str, lo: float) -> str:
-    """Cache labels; the 0-10-deg range's design and check runs are fdi/study.py's own."""
+    """Cache labels; the 0-10-deg range's design and check runs are fdi/studies/one_axis.py's
+    own."""
     return f"{kind}_{axis}_recall" if lo == 0.0 else f"bank_{kind}_{axis}_{lo:g}"
 
 

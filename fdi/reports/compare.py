@@ -12,11 +12,12 @@ import os
 
 import numpy as np
 
-from acsflow.fdi import phases
-from acsflow.fdi.study import FAULT_VALUES
+from acsflow.fdi.reports import phases
+from acsflow.fdi.studies.one_axis import FAULT_VALUES
+from acsflow.runtime.manifest import REPO
 
 THESIS_DIR = os.environ.get("ACSFLOW_THESIS_TABLES") or os.path.normpath(os.path.join(
-    os.path.dirname(os.path.dirname(os.path.abspath(__file__))), os.pardir, "shared",
+    REPO, os.pardir, "shared",
     "reference", "thesis_tables"))
 """The thesis's tables as CSV: ``$ACSFLOW_THESIS_TABLES``, else ../shared/reference/
 thesis_tables beside the project folder."""
