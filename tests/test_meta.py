@@ -81,7 +81,7 @@ def test_every_port_documented(name, block):
 @pytest.mark.parametrize("name,block", BLOCKS, ids=IDS)
 def test_every_block_has_a_test_file_naming_it(name, block):
     parts = block.__module__.removeprefix("acsflow.").split(".")
-    package, family = parts[0], parts[-1]  # acsflow.fdi.observers.linear -> tests/fdi/test_linear.py
+    package, family = parts[0], parts[-1]  # fdi.observers.linear: tests/fdi/test_linear.py
     path = os.path.join(ROOT, "tests", package, f"test_{family}.py")
     assert os.path.isfile(path), f"{name}: no {os.path.relpath(path, ROOT)}"
     with open(path, encoding="utf-8") as fh:
