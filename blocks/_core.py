@@ -237,6 +237,10 @@ class Block:
     """False when the kernels are not numba-compatible (forces the interpreted backend)."""
     vectorized: ClassVar[bool] = True
     """True when the kernels are elementwise, so one call can serve the whole batch."""
+    pointwise: ClassVar[bool] = False
+    """True for a stateless block whose output element i is its output kernel applied to
+    element i of every vector input (Gain, Sum, Saturation): the compiled loop then calls
+    it on floats, element by element, and allocates no array per call."""
 
     InputTuple: ClassVar[type]
     ParamTuple: ClassVar[type]

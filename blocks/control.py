@@ -123,6 +123,7 @@ class Sensor(Block):
     outputs = (Out("y", shape="like:u", unit="like:u", depends_on=("u",), doc="measurement"),)
     params = (Param("ks", 1.0, unit="1", doc="sensor gain K_s"),)
     rate = Rate.inherited()
+    pointwise = True
 
     @staticmethod
     def output(t, x, u, p):

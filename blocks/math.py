@@ -40,6 +40,7 @@ class Gain(Block):
     outputs = (Out("y", shape="like:u", unit="of:u*k", depends_on=("u",)),)
     params = (Param("k", 1.0, unit="1", doc="gain; may carry a unit: \"2 V/rad\""),)
     rate = Rate.inherited()
+    pointwise = True
 
     @staticmethod
     def output(t, x, u, p):
@@ -84,6 +85,7 @@ class Sum(Block):
         Param("sign_b", 1.0, unit="1", doc="weight of b"),
     )
     rate = Rate.inherited()
+    pointwise = True
 
     @staticmethod
     def output(t, x, u, p):
@@ -124,6 +126,7 @@ class Product(Block):
     outputs = (Out("y", shape="like:a", unit="of:a*b", depends_on=("a", "b")),)
     params = ()
     rate = Rate.inherited()
+    pointwise = True
 
     @staticmethod
     def output(t, x, u, p):
@@ -168,6 +171,7 @@ class Saturation(Block):
         Param("upper", 1.0, unit="1", doc="upper limit, in u's unit"),
     )
     rate = Rate.inherited()
+    pointwise = True
 
     @classmethod
     def check_values(cls, values):

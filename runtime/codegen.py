@@ -112,6 +112,20 @@ def kernels_used(nd) -> list[str]:
     return names
 
 
+def pointwise_size(plan: Plan, nd) -> int:
+    """n when the fused loop calls node ``nd``'s output kernel once per element, on floats
+    (``Block.pointwise``; every vector port (n,), every parameter a number), else 0."""
+    if not nd.block.pointwise or nd.x0.shape[1]:
+        return 0
+    shapes = set(nd.output_shapes) | {plan.nodes[s].output_shapes[k] for s, k in nd.inputs
+                                      if plan.nodes[s].output_shapes[k] != ()}
+    if len(shapes) != 1 or len(shape := shapes.pop()) != 1:
+        return 0
+    if any(nd.arrays[q.name].ndim != 1 for q in nd.block.params):
+        return 0  # an array parameter: one call on arrays
+    return shape[0]
+
+
 def output_codes(plan: Plan) -> list[tuple[int, int]]:
     """(node, output) for each code the NaN check may report, in the interpreter's order."""
     return [(nd.index, j) for nd in plan.nodes for j in range(len(nd.block.outputs))]
@@ -137,12 +151,24 @@ def generate(plan: Plan, key: str = "") -> str:
         """The In_<i>(...) expression: node nd's input signals as the kernels see them."""
         return f"In_{nd.index}(" + "".join(f"o{s}_{k}, " for s, k in nd.inputs) + ")"
 
-    def call_outputs(nd, x, pad):
+    def call_outputs(nd, x, pad, kept=None):
+        """Emit node nd's output call; only the outputs in ``kept`` are stored (all if
+        None): the others are left to LLVM to drop, with the math that only they need."""
         i = nd.index
-        if not nd.block.outputs:  # a pure kernel with nothing to return (Scope)
+        stored = [j for j in range(len(nd.block.outputs)) if kept is None or (i, j) in kept]
+        if not stored:  # nothing to return (Scope), or nothing read here
+            return
+        size = pointwise_size(plan, nd)
+        if size:  # element by element on floats: no array allocated per call
+            element = "".join(f"o{s}_{k}[j], " if is_vec(s, k) else f"o{s}_{k}, "
+                              for s, k in nd.inputs)
+            emit(f"{pad}for j in range({size}):")
+            emit(f"{pad}    r{i} = out_{i}(t_, {x}, In_{i}({element}), p{i})")
+            for j in stored:
+                emit(f"{pad}    o{i}_{j}[j] = r{i}[{j}]")
             return
         emit(f"{pad}r{i} = out_{i}(t_, {x}, {inputs(nd)}, p{i})")
-        for j in range(len(nd.block.outputs)):
+        for j in stored:
             if is_vec(i, j):
                 emit(f"{pad}_fill(o{i}_{j}, r{i}[{j}])")
             else:
@@ -286,13 +312,30 @@ def _integrate(plan, ints, tab, emit, call_outputs) -> None:
     for i in ints:
         each(i, pad + "    ", f"s{i}[j] = x{i}[j] + a * dt * d{i}[j]")
     emit(f"{pad}    t_ = k * dt + c * dt")
-    for i in cont:  # only continuous-kind outputs are re-evaluated at the stages
-        call_outputs(nodes[i], f"s{i}" if i in ints else f"x{i}", pad + "    ")
+    kept = stage_reads(plan, cont, ints)
+    for i in cont:
+        call_outputs(nodes[i], f"s{i}" if i in ints else f"x{i}", pad + "    ", kept)
     derivatives(lambda i: f"s{i}", pad + "    ")
     for i in ints:
         each(i, pad + "    ", f"acc{i}[j] = acc{i}[j] + weight * d{i}[j]")
     for i in ints:
         each(i, pad, f"x{i}[j] = x{i}[j] + (dt / {tab.den!r}) * acc{i}[j]")
+
+
+def stage_reads(plan: Plan, cont: list[int], ints: list[int]) -> set[tuple[int, int]]:
+    """(node, output) the integrator's stages read: the derivatives' inputs and, in turn,
+    the inputs of the continuous-kind outputs they need. Only these are re-evaluated at the
+    stages; the others (logged only, or read by discrete nodes) are recomputed in phase 1
+    before anything reads them."""
+    nodes = plan.nodes
+    reads = {src for i in ints for src in nodes[i].inputs}
+    while True:
+        more = reads | {src for i in cont if any((i, j) in reads for j in
+                                                 range(len(nodes[i].block.outputs)))
+                        for src in nodes[i].inputs}
+        if more == reads:
+            return reads
+        reads = more
 
 
 def _param(nd, q, constants: list[str]) -> str:

@@ -103,7 +103,7 @@ def register_ops() -> None:
 
     # No reshape for a 1-D buffer (every state and most ports): numba's reshape calls a C
     # helper, which measured about half of the single-axis loop's time when _fill used it.
-    @overload(_fill)
+    @overload(_fill, inline="always")
     def _fill_nb(dst, v):
         if scalar(v):
             if dst.ndim == 1:
