@@ -101,66 +101,7 @@ def register_ops() -> None:
             return lambda v: float(v.flat[0])
         return None
 
-    # No reshape for a 1-D buffer (every state and most ports): numba's reshape calls a C
-    # helper, which measured about half of the single-axis loop's time when _fill used it.
-    @overload(_fill, inline="always")
-    def _fill_nb(dst, v):
-        if scalar(v):
-            if dst.ndim == 1:
-                def fill_number_vector(dst, v):
-                    dst[0] = v
-                return fill_number_vector
-
-            def fill_number(dst, v):
-                dst.reshape(-1)[0] = v
-            return fill_number
-        if isinstance(v, types.Array):
-            if v.ndim == 1 and dst.ndim == 1:
-                def fill_vector(dst, v):
-                    for j in range(dst.shape[0]):
-                        dst[j] = v[j]
-                return fill_vector
-
-            def fill_array(dst, v):
-                flat = dst.reshape(-1)
-                j = 0
-                for e in np.nditer(v):
-                    flat[j] = e.item()
-                    j += 1
-            return fill_array
-        if isinstance(v, types.BaseTuple) and len(v) == 0:
-            return lambda dst, v: None
-        if isinstance(v, types.UniTuple):
-            if dst.ndim == 1:
-                def fill_unituple_vector(dst, v):
-                    for j in range(len(v)):
-                        dst[j] = v[j]
-                return fill_unituple_vector
-
-            def fill_unituple(dst, v):
-                flat = dst.reshape(-1)
-                for j in range(len(v)):
-                    flat[j] = v[j]
-            return fill_unituple
-        if isinstance(v, types.BaseTuple):
-            from numba import literal_unroll
-
-            if dst.ndim == 1:
-                def fill_tuple_vector(dst, v):
-                    j = 0
-                    for e in literal_unroll(v):
-                        dst[j] = e
-                        j += 1
-                return fill_tuple_vector
-
-            def fill_tuple(dst, v):
-                flat = dst.reshape(-1)
-                j = 0
-                for e in literal_unroll(v):
-                    flat[j] = e
-                    j += 1
-            return fill_tuple
-        return None
+    _register_fill(types)
 
     @overload(_finite)
     def _finite_nb(v):
@@ -177,6 +118,106 @@ def register_ops() -> None:
 
     _register_buffer(overload, types)
     _REGISTERED = True
+
+
+def _fill_general(types, dst, v):
+    """The Python implementation numba compiles for ``_fill(dst, v)`` outside the inlined
+    cases of :func:`_register_fill`, or None (not typed)."""
+    if isinstance(v, types.Number | types.Boolean):
+        def fill_number(dst, v):
+            dst.reshape(-1)[0] = v
+        return fill_number
+    if isinstance(v, types.Array):
+        def fill_array(dst, v):
+            flat = dst.reshape(-1)
+            j = 0
+            for e in np.nditer(v):
+                flat[j] = e.item()
+                j += 1
+        return fill_array
+    if isinstance(v, types.BaseTuple) and len(v) == 0:
+        return lambda dst, v: None
+    if isinstance(v, types.UniTuple):
+        def fill_unituple(dst, v):
+            flat = dst.reshape(-1)
+            for j in range(len(v)):
+                flat[j] = v[j]
+        return fill_unituple
+    if isinstance(v, types.BaseTuple):
+        from numba import literal_unroll
+
+        def fill_tuple(dst, v):
+            flat = dst.reshape(-1)
+            j = 0
+            for e in literal_unroll(v):
+                flat[j] = e
+                j += 1
+        return fill_tuple
+    return None
+
+
+def _register_fill(types) -> None:
+    """numba typing and lowering of :func:`_fill`, emitted in place (no call): into a 1-D
+    buffer, a number, a tuple of numbers (unrolled) or a 1-D array (a loop) is copied
+    element by element. Measured on the three-axis loop: about 100 ns/step against a
+    called copy, and none of the compile time that numba's IR inlining of an overload
+    (``inline='always'``) costs (+40 s of CPU). Other cases (an n-d port) call the
+    implementation of :func:`_fill_general`."""
+    from numba.core import cgutils
+    from numba.core.imputils import lower_builtin
+    from numba.core.typing.templates import signature
+    from numba.extending import type_callable
+    from numba.np.arrayobj import make_array
+
+    def numeric(t):
+        return isinstance(t, types.Number | types.Boolean)
+
+    def inlined(dst, v):
+        if not (isinstance(dst, types.Array) and dst.ndim == 1 and dst.layout == "C"):
+            return False
+        if isinstance(v, types.BaseTuple):
+            return len(v) > 0 and all(numeric(e) for e in v)
+        return numeric(v) or (isinstance(v, types.Array) and v.ndim == 1)
+
+    @type_callable(_fill)
+    def _fill_type(context):
+        def typer(dst, v):
+            if isinstance(dst, types.Array) and (inlined(dst, v) or
+                                                 _fill_general(types, dst, v)):
+                return signature(types.none, dst, v)
+            return None
+        return typer
+
+    @lower_builtin(_fill, types.Array, types.Any)
+    def _fill_lower(context, builder, sig, args):
+        dst_t, v_t = sig.args
+        if not inlined(dst_t, v_t):
+            impl = _fill_general(types, dst_t, v_t)
+            context.compile_internal(builder, impl, sig, args)
+            return context.get_dummy_value()
+        dst = make_array(dst_t)(context, builder, args[0])
+        value = args[1]
+
+        def store(j, item, item_t):
+            ptr = cgutils.gep_inbounds(builder, dst.data, j)
+            builder.store(context.cast(builder, item, item_t, dst_t.dtype), ptr)
+
+        if numeric(v_t):
+            store(0, value, v_t)
+        elif isinstance(v_t, types.BaseTuple):
+            for j, item_t in enumerate(v_t):
+                store(j, builder.extract_value(value, j), item_t)
+        else:
+            src = make_array(v_t)(context, builder, value)
+            n = cgutils.unpack_tuple(builder, dst.shape)[0]
+            with cgutils.for_range(builder, n) as loop:
+                ptr = cgutils.get_item_pointer2(
+                    context, builder, src.data, cgutils.unpack_tuple(builder, src.shape),
+                    cgutils.unpack_tuple(builder, src.strides), v_t.layout, [loop.index])
+                item = builder.load(ptr)
+                builder.store(context.cast(builder, item, v_t.dtype, dst_t.dtype),
+                              cgutils.gep_inbounds(builder, dst.data, loop.index))
+        return context.get_dummy_value()
 
 
 _JITABLE: set = set()
