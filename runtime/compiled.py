@@ -11,12 +11,13 @@
   process compiles, and switches to the numba build at the first chunk boundary after it
   is ready (same arguments, same state layout, same results bit for bit).
 * :class:`Compiled` is the entry's engine for the run driver (runtime/driver.py), which
-  calls it in chunks (~0.5 s of work) and owns logs, sinks, checkpoints and Ctrl-C: before
-  each chunk it pre-draws every random node's noise, (B, hits, size), from the same
-  :class:`NoiseStream` generators as the interpreter; after it, it hands the non-finite
-  outputs found at log ticks to the driver (stop or mark). States and held outputs are
-  carried between chunks in (B, ...) arrays; chunk boundaries are the consistent points.
-  The numba build releases the GIL: a batch is split over numba's thread count.
+  calls it in chunks (~0.5 s of work) and owns logs, sinks, checkpoints and Ctrl-C. A
+  chunk cuts the batch into shares (several per numba thread, taken in turn by a thread
+  pool; the numba build releases the GIL); each share first draws its scenarios' noise
+  rows, (hits, size) per random node, from the same :class:`NoiseStream` generators as the
+  interpreter, then steps them. After the chunk it hands the non-finite outputs found at
+  log ticks to the driver (stop or mark). States and held outputs are carried between
+  chunks in (B, ...) arrays; chunk boundaries are the consistent points.
 """
 
 from __future__ import annotations
@@ -41,11 +42,13 @@ CHUNK_SECONDS = 0.5
 TIERS = ("compiled", "python", "tiered")
 
 
-def _draw(stream: NoiseStream, hits: int) -> np.ndarray:
-    """The next ``hits`` noise rows of every scenario, (B, hits, size): a generator's stream is
-    the same however it is cut, so these are the rows NoiseStream.draw() would give in turn."""
-    return np.stack([g.standard_normal(hits * stream.size).reshape(hits, stream.size)
-                     for g in stream.gens]) if stream.gens else np.zeros((0, hits, stream.size))
+def _draw(stream: NoiseStream, out: np.ndarray, b0: int, b1: int) -> None:
+    """Scenarios [b0, b1)'s next noise rows into ``out[b]`` (hits, size): a generator's stream
+    is the same however it is cut, so these are the rows NoiseStream.draw() would give in
+    turn. Called by the thread that then steps those scenarios."""
+    if out.shape[1]:
+        for b in range(b0, b1):
+            stream.gen(b).standard_normal(out=out[b].reshape(-1))
 
 
 def _carried(plan: Plan, spec) -> dict:
@@ -151,18 +154,20 @@ class Compiled:
         """Ticks [k0, k1) of every scenario, then the non-finite outputs they found."""
         plan, n = self.plan, self.plan.n_steps
         last = min(k1, n)  # the final tick n makes no update
-        args = []
+        args, noise = [], []
         for a in self.spec:
             if a.kind == "noise":
                 nd = plan.nodes[a.node]
-                args.append(_draw(self.streams[a.node], codegen.noise_rows(nd.every, k0, last)))
+                rows = codegen.noise_rows(nd.every, k0, last)
+                noise.append((self.streams[a.node], np.empty((plan.batch, rows, nd.noise))))
+                args.append(noise[-1][1])
             elif a.kind == "log":
                 args.append(self.logs[plan.logged[a.node].key])
             else:
                 args.append(self.carried[a.name])
         step = plan.dt if self.threaded else np.float64(plan.dt)  # Python: x/0 -> inf
-        self._call(plan.batch, (k0, k1, n, step, self.stop, self.failed, self.fail_tick,
-                                self.fail_out, self.w_empty, *args))
+        self._call(plan.batch, noise, (k0, k1, n, step, self.stop, self.failed,
+                                       self.fail_tick, self.fail_out, self.w_empty, *args))
         for tick in sorted(set(self.fail_tick[self.fail_tick >= 0].tolist())):
             run.nonfinite(tick, self._finder(tick))
         self.fail_tick[:] = -1
@@ -233,15 +238,24 @@ class Compiled:
         self._note(f"acsflow: fused loop compiled in {elapsed:.1f} s (background); "
                    f"compiled from t = {t:g} s", bar)
 
-    def _call(self, batch: int, fixed: tuple) -> None:
+    def _call(self, batch: int, noise: list, fixed: tuple) -> None:
+        """The chunk's shares of scenarios, each drawing its noise and then stepping (the
+        numba build releases the GIL: shares run in parallel, several per thread, taken in
+        turn so that a thread slowed by other work takes fewer)."""
+        entry = self.entry
+
+        def share(part):
+            for stream, out in noise:
+                _draw(stream, out, *part)
+            entry(*part, *fixed)
+
         parts = build_shares(batch) if self.threaded else [(0, batch)]
         if len(parts) == 1:
-            self.entry(0, batch, *fixed)
+            share(parts[0])
             return
         if self.pool is None:
-            self.pool = ThreadPoolExecutor(len(parts))
-        entry = self.entry  # the numba build releases the GIL: one share per thread
-        list(self.pool.map(lambda part: entry(*part, *fixed), parts))
+            self.pool = ThreadPoolExecutor(threads(batch))
+        list(self.pool.map(share, parts))
 
     def close(self) -> None:
         if self.pool is not None:
@@ -259,12 +273,23 @@ def pickle_errors() -> tuple:
     return (pickle.PicklingError, TypeError, AttributeError)
 
 
-def build_shares(batch: int) -> list[tuple[int, int]]:
-    """[b0, b1) ranges splitting ``batch`` scenarios evenly over numba's thread count."""
+SHARES_PER_THREAD = 4
+"""A batch is cut into this many shares per thread (dynamic balance on a shared machine)."""
+
+
+def threads(batch: int) -> int:
+    """Threads for ``batch`` scenarios: numba's thread count, at most one per scenario."""
     import numba
 
-    threads = max(1, min(numba.get_num_threads(), batch))
-    edges = [batch * i // threads for i in range(threads + 1)]
+    return max(1, min(numba.get_num_threads(), batch))
+
+
+def build_shares(batch: int) -> list[tuple[int, int]]:
+    """[b0, b1) ranges cutting ``batch`` scenarios into SHARES_PER_THREAD even shares per
+    thread (one share for one thread)."""
+    count = threads(batch)
+    count = 1 if count == 1 else min(batch, count * SHARES_PER_THREAD)
+    edges = [batch * i // count for i in range(count + 1)]
     return list(zip(edges[:-1], edges[1:], strict=True))
 
 

@@ -17,14 +17,30 @@ def generator(seed: int, path: str) -> np.random.Generator:
 
 
 class NoiseStream:
-    """Standard-normal draws (B, size) for one block, one call per update."""
+    """Standard-normal draws (B, size) for one block, one call per update.
+
+    Scenario b's generator is made when first asked for (:meth:`gen`; ~20-40 us each, so
+    the compiled backend's threads make their own scenarios' while the others step);
+    ``gens`` makes every one."""
 
     def __init__(self, seeds, path: str, size: int, chunk: int = 4096):
-        self.gens = [generator(s, path) for s in seeds]
+        self.seeds, self.path = list(seeds), path
+        self._gens: list[np.random.Generator | None] = [None] * len(self.seeds)
         self.size = size
         self.chunk = chunk
         self.buffer = np.zeros((len(self.gens), 0, size))
         self.pos = 0
+
+    def gen(self, b: int) -> np.random.Generator:
+        """Scenario ``b``'s generator."""
+        if self._gens[b] is None:
+            self._gens[b] = generator(self.seeds[b], self.path)
+        return self._gens[b]
+
+    @property
+    def gens(self) -> list[np.random.Generator]:
+        """Every scenario's generator, in batch order."""
+        return [self.gen(b) for b in range(len(self._gens))]
 
     def draw(self) -> np.ndarray:
         if self.pos >= self.buffer.shape[1]:
