@@ -166,7 +166,7 @@ def _structure_key(source: str, plan: Plan) -> str:
     modules = {nd.block.__module__ for nd in plan.nodes} | {"acsflow.blocks.ops",
                                                              "acsflow.runtime.jitops"}
     for module in sorted(modules):
-        h.update(inspect.getsource(sys.modules[module]).encode())
+        h.update(_remembered(sys.modules[module], inspect.getsource).encode())
     # The kernels themselves too: a block made at run time or a subclass that overrides a
     # kernel need not change its module's source.
     seen = set()
@@ -183,8 +183,23 @@ def _structure_key(source: str, plan: Plan) -> str:
     return h.hexdigest()[:20]
 
 
+_TEXTS: dict = {}  # module or code object -> its source text (of the code in memory)
+
+
+def _remembered(obj, text) -> str:
+    """``text(obj)``, worked out once per module or code object: the structure key is taken
+    on every run, and reading the sources took ~35 ms of each axis.yaml run."""
+    if obj not in _TEXTS:
+        _TEXTS[obj] = text(obj)
+    return _TEXTS[obj]
+
+
 def _code_text(fn) -> str:
     """A function's source, or (made at run time) its bytecode, constants and names."""
+    return _remembered(fn.__code__, lambda code: _read_code(fn))
+
+
+def _read_code(fn) -> str:
     try:
         return inspect.getsource(fn)
     except (OSError, TypeError):
