@@ -28,7 +28,7 @@ class NoiseStream:
         self._gens: list[np.random.Generator | None] = [None] * len(self.seeds)
         self.size = size
         self.chunk = chunk
-        self.buffer = np.zeros((len(self.gens), 0, size))
+        self.buffer = np.zeros((len(self.seeds), 0, size))
         self.pos = 0
 
     def gen(self, b: int) -> np.random.Generator:
