@@ -120,6 +120,41 @@ def test_library_and_per_scenario_blocks_agree_multirate_noise_and_chunks(tmp_pa
     assert not np.array_equal(result["dist.disturbance"][:, 0], result["dist.disturbance"][:, 1])
 
 
+VECTORS = """
+schema: 1
+blocks:
+  dist:  {type: Disturbance, params: {sigma: [1.0, 2.0, 0.5], sample_s: 0.03}}
+  integ: {type: Integrator, params: {x0: [0.0, 1.0, -2.0]}}
+  sum:   {type: Sum, params: {sign_b: -0.5}}
+  sat:   {type: Saturation, params: {lower: -0.4, upper: 0.3}}
+  gain:  {type: Gain, params: {k: 2.0}}
+  prod:  {type: Product}
+  sense: {type: Sensor, params: {ks: 0.9}}
+connections:
+  - dist.disturbance -> sum.a
+  - integ.y -> sum.b
+  - sum.y -> sat.u
+  - sat.y -> gain.u
+  - gain.y -> integ.u
+  - integ.y -> prod.a
+  - sat.y -> prod.b
+  - prod.y -> sense.u
+simulation: {dt: 0.01, duration: 2.0, integrator: rk4, seed: 2}
+log: {every: 0.05, signals: [integ.y, sum.y, sat.y, prod.y, sense.y]}
+"""
+
+
+def test_vector_pointwise_blocks_agree_bit_for_bit(tmp_path):
+    # Sum, Saturation, Gain, Product and Sensor on 3-vectors: the fused loop calls them per
+    # element on floats; prod and sense feed no stage (logged only), so the stages skip them
+    path = write(tmp_path, VECTORS)
+    plan = plan_of(path, [{"seed": 2}, {"seed": 3, "sat.upper": 0.1, "gain.k": -1.0}])
+    ri, rc = both(plan)
+    for key in ri.signals:
+        np.testing.assert_array_equal(rc[key], ri[key], err_msg=key)
+    assert (np.abs(rc["sat.y"]) > 0.29).any() and not np.allclose(rc["prod.y"], 0.0)
+
+
 def test_scenario_alone_matches_its_batch_row(tmp_path):
     path = write(tmp_path, MIXED.replace("INTEGRATOR", "rk4"))
     batch = simulate_compiled(plan_of(path, [{"seed": 4}, {"seed": 9, "gain.k": 1.5}],
