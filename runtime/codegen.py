@@ -12,7 +12,11 @@ scheduler's semantics (runtime/scheduler.py):
      order) and the tick are recorded in ``fail_out[b]``/``fail_tick[b]`` (Python builds
      the interpreter's message from them); with ``stop`` the scenario stops there;
   3. discrete updates, random nodes taking their pre-drawn rows ``W<i>[b, hit]`` in turn;
-  4. one Euler or RK4 step, re-evaluating only continuous-kind outputs at the stages.
+  4. one Euler or RK4 step, re-evaluating at the stages only the continuous-kind outputs a
+     stage reads (:func:`stage_reads`).
+
+  A ``pointwise`` block (Gain, Sum, ...) on (n,) ports is called n times on floats, one
+  element each, so that no array is allocated per call (:func:`pointwise_size`).
 
   Every signal is a local variable: a float for a scalar port, a small stack buffer for a
   vector port. Every state is a small local (nx,) array, and so are the RK4 stage state,
