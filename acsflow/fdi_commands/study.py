@@ -18,14 +18,15 @@ import numpy as np
 
 
 def observer(args):
-    """The detector named by ``--model``: an ATDNN model file, 'baseline' or 'linear'."""
+    """The detector named by ``--model``: a trained file (its generator by its name,
+    detectors.of_file), 'baseline' or 'linear'."""
     from acsflow.cli import CLIError
-    from acsflow.fdi.observers.detectors import Detector
+    from acsflow.fdi.observers.detectors import Detector, of_file
 
     path = args.model or os.path.join("models", f"{args.axis}.npz")
     if path in ("baseline", "linear"):
         return Detector(path)
-    det = Detector("gru" if path.endswith("_gru.npz") else "atdnn", model=path)
+    det = Detector(of_file(path), model=path)
     try:
         det.model_of(args.axis)
     except ValueError as exc:

@@ -25,9 +25,14 @@ DETECTOR_DIR = os.path.join(REPO, "diagrams", "fdi", "detectors")
 MODELS_DIR = os.path.join(REPO, "models")
 GRU_DIR = os.path.join("out", "models")
 """Where ``acsflow fdi train-gru`` writes the GRU rivals (AXIS_gru.npz); not committed."""
-DETECTORS = ("atdnn", "linear", "baseline", "gru")
-TRAINED = {"atdnn": "{axis}.npz", "gru": "{axis}_gru.npz"}
-"""The generators with a trained file, its name per axis."""
+DETECTORS = ("atdnn", "atdnn_envelope", "linear", "baseline", "gru")
+TRAINED = {"atdnn": "{axis}.npz", "atdnn_envelope": "{axis}_envelope.npz",
+           "gru": "{axis}_gru.npz"}
+"""The generators with a trained file, its name per axis: the thesis ATDNN (thesis data
+set), the ATDNN trained over the operating envelope (docs/envelope.md section 6), the GRU."""
+COMMAND_INPUT = {"atdnn_envelope": "clipped"}
+"""Which command a generator reads (its detector diagram's wiring): the 6-s average of the
+raw command (default) or of the command as the wheel's ±5 V clip passes it."""
 NO_FILE = "none"
 """The ``model`` of a generator without a trained file (never read)."""
 
@@ -36,6 +41,16 @@ def known(name: str) -> bool:
     """``name`` is one of DETECTORS, or two of them joined by '&'."""
     parts = name.split("&")
     return len(parts) <= 2 and all(p in DETECTORS for p in parts)
+
+
+def of_file(path: str) -> str:
+    """The generator a trained file belongs to, by its name: AXIS_gru.npz gru,
+    AXIS_envelope.npz atdnn_envelope, any other .npz the thesis ATDNN."""
+    base = os.path.basename(path)
+    for name in ("gru", "atdnn_envelope"):
+        if base.endswith(TRAINED[name].format(axis="")):
+            return name
+    return "atdnn"
 
 
 @dataclass(frozen=True)

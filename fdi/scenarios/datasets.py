@@ -8,6 +8,13 @@ Two sets, each a list of sequences ``(exo (T, E), y (T,))`` for
 * ``envelope``: diagrams/training_envelope.yaml (setpoint steps up and down between 2.5
   and 7.5 deg, 600 min) for every initial wheel speed in {20, 25, 30} rad/s and bearing
   temperature in {0, 23, 40} degC, each with its friction trim, for a few seeds.
+* ``envelope_sampled``: scenarios drawn from the operating envelope
+  (fdi/scenarios/envelope.yaml, its seeded sampler) on diagrams/fdi/envelope_axis.yaml:
+  slews both ways over -10..+10 deg, wheel speeds of either sign 5-60 rad/s, sustained
+  external torques up to +-1e-4 N*m plus the orbital part (momentum dumping on), 0-40 degC,
+  sigma 0-2x; 1000-min runs, the set's own seeds (never the studies' 1-4). Its command is
+  the 6-s average of the command as the wheel's +-5 V clip passes it (slews of up to 20 deg
+  drive the PID's raw command to 80 V).
 
 ``exo`` holds the observer's input kind (fdi/observers/inputs.py: the 6-s averaged command [V], the
 command minus the friction trim at the sample's mean wheel speed and the case's temperature, or
@@ -41,12 +48,18 @@ SETS = {
                "seeds": (1,), "bias": (0.0, 1e-5, -0.6e-5)},
     "envelope": {"diagram": "training_envelope.yaml", "omega0": (20.0, 25.0, 30.0),
                  "temperature_c": (0.0, 23.0, 40.0), "seeds": (11, 12)},
+    "envelope_sampled": {"diagram": "fdi/envelope_axis.yaml", "sampled": True,
+                         "runs_per_axis": 6, "duration_min": 1000.0, "seeds": (5, 6)},
 }
 """Each set: its diagram, the grid of initial wheel speeds x temperatures x steady loads
 (``bias``, N·m, default none), the noise seeds. ``loaded`` is the thesis's set run also
 under a steady external torque of +1e-5 and -0.6e-5 N·m: the wheel then accelerates
 steadily (25 -> 56 and 25 -> 6 rad/s over the 400 min), so the network sees a sustained
-torque demand, which the thesis's set (steady torque ~0) never shows."""
+torque demand, which the thesis's set (steady torque ~0) never shows. A ``sampled`` set
+draws ``runs_per_axis`` scenarios per axis and seed from fdi/scenarios/envelope.yaml
+(its duration replaced by ``duration_min``); the envelope studies design on seed 1 and
+evaluate on seeds 2-4 (docs/envelope.md), so its seeds are others."""
+SAMPLED_SIGNALS = ("clipped_avg.y", "torque_avg.y", "wheel.speed", "setpoint.angle")
 
 TEMPERATURE_KEY = "temperature_c"  # of the wheel and its derived trim, in both diagrams
 BIAS_KEY = "axis/disturbance.bias"  # the external disturbance's steady part
@@ -75,9 +88,12 @@ class Records:
 
 
 def cases(name: str, seeds=None) -> list[dict]:
-    """The scenario overrides of data set ``name`` (without the axis)."""
+    """The scenario overrides of data set ``name`` (without the axis; a sampled set: every
+    axis's scenarios, each with its ``axis``)."""
     spec = _spec(name)
     seeds = spec["seeds"] if seeds is None else tuple(seeds)
+    if spec.get("sampled"):
+        return [_sampled_case(seed, sc) for seed, sc in sampled_scenarios(name, seeds)]
     out = []
     for w in spec["omega0"]:
         for temp in spec["temperature_c"]:
@@ -88,6 +104,26 @@ def cases(name: str, seeds=None) -> list[dict]:
                         case["bias"] = float(bias)
                     out.append(case)
     return out
+
+
+def sampled_scenarios(name: str, seeds=None, duration_min: float | None = None):
+    """[(seed, Scenario), ...] of a sampled set: ``runs_per_axis`` per axis and seed from
+    fdi/scenarios/envelope.yaml with its duration set to the set's (or ``duration_min``)."""
+    from dataclasses import replace
+
+    from acsflow.fdi.scenarios import envelope
+
+    spec = _spec(name)
+    seeds = spec["seeds"] if seeds is None else tuple(seeds)
+    env = envelope.load()
+    env = replace(env, duration_min=float(duration_min or spec["duration_min"]))
+    n = spec["runs_per_axis"] * len(env.axes)
+    return [(int(seed), sc) for seed in seeds for sc in envelope.sample(env, n, int(seed))]
+
+
+def _sampled_case(seed: int, sc) -> dict:
+    return {"axis": sc.axis, "seed": seed, "omega0": sc.omega0,
+            "temperature_c": sc.temperature_c, "bias": sc.bias}
 
 
 def _spec(name: str) -> dict:
@@ -157,6 +193,8 @@ def records(name: str, axis: str, duration: float | None = None, seeds=None,
     from acsflow.fdi.scenarios import sweep
     from acsflow.runtime.results import atomic_write
 
+    if _spec(name).get("sampled"):
+        return sampled_records(name, axis, duration, seeds, cache_dir, refresh)
     cache_dir = sweep.CACHE_DIR if cache_dir is None else cache_dir
     path = cache_path(name, axis, duration, seeds, cache_dir)
     if not refresh and os.path.isfile(path):
@@ -177,6 +215,25 @@ def records(name: str, axis: str, duration: float | None = None, seeds=None,
     return rec
 
 
+def sampled_records(name: str, axis: str, duration: float | None = None, seeds=None,
+                    cache_dir: str | None = None, refresh: bool = False) -> Records:
+    """The ``axis`` rows of a sampled set: every axis's scenarios simulated as one batched,
+    cached sweep (fdi/scenarios/sweep.py), ``duration`` [s] overriding the set's."""
+    from acsflow.fdi.scenarios import envelope, sweep
+
+    if axis not in plant.AXES:
+        raise ValueError(f"unknown axis {axis!r} (choose from {', '.join(plant.AXES)})")
+    pairs = sampled_scenarios(name, seeds, duration / 60.0 if duration else None)
+    duration_min = float(duration / 60.0 if duration else _spec(name)["duration_min"])
+    sw = sweep.simulate(envelope.AXIS_DIAGRAM, envelope.batch_overrides([s for _, s in pairs]),
+                        duration_min * 60.0, signals=SAMPLED_SIGNALS, cache_dir=cache_dir,
+                        label=f"training_{name}", refresh=refresh)
+    rows = np.array([s.axis == axis for _, s in pairs])
+    cs = [_sampled_case(seed, s) for seed, s in pairs if s.axis == axis]
+    return Records(sw["clipped_avg.y"][rows], sw["torque_avg.y"][rows], sw["wheel.speed"][rows],
+                   sw["setpoint.angle"][rows], cs, sw.sample_s)
+
+
 def dataset(axis: str, name: str = "thesis", exo_input: str = "command",
             duration: float | None = None,
             seeds=None, cache_dir: str | None = None,
@@ -189,6 +246,12 @@ def describe(name: str, axis: str, exo_input: str, duration: float | None = None
              seeds=None) -> str:
     cs = cases(name, seeds)
     spec = _spec(name)
+    if spec.get("sampled"):
+        mine = [c for c in cs if c["axis"] == axis]
+        return (f"{name} (fdi/scenarios/envelope.yaml sampled on {spec['diagram']}, axis "
+                f"{axis}, {len(mine)} runs of "
+                f"{(duration / 60.0 if duration else spec['duration_min']):g} min, seeds "
+                f"{sorted({c['seed'] for c in mine})}; observer input {exo_input})")
     return (f"{name} ({spec['diagram']}, axis {axis}, {len(cs)} runs: omega0 "
             f"{list(spec['omega0'])} rad/s x {list(spec['temperature_c'])} degC x seeds "
             f"{sorted({c['seed'] for c in cs})}"

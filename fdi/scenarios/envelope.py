@@ -19,10 +19,13 @@ import numpy as np
 
 from acsflow.fdi.plant import AXES, INERTIA, kd
 from acsflow.runtime.errors import DiagramError, Where
+from acsflow.runtime.manifest import REPO
 from acsflow.runtime.yamlfile import load_yaml
 
 ENVELOPE_FILE = os.path.join(os.path.dirname(os.path.abspath(__file__)), "envelope.yaml")
 """The committed envelope (issue #15)."""
+AXIS_DIAGRAM = os.path.join(REPO, "diagrams", "fdi", "envelope_axis.yaml")
+"""The one-axis diagram a scenario's :meth:`Scenario.axis_overrides` are for."""
 NOMINAL_SIGMA = 5.68e-5
 """Eq 2.34's disturbance standard deviation, N·m."""
 
@@ -220,3 +223,19 @@ def sample(env: Envelope, n: int, seed: int = 0, axes=None) -> list[Scenario]:
             sigma_factor=float(rng.uniform(*env.sigma_factor)),
             momentum_dump=env.momentum_dump))
     return out
+
+
+def batch_overrides(scenarios: list[Scenario]) -> list[dict]:
+    """The scenarios' overrides with their setpoint schedules padded to one length (a
+    batched run needs equal shapes): padding changes lie beyond any run (1e9 min) and
+    repeat the last setpoint."""
+    cases = [s.axis_overrides() for s in scenarios]
+    n = max(len(c["changes_min"]) for c in cases)
+    for c in cases:
+        last = c["changes_deg"][-1] if c["changes_deg"] else c["setpoint_deg"]
+        pad = n - len(c["changes_min"])
+        c["changes_min"] = list(c["changes_min"]) + [1e9 + i for i in range(pad)]
+        c["changes_deg"] = list(c["changes_deg"]) + [last] * pad
+        for key in ("vbus_faults", "current_faults"):
+            c[key] = [list(r) for r in c[key]]
+    return cases

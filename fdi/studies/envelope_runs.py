@@ -9,35 +9,16 @@ residuals are computed offline from them, the same arithmetic as the detector bl
 
 from __future__ import annotations
 
-import os
-
 import numpy as np
 
-from acsflow.fdi.scenarios.envelope import Scenario, sample
+from acsflow.fdi.scenarios.envelope import AXIS_DIAGRAM, Scenario, batch_overrides, sample
 from acsflow.fdi.scenarios.sweep import simulate as sweep_simulate
-from acsflow.runtime.manifest import REPO
 
-DIAGRAM = os.path.join(REPO, "diagrams", "fdi", "envelope_axis.yaml")
+DIAGRAM = AXIS_DIAGRAM
 SIGNALS = ("command_avg.y", "clipped_avg.y", "torque_avg.y", "wheel.speed", "setpoint.angle",
            "body.angle", "dump.torque")
 FAULT_SIGNALS = SIGNALS + ("wheel.current", "faults.v_bus", "faults.i_max")
 """The fault runs also keep what tells when a fault takes effect (envelope_eval)."""
-
-
-def batch_overrides(scenarios: list[Scenario]) -> list[dict]:
-    """The scenarios' overrides with their setpoint schedules padded to one length (a
-    batched run needs equal shapes): padding changes lie beyond any run (1e9 min) and
-    repeat the last setpoint."""
-    cases = [s.axis_overrides() for s in scenarios]
-    n = max(len(c["changes_min"]) for c in cases)
-    for c in cases:
-        last = c["changes_deg"][-1] if c["changes_deg"] else c["setpoint_deg"]
-        pad = n - len(c["changes_min"])
-        c["changes_min"] = list(c["changes_min"]) + [1e9 + i for i in range(pad)]
-        c["changes_deg"] = list(c["changes_deg"]) + [last] * pad
-        for key in ("vbus_faults", "current_faults"):
-            c[key] = [list(r) for r in c[key]]
-    return cases
 
 
 def simulate(scenarios: list[Scenario], duration_min: float, label: str = "envelope",

@@ -82,10 +82,11 @@ def residual_of(name: str, axis: str, command, torque, speed, temperature_c,
     (diagrams/fdi/envelope_axis.yaml), so each detector's generator runs here on the
     records with the arithmetic of its block (diagrams/fdi/detectors/NAME.yaml): physics
     :func:`fdi.observers.physics.residual_records` (PhysicsWheelObserver; ``known``: temperature
-    telemetered), atdnn the batched recall of fdi/observers/recall.py (ATDNNObserver), linear the
-    averaged model of fdi/observers/linear.py (LinearWheelObserver) on the referenced clipped
-    command, baseline the referenced command [V] (TrimReference). [To be moved into the
-    loop: a detector slot in envelope_axis.yaml.]"""
+    telemetered), atdnn and atdnn_envelope (models/AXIS.npz, AXIS_envelope.npz; the latter
+    on the clipped command) the batched recall of fdi/observers/recall.py (ATDNNObserver),
+    linear the averaged model of fdi/observers/linear.py (LinearWheelObserver) on the
+    referenced clipped command, baseline the referenced command [V] (TrimReference). [To be
+    moved into the loop: a detector slot in envelope_axis.yaml.]"""
     from acsflow.fdi.observers import inputs
 
     command, torque = np.asarray(command, float), np.asarray(torque, float)
@@ -97,12 +98,14 @@ def residual_of(name: str, axis: str, command, torque, speed, temperature_c,
                                         temperature_known=known)
     if name == "baseline":
         return inputs.exo("referenced", command, speed, temps)[..., 0]
-    if name == "atdnn":
+    if name in ("atdnn", "atdnn_envelope"):
+        from acsflow.fdi.observers.detectors import COMMAND_INPUT, TRAINED
         from acsflow.fdi.observers.model import load_model
         from acsflow.fdi.observers.recall import recall
 
-        model = load_model(os.path.join(MODELS, f"{axis}.npz"))
-        x = inputs.exo(model.exo_input, command, speed, temps)
+        model = load_model(os.path.join(MODELS, TRAINED[name].format(axis=axis)))
+        u = clipped if COMMAND_INPUT.get(name) == "clipped" else command
+        x = inputs.exo(model.exo_input, u, speed, temps)
         return torque - recall(model, x, exo0=model.u0)
     if name == "linear":
         import control
@@ -114,7 +117,8 @@ def residual_of(name: str, axis: str, command, torque, speed, temperature_c,
         num, den = (np.asarray(v[0][0], float) for v in (tf.num, tf.den))
         return torque - lfilter(num, den, inputs.exo("referenced", clipped, speed, temps)[..., 0],
                                 axis=-1)
-    raise ValueError(f"unknown detector {name!r} (physics, atdnn, linear, baseline)")
+    raise ValueError(f"unknown detector {name!r} (physics, atdnn, atdnn_envelope, linear, "
+                     "baseline)")
 
 
 def residuals(name: str, scenarios, sw, known: bool = True) -> np.ndarray:
@@ -160,13 +164,15 @@ def envelope_cusum(name: str, axis: str) -> tuple[Thresholds, float]:
 
 def thresholds(name: str, axis: str, rule: str = "rule") -> Thresholds:
     """``name``'s curves: the physics detector's (20-min rule or CUSUM), a rival's
-    committed ones, or with ``@env`` a rival's redesigned on the envelope runs."""
+    committed ones (atdnn_envelope's: designed on the envelope runs, fdi/studies/
+    atdnn_envelope.py), or with ``@env`` a rival's redesigned on the envelope runs."""
     if name.endswith("@env"):
         return envelope_curves(name.removesuffix("@env"), axis)
     if name == "physics":
         return Thresholds.load(os.path.join(
             MODELS, "physics_thresholds.npz" if rule == "rule" else "physics_cusum_thresholds.npz"))
-    suffix = {"atdnn": "", "linear": "_linear", "baseline": "_baseline"}[name]
+    suffix = {"atdnn": "", "atdnn_envelope": "_envelope", "linear": "_linear",
+              "baseline": "_baseline"}[name]
     return Thresholds.load(os.path.join(MODELS, f"{axis}{suffix}_thresholds.npz"))
 
 
@@ -306,11 +312,25 @@ def fault_class(s) -> str:
     return f"1->{c[2]:g} A{at}" if c[0] < 1e9 else "none"
 
 
+NAMES = ("physics", "atdnn", "atdnn_envelope", "linear", "baseline", "atdnn@env", "linear@env",
+         "baseline@env")
+"""Every detector the study scores (a CUSUM too for physics, atdnn_envelope and the @env)."""
+
+
+def _with_cusum(name: str) -> bool:
+    return name.endswith("@env") or name == "atdnn_envelope"
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", default="2", help="unseen fault-free seeds, comma-separated")
+    ap.add_argument("--detectors", default=",".join(NAMES),
+                    help=f"comma-separated, of {', '.join(NAMES)}")
     a = ap.parse_args(argv)
-    names = ("physics", "atdnn", "linear", "baseline", "atdnn@env", "linear@env", "baseline@env")
+    names = tuple(a.detectors.split(","))
+    unknown = [n for n in names if n not in NAMES]
+    if unknown:
+        ap.error(f"--detectors: unknown {', '.join(unknown)} (choose from {', '.join(NAMES)})")
     print("== steady-state gain (estimate / healthy torque) over speeds x temps x loads ==")
     for name in names:
         if name.startswith("baseline") or "@" in name:
@@ -327,12 +347,12 @@ def main(argv=None) -> int:
             line = (f"seed {seed} {name:9s} {hours:.0f} axis-h: 20-min rule false-alarm runs "
                     f"{fa.sum()}/{len(sc)}, excursion/band {excursion(name, sc, sw, r):.2f} "
                     f"(after 30 min {excursion(name, sc, sw, r, 30.0):.2f})")
-            if name in ("physics", "atdnn", "linear"):
+            if name in ("physics", "atdnn", "atdnn_envelope", "linear"):
                 since = since_change_records(sw["setpoint.angle"], sw.sample_s)
                 load = moving_average_records(sw["torque_avg.y"], 250)[since >= 30.0]
                 line += (f", load gain pooled {closed_loop_gain(name, sc, sw, r, pooled=True):.3f}"
                          f" (the wheel's 25-min load: {np.sqrt(np.mean(load ** 2)):.1e} N*m rms)")
-            if name.endswith("@env"):
+            if _with_cusum(name):
                 line += f"; CUSUM false-alarm runs {decide(name, 'cusum', sc, sw, r).any(1).sum()}"
             if name == "physics":
                 fc = decide(name, "cusum", sc, sw, r).any(1)
@@ -358,7 +378,7 @@ def main(argv=None) -> int:
         for name in names:
             r = residuals(name, sc, sw)
             cols[f"{name} rule"] = score(decide(name, "rule", sc, sw, r), sw.time_min, acts)
-            if name == "physics" or name.endswith("@env"):
+            if name == "physics" or _with_cusum(name):
                 cols[f"{name} cusum"] = score(decide(name, "cusum", sc, sw, r), sw.time_min, acts)
             if name == "physics":
                 ru = residuals(name, sc, sw, known=False)
