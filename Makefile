@@ -5,7 +5,7 @@ BIN     = $(VENV)/bin
 STAMP   = $(VENV)/.installed-stamp
 OUT    ?= out
 
-.PHONY: demo test bench results models envelope lint clean
+.PHONY: demo test bench results models envelope atdnn-envelope lint clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -62,6 +62,22 @@ results: $(STAMP)
 envelope: $(STAMP)
 	$(BIN)/python -m acsflow.fdi.studies.physics_design
 	$(BIN)/python -m acsflow.fdi.studies.envelope_scores --seeds 2,4
+
+# The ATDNN trained over the operating envelope (docs/envelope.md section 6, detector
+# atdnn_envelope): the thesis's 6x3x1 network on the envelope_sampled data set (fdi/scenarios/
+# envelope.yaml's sampler, seeds 5-6: loads, slews both ways, speeds of either sign, 0-40 degC;
+# simulated once into out/data/), Adam with the healthy wheel's steady law in the loss, 2
+# restarts -> models/AXIS_envelope.npz; then its curves from the envelope design runs (seed 1)
+# -> models/AXIS_envelope_thresholds.npz. About 10 min per axis on 2 shared cores.
+atdnn-envelope: $(STAMP)
+	for axis in roll pitch yaw; do \
+	  $(BIN)/acsflow fdi train --axis $$axis --data envelope_sampled --input referenced \
+	    --restarts 2 --iters 1500 --seed 0 --steady-weight 1e4 --quiet \
+	    --out models/$${axis}_envelope.npz || exit 1; \
+	  $(BIN)/python -c "from acsflow.fdi.observers.model import load_model as m; \
+	    print(m('models/$${axis}_envelope.npz').describe())" > models/$${axis}_envelope.txt || exit 1; \
+	done
+	$(BIN)/python -m acsflow.fdi.studies.atdnn_envelope
 
 lint: $(STAMP)
 	$(BIN)/ruff check blocks runtime fdi acsflow tests

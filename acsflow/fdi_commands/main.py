@@ -25,10 +25,22 @@ def _error(message: str):
 
 
 # ----- train -----
+STEADY_LOADS = (-1e-4, -5e-5, -2e-5, -1e-5, 0.0, 1e-5, 2e-5, 5e-5, 1e-4)
+"""Sustained loads on the healthy wheel [N·m] whose steady torque ``--steady-weight``
+holds the network to (the envelope's ±1e-4 N·m, fdi/scenarios/envelope.yaml)."""
+
+
 def cmd_train(args) -> int:
+    from acsflow.fdi import plant
     from acsflow.fdi.observers.detectors import STEADY_LEVELS_V, steady_gain
     from acsflow.fdi.observers.model import save_model
-    from acsflow.fdi.observers.train import AdamConfig, NetConfig, ThesisConfig, train
+    from acsflow.fdi.observers.train import (
+        AdamConfig,
+        NetConfig,
+        ThesisConfig,
+        train,
+        wheel_law_points,
+    )
     from acsflow.fdi.scenarios import datasets
 
     out = args.out or os.path.join("models", f"{args.axis}.npz")
@@ -48,7 +60,14 @@ def cmd_train(args) -> int:
         config = ThesisConfig(epochs=args.epochs)
         total = args.epochs
     else:
-        config = AdamConfig(iters=args.iters, val_every=min(100, args.iters))
+        steady = ()
+        if args.steady_weight:
+            if args.steady_weight < 0 or args.input != "referenced":
+                raise _error(f"--steady-weight {args.steady_weight:g}: needs a weight >= 0 "
+                             "and --input referenced (the law's input)")
+            steady = wheel_law_points(STEADY_LOADS, plant.torque_per_volt())
+        config = AdamConfig(iters=args.iters, val_every=min(100, args.iters), steady=steady,
+                            steady_weight=args.steady_weight)
         total = args.iters
     description = datasets.describe(args.data, args.axis, args.input, args.duration)
     if held is not None:
@@ -149,6 +168,10 @@ def add_fdi_commands(subparsers) -> None:
     p.add_argument("--restarts", type=int, default=4)
     p.add_argument("--iters", type=int, default=1500, help="Adam iterations per restart")
     p.add_argument("--epochs", type=int, default=20, help="thesis-recipe epochs per restart")
+    p.add_argument("--steady-weight", type=float, default=0.0,
+                   help="Adam, input referenced: weight of the healthy wheel's steady law "
+                        "(torque = -k_t*G_d * referenced command under sustained loads up to "
+                        "+-1e-4 N*m) in the loss (0: off, the thesis models)")
     p.add_argument("--u-lag", type=int, choices=(0, 1), default=0,
                    help="0: the network reads u(t) (reference 2.5); 1: u(t-1) as in the thesis")
     p.add_argument("--seed", type=int, default=0, help="first restart's seed")

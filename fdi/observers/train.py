@@ -18,7 +18,7 @@ import queue as queue_mod
 import time
 from collections import deque
 from concurrent.futures import ProcessPoolExecutor
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 
 import numpy as np
 import torch
@@ -68,6 +68,8 @@ class AdamConfig:
     parallel_weight: float = 0.0  # weight of the recurrent (parallel-mode) MSE in the loss
     detach_every: int = 50  # truncated BPTT length for the recurrent loss [samples]
     val_every: int = 100  # recurrent validation (and checkpoint) interval [iterations]
+    steady: tuple = ()  # steady points ((u..., y), ...) in physical units: the known law
+    steady_weight: float = 0.0  # weight of their static MSE in the loss (0: off)
     goal: float = 0.0
     w_range: float = 0.5
     tau_init: tuple[float, float] = (0.0, 5.0)
@@ -229,10 +231,13 @@ def _run_adam(net_cfg: NetConfig, cfg: AdamConfig, seqs_n, val_n, seed, report):
     opt = torch.optim.Adam([{"params": net.weight_params(), "lr": cfg.lr_w},
                             {"params": list(net.delays), "lr": cfg.lr_tau}])
     curve, best = [], (np.inf, net.flat(), 0)
+    steady = torch.as_tensor(np.asarray(cfg.steady, np.float64).reshape(-1, 2 + net.spec.n_extra))
     for it in range(1, cfg.iters + 1):
         opt.zero_grad()
         loss = sum(((net.series(x, x0) - y) ** 2).sum()
                    for (x, x0), (_, y) in zip(ins, tens, strict=True)) / n_all
+        if cfg.steady_weight > 0:
+            loss = loss + cfg.steady_weight * steady_mse(net, steady)
         if cfg.parallel_weight > 0:
             rec = sum(((net.parallel(e, y0=y[:, 0], detach_every=cfg.detach_every) - y) ** 2).sum()
                       for e, y in tens) / n_all
@@ -252,6 +257,33 @@ def _run_adam(net_cfg: NetConfig, cfg: AdamConfig, seqs_n, val_n, seed, report):
     net.set_flat_(best[1])
     return RunResult(seed, best[1].numpy(), series_mse(net, tens), best[0], curve,
                      time.perf_counter() - t0, {"best_iter": best[2]})
+
+
+STEADY_ITERATIONS = 200
+"""Fixed-point iterations of :func:`steady_mse` (the recall's steady state, unrolled)."""
+
+
+def steady_mse(net: ATDNN, points: torch.Tensor,
+               iterations: int = STEADY_ITERATIONS) -> torch.Tensor:
+    """MSE of the recurrent network's steady state at steady points (P, E + 1), normalised
+    rows (exogenous inputs..., y). An input held for ever makes every delay irrelevant: the
+    network is the static map y ↦ f(u, y) (its layers' static responses), and the recall
+    settles at its fixed point, found here by ``iterations`` steps from y (differentiable).
+    Zero: the recurrent steady-state gain is the law the points come from (the healthy
+    wheel's k_t·G_d under a sustained load). The static error f(u, y) − y alone is not
+    enough: the fixed point moves by it over 1 − ∂f/∂y, ~5x for a lag of 0.8 per sample."""
+    exo, target = points[:, :-1], points[:, -1]
+    y = target
+    for _ in range(iterations):
+        x0 = net._row(exo, y)
+        y = net._act(len(net.weights) - 1, net.pre_history(x0)[-1] @ net.weights[-1].T)[:, 0]
+    return ((y - target) ** 2).mean()
+
+
+def wheel_law_points(loads, torque_per_volt: float) -> tuple:
+    """Steady points ((u, y), ...) of the 'referenced' input for sustained loads [N·m] on a
+    healthy wheel: u = load / (k_t·G_d) [V] above the trim, y = −load [N·m]."""
+    return tuple((float(load) / torque_per_volt, -float(load)) for load in loads)
 
 
 def _new_net(c: NetConfig) -> ATDNN:
@@ -350,7 +382,12 @@ def train(data, val=None, method: str = "adam", net: NetConfig | None = None,
     seqs_n = scale(seqs, in_norm, out_norm)
     val_n = scale(as_sequences(val), in_norm, out_norm) if val is not None else seqs_n
     seeds = list(range(seed, seed + restarts))
-    runs = _restarts(method, net, config, seqs_n, val_n, seeds, n_jobs, progress)
+    run_cfg = config
+    if isinstance(config, AdamConfig) and config.steady:  # the points, normalised
+        pts = np.asarray(config.steady, np.float64)
+        pts = np.column_stack([in_norm.apply(pts[:, :-1]), out_norm.apply(pts[:, -1:])])
+        run_cfg = replace(config, steady=tuple(map(tuple, pts)))
+    runs = _restarts(method, net, run_cfg, seqs_n, val_n, seeds, n_jobs, progress)
     meta = {
         "method": method, "config": asdict(config), "net": asdict(net), "seeds": seeds,
         "data": data_description, "samples": int(sum(y.size for _, y in seqs)),

@@ -135,3 +135,34 @@ def test_averaging_wins_when_runs_scatter_around_one_network():
     assert choice == "average" and v_avg < 1e-20 < v_best
     assert np.allclose(np.concatenate([w.ravel() for w in model.weights]),
                        np.concatenate([w.detach().numpy().ravel() for w in true.weights]))
+
+
+def test_steady_mse_is_the_recalls_steady_state_error():
+    """steady_mse at a point = (recall's steady estimate under the point's input held for
+    ever − y)²: the delays play no part once everything is constant."""
+    from acsflow.fdi.observers.train import steady_mse, wheel_law_points
+
+    net = ATDNN((6, 3, 1), u_lag=0).init_(2, 0.5, (0.0, 20.0))
+    pts = np.array([[0.3, -0.1], [-0.5, 0.2]])
+    held = recall(net.to_model(), np.repeat(pts[:, :1], 600, 1), y0=pts[:, 1])[:, -1]
+    with torch.no_grad():
+        got = float(steady_mse(net, torch.as_tensor(pts)))
+    assert got == pytest.approx(np.mean((held - pts[:, 1]) ** 2), rel=1e-6)
+    assert wheel_law_points((1e-4, -5e-5), 0.005) == ((0.02, -1e-4), (-0.01, 5e-5))
+
+
+def test_steady_weight_pins_the_recurrent_steady_gain():
+    """The plant's steady law y = tanh(1.5 u) given as steady points: with the constraint
+    the trained network's recurrent steady state under held inputs is the law's."""
+    u, y = _plant(400)
+    levels = np.array([-0.3, -0.1, 0.1, 0.3])
+    steady = tuple((float(v), float(np.tanh(1.5 * v))) for v in levels)
+    errs = []
+    for weight in (0.0, 100.0):
+        res = train((u, y), method="adam", restarts=1, n_jobs=1, normalise=False,
+                    net=NetConfig(u_lag=1), config=AdamConfig(iters=600, val_every=100,
+                                                              steady=steady,
+                                                              steady_weight=weight))
+        held = recall(res.model, np.repeat(levels[:, None], 300, 1), y0=0.0)[:, -1]
+        errs.append(np.max(np.abs(held - np.tanh(1.5 * levels))))
+    assert errs[1] < 0.01 and errs[1] < 0.5 * errs[0], errs
