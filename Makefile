@@ -72,7 +72,7 @@ envelope: $(STAMP)
 atdnn-envelope: $(STAMP)
 	for axis in roll pitch yaw; do \
 	  $(BIN)/acsflow fdi train --axis $$axis --data envelope_sampled --input referenced \
-	    --restarts 2 --iters 1500 --seed 0 --steady-weight 1e4 --quiet \
+	    --scaling symmetric --restarts 1 --iters 1000 --seed 0 --steady-weight 1e4 --quiet \
 	    --out models/$${axis}_envelope.npz || exit 1; \
 	  $(BIN)/python -c "from acsflow.fdi.observers.model import load_model as m; \
 	    print(m('models/$${axis}_envelope.npz').describe())" > models/$${axis}_envelope.txt || exit 1; \

@@ -85,6 +85,7 @@ def cmd_train(args) -> int:
     try:
         result = train(train_seqs, val=val_seqs, method=args.method, net=net, config=config,
                        restarts=args.restarts, seed=args.seed, n_jobs=args.n_jobs,
+                       normalise=True if args.scaling == "minmax" else args.scaling,
                        progress=progress, data_description=description)
     finally:
         bar.close()
@@ -168,6 +169,9 @@ def add_fdi_commands(subparsers) -> None:
     p.add_argument("--restarts", type=int, default=4)
     p.add_argument("--iters", type=int, default=1500, help="Adam iterations per restart")
     p.add_argument("--epochs", type=int, default=20, help="thesis-recipe epochs per restart")
+    p.add_argument("--scaling", choices=("minmax", "symmetric"), default="minmax",
+                   help="input/target scaling: min-max to [-1, 1] (the thesis models) or "
+                        "symmetric +-max|x| (zero stays zero; for the referenced input)")
     p.add_argument("--steady-weight", type=float, default=0.0,
                    help="Adam, input referenced: weight of the healthy wheel's steady law "
                         "(torque = -k_t*G_d * referenced command under sustained loads up to "

@@ -35,6 +35,20 @@ class MinMax:
         return MinMax(lo, hi)
 
     @staticmethod
+    def fit_symmetric(x, axis_channels: bool = True) -> MinMax:
+        """Factors lo = −max|x|, hi = +max|x|: zero stays zero. For signals whose
+        operating point is zero (the referenced command and the torque of a steady wheel):
+        a bias-free network is odd, so under min-max scaling the operating point sits off
+        its origin, where its fixed points lie on a line through the origin, not the
+        wheel's law (docs/envelope.md section 6)."""
+        x = np.asarray(x, np.float64)
+        if not axis_channels:
+            x = x[..., None]
+        top = np.abs(x.reshape(-1, x.shape[-1])).max(axis=0)
+        top = np.where(top > 0, top, 1.0)
+        return MinMax(-top, top)
+
+    @staticmethod
     def identity(channels: int) -> MinMax:
         """No scaling: lo = −1, hi = +1."""
         return MinMax(-np.ones(channels), np.ones(channels))

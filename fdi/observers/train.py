@@ -108,13 +108,20 @@ def as_sequences(data) -> list[tuple[np.ndarray, np.ndarray]]:
     return out
 
 
-def fit_norms(seqs, normalise: bool = True) -> tuple[MinMax, MinMax]:
-    """Min-max factors over all training sequences (identity when not ``normalise``)."""
+SCALINGS = ("minmax", "symmetric")
+
+
+def fit_norms(seqs, normalise: bool | str = True) -> tuple[MinMax, MinMax]:
+    """Scaling factors over all training sequences: min-max (``True`` or 'minmax'),
+    'symmetric' (±max|x|, zero stays zero: MinMax.fit_symmetric), identity when False."""
     E = seqs[0][0].shape[1]
     if not normalise:
         return MinMax.identity(E), MinMax.identity(1)
-    return (MinMax.fit(np.concatenate([e for e, _ in seqs])),
-            MinMax.fit(np.concatenate([y for _, y in seqs]), axis_channels=False))
+    if normalise not in (True, *SCALINGS):
+        raise ValueError(f"unknown scaling {normalise!r} (choose from {', '.join(SCALINGS)})")
+    fit = MinMax.fit_symmetric if normalise == "symmetric" else MinMax.fit
+    return (fit(np.concatenate([e for e, _ in seqs])),
+            fit(np.concatenate([y for _, y in seqs]), axis_channels=False))
 
 
 def scale(seqs, in_norm: MinMax, out_norm: MinMax):
@@ -259,7 +266,7 @@ def _run_adam(net_cfg: NetConfig, cfg: AdamConfig, seqs_n, val_n, seed, report):
                      time.perf_counter() - t0, {"best_iter": best[2]})
 
 
-STEADY_ITERATIONS = 200
+STEADY_ITERATIONS = 50
 """Fixed-point iterations of :func:`steady_mse` (the recall's steady state, unrolled)."""
 
 
@@ -366,7 +373,7 @@ def choose_final(net_cfg: NetConfig, runs: list[RunResult], val_n, fields: dict,
 
 def train(data, val=None, method: str = "adam", net: NetConfig | None = None,
           config: ThesisConfig | AdamConfig | None = None, restarts: int = 20, seed: int = 0,
-          n_jobs: int = 2, normalise: bool = True, progress=None,
+          n_jobs: int = 2, normalise: bool | str = True, progress=None,
           data_description: str = "") -> TrainResult:
     """Train ``restarts`` networks (seeds seed..seed+restarts−1) and return the chosen one.
 
@@ -391,6 +398,7 @@ def train(data, val=None, method: str = "adam", net: NetConfig | None = None,
     meta = {
         "method": method, "config": asdict(config), "net": asdict(net), "seeds": seeds,
         "data": data_description, "samples": int(sum(y.size for _, y in seqs)),
+        "scaling": "none" if not normalise else ("minmax" if normalise is True else normalise),
         "validation": "held-out" if val is not None else "training data",
         "runs": [{"seed": r.seed, "train_mse": r.train_mse, "val_mse": r.val_mse,
                   "seconds": round(r.seconds, 3), **r.info} for r in runs],

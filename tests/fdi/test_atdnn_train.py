@@ -166,3 +166,18 @@ def test_steady_weight_pins_the_recurrent_steady_gain():
         held = recall(res.model, np.repeat(levels[:, None], 300, 1), y0=0.0)[:, -1]
         errs.append(np.max(np.abs(held - np.tanh(1.5 * levels))))
     assert errs[1] < 0.01 and errs[1] < 0.5 * errs[0], errs
+
+
+def test_symmetric_scaling_keeps_zero_at_zero():
+    """'symmetric' maps ±max|x| to ±1 and 0 to 0 (the referenced command's operating
+    point); min-max maps 0 elsewhere; an unknown scaling is one line."""
+    from acsflow.fdi.observers.train import fit_norms
+
+    seqs = [(np.array([[-2.0], [0.5], [8.0]]), np.array([0.01, -0.04, 0.0]))]
+    i_n, o_n = fit_norms(seqs, "symmetric")
+    assert i_n.apply(np.array([[0.0], [8.0], [-8.0]]))[:, 0].tolist() == [0.0, 1.0, -1.0]
+    assert float(o_n.apply(np.array([[0.0]]))[0, 0]) == 0.0
+    assert float(o_n.apply(np.array([[0.04]]))[0, 0]) == 1.0
+    assert abs(float(fit_norms(seqs, True)[0].apply(np.array([[0.0]]))[0, 0])) > 0.5
+    with pytest.raises(ValueError, match="unknown scaling 'zscore'"):
+        fit_norms(seqs, "zscore")
