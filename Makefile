@@ -66,9 +66,9 @@ envelope: $(STAMP)
 # The ATDNN trained over the operating envelope (docs/envelope.md section 6, detector
 # atdnn_envelope): the thesis's 6x3x1 network on the envelope_sampled data set (fdi/scenarios/
 # envelope.yaml's sampler, seeds 5-6: loads, slews both ways, speeds of either sign, 0-40 degC;
-# simulated once into out/data/), Adam with the healthy wheel's steady law in the loss, 2
-# restarts -> models/AXIS_envelope.npz; then its curves from the envelope design runs (seed 1)
-# -> models/AXIS_envelope_thresholds.npz. About 10 min per axis on 2 shared cores.
+# simulated once into out/data/), symmetric scaling, Adam with the healthy wheel's steady law in
+# the loss, seed 0 -> models/AXIS_envelope.npz; then its curves from the envelope design runs (seed 1)
+# -> models/AXIS_envelope_thresholds.npz. About 7 min per axis on 2 shared cores.
 atdnn-envelope: $(STAMP)
 	for axis in roll pitch yaw; do \
 	  $(BIN)/acsflow fdi train --axis $$axis --data envelope_sampled --input referenced \
