@@ -49,6 +49,39 @@ def persisted(outside, start, t, persist_min):
     return ops.where(lasted >= persist_min * 60.0 - 1e-9, 1.0, 0.0)
 
 
+@ops.kernel_function
+def torque_deficit(r, upper, lower, scale):
+    """Estimated torque deficit [N·m] of a residual ``r``: its distance from the band's
+    centre (U + L)/2, times ``scale`` [N·m per residual unit: 1 for torque residuals,
+    k_t·G_d for the baseline's volts]."""
+    return np.abs(r - 0.5 * (upper + lower)) * scale
+
+
+@ops.kernel_function
+def severity_class(deficit, medium_at, large_at):
+    """1 small, 2 medium, 3 large for a torque ``deficit`` [N·m] against ``medium_at`` and
+    ``large_at`` [N·m] (docs/envelope.md: the rule and its calibration)."""
+    return ops.where(deficit >= large_at, 3.0, ops.where(deficit >= medium_at, 2.0, 1.0))
+
+
+SEVERITY_PARAMS = (
+    Param("scale", 1.0, unit="1", low=0.0, low_open=True,
+          doc="N*m per residual unit (k_t*G_d for a residual in V)"),
+    Param("medium_at", 2.0e-3, unit="N*m", low=0.0, low_open=True,
+          doc="torque deficit from which a fault is medium"),
+    Param("large_at", 6.0e-3, unit="N*m", low=0.0, low_open=True,
+          doc="torque deficit from which a fault is large"),
+)
+"""The severity class's parameters, shared by PersistenceDecision and CusumDecision."""
+
+
+def check_severity(values):
+    """check_values of a block with SEVERITY_PARAMS (None: fine)."""
+    if np.any(np.asarray(values["large_at"]) <= np.asarray(values["medium_at"])):
+        return "large_at must exceed medium_at"
+    return None
+
+
 def decide_records(outside: np.ndarray, time_s: np.ndarray, persist_min: float) -> np.ndarray:
     """(B, T) flags of PersistenceDecision for ``outside`` records (B, T) sampled at
     ``time_s`` (T,) [s]: the block's own functions stepped over the samples (threshold
@@ -329,20 +362,33 @@ class PersistenceDecision(Block):
     its band continuously for 20 minutes; shorter excursions are not false alarms. The flag
     is not latched: it drops when the residual returns inside the band (a fault removed).
 
+    It also reports the fault's severity (thesis section 3.3: "fault magnitude symptoms
+    such as small, medium, large"): the class of the torque deficit d = |r − (U + L)/2|·scale
+    [N·m] at the declaration (:func:`torque_deficit`, :func:`severity_class`), held while
+    the flag is up. The axis is the wheel the block sits on.
+
     Ports
     -----
     outside : in, float64 scalar (1.0 outside the band)
+    residual : in, float64 scalar, N*m (V for the baseline; the filtered residual)
+    upper : in, float64 scalar, unit of residual (the band's upper edge now)
+    lower : in, float64 scalar, unit of residual (its lower edge)
     flag : out, float64 scalar (1.0 while a fault is declared)
     onset_min : out, float64 scalar, min (start of the current excursion; -1 when inside)
+    severity : out, float64 scalar (0 none, 1 small, 2 medium, 3 large)
 
     State
     -----
-    start time of the current excursion [s] (-1 when inside the band).
+    start time of the current excursion [s] (-1 when inside the band), the class given
+    at the declaration (0 before it).
 
     Parameters
     ----------
     persist_min : float > 0, default 20.0, min
     period_s : float > 0, default 6.0, s
+    scale : float > 0, default 1.0, N*m per residual unit
+    medium_at : float > 0, default 2e-3, N*m (deficit from which a fault is medium)
+    large_at : float > medium_at, default 6e-3, N*m (deficit from which it is large)
     curves : file (threshold-curve .npz): sets persist_min
 
     Rate
@@ -351,42 +397,60 @@ class PersistenceDecision(Block):
 
     Feedthrough
     -----------
-    flag and onset_min depend on outside.
+    flag and onset_min depend on outside; severity on every input.
 
     Example
     -------
-    ``decision: {type: PersistenceDecision, params: {persist_min: 20.0}}``
+    ``decision: {type: PersistenceDecision, params: {persist_min: 20.0}}`` fed by a
+    ThresholdComparator's ``outside``, ``upper``, ``lower`` and the filtered residual.
     """
 
-    inputs = (In("outside", unit="1"),)
-    outputs = (Out("flag", unit="1"), Out("onset_min", unit="min"))
+    inputs = (In("outside", unit="1"), In("residual"), In("upper", unit="like:residual"),
+              In("lower", unit="like:residual"))
+    outputs = (Out("flag", unit="1", depends_on=("outside",)),
+               Out("onset_min", unit="min", depends_on=("outside",)),
+               Out("severity", unit="1"))
     params = (
         Param("persist_min", 20.0, unit="min", low=0.0, low_open=True,
               doc="required excursion length"),
         Param("period_s", 6.0, unit="s", low=0.0, low_open=True, doc="sample period"),
+        *SEVERITY_PARAMS,
     )
     files = (FileParam("curves", lambda path: {"persist_min": _meta(path, "persist_min")},
                        doc="threshold-curve file: its persist_min"),)
     rate = Rate.discrete("period_s")
 
     @classmethod
+    def check_values(cls, values):
+        return check_severity(values)
+
+    @classmethod
     def state_size(cls, values) -> int:
-        return 1
+        return 2
 
     @classmethod
     def initial_state(cls, values, batch) -> np.ndarray:
-        return np.full((batch, 1), NEVER)
+        out = np.zeros((batch, 2))
+        out[:, 0] = NEVER
+        return out
 
     @staticmethod
     def output(t, x, u, p):
         # Declared at (first sample outside) + persist_min, if still outside then.
         start = excursion_start(u.outside, x[0], t)
         flag = persisted(u.outside, start, t, p.persist_min)
-        return flag, ops.where(u.outside > 0.5, start / 60.0, NEVER)
+        cls = severity_class(torque_deficit(u.residual, u.upper, u.lower, p.scale),
+                             p.medium_at, p.large_at)
+        held = ops.where(flag > 0.5, ops.where(x[1] > 0.5, x[1], cls), 0.0)
+        return flag, ops.where(u.outside > 0.5, start / 60.0, NEVER), held
 
     @staticmethod
     def update(t, x, u, p, w):
-        return (excursion_start(u.outside, x[0], t),)
+        start = excursion_start(u.outside, x[0], t)
+        flag = persisted(u.outside, start, t, p.persist_min)
+        cls = severity_class(torque_deficit(u.residual, u.upper, u.lower, p.scale),
+                             p.medium_at, p.large_at)
+        return (start, ops.where(flag > 0.5, ops.where(x[1] > 0.5, x[1], cls), 0.0))
 
 
 BLOCKS = (MovingAverage, ThresholdComparator, PersistenceDecision)

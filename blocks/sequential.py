@@ -14,6 +14,7 @@ import numpy as np
 
 from acsflow.blocks import ops
 from acsflow.blocks._core import Block, In, Out, Param, Rate
+from acsflow.blocks.detection import SEVERITY_PARAMS, check_severity, severity_class
 
 
 @ops.kernel_function
@@ -45,10 +46,11 @@ class CusumDecision(Block):
       g > 0 on the alarming side: t − (n − 1)·period (−1 while no fault is declared);
     * ``shift``: the estimated mean shift in half-widths, the mean of z over that run
       (0 while no fault is declared);
-    * ``severity``: 1 small, 2 medium, 3 large by |shift| against ``medium_at`` and
-      ``large_at`` (0 while no fault is declared). **[R]** The thesis names the classes but
-      gives no boundaries; the defaults put a shift the band just contains (1 half-width)
-      in "small" and the 8 -> 3 V class of faults (tens of half-widths) in "large".
+    * ``severity``: 1 small, 2 medium, 3 large: the class of the torque deficit
+      |shift|·w·scale [N·m] against ``medium_at`` and ``large_at`` [N·m]
+      (blocks.detection.severity_class, the same rule as PersistenceDecision's; 0 while no
+      fault is declared). **[R]** The thesis names the classes but gives no boundaries;
+      docs/envelope.md calibrates them against fdi/scenarios/campaign.py's classes.
 
     Ports
     -----
@@ -70,8 +72,9 @@ class CusumDecision(Block):
     k : float >= 0, default 0.5, 1 (drift, half-widths: half the shift tuned for)
     h : float > 0, default 4.0, 1 (decision threshold, half-widths)
     cap : float >= 1, default 1.5, 1 (statistics capped at cap·h)
-    medium_at : float > 0, default 3.0, 1 (|shift| from which a fault is medium)
-    large_at : float > 0, default 10.0, 1 (|shift| from which a fault is large)
+    scale : float > 0, default 1.0, N*m per residual unit
+    medium_at : float > 0, default 2e-3, N*m (deficit from which a fault is medium)
+    large_at : float > medium_at, default 6e-3, N*m (deficit from which it is large)
     period_s : float > 0, default 6.0, s (sample period)
 
     Rate
@@ -99,17 +102,14 @@ class CusumDecision(Block):
         Param("k", 0.5, unit="1", low=0.0, doc="drift, band half-widths"),
         Param("h", 4.0, unit="1", low=0.0, low_open=True, doc="decision threshold"),
         Param("cap", 1.5, unit="1", low=1.0, doc="statistics capped at cap*h"),
-        Param("medium_at", 3.0, unit="1", low=0.0, low_open=True, doc="medium from |shift|"),
-        Param("large_at", 10.0, unit="1", low=0.0, low_open=True, doc="large from |shift|"),
+        *SEVERITY_PARAMS,
         Param("period_s", 6.0, unit="s", low=0.0, low_open=True, doc="sample period"),
     )
     rate = Rate.discrete("period_s")
 
     @classmethod
     def check_values(cls, values):
-        if np.any(np.asarray(values["large_at"]) <= np.asarray(values["medium_at"])):
-            return "large_at must exceed medium_at"
-        return None
+        return check_severity(values)
 
     @classmethod
     def state_size(cls, values) -> int:
@@ -141,7 +141,8 @@ class CusumDecision(Block):
         onset = ops.where(declared, (t - (n - 1.0) * p.period_s) / 60.0, -1.0)
         size = ops.where(up, sp, sm) / ops.where(n > 0.0, n, 1.0)
         shift = ops.where(declared, ops.where(up, size, -size), 0.0)
-        cls = ops.where(size >= p.large_at, 3.0, ops.where(size >= p.medium_at, 2.0, 1.0))
+        cls = severity_class(ops.where(size < 0.0, -size, size) * half * p.scale, p.medium_at,
+                             p.large_at)
         return flag, onset, shift, ops.where(declared, cls, 0.0)
 
 

@@ -36,6 +36,7 @@ outports:
   outside: outside.y
   flag: flag.y
   onset_min: onset.y
+  severity: severity.y   # 0 none, 1 small, 2 medium, 3 large
 blocks:
   command_split: {type: Demux}
   clipped_split: {type: Demux}
@@ -52,6 +53,7 @@ blocks:
   outside: {type: Mux}
   flag: {type: Mux}
   onset: {type: Mux}
+  severity: {type: Mux}
 connections:
   - command_split.x -> detect_roll.command
   - clipped_split.x -> detect_roll.clipped
@@ -65,6 +67,7 @@ connections:
   - detect_roll.outside -> outside.a
   - detect_roll.flag -> flag.a
   - detect_roll.onset_min -> onset.a
+  - detect_roll.severity -> severity.a
   - command_split.y -> detect_pitch.command
   - clipped_split.y -> detect_pitch.clipped
   - torque_split.y -> detect_pitch.torque
@@ -77,6 +80,7 @@ connections:
   - detect_pitch.outside -> outside.b
   - detect_pitch.flag -> flag.b
   - detect_pitch.onset_min -> onset.b
+  - detect_pitch.severity -> severity.b
   - command_split.z -> detect_yaw.command
   - clipped_split.z -> detect_yaw.clipped
   - torque_split.z -> detect_yaw.torque
@@ -89,5 +93,6 @@ connections:
   - detect_yaw.outside -> outside.c
   - detect_yaw.flag -> flag.c
   - detect_yaw.onset_min -> onset.c
+  - detect_yaw.severity -> severity.c
 simulation: {dt: 6.0, duration: 600.0, integrator: euler, seed: 0}
 log: {every: 6.0, signals: [residual.y, filtered.y, flag.y]}

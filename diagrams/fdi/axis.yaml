@@ -40,4 +40,4 @@ log:
   signals: [axis.angle, axis.setpoint, axis.command_avg, axis.torque_avg, axis.wheel_speed,
             axis/wheel.current, axis/faults.v_bus, axis/faults.i_max,
             detect.residual, detect.filtered, detect.upper, detect.lower, detect.outside,
-            detect.since_min, detect.flag, detect.onset_min]
+            detect.since_min, detect.flag, detect.onset_min, detect.severity]

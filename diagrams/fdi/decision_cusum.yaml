@@ -16,6 +16,9 @@ parameters:
   cap: 1.5              # statistics capped at cap*h
   sample_s: 6.0         # FDI sample period, s
   start_s: 6.0          # first sample, s
+  scale: 1.0            # N*m per residual unit
+  medium_at: 2.0e-3     # torque deficit of a medium fault, N*m (as decision.yaml)
+  large_at: 6.0e-3      # torque deficit of a large fault, N*m
 inports:
   residual: {to: [filter.u], value: 0.0}   # raw residual, N*m
   setpoint: {to: [band.setpoint], value: 0.0}               # the axis's setpoint, rad
@@ -32,7 +35,8 @@ blocks:
   filter: {type: MovingAverage, params: {curves: $curves, period_s: $sample_s, start_s: $start_s}}
   band:   {type: ThresholdComparator, params: {curves: $curves, period_s: $sample_s,
            start_s: $start_s}}
-  cusum:  {type: CusumDecision, params: {k: $k, h: $h, cap: $cap, period_s: $sample_s}}
+  cusum:  {type: CusumDecision, params: {k: $k, h: $h, cap: $cap, period_s: $sample_s,
+           scale: $scale, medium_at: $medium_at, large_at: $large_at}}
 connections:
   - filter.y -> band.residual
   - filter.y -> cusum.residual

@@ -86,4 +86,4 @@ log:
   every: 6.0              # 0.1 min, the thesis's sampling period
   signals: [acs.angle, acs.setpoint, acs.command_avg, acs.clipped_avg, acs.torque_avg, acs.wheel_speed,
             acs.wheel_current, acs.v_bus, acs.i_max, fdi.residual, fdi.filtered, fdi.upper,
-            fdi.lower, fdi.outside, fdi.flag, fdi.onset_min]
+            fdi.lower, fdi.outside, fdi.flag, fdi.onset_min, fdi.severity]

@@ -1,12 +1,11 @@
 """What a run's detectors decided, read from its logged signals (the blocks computed them).
 
 A detector (diagrams/fdi/detectors/*.yaml) logs its filtered residual, band, ``outside``,
-fault flag and the excursion's start (``onset_min``, PersistenceDecision); an
+fault flag, the excursion's start (``onset_min``) and the severity class (``severity``:
+0 none, 1 small, 2 medium, 3 large; the decision block's, PersistenceDecision or
+CusumDecision, from the torque deficit at the declaration); an
 :class:`AxisView` holds them as (B, T) records of one wheel: ``detect.*`` of
 diagrams/fdi/axis.yaml, or one component of the ``fdi.*`` 3-vectors of diagrams/fdi/acs.yaml.
-The magnitude class of a declaration comes from the filtered residual at the declaration,
-relative to the band (our choice): small < 10 x the band's half-width, medium < 100 x,
-large above.
 """
 
 from __future__ import annotations
@@ -18,14 +17,17 @@ import numpy as np
 from acsflow.fdi.plant import AXES
 from acsflow.fdi.signals import Sweep
 
-DETECT = ("filtered", "upper", "lower", "outside", "flag", "onset_min")
+DETECT = ("filtered", "upper", "lower", "outside", "flag", "onset_min", "severity")
+SEVERITY = {1: "small", 2: "medium", 3: "large"}
+"""The severity outport's classes."""
 """The outports of a detector a view reads."""
 
 
 @dataclass(frozen=True)
 class AxisView:
     """One wheel's decided records (B, T): filtered residual, band, outside (bool), flag
-    (bool), excursion start [min] (-1 inside the band); ``time_min`` (T,)."""
+    (bool), excursion start [min] (-1 inside the band), severity class (0-3);
+    ``time_min`` (T,)."""
 
     filtered: np.ndarray
     upper: np.ndarray
@@ -33,6 +35,7 @@ class AxisView:
     outside: np.ndarray
     flag: np.ndarray
     onset_min: np.ndarray
+    severity: np.ndarray
     time_min: np.ndarray
 
     def first_flag_min(self, after_min: float = 0.0) -> np.ndarray:
@@ -41,16 +44,14 @@ class AxisView:
         return np.where(hit.any(axis=-1), self.time_min[np.argmax(hit, axis=-1)], np.nan)
 
     def declared(self, b: int) -> list[dict]:
-        """Rising edges of the flag: declaration time, excursion start, magnitude class."""
+        """Rising edges of the flag: declaration time, excursion start, and the magnitude
+        class the block gave (its ``severity``)."""
         flag = self.flag[b]
         out = []
         for k in np.flatnonzero(flag & ~np.concatenate([[False], flag[:-1]])):
-            half = max(0.5 * (self.upper[b, k] - self.lower[b, k]), 1e-300)
-            mid = 0.5 * (self.upper[b, k] + self.lower[b, k])
-            level = abs(self.filtered[b, k] - mid) / half
-            size = "small" if level < 10 else "medium" if level < 100 else "large"
             out.append({"time_min": float(self.time_min[k]),
-                        "onset_min": float(self.onset_min[b, k]), "magnitude": size})
+                        "onset_min": float(self.onset_min[b, k]),
+                        "magnitude": SEVERITY.get(int(round(self.severity[b, k])))})
         return out
 
 
@@ -60,7 +61,7 @@ def view(sw, prefix: str = "detect.", component: int | None = None) -> AxisView:
     get = {k: sw[prefix + k] if component is None else sw[prefix + k][..., component]
            for k in DETECT}
     return AxisView(get["filtered"], get["upper"], get["lower"], get["outside"] > 0.5,
-                    get["flag"] > 0.5, get["onset_min"], sw.time_min)
+                    get["flag"] > 0.5, get["onset_min"], get["severity"], sw.time_min)
 
 
 def views(sw, prefix: str = "fdi.") -> dict[str, AxisView]:

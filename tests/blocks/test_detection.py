@@ -110,10 +110,14 @@ def test_threshold_feedthrough():
     assert moved["upper"] == {"setpoint"}
 
 
+QUIET = {"residual": 0.0, "upper": 1e-4, "lower": -1e-4}
+"""PersistenceDecision's band inputs with the residual at the band's centre (no deficit)."""
+
+
 def test_persistence_declares_after_exactly_twenty_minutes():
     h = BlockHarness(PersistenceDecision, persist_min=20.0, period_s=6.0)
     outside = [0.0] * 10 + [1.0] * 205
-    outs = run_discrete(h, [{"outside": v} for v in outside], 6.0)
+    outs = run_discrete(h, [{"outside": v, **QUIET} for v in outside], 6.0)
     flags = np.array([o["flag"] for o in outs])
     first = int(np.argmax(flags))
     assert (first - 10) * 6.0 == pytest.approx(1200.0)  # declared 20 min after the crossing
@@ -124,18 +128,21 @@ def test_persistence_declares_after_exactly_twenty_minutes():
 def test_persistence_resets_on_a_short_excursion_and_is_not_latched():
     h = BlockHarness(PersistenceDecision, persist_min=1.0, period_s=6.0)
     pattern = [1.0] * 5 + [0.0] + [1.0] * 11 + [0.0] * 2
-    flags = [o["flag"] for o in run_discrete(h, [{"outside": v} for v in pattern], 6.0)]
+    flags = [o["flag"] for o in run_discrete(h, [{"outside": v, **QUIET} for v in pattern], 6.0)]
     assert flags[:16] == [0.0] * 16          # 5 samples then a break: no flag
     assert flags[16] == 1.0                  # 10 samples after the restart = 60 s
     assert flags[17:] == [0.0, 0.0]          # back inside: flag drops
-    onset = run_discrete(h, [{"outside": 0.0}], 6.0)[0]["onset_min"]
+    onset = run_discrete(h, [{"outside": 0.0, **QUIET}], 6.0)[0]["onset_min"]
     assert onset == -1.0
 
 
 def test_persistence_feedthrough():
     h = BlockHarness(PersistenceDecision)
-    measured = h.feedthrough(1200.0, np.array([0.0]), outside=1.0)
-    assert measured == h.declared_feedthrough() == {"flag": {"outside"}, "onset_min": {"outside"}}
+    measured = h.feedthrough(1200.0, np.array([0.0, 0.0]), outside=1.0, **QUIET)
+    declared = h.declared_feedthrough()
+    assert measured["flag"] == declared["flag"] == {"outside"}
+    assert measured["onset_min"] == declared["onset_min"] == {"outside"}
+    assert measured["severity"] <= declared["severity"]
 
 
 # ----- one scenario compiled, a batch vectorised or scenario by scenario -----
@@ -168,11 +175,12 @@ def test_threshold_comparator_compiles_with_numba(t, x, inputs, check_numba):
 
 @pytest.mark.parametrize(
     ("t", "x", "outside"),
-    [(0.0, [NEVER], 0.0), (60.0, [NEVER], 1.0), (1200.0, [0.0], 1.0), (1200.0, [30.0], 1.0),
-     (1200.0, [0.0], 0.0)],
+    [(0.0, [NEVER, 0.0], 0.0), (60.0, [NEVER, 0.0], 1.0), (1200.0, [0.0, 0.0], 1.0),
+     (1200.0, [30.0, 0.0], 1.0), (1200.0, [0.0, 2.0], 1.0), (1200.0, [0.0, 0.0], 0.0)],
 )
 def test_persistence_compiles_with_numba(t, x, outside, check_numba):
-    check_numba(PersistenceDecision, {"persist_min": 20.0}, {"outside": outside}, x=x, t=t)
+    check_numba(PersistenceDecision, {"persist_min": 20.0},
+                {"outside": outside, "residual": 4e-3, "upper": 1e-4, "lower": -1e-4}, x=x, t=t)
 
 
 def test_batch_equals_three_scenarios(check_batch):
@@ -188,8 +196,9 @@ def test_batch_equals_three_scenarios(check_batch):
                     x=[[0.0, 0.0], [60.0, 0.0], [120.0, 0.0]], t=t)
     check_batch(PersistenceDecision, [{"persist_min": 20.0}, {"persist_min": 1.0},
                                       {"persist_min": 5.0}],
-                [{"outside": 1.0}, {"outside": 1.0}, {"outside": 0.0}],
-                x=[[0.0], [NEVER], [30.0]], t=1200.0)
+                [{"outside": 1.0, **QUIET}, {"outside": 1.0, "residual": 7e-3, "upper": 1e-4,
+                                               "lower": -1e-4}, {"outside": 0.0, **QUIET}],
+                x=[[0.0, 0.0], [NEVER, 0.0], [30.0, 1.0]], t=1200.0)
 
 
 def test_batched_runs_equal_three_single_runs():
@@ -204,7 +213,9 @@ def test_batched_runs_equal_three_single_runs():
           zip(rng.uniform(-3, 3, (n, 3)), np.repeat(rng.integers(0, 3, (n // 10, 3)), 10, 0),
               strict=True)]),
         (PersistenceDecision, [{"persist_min": m} for m in (0.5, 1.0, 2.0)],
-         [{"outside": v} for v in (rng.uniform(size=(n, 3)) < 0.8).astype(float)]),
+         [{"outside": v, "residual": r, "upper": np.full(3, 1e-4), "lower": np.full(3, -1e-4)}
+          for v, r in zip((rng.uniform(size=(n, 3)) < 0.8).astype(float),
+                          rng.uniform(-1e-2, 1e-2, (n, 3)), strict=True)]),
     ]
     for block, scen, steps in cases:
         hb = BlockHarness(block, scenarios=scen)
@@ -214,3 +225,28 @@ def test_batched_runs_equal_three_single_runs():
                                  [{k: v[b] for k, v in st.items()} for st in steps], 6.0)
             for k in alone[0]:
                 np.testing.assert_array_equal([o[k][b] for o in batched], [o[k] for o in alone])
+
+
+def test_severity_is_the_class_of_the_torque_deficit_at_the_declaration():
+    # band [-1e-4, 3e-4] (centre 1e-4); deficit d = |r - 1e-4|: classes at 2e-3 and 6e-3 N*m
+    h = BlockHarness(PersistenceDecision, persist_min=1.0, medium_at=2e-3, large_at=6e-3)
+    band = {"upper": 3e-4, "lower": -1e-4}
+    rs = [0.0] * 3 + [1e-4 + 3e-3] * 11 + [1e-4 + 9e-3] * 4 + [0.0] * 2
+    outs = run_discrete(h, [{"outside": float(r != 0.0), "residual": r, **band} for r in rs], 6.0)
+    sev = [o["severity"] for o in outs]
+    # declared at sample 3 + 10 (1 min after leaving the band) with d = 3e-3: medium, held
+    # while the flag is up though the deficit then grows to 9e-3; 0 once it drops
+    assert sev == [0.0] * 13 + [2.0] * 5 + [0.0] * 2
+    assert [o["flag"] for o in outs] == [0.0] * 13 + [1.0] * 5 + [0.0] * 2
+    # a declaration at the larger deficit is large; the baseline's volts scale by k_t*G_d
+    late = run_discrete(h, [{"outside": 1.0, "residual": 1e-4 + 9e-3, **band}] * 11, 6.0)
+    assert late[-1]["severity"] == 3.0
+    volts = BlockHarness(PersistenceDecision, persist_min=0.1, scale=5.51e-3)
+    one = run_discrete(volts, [{"outside": 1.0, "residual": 0.5, "upper": 0.01,
+                                "lower": -0.01}] * 2, 6.0)  # 0.5 V -> 2.76e-3 N*m
+    assert [o["severity"] for o in one] == [0.0, 2.0]
+
+
+def test_severity_bounds_are_checked():
+    with pytest.raises(ParamError, match="large_at must exceed medium_at"):
+        BlockHarness(PersistenceDecision, medium_at=5e-3, large_at=2e-3)

@@ -42,15 +42,22 @@ def test_constant_shift_alarms_after_ceil_h_over_excess_samples():
     assert all(o["flag"] == 0.0 and o["onset_min"] == -1.0 for o in outs[:first])
 
 
-def test_negative_shift_is_signed_and_classed():
+CLASSES = {"medium_at": 6e-6, "large_at": 2e-5}
+"""Torque deficits [N*m] of 3 and 10 half-widths of BAND."""
+
+
+def test_negative_shift_is_signed_and_classed_by_its_torque_deficit():
+    # deficit = |shift| * half-width: 20 x 2e-6 = 4e-5 N*m >= large_at
     zs = [0.0] * 5 + [-20.0] * 3
-    outs = run(BlockHarness(CusumDecision, k=0.5, h=4.0), zs)
+    outs = run(BlockHarness(CusumDecision, k=0.5, h=4.0, **CLASSES), zs)
     o = outs[5]  # one sample of -20 half-widths: g- = 19.5 >= 4 at once
     assert o["flag"] == 1.0 and o["shift"] == pytest.approx(-20.0) and o["severity"] == 3.0
-    small = run(BlockHarness(CusumDecision, k=0.5, h=4.0), [1.5] * 6)[-1]
-    assert small["flag"] == 1.0 and small["severity"] == 1.0
-    medium = run(BlockHarness(CusumDecision, k=0.5, h=4.0), [4.0] * 3)[-1]
-    assert medium["flag"] == 1.0 and medium["severity"] == 2.0
+    small = run(BlockHarness(CusumDecision, k=0.5, h=4.0, **CLASSES), [1.5] * 6)[-1]
+    assert small["flag"] == 1.0 and small["severity"] == 1.0  # 3e-6 N*m
+    medium = run(BlockHarness(CusumDecision, k=0.5, h=4.0, **CLASSES), [4.0] * 3)[-1]
+    assert medium["flag"] == 1.0 and medium["severity"] == 2.0  # 8e-6 N*m
+    scaled = run(BlockHarness(CusumDecision, k=0.5, h=4.0, scale=3.0, **CLASSES), [4.0] * 3)
+    assert scaled[-1]["severity"] == 3.0  # 2.4e-5 N*m per the residual's unit x 3
 
 
 def test_flag_drops_within_the_cap_after_removal():

@@ -166,6 +166,6 @@ def test_events_from_decision_rising_edges():
                                      [-1, -1, -1, 0.1, -1, -1, -1, -1]]), -1.0)
     onset[0, :2] = 0.0
     t = np.arange(8) * 0.1
-    dec = AxisView(flag * 1.0, flag * 1.0, flag * 0.0, flag, flag, onset, t)
+    dec = AxisView(flag * 1.0, flag * 1.0, flag * 0.0, flag, flag, onset, flag * 2.0, t)
     assert events_from_decision(dec, 0) == [(0.0, 0.0), (pytest.approx(0.4), 0.2)]
     assert events_from_decision(dec, 1) == [(pytest.approx(0.3), 0.1)]

@@ -29,7 +29,9 @@ def test_flags_of_logged_records_equal_the_blocks():
     persistence = BlockHarness(PersistenceDecision, persist_min=2.0)
     band = step_block(comparator, [{"residual": r, "setpoint": s}
                                    for r, s in zip(filtered, setpoint, strict=True)], sample_s)
-    decision = step_block(persistence, [{"outside": o["outside"]} for o in band], sample_s)
+    steps = [{"outside": o["outside"], "residual": r, "upper": o["upper"], "lower": o["lower"]}
+             for o, r in zip(band, filtered, strict=True)]
+    decision = step_block(persistence, steps, sample_s)
     since = np.array([o["since_min"] for o in band])
     time_s = np.arange(n) * sample_s
     got = th.flags(filtered[None], since[None], time_s)[0]

@@ -30,9 +30,10 @@ def test_match_counts_repeats_as_the_same_fault_and_others_as_false_alarms():
     assert [(d["axis"], d["time_min"]) for d in extra] == [("roll", 130.0), ("yaw", 300.0)]
 
 
-def _view(filtered, flag, onset, t):
+def _view(filtered, flag, onset, t, severity=None):
     up, lo = np.ones_like(filtered), -np.ones_like(filtered)
-    return views.AxisView(filtered, up, lo, np.abs(filtered) > 1, flag, onset, t)
+    severity = np.where(flag, 2.0, 0.0) if severity is None else severity
+    return views.AxisView(filtered, up, lo, np.abs(filtered) > 1, flag, onset, severity, t)
 
 
 def test_declared_gives_time_onset_and_magnitude_class():
@@ -42,7 +43,9 @@ def test_declared_gives_time_onset_and_magnitude_class():
     onset = np.where(t > 10.0, 10.1, -1.0)[None, :]  # PersistenceDecision's onset_min
     (d,) = _view(r, flag, onset, t).declared(0)
     assert abs(d["onset_min"] - 10.1) < 1e-9 and abs(d["time_min"] - 30.1) < 1e-9
-    assert d["magnitude"] == "medium"
+    assert d["magnitude"] == "medium"  # the block's severity outport (2) at the declaration
+    (d,) = _view(r, flag, onset, t, np.where(flag, 3.0, 0.0)).declared(0)
+    assert d["magnitude"] == "large"
     assert _view(r, flag, onset, t).first_flag_min(after_min=20.0)[0] == t[300]
 
 
@@ -60,7 +63,7 @@ def test_views_read_the_logged_detector_outputs_of_each_wheel(tmp_path):
     onset = np.where(flag > 0.5, np.where(np.arange(n)[None, :, None] < 450, 10.1, 30.1), -1.0)
     sig = {"fdi.filtered": 5.0 * flag, "fdi.upper": np.ones((1, n, 3)),
            "fdi.lower": -np.ones((1, n, 3)), "fdi.outside": flag, "fdi.flag": flag,
-           "fdi.onset_min": onset}
+           "fdi.onset_min": onset, "fdi.severity": 1.0 * flag}
     decided = views.views(Sweep(t * 60.0, sig, [{}], 6.0))
     got = scoring.declarations(decided, 0)
     assert [(d["axis"], round(d["time_min"], 1)) for d in got] == [("yaw", 30.1), ("roll", 50.1)]

@@ -26,11 +26,12 @@ outports:
   since_min: decision.since_min
   flag: decision.flag
   onset_min: decision.onset_min
+  severity: decision.severity   # 0 none, 1 small, 2 medium, 3 large
 blocks:
   speed_mean: {type: IntervalMean, params: {period_s: $sample_s, start_s: $start_s}}
   reference:  {type: TrimReference, params: {temperature_c: $temperature_c}}
   decision:   {type: ../decision.yaml, params: {curves: $curves, sample_s: $sample_s,
-               start_s: $start_s}}
+               start_s: $start_s, scale: 5.51e-3}}   # k_t*G_d, N*m/V: the deficit in N*m
 connections:
   - speed_mean.y -> reference.speed
   - reference.referenced -> decision.residual

@@ -32,6 +32,7 @@ outports:
   since_min: a.since_min
   flag: decision.flag
   onset_min: decision.onset_min
+  severity: decision.severity   # A's torque deficit at the declaration
 blocks:
   a: {type: $a_detector, params: {model: $model, curves: $curves, temperature_c: $temperature_c,
       sample_s: $sample_s, start_s: $start_s}}
@@ -43,5 +44,8 @@ connections:
   - a.outside -> both.a
   - b.outside -> both.b
   - both.y -> decision.outside
+  - a.filtered -> decision.residual
+  - a.upper -> decision.upper
+  - a.lower -> decision.lower
 simulation: {dt: 6.0, duration: 600.0, integrator: euler, seed: 0}
 log: {every: 6.0, signals: [a.residual, b.residual, both.y, decision.flag]}

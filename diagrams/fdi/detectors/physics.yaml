@@ -32,6 +32,7 @@ outports:
   outside: decision.outside
   flag: decision.flag
   onset_min: decision.onset_min
+  severity: decision.severity   # 0 none, 1 small, 2 medium, 3 large
 blocks:
   observer: {type: PhysicsWheelObserver, params: {model: $model, temperature_c: $temperature_c,
              temperature_known: $temperature_known, period_s: $sample_s, start_s: $start_s}}
