@@ -2,6 +2,12 @@
 
     acsflow fdi train-gru --axis yaw [--iters 800] [--out out/models/yaw_gru.npz]
     acsflow fdi campaign [--n 40] [--seed 1] [--detectors atdnn,linear,baseline[,gru]]
+    acsflow fdi campaign --envelope [--n 100] [--seed 1] [--batch 10] [--png docs/X.png]
+
+``--envelope``: the three-axis campaign over the operating envelope (issue #15,
+fdi/studies/envelope_campaign.py): 3000-min scenarios of diagrams/fdi/campaign.yaml, every
+detector x rule of fdi/studies/campaign_diagram.CHAINS in the loop beside one plant, batches
+cached (an interrupted run resumes); writes out/fdi/envelope_campaign_sSEED.md and the CSVs.
 
 The campaign draws random fault schedules (fdi/scenarios/campaign.py: axis, kind, magnitude, onset,
 duration, overlap) over random setpoints, wheel speeds and seeds, simulates every axis of
@@ -94,10 +100,34 @@ def markdown(scores, scenarios, checks, n_check: int) -> str:
     return "\n".join(lines)
 
 
+def cmd_envelope_campaign(args) -> int:
+    from acsflow.cli import CLIError
+    from acsflow.fdi.studies import envelope_campaign
+    from acsflow.runtime.results import atomic_write
+
+    if args.n < 1 or args.batch < 1:
+        raise CLIError("--n and --batch must be at least 1")
+    try:
+        text = envelope_campaign.report(args.n, args.seed, args.batch, args.out, args.png,
+                                        not args.quiet, args.minutes, args.done_only)
+    except ValueError as exc:
+        raise CLIError(str(exc)) from None
+    os.makedirs(args.out, exist_ok=True)
+    path = os.path.join(args.out, f"envelope_campaign_s{args.seed}.md")
+    atomic_write(path, lambda fh: fh.write(f"# Envelope campaign (seed {args.seed})\n\n"
+                                           f"{text}\n".encode()))
+    print(text)
+    print(f"wrote {path}")
+    return 0
+
+
 def cmd_campaign(args) -> int:
     from acsflow.cli import CLIError
     from acsflow.fdi.studies import one_axis
     from acsflow.runtime.results import atomic_write
+
+    if args.envelope:
+        return cmd_envelope_campaign(args)
 
     names = [x.strip() for x in args.detectors.split(",") if x.strip()]
     unknown = [x for x in names if not known(x)]
@@ -135,5 +165,13 @@ def add_campaign_commands(sub) -> None:
     p.add_argument("--models", default="models", help="folder with the ATDNN models")
     p.add_argument("--out", default=os.path.join("out", "fdi"), help="output folder")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--envelope", action="store_true",
+                   help="three-axis campaign over the operating envelope, every detector x rule")
+    p.add_argument("--batch", type=int, default=10, help="--envelope: scenarios per run")
+    p.add_argument("--minutes", type=float, default=None,
+                   help="--envelope: record length (default the envelope's 3000 min)")
+    p.add_argument("--png", default=None, help="--envelope: the delay / false-alarm plot")
+    p.add_argument("--done-only", action="store_true",
+                   help="--envelope: score the cached batches only (nothing simulated)")
     p.set_defaults(func=cmd_campaign)
 

@@ -13,8 +13,8 @@ parameters:
   sample_s: 6.0                             # FDI sample period (0.1 min), s
   start_s: 6.0                              # first sample, s
   scale: 1.0                                # N*m per residual unit (k_t*G_d for volts)
-  medium_at: 2.0e-3                         # torque deficit of a medium fault, N*m
-  large_at: 6.0e-3                          # torque deficit of a large fault, N*m
+  medium_at: 1.0e-3                         # torque deficit of a medium fault, N*m [R]
+  large_at: 8.0e-3                          # torque deficit of a large fault, N*m [R]
 inports:
   residual: {to: [filter.u], value: 0.0}    # raw residual, N*m (V for the baseline)
   setpoint: {to: [band.setpoint], value: 0.0}   # the axis's setpoint, rad

@@ -17,8 +17,8 @@ parameters:
   sample_s: 6.0         # FDI sample period, s
   start_s: 6.0          # first sample, s
   scale: 1.0            # N*m per residual unit
-  medium_at: 2.0e-3     # torque deficit of a medium fault, N*m (as decision.yaml)
-  large_at: 6.0e-3      # torque deficit of a large fault, N*m
+  medium_at: 1.0e-3     # torque deficit of a medium fault, N*m (as decision.yaml) [R]
+  large_at: 8.0e-3      # torque deficit of a large fault, N*m [R]
 inports:
   residual: {to: [filter.u], value: 0.0}   # raw residual, N*m
   setpoint: {to: [band.setpoint], value: 0.0}               # the axis's setpoint, rad

@@ -186,6 +186,8 @@ class Score:
     false_alarms_per_1000h: float
     isolation_accuracy: float
     magnitude_accuracy: float
+    isolation_errors: int = 0
+    """Declarations inside some fault's window on another wheel, none on their own."""
 
     def to_markdown(self) -> str:
         lines = ["| metric | value |", "|---|---|",
@@ -249,4 +251,4 @@ def score(scenarios: list[Scenario], declared, grace_min: float = 60.0) -> Score
     by_class = {key: (n, _ratio(len(d), n), *_stats(d)) for key, (n, d) in cells.items()}
     return Score(n_faults, _ratio(len(delays), n_faults), *_stats(delays), by_class,
                  false_alarms, free_min / 60.0, _ratio(1000.0 * false_alarms, free_min / 60.0),
-                 _ratio(isolated, in_time), _ratio(right, guessed))
+                 _ratio(isolated, in_time), _ratio(right, guessed), in_time - isolated)

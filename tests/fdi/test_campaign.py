@@ -147,6 +147,7 @@ def test_score_hand_built():
     assert sc.fault_free_hours == pytest.approx(free_h)
     assert sc.false_alarms_per_1000h == pytest.approx(3000 / free_h)
     assert sc.isolation_accuracy == pytest.approx(4 / 5)  # yaw at 320 is in roll's window
+    assert sc.isolation_errors == 1
     assert sc.magnitude_accuracy == pytest.approx(2 / 3)
     md = sc.to_markdown()
     assert "| detection rate | 0.750 |" in md and "| vbus | small | 1 | 1.000 | 10.0 |" in md

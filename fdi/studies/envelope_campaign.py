@@ -1,0 +1,305 @@
+"""The envelope campaign (issue #15): random three-axis envelope scenarios with overlapping
+faults, every detector x rule of diagrams/fdi/campaign.yaml decided in the loop, scored.
+
+Scenarios: fdi/scenarios/envelope_campaign.py. Runs: batches of ``batch`` scenarios of
+diagrams/fdi/campaign.yaml, each cached (fdi/scenarios/sweep.py, folder
+``$ACSFLOW_DATA/envelope_campaign``), so an interrupted campaign resumes at the next batch;
+each batch is reduced to a small :class:`BatchResult` (declarations per chain and what
+each fault did), cached beside it. Scores: fdi/decision/campaign_table.py.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from acsflow.fdi.plant import AXES
+from acsflow.fdi.scenarios import envelope
+from acsflow.fdi.scenarios import envelope_campaign as ec
+from acsflow.fdi.scenarios.sweep import CACHE_DIR, simulate
+from acsflow.fdi.studies import campaign_diagram as cd
+from acsflow.fdi.studies.attitude import SPEC_DEG, error_deg
+
+RUN_DIR = os.path.join(CACHE_DIR, "envelope_campaign")
+SUSTAINED_SAMPLES = 10
+"""A fault 'acts' when it acts on at least this many 6-s samples (1 min) [R] (as
+fdi/studies/envelope_scores.py)."""
+
+
+@dataclass(frozen=True)
+class FaultFate:
+    """What one fault did: first sample where it acts on the wheel (min, NaN: never),
+    acting samples, largest attitude error on its axis while applied (deg)."""
+
+    acts_min: float
+    acting_samples: int
+    max_error_deg: float
+
+    @property
+    def acts(self) -> bool:
+        return self.acting_samples >= SUSTAINED_SAMPLES
+
+    @property
+    def compensable(self) -> bool:
+        """The axis stayed within attitude.SPEC_DEG while the fault was applied (the
+        30 min after a setpoint change excepted)."""
+        return self.max_error_deg <= SPEC_DEG
+
+
+@dataclass(frozen=True)
+class BatchResult:
+    """Per scenario: ``declared[chain]`` = [(axis, time_min, onset_min, class or None,
+    torque deficit at the declaration [N·m])], ``fates`` one FaultFate per fault."""
+
+    declared: dict
+    fates: list
+
+    def to_json(self) -> str:
+        return json.dumps({"declared": self.declared,
+                           "fates": [[asdict(f) for f in fs] for fs in self.fates]})
+
+    @staticmethod
+    def from_json(text: str) -> BatchResult:
+        d = json.loads(text)
+        return BatchResult(d["declared"], [[FaultFate(**f) for f in fs] for fs in d["fates"]])
+
+
+def env_curve_files(folder: str = os.path.join(RUN_DIR, "curves")) -> dict:
+    """Write the @env chains' curves (envelope_scores.envelope_curves: the rival's residual
+    on the envelope design runs, the physics detector's recipe) and return
+    {(chain, axis): path}."""
+    from acsflow.fdi.studies.envelope_scores import envelope_curves
+
+    os.makedirs(folder, exist_ok=True)
+    out = {}
+    for c in cd.CHAINS:
+        if c.env_of is None:
+            continue
+        for a in AXES:
+            path = os.path.join(folder, f"{a}_{c.env_of}_env.npz")
+            envelope_curves(c.env_of, a).save(path)
+            out[(c.name, a)] = path
+    return out
+
+
+def acting(sw, b: int, axis: int, onset_min: float, removal_min: float) -> np.ndarray:
+    """Samples of scenario ``b`` in [onset, removal) where the fault acts on wheel
+    ``axis``: the current limit binds or the EMF headroom V_h <= 0 at a faulty bus
+    (blocks.wheel.EMFTorqueLimiting's own output)."""
+    from types import SimpleNamespace
+
+    from acsflow.blocks.wheel import EMFTorqueLimiting
+
+    p = SimpleNamespace(**{q.name: q.default for q in EMFTorqueLimiting.params})
+    speed, current = sw["acs.wheel_speed"][b, :, axis], sw["acs.wheel_current"][b, :, axis]
+    v_bus, i_max = sw["acs.v_bus"][b, :, axis], sw["acs.i_max"][b, :, axis]
+    v_h = EMFTorqueLimiting.output(0.0, None, SimpleNamespace(
+        speed=speed, current=current, v_bus=v_bus), p)[3]
+    on = (np.abs(current) >= 0.999 * i_max) | ((v_h <= 0.0) & (v_bus < 8.0))
+    t = sw.time_min
+    return on & (t >= onset_min) & (t < removal_min)
+
+
+def fates(sw, b: int, case: ec.Case) -> list[FaultFate]:
+    """Every fault of ``case`` (scenario ``b`` of the batch ``sw``)."""
+    from acsflow.blocks.detection import since_change_records
+
+    t = sw.time_min
+    err = np.abs(error_deg(sw["acs.angle"][b], sw["acs.setpoint"][b]))
+    out = []
+    for f in case.faults:
+        i = AXES.index(f.axis)
+        on = acting(sw, b, i, f.onset_min, f.removal_min)
+        since = since_change_records(sw["acs.setpoint"][b, :, i][None], sw.sample_s)[0]
+        held = (t >= f.onset_min) & (t < f.removal_min) & (since >= 30.0)
+        out.append(FaultFate(float(t[np.argmax(on)]) if on.any() else float("nan"),
+                             int(on.sum()), float(err[held, i].max()) if held.any() else 0.0))
+    return out
+
+
+def declarations(sw, b: int, chain: cd.Chain) -> list[list]:
+    """Rising edges of ``chain``'s flags in scenario ``b``: [axis, time_min, onset_min,
+    class (views.SEVERITY) or None, torque deficit at the declaration, N·m]."""
+    from acsflow.blocks.detection import torque_deficit
+    from acsflow.fdi.decision.views import SEVERITY
+
+    scale = 5.51e-3 if chain.detector.endswith("baseline.yaml") else 1.0  # the block's
+    out = []
+    for axis in AXES:
+        pre = cd.block(chain, axis) + "."
+        flag = sw[pre + "flag"][b] > 0.5
+        for k in np.flatnonzero(flag & ~np.concatenate([[False], flag[:-1]])):
+            d = torque_deficit(sw[pre + "filtered"][b, k], sw[pre + "upper"][b, k],
+                               sw[pre + "lower"][b, k], scale)
+            out.append([axis, float(sw.time_min[k]), float(sw[pre + "onset_min"][b, k]),
+                        SEVERITY.get(int(round(sw[pre + "severity"][b, k]))), float(d)])
+    return sorted(out, key=lambda d: d[1])
+
+
+def run_batch(cases: list[ec.Case], label: str, progress: bool = True,
+              duration_min: float | None = None) -> BatchResult:
+    """Simulate (or read from the cache) one batch and reduce it."""
+    over = ec.batch_overrides(cases)
+    env = cd.env_overrides(env_curve_files())
+    duration = duration_min or cases[0].duration_min
+    sw = simulate(cd.DIAGRAM, [{**o, **env} for o in over], 60.0 * duration,
+                  signals=cd.signals(), cache_dir=RUN_DIR, label=label, progress=progress)
+    declared = {c.name: [declarations(sw, b, c) for b in range(len(cases))] for c in cd.CHAINS}
+    return BatchResult(declared, [fates(sw, b, c) for b, c in enumerate(cases)])
+
+
+def campaign(n: int, seed: int, batch: int = 10, progress: bool = True,
+             duration_min: float | None = None, env_path: str | None = None,
+             done_only: bool = False):
+    """(cases, BatchResult of all) of ``n`` scenarios in batches of ``batch``; each batch's
+    reduction cached as JSON (``RUN_DIR/campaign_s{seed}_{first}-{last}_{minutes}.json``,
+    keyed by the scenarios, the diagram and the blocks' and runtime's code).
+    ``done_only``: the cached batches only, nothing simulated (a campaign still running)."""
+    from acsflow.fdi.scenarios.sweep import code_hash
+
+    env = envelope.load(env_path) if env_path else envelope.load()
+    if duration_min is not None:
+        from dataclasses import replace
+
+        env = replace(env, duration_min=float(duration_min))
+    cases = ec.draw(env, n, seed)
+    declared = {c.name: [] for c in cd.CHAINS}
+    all_fates, kept = [], []
+    os.makedirs(RUN_DIR, exist_ok=True)
+    for lo in range(0, n, batch):
+        part = cases[lo:lo + batch]
+        tag = f"campaign_s{seed}_{lo}-{lo + len(part) - 1}_{env.duration_min:g}min"
+        path = os.path.join(RUN_DIR, tag + ".json")
+        key = json.dumps([ec.overrides(c) for c in part], sort_keys=True) + cd.text() + \
+            code_hash()
+        res = None
+        if os.path.isfile(path):
+            with open(path) as fh:
+                saved = json.load(fh)
+            if saved.get("key") == key:
+                res = BatchResult.from_json(saved["result"])
+        if res is None and done_only:
+            continue
+        if res is None:
+            res = run_batch(part, tag, progress, env.duration_min)
+            with open(path + ".tmp", "w") as fh:
+                json.dump({"key": key, "result": res.to_json()}, fh)
+            os.replace(path + ".tmp", path)
+        for name in declared:
+            declared[name] += res.declared[name]
+        all_fates += res.fates
+        kept += part
+    return kept, BatchResult(declared, all_fates)
+
+
+def summaries(cases, res: BatchResult, grace_min: float = 60.0):
+    """(Summary per chain in CHAINS order, every chain's FaultRows)."""
+    from acsflow.fdi.decision import campaign_table as ct
+
+    out, rows = [], []
+    for c in cd.CHAINS:
+        r = ct.fault_rows(c.name, cases, res.declared[c.name], res.fates, grace_min)
+        out.append(ct.summarise(c.name, cases, res.declared[c.name], r, grace_min))
+        rows += r
+    return out, rows
+
+
+def plot(summ, path: str) -> None:
+    """Median detection delay (bar: to the 90th percentile) against false alarms per 1000
+    axis-hours, one point per detector x rule (PNG)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(7.5, 4.8))
+    for s in summ:
+        fa = s.score.false_alarms_per_1000h
+        rule = next(c.rule for c in cd.CHAINS if c.name == s.chain)
+        if not np.isfinite(s.median_delay_min):
+            continue
+        ax.errorbar([fa], [s.median_delay_min],
+                    yerr=[[0.0], [max(s.p90_delay_min - s.median_delay_min, 0.0)]],
+                    fmt="s" if rule == "cusum" else "o", capsize=3, label=s.chain)
+        ax.annotate(s.chain, (fa, s.median_delay_min), textcoords="offset points",
+                    xytext=(5, 4), fontsize=8)
+    ax.set_xscale("symlog", linthresh=1.0)
+    ax.set_yscale("symlog", linthresh=1.0)
+    ax.set_xlabel("false alarms per 1000 fault-free axis-hours (symlog)")
+    ax.set_ylabel("detection delay after the fault acts, min\n(median, bar to 90 %; symlog)")
+    ax.set_title("Envelope campaign: every detector x decision rule")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=7, loc="best")
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def report(n: int, seed: int, batch: int = 10, out: str = os.path.join("out", "fdi"),
+           png: str | None = None, progress: bool = True, duration_min: float | None = None,
+           done_only: bool = False) -> str:
+    """Run (or resume) the campaign, write the CSVs (fault rows; declarations) under
+    ``out`` and the plot ``png``, return the markdown."""
+    from acsflow.fdi.decision import campaign_table as ct
+    from acsflow.fdi.decision.scoring import write_csv
+
+    cases, res = campaign(n, seed, batch, progress, duration_min, done_only=done_only)
+    if not cases:
+        raise ValueError(f"no batch of campaign seed {seed} is cached yet")
+    summ, rows = summaries(cases, res)
+    os.makedirs(out, exist_ok=True)
+    base = os.path.join(out, f"envelope_campaign_s{seed}")
+    write_csv(rows, base + "_faults.csv")
+    decl = [Declared(c.name, s, *d) for c in cd.CHAINS
+            for s, ds in enumerate(res.declared[c.name]) for d in ds]
+    write_csv(decl, base + "_declarations.csv")
+    if png:
+        plot(summ, png)
+    hours = 3 * sum(c.duration_min for c in cases) / 60.0
+    n_faults = sum(len(c.faults) for c in cases)
+    acting = sum(f.acts for fs in res.fates for f in fs)
+    head = (f"{len(cases)} scenarios of {cases[0].duration_min:g} min x 3 axes "
+            f"({hours:.0f} axis-hours), {n_faults} faults ({acting} acted >= 1 min, "
+            f"{sum(not f.compensable for fs in res.fates for f in fs)} non-compensable), "
+            f"campaign seed {seed}.\n\n")
+    conf = {c.name: ct.confusion([r for r in rows if r.chain == c.name]) for c in cd.CHAINS}
+    lines = ["", "Severity (true class -> declared class, detected faults):", ""]
+    for name, m in conf.items():
+        lines.append(f"- {name}: " + ", ".join(f"{a}->{b} {k}" for (a, b), k in sorted(m.items())))
+    return head + ct.markdown(summ) + "\n".join(lines) + "\n"
+
+
+@dataclass(frozen=True)
+class Declared:
+    """One declaration of a chain (CSV row)."""
+
+    chain: str
+    scenario: int
+    axis: str
+    time_min: float
+    onset_min: float
+    severity: str | None
+    deficit_nm: float
+
+
+def main(argv=None) -> int:
+    import argparse
+
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--n", type=int, default=100)
+    ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--batch", type=int, default=10)
+    ap.add_argument("--minutes", type=float, default=None, help="record length (envelope's)")
+    ap.add_argument("--out", default=os.path.join("out", "fdi"))
+    ap.add_argument("--png", default=None)
+    ap.add_argument("--done-only", action="store_true", help="score the cached batches only")
+    a = ap.parse_args(argv)
+    print(report(a.n, a.seed, a.batch, a.out, a.png, True, a.minutes, a.done_only))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

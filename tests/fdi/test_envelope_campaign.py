@@ -1,0 +1,145 @@
+"""The envelope campaign: its scenarios, its generated diagram, and its scoring on hand-built
+cases (fdi/scenarios/envelope_campaign.py, fdi/studies/campaign_diagram.py,
+fdi/decision/campaign_table.py)."""
+
+import math
+import os
+
+import numpy as np
+import pytest
+
+from acsflow.fdi.decision import campaign_table as ct
+from acsflow.fdi.plant import AXES
+from acsflow.fdi.scenarios import envelope
+from acsflow.fdi.scenarios import envelope_campaign as ec
+from acsflow.fdi.scenarios.campaign import Fault
+from acsflow.fdi.studies import campaign_diagram as cd
+from acsflow.fdi.studies.envelope_campaign import FaultFate
+
+
+def test_committed_diagram_is_the_generated_one():
+    with open(cd.DIAGRAM) as fh:
+        assert fh.read() == cd.text(), "run python -m acsflow.fdi.studies.campaign_diagram"
+
+
+def test_every_chain_sits_on_every_wheel_and_the_diagram_resolves():
+    from acsflow.fdi.registry import REGISTRY
+    from acsflow.runtime.graph import resolve
+    from acsflow.runtime.loader import load_diagram
+
+    cases = ec.batch_overrides(ec.draw(envelope.load(), 2, 5))
+    plan = resolve(load_diagram(cd.DIAGRAM, REGISTRY, cases, 60.0))
+    assert plan.batch == 2
+    names = {n.split("/")[0] for n in load_diagram(cd.DIAGRAM, REGISTRY, cases, 60.0).nodes}
+    assert {cd.block(c, a) for c in cd.CHAINS for a in AXES} <= names
+    assert {c.name for c in cd.CHAINS} >= {"atdnn", "linear", "baseline", "physics",
+                                           "physics_cusum"}
+
+
+def test_draw_is_reproducible_and_faults_on_a_wheel_do_not_overlap():
+    env = envelope.load()
+    a, b = ec.draw(env, 12, 3), ec.draw(env, 12, 3)
+    assert a == b and a != ec.draw(env, 12, 4)
+    kinds = set()
+    for case in a:
+        assert [s.axis for s in case.axes] == list(AXES)
+        for axis in AXES:
+            mine = sorted((f for f in case.faults if f.axis == axis), key=lambda f: f.onset_min)
+            assert len(mine) <= ec.MAX_FAULTS
+            for f, g in zip(mine, mine[1:], strict=False):
+                assert g.onset_min >= f.removal_min + 60.0 - 1e-6
+            for f in mine:
+                assert 60.0 <= f.onset_min and f.removal_min <= env.duration_min - 60.0
+                kinds.add((f.kind, f.magnitude))
+    assert len(kinds) == 6  # every kind x class drawn
+    across = [(f, g) for c in a for f in c.faults for g in c.faults
+              if f.axis < g.axis and f.onset_min < g.removal_min and g.onset_min < f.removal_min]
+    assert across  # faults on different wheels overlap
+
+
+def test_overrides_pad_schedules_and_fault_rows():
+    cases = ec.draw(envelope.load(), 3, 8)
+    over = ec.batch_overrides(cases)
+    for key in ("acs.roll_changes_min", "acs.yaw_changes_deg", "acs.pitch_vbus_faults"):
+        assert len({len(o[key]) for o in over}) == 1
+    o, case = over[0], cases[0]
+    assert o["seed"] == case.seed and "roll_temperature_c" in o
+    rows = [r for a in AXES for k in ("vbus", "current") for r in o[f"acs.{a}_{k}_faults"]
+            if r[0] < 1e9]
+    assert len(rows) == len(case.faults)
+    assert o["acs.disturbance_bias"] == [s.bias for s in case.axes]
+    busy = next(c for c in cases if any(s.changes_min for s in c.axes))
+    with pytest.raises(ValueError, match="setpoint changes, more than 0"):
+        ec.overrides(busy, changes=0)
+
+
+# ----- scoring on hand-built cases -----
+def _case(*faults, duration_min=1000.0):
+    return ec.Case(1, (), tuple(faults), duration_min)
+
+
+def _fate(acts_min=math.nan, samples=0, err=0.0):
+    return FaultFate(acts_min, samples, err)
+
+
+def test_fault_rows_and_summary_hand_built():
+    f1 = Fault("roll", "vbus", 1.0, 100.0, 200.0)      # large, acts at 101, declared 103
+    f2 = Fault("pitch", "current", 0.5, 100.0, 300.0)  # small, never acts, not declared
+    f3 = Fault("yaw", "vbus", 3.0, 400.0, 500.0)       # medium, acts at 420, declared 450
+    cases = [_case(f1, f2), _case(f3)]
+    fates = [[_fate(101.0, 50, 5.0), _fate()], [_fate(420.0, 30, 0.2)]]
+    declared = [[["roll", 103.0, 100.5, "large", 2e-2], ["yaw", 150.0, 140.0, "small", 1e-3]],
+                [["yaw", 450.0, 421.0, "large", 9e-3], ["roll", 460.0, 440.0, "small", 2e-3]]]
+    rows = ct.fault_rows("x", cases, declared, fates)
+    assert [(r.axis, r.declared_min, r.acting_delay_min) for r in rows][0] == \
+        ("roll", 103.0, pytest.approx(2.0))
+    assert math.isnan(rows[1].declared_min) and not rows[1].acts
+    assert rows[2].delay_min == 50.0 and rows[2].acting_delay_min == 30.0
+    assert rows[0].severity == "large" and rows[2].severity == "large"
+    assert not rows[0].compensable and rows[2].compensable
+    s = ct.summarise("x", cases, declared, rows)
+    assert s.by_class[("vbus", "large")] == (1, 1, 1, 1)
+    assert s.by_class[("current", "small")] == (1, 0, 0, 0)
+    assert s.by_class[("vbus", "medium")] == (1, 1, 1, 1)
+    assert s.detected_acting == (2, 2)
+    assert s.median_delay_min == pytest.approx(16.0)  # delays 2 and 30
+    assert s.p90_delay_min == pytest.approx(27.2)
+    # yaw at 150 and roll at 460: in another wheel's fault window -> isolation errors,
+    # and false alarms (no fault on their own axis)
+    assert s.score.false_alarms == 2 and s.score.isolation_errors == 2
+    assert s.score.magnitude_accuracy == pytest.approx(0.5)  # large right, 3 V is medium
+    free_h = (3 * 1000 - 160 - 260 + 3 * 1000 - 160) / 60.0
+    assert s.score.false_alarms_per_1000h == pytest.approx(2000.0 / free_h)
+    assert ct.confusion(rows) == {("large", "large"): 1, ("medium", "large"): 1}
+    md = ct.markdown([s])
+    assert "| x | 2/2 |" in md and "1/1: 2.0 / 2.0" in md and "- (1)" in md
+
+
+def test_csv_of_rows(tmp_path):
+    from acsflow.fdi.decision.scoring import write_csv
+
+    rows = ct.fault_rows("x", [_case(Fault("roll", "vbus", 1.0, 100.0, 200.0))],
+                         [[["roll", 110.0, 101.0, "large", 1e-2]]], [[_fate(101.0, 20)]])
+    write_csv(rows, str(tmp_path / "f.csv"))
+    head, line = (tmp_path / "f.csv").read_text().splitlines()
+    assert head.startswith("chain,scenario,axis,kind,value,magnitude,onset_min")
+    assert line.startswith("x,0,roll,vbus,1.0,large,100.0,200.0,101.0,True")
+
+
+@pytest.mark.slow
+def test_a_two_scenario_short_campaign_runs_and_scores(tmp_path, monkeypatch):
+    """Two 30-min scenarios of the campaign diagram (faults forced early), every chain."""
+    from acsflow.fdi.studies import envelope_campaign as study
+
+    monkeypatch.setattr(study, "RUN_DIR", str(tmp_path))
+    env = envelope.load()
+    from dataclasses import replace
+
+    cases = ec.draw(replace(env, duration_min=30.0), 2, 11, settle_min=2.0, tail_min=2.0,
+                    length_min=(10.0, 12.0), counts=(1,), weights=(1.0,))
+    res = study.run_batch(cases, "short", progress=False)
+    summ, rows = study.summaries(cases, res)
+    assert [s.chain for s in summ] == [c.name for c in cd.CHAINS]
+    assert len(rows) == len(cd.CHAINS) * sum(len(c.faults) for c in cases)
+    assert all(np.isfinite(s.score.fault_free_hours) for s in summ)
+    assert [len(f) for f in res.fates] == [len(c.faults) for c in cases]
