@@ -3,7 +3,6 @@ cases (fdi/scenarios/envelope_campaign.py, fdi/studies/campaign_diagram.py,
 fdi/decision/campaign_table.py)."""
 
 import math
-import os
 
 import numpy as np
 import pytest
