@@ -5,7 +5,7 @@ BIN     = $(VENV)/bin
 STAMP   = $(VENV)/.installed-stamp
 OUT    ?= out
 
-.PHONY: demo test bench results models envelope lint clean
+.PHONY: demo test bench results models envelope envelope-campaign lint clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -62,6 +62,16 @@ results: $(STAMP)
 envelope: $(STAMP)
 	$(BIN)/python -m acsflow.fdi.studies.physics_design
 	$(BIN)/python -m acsflow.fdi.studies.envelope_scores --seeds 2,4
+
+# The three-axis campaign over the envelope (docs/envelope.md section 6): 100 scenarios of
+# 3000 min, every detector x rule of fdi/studies/campaign_diagram.CHAINS in one diagram
+# beside one plant, batches of 10 cached in $$ACSFLOW_DATA/envelope_campaign (resumes).
+# Roughly 1 h of CPU; CAMPAIGN_N / CAMPAIGN_SEED choose the size and draw.
+CAMPAIGN_N ?= 100
+CAMPAIGN_SEED ?= 1
+envelope-campaign: $(STAMP)
+	$(BIN)/acsflow fdi campaign --envelope --n $(CAMPAIGN_N) --seed $(CAMPAIGN_SEED) --batch 10 \
+	    --png docs/envelope_campaign.png
 
 lint: $(STAMP)
 	$(BIN)/ruff check blocks runtime fdi acsflow tests

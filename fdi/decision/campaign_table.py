@@ -137,3 +137,33 @@ def confusion(rows: list[FaultRow]) -> dict:
         if r.severity:
             out[(r.magnitude, r.severity)] = out.get((r.magnitude, r.severity), 0) + 1
     return out
+
+
+def agreement(rows: list[FaultRow], medium_at: float, large_at: float) -> float:
+    """Fraction of detected faults (with a deficit) whose true class is the class of their
+    deficit at the declaration under the boundaries ``medium_at`` < ``large_at`` [N·m]
+    (blocks.detection.severity_class, the blocks' rule)."""
+    from acsflow.blocks.detection import severity_class
+
+    names = {1.0: "small", 2.0: "medium", 3.0: "large"}
+    hit = [r for r in rows if np.isfinite(r.deficit_nm)]
+    if not hit:
+        return np.nan
+    got = severity_class(np.array([r.deficit_nm for r in hit]), medium_at, large_at)
+    return float(np.mean([names[float(g)] == r.magnitude for g, r in zip(got, hit, strict=True)]))
+
+
+GRID_NM = tuple(float(x) for x in np.geomspace(1e-4, 3e-2, 41))
+"""Candidate severity boundaries, N·m (10 per decade)."""
+
+
+def calibrate(rows: list[FaultRow], grid=GRID_NM):
+    """(medium_at, large_at, agreement) maximising :func:`agreement` over pairs of ``grid``
+    [N·m] (ties: the first, smallest boundaries)."""
+    best = (np.nan, np.nan, -1.0)
+    for i, m in enumerate(grid):
+        for big in grid[i + 1:]:
+            a = agreement(rows, float(m), float(big))
+            if a > best[2]:
+                best = (float(m), float(big), a)
+    return best

@@ -139,14 +139,49 @@ def declarations(sw, b: int, chain: cd.Chain) -> list[list]:
     return sorted(out, key=lambda d: d[1])
 
 
+DEEP_RECURSION = 200_000
+DEEP_STACK = 512 * 2**20
+"""numba's passes recurse about once per basic block of the fused loop: the campaign
+diagram's (~180 blocks) exceeds Python's default limit of 1000 ("maximum recursion depth
+exceeded", measured), so its compile runs in a thread with this limit and stack [bytes]."""
+
+
+def deep(fn, *args, **kwargs):
+    """``fn(*args, **kwargs)`` in a thread with DEEP_RECURSION and DEEP_STACK."""
+    import sys
+    import threading
+
+    out: dict = {}
+
+    def target():
+        try:
+            out["value"] = fn(*args, **kwargs)
+        except BaseException as exc:  # noqa: BLE001 - re-raised in the caller
+            out["error"] = exc
+
+    old_limit, old_stack = sys.getrecursionlimit(), threading.stack_size()
+    sys.setrecursionlimit(DEEP_RECURSION)
+    threading.stack_size(DEEP_STACK)
+    try:
+        t = threading.Thread(target=target)
+        t.start()
+        t.join()
+    finally:
+        threading.stack_size(old_stack)
+        sys.setrecursionlimit(old_limit)
+    if "error" in out:
+        raise out["error"]
+    return out["value"]
+
+
 def run_batch(cases: list[ec.Case], label: str, progress: bool = True,
               duration_min: float | None = None) -> BatchResult:
     """Simulate (or read from the cache) one batch and reduce it."""
     over = ec.batch_overrides(cases)
     env = cd.env_overrides(env_curve_files())
     duration = duration_min or cases[0].duration_min
-    sw = simulate(cd.DIAGRAM, [{**o, **env} for o in over], 60.0 * duration,
-                  signals=cd.signals(), cache_dir=RUN_DIR, label=label, progress=progress)
+    sw = deep(simulate, cd.DIAGRAM, [{**o, **env} for o in over], 60.0 * duration,
+              signals=cd.signals(), cache_dir=RUN_DIR, label=label, progress=progress)
     declared = {c.name: [declarations(sw, b, c) for b in range(len(cases))] for c in cd.CHAINS}
     return BatchResult(declared, [fates(sw, b, c) for b, c in enumerate(cases)])
 
@@ -265,10 +300,15 @@ def report(n: int, seed: int, batch: int = 10, out: str = os.path.join("out", "f
             f"({hours:.0f} axis-hours), {n_faults} faults ({acting} acted >= 1 min, "
             f"{sum(not f.compensable for fs in res.fates for f in fs)} non-compensable), "
             f"campaign seed {seed}.\n\n")
-    conf = {c.name: ct.confusion([r for r in rows if r.chain == c.name]) for c in cd.CHAINS}
-    lines = ["", "Severity (true class -> declared class, detected faults):", ""]
-    for name, m in conf.items():
-        lines.append(f"- {name}: " + ", ".join(f"{a}->{b} {k}" for (a, b), k in sorted(m.items())))
+    lines = ["", "Severity (true class -> declared class: count, detected faults; best "
+             "boundaries on these declarations' torque deficits, N*m):", ""]
+    for c in cd.CHAINS:
+        mine = [r for r in rows if r.chain == c.name]
+        m = ct.confusion(mine)
+        lo, hi, best = ct.calibrate(mine)
+        lines.append(f"- {c.name}: " + ", ".join(f"{a}->{b} {k}" for (a, b), k in
+                                                  sorted(m.items()))
+                     + f"; best {lo:.2g} / {hi:.2g}: {best:.2f}")
     return head + ct.markdown(summ) + "\n".join(lines) + "\n"
 
 

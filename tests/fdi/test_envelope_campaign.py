@@ -142,3 +142,15 @@ def test_a_two_scenario_short_campaign_runs_and_scores(tmp_path, monkeypatch):
     assert len(rows) == len(cd.CHAINS) * sum(len(c.faults) for c in cases)
     assert all(np.isfinite(s.score.fault_free_hours) for s in summ)
     assert [len(f) for f in res.fates] == [len(c.faults) for c in cases]
+
+
+def test_severity_calibration_finds_the_separating_boundaries():
+    faults = [Fault("roll", "vbus", v, 100.0, 200.0) for v in (4.5, 3.0, 1.0)]
+    deficits = [5e-4, 3e-3, 2e-2]  # small, medium, large
+    cases = [_case(f) for f in faults]
+    declared = [[["roll", 120.0, 100.0, "small", d]] for d in deficits]
+    rows = ct.fault_rows("x", cases, declared, [[_fate(100.0, 20)]] * 3)
+    assert ct.agreement(rows, 1e-3, 8e-3) == 1.0
+    assert ct.agreement(rows, 1e-4, 2e-4) == pytest.approx(1 / 3)  # all large
+    m, big, a = ct.calibrate(rows)
+    assert a == 1.0 and 5e-4 < m <= 3e-3 and 3e-3 < big <= 2e-2
