@@ -11,9 +11,8 @@ diagrams/fdi/campaign.yaml (tests/fdi/test_envelope_campaign.py checks the file 
 module's text).
 
 ``@env`` chains are rivals decided with curves designed on the envelope's design runs
-(fdi/studies/envelope_scores.envelope_curves); the campaign writes those curves and sets
-them by override (:func:`env_curves`); the diagram's own values are the committed thesis
-curves, so run directly the file gives the thesis detector there.
+(fdi/studies/envelope_scores.envelope_curves; ``_cusum``: the CUSUM designed the same way,
+envelope_scores.envelope_cusum).
 """
 
 from __future__ import annotations
@@ -38,6 +37,7 @@ class Chain(NamedTuple):
     curves: str
     rule: str = "rule"
     env_of: str | None = None
+    loop: bool = False
 
 
 M = "../../models/"  # relative to diagrams/fdi/campaign.yaml
@@ -45,22 +45,35 @@ CHAINS = (
     Chain("atdnn", "detectors/atdnn.yaml", M + "{axis}.npz", M + "{axis}_thresholds.npz"),
     Chain("linear", "detectors/linear.yaml", "none", M + "{axis}_linear_thresholds.npz"),
     Chain("baseline", "detectors/baseline.yaml", "none", M + "{axis}_baseline_thresholds.npz"),
-    Chain("physics", "detectors/physics.yaml", M + "physics.npz", M + "physics_thresholds.npz"),
+    Chain("physics", "detectors/physics.yaml", M + "physics.npz", M + "physics_thresholds.npz",
+          loop=True),
     Chain("physics_cusum", "detectors/physics_cusum.yaml", M + "physics.npz",
-          M + "physics_cusum_thresholds.npz", "cusum"),
+          M + "physics_cusum_thresholds.npz", "cusum", loop=True),
     Chain("atdnn@env", "detectors/atdnn.yaml", M + "{axis}.npz", M + "{axis}_thresholds.npz",
           env_of="atdnn"),
     Chain("linear@env", "detectors/linear.yaml", "none", M + "{axis}_linear_thresholds.npz",
           env_of="linear"),
     Chain("baseline@env", "detectors/baseline.yaml", "none",
           M + "{axis}_baseline_thresholds.npz", env_of="baseline"),
+    Chain("linear@env_cusum", "detectors/linear.yaml", "none", "", "cusum", env_of="linear"),
+    Chain("atdnn@env_cusum", "detectors/atdnn.yaml", M + "{axis}.npz", "", "cusum",
+          env_of="atdnn"),
 )
-"""Every detector x rule of the campaign, in the order of its tables."""
+"""Every detector x rule of the campaign, in the order of its tables. ``loop``: a block of
+the diagram (its decision block's flag, onset and severity logged); else decided offline on
+the logged telemetry with the blocks' record forms (fdi/studies/envelope_scores.py), because
+numba's compile of the fused loop grows faster than linearly with the blocks: with all
+eight chains in the loop (183 blocks, 184 kB of generated source) it had not finished
+after 10 min of CPU (measured), the plant with two chains compiles like patterns/F1.yaml."""
+LOOP = tuple(c for c in CHAINS if c.loop)
+OFFLINE = tuple(c for c in CHAINS if not c.loop)
 
 CHAIN_SIGNALS = ("flag", "onset_min", "severity", "filtered", "upper", "lower")
 """What each chain logs per wheel (scalars)."""
-ACS_SIGNALS = ("angle", "setpoint", "wheel_speed", "wheel_current", "v_bus", "i_max")
-"""What the plant logs: attitude (compensable or not) and what tells when a fault acts."""
+ACS_SIGNALS = ("angle", "setpoint", "wheel_speed", "wheel_current", "v_bus", "i_max",
+               "command_avg", "clipped_avg", "torque_avg")
+"""What the plant logs: attitude (compensable or not), what tells when a fault acts, and
+what the offline chains read."""
 INPUTS = (("command_avg", "command"), ("clipped_avg", "clipped"), ("torque_avg", "torque"),
           ("wheel_speed", "speed"), ("setpoint", "setpoint"))
 """acs.yaml outport -> detector inport."""
@@ -76,7 +89,7 @@ def block(chain: Chain, axis: str) -> str:
 def signals() -> tuple[str, ...]:
     """Every logged signal of the diagram."""
     return tuple(f"acs.{s}" for s in ACS_SIGNALS) + tuple(
-        f"{block(c, a)}.{s}" for c in CHAINS for a in AXES for s in CHAIN_SIGNALS)
+        f"{block(c, a)}.{s}" for c in LOOP for a in AXES for s in CHAIN_SIGNALS)
 
 
 def text() -> str:
@@ -96,37 +109,27 @@ def text() -> str:
         *[f"  {a}_temperature_c: 23.0   # bearing temperature, degC (wheel and detectors)"
           for a in AXES],
         "  sample_s: 6.0               # FDI sample period, s",
-        "  # the @env chains' curves: the campaign sets its envelope-designed files here",
-        *[f"  {block(c, a)}_curves: {c.curves.format(axis=a)}" for c in CHAINS
-          if c.env_of for a in AXES],
         "blocks:",
         f"  acs: {{type: ../acs.yaml, params: {{{temps}}}}}",
         *[f"  {src}_split: {{type: Demux}}" for src, _ in INPUTS],
     ]
-    for c in CHAINS:
+    for c in LOOP:
         lines.append(f"  # {c.name} ({c.rule})")
         for a in AXES:
-            curves = f"${block(c, a)}_curves" if c.env_of else c.curves.format(axis=a)
+            curves = c.curves.format(axis=a)
             lines.append(f"  {block(c, a)}: {{type: {c.detector}, params: {{model: "
                          f"{c.model.format(axis=a)}, curves: {curves},")
             lines.append(f"    temperature_c: ${a}_temperature_c, sample_s: $sample_s, "
                          "start_s: $sample_s}}")
     lines.append("connections:")
     lines += [f"  - acs.{src} -> {src}_split.u" for src, _ in INPUTS]
-    for c in CHAINS:
+    for c in LOOP:
         for a in AXES:
             lines += [f"  - {src}_split.{SPLIT[a]} -> {block(c, a)}.{dst}" for src, dst in INPUTS]
     lines += ["simulation: {dt: 0.01, duration: 180000.0, integrator: rk4, seed: 1}   # 3000 min",
               "log:", "  every: 6.0", "  signals:"]
     lines += [f"    - {s}" for s in signals()]
     return "\n".join(lines) + "\n"
-
-
-def env_overrides(curves: dict) -> dict:
-    """Overrides setting the @env chains' curve files: ``curves[(chain name, axis)]`` ->
-    absolute path."""
-    return {f"{block(c, a)}_curves": os.path.abspath(curves[(c.name, a)])
-            for c in CHAINS for a in AXES if (c.name, a) in curves}
 
 
 def main() -> int:

@@ -67,24 +67,6 @@ class BatchResult:
         return BatchResult(d["declared"], [[FaultFate(**f) for f in fs] for fs in d["fates"]])
 
 
-def env_curve_files(folder: str = os.path.join(RUN_DIR, "curves")) -> dict:
-    """Write the @env chains' curves (envelope_scores.envelope_curves: the rival's residual
-    on the envelope design runs, the physics detector's recipe) and return
-    {(chain, axis): path}."""
-    from acsflow.fdi.studies.envelope_scores import envelope_curves
-
-    os.makedirs(folder, exist_ok=True)
-    out = {}
-    for c in cd.CHAINS:
-        if c.env_of is None:
-            continue
-        for a in AXES:
-            path = os.path.join(folder, f"{a}_{c.env_of}_env.npz")
-            envelope_curves(c.env_of, a).save(path)
-            out[(c.name, a)] = path
-    return out
-
-
 def acting(sw, b: int, axis: int, onset_min: float, removal_min: float) -> np.ndarray:
     """Samples of scenario ``b`` in [onset, removal) where the fault acts on wheel
     ``axis``: the current limit binds or the EMF headroom V_h <= 0 at a faulty bus
@@ -139,6 +121,65 @@ def declarations(sw, b: int, chain: cd.Chain) -> list[list]:
     return sorted(out, key=lambda d: d[1])
 
 
+def offline_declarations(sw, chain: cd.Chain, temps: np.ndarray) -> list[list]:
+    """Declarations of an offline chain per scenario of ``sw`` (as :func:`declarations`),
+    from the logged 6-s telemetry with the blocks' record forms: the residual
+    (envelope_scores.residual_of), MovingAverage / ThresholdComparator
+    (physics_design.filtered_records, the curves) and PersistenceDecision
+    (Thresholds.flags) or CusumDecision (physics_design.cusum_statistic); the onset is
+    the excursion's start (rule) or NaN (CUSUM); the severity is severity_class of the
+    deficit at the declaration with decision.yaml's boundaries. ``temps`` (B, 3) degC."""
+    from acsflow.blocks.detection import severity_class, torque_deficit
+    from acsflow.fdi.decision.views import SEVERITY
+    from acsflow.fdi.studies import envelope_scores as es
+    from acsflow.fdi.studies import physics_design as design
+
+    medium_at, large_at = severity_bounds()
+    base = chain.env_of or chain.name
+    name = base + "@env" if chain.env_of else base
+    scale = 5.51e-3 if base == "baseline" else 1.0
+    out = [[] for _ in range(temps.shape[0])]
+    for i, axis in enumerate(AXES):
+        get = {k: sw[f"acs.{k}"][:, :, i] for k in ("command_avg", "clipped_avg", "torque_avg",
+                                                   "wheel_speed", "setpoint")}
+        r = es.residual_of(base, axis, get["command_avg"], get["torque_avg"],
+                           get["wheel_speed"], temps[:, i], sw.sample_s, get["clipped_avg"])
+        sp = get["setpoint"]
+        if chain.rule == "rule":
+            th = es.thresholds(name, axis)
+            filtered, since = design.filtered_records(r, sp, th.window, sw.sample_s)
+            flags = th.flags(filtered, since, sw.time_s) > 0.5
+        else:
+            th, h = es.envelope_cusum(base, axis)
+            flags = design.cusum_statistic(r, sp, th, es.CUSUM_PARAMS["k"], h,
+                                           sample_s=sw.sample_s)[0] > 0.5
+            filtered, since = design.filtered_records(r, sp, th.window, sw.sample_s)
+        up = np.interp(since, th.times_min, th.upper)
+        lo = np.interp(since, th.times_min, th.lower)
+        outside = (filtered > up) | (filtered < lo)
+        deficit = torque_deficit(filtered, up, lo, scale)
+        for b in range(flags.shape[0]):
+            f = flags[b]
+            for k in np.flatnonzero(f & ~np.concatenate([[False], f[:-1]])):
+                j = k
+                while chain.rule == "rule" and j > 0 and outside[b, j - 1]:
+                    j -= 1
+                onset = float(sw.time_min[j]) if chain.rule == "rule" else float("nan")
+                cls = float(severity_class(deficit[b, k], medium_at, large_at))
+                out[b].append([axis, float(sw.time_min[k]), onset, SEVERITY[int(cls)],
+                               float(deficit[b, k])])
+    return [sorted(d, key=lambda d: d[1]) for d in out]
+
+
+def severity_bounds() -> tuple[float, float]:
+    """(medium_at, large_at) [N·m] of diagrams/fdi/decision.yaml, their one home."""
+    from acsflow.runtime.manifest import REPO
+    from acsflow.runtime.yamlfile import load_yaml
+
+    par = load_yaml(os.path.join(REPO, "diagrams", "fdi", "decision.yaml"))["parameters"]
+    return float(par["medium_at"]), float(par["large_at"])
+
+
 DEEP_RECURSION = 200_000
 DEEP_STACK = 512 * 2**20
 """numba's passes recurse about once per basic block of the fused loop: the campaign
@@ -178,11 +219,13 @@ def run_batch(cases: list[ec.Case], label: str, progress: bool = True,
               duration_min: float | None = None) -> BatchResult:
     """Simulate (or read from the cache) one batch and reduce it."""
     over = ec.batch_overrides(cases)
-    env = cd.env_overrides(env_curve_files())
     duration = duration_min or cases[0].duration_min
-    sw = deep(simulate, cd.DIAGRAM, [{**o, **env} for o in over], 60.0 * duration,
+    sw = deep(simulate, cd.DIAGRAM, over, 60.0 * duration,
               signals=cd.signals(), cache_dir=RUN_DIR, label=label, progress=progress)
-    declared = {c.name: [declarations(sw, b, c) for b in range(len(cases))] for c in cd.CHAINS}
+    declared = {c.name: [declarations(sw, b, c) for b in range(len(cases))] for c in cd.LOOP}
+    temps = np.array([[s.temperature_c for s in c.axes] for c in cases])
+    for c in cd.OFFLINE:
+        declared[c.name] = offline_declarations(sw, c, temps)
     return BatchResult(declared, [fates(sw, b, c) for b, c in enumerate(cases)])
 
 

@@ -21,7 +21,7 @@ def test_committed_diagram_is_the_generated_one():
         assert fh.read() == cd.text(), "run python -m acsflow.fdi.studies.campaign_diagram"
 
 
-def test_every_chain_sits_on_every_wheel_and_the_diagram_resolves():
+def test_every_loop_chain_sits_on_every_wheel_and_the_diagram_resolves():
     from acsflow.fdi.registry import REGISTRY
     from acsflow.runtime.graph import resolve
     from acsflow.runtime.loader import load_diagram
@@ -30,9 +30,11 @@ def test_every_chain_sits_on_every_wheel_and_the_diagram_resolves():
     plan = resolve(load_diagram(cd.DIAGRAM, REGISTRY, cases, 60.0))
     assert plan.batch == 2
     names = {n.split("/")[0] for n in load_diagram(cd.DIAGRAM, REGISTRY, cases, 60.0).nodes}
-    assert {cd.block(c, a) for c in cd.CHAINS for a in AXES} <= names
+    assert {cd.block(c, a) for c in cd.LOOP for a in AXES} <= names
+    assert not {cd.block(c, a) for c in cd.OFFLINE for a in AXES} & names
     assert {c.name for c in cd.CHAINS} >= {"atdnn", "linear", "baseline", "physics",
                                            "physics_cusum"}
+    assert {c.name for c in cd.LOOP} == {"physics", "physics_cusum"}
 
 
 def test_draw_is_reproducible_and_faults_on_a_wheel_do_not_overlap():
