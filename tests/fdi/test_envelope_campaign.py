@@ -156,3 +156,17 @@ def test_severity_calibration_finds_the_separating_boundaries():
     assert ct.agreement(rows, 1e-4, 2e-4) == pytest.approx(1 / 3)  # all large
     m, big, a = ct.calibrate(rows)
     assert a == 1.0 and 5e-4 < m <= 3e-3 and 3e-3 < big <= 2e-2
+
+
+def test_cli_envelope_bad_input_is_one_line(tmp_path, monkeypatch, capsys):
+    from acsflow import cli
+    from acsflow.fdi.studies import envelope_campaign as study
+
+    monkeypatch.setattr(study, "RUN_DIR", str(tmp_path))
+    assert cli.main(["fdi", "campaign", "--envelope", "--n", "0", "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--n and --batch must be at least 1" in err[0]
+    code = cli.main(["fdi", "campaign", "--envelope", "--n", "3", "--seed", "77", "--done-only",
+                     "--out", str(tmp_path)])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1 and "no batch of campaign seed 77" in err[0]

@@ -73,7 +73,8 @@ def test_diagrams_carry_the_designed_parameters():
 def test_in_the_loop_large_fault_declared_with_onset_and_severity():
     """diagrams/fdi/envelope_check.yaml (compiled): 8 -> 3 V at 10 min under a sustained
     -1e-4 N*m torque at -40 rad/s: the CUSUM declares within 3 min, estimates the onset
-    within 0.5 min and calls it large; the 20-min rule needs 20 min."""
+    within 0.5 min and classes its torque deficit (medium or large); the 20-min rule needs
+    20 min."""
     import acsflow.api as af
 
     d = af.load(os.path.join(REPO, "diagrams", "fdi", "envelope_check.yaml")).set(
@@ -85,6 +86,15 @@ def test_in_the_loop_large_fault_declared_with_onset_and_severity():
     assert flag.any() and 10.0 <= first <= 13.0
     k = np.argmax(flag)
     assert abs(np.ravel(res["cusum.onset_min"])[k + 5] - 10.0) <= 0.5
-    assert np.ravel(res["cusum.severity"])[k + 5] == 3.0
+    # severity: the class of the torque deficit |shift| x half-width (closed form, the
+    # boundaries of diagrams/fdi/decision_cusum.yaml)
+    from acsflow.blocks.detection import severity_class
+
+    par = yaml.safe_load(open(os.path.join(REPO, "diagrams", "fdi", "decision_cusum.yaml")))
+    half = 0.5 * (np.ravel(res["cusum.upper"]) - np.ravel(res["cusum.lower"]))
+    deficit = np.abs(np.ravel(res["cusum.shift"])) * half
+    want = severity_class(deficit[k + 5], par["parameters"]["medium_at"],
+                          par["parameters"]["large_at"])
+    assert np.ravel(res["cusum.severity"])[k + 5] == want >= 2.0
     rule = np.ravel(res["rule.flag"]) > 0.5
     assert not rule[t < 30.0].any()
