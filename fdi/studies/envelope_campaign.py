@@ -299,18 +299,17 @@ def plot(summ, path: str) -> None:
         rule = next(c.rule for c in cd.CHAINS if c.name == s.chain)
         if not np.isfinite(s.median_delay_min):
             continue
-        ax.errorbar([fa], [s.median_delay_min],
-                    yerr=[[0.0], [max(s.p90_delay_min - s.median_delay_min, 0.0)]],
-                    fmt="s" if rule == "cusum" else "o", capsize=3, label=s.chain)
-        ax.annotate(s.chain, (fa, s.median_delay_min), textcoords="offset points",
-                    xytext=(5, 4), fontsize=8)
+        med = max(s.median_delay_min, 0.05)
+        ax.errorbar([fa], [med], yerr=[[0.0], [max(s.p90_delay_min - med, 0.0)]],
+                    fmt="s" if rule == "cusum" else "o", capsize=3)
+        ax.annotate(s.chain, (fa, med), textcoords="offset points", xytext=(5, -10 if
+                    "baseline" in s.chain else 4), fontsize=7, rotation=20)
     ax.set_xscale("symlog", linthresh=1.0)
-    ax.set_yscale("symlog", linthresh=1.0)
-    ax.set_xlabel("false alarms per 1000 fault-free axis-hours (symlog)")
-    ax.set_ylabel("detection delay after the fault acts, min\n(median, bar to 90 %; symlog)")
-    ax.set_title("Envelope campaign: every detector x decision rule")
+    ax.set_yscale("log")
+    ax.set_xlabel("false alarms per 1000 fault-free axis-hours (symlog: linear below 1)")
+    ax.set_ylabel("delay after the fault acts, min\n(median; bar to the 90th percentile)")
+    ax.set_title("Envelope campaign: detector x rule (circles 20-min rule, squares CUSUM)")
     ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=7, loc="best")
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)
