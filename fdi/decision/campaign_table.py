@@ -167,3 +167,19 @@ def calibrate(rows: list[FaultRow], grid=GRID_NM):
             if a > best[2]:
                 best = (float(m), float(big), a)
     return best
+
+
+def write_csv(items: list, path: str) -> None:
+    """Dataclass rows (FaultRow, declarations) as CSV, floats to 6 significant digits
+    (deficits are ~1e-3 N·m: scoring.write_csv's 0.1 would erase them)."""
+    import csv
+    from dataclasses import asdict, fields
+
+    with open(path, "w", newline="") as fh:
+        if not items:
+            return
+        w = csv.DictWriter(fh, [f.name for f in fields(items[0])])
+        w.writeheader()
+        for it in items:
+            w.writerow({k: (f"{v:.6g}" if isinstance(v, float) else v)
+                        for k, v in asdict(it).items()})

@@ -321,7 +321,6 @@ def report(n: int, seed: int, batch: int = 10, out: str = os.path.join("out", "f
     """Run (or resume) the campaign, write the CSVs (fault rows; declarations) under
     ``out`` and the plot ``png``, return the markdown."""
     from acsflow.fdi.decision import campaign_table as ct
-    from acsflow.fdi.decision.scoring import write_csv
 
     cases, res = campaign(n, seed, batch, progress, duration_min, done_only=done_only)
     if not cases:
@@ -329,10 +328,10 @@ def report(n: int, seed: int, batch: int = 10, out: str = os.path.join("out", "f
     summ, rows = summaries(cases, res)
     os.makedirs(out, exist_ok=True)
     base = os.path.join(out, f"envelope_campaign_s{seed}")
-    write_csv(rows, base + "_faults.csv")
+    ct.write_csv(rows, base + "_faults.csv")
     decl = [Declared(c.name, s, *d) for c in cd.CHAINS
             for s, ds in enumerate(res.declared[c.name]) for d in ds]
-    write_csv(decl, base + "_declarations.csv")
+    ct.write_csv(decl, base + "_declarations.csv")
     if png:
         plot(summ, png)
     hours = 3 * sum(c.duration_min for c in cases) / 60.0

@@ -117,14 +117,13 @@ def test_fault_rows_and_summary_hand_built():
 
 
 def test_csv_of_rows(tmp_path):
-    from acsflow.fdi.decision.scoring import write_csv
-
     rows = ct.fault_rows("x", [_case(Fault("roll", "vbus", 1.0, 100.0, 200.0))],
                          [[["roll", 110.0, 101.0, "large", 1e-2]]], [[_fate(101.0, 20)]])
-    write_csv(rows, str(tmp_path / "f.csv"))
+    ct.write_csv(rows, str(tmp_path / "f.csv"))
     head, line = (tmp_path / "f.csv").read_text().splitlines()
     assert head.startswith("chain,scenario,axis,kind,value,magnitude,onset_min")
-    assert line.startswith("x,0,roll,vbus,1.0,large,100.0,200.0,101.0,True")
+    assert line.startswith("x,0,roll,vbus,1,large,100,200,101,True")
+    assert line.endswith(",large,0.01")  # the deficit, N*m, not rounded away
 
 
 @pytest.mark.slow
