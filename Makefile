@@ -5,7 +5,7 @@ BIN     = $(VENV)/bin
 STAMP   = $(VENV)/.installed-stamp
 OUT    ?= out
 
-.PHONY: demo test bench results models envelope atdnn-envelope lint clean
+.PHONY: demo test bench results models envelope atdnn-envelope envelope-campaign lint clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -63,7 +63,7 @@ envelope: $(STAMP)
 	$(BIN)/python -m acsflow.fdi.studies.physics_design
 	$(BIN)/python -m acsflow.fdi.studies.envelope_scores --seeds 2,4
 
-# The ATDNN trained over the operating envelope (docs/envelope.md section 6, detector
+# The ATDNN trained over the operating envelope (docs/envelope.md section 8, detector
 # atdnn_envelope): the thesis's 6x3x1 network on the envelope_sampled data set (fdi/scenarios/
 # envelope.yaml's sampler, seeds 5-6: loads, slews both ways, speeds of either sign, 0-40 degC;
 # simulated once into out/data/), symmetric scaling, Adam with the healthy wheel's steady law in
@@ -78,6 +78,16 @@ atdnn-envelope: $(STAMP)
 	    print(m('models/$${axis}_envelope.npz').describe())" > models/$${axis}_envelope.txt || exit 1; \
 	done
 	$(BIN)/python -m acsflow.fdi.studies.atdnn_envelope
+
+# The three-axis campaign over the envelope (docs/envelope.md section 6): 100 scenarios of
+# 3000 min, every detector x rule of fdi/studies/campaign_diagram.CHAINS in one diagram
+# beside one plant, batches of 10 cached in $$ACSFLOW_DATA/envelope_campaign (resumes).
+# Roughly 1 h of CPU; CAMPAIGN_N / CAMPAIGN_SEED choose the size and draw.
+CAMPAIGN_N ?= 100
+CAMPAIGN_SEED ?= 1
+envelope-campaign: $(STAMP)
+	$(BIN)/acsflow fdi campaign --envelope --n $(CAMPAIGN_N) --seed $(CAMPAIGN_SEED) --batch 10 \
+	    --png docs/envelope_campaign.png
 
 lint: $(STAMP)
 	$(BIN)/ruff check blocks runtime fdi acsflow tests

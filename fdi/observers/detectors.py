@@ -29,7 +29,7 @@ DETECTORS = ("atdnn", "atdnn_envelope", "linear", "baseline", "gru")
 TRAINED = {"atdnn": "{axis}.npz", "atdnn_envelope": "{axis}_envelope.npz",
            "gru": "{axis}_gru.npz"}
 """The generators with a trained file, its name per axis: the thesis ATDNN (thesis data
-set), the ATDNN trained over the operating envelope (docs/envelope.md section 6), the GRU."""
+set), the ATDNN trained over the operating envelope (docs/envelope.md section 8), the GRU."""
 COMMAND_INPUT = {"atdnn_envelope": "clipped"}
 """Which command a generator reads (its detector diagram's wiring): the 6-s average of the
 raw command (default) or of the command as the wheel's ±5 V clip passes it."""

@@ -40,7 +40,7 @@ class MinMax:
         operating point is zero (the referenced command and the torque of a steady wheel):
         a bias-free network is odd, so under min-max scaling the operating point sits off
         its origin, where its fixed points lie on a line through the origin, not the
-        wheel's law (docs/envelope.md section 6)."""
+        wheel's law (docs/envelope.md section 8)."""
         x = np.asarray(x, np.float64)
         if not axis_channels:
             x = x[..., None]

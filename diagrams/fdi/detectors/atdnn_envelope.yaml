@@ -1,5 +1,5 @@
 # Residual generator slot: the ATDNN trained over the operating envelope (models/AXIS_envelope.npz,
-# `make atdnn-envelope`, docs/envelope.md section 6): the thesis's 6x3x1 network with adaptive
+# `make atdnn-envelope`, docs/envelope.md section 8): the thesis's 6x3x1 network with adaptive
 # delays, the same ATDNNObserver block as atdnn.yaml, reading the referenced 6-s average of the
 # command as the wheel's +-5 V clip passes it (the network was trained on that: slews of up to
 # 20 deg drive the PID's raw command to 80 V), then the decision chain. Same ports as
