@@ -265,7 +265,17 @@ def campaign_section(models_dir: str) -> list[str]:
             "fdi/observers/linear.py), 'gru' = a GRU observer (8 hidden) trained on the same data, "
             "'baseline' = the 6-s command minus the trim (V), each with thresholds built the "
             "same way; 'atdnn&linear' = the ATDNN confirmed by the linear model (a fault "
-            "declared after 20 min outside both bands, fdi/observers/detectors.py).", "", text, ""]
+            "declared after 20 min outside both bands, fdi/observers/detectors.py).", "", text, "",
+            ENVELOPE_LINK, ""]
+
+
+ENVELOPE_LINK = (
+    "The operating envelope beyond these scenarios (setpoints and slews both ways over "
+    "+-10 deg, wheel speeds of either sign, sustained torques up to +-1e-4 N m, 0-40 degC, "
+    "sigma up to 2x; the three-axis campaign of every detector x decision rule, the CUSUM, "
+    "the severity class, the physics detector and the ATDNN trained over the envelope): "
+    "[docs/envelope.md](envelope.md) (`make envelope`, `make envelope-campaign`, "
+    "`make atdnn-envelope`).")
 
 
 def _t(x) -> str:
