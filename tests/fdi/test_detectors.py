@@ -60,3 +60,34 @@ def test_the_slot_type_is_a_parameter_resolved_from_the_file_that_wrote_it(monke
     assert blocks(linear) == {"detect/observer": "LinearWheelObserver"}
     with pytest.raises(DiagramError, match="subsystem file not found: .*nowhere.yaml"):
         load_diagram(one_axis.DIAGRAM, REGISTRY, [{"detector": "nowhere.yaml"}], duration=60.0)
+
+
+
+def test_every_detector_file_has_the_ports_the_slot_wires():
+    """The slot swaps detector files by their ``type:`` line: every file in
+    diagrams/fdi/detectors has each inport and outport that diagrams/fdi/acs.yaml and
+    axis.yaml wire to their detectors (a missing one, e.g. ``severity``, fails to load)."""
+    import glob
+    import re
+
+    import yaml
+
+    from acsflow.runtime.manifest import REPO
+
+    fdi = os.path.join(REPO, "diagrams", "fdi")
+    wired_in, wired_out = set(), set()
+    for slot in ("acs.yaml", "axis.yaml"):
+        with open(os.path.join(fdi, slot)) as fh:
+            for line in yaml.safe_load(fh)["connections"]:
+                src, dst = (x.strip() for x in line.split("->"))
+                wired_out |= set(re.findall(r"^detect(?:_\w+)?\.(\w+)$", src))
+                wired_in |= set(re.findall(r"^detect(?:_\w+)?\.(\w+)$", dst))
+    assert {"filtered", "flag", "severity"} <= wired_out and "torque" in wired_in
+    files = sorted(glob.glob(os.path.join(fdi, "detectors", "*.yaml")))
+    assert len(files) >= 6
+    for path in files:
+        with open(path) as fh:
+            spec = yaml.safe_load(fh)
+        name = os.path.basename(path)
+        assert wired_in <= set(spec["inports"]), (name, wired_in - set(spec["inports"]))
+        assert wired_out <= set(spec["outports"]), (name, wired_out - set(spec["outports"]))

@@ -28,6 +28,7 @@ outports:
   since_min: decision.since_min
   flag: decision.flag
   onset_min: decision.onset_min
+  severity: decision.severity   # 0 none, 1 small, 2 medium, 3 large
 blocks:
   speed_mean: {type: IntervalMean, params: {period_s: $sample_s, start_s: $start_s}}
   reference:  {type: TrimReference, params: {temperature_c: $temperature_c}}
