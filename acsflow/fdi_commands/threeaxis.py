@@ -23,6 +23,9 @@ from acsflow.fdi.observers.detectors import DETECTORS, Detector, known
 from acsflow.fdi.plant import AXES
 from acsflow.fdi.signals import Sweep
 
+CURVES_NEED_DETECTOR = ("--curves needs --detector (the pattern's own ATDNNs read their "
+                        "committed curves)")
+
 
 def _errors(func, args, *rest):
     """``func(*rest)`` with a missing model file as a one-line CLIError."""
@@ -104,7 +107,10 @@ def cmd_scenarios(args) -> int:
         sf = scenario_files.load(args.pattern)
     except DiagramError as exc:
         raise CLIError(str(exc)) from None
-    sw = _errors(three_axis.scenario_study, args, sf, pattern_detector(args), not args.quiet)
+    if args.curves and pattern_detector(args) is None:
+        raise CLIError(CURVES_NEED_DETECTOR)
+    sw = _errors(three_axis.scenario_study, args, sf, pattern_detector(args), not args.quiet,
+                 args.curves)
     decided = views.views(sw)
     stem = os.path.join(args.out, os.path.splitext(os.path.basename(sf.path))[0]
                         + _suffix(args))
@@ -127,14 +133,17 @@ def cmd_scenarios(args) -> int:
 
 
 def cmd_case(args) -> int:
+    from acsflow.cli import CLIError
     from acsflow.fdi.decision import scoring, views
     from acsflow.fdi.studies import attitude, three_axis
 
     if args.pattern.endswith((".yaml", ".yml")):
         return cmd_scenarios(args)
     cases = tuple(args.case) if args.case else (1, 2, 3)
+    if args.curves and pattern_detector(args) is None:
+        raise CLIError(CURVES_NEED_DETECTOR)
     sw = _errors(three_axis.case_study, args, args.pattern, (1, 2, 3), pattern_detector(args),
-                 not args.quiet)
+                 not args.quiet, args.curves)
     decided = views.views(sw)
     lines = [f"# Fault pattern {args.pattern} (section 4.2), three {args.detector} detectors",
              ""]
@@ -311,6 +320,9 @@ def add_threeaxis_commands(sub) -> None:
                                                   "(diagrams/scenarios/, fdi/scenarios/files.py)")
     p.add_argument("--case", type=int, choices=(1, 2, 3), action="append",
                    help="report this case (repeatable; default all three)")
+    p.add_argument("--curves", help="threshold curves per axis, {axis} replaced (e.g. "
+                                    "models/{axis}_envelope_thresholds.npz; default: designed "
+                                    "on the one-axis thesis runs)")
     common(p)
     p.set_defaults(func=cmd_case)
     p = sub.add_parser("declared", help="the declarations in a pattern run's result file")

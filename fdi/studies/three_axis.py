@@ -40,16 +40,23 @@ CASES = {1: ("yaw",), 2: ("roll", "pitch"), 3: AXES}
 KINDS = {"vbus": 8.0, "current": 1.0}  # nominal values
 
 
-def slot(detector: Detector | None, progress: bool = True) -> dict:
+def slot(detector: Detector | None, progress: bool = True, curves: str | None = None) -> dict:
     """Overrides of the three detectors for ``detector`` with the recall curves of each
-    axis's design runs; None: the diagram's own (the ATDNN, committed curves)."""
+    axis's design runs, or the files ``curves`` names (``{axis}`` replaced, e.g.
+    models/{axis}_envelope_thresholds.npz); None: the diagram's own (the ATDNN, committed
+    curves)."""
     if detector is None:
         return {}
     out = {}
     for axis in AXES:
-        th = one_axis.design_thresholds(detector, axis, progress=progress)
-        curves = one_axis.curves_file(th, f"{axis}_{detector.name.replace('&', '+')}")
-        out.update(detector.overrides(axis, curves, three_axis_keys(axis),
+        if curves is None:
+            th = one_axis.design_thresholds(detector, axis, progress=progress)
+            path = one_axis.curves_file(th, f"{axis}_{detector.name.replace('&', '+')}")
+        else:
+            path = curves.format(axis=axis)
+            if not os.path.isfile(path):
+                raise ValueError(f"{path}: no such threshold curves file (--curves)")
+        out.update(detector.overrides(axis, path, three_axis_keys(axis),
                                       slot=f"fdi/detect_{axis}"))
     return out
 
@@ -100,23 +107,27 @@ def case_overrides(pattern: str, case: int) -> dict:
 
 
 def case_study(pattern: str, cases=(1, 2, 3), detector: Detector | None = None,
-               progress: bool = True) -> Sweep:
+               progress: bool = True, curves: str | None = None) -> Sweep:
     """The pattern's cases as one batch, its detectors (diagrams/fdi/acs.yaml) in the loop:
-    the pattern's own ATDNNs, or ``detector`` with its design curves (:func:`slot`)."""
-    over = slot(detector, progress)
+    the pattern's own ATDNNs, or ``detector`` with its design curves or ``curves``
+    (:func:`slot`)."""
+    over = slot(detector, progress, curves)
     name = "" if detector is None else "_" + detector.name.replace("&", "+")
+    name += "" if curves is None else "_curves"
     return simulate(pattern_path(pattern), [{**case_overrides(pattern, c), **over}
                                             for c in cases],
                     signals=ACS_SIGNALS + FDI_SIGNALS, label=f"case_{pattern}{name}",
                     progress=progress)
 
 
-def scenario_study(sf: ScenarioFile, detector=None, progress: bool = True):
+def scenario_study(sf: ScenarioFile, detector=None, progress: bool = True,
+                   curves: str | None = None):
     """Every scenario of ``sf`` as one batch of diagrams/fdi/three_axis.yaml with its
-    detectors in the loop (``detector``: :func:`slot`; None: the ATDNNs with the
-    committed curves); the Sweep's cases are the scenarios' overrides."""
-    over = slot(detector, progress)
+    detectors in the loop (``detector``, ``curves``: :func:`slot`; None: the ATDNNs with
+    the committed curves); the Sweep's cases are the scenarios' overrides."""
+    over = slot(detector, progress, curves)
     label = "scenarios_" + os.path.splitext(os.path.basename(sf.path))[0]
+    label += "" if curves is None else "_curves"
     return simulate(SCENARIO_DIAGRAM, [{**s.overrides, **over} for s in sf.scenarios],
                     60.0 * sf.duration_min, signals=ACS_SIGNALS
                     + FDI_SIGNALS, label=label, progress=progress)

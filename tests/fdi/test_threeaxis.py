@@ -74,3 +74,30 @@ def test_views_read_the_logged_detector_outputs_of_each_wheel(tmp_path):
     assert [(a.axis, round(a.declared_min, 1)) for a in extra] == [("roll", 50.1)]
     scoring.write_csv(faults, str(tmp_path / "f.csv"))
     assert (tmp_path / "f.csv").read_text().splitlines()[0].startswith("scenario,axis,kind")
+
+
+def test_slot_takes_committed_curves_per_axis():
+    """``--curves models/{axis}_envelope_thresholds.npz``: each axis's own file in its
+    detector's slot, no design runs; a missing file is a one-line error."""
+    import os
+
+    import pytest
+
+    from acsflow.fdi.observers.detectors import Detector
+    from acsflow.runtime.manifest import REPO
+
+    pattern = os.path.join(REPO, "models", "{axis}_envelope_thresholds.npz")
+    over = three_axis.slot(Detector("atdnn_envelope"), progress=False, curves=pattern)
+    for axis in three_axis.AXES:
+        assert over[f"fdi.{axis}_curves"] == pattern.format(axis=axis)
+        assert over[f"fdi.{axis}_model"].endswith(f"{axis}_envelope.npz")
+    with pytest.raises(ValueError, match="no such threshold curves file"):
+        three_axis.slot(Detector("atdnn_envelope"), curves="/nowhere/{axis}.npz")
+
+
+def test_case_curves_without_a_detector_is_one_line(capsys):
+    from acsflow import cli
+
+    assert cli.main(["fdi", "case", "F1", "--curves", "models/{axis}_thresholds.npz"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and "--curves needs --detector" in err
