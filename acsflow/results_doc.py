@@ -21,6 +21,7 @@ from acsflow.fdi.decision import views
 from acsflow.fdi.decision.scoring import already_flagged, declarations, match
 from acsflow.fdi.observers.detectors import STEADY_LEVELS_V, Detector, steady_gain
 from acsflow.fdi.observers.model import load_model
+from acsflow.fdi.plant import AXES
 from acsflow.fdi.reports import compare, tables
 from acsflow.fdi.studies import one_axis, three_axis
 from acsflow.runtime.manifest import REPO
@@ -45,7 +46,7 @@ def false_alarm_section(det, ths) -> list[str]:
              "| axis | observer input | window | alpha up / low | std floor (N m) "
              "| false alarms |", "|---|---|---|---|---|---|"]
     files = _curves(det, ths)
-    for axis in three_axis.AXES:
+    for axis in AXES:
         check = one_axis.run(one_axis.check_cases(axis), f"check_{axis}_recall", det, axis,
                           files[axis])
         fa = one_axis.false_alarms(check)
@@ -121,7 +122,7 @@ def isolation_section(det) -> list[str]:
     for b, c in enumerate(sw.cases):
         d = declarations(decided, b)
         first = {a: next((x["time_min"] for x in d if x["axis"] == a), None)
-                 for a in three_axis.AXES}
+                 for a in AXES}
         yaw = sum(1 for x in d if x["axis"] == "yaw")
         lines.append(f"| {c['setpoint_deg']:g} deg | {_t(first['roll'])} | "
                      f"{_t(first['pitch'])} | {yaw} |")
@@ -244,7 +245,7 @@ def _detectors() -> list[str]:
     from acsflow.fdi.observers.detectors import GRU_DIR
 
     names = ["atdnn", "linear", "baseline"]
-    if all(os.path.isfile(os.path.join(GRU_DIR, f"{a}_gru.npz")) for a in three_axis.AXES):
+    if all(os.path.isfile(os.path.join(GRU_DIR, f"{a}_gru.npz")) for a in AXES):
         names.append("gru")
     return names + ["atdnn&linear"]
 
@@ -318,7 +319,7 @@ def main(argv=None) -> int:
               file=sys.stderr)
         return 2
     det = Detector("atdnn", args.models)
-    ths = {axis: one_axis.design_thresholds(det, axis) for axis in three_axis.AXES}
+    ths = {axis: one_axis.design_thresholds(det, axis) for axis in AXES}
     lines = [HEADER]
     lines += false_alarm_section(det, ths)
     lines += tables_section(det, ths, folder)

@@ -26,7 +26,7 @@ from __future__ import annotations
 import os
 
 from acsflow.fdi.observers.detectors import DETECTORS, GRU_DIR, Detector, known
-from acsflow.fdi.studies.three_axis import AXES
+from acsflow.fdi.plant import AXES
 
 
 def cmd_train_gru(args) -> int:

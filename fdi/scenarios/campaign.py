@@ -18,8 +18,8 @@ from typing import NamedTuple
 import numpy as np
 
 from acsflow.fdi import plant
+from acsflow.fdi.plant import AXES
 
-AXES = plant.AXES
 KINDS = ("vbus", "current")
 NOMINAL = {"vbus": 8.0, "current": 1.0}
 CLASSES = {"vbus": {"large": (0.0, 2.0), "medium": (2.0, 4.0), "small": (4.0, 5.0)},

@@ -1,4 +1,4 @@
-"""Threshold curves of the ATDNN trained over the operating envelope (docs/envelope.md 6).
+"""Threshold curves of the ATDNN trained over the operating envelope (docs/envelope.md 8).
 
 The network (models/AXIS_envelope.npz, ``acsflow fdi train --data envelope_sampled
 --input referenced``) decides with curves designed like the physics detector's 20-min rule

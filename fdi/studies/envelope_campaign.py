@@ -5,7 +5,7 @@ Scenarios: fdi/scenarios/envelope_campaign.py. Runs: batches of ``batch`` scenar
 diagrams/fdi/campaign.yaml, each cached (fdi/scenarios/sweep.py, folder
 ``$ACSFLOW_DATA/envelope_campaign``), so an interrupted campaign resumes at the next batch;
 each batch is reduced to a small :class:`BatchResult` (declarations per chain and what
-each fault did), cached beside it. Scores: fdi/decision/campaign_table.py.
+each fault did), cached beside it. Scores: fdi/studies/campaign_table.py.
 """
 
 from __future__ import annotations
@@ -275,7 +275,7 @@ def campaign(n: int, seed: int, batch: int = 10, progress: bool = True,
 
 def summaries(cases, res: BatchResult, grace_min: float = 60.0):
     """(Summary per chain in CHAINS order, every chain's FaultRows)."""
-    from acsflow.fdi.decision import campaign_table as ct
+    from acsflow.fdi.studies import campaign_table as ct
 
     out, rows = [], []
     for c in cd.CHAINS:
@@ -320,7 +320,7 @@ def report(n: int, seed: int, batch: int = 10, out: str = os.path.join("out", "f
            done_only: bool = False) -> str:
     """Run (or resume) the campaign, write the CSVs (fault rows; declarations) under
     ``out`` and the plot ``png``, return the markdown."""
-    from acsflow.fdi.decision import campaign_table as ct
+    from acsflow.fdi.studies import campaign_table as ct
 
     cases, res = campaign(n, seed, batch, progress, duration_min, done_only=done_only)
     if not cases:

@@ -19,17 +19,16 @@ import os
 
 import numpy as np
 
-from acsflow.fdi import plant
 from acsflow.fdi.decision import views
 from acsflow.fdi.decision.views import AxisView
 from acsflow.fdi.observers.detectors import Detector, three_axis_keys
+from acsflow.fdi.plant import AXES
 from acsflow.fdi.scenarios.files import ScenarioFile
 from acsflow.fdi.scenarios.sweep import simulate
 from acsflow.fdi.signals import Sweep
 from acsflow.fdi.studies import attitude, events, one_axis
 from acsflow.runtime.manifest import REPO
 
-AXES = plant.AXES
 ACS_SIGNALS = ("acs.angle", "acs.setpoint", "acs.command_avg", "acs.torque_avg",
                "acs.wheel_speed", "acs.wheel_current", "acs.v_bus", "acs.i_max",
                "acs.clipped_avg")

@@ -1,18 +1,18 @@
 """The envelope campaign: its scenarios, its generated diagram, and its scoring on hand-built
 cases (fdi/scenarios/envelope_campaign.py, fdi/studies/campaign_diagram.py,
-fdi/decision/campaign_table.py)."""
+fdi/studies/campaign_table.py)."""
 
 import math
 
 import numpy as np
 import pytest
 
-from acsflow.fdi.decision import campaign_table as ct
 from acsflow.fdi.plant import AXES
 from acsflow.fdi.scenarios import envelope
 from acsflow.fdi.scenarios import envelope_campaign as ec
 from acsflow.fdi.scenarios.campaign import Fault
 from acsflow.fdi.studies import campaign_diagram as cd
+from acsflow.fdi.studies import campaign_table as ct
 from acsflow.fdi.studies.envelope_campaign import FaultFate
 
 

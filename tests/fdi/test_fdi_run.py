@@ -8,6 +8,7 @@ import pytest
 
 from acsflow.cli import main
 from acsflow.fdi.decision import scoring, views
+from acsflow.fdi.plant import AXES
 from acsflow.fdi.scenarios.sweep import simulate
 from acsflow.fdi.studies import three_axis
 from acsflow.runtime.results import Results
@@ -41,7 +42,7 @@ def test_out_keeps_the_declarations_of_the_case_path(run):
 def test_recording_has_each_wheel_with_its_blueprint(run):
     rrd, _, _ = run
     bp = read_blueprint(rrd)
-    assert sorted(bp) == sorted(f"{a}: {v}" for a in three_axis.AXES for v in (
+    assert sorted(bp) == sorted(f"{a}: {v}" for a in AXES for v in (
         "attitude, setpoint (deg)", "filtered residual, band (N m)",
         "fault applied, flag, declared"))
     series = read_rrd(rrd)

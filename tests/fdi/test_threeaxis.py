@@ -4,6 +4,7 @@ import numpy as np
 
 from acsflow.fdi.decision import views
 from acsflow.fdi.decision.scoring import match
+from acsflow.fdi.plant import AXES
 from acsflow.fdi.studies import three_axis
 
 
@@ -16,7 +17,7 @@ def test_case_rows_put_the_faults_on_the_faulty_wheels_only():
 
 def test_truth_lists_every_fault_of_the_case_by_onset():
     t3 = three_axis.truth("F1", 3)
-    assert len(t3) == 27 and {f["axis"] for f in t3} == set(three_axis.AXES)
+    assert len(t3) == 27 and {f["axis"] for f in t3} == set(AXES)
     assert [f["onset_min"] for f in t3] == sorted(f["onset_min"] for f in t3)
     assert {f["axis"] for f in three_axis.truth("F2", 2)} == {"roll", "pitch"}
 
@@ -88,7 +89,7 @@ def test_slot_takes_committed_curves_per_axis():
 
     pattern = os.path.join(REPO, "models", "{axis}_envelope_thresholds.npz")
     over = three_axis.slot(Detector("atdnn_envelope"), progress=False, curves=pattern)
-    for axis in three_axis.AXES:
+    for axis in AXES:
         assert over[f"fdi.{axis}_curves"] == pattern.format(axis=axis)
         assert over[f"fdi.{axis}_model"].endswith(f"{axis}_envelope.npz")
     with pytest.raises(ValueError, match="no such threshold curves file"):
