@@ -103,7 +103,6 @@ def markdown(scores, scenarios, checks, n_check: int) -> str:
 def cmd_envelope_campaign(args) -> int:
     from acsflow.cli import CLIError
     from acsflow.fdi.studies import envelope_campaign
-    from acsflow.runtime.results import atomic_write
 
     if args.n < 1 or args.batch < 1:
         raise CLIError("--n and --batch must be at least 1")
@@ -112,19 +111,13 @@ def cmd_envelope_campaign(args) -> int:
                                         not args.quiet, args.minutes, args.done_only)
     except ValueError as exc:
         raise CLIError(str(exc)) from None
-    os.makedirs(args.out, exist_ok=True)
-    path = os.path.join(args.out, f"envelope_campaign_s{args.seed}.md")
-    atomic_write(path, lambda fh: fh.write(f"# Envelope campaign (seed {args.seed})\n\n"
-                                           f"{text}\n".encode()))
-    print(text)
-    print(f"wrote {path}")
-    return 0
+    return _report(args.out, f"envelope_campaign_s{args.seed}.md",
+                   f"Envelope campaign (seed {args.seed})", text)
 
 
 def cmd_campaign(args) -> int:
     from acsflow.cli import CLIError
     from acsflow.fdi.studies import one_axis
-    from acsflow.runtime.results import atomic_write
 
     if args.envelope:
         return cmd_envelope_campaign(args)
@@ -138,10 +131,17 @@ def cmd_campaign(args) -> int:
     scores, scenarios, checks = run_campaign(args.n, args.seed, names, args.models,
                                              not args.quiet)
     text = markdown(scores, scenarios, checks, 3 * len(one_axis.check_cases("yaw")))
-    os.makedirs(args.out, exist_ok=True)
-    path = os.path.join(args.out, f"campaign_{args.seed}.md")
-    atomic_write(path, lambda fh: fh.write(f"# Monte Carlo campaign (seed {args.seed})\n\n"
-                                           f"{text}\n".encode()))
+    return _report(args.out, f"campaign_{args.seed}.md",
+                   f"Monte Carlo campaign (seed {args.seed})", text)
+
+
+def _report(folder: str, name: str, title: str, text: str) -> int:
+    """Print a campaign's markdown and write it to ``folder/name`` under ``# title``."""
+    from acsflow.runtime.results import atomic_write
+
+    os.makedirs(folder, exist_ok=True)
+    path = os.path.join(folder, name)
+    atomic_write(path, lambda fh: fh.write(f"# {title}\n\n{text}\n".encode()))
     print(text)
     print(f"wrote {path}")
     return 0
