@@ -87,10 +87,13 @@ def _scalar(loader, event, cache: dict):
     if key not in cache:
         try:
             cache[key] = _SCALARS[tag](loader, yaml.ScalarNode(tag, event.value))
-        except (ValueError, OverflowError) as exc:
+        except (ValueError, OverflowError, AttributeError, TypeError) as exc:
+            # PyYAML's constructors raise AttributeError/TypeError on an explicit tag whose
+            # text does not match it (e.g. ``!!timestamp abc``)
             text = event.value if len(event.value) <= 40 else event.value[:37] + "..."
-            raise _error(f"cannot read the value {text!r} ({str(exc).split(':')[0]})",
-                         event.start_mark) from None
+            why = str(exc).split(":")[0] if isinstance(exc, (ValueError, OverflowError)) \
+                else f"not a {tag.rsplit(':', 1)[-1]}"
+            raise _error(f"cannot read the value {text!r} ({why})", event.start_mark) from None
     return cache[key]
 
 

@@ -49,10 +49,17 @@ def _committed_argv() -> list[str]:
 
 
 @pytest.fixture(scope="module")
-def retrained(tmp_path_factory):
+def data_dir(tmp_path_factory):
+    """This module's own simulated-data cache: the thesis set simulated here, never a file
+    another test left in the shared cache."""
+    return str(tmp_path_factory.mktemp("data"))
+
+
+@pytest.fixture(scope="module")
+def retrained(tmp_path_factory, data_dir):
     """yaw retrained by the command in the committed model's manifest."""
     out = str(tmp_path_factory.mktemp("models") / "yaw.npz")
-    _train(_committed_argv(), out)
+    _train(_committed_argv() + ["--data-dir", data_dir], out)
     return os.path.join(ROOT, "models", "yaw.npz"), out
 
 
@@ -70,8 +77,9 @@ def test_training_is_bit_for_bit_on_one_machine(tmp_path):
     np.testing.assert_array_equal(a.out_norm.hi, b.out_norm.hi)
 
 
-def test_retrained_yaw_recalls_like_the_committed_model(retrained):
-    rec = datasets.records("thesis", "yaw")
+def test_retrained_yaw_recalls_like_the_committed_model(retrained, data_dir):
+    rec = datasets.records("thesis", "yaw", cache_dir=data_dir)
+    assert rec.torque.shape == (1, 4000)  # 400 min of 6-s samples (diagrams/training.yaml)
     rms = []
     for path in retrained:  # the trained model's own recall on its training records
         model = load_model(path)

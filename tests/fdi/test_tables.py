@@ -24,7 +24,8 @@ def _sweep(shift_from_min, kind="vbus", ripple=1.0):
     cases = [one_axis.case("yaw", 5.0, fault=(kind, v), ripple_scale=ripple) for v in (5.0, 3.0)]
     sig = {"detect.filtered": filtered, "detect.upper": np.full((2, T), 0.1),
            "detect.lower": np.full((2, T), -0.1), "detect.outside": outside,
-           "detect.flag": flag, "detect.onset_min": start}
+           "detect.flag": flag, "detect.onset_min": start,
+           "detect.severity": np.where(flag > 0.5, 3.0, 0.0)}  # large while flagged
     return Sweep(t, sig, cases, 6.0)
 
 

@@ -367,3 +367,17 @@ def test_yaml_from_events_equals_pyyamls_own_composer_and_constructor():
         node = yaml.compose(text, Loader=yamlfile._Loader)
         lines = {k.value: k.start_mark.line + 1 for k, _ in node.value}
         assert ours.lines == lines, path
+
+
+@pytest.mark.parametrize("value", ["!!timestamp 2001-12-14 schema", "!!int abc", "!!float x1"])
+def test_explicit_tag_on_a_mismatched_value_is_one_line(tmp_path, value):
+    """``!!timestamp``/``!!int``/``!!float`` on text that is not one: PyYAML's constructors
+    raise AttributeError or ValueError; the file gets one line naming file:line."""
+    from acsflow.runtime.yamlfile import load_yaml
+
+    path = tmp_path / "d.yaml"
+    path.write_text(f"schema: 1\ndescription: {value}\n")
+    with pytest.raises(DiagramError) as err:
+        load_yaml(str(path))
+    text = str(err.value)
+    assert text.count("\n") == 0 and f"{path}:2" in text and "cannot read the value" in text
