@@ -12,9 +12,9 @@ class MomentumDump(Block):
 
     dz(x, δ) = x − clip(x, ±δ) = sgn(x)·max(|x| − δ, 0) is a dead zone. H is the total
     angular momentum of body and wheels in body axes (Body3Axis.momentum), J·Ω_ref the
-    momentum the wheels
-    should hold (their reference speeds Ω_ref, in the diagrams the initial wheel speeds, so
-    the friction trims stay valid). The torque is applied to the body as an external
+    momentum the wheels should hold: Ω_ref = clip(speed_ref, ±ref_max), the reference
+    speeds (in the diagrams the initial wheel speeds, so the friction trims stay valid)
+    capped at the momentum-bias ceiling ref_max. The torque is applied to the body as an external
     torque; the attitude loop holds the body, so the wheels take the torque up and their
     momentum relaxes towards the dead zone's edge with time constant 1/k. Under a
     sustained external torque τ_e the wheels settle (δ + |τ_e|/k)/J off Ω_ref (15.6 rad/s
@@ -36,6 +36,13 @@ class MomentumDump(Block):
     ordinary operation it is ~9 % of the PID's own rate gain (K_d·k_t·G_d/I ≈ 0.33 1/s).
     The dead zone must hold that shed momentum too: outside it the momentum law pushes the
     drifting body on against the rate term (δ = 0.05 gave a steady 0.4°/min yaw drift).
+
+    **[R]** The ceiling ref_max = 30 rad/s is chosen here (docs/envelope.md 6). The wheel's top
+    speed at 8 V is ~62 rad/s; around Ω_ref it moves by the dead zone (13 rad/s), a sustained
+    1e-4 N·m (2.6), the orbital part (3.5) and a 20° slew (~7), so Ω_ref must stay below
+    ~36 rad/s. Without the cap a wheel started at 47-60 rad/s was held there, ran into its
+    top speed under a sustained torque and lost the attitude for good (the first envelope
+    campaign: 10-90 % of the fault-free time of 8 of 50 scenarios off by more than 10°).
 
     **[R]** The rate term and c = 0.03 1/s are chosen here (docs/plant.md: F1/F2 cases 1-3).
 
@@ -63,7 +70,8 @@ class MomentumDump(Block):
     gain : float, default 5e-3, unit 1/s, >= 0 (proportional gain k) [R]
     torque_max : float, default 5e-4, unit N*m, >= 0 (bound τ_max per axis) [R]
     deadband : float, default 0.1, unit N*m*s, >= 0 (dead zone δ per axis) [R]
-    speed_ref : array (3,), default [25, 25, 25], unit rad/s (wheel reference speeds Ω_ref)
+    speed_ref : array (3,), default [25, 25, 25], unit rad/s (wheel reference speeds)
+    ref_max : float, default 30, unit rad/s, > 0 (ceiling on |Ω_ref|) [R]
     wheel_inertia : float, default 0.0077, unit kg*m^2, > 0 (wheel inertia J)
     damping : float, default 0.03, unit 1/s, >= 0 (rate damping gain c; 0: off) [R]
     inertia : array (3,), default [17, 15, 22], unit kg*m^2 (body principal moments I)
@@ -92,6 +100,8 @@ class MomentumDump(Block):
         Param("deadband", 0.1, unit="N*m*s", low=0.0, doc="dead zone per axis"),
         Vec3Param("speed_ref", [25.0, 25.0, 25.0], unit="rad/s", kind="array",
                   doc="wheel reference speeds"),
+        Param("ref_max", 30.0, unit="rad/s", low=0.0, low_open=True,
+              doc="ceiling on the reference speeds' magnitude"),
         Param("wheel_inertia", 0.0077, unit="kg*m^2", low=0.0, low_open=True, doc="J"),
         Param("damping", 0.03, unit="1/s", low=0.0, doc="rate damping gain c"),
         Vec3Param("inertia", [17.0, 15.0, 22.0], unit="kg*m^2", kind="array", low=0.0,
@@ -103,9 +113,10 @@ class MomentumDump(Block):
     def output(t, x, u, p):
         k, j, d, m = p.enabled * p.gain, p.wheel_inertia, p.deadband, p.torque_max
         c = p.enabled * p.damping
-        ex = u.momentum[0] - j * p.speed_ref[0]
-        ey = u.momentum[1] - j * p.speed_ref[1]
-        ez = u.momentum[2] - j * p.speed_ref[2]
+        r = p.ref_max
+        ex = u.momentum[0] - j * ops.clip(p.speed_ref[0], -r, r)
+        ey = u.momentum[1] - j * ops.clip(p.speed_ref[1], -r, r)
+        ez = u.momentum[2] - j * ops.clip(p.speed_ref[2], -r, r)
         # dead zone, gain, rate damping, bound
         tx = ops.clip(-k * (ex - ops.clip(ex, -d, d)) - c * p.inertia[0] * u.rate[0], -m, m)
         ty = ops.clip(-k * (ey - ops.clip(ey, -d, d)) - c * p.inertia[1] * u.rate[1], -m, m)

@@ -48,6 +48,20 @@ def test_law_and_bound():
     assert np.all(off.outputs(momentum=big, rate=[1e-2, 1e-2, 1e-2])["torque"] == 0.0)
 
 
+def test_reference_capped_at_ref_max():
+    """Ω_ref = clip(speed_ref, ±ref_max): a wheel started at ±60 rad/s is held near ±30."""
+    h = BlockHarness(MomentumDump, speed_ref=[60.0, -45.0, 20.0], damping=0.0, deadband=0.05)
+    at_cap = J * np.array([30.0, -30.0, 20.0]) + np.array([0.06, -0.06, 0.0])
+    np.testing.assert_allclose(h.outputs(momentum=at_cap, rate=[0.0, 0.0, 0.0])["torque"],
+                               [-5e-5, 5e-5, 0.0], rtol=1e-9, atol=1e-20)
+    wide = BlockHarness(MomentumDump, speed_ref=[60.0, -45.0, 20.0], damping=0.0,
+                        deadband=0.05, ref_max=100.0)
+    at_start = J * np.array([60.0, -45.0, 20.0])
+    assert np.all(wide.outputs(momentum=at_start, rate=[0.0, 0.0, 0.0])["torque"] == 0.0)
+    with pytest.raises(ParamError):
+        BlockHarness(MomentumDump, ref_max=0.0)
+
+
 def test_rate_damping_law_and_bound():
     """The safe-mode term −c·I·ω adds to the momentum law inside the same bound."""
     h = BlockHarness(MomentumDump, damping=0.01, deadband=0.05)  # I = [17, 15, 22]
