@@ -58,6 +58,10 @@ CHAINS = (
     Chain("linear@env_cusum", "detectors/linear.yaml", "none", "", "cusum", env_of="linear"),
     Chain("atdnn@env_cusum", "detectors/atdnn.yaml", M + "{axis}.npz", "", "cusum",
           env_of="atdnn"),
+    Chain("atdnn_envelope", "detectors/atdnn_envelope.yaml", M + "{axis}_envelope.npz",
+          M + "{axis}_envelope_thresholds.npz"),
+    Chain("atdnn_envelope_cusum", "detectors/atdnn_envelope.yaml", M + "{axis}_envelope.npz",
+          "", "cusum", env_of="atdnn_envelope"),
 )
 """Every detector x rule of the campaign, in the order of its tables. ``loop``: a block of
 the diagram (its decision block's flag, onset and severity logged); else decided offline on
