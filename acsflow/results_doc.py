@@ -266,17 +266,61 @@ def campaign_section(models_dir: str) -> list[str]:
             "fdi/observers/linear.py), 'gru' = a GRU observer (8 hidden) trained on the same data, "
             "'baseline' = the 6-s command minus the trim (V), each with thresholds built the "
             "same way; 'atdnn&linear' = the ATDNN confirmed by the linear model (a fault "
-            "declared after 20 min outside both bands, fdi/observers/detectors.py).", "", text, "",
-            ENVELOPE_LINK, ""]
+            "declared after 20 min outside both bands, fdi/observers/detectors.py).", "", text, ""]
 
 
-ENVELOPE_LINK = (
-    "The operating envelope beyond these scenarios (setpoints and slews both ways over "
-    "+-10 deg, wheel speeds of either sign, sustained torques up to +-1e-4 N m, 0-40 degC, "
-    "sigma up to 2x; the three-axis campaign of every detector x decision rule, the CUSUM, "
-    "the severity class, the physics detector and the ATDNN trained over the envelope): "
-    "[docs/envelope.md](envelope.md) (`make envelope`, `make envelope-campaign`, "
-    "`make atdnn-envelope`).")
+ENVELOPE_CAMPAIGN = (100, 1)
+"""(scenarios, seed) of the envelope campaign this document reports (`make envelope-campaign`)."""
+ENVELOPE_MARKERS = ("<!-- envelope campaign -->", "<!-- /envelope campaign -->")
+
+
+def envelope_section() -> list[str]:
+    """The three-axis campaign over the operating envelope (issue #15), scored from its
+    cached batches (fdi/studies/envelope_campaign.py; nothing is simulated here: `make
+    envelope-campaign` runs them), between ENVELOPE_MARKERS so ``--only envelope`` can
+    refresh it alone."""
+    from acsflow.fdi.studies import envelope_campaign
+
+    n, seed = ENVELOPE_CAMPAIGN
+    try:
+        text = envelope_campaign.report(n, seed, done_only=True, progress=False,
+                                        out=os.path.join(REPO, "out", "fdi"))
+    except ValueError as exc:  # no batch cached yet
+        text = f"(not run here: {exc}; `make envelope-campaign` runs it)\n"
+    return [ENVELOPE_MARKERS[0],
+            "## Beyond the thesis: the operating envelope, every detector x decision rule", "",
+            "The thesis's scenarios hold setpoints of 2.5-7.5 deg at 20-30 rad/s. The "
+            "envelope (fdi/scenarios/envelope.yaml) adds setpoints and slews both ways over "
+            "+-10 deg, wheel speeds of either sign 5-60 rad/s, sustained torques up to "
+            "+-1e-4 N m per axis with momentum dumping, 0-40 degC and sigma up to 2x, on "
+            "the coupled three axes. Campaign: `make envelope-campaign` (`acsflow fdi "
+            f"campaign --envelope --n {n} --seed {seed}`), random 3000-min scenarios with "
+            "overlapping V_bus and current faults on all wheels, every detector x rule of "
+            "fdi/studies/campaign_diagram.CHAINS (physics and physics_cusum decided in the "
+            "loop of diagrams/fdi/campaign.yaml, the rivals on its logged telemetry). "
+            "Detectors: 'physics' = the wheel's torque law with the bearing temperature "
+            "(PhysicsWheelObserver), 'atdnn_envelope' = the thesis's 6x3x1 ATDNN trained "
+            "over the envelope, '@env' = a rival's curves designed on the envelope's "
+            "design runs, '_cusum' = the sequential rule (CusumDecision) instead of the "
+            "20-min rule. Design, unseen fault-free runs, per-class fault runs, severity "
+            "and the plot: [docs/envelope.md](envelope.md) (`make envelope`, "
+            "`make atdnn-envelope`).", "", text.rstrip(), "",
+            "![detection delay against false alarms](envelope_campaign.png)",
+            ENVELOPE_MARKERS[1], ""]
+
+
+def refresh_envelope(path: str) -> None:
+    """Replace the ENVELOPE_MARKERS block of ``path`` (an existing results.md) with a new
+    :func:`envelope_section`; appended before the notes when the file has none."""
+    with open(path, encoding="utf-8") as fh:
+        text = fh.read()
+    block = "\n".join(envelope_section()).rstrip() + "\n"
+    lo, hi = (text.find(m) for m in ENVELOPE_MARKERS)
+    if lo >= 0 and hi > lo:
+        text = text[:lo] + block + text[hi + len(ENVELOPE_MARKERS[1]):].lstrip("\n")
+    else:
+        raise ValueError(f"{path}: no {ENVELOPE_MARKERS[0]} block: regenerate it whole")
+    _write(path, text)
 
 
 def _t(x) -> str:
@@ -311,7 +355,14 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", default=os.path.join(REPO, "docs", "results.md"))
     ap.add_argument("--models", default=os.path.join(REPO, "models"))
+    ap.add_argument("--only", choices=("envelope",),
+                    help="refresh one section of an existing --out (envelope: the envelope "
+                         "campaign's, from its cached batches)")
     args = ap.parse_args(argv)
+    if args.only == "envelope":
+        refresh_envelope(args.out)
+        print(f"refreshed the envelope section of {args.out}", file=sys.stderr)
+        return 0
     folder = os.path.join(os.path.dirname(os.path.abspath(args.out)), "results")
     if not os.path.isfile(os.path.join(compare.THESIS_DIR, "tables_4_1_to_4_4.csv")):
         print(f"acsflow: error: the thesis's tables are not in {compare.THESIS_DIR} (set "
@@ -330,6 +381,7 @@ def main(argv=None) -> int:
     lines += healthy_axis_section(args.models)
     lines += bank_section(det)
     lines += campaign_section(args.models)
+    lines += envelope_section()
     notes = os.path.join(REPO, "docs", "results_notes.md")
     if os.path.isfile(notes):
         with open(notes) as fh:
