@@ -11,9 +11,10 @@ and the process's CPU time (user + sys) are both reported: the machine is shared
 background build's own CPU is not in the process's (it is another session); its wall time
 is in the ``background`` column (from the run's start to its ``.ok`` marker).
 
-:func:`batch_scaling` times the warm compiled axis.yaml in-process at B = 1 and B = 1000
-(the same number of scenario-steps, best of 3, compile excluded): wall and CPU ns per
-scenario-step, and the B = 1000 throughput over B = 1's.
+:func:`batch_scaling` times the warm compiled axis.yaml in-process at B = 1 (2M steps) and
+B = 1000 (2,000 and 20,000 steps each; best of 3, compile excluded): wall and CPU ns per
+scenario-step, and each B = 1000 throughput over B = 1's. The short horizon shows the
+fixed per-scenario and per-run costs; the long one the stepping itself.
 """
 
 from __future__ import annotations
@@ -106,8 +107,9 @@ def measure(cases, log=print, variants=("as is", "rewired")):
 
 
 def batch_scaling(path=None, steps=2_000_000, rounds=3, log=print):
-    """{"B1", "B1000": (wall ns, CPU ns) per scenario-step, "ratio": B = 1000's throughput
-    over B = 1's, "threads"}."""
+    """{"B1", "B1000", "B1000_long": (wall ns, CPU ns) per scenario-step, "ratio",
+    "ratio_long": B = 1000's throughput over B = 1's (``steps`` scenario-steps in all, and
+    10x that for the long B = 1000 run), "threads"}."""
     import numba
 
     from acsflow.registry import REGISTRY
@@ -118,24 +120,28 @@ def batch_scaling(path=None, steps=2_000_000, rounds=3, log=print):
 
     path = path or os.path.join(ROOT, "diagrams", "axis.yaml")
     out = {"threads": numba.get_num_threads()}
-    for batch in (1, 1000):
-        dt = resolve(load_diagram(path, REGISTRY, None, 1.0)).dt
-        duration = steps // batch * dt
+    dt = resolve(load_diagram(path, REGISTRY, None, 1.0)).dt
+    for key, batch, total in (("B1", 1, steps), ("B1000", 1000, steps),
+                              ("B1000_long", 1000, 10 * steps)):
         plan = resolve(load_diagram(path, REGISTRY, [{"seed": b} for b in range(batch)],
-                                    duration))
+                                    total // batch * dt))
         simulate_compiled(plan, (), RunOptions(chunk_steps=10))  # compile or load
         best = None
         for _ in range(rounds):
             w0, c0 = time.perf_counter(), time.process_time()
-            res = simulate_compiled(plan, (), RunOptions())
+            simulate_compiled(plan, (), RunOptions())
             wall, cpu = time.perf_counter() - w0, time.process_time() - c0
             work = (plan.n_steps + 1) * batch
-            row = (wall / work * 1e9, cpu / work * 1e9, res.meta["compile_time_s"])
+            row = (wall / work * 1e9, cpu / work * 1e9)
             best = row if best is None or row[0] < best[0] else best
-        out[f"B{batch}"] = best[:2]
-        log(json.dumps({"batch": batch, "wall_ns": best[0], "cpu_ns": best[1]}))
+        out[key] = best
+        log(json.dumps({"batch": batch, "steps_each": plan.n_steps, "wall_ns": best[0],
+                        "cpu_ns": best[1]}))
     out["ratio"] = out["B1"][0] / out["B1000"][0]
-    log(json.dumps({"B1000_over_B1_throughput": out["ratio"], "threads": out["threads"]}))
+    out["ratio_long"] = out["B1"][0] / out["B1000_long"][0]
+    log(json.dumps({"B1000_over_B1_throughput": out["ratio"],
+                    "long_B1000_over_B1_throughput": out["ratio_long"],
+                    "threads": out["threads"]}))
     return out
 
 
@@ -181,9 +187,11 @@ def render(rows) -> list[str]:
             sc = r["scaling"]
             out.append("")
             out.append(f"Batch scaling (axis.yaml, compiled, warm, {sc['threads']} threads): "
-                       f"B = 1 {sc['B1'][0]:.0f} ns, B = 1000 {sc['B1000'][0]:.0f} ns per "
-                       f"scenario-step (wall); B = 1000 gives {sc['ratio']:.2f}x B = 1's "
-                       "throughput.")
+                       f"B = 1 {sc['B1'][0]:.0f} ns per step (2M steps); B = 1000 "
+                       f"{sc['B1000'][0]:.0f} ns per scenario-step at 2,000 steps each "
+                       f"({sc['ratio']:.2f}x B = 1's throughput) and "
+                       f"{sc['B1000_long'][0]:.0f} ns at 20,000 steps each "
+                       f"({sc['ratio_long']:.2f}x), wall.")
             continue
         blocking = (f"{s(r['compiled_cold_wall_s'])} / {s(r['compiled_cold_cpu_s'])}"
                     if "compiled_cold_wall_s" in r else "-")
