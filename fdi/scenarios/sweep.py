@@ -64,11 +64,16 @@ def _files_hash(cases: list[dict]) -> str:
     return h.hexdigest()
 
 
+CODE_FOLDERS = ("blocks", "runtime", os.path.join("fdi", "observers"))
+"""Where the simulated code lives: the block library, the runtime and the FDI blocks
+(fdi/registry.py's observers: ATDNN, physics, linear, GRU, trim reference)."""
+
+
 def code_hash() -> str:
-    """Hash of the block library's and the runtime's sources: a changed kernel or
-    scheduler is a different simulation."""
+    """Hash of the sources of CODE_FOLDERS: a changed kernel (a plant block's or an
+    observer's) or scheduler is a different simulation."""
     h = hashlib.sha256()
-    for folder in ("blocks", "runtime"):
+    for folder in CODE_FOLDERS:
         for path in sorted(glob.glob(os.path.join(REPO, folder, "**", "*.py"), recursive=True)):
             with open(path, "rb") as fh:
                 h.update(fh.read())

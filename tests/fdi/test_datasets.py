@@ -1,5 +1,7 @@
 """Training data sets: cases, overrides with the friction trim, shapes and the cache."""
 
+import os
+
 import numpy as np
 import pytest
 
@@ -82,3 +84,20 @@ def test_data_cache_folder_is_acsflow_data(tmp_path):
     out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True,
                          text=True, check=True).stdout.strip()
     assert out == str(tmp_path)
+
+
+def test_code_hash_covers_every_registered_block():
+    """The simulation caches are keyed on CODE_FOLDERS: every block a diagram can name
+    (fdi/registry.py) must be defined there, or editing it would reuse stale runs."""
+    import inspect
+
+    from acsflow.fdi.registry import REGISTRY
+    from acsflow.fdi.scenarios import sweep
+    from acsflow.runtime.manifest import REPO
+
+    roots = [os.path.join(REPO, f) + os.sep for f in sweep.CODE_FOLDERS]
+    outside = [name for name, cls in REGISTRY.items()
+               if not any(os.path.abspath(inspect.getsourcefile(cls)).startswith(r)
+                          for r in roots)]
+    assert not outside, outside
+    assert any("observers" in r for r in roots)
