@@ -147,7 +147,8 @@ def overrides(axis: str, case: dict) -> dict:
 def cache_path(name: str, axis: str, duration: float | None, seeds, cache_dir: str) -> str:
     """The cache file of a data set: keyed by the set, axis, duration, cases, every diagram
     file the loader reads for it (training.yaml and its subsystems) and the sources of
-    blocks/ and runtime/ (fdi/scenarios/sweep.py), so editing any of them simulates again."""
+    blocks/, runtime/ and fdi/observers/ (fdi/scenarios/sweep.py CODE_FOLDERS), so editing
+    any of them simulates again."""
     from acsflow.fdi.registry import REGISTRY
     from acsflow.fdi.scenarios.sweep import code_hash
     from acsflow.runtime.loader import load_diagram

@@ -4,9 +4,10 @@ The FDI studies (thresholds, tables, robustness, campaigns) simulate hundreds of
 of diagrams/setpoint.yaml or acs.yaml. :func:`simulate` runs them as one batched run (the
 compiled backend, a progress bar) and keeps only the logged signals the study needs, as
 (B, T[, 3]) float arrays without the t = 0 sample (fdi/signals.py). The cache file is keyed
-by the diagram's text (and every subsystem and data file it names), the sources of blocks/
-and runtime/, the overrides and the files they name, the duration and the signal list, so
-editing a diagram or a kernel simulates again; ``refresh`` forces it.
+by the diagram's text (and every subsystem and data file it names), the sources of blocks/,
+runtime/ and fdi/observers/ (CODE_FOLDERS), the overrides and the files they name, the
+duration and the signal list, so editing a diagram or a kernel simulates again; ``refresh``
+forces it.
 """
 
 from __future__ import annotations

@@ -234,7 +234,7 @@ def campaign(n: int, seed: int, batch: int = 10, progress: bool = True,
              done_only: bool = False):
     """(cases, BatchResult of all) of ``n`` scenarios in batches of ``batch``; each batch's
     reduction cached as JSON (``RUN_DIR/campaign_s{seed}_{first}-{last}_{minutes}.json``,
-    keyed by the scenarios, the diagram and the blocks' and runtime's code).
+    keyed by the scenarios, the diagram and the simulated code, sweep.CODE_FOLDERS).
     ``done_only``: the cached batches only, nothing simulated (a campaign still running)."""
     from acsflow.fdi.scenarios.sweep import code_hash
 
