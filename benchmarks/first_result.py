@@ -1,6 +1,6 @@
 """Time to the first result: `acsflow run` cold (empty cache), warm, and after a rewire.
 
-    python benchmarks/first_result.py [--quick] [--json out.json] [--scaling-only]
+    python benchmarks/first_result.py [--quick] [--json out.json]
 
 Each row is one `acsflow run DIAGRAM --duration D` in a new process with
 ``ACSFLOW_CACHE`` pointed at a fresh directory (cold), then again once the background build
@@ -10,11 +10,6 @@ picks the tier; a cold ``--backend compiled`` row gives the blocking compile. Wa
 and the process's CPU time (user + sys) are both reported: the machine is shared. The
 background build's own CPU is not in the process's (it is another session); its wall time
 is in the ``background`` column (from the run's start to its ``.ok`` marker).
-
-:func:`batch_scaling` times the warm compiled axis.yaml in-process at B = 1 (2M steps) and
-B = 1000 (2,000 and 20,000 steps each; best of 3, compile excluded): wall and CPU ns per
-scenario-step, and each B = 1000 throughput over B = 1's. The short horizon shows the
-fixed per-scenario and per-run costs; the long one the stepping itself.
 """
 
 from __future__ import annotations
@@ -106,56 +101,15 @@ def measure(cases, log=print, variants=("as is", "rewired")):
     return rows
 
 
-def batch_scaling(path=None, steps=2_000_000, rounds=3, log=print):
-    """{"B1", "B1000", "B1000_long": (wall ns, CPU ns) per scenario-step, "ratio",
-    "ratio_long": B = 1000's throughput over B = 1's (``steps`` scenario-steps in all, and
-    10x that for the long B = 1000 run), "threads"}."""
-    import numba
-
-    from acsflow.registry import REGISTRY
-    from acsflow.runtime.compiled import simulate_compiled
-    from acsflow.runtime.graph import resolve
-    from acsflow.runtime.loader import load_diagram
-    from acsflow.runtime.scheduler import RunOptions
-
-    path = path or os.path.join(ROOT, "diagrams", "axis.yaml")
-    out = {"threads": numba.get_num_threads()}
-    dt = resolve(load_diagram(path, REGISTRY, None, 1.0)).dt
-    for key, batch, total in (("B1", 1, steps), ("B1000", 1000, steps),
-                              ("B1000_long", 1000, 10 * steps)):
-        plan = resolve(load_diagram(path, REGISTRY, [{"seed": b} for b in range(batch)],
-                                    total // batch * dt))
-        simulate_compiled(plan, (), RunOptions(chunk_steps=10))  # compile or load
-        best = None
-        for _ in range(rounds):
-            w0, c0 = time.perf_counter(), time.process_time()
-            simulate_compiled(plan, (), RunOptions())
-            wall, cpu = time.perf_counter() - w0, time.process_time() - c0
-            work = (plan.n_steps + 1) * batch
-            row = (wall / work * 1e9, cpu / work * 1e9)
-            best = row if best is None or row[0] < best[0] else best
-        out[key] = best
-        log(json.dumps({"batch": batch, "steps_each": plan.n_steps, "wall_ns": best[0],
-                        "cpu_ns": best[1]}))
-    out["ratio"] = out["B1"][0] / out["B1000"][0]
-    out["ratio_long"] = out["B1"][0] / out["B1000_long"][0]
-    log(json.dumps({"B1000_over_B1_throughput": out["ratio"],
-                    "long_B1000_over_B1_throughput": out["ratio_long"],
-                    "threads": out["threads"]}))
-    return out
-
-
 def main(argv=None):
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true", help="axis.yaml only")
-    ap.add_argument("--scaling-only", action="store_true", help="only batch_scaling")
     ap.add_argument("--json")
     args = ap.parse_args(argv)
     cases = [("axis.yaml", 120.0)]
     if not args.quick:
         cases += [("acs.yaml", 120.0), ("patterns/F1.yaml", 180000.0)]
-    rows = [] if args.scaling_only else measure(cases)
-    rows.append({"scaling": batch_scaling()})
+    rows = measure(cases)
     if args.json:
         with open(args.json, "w", encoding="utf-8") as fh:
             json.dump(rows, fh, indent=1)
@@ -183,16 +137,6 @@ def render(rows) -> list[str]:
            "warm wall | warm CPU | compiled, cold: wall / CPU |",
            "|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
-        if "scaling" in r:
-            sc = r["scaling"]
-            out.append("")
-            out.append(f"Batch scaling (axis.yaml, compiled, warm, {sc['threads']} threads): "
-                       f"B = 1 {sc['B1'][0]:.0f} ns per step (2M steps); B = 1000 "
-                       f"{sc['B1000'][0]:.0f} ns per scenario-step at 2,000 steps each "
-                       f"({sc['ratio']:.2f}x B = 1's throughput) and "
-                       f"{sc['B1000_long'][0]:.0f} ns at 20,000 steps each "
-                       f"({sc['ratio_long']:.2f}x), wall.")
-            continue
         blocking = (f"{s(r['compiled_cold_wall_s'])} / {s(r['compiled_cold_cpu_s'])}"
                     if "compiled_cold_wall_s" in r else "-")
         picked = r["cold_choice"].split(" (")[0]

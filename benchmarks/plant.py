@@ -8,7 +8,9 @@ scaling on the single axis, and the cost of Rerun streaming.
   F1         : diagrams/patterns/F1.yaml (acs.yaml as a subsystem with the F1 fault rows),
                the same way.
   batch      : diagrams/axis.yaml, compiled, B = 1, 10, 100, 1000 scenarios (seed = 1..B),
-               about the same number of scenario-steps at each B; scenario-steps per second.
+               about the same number of scenario-steps at each B, and B = 1000 again at 10x
+               the steps (fixed per-scenario and per-run costs amortised); scenario-steps
+               per second.
                All of the machine's threads (numba's default).
   rerun      : diagrams/axis.yaml, compiled, with and without a RerunSink writing every logged
                signal to an .rrd file: (a) logging every base step (log_s = 0.01), (b) the
@@ -107,15 +109,16 @@ def long_run(path, name, quick, log=print):
 def batch_scaling(quick, log=print):
     rows = []
     total = 2e5 if quick else 2e6  # scenario-steps per point
-    for b in (1, 10, 100, 1000):
-        steps = int(max(500, total / b))
+    for b, factor in ((1, 1), (10, 1), (100, 1), (1000, 1), (1000, 10)):
+        steps = int(max(500, factor * total / b))
         dur = steps * 0.01
         scen = [{"seed": s + 1} for s in range(b)]
         run_compiled(AXIS, 0.1 * 60, scen)  # compile / cache load for this batch
         walls = [run_compiled(AXIS, dur, scen)[0] for _ in range(3)]
         w = statistics.median(walls)
         sps = b * steps / w
-        rows.append(dict(batch=b, steps=steps, duration_s=dur, wall_s=w, walls=walls,
+        rows.append(dict(batch=b, steps=steps, long=factor > 1, duration_s=dur, wall_s=w,
+                         walls=walls,
                          scenario_steps_per_s=sps, ns_per_scenario_step=1e9 / sps))
         log(f"  B={b:5d}: {steps} steps, {w:.3f} s, {sps:,.0f} scenario-steps/s")
     base = rows[0]["scenario_steps_per_s"]

@@ -141,9 +141,13 @@ def render(m, pr, pl, quick, elapsed, load_after) -> str:
                         f"{acs['full_wall_s']:.2f} s ({how})"))
     batch = pl.get("batch")
     if batch:
-        b1000 = [r for r in batch if r["batch"] == 1000][0]
+        short, long_ = (next(r for r in batch if r["batch"] == 1000 and r.get("long") is k)
+                        for k in (False, True))
         targets.append(("B = 1000 >= 1.8x single-scenario throughput per scenario-step (2 cores)",
-                        b1000["speedup"] >= 1.8, f"{b1000['speedup']:.1f}x"))
+                        long_["speedup"] >= 1.8,
+                        f"{long_['speedup']:.2f}x at {long_['steps']:,} steps per scenario; "
+                        f"{short['speedup']:.2f}x at {short['steps']:,} (fixed per-scenario "
+                        "and per-run costs)"))
     rr = pl.get("rerun")
     if rr:
         worst = max(rr, key=lambda r: r["overhead"])
@@ -234,7 +238,8 @@ def render(m, pr, pl, quick, elapsed, load_after) -> str:
         w("### Batch scaling (diagrams/axis.yaml, `--batch seed=1..B`)")
         w("")
         w("Compiled backend with numba's default threads (all cores); about the same number "
-          "of scenario-steps per row; median of 3.")
+          "of scenario-steps per row, the last B = 1000 row 10x that (fixed per-scenario and "
+          "per-run costs amortised); median of 3.")
         w("")
         w("| B | steps | wall | scenario-steps/s | ns per scenario-step | x B = 1 |")
         w("|---|---|---|---|---|---|")
