@@ -156,31 +156,76 @@ def _typing_problem(dispatcher, sig) -> str | None:
 
 def _structure_key(source: str, plan: Plan) -> str:
     """Hash of the generated source, the numba version and every module whose code ends up
-    in the machine code (block modules, ops, the numba helpers)."""
-    import numba
+    in the machine code (block modules, ops, the numba helpers, the modules of the kernel
+    functions the kernels call).
 
-    import acsflow.blocks.ops
+    Only what this plan's kernels reach counts: a kernel function that no kernel of the plan
+    calls (e.g. of an FDI module that the CLI imports and an in-process run need not) leaves
+    the key alone, so the same diagram is one build whatever else the process imported."""
+    import numba
 
     h = hashlib.sha256(source.encode())
     h.update(numba.__version__.encode())
-    modules = {nd.block.__module__ for nd in plan.nodes} | {"acsflow.blocks.ops",
-                                                             "acsflow.runtime.jitops"}
-    for module in sorted(modules):
-        h.update(_remembered(sys.modules[module], inspect.getsource).encode())
-    # The kernels themselves too: a block made at run time or a subclass that overrides a
-    # kernel need not change its module's source.
-    seen = set()
+    kernels, seen = [], set()
     for nd in plan.nodes:
         for name in codegen.kernels_used(nd):
             fn = getattr(nd.block, name)
             if fn not in seen:
                 seen.add(fn)
-                h.update(f"{nd.block.__qualname__}.{name}".encode())
-                h.update(_code_text(fn).encode())
-    for fn in acsflow.blocks.ops.KERNEL_FUNCTIONS:  # helpers kernels call, wherever they live
+                kernels.append((f"{nd.block.__qualname__}.{name}", fn))
+    helpers = reached_kernel_functions([fn for _, fn in kernels])
+    modules = {nd.block.__module__ for nd in plan.nodes} | {"acsflow.blocks.ops",
+                                                             "acsflow.runtime.jitops"}
+    modules |= {fn.__module__ for fn in helpers if fn.__module__ in sys.modules}
+    for module in sorted(modules):
+        h.update(_remembered(sys.modules[module], inspect.getsource).encode())
+    # The kernels themselves too: a block made at run time or a subclass that overrides a
+    # kernel need not change its module's source.
+    for label, fn in kernels:
+        h.update(label.encode())
+        h.update(_code_text(fn).encode())
+    for fn in helpers:  # helpers the kernels call, wherever they live
         h.update(f"{fn.__module__}.{fn.__qualname__}".encode())
         h.update(_code_text(fn).encode())
     return h.hexdigest()[:20]
+
+
+def reached_kernel_functions(functions) -> list:
+    """The ``blocks.ops.kernel_function`` helpers that ``functions`` call, directly or
+    through other helpers, sorted by module and name: a name the code uses (``co_names``,
+    nested code objects included) that is, in the function's globals, a helper or a module
+    or class holding one under a name the code also uses (``ops.where``, ``wheel.friction``)."""
+    import acsflow.blocks.ops
+
+    known = {id(fn): fn for fn in acsflow.blocks.ops.KERNEL_FUNCTIONS}
+    found: dict[int, object] = {}
+    todo = list(functions)
+    while todo:
+        fn = todo.pop()
+        code = getattr(fn, "__code__", None)
+        if code is None:
+            continue
+        names = _names(code)
+        scope = getattr(fn, "__globals__", {})
+        for name in names:
+            obj = scope.get(name)
+            candidates = [obj]
+            if inspect.ismodule(obj) or inspect.isclass(obj):
+                candidates += [getattr(obj, n, None) for n in names]
+            for c in candidates:
+                if id(c) in known and id(c) not in found:
+                    found[id(c)] = c
+                    todo.append(c)
+    return sorted(found.values(), key=lambda f: (f.__module__, f.__qualname__))
+
+
+def _names(code) -> set[str]:
+    """Every name a code object and the code objects nested in it use."""
+    names = set(code.co_names)
+    for const in code.co_consts:
+        if inspect.iscode(const):
+            names |= _names(const)
+    return names
 
 
 _TEXTS: dict = {}  # module or code object -> its source text (of the code in memory)

@@ -391,6 +391,19 @@ def test_cache_serves_a_new_process(tmp_path):
     assert runs[0][0] == "False" and runs[1][0] == "True"
     assert float(runs[1][1]) < float(runs[0][1])
     assert any(f.endswith(".py") for f in os.listdir(tmp_path / "cache" / "compiled"))
+    # The CLI (which imports the FDI modules and their kernel functions too) runs the same
+    # build: the structure key counts only the kernel functions the diagram's kernels call.
+    out = tmp_path / "cli.npz"
+    subprocess.run([sys.executable, "-c", "import sys; from acsflow.cli import main; "
+                    "sys.exit(main(sys.argv[1:]))", "run", path, "--backend", "compiled",
+                    "--quiet", "--out", str(out)], env=env, check=True, capture_output=True)
+    builds = [f for f in os.listdir(tmp_path / "cache" / "compiled") if f.startswith("plan_")
+              and f.endswith(".ok")]
+    assert len(builds) == 1, builds
+    from acsflow.runtime.results import Results
+
+    meta = Results.load(str(out)).meta
+    assert meta["backend"] == "compiled" and meta["compile_cached"] is True, meta
 
 
 # ----- the Python tier and the tiered run (runtime/build.py) -----
@@ -484,6 +497,31 @@ def test_static_parameters_are_constants_of_the_structure(tmp_path):
     assert build.paths(plan_of(path, [{"terms.n": 2}], registry=registry))[0] != key
     with pytest.raises(DiagramError, match=r"d.yaml:4: .*'n' of TTerms is static"):
         plan_of(path, [{"terms.n": 2}, {"terms.n": 3}], registry=registry)
+
+
+def test_structure_key_follows_the_kernel_functions_the_kernels_call(monkeypatch):
+    """The key hashes the helpers (``ops.kernel_function``) that the plan's kernels reach,
+    directly or through other helpers (an edited helper is a new build), and no other: a
+    helper registered by a module the diagram does not use leaves it alone (the CLI imports
+    the FDI modules, an in-process run need not). No compile here."""
+    from acsflow.blocks import detection, wheel
+    from acsflow.runtime import build, codegen
+
+    plan = plan_of(os.path.join(DIAGRAMS, "wheel.yaml"))
+    kernels = [getattr(nd.block, name) for nd in plan.nodes for name in codegen.kernels_used(nd)]
+    reached = build.reached_kernel_functions(kernels)
+    assert {wheel.friction_torque, wheel.viscous_coefficient} <= set(reached)  # via a helper
+    assert detection.outside_band not in reached
+    key = build.paths(plan)[0]
+
+    def unrelated(x):
+        return x + 1.0
+
+    monkeypatch.setattr(ops, "KERNEL_FUNCTIONS", [*ops.KERNEL_FUNCTIONS, unrelated])
+    assert build.paths(plan)[0] == key
+    # viscous_coefficient is reached only through friction_torque: editing it is a new key
+    monkeypatch.setattr(wheel.viscous_coefficient, "__code__", (lambda t, v: 0.0 * t).__code__)
+    assert build.paths(plan)[0] != key
 
 
 def test_auto_steps_in_python_beside_a_compile_only_when_it_pays(tmp_path, monkeypatch):
