@@ -269,11 +269,56 @@ def _write_source(plan: Plan) -> tuple[str, str]:
     path = base + ".py"
     if not os.path.exists(path):
         os.makedirs(os.path.dirname(path), exist_ok=True)
-        tmp = f"{path}.{os.getpid()}.tmp"
+        tmp = f"{path}.{os.getpid()}.{threading.get_ident()}.tmp"
         with open(tmp, "w", encoding="utf-8") as fh:
             fh.write(codegen.generate(plan, key))
-        os.replace(tmp, path)  # atomic: concurrent processes write the same text
+        # The first writer wins and the file is never replaced afterwards: numba's cache
+        # index records the source file's mtime, and a replaced file (same text, another
+        # mtime) would make every later process compile again.
+        try:
+            os.link(tmp, path)
+        except FileExistsError:
+            pass
+        except OSError:  # no hard links here: an atomic replace (same text) is second best
+            os.replace(tmp, path)
+        if os.path.exists(tmp):
+            os.unlink(tmp)
     return key, path
+
+
+_LOCAL = threading.RLock()  # one build at a time in this process (threads share a lock file)
+
+
+class _BuildLock:
+    """Held while this process compiles (or loads) a structure: ``flock`` on ``<key>.lock``,
+    so two processes meeting the same structure (pytest-xdist workers, the CLI beside a
+    study, ``--executor processes``) compile it once: the second waits, then loads the
+    first one's build from numba's cache. Released by the kernel if the process dies."""
+
+    def __init__(self, base: str):
+        self.path = base + ".lock"
+
+    def __enter__(self):
+        _LOCAL.acquire()
+        self.fh = None
+        try:
+            import fcntl
+
+            self.fh = open(self.path, "a")  # noqa: SIM115 - closed in __exit__
+            fcntl.flock(self.fh, fcntl.LOCK_EX)
+        except (ImportError, OSError):  # no flock (or a read-only cache): compile unlocked
+            if self.fh is not None:
+                self.fh.close()
+                self.fh = None
+        return self
+
+    def __exit__(self, *exc):
+        try:
+            if self.fh is not None:
+                self.fh.close()  # closing the file releases the flock
+        finally:
+            _LOCAL.release()
+        return False
 
 
 def _import(key: str, path: str):
@@ -318,10 +363,14 @@ def compiled_entry(plan: Plan, probe, progress: bool = False):
     if entry.overloads:  # compiled in this process already
         return entry, 0.0, True
     hits = _cache_hits(entry)
-    verb = "loading" if cached(plan) else "compiling"
-    with _ticker(f"acsflow: {verb} {describe(plan)}", progress):
-        entry(*probe)
-    _touch(paths(plan)[1] + ".ok")
+    base = paths(plan)[1]
+    with _BuildLock(base):  # another process compiling it: wait, then load its build
+        if entry.overloads:  # another thread of this process compiled it meanwhile
+            return entry, _time.perf_counter() - started, True
+        verb = "loading" if cached(plan) else "compiling"
+        with _ticker(f"acsflow: {verb} {describe(plan)}", progress):
+            entry(*probe)
+        _touch(base + ".ok")
     return entry, _time.perf_counter() - started, _cache_hits(entry) > hits
 
 
@@ -412,8 +461,9 @@ def _child() -> None:
     try:
         module = _import(job["key"], job["path"])
         _inject(vars(module), job["table"], kernel)
-        module.run(*job["probe"])
-        _touch(job["base"] + ".ok")
+        with _BuildLock(job["base"]):
+            module.run(*job["probe"])
+            _touch(job["base"] + ".ok")
     finally:
         if os.path.exists(job["base"] + ".building"):
             os.unlink(job["base"] + ".building")

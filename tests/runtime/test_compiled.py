@@ -386,8 +386,15 @@ def test_cache_serves_a_new_process(tmp_path):
         print(r.meta["compile_cached"], r.meta["compile_time_s"])
     """)
     env = dict(os.environ, ACSFLOW_CACHE=str(tmp_path / "cache"))
-    runs = [subprocess.run([sys.executable, "-c", script], env=env, capture_output=True,
-                           text=True, check=True).stdout.split() for _ in range(2)]
+    # Two processes meet the cold structure at once (pytest-xdist workers, say): one
+    # compiles, the other waits for its build (runtime/build.py's lock) and loads it.
+    both = [subprocess.Popen([sys.executable, "-c", script], env=env, stdout=subprocess.PIPE,
+                             text=True) for _ in range(2)]
+    first = sorted(p.communicate()[0].split() for p in both)
+    assert [p.returncode for p in both] == [0, 0]
+    assert [r[0] for r in first] == ["False", "True"], first
+    runs = [first[0], subprocess.run([sys.executable, "-c", script], env=env,
+                                     capture_output=True, text=True, check=True).stdout.split()]
     assert runs[0][0] == "False" and runs[1][0] == "True"
     assert float(runs[1][1]) < float(runs[0][1])
     assert any(f.endswith(".py") for f in os.listdir(tmp_path / "cache" / "compiled"))
