@@ -18,8 +18,11 @@ $(STAMP): pyproject.toml
 demo: $(STAMP)
 	$(BIN)/acsflow demo --out $(OUT)/demo
 
+# The tests on TEST_WORKERS processes (pytest-xdist; `auto`: one per core), a file per worker
+# at a time (module fixtures are built once); TEST_WORKERS=0 runs them in this process.
+TEST_WORKERS ?= auto
 test: $(STAMP)
-	$(BIN)/pytest
+	$(BIN)/pytest -n $(TEST_WORKERS) --dist loadfile --no-loadscope-reorder
 
 bench: $(STAMP)
 	$(BIN)/pip install -q -e '.[bench]'
