@@ -23,7 +23,18 @@ def lag_records(seed, B=4, n=200, a=0.7):
 
 @pytest.fixture(scope="module")
 def gru():
-    return gru_train.train_gru(lag_records(0), seed=1, iters=300, lr=3e-2, window=40, warmup=10)
+    # One torch thread, as fdi/observers/train.py trains the ATDNN: on these tiny tensors a
+    # second thread only spins (measured: 3x the CPU time, and the other pytest-xdist worker
+    # loses its core meanwhile).
+    import torch
+
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)
+    try:
+        return gru_train.train_gru(lag_records(0), seed=1, iters=300, lr=3e-2, window=40,
+                                   warmup=10)
+    finally:
+        torch.set_num_threads(threads)
 
 
 def test_gru_learns_a_first_order_lag(gru):
