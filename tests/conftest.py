@@ -8,21 +8,25 @@ os.environ.setdefault("ACSFLOW_BACKGROUND_BUILD", "0")
 
 
 # Under pytest-xdist (`make test`: `-n auto --dist loadfile --no-loadscope-reorder`) each
-# worker takes a whole file at a time, in collection order. The files below are the longest
-# on a cold machine (numba compiles of the big diagrams, training); they go first, longest
-# first, so that neither worker is left with one of them at the end while the other idles.
-# (Measured CPU s, empty caches, one process: --durations or the numbers in
-# docs/performance.md.) Files not listed keep their order, after these.
+# worker takes a whole file at a time, in collection order. The files below cost the most
+# CPU on a cold machine (numba compiles of the big diagrams; measured 2026-12-18, empty
+# caches: 240, 128, 64, 31, 30, 28, 27, 20, 17, 15, 15, 12 s); they go first, costliest
+# first, so that no worker is left with one of them at the end while the other idles.
+# Files not listed keep their order, after these. test_demo.py is not among them: it
+# reuses test_fdi_run.py's build of F1 (it would wait for that compile beside it).
 SLOW_FIRST = (
     "fdi/test_envelope_campaign.py",
     "fdi/test_fdi_run.py",
-    "test_demo.py",
-    "fdi/test_gru.py",
     "fdi/test_campaign_cli.py",
-    "runtime/test_fuzz.py",
-    "runtime/test_checkpoint.py",
-    "fdi/test_models.py",
     "fdi/test_envelope_cusum.py",
+    "runtime/test_compiled.py",
+    "fdi/test_models.py",
+    "runtime/test_checkpoint.py",
+    "fdi/test_atdnn_envelope.py",
+    "fdi/test_atdnn_train.py",
+    "runtime/test_fuzz.py",
+    "blocks/test_continuous.py",
+    "runtime/test_executors.py",
 )
 
 
