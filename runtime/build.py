@@ -6,8 +6,11 @@
   hash of that source, of the block modules' source, of ``blocks.ops``, of
   :mod:`~acsflow.runtime.jitops` and of the numba version, and imported from there, so
   numba's ``cache=True`` keeps the machine code across processes (``<key>.ok`` marks a
-  finished build). Parameter values, initial states and the batch size are run-time
-  arguments and never trigger a recompile.
+  finished build; ``<key>.lock`` is held while one process compiles, so a second one waits
+  for that build instead of compiling it again). Only the kernel functions the plan's
+  kernels reach enter the key, so what else a process imported (the CLI imports the FDI
+  modules) does not change it. Parameter values, initial states and the batch size are
+  run-time arguments and never trigger a recompile.
 * :func:`compiled_entry`: the numba ``run``, loaded from the cache or compiled here, with
   a progress line that says what is compiled and for how long.
 * :func:`python_entry`: the same source executed by Python (``njit`` replaced by the
@@ -310,6 +313,11 @@ class _BuildLock:
             if self.fh is not None:
                 self.fh.close()
                 self.fh = None
+        except BaseException:  # Ctrl-C while waiting for the other process's build
+            if self.fh is not None:
+                self.fh.close()
+            _LOCAL.release()
+            raise
         return self
 
     def __exit__(self, *exc):
