@@ -6,8 +6,11 @@
   hash of that source, of the block modules' source, of ``blocks.ops``, of
   :mod:`~acsflow.runtime.jitops` and of the numba version, and imported from there, so
   numba's ``cache=True`` keeps the machine code across processes (``<key>.ok`` marks a
-  finished build). Parameter values, initial states and the batch size are run-time
-  arguments and never trigger a recompile.
+  finished build; ``<key>.lock`` is held while one process compiles, so a second one waits
+  for that build instead of compiling it again). Only the kernel functions the plan's
+  kernels reach enter the key, so what else a process imported (the CLI imports the FDI
+  modules) does not change it. Parameter values, initial states and the batch size are
+  run-time arguments and never trigger a recompile.
 * :func:`compiled_entry`: the numba ``run``, loaded from the cache or compiled here, with
   a progress line that says what is compiled and for how long.
 * :func:`python_entry`: the same source executed by Python (``njit`` replaced by the
@@ -156,31 +159,76 @@ def _typing_problem(dispatcher, sig) -> str | None:
 
 def _structure_key(source: str, plan: Plan) -> str:
     """Hash of the generated source, the numba version and every module whose code ends up
-    in the machine code (block modules, ops, the numba helpers)."""
-    import numba
+    in the machine code (block modules, ops, the numba helpers, the modules of the kernel
+    functions the kernels call).
 
-    import acsflow.blocks.ops
+    Only what this plan's kernels reach counts: a kernel function that no kernel of the plan
+    calls (e.g. of an FDI module that the CLI imports and an in-process run need not) leaves
+    the key alone, so the same diagram is one build whatever else the process imported."""
+    import numba
 
     h = hashlib.sha256(source.encode())
     h.update(numba.__version__.encode())
-    modules = {nd.block.__module__ for nd in plan.nodes} | {"acsflow.blocks.ops",
-                                                             "acsflow.runtime.jitops"}
-    for module in sorted(modules):
-        h.update(_remembered(sys.modules[module], inspect.getsource).encode())
-    # The kernels themselves too: a block made at run time or a subclass that overrides a
-    # kernel need not change its module's source.
-    seen = set()
+    kernels, seen = [], set()
     for nd in plan.nodes:
         for name in codegen.kernels_used(nd):
             fn = getattr(nd.block, name)
             if fn not in seen:
                 seen.add(fn)
-                h.update(f"{nd.block.__qualname__}.{name}".encode())
-                h.update(_code_text(fn).encode())
-    for fn in acsflow.blocks.ops.KERNEL_FUNCTIONS:  # helpers kernels call, wherever they live
+                kernels.append((f"{nd.block.__qualname__}.{name}", fn))
+    helpers = reached_kernel_functions([fn for _, fn in kernels])
+    modules = {nd.block.__module__ for nd in plan.nodes} | {"acsflow.blocks.ops",
+                                                             "acsflow.runtime.jitops"}
+    modules |= {fn.__module__ for fn in helpers if fn.__module__ in sys.modules}
+    for module in sorted(modules):
+        h.update(_remembered(sys.modules[module], inspect.getsource).encode())
+    # The kernels themselves too: a block made at run time or a subclass that overrides a
+    # kernel need not change its module's source.
+    for label, fn in kernels:
+        h.update(label.encode())
+        h.update(_code_text(fn).encode())
+    for fn in helpers:  # helpers the kernels call, wherever they live
         h.update(f"{fn.__module__}.{fn.__qualname__}".encode())
         h.update(_code_text(fn).encode())
     return h.hexdigest()[:20]
+
+
+def reached_kernel_functions(functions) -> list:
+    """The ``blocks.ops.kernel_function`` helpers that ``functions`` call, directly or
+    through other helpers, sorted by module and name: a name the code uses (``co_names``,
+    nested code objects included) that is, in the function's globals, a helper or a module
+    or class holding one under a name the code also uses (``ops.where``, ``wheel.friction``)."""
+    import acsflow.blocks.ops
+
+    known = {id(fn): fn for fn in acsflow.blocks.ops.KERNEL_FUNCTIONS}
+    found: dict[int, object] = {}
+    todo = list(functions)
+    while todo:
+        fn = todo.pop()
+        code = getattr(fn, "__code__", None)
+        if code is None:
+            continue
+        names = _names(code)
+        scope = getattr(fn, "__globals__", {})
+        for name in names:
+            obj = scope.get(name)
+            candidates = [obj]
+            if inspect.ismodule(obj) or inspect.isclass(obj):
+                candidates += [getattr(obj, n, None) for n in names]
+            for c in candidates:
+                if id(c) in known and id(c) not in found:
+                    found[id(c)] = c
+                    todo.append(c)
+    return sorted(found.values(), key=lambda f: (f.__module__, f.__qualname__))
+
+
+def _names(code) -> set[str]:
+    """Every name a code object and the code objects nested in it use."""
+    names = set(code.co_names)
+    for const in code.co_consts:
+        if inspect.iscode(const):
+            names |= _names(const)
+    return names
 
 
 _TEXTS: dict = {}  # module or code object -> its source text (of the code in memory)
@@ -224,11 +272,61 @@ def _write_source(plan: Plan) -> tuple[str, str]:
     path = base + ".py"
     if not os.path.exists(path):
         os.makedirs(os.path.dirname(path), exist_ok=True)
-        tmp = f"{path}.{os.getpid()}.tmp"
+        tmp = f"{path}.{os.getpid()}.{threading.get_ident()}.tmp"
         with open(tmp, "w", encoding="utf-8") as fh:
             fh.write(codegen.generate(plan, key))
-        os.replace(tmp, path)  # atomic: concurrent processes write the same text
+        # The first writer wins and the file is never replaced afterwards: numba's cache
+        # index records the source file's mtime, and a replaced file (same text, another
+        # mtime) would make every later process compile again.
+        try:
+            os.link(tmp, path)
+        except FileExistsError:
+            pass
+        except OSError:  # no hard links here: an atomic replace (same text) is second best
+            os.replace(tmp, path)
+        if os.path.exists(tmp):
+            os.unlink(tmp)
     return key, path
+
+
+_LOCAL = threading.RLock()  # one build at a time in this process (threads share a lock file)
+
+
+class _BuildLock:
+    """Held while this process compiles (or loads) a structure: ``flock`` on ``<key>.lock``,
+    so two processes meeting the same structure (pytest-xdist workers, the CLI beside a
+    study, ``--executor processes``) compile it once: the second waits, then loads the
+    first one's build from numba's cache. Released by the kernel if the process dies."""
+
+    def __init__(self, base: str):
+        self.path = base + ".lock"
+
+    def __enter__(self):
+        _LOCAL.acquire()
+        self.fh = None
+        try:
+            import fcntl
+
+            self.fh = open(self.path, "a")  # noqa: SIM115 - closed in __exit__
+            fcntl.flock(self.fh, fcntl.LOCK_EX)
+        except (ImportError, OSError):  # no flock (or a read-only cache): compile unlocked
+            if self.fh is not None:
+                self.fh.close()
+                self.fh = None
+        except BaseException:  # Ctrl-C while waiting for the other process's build
+            if self.fh is not None:
+                self.fh.close()
+            _LOCAL.release()
+            raise
+        return self
+
+    def __exit__(self, *exc):
+        try:
+            if self.fh is not None:
+                self.fh.close()  # closing the file releases the flock
+        finally:
+            _LOCAL.release()
+        return False
 
 
 def _import(key: str, path: str):
@@ -273,10 +371,14 @@ def compiled_entry(plan: Plan, probe, progress: bool = False):
     if entry.overloads:  # compiled in this process already
         return entry, 0.0, True
     hits = _cache_hits(entry)
-    verb = "loading" if cached(plan) else "compiling"
-    with _ticker(f"acsflow: {verb} {describe(plan)}", progress):
-        entry(*probe)
-    _touch(paths(plan)[1] + ".ok")
+    base = paths(plan)[1]
+    with _BuildLock(base):  # another process compiling it: wait, then load its build
+        if entry.overloads:  # another thread of this process compiled it meanwhile
+            return entry, _time.perf_counter() - started, True
+        verb = "loading" if cached(plan) else "compiling"
+        with _ticker(f"acsflow: {verb} {describe(plan)}", progress):
+            entry(*probe)
+        _touch(base + ".ok")
     return entry, _time.perf_counter() - started, _cache_hits(entry) > hits
 
 
@@ -367,8 +469,9 @@ def _child() -> None:
     try:
         module = _import(job["key"], job["path"])
         _inject(vars(module), job["table"], kernel)
-        module.run(*job["probe"])
-        _touch(job["base"] + ".ok")
+        with _BuildLock(job["base"]):
+            module.run(*job["probe"])
+            _touch(job["base"] + ".ok")
     finally:
         if os.path.exists(job["base"] + ".building"):
             os.unlink(job["base"] + ".building")
