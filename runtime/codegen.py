@@ -318,10 +318,16 @@ def instance_source(plan: Plan, inst: Instance, key: str = "") -> str:
             + "".join(c + "\n" for c in gen.constants) + "\n".join(lines) + "\n")
 
 
-def glue_source(plan: Plan, lay: Layout, keys: list[str], key: str = "") -> str:
-    """The source of ``run``: the scenario and tick loops calling the pieces in order, each
-    through its address ``FN[i]`` (run-time data: the glue's machine code does not contain
-    the pieces, so compiling it costs no more than its own few loops)."""
+def glue_source(plan: Plan, lay: Layout, keys: list[str], key: str = "",
+                fused: bool = False) -> str:
+    """The source of ``run``: the scenario and tick loops calling the pieces in order.
+
+    *Composed* (default): each function through its address ``FN[i]`` (run-time data: the
+    glue's machine code does not contain the pieces, so compiling it costs no more than its
+    own few loops, and every structure is compiled once, on its own). *Fused*: each as
+    ``F<i>``, a numba function that LLVM inlines into the loop, which then hoists what
+    depends on parameters only (an ``exp`` of two parameters) out of the tick loop: slower
+    to compile, faster to run (the background build for long runs)."""
     method = plan.diagram.simulation.integrator
     tab = tableau_of(method)
     if tab is None:
@@ -339,7 +345,8 @@ def glue_source(plan: Plan, lay: Layout, keys: list[str], key: str = "") -> str:
 
     def call(r, name, x, pad, every=1):
         fn = funcs.index((r, name))
-        line = f"_call(FN[{fn}], t_, k, sig, {x}, xd, q, nz, M{r}, d)  # {insts[r].label(plan)}"
+        head = f"F{fn}(" if fused else f"_call(FN[{fn}], "
+        line = f"{head}t_, k, sig, {x}, xd, q, nz, M{r}, d)  # {insts[r].label(plan)}"
         if every > 1:
             emit(f"{pad}if k % {every} == 0:")
             pad += "    "
@@ -351,7 +358,11 @@ def glue_source(plan: Plan, lay: Layout, keys: list[str], key: str = "") -> str:
     emit("    _fill(xc, XC[b])")
     emit(f"    xd = _buffer({lay.n_xd})")
     emit("    _fill(xd, XD[b])")
-    emit("    q = Q[b]")
+    if fused:  # a buffer of the loop's own: no reference counting once inlined
+        emit(f"    q = _buffer({max(lay.n_q, 0)})")
+        emit("    _fill(q, Q[b])")
+    else:
+        emit("    q = Q[b]")
     emit(f"    nz = _buffer({lay.n_nz})  # this tick's noise rows")
     emit(f"    d = _buffer({lay.n_xc})  # the latest derivative")
     if len(tab.c) > 1:
@@ -408,7 +419,8 @@ def glue_source(plan: Plan, lay: Layout, keys: list[str], key: str = "") -> str:
     sig = ", ".join(FIXED + tuple(a.name for a in args))
     pieces = "".join(f"# FN[{i}]: {insts[r].label(plan)}.{name} (structure {keys[r]})\n"
                      for i, (r, name) in enumerate(funcs))
-    return (HEADER.format(what="Glue of plan", key=key, more="")
+    return (HEADER.format(what=f"{'Fused' if fused else 'Composed'} glue of plan", key=key,
+                          more=", and the functions F<i>" if fused else "")
             + pieces + "".join(c + "\n" for c in constants) + "\n\n" + JIT
             + f"def run(b0, b1, {sig}):\n"
             + '    """Scenarios b0 <= b < b1, ticks k0 <= k < k1 (tick n: outputs, logs)."""\n'
