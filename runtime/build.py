@@ -529,6 +529,7 @@ def compiled_entry(plan: Plan, probe, progress: bool = False):
     if b.entry is not None:  # built in this process already
         return b.entry, 0.0, True
     hits = _all_hits()
+    b.write_sources()  # also makes the cache folder, where the lock file lives
     with _BuildLock(b.base, b.describe(), progress) as lock:
         verb = "loading" if b.cached() else "compiling"
         if progress and verb == "compiling":
