@@ -53,7 +53,7 @@ def load_plan(args):
     if not os.path.isfile(args.diagram):
         raise CLIError(f"{args.diagram}: no such diagram file")
     diagram = load_diagram(args.diagram, registry(args), scenarios_from(args),
-                           getattr(args, "duration", None))
+                           getattr(args, "duration", None), tuple(getattr(args, "log", None) or ()))
     return resolve(diagram)
 
 
@@ -186,8 +186,11 @@ def _run(args) -> int:
                                           "interrupted" if meta.get("interrupted") else None)
     status = "interrupted" if meta.get("interrupted") else "done"
     print(f"{status}: {plan.diagram.name}, {len(results.time)} samples x {plan.batch} "
-          f"scenario(s), {meta['wall_time_s']:.2f} s wall ({meta['backend']}"
+          f"scenario(s), {meta['wall_time_s']:.2f} s wall ({meta.get('engine', meta['backend'])}"
           + (f", compile {meta['compile_time_s']:.2f} s" if "compile_time_s" in meta else "")
+          + (f" ({meta['build_wait_s']:.1f} s of it waiting for another process's build)"
+             if meta.get("build_wait_s", 0) > 0.05 else "")
+          + (f", plan {meta['plan_key']}" if "plan_key" in meta else "")
           + (f", {meta['executor']['kind']}: {len(meta['executor']['chunks'])} chunk(s) on "
              f"{meta['executor']['workers']} worker(s)" if "executor" in meta else "")
           + ")"
@@ -376,6 +379,9 @@ def build_parser() -> argparse.ArgumentParser:
     diagram_args(p)
     p.add_argument("--duration", type=float, help="override simulation.duration (s)")
     p.add_argument("--out", help="write the logged signals to FILE.npz")
+    p.add_argument("--log", action="append", metavar="SIGNAL",
+                   help="log this signal too (block.port, a subsystem's outport, or a glob "
+                        "such as 'wheel.*'; repeatable): never recompiles")
     p.add_argument("--rerun", metavar="FILE.rrd", help="stream the logged signals to a recording")
     p.add_argument("--rerun-connect", metavar="URL",
                    help="stream to a running viewer, e.g. rerun+http://127.0.0.1:9876/proxy")

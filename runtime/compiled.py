@@ -156,7 +156,7 @@ class Compiled:
         else:
             (self.entry, self.fn), self.threaded = build.python_entry(plan), False
             self.meta.update(engine="python", compile_time_s=_time.perf_counter() - started,
-                             compile_cached=False)
+                             compile_cached=False, plan_key=build.plan_build(plan).key[:12])
 
     def _floor(self) -> int:
         return 1000 if self.threaded else 100
@@ -219,8 +219,10 @@ class Compiled:
     def _compiled(self, probe, progress: bool = True) -> None:
         self.entry, seconds, hit = build.compiled_entry(self.plan, probe,
                                                         self.progress and progress)
-        self.fn = build.plan_build(self.plan).fn
-        self.meta.update(engine="compiled", compile_time_s=seconds, compile_cached=hit)
+        b = build.plan_build(self.plan)
+        self.fn = b.fn
+        self.meta.update(engine="compiled", compile_time_s=seconds, compile_cached=hit,
+                         build_wait_s=b.waited, plan_key=b.key[:12])
         self.threaded = True
 
     def _note(self, text: str, bar=None) -> None:

@@ -693,6 +693,37 @@ class _Flattener:
         known = list(self.nodes) + [p[:-1] for p in self.scopes if p]
         return f"unknown block {path!r}{suggest(path, known)}"
 
+    def probed(self, spec: LogSpec, patterns) -> LogSpec:
+        """``spec`` with the signals ``patterns`` name (``--log``) added: a name as in
+        ``log.signals``, or a glob over every leaf output and subsystem outport."""
+        import fnmatch
+
+        out, seen = list(spec.signals), {key for key, _ in spec.signals}
+        names = None
+        for text in patterns:
+            if not any(c in text for c in "*?["):
+                ref = self.resolve_signal(text)
+                if isinstance(ref, str):
+                    self.errors.add(Where("--log", None, text), ref)
+                elif ref is not None and text not in seen:
+                    seen.add(text)
+                    out.append((text, ref))
+                continue
+            if names is None:
+                names = [f"{p}.{o.name}" for p, n in self.nodes.items() for o in n.block.outputs]
+                names += [f"{p[:-1]}.{o}" for p, sc in self.scopes.items() if p
+                          for o in sc.outports]
+            found = [n for n in names if fnmatch.fnmatchcase(n, text)]
+            if not found:
+                self.errors.add(Where("--log", None, text), "no signal matches (block.port, "
+                                "subsystem/block.port or a subsystem's outport)")
+            for name in found:
+                ref = self.resolve_signal(name)
+                if isinstance(ref, PortRef) and name not in seen:
+                    seen.add(name)
+                    out.append((name, ref))
+        return LogSpec(spec.every_s, tuple(out))
+
     def log(self, file, data) -> LogSpec:
         spec = data.get("log", {}) or {}
         if not isinstance(spec, dict):
@@ -751,7 +782,7 @@ def _positive_finite(value) -> bool:
         return False
 
 
-def _flatten(path, registry, overrides, duration, parsed=None):
+def _flatten(path, registry, overrides, duration, parsed=None, probes=()):
     fl = _Flattener(registry, overrides, parsed)
     if fl.load(path, "", {}, (), None) is None:
         fl.failed.add("")  # reported: no follow-ups about its blocks or overrides
@@ -759,7 +790,7 @@ def _flatten(path, registry, overrides, duration, parsed=None):
     log = LogSpec(None, ())
     if fl.top is not None:
         sim = fl.simulation(path, fl.top, duration)
-        log = fl.log(path, fl.top)
+        log = fl.probed(fl.log(path, fl.top), probes)
     for key in overrides if "" not in fl.failed else ():
         if key not in fl.used:
             fl.errors.add(Where("--set", None, key),
@@ -773,8 +804,12 @@ def load_diagram(
     registry: dict[str, type[Block]],
     scenarios: list[dict[str, Any]] | None = None,
     duration: float | None = None,
+    log: tuple[str, ...] = (),
 ) -> FlatDiagram:
-    """Load and flatten ``path``; ``scenarios`` are per-scenario overrides (``--set`` keys).
+    """Load and flatten ``path``; ``scenarios`` are per-scenario overrides (``--set`` keys);
+    ``log``: signals to log besides the file's ``log.signals`` (``acsflow run --log``:
+    ``block.port`` or a glob such as ``wheel.*`` or ``*/rotor.*``). What is logged is data to
+    the compiled loop: adding a signal never compiles anything.
 
     An override key is ``name`` (a top-level diagram parameter), ``sub.name`` (a
     subsystem's parameter), ``path/block.param`` (a leaf parameter), ``simulation.dt``
@@ -787,7 +822,7 @@ def load_diagram(
     for i, over in enumerate(scenarios):
         over = dict(over)
         seed = over.pop("seed", None)
-        fl, sim, log = _flatten(path, registry, over, duration, parsed)
+        fl, sim, log = _flatten(path, registry, over, duration, parsed, log)
         seeds.append(sim[3] if seed is None else seed)
         if first is None:
             first = (fl, sim, log)
@@ -798,7 +833,7 @@ def load_diagram(
                                  "batched scenarios must share the diagram's structure and step")])
         for p, node in fl.nodes.items():
             fl0.nodes[p].params.append(node.params[0])
-    fl, sim, log = first
+    fl, sim, spec = first
     name = fl.top.get("diagram", os.path.basename(path)) if fl.top else os.path.basename(path)
     for s in seeds:
         if isinstance(s, bool) or not isinstance(s, int) or s < 0:
@@ -810,7 +845,7 @@ def load_diagram(
         nodes=fl.nodes,
         wires=fl.wires,
         simulation=Simulation(sim[0], sim[1], sim[2], tuple(int(s) for s in seeds)),
-        log=log,
+        log=spec,
         parameters=fl.top_params,
         files=tuple(fl.files + fl.data_files),
         data_files=tuple(fl.data_files),

@@ -141,3 +141,56 @@ def test_blocks_name_prints_the_whole_docstring(capsys):
     doc = EMFTorqueLimiting.__doc__
     assert doc.count("[R]") >= 1 and page.count("[R]") == doc.count("[R]")
     assert "param " in page and "in   " in page
+
+
+TIERED = """
+schema: 1
+imports: [lowpass.py]
+blocks:
+  clock: {type: Clock}
+  lp:    {type: LowPass, params: {tau_s: 0.5}}
+connections:
+  - clock.y -> lp.u
+simulation: {dt: 0.01, duration: 0.6, integrator: rk4}
+log: {signals: [lp.y]}
+"""
+
+
+class _UntilBuilt:
+    """A sink that holds the run at its first write until the background build is done."""
+
+    def __init__(self, plan):
+        self.plan = plan
+
+    def write(self, results, filled):
+        import time
+
+        from acsflow.runtime import build
+
+        while not build.cached(self.plan) and build._builder(build.paths(self.plan)[1]):
+            time.sleep(0.1)
+
+    def close(self, results):
+        pass
+
+
+def test_own_block_compiles_in_the_background_and_the_run_switches(tmp_path, monkeypatch):
+    """A block module of one's own (``imports:``, beside the diagram) is imported by path in
+    the background build's process, so the run leaves Python for the compiled loop as with
+    the library's blocks (before, that process could not import it and the run stayed in
+    Python); the switched run equals the interpreter's."""
+    pytest.importorskip("numba")
+    from acsflow.runtime.compiled import simulate_compiled
+    from acsflow.runtime.graph import resolve
+    from acsflow.runtime.loader import load_diagram
+    from acsflow.runtime.scheduler import RunOptions, simulate
+
+    monkeypatch.setenv("ACSFLOW_CACHE", str(tmp_path / "cache"))  # cold
+    (tmp_path / "lowpass.py").write_text(textwrap.dedent(LOWPASS).lstrip())
+    (tmp_path / "d.yaml").write_text(textwrap.dedent(TIERED).lstrip())
+    plan = resolve(load_diagram(str(tmp_path / "d.yaml"), dict(REGISTRY)))
+    assert plan.node("lp").block.__module__.startswith("acsflow_blocks_lowpass_")
+    tiered = simulate_compiled(plan, [_UntilBuilt(plan)], RunOptions(chunk_steps=10),
+                               tier="tiered")
+    assert tiered.meta["engine"] == "python, then compiled from t = 0.1 s", tiered.meta
+    np.testing.assert_array_equal(tiered["lp.y"], simulate(plan)["lp.y"])
