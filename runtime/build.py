@@ -1,31 +1,34 @@
-"""Building a plan's fused loop: cached, compiled here, or in the background meanwhile.
+"""Building a plan's compiled loop: per subsystem structure, cached, here or in the background.
 
-* :mod:`acsflow.runtime.codegen` writes the source of ``run(b0, b1, k0, k1, ...)``, the
-  plan's whole time loop for scenarios ``[b0, b1)``. It depends only on the structure, so it
-  is written to the cache directory (``$ACSFLOW_CACHE`` or ``~/.cache/acsflow``) under a
-  hash of that source, of the block modules' source, of ``blocks.ops``, of
-  :mod:`~acsflow.runtime.jitops` and of the numba version, and imported from there, so
-  numba's ``cache=True`` keeps the machine code across processes (``<key>.ok`` marks a
-  finished build; ``<key>.lock`` is held while one process compiles, so a second one waits
-  for that build instead of compiling it again). Only the kernel functions the plan's
-  kernels reach enter the key, so what else a process imported (the CLI imports the FDI
-  modules) does not change it. Parameter values, initial states and the batch size are
-  run-time arguments and never trigger a recompile.
-* :func:`compiled_entry`: the numba ``run``, loaded from the cache or compiled here, with
-  a progress line that says what is compiled and for how long.
-* :func:`python_entry`: the same source executed by Python (``njit`` replaced by the
-  identity, the blocks' kernels called as they are): no compile at all, same semantics,
-  the same results bit for bit (same kernels, same floating-point operations in the same
-  order); about 30-60x slower than the fused loop, 2x faster than the interpreter at B = 1.
-* :class:`Background`: compiles the fused loop into the cache in another process (nice 5)
-  while the driver steps with the Python entry, then the driver switches at a chunk
-  boundary (the state layout is the same).
+* :class:`PlanBuild` (one per plan, made once: :func:`plan_build`) cuts the plan into
+  subsystem instances (:mod:`~acsflow.runtime.partition`) and has
+  :mod:`~acsflow.runtime.codegen` write one module per distinct *structure* and a small
+  glue. A structure's module lives in the cache (``$ACSFLOW_CACHE`` or ``~/.cache/acsflow``)
+  under a hash of its source, of the modules of its blocks and of the kernel functions they
+  reach, of ``blocks.ops``, :mod:`~acsflow.runtime.jitops` and the numba version; each of
+  its functions is a numba ``cfunc`` (``cache=True``), so three wheels, three detectors
+  and every diagram using the same subsystem share one build, and a rewire compiles only
+  the structures it touched plus the glue. The glue calls the functions by address (run-time
+  data), so compiling it costs about a second whatever the pieces are. ``sub_<key>.ok`` /
+  ``plan_<key>.ok`` mark finished builds; ``plan_<key>.lock`` is held while one process
+  builds, so a second one waits for that build (saying for whom) instead of compiling it
+  again. Parameter values, initial states, the batch size and which signals are logged are
+  run-time data and never trigger a compile.
+* :func:`compiled_entry`: the numba glue and its function addresses, loaded from the cache
+  or compiled here, with a line per structure compiled.
+* :func:`python_entry`: the same sources executed by Python (the blocks' kernels called as
+  they are): no compile at all, same semantics, the same results bit for bit.
+* :class:`Background`: builds the plan in another process (nice 5; blocks of one's own
+  imported there by path) while the driver steps with the Python entry, then the driver
+  switches at a chunk boundary (the state layout is the same).
 
-Measured on the single-axis diagram (19 blocks, 2-core EPYC, empty cache): numba's typing
-and lowering of the inlined kernels take about 3/4 of a cold compile, LLVM the rest; the
-former parallel (``prange``) build compiled the loop twice and cost 60 s of CPU, this one
-about 15 s. Kernels are inlined (``inline='always'``): out-of-line, cached kernels compiled
-4 s faster but ran the loop 30 % slower.
+Measured (session 8, 2-core EPYC at load 12-15, CPU seconds): a cold build of
+patterns/F1.yaml (83 blocks, 11 instances of 5 structures) 30 s, against about 100 s for the
+former whole-diagram fused loop (kernels inlined into one function: numba's typing of every
+call site was 3/4 of it); acs.yaml 21 s against about 41 s. The price is run speed: the
+functions cannot share registers or hoist parameter-only math (an ``exp`` of two parameters)
+out of the tick loop, and each call costs a few ns: F1 1.6-1.8 us/step, acs.yaml 1.7x and
+axis.yaml 4x the fused loop's ns/step on the same machine (docs/performance.md).
 """
 
 from __future__ import annotations
@@ -292,6 +295,13 @@ class PlanBuild:
     def cached(self) -> bool:
         """True when a finished build of this plan's glue is in the cache."""
         return os.path.exists(self.base + ".ok")
+
+    def unbuilt_blocks(self) -> int:
+        """Blocks in the distinct structures not yet in the cache (what a build compiles)."""
+        sizes = {key: len(inst.nodes) for key, inst in zip(self.keys, self.layout.instances,
+                                                            strict=True)}
+        return sum(n for key, n in sizes.items()
+                   if not os.path.exists(self.structures[key]["path"][:-3] + ".ok"))
 
     def structures_cached(self) -> int:
         return sum(os.path.exists(s["path"][:-3] + ".ok") for s in self.structures.values())

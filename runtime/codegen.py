@@ -42,8 +42,6 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import numpy as np
-
 from acsflow.runtime.graph import DISCRETE, Plan
 from acsflow.runtime.integrators import INTEGRATORS
 from acsflow.runtime.partition import META, Instance, Layout, Piece, integrated, size
@@ -318,16 +316,15 @@ def instance_source(plan: Plan, inst: Instance, key: str = "") -> str:
             + "".join(c + "\n" for c in gen.constants) + "\n".join(lines) + "\n")
 
 
-def glue_source(plan: Plan, lay: Layout, keys: list[str], key: str = "",
-                fused: bool = False) -> str:
-    """The source of ``run``: the scenario and tick loops calling the pieces in order.
+def glue_source(plan: Plan, lay: Layout, keys: list[str], key: str = "") -> str:
+    """The source of ``run``: the scenario and tick loops calling the pieces in order, each
+    function through its address ``FN[i]`` (run-time data: the glue's machine code does not
+    contain the pieces, so compiling it costs no more than its own few loops, and every
+    structure is compiled once, on its own).
 
-    *Composed* (default): each function through its address ``FN[i]`` (run-time data: the
-    glue's machine code does not contain the pieces, so compiling it costs no more than its
-    own few loops, and every structure is compiled once, on its own). *Fused*: each as
-    ``F<i>``, a numba function that LLVM inlines into the loop, which then hoists what
-    depends on parameters only (an ``exp`` of two parameters) out of the tick loop: slower
-    to compile, faster to run (the background build for long runs)."""
+    Measured (session 8, rejected): linking the pieces in as numba functions, for LLVM to
+    inline them, cost a full LLVM pass over all of them at every glue compile (the single-axis
+    glue 24 s) and ran no faster (553 against 597 ns/step on diagrams/axis.yaml)."""
     method = plan.diagram.simulation.integrator
     tab = tableau_of(method)
     if tab is None:
@@ -345,8 +342,7 @@ def glue_source(plan: Plan, lay: Layout, keys: list[str], key: str = "",
 
     def call(r, name, x, pad, every=1):
         fn = funcs.index((r, name))
-        head = f"F{fn}(" if fused else f"_call(FN[{fn}], "
-        line = f"{head}t_, k, sig, {x}, xd, q, nz, M{r}, d)  # {insts[r].label(plan)}"
+        line = f"_call(FN[{fn}], t_, k, sig, {x}, xd, q, nz, M{r}, d)  # {insts[r].label(plan)}"
         if every > 1:
             emit(f"{pad}if k % {every} == 0:")
             pad += "    "
@@ -358,11 +354,7 @@ def glue_source(plan: Plan, lay: Layout, keys: list[str], key: str = "",
     emit("    _fill(xc, XC[b])")
     emit(f"    xd = _buffer({lay.n_xd})")
     emit("    _fill(xd, XD[b])")
-    if fused:  # a buffer of the loop's own: no reference counting once inlined
-        emit(f"    q = _buffer({max(lay.n_q, 0)})")
-        emit("    _fill(q, Q[b])")
-    else:
-        emit("    q = Q[b]")
+    emit("    q = Q[b]")
     emit(f"    nz = _buffer({lay.n_nz})  # this tick's noise rows")
     emit(f"    d = _buffer({lay.n_xc})  # the latest derivative")
     if len(tab.c) > 1:
@@ -419,8 +411,7 @@ def glue_source(plan: Plan, lay: Layout, keys: list[str], key: str = "",
     sig = ", ".join(FIXED + tuple(a.name for a in args))
     pieces = "".join(f"# FN[{i}]: {insts[r].label(plan)}.{name} (structure {keys[r]})\n"
                      for i, (r, name) in enumerate(funcs))
-    return (HEADER.format(what=f"{'Fused' if fused else 'Composed'} glue of plan", key=key,
-                          more=", and the functions F<i>" if fused else "")
+    return (HEADER.format(what="Glue of plan", key=key, more="")
             + pieces + "".join(c + "\n" for c in constants) + "\n\n" + JIT
             + f"def run(b0, b1, {sig}):\n"
             + '    """Scenarios b0 <= b < b1, ticks k0 <= k < k1 (tick n: outputs, logs)."""\n'

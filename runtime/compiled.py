@@ -1,12 +1,12 @@
-"""The compiled backend: a Plan's whole time loop as one generated function, in chunks.
+"""The compiled backend: a Plan's time loop as generated code, in chunks.
 
-* :mod:`acsflow.runtime.codegen` writes ``run(b0, b1, k0, k1, ...)``: ticks ``[k0, k1)`` of
-  scenarios ``[b0, b1)`` with the interpreted scheduler's exact semantics, every signal a
-  local float (or a small buffer for a vector port) and every state a small local array,
-  calling each block's own kernels (the block math exists once).
-* :mod:`acsflow.runtime.build` turns it into an *entry*: the numba build (cached on disk,
-  or compiled here), or the same source run by Python, which needs no compile. The
-  ``tier`` of :func:`simulate_compiled` picks: ``"compiled"`` waits for the numba build,
+* :mod:`acsflow.runtime.codegen` writes one module per subsystem structure (its outputs,
+  stages, derivatives and updates, over flat buffers) and the glue ``run(b0, b1, k0, k1,
+  ...)``: ticks ``[k0, k1)`` of scenarios ``[b0, b1)`` with the interpreted scheduler's exact
+  semantics, calling each block's own kernels (the block math exists once).
+* :mod:`acsflow.runtime.build` turns it into an *entry*: the numba build (cached on disk per
+  structure, or compiled here), or the same sources run by Python, which needs no compile.
+  The ``tier`` of :func:`simulate_compiled` picks: ``"compiled"`` waits for the numba build,
   ``"python"`` never compiles, ``"tiered"`` steps with Python at once while a background
   process compiles, and switches to the numba build at the first chunk boundary after it
   is ready (same arguments, same state layout, same results bit for bit).
@@ -16,8 +16,9 @@
   pool; the numba build releases the GIL); each share first draws its scenarios' noise
   rows, (hits, size) per random node, from the same :class:`NoiseStream` generators as the
   interpreter, then steps them. After the chunk it hands the non-finite outputs found at
-  log ticks to the driver (stop or mark). States and held outputs are carried between
-  chunks in (B, ...) arrays; chunk boundaries are the consistent points.
+  log ticks to the driver (stop or mark). The run state is carried between chunks in
+  (B, ...) flat buffers (signals, integrated and discrete states; parameters in ``Q``);
+  logged signals are slots of the signal buffer (``LOGIDX``): data, not code.
 """
 
 from __future__ import annotations

@@ -140,8 +140,6 @@ def register_ops() -> None:
             import numba
 
             return lambda p, n: numba.carray(p, n)
-        if isinstance(p, types.Array):  # a function called directly (the fused glue)
-            return lambda p, n: p
         return None
 
     @overload(_finite)

@@ -816,16 +816,17 @@ def load_diagram(
     etc., or ``seed`` (the scenario's noise seed).
     """
     scenarios = scenarios or [{}]
+    probes = tuple(log)
     parsed: dict = {}  # files parsed once for all scenarios (the loader never mutates them)
     first = None
     seeds = []
     for i, over in enumerate(scenarios):
         over = dict(over)
         seed = over.pop("seed", None)
-        fl, sim, log = _flatten(path, registry, over, duration, parsed, log)
+        fl, sim, spec = _flatten(path, registry, over, duration, parsed, probes)
         seeds.append(sim[3] if seed is None else seed)
         if first is None:
-            first = (fl, sim, log)
+            first = (fl, sim, spec)
             continue
         fl0, sim0, _ = first
         if list(fl.nodes) != list(fl0.nodes) or fl.wires != fl0.wires or sim[:3] != sim0[:3]:

@@ -38,7 +38,7 @@ of ``sig``, ``xc``, ``xd`` and ``nz``, the sizes of the five flat buffers, its `
 
 
 def instance_of(path: str) -> str:
-    """The subsystem instance of a leaf path (``"acs/wheel_roll/motor"`` -> ``"acs/wheel_roll"``)."""
+    """The subsystem instance of a leaf path: ``acs/wheel_roll/motor`` -> ``acs/wheel_roll``."""
     return path.rsplit("/", 1)[0] if "/" in path else ""
 
 
