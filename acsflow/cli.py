@@ -47,38 +47,114 @@ def registry(args=None):
 
 
 def load_plan(args):
+    """Load, resolve and probe the diagram (own blocks: runtime/probe.py); with several
+    scenarios, their size is estimated from the first one before all are loaded."""
+    from acsflow.runtime.errors import DiagramError
     from acsflow.runtime.graph import resolve
     from acsflow.runtime.loader import load_diagram
+    from acsflow.runtime.probe import probe_plan
 
     if not os.path.isfile(args.diagram):
         raise CLIError(f"{args.diagram}: no such diagram file")
-    diagram = load_diagram(args.diagram, registry(args), scenarios_from(args),
-                           getattr(args, "duration", None))
-    return resolve(diagram)
+    scenarios, swept = sweep(args)
+    reg, duration = registry(args), getattr(args, "duration", None)
+    allow = bool(getattr(args, "allow_imports", False))
+    try:
+        if len(scenarios) > 1:
+            import time
+
+            started = time.process_time()
+            first = resolve(load_diagram(args.diagram, reg, scenarios[:1], duration, allow))
+            check_size(first, scenarios, swept, time.process_time() - started, args)
+        plan = resolve(load_diagram(args.diagram, reg, scenarios, duration, allow))
+    except DiagramError as exc:
+        raise attribute(exc, scenarios, args) from None
+    problems = probe_plan(plan)
+    if problems:
+        raise DiagramError(problems)
+    return plan
+
+
+def attribute(exc, scenarios: list[dict], args):
+    """``exc`` with ``(value from --set KEY)`` told as the --batch/--grid item it came from
+    when scenario ``exc.scenario`` of a sweep failed."""
+    from acsflow.runtime.errors import DiagramError
+    from acsflow.sweeps import item_origin
+
+    i = getattr(exc, "scenario", None)
+    if i is None or len(scenarios) < 2:
+        return exc
+    lists = {"--batch": getattr(args, "batch", None), "--grid": getattr(args, "grid", None)}
+    return DiagramError([(w, item_origin(msg, scenarios[i], lists)) for w, msg in exc.problems])
+
+
+def check_size(first, scenarios, swept, load_s: float, args) -> None:
+    """Refuse a sweep whose estimated memory exceeds the machine's (runtime/sizes.py)."""
+    from acsflow.runtime.sizes import refusal
+
+    problem = refusal(first, len(scenarios), " x ".join(swept) or "the scenarios", load_s)
+    if problem and not getattr(args, "yes", False):
+        raise CLIError(problem + "; give fewer values (or --yes to try anyway)")
 
 
 # ----- commands -----
 def cmd_check(args) -> int:
     plan = load_plan(args)
     print(plan.describe())
+    modules = [f for f in plan.diagram.files if f.endswith(".py")]
+    modules += [b for b in getattr(args, "blocks", None) or [] if b not in modules]
+    if modules:
+        print(f"imported block modules (their code ran): {', '.join(modules)}")
     print(f"ok: {args.diagram}")
     return 0
+
+
+def reads_of(plan) -> list[tuple[str, str]]:
+    """(file, what it is) for every file a run of ``plan`` reads."""
+    d = plan.diagram
+    out = [(d.file, "the diagram file")]
+    for f in d.files:
+        what = ("an imported block module" if f.endswith(".py") else
+                "a data file (model, curves)" if f in d.data_files else "a subsystem file")
+        out.append((f, what))
+    return out
 
 
 def check_outputs(args) -> None:
     """Every file the run will write can be written: checked before anything is simulated
     (runtime/outputs.py), one line naming the option and the path as given."""
-    from acsflow.runtime.outputs import OutputError, check_writable
+    from acsflow.runtime.outputs import OutputError, check_writable, refuse_inputs, same_file
 
     paths = (("--out", args.out), ("--rerun", args.rerun),
              ("--checkpoint", args.checkpoint),
              ("--resume", args.resume if not args.checkpoint else None))
+    reads = [(args.diagram, "the diagram file")]
+    if args.resume:
+        reads.append((args.resume, "the checkpoint (--resume)"))
+    given = []
     for option, path in paths:
         if path is not None:
             try:
+                refuse_inputs(path, option, reads if option != "--checkpoint" else reads[:1])
+                for other, before in given:
+                    if same_file(path, before):
+                        raise OutputError(f"{option} {path}: is also given to {other}")
                 check_writable(path, option)
             except OutputError as exc:
                 raise CLIError(str(exc)) from None
+            given.append((option, path))
+
+
+def refuse_onto_reads(args, plan) -> None:
+    """No output onto a file the loaded diagram reads (subsystems, modules, models)."""
+    from acsflow.runtime.outputs import OutputError, refuse_inputs
+
+    for option, path in (("--out", args.out), ("--rerun", args.rerun),
+                         ("--checkpoint", args.checkpoint)):
+        try:
+            refuse_inputs(path, option, reads_of(plan))
+        except OutputError as exc:
+            raise CLIError(str(exc)) from None
 
 
 def cmd_run(args) -> int:
@@ -101,13 +177,17 @@ def save_results(results, args, partial: str | None = None) -> tuple[str, bool]:
     """Write ``results`` to --out (removing a NAME.partial.npz it supersedes), or to
     NAME.partial.npz when ``partial`` (why the run stopped early); if that fails, to a
     fallback file. Returns (path written, fell back)."""
-    from acsflow.runtime.outputs import partial_path, save_or_fallback
+    from acsflow.runtime.outputs import OutputError, partial_path, save_or_fallback
 
     target = args.out
     if partial:
         results.meta["partial"] = partial
         target = partial_path(args.out)
-    written, reason = save_or_fallback(results.save, target)
+    size = results.time.nbytes + sum(v.nbytes for v in results.signals.values())
+    try:
+        written, reason = save_or_fallback(results.save, target, size)
+    except OutputError as exc:
+        raise CLIError(str(exc)) from None
     if written == args.out and os.path.exists(partial_path(args.out)):
         os.unlink(partial_path(args.out))  # the finished run supersedes an interrupted one
     if reason is not None:
@@ -123,6 +203,7 @@ def _run(args) -> int:
     from acsflow.runtime.scheduler import NonFiniteError, RunOptions
 
     plan = load_plan(args)
+    refuse_onto_reads(args, plan)
     sinks = []
     if args.rerun or args.rerun_connect:
         from acsflow.fdi.reports.recording import fdi_sink, is_fdi_run
@@ -163,18 +244,21 @@ def _run(args) -> int:
     except KeyboardInterrupt:  # before the run loop took over: still close the recording
         for sink in sinks:
             sink.close(None)
-        if args.rerun:
+        if args.rerun and not _recording_failed(sinks, args):
             print(f"partial recording written to {args.rerun}", file=sys.stderr)
         raise
     except NonFiniteError as exc:
+        from acsflow.runtime.driver import KernelError
+
         _attach_manifest(exc.results, plan, args)
         for sink in sinks:  # the scheduler stopped before closing them: keep the recording
             sink.close(exc.results)
-        if args.rerun:
+        if args.rerun and not _recording_failed(sinks, args):
             print(f"partial recording up to the failure written to {args.rerun}",
                   file=sys.stderr)
         if args.out:
-            written, _ = save_results(exc.results, args, "non-finite")
+            kind = "kernel error" if isinstance(exc, KernelError) else "non-finite"
+            written, _ = save_results(exc.results, args, kind)
             print(f"partial results up to the failure written to {written}", file=sys.stderr)
         raise CLIError(str(exc)) from None
     _attach_manifest(results, plan, args)
@@ -184,6 +268,7 @@ def _run(args) -> int:
     if args.out:
         written, fell_back = save_results(results, args,
                                           "interrupted" if meta.get("interrupted") else None)
+    lost = _recording_failed(sinks, args) + _checkpoint_failed(meta, args)
     status = "interrupted" if meta.get("interrupted") else "done"
     print(f"{status}: {plan.diagram.name}, {len(results.time)} samples x {plan.batch} "
           f"scenario(s), {meta['wall_time_s']:.2f} s wall ({meta['backend']}"
@@ -194,14 +279,32 @@ def _run(args) -> int:
           + (f" -> {written}" + (" (partial)" if meta.get("interrupted") else "")
              if written else "")
           + (f", {args.rerun}" + (" (partial recording)" if meta.get("interrupted") else "")
-             if args.rerun else ""))
+             if args.rerun and not any(getattr(k, "failed", None) for k in sinks) else ""))
     for failure in meta.get("failures", []):
         print(f"scenario failed: {failure}", file=sys.stderr)
     if not (args.out or args.rerun or args.rerun_connect):
         print("acsflow: warning: the results were not kept (give --out FILE.npz or "
               "--rerun FILE.rrd)", file=sys.stderr)
     _checkpoint_note(meta, args, options.checkpoint)
-    return 130 if meta.get("interrupted") else EXIT_USAGE if fell_back else 0
+    return 130 if meta.get("interrupted") else EXIT_USAGE if fell_back or lost else 0
+
+
+def _recording_failed(sinks, args) -> int:
+    """Say (one line) that the recording could not be written (a full disk); 1 if so."""
+    for sink in sinks:
+        if getattr(sink, "failed", None):
+            print(f"acsflow: error: cannot write --rerun {args.rerun} ({sink.failed}); no "
+                  "recording was kept (nothing was left under that name)", file=sys.stderr)
+            return 1
+    return 0
+
+
+def _checkpoint_failed(meta, args) -> int:
+    reason = meta.get("checkpoint_failed")
+    if reason:
+        print(f"acsflow: error: cannot write --checkpoint {args.checkpoint or args.resume} "
+              f"({reason}); the run went on without checkpoints", file=sys.stderr)
+    return int(bool(reason))
 
 
 def _executor_run(args):
@@ -255,7 +358,8 @@ def _attach_manifest(results, plan, args) -> None:
         plan, argv=getattr(args, "argv", []), sets=args.set,
         batch=as_batch_entries(scenarios, swept),
         duration=args.duration, backend=args.backend, on_nonfinite=args.on_nonfinite,
-        blocks=getattr(args, "blocks", None))
+        blocks=getattr(args, "blocks", None),
+        allow_imports=bool(getattr(args, "allow_imports", False)))
 
 
 def _attach_declarations(results) -> None:
@@ -371,6 +475,11 @@ def build_parser() -> argparse.ArgumentParser:
         p.add_argument("--blocks", action="append", metavar="MODULE",
                        help="block modules of one's own: FILE.py or a module name with a "
                             "BLOCKS tuple")
+        p.add_argument("--allow-imports", action="store_true",
+                       help="let the diagram's imports: name modules outside its folder "
+                            "(importing runs their code)")
+        p.add_argument("--yes", action="store_true",
+                       help="run a sweep even when its estimated memory exceeds the machine's")
 
     p = sub.add_parser("run", help="simulate a diagram")
     diagram_args(p)

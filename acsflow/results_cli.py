@@ -6,15 +6,45 @@ import os
 
 
 def _load(path: str):
+    """The result file ``path`` through the safe reader ``rerun`` uses: a file that is no
+    .npz archive is refused before numpy reads it (never numpy's pickle hint)."""
     from acsflow.cli import CLIError
     from acsflow.runtime.labelled import Result
+    from acsflow.runtime.results import npz_problem
 
     if not os.path.isfile(path):
         raise CLIError(f"{path}: no such result file")
+    problem = npz_problem(path)
+    if problem:
+        raise CLIError(f"{path}: not a result file ({problem})")
     try:
         return Result.load(path)
     except Exception as exc:  # noqa: BLE001 - any unreadable file: one line
         raise CLIError(f"{path}: not a result file ({' '.join(str(exc).split())})") from None
+
+
+def _check_out(args) -> None:
+    """``--out`` as ``run`` checks it: writable, and not the result file it reads."""
+    from acsflow.cli import CLIError
+    from acsflow.runtime.outputs import OutputError, check_writable, refuse_inputs
+
+    try:
+        refuse_inputs(args.out, "--out", [(args.result, "the result file")])
+        check_writable(args.out, "--out")
+    except OutputError as exc:
+        raise CLIError(str(exc)) from None
+
+
+def _written(write, args) -> None:
+    """``write(--out)`` (atomic: runtime/results.atomic_write); a failed write is one line
+    naming ``--out`` and the cause."""
+    from acsflow.cli import CLIError
+
+    try:
+        write(args.out)
+    except OSError as exc:
+        raise CLIError(f"--out {args.out}: cannot write it "
+                       f"({exc.strerror or type(exc).__name__})") from None
 
 
 def cmd_info(args) -> int:
@@ -26,9 +56,13 @@ def cmd_plot(args) -> int:
     from acsflow.cli import CLIError
     from acsflow.runtime.plots import plot
 
+    _check_out(args)
     result = _load(args.result)
     try:
         plot(result, args.signals, args.scenario, out=args.out, time=args.time)
+    except OSError as exc:
+        raise CLIError(f"--out {args.out}: cannot write it "
+                       f"({exc.strerror or type(exc).__name__})") from None
     except ValueError as exc:
         raise CLIError(f"{args.result}: {exc}") from None
     print(f"wrote {args.out}")
@@ -38,6 +72,10 @@ def cmd_plot(args) -> int:
 def cmd_export(args) -> int:
     from acsflow.cli import CLIError
 
+    ext = os.path.splitext(args.out)[1].lower()
+    if ext not in (".csv", ".nc", ".netcdf"):
+        raise CLIError(f"--out {args.out}: FILE.csv or FILE.nc (NetCDF)")
+    _check_out(args)
     result = _load(args.result)
     if args.signals:
         try:
@@ -45,13 +83,7 @@ def cmd_export(args) -> int:
         except ValueError as exc:
             raise CLIError(f"{args.result}: {exc}") from None
         result.signals = {k: result.signals[k] for k in keep}
-    ext = os.path.splitext(args.out)[1].lower()
-    if ext == ".csv":
-        result.to_csv(args.out)
-    elif ext in (".nc", ".netcdf"):
-        result.to_netcdf(args.out)
-    else:
-        raise CLIError(f"--out {args.out}: FILE.csv or FILE.nc (NetCDF)")
+    _written(result.to_csv if ext == ".csv" else result.to_netcdf, args)
     print(f"wrote {args.out}: {len(result.signals)} signals x {len(result.time)} samples x "
           f"{result.batch} scenario(s)")
     return 0

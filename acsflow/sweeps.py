@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import itertools
 import json
+import re
 from typing import Any
 
 import yaml
@@ -109,3 +110,23 @@ def as_batch_entries(scenario_list: list[dict], keys) -> list[str]:
 def labels(scenario_list: list[dict], keys) -> list[dict[str, Any]]:
     """Per scenario, its values of the swept ``keys`` (what tells the scenarios apart)."""
     return [{k: s.get(k) for k in keys} for s in scenario_list]
+
+
+def item_origin(message: str, scenario: dict, lists: dict[str, list[str] | None]) -> str:
+    """``message`` with ``(value from --set KEY)`` told as ``(value from --batch KEY, item
+    2 of 3)`` when KEY is swept (``lists``: option -> its raw entries) and ``scenario``
+    holds that item."""
+    def told(match):
+        key = match.group(1)
+        for option, entries in lists.items():
+            try:
+                values = parse_lists(entries, option).get(key)
+            except SweepError:
+                continue
+            if values is not None and key in scenario:
+                n = next((i for i, v in enumerate(values, 1) if v == scenario[key]), None)
+                if n is not None:
+                    return f"(value from {option} {key}, item {n} of {len(values)})"
+        return match.group(0)
+
+    return re.sub(r"\(value from --set ([^)\s]+)\)", told, message)

@@ -170,8 +170,12 @@ class Checkpointer:
             arrays[f"buf_{i}"] = np.asarray(buffer)
         for j, s in enumerate(self.plan.logged):
             arrays[f"log_{j}"] = self.logs[s.key][:filled]
-        atomic_write(self.path, lambda fh: np.savez(fh, **arrays))
         self.saved_at = _time.perf_counter()
+        try:
+            atomic_write(self.path, lambda fh: np.savez(fh, **arrays))
+        except OSError as exc:  # a full disk must not stop the run: say so at its end
+            self.meta["checkpoint_failed"] = exc.strerror or type(exc).__name__
+            return None
         self.written += 1
         self.meta["checkpoint"] = {"path": self.path, "tick": snap["tick"],
                                    "time_s": info["time_s"]}

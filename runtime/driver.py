@@ -29,6 +29,7 @@ import numpy as np
 
 from acsflow.runtime import checkpoint
 from acsflow.runtime.graph import Plan
+from acsflow.runtime.probe import kernel_failure
 from acsflow.runtime.results import Results
 
 
@@ -38,6 +39,11 @@ class NonFiniteError(RuntimeError):
     def __init__(self, message: str, results: Results):
         super().__init__(message)
         self.results = results
+
+
+class KernelError(NonFiniteError):
+    """A block's kernel raised during the run (runtime/probe.py names the block, its
+    module's file:line and t); ``results`` holds what was computed before."""
 
 
 @dataclass
@@ -133,6 +139,19 @@ def drive(plan: Plan, engine, sinks=(), options: RunOptions | None = None) -> Re
         meta["interrupted"] = True
         meta["interrupted_at_s"] = float(min(run.k, n) * plan.dt)
         truncate(results, run.filled)
+    except NonFiniteError:
+        if ck is not None:
+            ck.save_last("error")
+        raise
+    except Exception as exc:
+        if ck is not None:
+            ck.save_last("error")
+        failure = kernel_failure(exc, plan, min(run.k, n) * plan.dt)
+        if failure is None:
+            raise
+        meta["error"] = failure
+        truncate(results, run.filled)
+        raise KernelError(failure, results) from exc
     except BaseException:
         if ck is not None:
             ck.save_last("error")

@@ -5,7 +5,9 @@ A diagram file (``diagrams/*.yaml``) is data only. Its keys::
     schema: 1
     diagram: axis
     description: free text
-    imports: [my_blocks.py, some.module]   # block modules of one's own (runtime/blockmodules.py)
+    imports: [my_blocks.py, some.module]   # block modules of one's own (runtime/blockmodules.py):
+                                           # code that runs; under this file's folder only
+                                           # unless --allow-imports
     parameters: {inertia: 22.0}          # referenced as $inertia; overridable
     inports:  {command: [motor.command]} # when used as a subsystem: inport -> inputs inside
                                          # ({to: [...], value: v}: its value when run alone)
@@ -152,7 +154,8 @@ class FlatDiagram:
     simulation: Simulation
     log: LogSpec
     parameters: dict[str, Any]
-    files: tuple[str, ...] = ()  # every diagram file read (top first), for the manifest
+    files: tuple[str, ...] = ()  # every file read (diagrams top first, data, imported
+    # modules), for the manifest
     data_files: tuple[str, ...] = ()  # every file a file parameter read
 
     @property
@@ -182,8 +185,10 @@ class _Flattener:
     """One pass over the file tree for one scenario's overrides."""
 
     def __init__(self, registry: dict[str, type[Block]], overrides: dict[str, Any],
-                 parsed: dict | None = None):
+                 parsed: dict | None = None, allow_imports: bool = False):
         self.parsed = {} if parsed is None else parsed  # realpath -> data or DiagramError
+        self.allow_imports = allow_imports  # imports: from anywhere (else the file's folder)
+        self.modules: list[str] = []  # the files of the imported block modules
         self.registry = dict(registry)  # a copy: a file's imports add to it
         self.bad_imports = False  # then an unknown block type is no news
         self.overrides = overrides
@@ -310,13 +315,19 @@ class _Flattener:
         if not isinstance(items, list):
             self.errors.add(self.where(file, data, "imports", "imports"),
                             "must be a list of .py files or module names")
+            self.bad_imports = True
             return
+        base = os.path.dirname(os.path.abspath(file))
         for i, spec in enumerate(items):
             try:
-                add_blocks(self.registry, spec, os.path.dirname(os.path.abspath(file)))
+                module = add_blocks(self.registry, spec, base,
+                                    confine_to=None if self.allow_imports else base)
             except BlockModuleError as exc:
                 self.errors.add(self.where(file, items, i, f"imports[{i}]"), str(exc))
                 self.bad_imports = True
+                continue
+            if module and module not in self.modules:
+                self.modules.append(module)
 
     def parameters(self, file, data, prefix, given, where_in_parent, given_origins
                    ) -> tuple[dict[str, Any], dict[str, str]]:
@@ -434,7 +445,7 @@ class _Flattener:
             return
         values, units, bad = split_quantities(block, values)  # k: "2 V/rad" (units.py)
         for key, msg in bad.items():
-            self.errors.add(param_where.get(key, here), msg)
+            self.bad_value(key, msg, value_origins, param_where.get(key, here))
         if bad:
             self.failed.add(path)
             return
@@ -444,15 +455,19 @@ class _Flattener:
             self.failed.add(path)
             bad = re.search(r"parameter '([^']+)'", str(exc))
             key = bad.group(1) if bad else ""
-            origin = value_origins.get(key)
-            if origin is not None:  # one line per bad value, however many blocks use it
-                if origin in self.origins_reported:
-                    return
-                self.origins_reported.add(origin)
-                exc = f"{exc} (value from {origin})"
-            self.errors.add(param_where.get(key, here), str(exc))
+            self.bad_value(key, str(exc), value_origins, param_where.get(key, here))
             return
         self.nodes[path] = LeafNode(path, block, here, [resolved], param_where, units)
+
+    def bad_value(self, key, message, value_origins, where) -> None:
+        """Report a bad parameter value once per origin, however many blocks use it."""
+        origin = value_origins.get(key)
+        if origin is not None:
+            if origin in self.origins_reported:
+                return
+            self.origins_reported.add(origin)
+            message = f"{message} (value from {origin})"
+        self.errors.add(where, message)
 
     def fill_files(self, block, values, param_where, here, path) -> bool:
         """Replace each file parameter of ``block`` in ``values`` by the values its file
@@ -751,8 +766,8 @@ def _positive_finite(value) -> bool:
         return False
 
 
-def _flatten(path, registry, overrides, duration, parsed=None):
-    fl = _Flattener(registry, overrides, parsed)
+def _flatten(path, registry, overrides, duration, parsed=None, allow_imports=False):
+    fl = _Flattener(registry, overrides, parsed, allow_imports)
     if fl.load(path, "", {}, (), None) is None:
         fl.failed.add("")  # reported: no follow-ups about its blocks or overrides
     sim = (SIM_DEFAULTS["dt"], SIM_DEFAULTS["duration"], "rk4", 0)
@@ -773,8 +788,10 @@ def load_diagram(
     registry: dict[str, type[Block]],
     scenarios: list[dict[str, Any]] | None = None,
     duration: float | None = None,
+    allow_imports: bool = False,
 ) -> FlatDiagram:
     """Load and flatten ``path``; ``scenarios`` are per-scenario overrides (``--set`` keys).
+    ``allow_imports``: a file's ``imports:`` may name modules outside its folder.
 
     An override key is ``name`` (a top-level diagram parameter), ``sub.name`` (a
     subsystem's parameter), ``path/block.param`` (a leaf parameter), ``simulation.dt``
@@ -787,7 +804,11 @@ def load_diagram(
     for i, over in enumerate(scenarios):
         over = dict(over)
         seed = over.pop("seed", None)
-        fl, sim, log = _flatten(path, registry, over, duration, parsed)
+        try:
+            fl, sim, log = _flatten(path, registry, over, duration, parsed, allow_imports)
+        except DiagramError as exc:
+            exc.scenario = i  # the caller can say which --batch/--grid item it was
+            raise
         seeds.append(sim[3] if seed is None else seed)
         if first is None:
             first = (fl, sim, log)
@@ -812,6 +833,6 @@ def load_diagram(
         simulation=Simulation(sim[0], sim[1], sim[2], tuple(int(s) for s in seeds)),
         log=log,
         parameters=fl.top_params,
-        files=tuple(fl.files + fl.data_files),
+        files=tuple(fl.files + fl.data_files + fl.modules),
         data_files=tuple(fl.data_files),
     )

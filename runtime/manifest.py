@@ -6,7 +6,8 @@ given (``--set``, ``--batch`` and a ``--grid`` as the lists it expands to, ``--b
 the run options (duration, backend), the versions of the numerical packages (read from
 their metadata, nothing is imported), the Python version, the git revision of the acsflow
 checkout (and whether it is dirty) and the command line.
-The CLI stores it in ``Results.meta['manifest']``; ``acsflow rerun`` reads it back.
+The CLI stores it in ``Results.meta['manifest']``; ``acsflow rerun`` reads it back and
+refuses when any hashed file (diagrams, data files, imported modules) has changed.
 """
 
 from __future__ import annotations
@@ -87,9 +88,11 @@ def _plain(value):
 def build_manifest(plan: Plan, *, argv: list[str], sets: list[str] | None = None,
                    batch: list[str] | None = None, duration: float | None = None,
                    backend: str | None = None, on_nonfinite: str | None = None,
-                   blocks: list[str] | None = None) -> dict:
+                   blocks: list[str] | None = None, allow_imports: bool = False) -> dict:
     d = plan.diagram
-    files = getattr(d, "files", ()) or (d.file,)
+    files = list(getattr(d, "files", ()) or (d.file,))
+    files += [os.path.abspath(b) for b in blocks or () if b.endswith(".py")
+              and os.path.abspath(b) not in files]  # --blocks files are code it re-runs
     return {
         "version": MANIFEST_VERSION,
         "diagram": {"name": d.name, "file": d.file, "path": os.path.abspath(d.file),
@@ -99,7 +102,8 @@ def build_manifest(plan: Plan, *, argv: list[str], sets: list[str] | None = None
         "seeds": list(d.simulation.seeds),
         "overrides": {"set": list(sets or []), "batch": list(batch or []),
                       **({"blocks": [os.path.abspath(b) if b.endswith(".py") else b
-                                     for b in blocks]} if blocks else {})},
+                                     for b in blocks]} if blocks else {}),
+                      **({"allow_imports": True} if allow_imports else {})},
         "run": {"duration": duration, "backend": backend, "on_nonfinite": on_nonfinite,
                 "dt": plan.dt, "n_steps": plan.n_steps, "integrator": d.simulation.integrator},
         "packages": package_versions(),
@@ -111,13 +115,37 @@ def build_manifest(plan: Plan, *, argv: list[str], sets: list[str] | None = None
     }
 
 
-def run_argv(manifest: dict, out: str) -> tuple[list[str], str | None]:
-    """The ``acsflow run`` arguments that repeat a manifest's run into ``out``, and a note
-    when the diagram files have changed since (the results will then likely differ)."""
+def changed_file(manifest: dict) -> str | None:
+    """Why the files a manifest's run read cannot be re-read as they were (one line), or
+    None: the diagram it names must be one of the hashed files, and every hashed file
+    (diagrams, data files, imported modules) must still have its sha256."""
     diagram = manifest.get("diagram") or {}
     path = diagram.get("path") or diagram.get("file")
+    then = diagram.get("files")
     if not isinstance(path, str):
-        raise ValueError("the manifest names no diagram file")
+        return "the manifest names no diagram file"
+    if not isinstance(then, dict) or not then:
+        return "the manifest holds no file hashes to check the re-read files against"
+    if not any(os.path.realpath(path) == os.path.realpath(str(f)) for f in then):
+        return (f"the manifest's diagram {path} is not among the files it hashed "
+                "(the result file was edited?)")
+    now = diagram_hashes(then)["files"]
+    for f, digest in then.items():
+        if now.get(f) != digest:
+            state = "is gone" if now.get(f) is None else "has changed"
+            return f"{f} {state} since the run (sha256 differs from the manifest's)"
+    return None
+
+
+def run_argv(manifest: dict, out: str) -> tuple[list[str], str | None]:
+    """The ``acsflow run`` arguments that repeat a manifest's run into ``out``; ValueError
+    (one line) when a file it read has changed since (:func:`changed_file`), so nothing
+    the result file points at runs unchecked. The second item is kept for notes (None)."""
+    problem = changed_file(manifest)
+    if problem:
+        raise ValueError(f"refusing to re-run: {problem}")
+    diagram = manifest.get("diagram") or {}
+    path = diagram.get("path") or diagram.get("file")
     argv = ["run", path, "--quiet", "--out", out]
     over = manifest.get("overrides") or {}
     for item in over.get("set") or []:
@@ -126,6 +154,8 @@ def run_argv(manifest: dict, out: str) -> tuple[list[str], str | None]:
         argv += ["--batch", str(item)]
     for item in over.get("blocks") or []:
         argv += ["--blocks", str(item)]
+    if over.get("allow_imports"):
+        argv += ["--allow-imports"]  # the modules it names are hashed above
     run = manifest.get("run") or {}
     if run.get("duration") is not None:
         argv += ["--duration", repr(float(run["duration"]))]
@@ -133,11 +163,7 @@ def run_argv(manifest: dict, out: str) -> tuple[list[str], str | None]:
         argv += ["--backend", str(run["backend"])]
     if run.get("on_nonfinite"):
         argv += ["--on-nonfinite", str(run["on_nonfinite"])]
-    then = diagram.get("files") or {}
-    now = diagram_hashes(then)["files"]
-    changed = [os.path.basename(f) for f in then if now.get(f) != then[f]]
-    note = f"diagram files changed since the run: {', '.join(changed)}" if changed else None
-    return argv, note
+    return argv, None
 
 
 def compare_results(old, new) -> str | None:

@@ -8,9 +8,15 @@
   however it ends).
 * :func:`partial_path` — interrupted or failed runs write ``NAME.partial.npz``, never the
   final name.
-* :func:`save_or_fallback` — if writing still fails after the run, the results go to a
-  named fallback file (the working folder, else the temporary folder) and the caller says
-  where.
+* :func:`refuse_inputs` — no output onto a file the run reads (the diagram, its
+  subsystems, imported modules, model and curve files, a scenario file, the result read).
+* :func:`save_or_fallback` — if writing still fails after the run (a full disk), the
+  results go to a named fallback file (the working folder, else the temporary folder) and
+  the caller says where; if nowhere can take them, the line says how many bytes they need.
+
+Every file is written under a temporary name and renamed when complete
+(``runtime/results.atomic_write``; the recording: ``runtime/streaming``), so a failed
+write never leaves a truncated file under the user's name.
 """
 
 from __future__ import annotations
@@ -24,8 +30,32 @@ class OutputError(ValueError):
     """An output path that cannot be used (one-line message naming the option and path)."""
 
 
+PROBE_BYTES = 4096  # written (and removed) by check_writable: a full disk fails here
+
+
 def _reason(exc: OSError) -> str:
     return exc.strerror or type(exc).__name__
+
+
+def same_file(a: str, b: str) -> bool:
+    """``a`` and ``b`` are one file (by resolved path, or by inode when both exist)."""
+    try:
+        if os.path.realpath(a) == os.path.realpath(b):
+            return True
+        return os.path.exists(a) and os.path.exists(b) and os.path.samefile(a, b)
+    except OSError:
+        return False
+
+
+def refuse_inputs(path: str | None, option: str, reads) -> None:
+    """OutputError when ``path`` is one of ``reads`` ((file, what) pairs: the files the
+    command reads), before anything is written there."""
+    if not path:
+        return
+    for file, what in reads:
+        if file and same_file(path, file):
+            raise OutputError(f"{option} {path}: is {what} this command reads; writing "
+                              "there would destroy it (choose another path)")
 
 
 def check_writable(path: str, option: str) -> None:
@@ -51,8 +81,13 @@ def check_writable(path: str, option: str) -> None:
     try:
         os.makedirs(folder, exist_ok=True)
         fd, probe = tempfile.mkstemp(dir=folder, prefix=".probe-")
-        os.close(fd)
-        os.unlink(probe)
+        try:
+            with os.fdopen(fd, "wb") as fh:
+                fh.write(b"\0" * PROBE_BYTES)
+                fh.flush()
+                os.fsync(fh.fileno())
+        finally:
+            os.unlink(probe)
     except OSError as exc:
         raise OutputError(f"{option} {path}: cannot write there ({_reason(exc)})") from None
 
@@ -76,7 +111,14 @@ class OutputLock:
         self.path, self.option, self.fh = path, option, None
 
     def __enter__(self) -> OutputLock:
-        fh = open(self.lock_path, "a+")  # noqa: SIM115 - held until __exit__
+        existed = os.path.lexists(self.lock_path)
+        try:
+            fh = open(self.lock_path, "a+")  # noqa: SIM115 - held until __exit__
+        except OSError as exc:
+            what = ("a folder is in the way" if os.path.isdir(self.lock_path)
+                    else _reason(exc))
+            raise OutputError(f"{self.option} {self.path}: cannot hold the lock file "
+                              f"{self.lock_path} ({what})") from None
         try:
             fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except OSError:
@@ -85,10 +127,17 @@ class OutputLock:
             fh.close()
             raise OutputError(f"{self.option} {self.path}: another run (pid {holder}) is "
                               "writing this file; wait for it or choose another path") from None
-        fh.seek(0)
-        fh.truncate()
-        fh.write(str(os.getpid()))
-        fh.flush()
+        try:
+            fh.seek(0)
+            fh.truncate()
+            fh.write(str(os.getpid()))
+            fh.flush()
+        except OSError as exc:  # a full disk: no stale lock is left behind
+            fh.close()
+            if not existed:
+                os.unlink(self.lock_path)
+            raise OutputError(f"{self.option} {self.path}: cannot write there "
+                              f"({_reason(exc)})") from None
         self.fh = fh
         return self
 
@@ -102,27 +151,34 @@ class OutputLock:
             self.fh = None
 
 
-def fallback_path(path: str) -> str:
-    """A new file for results that could not be written to ``path``: ``acsflow-NAME-PID``
-    in the working folder if it is writable, else in the temporary folder."""
+def fallback_paths(path: str) -> list[str]:
+    """New files for results that could not be written to ``path``: ``acsflow-NAME-PID``
+    in the working folder, then in the temporary folder (another file system, often)."""
     stem, ext = os.path.splitext(os.path.basename(path) or "results.npz")
     name = f"acsflow-{stem}-{os.getpid()}{ext or '.npz'}"
-    for folder in (os.getcwd(), tempfile.gettempdir()):
-        if os.access(folder, os.W_OK | os.X_OK):
-            return os.path.join(folder, name)
-    return os.path.join(tempfile.gettempdir(), name)
+    folders = [os.getcwd(), tempfile.gettempdir()]
+    return [os.path.join(f, name) for f in dict.fromkeys(folders)
+            if os.access(f, os.W_OK | os.X_OK)
+            and os.path.dirname(os.path.abspath(path)) != os.path.abspath(f)]
 
 
-def save_or_fallback(save, path: str) -> tuple[str, str | None]:
+def save_or_fallback(save, path: str, size: int | None = None) -> tuple[str, str | None]:
     """Call ``save(path)``; if it fails with an OSError, ``save`` a fallback file.
 
-    Returns (the path written, the reason ``path`` failed or None). An OSError of the
-    fallback too is raised (nowhere left to write)."""
+    Returns (the path written, the reason ``path`` failed or None). When no fallback can
+    be written either, OutputError names ``path``, the cause and the ``size`` (bytes)."""
     try:
         save(path)
         return path, None
     except OSError as exc:
         reason = _reason(exc)
-    other = fallback_path(path)
-    save(other)
-    return other, reason
+    for other in fallback_paths(path):
+        try:
+            save(other)
+            return other, reason
+        except OSError:
+            continue
+    need = f"; they need about {size / 1e6:.3g} MB: free some space and run again" \
+        if size else ""
+    raise OutputError(f"cannot write {path} ({reason}) nor a fallback file in the working "
+                      f"or the temporary folder: the results are lost{need}")

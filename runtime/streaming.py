@@ -12,7 +12,9 @@ blueprint: one time-series view per top-level block or subsystem, all scenarios 
 
 A recording is written to a temporary file beside ``FILE.rrd`` and renamed to it at
 ``close``, so an interrupted run never leaves a half-written file under the final name
-(an interrupted run is still closed and renamed: a shorter, valid recording).
+(an interrupted run is still closed and renamed: a shorter, valid recording). The encoded
+bytes are written by this module, so a failed write (a full disk) is seen: the temporary
+file is removed, nothing appears under the final name, and ``failed`` says why.
 """
 
 from __future__ import annotations
@@ -94,16 +96,53 @@ class RerunSink:
         self.path = path
         self.tmp = None
         self.closed = False
+        self.stream = self.fh = None
+        self.failed: str | None = None  # why the recording could not be written
         if path is not None:
             folder = os.path.dirname(os.path.abspath(path))
             os.makedirs(folder, exist_ok=True)
             fd, self.tmp = tempfile.mkstemp(dir=folder, suffix=".rrd",
                                             prefix=f".{os.path.basename(path)}.tmp-")
-            os.close(fd)
-            self.rec.save(self.tmp, default_blueprint=blueprint)
+            if url is None:  # the bytes are written here, so a full disk is an error
+                self.fh = os.fdopen(fd, "wb")
+                self.stream = self.rec.binary_stream()
+                if blueprint is not None:
+                    self.rec.send_blueprint(blueprint)
+            else:
+                os.close(fd)
+                self.rec.save(self.tmp, default_blueprint=blueprint)
         if url is not None:
             self.rec.connect_grpc(url, default_blueprint=blueprint)
         self.sent = 0
+
+    def _drain(self, flush: bool) -> None:
+        """Write the encoded recording to the temporary file (once, at close: the SDK's
+        reads do not concatenate into one valid file); a write error (a full disk) stops
+        it: ``failed`` says why, the temporary file is removed."""
+        if self.stream is None:
+            return
+        data = self.stream.read(flush=flush)
+        if not data or self.fh is None:
+            return
+        try:
+            self.fh.write(data)
+            if flush:
+                self.fh.flush()
+                os.fsync(self.fh.fileno())
+        except OSError as exc:
+            self.failed = exc.strerror or type(exc).__name__
+            self._discard()
+
+    def _discard(self) -> None:
+        if self.fh is not None:
+            try:
+                self.fh.close()
+            except OSError:
+                pass
+            self.fh = None
+        if self.tmp is not None and os.path.exists(self.tmp):
+            os.unlink(self.tmp)
+        self.tmp = None
 
     @classmethod
     def for_plan(cls, plan, path: str | None = None, url: str | None = None,
@@ -153,7 +192,15 @@ class RerunSink:
         if self.closed:
             return
         self.closed = True
+        self._drain(flush=True)
         self.rec.disconnect()
+        if self.fh is not None:
+            try:
+                self.fh.close()
+            except OSError as exc:
+                self.failed = exc.strerror or type(exc).__name__
+                self._discard()
+            self.fh = None
         if self.tmp is not None:
             os.chmod(self.tmp, default_mode())
             os.replace(self.tmp, self.path)
