@@ -61,15 +61,14 @@ def load_plan(args):
     allow = bool(getattr(args, "allow_imports", False))
     try:
         if len(scenarios) > 1:
-            import time
-
-            started = time.process_time()
             first = resolve(load_diagram(args.diagram, reg, scenarios[:1], duration, allow))
-            check_size(first, scenarios, swept, time.process_time() - started, args)
+            check_size(first, scenarios, swept, _load_s(args, reg, scenarios, allow), args)
         plan = resolve(load_diagram(args.diagram, reg, scenarios, duration, allow))
     except DiagramError as exc:
         raise attribute(exc, scenarios, args) from None
-    problems = probe_plan(plan)
+    from acsflow.fdi.observers.identity import slot_problems
+
+    problems = slot_problems(plan.diagram) + probe_plan(plan)
     if problems:
         raise DiagramError(problems)
     return plan
@@ -86,6 +85,23 @@ def attribute(exc, scenarios: list[dict], args):
         return exc
     lists = {"--batch": getattr(args, "batch", None), "--grid": getattr(args, "grid", None)}
     return DiagramError([(w, item_origin(msg, scenarios[i], lists)) for w, msg in exc.problems])
+
+
+def _load_s(args, reg, scenarios, allow) -> float:
+    """CPU seconds that loading takes per scenario (from 1 and 3 of them), for a sweep
+    long enough that loading alone matters; 0 for shorter ones."""
+    if len(scenarios) < 1000:
+        return 0.0
+    import time
+
+    from acsflow.runtime.loader import load_diagram
+
+    took = []
+    for n in (1, 3):
+        started = time.process_time()
+        load_diagram(args.diagram, reg, scenarios[:n], getattr(args, "duration", None), allow)
+        took.append(time.process_time() - started)
+    return max(took[1] - took[0], 0.0) / 2
 
 
 def check_size(first, scenarios, swept, load_s: float, args) -> None:

@@ -136,7 +136,11 @@ def read_threshold_file(path: str) -> tuple[dict, dict]:
             meta = json.loads(str(data["_manifest"]))
             arrays = {k: np.asarray(data[k], dtype=np.float64)
                       for k in ("times_min", "mean", "std")}
-    except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile) as exc:
+    except KeyError as exc:  # another .npz (a model file): name what is missing
+        missing = str(exc.args[0]).split()[0] if exc.args else "?"
+        raise ValueError(f"{path}: not a threshold file (it has no {missing} array: "
+                         "another kind of .npz, a model file?)") from None
+    except (OSError, ValueError, EOFError, zipfile.BadZipFile) as exc:
         raise ValueError(f"{path}: not a threshold file ({type(exc).__name__})") from None
     if not isinstance(meta, dict) or meta.pop("format_version", None) != THRESHOLD_FORMAT:
         raise ValueError(f"{path}: unsupported threshold file version")

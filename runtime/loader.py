@@ -157,6 +157,7 @@ class FlatDiagram:
     files: tuple[str, ...] = ()  # every file read (diagrams top first, data, imported
     # modules), for the manifest
     data_files: tuple[str, ...] = ()  # every file a file parameter read
+    file_reads: dict = field(default_factory=dict)  # leaf path -> ((param, file, Where), ...)
 
     @property
     def batch(self) -> int:
@@ -206,6 +207,7 @@ class _Flattener:
         self.top_origins: dict[str, str] = {}
         self.files: list[str] = []  # diagram files read, in order (each once)
         self.data_files: list[str] = []  # files read by file parameters (FileParam)
+        self.file_reads: dict[str, list] = {}  # leaf path -> [(param, file, Where)]
 
     # ----- helpers -----
     def where(self, file, container, key, path: str) -> Where:
@@ -484,12 +486,15 @@ class _Flattener:
             where = param_where.get(fp.name, here)
             got = read_file_param(fp, values.pop(fp.name), self.parsed)
             if isinstance(got, str):
-                self.errors.add(where, got)
+                if got not in self.origins_reported:  # one line per bad file, however
+                    self.origins_reported.add(got)  # many blocks read it
+                    self.errors.add(where, got)
                 ok = False
                 continue
             source = got.pop("__path__")
             if source not in self.data_files:
                 self.data_files.append(source)
+            self.file_reads.setdefault(path, []).append((fp.name, source, where))
             for key, value in got.items():
                 if key in values:
                     self.errors.add(param_where.get(key, where),
@@ -835,4 +840,5 @@ def load_diagram(
         parameters=fl.top_params,
         files=tuple(fl.files + fl.data_files + fl.modules),
         data_files=tuple(fl.data_files),
+        file_reads={k: tuple(v) for k, v in fl.file_reads.items()},
     )

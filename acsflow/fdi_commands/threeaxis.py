@@ -109,6 +109,7 @@ def cmd_scenarios(args) -> int:
         raise CLIError(str(exc)) from None
     if args.curves and pattern_detector(args) is None:
         raise CLIError(CURVES_NEED_DETECTOR)
+    _refuse_size(sf, args)
     sw = _errors(three_axis.scenario_study, args, sf, pattern_detector(args), not args.quiet,
                  args.curves)
     decided = views.views(sw)
@@ -137,6 +138,7 @@ def cmd_case(args) -> int:
     from acsflow.fdi.decision import scoring, views
     from acsflow.fdi.studies import attitude, three_axis
 
+    args.pattern = _pattern(args.pattern)
     if args.pattern.endswith((".yaml", ".yml")):
         return cmd_scenarios(args)
     cases = tuple(args.case) if args.case else (1, 2, 3)
@@ -215,15 +217,37 @@ def cmd_declared(args) -> int:
 
 
 def _pattern(text: str) -> str:
-    """argparse type: F1, F2 or an existing scenario file."""
-    import argparse
+    """F1, F2 or an existing scenario file; else one line (CLIError)."""
+    from acsflow.cli import CLIError
 
     if text in ("F1", "F2"):
         return text
-    if text.endswith((".yaml", ".yml")) and os.path.isfile(text):
+    if text.endswith((".yaml", ".yml")):
+        if os.path.isdir(text):
+            raise CLIError(f"{text}: is a folder, not a scenario file")
+        if not os.path.isfile(text):
+            raise CLIError(f"{text}: no such scenario file")
         return text
-    raise argparse.ArgumentTypeError(f"{text!r} is neither F1, F2 nor a scenario file "
-                                     "(FILE.yaml)")
+    raise CLIError(f"{text!r} is neither F1, F2 nor a scenario file (FILE.yaml)")
+
+
+def _refuse_size(sf, args) -> None:
+    """Sizes before work: a scenario file whose batch would need more memory than the
+    machine has is refused in one line (runtime/sizes.py), unless --yes."""
+    from acsflow.cli import CLIError
+    from acsflow.fdi.registry import REGISTRY
+    from acsflow.fdi.studies import three_axis
+    from acsflow.runtime.graph import resolve
+    from acsflow.runtime.loader import load_diagram
+    from acsflow.runtime.sizes import refusal
+
+    if len(sf.scenarios) < 2 or args.yes:
+        return
+    one = resolve(load_diagram(three_axis.SCENARIO_DIAGRAM, REGISTRY,
+                               [sf.scenarios[0].overrides], 60.0 * sf.duration_min))
+    problem = refusal(one, len(sf.scenarios), sf.path)
+    if problem:
+        raise CLIError(problem + "; split the file (or --yes to try anyway)")
 
 
 def detector_name(text: str) -> str:
@@ -316,8 +340,11 @@ def add_threeaxis_commands(sub) -> None:
     p.set_defaults(func=cmd_isolation)
     p = sub.add_parser("case", help="section 4.2: fault pattern F1 or F2 (cases 1-3), or "
                                     "the scenarios of a scenario file")
-    p.add_argument("pattern", type=_pattern, help="F1, F2 or a scenario file FILE.yaml "
-                                                  "(diagrams/scenarios/, fdi/scenarios/files.py)")
+    p.add_argument("pattern", help="F1, F2 or a scenario file FILE.yaml "
+                                   "(diagrams/scenarios/, fdi/scenarios/files.py)")
+    p.add_argument("--yes", action="store_true",
+                   help="run a scenario file even when its estimated memory exceeds the "
+                        "machine's")
     p.add_argument("--case", type=int, choices=(1, 2, 3), action="append",
                    help="report this case (repeatable; default all three)")
     p.add_argument("--curves", help="threshold curves per axis, {axis} replaced (e.g. "

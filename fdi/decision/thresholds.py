@@ -14,6 +14,10 @@ An observer that explains the fault-free torque well leaves residuals that diffe
 runs by a few 1e-7 N·m at a given τ; the per-τ s(τ) of a handful of runs then
 underestimates how far an unseen run wanders, and α·s(τ) flags it. The pooled s covers the
 spread over the whole steady part at once (measured: yaw, the 'referenced' observer).
+
+A threshold file records what it is for: the detector, the axis and the sha256 of the
+model the curves were designed with; ``acsflow run/check`` refuses curves in a slot of
+another detector, model or axis (fdi/observers/identity.py, which stamps the files).
 """
 
 from __future__ import annotations
@@ -52,6 +56,9 @@ class Thresholds:
     persist_min: float = 20.0
     approach: str = "recall"
     std_floor: float = 0.0  # N·m; s(τ) is taken as max(s(τ), std_floor)
+    detector: str = ""  # what the curves are for (fdi/observers/identity.py): the detector,
+    axis: str = ""  # the axis ("" every axis) and
+    model_sha256: str = ""  # the model they were designed with ("" none)
 
     @property
     def spread(self) -> np.ndarray:
@@ -123,6 +130,9 @@ class Thresholds:
             bad("std_floor", self.std_floor, "finite, >= 0")
         if self.approach not in APPROACHES:
             bad("approach", self.approach, f"one of {', '.join(APPROACHES)}")
+        for key in ("detector", "axis", "model_sha256"):
+            if not isinstance(getattr(self, key), str):
+                bad(key, getattr(self, key), "a string")
         if self.times_min.size == 0 or self.times_min.size > 10_000_000:
             bad("times_min", f"{self.times_min.size} samples", "1-1e7 samples")
         for key in ("times_min", "mean", "std"):

@@ -3,8 +3,8 @@
 A model is the network's layout, its weights, delays (samples) and optional biases, the
 min-max scaling of its inputs and target, the pre-history (u0, y0) and free-form training
 metadata. The file holds every array plus a ``manifest`` (UTF-8 JSON as a uint8 array:
-format version, layout, metadata), read with ``np.load(allow_pickle=False)`` so loading
-never runs code. Torch is not needed to load or run a model.
+format version, layout, metadata, the ``axis`` and ``detector`` it is for), read with
+``np.load(allow_pickle=False)`` so loading never runs code. Torch is not needed to load or run a model.
 """
 
 from __future__ import annotations
@@ -157,6 +157,9 @@ def save_model(model: ATDNNModel, path: str | Path) -> Path:
         "exo_input": model.exo_input,
         "use_y": model.use_y, "tau_max": model.tau_max, "bias": model.biases is not None,
         "meta": model.meta,
+        # what the model is for (fdi/observers/identity.py checks it against its slot)
+        "axis": str((model.meta.get("data_set") or {}).get("axis", "")),
+        "detector": str(model.meta.get("detector", "atdnn")),
     }
     text = json.dumps(manifest, sort_keys=True, default=_jsonable)
     arrays = _arrays(model)
