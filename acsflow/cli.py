@@ -151,7 +151,9 @@ def check_outputs(args) -> None:
     for option, path in paths:
         if path is not None:
             try:
-                refuse_inputs(path, option, reads if option != "--checkpoint" else reads[:1])
+                # checkpoints go on into the --resume file: only --out/--rerun are refused
+                refuse_inputs(path, option, reads if option in ("--out", "--rerun")
+                              else reads[:1])
                 for other, before in given:
                     if same_file(path, before):
                         raise OutputError(f"{option} {path}: is also given to {other}")

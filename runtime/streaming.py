@@ -101,13 +101,14 @@ class RerunSink:
         if path is not None:
             folder = os.path.dirname(os.path.abspath(path))
             os.makedirs(folder, exist_ok=True)
-            fd, self.tmp = tempfile.mkstemp(dir=folder, suffix=".rrd",
-                                            prefix=f".{os.path.basename(path)}.tmp-")
             if url is None:  # the bytes are written here, so a full disk is an error
-                self.fh = os.fdopen(fd, "wb")
                 self.stream = self.rec.binary_stream()
                 if blueprint is not None:
                     self.rec.send_blueprint(blueprint)
+            fd, self.tmp = tempfile.mkstemp(dir=folder, suffix=".rrd",
+                                            prefix=f".{os.path.basename(path)}.tmp-")
+            if url is None:
+                self.fh = os.fdopen(fd, "wb")
             else:
                 os.close(fd)
                 self.rec.save(self.tmp, default_blueprint=blueprint)

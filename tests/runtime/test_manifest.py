@@ -98,15 +98,26 @@ def test_rerun_is_bit_identical(tmp_path, capsys):
 
 def test_rerun_reports_a_difference(tmp_path, capsys):
     out, _ = run(tmp_path, capsys)
-    top = tmp_path / "top.yaml"
-    top.write_text(top.read_text().replace("sigma: 1.0", "sigma: 2.0"))
+    stored = Results.load(out)
+    stored.signals["add.y"] = stored["add.y"] + 1e-9  # the stored numbers, edited
+    stored.save(out)
     code = main(["rerun", out])
     stdout, err = capsys.readouterr()
     assert code == 1
     assert stdout.splitlines()[-1].startswith("different: ")
-    assert "3 of 6 signals differ (first: add.y" in stdout
-    assert "diagram files changed since the run: top.yaml" in err
+    assert "1 of 6 signals differ (first: add.y, max |difference| 1e-09)" in stdout
     assert [n for n in os.listdir(tmp_path) if n.startswith(".rerun-")] == []
+
+
+def test_rerun_refuses_when_a_file_it_reads_changed(tmp_path, capsys):
+    """The diagram edited since the run: nothing runs, one line names the file."""
+    out, _ = run(tmp_path, capsys)
+    top = tmp_path / "top.yaml"
+    top.write_text(top.read_text().replace("sigma: 1.0", "sigma: 2.0"))
+    code = main(["rerun", out])
+    stdout, err = capsys.readouterr()
+    assert code == 2 and stdout == "" and len(err.splitlines()) == 1, err
+    assert f"refusing to re-run: {top} has changed since the run" in err
 
 
 def test_rerun_without_manifest_is_one_line(tmp_path, capsys):
