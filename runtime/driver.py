@@ -42,8 +42,9 @@ class NonFiniteError(RuntimeError):
 
 
 class KernelError(NonFiniteError):
-    """A block's kernel raised during the run (runtime/probe.py names the block, its
-    module's file:line and t); ``results`` holds what was computed before."""
+    """An exception stopped the run, raised by a block's kernel as a rule (runtime/probe.py
+    names the block, its module's file:line and t); ``results`` holds what was computed
+    before (the caller keeps them: a partial file)."""
 
 
 @dataclass
@@ -72,7 +73,7 @@ class Run:
         self.results = Results(np.arange(n_log) * (plan.log_every * plan.dt), self.logs,
                                {s.key: s.unit for s in plan.logged}, self.meta)
         self.failed = np.zeros(plan.batch, dtype=bool)
-        self.k = self.filled = 0
+        self.k = self.filled = self.k1 = 0  # k1: the end of the chunk being run
         self.ck: checkpoint.Checkpointer | None = None
         self.engine = None
 
@@ -125,7 +126,7 @@ def drive(plan: Plan, engine, sinks=(), options: RunOptions | None = None) -> Re
             k = run.k
             run.boundary(k)
             engine.before_chunk(k, bar)
-            k1 = engine.chunk_end(k)
+            k1 = run.k1 = engine.chunk_end(k)
             t_chunk = _time.perf_counter()
             engine.advance(run, k, k1)
             engine.timed(k1 - k, _time.perf_counter() - t_chunk)
@@ -146,9 +147,11 @@ def drive(plan: Plan, engine, sinks=(), options: RunOptions | None = None) -> Re
     except Exception as exc:
         if ck is not None:
             ck.save_last("error")
-        failure = kernel_failure(exc, plan, min(run.k, n) * plan.dt)
-        if failure is None:
-            raise
+        t0, t1 = min(run.k, n) * plan.dt, min(run.k1, n) * plan.dt
+        failure = kernel_failure(exc, plan, t0) or (  # no kernel frame: inside numba
+            f"the run stopped between t = {t0:g} and {t1:g} s: {type(exc).__name__}: "
+            f"{' '.join(str(exc).split()) or type(exc).__name__} (raised inside the "
+            "compiled loop: --backend interpreted names the block and t)")
         meta["error"] = failure
         truncate(results, run.filled)
         raise KernelError(failure, results) from exc

@@ -18,6 +18,7 @@
 
 from __future__ import annotations
 
+import linecache
 import os
 import traceback
 import warnings
@@ -37,11 +38,16 @@ def is_own(block) -> bool:
 
 
 def kernel_site(block, kernel: str) -> str:
-    """``file.py:line`` where ``block``'s kernel is defined."""
+    """``file.py:line`` of the ``def`` of ``block``'s kernel (past its decorators)."""
     code = getattr(getattr(block, kernel, None), "__code__", None)
     if code is None:
         return block.__module__
-    return f"{os.path.basename(code.co_filename)}:{code.co_firstlineno}"
+    line = code.co_firstlineno
+    for n in range(line, line + 10):
+        if linecache.getline(code.co_filename, n).lstrip().startswith("def "):
+            line = n
+            break
+    return f"{os.path.basename(code.co_filename)}:{line}"
 
 
 def _message(exc: BaseException) -> str:
@@ -70,12 +76,12 @@ def _values(got, n: int, what: str, shapes, batched: bool, convention: str) -> l
         try:
             arr = np.asarray(value, dtype=np.float64)
         except (TypeError, ValueError):
-            raise _Problem(f"{what}: output {name!r} is {type(value).__name__}, not a number "
-                           f"or an array ({convention})") from None
+            raise _Problem(f"output {name!r} is {type(value).__name__}, not a number or an "
+                           f"array ({convention})") from None
         ok = arr.shape == shape or (batched and arr.shape == (*shape, 1))
         if not ok:
-            raise _Problem(f"{what}: output {name!r} has shape {arr.shape}, declared "
-                           f"{shape} ({convention})")
+            raise _Problem(f"output {name!r} has shape {arr.shape}, declared {shape} "
+                           f"({convention})")
         out.append(arr.reshape(shape) if arr.size == int(np.prod(shape, dtype=int)) else arr)
     return out
 
