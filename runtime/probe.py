@@ -66,8 +66,8 @@ def _call(kernel, args):
 
 def _values(got, n: int, what: str, shapes, batched: bool, convention: str) -> list:
     if not isinstance(got, tuple | list):
-        raise _Problem(f"{what} returned {type(got).__name__}, not a tuple of {n} value(s) "
-                       f"({convention})")
+        kind = "None (no return?)" if got is None else type(got).__name__
+        raise _Problem(f"{what} returned {kind}, not a tuple of {n} value(s) ({convention})")
     if len(got) != n:
         raise _Problem(f"{what} returned {len(got)} value(s) for {n} output port(s) "
                        f"({convention})")

@@ -791,3 +791,299 @@ def test_tag_mutation_is_refused_not_run(tmp_path, capsys, monkeypatch):
             assert_contract(code, out, err, path, str(tmp_path))
         with open(path, "w", encoding="utf-8") as fh:
             fh.write(text)
+
+
+# ----- the surfaces of issue 26: imports, own blocks, scenario files, quantities, output
+# paths onto inputs, disk full ---------------------------------------------------------------
+NEW_SURFACE_MUTANTS = 24  # per surface (6 surfaces): seeded, counted like the diagrams above
+OWN_TEMPLATE = '''
+from acsflow.blocks import Block, In, Out, Param, Rate
+
+
+class Mine(Block):
+    """A block of one's own (fuzzed)."""
+    inputs = (In("u"),)
+    outputs = ({outputs},)
+    params = (Param("k", 2.0),)
+    rate = Rate.inherited()
+
+    @staticmethod
+    def output(t, x, u, p):
+        {body}
+
+
+BLOCKS = (Mine,)
+'''
+OWN_BODIES = ["return (p.k * u.u,)", "return (u.u, 1.0)", "return ()", "return None", "pass",
+              "return p.k * u.u", "return ([1.0, 2.0],)", "return ('text',)", "return (u.v,)",
+              "return (1.0 / u.u,)", "raise RuntimeError('boom')", "return (undefined,)",
+              "return ({'a': 1},)", "import numpy as np\n        return (np.ones((2, 2)),)",
+              "if t > 0.5:\n            raise ValueError('late')\n        return (u.u,)"]
+OWN_OUTPUTS = ['Out("y")', 'Out("y", depends_on=())', 'Out("y"), Out("z")',
+               'Out("y", shape=(2,))']
+MODULES = {
+    "good.py": OWN_TEMPLATE.format(outputs='Out("y")', body="return (p.k * u.u,)"),
+    "syntax.py": "def f(:\n", "raises.py": "raise RuntimeError('at import')\n",
+    "noblocks.py": "x = 1\n", "badblocks.py": "BLOCKS = (1, 'a')\n",
+    "notpy.txt": "BLOCKS = ()\n",
+}
+SMALL_OWN = """\
+schema: 1
+diagram: own
+imports: {imports}
+parameters: {{omega0: 25.0}}
+blocks:
+  src: {{type: Constant, params: {{value: $omega0}}}}
+  mine: {{type: Mine}}
+connections: [src.y -> mine.u]
+simulation: {{dt: 0.01, duration: 1.0}}
+log: {{every: 0.1, signals: [mine.y]}}
+"""
+QUANTITIES = ["5 V", "250 furlongs", "250 rpm", "20 rad/s", "1e400 rpm", "nan rad/s",
+              "-3 deg", "3 m/s**2", "abc", "[1, 2]", "", "2 V/rad", "0x10 rad/s", "1 1"]
+
+
+def _outside_marker_module(folder: str) -> str:
+    """A module outside ``folder`` whose import would leave a marker (must never run)."""
+    outside = os.path.dirname(folder)
+    path = os.path.join(outside, "outside_mod.py")
+    with open(path, "w", encoding="utf-8") as fh:
+        fh.write(f"open({os.path.join(outside, MARKER)!r}, 'w').close()\nBLOCKS = ()\n")
+    return path
+
+
+def _case_imports(rnd, folder):
+    for name, text in MODULES.items():
+        with open(os.path.join(folder, name), "w", encoding="utf-8") as fh:
+            fh.write(text)
+    _outside_marker_module(folder)
+    pool = [*MODULES, "../outside_mod.py", "missing.py", "os", "no.such.module", "d.yaml",
+            "/etc/passwd", "sub/../good.py", "", 5, None, [1], {"a": 1}, "good"]
+    imports = rnd.choice([rnd.sample(pool, rnd.randint(1, 3)), rnd.choice(pool)])
+    path = os.path.join(folder, "d.yaml")
+    with open(path, "w", encoding="utf-8") as fh:
+        fh.write(SMALL_OWN.format(imports=json_flow(imports)))
+    return ["check", path]
+
+
+def json_flow(value) -> str:
+    import json
+
+    return json.dumps(value)
+
+
+def _case_own_block(rnd, folder):
+    body, outputs = rnd.choice(OWN_BODIES), rnd.choice(OWN_OUTPUTS)
+    with open(os.path.join(folder, "mine.py"), "w", encoding="utf-8") as fh:
+        fh.write(OWN_TEMPLATE.format(outputs=outputs, body=body))
+    path = os.path.join(folder, "d.yaml")
+    with open(path, "w", encoding="utf-8") as fh:
+        fh.write(SMALL_OWN.format(imports="[mine.py]"))
+    if rnd.random() < 0.5:
+        return ["check", path]
+    return ["run", path, "--quiet", "--backend", "interpreted", "--out",
+            os.path.join(folder, "r.npz")]
+
+
+def _case_quantity(rnd, folder):
+    shutil.copytree(DIAGRAM_DIR, os.path.join(folder, "d"))
+    path = os.path.join(folder, "d", "axis.yaml")
+    option = rnd.choice(["--set", "--set", "--batch", "--grid"])
+    key = rnd.choice(["omega0", "setpoint_deg", "inertia", "wheel/rotor.omega0", "kd", "dt"])
+    value = rnd.choice(QUANTITIES)
+    if option == "--set":
+        return ["check", path, "--set", f"{key}={value}"]
+    items = [rnd.choice(QUANTITIES + ["20", "25"]) for _ in range(rnd.randint(1, 3))]
+    return ["check", path, option, f"{key}={','.join(items)}"]
+
+
+def _case_output_onto_input(rnd, folder):
+    shutil.copytree(DIAGRAM_DIR, os.path.join(folder, "d"))
+    top = os.path.join(folder, "d", "axis.yaml")
+    targets = [top, os.path.join(folder, "d", "wheel.yaml"),
+               os.path.join(folder, "d", ".", "wheel.yaml"),
+               os.path.join(folder, "d", "fdi", "..", "axis.yaml")]
+    link = os.path.join(folder, "link.npz")
+    os.symlink(top, link)
+    targets.append(link)
+    option = rnd.choice(["--out", "--rerun", "--checkpoint"])
+    return ["run", top, "--quiet", "--duration", "1", option, rnd.choice(targets)]
+
+
+def _case_scenario_file(rnd, folder):
+    src = os.path.join(DIAGRAM_DIR, "scenarios", "mixed.yaml")
+    path = os.path.join(folder, "s.yaml")
+    with open(src, encoding="utf-8") as fh:
+        data = yaml.safe_load(fh)
+    for _ in range(rnd.choice([1, 2, 3])):
+        mutate_data(rnd, data, "s.yaml")
+    text = dump(data)
+    if rnd.random() < 0.3:
+        text = mutate_text(rnd, text)
+    with open(path, "w", encoding="utf-8", errors="surrogatepass") as fh:
+        fh.write(text)
+    return ["scenario-file", path]
+
+
+def _case_disk_full(rnd, folder, monkeypatch):
+    """A write that fails as on a full disk, at one of the places a run writes."""
+    from acsflow.runtime import checkpoint as ck_module
+    from acsflow.runtime import outputs
+    from acsflow.runtime.results import Results
+
+    path = os.path.join(folder, "small.yaml")
+    with open(path, "w", encoding="utf-8") as fh:
+        fh.write(SMALL)
+    where = rnd.choice(["results", "results-and-fallback", "checkpoint", "lock"])
+
+    def enospc(*a, **k):
+        raise OSError(28, "No space left on device")
+
+    if where == "results":
+        original = Results.save
+        monkeypatch.setattr(Results, "save", lambda self, p, **k: enospc() if p.startswith(
+            folder) else original(self, p, **k))
+    elif where == "results-and-fallback":
+        monkeypatch.setattr(Results, "save", lambda self, p, **k: enospc())
+    elif where == "checkpoint":
+        monkeypatch.setattr(ck_module, "atomic_write", enospc)
+    else:
+        class Full:
+            def __init__(self, p, mode):
+                self.fh = open(p, mode)  # noqa: SIM115 - closed by close()
+
+            def seek(self, n):
+                pass
+
+            truncate = write = flush = staticmethod(enospc)
+
+            def fileno(self):
+                return self.fh.fileno()
+
+            def close(self):
+                self.fh.close()
+
+        monkeypatch.setattr(outputs, "open", Full, raising=False)
+    return ["run", path, "--quiet", "--backend", "interpreted", "--out",
+            os.path.join(folder, "r.npz"), "--checkpoint", os.path.join(folder, "r.ckpt"),
+            "--checkpoint-every", "0"]
+
+
+RUN_LINE = re.compile(r"^(acsflow: error: \S.*|partial results up to the failure written to "
+                      r"\S+|done: .*|acsflow: warning: .*)$")
+
+
+def assert_new_contract(code, out, err, argv, folder):
+    """exit 0 or 2 (a run may end 2 after keeping its results); stderr lines of the form
+    ``acsflow: error: ...`` naming no Python exception; nothing imported from outside."""
+    context = f"\n--- argv {argv}\n--- stderr\n{err}"
+    assert not os.path.exists(os.path.join(os.path.dirname(folder), MARKER)), \
+        "a module outside the diagram's folder ran" + context
+    assert "Traceback" not in err + out, context
+    assert code in (0, 2), f"exit {code}" + context
+    for line in err.splitlines():
+        assert RUN_LINE.match(line), f"malformed line {line!r}" + context
+        msg = line.partition(": error: ")[2]
+        generic = GENERIC.search(msg)
+        allowed = re.search(r"raised \w+|\w+ while importing|(ValueError|RuntimeError|"
+                            r"AttributeError|NameError|TypeError|ZeroDivisionError)( at|:)", msg)
+        assert not generic or allowed, f"unvalidated input: {line!r}" + context
+    if code == 2 and err:
+        assert "acsflow: error: " in err, context
+
+
+def _run_one(capsys, argv):
+    capsys.readouterr()
+    old = signal.signal(signal.SIGALRM, _alarm)
+    signal.setitimer(signal.ITIMER_REAL, TIME_BOUND_S * 3)
+    try:
+        if argv[0] == "scenario-file":
+            from acsflow.fdi.scenarios import files as scenario_files
+            from acsflow.runtime.errors import DiagramError
+
+            try:
+                scenario_files.load(argv[1])
+                code, err = 0, ""
+            except DiagramError as exc:
+                code, err = 2, "".join(f"acsflow: error: {ln}\n" for ln in str(exc).splitlines())
+            out = ""
+        else:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                code = main(argv)
+            out, err = capsys.readouterr()
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, old)
+    return code, out, err
+
+
+def test_fuzz_new_surfaces(capsys, tmp_path, monkeypatch):
+    """NEW_SURFACE_MUTANTS seeded mutants on each surface of issue 26; counted: tracebacks
+    (a broken contract), hangs, false follow-up lines; per surface the exits. Output paths
+    onto inputs must leave the input unchanged; a disk-full run must keep its results (the
+    final file, a fallback named in the line, or a line saying how much they need) and
+    leave no lock or temporary file."""
+    surfaces = {"imports": _case_imports, "own blocks": _case_own_block,
+                "quantities": _case_quantity, "outputs onto inputs": _case_output_onto_input,
+                "scenario files": _case_scenario_file, "disk full": None}
+    counts = {"mutants": 0, "tracebacks": 0, "hangs": 0, "false_followups": 0}
+    exits: dict[str, dict[int, int]] = {s: {} for s in surfaces}
+    problems = []
+    for s_i, (surface, make) in enumerate(surfaces.items()):
+        for seed in range(NEW_SURFACE_MUTANTS):
+            rnd = random.Random(50_000 + 1000 * s_i + seed)
+            folder = str(tmp_path / f"s{s_i}" / f"m{seed}")
+            os.makedirs(folder)
+            monkeypatch.chdir(folder)
+            with monkeypatch.context() as m:
+                argv = (_case_disk_full(rnd, folder, m) if make is None
+                        else make(rnd, folder))
+                inputs = {p: open(p, "rb").read() for p in argv[1:] if isinstance(p, str)
+                          and os.path.isfile(p) and p.endswith((".yaml", ".npz"))}
+                counts["mutants"] += 1
+                try:
+                    code, out, err = _run_one(capsys, argv)
+                except Hang:
+                    counts["hangs"] += 1
+                    problems.append(f"{surface} {seed}: hang")
+                    continue
+            exits[surface][code] = exits[surface].get(code, 0) + 1
+            try:
+                assert_new_contract(code, out, err, argv, folder)
+                for p, before in inputs.items():
+                    with open(p, "rb") as fh:
+                        assert fh.read() == before, f"{p} changed"
+                if surface == "outputs onto inputs":
+                    assert code == 2 and len(err.splitlines()) == 1 and \
+                        "this command reads" in err, err
+                if surface == "disk full":
+                    _assert_kept(code, err, folder)
+            except AssertionError as exc:
+                counts["tracebacks"] += 1
+                problems.append(f"{surface} {seed}: {str(exc)[:400]}")
+            lies = false_followups(err)
+            counts["false_followups"] += len(lies)
+            problems += [f"{surface} {seed}: false follow-up: {x}" for x in lies]
+    print(f"fuzz new surfaces: {counts}; exits by surface: {exits}")
+    assert counts["tracebacks"] == counts["hangs"] == counts["false_followups"] == 0, \
+        (counts, problems[:5])
+    for surface, by_code in exits.items():  # each surface reaches its refusals
+        assert by_code.get(2, 0) > 0, (surface, by_code)
+
+
+def _assert_kept(code, err, folder):
+    from acsflow.runtime.results import Results
+
+    left = [n for n in os.listdir(folder) if n.startswith(".") or ".tmp" in n]
+    assert left == [], f"left behind: {left}"
+    final = os.path.join(folder, "r.npz")
+    if os.path.exists(final):
+        assert Results.load(final)["g.y"].shape == (201, 1)
+        return
+    kept = re.search(r"the results are kept in (\S+)$", err, re.M)
+    if kept:
+        assert Results.load(kept.group(1))["g.y"].shape == (201, 1)
+        os.unlink(kept.group(1))
+        return
+    assert code == 2 and ("they need about" in err or "cannot write there" in err), err

@@ -279,7 +279,7 @@ def test_a_real_full_disk_keeps_results_and_leaves_no_truncated_file(small, tiny
 @pytest.mark.parametrize("name, body, outputs, says", [
     ("Three", "return (u.u, 2.0 * u.u, 3.0)", 'Out("y")',
      "output returned 3 value(s) for 1 output port(s)"),
-    ("Nothing", "y = u.u", 'Out("y")', "output returned NoneType, not a tuple of 1 value(s)"),
+    ("Nothing", "y = u.u", 'Out("y")', "output returned None (no return?), not a tuple of 1 value(s)"),
     ("Wide", "import numpy as np\nreturn (np.zeros(3) + u.u,)", 'Out("y")',
      "output 'y' has shape (3,), declared ()"),
     ("Sneaky", "return (p.k * u.u,)", 'Out("y", depends_on=())',
