@@ -18,7 +18,6 @@ import shutil
 import subprocess
 import sys
 import tempfile
-import textwrap
 import time
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -38,43 +37,9 @@ simulation: {dt: 0.01, duration: 20.0}
 log: {every: 0.01, signals: [g.y]}
 """
 
-OWN = '''
-from acsflow.blocks import Block, In, Out, Param, Rate
-
-
-class {name}(Block):
-    """A block of one's own."""
-    inputs = (In("u"),)
-    outputs = ({outputs},)
-    params = (Param("k", 2.0),)
-    rate = Rate.inherited()
-
-    @staticmethod
-    def output(t, x, u, p):
-{body}
-
-
-BLOCKS = ({name},)
-'''
-
-
-def own_block(name: str, body: str, outputs: str = 'Out("y")') -> str:
-    return OWN.format(name=name, body=textwrap.indent(textwrap.dedent(body), " " * 8),
-                      outputs=outputs)
-
-
-def own_diagram(module: str, block: str) -> str:
-    return textwrap.dedent(f"""\
-        schema: 1
-        diagram: own
-        imports: [{module}]
-        blocks:
-          src: {{type: Constant, params: {{value: 1.0}}}}
-          mine: {{type: {block}}}
-        connections: [src.y -> mine.u]
-        simulation: {{dt: 0.005, duration: 5.0}}
-        log: {{every: 0.5, signals: [mine.y]}}
-        """)
+sys.path.insert(0, os.path.join(ROOT, "tests", "runtime"))
+from faults import own_diagram  # noqa: E402 - the tests' own-block module and diagram
+from faults import own_module as own_block  # noqa: E402
 
 
 def digest(path: str) -> str | None:
@@ -195,7 +160,8 @@ def case3(w):
                  lambda: f"partial file: {os.path.exists(os.path.join(w, 'raising.partial.npz'))}")
             show("3", ["run", path, "--quiet", "--backend", "interpreted", "--out",
                        "raising_i.npz"], w,
-                 lambda: f"partial file: {os.path.exists(os.path.join(w, 'raising_i.partial.npz'))}")
+                 lambda: "partial file: "
+                 f"{os.path.exists(os.path.join(w, 'raising_i.partial.npz'))}")
             continue
         show("3", ["check", path], w)
         if block == "Three":
@@ -221,7 +187,8 @@ def case5(w):
     sub = os.path.join(w, "sub")
     os.makedirs(sub, exist_ok=True)
     with open(os.path.join(sub, "e.yaml"), "w") as fh:
-        fh.write(SMALL.replace("diagram: small", f"diagram: e\nimports: [../../{os.path.basename(evil)}]"))
+        fh.write(SMALL.replace("diagram: small",
+                               f"diagram: e\nimports: [../../{os.path.basename(evil)}]"))
     for command in (["check", "sub/e.yaml"], ["graph", "sub/e.yaml", "--out", "e.png"],
                     ["run", "sub/e.yaml", "--quiet"]):
         if os.path.exists(marker):

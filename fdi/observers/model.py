@@ -4,7 +4,8 @@ A model is the network's layout, its weights, delays (samples) and optional bias
 min-max scaling of its inputs and target, the pre-history (u0, y0) and free-form training
 metadata. The file holds every array plus a ``manifest`` (UTF-8 JSON as a uint8 array:
 format version, layout, metadata, the ``axis`` and ``detector`` it is for), read with
-``np.load(allow_pickle=False)`` so loading never runs code. Torch is not needed to load or run a model.
+``np.load(allow_pickle=False)`` so loading never runs code. Torch is not needed to load
+or run a model.
 """
 
 from __future__ import annotations

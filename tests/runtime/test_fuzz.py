@@ -43,6 +43,7 @@ import warnings
 import numpy as np
 import pytest
 import yaml
+from faults import FullFile, enospc, own_module
 from hypothesis import HealthCheck, Phase, given, settings
 from hypothesis import strategies as st
 
@@ -508,6 +509,28 @@ def test_false_followups_oracle_can_fail(tmp_path):
     assert false_followups("\n".join(lies + truths)) == lies
 
 
+def count_one(counts: dict, examples: list, label: str, run, check):
+    """One counted mutant: ``run()`` gives (code, out, err), ``check(code, out, err)``
+    asserts the contract. Hangs, broken contracts ("tracebacks") and false follow-up
+    lines are counted; (code, err), or None after a hang."""
+    counts["mutants"] += 1
+    try:
+        code, out, err = run()
+    except Hang:
+        counts["hangs"] += 1
+        examples.append(f"{label}: hang")
+        return None
+    try:
+        check(code, out, err)
+    except AssertionError as exc:
+        counts["tracebacks"] += 1
+        examples.append(f"{label}: {str(exc)[:400]}")
+    lies = false_followups(err)
+    counts["false_followups"] += len(lies)
+    examples += [f"{label}: false follow-up: {x}" for x in lies]
+    return code, err
+
+
 def test_fuzz_counts_no_traceback_hang_or_false_line(capsys, in_tmp_cwd):
     """COUNTED seeded mutants: each must meet the contract; tracebacks (a Python exception
     or a malformed line), hangs and false follow-up lines are counted, all must be 0."""
@@ -519,21 +542,12 @@ def test_fuzz_counts_no_traceback_hang_or_false_line(capsys, in_tmp_cwd):
         rel = FILES[seed % len(FILES)]
         with tempfile.TemporaryDirectory(dir=str(in_tmp_cwd)) as folder:
             path = make_case(rnd, folder, rel)
-            counts["mutants"] += 1
-            try:
-                code, out, err = check_in_process(capsys, path)
-            except Hang:
-                counts["hangs"] += 1
-                examples.append(f"hang: seed {seed}")
+            done = count_one(counts, examples, f"seed {seed}",
+                             lambda p=path: check_in_process(capsys, p),
+                             lambda c, o, e, p=path, f=folder: assert_contract(c, o, e, p, f))
+            if done is None:
                 continue
-            try:
-                assert_contract(code, out, err, path, folder)
-            except AssertionError as exc:
-                counts["tracebacks"] += 1
-                examples.append(f"seed {seed}: {str(exc)[:300]}")
-            lies = false_followups(err)
-            counts["false_followups"] += len(lies)
-            examples += [f"seed {seed}: false follow-up: {x}" for x in lies]
+            code, err = done
             counts["exit0" if code == 0 else "exit2"] += 1
             counts["more_than_3_lines"] += len(err.splitlines()) > 3
     print(f"fuzz counts: {counts}")
@@ -796,33 +810,15 @@ def test_tag_mutation_is_refused_not_run(tmp_path, capsys, monkeypatch):
 # ----- the surfaces of issue 26: imports, own blocks, scenario files, quantities, output
 # paths onto inputs, disk full ---------------------------------------------------------------
 NEW_SURFACE_MUTANTS = 24  # per surface (6 surfaces): seeded, counted like the diagrams above
-OWN_TEMPLATE = '''
-from acsflow.blocks import Block, In, Out, Param, Rate
-
-
-class Mine(Block):
-    """A block of one's own (fuzzed)."""
-    inputs = (In("u"),)
-    outputs = ({outputs},)
-    params = (Param("k", 2.0),)
-    rate = Rate.inherited()
-
-    @staticmethod
-    def output(t, x, u, p):
-        {body}
-
-
-BLOCKS = (Mine,)
-'''
 OWN_BODIES = ["return (p.k * u.u,)", "return (u.u, 1.0)", "return ()", "return None", "pass",
               "return p.k * u.u", "return ([1.0, 2.0],)", "return ('text',)", "return (u.v,)",
               "return (1.0 / u.u,)", "raise RuntimeError('boom')", "return (undefined,)",
-              "return ({'a': 1},)", "import numpy as np\n        return (np.ones((2, 2)),)",
-              "if t > 0.5:\n            raise ValueError('late')\n        return (u.u,)"]
+              "return ({'a': 1},)", "import numpy as np\nreturn (np.ones((2, 2)),)",
+              "if t > 0.5:\n    raise ValueError('late')\nreturn (u.u,)"]
 OWN_OUTPUTS = ['Out("y")', 'Out("y", depends_on=())', 'Out("y"), Out("z")',
                'Out("y", shape=(2,))']
 MODULES = {
-    "good.py": OWN_TEMPLATE.format(outputs='Out("y")', body="return (p.k * u.u,)"),
+    "good.py": own_module("Mine", "return (p.k * u.u,)"),
     "syntax.py": "def f(:\n", "raises.py": "raise RuntimeError('at import')\n",
     "noblocks.py": "x = 1\n", "badblocks.py": "BLOCKS = (1, 'a')\n",
     "notpy.txt": "BLOCKS = ()\n",
@@ -875,7 +871,7 @@ def json_flow(value) -> str:
 def _case_own_block(rnd, folder):
     body, outputs = rnd.choice(OWN_BODIES), rnd.choice(OWN_OUTPUTS)
     with open(os.path.join(folder, "mine.py"), "w", encoding="utf-8") as fh:
-        fh.write(OWN_TEMPLATE.format(outputs=outputs, body=body))
+        fh.write(own_module("Mine", body, outputs))
     path = os.path.join(folder, "d.yaml")
     with open(path, "w", encoding="utf-8") as fh:
         fh.write(SMALL_OWN.format(imports="[mine.py]"))
@@ -936,9 +932,6 @@ def _case_disk_full(rnd, folder, monkeypatch):
         fh.write(SMALL)
     where = rnd.choice(["results", "results-and-fallback", "checkpoint", "lock"])
 
-    def enospc(*a, **k):
-        raise OSError(28, "No space left on device")
-
     if where == "results":
         original = Results.save
         monkeypatch.setattr(Results, "save", lambda self, p, **k: enospc() if p.startswith(
@@ -948,22 +941,7 @@ def _case_disk_full(rnd, folder, monkeypatch):
     elif where == "checkpoint":
         monkeypatch.setattr(ck_module, "atomic_write", enospc)
     else:
-        class Full:
-            def __init__(self, p, mode):
-                self.fh = open(p, mode)  # noqa: SIM115 - closed by close()
-
-            def seek(self, n):
-                pass
-
-            truncate = write = flush = staticmethod(enospc)
-
-            def fileno(self):
-                return self.fh.fileno()
-
-            def close(self):
-                self.fh.close()
-
-        monkeypatch.setattr(outputs, "open", Full, raising=False)
+        monkeypatch.setattr(outputs, "open", FullFile, raising=False)
     return ["run", path, "--quiet", "--backend", "interpreted", "--out",
             os.path.join(folder, "r.npz"), "--checkpoint", os.path.join(folder, "r.ckpt"),
             "--checkpoint-every", "0"]
@@ -1041,30 +1019,23 @@ def test_fuzz_new_surfaces(capsys, tmp_path, monkeypatch):
                         else make(rnd, folder))
                 inputs = {p: open(p, "rb").read() for p in argv[1:] if isinstance(p, str)
                           and os.path.isfile(p) and p.endswith((".yaml", ".npz"))}
-                counts["mutants"] += 1
-                try:
-                    code, out, err = _run_one(capsys, argv)
-                except Hang:
-                    counts["hangs"] += 1
-                    problems.append(f"{surface} {seed}: hang")
-                    continue
-            exits[surface][code] = exits[surface].get(code, 0) + 1
-            try:
-                assert_new_contract(code, out, err, argv, folder)
-                for p, before in inputs.items():
-                    with open(p, "rb") as fh:
-                        assert fh.read() == before, f"{p} changed"
-                if surface == "outputs onto inputs":
-                    assert code == 2 and len(err.splitlines()) == 1 and \
-                        "this command reads" in err, err
-                if surface == "disk full":
-                    _assert_kept(code, err, folder)
-            except AssertionError as exc:
-                counts["tracebacks"] += 1
-                problems.append(f"{surface} {seed}: {str(exc)[:400]}")
-            lies = false_followups(err)
-            counts["false_followups"] += len(lies)
-            problems += [f"{surface} {seed}: false follow-up: {x}" for x in lies]
+
+                def check(code, out, err, argv=argv, folder=folder, inputs=inputs,
+                          surface=surface):
+                    assert_new_contract(code, out, err, argv, folder)
+                    for p, before in inputs.items():
+                        with open(p, "rb") as fh:
+                            assert fh.read() == before, f"{p} changed"
+                    if surface == "outputs onto inputs":
+                        assert code == 2 and len(err.splitlines()) == 1 and \
+                            "this command reads" in err, err
+                    if surface == "disk full":
+                        _assert_kept(code, err, folder)
+
+                done = count_one(counts, problems, f"{surface} {seed}",
+                                 lambda argv=argv: _run_one(capsys, argv), check)
+            if done is not None:
+                exits[surface][done[0]] = exits[surface].get(done[0], 0) + 1
     print(f"fuzz new surfaces: {counts}; exits by surface: {exits}")
     assert counts["tracebacks"] == counts["hangs"] == counts["false_followups"] == 0, \
         (counts, problems[:5])

@@ -9,7 +9,6 @@ tmpfs (when the test runs as root and may mount one; skipped otherwise).
 
 from __future__ import annotations
 
-import errno
 import hashlib
 import os
 import subprocess
@@ -17,6 +16,7 @@ import textwrap
 
 import numpy as np
 import pytest
+from faults import FullFile, enospc, own_diagram, own_module
 
 from acsflow.cli import main
 from acsflow.runtime.results import Results
@@ -37,42 +37,11 @@ simulation: {dt: 0.01, duration: 20.0}
 log: {every: 0.01, signals: [g.y]}
 """
 
-OWN = '''
-from acsflow.blocks import Block, In, Out, Param, Rate
-
-
-class {name}(Block):
-    """A block of one's own."""
-    inputs = (In("u"),)
-    outputs = ({outputs},)
-    params = (Param("k", 2.0),)
-    rate = Rate.inherited()
-
-    @staticmethod
-    def output(t, x, u, p):
-{body}
-
-
-BLOCKS = ({name},)
-'''
-
-
 def own_block(folder, name: str, body: str, outputs: str = 'Out("y")') -> str:
     """Write ``name.lower().py`` and a diagram ``name.lower().yaml`` using it."""
     stem = name.lower()
-    (folder / f"{stem}.py").write_text(OWN.format(
-        name=name, body=textwrap.indent(textwrap.dedent(body), " " * 8), outputs=outputs))
-    (folder / f"{stem}.yaml").write_text(textwrap.dedent(f"""\
-        schema: 1
-        diagram: own
-        imports: [{stem}.py]
-        blocks:
-          src: {{type: Constant, params: {{value: 1.0}}}}
-          mine: {{type: {name}}}
-        connections: [src.y -> mine.u]
-        simulation: {{dt: 0.005, duration: 5.0}}
-        log: {{every: 0.5, signals: [mine.y]}}
-        """))
+    (folder / f"{stem}.py").write_text(own_module(name, body, outputs))
+    (folder / f"{stem}.yaml").write_text(own_diagram(f"{stem}.py", name))
     return str(folder / f"{stem}.yaml")
 
 
@@ -152,10 +121,6 @@ def test_result_commands_read_safely(small, capsys, body, command):
 
 
 # ----- 2. a full disk: fault-injected writers -------------------------------------------
-def _enospc(*args, **kwargs):
-    raise OSError(errno.ENOSPC, "No space left on device")
-
-
 def test_recording_write_failure_leaves_nothing_under_its_name(small, capsys, monkeypatch):
     from acsflow.runtime.streaming import RerunSink
 
@@ -163,7 +128,7 @@ def test_recording_write_failure_leaves_nothing_under_its_name(small, capsys, mo
         def __init__(self, fh):
             self.close = fh.close
 
-        write = flush = fileno = staticmethod(_enospc)
+        write = flush = fileno = staticmethod(enospc)
 
     original = RerunSink.__init__
 
@@ -184,7 +149,7 @@ def test_recording_write_failure_leaves_nothing_under_its_name(small, capsys, mo
 def test_checkpoint_write_failure_does_not_stop_the_run(small, capsys, monkeypatch):
     import acsflow.runtime.checkpoint as checkpoint
 
-    monkeypatch.setattr(checkpoint, "atomic_write", _enospc)
+    monkeypatch.setattr(checkpoint, "atomic_write", enospc)
     code = main(["run", "d.yaml", *RUN, "--out", "r.npz", "--checkpoint", "r.ckpt",
                  "--checkpoint-every", "0"])
     err = capsys.readouterr().err.splitlines()
@@ -195,7 +160,7 @@ def test_checkpoint_write_failure_does_not_stop_the_run(small, capsys, monkeypat
 
 
 def test_results_with_nowhere_to_go_say_how_much_they_need(small, capsys, monkeypatch):
-    monkeypatch.setattr(Results, "save", lambda self, path: _enospc())
+    monkeypatch.setattr(Results, "save", lambda self, path: enospc())
     assert main(["run", "d.yaml", *RUN, "--out", "r.npz"]) == 2
     line = one_line(capsys)
     assert line.startswith("acsflow: error: cannot write r.npz (No space left on device) nor "
@@ -208,22 +173,7 @@ def test_lock_on_a_full_disk_or_a_folder_is_one_line_and_leaves_nothing(small, c
                                                                        monkeypatch):
     import acsflow.runtime.outputs as outputs
 
-    class Full:
-        def __init__(self, path, mode):
-            self.fh = open(path, mode)  # noqa: SIM115 - closed below
-
-        def seek(self, n):
-            pass
-
-        truncate = write = flush = staticmethod(_enospc)
-
-        def fileno(self):
-            return self.fh.fileno()
-
-        def close(self):
-            self.fh.close()
-
-    monkeypatch.setattr(outputs, "open", Full, raising=False)
+    monkeypatch.setattr(outputs, "open", FullFile, raising=False)
     assert main(["run", "d.yaml", *RUN, "--out", "r.npz"]) == 2
     assert one_line(capsys) == ("acsflow: error: --out r.npz: cannot write there (No space "
                                 "left on device)")
@@ -279,7 +229,8 @@ def test_a_real_full_disk_keeps_results_and_leaves_no_truncated_file(small, tiny
 @pytest.mark.parametrize("name, body, outputs, says", [
     ("Three", "return (u.u, 2.0 * u.u, 3.0)", 'Out("y")',
      "output returned 3 value(s) for 1 output port(s)"),
-    ("Nothing", "y = u.u", 'Out("y")', "output returned None (no return?), not a tuple of 1 value(s)"),
+    ("Nothing", "y = u.u", 'Out("y")',
+     "output returned None (no return?), not a tuple of 1 value(s)"),
     ("Wide", "import numpy as np\nreturn (np.zeros(3) + u.u,)", 'Out("y")',
      "output 'y' has shape (3,), declared ()"),
     ("Sneaky", "return (p.k * u.u,)", 'Out("y", depends_on=())',
