@@ -472,7 +472,14 @@ def cmd_blocks(args) -> int:
 def cmd_graph(args) -> int:
     from acsflow.runtime.picture import draw
 
+    from acsflow.runtime.outputs import OutputError, check_writable, refuse_inputs
+
     plan = load_plan(args)
+    try:
+        refuse_inputs(args.out, "--out", reads_of(plan))
+        check_writable(args.out, "--out")
+    except OutputError as exc:
+        raise CLIError(str(exc)) from None
     wires = draw(plan, args.out, expand=args.expand)
     print(f"wrote {args.out} ({len(wires)} wires)")
     return 0
