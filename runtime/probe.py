@@ -65,6 +65,8 @@ def _call(kernel, args):
 
 
 def _values(got, n: int, what: str, shapes, batched: bool, convention: str) -> list:
+    if isinstance(got, np.ndarray) and got.ndim >= 1:
+        got = list(got)  # an array of the outputs: iterated as the runtime does
     if not isinstance(got, tuple | list):
         kind = "None (no return?)" if got is None else type(got).__name__
         raise _Problem(f"{what} returned {kind}, not a tuple of {n} value(s) ({convention})")
