@@ -56,6 +56,8 @@ def cmd_plot(args) -> int:
     from acsflow.cli import CLIError
     from acsflow.runtime.plots import plot
 
+    if os.path.splitext(args.out)[1].lower() not in (".png", ".svg", ".pdf"):
+        raise CLIError(f"--out {args.out}: FILE.png, .svg or .pdf")
     _check_out(args)
     result = _load(args.result)
     try:
