@@ -470,9 +470,8 @@ def cmd_blocks(args) -> int:
 
 
 def cmd_graph(args) -> int:
-    from acsflow.runtime.picture import draw
-
     from acsflow.runtime.outputs import OutputError, check_writable, refuse_inputs
+    from acsflow.runtime.picture import draw
 
     plan = load_plan(args)
     try:
