@@ -110,6 +110,7 @@ def cmd_scenarios(args) -> int:
     if args.curves and pattern_detector(args) is None:
         raise CLIError(CURVES_NEED_DETECTOR)
     _refuse_size(sf, args)
+    _check_curves(args, three_axis.SCENARIO_DIAGRAM)
     sw = _errors(three_axis.scenario_study, args, sf, pattern_detector(args), not args.quiet,
                  args.curves)
     decided = views.views(sw)
@@ -144,6 +145,7 @@ def cmd_case(args) -> int:
     cases = tuple(args.case) if args.case else (1, 2, 3)
     if args.curves and pattern_detector(args) is None:
         raise CLIError(CURVES_NEED_DETECTOR)
+    _check_curves(args, three_axis.pattern_path(args.pattern))
     sw = _errors(three_axis.case_study, args, args.pattern, (1, 2, 3), pattern_detector(args),
                  not args.quiet, args.curves)
     decided = views.views(sw)
@@ -229,6 +231,27 @@ def _pattern(text: str) -> str:
             raise CLIError(f"{text}: no such scenario file")
         return text
     raise CLIError(f"{text!r} is neither F1, F2 nor a scenario file (FILE.yaml)")
+
+
+def _check_curves(args, diagram: str) -> None:
+    """``--curves`` files that belong to another detector, model or axis than their slot
+    are one line before anything runs (fdi/observers/identity.py)."""
+    from acsflow.cli import CLIError
+    from acsflow.fdi.observers.identity import slot_problems
+    from acsflow.fdi.registry import REGISTRY
+    from acsflow.fdi.studies import three_axis
+    from acsflow.runtime.errors import DiagramError
+    from acsflow.runtime.loader import load_diagram
+
+    if not args.curves or pattern_detector(args) is None:
+        return
+    over = _errors(three_axis.slot, args, pattern_detector(args), False, args.curves)
+    try:
+        problems = slot_problems(load_diagram(diagram, REGISTRY, [over]))
+    except DiagramError as exc:
+        raise CLIError(str(exc)) from None
+    if problems:
+        raise CLIError(f"--curves {args.curves}: {problems[0][1]}")
 
 
 def _refuse_size(sf, args) -> None:

@@ -436,3 +436,25 @@ def test_fdi_case_on_a_missing_file_says_so(tmp_path, capsys, monkeypatch):
     monkeypatch.chdir(tmp_path)
     assert main(["fdi", "case", "missing.yaml"]) == 2
     assert one_line(capsys) == "acsflow: error: missing.yaml: no such scenario file"
+
+
+def test_fdi_case_refuses_curves_of_another_detector_before_running(capsys, monkeypatch):
+    monkeypatch.chdir(ROOT)
+    assert main(["fdi", "case", "F1", "--detector", "linear", "--curves",
+                 "models/{axis}_thresholds.npz", "--out", "out/never"]) == 2
+    assert one_line(capsys).endswith("roll_thresholds.npz holds curves for the atdnn detector "
+                                     "on roll axis, but this slot's detector is linear")
+
+
+def test_rerun_of_a_run_that_allowed_imports_allows_them_again(tmp_path, capsys,
+                                                                monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "lib").mkdir()
+    (tmp_path / "lib" / "fine.py").write_text(own_module("Fine", "return (p.k * u.u,)"))
+    (tmp_path / "sub").mkdir()
+    (tmp_path / "sub" / "d.yaml").write_text(own_diagram("../lib/fine.py", "Fine"))
+    assert main(["run", "sub/d.yaml", *RUN, "--out", "r.npz"]) == 2
+    assert "give --allow-imports" in one_line(capsys)
+    assert main(["run", "sub/d.yaml", *RUN, "--allow-imports", "--out", "r.npz"]) == 0
+    assert main(["rerun", "r.npz"]) == 0
+    assert "bit-identical" in capsys.readouterr().out
