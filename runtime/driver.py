@@ -29,6 +29,7 @@ import numpy as np
 
 from acsflow.runtime import checkpoint
 from acsflow.runtime.graph import Plan
+from acsflow.runtime.probe import kernel_failure
 from acsflow.runtime.results import Results
 
 
@@ -38,6 +39,12 @@ class NonFiniteError(RuntimeError):
     def __init__(self, message: str, results: Results):
         super().__init__(message)
         self.results = results
+
+
+class KernelError(NonFiniteError):
+    """An exception stopped the run, raised by a block's kernel as a rule (runtime/probe.py
+    names the block, its module's file:line and t); ``results`` holds what was computed
+    before (the caller keeps them: a partial file)."""
 
 
 @dataclass
@@ -65,7 +72,7 @@ class Run:
         self.results = Results(np.arange(n_log) * (plan.log_every * plan.dt), self.logs,
                                {s.key: s.unit for s in plan.logged}, self.meta)
         self.failed = np.zeros(plan.batch, dtype=bool)
-        self.k = self.filled = 0
+        self.k = self.filled = self.k1 = 0  # k1: the end of the chunk being run
         self.ck: checkpoint.Checkpointer | None = None
         self.engine = None
 
@@ -134,7 +141,7 @@ def drive(plan: Plan, engine, sinks=(), options: RunOptions | None = None) -> Re
             k = run.k
             run.boundary(k)
             engine.before_chunk(k, bar)
-            k1 = engine.chunk_end(k)
+            k1 = run.k1 = engine.chunk_end(k)
             t_chunk = _time.perf_counter()
             engine.advance(run, k, k1)
             engine.timed(k1 - k, _time.perf_counter() - t_chunk)
@@ -148,6 +155,21 @@ def drive(plan: Plan, engine, sinks=(), options: RunOptions | None = None) -> Re
         meta["interrupted"] = True
         meta["interrupted_at_s"] = float(min(run.k, n) * plan.dt)
         truncate(results, run.filled)
+    except NonFiniteError:
+        if ck is not None:
+            ck.save_last("error")
+        raise
+    except Exception as exc:
+        if ck is not None:
+            ck.save_last("error")
+        t0, t1 = min(run.k, n) * plan.dt, min(run.k1, n) * plan.dt
+        failure = kernel_failure(exc, plan, t0) or (  # no kernel frame: inside numba
+            f"the run stopped between t = {t0:g} and {t1:g} s: {type(exc).__name__}: "
+            f"{' '.join(str(exc).split()) or type(exc).__name__} (raised inside the "
+            "compiled loop: --backend interpreted names the block and t)")
+        meta["error"] = failure
+        truncate(results, run.filled)
+        raise KernelError(failure, results) from exc
     except BaseException:
         if ck is not None:
             ck.save_last("error")
