@@ -24,7 +24,8 @@ class Integrator(Block):
 
     Parameters
     ----------
-    x0 : array, default 0.0, unit of y (initial state; a list makes a vector integrator)
+    x0 : array, default 0.0, unit of y (initial state; a list makes a vector integrator;
+        a quantity, ``"0.1 rad"``, is checked against y's unit)
 
     Rate
     ----
@@ -40,8 +41,8 @@ class Integrator(Block):
     """
 
     inputs = (In("u", shape="param:x0"),)
-    outputs = (Out("y", shape="param:x0", depends_on=()),)
-    params = (Param("x0", 0.0, unit="1", kind="array", doc="initial state, in y's unit"),)
+    outputs = (Out("y", shape="param:x0", unit="of:u*s", depends_on=()),)
+    params = (Param("x0", 0.0, unit="of:u*s", kind="array", doc="initial state, in y's unit"),)
     states = (StateVar("x", initial="x0", size="param:x0"),)
     rate = Rate.continuous()
 
@@ -92,7 +93,7 @@ class FirstOrderLag(Block):
     outputs = (Out("y", shape="param:x0", unit="like:u", depends_on=()),)
     params = (
         Param("tau_s", 1.0, unit="s", low=0.0, low_open=True, doc="time constant"),
-        Param("x0", 0.0, unit="1", kind="array", doc="initial state, in u's unit"),
+        Param("x0", 0.0, unit="like:u", kind="array", doc="initial state, in u's unit"),
     )
     states = (StateVar("x", initial="x0", size="param:x0"),)
     rate = Rate.continuous()

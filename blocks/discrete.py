@@ -88,7 +88,7 @@ class UnitDelay(Block):
 
     inputs = (In("u", shape="param:x0"),)
     outputs = (Out("y", shape="param:x0", unit="like:u", depends_on=()),)
-    params = (_PERIOD, Param("x0", 0.0, unit="1", kind="array", doc="initial output"))
+    params = (_PERIOD, Param("x0", 0.0, unit="like:u", kind="array", doc="initial output"))
     states = (StateVar("x", initial="x0", size="param:x0"),)
     rate = Rate.discrete("period_s")
 
@@ -136,8 +136,9 @@ class DiscreteDerivative(Block):
     """
 
     inputs = (In("u", shape="param:u0"),)
-    outputs = (Out("y", shape="param:u0", depends_on=("u",)),)
-    params = (_PERIOD, Param("u0", 0.0, unit="1", kind="array", doc="previous input at start"))
+    outputs = (Out("y", shape="param:u0", unit="of:u/s", depends_on=("u",)),)
+    params = (_PERIOD, Param("u0", 0.0, unit="like:u", kind="array",
+                             doc="previous input at start"))
     states = (StateVar("x", initial="u0", size="param:u0"),)
     rate = Rate.discrete("period_s")
 

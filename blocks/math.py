@@ -147,7 +147,8 @@ class Saturation(Block):
 
     Parameters
     ----------
-    lower : float, default -1.0, unit of u (lower limit)
+    lower : float, default -1.0, unit of u (lower limit; a quantity, ``"-5 V"``, is checked
+        against u's unit and converted into it)
     upper : float, default 1.0, unit of u (upper limit; lower <= upper is checked when the
         parameters are resolved)
 
@@ -167,8 +168,8 @@ class Saturation(Block):
     inputs = (In("u", shape="like:u"),)
     outputs = (Out("y", shape="like:u", unit="like:u", depends_on=("u",)),)
     params = (
-        Param("lower", -1.0, unit="1", doc="lower limit, in u's unit"),
-        Param("upper", 1.0, unit="1", doc="upper limit, in u's unit"),
+        Param("lower", -1.0, unit="like:u", doc="lower limit, in u's unit"),
+        Param("upper", 1.0, unit="like:u", doc="upper limit, in u's unit"),
     )
     rate = Rate.inherited()
     pointwise = True

@@ -11,7 +11,8 @@ class Constant(Block):
 
     Ports
     -----
-    y : out, float64, shape of ``value``, any unit
+    y : out, float64, shape of ``value``, the unit ``value`` is given in (any for a plain
+        number)
 
     State
     -----
@@ -19,7 +20,8 @@ class Constant(Block):
 
     Parameters
     ----------
-    value : array, default 1.0, unit 1 (a number or a nested list; its shape is y's shape)
+    value : array, default 1.0, unit free (a number or a nested list; its shape is y's
+        shape; a quantity, ``"8 V"``, gives y its unit)
 
     Rate
     ----
@@ -34,7 +36,7 @@ class Constant(Block):
     ``bias: {type: Constant, params: {value: [0.0, 0.0, 1.0]}}``
     """
 
-    outputs = (Out("y", shape="param:value", depends_on=()),)
+    outputs = (Out("y", shape="param:value", unit="given:value", depends_on=()),)
     params = (Param("value", 1.0, unit="1", kind="array", doc="the constant output"),)
     rate = Rate.inherited()
 

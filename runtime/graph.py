@@ -24,7 +24,7 @@ from acsflow.runtime.errors import ErrorCollector, Where
 from acsflow.runtime.loader import FlatDiagram, PortRef
 from acsflow.runtime.params import ParamError, batch_params
 from acsflow.runtime.shapes import declared_shape
-from acsflow.runtime.units import output_unit, same
+from acsflow.runtime.units import output_unit, relative_factors, same
 
 CONTINUOUS = "continuous"
 DISCRETE = "discrete"
@@ -177,7 +177,7 @@ def resolve(diagram: FlatDiagram) -> Plan:
                 ref = PortRef(path, o.name)
                 shape = declared_shape(o.shape, values, in_shape[path])
                 units = {i.name: in_unit[path].get(i.name) for i in node.block.inputs}
-                unit = output_unit(o.unit, units, getattr(node, "param_units", {}))
+                unit = output_unit(o.unit, units, getattr(node, "param_units", {}), node.block)
                 if out_shape.get(ref) != shape or out_unit.get(ref) != unit:
                     out_shape[ref], out_unit[ref] = shape, unit
                     changed = True
@@ -206,6 +206,14 @@ def resolve(diagram: FlatDiagram) -> Plan:
                                          f"in the unit of {ref} ({other})")
         elif not same(su, i.unit):
             errors.add(wire_at[dst], f"unit mismatch: {src} is in {su}, {dst} expects {i.unit}")
+
+    # parameters in their input's unit (Saturation's limits: "3 V"; units.py)
+    factors: dict[str, dict[str, float]] = {}
+    for path, node in nodes.items():
+        factors[path], bad = relative_factors(node.block, in_unit[path],
+                                              getattr(node, "param_units", {}))
+        for key, msg in bad.items():
+            errors.add(node.param_where.get(key, node.where), msg)
 
     # 4. algebraic loops (port level); also gives the block-level order graph
     pg = port_graph(diagram)
@@ -264,7 +272,9 @@ def resolve(diagram: FlatDiagram) -> Plan:
     for path in order:
         node = nodes[path]
         try:
-            params, arrays = batch_params(node.block, node.params)
+            scaled = [{**v, **{k: np.asarray(v[k]) * f for k, f in factors[path].items()}}
+                      for v in node.params] if factors[path] else node.params
+            params, arrays = batch_params(node.block, scaled)
         except ParamError as exc:
             errors.add(node.where, str(exc))
             continue

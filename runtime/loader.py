@@ -588,13 +588,16 @@ class _Flattener:
         if constant is None:
             self.errors.add(here, "running a subsystem alone needs the Constant block")
             return
+        plain, units, bad = split_quantities(constant, {"value": value})  # "0 N*m"
         try:
-            values = resolve_params(constant, {"value": value})
+            if bad:
+                raise ParamError(bad["value"])
+            values = resolve_params(constant, plain)
         except ParamError as exc:
             self.errors.add(here, str(exc))
             return
         path = f"inports/{name}"
-        self.nodes[path] = LeafNode(path, constant, here, [values], {"value": here})
+        self.nodes[path] = LeafNode(path, constant, here, [values], {"value": here}, units)
         self.wires.extend(Wire(PortRef(path, "y"), r, here) for r in refs)
 
     def outports(self, file, data, prefix, subs) -> dict[str, PortRef]:

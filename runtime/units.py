@@ -7,8 +7,16 @@ Blocks declare units as strings (blocks/ imports no runtime). A port's ``unit`` 
 * None: any unit (an input accepts whatever drives it; an output's is unknown, unchecked);
 * ``"like:<input>"``: an output carries that input's unit; an input must carry it (the
   Sum's ``b`` must be in ``a``'s unit: rad + rad/s is an error);
-* ``"of:<expr>"`` (outputs): a product/quotient of the block's inputs and parameters,
-  ``"of:u*k"`` (Gain), ``"of:a*b"`` (Product).
+* ``"of:<expr>"`` (outputs): a product/quotient of the block's inputs, parameters and
+  literal units, ``"of:u*k"`` (Gain), ``"of:a*b"`` (Product), ``"of:u*s"`` (Integrator),
+  ``"of:u/s"`` (DiscreteDerivative);
+* ``"given:<param>"`` (outputs): the unit that parameter is given in, any when a plain
+  number (Constant: ``value: "8 V"`` is in V, ``value: 8`` in any unit).
+
+A parameter's declared unit may be relative to the inputs too, ``"like:u"`` (Saturation's
+limits) or ``"of:u*s"`` (Integrator's x0): a plain number is then in that unit, a quantity
+(``--set rl.upper='3 V'``) is checked against it once the input's unit is known and
+converted (``'3000 mV'`` on a V input is 3.0), an error naming the parameter otherwise.
 
 A parameter value may carry a unit as a quantity string, ``k: "-1320 V*s/rad"``: a
 parameter named in an ``of:`` expression takes the unit it is given (a plain number is
@@ -56,6 +64,7 @@ def registry():
             lines.append(line)
     ureg = pint.UnitRegistry(None)
     ureg.load_definitions(lines)
+    ureg.formatter.default_sort_func = None  # units in the order written: V*s, N*m
     return ureg
 
 
@@ -98,23 +107,32 @@ def text(unit) -> str:
 
 
 def expression_names(spec: str | None) -> list[str]:
-    """The names in an ``of:`` declaration (inputs and parameters)."""
-    if spec is None or not spec.startswith("of:"):
+    """The names in an ``of:`` or ``given:`` declaration (inputs, parameters, units)."""
+    if spec is None or not spec.startswith(("of:", "given:")):
         return []
-    return NAME.findall(spec[3:])
+    return NAME.findall(spec.partition(":")[2])
+
+
+def relative(spec: str | None) -> bool:
+    """Is a parameter's declared unit relative to the block's inputs (like:, of:)?"""
+    return spec is not None and spec.startswith(("like:", "of:"))
 
 
 def output_unit(spec: str | None, inputs: dict[str, str | None],
-                params: dict[str, str]) -> str | None:
-    """The unit an output declaration gives, from the input units (every input of the
-    block, None where unknown) and the parameter units (None when one it needs is
-    unknown)."""
+                params: dict[str, str], block=None) -> str | None:
+    """The unit an output (or relative parameter) declaration gives, from the input units
+    (every input of the block, None where unknown) and the parameter units given (None
+    when one it needs is unknown). With ``block``, a name in an ``of:`` expression that is
+    neither an input nor a parameter of it is a literal unit (``of:u*s``)."""
     if spec is None:
         return None
     if spec.startswith("like:"):
         return inputs.get(spec[5:])
+    if spec.startswith("given:"):
+        return params.get(spec[6:])
     if not spec.startswith("of:"):
         return spec
+    names = {q.name for q in block.params} if block is not None else None
     expr = spec[3:].replace(" ", "")
     unit = registry().dimensionless
     op = "*"
@@ -122,7 +140,12 @@ def output_unit(spec: str | None, inputs: dict[str, str | None],
         if token in ("*", "/"):
             op = token
             continue
-        given = inputs[token] if token in inputs else params.get(token, "1")
+        if token in inputs:
+            given = inputs[token]
+        elif token in params or names is None or token in names:
+            given = params.get(token, "1")
+        else:
+            given = token
         u = parse(given)
         if u is None or isinstance(u, str):
             return None
@@ -131,9 +154,35 @@ def output_unit(spec: str | None, inputs: dict[str, str | None],
 
 
 def free_params(block) -> set[str]:
-    """Parameters whose unit is what they are given (named in an ``of:`` output)."""
+    """Parameters whose unit is what they are given (named in an ``of:`` or ``given:``
+    output, or declared relative to the inputs: checked once those are known)."""
     names = {p.name for p in block.params}
-    return {n for o in block.outputs for n in expression_names(o.unit) if n in names}
+    return ({n for o in block.outputs for n in expression_names(o.unit) if n in names}
+            | {p.name for p in block.params if relative(p.unit)})
+
+
+def relative_factors(block, inputs: dict[str, str | None], params: dict[str, str]
+                     ) -> tuple[dict[str, float], dict[str, str]]:
+    """For the parameters declared relative to the inputs (``like:u``, ``of:u*s``) and
+    given as quantities: (factor into the unit they must be in, by parameter; one-line
+    complaints, by parameter). A plain number, or an input of unknown unit, needs none."""
+    factors, bad = {}, {}
+    for q in block.params:
+        if not relative(q.unit) or q.name not in params:
+            continue
+        want = output_unit(q.unit, inputs, {}, block)
+        given = params[q.name]
+        if want is None or same(given, want):
+            continue
+        ug, uw = parse(given), parse(want)
+        f = None if isinstance(ug, str) or isinstance(uw, str) else _factor(ug, uw)
+        if f is None:
+            ref = q.unit.partition(":")[2]
+            bad[q.name] = (f"parameter {q.name!r}: {given} is not in the unit of "
+                           f"{ref} ({want})")
+        else:
+            factors[q.name] = f
+    return factors, bad
 
 
 def split_quantities(block, values: dict[str, Any]) -> tuple[dict[str, Any], dict[str, str],

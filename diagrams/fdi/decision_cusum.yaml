@@ -20,8 +20,8 @@ parameters:
   medium_at: 1.0e-3     # torque deficit of a medium fault, N*m (as decision.yaml) [R]
   large_at: 8.0e-3      # torque deficit of a large fault, N*m [R]
 inports:
-  residual: {to: [filter.u], value: 0.0}   # raw residual, N*m
-  setpoint: {to: [band.setpoint], value: 0.0}               # the axis's setpoint, rad
+  residual: {to: [filter.u], value: "0 N*m"}   # raw residual, N*m
+  setpoint: {to: [band.setpoint], value: "0 rad"}             # the axis's setpoint, rad
 outports:
   filtered: filter.y
   upper: band.upper

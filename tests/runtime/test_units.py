@@ -134,3 +134,66 @@ def test_parameter_quantities_convert_into_the_declared_unit(tmp_path, capsys):
     assert "unit mismatch: kp.y is in rad*V/deg" in capsys.readouterr().err  # no conversion
     assert main(["check", bad, "--set", "w=30 rad/s", "--set", "kp.k=2"]) == 2
     assert "unit mismatch: kp.y is in rad," in capsys.readouterr().err
+
+
+CLIP = """\
+schema: 1
+diagram: clip
+blocks:
+  volts: {type: Constant, params: {value: "7 V"}}
+  rl: {type: Saturation, params: {lower: -5.0, upper: 5.0}}
+  int: {type: Integrator, params: {x0: X0}}
+  rate: {type: DiscreteDerivative, params: {period_s: 0.5}}
+connections:
+  - volts.y -> rl.u
+  - rl.y -> int.u
+  - int.y -> rate.u
+simulation: {dt: 0.5, duration: 2.0, integrator: euler}
+log: {signals: [rl.y, int.y, rate.y]}
+"""
+
+
+def test_integrator_multiplies_and_derivative_divides_by_seconds(tmp_path):
+    plan = resolve(load_diagram(write(tmp_path, CLIP.replace("X0", "0.0")), REGISTRY))
+    assert {s.key: s.unit for s in plan.logged} == {"rl.y": "V", "int.y": "V*s", "rate.y": "V"}
+    assert plan.node("volts").output_units == ("V",)  # a Constant's quantity gives its unit
+
+
+def test_limits_and_initial_states_take_their_inputs_unit(tmp_path, capsys):
+    """Saturation's limits in u's unit (converted), Integrator's x0 in u*s."""
+    path = write(tmp_path, CLIP.replace("X0", '"2 V*s"'))
+    assert main(["run", path, "--set", "rl.upper=3 V", "--set", "rl.lower=-3000 mV",
+                 "--backend", "interpreted", "--quiet", "--out", str(tmp_path / "r.npz")]) == 0
+    capsys.readouterr()
+    from acsflow.runtime.labelled import Result
+
+    r = Result.load(str(tmp_path / "r.npz"))
+    assert r["rl.y"][:, 0].tolist() == [3.0] * 5  # clipped at 3 V
+    assert r["int.y"][:, 0].tolist() == [2.0, 3.5, 5.0, 6.5, 8.0]  # x0 = 2 V*s, euler
+    plan = resolve(load_diagram(path, REGISTRY, [{"rl.lower": "-3000 mV"}]))
+    assert plan.node("rl").values["lower"] == -3000.0  # as given; the kernel gets volts:
+    assert float(plan.node("rl").arrays["lower"][0]) == -3.0
+    assert main(["check", path, "--set", "rl.upper=3 rad"]) == 2
+    err = capsys.readouterr().err
+    assert err == (f"acsflow: error: {path}:5: blocks.rl.params.upper: parameter 'upper': rad "
+                   "is not in the unit of u (V)\n")
+    assert main(["check", write(tmp_path, CLIP.replace("X0", '"2 V"'))]) == 2
+    assert "parameter 'x0': V is not in the unit of u*s (V*s)" in capsys.readouterr().err
+
+
+def test_no_logged_signal_of_any_diagram_is_in_any_unit():
+    """Every diagram file of the repository (resolved, not simulated): every logged signal
+    has a unit."""
+    import glob
+
+    from acsflow.runtime.yamlfile import load_yaml
+
+    files = [f for f in sorted(glob.glob(os.path.join(ROOT, "diagrams", "**", "*.yaml"),
+                                         recursive=True)) if "blocks" in load_yaml(f)]
+    assert len(files) >= 25
+    anyunit = {}
+    for f in files:
+        plan = resolve(load_diagram(f, REGISTRY, [{}], 1.0))
+        assert plan.logged, f
+        anyunit[os.path.relpath(f, ROOT)] = [s.key for s in plan.logged if s.unit is None]
+    assert {f: keys for f, keys in anyunit.items() if keys} == {}
