@@ -21,6 +21,12 @@ A diagram file (``diagrams/*.yaml``) is data only. Its keys::
 
 Flattening gives every leaf block a path (``wheel/motor``) and resolves subsystem ports to
 leaf ports. Every problem is collected with its file, line and key before raising.
+
+Paths in a diagram (subsystem files, file parameters such as ``model:``) are relative to the
+file that writes them (a ``--set`` value: to the working folder); one not found there is
+looked up in the library, the package's ``diagrams/`` and each folder under it, the same
+relative path (:func:`find_file`), so a diagram copied anywhere still finds ``wheel.yaml``,
+``detectors/atdnn.yaml`` and ``../../models/yaw.npz``. Not found: the error lists where.
 """
 
 from __future__ import annotations
@@ -48,6 +54,30 @@ SIM_DEFAULTS = {"dt": 0.01, "duration": 10.0, "integrator": "rk4", "seed": 0}
 MAX_DEPTH = 16
 NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
 WIRE = re.compile(r"^\s*([^\s>-][^\s]*)\s*->\s*([^\s]+)\s*$")
+LIBRARY = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "diagrams")
+"""The package's diagrams: the search path after a diagram's own folder (find_file)."""
+
+
+def library_folders() -> list[str]:
+    """``diagrams/`` and every folder under it, in sorted order."""
+    found = []
+    for folder, subs, _ in os.walk(LIBRARY):
+        subs[:] = sorted(d for d in subs if not d.startswith((".", "_")))
+        found.append(folder)
+    return found
+
+
+def find_file(name: str, folder: str) -> tuple[str | None, str]:
+    """(the file ``name`` relative to ``folder``, else to the first library folder that
+    has it, else None; where it looked, for the error line)."""
+    first = os.path.join(folder, name)
+    if os.path.isfile(first) or os.path.isabs(name):
+        return (first if os.path.isfile(first) else None), first
+    for lib in library_folders():
+        path = os.path.normpath(os.path.join(lib, name))
+        if os.path.isfile(path):
+            return path, first
+    return None, f"{first}, nor {name} under {LIBRARY}/ or its folders"
 
 
 class FileText(str):
@@ -79,11 +109,13 @@ def read_file_param(fp: FileParam, value, cache: dict) -> dict | str:
     one-line complaint. Reads are cached per resolved path and modification time."""
     if not isinstance(value, str):
         return f"file parameter {fp.name!r} takes a path, got {value!r}"
-    path = os.path.normpath(os.path.join(getattr(value, "base", os.getcwd()), value))
-    if not path.endswith(fp.ext):
-        return f"file parameter {fp.name!r}: {path} is not a {fp.ext} file"
-    if not os.path.isfile(path):
-        return f"file parameter {fp.name!r}: file not found: {path}"
+    path, looked = find_file(value, getattr(value, "base", os.getcwd()))
+    if not str(value).endswith(fp.ext):
+        return (f"file parameter {fp.name!r}: {os.path.normpath(looked)} is not a {fp.ext} "
+                "file")
+    if path is None:
+        return f"file parameter {fp.name!r}: file not found: {os.path.normpath(looked)}"
+    path = os.path.normpath(path)
     if os.path.getsize(path) > fp.max_bytes:
         return f"file parameter {fp.name!r}: {path} is larger than {fp.max_bytes} bytes"
     key = ("file", fp.read, path, os.path.getmtime(path))
@@ -394,10 +426,10 @@ class _Flattener:
                 self.failed.add(path)
                 return
         if isinstance(kind, str) and kind.endswith((".yaml", ".yml")):
-            sub = os.path.join(folder, kind)
-            if not os.path.isfile(sub):
+            sub, looked = find_file(kind, folder)
+            if sub is None:
                 self.errors.add(self.where(file, spec, "type", f"blocks.{name}.type"),
-                                f"subsystem file not found: {sub}")
+                                f"subsystem file not found: {looked}")
                 self.failed.add(path)
                 return
             value_origins = {k: value_origins.get(k, f"{file}:{line_of(given, k)}")

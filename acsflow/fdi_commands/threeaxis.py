@@ -19,7 +19,7 @@ import os
 import numpy as np
 
 from acsflow.fdi.decision.scoring import already_flagged, declarations, match
-from acsflow.fdi.observers.detectors import DETECTORS, Detector, known
+from acsflow.fdi.observers.detectors import DETECTORS, MODELS_DIR, Detector, known
 from acsflow.fdi.plant import AXES
 from acsflow.fdi.signals import Sweep
 
@@ -304,7 +304,8 @@ def recording(sw, path: str, name: str, runs: dict[str, int]) -> None:
 
 def add_threeaxis_commands(sub) -> None:
     def common(p):
-        p.add_argument("--models", default="models", help="folder with roll/pitch/yaw.npz")
+        p.add_argument("--models", default=MODELS_DIR,
+                       help="folder with roll/pitch/yaw.npz (default: the package's models/)")
         p.add_argument("--out", default=os.path.join("out", "fdi"), help="output folder")
         p.add_argument("--quiet", action="store_true", help="no progress bar")
         p.add_argument("--detector", type=detector_name, default="atdnn",
