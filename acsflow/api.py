@@ -4,6 +4,8 @@
     d = af.load("diagrams/axis.yaml").set(log_s=1.0).grid(setpoint_deg=[2.5, 5])
     r = d.simulate(duration=60)          # acsflow.runtime.labelled.Result
     r["body.angle"], r.units, r.manifest, r.to_xarray(), r.plot("body.angle", out="a.png")
+    r.step_info("body.angle", final=0.0873)   # overshoot, rise and settling time
+    sys = af.load("diagrams/axis.yaml").linearize(["error.a"], ["body.angle"])  # StateSpace
 
 A thin layer over the runtime the CLI uses (loader, graph, backends, manifest) with the
 same override keys as ``--set`` (``name``, ``sub.name``, ``path/block.param``,
@@ -14,6 +16,7 @@ from __future__ import annotations
 
 import json
 import os
+import sys
 from dataclasses import dataclass, field, replace
 from typing import Any
 
@@ -63,15 +66,19 @@ class Diagram:
         return resolve(load_diagram(self.path, with_blocks(self.blocks), self.scenarios(),
                                     duration))
 
-    def simulate(self, duration: float | None = None, backend: str = "compiled",
-                 progress: bool = False, rerun: str | None = None) -> Result:
+    def simulate(self, duration: float | None = None, backend: str = "auto",
+                 progress: bool | None = None, rerun: str | None = None) -> Result:
         """Run all scenarios as one batch; the Result carries the manifest and labels;
-        ``rerun``: also write a recording (FILE.rrd, with its blueprint)."""
+        ``rerun``: also write a recording (FILE.rrd, with its blueprint). As ``acsflow
+        run``: ``backend`` auto (says what it picked and why when ``progress``), progress
+        bars when ``progress`` (default: when stderr is a terminal)."""
         from acsflow.runtime.backends import run
         from acsflow.runtime.manifest import build_manifest
         from acsflow.runtime.scheduler import RunOptions
         from acsflow.sweeps import as_batch_entries, labels
 
+        if progress is None:
+            progress = sys.stderr.isatty()
         plan = self.plan(duration)
         swept = [*self.batches, *self.grids]
         scenarios = self.scenarios()
@@ -88,6 +95,14 @@ class Diagram:
             batch=as_batch_entries(scenarios, swept), duration=duration, backend=backend,
             on_nonfinite="stop", blocks=list(self.blocks))
         return results
+
+    def linearize(self, inputs: list[str], outputs: list[str], at_s: float = 0.0):
+        """The continuous dynamics at the state the run reaches at ``at_s`` s as a
+        python-control StateSpace (``acsflow linearize``; runtime/linearize.py); signal
+        names with ':' for '.' (``error:a``). One scenario (no batch or grid)."""
+        from acsflow.runtime.linearize import linearize
+
+        return linearize(self.plan(max(at_s, 0.0) + 1.0), list(inputs), list(outputs), at_s)
 
 
 def load(path: str, blocks=()) -> Diagram:

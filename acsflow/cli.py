@@ -1,6 +1,7 @@
 """The ``acsflow`` command line.
 
-Commands: run, demo, check, blocks, graph, info, plot, export, rerun, view, design-pid, fdi.
+Commands: run, demo, check, blocks, graph, info, plot, export, step-info, rerun, view,
+linearize, design-pid, fdi.
 
 Every error is one line on stderr and exit code 2; set ACSFLOW_DEBUG=1 for a traceback.
 """
@@ -451,6 +452,9 @@ def build_parser() -> argparse.ArgumentParser:
     from acsflow.design_pid import add_parser as add_design_pid
 
     add_design_pid(sub)
+    from acsflow.linearize_cli import add_parser as add_linearize
+
+    add_linearize(sub)
     from acsflow.fdi_commands.main import add_fdi_commands
 
     add_fdi_commands(sub)

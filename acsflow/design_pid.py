@@ -28,6 +28,7 @@ import itertools
 import math
 import os
 import re
+import warnings
 
 import numpy as np
 
@@ -88,13 +89,46 @@ def meets(fig: tuple[float, float]) -> bool:
 
 
 def step_figures(t, angle, setpoint) -> tuple[float, float, float]:
-    """Overshoot (%), 5 % settling time (s) and final |error| (deg) of a step from 0."""
-    err = angle - setpoint
-    over = max(0.0, float(np.max(angle / setpoint)) - 1.0) * 100.0
-    outside = np.flatnonzero(np.abs(err) > 0.05 * abs(setpoint))
-    settle = float(t[outside[-1] + 1]) if outside.size else 0.0
+    """Overshoot (%), 5 % settling time (s) of a step from 0 to ``setpoint``
+    (runtime/results.py step_metrics: python-control's step_info) and the final |error|
+    (deg, the largest over the last 30 s)."""
+    from acsflow.runtime.results import step_metrics
+
+    info = step_metrics(t, angle, final=setpoint, initial=0.0, settling=0.05)
     tail = t >= t[-1] - 30.0
-    return over, settle, math.degrees(float(np.max(np.abs(err[tail]))))
+    return (info["Overshoot"], info["SettlingTime"],
+            math.degrees(float(np.max(np.abs(angle[tail] - setpoint)))))
+
+
+FREQUENCIES_RAD_S = np.logspace(-4, 2, 601)
+"""Where the linearised diagram's and the design's frequency responses are compared."""
+
+
+def linearised_check(inertia, kd, z1, z2, w=FREQUENCIES_RAD_S):
+    """diagrams/axis.yaml linearised (runtime/linearize.py: setpoint -> body angle, at rest
+    at its setpoint, t = 0) against the design's derivative-on-measurement loop: (the
+    diagram's poles (minimal realisation), the design's, the largest relative difference
+    of the two frequency responses over ``w`` rad/s). The wheel's 143-Hz torque ripple is
+    switched off: linearised at one wheel angle it would be a spurious spring on it."""
+    import control as ct
+
+    from acsflow.blocks.registry import REGISTRY
+    from acsflow.runtime.graph import resolve
+    from acsflow.runtime.linearize import linearize
+    from acsflow.runtime.loader import load_diagram
+
+    scen = {"inertia": inertia, "kd": kd, "z1": z1, "z2": z2, "setpoint_deg": 0.0,
+            "wheel.ripple_scale": 0.0}
+    plan = resolve(load_diagram(os.path.join(DIAGRAMS, "axis.yaml"), REGISTRY, [scen], 1.0))
+    sys = linearize(plan, ["error.a"], ["body.angle"])
+    design = loops(inertia, kd, z1, z2)[1]
+    got = ct.frequency_response(sys, w).complex.ravel()
+    want = ct.frequency_response(design, w).complex.ravel()
+    with warnings.catch_warnings():  # scipy: the integrators' zero coefficients
+        warnings.simplefilter("ignore")
+        poles = ct.poles(ct.minreal(ct.ss2tf(sys), verbose=False))
+    return (np.sort_complex(poles), np.sort_complex(ct.poles(design)),
+            float(np.max(np.abs(got - want) / np.abs(want))))
 
 
 def nonlinear_figures(designs: list[tuple[float, float, float, float]], duration=120.0,
@@ -168,6 +202,16 @@ def report(name, inertia, kd, z1, z2, fig, rows, echo=print) -> None:
     for sp, (o, s, e) in zip(SETPOINTS_DEG, rows, strict=True):
         echo(f"  nonlinear, {sp:+4.1f} deg step      : overshoot {o:5.1f} %, settling {s:5.1f} s, "
              f"final |error| {e:.4f} deg")
+    got, want, diff = linearised_check(inertia, kd, z1, z2)
+    echo(f"  axis.yaml linearised (acsflow linearize): poles {_poles(got)} (design "
+         f"{_poles(want)}); frequency response within {diff:.1e} of the design's")
+
+
+def _poles(poles) -> str:
+    """``-0.1892±0.1738j, -0.002003``: one entry per real pole or conjugate pair."""
+    out = [f"{p.real:.4g}{'±' + format(abs(p.imag), '.4g') + 'j' if p.imag else ''}"
+           for p in poles if p.imag >= 0]
+    return ", ".join(out)
 
 
 def _number(m: re.Match, value: float) -> str:

@@ -1,4 +1,5 @@
-"""Simulation results: logged signals with time and units, batch axis kept; npz files."""
+"""Simulation results: logged signals with time and units, batch axis kept; npz files;
+step-response metrics of a logged signal (python-control ``step_info``)."""
 
 from __future__ import annotations
 
@@ -25,6 +26,17 @@ class Results:
     def __getitem__(self, key: str) -> np.ndarray:
         return self.signals[key]
 
+    def step_info(self, key: str, scenario: int = 0, component: int | None = None,
+                  **kw) -> dict[str, float]:
+        """Step-response metrics of signal ``key`` in ``scenario`` (:func:`step_metrics`;
+        ``component`` of a vector signal; keywords as step_metrics's)."""
+        v = self.signals[key][:, scenario]
+        if v.ndim > 1:
+            if component is None:
+                raise ValueError(f"{key} has {v[0].size} components: name one")
+            v = v.reshape(len(v), -1)[:, component]
+        return step_metrics(self.time, v, **kw)
+
     def scenario(self, b: int) -> Results:
         """The results of scenario ``b`` alone (batch axis of length 1)."""
         return Results(self.time, {k: v[:, b : b + 1] for k, v in self.signals.items()},
@@ -47,6 +59,37 @@ class Results:
             signals = {k: data[k] for k in data.files if k not in ("time", MANIFEST_KEY)}
             return Results(data["time"], signals, manifest.get("units", {}),
                            manifest.get("meta", {}))
+
+
+def step_metrics(time: np.ndarray, y: np.ndarray, final: float | None = None,
+                 initial: float | None = None, settling: float = 0.05,
+                 rise: tuple[float, float] = (0.1, 0.9), start_s: float | None = None,
+                 end_s: float | None = None) -> dict[str, float]:
+    """python-control's ``step_info`` of a recorded step from ``initial`` (default the
+    first sample) to ``final`` (default the last), within [start_s, end_s] (default the
+    whole record): Overshoot and Undershoot (% of the step), RiseTime (``rise`` fractions
+    of the step, s), SettlingTime (within ``settling`` of the step, s) and PeakTime (s) from
+    the window's start; Peak, SettlingMin/Max and SteadyStateValue in y's unit."""
+    import control as ct
+
+    keep = np.ones(len(time), bool)
+    if start_s is not None:
+        keep &= time >= start_s
+    if end_s is not None:
+        keep &= time <= end_s
+    t, v = time[keep], np.asarray(y, np.float64)[keep]
+    if len(t) < 2:
+        raise ValueError("fewer than two samples in the time window")
+    y0 = float(v[0]) if initial is None else float(initial)
+    yf = float(v[-1]) if final is None else float(final)
+    if yf == y0:
+        raise ValueError(f"no step: the final value equals the initial one ({y0:g})")
+    info = ct.step_info(v - y0, t - t[0], yfinal=yf - y0, SettlingTimeThreshold=settling,
+                        RiseTimeLimits=rise)
+    for key in ("Peak", "SettlingMin", "SettlingMax", "SteadyStateValue"):
+        info[key] = float(info[key]) + y0 if key != "Peak" else float(
+            v[np.argmax(np.abs(v - y0))])
+    return {k: float(val) for k, val in info.items()}
 
 
 def atomic_write(path: str, write) -> None:
