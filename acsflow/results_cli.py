@@ -1,8 +1,11 @@
-"""``acsflow info|plot|export RESULT``: look at a result file without writing code."""
+"""``acsflow info|plot|export|step-info RESULT``: look at a result file without writing
+code. Times (``--from``, ``--to``) are seconds, or quantities: ``'100 min'``."""
 
 from __future__ import annotations
 
 import os
+
+import numpy as np
 
 
 def _load(path: str):
@@ -17,8 +20,105 @@ def _load(path: str):
         raise CLIError(f"{path}: not a result file ({' '.join(str(exc).split())})") from None
 
 
+def seconds(text: str) -> float:
+    """A time option in s: a number, or a quantity (``'100 min'``, ``'2 h'``)."""
+    from acsflow.runtime.units import registry
+
+    try:
+        q = registry().Quantity(text)
+        value = float(q.to("s").magnitude) if not q.dimensionless else float(q.magnitude)
+    except Exception:  # noqa: BLE001 - argparse reports it in one line
+        import argparse
+
+        raise argparse.ArgumentTypeError(f"{text!r} is not a time (seconds, or e.g. "
+                                         "'100 min')") from None
+    return value
+
+
 def cmd_info(args) -> int:
-    print(_load(args.result).summary(args.result))
+    from acsflow.cli import CLIError
+
+    result = _load(args.result)
+    if args.scenarios is None:
+        if args.error or args.start is not None or args.end is not None:
+            raise CLIError("--error, --from and --to go with --scenarios")
+        print(result.summary(args.result))
+        return 0
+    try:
+        print(scenario_table(result, args.scenarios, args.error or [], args.start, args.end))
+    except ValueError as exc:
+        raise CLIError(f"{args.result}: {exc}") from None
+    return 0
+
+
+def scenario_table(result, patterns, errors, start_s=None, end_s=None) -> str:
+    """Per scenario (rows) and signal: the final value and the largest |value| within the
+    window; per ``A-B`` of ``errors``: the largest |A - B| (``body.angle-setpoint.angle``)."""
+    from acsflow.runtime.results import window
+
+    keep = window(result.time, start_s, end_s)
+    keys = result.signal_names(patterns or list(result.signals))
+    pairs = []
+    for pair in errors:
+        a, sep, b = pair.partition("-")
+        if not sep:
+            raise ValueError(f"--error {pair!r}: expected SIGNAL-REFERENCE")
+        ka, kb = result.signal_names([a])[0], result.signal_names([b])[0]
+        if result.signals[ka].shape != result.signals[kb].shape:
+            raise ValueError(f"--error {pair!r}: {ka} and {kb} differ in shape")
+        pairs.append((ka, kb))
+    def parts(key, v):  # (name, (time, scenario) values) per component
+        flat = v.reshape(v.shape[0], v.shape[1], -1)
+        return [(key if v.ndim == 2 else f"{key}[{c}]", flat[:, :, c])
+                for c in range(flat.shape[2])]
+
+    def largest(vals):
+        return [f"{np.nanmax(np.abs(vals[:, b])):.6g}" for b in range(vals.shape[1])]
+
+    cells = []  # (heading, a text per scenario)
+    for key in keys:
+        for name, vals in parts(key, result.signals[key][keep]):
+            unit = result.units.get(key) or "any"
+            cells.append((f"{name} [{unit}] final",
+                          [f"{vals[-1, b]:.6g}" for b in range(vals.shape[1])]))
+            cells.append(("max|x|", largest(vals)))
+    for ka, kb in pairs:
+        for name, vals in parts(f"{ka}-{kb}", (result.signals[ka] - result.signals[kb])[keep]):
+            cells.append((f"max|{name}| [{result.units.get(ka) or 'any'}]", largest(vals)))
+    t, labels = result.time[keep], result.labels()
+    head = [f"{len(labels)} scenario(s), t = {t[0]:g}-{t[-1]:g} s: final value and max |x| "
+            "per signal" + ("; max |A-B| per --error" if pairs else "")]
+    lw = max(len(x) for x in labels) + 2
+    widths = [max(len(h), *(len(x) for x in col)) + 2 for h, col in cells]
+    lines = head + ["".join(["scenario".ljust(lw)] + [h.rjust(w) for (h, _), w in
+                                                        zip(cells, widths, strict=True)])]
+    for b, label in enumerate(labels):
+        lines.append("".join([label.ljust(lw)] + [col[b].rjust(w) for (_, col), w in
+                                                    zip(cells, widths, strict=True)]))
+    return "\n".join(lines)
+
+
+def cmd_step_info(args) -> int:
+    from acsflow.cli import CLIError
+
+    result = _load(args.result)
+    try:
+        key = result.signal_names([args.signal])[0]
+        picks = result.select(args.scenario)
+        labels = result.labels()
+        unit = result.units.get(key) or "any"
+        for b in picks:
+            info = result.step_info(key, b, args.component, final=args.final,
+                                    initial=args.initial, settling=args.settling,
+                                    start_s=args.start, end_s=args.end)
+            name = f"{labels[b]}: " if result.batch > 1 else ""
+            print(f"{name}{key} [{unit}] step to {info['SteadyStateValue']:.6g}: overshoot "
+                  f"{info['Overshoot']:.2f} %, rise time {info['RiseTime']:.4g} s (10-90 %), "
+                  f"settling time {info['SettlingTime']:.4g} s (within "
+                  f"{100 * args.settling:g} %), peak {info['Peak']:.6g} at "
+                  f"{info['PeakTime']:.4g} s")
+    except ValueError as exc:
+        raise CLIError(f"{args.result}: {exc}") from None
     return 0
 
 
@@ -28,7 +128,8 @@ def cmd_plot(args) -> int:
 
     result = _load(args.result)
     try:
-        plot(result, args.signals, args.scenario, out=args.out, time=args.time)
+        plot(result, args.signals, args.scenario, out=args.out, time=args.time,
+             overlay=args.overlay, start_s=args.start, end_s=args.end)
     except ValueError as exc:
         raise CLIError(f"{args.result}: {exc}") from None
     print(f"wrote {args.out}")
@@ -57,11 +158,39 @@ def cmd_export(args) -> int:
     return 0
 
 
+def window_args(p) -> None:
+    p.add_argument("--from", dest="start", type=seconds, metavar="T",
+                   help="from this time (s, or e.g. '100 min')")
+    p.add_argument("--to", dest="end", type=seconds, metavar="T",
+                   help="up to this time (s, or e.g. '2 h')")
+
+
 def add_parsers(sub) -> None:
     p = sub.add_parser("info", help="a result file's signals, units, shapes, scenarios and "
-                                    "manifest")
+                                    "manifest; --scenarios: a table per scenario")
     p.add_argument("result", help="FILE.npz written by `acsflow run --out`")
+    p.add_argument("--scenarios", nargs="*", metavar="SIGNAL",
+                   help="a table: per scenario and signal (these, or globs; default all) "
+                        "the final value and max |x|")
+    p.add_argument("--error", action="append", metavar="SIGNAL-REFERENCE",
+                   help="--scenarios: also max |SIGNAL - REFERENCE| (repeatable), e.g. "
+                        "body.angle-setpoint.angle")
+    window_args(p)
     p.set_defaults(func=cmd_info)
+
+    p = sub.add_parser("step-info", help="step-response metrics of a signal "
+                                         "(python-control step_info)")
+    p.add_argument("result", help="FILE.npz written by `acsflow run --out`")
+    p.add_argument("signal", help="block.port")
+    p.add_argument("--scenario", action="append", metavar="B|KEY=VALUE",
+                   help="only these scenarios (default all)")
+    p.add_argument("--component", type=int, help="of a vector signal")
+    p.add_argument("--final", type=float, help="the value stepped to (default: the last)")
+    p.add_argument("--initial", type=float, help="the value stepped from (default: the first)")
+    p.add_argument("--settling", type=float, default=0.05,
+                   help="settling band, a fraction of the step (default 0.05)")
+    window_args(p)
+    p.set_defaults(func=cmd_step_info)
 
     p = sub.add_parser("plot", help="plot signals of a result file")
     p.add_argument("result", help="FILE.npz written by `acsflow run --out`")
@@ -70,6 +199,8 @@ def add_parsers(sub) -> None:
                    help="only these scenarios (an index, or a swept value); repeatable")
     p.add_argument("--time", choices=("s", "min", "h"),
                    help="time axis unit (default: by the run's length)")
+    p.add_argument("--overlay", action="store_true", help="every signal on one axes")
+    window_args(p)
     p.add_argument("--out", default="plot.png", help="FILE.png, .svg or .pdf")
     p.set_defaults(func=cmd_plot)
 

@@ -123,11 +123,13 @@ class Result(Results):
             out += [k for k in hits if k not in out]
         return out
 
-    def plot(self, *signals, scenarios=None, out: str | None = None, time: str | None = None):
-        """A matplotlib figure of ``signals`` (runtime/plots.py); written to ``out``."""
+    def plot(self, *signals, scenarios=None, out: str | None = None, time: str | None = None,
+             **kw):
+        """A matplotlib figure of ``signals`` (runtime/plots.py: ``overlay``, ``start_s``,
+        ``end_s``); written to ``out``."""
         from acsflow.runtime.plots import plot
 
-        return plot(self, signals, scenarios, out=out, time=time)
+        return plot(self, signals, scenarios, out=out, time=time, **kw)
 
     # ----- exports -----
     def to_xarray(self):

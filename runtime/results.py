@@ -61,6 +61,21 @@ class Results:
                            manifest.get("meta", {}))
 
 
+def window(time, start_s: float | None = None, end_s: float | None = None):
+    """The samples of ``time`` (s) within [start_s, end_s] (either open), as a mask;
+    ValueError when none is."""
+    keep = np.ones(len(time), bool)
+    if start_s is not None:
+        keep &= time >= start_s
+    if end_s is not None:
+        keep &= time <= end_s
+    if not keep.any():
+        raise ValueError(f"no sample between {start_s if start_s is not None else '-inf'} "
+                         f"and {end_s if end_s is not None else 'inf'} s (the run: "
+                         f"{time[0]:g}-{time[-1]:g} s)")
+    return keep
+
+
 def step_metrics(time: np.ndarray, y: np.ndarray, final: float | None = None,
                  initial: float | None = None, settling: float = 0.05,
                  rise: tuple[float, float] = (0.1, 0.9), start_s: float | None = None,
@@ -72,11 +87,7 @@ def step_metrics(time: np.ndarray, y: np.ndarray, final: float | None = None,
     the window's start; Peak, SettlingMin/Max and SteadyStateValue in y's unit."""
     import control as ct
 
-    keep = np.ones(len(time), bool)
-    if start_s is not None:
-        keep &= time >= start_s
-    if end_s is not None:
-        keep &= time <= end_s
+    keep = window(time, start_s, end_s)
     t, v = time[keep], np.asarray(y, np.float64)[keep]
     if len(t) < 2:
         raise ValueError("fewer than two samples in the time window")
