@@ -35,6 +35,25 @@ def seconds(text: str) -> float:
     return value
 
 
+def value_in(text: str | None, unit: str | None) -> float | None:
+    """A value option in a signal's unit: a number, or a quantity converted (``'5 deg'``
+    for a signal in rad); ValueError when it does not convert."""
+    if text is None:
+        return None
+    from acsflow.runtime.units import registry
+
+    try:
+        q = registry().Quantity(text)
+    except Exception:  # noqa: BLE001 - any unreadable value: one line
+        raise ValueError(f"{text!r} is not a number or a quantity") from None
+    if q.unitless:
+        return float(q.magnitude)
+    try:
+        return float(q.to(unit or "").magnitude)
+    except Exception:  # noqa: BLE001 - pint's dimensionality errors
+        raise ValueError(f"{text!r} is not in the signal's unit {unit or 'any'}") from None
+
+
 def cmd_info(args) -> int:
     from acsflow.cli import CLIError
 
@@ -108,8 +127,10 @@ def cmd_step_info(args) -> int:
         labels = result.labels()
         unit = result.units.get(key) or "any"
         for b in picks:
-            info = result.step_info(key, b, args.component, final=args.final,
-                                    initial=args.initial, settling=args.settling,
+            info = result.step_info(key, b, args.component,
+                                    final=value_in(args.final, result.units.get(key)),
+                                    initial=value_in(args.initial, result.units.get(key)),
+                                    settling=args.settling,
                                     start_s=args.start, end_s=args.end)
             name = f"{labels[b]}: " if result.batch > 1 else ""
             print(f"{name}{key} [{unit}] step to {info['SteadyStateValue']:.6g}: overshoot "
@@ -185,8 +206,9 @@ def add_parsers(sub) -> None:
     p.add_argument("--scenario", action="append", metavar="B|KEY=VALUE",
                    help="only these scenarios (default all)")
     p.add_argument("--component", type=int, help="of a vector signal")
-    p.add_argument("--final", type=float, help="the value stepped to (default: the last)")
-    p.add_argument("--initial", type=float, help="the value stepped from (default: the first)")
+    p.add_argument("--final", help="the value stepped to (default: the last; a number in the "
+                                   "signal's unit or a quantity, '5 deg')")
+    p.add_argument("--initial", help="the value stepped from (default: the first)")
     p.add_argument("--settling", type=float, default=0.05,
                    help="settling band, a fraction of the step (default 0.05)")
     window_args(p)

@@ -168,7 +168,7 @@ class LaggedSensor(Block):
     params = (
         Param("ks", 1.0, unit="1", doc="sensor gain K_s"),
         Param("tau_s", 0.1, unit="s", low=0.0, low_open=True, doc="time constant T_s"),
-        Param("y0", 0.0, unit="1", doc="initial output (unit of u)"),
+        Param("y0", 0.0, unit="like:u", doc="initial output (unit of u)"),
     )
     states = (StateVar("y", "1", "y0"),)
     rate = Rate.continuous()
