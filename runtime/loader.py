@@ -77,7 +77,7 @@ def find_file(name: str, folder: str) -> tuple[str | None, str]:
         path = os.path.normpath(os.path.join(lib, name))
         if os.path.isfile(path):
             return path, first
-    return None, f"{first}, nor {name} under {LIBRARY}/ or its folders"
+    return None, f"{os.path.abspath(first)}, nor {name} in {LIBRARY}/ or a folder under it"
 
 
 class FileText(str):

@@ -95,8 +95,12 @@ def step_metrics(time: np.ndarray, y: np.ndarray, final: float | None = None,
     yf = float(v[-1]) if final is None else float(final)
     if yf == y0:
         raise ValueError(f"no step: the final value equals the initial one ({y0:g})")
-    info = ct.step_info(v - y0, t - t[0], yfinal=yf - y0, SettlingTimeThreshold=settling,
-                        RiseTimeLimits=rise)
+    try:
+        info = ct.step_info(v - y0, t - t[0], yfinal=yf - y0, SettlingTimeThreshold=settling,
+                            RiseTimeLimits=rise)
+    except IndexError:  # python-control: the response never reaches the rise limits
+        raise ValueError(f"the response never reaches {100 * rise[1]:g} % of the step "
+                         f"{y0:g} -> {yf:g}") from None
     for key in ("Peak", "SettlingMin", "SettlingMax", "SteadyStateValue"):
         info[key] = float(info[key]) + y0 if key != "Peak" else float(
             v[np.argmax(np.abs(v - y0))])

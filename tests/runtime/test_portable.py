@@ -37,5 +37,6 @@ def test_a_missing_subsystem_says_where_it_looked(tmp_path, capsys):
     err = capsys.readouterr().err.strip()
     library = os.path.join(ROOT, "diagrams")
     assert err.endswith(f"blocks.wheel.type: subsystem file not found: "
-                        f"{tmp_path}/whel.yaml, nor whel.yaml under {library}/ or its folders")
+                        f"{tmp_path}/whel.yaml, nor whel.yaml in {library}/ or a folder under "
+                        "it")
     assert len(err.splitlines()) == 1
