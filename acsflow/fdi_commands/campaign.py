@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import os
 
-from acsflow.fdi.observers.detectors import DETECTORS, GRU_DIR, MODELS_DIR, Detector, known
+from acsflow.fdi.observers.detectors import DETECTORS, GRU_DIR, Detector, known
 from acsflow.fdi.plant import AXES
 
 
@@ -162,8 +162,7 @@ def add_campaign_commands(sub) -> None:
     p.add_argument("--seed", type=int, default=1, help="campaign seed")
     p.add_argument("--detectors", default="atdnn,linear,baseline",
                    help="comma-separated: atdnn, linear, baseline, gru")
-    p.add_argument("--models", default=MODELS_DIR,
-                   help="folder with the ATDNN models (default: the package's models/)")
+    p.add_argument("--models", default="models", help="folder with the ATDNN models")
     p.add_argument("--out", default=os.path.join("out", "fdi"), help="output folder")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.add_argument("--envelope", action="store_true",
