@@ -15,8 +15,10 @@ in both linear forms,
 
 The best linear candidates (fastest derivative-on-measurement settling) are then simulated
 in the nonlinear loop (diagrams/axis.yaml: the full wheel, +-5 V clip, trimmed start) for
-setpoint steps of +2.5, +5, +7.5 and -5 deg in one batched run; the first that meets the specs
-there is the axis's design. ``--write`` puts the gains into the ``parameters:`` of
+setpoint steps of +2.5, +5, +7.5 and -5 deg in one batched run (step metrics: python-control's
+step_info through runtime/results.py); the first that meets the specs there is the axis's
+design. Last, the diagram itself is linearised at rest (runtime/linearize.py) and compared
+with the design's derivative-on-measurement loop: poles and frequency response. ``--write`` puts the gains into the ``parameters:`` of
 diagrams/acs.yaml (per axis) and of axis.yaml, training.yaml, setpoint.yaml (yaw), changing
 only the numbers.
 """
