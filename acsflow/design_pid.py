@@ -18,9 +18,9 @@ in the nonlinear loop (diagrams/axis.yaml: the full wheel, +-5 V clip, trimmed s
 setpoint steps of +2.5, +5, +7.5 and -5 deg in one batched run (step metrics: python-control's
 step_info through runtime/results.py); the first that meets the specs there is the axis's
 design. Last, the diagram itself is linearised at rest (runtime/linearize.py) and compared
-with the design's derivative-on-measurement loop: poles and frequency response. ``--write`` puts the gains into the ``parameters:`` of
-diagrams/acs.yaml (per axis) and of axis.yaml, training.yaml, setpoint.yaml (yaw), changing
-only the numbers.
+with the design's derivative-on-measurement loop: poles and frequency response.
+``--write`` puts the gains into the ``parameters:`` of diagrams/acs.yaml (per axis) and of
+axis.yaml, training.yaml, setpoint.yaml (yaw), changing only the numbers.
 """
 
 from __future__ import annotations

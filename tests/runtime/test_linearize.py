@@ -77,6 +77,22 @@ def test_the_axis_loop_is_the_pid_designs_linear_model():
         assert diff < 1e-7, axis
 
 
+def test_a_discrete_block_without_a_steady_state_is_held(tmp_path):
+    """An accumulator (x+ = x + 1) has no fixed point: held at the operating point, named;
+    the loop beside it is linearised as before."""
+    text = LOOP.replace("  lag: {type", "  one: {type: Constant, params: {value: 1.0}}\n"
+                        "  add: {type: Sum}\n"
+                        "  acc: {type: UnitDelay, params: {period_s: 0.1}}\n  lag: {type")
+    text = text.replace("connections:\n", "connections:\n  - one.y -> add.a\n"
+                        "  - acc.y -> add.b\n  - add.y -> acc.u\n")
+    text = text.replace("simulation:", "log: {signals: [acc.y, lag.y]}\nsimulation:")
+    lin = linear_model(plan_of(tmp_path, text), ["err.a"], ["plant.y", "acc.y"], at_s=0.5)
+    assert lin.held == ["acc"]
+    plain = linear_model(plan_of(tmp_path, LOOP), ["err.a"], ["plant.y"], at_s=0.5)
+    assert np.allclose(lin.sys.A, plain.sys.A, atol=1e-8)
+    assert np.allclose(lin.sys.C[1], 0.0) and lin.sys.D[1, 0] == 0.0  # held: no response
+
+
 def test_names_are_checked_and_one_scenario_is_linearised(tmp_path):
     plan = plan_of(tmp_path, LOOP)
     with pytest.raises(LinearizeError, match=r"'plant\.yy': not a leaf block's output port "
