@@ -4,12 +4,15 @@
     d = af.load("diagrams/axis.yaml").set(log_s=1.0).grid(setpoint_deg=[2.5, 5])
     r = d.simulate(duration=60)          # acsflow.runtime.labelled.Result
     r["body.angle"], r.units, r.manifest, r.to_xarray(), r.plot("body.angle", out="a.png")
-    r.step_info("body.angle", final=0.0873)   # overshoot, rise and settling time
-    sys = af.load("diagrams/axis.yaml").linearize(["error.a"], ["body.angle"])  # StateSpace
 
 A thin layer over the runtime the CLI uses (loader, graph, backends, manifest) with the
 same override keys as ``--set`` (``name``, ``sub.name``, ``path/block.param``,
 ``simulation.dt``, ``seed``) and the same sweeps (acsflow/sweeps.py).
+
+Linear analysis and step metrics::
+
+    r.step_info("body.angle", final=0.0873)   # overshoot, rise and settling time
+    sys = af.load("diagrams/axis.yaml").linearize(["error.a"], ["body.angle"])  # StateSpace
 """
 
 from __future__ import annotations

@@ -20,40 +20,6 @@ def _load(path: str):
         raise CLIError(f"{path}: not a result file ({' '.join(str(exc).split())})") from None
 
 
-def seconds(text: str) -> float:
-    """A time option in s: a number, or a quantity (``'100 min'``, ``'2 h'``)."""
-    from acsflow.runtime.units import registry
-
-    try:
-        q = registry().Quantity(text)
-        value = float(q.to("s").magnitude) if not q.dimensionless else float(q.magnitude)
-    except Exception:  # noqa: BLE001 - argparse reports it in one line
-        import argparse
-
-        raise argparse.ArgumentTypeError(f"{text!r} is not a time (seconds, or e.g. "
-                                         "'100 min')") from None
-    return value
-
-
-def value_in(text: str | None, unit: str | None) -> float | None:
-    """A value option in a signal's unit: a number, or a quantity converted (``'5 deg'``
-    for a signal in rad); ValueError when it does not convert."""
-    if text is None:
-        return None
-    from acsflow.runtime.units import registry
-
-    try:
-        q = registry().Quantity(text)
-    except Exception:  # noqa: BLE001 - any unreadable value: one line
-        raise ValueError(f"{text!r} is not a number or a quantity") from None
-    if q.unitless:
-        return float(q.magnitude)
-    try:
-        return float(q.to(unit or "").magnitude)
-    except Exception:  # noqa: BLE001 - pint's dimensionality errors
-        raise ValueError(f"{text!r} is not in the signal's unit {unit or 'any'}") from None
-
-
 def cmd_info(args) -> int:
     from acsflow.cli import CLIError
 
@@ -231,3 +197,37 @@ def add_parsers(sub) -> None:
     p.add_argument("signals", nargs="*", metavar="SIGNAL", help="only these (default: all)")
     p.add_argument("--out", required=True, help="FILE.csv or FILE.nc")
     p.set_defaults(func=cmd_export)
+
+
+def seconds(text: str) -> float:
+    """A time option in s: a number, or a quantity (``'100 min'``, ``'2 h'``)."""
+    from acsflow.runtime.units import registry
+
+    try:
+        q = registry().Quantity(text)
+        value = float(q.to("s").magnitude) if not q.dimensionless else float(q.magnitude)
+    except Exception:  # noqa: BLE001 - argparse reports it in one line
+        import argparse
+
+        raise argparse.ArgumentTypeError(f"{text!r} is not a time (seconds, or e.g. "
+                                         "'100 min')") from None
+    return value
+
+
+def value_in(text: str | None, unit: str | None) -> float | None:
+    """A value option in a signal's unit: a number, or a quantity converted (``'5 deg'``
+    for a signal in rad); ValueError when it does not convert."""
+    if text is None:
+        return None
+    from acsflow.runtime.units import registry
+
+    try:
+        q = registry().Quantity(text)
+    except Exception:  # noqa: BLE001 - any unreadable value: one line
+        raise ValueError(f"{text!r} is not a number or a quantity") from None
+    if q.unitless:
+        return float(q.magnitude)
+    try:
+        return float(q.to(unit or "").magnitude)
+    except Exception:  # noqa: BLE001 - pint's dimensionality errors
+        raise ValueError(f"{text!r} is not in the signal's unit {unit or 'any'}") from None
