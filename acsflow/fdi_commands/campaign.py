@@ -1,7 +1,7 @@
 """``acsflow fdi campaign`` and ``acsflow fdi train-gru``: the Monte Carlo campaign and rivals.
 
     acsflow fdi train-gru --axis yaw [--iters 800] [--out out/models/yaw_gru.npz]
-    acsflow fdi campaign [--n 40] [--seed 1] [--detectors atdnn,linear,baseline[,gru]]
+    acsflow fdi campaign [--n 40] [--seed 1] [--detectors physics_cusum,atdnn,linear,baseline[,gru]]
     acsflow fdi campaign --envelope [--n 100] [--seed 1] [--batch 10] [--png docs/X.png]
 
 ``--envelope``: the three-axis campaign over the operating envelope (issue #15,
@@ -16,8 +16,9 @@ the loop (the axes couple only through ~1e-8 N*m gyroscopic terms; the coupled d
 checked by ``acsflow fdi isolation``), and scores each detector's in-loop declarations:
 detection rate, false alarms per 1000 h, median and 90th-percentile delay, isolation, by
 kind and magnitude class.
-Detectors: ``atdnn`` (models/AXIS.npz), ``linear`` (the linear wheel model,
-fdi/observers/linear.py),
+Detectors (fdi/observers/detectors.DETECTORS): ``physics``, ``physics_cusum`` (the physics
+observer, models/physics.npz, with its committed curves), ``atdnn`` (models/AXIS.npz),
+``atdnn_envelope``, ``linear`` (the linear wheel model, fdi/observers/linear.py),
 ``baseline`` (command minus trim, V), ``gru`` (out/models/AXIS_gru.npz from train-gru).
 """
 
@@ -60,11 +61,10 @@ def run_campaign(n: int, seed: int, names: list[str], models_dir: str, progress:
         for name in names:
             det = Detector(name, models_dir)
             try:
-                th = one_axis.design_thresholds(det, axis, progress=progress)
+                _, curves = one_axis.detector_curves(det, axis, progress=progress)
             except ValueError as exc:
                 raise CLIError(f"{exc} (make models / acsflow fdi train-gru write them)") \
                     from None
-            curves = one_axis.curves_file(th, f"{axis}_{name.replace('&', '+')}")
             check = one_axis.run(one_axis.check_cases(axis), f"check_{axis}_recall", det, axis,
                               curves, progress=progress)
             checks[name] += int(one_axis.false_alarms(check).sum())
@@ -160,8 +160,10 @@ def add_campaign_commands(sub) -> None:
     p = sub.add_parser("campaign", help="Monte Carlo campaign: random faults, every detector")
     p.add_argument("--n", type=int, default=40, help="scenarios (each simulated on 3 axes)")
     p.add_argument("--seed", type=int, default=1, help="campaign seed")
-    p.add_argument("--detectors", default="atdnn,linear,baseline",
-                   help="comma-separated: atdnn, linear, baseline, gru")
+    p.add_argument("--detectors", "--detector", default="physics_cusum,atdnn,linear,baseline",
+                   help=f"comma-separated: {', '.join(DETECTORS)}, or A&B (each with its "
+                        "default curves: committed for physics, physics_cusum, "
+                        "atdnn_envelope, else designed on the one-axis runs)")
     p.add_argument("--models", default="models", help="folder with the ATDNN models")
     p.add_argument("--out", default=os.path.join("out", "fdi"), help="output folder")
     p.add_argument("--quiet", action="store_true", help="no progress bar")

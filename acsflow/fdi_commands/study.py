@@ -4,6 +4,7 @@
     acsflow fdi table vbus|current [--thresholds recall|training] [--axis yaw] [--model M]
     acsflow fdi robustness [--axis yaw] [--model M]
     acsflow fdi bank [--axis yaw] [--model M]         # setpoint ranges 0-10, 10-20, 20-30 deg
+    acsflow fdi table vbus --detector physics_cusum   # any detector by name (--detector A&B)
 
 Each writes into ``--out`` (default out/fdi): a Markdown table (also printed), a CSV with
 every number, a PNG figure and a Rerun recording with a blueprint. Simulations are batched
@@ -18,19 +19,25 @@ import numpy as np
 
 
 def observer(args):
-    """The detector named by ``--model``: a trained file (its generator by its name,
-    detectors.of_file), 'baseline' or 'linear'."""
+    """The detector named by ``--detector`` (fdi/observers/detectors.DETECTORS or ``A&B``,
+    its trained file from models/, or ``--model``), else by ``--model``: a trained file
+    (its generator by its name, detectors.of_file), 'baseline' or 'linear'."""
     from acsflow.cli import CLIError
     from acsflow.fdi.observers.detectors import Detector, of_file
 
-    path = args.model or os.path.join("models", f"{args.axis}.npz")
-    if path in ("baseline", "linear"):
-        return Detector(path)
-    det = Detector(of_file(path), model=path)
+    if args.detector:
+        det = Detector(args.detector, model=args.model)
+    else:
+        path = args.model or os.path.join("models", f"{args.axis}.npz")
+        if path in ("baseline", "linear"):
+            return Detector(path)
+        det = Detector(of_file(path), model=path)
     try:
-        det.model_of(args.axis)
+        for part in det.parts:
+            Detector(part, det.models_dir, det.model).model_of(args.axis)
     except ValueError as exc:
-        raise CLIError(f"{exc} (make models writes models/AXIS.npz)") from None
+        raise CLIError(f"--detector {det.name}: {exc} (make models writes models/AXIS.npz, "
+                       "acsflow fdi train-gru the GRUs)") from None
     return det
 
 
@@ -39,11 +46,18 @@ def _name(det) -> str:
 
 
 def thresholds(args, det, approach: str):
-    """Design runs -> threshold curves (cached simulation), written to the out folder;
-    (curves, their file)."""
+    """The detector's curves (one_axis.detector_curves: committed ones, or designed on the
+    cached design runs), a copy written to the out folder; (curves, their file; a pair:
+    A's curves and both files)."""
+    from acsflow.cli import CLIError
     from acsflow.fdi.studies import one_axis
 
-    th = one_axis.design_thresholds(det, args.axis, approach, progress=not args.quiet)
+    try:
+        th, path = one_axis.detector_curves(det, args.axis, approach, progress=not args.quiet)
+    except ValueError as exc:
+        raise CLIError(f"--detector {det.name}: {exc}") from None
+    if isinstance(th, tuple):
+        return th[0], path
     os.makedirs(args.out, exist_ok=True)
     path = os.path.join(args.out, f"thresholds_{args.axis}_{approach}.npz")
     th.save(path)
@@ -58,9 +72,14 @@ def cmd_thresholds(args) -> int:
     check = one_axis.run(one_axis.check_cases(args.axis), f"check_{args.axis}_{args.approach}", det,
                       args.axis, path, progress=not args.quiet)
     fa = one_axis.false_alarms(check)
-    print(f"{_name(det)} on {args.axis}: {args.approach} thresholds from "
-          f"{len(one_axis.design_cases(args.axis))} fault-free runs (setpoints 2.5-7.5 deg x "
-          f"20/25/30 rad/s x seeds {one_axis.DESIGN_SEEDS}): window {th.window}, alpha "
+    committed = None if det.confirmed or args.approach != "recall" else \
+        det.committed_curves(args.axis)
+    source = (f"the committed curves {os.path.relpath(committed)} (designed on the envelope's "
+              "runs)" if committed else
+              f"{args.approach} thresholds from {len(one_axis.design_cases(args.axis))} "
+              f"fault-free runs (setpoints 2.5-7.5 deg x 20/25/30 rad/s x seeds "
+              f"{one_axis.DESIGN_SEEDS})")
+    print(f"{_name(det)} on {args.axis}: {source}: window {th.window}, alpha "
           f"{th.alpha_upper:+.2f} / {th.alpha_lower:+.2f}, std floor {th.std_floor:.3g}")
     print(f"false alarms on {len(check.cases)} unseen fault-free runs (seeds "
           f"{one_axis.CHECK_SEEDS[0]}-{one_axis.CHECK_SEEDS[-1]}, wheel speeds drawn in "
@@ -243,10 +262,16 @@ def recording(sw, kind: str, path: str, axis: str) -> None:
 def add_study_commands(sub) -> None:
     """Register thresholds, table and robustness under ``acsflow fdi``."""
     from acsflow.fdi.decision.thresholds import APPROACHES
+    from acsflow.fdi.observers.detectors import DETECTORS
     from acsflow.fdi.plant import AXES
+    from acsflow.fdi_commands.threeaxis import detector_name
 
     def common(p):
         p.add_argument("--axis", choices=tuple(AXES), default="yaw")
+        p.add_argument("--detector", type=detector_name, default=None,
+                       help=f"residual generator: {', '.join(DETECTORS)}, or A&B (default: "
+                            "the generator of --model; committed curves for physics, "
+                            "physics_cusum, atdnn_envelope)")
         p.add_argument("--model", help="observer model file (default models/AXIS.npz; "
                                        "a GRU: *_gru.npz), 'baseline' (command minus trim) "
                                        "or 'linear' (the linear wheel model)")

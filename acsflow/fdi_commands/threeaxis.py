@@ -181,14 +181,15 @@ def cmd_declared(args) -> int:
 
     try:
         sw = Sweep.of_results(Results.load(args.result))
-        views = fdi_views.views(sw)
+        views = fdi_views.run_views(sw, args.axis)
     except (OSError, ValueError, KeyError) as exc:
         raise CLIError(f"{args.result}: not the result of a run with detectors "
-                       f"(diagrams/fdi/acs.yaml; {type(exc).__name__}: {exc})") from None
+                       f"({type(exc).__name__}: {exc})") from None
     lines = []
-    for b in range(sw["fdi.flag"].shape[0]):
+    for b in range(len(sw.cases)):
         declared = declarations(views, b)
-        truth = three_axis.truth(args.pattern, args.case) if args.pattern else []
+        truth = [f for f in three_axis.truth(args.pattern, args.case) if f["axis"] in views] \
+            if args.pattern else []
         if args.pattern:
             pairs, extra = match(declared, truth)
             lines += [f"## scenario {b}: {args.pattern} case {args.case}", ""]
@@ -329,5 +330,7 @@ def add_threeaxis_commands(sub) -> None:
     p.add_argument("result", help="an --out file of acsflow run diagrams/patterns/F1.yaml")
     p.add_argument("--pattern", choices=("F1", "F2"), help="match against its faults")
     p.add_argument("--case", type=int, choices=(1, 2, 3), default=1)
+    p.add_argument("--axis", choices=tuple(AXES), default="yaw",
+                   help="the wheel of a one-axis result (diagrams/fdi/axis.yaml; default yaw)")
     p.add_argument("--rerun", help="also write a Rerun recording with the FDI blueprint")
     p.set_defaults(func=cmd_declared)

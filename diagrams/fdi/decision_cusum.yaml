@@ -4,7 +4,7 @@
 # band half-widths (CusumDecision, blocks/sequential.py), which declares within seconds of a
 # large shift and accumulates evidence for a small one; it reports the estimated onset, the
 # shift and a severity class (1 small, 2 medium, 3 large). Same inports and outports as
-# decision.yaml, plus shift and severity. k, h designed on fault-free envelope runs
+# decision.yaml, plus shift. k, h designed on fault-free envelope runs
 # (fdi/studies/physics_design.py: h = 2 x the largest statistic on the design runs).
 schema: 1
 diagram: decision_cusum
@@ -27,6 +27,7 @@ outports:
   upper: band.upper
   lower: band.lower
   outside: band.outside
+  since_min: band.since_min   # min since the last setpoint change
   flag: cusum.flag
   onset_min: cusum.onset_min
   shift: cusum.shift

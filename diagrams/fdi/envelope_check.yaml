@@ -46,4 +46,4 @@ log:
   signals: [axis.setpoint, axis.command_avg, axis.clipped_avg, axis.torque_avg,
             axis.wheel_speed, rule.residual, rule.filtered, rule.flag, cusum.residual,
             cusum.filtered, cusum.upper, cusum.lower, cusum.flag, cusum.onset_min,
-            cusum.shift, cusum.severity]
+            cusum/decision/cusum.shift, cusum.severity]

@@ -41,6 +41,12 @@ parameters:
   momentum_dump: true     # momentum dumping (acs.yaml MomentumDump)
   disturbance_bias: [0.0, 0.0, 0.0]   # constant external torque, N*m per axis
   dt: 0.01                # base step, s
+outports:                 # when used as a subsystem (diagrams/fdi/demo.yaml): the telemetry
+  command_avg: acs.command_avg
+  clipped_avg: acs.clipped_avg
+  torque_avg: acs.torque_avg
+  wheel_speed: acs.wheel_speed
+  setpoint: acs.setpoint
 blocks:
   acs:
     type: ../acs.yaml

@@ -69,6 +69,18 @@ def views(sw, prefix: str = "fdi.") -> dict[str, AxisView]:
     return {axis: view(sw, prefix, i) for i, axis in enumerate(AXES)}
 
 
+def run_views(sw, axis: str = "yaw") -> dict[str, AxisView]:
+    """The detectors of any run: the three wheels of diagrams/fdi/acs.yaml (``fdi.*``) or
+    the one of diagrams/fdi/axis.yaml (``detect.*``, named ``axis``); KeyError naming the
+    signals it looked for."""
+    if all(k in sw.signals for k in signals("fdi.")):
+        return views(sw, "fdi.")
+    if all(k in sw.signals for k in signals("detect.")):
+        return {axis: view(sw, "detect.")}
+    raise KeyError(f"no detector signals (fdi.{{{','.join(DETECT)}}} of diagrams/fdi/acs.yaml, "
+                   "or detect.* of diagrams/fdi/axis.yaml)")
+
+
 def signals(prefix: str = "detect.") -> tuple[str, ...]:
     """The logged signals :func:`view` reads."""
     return tuple(prefix + k for k in DETECT)

@@ -25,11 +25,20 @@ DETECTOR_DIR = os.path.join(REPO, "diagrams", "fdi", "detectors")
 MODELS_DIR = os.path.join(REPO, "models")
 GRU_DIR = os.path.join("out", "models")
 """Where ``acsflow fdi train-gru`` writes the GRU rivals (AXIS_gru.npz); not committed."""
-DETECTORS = ("atdnn", "atdnn_envelope", "linear", "baseline", "gru")
+DETECTORS = ("physics", "physics_cusum", "atdnn", "atdnn_envelope", "linear", "baseline", "gru")
+RECOMMENDED = "physics_cusum"
+"""The chain the project recommends (docs/envelope.md): no false alarm over the envelope."""
 TRAINED = {"atdnn": "{axis}.npz", "atdnn_envelope": "{axis}_envelope.npz",
-           "gru": "{axis}_gru.npz"}
+           "gru": "{axis}_gru.npz", "physics": "physics.npz", "physics_cusum": "physics.npz"}
 """The generators with a trained file, its name per axis: the thesis ATDNN (thesis data
-set), the ATDNN trained over the operating envelope (docs/envelope.md section 8), the GRU."""
+set), the ATDNN trained over the operating envelope (docs/envelope.md section 8), the GRU,
+the physics observer's correction (one for every wheel)."""
+COMMITTED_CURVES = {"physics": "physics_thresholds.npz",
+                    "physics_cusum": "physics_cusum_thresholds.npz",
+                    "atdnn_envelope": "{axis}_envelope_thresholds.npz"}
+"""The generators whose threshold curves were designed on the envelope's runs and are
+committed in models/ (fdi/studies/physics_design.py, atdnn_envelope.py): their default
+curves; the others get curves designed on the one-axis thesis runs (fdi/studies/one_axis.py)."""
 COMMAND_INPUT = {"atdnn_envelope": "clipped"}
 """Which command a generator reads (its detector diagram's wiring): the 6-s average of the
 raw command (default) or of the command as the wheel's ±5 V clip passes it."""
@@ -79,6 +88,16 @@ class Detector:
     def part(self, i: int) -> Detector:
         """Generator ``i`` of a confirmed pair as a detector of its own."""
         return Detector(self.parts[i], self.models_dir, self.model)
+
+    def committed_curves(self, axis: str) -> str | None:
+        """The committed threshold curves of a single generator on ``axis`` (absolute), or
+        None when its curves are designed on the one-axis runs; ValueError when missing."""
+        if self.name not in COMMITTED_CURVES:
+            return None
+        path = os.path.join(self.models_dir, COMMITTED_CURVES[self.name].format(axis=axis))
+        if not os.path.isfile(path):
+            raise ValueError(f"{path}: no such threshold curves file ({self.name})")
+        return os.path.abspath(path)
 
     def model_of(self, axis: str) -> str:
         """The trained file of a single generator on ``axis`` (NO_FILE when it has none);

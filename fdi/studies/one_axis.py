@@ -145,6 +145,23 @@ def design_thresholds(detector: Detector, axis: str, approach: str = "recall",
     return th
 
 
+def detector_curves(detector: Detector, axis: str, approach: str = "recall",
+                    progress: bool = True):
+    """(curves, their file) of ``detector`` on ``axis``, the right ones by default: the
+    committed envelope-designed curves of the generators that have them (physics,
+    physics_cusum, atdnn_envelope; detectors.COMMITTED_CURVES) with the recall approach,
+    else :func:`design_thresholds` saved by :func:`curves_file`. A pair: tuples."""
+    if detector.confirmed:
+        parts = [detector_curves(detector.part(i), axis, approach, progress) for i in range(2)]
+        return tuple(p[0] for p in parts), tuple(p[1] for p in parts)
+    committed = detector.committed_curves(axis) if approach == "recall" else None
+    if committed is not None:
+        return Thresholds.load(committed), committed
+    th = design_thresholds(detector, axis, approach, progress=progress)
+    return th, curves_file(th, f"{axis}_{detector.name}" + ("" if approach == "recall"
+                                                            else f"_{approach}"))
+
+
 def curves_file(th, name: str, folder: str | None = None):
     """``th`` saved as CACHE_DIR/curves_NAME.npz (a pair: _a, _b), for the diagrams."""
     folder = folder or sweep.CACHE_DIR

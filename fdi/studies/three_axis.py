@@ -40,8 +40,9 @@ KINDS = {"vbus": 8.0, "current": 1.0}  # nominal values
 
 
 def slot(detector: Detector | None, progress: bool = True, curves: str | None = None) -> dict:
-    """Overrides of the three detectors for ``detector`` with the recall curves of each
-    axis's design runs, or the files ``curves`` names (``{axis}`` replaced, e.g.
+    """Overrides of the three detectors for ``detector`` with its default curves per axis
+    (one_axis.detector_curves: committed, or the recall curves of the axis's design runs),
+    or the files ``curves`` names (``{axis}`` replaced, e.g.
     models/{axis}_envelope_thresholds.npz); None: the diagram's own (the ATDNN, committed
     curves)."""
     if detector is None:
@@ -49,8 +50,7 @@ def slot(detector: Detector | None, progress: bool = True, curves: str | None = 
     out = {}
     for axis in AXES:
         if curves is None:
-            th = one_axis.design_thresholds(detector, axis, progress=progress)
-            path = one_axis.curves_file(th, f"{axis}_{detector.name.replace('&', '+')}")
+            _, path = one_axis.detector_curves(detector, axis, progress=progress)
         else:
             path = curves.format(axis=axis)
             if not os.path.isfile(path):

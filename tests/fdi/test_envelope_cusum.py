@@ -92,7 +92,7 @@ def test_in_the_loop_large_fault_declared_with_onset_and_severity():
 
     par = yaml.safe_load(open(os.path.join(REPO, "diagrams", "fdi", "decision_cusum.yaml")))
     half = 0.5 * (np.ravel(res["cusum.upper"]) - np.ravel(res["cusum.lower"]))
-    deficit = np.abs(np.ravel(res["cusum.shift"])) * half
+    deficit = np.abs(np.ravel(res["cusum/decision/cusum.shift"])) * half
     want = severity_class(deficit[k + 5], par["parameters"]["medium_at"],
                           par["parameters"]["large_at"])
     assert np.ravel(res["cusum.severity"])[k + 5] == want >= 2.0

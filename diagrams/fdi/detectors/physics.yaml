@@ -30,6 +30,7 @@ outports:
   upper: decision.upper
   lower: decision.lower
   outside: decision.outside
+  since_min: decision.since_min
   flag: decision.flag
   onset_min: decision.onset_min
   severity: decision.severity   # 0 none, 1 small, 2 medium, 3 large

@@ -1,7 +1,8 @@
 # Residual generator slot: the physics-informed wheel observer (physics.yaml) with the
 # sequential decision (../decision_cusum.yaml: 1-min average, band, two-sided CUSUM) in
 # place of the 20-min persistence rule: large faults declared within a minute (docs/
-# envelope.md). Same ports as atdnn.yaml (plus onset_min, shift, severity).
+# envelope.md). Same ports as atdnn.yaml (the CUSUM's shift estimate is inside:
+# log it as DETECTOR/decision/cusum.shift).
 schema: 1
 diagram: physics_cusum
 description: physics-informed residual generator and CUSUM decision of one wheel
@@ -26,10 +27,10 @@ outports:
   upper: decision.upper
   lower: decision.lower
   outside: decision.outside
+  since_min: decision.since_min
   flag: decision.flag
   onset_min: decision.onset_min
-  shift: decision.shift
-  severity: decision.severity
+  severity: decision.severity   # 0 none, 1 small, 2 medium, 3 large
 blocks:
   observer: {type: PhysicsWheelObserver, params: {model: $model, temperature_c: $temperature_c,
              temperature_known: $temperature_known, period_s: $sample_s, start_s: $start_s}}

@@ -1,0 +1,157 @@
+"""Every detector file fits every slot: the same ports, and ``acsflow check`` passes with each
+file of diagrams/fdi/detectors/ in each diagram that has a detector slot (one-axis, three-axis,
+scenario, campaign, demo), and ``acsflow fdi declared`` reads one-axis and three-axis results
+alike."""
+
+from __future__ import annotations
+
+import glob
+import os
+
+import numpy as np
+import pytest
+import yaml
+
+from acsflow import cli
+from acsflow.fdi.observers.detectors import (
+    DETECTOR_DIR,
+    MODELS_DIR,
+    TRAINED,
+    Detector,
+    three_axis_keys,
+)
+from acsflow.fdi.plant import AXES
+from acsflow.runtime.manifest import REPO
+
+FILES = sorted(glob.glob(os.path.join(DETECTOR_DIR, "*.yaml")))
+NAMES = {"confirmed": "physics_cusum&linear"}
+"""The detector a file stands for (its stem; confirmed.yaml: a pair)."""
+FDI = os.path.join(REPO, "diagrams", "fdi")
+SLOTS = {"one-axis": (os.path.join(FDI, "axis.yaml"), None),
+         "three-axis": (os.path.join(REPO, "diagrams", "patterns", "F1.yaml"), "fdi"),
+         "scenario": (os.path.join(FDI, "three_axis.yaml"), "fdi"),
+         "demo": (os.path.join(FDI, "demo.yaml"), "best"),   # its slot: top-level parameters
+         "campaign": (os.path.join(FDI, "campaign.yaml"), None)}
+"""Slot diagram -> (file, the subsystem holding diagrams/fdi/acs.yaml's three slots)."""
+
+
+def _detector(path: str, slot: str) -> Detector:
+    stem = os.path.splitext(os.path.basename(path))[0]
+    name = "atdnn&linear" if stem == "confirmed" and slot == "campaign" else \
+        NAMES.get(stem, stem)   # a campaign chain sets no a_/b_detector: the file's own
+    # the GRUs are not committed per axis (acsflow fdi train-gru): the yaw one stands in
+    return Detector(name, model=os.path.join(MODELS_DIR, "yaw_gru.npz")
+                    if name == "gru" else None)
+
+
+def _curves(det: Detector, axis: str):
+    """Any existing curves of the right kind (the check reads their window and shape)."""
+    def one(name):
+        committed = Detector(name).committed_curves(axis)
+        stem = {"atdnn": "", "gru": "_gru"}.get(name, f"_{name}")
+        return committed or os.path.join(MODELS_DIR, f"{'yaw' if name == 'gru' else axis}"
+                                         f"{stem}_thresholds.npz")
+    return tuple(one(p) for p in det.parts) if det.confirmed else one(det.name)
+
+
+def _overrides(det: Detector, at: str | None) -> list[str]:
+    if at is None:
+        over = det.overrides("yaw", _curves(det, "yaw"))
+    else:
+        over = {}
+        for axis in AXES:
+            keys = {k: v.replace("fdi.", "" if at == "best" else f"{at}.")
+                    for k, v in three_axis_keys(axis).items()}
+            over.update(det.overrides(axis, _curves(det, axis), keys,
+                                      slot=f"{at}/detect_{axis}"))
+    return [f"--set={k}={v}" for k, v in over.items()]
+
+
+def _campaign_file(det: Detector, folder) -> str:
+    """diagrams/fdi/campaign.yaml as its generator writes it with one chain, ``det``'s
+    file, in the loop (a confirmed pair: confirmed.yaml's own A and B; absolute paths: it
+    is written outside diagrams/fdi)."""
+    from acsflow.fdi.studies import campaign_diagram as cd
+
+    first = det.part(0)
+    per_axis = first.name in TRAINED and "{axis}" in TRAINED[first.name] and \
+        first.name != "gru"
+    model = os.path.join(MODELS_DIR, TRAINED[first.name]) if per_axis else \
+        first.model_of("yaw")
+    chain = cd.Chain("slot", os.path.relpath(det.file, FDI), model,
+                     _curves(first, "roll").replace("roll", "{axis}"), loop=True)
+    original = cd.LOOP
+    cd.LOOP = (chain,)
+    try:
+        text = cd.text()
+    finally:
+        cd.LOOP = original
+    text = text.replace("type: ../acs.yaml", f"type: {os.path.join(REPO, 'diagrams', 'acs.yaml')}")
+    text = text.replace("type: detectors/", f"type: {DETECTOR_DIR}/")
+    path = os.path.join(str(folder), "campaign.yaml")
+    with open(path, "w") as fh:
+        fh.write(text)
+    return path
+
+
+def test_every_detector_file_has_the_same_ports():
+    ports = {}
+    for path in FILES:
+        with open(path) as fh:
+            d = yaml.safe_load(fh)
+        ports[os.path.basename(path)] = (tuple(d["inports"]), tuple(d["outports"]))
+    assert len(ports) >= 8
+    assert len(set(ports.values())) == 1, ports
+    inports, outports = next(iter(ports.values()))
+    assert inports == ("command", "clipped", "torque", "speed", "setpoint")
+    assert outports == ("residual", "filtered", "upper", "lower", "outside", "since_min",
+                        "flag", "onset_min", "severity")
+
+
+@pytest.mark.parametrize("slot", list(SLOTS))
+def test_every_detector_file_checks_in_the_slot(slot, tmp_path, capsys, monkeypatch):
+    """``acsflow check`` with each detector file in the slot: exit 0, and the flattened
+    diagram holds that file's observer (the check printed its blocks)."""
+    monkeypatch.chdir(REPO)
+    diagram, at = SLOTS[slot]
+    checked = 0
+    for path in FILES:
+        det = _detector(path, slot)
+        if slot == "campaign":
+            argv = ["check", _campaign_file(det, tmp_path)]
+        else:
+            argv = ["check", diagram, *_overrides(det, at)]
+        code = cli.main(argv)
+        out, err = capsys.readouterr()
+        assert code == 0, f"{slot}, {os.path.basename(path)}: {err.strip()}"
+        block = {"physics": "PhysicsWheelObserver", "atdnn": "ATDNNObserver",
+                 "linear": "LinearWheelObserver", "gru": "GRUObserver",
+                 "baseline": "TrimReference"}[det.parts[0].split("_")[0]]
+        assert block in out and out.strip().endswith(f"ok: {argv[1]}")
+        checked += 1
+    assert checked == len(FILES)
+
+
+def test_declared_reads_one_axis_and_three_axis_results(tmp_path, capsys, monkeypatch):
+    """``acsflow fdi declared`` on a one-axis result (detect.*: one wheel) and on a
+    three-axis one (fdi.*: three): the same rising-edge declarations, one line each."""
+    from acsflow.runtime.results import Results
+
+    t = np.arange(0.0, 3600.0 + 1, 6.0)
+    flag = ((t >= 1800.0) & (t < 2400.0)).astype(float)
+    one = {f"detect.{k}": np.zeros((t.size, 1)) for k in
+           ("filtered", "upper", "lower", "outside", "onset_min", "severity")}
+    one["detect.flag"] = flag[:, None]
+    one["detect.onset_min"][:] = 10.0
+    one["detect.severity"][:] = 3.0
+    three = {k.replace("detect.", "fdi."): np.repeat(v[:, :, None], 3, axis=2)
+             for k, v in one.items()}
+    three["fdi.flag"][:, :, :2] = 0.0   # only yaw flags
+    lines = {}
+    for name, signals in (("axis", one), ("acs", three)):
+        path = str(tmp_path / f"{name}.npz")
+        Results(t, signals, {k: "" for k in signals}, {}).save(path)
+        assert cli.main(["fdi", "declared", path]) == 0
+        lines[name] = [ln for ln in capsys.readouterr().out.splitlines() if "declared at" in ln]
+    assert lines["axis"] == ["yaw: declared at 30.0 min (excursion from 10.0 min, large)"]
+    assert lines["acs"] == ["yaw: declared at 30.0 min (excursion from 10.0 min, large)"]
