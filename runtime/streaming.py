@@ -7,8 +7,9 @@ by its swept parameters (``/axis/setpoint_deg=2.5,seed=1/body/angle``; ``s<b>`` 
 nothing tells the scenarios apart). Each write sends the newly logged rows of every signal
 with one ``send_columns`` call per signal; nothing is sent per step. Every entity gets its
 series names with the unit (``SeriesLines``, static), and the recording a default
-blueprint: one time-series view per top-level block or subsystem, all scenarios in it
-(``blueprint_for``). ``rerun`` is imported only when a sink is created.
+blueprint: one time-series view per top-level block or subsystem and unit, all scenarios in
+it, in a grid, every view showing the whole run (``blueprint_for``, ``time_series_view``).
+``rerun`` is imported only when a sink is created.
 
 A recording is written to a temporary file beside ``FILE.rrd`` and renamed to it at
 ``close``, so an interrupted run never leaves a half-written file under the final name
@@ -55,26 +56,49 @@ def scenario_parts(labels: list[dict] | None, batch: int) -> list[str | None]:
     return [rr.escape_entity_path_part(t) for t in texts]
 
 
+TIMELINE = "sim_time"
+
+
+def whole_run():
+    """A view's time range: the whole run, both ends unbounded (the viewer's default
+    follows the time cursor)."""
+    import rerun.blueprint as rrb
+
+    return rrb.VisibleTimeRange(TIMELINE, start=rrb.TimeRangeBoundary.infinite(),
+                                end=rrb.TimeRangeBoundary.infinite())
+
+
+def time_series_view(origin: str, name: str, contents=None):
+    """A time-series view showing the whole run (:func:`whole_run`), its legend on."""
+    import rerun.blueprint as rrb
+
+    kw = {} if contents is None else {"contents": contents}
+    return rrb.TimeSeriesView(origin=origin, name=name, time_ranges=[whole_run()],
+                              plot_legend=rrb.PlotLegend(visible=True), **kw)
+
+
 def group_of(key: str) -> str:
     """The top-level block or subsystem of a logged signal (``wheel/rotor.speed`` -> wheel)."""
     return key.rpartition(".")[0].split("/")[0]
 
 
+def signal_views(diagram: str, keys, units: dict, parts: list[str | None]) -> list:
+    """One time-series view per top-level block/subsystem and unit (``wheel [rad/s]``,
+    ``wheel [A]``: one scale per view), every scenario's series of it inside."""
+    groups: dict[tuple[str, str], list[str]] = {}
+    for key in keys:
+        groups.setdefault((group_of(key), units.get(key) or "any"), []).append(key)
+    return [time_series_view(f"/{diagram}", f"{group} [{unit}]",
+                             [entity_path(diagram, k, p) for k in members for p in parts])
+            for (group, unit), members in groups.items()]
+
+
 def blueprint_for(diagram: str, keys, units: dict, parts: list[str | None]):
-    """One time-series view per top-level block/subsystem (named with its signals' units),
-    every scenario's series of it inside; laid out in a grid."""
+    """:func:`signal_views` laid out in a grid, every view the whole run."""
     import rerun.blueprint as rrb
 
-    groups: dict[str, list[str]] = {}
-    for key in keys:
-        groups.setdefault(group_of(key), []).append(key)
-    views = []
-    for group, members in groups.items():
-        found = sorted({units.get(k) or "any" for k in members})
-        views.append(rrb.TimeSeriesView(
-            origin=f"/{diagram}", name=f"{group} [{', '.join(found)}]",
-            contents=[entity_path(diagram, k, p) for k in members for p in parts]))
-    return rrb.Blueprint(rrb.Grid(*views), collapse_panels=True)
+    return rrb.Blueprint(rrb.Grid(*signal_views(diagram, keys, units, parts)),
+                         collapse_panels=True)
 
 
 class RerunSink:
@@ -83,11 +107,12 @@ class RerunSink:
 
     def __init__(self, diagram: str, path: str | None = None, url: str | None = None,
                  blueprint=None, recording_id: str | None = None,
-                 scenarios: list[dict] | None = None):
+                 scenarios: list[dict] | None = None, names: dict[str, str] | None = None):
         import rerun as rr
 
         self.rr = rr
         self.diagram = diagram
+        self.names = names or {}
         self.scenarios = scenarios
         self.parts: list[str | None] | None = None
         self.rec = rr.RecordingStream("acsflow", recording_id=recording_id or diagram)
@@ -117,14 +142,16 @@ class RerunSink:
         return cls(name, path=path, url=url, blueprint=blueprint, scenarios=scenarios)
 
     def _names(self, results: Results) -> None:
-        """Series names with units, static on each entity (once, at the first write)."""
+        """Series names with units, static on each entity (once, at the first write): the
+        signal's key, or its name in ``names``."""
         rr = self.rr
         for key, values in results.signals.items():
             unit = results.units.get(key)
             n = int(np.prod(values.shape[2:], dtype=int))
             for part in self.parts:
                 label = "" if part is None else f" {part.replace(chr(92), '')}"
-                names = [f"{key}{f'[{c}]' if values.ndim > 2 else ''} [{unit or 'any'}]{label}"
+                base = self.names.get(key, key)
+                names = [f"{base}{f'[{c}]' if values.ndim > 2 else ''} [{unit or 'any'}]{label}"
                          for c in range(n)]
                 self.rec.log(entity_path(self.diagram, key, part),
                              rr.SeriesLines(names=names), static=True)
@@ -138,7 +165,7 @@ class RerunSink:
             batch = next(iter(results.signals.values())).shape[1] if results.signals else 1
             self.parts = scenario_parts(self.scenarios, batch)
             self._names(results)
-        index = [rr.TimeColumn("sim_time", duration=results.time[start:stop])]
+        index = [rr.TimeColumn(TIMELINE, duration=results.time[start:stop])]
         for key, values in results.signals.items():
             chunk = values[start:stop]
             for b, part in enumerate(self.parts):
@@ -209,3 +236,76 @@ def read_series_names(path: str) -> dict[str, list[str]]:
         if "SeriesLines:names" in batch.schema.names:
             out[str(chunk.entity_path)] = batch.column("SeriesLines:names").to_pylist()[-1]
     return out
+
+
+CONTAINER_KINDS = {1: "tabs", 2: "horizontal", 3: "vertical", 4: "grid"}
+"""Rerun's ContainerKind codes (rerun.blueprint.components.ContainerKind)."""
+
+
+def _boundary(union) -> str | float:
+    """One end of a VisibleTimeRange: 'infinite', or ('cursor' | 'absolute', seconds)."""
+    code = union.type_codes[0].as_py()
+    if code == 3:
+        return "infinite"
+    value = union.field(code).to_pylist()
+    kind = {1: "cursor", 2: "absolute"}.get(code, "none")
+    return f"{kind} {value[0] / 1e9 if value else 0.0:g} s"
+
+
+def read_layout(path: str) -> dict:
+    """The default blueprint of an .rrd as the viewer reads it: the root container as
+    ``{"kind": tabs|horizontal|vertical|grid, "name", "grid_columns", "children": [...]}``,
+    views as ``{"kind": "view", "name", "origin", "contents", "time_ranges": [(timeline,
+    start, end)]}`` with ends 'infinite' or 'cursor|absolute N s'."""
+    import uuid
+
+    import pyarrow as pa
+    from rerun.chunk import RrdReader
+
+    reader = RrdReader(path)
+    nodes: dict[str, dict] = {}
+    root = None
+    for store in reader.blueprints():
+        for chunk in reader.stream(store=store).to_chunks():
+            batch = chunk.to_record_batch()
+            entity = str(chunk.entity_path).lstrip("/")
+            cols = batch.schema.names
+
+            def last(name, cols=cols, batch=batch):
+                return batch.column(name).to_pylist()[-1] if name in cols else None
+
+            if "ViewportBlueprint:root_container" in cols:
+                raw = bytes(last("ViewportBlueprint:root_container")[0])
+                root = f"container/{uuid.UUID(bytes=raw)}"
+            owner, _, part = entity.rpartition("/")
+            if entity.startswith("container/"):
+                node = nodes.setdefault(entity, {"children": []})
+                node["kind"] = CONTAINER_KINDS[last("ContainerBlueprint:container_kind")[0]]
+                node["name"] = (last("ContainerBlueprint:display_name") or [None])[0]
+                node["grid_columns"] = (last("ContainerBlueprint:grid_columns") or [None])[0]
+                node["children"] = [c.lstrip("/") for c in
+                                    last("ContainerBlueprint:contents") or []]
+            elif entity.startswith("view/") and owner == "view":
+                node = nodes.setdefault(entity, {"contents": [], "time_ranges": []})
+                node.update(kind="view",
+                            name=(last("ViewBlueprint:display_name") or [None])[0],
+                            origin=(last("ViewBlueprint:space_origin") or [None])[0])
+            elif part == "ViewContents":
+                nodes.setdefault(owner, {"time_ranges": []})["contents"] = \
+                    last("ViewContents:query")
+            elif part == "VisibleTimeRanges":
+                ranges = batch.column("VisibleTimeRanges:ranges")
+                items = pa.concat_arrays([ranges.chunk(-1)]).values if isinstance(
+                    ranges, pa.ChunkedArray) else ranges.values
+                rng = items.field("range")
+                nodes.setdefault(owner, {"contents": []})["time_ranges"] = [
+                    (items.field("timeline")[i].as_py(), _boundary(rng.field("start")[i:i + 1]),
+                     _boundary(rng.field("end")[i:i + 1])) for i in range(len(items))]
+
+    def build(key):
+        node = dict(nodes[key])
+        if node.get("kind") != "view":
+            node["children"] = [build(c) for c in node.get("children", []) if c in nodes]
+        return node
+
+    return build(root)

@@ -77,10 +77,12 @@ def cmd_isolation(args) -> int:
     os.makedirs(args.out, exist_ok=True)
     stem = os.path.join(args.out, "isolation" + _suffix(args))
     _write(stem + ".md", "\n".join(lines) + "\n")
-    figure(sw, decided, 1, stem + ".png", "isolation, 5 deg: faults on roll (80 min) and "
-                                          f"pitch (120 min), yaw healthy; detector {args.detector}")
+    figure(sw, {args.detector: decided}, 1, stem + ".png",
+           "isolation, 5 deg: faults on roll (80 min) and pitch (120 min), yaw healthy; "
+           f"detector {args.detector}")
     recording(sw, stem + ".rrd", "isolation",
-              {f"sp{c['setpoint_deg']:g}".replace(".", "p"): b for b, c in enumerate(sw.cases)})
+              {f"sp{c['setpoint_deg']:g}".replace(".", "p"): b for b, c in enumerate(sw.cases)},
+              labels={"fdi": args.detector})
     print("\n".join(lines))
     print(f"wrote {stem}.md, .png, .rrd")
     return 0
@@ -126,9 +128,12 @@ def cmd_scenarios(args) -> int:
     _write(stem + ".md", "\n".join(lines) + "\n")
     scoring.write_csv(found, stem + "_faults.csv")
     scoring.write_csv(alarms, stem + "_false_alarms.csv")
-    recording(sw, stem + ".rrd", "scenarios", {sc.name: b for b, sc in enumerate(sf.scenarios)})
+    runs = {sc.name: b for b, sc in enumerate(sf.scenarios)}
+    recording(sw, stem + ".rrd", "scenarios", runs, labels={"fdi": args.detector})
+    figure(sw, {args.detector: decided}, runs, stem + ".png",
+           f"{os.path.basename(sf.path)}: every scenario, detector {args.detector}")
     print("\n".join(lines))
-    print(f"wrote {stem}.md, .rrd, _faults.csv, _false_alarms.csv")
+    print(f"wrote {stem}.md, .png, .rrd, _faults.csv, _false_alarms.csv")
     return 0
 
 
@@ -162,10 +167,11 @@ def cmd_case(args) -> int:
     scored = [scoring.rows(decided, c - 1, three_axis.truth(args.pattern, c)) for c in cases]
     scoring.write_csv([r for f, _ in scored for r in f], stem + "_faults.csv")
     scoring.write_csv([a for _, e in scored for a in e], stem + "_false_alarms.csv")
-    figure(sw, decided, cases[0] - 1, stem + ".png",
+    figure(sw, {args.detector: decided}, cases[0] - 1, stem + ".png",
            f"{args.pattern} case {cases[0]} (faulty: {', '.join(three_axis.CASES[cases[0]])}), "
            f"detector {args.detector}")
-    recording(sw, stem + ".rrd", f"case_{args.pattern}", {f"case{c}": c - 1 for c in cases})
+    recording(sw, stem + ".rrd", f"case_{args.pattern}", {f"case{c}": c - 1 for c in cases},
+              labels={"fdi": args.detector})
     print("\n".join(lines))
     print(f"wrote {stem}.md, .png, .rrd, _faults.csv, _false_alarms.csv")
     return 0
@@ -210,7 +216,14 @@ def cmd_declared(args) -> int:
                 ""]
     print("\n".join(lines))
     if args.rerun:
-        recording(sw, args.rerun, "run", {f"scenario{b}": b for b in range(len(sw.cases))})
+        runs = {f"scenario{b}": b for b in range(len(sw.cases))}
+        if "fdi.flag" in sw.signals:
+            recording(sw, args.rerun, "run", runs)
+        else:
+            from acsflow.fdi.reports import recording as rec
+
+            rec.write(args.rerun, "run", sw.time_s,
+                      {label: {args.axis: rec.axis_series(sw, b)} for label, b in runs.items()})
         print(f"wrote {args.rerun}")
     return 0
 
@@ -248,59 +261,57 @@ def _write(path: str, text: str) -> None:
     atomic_write(path, lambda fh: fh.write(text.encode()))
 
 
-def figure(sw, views, b: int, path: str, title: str) -> None:
-    """Per axis: attitude and setpoint, filtered residual with its band and flags."""
+def figure(sw, detectors: dict, runs, path: str, title: str) -> None:
+    """A column per axis; per run (``runs``: label -> scenario, or one scenario index) a row
+    of attitude and setpoint and a row per detector (``detectors``: title -> its views)
+    with its filtered residual, band, flag and the applied fault (fdi/reports/residual_plot.py)."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    from acsflow.fdi.reports import residual_plot
     from acsflow.runtime.results import atomic_write
 
+    runs = runs if isinstance(runs, dict) else {"": runs}
     t = sw.time_min
-    fig, ax = plt.subplots(6, 1, figsize=(11, 13), sharex=True)
-    for i, axis in enumerate(AXES):
-        a = ax[2 * i]
-        a.plot(t, np.degrees(sw["acs.angle"][b, :, i]), lw=0.8, label="attitude")
-        a.plot(t, np.degrees(sw["acs.setpoint"][b, :, i]), "k--", lw=0.6, label="setpoint")
-        a.set_ylabel(f"{axis} (deg)")
-        a.legend(fontsize=7, loc="upper right")
-        v, r = views[axis], ax[2 * i + 1]
-        r.plot(t, v.filtered[b], lw=0.8, label="filtered residual")
-        r.plot(t, v.upper[b], "r--", lw=0.6, label="thresholds")
-        r.plot(t, v.lower[b], "r--", lw=0.6)
-        flag = v.flag[b]
-        if flag.any():
-            r.fill_between(t, 0, 1, where=flag, transform=r.get_xaxis_transform(),
-                           color="orange", alpha=0.25, label="fault flag")
-        faulty = (sw["acs.v_bus"][b, :, i] < 8.0) | (sw["acs.i_max"][b, :, i] < 1.0)
-        if faulty.any():
-            r.fill_between(t, 0, 0.08, where=faulty, transform=r.get_xaxis_transform(),
-                           color="k", alpha=0.5, label="fault applied")
-        # symlog: the band (~1e-6 N m) and a fault's residual (1e-4 to 1e-2) both visible;
-        # the band right after a setpoint change (wide, minutes long) is clipped
-        half = np.median(0.5 * (v.upper[b] - v.lower[b]))  # the settled band
-        settled = 0.5 * (v.upper[b] - v.lower[b]) < 4 * half
-        r.set_yscale("symlog", linthresh=4 * half)
-        peak = np.max(np.abs(v.filtered[b][settled]))
-        r.set_ylim(-1.5 * peak - 8 * half, 1.5 * peak + 8 * half)
-        r.set_ylabel(f"{axis} residual (N m)")
-        r.legend(fontsize=7, loc="upper right")
-    for a in ax:
+    rows = len(runs) * (1 + len(detectors))
+    fig, ax = plt.subplots(rows, len(AXES), figsize=(15, 1.0 + 2.3 * rows), sharex=True,
+                           squeeze=False)
+    for r, (label, b) in enumerate(runs.items()):
+        top = r * (1 + len(detectors))
+        for i, axis in enumerate(AXES):
+            a = ax[top, i]
+            a.plot(t, np.degrees(sw["acs.angle"][b, :, i]), lw=0.8, label="attitude")
+            a.plot(t, np.degrees(sw["acs.setpoint"][b, :, i]), "k--", lw=0.6,
+                   label="setpoint")
+            a.set_title(f"{label}: {axis}" if label else axis, fontsize=9)
+            a.set_ylabel("attitude (deg)")
+            applied = (sw["acs.v_bus"][b, :, i] < 8.0) | (sw["acs.i_max"][b, :, i] < 1.0)
+            for k, (name, views) in enumerate(detectors.items()):
+                residual_plot.draw(ax[top + 1 + k, i], t, views[axis], b, applied, name)
+    for a in ax.ravel():
         a.grid(alpha=0.3)
-    ax[-1].set_xlabel("time (min)")
+        a.legend(fontsize=6, loc="upper right")
+    for a in ax[-1]:
+        a.set_xlabel("time (min)")
     fig.suptitle(title, fontsize=10)
     fig.tight_layout()
     atomic_write(path, lambda fh: fig.savefig(fh, format="png", dpi=80))
     plt.close(fig)
 
 
-def recording(sw, path: str, name: str, runs: dict[str, int]) -> None:
+def recording(sw, path: str, name: str, runs: dict[str, int], detectors: dict | None = None,
+              labels: dict | None = None, plant=None) -> None:
+    """Per run (label -> scenario) a tab, per wheel a column (fdi/reports/recording.py);
+    ``detectors``: name -> logged prefix (default the ``fdi.`` detectors, ``labels``
+    their titles), ``plant``: the wheel's panels (default all)."""
     from acsflow.fdi.reports import recording as rec
 
+    kw = {} if plant is None else {"plant": plant}
     rec.write(path, name, sw.time_s, {
-        label: {axis: rec.axis_series(sw, b, rec.ACS_NAMES, component=i)
-                for i, axis in enumerate(AXES)} for label, b in runs.items()})
+        label: {axis: rec.axis_series(sw, b, rec.ACS_NAMES, i, detectors, **kw)
+                for i, axis in enumerate(AXES)} for label, b in runs.items()}, labels)
 
 
 def add_threeaxis_commands(sub) -> None:

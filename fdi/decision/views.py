@@ -87,10 +87,10 @@ def signals(prefix: str = "detect.") -> tuple[str, ...]:
 
 
 def run_declarations(results) -> list[list[dict]]:
-    """Per scenario of a three-axis run with detectors, every declaration (axis, time,
+    """Per scenario of a run with detectors (three-axis or one-axis), every declaration (axis, time,
     excursion start, magnitude class) by time: what ``acsflow run --out`` keeps in its
     metadata (``fdi_declarations``)."""
     from acsflow.fdi.decision.scoring import declarations
 
-    decided = views(Sweep.of_results(results))
-    return [declarations(decided, b) for b in range(decided[AXES[0]].flag.shape[0])]
+    decided = run_views(Sweep.of_results(results))
+    return [declarations(decided, b) for b in range(next(iter(decided.values())).flag.shape[0])]

@@ -1,9 +1,18 @@
-"""Rerun recordings of FDI runs, with a blueprint: one panel group per run and axis.
+"""Rerun recordings of FDI runs, with a blueprint laid out for reading.
 
-Each run gets, per axis, the filtered residual with its threshold curves and the fault
-flag, the attitude with its setpoint (deg), the wheel speed (rad/s), the motor current (A)
-and V_bus (V), under ``/<name>/<run>/<axis>/...`` on the ``sim_time`` timeline. Written
-through runtime/streaming.RerunSink (atomic .rrd).
+Every recording has a tab per run (scenario); in a tab, a grid with one column per axis
+and one row per quantity, one unit per view, each view showing the whole run:
+
+    attitude, setpoint [deg]
+    per detector: filtered residual, thresholds [µN·m]; fault applied, flag, declared [1]
+    wheel speed [rad/s]; motor current, current limit [A]; V_bus [V]   (when recorded)
+
+so a detector's flags sit right under its residual, and two detectors (the demo) stack
+their rows. Residuals and bands are in µN·m (``MICRO``): 1e-6 ... 1e-2 N·m read as plain
+numbers. Entities are ``/<name>/<run>/<axis>/<panel>/<signal>`` on the ``sim_time``
+timeline, every series named with its axis and unit (``yaw filtered residual [µN·m]``).
+Written through runtime/streaming.RerunSink (atomic .rrd); ``acsflow run`` of a diagram
+with detectors streams the same layout (:func:`fdi_sink`).
 """
 
 from __future__ import annotations
@@ -12,33 +21,94 @@ import numpy as np
 
 from acsflow.fdi.plant import AXES
 
-PANELS = (("fdi", "filtered residual, thresholds, fault flag"),
-          ("attitude", "attitude and setpoint (deg)"), ("wheel", "wheel speed (rad/s)"),
-          ("motor", "motor current (A) and current limit"), ("bus", "V_bus (V)"))
+MICRO = 1e6
+"""N·m -> µN·m, the unit of residuals and bands in the recordings."""
+PANELS = {
+    "attitude": ("attitude, setpoint", "deg", {"angle": "attitude", "setpoint": "setpoint"}),
+    "residual": ("filtered residual, thresholds", "µN·m",
+                 {"filtered": "filtered residual", "upper": "upper threshold",
+                  "lower": "lower threshold"}),
+    "faults": ("fault applied, flag, declared", "1",
+               {"applied": "fault applied", "flag": "fault flag", "declared": "declared"}),
+    "wheel": ("wheel speed", "rad/s", {"speed": "wheel speed"}),
+    "motor": ("motor current, limit", "A", {"current": "motor current",
+                                            "i_max": "current limit"}),
+    "bus": ("V_bus", "V", {"v_bus": "V_bus"}),
+}
+"""Panel kind -> (view title, unit, signal -> series name). A detector's panels are
+``<detector>/residual`` and ``<detector>/faults``."""
+NOMINAL = {"v_bus": 8.0, "i_max": 1.0}  # V, A: below them a fault is applied
 
 
-def write(path: str, name: str, time_s: np.ndarray, runs: dict[str, dict[str, dict]]) -> None:
-    """``runs[run][axis][panel.signal] = (T,) series``, panel one of PANELS' names."""
+def kind_of(panel: str) -> str:
+    return panel.rpartition("/")[2]
+
+
+def title(axis: str, panel: str, labels: dict[str, str]) -> str:
+    """``yaw, physics CUSUM: filtered residual, thresholds [µN·m]``."""
+    head, unit, _ = PANELS[kind_of(panel)]
+    det = panel.rpartition("/")[0]
+    who = f"{axis}, {labels.get(det, det)}" if det else axis
+    return f"{who}: {head} [{unit}]"
+
+
+def entity(name: str, run: str | None, axis: str, panel: str, signal: str = "") -> str:
+    return "/".join(p for p in (f"/{name}", run, axis, panel, signal) if p)
+
+
+def grid(name: str, run: str | None, panels: dict[str, list[str]], labels: dict[str, str]):
+    """The views of one run: a column per axis (``panels``: axis -> its panels, in row
+    order), a row per panel."""
+    import rerun.blueprint as rrb
+
+    from acsflow.runtime.streaming import time_series_view
+
+    axes = list(panels)
+    rows = list(dict.fromkeys(p for ps in panels.values() for p in ps))
+    views = [time_series_view(entity(name, run, axis, panel), title(axis, panel, labels))
+             for panel in rows for axis in axes]
+    return rrb.Grid(*views, grid_columns=len(axes), name=run or name)
+
+
+def detector_panels(det: str, filtered, upper, lower, flag, applied) -> dict[str, dict]:
+    """A detector's two panels from its (T,) records [N·m, bool]: residual and band in
+    µN·m; fault applied, flag and declarations (1 at the flag's rising edges)."""
+    flag = np.asarray(flag, bool)
+    rising = flag & ~np.concatenate([[False], flag[:-1]])
+    return {f"{det}/residual": {"filtered": MICRO * np.asarray(filtered, float),
+                                "upper": MICRO * np.asarray(upper, float),
+                                "lower": MICRO * np.asarray(lower, float)},
+            f"{det}/faults": {"applied": np.asarray(applied, float),
+                              "flag": flag.astype(float), "declared": rising.astype(float)}}
+
+
+def write(path: str, name: str, time_s: np.ndarray, runs: dict[str, dict[str, dict]],
+          labels: dict[str, str] | None = None) -> None:
+    """``runs[run][axis][panel][signal] = (T,) series`` (panels: :data:`PANELS`' kinds,
+    a detector's as ``<detector>/residual|faults``; ``labels``: detector -> its name in
+    the view titles)."""
     import rerun.blueprint as rrb
 
     from acsflow.runtime.results import Results
     from acsflow.runtime.streaming import RerunSink
 
-    signals, tabs = {}, []
+    labels = {"fdi": "detector", **(labels or {})}
+    signals, units, names, tabs = {}, {}, {}, []
     for run, axes in runs.items():
-        views = []
-        for axis, series in axes.items():
-            for key, values in series.items():
-                panel, _, sig = key.partition(".")
-                signals[f"{run}/{axis}/{panel}.{sig}"] = np.asarray(values, float)[:, None]
-            views += [rrb.TimeSeriesView(origin=f"/{name}/{run}/{axis}/{panel}",
-                                         name=f"{axis}: {title}")
-                      for panel, title in PANELS
-                      if any(k.startswith(panel + ".") for k in series)]
-        tabs.append(rrb.Vertical(*views, name=run))
-    blueprint = rrb.Blueprint(rrb.Tabs(*tabs))
-    results = Results(np.asarray(time_s, float), signals, {}, {})
-    sink = RerunSink(name, path=path, blueprint=blueprint)
+        for axis, panels in axes.items():
+            for panel, series in panels.items():
+                _, unit, series_names = PANELS[kind_of(panel)]
+                det = panel.rpartition("/")[0]
+                for sig, values in series.items():
+                    key = f"{run}/{axis}/{panel}.{sig}"
+                    signals[key] = np.asarray(values, float)[:, None]
+                    units[key] = unit
+                    names[key] = " ".join(p for p in (axis, labels.get(det, det),
+                                                      series_names[sig]) if p)
+        tabs.append(grid(name, run, {a: list(p) for a, p in axes.items()}, labels))
+    blueprint = rrb.Blueprint(rrb.Tabs(*tabs), collapse_panels=True)
+    results = Results(np.asarray(time_s, float), signals, units, {})
+    sink = RerunSink(name, path=path, blueprint=blueprint, names=names)
     try:
         sink.write(results, len(results.time))
     finally:
@@ -56,35 +126,54 @@ ACS_NAMES = {"angle": "acs.angle", "setpoint": "acs.setpoint", "speed": "acs.whe
 """The same in a run with diagrams/fdi/acs.yaml (3-vectors: pass the axis as ``component``)."""
 
 
-def axis_series(sw, b: int, names: dict = AXIS_NAMES, component: int | None = None) -> dict:
-    """The panels of one axis of scenario ``b`` of a sweep (fdi/scenarios/sweep.py): the detector's
-    in-loop filtered residual, band and flag (fdi/decision/views.py), the plant's signals."""
-    from acsflow.fdi.decision.views import view
+PLANT_PANELS = ("wheel", "motor", "bus")
 
-    v = view(sw, names["detect"], component)
+
+def axis_series(sw, b: int, names: dict = AXIS_NAMES, component: int | None = None,
+                detectors: dict[str, str] | None = None, plant=PLANT_PANELS) -> dict:
+    """The panels of one axis of scenario ``b`` of a sweep (fdi/scenarios/sweep.py): the
+    attitude, each detector's in-loop filtered residual, band and flag (``detectors``:
+    name -> the prefix of its logged outports, default ``{"fdi": names["detect"]}``;
+    fdi/decision/views.py), the wheel's panels named in ``plant``."""
+    from acsflow.fdi.decision.views import view
 
     def get(key):
         x = sw[names[key]][b]
         return x if component is None else x[:, component]
 
-    return {"fdi.residual": v.filtered[b], "fdi.upper": v.upper[b], "fdi.lower": v.lower[b],
-            "fdi.flag": v.flag[b].astype(float),
-            "attitude.angle": np.degrees(get("angle")),
-            "attitude.setpoint": np.degrees(get("setpoint")),
-            "wheel.speed": get("speed"), "motor.current": get("current"),
-            "motor.i_max": get("i_max"), "bus.v_bus": get("v_bus")}
+    applied = (get("v_bus") < NOMINAL["v_bus"]) | (get("i_max") < NOMINAL["i_max"])
+    out = {"attitude": {"angle": np.degrees(get("angle")),
+                        "setpoint": np.degrees(get("setpoint"))}}
+    for det, prefix in (detectors or {"fdi": names["detect"]}).items():
+        v = view(sw, prefix, component)
+        out.update(detector_panels(det, v.filtered[b], v.upper[b], v.lower[b], v.flag[b],
+                                   applied))
+    wheel = {"wheel": {"speed": get("speed")},
+             "motor": {"current": get("current"), "i_max": get("i_max")},
+             "bus": {"v_bus": get("v_bus")}}
+    return {**out, **{p: wheel[p] for p in plant}}
 
 
 RUN_KEYS = {"angle": "acs.angle", "setpoint": "acs.setpoint", "v_bus": "acs.v_bus",
             "i_max": "acs.i_max", "filtered": "fdi.filtered", "upper": "fdi.upper",
             "lower": "fdi.lower", "flag": "fdi.flag"}
-"""What a three-axis run with detectors (diagrams/fdi/acs.yaml) logs for :class:`FDISink`."""
-NOMINAL = {"v_bus": 8.0, "i_max": 1.0}  # V, A: below them a fault is applied
+"""What a three-axis run with detectors (diagrams/fdi/acs.yaml) logs for the FDI sink."""
+AXIS_RUN_KEYS = {"angle": "axis.angle", "setpoint": "axis.setpoint",
+                 "v_bus": "axis/faults.v_bus", "i_max": "axis/faults.i_max",
+                 "filtered": "detect.filtered", "upper": "detect.upper",
+                 "lower": "detect.lower", "flag": "detect.flag"}
+"""The same in a one-axis run (diagrams/fdi/axis.yaml; scalars, one column ``axis``)."""
+
+
+def run_keys(keys) -> dict | None:
+    """The FDI signals a run logging ``keys`` holds (RUN_KEYS, AXIS_RUN_KEYS), or None."""
+    keys = set(keys)
+    return next((k for k in (RUN_KEYS, AXIS_RUN_KEYS) if set(k.values()) <= keys), None)
 
 
 def is_fdi_run(keys) -> bool:
-    """Does a run logging ``keys`` hold the three detectors and the ACS signals they watch?"""
-    return set(RUN_KEYS.values()) <= set(keys)
+    """Does a run logging ``keys`` hold detectors and the signals they watch?"""
+    return run_keys(keys) is not None
 
 
 def _fdi_sink_class():
@@ -93,13 +182,14 @@ def _fdi_sink_class():
     class FDISink(RerunSink):
         """The logged signals as RerunSink streams them, and per wheel of every scenario
         ``/<diagram>[/<scenario>]/<axis>/``: ``attitude/{angle,setpoint}`` [deg],
-        ``fdi/{residual,upper,lower}`` (the filtered residual and its band, N·m) and
-        ``faults/{applied,flag,declared}`` (1 while a fault is applied or flagged, 1 at a
-        declaration), with a blueprint of three views per wheel, a tab per scenario."""
+        ``fdi/residual/{filtered,upper,lower}`` [µN·m] and ``fdi/faults/{applied,flag,
+        declared}`` (1 while a fault is applied or flagged, 1 at a declaration)."""
 
-        def __init__(self, *args, **kw):
+        def __init__(self, *args, keys: dict, axes: tuple, **kw):
             super().__init__(*args, **kw)
+            self.keys, self.axes = keys, axes
             self.last_flag = None
+            self.named = False
 
         def write(self, results, filled: int) -> None:
             start = self.sent
@@ -108,52 +198,60 @@ def _fdi_sink_class():
                 return
             rr = self.rr
             index = [rr.TimeColumn("sim_time", duration=results.time[start:filled])]
-            get = {k: np.asarray(results.signals[v][start:filled], float)
-                   for k, v in RUN_KEYS.items()}
+            get = {}
+            for k, v in self.keys.items():
+                x = np.asarray(results.signals[v][start:filled], float)
+                get[k] = x if x.ndim == 3 else x[:, :, None]   # (T, B, axes)
             flag = get["flag"] > 0.5
             before = (np.zeros_like(flag[:1]) if self.last_flag is None
                       else self.last_flag[None])
-            rising = flag & ~np.concatenate([before, flag[:-1]])
             self.last_flag = flag[-1]
             applied = (get["v_bus"] < NOMINAL["v_bus"]) | (get["i_max"] < NOMINAL["i_max"])
-            series = {"attitude/angle": np.degrees(get["angle"]),
-                      "attitude/setpoint": np.degrees(get["setpoint"]),
-                      "fdi/residual": get["filtered"], "fdi/upper": get["upper"],
-                      "fdi/lower": get["lower"], "faults/applied": applied.astype(float),
-                      "faults/flag": flag.astype(float), "faults/declared": rising.astype(float)}
             for b, part in enumerate(self.parts):
-                for i, axis in enumerate(AXES):
-                    for name, values in series.items():
-                        self.rec.send_columns(
-                            _axis_path(self.diagram, part, axis, name), indexes=index,
-                            columns=rr.Scalars.columns(
-                                scalars=np.ascontiguousarray(values[:, b, i])))
+                for i, axis in enumerate(self.axes):
+                    panels = {"attitude": {"angle": np.degrees(get["angle"][:, b, i]),
+                                           "setpoint": np.degrees(get["setpoint"][:, b, i])}}
+                    panels.update(detector_panels(
+                        "fdi", get["filtered"][:, b, i], get["upper"][:, b, i],
+                        get["lower"][:, b, i],
+                        np.concatenate([before[:, b, i], flag[:, b, i]]),
+                        np.concatenate([[False], applied[:, b, i]])))
+                    panels["fdi/faults"] = {k: v[1:] for k, v in panels["fdi/faults"].items()}
+                    for panel, series in panels.items():
+                        for sig, values in series.items():
+                            path = entity(self.diagram, part, axis, panel, sig)
+                            if not self.named:
+                                _, unit, names = PANELS[kind_of(panel)]
+                                self.rec.log(path, rr.SeriesLines(
+                                    names=[f"{axis} {names[sig]} [{unit}]"]), static=True)
+                            self.rec.send_columns(path, indexes=index,
+                                                  columns=rr.Scalars.columns(
+                                                      scalars=np.ascontiguousarray(values)))
+            self.named = True
 
     return FDISink
 
 
-def _axis_path(diagram: str, part, axis: str, name: str) -> str:
-    return f"/{diagram}" + (f"/{part}" if part is not None else "") + f"/{axis}/{name}"
-
-
 def fdi_sink(plan, path: str | None = None, url: str | None = None, scenarios=None):
-    """The Rerun sink of ``acsflow run`` for a three-axis run with detectors, with the FDI
-    blueprint: per scenario a tab, per wheel its attitude and setpoint, filtered residual
-    and band, and applied / flagged / declared faults."""
+    """The Rerun sink of ``acsflow run`` for a run with detectors (three-axis or one-axis),
+    with the FDI blueprint: per scenario a tab, a column per wheel with its attitude and
+    setpoint, filtered residual and band, and applied / flagged / declared faults; a last
+    tab with every logged signal (one view per block and unit)."""
     import rerun.blueprint as rrb
 
-    from acsflow.runtime.streaming import scenario_parts
+    from acsflow.runtime.streaming import scenario_parts, signal_views
 
     name = plan.diagram.name
+    logged = {s.key: s for s in plan.logged}
+    keys = run_keys(logged)
+    axes = AXES if keys is RUN_KEYS else ("axis",)
     parts = scenario_parts(scenarios, plan.batch)
-    titles = {"attitude": "attitude, setpoint (deg)",
-              "fdi": "filtered residual, band (N m)",
-              "faults": "fault applied, flag, declared"}
-    tabs = [rrb.Vertical(*[rrb.TimeSeriesView(origin=_axis_path(name, part, axis, view),
-                                              name=f"{axis}: {title}")
-                           for axis in AXES for view, title in titles.items()],
-                         name=part or name) for part in parts]
-    sink = _fdi_sink_class()(name, path=path, url=url,
+    panels = {axis: ["attitude", "fdi/residual", "fdi/faults"] for axis in axes}
+    labels = {"fdi": "detector"}
+    tabs = [grid(name, part, panels, labels) for part in parts]
+    tabs.append(rrb.Grid(*signal_views(name, list(logged), {k: s.unit for k, s in
+                                                            logged.items()}, parts),
+                         name="logged signals"))
+    return _fdi_sink_class()(name, path=path, url=url,
                              blueprint=rrb.Blueprint(rrb.Tabs(*tabs), collapse_panels=True),
-                             scenarios=scenarios)
-    return sink
+                             scenarios=scenarios, keys=keys, axes=axes)

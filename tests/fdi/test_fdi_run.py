@@ -12,7 +12,7 @@ from acsflow.fdi.plant import AXES
 from acsflow.fdi.scenarios.sweep import simulate
 from acsflow.fdi.studies import three_axis
 from acsflow.runtime.results import Results
-from acsflow.runtime.streaming import read_blueprint, read_rrd
+from acsflow.runtime.streaming import read_blueprint, read_layout, read_rrd, read_series_names
 
 DURATION_S = 9000.0  # 150 min: F1-1 (8 -> 4 V on yaw, 100-200 min) is declared
 
@@ -40,20 +40,33 @@ def test_out_keeps_the_declarations_of_the_case_path(run):
 
 
 def test_recording_has_each_wheel_with_its_blueprint(run):
+    """A grid per scenario: a column per wheel, rows attitude [deg], residual [µN·m],
+    faults [1], every view the whole run; a last tab with every logged signal."""
     rrd, _, _ = run
+    tabs = read_layout(rrd)["children"]
+    assert [t["name"] for t in tabs] == ["F1", "logged signals"]
+    grid = tabs[0]
+    assert grid["kind"] == "grid" and grid["grid_columns"] == 3
+    assert [v["name"] for v in grid["children"]] == [
+        f"{a}{w}: {v}" for w, v in (("", "attitude, setpoint [deg]"),
+                                    (", detector", "filtered residual, thresholds [µN·m]"),
+                                    (", detector", "fault applied, flag, declared [1]"))
+        for a in AXES]
+    assert all(v["time_ranges"] == [("sim_time", "infinite", "infinite")]
+               for t in tabs for v in t["children"])
     bp = read_blueprint(rrd)
-    assert sorted(bp) == sorted(f"{a}: {v}" for a in AXES for v in (
-        "attitude, setpoint (deg)", "filtered residual, band (N m)",
-        "fault applied, flag, declared"))
+    assert "acs [rad/s]" in bp and "acs [A]" in bp   # one unit per view
     series = read_rrd(rrd)
-    t, applied = series["/F1/yaw/faults/applied"]
+    t, applied = series["/F1/yaw/fdi/faults/applied"]
     np.testing.assert_array_equal(t[applied[:, 0] > 0] / 60.0, np.arange(1000, 1501) / 10.0)
-    t, declared = series["/F1/yaw/faults/declared"]
+    t, declared = series["/F1/yaw/fdi/faults/declared"]
     assert np.count_nonzero(declared) == 1
     for axis in ("roll", "pitch"):
-        assert not series[f"/F1/{axis}/faults/flag"][1].any()  # healthy wheels, no flag
+        assert not series[f"/F1/{axis}/fdi/faults/flag"][1].any()  # healthy wheels, no flag
     t, sp = series["/F1/yaw/attitude/setpoint"]
     assert sp[-1, 0] == pytest.approx(3.0)  # F1's first setpoint, deg
-    _, lo = series["/F1/yaw/fdi/lower"]
-    _, hi = series["/F1/yaw/fdi/upper"]
+    _, lo = series["/F1/yaw/fdi/residual/lower"]
+    _, hi = series["/F1/yaw/fdi/residual/upper"]
     assert (lo[1:] < hi[1:]).all()  # a band
+    names = read_series_names(rrd)
+    assert names["/F1/yaw/fdi/residual/filtered"] == ["yaw filtered residual [µN·m]"]

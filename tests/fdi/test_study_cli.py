@@ -31,7 +31,7 @@ def test_table_thresholds_and_robustness_write_their_files(small, capsys):
     for ext in ("md", "csv", "png", "rrd"):
         assert (small / "fdi" / f"table_vbus_recall_yaw.{ext}").stat().st_size > 0
     recorded = read_rrd(str(small / "fdi" / "table_vbus_recall_yaw.rrd"))
-    assert "/table_vbus/vbus_4V/yaw/fdi/residual" in recorded
+    assert "/table_vbus/vbus_4V/yaw/fdi/residual/filtered" in recorded
     assert cli.main(["fdi", "robustness", "--quiet", "--out", out]) == 0
     row = next(x for x in capsys.readouterr().out.splitlines() if x.startswith("| +50 % |"))
     assert row.endswith("| no |")  # no false alarm (2 design runs: a short excursion at most)
