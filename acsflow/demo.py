@@ -64,8 +64,9 @@ WHY = """Why they differ (same telemetry, same run):
 * The thesis's rule waits for 20 min outside its band; the CUSUM accumulates the residual
   in band half-widths and declares a large fault within minutes, a small one later.
 * 8 -> 5 V and 1 -> 0.5/0.6 A leave the wheel the torque it is asked for: no detector sees
-  them (the thesis misses them too); "flag already up" is a fault that starts while the
-  previous one's flag is still raised."""
+  them (the thesis misses them too); nor 8 -> 4 V at 1750 min: the 1 -> 0.3 A fault before
+  it left the yaw wheel near 19 rad/s, where 4 V still drives it. "flag already up": a
+  fault that starts while the previous one's flag is still raised."""
 
 
 def main(out: str, duration_min: float = DURATION_MIN) -> int:

@@ -68,13 +68,30 @@ def whole_run():
                                 end=rrb.TimeRangeBoundary.infinite())
 
 
-def time_series_view(origin: str, name: str, contents=None):
-    """A time-series view showing the whole run (:func:`whole_run`), its legend on."""
+def time_series_view(origin: str, name: str, contents=None, y_range=None):
+    """A time-series view of the whole run: every sample queried (:func:`whole_run`) and
+    the time axis spanning them all, its legend on; ``y_range`` (lo, hi) fixes the value
+    axis (default: fitted to the data)."""
+    import rerun as rr
     import rerun.blueprint as rrb
 
+    everything = rr.encodings.TimeRange(start=rrb.TimeRangeBoundary.infinite(),
+                                        end=rrb.TimeRangeBoundary.infinite())
     kw = {} if contents is None else {"contents": contents}
+    if y_range is not None:
+        kw["axis_y"] = rrb.archetypes.ScalarAxis(range=[float(y_range[0]), float(y_range[1])])
     return rrb.TimeSeriesView(origin=origin, name=name, time_ranges=[whole_run()],
+                              axis_x=rrb.archetypes.TimeAxis(view_range=everything),
                               plot_legend=rrb.PlotLegend(visible=True), **kw)
+
+
+def blueprint(*parts):
+    """A recording's blueprint: ``parts`` (containers), the side panels collapsed and the
+    time cursor following the latest sample, on the ``sim_time`` timeline."""
+    import rerun.blueprint as rrb
+
+    return rrb.Blueprint(*parts, rrb.TimePanel(timeline=TIMELINE, play_state="following"),
+                         collapse_panels=True)
 
 
 def group_of(key: str) -> str:
@@ -97,17 +114,20 @@ def blueprint_for(diagram: str, keys, units: dict, parts: list[str | None]):
     """:func:`signal_views` laid out in a grid, every view the whole run."""
     import rerun.blueprint as rrb
 
-    return rrb.Blueprint(rrb.Grid(*signal_views(diagram, keys, units, parts)),
-                         collapse_panels=True)
+    return blueprint(rrb.Grid(*signal_views(diagram, keys, units, parts)))
 
 
 class RerunSink:
     """Stream logged signals to an .rrd file (``path``) and/or a running viewer (``url``);
-    ``scenarios``: per scenario, its swept parameters (entity names)."""
+    ``scenarios``: per scenario, its swept parameters (entity names); ``names``: a series
+    name per signal key (default the key); ``final_blueprint``: a callable whose blueprint
+    is sent at ``close`` (one that depends on the data): the file then carries that one
+    alone, a viewer gets ``blueprint`` first."""
 
     def __init__(self, diagram: str, path: str | None = None, url: str | None = None,
                  blueprint=None, recording_id: str | None = None,
-                 scenarios: list[dict] | None = None, names: dict[str, str] | None = None):
+                 scenarios: list[dict] | None = None, names: dict[str, str] | None = None,
+                 final_blueprint=None):
         import rerun as rr
 
         self.rr = rr
@@ -125,9 +145,10 @@ class RerunSink:
             fd, self.tmp = tempfile.mkstemp(dir=folder, suffix=".rrd",
                                             prefix=f".{os.path.basename(path)}.tmp-")
             os.close(fd)
-            self.rec.save(self.tmp, default_blueprint=blueprint)
+            self.rec.save(self.tmp, default_blueprint=None if final_blueprint else blueprint)
         if url is not None:
             self.rec.connect_grpc(url, default_blueprint=blueprint)
+        self.final_blueprint = final_blueprint
         self.sent = 0
 
     @classmethod
@@ -180,6 +201,8 @@ class RerunSink:
         if self.closed:
             return
         self.closed = True
+        if self.final_blueprint is not None:
+            self.rec.send_blueprint(self.final_blueprint())
         self.rec.disconnect()
         if self.tmp is not None:
             os.chmod(self.tmp, default_mode())
@@ -256,7 +279,8 @@ def read_layout(path: str) -> dict:
     """The default blueprint of an .rrd as the viewer reads it: the root container as
     ``{"kind": tabs|horizontal|vertical|grid, "name", "grid_columns", "children": [...]}``,
     views as ``{"kind": "view", "name", "origin", "contents", "time_ranges": [(timeline,
-    start, end)]}`` with ends 'infinite' or 'cursor|absolute N s'."""
+    start, end)], "y_range": (lo, hi) when fixed}`` with ends 'infinite' or
+    'cursor|absolute N s'. A blueprint sent again (a live sink's last) replaces the first."""
     import uuid
 
     import pyarrow as pa
@@ -293,6 +317,9 @@ def read_layout(path: str) -> dict:
             elif part == "ViewContents":
                 nodes.setdefault(owner, {"time_ranges": []})["contents"] = \
                     last("ViewContents:query")
+            elif part == "ScalarAxis" and "ScalarAxis:range" in cols:
+                nodes.setdefault(owner, {"contents": [], "time_ranges": []})["y_range"] = \
+                    tuple(last("ScalarAxis:range")[0])
             elif part == "VisibleTimeRanges":
                 ranges = batch.column("VisibleTimeRanges:ranges")
                 items = pa.concat_arrays([ranges.chunk(-1)]).values if isinstance(

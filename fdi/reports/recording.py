@@ -37,6 +37,29 @@ PANELS = {
 }
 """Panel kind -> (view title, unit, signal -> series name). A detector's panels are
 ``<detector>/residual`` and ``<detector>/faults``."""
+COLORS = {"angle": (31, 119, 180), "setpoint": (150, 150, 150),
+          "filtered": (31, 119, 180), "upper": (214, 39, 40), "lower": (214, 39, 40),
+          "applied": (110, 110, 110), "flag": (255, 127, 14), "declared": (214, 39, 40)}
+"""Series colours (RGB) as in the PNG figures: measured blue, references grey, band red,
+flag orange."""
+
+
+def residual_range(filtered, upper, lower) -> tuple[float, float]:
+    """A residual view's value range [µN·m] (values in µN·m): 1.5x the largest residual
+    while the band is settled, plus 2x ``linthresh``; the band right after a setpoint
+    change (wide, minutes long) and the start transient are clipped."""
+    upper, lower, filtered = (np.asarray(x, float) for x in (upper, lower, filtered))
+    lin = linthresh(upper, lower)
+    settled = 0.5 * (upper - lower) < lin
+    top = 1.5 * float(np.max(np.abs(filtered[settled]), initial=lin)) + 2 * lin
+    return -top, top
+
+
+def linthresh(upper, lower) -> float:
+    """A power of ten [µN·m] at least 4x the band's median half-width (values in µN·m)
+    [R]: where a residual's scale begins."""
+    half = float(np.median(0.5 * (np.asarray(upper) - np.asarray(lower))))
+    return float(10.0 ** np.ceil(np.log10(max(4.0 * half, 1e-3))))
 NOMINAL = {"v_bus": 8.0, "i_max": 1.0}  # V, A: below them a fault is applied
 
 
@@ -56,18 +79,30 @@ def entity(name: str, run: str | None, axis: str, panel: str, signal: str = "") 
     return "/".join(p for p in (f"/{name}", run, axis, panel, signal) if p)
 
 
-def grid(name: str, run: str | None, panels: dict[str, list[str]], labels: dict[str, str]):
+def grid(name: str, run: str | None, panels: dict[str, list[str]], labels: dict[str, str],
+         ranges: dict | None = None):
     """The views of one run: a column per axis (``panels``: axis -> its panels, in row
-    order), a row per panel."""
+    order), a row per panel; ``ranges[(axis, panel)]``: a view's value range."""
     import rerun.blueprint as rrb
 
     from acsflow.runtime.streaming import time_series_view
 
     axes = list(panels)
     rows = list(dict.fromkeys(p for ps in panels.values() for p in ps))
-    views = [time_series_view(entity(name, run, axis, panel), title(axis, panel, labels))
+    views = [time_series_view(entity(name, run, axis, panel), title(axis, panel, labels),
+                              y_range=(ranges or {}).get((axis, panel)))
              for panel in rows for axis in axes]
     return rrb.Grid(*views, grid_columns=len(axes), name=run or name)
+
+
+def series_lines(axis: str, panel: str, signal: str, label: str = ""):
+    """The static name (with axis, detector and unit) and colour of one series."""
+    import rerun as rr
+
+    _, unit, names = PANELS[kind_of(panel)]
+    name = " ".join(p for p in (axis, label, names[signal]) if p)
+    return rr.SeriesLines(names=[f"{name} [{unit}]"], colors=[COLORS.get(signal,
+                                                                          (31, 119, 180))])
 
 
 def detector_panels(det: str, filtered, upper, lower, flag, applied) -> dict[str, dict]:
@@ -90,27 +125,32 @@ def write(path: str, name: str, time_s: np.ndarray, runs: dict[str, dict[str, di
     import rerun.blueprint as rrb
 
     from acsflow.runtime.results import Results
-    from acsflow.runtime.streaming import RerunSink
+    from acsflow.runtime.streaming import RerunSink, blueprint
 
     labels = {"fdi": "detector", **(labels or {})}
-    signals, units, names, tabs = {}, {}, {}, []
+    signals, units, tabs = {}, {}, []
     for run, axes in runs.items():
+        ranges = {}
         for axis, panels in axes.items():
             for panel, series in panels.items():
-                _, unit, series_names = PANELS[kind_of(panel)]
-                det = panel.rpartition("/")[0]
                 for sig, values in series.items():
                     key = f"{run}/{axis}/{panel}.{sig}"
                     signals[key] = np.asarray(values, float)[:, None]
-                    units[key] = unit
-                    names[key] = " ".join(p for p in (axis, labels.get(det, det),
-                                                      series_names[sig]) if p)
-        tabs.append(grid(name, run, {a: list(p) for a, p in axes.items()}, labels))
-    blueprint = rrb.Blueprint(rrb.Tabs(*tabs), collapse_panels=True)
+                    units[key] = PANELS[kind_of(panel)][1]
+                if kind_of(panel) == "residual":
+                    ranges[(axis, panel)] = residual_range(series["filtered"],
+                                                           series["upper"], series["lower"])
+        tabs.append(grid(name, run, {a: list(p) for a, p in axes.items()}, labels, ranges))
     results = Results(np.asarray(time_s, float), signals, units, {})
-    sink = RerunSink(name, path=path, blueprint=blueprint, names=names)
+    sink = RerunSink(name, path=path, blueprint=blueprint(rrb.Tabs(*tabs)))
     try:
         sink.write(results, len(results.time))
+        for key in signals:   # names with axis, detector and unit; colours
+            run, axis, rest = key.split("/", 2)
+            panel, _, sig = rest.rpartition(".")
+            det = panel.rpartition("/")[0]
+            sink.rec.log(entity(name, run, axis, panel, sig),
+                         series_lines(axis, panel, sig, labels.get(det, det)), static=True)
     finally:
         sink.close(results)
 
@@ -185,11 +225,19 @@ def _fdi_sink_class():
         ``fdi/residual/{filtered,upper,lower}`` [µN·m] and ``fdi/faults/{applied,flag,
         declared}`` (1 while a fault is applied or flagged, 1 at a declaration)."""
 
-        def __init__(self, *args, keys: dict, axes: tuple, **kw):
-            super().__init__(*args, **kw)
-            self.keys, self.axes = keys, axes
+        def __init__(self, *args, keys: dict, axes: tuple, layout, **kw):
+            super().__init__(*args, blueprint=layout({}), final_blueprint=self.final, **kw)
+            self.keys, self.axes, self.layout = keys, axes, layout
             self.last_flag = None
             self.named = False
+            self.bands: dict[tuple, list] = {}
+
+        def final(self):
+            """The blueprint with each residual view's range (:func:`residual_range` of
+            the whole run), sent at close."""
+            return self.layout({key: residual_range(*(np.concatenate(c) for c in
+                                                      zip(*chunks, strict=True)))
+                                for key, chunks in self.bands.items()})
 
         def write(self, results, filled: int) -> None:
             start = self.sent
@@ -217,13 +265,15 @@ def _fdi_sink_class():
                         np.concatenate([before[:, b, i], flag[:, b, i]]),
                         np.concatenate([[False], applied[:, b, i]])))
                     panels["fdi/faults"] = {k: v[1:] for k, v in panels["fdi/faults"].items()}
+                    res = panels["fdi/residual"]
+                    self.bands.setdefault((part, axis), []).append(
+                        (res["filtered"], res["upper"], res["lower"]))
                     for panel, series in panels.items():
                         for sig, values in series.items():
                             path = entity(self.diagram, part, axis, panel, sig)
                             if not self.named:
-                                _, unit, names = PANELS[kind_of(panel)]
-                                self.rec.log(path, rr.SeriesLines(
-                                    names=[f"{axis} {names[sig]} [{unit}]"]), static=True)
+                                self.rec.log(path, series_lines(axis, panel, sig),
+                                             static=True)
                             self.rec.send_columns(path, indexes=index,
                                                   columns=rr.Scalars.columns(
                                                       scalars=np.ascontiguousarray(values)))
@@ -239,7 +289,7 @@ def fdi_sink(plan, path: str | None = None, url: str | None = None, scenarios=No
     tab with every logged signal (one view per block and unit)."""
     import rerun.blueprint as rrb
 
-    from acsflow.runtime.streaming import scenario_parts, signal_views
+    from acsflow.runtime.streaming import blueprint, scenario_parts, signal_views
 
     name = plan.diagram.name
     logged = {s.key: s for s in plan.logged}
@@ -248,10 +298,15 @@ def fdi_sink(plan, path: str | None = None, url: str | None = None, scenarios=No
     parts = scenario_parts(scenarios, plan.batch)
     panels = {axis: ["attitude", "fdi/residual", "fdi/faults"] for axis in axes}
     labels = {"fdi": "detector"}
-    tabs = [grid(name, part, panels, labels) for part in parts]
-    tabs.append(rrb.Grid(*signal_views(name, list(logged), {k: s.unit for k, s in
-                                                            logged.items()}, parts),
-                         name="logged signals"))
-    return _fdi_sink_class()(name, path=path, url=url,
-                             blueprint=rrb.Blueprint(rrb.Tabs(*tabs), collapse_panels=True),
-                             scenarios=scenarios, keys=keys, axes=axes)
+    units = {k: s.unit for k, s in logged.items()}
+
+    def layout(ranges: dict):   # ranges[(part, axis)]: the residual views' value range
+        tabs = [grid(name, part, panels, labels,
+                     {(a, "fdi/residual"): r for (p, a), r in ranges.items() if p == part})
+                for part in parts]
+        tabs.append(rrb.Grid(*signal_views(name, list(logged), units, parts),
+                             name="logged signals"))
+        return blueprint(rrb.Tabs(*tabs))
+
+    return _fdi_sink_class()(name, path=path, url=url, scenarios=scenarios, keys=keys,
+                             axes=axes, layout=layout)

@@ -2,7 +2,8 @@
 
 The band of a healthy wheel is a few µN·m wide, a fault's residual 100-10,000 µN·m: the
 residual is drawn in µN·m on a symmetric-log scale, linear within ±``linthresh`` (the power
-of ten above 4x the settled band's half-width [R]) and logarithmic beyond, with ticks only
+of ten above 4x the band's half-width, recording.linthresh) and logarithmic beyond, over
+the recordings' range (recording.residual_range), with ticks only
 at 0 and ±10^k from ``linthresh`` up, labelled as plain numbers (no ``10^-6`` stacked
 over ``0``). The band, the fault flag (shaded) and the applied fault (a bar at the bottom)
 sit on the same axes.
@@ -12,13 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from acsflow.fdi.reports.recording import MICRO
-
-
-def linthresh(upper: np.ndarray, lower: np.ndarray) -> float:
-    """The linear half-range [µN·m]: a power of ten, at least 4x the median half-width."""
-    half = float(np.median(0.5 * (upper - lower))) * MICRO
-    return float(10.0 ** np.ceil(np.log10(max(4.0 * half, 1e-3))))
+from acsflow.fdi.reports.recording import MICRO, linthresh, residual_range
 
 
 def symlog_ticks(lin: float, top: float) -> list[float]:
@@ -45,9 +40,8 @@ def draw(ax, t_min, view, b: int, applied, label: str) -> None:
     if np.any(applied):
         ax.fill_between(t_min, 0, 0.06, where=applied, transform=ax.get_xaxis_transform(),
                         color="k", alpha=0.5, label="fault applied")
-    lin = linthresh(view.upper[b], view.lower[b])
-    settled = 0.5 * (up - lo) < lin   # the band right after a setpoint change is clipped
-    top = 1.5 * float(np.max(np.abs(filt[settled]), initial=lin)) + 2 * lin
+    lin = linthresh(up, lo)
+    top = residual_range(filt, up, lo)[1]
     ax.set_yscale("symlog", linthresh=lin, linscale=0.6)
     ax.set_ylim(-top, top)
     ax.yaxis.set_major_locator(FixedLocator(symlog_ticks(lin, top)))
