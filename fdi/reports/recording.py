@@ -95,14 +95,14 @@ def grid(name: str, run: str | None, panels: dict[str, list[str]], labels: dict[
     return rrb.Grid(*views, grid_columns=len(axes), name=run or name)
 
 
-def series_lines(axis: str, panel: str, signal: str, label: str = ""):
-    """The static name (with axis, detector and unit) and colour of one series."""
+def series_lines(axis: str, panel: str, signal: str):
+    """The static name (axis, quantity, unit: ``yaw filtered residual [µN·m]``) and colour
+    of one series."""
     import rerun as rr
 
     _, unit, names = PANELS[kind_of(panel)]
-    name = " ".join(p for p in (axis, label, names[signal]) if p)
-    return rr.SeriesLines(names=[f"{name} [{unit}]"], colors=[COLORS.get(signal,
-                                                                          (31, 119, 180))])
+    return rr.SeriesLines(names=[f"{axis} {names[signal]} [{unit}]"],
+                          colors=[COLORS.get(signal, (31, 119, 180))])
 
 
 def detector_panels(det: str, filtered, upper, lower, flag, applied) -> dict[str, dict]:
@@ -145,12 +145,11 @@ def write(path: str, name: str, time_s: np.ndarray, runs: dict[str, dict[str, di
     sink = RerunSink(name, path=path, blueprint=blueprint(rrb.Tabs(*tabs)))
     try:
         sink.write(results, len(results.time))
-        for key in signals:   # names with axis, detector and unit; colours
+        for key in signals:   # names with axis and unit (the view names the detector)
             run, axis, rest = key.split("/", 2)
             panel, _, sig = rest.rpartition(".")
-            det = panel.rpartition("/")[0]
-            sink.rec.log(entity(name, run, axis, panel, sig),
-                         series_lines(axis, panel, sig, labels.get(det, det)), static=True)
+            sink.rec.log(entity(name, run, axis, panel, sig), series_lines(axis, panel, sig),
+                         static=True)
     finally:
         sink.close(results)
 

@@ -61,7 +61,7 @@ def test_written_recording_is_a_grid_per_run_with_whole_run_views(tmp_path):
     assert res[-1, 0] == 100.0   # µN·m
     names = read_series_names(path)
     assert names["/study/run1/roll/physics_cusum/residual/upper"] == [
-        "roll physics CUSUM upper threshold [µN·m]"]
+        "roll upper threshold [µN·m]"]
     assert names["/study/run1/roll/attitude/angle"] == ["roll attitude [deg]"]
 
 
