@@ -61,6 +61,8 @@ def linthresh(upper, lower) -> float:
     half = float(np.median(0.5 * (np.asarray(upper) - np.asarray(lower))))
     return float(10.0 ** np.ceil(np.log10(max(4.0 * half, 1e-3))))
 NOMINAL = {"v_bus": 8.0, "i_max": 1.0}  # V, A: below them a fault is applied
+FLAG_RANGE = (-0.1, 1.1)
+"""The value range of the fault views (0/1 series)."""
 
 
 def kind_of(panel: str) -> str:
@@ -82,15 +84,18 @@ def entity(name: str, run: str | None, axis: str, panel: str, signal: str = "") 
 def grid(name: str, run: str | None, panels: dict[str, list[str]], labels: dict[str, str],
          ranges: dict | None = None):
     """The views of one run: a column per axis (``panels``: axis -> its panels, in row
-    order), a row per panel; ``ranges[(axis, panel)]``: a view's value range."""
+    order), a row per panel; ``ranges[(axis, panel)]``: a view's value range (the fault
+    views: FLAG_RANGE)."""
     import rerun.blueprint as rrb
 
     from acsflow.runtime.streaming import time_series_view
 
     axes = list(panels)
     rows = list(dict.fromkeys(p for ps in panels.values() for p in ps))
+    fixed = {**{(a, p): FLAG_RANGE for a in axes for p in rows if kind_of(p) == "faults"},
+             **(ranges or {})}
     views = [time_series_view(entity(name, run, axis, panel), title(axis, panel, labels),
-                              y_range=(ranges or {}).get((axis, panel)))
+                              y_range=fixed.get((axis, panel)))
              for panel in rows for axis in axes]
     return rrb.Grid(*views, grid_columns=len(axes), name=run or name)
 

@@ -53,7 +53,8 @@ def test_written_recording_is_a_grid_per_run_with_whole_run_views(tmp_path):
         # band is not what scales the view
         for v in views[3:6]:
             assert v["y_range"] == (-170.0, 170.0)
-        assert all("y_range" not in v for v in views[:3] + views[6:])
+        assert all("y_range" not in v for v in views[:3])
+        assert all(v["y_range"] == rec.FLAG_RANGE for v in views[6:])
     series = read_rrd(path)
     tt, declared = series["/study/run2/yaw/physics_cusum/faults/declared"]
     assert tt[declared[:, 0] > 0].tolist() == [151.0 * 60.0]
