@@ -155,3 +155,25 @@ def test_declared_reads_one_axis_and_three_axis_results(tmp_path, capsys, monkey
         lines[name] = [ln for ln in capsys.readouterr().out.splitlines() if "declared at" in ln]
     assert lines["axis"] == ["yaw: declared at 30.0 min (excursion from 10.0 min, large)"]
     assert lines["acs"] == ["yaw: declared at 30.0 min (excursion from 10.0 min, large)"]
+
+
+def test_the_physics_detectors_by_name_default_to_their_committed_curves():
+    """``--detector physics|physics_cusum|atdnn_envelope``: the committed envelope-designed
+    curves, read as they are (nothing simulated); the others are designed (not here)."""
+    from acsflow.fdi.decision.thresholds import Thresholds
+    from acsflow.fdi.studies import one_axis
+    from acsflow.fdi_commands.threeaxis import detector_name
+
+    want = {"physics": "physics_thresholds.npz",
+            "physics_cusum": "physics_cusum_thresholds.npz",
+            "atdnn_envelope": "pitch_envelope_thresholds.npz"}
+    for name, file in want.items():
+        assert detector_name(name) == name
+        th, path = one_axis.detector_curves(Detector(name), "pitch")
+        assert path == os.path.join(MODELS_DIR, file)
+        assert th.window == Thresholds.load(path).window
+        assert Detector(name).model_of("pitch").startswith(MODELS_DIR)
+    th, path = one_axis.detector_curves(Detector("physics_cusum&physics"), "yaw")
+    assert path == (os.path.join(MODELS_DIR, "physics_cusum_thresholds.npz"),
+                    os.path.join(MODELS_DIR, "physics_thresholds.npz"))
+    assert Detector("atdnn").committed_curves("yaw") is None
