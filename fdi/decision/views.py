@@ -69,16 +69,28 @@ def views(sw, prefix: str = "fdi.") -> dict[str, AxisView]:
     return {axis: view(sw, prefix, i) for i, axis in enumerate(AXES)}
 
 
+def run_views(sw, axis: str = "yaw") -> dict[str, AxisView]:
+    """The detectors of any run: the three wheels of diagrams/fdi/acs.yaml (``fdi.*``) or
+    the one of diagrams/fdi/axis.yaml (``detect.*``, named ``axis``); KeyError naming the
+    signals it looked for."""
+    if all(k in sw.signals for k in signals("fdi.")):
+        return views(sw, "fdi.")
+    if all(k in sw.signals for k in signals("detect.")):
+        return {axis: view(sw, "detect.")}
+    raise KeyError(f"no detector signals (fdi.{{{','.join(DETECT)}}} of diagrams/fdi/acs.yaml, "
+                   "or detect.* of diagrams/fdi/axis.yaml)")
+
+
 def signals(prefix: str = "detect.") -> tuple[str, ...]:
     """The logged signals :func:`view` reads."""
     return tuple(prefix + k for k in DETECT)
 
 
 def run_declarations(results) -> list[list[dict]]:
-    """Per scenario of a three-axis run with detectors, every declaration (axis, time,
+    """Per scenario of a run with detectors (three-axis or one-axis), every declaration (axis, time,
     excursion start, magnitude class) by time: what ``acsflow run --out`` keeps in its
     metadata (``fdi_declarations``)."""
     from acsflow.fdi.decision.scoring import declarations
 
-    decided = views(Sweep.of_results(results))
-    return [declarations(decided, b) for b in range(decided[AXES[0]].flag.shape[0])]
+    decided = run_views(Sweep.of_results(results))
+    return [declarations(decided, b) for b in range(next(iter(decided.values())).flag.shape[0])]
