@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import os
 
-from acsflow.fdi.observers.detectors import DETECTORS, GRU_DIR, Detector, known
+from acsflow.fdi.observers.detectors import DETECTORS, GRU_DIR, MODELS_DIR, Detector, known
 from acsflow.fdi.plant import AXES
 
 
@@ -164,7 +164,8 @@ def add_campaign_commands(sub) -> None:
                    help=f"comma-separated: {', '.join(DETECTORS)}, or A&B (each with its "
                         "default curves: committed for physics, physics_cusum, "
                         "atdnn_envelope, else designed on the one-axis runs)")
-    p.add_argument("--models", default="models", help="folder with the ATDNN models")
+    p.add_argument("--models", default=MODELS_DIR,
+                   help="folder with the ATDNN models (default: the package's models/)")
     p.add_argument("--out", default=os.path.join("out", "fdi"), help="output folder")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.add_argument("--envelope", action="store_true",

@@ -23,12 +23,12 @@ def observer(args):
     its trained file from models/, or ``--model``), else by ``--model``: a trained file
     (its generator by its name, detectors.of_file), 'baseline' or 'linear'."""
     from acsflow.cli import CLIError
-    from acsflow.fdi.observers.detectors import Detector, of_file
+    from acsflow.fdi.observers.detectors import MODELS_DIR, Detector, of_file
 
     if args.detector:
         det = Detector(args.detector, model=args.model)
     else:
-        path = args.model or os.path.join("models", f"{args.axis}.npz")
+        path = args.model or os.path.join(MODELS_DIR, f"{args.axis}.npz")
         if path in ("baseline", "linear"):
             return Detector(path)
         det = Detector(of_file(path), model=path)
