@@ -4,6 +4,7 @@
     d = af.load("diagrams/axis.yaml").set(log_s=1.0).grid(setpoint_deg=[2.5, 5])
     r = d.simulate(duration=60)          # acsflow.runtime.labelled.Result
     r["body.angle"], r.units, r.manifest, r.to_xarray(), r.plot("body.angle", out="a.png")
+    r = af.replay("diagrams/fdi/detectors/linear.yaml", {"clipped": u, "torque": tau, ...})
 
 A thin layer over the runtime the CLI uses (loader, graph, backends, manifest) with the
 same override keys as ``--set`` (``name``, ``sub.name``, ``path/block.param``,
@@ -19,7 +20,7 @@ from typing import Any
 
 from acsflow.runtime.labelled import Result
 
-__all__ = ["Diagram", "Result", "load", "open_result"]
+__all__ = ["Diagram", "Result", "load", "open_result", "replay"]
 
 
 def _merged(old: dict, new: dict | None, kw: dict) -> dict:
@@ -100,3 +101,22 @@ def load(path: str, blocks=()) -> Diagram:
 def open_result(path: str) -> Result:
     """A result file written by ``acsflow run --out`` or ``Result.save``."""
     return Result.load(path)
+
+
+def replay(diagram, inputs: dict, period: float | None = None, dt: float | None = None,
+           sets: dict | None = None, batch: dict | None = None, log=(),
+           backend: str = "compiled", progress: bool = False) -> Result:
+    """A subsystem diagram file (a path, or a :class:`Diagram` whose ``set`` values and
+    block modules apply) run on recorded signals: ``inputs[port]`` (T, B) or (T, B, n)
+    samples every ``period`` s, one FromRecords per inport, at the file's own step
+    (runtime/replay.py has the details). ``sets``/``batch``: the subsystem's parameters,
+    for all / per scenario; ``log``: signals inside it. Keys: its outports' names."""
+    from acsflow.registry import with_blocks
+    from acsflow.runtime.replay import replay as run_replay
+
+    base = diagram if isinstance(diagram, Diagram) else load(str(diagram))
+    if base.batches or base.grids:
+        raise ValueError("replay: the scenarios are the records' columns: give batch=, "
+                         "not Diagram.batch/grid")
+    return Result.of(run_replay(base.path, inputs, with_blocks(base.blocks), period, dt,
+                                {**base.sets, **(sets or {})}, batch, log, backend, progress))

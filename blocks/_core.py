@@ -283,6 +283,12 @@ class Block:
         return None
 
     @classmethod
+    def check_run(cls, values: dict[str, Any], duration_s: float) -> str | None:
+        """A complaint about these (unbatched) parameter values for a run of ``duration_s``
+        seconds, or None (FromRecords: enough recorded rows). Checked before the run."""
+        return None
+
+    @classmethod
     def feedthrough_for(cls, values: dict[str, Any]) -> dict[str, tuple[str, ...]]:
         """The inputs each output reads directly, for resolved unbatched parameter values.
 

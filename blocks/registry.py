@@ -16,6 +16,7 @@ from acsflow.blocks import (
     environment,
     math,
     momentum,
+    playback,
     routing,
     sequential,
     sinks,
@@ -25,7 +26,7 @@ from acsflow.blocks import (
 from acsflow.blocks._core import Block
 
 FAMILIES = (sources, math, continuous, discrete, routing, sinks, wheel, body, control, environment,
-            detection, sequential, momentum)
+            detection, sequential, momentum, playback)
 
 
 def build_registry(*families) -> dict[str, type[Block]]:

@@ -305,6 +305,10 @@ def resolve(diagram: FlatDiagram) -> Plan:
                        f"of dt = {dt:g} s")
         else:
             log_every = k
+    for path, node in diagram.nodes.items():
+        problem = node.block.check_run(node.params[0], n_steps * dt)
+        if problem:
+            errors.add(node.where, problem)
     logged = []
     for key, ref in diagram.log.signals:
         n = built[index[ref.path]]
