@@ -61,6 +61,8 @@ class CusumDecision(Block):
     onset_min : out, float64 scalar, min (estimated onset; -1 when none)
     shift : out, float64 scalar, 1 (estimated shift in half-widths, signed; 0 when none)
     severity : out, float64 scalar, 1 (0 none, 1 small, 2 medium, 3 large)
+    statistic : out, float64 scalar, 1 (max(g⁺, g⁻) after this sample, half-widths: what
+        h is designed on)
 
     State
     -----
@@ -97,6 +99,7 @@ class CusumDecision(Block):
         Out("onset_min", unit="min"),
         Out("shift", unit="1"),
         Out("severity", unit="1"),
+        Out("statistic", unit="1"),
     )
     params = (
         Param("k", 0.5, unit="1", low=0.0, doc="drift, band half-widths"),
@@ -143,7 +146,7 @@ class CusumDecision(Block):
         shift = ops.where(declared, ops.where(up, size, -size), 0.0)
         cls = severity_class(ops.where(size < 0.0, -size, size) * half * p.scale, p.medium_at,
                              p.large_at)
-        return flag, onset, shift, ops.where(declared, cls, 0.0)
+        return flag, onset, shift, ops.where(declared, cls, 0.0), g
 
 
 BLOCKS = (CusumDecision,)

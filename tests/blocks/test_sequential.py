@@ -40,6 +40,15 @@ def test_constant_shift_alarms_after_ceil_h_over_excess_samples():
     assert outs[first]["onset_min"] == pytest.approx(10 * PERIOD / 60.0)
     assert outs[first]["shift"] == pytest.approx(k + d)
     assert all(o["flag"] == 0.0 and o["onset_min"] == -1.0 for o in outs[:first])
+    # the statistic: (n + 1)·d after the (n + 1)-th sample of the shift, capped at 1.5 h
+    stats = [o["statistic"] for o in outs]
+    assert stats[:10] == [0.0] * 10
+    np.testing.assert_allclose(stats[10:], np.minimum(d * np.arange(1, 11), 1.5 * hh))
+
+
+def test_statistic_is_the_larger_side():
+    outs = run(BlockHarness(CusumDecision, k=0.5, h=100.0), [-2.0] * 3 + [1.0])
+    np.testing.assert_allclose([o["statistic"] for o in outs], [1.5, 3.0, 4.5, 3.0])  # g⁻ = 4.5 - 1 - k
 
 
 CLASSES = {"medium_at": 6e-6, "large_at": 2e-5}
