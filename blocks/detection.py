@@ -94,36 +94,6 @@ def decide_records(outside: np.ndarray, time_s: np.ndarray, persist_min: float) 
     return flag
 
 
-def moving_average_records(u: np.ndarray, window: int) -> np.ndarray:
-    """MovingAverage (start_s = 0) on whole records, time on the last axis: the mean of
-    the last ``window`` samples, of those seen so far at the start. For studies that
-    post-process logged telemetry without the block in the loop (fdi/envelope_*.py);
-    tests/blocks/test_detection.py checks it against the block."""
-    u = np.asarray(u, dtype=np.float64)
-    c = np.cumsum(u, axis=-1)
-    out = np.empty_like(u)
-    n = u.shape[-1]
-    head = min(window, n)
-    out[..., :head] = c[..., :head] / np.arange(1, head + 1)
-    if n > window:
-        out[..., window:] = (c[..., window:] - c[..., :-window]) / window
-    return out
-
-
-def since_change_records(setpoint: np.ndarray, sample_s: float) -> np.ndarray:
-    """ThresholdComparator's ``since_min`` (start_s = 0) on setpoint records (B, T) whose
-    first sample is at t = 0: minutes since the last change between samples (from the
-    first sample before any). The record form of the block's clock, like
-    :func:`moving_average_records`."""
-    setpoint = np.atleast_2d(setpoint)
-    b, n = setpoint.shape
-    k = np.arange(n)
-    changed = np.zeros((b, n), dtype=bool)
-    changed[:, 1:] = setpoint[:, 1:] != setpoint[:, :-1]
-    last = np.maximum.accumulate(np.where(changed, k, 0), axis=1)
-    return (k - last) * sample_s / 60.0
-
-
 def read_threshold_file(path: str) -> tuple[dict, dict]:
     """(arrays, metadata) of a threshold-curve file: ``times_min``, ``mean``, ``std``
     (float64, equal lengths) and the scalar settings; ValueError (one line) when the file

@@ -221,37 +221,6 @@ PhysicsWheelObserver.files = (FileParam("model", read_model, doc="correction mod
 BLOCKS = (PhysicsWheelObserver,)
 
 
-# ----- the same arithmetic on whole records (B, T), for the studies -----
-def residual_records(command, torque, speed, temperature_c, c_tau=(0.0, 0.0), c_u=(0.0, 0.0),
-                     temperature_known=True, temperature_range_c=(0.0, 40.0),
-                     tau_c=None, viscous_factor=None, kt=None, gd=None,
-                     zero_speed=0.2) -> np.ndarray:
-    """(B, T) residual of PhysicsWheelObserver from 6-s records: ``command`` the clipped
-    6-s command [V], ``torque`` [N·m], ``speed`` sampled [rad/s], ``temperature_c`` (B,);
-    the wheel constants default to the wheel blocks' (TRIM_PARAMS)."""
-    wheel = {q.name: q.default for q in TRIM_PARAMS}
-    tau_c = wheel["tau_c"] if tau_c is None else tau_c
-    viscous_factor = wheel["viscous_factor"] if viscous_factor is None else viscous_factor
-    kt = wheel["kt"] if kt is None else kt
-    gd = wheel["gd"] if gd is None else gd
-    command, torque, speed = (np.asarray(a, float) for a in (command, torque, speed))
-    temps = np.broadcast_to(np.asarray(temperature_c, float), command.shape[:1])[:, None]
-    speed_a = np.concatenate([speed[:, :1], speed[:, :-1]], axis=1)
-    dtau = np.diff(torque, axis=1, prepend=torque[:, :1])
-    du = np.diff(command, axis=1, prepend=command[:, :1])
-    lag = lambda a: np.concatenate([np.zeros_like(a[:, :1]), a[:, :-1]], axis=1)  # noqa: E731
-    corr = c_tau[0] * dtau + c_tau[1] * lag(dtau) + c_u[0] * du + c_u[1] * lag(du)
-
-    def at(temp):
-        return law_residual(command, torque, speed_a, speed, temp, tau_c, viscous_factor, kt,
-                            gd, zero_speed) - corr
-
-    if temperature_known:
-        return at(temps)
-    lo, hi = at(temperature_range_c[0]), at(temperature_range_c[1])
-    return np.where(lo * hi <= 0.0, 0.0, np.where(np.abs(lo) < np.abs(hi), lo, hi))
-
-
 def features(command, torque) -> np.ndarray:
     """(B, T, 4) regressors of the correction: Δτ[k], Δτ[k−1], Δū[k], Δū[k−1]."""
     dtau = np.diff(torque, axis=1, prepend=torque[:, :1])

@@ -16,7 +16,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from acsflow.blocks.detection import since_change_records
 from acsflow.fdi.plant import AXES
 
 LOST_DEG, EPISODE_GAP_MIN = 10.0, 5.0
@@ -107,13 +106,23 @@ class Summary:
         return out
 
 
+def minutes_since_change(setpoint: np.ndarray, sample_s: float) -> np.ndarray:
+    """Minutes (B, T) since the setpoint (B, T) last changed between samples, from the first
+    sample before any: the attitude spec's clock (its 30 min after a change excepted)."""
+    setpoint = np.atleast_2d(setpoint)
+    k = np.arange(setpoint.shape[1])
+    changed = np.zeros(setpoint.shape, dtype=bool)
+    changed[:, 1:] = setpoint[:, 1:] != setpoint[:, :-1]
+    return (k - np.maximum.accumulate(np.where(changed, k, 0), axis=1)) * sample_s / 60.0
+
+
 def summarise(time_min: np.ndarray, angle: np.ndarray, setpoint: np.ndarray,
               faults: list[dict]) -> Summary:
     """The attitude of one scenario: ``angle``, ``setpoint`` (T, 3) rad; ``faults`` rows
     with axis, kind, value, onset_min, removal_min (fdi.studies.three_axis.truth)."""
     err = np.abs(error_deg(angle, setpoint))
     sample_s = (time_min[1] - time_min[0]) * 60.0
-    stepping = since_change_records(np.asarray(setpoint).T, sample_s).T < STEP_MIN
+    stepping = minutes_since_change(np.asarray(setpoint).T, sample_s).T < STEP_MIN
     lost = {a: stretches(time_min, err[:, i] > LOST_DEG, EPISODE_GAP_MIN)
             for i, a in enumerate(AXES)}
     hold = max(int(round(HOLD_MIN / (time_min[1] - time_min[0]))), 1)

@@ -1,18 +1,20 @@
-"""The envelope campaign's diagram: the three-axis plant once, every detector x rule beside it.
+"""The envelope campaign's plant diagram and its chains: the three-axis plant once, every
+detector x rule replayed on its telemetry.
 
 :data:`CHAINS` is the one list of what the campaign scores: a name, the detector file
 (diagrams/fdi/detectors/), the trained file and the threshold curves per axis (``{axis}``
-is substituted; paths relative to diagrams/fdi/). Each chain is one detector subsystem
-per wheel (``<name>_<axis>``, '@' -> '_') reading that axis of the same acs.yaml outputs
-(split once), so the plant is simulated once per scenario and the diagram stays small
-enough to compile (the fused numba loop grows with the blocks). Adding a detector is one
-line here, then ``python -m acsflow.fdi.studies.campaign_diagram`` rewrites
+is substituted; paths relative to diagrams/fdi/), the rule. diagrams/fdi/campaign.yaml is
+the coupled ACS (acs.yaml) logging the 6-s telemetry the detectors read (ACS_SIGNALS); every
+chain runs on each wheel's telemetry by replay (fdi/studies/replays.py), so the plant is
+simulated once per scenario and compiled once, whatever the chains. Adding a detector is
+one line here; ``python -m acsflow.fdi.studies.campaign_diagram`` rewrites
 diagrams/fdi/campaign.yaml (tests/fdi/test_envelope_campaign.py checks the file is this
 module's text).
 
 ``@env`` chains are rivals decided with curves designed on the envelope's design runs
-(fdi/studies/envelope_scores.envelope_curves; ``_cusum``: the CUSUM designed the same way,
-envelope_scores.envelope_cusum).
+(fdi/studies/envelope_scores.envelope_curves); a CUSUM chain whose detector file has the
+20-min rule (``_cusum`` of a rival: the CUSUM designed the same way,
+envelope_scores.envelope_cusum) decides the detector's residual with decision_cusum.yaml.
 """
 
 from __future__ import annotations
@@ -37,7 +39,6 @@ class Chain(NamedTuple):
     curves: str
     rule: str = "rule"
     env_of: str | None = None
-    loop: bool = False
 
 
 M = "../../models/"  # relative to diagrams/fdi/campaign.yaml
@@ -45,10 +46,9 @@ CHAINS = (
     Chain("atdnn", "detectors/atdnn.yaml", M + "{axis}.npz", M + "{axis}_thresholds.npz"),
     Chain("linear", "detectors/linear.yaml", "none", M + "{axis}_linear_thresholds.npz"),
     Chain("baseline", "detectors/baseline.yaml", "none", M + "{axis}_baseline_thresholds.npz"),
-    Chain("physics", "detectors/physics.yaml", M + "physics.npz", M + "physics_thresholds.npz",
-          loop=True),
+    Chain("physics", "detectors/physics.yaml", M + "physics.npz", M + "physics_thresholds.npz"),
     Chain("physics_cusum", "detectors/physics_cusum.yaml", M + "physics.npz",
-          M + "physics_cusum_thresholds.npz", "cusum", loop=True),
+          M + "physics_cusum_thresholds.npz", "cusum"),
     Chain("atdnn@env", "detectors/atdnn.yaml", M + "{axis}.npz", M + "{axis}_thresholds.npz",
           env_of="atdnn"),
     Chain("linear@env", "detectors/linear.yaml", "none", M + "{axis}_linear_thresholds.npz",
@@ -63,75 +63,43 @@ CHAINS = (
     Chain("atdnn_envelope_cusum", "detectors/atdnn_envelope.yaml", M + "{axis}_envelope.npz",
           "", "cusum", env_of="atdnn_envelope"),
 )
-"""Every detector x rule of the campaign, in the order of its tables. ``loop``: a block of
-the diagram (its decision block's flag, onset and severity logged); else decided offline on
-the logged telemetry with the blocks' record forms (fdi/studies/envelope_scores.py), because
-numba's compile of the fused loop grows faster than linearly with the blocks: with all
-eight chains in the loop (183 blocks, 184 kB of generated source) it had not finished
-after 10 min of CPU (measured), the plant with two chains compiles like patterns/F1.yaml."""
-LOOP = tuple(c for c in CHAINS if c.loop)
-OFFLINE = tuple(c for c in CHAINS if not c.loop)
+"""Every detector x rule of the campaign, in the order of its tables (each by replay of the
+plant's telemetry: with all of them in one diagram, 183 blocks, numba's compile of the
+fused loop had not finished after 10 min of CPU, measured)."""
 
-CHAIN_SIGNALS = ("flag", "onset_min", "severity", "filtered", "upper", "lower")
-"""What each chain logs per wheel (scalars)."""
 ACS_SIGNALS = ("angle", "setpoint", "wheel_speed", "wheel_current", "v_bus", "i_max",
                "command_avg", "clipped_avg", "torque_avg")
 """What the plant logs: attitude (compensable or not), what tells when a fault acts, and
-what the offline chains read."""
+the telemetry the chains read."""
 INPUTS = (("command_avg", "command"), ("clipped_avg", "clipped"), ("torque_avg", "torque"),
           ("wheel_speed", "speed"), ("setpoint", "setpoint"))
 """acs.yaml outport -> detector inport."""
-SPLIT = dict(zip(AXES, "xyz", strict=True))
-"""Demux outport of each axis."""
-
-
-def block(chain: Chain, axis: str) -> str:
-    """The detector subsystem of ``chain`` on ``axis``'s wheel."""
-    return f"{chain.name.replace('@', '_')}_{axis}"
 
 
 def signals() -> tuple[str, ...]:
     """Every logged signal of the diagram."""
-    return tuple(f"acs.{s}" for s in ACS_SIGNALS) + tuple(
-        f"{block(c, a)}.{s}" for c in LOOP for a in AXES for s in CHAIN_SIGNALS)
+    return tuple(f"acs.{s}" for s in ACS_SIGNALS)
 
 
 def text() -> str:
     """diagrams/fdi/campaign.yaml as this module writes it."""
     temps = ", ".join(f"{a}_temperature_c: ${a}_temperature_c" for a in AXES)
     lines = [
-        "# GENERATED by `python -m acsflow.fdi.studies.campaign_diagram` from its CHAINS: edit",
-        "# there. The envelope campaign (issue #15, docs/envelope.md): the coupled three-axis ACS",
-        "# (../acs.yaml) once, and every detector x decision rule on every wheel",
-        "# (detectors/*.yaml, as in acs.yaml here) reading the same telemetry: one run scores",
-        "# them all. Schedules, disturbances, faults: acs.* parameters",
-        "# (fdi/scenarios/envelope_campaign.py).",
+        "# GENERATED by `python -m acsflow.fdi.studies.campaign_diagram`: edit there. The",
+        "# envelope campaign (issue #15, docs/envelope.md): the coupled three-axis ACS",
+        "# (../acs.yaml) logging the 6-s telemetry of every wheel; every detector x decision",
+        "# rule (fdi/studies/campaign_diagram.py CHAINS) runs on it by replay. Schedules,",
+        "# disturbances, faults: acs.* parameters (fdi/scenarios/envelope_campaign.py).",
         "schema: 1",
         "diagram: campaign",
-        "description: three-axis ACS with every detector x rule on every wheel",
+        "description: three-axis ACS logging the telemetry the detectors read",
         "parameters:",
-        *[f"  {a}_temperature_c: 23.0   # bearing temperature, degC (wheel and detectors)"
-          for a in AXES],
-        "  sample_s: 6.0               # FDI sample period, s",
+        *[f"  {a}_temperature_c: 23.0   # bearing temperature, degC" for a in AXES],
         "blocks:",
         f"  acs: {{type: ../acs.yaml, params: {{{temps}}}}}",
-        *[f"  {src}_split: {{type: Demux}}" for src, _ in INPUTS],
+        "simulation: {dt: 0.01, duration: 180000.0, integrator: rk4, seed: 1}   # 3000 min",
+        "log:", "  every: 6.0", "  signals:",
     ]
-    for c in LOOP:
-        lines.append(f"  # {c.name} ({c.rule})")
-        for a in AXES:
-            curves = c.curves.format(axis=a)
-            lines.append(f"  {block(c, a)}: {{type: {c.detector}, params: {{model: "
-                         f"{c.model.format(axis=a)}, curves: {curves},")
-            lines.append(f"    temperature_c: ${a}_temperature_c, sample_s: $sample_s, "
-                         "start_s: $sample_s}}")
-    lines.append("connections:")
-    lines += [f"  - acs.{src} -> {src}_split.u" for src, _ in INPUTS]
-    for c in LOOP:
-        for a in AXES:
-            lines += [f"  - {src}_split.{SPLIT[a]} -> {block(c, a)}.{dst}" for src, dst in INPUTS]
-    lines += ["simulation: {dt: 0.01, duration: 180000.0, integrator: rk4, seed: 1}   # 3000 min",
-              "log:", "  every: 6.0", "  signals:"]
     lines += [f"    - {s}" for s in signals()]
     return "\n".join(lines) + "\n"
 

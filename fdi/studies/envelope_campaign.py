@@ -1,11 +1,14 @@
 """The envelope campaign (issue #15): random three-axis envelope scenarios with overlapping
-faults, every detector x rule of diagrams/fdi/campaign.yaml decided in the loop, scored.
+faults, every detector x rule of fdi/studies/campaign_diagram.py's CHAINS, scored.
 
 Scenarios: fdi/scenarios/envelope_campaign.py. Runs: batches of ``batch`` scenarios of
-diagrams/fdi/campaign.yaml, each cached (fdi/scenarios/sweep.py, folder
-``$ACSFLOW_DATA/envelope_campaign``), so an interrupted campaign resumes at the next batch;
-each batch is reduced to a small :class:`BatchResult` (declarations per chain and what
-each fault did), cached beside it. Scores: fdi/studies/campaign_table.py.
+diagrams/fdi/campaign.yaml (the plant, logging every wheel's 6-s telemetry), each cached
+(fdi/scenarios/sweep.py, folder ``$ACSFLOW_DATA/envelope_campaign``), so an interrupted
+campaign resumes at the next batch; every chain runs on each wheel's telemetry by replay
+of its detector and decision diagrams (fdi/studies/replays.py: the blocks' own outputs,
+those of the chain in the loop); each batch is reduced to a small :class:`BatchResult`
+(declarations per chain and what each fault did), cached beside it. Scores:
+fdi/studies/campaign_table.py.
 """
 
 from __future__ import annotations
@@ -21,7 +24,7 @@ from acsflow.fdi.scenarios import envelope
 from acsflow.fdi.scenarios import envelope_campaign as ec
 from acsflow.fdi.scenarios.sweep import CACHE_DIR, simulate
 from acsflow.fdi.studies import campaign_diagram as cd
-from acsflow.fdi.studies.attitude import SPEC_DEG, error_deg
+from acsflow.fdi.studies.attitude import SPEC_DEG, error_deg, minutes_since_change
 
 RUN_DIR = os.path.join(CACHE_DIR, "envelope_campaign")
 SUSTAINED_SAMPLES = 10
@@ -87,97 +90,71 @@ def acting(sw, b: int, axis: int, onset_min: float, removal_min: float) -> np.nd
 
 def fates(sw, b: int, case: ec.Case) -> list[FaultFate]:
     """Every fault of ``case`` (scenario ``b`` of the batch ``sw``)."""
-    from acsflow.blocks.detection import since_change_records
-
     t = sw.time_min
     err = np.abs(error_deg(sw["acs.angle"][b], sw["acs.setpoint"][b]))
     out = []
     for f in case.faults:
         i = AXES.index(f.axis)
         on = acting(sw, b, i, f.onset_min, f.removal_min)
-        since = since_change_records(sw["acs.setpoint"][b, :, i][None], sw.sample_s)[0]
+        since = minutes_since_change(sw["acs.setpoint"][b, :, i][None], sw.sample_s)[0]
         held = (t >= f.onset_min) & (t < f.removal_min) & (since >= 30.0)
         out.append(FaultFate(float(t[np.argmax(on)]) if on.any() else float("nan"),
                              int(on.sum()), float(err[held, i].max()) if held.any() else 0.0))
     return out
 
 
-def declarations(sw, b: int, chain: cd.Chain) -> list[list]:
-    """Rising edges of ``chain``'s flags in scenario ``b``: [axis, time_min, onset_min,
-    class (views.SEVERITY) or None, torque deficit at the declaration, N·m]."""
+def declarations(out: dict, b: int, scale: float, time_min: np.ndarray) -> list[list]:
+    """Rising edges of a chain's flag in scenario ``b`` of its outputs ``out`` (B, T) on one
+    wheel: [time_min, onset_min, class (views.SEVERITY) or None, torque deficit at the
+    declaration, N·m (``scale``: N·m per residual unit)]."""
     from acsflow.blocks.detection import torque_deficit
     from acsflow.fdi.decision.views import SEVERITY
 
-    scale = 5.51e-3 if chain.detector.endswith("baseline.yaml") else 1.0  # the block's
-    out = []
-    for axis in AXES:
-        pre = cd.block(chain, axis) + "."
-        flag = sw[pre + "flag"][b] > 0.5
-        for k in np.flatnonzero(flag & ~np.concatenate([[False], flag[:-1]])):
-            d = torque_deficit(sw[pre + "filtered"][b, k], sw[pre + "upper"][b, k],
-                               sw[pre + "lower"][b, k], scale)
-            out.append([axis, float(sw.time_min[k]), float(sw[pre + "onset_min"][b, k]),
-                        SEVERITY.get(int(round(sw[pre + "severity"][b, k]))), float(d)])
-    return sorted(out, key=lambda d: d[1])
+    flag = out["flag"][b] > 0.5
+    rows = []
+    for k in np.flatnonzero(flag & ~np.concatenate([[False], flag[:-1]])):
+        d = torque_deficit(out["filtered"][b, k], out["upper"][b, k], out["lower"][b, k], scale)
+        rows.append([float(time_min[k]), float(out["onset_min"][b, k]),
+                     SEVERITY.get(int(round(out["severity"][b, k]))), float(d)])
+    return rows
 
 
-def offline_declarations(sw, chain: cd.Chain, temps: np.ndarray) -> list[list]:
-    """Declarations of an offline chain per scenario of ``sw`` (as :func:`declarations`),
-    from the logged 6-s telemetry with the blocks' record forms: the residual
-    (envelope_scores.residual_of), MovingAverage / ThresholdComparator
-    (physics_design.filtered_records, the curves) and PersistenceDecision
-    (Thresholds.flags) or CusumDecision (physics_design.cusum_statistic); the onset is
-    the excursion's start (rule) or NaN (CUSUM); the severity is severity_class of the
-    deficit at the declaration with decision.yaml's boundaries. ``temps`` (B, 3) degC."""
-    from acsflow.blocks.detection import severity_class, torque_deficit
-    from acsflow.fdi.decision.views import SEVERITY
+def chain_outputs(sw, chain: cd.Chain, axis: str, temps: np.ndarray) -> dict:
+    """Outputs (B, T) of ``chain`` on ``axis``'s wheel of every scenario of ``sw``, replayed
+    on its logged telemetry (fdi/studies/replays.py): the detector file with its trained
+    file and curves (``@env``: designed on the envelope runs, envelope_scores); a CUSUM
+    chain whose detector file has the 20-min rule decides the detector's residual with
+    decision_cusum.yaml (the curves and h designed like the physics detector's).
+    ``temps`` (B,) degC."""
     from acsflow.fdi.studies import envelope_scores as es
-    from acsflow.fdi.studies import physics_design as design
+    from acsflow.fdi.studies import replays
 
-    medium_at, large_at = severity_bounds()
-    base = chain.env_of or chain.name
-    name = base + "@env" if chain.env_of else base
-    scale = 5.51e-3 if base == "baseline" else 1.0
+    i = AXES.index(axis)
+    tele = {dst: sw[f"acs.{src}"][:, :, i] for src, dst in cd.INPUTS}
+    name = os.path.splitext(os.path.basename(chain.detector))[0]
+    base = os.path.dirname(cd.DIAGRAM)
+    model = os.path.normpath(os.path.join(base, chain.model.format(axis=axis))) \
+        if chain.model != "none" else None
+    if chain.rule == "cusum" and name != "physics_cusum":
+        th, h = es.envelope_cusum(chain.env_of, axis)
+        r = replays.detector(name, axis, tele, temps, model=model)["residual"]
+        return replays.decision(r, tele["setpoint"], replays.curves_file(th), cusum=True,
+                                sets={"k": es.CUSUM_PARAMS["k"], "h": h})
+    curves = replays.curves_file(es.envelope_curves(chain.env_of, axis)) if chain.env_of \
+        else os.path.normpath(os.path.join(base, chain.curves.format(axis=axis)))
+    return replays.detector(name, axis, tele, temps, curves=curves, model=model)
+
+
+def chain_declarations(sw, chain: cd.Chain, temps: np.ndarray) -> list[list]:
+    """Declarations of ``chain`` per scenario of ``sw``: [axis, time_min, onset_min, class
+    or None, torque deficit at the declaration, N·m], in time order. ``temps`` (B, 3)."""
+    scale = 5.51e-3 if chain.detector.endswith("baseline.yaml") else 1.0  # the block's
     out = [[] for _ in range(temps.shape[0])]
     for i, axis in enumerate(AXES):
-        get = {k: sw[f"acs.{k}"][:, :, i] for k in ("command_avg", "clipped_avg", "torque_avg",
-                                                   "wheel_speed", "setpoint")}
-        r = es.residual_of(base, axis, get["command_avg"], get["torque_avg"],
-                           get["wheel_speed"], temps[:, i], sw.sample_s, get["clipped_avg"])
-        sp = get["setpoint"]
-        if chain.rule == "rule":
-            th = es.thresholds(name, axis)
-            filtered, since = design.filtered_records(r, sp, th.window, sw.sample_s)
-            flags = th.flags(filtered, since, sw.time_s) > 0.5
-        else:
-            th, h = es.envelope_cusum(base, axis)
-            flags = design.cusum_statistic(r, sp, th, es.CUSUM_PARAMS["k"], h,
-                                           sample_s=sw.sample_s)[0] > 0.5
-            filtered, since = design.filtered_records(r, sp, th.window, sw.sample_s)
-        up = np.interp(since, th.times_min, th.upper)
-        lo = np.interp(since, th.times_min, th.lower)
-        outside = (filtered > up) | (filtered < lo)
-        deficit = torque_deficit(filtered, up, lo, scale)
-        for b in range(flags.shape[0]):
-            f = flags[b]
-            for k in np.flatnonzero(f & ~np.concatenate([[False], f[:-1]])):
-                j = k
-                while chain.rule == "rule" and j > 0 and outside[b, j - 1]:
-                    j -= 1
-                onset = float(sw.time_min[j]) if chain.rule == "rule" else float("nan")
-                cls = float(severity_class(deficit[b, k], medium_at, large_at))
-                out[b].append([axis, float(sw.time_min[k]), onset, SEVERITY[int(cls)],
-                               float(deficit[b, k])])
+        got = chain_outputs(sw, chain, axis, temps[:, i])
+        for b in range(temps.shape[0]):
+            out[b] += [[axis, *d] for d in declarations(got, b, scale, sw.time_min)]
     return [sorted(d, key=lambda d: d[1]) for d in out]
-
-
-def severity_bounds() -> tuple[float, float]:
-    """(medium_at, large_at) [N·m] of diagrams/fdi/decision.yaml, their one home."""
-    from acsflow.runtime.manifest import REPO
-    from acsflow.runtime.yamlfile import load_yaml
-
-    par = load_yaml(os.path.join(REPO, "diagrams", "fdi", "decision.yaml"))["parameters"]
-    return float(par["medium_at"]), float(par["large_at"])
 
 
 DEEP_RECURSION = 200_000
@@ -222,10 +199,8 @@ def run_batch(cases: list[ec.Case], label: str, progress: bool = True,
     duration = duration_min or cases[0].duration_min
     sw = deep(simulate, cd.DIAGRAM, over, 60.0 * duration,
               signals=cd.signals(), cache_dir=RUN_DIR, label=label, progress=progress)
-    declared = {c.name: [declarations(sw, b, c) for b in range(len(cases))] for c in cd.LOOP}
     temps = np.array([[s.temperature_c for s in c.axes] for c in cases])
-    for c in cd.OFFLINE:
-        declared[c.name] = offline_declarations(sw, c, temps)
+    declared = {c.name: chain_declarations(sw, c, temps) for c in cd.CHAINS}
     return BatchResult(declared, [fates(sw, b, c) for b, c in enumerate(cases)])
 
 

@@ -1,10 +1,8 @@
-"""One-axis envelope runs: simulate sampled scenarios, compute every detector's residual.
+"""One-axis envelope runs: simulate sampled scenarios, the plant once.
 
 :func:`simulate` runs scenarios (fdi/scenarios/envelope.py) of diagrams/fdi/envelope_axis.yaml
-as one
-batched, cached run (fdi/scenarios/sweep.py) and keeps the 6-s signals the detectors read. The
-residuals are computed offline from them, the same arithmetic as the detector blocks
-(tests/fdi/test_envelope_observer.py checks the physics detector in the loop against it).
+as one batched, cached run (fdi/scenarios/sweep.py) and keeps the 6-s signals the detectors
+read; the studies run every detector on them by replay (fdi/studies/replays.py).
 """
 
 from __future__ import annotations
@@ -26,13 +24,6 @@ def simulate(scenarios: list[Scenario], duration_min: float, label: str = "envel
     """Batched, cached simulation of ``scenarios`` (fdi/scenarios/sweep.py Sweep, 6-s samples)."""
     return sweep_simulate(DIAGRAM, batch_overrides(scenarios), duration_min * 60.0,
                           signals=signals, label=label, progress=progress, refresh=refresh)
-
-
-def interval_mean(speed: np.ndarray) -> np.ndarray:
-    """(u[k] + u[k-1])/2 along the last axis, u[0] at the first sample (IntervalMean)."""
-    out = np.array(speed, dtype=np.float64)
-    out[..., 1:] = 0.5 * (speed[..., 1:] + speed[..., :-1])
-    return out
 
 
 NEVER = {"vbus_faults": [[1e9, 1e9, 8.0]], "current_faults": [[1e9, 1e9, 1.0]]}

@@ -10,8 +10,10 @@ the thesis's narrow data). Run sets (fdi/scenarios/envelope.yaml, fdi/studies/en
 * ``thesis``: thesis conditions, every axis x the section 4.1 faults at t = 100 min;
 * ``faults``: 54 envelope runs of 1000 min, seed 3, one fault each at 200-600 min.
 
-``python -m acsflow.fdi.studies.envelope_scores`` prints every table; :func:`score` is the hook a
-campaign calls on any decision's flags.
+Every residual, filtered residual and flag is the blocks' own: the detector diagrams
+(diagrams/fdi/detectors/) and decision diagrams replayed on the runs' logged telemetry
+(fdi/studies/replays.py). ``python -m acsflow.fdi.studies.envelope_scores`` prints every
+table; :func:`score` is the hook a campaign calls on any decision's flags.
 """
 
 from __future__ import annotations
@@ -23,12 +25,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from acsflow.blocks.detection import moving_average_records, since_change_records
 from acsflow.fdi import plant
 from acsflow.fdi.decision.thresholds import Thresholds
-from acsflow.fdi.observers import physics
 from acsflow.fdi.scenarios import envelope
-from acsflow.fdi.studies import envelope_runs
+from acsflow.fdi.studies import envelope_runs, replays
 from acsflow.fdi.studies import physics_design as design
 from acsflow.runtime.manifest import REPO
 
@@ -68,75 +68,54 @@ def score(flag: np.ndarray, time_min: np.ndarray, onset_min: np.ndarray) -> Scor
 
 
 # ----- residuals and decisions of every detector -----
-def physics_model() -> dict:
-    return physics.read_model(os.path.join(MODELS, "physics.npz"))
+def telemetry(sw, rows=slice(None)) -> dict:
+    """The detector inputs (B, T) of an envelope sweep's ``rows``."""
+    return {"command": sw["command_avg.y"][rows], "clipped": sw["clipped_avg.y"][rows],
+            "torque": sw["torque_avg.y"][rows], "speed": sw["wheel.speed"][rows],
+            "setpoint": sw["setpoint.angle"][rows]}
 
 
-def residual_of(name: str, axis: str, command, torque, speed, temperature_c,
-                sample_s: float = 6.0, clipped=None, known: bool = True) -> np.ndarray:
-    """(B, T) residual of detector ``name`` on ``axis`` from logged 6-s records: command
-    [V], torque [N·m], sampled speed [rad/s], bearing temperature (B,) [degC] and the 6-s
-    average of the ±5 V clipped command (None: the average clipped).
+def _axes(scenarios):
+    """(axis, row mask) of every axis with runs among ``scenarios``."""
+    for axis in plant.AXES:
+        rows = np.array([s.axis == axis for s in scenarios])
+        if rows.any():
+            yield axis, rows
 
-    The envelope study's post-processing of logged telemetry: its runs are plant only
-    (diagrams/fdi/envelope_axis.yaml), so each detector's generator runs here on the
-    records with the arithmetic of its block (diagrams/fdi/detectors/NAME.yaml): physics
-    :func:`fdi.observers.physics.residual_records` (PhysicsWheelObserver; ``known``: temperature
-    telemetered), atdnn and atdnn_envelope (models/AXIS.npz, AXIS_envelope.npz; the latter
-    on the clipped command) the batched recall of fdi/observers/recall.py (ATDNNObserver),
-    linear the averaged model of fdi/observers/linear.py (LinearWheelObserver) on the
-    referenced clipped command, baseline the referenced command [V] (TrimReference). [To be
-    moved into the loop: a detector slot in envelope_axis.yaml.]"""
-    from acsflow.fdi.observers import inputs
 
-    command, torque = np.asarray(command, float), np.asarray(torque, float)
-    temps = np.broadcast_to(np.asarray(temperature_c, float), command.shape[:1])
-    clipped = np.clip(command, -5.0, 5.0) if clipped is None else np.asarray(clipped, float)
-    if name == "physics":
-        m = physics_model()
-        return physics.residual_records(clipped, torque, speed, temps, m["c_tau"], m["c_u"],
-                                        temperature_known=known)
-    if name == "baseline":
-        return inputs.exo("referenced", command, speed, temps)[..., 0]
-    if name in ("atdnn", "atdnn_envelope"):
-        from acsflow.fdi.observers.detectors import COMMAND_INPUT, TRAINED
-        from acsflow.fdi.observers.model import load_model
-        from acsflow.fdi.observers.recall import recall
-
-        model = load_model(os.path.join(MODELS, TRAINED[name].format(axis=axis)))
-        u = clipped if COMMAND_INPUT.get(name) == "clipped" else command
-        x = inputs.exo(model.exo_input, u, speed, temps)
-        return torque - recall(model, x, exo0=model.u0)
-    if name == "linear":
-        import control
-        from scipy.signal import lfilter
-
-        from acsflow.fdi.observers.linear import averaged
-
-        tf = control.tf(averaged(sample_s))
-        num, den = (np.asarray(v[0][0], float) for v in (tf.num, tf.den))
-        return torque - lfilter(num, den, inputs.exo("referenced", clipped, speed, temps)[..., 0],
-                                axis=-1)
-    raise ValueError(f"unknown detector {name!r} (physics, atdnn, atdnn_envelope, linear, "
-                     "baseline)")
+def outputs(name: str, rule: str, scenarios, sw, known: bool = True) -> dict:
+    """Outputs (B, T) of detector ``name`` (physics, atdnn, atdnn_envelope, linear,
+    baseline; ``@env``: the same generator, decided with curves designed on the envelope
+    runs) with ``rule`` ('rule': its detector file's 20-min decision with
+    :func:`thresholds`; 'cusum': physics_cusum.yaml for physics, else decision_cusum.yaml
+    on the residual with :func:`envelope_cusum`), by replay of each run's telemetry;
+    ``known``: the physics detector's temperature telemetered."""
+    base = name.removesuffix("@env")
+    temps = np.array([s.temperature_c for s in scenarios])
+    out: dict = {}
+    for axis, rows in _axes(scenarios):
+        tele = telemetry(sw, rows)
+        sets = {"temperature_known": known} if base == "physics" else None
+        if rule == "cusum" and base == "physics":
+            got = replays.detector("physics_cusum", axis, tele, temps[rows], sets=sets)
+        elif rule == "cusum":
+            th, h = envelope_cusum(base, axis)
+            r = replays.detector(base, axis, tele, temps[rows])["residual"]
+            got = replays.decision(r, tele["setpoint"], replays.curves_file(th), cusum=True,
+                                   sets={"k": CUSUM_PARAMS["k"], "h": h})
+            got["residual"] = r
+        else:
+            th = thresholds(name, axis, rule)
+            got = replays.detector(base, axis, tele, temps[rows],
+                                   curves=replays.curves_file(th), sets=sets)
+        for key in ("residual", "filtered", "upper", "lower", "flag"):
+            out.setdefault(key, np.zeros(sw["torque_avg.y"].shape))[rows] = got[key]
+    return out
 
 
 def residuals(name: str, scenarios, sw, known: bool = True) -> np.ndarray:
-    """(B, T) residual of detector ``name`` (physics, atdnn, linear, baseline; a suffix
-    ``@env``: the same residual, decided with curves designed on the envelope runs)."""
-    name = name.removesuffix("@env")
-    if name == "physics":
-        return design.residual(scenarios, sw, physics_model(), known)
-    temps = np.array([s.temperature_c for s in scenarios])
-    out = np.empty_like(sw["torque_avg.y"])
-    for axis in plant.AXES:
-        rows = np.array([s.axis == axis for s in scenarios])
-        if not rows.any():
-            continue
-        out[rows] = residual_of(name, axis, sw["command_avg.y"][rows], sw["torque_avg.y"][rows],
-                                sw["wheel.speed"][rows], temps[rows], sw.sample_s,
-                                sw["clipped_avg.y"][rows])
-    return out
+    """(B, T) residual of detector ``name`` (``@env``: the same generator's)."""
+    return outputs(name.removesuffix("@env"), "rule", scenarios, sw, known)["residual"]
 
 
 @functools.cache
@@ -145,7 +124,7 @@ def envelope_curves(name: str, axis: str) -> Thresholds:
     seed 1; its ``axis``'s runs; band at least ±RULE_HALF_WIDTH in torque)."""
     sc, sw = design.design_runs()
     rows = np.array([s.axis == axis for s in sc])
-    r = residuals(name, sc, sw)[rows]
+    r = residuals(name, [sc[i] for i in np.flatnonzero(rows)], sw.select(rows))
     half = design.RULE_HALF_WIDTH / (plant.torque_per_volt() if name == "baseline" else 1.0)
     return design.rule_thresholds(r, sw["setpoint.angle"][rows], sw.sample_s, half)
 
@@ -156,7 +135,8 @@ def envelope_cusum(name: str, axis: str) -> tuple[Thresholds, float]:
     ±CUSUM_HALF_WIDTH in torque) and h = 2 x its largest statistic on the design runs."""
     sc, sw = design.design_runs()
     rows = np.array([s.axis == axis for s in sc])
-    r, sp = residuals(name, sc, sw)[rows], sw["setpoint.angle"][rows]
+    r = residuals(name, [sc[i] for i in np.flatnonzero(rows)], sw.select(rows))
+    sp = sw["setpoint.angle"][rows]
     half = design.CUSUM_HALF_WIDTH / (plant.torque_per_volt() if name == "baseline" else 1.0)
     th = design.cusum_thresholds(r, sp, sw.sample_s, half)
     return th, design.design_h(r, sp, th)
@@ -176,45 +156,17 @@ def thresholds(name: str, axis: str, rule: str = "rule") -> Thresholds:
     return Thresholds.load(os.path.join(MODELS, f"{axis}{suffix}_thresholds.npz"))
 
 
-def decide(name: str, rule: str, scenarios, sw, r: np.ndarray) -> np.ndarray:
-    """(B, T) flags of detector ``name`` with ``rule`` ('rule': 20-min persistence,
-    'cusum': CusumDecision with CUSUM_PARAMS on the detector's 1-min band)."""
-    sp = sw["setpoint.angle"]
-    flags = np.zeros(r.shape, bool)
-    for axis in plant.AXES:
-        rows = np.array([s.axis == axis for s in scenarios])
-        if not rows.any():
-            continue
-        th = thresholds(name, axis, rule)
-        if rule == "rule":
-            flags[rows] = th.flags(*design.filtered_records(r[rows], sp[rows], th.window,
-                                                            sw.sample_s), sw.time_s) > 0.5
-        else:
-            params = dict(CUSUM_PARAMS)
-            if name != "physics":  # a rival's CUSUM, designed the same way (@env only)
-                th, params["h"] = envelope_cusum(name.removesuffix("@env"), axis)
-            flags[rows] = design.cusum_statistic(r[rows], sp[rows], th, **params,
-                                                 sample_s=sw.sample_s)[0]
-    return flags
+def decide(name: str, rule: str, scenarios, sw, known: bool = True) -> np.ndarray:
+    """(B, T) flags of detector ``name`` with ``rule`` (:func:`outputs`)."""
+    return outputs(name, rule, scenarios, sw, known)["flag"] > 0.5
 
 
-def excursion(name: str, scenarios, sw, r, skip_min: float = 0.0) -> float:
-    """Largest |filtered − band centre| / half-width of the 20-min rule's band, from
-    ``skip_min`` into each run on."""
-    sp = sw["setpoint.angle"]
-    since = since_change_records(sp, sw.sample_s)
-    worst = 0.0
-    for axis in plant.AXES:
-        rows = np.array([s.axis == axis for s in scenarios])
-        if not rows.any():
-            continue
-        th = thresholds(name, axis)
-        f = moving_average_records(r[rows], th.window)
-        up = np.interp(since[rows], th.times_min, th.upper)
-        lo = np.interp(since[rows], th.times_min, th.lower)
-        ex = np.abs(f - 0.5 * (up + lo)) / (0.5 * (up - lo))
-        worst = max(worst, float(ex[:, sw.time_min >= skip_min].max()))
-    return worst
+def excursion(out: dict, time_min: np.ndarray, skip_min: float = 0.0) -> float:
+    """Largest |filtered − band centre| / half-width of a 20-min rule's outputs ``out``
+    (:func:`outputs`), from ``skip_min`` into each run on."""
+    f, up, lo = out["filtered"], out["upper"], out["lower"]
+    ex = np.abs(f - 0.5 * (up + lo)) / (0.5 * (up - lo))
+    return float(ex[:, time_min >= skip_min].max())
 
 
 # ----- steady-state gain -----
@@ -233,7 +185,8 @@ def steady_gain(name: str, axis: str = "yaw", samples: int = 2000) -> np.ndarray
     w, temp, load = (np.repeat(g[:, None], samples, 1) for g in grid)
     u = plant.friction_trim_v(w, temp) + load / kg
     torque = -load
-    r = residual_of(name, axis, u, torque, w, temp[:, 0], 6.0, u)
+    tele = {"command": u, "clipped": u, "torque": torque, "speed": w, "setpoint": 0.0 * u}
+    r = replays.detector(name, axis, tele, temp[:, 0])["residual"]
     estimate = torque - r
     gain = estimate[:, -1] / torque[:, -1]
     return gain.reshape(len(GAIN_SPEEDS), len(GAIN_TEMPS), len(GAIN_LOADS))
@@ -244,9 +197,8 @@ def closed_loop_gain(name, scenarios, sw, r, steady_min: float = 30.0,
     """Per run: 1 − Σ r̄·τ̄ / Σ τ̄² over the 25-min averages from ``steady_min`` after each
     change: how much of the sustained load τ̄ (bias, orbital part, dump) the estimate
     carries (1 = all of it, the healthy wheel's law; the residual keeps 1 − gain of it)."""
-    since = since_change_records(sw["setpoint.angle"], sw.sample_s)
-    tau = moving_average_records(sw["torque_avg.y"], 250)
-    res = moving_average_records(r, 250)
+    res, since = design.filtered(r, sw["setpoint.angle"], 250)
+    tau = design.filtered(sw["torque_avg.y"], sw["setpoint.angle"], 250)[0]
     m = since >= steady_min
     if pooled:  # one number over every run
         return np.array(1.0 - float(tau[m] @ res[m]) / float(tau[m] @ tau[m]))
@@ -342,29 +294,30 @@ def main(argv=None) -> int:
         sc, sw, onset = unseen(seed)
         hours = len(sc) * sw.time_min[-1] / 60.0
         for name in names:
-            r = residuals(name, sc, sw)
-            fa = decide(name, "rule", sc, sw, r).any(1)
+            rule = outputs(name, "rule", sc, sw)
+            fa = (rule["flag"] > 0.5).any(1)
             line = (f"seed {seed} {name:9s} {hours:.0f} axis-h: 20-min rule false-alarm runs "
-                    f"{fa.sum()}/{len(sc)}, excursion/band {excursion(name, sc, sw, r):.2f} "
-                    f"(after 30 min {excursion(name, sc, sw, r, 30.0):.2f})")
+                    f"{fa.sum()}/{len(sc)}, excursion/band {excursion(rule, sw.time_min):.2f} "
+                    f"(after 30 min {excursion(rule, sw.time_min, 30.0):.2f})")
             if name in ("physics", "atdnn", "atdnn_envelope", "linear"):
-                since = since_change_records(sw["setpoint.angle"], sw.sample_s)
-                load = moving_average_records(sw["torque_avg.y"], 250)[since >= 30.0]
-                line += (f", load gain pooled {closed_loop_gain(name, sc, sw, r, pooled=True):.3f}"
+                tau, since = design.filtered(sw["torque_avg.y"], sw["setpoint.angle"], 250)
+                load = tau[since >= 30.0]
+                gain = closed_loop_gain(name, sc, sw, rule["residual"], pooled=True)
+                line += (f", load gain pooled {gain:.3f}"
                          f" (the wheel's 25-min load: {np.sqrt(np.mean(load ** 2)):.1e} N*m rms)")
             if _with_cusum(name):
-                line += f"; CUSUM false-alarm runs {decide(name, 'cusum', sc, sw, r).any(1).sum()}"
+                line += f"; CUSUM false-alarm runs {decide(name, 'cusum', sc, sw).any(1).sum()}"
             if name == "physics":
-                fc = decide(name, "cusum", sc, sw, r).any(1)
-                _, g = design.cusum_statistic(r, sw["setpoint.angle"], thresholds(
-                    name, "yaw", "cusum"), CUSUM_PARAMS["k"], 1e12, cap=1.0)
+                fc = decide(name, "cusum", sc, sw).any(1)
+                g = design.cusum_outputs(rule["residual"], sw["setpoint.angle"], thresholds(
+                    name, "yaw", "cusum"), CUSUM_PARAMS["k"], 1e12, cap=1.0)["cusum.statistic"]
                 t30 = sw.time_min >= 30.0
-                ru = residuals(name, sc, sw, known=False)
-                fu = decide(name, "rule", sc, sw, ru).any(1)
+                fu = decide(name, "rule", sc, sw, known=False).any(1)
                 line += (f"; CUSUM false-alarm runs {fc.sum()}, largest statistic / h "
                          f"{g.max() / CUSUM_PARAMS['h']:.2f} (after 30 min "
                          f"{g[:, t30].max() / CUSUM_PARAMS['h']:.2f}); T unknown: rule "
-                         f"{fu.sum()}, CUSUM {decide(name, 'cusum', sc, sw, ru).any(1).sum()}")
+                         f"{fu.sum()}, CUSUM "
+                         f"{decide(name, 'cusum', sc, sw, known=False).any(1).sum()}")
             print(line, flush=True)
     for label, runs in (("thesis conditions", thesis_faults), ("envelope", envelope_faults)):
         sc, sw, onset = runs()
@@ -374,19 +327,15 @@ def main(argv=None) -> int:
         acts = np.where(on.any(1), sw.time_min[np.argmax(on, 1)], np.nan)
         print(f"== faults, {label}: detected / runs where the fault acts >= 1 min; delay after "
               "it first acts, min: median / max ==")
-        cols = {}
+        flags = {}
         for name in names:
-            r = residuals(name, sc, sw)
-            cols[f"{name} rule"] = score(decide(name, "rule", sc, sw, r), sw.time_min, acts)
+            flags[f"{name} rule"] = decide(name, "rule", sc, sw)
             if name == "physics" or _with_cusum(name):
-                cols[f"{name} cusum"] = score(decide(name, "cusum", sc, sw, r), sw.time_min, acts)
+                flags[f"{name} cusum"] = decide(name, "cusum", sc, sw)
             if name == "physics":
-                ru = residuals(name, sc, sw, known=False)
-                cols["physics T-unknown rule"] = score(decide(name, "rule", sc, sw, ru),
-                                                       sw.time_min, acts)
-        early = {k: score(decide(k.split()[0], "cusum" if "cusum" in k else "rule", sc, sw,
-                                 residuals(k.split()[0], sc, sw, "unknown" not in k)),
-                          sw.time_min, onset).false_before for k in cols}
+                flags["physics T-unknown rule"] = decide(name, "rule", sc, sw, known=False)
+        cols = {k: score(f, sw.time_min, acts) for k, f in flags.items()}
+        early = {k: score(f, sw.time_min, onset).false_before for k, f in flags.items()}
         print("| class | " + " | ".join(cols) + " | acts < 1 min | acts after onset, max min |")
         for c in dict.fromkeys(classes):
             rows = np.array([k == c for k in classes]) & sustained

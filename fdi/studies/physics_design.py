@@ -2,7 +2,9 @@
 curves for the 20-min rule and for the CUSUM decision, and the CUSUM's threshold.
 
 Everything is designed on the design runs (``DESIGN``: seed 1 of fdi/scenarios/envelope.yaml) only;
-the studies check it on unseen seeds (fdi/studies/envelope_scores.py). ``python -m
+the studies check it on unseen seeds (fdi/studies/envelope_scores.py). Residuals, filtered
+residuals and CUSUM statistics are the blocks' own: the detector and decision diagrams
+replayed on the runs' logged telemetry (fdi/studies/replays.py). ``python -m
 acsflow.fdi.studies.physics_design`` writes models/physics.npz, models/physics_thresholds.npz and
 models/physics_cusum_thresholds.npz and prints the CUSUM parameters that
 diagrams/fdi/detectors/physics_cusum.yaml carries.
@@ -15,11 +17,10 @@ import os
 
 import numpy as np
 
-from acsflow.blocks.detection import moving_average_records, since_change_records
 from acsflow.fdi.decision.thresholds import APPROACHES, Thresholds, build, search_alphas
 from acsflow.fdi.observers import physics
 from acsflow.fdi.scenarios import envelope
-from acsflow.fdi.studies import envelope_runs
+from acsflow.fdi.studies import envelope_runs, replays
 from acsflow.runtime.manifest import REPO
 
 MODELS = os.path.join(REPO, "models")
@@ -60,6 +61,15 @@ def temperatures(scenarios) -> np.ndarray:
     return np.array([s.temperature_c for s in scenarios])
 
 
+def physics_outputs(scenarios, sw, model_file: str, known: bool = True, log=()) -> dict:
+    """Outputs (B, T) of diagrams/fdi/detectors/physics.yaml with the correction
+    ``model_file`` on every run of ``sw`` (by replay of its telemetry)."""
+    u, tau, w, sp = records(sw)
+    tele = {"clipped": u, "torque": tau, "speed": w, "setpoint": sp}
+    return replays.detector("physics", "yaw", tele, temperatures(scenarios), model=model_file,
+                            sets={"temperature_known": known}, log=log)
+
+
 def fit_correction(scenarios, sw) -> tuple[np.ndarray, np.ndarray]:
     """Least-squares c_tau on the law's residual within TRANSIENT_MIN of a change; c_u = 0.
 
@@ -68,28 +78,26 @@ def fit_correction(scenarios, sw) -> tuple[np.ndarray, np.ndarray]:
     that left 3-6 % of the sustained load in the 25-min residual (load gain 0.94-0.97 on
     unseen runs); without them the gain stays within 1 % of the law's on the runs with a
     sizeable load, and no decision changed."""
-    u, tau, w, sp = records(sw)
-    r = physics.residual_records(u, tau, w, temperatures(scenarios))
+    u, tau, _, _ = records(sw)
+    out = physics_outputs(scenarios, sw, replays.physics_model_file(np.zeros(2), np.zeros(2)),
+                          log=("decision.since_min",))
     f = physics.features(u, tau)
-    since = since_change_records(sp, sw.sample_s)
-    use = since < TRANSIENT_MIN
+    use = out["decision.since_min"] < TRANSIENT_MIN
     use[:, 0] = False  # the first sample has no interval before it
-    c, *_ = np.linalg.lstsq(f[use][:, :2], r[use], rcond=None)
+    c, *_ = np.linalg.lstsq(f[use][:, :2], out["residual"][use], rcond=None)
     return c, np.zeros(2)
 
 
 def residual(scenarios, sw, model: dict, known: bool = True) -> np.ndarray:
-    u, tau, w, _ = records(sw)
-    return physics.residual_records(u, tau, w, temperatures(scenarios), model["c_tau"],
-                                    model["c_u"], temperature_known=known)
+    model_file = replays.physics_model_file(model["c_tau"], model["c_u"])
+    return physics_outputs(scenarios, sw, model_file, known)["residual"]
 
 
-def filtered_records(r, sp, window: int, sample_s: float = 6.0):
-    """(filtered, since_min) (B, T) of raw residual and setpoint records: what the
-    decision's MovingAverage and ThresholdComparator would log. The envelope runs are
-    plant only (diagrams/fdi/envelope_axis.yaml), so the envelope study post-processes
-    their logged telemetry with the blocks' record forms (blocks/detection.py)."""
-    return moving_average_records(r, window), since_change_records(sp, sample_s)
+def filtered(r, sp, window: int):
+    """(filtered, since_min) (B, T): decision.yaml's MovingAverage over ``window`` samples
+    and ThresholdComparator's clock, replayed on raw residual and setpoint records."""
+    out = replays.decision(r, sp, replays.window_curves(window))
+    return out["filtered"], out["since_min"]
 
 
 def sample_times_s(r, sample_s: float = 6.0) -> np.ndarray:
@@ -102,10 +110,9 @@ def rule_thresholds(r, sp, sample_s=6.0, half_width=RULE_HALF_WIDTH) -> Threshol
     """The thesis's recall approach (25-min average, persistence 20 min); α searched for
     no flag on the design runs x 1.25, never below 5; the band at least ±half_width (the
     residual's unit: RULE_HALF_WIDTH N·m, over k_t·G_d for a residual in V)."""
-    filtered, since = filtered_records(r, sp, APPROACHES["recall"][0], sample_s)
-    th = build(filtered, since, approach="recall", sample_s=sample_s, steady_min=60.0)
-    th = search_alphas(th, filtered, since, sample_times_s(r, sample_s), margin=1.25,
-                       floor=5.0)
+    f, since = filtered(r, sp, APPROACHES["recall"][0])
+    th = build(f, since, approach="recall", sample_s=sample_s, steady_min=60.0)
+    th = search_alphas(th, f, since, sample_times_s(r, sample_s), margin=1.25, floor=5.0)
     return floored(th, half_width)
 
 
@@ -113,8 +120,8 @@ def cusum_thresholds(r, sp, sample_s=6.0, half_width=CUSUM_HALF_WIDTH) -> Thresh
     """1-min average, band mean ± CUSUM_ALPHA·s(τ), at least ± CUSUM_HALF_WIDTH."""
     from dataclasses import replace
 
-    filtered, since = filtered_records(r, sp, CUSUM_WINDOW, sample_s)
-    th = build(filtered, since, approach="recall", sample_s=sample_s,
+    f, since = filtered(r, sp, CUSUM_WINDOW)
+    th = build(f, since, approach="recall", sample_s=sample_s,
                alpha_upper=CUSUM_ALPHA, alpha_lower=-CUSUM_ALPHA, steady_min=60.0)
     return floored(replace(th, window=CUSUM_WINDOW), half_width)
 
@@ -128,30 +135,16 @@ def floored(th: Thresholds, half_width: float) -> Thresholds:
     return replace(th, std_floor=max(th.std_floor, half_width / alpha))
 
 
-def cusum_statistic(r, sp, th: Thresholds, k: float, h: float, cap: float = 1.5,
-                    sample_s: float = 6.0):
-    """The CusumDecision block's arithmetic on records: (flag, g) (B, T), g the larger of
-    g⁺ and g⁻ (band half-widths)."""
-    from acsflow.blocks.sequential import cusum_step
-
-    filtered, since = filtered_records(r, sp, th.window, sample_s)
-    up = np.interp(since, th.times_min, th.upper)
-    lo = np.interp(since, th.times_min, th.lower)
-    half = np.where(up > lo, 0.5 * (up - lo), 1e-300)
-    z = (filtered - 0.5 * (up + lo)) / half
-    b, n = z.shape
-    gp, npp, sp_, gm, nm, sm = (np.zeros(b) for _ in range(6))
-    g = np.empty((b, n))
-    for i in range(n):  # output at sample i uses the statistic updated with sample i
-        gp, npp, sp_ = cusum_step(gp, npp, sp_, z[:, i], k, cap * h)
-        gm, nm, sm = cusum_step(gm, nm, sm, -z[:, i], k, cap * h)
-        g[:, i] = np.maximum(gp, gm)
-    return g >= h, g
+def cusum_outputs(r, sp, th: Thresholds, k: float, h: float, cap: float = 1.5) -> dict:
+    """decision_cusum.yaml's outputs (B, T) on raw residual and setpoint records with the
+    curves ``th``, its ``statistic`` (max(g⁺, g⁻), band half-widths) among them."""
+    return replays.decision(r, sp, replays.curves_file(th), cusum=True,
+                            sets={"k": k, "h": h, "cap": cap}, log=("cusum.statistic",))
 
 
-def design_h(r, sp, th, k=CUSUM_K, margin=CUSUM_MARGIN, sample_s=6.0) -> float:
+def design_h(r, sp, th, k=CUSUM_K, margin=CUSUM_MARGIN) -> float:
     """h = margin x the largest CUSUM statistic on fault-free records (uncapped), >= 4."""
-    _, g = cusum_statistic(r, sp, th, k, 1e12, cap=1.0, sample_s=sample_s)
+    g = cusum_outputs(r, sp, th, k, 1e12, cap=1.0)["cusum.statistic"]
     return float(max(4.0, margin * g.max()))
 
 

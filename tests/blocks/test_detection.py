@@ -8,8 +8,6 @@ from acsflow.blocks.detection import (
     MovingAverage,
     PersistenceDecision,
     ThresholdComparator,
-    moving_average_records,
-    since_change_records,
 )
 from acsflow.runtime.harness import BlockHarness
 from acsflow.runtime.params import ParamError
@@ -48,24 +46,6 @@ def test_moving_average_window_one_is_identity_and_window_validated():
 def test_moving_average_feedthrough():
     h = BlockHarness(MovingAverage, window=3)
     assert h.feedthrough(u=1.0) == h.declared_feedthrough() == {"y": {"u"}}
-
-
-def test_record_forms_equal_the_blocks():
-    """moving_average_records and since_change_records on a short record (two setpoint
-    changes) give what MovingAverage and ThresholdComparator give sample by sample."""
-    rng = np.random.default_rng(11)
-    u = rng.standard_normal((2, 30))
-    setpoint = np.repeat([[0.0, 0.05, 0.1], [0.02, 0.02, -0.03]], [5, 12, 13], axis=1)
-    filtered = moving_average_records(u, 7)
-    since = since_change_records(setpoint, 6.0)
-    for b in range(2):
-        ma = run_discrete(BlockHarness(MovingAverage, window=7), [{"u": v} for v in u[b]], 6.0)
-        band = run_discrete(BlockHarness(ThresholdComparator, period_s=6.0),
-                            [{"residual": 0.0, "setpoint": s} for s in setpoint[b]], 6.0)
-        np.testing.assert_allclose(filtered[b], [float(np.ravel(o["y"])[0]) for o in ma],
-                                   rtol=0, atol=1e-14)
-        np.testing.assert_allclose(since[b], [float(np.ravel(o["since_min"])[0]) for o in band],
-                                   rtol=0, atol=1e-12)
 
 
 CURVE = {"times_min": [0.0, 10.0, 20.0], "upper": [3.0, 1.0, 1.0], "lower": [-3.0, -1.0, -1.0]}

@@ -48,7 +48,7 @@ def test_constant_shift_alarms_after_ceil_h_over_excess_samples():
 
 def test_statistic_is_the_larger_side():
     outs = run(BlockHarness(CusumDecision, k=0.5, h=100.0), [-2.0] * 3 + [1.0])
-    np.testing.assert_allclose([o["statistic"] for o in outs], [1.5, 3.0, 4.5, 3.0])  # g⁻ = 4.5 - 1 - k
+    np.testing.assert_allclose([o["statistic"] for o in outs], [1.5, 3.0, 4.5, 3.0])  # g⁻ - 1 - k
 
 
 CLASSES = {"medium_at": 6e-6, "large_at": 2e-5}

@@ -11,7 +11,7 @@ from acsflow.fdi import plant
 from acsflow.fdi.observers.detectors import DETECTOR_DIR, MODELS_DIR, Detector, known, of_file
 from acsflow.fdi.observers.model import load_model
 from acsflow.fdi.scenarios import datasets
-from acsflow.fdi.studies import envelope_scores
+from acsflow.fdi.studies import envelope_scores, replays
 
 GAIN_TOL = 0.05
 """|gain − 1| over the envelope's sustained loads (issue #15: within 5 % of k_t·G_d)."""
@@ -63,7 +63,8 @@ def test_gain_on_a_held_out_load_and_operating_point(axis):
         w = np.full((1, n), -41.0)
         u = plant.friction_trim_v(w, 11.0) + load / kg
         tau = np.full((1, n), -load)
-        r = envelope_scores.residual_of("atdnn_envelope", axis, u, tau, w, [11.0], 6.0, u)
+        tele = {"command": u, "clipped": u, "torque": tau, "speed": w, "setpoint": 0 * u}
+        r = replays.detector("atdnn_envelope", axis, tele, [11.0])["residual"]
         gain = (tau - r)[0, -1] / -load
         assert abs(gain - 1.0) < GAIN_TOL, (load, gain)
 

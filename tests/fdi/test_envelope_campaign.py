@@ -3,6 +3,7 @@ cases (fdi/scenarios/envelope_campaign.py, fdi/studies/campaign_diagram.py,
 fdi/studies/campaign_table.py)."""
 
 import math
+import os
 
 import numpy as np
 import pytest
@@ -21,7 +22,7 @@ def test_committed_diagram_is_the_generated_one():
         assert fh.read() == cd.text(), "run python -m acsflow.fdi.studies.campaign_diagram"
 
 
-def test_every_loop_chain_sits_on_every_wheel_and_the_diagram_resolves():
+def test_the_plant_diagram_resolves_and_logs_what_every_chain_reads():
     from acsflow.fdi.registry import REGISTRY
     from acsflow.runtime.graph import resolve
     from acsflow.runtime.loader import load_diagram
@@ -29,12 +30,13 @@ def test_every_loop_chain_sits_on_every_wheel_and_the_diagram_resolves():
     cases = ec.batch_overrides(ec.draw(envelope.load(), 2, 5))
     plan = resolve(load_diagram(cd.DIAGRAM, REGISTRY, cases, 60.0))
     assert plan.batch == 2
-    names = {n.split("/")[0] for n in load_diagram(cd.DIAGRAM, REGISTRY, cases, 60.0).nodes}
-    assert {cd.block(c, a) for c in cd.LOOP for a in AXES} <= names
-    assert not {cd.block(c, a) for c in cd.OFFLINE for a in AXES} & names
+    logged = {s.key for s in plan.logged}
+    assert {f"acs.{src}" for src, _ in cd.INPUTS} <= logged
     assert {c.name for c in cd.CHAINS} >= {"atdnn", "linear", "baseline", "physics",
                                            "physics_cusum"}
-    assert {c.name for c in cd.LOOP} == {"physics", "physics_cusum"}
+    assert len(cd.CHAINS) == 12
+    for c in cd.CHAINS:  # every chain's detector file is one of diagrams/fdi/detectors/
+        assert os.path.isfile(os.path.join(os.path.dirname(cd.DIAGRAM), c.detector))
 
 
 def test_draw_is_reproducible_and_faults_on_a_wheel_do_not_overlap():

@@ -1,5 +1,6 @@
-"""The CUSUM decision of the physics detector: delay bounds on a residual step, against
-its closed form, the committed diagrams' parameters, and the detector in the loop."""
+"""The CUSUM decision of the physics detector: delay bounds on a residual step (decision_cusum.yaml
+replayed on it), against its closed form, the committed diagrams' parameters, and the
+detector in the loop."""
 
 import os
 
@@ -32,8 +33,8 @@ def _record(shift, seed=0):
 
 def _first_flag(shift, seed=0):
     r, sp = _record(shift, seed)
-    flag, _ = physics_design.cusum_statistic(r, sp, CURVES, K, H)
-    hits = np.flatnonzero(flag[0])
+    flag = physics_design.cusum_outputs(r, sp, CURVES, K, H)["flag"]
+    hits = np.flatnonzero(flag[0] > 0.5)
     return hits[0] if hits.size else None
 
 

@@ -1,5 +1,5 @@
 """PhysicsWheelObserver: the healthy wheel's law in a block, its gain against the closed
-form k_t·G_d over the envelope, the block against the record arithmetic, the
+form k_t·G_d over the envelope (in the block, and in its detector diagram replayed), the
 set-membership residuals (unknown temperature, standstill), its model file."""
 
 import os
@@ -7,7 +7,7 @@ import os
 import numpy as np
 import pytest
 
-from acsflow.blocks.wheel import friction_torque, friction_trim
+from acsflow.blocks.wheel import friction_trim
 from acsflow.fdi.observers import physics
 from acsflow.fdi.observers.physics import PhysicsWheelObserver
 from acsflow.fdi.studies import envelope_scores
@@ -53,21 +53,6 @@ def test_the_thesis_atdnn_gain_is_far_from_it():
     assert atdnn.max() < 0.6
 
 
-def test_block_equals_the_record_arithmetic():
-    """The block, sample by sample, gives what fdi.observers.physics.residual_records gives on the
-    whole record (the studies use the latter), through zero-speed crossings too."""
-    rng = np.random.default_rng(3)
-    n = 300
-    speed = np.cumsum(rng.normal(0, 3.0, n)) * 0.3
-    command = np.clip(rng.normal(0.5, 1.5, n), -5, 5)
-    torque = -KG * command + friction_torque(speed, 12.0, 0.002, 0.01) + rng.normal(0, 1e-4, n)
-    for known in (True, False):
-        r, _ = _run(command, torque, speed, temperature_c=12.0, temperature_known=known)
-        want = physics.residual_records(command[None], torque[None], speed[None], [12.0],
-                                        MODEL["c_tau"], MODEL["c_u"], temperature_known=known)
-        np.testing.assert_allclose(r, want[0], rtol=1e-9, atol=1e-15)
-
-
 def test_unknown_temperature_is_set_membership():
     """T unknown: a healthy wheel at 0 or 40 degC leaves no residual, whatever the nominal
     temperature; a fault (extra command of 1.2 V, 8 -> 3 V's size) still shows, reduced by
@@ -108,15 +93,3 @@ def test_model_file_errors_are_one_line(tmp_path):
     np.savez(other, x=np.zeros(2))
     with pytest.raises(ValueError, match=r"other\.npz: not a physics-observer model"):
         physics.read_model(str(other))
-
-
-def test_the_envelope_studys_form_gives_the_blocks_residual():
-    """envelope_scores.residual_of (the envelope study's post-processing of logged records)
-    = the record arithmetic of the block, with the committed correction."""
-    rng = np.random.default_rng(4)
-    u = np.clip(rng.normal(2.1, 0.5, (2, 50)), -5, 5)
-    w = 25.0 + rng.normal(0, 1, (2, 50))
-    tau = -KG * u + friction_torque(w, 30.0, 0.002, 0.01)
-    want = physics.residual_records(u, tau, w, [30.0, 30.0], MODEL["c_tau"], MODEL["c_u"])
-    got = envelope_scores.residual_of("physics", "yaw", u, tau, w, [30.0, 30.0], 6.0, u)
-    np.testing.assert_array_equal(got, want)
