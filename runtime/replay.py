@@ -90,6 +90,13 @@ def wrapper(path: str, data: dict, read: dict, t_len: int, period: float, dt: fl
                 raise ValueError(f"replay: no records for inport {port!r} of {path}")
             blocks[f"in_{port}"] = {"type": "Constant", "params": {"value": value}}
         wires.append(f"in_{port}.y -> {REPLAYED}.{port}")
+    signals = [f"{REPLAYED}.{o}" for o in data["outports"]] + [f"{REPLAYED}/{s}" for s in log]
+    # [workaround] runtime/compiled.py's _carried indexes plan.nodes with every argument's
+    # node, a log argument's too (its index into plan.logged): a plan logging more signals
+    # than it has blocks fails there (IndexError). Unlogged constants pad the plan until
+    # that is fixed; they cost nothing per step that matters.
+    for k in range(len(signals) + 1):
+        blocks[f"pad_{k}"] = {"type": "Constant", "params": {"value": 0.0}}
     sim = data.get("simulation") or {}
     integrator = sim.get("integrator", "euler")
     return {
@@ -98,8 +105,7 @@ def wrapper(path: str, data: dict, read: dict, t_len: int, period: float, dt: fl
         "simulation": {"dt": float(dt), "duration": (t_len - 1) * period,
                        "integrator": integrator if isinstance(integrator, str) else "euler",
                        "seed": 0},
-        "log": {"every": period, "signals": [f"{REPLAYED}.{o}" for o in data["outports"]]
-                + [f"{REPLAYED}/{s}" for s in log]},
+        "log": {"every": period, "signals": signals},
     }
 
 
