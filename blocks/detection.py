@@ -82,18 +82,6 @@ def check_severity(values):
     return None
 
 
-def decide_records(outside: np.ndarray, time_s: np.ndarray, persist_min: float) -> np.ndarray:
-    """(B, T) flags of PersistenceDecision for ``outside`` records (B, T) sampled at
-    ``time_s`` (T,) [s]: the block's own functions stepped over the samples (threshold
-    design post-processes logged fault-free records with it)."""
-    start = np.full(outside.shape[0], NEVER)
-    flag = np.zeros(outside.shape)
-    for k, t in enumerate(np.asarray(time_s, float)):
-        start = excursion_start(outside[:, k], start, t)
-        flag[:, k] = persisted(outside[:, k], start, t, persist_min)
-    return flag
-
-
 def read_threshold_file(path: str) -> tuple[dict, dict]:
     """(arrays, metadata) of a threshold-curve file: ``times_min``, ``mean``, ``std``
     (float64, equal lengths) and the scalar settings; ValueError (one line) when the file

@@ -6,7 +6,8 @@ Fault-free runs, each starting with a setpoint change, give filtered residual re
 s(τ) over runs; the band is [m + α_lower·s, m + α_upper·s] (α_lower < 0). The recall
 approach filters over 250 samples with α = +3 or +5 / -5, the training approach over 305
 with α = +25 / -9. ``search_alphas`` finds the smallest α giving no false alarm on other
-fault-free records, times a safety margin.
+fault-free records, times a safety margin, the flags being the decision diagram's on them
+(replayed by the caller: fdi/studies/replays.py).
 
 Beyond the thesis, s(τ) may be floored (``std_floor``) by the pooled standard deviation of
 every filtered sample from ``steady_min`` after the change on (``build(steady_min=60)``).
@@ -24,13 +25,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from acsflow.blocks.detection import (
-    THRESHOLD_FORMAT,
-    band,
-    decide_records,
-    outside_band,
-    read_threshold_file,
-)
+from acsflow.blocks.detection import THRESHOLD_FORMAT, band, read_threshold_file
 from acsflow.runtime.results import atomic_write
 
 FORMAT_VERSION = THRESHOLD_FORMAT
@@ -68,14 +63,6 @@ class Thresholds:
     def with_alphas(self, alpha_upper: float, alpha_lower: float) -> Thresholds:
         return Thresholds(**{**asdict(self), "alpha_upper": alpha_upper,
                              "alpha_lower": alpha_lower})
-
-    def flags(self, filtered: np.ndarray, since_min: np.ndarray, time_s) -> np.ndarray:
-        """(B, T) fault flags of the decision blocks with these curves on logged records:
-        filtered residuals and their time since the setpoint change [min], at ``time_s``
-        (the comparator's interpolation and band test, the persistence's functions)."""
-        up = np.interp(since_min, self.times_min, self.upper)
-        lo = np.interp(since_min, self.times_min, self.lower)
-        return decide_records(outside_band(filtered, up, lo), time_s, self.persist_min)
 
     # ----- files -----
     def save(self, path: str) -> None:
@@ -181,11 +168,12 @@ def blank(window: int, folder: str) -> str:
     return path
 
 
-def search_alphas(th: Thresholds, filtered: np.ndarray, since_min: np.ndarray, time_s,
-                  margin: float = 1.25, grid=None, floor: float = 0.0) -> Thresholds:
-    """The smallest α_upper, -α_lower of ``grid`` with no fault flag on fault-free records
-    (filtered, since_min as for :func:`build`), x margin. A larger α widens the band, so
-    the flags only shrink with it: bisection over the grid.
+def search_alphas(th: Thresholds, flags_of, margin: float = 1.25, grid=None,
+                  floor: float = 0.0) -> Thresholds:
+    """The smallest α_upper, -α_lower of ``grid`` with no fault flag on fault-free records,
+    x margin; ``flags_of(curves)`` gives the (B, T) flags of the decision deciding those
+    records with ``curves`` (the decision diagram replayed: fdi/studies/replays.py). A
+    larger α widens the band, so the flags only shrink with it: bisection over the grid.
 
     ``floor`` bounds both from below (|α| >= floor): few records estimate the tails of the
     fault-free band poorly, so a statistical floor (the thesis's 3-5) guards unseen seeds.
@@ -200,7 +188,7 @@ def search_alphas(th: Thresholds, filtered: np.ndarray, since_min: np.ndarray, t
         return float(grid[lo])
 
     def clean(au, al):
-        return not th.with_alphas(au, al).flags(filtered, since_min, time_s).any()
+        return not np.any(flags_of(th.with_alphas(au, al)))
 
     upper = smallest(lambda a: clean(a, -1e9))
     lower = smallest(lambda a: clean(1e9, -a))

@@ -129,7 +129,8 @@ def design_thresholds(detector: Detector, axis: str, approach: str = "recall",
     """Curves from the fault-free design runs (``cases``, default :func:`design_cases`):
     the thesis's approach (window, α), the std floored by the pooled steady spread
     (fdi/decision/thresholds.py), α searched for no false alarm on the design runs x 1.25 and never
-    below the thesis's values when ``search``. A confirmed pair gets curves for each of its
+    below the thesis's values when ``search`` (decision.yaml replayed on their logged
+    residuals with each candidate). A confirmed pair gets curves for each of its
     generators (a tuple)."""
     if detector.confirmed:
         return tuple(design_thresholds(detector.part(i), axis, approach, search, cases,
@@ -139,7 +140,10 @@ def design_thresholds(detector: Detector, axis: str, approach: str = "recall",
     filtered, since = design["detect.filtered"], design["detect.since_min"]
     th = build(filtered, since, approach=approach, sample_s=design.sample_s, steady_min=60.0)
     if search:
-        found = search_alphas(th, filtered, since, design.time_s, margin=1.25)
+        from acsflow.fdi.studies import replays
+
+        found = search_alphas(th, replays.decision_flags(design["detect.residual"],
+                                                         design["axis.setpoint"]), margin=1.25)
         th = th.with_alphas(max(found.alpha_upper, th.alpha_upper),
                             min(found.alpha_lower, th.alpha_lower))
     return th

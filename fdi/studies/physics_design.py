@@ -100,19 +100,13 @@ def filtered(r, sp, window: int):
     return out["filtered"], out["since_min"]
 
 
-def sample_times_s(r, sample_s: float = 6.0) -> np.ndarray:
-    """(T,) times [s] of a record's samples from its first (the persistence only uses
-    differences)."""
-    return np.arange(np.shape(r)[-1]) * sample_s
-
-
 def rule_thresholds(r, sp, sample_s=6.0, half_width=RULE_HALF_WIDTH) -> Thresholds:
     """The thesis's recall approach (25-min average, persistence 20 min); α searched for
     no flag on the design runs x 1.25, never below 5; the band at least ±half_width (the
     residual's unit: RULE_HALF_WIDTH N·m, over k_t·G_d for a residual in V)."""
     f, since = filtered(r, sp, APPROACHES["recall"][0])
     th = build(f, since, approach="recall", sample_s=sample_s, steady_min=60.0)
-    th = search_alphas(th, f, since, sample_times_s(r, sample_s), margin=1.25, floor=5.0)
+    th = search_alphas(th, replays.decision_flags(r, sp), margin=1.25, floor=5.0)
     return floored(th, half_width)
 
 

@@ -117,3 +117,9 @@ def decision(residual, setpoint, curves: str, cusum: bool = False,
     return play(DECISION_CUSUM if cusum else DECISION,
                 {"residual": residual, "setpoint": setpoint},
                 {"curves": curves, **(sets or {})}, log=log)
+
+
+def decision_flags(residual, setpoint):
+    """``flags_of(curves)`` for thresholds.search_alphas: the (B, T) flags of decision.yaml
+    deciding the raw ``residual`` after ``setpoint`` (B, T) with those curves."""
+    return lambda th: decision(residual, setpoint, curves_file(th))["flag"] > 0.5

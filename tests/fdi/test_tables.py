@@ -3,7 +3,6 @@
 import numpy as np
 import pytest
 
-from acsflow.blocks.detection import decide_records
 from acsflow.fdi.reports import tables
 from acsflow.fdi.signals import Sweep
 from acsflow.fdi.studies import one_axis
@@ -19,7 +18,7 @@ def _sweep(shift_from_min, kind="vbus", ripple=1.0):
     filtered = np.zeros((2, T))
     filtered[1, t / 60.0 >= shift_from_min] = 1.0
     outside = (np.abs(filtered) > 0.1) * 1.0
-    flag = decide_records(outside, t, 20.0)
+    flag = outside * (t / 60.0 >= shift_from_min + 20.0 - 1e-9)  # 20 min outside
     start = np.where(outside > 0, shift_from_min, -1.0)
     cases = [one_axis.case("yaw", 5.0, fault=(kind, v), ripple_scale=ripple) for v in (5.0, 3.0)]
     sig = {"detect.filtered": filtered, "detect.upper": np.full((2, T), 0.1),

@@ -28,16 +28,40 @@ def test_curves_are_mean_and_std_of_the_filtered_records():
     assert (th.window, build(filtered, since, approach="training").window) == (250, 305)
 
 
-def test_alpha_search_gives_no_false_alarm_and_detects_a_bias():
-    train = build(*records(2))
-    th = search_alphas(train, *records(3), TIME_S, margin=1.25)
-    # the bisection finds the smallest clean alpha of the grid, as a linear scan would
+def test_alpha_search_is_the_smallest_clean_alpha_of_the_grid():
+    """The bisection finds what a linear scan finds, for any flags that shrink with α (here
+    a sample beyond the band, no persistence)."""
+    train, (filtered, since) = build(*records(2)), records(3)
+
+    def flags_of(th):
+        up = np.interp(since, th.times_min, th.upper)
+        lo = np.interp(since, th.times_min, th.lower)
+        return (filtered > up) | (filtered < lo)
+
+    th = search_alphas(train, flags_of, margin=1.25)
     grid = np.arange(0.5, 60.0, 0.25)
-    scan = next(a for a in grid
-                if not train.with_alphas(a, -1e9).flags(*records(3), TIME_S).any())
-    assert th.alpha_upper == pytest.approx(1.25 * scan)
-    assert not th.flags(*records(4), TIME_S).any()           # fresh fault-free records
-    assert th.flags(*records(5, bias=0.05), TIME_S)[:, -1].all()  # a 5-sigma bias is seen
+    up = next(a for a in grid if not flags_of(train.with_alphas(a, -1e9)).any())
+    lo = next(a for a in grid if not flags_of(train.with_alphas(1e9, -a)).any())
+    assert (th.alpha_upper, th.alpha_lower) == pytest.approx((1.25 * up, -1.25 * lo))
+    floored = search_alphas(train, flags_of, margin=1.0, floor=50.0)
+    assert (floored.alpha_upper, floored.alpha_lower) == (50.0, -50.0)
+
+
+def test_alpha_search_on_the_decision_diagram_replayed():
+    """Raw fault-free residuals of a 25-min design: decision.yaml's 25-min average, band and
+    20-min persistence (replayed, fdi/studies/replays.py) give no flag with the searched
+    α on fresh records, and flag a 5-sigma bias of the filtered residual."""
+    from acsflow.fdi.studies import physics_design, replays
+
+    rng = np.random.default_rng(7)
+    raw = lambda bias=0.0: bias + 0.01 * rng.standard_normal((6, 400))  # noqa: E731
+    sp = np.zeros((6, 400))
+    design = raw()
+    train = build(*physics_design.filtered(design, sp, 250), steady_min=5.0)
+    th = search_alphas(train, replays.decision_flags(design, sp), margin=1.25)
+    assert not replays.decision_flags(raw(), sp)(th).any()
+    spread = th.std_floor
+    assert replays.decision_flags(raw(5 * th.alpha_upper * spread), sp)(th)[:, -1].all()
 
 
 def test_round_trip_and_corrupt_file(tmp_path):
