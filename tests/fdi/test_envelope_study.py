@@ -43,9 +43,8 @@ def test_unseen_fault_free_runs_and_a_large_fault():
         envelope_runs.with_fault(s, "vbus", 2.0, 300.0) for s in fault_free]
     sw = envelope_runs.simulate(sc, 600.0, label="envelope_test_s9",
                                  signals=envelope_runs.FAULT_SIGNALS)
-    r = envelope_scores.residuals("physics", sc, sw)
-    rule = envelope_scores.decide("physics", "rule", sc, sw, r)
-    cusum = envelope_scores.decide("physics", "cusum", sc, sw, r)
+    rule = envelope_scores.decide("physics", "rule", sc, sw)
+    cusum = envelope_scores.decide("physics", "cusum", sc, sw)
     assert not rule[:6].any() and not cusum[:6].any()
     onset = np.full(12, 300.0)
     acts = envelope_scores.acting(sw, onset)
