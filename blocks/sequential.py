@@ -14,7 +14,7 @@ import numpy as np
 
 from acsflow.blocks import ops
 from acsflow.blocks._core import Block, In, Out, Param, Rate
-from acsflow.blocks.detection import SEVERITY_PARAMS, check_severity, severity_class
+from acsflow.blocks.detection import SEVERITY_PARAMS, START, check_severity, severity_class
 
 
 @ops.kernel_function
@@ -78,6 +78,8 @@ class CusumDecision(Block):
     medium_at : float > 0, default 2e-3, N*m (deficit from which a fault is medium)
     large_at : float > medium_at, default 6e-3, N*m (deficit from which it is large)
     period_s : float > 0, default 6.0, s (sample period)
+    start_s : float >= 0, default 0.0, s (the first sample: earlier hits neither count
+        nor flag, as the decision's MovingAverage and ThresholdComparator skip them)
 
     Rate
     ----
@@ -107,6 +109,7 @@ class CusumDecision(Block):
         Param("cap", 1.5, unit="1", low=1.0, doc="statistics capped at cap*h"),
         *SEVERITY_PARAMS,
         Param("period_s", 6.0, unit="s", low=0.0, low_open=True, doc="sample period"),
+        START,
     )
     rate = Rate.discrete("period_s")
 
@@ -128,7 +131,9 @@ class CusumDecision(Block):
         z = (u.residual - 0.5 * (u.upper + u.lower)) / half
         gp, n_p, sp = cusum_step(x[0], x[1], x[2], z, p.k, p.cap * p.h)
         gm, n_m, sm = cusum_step(x[3], x[4], x[5], -z, p.k, p.cap * p.h)
-        return (gp, n_p, sp, gm, n_m, sm)
+        on = t >= p.start_s - 1e-9  # before the first sample: the statistics stay
+        return (ops.where(on, gp, x[0]), ops.where(on, n_p, x[1]), ops.where(on, sp, x[2]),
+                ops.where(on, gm, x[3]), ops.where(on, n_m, x[4]), ops.where(on, sm, x[5]))
 
     @staticmethod
     def output(t, x, u, p):
@@ -139,14 +144,15 @@ class CusumDecision(Block):
         up = gp >= gm  # the side with more evidence speaks
         g = ops.where(up, gp, gm)
         n = ops.where(up, n_p, n_m)
-        declared = g >= p.h
+        on = t >= p.start_s - 1e-9
+        declared = (g >= p.h) & on
         flag = ops.where(declared, 1.0, 0.0)
         onset = ops.where(declared, (t - (n - 1.0) * p.period_s) / 60.0, -1.0)
         size = ops.where(up, sp, sm) / ops.where(n > 0.0, n, 1.0)
         shift = ops.where(declared, ops.where(up, size, -size), 0.0)
         cls = severity_class(ops.where(size < 0.0, -size, size) * half * p.scale, p.medium_at,
                              p.large_at)
-        return flag, onset, shift, ops.where(declared, cls, 0.0), g
+        return flag, onset, shift, ops.where(declared, cls, 0.0), ops.where(on, g, 0.0)
 
 
 BLOCKS = (CusumDecision,)

@@ -36,7 +36,7 @@ blocks:
   band:   {type: ThresholdComparator, params: {curves: $curves, period_s: $sample_s,
            start_s: $start_s}}
   cusum:  {type: CusumDecision, params: {k: $k, h: $h, cap: $cap, period_s: $sample_s,
-           scale: $scale, medium_at: $medium_at, large_at: $large_at}}
+           start_s: $start_s, scale: $scale, medium_at: $medium_at, large_at: $large_at}}
 connections:
   - filter.y -> band.residual
   - filter.y -> cusum.residual

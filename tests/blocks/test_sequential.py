@@ -51,6 +51,14 @@ def test_statistic_is_the_larger_side():
     np.testing.assert_allclose([o["statistic"] for o in outs], [1.5, 3.0, 4.5, 3.0])  # g⁻ - 1 - k
 
 
+
+def test_samples_before_start_neither_count_nor_flag():
+    """start_s = 2 samples: a large z before it leaves no trace; from it on, the closed form."""
+    outs = run(BlockHarness(CusumDecision, k=0.5, h=4.0, start_s=2 * PERIOD),
+               [50.0, 50.0] + [2.0] * 3)
+    assert [o["flag"] for o in outs] == [0.0, 0.0, 0.0, 0.0, 1.0]  # 1.5 per sample from 2
+    np.testing.assert_allclose([o["statistic"] for o in outs], [0.0, 0.0, 1.5, 3.0, 4.5])
+
 CLASSES = {"medium_at": 6e-6, "large_at": 2e-5}
 """Torque deficits [N*m] of 3 and 10 half-widths of BAND."""
 
