@@ -73,7 +73,7 @@ def _records(path: str, ports: dict, inputs: dict, batch: dict) -> dict[str, np.
 
 
 def wrapper(path: str, data: dict, read: dict, t_len: int, period: float, dt: float,
-            log=()) -> dict:
+            log=(), pad: bool = True) -> dict:
     """The diagram that plays ``read`` into the subsystem file ``path`` (parsed ``data``):
     FromRecords ``in_<port>`` (records from parameter ``rec_<port>``) or, for an inport
     read inside but not given, a Constant of its file ``value``; logs every outport."""
@@ -94,8 +94,8 @@ def wrapper(path: str, data: dict, read: dict, t_len: int, period: float, dt: fl
     # [workaround] runtime/compiled.py's _carried indexes plan.nodes with every argument's
     # node, a log argument's too (its index into plan.logged): a plan logging more signals
     # than it has blocks fails there (IndexError). Unlogged constants pad the plan until
-    # that is fixed; they cost nothing per step that matters.
-    for k in range(len(signals) + 1):
+    # that is fixed (``pad``: not for the interpreter, which has no such argument).
+    for k in range(len(signals) + 1 if pad else 0):
         blocks[f"pad_{k}"] = {"type": "Constant", "params": {"value": 0.0}}
     sim = data.get("simulation") or {}
     integrator = sim.get("integrator", "euler")
@@ -142,7 +142,7 @@ def replay(path: str, inputs: dict, registry: dict, period: float | None = None,
     if dt is None:
         raise ValueError(f"replay: {path} sets no numeric simulation.dt: give dt")
     period = dt if period is None else float(period)
-    spec = wrapper(path, data, read, t_len, period, dt, log)
+    spec = wrapper(path, data, read, t_len, period, dt, log, pad=backend != "interpreted")
     common = {override_key(k): v for k, v in (sets or {}).items()}
     scenarios = [{**common, **{f"rec_{p}": a[:, b] for p, a in read.items()},
                   **{override_key(k): v[b] for k, v in batch.items()}}
