@@ -17,7 +17,7 @@ def records(seed, b=40, n=300, bias=0.0):
 TIME_S = np.arange(300) * 6.0
 
 
-def test_curves_are_mean_and_std_of_the_filtered_records():
+def test_curves_are_mean_and_std_of_the_filtered_residuals():
     filtered, since = records(1)
     th = build(filtered, since, alpha_upper=3.0, alpha_lower=-4.0)
     np.testing.assert_allclose(th.mean, filtered.mean(axis=0), atol=1e-15)
