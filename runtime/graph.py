@@ -305,7 +305,7 @@ def resolve(diagram: FlatDiagram) -> Plan:
                        f"of dt = {dt:g} s")
         else:
             log_every = k
-    for path, node in diagram.nodes.items():
+    for node in diagram.nodes.values():
         problem = node.block.check_run(node.params[0], n_steps * dt)
         if problem:
             errors.add(node.where, problem)
