@@ -73,7 +73,7 @@ def _records(path: str, ports: dict, inputs: dict, batch: dict) -> dict[str, np.
 
 
 def wrapper(path: str, data: dict, read: dict, t_len: int, period: float, dt: float,
-            log=(), pad: bool = True) -> dict:
+            log=()) -> dict:
     """The diagram that plays ``read`` into the subsystem file ``path`` (parsed ``data``):
     FromRecords ``in_<port>`` (records from parameter ``rec_<port>``) or, for an inport
     read inside but not given, a Constant of its file ``value``; logs every outport."""
@@ -91,12 +91,6 @@ def wrapper(path: str, data: dict, read: dict, t_len: int, period: float, dt: fl
             blocks[f"in_{port}"] = {"type": "Constant", "params": {"value": value}}
         wires.append(f"in_{port}.y -> {REPLAYED}.{port}")
     signals = [f"{REPLAYED}.{o}" for o in data["outports"]] + [f"{REPLAYED}/{s}" for s in log]
-    # [workaround] runtime/compiled.py's _carried indexes plan.nodes with every argument's
-    # node, a log argument's too (its index into plan.logged): a plan logging more signals
-    # than it has blocks fails there (IndexError). Unlogged constants pad the plan until
-    # that is fixed (``pad``: not for the interpreter, which has no such argument).
-    for k in range(len(signals) + 1 if pad else 0):
-        blocks[f"pad_{k}"] = {"type": "Constant", "params": {"value": 0.0}}
     sim = data.get("simulation") or {}
     integrator = sim.get("integrator", "euler")
     return {
@@ -142,7 +136,7 @@ def replay(path: str, inputs: dict, registry: dict, period: float | None = None,
     if dt is None:
         raise ValueError(f"replay: {path} sets no numeric simulation.dt: give dt")
     period = dt if period is None else float(period)
-    spec = wrapper(path, data, read, t_len, period, dt, log, pad=backend != "interpreted")
+    spec = wrapper(path, data, read, t_len, period, dt, log)
     common = {override_key(k): v for k, v in (sets or {}).items()}
     scenarios = [{**common, **{f"rec_{p}": a[:, b] for p, a in read.items()},
                   **{override_key(k): v[b] for k, v in batch.items()}}
