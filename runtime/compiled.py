@@ -267,12 +267,18 @@ class Compiled:
             entry(*part, *fixed)
 
         parts = build_shares(batch) if self.threaded else [(0, batch)]
-        if len(parts) == 1:
+        if not self.threaded:
             share(parts[0])
             return
-        if self.pool is None:
-            self.pool = ThreadPoolExecutor(threads(batch))
-        list(self.pool.map(share, parts))
+        with _KernelRaises() as raised:
+            if len(parts) == 1:
+                share(parts[0])
+            else:
+                if self.pool is None:
+                    self.pool = ThreadPoolExecutor(threads(batch))
+                list(self.pool.map(share, parts))
+        if raised.first is not None:
+            raise raised.first
 
     def close(self) -> None:
         if self.pool is not None:
@@ -282,6 +288,28 @@ class Compiled:
             self._note("acsflow: the fused loop goes on compiling in the background "
                        f"(pid {self.background.pid}): the next run of this structure "
                        "uses it")
+
+
+class _KernelRaises:
+    """Catches what a kernel raised inside the numba build: a subsystem function is a C
+    callback, which cannot pass an exception up, so numba reports it as "unraisable"
+    (``sys.unraisablehook``); the first one is re-raised after the chunk, and the run driver
+    reports it (runtime/driver.py) instead of stepping on as if nothing happened."""
+
+    first: BaseException | None = None
+
+    def __enter__(self):
+        self.saved = sys.unraisablehook
+
+        def hook(info):
+            if self.first is None and info.exc_value is not None:
+                self.first = info.exc_value
+        sys.unraisablehook = hook
+        return self
+
+    def __exit__(self, *exc):
+        sys.unraisablehook = self.saved
+        return False
 
 
 def pickle_errors() -> tuple:
