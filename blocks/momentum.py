@@ -7,6 +7,14 @@ from acsflow.blocks._core import Block, In, Out, Param, Rate
 from acsflow.blocks.body import Vec3Param
 
 
+@ops.kernel_function
+def dump_law(excess, rate, gain, deadband, damping, inertia):
+    """One axis's dump torque before its bound, N·m: −k·dz(excess, δ) − c·I·ω, with the
+    momentum excess H − H_ref in N·m·s and the body rate ω in rad/s (MomentumDump and
+    ArrayMomentumDump)."""
+    return -gain * (excess - ops.clip(excess, -deadband, deadband)) - damping * inertia * rate
+
+
 class MomentumDump(Block):
     """Momentum dumping.  τ_d = clip(−k·dz(H − J·Ω_ref, δ) − c·I·ω, ±τ_max) per axis, if enabled
 
@@ -118,9 +126,9 @@ class MomentumDump(Block):
         ey = u.momentum[1] - j * ops.clip(p.speed_ref[1], -r, r)
         ez = u.momentum[2] - j * ops.clip(p.speed_ref[2], -r, r)
         # dead zone, gain, rate damping, bound
-        tx = ops.clip(-k * (ex - ops.clip(ex, -d, d)) - c * p.inertia[0] * u.rate[0], -m, m)
-        ty = ops.clip(-k * (ey - ops.clip(ey, -d, d)) - c * p.inertia[1] * u.rate[1], -m, m)
-        tz = ops.clip(-k * (ez - ops.clip(ez, -d, d)) - c * p.inertia[2] * u.rate[2], -m, m)
+        tx = ops.clip(dump_law(ex, u.rate[0], k, d, c, p.inertia[0]), -m, m)
+        ty = ops.clip(dump_law(ey, u.rate[1], k, d, c, p.inertia[1]), -m, m)
+        tz = ops.clip(dump_law(ez, u.rate[2], k, d, c, p.inertia[2]), -m, m)
         return (ops.vector(tx, ty, tz),)
 
 

@@ -8,6 +8,11 @@ the CLI and the Python API know (the FDI blocks too) is ``acsflow.registry.REGIS
 from __future__ import annotations
 
 from acsflow.blocks import (
+    array,
+    array_allocation,
+    array_momentum,
+    array_pointing,
+    array_recovery,
     body,
     continuous,
     control,
@@ -25,7 +30,8 @@ from acsflow.blocks import (
 from acsflow.blocks._core import Block
 
 FAMILIES = (sources, math, continuous, discrete, routing, sinks, wheel, body, control, environment,
-            detection, sequential, momentum)
+            detection, sequential, momentum, array, array_allocation, array_momentum,
+            array_pointing, array_recovery)
 
 
 def build_registry(*families) -> dict[str, type[Block]]:

@@ -1,0 +1,195 @@
+"""Recovery: from per-wheel fault declarations to allocation weights (reconfiguration)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from acsflow.blocks import ops
+from acsflow.blocks._core import Block, In, Out, Param, Rate
+from acsflow.blocks.array import axes_param
+from acsflow.blocks.array_allocation import lost_direction, weighted_gram
+from acsflow.blocks.environment import RowsParam
+
+
+class Reconfiguration(Block):
+    """Reconfigure the array on declarations.  w_i = 1, or c_i (c_i >= c_min), or 0 (out)
+
+    Per wheel i, each ``period_s``: a flag (the detector's declaration, 1 = fault) that has
+    been up for ``confirm_s`` confirms the declaration; from then on the wheel is derated to
+    its identified capability c_i (the ``capability`` input: the fraction of its nominal
+    torque it can still deliver, from an identification block; wire zeros for "take it
+    out") when c_i >= c_min, and taken out (w_i = 0) otherwise; once its flag has been down
+    for ``restore_s`` the wheel is restored (w_i = 1). The weights go to TorqueAllocation and
+    NullSpaceSteering. ``lost`` is the unit body direction the wheels in use cannot torque
+    (3 orthogonal wheels with one out: that wheel's axis), or zeros; it goes to
+    PointingError (the healthy axes stop chasing the lost one) and ArrayMomentumDump (the
+    dump stops pushing along it and despins it at low bandwidth). ``enabled: false`` is the
+    recovery off: w = 1 and lost = 0 whatever the flags.
+
+    **[R]** confirm_s = 0: the detectors' own decisions (20-min persistence, CUSUM) already
+    confirm a declaration. **[R]** restore_s = 300 s: a flag down for 5 min (50 FDI samples)
+    is taken as the fault gone. **[R]** c_min = 0.25: below a quarter of its torque a wheel
+    is worth less than the disturbance it adds. The weights act one period after the flag
+    (the update follows the output, as every discrete block's).
+
+    Ports
+    -----
+    flag : in, float64, shape (N,), unit 1 (declarations per wheel: > 0.5 = fault)
+    capability : in, float64, shape (N,), unit 1 (identified capability c_i in [0, 1])
+    weight : out, float64, shape (N,), unit 1 (allocation weights w)
+    lost : out, float64, shape (3,), unit 1 (lost direction d, unit or zeros)
+    reconfigured : out, float64, shape (N,), unit 1 (1 while wheel i is derated or out)
+
+    State
+    -----
+    3N elements: per wheel, declared (0/1), then the time its flag has been up [s], then
+    the time it has been down since the declaration [s]; all 0 initially.
+
+    Parameters
+    ----------
+    axes : array (3, N), default the identity, unit 1 (spin axes G)
+    enabled : bool, default true (false: recovery off)
+    period_s : float, default 6.0, unit s, > 0 (sample period; the FDI's 0.1 min)
+    confirm_s : float, default 0.0, unit s, >= 0 (flag up this long to act) [R]
+    restore_s : float, default 300.0, unit s, >= 0 (flag down this long to restore) [R]
+    capability_min : float, default 0.25, unit 1, in [0, 1] (c_min: below it, out) [R]
+
+    Rate
+    ----
+    Discrete, every ``period_s``.
+
+    Feedthrough
+    -----------
+    weight, lost and reconfigured depend on capability (and on the state).
+
+    Example
+    -------
+    ``recovery: {type: Reconfiguration, params: {axes: [[1, 0, 0], [0, 1, 0], [0, 0, 1]],
+    restore_s: 300.0}}``
+    """
+
+    inputs = (In("flag", "cols:axes", "1", doc="declarations per wheel"),
+              In("capability", "cols:axes", "1", doc="identified capability per wheel"))
+    outputs = (
+        Out("weight", "cols:axes", "1", depends_on=("capability",), doc="allocation weights"),
+        Out("lost", (3,), "1", depends_on=("capability",), doc="lost direction"),
+        Out("reconfigured", "cols:axes", "1", depends_on=("capability",),
+            doc="1 while derated or out"),
+    )
+    params = (
+        axes_param(),
+        Param("enabled", True, unit="1", kind="bool", doc="recovery on"),
+        Param("period_s", 6.0, unit="s", low=0.0, low_open=True, doc="sample period"),
+        Param("confirm_s", 0.0, unit="s", low=0.0, doc="flag up this long to act"),
+        Param("restore_s", 300.0, unit="s", low=0.0, doc="flag down this long to restore"),
+        Param("capability_min", 0.25, unit="1", low=0.0, high=1.0, doc="below it: out"),
+    )
+    rate = Rate.discrete("period_s")
+    vectorized = False  # per-wheel branches, one scenario per call
+
+    @classmethod
+    def state_size(cls, values) -> int:
+        return 3 * np.shape(values["axes"])[-1]
+
+    @classmethod
+    def initial_state(cls, values, batch) -> np.ndarray:
+        return np.zeros((batch, 3 * np.shape(values["axes"])[-1]))
+
+    @staticmethod
+    def output(t, x, u, p):
+        n = p.axes.shape[1]
+        weight, marked = np.ones(n), np.zeros(n)
+        for i in range(n):
+            if p.enabled > 0.5 and x[i] > 0.5:
+                marked[i] = 1.0
+                c = ops.clip(u.capability[i], 0.0, 1.0)
+                weight[i] = c if c >= p.capability_min else 0.0
+        return (weight, lost_direction(weighted_gram(p.axes, weight)), marked)
+
+    @staticmethod
+    def update(t, x, u, p, w):
+        n = p.axes.shape[1]
+        new = x.copy()
+        for i in range(n):
+            if u.flag[i] > 0.5:
+                new[n + i] = x[n + i] + p.period_s
+                new[2 * n + i] = 0.0
+                if new[n + i] >= p.confirm_s - 1e-9:
+                    new[i] = 1.0
+            else:
+                new[n + i] = 0.0
+                if x[i] > 0.5:
+                    new[2 * n + i] = x[2 * n + i] + p.period_s
+                    if new[2 * n + i] >= p.restore_s - 1e-9:
+                        new[i] = 0.0
+                        new[2 * n + i] = 0.0
+        return new
+
+
+class FlagSchedule(Block):
+    """Declarations by schedule.  flag_i = 1 while a row [onset_min, removal_min, i] is active
+
+    A stand-in for the detectors (their flags are per wheel, diagrams/fdi/): wheel i (from 1)
+    is declared for onset ≤ t/60 < removal of each of its rows; rows may overlap.
+
+    Ports
+    -----
+    flag : out, float64, shape (N,), unit 1 (1 = declared)
+
+    State
+    -----
+    None.
+
+    Parameters
+    ----------
+    baseline : array (N,), default [0, 0, 0, 0], unit 1 (flags outside every row; its length
+        is the number of wheels N)
+    declarations : array of rows [onset_min, removal_min, wheel], default [] (wheel from 1)
+
+    Rate
+    ----
+    Inherited.
+
+    Feedthrough
+    -----------
+    None (a source; depends on time only).
+
+    Example
+    -------
+    ``flags: {type: FlagSchedule, params: {baseline: [0, 0, 0, 0],
+    declarations: [[10.3, 60.5, 2]]}}``
+    """
+
+    inputs = ()
+    outputs = (Out("flag", "param:baseline", "1", depends_on=(), doc="declarations"),)
+    params = (
+        Param("baseline", [0.0, 0.0, 0.0, 0.0], unit="1", kind="array",
+              doc="flags outside every row"),
+        RowsParam("declarations", [], unit="1", kind="array",
+                  doc="[onset_min, removal_min, wheel]"),
+    )
+    rate = Rate.inherited()
+    vectorized = False  # loops over the rows, one scenario at a time
+
+    @classmethod
+    def check_values(cls, values):
+        n = np.size(values["baseline"])
+        wheels = np.asarray(values["declarations"], float).reshape(-1, 3)[:, 2]
+        bad = wheels[(wheels < 1) | (wheels > n) | (wheels != np.round(wheels))]
+        if bad.size:
+            return f"declarations: wheel {bad[0]:g} is not one of the {n} wheels (1..{n})"
+        return None
+
+    @staticmethod
+    def output(t, x, u, p):
+        t_min = t / 60.0
+        flag = p.baseline.copy()
+        rows = p.declarations
+        for k in range(rows.shape[0]):
+            if rows[k, 0] <= t_min and t_min < rows[k, 1]:
+                flag[int(rows[k, 2]) - 1] = 1.0
+        return (flag,)
+
+
+BLOCKS = (Reconfiguration, FlagSchedule)
+"""The recovery blocks, for the registry."""
