@@ -278,8 +278,7 @@ class NullSpaceSteering(Block):
 
     Example
     -------
-    ``null: {type: NullSpaceSteering, params: {axes: [[1, 0, 0], [0, 1, 0], [0, 0, 1]],
-    speed_ref: [25, 25, 25]}}``
+    ``nullspace: {type: NullSpaceSteering, params: {speed_ref: [25, 25, 25], gain: 0.014}}``
     """
 
     inputs = (

@@ -63,8 +63,7 @@ class ArrayMomentumDump(Block):
 
     Example
     -------
-    ``dump: {type: ArrayMomentumDump, params: {axes: [[1, 0, 0], [0, 1, 0], [0, 0, 1]],
-    speed_ref: [25.0, 25.0, 25.0]}}``
+    ``dump: {type: ArrayMomentumDump, params: {speed_ref: [25.0, 25.0, 25.0]}}``
     """
 
     inputs = (In("momentum", (3,), "N*m*s", doc="total angular momentum, body axes"),

@@ -64,8 +64,7 @@ class Reconfiguration(Block):
 
     Example
     -------
-    ``recovery: {type: Reconfiguration, params: {axes: [[1, 0, 0], [0, 1, 0], [0, 0, 1]],
-    restore_s: 300.0}}``
+    ``recovery: {type: Reconfiguration, params: {restore_s: 300.0, capability_min: 0.25}}``
     """
 
     inputs = (In("flag", "cols:axes", "1", doc="declarations per wheel"),
@@ -156,8 +155,7 @@ class FlagSchedule(Block):
 
     Example
     -------
-    ``flags: {type: FlagSchedule, params: {baseline: [0, 0, 0, 0],
-    declarations: [[10.3, 60.5, 2]]}}``
+    ``flags: {type: FlagSchedule, params: {declarations: [[10.3, 60.5, 2]]}}``
     """
 
     inputs = ()
