@@ -7,8 +7,7 @@ import numpy as np
 from acsflow.blocks import ops
 from acsflow.blocks._core import Block, In, Out, Param, Rate
 from acsflow.blocks.array import axes_param, per_wheel_problem, project
-from acsflow.blocks.body import Vec3Param
-from acsflow.blocks.momentum import dump_law
+from acsflow.blocks.momentum import MomentumDump, dump_law
 
 
 class ArrayMomentumDump(Block):
@@ -72,20 +71,13 @@ class ArrayMomentumDump(Block):
     outputs = (Out("torque", (3,), "N*m", depends_on=("momentum", "rate", "lost"),
                    doc="dumping torque"),)
     params = (
-        Param("enabled", True, unit="1", kind="bool", doc="momentum dumping on"),
-        Param("gain", 5e-3, unit="1/s", low=0.0, doc="proportional gain k"),
-        Param("torque_max", 5e-4, unit="N*m", low=0.0, doc="torque bound per axis"),
-        Param("deadband", 0.1, unit="N*m*s", low=0.0, doc="dead zone per axis"),
+        *(MomentumDump.param(name) for name in ("enabled", "gain", "torque_max", "deadband")),
         axes_param(),
         Param("speed_ref", [25.0, 25.0, 25.0], unit="rad/s", kind="array",
               doc="wheel reference speeds"),
-        Param("ref_max", 30.0, unit="rad/s", low=0.0, low_open=True,
-              doc="ceiling on the reference speeds' magnitude"),
-        Param("wheel_inertia", 0.0077, unit="kg*m^2", low=0.0, low_open=True, doc="J"),
-        Param("damping", 0.03, unit="1/s", low=0.0, doc="rate damping gain c"),
+        *(MomentumDump.param(name) for name in ("ref_max", "wheel_inertia", "damping")),
         Param("lost_damping", 0.01, unit="1/s", low=0.0, doc="despin gain along d"),
-        Vec3Param("inertia", [17.0, 15.0, 22.0], unit="kg*m^2", kind="array", low=0.0,
-                  low_open=True, doc="body principal moments of inertia"),
+        MomentumDump.param("inertia"),
     )
     rate = Rate.inherited()
     vectorized = False  # a matrix product, one scenario per call

@@ -69,11 +69,13 @@ def test_torque_free_skewed_array_conserves_total_momentum():
     assert J * np.max(np.abs(xs[1] - omega0)) > 0.05  # the wheels did trade momentum
 
 
-def _run(name, duration, **sets):
+def _run(name, duration, dt=0.05, **sets):
+    """A short interpreted run (no compile) at a coarse base step (the wheel's driver lag is
+    discretised exactly, so the loop behaves alike; the diagrams' dt is 0.01 s)."""
     import acsflow.api as af
 
     d = af.load(os.path.join(DIAGRAMS if name == "acs.yaml" else ARRAYS, name))
-    return d.set(dt=0.05, log_s=1.0, **sets).simulate(duration=duration, backend="interpreted")
+    return d.set(dt=dt, log_s=1.0, **sets).simulate(duration=duration, backend="interpreted")
 
 
 def test_orthogonal_array_is_acs_yaml_bit_for_bit():
@@ -94,7 +96,7 @@ def test_pyramid_holds_pointing_with_a_wheel_out():
     """4-wheel pyramid, wheel 2 at 0.15 A from 30 s (below its friction: it sheds its
     momentum), declared at 48 s and taken out: the three others hold every body axis within
     1.5 deg and bring it back under 0.5 deg; wheel 2's weight is 0 from the declaration."""
-    r = _run("acs_array4.yaml", 240.0, angle0=list(np.radians([2.5, -5.0, 5.0])),
+    r = _run("acs_array4.yaml", 240.0, dt=0.1, angle0=list(np.radians([2.5, -5.0, 5.0])),
              w2_current_faults=[[0.5, 100.0, 0.15]], declarations=[[0.8, 100.0, 2]])
     t = np.asarray(r.time)
     point = np.degrees(np.asarray(r["pointing.pointing"]))[:, 0]
