@@ -6,10 +6,10 @@
 # the attitude error (attitude_pids.yaml), the torque allocation (TorqueAllocation: the PIDs'
 # axis commands to wheel commands by the weighted minimum-norm pseudo-inverse), momentum
 # dumping on the array's total momentum (ArrayMomentumDump) and the recovery: a
-# Reconfiguration block from per-wheel declarations (here a FlagSchedule, `declarations`;
-# the FDI's flags in a diagram that has detectors) to the allocation weights, the lost axis
-# (PointingError: the healthy axes stop chasing it) and the dump (it stops pushing on the
-# lost axis and despins it slowly). With 3 wheels there is no null space.
+# Reconfiguration block from per-wheel declarations (a FlagSchedule, `declarations`, plus
+# the `flag` inport: the FDI's flags in a diagram that has detectors) to the allocation
+# weights, the lost axis (PointingError: the healthy axes stop chasing it) and the dump (it
+# stops pushing on the lost axis and despins it slowly). With 3 wheels there is no null space.
 # Wheels are w1, w2, w3 (for G = I: roll, pitch, yaw); body vectors are [x, y, z].
 schema: 1
 diagram: acs_array3
@@ -77,6 +77,9 @@ parameters:
   sample_s: 6.0                 # FDI sample period, s
   dt: 0.01
   log_s: 6.0
+inports:   # when used as a subsystem (run alone: these values)
+  flag: {to: [flag_sum.b], value: [0.0, 0.0, 0.0]}          # per-wheel declarations (> 0.5: fault)
+  capability: {to: [recovery.capability], value: $capability}   # identified, 0..1
 outports:
   angle: body.angle
   rate: body.rate
@@ -127,7 +130,7 @@ blocks:
   no_null:        {type: Constant, params: {value: [0.0, 0.0, 0.0]}}   # no null space (N = 3)
   flags:          {type: FlagSchedule, params: {baseline: [0.0, 0.0, 0.0],
                    declarations: $declarations}}
-  capability:     {type: Constant, params: {value: $capability}}
+  flag_sum:       {type: Sum}       # scheduled + external declarations
   recovery:       {type: Reconfiguration, params: {axes: $axes, enabled: $recovery,
                    period_s: $sample_s, restore_s: $restore_s}}
   to_body:        {type: ArrayProjection, params: {axes: $axes}}
@@ -175,8 +178,8 @@ connections:
   - trim.y -> allocation.trim
   - recovery.weight -> allocation.weight
   - no_null.y -> allocation.null
-  - flags.flag -> recovery.flag
-  - capability.y -> recovery.capability
+  - flags.flag -> flag_sum.a
+  - flag_sum.y -> recovery.flag
   - allocation.command -> command_split.u
   - command_split.x -> w1.command
   - command_split.y -> w2.command

@@ -1,7 +1,7 @@
 # The three-axis ACS on an array of 4 wheels of any geometry (docs/recovery.md): as
 # acs_array3.yaml (gyrostat body, h_w = G*(J*Omega), tau_w = G*tau_i, three PIDs, torque
 # allocation by the weighted minimum-norm pseudo-inverse, momentum dumping on the array's
-# total momentum, recovery from per-wheel declarations), with a fourth wheel and the null
+# total momentum, recovery from per-wheel declarations: schedule + `flag` inport), with a fourth wheel and the null
 # space it opens: NullSpaceSteering drives the wheel speeds along it towards their initial
 # speeds (the bias) without any body torque. `axes` is the 3x4 spin-axis matrix; its default
 # is the 4-wheel pyramid: azimuths 45, 135, 225, 315 deg, elevation atan(1/sqrt 2) =
@@ -87,6 +87,9 @@ parameters:
   sample_s: 6.0                 # FDI sample period, s
   dt: 0.01
   log_s: 6.0
+inports:   # when used as a subsystem (run alone: these values)
+  flag: {to: [flag_sum.b], value: [0.0, 0.0, 0.0, 0.0]}          # per-wheel declarations (> 0.5: fault)
+  capability: {to: [recovery.capability], value: $capability}   # identified, 0..1
 outports:
   angle: body.angle
   rate: body.rate
@@ -142,7 +145,7 @@ blocks:
                    speed_ref: [$w1_omega0, $w2_omega0, $w3_omega0, $w4_omega0]}}
   flags:          {type: FlagSchedule, params: {baseline: [0.0, 0.0, 0.0, 0.0],
                    declarations: $declarations}}
-  capability:     {type: Constant, params: {value: $capability}}
+  flag_sum:       {type: Sum}       # scheduled + external declarations
   recovery:       {type: Reconfiguration, params: {axes: $axes, enabled: $recovery,
                    period_s: $sample_s, restore_s: $restore_s}}
   to_body:        {type: ArrayProjection, params: {axes: $axes}}
@@ -192,8 +195,8 @@ connections:
   - nullspace.command -> allocation.null
   - wheel_speed.y -> nullspace.speed
   - recovery.weight -> nullspace.weight
-  - flags.flag -> recovery.flag
-  - capability.y -> recovery.capability
+  - flags.flag -> flag_sum.a
+  - flag_sum.y -> recovery.flag
   - allocation.command -> command_split.u
   - command_split.a -> w1.command
   - command_split.b -> w2.command

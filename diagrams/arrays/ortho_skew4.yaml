@@ -17,6 +17,11 @@ blocks:
       roll_u_limit: 6.794
       pitch_u_limit: 6.794
       yaw_u_limit: 6.794
+  no_flags:   {type: Constant, params: {value: [0.0, 0.0, 0.0, 0.0]}}   # declarations: acs.declarations
+  capability: {type: Constant, params: {value: [0.0, 0.0, 0.0, 0.0]}}   # 0: take a declared wheel out
+connections:
+  - no_flags.y -> acs.flag
+  - capability.y -> acs.capability
 simulation: {dt: 0.01, duration: 600.0, integrator: rk4, seed: 1}
 log:
   every: 6.0

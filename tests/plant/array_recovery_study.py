@@ -1,8 +1,8 @@
-"""Recovery on wheel arrays, measured (docs/recovery.md): recovery on against off.
+"""Wheel arrays measured (docs/recovery.md): acs_array3 against acs.yaml, recovery on/off.
 
 Not a test (pytest collects test_*.py only): ``python tests/plant/array_recovery_study.py
-pyramid|three [--out DIR]`` runs the diagrams of diagrams/arrays/ (compiled backend; a cold
-build takes minutes) and prints the tables of docs/recovery.md. Declarations come from a
+compare|pyramid|three [--out DIR]`` runs the diagrams of diagrams/arrays/ (compiled backend;
+a cold build takes minutes) and prints the tables of docs/recovery.md. Declarations come from a
 schedule (FlagSchedule): DECLARE_MIN after the onset [R] (the physics CUSUM's median
 detection delay on large faults, docs/envelope.md), down DECLARE_MIN after the removal.
 Pointing is the angle between each commanded and actual body axis (PointingError.pointing).
@@ -35,6 +35,26 @@ def recovered_after(t_min, err_deg, start_min, limit_deg, stop_min=np.inf):
     if last >= len(t_min) or t_min[last] >= stop_min:
         return float("nan")
     return float(t_min[last] - start_min)
+
+
+def compare(out: str | None) -> list[dict]:
+    """acs_array3.yaml (G = I) against diagrams/acs.yaml, 3000 s: setpoint changes, V_bus
+    3 V on roll (5-15 min), 0.3 A on yaw (25-40 min); max |difference| of every signal."""
+    from test_array import SAME
+
+    import acsflow.api as af
+
+    sets = dict(roll_changes_min=[10], roll_changes_deg=[-3.0], yaw_changes_min=[20],
+                yaw_changes_deg=[8.0])
+    a = (af.load(os.path.join(ROOT, "diagrams", "acs.yaml"))
+         .set(**sets, roll_vbus_faults=[[5, 15, 3.0]], yaw_current_faults=[[25, 40, 0.3]])
+         .simulate(duration=3000.0, backend="compiled"))
+    b = (af.load(os.path.join(ARRAYS, "acs_array3.yaml"))
+         .set(**sets, w1_vbus_faults=[[5, 15, 3.0]], w3_current_faults=[[25, 40, 0.3]])
+         .simulate(duration=3000.0, backend="compiled"))
+    return [dict(signal=old, max_abs_difference=float(np.max(np.abs(
+        np.asarray(a[old]) - np.asarray(b[new])))), max_abs=float(np.max(np.abs(a[old]))))
+        for old, new in SAME.items()]
 
 
 def pyramid(out: str | None) -> list[dict]:
@@ -127,12 +147,12 @@ def table(rows: list[dict]) -> str:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("study", choices=("pyramid", "three"))
+    ap.add_argument("study", choices=("compare", "pyramid", "three"))
     ap.add_argument("--out", default=None, help="folder for the results (.npz)")
     args = ap.parse_args(argv)
     if args.out:
         os.makedirs(args.out, exist_ok=True)
-    rows = pyramid(args.out) if args.study == "pyramid" else three(args.out)
+    rows = {"compare": compare, "pyramid": pyramid, "three": three}[args.study](args.out)
     print(table(rows))
     return 0
 
