@@ -69,7 +69,7 @@ def test_torque_free_skewed_array_conserves_total_momentum():
     assert J * np.max(np.abs(xs[1] - omega0)) > 0.05  # the wheels did trade momentum
 
 
-def _run(name, duration, dt=0.05, **sets):
+def _run(name, duration, dt, **sets):
     """A short interpreted run (no compile) at a coarse base step (the wheel's driver lag is
     discretised exactly, so the loop behaves alike; the diagrams' dt is 0.01 s)."""
     import acsflow.api as af
@@ -83,9 +83,9 @@ def test_orthogonal_array_is_acs_yaml_bit_for_bit():
     equal, bit for bit, through a setpoint change, a bus fault and a current fault."""
     common = dict(roll_changes_min=[0.5], roll_changes_deg=[-1.0], yaw_changes_min=[0.8],
                   yaw_changes_deg=[7.0])
-    a = _run("acs.yaml", 90.0, roll_vbus_faults=[[0.2, 0.7, 3.0]],
+    a = _run("acs.yaml", 90.0, dt=0.1, roll_vbus_faults=[[0.2, 0.7, 3.0]],
              yaw_current_faults=[[0.3, 1.2, 0.3]], **common)
-    b = _run("acs_array3.yaml", 90.0, w1_vbus_faults=[[0.2, 0.7, 3.0]],
+    b = _run("acs_array3.yaml", 90.0, dt=0.1, w1_vbus_faults=[[0.2, 0.7, 3.0]],
              w3_current_faults=[[0.3, 1.2, 0.3]], **common)
     for old, new in SAME.items():
         assert np.array_equal(np.asarray(a[old]), np.asarray(b[new])), (old, new)
@@ -93,17 +93,17 @@ def test_orthogonal_array_is_acs_yaml_bit_for_bit():
 
 
 def test_pyramid_holds_pointing_with_a_wheel_out():
-    """4-wheel pyramid, wheel 2 at 0.15 A from 30 s (below its friction: it sheds its
-    momentum), declared at 48 s and taken out: the three others hold every body axis within
+    """4-wheel pyramid, wheel 2 at 0.15 A from 12 s (below its friction: it sheds its
+    momentum), declared at 30 s and taken out: the three others hold every body axis within
     1.5 deg and bring it back under 0.5 deg; wheel 2's weight is 0 from the declaration."""
-    r = _run("acs_array4.yaml", 240.0, dt=0.1, angle0=list(np.radians([2.5, -5.0, 5.0])),
-             w2_current_faults=[[0.5, 100.0, 0.15]], declarations=[[0.8, 100.0, 2]])
+    r = _run("acs_array4.yaml", 120.0, dt=0.1, angle0=list(np.radians([2.5, -5.0, 5.0])),
+             w2_current_faults=[[0.2, 100.0, 0.15]], declarations=[[0.5, 100.0, 2]])
     t = np.asarray(r.time)
     point = np.degrees(np.asarray(r["pointing.pointing"]))[:, 0]
     weight = np.asarray(r["recovery.weight"])[:, 0]
-    assert np.all(weight[t >= 60.0, 1] == 0.0) and np.all(weight[t < 48.0] == 1.0)
-    assert point.max() < 1.5 and point[t >= 200.0].max() < 0.5
-    assert point[t < 30.0].max() < 0.05  # held before the fault
+    assert np.all(weight[t >= 42.0, 1] == 0.0) and np.all(weight[t < 30.0] == 1.0)
+    assert point.max() < 1.5 and point[t >= 100.0].max() < 0.5
+    assert point[t < 12.0].max() < 0.05  # held before the fault
     speed = np.asarray(r["wheel_speed.y"])[:, 0]
-    assert speed[-1, 1] < 15.0  # wheel 2 ran down (it cannot hold its friction)
+    assert speed[-1, 1] < 10.0  # wheel 2 ran down (it cannot hold its friction)
     assert np.max(np.abs(speed[:, [0, 2, 3]])) < 60.0
