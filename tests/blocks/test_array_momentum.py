@@ -80,3 +80,34 @@ def test_batched_equals_per_scenario():
          "inputs": {"momentum": [0.3, -0.2, 0.6], "rate": [1e-3, 0, 0], "lost": [0, 0, 0]}},
         {"params": {"axes": PYRAMID, "speed_ref": [20.0, 25.0, 30.0, 25.0]},
          "inputs": {"momentum": [0.3, -0.2, 0.6], "rate": [1e-3, 0, 0], "lost": [0, 0, 1]}}])
+
+
+def _momentum_dump_before(momentum, rate, p):
+    """MomentumDump's law as it was written inline before dump_law existed (main, 807fd92)."""
+    k, j, d, m = p.enabled * p.gain, p.wheel_inertia, p.deadband, p.torque_max
+    c, r = p.enabled * p.damping, p.ref_max
+    out = []
+    for a in range(3):
+        e = momentum[a] - j * min(max(p.speed_ref[a], -r), r)
+        out.append(min(max(-k * (e - min(max(e, -d), d)) - c * p.inertia[a] * rate[a], -m), m))
+    return out
+
+
+def test_momentum_dump_is_unchanged_bit_for_bit(numba_ops):
+    """The law moved into blocks.momentum.dump_law: same operations in the same order, so
+    MomentumDump gives the old inline formula's bits, in Python and compiled by numba."""
+    import numba
+
+    h = BlockHarness(MomentumDump, speed_ref=[25.0, -40.0, 10.0], deadband=0.05)
+    p = MomentumDump.ParamTuple(*[np.asarray(h.arrays[q.name][0]) if np.ndim(
+        h.arrays[q.name][0]) else float(h.arrays[q.name][0]) for q in MomentumDump.params])
+    new = numba.njit(MomentumDump.output)
+    old = numba.njit(_momentum_dump_before)
+    rng = np.random.default_rng(12)
+    for _ in range(300):
+        mom, rate = rng.normal(size=3) * 0.3, rng.normal(size=3) * 1e-3
+        u = MomentumDump.InputTuple(momentum=mom, rate=rate)
+        want = _momentum_dump_before(mom, rate, p)
+        assert np.array_equal(MomentumDump.output(0.0, None, u, p)[0], want)
+        assert np.array_equal(np.asarray(new(0.0, np.zeros(0), u, p)[0]), old(mom, rate, p))
+        assert np.array_equal(np.asarray(old(mom, rate, p)), want)

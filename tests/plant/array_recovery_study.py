@@ -58,14 +58,15 @@ def compare(out: str | None) -> list[dict]:
 
 
 def pyramid(out: str | None) -> list[dict]:
-    """4-wheel pyramid: each wheel alone, V_bus 0 from 20 min on and current limit 0.15 A for
-    20-80 min, recovery on and off; 120 min."""
+    """4-wheel pyramid: each wheel alone, V_bus 0 or 2 V from 20 min on, current limit 0.15 A
+    for 20-80 min, recovery on and off; 120 min."""
     import acsflow.api as af
 
     onset, removal, duration = 20.0, 80.0, 120.0
     cases = []
     for wheel in (1, 2, 3, 4):
         for kind, rows, end in (("V_bus 0 V", [[onset, 1e9, 0.0]], duration),
+                                ("V_bus 2 V", [[onset, 1e9, 2.0]], duration),
                                 ("i_max 0.15 A", [[onset, removal, 0.15]], removal)):
             for rec in (True, False):
                 cases.append(dict(wheel=wheel, kind=kind, rows=rows, end=end, recovery=rec))
