@@ -37,6 +37,24 @@ def recovered_after(t_min, err_deg, start_min, limit_deg, stop_min=np.inf):
     return float(t_min[last] - start_min)
 
 
+def simulate_cases(diagram: str, n: int, cases: list[dict], onset: float, duration: float):
+    """One batched compiled run of ``diagram`` (n wheels), a scenario per case: the fault
+    ``rows`` on wheel ``wheel`` (``kind`` "V_bus ..." or "i_max ..."), declared DECLARE_MIN
+    after the onset until DECLARE_MIN after ``end``, recovery on or off."""
+    import acsflow.api as af
+
+    batch = {"recovery": [c["recovery"] for c in cases],
+             "declarations": [[[onset + DECLARE_MIN, c["end"] + DECLARE_MIN, c["wheel"]]]
+                              for c in cases]}
+    for w in range(1, n + 1):
+        for key, letter in (("vbus", "V"), ("current", "i")):
+            batch[f"w{w}_{key}_faults"] = [c["rows"] if c["wheel"] == w and
+                                           c["kind"][0] == letter else [] for c in cases]
+    d = (af.load(os.path.join(ARRAYS, diagram))
+         .set(angle0=list(np.radians(SETPOINT_DEG))).batch(batch))
+    return d.simulate(duration=duration * 60.0, backend="compiled")
+
+
 def compare(out: str | None) -> list[dict]:
     """acs_array3.yaml (G = I) against diagrams/acs.yaml, 3000 s: setpoint changes, V_bus
     3 V on roll (5-15 min), 0.3 A on yaw (25-40 min); max |difference| of every signal."""
@@ -60,8 +78,6 @@ def compare(out: str | None) -> list[dict]:
 def pyramid(out: str | None) -> list[dict]:
     """4-wheel pyramid: each wheel alone, V_bus 0 or 2 V from 20 min on, current limit 0.15 A
     for 20-80 min, recovery on and off; 120 min."""
-    import acsflow.api as af
-
     onset, removal, duration = 20.0, 80.0, 120.0
     cases = []
     for wheel in (1, 2, 3, 4):
@@ -70,17 +86,7 @@ def pyramid(out: str | None) -> list[dict]:
                                 ("i_max 0.15 A", [[onset, removal, 0.15]], removal)):
             for rec in (True, False):
                 cases.append(dict(wheel=wheel, kind=kind, rows=rows, end=end, recovery=rec))
-    batch = {"recovery": [c["recovery"] for c in cases],
-             "declarations": [[[onset + DECLARE_MIN, c["end"] + DECLARE_MIN, c["wheel"]]]
-                              for c in cases]}
-    for w in (1, 2, 3, 4):
-        batch[f"w{w}_vbus_faults"] = [c["rows"] if c["wheel"] == w and c["kind"][0] == "V"
-                                      else [] for c in cases]
-        batch[f"w{w}_current_faults"] = [c["rows"] if c["wheel"] == w and c["kind"][0] == "i"
-                                         else [] for c in cases]
-    d = (af.load(os.path.join(ARRAYS, "acs_array4.yaml"))
-         .set(angle0=list(np.radians(SETPOINT_DEG))).batch(batch))
-    r = d.simulate(duration=duration * 60.0, backend="compiled")
+    r = simulate_cases("acs_array4.yaml", 4, cases, onset, duration)
     if out:
         r.save(os.path.join(out, "pyramid.npz"))
     t = np.asarray(r.time) / 60.0
@@ -102,19 +108,10 @@ def pyramid(out: str | None) -> list[dict]:
 def three(out: str | None) -> list[dict]:
     """3 orthogonal wheels: each wheel alone at 0.15 A for 100 min (20-120 min; no wheel can
     hold its friction), recovery on and off; 200 min."""
-    import acsflow.api as af
-
     onset, removal, duration = 20.0, 120.0, 200.0
-    cases = [dict(wheel=w, recovery=rec) for w in (1, 2, 3) for rec in (True, False)]
-    batch = {"recovery": [c["recovery"] for c in cases],
-             "declarations": [[[onset + DECLARE_MIN, removal + DECLARE_MIN, c["wheel"]]]
-                              for c in cases]}
-    for w in (1, 2, 3):
-        batch[f"w{w}_current_faults"] = [[[onset, removal, 0.15]] if c["wheel"] == w else []
-                                         for c in cases]
-    d = (af.load(os.path.join(ARRAYS, "acs_array3.yaml"))
-         .set(angle0=list(np.radians(SETPOINT_DEG))).batch(batch))
-    r = d.simulate(duration=duration * 60.0, backend="compiled")
+    cases = [dict(wheel=w, kind="i_max 0.15 A", rows=[[onset, removal, 0.15]], end=removal,
+                  recovery=rec) for w in (1, 2, 3) for rec in (True, False)]
+    r = simulate_cases("acs_array3.yaml", 3, cases, onset, duration)
     if out:
         r.save(os.path.join(out, "three.npz"))
     t = np.asarray(r.time) / 60.0

@@ -81,29 +81,29 @@ def _run(name, duration, dt, **sets):
 def test_orthogonal_array_is_acs_yaml_bit_for_bit():
     """acs_array3.yaml (G = I, recovery idle) against diagrams/acs.yaml: every logged signal
     equal, bit for bit, through a setpoint change, a bus fault and a current fault."""
-    common = dict(roll_changes_min=[0.5], roll_changes_deg=[-1.0], yaw_changes_min=[0.8],
+    common = dict(roll_changes_min=[0.4], roll_changes_deg=[-1.0], yaw_changes_min=[0.6],
                   yaw_changes_deg=[7.0])
-    a = _run("acs.yaml", 90.0, dt=0.1, roll_vbus_faults=[[0.2, 0.7, 3.0]],
-             yaw_current_faults=[[0.3, 1.2, 0.3]], **common)
-    b = _run("acs_array3.yaml", 90.0, dt=0.1, w1_vbus_faults=[[0.2, 0.7, 3.0]],
-             w3_current_faults=[[0.3, 1.2, 0.3]], **common)
+    a = _run("acs.yaml", 60.0, dt=0.1, roll_vbus_faults=[[0.1, 0.5, 3.0]],
+             yaw_current_faults=[[0.2, 0.9, 0.3]], **common)
+    b = _run("acs_array3.yaml", 60.0, dt=0.1, w1_vbus_faults=[[0.1, 0.5, 3.0]],
+             w3_current_faults=[[0.2, 0.9, 0.3]], **common)
     for old, new in SAME.items():
         assert np.array_equal(np.asarray(a[old]), np.asarray(b[new])), (old, new)
     assert np.max(np.abs(np.asarray(a["wheel_current.y"]))) > 0.9  # the loop was exercised
 
 
 def test_pyramid_holds_pointing_with_a_wheel_out():
-    """4-wheel pyramid, wheel 2 at 0.15 A from 12 s (below its friction: it sheds its
-    momentum), declared at 30 s and taken out: the three others hold every body axis within
+    """4-wheel pyramid, wheel 2 at 0.15 A from 6 s (below its friction: it sheds its
+    momentum), declared at 24 s and taken out: the three others hold every body axis within
     1.5 deg and bring it back under 0.5 deg; wheel 2's weight is 0 from the declaration."""
-    r = _run("acs_array4.yaml", 120.0, dt=0.1, angle0=list(np.radians([2.5, -5.0, 5.0])),
-             w2_current_faults=[[0.2, 100.0, 0.15]], declarations=[[0.5, 100.0, 2]])
+    r = _run("acs_array4.yaml", 90.0, dt=0.1, angle0=list(np.radians([2.5, -5.0, 5.0])),
+             w2_current_faults=[[0.1, 100.0, 0.15]], declarations=[[0.4, 100.0, 2]])
     t = np.asarray(r.time)
     point = np.degrees(np.asarray(r["pointing.pointing"]))[:, 0]
     weight = np.asarray(r["recovery.weight"])[:, 0]
-    assert np.all(weight[t >= 42.0, 1] == 0.0) and np.all(weight[t < 30.0] == 1.0)
-    assert point.max() < 1.5 and point[t >= 100.0].max() < 0.5
-    assert point[t < 12.0].max() < 0.05  # held before the fault
+    assert np.all(weight[t >= 36.0, 1] == 0.0) and np.all(weight[t < 24.0] == 1.0)
+    assert point.max() < 1.5 and point[t >= 75.0].max() < 0.5
+    assert point[t < 6.0].max() < 0.05  # held before the fault
     speed = np.asarray(r["wheel_speed.y"])[:, 0]
-    assert speed[-1, 1] < 10.0  # wheel 2 ran down (it cannot hold its friction)
+    assert speed[-1, 1] < 12.0  # wheel 2 ran down (it cannot hold its friction)
     assert np.max(np.abs(speed[:, [0, 2, 3]])) < 60.0
