@@ -65,6 +65,7 @@ def test_torque_free_skewed_array_conserves_total_momentum():
         xs = rk4.step(f, k * dt, xs, dt)
         if k % 1000 == 999:
             drift = max(drift, np.linalg.norm(inertial(xs) - h0) / np.linalg.norm(h0))
+    print(f"inertial momentum drift {drift:.2e} relative")
     assert drift < 1e-10
     assert J * np.max(np.abs(xs[1] - omega0)) > 0.05  # the wheels did trade momentum
 
