@@ -58,7 +58,7 @@ def simulate_cases(diagram: str, n: int, cases: list[dict], onset: float, durati
 def compare(out: str | None) -> list[dict]:
     """acs_array3.yaml (G = I) against diagrams/acs.yaml, 3000 s: setpoint changes, V_bus
     3 V on roll (5-15 min), 0.3 A on yaw (25-40 min); max |difference| of every signal."""
-    from test_array import SAME
+    from test_array_plant import SAME
 
     import acsflow.api as af
 
