@@ -295,7 +295,7 @@ def _run(args) -> int:
           + (f", compile {meta['compile_time_s']:.2f} s" if "compile_time_s" in meta else "")
           + (f" ({meta['build_wait_s']:.1f} s of it waiting for another process's build)"
              if meta.get("build_wait_s", 0) > 0.05 else "")
-          + (f", plan {meta['plan_key']}" if "plan_key" in meta else "")
+          + (f", structure {meta['plan_key']}" if "plan_key" in meta else "")
           + (f", {meta['executor']['kind']}: {len(meta['executor']['chunks'])} chunk(s) on "
              f"{meta['executor']['workers']} worker(s)" if "executor" in meta else "")
           + ")"
@@ -516,7 +516,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", help="write the logged signals to FILE.npz")
     p.add_argument("--log", action="append", metavar="SIGNAL",
                    help="log this signal too (block.port, a subsystem's outport, or a glob "
-                        "such as 'wheel.*'; repeatable): never recompiles")
+                        "such as 'wheel.*'; repeatable)")
     p.add_argument("--rerun", metavar="FILE.rrd", help="stream the logged signals to a recording")
     p.add_argument("--rerun-connect", metavar="URL",
                    help="stream to a running viewer, e.g. rerun+http://127.0.0.1:9876/proxy")

@@ -5,8 +5,7 @@
 Each row is one `acsflow run DIAGRAM --duration D` in a new process with
 ``ACSFLOW_CACHE`` pointed at a fresh directory (cold), then again once the background build
 has finished (warm), then on a copy of the diagrams with one connection changed (rewire:
-the sensor bypassed) in the same cache, as a user who edits a wire meets it: only the
-structure the edit touched (and the glue) is compiled again. ``--backend auto`` (the default)
+the sensor bypassed, a new structure, hence cold again). ``--backend auto`` (the default)
 picks the tier; a cold ``--backend compiled`` row gives the blocking compile. Wall time
 and the process's CPU time (user + sys) are both reported: the machine is shared. The
 background build's own CPU is not in the process's (it is another session); its wall time
@@ -80,12 +79,12 @@ def measure(cases, log=print, variants=("as is", "rewired")):
     with tempfile.TemporaryDirectory(prefix="acsflow-compile-") as tmp:
         rewired = _rewired(tmp)
         for name, duration in cases:
-            cache = tempfile.mkdtemp(dir=tmp)  # the rewired run meets the as-is run's builds
             for label, folder in (("as is", os.path.join(ROOT, "diagrams")),
                                   ("rewired", rewired)):
                 if label not in variants:
                     continue
                 path = os.path.join(folder, name)
+                cache = tempfile.mkdtemp(dir=tmp)
                 t0 = time.perf_counter()
                 cold = _run(path, duration, cache)
                 background = _wait_build(cache, t0)

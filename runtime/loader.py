@@ -865,8 +865,7 @@ def load_diagram(
     """Load and flatten ``path``; ``scenarios`` are per-scenario overrides (``--set`` keys).
     ``allow_imports``: a file's ``imports:`` may name modules outside its folder.
     ``log``: signals to log besides the file's ``log.signals`` (``acsflow run --log``:
-    ``block.port`` or a glob such as ``wheel.*`` or ``*/rotor.*``). What is logged is data to
-    the compiled loop: adding a signal never compiles anything.
+    ``block.port`` or a glob such as ``wheel.*`` or ``*/rotor.*``).
 
     An override key is ``name`` (a top-level diagram parameter), ``sub.name`` (a
     subsystem's parameter), ``path/block.param`` (a leaf parameter), ``simulation.dt``
