@@ -150,6 +150,7 @@ def write(path: str, name: str, time_s: np.ndarray, runs: dict[str, dict[str, di
     sink = RerunSink(name, path=path, blueprint=blueprint(rrb.Tabs(*tabs)))
     try:
         sink.write(results, len(results.time))
+        sink.rec.flush()  # the sink's default names go out first: ours win
         for key in signals:   # names with axis and unit (the view names the detector)
             run, axis, rest = key.split("/", 2)
             panel, _, sig = rest.rpartition(".")

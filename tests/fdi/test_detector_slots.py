@@ -16,7 +16,6 @@ from acsflow import cli
 from acsflow.fdi.observers.detectors import (
     DETECTOR_DIR,
     MODELS_DIR,
-    TRAINED,
     Detector,
     three_axis_keys,
 )
@@ -30,15 +29,15 @@ FDI = os.path.join(REPO, "diagrams", "fdi")
 SLOTS = {"one-axis": (os.path.join(FDI, "axis.yaml"), None),
          "three-axis": (os.path.join(REPO, "diagrams", "patterns", "F1.yaml"), "fdi"),
          "scenario": (os.path.join(FDI, "three_axis.yaml"), "fdi"),
-         "demo": (os.path.join(FDI, "demo.yaml"), "best"),   # its slot: top-level parameters
-         "campaign": (os.path.join(FDI, "campaign.yaml"), None)}
+         "demo": (os.path.join(FDI, "demo.yaml"), "best")}   # its slot: top-level parameters
+# (the envelope campaign has no slot in a diagram now: its chains replay the plant's
+# telemetry through each detector file, tests/fdi/test_replay.py and test_envelope_campaign.py)
 """Slot diagram -> (file, the subsystem holding diagrams/fdi/acs.yaml's three slots)."""
 
 
 def _detector(path: str, slot: str) -> Detector:
     stem = os.path.splitext(os.path.basename(path))[0]
-    name = "atdnn&linear" if stem == "confirmed" and slot == "campaign" else \
-        NAMES.get(stem, stem)   # a campaign chain sets no a_/b_detector: the file's own
+    name = NAMES.get(stem, stem)
     # the GRUs are not committed per axis (acsflow fdi train-gru): the yaw one stands in
     return Detector(name, model=os.path.join(MODELS_DIR, "yaw_gru.npz")
                     if name == "gru" else None)
@@ -67,33 +66,6 @@ def _overrides(det: Detector, at: str | None) -> list[str]:
     return [f"--set={k}={v}" for k, v in over.items()]
 
 
-def _campaign_file(det: Detector, folder) -> str:
-    """diagrams/fdi/campaign.yaml as its generator writes it with one chain, ``det``'s
-    file, in the loop (a confirmed pair: confirmed.yaml's own A and B; absolute paths: it
-    is written outside diagrams/fdi)."""
-    from acsflow.fdi.studies import campaign_diagram as cd
-
-    first = det.part(0)
-    per_axis = first.name in TRAINED and "{axis}" in TRAINED[first.name] and \
-        first.name != "gru"
-    model = os.path.join(MODELS_DIR, TRAINED[first.name]) if per_axis else \
-        first.model_of("yaw")
-    chain = cd.Chain("slot", os.path.relpath(det.file, FDI), model,
-                     _curves(first, "roll").replace("roll", "{axis}"), loop=True)
-    original = cd.LOOP
-    cd.LOOP = (chain,)
-    try:
-        text = cd.text()
-    finally:
-        cd.LOOP = original
-    text = text.replace("type: ../acs.yaml", f"type: {os.path.join(REPO, 'diagrams', 'acs.yaml')}")
-    text = text.replace("type: detectors/", f"type: {DETECTOR_DIR}/")
-    path = os.path.join(str(folder), "campaign.yaml")
-    with open(path, "w") as fh:
-        fh.write(text)
-    return path
-
-
 def test_every_detector_file_has_the_same_ports():
     ports = {}
     for path in FILES:
@@ -117,12 +89,15 @@ def test_every_detector_file_checks_in_the_slot(slot, tmp_path, capsys, monkeypa
     checked = 0
     for path in FILES:
         det = _detector(path, slot)
-        if slot == "campaign":
-            argv = ["check", _campaign_file(det, tmp_path)]
-        else:
-            argv = ["check", diagram, *_overrides(det, at)]
+        argv = ["check", diagram, *_overrides(det, at)]
         code = cli.main(argv)
         out, err = capsys.readouterr()
+        if det.name == "gru" and slot not in ("one-axis",):
+            # only a yaw GRU stands in (not committed per axis): a slot on another axis
+            # refuses it in one line per file (the files know their axis)
+            assert code == 2 and "is a model for the yaw axis, but the slot" in err, err
+            checked += 1
+            continue
         assert code == 0, f"{slot}, {os.path.basename(path)}: {err.strip()}"
         block = {"physics": "PhysicsWheelObserver", "atdnn": "ATDNNObserver",
                  "linear": "LinearWheelObserver", "gru": "GRUObserver",

@@ -127,7 +127,7 @@ blocks:
   integ: {type: Integrator, params: {x0: [0.0, 1.0, -2.0]}}
   sum:   {type: Sum, params: {sign_b: -0.5}}
   sat:   {type: Saturation, params: {lower: -0.4, upper: 0.3}}
-  gain:  {type: Gain, params: {k: 2.0}}
+  gain:  {type: Gain, params: {k: "2.0 1/s"}}
   prod:  {type: Product}
   sense: {type: Sensor, params: {ks: 0.9}}
 connections:

@@ -62,8 +62,11 @@ MARKER = "FUZZ_MARKER_RAN"
 
 LINE = re.compile(r"^acsflow: error: (?P<file>[^:\n]+?)(?::(?P<line>[1-9][0-9]*))?: (?P<msg>\S.*)$")
 # A message naming a Python exception means that something was not validated.
+# (block type names such as PointingError are words of the diagram, not exceptions)
+BLOCK_NAMES = "|".join(sorted(__import__("acsflow.registry", fromlist=["REGISTRY"]).REGISTRY))
 GENERIC = re.compile(
-    r"Traceback|internal error|\b[A-Z][A-Za-z]*(?:Error|Exception|Warning)\b(?!\w)"
+    rf"Traceback|internal error|\b(?!(?:{BLOCK_NAMES})\b)[A-Z][A-Za-z]*"
+    r"(?:Error|Exception|Warning)\b(?!\w)"
     r"|object has no attribute|unhashable|not subscriptable|NoneType|is not iterable"
     r"|unsupported operand"
     r"|positional argument|referenced before assignment|can't multiply|not supported between"
