@@ -383,8 +383,9 @@ def compiled_entry(plan: Plan, probe, progress: bool = False):
     stderr says what is compiled, whether a cached build exists, and the elapsed time."""
     started = _time.perf_counter()
     entry = load(plan).run
-    if entry.overloads:  # compiled in this process already
-        return entry, 0.0, True
+    if entry.overloads:  # compiled in this process already (by compiled_support, say): the
+        # first run after it reports what that build cost, the later ones nothing
+        return (entry, *SPENT.pop(paths(plan)[1], (0.0, True)))
     hits = _cache_hits(entry)
     base = paths(plan)[1]
     # another process compiling it: wait (saying for whom), then load its build
@@ -396,7 +397,14 @@ def compiled_entry(plan: Plan, probe, progress: bool = False):
         with _ticker(f"acsflow: {verb} {describe(plan)}", progress):
             entry(*probe)
         _touch(base + ".ok")
-    return entry, _time.perf_counter() - started, _cache_hits(entry) > hits
+    spent = (_time.perf_counter() - started, _cache_hits(entry) > hits)
+    SPENT[base] = spent
+    return (entry, *spent)
+
+
+SPENT: dict[str, tuple[float, bool]] = {}
+"""(seconds, cache hit) of the build made in this process, per structure (its base path),
+until a run reports it."""
 
 
 WAITED: dict[str, float] = {}
