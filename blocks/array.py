@@ -27,8 +27,9 @@ class AxesParam(Param):
         g = np.asarray(value, float)
         if g.ndim != 2 or g.shape[0] != 3:
             return f"must be a 3xN matrix (one column per wheel), got shape {g.shape}"
-        norms = np.sqrt((g * g).sum(axis=0))
-        if np.any(np.abs(norms - 1.0) > 1e-9):
+        with np.errstate(over="ignore", invalid="ignore"):  # 1e300: an inf norm, told below
+            norms = np.sqrt((g * g).sum(axis=0))
+        if np.any(~(np.abs(norms - 1.0) <= 1e-9)):
             bad = int(np.argmax(np.abs(norms - 1.0)))
             return f"column {bad + 1} is not a unit vector: norm {norms[bad]:.6g}"
         return None
