@@ -97,6 +97,17 @@ class FileText(str):
         return (str(self), self.base)
 
 
+def folder_of(file: str) -> str:
+    """Where relative paths written in ``file`` start: its folder (a builder's ``folder``)."""
+    return getattr(file, "base", None) or os.path.dirname(os.path.abspath(file))
+
+
+def is_builder(source) -> bool:
+    """A diagram built in Python (runtime/builder.py): its ``doc`` is the document a file
+    parses into, ``file`` names it in errors, ``folder`` starts its relative paths."""
+    return hasattr(source, "doc") and hasattr(source, "folder")
+
+
 def _texts(value, base: str):
     """``value`` with every string (also inside lists) tagged with ``base``."""
     if isinstance(value, str) and not value.startswith("$"):
@@ -235,6 +246,7 @@ class _Flattener:
         self.keys: set[str] = set()  # every key --set could take, for suggestions
         self.broken_ports: dict[str, set[str]] = {}  # prefix -> ports reported inside
         self.top: LineDict | None = None
+        self.top_file = ""
         self.top_params: dict[str, Any] = {}
         self.top_origins: dict[str, str] = {}
         self.files: list[str] = []  # diagram files read, in order (each once)
@@ -270,13 +282,17 @@ class _Flattener:
         return value
 
     # ----- one file -----
-    def load(self, file: str, prefix: str, given: dict[str, Any], stack: tuple[str, ...],
+    def load(self, source, prefix: str, given: dict[str, Any], stack: tuple[str, ...],
              where_in_parent: Where | None, given_origins: dict[str, str] | None = None
              ) -> _FileScope | None:
-        """Flatten ``file`` at ``prefix``; None when the file cannot be used at all (then
-        the caller marks the block failed: nothing wired to it is reported again)."""
+        """Flatten ``source`` (a file, or a builder: :func:`is_builder`) at ``prefix``; None
+        when it cannot be used at all (then the caller marks the block failed: nothing wired
+        to it is reported again)."""
         scope = _FileScope()
-        real = os.path.realpath(file)
+        if is_builder(source):
+            file, real = FileText(source.file, source.folder), f"<builder {id(source):x}>"
+        else:
+            file, real = source, os.path.realpath(source)
         if real in stack:
             chain = " -> ".join(os.path.basename(s) for s in (*stack, real))
             self.errors.add(where_in_parent or Where(file, 1, ""),
@@ -286,26 +302,14 @@ class _Flattener:
             self.errors.add(where_in_parent or Where(file, 1, ""),
                             f"subsystems nested deeper than {MAX_DEPTH} levels")
             return None
-        try:
-            if os.path.abspath(file) not in self.files:
-                self.files.append(os.path.abspath(file))
-            if real not in self.parsed:  # a subsystem used N times is read once
-                try:
-                    self.parsed[real] = load_yaml(file)
-                except DiagramError as exc:
-                    self.parsed[real] = exc
-            data = self.parsed[real]
-            if isinstance(data, DiagramError):
-                raise data
-        except DiagramError as exc:
-            for w, msg in exc.problems:
-                self.errors.add(w, msg)
+        data = source.doc if is_builder(source) else self.read(file, real)
+        if data is None:
             return None
         if not isinstance(data, dict):
             self.errors.add(Where(file, 1, ""), "a diagram file must be a mapping of keys")
             return None
         if prefix == "":
-            self.top = data
+            self.top, self.top_file = data, file
         for key in data:
             if key not in TOP_KEYS:
                 self.errors.add(self.where(file, data, key, str(key)),
@@ -342,6 +346,23 @@ class _Flattener:
         self.scopes[prefix] = scope
         return scope
 
+    def read(self, file: str, real: str):
+        """The parsed document of ``file`` (a subsystem used N times is read once), or None
+        (reported)."""
+        if os.path.abspath(file) not in self.files:
+            self.files.append(os.path.abspath(file))
+        if real not in self.parsed:
+            try:
+                self.parsed[real] = load_yaml(file)
+            except DiagramError as exc:
+                self.parsed[real] = exc
+        data = self.parsed[real]
+        if isinstance(data, DiagramError):
+            for w, msg in data.problems:
+                self.errors.add(w, msg)
+            return None
+        return data
+
     def imports(self, file, data) -> None:
         """``imports: [my_blocks.py, pkg.module]``: their ``BLOCKS`` join the registry (a
         path is relative to this file; runtime/blockmodules.py)."""
@@ -351,7 +372,7 @@ class _Flattener:
                             "must be a list of .py files or module names")
             self.bad_imports = True
             return
-        base = os.path.dirname(os.path.abspath(file))
+        base = folder_of(file)
         for i, spec in enumerate(items):
             try:
                 module = add_blocks(self.registry, spec, base,
@@ -371,7 +392,7 @@ class _Flattener:
         if not isinstance(declared, dict):
             self.errors.add(self.where(file, data, "parameters", "parameters"), "must be a mapping")
             declared = {}
-        values = {k: _texts(v, os.path.dirname(os.path.abspath(file))) for k, v in declared.items()}
+        values = {k: _texts(v, folder_of(file)) for k, v in declared.items()}
         origins = {k: f"{file}:{line_of(declared, k)}" for k in declared}
         for key, value in given.items():
             if key not in declared:
@@ -417,7 +438,7 @@ class _Flattener:
             self.errors.add(self.where(file, spec, "params", f"blocks.{name}.params"),
                             "must be a mapping of parameter names to values")
             given = {}
-        base = os.path.dirname(os.path.abspath(file))
+        base = folder_of(file)
         values = {
             k: self.subst(_texts(v, base), params, file, given, k, f"blocks.{name}.params.{k}")
             for k, v in given.items()
@@ -431,7 +452,7 @@ class _Flattener:
                        and e[1:] in origins and not _finite_number(params.get(e[1:]))]
                 if bad:
                     value_origins[k] = origins[bad[0]]
-        kind, folder = spec["type"], os.path.dirname(file)
+        kind, folder = spec["type"], getattr(file, "base", os.path.dirname(file))
         if isinstance(kind, str) and kind.startswith("$"):  # a subsystem named by a parameter:
             kind = self.subst(kind, params, file, spec, "type", f"blocks.{name}.type")
             folder = getattr(kind, "base", os.getcwd())  # relative to the file that wrote it
@@ -445,15 +466,20 @@ class _Flattener:
                                 f"subsystem file not found: {looked}")
                 self.failed.add(path)
                 return
+            kind = sub
+        if isinstance(kind, str) and kind.endswith((".yaml", ".yml")) or is_builder(kind):
             value_origins = {k: value_origins.get(k, f"{file}:{line_of(given, k)}")
                              for k in values}
-            scope = self.load(sub, f"{path}/", values, stack, here, value_origins)
+            scope = self.load(kind, f"{path}/", values, stack, here, value_origins)
             if scope is None:
                 self.failed.add(path)
             else:
                 subs[name] = scope
             return
-        block = self.registry.get(kind) if isinstance(kind, str) else None
+        if isinstance(kind, type) and issubclass(kind, Block):
+            block = kind  # a builder's class, registered or not
+        else:
+            block = self.registry.get(kind) if isinstance(kind, str) else None
         if block is None:
             if not self.bad_imports:
                 self.errors.add(self.where(file, spec, "type", f"blocks.{name}.type"),
@@ -844,8 +870,8 @@ def _flatten(path, registry, overrides, duration, parsed=None, allow_imports=Fal
     sim = (SIM_DEFAULTS["dt"], SIM_DEFAULTS["duration"], "rk4", 0)
     log = LogSpec(None, ())
     if fl.top is not None:
-        sim = fl.simulation(path, fl.top, duration)
-        log = fl.probed(fl.log(path, fl.top), probes)
+        sim = fl.simulation(fl.top_file, fl.top, duration)
+        log = fl.probed(fl.log(fl.top_file, fl.top), probes)
     for key in overrides if "" not in fl.failed else ():
         if key not in fl.used:
             fl.errors.add(Where("--set", None, key),
@@ -855,14 +881,15 @@ def _flatten(path, registry, overrides, duration, parsed=None, allow_imports=Fal
 
 
 def load_diagram(
-    path: str,
+    path,
     registry: dict[str, type[Block]],
     scenarios: list[dict[str, Any]] | None = None,
     duration: float | None = None,
     allow_imports: bool = False,
     log: tuple[str, ...] = (),
 ) -> FlatDiagram:
-    """Load and flatten ``path``; ``scenarios`` are per-scenario overrides (``--set`` keys).
+    """Load and flatten ``path`` (a diagram file, or a DiagramBuilder: runtime/builder.py);
+    ``scenarios`` are per-scenario overrides (``--set`` keys).
     ``allow_imports``: a file's ``imports:`` may name modules outside its folder.
     ``log``: signals to log besides the file's ``log.signals`` (``acsflow run --log``:
     ``block.port`` or a glob such as ``wheel.*`` or ``*/rotor.*``).
@@ -891,11 +918,12 @@ def load_diagram(
             continue
         fl0, sim0, _ = first
         if list(fl.nodes) != list(fl0.nodes) or fl.wires != fl0.wires or sim[:3] != sim0[:3]:
-            raise DiagramError([(Where(path, None, f"scenario {i}"),
+            raise DiagramError([(Where(fl.top_file, None, f"scenario {i}"),
                                  "batched scenarios must share the diagram's structure and step")])
         for p, node in fl.nodes.items():
             fl0.nodes[p].params.append(node.params[0])
     fl, sim, spec = first
+    path = str(fl.top_file)
     name = fl.top.get("diagram", os.path.basename(path)) if fl.top else os.path.basename(path)
     for s in seeds:
         if isinstance(s, bool) or not isinstance(s, int) or s < 0:

@@ -56,12 +56,10 @@ class _Loader(_CBase):
 _RESOLVED: dict[str, str] = {}
 
 
-# YAML 1.1 (PyYAML) reads 1e-3 and 5e2 as strings: an exponent without a dot is a float here.
-_Loader.add_implicit_resolver(
-    "tag:yaml.org,2002:float",
-    re.compile(r"^[-+]?[0-9][0-9_]*(?:\.[0-9_]*)?[eE][-+]?[0-9]+$"),
-    list("-+0123456789"),
-)
+FLOAT_EXPONENT = re.compile(r"^[-+]?[0-9][0-9_]*(?:\.[0-9_]*)?[eE][-+]?[0-9]+$")
+"""YAML 1.1 (PyYAML) reads 1e-3 and 5e2 as strings: an exponent without a dot is a float here
+(and a string of that form is quoted when written: runtime/builder.py)."""
+_Loader.add_implicit_resolver("tag:yaml.org,2002:float", FLOAT_EXPONENT, list("-+0123456789"))
 _SCALARS = {f"tag:yaml.org,2002:{t}":
             getattr(yaml.constructor.SafeConstructor, f"construct_yaml_{t}")
             for t in ("null", "bool", "int", "float", "timestamp")}
