@@ -17,9 +17,26 @@ from acsflow.fdi.studies import campaign_table as ct
 from acsflow.fdi.studies.envelope_campaign import FaultFate
 
 
-def test_committed_diagram_is_the_generated_one():
-    with open(cd.DIAGRAM) as fh:
-        assert fh.read() == cd.text(), "run python -m acsflow.fdi.studies.campaign_diagram"
+def test_committed_diagram_runs_as_the_built_one():
+    """diagrams/fdi/campaign.yaml (regenerate: python -m acsflow.fdi.studies.campaign_diagram)
+    and campaign_diagram.builder(), alone and under the campaign's overrides: the same leaves with the
+    same parameter values, wires, step, log and generated loop."""
+    import pickle
+
+    from acsflow.fdi.registry import REGISTRY
+    from acsflow.runtime import codegen
+    from acsflow.runtime.graph import resolve
+    from acsflow.runtime.loader import load_diagram
+
+    cases = [{}, *ec.batch_overrides(ec.draw(envelope.load(), 2, 5))]  # {}: the defaults
+    built = cd.builder().build(REGISTRY, cases, 60.0)
+    loaded = load_diagram(cd.DIAGRAM, REGISTRY, cases, 60.0)
+    assert list(built.nodes) == list(loaded.nodes)
+    assert pickle.dumps([n.params for n in built.nodes.values()]) == \
+        pickle.dumps([n.params for n in loaded.nodes.values()])
+    assert [(w.src, w.dst) for w in built.wires] == [(w.src, w.dst) for w in loaded.wires]
+    assert (built.simulation, built.log) == (loaded.simulation, loaded.log)
+    assert codegen.generate(resolve(built)) == codegen.generate(resolve(loaded))
 
 
 def test_the_plant_diagram_resolves_and_logs_what_every_chain_reads():
