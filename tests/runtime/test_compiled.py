@@ -3,7 +3,7 @@
 Compiled code is cached (``$ACSFLOW_CACHE`` or ~/.cache/acsflow), so only the first run of
 this file pays numba's compile time. The scratch blocks live in scratch_blocks.py: a
 structure's cache key hashes its blocks' module, so editing this file recompiles nothing.
-The tests that need a cold cache of their own compile TINY (3 blocks), nothing larger.
+The tests that need a cold cache of their own compile tiny() (3 blocks), nothing larger.
 """
 
 from __future__ import annotations
@@ -19,6 +19,7 @@ from scratch_blocks import Blow, NotNumba, TAbs, TTerms
 
 from acsflow.blocks import ops
 from acsflow.blocks.registry import REGISTRY
+from acsflow.runtime.builder import DiagramBuilder
 from acsflow.runtime.compiled import compiled_support, simulate_compiled
 from acsflow.runtime.graph import resolve
 from acsflow.runtime.loader import load_diagram
@@ -59,55 +60,52 @@ def both(plan, options=None, sinks_i=(), sinks_c=()):
 
 TREG = dict(REGISTRY, TAbs=TAbs)
 
-MIXED = """
-schema: 1
-blocks:
-  clock: {type: Clock}
-  step:  {type: Step, params: {step_time_s: 0.13, final: 2.0}}
-  sum:   {type: Sum, params: {sign_b: -1.0}}
-  gain:  {type: Gain, params: {k: 3.0}}
-  lag:   {type: FirstOrderLag, params: {tau_s: 0.2, x0: 0.5}}
-  integ: {type: Integrator, params: {x0: [0.0, 1.0, 2.0]}}
-  mux:   {type: Mux}
-  demux: {type: Demux}
-  zoh:   {type: ZeroOrderHold, params: {period_s: 0.03}}
-  zgain: {type: Gain, params: {k: -2.0}}
-  delay: {type: UnitDelay, params: {period_s: 0.05, x0: 0.1}}
-  deriv: {type: DiscreteDerivative, params: {period_s: 0.02}}
-  sat:   {type: Saturation, params: {lower: -0.5, upper: 0.7}}
-  abs:   {type: TAbs}
-  dist:  {type: Disturbance, params: {sigma: [1.0, 2.0, 0.5], sample_s: 0.03}}
-  dist2: {type: Disturbance, params: {sigma: 0.3, sample_s: 0.01}}
-  prod:  {type: Product}
-connections:
-  - step.y -> sum.a
-  - lag.y -> sum.b
-  - sum.y -> gain.u
-  - gain.y -> lag.u
-  - clock.y -> mux.a
-  - zgain.y -> mux.b
-  - delay.y -> mux.c
-  - mux.y -> integ.u
-  - integ.y -> demux.u
-  - demux.x -> zoh.u
-  - zoh.y -> zgain.u
-  - demux.y -> deriv.u
-  - deriv.y -> delay.u
-  - lag.y -> sat.u
-  - demux.z -> abs.u
-  - abs.y -> prod.a
-  - dist2.disturbance -> prod.b
-simulation: {dt: 0.01, duration: 1.0, integrator: INTEGRATOR, seed: 4}
-log:
-  every: 0.02
-  signals: [lag.y, integ.y, zoh.y, zgain.y, delay.y, deriv.y, sat.y, dist.disturbance,
-            clock.y, prod.y]
-"""
+def mixed_diagram(integrator: str) -> DiagramBuilder:
+    """Every library family, multirate, noise and a block of one's own (TAbs)."""
+    b = DiagramBuilder("mixed")
+    b.add("clock", "Clock")
+    b.add("step", "Step", params={"step_time_s": 0.13, "final": 2.0})
+    b.add("sum", "Sum", params={"sign_b": -1.0})
+    b.add("gain", "Gain", params={"k": 3.0})
+    b.add("lag", "FirstOrderLag", params={"tau_s": 0.2, "x0": 0.5})
+    b.add("integ", "Integrator", params={"x0": [0.0, 1.0, 2.0]})
+    b.add("mux", "Mux")
+    b.add("demux", "Demux")
+    b.add("zoh", "ZeroOrderHold", params={"period_s": 0.03})
+    b.add("zgain", "Gain", params={"k": -2.0})
+    b.add("delay", "UnitDelay", params={"period_s": 0.05, "x0": 0.1})
+    b.add("deriv", "DiscreteDerivative", params={"period_s": 0.02})
+    b.add("sat", "Saturation", params={"lower": -0.5, "upper": 0.7})
+    b.add("abs", "TAbs")
+    b.add("dist", "Disturbance", params={"sigma": [1.0, 2.0, 0.5], "sample_s": 0.03})
+    b.add("dist2", "Disturbance", params={"sigma": 0.3, "sample_s": 0.01})
+    b.add("prod", "Product")
+    b.connect("step.y", "sum.a")
+    b.connect("lag.y", "sum.b")
+    b.connect("sum.y", "gain.u")
+    b.connect("gain.y", "lag.u")
+    b.connect("clock.y", "mux.a")
+    b.connect("zgain.y", "mux.b")
+    b.connect("delay.y", "mux.c")
+    b.connect("mux.y", "integ.u")
+    b.connect("integ.y", "demux.u")
+    b.connect("demux.x", "zoh.u")
+    b.connect("zoh.y", "zgain.u")
+    b.connect("demux.y", "deriv.u")
+    b.connect("deriv.y", "delay.u")
+    b.connect("lag.y", "sat.u")
+    b.connect("demux.z", "abs.u")
+    b.connect("abs.y", "prod.a")
+    b.connect("dist2.disturbance", "prod.b")
+    b.simulation(dt=0.01, duration=1.0, integrator=integrator, seed=4)
+    b.log("lag.y", "integ.y", "zoh.y", "zgain.y", "delay.y", "deriv.y", "sat.y", "dist.disturbance",
+          "clock.y", "prod.y", every=0.02)
+    return b
 
 
 @pytest.mark.parametrize("integrator", ["rk4", "euler"])
 def test_library_and_per_scenario_blocks_agree_multirate_noise_and_chunks(tmp_path, integrator):
-    path = write(tmp_path, MIXED.replace("INTEGRATOR", integrator))
+    path = mixed_diagram(integrator)
     plan = plan_of(path, [{"seed": 4}, {"seed": 9, "gain.k": 1.5, "lag.tau_s": 0.3},
                           {"seed": 5, "abs.scale": 2.0}], registry=TREG)
     assert compiled_support(plan) == []
@@ -120,34 +118,33 @@ def test_library_and_per_scenario_blocks_agree_multirate_noise_and_chunks(tmp_pa
     assert not np.array_equal(result["dist.disturbance"][:, 0], result["dist.disturbance"][:, 1])
 
 
-VECTORS = """
-schema: 1
-blocks:
-  dist:  {type: Disturbance, params: {sigma: [1.0, 2.0, 0.5], sample_s: 0.03}}
-  integ: {type: Integrator, params: {x0: [0.0, 1.0, -2.0]}}
-  sum:   {type: Sum, params: {sign_b: -0.5}}
-  sat:   {type: Saturation, params: {lower: -0.4, upper: 0.3}}
-  gain:  {type: Gain, params: {k: "2.0 1/s"}}
-  prod:  {type: Product}
-  sense: {type: Sensor, params: {ks: 0.9}}
-connections:
-  - dist.disturbance -> sum.a
-  - integ.y -> sum.b
-  - sum.y -> sat.u
-  - sat.y -> gain.u
-  - gain.y -> integ.u
-  - integ.y -> prod.a
-  - sat.y -> prod.b
-  - prod.y -> sense.u
-simulation: {dt: 0.01, duration: 2.0, integrator: rk4, seed: 2}
-log: {every: 0.05, signals: [integ.y, sum.y, sat.y, prod.y, sense.y]}
-"""
+def vectors() -> DiagramBuilder:
+    """Vector signals through a loop with a unit-carrying gain."""
+    b = DiagramBuilder("vectors")
+    b.add("dist", "Disturbance", params={"sigma": [1.0, 2.0, 0.5], "sample_s": 0.03})
+    b.add("integ", "Integrator", params={"x0": [0.0, 1.0, -2.0]})
+    b.add("sum", "Sum", params={"sign_b": -0.5})
+    b.add("sat", "Saturation", params={"lower": -0.4, "upper": 0.3})
+    b.add("gain", "Gain", params={"k": "2.0 1/s"})
+    b.add("prod", "Product")
+    b.add("sense", "Sensor", params={"ks": 0.9})
+    b.connect("dist.disturbance", "sum.a")
+    b.connect("integ.y", "sum.b")
+    b.connect("sum.y", "sat.u")
+    b.connect("sat.y", "gain.u")
+    b.connect("gain.y", "integ.u")
+    b.connect("integ.y", "prod.a")
+    b.connect("sat.y", "prod.b")
+    b.connect("prod.y", "sense.u")
+    b.simulation(dt=0.01, duration=2.0, integrator="rk4", seed=2)
+    b.log("integ.y", "sum.y", "sat.y", "prod.y", "sense.y", every=0.05)
+    return b
 
 
 def test_vector_pointwise_blocks_agree_bit_for_bit(tmp_path):
     # Sum, Saturation, Gain, Product and Sensor on 3-vectors: the fused loop calls them per
     # element on floats; prod and sense feed no stage (logged only), so the stages skip them
-    path = write(tmp_path, VECTORS)
+    path = vectors()
     plan = plan_of(path, [{"seed": 2}, {"seed": 3, "sat.upper": 0.1, "gain.k": -1.0}])
     ri, rc = both(plan)
     for key in ri.signals:
@@ -156,7 +153,7 @@ def test_vector_pointwise_blocks_agree_bit_for_bit(tmp_path):
 
 
 def test_scenario_alone_matches_its_batch_row(tmp_path):
-    path = write(tmp_path, MIXED.replace("INTEGRATOR", "rk4"))
+    path = mixed_diagram("rk4")
     batch = simulate_compiled(plan_of(path, [{"seed": 4}, {"seed": 9, "gain.k": 1.5}],
                                       registry=TREG))
     one = simulate_compiled(plan_of(path, [{"seed": 9, "gain.k": 1.5}], registry=TREG))
@@ -204,66 +201,63 @@ def test_wheel_agrees_and_batch_size_reuses_code():
     np.testing.assert_array_equal(one["rotor.speed"][:, 0], rc["rotor.speed"][:, 1])
 
 
-SMALL = """
-schema: 1
-blocks:
-  clock: {type: Clock}
-  step:  {type: Step, params: {step_time_s: 0.13, final: 2.0}}
-  sum:   {type: Sum, params: {sign_b: -1.0}}
-  gain:  {type: Gain, params: {k: 3.0}}
-  lag:   {type: FirstOrderLag, params: {tau_s: 0.2, x0: 0.5}}
-  integ: {type: Integrator, params: {x0: [0.0, 1.0, 2.0]}}
-  mux:   {type: Mux}
-  demux: {type: Demux}
-  zoh:   {type: ZeroOrderHold, params: {period_s: 0.03}}
-  delay: {type: UnitDelay, params: {period_s: 0.05, x0: 0.1}}
-  deriv: {type: DiscreteDerivative, params: {period_s: 0.02}}
-  sat:   {type: Saturation, params: {lower: -0.5, upper: 0.7}}
-  dist:  {type: Disturbance, params: {sigma: [1.0, 2.0, 0.5], sample_s: 0.03}}
-  scope: {type: Scope}
-connections:
-  - step.y -> sum.a
-  - lag.y -> sum.b
-  - sum.y -> gain.u
-  - gain.y -> lag.u
-  - clock.y -> mux.a
-  - zoh.y -> mux.b
-  - delay.y -> mux.c
-  - mux.y -> integ.u
-  - integ.y -> demux.u
-  - demux.x -> zoh.u
-  - demux.y -> deriv.u
-  - deriv.y -> delay.u
-  - dist.disturbance -> scope.u
-  - lag.y -> sat.u
-simulation: {dt: 0.01, duration: 1.0, integrator: INTEGRATOR, seed: 4}
-log:
-  every: 0.02
-  signals: [lag.y, integ.y, zoh.y, delay.y, deriv.y, sat.y, dist.disturbance, clock.y]
-"""
+def small(integrator: str) -> DiagramBuilder:
+    """The library families without a block of one's own."""
+    b = DiagramBuilder("small")
+    b.add("clock", "Clock")
+    b.add("step", "Step", params={"step_time_s": 0.13, "final": 2.0})
+    b.add("sum", "Sum", params={"sign_b": -1.0})
+    b.add("gain", "Gain", params={"k": 3.0})
+    b.add("lag", "FirstOrderLag", params={"tau_s": 0.2, "x0": 0.5})
+    b.add("integ", "Integrator", params={"x0": [0.0, 1.0, 2.0]})
+    b.add("mux", "Mux")
+    b.add("demux", "Demux")
+    b.add("zoh", "ZeroOrderHold", params={"period_s": 0.03})
+    b.add("delay", "UnitDelay", params={"period_s": 0.05, "x0": 0.1})
+    b.add("deriv", "DiscreteDerivative", params={"period_s": 0.02})
+    b.add("sat", "Saturation", params={"lower": -0.5, "upper": 0.7})
+    b.add("dist", "Disturbance", params={"sigma": [1.0, 2.0, 0.5], "sample_s": 0.03})
+    b.add("scope", "Scope")
+    b.connect("step.y", "sum.a")
+    b.connect("lag.y", "sum.b")
+    b.connect("sum.y", "gain.u")
+    b.connect("gain.y", "lag.u")
+    b.connect("clock.y", "mux.a")
+    b.connect("zoh.y", "mux.b")
+    b.connect("delay.y", "mux.c")
+    b.connect("mux.y", "integ.u")
+    b.connect("integ.y", "demux.u")
+    b.connect("demux.x", "zoh.u")
+    b.connect("demux.y", "deriv.u")
+    b.connect("deriv.y", "delay.u")
+    b.connect("dist.disturbance", "scope.u")
+    b.connect("lag.y", "sat.u")
+    b.simulation(dt=0.01, duration=1.0, integrator=integrator, seed=4)
+    b.log("lag.y", "integ.y", "zoh.y", "delay.y", "deriv.y", "sat.y", "dist.disturbance", "clock.y",
+          every=0.02)
+    return b
 
 
-BLOW = """
-schema: 1
-blocks:
-  clock: {type: Clock}
-  blow:  {type: Blow, params: {k: 1.0e300}}
-  integ: {type: Integrator}
-  sq:    {type: Product}
-connections:
-  - clock.y -> blow.u
-  - blow.y -> integ.u
-  - integ.y -> sq.a
-  - integ.y -> sq.b
-simulation: {dt: 0.01, duration: 3.0, integrator: rk4}
-log: {every: 0.1, signals: [integ.y, sq.y]}
-"""
+def blow() -> DiagramBuilder:
+    """A block that overflows to inf (k = 1e300) into an integrator."""
+    b = DiagramBuilder("blow")
+    b.add("clock", "Clock")
+    b.add("blow", "Blow", params={"k": 1e+300})
+    b.add("integ", "Integrator")
+    b.add("sq", "Product")
+    b.connect("clock.y", "blow.u")
+    b.connect("blow.y", "integ.u")
+    b.connect("integ.y", "sq.a")
+    b.connect("integ.y", "sq.b")
+    b.simulation(dt=0.01, duration=3.0, integrator="rk4")
+    b.log("integ.y", "sq.y", every=0.1)
+    return b
 
 
 @pytest.mark.filterwarnings("ignore:overflow encountered:RuntimeWarning")  # the NaN is injected
 def test_nonfinite_stop_and_mark_match(tmp_path):
     registry = dict(REGISTRY, Blow=Blow)
-    path = write(tmp_path, BLOW)
+    path = blow()
     plan = plan_of(path, [{"blow.k": 1.0}, {"blow.k": 1.0e300}], registry=registry)
     errors = []
     for run in (simulate, simulate_compiled):
@@ -279,30 +273,22 @@ def test_nonfinite_stop_and_mark_match(tmp_path):
 
 
 def test_compiled_support_names_blocks(tmp_path):
-    path = write(tmp_path, """
-        schema: 1
-        blocks:
-          step: {type: Step}
-          tf:   {type: TransferFunction, params: {num: [1.0], den: [1.0, 1.0]}}
-          odd:  {type: NotNumba}
-        connections:
-          - step.y -> tf.u
-          - tf.y -> odd.u
-        simulation: {dt: 0.01, duration: 0.1}
-    """)
+    path = DiagramBuilder("d")
+    path.add("step", "Step")
+    path.add("tf", "TransferFunction", params={"num": [1.0], "den": [1.0, 1.0]})
+    path.add("odd", NotNumba)
+    path.connect("step.y", "tf.u")
+    path.connect("tf.y", "odd.u")
+    path.simulation(dt=0.01, duration=0.1)
     plan = plan_of(path, registry=dict(REGISTRY, NotNumba=NotNumba))
     problems = compiled_support(plan)
     assert any(p.startswith("tf (TransferFunction)") for p in problems)
     assert not any(p.startswith("odd") for p in problems)  # declarations first
-    tf_free = write(tmp_path, """
-        schema: 1
-        blocks:
-          step: {type: Step}
-          odd:  {type: NotNumba}
-        connections:
-          - step.y -> odd.u
-        simulation: {dt: 0.01, duration: 0.1}
-    """)
+    tf_free = DiagramBuilder("d")
+    tf_free.add("step", "Step")
+    tf_free.add("odd", NotNumba)
+    tf_free.connect("step.y", "odd.u")
+    tf_free.simulation(dt=0.01, duration=0.1)
     problems = compiled_support(plan_of(tf_free, registry=dict(REGISTRY, NotNumba=NotNumba)))
     assert len(problems) == 1 and problems[0].startswith("odd (NotNumba.output")
 
@@ -310,16 +296,13 @@ def test_compiled_support_names_blocks(tmp_path):
 def test_cli_falls_back_and_reports_backend(tmp_path, capsys):
     from acsflow.cli import main
 
-    path = write(tmp_path, """
-        schema: 1
-        blocks:
-          step: {type: Step}
-          tf:   {type: TransferFunction, params: {num: [1.0], den: [1.0, 1.0]}}
-        connections:
-          - step.y -> tf.u
-        simulation: {dt: 0.01, duration: 0.1}
-        log: {signals: [tf.y]}
-    """)
+    b = DiagramBuilder("d")
+    b.add("step", "Step")
+    b.add("tf", "TransferFunction", params={"num": [1.0], "den": [1.0, 1.0]})
+    b.connect("step.y", "tf.u")
+    b.simulation(dt=0.01, duration=0.1)
+    b.log("tf.y")
+    path = b.save(str(tmp_path / "d.yaml"))
     assert main(["run", path, "--quiet", "--backend", "compiled"]) == 0
     out, err = capsys.readouterr()
     assert "interpreted" in out and "tf (TransferFunction)" in err
@@ -350,7 +333,7 @@ class Interrupt:
 
 
 def test_interrupt_returns_partial_results(tmp_path):
-    path = write(tmp_path, SMALL.replace("INTEGRATOR", "rk4"))
+    path = small("rk4")
     plan = plan_of(path)
     full = simulate(plan)
     rc = simulate_compiled(plan, [Interrupt()], RunOptions(chunk_steps=10))
@@ -361,22 +344,21 @@ def test_interrupt_returns_partial_results(tmp_path):
         np.testing.assert_array_equal(rc[key], full[key][:rows])
 
 
-TINY = """
-schema: 1
-blocks:
-  clock: {type: Clock}
-  gain:  {type: Gain, params: {k: 2.0}}
-  integ: {type: Integrator}
-connections:
-  - clock.y -> gain.u
-  - gain.y -> integ.u
-simulation: {dt: 0.01, duration: 0.6, integrator: euler}
-log: {signals: [gain.y, integ.y]}
-"""
+def tiny() -> DiagramBuilder:
+    """Three blocks: what the tests with a cold cache of their own compile."""
+    b = DiagramBuilder("tiny")
+    b.add("clock", "Clock")
+    b.add("gain", "Gain", params={"k": 2.0})
+    b.add("integ", "Integrator")
+    b.connect("clock.y", "gain.u")
+    b.connect("gain.y", "integ.u")
+    b.simulation(dt=0.01, duration=0.6, integrator="euler")
+    b.log("gain.y", "integ.y")
+    return b
 
 
 def test_cache_serves_a_new_process(tmp_path):
-    path = write(tmp_path, TINY)
+    path = tiny().save(str(tmp_path / "d.yaml"))
     script = textwrap.dedent(f"""
         from acsflow.blocks.registry import REGISTRY
         from acsflow.runtime.compiled import simulate_compiled
@@ -418,13 +400,13 @@ def test_python_tier_runs_the_same_loop(tmp_path):
     """The generated loop run by Python: no compile, the numba build's results (bit for bit
     here: SMALL's kernels are arithmetic only; libm/SIMD functions may differ in the last
     ulp between numpy and numba, hence assert_agree for the mixed diagram)."""
-    plan = plan_of(write(tmp_path, SMALL.replace("INTEGRATOR", "rk4")))
+    plan = plan_of(small("rk4"))
     python = simulate_compiled(plan, options=RunOptions(chunk_steps=7), tier="python")
     numba_build = simulate_compiled(plan, options=RunOptions(chunk_steps=7))
     assert python.meta["engine"] == "python" and numba_build.meta["engine"] == "compiled"
     for key in plan_keys(plan):
         np.testing.assert_array_equal(python[key], numba_build[key], err_msg=key)
-    mixed = plan_of(write(tmp_path, MIXED.replace("INTEGRATOR", "rk4")),
+    mixed = plan_of(mixed_diagram("rk4"),
                     [{"seed": 4}, {"seed": 9, "gain.k": 1.5}], registry=TREG)
     assert_agree(simulate(mixed), simulate_compiled(mixed, tier="python"))
 
@@ -454,7 +436,7 @@ class WaitForBuild:
 
 def test_tiered_run_switches_to_the_build_and_agrees(tmp_path, monkeypatch):
     monkeypatch.setenv("ACSFLOW_CACHE", str(tmp_path / "cache"))  # cold
-    plan = plan_of(write(tmp_path, TINY))
+    plan = plan_of(tiny())
     from acsflow.runtime import backends, build
 
     assert backends.choose(plan)[0] == "python"  # 60 steps: no compile is worth it
@@ -536,7 +518,7 @@ def test_auto_steps_in_python_beside_a_compile_only_when_it_pays(tmp_path, monke
 
     monkeypatch.setenv("ACSFLOW_CACHE", str(tmp_path / "cache"))  # no cached build
     monkeypatch.delenv("ACSFLOW_BACKGROUND_BUILD", raising=False)
-    path = write(tmp_path, TINY)
+    path = tiny()
     picks = [backends.choose(plan_of(path, duration=d))[0] for d in (60.0, 1000.0, 1e5)]
     assert picks == ["python", "tiered", "compiled"]
     assert "compiling first" in backends.choose(plan_of(path, duration=1e5))[1]
