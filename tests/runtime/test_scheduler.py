@@ -4,12 +4,12 @@ results files and non-finite reporting."""
 from __future__ import annotations
 
 import os
-import textwrap
 
 import numpy as np
 import pytest
 
 from acsflow.blocks.registry import REGISTRY
+from acsflow.runtime.builder import DiagramBuilder
 from acsflow.runtime.graph import resolve
 from acsflow.runtime.loader import load_diagram
 from acsflow.runtime.results import Results
@@ -17,13 +17,6 @@ from acsflow.runtime.scheduler import NonFiniteError, RunOptions, simulate
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 OSCILLATOR = os.path.join(HERE, "diagrams", "oscillator.yaml")
-
-
-def write(folder, name: str, text: str) -> str:
-    path = os.path.join(str(folder), name)
-    with open(path, "w", encoding="utf-8") as fh:
-        fh.write(textwrap.dedent(text).lstrip("\n"))
-    return path
 
 
 def run(path, scenarios=None, options=None, **kw):
@@ -56,24 +49,24 @@ def test_oscillator_velocity_is_minus_sine():
 
 
 # ----- multi-rate ---------------------------------------------------------------------
-MULTIRATE = """
-schema: 1
-blocks:
-  clock: {type: Clock}
-  hold: {type: ZeroOrderHold, params: {period_s: 0.05}}
-  delay: {type: UnitDelay, params: {period_s: 0.05, x0: -1.0}}
-  g: {type: Gain, params: {k: 2.0}}
-connections:
-  - clock.y -> hold.u
-  - clock.y -> delay.u
-  - hold.y -> g.u
-simulation: {dt: 0.01, duration: 0.2}
-log: {signals: [clock.y, hold.y, delay.y, g.y]}
-"""
+def multirate(every: float | None = None) -> DiagramBuilder:
+    """A clock through a hold and a delay at 0.05 s, at dt = 0.01 s, logged every ``every``
+    seconds (None: every step)."""
+    b = DiagramBuilder("multirate")
+    b.add("clock", "Clock")
+    b.add("hold", "ZeroOrderHold", params={"period_s": 0.05})
+    b.add("delay", "UnitDelay", params={"period_s": 0.05, "x0": -1.0})
+    b.add("g", "Gain", params={"k": 2.0})
+    b.connect("clock.y", "hold.u")
+    b.connect("clock.y", "delay.u")
+    b.connect("hold.y", "g.u")
+    b.simulation(dt=0.01, duration=0.2)
+    b.log("clock.y", "hold.y", "delay.y", "g.y", every=every)
+    return b
 
 
 def test_zero_order_hold_holds_between_hits(tmp_path):
-    r = run(write(tmp_path, "m.yaml", MULTIRATE))
+    r = run(multirate())
     k = np.arange(21)
     np.testing.assert_array_equal(r.time, k * 0.01)
     np.testing.assert_array_equal(r["clock.y"][:, 0], k * 0.01)
@@ -83,7 +76,7 @@ def test_zero_order_hold_holds_between_hits(tmp_path):
 
 
 def test_unit_delay_updates_at_hits_only(tmp_path):
-    r = run(write(tmp_path, "m.yaml", MULTIRATE))
+    r = run(multirate())
     k = np.arange(21)
     # y = x0 until the first update at tick 0 takes effect at tick 5, then u(previous hit)
     expected = np.where(k < 5, -1.0, (k // 5 * 5 - 5) * 0.01)
@@ -91,33 +84,31 @@ def test_unit_delay_updates_at_hits_only(tmp_path):
 
 
 def test_log_every_decimates(tmp_path):
-    r = run(write(tmp_path, "m.yaml", MULTIRATE.replace("log: {", "log: {every: 0.05, ")))
+    r = run(multirate(every=0.05))
     np.testing.assert_allclose(r.time, [0.0, 0.05, 0.1, 0.15, 0.2], rtol=0, atol=1e-15)
     np.testing.assert_array_equal(r["hold.y"][:, 0], np.arange(5) * 5 * 0.01)
 
 
 # ----- batch --------------------------------------------------------------------------
-NOISY = """
-schema: 1
-parameters:
-  sigma: 1.0
-blocks:
-  dist: {type: Disturbance, params: {sigma: $sigma, sample_s: 0.02}}
-  g: {type: Gain, params: {k: 1.0}}
-  lag: {type: FirstOrderLag, params: {tau_s: 0.05}}
-connections:
-  - dist.disturbance -> g.u
-  - g.y -> lag.u
-simulation: {dt: 0.01, duration: 0.5, seed: 3}
-log: {signals: all}
-"""
+def noisy() -> DiagramBuilder:
+    """Seeded noise (sigma a parameter) through a gain into a lag."""
+    b = DiagramBuilder("noisy")
+    b.parameter("sigma", 1.0)
+    b.add("dist", "Disturbance", params={"sigma": "$sigma", "sample_s": 0.02})
+    b.add("g", "Gain", params={"k": 1.0})
+    b.add("lag", "FirstOrderLag", params={"tau_s": 0.05})
+    b.connect("dist.disturbance", "g.u")
+    b.connect("g.y", "lag.u")
+    b.simulation(dt=0.01, duration=0.5, seed=3)
+    b.log("all")
+    return b
 
 SCENARIOS = [{"seed": 1, "g.k": 1.0}, {"seed": 2, "g.k": 1.0}, {"seed": 1, "g.k": -3.0,
                                                                 "sigma": 0.5}]
 
 
 def test_batch_equals_separate_runs(tmp_path):
-    path = write(tmp_path, "n.yaml", NOISY)
+    path = noisy()
     batch = run(path, SCENARIOS)
     assert batch["lag.y"].shape == (51, 3)
     for b, scenario in enumerate(SCENARIOS):
@@ -134,7 +125,7 @@ def test_batch_equals_separate_runs(tmp_path):
 
 
 def test_same_seed_is_byte_identical(tmp_path):
-    path = write(tmp_path, "n.yaml", NOISY)
+    path = noisy()
     a, b = run(path, [{"seed": 5}]), run(path, [{"seed": 5}])
     assert a.time.tobytes() == b.time.tobytes()
     for key in a.signals:
@@ -144,31 +135,23 @@ def test_same_seed_is_byte_identical(tmp_path):
 
 
 def test_diagram_seed_used_by_default(tmp_path):
-    path = write(tmp_path, "n.yaml", NOISY)
+    path = noisy()
     assert run(path).meta["seeds"] == [3]
     np.testing.assert_array_equal(run(path)["lag.y"], run(path, [{"seed": 3}])["lag.y"])
 
 
 # ----- results files ------------------------------------------------------------------
 def test_results_save_load_round_trip(tmp_path):
-    write(tmp_path, "sub.yaml", """
-        schema: 1
-        inports: {u: [amp.u]}
-        outports: {y: amp.y}
-        blocks:
-          amp: {type: Gain, params: {k: 2.0}}
-        """)
-    path = write(tmp_path, "top.yaml", """
-        schema: 1
-        diagram: top
-        blocks:
-          src: {type: Clock}
-          sub: {type: sub.yaml}
-        connections:
-          - src.y -> sub.u
-        simulation: {dt: 0.01, duration: 0.1}
-        log: {signals: all}
-        """)
+    sub = DiagramBuilder("sub")
+    sub.inport("u", "amp.u")
+    sub.outport("y", "amp.y")
+    sub.add("amp", "Gain", params={"k": 2.0})
+    path = DiagramBuilder("top")
+    path.add("src", "Clock")
+    path.add("sub", sub)
+    path.connect("src.y", "sub.u")
+    path.simulation(dt=0.01, duration=0.1)
+    path.log("all")
     r = run(path, [{}, {"sub/amp.k": 3.0}])
     out = tmp_path / "r.npz"
     r.save(str(out))
@@ -186,26 +169,25 @@ def test_results_save_load_round_trip(tmp_path):
 
 
 # ----- non-finite values --------------------------------------------------------------
-BLOWUP = """
-schema: 1
-blocks:
-  clock: {type: Clock}
-  g1: {type: Gain, params: {k: 1.0}}
-  g2: {type: Gain, params: {k: 1.0}}
-  lag: {type: FirstOrderLag}
-connections:
-  - clock.y -> g1.u
-  - g1.y -> g2.u
-  - clock.y -> lag.u
-simulation: {dt: 0.01, duration: 0.1}
-log: {signals: [g2.y, lag.y]}
-"""
+def blowup() -> DiagramBuilder:
+    """A clock through two gains (g2 overflows when both k are 1e300) and a lag."""
+    b = DiagramBuilder("blowup")
+    b.add("clock", "Clock")
+    b.add("g1", "Gain", params={"k": 1.0})
+    b.add("g2", "Gain", params={"k": 1.0})
+    b.add("lag", "FirstOrderLag")
+    b.connect("clock.y", "g1.u")
+    b.connect("g1.y", "g2.u")
+    b.connect("clock.y", "lag.u")
+    b.simulation(dt=0.01, duration=0.1)
+    b.log("g2.y", "lag.y")
+    return b
 HUGE = [{}, {"g1.k": 1e300, "g2.k": 1e300}, {}]
 
 
 @pytest.mark.filterwarnings("ignore:overflow encountered:RuntimeWarning")
 def test_nonfinite_stops_with_block_port_scenario_time(tmp_path):
-    path = write(tmp_path, "b.yaml", BLOWUP)
+    path = blowup()
     with pytest.raises(NonFiniteError, match=r"non-finite value in g2\.y \(Gain\), "
                                              r"scenario 1, at t = 0\.01 s") as info:
         run(path, HUGE)
@@ -216,7 +198,7 @@ def test_nonfinite_stops_with_block_port_scenario_time(tmp_path):
 
 @pytest.mark.filterwarnings("ignore:overflow encountered:RuntimeWarning")
 def test_nonfinite_mark_lets_other_scenarios_finish(tmp_path):
-    path = write(tmp_path, "b.yaml", BLOWUP)
+    path = blowup()
     r = run(path, HUGE, RunOptions(on_nonfinite="mark"))
     assert r.meta["failed_scenarios"] == [1]
     assert r.meta["failures"] == ["non-finite value in g2.y (Gain), scenario 1, at t = 0.01 s"]
