@@ -4,49 +4,39 @@ from __future__ import annotations
 
 import hashlib
 import os
-import textwrap
 
 import numpy as np
 
 from acsflow.cli import main
+from acsflow.runtime.builder import DiagramBuilder
 from acsflow.runtime.manifest import compare_results
 from acsflow.runtime.results import Results
 
-SUB = """
-schema: 1
-parameters: {k: 2.0}
-inports: {u: [amp.u]}
-outports: {y: amp.y}
-blocks:
-  amp: {type: Gain, params: {k: $k}}
-"""
-
-TOP = """
-schema: 1
-diagram: manifest
-parameters: {tau: 0.2}
-blocks:
-  clock: {type: Clock}
-  per_s: {type: Gain, params: {k: 1 N*m/s}}   # clock [s] -> N*m, the unit of dist
-  inner: {type: sub.yaml}
-  dist: {type: Disturbance, params: {sigma: 1.0, sample_s: 0.05}}
-  lag: {type: FirstOrderLag, params: {tau_s: $tau}}
-  add: {type: Sum}
-connections:
-  - clock.y -> per_s.u
-  - per_s.y -> inner.u
-  - inner.y -> add.a
-  - dist.disturbance -> add.b
-  - add.y -> lag.u
-simulation: {dt: 0.01, duration: 0.5, seed: 3}
-log: {signals: all}
-"""
-
 
 def files(tmp_path) -> str:
-    for name, text in (("sub.yaml", SUB), ("top.yaml", TOP)):
-        (tmp_path / name).write_text(textwrap.dedent(text).lstrip())
-    return str(tmp_path / "top.yaml")
+    """top.yaml (noise, a unit-carrying gain, parameters) using sub.yaml (a gain), written
+    by the builder; returns top.yaml's path."""
+    sub = DiagramBuilder("sub")
+    k = sub.parameter("k", 2.0)
+    sub.inport("u", "amp.u")
+    sub.outport("y", "amp.y")
+    sub.add("amp", "Gain", params={"k": k})
+    top = DiagramBuilder("manifest")
+    tau = top.parameter("tau", 0.2)
+    top.add("clock", "Clock")
+    top.add("per_s", "Gain", params={"k": "1 N*m/s"})  # clock [s] -> N*m, the unit of dist
+    top.add("inner", sub)
+    top.add("dist", "Disturbance", params={"sigma": 1.0, "sample_s": 0.05})
+    top.add("lag", "FirstOrderLag", params={"tau_s": tau})
+    top.add("add", "Sum")
+    top.connect("clock.y", "per_s.u")
+    top.connect("per_s.y", "inner.u")
+    top.connect("inner.y", "add.a")
+    top.connect("dist.disturbance", "add.b")
+    top.connect("add.y", "lag.u")
+    top.simulation(dt=0.01, duration=0.5, seed=3)
+    top.log("all")
+    return top.save(str(tmp_path / "top.yaml"))
 
 
 def sha(path) -> str:

@@ -3,11 +3,11 @@
 from __future__ import annotations
 
 import os
-import textwrap
 
 import numpy as np
 
 from acsflow.cli import main
+from acsflow.runtime.builder import DiagramBuilder
 from acsflow.runtime.results import Results
 from acsflow.runtime.streaming import (
     entity_path,
@@ -17,38 +17,28 @@ from acsflow.runtime.streaming import (
     scenario_parts,
 )
 
-SUB = """
-schema: 1
-inports: {u: [amp.u]}
-outports: {y: amp.y}
-blocks:
-  amp: {type: Gain, params: {k: 2.0}}
-"""
-
-TOP = """
-schema: 1
-diagram: stream
-blocks:
-  clock: {type: Clock}
-  inner: {type: sub.yaml}
-  dist: {type: Disturbance, params: {sigma: 1.0, sample_s: 0.05}}
-  vec: {type: Mux}
-  lag: {type: FirstOrderLag, params: {tau_s: 0.2}}
-connections:
-  - clock.y -> inner.u
-  - inner.y -> vec.a
-  - dist.disturbance -> vec.b
-  - lag.y -> vec.c
-  - dist.disturbance -> lag.u
-simulation: {dt: 0.01, duration: 1.5, seed: 4}
-log: {signals: all}
-"""
-
 
 def files(tmp_path) -> str:
-    for name, text in (("sub.yaml", SUB), ("top.yaml", TOP)):
-        (tmp_path / name).write_text(textwrap.dedent(text).lstrip())
-    return str(tmp_path / "top.yaml")
+    """top.yaml (noise, a vector, a lag) using sub.yaml (a gain), written by the builder;
+    returns top.yaml's path."""
+    sub = DiagramBuilder("sub")
+    sub.inport("u", "amp.u")
+    sub.outport("y", "amp.y")
+    sub.add("amp", "Gain", params={"k": 2.0})
+    top = DiagramBuilder("stream")
+    top.add("clock", "Clock")
+    top.add("inner", sub)
+    top.add("dist", "Disturbance", params={"sigma": 1.0, "sample_s": 0.05})
+    top.add("vec", "Mux")
+    top.add("lag", "FirstOrderLag", params={"tau_s": 0.2})
+    top.connect("clock.y", "inner.u")
+    top.connect("inner.y", "vec.a")
+    top.connect("dist.disturbance", "vec.b")
+    top.connect("lag.y", "vec.c")
+    top.connect("dist.disturbance", "lag.u")
+    top.simulation(dt=0.01, duration=1.5, seed=4)
+    top.log("all")
+    return top.save(str(tmp_path / "top.yaml"))
 
 
 def run_cli(tmp_path, *extra) -> tuple[Results, dict]:
