@@ -7,7 +7,6 @@ import os
 import signal
 import subprocess
 import sys
-import textwrap
 import time
 
 import numpy as np
@@ -16,6 +15,7 @@ import pytest
 from acsflow.blocks._core import Block, Out, Param
 from acsflow.blocks.registry import REGISTRY
 from acsflow.runtime import checkpoint
+from acsflow.runtime.builder import DiagramBuilder
 from acsflow.runtime.checkpoint import CheckpointError
 from acsflow.runtime.graph import resolve
 from acsflow.runtime.loader import load_diagram
@@ -28,39 +28,33 @@ ACSFLOW = os.path.join(os.path.dirname(sys.executable), "acsflow")
 
 # Noise drawn every tick (so the interpreter's 4096-row noise buffer is refilled during the
 # run), noise at a slower rate, a held discrete output, continuous states, two scenarios.
-NOISY = """
-schema: 1
-diagram: noisy
-blocks:
-  fast: {type: Disturbance, params: {sigma: 1.0, sample_s: 0.01}}
-  slow: {type: Disturbance, params: {sigma: 0.5, sample_s: 0.05}}
-  lag: {type: FirstOrderLag, params: {tau_s: 0.3}}
-  add: {type: Sum}
-  hold: {type: UnitDelay, params: {period_s: 0.1}}
-  pos: {type: Integrator, params: {x0: 1.0}}
-  vel: {type: Integrator}
-  minus: {type: Gain, params: {k: -1.0}}
-  push: {type: Sum}
-connections:
-  - fast.disturbance -> lag.u
-  - lag.y -> add.a
-  - slow.disturbance -> add.b
-  - add.y -> hold.u
-  - pos.y -> minus.u
-  - minus.y -> push.a
-  - hold.y -> push.b
-  - push.y -> vel.u
-  - vel.y -> pos.u
-simulation: {dt: 0.01, duration: 45.0, integrator: rk4, seed: 3}
-log: {every: 0.05, signals: [lag.y, add.y, hold.y, pos.y, vel.y]}
-"""
-
-
-def noisy(tmp_path, name="noisy.yaml", text=NOISY):
-    path = os.path.join(str(tmp_path), name)
-    with open(path, "w", encoding="utf-8") as fh:
-        fh.write(textwrap.dedent(text).lstrip("\n"))
-    return path
+def noisy(tmp_path, name="noisy.yaml", tau_s=0.3, boom=False) -> str:
+    """Two noise rates through a lag, a 0.1-s hold and a spring-mass loop, 45 s, written by
+    the builder; ``boom``: a Boom block drives the sum instead of the lag."""
+    b = DiagramBuilder("noisy")
+    b.add("fast", "Disturbance", params={"sigma": 1.0, "sample_s": 0.01})
+    b.add("slow", "Disturbance", params={"sigma": 0.5, "sample_s": 0.05})
+    b.add("lag", "FirstOrderLag", params={"tau_s": tau_s})
+    b.add("add", "Sum")
+    if boom:
+        b.add("boom", "Boom")
+    b.add("hold", "UnitDelay", params={"period_s": 0.1})
+    b.add("pos", "Integrator", params={"x0": 1.0})
+    b.add("vel", "Integrator")
+    b.add("minus", "Gain", params={"k": -1.0})
+    b.add("push", "Sum")
+    b.connect("fast.disturbance", "lag.u")
+    b.connect("boom.y" if boom else "lag.y", "add.a")
+    b.connect("slow.disturbance", "add.b")
+    b.connect("add.y", "hold.u")
+    b.connect("pos.y", "minus.u")
+    b.connect("minus.y", "push.a")
+    b.connect("hold.y", "push.b")
+    b.connect("push.y", "vel.u")
+    b.connect("vel.y", "pos.u")
+    b.simulation(dt=0.01, duration=45.0, integrator="rk4", seed=3)
+    b.log("lag.y", "add.y", "hold.y", "pos.y", "vel.y", every=0.05)
+    return b.save(os.path.join(str(tmp_path), name))
 
 
 def plan_of(path, scenarios=None, duration=None):
@@ -152,9 +146,7 @@ class Boom(Block):
 
 def test_exception_in_a_block_writes_a_checkpoint(tmp_path):
     """An exception raised mid-tick leaves a checkpoint of the tick boundary before it."""
-    text = NOISY.replace("  add: {type: Sum}", "  add: {type: Sum}\n  boom: {type: Boom}").replace(
-        "  - lag.y -> add.a", "  - boom.y -> add.a")
-    plan = resolve(load_diagram(noisy(tmp_path, text=text), dict(REGISTRY, Boom=Boom), None,
+    plan = resolve(load_diagram(noisy(tmp_path, boom=True), dict(REGISTRY, Boom=Boom), None,
                                 8.0))
     ckpt = os.path.join(str(tmp_path), "e.ckpt")
     with pytest.raises(RuntimeError, match="boom"):
@@ -167,7 +159,7 @@ def test_checkpoint_of_another_run_is_refused(tmp_path):
     plan = plan_of(noisy(tmp_path), duration=2.0)
     ckpt = os.path.join(str(tmp_path), "x.ckpt")
     simulate(plan, (Interrupt(5),), RunOptions(chunk_steps=50, checkpoint=ckpt))
-    other = plan_of(noisy(tmp_path, "other.yaml", NOISY.replace("tau_s: 0.3", "tau_s: 0.4")),
+    other = plan_of(noisy(tmp_path, "other.yaml", tau_s=0.4),
                     duration=2.0)
     for wrong in (other, plan_of(noisy(tmp_path), [{"seed": 4}], duration=2.0),
                   plan_of(noisy(tmp_path), duration=3.0)):

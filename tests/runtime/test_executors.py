@@ -4,11 +4,11 @@ batched run, in chunks, on a process pool and on a Dask LocalCluster."""
 from __future__ import annotations
 
 import os
-import textwrap
 
 import numpy as np
 import pytest
 
+from acsflow.runtime.builder import DiagramBuilder
 from acsflow.runtime.executors import (
     Batch,
     BatchedExecutor,
@@ -25,20 +25,23 @@ SWEEP = Batch(AXIS, [{"seed": 1, "setpoint_deg": 5.0}, {"seed": 2, "setpoint_deg
               duration=60.0)
 
 # Not compilable (TransferFunction): the workers fall back to the interpreter.
-FALLBACK = """
-schema: 1
-diagram: fallback
-blocks:
-  noise: {type: Disturbance, params: {sigma: 1.0, sample_s: 0.05}}
-  tf: {type: TransferFunction, params: {num: [1.0], den: [0.5, 1.0]}}
-  lag: {type: FirstOrderLag, params: {tau_s: $tau}}
-connections:
-  - noise.disturbance -> tf.u
-  - tf.y -> lag.u
-parameters: {tau: 0.2}
-simulation: {dt: 0.01, duration: 2.0, seed: 0}
-log: {every: 0.1, signals: [tf.y, lag.y, noise.disturbance]}
-"""
+def fallback(path: str, gain: bool = False) -> str:
+    """Noise through a transfer function (not compilable: the interpreter) into a lag
+    (tau a parameter), written by the builder to ``path``; ``gain``: a Gain (k a parameter)
+    instead of the transfer function."""
+    b = DiagramBuilder("fallback")
+    tau = b.parameter("tau", 0.2)
+    b.add("noise", "Disturbance", params={"sigma": 1.0, "sample_s": 0.05})
+    if gain:
+        b.add("tf", "Gain", params={"k": b.parameter("k", 1.0)})
+    else:
+        b.add("tf", "TransferFunction", params={"num": [1.0], "den": [0.5, 1.0]})
+    b.add("lag", "FirstOrderLag", params={"tau_s": tau})
+    b.connect("noise.disturbance", "tf.u")
+    b.connect("tf.y", "lag.u")
+    b.simulation(dt=0.01, duration=2.0, seed=0)
+    b.log("tf.y", "lag.y", "noise.disturbance", every=0.1)
+    return b.save(path)
 
 
 def assert_same(a: Results, b: Results):
@@ -91,9 +94,7 @@ def test_dask_local_cluster_equals_batched(reference):
 
 
 def test_interpreter_fallback_on_a_process_pool(tmp_path):
-    path = os.path.join(str(tmp_path), "fallback.yaml")
-    with open(path, "w", encoding="utf-8") as fh:
-        fh.write(textwrap.dedent(FALLBACK).lstrip("\n"))
+    path = fallback(os.path.join(str(tmp_path), "fallback.yaml"))
     sweep = Batch(path, [{"seed": s, "tau": 0.1 * (s + 1)} for s in range(3)])
     with BatchedExecutor() as ex:
         (ref,) = ex.run([sweep])
@@ -107,12 +108,7 @@ def test_interpreter_fallback_on_a_process_pool(tmp_path):
 def test_nonfinite_stop_is_cut_where_the_batched_run_stops(tmp_path):
     """Scenario 2 blows up (division by a zero time constant is refused, so: a huge
     gain); chunked, the error names scenario 2 and every chunk is cut at its row."""
-    text = FALLBACK.replace("TransferFunction, params: {num: [1.0], den: [0.5, 1.0]}",
-                            "Gain, params: {k: $k}").replace(
-        "parameters: {tau: 0.2}", "parameters: {tau: 0.2, k: 1.0}")
-    path = os.path.join(str(tmp_path), "nan.yaml")
-    with open(path, "w", encoding="utf-8") as fh:
-        fh.write(textwrap.dedent(text).lstrip("\n"))
+    path = fallback(os.path.join(str(tmp_path), "nan.yaml"), gain=True)
     sweep = Batch(path, [{"seed": 0}, {"seed": 1}, {"seed": 2, "k": 1e308},
                          {"seed": 3}], backend="interpreted")
     errors = []
