@@ -9,34 +9,35 @@ import pytest
 
 import acsflow.api as af
 from acsflow.cli import main
+from acsflow.runtime.builder import DiagramBuilder
 from acsflow.runtime.labelled import Result, time_unit
 
-SMALL = """\
-schema: 1
-diagram: small
-parameters: {k: 2.0, c: 0.0}
-blocks:
-  clock: {type: Clock}
-  g: {type: Gain, params: {k: $k}}
-  bias: {type: Constant, params: {value: $c}}
-  s: {type: Sum}
-  mux: {type: Mux}
-connections:
-  - clock.y -> g.u
-  - g.y -> s.a
-  - bias.y -> s.b
-  - clock.y -> mux.a
-  - g.y -> mux.b
-  - bias.y -> mux.c
-simulation: {dt: 0.1, duration: 1.0}
-log: {signals: [s.y, mux.y, clock.y]}
-"""
+
+def small() -> DiagramBuilder:
+    """A clock through a gain (k) plus a bias (c), and the three in a vector."""
+    b = DiagramBuilder("small")
+    b.parameter("k", 2.0)
+    b.parameter("c", 0.0)
+    b.add("clock", "Clock")
+    b.add("g", "Gain", params={"k": "$k"})
+    b.add("bias", "Constant", params={"value": "$c"})
+    b.add("s", "Sum")
+    b.add("mux", "Mux")
+    b.connect("clock.y", "g.u")
+    b.connect("g.y", "s.a")
+    b.connect("bias.y", "s.b")
+    b.connect("clock.y", "mux.a")
+    b.connect("g.y", "mux.b")
+    b.connect("bias.y", "mux.c")
+    b.simulation(dt=0.1, duration=1.0)
+    b.log("s.y", "mux.y", "clock.y")
+    return b
 
 
 @pytest.fixture
 def grid_result(tmp_path, capsys):
     d = tmp_path / "d.yaml"
-    d.write_text(SMALL)
+    small().save(str(d))
     out = tmp_path / "r.npz"
     code = main(["run", str(d), "--quiet", "--backend", "interpreted", "--out", str(out),
                  "--grid", "k=1,3", "--grid", "c=0,10,20"])
@@ -121,14 +122,14 @@ def test_time_unit_follows_the_run_length():
 
 def test_run_warns_when_results_go_nowhere(tmp_path, capsys):
     d = tmp_path / "d.yaml"
-    d.write_text(SMALL)
+    small().save(str(d))
     assert main(["run", str(d), "--quiet", "--backend", "interpreted"]) == 0
     assert "warning: the results were not kept (give --out" in capsys.readouterr().err
 
 
 def test_python_api_grid_to_xarray(tmp_path):
     d = tmp_path / "d.yaml"
-    d.write_text(SMALL)
+    small().save(str(d))
     diagram = af.load(str(d)).set({"simulation.dt": 0.05}).grid(k=[1, 3]).batch(c=[5.0])
     assert diagram.scenarios() == [{"simulation.dt": 0.05, "c": 5.0, "k": 1},
                                    {"simulation.dt": 0.05, "c": 5.0, "k": 3}]

@@ -8,29 +8,30 @@ import numpy as np
 import pytest
 
 from acsflow.cli import main
+from acsflow.runtime.builder import DiagramBuilder
 from acsflow.runtime.labelled import Result
 
-STEP = """\
-schema: 1
-diagram: step
-parameters: {wn: 2.0, zeta: 0.2}
-blocks:
-  u: {type: Step, params: {step_time_s: 0.0, initial: 0.0, final: 1.0}}
-  g: {type: TransferFunction, params: {num: [4.0], den: [1.0, 0.8, 4.0]}}
-  err: {type: Sum, params: {sign_b: -1.0}}
-connections:
-  - u.y -> g.u
-  - g.y -> err.a
-  - u.y -> err.b
-simulation: {dt: 0.01, duration: 20.0, integrator: rk4}
-log: {signals: [g.y, u.y, err.y]}
-"""
+
+def step() -> DiagramBuilder:
+    """A unit step into a second-order system (wn = 2 rad/s, zeta = 0.2) and its error."""
+    b = DiagramBuilder("step")
+    b.parameter("wn", 2.0)
+    b.parameter("zeta", 0.2)
+    b.add("u", "Step", params={"step_time_s": 0.0, "initial": 0.0, "final": 1.0})
+    b.add("g", "TransferFunction", params={"num": [4.0], "den": [1.0, 0.8, 4.0]})
+    b.add("err", "Sum", params={"sign_b": -1.0})
+    b.connect("u.y", "g.u")
+    b.connect("g.y", "err.a")
+    b.connect("u.y", "err.b")
+    b.simulation(dt=0.01, duration=20.0, integrator="rk4")
+    b.log("g.y", "u.y", "err.y")
+    return b
 
 
 @pytest.fixture
 def step_result(tmp_path, capsys):
     d = tmp_path / "d.yaml"
-    d.write_text(STEP)
+    step().save(str(d))
     out = tmp_path / "r.npz"
     assert main(["run", str(d), "--quiet", "--backend", "interpreted", "--out", str(out),
                  "--batch", "g.den=[1.0,0.8,4.0],[1.0,2.0,4.0]"]) == 0

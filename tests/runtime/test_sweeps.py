@@ -6,25 +6,27 @@ import numpy as np
 import pytest
 
 from acsflow.cli import main
+from acsflow.runtime.builder import DiagramBuilder
 from acsflow.runtime.results import Results
 from acsflow.sweeps import SweepError, parse_lists, scenarios, split_items
 
-SMALL = """\
-schema: 1
-diagram: small
-parameters: {k: 2.0, c: 0.0, rows: []}
-blocks:
-  clock: {type: Clock}
-  g: {type: Gain, params: {k: $k}}
-  bias: {type: Constant, params: {value: $c}}
-  s: {type: Sum}
-connections:
-  - clock.y -> g.u
-  - g.y -> s.a
-  - bias.y -> s.b
-simulation: {dt: 0.1, duration: 1.0}
-log: {signals: [s.y]}
-"""
+
+def small() -> DiagramBuilder:
+    """A clock through a gain (k) plus a bias (c); rows: a parameter nothing uses."""
+    b = DiagramBuilder("small")
+    b.parameter("k", 2.0)
+    b.parameter("c", 0.0)
+    b.parameter("rows", [])
+    b.add("clock", "Clock")
+    b.add("g", "Gain", params={"k": "$k"})
+    b.add("bias", "Constant", params={"value": "$c"})
+    b.add("s", "Sum")
+    b.connect("clock.y", "g.u")
+    b.connect("g.y", "s.a")
+    b.connect("bias.y", "s.b")
+    b.simulation(dt=0.1, duration=1.0)
+    b.log("s.y")
+    return b
 
 
 def test_split_keeps_brackets_together():
@@ -64,7 +66,7 @@ def test_batch_lists_of_different_lengths():
 
 def test_cli_grid_runs_every_combination(tmp_path, capsys):
     d = tmp_path / "d.yaml"
-    d.write_text(SMALL)
+    small().save(str(d))
     out = tmp_path / "r.npz"
     code = main(["run", str(d), "--quiet", "--backend", "interpreted", "--out", str(out),
                  "--grid", "k=1,3", "--grid", "c=0,10,20"])
@@ -81,13 +83,13 @@ def test_cli_grid_runs_every_combination(tmp_path, capsys):
 
 def test_cli_batch_error_is_one_line_naming_the_item(tmp_path, capsys):
     d = tmp_path / "d.yaml"
-    d.write_text(SMALL)
+    small().save(str(d))
     assert main(["check", str(d), "--batch", "k=2.5,,5"]) == 2
     assert capsys.readouterr().err == "acsflow: error: --batch k: item 2 of 3 is empty\n"
 
 
 def test_cli_list_valued_batch(tmp_path, capsys):
     d = tmp_path / "d.yaml"
-    d.write_text(SMALL)
+    small().save(str(d))
     assert main(["check", str(d), "--batch", "rows=[[10,20,4]],[]"]) == 0
     assert "batch 2" in capsys.readouterr().out
