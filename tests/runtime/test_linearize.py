@@ -4,7 +4,6 @@ closed forms and against the PID design's own linear model (python-control)."""
 from __future__ import annotations
 
 import os
-import textwrap
 
 import control as ct
 import numpy as np
@@ -14,6 +13,7 @@ import acsflow.api as af
 from acsflow import design_pid
 from acsflow.cli import main
 from acsflow.registry import REGISTRY
+from acsflow.runtime.builder import DiagramBuilder
 from acsflow.runtime.graph import resolve
 from acsflow.runtime.linearize import LinearizeError, linear_model
 from acsflow.runtime.loader import load_diagram
@@ -21,36 +21,42 @@ from acsflow.runtime.loader import load_diagram
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 AXIS = os.path.join(ROOT, "diagrams", "axis.yaml")
 
-LOOP = """\
-schema: 1
-diagram: loop
-blocks:
-  ref: {type: Constant, params: {value: 1.0}}
-  err: {type: Sum, params: {sign_b: -1.0}}
-  plant: {type: StateSpace, params: {A: [[0.0, 1.0], [-4.0, -0.4]], B: [0.0, 1.0],
-                                      C: [1.0, 0.0], D: 0.5}}
-  hold: {type: ZeroOrderHold, params: {period_s: 0.1}}
-  lag: {type: FirstOrderLag, params: {tau_s: 0.5}}
-connections:
-  - ref.y -> err.a
-  - lag.y -> err.b
-  - err.y -> plant.u
-  - plant.y -> hold.u
-  - hold.y -> lag.u
-simulation: {dt: 0.01, duration: 2.0}
-"""
+def loop(accumulator: bool = False) -> DiagramBuilder:
+    """1 -> (+) -> StateSpace -> 0.1-s hold -> lag -> (-); ``accumulator``: beside it, a
+    UnitDelay adding 1 at each hit (no steady state), logged with the lag."""
+    b = DiagramBuilder("loop")
+    b.add("ref", "Constant", params={"value": 1.0})
+    b.add("err", "Sum", params={"sign_b": -1.0})
+    b.add("plant", "StateSpace", params={"A": [[0.0, 1.0], [-4.0, -0.4]], "B": [0.0, 1.0],
+                                         "C": [1.0, 0.0], "D": 0.5})
+    b.add("hold", "ZeroOrderHold", params={"period_s": 0.1})
+    if accumulator:
+        b.add("one", "Constant", params={"value": 1.0})
+        b.add("add", "Sum")
+        b.add("acc", "UnitDelay", params={"period_s": 0.1})
+        b.connect("one.y", "add.a")
+        b.connect("acc.y", "add.b")
+        b.connect("add.y", "acc.u")
+        b.log("acc.y", "lag.y")
+    b.add("lag", "FirstOrderLag", params={"tau_s": 0.5})
+    b.connect("ref.y", "err.a")
+    b.connect("lag.y", "err.b")
+    b.connect("err.y", "plant.u")
+    b.connect("plant.y", "hold.u")
+    b.connect("hold.y", "lag.u")
+    b.simulation(dt=0.01, duration=2.0)
+    return b
 
 
-def plan_of(tmp_path, text, scenario=None):
-    path = tmp_path / "d.yaml"
-    path.write_text(textwrap.dedent(text))
-    return resolve(load_diagram(str(path), REGISTRY, [scenario or {}]))
+def plan_of(tmp_path, diagram: DiagramBuilder, scenario=None):
+    path = diagram.save(str(tmp_path / "d.yaml"))
+    return resolve(load_diagram(path, REGISTRY, [scenario or {}]))
 
 
 def test_a_loop_of_known_matrices(tmp_path):
     """u -> (+) -> StateSpace -> ZOH -> lag -> (-): A, B, C, D of the closed form; the
     discrete hold passes its input at steady state."""
-    lin = linear_model(plan_of(tmp_path, LOOP), ["err.a"], ["plant.y", "lag.y"], at_s=0.7)
+    lin = linear_model(plan_of(tmp_path, loop()), ["err.a"], ["plant.y", "lag.y"], at_s=0.7)
     a, b = np.array([[0.0, 1.0], [-4.0, -0.4]]), np.array([[0.0], [1.0]])
     c, d, tau = np.array([[1.0, 0.0]]), 0.5, 0.5
     # x = [lag, plant x1, plant x2] in plan order; e = u - lag, y = C x + d e
@@ -80,21 +86,16 @@ def test_the_axis_loop_is_the_pid_designs_linear_model():
 def test_a_discrete_block_without_a_steady_state_is_held(tmp_path):
     """An accumulator (x+ = x + 1) has no fixed point: held at the operating point, named;
     the loop beside it is linearised as before."""
-    text = LOOP.replace("  lag: {type", "  one: {type: Constant, params: {value: 1.0}}\n"
-                        "  add: {type: Sum}\n"
-                        "  acc: {type: UnitDelay, params: {period_s: 0.1}}\n  lag: {type")
-    text = text.replace("connections:\n", "connections:\n  - one.y -> add.a\n"
-                        "  - acc.y -> add.b\n  - add.y -> acc.u\n")
-    text = text.replace("simulation:", "log: {signals: [acc.y, lag.y]}\nsimulation:")
-    lin = linear_model(plan_of(tmp_path, text), ["err.a"], ["plant.y", "acc.y"], at_s=0.5)
+    lin = linear_model(plan_of(tmp_path, loop(accumulator=True)), ["err.a"], ["plant.y", "acc.y"],
+                       at_s=0.5)
     assert lin.held == ["acc"]
-    plain = linear_model(plan_of(tmp_path, LOOP), ["err.a"], ["plant.y"], at_s=0.5)
+    plain = linear_model(plan_of(tmp_path, loop()), ["err.a"], ["plant.y"], at_s=0.5)
     assert np.allclose(lin.sys.A, plain.sys.A, atol=1e-8)
     assert np.allclose(lin.sys.C[1], 0.0) and lin.sys.D[1, 0] == 0.0  # held: no response
 
 
 def test_names_are_checked_and_one_scenario_is_linearised(tmp_path):
-    plan = plan_of(tmp_path, LOOP)
+    plan = plan_of(tmp_path, loop())
     with pytest.raises(LinearizeError, match=r"'plant\.yy': not a leaf block's output port "
                                              r"or a logged signal \(did you mean 'plant\.y'\?\)"):
         linear_model(plan, ["err.a"], ["plant.yy"])
