@@ -7,6 +7,8 @@ from __future__ import annotations
 import errno
 import textwrap
 
+from acsflow.runtime.builder import DiagramBuilder
+
 OWN = '''
 from acsflow.blocks import Block, In, Out, Param, Rate
 
@@ -36,17 +38,14 @@ def own_module(name: str, body: str, outputs: str = 'Out("y")') -> str:
 
 def own_diagram(module: str, block: str) -> str:
     """A diagram importing ``module`` and wiring a constant 1 into its ``block`` (5 s)."""
-    return textwrap.dedent(f"""\
-        schema: 1
-        diagram: own
-        imports: [{module}]
-        blocks:
-          src: {{type: Constant, params: {{value: 1.0}}}}
-          mine: {{type: {block}}}
-        connections: [src.y -> mine.u]
-        simulation: {{dt: 0.005, duration: 5.0}}
-        log: {{every: 0.5, signals: [mine.y]}}
-        """)
+    b = DiagramBuilder("own")
+    b.imports(module)
+    b.add("src", "Constant", params={"value": 1.0})
+    b.add("mine", block)
+    b.connect("src.y", "mine.u")
+    b.simulation(dt=0.005, duration=5.0)
+    b.log("mine.y", every=0.5)
+    return b.to_yaml()
 
 
 def enospc(*args, **kwargs):

@@ -12,13 +12,13 @@ from __future__ import annotations
 import hashlib
 import os
 import subprocess
-import textwrap
 
 import numpy as np
 import pytest
 from faults import FullFile, enospc, own_diagram, own_module
 
 from acsflow.cli import main
+from acsflow.runtime.builder import DiagramBuilder
 from acsflow.runtime.results import Results
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
@@ -76,14 +76,12 @@ def test_output_onto_the_diagram_is_refused(small, capsys, option):
 
 
 def test_output_onto_a_subsystem_or_an_imported_module_is_refused(small, capsys):
-    (small / "top.yaml").write_text(textwrap.dedent("""\
-        schema: 1
-        imports: [sneaky.py]
-        blocks:
-          s: {type: d.yaml}
-        simulation: {dt: 0.01, duration: 1.0}
-        log: {signals: [s/g.y]}
-        """))
+    top = DiagramBuilder("top")
+    top.imports("sneaky.py")
+    top.add("s", "d.yaml")
+    top.simulation(dt=0.01, duration=1.0)
+    top.log("s/g.y")
+    top.save(str(small / "top.yaml"))
     (small / "sneaky.py").write_text("BLOCKS = ()\n")
     for target, what in (("d.yaml", "a subsystem file"), ("sneaky.py", "an imported block")):
         before = digest(small / target)
