@@ -2,10 +2,8 @@
 
 from __future__ import annotations
 
-import os
-
 import pytest
-from plant_helpers import DIAGRAMS, HELD_WHEEL
+from plant_helpers import held_wheel_diagram
 
 
 @pytest.fixture
@@ -14,7 +12,4 @@ def held_wheel(tmp_path):
 
     Override ``wheel/rotor.wheel_inertia`` with a huge J to hold the wheel speed.
     """
-    text = HELD_WHEEL.replace("WHEEL", os.path.join(DIAGRAMS, "wheel.yaml"))
-    path = tmp_path / "held_wheel.yaml"
-    path.write_text(text)
-    return str(path)
+    return held_wheel_diagram().save(str(tmp_path / "held_wheel.yaml"))

@@ -33,26 +33,30 @@ def run_diagram(path, scenarios, duration=None, backend="interpreted"):
         return simulate(plan, (), RunOptions(progress=False))
 
 
-HELD_WHEEL = """
-schema: 1
-diagram: held_wheel
-description: the wheel alone, fixed command, bus voltage and current limit from a schedule
-parameters: {command: 2.105, vbus: [[0, 1e9, 8.0]], imax: [[0, 1e9, 1.0]], omega0: 25.0,
-             step_time: 1.0e9, step: 0.0}
-blocks:
-  trim:   {type: Constant, params: {value: $command}}
-  step:   {type: Step, params: {step_time_s: $step_time, final: $step}}
-  cmd:    {type: Sum}
-  faults: {type: FaultSchedule, params: {vbus_faults: $vbus, current_faults: $imax}}
-  wheel:  {type: WHEEL, params: {omega0: $omega0, ripple_scale: 0.0}}
-connections:
-  - trim.y -> cmd.a
-  - step.y -> cmd.b
-  - cmd.y -> wheel.command
-  - faults.v_bus -> wheel.v_bus
-  - faults.i_max -> wheel.i_max
-simulation: {dt: 0.01, duration: 60.0, integrator: rk4, seed: 1}
-log: {every: 0.1, signals: [wheel.torque, wheel.speed, wheel.current, cmd.y]}
-"""
+def held_wheel_diagram():
+    """The wheel alone (wheel.yaml, ripple off): a fixed command plus a step, bus voltage and
+    current limit from fault rows."""
+    from acsflow.runtime.builder import DiagramBuilder
 
-
+    b = DiagramBuilder("held_wheel", "the wheel alone, fixed command, bus voltage and current "
+                       "limit from a schedule")
+    command = b.parameter("command", 2.105)
+    vbus = b.parameter("vbus", [[0, 1e9, 8.0]])
+    imax = b.parameter("imax", [[0, 1e9, 1.0]])
+    omega0 = b.parameter("omega0", 25.0)
+    step_time = b.parameter("step_time", 1.0e9)
+    step = b.parameter("step", 0.0)
+    b.add("trim", "Constant", params={"value": command})
+    b.add("step", "Step", params={"step_time_s": step_time, "final": step})
+    b.add("cmd", "Sum")
+    b.add("faults", "FaultSchedule", params={"vbus_faults": vbus, "current_faults": imax})
+    b.add("wheel", os.path.join(DIAGRAMS, "wheel.yaml"),
+          params={"omega0": omega0, "ripple_scale": 0.0})
+    b.connect("trim.y", "cmd.a")
+    b.connect("step.y", "cmd.b")
+    b.connect("cmd.y", "wheel.command")
+    b.connect("faults.v_bus", "wheel.v_bus")
+    b.connect("faults.i_max", "wheel.i_max")
+    b.simulation(dt=0.01, duration=60.0, integrator="rk4", seed=1)
+    b.log("wheel.torque", "wheel.speed", "wheel.current", "cmd.y", every=0.1)
+    return b
