@@ -10,6 +10,7 @@ import pytest
 
 from acsflow.blocks._core import Block, In, Out
 from acsflow.blocks.registry import REGISTRY
+from acsflow.runtime.builder import DiagramBuilder
 from acsflow.runtime.errors import DiagramError
 from acsflow.runtime.graph import DISCRETE, resolve
 from acsflow.runtime.loader import load_diagram
@@ -88,15 +89,19 @@ def test_unit_mismatch_on_wire(tmp_path):
 def test_unit_passes_through_like_ports(tmp_path):
     # Gain's output unit is 'any' so rad/s -> Gain -> V is not caught, but Sensor
     # passes its input's unit through (like:u), so rad/s -> Sensor -> V is.
-    p = write(tmp_path, "d.yaml", diagram(MOTOR_DRIVERS + "        sense: {type: Sensor}\n", """
-        - zero.y -> body.torque
-        - zero.y -> body.disturbance
-        - body.rate -> sense.u
-        - sense.y -> motor.command
-        - zero.y -> motor.v_speed
-        - zero.y -> motor.v_emf
-        - zero.y -> motor.i_max
-        """))
+    p = DiagramBuilder("d")
+    p.add("zero", "Constant", params={"value": 0.0})
+    p.add("body", "Body1Axis")
+    p.add("motor", "MotorTorqueControl")
+    p.add("sense", "Sensor")
+    p.connect("zero.y", "body.torque")
+    p.connect("zero.y", "body.disturbance")
+    p.connect("body.rate", "sense.u")
+    p.connect("sense.y", "motor.command")
+    p.connect("zero.y", "motor.v_speed")
+    p.connect("zero.y", "motor.v_emf")
+    p.connect("zero.y", "motor.i_max")
+    p.simulation(dt=0.01, duration=0.1)
     with pytest.raises(DiagramError, match=r"unit mismatch: sense\.y is in rad/s, "
                                            r"motor\.command expects V"):
         plan_of(p)
@@ -146,16 +151,15 @@ def test_rate_mismatch(tmp_path):
 
 
 def test_rates_resolved(tmp_path):
-    p = write(tmp_path, "d.yaml", diagram("""
-        c: {type: Constant}
-        hold: {type: ZeroOrderHold, params: {period_s: 0.05}}
-        g: {type: Gain}
-        lag: {type: FirstOrderLag}
-        """, """
-        - c.y -> hold.u
-        - hold.y -> g.u
-        - g.y -> lag.u
-        """))
+    p = DiagramBuilder("d")
+    p.add("c", "Constant")
+    p.add("hold", "ZeroOrderHold", params={"period_s": 0.05})
+    p.add("g", "Gain")
+    p.add("lag", "FirstOrderLag")
+    p.connect("c.y", "hold.u")
+    p.connect("hold.y", "g.u")
+    p.connect("g.y", "lag.u")
+    p.simulation(dt=0.01, duration=0.1)
     plan = plan_of(p)
     assert plan.node("hold").kind == DISCRETE and plan.node("hold").every == 5
     assert plan.node("g").kind == DISCRETE and plan.node("g").every == 5  # inherited
@@ -201,15 +205,14 @@ def test_algebraic_loop_hop_by_hop(tmp_path):
 
 def test_state_breaks_the_loop(tmp_path):
     # The same loop through an Integrator (output reads state only) is not algebraic.
-    p = write(tmp_path, "d.yaml", diagram("""
-        c: {type: Constant}
-        add: {type: Sum, params: {sign_b: -1.0}}
-        integ: {type: Integrator}
-        """, """
-        - c.y -> add.a
-        - integ.y -> add.b
-        - add.y -> integ.u
-        """))
+    p = DiagramBuilder("d")
+    p.add("c", "Constant")
+    p.add("add", "Sum", params={"sign_b": -1.0})
+    p.add("integ", "Integrator")
+    p.connect("c.y", "add.a")
+    p.connect("integ.y", "add.b")
+    p.connect("add.y", "integ.u")
+    p.simulation(dt=0.01, duration=0.1)
     plan = plan_of(p)
     order = [plan.nodes[i].path for i in plan.schedule]
     assert order.index("integ") < order.index("add")
@@ -225,17 +228,19 @@ def test_schedule_is_deterministic():
 
 
 def test_schedule_independent_of_listing_order(tmp_path):
-    blocks = ["c: {type: Constant}", "g1: {type: Gain}", "g2: {type: Gain}",
-              "add: {type: Sum}", "lag: {type: FirstOrderLag}"]
-    wires = """
-        - c.y -> g1.u
-        - c.y -> g2.u
-        - g1.y -> add.a
-        - g2.y -> add.b
-        - add.y -> lag.u
-        """
-    forward = plan_of(write(tmp_path, "f.yaml", diagram("\n".join(blocks), wires)))
-    backward = plan_of(write(tmp_path, "b.yaml", diagram("\n".join(blocks[::-1]), wires)))
+    blocks = [("c", "Constant"), ("g1", "Gain"), ("g2", "Gain"), ("add", "Sum"),
+              ("lag", "FirstOrderLag")]
+    wires = [("c.y", "g1.u"), ("c.y", "g2.u"), ("g1.y", "add.a"), ("g2.y", "add.b"),
+             ("add.y", "lag.u")]
+    forward, backward = DiagramBuilder("f"), DiagramBuilder("b")
+    for name, kind in blocks:
+        forward.add(name, kind)
+    for name, kind in blocks[::-1]:
+        backward.add(name, kind)
+    for b in (forward, backward):
+        for src, dst in wires:
+            b.connect(src, dst)
+    forward, backward = plan_of(forward), plan_of(backward)
     order = [forward.nodes[i].path for i in forward.schedule]
     assert order == [backward.nodes[i].path for i in backward.schedule]
     assert order.index("c") < order.index("g1") < order.index("add")
