@@ -159,6 +159,8 @@ class DiagramBuilder:
 
     def imports(self, *modules: str) -> None:
         """Block modules of one's own (``imports:``; runtime/blockmodules.py)."""
+        if not modules:
+            return
         items = self._section("imports", list)
         for m in modules:
             items.append(m)

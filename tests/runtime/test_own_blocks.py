@@ -13,6 +13,7 @@ import pytest
 from acsflow.cli import main
 from acsflow.fdi.registry import REGISTRY as FDI_REGISTRY
 from acsflow.registry import REGISTRY
+from acsflow.runtime.builder import DiagramBuilder
 from acsflow.runtime.results import Results
 
 LOWPASS = '''
@@ -41,19 +42,17 @@ BLOCKS = (LowPass,)
 '''
 
 
-def diagram(imports: str) -> str:
-    return textwrap.dedent(f"""\
-        schema: 1
-        diagram: step
-        {imports}
-        blocks:
-          src: {{type: Constant, params: {{value: 1.0}}}}
-          lp:  {{type: LowPass, params: {{tau_s: 2.0}}}}
-        connections:
-          - src.y -> lp.u
-        simulation: {{dt: 0.01, duration: 10.0}}
-        log: {{every: 1.0, signals: [lp.y]}}
-        """)
+def diagram(*imports: str) -> str:
+    """A constant 1 into LowPass (tau 2 s) for 10 s, importing ``imports``: the file text
+    (imports on line 3)."""
+    b = DiagramBuilder("step")
+    b.imports(*imports)
+    b.add("src", "Constant", params={"value": 1.0})
+    b.add("lp", "LowPass", params={"tau_s": 2.0})
+    b.connect("src.y", "lp.u")
+    b.simulation(dt=0.01, duration=10.0)
+    b.log("lp.y", every=1.0)
+    return b.to_yaml()
 
 
 @pytest.fixture
@@ -70,7 +69,7 @@ def test_one_registry_has_the_fdi_blocks():
 
 def test_diagram_imports_a_block_file_and_runs_from_the_cli(own):
     """A fresh process: the diagram names the module by a path relative to itself."""
-    (own / "step.yaml").write_text(diagram("imports: [mine/my_blocks.py]"))
+    (own / "step.yaml").write_text(diagram("mine/my_blocks.py"))
     out = own / "r.npz"
     proc = subprocess.run([sys.executable, "-m", "acsflow", "run", "step.yaml", "--quiet",
                            "--backend", "interpreted", "--out", str(out)],
@@ -87,7 +86,7 @@ def test_diagram_imports_a_block_file_and_runs_from_the_cli(own):
 
 def test_blocks_option_takes_a_module_name(own, capsys, monkeypatch):
     monkeypatch.syspath_prepend(str(own / "mine"))
-    (own / "step.yaml").write_text(diagram(""))
+    (own / "step.yaml").write_text(diagram())
     code = main(["run", str(own / "step.yaml"), "--quiet", "--blocks", "my_blocks",
                  "--out", str(own / "r.npz")])
     assert code == 0, capsys.readouterr().err
@@ -111,7 +110,7 @@ def test_a_bad_module_is_one_line_naming_file_line_key(own, capsys, text, messag
     if text is not None:
         (own / "bad.py").write_text(text)
     path = own / "step.yaml"
-    path.write_text(diagram("imports: [mine/my_blocks.py, bad.py]"))
+    path.write_text(diagram("mine/my_blocks.py", "bad.py"))
     assert main(["check", str(path)]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1, err  # no follow-up 'unknown block type'
@@ -143,17 +142,16 @@ def test_blocks_name_prints_the_whole_docstring(capsys):
     assert "param " in page and "in   " in page
 
 
-TIERED = """
-schema: 1
-imports: [lowpass.py]
-blocks:
-  clock: {type: Clock}
-  lp:    {type: LowPass, params: {tau_s: 0.5}}
-connections:
-  - clock.y -> lp.u
-simulation: {dt: 0.01, duration: 0.6, integrator: rk4}
-log: {signals: [lp.y]}
-"""
+def lowpass_clock() -> DiagramBuilder:
+    """A clock into LowPass (lowpass.py beside the diagram), 0.6 s."""
+    b = DiagramBuilder("tiered")
+    b.imports("lowpass.py")
+    b.add("clock", "Clock")
+    b.add("lp", "LowPass", params={"tau_s": 0.5})
+    b.connect("clock.y", "lp.u")
+    b.simulation(dt=0.01, duration=0.6, integrator="rk4")
+    b.log("lp.y")
+    return b
 
 
 class _UntilBuilt:
@@ -187,7 +185,7 @@ def test_own_block_compiles_in_the_background_and_the_run_switches(tmp_path, mon
 
     monkeypatch.setenv("ACSFLOW_CACHE", str(tmp_path / "cache"))  # cold
     (tmp_path / "lowpass.py").write_text(textwrap.dedent(LOWPASS).lstrip())
-    (tmp_path / "d.yaml").write_text(textwrap.dedent(TIERED).lstrip())
+    lowpass_clock().save(str(tmp_path / "d.yaml"))
     plan = resolve(load_diagram(str(tmp_path / "d.yaml"), dict(REGISTRY)))
     assert plan.node("lp").block.__module__.startswith("acsflow_blocks_lowpass_")
     tiered = simulate_compiled(plan, [_UntilBuilt(plan)], RunOptions(chunk_steps=10),
