@@ -247,28 +247,35 @@ def test_schedule_independent_of_listing_order(tmp_path):
     assert order.index("g2") < order.index("add")
 
 
-ROTOR = """
-        tm: {type: Constant, params: {value: 0.01}}
-        fr: {type: Constant, params: {value: 0.002}}
-        nz: {type: Constant, params: {value: 0.0005}}
-        rotor: {type: Rotor, params: {omega0: 30.0}}
-        ripple: {type: MotorDisturbances, params: {cogging_c: 0.003}}
-"""
-ROTOR_WIRES = """
-        - tm.y -> rotor.motor_torque
-        - fr.y -> rotor.friction
-        - nz.y -> rotor.noise
-        - tm.y -> ripple.tau_m
-        - rotor.angle -> ripple.theta
-        - rotor.speed -> ripple.omega
-        - ripple.ripple -> rotor.ripple
-"""
+def rotor_ripple(loop: bool = False) -> DiagramBuilder:
+    """Constant torques into a Rotor whose ripple input comes from MotorDisturbances (driven
+    by the rotor's angle and speed: state outputs); ``loop``: a Gain fed by the reaction
+    torque drives the ripple input instead (a genuine algebraic loop)."""
+    b = DiagramBuilder("d")
+    b.add("tm", "Constant", params={"value": 0.01})
+    b.add("fr", "Constant", params={"value": 0.002})
+    b.add("nz", "Constant", params={"value": 0.0005})
+    b.add("rotor", "Rotor", params={"omega0": 30.0})
+    b.connect("tm.y", "rotor.motor_torque")
+    b.connect("fr.y", "rotor.friction")
+    b.connect("nz.y", "rotor.noise")
+    if loop:
+        b.add("ripple", "Gain")
+        b.connect("rotor.reaction_torque", "ripple.u")
+        b.connect("ripple.y", "rotor.ripple")
+    else:
+        b.add("ripple", "MotorDisturbances", params={"cogging_c": 0.003})
+        b.connect("tm.y", "ripple.tau_m")
+        b.connect("rotor.angle", "ripple.theta")
+        b.connect("rotor.speed", "ripple.omega")
+        b.connect("ripple.ripple", "rotor.ripple")
+        b.log("rotor.reaction_torque", "ripple.ripple")
+    b.simulation(dt=0.01, duration=0.1)
+    return b
 
 
 def test_mixed_feedthrough_scheduled_without_false_loop(tmp_path):
-    p = write(tmp_path, "d.yaml", diagram(ROTOR, ROTOR_WIRES)
-              .replace("simulation:", "log: {signals: [rotor.reaction_torque, "
-                                      "ripple.ripple]}\nsimulation:"))
+    p = rotor_ripple()
     plan = plan_of(p)
     order = [plan.nodes[i].path for i in plan.schedule]
     # rotor first for its state outputs, then ripple, then rotor again for the torque
@@ -286,16 +293,7 @@ def test_mixed_feedthrough_scheduled_without_false_loop(tmp_path):
 def test_mixed_feedthrough_true_loop_still_found(tmp_path):
     # Feeding the reaction torque (which reads the ripple input) back into the ripple
     # input is a genuine algebraic loop.
-    p = write(tmp_path, "d.yaml", diagram(
-        ROTOR.replace("ripple: {type: MotorDisturbances, params: {cogging_c: 0.003}}",
-                      "ripple: {type: Gain}"),
-        """
-        - tm.y -> rotor.motor_torque
-        - fr.y -> rotor.friction
-        - nz.y -> rotor.noise
-        - rotor.reaction_torque -> ripple.u
-        - ripple.y -> rotor.ripple
-        """))
+    p = rotor_ripple(loop=True)
     with pytest.raises(DiagramError, match=r"algebraic loop: .*rotor\.reaction_torque"):
         plan_of(p)
 
