@@ -103,9 +103,15 @@ def builder() -> DiagramBuilder:
     return b
 
 
+def text() -> str:
+    """diagrams/fdi/campaign.yaml as :func:`builder` writes it (part of the campaign's cache
+    key: fdi/studies/envelope_campaign.py)."""
+    return builder().to_yaml()
+
+
 def main() -> int:
     with open(DIAGRAM, "w") as fh:
-        fh.write(builder().to_yaml())
+        fh.write(text())
     print(f"wrote {DIAGRAM} ({len(CHAINS)} chains)")
     return 0
 

@@ -19,8 +19,8 @@ from acsflow.fdi.studies.envelope_campaign import FaultFate
 
 def test_committed_diagram_runs_as_the_built_one():
     """diagrams/fdi/campaign.yaml (regenerate: python -m acsflow.fdi.studies.campaign_diagram)
-    and campaign_diagram.builder(), alone and under the campaign's overrides: the same leaves with the
-    same parameter values, wires, step, log and generated loop."""
+    and campaign_diagram.builder(), alone and under the campaign's overrides: the same leaves
+    with the same parameter values, wires, step, log and generated loop."""
     import pickle
 
     from acsflow.fdi.registry import REGISTRY
