@@ -35,19 +35,8 @@ import yaml
 
 from acsflow.blocks._core import Block
 from acsflow.blocks.registry import REGISTRY
-from acsflow.runtime.loader import SCHEMA, TOP_KEYS, FlatDiagram, load_diagram
+from acsflow.runtime.loader import SCHEMA, TOP_KEYS, FlatDiagram, PortRef, load_diagram
 from acsflow.runtime.yamlfile import FLOAT_EXPONENT, LineDict, LineList, load_yaml
-
-
-@dataclass(frozen=True)
-class Port:
-    """A port of a block (or subsystem) in a builder: ``block.name``."""
-
-    block: str
-    name: str
-
-    def __str__(self) -> str:
-        return f"{self.block}.{self.name}"
 
 
 @dataclass(frozen=True)
@@ -56,13 +45,13 @@ class BlockHandle:
 
     name: str
 
-    def out(self, port: str) -> Port:
+    def out(self, port: str) -> PortRef:
         """The output (or subsystem outport) ``port``."""
-        return Port(self.name, port)
+        return PortRef(self.name, port)
 
-    def inp(self, port: str) -> Port:
+    def inp(self, port: str) -> PortRef:
         """The input (or subsystem inport) ``port``."""
-        return Port(self.name, port)
+        return PortRef(self.name, port)
 
 
 def _plain(value):
@@ -76,7 +65,7 @@ def _plain(value):
         return [_plain(v) for v in value]
     if isinstance(value, dict):
         return {k: _plain(v) for k, v in value.items()}
-    if isinstance(value, Port):
+    if isinstance(value, PortRef):
         return str(value)
     return value
 
@@ -195,19 +184,19 @@ class DiagramBuilder:
         self._put("blocks", name, spec)
         return BlockHandle(name)
 
-    def connect(self, src: str | Port, dst: str | Port) -> None:
+    def connect(self, src: str | PortRef, dst: str | PortRef) -> None:
         """Wire output ``src`` (``block.port``) to input ``dst``."""
         items = self._section("connections", list)
         items.append(f"{src} -> {dst}")
         items.lines.append(self._line())
 
-    def inport(self, name: str, *targets: str | Port, value=None) -> None:
+    def inport(self, name: str, *targets: str | PortRef, value=None) -> None:
         """Inport ``name`` (when used as a subsystem) drives ``targets``; ``value``: what
         drives them when this diagram runs alone (default 0)."""
         to = [str(t) for t in targets]
         self._put("inports", name, to if value is None else {"to": to, "value": value})
 
-    def outport(self, name: str, src: str | Port) -> None:
+    def outport(self, name: str, src: str | PortRef) -> None:
         """Outport ``name`` (when used as a subsystem) is output ``src``."""
         self._put("outports", name, str(src))
 
@@ -223,7 +212,7 @@ class DiagramBuilder:
         if note:
             self.notes[("simulation", None)] = note
 
-    def log(self, *signals: str | Port, every: float | str | None = None) -> None:
+    def log(self, *signals: str | PortRef, every: float | str | None = None) -> None:
         """Log ``signals`` (``block.port``, ``sub/block.port``, a subsystem's outport, or
         the single word ``"all"``) every ``every`` seconds (None: every base step)."""
         if every is not None:

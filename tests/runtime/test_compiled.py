@@ -60,9 +60,10 @@ def both(plan, options=None, sinks_i=(), sinks_c=()):
 
 TREG = dict(REGISTRY, TAbs=TAbs)
 
-def mixed_diagram(integrator: str) -> DiagramBuilder:
-    """Every library family, multirate, noise and a block of one's own (TAbs)."""
-    b = DiagramBuilder("mixed")
+
+def _families(b: DiagramBuilder) -> None:
+    """What mixed_diagram and small share: a step into a lag loop, a clock and a vector
+    integrator through Mux/Demux, a hold."""
     b.add("clock", "Clock")
     b.add("step", "Step", params={"step_time_s": 0.13, "final": 2.0})
     b.add("sum", "Sum", params={"sign_b": -1.0})
@@ -72,6 +73,17 @@ def mixed_diagram(integrator: str) -> DiagramBuilder:
     b.add("mux", "Mux")
     b.add("demux", "Demux")
     b.add("zoh", "ZeroOrderHold", params={"period_s": 0.03})
+    b.connect("step.y", "sum.a")
+    b.connect("lag.y", "sum.b")
+    b.connect("sum.y", "gain.u")
+    b.connect("gain.y", "lag.u")
+    b.connect("clock.y", "mux.a")
+
+
+def mixed_diagram(integrator: str) -> DiagramBuilder:
+    """Every library family, multirate, noise and a block of one's own (TAbs)."""
+    b = DiagramBuilder("mixed")
+    _families(b)
     b.add("zgain", "Gain", params={"k": -2.0})
     b.add("delay", "UnitDelay", params={"period_s": 0.05, "x0": 0.1})
     b.add("deriv", "DiscreteDerivative", params={"period_s": 0.02})
@@ -80,11 +92,6 @@ def mixed_diagram(integrator: str) -> DiagramBuilder:
     b.add("dist", "Disturbance", params={"sigma": [1.0, 2.0, 0.5], "sample_s": 0.03})
     b.add("dist2", "Disturbance", params={"sigma": 0.3, "sample_s": 0.01})
     b.add("prod", "Product")
-    b.connect("step.y", "sum.a")
-    b.connect("lag.y", "sum.b")
-    b.connect("sum.y", "gain.u")
-    b.connect("gain.y", "lag.u")
-    b.connect("clock.y", "mux.a")
     b.connect("zgain.y", "mux.b")
     b.connect("delay.y", "mux.c")
     b.connect("mux.y", "integ.u")
@@ -204,25 +211,12 @@ def test_wheel_agrees_and_batch_size_reuses_code():
 def small(integrator: str) -> DiagramBuilder:
     """The library families without a block of one's own."""
     b = DiagramBuilder("small")
-    b.add("clock", "Clock")
-    b.add("step", "Step", params={"step_time_s": 0.13, "final": 2.0})
-    b.add("sum", "Sum", params={"sign_b": -1.0})
-    b.add("gain", "Gain", params={"k": 3.0})
-    b.add("lag", "FirstOrderLag", params={"tau_s": 0.2, "x0": 0.5})
-    b.add("integ", "Integrator", params={"x0": [0.0, 1.0, 2.0]})
-    b.add("mux", "Mux")
-    b.add("demux", "Demux")
-    b.add("zoh", "ZeroOrderHold", params={"period_s": 0.03})
+    _families(b)
     b.add("delay", "UnitDelay", params={"period_s": 0.05, "x0": 0.1})
     b.add("deriv", "DiscreteDerivative", params={"period_s": 0.02})
     b.add("sat", "Saturation", params={"lower": -0.5, "upper": 0.7})
     b.add("dist", "Disturbance", params={"sigma": [1.0, 2.0, 0.5], "sample_s": 0.03})
     b.add("scope", "Scope")
-    b.connect("step.y", "sum.a")
-    b.connect("lag.y", "sum.b")
-    b.connect("sum.y", "gain.u")
-    b.connect("gain.y", "lag.u")
-    b.connect("clock.y", "mux.a")
     b.connect("zoh.y", "mux.b")
     b.connect("delay.y", "mux.c")
     b.connect("mux.y", "integ.u")
