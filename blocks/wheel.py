@@ -200,6 +200,45 @@ class SpeedLimiter(Block):
         return (v,)
 
 
+@ops.kernel_function
+def bus_current(speed, current, v_bus, r_b, p_q, ke, v_diode, bus_coeff):
+    """I_BUS (A), eq 2.18: [I_m²·R_B + c·|I_m|·V_bus + P_q + ω·I_m·k_e] / (V_bus - V_d), the
+    denominator bounded away from 0 by EMF_DENOMINATOR_EPS_V (EMFTorqueLimiting)."""
+    d = v_bus - v_diode
+    d = ops.where(d >= 0.0, np.maximum(d, EMF_DENOMINATOR_EPS_V),
+                  np.minimum(d, -EMF_DENOMINATOR_EPS_V))
+    power = current * current * r_b + bus_coeff * np.abs(current) * v_bus + p_q + (
+        speed * current * ke)
+    return power / d
+
+
+@ops.kernel_function
+def emf_headroom(speed, i_bus, v_bus, r_in, ke, v_diode):
+    """Voltage headroom V_h = V_bus - H_b·(I_BUS·R_IN + V_d) - k_e·|ω| (V), H_b = [I_BUS > 0]
+    (eq 2.19; EMFTorqueLimiting, **[R]** form). The EMF limit binds where V_h <= 0."""
+    h_b = ops.where(i_bus > 0.0, 1.0, 0.0)
+    return v_bus - h_b * (i_bus * r_in + v_diode) - ke * np.abs(speed)
+
+
+@ops.kernel_function
+def bus_voltage_for_headroom(v_h, speed, current, r_b, r_in, p_q, ke, v_diode, bus_coeff):
+    """The V_bus (V) at which a wheel at ``speed`` (rad/s) carrying ``current`` (A) has the
+    headroom ``v_h`` (V): :func:`emf_headroom` of :func:`bus_current` solved for V_bus.
+
+    With I_BUS > 0 (H_b = 1) it is the larger root of the quadratic
+    (V - C)(V - V_d) = R_IN·(a + b·V), C = V_h + V_d + k_e|ω|, a = I²R_B + P_q + ωIk_e,
+    b = c·|I|; where that root is at or below V_d (or there is none) the drops are off
+    (H_b = 0) and V_bus = V_h + k_e|ω|."""
+    c = v_h + v_diode + ke * np.abs(speed)
+    a = current * current * r_b + p_q + speed * current * ke
+    b = bus_coeff * np.abs(current)
+    lin = c + v_diode + r_in * b
+    disc = lin * lin - 4.0 * (c * v_diode - r_in * a)
+    root = 0.5 * (lin + np.sqrt(np.maximum(disc, 0.0)))
+    on = (disc >= 0.0) & (root > v_diode)
+    return ops.where(on, root, v_h + ke * np.abs(speed))
+
+
 class EMFTorqueLimiting(Block):
     """Back-EMF torque limiting.  V_emf = sgn(ω)·K_f·V_h·H_f(V_h)  (eqs 2.16-2.20)
 
@@ -294,15 +333,9 @@ class EMFTorqueLimiting(Block):
     @staticmethod
     def output(t, x, u, p):
         w = u.speed
-        i_m = u.current
         v_bus = u.v_bus
-        d = v_bus - p.v_diode
-        d = ops.where(d >= 0.0, np.maximum(d, EMF_DENOMINATOR_EPS_V),
-                      np.minimum(d, -EMF_DENOMINATOR_EPS_V))
-        power = i_m * i_m * p.r_b + p.bus_coeff * np.abs(i_m) * v_bus + p.p_q + w * i_m * p.ke
-        i_bus = power / d
-        h_b = ops.where(i_bus > 0.0, 1.0, 0.0)
-        v_h = v_bus - h_b * (i_bus * p.r_in + p.v_diode) - p.ke * np.abs(w)
+        i_bus = bus_current(w, u.current, v_bus, p.r_b, p.p_q, p.ke, p.v_diode, p.bus_coeff)
+        v_h = emf_headroom(w, i_bus, v_bus, p.r_in, p.ke, p.v_diode)
         h_f = ops.where(v_h <= 0.0, 1.0, 0.0)
         v_emf = np.sign(w) * p.k_f * v_h * h_f
         invalid = (v_bus >= p.v_diode) & (v_bus < p.v_valid_min)

@@ -85,6 +85,7 @@ outports:
   clipped_avg: clipped_avg.y    # 6-s average of the command clipped to the wheel's +-5 V, V
   torque_avg: torque_avg.y      # 6-s averaged reaction torque, N*m
   wheel_speed: wheel_speed.y    # rad/s
+  speed_avg: speed_avg.y        # 6-s mean wheel speed (tachometer count / 6 s), rad/s
   wheel_current: wheel_current.y
   v_bus: v_bus.y
   i_max: i_max.y
@@ -136,6 +137,10 @@ blocks:
   command_avg:    {type: DiscreteDerivative, params: {period_s: $sample_s, u0: [0.0, 0.0, 0.0]}}
   torque_int:     {type: Integrator, params: {x0: [0.0, 0.0, 0.0]}}
   torque_avg:     {type: DiscreteDerivative, params: {period_s: $sample_s, u0: [0.0, 0.0, 0.0]}}
+  # the wheels' 6-s mean speeds (a tachometer count: the integral of the speed over the
+  # sample / sample_s), read by the physics observer's viscous term
+  speed_int:      {type: Integrator, params: {x0: [0.0, 0.0, 0.0]}}
+  speed_avg:      {type: DiscreteDerivative, params: {period_s: $sample_s, u0: [0.0, 0.0, 0.0]}}
   # the command as the wheels' +-5 V clip passes it, averaged the same way (read by the
   # linear wheel model: the clip of an average is not the average of the clipped command)
   command_clip:   {type: Saturation, params: {lower: -5.0, upper: 5.0}}
@@ -205,6 +210,8 @@ connections:
   - command_int.y -> command_avg.u
   - torque.y -> torque_int.u
   - torque_int.y -> torque_avg.u
+  - wheel_speed.y -> speed_int.u
+  - speed_int.y -> speed_avg.u
   - command.y -> command_clip.u
   - command_clip.y -> clipped_int.u
   - clipped_int.y -> clipped_avg.u

@@ -31,6 +31,7 @@ outports:               # when used as a subsystem (diagrams/fdi/axis.yaml)
   command_avg: command_avg.y
   clipped_avg: clipped_avg.y
   torque_avg: torque_avg.y
+  speed_avg: speed_avg.y        # 6-s mean wheel speed (tachometer count / 6 s), rad/s
   wheel_speed: wheel.speed
 blocks:
   setpoint:    {type: SetpointSchedule,
@@ -47,6 +48,8 @@ blocks:
   command_avg: {type: DiscreteDerivative, params: {period_s: $sample_s}}
   torque_int:  {type: Integrator}
   torque_avg:  {type: DiscreteDerivative, params: {period_s: $sample_s}}
+  speed_int:   {type: Integrator}   # the wheel's 6-s mean speed (tachometer)
+  speed_avg:   {type: DiscreteDerivative, params: {period_s: $sample_s}}
   # the command as the wheel's +-5 V clip passes it, averaged the same way (the linear
   # wheel model reads it: the clip of an average is not the average of the clipped command)
   command_clip: {type: Saturation, params: {lower: -5.0, upper: 5.0}}
@@ -68,6 +71,8 @@ connections:
   - command_int.y -> command_avg.u
   - wheel.torque -> torque_int.u
   - torque_int.y -> torque_avg.u
+  - wheel.speed -> speed_int.u
+  - speed_int.y -> speed_avg.u
   - pid.command -> command_clip.u
   - command_clip.y -> clipped_int.u
   - clipped_int.y -> clipped_avg.u

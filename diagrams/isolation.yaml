@@ -48,6 +48,7 @@ connections:
   - acs.clipped_avg -> fdi.clipped
   - acs.torque_avg -> fdi.torque
   - acs.wheel_speed -> fdi.speed
+  - acs.speed_avg -> fdi.mean_speed
   - acs.setpoint -> fdi.setpoint
 simulation: {dt: $dt, duration: 14400.0, integrator: rk4, seed: 1}   # 240 min
 log:

@@ -27,6 +27,7 @@ inports:
   clipped: {to: [clipped_split.u], value: [0.0, 0.0, 0.0]}
   torque: {to: [torque_split.u], value: [0.0, 0.0, 0.0]}
   speed: {to: [speed_split.u], value: [0.0, 0.0, 0.0]}
+  mean_speed: {to: [mean_speed_split.u], value: [25.0, 25.0, 25.0]}   # 6-s mean speeds, rad/s
   setpoint: {to: [setpoint_split.u], value: [0.0, 0.0, 0.0]}
 outports:
   residual: residual.y
@@ -42,6 +43,7 @@ blocks:
   clipped_split: {type: Demux}
   torque_split: {type: Demux}
   speed_split: {type: Demux}
+  mean_speed_split: {type: Demux}
   setpoint_split: {type: Demux}
   detect_roll: {type: $detector, params: {model: $roll_model, curves: $roll_curves, temperature_c: $roll_temperature_c, sample_s: $sample_s, start_s: $sample_s}}
   detect_pitch: {type: $detector, params: {model: $pitch_model, curves: $pitch_curves, temperature_c: $pitch_temperature_c, sample_s: $sample_s, start_s: $sample_s}}
@@ -59,6 +61,7 @@ connections:
   - clipped_split.x -> detect_roll.clipped
   - torque_split.x -> detect_roll.torque
   - speed_split.x -> detect_roll.speed
+  - mean_speed_split.x -> detect_roll.mean_speed
   - setpoint_split.x -> detect_roll.setpoint
   - detect_roll.residual -> residual.a
   - detect_roll.filtered -> filtered.a
@@ -72,6 +75,7 @@ connections:
   - clipped_split.y -> detect_pitch.clipped
   - torque_split.y -> detect_pitch.torque
   - speed_split.y -> detect_pitch.speed
+  - mean_speed_split.y -> detect_pitch.mean_speed
   - setpoint_split.y -> detect_pitch.setpoint
   - detect_pitch.residual -> residual.b
   - detect_pitch.filtered -> filtered.b
@@ -85,6 +89,7 @@ connections:
   - clipped_split.z -> detect_yaw.clipped
   - torque_split.z -> detect_yaw.torque
   - speed_split.z -> detect_yaw.speed
+  - mean_speed_split.z -> detect_yaw.mean_speed
   - setpoint_split.z -> detect_yaw.setpoint
   - detect_yaw.residual -> residual.c
   - detect_yaw.filtered -> filtered.c

@@ -33,6 +33,7 @@ connections:
   - axis.clipped_avg -> detect.clipped
   - axis.torque_avg -> detect.torque
   - axis.wheel_speed -> detect.speed
+  - axis.speed_avg -> detect.mean_speed
   - axis.setpoint -> detect.setpoint
 simulation: {dt: $dt, duration: 12000.0, integrator: rk4, seed: 1}   # 200 min
 log:

@@ -18,6 +18,7 @@ blocks:
   clipped_avg_split: {type: Demux}
   torque_avg_split: {type: Demux}
   wheel_speed_split: {type: Demux}
+  speed_avg_split: {type: Demux}
   setpoint_split: {type: Demux}
   # physics (rule)
   physics_roll: {type: detectors/physics.yaml, params: {model: ../../models/physics.npz, curves: ../../models/physics_thresholds.npz,
@@ -38,36 +39,43 @@ connections:
   - acs.clipped_avg -> clipped_avg_split.u
   - acs.torque_avg -> torque_avg_split.u
   - acs.wheel_speed -> wheel_speed_split.u
+  - acs.speed_avg -> speed_avg_split.u
   - acs.setpoint -> setpoint_split.u
   - command_avg_split.x -> physics_roll.command
   - clipped_avg_split.x -> physics_roll.clipped
   - torque_avg_split.x -> physics_roll.torque
   - wheel_speed_split.x -> physics_roll.speed
+  - speed_avg_split.x -> physics_roll.mean_speed
   - setpoint_split.x -> physics_roll.setpoint
   - command_avg_split.y -> physics_pitch.command
   - clipped_avg_split.y -> physics_pitch.clipped
   - torque_avg_split.y -> physics_pitch.torque
   - wheel_speed_split.y -> physics_pitch.speed
+  - speed_avg_split.y -> physics_pitch.mean_speed
   - setpoint_split.y -> physics_pitch.setpoint
   - command_avg_split.z -> physics_yaw.command
   - clipped_avg_split.z -> physics_yaw.clipped
   - torque_avg_split.z -> physics_yaw.torque
   - wheel_speed_split.z -> physics_yaw.speed
+  - speed_avg_split.z -> physics_yaw.mean_speed
   - setpoint_split.z -> physics_yaw.setpoint
   - command_avg_split.x -> physics_cusum_roll.command
   - clipped_avg_split.x -> physics_cusum_roll.clipped
   - torque_avg_split.x -> physics_cusum_roll.torque
   - wheel_speed_split.x -> physics_cusum_roll.speed
+  - speed_avg_split.x -> physics_cusum_roll.mean_speed
   - setpoint_split.x -> physics_cusum_roll.setpoint
   - command_avg_split.y -> physics_cusum_pitch.command
   - clipped_avg_split.y -> physics_cusum_pitch.clipped
   - torque_avg_split.y -> physics_cusum_pitch.torque
   - wheel_speed_split.y -> physics_cusum_pitch.speed
+  - speed_avg_split.y -> physics_cusum_pitch.mean_speed
   - setpoint_split.y -> physics_cusum_pitch.setpoint
   - command_avg_split.z -> physics_cusum_yaw.command
   - clipped_avg_split.z -> physics_cusum_yaw.clipped
   - torque_avg_split.z -> physics_cusum_yaw.torque
   - wheel_speed_split.z -> physics_cusum_yaw.speed
+  - speed_avg_split.z -> physics_cusum_yaw.mean_speed
   - setpoint_split.z -> physics_cusum_yaw.setpoint
 simulation: {dt: 0.01, duration: 180000.0, integrator: rk4, seed: 1}   # 3000 min
 log:
@@ -82,6 +90,7 @@ log:
     - acs.command_avg
     - acs.clipped_avg
     - acs.torque_avg
+    - acs.speed_avg
     - physics_roll.flag
     - physics_roll.onset_min
     - physics_roll.severity

@@ -37,6 +37,7 @@ outports:
   command_avg: command_avg.y
   clipped_avg: clipped_avg.y
   torque_avg: torque_avg.y
+  speed_avg: speed_avg.y        # 6-s mean wheel speed (tachometer count / 6 s), rad/s
   wheel_speed: wheel.speed
 blocks:
   setpoint:    {type: SetpointSchedule,
@@ -66,6 +67,8 @@ blocks:
   command_avg: {type: DiscreteDerivative, params: {period_s: $sample_s}}
   torque_int:  {type: Integrator}
   torque_avg:  {type: DiscreteDerivative, params: {period_s: $sample_s}}
+  speed_int:   {type: Integrator}   # the wheel's 6-s mean speed (tachometer)
+  speed_avg:   {type: DiscreteDerivative, params: {period_s: $sample_s}}
   command_clip: {type: Saturation, params: {lower: -5.0, upper: 5.0}}
   clipped_int: {type: Integrator}
   clipped_avg: {type: DiscreteDerivative, params: {period_s: $sample_s}}
@@ -100,6 +103,8 @@ connections:
   - command_int.y -> command_avg.u
   - wheel.torque -> torque_int.u
   - torque_int.y -> torque_avg.u
+  - wheel.speed -> speed_int.u
+  - speed_int.y -> speed_avg.u
   - pid.command -> command_clip.u
   - command_clip.y -> clipped_int.u
   - clipped_int.y -> clipped_avg.u

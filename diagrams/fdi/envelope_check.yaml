@@ -34,11 +34,13 @@ connections:
   - axis.clipped_avg -> rule.clipped
   - axis.torque_avg -> rule.torque
   - axis.wheel_speed -> rule.speed
+  - axis.speed_avg -> rule.mean_speed
   - axis.setpoint -> rule.setpoint
   - axis.command_avg -> cusum.command
   - axis.clipped_avg -> cusum.clipped
   - axis.torque_avg -> cusum.torque
   - axis.wheel_speed -> cusum.speed
+  - axis.speed_avg -> cusum.mean_speed
   - axis.setpoint -> cusum.setpoint
 simulation: {dt: $dt, duration: 6000.0, integrator: rk4, seed: 1}   # 100 min
 log:

@@ -24,6 +24,7 @@ connections:
   - acs.clipped_avg -> fdi.clipped
   - acs.torque_avg -> fdi.torque
   - acs.wheel_speed -> fdi.speed
+  - acs.speed_avg -> fdi.mean_speed
   - acs.setpoint -> fdi.setpoint
 simulation: {dt: 0.01, duration: 36000.0, integrator: rk4, seed: 1}   # 600 min
 log:

@@ -80,6 +80,7 @@ connections:
   - acs.clipped_avg -> fdi.clipped
   - acs.torque_avg -> fdi.torque
   - acs.wheel_speed -> fdi.speed
+  - acs.speed_avg -> fdi.mean_speed
   - acs.setpoint -> fdi.setpoint
 simulation: {dt: $dt, duration: 180000.0, integrator: rk4, seed: 1}   # 3000 min
 log:

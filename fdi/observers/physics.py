@@ -5,9 +5,13 @@ motor (eq 2.12, 2.17) and the bearing friction (eq 2.21, blocks.wheel.friction_t
 
     τ̂ = −k_t·G_d·ū + τ_v(T)·ω̄ + τ_c·mean(sgn ω) + c·(Δτ, Δū)
 
-with ū the 6-s average of the ±5 V clipped command, ω̄ the interval's mean speed
-(trapezoid of its end samples) and mean(sgn ω) the Coulomb sign's mean over a linear speed
-ramp between them, (|ω_b| − |ω_a|)/(ω_b − ω_a). Its steady-state gain is k_t·G_d by
+with ū the 6-s average of the ±5 V clipped command, ω̄ the interval's mean speed and mean(sgn ω) the Coulomb sign's mean over a linear speed
+ramp between them, (|ω_b| − |ω_a|)/(ω_b − ω_a). ω̄ is the telemetered 6-s mean speed
+(``mean_speed``: a tachometer count, the integral of ω over the sample / 6 s, acs.yaml's
+``speed_avg``) when ``mean_speed_known``, else the trapezoid of the end samples; the
+trapezoid misses the mean of a wheel in a limit cycle (−61 -> +8 -> −61 rad/s every
+1.5 min) by up to 4.5 rad/s, 1.7e-3 N·m through τ_v (docs/envelope.md, the isolation
+errors). Its steady-state gain is k_t·G_d by
 construction. The correction is linear in the sample-to-sample differences of the
 measured torque (``c_tau``, two lags) and of the command (``c_u``), so it vanishes in steady
 state and leaves the gain untouched; it is fitted by least squares on fault-free envelope
@@ -59,14 +63,15 @@ def mean_sign(speed_a, speed_b):
 
 
 @ops.kernel_function
-def law_residual(command, torque, speed_a, speed_b, temperature_c, tau_c, viscous_factor,
-                 kt, gd, zero_speed):
-    """τ − τ̂_law (N·m) of one sample: the law without the correction. Where the wheel was
+def law_residual(command, torque, speed_a, speed_b, mean_speed, temperature_c, tau_c,
+                 viscous_factor, kt, gd, zero_speed):
+    """τ − τ̂_law (N·m) of one sample: the law without the correction, its viscous term at
+    ``mean_speed`` (rad/s), its Coulomb term over a ramp ``speed_a`` -> ``speed_b``. Where the wheel was
     within ``zero_speed`` (rad/s) of standstill at either end of the sample, the Coulomb
     torque may be anything in ±τ_c (it sticks and chatters there): the residual is then
     the distance from that interval (0 inside it)."""
-    base = torque + kt * gd * command - viscous_coefficient(temperature_c, viscous_factor) * (
-        0.5 * (speed_a + speed_b))
+    base = torque + kt * gd * command - viscous_coefficient(temperature_c,
+                                                             viscous_factor) * mean_speed
     stuck = np.minimum(np.abs(speed_a), np.abs(speed_b)) < zero_speed
     free = base - tau_c * mean_sign(speed_a, speed_b)
     dead = np.sign(base) * np.maximum(np.abs(base) - tau_c, 0.0)
@@ -109,6 +114,8 @@ class PhysicsWheelObserver(Block):
     command : in, float64, shape (), unit V (6-s average of the ±5 V clipped command ū)
     torque : in, float64, shape (), unit N*m (6-s averaged measured reaction torque τ)
     speed : in, float64, shape (), unit rad/s (wheel speed sampled at the interval's end)
+    mean_speed : in, float64, shape (), unit rad/s (the interval's mean speed, tachometer;
+        read when mean_speed_known)
     estimate : out, float64, shape (), unit N*m (τ̂; at temperature_c)
     residual : out, float64, shape (), unit N*m (τ − τ̂; set-membership when T unknown)
 
@@ -122,6 +129,8 @@ class PhysicsWheelObserver(Block):
     temperature_known : bool, default true (false: set-membership residual over the range)
     temperature_low_c, temperature_high_c : float, default 0.0 and 40.0, unit degC (range)
     tau_c, viscous_factor, kt, gd : the friction and motor constants (TrimReference's)
+    mean_speed_known : bool, default false (true: the viscous term at ``mean_speed``;
+        false: at the trapezoid of the end samples)
     zero_speed : float, default 0.2, unit rad/s, >= 0 (standstill band: Coulomb torque
         unknown in ±τ_c when the wheel is this close to 0 at an end of the sample) [R]
     c_tau : array (2), unit 1; c_u : array (2), unit N*m/V (correction, model file)
@@ -134,7 +143,7 @@ class PhysicsWheelObserver(Block):
 
     Feedthrough
     -----------
-    estimate and residual depend on command, torque and speed.
+    estimate and residual depend on command, torque, speed and mean_speed.
 
     Example
     -------
@@ -142,14 +151,15 @@ class PhysicsWheelObserver(Block):
     (in a diagram also ``model: models/physics.npz``, the correction file)
     """
 
-    inputs = (In("command", (), "V"), In("torque", (), "N*m"), In("speed", (), "rad/s"))
-    outputs = (Out("estimate", (), "N*m", depends_on=("command", "torque", "speed")),
-               Out("residual", (), "N*m", depends_on=("command", "torque", "speed")))
+    inputs = (In("command", (), "V"), In("torque", (), "N*m"), In("speed", (), "rad/s"),
+              In("mean_speed", (), "rad/s"))
+    outputs = (Out("estimate", (), "N*m"), Out("residual", (), "N*m"))
     params = (
         *TRIM_PARAMS,
         Param("temperature_known", True, unit="1", kind="bool", doc="T telemetered"),
         Param("temperature_low_c", 0.0, unit="degC", doc="T range low (T unknown)"),
         Param("temperature_high_c", 40.0, unit="degC", doc="T range high (T unknown)"),
+        Param("mean_speed_known", False, unit="1", kind="bool", doc="mean speed telemetered"),
         Param("c_tau", [0.0] * N_LAGS, unit="1", kind="array", doc="correction on Δτ"),
         Param("c_u", [0.0] * N_LAGS, unit="N*m/V", kind="array", doc="correction on Δū"),
         Param("zero_speed", 0.2, unit="rad/s", low=0.0, doc="standstill band"),
@@ -185,14 +195,16 @@ class PhysicsWheelObserver(Block):
         dtau = 0.0 if first else u.torque - x[1]
         du = 0.0 if first else u.command - x[2]
         corr = p.c_tau[0] * dtau + p.c_tau[1] * x[3] + p.c_u[0] * du + p.c_u[1] * x[4]
-        r = law_residual(u.command, u.torque, speed_a, u.speed, p.temperature_c, p.tau_c,
-                         p.viscous_factor, p.kt, p.gd, p.zero_speed) - corr
+        mean = u.mean_speed if p.mean_speed_known > 0.5 else 0.5 * (speed_a + u.speed)
+        r = law_residual(u.command, u.torque, speed_a, u.speed, mean, p.temperature_c,
+                         p.tau_c, p.viscous_factor, p.kt, p.gd, p.zero_speed) - corr
         estimate = u.torque - r
         if p.temperature_known < 0.5:
-            lo = law_residual(u.command, u.torque, speed_a, u.speed, p.temperature_low_c,
+            lo = law_residual(u.command, u.torque, speed_a, u.speed, mean, p.temperature_low_c,
                               p.tau_c, p.viscous_factor, p.kt, p.gd, p.zero_speed) - corr
-            hi = law_residual(u.command, u.torque, speed_a, u.speed, p.temperature_high_c,
-                              p.tau_c, p.viscous_factor, p.kt, p.gd, p.zero_speed) - corr
+            hi = law_residual(u.command, u.torque, speed_a, u.speed, mean,
+                              p.temperature_high_c, p.tau_c, p.viscous_factor, p.kt, p.gd,
+                              p.zero_speed) - corr
             if lo * hi <= 0.0:
                 r = 0.0
             elif abs(lo) < abs(hi):
@@ -243,8 +255,8 @@ def residual_records(command, torque, speed, temperature_c, c_tau=(0.0, 0.0), c_
     corr = c_tau[0] * dtau + c_tau[1] * lag(dtau) + c_u[0] * du + c_u[1] * lag(du)
 
     def at(temp):
-        return law_residual(command, torque, speed_a, speed, temp, tau_c, viscous_factor, kt,
-                            gd, zero_speed) - corr
+        return law_residual(command, torque, speed_a, speed, 0.5 * (speed_a + speed), temp,
+                            tau_c, viscous_factor, kt, gd, zero_speed) - corr
 
     if temperature_known:
         return at(temps)

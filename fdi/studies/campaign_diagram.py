@@ -75,11 +75,11 @@ OFFLINE = tuple(c for c in CHAINS if not c.loop)
 CHAIN_SIGNALS = ("flag", "onset_min", "severity", "filtered", "upper", "lower")
 """What each chain logs per wheel (scalars)."""
 ACS_SIGNALS = ("angle", "setpoint", "wheel_speed", "wheel_current", "v_bus", "i_max",
-               "command_avg", "clipped_avg", "torque_avg")
+               "command_avg", "clipped_avg", "torque_avg", "speed_avg")
 """What the plant logs: attitude (compensable or not), what tells when a fault acts, and
 what the offline chains read."""
 INPUTS = (("command_avg", "command"), ("clipped_avg", "clipped"), ("torque_avg", "torque"),
-          ("wheel_speed", "speed"), ("setpoint", "setpoint"))
+          ("wheel_speed", "speed"), ("speed_avg", "mean_speed"), ("setpoint", "setpoint"))
 """acs.yaml outport -> detector inport."""
 SPLIT = dict(zip(AXES, "xyz", strict=True))
 """Demux outport of each axis."""

@@ -18,6 +18,7 @@ inports:
   clipped: {to: [reference.command], value: 2.105}   # 6-s average of the clipped command, V
   torque: {to: [observer.torque], value: 0.0}        # 6-s averaged reaction torque, N*m
   speed: {to: [speed_mean.u], value: 25.0}           # sampled wheel speed, rad/s
+  mean_speed: {to: [], value: 25.0}                  # 6-s mean wheel speed, rad/s (unused)
   setpoint: {to: [decision.setpoint], value: 0.0}    # rad
 outports:
   residual: observer.residual

@@ -22,6 +22,7 @@ inports:
   clipped: {to: [a.clipped, b.clipped], value: 2.105}
   torque: {to: [a.torque, b.torque], value: 0.0}
   speed: {to: [a.speed, b.speed], value: 25.0}
+  mean_speed: {to: [a.mean_speed, b.mean_speed], value: 25.0}
   setpoint: {to: [a.setpoint, b.setpoint], value: 0.0}
 outports:
   residual: a.residual

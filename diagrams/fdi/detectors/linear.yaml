@@ -16,6 +16,7 @@ inports:
   clipped: {to: [reference.command], value: 2.105}
   torque: {to: [observer.torque], value: 0.0}
   speed: {to: [speed_mean.u], value: 25.0}
+  mean_speed: {to: [], value: 25.0}                  # 6-s mean wheel speed, rad/s (unused)
   setpoint: {to: [decision.setpoint], value: 0.0}
 outports:
   residual: observer.residual

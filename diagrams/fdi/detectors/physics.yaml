@@ -16,6 +16,7 @@ parameters:
   curves: ../../../models/physics_thresholds.npz     # its threshold curves
   temperature_c: 23.0                                # telemetered bearing temperature, degC
   temperature_known: true                            # false: telemetry lost
+  mean_speed_known: true                             # false: the trapezoid of the end speeds
   sample_s: 6.0
   start_s: 6.0
 inports:
@@ -23,6 +24,7 @@ inports:
   clipped: {to: [observer.command], value: 2.105}
   torque: {to: [observer.torque], value: 0.0}
   speed: {to: [observer.speed], value: 25.0}
+  mean_speed: {to: [observer.mean_speed], value: 25.0}   # 6-s mean wheel speed (tachometer), rad/s
   setpoint: {to: [decision.setpoint], value: 0.0}
 outports:
   residual: observer.residual
@@ -35,7 +37,8 @@ outports:
   severity: decision.severity   # 0 none, 1 small, 2 medium, 3 large
 blocks:
   observer: {type: PhysicsWheelObserver, params: {model: $model, temperature_c: $temperature_c,
-             temperature_known: $temperature_known, period_s: $sample_s, start_s: $start_s}}
+             temperature_known: $temperature_known,
+             mean_speed_known: $mean_speed_known, period_s: $sample_s, start_s: $start_s}}
   decision: {type: ../decision.yaml, params: {curves: $curves, sample_s: $sample_s,
              start_s: $start_s}}
 connections:

@@ -1,0 +1,220 @@
+"""Fault identification: the bus voltage (V) and current limit (A) a declared fault left.
+
+The physics residual r = τ − τ̂ of a 6-s sample (PhysicsWheelObserver) is the motor torque
+the wheel did not deliver: with the commanded current G_d·ū and the delivered current
+I = G_d·ū − r/k_t (MotorTorqueControl in steady state), r = k_t·(G_d·ū − I). A fault shows
+only where it binds, and each of the two faults the wheel model has binds in its own way:
+
+* **current limit** (MotorTorqueControl's clip): |I| = i_max < |G_d·ū|, so the deficit
+  r has the sign of ū and i_max = |I|;
+* **bus voltage** (EMFTorqueLimiting): the headroom V_h goes negative and the feedback
+  V_emf = sgn(ω)·K_f·V_h takes I/G_d − ū = V_emf, so r has the sign of ω,
+  V_h = −r·sgn(ω)/(k_t·G_d·K_f), and V_bus follows from V_h, ω and I by inverting the
+  wheel's own headroom law (blocks.wheel.bus_voltage_for_headroom of emf_headroom).
+
+A sample is *binding* when the current deficit |r|/k_t is at least ``margin`` and the wheel
+turns (|ω̄| ≥ ``min_speed``); each hypothesis takes the binding samples whose sign agrees
+with it (both do while ū and ω share a sign; a decelerating wheel tells them apart). The
+estimates are the means over the binding samples since the detector's flag rose (the
+sums are cleared while it is down), the uncertainties their standard errors with a
+per-sample floor. A fault that does not bind at the wheel's operating point (1 -> 0.6 A
+on a wheel holding 0.44 A; 8 -> 5 V at 25 rad/s) gives no binding sample: ``identifiable``
+stays 0 and the outputs hold the nominal values, instead of a guess.
+
+``kind`` names the hypothesis the samples support: 1 bus voltage, 2 current limit, 0 not
+decided. A hypothesis is rejected when some binding sample contradicts its sign rule, or
+when its estimates spread more than ``spread_ratio`` times the other's (in units of their
+per-sample noise): a current fault's i_max stays put while the speed moves the V_bus a
+current limit would imply, and vice versa. **[R]** every threshold here.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from acsflow.blocks import ops
+from acsflow.blocks._core import Block, In, Out, Param, Rate, StateVar
+from acsflow.blocks.detection import START
+from acsflow.blocks.wheel import EMFTorqueLimiting, TRIM_PARAMS, bus_voltage_for_headroom
+
+EMF_PARAMS = tuple(q for q in EMFTorqueLimiting.params if q.name != "v_valid_min")
+"""The headroom law's constants, with EMFTorqueLimiting's defaults."""
+N_STATE = 8
+"""Per hypothesis (V_bus, then i_max): count, sum, sum of squares; then whether a sample
+contradicted the V_bus and the current-limit hypothesis."""
+
+
+@ops.kernel_function
+def delivered_current(residual, command, kt, gd):
+    """Current the wheel delivered (A): G_d·ū − r/k_t (``command`` ū in V, r in N·m)."""
+    return gd * command - residual / kt
+
+
+@ops.kernel_function
+def vbus_hypothesis(residual, speed, current, kt, gd, k_f, r_b, r_in, p_q, ke, v_diode,
+                    bus_coeff):
+    """V_bus (V) that explains a deficit ``residual`` (N·m) by the EMF limit at ``speed``
+    (rad/s, sign ≠ 0) and delivered ``current`` (A)."""
+    v_h = -residual * np.sign(speed) / (kt * gd * k_f)
+    return bus_voltage_for_headroom(v_h, speed, current, r_b, r_in, p_q, ke, v_diode,
+                                    bus_coeff)
+
+
+@ops.kernel_function
+def mean_and_sigma(n, total, squares, floor, nominal):
+    """Mean and standard error of ``n`` samples (their sum and sum of squares), the
+    per-sample spread at least ``floor``; (nominal, 0) without samples."""
+    safe = max(n, 1.0)
+    mean = total / safe
+    var = max(squares / safe - mean * mean, floor * floor)
+    return (mean, np.sqrt(var / safe)) if n > 0.5 else (nominal, 0.0)
+
+
+@ops.kernel_function
+def counted(x, started, residual, command, speed, flag, kt, gd, k_f, r_b, r_in, p_q, ke,
+            v_diode, bus_coeff, margin, min_speed):
+    """FaultIdentifier's state ``x`` with this sample counted: cleared while ``flag`` is
+    down, a binding sample added to each hypothesis its sign agrees with, the other one
+    marked contradicted."""
+    new = x.copy()
+    if not started:
+        return new
+    if flag < 0.5:
+        new[:] = 0.0
+        return new
+    current = delivered_current(residual, command, kt, gd)
+    if abs(residual) / kt < margin or abs(speed) < min_speed:
+        return new
+    vbus_ok = np.sign(residual) == np.sign(speed)
+    current_ok = np.sign(residual) == np.sign(command) and abs(current) < abs(gd * command)
+    if vbus_ok:
+        v = vbus_hypothesis(residual, speed, current, kt, gd, k_f, r_b, r_in, p_q, ke, v_diode,
+                            bus_coeff)
+        new[0] += 1.0
+        new[1] += v
+        new[2] += v * v
+    else:
+        new[6] = 1.0
+    if current_ok:
+        i = abs(current)
+        new[3] += 1.0
+        new[4] += i
+        new[5] += i * i
+    else:
+        new[7] = 1.0
+    return new
+
+
+class FaultIdentifier(Block):
+    """Fault value from the physics residual.  I = G_d·ū − r/k_t; i_max = |I|, V_bus = h⁻¹(V_h)
+
+    See the module docstring (fdi/observers/identification.py) for the two hypotheses,
+    the binding test and the uncertainty.
+
+    Ports
+    -----
+    residual : in, float64, shape (), unit N*m (physics residual τ − τ̂ of the sample)
+    command : in, float64, shape (), unit V (6-s average of the ±5 V clipped command ū)
+    speed : in, float64, shape (), unit rad/s (the sample's mean wheel speed ω̄)
+    flag : in, float64, shape (), unit 1 (the detector's flag: estimates while it is up)
+    v_bus : out, float64, shape (), unit V (identified bus voltage; nominal if unknown)
+    v_bus_sigma : out, float64, shape (), unit V (its standard error; 0 if unknown)
+    i_max : out, float64, shape (), unit A (identified current limit; nominal if unknown)
+    i_max_sigma : out, float64, shape (), unit A (its standard error; 0 if unknown)
+    identifiable : out, float64, shape (), unit 1 (1: ≥ min_samples binding samples)
+    kind : out, float64, shape (), unit 1 (1 bus voltage, 2 current limit, 0 undecided)
+
+    State
+    -----
+    count, sum and sum of squares of each hypothesis's estimates since the flag rose;
+    whether a binding sample contradicted each hypothesis.
+
+    Parameters
+    ----------
+    tau_c, viscous_factor, kt, gd, temperature_c : the motor constants (TrimReference's)
+    r_b, r_in, p_q, ke, k_f, v_diode, bus_coeff : the headroom law (EMFTorqueLimiting's)
+    margin : float, default 0.02, unit A, > 0 (least current deficit of a binding sample) [R]
+    min_speed : float, default 1.0, unit rad/s, >= 0 (slower samples are skipped) [R]
+    min_samples : int, default 5, unit 1, >= 1 (binding samples before identifiable) [R]
+    residual_sigma : float, default 1e-4, unit N*m, > 0 (per-sample residual noise,
+        the uncertainty floor) [R]
+    spread_ratio : float, default 3.0, unit 1, >= 1 (kind: the rival's relative spread) [R]
+    v_bus_nominal, i_max_nominal : float, default 8.0 V and 1.0 A (outputs while unknown)
+    period_s : float, default 6.0, unit s, > 0 (sample period)
+    start_s : float, default 0.0, unit s, >= 0 (samples before it are skipped)
+
+    Rate
+    ----
+    Discrete, every period_s.
+
+    Feedthrough
+    -----------
+    Every output depends on every input (the sample counts at once).
+
+    Example
+    -------
+    ``identify: {type: FaultIdentifier, params: {start_s: 6.0}}`` fed by a physics detector's
+    residual and flag, the clipped 6-s command and the 6-s mean speed.
+    """
+
+    inputs = (In("residual", (), "N*m"), In("command", (), "V"), In("speed", (), "rad/s"),
+              In("flag", (), "1"))
+    outputs = (Out("v_bus", (), "V"), Out("v_bus_sigma", (), "V"), Out("i_max", (), "A"),
+               Out("i_max_sigma", (), "A"), Out("identifiable", (), "1"),
+               Out("kind", (), "1"))
+    params = (
+        *TRIM_PARAMS,
+        *EMF_PARAMS,
+        Param("margin", 0.02, unit="A", low=0.0, low_open=True, doc="binding current deficit"),
+        Param("min_speed", 1.0, unit="rad/s", low=0.0, doc="slowest sample used"),
+        Param("min_samples", 5, unit="1", kind="int", low=1.0, doc="samples to identify"),
+        Param("residual_sigma", 1e-4, unit="N*m", low=0.0, low_open=True,
+              doc="per-sample residual noise"),
+        Param("spread_ratio", 3.0, unit="1", low=1.0, doc="kind: rival's relative spread"),
+        Param("v_bus_nominal", 8.0, unit="V", doc="output while unknown"),
+        Param("i_max_nominal", 1.0, unit="A", doc="output while unknown"),
+        Param("period_s", 6.0, unit="s", low=0.0, low_open=True, doc="sample period"),
+        START,
+    )
+    states = (StateVar("sums", size=N_STATE, initial=0.0),)
+    rate = Rate.discrete("period_s")
+    vectorized = False
+
+    @classmethod
+    def state_size(cls, values) -> int:
+        return N_STATE
+
+    @classmethod
+    def initial_state(cls, values, batch):
+        return np.zeros((batch, N_STATE))
+
+    @staticmethod
+    def output(t, x, u, p):
+        s = counted(x, t >= p.start_s - 1e-9, u.residual, u.command, u.speed, u.flag, p.kt,
+                    p.gd, p.k_f, p.r_b, p.r_in, p.p_q, p.ke, p.v_diode, p.bus_coeff, p.margin,
+                    p.min_speed)
+        noise_i = p.residual_sigma / p.kt
+        noise_v = p.residual_sigma / (p.kt * p.gd * p.k_f)
+        v, v_sig = mean_and_sigma(s[0], s[1], s[2], noise_v, p.v_bus_nominal)
+        i, i_sig = mean_and_sigma(s[3], s[4], s[5], noise_i, p.i_max_nominal)
+        identifiable = 1.0 if max(s[0], s[3]) >= p.min_samples else 0.0
+        kind = 0.0
+        if identifiable > 0.5:
+            spread_v = v_sig * np.sqrt(max(s[0], 1.0)) / noise_v
+            spread_i = i_sig * np.sqrt(max(s[3], 1.0)) / noise_i
+            v_out = s[6] > 0.5 or s[0] < p.min_samples or spread_v > p.spread_ratio * spread_i
+            i_out = s[7] > 0.5 or s[3] < p.min_samples or spread_i > p.spread_ratio * spread_v
+            if i_out and not v_out:
+                kind = 1.0
+            elif v_out and not i_out:
+                kind = 2.0
+        return v, v_sig, i, i_sig, identifiable, kind
+
+    @staticmethod
+    def update(t, x, u, p, w):
+        return counted(x, t >= p.start_s - 1e-9, u.residual, u.command, u.speed, u.flag,
+                       p.kt, p.gd, p.k_f, p.r_b, p.r_in, p.p_q, p.ke, p.v_diode, p.bus_coeff,
+                       p.margin, p.min_speed)
+
+
+BLOCKS = (FaultIdentifier,)
