@@ -19,16 +19,43 @@ KG = KT * GD  # N*m/V, the closed form the gain is measured against
 MODEL = physics.read_model(os.path.join(REPO, "models", "physics.npz"))
 
 
-def _run(command, torque, speed, **pars):
-    """Residuals and estimates of the block over a sequence of 6-s samples."""
+def _run(command, torque, speed, mean_speed=None, **pars):
+    """Residuals and estimates of the block over a sequence of 6-s samples (``mean_speed``
+    the tachometer's, default the trapezoid of the end speeds)."""
     h = BlockHarness(PhysicsWheelObserver, **{**MODEL, **pars})
+    speed = np.asarray(speed, float)
+    if mean_speed is None:
+        mean_speed = 0.5 * (speed + np.concatenate([speed[:1], speed[:-1]]))
     x, r, e = h.initial_state(), [], []
-    for k, (u, tau, w) in enumerate(zip(command, torque, speed, strict=True)):
-        out = h.outputs(6.0 * k, x, command=u, torque=tau, speed=w)
+    for k, (u, tau, w, m) in enumerate(zip(command, torque, speed, mean_speed, strict=True)):
+        out = h.outputs(6.0 * k, x, command=u, torque=tau, speed=w, mean_speed=m)
         r.append(float(np.ravel(out["residual"])[0]))
         e.append(float(np.ravel(out["estimate"])[0]))
-        x = h.update(6.0 * k, x, command=u, torque=tau, speed=w)
+        x = h.update(6.0 * k, x, command=u, torque=tau, speed=w, mean_speed=m)
     return np.array(r), np.array(e)
+
+
+def test_mean_speed_telemetry_removes_the_limit_cycle_error():
+    """A healthy wheel whose speed is far from linear within each 6-s sample (a limit
+    cycle: a 90-s sine of ±30 rad/s about −31 rad/s, never crossing 0): its 6-s averaged
+    torque is −k_t·G_d·ū + τ_v·ω̄ + τ_c·sgn ω exactly. With the tachometer's mean ω̄ the
+    residual is 0 to rounding; with the trapezoid of the end samples it is τ_v·(ω̄ − ω_trap),
+    the isolation error of docs/envelope.md."""
+    fine = np.linspace(0.0, 600.0, 600 * 200 + 1)
+    w = -31.0 + 30.0 * np.sin(2 * np.pi * fine / 90.0)
+    ends = w[::1200]
+    mean = np.array([0.0] + [w[i:i + 1201].mean() for i in range(0, len(w) - 1, 1200)])
+    mean[0] = ends[0]
+    u = np.full(ends.shape, 2.0)
+    tau = -KG * u + friction_torque(mean, 23.0, 0.002, 0.01)   # sgn ω = −1 throughout
+    law = {"c_tau": [0.0, 0.0], "c_u": [0.0, 0.0]}
+    known, _ = _run(u, tau, ends, mean, mean_speed_known=True, **law)
+    trapezoid, _ = _run(u, tau, ends, mean, mean_speed_known=False, **law)
+    tau_v = 0.01 * (0.049 - 0.0002 * 53.0)
+    trap = 0.5 * (ends + np.concatenate([ends[:1], ends[:-1]]))
+    assert np.max(np.abs(known[1:])) < 1e-12
+    np.testing.assert_allclose(trapezoid[1:], tau_v * (mean - trap)[1:], atol=1e-12)
+    assert np.max(np.abs(trapezoid)) > 1e-4   # of the order of the CUSUM band, ±2e-4 N·m
 
 
 @pytest.mark.parametrize("speed", [-60.0, -25.0, -5.0, 5.0, 25.0, 60.0])
