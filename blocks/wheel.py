@@ -221,22 +221,25 @@ def emf_headroom(speed, i_bus, v_bus, r_in, ke, v_diode):
 
 
 @ops.kernel_function
-def bus_voltage_for_headroom(v_h, speed, current, r_b, r_in, p_q, ke, v_diode, bus_coeff):
+def bus_voltage_for_headroom(v_h, speed, current, drops_on, r_b, r_in, p_q, ke, v_diode,
+                             bus_coeff):
     """The V_bus (V) at which a wheel at ``speed`` (rad/s) carrying ``current`` (A) has the
-    headroom ``v_h`` (V): :func:`emf_headroom` of :func:`bus_current` solved for V_bus.
-
-    With I_BUS > 0 (H_b = 1) it is the larger root of the quadratic
-    (V - C)(V - V_d) = R_IN·(a + b·V), C = V_h + V_d + k_e|ω|, a = I²R_B + P_q + ωIk_e,
-    b = c·|I|; where that root is at or below V_d (or there is none) the drops are off
-    (H_b = 0) and V_bus = V_h + k_e|ω|."""
+    headroom ``v_h`` (V): :func:`emf_headroom` of :func:`bus_current` solved for V_bus, on
+    one branch of H_b. ``drops_on`` true (I_BUS > 0, H_b = 1): the larger root of the
+    quadratic (V - C)(V - V_d) = R_IN·(a + b·V), C = V_h + V_d + k_e|ω|,
+    a = I²R_B + P_q + ωIk_e, b = c·|I|; -1.0 where it has no root above V_d. ``drops_on``
+    false (H_b = 0, V_bus below V_d): V_h + k_e|ω|. Both branches can hold at once (the law
+    is not one-to-one in V_bus: 0.375 V and 4 V both leave V_h = -0.35 V at 25 rad/s,
+    0.5 A); the caller tells them apart by how they move with the operating point."""
+    if not drops_on:
+        return v_h + ke * np.abs(speed)
     c = v_h + v_diode + ke * np.abs(speed)
     a = current * current * r_b + p_q + speed * current * ke
     b = bus_coeff * np.abs(current)
     lin = c + v_diode + r_in * b
     disc = lin * lin - 4.0 * (c * v_diode - r_in * a)
-    root = 0.5 * (lin + np.sqrt(np.maximum(disc, 0.0)))
-    on = (disc >= 0.0) & (root > v_diode)
-    return ops.where(on, root, v_h + ke * np.abs(speed))
+    root = 0.5 * (lin + np.sqrt(max(disc, 0.0)))
+    return root if disc >= 0.0 and root > v_diode else -1.0
 
 
 class EMFTorqueLimiting(Block):

@@ -10,22 +10,28 @@ only where it binds, and each of the two faults the wheel model has binds in its
 * **bus voltage** (EMFTorqueLimiting): the headroom V_h goes negative and the feedback
   V_emf = sgn(ω)·K_f·V_h takes I/G_d − ū = V_emf, so r has the sign of ω,
   V_h = −r·sgn(ω)/(k_t·G_d·K_f), and V_bus follows from V_h, ω and I by inverting the
-  wheel's own headroom law (blocks.wheel.bus_voltage_for_headroom of emf_headroom).
+  wheel's own headroom law (blocks.wheel.bus_voltage_for_headroom of emf_headroom). The
+  law is not one-to-one: one V_h has a root with the input drops on (V_bus > V_d) and
+  possibly one below the diode (drops off, 0..1 V); they are two hypotheses.
 
 A sample is *binding* when the current deficit |r|/k_t is at least ``margin`` and the wheel
-turns (|ω̄| ≥ ``min_speed``); each hypothesis takes the binding samples whose sign agrees
-with it (both do while ū and ω share a sign; a decelerating wheel tells them apart). The
-estimates are the means over the binding samples since the detector's flag rose (the
-sums are cleared while it is down), the uncertainties their standard errors with a
-per-sample floor. A fault that does not bind at the wheel's operating point (1 -> 0.6 A
+turns (|ω̄| ≥ ``min_speed``); each hypothesis takes the binding samples it fits (its sign
+rule, its branch's range: the below-diode root ≥ −``low_tolerance``); one binding sample
+that does not fit rules it out until the flag falls (while ū and ω share a sign both kinds
+fit; a decelerating wheel tells them apart). The estimates are the means over the binding
+samples since the detector's flag rose (the sums are cleared while it is down), the
+uncertainties their standard errors (per-sample spread, at least the residual noise
+``residual_sigma`` carried through, over √n). Both V_bus branches alive: the steadier
+(smaller spread) one, its sigma widened to the gap between them when the other is within
+``spread_ratio`` as steady (one operating point cannot tell them apart). A fault that does not bind at the wheel's operating point (1 -> 0.6 A
 on a wheel holding 0.44 A; 8 -> 5 V at 25 rad/s) gives no binding sample: ``identifiable``
 stays 0 and the outputs hold the nominal values, instead of a guess.
 
-``kind`` names the hypothesis the samples support: 1 bus voltage, 2 current limit, 0 not
-decided. A hypothesis is rejected when some binding sample contradicts its sign rule, or
-when its estimates spread more than ``spread_ratio`` times the other's (in units of their
-per-sample noise): a current fault's i_max stays put while the speed moves the V_bus a
-current limit would imply, and vice versa. **[R]** every threshold here.
+``kind`` names the kind the samples support: 1 bus voltage, 2 current limit, 0 not decided:
+the one kind alive, or of two the one whose estimates spread less than 1/``spread_ratio``
+of the other's (in units of their per-sample noise): a current fault's i_max stays put
+while the operating point moves the V_bus a current limit would imply, and vice versa.
+**[R]** every threshold here.
 """
 
 from __future__ import annotations
@@ -35,13 +41,14 @@ import numpy as np
 from acsflow.blocks import ops
 from acsflow.blocks._core import Block, In, Out, Param, Rate, StateVar
 from acsflow.blocks.detection import START
-from acsflow.blocks.wheel import EMFTorqueLimiting, TRIM_PARAMS, bus_voltage_for_headroom
+from acsflow.blocks.wheel import TRIM_PARAMS, EMFTorqueLimiting, bus_voltage_for_headroom
 
 EMF_PARAMS = tuple(q for q in EMFTorqueLimiting.params if q.name != "v_valid_min")
 """The headroom law's constants, with EMFTorqueLimiting's defaults."""
-N_STATE = 8
-"""Per hypothesis (V_bus, then i_max): count, sum, sum of squares; then whether a sample
-contradicted the V_bus and the current-limit hypothesis."""
+HYPOTHESES = ("v_bus, drops on", "v_bus, drops off", "current limit")
+"""Per hypothesis the state holds count, sum and sum of squares (3 each), then whether a
+binding sample contradicted it (1 each)."""
+N_STATE = 4 * len(HYPOTHESES)
 
 
 @ops.kernel_function
@@ -51,58 +58,50 @@ def delivered_current(residual, command, kt, gd):
 
 
 @ops.kernel_function
-def vbus_hypothesis(residual, speed, current, kt, gd, k_f, r_b, r_in, p_q, ke, v_diode,
-                    bus_coeff):
-    """V_bus (V) that explains a deficit ``residual`` (N·m) by the EMF limit at ``speed``
-    (rad/s, sign ≠ 0) and delivered ``current`` (A)."""
-    v_h = -residual * np.sign(speed) / (kt * gd * k_f)
-    return bus_voltage_for_headroom(v_h, speed, current, r_b, r_in, p_q, ke, v_diode,
-                                    bus_coeff)
-
-
-@ops.kernel_function
-def mean_and_sigma(n, total, squares, floor, nominal):
-    """Mean and standard error of ``n`` samples (their sum and sum of squares), the
-    per-sample spread at least ``floor``; (nominal, 0) without samples."""
-    safe = max(n, 1.0)
-    mean = total / safe
-    var = max(squares / safe - mean * mean, floor * floor)
-    return (mean, np.sqrt(var / safe)) if n > 0.5 else (nominal, 0.0)
-
-
-@ops.kernel_function
 def counted(x, started, residual, command, speed, flag, kt, gd, k_f, r_b, r_in, p_q, ke,
-            v_diode, bus_coeff, margin, min_speed):
+            v_diode, bus_coeff, margin, min_speed, low_tolerance, i_max_nominal):
     """FaultIdentifier's state ``x`` with this sample counted: cleared while ``flag`` is
-    down, a binding sample added to each hypothesis its sign agrees with, the other one
-    marked contradicted."""
+    down; a binding sample adds its estimate to every hypothesis it fits and marks the
+    others contradicted. A sample at the nominal current clip (the EMF feedback braking
+    a wheel into it) says nothing about V_bus."""
     new = x.copy()
     if not started:
         return new
     if flag < 0.5:
         new[:] = 0.0
         return new
-    current = delivered_current(residual, command, kt, gd)
     if abs(residual) / kt < margin or abs(speed) < min_speed:
         return new
-    vbus_ok = np.sign(residual) == np.sign(speed)
-    current_ok = np.sign(residual) == np.sign(command) and abs(current) < abs(gd * command)
-    if vbus_ok:
-        v = vbus_hypothesis(residual, speed, current, kt, gd, k_f, r_b, r_in, p_q, ke, v_diode,
-                            bus_coeff)
-        new[0] += 1.0
-        new[1] += v
-        new[2] += v * v
-    else:
-        new[6] = 1.0
-    if current_ok:
-        i = abs(current)
-        new[3] += 1.0
-        new[4] += i
-        new[5] += i * i
-    else:
-        new[7] = 1.0
+    current = delivered_current(residual, command, kt, gd)
+    emf = np.sign(residual) == np.sign(speed)
+    v_h = -residual * np.sign(speed) / (kt * gd * k_f)
+    high = bus_voltage_for_headroom(v_h, speed, current, True, r_b, r_in, p_q, ke, v_diode,
+                                    bus_coeff)
+    low = bus_voltage_for_headroom(v_h, speed, current, False, r_b, r_in, p_q, ke, v_diode,
+                                   bus_coeff)
+    values = (high, low, abs(current))
+    fits = (emf and high > v_diode, emf and -low_tolerance <= low < v_diode,
+            np.sign(residual) == np.sign(command) and abs(current) < abs(gd * command))
+    at_clip = abs(current) >= i_max_nominal - margin
+    for h in range(3):
+        if h < 2 and at_clip:
+            continue
+        if fits[h]:
+            new[3 * h] += 1.0
+            new[3 * h + 1] += values[h]
+            new[3 * h + 2] += values[h] * values[h]
+        else:
+            new[9 + h] = 1.0
     return new
+
+
+@ops.kernel_function
+def mean_and_spread(n, total, squares, floor):
+    """Mean and per-sample spread (at least ``floor``) of ``n`` >= 1 samples given their sum
+    and sum of squares."""
+    safe = max(n, 1.0)
+    mean = total / safe
+    return mean, np.sqrt(max(squares / safe - mean * mean, floor * floor))
 
 
 class FaultIdentifier(Block):
@@ -171,6 +170,7 @@ class FaultIdentifier(Block):
         Param("residual_sigma", 1e-4, unit="N*m", low=0.0, low_open=True,
               doc="per-sample residual noise"),
         Param("spread_ratio", 3.0, unit="1", low=1.0, doc="kind: rival's relative spread"),
+        Param("low_tolerance", 0.3, unit="V", low=0.0, doc="below-diode branch: least V_bus"),
         Param("v_bus_nominal", 8.0, unit="V", doc="output while unknown"),
         Param("i_max_nominal", 1.0, unit="A", doc="output while unknown"),
         Param("period_s", 6.0, unit="s", low=0.0, low_open=True, doc="sample period"),
@@ -192,29 +192,50 @@ class FaultIdentifier(Block):
     def output(t, x, u, p):
         s = counted(x, t >= p.start_s - 1e-9, u.residual, u.command, u.speed, u.flag, p.kt,
                     p.gd, p.k_f, p.r_b, p.r_in, p.p_q, p.ke, p.v_diode, p.bus_coeff, p.margin,
-                    p.min_speed)
+                    p.min_speed, p.low_tolerance, p.i_max_nominal)
         noise_i = p.residual_sigma / p.kt
         noise_v = p.residual_sigma / (p.kt * p.gd * p.k_f)
-        v, v_sig = mean_and_sigma(s[0], s[1], s[2], noise_v, p.v_bus_nominal)
-        i, i_sig = mean_and_sigma(s[3], s[4], s[5], noise_i, p.i_max_nominal)
-        identifiable = 1.0 if max(s[0], s[3]) >= p.min_samples else 0.0
+        hi, hi_spread = mean_and_spread(s[0], s[1], s[2], noise_v)
+        lo, lo_spread = mean_and_spread(s[3], s[4], s[5], noise_v)
+        cur, cur_spread = mean_and_spread(s[6], s[7], s[8], noise_i)
+        hi_ok = s[9] < 0.5 and s[0] >= p.min_samples
+        lo_ok = s[10] < 0.5 and s[3] >= p.min_samples
+        cur_ok = s[11] < 0.5 and s[6] >= p.min_samples
+        q_hi, q_lo, q_cur = hi_spread / noise_v, lo_spread / noise_v, cur_spread / noise_i
+        # the bus-voltage estimate: the steadier live branch; both steady: the drops-on
+        # branch, its sigma widened to cover the other
+        v, v_sig = p.v_bus_nominal, 0.0
+        q_v = 0.0
+        if hi_ok and (not lo_ok or q_hi <= q_lo):
+            v, v_sig, q_v = hi, hi_spread / np.sqrt(s[0]), q_hi
+            if lo_ok and q_lo <= p.spread_ratio * q_hi:
+                v_sig = max(v_sig, abs(hi - lo))
+        elif lo_ok:
+            v, v_sig, q_v = lo, lo_spread / np.sqrt(s[3]), q_lo
+            if hi_ok and q_hi <= p.spread_ratio * q_lo:
+                v_sig = max(v_sig, abs(hi - lo))
+        v_ok = hi_ok or lo_ok
+        i, i_sig = p.i_max_nominal, 0.0
+        if cur_ok:
+            i, i_sig = cur, cur_spread / np.sqrt(s[6])
         kind = 0.0
-        if identifiable > 0.5:
-            spread_v = v_sig * np.sqrt(max(s[0], 1.0)) / noise_v
-            spread_i = i_sig * np.sqrt(max(s[3], 1.0)) / noise_i
-            v_out = s[6] > 0.5 or s[0] < p.min_samples or spread_v > p.spread_ratio * spread_i
-            i_out = s[7] > 0.5 or s[3] < p.min_samples or spread_i > p.spread_ratio * spread_v
-            if i_out and not v_out:
+        if v_ok and cur_ok:
+            if q_cur > p.spread_ratio * q_v:
                 kind = 1.0
-            elif v_out and not i_out:
+            elif q_v > p.spread_ratio * q_cur:
                 kind = 2.0
+        elif v_ok:
+            kind = 1.0
+        elif cur_ok:
+            kind = 2.0
+        identifiable = 1.0 if v_ok or cur_ok else 0.0
         return v, v_sig, i, i_sig, identifiable, kind
 
     @staticmethod
     def update(t, x, u, p, w):
         return counted(x, t >= p.start_s - 1e-9, u.residual, u.command, u.speed, u.flag,
                        p.kt, p.gd, p.k_f, p.r_b, p.r_in, p.p_q, p.ke, p.v_diode, p.bus_coeff,
-                       p.margin, p.min_speed)
+                       p.margin, p.min_speed, p.low_tolerance, p.i_max_nominal)
 
 
 BLOCKS = (FaultIdentifier,)
