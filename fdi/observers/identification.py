@@ -23,9 +23,10 @@ samples since the detector's flag rose (the sums are cleared while it is down), 
 uncertainties their standard errors (per-sample spread, at least the residual noise
 ``residual_sigma`` carried through, over √n). Both V_bus branches alive: the steadier
 (smaller spread) one, its sigma widened to the gap between them when the other is within
-``spread_ratio`` as steady (one operating point cannot tell them apart). A fault that does not bind at the wheel's operating point (1 -> 0.6 A
-on a wheel holding 0.44 A; 8 -> 5 V at 25 rad/s) gives no binding sample: ``identifiable``
-stays 0 and the outputs hold the nominal values, instead of a guess.
+``spread_ratio`` as steady (one operating point cannot tell them apart). A fault that does
+not bind at the wheel's operating point (1 -> 0.6 A on a wheel holding 0.44 A; 8 -> 5 V at
+25 rad/s) gives no binding sample: ``identifiable`` stays 0 and the outputs hold the nominal
+values, instead of a guess.
 
 ``kind`` names the kind the samples support: 1 bus voltage, 2 current limit, 0 not decided:
 the one kind alive, or of two the one whose estimates spread less than 1/``spread_ratio``

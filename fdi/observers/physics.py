@@ -5,19 +5,19 @@ motor (eq 2.12, 2.17) and the bearing friction (eq 2.21, blocks.wheel.friction_t
 
     τ̂ = −k_t·G_d·ū + τ_v(T)·ω̄ + τ_c·mean(sgn ω) + c·(Δτ, Δū)
 
-with ū the 6-s average of the ±5 V clipped command, ω̄ the interval's mean speed and mean(sgn ω) the Coulomb sign's mean over a linear speed
-ramp between them, (|ω_b| − |ω_a|)/(ω_b − ω_a). ω̄ is the telemetered 6-s mean speed
-(``mean_speed``: a tachometer count, the integral of ω over the sample / 6 s, acs.yaml's
-``speed_avg``) when ``mean_speed_known``, else the trapezoid of the end samples; the
-trapezoid misses the mean of a wheel in a limit cycle (−61 -> +8 -> −61 rad/s every
-1.5 min) by up to 4.5 rad/s, 1.7e-3 N·m through τ_v (docs/envelope.md, the isolation
-errors). Its steady-state gain is k_t·G_d by
-construction. The correction is linear in the sample-to-sample differences of the
+with ū the 6-s average of the ±5 V clipped command, ω̄ the interval's mean speed and
+mean(sgn ω) the Coulomb sign's mean over a linear speed ramp between them, (|ω_b| −
+|ω_a|)/(ω_b − ω_a). ω̄ is the telemetered 6-s mean speed (``mean_speed``: a tachometer
+count, the integral of ω over the sample / 6 s, acs.yaml's ``speed_avg``) when
+``mean_speed_known``, else the trapezoid of the end samples; the trapezoid misses the mean
+of a wheel in a limit cycle (−61 -> +8 -> −61 rad/s every 1.5 min) by up to 4.5 rad/s,
+1.7e-3 N·m through τ_v (docs/envelope.md, the isolation errors). Its steady-state gain is
+k_t·G_d by construction. The correction is linear in the sample-to-sample differences of the
 measured torque (``c_tau``, two lags) and of the command (``c_u``), so it vanishes in steady
 state and leaves the gain untouched; it is fitted by least squares on fault-free envelope
-runs (fdi/studies/physics_design.py, models/physics.npz). Measured: the law explains the healthy
-wheel so well that the fitted torque terms are nearly zero; the command terms cut the
-largest post-step residual by a third but biased the response to slow load changes by
+runs (fdi/studies/physics_design.py, models/physics.npz). Measured: the law explains the
+healthy wheel so well that the fitted torque terms are nearly zero; the command terms cut
+the largest post-step residual by a third but biased the response to slow load changes by
 3-6 %, so the committed model leaves them at 0 (docs/envelope.md).
 
 **[R]** Near standstill (within ``zero_speed`` of 0 at either end of the sample) the
@@ -66,10 +66,10 @@ def mean_sign(speed_a, speed_b):
 def law_residual(command, torque, speed_a, speed_b, mean_speed, temperature_c, tau_c,
                  viscous_factor, kt, gd, zero_speed):
     """τ − τ̂_law (N·m) of one sample: the law without the correction, its viscous term at
-    ``mean_speed`` (rad/s), its Coulomb term over a ramp ``speed_a`` -> ``speed_b``. Where the wheel was
-    within ``zero_speed`` (rad/s) of standstill at either end of the sample, the Coulomb
-    torque may be anything in ±τ_c (it sticks and chatters there): the residual is then
-    the distance from that interval (0 inside it)."""
+    ``mean_speed`` (rad/s), its Coulomb term over a ramp ``speed_a`` -> ``speed_b``. Where
+    the wheel was within ``zero_speed`` (rad/s) of standstill at either end of the sample,
+    the Coulomb torque may be anything in ±τ_c (it sticks and chatters there): the residual
+    is then the distance from that interval (0 inside it)."""
     base = torque + kt * gd * command - viscous_coefficient(temperature_c,
                                                              viscous_factor) * mean_speed
     stuck = np.minimum(np.abs(speed_a), np.abs(speed_b)) < zero_speed

@@ -7,8 +7,13 @@ and tell the two kinds apart where the sign rules do."""
 import numpy as np
 import pytest
 
-from acsflow.blocks.wheel import (EMFTorqueLimiting, MotorTorqueControl, bus_current,
-                                  bus_voltage_for_headroom, emf_headroom)
+from acsflow.blocks.wheel import (
+    EMFTorqueLimiting,
+    MotorTorqueControl,
+    bus_current,
+    bus_voltage_for_headroom,
+    emf_headroom,
+)
 from acsflow.fdi.observers.identification import FaultIdentifier
 from acsflow.runtime.harness import BlockHarness
 
