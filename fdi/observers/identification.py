@@ -42,7 +42,13 @@ import numpy as np
 from acsflow.blocks import ops
 from acsflow.blocks._core import Block, In, Out, Param, Rate, StateVar
 from acsflow.blocks.detection import START
-from acsflow.blocks.wheel import TRIM_PARAMS, EMFTorqueLimiting, bus_voltage_for_headroom
+from acsflow.blocks.wheel import (
+    TRIM_PARAMS,
+    EMFTorqueLimiting,
+    bus_current,
+    bus_voltage_for_headroom,
+    emf_headroom,
+)
 
 EMF_PARAMS = tuple(q for q in EMFTorqueLimiting.params if q.name != "v_valid_min")
 """The headroom law's constants, with EMFTorqueLimiting's defaults."""
@@ -97,6 +103,22 @@ def counted(x, started, residual, command, speed, flag, kt, gd, k_f, r_b, r_in, 
 
 
 @ops.kernel_function
+def full_command_current(speed, v_bus, i_max, kt, gd, k_f, v_limit, r_b, r_in, p_q, ke,
+                         v_diode, bus_coeff):
+    """|I| (A) a wheel at ``speed`` (rad/s) delivers in steady state at the full command
+    ±``v_limit`` that accelerates it, under ``v_bus`` (V) and ``i_max`` (A): the fixed point
+    of MotorTorqueControl with EMFTorqueLimiting's feedback (50 iterations, from G_d·v_limit)."""
+    s = 1.0 if speed >= 0.0 else -1.0
+    current = ops.clip(gd * v_limit * s, -i_max, i_max)
+    for _ in range(50):
+        i_bus = bus_current(speed, current, v_bus, r_b, p_q, ke, v_diode, bus_coeff)
+        v_h = emf_headroom(speed, i_bus, v_bus, r_in, ke, v_diode)
+        v_emf = np.sign(speed) * k_f * min(v_h, 0.0)
+        current = ops.clip(gd * (v_limit * s + v_emf), -i_max, i_max)
+    return abs(current)
+
+
+@ops.kernel_function
 def mean_and_spread(n, total, squares, floor):
     """Mean and per-sample spread (at least ``floor``) of ``n`` >= 1 samples given their sum
     and sum of squares."""
@@ -123,6 +145,10 @@ class FaultIdentifier(Block):
     i_max_sigma : out, float64, shape (), unit A (its standard error; 0 if unknown)
     identifiable : out, float64, shape (), unit 1 (1: ≥ min_samples binding samples)
     kind : out, float64, shape (), unit 1 (1 bus voltage, 2 current limit, 0 undecided)
+    capability : out, float64, shape (), unit 1 (fraction of the healthy wheel's full-command
+        current G_d·v_limit it still delivers at this speed under the identified fault, the
+        lower of the two kinds while undecided; 0 while flagged and not identifiable,
+        1 while the flag is down: Reconfiguration's derating input)
 
     State
     -----
@@ -131,7 +157,7 @@ class FaultIdentifier(Block):
 
     Parameters
     ----------
-    tau_c, viscous_factor, kt, gd, temperature_c : the motor constants (TrimReference's)
+    kt, gd : the motor constants (MotorTorqueControl's)
     r_b, r_in, p_q, ke, k_f, v_diode, bus_coeff : the headroom law (EMFTorqueLimiting's)
     margin : float, default 0.02, unit A, > 0 (least current deficit of a binding sample) [R]
     min_speed : float, default 1.0, unit rad/s, >= 0 (slower samples are skipped) [R]
@@ -140,6 +166,7 @@ class FaultIdentifier(Block):
         the uncertainty floor) [R]
     spread_ratio : float, default 3.0, unit 1, >= 1 (kind: the rival's relative spread) [R]
     v_bus_nominal, i_max_nominal : float, default 8.0 V and 1.0 A (outputs while unknown)
+    v_limit : float, default 5.0, unit V, > 0 (the full command, MotorTorqueControl's)
     period_s : float, default 6.0, unit s, > 0 (sample period)
     start_s : float, default 0.0, unit s, >= 0 (samples before it are skipped)
 
@@ -161,9 +188,9 @@ class FaultIdentifier(Block):
               In("flag", (), "1"))
     outputs = (Out("v_bus", (), "V"), Out("v_bus_sigma", (), "V"), Out("i_max", (), "A"),
                Out("i_max_sigma", (), "A"), Out("identifiable", (), "1"),
-               Out("kind", (), "1"))
+               Out("kind", (), "1"), Out("capability", (), "1"))
     params = (
-        *TRIM_PARAMS,
+        *(q for q in TRIM_PARAMS if q.name in ("kt", "gd")),
         *EMF_PARAMS,
         Param("margin", 0.02, unit="A", low=0.0, low_open=True, doc="binding current deficit"),
         Param("min_speed", 1.0, unit="rad/s", low=0.0, doc="slowest sample used"),
@@ -174,6 +201,7 @@ class FaultIdentifier(Block):
         Param("low_tolerance", 0.3, unit="V", low=0.0, doc="below-diode branch: least V_bus"),
         Param("v_bus_nominal", 8.0, unit="V", doc="output while unknown"),
         Param("i_max_nominal", 1.0, unit="A", doc="output while unknown"),
+        Param("v_limit", 5.0, unit="V", low=0.0, low_open=True, doc="full command"),
         Param("period_s", 6.0, unit="s", low=0.0, low_open=True, doc="sample period"),
         START,
     )
@@ -230,7 +258,15 @@ class FaultIdentifier(Block):
         elif cur_ok:
             kind = 2.0
         identifiable = 1.0 if v_ok or cur_ok else 0.0
-        return v, v_sig, i, i_sig, identifiable, kind
+        full = p.gd * p.v_limit
+        capability = 1.0 if u.flag < 0.5 else 0.0
+        if u.flag >= 0.5 and identifiable > 0.5:
+            v_cap = p.v_bus_nominal if kind > 1.5 else v
+            i_cap = p.i_max_nominal if kind > 0.5 and kind < 1.5 else i
+            capability = full_command_current(u.speed, v_cap, i_cap, p.kt, p.gd, p.k_f,
+                                              p.v_limit, p.r_b, p.r_in, p.p_q, p.ke,
+                                              p.v_diode, p.bus_coeff) / full
+        return v, v_sig, i, i_sig, identifiable, kind, capability
 
     @staticmethod
     def update(t, x, u, p, w):

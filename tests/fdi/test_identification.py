@@ -129,3 +129,21 @@ def test_uncertainty_is_the_standard_error():
     per_sample = GD * 4.0 - np.array([s[0] for s in samples]) / KT
     assert abs(out["i_max_sigma"] - per_sample.std() / np.sqrt(400)) < 1e-9
     assert abs(out["i_max"] - 0.3) < 3 * out["i_max_sigma"]
+
+
+def test_capability_is_the_full_command_current_under_the_identified_fault():
+    """Under 1 -> 0.3 A the wheel delivers 0.3 of G_d·5 V = 0.95 A at full command: the
+    capability is 0.3/0.95; under 8 -> 3 V it is the real blocks' steady current at full
+    command at that speed over 0.95 A."""
+    r = KT * (GD * 4.0 - 0.3)
+    out = identify([(r, 4.0, 25.0), (KT * (GD * -4.0 + 0.3), -4.0, 25.0)] * 3)
+    assert out["kind"] == 2.0
+    assert abs(out["capability"] - 0.3 / 0.95) < 1e-12
+    samples = []
+    for speed, command in ((25.0, 4.0), (30.0, -3.0)):
+        current = steady_current(command, speed, 3.0, 1.0)
+        samples += [(KT * (GD * command - current), command, speed)] * 3
+    out = identify(samples)
+    assert out["kind"] == 1.0
+    want = steady_current(5.0, 30.0, 3.0, 1.0) / 0.95
+    assert abs(out["capability"] - want) < 1e-6, (out["capability"], want)
