@@ -87,6 +87,10 @@ parameters:
   sample_s: 6.0                 # FDI sample period, s
   dt: 0.01
   log_s: 6.0
+inports:   # the detectors' declarations and identified capabilities (pyramid4_fdi.yaml), added
+  # to the scheduled ones (`declarations`, `capability`); zeros where there are no detectors
+  flag: {to: [flag_sum.b], value: [0.0, 0.0, 0.0, 0.0]}
+  capability: {to: [capability_sum.b], value: [0.0, 0.0, 0.0, 0.0]}
 outports:
   angle: body.angle
   rate: body.rate
@@ -104,6 +108,7 @@ outports:
   clipped_avg: clipped_avg.y
   torque_avg: torque_avg.y
   wheel_speed: wheel_speed.y
+  speed_avg: speed_avg.y        # 6-s mean wheel speeds (tachometer count / 6 s), rad/s
   wheel_current: wheel_current.y
   v_bus: v_bus.y
   i_max: i_max.y
@@ -143,6 +148,8 @@ blocks:
   flags:          {type: FlagSchedule, params: {baseline: [0.0, 0.0, 0.0, 0.0],
                    declarations: $declarations}}
   capability:     {type: Constant, params: {value: $capability}}
+  flag_sum:       {type: Sum}       # scheduled + detected declarations
+  capability_sum: {type: Sum}       # scheduled + identified capabilities
   recovery:       {type: Reconfiguration, params: {axes: $axes, enabled: $recovery,
                    period_s: $sample_s, restore_s: $restore_s}}
   to_body:        {type: ArrayProjection, params: {axes: $axes}}
@@ -170,6 +177,8 @@ blocks:
   command_avg:    {type: DiscreteDerivative, params: {period_s: $sample_s, u0: [0.0, 0.0, 0.0, 0.0]}}
   torque_int:     {type: Integrator, params: {x0: [0.0, 0.0, 0.0, 0.0]}}
   torque_avg:     {type: DiscreteDerivative, params: {period_s: $sample_s, u0: [0.0, 0.0, 0.0, 0.0]}}
+  speed_int:      {type: Integrator, params: {x0: [0.0, 0.0, 0.0, 0.0]}}
+  speed_avg:      {type: DiscreteDerivative, params: {period_s: $sample_s, u0: [0.0, 0.0, 0.0, 0.0]}}
   command_clip:   {type: Saturation, params: {lower: -5.0, upper: 5.0}}
   clipped_int:    {type: Integrator, params: {x0: [0.0, 0.0, 0.0, 0.0]}}
   clipped_avg:    {type: DiscreteDerivative, params: {period_s: $sample_s, u0: [0.0, 0.0, 0.0, 0.0]}}
@@ -192,8 +201,10 @@ connections:
   - nullspace.command -> allocation.null
   - wheel_speed.y -> nullspace.speed
   - recovery.weight -> nullspace.weight
-  - flags.flag -> recovery.flag
-  - capability.y -> recovery.capability
+  - flags.flag -> flag_sum.a
+  - flag_sum.y -> recovery.flag
+  - capability.y -> capability_sum.a
+  - capability_sum.y -> recovery.capability
   - allocation.command -> command_split.u
   - command_split.a -> w1.command
   - command_split.b -> w2.command
@@ -244,6 +255,8 @@ connections:
   - command_int.y -> command_avg.u
   - torque.y -> torque_int.u
   - torque_int.y -> torque_avg.u
+  - wheel_speed.y -> speed_int.u
+  - speed_int.y -> speed_avg.u
   - allocation.command -> command_clip.u
   - command_clip.y -> clipped_int.u
   - clipped_int.y -> clipped_avg.u

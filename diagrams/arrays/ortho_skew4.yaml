@@ -17,6 +17,10 @@ blocks:
       roll_u_limit: 6.794
       pitch_u_limit: 6.794
       yaw_u_limit: 6.794
+  no_fdi: {type: Constant, params: {value: [0.0, 0.0, 0.0, 0.0]}}   # no detectors here
+connections:
+  - no_fdi.y -> acs.flag
+  - no_fdi.y -> acs.capability
 simulation: {dt: 0.01, duration: 600.0, integrator: rk4, seed: 1}
 log:
   every: 6.0

@@ -15,6 +15,10 @@ blocks:
       roll_u_limit: 6.685    # V [R] (attitude_pids.yaml): (5 - 2.105)/0.433
       pitch_u_limit: 6.685
       yaw_u_limit: 11.547    # 4*2.105/sqrt(3) + (5 - 2.105)/0.433
+  no_fdi: {type: Constant, params: {value: [0.0, 0.0, 0.0, 0.0]}}   # no detectors here
+connections:
+  - no_fdi.y -> acs.flag
+  - no_fdi.y -> acs.capability
 simulation: {dt: 0.01, duration: 600.0, integrator: rk4, seed: 1}
 log:
   every: 6.0

@@ -38,6 +38,7 @@ outports:
   i_max_sigma: identify.i_max_sigma
   identifiable: identify.identifiable
   kind: identify.kind                # 1 bus voltage, 2 current limit, 0 undecided
+  capability: identify.capability    # fraction of the full-command current left (Reconfiguration)
 blocks:
   detect: {type: $detector, params: {model: $model, curves: $curves,
            temperature_c: $temperature_c, sample_s: $sample_s, start_s: $start_s}}
