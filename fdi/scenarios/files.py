@@ -18,19 +18,40 @@ An axis not given holds 0 deg, starts at 25 rad/s and 23 degC and stays healthy.
 scenario becomes overrides of diagrams/fdi/three_axis.yaml (acs.yaml's own per-axis
 schedules), its faults the truth the declarations are scored against (fdi/decision/scoring.py).
 A bad entry is one DiagramError line naming the file, line and key.
+
+**Wheel arrays.** ``array: pyramid4`` (a name of ARRAYS) or ``array: FILE.yaml`` (a diagram
+like diagrams/arrays/pyramid4_fdi.yaml: an ``acs`` block of acs_array*.yaml with its
+``axes``, a detector slot per wheel; the path relative to the scenario file) runs the
+scenarios on that array: ``setpoints`` stay per body axis (roll, pitch, yaw), ``wheels``
+and ``faults`` are per wheel, w1..wN (N the columns of ``axes``), and a fault may be a
+total loss, ``{kind: loss, onset_min: 30}``: V_bus 0 from then to the end of the run::
+
+    schema: 1
+    array: pyramid4
+    duration_min: 120
+    scenarios:
+      - name: w2_lost
+        setpoints: {yaw: [[0, 5.0], [60, -5.0]]}
+        faults: {w2: [{kind: loss, onset_min: 30}]}
 """
 
 from __future__ import annotations
 
+import os
 import re
 from dataclasses import dataclass
 
 from acsflow.fdi.plant import AXES
 from acsflow.runtime.errors import DiagramError, ErrorCollector, Where
+from acsflow.runtime.manifest import REPO
 from acsflow.runtime.yamlfile import line_of, load_yaml
 
 KINDS = ("vbus", "current")
-TOP = ("schema", "description", "duration_min", "scenarios")
+LOSS = "loss"
+"""Total wheel loss: V_bus 0 from onset_min to the end of the run (arrays)."""
+ARRAYS = {"pyramid4": os.path.join(REPO, "diagrams", "arrays", "pyramid4_fdi.yaml")}
+"""The named arrays a scenario file may run on (``array:``)."""
+TOP = ("schema", "description", "duration_min", "array", "scenarios")
 ENTRY = ("name", "setpoints", "wheels", "faults", "seed")
 WHEEL = {"omega0": 25.0, "temperature_c": 23.0}
 FAULT = ("kind", "onset_min", "removal_min", "value")
@@ -48,9 +69,25 @@ class Scenario:
 
 @dataclass(frozen=True)
 class ScenarioFile:
+    """``array``: the array diagram the scenarios run on (None: three_axis.yaml), with its
+    ``wheels`` (the three axes without an array)."""
+
     path: str
     duration_min: float
     scenarios: tuple
+    array: str | None = None
+    wheels: tuple = AXES
+
+
+def array_wheels(diagram: str) -> tuple[str, ...] | None:
+    """w1..wN of an array diagram (N: the columns of its ``acs`` block's ``axes``); None
+    when the file is not one."""
+    try:
+        axes = load_yaml(diagram)["blocks"]["acs"]["params"]["axes"]
+        n = len(axes[0])
+    except (OSError, KeyError, TypeError, IndexError, ValueError, DiagramError):
+        return None
+    return tuple(f"w{i + 1}" for i in range(n)) if n >= 3 else None
 
 
 def _number(v) -> bool:
@@ -75,6 +112,19 @@ def load(path: str) -> ScenarioFile:
     duration = data.get("duration_min")
     if not (_number(duration) and duration > 0):
         bad(data, "duration_min", "duration_min", f"must be a number > 0 (min), got {duration!r}")
+    array, wheels = None, AXES
+    if "array" in data:
+        name = data["array"]
+        array = ARRAYS.get(name) if isinstance(name, str) else None
+        if array is None and isinstance(name, str) and name.endswith((".yaml", ".yml")):
+            array = os.path.join(os.path.dirname(os.path.abspath(path)), name)
+        found = array_wheels(array) if array else None
+        if found is None:
+            bad(data, "array", "array", f"an array name ({', '.join(ARRAYS)}) or an array "
+                                        f"diagram file with an acs block's axes, got {name!r}")
+            array = None
+        else:
+            wheels = found
     entries = data.get("scenarios")
     if not isinstance(entries, list) or not entries:
         bad(data, "scenarios", "scenarios", "must be a non-empty list of scenarios")
@@ -103,10 +153,12 @@ def load(path: str) -> ScenarioFile:
                 bad(entry, section, f"{here}.{section}", "a mapping of axis (roll, pitch, "
                                                          "yaw) to its entries")
                 continue
+            allowed = AXES if section == "setpoints" else wheels
             for axis in table:
-                if axis not in AXES:
+                if axis not in allowed:
                     bad(table, axis, f"{here}.{section}.{axis}",
-                        f"unknown axis (axes: {', '.join(AXES)})")
+                        f"unknown {'axis' if allowed is AXES else 'wheel'} (of "
+                        f"{', '.join(allowed)})")
         tables = {s: entry.get(s) if isinstance(entry.get(s), dict) else {}
                   for s in ("setpoints", "wheels", "faults")}
         for axis in AXES:
@@ -125,6 +177,7 @@ def load(path: str) -> ScenarioFile:
             over[f"acs.{axis}_setpoint_deg"] = float(rows[0][1])
             over[f"acs.{axis}_changes_min"] = [float(r[0]) for r in rows[1:]]
             over[f"acs.{axis}_changes_deg"] = [float(r[1]) for r in rows[1:]]
+        for axis in wheels:
             wheel = tables["wheels"].get(axis, {}) or {}
             key = f"{here}.wheels.{axis}"
             if not isinstance(wheel, dict):
@@ -144,28 +197,39 @@ def load(path: str) -> ScenarioFile:
                 listed = []
             for j, f in enumerate(listed):
                 key = f"{here}.faults.{axis}[{j}]"
-                problem = _fault_problem(f)
+                problem = _fault_problem(f, array is not None)
                 if problem:
                     bad(listed, j, key, problem)
                     continue
-                rows[f["kind"]].append([float(f["onset_min"]), float(f["removal_min"]),
-                                        float(f["value"])])
+                if f["kind"] == LOSS:
+                    f = {**f, "removal_min": max(float(duration or 0), f["onset_min"] + 1),
+                         "value": 0.0}
+                    rows["vbus"].append([float(f["onset_min"]), 1e9, 0.0])
+                else:
+                    rows[f["kind"]].append([float(f["onset_min"]), float(f["removal_min"]),
+                                            float(f["value"])])
                 faults.append({"axis": axis, "kind": f["kind"], "value": float(f["value"]),
                                "onset_min": float(f["onset_min"]),
                                "removal_min": float(f["removal_min"])})
             for kind in KINDS:
                 over[f"acs.{axis}_{kind}_faults"] = rows[kind]
-        faults.sort(key=lambda f: (f["onset_min"], AXES.index(f["axis"])))
+        faults.sort(key=lambda f: (f["onset_min"], wheels.index(f["axis"])))
         out.append(Scenario(str(name), over, tuple(faults)))
     errors.raise_if_any()
-    return ScenarioFile(path, float(duration), tuple(out))
+    return ScenarioFile(path, float(duration), tuple(out), array, wheels)
 
 
-def _fault_problem(f) -> str | None:
+def _fault_problem(f, array: bool = False) -> str | None:
+    if array and isinstance(f, dict) and f.get("kind") == LOSS:
+        if set(f) != {"kind", "onset_min"} or not (_number(f["onset_min"])
+                                                   and f["onset_min"] >= 0):
+            return "a loss is a mapping with exactly kind and onset_min (>= 0)"
+        return None
     if not isinstance(f, dict) or set(f) != set(FAULT):
         return f"a fault is a mapping with exactly {', '.join(FAULT)}"
     if f["kind"] not in KINDS:
-        return f"kind must be one of {', '.join(KINDS)}, got {f['kind']!r}"
+        kinds = (*KINDS, LOSS) if array else KINDS
+        return f"kind must be one of {', '.join(kinds)}, got {f['kind']!r}"
     if not all(_number(f[k]) for k in FAULT[1:]):
         return "onset_min, removal_min and value must be numbers"
     if not 0 <= f["onset_min"] < f["removal_min"]:
