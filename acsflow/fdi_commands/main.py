@@ -199,3 +199,7 @@ def add_fdi_commands(subparsers) -> None:
     from acsflow.fdi_commands.campaign import add_campaign_commands
 
     add_campaign_commands(sub)
+
+    from acsflow.fdi_commands.recovery import add_recovery_commands
+
+    add_recovery_commands(sub)

@@ -107,6 +107,10 @@ def cmd_scenarios(args) -> int:
         sf = scenario_files.load(args.pattern)
     except DiagramError as exc:
         raise CLIError(str(exc)) from None
+    if sf.array is not None:  # a wheel array: fdi/studies/recovery.py
+        from acsflow.fdi_commands.recovery import cmd_array_scenarios
+
+        return cmd_array_scenarios(args, sf)
     if args.curves and pattern_detector(args) is None:
         raise CLIError(CURVES_NEED_DETECTOR)
     sw = _errors(three_axis.scenario_study, args, sf, pattern_detector(args), not args.quiet,
