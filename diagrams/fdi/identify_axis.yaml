@@ -3,15 +3,17 @@
 # one wheel slot with identification (wheel_fdi.yaml: the physics CUSUM detector and
 # FaultIdentifier). fdi/studies/recovery_identification.py runs the thesis-condition and
 # envelope fault runs through it, e.g.
-#   acsflow run diagrams/fdi/identify_axis.yaml --set axis.current_faults='[[30,1e9,0.2]]'
+#   acsflow run diagrams/fdi/identify_axis.yaml --set current_faults='[[30,1e9,0.2]]' --set vbus_faults=[]
 schema: 1
 diagram: identify_axis
 description: one envelope axis, its detector and the fault identification
 parameters:
-  temperature_c: 23.0       # bearing temperature, degC (wheel and detector)
+  temperature_c: 23.0           # bearing temperature, degC (wheel and detector)
+  vbus_faults: [[20, 1e9, 3.0]] # fault rows [onset_min, removal_min, V]
+  current_faults: []            # fault rows [onset_min, removal_min, A]
 blocks:
   axis: {type: envelope_axis.yaml, params: {temperature_c: $temperature_c,
-         vbus_faults: [[20, 1e9, 3.0]]}}
+         vbus_faults: $vbus_faults, current_faults: $current_faults}}
   fdi: {type: wheel_fdi.yaml, params: {temperature_c: $temperature_c}}
 connections:
   - axis.command_avg -> fdi.command

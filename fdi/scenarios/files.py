@@ -225,6 +225,8 @@ def _fault_problem(f, array: bool = False) -> str | None:
                                                    and f["onset_min"] >= 0):
             return "a loss is a mapping with exactly kind and onset_min (>= 0)"
         return None
+    if not array and isinstance(f, dict) and f.get("kind") == LOSS:
+        return "kind loss (a total wheel loss) needs a wheel array (array: pyramid4)"
     if not isinstance(f, dict) or set(f) != set(FAULT):
         return f"a fault is a mapping with exactly {', '.join(FAULT)}"
     if f["kind"] not in KINDS:

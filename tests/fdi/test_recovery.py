@@ -1,0 +1,134 @@
+"""Array scenario files (``array:``, per-wheel sections, total loss) and the recovery
+campaign's scoring on records whose answers are known by construction."""
+
+import os
+import textwrap
+
+import numpy as np
+import pytest
+
+from acsflow.fdi.registry import REGISTRY
+from acsflow.fdi.scenarios import files as scenario_files
+from acsflow.fdi.studies import recovery
+from acsflow.runtime.errors import DiagramError
+from acsflow.runtime.loader import load_diagram
+from acsflow.runtime.manifest import REPO
+
+EXAMPLE = os.path.join(REPO, "diagrams", "scenarios", "pyramid.yaml")
+
+
+def write(tmp_path, text):
+    path = tmp_path / "s.yaml"
+    path.write_text(textwrap.dedent(text).lstrip())
+    return str(path)
+
+
+def test_pyramid_example_names_the_array_and_its_wheels():
+    """The committed example runs on pyramid4_fdi.yaml, wheels w1..w4; the loss becomes a
+    V_bus 0 row to the end and its truth lasts to the end of the run; the overrides load
+    into the array diagram (every key is one of its parameters)."""
+    sf = scenario_files.load(EXAMPLE)
+    assert sf.array == scenario_files.ARRAYS["pyramid4"]
+    assert sf.wheels == ("w1", "w2", "w3", "w4")
+    lost = sf.scenarios[0]
+    assert lost.overrides["acs.w2_vbus_faults"] == [[30.0, 1e9, 0.0]]
+    assert lost.overrides["acs.yaw_changes_min"] == [40.0]
+    assert lost.faults == ({"axis": "w2", "kind": "loss", "value": 0.0, "onset_min": 30.0,
+                            "removal_min": 120.0},)
+    assert sf.scenarios[1].overrides["w4_temperature_c"] == 35.0
+    cases = recovery._padded([s.overrides for s in sf.scenarios])
+    diagram = load_diagram(sf.array, REGISTRY, cases, 60.0)
+    assert diagram.batch == 2
+
+
+def test_array_file_errors_name_line_and_key(tmp_path):
+    """An unknown array, a three-axis wheel name on an array, and a loss with a removal
+    time are one line each, naming the file, its line and the key."""
+    path = write(tmp_path, """
+        schema: 1
+        array: hexagon
+        duration_min: 60
+        scenarios:
+          - name: a
+        """)
+    with pytest.raises(DiagramError) as exc:
+        scenario_files.load(path)
+    assert f"{path}:2: array:" in str(exc.value)
+    path = write(tmp_path, """
+        schema: 1
+        array: pyramid4
+        duration_min: 60
+        scenarios:
+          - name: a
+            faults:
+              roll: [{kind: vbus, onset_min: 1, removal_min: 2, value: 3}]
+              w1: [{kind: loss, onset_min: 1, removal_min: 5}]
+        """)
+    with pytest.raises(DiagramError) as exc:
+        scenario_files.load(path)
+    text = str(exc.value)
+    assert "s.yaml:7: scenarios[0].faults.roll: unknown wheel (of w1, w2, w3, w4)" in text
+    assert "s.yaml:8: scenarios[0].faults.w1[0]: a loss is a mapping with exactly kind and " \
+           "onset_min" in text
+    three_axis = write(tmp_path, """
+        schema: 1
+        duration_min: 60
+        scenarios:
+          - name: a
+            faults: {roll: [{kind: loss, onset_min: 1}]}
+        """)
+    with pytest.raises(DiagramError, match=r"s.yaml:5: .*: kind loss \(a total wheel loss\) needs a wheel array"):
+        scenario_files.load(three_axis)
+
+
+class FakeSweep(dict):
+    """A sweep's logged signals (B, T, ...) with its sample times."""
+
+    def __init__(self, time_s, **signals):
+        super().__init__(signals)
+        self.time_s = time_s
+
+
+def test_scoring_counts_by_construction():
+    """A w2 fault from 20 to 70 min declared at 20.3 min; w3 flagged at 30 min (while w2's
+    fault acts: wrong wheel) and at 85 min (after the grace window: a false alarm); the
+    pointing 2 deg at the declaration, decaying to 0.05 deg by 26 min: max 2 deg, recovered
+    26 - 20 = 6 min after the onset."""
+    t_s = np.arange(1, 901) * 6.0
+    t_min = t_s / 60.0
+    flag = np.zeros((1, t_s.size, 4))
+    flag[0, (t_min >= 20.25) & (t_min < 70.5), 1] = 1.0
+    flag[0, (t_min >= 30.0) & (t_min < 31.0), 2] = 1.0
+    flag[0, (t_min >= 85.0) & (t_min < 86.0), 2] = 1.0
+    point = np.zeros((1, t_s.size, 3))
+    point[0, :, 0] = np.radians(np.where((t_min >= 20.25) & (t_min < 25.95), 2.0, 0.05))
+    ident = np.zeros((1, t_s.size, 4))
+    sw = FakeSweep(t_s, **{"flag.y": flag, "acs.pointing": point, "identifiable.y": ident,
+                           "v_bus.y": ident + 8.0, "i_max.y": ident + 1.0})
+    run = recovery.Run("w2", "current large", "current", 0.05, "hold", True)
+    s = recovery.score(run, t_min, 0, sw)
+    assert s.declared_min == pytest.approx(20.3)
+    assert (s.wrong_wheel, s.false_alarms) == (1, 1)
+    assert s.max_pointing_deg == pytest.approx(2.0)
+    assert s.recovered_min == pytest.approx(6.0)
+    # healthy wheel-hours: 3 healthy wheels x 1.5 h outside the window + w2 outside it
+    outside = np.sum((t_min < 20.0) | (t_min > 80.0)) * 0.1 / 60.0
+    assert s.healthy_hours == pytest.approx(3 * outside + outside)
+
+
+def test_slew_transients_are_masked():
+    """In a slew run the SLEW_MASK_MIN after the commanded change do not count."""
+    t_min = np.arange(1, 901) * 0.1
+    run = recovery.Run("w1", "loss", "loss", 0.0, "slew", True)
+    ok = recovery._masked(t_min, run)
+    assert not ok[(t_min >= 40.0) & (t_min < 45.0)].any()
+    assert ok[(t_min < 40.0) | (t_min >= 45.0)].all()
+
+
+def test_campaign_sizes():
+    """The small campaign: 4 wheels x 7 classes x 2 profiles x recovery on/off + 4
+    fault-free; the full one as its docstring says; no V_bus in the invalid 1-1.6 V band."""
+    small, full = recovery.runs(), recovery.runs(full=True)
+    assert len(small) == 4 * 7 * 2 * 2 + 4
+    assert len(full) == 4 * 17 * 2 * 2 * 2 + 8
+    assert not [r for r in full if r.kind == "vbus" and 1.0 <= r.value < 1.6]
