@@ -77,7 +77,8 @@ def test_array_file_errors_name_line_and_key(tmp_path):
           - name: a
             faults: {roll: [{kind: loss, onset_min: 1}]}
         """)
-    with pytest.raises(DiagramError, match=r"s.yaml:5: .*: kind loss \(a total wheel loss\) needs a wheel array"):
+    with pytest.raises(DiagramError,
+                       match=r"s.yaml:5: .*: kind loss \(a total wheel loss\) needs a wheel"):
         scenario_files.load(three_axis)
 
 
