@@ -18,7 +18,7 @@ false-alarm hours. Scored per run from the logged 6-s signals:
   RECOVERED_DEG for HOLD_MIN; reported as minutes after the onset.
 
 The small campaign (the default) is 4 wheels x 7 classes x 2 profiles x 2 = 112 faulty runs
-plus 4 fault-free, 90 min each, one batch; ``full=True`` adds two more values per class and
+plus 4 fault-free, 60 min each, one batch; ``full=True`` adds two more values per class and
 a second pair of roll/pitch setpoints (4 wheels x 17 faults x 2 profiles x 2 setpoints x 2
 = 544 faulty runs + 8 fault-free). **[R]** every constant below.
 """
@@ -35,10 +35,10 @@ from acsflow.fdi.scenarios.sweep import simulate
 
 DIAGRAM = files.ARRAYS["pyramid4"]
 WHEELS = ("w1", "w2", "w3", "w4")
-DURATION_MIN = 90.0
-ONSET_MIN = 20.0
-REMOVAL_MIN = 70.0
-SLEW_MIN = 40.0
+DURATION_MIN = 60.0
+ONSET_MIN = 10.0
+REMOVAL_MIN = 45.0
+SLEW_MIN = 25.0
 GRACE_MIN = 10.0
 SLEW_MASK_MIN = 5.0
 RECOVERED_DEG = 0.1

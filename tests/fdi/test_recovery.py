@@ -91,30 +91,31 @@ class FakeSweep(dict):
 
 
 def test_scoring_counts_by_construction():
-    """A w2 fault from 20 to 70 min declared at 20.3 min; w3 flagged at 30 min (while w2's
-    fault acts: wrong wheel) and at 85 min (after the grace window: a false alarm); the
-    pointing 2 deg at the declaration, decaying to 0.05 deg by 26 min: max 2 deg, recovered
-    26 - 20 = 6 min after the onset."""
-    t_s = np.arange(1, 901) * 6.0
+    """A w2 fault from ONSET_MIN (10) to REMOVAL_MIN (45) declared 0.3 min after the onset;
+    w3 flagged at 20 min (while w2's fault acts: wrong wheel) and at 58 min (after the
+    10-min grace window: a false alarm); the pointing 2 deg from the declaration to 16 min,
+    then 0.05 deg: max 2 deg, recovered 16 - 10 = 6 min after the onset."""
+    assert (recovery.ONSET_MIN, recovery.REMOVAL_MIN, recovery.GRACE_MIN) == (10, 45, 10)
+    t_s = np.arange(1, 601) * 6.0
     t_min = t_s / 60.0
     flag = np.zeros((1, t_s.size, 4))
-    flag[0, (t_min >= 20.25) & (t_min < 70.5), 1] = 1.0
-    flag[0, (t_min >= 30.0) & (t_min < 31.0), 2] = 1.0
-    flag[0, (t_min >= 85.0) & (t_min < 86.0), 2] = 1.0
+    flag[0, (t_min >= 10.25) & (t_min < 45.5), 1] = 1.0
+    flag[0, (t_min >= 20.0) & (t_min < 21.0), 2] = 1.0
+    flag[0, (t_min >= 58.0) & (t_min < 59.0), 2] = 1.0
     point = np.zeros((1, t_s.size, 3))
-    point[0, :, 0] = np.radians(np.where((t_min >= 20.25) & (t_min < 25.95), 2.0, 0.05))
+    point[0, :, 0] = np.radians(np.where((t_min >= 10.25) & (t_min < 15.95), 2.0, 0.05))
     ident = np.zeros((1, t_s.size, 4))
     sw = FakeSweep(t_s, **{"flag.y": flag, "acs.pointing": point, "identifiable.y": ident,
                            "v_bus.y": ident + 8.0, "i_max.y": ident + 1.0})
     run = recovery.Run("w2", "current large", "current", 0.05, "hold", True)
     s = recovery.score(run, t_min, 0, sw)
-    assert s.declared_min == pytest.approx(20.3)
+    assert s.declared_min == pytest.approx(10.3)
     assert (s.wrong_wheel, s.false_alarms) == (1, 1)
     assert s.max_pointing_deg == pytest.approx(2.0)
     assert s.recovered_min == pytest.approx(6.0)
-    # healthy wheel-hours: 3 healthy wheels x 1.5 h outside the window + w2 outside it
-    outside = np.sum((t_min < 20.0) | (t_min > 80.0)) * 0.1 / 60.0
-    assert s.healthy_hours == pytest.approx(3 * outside + outside)
+    # healthy wheel-hours: outside the fault window + grace, on each of the 4 wheels
+    outside = np.sum((t_min < 10.0) | (t_min > 55.0)) * 0.1 / 60.0
+    assert s.healthy_hours == pytest.approx(4 * outside)
 
 
 def test_slew_transients_are_masked():
@@ -122,8 +123,9 @@ def test_slew_transients_are_masked():
     t_min = np.arange(1, 901) * 0.1
     run = recovery.Run("w1", "loss", "loss", 0.0, "slew", True)
     ok = recovery._masked(t_min, run)
-    assert not ok[(t_min >= 40.0) & (t_min < 45.0)].any()
-    assert ok[(t_min < 40.0) | (t_min >= 45.0)].all()
+    slew = recovery.SLEW_MIN
+    assert not ok[(t_min >= slew) & (t_min < slew + 5.0)].any()
+    assert ok[(t_min < slew) | (t_min >= slew + 5.0)].all()
 
 
 def test_campaign_sizes():
