@@ -21,9 +21,11 @@ that does not fit rules it out until the flag falls (while ū and ω share a sig
 fit; a decelerating wheel tells them apart). The estimates are the means over the binding
 samples since the detector's flag rose (the sums are cleared while it is down), the
 uncertainties their standard errors (per-sample spread, at least the residual noise
-``residual_sigma`` carried through, over √n). Both V_bus branches alive: the steadier
-(smaller spread) one, its sigma widened to the gap between them when the other is within
-``spread_ratio`` as steady (one operating point cannot tell them apart). A fault that does
+``residual_sigma`` carried through, over √n). Both V_bus branches alive: the below-diode
+one (the lower V_bus, the lower capability), unless the drops-on one is steadier by
+``spread_ratio``; while they are within ``spread_ratio`` as steady (one operating point
+cannot tell them apart) the sigma is widened to the gap between them. Measured
+(docs/recovery.md): the drops-on preference put 8 -> 0 V and 0.5 V at 3.7-4.1 V. A fault that does
 not bind at the wheel's operating point (1 -> 0.6 A on a wheel holding 0.44 A; 8 -> 5 V at
 25 rad/s) gives no binding sample: ``identifiable`` stays 0 and the outputs hold the nominal
 values, instead of a guess.
@@ -231,14 +233,12 @@ class FaultIdentifier(Block):
         lo_ok = s[10] < 0.5 and s[3] >= p.min_samples
         cur_ok = s[11] < 0.5 and s[6] >= p.min_samples
         q_hi, q_lo, q_cur = hi_spread / noise_v, lo_spread / noise_v, cur_spread / noise_i
-        # the bus-voltage estimate: the steadier live branch; both steady: the drops-on
-        # branch, its sigma widened to cover the other
+        # the bus-voltage estimate: the below-diode branch while it lives, unless the
+        # drops-on one is steadier by spread_ratio (as steady: sigma widened to the gap)
         v, v_sig = p.v_bus_nominal, 0.0
         q_v = 0.0
-        if hi_ok and (not lo_ok or q_hi <= q_lo):
+        if hi_ok and (not lo_ok or q_lo > p.spread_ratio * q_hi):
             v, v_sig, q_v = hi, hi_spread / np.sqrt(s[0]), q_hi
-            if lo_ok and q_lo <= p.spread_ratio * q_hi:
-                v_sig = max(v_sig, abs(hi - lo))
         elif lo_ok:
             v, v_sig, q_v = lo, lo_spread / np.sqrt(s[3]), q_lo
             if hi_ok and q_hi <= p.spread_ratio * q_lo:
