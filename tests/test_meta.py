@@ -11,7 +11,7 @@ import pytest
 
 from acsflow.blocks import registry
 from acsflow.blocks._core import DOC_SECTIONS, REQUIRED, Block
-from acsflow.fdi.observers import gru_model, linear, observer, physics, reference
+from acsflow.fdi.observers import gru_model, identification, linear, observer, physics, reference
 from acsflow.fdi.registry import REGISTRY
 from acsflow.runtime.params import ParamError, resolve_params
 from acsflow.runtime.units import split_quantities
@@ -47,7 +47,8 @@ def test_registry_is_complete():
     for name, block in REGISTRY.items():
         assert name == block.__name__
         assert issubclass(block, Block)
-    families = (*registry.FAMILIES, observer, reference, linear, gru_model, physics)
+    families = (*registry.FAMILIES, observer, reference, linear, gru_model, physics,
+                identification)
     listed = {b for family in families for b in family.BLOCKS}
     assert listed == set(REGISTRY.values())
 

@@ -167,6 +167,8 @@ class FaultIdentifier(Block):
     residual_sigma : float, default 1e-4, unit N*m, > 0 (per-sample residual noise,
         the uncertainty floor) [R]
     spread_ratio : float, default 3.0, unit 1, >= 1 (kind: the rival's relative spread) [R]
+    low_tolerance : float, default 0.3, unit V, >= 0 (the below-diode V_bus branch fits
+        a sample down to −low_tolerance: the residual noise) [R]
     v_bus_nominal, i_max_nominal : float, default 8.0 V and 1.0 A (outputs while unknown)
     v_limit : float, default 5.0, unit V, > 0 (the full command, MotorTorqueControl's)
     period_s : float, default 6.0, unit s, > 0 (sample period)
