@@ -135,3 +135,19 @@ def test_campaign_sizes():
     assert len(small) == 4 * 7 * 2 * 2 + 4
     assert len(full) == 4 * 17 * 2 * 2 * 2 + 8
     assert not [r for r in full if r.kind == "vbus" and 1.0 <= r.value < 1.6]
+
+
+def test_each_wheel_has_its_own_slot_and_its_flag_reaches_the_reconfiguration():
+    """pyramid4_fdi.yaml: wheel k's detector reads wheel k's telemetry (component k of the
+    6-s vectors) and its flag is component k of what the Reconfiguration reads."""
+    diagram = load_diagram(scenario_files.ARRAYS["pyramid4"], REGISTRY)
+    src = {(w.dst.path, w.dst.port): (w.src.path, w.src.port) for w in diagram.wires}
+    for k, wheel in enumerate(recovery.WHEELS):
+        letter = "abcd"[k]
+        flag_src = src[("flag", letter)]
+        assert flag_src[0].startswith(f"fdi_{wheel}/detect/"), flag_src
+        observer = f"fdi_{wheel}/detect/observer"
+        assert src[(observer, "torque")] == ("torque_avg_split", letter)
+        assert src[(observer, "mean_speed")] == ("speed_avg_split", letter)
+    assert src[("acs/flag_sum", "b")] == ("flag", "y")
+    assert src[("acs/recovery", "flag")] == ("acs/flag_sum", "y")
