@@ -1,7 +1,7 @@
 # The three-axis ACS on an array of 4 wheels of any geometry (docs/recovery.md): as
 # acs_array3.yaml (gyrostat body, h_w = G*(J*Omega), tau_w = G*tau_i, three PIDs, torque
 # allocation by the weighted minimum-norm pseudo-inverse, momentum dumping on the array's
-# total momentum, recovery from per-wheel declarations: schedule + `flag` inport), with a fourth wheel and the null
+# total momentum, recovery from per-wheel declarations), with a fourth wheel and the null
 # space it opens: NullSpaceSteering drives the wheel speeds along it towards their initial
 # speeds (the bias) without any body torque. `axes` is the 3x4 spin-axis matrix; its default
 # is the 4-wheel pyramid: azimuths 45, 135, 225, 315 deg, elevation atan(1/sqrt 2) =
@@ -87,9 +87,10 @@ parameters:
   sample_s: 6.0                 # FDI sample period, s
   dt: 0.01
   log_s: 6.0
-inports:   # when used as a subsystem (run alone: these values)
-  flag: {to: [flag_sum.b], value: [0.0, 0.0, 0.0, 0.0]}          # per-wheel declarations (> 0.5: fault)
-  capability: {to: [recovery.capability], value: $capability}   # identified, 0..1
+inports:   # the detectors' declarations and identified capabilities (pyramid4_fdi.yaml), added
+  # to the scheduled ones (`declarations`, `capability`); zeros where there are no detectors
+  flag: {to: [flag_sum.b], value: [0.0, 0.0, 0.0, 0.0]}
+  capability: {to: [capability_sum.b], value: [0.0, 0.0, 0.0, 0.0]}
 outports:
   angle: body.angle
   rate: body.rate
@@ -107,6 +108,7 @@ outports:
   clipped_avg: clipped_avg.y
   torque_avg: torque_avg.y
   wheel_speed: wheel_speed.y
+  speed_avg: speed_avg.y        # 6-s mean wheel speeds (tachometer count / 6 s), rad/s
   wheel_current: wheel_current.y
   v_bus: v_bus.y
   i_max: i_max.y
@@ -145,7 +147,9 @@ blocks:
                    speed_ref: [$w1_omega0, $w2_omega0, $w3_omega0, $w4_omega0]}}
   flags:          {type: FlagSchedule, params: {baseline: [0.0, 0.0, 0.0, 0.0],
                    declarations: $declarations}}
-  flag_sum:       {type: Sum}       # scheduled + external declarations
+  capability:     {type: Constant, params: {value: $capability}}
+  flag_sum:       {type: Sum}       # scheduled + detected declarations
+  capability_sum: {type: Sum}       # scheduled + identified capabilities
   recovery:       {type: Reconfiguration, params: {axes: $axes, enabled: $recovery,
                    period_s: $sample_s, restore_s: $restore_s}}
   to_body:        {type: ArrayProjection, params: {axes: $axes}}
@@ -173,6 +177,8 @@ blocks:
   command_avg:    {type: DiscreteDerivative, params: {period_s: $sample_s, u0: [0.0, 0.0, 0.0, 0.0]}}
   torque_int:     {type: Integrator, params: {x0: [0.0, 0.0, 0.0, 0.0]}}
   torque_avg:     {type: DiscreteDerivative, params: {period_s: $sample_s, u0: [0.0, 0.0, 0.0, 0.0]}}
+  speed_int:      {type: Integrator, params: {x0: [0.0, 0.0, 0.0, 0.0]}}
+  speed_avg:      {type: DiscreteDerivative, params: {period_s: $sample_s, u0: [0.0, 0.0, 0.0, 0.0]}}
   command_clip:   {type: Saturation, params: {lower: -5.0, upper: 5.0}}
   clipped_int:    {type: Integrator, params: {x0: [0.0, 0.0, 0.0, 0.0]}}
   clipped_avg:    {type: DiscreteDerivative, params: {period_s: $sample_s, u0: [0.0, 0.0, 0.0, 0.0]}}
@@ -197,6 +203,8 @@ connections:
   - recovery.weight -> nullspace.weight
   - flags.flag -> flag_sum.a
   - flag_sum.y -> recovery.flag
+  - capability.y -> capability_sum.a
+  - capability_sum.y -> recovery.capability
   - allocation.command -> command_split.u
   - command_split.a -> w1.command
   - command_split.b -> w2.command
@@ -247,6 +255,8 @@ connections:
   - command_int.y -> command_avg.u
   - torque.y -> torque_int.u
   - torque_int.y -> torque_avg.u
+  - wheel_speed.y -> speed_int.u
+  - speed_int.y -> speed_avg.u
   - allocation.command -> command_clip.u
   - command_clip.y -> clipped_int.u
   - clipped_int.y -> clipped_avg.u
