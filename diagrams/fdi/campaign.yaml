@@ -25,3 +25,4 @@ log:
     - acs.command_avg
     - acs.clipped_avg
     - acs.torque_avg
+    - acs.speed_avg

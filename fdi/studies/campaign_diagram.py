@@ -69,11 +69,11 @@ plant's telemetry: with all of them in one diagram, 183 blocks, numba's compile 
 fused loop had not finished after 10 min of CPU, measured)."""
 
 ACS_SIGNALS = ("angle", "setpoint", "wheel_speed", "wheel_current", "v_bus", "i_max",
-               "command_avg", "clipped_avg", "torque_avg")
+               "command_avg", "clipped_avg", "torque_avg", "speed_avg")
 """What the plant logs: attitude (compensable or not), what tells when a fault acts, and
 the telemetry the chains read."""
 INPUTS = (("command_avg", "command"), ("clipped_avg", "clipped"), ("torque_avg", "torque"),
-          ("wheel_speed", "speed"), ("setpoint", "setpoint"))
+          ("wheel_speed", "speed"), ("speed_avg", "mean_speed"), ("setpoint", "setpoint"))
 """acs.yaml outport -> detector inport."""
 
 

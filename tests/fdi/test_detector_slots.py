@@ -75,7 +75,7 @@ def test_every_detector_file_has_the_same_ports():
     assert len(ports) >= 8
     assert len(set(ports.values())) == 1, ports
     inports, outports = next(iter(ports.values()))
-    assert inports == ("command", "clipped", "torque", "speed", "setpoint")
+    assert inports == ("command", "clipped", "torque", "speed", "mean_speed", "setpoint")
     assert outports == ("residual", "filtered", "upper", "lower", "outside", "since_min",
                         "flag", "onset_min", "severity")
 
