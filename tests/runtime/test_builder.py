@@ -46,9 +46,18 @@ def structure(flat) -> tuple:
             _value_key(flat.parameters))
 
 
+def _plan_outcome(flat) -> str:
+    """The generated loop of the resolved plan, or what resolving it says (without places)."""
+    try:
+        return codegen.generate(resolve(flat))
+    except DiagramError as exc:
+        return "\n".join(message for _, message in exc.problems)
+
+
 def test_every_committed_diagram_round_trips(tmp_path):
-    """load -> builder -> to_yaml -> load: the same flat structure and the same generated
-    loop (the code generator's text of the resolved plan) for each file in diagrams/."""
+    """load -> builder -> to_yaml -> load: the same flat structure and the same plan (the
+    code generator's text of the resolved plan, or the same resolve errors) for each file in
+    diagrams/."""
     assert len(DIAGRAMS) >= 30
     for path in DIAGRAMS:
         text = DiagramBuilder.from_file(path).to_yaml()
@@ -58,7 +67,7 @@ def test_every_committed_diagram_round_trips(tmp_path):
         first = load_diagram(path, FDI_REGISTRY)
         again = load_diagram(str(copy), FDI_REGISTRY)
         assert structure(again) == structure(first), path
-        assert codegen.generate(resolve(again)) == codegen.generate(resolve(first)), path
+        assert _plan_outcome(again) == _plan_outcome(first), path
 
 
 def _lag_builder(folder=None) -> DiagramBuilder:
