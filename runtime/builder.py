@@ -220,6 +220,8 @@ class DiagramBuilder:
         if signals == ("all",):
             self._put("log", "signals", "all")
             return
+        if not signals:
+            return  # no list: every output, as a file without log.signals
         spec = self._section("log", dict)
         if not isinstance(spec.get("signals"), list):
             spec["signals"] = _at([], self._line())

@@ -198,3 +198,13 @@ def test_strings_that_read_as_numbers_stay_strings(tmp_path):
     path.write_text(b.to_yaml())
     values = load_diagram(str(path), REGISTRY).parameters
     assert values == {"a": "1e-3", "b": "yes", "c": 1e-3, "d": [[1.0, 2.5e20], [-0.1, 3]]}
+
+
+def test_log_every_alone_logs_every_output():
+    b = DiagramBuilder("all")
+    b.add("c", "Constant")
+    b.add("g", "Gain")
+    b.connect("c.y", "g.u")
+    b.log(every=0.5)
+    flat = b.build()
+    assert [key for key, _ in flat.log.signals] == ["c.y", "g.y"] and flat.log.every_s == 0.5
