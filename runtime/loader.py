@@ -24,6 +24,11 @@ A diagram file (``diagrams/*.yaml``) is data only. Its keys::
 Flattening gives every leaf block a path (``wheel/motor``) and resolves subsystem ports to
 leaf ports. Every problem is collected with its file, line and key before raising.
 
+A diagram built in Python (runtime/builder.py, :func:`is_builder`) is the same document,
+its entries at the Python file and line of the calls that made them: it is flattened and
+checked here exactly as a file is (a builder may also be a subsystem, and a Block class a
+block's ``type``).
+
 Paths in a diagram (subsystem files, file parameters such as ``model:``) are relative to the
 file that writes them (a ``--set`` value: to the working folder); one not found there is
 looked up in the library, the package's ``diagrams/`` and each folder under it, the same
