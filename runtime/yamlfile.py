@@ -85,9 +85,9 @@ def _scalar(loader, event, cache: dict):
     if key not in cache:
         try:
             cache[key] = _SCALARS[tag](loader, yaml.ScalarNode(tag, event.value))
-        except (ValueError, OverflowError, AttributeError, TypeError) as exc:
-            # PyYAML's constructors raise AttributeError/TypeError on an explicit tag whose
-            # text does not match it (e.g. ``!!timestamp abc``)
+        except (ValueError, OverflowError, AttributeError, TypeError, KeyError) as exc:
+            # PyYAML's constructors raise AttributeError/TypeError/KeyError on an explicit
+            # tag whose text does not match it (``!!timestamp abc``, ``!!bool yes schema``)
             text = event.value if len(event.value) <= 40 else event.value[:37] + "..."
             why = str(exc).split(":")[0] if isinstance(exc, (ValueError, OverflowError)) \
                 else f"not a {tag.rsplit(':', 1)[-1]}"

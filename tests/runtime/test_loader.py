@@ -369,10 +369,12 @@ def test_yaml_from_events_equals_pyyamls_own_composer_and_constructor():
         assert ours.lines == lines, path
 
 
-@pytest.mark.parametrize("value", ["!!timestamp 2001-12-14 schema", "!!int abc", "!!float x1"])
+@pytest.mark.parametrize("value", ["!!timestamp 2001-12-14 schema", "!!int abc", "!!float x1",
+                                   "!!bool yes schema"])
 def test_explicit_tag_on_a_mismatched_value_is_one_line(tmp_path, value):
-    """``!!timestamp``/``!!int``/``!!float`` on text that is not one: PyYAML's constructors
-    raise AttributeError or ValueError; the file gets one line naming file:line."""
+    """``!!timestamp``/``!!int``/``!!float``/``!!bool`` on text that is not one: PyYAML's
+    constructors raise AttributeError, ValueError or KeyError; the file gets one line naming
+    file:line (the bool case: found by the fuzz test on a copy of diagrams/arrays)."""
     from acsflow.runtime.yamlfile import load_yaml
 
     path = tmp_path / "d.yaml"
