@@ -55,8 +55,9 @@ class BlockHandle:
 
 
 def _plain(value):
-    """``value`` as YAML data: numpy arrays and tuples as lists, numpy scalars as numbers,
-    ports as ``block.port``, Block classes by name."""
+    """``value`` as diagram data: numpy arrays and tuples as lists, numpy scalars as
+    numbers, ports as ``block.port`` (a Block class or a builder stays itself: to_yaml
+    names it)."""
     if isinstance(value, np.ndarray):
         return value.tolist()
     if isinstance(value, np.generic):
