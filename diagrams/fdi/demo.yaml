@@ -35,6 +35,7 @@ connections:
   - f1.clipped_avg -> best.clipped
   - f1.torque_avg -> best.torque
   - f1.wheel_speed -> best.speed
+  - f1.speed_avg -> best.mean_speed
   - f1.setpoint -> best.setpoint
 simulation: {dt: 0.01, duration: 180000.0, integrator: rk4, seed: 1}   # 3000 min
 log:

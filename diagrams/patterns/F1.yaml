@@ -46,6 +46,7 @@ outports:                 # when used as a subsystem (diagrams/fdi/demo.yaml): t
   clipped_avg: acs.clipped_avg
   torque_avg: acs.torque_avg
   wheel_speed: acs.wheel_speed
+  speed_avg: acs.speed_avg
   setpoint: acs.setpoint
 blocks:
   acs:

@@ -7,7 +7,7 @@ import os
 import numpy as np
 import pytest
 
-from acsflow.blocks.wheel import friction_trim
+from acsflow.blocks.wheel import friction_torque, friction_trim
 from acsflow.fdi.observers import physics
 from acsflow.fdi.observers.physics import PhysicsWheelObserver
 from acsflow.fdi.studies import envelope_scores
