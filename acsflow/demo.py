@@ -44,7 +44,7 @@ def signals() -> tuple[str, ...]:
 
 def summary(pairs, extra, views) -> dict:
     """Declared / acting faults, false alarms and the delays of one detector."""
-    delays = [d["time_min"] - f["onset_min"] for f, d in pairs if d is not None]
+    delays = [m.delay_min for m in pairs if m.declaration is not None]
     return {"found": len(delays), "faults": len(pairs), "false_alarms": len(extra),
             "median_delay": float(np.median(delays)) if delays else float("nan"),
             "max_delay": max(delays, default=float("nan"))}
@@ -71,11 +71,12 @@ WHY = """Why they differ (same telemetry, same run):
 
 def main(out: str, duration_min: float = DURATION_MIN) -> int:
     from acsflow.fdi.decision import views as fdi_views
-    from acsflow.fdi.decision.scoring import declarations, match
+    from acsflow.fdi.decision.scoring import declarations
     from acsflow.fdi.observers.detectors import RECOMMENDED
     from acsflow.fdi.scenarios.sweep import simulate
     from acsflow.fdi.signals import Sweep
     from acsflow.fdi.studies import three_axis
+    from acsflow.fdi.vocabulary import match
     from acsflow.fdi_commands.threeaxis import figure, recording, report_lines
     from acsflow.runtime.manifest import REPO
     from acsflow.runtime.results import atomic_write
@@ -92,7 +93,7 @@ def main(out: str, duration_min: float = DURATION_MIN) -> int:
                raw.cases, raw.sample_s)
     decided = {name: fdi_views.views(sw, prefix.removeprefix("f1/"))
                for name, (prefix, _) in DETECTORS.items()}
-    faults = [f for f in three_axis.truth(PATTERN, 1) if f["onset_min"] < duration_min]
+    faults = [f for f in three_axis.truth(PATTERN, 1) if f.onset_min < duration_min]
     results = {}
     for name, (_, title) in DETECTORS.items():
         pairs, extra = match(declarations(decided[name], 0), faults)

@@ -18,12 +18,13 @@ import numpy as np
 
 from acsflow.fdi import plant
 from acsflow.fdi.decision import views
-from acsflow.fdi.decision.scoring import already_flagged, declarations, match
+from acsflow.fdi.decision.scoring import already_flagged, declarations
 from acsflow.fdi.observers.detectors import STEADY_LEVELS_V, Detector, steady_gain
 from acsflow.fdi.observers.model import load_model
 from acsflow.fdi.plant import AXES
 from acsflow.fdi.reports import compare, tables
 from acsflow.fdi.studies import one_axis, three_axis
+from acsflow.fdi.vocabulary import match
 from acsflow.runtime.manifest import REPO
 
 AXIS = "yaw"  # the thesis's observed axis for Tables 4.1-4.6
@@ -121,9 +122,8 @@ def isolation_section(det) -> list[str]:
              "|---|---|---|---|"]
     for b, c in enumerate(sw.cases):
         d = declarations(decided, b)
-        first = {a: next((x["time_min"] for x in d if x["axis"] == a), None)
-                 for a in AXES}
-        yaw = sum(1 for x in d if x["axis"] == "yaw")
+        first = {a: next((x.time_min for x in d if x.axis == a), None) for a in AXES}
+        yaw = sum(1 for x in d if x.axis == "yaw")
         lines.append(f"| {c['setpoint_deg']:g} deg | {_t(first['roll'])} | "
                      f"{_t(first['pitch'])} | {yaw} |")
     return lines + [""]
@@ -145,16 +145,16 @@ def case_section(det) -> list[str]:
             lost = three_axis.lost_min(sw, b)
             end = np.inf if lost is None else lost
             pairs, extra = match(declarations(decided, b), three_axis.truth(pattern, case))
-            pairs = [(f, d) for f, d in pairs if f["onset_min"] < end]
-            extra = [d for d in extra if d["time_min"] < end]
-            hit = sum(d is not None for _, d in pairs)
-            covered = sum(d is None and already_flagged(decided, b, f) is not None
-                          for f, d in pairs)
+            pairs = [m for m in pairs if m.fault.onset_min < end]
+            extra = [d for d in extra if d.time_min < end]
+            hit = sum(m.declaration is not None for m in pairs)
+            covered = sum(m.declaration is None and already_flagged(decided, b, m.fault)
+                          is not None for m in pairs)
             summary.append(f"case {case}: {hit} of {len(pairs)} faults declared"
                            + (f" (+{covered} while the flag of an earlier fault was up)"
                               if covered else "")
                            + f", {len(extra)} false alarms"
-                           + "".join(f" ({d['axis']} {d['time_min']:.0f} min)" for d in extra)
+                           + "".join(f" ({d.axis} {d.time_min:.0f} min)" for d in extra)
                            + ("" if lost is None else
                               f"; attitude control lost for good at {lost:.0f} min (counted "
                               "up to there)"))
@@ -166,19 +166,17 @@ def case_section(det) -> list[str]:
             for case in (1, 3):
                 rows = three_axis.fault_rows(decided["yaw"], case - 1,
                                             [g for g in three_axis.truth(pattern, case)
-                                             if g["axis"] == "yaw"], sw.time_min[-1])
-                occ = next(r["occurrence"] for r in rows if r["onset_min"] == f["onset_min"]
-                           and r["kind"] == f["kind"])
+                                             if g.axis == "yaw"], sw.time_min[-1])
+                occ = next(r["occurrence"] for r in rows if r["fault"].onset_min == f.onset_min
+                           and r["fault"].kind == f.kind)
                 cells.append(f"{_t(occ.detection_delay_min)} / {_t(occ.declaration_delay_min)}")
                 th = [r for r in thesis if r["pattern"] == pattern and r["case"] == str(case)
-                      and r["event"] == "occurrence" and r["fault_kind"] == f["kind"]
-                      and float(r["fault_onset_min"]) == f["onset_min"]]
+                      and r["event"] == "occurrence" and r["fault_kind"] == f.kind
+                      and float(r["fault_onset_min"]) == f.onset_min]
                 cells.append(("detected" if th[0]["fault_detected"] == "yes" else "undetected")
                              + (f", {th[0]['detection_delay_min']} min"
                                 if th[0]["detection_delay_min"] else "") if th else "n/a")
-            what = (f"V_bus 8 -> {f['value']:g} V" if f["kind"] == "vbus"
-                    else f"current 1 -> {f['value']:g} A")
-            lines.append(f"| {what} | {f['onset_min']:g} | " + " | ".join(cells) + " |")
+            lines.append(f"| {f.applied} | {f.onset_min:g} | " + " | ".join(cells) + " |")
         lines += [""]
     return lines
 

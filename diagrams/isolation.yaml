@@ -9,8 +9,8 @@ diagram: isolation
 description: faults on roll (V_bus, 80 min) and pitch (current, 120 min), yaw healthy
 parameters:
   setpoint_deg: 5.0                      # all three axes, deg
-  roll_vbus_faults: [[80, 1e9, 3.0]]     # 8 -> 3 V from t = 80 min
-  pitch_current_faults: [[120, 1e9, 0.3]]  # 1 -> 0.3 A from t = 120 min
+  roll_vbus_faults: [[80, 241, 3.0]]     # 8 -> 3 V from t = 80 min (removal after the run)
+  pitch_current_faults: [[120, 241, 0.3]]  # 1 -> 0.3 A from t = 120 min (ditto)
   roll_omega0: 25.0                      # initial wheel speeds, rad/s (any sign); the PIDs'
   pitch_omega0: 25.0                     #   friction trims follow (acs.yaml)
   yaw_omega0: 25.0

@@ -51,13 +51,14 @@ def run_campaign(n: int, seed: int, names: list[str], models_dir: str, progress:
     from acsflow.cli import CLIError
     from acsflow.fdi.scenarios import campaign
     from acsflow.fdi.studies import one_axis
+    from acsflow.fdi.vocabulary import Declaration
 
     scenarios = campaign.draw_scenarios(n, seed)
     duration = max(s.duration_min for s in scenarios)
     declared = {name: [[] for _ in scenarios] for name in names}
     checks = {name: 0 for name in names}
     for axis in AXES:
-        cases = [campaign.overrides(s, axis) for s in scenarios]
+        cases = [campaign.axis_scenario(s, axis) for s in scenarios]
         for name in names:
             det = Detector(name, models_dir)
             try:
@@ -72,7 +73,7 @@ def run_campaign(n: int, seed: int, names: list[str], models_dir: str, progress:
                            duration_s=60.0 * duration, progress=progress)
             dec = one_axis.decided(sw)
             for b in range(len(scenarios)):
-                declared[name][b] += [campaign.Declaration(axis, t, o)
+                declared[name][b] += [Declaration(axis, t, o)
                                       for t, o in campaign.events_from_decision(dec, b)]
     scores = {name: campaign.score(scenarios, declared[name]) for name in names}
     return scores, scenarios, checks

@@ -18,10 +18,11 @@ import os
 
 import numpy as np
 
-from acsflow.fdi.decision.scoring import already_flagged, declarations, match
+from acsflow.fdi.decision.scoring import already_flagged, declarations
 from acsflow.fdi.observers.detectors import DETECTORS, MODELS_DIR, Detector, known
 from acsflow.fdi.plant import AXES
 from acsflow.fdi.signals import Sweep
+from acsflow.fdi.vocabulary import match
 
 CURVES_NEED_DETECTOR = ("--curves needs --detector (the pattern's own ATDNNs read their "
                         "committed curves)")
@@ -41,21 +42,19 @@ def _errors(func, args, *rest):
 def report_lines(pairs, extra, views=None, b: int = 0) -> list[str]:
     lines = ["| axis | fault | onset (min) | removal (min) | declared (min) | delay (min) "
              "| excursion began (min) | class |", "|---|---|---|---|---|---|---|---|"]
-    for f, d in pairs:
-        what = (f"V_bus 8 -> {f['value']:g} V" if f["kind"] == "vbus"
-                else f"current 1 -> {f['value']:g} A")
+    for m in pairs:
+        f, d = m.fault, m.declaration
         up = already_flagged(views, b, f) if views is not None and d is None else None
         if d is not None:
-            dec = (f"{d['time_min']:.1f} | {d['time_min'] - f['onset_min']:.1f} | "
-                   f"{d['onset_min']:.1f} | {d['magnitude']}")
+            dec = f"{d.time_min:.1f} | {m.delay_min:.1f} | {d.onset_min:.1f} | {d.magnitude}"
         elif up is not None:
             dec = f"flag already up (since {up:.1f}) | - | - | -"
         else:
             dec = "not declared | - | - | -"
-        removal = "-" if f["removal_min"] >= 1e9 else f"{f['removal_min']:g}"
-        lines.append(f"| {f['axis']} | {what} | {f['onset_min']:g} | {removal} | {dec} |")
+        removal = "-" if f.removal_min is None else f"{f.removal_min:g}"
+        lines.append(f"| {f.axis} | {f.applied} | {f.onset_min:g} | {removal} | {dec} |")
     lines += ["", f"Declarations matching no fault (false alarms): {len(extra)}"
-              + "".join(f"; {d['axis']} at t = {d['time_min']:.1f} min" for d in extra)]
+              + "".join(f"; {d.axis} at t = {d.time_min:.1f} min" for d in extra)]
     return lines
 
 
@@ -202,7 +201,7 @@ def cmd_declared(args) -> int:
     lines = []
     for b in range(len(sw.cases)):
         declared = declarations(views, b)
-        truth = [f for f in three_axis.truth(args.pattern, args.case) if f["axis"] in views] \
+        truth = [f for f in three_axis.truth(args.pattern, args.case) if f.axis in views] \
             if args.pattern else []
         if args.pattern:
             pairs, extra = match(declared, truth)
@@ -210,8 +209,8 @@ def cmd_declared(args) -> int:
             lines += report_lines(pairs, extra, views, b) + [""]
         else:
             lines += [f"## scenario {b}", ""] + [
-                f"{d['axis']}: declared at {d['time_min']:.1f} min (excursion from "
-                f"{d['onset_min']:.1f} min, {d['magnitude']})" for d in declared] + [""]
+                f"{d.axis}: declared at {d.time_min:.1f} min (excursion from "
+                f"{d.onset_min:.1f} min, {d.magnitude})" for d in declared] + [""]
         if "acs.angle" in sw.signals and "acs.setpoint" in sw.signals:
             held = attitude.summarise(sw.time_min, sw["acs.angle"][b], sw["acs.setpoint"][b],
                                       truth)

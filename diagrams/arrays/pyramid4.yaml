@@ -1,7 +1,8 @@
 # The 4-wheel pyramid (acs_array4.yaml with its default geometry, named): spin axes at
 # azimuths 45, 135, 225, 315 deg and elevation atan(1/sqrt 2) = 35.26 deg [R], i.e. along
 # the cube's diagonals, g_i = (+-1, +-1, 1)/sqrt(3); G*G^T = 4/3*I. Every acs_array4.yaml
-# parameter is acs.NAME here (`--set acs.w2_vbus_faults='[[10, 1e9, 0]]'`).
+# parameter is acs.NAME here (`--set acs.w2_vbus_faults='[[5, 11, 0]]'`: from 5 min, removal
+# after the 10-min run).
 schema: 1
 diagram: pyramid4
 description: three-axis ACS on a 4-wheel pyramid

@@ -5,7 +5,7 @@
 # (acs.recovery: true derates or takes the wheel out and re-allocates; false: recovery
 # off). The diagram the recovery campaign and array scenario files run on (`array:
 # pyramid4`, fdi/scenarios/files.py; fdi/studies/recovery.py). Every acs_array4.yaml
-# parameter is acs.NAME (`--set acs.w2_vbus_faults='[[10, 1e9, 0]]'`). Wheels w1..w4.
+# parameter is acs.NAME (`--set acs.w2_vbus_faults='[[10, 91, 0]]'`). Wheels w1..w4.
 schema: 1
 diagram: pyramid4_fdi
 description: 4-wheel pyramid, a detector and identification per wheel, recovery

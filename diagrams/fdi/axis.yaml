@@ -4,13 +4,14 @@
 # the `detector` parameter, the type of `detect`: detectors/atdnn.yaml, linear.yaml, ...), the
 # 25-min moving average, the threshold comparator with the threshold curves and the 20-min
 # decision. One setpoint change at t = 0 and a fault at t = 100 min (section 4.1), e.g.
-#   acsflow run diagrams/fdi/axis.yaml --set "vbus_faults=[[100, 1e9, 3.0]]"
+#   acsflow run diagrams/fdi/axis.yaml --set "vbus_faults=[[100, 201, 3.0]]"  (removal after
+#   the 200-min run: never removed)
 schema: 1
 diagram: fdi_axis
 description: "Figure 3.8, one axis: plant loop, trim reference, observer, decision"
 parameters:
   setpoint_deg: 5.0               # deg
-  vbus_faults: [[100, 1e9, 4.0]]  # V_bus fault rows [onset_min, removal_min, V]
+  vbus_faults: [[100, 201, 4.0]]  # V_bus fault rows [onset_min, removal_min, V]
   current_faults: []              # current-limit fault rows
   inertia: 22.0                   # kg*m^2 (yaw)
   kd: -1320.0                     # V*s/rad (-60*I)

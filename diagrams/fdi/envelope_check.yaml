@@ -8,7 +8,7 @@ diagram: envelope_check
 description: one envelope axis with the physics detector, 20-min rule and CUSUM
 parameters:
   setpoint_deg: -7.5
-  vbus_faults: [[60, 1e9, 3.0]]   # V_bus fault rows [onset_min, removal_min, V]
+  vbus_faults: [[60, 101, 3.0]]   # V_bus fault rows [onset_min, removal_min (after the run), V]
   current_faults: []
   inertia: 22.0
   kd: -1320.0

@@ -3,13 +3,13 @@
 # one wheel slot with identification (wheel_fdi.yaml: the physics CUSUM detector and
 # FaultIdentifier). fdi/studies/recovery_identification.py runs the thesis-condition and
 # envelope fault runs through it, e.g.
-#   acsflow run diagrams/fdi/identify_axis.yaml --set current_faults='[[30,1e9,0.2]]' --set vbus_faults=[]
+#   acsflow run diagrams/fdi/identify_axis.yaml --set current_faults='[[30,61,0.2]]' --set vbus_faults=[]
 schema: 1
 diagram: identify_axis
 description: one envelope axis, its detector and the fault identification
 parameters:
   temperature_c: 23.0           # bearing temperature, degC (wheel and detector)
-  vbus_faults: [[20, 1e9, 3.0]] # fault rows [onset_min, removal_min, V]
+  vbus_faults: [[20, 61, 3.0]]  # fault rows [onset_min, removal_min (after the run), V]
   current_faults: []            # fault rows [onset_min, removal_min, A]
 blocks:
   axis: {type: envelope_axis.yaml, params: {temperature_c: $temperature_c,

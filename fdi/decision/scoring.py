@@ -1,9 +1,9 @@
-"""Declared faults against the true ones: matching, per-fault rows, false alarms, CSV.
+"""Declared faults against the true ones, per scenario of a run: per-fault rows, false alarms, CSV.
 
-A declaration is ``{"axis", "time_min", "onset_min", "magnitude"}`` (views.AxisView
-.declared), a true fault ``{"axis", "kind", "value", "onset_min", "removal_min"}``
-(threeaxis.truth, isolation_faults). Campaign-wide rates (detection, delay, false alarms
-per 1000 h, isolation accuracy) are campaign.score.
+The declarations are the rising edges of every axis's flag (views.AxisView.declared), the
+true faults a scenario's (fdi/vocabulary.py Fault: threeaxis.truth, isolation_faults,
+scenario files); they are paired by fdi/vocabulary.py's ``match``. Campaign-wide rates
+(detection, delay, false alarms per 1000 h, isolation accuracy) are campaign.score.
 """
 
 from __future__ import annotations
@@ -13,32 +13,20 @@ from dataclasses import asdict, dataclass, fields
 
 import numpy as np
 
+from acsflow.fdi.vocabulary import Declaration, Fault, match
 
-def declarations(views, b: int) -> list[dict]:
+
+def declarations(views, b: int) -> list[Declaration]:
     """Every axis's declarations in scenario ``b``, by time."""
-    out = [{"axis": axis, **d} for axis, v in views.items() for d in v.declared(b)]
-    return sorted(out, key=lambda d: d["time_min"])
+    out = [d for axis, v in views.items() for d in v.declared(b, axis)]
+    return sorted(out, key=lambda d: d.time_min)
 
 
-def match(declared: list[dict], faults: list[dict], grace_min: float = 60.0):
-    """Pair each fault with the first declaration on its axis within [onset, removal +
-    grace]. Later declarations in that window (the residual re-entering the band, e.g. at a
-    setpoint change, and leaving it again) repeat the same fault; the declarations in no
-    fault's window are false alarms (axis, declaration)."""
-    def window(f, d):
-        return d["axis"] == f["axis"] and \
-            f["onset_min"] <= d["time_min"] <= f["removal_min"] + grace_min
-
-    pairs = [(f, next((d for d in declared if window(f, d)), None)) for f in faults]
-    extra = [d for d in declared if not any(window(f, d) for f in faults)]
-    return pairs, extra
-
-
-def already_flagged(views, b: int, fault: dict) -> float | None:
+def already_flagged(views, b: int, fault: Fault) -> float | None:
     """When the flag that is up on the fault's axis at its onset was raised (None: the
     flag is down): an earlier, still-flagged fault on the same wheel covers this one."""
-    d = views[fault["axis"]]
-    k = int(np.searchsorted(d.time_min, fault["onset_min"]))
+    d = views[fault.axis]
+    k = int(np.searchsorted(d.time_min, fault.onset_min))
     if k >= d.time_min.size or not d.flag[b, k]:
         return None
     j = k
@@ -49,15 +37,16 @@ def already_flagged(views, b: int, fault: dict) -> float | None:
 
 @dataclass(frozen=True)
 class FaultRow:
-    """One true fault and its declaration (NaN: none; ``covered_since_min``: the flag of
-    an earlier fault on that wheel was still up at the onset, NaN otherwise)."""
+    """One true fault and its declaration (NaN: none; ``removal_min`` None: never removed;
+    ``covered_since_min``: the flag of an earlier fault on that wheel was still up at the
+    onset, NaN otherwise)."""
 
     scenario: int
     axis: str
     kind: str
     value: float
     onset_min: float
-    removal_min: float
+    removal_min: float | None
     declared_min: float
     delay_min: float
     excursion_min: float
@@ -72,24 +61,24 @@ class FalseAlarm:
     declared_min: float
 
 
-def rows(views, b: int, faults: list[dict], grace_min: float = 60.0):
+def rows(views, b: int, faults, grace_min: float = 60.0):
     """(FaultRow per fault, FalseAlarm per unmatched declaration) of scenario ``b``."""
     pairs, extra = match(declarations(views, b), faults, grace_min)
     out = []
-    for f, d in pairs:
+    for m in pairs:
+        f, d = m.fault, m.declaration
         up = already_flagged(views, b, f) if d is None else None
-        out.append(FaultRow(b, f["axis"], f["kind"], float(f["value"]), float(f["onset_min"]),
-                            float(f["removal_min"]),
-                            np.nan if d is None else d["time_min"],
-                            np.nan if d is None else d["time_min"] - f["onset_min"],
-                            np.nan if d is None else d["onset_min"],
-                            "" if d is None else d["magnitude"],
+        out.append(FaultRow(b, f.axis, f.kind, float(f.value), float(f.onset_min),
+                            f.removal_min, np.nan if d is None else d.time_min, m.delay_min,
+                            np.nan if d is None else d.onset_min,
+                            "" if d is None else d.magnitude,
                             np.nan if up is None else up))
-    return out, [FalseAlarm(b, d["axis"], d["time_min"]) for d in extra]
+    return out, [FalseAlarm(b, d.axis, d.time_min) for d in extra]
 
 
 def write_csv(items: list, path: str) -> None:
-    """FaultRow or FalseAlarm dataclasses as a CSV with a header (times in min)."""
+    """FaultRow or FalseAlarm dataclasses as a CSV with a header (times in min; a fault
+    never removed: an empty removal_min)."""
     if not items:
         open(path, "w").close()
         return
@@ -97,5 +86,5 @@ def write_csv(items: list, path: str) -> None:
         w = csv.DictWriter(fh, [f.name for f in fields(items[0])])
         w.writeheader()
         for it in items:
-            w.writerow({k: (f"{v:.1f}" if isinstance(v, float) else v)
+            w.writerow({k: (f"{v:.1f}" if isinstance(v, float) else "" if v is None else v)
                         for k, v in asdict(it).items()})

@@ -34,6 +34,8 @@ from acsflow.runtime.results import atomic_write
 
 FORMAT_VERSION = THRESHOLD_FORMAT
 APPROACHES = {"recall": (250, 5.0, -5.0), "training": (305, 25.0, -9.0)}
+ALPHA_MAX = 1e6
+"""The widest band a curves file holds, |α| [R]: the α search opens one side with it."""
 """Thesis settings by approach: (window in samples, α_upper, α_lower)."""
 
 
@@ -109,8 +111,8 @@ class Thresholds:
             bad("persist_min", self.persist_min, "0-10000 min")
         for key in ("alpha_upper", "alpha_lower"):
             v = getattr(self, key)
-            if not (number(v) and abs(v) <= 1e6):
-                bad(key, v, "finite, |alpha| <= 1e6")
+            if not (number(v) and abs(v) <= ALPHA_MAX):
+                bad(key, v, f"finite, |alpha| <= {ALPHA_MAX:g}")
         if not self.alpha_lower < self.alpha_upper:
             bad("alpha_lower", self.alpha_lower, f"below alpha_upper {self.alpha_upper:g}")
         if not (number(self.std_floor) and self.std_floor >= 0):
@@ -200,6 +202,6 @@ def search_alphas(th: Thresholds, flags_of, margin: float = 1.25, grid=None,
     def clean(au, al):
         return not np.any(flags_of(th.with_alphas(au, al)))
 
-    upper = smallest(lambda a: clean(a, -1e9))
-    lower = smallest(lambda a: clean(1e9, -a))
+    upper = smallest(lambda a: clean(a, -ALPHA_MAX))
+    lower = smallest(lambda a: clean(ALPHA_MAX, -a))
     return th.with_alphas(float(max(upper * margin, floor)), float(-max(lower * margin, floor)))

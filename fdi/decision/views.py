@@ -16,6 +16,7 @@ import numpy as np
 
 from acsflow.fdi.plant import AXES
 from acsflow.fdi.signals import Sweep
+from acsflow.fdi.vocabulary import Declaration
 
 DETECT = ("filtered", "upper", "lower", "outside", "flag", "onset_min", "severity")
 SEVERITY = {1: "small", 2: "medium", 3: "large"}
@@ -43,16 +44,13 @@ class AxisView:
         hit = self.flag & (self.time_min >= after_min)
         return np.where(hit.any(axis=-1), self.time_min[np.argmax(hit, axis=-1)], np.nan)
 
-    def declared(self, b: int) -> list[dict]:
-        """Rising edges of the flag: declaration time, excursion start, and the magnitude
-        class the block gave (its ``severity``)."""
+    def declared(self, b: int, axis: str) -> list[Declaration]:
+        """Rising edges of the flag of ``axis``'s wheel: declaration time, excursion start,
+        and the magnitude class the block gave (its ``severity``)."""
         flag = self.flag[b]
-        out = []
-        for k in np.flatnonzero(flag & ~np.concatenate([[False], flag[:-1]])):
-            out.append({"time_min": float(self.time_min[k]),
-                        "onset_min": float(self.onset_min[b, k]),
-                        "magnitude": SEVERITY.get(int(round(self.severity[b, k])))})
-        return out
+        return [Declaration(axis, float(self.time_min[k]), float(self.onset_min[b, k]),
+                            SEVERITY.get(int(round(self.severity[b, k]))))
+                for k in np.flatnonzero(flag & ~np.concatenate([[False], flag[:-1]]))]
 
 
 def view(sw, prefix: str = "detect.", component: int | None = None) -> AxisView:

@@ -1,70 +1,21 @@
-"""Monte Carlo FDI campaign: random fault schedules, diagram overrides, scoring (pure numpy).
+"""Monte Carlo FDI campaign: random fault schedules and their scoring (pure numpy).
 
-Times in min from the start of the record, V_bus in V, current limits in A. ``overrides``
-gives the diagram overrides of a scenario (record length: ``load_diagram(..., duration=60 *
-duration_min)``); ``score`` grades declarations, e.g. ``events_from_decision`` per axis.
-
-Magnitude classes are our choice (they bracket the section 4.1 faults): V_bus small
-4-5 V, medium 2-4 V, large < 2 V (nominal 8 V); current limit small 0.4-0.6 A, medium
-0.2-0.4 A, large < 0.2 A (nominal 1 A). Lower bounds are inclusive, upper bounds exclusive
-except the top of "small".
+Times in min from the start of the record, V_bus in V, current limits in A. A drawn
+:class:`~acsflow.fdi.vocabulary.Scenario` has the three axes' setpoint steps and wheel
+speeds and its faults (magnitude classes: fdi/vocabulary.py CLASSES); its diagram
+parameters are fdi/scenarios/parameters.py's (acs.yaml: ``acs``; one axis of
+fdi/axis.yaml: :func:`axis_scenario` then ``one_axis``). ``score`` grades declarations,
+e.g. ``events_from_decision`` per axis.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import NamedTuple
 
 import numpy as np
 
-from acsflow.fdi import plant
 from acsflow.fdi.plant import AXES
-
-KINDS = ("vbus", "current")
-NOMINAL = {"vbus": 8.0, "current": 1.0}
-CLASSES = {"vbus": {"large": (0.0, 2.0), "medium": (2.0, 4.0), "small": (4.0, 5.0)},
-           "current": {"large": (0.0, 0.2), "medium": (0.2, 0.4), "small": (0.4, 0.6)}}
-"""Magnitude class -> [low, high) of the faulty value per kind."""
-
-
-def magnitude_class(kind: str, value: float) -> str:
-    """'small' | 'medium' | 'large' for a faulty ``value`` (V or A) of ``kind``."""
-    for name, (lo, hi) in CLASSES[kind].items():
-        if lo <= value < hi or (name == "small" and value == hi):
-            return name
-    raise ValueError(f"{kind} value {value} is outside the magnitude classes {CLASSES[kind]}")
-
-
-@dataclass(frozen=True)
-class Fault:
-    """One wheel fault: ``value`` (V or A) active for onset_min <= t < removal_min."""
-
-    axis: str
-    kind: str
-    value: float
-    onset_min: float
-    removal_min: float
-
-    def __post_init__(self):
-        if self.axis not in AXES or self.kind not in KINDS or self.onset_min >= self.removal_min:
-            raise ValueError(f"bad fault {self}")
-        magnitude_class(self.kind, self.value)
-
-    @property
-    def magnitude(self) -> str:
-        return magnitude_class(self.kind, self.value)
-
-
-@dataclass(frozen=True)
-class Scenario:
-    """Noise ``seed``, per-axis setpoint step at t = 0 (deg) and initial wheel speed
-    (rad/s), the faults, and the record length (min)."""
-
-    seed: int
-    setpoint_deg: dict[str, float]
-    omega0: dict[str, float]
-    faults: tuple[Fault, ...]
-    duration_min: float
+from acsflow.fdi.vocabulary import CLASSES, KINDS, Conditions, Fault, Scenario
 
 
 def draw_scenarios(n: int, rng_seed: int, duration_min: float = 480.0, settle_min: float = 60.0,
@@ -107,51 +58,23 @@ def draw_scenarios(n: int, rng_seed: int, duration_min: float = 480.0, settle_mi
             lo, hi = list(CLASSES[kind].values())[rng.integers(3)]
             faults.append(Fault(str(axis), kind, float(rng.uniform(lo, hi)), float(onset),
                                 float(onset + dur)))
-        out.append(Scenario(int(rng.integers(2**30)),
-                            {a: float(rng.uniform(*setpoint_range_deg)) for a in AXES},
-                            {a: float(rng.uniform(*omega0_range)) for a in AXES},
-                            tuple(faults), float(duration_min)))
+        seed = int(rng.integers(2**30))
+        setpoints = [float(rng.uniform(*setpoint_range_deg)) for _ in AXES]
+        speeds = [float(rng.uniform(*omega0_range)) for _ in AXES]
+        axes = tuple(Conditions(a, setpoint_deg=sp, omega0=w)
+                     for a, sp, w in zip(AXES, setpoints, speeds, strict=True))
+        out.append(Scenario(axes, tuple(faults), seed, float(duration_min)))
     return out
 
 
-def _rows(scenario: Scenario, axis: str, kind: str) -> list[list[float]]:
-    return [[f.onset_min, f.removal_min, f.value] for f in scenario.faults
-            if f.axis == axis and f.kind == kind]
+def axis_scenario(scenario: Scenario, axis: str) -> Scenario:
+    """The one-axis run of ``axis`` (fdi/axis.yaml): its conditions and faults, the noise
+    seed ``3 * seed + axis index`` so the axes of a scenario get distinct noise."""
+    from dataclasses import replace
 
-
-def overrides(scenario: Scenario, axis: str | None = None) -> dict:
-    """Diagram overrides of ``scenario`` (fault lists of any length: FaultSchedule batches
-    them as they are).
-
-    ``axis=None``: diagrams/acs.yaml (per-axis setpoints and fault lists, each wheel's
-    omega0, whose friction trim the diagram derives, ``seed``). One axis:
-    diagrams/fdi/axis.yaml (that axis' inertia, K_d, setpoint, faults, omega0) with
-    the noise seed ``3 * seed + axis index``, so the axes of a scenario get distinct noise.
-    """
-    if axis is not None:
-        w = scenario.omega0[axis]
-        return {"setpoint_deg": scenario.setpoint_deg[axis],
-                "vbus_faults": _rows(scenario, axis, "vbus"),
-                "current_faults": _rows(scenario, axis, "current"),
-                "inertia": plant.INERTIA[axis], "kd": plant.kd(axis), "omega0": w,
-                "seed": 3 * scenario.seed + AXES.index(axis)}
-    out: dict = {"seed": scenario.seed}
-    for a in AXES:
-        w = scenario.omega0[a]
-        out |= {f"{a}_setpoint_deg": scenario.setpoint_deg[a],
-                f"{a}_vbus_faults": _rows(scenario, a, "vbus"),
-                f"{a}_current_faults": _rows(scenario, a, "current"),
-                f"{a}_omega0": w}
-    return out
-
-
-class Declaration(NamedTuple):
-    """A declared fault: axis, declaration time and excursion onset (min), class guess."""
-
-    axis: str
-    time_min: float
-    onset_min: float
-    magnitude: str | None = None
+    return replace(scenario, axes=(scenario.axis(axis),),
+                   faults=tuple(f for f in scenario.faults if f.axis == axis),
+                   seed=3 * scenario.seed + AXES.index(axis))
 
 
 def events_from_decision(decision, b: int) -> list[tuple[float, float]]:
@@ -207,8 +130,7 @@ class Score:
 
 
 def score(scenarios: list[Scenario], declared, grace_min: float = 60.0) -> Score:
-    """Score ``declared[s]`` (Declaration or tuples (axis, time_min, onset_min[, class]))
-    against the faults of ``scenarios[s]``.
+    """Score ``declared[s]`` (Declarations) against the faults of ``scenarios[s]``.
 
     A fault is detected by a declaration on its axis in [onset, removal + grace_min]. A
     declaration matching no fault is a false alarm, counted per 1000 h of fault-free axis
@@ -218,12 +140,11 @@ def score(scenarios: list[Scenario], declared, grace_min: float = 60.0) -> Score
     name the matched fault's class. Empty ratios are NaN.
     """
     def window(f, d):
-        return f.onset_min <= d.time_min <= f.removal_min + grace_min
+        return f.covers(d.time_min, grace_min)
 
     cells = {(k, m): [0, []] for k in KINDS for m in ("small", "medium", "large")}  # n, delays
     false_alarms, free_min, in_time, isolated, guessed, right = 0, 0.0, 0, 0, 0, 0
     for sc, decs in zip(scenarios, declared, strict=True):
-        decs = [Declaration(*d) for d in decs]
         for f in sc.faults:
             cell = cells[(f.kind, f.magnitude)]
             cell[0] += 1
@@ -239,7 +160,7 @@ def score(scenarios: list[Scenario], declared, grace_min: float = 60.0) -> Score
                 guessed += 1
                 right += any(d.magnitude == f.magnitude for f in mine)
         for a in AXES:
-            spans = sorted((f.onset_min, min(f.removal_min + grace_min, sc.duration_min))
+            spans = sorted((f.onset_min, min(f.until_min() + grace_min, sc.duration_min))
                            for f in sc.faults if f.axis == a)
             covered, reach = 0.0, -np.inf
             for lo, hi in spans:

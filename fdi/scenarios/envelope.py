@@ -2,22 +2,22 @@
 
 :func:`load` reads and checks an envelope file: every problem is one line naming the file,
 the line and the key (``fdi/scenarios/envelope.yaml:12: wheel_speed: ...``), raised together as a
-DiagramError. :func:`sample` draws scenarios from it with a seeded generator; a
-:class:`Scenario` gives the overrides of the one-axis diagram
-(diagrams/fdi/envelope_axis.yaml, :meth:`Scenario.axis_overrides`) and of one axis of the
-three-axis ACS (diagrams/acs.yaml, :meth:`Scenario.acs_overrides`, a hook for the
-campaign: three scenarios, one per axis, make one three-axis run).
+DiagramError. :func:`sample` draws healthy axis conditions from it with a seeded
+generator (fdi/vocabulary.py Conditions): one makes a run of the one-axis diagram
+diagrams/fdi/envelope_axis.yaml, three (one per axis) a three-axis run (the campaign);
+fdi/scenarios/parameters.py writes their parameters.
 """
 
 from __future__ import annotations
 
 import math
 import os
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
-from acsflow.fdi.plant import AXES, INERTIA, kd
+from acsflow.fdi.plant import AXES
+from acsflow.fdi.vocabulary import Conditions
 from acsflow.runtime.errors import DiagramError, Where
 from acsflow.runtime.manifest import REPO
 from acsflow.runtime.yamlfile import load_yaml
@@ -25,7 +25,7 @@ from acsflow.runtime.yamlfile import load_yaml
 ENVELOPE_FILE = os.path.join(os.path.dirname(os.path.abspath(__file__)), "envelope.yaml")
 """The committed envelope (issue #15)."""
 AXIS_DIAGRAM = os.path.join(REPO, "diagrams", "fdi", "envelope_axis.yaml")
-"""The one-axis diagram a scenario's :meth:`Scenario.axis_overrides` are for."""
+"""The one-axis diagram of the envelope's runs."""
 NOMINAL_SIGMA = 5.68e-5
 """Eq 2.34's disturbance standard deviation, N·m."""
 
@@ -56,64 +56,6 @@ class Envelope:
     sigma_factor: tuple
     momentum_dump: bool
     path: str = ""
-
-
-@dataclass(frozen=True)
-class Scenario:
-    """One healthy axis in the envelope; ``changes_min``/``changes_deg`` after the first
-    setpoint (held from t = 0). Units as in the envelope file."""
-
-    axis: str
-    setpoint_deg: float
-    changes_min: tuple
-    changes_deg: tuple
-    omega0: float
-    temperature_c: float
-    bias: float
-    amplitude: float
-    phase: float
-    sigma_factor: float
-    momentum_dump: bool = True
-    faults: dict = field(default_factory=dict)   # e.g. {"vbus_faults": [[100, 1e9, 3.0]]}
-
-    def axis_overrides(self) -> dict:
-        """Parameters of diagrams/fdi/envelope_axis.yaml for this scenario."""
-        return {"inertia": INERTIA[self.axis], "kd": kd(self.axis),
-                "setpoint_deg": self.setpoint_deg, "changes_min": list(self.changes_min),
-                "changes_deg": list(self.changes_deg), "omega0": self.omega0,
-                "temperature_c": self.temperature_c, "disturbance_bias": self.bias,
-                "disturbance_amplitude": self.amplitude, "disturbance_phase": self.phase,
-                "disturbance_sigma": self.sigma_factor * NOMINAL_SIGMA,
-                "momentum_dump": self.momentum_dump, "vbus_faults": [],
-                "current_faults": [], **self.faults}
-
-    def acs_overrides(self) -> dict:
-        """This axis's parameters of diagrams/acs.yaml (prefix ``<axis>_``); the per-axis
-        disturbance vectors are merged by :func:`acs_overrides`."""
-        a = self.axis
-        out = {f"{a}_omega0": self.omega0, f"{a}_temperature_c": self.temperature_c,
-               f"{a}_setpoint_deg": self.setpoint_deg, f"{a}_changes_min": list(self.changes_min),
-               f"{a}_changes_deg": list(self.changes_deg)}
-        for key, value in self.faults.items():
-            out[f"{a}_{key}"] = value
-        return out
-
-
-def acs_overrides(scenarios) -> dict:
-    """Overrides of diagrams/acs.yaml for three scenarios, one per axis (roll, pitch, yaw):
-    the campaign's hook (a three-axis run over the envelope)."""
-    by_axis = {s.axis: s for s in scenarios}
-    if sorted(by_axis) != sorted(AXES):
-        raise ValueError(f"need one scenario per axis {AXES}, got {[s.axis for s in scenarios]}")
-    out = {"momentum_dump": all(s.momentum_dump for s in scenarios)}
-    for s in scenarios:
-        out.update(s.acs_overrides())
-    order = [by_axis[a] for a in AXES]
-    out["disturbance_bias"] = [s.bias for s in order]
-    out["disturbance_amplitude"] = [s.amplitude for s in order]
-    out["disturbance_phase"] = [s.phase for s in order]
-    out["disturbance_sigma"] = [s.sigma_factor * NOMINAL_SIGMA for s in order]
-    return out
 
 
 def load(path: str = ENVELOPE_FILE) -> Envelope:
@@ -202,9 +144,10 @@ def _setpoints(env: Envelope, rng) -> tuple[float, list, list]:
     return round(first, 3), times, angles
 
 
-def sample(env: Envelope, n: int, seed: int = 0, axes=None) -> list[Scenario]:
-    """``n`` scenarios drawn uniformly from the envelope (numpy Generator ``seed``); axes
-    cycle through ``axes`` (default the envelope's) so a batch covers every wheel."""
+def sample(env: Envelope, n: int, seed: int = 0, axes=None) -> list[Conditions]:
+    """``n`` healthy axis conditions drawn uniformly from the envelope (numpy Generator
+    ``seed``); axes cycle through ``axes`` (default the envelope's) so a batch covers
+    every wheel."""
     rng = np.random.default_rng(seed)
     axes = tuple(axes or env.axes)
     out = []
@@ -215,7 +158,7 @@ def sample(env: Envelope, n: int, seed: int = 0, axes=None) -> list[Scenario]:
         bias = float(rng.uniform(*env.torque_bias))
         amp_hi = min(env.torque_orbital[1], max(top - abs(bias), env.torque_orbital[0]))
         amplitude = float(rng.uniform(env.torque_orbital[0], amp_hi))
-        out.append(Scenario(
+        out.append(Conditions(
             axis=axes[i % len(axes)], setpoint_deg=first, changes_min=tuple(times),
             changes_deg=tuple(angles), omega0=round(speed, 3),
             temperature_c=round(float(rng.uniform(*env.temperature_c)), 2), bias=bias,
@@ -223,19 +166,3 @@ def sample(env: Envelope, n: int, seed: int = 0, axes=None) -> list[Scenario]:
             sigma_factor=float(rng.uniform(*env.sigma_factor)),
             momentum_dump=env.momentum_dump))
     return out
-
-
-def batch_overrides(scenarios: list[Scenario]) -> list[dict]:
-    """The scenarios' overrides with their setpoint schedules padded to one length (a
-    batched run needs equal shapes): padding changes lie beyond any run (1e9 min) and
-    repeat the last setpoint."""
-    cases = [s.axis_overrides() for s in scenarios]
-    n = max(len(c["changes_min"]) for c in cases)
-    for c in cases:
-        last = c["changes_deg"][-1] if c["changes_deg"] else c["setpoint_deg"]
-        pad = n - len(c["changes_min"])
-        c["changes_min"] = list(c["changes_min"]) + [1e9 + i for i in range(pad)]
-        c["changes_deg"] = list(c["changes_deg"]) + [last] * pad
-        for key in ("vbus_faults", "current_faults"):
-            c[key] = [list(r) for r in c[key]]
-    return cases

@@ -15,16 +15,17 @@ A scenario file (diagrams/scenarios/*.yaml) is data only::
         seed: 3                     # noise seed (default 1)
 
 An axis not given holds 0 deg, starts at 25 rad/s and 23 degC and stays healthy. Each
-scenario becomes overrides of diagrams/fdi/three_axis.yaml (acs.yaml's own per-axis
-schedules), its faults the truth the declarations are scored against (fdi/decision/scoring.py).
-A bad entry is one DiagramError line naming the file, line and key.
+entry becomes a :class:`~acsflow.fdi.vocabulary.Scenario` (its parameters of
+diagrams/fdi/three_axis.yaml: fdi/scenarios/parameters.py ``acs``), its faults the truth the
+declarations are scored against (fdi/decision/scoring.py). A bad entry is one
+DiagramError line naming the file, line and key.
 
 **Wheel arrays.** ``array: pyramid4`` (a name of ARRAYS) or ``array: FILE.yaml`` (a diagram
 like diagrams/arrays/pyramid4_fdi.yaml: an ``acs`` block of acs_array*.yaml with its
 ``axes``, a detector slot per wheel; the path relative to the scenario file) runs the
 scenarios on that array: ``setpoints`` stay per body axis (roll, pitch, yaw), ``wheels``
 and ``faults`` are per wheel, w1..wN (N the columns of ``axes``), and a fault may be a
-total loss, ``{kind: loss, onset_min: 30}``: V_bus 0 from then to the end of the run::
+total loss, ``{kind: loss, onset_min: 30}``: V_bus 0 from then on, never removed::
 
     schema: 1
     array: pyramid4
@@ -42,13 +43,11 @@ import re
 from dataclasses import dataclass
 
 from acsflow.fdi.plant import AXES
+from acsflow.fdi.vocabulary import KINDS, LOSS, Conditions, Fault, Scenario
 from acsflow.runtime.errors import DiagramError, ErrorCollector, Where
 from acsflow.runtime.manifest import REPO
 from acsflow.runtime.yamlfile import line_of, load_yaml
 
-KINDS = ("vbus", "current")
-LOSS = "loss"
-"""Total wheel loss: V_bus 0 from onset_min to the end of the run (arrays)."""
 ARRAYS = {"pyramid4": os.path.join(REPO, "diagrams", "arrays", "pyramid4_fdi.yaml")}
 """The named arrays a scenario file may run on (``array:``)."""
 TOP = ("schema", "description", "duration_min", "array", "scenarios")
@@ -56,15 +55,6 @@ ENTRY = ("name", "setpoints", "wheels", "faults", "seed")
 WHEEL = {"omega0": 25.0, "temperature_c": 23.0}
 FAULT = ("kind", "onset_min", "removal_min", "value")
 NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
-
-
-@dataclass(frozen=True)
-class Scenario:
-    """One scenario: diagram overrides and its true faults (fdi/decision/scoring.py's dicts)."""
-
-    name: str
-    overrides: dict
-    faults: tuple
 
 
 @dataclass(frozen=True)
@@ -143,10 +133,9 @@ def load(path: str) -> ScenarioFile:
             bad(entry, "name", f"{here}.name", f"a unique name of letters, digits and _, got "
                                                f"{name!r}")
         names.add(name)
-        over, faults = {"seed": entry.get("seed", 1)}, []
-        if not (isinstance(over["seed"], int) and not isinstance(over["seed"], bool)
-                and over["seed"] >= 0):
-            bad(entry, "seed", f"{here}.seed", f"an integer >= 0, got {over['seed']!r}")
+        seed, faults, axes, wheel_starts = entry.get("seed", 1), [], [], []
+        if not (isinstance(seed, int) and not isinstance(seed, bool) and seed >= 0):
+            bad(entry, "seed", f"{here}.seed", f"an integer >= 0, got {seed!r}")
         for section in ("setpoints", "wheels", "faults"):
             table = entry.get(section, {}) or {}
             if not isinstance(table, dict):
@@ -174,9 +163,9 @@ def load(path: str) -> ScenarioFile:
                 bad(tables["setpoints"], axis, key, "a list of [t_min, deg], the first at "
                                                     "t = 0, times increasing")
                 rows = [[0, 0.0]]
-            over[f"acs.{axis}_setpoint_deg"] = float(rows[0][1])
-            over[f"acs.{axis}_changes_min"] = [float(r[0]) for r in rows[1:]]
-            over[f"acs.{axis}_changes_deg"] = [float(r[1]) for r in rows[1:]]
+            axes.append(Conditions(axis, setpoint_deg=float(rows[0][1]),
+                                   changes_min=tuple(float(r[0]) for r in rows[1:]),
+                                   changes_deg=tuple(float(r[1]) for r in rows[1:])))
         for axis in wheels:
             wheel = tables["wheels"].get(axis, {}) or {}
             key = f"{here}.wheels.{axis}"
@@ -188,9 +177,8 @@ def load(path: str) -> ScenarioFile:
                     bad(wheel, k, f"{key}.{k}", f"one of {', '.join(WHEEL)}, a number")
             values = {k: float(wheel.get(k, v)) if _number(wheel.get(k, v)) else v
                       for k, v in WHEEL.items()}
-            over[f"acs.{axis}_omega0"] = values["omega0"]
-            over[f"{axis}_temperature_c"] = values["temperature_c"]
-            rows = {k: [] for k in KINDS}
+            wheel_starts.append(Conditions(axis, omega0=values["omega0"],
+                                           temperature_c=values["temperature_c"]))
             listed = tables["faults"].get(axis, []) or []
             if not isinstance(listed, list):
                 bad(tables["faults"], axis, f"{here}.faults.{axis}", "a list of faults")
@@ -202,19 +190,17 @@ def load(path: str) -> ScenarioFile:
                     bad(listed, j, key, problem)
                     continue
                 if f["kind"] == LOSS:
-                    f = {**f, "removal_min": max(float(duration or 0), f["onset_min"] + 1),
-                         "value": 0.0}
-                    rows["vbus"].append([float(f["onset_min"]), 1e9, 0.0])
+                    faults.append(Fault(axis, LOSS, 0.0, float(f["onset_min"])))
                 else:
-                    rows[f["kind"]].append([float(f["onset_min"]), float(f["removal_min"]),
-                                            float(f["value"])])
-                faults.append({"axis": axis, "kind": f["kind"], "value": float(f["value"]),
-                               "onset_min": float(f["onset_min"]),
-                               "removal_min": float(f["removal_min"])})
-            for kind in KINDS:
-                over[f"acs.{axis}_{kind}_faults"] = rows[kind]
-        faults.sort(key=lambda f: (f["onset_min"], wheels.index(f["axis"])))
-        out.append(Scenario(str(name), over, tuple(faults)))
+                    faults.append(Fault(axis, f["kind"], float(f["value"]),
+                                        float(f["onset_min"]), float(f["removal_min"])))
+        faults.sort(key=lambda f: (f.onset_min, wheels.index(f.axis)))
+        if array is None:  # the axes' own wheels
+            axes = [Conditions(a.axis, a.setpoint_deg, a.changes_min, a.changes_deg, w.omega0,
+                               w.temperature_c) for a, w in zip(axes, wheel_starts, strict=True)]
+            wheel_starts = []
+        out.append(Scenario(tuple(axes), tuple(faults), seed, float(duration or 0),
+                            str(name), tuple(wheel_starts)))
     errors.raise_if_any()
     return ScenarioFile(path, float(duration), tuple(out), array, wheels)
 

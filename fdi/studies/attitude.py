@@ -59,7 +59,7 @@ class FaultRecovery:
     kind: str
     value: float
     onset_min: float
-    removal_min: float
+    removal_min: float | None  # None: never removed
     max_error_deg: float
     recovery_min: float | None  # None: compensable (never left spec) or not recovered
 
@@ -101,7 +101,8 @@ class Summary:
                 what = (f"V_bus 8 -> {f.value:g} V" if f.kind == "vbus"
                         else f"current 1 -> {f.value:g} A")
                 rec = "not recovered" if f.recovery_min is None else f"{f.recovery_min:.1f}"
-                out.append(f"| {f.axis} | {what} | {f.onset_min:g}-{f.removal_min:g} | "
+                off = "end" if f.removal_min is None else f"{f.removal_min:g}"
+                out.append(f"| {f.axis} | {what} | {f.onset_min:g}-{off} | "
                            f"{f.max_error_deg:.2f} | {rec} |")
         return out
 
@@ -117,9 +118,9 @@ def minutes_since_change(setpoint: np.ndarray, sample_s: float) -> np.ndarray:
 
 
 def summarise(time_min: np.ndarray, angle: np.ndarray, setpoint: np.ndarray,
-              faults: list[dict]) -> Summary:
-    """The attitude of one scenario: ``angle``, ``setpoint`` (T, 3) rad; ``faults`` rows
-    with axis, kind, value, onset_min, removal_min (fdi.studies.three_axis.truth)."""
+              faults) -> Summary:
+    """The attitude of one scenario: ``angle``, ``setpoint`` (T, 3) rad; its ``faults``
+    (fdi/vocabulary.py Faults, e.g. fdi.studies.three_axis.truth)."""
     err = np.abs(error_deg(angle, setpoint))
     sample_s = (time_min[1] - time_min[0]) * 60.0
     stepping = minutes_since_change(np.asarray(setpoint).T, sample_s).T < STEP_MIN
@@ -128,19 +129,19 @@ def summarise(time_min: np.ndarray, angle: np.ndarray, setpoint: np.ndarray,
     hold = max(int(round(HOLD_MIN / (time_min[1] - time_min[0]))), 1)
     rows = []
     for f in faults:
-        i = AXES.index(f["axis"])
-        on = (time_min >= f["onset_min"]) & (time_min < f["removal_min"]) & ~stepping[:, i]
+        i = AXES.index(f.axis)
+        on = (time_min >= f.onset_min) & (time_min < f.until_min()) & ~stepping[:, i]
         for g in faults:  # an earlier fault still applied on this axis owns those minutes
-            if g["axis"] == f["axis"] and g["onset_min"] < f["onset_min"]:
-                on &= ~((time_min >= g["onset_min"]) & (time_min < g["removal_min"]))
+            if g.axis == f.axis and g.onset_min < f.onset_min:
+                on &= ~((time_min >= g.onset_min) & (time_min < g.until_min()))
         worst = float(err[on, i].max()) if on.any() else 0.0
         rec = None
         if worst > SPEC_DEG:
-            after = np.flatnonzero(time_min >= f["removal_min"])
+            after = np.flatnonzero(time_min >= f.until_min())
             bad = np.concatenate([[0], np.cumsum(err[after, i] > SETTLE_DEG)])
             settled = np.flatnonzero(bad[hold:] == bad[:-hold])  # `hold` samples all settled
             if settled.size:
-                rec = float(time_min[after[settled[0]]] - f["removal_min"])
-        rows.append(FaultRecovery(f["axis"], f["kind"], float(f["value"]), float(f["onset_min"]),
-                                  float(f["removal_min"]), worst, rec))
+                rec = float(time_min[after[settled[0]]] - f.removal_min)
+        rows.append(FaultRecovery(f.axis, f.kind, float(f.value), float(f.onset_min),
+                                  f.removal_min, worst, rec))
     return Summary({a: float(err[:, i].max()) for i, a in enumerate(AXES)}, lost, rows)

@@ -1,8 +1,8 @@
 """One detector x rule of a campaign scored: per-fault rows, the summary, its table and CSV.
 
-Inputs per scenario: the true faults (``case.faults``: fdi/scenarios/campaign.py Fault, times in
-min), the declarations ``(axis, time_min, onset_min, class or None[, deficit])`` and what
-each fault did (``fates``: ``acts_min`` the first sample it acts on the wheel, NaN never;
+Inputs per scenario: the true faults (``case.faults``: fdi/vocabulary.py Faults, times in
+min), the Declarations (class or None, torque deficit) and what each fault did
+(``fates``: ``acts_min`` the first sample it acts on the wheel, NaN never;
 ``acts`` it acted for at least a minute; ``compensable``). Detection, delays, false alarms
 per 1000 axis-hours, isolation and severity agreement are campaign.score's rules: a fault
 is detected by the first declaration on its axis within [onset, removal + grace].
@@ -15,12 +15,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from acsflow.fdi.scenarios import campaign
+from acsflow.fdi.vocabulary import KINDS, match
 
-CLASSES = tuple((k, m) for k in campaign.KINDS for m in ("large", "medium", "small"))
+CLASSES = tuple((k, m) for k in KINDS for m in ("large", "medium", "small"))
 
 
 @dataclass(frozen=True)
-class FaultRow:
+class ChainFaultRow:
     """One true fault and the chain's first declaration on it (NaN / '' when none);
     ``delay_min`` from the onset, ``acting_delay_min`` from the first acting sample."""
 
@@ -42,19 +43,21 @@ class FaultRow:
     deficit_nm: float
 
 
-def fault_rows(chain: str, cases, declared, fates, grace_min: float = 60.0) -> list[FaultRow]:
-    """A FaultRow per fault of every case."""
+def fault_rows(chain: str, cases, declared, fates,
+               grace_min: float = 60.0) -> list[ChainFaultRow]:
+    """A ChainFaultRow per fault of every case."""
     out = []
     for s, (case, decs, fs) in enumerate(zip(cases, declared, fates, strict=True)):
-        for f, fate in zip(case.faults, fs, strict=True):
-            hit = next((d for d in sorted(decs, key=lambda d: d[1]) if d[0] == f.axis
-                        and f.onset_min <= d[1] <= f.removal_min + grace_min), None)
-            t = np.nan if hit is None else float(hit[1])
-            out.append(FaultRow(chain, s, f.axis, f.kind, f.value, f.magnitude, f.onset_min,
-                                f.removal_min, fate.acts_min, fate.acts, fate.compensable, t,
-                                t - f.onset_min, t - fate.acts_min if fate.acts else np.nan,
-                                "" if hit is None else (hit[3] or ""),
-                                np.nan if hit is None or len(hit) < 5 else float(hit[4])))
+        pairs, _ = match(decs, case.faults, grace_min)
+        for m, fate in zip(pairs, fs, strict=True):
+            f, hit = m.fault, m.declaration
+            t = np.nan if hit is None else float(hit.time_min)
+            out.append(ChainFaultRow(chain, s, f.axis, f.kind, f.value, f.magnitude,
+                                     f.onset_min, f.until_min(), fate.acts_min, fate.acts,
+                                     fate.compensable, t, t - f.onset_min,
+                                     t - fate.acts_min if fate.acts else np.nan,
+                                     "" if hit is None else (hit.magnitude or ""),
+                                     np.nan if hit is None else float(hit.deficit_nm)))
     return out
 
 
@@ -82,10 +85,10 @@ class Summary:
                 sum(v[1] for v in self.by_class.values()))
 
 
-def summarise(chain: str, cases, declared, rows: list[FaultRow],
+def summarise(chain: str, cases, declared, rows: list[ChainFaultRow],
               grace_min: float = 60.0) -> Summary:
     """Summary of ``chain`` from its rows and declarations (false alarms: campaign.score)."""
-    sc = campaign.score(cases, [[tuple(d[:4]) for d in decs] for decs in declared], grace_min)
+    sc = campaign.score(cases, declared, grace_min)
     by_class, delays = {}, {}
     for key in CLASSES:
         mine = [r for r in rows if (r.kind, r.magnitude) == key]
@@ -130,7 +133,7 @@ def markdown(summaries: list[Summary]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def confusion(rows: list[FaultRow]) -> dict:
+def confusion(rows: list[ChainFaultRow]) -> dict:
     """{(true class, declared class): count} over the detected faults."""
     out: dict = {}
     for r in rows:
@@ -139,7 +142,7 @@ def confusion(rows: list[FaultRow]) -> dict:
     return out
 
 
-def agreement(rows: list[FaultRow], medium_at: float, large_at: float) -> float:
+def agreement(rows: list[ChainFaultRow], medium_at: float, large_at: float) -> float:
     """Fraction of detected faults (with a deficit) whose true class is the class of their
     deficit at the declaration under the boundaries ``medium_at`` < ``large_at`` [N·m]
     (blocks.detection.severity_class, the blocks' rule)."""
@@ -157,7 +160,7 @@ GRID_NM = tuple(float(x) for x in np.geomspace(1e-4, 3e-2, 41))
 """Candidate severity boundaries, N·m (10 per decade)."""
 
 
-def calibrate(rows: list[FaultRow], grid=GRID_NM):
+def calibrate(rows: list[ChainFaultRow], grid=GRID_NM):
     """(medium_at, large_at, agreement) maximising :func:`agreement` over pairs of ``grid``
     [N·m] (ties: the first, smallest boundaries)."""
     best = (np.nan, np.nan, -1.0)
@@ -170,7 +173,7 @@ def calibrate(rows: list[FaultRow], grid=GRID_NM):
 
 
 def write_csv(items: list, path: str) -> None:
-    """Dataclass rows (FaultRow, declarations) as CSV, floats to 6 significant digits
+    """Dataclass rows (ChainFaultRow, declarations) as CSV, floats to 6 significant digits
     (deficits are ~1e-3 N·m: scoring.write_csv's 0.1 would erase them)."""
     import csv
     from dataclasses import asdict, fields

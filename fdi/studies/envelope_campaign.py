@@ -25,6 +25,7 @@ from acsflow.fdi.scenarios import envelope_campaign as ec
 from acsflow.fdi.scenarios.sweep import CACHE_DIR, simulate
 from acsflow.fdi.studies import campaign_diagram as cd
 from acsflow.fdi.studies.attitude import SPEC_DEG, error_deg, minutes_since_change
+from acsflow.fdi.vocabulary import Declaration, Scenario
 
 RUN_DIR = os.path.join(CACHE_DIR, "envelope_campaign")
 SUSTAINED_SAMPLES = 10
@@ -54,20 +55,23 @@ class FaultFate:
 
 @dataclass(frozen=True)
 class BatchResult:
-    """Per scenario: ``declared[chain]`` = [(axis, time_min, onset_min, class or None,
-    torque deficit at the declaration [N·m])], ``fates`` one FaultFate per fault."""
+    """Per scenario: ``declared[chain]`` = its Declarations (class or None, torque deficit
+    at the declaration [N·m]) by time, ``fates`` one FaultFate per fault."""
 
     declared: dict
     fates: list
 
     def to_json(self) -> str:
-        return json.dumps({"declared": self.declared,
+        return json.dumps({"declared": {k: [[asdict(d) for d in ds] for ds in v]
+                                        for k, v in self.declared.items()},
                            "fates": [[asdict(f) for f in fs] for fs in self.fates]})
 
     @staticmethod
     def from_json(text: str) -> BatchResult:
         d = json.loads(text)
-        return BatchResult(d["declared"], [[FaultFate(**f) for f in fs] for fs in d["fates"]])
+        declared = {k: [[Declaration(**x) for x in ds] for ds in v]
+                    for k, v in d["declared"].items()}
+        return BatchResult(declared, [[FaultFate(**f) for f in fs] for fs in d["fates"]])
 
 
 def acting(sw, b: int, axis: int, onset_min: float, removal_min: float) -> np.ndarray:
@@ -88,25 +92,26 @@ def acting(sw, b: int, axis: int, onset_min: float, removal_min: float) -> np.nd
     return on & (t >= onset_min) & (t < removal_min)
 
 
-def fates(sw, b: int, case: ec.Case) -> list[FaultFate]:
+def fates(sw, b: int, case: Scenario) -> list[FaultFate]:
     """Every fault of ``case`` (scenario ``b`` of the batch ``sw``)."""
     t = sw.time_min
     err = np.abs(error_deg(sw["acs.angle"][b], sw["acs.setpoint"][b]))
     out = []
     for f in case.faults:
         i = AXES.index(f.axis)
-        on = acting(sw, b, i, f.onset_min, f.removal_min)
+        on = acting(sw, b, i, f.onset_min, f.until_min())
         since = minutes_since_change(sw["acs.setpoint"][b, :, i][None], sw.sample_s)[0]
-        held = (t >= f.onset_min) & (t < f.removal_min) & (since >= 30.0)
+        held = (t >= f.onset_min) & (t < f.until_min()) & (since >= 30.0)
         out.append(FaultFate(float(t[np.argmax(on)]) if on.any() else float("nan"),
                              int(on.sum()), float(err[held, i].max()) if held.any() else 0.0))
     return out
 
 
-def declarations(out: dict, b: int, scale: float, time_min: np.ndarray) -> list[list]:
-    """Rising edges of a chain's flag in scenario ``b`` of its outputs ``out`` (B, T) on one
-    wheel: [time_min, onset_min, class (views.SEVERITY) or None, torque deficit at the
-    declaration, N·m (``scale``: N·m per residual unit)]."""
+def declarations(out: dict, b: int, scale: float, time_min: np.ndarray,
+                 axis: str) -> list[Declaration]:
+    """Rising edges of a chain's flag in scenario ``b`` of its outputs ``out`` (B, T) on the
+    wheel of ``axis``: the class (views.SEVERITY) or None, the torque deficit at the
+    declaration, N·m (``scale``: N·m per residual unit)."""
     from acsflow.blocks.detection import torque_deficit
     from acsflow.fdi.decision.views import SEVERITY
 
@@ -114,8 +119,8 @@ def declarations(out: dict, b: int, scale: float, time_min: np.ndarray) -> list[
     rows = []
     for k in np.flatnonzero(flag & ~np.concatenate([[False], flag[:-1]])):
         d = torque_deficit(out["filtered"][b, k], out["upper"][b, k], out["lower"][b, k], scale)
-        rows.append([float(time_min[k]), float(out["onset_min"][b, k]),
-                     SEVERITY.get(int(round(out["severity"][b, k]))), float(d)])
+        rows.append(Declaration(axis, float(time_min[k]), float(out["onset_min"][b, k]),
+                                SEVERITY.get(int(round(out["severity"][b, k]))), float(d)))
     return rows
 
 
@@ -145,16 +150,15 @@ def chain_outputs(sw, chain: cd.Chain, axis: str, temps: np.ndarray) -> dict:
     return replays.detector(name, axis, tele, temps, curves=curves, model=model)
 
 
-def chain_declarations(sw, chain: cd.Chain, temps: np.ndarray) -> list[list]:
-    """Declarations of ``chain`` per scenario of ``sw``: [axis, time_min, onset_min, class
-    or None, torque deficit at the declaration, N·m], in time order. ``temps`` (B, 3)."""
+def chain_declarations(sw, chain: cd.Chain, temps: np.ndarray) -> list[list[Declaration]]:
+    """Declarations of ``chain`` per scenario of ``sw``, in time order. ``temps`` (B, 3)."""
     scale = 5.51e-3 if chain.detector.endswith("baseline.yaml") else 1.0  # the block's
     out = [[] for _ in range(temps.shape[0])]
     for i, axis in enumerate(AXES):
         got = chain_outputs(sw, chain, axis, temps[:, i])
         for b in range(temps.shape[0]):
-            out[b] += [[axis, *d] for d in declarations(got, b, scale, sw.time_min)]
-    return [sorted(d, key=lambda d: d[1]) for d in out]
+            out[b] += declarations(got, b, scale, sw.time_min, axis)
+    return [sorted(d, key=lambda d: d.time_min) for d in out]
 
 
 DEEP_RECURSION = 200_000
@@ -192,10 +196,10 @@ def deep(fn, *args, **kwargs):
     return out["value"]
 
 
-def run_batch(cases: list[ec.Case], label: str, progress: bool = True,
+def run_batch(cases: list[Scenario], label: str, progress: bool = True,
               duration_min: float | None = None) -> BatchResult:
     """Simulate (or read from the cache) one batch and reduce it."""
-    over = ec.batch_overrides(cases)
+    over = ec.parameters_of(cases)
     duration = duration_min or cases[0].duration_min
     sw = deep(simulate, cd.DIAGRAM, over, 60.0 * duration,
               signals=cd.signals(), cache_dir=RUN_DIR, label=label, progress=progress)
@@ -226,7 +230,7 @@ def campaign(n: int, seed: int, batch: int = 10, progress: bool = True,
         part = cases[lo:lo + batch]
         tag = f"campaign_s{seed}_{lo}-{lo + len(part) - 1}_{env.duration_min:g}min"
         path = os.path.join(RUN_DIR, tag + ".json")
-        key = json.dumps([ec.overrides(c) for c in part], sort_keys=True) + cd.text() + \
+        key = json.dumps(ec.parameters_of(part), sort_keys=True) + cd.text() + \
             code_hash()
         res = None
         if os.path.isfile(path):
@@ -304,8 +308,8 @@ def report(n: int, seed: int, batch: int = 10, out: str = os.path.join("out", "f
     os.makedirs(out, exist_ok=True)
     base = os.path.join(out, f"envelope_campaign_s{seed}")
     ct.write_csv(rows, base + "_faults.csv")
-    decl = [Declared(c.name, s, *d) for c in cd.CHAINS
-            for s, ds in enumerate(res.declared[c.name]) for d in ds]
+    decl = [Declared(c.name, s, d.axis, d.time_min, d.onset_min, d.magnitude, d.deficit_nm)
+            for c in cd.CHAINS for s, ds in enumerate(res.declared[c.name]) for d in ds]
     ct.write_csv(decl, base + "_declarations.csv")
     if png:
         plot(summ, png)

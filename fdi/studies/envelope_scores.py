@@ -78,7 +78,7 @@ def telemetry(sw, rows=slice(None)) -> dict:
 def _axes(scenarios):
     """(axis, row mask) of every axis with runs among ``scenarios``."""
     for axis in plant.AXES:
-        rows = np.array([s.axis == axis for s in scenarios])
+        rows = np.array([s.axes[0].axis == axis for s in scenarios])
         if rows.any():
             yield axis, rows
 
@@ -91,7 +91,7 @@ def outputs(name: str, rule: str, scenarios, sw, known: bool = True) -> dict:
     on the residual with :func:`envelope_cusum`), by replay of each run's telemetry;
     ``known``: the physics detector's temperature telemetered."""
     base = name.removesuffix("@env")
-    temps = np.array([s.temperature_c for s in scenarios])
+    temps = np.array([s.axes[0].temperature_c for s in scenarios])
     out: dict = {}
     for axis, rows in _axes(scenarios):
         tele = telemetry(sw, rows)
@@ -123,7 +123,7 @@ def envelope_curves(name: str, axis: str) -> Thresholds:
     """Curves for a rival redesigned like the physics detector's 20-min rule (design runs,
     seed 1; its ``axis``'s runs; band at least ±RULE_HALF_WIDTH in torque)."""
     sc, sw = design.design_runs()
-    rows = np.array([s.axis == axis for s in sc])
+    rows = np.array([s.axes[0].axis == axis for s in sc])
     r = residuals(name, [sc[i] for i in np.flatnonzero(rows)], sw.select(rows))
     half = design.RULE_HALF_WIDTH / (plant.torque_per_volt() if name == "baseline" else 1.0)
     return design.rule_thresholds(r, sw["setpoint.angle"][rows], sw.sample_s, half)
@@ -134,7 +134,7 @@ def envelope_cusum(name: str, axis: str) -> tuple[Thresholds, float]:
     """A rival's CUSUM redesigned like the physics detector's: 1-min curves (band at least
     ±CUSUM_HALF_WIDTH in torque) and h = 2 x its largest statistic on the design runs."""
     sc, sw = design.design_runs()
-    rows = np.array([s.axis == axis for s in sc])
+    rows = np.array([s.axes[0].axis == axis for s in sc])
     r = residuals(name, [sc[i] for i in np.flatnonzero(rows)], sw.select(rows))
     sp = sw["setpoint.angle"][rows]
     half = design.CUSUM_HALF_WIDTH / (plant.torque_per_volt() if name == "baseline" else 1.0)
@@ -212,7 +212,7 @@ def closed_loop_gain(name, scenarios, sw, r, steady_min: float = 30.0,
 # ----- run sets -----
 def unseen(seed: int = 2, n: int = UNSEEN_N):
     env = envelope.load()
-    sc = envelope.sample(env, n, seed)
+    sc = envelope_runs.healthy(envelope.sample(env, n, seed))
     return sc, envelope_runs.simulate(sc, env.duration_min, label=f"envelope_s{seed}"), \
         np.full(n, np.inf)
 
@@ -227,8 +227,7 @@ def thesis_faults():
 def envelope_faults():
     env = envelope.load()
     sc = envelope_runs.envelope_fault_scenarios(env, 54, 3, 1000.0)
-    onset = np.array([min(r[0] for k in ("vbus_faults", "current_faults") for r in s.faults[k])
-                      for s in sc])
+    onset = np.array([envelope_runs.onset_of(s) for s in sc])
     return sc, envelope_runs.simulate(sc, 1000.0, label="envelope_faults_s3",
                                          signals=envelope_runs.FAULT_SIGNALS), onset
 
@@ -256,12 +255,14 @@ SUSTAINED_SAMPLES = 10
 
 
 def fault_class(s) -> str:
-    v = s.faults["vbus_faults"][0]
-    if v[0] < 1e9:
-        return f"8->{v[2]:g} V"
-    c = s.faults["current_faults"][0]
-    at = f" at {abs(s.omega0):g} rad/s" if not s.changes_min and s.omega0 != 25.0 else ""
-    return f"1->{c[2]:g} A{at}" if c[0] < 1e9 else "none"
+    """A one-axis scenario's fault as the tables name it ('8->3 V', '1->0.4 A at 30 rad/s')."""
+    if not s.faults:
+        return "none"
+    f, c = s.faults[0], s.axes[0]
+    if f.kind == "vbus":
+        return f"8->{f.value:g} V"
+    at = f" at {abs(c.omega0):g} rad/s" if not c.changes_min and c.omega0 != 25.0 else ""
+    return f"1->{f.value:g} A{at}"
 
 
 NAMES = ("physics", "atdnn", "atdnn_envelope", "linear", "baseline", "atdnn@env", "linear@env",

@@ -22,14 +22,13 @@ import os
 
 import numpy as np
 
-from acsflow.fdi import plant
 from acsflow.fdi.decision import views
 from acsflow.fdi.decision.thresholds import APPROACHES, Thresholds, blank, build, search_alphas
 from acsflow.fdi.observers.detectors import Detector
-from acsflow.fdi.scenarios import sweep
-from acsflow.fdi.scenarios.datasets import TEMPERATURE_KEY
+from acsflow.fdi.scenarios import parameters, sweep
 from acsflow.fdi.scenarios.sweep import simulate
 from acsflow.fdi.signals import Sweep
+from acsflow.fdi.vocabulary import Conditions, Fault, Scenario
 from acsflow.runtime.manifest import REPO
 
 DIAGRAM = os.path.join(REPO, "diagrams", "fdi", "axis.yaml")
@@ -52,41 +51,36 @@ NOISE_SETPOINTS = (3.0, 4.0, 5.0)
 
 def case(axis: str, setpoint_deg: float, omega0: float = 25.0, seed: int = 1,
          fault: tuple[str, float] | None = None, onset_min: float = ONSET_MIN,
-         ripple_scale: float = 1.0, temperature_c: float = 23.0) -> dict:
-    """Overrides of fdi/axis.yaml: ``axis``'s inertia and K_d, the trimmed start, one fault
-    (fault lists of different lengths batch as they are: FaultSchedule)."""
-    rows = {"vbus": [], "current": []}
-    if fault is not None:
-        kind, value = fault
-        rows[kind] = [[onset_min, 1e9, float(value)]]
-    out = {"setpoint_deg": float(setpoint_deg), "vbus_faults": rows["vbus"],
-           "current_faults": rows["current"], "inertia": plant.INERTIA[axis],
-           "kd": plant.kd(axis), "omega0": float(omega0),
-           TEMPERATURE_KEY: float(temperature_c), "seed": int(seed)}
-    if ripple_scale != 1.0:
-        out["axis/wheel.ripple_scale"] = float(ripple_scale)
-    return out
+         ripple_scale: float = 1.0, temperature_c: float = 23.0) -> Scenario:
+    """A one-axis scenario of fdi/axis.yaml: the setpoint step at t = 0, the trimmed start,
+    one permanent fault (kind, value) from ``onset_min`` (fault lists of different lengths
+    batch as they are: FaultSchedule)."""
+    faults = () if fault is None else (Fault(axis, fault[0], float(fault[1]), float(onset_min)),)
+    return Scenario((Conditions(axis, setpoint_deg=float(setpoint_deg), omega0=float(omega0),
+                                temperature_c=float(temperature_c)),),
+                    faults, int(seed), ripple_scale=float(ripple_scale))
 
 
 def fault_of(case: dict) -> tuple[str, float] | None:
-    """(kind, value) of a case built by :func:`case`, or None when it is fault-free."""
+    """(kind, value) of the first fault row in a run's parameters (a Sweep's case), or
+    None when it is fault-free."""
     for kind in ("vbus", "current"):
         if case[f"{kind}_faults"]:
             return kind, float(case[f"{kind}_faults"][0][2])
     return None
 
 
-def design_cases(axis: str) -> list[dict]:
+def design_cases(axis: str) -> list[Scenario]:
     return [case(axis, s, w, seed) for seed in DESIGN_SEEDS for w in SPEEDS for s in SETPOINTS]
 
 
-def check_cases(axis: str) -> list[dict]:
+def check_cases(axis: str) -> list[Scenario]:
     rng = np.random.default_rng(2026)
     return [case(axis, s, round(float(rng.uniform(20.0, 30.0)), 3), seed)
             for seed in CHECK_SEEDS for s in SETPOINTS]
 
 
-def fault_cases(axis: str, kind: str) -> list[dict]:
+def fault_cases(axis: str, kind: str) -> list[Scenario]:
     """Row-major: setpoint, then fault value (the thesis tables' layout)."""
     return [case(axis, s, 25.0, FAULT_SEED, (kind, v)) for s in SETPOINTS
             for v in FAULT_VALUES[kind]]
@@ -95,25 +89,27 @@ def fault_cases(axis: str, kind: str) -> list[dict]:
 KNIFE_SPEEDS = (20.0, 22.5, 25.0, 27.5, 30.0)  # rad/s: 1 -> 0.4 A binds above 25.0
 
 
-def knife_edge_cases(axis: str, value: float = 0.4) -> list[dict]:
+def knife_edge_cases(axis: str, value: float = 0.4) -> list[Scenario]:
     """Current 1 -> ``value`` A at t = 100 min over initial wheel speeds x setpoints: the
     limit binds only where the friction needs more current (reaction_wheel.md 1.7)."""
     return [case(axis, s, w, FAULT_SEED, ("current", value)) for w in KNIFE_SPEEDS
             for s in SETPOINTS]
 
 
-def noise_cases(axis: str) -> list[dict]:
+def noise_cases(axis: str) -> list[Scenario]:
     return [case(axis, s, 25.0, FAULT_SEED, ripple_scale=1.0 + pct / 100.0)
             for pct in NOISE_STEPS for s in NOISE_SETPOINTS]
 
 
-def run(cases: list[dict], label: str, detector: Detector, axis: str, curves,
+def run(cases: list[Scenario], label: str, detector: Detector, axis: str, curves,
         duration_s: float | None = None, cache_dir: str | None = None,
         progress: bool = True) -> Sweep:
     """The scenarios on diagrams/fdi/axis.yaml with ``detector`` in the loop, deciding with
-    the threshold-curve file(s) ``curves`` (cached)."""
+    the threshold-curve file(s) ``curves`` (cached); ``duration_s`` None: the diagram's."""
     slot = detector.overrides(axis, curves)
-    return simulate(DIAGRAM, [{**c, **slot} for c in cases], duration_s, signals=SIGNALS,
+    end_min = parameters.diagram_minutes(DIAGRAM) if duration_s is None else duration_s / 60.0
+    return simulate(DIAGRAM, [{**parameters.one_axis(c, end_min), **slot} for c in cases],
+                    duration_s, signals=SIGNALS,
                     cache_dir=cache_dir, label=f"{label}_{detector.name.replace('&', '+')}",
                     progress=progress)
 
@@ -124,7 +120,7 @@ def decided(sw: Sweep) -> views.AxisView:
 
 
 def design_thresholds(detector: Detector, axis: str, approach: str = "recall",
-                      search: bool = True, cases: list[dict] | None = None,
+                      search: bool = True, cases: list[Scenario] | None = None,
                       label: str | None = None, progress: bool = True):
     """Curves from the fault-free design runs (``cases``, default :func:`design_cases`):
     the thesis's approach (window, α), the std floored by the pooled steady spread

@@ -47,7 +47,7 @@ CUSUM_MARGIN = 2.0
 def design_runs(env=None):
     env = env or envelope.load()
     seed, n = DESIGN
-    scenarios = envelope.sample(env, n, seed)
+    scenarios = envelope_runs.healthy(envelope.sample(env, n, seed))
     return scenarios, envelope_runs.simulate(scenarios, env.duration_min,
                                               label=f"envelope_s{seed}")
 
@@ -58,7 +58,7 @@ def records(sw):
 
 
 def temperatures(scenarios) -> np.ndarray:
-    return np.array([s.temperature_c for s in scenarios])
+    return np.array([s.axes[0].temperature_c for s in scenarios])
 
 
 def physics_outputs(scenarios, sw, model_file: str, known: bool = True, log=()) -> dict:

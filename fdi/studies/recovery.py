@@ -30,8 +30,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from acsflow.fdi.scenarios import campaign, files
+from acsflow.fdi.scenarios import files, parameters
 from acsflow.fdi.scenarios.sweep import simulate
+from acsflow.fdi.vocabulary import CLASSES, Conditions, Fault, Scenario
 
 DIAGRAM = files.ARRAYS["pyramid4"]
 WHEELS = ("w1", "w2", "w3", "w4")
@@ -43,19 +44,18 @@ GRACE_MIN = 10.0
 SLEW_MASK_MIN = 5.0
 RECOVERED_DEG = 0.1
 HOLD_MIN = 5.0
-NEVER_ROW = {"vbus": [1e9, 1e9, 8.0], "current": [1e9, 1e9, 1.0]}
 SIGNALS = ("acs.pointing", "acs.setpoint", "acs.wheel_speed", "acs.weight", "acs.v_bus",
            "acs.i_max", "flag.y", "capability.y", "v_bus.y", "i_max.y", "identifiable.y",
            "kind.y")
 
 
 def _classes(full: bool) -> list[tuple[str, str, float]]:
-    """(class, kind, value) of every fault run: a quarter into each of campaign.CLASSES'
+    """(class, kind, value) of every fault run: a quarter into each of vocabulary.CLASSES'
     ranges (full: also the middle and three quarters in), skipping V_bus values in the
     wheel model's invalid band [1, 1.6) V (EMFTorqueLimiting), and the total loss."""
     out = []
     fractions = (0.25, 0.5, 0.75) if full else (0.25,)
-    for kind, classes in campaign.CLASSES.items():
+    for kind, classes in CLASSES.items():
         for name, (lo, hi) in classes.items():
             values = [round(lo + f * (hi - lo), 3) for f in fractions]
             out += [(f"{kind} {name}", kind, v) for v in values
@@ -85,20 +85,26 @@ class Run:
     def removal_min(self) -> float:
         return DURATION_MIN if self.kind == "loss" else REMOVAL_MIN
 
-    def overrides(self) -> dict:
+    def scenario(self) -> Scenario:
+        """The run as a scenario: roll and pitch held, yaw's profile, the fault (a loss
+        never removed) on ``wheel``."""
         yaw = PROFILES[self.profile]
-        over = {"acs.recovery": self.recovery, "acs.roll_setpoint_deg": self.roll,
-                "acs.pitch_setpoint_deg": self.pitch, "acs.yaw_setpoint_deg": yaw[0][1],
-                "acs.yaw_changes_min": [t for t, _ in yaw[1:]] or [1e9],
-                "acs.yaw_changes_deg": [d for _, d in yaw[1:]] or [yaw[0][1]]}
-        for w in WHEELS:
-            for kind in ("vbus", "current"):
-                row = list(NEVER_ROW[kind])
-                if w == self.wheel and (self.kind == kind or (kind == "vbus"
-                                                              and self.kind == "loss")):
-                    row = [ONSET_MIN, 1e9 if self.kind == "loss" else REMOVAL_MIN, self.value]
-                over[f"acs.{w}_{kind}_faults"] = [row]
-        return over
+        axes = (Conditions("roll", self.roll), Conditions("pitch", self.pitch),
+                Conditions("yaw", yaw[0][1], tuple(t for t, _ in yaw[1:]),
+                           tuple(d for _, d in yaw[1:])))
+        faults = () if self.wheel is None else (Fault(
+            self.wheel, self.kind, self.value, ONSET_MIN,
+            None if self.kind == "loss" else REMOVAL_MIN),)
+        return Scenario(axes, faults, duration_min=DURATION_MIN,
+                        wheels=tuple(Conditions(w) for w in WHEELS))
+
+
+def run_parameters(todo: list[Run]) -> list[dict]:
+    """Parameters of diagrams/arrays/pyramid4_fdi.yaml for the runs (one fault row per
+    wheel and kind, recovery on/off)."""
+    out = parameters.batch([r.scenario() for r in todo], parameters.acs, DURATION_MIN,
+                           rows=1, prefix="acs.")
+    return [{**p, "acs.recovery": r.recovery} for p, r in zip(out, todo, strict=True)]
 
 
 def runs(full: bool = False) -> list[Run]:
@@ -114,7 +120,7 @@ def runs(full: bool = False) -> list[Run]:
 def campaign_sweep(full: bool = False, progress: bool = True):
     """The campaign's runs and their batched, cached simulation."""
     todo = runs(full)
-    sw = simulate(DIAGRAM, [r.overrides() for r in todo], DURATION_MIN * 60.0,
+    sw = simulate(DIAGRAM, run_parameters(todo), DURATION_MIN * 60.0,
                   signals=SIGNALS, label="recovery_full" if full else "recovery",
                   progress=progress)
     return todo, sw
@@ -304,29 +310,12 @@ def recording(todo: list[Run], sw, path: str, picks: list[int], names=None) -> N
         sink.close(results)
 
 
-def _padded(cases: list[dict]) -> list[dict]:
-    """Fault-row lists of equal length across a batch (NEVER_ROW rows added)."""
-    out = [dict(c) for c in cases]
-    for key in {k for c in cases for k in c if k.endswith("_faults")}:
-        kind = "vbus" if key.endswith("_vbus_faults") else "current"
-        n = max(1, max(len(c.get(key, [])) for c in cases))
-        for c in out:
-            c[key] = list(c.get(key, [])) + [list(NEVER_ROW[kind])] * (n - len(c.get(key, [])))
-    for key in {k for c in cases for k in c if k.endswith("_changes_min")}:
-        n = max(1, max(len(c[key]) for c in cases))
-        for c in out:
-            deg = key.replace("_changes_min", "_changes_deg")
-            last = c[deg][-1] if c[deg] else c[key.replace("_changes_min", "_setpoint_deg")]
-            c[deg] = list(c[deg]) + [last] * (n - len(c[key]))
-            c[key] = list(c[key]) + [1e9 + k for k in range(n - len(c[key]))]
-    return out
-
-
 def scenario_file_sweep(sf, progress: bool = True):
     """An array scenario file (fdi/scenarios/files.py, ``array:``) simulated as one batch."""
     label = "array_" + os.path.splitext(os.path.basename(sf.path))[0]
-    return simulate(sf.array, _padded([s.overrides for s in sf.scenarios]),
-                    60.0 * sf.duration_min, signals=SIGNALS, label=label, progress=progress)
+    cases = parameters.batch(sf.scenarios, parameters.acs, sf.duration_min, prefix="acs.")
+    return simulate(sf.array, cases, 60.0 * sf.duration_min, signals=SIGNALS, label=label,
+                    progress=progress)
 
 
 def scenario_report(sf, sw) -> str:
@@ -337,27 +326,28 @@ def scenario_report(sf, sw) -> str:
     for b, sc in enumerate(sf.scenarios):
         lines += [f"## {sc.name}", ""]
         for f in sc.faults:
-            lines.append(f"- fault {f['axis']}: {f['kind']} {f['value']:g} from "
-                         f"{f['onset_min']:g} to {f['removal_min']:g} min")
+            until = "on, never removed" if f.removal_min is None else f"to {f.removal_min:g}"
+            lines.append(f"- fault {f.axis}: {f.kind} {f.value:g} from {f.onset_min:g} "
+                         f"{until} min")
         first = None
         for i, w in enumerate(sf.wheels):
             for k in rising(sw["flag.y"][b][:, i]):
                 t = float(t_min[k])
-                hit = [f for f in sc.faults if f["axis"] == w
-                       and f["onset_min"] <= t <= f["removal_min"] + GRACE_MIN]
+                hit = [f for f in sc.faults if f.axis == w and f.covers(t, GRACE_MIN)]
                 lines.append(f"- declared {w} at {t:.1f} min: "
                              f"{'its fault' if hit else 'NO FAULT on this wheel'}")
                 first = t if first is None else min(first, t)
         for f in sc.faults:
-            i = sf.wheels.index(f["axis"])
-            end = min(int(np.searchsorted(t_min, f["removal_min"])) - 1, t_min.size - 1)
+            i = sf.wheels.index(f.axis)
+            end = min(int(np.searchsorted(t_min, f.until_min(sf.duration_min))) - 1,
+                      t_min.size - 1)
             if sw["identifiable.y"][b][end, i] > 0.5:
-                lines.append(f"- identified {f['axis']} at {t_min[end]:.1f} min: V_bus "
+                lines.append(f"- identified {f.axis} at {t_min[end]:.1f} min: V_bus "
                              f"{sw['v_bus.y'][b][end, i]:.2f} V, i_max "
                              f"{sw['i_max.y'][b][end, i]:.3f} A, kind "
                              f"{int(sw['kind.y'][b][end, i])} (1 V_bus, 2 current, 0 open)")
             else:
-                lines.append(f"- {f['axis']}: not identifiable at {t_min[end]:.1f} min")
+                lines.append(f"- {f.axis}: not identifiable at {t_min[end]:.1f} min")
         point = np.degrees(np.max(np.abs(sw["acs.pointing"][b]), axis=-1))
         if first is not None:
             lines.append(f"- max pointing error after {first:.1f} min: "

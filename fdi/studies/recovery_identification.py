@@ -20,8 +20,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from acsflow.fdi.scenarios import envelope
-from acsflow.fdi.scenarios.envelope import batch_overrides
+from acsflow.fdi.scenarios import envelope, parameters
 from acsflow.fdi.scenarios.sweep import simulate
 from acsflow.fdi.studies import envelope_runs
 from acsflow.runtime.manifest import REPO
@@ -40,28 +39,23 @@ def scenarios(n_envelope: int = 27, seed: int = 5):
     env = replace(envelope.load(), duration_min=DURATION_MIN)
     rng = np.random.default_rng(seed)
     out = [("thesis", s, ONSET_MIN) for s in thesis]
-    for i, s in enumerate(envelope.sample(env, n_envelope, seed)):
-        keep = [j for j, t in enumerate(s.changes_min) if t < DURATION_MIN]
-        s = replace(s, changes_min=tuple(s.changes_min[j] for j in keep),
-                    changes_deg=tuple(s.changes_deg[j] for j in keep))
+    for i, c in enumerate(envelope.sample(env, n_envelope, seed)):
         kind, value = envelope_runs.THESIS_FAULTS[i % len(envelope_runs.THESIS_FAULTS)]
         onset = float(rng.uniform(10.0, 30.0))
-        out.append(("envelope", envelope_runs.with_fault(s, kind, value, onset), onset))
+        out.append(("envelope", envelope_runs.with_fault(envelope_runs.within(c, DURATION_MIN),
+                                                         kind, value, onset), onset))
     return out
 
 
 def _fault(s) -> tuple[str, float]:
-    for kind in ("vbus", "current"):
-        row = s.faults[f"{kind}_faults"][0]
-        if row[0] < 1e8:
-            return kind, float(row[2])
-    raise ValueError("no fault")
+    (f,) = s.faults
+    return f.kind, f.value
 
 
 def run(progress: bool = True):
     cases = scenarios()
-    over = [{f"axis.{k}": v for k, v in o.items()} for o in batch_overrides(
-        [s for _, s, _ in cases])]
+    over = [{f"axis.{k}": v for k, v in o.items()} for o in parameters.batch(
+        [s for _, s, _ in cases], parameters.one_axis, DURATION_MIN)]
     for o in over:
         for key in ("temperature_c", "vbus_faults", "current_faults"):
             o[key] = o.pop(f"axis.{key}")

@@ -16,6 +16,7 @@ on roll and pitch (yaw healthy), case 3 on all three wheels.
 from __future__ import annotations
 
 import os
+from dataclasses import replace
 
 import numpy as np
 
@@ -23,10 +24,12 @@ from acsflow.fdi.decision import views
 from acsflow.fdi.decision.views import AxisView
 from acsflow.fdi.observers.detectors import Detector, three_axis_keys
 from acsflow.fdi.plant import AXES
+from acsflow.fdi.scenarios import parameters
 from acsflow.fdi.scenarios.files import ScenarioFile
 from acsflow.fdi.scenarios.sweep import simulate
 from acsflow.fdi.signals import Sweep
 from acsflow.fdi.studies import attitude, events, one_axis
+from acsflow.fdi.vocabulary import Conditions, Fault, Scenario
 from acsflow.runtime.manifest import REPO
 
 ACS_SIGNALS = ("acs.angle", "acs.setpoint", "acs.command_avg", "acs.torque_avg",
@@ -36,7 +39,6 @@ FDI_SIGNALS = ("fdi.residual", *views.signals("fdi."))
 """What the detectors of diagrams/fdi/acs.yaml log in a three-axis run."""
 CASES = {1: ("yaw",), 2: ("roll", "pitch"), 3: AXES}
 """Thesis case -> faulty wheels."""
-KINDS = {"vbus": 8.0, "current": 1.0}  # nominal values
 
 
 def slot(detector: Detector | None, progress: bool = True, curves: str | None = None) -> dict:
@@ -67,14 +69,12 @@ SCENARIO_DIAGRAM = os.path.join(REPO, "diagrams", "fdi", "three_axis.yaml")
 """The diagram a scenario file (fdi/scenarios/files.py) runs on."""
 
 
-def isolation_faults() -> list[dict]:
+def isolation_faults() -> list[Fault]:
     """The faults diagrams/isolation.yaml applies (its ``AXIS_KIND_faults`` parameters)."""
     from acsflow.runtime.yamlfile import load_yaml
 
-    params = load_yaml(ISOLATION)["parameters"]
-    return [{"axis": axis, "kind": kind, "value": float(row[2]), "onset_min": float(row[0]),
-             "removal_min": float(row[1])}
-            for axis in AXES for kind in KINDS for row in params.get(f"{axis}_{kind}_faults", [])]
+    return parameters.faults_of(load_yaml(ISOLATION)["parameters"], AXES,
+                                parameters.diagram_minutes(ISOLATION))
 
 
 def isolation(detector: Detector, label: str = "isolation", progress: bool = True) -> Sweep:
@@ -90,19 +90,17 @@ def pattern_path(pattern: str) -> str:
     return os.path.join(REPO, "diagrams", "patterns", f"{pattern}.yaml")
 
 
-def pattern_faults(pattern: str) -> dict[str, list]:
-    """The pattern's yaw fault rows by kind, read from its diagram file's parameters."""
+def case_scenario(pattern: str, case: int) -> Scenario:
+    """Thesis case ``case`` of ``pattern``: the pattern's yaw faults (its diagram file's
+    parameters) on each wheel of CASES[case], the rest of the run the pattern's own."""
     from acsflow.runtime.yamlfile import load_yaml
 
-    params = load_yaml(pattern_path(pattern))["parameters"]
-    return {k: [list(map(float, row)) for row in params[f"yaw_{k}_faults"]] for k in KINDS}
-
-
-def case_overrides(pattern: str, case: int) -> dict:
-    """Fault rows of ``case`` on every axis (none on the healthy wheels)."""
-    faults = pattern_faults(pattern)
-    return {f"{axis}_{kind}_faults": faults[kind] if axis in CASES[case] else []
-            for axis in AXES for kind in KINDS}
+    path = pattern_path(pattern)
+    yaw = parameters.faults_of(load_yaml(path)["parameters"], ("yaw",),
+                               parameters.diagram_minutes(path))
+    faults = [replace(f, axis=axis) for axis in CASES[case] for f in yaw]
+    return Scenario(tuple(Conditions(a) for a in AXES),
+                    tuple(sorted(faults, key=lambda f: (f.onset_min, AXES.index(f.axis)))))
 
 
 def case_study(pattern: str, cases=(1, 2, 3), detector: Detector | None = None,
@@ -113,8 +111,10 @@ def case_study(pattern: str, cases=(1, 2, 3), detector: Detector | None = None,
     over = slot(detector, progress, curves)
     name = "" if detector is None else "_" + detector.name.replace("&", "+")
     name += "" if curves is None else "_curves"
-    return simulate(pattern_path(pattern), [{**case_overrides(pattern, c), **over}
-                                            for c in cases],
+    end_min = parameters.diagram_minutes(pattern_path(pattern))
+    return simulate(pattern_path(pattern),
+                    [{**parameters.acs(case_scenario(pattern, c), end_min), **over}
+                     for c in cases],
                     signals=ACS_SIGNALS + FDI_SIGNALS, label=f"case_{pattern}{name}",
                     progress=progress)
 
@@ -123,22 +123,19 @@ def scenario_study(sf: ScenarioFile, detector=None, progress: bool = True,
                    curves: str | None = None):
     """Every scenario of ``sf`` as one batch of diagrams/fdi/three_axis.yaml with its
     detectors in the loop (``detector``, ``curves``: :func:`slot`; None: the ATDNNs with
-    the committed curves); the Sweep's cases are the scenarios' overrides."""
+    the committed curves); the Sweep's cases are the scenarios' parameters."""
     over = slot(detector, progress, curves)
     label = "scenarios_" + os.path.splitext(os.path.basename(sf.path))[0]
     label += "" if curves is None else "_curves"
-    return simulate(SCENARIO_DIAGRAM, [{**s.overrides, **over} for s in sf.scenarios],
+    return simulate(SCENARIO_DIAGRAM, [{**parameters.acs(s, sf.duration_min, "acs."), **over}
+                                       for s in sf.scenarios],
                     60.0 * sf.duration_min, signals=ACS_SIGNALS
                     + FDI_SIGNALS, label=label, progress=progress)
 
 
-def truth(pattern: str, case: int) -> list[dict]:
-    """Every fault of the case: axis, kind, value, onset, removal (min), by onset."""
-    out = [{"axis": axis, "kind": kind, "value": row[2], "onset_min": row[0],
-            "removal_min": row[1]}
-           for axis in CASES[case] for kind, rows in pattern_faults(pattern).items()
-           for row in rows]
-    return sorted(out, key=lambda f: (f["onset_min"], AXES.index(f["axis"])))
+def truth(pattern: str, case: int) -> list[Fault]:
+    """Every fault of the case, by onset."""
+    return list(case_scenario(pattern, case).faults)
 
 
 def drifts(sw: Sweep, b: int, limit_deg: float = 90.0, prefix: str = "acs.") -> list[tuple]:
@@ -155,16 +152,17 @@ def lost_min(sw: Sweep, b: int) -> float | None:
     return min((s for _, s, e in drifts(sw, b) if e is None), default=None)
 
 
-def fault_rows(view: AxisView, b: int, faults: list[dict], end_min: float) -> list[dict]:
-    """Table 4.6 quantities of each fault on one axis (fdi/studies/events.py); the recovery window
-    ends at the next fault's onset on that axis or the record end."""
+def fault_rows(view: AxisView, b: int, faults: list[Fault], end_min: float) -> list[dict]:
+    """Table 4.6 quantities of each fault on one axis (fdi/studies/events.py): the fault,
+    its occurrence and recovery; the recovery window ends at the next fault's onset on that
+    axis or the record end."""
     t = view.time_min
     out = []
-    onsets = sorted(f["onset_min"] for f in faults)
-    for f in sorted(faults, key=lambda f: f["onset_min"]):
-        nxt = [o for o in onsets if o > f["onset_min"]]
+    onsets = sorted(f.onset_min for f in faults)
+    for f in sorted(faults, key=lambda f: f.onset_min):
+        nxt = [o for o in onsets if o > f.onset_min]
         stop = min(nxt[0] if nxt else end_min, end_min)
         occ, rec = events.fault_events(t, view.filtered[b], view.upper[b], view.lower[b],
-                                       f["onset_min"], min(f["removal_min"], stop), stop)
-        out.append({**f, "occurrence": occ, "recovery": rec})
+                                       f.onset_min, min(f.until_min(), stop), stop)
+        out.append({"fault": f, "occurrence": occ, "recovery": rec})
     return out
