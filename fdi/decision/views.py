@@ -85,10 +85,12 @@ def signals(prefix: str = "detect.") -> tuple[str, ...]:
 
 
 def run_declarations(results) -> list[list[dict]]:
-    """Per scenario of a run with detectors (three-axis or one-axis), every declaration (axis, time,
-    excursion start, magnitude class) by time: what ``acsflow run --out`` keeps in its
-    metadata (``fdi_declarations``)."""
+    """Per scenario of a run with detectors (three-axis or one-axis), every declaration (axis,
+    time, excursion start, magnitude class) by time as a mapping: what ``acsflow run --out``
+    keeps in its metadata (``fdi_declarations``)."""
     from acsflow.fdi.decision.scoring import declarations
 
     decided = run_views(Sweep.of_results(results))
-    return [declarations(decided, b) for b in range(next(iter(decided.values())).flag.shape[0])]
+    keys = ("axis", "time_min", "onset_min", "magnitude")
+    return [[{k: getattr(d, k) for k in keys} for d in declarations(decided, b)]
+            for b in range(next(iter(decided.values())).flag.shape[0])]

@@ -101,6 +101,8 @@ def acs(sc: Scenario, end_min: float, prefix: str = "", changes: int | None = No
     axis its setpoint schedule, per wheel (``sc.wheels``, else the axes') its initial speed,
     fault rows and (top level) bearing temperature, the disturbance vectors and momentum
     dumping when the scenario sets them, the noise seed."""
+    if sorted(c.axis for c in sc.axes) != sorted(AXES):
+        raise ValueError(f"need one axis each of {AXES}, got {[c.axis for c in sc.axes]}")
     out: dict = {}
     _put(out, "seed", sc.seed)
     axes = sorted(sc.axes, key=lambda c: AXES.index(c.axis))

@@ -1,4 +1,4 @@
-"""The Monte Carlo campaign: draws, diagram overrides and scoring on hand-built cases."""
+"""The Monte Carlo campaign: draws, diagram parameters and scoring on hand-built cases."""
 
 import os
 
@@ -9,24 +9,29 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from acsflow.fdi.decision.views import AxisView
+from acsflow.fdi.plant import AXES
 from acsflow.fdi.scenarios.campaign import (
-    AXES,
-    Fault,
-    Scenario,
+    axis_scenario,
     draw_scenarios,
     events_from_decision,
-    magnitude_class,
-    overrides,
     score,
 )
+from acsflow.fdi.scenarios.parameters import acs, one_axis
+from acsflow.fdi.vocabulary import Conditions, Declaration, Fault, Scenario, magnitude_class
 
 DIAGRAMS = os.path.join(os.path.dirname(__file__), "..", "..", "diagrams")
-FLAT = {a: 5.0 for a in AXES}
-SPEED = {a: 25.0 for a in AXES}
 
 
 def scenario(*faults, duration_min=600.0):
-    return Scenario(7, FLAT, SPEED, tuple(faults), duration_min)
+    axes = tuple(Conditions(a, setpoint_deg=5.0, omega0=25.0) for a in AXES)
+    return Scenario(axes, tuple(faults), 7, duration_min)
+
+
+def overrides(s, axis=None):
+    """The campaign's parameters: acs.yaml, or one axis of fdi/axis.yaml."""
+    if axis is None:
+        return acs(s, s.duration_min)
+    return one_axis(axis_scenario(s, axis), s.duration_min)
 
 
 def diagram(name):
@@ -56,8 +61,8 @@ def test_draws_mix_healthy_single_double_and_overlapping():
 def test_draw_constraints(seed, duration, settle):
     for s in draw_scenarios(8, seed, duration_min=duration, settle_min=settle):
         assert s.duration_min == duration
-        assert all(20.0 <= w <= 30.0 for w in s.omega0.values())
-        assert all(2.5 <= d <= 7.5 for d in s.setpoint_deg.values())
+        assert all(20.0 <= c.omega0 <= 30.0 for c in s.axes)
+        assert all(2.5 <= c.setpoint_deg <= 7.5 for c in s.axes)
         for f in s.faults:
             assert settle <= f.onset_min < f.removal_min <= duration - 60.0
             assert 40.0 <= f.removal_min - f.onset_min <= 150.0
@@ -83,7 +88,7 @@ def test_magnitude_classes():
     assert [magnitude_class("current", v) for v in (0.6, 0.4, 0.3, 0.1)] == \
         ["small", "small", "medium", "large"]
     with pytest.raises(ValueError):
-        Fault("yaw", "vbus", 6.0, 100.0, 200.0)
+        _ = Fault("yaw", "vbus", 6.0, 100.0, 200.0).magnitude
     with pytest.raises(ValueError):
         Fault("yaw", "current", 0.3, 200.0, 100.0)
 
@@ -121,7 +126,7 @@ def test_acs_overrides_load_as_one_batch():
                         [overrides(s) for s in scs], 60.0)
     assert flat.simulation.seeds == tuple(s.seed for s in scs)
     rotor = [p["omega0"] for p in flat.nodes["wheel_yaw/rotor"].params]
-    assert rotor == [s.omega0["yaw"] for s in scs]
+    assert rotor == [s.axis("yaw").omega0 for s in scs]
 
 
 def test_score_hand_built():
@@ -135,6 +140,7 @@ def test_score_hand_built():
                 [("roll", 350.0, 330.0, "small"), ("yaw", 320.0, 300.0),  # wrong axis
                  ("pitch", 500.0, 490.0)],  # removal 400 + grace 60 < 500: false alarm
                 [("yaw", 10.0, 5.0)]]       # fault-free scenario: false alarm
+    declared = [[Declaration(*d) for d in ds] for ds in declared]
     sc = score(scs, declared, grace_min=60.0)
     assert sc.n_faults == 4 and sc.detection_rate == 0.75
     assert sc.by_class[("vbus", "medium")][:2] == (1, 0.0)

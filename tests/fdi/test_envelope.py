@@ -4,8 +4,9 @@
 import numpy as np
 import pytest
 
-from acsflow.fdi.scenarios import envelope
+from acsflow.fdi.scenarios import envelope, parameters
 from acsflow.fdi.studies import envelope_runs
+from acsflow.fdi.vocabulary import Scenario
 from acsflow.runtime.errors import DiagramError
 
 ENV = envelope.load()
@@ -99,26 +100,30 @@ def test_sampler_is_seeded_and_stays_inside():
     assert {s.axis for s in a} == set(ENV.axes)
 
 
-def test_batch_overrides_pad_schedules_beyond_the_run():
-    sc = envelope.sample(ENV, 4, seed=1)
-    cases = envelope_runs.batch_overrides(sc)
+def test_batch_pads_schedules_beyond_the_run():
+    sc = envelope_runs.healthy(envelope.sample(ENV, 4, seed=1))
+    cases = parameters.batch(sc, parameters.one_axis, ENV.duration_min)
     n = {len(c["changes_min"]) for c in cases}
     assert len(n) == 1
     for s, c in zip(sc, cases, strict=True):
-        k = len(s.changes_min)
-        assert c["changes_min"][:k] == list(s.changes_min)
-        assert all(t >= 1e9 for t in c["changes_min"][k:])
-        assert c["disturbance_sigma"] == pytest.approx(s.sigma_factor * envelope.NOMINAL_SIGMA)
+        k = len(s.axes[0].changes_min)
+        assert c["changes_min"][:k] == list(s.axes[0].changes_min)
+        assert c["changes_min"][k:] == [ENV.duration_min + 1.0 + i for i in range(len(
+            c["changes_min"]) - k)]  # vocabulary.never_min: after the run, increasing
+        assert c["changes_deg"][k:] == [(s.axes[0].changes_deg or (s.axes[0].setpoint_deg,))[-1]
+                                       ] * (len(c["changes_min"]) - k)
+        assert c["disturbance_sigma"] == pytest.approx(s.axes[0].sigma_factor
+                                                       * envelope.NOMINAL_SIGMA)
 
 
-def test_acs_hook_merges_three_axes():
-    sc = envelope.sample(ENV, 3, seed=2)
-    o = envelope.acs_overrides(sc)
-    assert o["disturbance_bias"] == [s.bias for s in sorted(sc, key=lambda s: ("roll", "pitch",
-                                                                             "yaw").index(s.axis))]
-    assert o["yaw_omega0"] == next(s.omega0 for s in sc if s.axis == "yaw")
-    with pytest.raises(ValueError, match="one scenario per axis"):
-        envelope.acs_overrides(sc[:2])
+def test_three_axis_parameters_merge_three_axes():
+    sc = Scenario(tuple(envelope.sample(ENV, 3, seed=2)))
+    o = parameters.acs(sc, ENV.duration_min)
+    assert o["disturbance_bias"] == [c.bias for c in sorted(sc.axes, key=lambda c: (
+        "roll", "pitch", "yaw").index(c.axis))]
+    assert o["yaw_omega0"] == sc.axis("yaw").omega0
+    with pytest.raises(ValueError, match="one axis each"):
+        parameters.acs(Scenario(sc.axes[:2]), ENV.duration_min)
 
 
 def test_envelope_diagram_refuses_a_huge_speed_in_one_line_per_problem():

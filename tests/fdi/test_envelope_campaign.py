@@ -9,12 +9,12 @@ import numpy as np
 import pytest
 
 from acsflow.fdi.plant import AXES
-from acsflow.fdi.scenarios import envelope
+from acsflow.fdi.scenarios import envelope, parameters
 from acsflow.fdi.scenarios import envelope_campaign as ec
-from acsflow.fdi.scenarios.campaign import Fault
 from acsflow.fdi.studies import campaign_diagram as cd
 from acsflow.fdi.studies import campaign_table as ct
 from acsflow.fdi.studies.envelope_campaign import FaultFate
+from acsflow.fdi.vocabulary import Declaration, Fault, Scenario
 
 
 def test_committed_diagram_is_the_generated_one():
@@ -27,7 +27,7 @@ def test_the_plant_diagram_resolves_and_logs_what_every_chain_reads():
     from acsflow.runtime.graph import resolve
     from acsflow.runtime.loader import load_diagram
 
-    cases = ec.batch_overrides(ec.draw(envelope.load(), 2, 5))
+    cases = ec.parameters_of(ec.draw(envelope.load(), 2, 5))
     plan = resolve(load_diagram(cd.DIAGRAM, REGISTRY, cases, 60.0))
     assert plan.batch == 2
     logged = {s.key for s in plan.logged}
@@ -60,25 +60,30 @@ def test_draw_is_reproducible_and_faults_on_a_wheel_do_not_overlap():
     assert across  # faults on different wheels overlap
 
 
-def test_overrides_pad_schedules_and_fault_rows():
-    cases = ec.draw(envelope.load(), 3, 8)
-    over = ec.batch_overrides(cases)
+def test_parameters_pad_schedules_and_fault_rows():
+    env = envelope.load()
+    cases = ec.draw(env, 3, 8)
+    over = ec.parameters_of(cases)
     for key in ("acs.roll_changes_min", "acs.yaw_changes_deg", "acs.pitch_vbus_faults"):
         assert len({len(o[key]) for o in over}) == 1
     o, case = over[0], cases[0]
     assert o["seed"] == case.seed and "roll_temperature_c" in o
     rows = [r for a in AXES for k in ("vbus", "current") for r in o[f"acs.{a}_{k}_faults"]
-            if r[0] < 1e9]
+            if r[0] < env.duration_min]
     assert len(rows) == len(case.faults)
+    never = [r for a in AXES for k in ("vbus", "current") for r in o[f"acs.{a}_{k}_faults"]
+             if r[0] >= env.duration_min]  # padding rows: after the run, nominal values
+    assert len(never) == 3 * 2 * ec.MAX_FAULTS - len(case.faults)
+    assert {(r[0], r[1]) for r in never} == {(env.duration_min + 1.0,) * 2}
     assert o["acs.disturbance_bias"] == [s.bias for s in case.axes]
     busy = next(c for c in cases if any(s.changes_min for s in c.axes))
     with pytest.raises(ValueError, match="setpoint changes, more than 0"):
-        ec.overrides(busy, changes=0)
+        parameters.acs(busy, env.duration_min, "acs.", changes=0)
 
 
 # ----- scoring on hand-built cases -----
 def _case(*faults, duration_min=1000.0):
-    return ec.Case(1, (), tuple(faults), duration_min)
+    return Scenario((), tuple(faults), 1, duration_min)
 
 
 def _fate(acts_min=math.nan, samples=0, err=0.0):
@@ -91,8 +96,10 @@ def test_fault_rows_and_summary_hand_built():
     f3 = Fault("yaw", "vbus", 3.0, 400.0, 500.0)       # medium, acts at 420, declared 450
     cases = [_case(f1, f2), _case(f3)]
     fates = [[_fate(101.0, 50, 5.0), _fate()], [_fate(420.0, 30, 0.2)]]
-    declared = [[["roll", 103.0, 100.5, "large", 2e-2], ["yaw", 150.0, 140.0, "small", 1e-3]],
-                [["yaw", 450.0, 421.0, "large", 9e-3], ["roll", 460.0, 440.0, "small", 2e-3]]]
+    declared = [[Declaration("roll", 103.0, 100.5, "large", 2e-2),
+                 Declaration("yaw", 150.0, 140.0, "small", 1e-3)],
+                [Declaration("yaw", 450.0, 421.0, "large", 9e-3),
+                 Declaration("roll", 460.0, 440.0, "small", 2e-3)]]
     rows = ct.fault_rows("x", cases, declared, fates)
     assert [(r.axis, r.declared_min, r.acting_delay_min) for r in rows][0] == \
         ("roll", 103.0, pytest.approx(2.0))
@@ -120,7 +127,7 @@ def test_fault_rows_and_summary_hand_built():
 
 def test_csv_of_rows(tmp_path):
     rows = ct.fault_rows("x", [_case(Fault("roll", "vbus", 1.0, 100.0, 200.0))],
-                         [[["roll", 110.0, 101.0, "large", 1e-2]]], [[_fate(101.0, 20)]])
+                         [[Declaration("roll", 110.0, 101.0, "large", 1e-2)]], [[_fate(101.0, 20)]])
     ct.write_csv(rows, str(tmp_path / "f.csv"))
     head, line = (tmp_path / "f.csv").read_text().splitlines()
     assert head.startswith("chain,scenario,axis,kind,value,magnitude,onset_min")
@@ -151,7 +158,7 @@ def test_severity_calibration_finds_the_separating_boundaries():
     faults = [Fault("roll", "vbus", v, 100.0, 200.0) for v in (4.5, 3.0, 1.0)]
     deficits = [5e-4, 3e-3, 2e-2]  # small, medium, large
     cases = [_case(f) for f in faults]
-    declared = [[["roll", 120.0, 100.0, "small", d]] for d in deficits]
+    declared = [[Declaration("roll", 120.0, 100.0, "small", d)] for d in deficits]
     rows = ct.fault_rows("x", cases, declared, [[_fate(100.0, 20)]] * 3)
     assert ct.agreement(rows, 1e-3, 8e-3) == 1.0
     assert ct.agreement(rows, 1e-4, 2e-4) == pytest.approx(1 / 3)  # all large

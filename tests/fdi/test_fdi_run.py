@@ -9,6 +9,7 @@ import pytest
 from acsflow.cli import main
 from acsflow.fdi.decision import scoring, views
 from acsflow.fdi.plant import AXES
+from acsflow.fdi.scenarios import parameters
 from acsflow.fdi.scenarios.sweep import simulate
 from acsflow.fdi.studies import three_axis
 from acsflow.runtime.results import Results
@@ -33,10 +34,12 @@ def test_out_keeps_the_declarations_of_the_case_path(run):
     (yaw,) = declared[0]  # one scenario, one declaration: yaw, F1-1
     assert yaw["axis"] == "yaw" and 100.0 < yaw["onset_min"] < yaw["time_min"] < 125.0
     assert yaw["time_min"] - yaw["onset_min"] == pytest.approx(20.0)  # the persistence
-    sw = simulate(three_axis.pattern_path("F1"), [three_axis.case_overrides("F1", 1)],
+    case = parameters.acs(three_axis.case_scenario("F1", 1), DURATION_S / 60.0)
+    sw = simulate(three_axis.pattern_path("F1"), [case],
                   DURATION_S, signals=three_axis.ACS_SIGNALS + three_axis.FDI_SIGNALS,
                   cache_dir=os.path.join(folder, "cache"), label="case", progress=False)
-    assert scoring.declarations(views.views(sw), 0) == declared[0]
+    assert [{k: getattr(d, k) for k in yaw} for d in scoring.declarations(views.views(sw), 0)] \
+        == declared[0]
 
 
 def test_recording_has_each_wheel_with_its_blueprint(run):

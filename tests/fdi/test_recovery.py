@@ -9,7 +9,9 @@ import pytest
 
 from acsflow.fdi.registry import REGISTRY
 from acsflow.fdi.scenarios import files as scenario_files
+from acsflow.fdi.scenarios import parameters
 from acsflow.fdi.studies import recovery
+from acsflow.fdi.vocabulary import Fault
 from acsflow.runtime.errors import DiagramError
 from acsflow.runtime.loader import load_diagram
 from acsflow.runtime.manifest import REPO
@@ -24,19 +26,18 @@ def write(tmp_path, text):
 
 
 def test_pyramid_example_names_the_array_and_its_wheels():
-    """The committed example runs on pyramid4_fdi.yaml, wheels w1..w4; the loss becomes a
-    V_bus 0 row to the end and its truth lasts to the end of the run; the overrides load
+    """The committed example runs on pyramid4_fdi.yaml, wheels w1..w4; the loss is a V_bus 0
+    fault never removed, written as a row removed after the run's end; the parameters load
     into the array diagram (every key is one of its parameters)."""
     sf = scenario_files.load(EXAMPLE)
     assert sf.array == scenario_files.ARRAYS["pyramid4"]
     assert sf.wheels == ("w1", "w2", "w3", "w4")
     lost = sf.scenarios[0]
-    assert lost.overrides["acs.w2_vbus_faults"] == [[30.0, 1e9, 0.0]]
-    assert lost.overrides["acs.yaw_changes_min"] == [40.0]
-    assert lost.faults == ({"axis": "w2", "kind": "loss", "value": 0.0, "onset_min": 30.0,
-                            "removal_min": 120.0},)
-    assert sf.scenarios[1].overrides["w4_temperature_c"] == 35.0
-    cases = recovery._padded([s.overrides for s in sf.scenarios])
+    assert lost.faults == (Fault("w2", "loss", 0.0, 30.0),)
+    cases = parameters.batch(sf.scenarios, parameters.acs, sf.duration_min, prefix="acs.")
+    assert cases[0]["acs.w2_vbus_faults"] == [[30.0, sf.duration_min + 1.0, 0.0]]
+    assert cases[0]["acs.yaw_changes_min"] == [40.0]
+    assert cases[1]["w4_temperature_c"] == 35.0
     diagram = load_diagram(sf.array, REGISTRY, cases, 60.0)
     assert diagram.batch == 2
 

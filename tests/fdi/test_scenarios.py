@@ -10,7 +10,9 @@ import pytest
 from acsflow.blocks.environment import FaultSchedule, SetpointSchedule
 from acsflow.fdi.registry import REGISTRY
 from acsflow.fdi.scenarios import files as scenario_files
+from acsflow.fdi.scenarios import parameters
 from acsflow.fdi.studies.three_axis import SCENARIO_DIAGRAM
+from acsflow.fdi.vocabulary import Fault
 from acsflow.runtime.errors import DiagramError
 from acsflow.runtime.harness import BlockHarness
 from acsflow.runtime.loader import load_diagram
@@ -25,27 +27,29 @@ def write(tmp_path, text):
     return str(path)
 
 
-def test_example_becomes_overrides_and_truth():
+def test_example_becomes_parameters_and_truth():
     sf = scenario_files.load(EXAMPLE)
     assert [s.name for s in sf.scenarios] == ["roll_two_bus_drops", "pitch_current_yaw_bus",
                                               "healthy"]
     first = sf.scenarios[0]
-    assert first.overrides["acs.roll_vbus_faults"] == [[100.0, 180.0, 3.0], [400.0, 480.0, 2.0]]
-    assert first.overrides["acs.pitch_vbus_faults"] == []
-    assert first.overrides["acs.roll_changes_min"] == [300.0]
-    assert first.overrides["acs.pitch_changes_min"] == []
-    assert first.overrides["acs.roll_omega0"] == 22.0
-    assert first.overrides["roll_temperature_c"] == 30.0
-    assert first.overrides["acs.pitch_omega0"] == 25.0  # not given: Table 2.3's 25 rad/s
-    assert [(f["axis"], f["onset_min"]) for f in first.faults] == [("roll", 100.0),
-                                                                   ("roll", 400.0)]
+    p = parameters.acs(first, sf.duration_min, "acs.")
+    assert p["acs.roll_vbus_faults"] == [[100.0, 180.0, 3.0], [400.0, 480.0, 2.0]]
+    assert p["acs.pitch_vbus_faults"] == []
+    assert p["acs.roll_changes_min"] == [300.0]
+    assert p["acs.pitch_changes_min"] == []
+    assert p["acs.roll_omega0"] == 22.0
+    assert p["roll_temperature_c"] == 30.0
+    assert p["acs.pitch_omega0"] == 25.0  # not given: Table 2.3's 25 rad/s
+    assert p["seed"] == 1
+    assert first.faults == (Fault("roll", "vbus", 3.0, 100.0, 180.0),
+                            Fault("roll", "vbus", 2.0, 400.0, 480.0))
     assert sf.scenarios[2].faults == ()
 
 
 def test_one_batch_takes_fault_and_setpoint_lists_of_any_length():
     sf = scenario_files.load(EXAMPLE)
-    flat = load_diagram(SCENARIO_DIAGRAM, REGISTRY, [s.overrides for s in sf.scenarios],
-                        duration=60.0)
+    flat = load_diagram(SCENARIO_DIAGRAM, REGISTRY, [parameters.acs(s, sf.duration_min, "acs.")
+                                                     for s in sf.scenarios], duration=60.0)
     assert flat.simulation.seeds == (1, 2, 3)
     node = flat.nodes["acs/faults_roll"]
     assert [len(p["vbus_faults"]) for p in node.params] == [2, 0, 0]
