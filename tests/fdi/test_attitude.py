@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from acsflow.fdi.studies.attitude import LOST_DEG, error_deg, stretches, summarise
+from acsflow.fdi.vocabulary import Fault
 
 
 def test_error_wraps_to_the_shortest_angle():
@@ -41,12 +42,8 @@ def _record(dt=0.1):
 
 def test_summary_of_a_lost_and_recovered_axis():
     t, angle, sp = _record()
-    faults = [{"axis": "yaw", "kind": "current", "value": 0.3, "onset_min": 100.0,
-               "removal_min": 150.0},
-              {"axis": "yaw", "kind": "vbus", "value": 5.0, "onset_min": 250.0,
-               "removal_min": 280.0},
-              {"axis": "yaw", "kind": "vbus", "value": 6.0, "onset_min": 120.0,
-               "removal_min": 140.0}]  # inside the first: its 32 deg are the first fault's
+    faults = [Fault("yaw", "current", 0.3, 100.0, 150.0), Fault("yaw", "vbus", 5.0, 250.0, 280.0),
+              Fault("yaw", "vbus", 6.0, 120.0, 140.0)]  # inside the first: its 32 deg are its
     s = summarise(t, angle, sp, faults)
     assert s.max_error_deg["yaw"] == pytest.approx(40.0, abs=0.1)
     assert s.max_error_deg["roll"] == pytest.approx(2.0) and s.max_error_deg["pitch"] == 0.0
@@ -68,8 +65,7 @@ def test_summary_of_a_lost_and_recovered_axis():
 def test_unrecovered_fault_says_so():
     t, angle, sp = _record()
     angle[t >= 150, 2] = sp[t >= 150, 2] + np.radians(30.0)  # never comes back
-    s = summarise(t, angle, sp, [{"axis": "yaw", "kind": "current", "value": 0.3,
-                                  "onset_min": 100.0, "removal_min": 150.0}])
+    s = summarise(t, angle, sp, [Fault("yaw", "current", 0.3, 100.0, 150.0)])
     assert s.faults[0].recovery_min is None and not s.faults[0].compensable
     assert s.lost["yaw"][0][1] is None
     assert any("not recovered" in line for line in s.lines(("yaw",)))

@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from acsflow.fdi.reports import tables
+from acsflow.fdi.scenarios import parameters
 from acsflow.fdi.signals import Sweep
 from acsflow.fdi.studies import one_axis
 
@@ -20,7 +21,8 @@ def _sweep(shift_from_min, kind="vbus", ripple=1.0):
     outside = (np.abs(filtered) > 0.1) * 1.0
     flag = outside * (t / 60.0 >= shift_from_min + 20.0 - 1e-9)  # 20 min outside
     start = np.where(outside > 0, shift_from_min, -1.0)
-    cases = [one_axis.case("yaw", 5.0, fault=(kind, v), ripple_scale=ripple) for v in (5.0, 3.0)]
+    cases = [parameters.one_axis(one_axis.case("yaw", 5.0, fault=(kind, v), ripple_scale=ripple),
+                                 T / 10.0) for v in (5.0, 3.0)]  # what the Sweep keeps
     sig = {"detect.filtered": filtered, "detect.upper": np.full((2, T), 0.1),
            "detect.lower": np.full((2, T), -0.1), "detect.outside": outside,
            "detect.flag": flag, "detect.onset_min": start,
@@ -76,7 +78,11 @@ def test_scenario_builders_cover_the_thesis_grid():
     assert one_axis.SETPOINTS == tuple(np.arange(2.5, 7.51, 0.5))
     assert len(one_axis.fault_cases("yaw", "current")) == 11 * 7
     checks = one_axis.check_cases("roll")
-    assert len(checks) == 11 * 10 and len({c["seed"] for c in checks}) == 10
-    speeds = np.array([c["omega0"] for c in checks])
+    assert len(checks) == 11 * 10 and len({c.seed for c in checks}) == 10
+    speeds = np.array([c.axes[0].omega0 for c in checks])
     assert speeds.min() >= 20.0 and speeds.max() <= 30.0 and speeds.std() > 2.0
-    assert all(c["inertia"] == 17.0 for c in checks)
+    assert all(parameters.one_axis(c, 200.0)["inertia"] == 17.0 for c in checks)
+    (f,) = one_axis.fault_cases("yaw", "vbus")[1].faults  # permanent: removed after the run
+    assert f.removal_min is None
+    assert parameters.one_axis(one_axis.fault_cases("yaw", "vbus")[1], 200.0)[
+        "vbus_faults"] == [[100.0, 201.0, f.value]]
