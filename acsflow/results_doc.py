@@ -40,9 +40,10 @@ def false_alarm_section(det, ths) -> list[str]:
     lines = ["## Zero false alarms: fault-free runs never seen by the thresholds", "",
              f"Thresholds per axis from {len(one_axis.design_cases('yaw'))} fault-free runs "
              "(setpoints 2.5-7.5 deg in 0.5 deg steps x initial wheel speeds 20, 25, 30 rad/s "
-             f"x seeds {one_axis.DESIGN_SEEDS}); checked on {len(one_axis.check_cases('yaw'))} "
+             f"x seeds {one_axis.THESIS.design_seeds}); checked on "
+             f"{len(one_axis.check_cases('yaw'))} "
              "others (every setpoint x seeds "
-             f"{one_axis.CHECK_SEEDS[0]}-{one_axis.CHECK_SEEDS[-1]}, "
+             f"{one_axis.THESIS.check_seeds[0]}-{one_axis.THESIS.check_seeds[-1]}, "
              "each with an initial wheel speed drawn from 20-30 rad/s).", "",
              "| axis | observer input | window | alpha up / low | std floor (N m) "
              "| false alarms |", "|---|---|---|---|---|---|"]

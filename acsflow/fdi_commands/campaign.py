@@ -45,14 +45,17 @@ def cmd_train_gru(args) -> int:
     return 0
 
 
-def run_campaign(n: int, seed: int, names: list[str], models_dir: str, progress: bool = True):
+def run_campaign(n: int, seed: int, names: list[str], models_dir: str, progress: bool = True,
+                 grid=None):
     """{detector: Score}, the scenarios, and per detector the false alarms on the
-    unseen fault-free check runs (fdi/studies/one_axis.py) of each axis."""
+    unseen fault-free check runs (fdi/studies/one_axis.py) of each axis; ``grid``: the
+    one-axis design and check grid (default the thesis's, one_axis.THESIS)."""
     from acsflow.cli import CLIError
     from acsflow.fdi.scenarios import campaign
     from acsflow.fdi.studies import one_axis
     from acsflow.fdi.vocabulary import Declaration
 
+    grid = grid or one_axis.THESIS
     scenarios = campaign.draw_scenarios(n, seed)
     duration = max(s.duration_min for s in scenarios)
     declared = {name: [[] for _ in scenarios] for name in names}
@@ -62,12 +65,12 @@ def run_campaign(n: int, seed: int, names: list[str], models_dir: str, progress:
         for name in names:
             det = Detector(name, models_dir)
             try:
-                _, curves = one_axis.detector_curves(det, axis, progress=progress)
+                _, curves = one_axis.detector_curves(det, axis, progress=progress, grid=grid)
             except ValueError as exc:
                 raise CLIError(f"{exc} (make models / acsflow fdi train-gru write them)") \
                     from None
-            check = one_axis.run(one_axis.check_cases(axis), f"check_{axis}_recall", det, axis,
-                              curves, progress=progress)
+            check = one_axis.run(one_axis.check_cases(axis, grid), f"check_{axis}_recall", det,
+                                 axis, curves, progress=progress)
             checks[name] += int(one_axis.false_alarms(check).sum())
             sw = one_axis.run(cases, f"campaign_{axis}_{seed}", det, axis, curves,
                            duration_s=60.0 * duration, progress=progress)

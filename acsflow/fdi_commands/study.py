@@ -78,11 +78,12 @@ def cmd_thresholds(args) -> int:
               "runs)" if committed else
               f"{args.approach} thresholds from {len(one_axis.design_cases(args.axis))} "
               f"fault-free runs (setpoints 2.5-7.5 deg x 20/25/30 rad/s x seeds "
-              f"{one_axis.DESIGN_SEEDS})")
+              f"{one_axis.THESIS.design_seeds})")
     print(f"{_name(det)} on {args.axis}: {source}: window {th.window}, alpha "
           f"{th.alpha_upper:+.2f} / {th.alpha_lower:+.2f}, std floor {th.std_floor:.3g}")
     print(f"false alarms on {len(check.cases)} unseen fault-free runs (seeds "
-          f"{one_axis.CHECK_SEEDS[0]}-{one_axis.CHECK_SEEDS[-1]}, wheel speeds drawn in "
+          f"{one_axis.THESIS.check_seeds[0]}-{one_axis.THESIS.check_seeds[-1]}, wheel speeds "
+          "drawn in "
           f"20-30 rad/s): {int(fa.sum())}")
     print(f"wrote {path}")
     return 0

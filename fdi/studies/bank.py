@@ -13,6 +13,8 @@ stays there, so each runs diagrams/fdi/axis.yaml with its range's curves in the 
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 
 from acsflow.fdi.observers.detectors import Detector
@@ -27,21 +29,20 @@ def setpoints(lo: float, hi: float) -> tuple[float, ...]:
     return tuple(float(s) for s in np.arange(lo + 2.5, hi - 2.5 + 1e-9, 0.5))
 
 
-def design_cases(axis: str, lo: float, hi: float) -> list[dict]:
-    return [one_axis.case(axis, s, w, seed) for seed in one_axis.DESIGN_SEEDS
-            for w in one_axis.SPEEDS for s in setpoints(lo, hi)]
+def design_cases(axis: str, lo: float, hi: float) -> list:
+    return one_axis.design_cases(axis, replace(one_axis.THESIS, setpoints=setpoints(lo, hi)))
 
 
-def check_cases(axis: str, lo: float, hi: float) -> list[dict]:
+def check_cases(axis: str, lo: float, hi: float) -> list:
     rng = np.random.default_rng(int(2026 + lo))
     return [one_axis.case(axis, s, round(float(rng.uniform(20.0, 30.0)), 3), seed)
-            for seed in one_axis.CHECK_SEEDS for s in setpoints(lo, hi)]
+            for seed in one_axis.THESIS.check_seeds for s in setpoints(lo, hi)]
 
 
 FAULTS = (("vbus", 3.0), ("vbus", 4.0), ("vbus", 5.0), ("current", 0.3), ("current", 0.5))
 
 
-def fault_cases(axis: str, lo: float, hi: float) -> list[dict]:
+def fault_cases(axis: str, lo: float, hi: float) -> list:
     return [one_axis.case(axis, s, 25.0, one_axis.FAULT_SEED, f) for s in setpoints(lo, hi)
             for f in FAULTS]
 

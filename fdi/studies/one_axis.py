@@ -19,6 +19,7 @@ signals, fdi/decision/views.py). Scenarios:
 from __future__ import annotations
 
 import os
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -37,9 +38,22 @@ SIGNALS = ("axis.angle", "axis.setpoint", "axis.wheel_speed", "axis/wheel.curren
            *views.signals("detect."))
 """What the one-axis studies keep of diagrams/fdi/axis.yaml."""
 SETPOINTS = tuple(float(s) for s in np.arange(2.5, 7.51, 0.5))
-SPEEDS = (20.0, 25.0, 30.0)
-DESIGN_SEEDS = (1, 2, 3)
-CHECK_SEEDS = tuple(range(4, 14))
+"""The thesis's setpoints, deg (Tables 4.1-4.4's rows)."""
+
+
+@dataclass(frozen=True)
+class Grid:
+    """A one-axis study grid: setpoints [deg], the design runs' initial wheel speeds
+    [rad/s] (Table 2.3), the noise seeds of the design and of the false-alarm check runs."""
+
+    setpoints: tuple = SETPOINTS
+    speeds: tuple = (20.0, 25.0, 30.0)
+    design_seeds: tuple = (1, 2, 3)
+    check_seeds: tuple = tuple(range(4, 14))
+
+
+THESIS = Grid()
+"""The thesis's grid (section 4.1), every study's default."""
 FAULT_SEED = 7
 ONSET_MIN = 100.0
 FAULT_VALUES = {"vbus": (0.0, 0.5, 2.0, 3.0, 4.0, 5.0),
@@ -70,30 +84,31 @@ def fault_of(case: dict) -> tuple[str, float] | None:
     return None
 
 
-def design_cases(axis: str) -> list[Scenario]:
-    return [case(axis, s, w, seed) for seed in DESIGN_SEEDS for w in SPEEDS for s in SETPOINTS]
+def design_cases(axis: str, grid: Grid = THESIS) -> list[Scenario]:
+    return [case(axis, s, w, seed) for seed in grid.design_seeds for w in grid.speeds
+            for s in grid.setpoints]
 
 
-def check_cases(axis: str) -> list[Scenario]:
+def check_cases(axis: str, grid: Grid = THESIS) -> list[Scenario]:
     rng = np.random.default_rng(2026)
     return [case(axis, s, round(float(rng.uniform(20.0, 30.0)), 3), seed)
-            for seed in CHECK_SEEDS for s in SETPOINTS]
+            for seed in grid.check_seeds for s in grid.setpoints]
 
 
-def fault_cases(axis: str, kind: str) -> list[Scenario]:
+def fault_cases(axis: str, kind: str, grid: Grid = THESIS) -> list[Scenario]:
     """Row-major: setpoint, then fault value (the thesis tables' layout)."""
-    return [case(axis, s, 25.0, FAULT_SEED, (kind, v)) for s in SETPOINTS
+    return [case(axis, s, 25.0, FAULT_SEED, (kind, v)) for s in grid.setpoints
             for v in FAULT_VALUES[kind]]
 
 
 KNIFE_SPEEDS = (20.0, 22.5, 25.0, 27.5, 30.0)  # rad/s: 1 -> 0.4 A binds above 25.0
 
 
-def knife_edge_cases(axis: str, value: float = 0.4) -> list[Scenario]:
+def knife_edge_cases(axis: str, value: float = 0.4, grid: Grid = THESIS) -> list[Scenario]:
     """Current 1 -> ``value`` A at t = 100 min over initial wheel speeds x setpoints: the
     limit binds only where the friction needs more current (reaction_wheel.md 1.7)."""
     return [case(axis, s, w, FAULT_SEED, ("current", value)) for w in KNIFE_SPEEDS
-            for s in SETPOINTS]
+            for s in grid.setpoints]
 
 
 def noise_cases(axis: str) -> list[Scenario]:
@@ -121,7 +136,7 @@ def decided(sw: Sweep) -> views.AxisView:
 
 def design_thresholds(detector: Detector, axis: str, approach: str = "recall",
                       search: bool = True, cases: list[Scenario] | None = None,
-                      label: str | None = None, progress: bool = True):
+                      label: str | None = None, progress: bool = True, grid: Grid = THESIS):
     """Curves from the fault-free design runs (``cases``, default :func:`design_cases`):
     the thesis's approach (window, α), the std floored by the pooled steady spread
     (fdi/decision/thresholds.py), α searched for no false alarm on the design runs x 1.25 and never
@@ -130,8 +145,8 @@ def design_thresholds(detector: Detector, axis: str, approach: str = "recall",
     generators (a tuple)."""
     if detector.confirmed:
         return tuple(design_thresholds(detector.part(i), axis, approach, search, cases,
-                                       label, progress) for i in range(2))
-    design = run(cases or design_cases(axis), label or f"design_{axis}_{approach}", detector,
+                                       label, progress, grid) for i in range(2))
+    design = run(cases or design_cases(axis, grid), label or f"design_{axis}_{approach}", detector,
                  axis, blank(APPROACHES[approach][0], sweep.CACHE_DIR), progress=progress)
     filtered, since = design["detect.filtered"], design["detect.since_min"]
     th = build(filtered, since, approach=approach, sample_s=design.sample_s, steady_min=60.0)
@@ -146,18 +161,19 @@ def design_thresholds(detector: Detector, axis: str, approach: str = "recall",
 
 
 def detector_curves(detector: Detector, axis: str, approach: str = "recall",
-                    progress: bool = True):
+                    progress: bool = True, grid: Grid = THESIS):
     """(curves, their file) of ``detector`` on ``axis``, the right ones by default: the
     committed envelope-designed curves of the generators that have them (physics,
     physics_cusum, atdnn_envelope; detectors.COMMITTED_CURVES) with the recall approach,
     else :func:`design_thresholds` saved by :func:`curves_file`. A pair: tuples."""
     if detector.confirmed:
-        parts = [detector_curves(detector.part(i), axis, approach, progress) for i in range(2)]
+        parts = [detector_curves(detector.part(i), axis, approach, progress, grid)
+                 for i in range(2)]
         return tuple(p[0] for p in parts), tuple(p[1] for p in parts)
     committed = detector.committed_curves(axis) if approach == "recall" else None
     if committed is not None:
         return Thresholds.load(committed), committed
-    th = design_thresholds(detector, axis, approach, progress=progress)
+    th = design_thresholds(detector, axis, approach, progress=progress, grid=grid)
     return th, curves_file(th, f"{axis}_{detector.name}" + ("" if approach == "recall"
                                                             else f"_{approach}"))
 
