@@ -45,6 +45,14 @@ def _name(det) -> str:
     return os.path.basename(det.model) if det.model else det.name
 
 
+def grid_of(args):
+    """The one-axis study grid of a command: ``args.grid`` when a caller set one (a test's
+    reduced grid), else the thesis's (fdi/studies/one_axis.py THESIS)."""
+    from acsflow.fdi.studies import one_axis
+
+    return getattr(args, "grid", None) or one_axis.THESIS
+
+
 def thresholds(args, det, approach: str):
     """The detector's curves (one_axis.detector_curves: committed ones, or designed on the
     cached design runs), a copy written to the out folder; (curves, their file; a pair:
@@ -53,7 +61,8 @@ def thresholds(args, det, approach: str):
     from acsflow.fdi.studies import one_axis
 
     try:
-        th, path = one_axis.detector_curves(det, args.axis, approach, progress=not args.quiet)
+        th, path = one_axis.detector_curves(det, args.axis, approach, progress=not args.quiet,
+                                            grid=grid_of(args))
     except ValueError as exc:
         raise CLIError(f"--detector {det.name}: {exc}") from None
     if isinstance(th, tuple):
@@ -69,20 +78,22 @@ def cmd_thresholds(args) -> int:
 
     det = observer(args)
     th, path = thresholds(args, det, args.approach)
-    check = one_axis.run(one_axis.check_cases(args.axis), f"check_{args.axis}_{args.approach}", det,
-                      args.axis, path, progress=not args.quiet)
+    grid = grid_of(args)
+    check = one_axis.run(one_axis.check_cases(args.axis, grid),
+                         f"check_{args.axis}_{args.approach}", det, args.axis, path,
+                         progress=not args.quiet)
     fa = one_axis.false_alarms(check)
     committed = None if det.confirmed or args.approach != "recall" else \
         det.committed_curves(args.axis)
     source = (f"the committed curves {os.path.relpath(committed)} (designed on the envelope's "
               "runs)" if committed else
-              f"{args.approach} thresholds from {len(one_axis.design_cases(args.axis))} "
+              f"{args.approach} thresholds from {len(one_axis.design_cases(args.axis, grid))} "
               f"fault-free runs (setpoints 2.5-7.5 deg x 20/25/30 rad/s x seeds "
-              f"{one_axis.THESIS.design_seeds})")
+              f"{grid.design_seeds})")
     print(f"{_name(det)} on {args.axis}: {source}: window {th.window}, alpha "
           f"{th.alpha_upper:+.2f} / {th.alpha_lower:+.2f}, std floor {th.std_floor:.3g}")
     print(f"false alarms on {len(check.cases)} unseen fault-free runs (seeds "
-          f"{one_axis.THESIS.check_seeds[0]}-{one_axis.THESIS.check_seeds[-1]}, wheel speeds "
+          f"{grid.check_seeds[0]}-{grid.check_seeds[-1]}, wheel speeds "
           "drawn in "
           f"20-30 rad/s): {int(fa.sum())}")
     print(f"wrote {path}")
@@ -95,7 +106,7 @@ def cmd_table(args) -> int:
 
     det = observer(args)
     th, path = thresholds(args, det, args.thresholds)
-    sw = one_axis.run(one_axis.fault_cases(args.axis, args.kind),
+    sw = one_axis.run(one_axis.fault_cases(args.axis, args.kind, grid_of(args)),
                    f"faults_{args.axis}_{args.kind}_{args.thresholds}", det, args.axis, path,
                    progress=not args.quiet)
     rows = tables.fault_table(sw, args.kind)
@@ -119,8 +130,8 @@ def cmd_robustness(args) -> int:
 
     det = observer(args)
     _, path = thresholds(args, det, "recall")
-    sw = one_axis.run(one_axis.noise_cases(args.axis), f"noise_{args.axis}", det, args.axis, path,
-                   progress=not args.quiet)
+    sw = one_axis.run(one_axis.noise_cases(args.axis, grid_of(args)), f"noise_{args.axis}", det,
+                      args.axis, path, progress=not args.quiet)
     rows = tables.robustness_rows(sw)
     stem = os.path.join(args.out, f"robustness_{args.axis}")
     tables.write_csv(rows, stem + ".csv")

@@ -44,12 +44,15 @@ SETPOINTS = tuple(float(s) for s in np.arange(2.5, 7.51, 0.5))
 @dataclass(frozen=True)
 class Grid:
     """A one-axis study grid: setpoints [deg], the design runs' initial wheel speeds
-    [rad/s] (Table 2.3), the noise seeds of the design and of the false-alarm check runs."""
+    [rad/s] (Table 2.3), the noise seeds of the design and of the false-alarm check runs,
+    the robustness runs' ripple increases [%] (Table 4.5) and setpoints [deg]."""
 
     setpoints: tuple = SETPOINTS
     speeds: tuple = (20.0, 25.0, 30.0)
     design_seeds: tuple = (1, 2, 3)
     check_seeds: tuple = tuple(range(4, 14))
+    noise_steps: tuple = tuple(range(10, 101, 10))
+    noise_setpoints: tuple = (3.0, 4.0, 5.0)
 
 
 THESIS = Grid()
@@ -59,8 +62,6 @@ ONSET_MIN = 100.0
 FAULT_VALUES = {"vbus": (0.0, 0.5, 2.0, 3.0, 4.0, 5.0),
                 "current": (0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6)}
 """Tables 4.1-4.4: V_bus 8 -> x V, current limit 1 -> x A."""
-NOISE_STEPS = tuple(range(10, 101, 10))  # % ripple increase, Table 4.5
-NOISE_SETPOINTS = (3.0, 4.0, 5.0)
 
 
 def case(axis: str, setpoint_deg: float, omega0: float = 25.0, seed: int = 1,
@@ -111,9 +112,9 @@ def knife_edge_cases(axis: str, value: float = 0.4, grid: Grid = THESIS) -> list
             for s in grid.setpoints]
 
 
-def noise_cases(axis: str) -> list[Scenario]:
+def noise_cases(axis: str, grid: Grid = THESIS) -> list[Scenario]:
     return [case(axis, s, 25.0, FAULT_SEED, ripple_scale=1.0 + pct / 100.0)
-            for pct in NOISE_STEPS for s in NOISE_SETPOINTS]
+            for pct in grid.noise_steps for s in grid.noise_setpoints]
 
 
 def run(cases: list[Scenario], label: str, detector: Detector, axis: str, curves,

@@ -1,4 +1,4 @@
-"""``acsflow fdi thresholds|table|robustness`` end to end on a reduced grid (real runs)."""
+"""``acsflow fdi thresholds|table|robustness`` on a reduced grid (real runs), bad input."""
 
 import pytest
 
@@ -6,24 +6,29 @@ from acsflow import cli
 from acsflow.fdi.studies import one_axis
 from acsflow.runtime.streaming import read_rrd
 
+SMALL = one_axis.Grid(setpoints=(5.0,), speeds=(25.0,), design_seeds=(1, 2), check_seeds=(4,),
+                      noise_steps=(50,), noise_setpoints=(5.0,))
+"""A reduced grid, passed to the commands (``args.grid``; the CLI's is the thesis's)."""
+
 
 @pytest.fixture
 def small(monkeypatch, tmp_path):
-    monkeypatch.setattr(one_axis, "SETPOINTS", (5.0,))
-    monkeypatch.setattr(one_axis, "SPEEDS", (25.0,))
-    monkeypatch.setattr(one_axis, "DESIGN_SEEDS", (1, 2))
-    monkeypatch.setattr(one_axis, "CHECK_SEEDS", (4,))
-    monkeypatch.setattr(one_axis, "NOISE_STEPS", (50,))
-    monkeypatch.setattr(one_axis, "NOISE_SETPOINTS", (5.0,))
     monkeypatch.setattr("acsflow.fdi.scenarios.sweep.CACHE_DIR", str(tmp_path / "data"))
     return tmp_path
 
 
+def command(argv) -> int:
+    """``acsflow ARGV`` on the reduced grid (the parser and command functions of the CLI)."""
+    args = cli.build_parser().parse_args(argv)
+    args.grid = SMALL
+    return args.func(args)
+
+
 def test_table_thresholds_and_robustness_write_their_files(small, capsys):
     out = str(small / "fdi")
-    assert cli.main(["fdi", "thresholds", "--quiet", "--out", out]) == 0
+    assert command(["fdi", "thresholds", "--quiet", "--out", out]) == 0
     assert "false alarms on 1 unseen fault-free runs" in capsys.readouterr().out
-    assert cli.main(["fdi", "table", "vbus", "--quiet", "--out", out]) == 0
+    assert command(["fdi", "table", "vbus", "--quiet", "--out", out]) == 0
     text = capsys.readouterr().out
     row = next(line for line in text.splitlines() if line.startswith("| 5 deg | SS |"))
     cells = [c.strip() for c in row.split("|")[3:-1]]
@@ -32,7 +37,7 @@ def test_table_thresholds_and_robustness_write_their_files(small, capsys):
         assert (small / "fdi" / f"table_vbus_recall_yaw.{ext}").stat().st_size > 0
     recorded = read_rrd(str(small / "fdi" / "table_vbus_recall_yaw.rrd"))
     assert "/table_vbus/vbus_4V/yaw/fdi/residual/filtered" in recorded
-    assert cli.main(["fdi", "robustness", "--quiet", "--out", out]) == 0
+    assert command(["fdi", "robustness", "--quiet", "--out", out]) == 0
     row = next(x for x in capsys.readouterr().out.splitlines() if x.startswith("| +50 % |"))
     assert row.endswith("| no |")  # no false alarm (2 design runs: a short excursion at most)
     assert (small / "fdi" / "robustness_yaw.png").stat().st_size > 0
