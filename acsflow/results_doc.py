@@ -185,7 +185,7 @@ def case_section(det) -> list[str]:
 def healthy_axis_section(models_dir: str) -> list[str]:
     """Flags on the healthy yaw wheel (isolation study, case 2 of F1/F2) by detector."""
     names = _detectors()
-    atdnn = Detector("atdnn", models_dir)
+    atdnn = Detector.named("atdnn", models_dir)
     lost = {p: three_axis.lost_min(three_axis.case_study(p, detector=atdnn), 1)
             for p in ("F1", "F2")}
     lost_note = {p: "" if v is None else f"; loop lost at {v:.0f}" for p, v in lost.items()}
@@ -206,7 +206,7 @@ def healthy_axis_section(models_dir: str) -> list[str]:
              + ", ".join(f"{1e3 * v:+g}" for v in STEADY_LEVELS_V) + " mV |",
              "|---|---|---|---|---|"]
     for name in names:
-        det = Detector(name, models_dir)
+        det = Detector.named(name, models_dir)
         iso = three_axis.isolation(det)
         decided = views.views(iso)
         cells = ["/".join(str(sum(d["axis"] == "yaw" for d in declarations(decided, b)))
@@ -368,7 +368,7 @@ def main(argv=None) -> int:
               "ACSFLOW_THESIS_TABLES to the folder with tables_4_1_to_4_4.csv)",
               file=sys.stderr)
         return 2
-    det = Detector("atdnn", args.models)
+    det = Detector.named("atdnn", args.models)
     ths = {axis: one_axis.design_thresholds(det, axis) for axis in AXES}
     lines = [HEADER]
     lines += false_alarm_section(det, ths)

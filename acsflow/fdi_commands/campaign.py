@@ -16,7 +16,7 @@ the loop (the axes couple only through ~1e-8 N*m gyroscopic terms; the coupled d
 checked by ``acsflow fdi isolation``), and scores each detector's in-loop declarations:
 detection rate, false alarms per 1000 h, median and 90th-percentile delay, isolation, by
 kind and magnitude class.
-Detectors (fdi/observers/detectors.DETECTORS): ``physics``, ``physics_cusum`` (the physics
+Detectors (fdi/observers/detectors.SPECS): ``physics``, ``physics_cusum`` (the physics
 observer, models/physics.npz, with its committed curves), ``atdnn`` (models/AXIS.npz),
 ``atdnn_envelope``, ``linear`` (the linear wheel model, fdi/observers/linear.py),
 ``baseline`` (command minus trim, V), ``gru`` (out/models/AXIS_gru.npz from train-gru).
@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import os
 
-from acsflow.fdi.observers.detectors import DETECTORS, GRU_DIR, MODELS_DIR, Detector, known
+from acsflow.fdi.observers.detectors import GRU_DIR, MODELS_DIR, SPEC, Detector, known
 from acsflow.fdi.plant import AXES
 
 
@@ -63,7 +63,7 @@ def run_campaign(n: int, seed: int, names: list[str], models_dir: str, progress:
     for axis in AXES:
         cases = [campaign.axis_scenario(s, axis) for s in scenarios]
         for name in names:
-            det = Detector(name, models_dir)
+            det = Detector.named(name, models_dir)
             try:
                 _, curves = one_axis.detector_curves(det, axis, progress=progress, grid=grid)
             except ValueError as exc:
@@ -130,7 +130,7 @@ def cmd_campaign(args) -> int:
     unknown = [x for x in names if not known(x)]
     if unknown or not names:
         what = f"unknown detector {unknown[0]!r}" if unknown else "no detector given"
-        raise CLIError(f"--detectors: {what} (choose from {', '.join(DETECTORS)}, or A&B: "
+        raise CLIError(f"--detectors: {what} (choose from {', '.join(SPEC)}, or A&B: "
                        "A confirmed by B)")
     scores, scenarios, checks = run_campaign(args.n, args.seed, names, args.models,
                                              not args.quiet)
@@ -165,7 +165,7 @@ def add_campaign_commands(sub) -> None:
     p.add_argument("--n", type=int, default=40, help="scenarios (each simulated on 3 axes)")
     p.add_argument("--seed", type=int, default=1, help="campaign seed")
     p.add_argument("--detectors", "--detector", default="physics_cusum,atdnn,linear,baseline",
-                   help=f"comma-separated: {', '.join(DETECTORS)}, or A&B (each with its "
+                   help=f"comma-separated: {', '.join(SPEC)}, or A&B (each with its "
                         "default curves: committed for physics, physics_cusum, "
                         "atdnn_envelope, else designed on the one-axis runs)")
     p.add_argument("--models", default=MODELS_DIR,

@@ -19,22 +19,22 @@ import numpy as np
 
 
 def observer(args):
-    """The detector named by ``--detector`` (fdi/observers/detectors.DETECTORS or ``A&B``,
+    """The detector named by ``--detector`` (fdi/observers/detectors.SPECS or ``A&B``,
     its trained file from models/, or ``--model``), else by ``--model``: a trained file
     (its generator by its name, detectors.of_file), 'baseline' or 'linear'."""
     from acsflow.cli import CLIError
     from acsflow.fdi.observers.detectors import MODELS_DIR, Detector, of_file
 
     if args.detector:
-        det = Detector(args.detector, model=args.model)
+        det = Detector.named(args.detector, model=args.model)
     else:
         path = args.model or os.path.join(MODELS_DIR, f"{args.axis}.npz")
         if path in ("baseline", "linear"):
-            return Detector(path)
-        det = Detector(of_file(path), model=path)
+            return Detector.named(path)
+        det = Detector.named(of_file(path), model=path)
     try:
-        for part in det.parts:
-            Detector(part, det.models_dir, det.model).model_of(args.axis)
+        for i in range(1 + det.confirmed):
+            det.part(i).model_of(args.axis)
     except ValueError as exc:
         raise CLIError(f"--detector {det.name}: {exc} (make models writes models/AXIS.npz, "
                        "acsflow fdi train-gru the GRUs)") from None
@@ -274,14 +274,14 @@ def recording(sw, kind: str, path: str, axis: str) -> None:
 def add_study_commands(sub) -> None:
     """Register thresholds, table and robustness under ``acsflow fdi``."""
     from acsflow.fdi.decision.thresholds import APPROACHES
-    from acsflow.fdi.observers.detectors import DETECTORS
+    from acsflow.fdi.observers.detectors import SPEC
     from acsflow.fdi.plant import AXES
     from acsflow.fdi_commands.threeaxis import detector_name
 
     def common(p):
         p.add_argument("--axis", choices=tuple(AXES), default="yaw")
         p.add_argument("--detector", type=detector_name, default=None,
-                       help=f"residual generator: {', '.join(DETECTORS)}, or A&B (default: "
+                       help=f"residual generator: {', '.join(SPEC)}, or A&B (default: "
                             "the generator of --model; committed curves for physics, "
                             "physics_cusum, atdnn_envelope)")
         p.add_argument("--model", help="observer model file (default models/AXIS.npz; "

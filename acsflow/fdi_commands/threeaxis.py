@@ -19,7 +19,7 @@ import os
 import numpy as np
 
 from acsflow.fdi.decision.scoring import already_flagged, declarations
-from acsflow.fdi.observers.detectors import DETECTORS, MODELS_DIR, Detector, known
+from acsflow.fdi.observers.detectors import MODELS_DIR, SPEC, Detector, known
 from acsflow.fdi.plant import AXES
 from acsflow.fdi.signals import Sweep
 from acsflow.fdi.vocabulary import match
@@ -62,7 +62,7 @@ def cmd_isolation(args) -> int:
     from acsflow.fdi.decision import views
     from acsflow.fdi.studies import three_axis
 
-    sw = _errors(three_axis.isolation, args, Detector(args.detector, args.models),
+    sw = _errors(three_axis.isolation, args, Detector.named(args.detector, args.models),
                  "isolation", not args.quiet)
     decided = views.views(sw)
     faults = three_axis.isolation_faults()
@@ -93,7 +93,7 @@ def pattern_detector(args) -> Detector | None:
     from acsflow.fdi.observers.detectors import MODELS_DIR
 
     own = args.detector == "atdnn" and os.path.abspath(args.models) == MODELS_DIR
-    return None if own else Detector(args.detector, args.models)
+    return None if own else Detector.named(args.detector, args.models)
 
 
 def cmd_scenarios(args) -> int:
@@ -296,7 +296,7 @@ def detector_name(text: str) -> str:
 
     if not known(text):
         raise argparse.ArgumentTypeError(f"unknown detector {text!r} (choose from "
-                                         f"{', '.join(DETECTORS)}, or A&B)")
+                                         f"{', '.join(SPEC)}, or A&B)")
     return text
 
 
@@ -371,7 +371,7 @@ def add_threeaxis_commands(sub) -> None:
         p.add_argument("--out", default=os.path.join("out", "fdi"), help="output folder")
         p.add_argument("--quiet", action="store_true", help="no progress bar")
         p.add_argument("--detector", type=detector_name, default="atdnn",
-                       help=f"residual generator on every axis: {', '.join(DETECTORS)}, or "
+                       help=f"residual generator on every axis: {', '.join(SPEC)}, or "
                             "A&B, A confirmed by B (e.g. 'atdnn&linear'; default: atdnn)")
 
     p = sub.add_parser("isolation", help="section 4.1.3: faults on roll and pitch, yaw clean")

@@ -1,14 +1,16 @@
-"""The residual generators of the detector slot, by name: their diagram files and trained files.
+"""The residual generators of the detector slot: one :class:`DetectorSpec` line each.
 
-Every study runs a detector inside the diagrams: ``NAME`` picks
-diagrams/fdi/detectors/NAME.yaml for the ``detector`` parameter (the ``type:`` of the slot
-in diagrams/fdi/axis.yaml and acs.yaml) and the generator's trained file per axis. A name
-``A&B`` (e.g. ``atdnn&linear``) is generator A confirmed by B (detectors/confirmed.yaml):
-each residual is filtered and compared with its own threshold curves, and a fault is
-declared after 20 min outside *both* bands. Two residuals that fail differently are then
-needed to agree: the ATDNN mis-estimates a sustained load on a healthy wheel (its
-steady-state gain is 0.1-0.5), the linear wheel model a sample in which the wheel's speed
-falls by tens of rad/s (coming off its 66.5-rad/s top speed at full braking torque).
+Every study runs a detector inside the diagrams: a spec names its detector diagram
+(diagrams/fdi/detectors/, the ``detector`` parameter: the ``type:`` of the slot in
+diagrams/fdi/axis.yaml and acs.yaml), its trained file and threshold curves per axis, the
+command it reads and the decision rules it is scored with. A :class:`Detector` fills the
+slot with one spec, or a spec confirmed by another (detectors/confirmed.yaml): each
+residual is filtered and compared with its own threshold curves, and a fault is declared
+after 20 min outside *both* bands. Two residuals that fail differently are then needed to
+agree: the ATDNN mis-estimates a sustained load on a healthy wheel (its steady-state gain
+is 0.1-0.5), the linear wheel model a sample in which the wheel's speed falls by tens of
+rad/s (coming off its 66.5-rad/s top speed at full braking torque). The command line
+writes a confirmed pair ``A&B`` (:meth:`Detector.named`, the one place that reads it).
 """
 
 from __future__ import annotations
@@ -25,76 +27,117 @@ DETECTOR_DIR = os.path.join(REPO, "diagrams", "fdi", "detectors")
 MODELS_DIR = os.path.join(REPO, "models")
 GRU_DIR = os.path.join("out", "models")
 """Where ``acsflow fdi train-gru`` writes the GRU rivals (AXIS_gru.npz); not committed."""
-DETECTORS = ("physics", "physics_cusum", "atdnn", "atdnn_envelope", "linear", "baseline", "gru")
-RECOMMENDED = "physics_cusum"
-"""The chain the project recommends (docs/envelope.md): no false alarm over the envelope."""
-TRAINED = {"atdnn": "{axis}.npz", "atdnn_envelope": "{axis}_envelope.npz",
-           "gru": "{axis}_gru.npz", "physics": "physics.npz", "physics_cusum": "physics.npz"}
-"""The generators with a trained file, its name per axis: the thesis ATDNN (thesis data
-set), the ATDNN trained over the operating envelope (docs/envelope.md section 8), the GRU,
-the physics observer's correction (one for every wheel)."""
-COMMITTED_CURVES = {"physics": "physics_thresholds.npz",
-                    "physics_cusum": "physics_cusum_thresholds.npz",
-                    "atdnn_envelope": "{axis}_envelope_thresholds.npz"}
-"""The generators whose threshold curves were designed on the envelope's runs and are
-committed in models/ (fdi/studies/physics_design.py, atdnn_envelope.py): their default
-curves; the others get curves designed on the one-axis thesis runs (fdi/studies/one_axis.py)."""
-COMMAND_INPUT = {"atdnn_envelope": "clipped"}
-"""Which command a generator reads (its detector diagram's wiring): the 6-s average of the
-raw command (default) or of the command as the wheel's ±5 V clip passes it."""
 NO_FILE = "none"
 """The ``model`` of a generator without a trained file (never read)."""
 
 
-def known(name: str) -> bool:
-    """``name`` is one of DETECTORS, or two of them joined by '&'."""
-    parts = name.split("&")
-    return len(parts) <= 2 and all(p in DETECTORS for p in parts)
-
-
-def of_file(path: str) -> str:
-    """The generator a trained file belongs to, by its name: AXIS_gru.npz gru,
-    AXIS_envelope.npz atdnn_envelope, any other .npz the thesis ATDNN."""
-    base = os.path.basename(path)
-    for name in ("gru", "atdnn_envelope"):
-        if base.endswith(TRAINED[name].format(axis="")):
-            return name
-    return "atdnn"
-
-
 @dataclass(frozen=True)
-class Detector:
-    """A filling of the slot: ``name`` (DETECTORS or ``A&B``), the folder of its trained
-    files (``models_dir``; GRU: out/models) or one ``model`` file for every axis."""
+class DetectorSpec:
+    """One residual generator: its ``name``, detector ``diagram`` (in detectors/), its
+    ``trained`` file per axis (``{axis}``; None: none; in models/, ``gru_folder``: the GRU's
+    out/models), its threshold ``curves`` per axis in models/, whether those curves are
+    committed (designed on the envelope's runs: fdi/studies/physics_design.py,
+    atdnn_envelope.py) or designed on the one-axis thesis runs (fdi/studies/one_axis.py),
+    the ``command`` it reads (the 6-s average of the raw command, or ``clipped``: of the
+    command as the wheel's ±5 V clip passes it) and the decision ``rules`` it is scored
+    with ('rule': 20-min persistence, 'cusum')."""
 
     name: str
-    models_dir: str = MODELS_DIR
-    model: str | None = None
-
-    @property
-    def parts(self) -> tuple[str, ...]:
-        return tuple(self.name.split("&"))
-
-    @property
-    def confirmed(self) -> bool:
-        return len(self.parts) == 2
+    diagram: str
+    trained: str | None
+    curves: str
+    committed: bool = False
+    command: str = "raw"
+    rules: tuple = ("rule",)
+    gru_folder: bool = False
 
     @property
     def file(self) -> str:
         """The detector diagram (absolute path)."""
-        return os.path.join(DETECTOR_DIR, "confirmed.yaml" if self.confirmed
-                            else f"{self.name}.yaml")
+        return os.path.join(DETECTOR_DIR, self.diagram)
+
+
+SPECS = (
+    DetectorSpec("physics", "physics.yaml", "physics.npz", "physics_thresholds.npz", True,
+                 rules=("rule", "cusum")),
+    DetectorSpec("physics_cusum", "physics_cusum.yaml", "physics.npz",
+                 "physics_cusum_thresholds.npz", True, rules=("cusum",)),
+    DetectorSpec("atdnn", "atdnn.yaml", "{axis}.npz", "{axis}_thresholds.npz"),
+    DetectorSpec("atdnn_envelope", "atdnn_envelope.yaml", "{axis}_envelope.npz",
+                 "{axis}_envelope_thresholds.npz", True, "clipped", ("rule", "cusum")),
+    DetectorSpec("linear", "linear.yaml", None, "{axis}_linear_thresholds.npz"),
+    DetectorSpec("baseline", "baseline.yaml", None, "{axis}_baseline_thresholds.npz"),
+    DetectorSpec("gru", "gru.yaml", "{axis}_gru.npz", "{axis}_gru_thresholds.npz",
+                 gru_folder=True),
+)
+"""Every residual generator, the one table (adding one: its diagram and a line here)."""
+SPEC = {s.name: s for s in SPECS}
+RECOMMENDED = "physics_cusum"
+"""The chain the project recommends (docs/envelope.md): no false alarm over the envelope."""
+
+
+def known(name: str) -> bool:
+    """``name`` is a spec's, or two of them joined by '&' (the command line's pair)."""
+    parts = name.split("&")
+    return len(parts) <= 2 and all(p in SPEC for p in parts)
+
+
+def of_file(path: str) -> str:
+    """The generator a trained file belongs to, by its name (the spec whose per-axis file
+    name ends it, the longest first: AXIS_gru.npz gru, AXIS_envelope.npz atdnn_envelope);
+    any other .npz the thesis ATDNN."""
+    base = os.path.basename(path)
+    ends = sorted(((s.trained.format(axis=""), s.name) for s in SPECS
+                   if s.trained and "{axis}" in s.trained), key=lambda e: -len(e[0]))
+    return next((name for end, name in ends if end != ".npz" and base.endswith(end)), "atdnn")
+
+
+@dataclass(frozen=True)
+class Detector:
+    """A filling of the slot: one generator ``spec``, or ``spec`` confirmed by ``by`` (a
+    pair); the folder of the trained files (``models_dir``; GRU: out/models) or one
+    ``model`` file for every axis."""
+
+    spec: DetectorSpec
+    by: DetectorSpec | None = None
+    models_dir: str = MODELS_DIR
+    model: str | None = None
+
+    @staticmethod
+    def named(name: str, models_dir: str = MODELS_DIR, model: str | None = None) -> Detector:
+        """The detector the command line names: a spec's name, or ``A&B`` (A confirmed by
+        B); KeyError for an unknown name."""
+        parts = name.split("&")
+        if len(parts) > 2:
+            raise KeyError(name)
+        return Detector(SPEC[parts[0]], SPEC[parts[1]] if len(parts) == 2 else None,
+                        models_dir, model)
+
+    @property
+    def name(self) -> str:
+        """Its command-line name (a pair: ``A&B``), its runs' cache label."""
+        return self.spec.name if self.by is None else f"{self.spec.name}&{self.by.name}"
+
+    @property
+    def confirmed(self) -> bool:
+        return self.by is not None
+
+    @property
+    def file(self) -> str:
+        """The detector diagram (absolute path)."""
+        return os.path.join(DETECTOR_DIR, "confirmed.yaml") if self.confirmed \
+            else self.spec.file
 
     def part(self, i: int) -> Detector:
         """Generator ``i`` of a confirmed pair as a detector of its own."""
-        return Detector(self.parts[i], self.models_dir, self.model)
+        return Detector((self.spec, self.by)[i], None, self.models_dir, self.model)
 
     def committed_curves(self, axis: str) -> str | None:
         """The committed threshold curves of a single generator on ``axis`` (absolute), or
         None when its curves are designed on the one-axis runs; ValueError when missing."""
-        if self.name not in COMMITTED_CURVES:
+        if not self.spec.committed:
             return None
-        path = os.path.join(self.models_dir, COMMITTED_CURVES[self.name].format(axis=axis))
+        path = os.path.join(self.models_dir, self.spec.curves.format(axis=axis))
         if not os.path.isfile(path):
             raise ValueError(f"{path}: no such threshold curves file ({self.name})")
         return os.path.abspath(path)
@@ -102,13 +145,13 @@ class Detector:
     def model_of(self, axis: str) -> str:
         """The trained file of a single generator on ``axis`` (NO_FILE when it has none);
         ValueError (one line) when it is missing."""
-        name = self.name
-        if name not in TRAINED:
+        spec = self.spec
+        if spec.trained is None:
             return NO_FILE
-        folder = GRU_DIR if name == "gru" else self.models_dir
-        path = self.model or os.path.join(folder, TRAINED[name].format(axis=axis))
+        folder = GRU_DIR if spec.gru_folder else self.models_dir
+        path = self.model or os.path.join(folder, spec.trained.format(axis=axis))
         if not os.path.isfile(path):
-            raise ValueError(f"{path}: no such model file ({name})")
+            raise ValueError(f"{path}: no such model file ({spec.name})")
         return os.path.abspath(path)
 
     def overrides(self, axis: str, curves, keys: dict | None = None,

@@ -1,15 +1,14 @@
 """The envelope campaign's plant diagram and its chains: the three-axis plant once, every
 detector x rule replayed on its telemetry.
 
-:data:`CHAINS` is the one list of what the campaign scores: a name, the detector file
-(diagrams/fdi/detectors/), the trained file and the threshold curves per axis (``{axis}``
-is substituted; paths relative to diagrams/fdi/), the rule. diagrams/fdi/campaign.yaml is
-the coupled ACS (acs.yaml) logging the 6-s telemetry the detectors read (ACS_SIGNALS); every
-chain runs on each wheel's telemetry by replay (fdi/studies/replays.py), so the plant is
-simulated once per scenario and compiled once, whatever the chains. Adding a detector is
-one line here; ``python -m acsflow.fdi.studies.campaign_diagram`` rewrites
-diagrams/fdi/campaign.yaml (tests/fdi/test_envelope_campaign.py checks the file is this
-module's text).
+:data:`CHAINS` is the one list of what the campaign scores: a generator's DetectorSpec
+(its detector file, trained file and threshold curves per axis), the rule, the curves.
+diagrams/fdi/campaign.yaml is the coupled ACS (acs.yaml) logging the 6-s telemetry the
+detectors read (ACS_SIGNALS); every chain runs on each wheel's telemetry by replay
+(fdi/studies/replays.py), so the plant is simulated once per scenario and compiled once,
+whatever the chains. Adding a chain of a known generator is one line here;
+``python -m acsflow.fdi.studies.campaign_diagram`` rewrites diagrams/fdi/campaign.yaml
+(tests/fdi/test_envelope_campaign.py checks the file is this module's text).
 
 ``@env`` chains are rivals decided with curves designed on the envelope's design runs
 (fdi/studies/envelope_scores.envelope_curves); a CUSUM chain whose detector file has the
@@ -22,6 +21,7 @@ from __future__ import annotations
 import os
 from typing import NamedTuple
 
+from acsflow.fdi.observers.detectors import SPEC, DetectorSpec
 from acsflow.fdi.plant import AXES
 from acsflow.runtime.manifest import REPO
 
@@ -29,40 +29,29 @@ DIAGRAM = os.path.join(REPO, "diagrams", "fdi", "campaign.yaml")
 
 
 class Chain(NamedTuple):
-    """One detector x decision rule: ``name``, detector file, trained file and curves per
-    axis ({axis}), rule ('rule' or 'cusum'), the envelope-designed rival it is (None: its
-    files as given)."""
+    """One detector x decision rule: the generator ``spec`` (its detector file, trained file
+    and curves per axis: fdi/observers/detectors.py SPECS), the ``rule`` ('rule' or
+    'cusum'), and whether its curves (a CUSUM: curves and h) are ``redesigned`` on the
+    envelope's design runs (fdi/studies/envelope_scores.py) rather than its own."""
 
-    name: str
-    detector: str
-    model: str
-    curves: str
+    spec: DetectorSpec
     rule: str = "rule"
-    env_of: str | None = None
+    redesigned: bool = False
+
+    @property
+    def name(self) -> str:
+        """The tables' name: the generator's, ``@env`` for a rival redesigned on the envelope,
+        ``_cusum`` for a CUSUM its own diagram does not decide with."""
+        env = "@env" if self.redesigned and not self.spec.committed else ""
+        return self.spec.name + env + ("_cusum" if self.rule != self.spec.rules[0] else "")
 
 
-M = "../../models/"  # relative to diagrams/fdi/campaign.yaml
-CHAINS = (
-    Chain("atdnn", "detectors/atdnn.yaml", M + "{axis}.npz", M + "{axis}_thresholds.npz"),
-    Chain("linear", "detectors/linear.yaml", "none", M + "{axis}_linear_thresholds.npz"),
-    Chain("baseline", "detectors/baseline.yaml", "none", M + "{axis}_baseline_thresholds.npz"),
-    Chain("physics", "detectors/physics.yaml", M + "physics.npz", M + "physics_thresholds.npz"),
-    Chain("physics_cusum", "detectors/physics_cusum.yaml", M + "physics.npz",
-          M + "physics_cusum_thresholds.npz", "cusum"),
-    Chain("atdnn@env", "detectors/atdnn.yaml", M + "{axis}.npz", M + "{axis}_thresholds.npz",
-          env_of="atdnn"),
-    Chain("linear@env", "detectors/linear.yaml", "none", M + "{axis}_linear_thresholds.npz",
-          env_of="linear"),
-    Chain("baseline@env", "detectors/baseline.yaml", "none",
-          M + "{axis}_baseline_thresholds.npz", env_of="baseline"),
-    Chain("linear@env_cusum", "detectors/linear.yaml", "none", "", "cusum", env_of="linear"),
-    Chain("atdnn@env_cusum", "detectors/atdnn.yaml", M + "{axis}.npz", "", "cusum",
-          env_of="atdnn"),
-    Chain("atdnn_envelope", "detectors/atdnn_envelope.yaml", M + "{axis}_envelope.npz",
-          M + "{axis}_envelope_thresholds.npz"),
-    Chain("atdnn_envelope_cusum", "detectors/atdnn_envelope.yaml", M + "{axis}_envelope.npz",
-          "", "cusum", env_of="atdnn_envelope"),
-)
+CHAINS = tuple(Chain(SPEC[name], rule, env) for name, rule, env in (
+    ("atdnn", "rule", False), ("linear", "rule", False), ("baseline", "rule", False),
+    ("physics", "rule", False), ("physics_cusum", "cusum", False),
+    ("atdnn", "rule", True), ("linear", "rule", True), ("baseline", "rule", True),
+    ("linear", "cusum", True), ("atdnn", "cusum", True),
+    ("atdnn_envelope", "rule", False), ("atdnn_envelope", "cusum", True)))
 """Every detector x rule of the campaign, in the order of its tables (each by replay of the
 plant's telemetry: with all of them in one diagram, 183 blocks, numba's compile of the
 fused loop had not finished after 10 min of CPU, measured)."""

@@ -19,6 +19,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from acsflow.fdi.observers.detectors import MODELS_DIR
 from acsflow.fdi.plant import AXES
 from acsflow.fdi.scenarios import envelope
 from acsflow.fdi.scenarios import envelope_campaign as ec
@@ -127,7 +128,7 @@ def declarations(out: dict, b: int, scale: float, time_min: np.ndarray,
 def chain_outputs(sw, chain: cd.Chain, axis: str, temps: np.ndarray) -> dict:
     """Outputs (B, T) of ``chain`` on ``axis``'s wheel of every scenario of ``sw``, replayed
     on its logged telemetry (fdi/studies/replays.py): the detector file with its trained
-    file and curves (``@env``: designed on the envelope runs, envelope_scores); a CUSUM
+    file and curves (``redesigned``: on the envelope runs, envelope_scores); a CUSUM
     chain whose detector file has the 20-min rule decides the detector's residual with
     decision_cusum.yaml (the curves and h designed like the physics detector's).
     ``temps`` (B,) degC."""
@@ -136,23 +137,20 @@ def chain_outputs(sw, chain: cd.Chain, axis: str, temps: np.ndarray) -> dict:
 
     i = AXES.index(axis)
     tele = {dst: sw[f"acs.{src}"][:, :, i] for src, dst in cd.INPUTS}
-    name = os.path.splitext(os.path.basename(chain.detector))[0]
-    base = os.path.dirname(cd.DIAGRAM)
-    model = os.path.normpath(os.path.join(base, chain.model.format(axis=axis))) \
-        if chain.model != "none" else None
-    if chain.rule == "cusum" and name != "physics_cusum":
-        th, h = es.envelope_cusum(chain.env_of, axis)
-        r = replays.detector(name, axis, tele, temps, model=model)["residual"]
+    spec = chain.spec
+    if chain.rule != spec.rules[0]:  # a CUSUM its detector file does not decide with
+        th, h = es.envelope_cusum(spec.name, axis)
+        r = replays.detector(spec.name, axis, tele, temps)["residual"]
         return replays.decision(r, tele["setpoint"], replays.curves_file(th), cusum=True,
                                 sets={"k": es.CUSUM_PARAMS["k"], "h": h})
-    curves = replays.curves_file(es.envelope_curves(chain.env_of, axis)) if chain.env_of \
-        else os.path.normpath(os.path.join(base, chain.curves.format(axis=axis)))
-    return replays.detector(name, axis, tele, temps, curves=curves, model=model)
+    curves = replays.curves_file(es.envelope_curves(spec.name, axis)) if chain.redesigned \
+        else os.path.join(MODELS_DIR, spec.curves.format(axis=axis))
+    return replays.detector(spec.name, axis, tele, temps, curves=curves)
 
 
 def chain_declarations(sw, chain: cd.Chain, temps: np.ndarray) -> list[list[Declaration]]:
     """Declarations of ``chain`` per scenario of ``sw``, in time order. ``temps`` (B, 3)."""
-    scale = 5.51e-3 if chain.detector.endswith("baseline.yaml") else 1.0  # the block's
+    scale = 5.51e-3 if chain.spec.name == "baseline" else 1.0  # the block's
     out = [[] for _ in range(temps.shape[0])]
     for i, axis in enumerate(AXES):
         got = chain_outputs(sw, chain, axis, temps[:, i])

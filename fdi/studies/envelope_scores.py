@@ -27,6 +27,7 @@ import numpy as np
 
 from acsflow.fdi import plant
 from acsflow.fdi.decision.thresholds import Thresholds
+from acsflow.fdi.observers.detectors import SPEC
 from acsflow.fdi.scenarios import envelope
 from acsflow.fdi.studies import envelope_runs, replays
 from acsflow.fdi.studies import physics_design as design
@@ -148,12 +149,8 @@ def thresholds(name: str, axis: str, rule: str = "rule") -> Thresholds:
     atdnn_envelope.py), or with ``@env`` a rival's redesigned on the envelope runs."""
     if name.endswith("@env"):
         return envelope_curves(name.removesuffix("@env"), axis)
-    if name == "physics":
-        return Thresholds.load(os.path.join(
-            MODELS, "physics_thresholds.npz" if rule == "rule" else "physics_cusum_thresholds.npz"))
-    suffix = {"atdnn": "", "atdnn_envelope": "_envelope", "linear": "_linear",
-              "baseline": "_baseline"}[name]
-    return Thresholds.load(os.path.join(MODELS, f"{axis}{suffix}_thresholds.npz"))
+    spec = SPEC["physics_cusum" if name == "physics" and rule == "cusum" else name]
+    return Thresholds.load(os.path.join(MODELS, spec.curves.format(axis=axis)))
 
 
 def decide(name: str, rule: str, scenarios, sw, known: bool = True) -> np.ndarray:

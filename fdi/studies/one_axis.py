@@ -165,7 +165,7 @@ def detector_curves(detector: Detector, axis: str, approach: str = "recall",
                     progress: bool = True, grid: Grid = THESIS):
     """(curves, their file) of ``detector`` on ``axis``, the right ones by default: the
     committed envelope-designed curves of the generators that have them (physics,
-    physics_cusum, atdnn_envelope; detectors.COMMITTED_CURVES) with the recall approach,
+    physics_cusum, atdnn_envelope: DetectorSpec.committed) with the recall approach,
     else :func:`design_thresholds` saved by :func:`curves_file`. A pair: tuples."""
     if detector.confirmed:
         parts = [detector_curves(detector.part(i), axis, approach, progress, grid)

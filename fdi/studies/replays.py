@@ -21,13 +21,12 @@ import os
 import numpy as np
 
 from acsflow.fdi.decision.thresholds import Thresholds
-from acsflow.fdi.observers.detectors import DETECTOR_DIR, MODELS_DIR, Detector
+from acsflow.fdi.observers.detectors import MODELS_DIR, SPEC, Detector
 from acsflow.runtime.manifest import REPO
 
 FDI_DIR = os.path.join(REPO, "diagrams", "fdi")
 DECISION = os.path.join(FDI_DIR, "decision.yaml")
 DECISION_CUSUM = os.path.join(FDI_DIR, "decision_cusum.yaml")
-PHYSICS_MODEL = os.path.join(MODELS_DIR, "physics.npz")
 INPORTS = ("command", "clipped", "torque", "speed", "mean_speed", "setpoint")
 """What a detector reads (every file of detectors/ has these inports). Records without
 ``mean_speed`` (the 6-s mean speed a tachometer telemeters) replay the physics detectors
@@ -101,16 +100,15 @@ def detector(name: str, axis: str, records: dict, temperature_c, curves: str | N
     the committed one of ``axis``), ``model``: its trained file (default its own)."""
     temps = np.broadcast_to(np.asarray(temperature_c, float),
                             np.shape(next(iter(records.values())))[:1])
-    own = {"model": model or (PHYSICS_MODEL if name.startswith("physics") else
-                              Detector(name).model_of(axis))}
+    spec = SPEC[name]
+    own = {"model": model or Detector(spec).model_of(axis)}
     if name.startswith("physics") and "mean_speed" not in records:
         own["mean_speed_known"] = False
     if curves is not None:
         own["curves"] = curves
     elif not name.startswith("physics"):
-        suffix = {"atdnn": "", "atdnn_envelope": "_envelope"}.get(name, f"_{name}")
-        own["curves"] = os.path.join(MODELS_DIR, f"{axis}{suffix}_thresholds.npz")
-    return play(os.path.join(DETECTOR_DIR, f"{name}.yaml"),
+        own["curves"] = os.path.join(MODELS_DIR, spec.curves.format(axis=axis))
+    return play(spec.file,
                 {k: v for k, v in records.items() if k in INPORTS},
                 {**own, **(sets or {})}, {"temperature_c": temps}, log)
 

@@ -37,11 +37,11 @@ def test_the_sampled_set_spans_the_envelope_and_never_uses_the_studies_seeds():
 
 @pytest.mark.parametrize("axis", plant.AXES)
 def test_the_committed_network_is_the_thesis_structure_on_the_sampled_set(axis):
-    m = load_model(Detector("atdnn_envelope").model_of(axis))
+    m = load_model(Detector.named("atdnn_envelope").model_of(axis))
     assert m.layers == (6, 3, 1) and m.exo_input == "referenced" and m.biases is None
     assert sum(w.size for w in m.weights) == sum(d.size for d in m.delays) == 33
     assert m.meta["data_set"]["name"] == "envelope_sampled"
-    thesis = load_model(Detector("atdnn").model_of(axis))
+    thesis = load_model(Detector.named("atdnn").model_of(axis))
     assert thesis.meta["data_set"]["name"] == "thesis"  # the thesis network is untouched
 
 
@@ -70,7 +70,7 @@ def test_gain_on_a_held_out_load_and_operating_point(axis):
 
 
 def test_the_name_resolves_to_its_files_and_diagram():
-    det = Detector("atdnn_envelope")
+    det = Detector.named("atdnn_envelope")
     assert known("atdnn_envelope") and known("atdnn_envelope&linear")
     assert det.file == os.path.join(DETECTOR_DIR, "atdnn_envelope.yaml")
     assert det.model_of("pitch") == os.path.join(MODELS_DIR, "pitch_envelope.npz")
@@ -79,7 +79,7 @@ def test_the_name_resolves_to_its_files_and_diagram():
     for axis in plant.AXES:
         assert os.path.isfile(os.path.join(MODELS_DIR, f"{axis}_envelope_thresholds.npz"))
     with pytest.raises(ValueError, match=r"nowhere/yaw_envelope\.npz: no such model file"):
-        Detector("atdnn_envelope", "nowhere").model_of("yaw")
+        Detector.named("atdnn_envelope", "nowhere").model_of("yaw")
 
 
 @pytest.mark.slow
@@ -91,7 +91,7 @@ def test_in_the_slot_it_reads_the_clipped_command_and_declares_a_fault(tmp_path)
     from acsflow.fdi.studies import one_axis
     from acsflow.runtime.loader import load_diagram
 
-    det = Detector("atdnn_envelope")
+    det = Detector.named("atdnn_envelope")
     curves = os.path.join(MODELS_DIR, "yaw_envelope_thresholds.npz")
     flat = load_diagram(one_axis.DIAGRAM, REGISTRY, [det.overrides("yaw", curves)],
                         duration=60.0)

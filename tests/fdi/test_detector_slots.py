@@ -39,18 +39,16 @@ def _detector(path: str, slot: str) -> Detector:
     stem = os.path.splitext(os.path.basename(path))[0]
     name = NAMES.get(stem, stem)
     # the GRUs are not committed per axis (acsflow fdi train-gru): the yaw one stands in
-    return Detector(name, model=os.path.join(MODELS_DIR, "yaw_gru.npz")
-                    if name == "gru" else None)
+    return Detector.named(name, model=os.path.join(MODELS_DIR, "yaw_gru.npz")
+                          if name == "gru" else None)
 
 
 def _curves(det: Detector, axis: str):
     """Any existing curves of the right kind (the check reads their window and shape)."""
-    def one(name):
-        committed = Detector(name).committed_curves(axis)
-        stem = {"atdnn": "", "gru": "_gru"}.get(name, f"_{name}")
-        return committed or os.path.join(MODELS_DIR, f"{'yaw' if name == 'gru' else axis}"
-                                         f"{stem}_thresholds.npz")
-    return tuple(one(p) for p in det.parts) if det.confirmed else one(det.name)
+    def one(d):
+        at = "yaw" if d.spec.name == "gru" else axis
+        return d.committed_curves(axis) or os.path.join(MODELS_DIR, d.spec.curves.format(axis=at))
+    return tuple(one(det.part(i)) for i in range(2)) if det.confirmed else one(det)
 
 
 def _overrides(det: Detector, at: str | None) -> list[str]:
@@ -101,7 +99,7 @@ def test_every_detector_file_checks_in_the_slot(slot, tmp_path, capsys, monkeypa
         assert code == 0, f"{slot}, {os.path.basename(path)}: {err.strip()}"
         block = {"physics": "PhysicsWheelObserver", "atdnn": "ATDNNObserver",
                  "linear": "LinearWheelObserver", "gru": "GRUObserver",
-                 "baseline": "TrimReference"}[det.parts[0].split("_")[0]]
+                 "baseline": "TrimReference"}[det.spec.name.split("_")[0]]
         assert block in out and out.strip().endswith(f"ok: {argv[1]}")
         checked += 1
     assert checked == len(FILES)
@@ -144,11 +142,11 @@ def test_the_physics_detectors_by_name_default_to_their_committed_curves():
             "atdnn_envelope": "pitch_envelope_thresholds.npz"}
     for name, file in want.items():
         assert detector_name(name) == name
-        th, path = one_axis.detector_curves(Detector(name), "pitch")
+        th, path = one_axis.detector_curves(Detector.named(name), "pitch")
         assert path == os.path.join(MODELS_DIR, file)
         assert th.window == Thresholds.load(path).window
-        assert Detector(name).model_of("pitch").startswith(MODELS_DIR)
-    th, path = one_axis.detector_curves(Detector("physics_cusum&physics"), "yaw")
+        assert Detector.named(name).model_of("pitch").startswith(MODELS_DIR)
+    th, path = one_axis.detector_curves(Detector.named("physics_cusum&physics"), "yaw")
     assert path == (os.path.join(MODELS_DIR, "physics_cusum_thresholds.npz"),
                     os.path.join(MODELS_DIR, "physics_thresholds.npz"))
-    assert Detector("atdnn").committed_curves("yaw") is None
+    assert Detector.named("atdnn").committed_curves("yaw") is None

@@ -9,25 +9,41 @@ from acsflow.fdi.observers.detectors import (
     DETECTOR_DIR,
     MODELS_DIR,
     NO_FILE,
+    SPECS,
     Detector,
+    of_file,
     three_axis_keys,
 )
 from acsflow.fdi_commands.threeaxis import detector_name
 
 
 def test_a_single_detector_fills_the_slot():
-    over = Detector("atdnn").overrides("roll", "c.npz")
+    over = Detector.named("atdnn").overrides("roll", "c.npz")
     assert over == {"detector": os.path.join(DETECTOR_DIR, "atdnn.yaml"),
                     "model": os.path.join(MODELS_DIR, "roll.npz"),
                     "curves": os.path.abspath("c.npz")}
-    assert Detector("linear").overrides("yaw", "c.npz")["model"] == NO_FILE
+    assert Detector.named("linear").overrides("yaw", "c.npz")["model"] == NO_FILE
     for name in ("atdnn", "linear", "baseline", "gru", "atdnn&linear"):
-        assert os.path.isfile(Detector(name).file)
+        assert os.path.isfile(Detector.named(name).file)
+
+
+def test_every_spec_line_names_files_that_exist():
+    """The one table: each generator's diagram, its committed curves and trained files."""
+    for s in SPECS:
+        assert os.path.isfile(s.file) and s.rules and s.command in ("raw", "clipped")
+        for axis in ("roll", "pitch", "yaw"):
+            if s.committed:
+                assert os.path.isfile(Detector(s).committed_curves(axis))
+            if s.trained and not s.gru_folder:
+                assert Detector(s).model_of(axis).startswith(MODELS_DIR)
+    assert [of_file(f"m/roll{end}") for end in ("_gru.npz", "_envelope.npz", ".npz")] == \
+        ["gru", "atdnn_envelope", "atdnn"]
+    assert Detector.named("physics_cusum&linear").part(1) == Detector(SPECS[4])
 
 
 def test_a_confirmed_pair_gives_b_its_own_curves_in_the_slot():
-    over = Detector("atdnn&linear").overrides("pitch", ("a.npz", "b.npz"),
-                                              three_axis_keys("pitch"), "fdi/detect_pitch")
+    over = Detector.named("atdnn&linear").overrides("pitch", ("a.npz", "b.npz"),
+                                                    three_axis_keys("pitch"), "fdi/detect_pitch")
     assert over["fdi.detector"] == os.path.join(DETECTOR_DIR, "confirmed.yaml")
     assert over["fdi.pitch_model"] == os.path.join(MODELS_DIR, "pitch.npz")
     assert over["fdi.pitch_curves"] == os.path.abspath("a.npz")
@@ -37,7 +53,7 @@ def test_a_confirmed_pair_gives_b_its_own_curves_in_the_slot():
 
 def test_missing_model_and_unknown_names_are_one_line():
     with pytest.raises(ValueError, match=r"nowhere/yaw\.npz: no such model file \(atdnn\)"):
-        Detector("atdnn", "nowhere").model_of("yaw")
+        Detector.named("atdnn", "nowhere").model_of("yaw")
     assert detector_name("atdnn&linear") == "atdnn&linear"
     with pytest.raises(argparse.ArgumentTypeError, match="unknown detector 'atdnn&kalman'"):
         detector_name("atdnn&kalman")
@@ -55,7 +71,7 @@ def test_the_slot_type_is_a_parameter_resolved_from_the_file_that_wrote_it(monke
     own = load_diagram(one_axis.DIAGRAM, REGISTRY, duration=60.0)  # detectors/atdnn.yaml
     assert blocks(own) == {"detect/observer": "ATDNNObserver"}
     monkeypatch.chdir(REPO)  # a --set path is relative to the working folder
-    linear = load_diagram(one_axis.DIAGRAM, REGISTRY, [Detector("linear").overrides(
+    linear = load_diagram(one_axis.DIAGRAM, REGISTRY, [Detector.named("linear").overrides(
         "yaw", os.path.join("models", "yaw_linear_thresholds.npz"))], duration=60.0)
     assert blocks(linear) == {"detect/observer": "LinearWheelObserver"}
     with pytest.raises(DiagramError, match="subsystem file not found: .*nowhere.yaml"):

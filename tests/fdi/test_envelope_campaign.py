@@ -36,7 +36,11 @@ def test_the_plant_diagram_resolves_and_logs_what_every_chain_reads():
                                            "physics_cusum"}
     assert len(cd.CHAINS) == 12
     for c in cd.CHAINS:  # every chain's detector file is one of diagrams/fdi/detectors/
-        assert os.path.isfile(os.path.join(os.path.dirname(cd.DIAGRAM), c.detector))
+        assert os.path.isfile(c.spec.file) and c.rule in ("rule", "cusum")
+    assert [c.name for c in cd.CHAINS] == [  # the tables' rows (docs/envelope.md)
+        "atdnn", "linear", "baseline", "physics", "physics_cusum", "atdnn@env", "linear@env",
+        "baseline@env", "linear@env_cusum", "atdnn@env_cusum", "atdnn_envelope",
+        "atdnn_envelope_cusum"]
 
 
 def test_draw_is_reproducible_and_faults_on_a_wheel_do_not_overlap():

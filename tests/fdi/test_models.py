@@ -101,7 +101,7 @@ def test_retrained_yaw_gives_the_committed_models_fdi_outcome(retrained):
     curves = os.path.join(ROOT, "models", "yaw_thresholds.npz")
     first = []
     for path in retrained:
-        sw = one_axis.run(cases, "models-fdi", Detector("atdnn", model=path), "yaw", curves,
+        sw = one_axis.run(cases, "models-fdi", Detector.named("atdnn", model=path), "yaw", curves,
                        duration_s=140 * 60.0, progress=False)
         first.append(one_axis.decided(sw).first_flag_min())
     declared = [np.isfinite(f) for f in first]

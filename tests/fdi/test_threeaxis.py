@@ -96,12 +96,12 @@ def test_slot_takes_committed_curves_per_axis():
     from acsflow.runtime.manifest import REPO
 
     pattern = os.path.join(REPO, "models", "{axis}_envelope_thresholds.npz")
-    over = three_axis.slot(Detector("atdnn_envelope"), progress=False, curves=pattern)
+    over = three_axis.slot(Detector.named("atdnn_envelope"), progress=False, curves=pattern)
     for axis in AXES:
         assert over[f"fdi.{axis}_curves"] == pattern.format(axis=axis)
         assert over[f"fdi.{axis}_model"].endswith(f"{axis}_envelope.npz")
     with pytest.raises(ValueError, match="no such threshold curves file"):
-        three_axis.slot(Detector("atdnn_envelope"), curves="/nowhere/{axis}.npz")
+        three_axis.slot(Detector.named("atdnn_envelope"), curves="/nowhere/{axis}.npz")
 
 
 def test_case_curves_without_a_detector_is_one_line(capsys):
