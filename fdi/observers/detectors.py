@@ -67,6 +67,8 @@ SPECS = (
                  "{axis}_envelope_thresholds.npz", True, "clipped", ("rule", "cusum")),
     DetectorSpec("linear", "linear.yaml", None, "{axis}_linear_thresholds.npz"),
     DetectorSpec("baseline", "baseline.yaml", None, "{axis}_baseline_thresholds.npz"),
+    DetectorSpec("baseline_median", "baseline_median.yaml", None,
+                 "{axis}_baseline_median_thresholds.npz"),
     DetectorSpec("gru", "gru.yaml", "{axis}_gru.npz", "{axis}_gru_thresholds.npz",
                  gru_folder=True),
 )

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import numpy as np
+
 from acsflow.blocks import ops
 from acsflow.blocks._core import Block, In, Out, Param, Rate, StateVar
 from acsflow.blocks.detection import START
@@ -119,4 +121,67 @@ class IntervalMean(Block):
         return (u.u,)
 
 
-BLOCKS = (TrimReference, IntervalMean)
+class MovingMedian(Block):
+    """Median of the last 5 samples.  y[k] = median(u[k−4], ..., u[k]) (of those seen)
+
+    A spike-proof prefilter of a residual [R: 5 samples = 30 s at 6 s]: one outlying
+    sample moves a mean by a fifth of its size and the median not at all. Until 5 samples
+    exist, the median is over those seen (from ``start_s``; y = u before it).
+
+    Ports
+    -----
+    u : in, float64, shape (), any unit
+    y : out, float64, shape (), unit of u
+
+    State
+    -----
+    the last 4 samples (newest first) and how many were seen (at most 4).
+
+    Parameters
+    ----------
+    period_s : float, default 6.0, unit s, > 0 (sample period)
+    start_s : float, default 0.0, unit s, >= 0 (the first sample; earlier hits skipped)
+
+    Rate
+    ----
+    Discrete, every period_s.
+
+    Feedthrough
+    -----------
+    y depends on u.
+
+    Example
+    -------
+    ``median: {type: MovingMedian, params: {period_s: 6.0, start_s: 6.0}}``
+    """
+
+    inputs = (In("u"),)
+    outputs = (Out("y", unit="like:u", depends_on=("u",)),)
+    params = (Param("period_s", 6.0, unit="s", low=0.0, low_open=True, doc="sample period"),
+              START)
+    states = (StateVar("last", size=4), StateVar("seen"))
+    rate = Rate.discrete("period_s")
+    vectorized = False  # sorts a window per scenario
+
+    @staticmethod
+    def output(t, x, u, p):
+        if t < p.start_s - 1e-9:
+            return (u.u,)
+        n = int(x[4]) + 1
+        window = np.empty(n)
+        window[0] = u.u
+        window[1:] = x[:n - 1]
+        return (np.median(window),)
+
+    @staticmethod
+    def update(t, x, u, p, w):
+        new = x.copy()
+        if t < p.start_s - 1e-9:
+            return new
+        new[1:4] = x[0:3]
+        new[0] = u.u
+        new[4] = min(x[4] + 1.0, 4.0)
+        return new
+
+
+BLOCKS = (TrimReference, IntervalMean, MovingMedian)

@@ -47,7 +47,9 @@ def _curves(det: Detector, axis: str):
     """Any existing curves of the right kind (the check reads their window and shape)."""
     def one(d):
         at = "yaw" if d.spec.name == "gru" else axis
-        return d.committed_curves(axis) or os.path.join(MODELS_DIR, d.spec.curves.format(axis=at))
+        path = d.committed_curves(axis) or os.path.join(MODELS_DIR, d.spec.curves.format(axis=at))
+        # curves designed on the one-axis runs at first use (not committed): the thesis's
+        return path if os.path.isfile(path) else os.path.join(MODELS_DIR, f"{at}_thresholds.npz")
     return tuple(one(det.part(i)) for i in range(2)) if det.confirmed else one(det)
 
 
