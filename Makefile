@@ -63,8 +63,8 @@ results: $(STAMP)
 # physics_cusum_thresholds.npz; then every detector x decision scored on unseen fault-free
 # envelope runs (seeds 2 and 4, 2400 axis-hours) and on fault runs. About 10 min on 2 cores.
 envelope: $(STAMP)
-	$(BIN)/python -m acsflow.fdi.studies.physics_design
-	$(BIN)/python -m acsflow.fdi.studies.envelope_scores --seeds 2,4
+	$(BIN)/acsflow fdi physics-design
+	$(BIN)/acsflow fdi envelope-detectors --seeds 2,4
 
 # The ATDNN trained over the operating envelope (docs/envelope.md section 8, detector
 # atdnn_envelope): the thesis's 6x3x1 network on the envelope_sampled data set (fdi/scenarios/
@@ -80,7 +80,7 @@ atdnn-envelope: $(STAMP)
 	  $(BIN)/python -c "from acsflow.fdi.observers.model import load_model as m; \
 	    print(m('models/$${axis}_envelope.npz').describe())" > models/$${axis}_envelope.txt || exit 1; \
 	done
-	$(BIN)/python -m acsflow.fdi.studies.atdnn_envelope
+	$(BIN)/acsflow fdi atdnn-envelope
 
 # The three-axis campaign over the envelope (docs/envelope.md section 6): 100 scenarios of
 # 3000 min, every detector x rule of fdi/studies/campaign_diagram.CHAINS in one diagram

@@ -203,3 +203,7 @@ def add_fdi_commands(subparsers) -> None:
     from acsflow.fdi_commands.recovery import add_recovery_commands
 
     add_recovery_commands(sub)
+
+    from acsflow.fdi_commands.envelope import add_envelope_commands
+
+    add_envelope_commands(sub)

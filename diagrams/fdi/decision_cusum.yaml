@@ -5,7 +5,7 @@
 # large shift and accumulates evidence for a small one; it reports the estimated onset, the
 # shift and a severity class (1 small, 2 medium, 3 large). Same inports and outports as
 # decision.yaml, plus shift. k, h designed on fault-free envelope runs
-# (fdi/studies/physics_design.py: h = 2 x the largest statistic on the design runs).
+# (fdi/studies/physics_detector.py: h = 2 x the largest statistic on the design runs).
 schema: 1
 diagram: decision_cusum
 description: short moving average, band, two-sided CUSUM (sequential decision)

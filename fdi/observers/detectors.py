@@ -36,7 +36,7 @@ class DetectorSpec:
     """One residual generator: its ``name``, detector ``diagram`` (in detectors/), its
     ``trained`` file per axis (``{axis}``; None: none; in models/, ``gru_folder``: the GRU's
     out/models), its threshold ``curves`` per axis in models/, whether those curves are
-    committed (designed on the envelope's runs: fdi/studies/physics_design.py,
+    committed (designed on the envelope's runs: fdi/studies/physics_detector.py,
     atdnn_envelope.py) or designed on the one-axis thesis runs (fdi/studies/one_axis.py),
     the ``command`` it reads (the 6-s average of the raw command, or ``clipped``: of the
     command as the wheel's ±5 V clip passes it) and the decision ``rules`` it is scored

@@ -15,7 +15,7 @@ of a wheel in a limit cycle (−61 -> +8 -> −61 rad/s every 1.5 min) by up to 
 k_t·G_d by construction. The correction is linear in the sample-to-sample differences of the
 measured torque (``c_tau``, two lags) and of the command (``c_u``), so it vanishes in steady
 state and leaves the gain untouched; it is fitted by least squares on fault-free envelope
-runs (fdi/studies/physics_design.py, models/physics.npz). Measured: the law explains the
+runs (fdi/studies/physics_detector.py, models/physics.npz). Measured: the law explains the
 healthy wheel so well that the fitted torque terms are nearly zero; the command terms cut
 the largest post-step residual by a third but biased the response to slow load changes by
 3-6 %, so the committed model leaves them at 0 (docs/envelope.md).

@@ -11,9 +11,9 @@ whatever the chains. Adding a chain of a known generator is one line here;
 (tests/fdi/test_envelope_campaign.py checks the file is this module's text).
 
 ``@env`` chains are rivals decided with curves designed on the envelope's design runs
-(fdi/studies/envelope_scores.envelope_curves); a CUSUM chain whose detector file has the
+(fdi/studies/envelope_detectors.envelope_curves); a CUSUM chain whose detector file has the
 20-min rule (``_cusum`` of a rival: the CUSUM designed the same way,
-envelope_scores.envelope_cusum) decides the detector's residual with decision_cusum.yaml.
+envelope_detectors.envelope_cusum) decides the detector's residual with decision_cusum.yaml.
 """
 
 from __future__ import annotations
@@ -32,7 +32,7 @@ class Chain(NamedTuple):
     """One detector x decision rule: the generator ``spec`` (its detector file, trained file
     and curves per axis: fdi/observers/detectors.py SPECS), the ``rule`` ('rule' or
     'cusum'), and whether its curves (a CUSUM: curves and h) are ``redesigned`` on the
-    envelope's design runs (fdi/studies/envelope_scores.py) rather than its own."""
+    envelope's design runs (fdi/studies/envelope_detectors.py) rather than its own."""
 
     spec: DetectorSpec
     rule: str = "rule"

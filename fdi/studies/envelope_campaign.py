@@ -31,7 +31,7 @@ from acsflow.fdi.vocabulary import Declaration, Scenario
 RUN_DIR = os.path.join(CACHE_DIR, "envelope_campaign")
 SUSTAINED_SAMPLES = 10
 """A fault 'acts' when it acts on at least this many 6-s samples (1 min) [R] (as
-fdi/studies/envelope_scores.py)."""
+fdi/studies/envelope_detectors.py)."""
 
 
 @dataclass(frozen=True)
@@ -128,11 +128,11 @@ def declarations(out: dict, b: int, scale: float, time_min: np.ndarray,
 def chain_outputs(sw, chain: cd.Chain, axis: str, temps: np.ndarray) -> dict:
     """Outputs (B, T) of ``chain`` on ``axis``'s wheel of every scenario of ``sw``, replayed
     on its logged telemetry (fdi/studies/replays.py): the detector file with its trained
-    file and curves (``redesigned``: on the envelope runs, envelope_scores); a CUSUM
+    file and curves (``redesigned``: on the envelope runs, envelope_detectors); a CUSUM
     chain whose detector file has the 20-min rule decides the detector's residual with
     decision_cusum.yaml (the curves and h designed like the physics detector's).
     ``temps`` (B,) degC."""
-    from acsflow.fdi.studies import envelope_scores as es
+    from acsflow.fdi.studies import envelope_detectors as es
     from acsflow.fdi.studies import replays
 
     i = AXES.index(axis)
@@ -341,23 +341,3 @@ class Declared:
     onset_min: float
     severity: str | None
     deficit_nm: float
-
-
-def main(argv=None) -> int:
-    import argparse
-
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--n", type=int, default=100)
-    ap.add_argument("--seed", type=int, default=1)
-    ap.add_argument("--batch", type=int, default=10)
-    ap.add_argument("--minutes", type=float, default=None, help="record length (envelope's)")
-    ap.add_argument("--out", default=os.path.join("out", "fdi"))
-    ap.add_argument("--png", default=None)
-    ap.add_argument("--done-only", action="store_true", help="score the cached batches only")
-    a = ap.parse_args(argv)
-    print(report(a.n, a.seed, a.batch, a.out, a.png, True, a.minutes, a.done_only))
-    return 0
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())

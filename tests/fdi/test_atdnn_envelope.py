@@ -11,7 +11,7 @@ from acsflow.fdi import plant
 from acsflow.fdi.observers.detectors import DETECTOR_DIR, MODELS_DIR, Detector, known, of_file
 from acsflow.fdi.observers.model import load_model
 from acsflow.fdi.scenarios import datasets
-from acsflow.fdi.studies import envelope_scores, replays
+from acsflow.fdi.studies import envelope_detectors, replays
 
 GAIN_TOL = 0.05
 """|gain − 1| over the envelope's sustained loads (issue #15: within 5 % of k_t·G_d)."""
@@ -48,9 +48,9 @@ def test_the_committed_network_is_the_thesis_structure_on_the_sampled_set(axis):
 @pytest.mark.parametrize("axis", plant.AXES)
 def test_steady_gain_is_kt_gd_over_the_envelope(axis):
     """Sustained loads ±5e-5, ±1e-4 N·m held 200 min at ±5..60 rad/s, 0-40 degC."""
-    g = envelope_scores.steady_gain("atdnn_envelope", axis)
+    g = envelope_detectors.steady_gain("atdnn_envelope", axis)
     assert np.all(np.abs(g - 1.0) < GAIN_TOL), (g.min(), g.max())
-    thesis = envelope_scores.steady_gain("atdnn", axis, samples=400)
+    thesis = envelope_detectors.steady_gain("atdnn", axis, samples=400)
     assert thesis.max() < 0.6  # what the issue measured of the thesis network
 
 

@@ -140,3 +140,13 @@ def test_envelope_diagram_refuses_a_huge_speed_in_one_line_per_problem():
     assert "too large for a float64" in str(e.value)
     assert all("envelope_axis.yaml" in line or "wheel.yaml" in line
                for line in str(e.value).splitlines())
+
+
+def test_envelope_commands_refuse_bad_input_in_one_line(capsys):
+    from acsflow import cli
+
+    for argv, what in ((["--detectors", "physics,svm"], "--detectors: unknown svm"),
+                       (["--seeds", "2,x"], "--seeds: comma-separated integers")):
+        assert cli.main(["fdi", "envelope-detectors", *argv]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and what in err[0], err

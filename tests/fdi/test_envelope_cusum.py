@@ -9,11 +9,11 @@ import pytest
 import yaml
 
 from acsflow.fdi.decision.thresholds import Thresholds
-from acsflow.fdi.studies import envelope_scores, physics_design
+from acsflow.fdi.studies import envelope_detectors, physics_detector
 from acsflow.runtime.manifest import REPO
 
 CURVES = Thresholds.load(os.path.join(REPO, "models", "physics_cusum_thresholds.npz"))
-K, H = envelope_scores.CUSUM_PARAMS["k"], envelope_scores.CUSUM_PARAMS["h"]
+K, H = envelope_detectors.CUSUM_PARAMS["k"], envelope_detectors.CUSUM_PARAMS["h"]
 N = 1500  # 6-s samples: 150 min
 ONSET = 600  # sample of the fault (60 min)
 SIZES = {"8->3 V": 6.55e-3, "8->4 V": 5e-4}
@@ -33,7 +33,7 @@ def _record(shift, seed=0):
 
 def _first_flag(shift, seed=0):
     r, sp = _record(shift, seed)
-    flag = physics_design.cusum_outputs(r, sp, CURVES, K, H)["flag"]
+    flag = physics_detector.cusum_outputs(r, sp, CURVES, K, H)["flag"]
     hits = np.flatnonzero(flag[0] > 0.5)
     return hits[0] if hits.size else None
 

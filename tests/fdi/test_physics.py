@@ -10,7 +10,7 @@ import pytest
 from acsflow.blocks.wheel import friction_trim
 from acsflow.fdi.observers import physics
 from acsflow.fdi.observers.physics import PhysicsWheelObserver
-from acsflow.fdi.studies import envelope_scores
+from acsflow.fdi.studies import envelope_detectors
 from acsflow.runtime.harness import BlockHarness
 from acsflow.runtime.manifest import REPO
 
@@ -74,8 +74,8 @@ def test_steady_gain_is_kt_gd_over_the_envelope(speed, temperature_c):
 def test_the_thesis_atdnn_gain_is_far_from_it():
     """The committed thesis ATDNN (models/AXIS.npz) under the same sustained loads: its
     gain is what the issue measured (0.1-0.5), the physics observer's is 1."""
-    atdnn = envelope_scores.steady_gain("atdnn", "yaw", samples=400)
-    ours = envelope_scores.steady_gain("physics")
+    atdnn = envelope_detectors.steady_gain("atdnn", "yaw", samples=400)
+    ours = envelope_detectors.steady_gain("physics")
     assert np.all(np.abs(ours - 1.0) < 0.05)
     assert atdnn.max() < 0.6
 

@@ -51,13 +51,13 @@ def test_alpha_search_on_the_decision_diagram_replayed():
     """Raw fault-free residuals of a 25-min design: decision.yaml's 25-min average, band and
     20-min persistence (replayed, fdi/studies/replays.py) give no flag with the searched
     α on fresh records, and flag a 5-sigma bias of the filtered residual."""
-    from acsflow.fdi.studies import physics_design, replays
+    from acsflow.fdi.studies import physics_detector, replays
 
     rng = np.random.default_rng(7)
     raw = lambda bias=0.0: bias + 0.01 * rng.standard_normal((6, 400))  # noqa: E731
     sp = np.zeros((6, 400))
     design = raw()
-    train = build(*physics_design.filtered(design, sp, 250), steady_min=5.0)
+    train = build(*physics_detector.filtered(design, sp, 250), steady_min=5.0)
     th = search_alphas(train, replays.decision_flags(design, sp), margin=1.25)
     assert not replays.decision_flags(raw(), sp)(th).any()
     spread = th.std_floor

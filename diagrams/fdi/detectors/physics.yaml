@@ -3,7 +3,7 @@
 # gain k_t*G_d by construction, plus a zero-DC correction fitted on fault-free envelope runs,
 # models/physics.npz), then the thesis's decision chain (decision.yaml: 25-min average,
 # band, 20-min persistence) with its curves designed on envelope runs
-# (fdi/studies/physics_design.py). It reads the clipped 6-s command and the sampled wheel speed.
+# (fdi/studies/physics_detector.py). It reads the clipped 6-s command and the sampled wheel speed.
 # The bearing temperature is telemetered (temperature_c); with temperature_known: false
 # the residual is set-membership over 0-40 degC (docs/envelope.md: 8 -> 4 V is then lost).
 # Same ports as atdnn.yaml: swap them by the `type:` line; physics_cusum.yaml has the

@@ -1,18 +1,17 @@
 """Design of the physics detector on fault-free envelope runs: its correction, its threshold
 curves for the 20-min rule and for the CUSUM decision, and the CUSUM's threshold.
 
-Everything is designed on the design runs (``DESIGN``: seed 1 of fdi/scenarios/envelope.yaml) only;
-the studies check it on unseen seeds (fdi/studies/envelope_scores.py). Residuals, filtered
-residuals and CUSUM statistics are the blocks' own: the detector and decision diagrams
-replayed on the runs' logged telemetry (fdi/studies/replays.py). ``python -m
-acsflow.fdi.studies.physics_design`` writes models/physics.npz, models/physics_thresholds.npz and
-models/physics_cusum_thresholds.npz and prints the CUSUM parameters that
-diagrams/fdi/detectors/physics_cusum.yaml carries.
+Everything is designed on the design runs (``DESIGN``: seed 1 of fdi/scenarios/envelope.yaml)
+only; the studies check it on unseen seeds (fdi/studies/envelope_detectors.py). Residuals,
+filtered residuals and CUSUM statistics are the blocks' own: the detector and decision
+diagrams replayed on the runs' logged telemetry (fdi/studies/replays.py). ``acsflow fdi
+physics-design`` (:func:`write_design`) writes models/physics.npz,
+models/physics_thresholds.npz and models/physics_cusum_thresholds.npz and prints the CUSUM
+parameters that diagrams/fdi/detectors/physics_cusum.yaml carries.
 """
 
 from __future__ import annotations
 
-import argparse
 import os
 
 import numpy as np
@@ -141,32 +140,26 @@ def design_h(r, sp, th, k=CUSUM_K, margin=CUSUM_MARGIN) -> float:
     g = cusum_outputs(r, sp, th, k, 1e12, cap=1.0)["cusum.statistic"]
     return float(max(4.0, margin * g.max()))
 
-
-def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--out", default=MODELS)
-    a = ap.parse_args(argv)
+def write_design(folder: str = MODELS) -> list[str]:
+    """Design the physics detector on the design runs and write models/physics.npz,
+    physics_thresholds.npz and physics_cusum_thresholds.npz into ``folder``; what was
+    designed, as lines (``acsflow fdi physics-design``)."""
     scenarios, sw = design_runs()
     c_tau, c_u = fit_correction(scenarios, sw)
     model = {"c_tau": c_tau.tolist(), "c_u": c_u.tolist()}
-    physics.save_model(os.path.join(a.out, "physics.npz"), c_tau, c_u,
+    physics.save_model(os.path.join(folder, "physics.npz"), c_tau, c_u,
                        {"trained_on": f"fdi/scenarios/envelope.yaml seed {DESIGN[0]}, "
                                      f"{DESIGN[1]} runs",
                         "fit": f"least squares, samples < {TRANSIENT_MIN:g} min after a change"})
     r = residual(scenarios, sw, model)
     sp = sw["setpoint.angle"]
     rule = rule_thresholds(r, sp, sw.sample_s)
-    rule.save(os.path.join(a.out, "physics_thresholds.npz"))
+    rule.save(os.path.join(folder, "physics_thresholds.npz"))
     cus = cusum_thresholds(r, sp, sw.sample_s)
-    cus.save(os.path.join(a.out, "physics_cusum_thresholds.npz"))
+    cus.save(os.path.join(folder, "physics_cusum_thresholds.npz"))
     h = design_h(r, sp, cus)
-    print(f"correction c_tau={c_tau.tolist()} c_u={c_u.tolist()}")
-    print(f"20-min rule: alpha {rule.alpha_upper:g}/{rule.alpha_lower:g}, "
-          f"floor {rule.std_floor:.3g} N*m")
-    print(f"CUSUM: window {cus.window}, alpha {CUSUM_ALPHA:g}, floor {cus.std_floor:.3g} N*m, "
-          f"k {CUSUM_K:g}, h {h:.3g}")
-    return 0
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())
+    return [f"correction c_tau={c_tau.tolist()} c_u={c_u.tolist()}",
+            f"20-min rule: alpha {rule.alpha_upper:g}/{rule.alpha_lower:g}, "
+            f"floor {rule.std_floor:.3g} N*m",
+            f"CUSUM: window {cus.window}, alpha {CUSUM_ALPHA:g}, floor {cus.std_floor:.3g} N*m, "
+            f"k {CUSUM_K:g}, h {h:.3g}"]

@@ -12,13 +12,12 @@ the thesis's narrow data). Run sets (fdi/scenarios/envelope.yaml, fdi/studies/en
 
 Every residual, filtered residual and flag is the blocks' own: the detector diagrams
 (diagrams/fdi/detectors/) and decision diagrams replayed on the runs' logged telemetry
-(fdi/studies/replays.py). ``python -m acsflow.fdi.studies.envelope_scores`` prints every
-table; :func:`score` is the hook a campaign calls on any decision's flags.
+(fdi/studies/replays.py). ``acsflow fdi envelope-detectors`` prints every table
+(:func:`report`); :func:`score` is the hook a campaign calls on any decision's flags.
 """
 
 from __future__ import annotations
 
-import argparse
 import functools
 import os
 from dataclasses import dataclass
@@ -30,7 +29,7 @@ from acsflow.fdi.decision.thresholds import Thresholds
 from acsflow.fdi.observers.detectors import SPEC
 from acsflow.fdi.scenarios import envelope
 from acsflow.fdi.studies import envelope_runs, replays
-from acsflow.fdi.studies import physics_design as design
+from acsflow.fdi.studies import physics_detector as design
 from acsflow.runtime.manifest import REPO
 
 MODELS = os.path.join(REPO, "models")
@@ -47,7 +46,7 @@ def _cusum_params() -> dict:
 
 CUSUM_PARAMS = _cusum_params()
 """k and h of diagrams/fdi/detectors/physics_cusum.yaml, their one home (set there from
-``python -m acsflow.fdi.studies.physics_design``'s design)."""
+``acsflow fdi physics-design``'s)."""
 
 
 @dataclass(frozen=True)
@@ -271,24 +270,18 @@ def _with_cusum(name: str) -> bool:
     return name.endswith("@env") or name == "atdnn_envelope"
 
 
-def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--seeds", default="2", help="unseen fault-free seeds, comma-separated")
-    ap.add_argument("--detectors", default=",".join(NAMES),
-                    help=f"comma-separated, of {', '.join(NAMES)}")
-    a = ap.parse_args(argv)
-    names = tuple(a.detectors.split(","))
-    unknown = [n for n in names if n not in NAMES]
-    if unknown:
-        ap.error(f"--detectors: unknown {', '.join(unknown)} (choose from {', '.join(NAMES)})")
-    print("== steady-state gain (estimate / healthy torque) over speeds x temps x loads ==")
+def report(names=NAMES, seeds=(2,)):
+    """Every table of docs/envelope.md's scores, line by line (``acsflow fdi
+    envelope-detectors``): the steady-state gains, the unseen fault-free runs of ``seeds``,
+    the thesis-condition and envelope fault runs, for the detectors ``names`` (of NAMES)."""
+    yield ("== steady-state gain (estimate / healthy torque) over speeds x temps x loads ==")
     for name in names:
         if name.startswith("baseline") or "@" in name:
             continue
         g = np.concatenate([steady_gain(name, ax).ravel() for ax in plant.AXES])
-        print(f"{name:9s} min {g.min():.4f} max {g.max():.4f} median {np.median(g):.4f}")
-    print("== unseen fault-free envelope runs ==")
-    for seed in (int(s) for s in a.seeds.split(",")):
+        yield f"{name:9s} min {g.min():.4f} max {g.max():.4f} median {np.median(g):.4f}"
+    yield "== unseen fault-free envelope runs =="
+    for seed in seeds:
         sc, sw, onset = unseen(seed)
         hours = len(sc) * sw.time_min[-1] / 60.0
         for name in names:
@@ -316,15 +309,15 @@ def main(argv=None) -> int:
                          f"{g[:, t30].max() / CUSUM_PARAMS['h']:.2f}); T unknown: rule "
                          f"{fu.sum()}, CUSUM "
                          f"{decide(name, 'cusum', sc, sw, known=False).any(1).sum()}")
-            print(line, flush=True)
+            yield line
     for label, runs in (("thesis conditions", thesis_faults), ("envelope", envelope_faults)):
         sc, sw, onset = runs()
         classes = [fault_class(s) for s in sc]
         on = acting(sw, onset)
         sustained = on.sum(1) >= SUSTAINED_SAMPLES
         acts = np.where(on.any(1), sw.time_min[np.argmax(on, 1)], np.nan)
-        print(f"== faults, {label}: detected / runs where the fault acts >= 1 min; delay after "
-              "it first acts, min: median / max ==")
+        yield (f"== faults, {label}: detected / runs where the fault acts >= 1 min; delay "
+               "after it first acts, min: median / max ==")
         flags = {}
         for name in names:
             flags[f"{name} rule"] = decide(name, "rule", sc, sw)
@@ -334,7 +327,7 @@ def main(argv=None) -> int:
                 flags["physics T-unknown rule"] = decide(name, "rule", sc, sw, known=False)
         cols = {k: score(f, sw.time_min, acts) for k, f in flags.items()}
         early = {k: score(f, sw.time_min, onset).false_before for k, f in flags.items()}
-        print("| class | " + " | ".join(cols) + " | acts < 1 min | acts after onset, max min |")
+        yield "| class | " + " | ".join(cols) + " | acts < 1 min | acts after onset, max min |"
         for c in dict.fromkeys(classes):
             rows = np.array([k == c for k in classes]) & sustained
             idle = int(sum(k == c for k in classes) - rows.sum())
@@ -345,12 +338,7 @@ def main(argv=None) -> int:
                 cells.append(f"{hit.sum()}/{rows.sum()}: {np.median(d[hit]):.1f} / "
                              f"{d[hit].max():.1f}" if hit.any() else f"0/{rows.sum()}")
             lag = acts[rows] - onset[rows]
-            print(f"| {c} | " + " | ".join(cells) + f" | {idle} | "
-                  + (f"{np.max(lag):.1f}" if rows.any() else "-") + " |")
-        print("| false alarms before the onset | "
-              + " | ".join(str(int(v.sum())) for v in early.values()) + " | | |")
-    return 0
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())
+            yield (f"| {c} | " + " | ".join(cells) + f" | {idle} | "
+                   + (f"{np.max(lag):.1f}" if rows.any() else "-") + " |")
+        yield ("| false alarms before the onset | "
+               + " | ".join(str(int(v.sum())) for v in early.values()) + " | | |")
