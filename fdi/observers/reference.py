@@ -69,6 +69,10 @@ class TrimReference(Block):
 
 
 
+SAMPLED = (Param("period_s", 6.0, unit="s", low=0.0, low_open=True, doc="sample period"), START)
+"""The parameters of a block on the 6-s FDI samples: their period and the first one."""
+
+
 class IntervalMean(Block):
     """Mean of a sampled signal over each sample interval.  y[k] = (u[k] + u[k−1])/2
 
@@ -106,8 +110,7 @@ class IntervalMean(Block):
 
     inputs = (In("u"),)
     outputs = (Out("y", unit="like:u", depends_on=("u",)),)
-    params = (Param("period_s", 6.0, unit="s", low=0.0, low_open=True, doc="sample period"),
-              START)
+    params = SAMPLED
     states = (StateVar("previous"),)
     rate = Rate.discrete("period_s")
 
@@ -157,8 +160,7 @@ class MovingMedian(Block):
 
     inputs = (In("u"),)
     outputs = (Out("y", unit="like:u", depends_on=("u",)),)
-    params = (Param("period_s", 6.0, unit="s", low=0.0, low_open=True, doc="sample period"),
-              START)
+    params = SAMPLED
     states = (StateVar("last", size=4), StateVar("seen"))
     rate = Rate.discrete("period_s")
     vectorized = False  # sorts a window per scenario
