@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import os
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -74,6 +75,24 @@ SPECS = (
 )
 """Every residual generator, the one table (adding one: its diagram and a line here)."""
 SPEC = {s.name: s for s in SPECS}
+class Chain(NamedTuple):
+    """One detector x decision rule: the generator ``spec`` (its detector file, trained file
+    and curves per axis: fdi/observers/detectors.py SPECS), the ``rule`` ('rule' or
+    'cusum'), and whether its curves (a CUSUM: curves and h) are ``redesigned`` on the
+    envelope's design runs (fdi/studies/envelope_detectors.py) rather than its own."""
+
+    spec: DetectorSpec
+    rule: str = "rule"
+    redesigned: bool = False
+
+    @property
+    def name(self) -> str:
+        """The tables' name: the generator's, ``@env`` for a rival redesigned on the envelope,
+        ``_cusum`` for a CUSUM its own diagram does not decide with."""
+        env = "@env" if self.redesigned and not self.spec.committed else ""
+        return self.spec.name + env + ("_cusum" if self.rule != self.spec.rules[0] else "")
+
+
 RECOMMENDED = "physics_cusum"
 """The chain the project recommends (docs/envelope.md): no false alarm over the envelope."""
 

@@ -19,31 +19,12 @@ envelope_detectors.envelope_cusum) decides the detector's residual with decision
 from __future__ import annotations
 
 import os
-from typing import NamedTuple
 
-from acsflow.fdi.observers.detectors import SPEC, DetectorSpec
+from acsflow.fdi.observers.detectors import SPEC, Chain
 from acsflow.fdi.plant import AXES
 from acsflow.runtime.manifest import REPO
 
 DIAGRAM = os.path.join(REPO, "diagrams", "fdi", "campaign.yaml")
-
-
-class Chain(NamedTuple):
-    """One detector x decision rule: the generator ``spec`` (its detector file, trained file
-    and curves per axis: fdi/observers/detectors.py SPECS), the ``rule`` ('rule' or
-    'cusum'), and whether its curves (a CUSUM: curves and h) are ``redesigned`` on the
-    envelope's design runs (fdi/studies/envelope_detectors.py) rather than its own."""
-
-    spec: DetectorSpec
-    rule: str = "rule"
-    redesigned: bool = False
-
-    @property
-    def name(self) -> str:
-        """The tables' name: the generator's, ``@env`` for a rival redesigned on the envelope,
-        ``_cusum`` for a CUSUM its own diagram does not decide with."""
-        env = "@env" if self.redesigned and not self.spec.committed else ""
-        return self.spec.name + env + ("_cusum" if self.rule != self.spec.rules[0] else "")
 
 
 CHAINS = tuple(Chain(SPEC[name], rule, env) for name, rule, env in (

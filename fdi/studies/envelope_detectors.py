@@ -26,7 +26,7 @@ import numpy as np
 
 from acsflow.fdi import plant
 from acsflow.fdi.decision.thresholds import Thresholds
-from acsflow.fdi.observers.detectors import SPEC
+from acsflow.fdi.observers.detectors import SPEC, Chain
 from acsflow.fdi.scenarios import envelope
 from acsflow.fdi.studies import envelope_runs, replays
 from acsflow.fdi.studies import physics_detector as design
@@ -83,14 +83,14 @@ def _axes(scenarios):
             yield axis, rows
 
 
-def outputs(name: str, rule: str, scenarios, sw, known: bool = True) -> dict:
-    """Outputs (B, T) of detector ``name`` (physics, atdnn, atdnn_envelope, linear,
-    baseline; ``@env``: the same generator, decided with curves designed on the envelope
-    runs) with ``rule`` ('rule': its detector file's 20-min decision with
-    :func:`thresholds`; 'cusum': physics_cusum.yaml for physics, else decision_cusum.yaml
-    on the residual with :func:`envelope_cusum`), by replay of each run's telemetry;
-    ``known``: the physics detector's temperature telemetered."""
-    base = name.removesuffix("@env")
+def outputs(chain: Chain, rule: str, scenarios, sw, known: bool = True) -> dict:
+    """Outputs (B, T) of the generator of ``chain`` (physics, atdnn, atdnn_envelope, linear,
+    baseline; ``redesigned``: decided with curves designed on the envelope runs) with
+    ``rule`` ('rule': its detector file's 20-min decision with :func:`thresholds`;
+    'cusum': physics_cusum.yaml for physics, else decision_cusum.yaml on the residual with
+    :func:`envelope_cusum`), by replay of each run's telemetry; ``known``: the physics
+    detector's temperature telemetered."""
+    base = chain.spec.name
     temps = np.array([s.axes[0].temperature_c for s in scenarios])
     out: dict = {}
     for axis, rows in _axes(scenarios):
@@ -105,7 +105,7 @@ def outputs(name: str, rule: str, scenarios, sw, known: bool = True) -> dict:
                                    sets={"k": CUSUM_PARAMS["k"], "h": h})
             got["residual"] = r
         else:
-            th = thresholds(name, axis, rule)
+            th = thresholds(chain, axis, rule)
             got = replays.detector(base, axis, tele, temps[rows],
                                    curves=replays.curves_file(th), sets=sets)
         for key in ("residual", "filtered", "upper", "lower", "flag"):
@@ -114,8 +114,8 @@ def outputs(name: str, rule: str, scenarios, sw, known: bool = True) -> dict:
 
 
 def residuals(name: str, scenarios, sw, known: bool = True) -> np.ndarray:
-    """(B, T) residual of detector ``name`` (``@env``: the same generator's)."""
-    return outputs(name.removesuffix("@env"), "rule", scenarios, sw, known)["residual"]
+    """(B, T) residual of generator ``name`` (a SPECS name)."""
+    return outputs(Chain(SPEC[name]), "rule", scenarios, sw, known)["residual"]
 
 
 @functools.cache
@@ -142,19 +142,20 @@ def envelope_cusum(name: str, axis: str) -> tuple[Thresholds, float]:
     return th, design.design_h(r, sp, th)
 
 
-def thresholds(name: str, axis: str, rule: str = "rule") -> Thresholds:
-    """``name``'s curves: the physics detector's (20-min rule or CUSUM), a rival's
+def thresholds(chain: Chain, axis: str, rule: str = "rule") -> Thresholds:
+    """``chain``'s curves: the physics detector's (20-min rule or CUSUM), a rival's
     committed ones (atdnn_envelope's: designed on the envelope runs, fdi/studies/
-    atdnn_envelope.py), or with ``@env`` a rival's redesigned on the envelope runs."""
-    if name.endswith("@env"):
-        return envelope_curves(name.removesuffix("@env"), axis)
+    atdnn_envelope.py), or (``redesigned``) a rival's redesigned on the envelope runs."""
+    name = chain.spec.name
+    if chain.redesigned:
+        return envelope_curves(name, axis)
     spec = SPEC["physics_cusum" if name == "physics" and rule == "cusum" else name]
     return Thresholds.load(os.path.join(MODELS, spec.curves.format(axis=axis)))
 
 
-def decide(name: str, rule: str, scenarios, sw, known: bool = True) -> np.ndarray:
-    """(B, T) flags of detector ``name`` with ``rule`` (:func:`outputs`)."""
-    return outputs(name, rule, scenarios, sw, known)["flag"] > 0.5
+def decide(chain: Chain, rule: str, scenarios, sw, known: bool = True) -> np.ndarray:
+    """(B, T) flags of ``chain``'s generator with ``rule`` (:func:`outputs`)."""
+    return outputs(chain, rule, scenarios, sw, known)["flag"] > 0.5
 
 
 def excursion(out: dict, time_min: np.ndarray, skip_min: float = 0.0) -> float:
@@ -261,22 +262,27 @@ def fault_class(s) -> str:
     return f"1->{f.value:g} A{at}"
 
 
-NAMES = ("physics", "atdnn", "atdnn_envelope", "linear", "baseline", "atdnn@env", "linear@env",
-         "baseline@env")
-"""Every detector the study scores (a CUSUM too for physics, atdnn_envelope and the @env)."""
+RIVALS = tuple(Chain(SPEC[name], redesigned=env) for name, env in (
+    ("physics", False), ("atdnn", False), ("atdnn_envelope", False), ("linear", False),
+    ("baseline", False), ("atdnn", True), ("linear", True), ("baseline", True)))
+"""Every detector the study scores (a CUSUM too for physics, atdnn_envelope and the
+redesigned rivals), by their tables' names (``atdnn@env``: the redesigned ATDNN)."""
+NAMES = tuple(c.name for c in RIVALS)
 
 
-def _with_cusum(name: str) -> bool:
-    return name.endswith("@env") or name == "atdnn_envelope"
+def _with_cusum(chain: Chain) -> bool:
+    return chain.redesigned or chain.spec.name == "atdnn_envelope"
 
 
 def report(names=NAMES, seeds=(2,)):
     """Every table of docs/envelope.md's scores, line by line (``acsflow fdi
     envelope-detectors``): the steady-state gains, the unseen fault-free runs of ``seeds``,
     the thesis-condition and envelope fault runs, for the detectors ``names`` (of NAMES)."""
+    chains = [next(c for c in RIVALS if c.name == n) for n in names]
     yield ("== steady-state gain (estimate / healthy torque) over speeds x temps x loads ==")
-    for name in names:
-        if name.startswith("baseline") or "@" in name:
+    for chain in chains:
+        name = chain.name
+        if chain.spec.name == "baseline" or chain.redesigned:
             continue
         g = np.concatenate([steady_gain(name, ax).ravel() for ax in plant.AXES])
         yield f"{name:9s} min {g.min():.4f} max {g.max():.4f} median {np.median(g):.4f}"
@@ -284,8 +290,9 @@ def report(names=NAMES, seeds=(2,)):
     for seed in seeds:
         sc, sw, onset = unseen(seed)
         hours = len(sc) * sw.time_min[-1] / 60.0
-        for name in names:
-            rule = outputs(name, "rule", sc, sw)
+        for chain in chains:
+            name = chain.name
+            rule = outputs(chain, "rule", sc, sw)
             fa = (rule["flag"] > 0.5).any(1)
             line = (f"seed {seed} {name:9s} {hours:.0f} axis-h: 20-min rule false-alarm runs "
                     f"{fa.sum()}/{len(sc)}, excursion/band {excursion(rule, sw.time_min):.2f} "
@@ -296,19 +303,19 @@ def report(names=NAMES, seeds=(2,)):
                 gain = closed_loop_gain(name, sc, sw, rule["residual"], pooled=True)
                 line += (f", load gain pooled {gain:.3f}"
                          f" (the wheel's 25-min load: {np.sqrt(np.mean(load ** 2)):.1e} N*m rms)")
-            if _with_cusum(name):
-                line += f"; CUSUM false-alarm runs {decide(name, 'cusum', sc, sw).any(1).sum()}"
+            if _with_cusum(chain):
+                line += f"; CUSUM false-alarm runs {decide(chain, 'cusum', sc, sw).any(1).sum()}"
             if name == "physics":
-                fc = decide(name, "cusum", sc, sw).any(1)
+                fc = decide(chain, "cusum", sc, sw).any(1)
                 g = design.cusum_outputs(rule["residual"], sw["setpoint.angle"], thresholds(
-                    name, "yaw", "cusum"), CUSUM_PARAMS["k"], 1e12, cap=1.0)["cusum.statistic"]
+                    chain, "yaw", "cusum"), CUSUM_PARAMS["k"], 1e12, cap=1.0)["cusum.statistic"]
                 t30 = sw.time_min >= 30.0
-                fu = decide(name, "rule", sc, sw, known=False).any(1)
+                fu = decide(chain, "rule", sc, sw, known=False).any(1)
                 line += (f"; CUSUM false-alarm runs {fc.sum()}, largest statistic / h "
                          f"{g.max() / CUSUM_PARAMS['h']:.2f} (after 30 min "
                          f"{g[:, t30].max() / CUSUM_PARAMS['h']:.2f}); T unknown: rule "
                          f"{fu.sum()}, CUSUM "
-                         f"{decide(name, 'cusum', sc, sw, known=False).any(1).sum()}")
+                         f"{decide(chain, 'cusum', sc, sw, known=False).any(1).sum()}")
             yield line
     for label, runs in (("thesis conditions", thesis_faults), ("envelope", envelope_faults)):
         sc, sw, onset = runs()
@@ -319,12 +326,13 @@ def report(names=NAMES, seeds=(2,)):
         yield (f"== faults, {label}: detected / runs where the fault acts >= 1 min; delay "
                "after it first acts, min: median / max ==")
         flags = {}
-        for name in names:
-            flags[f"{name} rule"] = decide(name, "rule", sc, sw)
-            if name == "physics" or _with_cusum(name):
-                flags[f"{name} cusum"] = decide(name, "cusum", sc, sw)
+        for chain in chains:
+            name = chain.name
+            flags[f"{name} rule"] = decide(chain, "rule", sc, sw)
+            if name == "physics" or _with_cusum(chain):
+                flags[f"{name} cusum"] = decide(chain, "cusum", sc, sw)
             if name == "physics":
-                flags["physics T-unknown rule"] = decide(name, "rule", sc, sw, known=False)
+                flags["physics T-unknown rule"] = decide(chain, "rule", sc, sw, known=False)
         cols = {k: score(f, sw.time_min, acts) for k, f in flags.items()}
         early = {k: score(f, sw.time_min, onset).false_before for k, f in flags.items()}
         yield "| class | " + " | ".join(cols) + " | acts < 1 min | acts after onset, max min |"

@@ -9,6 +9,7 @@ import pytest
 
 from acsflow.fdi.decision.thresholds import Thresholds
 from acsflow.fdi.observers import physics
+from acsflow.fdi.observers.detectors import SPEC, Chain
 from acsflow.fdi.scenarios import envelope
 from acsflow.fdi.studies import envelope_detectors, envelope_runs, physics_detector
 from acsflow.runtime.manifest import REPO
@@ -43,8 +44,9 @@ def test_unseen_fault_free_runs_and_a_large_fault():
         envelope_runs.with_fault(s, "vbus", 2.0, 300.0) for s in fault_free]
     sw = envelope_runs.simulate(sc, 600.0, label="envelope_test_s9",
                                  signals=envelope_runs.FAULT_SIGNALS)
-    rule = envelope_detectors.decide("physics", "rule", sc, sw)
-    cusum = envelope_detectors.decide("physics", "cusum", sc, sw)
+    chain = Chain(SPEC["physics"])
+    rule = envelope_detectors.decide(chain, "rule", sc, sw)
+    cusum = envelope_detectors.decide(chain, "cusum", sc, sw)
     assert not rule[:6].any() and not cusum[:6].any()
     onset = np.full(12, 300.0)
     acts = envelope_detectors.acting(sw, onset)
