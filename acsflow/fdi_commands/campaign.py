@@ -47,7 +47,7 @@ def cmd_train_gru(args) -> int:
 
 def run_campaign(n: int, seed: int, names: list[str], models_dir: str, progress: bool = True,
                  grid=None):
-    """{detector: Score}, the scenarios, and per detector the false alarms on the
+    """{detector: CampaignScore}, the scenarios, and per detector the false alarms on the
     unseen fault-free check runs (fdi/studies/one_axis.py) of each axis; ``grid``: the
     one-axis design and check grid (default the thesis's, one_axis.THESIS)."""
     from acsflow.cli import CLIError

@@ -94,7 +94,7 @@ def _stats(delays: list[float]) -> tuple[float, float]:
 
 
 @dataclass(frozen=True)
-class Score:
+class CampaignScore:
     """Campaign scores. Delays (min) are declaration - onset of the first declaration on
     the fault's axis in [onset, removal + grace]; p90 uses numpy's linear interpolation.
     ``by_class[(kind, magnitude)] = (faults, detection rate, median delay, p90 delay)``."""
@@ -129,7 +129,7 @@ class Score:
         return "\n".join(lines) + "\n"
 
 
-def score(scenarios: list[Scenario], declared, grace_min: float = 60.0) -> Score:
+def score(scenarios: list[Scenario], declared, grace_min: float = 60.0) -> CampaignScore:
     """Score ``declared[s]`` (Declarations) against the faults of ``scenarios[s]``.
 
     A fault is detected by a declaration on its axis in [onset, removal + grace_min]. A
@@ -170,6 +170,6 @@ def score(scenarios: list[Scenario], declared, grace_min: float = 60.0) -> Score
     n_faults = sum(n for n, _ in cells.values())
     delays = [x for _, d in cells.values() for x in d]
     by_class = {key: (n, _ratio(len(d), n), *_stats(d)) for key, (n, d) in cells.items()}
-    return Score(n_faults, _ratio(len(delays), n_faults), *_stats(delays), by_class,
+    return CampaignScore(n_faults, _ratio(len(delays), n_faults), *_stats(delays), by_class,
                  false_alarms, free_min / 60.0, _ratio(1000.0 * false_alarms, free_min / 60.0),
                  _ratio(isolated, in_time), _ratio(right, guessed), in_time - isolated)

@@ -69,7 +69,7 @@ def _pct(x: list, q: float) -> float:
 class Summary:
     """A chain's campaign: ``by_class[(kind, magnitude)] = (faults, acting, detected,
     detected among the acting)``; delays (min, from the first acting sample, detected
-    acting faults) median and 90th percentile, overall and per class; campaign.Score's
+    acting faults) median and 90th percentile, overall and per class; campaign.CampaignScore's
     false alarms, fault-free hours, isolation errors and severity agreement."""
 
     chain: str
@@ -77,7 +77,7 @@ class Summary:
     delays: dict
     median_delay_min: float
     p90_delay_min: float
-    score: campaign.Score
+    score: campaign.CampaignScore
 
     @property
     def detected_acting(self) -> tuple[int, int]:

@@ -50,21 +50,21 @@ CUSUM_PARAMS = _cusum_params()
 
 
 @dataclass(frozen=True)
-class Score:
+class DetectionDelays:
     """Per run: first flag after the onset (min, NaN: none), any flag before it."""
 
     delay_min: np.ndarray
     false_before: np.ndarray
 
 
-def score(flag: np.ndarray, time_min: np.ndarray, onset_min: np.ndarray) -> Score:
+def score(flag: np.ndarray, time_min: np.ndarray, onset_min: np.ndarray) -> DetectionDelays:
     """Delays and false alarms of flags (B, T) at ``time_min`` for faults at ``onset_min``
     (B,; inf for fault-free runs)."""
     onset = np.asarray(onset_min, float)[:, None]
     flag = flag.astype(bool)
     after = flag & (time_min[None, :] >= onset)
     first = np.where(after.any(1), time_min[np.argmax(after, 1)], np.nan)
-    return Score(first - onset[:, 0], (flag & (time_min[None, :] < onset)).any(1))
+    return DetectionDelays(first - onset[:, 0], (flag & (time_min[None, :] < onset)).any(1))
 
 
 # ----- residuals and decisions of every detector -----

@@ -141,7 +141,7 @@ def _masked(t_min: np.ndarray, run: Run) -> np.ndarray:
 
 
 @dataclass
-class Score:
+class RunScore:
     """One run's numbers (times in min, angles in deg; None: not applicable)."""
 
     run: Run
@@ -156,9 +156,9 @@ class Score:
     identifiable: bool = False
 
 
-def score(run: Run, t_min: np.ndarray, b: int, sw) -> Score:
+def score(run: Run, t_min: np.ndarray, b: int, sw) -> RunScore:
     """Score scenario ``b`` (fdi/studies/recovery.py module docstring)."""
-    s = Score(run)
+    s = RunScore(run)
     flags = sw["flag.y"][b]
     dt_h = (t_min[1] - t_min[0]) / 60.0
     for i, w in enumerate(WHEELS):
@@ -196,7 +196,7 @@ def score(run: Run, t_min: np.ndarray, b: int, sw) -> Score:
     return s
 
 
-def scores(todo: list[Run], sw) -> list[Score]:
+def scores(todo: list[Run], sw) -> list[RunScore]:
     t_min = np.asarray(sw.time_s) / 60.0
     return [score(r, t_min, b, sw) for b, r in enumerate(todo)]
 
@@ -206,7 +206,7 @@ def _median(values) -> str:
     return f"{np.median(v):.1f}" if v else "-"
 
 
-def table(scored: list[Score]) -> str:
+def table(scored: list[RunScore]) -> str:
     """The markdown table: per fault class, recovery on vs off."""
     lines = ["| fault class | recovery | detected | wrong-wheel decl. | max pointing after decl. "
              "(deg, max / median) | runs <= 0.5 deg | median onset -> recovered (min) |",
@@ -226,7 +226,7 @@ def table(scored: list[Score]) -> str:
     return "\n".join(lines)
 
 
-def summary(scored: list[Score]) -> dict:
+def summary(scored: list[RunScore]) -> dict:
     """Campaign totals: wrong-wheel declarations, false alarms per 1000 wheel-hours, the
     pointing and recovery times with recovery on and off."""
     out = {"runs": len(scored), "wrong_wheel": sum(s.wrong_wheel for s in scored),
@@ -245,7 +245,7 @@ def summary(scored: list[Score]) -> dict:
     return out
 
 
-def plot(scored: list[Score], path: str) -> None:
+def plot(scored: list[RunScore], path: str) -> None:
     """Max pointing error after the declaration per fault class, recovery on vs off."""
     import matplotlib
 
