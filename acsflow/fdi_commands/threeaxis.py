@@ -276,6 +276,7 @@ def _refuse_size(sf, args) -> None:
     machine has is refused in one line (runtime/sizes.py), unless --yes."""
     from acsflow.cli import CLIError
     from acsflow.fdi.registry import REGISTRY
+    from acsflow.fdi.scenarios import parameters
     from acsflow.fdi.studies import three_axis
     from acsflow.runtime.graph import resolve
     from acsflow.runtime.loader import load_diagram
@@ -284,7 +285,8 @@ def _refuse_size(sf, args) -> None:
     if len(sf.scenarios) < 2 or args.yes:
         return
     one = resolve(load_diagram(three_axis.SCENARIO_DIAGRAM, REGISTRY,
-                               [sf.scenarios[0].overrides], 60.0 * sf.duration_min))
+                               [parameters.acs(sf.scenarios[0], sf.duration_min, "acs.")],
+                               60.0 * sf.duration_min))
     problem = refusal(one, len(sf.scenarios), sf.path)
     if problem:
         raise CLIError(problem + "; split the file (or --yes to try anyway)")

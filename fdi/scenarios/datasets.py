@@ -220,14 +220,16 @@ def sampled_records(name: str, axis: str, duration: float | None = None, seeds=N
                     cache_dir: str | None = None, refresh: bool = False) -> Records:
     """The ``axis`` rows of a sampled set: every axis's scenarios simulated as one batched,
     cached sweep (fdi/scenarios/sweep.py), ``duration`` [s] overriding the set's."""
-    from acsflow.fdi.scenarios import envelope, sweep
+    from acsflow.fdi.scenarios import envelope, parameters, sweep
+    from acsflow.fdi.vocabulary import Scenario
 
     if axis not in plant.AXES:
         raise ValueError(f"unknown axis {axis!r} (choose from {', '.join(plant.AXES)})")
     pairs = sampled_scenarios(name, seeds, duration / 60.0 if duration else None)
     duration_min = float(duration / 60.0 if duration else _spec(name)["duration_min"])
-    sw = sweep.simulate(envelope.AXIS_DIAGRAM, envelope.batch_overrides([s for _, s in pairs]),
-                        duration_min * 60.0, signals=SAMPLED_SIGNALS, cache_dir=cache_dir,
+    cases = parameters.batch([Scenario((s,)) for _, s in pairs], parameters.one_axis,
+                             duration_min)
+    sw = sweep.simulate(envelope.AXIS_DIAGRAM, cases, duration_min * 60.0, signals=SAMPLED_SIGNALS, cache_dir=cache_dir,
                         label=f"training_{name}", refresh=refresh)
     rows = np.array([s.axis == axis for _, s in pairs])
     cs = [_sampled_case(seed, s) for seed, s in pairs if s.axis == axis]

@@ -2,7 +2,7 @@
 # fault-free and faulty scenarios from (fdi/scenarios/envelope.py: load, check, sample). Ranges are
 # [low, high], inclusive. Read by fdi/studies/envelope_runs.py (one-axis runs of
 # diagrams/fdi/envelope_axis.yaml) and, for the three-axis campaign, by
-# fdi.scenarios.envelope.Scenario.acs_overrides (diagrams/acs.yaml parameters).
+# fdi/scenarios/envelope_campaign.py (diagrams/acs.yaml parameters: fdi/scenarios/parameters.py).
 schema: 1
 envelope: satellite
 description: setpoints, slews, wheel speeds, sustained torques, temperatures, noise
