@@ -229,8 +229,9 @@ def sampled_records(name: str, axis: str, duration: float | None = None, seeds=N
     duration_min = float(duration / 60.0 if duration else _spec(name)["duration_min"])
     cases = parameters.batch([Scenario((s,)) for _, s in pairs], parameters.one_axis,
                              duration_min)
-    sw = sweep.simulate(envelope.AXIS_DIAGRAM, cases, duration_min * 60.0, signals=SAMPLED_SIGNALS, cache_dir=cache_dir,
-                        label=f"training_{name}", refresh=refresh)
+    sw = sweep.simulate(envelope.AXIS_DIAGRAM, cases, duration_min * 60.0,
+                        signals=SAMPLED_SIGNALS, cache_dir=cache_dir, label=f"training_{name}",
+                        refresh=refresh)
     rows = np.array([s.axis == axis for _, s in pairs])
     cs = [_sampled_case(seed, s) for seed, s in pairs if s.axis == axis]
     return Records(sw["clipped_avg.y"][rows], sw["torque_avg.y"][rows], sw["wheel.speed"][rows],
