@@ -326,9 +326,9 @@ def scenario_report(sf, sw) -> str:
     for b, sc in enumerate(sf.scenarios):
         lines += [f"## {sc.name}", ""]
         for f in sc.faults:
-            until = "on, never removed" if f.removal_min is None else f"to {f.removal_min:g}"
-            lines.append(f"- fault {f.axis}: {f.kind} {f.value:g} from {f.onset_min:g} "
-                         f"{until} min")
+            until = "min on (never removed)" if f.removal_min is None else \
+                f"to {f.removal_min:g} min"
+            lines.append(f"- fault {f.axis}: {f.kind} {f.value:g} from {f.onset_min:g} {until}")
         first = None
         for i, w in enumerate(sf.wheels):
             for k in rising(sw["flag.y"][b][:, i]):
