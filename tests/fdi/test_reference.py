@@ -1,11 +1,16 @@
-"""TrimReference: the trim formula, the offline input builder, and a steady healthy wheel."""
+"""TrimReference: the trim formula, the offline input builder, and a steady healthy wheel;
+MovingMedian and the median-filter baseline chain (detectors/baseline_median.yaml)."""
+
+import os
 
 import numpy as np
 import pytest
 
 from acsflow.fdi import plant
 from acsflow.fdi.observers import inputs
+from acsflow.fdi.observers.detectors import MODELS_DIR, SPEC, Detector, known
 from acsflow.fdi.observers.reference import TrimReference
+from acsflow.fdi.studies import replays
 from acsflow.runtime.harness import BlockHarness
 
 
@@ -109,3 +114,36 @@ def test_interval_mean_equals_the_offline_trapezoid():
         got.append(float(np.ravel(h.outputs(6.0 * k, x, u=v)["y"])[0]))
         x = h.update(6.0 * k, x, u=v)
     np.testing.assert_allclose(got[1:], interval_mean(w[1:]), rtol=0, atol=1e-12)
+
+
+# ----- MovingMedian: the median-filter baseline chain (its block, diagram, spec line) -----
+def _telemetry(command):
+    ones = np.ones_like(command)
+    return {"command": command, "clipped": command, "torque": 0.0 * ones,
+            "speed": 25.0 * ones, "mean_speed": 25.0 * ones, "setpoint": 0.0 * ones}
+
+
+def test_the_chain_is_the_baseline_through_a_5_sample_median():
+    """Replayed on the same telemetry, baseline_median's residual is the numpy median of
+    the baseline's over the last 5 samples (those seen at the start): a 1-V spike in one
+    6-s sample leaves no trace, a step passes after 3 samples."""
+    rng = np.random.default_rng(3)
+    command = 2.105 + 0.01 * rng.standard_normal((2, 40))
+    command[0, 10] += 1.0   # one outlying sample
+    command[1, 20:] += 0.5  # a step
+    tele = _telemetry(command)
+    raw = replays.detector("baseline", "yaw", tele, 23.0)["residual"]
+    curves = os.path.join(MODELS_DIR, "yaw_baseline_thresholds.npz")
+    got = replays.detector("baseline_median", "yaw", tele, 23.0, curves=curves)["residual"]
+    want = np.array([[np.median(r[max(0, k - 4):k + 1]) for k in range(r.size)] for r in raw])
+    np.testing.assert_array_equal(got, want)
+    assert np.abs(got[0, 8:15]).max() < 0.05 < raw[0, 10]
+    assert got[1, 21] < 0.25 < got[1, 22]  # the median of 5 follows a step at its 3rd sample
+
+
+def test_the_spec_line_makes_it_a_detector_of_every_slot():
+    spec = SPEC["baseline_median"]
+    assert os.path.isfile(spec.file) and spec.trained is None and not spec.committed
+    assert known("baseline_median") and known("atdnn&baseline_median")
+    over = Detector(spec).overrides("yaw", "c.npz")
+    assert over["detector"] == spec.file and over["model"] == "none"
