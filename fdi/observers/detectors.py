@@ -39,9 +39,10 @@ class DetectorSpec:
     out/models), its threshold ``curves`` per axis in models/, whether those curves are
     committed (designed on the envelope's runs: fdi/studies/physics_detector.py,
     atdnn_envelope.py) or designed on the one-axis thesis runs (fdi/studies/one_axis.py),
-    the ``command`` it reads (the 6-s average of the raw command, or ``clipped``: of the
-    command as the wheel's ±5 V clip passes it) and the decision ``rules`` it is scored
-    with ('rule': 20-min persistence, 'cusum')."""
+    the ``command`` it reads (its diagram's wiring: the 6-s average of the raw command, or
+    ``clipped``: of the command as the wheel's ±5 V clip passes it) and the decision
+    ``rules`` it is scored with, its diagram's own first ('rule': 20-min persistence,
+    'cusum')."""
 
     name: str
     diagram: str
@@ -60,13 +61,14 @@ class DetectorSpec:
 
 SPECS = (
     DetectorSpec("physics", "physics.yaml", "physics.npz", "physics_thresholds.npz", True,
-                 rules=("rule", "cusum")),
+                 "clipped", ("rule", "cusum")),
     DetectorSpec("physics_cusum", "physics_cusum.yaml", "physics.npz",
-                 "physics_cusum_thresholds.npz", True, rules=("cusum",)),
+                 "physics_cusum_thresholds.npz", True, "clipped", ("cusum",)),
     DetectorSpec("atdnn", "atdnn.yaml", "{axis}.npz", "{axis}_thresholds.npz"),
     DetectorSpec("atdnn_envelope", "atdnn_envelope.yaml", "{axis}_envelope.npz",
                  "{axis}_envelope_thresholds.npz", True, "clipped", ("rule", "cusum")),
-    DetectorSpec("linear", "linear.yaml", None, "{axis}_linear_thresholds.npz"),
+    DetectorSpec("linear", "linear.yaml", None, "{axis}_linear_thresholds.npz",
+                 command="clipped"),
     DetectorSpec("baseline", "baseline.yaml", None, "{axis}_baseline_thresholds.npz"),
     DetectorSpec("baseline_median", "baseline_median.yaml", None,
                  "{axis}_baseline_median_thresholds.npz"),

@@ -15,6 +15,7 @@ from acsflow.fdi.observers.detectors import (
     three_axis_keys,
 )
 from acsflow.fdi_commands.threeaxis import detector_name
+from acsflow.runtime.yamlfile import load_yaml
 
 
 def test_a_single_detector_fills_the_slot():
@@ -28,9 +29,15 @@ def test_a_single_detector_fills_the_slot():
 
 
 def test_every_spec_line_names_files_that_exist():
-    """The one table: each generator's diagram, its committed curves and trained files."""
+    """The one table: each generator's diagram (the command it wires, the decision it
+    has), its committed curves and trained files."""
     for s in SPECS:
-        assert os.path.isfile(s.file) and s.rules and s.command in ("raw", "clipped")
+        doc = load_yaml(s.file)
+        wired = [port for port in ("command", "clipped") if doc["inports"][port]["to"]]
+        assert wired == [{"raw": "command", "clipped": "clipped"}[s.command]], s.name
+        decision = doc["blocks"]["decision"]["type"]
+        assert decision == {"rule": "../decision.yaml",
+                            "cusum": "../decision_cusum.yaml"}[s.rules[0]], s.name
         for axis in ("roll", "pitch", "yaw"):
             if s.committed:
                 assert os.path.isfile(Detector(s).committed_curves(axis))
