@@ -77,9 +77,11 @@ SPECS = (
 )
 """Every residual generator, the one table (adding one: its diagram and a line here)."""
 SPEC = {s.name: s for s in SPECS}
+
+
 class Chain(NamedTuple):
-    """One detector x decision rule: the generator ``spec`` (its detector file, trained file
-    and curves per axis: fdi/observers/detectors.py SPECS), the ``rule`` ('rule' or
+    """One detector x decision rule, as the campaign and envelope tables name it: the
+    generator ``spec`` (a line of SPECS), the ``rule`` ('rule' or
     'cusum'), and whether its curves (a CUSUM: curves and h) are ``redesigned`` on the
     envelope's design runs (fdi/studies/envelope_detectors.py) rather than its own."""
 
