@@ -12,13 +12,12 @@ the thesis's narrow data). Run sets (fdi/scenarios/envelope.yaml, fdi/studies/en
 
 Every residual, filtered residual and flag is the blocks' own: the detector diagrams
 (diagrams/fdi/detectors/) and decision diagrams replayed on the runs' logged telemetry
-(fdi/studies/replays.py). ``python -m acsflow.fdi.studies.envelope_scores`` prints every
-table; :func:`score` is the hook a campaign calls on any decision's flags.
+(fdi/studies/replays.py). ``acsflow fdi envelope-detectors`` prints every table
+(:func:`report`); :func:`score` is the hook a campaign calls on any decision's flags.
 """
 
 from __future__ import annotations
 
-import argparse
 import functools
 import os
 from dataclasses import dataclass
@@ -27,9 +26,10 @@ import numpy as np
 
 from acsflow.fdi import plant
 from acsflow.fdi.decision.thresholds import Thresholds
+from acsflow.fdi.observers.detectors import SPEC, Chain
 from acsflow.fdi.scenarios import envelope
 from acsflow.fdi.studies import envelope_runs, replays
-from acsflow.fdi.studies import physics_design as design
+from acsflow.fdi.studies import physics_detector as design
 from acsflow.runtime.manifest import REPO
 
 MODELS = os.path.join(REPO, "models")
@@ -46,25 +46,25 @@ def _cusum_params() -> dict:
 
 CUSUM_PARAMS = _cusum_params()
 """k and h of diagrams/fdi/detectors/physics_cusum.yaml, their one home (set there from
-``python -m acsflow.fdi.studies.physics_design``'s design)."""
+``acsflow fdi physics-design``'s)."""
 
 
 @dataclass(frozen=True)
-class Score:
+class DetectionDelays:
     """Per run: first flag after the onset (min, NaN: none), any flag before it."""
 
     delay_min: np.ndarray
     false_before: np.ndarray
 
 
-def score(flag: np.ndarray, time_min: np.ndarray, onset_min: np.ndarray) -> Score:
+def score(flag: np.ndarray, time_min: np.ndarray, onset_min: np.ndarray) -> DetectionDelays:
     """Delays and false alarms of flags (B, T) at ``time_min`` for faults at ``onset_min``
     (B,; inf for fault-free runs)."""
     onset = np.asarray(onset_min, float)[:, None]
     flag = flag.astype(bool)
     after = flag & (time_min[None, :] >= onset)
     first = np.where(after.any(1), time_min[np.argmax(after, 1)], np.nan)
-    return Score(first - onset[:, 0], (flag & (time_min[None, :] < onset)).any(1))
+    return DetectionDelays(first - onset[:, 0], (flag & (time_min[None, :] < onset)).any(1))
 
 
 # ----- residuals and decisions of every detector -----
@@ -78,20 +78,20 @@ def telemetry(sw, rows=slice(None)) -> dict:
 def _axes(scenarios):
     """(axis, row mask) of every axis with runs among ``scenarios``."""
     for axis in plant.AXES:
-        rows = np.array([s.axis == axis for s in scenarios])
+        rows = np.array([s.axes[0].axis == axis for s in scenarios])
         if rows.any():
             yield axis, rows
 
 
-def outputs(name: str, rule: str, scenarios, sw, known: bool = True) -> dict:
-    """Outputs (B, T) of detector ``name`` (physics, atdnn, atdnn_envelope, linear,
-    baseline; ``@env``: the same generator, decided with curves designed on the envelope
-    runs) with ``rule`` ('rule': its detector file's 20-min decision with
-    :func:`thresholds`; 'cusum': physics_cusum.yaml for physics, else decision_cusum.yaml
-    on the residual with :func:`envelope_cusum`), by replay of each run's telemetry;
-    ``known``: the physics detector's temperature telemetered."""
-    base = name.removesuffix("@env")
-    temps = np.array([s.temperature_c for s in scenarios])
+def outputs(chain: Chain, rule: str, scenarios, sw, known: bool = True) -> dict:
+    """Outputs (B, T) of the generator of ``chain`` (physics, atdnn, atdnn_envelope, linear,
+    baseline; ``redesigned``: decided with curves designed on the envelope runs) with
+    ``rule`` ('rule': its detector file's 20-min decision with :func:`thresholds`;
+    'cusum': physics_cusum.yaml for physics, else decision_cusum.yaml on the residual with
+    :func:`envelope_cusum`), by replay of each run's telemetry; ``known``: the physics
+    detector's temperature telemetered."""
+    base = chain.spec.name
+    temps = np.array([s.axes[0].temperature_c for s in scenarios])
     out: dict = {}
     for axis, rows in _axes(scenarios):
         tele = telemetry(sw, rows)
@@ -105,7 +105,7 @@ def outputs(name: str, rule: str, scenarios, sw, known: bool = True) -> dict:
                                    sets={"k": CUSUM_PARAMS["k"], "h": h})
             got["residual"] = r
         else:
-            th = thresholds(name, axis, rule)
+            th = thresholds(chain, axis, rule)
             got = replays.detector(base, axis, tele, temps[rows],
                                    curves=replays.curves_file(th), sets=sets)
         for key in ("residual", "filtered", "upper", "lower", "flag"):
@@ -114,8 +114,8 @@ def outputs(name: str, rule: str, scenarios, sw, known: bool = True) -> dict:
 
 
 def residuals(name: str, scenarios, sw, known: bool = True) -> np.ndarray:
-    """(B, T) residual of detector ``name`` (``@env``: the same generator's)."""
-    return outputs(name.removesuffix("@env"), "rule", scenarios, sw, known)["residual"]
+    """(B, T) residual of generator ``name`` (a SPECS name)."""
+    return outputs(Chain(SPEC[name]), "rule", scenarios, sw, known)["residual"]
 
 
 @functools.cache
@@ -123,7 +123,7 @@ def envelope_curves(name: str, axis: str) -> Thresholds:
     """Curves for a rival redesigned like the physics detector's 20-min rule (design runs,
     seed 1; its ``axis``'s runs; band at least ±RULE_HALF_WIDTH in torque)."""
     sc, sw = design.design_runs()
-    rows = np.array([s.axis == axis for s in sc])
+    rows = np.array([s.axes[0].axis == axis for s in sc])
     r = residuals(name, [sc[i] for i in np.flatnonzero(rows)], sw.select(rows))
     half = design.RULE_HALF_WIDTH / (plant.torque_per_volt() if name == "baseline" else 1.0)
     return design.rule_thresholds(r, sw["setpoint.angle"][rows], sw.sample_s, half)
@@ -134,7 +134,7 @@ def envelope_cusum(name: str, axis: str) -> tuple[Thresholds, float]:
     """A rival's CUSUM redesigned like the physics detector's: 1-min curves (band at least
     ±CUSUM_HALF_WIDTH in torque) and h = 2 x its largest statistic on the design runs."""
     sc, sw = design.design_runs()
-    rows = np.array([s.axis == axis for s in sc])
+    rows = np.array([s.axes[0].axis == axis for s in sc])
     r = residuals(name, [sc[i] for i in np.flatnonzero(rows)], sw.select(rows))
     sp = sw["setpoint.angle"][rows]
     half = design.CUSUM_HALF_WIDTH / (plant.torque_per_volt() if name == "baseline" else 1.0)
@@ -142,23 +142,20 @@ def envelope_cusum(name: str, axis: str) -> tuple[Thresholds, float]:
     return th, design.design_h(r, sp, th)
 
 
-def thresholds(name: str, axis: str, rule: str = "rule") -> Thresholds:
-    """``name``'s curves: the physics detector's (20-min rule or CUSUM), a rival's
+def thresholds(chain: Chain, axis: str, rule: str = "rule") -> Thresholds:
+    """``chain``'s curves: the physics detector's (20-min rule or CUSUM), a rival's
     committed ones (atdnn_envelope's: designed on the envelope runs, fdi/studies/
-    atdnn_envelope.py), or with ``@env`` a rival's redesigned on the envelope runs."""
-    if name.endswith("@env"):
-        return envelope_curves(name.removesuffix("@env"), axis)
-    if name == "physics":
-        return Thresholds.load(os.path.join(
-            MODELS, "physics_thresholds.npz" if rule == "rule" else "physics_cusum_thresholds.npz"))
-    suffix = {"atdnn": "", "atdnn_envelope": "_envelope", "linear": "_linear",
-              "baseline": "_baseline"}[name]
-    return Thresholds.load(os.path.join(MODELS, f"{axis}{suffix}_thresholds.npz"))
+    atdnn_envelope.py), or (``redesigned``) a rival's redesigned on the envelope runs."""
+    name = chain.spec.name
+    if chain.redesigned:
+        return envelope_curves(name, axis)
+    spec = SPEC["physics_cusum" if name == "physics" and rule == "cusum" else name]
+    return Thresholds.load(os.path.join(MODELS, spec.curves.format(axis=axis)))
 
 
-def decide(name: str, rule: str, scenarios, sw, known: bool = True) -> np.ndarray:
-    """(B, T) flags of detector ``name`` with ``rule`` (:func:`outputs`)."""
-    return outputs(name, rule, scenarios, sw, known)["flag"] > 0.5
+def decide(chain: Chain, rule: str, scenarios, sw, known: bool = True) -> np.ndarray:
+    """(B, T) flags of ``chain``'s generator with ``rule`` (:func:`outputs`)."""
+    return outputs(chain, rule, scenarios, sw, known)["flag"] > 0.5
 
 
 def excursion(out: dict, time_min: np.ndarray, skip_min: float = 0.0) -> float:
@@ -212,7 +209,7 @@ def closed_loop_gain(name, scenarios, sw, r, steady_min: float = 30.0,
 # ----- run sets -----
 def unseen(seed: int = 2, n: int = UNSEEN_N):
     env = envelope.load()
-    sc = envelope.sample(env, n, seed)
+    sc = envelope_runs.healthy(envelope.sample(env, n, seed))
     return sc, envelope_runs.simulate(sc, env.duration_min, label=f"envelope_s{seed}"), \
         np.full(n, np.inf)
 
@@ -227,8 +224,7 @@ def thesis_faults():
 def envelope_faults():
     env = envelope.load()
     sc = envelope_runs.envelope_fault_scenarios(env, 54, 3, 1000.0)
-    onset = np.array([min(r[0] for k in ("vbus_faults", "current_faults") for r in s.faults[k])
-                      for s in sc])
+    onset = np.array([envelope_runs.onset_of(s) for s in sc])
     return sc, envelope_runs.simulate(sc, 1000.0, label="envelope_faults_s3",
                                          signals=envelope_runs.FAULT_SIGNALS), onset
 
@@ -256,45 +252,47 @@ SUSTAINED_SAMPLES = 10
 
 
 def fault_class(s) -> str:
-    v = s.faults["vbus_faults"][0]
-    if v[0] < 1e9:
-        return f"8->{v[2]:g} V"
-    c = s.faults["current_faults"][0]
-    at = f" at {abs(s.omega0):g} rad/s" if not s.changes_min and s.omega0 != 25.0 else ""
-    return f"1->{c[2]:g} A{at}" if c[0] < 1e9 else "none"
+    """A one-axis scenario's fault as the tables name it ('8->3 V', '1->0.4 A at 30 rad/s')."""
+    if not s.faults:
+        return "none"
+    f, c = s.faults[0], s.axes[0]
+    if f.kind == "vbus":
+        return f"8->{f.value:g} V"
+    at = f" at {abs(c.omega0):g} rad/s" if not c.changes_min and c.omega0 != 25.0 else ""
+    return f"1->{f.value:g} A{at}"
 
 
-NAMES = ("physics", "atdnn", "atdnn_envelope", "linear", "baseline", "atdnn@env", "linear@env",
-         "baseline@env")
-"""Every detector the study scores (a CUSUM too for physics, atdnn_envelope and the @env)."""
+RIVALS = tuple(Chain(SPEC[name], redesigned=env) for name, env in (
+    ("physics", False), ("atdnn", False), ("atdnn_envelope", False), ("linear", False),
+    ("baseline", False), ("atdnn", True), ("linear", True), ("baseline", True)))
+"""Every detector the study scores (a CUSUM too for physics, atdnn_envelope and the
+redesigned rivals), by their tables' names (``atdnn@env``: the redesigned ATDNN)."""
+NAMES = tuple(c.name for c in RIVALS)
 
 
-def _with_cusum(name: str) -> bool:
-    return name.endswith("@env") or name == "atdnn_envelope"
+def _with_cusum(chain: Chain) -> bool:
+    return chain.redesigned or chain.spec.name == "atdnn_envelope"
 
 
-def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--seeds", default="2", help="unseen fault-free seeds, comma-separated")
-    ap.add_argument("--detectors", default=",".join(NAMES),
-                    help=f"comma-separated, of {', '.join(NAMES)}")
-    a = ap.parse_args(argv)
-    names = tuple(a.detectors.split(","))
-    unknown = [n for n in names if n not in NAMES]
-    if unknown:
-        ap.error(f"--detectors: unknown {', '.join(unknown)} (choose from {', '.join(NAMES)})")
-    print("== steady-state gain (estimate / healthy torque) over speeds x temps x loads ==")
-    for name in names:
-        if name.startswith("baseline") or "@" in name:
+def report(names=NAMES, seeds=(2,)):
+    """Every table of docs/envelope.md's scores, line by line (``acsflow fdi
+    envelope-detectors``): the steady-state gains, the unseen fault-free runs of ``seeds``,
+    the thesis-condition and envelope fault runs, for the detectors ``names`` (of NAMES)."""
+    chains = [next(c for c in RIVALS if c.name == n) for n in names]
+    yield ("== steady-state gain (estimate / healthy torque) over speeds x temps x loads ==")
+    for chain in chains:
+        name = chain.name
+        if chain.spec.name == "baseline" or chain.redesigned:
             continue
         g = np.concatenate([steady_gain(name, ax).ravel() for ax in plant.AXES])
-        print(f"{name:9s} min {g.min():.4f} max {g.max():.4f} median {np.median(g):.4f}")
-    print("== unseen fault-free envelope runs ==")
-    for seed in (int(s) for s in a.seeds.split(",")):
+        yield f"{name:9s} min {g.min():.4f} max {g.max():.4f} median {np.median(g):.4f}"
+    yield "== unseen fault-free envelope runs =="
+    for seed in seeds:
         sc, sw, onset = unseen(seed)
         hours = len(sc) * sw.time_min[-1] / 60.0
-        for name in names:
-            rule = outputs(name, "rule", sc, sw)
+        for chain in chains:
+            name = chain.name
+            rule = outputs(chain, "rule", sc, sw)
             fa = (rule["flag"] > 0.5).any(1)
             line = (f"seed {seed} {name:9s} {hours:.0f} axis-h: 20-min rule false-alarm runs "
                     f"{fa.sum()}/{len(sc)}, excursion/band {excursion(rule, sw.time_min):.2f} "
@@ -305,38 +303,39 @@ def main(argv=None) -> int:
                 gain = closed_loop_gain(name, sc, sw, rule["residual"], pooled=True)
                 line += (f", load gain pooled {gain:.3f}"
                          f" (the wheel's 25-min load: {np.sqrt(np.mean(load ** 2)):.1e} N*m rms)")
-            if _with_cusum(name):
-                line += f"; CUSUM false-alarm runs {decide(name, 'cusum', sc, sw).any(1).sum()}"
+            if _with_cusum(chain):
+                line += f"; CUSUM false-alarm runs {decide(chain, 'cusum', sc, sw).any(1).sum()}"
             if name == "physics":
-                fc = decide(name, "cusum", sc, sw).any(1)
+                fc = decide(chain, "cusum", sc, sw).any(1)
                 g = design.cusum_outputs(rule["residual"], sw["setpoint.angle"], thresholds(
-                    name, "yaw", "cusum"), CUSUM_PARAMS["k"], 1e12, cap=1.0)["cusum.statistic"]
+                    chain, "yaw", "cusum"), CUSUM_PARAMS["k"], 1e12, cap=1.0)["cusum.statistic"]
                 t30 = sw.time_min >= 30.0
-                fu = decide(name, "rule", sc, sw, known=False).any(1)
+                fu = decide(chain, "rule", sc, sw, known=False).any(1)
                 line += (f"; CUSUM false-alarm runs {fc.sum()}, largest statistic / h "
                          f"{g.max() / CUSUM_PARAMS['h']:.2f} (after 30 min "
                          f"{g[:, t30].max() / CUSUM_PARAMS['h']:.2f}); T unknown: rule "
                          f"{fu.sum()}, CUSUM "
-                         f"{decide(name, 'cusum', sc, sw, known=False).any(1).sum()}")
-            print(line, flush=True)
+                         f"{decide(chain, 'cusum', sc, sw, known=False).any(1).sum()}")
+            yield line
     for label, runs in (("thesis conditions", thesis_faults), ("envelope", envelope_faults)):
         sc, sw, onset = runs()
         classes = [fault_class(s) for s in sc]
         on = acting(sw, onset)
         sustained = on.sum(1) >= SUSTAINED_SAMPLES
         acts = np.where(on.any(1), sw.time_min[np.argmax(on, 1)], np.nan)
-        print(f"== faults, {label}: detected / runs where the fault acts >= 1 min; delay after "
-              "it first acts, min: median / max ==")
+        yield (f"== faults, {label}: detected / runs where the fault acts >= 1 min; delay "
+               "after it first acts, min: median / max ==")
         flags = {}
-        for name in names:
-            flags[f"{name} rule"] = decide(name, "rule", sc, sw)
-            if name == "physics" or _with_cusum(name):
-                flags[f"{name} cusum"] = decide(name, "cusum", sc, sw)
+        for chain in chains:
+            name = chain.name
+            flags[f"{name} rule"] = decide(chain, "rule", sc, sw)
+            if name == "physics" or _with_cusum(chain):
+                flags[f"{name} cusum"] = decide(chain, "cusum", sc, sw)
             if name == "physics":
-                flags["physics T-unknown rule"] = decide(name, "rule", sc, sw, known=False)
+                flags["physics T-unknown rule"] = decide(chain, "rule", sc, sw, known=False)
         cols = {k: score(f, sw.time_min, acts) for k, f in flags.items()}
         early = {k: score(f, sw.time_min, onset).false_before for k, f in flags.items()}
-        print("| class | " + " | ".join(cols) + " | acts < 1 min | acts after onset, max min |")
+        yield "| class | " + " | ".join(cols) + " | acts < 1 min | acts after onset, max min |"
         for c in dict.fromkeys(classes):
             rows = np.array([k == c for k in classes]) & sustained
             idle = int(sum(k == c for k in classes) - rows.sum())
@@ -347,12 +346,7 @@ def main(argv=None) -> int:
                 cells.append(f"{hit.sum()}/{rows.sum()}: {np.median(d[hit]):.1f} / "
                              f"{d[hit].max():.1f}" if hit.any() else f"0/{rows.sum()}")
             lag = acts[rows] - onset[rows]
-            print(f"| {c} | " + " | ".join(cells) + f" | {idle} | "
-                  + (f"{np.max(lag):.1f}" if rows.any() else "-") + " |")
-        print("| false alarms before the onset | "
-              + " | ".join(str(int(v.sum())) for v in early.values()) + " | | |")
-    return 0
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())
+            yield (f"| {c} | " + " | ".join(cells) + f" | {idle} | "
+                   + (f"{np.max(lag):.1f}" if rows.any() else "-") + " |")
+        yield ("| false alarms before the onset | "
+               + " | ".join(str(int(v.sum())) for v in early.values()) + " | | |")
