@@ -7,7 +7,8 @@ Checklist, every problem collected before raising (each names file, line and key
   3. rates: discrete periods are whole numbers of base steps, inherited blocks take the
      fastest rate of what drives them (non-harmonic discrete periods are a mismatch);
   4. no algebraic loop: no cycle through direct-feedthrough ports (printed hop by hop);
-  5. a deterministic call schedule (lexicographic topological sort of the port graph).
+  5. a deterministic call schedule (a topological sort of the block graph that stays in one
+     subsystem instance while it can, then takes the first block by name).
 """
 
 from __future__ import annotations
@@ -368,7 +369,7 @@ def call_schedule(diagram: FlatDiagram, pg: nx.DiGraph) -> list[str]:
             if ready(path, o):
                 valid.add((path, o.name))
 
-    for comp in nx.lexicographical_topological_sort(cond, key=lambda c: key[c]):
+    for comp in _grouped_order(cond, key):
         members = sorted(cond.nodes[comp]["members"])
         pending = {m: {o.name for o in nodes[m].block.outputs} for m in members}
         while any(pending.values()):
@@ -396,3 +397,45 @@ def call_schedule(diagram: FlatDiagram, pg: nx.DiGraph) -> list[str]:
                 calls.append(m)
     return calls
 
+
+def _subsystem(path: str) -> str:
+    return path.rsplit("/", 1)[0] if "/" in path else ""
+
+
+def _grouped_order(cond: nx.DiGraph, key: dict) -> list:
+    """A topological order of the condensation ``cond``: among the ready components, one of
+    the subsystem instance of the component taken last (so that an instance's calls form
+    few runs: the compiled backend calls each run as one function), else the first by
+    ``key`` (the smallest member path). Deterministic."""
+    import heapq
+
+    group = {c: _subsystem(key[c]) for c in cond}
+    indeg = {c: cond.in_degree(c) for c in cond}
+    ready: list = []  # (key, component), all ready components
+    by_group: dict[str, list] = {}  # the ready ones per instance
+    for c in cond:
+        if indeg[c] == 0:
+            heapq.heappush(ready, (key[c], c))
+            heapq.heappush(by_group.setdefault(group[c], []), (key[c], c))
+    done: set = set()
+    order: list = []
+    last = None
+    while len(order) < len(indeg):
+        mine = by_group.get(last, [])
+        while mine and mine[0][1] in done:
+            heapq.heappop(mine)
+        if mine:
+            _, c = heapq.heappop(mine)
+        else:
+            while ready[0][1] in done:
+                heapq.heappop(ready)
+            _, c = heapq.heappop(ready)
+        done.add(c)
+        order.append(c)
+        last = group[c]
+        for nxt in cond.successors(c):
+            indeg[nxt] -= 1
+            if indeg[nxt] == 0:
+                heapq.heappush(ready, (key[nxt], nxt))
+                heapq.heappush(by_group.setdefault(group[nxt], []), (key[nxt], nxt))
+    return order
