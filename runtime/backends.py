@@ -25,11 +25,8 @@ PYTHON_S_PER_BLOCK_STEP = 35e-6
 """Measured: the single-axis diagram (19 blocks) runs 660 us/step in Python at B = 1."""
 INTERPRETED_S_PER_BLOCK_STEP = 70e-6
 """Measured: the interpreter runs it at 1.3 ms/step (B = 1; weakly growing with B)."""
-COMPILE_S_PER_BLOCK = 0.5
-"""Measured (session 8, composed builds): patterns/F1.yaml's 5 distinct structures (57
-blocks) compile in 30 s of CPU; a structure built before costs nothing but its load."""
-GLUE_S = 2.0
-"""The glue of a plan whose structures are all built: about 1-2 s of CPU."""
+COMPILE_S_PER_BLOCK = 0.8
+"""Measured: a cold numba build of the single-axis diagram takes about 15 s of CPU."""
 SHORT_S = 3.0
 """A Python run expected under this many seconds starts no compile."""
 SMALL_BATCH = 4
@@ -51,7 +48,7 @@ def choose(plan: Plan) -> tuple[str, str]:
     if build.cached(plan):
         return "compiled", "cached build"
     blocks, steps = len(plan.nodes), plan.n_steps + 1
-    compile_s = GLUE_S + COMPILE_S_PER_BLOCK * build.plan_build(plan).unbuilt_blocks()
+    compile_s = COMPILE_S_PER_BLOCK * blocks
     if plan.batch <= SMALL_BATCH:
         python_s = PYTHON_S_PER_BLOCK_STEP * blocks * steps * plan.batch
         if python_s < SHORT_S:

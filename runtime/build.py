@@ -1,34 +1,31 @@
-"""Building a plan's compiled loop: per subsystem structure, cached, here or in the background.
+"""Building a plan's fused loop: cached, compiled here, or in the background meanwhile.
 
-* :class:`PlanBuild` (one per plan, made once: :func:`plan_build`) cuts the plan into
-  subsystem instances (:mod:`~acsflow.runtime.partition`) and has
-  :mod:`~acsflow.runtime.codegen` write one module per distinct *structure* and a small
-  glue. A structure's module lives in the cache (``$ACSFLOW_CACHE`` or ``~/.cache/acsflow``)
-  under a hash of its source, of the modules of its blocks and of the kernel functions they
-  reach, of ``blocks.ops``, :mod:`~acsflow.runtime.jitops` and the numba version; each of
-  its functions is a numba ``cfunc`` (``cache=True``), so three wheels, three detectors
-  and every diagram using the same subsystem share one build, and a rewire compiles only
-  the structures it touched plus the glue. The glue calls the functions by address (run-time
-  data), so compiling it costs about a second whatever the pieces are. ``sub_<key>.ok`` /
-  ``plan_<key>.ok`` mark finished builds; ``plan_<key>.lock`` is held while one process
-  builds, so a second one waits for that build (saying for whom) instead of compiling it
-  again. Parameter values, initial states, the batch size and which signals are logged are
-  run-time data and never trigger a compile.
-* :func:`compiled_entry`: the numba glue and its function addresses, loaded from the cache
-  or compiled here, with a line per structure compiled.
-* :func:`python_entry`: the same sources executed by Python (the blocks' kernels called as
-  they are): no compile at all, same semantics, the same results bit for bit.
-* :class:`Background`: builds the plan in another process (nice 5; blocks of one's own
-  imported there by path) while the driver steps with the Python entry, then the driver
-  switches at a chunk boundary (the state layout is the same).
+* :mod:`acsflow.runtime.codegen` writes the source of ``run(b0, b1, k0, k1, ...)``, the
+  plan's whole time loop for scenarios ``[b0, b1)``. It depends only on the structure, so it
+  is written to the cache directory (``$ACSFLOW_CACHE`` or ``~/.cache/acsflow``) under a
+  hash of that source, of the block modules' source, of ``blocks.ops``, of
+  :mod:`~acsflow.runtime.jitops` and of the numba version, and imported from there, so
+  numba's ``cache=True`` keeps the machine code across processes (``<key>.ok`` marks a
+  finished build; ``<key>.lock`` is held while one process compiles, so a second one waits
+  for that build instead of compiling it again). Only the kernel functions the plan's
+  kernels reach enter the key, so what else a process imported (the CLI imports the FDI
+  modules) does not change it. Parameter values, initial states and the batch size are
+  run-time arguments and never trigger a recompile.
+* :func:`compiled_entry`: the numba ``run``, loaded from the cache or compiled here, with
+  a progress line that says what is compiled and for how long.
+* :func:`python_entry`: the same source executed by Python (``njit`` replaced by the
+  identity, the blocks' kernels called as they are): no compile at all, same semantics,
+  the same results bit for bit (same kernels, same floating-point operations in the same
+  order); about 30-60x slower than the fused loop, 2x faster than the interpreter at B = 1.
+* :class:`Background`: compiles the fused loop into the cache in another process (nice 5;
+  blocks of one's own imported there by path first) while the driver steps with the
+  Python entry, then the driver switches at a chunk boundary (the state layout is the same).
 
-Measured (session 8, 2-core EPYC at load 12-15, CPU seconds): a cold build of
-patterns/F1.yaml (83 blocks, 11 instances of 5 structures) 30 s, against about 100 s for the
-former whole-diagram fused loop (kernels inlined into one function: numba's typing of every
-call site was 3/4 of it); acs.yaml 21 s against about 41 s. The price is run speed: the
-functions cannot share registers or hoist parameter-only math (an ``exp`` of two parameters)
-out of the tick loop, and each call costs a few ns: F1 1.6-1.8 us/step, acs.yaml 1.7x and
-axis.yaml 4x the fused loop's ns/step on the same machine (docs/performance.md).
+Measured on the single-axis diagram (19 blocks, 2-core EPYC, empty cache): numba's typing
+and lowering of the inlined kernels take about 3/4 of a cold compile, LLVM the rest; the
+former parallel (``prange``) build compiled the loop twice and cost 60 s of CPU, this one
+about 15 s. Kernels are inlined (``inline='always'``): out-of-line, cached kernels compiled
+4 s faster but ran the loop 30 % slower.
 """
 
 from __future__ import annotations
@@ -46,7 +43,7 @@ import time as _time
 
 import numpy as np
 
-from acsflow.runtime import codegen, partition
+from acsflow.runtime import codegen
 from acsflow.runtime.graph import Plan
 from acsflow.runtime.jitops import register_ops
 
@@ -135,7 +132,7 @@ def compiled_support(plan: Plan, probe=None, progress: bool = False) -> list[str
         fused = _first_line(exc)
     checked: dict[tuple, str | None] = {}
     for nd in plan.nodes:
-        for name in partition.kernels_used(nd):
+        for name in codegen.kernels_used(nd):
             sig = tuple(numba.typeof(a) for a in _sample_args(plan, nd, name))
             if (nd.block, name, sig) not in checked:
                 checked[nd.block, name, sig] = _typing_problem(
@@ -160,14 +157,15 @@ def _typing_problem(dispatcher, sig) -> str | None:
     return None
 
 
-def _structure_key(source: str, plan: Plan, nodes=None) -> str:
-    """Hash of a generated source, the numba version and every module whose code ends up
-    in its machine code (block modules, ops, the numba helpers, the modules of the kernel
-    functions the kernels call), for the leaves ``nodes`` (default: all of the plan).
+def _structure_key(source: str, plan: Plan, nodes=None, helpers: str = "acsflow.runtime.jitops"
+                   ) -> str:
+    """Hash of the generated source, the numba version and every module whose code ends up
+    in the machine code (block modules, ops, the numba helpers ``helpers``, the modules of the
+    kernel functions the kernels call), for the leaves ``nodes`` (default: the plan's).
 
-    Only what these leaves' kernels reach counts: a kernel function that none of them calls
-    (e.g. of an FDI module that the CLI imports and an in-process run need not) leaves the
-    key alone, so the same structure is one build whatever else the process imported."""
+    Only what this plan's kernels reach counts: a kernel function that no kernel of the plan
+    calls (e.g. of an FDI module that the CLI imports and an in-process run need not) leaves
+    the key alone, so the same diagram is one build whatever else the process imported."""
     import numba
 
     h = hashlib.sha256(source.encode())
@@ -175,14 +173,14 @@ def _structure_key(source: str, plan: Plan, nodes=None) -> str:
     nodes = plan.nodes if nodes is None else nodes
     kernels, seen = [], set()
     for nd in nodes:
-        for name in partition.kernels_used(nd):
+        for name in codegen.kernels_used(nd):
             fn = getattr(nd.block, name)
             if fn not in seen:
                 seen.add(fn)
                 kernels.append((f"{nd.block.__qualname__}.{name}", fn))
     helpers = reached_kernel_functions([fn for _, fn in kernels])
     modules = {nd.block.__module__ for nd in nodes} | {"acsflow.blocks.ops",
-                                                        "acsflow.runtime.jitops"}
+                                                        "acsflow.runtime.jitops", helpers}
     modules |= {fn.__module__ for fn in helpers if fn.__module__ in sys.modules}
     for module in sorted(modules):
         h.update(_remembered(sys.modules[module], inspect.getsource).encode())
@@ -259,129 +257,27 @@ def _read_code(fn) -> str:
         return f"{code.co_code.hex()}|{code.co_consts!r}|{code.co_names!r}"
 
 
-class PlanBuild:
-    """Everything the compiled backend builds for one plan, worked out once per plan: the
-    partition into subsystem instances, one generated module per distinct structure (its
-    key, its path in the cache) and the glue that calls them (:mod:`~acsflow.runtime.codegen`).
-    ``fn``: the addresses of the structures' functions in the glue's order, once built.
-    """
-
-    def __init__(self, plan: Plan):
-        self.plan = plan
-        self.layout = partition.layout(plan)
-        self.structures: dict[str, dict] = {}  # key -> {source, path, table, label, functions}
-        self.keys: list[str] = []  # per instance
-        for r, inst in enumerate(self.layout.instances):
-            text = codegen.instance_source(plan, inst)
-            key = _structure_key(text, plan, [plan.nodes[g] for g in inst.nodes])
-            self.keys.append(key)
-            if key not in self.structures:
-                self.structures[key] = {
-                    "source": codegen.instance_source(plan, inst, key),
-                    "path": os.path.join(cache_dir(), f"sub_{key}.py"),
-                    "table": [(loc, plan.nodes[g].block,
-                               partition.kernels_used(plan.nodes[g]))
-                              for loc, g in enumerate(inst.nodes)],
-                    "label": inst.label(plan),
-                    "functions": [n for i, n in self.layout.functions if i == r]}
-        text = codegen.glue_source(plan, self.layout, self.keys)
-        self.key = _glue_key(text)
-        self.glue = codegen.glue_source(plan, self.layout, self.keys, self.key)
-        self.base = os.path.join(cache_dir(), f"plan_{self.key}")
-        self.waited = 0.0  # seconds the last compiled_entry waited for another process
-        self.fn: np.ndarray | None = None
-        self.entry = None
-        self.spent = (0.0, True)  # (seconds, cache hit) of the build, until a run reports it
-
-    def cached(self) -> bool:
-        """True when a finished build of this plan's glue is in the cache."""
-        return os.path.exists(self.base + ".ok")
-
-    def unbuilt_blocks(self) -> int:
-        """Blocks in the distinct structures not yet in the cache (what a build compiles)."""
-        sizes = {key: len(inst.nodes) for key, inst in zip(self.keys, self.layout.instances,
-                                                            strict=True)}
-        return sum(n for key, n in sizes.items()
-                   if not os.path.exists(self.structures[key]["path"][:-3] + ".ok"))
-
-    def structures_cached(self) -> int:
-        return sum(os.path.exists(s["path"][:-3] + ".ok") for s in self.structures.values())
-
-    def describe(self) -> str:
-        """'F1 (83 blocks in 11 subsystems of 5 structures, 3 built; plan 504bd0d98503, ...)'."""
-        n_inst, n_struct = len(self.layout.instances), len(self.structures)
-        state = "cached build" if self.cached() else "no cached build"
-        return (f"{self.plan.diagram.name} ({len(self.plan.nodes)} blocks in {n_inst} "
-                f"subsystem{'s' * (n_inst != 1)} of {n_struct} structure"
-                f"{'s' * (n_struct != 1)}, {self.structures_cached()} built; plan "
-                f"{self.key[:12]}, {state})")
-
-    def recipe(self, probe) -> dict:
-        """What a new process needs to compile this build (picklable)."""
-        self.write_sources()
-        return {"structures": [(k, s["path"], s["table"], s["functions"], s["label"])
-                               for k, s in self.structures.items()],
-                "glue": (self.key, self.base + ".py"), "keys": self.keys,
-                "functions": self.layout.functions, "probe": probe, "base": self.base}
-
-    def write_sources(self) -> None:
-        for s in self.structures.values():
-            _write_once(s["path"], s["source"])
-        _write_once(self.base + ".py", self.glue)
-
-    def python_entry(self):
-        """(the generated ``run`` executed by Python, calling the blocks' kernels as they
-        are; ``FN``: indices into its table of functions).
-
-        Scalars are numpy float64 throughout (``dt``, the parameters, every scalar signal), so
-        that x/0 and overflows give inf/NaN as in numba and in the interpreter, not a Python
-        exception.
-        """
-        modules = {}
-        for key, s in self.structures.items():
-            ns = _exec_python(s["source"], f"sub_{key}")
-            _inject(ns, s["table"], getattr)
-            modules[key] = ns
-        table = [modules[self.keys[r]][name] for r, name in self.layout.functions]
-        glue = _exec_python(self.glue, f"plan_{self.key}")
-        glue["_call"] = lambda fn, *args: table[fn](*args)
-        return glue["run"], np.arange(len(table), dtype=np.int64)
-
-
-def plan_build(plan: Plan) -> PlanBuild:
-    """The plan's :class:`PlanBuild` (made once per plan object)."""
-    found = plan.__dict__.get("_build")
-    if found is None:
-        found = PlanBuild(plan)
-        plan.__dict__["_build"] = found  # a frozen dataclass: the cache rides along
-    return found
-
-
-def _glue_key(source: str) -> str:
-    import numba
-
-    h = hashlib.sha256(source.encode())
-    h.update(numba.__version__.encode())
-    h.update(_remembered(sys.modules["acsflow.runtime.jitops"], inspect.getsource).encode())
-    return h.hexdigest()[:20]
-
-
 def paths(plan: Plan) -> tuple[str, str]:
-    """(plan hash, path of the generated glue without '.py')."""
-    b = plan_build(plan)
-    return b.key, b.base
+    """(structure hash, path of the generated module without '.py')."""
+    key = _structure_key(codegen.generate(plan), plan)
+    return key, os.path.join(cache_dir(), f"plan_{key}")
 
 
 def cached(plan: Plan) -> bool:
-    """True when a finished build of ``plan`` is in the cache."""
-    return plan_build(plan).cached()
+    """True when a finished build of ``plan``'s structure is in the cache."""
+    return os.path.exists(paths(plan)[1] + ".ok")
 
 
-def describe(plan: Plan) -> str:
-    return plan_build(plan).describe()
+def _write_source(plan: Plan) -> tuple[str, str]:
+    """(key, path of the generated .py), written to the cache if new."""
+    key, base = paths(plan)
+    path = base + ".py"
+    if not os.path.exists(path):
+        write_once(path, codegen.generate(plan, key))
+    return key, path
 
 
-def _write_once(path: str, text: str) -> None:
+def write_once(path: str, text: str) -> None:
     """Write a generated source to the cache if new. The first writer wins and the file is
     never replaced afterwards: numba's cache index records the source file's mtime, and a
     replaced file (same text, another mtime) would make every later process compile again."""
@@ -405,15 +301,14 @@ _LOCAL = threading.RLock()  # one build at a time in this process (threads share
 
 
 class _BuildLock:
-    """Held while this process compiles (or loads) a plan's build: ``flock`` on
-    ``<key>.lock``, so two processes meeting the same plan (pytest-xdist workers, the CLI
-    beside a study, ``--executor processes``) compile it once: the second waits, saying
-    for whom, then loads the first one's build from numba's cache. Released by the kernel
-    if the process dies. ``waited`` is the time spent waiting for another process."""
+    """Held while this process compiles (or loads) a structure: ``flock`` on ``<key>.lock``,
+    so two processes meeting the same structure (pytest-xdist workers, the CLI beside a
+    study, ``--executor processes``) compile it once: the second waits, then loads the
+    first one's build from numba's cache. Released by the kernel if the process dies."""
 
     def __init__(self, base: str, label: str = "", progress: bool = False):
         self.path, self.label, self.progress = base + ".lock", label, progress
-        self.waited = 0.0
+        self.waited = 0.0  # seconds spent waiting for another process's build
 
     def __enter__(self):
         _LOCAL.acquire()
@@ -424,7 +319,7 @@ class _BuildLock:
             self.fh = open(self.path, "a+")  # noqa: SIM115 - closed in __exit__
             try:
                 fcntl.flock(self.fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
-            except BlockingIOError:
+            except BlockingIOError:  # another process builds it: say so, then wait
                 started = _time.perf_counter()
                 if self.progress:
                     self.fh.seek(0)
@@ -435,7 +330,7 @@ class _BuildLock:
                 self.waited = _time.perf_counter() - started
             self.fh.seek(0)
             self.fh.truncate()
-            self.fh.write(str(os.getpid()))
+            self.fh.write(str(os.getpid()))  # whom the next waiter waits for
             self.fh.flush()
         except (ImportError, OSError):  # no flock (or a read-only cache): compile unlocked
             if self.fh is not None:
@@ -457,7 +352,10 @@ class _BuildLock:
         return False
 
 
-def _import(name: str, path: str):
+def _import(key: str, path: str, name: str = ""):
+    """The generated module at ``path``, imported once as ``name`` (default
+    ``acsflow_plan_<key>``)."""
+    name = name or f"acsflow_plan_{key}"
     if name not in _MODULES:
         register_ops()
         spec = importlib.util.spec_from_file_location(name, path)
@@ -468,8 +366,12 @@ def _import(name: str, path: str):
     return _MODULES[name]
 
 
+def _kernel_table(plan: Plan) -> list[tuple[int, type, list[str]]]:
+    return [(nd.index, nd.block, codegen.kernels_used(nd)) for nd in plan.nodes]
+
+
 def _inject(namespace: dict, table, make) -> None:
-    """Give generated code its tuple classes and kernels (``make(block, name)``)."""
+    """Give the generated code its tuple classes and kernels (``make(block, name)``)."""
     for i, block, used in table:
         namespace[f"In_{i}"] = block.InputTuple
         namespace[f"Par_{i}"] = block.ParamTuple
@@ -478,93 +380,53 @@ def _inject(namespace: dict, table, make) -> None:
                 namespace[f"{short}_{i}"] = make(block, name)
 
 
-CFUNC_SIGNATURE = None  # void(float64, int64, float64*, ..., int64* m, float64* d)
-
-
-def _signature():
-    global CFUNC_SIGNATURE
-    if CFUNC_SIGNATURE is None:
-        from numba import types
-
-        f = types.CPointer(types.float64)
-        CFUNC_SIGNATURE = types.void(types.float64, types.int64, f, f, f, f, f,
-                                     types.CPointer(types.int64), f)
-    return CFUNC_SIGNATURE
-
-
-_CFUNCS: dict[tuple[str, str], object] = {}  # (structure key, function) -> numba cfunc
-
-
-def _structure_functions(key: str, path: str, table, functions, label: str, progress: bool):
-    """The cfuncs of one structure's functions: loaded from numba's cache or compiled here
-    (one progress line per structure compiled)."""
-    import numba
-
-    todo = [n for n in functions if (key, n) not in _CFUNCS]
-    if not todo:
-        return [_CFUNCS[key, n] for n in functions]
-    module = _import(f"acsflow_sub_{key}", path)
-    _inject(vars(module), table, kernel)
-    state = "cached" if os.path.exists(path[:-3] + ".ok") else "compiling"
-    with _ticker(f"acsflow:   {label} (structure {key[:12]}, {len(todo)} functions, {state})",
-                 progress and state == "compiling"):
-        for name in todo:
-            _CFUNCS[key, name] = numba.cfunc(_signature(), cache=True, nogil=True,
-                                             error_model="numpy")(getattr(module, name))
-    _touch(path[:-3] + ".ok")
-    return [_CFUNCS[key, n] for n in functions]
-
-
-def _assemble(recipe: dict, progress: bool = False):
-    """Compile (or load) every structure's functions and import the glue: (glue module,
-    the functions' addresses in the glue's order)."""
-    found = {}
-    for key, path, table, functions, label in recipe["structures"]:
-        for name, cf in zip(functions, _structure_functions(key, path, table, functions, label,
-                                                             progress), strict=True):
-            found[key, name] = cf
-    key, path = recipe["glue"]
-    glue = _import(f"acsflow_plan_{key}", path)
-    fn = np.array([found[recipe["keys"][r], name].address for r, name in recipe["functions"]],
-                  dtype=np.int64)
-    return glue, fn
+def load(plan: Plan):
+    """The generated numba module for ``plan``, kernels injected (nothing compiled yet)."""
+    key, path = _write_source(plan)
+    module = _import(key, path)
+    _inject(vars(module), _kernel_table(plan), kernel)
+    return module
 
 
 def compiled_entry(plan: Plan, probe, progress: bool = False):
-    """(numba ``run``, seconds spent compiling, loading or waiting, served by numba's cache),
-    for the argument types of ``probe`` (a call that does no work). The function addresses
-    the run passes as ``FN`` are ``plan_build(plan).fn``. With ``progress`` a line on stderr
-    says what is compiled, and one per structure compiled."""
+    """(numba ``run``, compile or cache-load seconds, served by numba's cache), for the
+    argument types of ``probe`` (a call that does no work). With ``progress`` a line on
+    stderr says what is compiled, whether a cached build exists, and the elapsed time."""
     started = _time.perf_counter()
-    b = plan_build(plan)
-    if b.entry is not None:  # built in this process already (by compiled_support, say): the
+    entry = load(plan).run
+    if entry.overloads:  # compiled in this process already (by compiled_support, say): the
         # first run after it reports what that build cost, the later ones nothing
-        spent, b.spent = b.spent, (0.0, True)
-        return (b.entry, *spent)
-    hits = _all_hits()
-    b.write_sources()  # also makes the cache folder, where the lock file lives
-    with _BuildLock(b.base, b.describe(), progress) as lock:
-        verb = "loading" if b.cached() else "compiling"
-        if progress and verb == "compiling":
-            print(f"acsflow: {verb} {b.describe()}", file=sys.stderr)
-        glue, fn = _assemble(b.recipe(None), progress)
-        with _ticker("acsflow:   the glue", progress and verb == "compiling"):
-            glue.run(*probe)
-        _mark_built(b.recipe(None))
-    b.waited, b.fn, b.entry = lock.waited, fn, glue.run
-    b.spent = (_time.perf_counter() - started, _all_hits() > hits)
-    return (glue.run, *b.spent)
+        return (entry, *SPENT.pop(paths(plan)[1], (0.0, True)))
+    hits = _cache_hits(entry)
+    base = paths(plan)[1]
+    # another process compiling it: wait (saying for whom), then load its build
+    with _BuildLock(base, describe(plan), progress) as lock:
+        WAITED[base] = lock.waited
+        if entry.overloads:  # another thread of this process compiled it meanwhile
+            return entry, _time.perf_counter() - started, True
+        verb = "loading" if cached(plan) else "compiling"
+        with _ticker(f"acsflow: {verb} {describe(plan)}", progress):
+            entry(*probe)
+        _touch(base + ".ok")
+    spent = (_time.perf_counter() - started, _cache_hits(entry) > hits)
+    SPENT[base] = spent
+    return (entry, *spent)
 
 
-def _all_hits() -> int:
-    cfuncs = sum(getattr(cf, "cache_hits", 0) for cf in _CFUNCS.values())
-    return cfuncs + sum(_cache_hits(m.run) for m in _MODULES.values() if hasattr(m, "run"))
+SPENT: dict[str, tuple[float, bool]] = {}
+"""(seconds, cache hit) of the build made in this process, per structure (its base path),
+until a run reports it."""
 
 
-def _mark_built(recipe: dict) -> None:
-    for entry in recipe["structures"]:
-        _touch(entry[1][:-3] + ".ok")
-    _touch(recipe["base"] + ".ok")
+WAITED: dict[str, float] = {}
+"""Seconds the last compiled_entry of a structure (its base path) waited for another process."""
+
+
+def describe(plan: Plan) -> str:
+    """'axis (19 blocks, structure 504bd0d98503, no cached build)'."""
+    state = "cached build" if cached(plan) else "no cached build"
+    return (f"{plan.diagram.name} ({len(plan.nodes)} blocks, structure "
+            f"{paths(plan)[0][:12]}, {state})")
 
 
 class _Python:
@@ -575,7 +437,21 @@ class _Python:
         return lambda fn: fn
 
 
-def _exec_python(source: str, name: str) -> dict:
+def python_entry(plan: Plan):
+    """The generated ``run`` executed by Python, calling the blocks' kernels as they are.
+
+    Scalars are numpy float64 throughout (``dt``, the parameters, every scalar signal), so
+    that x/0 and overflows give inf/NaN as in numba and in the interpreter, not a Python
+    exception.
+    """
+    key = paths(plan)[0]
+    namespace = exec_python(codegen.generate(plan, key), f"plan_{key}")
+    _inject(namespace, _kernel_table(plan), getattr)
+    return namespace["run"]
+
+
+def exec_python(source: str, name: str) -> dict:
+    """The namespace of a generated source executed by Python (numba's decorator a no-op)."""
     source = source.replace("import numba\n", "", 1)
     namespace = {"__name__": f"acsflow_{name}_python", "numba": _Python}
     filename = f"<acsflow {name}>"
@@ -584,42 +460,24 @@ def _exec_python(source: str, name: str) -> dict:
     return namespace
 
 
-def python_entry(plan: Plan):
-    """(the generated ``run`` executed by Python, its ``FN``): :meth:`PlanBuild.python_entry`."""
-    return plan_build(plan).python_entry()
-
-
-def _own_modules(recipe: dict) -> list[str]:
-    """Files of the block modules of one's own that a build needs (imported by path in a
-    new process before the recipe is unpickled: runtime/blockmodules.py names them)."""
-    files = []
-    for entry in recipe["structures"]:
-        for _, block, _ in entry[2]:
-            module = sys.modules.get(block.__module__)
-            path = getattr(module, "__file__", None)
-            if block.__module__.startswith("acsflow_blocks_") and path and path not in files:
-                files.append(path)
-    return files
-
-
 class Background:
-    """The plan's build compiled into the cache by another process (``nice 5``).
+    """The fused loop compiled into the cache by another process (``nice 5``).
 
-    Blocks of one's own (``imports:``, ``--blocks``) are imported there by path first.
     Raises ``pickle.PicklingError`` (or TypeError/AttributeError) when a block class cannot
     be named by a new process (made at run time); the caller then compiles here.
     """
 
     def __init__(self, plan: Plan, probe):
-        b = plan_build(plan)
-        self.base = b.base
+        key, path = _write_source(plan)
+        self.base = paths(plan)[1]
         self.started = _time.perf_counter()
         self.proc, self.pid = None, _builder(self.base)
         if self.pid is not None:  # another run is compiling this structure: wait for it
             return
-        recipe = b.recipe(probe)
-        payload = (pickle.dumps({"sys_path": sys.path, "own": _own_modules(recipe)})
-                   + pickle.dumps(recipe))
+        table = _kernel_table(plan)
+        payload = (pickle.dumps({"sys_path": sys.path, "own": _own_modules(table)})
+                   + pickle.dumps({"key": key, "path": path, "table": table,
+                                   "probe": probe, "base": self.base}))
         with open(self.base + ".log", "wb") as log:
             # a session of its own: Ctrl-C stops the run, not the build (the next run uses it)
             self.proc = subprocess.Popen(
@@ -652,30 +510,42 @@ class Background:
         return _time.perf_counter() - self.started
 
 
+def _own_modules(table) -> list[str]:
+    """Files of the block modules of one's own that the plan uses (``imports:``,
+    ``--blocks``: runtime/blockmodules.py names them by path), for a new process to import
+    by path before it unpickles their classes."""
+    files = []
+    for _, block, _ in table:
+        path = getattr(sys.modules.get(block.__module__), "__file__", None)
+        if block.__module__.startswith("acsflow_blocks_") and path and path not in files:
+            files.append(path)
+    return files
+
+
 def _child() -> None:
-    """The background build: import the blocks of one's own, compile the build for the
-    probe's types, mark it done."""
+    """The background build: import the blocks of one's own, compile the fused loop for
+    the probe's types, mark it done."""
     os.nice(5)
-    stream = sys.stdin.buffer
-    context = pickle.load(stream)
+    context = pickle.load(sys.stdin.buffer)
     sys.path[:] = context["sys_path"]
     from acsflow.runtime.blockmodules import import_module
 
     for path in context["own"]:
         import_module(path)
-    recipe = pickle.load(stream)
+    job = pickle.load(sys.stdin.buffer)
     try:
-        with _BuildLock(recipe["base"]):
-            glue, _ = _assemble(recipe)
-            glue.run(*recipe["probe"])
-            _mark_built(recipe)
+        module = _import(job["key"], job["path"])
+        _inject(vars(module), job["table"], kernel)
+        with _BuildLock(job["base"]):
+            module.run(*job["probe"])
+            _touch(job["base"] + ".ok")
     finally:
-        if os.path.exists(recipe["base"] + ".building"):
-            os.unlink(recipe["base"] + ".building")
+        if os.path.exists(job["base"] + ".building"):
+            os.unlink(job["base"] + ".building")
 
 
 def _builder(base: str) -> int | None:
-    """The pid of a live background build of this plan, else None."""
+    """The pid of a live background build of this structure, else None."""
     try:
         with open(base + ".building") as fh:
             pid = int(fh.read().strip() or 0)

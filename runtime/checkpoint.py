@@ -32,7 +32,7 @@ import numpy as np
 
 from acsflow.runtime.results import atomic_write
 
-FORMAT = 2  # 2: the compiled run state as flat buffers (SIG, XC, XD)
+FORMAT = 1
 MASK64 = (1 << 64) - 1
 
 

@@ -1,50 +1,53 @@
-"""Source generation for the compiled backend: one module per subsystem structure, and a glue.
+"""Source generation for the compiled backend: one fused, scalar time loop for a Plan.
 
-The plan is cut into subsystem instances and pieces (:mod:`acsflow.runtime.partition`).
+:func:`generate` writes the Python source of a module with one numba function,
+``run(b0, b1, k0, k1, n, dt, stop, failed, fail_tick, fail_out, w_empty, *arrays)``: ticks
+``k0 <= k < k1`` of scenarios ``b0 <= b < b1``, each alone, with exactly the interpreted
+scheduler's semantics (runtime/scheduler.py):
 
-* :func:`instance_source` writes the module of one instance *structure*: a function per
-  piece (``p0``, ``p1``: outputs in schedule order, a discrete leaf only at its hits;
-  ``s0``...: the outputs the integrator's stages re-evaluate), ``der`` (the derivatives of
-  its integrated states) and ``upd`` (its discrete updates, random leaves taking their
-  pre-drawn noise rows in turn). Every piece reads and writes the scenario's flat buffers:
-  signals ``sig``, integrated states ``x`` (``xc``, or the stage state), discrete states
-  ``xd``; its own blocks of them start at the bases in ``m`` and what it reads from other
-  instances sits at the slots ``m[4:]``. Its parameters come in as one flat tuple ``q``
-  (the glue builds it once per scenario); a static parameter (``Param(static=True)``) is a
-  constant of the module. So one module serves every instance of the structure and every
-  diagram that uses it; it is compiled and cached under its own key.
-* :func:`glue_source` writes ``run(b0, b1, k0, k1, ...)``: ticks ``k0 <= k < k1`` of
-  scenarios ``b0 <= b < b1``, each alone, calling the pieces in order, with exactly the
-  interpreted scheduler's semantics (runtime/scheduler.py):
+  1. outputs in ``plan.schedule`` order, a discrete node only at its hits (held otherwise);
+  2. at log ticks, the logged outputs are written to row ``k // log_every`` of the
+     preallocated (T, B, ...) log arrays and, unless the scenario has already failed,
+     every output is checked for NaN/inf: the first bad one (its position in node/output
+     order) and the tick are recorded in ``fail_out[b]``/``fail_tick[b]`` (Python builds
+     the interpreter's message from them); with ``stop`` the scenario stops there;
+  3. discrete updates, random nodes taking their pre-drawn rows ``W<i>[b, hit]`` in turn;
+  4. one Euler or RK4 step, re-evaluating at the stages only the continuous-kind outputs a
+     stage reads (:func:`stage_reads`).
 
-  1. outputs (the phase-1 pieces, in schedule order);
-  2. every ``log_every`` ticks the logged slots ``sig[LOGIDX]`` go to row ``k // log_every``
-     of ``LOG`` (T, B, slots), and unless the scenario has failed already every signal is
-     checked for NaN/inf: the first bad one in node/output order and the tick go to
-     ``fail_out[b]``/``fail_tick[b]``; with ``stop`` the scenario stops there;
-  3. discrete updates;
-  4. one step of the integrator's tableau over the flat state, re-evaluating at the stages
-     only the outputs a stage reads (:func:`acsflow.runtime.partition.stage_reads`).
+  A ``pointwise`` block (Gain, Sum, ...) on (n,) ports is called n times on floats, one
+  element each, so that no array is allocated per call (:func:`pointwise_size`).
 
-  What is logged (``LOGIDX``) and how often (``log_every``) are arguments: choosing other
-  signals never changes the code. Bases and slots are module constants of the glue, so
-  LLVM folds them where it inlines a piece.
+  Every signal is a local variable: a float for a scalar port, a small stack buffer for a
+  vector port. Every state is a small local (nx,) array, and so are the RK4 stage state,
+  derivative and accumulator. Parameter namedtuples are built once per scenario from rows
+  ``P<i>_<name>[b]`` (floats for scalars, arrays otherwise); a static parameter
+  (``Param(static=True)``: a network layout) is a constant of the source instead, a
+  float64 literal or a module-level array ``S<i>_<name>``. At the end, states and outputs
+  (which discrete nodes hold across chunks) go back to row ``b`` of the carried arrays
+  ``X<i>`` (B, nx) and ``O<i>_<j>`` (B, *shape).
 
-A ``pointwise`` block (Gain, Sum, ...) on (n,) ports is called n times on floats, one
-element each, so that no array is allocated per call (:func:`pointwise_size`).
-Kernels are the blocks' own staticmethods njit'ed with ``inline='always'`` into their
-piece and injected by :mod:`acsflow.runtime.build` as ``out_<l>``, ``der_<l>``, ``upd_<l>``
-with the tuple classes ``In_<l>``, ``Par_<l>`` (``l``: the leaf's local index): the block
-math exists once. The same sources also run as plain Python (the fast-start tier).
+  ``nogil``: the driver splits a batch over threads. One function, no ``prange`` and no
+  per-scenario function: measured, the former ``prange`` wrapper compiled the loop twice
+  (60 s of CPU for the single-axis diagram against 15 s now).
+
+Kernels are the blocks' own staticmethods njit'ed with ``inline='always'`` and injected by
+:mod:`acsflow.runtime.build` as ``out_<i>``, ``der_<i>``, ``upd_<i>``, together with the
+tuple classes ``In_<i>`` and ``Par_<i>``: the block math exists once. Every run-time value
+is an argument, so the source depends only on the plan's *structure* (port shapes and
+static parameter values included),
+and can be cached on disk: the same file serves any parameter values and batch size. The
+same source also runs as plain Python (runtime/build.py's fast-start tier).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
-from acsflow.runtime.graph import DISCRETE, Plan
+import numpy as np
+
+from acsflow.runtime.graph import CONTINUOUS, DISCRETE, Plan
 from acsflow.runtime.integrators import INTEGRATORS
-from acsflow.runtime.partition import META, Instance, Layout, Piece, integrated, size
 
 
 def tableau_of(name: str):
@@ -53,45 +56,68 @@ def tableau_of(name: str):
     tab = INTEGRATORS.get(name)
     return tab if tab is not None and tab.chained() else None
 
-
 HEADER = '''\
 """Generated by acsflow.runtime.codegen: do not edit.
 
-{what} {key}. Kernels (out_*, der_*, upd_*), tuple classes (In_*, Par_*){more} are
-injected by acsflow.runtime.build before the first call.
+Structure hash {key}. Every diagram with this structure (block paths and types, port
+shapes, rates, logged signals; not the diagram's name or parameter values) shares it.
+Kernels (out_*, der_*, upd_*) and tuple classes (In_*, Par_*) are injected by
+acsflow.runtime.build before the first call.
 """
-import math
-
 import numba
 import numpy as np
 
-from acsflow.runtime.jitops import _at, _at2, _buffer, _call, _carray, _fill, _scalar
+from acsflow.runtime.jitops import _buffer, _fill, _finite, _scalar
 
 '''
-JIT = '@numba.njit(cache=True, nogil=True, error_model="numpy")\n'
 
-FIXED = ("k0", "k1", "n", "dt", "stop", "failed", "fail_tick", "fail_out", "log_every",
-         "SIG", "XC", "XD", "Q", "LOG", "LOGIDX", "FN")
-"""The leading arguments of ``run`` after ``b0, b1``."""
+FIXED = ("k0", "k1", "n", "dt", "stop", "failed", "fail_tick", "fail_out", "w_empty")
+"""The leading arguments of ``run`` (``one`` takes the scenario index ``b`` first)."""
 
 
 @dataclass(frozen=True)
 class Arg:
-    """One array argument of ``run`` after :data:`FIXED`: what it holds, for the caller."""
+    """One array argument of the generated functions: what it holds, for the caller."""
 
     name: str
-    kind: str  # "noise" (B, hits, size)
-    node: int
+    kind: str  # "param" (B, ...), "state" (B, nx), "out" (B, ...), "noise" (B, hits, size), "log"
+    node: int  # node index (for "log": the index into plan.logged)
+    item: str | int = 0  # parameter name or output index
 
 
 def arguments(plan: Plan) -> list[Arg]:
-    """The array arguments, in order, that follow :data:`FIXED`: the noise rows."""
-    return [Arg(f"W{nd.index}", "noise", nd.index) for nd in plan.nodes
-            if nd.block.rate.kind == "discrete" and nd.noise]
+    """The array arguments, in order, that follow :data:`FIXED`."""
+    args: list[Arg] = []
+    for nd in plan.nodes:
+        i = nd.index
+        args += [Arg(f"P{i}_{q.name}", "param", i, q.name) for q in nd.block.params
+                 if not q.static]
+        args.append(Arg(f"X{i}", "state", i))
+        args += [Arg(f"O{i}_{j}", "out", i, j) for j in range(len(nd.block.outputs))]
+        if nd.block.rate.kind == "discrete" and nd.noise:
+            args.append(Arg(f"W{i}", "noise", i))
+    args += [Arg(f"L{j}", "log", j) for j in range(len(plan.logged))]
+    return args
+
+
+def integrated(plan: Plan) -> list[int]:
+    """Indices of the nodes whose continuous state the integrator advances."""
+    return [nd.index for nd in plan.nodes
+            if nd.block.rate.kind == "continuous" and nd.x0.shape[1] > 0]
+
+
+def kernels_used(nd) -> list[str]:
+    """The kernels of node ``nd`` that the fused loop calls."""
+    names = ["output"] if nd.block.outputs else []
+    if nd.block.rate.kind == "continuous" and nd.x0.shape[1] > 0:
+        names.append("derivative")
+    if nd.block.rate.kind == "discrete":
+        names.append("update")
+    return names
 
 
 def pointwise_size(plan: Plan, nd) -> int:
-    """n when the loop calls node ``nd``'s output kernel once per element, on floats
+    """n when the fused loop calls node ``nd``'s output kernel once per element, on floats
     (``Block.pointwise``; every vector port (n,), every parameter a number), else 0."""
     if not nd.block.pointwise or nd.x0.shape[1]:
         return 0
@@ -104,355 +130,238 @@ def pointwise_size(plan: Plan, nd) -> int:
     return shape[0]
 
 
-def _view(buffer: str, start: str, shape: tuple) -> str:
-    """A buffer's elements from ``start`` as a value of ``shape`` (a float for ())."""
-    if shape == ():
-        return f"{buffer}[{start}]"
-    if len(shape) == 1:
-        return f"_at({buffer}, {start}, {shape[0]})"
-    if len(shape) == 2:
-        return f"_at2({buffer}, {start}, {shape[0]}, {shape[1]})"
-    return f"_at({buffer}, {start}, {size(shape)}).reshape({shape})"
+def output_codes(plan: Plan) -> list[tuple[int, int]]:
+    """(node, output) for each code the NaN check may report, in the interpreter's order."""
+    return [(nd.index, j) for nd in plan.nodes for j in range(len(nd.block.outputs))]
 
 
-class _Instance:
-    """Writes the module of one instance structure."""
-
-    def __init__(self, plan: Plan, inst: Instance):
-        self.plan, self.inst = plan, inst
-        self.nodes = [plan.nodes[g] for g in inst.nodes]
-        self.constants: list[str] = []
-        self.ext = {s: e for e, s in enumerate(inst.ext)}
-        self.params = {loc: self._par(loc) for loc in range(len(self.nodes))}
-
-    def _par(self, loc: int) -> str:
-        nd = self.nodes[loc]
-        fields = []
-        for q in nd.block.params:
-            if not q.static:
-                fields.append(_view("q", f"QB + {self.inst.q_off[loc, q.name]}",
-                                    nd.arrays[q.name].shape[1:]))
-                continue
-            value = nd.arrays[q.name][0]
-            if value.ndim == 0:
-                fields.append(f"np.float64({float(value)!r})")
-            else:
-                name = f"S{loc}_{q.name}"
-                self.constants.append(f"{name} = np.array({value.tolist()!r}, dtype=np.float64)"
-                                      f"  # {self.local_path(loc)}.{q.name} (static)")
-                fields.append(name)
-        return f"Par_{loc}(" + "".join(f + ", " for f in fields) + ")"
-
-    def local_path(self, loc: int) -> str:
-        path = self.nodes[loc].path
-        return path[len(self.inst.path) + 1:] if self.inst.path else path
-
-    # ----- reading signals and states -----
-    def signal(self, src: tuple[int, int], known: dict) -> str:
-        """The expression of signal ``src`` (global node, output) inside a piece."""
-        if src in known:
-            return known[src]
-        return _view("sig", *self.start(src))
-
-    def start(self, src: tuple[int, int]) -> tuple[str, tuple]:
-        """(the slot of signal ``src`` in ``sig``, its shape)."""
-        g, j = src
-        shape = self.plan.nodes[g].output_shapes[j]
-        if g in self.inst.local:
-            return f"SB + {self.inst.out_off[self.inst.local[g], j]}", shape
-        return f"m[{META + self.ext[src]}]", shape
-
-    def state(self, loc: int, x: str = "x") -> str:
-        nd = self.nodes[loc]
-        nx = nd.x0.shape[1]
-        if integrated(nd):
-            return _view(x, f"XB + {self.inst.xc_off[loc]}", (nx,))
-        return _view("xd", f"DB + {self.inst.xd_off[loc]}", (nx,))
-
-    def inputs(self, loc: int, known: dict) -> str:
-        nd = self.nodes[loc]
-        return f"In_{loc}(" + "".join(self.signal(s, known) + ", " for s in nd.inputs) + ")"
-
-    # ----- the functions -----
-    def prologue(self, emit, name: str, calls, uses=()) -> None:
-        """The function's head: the flat buffers as arrays over the pointers the glue
-        passes (``m`` holds the bases, sizes and external slots), then the parameter tuples
-        of the leaves it calls."""
-        emit(f"def {name}(t_, k, sig_p, x_p, xd_p, q_p, nz_p, m_p, d_p):")
-        emit(f"    m = _carray(m_p, {META + len(self.inst.ext)})")
-        emit("    sig = _carray(sig_p, m[4])")
-        emit("    x = _carray(x_p, m[5])")
-        emit("    xd = _carray(xd_p, m[6])")
-        emit("    q = _carray(q_p, m[7])")
-        for extra in uses:
-            emit({"nz": "    nz = _carray(nz_p, m[8])", "d": "    d = _carray(d_p, m[5])"}[extra])
-        emit("    SB = m[0]")
-        emit("    XB = m[1]")
-        emit("    DB = m[2]")
-        emit("    NB = m[3]")
-        emit("    QB = m[9]")
-
-    def par(self, loc: int, pad: str, emit) -> None:
-        """Leaf ``loc``'s parameter tuple, built where it is called (under its hit
-        condition: nothing is built for a tick on which it does not run)."""
-        emit(f"{pad}par{loc} = {self.params[loc]}  # {self.local_path(loc)} "
-             f"({self.nodes[loc].block.__name__})")
-
-    def piece(self, piece: Piece, emit) -> None:
-        """A phase-1 or stage piece: the outputs of its calls, in order."""
-        self.prologue(emit, piece.name, piece.calls)
-        known: dict = {}  # signals this piece has computed: their local names
-        for loc in piece.calls:
-            nd = self.nodes[loc]
-            if piece.kept is None and nd.kind == DISCRETE and nd.every > 1:
-                emit(f"    if k % {nd.every} == 0:")
-                # what is set under the condition is read back from sig afterwards
-                self.call_outputs(loc, "        ", emit, dict(known), piece.kept)
-            else:
-                self.call_outputs(loc, "    ", emit, known, piece.kept)
-        emit("    return")
-
-    def call_outputs(self, loc: int, pad: str, emit, known: dict, kept) -> None:
-        nd = self.nodes[loc]
-        g = nd.index
-        stored = [j for j in range(len(nd.block.outputs)) if kept is None or (loc, j) in kept]
-        if not stored:
-            return
-        x = self.state(loc)
-        self.par(loc, pad, emit)
-        n = pointwise_size(self.plan, nd)
-        outs = {}
-        for j in stored:
-            shape = nd.output_shapes[j]
-            start = f"SB + {self.inst.out_off[loc, j]}"
-            if shape != ():
-                emit(f"{pad}o{loc}_{j} = {_view('sig', start, shape)}")
-            outs[j] = (shape, start)
-        if n:  # element by element on floats: no array allocated per call
-            element = []
-            for s in nd.inputs:
-                start, shape = self.start(s)
-                if shape == ():
-                    element.append(self.signal(s, known))
-                else:
-                    element.append(f"{known[s]}[j]" if s in known else f"sig[{start} + j]")
-            emit(f"{pad}for j in range({n}):")
-            emit(f"{pad}    r{loc} = out_{loc}(t_, {x}, In_{loc}("
-                 + "".join(e + ", " for e in element) + f"), par{loc})")
-            for j in stored:
-                emit(f"{pad}    o{loc}_{j}[j] = r{loc}[{j}]")
-        else:
-            emit(f"{pad}r{loc} = out_{loc}(t_, {x}, {self.inputs(loc, known)}, par{loc})")
-            for j in stored:
-                shape, start = outs[j]
-                if shape != ():
-                    emit(f"{pad}_fill(o{loc}_{j}, r{loc}[{j}])")
-                else:
-                    emit(f"{pad}o{loc}_{j} = _scalar(r{loc}[{j}])")
-                    emit(f"{pad}sig[{start}] = o{loc}_{j}")
-        for j in stored:
-            known[g, j] = f"o{loc}_{j}"
-
-    def derivatives(self, emit) -> None:
-        ints = [loc for loc, nd in enumerate(self.nodes) if integrated(nd)]
-        self.prologue(emit, "der", ints, ("d",))
-        for loc in ints:
-            self.par(loc, "    ", emit)
-            emit(f"    _fill({self.state(loc, 'd')}, der_{loc}(t_, {self.state(loc)}, "
-                 f"{self.inputs(loc, {})}, par{loc}))")
-        emit("    return")
-
-    def updates(self, emit) -> list[int]:
-        """``upd``; returns the local nodes it updates (none: no ``upd``)."""
-        updated = [loc for loc, nd in enumerate(self.nodes)
-                   if nd.block.rate.kind == "discrete" and (nd.x0.shape[1] or nd.noise)]
-        if not updated:
-            return []
-        self.prologue(emit, "upd", updated, ("nz",))
-        for loc in updated:
-            nd = self.nodes[loc]
-            pad = "    "
-            if nd.every > 1:
-                emit(f"    if k % {nd.every} == 0:")
-                pad = "        "
-            if nd.noise:
-                off = self.inst.nz_off[loc]
-                row = f"_at(nz, NB + {off}, {nd.noise})"
-            else:
-                row = "_at(nz, 0, 0)"
-            state = self.state(loc)
-            self.par(loc, pad, emit)
-            emit(f"{pad}_fill({state}, upd_{loc}(t_, {state}, {self.inputs(loc, {})}, "
-                 f"par{loc}, {row}))")
-        emit("    return")
-        return updated
-
-
-def instance_source(plan: Plan, inst: Instance, key: str = "") -> str:
-    """The module source of ``inst``'s structure (equal structures give equal text)."""
-    gen = _Instance(plan, inst)
-    lines: list[str] = []
-
-    def emit(line: str) -> None:
-        lines.append(line)
-
-    fns: list[str] = []  # what the module defines, for the reader
-    for piece in inst.pieces + inst.stages:
-        lines.append("")
-        gen.piece(piece, emit)
-        fns.append(piece.name)
-    if inst.has_derivatives:
-        lines.append("")
-        gen.derivatives(emit)
-        fns.append("der")
-    lines.append("")
-    if gen.updates(emit):
-        fns.append("upd")
-    leaves = "".join(f"# {loc}: {gen.local_path(loc)} ({nd.block.__module__}."
-                     f"{nd.block.__qualname__}) rate {nd.kind}/{nd.every}\n"
-                     for loc, nd in enumerate(gen.nodes))
-    return (HEADER.format(what="Subsystem structure", key=key, more="")
-            + leaves + f"FUNCTIONS = {tuple(fns)!r}\n"
-            + "".join(c + "\n" for c in gen.constants) + "\n".join(lines) + "\n")
-
-
-def glue_source(plan: Plan, lay: Layout, keys: list[str], key: str = "") -> str:
-    """The source of ``run``: the scenario and tick loops calling the pieces in order, each
-    function through its address ``FN[i]`` (run-time data: the glue's machine code does not
-    contain the pieces, so compiling it costs no more than its own few loops, and every
-    structure is compiled once, on its own).
-
-    Measured (session 8, rejected): linking the pieces in as numba functions, for LLVM to
-    inline them, cost a full LLVM pass over all of them at every glue compile (the single-axis
-    glue 24 s) and ran no faster (553 against 597 ns/step on diagrams/axis.yaml)."""
+def generate(plan: Plan, key: str = "") -> str:
+    """The module source for ``plan`` (deterministic: equal structures give equal text)."""
+    nodes = plan.nodes
     method = plan.diagram.simulation.integrator
     tab = tableau_of(method)
     if tab is None:
         raise ValueError(f"the compiled backend has no integrator {method!r}")
+    ints = integrated(plan)
+    updated = [nd for nd in nodes if nd.block.rate.kind == "discrete"]
     args = arguments(plan)
-    insts = lay.instances
     lines: list[str] = []
     emit = lines.append
-    funcs = lay.functions
-    constants = [f"NSIG, NXC, NXD = {lay.n_sig}, {lay.n_xc}, {lay.n_xd}",
-                 f"CODES = np.array({lay.code_of_slot.tolist()!r}, dtype=np.int64)"]
-    for r, inst in enumerate(insts):
-        constants.append(f"M{r} = np.array({inst.meta(lay)!r}, dtype=np.int64)"
-                         f"  # {inst.label(plan)}: structure {keys[r]}")
 
-    def call(r, name, x, pad, every=1):
-        fn = funcs.index((r, name))
-        line = f"_call(FN[{fn}], t_, k, sig, {x}, xd, q, nz, M{r}, d)  # {insts[r].label(plan)}"
-        if every > 1:
-            emit(f"{pad}if k % {every} == 0:")
-            pad += "    "
-        emit(pad + line)
+    def is_vec(i, j):
+        return nodes[i].output_shapes[j] != ()
 
-    emit(f"    sig = _buffer({lay.n_sig})")
-    emit("    _fill(sig, SIG[b])")
-    emit(f"    xc = _buffer({lay.n_xc})")
-    emit("    _fill(xc, XC[b])")
-    emit(f"    xd = _buffer({lay.n_xd})")
-    emit("    _fill(xd, XD[b])")
-    emit("    q = Q[b]")
-    emit(f"    nz = _buffer({lay.n_nz})  # this tick's noise rows")
-    emit(f"    d = _buffer({lay.n_xc})  # the latest derivative")
-    if len(tab.c) > 1:
-        emit(f"    s = _buffer({lay.n_xc})  # stage state")
-        emit(f"    acc = _buffer({lay.n_xc})  # the weighted sum of the stages' derivatives")
-    random = [(plan.nodes[g], inst.nz_base + inst.nz_off[loc]) for inst in insts
-              for loc, g in ((lc, inst.nodes[lc]) for lc in inst.random)]
-    for nd, _ in random:
-        emit(f"    nw{nd.index} = 0  # noise rows taken")
+    def inputs(nd):
+        """The In_<i>(...) expression: node nd's input signals as the kernels see them."""
+        return f"In_{nd.index}(" + "".join(f"o{s}_{k}, " for s, k in nd.inputs) + ")"
+
+    def call_outputs(nd, x, pad, kept=None):
+        """Emit node nd's output call; only the outputs in ``kept`` are stored (all if
+        None): the others are left to LLVM to drop, with the math that only they need."""
+        i = nd.index
+        stored = [j for j in range(len(nd.block.outputs)) if kept is None or (i, j) in kept]
+        if not stored:  # nothing to return (Scope), or nothing read here
+            return
+        size = pointwise_size(plan, nd)
+        if size:  # element by element on floats: no array allocated per call
+            element = "".join(f"o{s}_{k}[j], " if is_vec(s, k) else f"o{s}_{k}, "
+                              for s, k in nd.inputs)
+            emit(f"{pad}for j in range({size}):")
+            emit(f"{pad}    r{i} = out_{i}(t_, {x}, In_{i}({element}), p{i})")
+            for j in stored:
+                emit(f"{pad}    o{i}_{j}[j] = r{i}[{j}]")
+            return
+        emit(f"{pad}r{i} = out_{i}(t_, {x}, {inputs(nd)}, p{i})")
+        for j in stored:
+            if is_vec(i, j):
+                emit(f"{pad}_fill(o{i}_{j}, r{i}[{j}])")
+            else:
+                emit(f"{pad}o{i}_{j} = _scalar(r{i}[{j}])")
+
+    sig = ", ".join(FIXED + tuple(a.name for a in args))
+    constants: list[str] = []
+    for nd in nodes:
+        i = nd.index
+        fields = "".join(_param(nd, q, constants) for q in nd.block.params)
+        emit(f"    p{i} = Par_{i}({fields})  # {nd.path} ({nd.block.__name__})")
+        emit(f"    x{i} = _buffer({nd.x0.shape[1]})")
+        if nd.x0.shape[1]:
+            emit(f"    _fill(x{i}, X{i}[b])")
+        for j, shape in enumerate(nd.output_shapes):
+            if is_vec(i, j):
+                size = int(np.prod(shape))
+                emit(f"    o{i}_{j} = _buffer({size})" if len(shape) == 1
+                     else f"    o{i}_{j} = _buffer({size}).reshape({shape})")
+                emit(f"    _fill(o{i}_{j}, O{i}_{j}[b])")
+            else:
+                emit(f"    o{i}_{j} = O{i}_{j}[b]")
+        if nd in updated and nd.noise:
+            emit(f"    nw{i} = 0")
+    for i in ints:
+        nx = nodes[i].x0.shape[1]
+        emit(f"    d{i} = _buffer({nx})  # derivative of x{i}")
+        if len(tab.c) > 1:
+            emit(f"    s{i} = _buffer({nx})  # stage state")
+            emit(f"    acc{i} = _buffer({nx})  # k1 + 2 k2 + 2 k3 + k4")
     emit("    bad = failed[b]")
     emit("    for k in range(k0, k1):")
     emit("        t_ = k * dt")
-    emit("        # 1. outputs in schedule order (discrete leaves only at their hits)")
-    for r, name in lay.calls:
-        call(r, name, "xc", " " * 8, insts[r].every[name])
-    emit("        # 2. logging every log_every ticks, then the non-finite check")
-    emit("        if k % log_every == 0:")
-    emit("            row = k // log_every")
-    emit("            for j in range(LOGIDX.shape[0]):")
-    emit("                LOG[row, b, j] = sig[LOGIDX[j]]")
-    emit("            if not bad:")
-    emit("                code = -1")
-    emit("                for j in range(NSIG):")
-    emit("                    if not math.isfinite(sig[j]) and (code < 0 or CODES[j] < code):")
-    emit("                        code = CODES[j]")
-    emit("                if code >= 0:")
-    emit("                    fail_tick[b] = k")
-    emit("                    fail_out[b] = code")
-    emit("                    bad = True")
-    emit("                    if stop:")
-    emit("                        break")
+    emit("        # 1. outputs in schedule order (discrete nodes only at their hits)")
+    for i in plan.schedule:
+        nd = nodes[i]
+        if not nd.block.outputs:
+            continue
+        if nd.kind == DISCRETE and nd.every > 1:
+            emit(f"        if k % {nd.every} == 0:")
+            call_outputs(nd, f"x{i}", " " * 12)
+        else:
+            call_outputs(nd, f"x{i}", " " * 8)
+    emit(f"        # 2. logging every {plan.log_every} ticks, then the non-finite check")
+    emit(f"        if k % {plan.log_every} == 0:")
+    emit(f"            row = k // {plan.log_every}")
+    for j, s in enumerate(plan.logged):
+        if is_vec(s.node, s.output):
+            emit(f"            _fill(L{j}[row, b], o{s.node}_{s.output})  # {s.key}")
+        else:
+            emit(f"            L{j}[row, b] = o{s.node}_{s.output}  # {s.key}")
+    codes = output_codes(plan)
+    if codes:
+        emit("            if not bad:")
+        emit("                code = -1")
+        for c, (i, j) in enumerate(codes):
+            word = "if" if c == 0 else "elif"
+            emit(f"                {word} not _finite(o{i}_{j}):")
+            name = f"{nodes[i].path}.{nodes[i].block.outputs[j].name}"
+            emit(f"                    code = {c}  # {name}")
+        emit("                if code >= 0:")
+        emit("                    fail_tick[b] = k")
+        emit("                    fail_out[b] = code")
+        emit("                    bad = True")
+        emit("                    if stop:")
+        emit("                        break")
     emit("        if k == n:")
     emit("            break")
-    emit("        # 3. discrete updates, random leaves taking their next noise rows")
-    for nd, start in random:
+    emit("        # 3. discrete updates")
+    for nd in updated:
+        i = nd.index
+        if not nd.x0.shape[1] and not nd.noise:
+            continue  # a pure update of no state changes nothing
+        w = f"W{i}[b, nw{i}]" if nd.noise else "w_empty"
         pad = " " * 8
         if nd.every > 1:
-            emit(f"{pad}if k % {nd.every} == 0:")
-            pad += "    "
-        emit(f"{pad}_fill(_at(nz, {start}, {nd.noise}), W{nd.index}[b, nw{nd.index}])")
-        emit(f"{pad}nw{nd.index} += 1")
-    for r, inst in enumerate(insts):
-        if (r, "upd") in funcs:
-            call(r, "upd", "xc", " " * 8, inst.every["upd"])
-    ders = [r for r in range(len(insts)) if (r, "der") in funcs]
-    if ders:
+            emit(f"        if k % {nd.every} == 0:")
+            pad = " " * 12
+        emit(f"{pad}_fill(x{i}, upd_{i}(t_, x{i}, {inputs(nd)}, p{i}, {w}))")
+        if nd.noise:
+            emit(f"{pad}nw{i} += 1")
+    if ints:
         emit(f"        # 4. {method} step of the continuous states")
-        _integrate(tab, ders, lay, call, emit)
+        _integrate(plan, ints, tab, emit, call_outputs)
     emit("    # hand the run state back to the carried arrays")
-    emit("    _fill(SIG[b], sig)")
-    emit("    _fill(XC[b], xc)")
-    emit("    _fill(XD[b], xd)")
+    for nd in nodes:
+        i = nd.index
+        if nd.x0.shape[1]:
+            emit(f"    _fill(X{i}[b], x{i})")
+        for j in range(len(nd.block.outputs)):
+            emit(f"    _fill(O{i}_{j}[b], o{i}_{j})" if is_vec(i, j)
+                 else f"    O{i}_{j}[b] = o{i}_{j}")
     body = "\n".join("    " + line if line else line for line in lines)
-    sig = ", ".join(FIXED + tuple(a.name for a in args))
-    pieces = "".join(f"# FN[{i}]: {insts[r].label(plan)}.{name} (structure {keys[r]})\n"
-                     for i, (r, name) in enumerate(funcs))
-    return (HEADER.format(what="Glue of plan", key=key, more="")
-            + pieces + "".join(c + "\n" for c in constants) + "\n\n" + JIT
+    return (HEADER.format(key=key) + "".join(c + "\n" for c in constants)
+            + ("\n\n" if constants else "")
+            + '@numba.njit(cache=True, nogil=True, error_model="numpy")\n'
             + f"def run(b0, b1, {sig}):\n"
             + '    """Scenarios b0 <= b < b1, ticks k0 <= k < k1 (tick n: outputs, logs)."""\n'
             + "    for b in range(b0, b1):\n" + body + "\n")
 
 
-def _integrate(tab, ders, lay: Layout, call, emit) -> None:
-    """Emit one step of the tableau ``tab`` over the flat state (the sums of Tableau.step,
-    in its order: ``a * dt`` and ``c * dt`` are the products it forms, so results are
-    bit-identical)."""
+def _integrate(plan, ints, tab, emit, call_outputs) -> None:
+    """Emit one step of the tableau ``tab`` (the sums of Tableau.step, in its order).
+
+    ``d<i>`` is node i's latest derivative. Stages 2..s are one loop over constant tuples
+    (a third of the code to compile for RK4, against unrolled stages); ``a * dt`` and
+    ``c * dt`` are the products Tableau.step forms, so results are bit-identical.
+    """
+    nodes = plan.nodes
+    cont = [i for i in plan.schedule if nodes[i].kind == CONTINUOUS]
+
+    def derivatives(x_of, pad):
+        for i in ints:
+            emit(f"{pad}_fill(d{i}, der_{i}(t_, {x_of(i)}, {_inputs(nodes[i])}, p{i}))")
+
+    def each(i, pad, body):
+        nx = nodes[i].x0.shape[1]
+        if nx == 1:
+            emit(f"{pad}{body.replace('[j]', '[0]')}")
+        else:
+            emit(f"{pad}for j in range({nx}):")
+            emit(f"{pad}    {body}")
 
     def weighted(w, d):
         return d if w == 1.0 else f"{w!r} * {d}"
 
     pad = " " * 8
-    for r in ders:  # k1: at (t, x) with this tick's outputs
-        call(r, "der", "xc", pad)
+    derivatives(lambda i: f"x{i}", pad)  # k1: at (t, x) with this tick's outputs
     if len(tab.c) == 1:
-        emit(f"{pad}for j in range(NXC):")
-        emit(f"{pad}    xc[j] = xc[j] + (dt / {tab.den!r}) * {weighted(tab.b[0], 'd[j]')}")
+        for i in ints:
+            each(i, pad, f"x{i}[j] = x{i}[j] + (dt / {tab.den!r}) * "
+                         f"{weighted(tab.b[0], f'd{i}[j]')}")
         return
-    emit(f"{pad}for j in range(NXC):")
-    emit(f"{pad}    acc[j] = {weighted(tab.b[0], 'd[j]')}")
+    for i in ints:
+        each(i, pad, f"acc{i}[j] = {weighted(tab.b[0], f'd{i}[j]')}")
     later = range(1, len(tab.c))
     emit(f"{pad}for stage in range({len(tab.c) - 1}):  # stages 2..{len(tab.c)}")
     emit(f"{pad}    c = {tuple(tab.c[i] for i in later)!r}[stage]")
     emit(f"{pad}    a = {tuple(tab.a[i][-1] for i in later)!r}[stage]")
     emit(f"{pad}    weight = {tuple(tab.b[i] for i in later)!r}[stage]")
-    emit(f"{pad}    for j in range(NXC):")
-    emit(f"{pad}        s[j] = xc[j] + a * dt * d[j]")
+    for i in ints:
+        each(i, pad + "    ", f"s{i}[j] = x{i}[j] + a * dt * d{i}[j]")
     emit(f"{pad}    t_ = k * dt + c * dt")
-    for r, name in lay.stage_calls:
-        call(r, name, "s", pad + "    ")
-    for r in ders:
-        call(r, "der", "s", pad + "    ")
-    emit(f"{pad}    for j in range(NXC):")
-    emit(f"{pad}        acc[j] = acc[j] + weight * d[j]")
-    emit(f"{pad}for j in range(NXC):")
-    emit(f"{pad}    xc[j] = xc[j] + (dt / {tab.den!r}) * acc[j]")
+    kept = stage_reads(plan, cont, ints)
+    for i in cont:
+        call_outputs(nodes[i], f"s{i}" if i in ints else f"x{i}", pad + "    ", kept)
+    derivatives(lambda i: f"s{i}", pad + "    ")
+    for i in ints:
+        each(i, pad + "    ", f"acc{i}[j] = acc{i}[j] + weight * d{i}[j]")
+    for i in ints:
+        each(i, pad, f"x{i}[j] = x{i}[j] + (dt / {tab.den!r}) * acc{i}[j]")
+
+
+def stage_reads(plan: Plan, cont: list[int], ints: list[int]) -> set[tuple[int, int]]:
+    """(node, output) the integrator's stages read: the derivatives' inputs and, in turn,
+    the inputs of the continuous-kind outputs they need. Only these are re-evaluated at the
+    stages; the others (logged only, or read by discrete nodes) are recomputed in phase 1
+    before anything reads them."""
+    nodes = plan.nodes
+    reads = {src for i in ints for src in nodes[i].inputs}
+    while True:
+        more = reads | {src for i in cont if any((i, j) in reads for j in
+                                                 range(len(nodes[i].block.outputs)))
+                        for src in nodes[i].inputs}
+        if more == reads:
+            return reads
+        reads = more
+
+
+def _param(nd, q, constants: list[str]) -> str:
+    """Node ``nd``'s parameter ``q`` in its Par_<i>(...): scenario b's row of an argument,
+    or, for a static parameter (one value for the batch), a constant: a float64 literal
+    or a module-level array that numba freezes into the machine code."""
+    if not q.static:
+        return f"P{nd.index}_{q.name}[b], "
+    value = nd.arrays[q.name][0]
+    if value.ndim == 0:
+        return f"np.float64({float(value)!r}), "
+    name = f"S{nd.index}_{q.name}"
+    constants.append(f"{name} = np.array({value.tolist()!r}, dtype=np.float64)"
+                     f"  # {nd.path}.{q.name} (static)")
+    return f"{name}, "
+
+
+def _inputs(nd) -> str:
+    return f"In_{nd.index}(" + "".join(f"o{s}_{k}, " for s, k in nd.inputs) + ")"
 
 
 def noise_rows(every: int, a: int, b: int) -> int:
     """Number of ticks k in [a, b) with k % every == 0 (the hits, hence noise rows)."""
     return max(0, -(-b // every) - -(-a // every))
+

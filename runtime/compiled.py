@@ -1,12 +1,12 @@
-"""The compiled backend: a Plan's time loop as generated code, in chunks.
+"""The compiled backend: a Plan's whole time loop as one generated function, in chunks.
 
-* :mod:`acsflow.runtime.codegen` writes one module per subsystem structure (its outputs,
-  stages, derivatives and updates, over flat buffers) and the glue ``run(b0, b1, k0, k1,
-  ...)``: ticks ``[k0, k1)`` of scenarios ``[b0, b1)`` with the interpreted scheduler's exact
-  semantics, calling each block's own kernels (the block math exists once).
-* :mod:`acsflow.runtime.build` turns it into an *entry*: the numba build (cached on disk per
-  structure, or compiled here), or the same sources run by Python, which needs no compile.
-  The ``tier`` of :func:`simulate_compiled` picks: ``"compiled"`` waits for the numba build,
+* :mod:`acsflow.runtime.codegen` writes ``run(b0, b1, k0, k1, ...)``: ticks ``[k0, k1)`` of
+  scenarios ``[b0, b1)`` with the interpreted scheduler's exact semantics, every signal a
+  local float (or a small buffer for a vector port) and every state a small local array,
+  calling each block's own kernels (the block math exists once).
+* :mod:`acsflow.runtime.build` turns it into an *entry*: the numba build (cached on disk,
+  or compiled here), or the same source run by Python, which needs no compile. The
+  ``tier`` of :func:`simulate_compiled` picks: ``"compiled"`` waits for the numba build,
   ``"python"`` never compiles, ``"tiered"`` steps with Python at once while a background
   process compiles, and switches to the numba build at the first chunk boundary after it
   is ready (same arguments, same state layout, same results bit for bit).
@@ -16,9 +16,8 @@
   pool; the numba build releases the GIL); each share first draws its scenarios' noise
   rows, (hits, size) per random node, from the same :class:`NoiseStream` generators as the
   interpreter, then steps them. After the chunk it hands the non-finite outputs found at
-  log ticks to the driver (stop or mark). The run state is carried between chunks in
-  (B, ...) flat buffers (signals, integrated and discrete states; parameters in ``Q``);
-  logged signals are slots of the signal buffer (``LOGIDX``): data, not code.
+  log ticks to the driver (stop or mark). States and held outputs are carried between
+  chunks in (B, ...) arrays; chunk boundaries are the consistent points.
 """
 
 from __future__ import annotations
@@ -29,7 +28,7 @@ from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
-from acsflow.runtime import build, codegen, partition
+from acsflow.runtime import build, codegen
 from acsflow.runtime.build import c_array as _c
 from acsflow.runtime.build import compiled_support  # noqa: F401 - the backend's API
 from acsflow.runtime.driver import RunOptions, drive
@@ -53,50 +52,37 @@ def _draw(stream: NoiseStream, out: np.ndarray, b0: int, b1: int) -> None:
 
 
 def _carried(plan: Plan, spec) -> dict:
-    """name -> (B, ...) array: every scenario's parameter values (``Q``), and the run state
-    carried between chunks: every signal (``SIG``: discrete leaves hold theirs across
-    chunks), the integrated states (``XC``) and the discrete ones (``XD``), in the layout of
-    the flat buffers (runtime/partition.py)."""
-    lay = build.plan_build(plan).layout
-    batch = plan.batch
-    carried = {"SIG": np.zeros((batch, lay.n_sig)), "Q": np.zeros((batch, lay.n_q))}
-    carried["XC"] = np.zeros((batch, lay.n_xc))
-    carried["XD"] = np.zeros((batch, lay.n_xd))
-    for nd in plan.nodes:
-        if nd.x0.shape[1]:
-            which, part = (("XC", lay.xc_slice(plan, nd.index)) if partition.integrated(nd)
-                           else ("XD", lay.xd_slice(plan, nd.index)))
-            carried[which][:, part] = nd.x0
-    for inst in lay.instances:  # every scenario's parameter values, instance by instance
-        for (loc, name), off in inst.q_off.items():
-            values = _c(plan.nodes[inst.nodes[loc]].arrays[name]).reshape(batch, -1)
-            start = inst.q_base + off
-            carried["Q"][:, start:start + values.shape[1]] = values
+    """name -> (B, ...) array: the parameters, states and held outputs the entry reads."""
+    carried = {}
+    for a in spec:
+        if a.kind in ("log", "noise"):  # a log argument's node is its index into plan.logged
+            continue
+        nd = plan.nodes[a.node]
+        if a.kind == "param":
+            carried[a.name] = _c(nd.arrays[a.item])
+        elif a.kind == "state":
+            carried[a.name] = _c(nd.x0)
+        elif a.kind == "out":
+            carried[a.name] = np.zeros((plan.batch, *nd.output_shapes[a.item]))
     return carried
-
-
-def log_index(plan: Plan) -> np.ndarray:
-    """The slots of the logged signals in the flat signal buffer, in log order: the data
-    (not the code) that says what is logged."""
-    lay = build.plan_build(plan).layout
-    slots = [np.arange(lay.slot[s.node, s.output],
-                       lay.slot[s.node, s.output] + partition.size(s.shape)) for s in plan.logged]
-    return np.concatenate(slots).astype(np.int64) if slots else np.zeros(0, dtype=np.int64)
 
 
 def probe_args(plan: Plan) -> tuple:
     """Arguments of a call of ``run`` that does no work (no scenario, no tick) but has the
     run's argument types: what compiling needs."""
     batch = plan.batch
-    spec = codegen.arguments(plan)
-    carried = _carried(plan, spec)
-    arrays = [np.zeros((batch, 0, plan.nodes[a.node].noise)) for a in spec]
-    logidx = log_index(plan)
+    carried = _carried(plan, codegen.arguments(plan))
+    arrays = []
+    for a in codegen.arguments(plan):
+        if a.kind == "noise":
+            arrays.append(np.zeros((batch, 0, plan.nodes[a.node].noise)))
+        elif a.kind == "log":
+            arrays.append(np.zeros((1, batch, *plan.logged[a.node].shape)))
+        else:
+            arrays.append(carried[a.name])
     return (0, 0, 0, 0, plan.n_steps, plan.dt, True, np.zeros(batch, dtype=bool),
             np.full(batch, -1, dtype=np.int64), np.full(batch, -1, dtype=np.int64),
-            plan.log_every, carried["SIG"], carried["XC"], carried["XD"], carried["Q"],
-            np.zeros((1, batch, len(logidx))), logidx,
-            np.zeros(len(build.plan_build(plan).layout.functions), dtype=np.int64), *arrays)
+            np.zeros(0), *arrays)
 
 
 class Compiled:
@@ -124,13 +110,13 @@ class Compiled:
         self.streams = {nd.index: NoiseStream(seeds, nd.path, nd.noise) for nd in plan.nodes
                         if nd.block.rate.kind == "discrete" and nd.noise}
         self.spec = codegen.arguments(plan)
-        self.codes = partition.output_codes(plan)
-        self.carried = _carried(plan, self.spec)  # name -> (B, ...): params and run state
-        self.run_state = {k: self.carried[k] for k in ("SIG", "XC", "XD")}  # changed in place
-        self.log_index = log_index(plan)
-        self.log = run.log_buffer  # (T, B, slots): run.logs are views of it
+        self.codes = codegen.output_codes(plan)
+        self.carried = _carried(plan, self.spec)  # name -> (B, ...): params, states, outputs
+        self.run_state = {a.name: self.carried[a.name] for a in self.spec
+                          if a.kind in ("state", "out")}  # what changes in place
         self.fail_tick = np.full(batch, -1, dtype=np.int64)
         self.fail_out = np.full(batch, -1, dtype=np.int64)
+        self.w_empty = np.zeros(0)
         self.stop = run.options.on_nonfinite != "mark"
         self.fixed_chunk = bool(run.options.chunk_steps)
         # Noise is drawn per chunk: keep its buffers to ~16 MB.
@@ -155,9 +141,9 @@ class Compiled:
         if tier == "compiled":
             self._compiled(probe_args(plan))
         else:
-            (self.entry, self.fn), self.threaded = build.python_entry(plan), False
+            self.entry, self.threaded = build.python_entry(plan), False
             self.meta.update(engine="python", compile_time_s=_time.perf_counter() - started,
-                             compile_cached=False, plan_key=build.plan_build(plan).key[:12])
+                             compile_cached=False, plan_key=build.paths(plan)[0][:12])
 
     def _floor(self) -> int:
         return 1000 if self.threaded else 100
@@ -171,17 +157,19 @@ class Compiled:
         plan, n = self.plan, self.plan.n_steps
         last = min(k1, n)  # the final tick n makes no update
         args, noise = [], []
-        for a in self.spec:  # the noise rows of this chunk
-            nd = plan.nodes[a.node]
-            rows = codegen.noise_rows(nd.every, k0, last)
-            noise.append((self.streams[a.node], np.empty((plan.batch, rows, nd.noise))))
-            args.append(noise[-1][1])
+        for a in self.spec:
+            if a.kind == "noise":
+                nd = plan.nodes[a.node]
+                rows = codegen.noise_rows(nd.every, k0, last)
+                noise.append((self.streams[a.node], np.empty((plan.batch, rows, nd.noise))))
+                args.append(noise[-1][1])
+            elif a.kind == "log":
+                args.append(self.logs[plan.logged[a.node].key])
+            else:
+                args.append(self.carried[a.name])
         step = plan.dt if self.threaded else np.float64(plan.dt)  # Python: x/0 -> inf
-        c = self.carried
         self._call(plan.batch, noise, (k0, k1, n, step, self.stop, self.failed,
-                                       self.fail_tick, self.fail_out, plan.log_every,
-                                       c["SIG"], c["XC"], c["XD"], c["Q"], self.log,
-                                       self.log_index, self.fn, *args))
+                                       self.fail_tick, self.fail_out, self.w_empty, *args))
         for tick in sorted(set(self.fail_tick[self.fail_tick >= 0].tolist())):
             run.nonfinite(tick, self._finder(tick))
         self.fail_tick[:] = -1
@@ -220,10 +208,9 @@ class Compiled:
     def _compiled(self, probe, progress: bool = True) -> None:
         self.entry, seconds, hit = build.compiled_entry(self.plan, probe,
                                                         self.progress and progress)
-        b = build.plan_build(self.plan)
-        self.fn = b.fn
         self.meta.update(engine="compiled", compile_time_s=seconds, compile_cached=hit,
-                         build_wait_s=b.waited, plan_key=b.key[:12])
+                         build_wait_s=build.WAITED.get(build.paths(self.plan)[1], 0.0),
+                         plan_key=build.paths(self.plan)[0][:12])
         self.threaded = True
 
     def _note(self, text: str, bar=None) -> None:
@@ -267,18 +254,12 @@ class Compiled:
             entry(*part, *fixed)
 
         parts = build_shares(batch) if self.threaded else [(0, batch)]
-        if not self.threaded:
+        if len(parts) == 1:
             share(parts[0])
             return
-        with _KernelRaises() as raised:
-            if len(parts) == 1:
-                share(parts[0])
-            else:
-                if self.pool is None:
-                    self.pool = ThreadPoolExecutor(threads(batch))
-                list(self.pool.map(share, parts))
-        if raised.first is not None:
-            raise raised.first
+        if self.pool is None:
+            self.pool = ThreadPoolExecutor(threads(batch))
+        list(self.pool.map(share, parts))
 
     def close(self) -> None:
         if self.pool is not None:
@@ -288,28 +269,6 @@ class Compiled:
             self._note("acsflow: the fused loop goes on compiling in the background "
                        f"(pid {self.background.pid}): the next run of this structure "
                        "uses it")
-
-
-class _KernelRaises:
-    """Catches what a kernel raised inside the numba build: a subsystem function is a C
-    callback, which cannot pass an exception up, so numba reports it as "unraisable"
-    (``sys.unraisablehook``); the first one is re-raised after the chunk, and the run driver
-    reports it (runtime/driver.py) instead of stepping on as if nothing happened."""
-
-    first: BaseException | None = None
-
-    def __enter__(self):
-        self.saved = sys.unraisablehook
-
-        def hook(info):
-            if self.first is None and info.exc_value is not None:
-                self.first = info.exc_value
-        sys.unraisablehook = hook
-        return self
-
-    def __exit__(self, *exc):
-        sys.unraisablehook = self.saved
-        return False
 
 
 def pickle_errors() -> tuple:

@@ -67,7 +67,8 @@ class Run:
     def __init__(self, plan: Plan, options: RunOptions, backend: str):
         self.plan, self.options = plan, options
         n_log = plan.n_steps // plan.log_every + 1
-        self.log_buffer, self.logs = log_arrays(plan, n_log)
+        self.logs = {s.key: np.full((n_log, plan.batch, *s.shape), np.nan)
+                     for s in plan.logged}
         self.meta = dict(base_meta(plan), backend=backend)
         self.results = Results(np.arange(n_log) * (plan.log_every * plan.dt), self.logs,
                                {s.key: s.unit for s in plan.logged}, self.meta)
@@ -97,22 +98,6 @@ class Run:
             self.failed[b] = True
             self.meta.setdefault("failures", []).append(message)
             found = find(self.failed)
-
-
-def log_arrays(plan: Plan, n_log: int) -> tuple[np.ndarray, dict]:
-    """One (T, B, slots) NaN-filled buffer for every logged signal, and each signal as a
-    (T, B, *shape) view of its slots (the compiled loop writes the buffer by slot index)."""
-    sizes = [int(np.prod(s.shape)) for s in plan.logged]
-    buffer = np.full((n_log, plan.batch, sum(sizes)), np.nan)
-    logs, start = {}, 0
-    for s, n in zip(plan.logged, sizes, strict=True):
-        part = buffer[:, :, start] if s.shape == () else buffer[:, :, start:start + n]
-        if s.shape != ():
-            part = part.view()
-            part.shape = (n_log, plan.batch, *s.shape)  # a view, never a copy
-        logs[s.key] = part
-        start += n
-    return buffer, logs
 
 
 def drive(plan: Plan, engine, sinks=(), options: RunOptions | None = None) -> Results:

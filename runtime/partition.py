@@ -47,16 +47,6 @@ def integrated(nd) -> bool:
     return nd.block.rate.kind == "continuous" and nd.x0.shape[1] > 0
 
 
-def kernels_used(nd) -> list[str]:
-    """The kernels of node ``nd`` that the generated loop calls."""
-    names = ["output"] if nd.block.outputs else []
-    if integrated(nd):
-        names.append("derivative")
-    if nd.block.rate.kind == "discrete":
-        names.append("update")
-    return names
-
-
 @dataclass
 class Piece:
     """A run of calls of one instance: ``calls`` are local node indices in call order;
@@ -263,8 +253,3 @@ def _common_every(nodes) -> int:
     glue then calls their function only at those ticks."""
     everies = {nd.every if nd.kind == DISCRETE else 1 for nd in nodes}
     return everies.pop() if len(everies) == 1 else 1
-
-
-def output_codes(plan: Plan) -> list[tuple[int, int]]:
-    """(node, output) for each code the non-finite check may report, in node/output order."""
-    return [(nd.index, j) for nd in plan.nodes for j in range(len(nd.block.outputs))]

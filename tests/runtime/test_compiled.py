@@ -484,18 +484,17 @@ log: {signals: [terms.y, integ.y]}
 
 
 def test_static_parameters_are_constants_of_the_structure(tmp_path):
-    from acsflow.runtime import build
+    from acsflow.runtime import build, codegen
     from acsflow.runtime.errors import DiagramError
 
     registry = dict(REGISTRY, TTerms=TTerms)
     path = write(tmp_path, STATIC)
     plan = plan_of(path, [{"terms.k": 1.0}, {"terms.k": -0.5}], registry=registry)
-    b = build.plan_build(plan)
-    (source,) = [s["source"] for s in b.structures.values()]
-    loc = b.layout.instances[0].local[plan.node("terms").index]
-    # k is run-time data (a slot of each scenario's parameter row); n and w are constants
-    assert [name for (lc, name) in b.layout.instances[0].q_off if lc == loc] == ["k"]
-    assert "np.float64(4.0)" in source and f"S{loc}_w = np.array([2.0, 0.5]" in source
+    names = [a.name for a in codegen.arguments(plan)]
+    i = plan.node("terms").index
+    assert f"P{i}_k" in names and f"P{i}_n" not in names and f"P{i}_w" not in names
+    source = codegen.generate(plan)
+    assert "np.float64(4.0)" in source and f"S{i}_w = np.array([2.0, 0.5]" in source
     ri, rc = both(plan)
     for key in plan_keys(plan):
         np.testing.assert_array_equal(ri[key], rc[key], err_msg=key)
@@ -513,27 +512,23 @@ def test_structure_key_follows_the_kernel_functions_the_kernels_call(monkeypatch
     helper registered by a module the diagram does not use leaves it alone (the CLI imports
     the FDI modules, an in-process run need not). No compile here."""
     from acsflow.blocks import detection, wheel
-    from acsflow.runtime import build, partition
-
-    def key():  # a new plan each time: a plan keeps its build (and key) once made
-        return build.paths(plan_of(os.path.join(DIAGRAMS, "wheel.yaml")))[0]
+    from acsflow.runtime import build, codegen
 
     plan = plan_of(os.path.join(DIAGRAMS, "wheel.yaml"))
-    kernels = [getattr(nd.block, name) for nd in plan.nodes
-               for name in partition.kernels_used(nd)]
+    kernels = [getattr(nd.block, name) for nd in plan.nodes for name in codegen.kernels_used(nd)]
     reached = build.reached_kernel_functions(kernels)
     assert {wheel.friction_torque, wheel.viscous_coefficient} <= set(reached)  # via a helper
     assert detection.outside_band not in reached
-    before = key()
+    key = build.paths(plan)[0]
 
     def unrelated(x):
         return x + 1.0
 
     monkeypatch.setattr(ops, "KERNEL_FUNCTIONS", [*ops.KERNEL_FUNCTIONS, unrelated])
-    assert key() == before
+    assert build.paths(plan)[0] == key
     # viscous_coefficient is reached only through friction_torque: editing it is a new key
     monkeypatch.setattr(wheel.viscous_coefficient, "__code__", (lambda t, v: 0.0 * t).__code__)
-    assert key() != before
+    assert build.paths(plan)[0] != key
 
 
 def test_auto_steps_in_python_beside_a_compile_only_when_it_pays(tmp_path, monkeypatch):

@@ -1,0 +1,220 @@
+"""Building a plan as composed code: one module per subsystem structure, a small glue.
+
+* :class:`PlanBuild` (one per plan, made once: :func:`plan_build`) cuts the plan into
+  subsystem instances (:mod:`~acsflow.runtime.partition`) and has
+  :mod:`~acsflow.runtime.compose` write one module per distinct *structure* and the glue.
+  A structure's module lives in the cache (``$ACSFLOW_CACHE`` or ``~/.cache/acsflow``,
+  beside the fused loops of :mod:`~acsflow.runtime.build`) under a hash of its source, of
+  the modules of its blocks and of the kernel functions they reach, of ``blocks.ops``,
+  :mod:`~acsflow.runtime.jitops`, :mod:`~acsflow.runtime.compose_ops` and the numba version;
+  each of its functions is a numba ``cfunc`` (``cache=True``), so three wheels, three
+  detectors and every diagram using the same subsystem share one build, and a rewire
+  compiles only the structures it touched plus the glue. The glue calls the functions by
+  address (run-time data). ``sub_<key>.ok`` / ``glue_<key>.ok`` mark finished builds;
+  ``glue_<key>.lock`` is held while one process builds (build.py's lock), so a second one
+  waits for it. Parameter values, initial states, the batch size and which signals are
+  logged are run-time data and never trigger a compile.
+* :func:`compiled_entry`: the numba glue and its function addresses, loaded from the cache
+  or compiled here, with a line per structure compiled.
+* :func:`python_entry`: the same sources executed by Python (for tests of the generated
+  code without numba).
+
+Measured (docs/performance.md, sessions 8 and 9): a cold build of patterns/F1.yaml
+(11 instances of 5 structures) about 30 s of CPU against about 100 s for the fused loop;
+the price is run speed (axis.yaml 3-4x the fused loop's ns/step), so ``auto`` uses it only
+where no fused build is cached and a compile is needed anyway (runtime/backends.py).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import inspect
+import os
+import sys
+import time as _time
+
+import numpy as np
+
+from acsflow.runtime import compose, partition
+from acsflow.runtime.build import (
+    _BuildLock,
+    _cache_hits,
+    _import,
+    _inject,
+    _remembered,
+    _structure_key,
+    _ticker,
+    _touch,
+    cache_dir,
+    exec_python,
+    kernel,
+    write_once,
+)
+from acsflow.runtime.codegen import kernels_used
+from acsflow.runtime.compose_ops import register_compose_ops
+from acsflow.runtime.graph import Plan
+
+OPS = "acsflow.runtime.compose_ops"
+
+
+class PlanBuild:
+    """Everything the composed backend builds for one plan, worked out once per plan: the
+    partition into subsystem instances, one generated module per distinct structure (its
+    key, its path in the cache) and the glue that calls them. ``fn``: the addresses of the
+    structures' functions in the glue's order, once built."""
+
+    def __init__(self, plan: Plan):
+        self.plan = plan
+        self.layout = partition.layout(plan)
+        self.structures: dict[str, dict] = {}  # key -> {source, path, table, label, functions}
+        self.keys: list[str] = []  # per instance
+        for r, inst in enumerate(self.layout.instances):
+            text = compose.instance_source(plan, inst)
+            key = _structure_key(text, plan, [plan.nodes[g] for g in inst.nodes], OPS)
+            self.keys.append(key)
+            if key not in self.structures:
+                self.structures[key] = {
+                    "source": compose.instance_source(plan, inst, key),
+                    "path": os.path.join(cache_dir(), f"sub_{key}.py"),
+                    "table": [(loc, plan.nodes[g].block, kernels_used(plan.nodes[g]))
+                              for loc, g in enumerate(inst.nodes)],
+                    "label": inst.label(plan),
+                    "functions": [n for i, n in self.layout.functions if i == r]}
+        text = compose.glue_source(plan, self.layout, self.keys)
+        self.key = _glue_key(text)
+        self.glue = compose.glue_source(plan, self.layout, self.keys, self.key)
+        self.base = os.path.join(cache_dir(), f"glue_{self.key}")
+        self.waited = 0.0  # seconds the last compiled_entry waited for another process
+        self.fn: np.ndarray | None = None
+        self.entry = None
+        self.spent = (0.0, True)  # (seconds, cache hit) of the build, until a run reports it
+
+    def cached(self) -> bool:
+        """True when a finished build of this plan's glue is in the cache."""
+        return os.path.exists(self.base + ".ok")
+
+    def unbuilt_blocks(self) -> int:
+        """Blocks in the distinct structures not yet in the cache (what a build compiles)."""
+        sizes = {key: len(inst.nodes) for key, inst in zip(self.keys, self.layout.instances,
+                                                            strict=True)}
+        return sum(n for key, n in sizes.items()
+                   if not os.path.exists(self.structures[key]["path"][:-3] + ".ok"))
+
+    def describe(self) -> str:
+        """'F1 (83 blocks in 11 subsystems of 5 structures, 3 built; glue 504bd0d98503)'."""
+        n_inst, n_struct = len(self.layout.instances), len(self.structures)
+        built = sum(os.path.exists(s["path"][:-3] + ".ok") for s in self.structures.values())
+        return (f"{self.plan.diagram.name} ({len(self.plan.nodes)} blocks in {n_inst} "
+                f"subsystem{'s' * (n_inst != 1)} of {n_struct} structure"
+                f"{'s' * (n_struct != 1)}, {built} built; glue {self.key[:12]})")
+
+    def write_sources(self) -> None:
+        for s in self.structures.values():
+            write_once(s["path"], s["source"])
+        write_once(self.base + ".py", self.glue)
+
+    def python_entry(self):
+        """(the generated ``run`` executed by Python, calling the blocks' kernels as they
+        are; ``FN``: indices into its table of functions)."""
+        modules = {}
+        for key, s in self.structures.items():
+            ns = exec_python(s["source"], f"sub_{key}")
+            _inject(ns, s["table"], getattr)
+            modules[key] = ns
+        table = [modules[self.keys[r]][name] for r, name in self.layout.functions]
+        glue = exec_python(self.glue, f"glue_{self.key}")
+        glue["_call"] = lambda fn, *args: table[fn](*args)
+        return glue["run"], np.arange(len(table), dtype=np.int64)
+
+    def compiled_entry(self, probe, progress: bool = False):
+        """(numba ``run``, seconds spent compiling, loading or waiting, served by numba's
+        cache), for the argument types of ``probe``; ``self.fn`` then holds the addresses
+        the run passes as ``FN``. With ``progress`` a line on stderr per structure compiled."""
+        if self.entry is not None:  # built in this process already: the first run after
+            spent, self.spent = self.spent, (0.0, True)  # it reports what the build cost
+            return (self.entry, *spent)
+        started = _time.perf_counter()
+        hits = _all_hits()
+        self.write_sources()  # also makes the cache folder, where the lock file lives
+        with _BuildLock(self.base, self.describe(), progress) as lock:
+            compiling = not self.cached()
+            if progress and compiling:
+                print(f"acsflow: composing {self.describe()}", file=sys.stderr)
+            found = {}
+            for key, s in self.structures.items():
+                for name, cf in zip(s["functions"], _structure_functions(key, s, progress),
+                                    strict=True):
+                    found[key, name] = cf
+            glue = _import(self.key, self.base + ".py", f"acsflow_glue_{self.key}")
+            with _ticker("acsflow:   the glue", progress and compiling):
+                glue.run(*probe)
+            _touch(self.base + ".ok")
+        self.fn = np.array([found[self.keys[r], name].address
+                            for r, name in self.layout.functions], dtype=np.int64)
+        self.waited, self.entry = lock.waited, glue.run
+        self.spent = (_time.perf_counter() - started, _all_hits() > hits)
+        return (self.entry, *self.spent)
+
+
+def plan_build(plan: Plan) -> PlanBuild:
+    """The plan's :class:`PlanBuild` (made once per plan object)."""
+    found = plan.__dict__.get("_compose")
+    if found is None:
+        found = PlanBuild(plan)
+        plan.__dict__["_compose"] = found  # a frozen dataclass: the cache rides along
+    return found
+
+
+def _glue_key(source: str) -> str:
+    import numba
+
+    h = hashlib.sha256(source.encode())
+    h.update(numba.__version__.encode())
+    for module in ("acsflow.runtime.jitops", OPS):
+        h.update(_remembered(sys.modules[module], inspect.getsource).encode())
+    return h.hexdigest()[:20]
+
+
+_SIGNATURE = []  # void(float64, int64, float64*, ..., int64* m, float64* d), made once
+
+
+def _signature():
+    if not _SIGNATURE:
+        from numba import types
+
+        f = types.CPointer(types.float64)
+        _SIGNATURE.append(types.void(types.float64, types.int64, f, f, f, f, f,
+                                     types.CPointer(types.int64), f))
+    return _SIGNATURE[0]
+
+
+_CFUNCS: dict[tuple[str, str], object] = {}  # (structure key, function) -> numba cfunc
+
+
+def _structure_functions(key: str, s: dict, progress: bool):
+    """The cfuncs of one structure's functions: loaded from numba's cache or compiled here
+    (one progress line per structure compiled)."""
+    import numba
+
+    todo = [n for n in s["functions"] if (key, n) not in _CFUNCS]
+    if todo:
+        register_compose_ops()
+        path = s["path"]
+        module = _import(key, path, f"acsflow_sub_{key}")
+        _inject(vars(module), s["table"], kernel)
+        state = "cached" if os.path.exists(path[:-3] + ".ok") else "compiling"
+        with _ticker(f"acsflow:   {s['label']} (structure {key[:12]}, {len(todo)} functions, "
+                     f"{state})", progress and state == "compiling"):
+            for name in todo:
+                _CFUNCS[key, name] = numba.cfunc(_signature(), cache=True, nogil=True,
+                                                 error_model="numpy")(getattr(module, name))
+        _touch(path[:-3] + ".ok")
+    return [_CFUNCS[key, n] for n in s["functions"]]
+
+
+def _all_hits() -> int:
+    from acsflow.runtime.build import _MODULES
+
+    cfuncs = sum(getattr(cf, "cache_hits", 0) for cf in _CFUNCS.values())
+    return cfuncs + sum(_cache_hits(m.run) for name, m in _MODULES.items()
+                        if name.startswith("acsflow_glue_"))
