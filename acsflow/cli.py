@@ -251,7 +251,7 @@ def _run(args) -> int:
     else:
         from acsflow.runtime.backends import runner
 
-        run, note = runner(plan, args.backend, progress=not args.quiet)
+        run, note = runner(plan, args.backend, progress=not args.quiet, resume=args.resume)
         if note:
             print(f"acsflow: {note}", file=sys.stderr)
     try:
@@ -523,10 +523,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--on-nonfinite", choices=("stop", "mark"), default="stop",
                    help="stop at a NaN/inf, or mark that scenario failed and go on")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
-    p.add_argument("--backend", choices=("auto", "compiled", "interpreted"), default="auto",
+    p.add_argument("--backend", choices=("auto", "compiled", "composed", "interpreted"),
+                   default="auto",
                    help="auto (default: picks by expected work and says why), the fused numba "
-                        "loop (where every block compiles) or the interpreted reference "
-                        "scheduler")
+                        "loop (where every block compiles), the composed build (one compiled "
+                        "function set per subsystem structure: quicker to build, slower to "
+                        "run) or the interpreted reference scheduler")
     p.add_argument("--checkpoint", metavar="FILE.ckpt",
                    help="write a checkpoint periodically and on Ctrl-C/SIGTERM/errors")
     p.add_argument("--checkpoint-every", type=float, default=30.0, metavar="S",

@@ -20,13 +20,18 @@ import numpy as np
 from acsflow.runtime.graph import Plan
 from acsflow.runtime.scheduler import RunOptions, simulate
 
-BACKENDS = ("auto", "compiled", "interpreted")
+BACKENDS = ("auto", "compiled", "composed", "interpreted")
 PYTHON_S_PER_BLOCK_STEP = 35e-6
 """Measured: the single-axis diagram (19 blocks) runs 660 us/step in Python at B = 1."""
 INTERPRETED_S_PER_BLOCK_STEP = 70e-6
 """Measured: the interpreter runs it at 1.3 ms/step (B = 1; weakly growing with B)."""
 COMPILE_S_PER_BLOCK = 0.8
 """Measured: a cold numba build of the single-axis diagram takes about 15 s of CPU."""
+COMPOSE_S_PER_BLOCK = 0.5
+"""Measured (session 8): patterns/F1.yaml's 5 distinct structures (57 blocks) compose in
+30 s of CPU; a structure built before costs nothing but its load."""
+GLUE_S = 2.0
+"""The composed glue of a plan whose structures are all built: about 1-2 s of CPU."""
 SHORT_S = 3.0
 """A Python run expected under this many seconds starts no compile."""
 SMALL_BATCH = 4
@@ -39,7 +44,31 @@ patterns/F1.yaml (80 blocks, 18M steps, load 10 on 2 cores, cold): tiered 546 s 
 
 
 def choose(plan: Plan) -> tuple[str, str]:
-    """(``compiled`` | ``tiered`` | ``python`` | ``interpreted``, the reason in a few words)."""
+    """(``compiled`` | ``composed`` | ``tiered`` | ``python`` | ``interpreted``, the reason in
+    a few words). Where a compile must come first and background builds are on, the
+    composed build (per subsystem structure, cheaper to compile) runs while the fused loop
+    compiles in the background for the next run."""
+    backend, why = _choose(plan)
+    if backend != "compiled" or build_cached(plan) or not background_builds():
+        return backend, why
+    from acsflow.runtime.compose_build import plan_build
+
+    compose_s = GLUE_S + COMPOSE_S_PER_BLOCK * plan_build(plan).unbuilt_blocks()
+    return "composed", (f"{why.split(':')[0]}: composing per subsystem (~{compose_s:.0f} s "
+                        "CPU) while the fused loop compiles in the background")
+
+
+def build_cached(plan: Plan) -> bool:
+    from acsflow.runtime import build
+
+    return build.cached(plan)
+
+
+def background_builds() -> bool:
+    return os.environ.get("ACSFLOW_BACKGROUND_BUILD") != "0"
+
+
+def _choose(plan: Plan) -> tuple[str, str]:
     from acsflow.runtime import build
 
     blockers = build.declared_problems(plan)
@@ -53,7 +82,7 @@ def choose(plan: Plan) -> tuple[str, str]:
         python_s = PYTHON_S_PER_BLOCK_STEP * blocks * steps * plan.batch
         if python_s < SHORT_S:
             return "python", f"no cached build, ~{python_s:.1f} s in Python: no compile"
-        if os.environ.get("ACSFLOW_BACKGROUND_BUILD") == "0":
+        if not background_builds():
             return "compiled", "no cached build, background builds off: compiling"
         if python_s > TIERED_MAX * compile_s:
             return "compiled", (f"no cached build, ~{python_s:.0f} s in Python against "
@@ -67,11 +96,17 @@ def choose(plan: Plan) -> tuple[str, str]:
     return "compiled", f"no cached build, batch {plan.batch}: compiling (~{compile_s:.0f} s CPU)"
 
 
-def runner(plan: Plan, backend: str = "compiled", progress: bool = False):
+def runner(plan: Plan, backend: str = "compiled", progress: bool = False,
+           resume: str | None = None):
     """(simulate function, note): the note names the blocks that force the interpreter.
-    With ``progress``, ``auto`` says what it picked and why in one line on stderr."""
+    With ``progress``, ``auto`` says what it picked and why in one line on stderr; resuming
+    (``resume``: a checkpoint file) it takes the backend that made the checkpoint."""
+    if backend == "auto" and resume and _checkpoint_backend(resume) in BACKENDS[1:]:
+        backend = _checkpoint_backend(resume)
     if backend == "interpreted":
         return simulate, None
+    if backend == "composed":
+        return _composed_runner(plan, progress, fused_after=False)
     from acsflow.runtime.compiled import compiled_support, simulate_compiled
 
     note = None
@@ -82,6 +117,8 @@ def runner(plan: Plan, backend: str = "compiled", progress: bool = False):
         if backend == "interpreted":
             quiet_note = not progress and why.startswith("not compilable")
             return simulate, f"using the interpreted backend; {why}" if quiet_note else None
+        if backend == "composed":
+            return _composed_runner(plan, progress, fused_after=True)
         if backend in ("python", "tiered"):
             def tiered(plan, sinks=(), options=None, tier=backend):
                 return simulate_compiled(plan, sinks, options, tier=tier)
@@ -92,10 +129,42 @@ def runner(plan: Plan, backend: str = "compiled", progress: bool = False):
     return simulate_compiled, note
 
 
+def _composed_runner(plan: Plan, progress: bool, fused_after: bool):
+    """(simulate function, note) for the composed build: compiled (or loaded) here first;
+    where numba cannot compile it, the compiled backend's check names the blocks and the
+    interpreter runs (as for the fused loop)."""
+    from acsflow.runtime import build
+    from acsflow.runtime.compose_build import plan_build
+    from acsflow.runtime.compose_engine import probe_args, simulate_composed
+
+    blockers = build.declared_problems(plan)
+    if not blockers:
+        try:
+            plan_build(plan).compiled_entry(probe_args(plan), progress)
+        except Exception:  # noqa: BLE001 - any numba failure: the fused loop's check says why
+            return runner(plan, "compiled", progress)
+
+        def composed(plan, sinks=(), options=None):
+            return simulate_composed(plan, sinks, options, fused_after)
+        return composed, None
+    return simulate, "using the interpreted backend; not compilable: " + ", ".join(blockers)
+
+
+def _checkpoint_backend(path: str) -> str | None:
+    """The backend that wrote checkpoint ``path`` (None if unreadable: the run says why)."""
+    import json
+
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            return json.loads(str(data["_info"])).get("backend")
+    except Exception:  # noqa: BLE001 - the checkpoint's own load reports what is wrong
+        return None
+
+
 def run(plan: Plan, sinks=(), options: RunOptions | None = None, backend: str = "compiled"):
     """Simulate ``plan`` with ``backend`` (falling back to the interpreter when needed)."""
     options = options or RunOptions()
-    fn, _ = runner(plan, backend, options.progress)
+    fn, _ = runner(plan, backend, options.progress, getattr(options, "resume", None))
     # NaN/inf are reported by the scheduler (block, port, scenario, time) in one line;
     # numpy's own floating-point warnings would only add noise.
     with np.errstate(over="ignore", invalid="ignore", divide="ignore"):

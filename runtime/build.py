@@ -157,11 +157,11 @@ def _typing_problem(dispatcher, sig) -> str | None:
     return None
 
 
-def _structure_key(source: str, plan: Plan, nodes=None, helpers: str = "acsflow.runtime.jitops"
+def _structure_key(source: str, plan: Plan, nodes=None, ops: str = "acsflow.runtime.jitops"
                    ) -> str:
     """Hash of the generated source, the numba version and every module whose code ends up
-    in the machine code (block modules, ops, the numba helpers ``helpers``, the modules of the
-    kernel functions the kernels call), for the leaves ``nodes`` (default: the plan's).
+    in the machine code (block modules, ops, the numba helpers' module ``ops``, the modules
+    of the kernel functions the kernels call), for the leaves ``nodes`` (default: the plan's).
 
     Only what this plan's kernels reach counts: a kernel function that no kernel of the plan
     calls (e.g. of an FDI module that the CLI imports and an in-process run need not) leaves
@@ -180,7 +180,7 @@ def _structure_key(source: str, plan: Plan, nodes=None, helpers: str = "acsflow.
                 kernels.append((f"{nd.block.__qualname__}.{name}", fn))
     helpers = reached_kernel_functions([fn for _, fn in kernels])
     modules = {nd.block.__module__ for nd in nodes} | {"acsflow.blocks.ops",
-                                                        "acsflow.runtime.jitops", helpers}
+                                                        "acsflow.runtime.jitops", ops}
     modules |= {fn.__module__ for fn in helpers if fn.__module__ in sys.modules}
     for module in sorted(modules):
         h.update(_remembered(sys.modules[module], inspect.getsource).encode())
