@@ -34,8 +34,8 @@ A ``pointwise`` block (Gain, Sum, ...) on (n,) ports is called n times on floats
 element each, so that no array is allocated per call (:func:`pointwise_size`).
 Kernels are the blocks' own staticmethods njit'ed with ``inline='always'`` into their
 piece and injected by :mod:`acsflow.runtime.compose_build` as ``out_<l>``, ``der_<l>``,
-``upd_<l>`` with the tuple classes ``In_<l>``, ``Par_<l>`` (``l``: the leaf's local index): the block
-math exists once. The same sources also run as plain Python (the fast-start tier).
+``upd_<l>`` with the tuple classes ``In_<l>``, ``Par_<l>`` (``l``: the leaf's local index):
+the block math exists once. The same sources also run as plain Python (for tests).
 """
 
 from __future__ import annotations
