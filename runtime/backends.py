@@ -74,7 +74,7 @@ def _choose(plan: Plan) -> tuple[str, str]:
     blockers = build.declared_problems(plan)
     if blockers:
         return "interpreted", "not compilable: " + ", ".join(blockers)
-    if build.cached(plan):
+    if build_cached(plan):
         return "compiled", "cached build"
     blocks, steps = len(plan.nodes), plan.n_steps + 1
     compile_s = COMPILE_S_PER_BLOCK * blocks

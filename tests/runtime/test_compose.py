@@ -1,0 +1,123 @@
+"""The composed build (runtime/compose*.py: one compiled function set per subsystem
+structure, a glue calling them) agrees with the interpreted scheduler bit for bit: multirate,
+noise, chunk edges, batches, the single-axis loop with its wheel subsystem, non-finite stop
+and mark, checkpoint resume; logging other signals compiles nothing; ``auto`` composes only
+where a compile must come first. The diagrams are test_compiled's and test_checkpoint's."""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+import pytest
+import test_checkpoint as tck
+import test_compiled as tc
+from scratch_blocks import Blow
+
+from acsflow.blocks.registry import REGISTRY
+from acsflow.runtime import backends, compose_build
+from acsflow.runtime.compose_build import plan_build
+from acsflow.runtime.compose_engine import simulate_composed
+from acsflow.runtime.scheduler import NonFiniteError, RunOptions, simulate
+
+pytest.importorskip("numba")
+
+
+def assert_bits(a, b):
+    assert list(a.signals) == list(b.signals)
+    np.testing.assert_array_equal(a.time, b.time)
+    for key in a.signals:
+        assert a[key].tobytes() == b[key].tobytes(), key  # bit for bit, NaNs included
+
+
+@pytest.mark.parametrize("integrator", ["rk4", "euler"])
+def test_multirate_noise_batch_and_chunks_agree_bit_for_bit(tmp_path, integrator):
+    path = tc.write(tmp_path, tc.MIXED.replace("INTEGRATOR", integrator))
+    plan = tc.plan_of(path, [{"seed": 4}, {"seed": 9, "gain.k": 1.5, "lag.tau_s": 0.3},
+                             {"seed": 5, "abs.scale": 2.0}], registry=tc.TREG)
+    reference = simulate(plan)
+    for chunk in (0, 7, 1):  # chunk edges between discrete hits and noise draws
+        result = simulate_composed(plan, options=RunOptions(chunk_steps=chunk))
+        assert result.meta["backend"] == "composed" and result.meta["engine"] == "composed"
+        assert_bits(reference, result)
+    assert not np.array_equal(result["dist.disturbance"][:, 0], result["dist.disturbance"][:, 1])
+
+
+def test_axis_with_its_wheel_subsystem_agrees_and_shares_structures():
+    scen = [{"seed": 1}, {"seed": 7, "inertia": 15.0, "kd": -700.0}, {"seed": 3, "omega0": -20.0}]
+    plan = tc.plan_of(os.path.join(tc.DIAGRAMS, "axis.yaml"), scen, duration=30.0)
+    assert_bits(simulate(plan), simulate_composed(plan))
+    b = plan_build(plan)
+    assert sorted(inst.path for inst in b.layout.instances) == ["", "wheel"]
+    # the three wheels of acs.yaml: three instances, one structure (one build)
+    acs = plan_build(tc.plan_of(os.path.join(tc.DIAGRAMS, "acs.yaml"), duration=1.0))
+    wheels = [k for k, inst in zip(acs.keys, acs.layout.instances, strict=True)
+              if inst.path.split("/")[-1].startswith("wheel")]
+    assert len(wheels) == 3 and len(set(wheels)) == 1
+
+
+def test_logging_other_signals_is_data_not_code(tmp_path):
+    path = tc.write(tmp_path, tc.MIXED.replace("INTEGRATOR", "rk4"))
+    plan = tc.plan_of(path, registry=tc.TREG)
+    simulate_composed(plan)
+    other = tc.write(tmp_path, tc.MIXED.replace("INTEGRATOR", "rk4").replace(
+        "signals: [lag.y, integ.y,", "signals: [sum.y, gain.y, integ.y,"))
+    replan = tc.plan_of(other, registry=tc.TREG)
+    assert plan_build(replan).key == plan_build(plan).key
+    functions, glue = dict(compose_build._CFUNCS), plan_build(plan).entry
+    result = simulate_composed(replan)
+    assert plan_build(replan).entry is glue and len(glue.overloads) == 1  # no new compile
+    assert compose_build._CFUNCS == functions
+    assert result.meta["plan_key"] == plan_build(plan).key[:12]
+    assert_bits(simulate(replan), result)
+
+
+@pytest.mark.filterwarnings("ignore:overflow encountered:RuntimeWarning")  # the NaN is injected
+def test_nonfinite_stop_and_mark_match(tmp_path):
+    path = tc.write(tmp_path, tc.BLOW)
+    plan = tc.plan_of(path, [{"blow.k": 1.0}, {"blow.k": 1.0e300}],
+                      registry=dict(REGISTRY, Blow=Blow))
+    errors = []
+    for run in (simulate, simulate_composed):
+        with pytest.raises(NonFiniteError) as exc:
+            run(plan)
+        errors.append(exc.value)
+    assert str(errors[0]) == str(errors[1])
+    assert_bits(errors[0].results, errors[1].results)
+    ri = simulate(plan, options=RunOptions(on_nonfinite="mark"))
+    rc = simulate_composed(plan, options=RunOptions(on_nonfinite="mark"))
+    assert ri.meta["failures"] == rc.meta["failures"] and rc.meta["failed_scenarios"] == [1]
+    assert_bits(ri, rc)
+
+
+@pytest.mark.parametrize("fraction", [0.5, 0.95])
+def test_interrupt_and_resume_is_bit_identical(tmp_path, fraction):
+    plan = tck.plan_of(tck.noisy(tmp_path), [{"seed": 3}, {"seed": 8, "lag.tau_s": 0.2}])
+    chunk = 250
+    full = simulate_composed(plan, (), RunOptions(chunk_steps=chunk))
+    ckpt = os.path.join(str(tmp_path), "composed.ckpt")
+    part = simulate_composed(plan, (tck.Interrupt(int(fraction * len(full.time))),),
+                             RunOptions(chunk_steps=chunk, checkpoint=ckpt,
+                                        checkpoint_every_s=3600))
+    assert part.meta["interrupted"] and 0 < part.meta["checkpoint"]["tick"] < plan.n_steps
+    # auto resumes on the backend that wrote the checkpoint
+    run = backends.runner(plan, "auto", resume=ckpt)[0]
+    resumed = run(plan, (), RunOptions(chunk_steps=chunk, resume=ckpt))
+    assert resumed.meta["backend"] == "composed"
+    assert_bits(full, resumed)
+    assert_bits(simulate(plan), full)
+
+
+def test_auto_composes_only_where_a_compile_must_come_first(tmp_path, monkeypatch):
+    long_axis = tc.plan_of(os.path.join(tc.DIAGRAMS, "axis.yaml"), duration=180000.0)
+    short = tc.plan_of(tc.write(tmp_path, tc.TINY))
+    monkeypatch.setattr(backends, "build_cached", lambda plan: False)
+    monkeypatch.setenv("ACSFLOW_BACKGROUND_BUILD", "1")
+    assert backends.choose(long_axis)[0] == "composed"
+    assert backends.choose(short)[0] == "python"  # no compile at all
+    monkeypatch.setenv("ACSFLOW_BACKGROUND_BUILD", "0")  # no build may outlive the run
+    assert backends.choose(long_axis)[0] == "compiled"
+    monkeypatch.setenv("ACSFLOW_BACKGROUND_BUILD", "1")
+    monkeypatch.setattr(backends, "build_cached", lambda plan: True)
+    monkeypatch.setattr(backends, "_choose", lambda plan: ("compiled", "cached build"))
+    assert backends.choose(long_axis) == ("compiled", "cached build")
