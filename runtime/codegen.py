@@ -233,12 +233,7 @@ def generate(plan: Plan, key: str = "") -> str:
             emit(f"                {word} not _finite(o{i}_{j}):")
             name = f"{nodes[i].path}.{nodes[i].block.outputs[j].name}"
             emit(f"                    code = {c}  # {name}")
-        emit("                if code >= 0:")
-        emit("                    fail_tick[b] = k")
-        emit("                    fail_out[b] = code")
-        emit("                    bad = True")
-        emit("                    if stop:")
-        emit("                        break")
+        emit_failed(emit)
     emit("        if k == n:")
     emit("            break")
     emit("        # 3. discrete updates")
@@ -324,6 +319,17 @@ def _integrate(plan, ints, tab, emit, call_outputs) -> None:
         each(i, pad + "    ", f"acc{i}[j] = acc{i}[j] + weight * d{i}[j]")
     for i in ints:
         each(i, pad, f"x{i}[j] = x{i}[j] + (dt / {tab.den!r}) * acc{i}[j]")
+
+
+def emit_failed(emit) -> None:
+    """The lines after a tick's non-finite check found output ``code``: the scenario's tick
+    and code are kept, it is marked bad, and with ``stop`` its loop ends."""
+    emit("                if code >= 0:")
+    emit("                    fail_tick[b] = k")
+    emit("                    fail_out[b] = code")
+    emit("                    bad = True")
+    emit("                    if stop:")
+    emit("                        break")
 
 
 def stage_reads(plan: Plan, cont: list[int], ints: list[int]) -> set[tuple[int, int]]:

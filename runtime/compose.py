@@ -42,7 +42,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from acsflow.runtime.codegen import pointwise_size, tableau_of
+from acsflow.runtime.codegen import emit_failed, pointwise_size, tableau_of
 from acsflow.runtime.graph import DISCRETE, Plan
 from acsflow.runtime.partition import META, Instance, Layout, Piece, integrated, size
 
@@ -359,12 +359,7 @@ def glue_source(plan: Plan, lay: Layout, keys: list[str], key: str = "") -> str:
     emit("                for j in range(NSIG):")
     emit("                    if not math.isfinite(sig[j]) and (code < 0 or CODES[j] < code):")
     emit("                        code = CODES[j]")
-    emit("                if code >= 0:")
-    emit("                    fail_tick[b] = k")
-    emit("                    fail_out[b] = code")
-    emit("                    bad = True")
-    emit("                    if stop:")
-    emit("                        break")
+    emit_failed(emit)
     emit("        if k == n:")
     emit("            break")
     emit("        # 3. discrete updates, random leaves taking their next noise rows")

@@ -30,6 +30,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from acsflow.runtime import codegen
 from acsflow.runtime.graph import CONTINUOUS, DISCRETE, Plan
 
 META = 10
@@ -141,14 +142,7 @@ def stage_reads(plan: Plan) -> set[tuple[int, int]]:
     of the next tick before anything reads them."""
     nodes = plan.nodes
     cont = [i for i in plan.schedule if nodes[i].kind == CONTINUOUS]
-    reads = {src for nd in nodes if integrated(nd) for src in nd.inputs}
-    while True:
-        more = reads | {src for i in cont if any((i, j) in reads for j in
-                                                 range(len(nodes[i].block.outputs)))
-                        for src in nodes[i].inputs}
-        if more == reads:
-            return reads
-        reads = more
+    return codegen.stage_reads(plan, cont, [nd.index for nd in nodes if integrated(nd)])
 
 
 def _runs(sequence: list[int], owner: dict[int, int]) -> list[tuple[int, list[int]]]:

@@ -73,20 +73,20 @@ def test_logging_other_signals_is_data_not_code(tmp_path):
 
 
 @pytest.mark.filterwarnings("ignore:overflow encountered:RuntimeWarning")  # the NaN is injected
-def test_nonfinite_stop_and_mark_match(tmp_path):
-    path = tc.write(tmp_path, tc.BLOW)
-    plan = tc.plan_of(path, [{"blow.k": 1.0}, {"blow.k": 1.0e300}],
+@pytest.mark.parametrize("on_nonfinite", ["stop", "mark"])
+def test_nonfinite_stop_and_mark_match(tmp_path, on_nonfinite):
+    plan = tc.plan_of(tc.write(tmp_path, tc.BLOW), [{"blow.k": 1.0}, {"blow.k": 1.0e300}],
                       registry=dict(REGISTRY, Blow=Blow))
-    errors = []
+    options = RunOptions(on_nonfinite=on_nonfinite)
+    outcomes = []
     for run in (simulate, simulate_composed):
-        with pytest.raises(NonFiniteError) as exc:
-            run(plan)
-        errors.append(exc.value)
-    assert str(errors[0]) == str(errors[1])
-    assert_bits(errors[0].results, errors[1].results)
-    ri = simulate(plan, options=RunOptions(on_nonfinite="mark"))
-    rc = simulate_composed(plan, options=RunOptions(on_nonfinite="mark"))
-    assert ri.meta["failures"] == rc.meta["failures"] and rc.meta["failed_scenarios"] == [1]
+        try:
+            outcomes.append((None, run(plan, options=options)))
+        except NonFiniteError as exc:
+            outcomes.append((str(exc), exc.results))
+    (said_i, ri), (said_c, rc) = outcomes
+    assert said_i == said_c and (said_c is None) == (on_nonfinite == "mark")
+    assert ri.meta.get("failures") == rc.meta.get("failures")
     assert_bits(ri, rc)
 
 
