@@ -7,7 +7,9 @@ background ("tiered"), unless Python would do only a sliver of a long run before
 is ready (then the compile runs here: stepping in Python beside it only slows it on 2
 cores); for a larger batch the interpreter (vectorised over the batch) when
 it would finish before a compile would (about 0.8 s of compile per block), else the
-compile.
+compile. Where that compile must come first (and background builds are on), the composed
+build (runtime/compose_build.py: per subsystem structure, about 0.5 s per block not built
+before) runs instead, while the fused loop compiles in the background for the next run.
 """
 
 from __future__ import annotations

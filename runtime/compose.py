@@ -35,7 +35,7 @@ element each, so that no array is allocated per call (:func:`pointwise_size`).
 Kernels are the blocks' own staticmethods njit'ed with ``inline='always'`` into their
 piece and injected by :mod:`acsflow.runtime.compose_build` as ``out_<l>``, ``der_<l>``,
 ``upd_<l>`` with the tuple classes ``In_<l>``, ``Par_<l>`` (``l``: the leaf's local index):
-the block math exists once. The same sources also run as plain Python (for tests).
+the block math exists once.
 """
 
 from __future__ import annotations

@@ -14,10 +14,8 @@
   ``glue_<key>.lock`` is held while one process builds (build.py's lock), so a second one
   waits for it. Parameter values, initial states, the batch size and which signals are
   logged are run-time data and never trigger a compile.
-* :func:`compiled_entry`: the numba glue and its function addresses, loaded from the cache
-  or compiled here, with a line per structure compiled.
-* :func:`python_entry`: the same sources executed by Python (for tests of the generated
-  code without numba).
+* :meth:`PlanBuild.compiled_entry`: the numba glue and its function addresses, loaded from
+  the cache or compiled here, with a line per structure compiled.
 
 Measured (docs/performance.md, sessions 8 and 9): a cold build of patterns/F1.yaml
 (11 instances of 5 structures) about 30 s of CPU against about 100 s for the fused loop;
@@ -46,7 +44,6 @@ from acsflow.runtime.build import (
     _ticker,
     _touch,
     cache_dir,
-    exec_python,
     kernel,
     write_once,
 )
@@ -112,19 +109,6 @@ class PlanBuild:
         for s in self.structures.values():
             write_once(s["path"], s["source"])
         write_once(self.base + ".py", self.glue)
-
-    def python_entry(self):
-        """(the generated ``run`` executed by Python, calling the blocks' kernels as they
-        are; ``FN``: indices into its table of functions)."""
-        modules = {}
-        for key, s in self.structures.items():
-            ns = exec_python(s["source"], f"sub_{key}")
-            _inject(ns, s["table"], getattr)
-            modules[key] = ns
-        table = [modules[self.keys[r]][name] for r, name in self.layout.functions]
-        glue = exec_python(self.glue, f"glue_{self.key}")
-        glue["_call"] = lambda fn, *args: table[fn](*args)
-        return glue["run"], np.arange(len(table), dtype=np.int64)
 
     def compiled_entry(self, probe, progress: bool = False):
         """(numba ``run``, seconds spent compiling, loading or waiting, served by numba's

@@ -2,8 +2,8 @@
 
 The structure functions see the flat per-scenario buffers through pointers (:func:`_carray`)
 and their slices as constant-length views (:func:`_at`, :func:`_at2`); the glue calls them
-by address (:func:`_call`). Each helper has a Python body (the fast-start tier runs the same
-source) and a numba implementation (:func:`register_compose_ops`, after
+by address (:func:`_call`). Each helper has a Python body (what it means; numba types the
+calls against it) and a numba implementation (:func:`register_compose_ops`, after
 :func:`acsflow.runtime.jitops.register_ops`).
 """
 
