@@ -56,8 +56,10 @@ def choose(plan: Plan) -> tuple[str, str]:
     from acsflow.runtime.compose_build import plan_build
 
     compose_s = GLUE_S + COMPOSE_S_PER_BLOCK * plan_build(plan).unbuilt_blocks()
-    return "composed", (f"{why.split(':')[0]}: composing per subsystem (~{compose_s:.0f} s "
-                        "CPU) while the fused loop compiles in the background")
+    fused_s = COMPILE_S_PER_BLOCK * len(plan.nodes)
+    return "composed", (f"no cached build: composing per subsystem (~{compose_s:.0f} s CPU) "
+                        f"while the fused loop compiles in the background (~{fused_s:.0f} s "
+                        "CPU) for the next run")
 
 
 def build_cached(plan: Plan) -> bool:
