@@ -5,7 +5,8 @@
 Each row is one `acsflow run DIAGRAM --duration D` in a new process with
 ``ACSFLOW_CACHE`` pointed at a fresh directory (cold), then again once the background build
 has finished (warm), then on a copy of the diagrams with one connection changed (rewire:
-the sensor bypassed, a new structure, hence cold again). ``--backend auto`` (the default)
+the sensor bypassed), in the same cache: what the rewire did not touch is built already
+(the composed build's structures), the rest is cold. ``--backend auto`` (the default)
 picks the tier; a cold ``--backend compiled`` row gives the blocking compile. Wall time
 and the process's CPU time (user + sys) are both reported: the machine is shared. The
 background build's own CPU is not in the process's (it is another session); its wall time
@@ -79,12 +80,12 @@ def measure(cases, log=print, variants=("as is", "rewired")):
     with tempfile.TemporaryDirectory(prefix="acsflow-compile-") as tmp:
         rewired = _rewired(tmp)
         for name, duration in cases:
+            cache = tempfile.mkdtemp(dir=tmp)  # the rewired run meets the as-is run's builds
             for label, folder in (("as is", os.path.join(ROOT, "diagrams")),
                                   ("rewired", rewired)):
                 if label not in variants:
                     continue
                 path = os.path.join(folder, name)
-                cache = tempfile.mkdtemp(dir=tmp)
                 t0 = time.perf_counter()
                 cold = _run(path, duration, cache)
                 background = _wait_build(cache, t0)
@@ -127,8 +128,8 @@ def render(rows) -> list[str]:
            "`benchmarks/first_result.py`: one `acsflow run DIAGRAM --duration D` per "
            "cell, a new process each, `ACSFLOW_CACHE` a fresh directory for *cold*; *warm* "
            "after the background build finished; *rewired* = one connection changed (`sensor.y` "
-           "bypassed: a new structure, so cold again). `--backend auto` picked the engine "
-           "(column *picked*). *background* = from the cold run's start until its background "
+           "bypassed) in the same cache: what it did not touch is built. `--backend auto` "
+           "picked the engine (column *picked*). *background* = from the cold run's start until its background "
            "build was in the cache. *compiled, cold* = `--backend compiled` on an empty cache "
            "(the blocking numba build, the former default). CPU = the process's user + sys "
            "(the background build's CPU is in its own process); the machine is shared, so "
