@@ -126,7 +126,7 @@ def compiled_support(plan: Plan, probe=None, progress: bool = False) -> list[str
 
         probe = probe_args(plan)
     try:
-        compiled_entry(plan, probe, progress)
+        compiled_entry(plan, probe, progress, keep=True)
         return []
     except Exception as exc:  # noqa: BLE001 - any numba failure means "not compilable"
         fused = _first_line(exc)
@@ -388,10 +388,12 @@ def load(plan: Plan):
     return module
 
 
-def compiled_entry(plan: Plan, probe, progress: bool = False):
+def compiled_entry(plan: Plan, probe, progress: bool = False, keep: bool = False):
     """(numba ``run``, compile or cache-load seconds, served by numba's cache), for the
     argument types of ``probe`` (a call that does no work). With ``progress`` a line on
-    stderr says what is compiled, whether a cached build exists, and the elapsed time."""
+    stderr says what is compiled, whether a cached build exists, and the elapsed time.
+    ``keep``: the build is made before its run (by compiled_support), and that run's call
+    reports its cost (once)."""
     started = _time.perf_counter()
     entry = load(plan).run
     if entry.overloads:  # compiled in this process already (by compiled_support, say): the
@@ -409,7 +411,8 @@ def compiled_entry(plan: Plan, probe, progress: bool = False):
             entry(*probe)
         _touch(base + ".ok")
     spent = (_time.perf_counter() - started, _cache_hits(entry) > hits)
-    SPENT[base] = spent
+    if keep:  # compiled before its run (compiled_support): the run reports it
+        SPENT[base] = spent
     return (entry, *spent)
 
 
