@@ -33,7 +33,12 @@ COMPOSE_S_PER_BLOCK = 0.5
 """Measured (session 8): patterns/F1.yaml's 5 distinct structures (57 blocks) compose in
 30 s of CPU; a structure built before costs nothing but its load."""
 GLUE_S = 2.0
-"""The composed glue of a plan whose structures are all built: about 1-2 s of CPU."""
+"""The composed glue of a plan whose structures are all built: about 1-2 s of CPU (7.5 s
+for F1's 11 instances at load 23, session 9)."""
+COMPOSED_EXTRA_S_PER_BLOCK_STEP = 15e-9
+"""**[R]** What a step of the composed build costs beyond the fused loop's, per block and
+scenario; measured (session 9, one thread): F1 1650 against 1070 ns/step (83 blocks: +7
+ns per block), axis.yaml 500 against 140 (21 blocks: +17)."""
 SHORT_S = 3.0
 """A Python run expected under this many seconds starts no compile."""
 SMALL_BATCH = 4
@@ -48,8 +53,9 @@ patterns/F1.yaml (80 blocks, 18M steps, load 10 on 2 cores, cold): tiered 546 s 
 def choose(plan: Plan) -> tuple[str, str]:
     """(``compiled`` | ``composed`` | ``tiered`` | ``python`` | ``interpreted``, the reason in
     a few words). Where a compile must come first and background builds are on, the
-    composed build (per subsystem structure, cheaper to compile) runs while the fused loop
-    compiles in the background for the next run."""
+    composed build (per subsystem structure, cheaper to compile, slower per step) runs
+    while the fused loop compiles in the background for the next run, unless the run is
+    long enough that its slower steps would cost more than the compile it saves."""
     backend, why = _choose(plan)
     if backend != "compiled" or build_cached(plan) or not background_builds():
         return backend, why
@@ -57,6 +63,9 @@ def choose(plan: Plan) -> tuple[str, str]:
 
     compose_s = GLUE_S + COMPOSE_S_PER_BLOCK * plan_build(plan).unbuilt_blocks()
     fused_s = COMPILE_S_PER_BLOCK * len(plan.nodes)
+    extra_s = COMPOSED_EXTRA_S_PER_BLOCK_STEP * len(plan.nodes) * (plan.n_steps + 1) * plan.batch
+    if compose_s + extra_s >= fused_s:  # a run long enough to pay for the fused compile
+        return backend, why
     return "composed", (f"no cached build: composing per subsystem (~{compose_s:.0f} s CPU) "
                         f"while the fused loop compiles in the background (~{fused_s:.0f} s "
                         "CPU) for the next run")

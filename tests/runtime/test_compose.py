@@ -109,11 +109,13 @@ def test_interrupt_and_resume_is_bit_identical(tmp_path, fraction):
 
 
 def test_auto_composes_only_where_a_compile_must_come_first(tmp_path, monkeypatch):
-    long_axis = tc.plan_of(os.path.join(tc.DIAGRAMS, "axis.yaml"), duration=180000.0)
+    long_axis = tc.plan_of(os.path.join(tc.DIAGRAMS, "axis.yaml"), duration=18000.0)
+    longer = tc.plan_of(os.path.join(tc.DIAGRAMS, "axis.yaml"), duration=3.6e6)
     short = tc.plan_of(tc.write(tmp_path, tc.TINY))
     monkeypatch.setattr(backends, "build_cached", lambda plan: False)
     monkeypatch.setenv("ACSFLOW_BACKGROUND_BUILD", "1")
     assert backends.choose(long_axis)[0] == "composed"
+    assert backends.choose(longer)[0] == "compiled"  # slower steps would cost more
     assert backends.choose(short)[0] == "python"  # no compile at all
     monkeypatch.setenv("ACSFLOW_BACKGROUND_BUILD", "0")  # no build may outlive the run
     assert backends.choose(long_axis)[0] == "compiled"
