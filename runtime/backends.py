@@ -61,7 +61,10 @@ def choose(plan: Plan) -> tuple[str, str]:
         return backend, why
     from acsflow.runtime.compose_build import plan_build
 
-    compose_s = GLUE_S + COMPOSE_S_PER_BLOCK * plan_build(plan).unbuilt_blocks()
+    try:
+        compose_s = GLUE_S + COMPOSE_S_PER_BLOCK * plan_build(plan).unbuilt_blocks()
+    except Exception:  # noqa: BLE001 - a plan the composed build cannot cut: the fused loop
+        return backend, why
     fused_s = COMPILE_S_PER_BLOCK * len(plan.nodes)
     extra_s = COMPOSED_EXTRA_S_PER_BLOCK_STEP * len(plan.nodes) * (plan.n_steps + 1) * plan.batch
     if compose_s + extra_s >= fused_s:  # a run long enough to pay for the fused compile
