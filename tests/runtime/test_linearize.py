@@ -113,10 +113,10 @@ def test_command_and_api(tmp_path, capsys):
     assert "error:a -> body:angle: poles -0.1892±0.1738j, -0.002003; zeros -0.00198; " \
            "DC gain 1 [rad/rad]" in text
     with np.load(out) as f:
-        assert f["A"].shape == (8, 8) and list(f["inputs"]) == ["error:a"]
+        assert f["A"].shape == (9, 9) and list(f["inputs"]) == ["error:a"]
     sys = af.load(AXIS).set(setpoint_deg=0.0).set({"wheel.ripple_scale": 0.0}).linearize(
         ["error.a"], ["body.angle"])
-    assert isinstance(sys, ct.StateSpace) and sys.nstates == 8
+    assert isinstance(sys, ct.StateSpace) and sys.nstates == 9
     assert ct.dcgain(ct.minreal(ct.ss2tf(sys), verbose=False)) == pytest.approx(1.0, rel=1e-6)
     assert main(["linearize", AXIS, "--inputs", "wheel.command", "--outputs", "body.angle"]) == 2
     assert "did you mean 'wheel/motor.command'?" in capsys.readouterr().err
