@@ -61,14 +61,16 @@ class Diagram:
         return scenarios(self.sets, {k: list(v) for k, v in self.batches.items()},
                          {k: list(v) for k, v in self.grids.items()})
 
+    def source(self, duration: float | None = None):
+        """What to load: runtime/simulator.py Source."""
+        from acsflow.registry import with_blocks
+        from acsflow.runtime.simulator import Source
+
+        return Source(self.path, with_blocks(self.blocks), tuple(self.scenarios()), duration)
+
     def plan(self, duration: float | None = None):
         """The checked, resolved diagram (raises DiagramError listing every problem)."""
-        from acsflow.registry import with_blocks
-        from acsflow.runtime.graph import resolve
-        from acsflow.runtime.loader import load_diagram
-
-        return resolve(load_diagram(self.path, with_blocks(self.blocks), self.scenarios(),
-                                    duration))
+        return self.source(duration).plan()
 
     def simulate(self, duration: float | None = None, backend: str = "auto",
                  progress: bool | None = None, rerun: str | None = None) -> Result:
@@ -76,28 +78,27 @@ class Diagram:
         ``rerun``: also write a recording (FILE.rrd, with its blueprint). As ``acsflow
         run``: ``backend`` auto (says what it picked and why when ``progress``), progress
         bars when ``progress`` (default: when stderr is a terminal)."""
-        from acsflow.runtime.backends import run
-        from acsflow.runtime.manifest import build_manifest
         from acsflow.runtime.scheduler import RunOptions
+        from acsflow.runtime.simulator import Simulator
         from acsflow.sweeps import as_batch_entries, labels
 
         if progress is None:
             progress = sys.stderr.isatty()
-        plan = self.plan(duration)
+        sim = Simulator(self.source(duration), backend, RunOptions(progress=progress))
         swept = [*self.batches, *self.grids]
         scenarios = self.scenarios()
         sinks = []
         if rerun is not None:
             from acsflow.runtime.streaming import RerunSink
 
-            sinks.append(RerunSink.for_plan(plan, path=rerun,
+            sinks.append(RerunSink.for_plan(sim.plan, path=rerun,
                                             scenarios=labels(scenarios, swept)))
-        results = Result.of(run(plan, sinks, RunOptions(progress=progress), backend))
+        results = Result.of(sim.run(sinks))
         results.meta["scenarios"] = labels(scenarios, swept)
-        results.meta["manifest"] = build_manifest(
-            plan, argv=[], sets=[f"{k}={json.dumps(v)}" for k, v in self.sets.items()],
-            batch=as_batch_entries(scenarios, swept), duration=duration, backend=backend,
-            on_nonfinite="stop", blocks=list(self.blocks))
+        results.meta["manifest"] = sim.manifest(
+            sets=[f"{k}={json.dumps(v)}" for k, v in self.sets.items()],
+            batch=as_batch_entries(scenarios, swept), duration=duration,
+            blocks=list(self.blocks))
         return results
 
     def linearize(self, inputs: list[str], outputs: list[str], at_s: float = 0.0):

@@ -12,6 +12,7 @@ import argparse
 import os
 import signal
 import sys
+from dataclasses import replace
 
 EXIT_USAGE = 2
 
@@ -47,30 +48,43 @@ def registry(args=None):
         raise CLIError(f"--blocks {exc}") from None
 
 
+def source_of(args):
+    """What ``args`` loads (runtime/simulator.py Source): the diagram, the registry with
+    ``--blocks``, the scenarios, ``--duration``, ``--allow-imports``, ``--log``."""
+    from acsflow.runtime.simulator import Source
+
+    return Source(args.diagram, registry(args), tuple(scenarios_from(args)),
+                  getattr(args, "duration", None), bool(getattr(args, "allow_imports", False)),
+                  tuple(getattr(args, "log", None) or ()))
+
+
+def run_hooks():
+    """What the registry adds around a run (acsflow/registry.py HOOKS: the FDI checks,
+    recording and declarations); the core command knows no signal names."""
+    from acsflow.registry import HOOKS
+
+    return HOOKS
+
+
 def load_plan(args):
-    """Load, resolve and probe the diagram (own blocks: runtime/probe.py); with several
-    scenarios, their size is estimated from the first one before all are loaded."""
+    """Load, resolve and probe the diagram (own blocks: runtime/probe.py; the registry's
+    checks: run_hooks); with several scenarios, their size is estimated from the first one
+    before all are loaded."""
     from acsflow.runtime.errors import DiagramError
-    from acsflow.runtime.graph import resolve
-    from acsflow.runtime.loader import load_diagram
     from acsflow.runtime.probe import probe_plan
 
     if not os.path.isfile(args.diagram):
         raise CLIError(f"{args.diagram}: no such diagram file")
-    scenarios, swept = sweep(args)
-    reg, duration = registry(args), getattr(args, "duration", None)
-    allow = bool(getattr(args, "allow_imports", False))
+    src = source_of(args)
     try:
-        if len(scenarios) > 1:
-            first = resolve(load_diagram(args.diagram, reg, scenarios[:1], duration, allow))
-            check_size(first, scenarios, swept, _load_s(args, reg, scenarios, allow), args)
-        plan = resolve(load_diagram(args.diagram, reg, scenarios, duration, allow,
-                                    tuple(getattr(args, "log", None) or ())))
+        if len(src.scenarios) > 1:
+            first = src.plan(src.scenarios[:1])
+            check_size(first, list(src.scenarios), sweep(args)[1], _load_s(src), args)
+        plan = src.plan()
     except DiagramError as exc:
-        raise attribute(exc, scenarios, args) from None
-    from acsflow.fdi.observers.identity import slot_problems
-
-    problems = slot_problems(plan.diagram) + probe_plan(plan)
+        raise attribute(exc, list(src.scenarios), args) from None
+    check = run_hooks().check
+    problems = (check(plan.diagram) if check else []) + probe_plan(plan)
     if problems:
         raise DiagramError(problems)
     return plan
@@ -89,19 +103,17 @@ def attribute(exc, scenarios: list[dict], args):
     return DiagramError([(w, item_origin(msg, scenarios[i], lists)) for w, msg in exc.problems])
 
 
-def _load_s(args, reg, scenarios, allow) -> float:
+def _load_s(src) -> float:
     """CPU seconds that loading takes per scenario (from 1 and 3 of them), for a sweep
     long enough that loading alone matters; 0 for shorter ones."""
-    if len(scenarios) < 1000:
+    if len(src.scenarios) < 1000:
         return 0.0
     import time
-
-    from acsflow.runtime.loader import load_diagram
 
     took = []
     for n in (1, 3):
         started = time.process_time()
-        load_diagram(args.diagram, reg, scenarios[:n], getattr(args, "duration", None), allow)
+        src.flat(src.scenarios[:n])
         took.append(time.process_time() - started)
     return max(took[1] - took[0], 0.0) / 2
 
@@ -217,22 +229,21 @@ def save_results(results, args, partial: str | None = None) -> tuple[str, bool]:
 
 
 def _run(args) -> int:
-    import numpy as np
-
     from acsflow.runtime.checkpoint import CheckpointError
     from acsflow.runtime.scheduler import NonFiniteError, RunOptions
+    from acsflow.runtime.simulator import Simulator
 
     plan = load_plan(args)
     refuse_onto_reads(args, plan)
+    hooks = run_hooks()
     sinks = []
     if args.rerun or args.rerun_connect:
-        from acsflow.fdi.reports.recording import fdi_sink, is_fdi_run
         from acsflow.runtime.streaming import RerunSink
         from acsflow.sweeps import labels
 
-        make = fdi_sink if is_fdi_run(s.key for s in plan.logged) else RerunSink.for_plan
-        sinks.append(make(plan, path=args.rerun, url=args.rerun_connect,
-                          scenarios=labels(*sweep(args))))
+        given = dict(path=args.rerun, url=args.rerun_connect, scenarios=labels(*sweep(args)))
+        sink = hooks.sink(plan, **given) if hooks.sink else None
+        sinks.append(sink if sink is not None else RerunSink.for_plan(plan, **given))
     options = RunOptions(on_nonfinite=args.on_nonfinite, progress=not args.quiet,
                          checkpoint=args.checkpoint or args.resume,
                          checkpoint_every_s=args.checkpoint_every, resume=args.resume)
@@ -243,22 +254,30 @@ def _run(args) -> int:
     if (args.chunk is not None and args.chunk < 1) or (args.workers is not None
                                                        and args.workers < 1):
         raise CLIError("--chunk and --workers must be >= 1")
+    sim = Simulator(source_of(args), args.backend, options, plan=plan)
     if args.executor != "batched" or args.chunk:
         if sinks or options.checkpoint:
             raise CLIError("--rerun, --checkpoint and --resume need --executor batched "
                            "without --chunk")
-        run = _executor_run(args)
-    else:
-        from acsflow.runtime.backends import runner
+        if getattr(args, "blocks", None):
+            raise CLIError("--blocks needs --executor batched without --chunk (or name the "
+                           "modules under imports: in the diagram file)")
 
-        run, note = runner(plan, args.backend, progress=not args.quiet)
+        def run():
+            from acsflow.registry import NAME
+
+            on = replace(sim, source=replace(sim.source, registry=NAME))
+            with executor_of(args) as executor:
+                return on.batch(executor, args.chunk)
+    else:
+        fn, note = sim.runner()
         if note:
             print(f"acsflow: {note}", file=sys.stderr)
+
+        def run():
+            return sim.run(sinks, fn)
     try:
-        # NaN/inf are reported by the scheduler (block, port, scenario, time) in one line;
-        # numpy's own floating-point warnings would only add lines to stderr.
-        with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
-            results = run(plan, sinks, options)
+        results = run()
     except CheckpointError as exc:
         raise CLIError(str(exc)) from None
     except KeyboardInterrupt:  # before the run loop took over: still close the recording
@@ -270,7 +289,7 @@ def _run(args) -> int:
     except NonFiniteError as exc:
         from acsflow.runtime.driver import KernelError
 
-        _attach_manifest(exc.results, plan, args)
+        _attach_manifest(exc.results, sim, args)
         for sink in sinks:  # the scheduler stopped before closing them: keep the recording
             sink.close(exc.results)
         if args.rerun and not _recording_failed(sinks, args):
@@ -281,8 +300,9 @@ def _run(args) -> int:
             written, _ = save_results(exc.results, args, kind)
             print(f"partial results up to the failure written to {written}", file=sys.stderr)
         raise CLIError(str(exc)) from None
-    _attach_manifest(results, plan, args)
-    _attach_declarations(results)
+    _attach_manifest(results, sim, args)
+    if hooks.after:
+        hooks.after(results)
     meta = results.meta
     written, fell_back = None, False
     if args.out:
@@ -330,27 +350,16 @@ def _checkpoint_failed(meta, args) -> int:
     return int(bool(reason))
 
 
-def _executor_run(args):
-    """A run function (same contract as simulate) for --executor/--chunk: the scenarios are
-    run in chunks by runtime/executors.py and put back together in their order."""
-    from acsflow.runtime.executors import Batch, make_executor
+def executor_of(args):
+    """The executor of ``--executor``/``--dask``/``--workers`` (runtime/executors.py);
+    a missing package is one line."""
+    from acsflow.runtime.executors import make_executor
 
-    if getattr(args, "blocks", None):
-        raise CLIError("--blocks needs --executor batched without --chunk (or name the "
-                       "modules under imports: in the diagram file)")
-
-    def run(plan, sinks, options):
-        backend = "compiled" if args.backend == "auto" else args.backend  # no tiers per chunk
-        batch = Batch(args.diagram, scenarios_from(args), args.duration, backend,
-                      args.on_nonfinite, registry="acsflow.fdi.registry:REGISTRY")
-        try:
-            executor = make_executor(args.executor, args.dask, args.workers)
-        except ImportError as exc:
-            raise CLIError(f"--executor {args.executor}: {exc}") from None
-        with executor:
-            return executor.run([batch], chunk=args.chunk)[0]
-
-    return run
+    kind = "dask" if getattr(args, "dask", None) else args.executor
+    try:
+        return make_executor(kind, args.dask, args.workers)
+    except ImportError as exc:
+        raise CLIError(f"--executor {kind}: {exc}") from None
 
 
 def _checkpoint_note(meta, args, path) -> None:
@@ -370,30 +379,16 @@ def _checkpoint_note(meta, args, path) -> None:
         os.unlink(path)
 
 
-def _attach_manifest(results, plan, args) -> None:
+def _attach_manifest(results, sim, args) -> None:
     """What produced these results (runtime/manifest.py), in ``meta['manifest']``."""
-    from acsflow.runtime.manifest import build_manifest
     from acsflow.sweeps import as_batch_entries, labels
 
     scenarios, swept = sweep(args)  # a grid is stored as the --batch lists it expands to
     results.meta["scenarios"] = labels(scenarios, swept)
-    results.meta["manifest"] = build_manifest(
-        plan, argv=getattr(args, "argv", []), sets=args.set,
-        batch=as_batch_entries(scenarios, swept),
-        duration=args.duration, backend=args.backend, on_nonfinite=args.on_nonfinite,
-        blocks=getattr(args, "blocks", None),
-        allow_imports=bool(getattr(args, "allow_imports", False)))
-
-
-def _attach_declarations(results) -> None:
-    """A run with the three detectors (diagrams/fdi/acs.yaml) keeps what they declared, per
-    scenario, in ``meta['fdi_declarations']`` (``acsflow fdi declared`` reads them too)."""
-    from acsflow.fdi.reports.recording import is_fdi_run
-
-    if is_fdi_run(results.signals) and len(results.time) > 2:
-        from acsflow.fdi.decision.views import run_declarations
-
-        results.meta["fdi_declarations"] = run_declarations(results)
+    results.meta["manifest"] = sim.manifest(
+        argv=getattr(args, "argv", []), sets=args.set or [],
+        batch=as_batch_entries(scenarios, swept), duration=args.duration,
+        blocks=getattr(args, "blocks", None))
 
 
 def cmd_rerun(args) -> int:

@@ -15,10 +15,8 @@ from __future__ import annotations
 import os
 import sys
 
-import numpy as np
-
 from acsflow.runtime.graph import Plan
-from acsflow.runtime.scheduler import RunOptions, simulate
+from acsflow.runtime.scheduler import simulate
 
 BACKENDS = ("auto", "compiled", "interpreted")
 PYTHON_S_PER_BLOCK_STEP = 35e-6
@@ -90,13 +88,3 @@ def runner(plan: Plan, backend: str = "compiled", progress: bool = False):
     if blockers:
         return simulate, "using the interpreted backend; not compilable: " + ", ".join(blockers)
     return simulate_compiled, note
-
-
-def run(plan: Plan, sinks=(), options: RunOptions | None = None, backend: str = "compiled"):
-    """Simulate ``plan`` with ``backend`` (falling back to the interpreter when needed)."""
-    options = options or RunOptions()
-    fn, _ = runner(plan, backend, options.progress)
-    # NaN/inf are reported by the scheduler (block, port, scenario, time) in one line;
-    # numpy's own floating-point warnings would only add noise.
-    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
-        return fn(plan, sinks, options)

@@ -27,7 +27,6 @@ results cut where the batched run would cut them (the earliest failure over all 
 
 from __future__ import annotations
 
-import importlib
 import math
 import os
 import re
@@ -39,6 +38,7 @@ import numpy as np
 
 from acsflow.runtime.results import Results
 from acsflow.runtime.scheduler import NonFiniteError, RunOptions
+from acsflow.runtime.simulator import BUILTIN_REGISTRY
 
 EXECUTORS = ("batched", "processes", "dask")
 
@@ -52,7 +52,7 @@ class Batch:
     duration: float | None = None
     backend: str = "compiled"
     on_nonfinite: str = "stop"
-    registry: str = "acsflow.blocks.registry:REGISTRY"
+    registry: str = BUILTIN_REGISTRY
     """``module:name`` of the block registry, imported by each worker (the CLI passes the
     one with the FDI blocks; runtime itself never imports acsflow.fdi)."""
 
@@ -77,9 +77,7 @@ def run_chunk(diagram: str, scenarios: list, duration, backend: str, on_nonfinit
     if cache:
         os.environ["ACSFLOW_CACHE"] = cache  # compiled.cache_dir() reads it at each call
     started = _time.perf_counter()
-    from acsflow.runtime.backends import run
-    from acsflow.runtime.graph import resolve
-    from acsflow.runtime.loader import load_diagram
+    from acsflow.runtime.simulator import Simulator, Source
 
     if threads and backend == "compiled":
         try:
@@ -88,10 +86,11 @@ def run_chunk(diagram: str, scenarios: list, duration, backend: str, on_nonfinit
             numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
         except ImportError:
             pass
-    plan = resolve(load_diagram(diagram, _registry(registry), list(scenarios), duration))
+    sim = Simulator(Source(diagram, registry, scenarios, duration), backend,
+                    RunOptions(on_nonfinite=on_nonfinite))
     error = None
     try:
-        results = run(plan, (), RunOptions(on_nonfinite=on_nonfinite), backend)
+        results = sim.run()
     except NonFiniteError as exc:
         results, error = exc.results, str(exc)
     info = {"scenarios": len(scenarios), "worker": f"{socket.gethostname()}:{os.getpid()}",
@@ -100,12 +99,6 @@ def run_chunk(diagram: str, scenarios: list, duration, backend: str, on_nonfinit
         if key in results.meta:
             info[key] = results.meta[key]
     return ChunkResult(results, error, info)
-
-
-def _registry(spec: str) -> dict:
-    """The registry named ``module:attribute``."""
-    module, _, name = spec.partition(":")
-    return getattr(importlib.import_module(module), name)
 
 
 class Executor:

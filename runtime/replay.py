@@ -118,10 +118,8 @@ def replay(path: str, inputs: dict, registry: dict, period: float | None = None,
     Result keys: the outports' names, plus ``log``'s signals inside it
     (``decision/cusum.statistic``). ValueError, one line, for bad inputs; DiagramError as
     any diagram's (records too short for the run included)."""
-    from acsflow.runtime.backends import run
-    from acsflow.runtime.graph import resolve
-    from acsflow.runtime.loader import load_diagram
     from acsflow.runtime.scheduler import RunOptions
+    from acsflow.runtime.simulator import Simulator, Source
     from acsflow.runtime.yamlfile import load_yaml
 
     path = os.path.abspath(path)
@@ -146,8 +144,8 @@ def replay(path: str, inputs: dict, registry: dict, period: float | None = None,
         wrapper_path = os.path.join(folder, "replay.yaml")
         with open(wrapper_path, "w") as fh:
             json.dump(spec, fh)  # JSON is YAML
-        plan = resolve(load_diagram(wrapper_path, registry, scenarios))
-        results = run(plan, [], RunOptions(progress=progress), backend)
+        results = Simulator(Source(wrapper_path, registry, scenarios), backend,
+                            RunOptions(progress=progress)).run()
     finally:
         shutil.rmtree(folder, ignore_errors=True)
     cut = len(REPLAYED) + 1

@@ -1,4 +1,4 @@
-"""ATDNN training data sets per axis, simulated once and cached ($ACSFLOW_DATA or out/data).
+"""ATDNN training data sets per axis, simulated once and cached (runtime/runcache.py keys).
 
 Two sets, each a list of sequences ``(exo (T, E), y (T,))`` for
 :func:`acsflow.fdi.observers.train.train`:
@@ -27,7 +27,6 @@ The axis (roll, pitch, yaw) sets the inertia and K_d (fdi/plant.py).
 
 from __future__ import annotations
 
-import hashlib
 import json
 import os
 from dataclasses import dataclass
@@ -39,7 +38,6 @@ from acsflow.fdi.observers import inputs
 from acsflow.runtime.manifest import REPO
 
 DIAGRAMS = os.path.join(REPO, "diagrams")
-CACHE_VERSION = 2
 
 SETS = {
     "thesis": {"diagram": "training.yaml", "omega0": (25.0,), "temperature_c": (23.0,),
@@ -144,42 +142,42 @@ def overrides(axis: str, case: dict) -> dict:
     return out
 
 
-def cache_path(name: str, axis: str, duration: float | None, seeds, cache_dir: str) -> str:
-    """The cache file of a data set: keyed by the set, axis, duration, cases, every diagram
-    file the loader reads for it (training.yaml and its subsystems) and the sources of
-    blocks/, runtime/ and fdi/observers/ (fdi/scenarios/sweep.py CODE_FOLDERS), so editing
-    any of them simulates again."""
-    from acsflow.fdi.registry import REGISTRY
-    from acsflow.fdi.scenarios.sweep import code_hash
-    from acsflow.runtime.loader import load_diagram
-    from acsflow.runtime.manifest import diagram_hashes
+KEEP = ("axis/command_avg.y", "axis/torque_avg.y", "axis/setpoint.angle", "axis/wheel.speed")
+"""The logged signals a data set keeps (fdi/signals.py axis_signals, and the wheel speed)."""
+
+
+def simulator(name: str, axis: str, duration: float | None = None, seeds=None,
+              backend: str = "compiled"):
+    """The Simulator (runtime/simulator.py) of every case of data set ``name`` on ``axis``."""
+    from acsflow.fdi.scenarios.sweep import REGISTRY_NAME
+    from acsflow.runtime.simulator import Simulator, Source
 
     diagram = os.path.join(DIAGRAMS, _spec(name)["diagram"])
-    cs = cases(name, seeds)
-    files = load_diagram(diagram, REGISTRY, [overrides(axis, cs[0])], duration).files
-    key = json.dumps({"v": CACHE_VERSION, "set": name, "axis": axis, "duration": duration,
-                      "cases": cs, "diagrams": diagram_hashes(files)["sha256"],
-                      "code": code_hash()}, sort_keys=True)
-    digest = hashlib.sha256(key.encode()).hexdigest()[:12]
-    return os.path.join(cache_dir, f"{name}_{axis}_{digest}.npz")
+    cs = [overrides(axis, c) for c in cases(name, seeds)]
+    return Simulator(Source(diagram, REGISTRY_NAME, cs, duration), backend)
+
+
+def cache_path(name: str, axis: str, duration: float | None, seeds, cache_dir: str,
+               sim=None) -> str:
+    """The cache file of a data set (runtime/runcache.py): keyed by every file the loader
+    reads for it (training.yaml, its subsystems, data files), the build key, the values of
+    every case and the signals kept, so editing any of them simulates again."""
+    from acsflow.runtime.runcache import RunCache
+
+    sim = sim or simulator(name, axis, duration, seeds)
+    return RunCache(cache_dir).path(sim.plan, KEEP, f"{name}_{axis}")
 
 
 def simulate(name: str, axis: str, duration: float | None = None, seeds=None,
-             backend: str = "compiled") -> Records:
+             backend: str = "compiled", sim=None) -> Records:
     """Simulate every case of data set ``name`` on ``axis`` in one batched run."""
-    from acsflow.fdi.registry import REGISTRY
     from acsflow.fdi.signals import axis_signals
-    from acsflow.runtime.backends import run
-    from acsflow.runtime.graph import resolve
-    from acsflow.runtime.loader import load_diagram
 
-    cs = cases(name, seeds)
-    diagram = os.path.join(DIAGRAMS, _spec(name)["diagram"])
-    plan = resolve(load_diagram(diagram, REGISTRY, [overrides(axis, c) for c in cs], duration))
-    results = run(plan, backend=backend)
+    results = (sim or simulator(name, axis, duration, seeds, backend)).run()
     sig = axis_signals(results)
     speed = np.asarray(results.signals["axis/wheel.speed"], np.float64)[1:].T
-    return Records(sig.command, sig.torque, speed, sig.setpoint, cs, sig.sample_s)
+    return Records(sig.command, sig.torque, speed, sig.setpoint, cases(name, seeds),
+                   sig.sample_s)
 
 
 def records(name: str, axis: str, duration: float | None = None, seeds=None,
@@ -187,9 +185,9 @@ def records(name: str, axis: str, duration: float | None = None, seeds=None,
             backend: str = "compiled") -> Records:
     """The records of data set ``name`` on ``axis``, from the cache when present.
 
-    The cache file (:func:`cache_path`, in ``cache_dir``, default $ACSFLOW_DATA or
-    out/data) is keyed by everything that defines the simulation; ``refresh`` simulates
-    again.
+    The cache file (:func:`cache_path`, in ``cache_dir``, default sweep.CACHE_DIR:
+    $ACSFLOW_DATA or the user's cache) is keyed by everything that defines the
+    simulation; ``refresh`` simulates again.
     """
     from acsflow.fdi.scenarios import sweep
     from acsflow.runtime.results import atomic_write
@@ -197,7 +195,8 @@ def records(name: str, axis: str, duration: float | None = None, seeds=None,
     if _spec(name).get("sampled"):
         return sampled_records(name, axis, duration, seeds, cache_dir, refresh)
     cache_dir = sweep.CACHE_DIR if cache_dir is None else cache_dir
-    path = cache_path(name, axis, duration, seeds, cache_dir)
+    sim = simulator(name, axis, duration, seeds, backend)
+    path = cache_path(name, axis, duration, seeds, cache_dir, sim)
     if not refresh and os.path.isfile(path):
         try:
             with np.load(path, allow_pickle=False) as z:
@@ -206,7 +205,7 @@ def records(name: str, axis: str, duration: float | None = None, seeds=None,
                                meta["cases"], float(meta["sample_s"]))
         except (OSError, ValueError, KeyError, EOFError):
             pass  # a damaged cache file: simulate again
-    rec = simulate(name, axis, duration, seeds, backend)
+    rec = simulate(name, axis, duration, seeds, backend, sim)
     os.makedirs(cache_dir, exist_ok=True)
     meta = json.dumps({"set": name, "axis": axis, "duration": duration, "cases": rec.cases,
                        "sample_s": rec.sample_s})

@@ -58,10 +58,10 @@ def test_short_simulation_shapes_and_cache(tmp_path, monkeypatch):
 
 def test_cache_key_follows_every_file_the_loader_reads(tmp_path, monkeypatch):
     """An edit to a subsystem (wheel.yaml, read through axis.yaml) or to a block source
-    is a new cache key; the data cache folder is $ACSFLOW_DATA (fdi/scenarios/sweep.py)."""
+    (the build key, runtime/runcache.py) is a new cache key."""
     import shutil
 
-    from acsflow.fdi.scenarios import sweep
+    from acsflow.runtime import runcache
 
     folder = tmp_path / "diagrams"
     shutil.copytree(datasets.DIAGRAMS, folder)
@@ -71,7 +71,7 @@ def test_cache_key_follows_every_file_the_loader_reads(tmp_path, monkeypatch):
         fh.write("# an edit\n")
     after = datasets.cache_path("thesis", "yaw", None, None, "c")
     assert before != after
-    monkeypatch.setattr(sweep, "code_hash", lambda: "another kernel")
+    monkeypatch.setattr(runcache, "build_key", lambda plan: "another kernel")
     assert datasets.cache_path("thesis", "yaw", None, None, "c") not in (before, after)
 
 

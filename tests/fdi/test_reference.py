@@ -48,14 +48,11 @@ def test_referenced_command_is_zero_for_a_steady_healthy_wheel():
     # while the raw commands of the two runs differ by the trim change (0.70 V)
     from acsflow.fdi.registry import REGISTRY
     from acsflow.fdi.signals import axis_signals
-    from acsflow.runtime.backends import run
-    from acsflow.runtime.graph import resolve
-    from acsflow.runtime.loader import load_diagram
+    from acsflow.runtime.simulator import Simulator, Source
 
     sets = [{"omega0": w, "vbus_faults": []}
             for w in (20.0, 30.0)]
-    plan = resolve(load_diagram("diagrams/setpoint.yaml", REGISTRY, sets, 1800.0))
-    res = run(plan, backend="compiled")
+    res = Simulator(Source("diagrams/setpoint.yaml", REGISTRY, sets, 1800.0)).run()
     sig = axis_signals(res)
     speed = np.asarray(res.signals["axis/wheel.speed"])[1:].T
     ref = inputs.exo("referenced", sig.command, speed)[..., 0]
@@ -73,15 +70,12 @@ def test_referenced_command_explains_a_sustained_load():
     # 15 %)
     from acsflow.fdi.registry import REGISTRY
     from acsflow.fdi.signals import axis_signals
-    from acsflow.runtime.backends import run
-    from acsflow.runtime.graph import resolve
-    from acsflow.runtime.loader import load_diagram
+    from acsflow.runtime.simulator import Simulator, Source
 
     load = 5e-5
     case = {"omega0": 25.0, "vbus_faults": [],
             "axis/disturbance.bias": load}
-    res = run(resolve(load_diagram("diagrams/setpoint.yaml", REGISTRY, [case], 1800.0)),
-              backend="compiled")
+    res = Simulator(Source("diagrams/setpoint.yaml", REGISTRY, [case], 1800.0)).run()
     sig = axis_signals(res)
     speed = np.asarray(res.signals["axis/wheel.speed"])[1:].T
     k = 0.029 * 0.19
