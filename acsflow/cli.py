@@ -484,6 +484,33 @@ def cmd_graph(args) -> int:
     return 0
 
 
+def executor_options(p) -> None:
+    """``--executor``, ``--dask``, ``--workers`` (acsflow run and the FDI studies)."""
+    p.add_argument("--executor", choices=("batched", "processes", "dask"), default="batched",
+                   help="run the scenarios in this process (one batched run, default), on a "
+                        "local process pool, or on Dask (runtime/executors.py)")
+    p.add_argument("--dask", metavar="tcp://HOST:PORT",
+                   help="the Dask scheduler (default: a local cluster started for the run)")
+    p.add_argument("--workers", type=int, metavar="N",
+                   help="worker processes (default: the cores) or local Dask workers (2)")
+
+
+def on_executor(command):
+    """``command(args)`` with every sweep it runs on ``--executor``/``--dask`` (one
+    executor for the whole command: runtime/simulator.py ``executing``)."""
+    def run(args) -> int:
+        from acsflow.runtime.simulator import executing
+
+        if args.workers is not None and args.workers < 1:
+            raise CLIError("--workers must be >= 1")
+        if args.executor == "batched" and not args.dask:
+            return command(args)
+        with executor_of(args) as executor, executing(executor):
+            return command(args)
+
+    return run
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="acsflow", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
@@ -530,13 +557,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="continue an interrupted run from its checkpoint (same diagram, "
                         "overrides and backend); checkpoints go on into the same file "
                         "unless --checkpoint names another")
-    p.add_argument("--executor", choices=("batched", "processes", "dask"), default="batched",
-                   help="run the scenarios in this process (one batched run, default), on a "
-                        "local process pool, or on Dask (runtime/executors.py)")
-    p.add_argument("--dask", metavar="tcp://HOST:PORT",
-                   help="the Dask scheduler (default: a local cluster started for the run)")
-    p.add_argument("--workers", type=int, metavar="N",
-                   help="worker processes (default: the cores) or local Dask workers (2)")
+    executor_options(p)
     p.add_argument("--chunk", type=int, metavar="N",
                    help="scenarios per chunk (default: all in one run when batched, else "
                         "an even share per worker)")

@@ -11,6 +11,9 @@ Every caller that simulates a diagram file goes through here: ``acsflow run``
   engine, runtime/backends.py), ``batch(executor, chunk)`` the same scenarios cut into
   chunks on an executor (runtime/executors.py), ``stream(sink)`` a run into a sink,
   ``manifest(...)`` what produced the results (runtime/manifest.py).
+* :func:`executing`: the executor that sweeps run on while the block is active (what
+  ``acsflow fdi campaign --executor dask`` sets for the studies it calls), read by
+  :func:`current_executor`; none: in this process.
 * :class:`RunHooks`: what a registry adds around a run (load-time checks, a sink that
   knows its signals, meta after the run); the core adds none. The CLI takes them from
   the registry module it loads blocks from (acsflow/registry.py ``HOOKS``).
@@ -22,6 +25,7 @@ Floating-point warnings are silenced during a run: NaN/inf are reported by the d
 from __future__ import annotations
 
 from collections.abc import Callable
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -153,3 +157,22 @@ class Simulator:
                               duration=duration, backend=self.backend,
                               on_nonfinite=self.options.on_nonfinite, blocks=blocks,
                               allow_imports=self.source.allow_imports)
+
+
+_EXECUTORS: list = []  # the stack of executors given by `executing`
+
+
+@contextmanager
+def executing(executor):
+    """Sweeps that ask :func:`current_executor` run on ``executor`` inside the block
+    (whichever thread they run in); ``None``: in this process."""
+    _EXECUTORS.append(executor)
+    try:
+        yield executor
+    finally:
+        _EXECUTORS.pop()
+
+
+def current_executor():
+    """The executor of the innermost :func:`executing` block, or None."""
+    return _EXECUTORS[-1] if _EXECUTORS else None

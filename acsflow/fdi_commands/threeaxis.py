@@ -391,7 +391,10 @@ def add_threeaxis_commands(sub) -> None:
                                     "models/{axis}_envelope_thresholds.npz; default: designed "
                                     "on the one-axis thesis runs)")
     common(p)
-    p.set_defaults(func=cmd_case)
+    from acsflow.cli import executor_options, on_executor
+
+    executor_options(p)
+    p.set_defaults(func=on_executor(cmd_case))
     p = sub.add_parser("declared", help="the declarations in a pattern run's result file")
     p.add_argument("result", help="an --out file of acsflow run diagrams/patterns/F1.yaml")
     p.add_argument("--pattern", choices=("F1", "F2"), help="match against its faults")

@@ -49,11 +49,13 @@ def simulate(diagram: str, cases: list[dict], duration_s: float | None = None,
              signals=(), cache_dir: str | None = None, label: str = "sweep",
              refresh: bool = False, progress: bool = True, executor=None) -> Sweep:
     """Run every override dict of ``cases`` as one batched simulation (cached); with
-    ``executor`` (runtime/executors.py), in chunks on it (the same results bit for bit)."""
+    ``executor`` (runtime/executors.py; default the one of runtime/simulator.py
+    ``executing``, else none), in chunks on it: the same results bit for bit."""
     from acsflow.runtime.runcache import RunCache
     from acsflow.runtime.scheduler import RunOptions
-    from acsflow.runtime.simulator import Simulator, Source
+    from acsflow.runtime.simulator import Simulator, Source, current_executor
 
+    executor = executor if executor is not None else current_executor()
     t0 = time.perf_counter()
     sim = Simulator(Source(diagram, REGISTRY_NAME, cases, duration_s), "compiled",
                     RunOptions(progress=progress))
