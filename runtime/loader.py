@@ -214,6 +214,27 @@ def _has_missing(value) -> bool:
     return value is MISSING or (isinstance(value, list) and any(map(_has_missing, value)))
 
 
+class Params(dict):
+    """A file's parameter values, with ``exprs``: what each one is made of (a template
+    re-evaluates them per scenario, runtime/template.py): ``("lit", value)``, ``("ref",
+    key, fallback)`` (the override ``key`` if given, else ``fallback``), ``("list",
+    [exprs])`` or ``UNSET`` (absent: the block's default)."""
+
+    exprs: dict
+
+
+UNSET = ("unset",)
+
+
+def expr_keys(expr) -> set[str]:
+    """The override keys an expression reads."""
+    if expr[0] == "ref":
+        return {expr[1]} | expr_keys(expr[2])
+    if expr[0] == "list":
+        return set().union(*map(expr_keys, expr[1]))
+    return set()
+
+
 class _Flattener:
     """One pass over the file tree for one scenario's overrides."""
 
@@ -240,6 +261,11 @@ class _Flattener:
         self.files: list[str] = []  # diagram files read, in order (each once)
         self.data_files: list[str] = []  # files read by file parameters (FileParam)
         self.file_reads: dict[str, list] = {}  # leaf path -> [(param, file, Where)]
+        self.leaf_exprs: dict[str, dict] = {}  # leaf path -> {param: expression}
+        self.leaf_raw: dict[str, dict] = {}  # leaf path -> its values before resolving
+        self.structural: set[str] = set()  # keys that change more than leaf values
+        self.refused: set[str] = set()  # subsystem keys its parent sets
+        self.traced = False  # inside a leaf's or subsystem's params (expressions kept)
 
     # ----- helpers -----
     def where(self, file, container, key, path: str) -> Where:
@@ -264,15 +290,25 @@ class _Flattener:
                     f"parameter {name!r}{suggest(name, params)}",
                 )
                 return MISSING
+            if not self.traced:  # a type, an inport value, the log or simulation section
+                self.structural |= expr_keys(getattr(params, "exprs", {}).get(name, UNSET))
             return params[name]
         if isinstance(value, list):
             return [self.subst(v, params, file, value, i, path) for i, v in enumerate(value)]
         return value
 
+    def expr_of(self, value, params):
+        """The expression of a raw value (``$name``s, lists of them, literals)."""
+        if isinstance(value, str) and value.startswith("$"):
+            return getattr(params, "exprs", {}).get(value[1:], UNSET)
+        if isinstance(value, list):
+            return ("list", [self.expr_of(v, params) for v in value])
+        return ("lit", value)
+
     # ----- one file -----
     def load(self, file: str, prefix: str, given: dict[str, Any], stack: tuple[str, ...],
-             where_in_parent: Where | None, given_origins: dict[str, str] | None = None
-             ) -> _FileScope | None:
+             where_in_parent: Where | None, given_origins: dict[str, str] | None = None,
+             given_exprs: dict | None = None) -> _FileScope | None:
         """Flatten ``file`` at ``prefix``; None when the file cannot be used at all (then
         the caller marks the block failed: nothing wired to it is reported again)."""
         scope = _FileScope()
@@ -317,7 +353,8 @@ class _Flattener:
         blocks = data.get("blocks", {})
         usable = isinstance(blocks, dict) and bool(blocks)
         params, origins = self.parameters(file, data, prefix, given if usable else {},
-                                          where_in_parent, given_origins or {})
+                                          where_in_parent, given_origins or {},
+                                          given_exprs or {})
         if prefix == "":
             self.top_params, self.top_origins = params, origins
         if not usable:
@@ -363,27 +400,33 @@ class _Flattener:
             if module and module not in self.modules:
                 self.modules.append(module)
 
-    def parameters(self, file, data, prefix, given, where_in_parent, given_origins
-                   ) -> tuple[dict[str, Any], dict[str, str]]:
+    def parameters(self, file, data, prefix, given, where_in_parent, given_origins,
+                   given_exprs) -> tuple[dict[str, Any], dict[str, str]]:
         """The file's parameter values and where each came from (``file:line`` of the
         declaration or of the parent's value, or ``--set key``)."""
         declared = data.get("parameters", {}) or {}
         if not isinstance(declared, dict):
             self.errors.add(self.where(file, data, "parameters", "parameters"), "must be a mapping")
             declared = {}
-        values = {k: _texts(v, os.path.dirname(os.path.abspath(file))) for k, v in declared.items()}
+        values = Params((k, _texts(v, os.path.dirname(os.path.abspath(file))))
+                        for k, v in declared.items())
+        head = prefix[:-1]
+        values.exprs = {k: ("ref", f"{head}.{k}" if head else k, ("lit", v))
+                        for k, v in values.items()}
         origins = {k: f"{file}:{line_of(declared, k)}" for k in declared}
         for key, value in given.items():
             if key not in declared:
                 self.errors.add(where_in_parent or Where(file, 1, "parameters"),
                                 f"{file} has no parameter {key!r}{suggest(key, declared)}")
             values[key] = value
+            values.exprs[key] = given_exprs.get(key, ("lit", value))  # the parent's
             if key in given_origins:
                 origins[key] = given_origins[key]
-        head = prefix[:-1]
         for key in declared:
             cli = f"{head}.{key}" if head else key
             self.keys.add(cli)
+            if key in given:
+                self.refused.add(cli)
             if cli in self.overrides:
                 if key in given:  # the parent sets it: an override here would beat it silently
                     self.errors.add(Where("--set", None, cli),
@@ -418,10 +461,13 @@ class _Flattener:
                             "must be a mapping of parameter names to values")
             given = {}
         base = os.path.dirname(os.path.abspath(file))
+        self.traced = True
         values = {
             k: self.subst(_texts(v, base), params, file, given, k, f"blocks.{name}.params.{k}")
             for k, v in given.items()
         }
+        self.traced = False
+        exprs = {k: self.expr_of(_texts(v, base), params) for k, v in given.items()}
         # where each value came from: a $name carries its parameter's origin
         value_origins = {k: origins[v[1:]] for k, v in given.items()
                          if isinstance(v, str) and v.startswith("$") and v[1:] in origins}
@@ -447,7 +493,7 @@ class _Flattener:
                 return
             value_origins = {k: value_origins.get(k, f"{file}:{line_of(given, k)}")
                              for k in values}
-            scope = self.load(sub, f"{path}/", values, stack, here, value_origins)
+            scope = self.load(sub, f"{path}/", values, stack, here, value_origins, exprs)
             if scope is None:
                 self.failed.add(path)
             else:
@@ -466,6 +512,7 @@ class _Flattener:
         for q in block.params:
             cli = f"{path}.{q.name}"
             self.keys.add(cli)
+            exprs[q.name] = ("ref", cli, exprs.get(q.name, UNSET))
             if cli in self.overrides:  # reported at the block, naming the --set
                 values[q.name] = self.overrides[cli]
                 base = param_where.get(q.name, here)
@@ -475,8 +522,13 @@ class _Flattener:
         if any(_has_missing(v) for v in values.values()):
             self.failed.add(path)  # a missing $name: reported where it is used
             return
+        for fp in block.files:  # another file is another set of values: re-flattened
+            self.structural |= {f"{path}.{fp.name}"} | expr_keys(exprs.pop(fp.name, UNSET))
+        before = set(values)
         if not self.fill_files(block, values, param_where, here, path):
             return
+        self.structural |= {f"{path}.{k}" for k in set(values) - before}  # a file's
+        self.leaf_exprs[path], self.leaf_raw[path] = exprs, dict(values)
         values, units, bad = split_quantities(block, values)  # k: "2 V/rad" (units.py)
         for key, msg in bad.items():
             self.bad_value(key, msg, value_origins, param_where.get(key, here))
@@ -687,6 +739,7 @@ class _Flattener:
             where[key] = self.where(file, sim, key, f"simulation.{key}")
             cli = f"simulation.{key}"
             self.keys.add(cli)
+            self.structural.add(cli)
             if cli in self.overrides:
                 value = self.overrides[cli]
                 note[key] = f" (value from --set {cli})"
@@ -861,6 +914,7 @@ def load_diagram(
     duration: float | None = None,
     allow_imports: bool = False,
     log: tuple[str, ...] = (),
+    template=None,
 ) -> FlatDiagram:
     """Load and flatten ``path``; ``scenarios`` are per-scenario overrides (``--set`` keys).
     ``allow_imports``: a file's ``imports:`` may name modules outside its folder.
@@ -870,18 +924,25 @@ def load_diagram(
     An override key is ``name`` (a top-level diagram parameter), ``sub.name`` (a
     subsystem's parameter), ``path/block.param`` (a leaf parameter), ``simulation.dt``
     etc., or ``seed`` (the scenario's noise seed).
+
+    Several scenarios are evaluated on one flatten (runtime/template.py Template, or
+    ``template``), not flattened each.
     """
     scenarios = scenarios or [{}]
     probes = tuple(log)
     parsed: dict = {}  # files parsed once for all scenarios (the loader never mutates them)
+    if template is None and len(scenarios) > 1:
+        from acsflow.runtime.template import Template
+
+        template = Template(path, registry, duration, allow_imports, probes, parsed)
     first = None
     seeds = []
     for i, over in enumerate(scenarios):
         over = dict(over)
         seed = over.pop("seed", None)
         try:
-            fl, sim, spec = _flatten(path, registry, over, duration, parsed, allow_imports,
-                                     probes)
+            fl, sim, spec = template.scenario(over) if template is not None else _flatten(
+                path, registry, over, duration, parsed, allow_imports, probes)
         except DiagramError as exc:
             exc.scenario = i  # the caller can say which --batch/--grid item it was
             raise
