@@ -27,8 +27,9 @@ from typing import Any
 
 import numpy as np
 
+from acsflow.runtime import loader
 from acsflow.runtime.errors import DiagramError
-from acsflow.runtime.loader import UNSET, _flatten, expr_keys
+from acsflow.runtime.loader import UNSET, expr_keys
 from acsflow.runtime.params import ParamError, resolve_params
 from acsflow.runtime.units import split_quantities
 
@@ -170,7 +171,7 @@ class Template:
 
     def flatten(self, over: dict):
         """The full flatten of one scenario (runtime/loader.py): every check, every error."""
-        return _flatten(self.path, self.registry, over, self.duration, self.parsed,
+        return loader._flatten(self.path, self.registry, over, self.duration, self.parsed,
                         self.allow_imports, self.log)
 
     def _trace(self, structural: dict) -> _Trace | None:
@@ -195,9 +196,7 @@ class Template:
 
     def batch(self, scenarios):
         """The FlatDiagram of ``scenarios`` (runtime/loader.py load_diagram)."""
-        from acsflow.runtime.loader import load_diagram
-
-        return load_diagram(self.path, self.registry, scenarios, self.duration,
+        return loader.load_diagram(self.path, self.registry, scenarios, self.duration,
                             self.allow_imports, self.log, template=self)
 
     @property
