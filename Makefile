@@ -30,7 +30,7 @@ bench: $(STAMP)
 
 # The committed ATDNN observers (models/README.md): the 'referenced' input (command minus
 # the friction trim at the measured wheel speed), Adam, 2 restarts, on the thesis's data set
-# (diagrams/training.yaml, simulated once into out/data/). About 30 s per axis on 2 cores.
+# (diagrams/training.yaml, simulated once into the data cache). About 30 s per axis on 2 cores.
 # Then the threshold curves the diagrams load (diagrams/fdi/detectors/): the ATDNN's, the
 # linear wheel model's and the baseline's (models/AXIS[_linear|_baseline]_thresholds.npz).
 models: $(STAMP)
@@ -49,7 +49,7 @@ models: $(STAMP)
 
 # docs/results.md and docs/results/: every study of the FDI issue with the committed
 # observers, side by side with ../shared/reference/thesis_tables (simulations cached in
-# out/data; the GRU rivals are trained first, into out/models). Needs the thesis's tables
+# the data cache; the GRU rivals are trained first, into out/models). Needs the thesis's tables
 # in ../shared/reference/thesis_tables (or $ACSFLOW_THESIS_TABLES). Deterministic: a clean
 # clone regenerates the committed files (checked: a clone beside shared/, 15 min).
 results: $(STAMP)
@@ -69,7 +69,7 @@ envelope: $(STAMP)
 # The ATDNN trained over the operating envelope (docs/envelope.md section 8, detector
 # atdnn_envelope): the thesis's 6x3x1 network on the envelope_sampled data set (fdi/scenarios/
 # envelope.yaml's sampler, seeds 5-6: loads, slews both ways, speeds of either sign, 0-40 degC;
-# simulated once into out/data/), symmetric scaling, Adam with the healthy wheel's steady law in
+# simulated once into the data cache), symmetric scaling, Adam with the healthy wheel's steady law in
 # the loss, seed 0 -> models/AXIS_envelope.npz; then its curves from the envelope design runs (seed 1)
 # -> models/AXIS_envelope_thresholds.npz. About 7 min per axis on 2 shared cores.
 atdnn-envelope: $(STAMP)

@@ -4,6 +4,9 @@
     acsflow fdi campaign [--n 40] [--seed 1] [--detectors physics_cusum,atdnn,linear,baseline[,gru]]
     acsflow fdi campaign --envelope [--n 100] [--seed 1] [--batch 10] [--png docs/X.png]
 
+Both take ``--executor processes|dask [--dask tcp://HOST:PORT] [--workers N]``: every
+simulation of the campaign runs there (runtime/executors.py), with the same results.
+
 ``--envelope``: the three-axis campaign over the operating envelope (issue #15,
 fdi/studies/envelope_campaign.py): 3000-min scenarios of diagrams/fdi/campaign.yaml, every
 detector x rule of fdi/studies/campaign_diagram.CHAINS in the loop beside one plant, batches

@@ -3,6 +3,7 @@
     acsflow fdi isolation                      # section 4.1.3, diagrams/isolation.yaml
     acsflow fdi case F1|F2 [--case 1|2|3]      # section 4.2, diagrams/patterns/*.yaml
     acsflow fdi case FILE.yaml                 # any scenarios (diagrams/scenarios/)
+    acsflow fdi case ... --executor dask [--dask tcp://HOST:PORT]   # its runs on Dask
 
 Detectors in the loop (diagrams/fdi/acs.yaml): the ATDNNs of models/roll.npz, pitch.npz,
 yaw.npz (``--models DIR``), or a rival on every axis (``--detector linear|baseline|gru``,
