@@ -87,13 +87,13 @@ class Diagram:
         sim = Simulator(self.source(duration), backend, RunOptions(progress=progress))
         swept = [*self.batches, *self.grids]
         scenarios = self.scenarios()
-        sinks = []
-        if rerun is not None:
+        if rerun is None:
+            results = Result.of(sim.run())
+        else:
             from acsflow.runtime.streaming import RerunSink
 
-            sinks.append(RerunSink.for_plan(sim.plan, path=rerun,
-                                            scenarios=labels(scenarios, swept)))
-        results = Result.of(sim.run(sinks))
+            results = Result.of(sim.stream(RerunSink.for_plan(
+                sim.plan, path=rerun, scenarios=labels(scenarios, swept))))
         results.meta["scenarios"] = labels(scenarios, swept)
         results.meta["manifest"] = sim.manifest(
             sets=[f"{k}={json.dumps(v)}" for k, v in self.sets.items()],

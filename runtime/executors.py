@@ -223,9 +223,11 @@ class DaskExecutor(Executor):
         else:
             import logging
 
+            # CRITICAL: a worker's heartbeat meeting the closed scheduler at the end of a
+            # run logs a traceback at ERROR; a failed task raises in the caller anyway
             self.cluster = LocalCluster(n_workers=workers, threads_per_worker=1,
                                         dashboard_address=None, processes=True,
-                                        silence_logs=logging.ERROR)
+                                        silence_logs=logging.CRITICAL)
             self.client = Client(self.cluster)
         self.workers = max(1, len(self.client.scheduler_info().get("workers", {})) or workers)
         self.start_time_s = _time.perf_counter() - started
