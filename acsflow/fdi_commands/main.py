@@ -181,7 +181,8 @@ def add_fdi_commands(subparsers) -> None:
     p.add_argument("--seed", type=int, default=0, help="first restart's seed")
     p.add_argument("--n-jobs", type=int, default=2, help="restarts in parallel processes")
     p.add_argument("--duration", type=float, help="override the data set's duration (s)")
-    p.add_argument("--data-dir", help="simulated-data cache (default $ACSFLOW_DATA, else ~/.cache/acsflow/data)")
+    p.add_argument("--data-dir", help="simulated-data cache (default $ACSFLOW_DATA, else "
+                                      "~/.cache/acsflow/data)")
     p.add_argument("--backend", choices=("compiled", "interpreted"), default="compiled")
     p.add_argument("--out", help="model file (default models/AXIS.npz); the MSE plot goes "
                                  "next to it as .png")

@@ -8,7 +8,8 @@
 
 Each writes into ``--out`` (default out/fdi): a Markdown table (also printed), a CSV with
 every number, a PNG figure and a Rerun recording with a blueprint. Simulations are batched
-and cached (runtime/runcache.py: $ACSFLOW_DATA, else ~/.cache/acsflow/data); a second call with the same settings only decides.
+and cached (runtime/runcache.py: $ACSFLOW_DATA, else ~/.cache/acsflow/data); a second call
+with the same settings only decides.
 """
 
 from __future__ import annotations
