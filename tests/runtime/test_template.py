@@ -32,9 +32,7 @@ blocks:
   g: {type: Gain, params: {k: $k}}
   c: {type: Constant, params: {value: [$level, 1.0]}}
   f: {type: $sub, params: {tau: $tau}}
-connections:
-  - clock.y -> g.u
-  - g.y -> f.u
+connections: [clock.y -> g.u, g.y -> f.u]
 simulation: {dt: 0.01, duration: 0.2}
 log: {signals: [g.y, f.y, c.y]}
 """
@@ -42,9 +40,8 @@ log: {signals: [g.y, f.y, c.y]}
 
 @pytest.fixture
 def top(tmp_path, monkeypatch):
-    (tmp_path / "lag.yaml").write_text(LAG)
-    (tmp_path / "slow.yaml").write_text(SLOW)
-    (tmp_path / "top.yaml").write_text(TOP)
+    for name, text in (("lag", LAG), ("slow", SLOW), ("top", TOP)):
+        (tmp_path / f"{name}.yaml").write_text(text)
     monkeypatch.chdir(tmp_path)
     return "top.yaml"
 
