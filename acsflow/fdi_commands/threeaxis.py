@@ -3,6 +3,7 @@
     acsflow fdi isolation                      # section 4.1.3, diagrams/isolation.yaml
     acsflow fdi case F1|F2 [--case 1|2|3]      # section 4.2, diagrams/patterns/*.yaml
     acsflow fdi case FILE.yaml                 # any scenarios (diagrams/scenarios/)
+    acsflow fdi case ... --executor dask [--dask tcp://HOST:PORT]   # its runs on Dask
 
 Detectors in the loop (diagrams/fdi/acs.yaml): the ATDNNs of models/roll.npz, pitch.npz,
 yaw.npz (``--models DIR``), or a rival on every axis (``--detector linear|baseline|gru``,
@@ -392,7 +393,10 @@ def add_threeaxis_commands(sub) -> None:
                                     "models/{axis}_envelope_thresholds.npz; default: designed "
                                     "on the one-axis thesis runs)")
     common(p)
-    p.set_defaults(func=cmd_case)
+    from acsflow.cli import executor_options, on_executor
+
+    executor_options(p)
+    p.set_defaults(func=on_executor(cmd_case))
     p = sub.add_parser("declared", help="the declarations in a pattern run's result file")
     p.add_argument("result", help="an --out file of acsflow run diagrams/patterns/F1.yaml")
     p.add_argument("--pattern", choices=("F1", "F2"), help="match against its faults")
