@@ -32,7 +32,7 @@ def assert_bits(a, b):
 
 @pytest.mark.parametrize("integrator", ["rk4", "euler"])
 def test_multirate_noise_batch_and_chunks_agree_bit_for_bit(tmp_path, integrator):
-    path = tc.write(tmp_path, tc.MIXED.replace("INTEGRATOR", integrator))
+    path = tc.mixed_diagram(integrator)
     plan = tc.plan_of(path, [{"seed": 4}, {"seed": 9, "gain.k": 1.5, "lag.tau_s": 0.3},
                              {"seed": 5, "abs.scale": 2.0}], registry=tc.TREG)
     reference = simulate(plan)
@@ -57,11 +57,10 @@ def test_axis_with_its_wheel_subsystem_agrees_and_shares_structures():
 
 
 def test_logging_other_signals_is_data_not_code(tmp_path):
-    path = tc.write(tmp_path, tc.MIXED.replace("INTEGRATOR", "rk4"))
-    plan = tc.plan_of(path, registry=tc.TREG)
+    plan = tc.plan_of(tc.mixed_diagram("rk4"), registry=tc.TREG)
     simulate_composed(plan)
-    other = tc.write(tmp_path, tc.MIXED.replace("INTEGRATOR", "rk4").replace(
-        "signals: [lag.y, integ.y,", "signals: [sum.y, gain.y, integ.y,"))
+    other = tc.mixed_diagram("rk4")
+    other.log("sum.y", "gain.y")  # two more signals logged
     replan = tc.plan_of(other, registry=tc.TREG)
     assert plan_build(replan).key == plan_build(plan).key
     functions, glue = dict(compose_build._CFUNCS), plan_build(plan).entry
@@ -75,7 +74,7 @@ def test_logging_other_signals_is_data_not_code(tmp_path):
 @pytest.mark.filterwarnings("ignore:overflow encountered:RuntimeWarning")  # the NaN is injected
 @pytest.mark.parametrize("on_nonfinite", ["stop", "mark"])
 def test_nonfinite_stop_and_mark_match(tmp_path, on_nonfinite):
-    plan = tc.plan_of(tc.write(tmp_path, tc.BLOW), [{"blow.k": 1.0}, {"blow.k": 1.0e300}],
+    plan = tc.plan_of(tc.blow(), [{"blow.k": 1.0}, {"blow.k": 1.0e300}],
                       registry=dict(REGISTRY, Blow=Blow))
     options = RunOptions(on_nonfinite=on_nonfinite)
     outcomes = []
@@ -111,7 +110,7 @@ def test_interrupt_and_resume_is_bit_identical(tmp_path, fraction):
 def test_auto_composes_only_where_a_compile_must_come_first(tmp_path, monkeypatch):
     long_axis = tc.plan_of(os.path.join(tc.DIAGRAMS, "axis.yaml"), duration=18000.0)
     longer = tc.plan_of(os.path.join(tc.DIAGRAMS, "axis.yaml"), duration=3.6e6)
-    short = tc.plan_of(tc.write(tmp_path, tc.TINY))
+    short = tc.plan_of(tc.tiny())
     monkeypatch.setattr(backends, "build_cached", lambda plan: False)
     monkeypatch.setenv("ACSFLOW_BACKGROUND_BUILD", "1")
     assert backends.choose(long_axis)[0] == "composed"
