@@ -13,11 +13,7 @@ import os
 import signal
 import sys
 
-EXIT_USAGE = 2
-
-
-class CLIError(Exception):
-    """A user-facing error: printed as one line, exit code 2."""
+from acsflow.errors import EXIT_USAGE, CLIError
 
 
 def sweep(args) -> tuple[list[dict], list[str]]:
@@ -594,7 +590,7 @@ def build_parser() -> argparse.ArgumentParser:
     add_design_pid(sub)
     from acsflow.linearize_cli import add_parser as add_linearize
 
-    add_linearize(sub)
+    add_linearize(sub, load_plan)
     from acsflow.fdi_commands.main import add_fdi_commands
 
     add_fdi_commands(sub)

@@ -10,6 +10,8 @@ import warnings
 
 import numpy as np
 
+from acsflow.errors import CLIError
+
 
 def _complex(values) -> str:
     """``-0.1892±0.1738j, -0.002003, 0 (x5)``: conjugate pairs once, repeats counted."""
@@ -66,8 +68,9 @@ def describe(lin) -> str:
     return "\n".join(lines)
 
 
-def cmd_linearize(args) -> int:
-    from acsflow.cli import CLIError, load_plan
+def cmd_linearize(args, load_plan) -> int:
+    """``load_plan(args)``: the command line's loader (acsflow/cli.py), handed in by
+    :func:`add_parser` so that this module does not import the command line."""
     from acsflow.runtime.linearize import LinearizeError, linear_model
     from acsflow.runtime.results import atomic_write
 
@@ -92,7 +95,7 @@ def _split(values: list[str]) -> list[str]:
     return [v for item in values for v in item.split(",") if v]
 
 
-def add_parser(sub) -> None:
+def add_parser(sub, load_plan) -> None:
     p = sub.add_parser("linearize", help="the continuous dynamics at an operating point as "
                                          "a python-control StateSpace")
     p.add_argument("diagram")
@@ -105,4 +108,4 @@ def add_parser(sub) -> None:
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
     p.add_argument("--blocks", action="append", metavar="FILE.py|MODULE")
     p.add_argument("--out", help="FILE.npz: A, B, C, D and the names")
-    p.set_defaults(func=cmd_linearize, batch=None, grid=None)
+    p.set_defaults(func=lambda args: cmd_linearize(args, load_plan), batch=None, grid=None)

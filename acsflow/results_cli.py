@@ -7,11 +7,12 @@ import os
 
 import numpy as np
 
+from acsflow.errors import CLIError
+
 
 def _load(path: str):
     """The result file ``path`` through the safe reader ``rerun`` uses: a file that is no
     .npz archive is refused before numpy reads it (never numpy's pickle hint)."""
-    from acsflow.cli import CLIError
     from acsflow.runtime.labelled import Result
     from acsflow.runtime.results import npz_problem
 
@@ -28,7 +29,6 @@ def _load(path: str):
 
 def _check_out(args) -> None:
     """``--out`` as ``run`` checks it: writable, and not the result file it reads."""
-    from acsflow.cli import CLIError
     from acsflow.runtime.outputs import OutputError, check_writable, refuse_inputs
 
     try:
@@ -41,8 +41,6 @@ def _check_out(args) -> None:
 def _written(write, args) -> None:
     """``write(--out)`` (atomic: runtime/results.atomic_write); a failed write is one line
     naming ``--out`` and the cause."""
-    from acsflow.cli import CLIError
-
     try:
         write(args.out)
     except OSError as exc:
@@ -51,8 +49,6 @@ def _written(write, args) -> None:
 
 
 def cmd_info(args) -> int:
-    from acsflow.cli import CLIError
-
     result = _load(args.result)
     if args.scenarios is None:
         if args.error or args.start is not None or args.end is not None:
@@ -114,8 +110,6 @@ def scenario_table(result, patterns, errors, start_s=None, end_s=None) -> str:
 
 
 def cmd_step_info(args) -> int:
-    from acsflow.cli import CLIError
-
     result = _load(args.result)
     try:
         key = result.signal_names([args.signal])[0]
@@ -140,7 +134,6 @@ def cmd_step_info(args) -> int:
 
 
 def cmd_plot(args) -> int:
-    from acsflow.cli import CLIError
     from acsflow.runtime.plots import plot
 
     if os.path.splitext(args.out)[1].lower() not in (".png", ".svg", ".pdf"):
@@ -160,8 +153,6 @@ def cmd_plot(args) -> int:
 
 
 def cmd_export(args) -> int:
-    from acsflow.cli import CLIError
-
     ext = os.path.splitext(args.out)[1].lower()
     if ext not in (".csv", ".nc", ".netcdf"):
         raise CLIError(f"--out {args.out}: FILE.csv or FILE.nc (NetCDF)")

@@ -105,14 +105,14 @@ def declared_problems(plan: Plan) -> list[str]:
                        if not nd.block.compiled]
 
 
-def compiled_support(plan: Plan, probe=None, progress: bool = False) -> list[str]:
+def compiled_support(plan: Plan, probe, progress: bool = False) -> list[str]:
     """Blocks (``path (Type): reason``) that keep ``plan`` off the compiled backend.
 
     Declarations first (``compiled = False``, the integrator); then, unless a build is in
-    the cache, the fused loop is compiled (not wasted: the run reuses it, ``probe`` being
-    its arguments, see :func:`compiled_entry`). Only when that fails is each kernel typed
-    alone for one scenario's arguments, to name the blocks numba cannot compile. Empty when
-    the plan compiles.
+    the cache, the fused loop is compiled (not wasted: the run reuses it, ``probe()`` being
+    its arguments, see :func:`compiled_entry`; runtime/compiled.py hands them in). Only
+    when that fails is each kernel typed alone for one scenario's arguments, to name the
+    blocks numba cannot compile. Empty when the plan compiles.
     """
     problems = declared_problems(plan)
     if problems or cached(plan):
@@ -121,12 +121,8 @@ def compiled_support(plan: Plan, probe=None, progress: bool = False) -> list[str
         import numba
     except ImportError:
         return ["numba is not installed"]
-    if probe is None:
-        from acsflow.runtime.compiled import probe_args
-
-        probe = probe_args(plan)
     try:
-        compiled_entry(plan, probe, progress)
+        compiled_entry(plan, probe(), progress)
         return []
     except Exception as exc:  # noqa: BLE001 - any numba failure means "not compilable"
         fused = _first_line(exc)

@@ -30,7 +30,6 @@ import numpy as np
 
 from acsflow.runtime import build, codegen
 from acsflow.runtime.build import c_array as _c
-from acsflow.runtime.build import compiled_support  # noqa: F401 - the backend's API
 from acsflow.runtime.driver import RunOptions, drive
 from acsflow.runtime.graph import Plan
 from acsflow.runtime.jitops import register_ops  # noqa: F401 - the backend's API
@@ -83,6 +82,12 @@ def probe_args(plan: Plan) -> tuple:
     return (0, 0, 0, 0, plan.n_steps, plan.dt, True, np.zeros(batch, dtype=bool),
             np.full(batch, -1, dtype=np.int64), np.full(batch, -1, dtype=np.int64),
             np.zeros(0), *arrays)
+
+
+def compiled_support(plan: Plan, progress: bool = False) -> list[str]:
+    """Blocks (``path (Type): reason``) that keep ``plan`` off this backend; empty when it
+    compiles (runtime/build.py ``compiled_support`` with :func:`probe_args`)."""
+    return build.compiled_support(plan, lambda: probe_args(plan), progress)
 
 
 class Compiled:

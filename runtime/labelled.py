@@ -20,19 +20,6 @@ import numpy as np
 
 from acsflow.runtime.results import Results, atomic_write
 
-TIME_UNITS = {"s": 1.0, "min": 60.0, "h": 3600.0}
-
-
-def time_unit(time: np.ndarray, unit: str | None = None) -> tuple[str, float]:
-    """The unit to show ``time`` (s) in, and its length in s: s up to 10 min, min up to
-    10 h, h beyond (or ``unit``: s, min or h)."""
-    if unit is None:
-        span = float(time[-1] - time[0]) if len(time) else 0.0
-        unit = "s" if span <= 600 else "min" if span <= 36000 else "h"
-    if unit not in TIME_UNITS:
-        raise ValueError(f"time unit must be one of {', '.join(TIME_UNITS)}, got {unit!r}")
-    return unit, TIME_UNITS[unit]
-
 
 def _text(value) -> str:
     if isinstance(value, float) and value.is_integer() and abs(value) < 1e15:

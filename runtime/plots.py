@@ -4,17 +4,31 @@ or h; a time window."""
 
 from __future__ import annotations
 
-from acsflow.runtime.labelled import Result, time_unit
+import numpy as np
+
 from acsflow.runtime.results import atomic_write, window
 
+TIME_UNITS = {"s": 1.0, "min": 60.0, "h": 3600.0}
 
-def plot(result: Result, signals, scenarios=None, out: str | None = None,
+
+def time_unit(time: np.ndarray, unit: str | None = None) -> tuple[str, float]:
+    """The unit to show ``time`` (s) in, and its length in s: s up to 10 min, min up to
+    10 h, h beyond (or ``unit``: s, min or h)."""
+    if unit is None:
+        span = float(time[-1] - time[0]) if len(time) else 0.0
+        unit = "s" if span <= 600 else "min" if span <= 36000 else "h"
+    if unit not in TIME_UNITS:
+        raise ValueError(f"time unit must be one of {', '.join(TIME_UNITS)}, got {unit!r}")
+    return unit, TIME_UNITS[unit]
+
+
+def plot(result, signals, scenarios=None, out: str | None = None,
          time: str | None = None, title: str | None = None, overlay: bool = False,
          start_s: float | None = None, end_s: float | None = None):
-    """Plot ``signals`` (keys or globs) for ``scenarios`` (indices or ``key=value``; all by
-    default) and write ``out`` (PNG, SVG or PDF) when given; returns the figure. One axes
-    per signal, or all on one (``overlay``: each line named by its signal and unit); only
-    the samples within [start_s, end_s] s."""
+    """Plot ``signals`` (keys or globs) of ``result`` (a runtime/labelled.py ``Result``) for
+    ``scenarios`` (indices or ``key=value``; all by default) and write ``out`` (PNG, SVG or
+    PDF) when given; returns the figure. One axes per signal, or all on one (``overlay``:
+    each line named by its signal and unit); only the samples within [start_s, end_s] s."""
     import matplotlib
 
     if out is not None:

@@ -7,6 +7,10 @@ imports nothing from the command line (acsflow.cli, acsflow.fdi_commands, acsflo
 acsflow.results_doc). Inside fdi/ the sub-packages are layered (``FDI_LAYERS``):
 observers and decision import no other sub-package, scenarios only observers, studies
 not reports. Imports inside functions count too (a lazy import is still a dependency).
+
+No import circles among the project's modules (acsflow/, blocks/, runtime/, fdi/): the
+graph of who imports whom (networkx) has no cycle; a circle is reported in one line,
+``a -> b -> a``.
 """
 
 from __future__ import annotations
@@ -14,6 +18,7 @@ from __future__ import annotations
 import ast
 import os
 
+import networkx as nx
 import pytest
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -79,6 +84,65 @@ def sources(folder: str) -> list[tuple[str, str]]:
 
 
 ALL = [(folder, path, pkg) for folder in PACKAGES for path, pkg in sources(folder)]
+
+
+def project_modules() -> dict[str, tuple[str, str]]:
+    """module name -> (source, package) of every .py of acsflow/, blocks/, runtime/, fdi/."""
+    out = {}
+    for folder, top in {"acsflow": "acsflow", **PACKAGES}.items():
+        for here, _, names in os.walk(os.path.join(ROOT, folder)):
+            rel = os.path.relpath(here, os.path.join(ROOT, folder))
+            package = top + ("" if rel == "." else "." + rel.replace(os.sep, "."))
+            for n in names:
+                if n.endswith(".py"):
+                    with open(os.path.join(here, n), encoding="utf-8") as fh:
+                        module = package if n == "__init__.py" else f"{package}.{n[:-3]}"
+                        out[module] = (fh.read(), package)
+    return out
+
+
+def import_graph(modules: dict[str, tuple[str, str]]) -> nx.DiGraph:
+    """module -> each project module it imports (``from m import f``: m; ``from p import m``:
+    p.m and p). A parent package that Python runs first is no edge unless named."""
+    graph = nx.DiGraph()
+    graph.add_nodes_from(modules)
+    for module, (source, package) in modules.items():
+        for name in imported_modules(source, package):
+            while name and name not in modules:
+                name = name.rpartition(".")[0]
+            if name and name != module:
+                graph.add_edge(module, name)
+    return graph
+
+
+def circles(graph: nx.DiGraph) -> list[str]:
+    """One circle per strongly connected group of modules, as ``a -> b -> a``."""
+    out = []
+    for group in sorted(map(sorted, nx.strongly_connected_components(graph))):
+        if len(group) > 1:
+            hops = [a for a, _ in nx.find_cycle(graph.subgraph(group), source=group[0])]
+            out.append(" -> ".join([*hops, hops[0]]))
+    return out
+
+
+def test_no_import_circles():
+    modules = project_modules()
+    assert {"acsflow.cli", "acsflow.errors", "acsflow.runtime.graph"} <= set(modules)
+    found = circles(import_graph(modules))
+    assert not found, "import circles: " + "; ".join(found)
+
+
+def test_circle_checker_finds_a_lazy_circle():
+    modules = {"acsflow.cli": ("from acsflow.fdi_commands import main\n", "acsflow"),
+               "acsflow.fdi_commands": ("", "acsflow.fdi_commands"),
+               "acsflow.fdi_commands.main": ("def f():\n    from ..cli import CLIError\n",
+                                             "acsflow.fdi_commands"),
+               "acsflow.errors": ("import os\n", "acsflow")}
+    assert circles(import_graph(modules)) == [
+        "acsflow.cli -> acsflow.fdi_commands.main -> acsflow.cli"]
+    modules["acsflow.fdi_commands.main"] = ("from acsflow.errors import CLIError\n",
+                                            "acsflow.fdi_commands")
+    assert circles(import_graph(modules)) == []
 
 
 def test_every_package_has_sources():

@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import os
 
+from acsflow.errors import CLIError
 from acsflow.fdi.observers.detectors import DETECTORS, GRU_DIR, MODELS_DIR, Detector, known
 from acsflow.fdi.plant import AXES
 
@@ -48,7 +49,6 @@ def cmd_train_gru(args) -> int:
 def run_campaign(n: int, seed: int, names: list[str], models_dir: str, progress: bool = True):
     """{detector: Score}, the scenarios, and per detector the false alarms on the
     unseen fault-free check runs (fdi/studies/one_axis.py) of each axis."""
-    from acsflow.cli import CLIError
     from acsflow.fdi.scenarios import campaign
     from acsflow.fdi.studies import one_axis
 
@@ -101,7 +101,6 @@ def markdown(scores, scenarios, checks, n_check: int) -> str:
 
 
 def cmd_envelope_campaign(args) -> int:
-    from acsflow.cli import CLIError
     from acsflow.fdi.studies import envelope_campaign
 
     if args.n < 1 or args.batch < 1:
@@ -116,7 +115,6 @@ def cmd_envelope_campaign(args) -> int:
 
 
 def cmd_campaign(args) -> int:
-    from acsflow.cli import CLIError
     from acsflow.fdi.studies import one_axis
 
     if args.envelope:

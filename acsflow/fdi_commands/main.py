@@ -8,7 +8,7 @@ diagrams/fdi/axis.yaml --set model=M.npz`` logs its residual ``detect.residual``
 
 The studies register themselves from study.py (thresholds, table, robustness, bank),
 threeaxis.py (isolation, case, declared) and campaign.py (campaign, train-gru) beside this
-file. Errors are one line with exit code 2 (acsflow.cli.CLIError / ValueError).
+file. Errors are one line with exit code 2 (acsflow.errors.CLIError / ValueError).
 """
 
 from __future__ import annotations
@@ -17,12 +17,7 @@ import os
 
 import numpy as np
 
-
-def _error(message: str):
-    from acsflow.cli import CLIError
-
-    return CLIError(message)
-
+from acsflow.errors import CLIError
 
 # ----- train -----
 STEADY_LOADS = (-1e-4, -5e-5, -2e-5, -1e-5, 0.0, 1e-5, 2e-5, 5e-5, 1e-4)
@@ -45,9 +40,9 @@ def cmd_train(args) -> int:
 
     out = args.out or os.path.join("models", f"{args.axis}.npz")
     if not out.endswith(".npz"):
-        raise _error(f"--out {out!r}: the model file must end in .npz")
+        raise CLIError(f"--out {out!r}: the model file must end in .npz")
     if args.restarts < 1:
-        raise _error("--restarts must be at least 1")
+        raise CLIError("--restarts must be at least 1")
     rec = datasets.records(args.data, args.axis, args.duration, cache_dir=args.data_dir,
                            backend=args.backend)
     seqs = rec.sequences(args.input)
@@ -63,7 +58,7 @@ def cmd_train(args) -> int:
         steady = ()
         if args.steady_weight:
             if args.steady_weight < 0 or args.input != "referenced":
-                raise _error(f"--steady-weight {args.steady_weight:g}: needs a weight >= 0 "
+                raise CLIError(f"--steady-weight {args.steady_weight:g}: needs a weight >= 0 "
                              "and --input referenced (the law's input)")
             steady = wheel_law_points(STEADY_LOADS, plant.torque_per_volt())
         config = AdamConfig(iters=args.iters, val_every=min(100, args.iters), steady=steady,

@@ -17,12 +17,13 @@ import os
 
 import numpy as np
 
+from acsflow.errors import CLIError
+
 
 def observer(args):
     """The detector named by ``--detector`` (fdi/observers/detectors.DETECTORS or ``A&B``,
     its trained file from models/, or ``--model``), else by ``--model``: a trained file
     (its generator by its name, detectors.of_file), 'baseline' or 'linear'."""
-    from acsflow.cli import CLIError
     from acsflow.fdi.observers.detectors import MODELS_DIR, Detector, of_file
 
     if args.detector:
@@ -49,7 +50,6 @@ def thresholds(args, det, approach: str):
     """The detector's curves (one_axis.detector_curves: committed ones, or designed on the
     cached design runs), a copy written to the out folder; (curves, their file; a pair:
     A's curves and both files)."""
-    from acsflow.cli import CLIError
     from acsflow.fdi.studies import one_axis
 
     try:

@@ -18,6 +18,7 @@ import os
 
 import numpy as np
 
+from acsflow.errors import CLIError
 from acsflow.fdi.decision.scoring import already_flagged, declarations, match
 from acsflow.fdi.observers.detectors import DETECTORS, MODELS_DIR, Detector, known
 from acsflow.fdi.plant import AXES
@@ -29,8 +30,6 @@ CURVES_NEED_DETECTOR = ("--curves needs --detector (the pattern's own ATDNNs rea
 
 def _errors(func, args, *rest):
     """``func(*rest)`` with a missing model file as a one-line CLIError."""
-    from acsflow.cli import CLIError
-
     try:
         return func(*rest)
     except ValueError as exc:
@@ -99,7 +98,6 @@ def pattern_detector(args) -> Detector | None:
 
 def cmd_scenarios(args) -> int:
     """``acsflow fdi case FILE.yaml``: every scenario of a scenario file as one batch."""
-    from acsflow.cli import CLIError
     from acsflow.fdi.decision import scoring, views
     from acsflow.fdi.scenarios import files as scenario_files
     from acsflow.fdi.studies import three_axis
@@ -140,7 +138,6 @@ def cmd_scenarios(args) -> int:
 
 
 def cmd_case(args) -> int:
-    from acsflow.cli import CLIError
     from acsflow.fdi.decision import scoring, views
     from acsflow.fdi.studies import attitude, three_axis
 
@@ -184,7 +181,6 @@ def cmd_case(args) -> int:
 def cmd_declared(args) -> int:
     """The declarations a pattern run's own detectors made (fdi.flag in its --out file),
     matched against the pattern's faults when --pattern is given."""
-    from acsflow.cli import CLIError
     from acsflow.fdi.decision import views as fdi_views
     from acsflow.fdi.studies import attitude, three_axis
     from acsflow.runtime.results import Results
@@ -234,8 +230,6 @@ def cmd_declared(args) -> int:
 
 def _pattern(text: str) -> str:
     """F1, F2 or an existing scenario file; else one line (CLIError)."""
-    from acsflow.cli import CLIError
-
     if text in ("F1", "F2"):
         return text
     if text.endswith((".yaml", ".yml")):
@@ -250,7 +244,6 @@ def _pattern(text: str) -> str:
 def _check_curves(args, diagram: str) -> None:
     """``--curves`` files that belong to another detector, model or axis than their slot
     are one line before anything runs (fdi/observers/identity.py)."""
-    from acsflow.cli import CLIError
     from acsflow.fdi.observers.identity import slot_problems
     from acsflow.fdi.registry import REGISTRY
     from acsflow.fdi.studies import three_axis
@@ -271,7 +264,6 @@ def _check_curves(args, diagram: str) -> None:
 def _refuse_size(sf, args) -> None:
     """Sizes before work: a scenario file whose batch would need more memory than the
     machine has is refused in one line (runtime/sizes.py), unless --yes."""
-    from acsflow.cli import CLIError
     from acsflow.fdi.registry import REGISTRY
     from acsflow.fdi.studies import three_axis
     from acsflow.runtime.graph import resolve

@@ -9,7 +9,8 @@ import pytest
 
 import acsflow.api as af
 from acsflow.cli import main
-from acsflow.runtime.labelled import Result, time_unit
+from acsflow.runtime.labelled import Result
+from acsflow.runtime.plots import time_unit
 
 SMALL = """\
 schema: 1
