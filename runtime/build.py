@@ -45,6 +45,7 @@ import numpy as np
 
 from acsflow.runtime import codegen
 from acsflow.runtime.graph import Plan
+from acsflow.runtime.integrators import INTEGRATORS
 from acsflow.runtime.jitops import register_ops
 
 _KERNELS: dict[tuple[type, str], object] = {}  # (block class, kernel name) -> dispatcher
@@ -100,9 +101,21 @@ def declared_problems(plan: Plan) -> list[str]:
     problems = []
     integrator = plan.diagram.simulation.integrator
     if codegen.tableau_of(integrator) is None:
-        problems.append(f"integrator {integrator!r}")
+        problems.append(unchained(integrator))
     return problems + [f"{nd.path} ({nd.block.__name__})" for nd in plan.nodes
                        if not nd.block.compiled]
+
+
+def unchained(integrator: str) -> str:
+    """Why the code generator cannot write ``integrator``, naming it: a stage of its tableau
+    reads more than the stage before (runtime/integrators/tableau.py ``chained``)."""
+    tab = INTEGRATORS.get(integrator)
+    if tab is None:
+        return f"integrator {integrator!r} (no such tableau)"
+    i, row = next((i, row) for i, row in enumerate(tab.a) if any(v != 0.0 for v in row[:-1]))
+    reads = ", ".join(str(j + 1) for j, v in enumerate(row) if v != 0.0)
+    return (f"integrator {integrator!r} (its stage {i + 1} reads stages {reads}; the code "
+            "generator chains each stage on the one before only)")
 
 
 def compiled_support(plan: Plan, probe, progress: bool = False) -> list[str]:

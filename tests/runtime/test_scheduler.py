@@ -1,4 +1,4 @@
-"""The interpreted scheduler: integrator order, multi-rate ticks, batch, determinism,
+"""The interpreted scheduler: multi-rate ticks, batch, determinism,
 results files and non-finite reporting."""
 
 from __future__ import annotations
@@ -30,26 +30,7 @@ def run(path, scenarios=None, options=None, **kw):
     return simulate(resolve(load_diagram(path, REGISTRY, scenarios, **kw)), options=options)
 
 
-# ----- integrator order ---------------------------------------------------------------
-def oscillator_error(integrator: str, dt: float) -> float:
-    """Max error of x'' = -x, x(0) = 1 against cos t over the run."""
-    r = run(OSCILLATOR, [{"simulation.integrator": integrator, "simulation.dt": dt}])
-    x = r["pos.y"][:, 0]
-    assert r.time[-1] == pytest.approx(2.0)
-    return float(np.max(np.abs(x - np.cos(r.time))))
-
-
-def test_rk4_is_fourth_order():
-    e1, e2 = oscillator_error("rk4", 0.1), oscillator_error("rk4", 0.05)
-    assert e1 < 1e-5
-    assert 14.0 <= e1 / e2 <= 18.0
-
-
-def test_euler_is_first_order():
-    e1, e2 = oscillator_error("euler", 0.01), oscillator_error("euler", 0.005)
-    assert 1.8 <= e1 / e2 <= 2.2
-
-
+# ----- the oscillator (each integrator's order: test_integrators.py) -----------------
 def test_oscillator_velocity_is_minus_sine():
     r = run(OSCILLATOR)
     np.testing.assert_allclose(r["vel.y"][:, 0], -np.sin(r.time), atol=1e-6)

@@ -1,5 +1,5 @@
 # Harmonic oscillator x'' = -x, x(0) = 1, x'(0) = 0: x = cos t, x' = -sin t.
-# Used by tests/runtime/test_scheduler.py to measure the integrators' order.
+# Used by tests/runtime/test_scheduler.py (the velocity is -sin t).
 schema: 1
 diagram: oscillator
 description: two integrators and a gain
