@@ -42,14 +42,50 @@ def mentions(text: str, word: str) -> bool:
     return re.search(rf"(?<![A-Za-z0-9_]){re.escape(word)}(?![A-Za-z0-9_])", text) is not None
 
 
+FAMILIES = (*registry.FAMILIES, observer, reference, linear, gru_model, physics)
+
+
 def test_registry_is_complete():
-    assert len(REGISTRY) >= 20
     for name, block in REGISTRY.items():
         assert name == block.__name__
         assert issubclass(block, Block)
-    families = (*registry.FAMILIES, observer, reference, linear, gru_model, physics)
-    listed = {b for family in families for b in family.BLOCKS}
+    listed = {b for family in FAMILIES for b in family.BLOCKS}
     assert listed == set(REGISTRY.values())
+
+
+@pytest.mark.parametrize("family", FAMILIES, ids=[f.__name__ for f in FAMILIES])
+def test_every_block_a_family_defines_is_registered(family):
+    defined = {obj.__name__ for obj in vars(family).values()
+               if isinstance(obj, type) and issubclass(obj, Block)
+               and obj.__module__ == family.__name__ and not obj.__name__.startswith("_")}
+    assert defined == {b.__name__ for b in family.BLOCKS}, f"{family.__name__}.BLOCKS"
+
+
+def ports_documented(block: type[Block]) -> dict[str, str]:
+    """name -> in|out from the Ports section's ``name : in, ...`` lines."""
+    return dict(re.findall(r"^(\w+) : (in|out)\b", sections(block).get("Ports", ""), re.M))
+
+
+def keeps_state(block: type[Block]) -> bool:
+    return bool(block.states) or block.state_size.__func__ is not Block.state_size.__func__
+
+
+@pytest.mark.parametrize("name,block", BLOCKS, ids=IDS)
+def test_sections_match_the_declarations(name, block):
+    """Ports: exactly the declared ports, each in or out as declared; Rate: the declared
+    kind first (a discrete block names its period parameter); State: ``None`` exactly when
+    the block keeps no state, else every declared state named; Parameters: the files too."""
+    found = sections(block)
+    declared = {**{p.name: "in" for p in block.inputs}, **{p.name: "out" for p in block.outputs}}
+    assert ports_documented(block) == declared
+    rate = found["Rate"]
+    assert rate.split(".")[0].split(",")[0] == block.rate.kind.capitalize(), rate
+    if block.rate.kind == "discrete":
+        assert mentions(rate, block.rate.period), rate
+    assert found["State"].startswith("None") == (not keeps_state(block)), found["State"]
+    missing = [s.name for s in block.states if not mentions(found["State"], s.name)]
+    missing += [f.name for f in block.files if not mentions(found["Parameters"], f.name)]
+    assert not missing, f"{name}: {missing} not documented"
 
 
 @pytest.mark.parametrize("name,block", BLOCKS, ids=IDS)
@@ -137,6 +173,7 @@ class _Undocumented(Block):
 def test_section_checks_can_fail():
     found = sections(_Undocumented)
     assert set(found) == {"Ports", "Parameters"}
+    assert ports_documented(_Undocumented) == {"u": "in"} != {}  # it declares no port
     assert [s for s in DOC_SECTIONS if s not in found] == ["State", "Rate", "Feedthrough",
                                                           "Example"]
     assert mentions(found["Parameters"], "gain") and not mentions(found["Parameters"], "gai")

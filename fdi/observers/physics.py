@@ -114,7 +114,8 @@ class PhysicsWheelObserver(Block):
 
     State
     -----
-    previous speed, torque, command and the previous differences Δτ, Δū.
+    history : 6 elements: the previous speed, torque, command, the previous differences Δτ,
+    Δū, and 1 once a sample was seen.
 
     Parameters
     ----------

@@ -1,10 +1,14 @@
 """``acsflow run`` of the F1 pattern: per-wheel Rerun recording with its blueprint, the
-declarations in --out, identical to those of the ``acsflow fdi case`` path."""
+declarations in --out, identical to those of the ``acsflow fdi case`` path, and the
+attitude held within 0.2 deg where settled and fault-free (``python
+tests/fdi/test_fdi_run.py f1.npz`` checks a whole 3000-min run the same way)."""
 
 import os
+import sys
 
 import numpy as np
 import pytest
+import yaml
 
 from acsflow.cli import main
 from acsflow.fdi.decision import scoring, views
@@ -15,6 +19,8 @@ from acsflow.runtime.results import Results
 from acsflow.runtime.streaming import read_blueprint, read_layout, read_rrd, read_series_names
 
 DURATION_S = 9000.0  # 150 min: F1-1 (8 -> 4 V on yaw, 100-200 min) is declared
+SETTLE_MIN = 5.0      # after a setpoint change
+RECOVER_MIN = 60.0    # after a fault's removal (a non-compensable fault lets the body drift)
 
 
 @pytest.fixture(scope="module")
@@ -70,3 +76,36 @@ def test_recording_has_each_wheel_with_its_blueprint(run):
     assert (lo[1:] < hi[1:]).all()  # a band
     names = read_series_names(rrd)
     assert names["/F1/yaw/fdi/residual/filtered"] == ["yaw filtered residual [µN·m]"]
+
+
+def settled_errors_deg(path: str) -> dict[str, tuple[float, float]]:
+    """Per axis of the F1 run in ``path``: (max |angle - setpoint| [deg] where settled
+    after every setpoint change and clear of every fault until RECOVER_MIN after its
+    removal, the fraction of the run that is)."""
+    with open(three_axis.pattern_path("F1"), encoding="utf-8") as fh:
+        p = yaml.safe_load(fh)["parameters"]
+    res = Results.load(path)
+    t_min = res.time / 60.0
+    out = {}
+    for i, axis in enumerate(AXES):
+        mask = t_min >= SETTLE_MIN
+        for c in p["changes_min"]:
+            mask &= ~((t_min >= c) & (t_min < c + SETTLE_MIN))
+        for onset, removal, _ in p[f"{axis}_vbus_faults"] + p[f"{axis}_current_faults"]:
+            mask &= ~((t_min >= onset) & (t_min < removal + RECOVER_MIN))
+        err = res["acs.angle"][:, 0, i] - res["acs.setpoint"][:, 0, i]
+        out[axis] = float(np.degrees(np.max(np.abs(err[mask])))), float(mask.mean())
+    return out
+
+
+def test_attitude_held_where_settled_and_fault_free(run):
+    """5-100 min of F1 (setpoint 3 deg, before F1-1): every axis within 0.2 deg."""
+    _, npz, _ = run
+    errors = settled_errors_deg(npz)
+    assert all(share > 0.6 for _, share in errors.values()), errors
+    assert all(np.isfinite(e) and e < 0.2 for e, _ in errors.values()), errors
+
+
+if __name__ == "__main__":  # a whole run: acsflow run diagrams/patterns/F1.yaml --out f1.npz
+    print(settled_errors_deg(sys.argv[1]))
+
