@@ -132,12 +132,34 @@ def port_graph(diagram: FlatDiagram) -> nx.DiGraph:
 
 
 def resolve(diagram: FlatDiagram) -> Plan:
-    """Check ``diagram`` and produce its Plan, or raise DiagramError listing every problem."""
-    errors = ErrorCollector()
-    nodes = diagram.nodes
-    dt = diagram.simulation.dt
+    """Check ``diagram`` and produce its Plan, or raise DiagramError listing every problem.
 
-    # 1. every input driven exactly once
+    The passes, in order (problems of the passes before a ``raise_if_any`` are reported
+    together): :func:`connect`, :func:`infer_ports`, :func:`check_wires`,
+    :func:`param_factors`, :func:`check_loops`; then the call order (:func:`call_schedule`)
+    and :func:`rates`; then :func:`build_nodes`; then :func:`plan`.
+    """
+    errors = ErrorCollector()
+    driver, wire_at = connect(diagram, errors)
+    ports = infer_ports(diagram, driver)
+    check_wires(diagram, driver, wire_at, ports, errors)
+    factors = param_factors(diagram, ports, errors)
+    pg = check_loops(diagram, errors)
+    errors.raise_if_any()
+
+    schedule_paths = call_schedule(diagram, pg)
+    order = list(dict.fromkeys(schedule_paths))
+    kind, every = rates(diagram, order, driver, errors)
+    errors.raise_if_any()
+
+    built = build_nodes(diagram, order, driver, ports, factors, kind, every, errors)
+    errors.raise_if_any()
+    return plan(diagram, built, schedule_paths, errors)
+
+
+def connect(diagram: FlatDiagram, errors: ErrorCollector):
+    """Every input driven exactly once: (driver: input -> the output driving it, the wire's
+    place in the file per input)."""
     driver: dict[PortRef, PortRef] = {}
     wire_at: dict[PortRef, Where] = {}
     for w in diagram.wires:
@@ -146,16 +168,30 @@ def resolve(diagram: FlatDiagram) -> Plan:
             continue
         driver[w.dst] = w.src
         wire_at[w.dst] = w.where
-    for path, node in nodes.items():
+    for path, node in diagram.nodes.items():
         for i in node.block.inputs:
             if PortRef(path, i.name) not in driver:
                 errors.add(node.where, f"input {path}.{i.name} is not connected")
+    return driver, wire_at
 
-    # 2. shapes, units, dtypes (fixed point: like: ports inherit from their drivers)
-    in_shape: dict[str, dict[str, tuple]] = {p: {} for p in nodes}
-    in_unit: dict[str, dict[str, str | None]] = {p: {} for p in nodes}
-    out_shape: dict[PortRef, tuple | None] = {}
-    out_unit: dict[PortRef, str | None] = {}
+
+@dataclass
+class Ports:
+    """Shapes and units of every port (None: unknown or any unit)."""
+
+    in_shape: dict[str, dict[str, tuple]]  # block path -> input -> shape
+    in_unit: dict[str, dict[str, str | None]]
+    out_shape: dict[PortRef, tuple | None]
+    out_unit: dict[PortRef, str | None]
+
+
+def infer_ports(diagram: FlatDiagram, driver: dict[PortRef, PortRef]) -> Ports:
+    """Shapes and units by fixed point: ``like:`` ports and outputs inherit from what
+    drives them (units combined with pint, runtime/units.py)."""
+    nodes = diagram.nodes
+    ports = Ports({p: {} for p in nodes}, {p: {} for p in nodes}, {}, {})
+    in_shape, in_unit, out_shape, out_unit = (ports.in_shape, ports.in_unit, ports.out_shape,
+                                              ports.out_unit)
     for _ in range(len(nodes) + 2):
         changed = False
         for path, node in nodes.items():
@@ -183,12 +219,19 @@ def resolve(diagram: FlatDiagram) -> Plan:
                     changed = True
         if not changed:
             break
+    return ports
+
+
+def check_wires(diagram: FlatDiagram, driver: dict[PortRef, PortRef],
+                wire_at: dict[PortRef, Where], ports: Ports, errors: ErrorCollector) -> None:
+    """Shapes, dtypes and units agree on every wire."""
+    nodes = diagram.nodes
     for dst, src in driver.items():
         node, snode = nodes[dst.path], nodes[src.path]
         i = next(p for p in node.block.inputs if p.name == dst.port)
         o = next(p for p in snode.block.outputs if p.name == src.port)
-        want = declared_shape(i.shape, node.params[0], in_shape[dst.path])
-        got = out_shape.get(src)
+        want = declared_shape(i.shape, node.params[0], ports.in_shape[dst.path])
+        got = ports.out_shape.get(src)
         if got is None:
             errors.add(wire_at[dst], f"cannot infer the shape of {src}")
         elif want is not None and tuple(want) != tuple(got):
@@ -196,10 +239,10 @@ def resolve(diagram: FlatDiagram) -> Plan:
                                      f"{dst} expects {tuple(want)}")
         if i.dtype != o.dtype:
             errors.add(wire_at[dst], f"dtype mismatch: {src} is {o.dtype}, {dst} expects {i.dtype}")
-        su = out_unit.get(src)
+        su = ports.out_unit.get(src)
         if i.unit is not None and i.unit.startswith("like:"):
             ref = i.unit[5:]
-            other = in_unit[dst.path].get(ref)
+            other = ports.in_unit[dst.path].get(ref)
             if not same(su, other):
                 errors.add(wire_at[dst], f"unit mismatch: {src} is in {su}, but "
                                          f"{node.block.__name__} {dst.path!r} needs {dst.port} "
@@ -207,34 +250,47 @@ def resolve(diagram: FlatDiagram) -> Plan:
         elif not same(su, i.unit):
             errors.add(wire_at[dst], f"unit mismatch: {src} is in {su}, {dst} expects {i.unit}")
 
-    # parameters in their input's unit (Saturation's limits: "3 V"; units.py)
+
+def param_factors(diagram: FlatDiagram, ports: Ports,
+                  errors: ErrorCollector) -> dict[str, dict[str, float]]:
+    """Per block, the factors that bring parameters given in their input's unit
+    (Saturation's limits: "3 V") to the unit the input arrives in (units.py)."""
     factors: dict[str, dict[str, float]] = {}
-    for path, node in nodes.items():
-        factors[path], bad = relative_factors(node.block, in_unit[path],
+    for path, node in diagram.nodes.items():
+        factors[path], bad = relative_factors(node.block, ports.in_unit[path],
                                               getattr(node, "param_units", {}))
         for key, msg in bad.items():
             errors.add(node.param_where.get(key, node.where), msg)
+    return factors
 
-    # 4. algebraic loops (port level); also gives the block-level order graph
+
+def check_loops(diagram: FlatDiagram, errors: ErrorCollector) -> nx.DiGraph:
+    """No algebraic loop: no cycle of the port graph (wires and direct feedthrough). A loop
+    is one line naming both ports of every hop (``a.y -> b.u -> b.y -> a.u -> a.y``, from
+    the first output by name), at the first wire of it. Returns the port graph."""
     pg = port_graph(diagram)
     try:  # the DAG test is several times faster than find_cycle on large diagrams
         cycle = None if nx.is_directed_acyclic_graph(pg) else nx.find_cycle(pg)
     except nx.NetworkXNoCycle:
         cycle = None
     if cycle:
-        hops = [f"{a[1]}.{a[2]}" for a, _ in cycle if a[0] == "out"]
+        start = min(range(len(cycle)), key=lambda k: (cycle[k][0][0] != "out", cycle[k][0]))
+        cycle = cycle[start:] + cycle[:start]
+        hops = [f"{a[1]}.{a[2]}" for a, _ in cycle]
         first = next((pg.edges[e].get("where") for e in cycle if pg.edges[e].get("where")), None)
         errors.add(first or Where(diagram.file, None, "connections"),
                    "algebraic loop: " + " -> ".join(hops + hops[:1])
                    + " (every hop is direct feedthrough; declare depends_on if an output "
                      "does not really read that input, or add a delay/state)")
-    errors.raise_if_any()
+    return pg
 
-    schedule_paths = call_schedule(diagram, pg)
-    order = list(dict.fromkeys(schedule_paths))
-    index = {p: k for k, p in enumerate(order)}
 
-    # 3. rates (in execution order, so inherited blocks see their drivers' rates)
+def rates(diagram: FlatDiagram, order: list[str], driver: dict[PortRef, PortRef],
+          errors: ErrorCollector) -> tuple[dict[str, str], dict[str, int]]:
+    """(kind, every) per block, in execution order so that inherited blocks see their
+    drivers' rates: discrete periods are whole numbers of base steps, an inherited block
+    takes the fastest rate of what drives it (non-harmonic periods are a mismatch)."""
+    nodes, dt = diagram.nodes, diagram.simulation.dt
     kind: dict[str, str] = {}
     every: dict[str, int] = {}
     for _ in range(2):  # inherited blocks fed through state-only edges need a second pass
@@ -265,9 +321,16 @@ def resolve(diagram: FlatDiagram) -> Plan:
                                                f"{[p * dt for p in periods]} s that are not "
                                                "multiples of one another")
                     kind[path], every[path] = DISCRETE, periods[0]
-    errors.raise_if_any()
+    return kind, every
 
-    # 5. build the nodes
+
+def build_nodes(diagram: FlatDiagram, order: list[str], driver: dict[PortRef, PortRef],
+                ports: Ports, factors: dict[str, dict[str, float]], kind: dict[str, str],
+                every: dict[str, int], errors: ErrorCollector) -> list[Node]:
+    """The Nodes in call order: batched parameters (scaled by ``factors``), inputs by
+    index, finite initial states."""
+    nodes = diagram.nodes
+    index = {p: k for k, p in enumerate(order)}
     built = []
     for path in order:
         node = nodes[path]
@@ -299,13 +362,19 @@ def resolve(diagram: FlatDiagram) -> Plan:
             kind=kind[path], every=every[path],
             stateful=r in ("continuous", "discrete") and (r == "discrete" or x0.shape[1] > 0),
             x0=x0, noise=node.block.noise_size(node.params[0]),
-            output_shapes=tuple(tuple(out_shape[o]) for o in outs),
-            output_units=tuple(out_unit[o] for o in outs),
+            output_shapes=tuple(tuple(ports.out_shape[o]) for o in outs),
+            output_units=tuple(ports.out_unit[o] for o in outs),
         ))
-    errors.raise_if_any()
+    return built
 
-    sim = diagram.simulation
-    n_steps = int(round(sim.duration / dt))
+
+def plan(diagram: FlatDiagram, built: list[Node], schedule_paths: list[str],
+         errors: ErrorCollector) -> Plan:
+    """The Plan: steps, the logging period (a whole number of steps), every block's
+    check of the run's length, the logged signals."""
+    index = {n.path: n.index for n in built}
+    dt = diagram.simulation.dt
+    n_steps = int(round(diagram.simulation.duration / dt))
     log_every = 1
     if diagram.log.every_s is not None:
         k = _is_multiple(diagram.log.every_s, dt)

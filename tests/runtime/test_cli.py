@@ -98,7 +98,7 @@ BAD = {
                                     "  - clock.y -> add.a\n  - g.y -> add.b\n"
                                     "  - add.y -> g.u\n"),
                        r"d\.yaml:1[123]: connections\[[012]\]: algebraic loop: "
-                       r"(add\.y -> g\.y -> add\.y|g\.y -> add\.y -> g\.y)"),
+                       r"add\.y -> g\.u -> g\.y -> add\.b -> add\.y \("),
 }
 
 

@@ -195,8 +195,28 @@ def test_algebraic_loop_hop_by_hop(tmp_path):
     message = str(info.value)
     assert "\n" not in message
     assert "algebraic loop: " in message
-    assert ("add.y -> g.y -> add.y" in message) or ("g.y -> add.y -> g.y" in message)
+    assert "algebraic loop: add.y -> g.u -> g.y -> add.b -> add.y (" in message  # both ports
     assert message.startswith(f"{p}:") and "connections[" in message
+
+
+def test_algebraic_loop_names_both_ports_of_every_hop_through_three_blocks(tmp_path):
+    """Each hop is an output, the input it drives, and the output of that block which
+    reads it directly; the loop starts at its first output by name."""
+    p = write(tmp_path, "d.yaml", diagram("""
+        c: {type: Constant}
+        sub: {type: Sum, params: {sign_b: -1.0}}
+        k: {type: Gain, params: {k: 2.0}}
+        sat: {type: Saturation, params: {lower: -1.0, upper: 1.0}}
+        """, """
+        - c.y -> sub.a
+        - sat.y -> sub.b
+        - sub.y -> k.u
+        - k.y -> sat.u
+        """))
+    with pytest.raises(DiagramError) as info:
+        plan_of(p)
+    assert ("algebraic loop: k.y -> sat.u -> sat.y -> sub.b -> sub.y -> k.u -> k.y ("
+            in str(info.value))
 
 
 def test_state_breaks_the_loop(tmp_path):
