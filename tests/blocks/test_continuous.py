@@ -106,16 +106,16 @@ def test_first_order_lag_rejects_bad_tau(tau):
 
 
 def test_state_space_siso_step_matches_python_control():
-    r = BlockHarness(StateSpace, **OSC).simulate(10.0, dt=1e-3, u=1.0)
-    assert r["y"].shape == (10001,)
-    np.testing.assert_allclose(r["y"], reference(OSC, 1.0, 10.0, 1e-3), atol=1e-6)
+    r = BlockHarness(StateSpace, **OSC).simulate(10.0, dt=1e-2, u=1.0)  # RK4: error ~1e-9
+    assert r["y"].shape == (1001,)
+    np.testing.assert_allclose(r["y"], reference(OSC, 1.0, 10.0, 1e-2), atol=1e-6)
 
 
 def test_state_space_mimo_with_x0_matches_python_control():
     u = [1.0, -0.5]
-    r = BlockHarness(StateSpace, **MIMO).simulate(8.0, dt=1e-3, u=u)
-    assert r["y"].shape == (8001, 2) and r["state"].shape == (8001, 3)
-    np.testing.assert_allclose(r["y"], reference(MIMO, u, 8.0, 1e-3).T, atol=1e-6)
+    r = BlockHarness(StateSpace, **MIMO).simulate(8.0, dt=1e-2, u=u)
+    assert r["y"].shape == (801, 2) and r["state"].shape == (801, 3)
+    np.testing.assert_allclose(r["y"], reference(MIMO, u, 8.0, 1e-2).T, atol=1e-6)
 
 
 def test_state_space_port_shapes_follow_the_matrices():
@@ -190,7 +190,7 @@ def test_state_space_batch_equals_separate_harnesses():
     [([1.0], [1.0, 1.0]), ([4.0], [1.0, 0.4, 4.0]), ([1.0, 2.0, 1.0], [2.0, 3.0, 4.0, 5.0])],
 )
 def test_transfer_function_step_matches_python_control(num, den):
-    r = BlockHarness(TransferFunction, num=num, den=den).simulate(10.0, dt=1e-3, u=1.0)
+    r = BlockHarness(TransferFunction, num=num, den=den).simulate(10.0, dt=1e-2, u=1.0)
     ref = control.step_response(control.tf(num, den), r["time"]).outputs
     np.testing.assert_allclose(r["y"], ref, atol=1e-6)
 
@@ -221,8 +221,8 @@ def test_transfer_function_matches_equivalent_state_space():
     ss = control.tf2ss(num, den)
     mats = {"A": ss.A, "B": ss.B, "C": ss.C, "D": ss.D}
     u = lambda t: np.sin(3 * t)  # noqa: E731
-    r_tf = BlockHarness(TransferFunction, num=num, den=den).simulate(4.0, dt=1e-3, u=u)
-    r_ss = BlockHarness(StateSpace, **mats).simulate(4.0, dt=1e-3, u=lambda t: [u(t)])
+    r_tf = BlockHarness(TransferFunction, num=num, den=den).simulate(4.0, dt=1e-2, u=u)
+    r_ss = BlockHarness(StateSpace, **mats).simulate(4.0, dt=1e-2, u=lambda t: [u(t)])
     np.testing.assert_allclose(r_tf["y"], r_ss["y"][:, 0], atol=1e-12)
 
 

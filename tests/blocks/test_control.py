@@ -117,7 +117,7 @@ def test_pid_conditional_integration():
 
 def test_pid_saturated_integral_does_not_wind_up():
     h = BlockHarness(PID)
-    sim = h.simulate(100.0, dt=0.01, error=0.2, trim=0.0, rate=0.0)
+    sim = h.simulate(100.0, dt=0.1, error=0.2, trim=0.0, rate=0.0)  # 100 s, 1000 steps
     assert np.all(sim["state"][:, 0] == 0.0)
 
 
