@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import ast
 import os
+import tomllib
 
 import networkx as nx
 import pytest
@@ -145,10 +146,19 @@ def test_circle_checker_finds_a_lazy_circle():
     assert circles(import_graph(modules)) == []
 
 
-def test_every_package_has_sources():
-    for folder in PACKAGES:
-        assert any(f == folder for f, _, _ in ALL), folder
-    assert any(p.endswith(os.path.join("runtime", "integrators", "rk4.py")) for _, p, _ in ALL)
+def installed_packages() -> set[str]:
+    """The packages pyproject.toml installs ([tool.setuptools] packages)."""
+    with open(os.path.join(ROOT, "pyproject.toml"), "rb") as fh:
+        return set(tomllib.load(fh)["tool"]["setuptools"]["packages"])
+
+
+def test_the_checks_walk_every_installed_package_and_nothing_else():
+    """Every folder of sources is a package pyproject.toml installs (else ``pip install``
+    leaves it out) and the import checks read each of them: a new sub-package is checked
+    the day it is added."""
+    walked = {pkg for _, _, pkg in ALL} | {pkg for _, pkg in project_modules().values()}
+    assert walked == installed_packages()
+    assert {f for f, _, _ in ALL} == set(PACKAGES)
 
 
 @pytest.mark.parametrize("folder,path,package", ALL,
