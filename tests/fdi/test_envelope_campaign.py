@@ -130,10 +130,14 @@ def test_csv_of_rows(tmp_path):
 
 @pytest.mark.slow
 def test_a_two_scenario_short_campaign_runs_and_scores(tmp_path, monkeypatch):
-    """Two 30-min scenarios of the campaign diagram (faults forced early), every chain."""
+    """Two 30-min scenarios of the campaign diagram (faults forced early), every chain.
+    The chains' replays of 300 samples pick their engine (``auto``: the generated loop in
+    Python, the same results bit for bit) instead of compiling structures of their own."""
     from acsflow.fdi.studies import envelope_campaign as study
+    from acsflow.fdi.studies import replays
 
     monkeypatch.setattr(study, "RUN_DIR", str(tmp_path))
+    monkeypatch.setattr(replays, "BACKEND", "auto")
     env = envelope.load()
     from dataclasses import replace
 
