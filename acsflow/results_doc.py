@@ -18,12 +18,13 @@ import numpy as np
 
 from acsflow.fdi import plant
 from acsflow.fdi.decision import views
-from acsflow.fdi.decision.scoring import already_flagged, declarations, match
+from acsflow.fdi.decision.scoring import already_flagged, declarations
 from acsflow.fdi.observers.detectors import STEADY_LEVELS_V, Detector, steady_gain
 from acsflow.fdi.observers.model import load_model
 from acsflow.fdi.plant import AXES
 from acsflow.fdi.reports import compare, tables
 from acsflow.fdi.studies import one_axis, three_axis
+from acsflow.fdi.vocabulary import match
 from acsflow.runtime.manifest import REPO
 
 AXIS = "yaw"  # the thesis's observed axis for Tables 4.1-4.6
@@ -39,9 +40,10 @@ def false_alarm_section(det, ths) -> list[str]:
     lines = ["## Zero false alarms: fault-free runs never seen by the thresholds", "",
              f"Thresholds per axis from {len(one_axis.design_cases('yaw'))} fault-free runs "
              "(setpoints 2.5-7.5 deg in 0.5 deg steps x initial wheel speeds 20, 25, 30 rad/s "
-             f"x seeds {one_axis.DESIGN_SEEDS}); checked on {len(one_axis.check_cases('yaw'))} "
+             f"x seeds {one_axis.THESIS.design_seeds}); checked on "
+             f"{len(one_axis.check_cases('yaw'))} "
              "others (every setpoint x seeds "
-             f"{one_axis.CHECK_SEEDS[0]}-{one_axis.CHECK_SEEDS[-1]}, "
+             f"{one_axis.THESIS.check_seeds[0]}-{one_axis.THESIS.check_seeds[-1]}, "
              "each with an initial wheel speed drawn from 20-30 rad/s).", "",
              "| axis | observer input | window | alpha up / low | std floor (N m) "
              "| false alarms |", "|---|---|---|---|---|---|"]
@@ -121,9 +123,8 @@ def isolation_section(det) -> list[str]:
              "|---|---|---|---|"]
     for b, c in enumerate(sw.cases):
         d = declarations(decided, b)
-        first = {a: next((x["time_min"] for x in d if x["axis"] == a), None)
-                 for a in AXES}
-        yaw = sum(1 for x in d if x["axis"] == "yaw")
+        first = {a: next((x.time_min for x in d if x.axis == a), None) for a in AXES}
+        yaw = sum(1 for x in d if x.axis == "yaw")
         lines.append(f"| {c['setpoint_deg']:g} deg | {_t(first['roll'])} | "
                      f"{_t(first['pitch'])} | {yaw} |")
     return lines + [""]
@@ -145,16 +146,16 @@ def case_section(det) -> list[str]:
             lost = three_axis.lost_min(sw, b)
             end = np.inf if lost is None else lost
             pairs, extra = match(declarations(decided, b), three_axis.truth(pattern, case))
-            pairs = [(f, d) for f, d in pairs if f["onset_min"] < end]
-            extra = [d for d in extra if d["time_min"] < end]
-            hit = sum(d is not None for _, d in pairs)
-            covered = sum(d is None and already_flagged(decided, b, f) is not None
-                          for f, d in pairs)
+            pairs = [m for m in pairs if m.fault.onset_min < end]
+            extra = [d for d in extra if d.time_min < end]
+            hit = sum(m.declaration is not None for m in pairs)
+            covered = sum(m.declaration is None and already_flagged(decided, b, m.fault)
+                          is not None for m in pairs)
             summary.append(f"case {case}: {hit} of {len(pairs)} faults declared"
                            + (f" (+{covered} while the flag of an earlier fault was up)"
                               if covered else "")
                            + f", {len(extra)} false alarms"
-                           + "".join(f" ({d['axis']} {d['time_min']:.0f} min)" for d in extra)
+                           + "".join(f" ({d.axis} {d.time_min:.0f} min)" for d in extra)
                            + ("" if lost is None else
                               f"; attitude control lost for good at {lost:.0f} min (counted "
                               "up to there)"))
@@ -166,19 +167,17 @@ def case_section(det) -> list[str]:
             for case in (1, 3):
                 rows = three_axis.fault_rows(decided["yaw"], case - 1,
                                             [g for g in three_axis.truth(pattern, case)
-                                             if g["axis"] == "yaw"], sw.time_min[-1])
-                occ = next(r["occurrence"] for r in rows if r["onset_min"] == f["onset_min"]
-                           and r["kind"] == f["kind"])
+                                             if g.axis == "yaw"], sw.time_min[-1])
+                occ = next(r["occurrence"] for r in rows if r["fault"].onset_min == f.onset_min
+                           and r["fault"].kind == f.kind)
                 cells.append(f"{_t(occ.detection_delay_min)} / {_t(occ.declaration_delay_min)}")
                 th = [r for r in thesis if r["pattern"] == pattern and r["case"] == str(case)
-                      and r["event"] == "occurrence" and r["fault_kind"] == f["kind"]
-                      and float(r["fault_onset_min"]) == f["onset_min"]]
+                      and r["event"] == "occurrence" and r["fault_kind"] == f.kind
+                      and float(r["fault_onset_min"]) == f.onset_min]
                 cells.append(("detected" if th[0]["fault_detected"] == "yes" else "undetected")
                              + (f", {th[0]['detection_delay_min']} min"
                                 if th[0]["detection_delay_min"] else "") if th else "n/a")
-            what = (f"V_bus 8 -> {f['value']:g} V" if f["kind"] == "vbus"
-                    else f"current 1 -> {f['value']:g} A")
-            lines.append(f"| {what} | {f['onset_min']:g} | " + " | ".join(cells) + " |")
+            lines.append(f"| {f.applied} | {f.onset_min:g} | " + " | ".join(cells) + " |")
         lines += [""]
     return lines
 
@@ -186,7 +185,7 @@ def case_section(det) -> list[str]:
 def healthy_axis_section(models_dir: str) -> list[str]:
     """Flags on the healthy yaw wheel (isolation study, case 2 of F1/F2) by detector."""
     names = _detectors()
-    atdnn = Detector("atdnn", models_dir)
+    atdnn = Detector.named("atdnn", models_dir)
     lost = {p: three_axis.lost_min(three_axis.case_study(p, detector=atdnn), 1)
             for p in ("F1", "F2")}
     lost_note = {p: "" if v is None else f"; loop lost at {v:.0f}" for p, v in lost.items()}
@@ -207,7 +206,7 @@ def healthy_axis_section(models_dir: str) -> list[str]:
              + ", ".join(f"{1e3 * v:+g}" for v in STEADY_LEVELS_V) + " mV |",
              "|---|---|---|---|---|"]
     for name in names:
-        det = Detector(name, models_dir)
+        det = Detector.named(name, models_dir)
         iso = three_axis.isolation(det)
         decided = views.views(iso)
         cells = ["/".join(str(sum(d["axis"] == "yaw" for d in declarations(decided, b)))
@@ -369,7 +368,7 @@ def main(argv=None) -> int:
               "ACSFLOW_THESIS_TABLES to the folder with tables_4_1_to_4_4.csv)",
               file=sys.stderr)
         return 2
-    det = Detector("atdnn", args.models)
+    det = Detector.named("atdnn", args.models)
     ths = {axis: one_axis.design_thresholds(det, axis) for axis in AXES}
     lines = [HEADER]
     lines += false_alarm_section(det, ths)

@@ -11,7 +11,7 @@ import pytest
 
 from acsflow.blocks import registry
 from acsflow.blocks._core import DOC_SECTIONS, REQUIRED, Block
-from acsflow.fdi.observers import gru_model, linear, observer, physics, reference
+from acsflow.fdi.observers import gru_model, identification, linear, observer, physics, reference
 from acsflow.fdi.registry import REGISTRY
 from acsflow.runtime.params import ParamError, resolve_params
 from acsflow.runtime.units import split_quantities
@@ -42,7 +42,7 @@ def mentions(text: str, word: str) -> bool:
     return re.search(rf"(?<![A-Za-z0-9_]){re.escape(word)}(?![A-Za-z0-9_])", text) is not None
 
 
-FAMILIES = (*registry.FAMILIES, observer, reference, linear, gru_model, physics)
+FAMILIES = (*registry.FAMILIES, observer, reference, linear, gru_model, physics, identification)
 
 
 def test_registry_is_complete():

@@ -8,7 +8,7 @@ diagram: envelope_check
 description: one envelope axis with the physics detector, 20-min rule and CUSUM
 parameters:
   setpoint_deg: -7.5
-  vbus_faults: [[60, 1e9, 3.0]]   # V_bus fault rows [onset_min, removal_min, V]
+  vbus_faults: [[60, 101, 3.0]]   # V_bus fault rows [onset_min, removal_min (after the run), V]
   current_faults: []
   inertia: 22.0
   kd: -1320.0
@@ -34,11 +34,13 @@ connections:
   - axis.clipped_avg -> rule.clipped
   - axis.torque_avg -> rule.torque
   - axis.wheel_speed -> rule.speed
+  - axis.speed_avg -> rule.mean_speed
   - axis.setpoint -> rule.setpoint
   - axis.command_avg -> cusum.command
   - axis.clipped_avg -> cusum.clipped
   - axis.torque_avg -> cusum.torque
   - axis.wheel_speed -> cusum.speed
+  - axis.speed_avg -> cusum.mean_speed
   - axis.setpoint -> cusum.setpoint
 simulation: {dt: $dt, duration: 6000.0, integrator: rk4, seed: 1}   # 100 min
 log:

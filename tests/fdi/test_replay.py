@@ -13,7 +13,7 @@ from acsflow.runtime.manifest import REPO
 
 FDI = os.path.join(REPO, "diagrams", "fdi")
 TELEMETRY = {"command": "command_avg", "clipped": "clipped_avg", "torque": "torque_avg",
-             "speed": "wheel_speed", "setpoint": "setpoint"}
+             "speed": "wheel_speed", "mean_speed": "speed_avg", "setpoint": "setpoint"}
 """Detector inport <- diagrams/fdi/axis.yaml's axis outport (its connections)."""
 OUTPUTS = ("residual", "filtered", "upper", "lower", "outside", "since_min", "flag",
            "onset_min", "severity")

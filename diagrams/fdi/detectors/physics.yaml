@@ -3,7 +3,7 @@
 # gain k_t*G_d by construction, plus a zero-DC correction fitted on fault-free envelope runs,
 # models/physics.npz), then the thesis's decision chain (decision.yaml: 25-min average,
 # band, 20-min persistence) with its curves designed on envelope runs
-# (fdi/studies/physics_design.py). It reads the clipped 6-s command and the sampled wheel speed.
+# (fdi/studies/physics_detector.py). It reads the clipped 6-s command and the sampled wheel speed.
 # The bearing temperature is telemetered (temperature_c); with temperature_known: false
 # the residual is set-membership over 0-40 degC (docs/envelope.md: 8 -> 4 V is then lost).
 # Same ports as atdnn.yaml: swap them by the `type:` line; physics_cusum.yaml has the
@@ -16,6 +16,7 @@ parameters:
   curves: ../../../models/physics_thresholds.npz     # its threshold curves
   temperature_c: 23.0                                # telemetered bearing temperature, degC
   temperature_known: true                            # false: telemetry lost
+  mean_speed_known: true                             # false: the trapezoid of the end speeds
   sample_s: 6.0
   start_s: 6.0
 inports:
@@ -23,6 +24,7 @@ inports:
   clipped: {to: [observer.command], value: 2.105}
   torque: {to: [observer.torque], value: 0.0}
   speed: {to: [observer.speed], value: 25.0}
+  mean_speed: {to: [observer.mean_speed], value: 25.0}   # 6-s mean wheel speed (tachometer), rad/s
   setpoint: {to: [decision.setpoint], value: 0.0}
 outports:
   residual: observer.residual
@@ -36,7 +38,8 @@ outports:
   severity: decision.severity   # 0 none, 1 small, 2 medium, 3 large
 blocks:
   observer: {type: PhysicsWheelObserver, params: {model: $model, temperature_c: $temperature_c,
-             temperature_known: $temperature_known, period_s: $sample_s, start_s: $start_s}}
+             temperature_known: $temperature_known,
+             mean_speed_known: $mean_speed_known, period_s: $sample_s, start_s: $start_s}}
   decision: {type: ../decision.yaml, params: {curves: $curves, sample_s: $sample_s,
              start_s: $start_s}}
 connections:
