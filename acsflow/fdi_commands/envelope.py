@@ -3,6 +3,8 @@ designs and scores (docs/envelope.md; ``make envelope``, ``make atdnn-envelope``
 
 from __future__ import annotations
 
+from acsflow.errors import CLIError
+
 
 def cmd_physics_design(args) -> int:
     from acsflow.fdi.studies import physics_detector
@@ -12,7 +14,6 @@ def cmd_physics_design(args) -> int:
 
 
 def cmd_envelope_detectors(args) -> int:
-    from acsflow.cli import CLIError
     from acsflow.fdi.studies import envelope_detectors as es
 
     names = tuple(args.detectors.split(",")) if args.detectors else es.NAMES

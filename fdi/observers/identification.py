@@ -154,8 +154,8 @@ class FaultIdentifier(Block):
 
     State
     -----
-    count, sum and sum of squares of each hypothesis's estimates since the flag rose;
-    whether a binding sample contradicted each hypothesis.
+    sums : count, sum and sum of squares of each hypothesis's estimates since the flag
+    rose; whether a binding sample contradicted each hypothesis.
 
     Parameters
     ----------
