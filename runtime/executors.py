@@ -38,27 +38,9 @@ import numpy as np
 
 from acsflow.runtime.results import Results
 from acsflow.runtime.scheduler import NonFiniteError, RunOptions
-from acsflow.runtime.simulator import BUILTIN_REGISTRY
+from acsflow.runtime.simulator import Batch  # noqa: F401 - part of this module's API
 
 EXECUTORS = ("batched", "processes", "dask")
-
-
-@dataclass(frozen=True)
-class Batch:
-    """A sweep: ``diagram`` file, ``scenarios`` (one override dict each), run settings."""
-
-    diagram: str
-    scenarios: tuple = ({},)
-    duration: float | None = None
-    backend: str = "compiled"
-    on_nonfinite: str = "stop"
-    registry: str = BUILTIN_REGISTRY
-    """``module:name`` of the block registry, imported by each worker (the CLI passes the
-    one with the FDI blocks; runtime itself never imports acsflow.fdi)."""
-
-    def __post_init__(self):
-        object.__setattr__(self, "diagram", os.path.abspath(self.diagram))
-        object.__setattr__(self, "scenarios", tuple(dict(s) for s in self.scenarios))
 
 
 @dataclass

@@ -956,16 +956,12 @@ def load_diagram(
     subsystem's parameter), ``path/block.param`` (a leaf parameter), ``simulation.dt``
     etc., or ``seed`` (the scenario's noise seed).
 
-    Several scenarios are evaluated on one flatten (runtime/template.py Template, or
-    ``template``), not flattened each.
+    With ``template`` (runtime/template.py: the Simulator passes one for a batch) several
+    scenarios are evaluated on one flatten; without it each scenario is flattened.
     """
     scenarios = scenarios or [{}]
     probes = tuple(log)
     parsed: dict = {}  # files parsed once for all scenarios (the loader never mutates them)
-    if template is None and len(scenarios) > 1:
-        from acsflow.runtime.template import Template
-
-        template = Template(path, registry, duration, allow_imports, probes, parsed)
     first = None
     seeds = []
     for i, over in enumerate(scenarios):

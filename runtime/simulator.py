@@ -24,6 +24,7 @@ Floating-point warnings are silenced during a run: NaN/inf are reported by the d
 
 from __future__ import annotations
 
+import os
 from collections.abc import Callable
 from contextlib import contextmanager
 from dataclasses import dataclass, field
@@ -64,6 +65,24 @@ def registry_named(spec: str) -> dict:
 
 
 @dataclass(frozen=True)
+class Batch:
+    """A sweep: ``diagram`` file, ``scenarios`` (one override dict each), run settings."""
+
+    diagram: str
+    scenarios: tuple = ({},)
+    duration: float | None = None
+    backend: str = "compiled"
+    on_nonfinite: str = "stop"
+    registry: str = BUILTIN_REGISTRY
+    """``module:name`` of the block registry, imported by each worker (the CLI passes the
+    one with the FDI blocks; runtime itself never imports acsflow.fdi)."""
+
+    def __post_init__(self):
+        object.__setattr__(self, "diagram", os.path.abspath(self.diagram))
+        object.__setattr__(self, "scenarios", tuple(dict(s) for s in self.scenarios))
+
+
+@dataclass(frozen=True)
 class Source:
     """A diagram file and what its run overrides: one dict per scenario (``--set`` keys).
 
@@ -88,10 +107,13 @@ class Source:
     def flat(self, scenarios=None):
         """The flattened diagram (runtime/loader.py) of ``scenarios`` (default all)."""
         from acsflow.runtime.loader import load_diagram
+        from acsflow.runtime.template import Template
 
-        return load_diagram(self.diagram, self.blocks(),
-                            list(self.scenarios if scenarios is None else scenarios),
-                            self.duration, self.allow_imports, self.log)
+        scenarios = list(self.scenarios if scenarios is None else scenarios)
+        template = Template(self.diagram, self.blocks(), self.duration, self.allow_imports,
+                            self.log) if len(scenarios) > 1 else None
+        return load_diagram(self.diagram, self.blocks(), scenarios, self.duration,
+                            self.allow_imports, self.log, template)
 
     def plan(self, scenarios=None) -> Plan:
         """Loaded and resolved (raises DiagramError listing every problem)."""
@@ -139,8 +161,6 @@ class Simulator:
         """The scenarios cut into chunks of ``chunk`` on ``executor`` (runtime/executors.py),
         put back together in their order: bit for bit the same as :meth:`run`. ``auto``
         runs each chunk compiled (no tiers per chunk)."""
-        from acsflow.runtime.executors import Batch
-
         s = self.source
         if not isinstance(s.registry, str):
             raise ValueError("running on an executor needs a registry named "

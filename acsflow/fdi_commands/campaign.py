@@ -181,7 +181,7 @@ def add_campaign_commands(sub) -> None:
     p.add_argument("--png", default=None, help="--envelope: the delay / false-alarm plot")
     p.add_argument("--done-only", action="store_true",
                    help="--envelope: score the cached batches only (nothing simulated)")
-    from acsflow.cli import executor_options, on_executor
+    from acsflow.executor_options import executor_options, on_executor
 
     executor_options(p)
     p.set_defaults(func=on_executor(cmd_campaign))

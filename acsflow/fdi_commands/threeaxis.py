@@ -385,7 +385,7 @@ def add_threeaxis_commands(sub) -> None:
                                     "models/{axis}_envelope_thresholds.npz; default: designed "
                                     "on the one-axis thesis runs)")
     common(p)
-    from acsflow.cli import executor_options, on_executor
+    from acsflow.executor_options import executor_options, on_executor
 
     executor_options(p)
     p.set_defaults(func=on_executor(cmd_case))
