@@ -11,6 +11,29 @@ from acsflow.blocks.array_allocation import lost_direction, weighted_gram
 from acsflow.blocks.environment import RowsParam
 
 
+@ops.kernel_function
+def advanced(x, flag, n, period_s, confirm_s, restore_s):
+    """Reconfiguration's state ``x`` (3n: declared, time up, time down since the
+    declaration, s) after a sample with the flags ``flag``: each sample counts as its
+    ``period_s``; a flag up for ``confirm_s`` declares the wheel, a declared wheel's flag
+    down for ``restore_s`` restores it."""
+    new = x.copy()
+    for i in range(n):
+        if flag[i] > 0.5:
+            new[n + i] = x[n + i] + period_s
+            new[2 * n + i] = 0.0
+            if new[n + i] >= confirm_s - 1e-9:
+                new[i] = 1.0
+        else:
+            new[n + i] = 0.0
+            if x[i] > 0.5:
+                new[2 * n + i] = x[2 * n + i] + period_s
+                if new[2 * n + i] >= restore_s - 1e-9:
+                    new[i] = 0.0
+                    new[2 * n + i] = 0.0
+    return new
+
+
 class Reconfiguration(Block):
     """Reconfigure the array on declarations.  w_i = 1, or c_i (c_i >= c_min), or 0 (out)
 
@@ -29,8 +52,11 @@ class Reconfiguration(Block):
     **[R]** confirm_s = 0: the detectors' own decisions (20-min persistence, CUSUM) already
     confirm a declaration. **[R]** restore_s = 300 s: a flag down for 5 min (50 FDI samples)
     is taken as the fault gone. **[R]** c_min = 0.25: below a quarter of its torque a wheel
-    is worth less than the disturbance it adds. The weights act one period after the flag
-    (the update follows the output, as every discrete block's).
+    is worth less than the disturbance it adds. The weights act in the sample of the flag
+    (feedthrough: the output is taken from the state advanced by this sample's flags, the
+    state the update stores), so a wheel goes out at its declaration; with the
+    identification's capability 0 until it has identified the fault (FaultIdentifier), it
+    is out at the declaration and re-admitted at its identified capability once known.
 
     Ports
     -----
@@ -60,7 +86,7 @@ class Reconfiguration(Block):
 
     Feedthrough
     -----------
-    weight, lost and reconfigured depend on capability (and on the state).
+    weight, lost and reconfigured depend on flag and capability (and on the state).
 
     Example
     -------
@@ -70,9 +96,10 @@ class Reconfiguration(Block):
     inputs = (In("flag", "cols:axes", "1", doc="declarations per wheel"),
               In("capability", "cols:axes", "1", doc="identified capability per wheel"))
     outputs = (
-        Out("weight", "cols:axes", "1", depends_on=("capability",), doc="allocation weights"),
-        Out("lost", (3,), "1", depends_on=("capability",), doc="lost direction"),
-        Out("reconfigured", "cols:axes", "1", depends_on=("capability",),
+        Out("weight", "cols:axes", "1", depends_on=("flag", "capability"),
+            doc="allocation weights"),
+        Out("lost", (3,), "1", depends_on=("flag", "capability"), doc="lost direction"),
+        Out("reconfigured", "cols:axes", "1", depends_on=("flag", "capability"),
             doc="1 while derated or out"),
     )
     params = (
@@ -96,10 +123,11 @@ class Reconfiguration(Block):
 
     @staticmethod
     def output(t, x, u, p):
+        declared = advanced(x, u.flag, p.axes.shape[1], p.period_s, p.confirm_s, p.restore_s)
         n = p.axes.shape[1]
         weight, marked = np.ones(n), np.zeros(n)
         for i in range(n):
-            if p.enabled > 0.5 and x[i] > 0.5:
+            if p.enabled > 0.5 and declared[i] > 0.5:
                 marked[i] = 1.0
                 c = ops.clip(u.capability[i], 0.0, 1.0)
                 weight[i] = c if c >= p.capability_min else 0.0
@@ -107,22 +135,7 @@ class Reconfiguration(Block):
 
     @staticmethod
     def update(t, x, u, p, w):
-        n = p.axes.shape[1]
-        new = x.copy()
-        for i in range(n):
-            if u.flag[i] > 0.5:
-                new[n + i] = x[n + i] + p.period_s
-                new[2 * n + i] = 0.0
-                if new[n + i] >= p.confirm_s - 1e-9:
-                    new[i] = 1.0
-            else:
-                new[n + i] = 0.0
-                if x[i] > 0.5:
-                    new[2 * n + i] = x[2 * n + i] + p.period_s
-                    if new[2 * n + i] >= p.restore_s - 1e-9:
-                        new[i] = 0.0
-                        new[2 * n + i] = 0.0
-        return new
+        return advanced(x, u.flag, p.axes.shape[1], p.period_s, p.confirm_s, p.restore_s)
 
 
 class FlagSchedule(Block):

@@ -30,6 +30,14 @@ not bind at the wheel's operating point (1 -> 0.6 A on a wheel holding 0.44 A; 8
 25 rad/s) gives no binding sample: ``identifiable`` stays 0 and the outputs hold the nominal
 values, instead of a guess.
 
+``capability`` (Reconfiguration's derating input) is the fraction of the full-command
+current the wheel still delivers under the identified fault, except below ``v_bus_min``
+(1.6 V, EMFTorqueLimiting's ``v_valid_min``): there the thesis's law is not the wheel's
+(below the 1-V diode eq 2.18's bus current turns negative, the drops switch off and only
+K_f·k_e·|ω| is lost: V_bus 0 would leave 0.93 of the torque at 25 rad/s, reaction_wheel.md
+1.4; 1-1.6 V is the law's invalid band), and a bus that low is taken as no supply: the
+capability is 0 and a lost wheel (V_bus 0) goes out **[R]**.
+
 ``kind`` names the kind the samples support: 1 bus voltage, 2 current limit, 0 not decided:
 the one kind alive, or of two the one whose estimates spread less than 1/``spread_ratio``
 of the other's (in units of their per-sample noise): a current fault's i_max stays put
@@ -149,8 +157,9 @@ class FaultIdentifier(Block):
     kind : out, float64, shape (), unit 1 (1 bus voltage, 2 current limit, 0 undecided)
     capability : out, float64, shape (), unit 1 (fraction of the healthy wheel's full-command
         current G_d·v_limit it still delivers at this speed under the identified fault, the
-        lower of the two kinds while undecided; 0 while flagged and not identifiable,
-        1 while the flag is down: Reconfiguration's derating input)
+        lower of the two kinds while undecided; 0 for an identified bus below v_bus_min,
+        0 while flagged and not identifiable, 1 while the flag is down:
+        Reconfiguration's derating input)
 
     State
     -----
@@ -171,6 +180,8 @@ class FaultIdentifier(Block):
         a sample down to −low_tolerance: the residual noise) [R]
     v_bus_nominal, i_max_nominal : float, default 8.0 V and 1.0 A (outputs while unknown)
     v_limit : float, default 5.0, unit V, > 0 (the full command, MotorTorqueControl's)
+    v_bus_min : float, default 1.6, unit V, >= 0 (an identified bus below it leaves the
+        wheel no capability: a lost wheel goes out) [R]
     period_s : float, default 6.0, unit s, > 0 (sample period)
     start_s : float, default 0.0, unit s, >= 0 (samples before it are skipped)
 
@@ -206,6 +217,7 @@ class FaultIdentifier(Block):
         Param("v_bus_nominal", 8.0, unit="V", doc="output while unknown"),
         Param("i_max_nominal", 1.0, unit="A", doc="output while unknown"),
         Param("v_limit", 5.0, unit="V", low=0.0, low_open=True, doc="full command"),
+        Param("v_bus_min", 1.6, unit="V", low=0.0, doc="capability 0 below it (no bus)"),
         Param("period_s", 6.0, unit="s", low=0.0, low_open=True, doc="sample period"),
         START,
     )
@@ -265,9 +277,9 @@ class FaultIdentifier(Block):
         if u.flag >= 0.5 and identifiable > 0.5:
             v_cap = p.v_bus_nominal if kind > 1.5 else v
             i_cap = p.i_max_nominal if kind > 0.5 and kind < 1.5 else i
-            capability = full_command_current(u.speed, v_cap, i_cap, p.kt, p.gd, p.k_f,
-                                              p.v_limit, p.r_b, p.r_in, p.p_q, p.ke,
-                                              p.v_diode, p.bus_coeff) / full
+            capability = 0.0 if v_cap < p.v_bus_min else full_command_current(
+                u.speed, v_cap, i_cap, p.kt, p.gd, p.k_f, p.v_limit, p.r_b, p.r_in, p.p_q,
+                p.ke, p.v_diode, p.bus_coeff) / full
         return v, v_sig, i, i_sig, identifiable, kind, capability
 
     @staticmethod

@@ -147,3 +147,20 @@ def test_capability_is_the_full_command_current_under_the_identified_fault():
     assert out["kind"] == 1.0
     want = steady_current(5.0, 30.0, 3.0, 1.0) / 0.95
     assert abs(out["capability"] - want) < 1e-6, (out["capability"], want)
+
+
+@pytest.mark.parametrize("v_bus", [0.0, 0.5])
+def test_a_bus_below_v_bus_min_leaves_no_capability(v_bus):
+    """8 -> 0 V (a total loss) and 0.5 V: the thesis's law still lets the wheel deliver most
+    of its full-command current there (the drops switch off below the diode: > 0.85 of
+    0.95 A at 25 rad/s), yet the identified bus is below v_bus_min (1.6 V): capability 0, so
+    Reconfiguration takes the wheel out. Above it (2 V) the capability is the blocks'."""
+    samples = []
+    for speed, command in ((25.0, 4.0), (-40.0, -4.5), (40.0, -3.0)):
+        current = steady_current(command, speed, v_bus, 1.0)
+        samples += [(KT * (GD * command - current), command, speed)] * 3
+    out = identify(samples)
+    assert out["identifiable"] == 1.0 and abs(out["v_bus"] - v_bus) < 1e-6, out
+    assert steady_current(5.0, 40.0, v_bus, 1.0) / 0.95 > 0.85
+    assert out["capability"] == 0.0
+    assert identify(samples, v_bus_min=v_bus - 0.1 if v_bus else 0.0)["capability"] > 0.85
