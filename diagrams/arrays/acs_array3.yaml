@@ -97,6 +97,7 @@ outports:
   clipped_avg: clipped_avg.y
   torque_avg: torque_avg.y
   wheel_speed: wheel_speed.y
+  speed_avg: speed_avg.y        # 6-s mean wheel speeds (tachometer count / 6 s), rad/s
   wheel_current: wheel_current.y
   v_bus: v_bus.y
   i_max: i_max.y
@@ -158,6 +159,8 @@ blocks:
   command_avg:    {type: DiscreteDerivative, params: {period_s: $sample_s, u0: [0.0, 0.0, 0.0]}}
   torque_int:     {type: Integrator, params: {x0: [0.0, 0.0, 0.0]}}
   torque_avg:     {type: DiscreteDerivative, params: {period_s: $sample_s, u0: [0.0, 0.0, 0.0]}}
+  speed_int:      {type: Integrator, params: {x0: [0.0, 0.0, 0.0]}}
+  speed_avg:      {type: DiscreteDerivative, params: {period_s: $sample_s, u0: [0.0, 0.0, 0.0]}}
   command_clip:   {type: Saturation, params: {lower: -5.0, upper: 5.0}}
   clipped_int:    {type: Integrator, params: {x0: [0.0, 0.0, 0.0]}}
   clipped_avg:    {type: DiscreteDerivative, params: {period_s: $sample_s, u0: [0.0, 0.0, 0.0]}}
@@ -222,6 +225,8 @@ connections:
   - command_int.y -> command_avg.u
   - torque.y -> torque_int.u
   - torque_int.y -> torque_avg.u
+  - wheel_speed.y -> speed_int.u
+  - speed_int.y -> speed_avg.u
   - allocation.command -> command_clip.u
   - command_clip.y -> clipped_int.u
   - clipped_int.y -> clipped_avg.u

@@ -1,10 +1,12 @@
 """Wheel arrays measured (docs/recovery.md): acs_array3 against acs.yaml, recovery on/off.
 
 Not a test (pytest collects test_*.py only): ``python tests/plant/array_recovery_study.py
-compare|pyramid|three [--out DIR]`` runs the diagrams of diagrams/arrays/ (compiled backend;
-a cold build takes minutes) and prints the tables of docs/recovery.md. Declarations come from a
-schedule (FlagSchedule): DECLARE_MIN after the onset [R] (the physics CUSUM's median
-detection delay on large faults, docs/envelope.md), down DECLARE_MIN after the removal.
+compare|pyramid|three|three-fdi [--out DIR]`` runs the diagrams of diagrams/arrays/ (compiled
+backend; a cold build takes minutes) and prints the tables of docs/recovery.md. Declarations
+come from a schedule (FlagSchedule): DECLARE_MIN after the onset [R] (the physics CUSUM's
+median detection delay on large faults, docs/envelope.md), down DECLARE_MIN after the
+removal; ``three-fdi`` is ``three`` with the detectors setting the flags instead
+(acs_array3_fdi.yaml: a physics CUSUM and FaultIdentifier per wheel).
 Pointing is the angle between each commanded and actual body axis (PointingError.pointing).
 """
 
@@ -105,33 +107,69 @@ def pyramid(out: str | None) -> list[dict]:
     return rows
 
 
-def three(out: str | None) -> list[dict]:
+def three(out: str | None, detectors: bool = False) -> list[dict]:
     """3 orthogonal wheels: each wheel alone at 0.15 A for 100 min (20-120 min; no wheel can
-    hold its friction), recovery on and off; 200 min."""
+    hold its friction), recovery on and off; 200 min. ``detectors``: the flags come from
+    a physics CUSUM per wheel (acs_array3_fdi.yaml), not from a schedule."""
     onset, removal, duration = 20.0, 120.0, 200.0
     cases = [dict(wheel=w, kind="i_max 0.15 A", rows=[[onset, removal, 0.15]], end=removal,
                   recovery=rec) for w in (1, 2, 3) for rec in (True, False)]
-    r = simulate_cases("acs_array3.yaml", 3, cases, onset, duration)
+    if detectors:
+        r, pre = simulate_fdi("acs_array3_fdi.yaml", 3, cases, duration), "acs."
+    else:
+        r, pre = simulate_cases("acs_array3.yaml", 3, cases, onset, duration), ""
     if out:
-        r.save(os.path.join(out, "three.npz"))
+        r.save(os.path.join(out, "three_fdi.npz" if detectors else "three.npz"))
     t = np.asarray(r.time) / 60.0
-    point = np.degrees(np.asarray(r["pointing.pointing"]))  # (T, B, 3)
-    speed = np.abs(np.asarray(r["wheel_speed.y"]))
+    point = np.degrees(np.asarray(r[pre + "pointing" if pre else "pointing.pointing"]))
+    speed = np.abs(np.asarray(r[pre + "wheel_speed" if pre else "wheel_speed.y"]))
     during = (t >= onset) & (t < removal)
     rows = []
     for b, c in enumerate(cases):
         lost = c["wheel"] - 1
         healthy = [i for i in range(3) if i != lost]
         worst = point[:, b].max(axis=1)
-        rows.append(dict(
+        row = dict(
             wheel=c["wheel"], recovery="on" if c["recovery"] else "off",
             lost_axis_max=point[during, b, lost].max(),
             lost_axis_above10_min=float(np.sum(point[during, b, lost] > 10.0) * 0.1),
             healthy_speed_max=speed[during][:, b, healthy].max(),
             at_top=bool(speed[during][:, b, healthy].max() >= TOP_SPEED - 0.5),
             back_within10_min=recovered_after(t, worst, removal, 10.0),
-            back_to_spec_min=recovered_after(t, worst, removal, SPEC_DEG)))
+            back_to_spec_min=recovered_after(t, worst, removal, SPEC_DEG))
+        if detectors:
+            row.update(declarations(t, np.asarray(r["flag.y"])[:, b], lost, onset, removal))
+        rows.append(row)
     return rows
+
+
+def simulate_fdi(diagram: str, n: int, cases: list[dict], duration: float):
+    """One batched compiled run of an array diagram with detectors (``acs.*`` parameters):
+    the fault ``rows`` on wheel ``wheel``, recovery on or off, no scheduled declaration."""
+    import acsflow.api as af
+
+    batch = {"acs.recovery": [c["recovery"] for c in cases]}
+    for w in range(1, n + 1):
+        for key, letter in (("vbus", "V"), ("current", "i")):
+            batch[f"acs.w{w}_{key}_faults"] = [c["rows"] if c["wheel"] == w and
+                                               c["kind"][0] == letter else [] for c in cases]
+    d = (af.load(os.path.join(ARRAYS, diagram))
+         .set({"acs.angle0": list(np.radians(SETPOINT_DEG))}).batch(batch))
+    return d.simulate(duration=duration * 60.0, backend="compiled")
+
+
+def declarations(t_min, flags, wheel: int, onset: float, removal: float) -> dict:
+    """The detectors' flags (T, N) of one run: first declaration on the faulty ``wheel``
+    after the onset (min after it), its flag's fall after the removal (min after it), and
+    the rising edges on the other wheels (wrong-wheel declarations)."""
+    up = flags > 0.5
+    rise = up & ~np.vstack([np.zeros((1, up.shape[1]), bool), up[:-1]])
+    mine = np.flatnonzero(up[:, wheel] & (t_min >= onset))
+    down = np.flatnonzero(~up[:, wheel] & (t_min >= removal))
+    others = [i for i in range(up.shape[1]) if i != wheel]
+    return dict(declared_after_min=float(t_min[mine[0]] - onset) if mine.size else float("nan"),
+                flag_down_after_min=float(t_min[down[0]] - removal) if down.size else float("nan"),
+                other_wheel_declarations=int(rise[:, others].sum()))
 
 
 def table(rows: list[dict]) -> str:
@@ -145,12 +183,13 @@ def table(rows: list[dict]) -> str:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("study", choices=("compare", "pyramid", "three"))
+    ap.add_argument("study", choices=("compare", "pyramid", "three", "three-fdi"))
     ap.add_argument("--out", default=None, help="folder for the results (.npz)")
     args = ap.parse_args(argv)
     if args.out:
         os.makedirs(args.out, exist_ok=True)
-    rows = {"compare": compare, "pyramid": pyramid, "three": three}[args.study](args.out)
+    rows = {"compare": compare, "pyramid": pyramid, "three": three,
+            "three-fdi": lambda out: three(out, detectors=True)}[args.study](args.out)
     print(table(rows))
     return 0
 
