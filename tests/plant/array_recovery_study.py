@@ -39,6 +39,14 @@ def recovered_after(t_min, err_deg, start_min, limit_deg, stop_min=np.inf):
     return float(t_min[last] - start_min)
 
 
+def fault_batch(n: int, cases: list[dict], prefix: str = "") -> dict:
+    """The per-wheel fault schedules of ``cases`` as batch lists: ``rows`` on wheel ``wheel``
+    (``kind`` "V_bus ..." or "i_max ..."), none elsewhere."""
+    return {f"{prefix}w{w}_{key}_faults": [c["rows"] if c["wheel"] == w and c["kind"][0] == letter
+                                           else [] for c in cases]
+            for w in range(1, n + 1) for key, letter in (("vbus", "V"), ("current", "i"))}
+
+
 def simulate_cases(diagram: str, n: int, cases: list[dict], onset: float, duration: float):
     """One batched compiled run of ``diagram`` (n wheels), a scenario per case: the fault
     ``rows`` on wheel ``wheel`` (``kind`` "V_bus ..." or "i_max ..."), declared DECLARE_MIN
@@ -47,11 +55,7 @@ def simulate_cases(diagram: str, n: int, cases: list[dict], onset: float, durati
 
     batch = {"recovery": [c["recovery"] for c in cases],
              "declarations": [[[onset + DECLARE_MIN, c["end"] + DECLARE_MIN, c["wheel"]]]
-                              for c in cases]}
-    for w in range(1, n + 1):
-        for key, letter in (("vbus", "V"), ("current", "i")):
-            batch[f"w{w}_{key}_faults"] = [c["rows"] if c["wheel"] == w and
-                                           c["kind"][0] == letter else [] for c in cases]
+                              for c in cases], **fault_batch(n, cases)}
     d = (af.load(os.path.join(ARRAYS, diagram))
          .set(angle0=list(np.radians(SETPOINT_DEG))).batch(batch))
     return d.simulate(duration=duration * 60.0, backend="compiled")
@@ -148,11 +152,7 @@ def simulate_fdi(diagram: str, n: int, cases: list[dict], duration: float):
     the fault ``rows`` on wheel ``wheel``, recovery on or off, no scheduled declaration."""
     import acsflow.api as af
 
-    batch = {"acs.recovery": [c["recovery"] for c in cases]}
-    for w in range(1, n + 1):
-        for key, letter in (("vbus", "V"), ("current", "i")):
-            batch[f"acs.w{w}_{key}_faults"] = [c["rows"] if c["wheel"] == w and
-                                               c["kind"][0] == letter else [] for c in cases]
+    batch = {"acs.recovery": [c["recovery"] for c in cases], **fault_batch(n, cases, "acs.")}
     d = (af.load(os.path.join(ARRAYS, diagram))
          .set({"acs.angle0": list(np.radians(SETPOINT_DEG))}).batch(batch))
     return d.simulate(duration=duration * 60.0, backend="compiled")
