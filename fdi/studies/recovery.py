@@ -13,7 +13,9 @@ false-alarm hours. Scored per run from the logged 6-s signals:
   fault acting) or a false alarm (none acting; per 1000 wheel-hours);
 * pointing: the largest angle of a body axis from its command (acs.pointing) from the
   declaration to the end, outside SLEW_MASK_MIN after each commanded setpoint change (the
-  slew's own transient, the same in a healthy run);
+  slew's own transient, the same in a healthy run); beside it the pointing at the
+  declaration's own sample (what the recovery starts from: no recovery acting at the
+  declaration can bring the maximum below it);
 * recovered: the first time after the declaration from which the pointing stays within
   RECOVERED_DEG for HOLD_MIN; reported as minutes after the onset.
 
@@ -144,6 +146,7 @@ class Score:
     false_alarms: int = 0
     healthy_hours: float = 0.0
     max_pointing_deg: float | None = None
+    at_declaration_deg: float | None = None
     recovered_min: float | None = None
     v_bus: float | None = None
     i_max: float | None = None
@@ -176,6 +179,7 @@ def score(run: Run, t_min: np.ndarray, b: int, sw) -> Score:
     point = np.degrees(np.max(np.abs(sw["acs.pointing"][b]), axis=-1))
     after = (t_min >= s.declared_min) & _masked(t_min, run)
     s.max_pointing_deg = float(point[after].max()) if after.any() else None
+    s.at_declaration_deg = float(point[np.searchsorted(t_min, s.declared_min)])
     good = (point <= RECOVERED_DEG) | ~_masked(t_min, run)
     steps = int(round(HOLD_MIN / (t_min[1] - t_min[0])))
     for k in np.flatnonzero(t_min >= s.declared_min):
@@ -203,8 +207,9 @@ def _median(values) -> str:
 def table(scored: list[Score]) -> str:
     """The markdown table: per fault class, recovery on vs off."""
     lines = ["| fault class | recovery | detected | wrong-wheel decl. | max pointing after decl. "
-             "(deg, max / median) | runs <= 0.5 deg | median onset -> recovered (min) |",
-             "|---|---|---|---|---|---|---|"]
+             "(deg, max / median) | runs <= 0.5 deg | pointing at decl. (deg, max) | "
+             "median onset -> recovered (min) |",
+             "|---|---|---|---|---|---|---|---|"]
     labels = list(dict.fromkeys(s.run.label for s in scored if s.run.wheel))
     for label in labels:
         for rec in (True, False):
@@ -213,9 +218,11 @@ def table(scored: list[Score]) -> str:
             pts = [s.max_pointing_deg for s in det if s.max_pointing_deg is not None]
             within = sum(p <= 0.5 for p in pts)
             worst = f"{max(pts):.2f} / {np.median(pts):.2f}" if pts else "-"
+            at = [s.at_declaration_deg for s in det if s.at_declaration_deg is not None]
+            at_decl = f"{max(at):.2f}" if at else "-"
             lines.append(f"| {label} | {'on' if rec else 'off'} | {len(det)}/{len(group)} | "
                          f"{sum(s.wrong_wheel for s in group)} | {worst} | {within}/{len(pts)} | "
-                         f"{_median(s.recovered_min for s in det)} "
+                         f"{at_decl} | {_median(s.recovered_min for s in det)} "
                          f"({sum(s.recovered_min is not None for s in det)}/{len(det)}) |")
     return "\n".join(lines)
 

@@ -112,6 +112,7 @@ def test_scoring_counts_by_construction():
     assert s.declared_min == pytest.approx(10.3)
     assert (s.wrong_wheel, s.false_alarms) == (1, 1)
     assert s.max_pointing_deg == pytest.approx(2.0)
+    assert s.at_declaration_deg == pytest.approx(2.0)
     assert s.recovered_min == pytest.approx(6.0)
     # healthy wheel-hours: outside the fault window + grace, on each of the 4 wheels
     outside = np.sum((t_min < 10.0) | (t_min > 55.0)) * 0.1 / 60.0
@@ -151,3 +152,22 @@ def test_each_wheel_has_its_own_slot_and_its_flag_reaches_the_reconfiguration():
         assert src[(observer, "mean_speed")] == ("speed_avg_split", letter)
     assert src[("acs/flag_sum", "b")] == ("flag", "y")
     assert src[("acs/recovery", "flag")] == ("acs/flag_sum", "y")
+
+
+def test_three_orthogonal_wheels_each_have_their_slot_and_their_flag_reaches_the_recovery():
+    """acs_array3_fdi.yaml: wheel k's detector reads component k (x, y, z) of the 6-s
+    vectors and of the setpoint (G = I: wheel k is body axis k); its flag and capability
+    are component k of what the Reconfiguration reads."""
+    path = os.path.join(REPO, "diagrams", "arrays", "acs_array3_fdi.yaml")
+    diagram = load_diagram(path, REGISTRY)
+    src = {(w.dst.path, w.dst.port): (w.src.path, w.src.port) for w in diagram.wires}
+    for k, wheel in enumerate(("w1", "w2", "w3")):
+        axis, letter = "xyz"[k], "abc"[k]
+        assert src[("flag", letter)][0].startswith(f"fdi_{wheel}/detect/")
+        assert src[("capability", letter)] == (f"fdi_{wheel}/identify", "capability")
+        observer = f"fdi_{wheel}/detect/observer"
+        assert src[(observer, "torque")] == ("torque_avg_split", axis)
+        assert src[(observer, "mean_speed")] == ("speed_avg_split", axis)
+        assert src[(f"fdi_{wheel}/identify", "speed")] == ("speed_avg_split", axis)
+    assert src[("acs/flag_sum", "b")] == ("flag", "y")
+    assert src[("acs/recovery", "capability")] == ("capability", "y")
