@@ -56,12 +56,10 @@ class _Loader(_CBase):
 _RESOLVED: dict[str, str] = {}
 
 
-# YAML 1.1 (PyYAML) reads 1e-3 and 5e2 as strings: an exponent without a dot is a float here.
-_Loader.add_implicit_resolver(
-    "tag:yaml.org,2002:float",
-    re.compile(r"^[-+]?[0-9][0-9_]*(?:\.[0-9_]*)?[eE][-+]?[0-9]+$"),
-    list("-+0123456789"),
-)
+FLOAT_EXPONENT = re.compile(r"^[-+]?[0-9][0-9_]*(?:\.[0-9_]*)?[eE][-+]?[0-9]+$")
+"""YAML 1.1 (PyYAML) reads 1e-3 and 5e2 as strings: an exponent without a dot is a float here
+(and a string of that form is quoted when written: runtime/builder.py)."""
+_Loader.add_implicit_resolver("tag:yaml.org,2002:float", FLOAT_EXPONENT, list("-+0123456789"))
 _SCALARS = {f"tag:yaml.org,2002:{t}":
             getattr(yaml.constructor.SafeConstructor, f"construct_yaml_{t}")
             for t in ("null", "bool", "int", "float", "timestamp")}
@@ -87,9 +85,9 @@ def _scalar(loader, event, cache: dict):
     if key not in cache:
         try:
             cache[key] = _SCALARS[tag](loader, yaml.ScalarNode(tag, event.value))
-        except (ValueError, OverflowError, AttributeError, TypeError) as exc:
-            # PyYAML's constructors raise AttributeError/TypeError on an explicit tag whose
-            # text does not match it (e.g. ``!!timestamp abc``)
+        except (ValueError, OverflowError, AttributeError, TypeError, KeyError) as exc:
+            # PyYAML's constructors raise AttributeError/TypeError/KeyError on an explicit
+            # tag whose text does not match it (``!!timestamp abc``, ``!!bool yes schema``)
             text = event.value if len(event.value) <= 40 else event.value[:37] + "..."
             why = str(exc).split(":")[0] if isinstance(exc, (ValueError, OverflowError)) \
                 else f"not a {tag.rsplit(':', 1)[-1]}"

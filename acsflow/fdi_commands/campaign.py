@@ -4,6 +4,9 @@
     acsflow fdi campaign [--n 40] [--seed 1] [--detectors physics_cusum,atdnn,linear,baseline[,gru]]
     acsflow fdi campaign --envelope [--n 100] [--seed 1] [--batch 10] [--png docs/X.png]
 
+Both take ``--executor processes|dask [--dask tcp://HOST:PORT] [--workers N]``: every
+simulation of the campaign runs there (runtime/executors.py), with the same results.
+
 ``--envelope``: the three-axis campaign over the operating envelope (issue #15,
 fdi/studies/envelope_campaign.py): 3000-min scenarios of diagrams/fdi/campaign.yaml, every
 detector x rule of fdi/studies/campaign_diagram.CHAINS in the loop beside one plant, batches
@@ -16,7 +19,7 @@ the loop (the axes couple only through ~1e-8 N*m gyroscopic terms; the coupled d
 checked by ``acsflow fdi isolation``), and scores each detector's in-loop declarations:
 detection rate, false alarms per 1000 h, median and 90th-percentile delay, isolation, by
 kind and magnitude class.
-Detectors (fdi/observers/detectors.DETECTORS): ``physics``, ``physics_cusum`` (the physics
+Detectors (fdi/observers/detectors.SPECS): ``physics``, ``physics_cusum`` (the physics
 observer, models/physics.npz, with its committed curves), ``atdnn`` (models/AXIS.npz),
 ``atdnn_envelope``, ``linear`` (the linear wheel model, fdi/observers/linear.py),
 ``baseline`` (command minus trim, V), ``gru`` (out/models/AXIS_gru.npz from train-gru).
@@ -26,7 +29,7 @@ from __future__ import annotations
 
 import os
 
-from acsflow.fdi.observers.detectors import DETECTORS, GRU_DIR, MODELS_DIR, Detector, known
+from acsflow.fdi.observers.detectors import GRU_DIR, MODELS_DIR, SPEC, Detector, known
 from acsflow.fdi.plant import AXES
 
 
@@ -45,34 +48,38 @@ def cmd_train_gru(args) -> int:
     return 0
 
 
-def run_campaign(n: int, seed: int, names: list[str], models_dir: str, progress: bool = True):
-    """{detector: Score}, the scenarios, and per detector the false alarms on the
-    unseen fault-free check runs (fdi/studies/one_axis.py) of each axis."""
+def run_campaign(n: int, seed: int, names: list[str], models_dir: str, progress: bool = True,
+                 grid=None):
+    """{detector: CampaignScore}, the scenarios, and per detector the false alarms on the
+    unseen fault-free check runs (fdi/studies/one_axis.py) of each axis; ``grid``: the
+    one-axis design and check grid (default the thesis's, one_axis.THESIS)."""
     from acsflow.cli import CLIError
     from acsflow.fdi.scenarios import campaign
     from acsflow.fdi.studies import one_axis
+    from acsflow.fdi.vocabulary import Declaration
 
+    grid = grid or one_axis.THESIS
     scenarios = campaign.draw_scenarios(n, seed)
     duration = max(s.duration_min for s in scenarios)
     declared = {name: [[] for _ in scenarios] for name in names}
     checks = {name: 0 for name in names}
     for axis in AXES:
-        cases = [campaign.overrides(s, axis) for s in scenarios]
+        cases = [campaign.axis_scenario(s, axis) for s in scenarios]
         for name in names:
-            det = Detector(name, models_dir)
+            det = Detector.named(name, models_dir)
             try:
-                _, curves = one_axis.detector_curves(det, axis, progress=progress)
+                _, curves = one_axis.detector_curves(det, axis, progress=progress, grid=grid)
             except ValueError as exc:
                 raise CLIError(f"{exc} (make models / acsflow fdi train-gru write them)") \
                     from None
-            check = one_axis.run(one_axis.check_cases(axis), f"check_{axis}_recall", det, axis,
-                              curves, progress=progress)
+            check = one_axis.run(one_axis.check_cases(axis, grid), f"check_{axis}_recall", det,
+                                 axis, curves, progress=progress)
             checks[name] += int(one_axis.false_alarms(check).sum())
             sw = one_axis.run(cases, f"campaign_{axis}_{seed}", det, axis, curves,
                            duration_s=60.0 * duration, progress=progress)
             dec = one_axis.decided(sw)
             for b in range(len(scenarios)):
-                declared[name][b] += [campaign.Declaration(axis, t, o)
+                declared[name][b] += [Declaration(axis, t, o)
                                       for t, o in campaign.events_from_decision(dec, b)]
     scores = {name: campaign.score(scenarios, declared[name]) for name in names}
     return scores, scenarios, checks
@@ -126,7 +133,7 @@ def cmd_campaign(args) -> int:
     unknown = [x for x in names if not known(x)]
     if unknown or not names:
         what = f"unknown detector {unknown[0]!r}" if unknown else "no detector given"
-        raise CLIError(f"--detectors: {what} (choose from {', '.join(DETECTORS)}, or A&B: "
+        raise CLIError(f"--detectors: {what} (choose from {', '.join(SPEC)}, or A&B: "
                        "A confirmed by B)")
     scores, scenarios, checks = run_campaign(args.n, args.seed, names, args.models,
                                              not args.quiet)
@@ -161,7 +168,7 @@ def add_campaign_commands(sub) -> None:
     p.add_argument("--n", type=int, default=40, help="scenarios (each simulated on 3 axes)")
     p.add_argument("--seed", type=int, default=1, help="campaign seed")
     p.add_argument("--detectors", "--detector", default="physics_cusum,atdnn,linear,baseline",
-                   help=f"comma-separated: {', '.join(DETECTORS)}, or A&B (each with its "
+                   help=f"comma-separated: {', '.join(SPEC)}, or A&B (each with its "
                         "default curves: committed for physics, physics_cusum, "
                         "atdnn_envelope, else designed on the one-axis runs)")
     p.add_argument("--models", default=MODELS_DIR,
@@ -176,5 +183,8 @@ def add_campaign_commands(sub) -> None:
     p.add_argument("--png", default=None, help="--envelope: the delay / false-alarm plot")
     p.add_argument("--done-only", action="store_true",
                    help="--envelope: score the cached batches only (nothing simulated)")
-    p.set_defaults(func=cmd_campaign)
+    from acsflow.cli import executor_options, on_executor
+
+    executor_options(p)
+    p.set_defaults(func=on_executor(cmd_campaign))
 

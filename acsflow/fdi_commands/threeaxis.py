@@ -3,6 +3,7 @@
     acsflow fdi isolation                      # section 4.1.3, diagrams/isolation.yaml
     acsflow fdi case F1|F2 [--case 1|2|3]      # section 4.2, diagrams/patterns/*.yaml
     acsflow fdi case FILE.yaml                 # any scenarios (diagrams/scenarios/)
+    acsflow fdi case ... --executor dask [--dask tcp://HOST:PORT]   # its runs on Dask
 
 Detectors in the loop (diagrams/fdi/acs.yaml): the ATDNNs of models/roll.npz, pitch.npz,
 yaw.npz (``--models DIR``), or a rival on every axis (``--detector linear|baseline|gru``,
@@ -18,10 +19,11 @@ import os
 
 import numpy as np
 
-from acsflow.fdi.decision.scoring import already_flagged, declarations, match
-from acsflow.fdi.observers.detectors import DETECTORS, MODELS_DIR, Detector, known
+from acsflow.fdi.decision.scoring import already_flagged, declarations
+from acsflow.fdi.observers.detectors import MODELS_DIR, SPEC, Detector, known
 from acsflow.fdi.plant import AXES
 from acsflow.fdi.signals import Sweep
+from acsflow.fdi.vocabulary import match
 
 CURVES_NEED_DETECTOR = ("--curves needs --detector (the pattern's own ATDNNs read their "
                         "committed curves)")
@@ -41,21 +43,19 @@ def _errors(func, args, *rest):
 def report_lines(pairs, extra, views=None, b: int = 0) -> list[str]:
     lines = ["| axis | fault | onset (min) | removal (min) | declared (min) | delay (min) "
              "| excursion began (min) | class |", "|---|---|---|---|---|---|---|---|"]
-    for f, d in pairs:
-        what = (f"V_bus 8 -> {f['value']:g} V" if f["kind"] == "vbus"
-                else f"current 1 -> {f['value']:g} A")
+    for m in pairs:
+        f, d = m.fault, m.declaration
         up = already_flagged(views, b, f) if views is not None and d is None else None
         if d is not None:
-            dec = (f"{d['time_min']:.1f} | {d['time_min'] - f['onset_min']:.1f} | "
-                   f"{d['onset_min']:.1f} | {d['magnitude']}")
+            dec = f"{d.time_min:.1f} | {m.delay_min:.1f} | {d.onset_min:.1f} | {d.magnitude}"
         elif up is not None:
             dec = f"flag already up (since {up:.1f}) | - | - | -"
         else:
             dec = "not declared | - | - | -"
-        removal = "-" if f["removal_min"] >= 1e9 else f"{f['removal_min']:g}"
-        lines.append(f"| {f['axis']} | {what} | {f['onset_min']:g} | {removal} | {dec} |")
+        removal = "-" if f.removal_min is None else f"{f.removal_min:g}"
+        lines.append(f"| {f.axis} | {f.applied} | {f.onset_min:g} | {removal} | {dec} |")
     lines += ["", f"Declarations matching no fault (false alarms): {len(extra)}"
-              + "".join(f"; {d['axis']} at t = {d['time_min']:.1f} min" for d in extra)]
+              + "".join(f"; {d.axis} at t = {d.time_min:.1f} min" for d in extra)]
     return lines
 
 
@@ -63,7 +63,7 @@ def cmd_isolation(args) -> int:
     from acsflow.fdi.decision import views
     from acsflow.fdi.studies import three_axis
 
-    sw = _errors(three_axis.isolation, args, Detector(args.detector, args.models),
+    sw = _errors(three_axis.isolation, args, Detector.named(args.detector, args.models),
                  "isolation", not args.quiet)
     decided = views.views(sw)
     faults = three_axis.isolation_faults()
@@ -94,7 +94,7 @@ def pattern_detector(args) -> Detector | None:
     from acsflow.fdi.observers.detectors import MODELS_DIR
 
     own = args.detector == "atdnn" and os.path.abspath(args.models) == MODELS_DIR
-    return None if own else Detector(args.detector, args.models)
+    return None if own else Detector.named(args.detector, args.models)
 
 
 def cmd_scenarios(args) -> int:
@@ -202,7 +202,7 @@ def cmd_declared(args) -> int:
     lines = []
     for b in range(len(sw.cases)):
         declared = declarations(views, b)
-        truth = [f for f in three_axis.truth(args.pattern, args.case) if f["axis"] in views] \
+        truth = [f for f in three_axis.truth(args.pattern, args.case) if f.axis in views] \
             if args.pattern else []
         if args.pattern:
             pairs, extra = match(declared, truth)
@@ -210,8 +210,8 @@ def cmd_declared(args) -> int:
             lines += report_lines(pairs, extra, views, b) + [""]
         else:
             lines += [f"## scenario {b}", ""] + [
-                f"{d['axis']}: declared at {d['time_min']:.1f} min (excursion from "
-                f"{d['onset_min']:.1f} min, {d['magnitude']})" for d in declared] + [""]
+                f"{d.axis}: declared at {d.time_min:.1f} min (excursion from "
+                f"{d.onset_min:.1f} min, {d.magnitude})" for d in declared] + [""]
         if "acs.angle" in sw.signals and "acs.setpoint" in sw.signals:
             held = attitude.summarise(sw.time_min, sw["acs.angle"][b], sw["acs.setpoint"][b],
                                       truth)
@@ -277,6 +277,7 @@ def _refuse_size(sf, args) -> None:
     machine has is refused in one line (runtime/sizes.py), unless --yes."""
     from acsflow.cli import CLIError
     from acsflow.fdi.registry import REGISTRY
+    from acsflow.fdi.scenarios import parameters
     from acsflow.fdi.studies import three_axis
     from acsflow.runtime.graph import resolve
     from acsflow.runtime.loader import load_diagram
@@ -285,7 +286,8 @@ def _refuse_size(sf, args) -> None:
     if len(sf.scenarios) < 2 or args.yes:
         return
     one = resolve(load_diagram(three_axis.SCENARIO_DIAGRAM, REGISTRY,
-                               [sf.scenarios[0].overrides], 60.0 * sf.duration_min))
+                               [parameters.acs(sf.scenarios[0], sf.duration_min, "acs.")],
+                               60.0 * sf.duration_min))
     problem = refusal(one, len(sf.scenarios), sf.path)
     if problem:
         raise CLIError(problem + "; split the file (or --yes to try anyway)")
@@ -297,7 +299,7 @@ def detector_name(text: str) -> str:
 
     if not known(text):
         raise argparse.ArgumentTypeError(f"unknown detector {text!r} (choose from "
-                                         f"{', '.join(DETECTORS)}, or A&B)")
+                                         f"{', '.join(SPEC)}, or A&B)")
     return text
 
 
@@ -372,7 +374,7 @@ def add_threeaxis_commands(sub) -> None:
         p.add_argument("--out", default=os.path.join("out", "fdi"), help="output folder")
         p.add_argument("--quiet", action="store_true", help="no progress bar")
         p.add_argument("--detector", type=detector_name, default="atdnn",
-                       help=f"residual generator on every axis: {', '.join(DETECTORS)}, or "
+                       help=f"residual generator on every axis: {', '.join(SPEC)}, or "
                             "A&B, A confirmed by B (e.g. 'atdnn&linear'; default: atdnn)")
 
     p = sub.add_parser("isolation", help="section 4.1.3: faults on roll and pitch, yaw clean")
@@ -391,7 +393,10 @@ def add_threeaxis_commands(sub) -> None:
                                     "models/{axis}_envelope_thresholds.npz; default: designed "
                                     "on the one-axis thesis runs)")
     common(p)
-    p.set_defaults(func=cmd_case)
+    from acsflow.cli import executor_options, on_executor
+
+    executor_options(p)
+    p.set_defaults(func=on_executor(cmd_case))
     p = sub.add_parser("declared", help="the declarations in a pattern run's result file")
     p.add_argument("result", help="an --out file of acsflow run diagrams/patterns/F1.yaml")
     p.add_argument("--pattern", choices=("F1", "F2"), help="match against its faults")
