@@ -45,7 +45,7 @@ def test_campaign_runs_on_a_local_dask_cluster_equal_the_in_process_ones(tmp_pat
     scenarios = campaign.draw_scenarios(3, 5, duration_min=60.0, settle_min=10.0,
                                         tail_min=5.0, fault_len_min=(5.0, 15.0))
     cases = [campaign.axis_scenario(s, "yaw") for s in scenarios]
-    det = Detector("baseline", MODELS_DIR)
+    det = Detector.named("baseline", MODELS_DIR)
     curves = os.path.join(MODELS_DIR, "yaw_baseline_thresholds.npz")
 
     def runs(folder):

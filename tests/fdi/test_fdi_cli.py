@@ -8,7 +8,7 @@ from acsflow.fdi.observers.model import load_model
 from acsflow.fdi.scenarios import datasets
 
 
-def _fake_records(name, axis, duration=None, seeds=None, backend="compiled"):
+def _fake_records(name, axis, duration=None, seeds=None, backend="compiled", sim=None):
     """A first-order lag from command to torque, one run per case (no simulation)."""
     cs = datasets.cases(name, seeds)[:2]
     T = 120

@@ -95,14 +95,17 @@ def test_a_structural_key_is_flattened_once_per_value(top):
     assert flat.nodes["f/lag"].params[0]["tau_s"] == 0.2  # the parent's tau, not slow's
 
 
-def test_load_diagram_uses_a_template_for_a_batch(top, monkeypatch):
+def test_the_simulator_loads_a_batch_through_a_template(top, monkeypatch):
     import acsflow.runtime.loader as loader
+    from acsflow.runtime.simulator import Source
 
     calls = []
     flatten = loader._flatten
     monkeypatch.setattr(loader, "_flatten", lambda *a: calls.append(1) or flatten(*a))
-    load_diagram(top, REGISTRY, [{"k": float(k)} for k in range(100)])
+    scenarios = [{"k": float(k)} for k in range(100)]
+    flat = Source(top, REGISTRY, scenarios).flat()
     assert len(calls) == 1  # one flatten for 100 scenarios
+    assert_same_batch(flat, per_scenario(top, scenarios[:3]))
 
 
 @pytest.mark.parametrize("bad, index", [
