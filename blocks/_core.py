@@ -28,6 +28,7 @@ from __future__ import annotations
 
 from collections import namedtuple
 from dataclasses import dataclass
+from collections.abc import Callable
 from typing import Any, ClassVar
 
 import numpy as np
@@ -37,26 +38,100 @@ REQUIRED = object()
 
 
 @dataclass(frozen=True)
+class Like:
+    """The shape of another input of the block (``Like("u")`` on ``u`` itself: any shape,
+    the driver's)."""
+
+    input: str
+
+    def of(self, values: dict[str, Any], inputs: dict[str, tuple]) -> tuple | None:
+        return inputs.get(self.input)
+
+    def __str__(self) -> str:
+        return f"like {self.input}"
+
+
+@dataclass(frozen=True)
+class ShapeOf:
+    """The shape of a parameter's value (``ShapeOf("x0")``: () for a number)."""
+
+    param: str
+
+    def of(self, values: dict[str, Any], inputs: dict[str, tuple]) -> tuple:
+        return tuple(np.shape(values[self.param]))
+
+    def __str__(self) -> str:
+        return f"shape of {self.param}"
+
+
+@dataclass(frozen=True)
+class RowsOf:
+    """A vector as long as a matrix parameter has rows, ``(shape[0],)``; a parameter of
+    fewer than two dimensions is one row, so the port is a scalar (StateSpace's flat C)."""
+
+    param: str
+
+    def of(self, values: dict[str, Any], inputs: dict[str, tuple]) -> tuple:
+        dims = np.shape(values[self.param])
+        return (dims[0],) if len(dims) >= 2 else ()
+
+    def __str__(self) -> str:
+        return f"rows of {self.param}"
+
+
+@dataclass(frozen=True)
+class ColsOf:
+    """A vector as long as a matrix parameter has columns, ``(shape[1],)``; a parameter of
+    fewer than two dimensions is one column, so the port is a scalar (StateSpace's flat B)."""
+
+    param: str
+
+    def of(self, values: dict[str, Any], inputs: dict[str, tuple]) -> tuple:
+        dims = np.shape(values[self.param])
+        return (dims[1],) if len(dims) >= 2 else ()
+
+    def __str__(self) -> str:
+        return f"columns of {self.param}"
+
+
+SPECS = (Like, ShapeOf, RowsOf, ColsOf)
+"""The shape specs a declaration may use besides a tuple of ints."""
+
+
+def check_shape(spec: Any, what: str, specs: tuple = SPECS) -> None:
+    """Raise a one-line TypeError unless ``spec`` is a tuple of ints >= 0 or one of ``specs``."""
+    if isinstance(spec, specs):
+        return
+    if isinstance(spec, tuple) and all(isinstance(n, int) and n >= 0 for n in spec):
+        return
+    names = " or ".join(["a tuple of ints", *(f"{c.__name__}(...)" for c in specs)])
+    raise TypeError(f"{what}: shape {spec!r} is not {names}")
+
+
+@dataclass(frozen=True)
 class In:
     """An input port.
 
-    ``shape``: a tuple of ints, ``"like:<input>"`` (same shape as another input),
-    ``"param:<name>"`` (shape of a parameter's value) or ``"rows:<name>"`` /
-    ``"cols:<name>"`` (a vector as long as a matrix parameter's rows / columns; a scalar
-    when the parameter has fewer than two dimensions). ``unit`` None accepts any unit;
+    ``shape``: a tuple of ints or a spec: ``Like("a")`` (another input's shape),
+    ``ShapeOf("x0")`` (a parameter's), ``RowsOf("C")`` / ``ColsOf("B")`` (a vector as long
+    as a matrix parameter's rows / columns). The kernel gets a float for a port of shape ()
+    and an array of the port's shape otherwise. ``unit`` None accepts any unit;
     ``"like:<input>"`` requires that input's unit (runtime/units.py checks units with pint).
     """
 
     name: str
-    shape: tuple[int, ...] | str = ()
+    shape: tuple[int, ...] | Like | ShapeOf | RowsOf | ColsOf = ()
     unit: str | None = None
     dtype: str = "float64"
     doc: str = ""
 
+    def __post_init__(self) -> None:
+        check_shape(self.shape, f"input {self.name!r}")
+
 
 @dataclass(frozen=True)
 class Out:
-    """An output port.
+    """An output port (``shape`` as for :class:`In`).
 
     ``depends_on``: the inputs this output reads directly (feedthrough). None, the
     default, means *all* inputs (conservative, as in Drake); ``()`` means state/time only.
@@ -65,11 +140,14 @@ class Out:
     """
 
     name: str
-    shape: tuple[int, ...] | str = ()
+    shape: tuple[int, ...] | Like | ShapeOf | RowsOf | ColsOf = ()
     unit: str | None = None
     dtype: str = "float64"
     depends_on: tuple[str, ...] | None = None
     doc: str = ""
+
+    def __post_init__(self) -> None:
+        check_shape(self.shape, f"output {self.name!r}")
 
 
 @dataclass(frozen=True)
@@ -120,6 +198,50 @@ class Param:
                 op = "<" if self.high_open else "<="
                 return f"must be {op} {self.high:g}, got {_short(value)}"
         return None
+
+
+class RowsParam(Param):
+    """An array parameter read as rows of three numbers [onset_min, removal_min, value]
+    (fault lists: its size must be a multiple of 3)."""
+
+    def check(self, value):
+        problem = super().check(value)
+        if problem:
+            return problem
+        if np.size(value) % 3 != 0:
+            return f"must be rows of [onset_min, removal_min, value], got {np.size(value)} numbers"
+        return None
+
+    def as_array(self, value):
+        """Always (rows, 3), so kernels index ``rows[k, 0]`` (an empty list: (0, 3))."""
+        return super().as_array(value).reshape(-1, 3)
+
+    def stack(self, rows):
+        """Scenarios with different numbers of rows in one batch: the shorter lists end in
+        rows that never start (onset and removal +inf), so every fault list may differ."""
+        n = max(r.shape[0] for r in rows)
+        never = np.array([[np.inf, np.inf, 0.0]])
+        return np.stack([np.vstack([r, np.repeat(never, n - r.shape[0], 0)]) for r in rows])
+
+
+class ListParam(Param):
+    """An array parameter that is a flat list of numbers (a single number: a list of one).
+    Lists of different lengths batch with ``fill`` appended to the shorter ones."""
+
+    fill = 0.0
+
+    def as_array(self, value):
+        return super().as_array(value).reshape(-1)
+
+    def stack(self, rows):
+        n = max(r.size for r in rows)
+        return np.stack([np.concatenate([r, np.full(n - r.size, self.fill)]) for r in rows])
+
+
+class TimesParam(ListParam):
+    """A list of switching times [min]; padded with +inf, times that never come."""
+
+    fill = np.inf
 
 
 @dataclass(frozen=True)
@@ -176,22 +298,50 @@ def _short(value: Any, limit: int = 80) -> str:
 
 @dataclass(frozen=True)
 class StateVar:
-    """One named element block of the state vector; ``initial`` is a number or a param name.
+    """One named block of elements of the block's state vector.
 
-    ``size`` is an int or ``"param:<name>"``: as many elements as that parameter's value
-    (a vector integrator's ``x0``), which is then also the initial value.
+    ``size``: an int, or a function of the block's parameters ``p`` (one scenario's
+    ParamTuple, as kernels see it: floats for numbers, arrays otherwise) giving the
+    number of elements (a buffer as long as ``p.window``); it must give one size for the
+    whole batch. Or ``shape`` instead of ``size``: a tuple or ``ShapeOf(param)``; when it
+    is the block's only state the kernels see ``x`` in that shape (a float for shape ()),
+    as they see ports, so an Integrator is ``return u.u`` and ``return (x,)``. Otherwise
+    ``x`` is the flat (nx,) vector of every state in declared order.
+
+    ``initial``: a number, a parameter name (its value, broadcast to the size), or a
+    function of ``p`` giving the initial value (a number or size elements).
     """
 
     name: str
     unit: str = "1"
-    initial: float | str = 0.0
-    size: int | str = 1
+    initial: float | str | Callable[[Any], Any] = 0.0
+    size: int | Callable[[Any], int] = 1
+    shape: tuple[int, ...] | ShapeOf | None = None
 
-    def length(self, values: dict[str, Any]) -> int:
-        """Number of elements for these parameter values (unbatched, or batched (B, ...))."""
-        if isinstance(self.size, int):
-            return self.size
-        return int(np.size(values[self.size.partition(":")[2]]))
+    def __post_init__(self) -> None:
+        if self.shape is not None:
+            check_shape(self.shape, f"state {self.name!r}", (ShapeOf,))
+            if self.size != 1:
+                raise TypeError(f"state {self.name!r}: give size or shape, not both")
+        elif not (callable(self.size) or (isinstance(self.size, int) and self.size >= 0)):
+            raise TypeError(f"state {self.name!r}: size {self.size!r} is not an int >= 0 or "
+                            "a function of the parameters (shapes: shape=ShapeOf(...))")
+        if not isinstance(self.initial, int | float | str) and not callable(self.initial):
+            raise TypeError(f"state {self.name!r}: initial {self.initial!r} is not a number, "
+                            "a parameter name or a function of the parameters")
+
+    def length(self, p) -> int:
+        """Number of elements for one scenario's parameters ``p`` (a ParamTuple)."""
+        if self.shape is None:
+            return int(self.size(p)) if callable(self.size) else self.size
+        shape = self.shape.of(p._asdict(), {}) if isinstance(self.shape, ShapeOf) else self.shape
+        return int(np.prod(shape, dtype=np.int64))
+
+    def describe(self) -> str:
+        """The size as the docs print it."""
+        if self.shape is not None:
+            return str(self.shape)
+        return "from the parameters" if callable(self.size) else str(self.size)
 
 
 @dataclass(frozen=True)
@@ -230,9 +380,10 @@ class Block:
     """File-valued parameters, read at load time into ``params`` (never kernel arguments)."""
     states: ClassVar[tuple[StateVar, ...]] = ()
     rate: ClassVar[Rate] = Rate.inherited()
-    noise: ClassVar[int | str] = 0
-    """Standard-normal draws per scenario per update: an int or ``"param:<name>"`` (the size
-    of that parameter's value). Random blocks only."""
+    noise: ClassVar[int | ShapeOf] = 0
+    """Standard-normal draws per scenario per update: an int (the kernel's ``w`` is (n,)) or
+    ``ShapeOf(param)``: as many as that parameter's value has elements, and ``w`` has its
+    shape (a float for a number). Random blocks only."""
     compiled: ClassVar[bool] = True
     """False when the kernels are not numba-compatible (forces the interpreted backend)."""
     vectorized: ClassVar[bool] = True
@@ -250,6 +401,9 @@ class Block:
         # Kernel argument types: plain namedtuples, which numba also accepts.
         cls.InputTuple = namedtuple(f"{cls.__name__}Inputs", [i.name for i in cls.inputs])
         cls.ParamTuple = namedtuple(f"{cls.__name__}Params", [q.name for q in cls.params])
+        problem = _declaration_problem(cls)
+        if problem:
+            raise TypeError(f"{cls.__module__}.{cls.__name__}: {problem}")
 
     # ----- kernels (pure; overridden by concrete blocks) -----
     @staticmethod
@@ -302,25 +456,47 @@ class Block:
     @classmethod
     def state_size(cls, values: dict[str, Any]) -> int:
         """Number of state elements for these (unbatched) parameter values."""
-        return sum(s.length(values) for s in cls.states)
+        p = cls.scenario_params(values)
+        return sum(s.length(p) for s in cls.states)
 
     @classmethod
     def initial_state(cls, values: dict[str, np.ndarray], batch: int) -> np.ndarray:
-        """Initial state (B, nx) from batched parameter arrays ``values`` (name -> (B, ...))."""
+        """Initial state (B, nx) from batched parameter arrays ``values`` (name -> (B, ...)),
+        from the StateVars' sizes and initial values."""
+        if not cls.states:
+            return np.zeros((batch, 0))
+        rows = [cls.ParamTuple(*[_plain(values[q.name][b]) for q in cls.params])
+                for b in range(batch)] if _per_scenario(cls.states) else []
         cols = []
         for s in cls.states:
-            v = values[s.initial] if isinstance(s.initial, str) else np.full(batch, s.initial)
-            size = s.length(values) // (batch if isinstance(s.size, str) else 1)
+            if rows:
+                sizes = {s.length(p) for p in rows}
+                if len(sizes) > 1:
+                    raise ValueError(f"{cls.__name__}: state {s.name!r} has sizes "
+                                     f"{sorted(sizes)} across the batch; its parameters "
+                                     "must give one size for every scenario")
+                size = sizes.pop() if sizes else 0
+            else:
+                size = s.length(cls.ParamTuple(*[_plain(values[q.name][0]) for q in cls.params])
+                                ) if batch else 0
+            if callable(s.initial):
+                v = np.stack([np.broadcast_to(np.asarray(s.initial(p), float).reshape(-1), (size,))
+                              for p in rows]) if rows else np.zeros((0, size))
+            else:
+                v = values[s.initial] if isinstance(s.initial, str) else np.full(batch, s.initial)
             cols.append(np.broadcast_to(np.asarray(v, float).reshape(batch, -1), (batch, size)))
-        if not cols:
-            return np.zeros((batch, 0))
         return np.concatenate(cols, axis=1).astype(np.float64)
+
+    @classmethod
+    def scenario_params(cls, values: dict[str, Any]) -> Any:
+        """The ParamTuple of one scenario's resolved values, as kernels see it."""
+        return cls.ParamTuple(*[_plain(q.as_array(values[q.name])) for q in cls.params])
 
     @classmethod
     def noise_size(cls, values: dict[str, Any]) -> int:
         """Number of standard-normal draws per update for these parameter values."""
-        if isinstance(cls.noise, str):
-            return int(np.size(values[cls.noise.partition(":")[2]]))
+        if isinstance(cls.noise, ShapeOf):
+            return int(np.size(values[cls.noise.param]))
         return int(cls.noise)
 
     @classmethod
@@ -330,6 +506,45 @@ class Block:
             return None
         per = cls.rate.period
         return float(values[per]) if isinstance(per, str) else float(per)
+
+
+def _plain(a: np.ndarray):
+    """One scenario's value as kernels see it: a float for a number, an array otherwise."""
+    return float(a) if np.ndim(a) == 0 else np.asarray(a, dtype=np.float64)
+
+
+def _per_scenario(states) -> bool:
+    """True when a state's size or initial value is a function of the parameters."""
+    return any(callable(s.size) or callable(s.initial) for s in states)
+
+
+def _declaration_problem(cls: type[Block]) -> str | None:
+    """What is wrong with the declarations' references (to inputs, parameters), or None."""
+    inputs = {i.name for i in cls.inputs}
+    params = {q.name for q in cls.params}
+    for port in (*cls.inputs, *cls.outputs):
+        spec = port.shape
+        if isinstance(spec, Like) and spec.input not in inputs:
+            return f"port {port.name!r}: Like({spec.input!r}) names no input"
+        if isinstance(spec, ShapeOf | RowsOf | ColsOf) and spec.param not in params:
+            return f"port {port.name!r}: {type(spec).__name__}({spec.param!r}) names no parameter"
+    for s in cls.states:
+        if isinstance(s.shape, ShapeOf) and s.shape.param not in params:
+            return f"state {s.name!r}: ShapeOf({s.shape.param!r}) names no parameter"
+        if isinstance(s.initial, str) and s.initial not in params:
+            return f"state {s.name!r}: initial {s.initial!r} names no parameter"
+        if s.shape is not None and len(cls.states) > 1:
+            return f"state {s.name!r}: a shaped state must be the block's only state"
+    noise = cls.noise
+    if isinstance(noise, ShapeOf):
+        if noise.param not in params:
+            return f"noise: ShapeOf({noise.param!r}) names no parameter"
+    elif not (isinstance(noise, int) and noise >= 0):
+        return f"noise {noise!r} is not an int >= 0 or ShapeOf(param)"
+    period = cls.rate.period
+    if isinstance(period, str) and period not in params:
+        return f"rate: period {period!r} names no parameter"
+    return None
 
 
 def depends(out: Out, block: type[Block]) -> tuple[str, ...]:

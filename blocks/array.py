@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from acsflow.blocks import ops
-from acsflow.blocks._core import Block, In, Out, Param, Rate
+from acsflow.blocks._core import Block, ColsOf, In, Out, Param, Rate
 
 ORTHOGONAL = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]
 """The thesis's array: one wheel per body axis (x, y, z), G = I."""
@@ -96,7 +96,7 @@ class ArrayProjection(Block):
     ``to_body: {type: ArrayProjection, params: {axes: [[1, 0, 0], [0, 1, 0], [0, 0, 1]]}}``
     """
 
-    inputs = (In("u", shape="cols:axes", doc="one value per wheel"),)
+    inputs = (In("u", shape=ColsOf("axes"), doc="one value per wheel"),)
     outputs = (Out("y", shape=(3,), unit="like:u", depends_on=("u",), doc="body axes"),)
     params = (axes_param(),)
     rate = Rate.inherited()

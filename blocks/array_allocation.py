@@ -25,7 +25,7 @@ from __future__ import annotations
 import numpy as np
 
 from acsflow.blocks import ops
-from acsflow.blocks._core import Block, In, Out, Param, Rate
+from acsflow.blocks._core import Block, ColsOf, In, Out, Param, Rate
 from acsflow.blocks.array import axes_param, per_wheel_problem
 
 RANK_TOL = 1e-6
@@ -196,12 +196,12 @@ class TorqueAllocation(Block):
 
     inputs = (
         In("demand", (3,), "V", doc="PID commands per body axis"),
-        In("trim", "cols:axes", "V", doc="wheel friction trims"),
-        In("weight", "cols:axes", "1", doc="allocation weights"),
-        In("null", "cols:axes", "V", doc="null-space command"),
+        In("trim", ColsOf("axes"), "V", doc="wheel friction trims"),
+        In("weight", ColsOf("axes"), "1", doc="allocation weights"),
+        In("null", ColsOf("axes"), "V", doc="null-space command"),
     )
     outputs = (
-        Out("command", "cols:axes", "V", depends_on=("demand", "trim", "weight", "null"),
+        Out("command", ColsOf("axes"), "V", depends_on=("demand", "trim", "weight", "null"),
             doc="wheel command voltages"),
         Out("axis_trim", (3,), "V", depends_on=("trim",), doc="G*t, the PIDs' trims"),
     )
@@ -282,10 +282,10 @@ class NullSpaceSteering(Block):
     """
 
     inputs = (
-        In("speed", "cols:axes", "rad/s", doc="wheel speeds"),
-        In("weight", "cols:axes", "1", doc="allocation weights"),
+        In("speed", ColsOf("axes"), "rad/s", doc="wheel speeds"),
+        In("weight", ColsOf("axes"), "1", doc="allocation weights"),
     )
-    outputs = (Out("command", "cols:axes", "V", depends_on=("speed", "weight"),
+    outputs = (Out("command", ColsOf("axes"), "V", depends_on=("speed", "weight"),
                    doc="null-space command"),)
     params = (
         axes_param(),

@@ -5,10 +5,14 @@ from __future__ import annotations
 import numpy as np
 
 from acsflow.blocks import ops
-from acsflow.blocks._core import Block, In, Out, Param, Rate
+from acsflow.blocks._core import Block, ColsOf, In, Out, Param, Rate, RowsParam, ShapeOf, StateVar
 from acsflow.blocks.array import axes_param
 from acsflow.blocks.array_allocation import lost_direction, weighted_gram
-from acsflow.blocks.environment import RowsParam
+
+
+def _wheels(p) -> int:
+    """N, the number of wheels (columns of the spin-axis matrix)."""
+    return p.axes.shape[1]
 
 
 class Reconfiguration(Block):
@@ -67,12 +71,12 @@ class Reconfiguration(Block):
     ``recovery: {type: Reconfiguration, params: {restore_s: 300.0, capability_min: 0.25}}``
     """
 
-    inputs = (In("flag", "cols:axes", "1", doc="declarations per wheel"),
-              In("capability", "cols:axes", "1", doc="identified capability per wheel"))
+    inputs = (In("flag", ColsOf("axes"), "1", doc="declarations per wheel"),
+              In("capability", ColsOf("axes"), "1", doc="identified capability per wheel"))
     outputs = (
-        Out("weight", "cols:axes", "1", depends_on=("capability",), doc="allocation weights"),
+        Out("weight", ColsOf("axes"), "1", depends_on=("capability",), doc="allocation weights"),
         Out("lost", (3,), "1", depends_on=("capability",), doc="lost direction"),
-        Out("reconfigured", "cols:axes", "1", depends_on=("capability",),
+        Out("reconfigured", ColsOf("axes"), "1", depends_on=("capability",),
             doc="1 while derated or out"),
     )
     params = (
@@ -83,16 +87,10 @@ class Reconfiguration(Block):
         Param("restore_s", 300.0, unit="s", low=0.0, doc="flag down this long to restore"),
         Param("capability_min", 0.25, unit="1", low=0.0, high=1.0, doc="below it: out"),
     )
+    states = (StateVar("declared", "1", size=_wheels), StateVar("up_s", "s", size=_wheels),
+              StateVar("down_s", "s", size=_wheels))
     rate = Rate.discrete("period_s")
     vectorized = False  # per-wheel branches, one scenario per call
-
-    @classmethod
-    def state_size(cls, values) -> int:
-        return 3 * np.shape(values["axes"])[-1]
-
-    @classmethod
-    def initial_state(cls, values, batch) -> np.ndarray:
-        return np.zeros((batch, 3 * np.shape(values["axes"])[-1]))
 
     @staticmethod
     def output(t, x, u, p):
@@ -159,7 +157,7 @@ class FlagSchedule(Block):
     """
 
     inputs = ()
-    outputs = (Out("flag", "param:baseline", "1", depends_on=(), doc="declarations"),)
+    outputs = (Out("flag", ShapeOf("baseline"), "1", depends_on=(), doc="declarations"),)
     params = (
         Param("baseline", [0.0, 0.0, 0.0, 0.0], unit="1", kind="array",
               doc="flags outside every row"),

@@ -93,6 +93,14 @@ def quaternion_321(roll, pitch, yaw):
             cr * sp * cy + sr * cp * sy, cr * cp * sy - sr * sp * cy)
 
 
+def attitude0(angle0, gyrostat):
+    """The initial attitude state of angles ``angle0`` (rad): the 3-2-1 quaternion, or
+    (1, angle0/2) for the thesis body (``gyrostat`` 0), whose state is small angles."""
+    if gyrostat > 0.5:
+        return np.array(quaternion_321(angle0[0], angle0[1], angle0[2]))
+    return np.concatenate([[1.0], 0.5 * angle0])
+
+
 class Body3Axis(Block):
     """Three-axis body with three wheels (a gyrostat).  I·dω/dt = τ_w + τ_ext − ω×(I·ω + h_w)
 
@@ -177,17 +185,9 @@ class Body3Axis(Block):
         Param("gyrostat", True, unit="1", kind="bool", doc="false: thesis eq 2.27 body"),
         Param("k_norm", 1.0, unit="1/s", low=0.0, doc="quaternion norm restoring gain"),
     )
-    states = (StateVar("attitude", "1", 0.0, 4), StateVar("rate", "rad/s", "rate0", 3))
+    states = (StateVar("attitude", "1", lambda p: attitude0(p.angle0, p.gyrostat), 4),
+              StateVar("rate", "rad/s", "rate0", 3))
     rate = Rate.continuous()
-
-    @classmethod
-    def initial_state(cls, values, batch):
-        a = np.asarray(values["angle0"], float).reshape(batch, 3)
-        w = np.asarray(values["rate0"], float).reshape(batch, 3)
-        gyro = np.asarray(values["gyrostat"], float).reshape(batch, 1) > 0.5
-        q = np.stack(quaternion_321(a[:, 0], a[:, 1], a[:, 2]), axis=1)
-        small = np.concatenate([np.ones((batch, 1)), 0.5 * a], axis=1)
-        return np.concatenate([np.where(gyro, q, small), w], axis=1)
 
     @staticmethod
     def output(t, x, u, p):

@@ -6,8 +6,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from acsflow.blocks import ops
-from acsflow.blocks._core import Block, In, Out, Param, Rate, StateVar
+from acsflow.blocks._core import Block, ColsOf, In, Out, Param, Rate, RowsOf, ShapeOf, StateVar
 
 
 class Integrator(Block):
@@ -40,23 +39,19 @@ class Integrator(Block):
     ``angle: {type: Integrator, params: {x0: 0.0}}``
     """
 
-    inputs = (In("u", shape="param:x0"),)
-    outputs = (Out("y", shape="param:x0", unit="of:u*s", depends_on=()),)
+    inputs = (In("u", shape=ShapeOf("x0")),)
+    outputs = (Out("y", shape=ShapeOf("x0"), unit="of:u*s", depends_on=()),)
     params = (Param("x0", 0.0, unit="of:u*s", kind="array", doc="initial state, in y's unit"),)
-    states = (StateVar("x", initial="x0", size="param:x0"),)
+    states = (StateVar("x", initial="x0", shape=ShapeOf("x0")),)
     rate = Rate.continuous()
 
     @staticmethod
     def derivative(t, x, u, p):
-        if isinstance(u.u, float):  # a scalar port, one scenario (a type test: numba prunes it)
-            return (u.u,)
-        return ops.reshape(u.u, x.shape)  # the port's shape, flattened (batch axis kept last)
+        return u.u
 
     @staticmethod
     def output(t, x, u, p):
-        if isinstance(p.x0, float):
-            return (x[0],)
-        return (ops.reshape(x, p.x0.shape),)
+        return (x,)
 
 
 class FirstOrderLag(Block):
@@ -89,30 +84,26 @@ class FirstOrderLag(Block):
     ``sensor_lag: {type: FirstOrderLag, params: {tau_s: 0.05, x0: 0.0}}``
     """
 
-    inputs = (In("u", shape="param:x0"),)
-    outputs = (Out("y", shape="param:x0", unit="like:u", depends_on=()),)
+    inputs = (In("u", shape=ShapeOf("x0")),)
+    outputs = (Out("y", shape=ShapeOf("x0"), unit="like:u", depends_on=()),)
     params = (
         Param("tau_s", 1.0, unit="s", low=0.0, low_open=True, doc="time constant"),
         Param("x0", 0.0, unit="like:u", kind="array", doc="initial state, in u's unit"),
     )
-    states = (StateVar("x", initial="x0", size="param:x0"),)
+    states = (StateVar("x", initial="x0", shape=ShapeOf("x0")),)
     rate = Rate.continuous()
 
     @staticmethod
     def derivative(t, x, u, p):
-        if isinstance(u.u, float):  # a scalar port, one scenario (a type test: numba prunes it)
-            return ((u.u - x[0]) / p.tau_s,)
-        return (ops.reshape(u.u, x.shape) - x) / p.tau_s
+        return (u.u - x) / p.tau_s
 
     @staticmethod
     def output(t, x, u, p):
-        if isinstance(p.x0, float):
-            return (x[0],)
-        return (ops.reshape(x, p.x0.shape),)
+        return (x,)
 
 
-def _ss_dims(values) -> tuple[int, int, int] | str:
-    """(n, m, p) of unbatched StateSpace matrices, or a complaint about their shapes."""
+def _ss_problem(values) -> str | None:
+    """A complaint about the shapes of unbatched StateSpace matrices, or None."""
     a, b, c, d, x0 = (np.asarray(values[k]) for k in ("A", "B", "C", "D", "x0"))
     if a.ndim == 0:
         n = 1
@@ -136,7 +127,7 @@ def _ss_dims(values) -> tuple[int, int, int] | str:
         return f"D must be ({q}, {m}) to match B and C, got {d.shape}"
     if x0.size not in (1, n):
         return f"x0 must be a number or a list of {n}, got shape {x0.shape}"
-    return n, m, q
+    return None
 
 
 def _ss_matrices(x, p):
@@ -180,8 +171,8 @@ class StateSpace(Block):
     ``plant: {type: StateSpace, params: {A: [[0, 1], [-4, -0.4]], B: [0, 1], C: [1, 0], D: 0}}``
     """
 
-    inputs = (In("u", shape="cols:B"),)
-    outputs = (Out("y", shape="rows:C", depends_on=("u",)),)
+    inputs = (In("u", shape=ColsOf("B")),)
+    outputs = (Out("y", shape=RowsOf("C"), depends_on=("u",)),)
     params = (
         Param("A", unit="1/s", kind="array", doc="state matrix (n, n)"),
         Param("B", unit="1", kind="array", doc="input matrix (n, m)"),
@@ -189,31 +180,18 @@ class StateSpace(Block):
         Param("D", unit="1", kind="array", doc="feedthrough matrix (p, m)"),
         Param("x0", 0.0, unit="1", kind="array", doc="initial state (n,)"),
     )
-    states = (StateVar("x", initial="x0"),)
+    states = (StateVar("x", initial="x0", size=lambda p: np.shape(p.A)[0] if np.ndim(p.A) else 1),)
     rate = Rate.continuous()
     compiled = False  # shape-dependent branches on the parameters' forms
     vectorized = False  # matrix products: one scenario per call
 
     @classmethod
     def check_values(cls, values):
-        dims = _ss_dims(values)
-        return dims if isinstance(dims, str) else None
+        return _ss_problem(values)
 
     @classmethod
     def feedthrough_for(cls, values):
         return {"y": ("u",) if np.any(np.asarray(values["D"]) != 0) else ()}
-
-    @classmethod
-    def state_size(cls, values):
-        a = np.asarray(values["A"])
-        return 1 if a.ndim == 0 else a.shape[0]
-
-    @classmethod
-    def initial_state(cls, values, batch):
-        a = np.asarray(values["A"])
-        n = 1 if a.ndim == 1 else a.shape[1]
-        x0 = np.asarray(values["x0"], np.float64).reshape(batch, -1)
-        return np.ascontiguousarray(np.broadcast_to(x0, (batch, n)))
 
     @staticmethod
     def derivative(t, x, u, p):
@@ -307,7 +285,7 @@ class TransferFunction(Block):
         Param("num", unit="1", kind="array", doc="numerator, highest power first"),
         Param("den", unit="1", kind="array", doc="denominator, highest power first"),
     )
-    states = (StateVar("x"),)
+    states = (StateVar("x", size=lambda p: np.size(p.den) - 1),)
     rate = Rate.continuous()
     compiled = False  # calls python-control to build the realisation
     vectorized = False  # a realisation (matrix products) per scenario
@@ -322,15 +300,6 @@ class TransferFunction(Block):
             tuple(np.atleast_1d(values["num"])), tuple(np.atleast_1d(values["den"]))
         )
         return {"y": ("u",) if np.any(d != 0) else ()}
-
-    @classmethod
-    def state_size(cls, values):
-        return int(np.size(values["den"])) - 1
-
-    @classmethod
-    def initial_state(cls, values, batch):
-        den = np.asarray(values["den"])
-        return np.zeros((batch, den.shape[1] - 1 if den.ndim == 2 else 0))
 
     @staticmethod
     def derivative(t, x, u, p):

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from acsflow.blocks import ops
-from acsflow.blocks._core import Block, In, Out, Param, Rate, StateVar
+from acsflow.blocks._core import Block, In, Like, Out, Param, Rate, StateVar
 
 
 class PID(Block):
@@ -119,8 +119,8 @@ class Sensor(Block):
     ``sensor: {type: Sensor, params: {ks: 1.0}}``
     """
 
-    inputs = (In("u", shape="like:u", doc="true value"),)
-    outputs = (Out("y", shape="like:u", unit="like:u", depends_on=("u",), doc="measurement"),)
+    inputs = (In("u", shape=Like("u"), doc="true value"),)
+    outputs = (Out("y", shape=Like("u"), unit="like:u", depends_on=("u",), doc="measurement"),)
     params = (Param("ks", 1.0, unit="1", doc="sensor gain K_s"),)
     rate = Rate.inherited()
     pointwise = True

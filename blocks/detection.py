@@ -10,7 +10,7 @@ import zipfile
 import numpy as np
 
 from acsflow.blocks import ops
-from acsflow.blocks._core import Block, FileParam, In, Out, Param, Rate
+from acsflow.blocks._core import Block, FileParam, In, Out, Param, Rate, StateVar
 
 NEVER = -1.0
 """Stored in time states that have no value yet (times are >= 0)."""
@@ -177,16 +177,10 @@ class MovingAverage(Block):
     )
     files = (FileParam("curves", lambda path: {"window": _meta(path, "window", int)},
                        doc="threshold-curve file: its window"),)
+    states = (StateVar("buffer", "like:u", size=lambda p: int(p.window)),
+              StateVar("count", "samples"), StateVar("position", "samples"))
     rate = Rate.discrete("period_s")
     vectorized = False  # a ring buffer: loops and data-dependent indexing
-
-    @classmethod
-    def state_size(cls, values) -> int:
-        return int(values["window"]) + 2
-
-    @classmethod
-    def initial_state(cls, values, batch) -> np.ndarray:
-        return np.zeros((batch, int(values["window"][0]) + 2))
 
     @staticmethod
     def output(t, x, u, p):
@@ -275,6 +269,7 @@ class ThresholdComparator(Block):
         START,
     )
     files = (FileParam("curves", _curves, doc="threshold-curve file: times_min, upper, lower"),)
+    states = (StateVar("changed_s", "s", "start_s"), StateVar("setpoint", "rad"))
     rate = Rate.discrete("period_s")
     vectorized = False  # np.interp and branches on the values
 
@@ -290,16 +285,6 @@ class ThresholdComparator(Block):
         if np.any(lo > up):
             return "lower must not exceed upper"
         return None
-
-    @classmethod
-    def state_size(cls, values) -> int:
-        return 2
-
-    @classmethod
-    def initial_state(cls, values, batch) -> np.ndarray:
-        out = np.zeros((batch, 2))
-        out[:, 0] = np.asarray(values["start_s"], float).reshape(batch)
-        return out
 
     @staticmethod
     def output(t, x, u, p):
@@ -380,21 +365,12 @@ class PersistenceDecision(Block):
     )
     files = (FileParam("curves", lambda path: {"persist_min": _meta(path, "persist_min")},
                        doc="threshold-curve file: its persist_min"),)
+    states = (StateVar("start_s", "s", NEVER), StateVar("held", "1"))
     rate = Rate.discrete("period_s")
 
     @classmethod
     def check_values(cls, values):
         return check_severity(values)
-
-    @classmethod
-    def state_size(cls, values) -> int:
-        return 2
-
-    @classmethod
-    def initial_state(cls, values, batch) -> np.ndarray:
-        out = np.zeros((batch, 2))
-        out[:, 0] = NEVER
-        return out
 
     @staticmethod
     def output(t, x, u, p):

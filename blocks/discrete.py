@@ -6,8 +6,7 @@ At every sample hit (t = k·period_s) the runtime calls ``output(t, x, u, p)`` a
 
 from __future__ import annotations
 
-from acsflow.blocks import ops
-from acsflow.blocks._core import Block, In, Out, Param, Rate, StateVar
+from acsflow.blocks._core import Block, In, Like, Out, Param, Rate, ShapeOf, StateVar
 
 _PERIOD = Param("period_s", unit="s", low=0.0, low_open=True, doc="sample period")
 
@@ -42,8 +41,8 @@ class ZeroOrderHold(Block):
     ``adc: {type: ZeroOrderHold, params: {period_s: 0.1}}``
     """
 
-    inputs = (In("u", shape="like:u"),)
-    outputs = (Out("y", shape="like:u", unit="like:u", depends_on=("u",)),)
+    inputs = (In("u", shape=Like("u")),)
+    outputs = (Out("y", shape=Like("u"), unit="like:u", depends_on=("u",)),)
     params = (_PERIOD,)
     rate = Rate.discrete("period_s")
 
@@ -86,23 +85,19 @@ class UnitDelay(Block):
     ``delay: {type: UnitDelay, params: {period_s: 0.1, x0: 0.0}}``
     """
 
-    inputs = (In("u", shape="param:x0"),)
-    outputs = (Out("y", shape="param:x0", unit="like:u", depends_on=()),)
+    inputs = (In("u", shape=ShapeOf("x0")),)
+    outputs = (Out("y", shape=ShapeOf("x0"), unit="like:u", depends_on=()),)
     params = (_PERIOD, Param("x0", 0.0, unit="like:u", kind="array", doc="initial output"))
-    states = (StateVar("x", initial="x0", size="param:x0"),)
+    states = (StateVar("x", initial="x0", shape=ShapeOf("x0")),)
     rate = Rate.discrete("period_s")
 
     @staticmethod
     def output(t, x, u, p):
-        if isinstance(p.x0, float):  # a scalar port, one scenario (a type test: numba prunes it)
-            return (x[0],)
-        return (ops.reshape(x, p.x0.shape),)
+        return (x,)
 
     @staticmethod
     def update(t, x, u, p, w):
-        if isinstance(u.u, float):
-            return (u.u,)
-        return ops.reshape(u.u, x.shape)  # the port's shape, flattened (batch axis kept last)
+        return u.u
 
 
 class DiscreteDerivative(Block):
@@ -135,24 +130,20 @@ class DiscreteDerivative(Block):
     ``rate_est: {type: DiscreteDerivative, params: {period_s: 0.01, u0: 0.0}}``
     """
 
-    inputs = (In("u", shape="param:u0"),)
-    outputs = (Out("y", shape="param:u0", unit="of:u/s", depends_on=("u",)),)
+    inputs = (In("u", shape=ShapeOf("u0")),)
+    outputs = (Out("y", shape=ShapeOf("u0"), unit="of:u/s", depends_on=("u",)),)
     params = (_PERIOD, Param("u0", 0.0, unit="like:u", kind="array",
                              doc="previous input at start"))
-    states = (StateVar("x", initial="u0", size="param:u0"),)
+    states = (StateVar("x", initial="u0", shape=ShapeOf("u0")),)
     rate = Rate.discrete("period_s")
 
     @staticmethod
     def output(t, x, u, p):
-        if isinstance(u.u, float):  # a scalar port, one scenario (a type test: numba prunes it)
-            return ((u.u - x[0]) / p.period_s,)
-        return ((u.u - ops.reshape(x, p.u0.shape)) / p.period_s,)
+        return ((u.u - x) / p.period_s,)
 
     @staticmethod
     def update(t, x, u, p, w):
-        if isinstance(u.u, float):
-            return (u.u,)
-        return ops.reshape(u.u, x.shape)
+        return u.u
 
 
 BLOCKS = (ZeroOrderHold, UnitDelay, DiscreteDerivative)

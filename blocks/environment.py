@@ -4,51 +4,17 @@ from __future__ import annotations
 
 import numpy as np
 
-from acsflow.blocks import ops
-from acsflow.blocks._core import Block, Out, Param, Rate, StateVar
-
-
-class RowsParam(Param):
-    """An array parameter read as rows of three numbers (its size must be a multiple of 3)."""
-
-    def check(self, value):
-        problem = super().check(value)
-        if problem:
-            return problem
-        if np.size(value) % 3 != 0:
-            return f"must be rows of [onset_min, removal_min, value], got {np.size(value)} numbers"
-        return None
-
-    def as_array(self, value):
-        """Always (rows, 3), so kernels index ``rows[k, 0]`` (an empty list: (0, 3))."""
-        return super().as_array(value).reshape(-1, 3)
-
-    def stack(self, rows):
-        """Scenarios with different numbers of rows in one batch: the shorter lists end in
-        rows that never start (onset and removal +inf), so every fault list may differ."""
-        n = max(r.shape[0] for r in rows)
-        never = np.array([[np.inf, np.inf, 0.0]])
-        return np.stack([np.vstack([r, np.repeat(never, n - r.shape[0], 0)]) for r in rows])
-
-
-class ListParam(Param):
-    """An array parameter that is a flat list of numbers (a single number: a list of one).
-    Lists of different lengths batch with ``fill`` appended to the shorter ones."""
-
-    fill = 0.0
-
-    def as_array(self, value):
-        return super().as_array(value).reshape(-1)
-
-    def stack(self, rows):
-        n = max(r.size for r in rows)
-        return np.stack([np.concatenate([r, np.full(n - r.size, self.fill)]) for r in rows])
-
-
-class TimesParam(ListParam):
-    """A list of switching times [min]; padded with +inf, times that never come."""
-
-    fill = np.inf
+from acsflow.blocks._core import (
+    Block,
+    ListParam,
+    Out,
+    Param,
+    Rate,
+    RowsParam,
+    ShapeOf,
+    StateVar,
+    TimesParam,
+)
 
 
 class Disturbance(Block):
@@ -66,8 +32,7 @@ class Disturbance(Block):
     gravity-gradient torques); both are 0 by default (the thesis). ``sigma`` may be a scalar
     or an array (e.g. three axes); the output has its shape, and ``bias``, ``amplitude`` and
     ``phase`` are each a single number or of sigma's shape. The held sample starts at 0 and
-    the first draw is made at t = 0. The state layout is one element per element of
-    ``sigma`` (``state_size`` overrides the nominal size-1 StateVar).
+    the first draw is made at t = 0.
 
     Ports
     -----
@@ -101,7 +66,7 @@ class Disturbance(Block):
 
     inputs = ()
     outputs = (
-        Out("disturbance", "param:sigma", "N*m", depends_on=(), doc="held disturbance torque"),
+        Out("disturbance", ShapeOf("sigma"), "N*m", depends_on=(), doc="held disturbance torque"),
     )
     params = (
         Param("sigma", 5.68e-5, unit="N*m", kind="array", low=0.0, doc="standard deviation"),
@@ -112,9 +77,9 @@ class Disturbance(Block):
               doc="orbital period"),
         Param("phase", 0.0, unit="rad", kind="array", doc="orbital sinusoid phase"),
     )
-    states = (StateVar("held", "N*m", 0.0, 1),)
+    states = (StateVar("held", "N*m", 0.0, shape=ShapeOf("sigma")),)
     rate = Rate.discrete("sample_s")
-    noise = "param:sigma"
+    noise = ShapeOf("sigma")
 
     @classmethod
     def check_values(cls, values):
@@ -126,30 +91,14 @@ class Disturbance(Block):
                         f"got shape {list(np.shape(values[name]))}")
         return None
 
-    @classmethod
-    def state_size(cls, values):
-        return int(np.size(values["sigma"]))
-
-    @classmethod
-    def initial_state(cls, values, batch):
-        n = int(np.size(values["sigma"])) // max(batch, 1)
-        return np.zeros((batch, n))
-
     @staticmethod
     def output(t, x, u, p):
-        # The output has sigma's shape: a float for one scenario's scalar sigma (a type
-        # test, resolved at compile time by numba), else the state in that shape (batched,
-        # sigma carries the batch as its last axis, so the reshape keeps it there).
-        if isinstance(p.sigma, float):
-            return (x[0],)
-        return (ops.reshape(x, np.shape(p.sigma)),)
+        return (x,)
 
     @staticmethod
     def update(t, x, u, p, w):
         slow = p.bias + p.amplitude * np.sin(2.0 * np.pi * t / p.orbit_period_s + p.phase)
-        if isinstance(p.sigma, float):
-            return p.sigma * w + slow
-        return ops.reshape(p.sigma, w.shape) * w + slow
+        return p.sigma * w + slow
 
 
 class SetpointSchedule(Block):

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from acsflow.blocks import ops
-from acsflow.blocks._core import Block, In, Out, Param, Rate
+from acsflow.blocks._core import Block, In, Like, Out, Param, Rate
 
 
 class Gain(Block):
@@ -36,8 +36,8 @@ class Gain(Block):
     ``gain: {type: Gain, params: {k: 2.0}}``, ``kp: {type: Gain, params: {k: "-60 V/rad"}}``
     """
 
-    inputs = (In("u", shape="like:u"),)
-    outputs = (Out("y", shape="like:u", unit="of:u*k", depends_on=("u",)),)
+    inputs = (In("u", shape=Like("u")),)
+    outputs = (Out("y", shape=Like("u"), unit="of:u*k", depends_on=("u",)),)
     params = (Param("k", 1.0, unit="1", doc="gain; may carry a unit: \"2 V/rad\""),)
     rate = Rate.inherited()
     pointwise = True
@@ -78,8 +78,8 @@ class Sum(Block):
     ``error: {type: Sum, params: {sign_a: 1.0, sign_b: -1.0}}``
     """
 
-    inputs = (In("a", shape="like:a"), In("b", shape="like:a", unit="like:a"))
-    outputs = (Out("y", shape="like:a", unit="like:a", depends_on=("a", "b")),)
+    inputs = (In("a", shape=Like("a")), In("b", shape=Like("a"), unit="like:a"))
+    outputs = (Out("y", shape=Like("a"), unit="like:a", depends_on=("a", "b")),)
     params = (
         Param("sign_a", 1.0, unit="1", doc="weight of a"),
         Param("sign_b", 1.0, unit="1", doc="weight of b"),
@@ -122,8 +122,8 @@ class Product(Block):
     ``power: {type: Product, params: {}}``
     """
 
-    inputs = (In("a", shape="like:a"), In("b", shape="like:a"))
-    outputs = (Out("y", shape="like:a", unit="of:a*b", depends_on=("a", "b")),)
+    inputs = (In("a", shape=Like("a")), In("b", shape=Like("a")))
+    outputs = (Out("y", shape=Like("a"), unit="of:a*b", depends_on=("a", "b")),)
     params = ()
     rate = Rate.inherited()
     pointwise = True
@@ -165,8 +165,8 @@ class Saturation(Block):
     ``torque_limit: {type: Saturation, params: {lower: -0.2, upper: 0.2}}``
     """
 
-    inputs = (In("u", shape="like:u"),)
-    outputs = (Out("y", shape="like:u", unit="like:u", depends_on=("u",)),)
+    inputs = (In("u", shape=Like("u")),)
+    outputs = (Out("y", shape=Like("u"), unit="like:u", depends_on=("u",)),)
     params = (
         Param("lower", -1.0, unit="like:u", doc="lower limit, in u's unit"),
         Param("upper", 1.0, unit="like:u", doc="upper limit, in u's unit"),

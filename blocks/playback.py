@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from acsflow.blocks._core import Block, Out, Param, Rate, StateVar
+from acsflow.blocks._core import Block, ColsOf, Out, Param, Rate, StateVar
 
 
 class FromRecords(Block):
@@ -48,7 +48,7 @@ class FromRecords(Block):
     ``torque: {type: FromRecords, params: {records: [0.0, 1.0e-3, 2.0e-3], period_s: 6.0}}``
     """
 
-    outputs = (Out("y", shape="cols:records", depends_on=()),)
+    outputs = (Out("y", shape=ColsOf("records"), depends_on=()),)
     params = (
         Param("records", [0.0], unit="1", kind="array", doc="recorded samples, one row per hit"),
         Param("period_s", 6.0, unit="s", low=0.0, low_open=True, doc="sample period"),

@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 
 from acsflow.blocks import ops
-from acsflow.blocks._core import Block, In, Out, Param, Rate
+from acsflow.blocks._core import Block, In, Out, Param, Rate, StateVar
 from acsflow.blocks.detection import SEVERITY_PARAMS, START, check_severity, severity_class
 
 
@@ -111,19 +111,13 @@ class CusumDecision(Block):
         Param("period_s", 6.0, unit="s", low=0.0, low_open=True, doc="sample period"),
         START,
     )
+    states = (StateVar("g_plus"), StateVar("n_plus", "samples"), StateVar("s_plus"),
+              StateVar("g_minus"), StateVar("n_minus", "samples"), StateVar("s_minus"))
     rate = Rate.discrete("period_s")
 
     @classmethod
     def check_values(cls, values):
         return check_severity(values)
-
-    @classmethod
-    def state_size(cls, values) -> int:
-        return 6
-
-    @classmethod
-    def initial_state(cls, values, batch) -> np.ndarray:
-        return np.zeros((batch, 6))
 
     @staticmethod
     def update(t, x, u, p, w):

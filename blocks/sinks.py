@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from acsflow.blocks._core import Block, In, Rate
+from acsflow.blocks._core import Block, In, Like, Rate
 
 
 class Scope(Block):
@@ -35,7 +35,7 @@ class Scope(Block):
     ``attitude_scope: {type: Scope, params: {}}``
     """
 
-    inputs = (In("u", shape="like:u"),)
+    inputs = (In("u", shape=Like("u")),)
     outputs = ()
     params = ()
     rate = Rate.inherited()

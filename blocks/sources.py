@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from acsflow.blocks import ops
-from acsflow.blocks._core import Block, Out, Param, Rate
+from acsflow.blocks._core import Block, Out, Param, Rate, ShapeOf
 
 
 class Constant(Block):
@@ -36,7 +36,7 @@ class Constant(Block):
     ``bias: {type: Constant, params: {value: [0.0, 0.0, 1.0]}}``
     """
 
-    outputs = (Out("y", shape="param:value", unit="given:value", depends_on=()),)
+    outputs = (Out("y", shape=ShapeOf("value"), unit="given:value", depends_on=()),)
     params = (Param("value", 1.0, unit="1", kind="array", doc="the constant output"),)
     rate = Rate.inherited()
 

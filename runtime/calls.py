@@ -4,8 +4,10 @@ Inside the interpreter every value carries the batch as its LAST axis: a scalar 
 (B,), a (3,) signal (3, B), a state (nx, B), a parameter of shape s (*s, B). A block with
 ``vectorized = True`` gets these arrays in one call; otherwise it is called once per
 scenario with the batch index taken off (``[..., b]``), exactly as the compiled backend
-calls it. Results are brought back to the batch-last layout here, so blocks may return
-floats, per-scenario arrays or batched arrays, whichever their math gives.
+calls it. A state declared with a shape (``StateVar(shape=...)``) and shaped draws
+(``noise = ShapeOf(...)``) are passed in that shape (:func:`shaped`), as the ports are.
+Results are brought back to the batch-last layout here, so blocks may return floats,
+per-scenario arrays or batched arrays, whichever their math gives.
 """
 
 from __future__ import annotations
@@ -47,14 +49,34 @@ def _scenario(values, b: int):
     return [v[..., b] if v.ndim > 1 else float(v[b]) for v in values]
 
 
-def output(node, t: float, x, inputs: list, params: list, batch: int) -> list[np.ndarray]:
-    """Outputs (*shape, B) of ``node`` (graph.Node-like: block, output_shapes)."""
+def shaped(v: np.ndarray, shape: tuple | None) -> np.ndarray:
+    """A batch-last (n, B) block of values (a state, draws) as vectorised kernels see it:
+    (*shape, B), so (B,) for shape (); unchanged for None (the flat (n,) convention)."""
+    if shape is None or len(shape) == 1:
+        return v
+    return v[0] if shape == () else v.reshape(*shape, v.shape[-1])
+
+
+def scenario_shaped(v: np.ndarray, b: int, shape: tuple | None):
+    """Scenario b of a batch-last (n, B) block as the compiled loop passes it: a float for
+    shape (), an array of ``shape`` (or flat (n,) for None) otherwise."""
+    if shape == ():
+        return float(v[0, b])
+    row = v[..., b]
+    return row if shape is None or len(shape) == 1 else row.reshape(shape)
+
+
+def output(node, t: float, x, inputs: list, params: list, batch: int,
+           shape: tuple | None = None) -> list[np.ndarray]:
+    """Outputs (*shape, B) of ``node`` (graph.Node-like: block, output_shapes); ``shape`` is
+    the state's kernel shape (runtime.shapes.state_shape), None for the flat state."""
     block = node.block
     if block.vectorized:
-        ys = block.output(t, x, block.InputTuple(*inputs), block.ParamTuple(*params))
+        ys = block.output(t, shaped(x, shape), block.InputTuple(*inputs),
+                          block.ParamTuple(*params))
         return [_value(y, s, batch) for y, s in zip(ys, node.output_shapes, strict=True)]
     rows = [
-        block.output(t, x[..., b], block.InputTuple(*_scenario(inputs, b)),
+        block.output(t, scenario_shaped(x, b, shape), block.InputTuple(*_scenario(inputs, b)),
                      block.ParamTuple(*_scenario(params, b)))
         for b in range(batch)
     ]
@@ -62,29 +84,35 @@ def output(node, t: float, x, inputs: list, params: list, batch: int) -> list[np
             for k in range(len(node.output_shapes))]
 
 
-def derivative(node, t: float, x, inputs: list, params: list, batch: int) -> np.ndarray:
+def derivative(node, t: float, x, inputs: list, params: list, batch: int,
+               shape: tuple | None = None) -> np.ndarray:
     """dx/dt (nx, B)."""
     block, nx = node.block, x.shape[0]
     if block.vectorized:
-        return _state(block.derivative(t, x, block.InputTuple(*inputs),
+        return _state(block.derivative(t, shaped(x, shape), block.InputTuple(*inputs),
                                        block.ParamTuple(*params)), nx, batch)
     return np.stack([
-        np.asarray(block.derivative(t, x[..., b], block.InputTuple(*_scenario(inputs, b)),
+        np.asarray(block.derivative(t, scenario_shaped(x, b, shape),
+                                    block.InputTuple(*_scenario(inputs, b)),
                                     block.ParamTuple(*_scenario(params, b))),
                    dtype=np.float64).reshape(nx)
         for b in range(batch)
     ], axis=-1)
 
 
-def update(node, t: float, x, inputs: list, params: list, w, batch: int) -> np.ndarray:
-    """The next discrete state (nx, B); ``w`` is (noise, B)."""
+def update(node, t: float, x, inputs: list, params: list, w, batch: int,
+           shape: tuple | None = None, w_shape: tuple | None = None) -> np.ndarray:
+    """The next discrete state (nx, B); ``w`` is (noise, B), ``w_shape`` the draws' kernel
+    shape (runtime.shapes.noise_shape)."""
     block, nx = node.block, x.shape[0]
     if block.vectorized:
-        return _state(block.update(t, x, block.InputTuple(*inputs), block.ParamTuple(*params),
-                                   w), nx, batch)
+        return _state(block.update(t, shaped(x, shape), block.InputTuple(*inputs),
+                                   block.ParamTuple(*params), shaped(w, w_shape)), nx, batch)
     return np.stack([
-        np.asarray(block.update(t, x[..., b], block.InputTuple(*_scenario(inputs, b)),
-                                block.ParamTuple(*_scenario(params, b)), w[..., b]),
+        np.asarray(block.update(t, scenario_shaped(x, b, shape),
+                                block.InputTuple(*_scenario(inputs, b)),
+                                block.ParamTuple(*_scenario(params, b)),
+                                scenario_shaped(w, b, w_shape)),
                    dtype=np.float64).reshape(nx)
         for b in range(batch)
     ], axis=-1) if batch else np.zeros((nx, 0))

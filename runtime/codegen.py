@@ -48,6 +48,7 @@ import numpy as np
 
 from acsflow.runtime.graph import CONTINUOUS, DISCRETE, Plan
 from acsflow.runtime.integrators import INTEGRATORS
+from acsflow.runtime.shapes import noise_shape, state_shape
 
 
 def tableau_of(name: str):
@@ -163,6 +164,7 @@ def generate(plan: Plan, key: str = "") -> str:
         if not stored:  # nothing to return (Scope), or nothing read here
             return
         size = pointwise_size(plan, nd)
+        x = state_view(nd, x)
         if size:  # element by element on floats: no array allocated per call
             element = "".join(f"o{s}_{k}[j], " if is_vec(s, k) else f"o{s}_{k}, "
                               for s, k in nd.inputs)
@@ -246,12 +248,13 @@ def generate(plan: Plan, key: str = "") -> str:
         i = nd.index
         if not nd.x0.shape[1] and not nd.noise:
             continue  # a pure update of no state changes nothing
-        w = f"W{i}[b, nw{i}]" if nd.noise else "w_empty"
+        w = noise_view(nd) if nd.noise else "w_empty"
         pad = " " * 8
         if nd.every > 1:
             emit(f"        if k % {nd.every} == 0:")
             pad = " " * 12
-        emit(f"{pad}_fill(x{i}, upd_{i}(t_, x{i}, {inputs(nd)}, p{i}, {w}))")
+        x = state_view(nd, f"x{i}")
+        emit(f"{pad}_fill(x{i}, upd_{i}(t_, {x}, {inputs(nd)}, p{i}, {w}))")
         if nd.noise:
             emit(f"{pad}nw{i} += 1")
     if ints:
@@ -286,7 +289,8 @@ def _integrate(plan, ints, tab, emit, call_outputs) -> None:
 
     def derivatives(x_of, pad):
         for i in ints:
-            emit(f"{pad}_fill(d{i}, der_{i}(t_, {x_of(i)}, {_inputs(nodes[i])}, p{i}))")
+            emit(f"{pad}_fill(d{i}, der_{i}(t_, {state_view(nodes[i], x_of(i))}, "
+                 f"{_inputs(nodes[i])}, p{i}))")
 
     def each(i, pad, body):
         nx = nodes[i].x0.shape[1]
@@ -355,6 +359,25 @@ def _param(nd, q, constants: list[str]) -> str:
     constants.append(f"{name} = np.array({value.tolist()!r}, dtype=np.float64)"
                      f"  # {nd.path}.{q.name} (static)")
     return f"{name}, "
+
+
+def state_view(nd, buffer: str) -> str:
+    """The state argument of node ``nd``'s kernels, from its (nx,) ``buffer``: in the shape
+    the block declares (runtime/shapes.state_shape), so ``buffer[0]`` (a float) for (),
+    the buffer itself for the flat state or a vector."""
+    return _view(buffer, state_shape(nd.block, nd.values))
+
+
+def noise_view(nd) -> str:
+    """The draws argument of node ``nd``'s update: its row of ``W<i>``, shaped likewise."""
+    i, shape = nd.index, noise_shape(nd.block, nd.values)
+    return f"W{i}[b, nw{i}, 0]" if shape == () else _view(f"W{i}[b, nw{i}]", shape)
+
+
+def _view(flat: str, shape: tuple | None) -> str:
+    if shape is None or len(shape) == 1:
+        return flat
+    return f"{flat}[0]" if shape == () else f"{flat}.reshape({shape!r})"
 
 
 def _inputs(nd) -> str:

@@ -26,7 +26,7 @@ from acsflow.runtime.graph import CONTINUOUS, DISCRETE, LoggedSignal, Node, Plan
 from acsflow.runtime.loader import Simulation
 from acsflow.runtime.params import batch_params, resolve_params
 from acsflow.runtime.scheduler import Interpreted, RunState
-from acsflow.runtime.shapes import declared_shape
+from acsflow.runtime.shapes import declared_shape, noise_shape, state_shape
 
 
 def _plain(a: np.ndarray):
@@ -45,6 +45,8 @@ class BlockHarness:
         self.batch = len(self.values)
         self.p, self.arrays = batch_params(block, self.values)
         self.nw = block.noise_size(self.values[0])
+        self.x_shape = state_shape(block, self.values[0])  # the kernels' view (runtime/shapes)
+        self.w_shape = noise_shape(block, self.values[0])
 
     # ----- shapes and conversions -----
     def input_shapes(self, inputs: dict[str, Any], batched: bool | None = None
@@ -85,6 +87,15 @@ class BlockHarness:
         return np.array(x, dtype=np.float64).reshape(self.initial_state().shape)
 
     # ----- kernels: one scenario directly, a batch through the runtime's calls -----
+    def kernel_state(self, x: np.ndarray):
+        """One scenario's (nx,) state as the compiled loop passes it to the kernels (in the
+        state's declared shape: a float for shape ())."""
+        return calls.scenario_shaped(np.asarray(x, dtype=np.float64)[:, None], 0, self.x_shape)
+
+    def kernel_noise(self, w: np.ndarray):
+        """One scenario's (noise,) draws as the compiled loop passes them (likewise)."""
+        return calls.scenario_shaped(np.asarray(w, dtype=np.float64)[:, None], 0, self.w_shape)
+
     def _one(self, inputs, shapes):
         u = self.block.InputTuple(*[
             _plain(np.broadcast_to(np.asarray(inputs[i.name], float), shapes[i.name]))
@@ -107,11 +118,11 @@ class BlockHarness:
         x = self._x(x)
         if not self.batched:
             u, p = self._one(inputs, shapes)
-            ys = self.block.output(t, x, u, p)
+            ys = self.block.output(t, self.kernel_state(x), u, p)
             return {o.name: np.asarray(y, dtype=np.float64).reshape(s) for o, y, s in
                     zip(self.block.outputs, ys, node.output_shapes, strict=True)}
         u, p = self._many(inputs, shapes)
-        ys = calls.output(node, t, x.T, u, p, self.batch)
+        ys = calls.output(node, t, x.T, u, p, self.batch, self.x_shape)
         return {o.name: batch_first(y) for o, y in zip(self.block.outputs, ys, strict=True)}
 
     def derivative(self, t: float = 0.0, x=None, **inputs) -> np.ndarray:
@@ -121,9 +132,10 @@ class BlockHarness:
         x = self._x(x)
         if not self.batched:
             u, p = self._one(inputs, shapes)
-            return np.asarray(self.block.derivative(t, x, u, p), dtype=np.float64).reshape(x.shape)
+            return np.asarray(self.block.derivative(t, self.kernel_state(x), u, p),
+                              dtype=np.float64).reshape(x.shape)
         u, p = self._many(inputs, shapes)
-        return calls.derivative(node, t, x.T, u, p, self.batch).T
+        return calls.derivative(node, t, x.T, u, p, self.batch, self.x_shape).T
 
     def update(self, t: float = 0.0, x=None, w=None, **inputs) -> np.ndarray:
         """The next state of a discrete block; ``w`` are its standard-normal draws."""
@@ -133,11 +145,13 @@ class BlockHarness:
         if not self.batched:
             u, p = self._one(inputs, shapes)
             w = np.zeros(self.nw) if w is None else np.asarray(w, float).reshape(self.nw)
-            return np.asarray(self.block.update(t, x, u, p, w), dtype=np.float64).reshape(x.shape)
+            return np.asarray(self.block.update(t, self.kernel_state(x), u, p,
+                                                self.kernel_noise(w)),
+                              dtype=np.float64).reshape(x.shape)
         u, p = self._many(inputs, shapes)
         w = np.zeros((self.batch, self.nw)) if w is None else np.asarray(w, float)
         w = np.broadcast_to(w.reshape(self.batch, -1), (self.batch, self.nw))
-        return calls.update(node, t, x.T, u, p, w.T, self.batch).T
+        return calls.update(node, t, x.T, u, p, w.T, self.batch, self.x_shape, self.w_shape).T
 
     def feedthrough(self, t: float = 0.0, x=None, **inputs) -> dict[str, set[str]]:
         """Which inputs each output *actually* reads, found by perturbing them one by one."""

@@ -25,8 +25,9 @@ import warnings
 
 import numpy as np
 
-from acsflow.runtime.calls import batch_last
+from acsflow.runtime.calls import batch_last, scenario_shaped, shaped
 from acsflow.runtime.errors import Where
+from acsflow.runtime.shapes import noise_shape, state_shape
 
 KERNELS = ("output", "derivative", "update")
 ARITHMETIC = (ZeroDivisionError, FloatingPointError, OverflowError)
@@ -110,6 +111,8 @@ class _Probe:
         self.out_names = [o.name for o in self.block.outputs]
         self.nx = int(node.x0.shape[1]) if node.x0.ndim == 2 else 0
         self.params = [np.asarray(node.arrays[q.name])[:1] for q in self.block.params]
+        self.x_shape = state_shape(self.block, node.values)  # the kernels' views
+        self.w_shape = noise_shape(self.block, node.values)
 
     def args(self, fill: float, batched: bool, change: int | None = None):
         """(x, u, p) in a calling convention; input ``change`` holds 1 instead of ``fill``."""
@@ -120,11 +123,12 @@ class _Probe:
                 ins.append(np.full((*shape, 1), v))
             else:
                 ins.append(np.full(shape, v) if shape else float(v))
+        x = np.full((self.nx, 1), 0.0)
         if batched:
-            x = np.full((self.nx, 1), 0.0)
+            x = shaped(x, self.x_shape)
             p = [batch_last(a) for a in self.params]
         else:
-            x = np.zeros(self.nx)
+            x = scenario_shaped(x, 0, self.x_shape)
             p = [a[0] if a.ndim > 1 else float(a[0]) for a in self.params]
         return x, self.block.InputTuple(*ins), self.block.ParamTuple(*p)
 
@@ -148,7 +152,8 @@ class _Probe:
             x, u, p = self.args(fill, batched)
             if self.node.stateful and self.nx:
                 if self.node.kind == "discrete":
-                    w = np.zeros((self.node.noise, 1)) if batched else np.zeros(self.node.noise)
+                    w = np.zeros((self.node.noise, 1))
+                    w = shaped(w, self.w_shape) if batched else scenario_shaped(w, 0, self.w_shape)
                     got = _call(self.block.update, (0.0, x, u, p, w))
                     _state(got, self.nx, "update", self.convention(batched))
                 else:

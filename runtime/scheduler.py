@@ -24,6 +24,7 @@ from acsflow.runtime.graph import CONTINUOUS, DISCRETE, Plan
 from acsflow.runtime.integrators import INTEGRATORS
 from acsflow.runtime.noise import NoiseStream
 from acsflow.runtime.results import Results
+from acsflow.runtime.shapes import noise_shape, state_shape
 
 
 class RunState:
@@ -53,6 +54,9 @@ class RunState:
         self.noise = {n.index: NoiseStream(seeds, n.path, n.noise) for n in self.updated if n.noise}
         self.empty_w = np.zeros((0, plan.batch))
         self.method = INTEGRATORS[plan.diagram.simulation.integrator]
+        # the shapes kernels see states and draws in (a float for shape (): runtime/shapes)
+        self.x_shape = [state_shape(n.block, n.values) for n in plan.nodes]
+        self.w_shape = [noise_shape(n.block, n.values) for n in plan.nodes]
 
     def inputs(self, n) -> list:
         outs = self.outs
@@ -60,7 +64,8 @@ class RunState:
 
     def evaluate(self, n, t: float) -> None:
         i = n.index
-        self.outs[i] = calls.output(n, t, self.xs[i], self.inputs(n), self.params[i], self.batch)
+        self.outs[i] = calls.output(n, t, self.xs[i], self.inputs(n), self.params[i], self.batch,
+                                    self.x_shape[i])
 
     def outputs(self, t: float, tick: int) -> None:
         for n in self.calls:
@@ -74,11 +79,12 @@ class RunState:
                 i = n.index
                 w = self.noise[i].draw().T if n.noise else self.empty_w
                 self.xs[i] = calls.update(n, t, self.xs[i], self.inputs(n), self.params[i], w,
-                                          self.batch)
+                                          self.batch, self.x_shape[i], self.w_shape[i])
 
     def _derivative(self, n, t: float):
         i = n.index
-        return calls.derivative(n, t, self.xs[i], self.inputs(n), self.params[i], self.batch)
+        return calls.derivative(n, t, self.xs[i], self.inputs(n), self.params[i], self.batch,
+                                self.x_shape[i])
 
     def derivatives(self, t: float, states):
         for n, x in zip(self.integrated, states, strict=True):

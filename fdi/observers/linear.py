@@ -126,7 +126,7 @@ class LinearWheelObserver(Block):
         Param("d", _default["d"], doc="feedthrough"),
         START,
     )
-    states = (StateVar("x", size="param:b", initial=0.0),)
+    states = (StateVar("x", size=lambda p: np.size(p.b), initial=0.0),)
     rate = Rate.discrete("period_s")
     vectorized = False
 

@@ -101,7 +101,8 @@ def check_numba(numba_ops):
         expected = h.outputs(t, x, **inputs)
         for name in _kernels(block):
             kernel = getattr(block, name)
-            args = (t, x.copy(), u, p) + ((w,) if name == "update" else ())
+            args = (t, h.kernel_state(x.copy()), u, p) + ((h.kernel_noise(w),)
+                                                          if name == "update" else ())
             want = kernel(*args)
             got = numba.njit(kernel)(*args)
             if name == "output":

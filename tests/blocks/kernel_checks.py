@@ -14,11 +14,12 @@ def check_numba_scalar(blk, params=None, x=None, t=1.3, **inputs):
     node, shapes = h._node(inputs)
     u, p = h._one(inputs, shapes)
     x = h.initial_state() if x is None else np.asarray(x, dtype=np.float64)
-    pairs = [("output", (t, x, u, p))]
+    xk = h.kernel_state(x)  # the state as the compiled loop passes it
+    pairs = [("output", (t, xk, u, p))]
     if blk.rate.kind == "continuous":
-        pairs.append(("derivative", (t, x, u, p)))
+        pairs.append(("derivative", (t, xk, u, p)))
     if blk.rate.kind == "discrete":
-        pairs.append(("update", (t, x, u, p, np.full(h.nw, 0.7))))
+        pairs.append(("update", (t, xk, u, p, h.kernel_noise(np.full(h.nw, 0.7)))))
     for name, args in pairs:
         kernel = getattr(blk, name)
         want, got = kernel(*args), numba.njit(kernel)(*args)
