@@ -317,6 +317,7 @@ class StateVar:
     initial: float | str | Callable[[Any], Any] = 0.0
     size: int | Callable[[Any], int] = 1
     shape: tuple[int, ...] | ShapeOf | None = None
+    doc: str = ""
 
     def __post_init__(self) -> None:
         if self.shape is not None:
@@ -338,10 +339,10 @@ class StateVar:
         return int(np.prod(shape, dtype=np.int64))
 
     def describe(self) -> str:
-        """The size as the docs print it."""
+        """The size as the docs print it (``shape of x0``, ``size 4``)."""
         if self.shape is not None:
-            return str(self.shape)
-        return "from the parameters" if callable(self.size) else str(self.size)
+            return _shape_text(self.shape)
+        return "size from the parameters" if callable(self.size) else f"size {self.size}"
 
 
 @dataclass(frozen=True)
@@ -404,6 +405,7 @@ class Block:
         problem = _declaration_problem(cls)
         if problem:
             raise TypeError(f"{cls.__module__}.{cls.__name__}: {problem}")
+        cls.__doc__ = _with_declared_doc(cls.__doc__, cls)
 
     # ----- kernels (pure; overridden by concrete blocks) -----
     @staticmethod
@@ -556,3 +558,78 @@ def depends(out: Out, block: type[Block]) -> tuple[str, ...]:
 
 DOC_SECTIONS = ("Ports", "State", "Parameters", "Rate", "Feedthrough", "Example")
 """Sections every block docstring must have (checked by tests/test_meta.py)."""
+
+DECLARED_SECTIONS = DOC_SECTIONS[:5]
+"""The sections :func:`declared_doc` writes from the declarations."""
+
+
+def _shape_text(spec) -> str:
+    if isinstance(spec, tuple):
+        return "scalar" if spec == () else f"shape {spec}"
+    return str(spec)
+
+
+def _unit_text(unit: str | None) -> str:
+    return "any unit" if unit is None else f"unit {unit}"
+
+
+def _param_text(q: Param) -> str:
+    bits = [q.kind, "required" if q.default is REQUIRED else f"default {_short(q.default)}",
+            f"unit {q.unit}"]
+    if q.low is not None:
+        bits.append(f"{'>' if q.low_open else '>='} {q.low:g}")
+    if q.high is not None:
+        bits.append(f"{'<' if q.high_open else '<='} {q.high:g}")
+    if q.static:
+        bits.append("static")
+    return ", ".join(bits) + (f" ({q.doc})" if q.doc else "")
+
+
+def declared_doc(cls: type[Block]) -> list[str]:
+    """The Ports, State, Parameters, Rate and Feedthrough sections of ``cls``'s docstring,
+    written from its declarations (numpy style, unindented lines)."""
+    def section(title, rows):
+        return [title, "-" * len(title), *(rows or ["None."]), ""]
+
+    ports = [f"{i.name} : in, {_shape_text(i.shape)}, {_unit_text(i.unit)}"
+             + (f" ({i.doc})" if i.doc else "") for i in cls.inputs]
+    ports += [f"{o.name} : out, {_shape_text(o.shape)}, {_unit_text(o.unit)}"
+              + (f" ({o.doc})" if o.doc else "") for o in cls.outputs]
+    states = [f"{s.name} : {s.describe()}, unit {s.unit}, initial "
+              + ("from the parameters" if callable(s.initial) else str(s.initial))
+              + (f" ({s.doc})" if s.doc else "") for s in cls.states]
+    params = [f"{q.name} : {_param_text(q)}" for q in cls.params]
+    params += [f"{f.name} : file ({f.ext}){f' ({f.doc})' if f.doc else ''}" for f in cls.files]
+    r = cls.rate
+    rate = {"continuous": "Continuous.", "inherited": "Inherited (the rate of what drives it)."
+            }.get(r.kind, f"Discrete, every {r.period} s." if not isinstance(r.period, str)
+                  else f"Discrete, every ``{r.period}``.")
+    if cls.noise:
+        n = f"as many as {cls.noise.param} has elements" if isinstance(cls.noise, ShapeOf) \
+            else str(cls.noise)
+        rate += f" Standard-normal draws per update: {n}."
+    feed = [f"{o.name} depends on " + (", ".join(depends(o, cls)) or "no input (state only)")
+            for o in cls.outputs]
+    if cls.feedthrough_for.__func__ is not Block.feedthrough_for.__func__:
+        feed.append("At most: the parameter values may narrow it (see above).")
+    return [*section("Ports", ports), *section("State", states),
+            *section("Parameters", params), *section("Rate", [rate]),
+            *section("Feedthrough", feed)]
+
+
+def _with_declared_doc(doc: str | None, cls: type[Block]) -> str | None:
+    """``doc`` with the generated declaration sections before its Example section, when
+    it writes none of them itself (a docstring that writes them keeps its own)."""
+    if not doc:
+        return doc
+    lines = doc.splitlines()
+    headers = {ln.strip() for ln, nxt in zip(lines, lines[1:], strict=False)
+               if nxt.strip() and set(nxt.strip()) == {"-"}}
+    if headers & set(DECLARED_SECTIONS):
+        return doc
+    at = next((k for k, ln in enumerate(lines) if ln.strip() == "Example"
+               and k + 1 < len(lines) and set(lines[k + 1].strip()) == {"-"}), len(lines))
+    body = [ln for ln in lines[1:] if ln.strip()]
+    pad = min((len(ln) - len(ln.lstrip()) for ln in body), default=4)
+    new = [(" " * pad + ln) if ln else "" for ln in declared_doc(cls)]
+    return "\n".join(lines[:at] + new + lines[at:])

@@ -69,28 +69,6 @@ class ArrayProjection(Block):
     For G = I (the orthogonal array) y = u bit for bit: each row is summed in wheel order
     starting from 0, and 1·a + 0·b = a exactly for finite b.
 
-    Ports
-    -----
-    u : in, float64, shape (N,), any unit (one value per wheel)
-    y : out, float64, shape (3,), unit of u (body axes x, y, z)
-
-    State
-    -----
-    None.
-
-    Parameters
-    ----------
-    axes : array (3, N), default the identity (3 orthogonal wheels), unit 1 (spin axes G,
-        one unit column per wheel)
-
-    Rate
-    ----
-    Inherited.
-
-    Feedthrough
-    -----------
-    y depends on u.
-
     Example
     -------
     ``to_body: {type: ArrayProjection, params: {axes: [[1, 0, 0], [0, 1, 0], [0, 0, 1]]}}``
@@ -110,30 +88,6 @@ class ArrayProjection(Block):
 class Mux4(Block):
     """Stack four scalars into a vector (one per wheel of a 4-wheel array).  y = [a, b, c, d]
 
-    Ports
-    -----
-    a : in, float64, scalar, any unit
-    b : in, float64, scalar, any unit
-    c : in, float64, scalar, any unit
-    d : in, float64, scalar, any unit
-    y : out, float64, shape (4,), unit of a (all four should share it)
-
-    State
-    -----
-    None.
-
-    Parameters
-    ----------
-    None.
-
-    Rate
-    ----
-    Inherited.
-
-    Feedthrough
-    -----------
-    y depends on a, b, c and d.
-
     Example
     -------
     ``wheel_speed: {type: Mux4, params: {}}``
@@ -151,30 +105,6 @@ class Mux4(Block):
 
 class Demux4(Block):
     """Split a 4-vector into scalars (one per wheel).  a = u[0], b = u[1], c = u[2], d = u[3]
-
-    Ports
-    -----
-    u : in, float64, shape (4,), any unit
-    a : out, float64, scalar, unit of u
-    b : out, float64, scalar, unit of u
-    c : out, float64, scalar, unit of u
-    d : out, float64, scalar, unit of u
-
-    State
-    -----
-    None.
-
-    Parameters
-    ----------
-    None.
-
-    Rate
-    ----
-    Inherited.
-
-    Feedthrough
-    -----------
-    a, b, c and d depend on u.
 
     Example
     -------

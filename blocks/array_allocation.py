@@ -164,31 +164,6 @@ class TorqueAllocation(Block):
     independent wheels left (3 orthogonal wheels, one out) A uses the pseudo-inverse: the
     demand along the lost direction is dropped. For G = I and w = 1 v = u bit for bit.
 
-    Ports
-    -----
-    demand : in, float64, shape (3,), unit V (the PIDs' commands per body axis)
-    trim : in, float64, shape (N,), unit V (the wheels' friction trims t)
-    weight : in, float64, shape (N,), unit 1 (allocation weights w: 1 healthy, 0 out)
-    null : in, float64, shape (N,), unit V (null-space command n, NullSpaceSteering)
-    command : out, float64, shape (N,), unit V (wheel command voltages v)
-    axis_trim : out, float64, shape (3,), unit V (G·t, the PIDs' trims)
-
-    State
-    -----
-    None.
-
-    Parameters
-    ----------
-    axes : array (3, N), default the identity, unit 1 (spin axes G, one unit column per wheel)
-
-    Rate
-    ----
-    Inherited.
-
-    Feedthrough
-    -----------
-    command depends on demand, trim, weight and null; axis_trim on trim.
-
     Example
     -------
     ``allocation: {type: TorqueAllocation, params: {axes: [[1, 0, 0], [0, 1, 0], [0, 0, 1]]}}``
@@ -251,31 +226,6 @@ class NullSpaceSteering(Block):
     slower than the attitude loop. **[R]** v_max = 0.5 V per wheel (a tenth of the ±5 V
     command range: the steering never takes the attitude loop's headroom).
 
-    Ports
-    -----
-    speed : in, float64, shape (N,), unit rad/s (wheel speeds Ω)
-    weight : in, float64, shape (N,), unit 1 (allocation weights w, as TorqueAllocation)
-    command : out, float64, shape (N,), unit V (null-space command n, torque-free)
-
-    State
-    -----
-    None.
-
-    Parameters
-    ----------
-    axes : array (3, N), default the identity, unit 1 (spin axes G)
-    speed_ref : array (N,), default [25, 25, 25], unit rad/s (the bias Ω_ref)
-    gain : float, default 0.014, unit V*s/rad, >= 0 (k; 0: off) [R]
-    command_max : float, default 0.5, unit V, >= 0 (v_max per wheel) [R]
-
-    Rate
-    ----
-    Inherited.
-
-    Feedthrough
-    -----------
-    command depends on speed and weight.
-
     Example
     -------
     ``nullspace: {type: NullSpaceSteering, params: {speed_ref: [25, 25, 25], gain: 0.014}}``
@@ -291,8 +241,8 @@ class NullSpaceSteering(Block):
         axes_param(),
         Param("speed_ref", [25.0, 25.0, 25.0], unit="rad/s", kind="array",
               doc="speed bias per wheel"),
-        Param("gain", 0.014, unit="V*s/rad", low=0.0, doc="steering gain k"),
-        Param("command_max", 0.5, unit="V", low=0.0, doc="bound per wheel"),
+        Param("gain", 0.014, unit="V*s/rad", low=0.0, doc="steering gain k [R]"),
+        Param("command_max", 0.5, unit="V", low=0.0, doc="bound per wheel [R]"),
     )
     rate = Rate.inherited()
     vectorized = False  # matrix algebra, one scenario per call

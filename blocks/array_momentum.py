@@ -27,39 +27,6 @@ class ArrayMomentumDump(Block):
     magnetorquer bound τ_max sets the pace first: a yaw wheel that sheds 0.15 N·m·s is
     despun in ~5 min, while the healthy axes keep their full law).
 
-    Ports
-    -----
-    momentum : in, float64, shape (3,), unit N*m*s (total angular momentum H, body axes)
-    rate : in, float64, shape (3,), unit rad/s (body rates ω)
-    lost : in, float64, shape (3,), unit 1 (lost direction d, unit or zeros)
-    torque : out, float64, shape (3,), unit N*m (dumping torque on the body)
-
-    State
-    -----
-    None.
-
-    Parameters
-    ----------
-    enabled : bool, default true (false: τ = 0)
-    gain : float, default 5e-3, unit 1/s, >= 0 (proportional gain k) [R]
-    torque_max : float, default 5e-4, unit N*m, >= 0 (bound τ_max per axis) [R]
-    deadband : float, default 0.1, unit N*m*s, >= 0 (dead zone δ per axis) [R]
-    axes : array (3, N), default the identity, unit 1 (spin axes G)
-    speed_ref : array (N,), default [25, 25, 25], unit rad/s (wheel reference speeds)
-    ref_max : float, default 30, unit rad/s, > 0 (ceiling on each |Ω_ref|) [R]
-    wheel_inertia : float, default 0.0077, unit kg*m^2, > 0 (wheel inertia J)
-    damping : float, default 0.03, unit 1/s, >= 0 (rate damping gain c) [R]
-    lost_damping : float, default 0.01, unit 1/s, >= 0 (despin gain c_l along d) [R]
-    inertia : array (3,), default [17, 15, 22], unit kg*m^2 (body principal moments I)
-
-    Rate
-    ----
-    Inherited.
-
-    Feedthrough
-    -----------
-    torque depends on momentum, rate and lost.
-
     Example
     -------
     ``dump: {type: ArrayMomentumDump, params: {speed_ref: [25.0, 25.0, 25.0]}}``
@@ -76,7 +43,7 @@ class ArrayMomentumDump(Block):
         Param("speed_ref", [25.0, 25.0, 25.0], unit="rad/s", kind="array",
               doc="wheel reference speeds"),
         *(MomentumDump.param(name) for name in ("ref_max", "wheel_inertia", "damping")),
-        Param("lost_damping", 0.01, unit="1/s", low=0.0, doc="despin gain along d"),
+        Param("lost_damping", 0.01, unit="1/s", low=0.0, doc="despin gain along d [R]"),
         MomentumDump.param("inertia"),
     )
     rate = Rate.inherited()

@@ -74,31 +74,6 @@ class PointingError(Block):
     R(q_e)·e_i), a measure defined while the body spins about any axis, unlike Euler angles;
     ``pointing_lost`` is the same angle for d (0 while d = 0), which is |error| then.
 
-    Ports
-    -----
-    error_in : in, float64, shape (3,), unit rad (Body3Axis.error: rotation vector to the
-        command, body axes)
-    lost : in, float64, shape (3,), unit 1 (lost direction d, unit, or zeros)
-    error : out, float64, shape (3,), unit rad (the error the PIDs read)
-    pointing : out, float64, shape (3,), unit rad (angle of each body axis from its command)
-    pointing_lost : out, float64, scalar, unit rad (angle of d from its command; 0 if none)
-
-    State
-    -----
-    None.
-
-    Parameters
-    ----------
-    None.
-
-    Rate
-    ----
-    Inherited.
-
-    Feedthrough
-    -----------
-    error, pointing and pointing_lost depend on error_in and lost.
-
     Example
     -------
     ``pointing: {type: PointingError, params: {}}``

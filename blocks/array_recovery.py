@@ -36,36 +36,6 @@ class Reconfiguration(Block):
     is worth less than the disturbance it adds. The weights act one period after the flag
     (the update follows the output, as every discrete block's).
 
-    Ports
-    -----
-    flag : in, float64, shape (N,), unit 1 (declarations per wheel: > 0.5 = fault)
-    capability : in, float64, shape (N,), unit 1 (identified capability c_i in [0, 1])
-    weight : out, float64, shape (N,), unit 1 (allocation weights w)
-    lost : out, float64, shape (3,), unit 1 (lost direction d, unit or zeros)
-    reconfigured : out, float64, shape (N,), unit 1 (1 while wheel i is derated or out)
-
-    State
-    -----
-    3N elements: per wheel, declared (0/1), then the time its flag has been up [s], then
-    the time it has been down since the declaration [s]; all 0 initially.
-
-    Parameters
-    ----------
-    axes : array (3, N), default the identity, unit 1 (spin axes G)
-    enabled : bool, default true (false: recovery off)
-    period_s : float, default 6.0, unit s, > 0 (sample period; the FDI's 0.1 min)
-    confirm_s : float, default 0.0, unit s, >= 0 (flag up this long to act) [R]
-    restore_s : float, default 300.0, unit s, >= 0 (flag down this long to restore) [R]
-    capability_min : float, default 0.25, unit 1, in [0, 1] (c_min: below it, out) [R]
-
-    Rate
-    ----
-    Discrete, every ``period_s``.
-
-    Feedthrough
-    -----------
-    weight, lost and reconfigured depend on capability (and on the state).
-
     Example
     -------
     ``recovery: {type: Reconfiguration, params: {restore_s: 300.0, capability_min: 0.25}}``
@@ -83,12 +53,14 @@ class Reconfiguration(Block):
         axes_param(),
         Param("enabled", True, unit="1", kind="bool", doc="recovery on"),
         Param("period_s", 6.0, unit="s", low=0.0, low_open=True, doc="sample period"),
-        Param("confirm_s", 0.0, unit="s", low=0.0, doc="flag up this long to act"),
-        Param("restore_s", 300.0, unit="s", low=0.0, doc="flag down this long to restore"),
-        Param("capability_min", 0.25, unit="1", low=0.0, high=1.0, doc="below it: out"),
+        Param("confirm_s", 0.0, unit="s", low=0.0, doc="flag up this long to act [R]"),
+        Param("restore_s", 300.0, unit="s", low=0.0, doc="flag down this long to restore [R]"),
+        Param("capability_min", 0.25, unit="1", low=0.0, high=1.0, doc="below it: out [R]"),
     )
-    states = (StateVar("declared", "1", size=_wheels), StateVar("up_s", "s", size=_wheels),
-              StateVar("down_s", "s", size=_wheels))
+    states = (StateVar("declared", "1", size=_wheels, doc="per wheel, 0/1"),
+              StateVar("up_s", "s", size=_wheels, doc="per wheel, time its flag has been up"),
+              StateVar("down_s", "s", size=_wheels,
+                       doc="per wheel, time its flag has been down since the declaration"))
     rate = Rate.discrete("period_s")
     vectorized = False  # per-wheel branches, one scenario per call
 
@@ -128,28 +100,6 @@ class FlagSchedule(Block):
 
     A stand-in for the detectors (their flags are per wheel, diagrams/fdi/): wheel i (from 1)
     is declared for onset ≤ t/60 < removal of each of its rows; rows may overlap.
-
-    Ports
-    -----
-    flag : out, float64, shape (N,), unit 1 (1 = declared)
-
-    State
-    -----
-    None.
-
-    Parameters
-    ----------
-    baseline : array (N,), default [0, 0, 0, 0], unit 1 (flags outside every row; its length
-        is the number of wheels N)
-    declarations : array of rows [onset_min, removal_min, wheel], default [] (wheel from 1)
-
-    Rate
-    ----
-    Inherited.
-
-    Feedthrough
-    -----------
-    None (a source; depends on time only).
 
     Example
     -------

@@ -26,32 +26,6 @@ class Body1Axis(Block):
     The decoupled body model the thesis uses for the PID design. ``torque`` is the wheel's
     reaction torque (Rotor.reaction_torque), ``disturbance`` the external torque.
 
-    Ports
-    -----
-    torque : in, float64, shape (), unit N*m (wheel reaction torque)
-    disturbance : in, float64, shape (), unit N*m (external disturbance torque)
-    angle : out, float64, shape (), unit rad (attitude angle θ, state)
-    rate : out, float64, shape (), unit rad/s (body rate dθ/dt, state)
-
-    State
-    -----
-    angle : θ, unit rad, initial ``angle0``;
-    rate : Ω, unit rad/s, initial ``rate0``.
-
-    Parameters
-    ----------
-    inertia : float, default 22.0, unit kg*m^2, > 0 (axis moment of inertia I)
-    angle0 : float, default 0.0, unit rad (initial angle)
-    rate0 : float, default 0.0, unit rad/s (initial rate)
-
-    Rate
-    ----
-    Continuous.
-
-    Feedthrough
-    -----------
-    None: angle and rate depend on the state only.
-
     Example
     -------
     ``body: {type: Body1Axis, params: {inertia: 22.0}}``
@@ -70,7 +44,8 @@ class Body1Axis(Block):
         Param("angle0", 0.0, unit="rad", doc="initial angle"),
         Param("rate0", 0.0, unit="rad/s", doc="initial rate"),
     )
-    states = (StateVar("angle", "rad", "angle0"), StateVar("rate", "rad/s", "rate0"))
+    states = (StateVar("angle", "rad", "angle0", doc="θ"),
+              StateVar("rate", "rad/s", "rate0", doc="Ω"))
     rate = Rate.continuous()
 
     @staticmethod
@@ -124,41 +99,6 @@ class Body3Axis(Block):
     diagrams, ports and logs stay the same and ``--set body.gyrostat=false`` switches.
     The inertia is diagonal (principal axes, eq 2.26 -> 2.27).
 
-    Ports
-    -----
-    torque : in, float64, shape (3,), unit N*m (wheel reaction torques −dh_w/dt, x y z)
-    wheel_momentum : in, float64, shape (3,), unit N*m*s (wheel momenta h_w = J·Ω)
-    disturbance : in, float64, shape (3,), unit N*m (external torques τ_ext)
-    setpoint : in, float64, shape (3,), unit rad (commanded roll, pitch, yaw)
-    angle : out, float64, shape (3,), unit rad (roll, pitch, yaw; state)
-    rate : out, float64, shape (3,), unit rad/s (body rates ω, state)
-    error : out, float64, shape (3,), unit rad (attitude error rotation vector)
-    momentum : out, float64, shape (3,), unit N*m*s (I·ω + h_w, body axes)
-
-    State
-    -----
-    attitude : q (4 elements: q0 scalar, q1..q3), unit 1, initial the 3-2-1 quaternion of
-    ``angle0`` ((1, angle0/2) with ``gyrostat: false``);
-    rate : 3 elements, unit rad/s, initial ``rate0``.
-
-    Parameters
-    ----------
-    inertia : array (3,), default [17.0, 15.0, 22.0], unit kg*m^2, each > 0
-        (principal moments I_xx, I_yy, I_zz)
-    angle0 : array (3,), default [0, 0, 0], unit rad (initial roll, pitch, yaw)
-    rate0 : array (3,), default [0, 0, 0], unit rad/s (initial rates)
-    gyrostat : bool, default true (false: the thesis's eq 2.27 with small-angle kinematics)
-    k_norm : float, default 1.0, unit 1/s, >= 0 (quaternion norm restoring gain) [R]
-
-    Rate
-    ----
-    Continuous.
-
-    Feedthrough
-    -----------
-    angle and rate depend on the state only; error depends on setpoint; momentum on
-    wheel_momentum.
-
     Example
     -------
     ``body: {type: Body3Axis, params: {inertia: [17.0, 15.0, 22.0]}}``
@@ -183,10 +123,12 @@ class Body3Axis(Block):
         Vec3Param("angle0", [0.0, 0.0, 0.0], unit="rad", kind="array", doc="initial angles"),
         Vec3Param("rate0", [0.0, 0.0, 0.0], unit="rad/s", kind="array", doc="initial rates"),
         Param("gyrostat", True, unit="1", kind="bool", doc="false: thesis eq 2.27 body"),
-        Param("k_norm", 1.0, unit="1/s", low=0.0, doc="quaternion norm restoring gain"),
+        Param("k_norm", 1.0, unit="1/s", low=0.0, doc="quaternion norm restoring gain [R]"),
     )
-    states = (StateVar("attitude", "1", lambda p: attitude0(p.angle0, p.gyrostat), 4),
-              StateVar("rate", "rad/s", "rate0", 3))
+    states = (StateVar("attitude", "1", lambda p: attitude0(p.angle0, p.gyrostat), 4,
+                       doc="q, scalar first: the 3-2-1 quaternion of angle0, or (1, angle0/2) "
+                           "with gyrostat false"),
+              StateVar("rate", "rad/s", "rate0", 3, doc="ω"))
     rate = Rate.continuous()
 
     @staticmethod

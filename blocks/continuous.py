@@ -12,28 +12,6 @@ from acsflow.blocks._core import Block, ColsOf, In, Out, Param, Rate, RowsOf, Sh
 class Integrator(Block):
     """Integrate the input.  ẋ = u,  y = x
 
-    Ports
-    -----
-    u : in, float64, shape of x0, any unit
-    y : out, float64, shape of x0, u's unit times s
-
-    State
-    -----
-    x : float64, shape of x0 (flattened), initial value x0
-
-    Parameters
-    ----------
-    x0 : array, default 0.0, unit of y (initial state; a list makes a vector integrator;
-        a quantity, ``"0.1 rad"``, is checked against y's unit)
-
-    Rate
-    ----
-    Continuous.
-
-    Feedthrough
-    -----------
-    y depends on no input (state only).
-
     Example
     -------
     ``angle: {type: Integrator, params: {x0: 0.0}}``
@@ -56,28 +34,6 @@ class Integrator(Block):
 
 class FirstOrderLag(Block):
     """y follows u with time constant tau_s.  ẋ = (u − x)/tau_s,  y = x
-
-    Ports
-    -----
-    u : in, float64, shape of x0, any unit
-    y : out, float64, shape of x0, unit of u
-
-    State
-    -----
-    x : float64, shape of x0 (flattened), initial value x0
-
-    Parameters
-    ----------
-    tau_s : float, default 1.0, unit s, > 0 (time constant)
-    x0 : array, default 0.0, unit of u (initial state; a list makes a vector lag)
-
-    Rate
-    ----
-    Continuous.
-
-    Feedthrough
-    -----------
-    y depends on no input (state only).
 
     Example
     -------
@@ -141,30 +97,9 @@ def _ss_matrices(x, p):
 class StateSpace(Block):
     """A linear time-invariant system.  ẋ = A·x + B·u,  y = C·x + D·u
 
-    Ports
-    -----
-    u : in, float64, shape (m,) for B (n, m); scalar when B is a flat list of n
-    y : out, float64, shape (p,) for C (p, n); scalar when C is a flat list of n
-
-    State
-    -----
-    x : float64, shape (n,) from A (n, n), initial value x0
-
-    Parameters
-    ----------
-    A : array (n, n), required, unit 1/s (a number for n = 1)
-    B : array (n, m) or flat (n,), required, unit of x per unit of u per s
-    C : array (p, n) or flat (n,), required, unit of y per unit of x
-    D : array (p, m), required, unit of y per unit of u (a number for scalar in and out)
-    x0 : array (n,) or a number (all states), default 0.0, unit of x
-
-    Rate
-    ----
-    Continuous.
-
-    Feedthrough
-    -----------
-    y depends on u when any element of D is non-zero, otherwise on the state only.
+    B may be a flat list of n (one scalar input u) and C a flat list of n (one scalar
+    output y). y depends on u when any element of D is non-zero, otherwise on the state
+    only (``feedthrough_for``), so a loop closed through a D = 0 system is not algebraic.
 
     Example
     -------
@@ -180,7 +115,8 @@ class StateSpace(Block):
         Param("D", unit="1", kind="array", doc="feedthrough matrix (p, m)"),
         Param("x0", 0.0, unit="1", kind="array", doc="initial state (n,)"),
     )
-    states = (StateVar("x", initial="x0", size=lambda p: np.shape(p.A)[0] if np.ndim(p.A) else 1),)
+    states = (StateVar("x", initial="x0", size=lambda p: np.shape(p.A)[0] if np.ndim(p.A) else 1,
+                       doc="n, from A (n, n)"),)
     rate = Rate.continuous()
     compiled = False  # shape-dependent branches on the parameters' forms
     vectorized = False  # matrix products: one scenario per call
@@ -248,29 +184,6 @@ def _tf_matrices(p):
 class TransferFunction(Block):
     """A proper SISO transfer function.  Y(s)/U(s) = num(s)/den(s)
 
-    Ports
-    -----
-    u : in, float64, scalar, any unit
-    y : out, float64, scalar, unit set by num/den
-
-    State
-    -----
-    x : float64, shape (len(den) - 1,), initial value 0: the state of the realisation
-        ``control.tf2ss(tf(num, den), method="scipy")`` (controller canonical form)
-
-    Parameters
-    ----------
-    num : array, required, unit 1 (numerator coefficients, highest power of s first; its
-        degree must not exceed den's)
-    den : array, required, unit 1 (denominator coefficients, highest power of s first;
-        den[0] != 0)
-
-    Rate
-    ----
-    Continuous.
-
-    Feedthrough
-    -----------
     y depends on u when the transfer function is biproper (deg num = deg den), otherwise
     (strictly proper) on the state only.
 
@@ -285,7 +198,9 @@ class TransferFunction(Block):
         Param("num", unit="1", kind="array", doc="numerator, highest power first"),
         Param("den", unit="1", kind="array", doc="denominator, highest power first"),
     )
-    states = (StateVar("x", size=lambda p: np.size(p.den) - 1),)
+    states = (StateVar("x", size=lambda p: np.size(p.den) - 1,
+                       doc='len(den) - 1: the realisation control.tf2ss(tf(num, den), '
+                           'method="scipy"), controller canonical form'),)
     rate = Rate.continuous()
     compiled = False  # calls python-control to build the realisation
     vectorized = False  # a realisation (matrix products) per scenario

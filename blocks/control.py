@@ -29,32 +29,6 @@ class PID(Block):
     reaction_wheel.md 1.7: ~4 % overshoot, 16-21 s settling, e_ss < 0.13°) are what
     ``acsflow design-pid`` computes; scale K_d with the axis inertia.
 
-    Ports
-    -----
-    error : in, float64, shape (), unit rad (attitude error e = θ_c − θ_s)
-    rate : in, float64, shape (), unit rad/s (measured body rate Ω)
-    trim : in, float64, shape (), unit V (friction trim u_trim, a constant)
-    command : out, float64, shape (), unit V (torque command voltage, unclipped)
-
-    State
-    -----
-    integral : ∫e dt, unit rad*s, initial 0.
-
-    Parameters
-    ----------
-    kd : float, default -1000.0, unit V*s/rad (derivative gain K_d; negative)
-    z1 : float, default 0.15, unit 1/s (controller zero z_c1)
-    z2 : float, default 0.002, unit 1/s (controller zero z_c2)
-    u_limit : float, default 5.0, unit V, > 0 (command level beyond which integration stops)
-
-    Rate
-    ----
-    Continuous.
-
-    Feedthrough
-    -----------
-    command depends on error, rate and trim.
-
     Example
     -------
     ``pid: {type: PID, params: {kd: -1000.0, z1: 0.15, z2: 0.002}}``
@@ -74,7 +48,7 @@ class PID(Block):
         Param("z2", 0.002, unit="1/s", doc="controller zero z_c2"),
         Param("u_limit", 5.0, unit="V", low=0.0, low_open=True, doc="anti-windup level"),
     )
-    states = (StateVar("integral", "rad*s", 0.0),)
+    states = (StateVar("integral", "rad*s", 0.0, doc="∫e dt"),)
     rate = Rate.continuous()
 
     @staticmethod
@@ -92,27 +66,6 @@ class PID(Block):
 
 class Sensor(Block):
     """Ideal attitude sensor.  y = K_s·u  (eq 2.7; the thesis uses K_s = 1)
-
-    Ports
-    -----
-    u : in, float64, any shape, any unit (true value)
-    y : out, float64, shape of u, unit of u (measured value)
-
-    State
-    -----
-    None.
-
-    Parameters
-    ----------
-    ks : float, default 1.0, unit 1 (sensor gain K_s)
-
-    Rate
-    ----
-    Inherited.
-
-    Feedthrough
-    -----------
-    y depends on u.
 
     Example
     -------
@@ -135,29 +88,6 @@ class LaggedSensor(Block):
 
     Scalar only (one axis per block).
 
-    Ports
-    -----
-    u : in, float64, shape (), any unit (true value)
-    y : out, float64, shape (), unit of u (measured value, state)
-
-    State
-    -----
-    y : the sensor output, unit of u, initial ``y0``.
-
-    Parameters
-    ----------
-    ks : float, default 1.0, unit 1 (sensor gain K_s)
-    tau_s : float, default 0.1, unit s, > 0 (sensor time constant T_s)
-    y0 : float, default 0.0, unit of u (initial output)
-
-    Rate
-    ----
-    Continuous.
-
-    Feedthrough
-    -----------
-    None: y is the state.
-
     Example
     -------
     ``sensor: {type: LaggedSensor, params: {tau_s: 0.1}}``
@@ -170,7 +100,7 @@ class LaggedSensor(Block):
         Param("tau_s", 0.1, unit="s", low=0.0, low_open=True, doc="time constant T_s"),
         Param("y0", 0.0, unit="like:u", doc="initial output (unit of u)"),
     )
-    states = (StateVar("y", "1", "y0"),)
+    states = (StateVar("y", "1", "y0", doc="the sensor output, in u's unit"),)
     rate = Rate.continuous()
 
     @staticmethod

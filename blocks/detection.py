@@ -137,31 +137,6 @@ class MovingAverage(Block):
     305 for training thresholds (section 3.3.3). Until ``window`` samples exist, the mean is
     over those seen so far.
 
-    Ports
-    -----
-    u : in, float64 scalar, any unit
-    y : out, float64 scalar, unit of u
-
-    State
-    -----
-    ring buffer of the last ``window`` inputs, then the count of samples seen (capped at
-    ``window``) and the position of the next write.
-
-    Parameters
-    ----------
-    window : int >= 1, default 250, samples
-    period_s : float > 0, default 6.0, s (the sample period; 0.1 min in the thesis)
-    start_s : float >= 0, default 0.0, s (samples before it are skipped; y = u there)
-    curves : file (threshold-curve .npz, fdi/decision/thresholds.py): sets ``window``
-
-    Rate
-    ----
-    Discrete, every ``period_s``.
-
-    Feedthrough
-    -----------
-    y depends on u (the current sample is part of the mean).
-
     Example
     -------
     ``ma: {type: MovingAverage, params: {window: 250, period_s: 6.0}}``
@@ -177,8 +152,10 @@ class MovingAverage(Block):
     )
     files = (FileParam("curves", lambda path: {"window": _meta(path, "window", int)},
                        doc="threshold-curve file: its window"),)
-    states = (StateVar("buffer", "like:u", size=lambda p: int(p.window)),
-              StateVar("count", "samples"), StateVar("position", "samples"))
+    states = (StateVar("buffer", "like:u", size=lambda p: int(p.window),
+                       doc="ring buffer of the last window inputs"),
+              StateVar("count", "samples", doc="samples seen, capped at window"),
+              StateVar("position", "samples", doc="where the next sample goes"))
     rate = Rate.discrete("period_s")
     vectorized = False  # a ring buffer: loops and data-dependent indexing
 
@@ -216,38 +193,6 @@ class ThresholdComparator(Block):
     held at their last values. A setpoint change is seen as any change of the input
     ``setpoint`` between samples; before the first change, τ counts from t = 0.
 
-    Ports
-    -----
-    residual : in, float64 scalar, any unit (the filtered residual: N*m, V for the baseline)
-    setpoint : in, float64 scalar, rad
-    outside : out, float64 scalar (1.0 outside the band, else 0.0)
-    upper : out, float64 scalar, unit of residual (the upper threshold now)
-    lower : out, float64 scalar, unit of residual (the lower threshold now)
-    since_min : out, float64 scalar, min (τ, the curves' abscissa now)
-
-    State
-    -----
-    time of the last setpoint change [s], the setpoint seen last [rad].
-
-    Parameters
-    ----------
-    times_min : array, min (time since the setpoint change of each curve point, increasing)
-    upper : array, N*m (upper threshold at each point)
-    lower : array, N*m (lower threshold at each point)
-    period_s : float > 0, default 6.0, s
-    start_s : float >= 0, default 0.0, s (the first sample; τ counts from it; outside = 0
-        before it)
-    curves : file (threshold-curve .npz, fdi/decision/thresholds.py): sets times_min, upper and
-        lower (mean + α·max(σ, σ_floor))
-
-    Rate
-    ----
-    Discrete, every ``period_s``.
-
-    Feedthrough
-    -----------
-    outside, upper, lower and since_min depend on residual and setpoint.
-
     Example
     -------
     ``band: {type: ThresholdComparator, params: {times_min: [0, 60],
@@ -269,7 +214,8 @@ class ThresholdComparator(Block):
         START,
     )
     files = (FileParam("curves", _curves, doc="threshold-curve file: times_min, upper, lower"),)
-    states = (StateVar("changed_s", "s", "start_s"), StateVar("setpoint", "rad"))
+    states = (StateVar("changed_s", "s", "start_s", doc="time of the last setpoint change"),
+              StateVar("setpoint", "rad", doc="the setpoint seen last"))
     rate = Rate.discrete("period_s")
     vectorized = False  # np.interp and branches on the values
 
@@ -314,38 +260,6 @@ class PersistenceDecision(Block):
     [N·m] at the declaration (:func:`torque_deficit`, :func:`severity_class`), held while
     the flag is up. The axis is the wheel the block sits on.
 
-    Ports
-    -----
-    outside : in, float64 scalar (1.0 outside the band)
-    residual : in, float64 scalar, N*m (V for the baseline; the filtered residual)
-    upper : in, float64 scalar, unit of residual (the band's upper edge now)
-    lower : in, float64 scalar, unit of residual (its lower edge)
-    flag : out, float64 scalar (1.0 while a fault is declared)
-    onset_min : out, float64 scalar, min (start of the current excursion; -1 when inside)
-    severity : out, float64 scalar (0 none, 1 small, 2 medium, 3 large)
-
-    State
-    -----
-    start time of the current excursion [s] (-1 when inside the band), the class given
-    at the declaration (0 before it).
-
-    Parameters
-    ----------
-    persist_min : float > 0, default 20.0, min
-    period_s : float > 0, default 6.0, s
-    scale : float > 0, default 1.0, N*m per residual unit
-    medium_at : float > 0, default 2e-3, N*m (deficit from which a fault is medium)
-    large_at : float > medium_at, default 6e-3, N*m (deficit from which it is large)
-    curves : file (threshold-curve .npz): sets persist_min
-
-    Rate
-    ----
-    Discrete, every ``period_s``.
-
-    Feedthrough
-    -----------
-    flag and onset_min depend on outside; severity on every input.
-
     Example
     -------
     ``decision: {type: PersistenceDecision, params: {persist_min: 20.0}}`` fed by a
@@ -365,7 +279,9 @@ class PersistenceDecision(Block):
     )
     files = (FileParam("curves", lambda path: {"persist_min": _meta(path, "persist_min")},
                        doc="threshold-curve file: its persist_min"),)
-    states = (StateVar("start_s", "s", NEVER), StateVar("held", "1"))
+    states = (StateVar("start_s", "s", NEVER,
+                       doc="start of the current excursion, -1 inside the band"),
+              StateVar("held", "1", doc="the class given at the declaration, 0 before it"))
     rate = Rate.discrete("period_s")
 
     @classmethod

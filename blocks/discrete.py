@@ -14,27 +14,9 @@ _PERIOD = Param("period_s", unit="s", low=0.0, low_open=True, doc="sample period
 class ZeroOrderHold(Block):
     """Sample u every period_s and hold it.  y(t) = u(t_k) for t_k <= t < t_k + period_s
 
-    Ports
-    -----
-    u : in, float64, any shape, any unit
-    y : out, float64, shape of u, unit of u
-
-    State
-    -----
-    None (the runtime holds the output between sample hits).
-
-    Parameters
-    ----------
-    period_s : float, required, unit s, > 0 (sample period; an integer number of base steps)
-
-    Rate
-    ----
-    Discrete, every period_s.
-
-    Feedthrough
-    -----------
-    y depends on u (y = u at each sample hit, as Simulink's Zero-Order Hold; use UnitDelay
-    for a one-sample delay, which breaks algebraic loops).
+    y depends on u (y = u at each sample hit, as Simulink's Zero-Order Hold); use
+    UnitDelay for a one-sample delay, which breaks algebraic loops. The runtime holds the
+    output between hits (no state).
 
     Example
     -------
@@ -58,28 +40,6 @@ class ZeroOrderHold(Block):
 class UnitDelay(Block):
     """Delay u by one sample.  y[k] = x[k],  x[k+1] = u[k]  (so y[k] = u[k−1], y[0] = x0)
 
-    Ports
-    -----
-    u : in, float64, shape of x0, any unit
-    y : out, float64, shape of x0, unit of u
-
-    State
-    -----
-    x : float64, shape of x0 (flattened), initial value x0: the previous sample of u
-
-    Parameters
-    ----------
-    period_s : float, required, unit s, > 0 (sample period; an integer number of base steps)
-    x0 : array, default 0.0, unit of u (output before the first sample has passed)
-
-    Rate
-    ----
-    Discrete, every period_s.
-
-    Feedthrough
-    -----------
-    y depends on no input (state only).
-
     Example
     -------
     ``delay: {type: UnitDelay, params: {period_s: 0.1, x0: 0.0}}``
@@ -88,7 +48,7 @@ class UnitDelay(Block):
     inputs = (In("u", shape=ShapeOf("x0")),)
     outputs = (Out("y", shape=ShapeOf("x0"), unit="like:u", depends_on=()),)
     params = (_PERIOD, Param("x0", 0.0, unit="like:u", kind="array", doc="initial output"))
-    states = (StateVar("x", initial="x0", shape=ShapeOf("x0")),)
+    states = (StateVar("x", initial="x0", shape=ShapeOf("x0"), doc="the previous sample of u"),)
     rate = Rate.discrete("period_s")
 
     @staticmethod
@@ -103,28 +63,6 @@ class UnitDelay(Block):
 class DiscreteDerivative(Block):
     """Backward-difference derivative.  y[k] = (u[k] − u[k−1]) / period_s,  x[k+1] = u[k]
 
-    Ports
-    -----
-    u : in, float64, shape of u0, any unit
-    y : out, float64, shape of u0, u's unit per s
-
-    State
-    -----
-    x : float64, shape of u0 (flattened), initial value u0: the previous sample of u
-
-    Parameters
-    ----------
-    period_s : float, required, unit s, > 0 (sample period; an integer number of base steps)
-    u0 : array, default 0.0, unit of u (the sample assumed before the first, u[−1])
-
-    Rate
-    ----
-    Discrete, every period_s.
-
-    Feedthrough
-    -----------
-    y depends on u.
-
     Example
     -------
     ``rate_est: {type: DiscreteDerivative, params: {period_s: 0.01, u0: 0.0}}``
@@ -134,7 +72,7 @@ class DiscreteDerivative(Block):
     outputs = (Out("y", shape=ShapeOf("u0"), unit="of:u/s", depends_on=("u",)),)
     params = (_PERIOD, Param("u0", 0.0, unit="like:u", kind="array",
                              doc="previous input at start"))
-    states = (StateVar("x", initial="u0", shape=ShapeOf("u0")),)
+    states = (StateVar("x", initial="u0", shape=ShapeOf("u0"), doc="the previous sample of u"),)
     rate = Rate.discrete("period_s")
 
     @staticmethod

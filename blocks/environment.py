@@ -34,31 +34,6 @@ class Disturbance(Block):
     ``phase`` are each a single number or of sigma's shape. The held sample starts at 0 and
     the first draw is made at t = 0.
 
-    Ports
-    -----
-    disturbance : out, float64, shape of sigma, unit N*m (held disturbance torque)
-
-    State
-    -----
-    held : the held sample, size of sigma, unit N*m, initial 0.
-
-    Parameters
-    ----------
-    sigma : float or array, default 5.68e-5, unit N*m, >= 0 (standard deviation, eq 2.34)
-    sample_s : float, default 0.1, unit s, > 0 (hold time of each sample)
-    bias : float or array, default 0.0, unit N*m (constant torque)
-    amplitude : float or array, default 0.0, unit N*m (orbital-period sinusoid amplitude A)
-    orbit_period_s : float, default 5700.0, unit s, > 0 (orbital period T_orb) [R]
-    phase : float or array, default 0.0, unit rad (sinusoid phase φ)
-
-    Rate
-    ----
-    Discrete, every ``sample_s`` seconds; size-of-sigma standard-normal draws per update.
-
-    Feedthrough
-    -----------
-    None (a source; output is the held state).
-
     Example
     -------
     ``disturbance: {type: Disturbance, params: {sigma: 5.68e-5, sample_s: 0.1, bias: 1e-5}}``
@@ -74,10 +49,10 @@ class Disturbance(Block):
         Param("bias", 0.0, unit="N*m", kind="array", doc="constant torque"),
         Param("amplitude", 0.0, unit="N*m", kind="array", doc="orbital sinusoid amplitude"),
         Param("orbit_period_s", 5700.0, unit="s", low=0.0, low_open=True,
-              doc="orbital period"),
+              doc="orbital period [R]"),
         Param("phase", 0.0, unit="rad", kind="array", doc="orbital sinusoid phase"),
     )
-    states = (StateVar("held", "N*m", 0.0, shape=ShapeOf("sigma")),)
+    states = (StateVar("held", "N*m", 0.0, shape=ShapeOf("sigma"), doc="the held sample"),)
     rate = Rate.discrete("sample_s")
     noise = ShapeOf("sigma")
 
@@ -106,28 +81,6 @@ class SetpointSchedule(Block):
 
     Before the first switching time the output is ``initial_deg``. "Last" is by list order
     (write the times ascending). Entries beyond the shorter of the two lists are ignored.
-
-    Ports
-    -----
-    angle : out, float64, shape (), unit rad (setpoint angle)
-
-    State
-    -----
-    None.
-
-    Parameters
-    ----------
-    times_min : array, default [], unit min (switching times)
-    angles_deg : array, default [], unit deg (setpoint from each switching time on)
-    initial_deg : float, default 0.0, unit deg (setpoint before the first switching time)
-
-    Rate
-    ----
-    Inherited.
-
-    Feedthrough
-    -----------
-    None (a source; depends on time only).
 
     Example
     -------
@@ -165,32 +118,6 @@ class FaultSchedule(Block):
     is above nominal. With no active fault the output is the nominal value. An empty list
     means no faults. ``v_bus`` drives EMFTorqueLimiting, ``i_max`` MotorTorqueControl
     (reaction_wheel.md 1.5).
-
-    Ports
-    -----
-    v_bus : out, float64, shape (), unit V (bus voltage)
-    i_max : out, float64, shape (), unit A (motor current limit)
-
-    State
-    -----
-    None.
-
-    Parameters
-    ----------
-    v_bus_nominal : float, default 8.0, unit V, >= 0 (nominal bus voltage, Table 2.3)
-    i_max_nominal : float, default 1.0, unit A, >= 0 (nominal current limit)
-    vbus_faults : array of rows [onset_min, removal_min, value_V], default [] (bus faults;
-        value_V >= 0)
-    current_faults : array of rows [onset_min, removal_min, value_A], default [] (current
-        faults; value_A >= 0)
-
-    Rate
-    ----
-    Inherited.
-
-    Feedthrough
-    -----------
-    None (a source; depends on time only).
 
     Example
     -------

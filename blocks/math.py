@@ -9,28 +9,6 @@ from acsflow.blocks._core import Block, In, Like, Out, Param, Rate
 class Gain(Block):
     """Multiply the input by a constant.  y = k·u
 
-    Ports
-    -----
-    u : in, float64, any shape, any unit
-    y : out, float64, shape of u
-
-    State
-    -----
-    None.
-
-    Parameters
-    ----------
-    k : float, default 1.0, unit free: y's unit is u's unit times k's, and k carries the
-        unit it is given (``k: "2.0 V/rad"`` turns rad into V; a plain number is unitless)
-
-    Rate
-    ----
-    Inherited.
-
-    Feedthrough
-    -----------
-    y depends on u.
-
     Example
     -------
     ``gain: {type: Gain, params: {k: 2.0}}``, ``kp: {type: Gain, params: {k: "-60 V/rad"}}``
@@ -49,29 +27,6 @@ class Gain(Block):
 
 class Sum(Block):
     """Signed sum of two inputs.  y = sign_a·a + sign_b·b
-
-    Ports
-    -----
-    a : in, float64, any shape, any unit
-    b : in, float64, shape of a, a's unit (checked: rad + rad/s is an error)
-    y : out, float64, shape of a, unit of a
-
-    State
-    -----
-    None.
-
-    Parameters
-    ----------
-    sign_a : float, default 1.0, unit 1 (weight of a; +1 or -1 for a plain sum/difference)
-    sign_b : float, default 1.0, unit 1 (weight of b; -1.0 makes y = a - b)
-
-    Rate
-    ----
-    Inherited.
-
-    Feedthrough
-    -----------
-    y depends on a and b.
 
     Example
     -------
@@ -95,28 +50,6 @@ class Sum(Block):
 class Product(Block):
     """Element-wise product of two inputs.  y = a·b
 
-    Ports
-    -----
-    a : in, float64, any shape, any unit
-    b : in, float64, shape of a, any unit
-    y : out, float64, shape of a, a's unit times b's
-
-    State
-    -----
-    None.
-
-    Parameters
-    ----------
-    None.
-
-    Rate
-    ----
-    Inherited.
-
-    Feedthrough
-    -----------
-    y depends on a and b.
-
     Example
     -------
     ``power: {type: Product, params: {}}``
@@ -135,30 +68,6 @@ class Product(Block):
 
 class Saturation(Block):
     """Clip the input to [lower, upper].  y = min(max(u, lower), upper)
-
-    Ports
-    -----
-    u : in, float64, any shape, any unit
-    y : out, float64, shape of u, unit of u
-
-    State
-    -----
-    None.
-
-    Parameters
-    ----------
-    lower : float, default -1.0, unit of u (lower limit; a quantity, ``"-5 V"``, is checked
-        against u's unit and converted into it)
-    upper : float, default 1.0, unit of u (upper limit; lower <= upper is checked when the
-        parameters are resolved)
-
-    Rate
-    ----
-    Inherited.
-
-    Feedthrough
-    -----------
-    y depends on u.
 
     Example
     -------

@@ -62,36 +62,6 @@ class MomentumDump(Block):
     times the ±1e-4 N·m sustained torques it must hold) and δ = 0.1 N·m·s (13 rad/s of
     wheel speed, a fifth of the wheel's 0.512 N·m·s capacity) are chosen here.
 
-    Ports
-    -----
-    momentum : in, float64, shape (3,), unit N*m*s (total angular momentum H, body axes)
-    rate : in, float64, shape (3,), unit rad/s (body rates ω)
-    torque : out, float64, shape (3,), unit N*m (dumping torque τ_d on the body)
-
-    State
-    -----
-    None.
-
-    Parameters
-    ----------
-    enabled : bool, default true (false: τ_d = 0)
-    gain : float, default 5e-3, unit 1/s, >= 0 (proportional gain k) [R]
-    torque_max : float, default 5e-4, unit N*m, >= 0 (bound τ_max per axis) [R]
-    deadband : float, default 0.1, unit N*m*s, >= 0 (dead zone δ per axis) [R]
-    speed_ref : array (3,), default [25, 25, 25], unit rad/s (wheel reference speeds)
-    ref_max : float, default 30, unit rad/s, > 0 (ceiling on |Ω_ref|) [R]
-    wheel_inertia : float, default 0.0077, unit kg*m^2, > 0 (wheel inertia J)
-    damping : float, default 0.03, unit 1/s, >= 0 (rate damping gain c; 0: off) [R]
-    inertia : array (3,), default [17, 15, 22], unit kg*m^2 (body principal moments I)
-
-    Rate
-    ----
-    Inherited.
-
-    Feedthrough
-    -----------
-    torque depends on momentum and rate.
-
     Example
     -------
     ``dump: {type: MomentumDump, params: {speed_ref: [25.0, 25.0, 25.0], damping: 0.03}}``
@@ -103,15 +73,15 @@ class MomentumDump(Block):
                    doc="dumping torque"),)
     params = (
         Param("enabled", True, unit="1", kind="bool", doc="momentum dumping on"),
-        Param("gain", 5e-3, unit="1/s", low=0.0, doc="proportional gain k"),
-        Param("torque_max", 5e-4, unit="N*m", low=0.0, doc="torque bound per axis"),
-        Param("deadband", 0.1, unit="N*m*s", low=0.0, doc="dead zone per axis"),
+        Param("gain", 5e-3, unit="1/s", low=0.0, doc="proportional gain k [R]"),
+        Param("torque_max", 5e-4, unit="N*m", low=0.0, doc="torque bound per axis [R]"),
+        Param("deadband", 0.1, unit="N*m*s", low=0.0, doc="dead zone per axis [R]"),
         Vec3Param("speed_ref", [25.0, 25.0, 25.0], unit="rad/s", kind="array",
                   doc="wheel reference speeds"),
         Param("ref_max", 30.0, unit="rad/s", low=0.0, low_open=True,
-              doc="ceiling on the reference speeds' magnitude"),
+              doc="ceiling on the reference speeds' magnitude [R]"),
         Param("wheel_inertia", 0.0077, unit="kg*m^2", low=0.0, low_open=True, doc="J"),
-        Param("damping", 0.03, unit="1/s", low=0.0, doc="rate damping gain c"),
+        Param("damping", 0.03, unit="1/s", low=0.0, doc="rate damping gain c [R]"),
         Vec3Param("inertia", [17.0, 15.0, 22.0], unit="kg*m^2", kind="array", low=0.0,
                   low_open=True, doc="body principal moments of inertia"),
     )

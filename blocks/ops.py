@@ -3,10 +3,10 @@
 ``numpy.where`` and ``numpy.clip`` return 0-d arrays for scalar arguments and numba does not
 type ``clip`` on scalars, so kernels use these instead. The compiled backend registers numba
 implementations for scalar arguments (``acsflow.runtime.compiled``); with numpy they are
-plain ``numpy`` calls. ``reshape`` and ``vector`` exist for the compiled loop's speed: there
-a same-shape 1-D ``reshape`` is the array itself (numba's reshape calls a C helper), and
-``vector`` of floats is a tuple that the loop copies into the port's buffer (no allocation),
-so use ``vector`` only for a value that the kernel returns as an output port.
+plain ``numpy`` calls. ``vector`` exists for the compiled loop's speed: there ``vector`` of
+floats is a tuple that the loop copies into the port's buffer (no allocation), so use it
+only for a value that the kernel returns as an output port. Kernels never reshape: the
+runtime passes ports, shaped states and shaped draws in their declared shapes.
 """
 
 from __future__ import annotations
@@ -22,11 +22,6 @@ def where(condition, a, b):
 def clip(value, low, high):
     """``value`` limited to [low, high] (elementwise); NaN passes through."""
     return np.minimum(np.maximum(value, low), high)
-
-
-def reshape(a, shape):
-    """``a.reshape(shape)`` (a view)."""
-    return np.reshape(a, shape)
 
 
 def vector(a, b, c):

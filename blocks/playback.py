@@ -21,28 +21,6 @@ class FromRecords(Block):
     needs a row for every hit: records shorter than duration / period_s + 1 rows are a
     one-line error before the run.
 
-    Ports
-    -----
-    y : out, float64, scalar for (T,) records, (n,) for (T, n) ones, any unit
-
-    State
-    -----
-    the number of hits so far (the row played next).
-
-    Parameters
-    ----------
-    records : array, unit 1 (T,) or (T, n) per scenario (the recorded samples, in order)
-    period_s : float > 0, default 6.0, s (the records' sample period; a whole number of
-        base steps)
-
-    Rate
-    ----
-    Discrete, every ``period_s``.
-
-    Feedthrough
-    -----------
-    y depends on no input (the block has none); it reads only its hit count.
-
     Example
     -------
     ``torque: {type: FromRecords, params: {records: [0.0, 1.0e-3, 2.0e-3], period_s: 6.0}}``
@@ -53,7 +31,7 @@ class FromRecords(Block):
         Param("records", [0.0], unit="1", kind="array", doc="recorded samples, one row per hit"),
         Param("period_s", 6.0, unit="s", low=0.0, low_open=True, doc="sample period"),
     )
-    states = (StateVar("row", unit="1", initial=0.0),)
+    states = (StateVar("row", unit="1", initial=0.0, doc="hits so far: the row played next"),)
     rate = Rate.discrete("period_s")
     vectorized = False  # the row is data-dependent indexing
 

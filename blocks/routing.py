@@ -9,29 +9,6 @@ from acsflow.blocks._core import Block, In, Out, Rate
 class Mux(Block):
     """Stack three scalars into a vector.  y = [a, b, c]
 
-    Ports
-    -----
-    a : in, float64, scalar, any unit
-    b : in, float64, scalar, any unit
-    c : in, float64, scalar, any unit
-    y : out, float64, shape (3,), unit of a (a, b and c should share it)
-
-    State
-    -----
-    None.
-
-    Parameters
-    ----------
-    None.
-
-    Rate
-    ----
-    Inherited.
-
-    Feedthrough
-    -----------
-    y depends on a, b and c.
-
     Example
     -------
     ``rates: {type: Mux, params: {}}``
@@ -50,29 +27,6 @@ class Mux(Block):
 
 class Demux(Block):
     """Split a 3-vector into scalars.  x = u[0],  y = u[1],  z = u[2]
-
-    Ports
-    -----
-    u : in, float64, shape (3,), any unit
-    x : out, float64, scalar, unit of u
-    y : out, float64, scalar, unit of u
-    z : out, float64, scalar, unit of u
-
-    State
-    -----
-    None.
-
-    Parameters
-    ----------
-    None.
-
-    Rate
-    ----
-    Inherited.
-
-    Feedthrough
-    -----------
-    x, y and z depend on u.
 
     Example
     -------

@@ -52,43 +52,6 @@ class CusumDecision(Block):
       fault is declared). **[R]** The thesis names the classes but gives no boundaries;
       docs/envelope.md calibrates them against fdi/scenarios/campaign.py's classes.
 
-    Ports
-    -----
-    residual : in, float64 scalar, N*m (raw or short-averaged residual)
-    upper : in, float64 scalar, N*m (upper edge of the residual's band)
-    lower : in, float64 scalar, N*m (lower edge, below upper)
-    flag : out, float64 scalar, 1 (1.0 while a fault is declared)
-    onset_min : out, float64 scalar, min (estimated onset; -1 when none)
-    shift : out, float64 scalar, 1 (estimated shift in half-widths, signed; 0 when none)
-    severity : out, float64 scalar, 1 (0 none, 1 small, 2 medium, 3 large)
-    statistic : out, float64 scalar, 1 (max(g⁺, g⁻) after this sample, half-widths: what
-        h is designed on)
-
-    State
-    -----
-    g⁺, n⁺, s⁺, g⁻, n⁻, s⁻ (statistics in half-widths, run lengths in samples, sums of
-    ±z over the runs).
-
-    Parameters
-    ----------
-    k : float >= 0, default 0.5, 1 (drift, half-widths: half the shift tuned for)
-    h : float > 0, default 4.0, 1 (decision threshold, half-widths)
-    cap : float >= 1, default 1.5, 1 (statistics capped at cap·h)
-    scale : float > 0, default 1.0, N*m per residual unit
-    medium_at : float > 0, default 2e-3, N*m (deficit from which a fault is medium)
-    large_at : float > medium_at, default 6e-3, N*m (deficit from which it is large)
-    period_s : float > 0, default 6.0, s (sample period)
-    start_s : float >= 0, default 0.0, s (the first sample: earlier hits neither count
-        nor flag, as the decision's MovingAverage and ThresholdComparator skip them)
-
-    Rate
-    ----
-    Discrete, every ``period_s``.
-
-    Feedthrough
-    -----------
-    Every output depends on residual, upper and lower (the current sample counts).
-
     Example
     -------
     ``cusum: {type: CusumDecision, params: {k: 0.5, h: 4.0}}`` fed by a
@@ -111,8 +74,11 @@ class CusumDecision(Block):
         Param("period_s", 6.0, unit="s", low=0.0, low_open=True, doc="sample period"),
         START,
     )
-    states = (StateVar("g_plus"), StateVar("n_plus", "samples"), StateVar("s_plus"),
-              StateVar("g_minus"), StateVar("n_minus", "samples"), StateVar("s_minus"))
+    states = (StateVar("g_plus", doc="g⁺, statistic in half-widths"),
+              StateVar("n_plus", "samples", doc="n⁺, run length"),
+              StateVar("s_plus", doc="s⁺, sum of z over the run"),
+              StateVar("g_minus", doc="g⁻"), StateVar("n_minus", "samples", doc="n⁻"),
+              StateVar("s_minus", doc="s⁻, sum of −z over the run"))
     rate = Rate.discrete("period_s")
 
     @classmethod

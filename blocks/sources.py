@@ -9,28 +9,6 @@ from acsflow.blocks._core import Block, Out, Param, Rate, ShapeOf
 class Constant(Block):
     """A constant signal.  y = value
 
-    Ports
-    -----
-    y : out, float64, shape of ``value``, the unit ``value`` is given in (any for a plain
-        number)
-
-    State
-    -----
-    None.
-
-    Parameters
-    ----------
-    value : array, default 1.0, unit free (a number or a nested list; its shape is y's
-        shape; a quantity, ``"8 V"``, gives y its unit)
-
-    Rate
-    ----
-    Inherited.
-
-    Feedthrough
-    -----------
-    y depends on no input (the block has none).
-
     Example
     -------
     ``bias: {type: Constant, params: {value: [0.0, 0.0, 1.0]}}``
@@ -47,29 +25,6 @@ class Constant(Block):
 
 class Step(Block):
     """A step at step_time_s.  y = final if t >= step_time_s else initial
-
-    Ports
-    -----
-    y : out, float64, scalar, any unit
-
-    State
-    -----
-    None.
-
-    Parameters
-    ----------
-    step_time_s : float, default 1.0, unit s (time of the step; y = final from then on,
-        t >= step_time_s)
-    initial : float, default 0.0, unit 1 (y before the step)
-    final : float, default 1.0, unit 1 (y at and after the step)
-
-    Rate
-    ----
-    Inherited.
-
-    Feedthrough
-    -----------
-    y depends on no input (the block has none); it reads only t.
 
     Example
     -------
@@ -91,26 +46,6 @@ class Step(Block):
 
 class Clock(Block):
     """The simulation time.  y = t
-
-    Ports
-    -----
-    y : out, float64, scalar, unit s
-
-    State
-    -----
-    None.
-
-    Parameters
-    ----------
-    None.
-
-    Rate
-    ----
-    Inherited.
-
-    Feedthrough
-    -----------
-    y depends on no input (the block has none); it reads only t.
 
     Example
     -------

@@ -78,36 +78,8 @@ class MotorTorqueControl(Block):
     so it does not bind. The command clip at ±v_limit is **[R]** (thesis only gives the range).
     Negative i_max is treated as 0.
 
-    Ports
-    -----
-    command : in, float64, shape (), unit V (torque command voltage from the PID)
-    v_speed : in, float64, shape (), unit V (speed-limiter feedback, subtracted)
-    v_emf : in, float64, shape (), unit V (EMF-limiting feedback, already signed, added)
-    i_max : in, float64, shape (), unit A (current limit; the current-fault knob)
-    current : out, float64, shape (), unit A (motor current I_m, the state)
-    torque : out, float64, shape (), unit N*m (motor torque τ_m = k_t·I_m)
-
-    State
-    -----
-    current : I_m, unit A, initial ``i0``.
-
-    Parameters
-    ----------
-    gd : float, default 0.19, unit A/V, > 0 (driver gain G_d)
-    omega_d : float, default 2000.0, unit rad/s, > 0 (driver bandwidth ω_d)
-    kt : float, default 0.029, unit N*m/A, > 0 (motor torque constant k_t)
-    v_limit : float, default 5.0, unit V, > 0 (torque command range ±v_limit) [R clip]
-    period_s : float, default 0.01, unit s, > 0 (update period T)
-    i0 : float, default 0.0, unit A (initial motor current)
-
-    Rate
-    ----
-    Discrete, every ``period_s`` seconds.
-
-    Feedthrough
-    -----------
-    None: current and torque depend on the state only (this breaks the algebraic loop
-    through the EMF block).
+    current and torque depend on the state only: this breaks the algebraic loop through
+    the EMF block.
 
     Example
     -------
@@ -132,7 +104,7 @@ class MotorTorqueControl(Block):
         Param("period_s", 0.01, unit="s", low=0.0, low_open=True, doc="update period"),
         Param("i0", 0.0, unit="A", doc="initial motor current"),
     )
-    states = (StateVar("current", "A", "i0"),)
+    states = (StateVar("current", "A", "i0", doc="I_m"),)
     rate = Rate.discrete("period_s")
 
     @staticmethod
@@ -156,28 +128,6 @@ class SpeedLimiter(Block):
     The thesis gives H_s (eq 2.14), k_s and ω_s; the dead-zone form (ω - ω_s·sgn ω) is **[R]**
     (the alternative k_s·ω·H_s behaves almost the same at this gain). The output is subtracted
     from the command in MotorTorqueControl. Never active at the thesis's 20-30 rad/s.
-
-    Ports
-    -----
-    speed : in, float64, shape (), unit rad/s (wheel speed ω)
-    v_speed : out, float64, shape (), unit V (limiter voltage V_spd)
-
-    State
-    -----
-    None.
-
-    Parameters
-    ----------
-    ks : float, default 95.0, unit V/(rad/s), >= 0 (overspeed circuit gain k_s)
-    omega_s : float, default 690.0, unit rad/s, >= 0 (overspeed threshold ω_s)
-
-    Rate
-    ----
-    Inherited.
-
-    Feedthrough
-    -----------
-    v_speed depends on speed.
 
     Example
     -------
@@ -227,41 +177,6 @@ class EMFTorqueLimiting(Block):
 
     Reference numbers (I_m = 0.400 A, ω = 25 rad/s): V_h ≈ +5.2, +1.4, -2.4, -7.0 V at
     V_bus = 8, 5, 3, 2 V; -0.23 V at 0.5 V (H_b = 0).
-
-    Ports
-    -----
-    speed : in, float64, shape (), unit rad/s (wheel speed ω)
-    current : in, float64, shape (), unit A (motor current I_m)
-    v_bus : in, float64, shape (), unit V (bus voltage V_bus, ≥ 0 expected)
-    v_emf : out, float64, shape (), unit V (signed EMF limiting voltage, ≤ 0 braking)
-    bus_current : out, float64, shape (), unit A (I_BUS, eq 2.18)
-    valid : out, float64, shape (), unit 1 (1.0 inside the model's validity, else 0.0)
-    headroom : out, float64, shape (), unit V (voltage headroom V_h, for diagnostics)
-
-    State
-    -----
-    None.
-
-    Parameters
-    ----------
-    r_b : float, default 2.0, unit ohm, >= 0 (bridge resistance R_B)
-    r_in : float, default 2.0, unit ohm, >= 0 (input-filter resistance R_IN)
-    p_q : float, default 3.0, unit W, >= 0 (quiescent power P_q)
-    ke : float, default 0.029, unit V/(rad/s), >= 0 (back-EMF constant k_e)
-    k_f : float, default 0.5, unit V/V, >= 0 (voltage feedback gain K_f)
-    v_diode : float, default 1.0, unit V, >= 0 (reverse-polarity diode drop V_d)
-    bus_coeff : float, default 0.04, unit 1, >= 0 (the 0.04 of eq 2.18)
-    v_valid_min : float, default 1.6, unit V, >= 0 (upper end of the invalid band
-        [v_diode, v_valid_min))
-
-    Rate
-    ----
-    Inherited.
-
-    Feedthrough
-    -----------
-    v_emf, bus_current and headroom depend on speed, current and v_bus; valid depends on
-    v_bus.
 
     Example
     -------
@@ -324,33 +239,6 @@ class MotorDisturbances(Block):
     replaced by its series 1 - y²/6. ``ripple_scale`` multiplies the ripple term only (the
     thesis's ripple-noise robustness study raises it).
 
-    Ports
-    -----
-    tau_m : in, float64, shape (), unit N*m (motor torque)
-    theta : in, float64, shape (), unit rad (wheel angle θ)
-    omega : in, float64, shape (), unit rad/s (wheel speed ω)
-    ripple : out, float64, shape (), unit N*m (step-averaged ripple + cogging torque)
-
-    State
-    -----
-    None (a stateless discrete block: state size 0, held output).
-
-    Parameters
-    ----------
-    ripple_b : float, default 0.22, unit 1, >= 0 (torque ripple coefficient B) [R amplitude]
-    poles : int, default 36, unit 1, >= 1 (number of motor poles N)
-    cogging_c : float, default 0.0, unit N*m (cogging torque amplitude C)
-    ripple_scale : float, default 1.0, unit 1, >= 0 (multiplier on the ripple term)
-    period_s : float, default 0.01, unit s, > 0 (sample/averaging period T)
-
-    Rate
-    ----
-    Discrete, every ``period_s`` seconds.
-
-    Feedthrough
-    -----------
-    ripple depends on tau_m, theta and omega.
-
     Example
     -------
     ``ripple: {type: MotorDisturbances, params: {ripple_b: 0.22, period_s: 0.01}}``
@@ -402,34 +290,6 @@ class BearingFriction(Block):
     deterministic sine (Bialke's original is filtered random noise), zero phase.
     ``noise_scale`` multiplies τ_a (robustness studies).
 
-    Ports
-    -----
-    speed : in, float64, shape (), unit rad/s (wheel speed ω)
-    friction : out, float64, shape (), unit N*m (friction torque τ_f, opposes ω)
-    noise : out, float64, shape (), unit N*m (bearing torque noise τ_a)
-
-    State
-    -----
-    None.
-
-    Parameters
-    ----------
-    temperature_c : float, default 23.0, unit degC (wheel temperature T)
-    tau_c : float, default 0.002, unit N*m, >= 0 (Coulomb friction τ_c)
-    viscous_factor : float, default 0.01, unit 1, >= 0 (the 10⁻² of eq 2.21, flagged)
-    wheel_inertia : float, default 0.0077, unit kg*m^2, > 0 (flywheel inertia J)
-    theta_a : float, default 0.05, unit rad (torque noise angle deviation θ_a)
-    omega_a : float, default 0.2, unit rad/s (torque noise high-pass frequency ω_a)
-    noise_scale : float, default 1.0, unit 1, >= 0 (multiplier on τ_a)
-
-    Rate
-    ----
-    Inherited.
-
-    Feedthrough
-    -----------
-    friction depends on speed; noise depends on time only.
-
     Example
     -------
     ``friction: {type: BearingFriction, params: {temperature_c: 23.0}}``
@@ -471,31 +331,6 @@ class FrictionTrim(Block):
     either moves the trim with it); the other defaults are BearingFriction's and
     MotorTorqueControl's.
 
-    Ports
-    -----
-    trim : out, float64, shape (), unit V (the friction trim u_trim, constant)
-
-    State
-    -----
-    None.
-
-    Parameters
-    ----------
-    omega0 : float, default 25.0, unit rad/s (initial wheel speed ω0, any sign)
-    temperature_c : float, default 23.0, unit degC (bearing temperature T)
-    tau_c : float, default 0.002, unit N*m, >= 0 (Coulomb friction τ_c)
-    viscous_factor : float, default 0.01, unit 1, >= 0 (the 10⁻² of eq 2.21, flagged)
-    kt : float, default 0.029, unit N*m/A, > 0 (motor torque constant k_t)
-    gd : float, default 0.19, unit A/V, > 0 (driver gain G_d)
-
-    Rate
-    ----
-    Inherited.
-
-    Feedthrough
-    -----------
-    None (a source; depends on the parameters only).
-
     Example
     -------
     ``trim: {type: FrictionTrim, params: {omega0: 25.0, temperature_c: 23.0}}``
@@ -519,37 +354,6 @@ class Rotor(Block):
 
     The net torque sums the motor, ripple, friction (subtracted) and noise torques
     (reaction_wheel.md 1.2 item 7); the reaction torque on the body is its negative (eq 2.9).
-
-    Ports
-    -----
-    motor_torque : in, float64, shape (), unit N*m (τ_m)
-    ripple : in, float64, shape (), unit N*m (τ_rip + τ_cog)
-    friction : in, float64, shape (), unit N*m (τ_f, subtracted)
-    noise : in, float64, shape (), unit N*m (τ_a)
-    speed : out, float64, shape (), unit rad/s (wheel speed ω, state)
-    angle : out, float64, shape (), unit rad (wheel angle θ, state)
-    momentum : out, float64, shape (), unit N*m*s (H_z = J·ω)
-    reaction_torque : out, float64, shape (), unit N*m (τ_z = -J·dω/dt, on the body)
-
-    State
-    -----
-    speed : ω, unit rad/s, initial ``omega0``;
-    angle : θ, unit rad, initial ``theta0``.
-
-    Parameters
-    ----------
-    wheel_inertia : float, default 0.0077, unit kg*m^2, > 0 (flywheel inertia J)
-    omega0 : float, default 25.0, unit rad/s (initial wheel speed)
-    theta0 : float, default 0.0, unit rad (initial wheel angle)
-
-    Rate
-    ----
-    Continuous.
-
-    Feedthrough
-    -----------
-    speed, angle and momentum depend on the state only; reaction_torque depends on
-    motor_torque, ripple, friction and noise.
 
     Example
     -------
@@ -575,7 +379,8 @@ class Rotor(Block):
         Param("omega0", 25.0, unit="rad/s", doc="initial wheel speed"),
         Param("theta0", 0.0, unit="rad", doc="initial wheel angle"),
     )
-    states = (StateVar("speed", "rad/s", "omega0"), StateVar("angle", "rad", "theta0"))
+    states = (StateVar("speed", "rad/s", "omega0", doc="ω"),
+              StateVar("angle", "rad", "theta0", doc="θ"))
     rate = Rate.continuous()
 
     @staticmethod

@@ -11,7 +11,7 @@ from acsflow.blocks._core import REQUIRED, Block, depends
 def _shape(spec) -> str:
     if isinstance(spec, tuple):
         return "scalar" if spec == () else "x".join(map(str, spec))
-    return spec
+    return str(spec)  # Like("u") -> "like u", ShapeOf("x0") -> "shape of x0"
 
 
 def describe_block(name: str, block: type[Block], full: bool = False) -> str:
@@ -28,7 +28,7 @@ def describe_block(name: str, block: type[Block], full: bool = False) -> str:
         lines.append(f"  out  {o.name:<16s} {_shape(o.shape):<12s} [{o.unit or 'any'}]"
                      f"  depends on: {dep}")
     for s in block.states:
-        lines.append(f"  state {s.name:<15s} size {str(s.size):<7s} [{s.unit}]")
+        lines.append(f"  state {s.name:<15s} {s.describe():<12s} [{s.unit}]")
     for q in block.params:
         default = "required" if q.default is REQUIRED else repr(q.default)
         bounds = []

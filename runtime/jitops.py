@@ -3,7 +3,7 @@
 The same generated source runs as plain Python (the fast-start tier of runtime/build.py)
 and as one numba function, so each helper has a Python body (used as is) and a numba
 implementation. :func:`register_ops` also gives numba scalar and array implementations of
-:func:`acsflow.blocks.ops.where` / ``clip`` / ``reshape`` / ``vector``.
+:func:`acsflow.blocks.ops.where` / ``clip`` / ``vector``.
 """
 
 from __future__ import annotations
@@ -43,7 +43,7 @@ def _buffer(n):
 
 
 def register_ops() -> None:
-    """Register numba implementations of ``blocks.ops.where``/``clip``/``reshape``/``vector``
+    """Register numba implementations of ``blocks.ops.where``/``clip``/``vector``
     and of the helpers above, for scalar and for array arguments. Idempotent; called before
     compiling."""
     global _REGISTERED
@@ -73,17 +73,6 @@ def register_ops() -> None:
         if scalar(value, low, high):
             return lambda value, low, high: min(max(value, low), high)
         return lambda value, low, high: np.minimum(np.maximum(value, low), high)
-
-    @overload(ops.reshape)
-    def _reshape(a, shape):
-        if (isinstance(a, types.Array) and a.ndim == 1 and a.layout == "C"
-                and isinstance(shape, types.UniTuple) and shape.count == 1):
-            def same_shape(a, shape):
-                if shape[0] != a.shape[0]:
-                    raise ValueError("reshape: the sizes differ")
-                return a
-            return same_shape
-        return lambda a, shape: a.reshape(shape)
 
     @overload(ops.vector)
     def _vector(a, b, c):
