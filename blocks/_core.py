@@ -27,8 +27,8 @@ numba loop per scenario (no array is allocated per step, hence its speed).
 from __future__ import annotations
 
 from collections import namedtuple
-from dataclasses import dataclass
 from collections.abc import Callable
+from dataclasses import dataclass
 from typing import Any, ClassVar
 
 import numpy as np

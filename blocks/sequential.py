@@ -10,8 +10,6 @@ accumulates evidence for a small one.
 
 from __future__ import annotations
 
-import numpy as np
-
 from acsflow.blocks import ops
 from acsflow.blocks._core import Block, In, Out, Param, Rate, StateVar
 from acsflow.blocks.detection import SEVERITY_PARAMS, START, check_severity, severity_class
