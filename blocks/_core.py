@@ -70,28 +70,24 @@ class RowsOf:
     fewer than two dimensions is one row, so the port is a scalar (StateSpace's flat C)."""
 
     param: str
+    axis: ClassVar[int] = 0
+    word: ClassVar[str] = "rows"
 
     def of(self, values: dict[str, Any], inputs: dict[str, tuple]) -> tuple:
         dims = np.shape(values[self.param])
-        return (dims[0],) if len(dims) >= 2 else ()
+        return (dims[self.axis],) if len(dims) >= 2 else ()
 
     def __str__(self) -> str:
-        return f"rows of {self.param}"
+        return f"{self.word} of {self.param}"
 
 
 @dataclass(frozen=True)
-class ColsOf:
+class ColsOf(RowsOf):
     """A vector as long as a matrix parameter has columns, ``(shape[1],)``; a parameter of
     fewer than two dimensions is one column, so the port is a scalar (StateSpace's flat B)."""
 
-    param: str
-
-    def of(self, values: dict[str, Any], inputs: dict[str, tuple]) -> tuple:
-        dims = np.shape(values[self.param])
-        return (dims[1],) if len(dims) >= 2 else ()
-
-    def __str__(self) -> str:
-        return f"columns of {self.param}"
+    axis: ClassVar[int] = 1
+    word: ClassVar[str] = "columns"
 
 
 SPECS = (Like, ShapeOf, RowsOf, ColsOf)
@@ -169,6 +165,15 @@ class Param:
     high_open: bool = False
     doc: str = ""
     static: bool = False
+
+    def bounds(self) -> list[str]:
+        """The bounds (and ``static``) as the docs print them: ``[">= 0", "< 1"]``."""
+        text = []
+        if self.low is not None:
+            text.append(f"{'>' if self.low_open else '>='} {self.low:g}")
+        if self.high is not None:
+            text.append(f"{'<' if self.high_open else '<='} {self.high:g}")
+        return text + (["static"] if self.static else [])
 
     def as_array(self, value: Any) -> np.ndarray:
         """The value as the float64 array blocks receive (after :meth:`check` passed)."""
@@ -575,13 +580,7 @@ def _unit_text(unit: str | None) -> str:
 
 def _param_text(q: Param) -> str:
     bits = [q.kind, "required" if q.default is REQUIRED else f"default {_short(q.default)}",
-            f"unit {q.unit}"]
-    if q.low is not None:
-        bits.append(f"{'>' if q.low_open else '>='} {q.low:g}")
-    if q.high is not None:
-        bits.append(f"{'<' if q.high_open else '<='} {q.high:g}")
-    if q.static:
-        bits.append("static")
+            f"unit {q.unit}", *q.bounds()]
     return ", ".join(bits) + (f" ({q.doc})" if q.doc else "")
 
 

@@ -31,14 +31,7 @@ def describe_block(name: str, block: type[Block], full: bool = False) -> str:
         lines.append(f"  state {s.name:<15s} {s.describe():<12s} [{s.unit}]")
     for q in block.params:
         default = "required" if q.default is REQUIRED else repr(q.default)
-        bounds = []
-        if q.low is not None:
-            bounds.append(f"{'>' if q.low_open else '>='} {q.low:g}")
-        if q.high is not None:
-            bounds.append(f"{'<' if q.high_open else '<='} {q.high:g}")
-        if q.static:
-            bounds.append("static")
-        lines.append(f"  param {q.name:<15s} = {default:<14s} [{q.unit}] {' '.join(bounds)}"
+        lines.append(f"  param {q.name:<15s} = {default:<14s} [{q.unit}] {' '.join(q.bounds())}"
                      + (f"  {q.doc}" if q.doc else ""))
     if full:
         try:
