@@ -590,7 +590,10 @@ def declared_doc(cls: type[Block]) -> list[str]:
     def section(title, rows):
         return [title, "-" * len(title), *(rows or ["None."]), ""]
 
-    ports = [f"{i.name} : in, {_shape_text(i.shape)}, {_unit_text(i.unit)}"
+    def shape(i):  # Like(itself): whatever drives it
+        return "any shape" if i.shape == Like(i.name) else _shape_text(i.shape)
+
+    ports = [f"{i.name} : in, {shape(i)}, {_unit_text(i.unit)}"
              + (f" ({i.doc})" if i.doc else "") for i in cls.inputs]
     ports += [f"{o.name} : out, {_shape_text(o.shape)}, {_unit_text(o.unit)}"
               + (f" ({o.doc})" if o.doc else "") for o in cls.outputs]
