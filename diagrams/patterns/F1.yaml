@@ -46,6 +46,7 @@ outports:                 # when used as a subsystem (diagrams/fdi/demo.yaml): t
   clipped_avg: acs.clipped_avg
   torque_avg: acs.torque_avg
   wheel_speed: acs.wheel_speed
+  speed_avg: acs.speed_avg
   setpoint: acs.setpoint
 blocks:
   acs:
@@ -86,6 +87,7 @@ connections:
   - acs.clipped_avg -> fdi.clipped
   - acs.torque_avg -> fdi.torque
   - acs.wheel_speed -> fdi.speed
+  - acs.speed_avg -> fdi.mean_speed
   - acs.setpoint -> fdi.setpoint
 simulation: {dt: $dt, duration: 180000.0, integrator: rk4, seed: 1}   # 3000 min
 log:
