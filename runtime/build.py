@@ -48,7 +48,7 @@ from acsflow.runtime.graph import Plan
 from acsflow.runtime.jitops import register_ops
 
 _KERNELS: dict[tuple[type, str], object] = {}  # (block class, kernel name) -> dispatcher
-_MODULES: dict[str, object] = {}  # structure hash -> imported generated module
+_MODULES: dict[str, object] = {}  # module name -> imported generated module
 SHORTS = (("output", "out"), ("derivative", "der"), ("update", "upd"))
 """Kernel name -> the prefix of its global in the generated source."""
 
@@ -126,7 +126,7 @@ def compiled_support(plan: Plan, probe=None, progress: bool = False) -> list[str
 
         probe = probe_args(plan)
     try:
-        compiled_entry(plan, probe, progress)
+        compiled_entry(plan, probe, progress, keep=True)
         return []
     except Exception as exc:  # noqa: BLE001 - any numba failure means "not compilable"
         fused = _first_line(exc)
@@ -157,10 +157,11 @@ def _typing_problem(dispatcher, sig) -> str | None:
     return None
 
 
-def _structure_key(source: str, plan: Plan) -> str:
+def _structure_key(source: str, plan: Plan, nodes=None, ops: str = "acsflow.runtime.jitops"
+                   ) -> str:
     """Hash of the generated source, the numba version and every module whose code ends up
-    in the machine code (block modules, ops, the numba helpers, the modules of the kernel
-    functions the kernels call).
+    in the machine code (block modules, ops, the numba helpers' module ``ops``, the modules
+    of the kernel functions the kernels call), for the leaves ``nodes`` (default: the plan's).
 
     Only what this plan's kernels reach counts: a kernel function that no kernel of the plan
     calls (e.g. of an FDI module that the CLI imports and an in-process run need not) leaves
@@ -169,16 +170,17 @@ def _structure_key(source: str, plan: Plan) -> str:
 
     h = hashlib.sha256(source.encode())
     h.update(numba.__version__.encode())
+    nodes = plan.nodes if nodes is None else nodes
     kernels, seen = [], set()
-    for nd in plan.nodes:
+    for nd in nodes:
         for name in codegen.kernels_used(nd):
             fn = getattr(nd.block, name)
             if fn not in seen:
                 seen.add(fn)
                 kernels.append((f"{nd.block.__qualname__}.{name}", fn))
     helpers = reached_kernel_functions([fn for _, fn in kernels])
-    modules = {nd.block.__module__ for nd in plan.nodes} | {"acsflow.blocks.ops",
-                                                             "acsflow.runtime.jitops"}
+    modules = {nd.block.__module__ for nd in nodes} | {"acsflow.blocks.ops",
+                                                        "acsflow.runtime.jitops", ops}
     modules |= {fn.__module__ for fn in helpers if fn.__module__ in sys.modules}
     for module in sorted(modules):
         h.update(_remembered(sys.modules[module], inspect.getsource).encode())
@@ -271,22 +273,28 @@ def _write_source(plan: Plan) -> tuple[str, str]:
     key, base = paths(plan)
     path = base + ".py"
     if not os.path.exists(path):
-        os.makedirs(os.path.dirname(path), exist_ok=True)
-        tmp = f"{path}.{os.getpid()}.{threading.get_ident()}.tmp"
-        with open(tmp, "w", encoding="utf-8") as fh:
-            fh.write(codegen.generate(plan, key))
-        # The first writer wins and the file is never replaced afterwards: numba's cache
-        # index records the source file's mtime, and a replaced file (same text, another
-        # mtime) would make every later process compile again.
-        try:
-            os.link(tmp, path)
-        except FileExistsError:
-            pass
-        except OSError:  # no hard links here: an atomic replace (same text) is second best
-            os.replace(tmp, path)
-        if os.path.exists(tmp):
-            os.unlink(tmp)
+        write_once(path, codegen.generate(plan, key))
     return key, path
+
+
+def write_once(path: str, text: str) -> None:
+    """Write a generated source to the cache if new. The first writer wins and the file is
+    never replaced afterwards: numba's cache index records the source file's mtime, and a
+    replaced file (same text, another mtime) would make every later process compile again."""
+    if os.path.exists(path):
+        return
+    os.makedirs(os.path.dirname(path), exist_ok=True)
+    tmp = f"{path}.{os.getpid()}.{threading.get_ident()}.tmp"
+    with open(tmp, "w", encoding="utf-8") as fh:
+        fh.write(text)
+    try:
+        os.link(tmp, path)
+    except FileExistsError:
+        pass
+    except OSError:  # no hard links here: an atomic replace (same text) is second best
+        os.replace(tmp, path)
+    if os.path.exists(tmp):
+        os.unlink(tmp)
 
 
 _LOCAL = threading.RLock()  # one build at a time in this process (threads share a lock file)
@@ -344,15 +352,18 @@ class _BuildLock:
         return False
 
 
-def _import(key: str, path: str):
-    if key not in _MODULES:
+def _import(key: str, path: str, name: str = ""):
+    """The generated module at ``path``, imported once as ``name`` (default
+    ``acsflow_plan_<key>``)."""
+    name = name or f"acsflow_plan_{key}"
+    if name not in _MODULES:
         register_ops()
-        spec = importlib.util.spec_from_file_location(f"acsflow_plan_{key}", path)
+        spec = importlib.util.spec_from_file_location(name, path)
         module = importlib.util.module_from_spec(spec)
         sys.modules[spec.name] = module  # numba's cache finds the module's globals by name
         spec.loader.exec_module(module)
-        _MODULES[key] = module
-    return _MODULES[key]
+        _MODULES[name] = module
+    return _MODULES[name]
 
 
 def _kernel_table(plan: Plan) -> list[tuple[int, type, list[str]]]:
@@ -377,10 +388,12 @@ def load(plan: Plan):
     return module
 
 
-def compiled_entry(plan: Plan, probe, progress: bool = False):
+def compiled_entry(plan: Plan, probe, progress: bool = False, keep: bool = False):
     """(numba ``run``, compile or cache-load seconds, served by numba's cache), for the
     argument types of ``probe`` (a call that does no work). With ``progress`` a line on
-    stderr says what is compiled, whether a cached build exists, and the elapsed time."""
+    stderr says what is compiled, whether a cached build exists, and the elapsed time.
+    ``keep``: the build is made before its run (by compiled_support), and that run's call
+    reports its cost (once)."""
     started = _time.perf_counter()
     entry = load(plan).run
     if entry.overloads:  # compiled in this process already (by compiled_support, say): the
@@ -398,7 +411,8 @@ def compiled_entry(plan: Plan, probe, progress: bool = False):
             entry(*probe)
         _touch(base + ".ok")
     spent = (_time.perf_counter() - started, _cache_hits(entry) > hits)
-    SPENT[base] = spent
+    if keep:  # compiled before its run (compiled_support): the run reports it
+        SPENT[base] = spent
     return (entry, *spent)
 
 
@@ -434,13 +448,19 @@ def python_entry(plan: Plan):
     exception.
     """
     key = paths(plan)[0]
-    source = codegen.generate(plan, key).replace("import numba\n", "", 1)
-    namespace = {"__name__": f"acsflow_plan_{key}_python", "numba": _Python}
-    filename = f"<acsflow plan {key}>"
-    linecache.cache[filename] = (len(source), None, source.splitlines(True), filename)
-    exec(compile(source, filename, "exec"), namespace)  # noqa: S102 - our generated code
+    namespace = exec_python(codegen.generate(plan, key), f"plan_{key}")
     _inject(namespace, _kernel_table(plan), getattr)
     return namespace["run"]
+
+
+def exec_python(source: str, name: str) -> dict:
+    """The namespace of a generated source executed by Python (numba's decorator a no-op)."""
+    source = source.replace("import numba\n", "", 1)
+    namespace = {"__name__": f"acsflow_{name}_python", "numba": _Python}
+    filename = f"<acsflow {name}>"
+    linecache.cache[filename] = (len(source), None, source.splitlines(True), filename)
+    exec(compile(source, filename, "exec"), namespace)  # noqa: S102 - our generated code
+    return namespace
 
 
 class Background:

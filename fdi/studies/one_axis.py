@@ -19,17 +19,17 @@ signals, fdi/decision/views.py). Scenarios:
 from __future__ import annotations
 
 import os
+from dataclasses import dataclass
 
 import numpy as np
 
-from acsflow.fdi import plant
 from acsflow.fdi.decision import views
 from acsflow.fdi.decision.thresholds import APPROACHES, Thresholds, blank, build, search_alphas
 from acsflow.fdi.observers.detectors import Detector
-from acsflow.fdi.scenarios import sweep
-from acsflow.fdi.scenarios.datasets import TEMPERATURE_KEY
+from acsflow.fdi.scenarios import parameters, sweep
 from acsflow.fdi.scenarios.sweep import simulate
 from acsflow.fdi.signals import Sweep
+from acsflow.fdi.vocabulary import Conditions, Fault, Scenario
 from acsflow.runtime.manifest import REPO
 
 DIAGRAM = os.path.join(REPO, "diagrams", "fdi", "axis.yaml")
@@ -38,82 +38,94 @@ SIGNALS = ("axis.angle", "axis.setpoint", "axis.wheel_speed", "axis/wheel.curren
            *views.signals("detect."))
 """What the one-axis studies keep of diagrams/fdi/axis.yaml."""
 SETPOINTS = tuple(float(s) for s in np.arange(2.5, 7.51, 0.5))
-SPEEDS = (20.0, 25.0, 30.0)
-DESIGN_SEEDS = (1, 2, 3)
-CHECK_SEEDS = tuple(range(4, 14))
+"""The thesis's setpoints, deg (Tables 4.1-4.4's rows)."""
+
+
+@dataclass(frozen=True)
+class Grid:
+    """A one-axis study grid: setpoints [deg], the design runs' initial wheel speeds
+    [rad/s] (Table 2.3), the noise seeds of the design and of the false-alarm check runs,
+    the robustness runs' ripple increases [%] (Table 4.5) and setpoints [deg]."""
+
+    setpoints: tuple = SETPOINTS
+    speeds: tuple = (20.0, 25.0, 30.0)
+    design_seeds: tuple = (1, 2, 3)
+    check_seeds: tuple = tuple(range(4, 14))
+    noise_steps: tuple = tuple(range(10, 101, 10))
+    noise_setpoints: tuple = (3.0, 4.0, 5.0)
+
+
+THESIS = Grid()
+"""The thesis's grid (section 4.1), every study's default."""
 FAULT_SEED = 7
 ONSET_MIN = 100.0
 FAULT_VALUES = {"vbus": (0.0, 0.5, 2.0, 3.0, 4.0, 5.0),
                 "current": (0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6)}
 """Tables 4.1-4.4: V_bus 8 -> x V, current limit 1 -> x A."""
-NOISE_STEPS = tuple(range(10, 101, 10))  # % ripple increase, Table 4.5
-NOISE_SETPOINTS = (3.0, 4.0, 5.0)
 
 
 def case(axis: str, setpoint_deg: float, omega0: float = 25.0, seed: int = 1,
          fault: tuple[str, float] | None = None, onset_min: float = ONSET_MIN,
-         ripple_scale: float = 1.0, temperature_c: float = 23.0) -> dict:
-    """Overrides of fdi/axis.yaml: ``axis``'s inertia and K_d, the trimmed start, one fault
-    (fault lists of different lengths batch as they are: FaultSchedule)."""
-    rows = {"vbus": [], "current": []}
-    if fault is not None:
-        kind, value = fault
-        rows[kind] = [[onset_min, 1e9, float(value)]]
-    out = {"setpoint_deg": float(setpoint_deg), "vbus_faults": rows["vbus"],
-           "current_faults": rows["current"], "inertia": plant.INERTIA[axis],
-           "kd": plant.kd(axis), "omega0": float(omega0),
-           TEMPERATURE_KEY: float(temperature_c), "seed": int(seed)}
-    if ripple_scale != 1.0:
-        out["axis/wheel.ripple_scale"] = float(ripple_scale)
-    return out
+         ripple_scale: float = 1.0, temperature_c: float = 23.0) -> Scenario:
+    """A one-axis scenario of fdi/axis.yaml: the setpoint step at t = 0, the trimmed start,
+    one permanent fault (kind, value) from ``onset_min`` (fault lists of different lengths
+    batch as they are: FaultSchedule)."""
+    faults = () if fault is None else (Fault(axis, fault[0], float(fault[1]), float(onset_min)),)
+    return Scenario((Conditions(axis, setpoint_deg=float(setpoint_deg), omega0=float(omega0),
+                                temperature_c=float(temperature_c)),),
+                    faults, int(seed), ripple_scale=float(ripple_scale))
 
 
 def fault_of(case: dict) -> tuple[str, float] | None:
-    """(kind, value) of a case built by :func:`case`, or None when it is fault-free."""
+    """(kind, value) of the first fault row in a run's parameters (a Sweep's case), or
+    None when it is fault-free."""
     for kind in ("vbus", "current"):
         if case[f"{kind}_faults"]:
             return kind, float(case[f"{kind}_faults"][0][2])
     return None
 
 
-def design_cases(axis: str) -> list[dict]:
-    return [case(axis, s, w, seed) for seed in DESIGN_SEEDS for w in SPEEDS for s in SETPOINTS]
+def design_cases(axis: str, grid: Grid = THESIS) -> list[Scenario]:
+    return [case(axis, s, w, seed) for seed in grid.design_seeds for w in grid.speeds
+            for s in grid.setpoints]
 
 
-def check_cases(axis: str) -> list[dict]:
+def check_cases(axis: str, grid: Grid = THESIS) -> list[Scenario]:
     rng = np.random.default_rng(2026)
     return [case(axis, s, round(float(rng.uniform(20.0, 30.0)), 3), seed)
-            for seed in CHECK_SEEDS for s in SETPOINTS]
+            for seed in grid.check_seeds for s in grid.setpoints]
 
 
-def fault_cases(axis: str, kind: str) -> list[dict]:
+def fault_cases(axis: str, kind: str, grid: Grid = THESIS) -> list[Scenario]:
     """Row-major: setpoint, then fault value (the thesis tables' layout)."""
-    return [case(axis, s, 25.0, FAULT_SEED, (kind, v)) for s in SETPOINTS
+    return [case(axis, s, 25.0, FAULT_SEED, (kind, v)) for s in grid.setpoints
             for v in FAULT_VALUES[kind]]
 
 
 KNIFE_SPEEDS = (20.0, 22.5, 25.0, 27.5, 30.0)  # rad/s: 1 -> 0.4 A binds above 25.0
 
 
-def knife_edge_cases(axis: str, value: float = 0.4) -> list[dict]:
+def knife_edge_cases(axis: str, value: float = 0.4, grid: Grid = THESIS) -> list[Scenario]:
     """Current 1 -> ``value`` A at t = 100 min over initial wheel speeds x setpoints: the
     limit binds only where the friction needs more current (reaction_wheel.md 1.7)."""
     return [case(axis, s, w, FAULT_SEED, ("current", value)) for w in KNIFE_SPEEDS
-            for s in SETPOINTS]
+            for s in grid.setpoints]
 
 
-def noise_cases(axis: str) -> list[dict]:
+def noise_cases(axis: str, grid: Grid = THESIS) -> list[Scenario]:
     return [case(axis, s, 25.0, FAULT_SEED, ripple_scale=1.0 + pct / 100.0)
-            for pct in NOISE_STEPS for s in NOISE_SETPOINTS]
+            for pct in grid.noise_steps for s in grid.noise_setpoints]
 
 
-def run(cases: list[dict], label: str, detector: Detector, axis: str, curves,
+def run(cases: list[Scenario], label: str, detector: Detector, axis: str, curves,
         duration_s: float | None = None, cache_dir: str | None = None,
         progress: bool = True) -> Sweep:
     """The scenarios on diagrams/fdi/axis.yaml with ``detector`` in the loop, deciding with
-    the threshold-curve file(s) ``curves`` (cached)."""
+    the threshold-curve file(s) ``curves`` (cached); ``duration_s`` None: the diagram's."""
     slot = detector.overrides(axis, curves)
-    return simulate(DIAGRAM, [{**c, **slot} for c in cases], duration_s, signals=SIGNALS,
+    end_min = parameters.diagram_minutes(DIAGRAM) if duration_s is None else duration_s / 60.0
+    return simulate(DIAGRAM, [{**parameters.one_axis(c, end_min), **slot} for c in cases],
+                    duration_s, signals=SIGNALS,
                     cache_dir=cache_dir, label=f"{label}_{detector.name.replace('&', '+')}",
                     progress=progress)
 
@@ -124,8 +136,8 @@ def decided(sw: Sweep) -> views.AxisView:
 
 
 def design_thresholds(detector: Detector, axis: str, approach: str = "recall",
-                      search: bool = True, cases: list[dict] | None = None,
-                      label: str | None = None, progress: bool = True):
+                      search: bool = True, cases: list[Scenario] | None = None,
+                      label: str | None = None, progress: bool = True, grid: Grid = THESIS):
     """Curves from the fault-free design runs (``cases``, default :func:`design_cases`):
     the thesis's approach (window, α), the std floored by the pooled steady spread
     (fdi/decision/thresholds.py), α searched for no false alarm on the design runs x 1.25 and never
@@ -134,8 +146,8 @@ def design_thresholds(detector: Detector, axis: str, approach: str = "recall",
     generators (a tuple)."""
     if detector.confirmed:
         return tuple(design_thresholds(detector.part(i), axis, approach, search, cases,
-                                       label, progress) for i in range(2))
-    design = run(cases or design_cases(axis), label or f"design_{axis}_{approach}", detector,
+                                       label, progress, grid) for i in range(2))
+    design = run(cases or design_cases(axis, grid), label or f"design_{axis}_{approach}", detector,
                  axis, blank(APPROACHES[approach][0], sweep.CACHE_DIR), progress=progress)
     filtered, since = design["detect.filtered"], design["detect.since_min"]
     th = build(filtered, since, approach=approach, sample_s=design.sample_s, steady_min=60.0)
@@ -150,18 +162,19 @@ def design_thresholds(detector: Detector, axis: str, approach: str = "recall",
 
 
 def detector_curves(detector: Detector, axis: str, approach: str = "recall",
-                    progress: bool = True):
+                    progress: bool = True, grid: Grid = THESIS):
     """(curves, their file) of ``detector`` on ``axis``, the right ones by default: the
     committed envelope-designed curves of the generators that have them (physics,
-    physics_cusum, atdnn_envelope; detectors.COMMITTED_CURVES) with the recall approach,
+    physics_cusum, atdnn_envelope: DetectorSpec.committed) with the recall approach,
     else :func:`design_thresholds` saved by :func:`curves_file`. A pair: tuples."""
     if detector.confirmed:
-        parts = [detector_curves(detector.part(i), axis, approach, progress) for i in range(2)]
+        parts = [detector_curves(detector.part(i), axis, approach, progress, grid)
+                 for i in range(2)]
         return tuple(p[0] for p in parts), tuple(p[1] for p in parts)
     committed = detector.committed_curves(axis) if approach == "recall" else None
     if committed is not None:
         return Thresholds.load(committed), committed
-    th = design_thresholds(detector, axis, approach, progress=progress)
+    th = design_thresholds(detector, axis, approach, progress=progress, grid=grid)
     return th, curves_file(th, f"{axis}_{detector.name}" + ("" if approach == "recall"
                                                             else f"_{approach}"))
 
