@@ -44,8 +44,10 @@ import time as _time
 import numpy as np
 
 from acsflow.runtime import codegen
+from acsflow.runtime.calls import scenario_shaped
 from acsflow.runtime.graph import Plan
 from acsflow.runtime.jitops import register_ops
+from acsflow.runtime.shapes import noise_shape, state_shape
 
 _KERNELS: dict[tuple[type, str], object] = {}  # (block class, kernel name) -> dispatcher
 _MODULES: dict[str, object] = {}  # module name -> imported generated module
@@ -89,9 +91,13 @@ def _sample_args(plan: Plan, nd, name: str):
     u = nd.block.InputTuple(*[0.0 if shapes[s][k] == () else np.zeros(shapes[s][k])
                               for s, k in nd.inputs])
     p = nd.block.ParamTuple(*[_row(c_array(nd.arrays[q.name])) for q in nd.block.params])
-    args = [0.0, np.ascontiguousarray(nd.x0[0], dtype=np.float64), u, p]
+    def shaped(flat, shape):  # a state or draws as the loop passes them (runtime/shapes)
+        v = scenario_shaped(np.asarray(flat, dtype=np.float64)[:, None], 0, shape)
+        return v if np.ndim(v) == 0 else np.ascontiguousarray(v)
+
+    args = [0.0, shaped(nd.x0[0], state_shape(nd.block, nd.values)), u, p]
     if name == "update":
-        args.append(np.zeros(nd.noise))
+        args.append(shaped(np.zeros(nd.noise), noise_shape(nd.block, nd.values)))
     return args
 
 
