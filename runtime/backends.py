@@ -20,7 +20,7 @@ import sys
 import numpy as np
 
 from acsflow.runtime.graph import Plan
-from acsflow.runtime.scheduler import RunOptions, simulate
+from acsflow.runtime.scheduler import simulate
 
 BACKENDS = ("auto", "compiled", "composed", "interpreted")
 PYTHON_S_PER_BLOCK_STEP = 35e-6
@@ -176,12 +176,3 @@ def _checkpoint_backend(path: str) -> str | None:
     except Exception:  # noqa: BLE001 - the checkpoint's own load reports what is wrong
         return None
 
-
-def run(plan: Plan, sinks=(), options: RunOptions | None = None, backend: str = "compiled"):
-    """Simulate ``plan`` with ``backend`` (falling back to the interpreter when needed)."""
-    options = options or RunOptions()
-    fn, _ = runner(plan, backend, options.progress, getattr(options, "resume", None))
-    # NaN/inf are reported by the scheduler (block, port, scenario, time) in one line;
-    # numpy's own floating-point warnings would only add noise.
-    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
-        return fn(plan, sinks, options)

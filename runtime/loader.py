@@ -24,6 +24,11 @@ A diagram file (``diagrams/*.yaml``) is data only. Its keys::
 Flattening gives every leaf block a path (``wheel/motor``) and resolves subsystem ports to
 leaf ports. Every problem is collected with its file, line and key before raising.
 
+A diagram built in Python (runtime/builder.py, :func:`is_builder`) is the same document,
+its entries at the Python file and line of the calls that made them: it is flattened and
+checked here exactly as a file is (a builder may also be a subsystem, and a Block class a
+block's ``type``).
+
 Paths in a diagram (subsystem files, file parameters such as ``model:``) are relative to the
 file that writes them (a ``--set`` value: to the working folder); one not found there is
 looked up in the library, the package's ``diagrams/`` and each folder under it, the same
@@ -95,6 +100,17 @@ class FileText(str):
 
     def __getnewargs__(self):
         return (str(self), self.base)
+
+
+def folder_of(file: str) -> str:
+    """Where relative paths written in ``file`` start: its folder (a builder's ``folder``)."""
+    return getattr(file, "base", None) or os.path.dirname(os.path.abspath(file))
+
+
+def is_builder(source) -> bool:
+    """A diagram built in Python (runtime/builder.py): its ``doc`` is the document a file
+    parses into, ``file`` names it in errors, ``folder`` starts its relative paths."""
+    return hasattr(source, "doc") and hasattr(source, "folder")
 
 
 def _texts(value, base: str):
@@ -214,6 +230,27 @@ def _has_missing(value) -> bool:
     return value is MISSING or (isinstance(value, list) and any(map(_has_missing, value)))
 
 
+class Params(dict):
+    """A file's parameter values, with ``exprs``: what each one is made of (a template
+    re-evaluates them per scenario, runtime/template.py): ``("lit", value)``, ``("ref",
+    key, fallback)`` (the override ``key`` if given, else ``fallback``), ``("list",
+    [exprs])`` or ``UNSET`` (absent: the block's default)."""
+
+    exprs: dict
+
+
+UNSET = ("unset",)
+
+
+def expr_keys(expr) -> set[str]:
+    """The override keys an expression reads."""
+    if expr[0] == "ref":
+        return {expr[1]} | expr_keys(expr[2])
+    if expr[0] == "list":
+        return set().union(*map(expr_keys, expr[1]))
+    return set()
+
+
 class _Flattener:
     """One pass over the file tree for one scenario's overrides."""
 
@@ -235,11 +272,17 @@ class _Flattener:
         self.keys: set[str] = set()  # every key --set could take, for suggestions
         self.broken_ports: dict[str, set[str]] = {}  # prefix -> ports reported inside
         self.top: LineDict | None = None
+        self.top_file = ""
         self.top_params: dict[str, Any] = {}
         self.top_origins: dict[str, str] = {}
         self.files: list[str] = []  # diagram files read, in order (each once)
         self.data_files: list[str] = []  # files read by file parameters (FileParam)
         self.file_reads: dict[str, list] = {}  # leaf path -> [(param, file, Where)]
+        self.leaf_exprs: dict[str, dict] = {}  # leaf path -> {param: expression}
+        self.leaf_raw: dict[str, dict] = {}  # leaf path -> its values before resolving
+        self.structural: set[str] = set()  # keys that change more than leaf values
+        self.refused: set[str] = set()  # subsystem keys its parent sets
+        self.traced = False  # inside a leaf's or subsystem's params (expressions kept)
 
     # ----- helpers -----
     def where(self, file, container, key, path: str) -> Where:
@@ -264,19 +307,33 @@ class _Flattener:
                     f"parameter {name!r}{suggest(name, params)}",
                 )
                 return MISSING
+            if not self.traced:  # a type, an inport value, the log or simulation section
+                self.structural |= expr_keys(getattr(params, "exprs", {}).get(name, UNSET))
             return params[name]
         if isinstance(value, list):
             return [self.subst(v, params, file, value, i, path) for i, v in enumerate(value)]
         return value
 
+    def expr_of(self, value, params):
+        """The expression of a raw value (``$name``s, lists of them, literals)."""
+        if isinstance(value, str) and value.startswith("$"):
+            return getattr(params, "exprs", {}).get(value[1:], UNSET)
+        if isinstance(value, list):
+            return ("list", [self.expr_of(v, params) for v in value])
+        return ("lit", value)
+
     # ----- one file -----
-    def load(self, file: str, prefix: str, given: dict[str, Any], stack: tuple[str, ...],
-             where_in_parent: Where | None, given_origins: dict[str, str] | None = None
-             ) -> _FileScope | None:
-        """Flatten ``file`` at ``prefix``; None when the file cannot be used at all (then
-        the caller marks the block failed: nothing wired to it is reported again)."""
+    def load(self, source, prefix: str, given: dict[str, Any], stack: tuple[str, ...],
+             where_in_parent: Where | None, given_origins: dict[str, str] | None = None,
+             given_exprs: dict | None = None) -> _FileScope | None:
+        """Flatten ``source`` (a file, or a builder: :func:`is_builder`) at ``prefix``; None
+        when it cannot be used at all (then the caller marks the block failed: nothing wired
+        to it is reported again)."""
         scope = _FileScope()
-        real = os.path.realpath(file)
+        if is_builder(source):
+            file, real = FileText(source.file, source.folder), f"<builder {id(source):x}>"
+        else:
+            file, real = source, os.path.realpath(source)
         if real in stack:
             chain = " -> ".join(os.path.basename(s) for s in (*stack, real))
             self.errors.add(where_in_parent or Where(file, 1, ""),
@@ -286,26 +343,14 @@ class _Flattener:
             self.errors.add(where_in_parent or Where(file, 1, ""),
                             f"subsystems nested deeper than {MAX_DEPTH} levels")
             return None
-        try:
-            if os.path.abspath(file) not in self.files:
-                self.files.append(os.path.abspath(file))
-            if real not in self.parsed:  # a subsystem used N times is read once
-                try:
-                    self.parsed[real] = load_yaml(file)
-                except DiagramError as exc:
-                    self.parsed[real] = exc
-            data = self.parsed[real]
-            if isinstance(data, DiagramError):
-                raise data
-        except DiagramError as exc:
-            for w, msg in exc.problems:
-                self.errors.add(w, msg)
+        data = source.doc if is_builder(source) else self.read(file, real)
+        if data is None:
             return None
         if not isinstance(data, dict):
             self.errors.add(Where(file, 1, ""), "a diagram file must be a mapping of keys")
             return None
         if prefix == "":
-            self.top = data
+            self.top, self.top_file = data, file
         for key in data:
             if key not in TOP_KEYS:
                 self.errors.add(self.where(file, data, key, str(key)),
@@ -317,7 +362,8 @@ class _Flattener:
         blocks = data.get("blocks", {})
         usable = isinstance(blocks, dict) and bool(blocks)
         params, origins = self.parameters(file, data, prefix, given if usable else {},
-                                          where_in_parent, given_origins or {})
+                                          where_in_parent, given_origins or {},
+                                          given_exprs or {})
         if prefix == "":
             self.top_params, self.top_origins = params, origins
         if not usable:
@@ -342,6 +388,23 @@ class _Flattener:
         self.scopes[prefix] = scope
         return scope
 
+    def read(self, file: str, real: str):
+        """The parsed document of ``file`` (a subsystem used N times is read once), or None
+        (reported)."""
+        if os.path.abspath(file) not in self.files:
+            self.files.append(os.path.abspath(file))
+        if real not in self.parsed:
+            try:
+                self.parsed[real] = load_yaml(file)
+            except DiagramError as exc:
+                self.parsed[real] = exc
+        data = self.parsed[real]
+        if isinstance(data, DiagramError):
+            for w, msg in data.problems:
+                self.errors.add(w, msg)
+            return None
+        return data
+
     def imports(self, file, data) -> None:
         """``imports: [my_blocks.py, pkg.module]``: their ``BLOCKS`` join the registry (a
         path is relative to this file; runtime/blockmodules.py)."""
@@ -351,7 +414,7 @@ class _Flattener:
                             "must be a list of .py files or module names")
             self.bad_imports = True
             return
-        base = os.path.dirname(os.path.abspath(file))
+        base = folder_of(file)
         for i, spec in enumerate(items):
             try:
                 module = add_blocks(self.registry, spec, base,
@@ -363,27 +426,32 @@ class _Flattener:
             if module and module not in self.modules:
                 self.modules.append(module)
 
-    def parameters(self, file, data, prefix, given, where_in_parent, given_origins
-                   ) -> tuple[dict[str, Any], dict[str, str]]:
+    def parameters(self, file, data, prefix, given, where_in_parent, given_origins,
+                   given_exprs) -> tuple[dict[str, Any], dict[str, str]]:
         """The file's parameter values and where each came from (``file:line`` of the
         declaration or of the parent's value, or ``--set key``)."""
         declared = data.get("parameters", {}) or {}
         if not isinstance(declared, dict):
             self.errors.add(self.where(file, data, "parameters", "parameters"), "must be a mapping")
             declared = {}
-        values = {k: _texts(v, os.path.dirname(os.path.abspath(file))) for k, v in declared.items()}
+        values = Params((k, _texts(v, folder_of(file))) for k, v in declared.items())
+        head = prefix[:-1]
+        values.exprs = {k: ("ref", f"{head}.{k}" if head else k, ("lit", v))
+                        for k, v in values.items()}
         origins = {k: f"{file}:{line_of(declared, k)}" for k in declared}
         for key, value in given.items():
             if key not in declared:
                 self.errors.add(where_in_parent or Where(file, 1, "parameters"),
                                 f"{file} has no parameter {key!r}{suggest(key, declared)}")
             values[key] = value
+            values.exprs[key] = given_exprs.get(key, ("lit", value))  # the parent's
             if key in given_origins:
                 origins[key] = given_origins[key]
-        head = prefix[:-1]
         for key in declared:
             cli = f"{head}.{key}" if head else key
             self.keys.add(cli)
+            if key in given:
+                self.refused.add(cli)
             if cli in self.overrides:
                 if key in given:  # the parent sets it: an override here would beat it silently
                     self.errors.add(Where("--set", None, cli),
@@ -417,11 +485,14 @@ class _Flattener:
             self.errors.add(self.where(file, spec, "params", f"blocks.{name}.params"),
                             "must be a mapping of parameter names to values")
             given = {}
-        base = os.path.dirname(os.path.abspath(file))
+        base = folder_of(file)
+        self.traced = True
         values = {
             k: self.subst(_texts(v, base), params, file, given, k, f"blocks.{name}.params.{k}")
             for k, v in given.items()
         }
+        self.traced = False
+        exprs = {k: self.expr_of(_texts(v, base), params) for k, v in given.items()}
         # where each value came from: a $name carries its parameter's origin
         value_origins = {k: origins[v[1:]] for k, v in given.items()
                          if isinstance(v, str) and v.startswith("$") and v[1:] in origins}
@@ -431,7 +502,7 @@ class _Flattener:
                        and e[1:] in origins and not _finite_number(params.get(e[1:]))]
                 if bad:
                     value_origins[k] = origins[bad[0]]
-        kind, folder = spec["type"], os.path.dirname(file)
+        kind, folder = spec["type"], getattr(file, "base", os.path.dirname(file))
         if isinstance(kind, str) and kind.startswith("$"):  # a subsystem named by a parameter:
             kind = self.subst(kind, params, file, spec, "type", f"blocks.{name}.type")
             folder = getattr(kind, "base", os.getcwd())  # relative to the file that wrote it
@@ -445,15 +516,20 @@ class _Flattener:
                                 f"subsystem file not found: {looked}")
                 self.failed.add(path)
                 return
+            kind = sub
+        if isinstance(kind, str) and kind.endswith((".yaml", ".yml")) or is_builder(kind):
             value_origins = {k: value_origins.get(k, f"{file}:{line_of(given, k)}")
                              for k in values}
-            scope = self.load(sub, f"{path}/", values, stack, here, value_origins)
+            scope = self.load(kind, f"{path}/", values, stack, here, value_origins, exprs)
             if scope is None:
                 self.failed.add(path)
             else:
                 subs[name] = scope
             return
-        block = self.registry.get(kind) if isinstance(kind, str) else None
+        if isinstance(kind, type) and issubclass(kind, Block):
+            block = kind  # a builder's class, registered or not
+        else:
+            block = self.registry.get(kind) if isinstance(kind, str) else None
         if block is None:
             if not self.bad_imports:
                 self.errors.add(self.where(file, spec, "type", f"blocks.{name}.type"),
@@ -466,6 +542,7 @@ class _Flattener:
         for q in block.params:
             cli = f"{path}.{q.name}"
             self.keys.add(cli)
+            exprs[q.name] = ("ref", cli, exprs.get(q.name, UNSET))
             if cli in self.overrides:  # reported at the block, naming the --set
                 values[q.name] = self.overrides[cli]
                 base = param_where.get(q.name, here)
@@ -475,8 +552,13 @@ class _Flattener:
         if any(_has_missing(v) for v in values.values()):
             self.failed.add(path)  # a missing $name: reported where it is used
             return
+        for fp in block.files:  # another file is another set of values: re-flattened
+            self.structural |= {f"{path}.{fp.name}"} | expr_keys(exprs.pop(fp.name, UNSET))
+        before = set(values)
         if not self.fill_files(block, values, param_where, here, path):
             return
+        self.structural |= {f"{path}.{k}" for k in set(values) - before}  # a file's
+        self.leaf_exprs[path], self.leaf_raw[path] = exprs, dict(values)
         values, units, bad = split_quantities(block, values)  # k: "2 V/rad" (units.py)
         for key, msg in bad.items():
             self.bad_value(key, msg, value_origins, param_where.get(key, here))
@@ -687,6 +769,7 @@ class _Flattener:
             where[key] = self.where(file, sim, key, f"simulation.{key}")
             cli = f"simulation.{key}"
             self.keys.add(cli)
+            self.structural.add(cli)
             if cli in self.overrides:
                 value = self.overrides[cli]
                 note[key] = f" (value from --set {cli})"
@@ -844,8 +927,8 @@ def _flatten(path, registry, overrides, duration, parsed=None, allow_imports=Fal
     sim = (SIM_DEFAULTS["dt"], SIM_DEFAULTS["duration"], "rk4", 0)
     log = LogSpec(None, ())
     if fl.top is not None:
-        sim = fl.simulation(path, fl.top, duration)
-        log = fl.probed(fl.log(path, fl.top), probes)
+        sim = fl.simulation(fl.top_file, fl.top, duration)
+        log = fl.probed(fl.log(fl.top_file, fl.top), probes)
     for key in overrides if "" not in fl.failed else ():
         if key not in fl.used:
             fl.errors.add(Where("--set", None, key),
@@ -855,14 +938,16 @@ def _flatten(path, registry, overrides, duration, parsed=None, allow_imports=Fal
 
 
 def load_diagram(
-    path: str,
+    path,
     registry: dict[str, type[Block]],
     scenarios: list[dict[str, Any]] | None = None,
     duration: float | None = None,
     allow_imports: bool = False,
     log: tuple[str, ...] = (),
+    template=None,
 ) -> FlatDiagram:
-    """Load and flatten ``path``; ``scenarios`` are per-scenario overrides (``--set`` keys).
+    """Load and flatten ``path`` (a diagram file, or a DiagramBuilder: runtime/builder.py);
+    ``scenarios`` are per-scenario overrides (``--set`` keys).
     ``allow_imports``: a file's ``imports:`` may name modules outside its folder.
     ``log``: signals to log besides the file's ``log.signals`` (``acsflow run --log``:
     ``block.port`` or a glob such as ``wheel.*`` or ``*/rotor.*``).
@@ -870,18 +955,25 @@ def load_diagram(
     An override key is ``name`` (a top-level diagram parameter), ``sub.name`` (a
     subsystem's parameter), ``path/block.param`` (a leaf parameter), ``simulation.dt``
     etc., or ``seed`` (the scenario's noise seed).
+
+    Several scenarios are evaluated on one flatten (runtime/template.py Template, or
+    ``template``), not flattened each.
     """
     scenarios = scenarios or [{}]
     probes = tuple(log)
     parsed: dict = {}  # files parsed once for all scenarios (the loader never mutates them)
+    if template is None and len(scenarios) > 1:
+        from acsflow.runtime.template import Template
+
+        template = Template(path, registry, duration, allow_imports, probes, parsed)
     first = None
     seeds = []
     for i, over in enumerate(scenarios):
         over = dict(over)
         seed = over.pop("seed", None)
         try:
-            fl, sim, spec = _flatten(path, registry, over, duration, parsed, allow_imports,
-                                     probes)
+            fl, sim, spec = template.scenario(over) if template is not None else _flatten(
+                path, registry, over, duration, parsed, allow_imports, probes)
         except DiagramError as exc:
             exc.scenario = i  # the caller can say which --batch/--grid item it was
             raise
@@ -891,11 +983,12 @@ def load_diagram(
             continue
         fl0, sim0, _ = first
         if list(fl.nodes) != list(fl0.nodes) or fl.wires != fl0.wires or sim[:3] != sim0[:3]:
-            raise DiagramError([(Where(path, None, f"scenario {i}"),
+            raise DiagramError([(Where(fl.top_file, None, f"scenario {i}"),
                                  "batched scenarios must share the diagram's structure and step")])
         for p, node in fl.nodes.items():
             fl0.nodes[p].params.append(node.params[0])
     fl, sim, spec = first
+    path = str(fl.top_file)
     name = fl.top.get("diagram", os.path.basename(path)) if fl.top else os.path.basename(path)
     for s in seeds:
         if isinstance(s, bool) or not isinstance(s, int) or s < 0:

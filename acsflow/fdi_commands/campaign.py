@@ -4,6 +4,9 @@
     acsflow fdi campaign [--n 40] [--seed 1] [--detectors physics_cusum,atdnn,linear,baseline[,gru]]
     acsflow fdi campaign --envelope [--n 100] [--seed 1] [--batch 10] [--png docs/X.png]
 
+Both take ``--executor processes|dask [--dask tcp://HOST:PORT] [--workers N]``: every
+simulation of the campaign runs there (runtime/executors.py), with the same results.
+
 ``--envelope``: the three-axis campaign over the operating envelope (issue #15,
 fdi/studies/envelope_campaign.py): 3000-min scenarios of diagrams/fdi/campaign.yaml, every
 detector x rule of fdi/studies/campaign_diagram.CHAINS in the loop beside one plant, batches
@@ -180,5 +183,8 @@ def add_campaign_commands(sub) -> None:
     p.add_argument("--png", default=None, help="--envelope: the delay / false-alarm plot")
     p.add_argument("--done-only", action="store_true",
                    help="--envelope: score the cached batches only (nothing simulated)")
-    p.set_defaults(func=cmd_campaign)
+    from acsflow.cli import executor_options, on_executor
+
+    executor_options(p)
+    p.set_defaults(func=on_executor(cmd_campaign))
 
