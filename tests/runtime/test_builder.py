@@ -10,7 +10,7 @@ import os
 import numpy as np
 import pytest
 
-from acsflow.blocks._core import Block, In, Out
+from acsflow.blocks._core import Block, In, Like, Out
 from acsflow.blocks.registry import REGISTRY
 from acsflow.fdi.registry import REGISTRY as FDI_REGISTRY
 from acsflow.runtime import codegen
@@ -158,8 +158,8 @@ def test_a_builder_and_a_file_as_subsystems(tmp_path):
 class Twice(Block):
     """y = 2 u (a block of one's own, in no registry)."""
 
-    inputs = (In("u", shape="like:u"),)
-    outputs = (Out("y", shape="like:u", depends_on=("u",)),)
+    inputs = (In("u", shape=Like("u")),)
+    outputs = (Out("y", shape=Like("u"), depends_on=("u",)),)
 
     @staticmethod
     def output(t, x, u, p):
