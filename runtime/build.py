@@ -46,6 +46,7 @@ import numpy as np
 from acsflow.runtime import codegen
 from acsflow.runtime.calls import scenario_shaped
 from acsflow.runtime.graph import Plan
+from acsflow.runtime.integrators import INTEGRATORS
 from acsflow.runtime.jitops import register_ops
 from acsflow.runtime.shapes import noise_shape, state_shape
 
@@ -106,19 +107,31 @@ def declared_problems(plan: Plan) -> list[str]:
     problems = []
     integrator = plan.diagram.simulation.integrator
     if codegen.tableau_of(integrator) is None:
-        problems.append(f"integrator {integrator!r}")
+        problems.append(unchained(integrator))
     return problems + [f"{nd.path} ({nd.block.__name__})" for nd in plan.nodes
                        if not nd.block.compiled]
 
 
-def compiled_support(plan: Plan, probe=None, progress: bool = False) -> list[str]:
+def unchained(integrator: str) -> str:
+    """Why the code generator cannot write ``integrator``, naming it: a stage of its tableau
+    reads more than the stage before (runtime/integrators/tableau.py ``chained``)."""
+    tab = INTEGRATORS.get(integrator)
+    if tab is None:
+        return f"integrator {integrator!r} (no such tableau)"
+    i, row = next((i, row) for i, row in enumerate(tab.a) if any(v != 0.0 for v in row[:-1]))
+    reads = ", ".join(str(j + 1) for j, v in enumerate(row) if v != 0.0)
+    return (f"integrator {integrator!r} (its stage {i + 1} reads stages {reads}; the code "
+            "generator chains each stage on the one before only)")
+
+
+def compiled_support(plan: Plan, probe, progress: bool = False) -> list[str]:
     """Blocks (``path (Type): reason``) that keep ``plan`` off the compiled backend.
 
     Declarations first (``compiled = False``, the integrator); then, unless a build is in
-    the cache, the fused loop is compiled (not wasted: the run reuses it, ``probe`` being
-    its arguments, see :func:`compiled_entry`). Only when that fails is each kernel typed
-    alone for one scenario's arguments, to name the blocks numba cannot compile. Empty when
-    the plan compiles.
+    the cache, the fused loop is compiled (not wasted: the run reuses it, ``probe()`` being
+    its arguments, see :func:`compiled_entry`; runtime/compiled.py hands them in). Only
+    when that fails is each kernel typed alone for one scenario's arguments, to name the
+    blocks numba cannot compile. Empty when the plan compiles.
     """
     problems = declared_problems(plan)
     if problems or cached(plan):
@@ -127,12 +140,8 @@ def compiled_support(plan: Plan, probe=None, progress: bool = False) -> list[str
         import numba
     except ImportError:
         return ["numba is not installed"]
-    if probe is None:
-        from acsflow.runtime.compiled import probe_args
-
-        probe = probe_args(plan)
     try:
-        compiled_entry(plan, probe, progress, keep=True)
+        compiled_entry(plan, probe(), progress, keep=True)
         return []
     except Exception as exc:  # noqa: BLE001 - any numba failure means "not compilable"
         fused = _first_line(exc)

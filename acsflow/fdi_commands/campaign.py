@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import os
 
+from acsflow.errors import CLIError
 from acsflow.fdi.observers.detectors import GRU_DIR, MODELS_DIR, SPEC, Detector, known
 from acsflow.fdi.plant import AXES
 
@@ -53,7 +54,6 @@ def run_campaign(n: int, seed: int, names: list[str], models_dir: str, progress:
     """{detector: CampaignScore}, the scenarios, and per detector the false alarms on the
     unseen fault-free check runs (fdi/studies/one_axis.py) of each axis; ``grid``: the
     one-axis design and check grid (default the thesis's, one_axis.THESIS)."""
-    from acsflow.cli import CLIError
     from acsflow.fdi.scenarios import campaign
     from acsflow.fdi.studies import one_axis
     from acsflow.fdi.vocabulary import Declaration
@@ -108,7 +108,6 @@ def markdown(scores, scenarios, checks, n_check: int) -> str:
 
 
 def cmd_envelope_campaign(args) -> int:
-    from acsflow.cli import CLIError
     from acsflow.fdi.studies import envelope_campaign
 
     if args.n < 1 or args.batch < 1:
@@ -123,7 +122,6 @@ def cmd_envelope_campaign(args) -> int:
 
 
 def cmd_campaign(args) -> int:
-    from acsflow.cli import CLIError
     from acsflow.fdi.studies import one_axis
 
     if args.envelope:
