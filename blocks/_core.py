@@ -603,7 +603,7 @@ def declared_doc(cls: type[Block]) -> list[str]:
     params = [f"{q.name} : {_param_text(q)}" for q in cls.params]
     params += [f"{f.name} : file ({f.ext}){f' ({f.doc})' if f.doc else ''}" for f in cls.files]
     r = cls.rate
-    rate = {"continuous": "Continuous.", "inherited": "Inherited (the rate of what drives it)."
+    rate = {"continuous": "Continuous.", "inherited": "Inherited, the rate of what drives it."
             }.get(r.kind, f"Discrete, every {r.period} s." if not isinstance(r.period, str)
                   else f"Discrete, every ``{r.period}``.")
     if cls.noise:
