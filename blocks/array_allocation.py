@@ -25,7 +25,7 @@ from __future__ import annotations
 import numpy as np
 
 from acsflow.blocks import ops
-from acsflow.blocks._core import Block, In, Out, Param, Rate
+from acsflow.blocks._core import Block, ColsOf, In, Out, Param, Rate
 from acsflow.blocks.array import axes_param, per_wheel_problem
 
 RANK_TOL = 1e-6
@@ -164,31 +164,6 @@ class TorqueAllocation(Block):
     independent wheels left (3 orthogonal wheels, one out) A uses the pseudo-inverse: the
     demand along the lost direction is dropped. For G = I and w = 1 v = u bit for bit.
 
-    Ports
-    -----
-    demand : in, float64, shape (3,), unit V (the PIDs' commands per body axis)
-    trim : in, float64, shape (N,), unit V (the wheels' friction trims t)
-    weight : in, float64, shape (N,), unit 1 (allocation weights w: 1 healthy, 0 out)
-    null : in, float64, shape (N,), unit V (null-space command n, NullSpaceSteering)
-    command : out, float64, shape (N,), unit V (wheel command voltages v)
-    axis_trim : out, float64, shape (3,), unit V (G·t, the PIDs' trims)
-
-    State
-    -----
-    None.
-
-    Parameters
-    ----------
-    axes : array (3, N), default the identity, unit 1 (spin axes G, one unit column per wheel)
-
-    Rate
-    ----
-    Inherited.
-
-    Feedthrough
-    -----------
-    command depends on demand, trim, weight and null; axis_trim on trim.
-
     Example
     -------
     ``allocation: {type: TorqueAllocation, params: {axes: [[1, 0, 0], [0, 1, 0], [0, 0, 1]]}}``
@@ -196,12 +171,12 @@ class TorqueAllocation(Block):
 
     inputs = (
         In("demand", (3,), "V", doc="PID commands per body axis"),
-        In("trim", "cols:axes", "V", doc="wheel friction trims"),
-        In("weight", "cols:axes", "1", doc="allocation weights"),
-        In("null", "cols:axes", "V", doc="null-space command"),
+        In("trim", ColsOf("axes"), "V", doc="wheel friction trims"),
+        In("weight", ColsOf("axes"), "1", doc="allocation weights"),
+        In("null", ColsOf("axes"), "V", doc="null-space command"),
     )
     outputs = (
-        Out("command", "cols:axes", "V", depends_on=("demand", "trim", "weight", "null"),
+        Out("command", ColsOf("axes"), "V", depends_on=("demand", "trim", "weight", "null"),
             doc="wheel command voltages"),
         Out("axis_trim", (3,), "V", depends_on=("trim",), doc="G*t, the PIDs' trims"),
     )
@@ -251,48 +226,23 @@ class NullSpaceSteering(Block):
     slower than the attitude loop. **[R]** v_max = 0.5 V per wheel (a tenth of the ±5 V
     command range: the steering never takes the attitude loop's headroom).
 
-    Ports
-    -----
-    speed : in, float64, shape (N,), unit rad/s (wheel speeds Ω)
-    weight : in, float64, shape (N,), unit 1 (allocation weights w, as TorqueAllocation)
-    command : out, float64, shape (N,), unit V (null-space command n, torque-free)
-
-    State
-    -----
-    None.
-
-    Parameters
-    ----------
-    axes : array (3, N), default the identity, unit 1 (spin axes G)
-    speed_ref : array (N,), default [25, 25, 25], unit rad/s (the bias Ω_ref)
-    gain : float, default 0.014, unit V*s/rad, >= 0 (k; 0: off) [R]
-    command_max : float, default 0.5, unit V, >= 0 (v_max per wheel) [R]
-
-    Rate
-    ----
-    Inherited.
-
-    Feedthrough
-    -----------
-    command depends on speed and weight.
-
     Example
     -------
     ``nullspace: {type: NullSpaceSteering, params: {speed_ref: [25, 25, 25], gain: 0.014}}``
     """
 
     inputs = (
-        In("speed", "cols:axes", "rad/s", doc="wheel speeds"),
-        In("weight", "cols:axes", "1", doc="allocation weights"),
+        In("speed", ColsOf("axes"), "rad/s", doc="wheel speeds"),
+        In("weight", ColsOf("axes"), "1", doc="allocation weights"),
     )
-    outputs = (Out("command", "cols:axes", "V", depends_on=("speed", "weight"),
+    outputs = (Out("command", ColsOf("axes"), "V", depends_on=("speed", "weight"),
                    doc="null-space command"),)
     params = (
         axes_param(),
         Param("speed_ref", [25.0, 25.0, 25.0], unit="rad/s", kind="array",
               doc="speed bias per wheel"),
-        Param("gain", 0.014, unit="V*s/rad", low=0.0, doc="steering gain k"),
-        Param("command_max", 0.5, unit="V", low=0.0, doc="bound per wheel"),
+        Param("gain", 0.014, unit="V*s/rad", low=0.0, doc="steering gain k [R]"),
+        Param("command_max", 0.5, unit="V", low=0.0, doc="bound per wheel [R]"),
     )
     rate = Rate.inherited()
     vectorized = False  # matrix algebra, one scenario per call

@@ -5,10 +5,14 @@ from __future__ import annotations
 import numpy as np
 
 from acsflow.blocks import ops
-from acsflow.blocks._core import Block, In, Out, Param, Rate
+from acsflow.blocks._core import Block, ColsOf, In, Out, Param, Rate, RowsParam, ShapeOf, StateVar
 from acsflow.blocks.array import axes_param
 from acsflow.blocks.array_allocation import lost_direction, weighted_gram
-from acsflow.blocks.environment import RowsParam
+
+
+def _wheels(p) -> int:
+    """N, the number of wheels (columns of the spin-axis matrix)."""
+    return p.axes.shape[1]
 
 
 @ops.kernel_function
@@ -58,68 +62,34 @@ class Reconfiguration(Block):
     identification's capability 0 until it has identified the fault (FaultIdentifier), it
     is out at the declaration and re-admitted at its identified capability once known.
 
-    Ports
-    -----
-    flag : in, float64, shape (N,), unit 1 (declarations per wheel: > 0.5 = fault)
-    capability : in, float64, shape (N,), unit 1 (identified capability c_i in [0, 1])
-    weight : out, float64, shape (N,), unit 1 (allocation weights w)
-    lost : out, float64, shape (3,), unit 1 (lost direction d, unit or zeros)
-    reconfigured : out, float64, shape (N,), unit 1 (1 while wheel i is derated or out)
-
-    State
-    -----
-    3N elements: per wheel, declared (0/1), then the time its flag has been up [s], then
-    the time it has been down since the declaration [s]; all 0 initially.
-
-    Parameters
-    ----------
-    axes : array (3, N), default the identity, unit 1 (spin axes G)
-    enabled : bool, default true (false: recovery off)
-    period_s : float, default 6.0, unit s, > 0 (sample period; the FDI's 0.1 min)
-    confirm_s : float, default 0.0, unit s, >= 0 (flag up this long to act) [R]
-    restore_s : float, default 300.0, unit s, >= 0 (flag down this long to restore) [R]
-    capability_min : float, default 0.25, unit 1, in [0, 1] (c_min: below it, out) [R]
-
-    Rate
-    ----
-    Discrete, every ``period_s``.
-
-    Feedthrough
-    -----------
-    weight, lost and reconfigured depend on flag and capability (and on the state).
-
     Example
     -------
     ``recovery: {type: Reconfiguration, params: {restore_s: 300.0, capability_min: 0.25}}``
     """
 
-    inputs = (In("flag", "cols:axes", "1", doc="declarations per wheel"),
-              In("capability", "cols:axes", "1", doc="identified capability per wheel"))
+    inputs = (In("flag", ColsOf("axes"), "1", doc="declarations per wheel"),
+              In("capability", ColsOf("axes"), "1", doc="identified capability per wheel"))
     outputs = (
-        Out("weight", "cols:axes", "1", depends_on=("flag", "capability"),
+        Out("weight", ColsOf("axes"), "1", depends_on=("flag", "capability"),
             doc="allocation weights"),
         Out("lost", (3,), "1", depends_on=("flag", "capability"), doc="lost direction"),
-        Out("reconfigured", "cols:axes", "1", depends_on=("flag", "capability"),
+        Out("reconfigured", ColsOf("axes"), "1", depends_on=("flag", "capability"),
             doc="1 while derated or out"),
     )
     params = (
         axes_param(),
         Param("enabled", True, unit="1", kind="bool", doc="recovery on"),
         Param("period_s", 6.0, unit="s", low=0.0, low_open=True, doc="sample period"),
-        Param("confirm_s", 0.0, unit="s", low=0.0, doc="flag up this long to act"),
-        Param("restore_s", 300.0, unit="s", low=0.0, doc="flag down this long to restore"),
-        Param("capability_min", 0.25, unit="1", low=0.0, high=1.0, doc="below it: out"),
+        Param("confirm_s", 0.0, unit="s", low=0.0, doc="flag up this long to act [R]"),
+        Param("restore_s", 300.0, unit="s", low=0.0, doc="flag down this long to restore [R]"),
+        Param("capability_min", 0.25, unit="1", low=0.0, high=1.0, doc="below it: out [R]"),
     )
+    states = (StateVar("declared", "1", size=_wheels, doc="per wheel, 0/1"),
+              StateVar("up_s", "s", size=_wheels, doc="per wheel, time its flag has been up"),
+              StateVar("down_s", "s", size=_wheels,
+                       doc="per wheel, time its flag has been down since the declaration"))
     rate = Rate.discrete("period_s")
     vectorized = False  # per-wheel branches, one scenario per call
-
-    @classmethod
-    def state_size(cls, values) -> int:
-        return 3 * np.shape(values["axes"])[-1]
-
-    @classmethod
-    def initial_state(cls, values, batch) -> np.ndarray:
-        return np.zeros((batch, 3 * np.shape(values["axes"])[-1]))
 
     @staticmethod
     def output(t, x, u, p):
@@ -144,35 +114,13 @@ class FlagSchedule(Block):
     A stand-in for the detectors (their flags are per wheel, diagrams/fdi/): wheel i (from 1)
     is declared for onset ≤ t/60 < removal of each of its rows; rows may overlap.
 
-    Ports
-    -----
-    flag : out, float64, shape (N,), unit 1 (1 = declared)
-
-    State
-    -----
-    None.
-
-    Parameters
-    ----------
-    baseline : array (N,), default [0, 0, 0, 0], unit 1 (flags outside every row; its length
-        is the number of wheels N)
-    declarations : array of rows [onset_min, removal_min, wheel], default [] (wheel from 1)
-
-    Rate
-    ----
-    Inherited.
-
-    Feedthrough
-    -----------
-    None (a source; depends on time only).
-
     Example
     -------
     ``flags: {type: FlagSchedule, params: {declarations: [[10.3, 60.5, 2]]}}``
     """
 
     inputs = ()
-    outputs = (Out("flag", "param:baseline", "1", depends_on=(), doc="declarations"),)
+    outputs = (Out("flag", ShapeOf("baseline"), "1", depends_on=(), doc="declarations"),)
     params = (
         Param("baseline", [0.0, 0.0, 0.0, 0.0], unit="1", kind="array",
               doc="flags outside every row"),

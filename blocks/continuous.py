@@ -6,113 +6,60 @@ from functools import lru_cache
 
 import numpy as np
 
-from acsflow.blocks import ops
-from acsflow.blocks._core import Block, In, Out, Param, Rate, StateVar
+from acsflow.blocks._core import Block, ColsOf, In, Out, Param, Rate, RowsOf, ShapeOf, StateVar
 
 
 class Integrator(Block):
     """Integrate the input.  ẋ = u,  y = x
-
-    Ports
-    -----
-    u : in, float64, shape of x0, any unit
-    y : out, float64, shape of x0, u's unit times s
-
-    State
-    -----
-    x : float64, shape of x0 (flattened), initial value x0
-
-    Parameters
-    ----------
-    x0 : array, default 0.0, unit of y (initial state; a list makes a vector integrator;
-        a quantity, ``"0.1 rad"``, is checked against y's unit)
-
-    Rate
-    ----
-    Continuous.
-
-    Feedthrough
-    -----------
-    y depends on no input (state only).
 
     Example
     -------
     ``angle: {type: Integrator, params: {x0: 0.0}}``
     """
 
-    inputs = (In("u", shape="param:x0"),)
-    outputs = (Out("y", shape="param:x0", unit="of:u*s", depends_on=()),)
+    inputs = (In("u", shape=ShapeOf("x0")),)
+    outputs = (Out("y", shape=ShapeOf("x0"), unit="of:u*s", depends_on=()),)
     params = (Param("x0", 0.0, unit="of:u*s", kind="array", doc="initial state, in y's unit"),)
-    states = (StateVar("x", initial="x0", size="param:x0"),)
+    states = (StateVar("x", initial="x0", shape=ShapeOf("x0")),)
     rate = Rate.continuous()
 
     @staticmethod
     def derivative(t, x, u, p):
-        if isinstance(u.u, float):  # a scalar port, one scenario (a type test: numba prunes it)
-            return (u.u,)
-        return ops.reshape(u.u, x.shape)  # the port's shape, flattened (batch axis kept last)
+        return u.u
 
     @staticmethod
     def output(t, x, u, p):
-        if isinstance(p.x0, float):
-            return (x[0],)
-        return (ops.reshape(x, p.x0.shape),)
+        return (x,)
 
 
 class FirstOrderLag(Block):
     """y follows u with time constant tau_s.  ẋ = (u − x)/tau_s,  y = x
-
-    Ports
-    -----
-    u : in, float64, shape of x0, any unit
-    y : out, float64, shape of x0, unit of u
-
-    State
-    -----
-    x : float64, shape of x0 (flattened), initial value x0
-
-    Parameters
-    ----------
-    tau_s : float, default 1.0, unit s, > 0 (time constant)
-    x0 : array, default 0.0, unit of u (initial state; a list makes a vector lag)
-
-    Rate
-    ----
-    Continuous.
-
-    Feedthrough
-    -----------
-    y depends on no input (state only).
 
     Example
     -------
     ``sensor_lag: {type: FirstOrderLag, params: {tau_s: 0.05, x0: 0.0}}``
     """
 
-    inputs = (In("u", shape="param:x0"),)
-    outputs = (Out("y", shape="param:x0", unit="like:u", depends_on=()),)
+    inputs = (In("u", shape=ShapeOf("x0")),)
+    outputs = (Out("y", shape=ShapeOf("x0"), unit="like:u", depends_on=()),)
     params = (
         Param("tau_s", 1.0, unit="s", low=0.0, low_open=True, doc="time constant"),
         Param("x0", 0.0, unit="like:u", kind="array", doc="initial state, in u's unit"),
     )
-    states = (StateVar("x", initial="x0", size="param:x0"),)
+    states = (StateVar("x", initial="x0", shape=ShapeOf("x0")),)
     rate = Rate.continuous()
 
     @staticmethod
     def derivative(t, x, u, p):
-        if isinstance(u.u, float):  # a scalar port, one scenario (a type test: numba prunes it)
-            return ((u.u - x[0]) / p.tau_s,)
-        return (ops.reshape(u.u, x.shape) - x) / p.tau_s
+        return (u.u - x) / p.tau_s
 
     @staticmethod
     def output(t, x, u, p):
-        if isinstance(p.x0, float):
-            return (x[0],)
-        return (ops.reshape(x, p.x0.shape),)
+        return (x,)
 
 
-def _ss_dims(values) -> tuple[int, int, int] | str:
-    """(n, m, p) of unbatched StateSpace matrices, or a complaint about their shapes."""
+def _ss_problem(values) -> str | None:
+    """A complaint about the shapes of unbatched StateSpace matrices, or None."""
     a, b, c, d, x0 = (np.asarray(values[k]) for k in ("A", "B", "C", "D", "x0"))
     if a.ndim == 0:
         n = 1
@@ -136,7 +83,7 @@ def _ss_dims(values) -> tuple[int, int, int] | str:
         return f"D must be ({q}, {m}) to match B and C, got {d.shape}"
     if x0.size not in (1, n):
         return f"x0 must be a number or a list of {n}, got shape {x0.shape}"
-    return n, m, q
+    return None
 
 
 def _ss_matrices(x, p):
@@ -150,38 +97,17 @@ def _ss_matrices(x, p):
 class StateSpace(Block):
     """A linear time-invariant system.  ẋ = A·x + B·u,  y = C·x + D·u
 
-    Ports
-    -----
-    u : in, float64, shape (m,) for B (n, m); scalar when B is a flat list of n
-    y : out, float64, shape (p,) for C (p, n); scalar when C is a flat list of n
-
-    State
-    -----
-    x : float64, shape (n,) from A (n, n), initial value x0
-
-    Parameters
-    ----------
-    A : array (n, n), required, unit 1/s (a number for n = 1)
-    B : array (n, m) or flat (n,), required, unit of x per unit of u per s
-    C : array (p, n) or flat (n,), required, unit of y per unit of x
-    D : array (p, m), required, unit of y per unit of u (a number for scalar in and out)
-    x0 : array (n,) or a number (all states), default 0.0, unit of x
-
-    Rate
-    ----
-    Continuous.
-
-    Feedthrough
-    -----------
-    y depends on u when any element of D is non-zero, otherwise on the state only.
+    B may be a flat list of n (one scalar input u) and C a flat list of n (one scalar
+    output y). y depends on u when any element of D is non-zero, otherwise on the state
+    only (``feedthrough_for``), so a loop closed through a D = 0 system is not algebraic.
 
     Example
     -------
     ``plant: {type: StateSpace, params: {A: [[0, 1], [-4, -0.4]], B: [0, 1], C: [1, 0], D: 0}}``
     """
 
-    inputs = (In("u", shape="cols:B"),)
-    outputs = (Out("y", shape="rows:C", depends_on=("u",)),)
+    inputs = (In("u", shape=ColsOf("B")),)
+    outputs = (Out("y", shape=RowsOf("C"), depends_on=("u",)),)
     params = (
         Param("A", unit="1/s", kind="array", doc="state matrix (n, n)"),
         Param("B", unit="1", kind="array", doc="input matrix (n, m)"),
@@ -189,31 +115,19 @@ class StateSpace(Block):
         Param("D", unit="1", kind="array", doc="feedthrough matrix (p, m)"),
         Param("x0", 0.0, unit="1", kind="array", doc="initial state (n,)"),
     )
-    states = (StateVar("x", initial="x0"),)
+    states = (StateVar("x", initial="x0", size=lambda p: np.shape(p.A)[0] if np.ndim(p.A) else 1,
+                       doc="n, from A (n, n)"),)
     rate = Rate.continuous()
     compiled = False  # shape-dependent branches on the parameters' forms
     vectorized = False  # matrix products: one scenario per call
 
     @classmethod
     def check_values(cls, values):
-        dims = _ss_dims(values)
-        return dims if isinstance(dims, str) else None
+        return _ss_problem(values)
 
     @classmethod
     def feedthrough_for(cls, values):
         return {"y": ("u",) if np.any(np.asarray(values["D"]) != 0) else ()}
-
-    @classmethod
-    def state_size(cls, values):
-        a = np.asarray(values["A"])
-        return 1 if a.ndim == 0 else a.shape[0]
-
-    @classmethod
-    def initial_state(cls, values, batch):
-        a = np.asarray(values["A"])
-        n = 1 if a.ndim == 1 else a.shape[1]
-        x0 = np.asarray(values["x0"], np.float64).reshape(batch, -1)
-        return np.ascontiguousarray(np.broadcast_to(x0, (batch, n)))
 
     @staticmethod
     def derivative(t, x, u, p):
@@ -270,29 +184,6 @@ def _tf_matrices(p):
 class TransferFunction(Block):
     """A proper SISO transfer function.  Y(s)/U(s) = num(s)/den(s)
 
-    Ports
-    -----
-    u : in, float64, scalar, any unit
-    y : out, float64, scalar, unit set by num/den
-
-    State
-    -----
-    x : float64, shape (len(den) - 1,), initial value 0: the state of the realisation
-        ``control.tf2ss(tf(num, den), method="scipy")`` (controller canonical form)
-
-    Parameters
-    ----------
-    num : array, required, unit 1 (numerator coefficients, highest power of s first; its
-        degree must not exceed den's)
-    den : array, required, unit 1 (denominator coefficients, highest power of s first;
-        den[0] != 0)
-
-    Rate
-    ----
-    Continuous.
-
-    Feedthrough
-    -----------
     y depends on u when the transfer function is biproper (deg num = deg den), otherwise
     (strictly proper) on the state only.
 
@@ -307,7 +198,9 @@ class TransferFunction(Block):
         Param("num", unit="1", kind="array", doc="numerator, highest power first"),
         Param("den", unit="1", kind="array", doc="denominator, highest power first"),
     )
-    states = (StateVar("x"),)
+    states = (StateVar("x", size=lambda p: np.size(p.den) - 1,
+                       doc='len(den) - 1: the realisation control.tf2ss(tf(num, den), '
+                           'method="scipy"), controller canonical form'),)
     rate = Rate.continuous()
     compiled = False  # calls python-control to build the realisation
     vectorized = False  # a realisation (matrix products) per scenario
@@ -322,15 +215,6 @@ class TransferFunction(Block):
             tuple(np.atleast_1d(values["num"])), tuple(np.atleast_1d(values["den"]))
         )
         return {"y": ("u",) if np.any(d != 0) else ()}
-
-    @classmethod
-    def state_size(cls, values):
-        return int(np.size(values["den"])) - 1
-
-    @classmethod
-    def initial_state(cls, values, batch):
-        den = np.asarray(values["den"])
-        return np.zeros((batch, den.shape[1] - 1 if den.ndim == 2 else 0))
 
     @staticmethod
     def derivative(t, x, u, p):

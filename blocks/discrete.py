@@ -6,8 +6,7 @@ At every sample hit (t = k·period_s) the runtime calls ``output(t, x, u, p)`` a
 
 from __future__ import annotations
 
-from acsflow.blocks import ops
-from acsflow.blocks._core import Block, In, Out, Param, Rate, StateVar
+from acsflow.blocks._core import Block, In, Like, Out, Param, Rate, ShapeOf, StateVar
 
 _PERIOD = Param("period_s", unit="s", low=0.0, low_open=True, doc="sample period")
 
@@ -15,35 +14,17 @@ _PERIOD = Param("period_s", unit="s", low=0.0, low_open=True, doc="sample period
 class ZeroOrderHold(Block):
     """Sample u every period_s and hold it.  y(t) = u(t_k) for t_k <= t < t_k + period_s
 
-    Ports
-    -----
-    u : in, float64, any shape, any unit
-    y : out, float64, shape of u, unit of u
-
-    State
-    -----
-    None (the runtime holds the output between sample hits).
-
-    Parameters
-    ----------
-    period_s : float, required, unit s, > 0 (sample period; an integer number of base steps)
-
-    Rate
-    ----
-    Discrete, every period_s.
-
-    Feedthrough
-    -----------
-    y depends on u (y = u at each sample hit, as Simulink's Zero-Order Hold; use UnitDelay
-    for a one-sample delay, which breaks algebraic loops).
+    y depends on u (y = u at each sample hit, as Simulink's Zero-Order Hold); use
+    UnitDelay for a one-sample delay, which breaks algebraic loops. The runtime holds the
+    output between hits (no state).
 
     Example
     -------
     ``adc: {type: ZeroOrderHold, params: {period_s: 0.1}}``
     """
 
-    inputs = (In("u", shape="like:u"),)
-    outputs = (Out("y", shape="like:u", unit="like:u", depends_on=("u",)),)
+    inputs = (In("u", shape=Like("u")),)
+    outputs = (Out("y", shape=Like("u"), unit="like:u", depends_on=("u",)),)
     params = (_PERIOD,)
     rate = Rate.discrete("period_s")
 
@@ -59,100 +40,48 @@ class ZeroOrderHold(Block):
 class UnitDelay(Block):
     """Delay u by one sample.  y[k] = x[k],  x[k+1] = u[k]  (so y[k] = u[k−1], y[0] = x0)
 
-    Ports
-    -----
-    u : in, float64, shape of x0, any unit
-    y : out, float64, shape of x0, unit of u
-
-    State
-    -----
-    x : float64, shape of x0 (flattened), initial value x0: the previous sample of u
-
-    Parameters
-    ----------
-    period_s : float, required, unit s, > 0 (sample period; an integer number of base steps)
-    x0 : array, default 0.0, unit of u (output before the first sample has passed)
-
-    Rate
-    ----
-    Discrete, every period_s.
-
-    Feedthrough
-    -----------
-    y depends on no input (state only).
-
     Example
     -------
     ``delay: {type: UnitDelay, params: {period_s: 0.1, x0: 0.0}}``
     """
 
-    inputs = (In("u", shape="param:x0"),)
-    outputs = (Out("y", shape="param:x0", unit="like:u", depends_on=()),)
+    inputs = (In("u", shape=ShapeOf("x0")),)
+    outputs = (Out("y", shape=ShapeOf("x0"), unit="like:u", depends_on=()),)
     params = (_PERIOD, Param("x0", 0.0, unit="like:u", kind="array", doc="initial output"))
-    states = (StateVar("x", initial="x0", size="param:x0"),)
+    states = (StateVar("x", initial="x0", shape=ShapeOf("x0"), doc="the previous sample of u"),)
     rate = Rate.discrete("period_s")
 
     @staticmethod
     def output(t, x, u, p):
-        if isinstance(p.x0, float):  # a scalar port, one scenario (a type test: numba prunes it)
-            return (x[0],)
-        return (ops.reshape(x, p.x0.shape),)
+        return (x,)
 
     @staticmethod
     def update(t, x, u, p, w):
-        if isinstance(u.u, float):
-            return (u.u,)
-        return ops.reshape(u.u, x.shape)  # the port's shape, flattened (batch axis kept last)
+        return u.u
 
 
 class DiscreteDerivative(Block):
     """Backward-difference derivative.  y[k] = (u[k] − u[k−1]) / period_s,  x[k+1] = u[k]
-
-    Ports
-    -----
-    u : in, float64, shape of u0, any unit
-    y : out, float64, shape of u0, u's unit per s
-
-    State
-    -----
-    x : float64, shape of u0 (flattened), initial value u0: the previous sample of u
-
-    Parameters
-    ----------
-    period_s : float, required, unit s, > 0 (sample period; an integer number of base steps)
-    u0 : array, default 0.0, unit of u (the sample assumed before the first, u[−1])
-
-    Rate
-    ----
-    Discrete, every period_s.
-
-    Feedthrough
-    -----------
-    y depends on u.
 
     Example
     -------
     ``rate_est: {type: DiscreteDerivative, params: {period_s: 0.01, u0: 0.0}}``
     """
 
-    inputs = (In("u", shape="param:u0"),)
-    outputs = (Out("y", shape="param:u0", unit="of:u/s", depends_on=("u",)),)
+    inputs = (In("u", shape=ShapeOf("u0")),)
+    outputs = (Out("y", shape=ShapeOf("u0"), unit="of:u/s", depends_on=("u",)),)
     params = (_PERIOD, Param("u0", 0.0, unit="like:u", kind="array",
                              doc="previous input at start"))
-    states = (StateVar("x", initial="u0", size="param:u0"),)
+    states = (StateVar("x", initial="u0", shape=ShapeOf("u0"), doc="the previous sample of u"),)
     rate = Rate.discrete("period_s")
 
     @staticmethod
     def output(t, x, u, p):
-        if isinstance(u.u, float):  # a scalar port, one scenario (a type test: numba prunes it)
-            return ((u.u - x[0]) / p.period_s,)
-        return ((u.u - ops.reshape(x, p.u0.shape)) / p.period_s,)
+        return ((u.u - x) / p.period_s,)
 
     @staticmethod
     def update(t, x, u, p, w):
-        if isinstance(u.u, float):
-            return (u.u,)
-        return ops.reshape(u.u, x.shape)
+        return u.u
 
 
 BLOCKS = (ZeroOrderHold, UnitDelay, DiscreteDerivative)

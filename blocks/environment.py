@@ -4,51 +4,17 @@ from __future__ import annotations
 
 import numpy as np
 
-from acsflow.blocks import ops
-from acsflow.blocks._core import Block, Out, Param, Rate, StateVar
-
-
-class RowsParam(Param):
-    """An array parameter read as rows of three numbers (its size must be a multiple of 3)."""
-
-    def check(self, value):
-        problem = super().check(value)
-        if problem:
-            return problem
-        if np.size(value) % 3 != 0:
-            return f"must be rows of [onset_min, removal_min, value], got {np.size(value)} numbers"
-        return None
-
-    def as_array(self, value):
-        """Always (rows, 3), so kernels index ``rows[k, 0]`` (an empty list: (0, 3))."""
-        return super().as_array(value).reshape(-1, 3)
-
-    def stack(self, rows):
-        """Scenarios with different numbers of rows in one batch: the shorter lists end in
-        rows that never start (onset and removal +inf), so every fault list may differ."""
-        n = max(r.shape[0] for r in rows)
-        never = np.array([[np.inf, np.inf, 0.0]])
-        return np.stack([np.vstack([r, np.repeat(never, n - r.shape[0], 0)]) for r in rows])
-
-
-class ListParam(Param):
-    """An array parameter that is a flat list of numbers (a single number: a list of one).
-    Lists of different lengths batch with ``fill`` appended to the shorter ones."""
-
-    fill = 0.0
-
-    def as_array(self, value):
-        return super().as_array(value).reshape(-1)
-
-    def stack(self, rows):
-        n = max(r.size for r in rows)
-        return np.stack([np.concatenate([r, np.full(n - r.size, self.fill)]) for r in rows])
-
-
-class TimesParam(ListParam):
-    """A list of switching times [min]; padded with +inf, times that never come."""
-
-    fill = np.inf
+from acsflow.blocks._core import (
+    Block,
+    ListParam,
+    Out,
+    Param,
+    Rate,
+    RowsParam,
+    ShapeOf,
+    StateVar,
+    TimesParam,
+)
 
 
 class Disturbance(Block):
@@ -66,33 +32,7 @@ class Disturbance(Block):
     gravity-gradient torques); both are 0 by default (the thesis). ``sigma`` may be a scalar
     or an array (e.g. three axes); the output has its shape, and ``bias``, ``amplitude`` and
     ``phase`` are each a single number or of sigma's shape. The held sample starts at 0 and
-    the first draw is made at t = 0. The state layout is one element per element of
-    ``sigma`` (``state_size`` overrides the nominal size-1 StateVar).
-
-    Ports
-    -----
-    disturbance : out, float64, shape of sigma, unit N*m (held disturbance torque)
-
-    State
-    -----
-    held : the held sample, size of sigma, unit N*m, initial 0.
-
-    Parameters
-    ----------
-    sigma : float or array, default 5.68e-5, unit N*m, >= 0 (standard deviation, eq 2.34)
-    sample_s : float, default 0.1, unit s, > 0 (hold time of each sample)
-    bias : float or array, default 0.0, unit N*m (constant torque)
-    amplitude : float or array, default 0.0, unit N*m (orbital-period sinusoid amplitude A)
-    orbit_period_s : float, default 5700.0, unit s, > 0 (orbital period T_orb) [R]
-    phase : float or array, default 0.0, unit rad (sinusoid phase φ)
-
-    Rate
-    ----
-    Discrete, every ``sample_s`` seconds; size-of-sigma standard-normal draws per update.
-
-    Feedthrough
-    -----------
-    None (a source; output is the held state).
+    the first draw is made at t = 0.
 
     Example
     -------
@@ -101,7 +41,7 @@ class Disturbance(Block):
 
     inputs = ()
     outputs = (
-        Out("disturbance", "param:sigma", "N*m", depends_on=(), doc="held disturbance torque"),
+        Out("disturbance", ShapeOf("sigma"), "N*m", depends_on=(), doc="held disturbance torque"),
     )
     params = (
         Param("sigma", 5.68e-5, unit="N*m", kind="array", low=0.0, doc="standard deviation"),
@@ -109,12 +49,12 @@ class Disturbance(Block):
         Param("bias", 0.0, unit="N*m", kind="array", doc="constant torque"),
         Param("amplitude", 0.0, unit="N*m", kind="array", doc="orbital sinusoid amplitude"),
         Param("orbit_period_s", 5700.0, unit="s", low=0.0, low_open=True,
-              doc="orbital period"),
+              doc="orbital period [R]"),
         Param("phase", 0.0, unit="rad", kind="array", doc="orbital sinusoid phase"),
     )
-    states = (StateVar("held", "N*m", 0.0, 1),)
+    states = (StateVar("held", "N*m", 0.0, shape=ShapeOf("sigma"), doc="the held sample"),)
     rate = Rate.discrete("sample_s")
-    noise = "param:sigma"
+    noise = ShapeOf("sigma")
 
     @classmethod
     def check_values(cls, values):
@@ -126,30 +66,14 @@ class Disturbance(Block):
                         f"got shape {list(np.shape(values[name]))}")
         return None
 
-    @classmethod
-    def state_size(cls, values):
-        return int(np.size(values["sigma"]))
-
-    @classmethod
-    def initial_state(cls, values, batch):
-        n = int(np.size(values["sigma"])) // max(batch, 1)
-        return np.zeros((batch, n))
-
     @staticmethod
     def output(t, x, u, p):
-        # The output has sigma's shape: a float for one scenario's scalar sigma (a type
-        # test, resolved at compile time by numba), else the state in that shape (batched,
-        # sigma carries the batch as its last axis, so the reshape keeps it there).
-        if isinstance(p.sigma, float):
-            return (x[0],)
-        return (ops.reshape(x, np.shape(p.sigma)),)
+        return (x,)
 
     @staticmethod
     def update(t, x, u, p, w):
         slow = p.bias + p.amplitude * np.sin(2.0 * np.pi * t / p.orbit_period_s + p.phase)
-        if isinstance(p.sigma, float):
-            return p.sigma * w + slow
-        return ops.reshape(p.sigma, w.shape) * w + slow
+        return p.sigma * w + slow
 
 
 class SetpointSchedule(Block):
@@ -157,28 +81,6 @@ class SetpointSchedule(Block):
 
     Before the first switching time the output is ``initial_deg``. "Last" is by list order
     (write the times ascending). Entries beyond the shorter of the two lists are ignored.
-
-    Ports
-    -----
-    angle : out, float64, shape (), unit rad (setpoint angle)
-
-    State
-    -----
-    None.
-
-    Parameters
-    ----------
-    times_min : array, default [], unit min (switching times)
-    angles_deg : array, default [], unit deg (setpoint from each switching time on)
-    initial_deg : float, default 0.0, unit deg (setpoint before the first switching time)
-
-    Rate
-    ----
-    Inherited.
-
-    Feedthrough
-    -----------
-    None (a source; depends on time only).
 
     Example
     -------
@@ -216,32 +118,6 @@ class FaultSchedule(Block):
     is above nominal. With no active fault the output is the nominal value. An empty list
     means no faults. ``v_bus`` drives EMFTorqueLimiting, ``i_max`` MotorTorqueControl
     (reaction_wheel.md 1.5).
-
-    Ports
-    -----
-    v_bus : out, float64, shape (), unit V (bus voltage)
-    i_max : out, float64, shape (), unit A (motor current limit)
-
-    State
-    -----
-    None.
-
-    Parameters
-    ----------
-    v_bus_nominal : float, default 8.0, unit V, >= 0 (nominal bus voltage, Table 2.3)
-    i_max_nominal : float, default 1.0, unit A, >= 0 (nominal current limit)
-    vbus_faults : array of rows [onset_min, removal_min, value_V], default [] (bus faults;
-        value_V >= 0)
-    current_faults : array of rows [onset_min, removal_min, value_A], default [] (current
-        faults; value_A >= 0)
-
-    Rate
-    ----
-    Inherited.
-
-    Feedthrough
-    -----------
-    None (a source; depends on time only).
 
     Example
     -------
