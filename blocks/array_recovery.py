@@ -16,16 +16,19 @@ def _wheels(p) -> int:
 
 
 @ops.kernel_function
-def advanced(x, flag, n, period_s, confirm_s, restore_s):
-    """Reconfiguration's state ``x`` (3n: declared, time up, time down since the
-    declaration, s) after a sample with the flags ``flag``: each sample counts as its
-    ``period_s``; a flag up for ``confirm_s`` declares the wheel, a declared wheel's flag
-    down for ``restore_s`` restores it."""
+def advanced(x, flag, capability, n, period_s, confirm_s, restore_s):
+    """Reconfiguration's state ``x`` (4n: declared, time up, time down since the
+    declaration [s], capability held) after a sample with the flags ``flag`` and the
+    identified ``capability``: each sample counts as its ``period_s``; a flag up for
+    ``confirm_s`` declares the wheel, a declared wheel's flag down for ``restore_s``
+    restores it; while a flag is up the capability is held (clipped to [0, 1]), so a wheel
+    whose flag fell keeps the capability it was declared with until it is restored."""
     new = x.copy()
     for i in range(n):
         if flag[i] > 0.5:
             new[n + i] = x[n + i] + period_s
             new[2 * n + i] = 0.0
+            new[3 * n + i] = ops.clip(capability[i], 0.0, 1.0)
             if new[n + i] >= confirm_s - 1e-9:
                 new[i] = 1.0
         else:
@@ -61,6 +64,9 @@ class Reconfiguration(Block):
     state the update stores), so a wheel goes out at its declaration; with the
     identification's capability 0 until it has identified the fault (FaultIdentifier), it
     is out at the declaration and re-admitted at its identified capability once known.
+    While its flag is down (the restore_s wait) a declared wheel keeps the capability of
+    its flag's last sample: the identification reports the nominal capability once the
+    flag falls, which must not restore the wheel before restore_s.
 
     Example
     -------
@@ -87,25 +93,28 @@ class Reconfiguration(Block):
     states = (StateVar("declared", "1", size=_wheels, doc="per wheel, 0/1"),
               StateVar("up_s", "s", size=_wheels, doc="per wheel, time its flag has been up"),
               StateVar("down_s", "s", size=_wheels,
-                       doc="per wheel, time its flag has been down since the declaration"))
+                       doc="per wheel, time its flag has been down since the declaration"),
+              StateVar("held", "1", size=_wheels,
+                       doc="per wheel, the capability at its flag's last sample up"))
     rate = Rate.discrete("period_s")
     vectorized = False  # per-wheel branches, one scenario per call
 
     @staticmethod
     def output(t, x, u, p):
-        declared = advanced(x, u.flag, p.axes.shape[1], p.period_s, p.confirm_s, p.restore_s)
         n = p.axes.shape[1]
+        new = advanced(x, u.flag, u.capability, n, p.period_s, p.confirm_s, p.restore_s)
         weight, marked = np.ones(n), np.zeros(n)
         for i in range(n):
-            if p.enabled > 0.5 and declared[i] > 0.5:
+            if p.enabled > 0.5 and new[i] > 0.5:
                 marked[i] = 1.0
-                c = ops.clip(u.capability[i], 0.0, 1.0)
+                c = new[3 * n + i]  # this sample's capability while flagged, else the held one
                 weight[i] = c if c >= p.capability_min else 0.0
         return (weight, lost_direction(weighted_gram(p.axes, weight)), marked)
 
     @staticmethod
     def update(t, x, u, p, w):
-        return advanced(x, u.flag, p.axes.shape[1], p.period_s, p.confirm_s, p.restore_s)
+        return advanced(x, u.flag, u.capability, p.axes.shape[1], p.period_s, p.confirm_s,
+                        p.restore_s)
 
 
 class FlagSchedule(Block):

@@ -53,6 +53,21 @@ def test_out_at_the_declaration_then_readmitted_at_the_identified_capability():
     assert seen == [1.0, 1.0, 0.0, 0.0, 0.0, 0.6, 0.6]
 
 
+def test_the_capability_is_held_while_the_flag_is_down_until_restore_s():
+    """FaultIdentifier reports the nominal capability (1) once its flag falls: the wheel
+    derated to 0.6 while flagged keeps 0.6 through the restore_s wait (30 s: samples 4-8)
+    and is restored at 1 after it; a new flag takes the new capability."""
+    h = BlockHarness(Reconfiguration, axes=PYRAMID, restore_s=30.0)
+    x, seen = h.initial_state(), []
+    for k in range(12):
+        up = 1 <= k <= 3 or k == 10
+        flag = [0.0, 1.0 if up else 0.0, 0.0, 0.0]
+        cap = [1.0, (0.6 if k < 10 else 0.3) if up else 1.0, 1.0, 1.0]
+        seen.append(float(h.outputs(6.0 * k, x, flag=flag, capability=cap)["weight"][1]))
+        x = h.update(6.0 * k, x, None, flag=flag, capability=cap)
+    assert seen == [1.0] + [0.6] * 7 + [1.0] * 2 + [0.3, 0.3]
+
+
 def test_a_flag_back_up_before_restore_s_restarts_the_wait():
     """restore_s = 24 s: restored at the 4th sample down (sample 4) without the second
     flag; with it (sample 4) the wait restarts and ends at sample 8."""
