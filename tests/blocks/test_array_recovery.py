@@ -117,7 +117,7 @@ def test_flag_schedule_rows_per_wheel():
 
 
 def test_kernels_compile_with_numba(numba_ops):
-    x = np.array([1.0, 0, 0, 0, 12.0, 0, 0, 0, 6.0, 0, 0, 0])
+    x = np.array([1.0, 0, 0, 0, 12.0, 0, 0, 0, 6.0, 0, 0, 0, 0.5, 0, 0, 0])
     check_numba_scalar(Reconfiguration, {"axes": PYRAMID}, x=x, flag=[0.0, 1.0, 0.0, 0.0],
                        capability=[0.5, 0.0, 0.0, 0.0])
     check_numba_scalar(FlagSchedule, {"declarations": [[0.0, 1.0, 2]]}, t=30.0)
@@ -126,7 +126,7 @@ def test_kernels_compile_with_numba(numba_ops):
 def test_batched_equals_per_scenario():
     check_batched(Reconfiguration, [
         {"params": {"axes": PYRAMID}, "inputs": {"flag": [1, 0, 0, 0], "capability": [0] * 4},
-         "x": [1.0, 0, 0, 0, 12.0, 0, 0, 0, 0, 0, 0, 0]},
+         "x": [1.0, 0, 0, 0, 12.0, 0, 0, 0, 0, 0, 0, 0, 0.5, 0, 0, 0]},
         {"params": {"axes": PYRAMID}, "inputs": {"flag": [0, 0, 0, 0], "capability": [0] * 4}}])
     check_batched(FlagSchedule, [{"params": {"declarations": [[0.0, 1.0, 2]]}, "inputs": {}},
                                  {"params": {"declarations": []}, "inputs": {}}], t=30.0)
