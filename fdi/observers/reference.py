@@ -67,8 +67,6 @@ class TrimReference(Block):
                                           p.kt, p.gd),)
 
 
-
-
 SAMPLED = (Param("period_s", 6.0, unit="s", low=0.0, low_open=True, doc="sample period"), START)
 """The parameters of a block on the 6-s FDI samples: their period and the first one."""
 
@@ -81,28 +79,6 @@ class IntervalMean(Block):
     as the averaged command. The first sample (at ``start_s``) has no interval before it:
     y = u there.
 
-    Ports
-    -----
-    u : in, float64, shape (), any unit
-    y : out, float64, shape (), unit of u
-
-    State
-    -----
-    the previous sample of u.
-
-    Parameters
-    ----------
-    period_s : float, default 6.0, unit s, > 0 (sample period)
-    start_s : float, default 0.0, unit s, >= 0 (the first sample; earlier hits skipped)
-
-    Rate
-    ----
-    Discrete, every period_s.
-
-    Feedthrough
-    -----------
-    y depends on u.
-
     Example
     -------
     ``speed_mean: {type: IntervalMean, params: {period_s: 6.0, start_s: 6.0}}``
@@ -111,7 +87,7 @@ class IntervalMean(Block):
     inputs = (In("u"),)
     outputs = (Out("y", unit="like:u", depends_on=("u",)),)
     params = SAMPLED
-    states = (StateVar("previous"),)
+    states = (StateVar("previous", "like:u", doc="the previous sample of u"),)
     rate = Rate.discrete("period_s")
 
     @staticmethod
@@ -131,28 +107,6 @@ class MovingMedian(Block):
     sample moves a mean by a fifth of its size and the median not at all. Until 5 samples
     exist, the median is over those seen (from ``start_s``; y = u before it).
 
-    Ports
-    -----
-    u : in, float64, shape (), any unit
-    y : out, float64, shape (), unit of u
-
-    State
-    -----
-    the last 4 samples (newest first) and how many were seen (at most 4).
-
-    Parameters
-    ----------
-    period_s : float, default 6.0, unit s, > 0 (sample period)
-    start_s : float, default 0.0, unit s, >= 0 (the first sample; earlier hits skipped)
-
-    Rate
-    ----
-    Discrete, every period_s.
-
-    Feedthrough
-    -----------
-    y depends on u.
-
     Example
     -------
     ``median: {type: MovingMedian, params: {period_s: 6.0, start_s: 6.0}}``
@@ -161,7 +115,8 @@ class MovingMedian(Block):
     inputs = (In("u"),)
     outputs = (Out("y", unit="like:u", depends_on=("u",)),)
     params = SAMPLED
-    states = (StateVar("last", size=4), StateVar("seen"))
+    states = (StateVar("last", "like:u", size=4, doc="the last 4 samples, newest first"),
+              StateVar("seen", doc="how many were seen (at most 4)"))
     rate = Rate.discrete("period_s")
     vectorized = False  # sorts a window per scenario
 
