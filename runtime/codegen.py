@@ -46,6 +46,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from acsflow.blocks._core import depends
 from acsflow.runtime.graph import CONTINUOUS, DISCRETE, Plan
 from acsflow.runtime.integrators import INTEGRATORS
 from acsflow.runtime.shapes import noise_shape, state_shape
@@ -209,17 +210,22 @@ def generate(plan: Plan, key: str = "") -> str:
     emit("    for k in range(k0, k1):")
     emit("        t_ = k * dt")
     emit("        # 1. outputs in schedule order (discrete nodes only at their hits)")
+    deferred = deferred_outputs(plan)
+    now = {(i, j) for nd in nodes for i in [nd.index] for j in range(len(nd.block.outputs))
+           if (i, j) not in deferred}
+    hits = _Hits(emit, " " * 8)
     for i in plan.schedule:
         nd = nodes[i]
         if not nd.block.outputs:
             continue
-        if nd.kind == DISCRETE and nd.every > 1:
-            emit(f"        if k % {nd.every} == 0:")
-            call_outputs(nd, f"x{i}", " " * 12)
-        else:
-            call_outputs(nd, f"x{i}", " " * 8)
+        pad = hits.under(nd.every if nd.kind == DISCRETE else 1)
+        call_outputs(nd, f"x{i}", pad, now)
+    hits.close()
     emit(f"        # 2. logging every {plan.log_every} ticks, then the non-finite check")
     emit(f"        if k % {plan.log_every} == 0:")
+    for i in [i for i in plan.schedule if any((i, j) in deferred for j in
+                                                 range(len(nodes[i].block.outputs)))]:
+        call_outputs(nodes[i], f"x{i}", " " * 12, deferred)  # read by no block: only here
     emit(f"            row = k // {plan.log_every}")
     for j, s in enumerate(plan.logged):
         if is_vec(s.node, s.output):
@@ -239,19 +245,18 @@ def generate(plan: Plan, key: str = "") -> str:
     emit("        if k == n:")
     emit("            break")
     emit("        # 3. discrete updates")
+    hits = _Hits(emit, " " * 8)
     for nd in updated:
         i = nd.index
         if not nd.x0.shape[1] and not nd.noise:
             continue  # a pure update of no state changes nothing
         w = noise_view(nd) if nd.noise else "w_empty"
-        pad = " " * 8
-        if nd.every > 1:
-            emit(f"        if k % {nd.every} == 0:")
-            pad = " " * 12
+        pad = hits.under(nd.every)
         x = state_view(nd, f"x{i}")
         emit(f"{pad}_fill(x{i}, upd_{i}(t_, {x}, {inputs(nd)}, p{i}, {w}))")
         if nd.noise:
             emit(f"{pad}nw{i} += 1")
+    hits.close()
     if ints:
         emit(f"        # 4. {method} step of the continuous states")
         _integrate(plan, ints, tab, emit, call_outputs)
@@ -316,13 +321,71 @@ def _integrate(plan, ints, tab, emit, call_outputs) -> None:
         each(i, pad + "    ", f"s{i}[j] = x{i}[j] + a * dt * d{i}[j]")
     emit(f"{pad}    t_ = k * dt + c * dt")
     kept = stage_reads(plan, cont, ints)
+    repeats = [r - 1 for r in later if tab.c[r] == tab.c[r - 1]]  # stage loop indices
+    timed = time_only(plan) & kept
     for i in cont:
-        call_outputs(nodes[i], f"s{i}" if i in ints else f"x{i}", pad + "    ", kept)
+        x = f"s{i}" if i in ints else f"x{i}"
+        if not repeats or not any((i, j) in timed for j in range(len(nodes[i].block.outputs))):
+            call_outputs(nodes[i], x, pad + "    ", kept)
+            continue
+        # the same time as the previous stage: what depends on time only is as it was
+        emit(f"{pad}    if stage not in {tuple(repeats)!r}:")
+        call_outputs(nodes[i], x, pad + "        ", kept)
+        if kept - timed & {(i, j) for j in range(len(nodes[i].block.outputs))}:
+            emit(f"{pad}    else:")
+            call_outputs(nodes[i], x, pad + "        ", kept - timed)
     derivatives(lambda i: f"s{i}", pad + "    ")
     for i in ints:
         each(i, pad + "    ", f"acc{i}[j] = acc{i}[j] + weight * d{i}[j]")
     for i in ints:
         each(i, pad, f"x{i}[j] = x{i}[j] + (dt / {tab.den!r}) * acc{i}[j]")
+
+
+class _Hits:
+    """Emits statements under ``if k % every == 0:``, one ``if`` for a run of statements
+    with the same ``every`` (1: unconditional)."""
+
+    def __init__(self, emit, pad: str):
+        self.emit, self.pad, self.every = emit, pad, 1
+
+    def under(self, every: int) -> str:
+        """The indentation for a statement run every ``every`` ticks (opens its ``if``)."""
+        if every != self.every and every > 1:
+            self.emit(f"{self.pad}if k % {every} == 0:")
+        self.every = every
+        return self.pad + "    " * (every > 1)
+
+    def close(self) -> None:
+        self.every = 1
+
+
+def deferred_outputs(plan: Plan) -> set[tuple[int, int]]:
+    """(node, output) that no block reads, of continuous-kind nodes: only logging and the
+    non-finite check see them, so the fused loop computes them at the log ticks only
+    (Body3Axis.angle: two atan2 and an asin a tick otherwise). Only where every input the
+    output depends on is final by the node's last call in the schedule, so that the call at
+    the log tick computes what the call in phase 1 would have."""
+    read = {s for nd in plan.nodes for s in nd.inputs}
+    last = {i: k for k, i in enumerate(plan.schedule)}
+    out = set()
+    for nd in plan.nodes:
+        if nd.kind != CONTINUOUS or pointwise_size(plan, nd):
+            continue
+        names = [i.name for i in nd.block.inputs]
+        for j, port in enumerate(nd.block.outputs):
+            sources = [nd.inputs[names.index(u)][0] for u in depends(port, nd.block)]
+            if (nd.index, j) not in read and all(last[m] < last[nd.index] for m in sources):
+                out.add((nd.index, j))
+    return out
+
+
+def time_only(plan: Plan) -> set[tuple[int, int]]:
+    """(node, output) that depend on time and parameters only: continuous-kind, no state, the
+    output declared to depend on no input (BearingFriction.noise, SetpointSchedule). At an
+    integrator stage whose time equals the previous stage's (RK4's third) they are as they
+    were, and are not computed again."""
+    return {(nd.index, j) for nd in plan.nodes if nd.kind == CONTINUOUS and not nd.x0.shape[1]
+            for j, out in enumerate(nd.block.outputs) if depends(out, nd.block) == ()}
 
 
 def emit_failed(emit) -> None:

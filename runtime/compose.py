@@ -190,8 +190,9 @@ class _Instance:
              f"({self.nodes[loc].block.__name__})")
 
     def piece(self, piece: Piece, emit) -> None:
-        """A phase-1 or stage piece: the outputs of its calls, in order."""
-        self.prologue(emit, piece.name, piece.calls)
+        """A phase-1 or stage piece: the outputs of its calls, in order (then, with
+        ``piece.der``, the instance's derivatives on what it computed)."""
+        self.prologue(emit, piece.name, piece.calls, ("d",) if piece.der else ())
         known: dict = {}  # signals this piece has computed: their local names
         for loc in piece.calls:
             nd = self.nodes[loc]
@@ -201,6 +202,8 @@ class _Instance:
                 self.call_outputs(loc, "        ", emit, dict(known), piece.kept)
             else:
                 self.call_outputs(loc, "    ", emit, known, piece.kept)
+        if piece.der:
+            self.derivative_calls(emit, known)
         emit("    return")
 
     def call_outputs(self, loc: int, pad: str, emit, known: dict, kept) -> None:
@@ -247,11 +250,16 @@ class _Instance:
     def derivatives(self, emit) -> None:
         ints = [loc for loc, nd in enumerate(self.nodes) if integrated(nd)]
         self.prologue(emit, "der", ints, ("d",))
-        for loc in ints:
+        self.derivative_calls(emit, {})
+        emit("    return")
+
+    def derivative_calls(self, emit, known: dict) -> None:
+        """The derivatives of the integrated leaves into ``d`` (``known``: signals the
+        function has computed already)."""
+        for loc in (loc for loc, nd in enumerate(self.nodes) if integrated(nd)):
             self.par(loc, "    ", emit)
             emit(f"    _fill({self.state(loc, 'd')}, der_{loc}(t_, {self.kernel_state(loc)}, "
-                 f"{self.inputs(loc, {})}, par{loc}))")
-        emit("    return")
+                 f"{self.inputs(loc, known)}, par{loc}))")
 
     def updates(self, emit) -> list[int]:
         """``upd``; returns the local nodes it updates (none: no ``upd``)."""
@@ -433,8 +441,10 @@ def _integrate(tab, ders, lay: Layout, call, emit) -> None:
     emit(f"{pad}    t_ = k * dt + c * dt")
     for r, name in lay.stage_calls:
         call(r, name, "s", pad + "    ")
+    merged = {r for r, inst in enumerate(lay.instances) for p in inst.stages if p.der}
     for r in ders:
-        call(r, "der", "s", pad + "    ")
+        if r not in merged:  # else its last stage piece computed them
+            call(r, "der", "s", pad + "    ")
     emit(f"{pad}    for j in range(NXC):")
     emit(f"{pad}        acc[j] = acc[j] + weight * d[j]")
     emit(f"{pad}for j in range(NXC):")

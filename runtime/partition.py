@@ -51,11 +51,13 @@ def integrated(nd) -> bool:
 @dataclass
 class Piece:
     """A run of calls of one instance: ``calls`` are local node indices in call order;
-    ``kept`` (stage pieces): the (local node, output) a stage reads, the only ones stored."""
+    ``kept`` (stage pieces): the (local node, output) a stage reads, the only ones stored;
+    ``der`` (stage pieces): the instance's derivatives follow in the same function."""
 
     name: str
     calls: tuple[int, ...]
     kept: frozenset | None = None
+    der: bool = False
 
 
 @dataclass
@@ -217,6 +219,7 @@ def layout(plan: Plan) -> Layout:
             (inst.local[i], j) for i in run for j in range(len(nodes[i].block.outputs))
             if (i, j) in kept)))
         stage_calls.append((r, name))
+    _merge_derivatives(plan, instances, stage_calls)
     codes = {(nd.index, j): c for c, (nd, j) in enumerate(
         (nd, j) for nd in nodes for j in range(len(nd.block.outputs)))}
     code_of_slot = np.zeros(n_sig, dtype=np.int64)
@@ -240,6 +243,29 @@ def layout(plan: Plan) -> Layout:
         functions += [(r, name) for name in names]
     return Layout(instances, slot, calls, stage_calls, n_sig, n_xc, n_xd, n_q, n_nz,
                   code_of_slot, functions, owner)
+
+
+def _merge_derivatives(plan: Plan, instances: list[Instance], stage_calls) -> None:
+    """Mark the last stage piece of every instance whose derivatives read nothing a later
+    stage piece computes: its ``der`` follows in that piece (one call less per stage, and
+    the stage's values stay in registers instead of going through ``sig``; session 9 found
+    over a third of the composed loop's time in the small ``der`` functions)."""
+    nodes = plan.nodes
+    written: dict[tuple[int, int], int] = {}  # (global node, output) -> last stage call
+    for c, (r, name) in enumerate(stage_calls):
+        inst = instances[r]
+        piece = next(p for p in inst.stages if p.name == name)
+        for loc, j in piece.kept:
+            written[inst.nodes[loc], j] = c
+    for r, inst in enumerate(instances):
+        if not inst.has_derivatives:
+            continue
+        last = max((c for c, (i, _) in enumerate(stage_calls) if i == r), default=None)
+        if last is None:
+            continue
+        reads = [s for g in inst.nodes if integrated(nodes[g]) for s in nodes[g].inputs]
+        if all(written.get(s, -1) <= last for s in reads):
+            next(p for p in inst.stages if p.name == stage_calls[last][1]).der = True
 
 
 def _common_every(nodes) -> int:
