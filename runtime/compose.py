@@ -395,7 +395,7 @@ def glue_source(plan: Plan, lay: Layout, keys: list[str], key: str = "") -> str:
     for r, inst in enumerate(insts):
         if (r, "upd") in funcs:
             call(r, "upd", "xc", " " * 8, inst.every["upd"])
-    ders = [r for r in range(len(insts)) if (r, "der") in funcs]
+    ders = [r for r, inst in enumerate(insts) if inst.has_derivatives]
     if ders:
         emit(f"        # 4. {method} step of the continuous states")
         _integrate(tab, ders, lay, call, emit)
@@ -423,8 +423,9 @@ def _integrate(tab, ders, lay: Layout, call, emit) -> None:
         return d if w == 1.0 else f"{w!r} * {d}"
 
     pad = " " * 8
-    for r in ders:  # k1: at (t, x) with this tick's outputs
-        call(r, "der", "xc", pad)
+    for r in ders:  # k1: at (t, x) with this tick's outputs (or in its last phase-1 piece)
+        if not any(p.der for p in lay.instances[r].pieces):
+            call(r, "der", "xc", pad)
     if len(tab.c) == 1:
         emit(f"{pad}for j in range(NXC):")
         emit(f"{pad}    xc[j] = xc[j] + (dt / {tab.den!r}) * {weighted(tab.b[0], 'd[j]')}")

@@ -219,7 +219,6 @@ def layout(plan: Plan) -> Layout:
             (inst.local[i], j) for i in run for j in range(len(nodes[i].block.outputs))
             if (i, j) in kept)))
         stage_calls.append((r, name))
-    _merge_derivatives(plan, instances, stage_calls)
     codes = {(nd.index, j): c for c, (nd, j) in enumerate(
         (nd, j) for nd in nodes for j in range(len(nd.block.outputs)))}
     code_of_slot = np.zeros(n_sig, dtype=np.int64)
@@ -231,8 +230,11 @@ def layout(plan: Plan) -> Layout:
             inst.every[piece.name] = _common_every([nodes[inst.nodes[c]] for c in piece.calls])
         for piece in inst.stages:
             inst.every[piece.name] = 1
+    _merge_derivatives(plan, instances, calls, stage_calls)
+    for r, inst in enumerate(instances):
         names = [p.name for p in inst.pieces + inst.stages]
-        if inst.has_derivatives:
+        if inst.has_derivatives and not (any(p.der for p in inst.pieces)
+                                         and any(p.der for p in inst.stages)):
             names.append("der")
             inst.every["der"] = 1
         updated = [nodes[g] for g in inst.nodes if nodes[g].block.rate.kind == "discrete"
@@ -245,27 +247,31 @@ def layout(plan: Plan) -> Layout:
                   code_of_slot, functions, owner)
 
 
-def _merge_derivatives(plan: Plan, instances: list[Instance], stage_calls) -> None:
-    """Mark the last stage piece of every instance whose derivatives read nothing a later
-    stage piece computes: its ``der`` follows in that piece (one call less per stage, and
-    the stage's values stay in registers instead of going through ``sig``; session 9 found
-    over a third of the composed loop's time in the small ``der`` functions)."""
+def _merge_derivatives(plan: Plan, instances: list[Instance], calls, stage_calls) -> None:
+    """Mark, in phase 1 and in the stages, the last piece of every instance whose
+    derivatives read nothing a later piece computes: its ``der`` follows in that piece (one
+    call less, and the values stay in registers instead of going through ``sig``; session 9
+    found over a third of the composed loop's time in the small ``der`` functions). In phase
+    1 the derivatives are then computed before the discrete updates and the logging instead
+    of after: neither changes a signal or an integrated state, so they are the same."""
     nodes = plan.nodes
-    written: dict[tuple[int, int], int] = {}  # (global node, output) -> last stage call
-    for c, (r, name) in enumerate(stage_calls):
-        inst = instances[r]
-        piece = next(p for p in inst.stages if p.name == name)
-        for loc, j in piece.kept:
-            written[inst.nodes[loc], j] = c
-    for r, inst in enumerate(instances):
-        if not inst.has_derivatives:
-            continue
-        last = max((c for c, (i, _) in enumerate(stage_calls) if i == r), default=None)
-        if last is None:
-            continue
-        reads = [s for g in inst.nodes if integrated(nodes[g]) for s in nodes[g].inputs]
-        if all(written.get(s, -1) <= last for s in reads):
-            next(p for p in inst.stages if p.name == stage_calls[last][1]).der = True
+    for sequence, pieces in ((calls, "pieces"), (stage_calls, "stages")):
+        written: dict[tuple[int, int], int] = {}  # (global node, output) -> last call
+        found = {}
+        for c, (r, name) in enumerate(sequence):
+            inst = instances[r]
+            found[c] = piece = next(p for p in getattr(inst, pieces) if p.name == name)
+            for loc in piece.calls:
+                for j in range(len(nodes[inst.nodes[loc]].block.outputs)):
+                    if piece.kept is None or (loc, j) in piece.kept:
+                        written[inst.nodes[loc], j] = c
+        for r, inst in enumerate(instances):
+            own = [c for c, (i, _) in enumerate(sequence) if i == r]
+            if not inst.has_derivatives or not own or inst.every[found[own[-1]].name] != 1:
+                continue
+            reads = [s for g in inst.nodes if integrated(nodes[g]) for s in nodes[g].inputs]
+            if all(written.get(s, -1) <= own[-1] for s in reads):
+                found[own[-1]].der = True
 
 
 def _common_every(nodes) -> int:
