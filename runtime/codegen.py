@@ -321,7 +321,7 @@ def _integrate(plan, ints, tab, emit, call_outputs) -> None:
         each(i, pad + "    ", f"s{i}[j] = x{i}[j] + a * dt * d{i}[j]")
     emit(f"{pad}    t_ = k * dt + c * dt")
     kept = stage_reads(plan, cont, ints)
-    repeats = [r - 1 for r in later if tab.c[r] == tab.c[r - 1]]  # stage loop indices
+    repeats = repeated_stages(plan)
     timed = time_only(plan) & kept
     for i in cont:
         x = f"s{i}" if i in ints else f"x{i}"
@@ -386,6 +386,14 @@ def time_only(plan: Plan) -> set[tuple[int, int]]:
     were, and are not computed again."""
     return {(nd.index, j) for nd in plan.nodes if nd.kind == CONTINUOUS and not nd.x0.shape[1]
             for j, out in enumerate(nd.block.outputs) if depends(out, nd.block) == ()}
+
+
+def repeated_stages(plan: Plan) -> tuple[int, ...]:
+    """Indices in the generated stage loop (stages 2.. of the tableau) of the stages whose
+    time equals the previous stage's (RK4: the third, index 1)."""
+    tab = tableau_of(plan.diagram.simulation.integrator)
+    return () if tab is None else tuple(r - 1 for r in range(1, len(tab.c))
+                                        if tab.c[r] == tab.c[r - 1])
 
 
 def emit_failed(emit) -> None:

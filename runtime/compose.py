@@ -42,7 +42,13 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from acsflow.runtime.codegen import emit_failed, pointwise_size, tableau_of
+from acsflow.runtime.codegen import (
+    emit_failed,
+    pointwise_size,
+    repeated_stages,
+    tableau_of,
+    time_only,
+)
 from acsflow.runtime.graph import DISCRETE, Plan
 from acsflow.runtime.partition import META, Instance, Layout, Piece, integrated, size
 from acsflow.runtime.shapes import noise_shape, state_shape
@@ -104,6 +110,8 @@ class _Instance:
         self.constants: list[str] = []
         self.ext = {s: e for e, s in enumerate(inst.ext)}
         self.params = {loc: self._par(loc) for loc in range(len(self.nodes))}
+        self.repeats = repeated_stages(plan)
+        self.timed = {(inst.local[g], j) for g, j in time_only(plan) if g in inst.local}
 
     def _par(self, loc: int) -> str:
         nd = self.nodes[loc]
@@ -196,10 +204,19 @@ class _Instance:
         known: dict = {}  # signals this piece has computed: their local names
         for loc in piece.calls:
             nd = self.nodes[loc]
+            timed = self.timed & piece.kept if piece.kept is not None and self.repeats else set()
+            timed = {(c, j) for c, j in timed if c == loc}
             if piece.kept is None and nd.kind == DISCRETE and nd.every > 1:
                 emit(f"    if k % {nd.every} == 0:")
                 # what is set under the condition is read back from sig afterwards
                 self.call_outputs(loc, "        ", emit, dict(known), piece.kept)
+            elif timed:  # a stage piece: k is the stage's index in the glue's stage loop
+                emit(f"    if k not in {self.repeats!r}:")
+                self.call_outputs(loc, "        ", emit, known, piece.kept)
+                emit("    else:  # the previous stage's time: what depends on time only is in sig")
+                self.call_outputs(loc, "        ", emit, known, piece.kept - timed)
+                for c, j in sorted(timed):
+                    emit(f"        o{c}_{j} = {self.signal((nd.index, j), {})}")
             else:
                 self.call_outputs(loc, "    ", emit, known, piece.kept)
         if piece.der:
@@ -302,7 +319,7 @@ def instance_source(plan: Plan, inst: Instance, key: str = "") -> str:
         lines.append("")
         gen.piece(piece, emit)
         fns.append(piece.name)
-    if inst.has_derivatives:
+    if "der" in inst.every:  # else its pieces compute the derivatives (partition.py)
         lines.append("")
         gen.derivatives(emit)
         fns.append("der")
@@ -341,9 +358,9 @@ def glue_source(plan: Plan, lay: Layout, keys: list[str], key: str = "") -> str:
         constants.append(f"M{r} = np.array({inst.meta(lay)!r}, dtype=np.int64)"
                          f"  # {inst.label(plan)}: structure {keys[r]}")
 
-    def call(r, name, x, pad, every=1):
+    def call(r, name, x, pad, every=1, k="k"):
         fn = funcs.index((r, name))
-        line = f"_call(FN[{fn}], t_, k, sig, {x}, xd, q, nz, M{r}, d)  # {insts[r].label(plan)}"
+        line = f"_call(FN[{fn}], t_, {k}, sig, {x}, xd, q, nz, M{r}, d)  # {insts[r].label(plan)}"
         if every > 1:
             emit(f"{pad}if k % {every} == 0:")
             pad += "    "
@@ -440,8 +457,8 @@ def _integrate(tab, ders, lay: Layout, call, emit) -> None:
     emit(f"{pad}    for j in range(NXC):")
     emit(f"{pad}        s[j] = xc[j] + a * dt * d[j]")
     emit(f"{pad}    t_ = k * dt + c * dt")
-    for r, name in lay.stage_calls:
-        call(r, name, "s", pad + "    ")
+    for r, name in lay.stage_calls:  # a stage piece takes the stage index for the tick
+        call(r, name, "s", pad + "    ", k="stage")
     merged = {r for r, inst in enumerate(lay.instances) for p in inst.stages if p.der}
     for r in ders:
         if r not in merged:  # else its last stage piece computed them
