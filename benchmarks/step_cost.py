@@ -78,7 +78,7 @@ def measure(names=tuple(DIAGRAMS), engines=ENGINES, quick=False, log=print) -> l
         path, short, long = DIAGRAMS[name]
         if quick:
             long = short + (long - short) / 4
-        timers = {e: (lambda d, e=e: _run(e, path, d)) for e in engines}
+        timers = {e: (lambda d, e=e, path=path: _run(e, path, d)) for e in engines}
         if name == "single_axis":
             timers["hand-written"] = _hand_written
         for engine, timer in timers.items():

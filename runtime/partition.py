@@ -225,7 +225,7 @@ def layout(plan: Plan) -> Layout:
     for (i, j), first in slot.items():
         code_of_slot[first:first + size(nodes[i].output_shapes[j])] = codes[i, j]
     functions = []
-    for r, inst in enumerate(instances):
+    for inst in instances:
         for piece in inst.pieces:
             inst.every[piece.name] = _common_every([nodes[inst.nodes[c]] for c in piece.calls])
         for piece in inst.stages:

@@ -15,7 +15,7 @@ import test_compiled as tc
 from scratch_blocks import Blow
 
 from acsflow.blocks.registry import REGISTRY
-from acsflow.runtime import backends, compose_build
+from acsflow.runtime import backends, codegen, compose_build, partition
 from acsflow.runtime.compose_build import plan_build
 from acsflow.runtime.compose_engine import simulate_composed
 from acsflow.runtime.scheduler import NonFiniteError, RunOptions, simulate
@@ -122,3 +122,20 @@ def test_auto_composes_only_where_a_compile_must_come_first(tmp_path, monkeypatc
     monkeypatch.setattr(backends, "build_cached", lambda plan: True)
     monkeypatch.setattr(backends, "_choose", lambda plan: ("compiled", "cached build"))
     assert backends.choose(long_axis) == ("compiled", "cached build")
+
+
+def test_the_bit_for_bit_diagram_goes_through_every_shortcut():
+    """The multirate diagram of the first test (rk4) has outputs no block reads (the fused
+    loop computes them at log ticks only), time-only outputs its stages read (both loops
+    keep them at RK4's repeated stage time) and derivatives that follow a piece instead of a
+    call of their own, in phase 1 and in the stages: the bit-for-bit tests above and
+    test_compiled's cover each of these paths."""
+    plan = tc.plan_of(tc.mixed_diagram("rk4"), registry=tc.TREG)
+    names = lambda pairs: {f"{plan.nodes[i].path}.{plan.nodes[i].block.outputs[j].name}"  # noqa: E731
+                           for i, j in pairs}
+    assert {"sat.y", "prod.y"} <= names(codegen.deferred_outputs(plan))
+    assert {"clock.y", "step.y"} <= names(codegen.time_only(plan) & partition.stage_reads(plan))
+    assert codegen.repeated_stages(plan) == (1,)
+    insts = plan_build(plan).layout.instances
+    assert any(p.der for inst in insts for p in inst.pieces)
+    assert any(p.der for inst in insts for p in inst.stages)
