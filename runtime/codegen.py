@@ -5,15 +5,19 @@
 ``k0 <= k < k1`` of scenarios ``b0 <= b < b1``, each alone, with exactly the interpreted
 scheduler's semantics (runtime/scheduler.py):
 
-  1. outputs in ``plan.schedule`` order, a discrete node only at its hits (held otherwise);
-  2. at log ticks, the logged outputs are written to row ``k // log_every`` of the
+  1. outputs in ``plan.schedule`` order, a discrete node only at its hits (held otherwise;
+     one ``if`` for a run of nodes with the same hits); the outputs no block reads are
+     left to the log ticks (:func:`deferred_outputs`);
+  2. at log ticks, those outputs are computed, the logged outputs are written to row
+     ``k // log_every`` of the
      preallocated (T, B, ...) log arrays and, unless the scenario has already failed,
      every output is checked for NaN/inf: the first bad one (its position in node/output
      order) and the tick are recorded in ``fail_out[b]``/``fail_tick[b]`` (Python builds
      the interpreter's message from them); with ``stop`` the scenario stops there;
   3. discrete updates, random nodes taking their pre-drawn rows ``W<i>[b, hit]`` in turn;
   4. one Euler or RK4 step, re-evaluating at the stages only the continuous-kind outputs a
-     stage reads (:func:`stage_reads`).
+     stage reads (:func:`stage_reads`), and at a stage whose time repeats the previous
+     one's (RK4's third) not those that depend on time only (:func:`time_only`).
 
   A ``pointwise`` block (Gain, Sum, ...) on (n,) ports is called n times on floats, one
   element each, so that no array is allocated per call (:func:`pointwise_size`).

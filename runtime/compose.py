@@ -4,15 +4,18 @@ The plan is cut into subsystem instances and pieces (:mod:`acsflow.runtime.parti
 
 * :func:`instance_source` writes the module of one instance *structure*: a function per
   piece (``p0``, ``p1``: outputs in schedule order, a discrete leaf only at its hits;
-  ``s0``...: the outputs the integrator's stages re-evaluate), ``der`` (the derivatives of
-  its integrated states) and ``upd`` (its discrete updates, random leaves taking their
-  pre-drawn noise rows in turn). Every piece reads and writes the scenario's flat buffers:
-  signals ``sig``, integrated states ``x`` (``xc``, or the stage state), discrete states
-  ``xd``; its own blocks of them start at the bases in ``m`` and what it reads from other
-  instances sits at the slots ``m[4:]``. Its parameters come in as one flat tuple ``q``
-  (the glue builds it once per scenario); a static parameter (``Param(static=True)``) is a
-  constant of the module. So one module serves every instance of the structure and every
-  diagram that uses it; it is compiled and cached under its own key.
+  ``s0``...: the outputs the integrator's stages re-evaluate; a stage piece takes the stage
+  index for ``k`` and at a repeated stage time keeps the time-only outputs, as the fused
+  loop does), the derivatives of its integrated states (after its last phase-1 and stage
+  pieces where partition.py merged them, else ``der``) and ``upd`` (its discrete updates,
+  random leaves taking their pre-drawn noise rows in turn). Every piece reads and writes the
+  scenario's flat buffers: signals ``sig``, integrated states ``x`` (``xc``, or the stage
+  state), discrete states ``xd``; its own blocks of them start at the bases in ``m`` and
+  what it reads from other instances sits at the slots ``m[4:]``. Its parameters come in as
+  one flat tuple ``q`` (the glue builds it once per scenario); a static parameter
+  (``Param(static=True)``) is a constant of the module. So one module serves every instance
+  of the structure and every diagram that uses it; it is compiled and cached under its own
+  key.
 * :func:`glue_source` writes ``run(b0, b1, k0, k1, ...)``: ticks ``k0 <= k < k1`` of
   scenarios ``b0 <= b < b1``, each alone, calling the pieces in order, with exactly the
   interpreted scheduler's semantics (runtime/scheduler.py):

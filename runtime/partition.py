@@ -14,9 +14,10 @@ Pieces follow the scheduler's order (runtime/graph.py: the call schedule prefers
 one instance, so that most instances are one run): phase 1 (outputs) is cut into maximal
 runs of calls of one instance (a feedthrough path that leaves an instance and comes back
 splits it into two pieces, e.g. a wheel whose speed feeds the PID that commands it); the
-integrator's stages are cut the same way; derivatives and discrete updates are one piece
-per instance (their order does not matter: each reads this tick's outputs and writes only
-its own state).
+integrator's stages are cut the same way; discrete updates are one piece per instance
+(their order does not matter: each reads this tick's outputs and writes only its own
+state), and so are derivatives, unless they follow the instance's last phase-1 or stage
+piece in the same function (where no later piece computes what they read).
 
 Every signal of the run lives in one flat float64 buffer per scenario (``sig``), every
 integrated state in ``xc`` and every discrete state in ``xd``: an instance owns a contiguous
