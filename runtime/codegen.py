@@ -16,8 +16,7 @@ scheduler's semantics (runtime/scheduler.py):
      the interpreter's message from them); with ``stop`` the scenario stops there;
   3. discrete updates, random nodes taking their pre-drawn rows ``W<i>[b, hit]`` in turn;
   4. one Euler or RK4 step, re-evaluating at the stages only the continuous-kind outputs a
-     stage reads (:func:`stage_reads`), and at a stage whose time repeats the previous
-     one's (RK4's third) not those that depend on time only (:func:`time_only`).
+     stage reads (:func:`stage_reads`).
 
   A ``pointwise`` block (Gain, Sum, ...) on (n,) ports is called n times on floats, one
   element each, so that no array is allocated per call (:func:`pointwise_size`).
@@ -325,19 +324,8 @@ def _integrate(plan, ints, tab, emit, call_outputs) -> None:
         each(i, pad + "    ", f"s{i}[j] = x{i}[j] + a * dt * d{i}[j]")
     emit(f"{pad}    t_ = k * dt + c * dt")
     kept = stage_reads(plan, cont, ints)
-    repeats = repeated_stages(plan)
-    timed = time_only(plan) & kept
     for i in cont:
-        x = f"s{i}" if i in ints else f"x{i}"
-        if not repeats or not any((i, j) in timed for j in range(len(nodes[i].block.outputs))):
-            call_outputs(nodes[i], x, pad + "    ", kept)
-            continue
-        # the same time as the previous stage: what depends on time only is as it was
-        emit(f"{pad}    if stage not in {tuple(repeats)!r}:")
-        call_outputs(nodes[i], x, pad + "        ", kept)
-        if kept - timed & {(i, j) for j in range(len(nodes[i].block.outputs))}:
-            emit(f"{pad}    else:")
-            call_outputs(nodes[i], x, pad + "        ", kept - timed)
+        call_outputs(nodes[i], f"s{i}" if i in ints else f"x{i}", pad + "    ", kept)
     derivatives(lambda i: f"s{i}", pad + "    ")
     for i in ints:
         each(i, pad + "    ", f"acc{i}[j] = acc{i}[j] + weight * d{i}[j]")
@@ -387,7 +375,9 @@ def time_only(plan: Plan) -> set[tuple[int, int]]:
     """(node, output) that depend on time and parameters only: continuous-kind, no state, the
     output declared to depend on no input (BearingFriction.noise, SetpointSchedule). At an
     integrator stage whose time equals the previous stage's (RK4's third) they are as they
-    were, and are not computed again."""
+    were: the composed build's stage pieces keep them (runtime/compose.py). Measured, the
+    fused loop does not gain from it (F1 885-890 ns/step with, 876 without; axis.yaml 132
+    with, 124 without: the sin is off its critical path), so it recomputes them."""
     return {(nd.index, j) for nd in plan.nodes if nd.kind == CONTINUOUS and not nd.x0.shape[1]
             for j, out in enumerate(nd.block.outputs) if depends(out, nd.block) == ()}
 

@@ -126,10 +126,10 @@ def test_auto_composes_only_where_a_compile_must_come_first(tmp_path, monkeypatc
 
 def test_the_bit_for_bit_diagram_goes_through_every_shortcut():
     """The multirate diagram of the first test (rk4) has outputs no block reads (the fused
-    loop computes them at log ticks only), time-only outputs its stages read (both loops
-    keep them at RK4's repeated stage time) and derivatives that follow a piece instead of a
-    call of their own, in phase 1 and in the stages: the bit-for-bit tests above and
-    test_compiled's cover each of these paths."""
+    loop computes them at log ticks only), time-only outputs its stages read (the composed
+    stage pieces keep them at RK4's repeated stage time) and derivatives that follow a piece
+    instead of a call of their own, in phase 1 and in the stages: the bit-for-bit tests
+    above and test_compiled's cover each of these paths."""
     plan = tc.plan_of(tc.mixed_diagram("rk4"), registry=tc.TREG)
     names = lambda pairs: {f"{plan.nodes[i].path}.{plan.nodes[i].block.outputs[j].name}"  # noqa: E731
                            for i, j in pairs}
