@@ -200,28 +200,32 @@ class _Instance:
         emit(f"{pad}par{loc} = {self.params[loc]}  # {self.local_path(loc)} "
              f"({self.nodes[loc].block.__name__})")
 
-    def piece(self, piece: Piece, emit) -> None:
-        """A phase-1 or stage piece: the outputs of its calls, in order (then, with
-        ``piece.der``, the instance's derivatives on what it computed)."""
+    def piece(self, piece: Piece, emit, stage: bool = False) -> None:
+        """A phase-1, stage (``stage``) or log-tick piece: the outputs of its calls, in order
+        (then, with ``piece.der``, the instance's derivatives on what it computed)."""
         self.prologue(emit, piece.name, piece.calls, ("d",) if piece.der else ())
         known: dict = {}  # signals this piece has computed: their local names
+        kept = piece.kept
+        if piece.drop:  # a phase-1 piece: all but the outputs left to the log ticks
+            kept = frozenset((loc, j) for loc in piece.calls
+                             for j in range(len(self.nodes[loc].block.outputs))) - piece.drop
         for loc in piece.calls:
             nd = self.nodes[loc]
-            timed = self.timed & piece.kept if piece.kept is not None and self.repeats else set()
+            timed = self.timed & piece.kept if stage and self.repeats else set()
             timed = {(c, j) for c, j in timed if c == loc}
             if piece.kept is None and nd.kind == DISCRETE and nd.every > 1:
                 emit(f"    if k % {nd.every} == 0:")
                 # what is set under the condition is read back from sig afterwards
-                self.call_outputs(loc, "        ", emit, dict(known), piece.kept)
+                self.call_outputs(loc, "        ", emit, dict(known), kept)
             elif timed:  # a stage piece: k is the stage's index in the glue's stage loop
                 emit(f"    if k not in {self.repeats!r}:")
-                self.call_outputs(loc, "        ", emit, known, piece.kept)
+                self.call_outputs(loc, "        ", emit, known, kept)
                 emit("    else:  # the previous stage's time: what depends on time only is in sig")
-                self.call_outputs(loc, "        ", emit, known, piece.kept - timed)
+                self.call_outputs(loc, "        ", emit, known, kept - timed)
                 for c, j in sorted(timed):
                     emit(f"        o{c}_{j} = {self.signal((nd.index, j), {})}")
             else:
-                self.call_outputs(loc, "    ", emit, known, piece.kept)
+                self.call_outputs(loc, "    ", emit, known, kept)
         if piece.der:
             self.derivative_calls(emit, known)
         emit("    return")
@@ -318,9 +322,9 @@ def instance_source(plan: Plan, inst: Instance, key: str = "") -> str:
         lines.append(line)
 
     fns: list[str] = []  # what the module defines, for the reader
-    for piece in inst.pieces + inst.stages:
+    for piece in inst.pieces + inst.stages + inst.logs:
         lines.append("")
-        gen.piece(piece, emit)
+        gen.piece(piece, emit, piece in inst.stages)
         fns.append(piece.name)
     if "der" in inst.every:  # else its pieces compute the derivatives (partition.py)
         lines.append("")
@@ -393,6 +397,8 @@ def glue_source(plan: Plan, lay: Layout, keys: list[str], key: str = "") -> str:
         call(r, name, "xc", " " * 8, insts[r].every[name])
     emit("        # 2. logging every log_every ticks, then the non-finite check")
     emit("        if k % log_every == 0:")
+    for r, name in lay.log_calls:  # the outputs no block reads
+        call(r, name, "xc", " " * 12)
     emit("            row = k // log_every")
     emit("            for j in range(LOGIDX.shape[0]):")
     emit("                LOG[row, b, j] = sig[LOGIDX[j]]")

@@ -53,12 +53,14 @@ def integrated(nd) -> bool:
 class Piece:
     """A run of calls of one instance: ``calls`` are local node indices in call order;
     ``kept`` (stage pieces): the (local node, output) a stage reads, the only ones stored;
-    ``der`` (stage pieces): the instance's derivatives follow in the same function."""
+    ``der``: the instance's derivatives follow in the same function; ``drop`` (phase-1
+    pieces): the (local node, output) no block reads, left to the log ticks' piece."""
 
     name: str
     calls: tuple[int, ...]
     kept: frozenset | None = None
     der: bool = False
+    drop: frozenset = frozenset()
 
 
 @dataclass
@@ -72,6 +74,7 @@ class Instance:
     ext: list[tuple[int, int]] = field(default_factory=list)  # (global node, output) read
     pieces: list[Piece] = field(default_factory=list)  # phase 1, in call order
     stages: list[Piece] = field(default_factory=list)  # the integrator's stages
+    logs: list[Piece] = field(default_factory=list)  # at log ticks: the outputs none reads
     out_off: dict[tuple[int, int], int] = field(default_factory=dict)  # (local, j) -> slot
     xc_off: dict[int, int] = field(default_factory=dict)  # local -> offset in its xc block
     xd_off: dict[int, int] = field(default_factory=dict)
@@ -132,6 +135,7 @@ class Layout:
         return slice(start, start + plan.nodes[i].x0.shape[1])
 
     owner: dict[int, int] = field(default_factory=dict)  # global node -> instance index
+    log_calls: list[tuple[int, str]] = field(default_factory=list)  # at log ticks, in order
 
 
 def size(shape: tuple) -> int:
@@ -204,11 +208,22 @@ def layout(plan: Plan) -> Layout:
         for (loc, j), off in inst.out_off.items():
             slot[inst.nodes[loc], j] = inst.sig_base + off
     calls = []
+    deferred = codegen.deferred_outputs(plan)  # read by no block: computed at log ticks only
     for r, run in _runs([i for i in plan.schedule if nodes[i].block.outputs], owner):
         inst = instances[r]
         name = f"p{len(inst.pieces)}"
-        inst.pieces.append(Piece(name, tuple(inst.local[i] for i in run)))
+        inst.pieces.append(Piece(name, tuple(inst.local[i] for i in run), drop=frozenset(
+            (inst.local[i], j) for i, j in deferred if owner[i] == r and i in run)))
         calls.append((r, name))
+    log_calls = []  # one piece per instance: no output that no block reads feeds another
+    for r, inst in enumerate(instances):
+        run = [i for i in plan.schedule if owner[i] == r and any(
+            (i, j) in deferred for j in range(len(nodes[i].block.outputs)))]
+        if run:
+            inst.logs.append(Piece("log", tuple(inst.local[i] for i in dict.fromkeys(run)),
+                                   frozenset((inst.local[i], j) for i, j in deferred
+                                             if owner[i] == r)))
+            log_calls.append((r, "log"))
     kept = stage_reads(plan)
     staged = [i for i in plan.schedule if nodes[i].kind == CONTINUOUS
               and any((i, j) in kept for j in range(len(nodes[i].block.outputs)))]
@@ -229,11 +244,11 @@ def layout(plan: Plan) -> Layout:
     for inst in instances:
         for piece in inst.pieces:
             inst.every[piece.name] = _common_every([nodes[inst.nodes[c]] for c in piece.calls])
-        for piece in inst.stages:
+        for piece in inst.stages + inst.logs:
             inst.every[piece.name] = 1
     _merge_derivatives(plan, instances, calls, stage_calls)
     for r, inst in enumerate(instances):
-        names = [p.name for p in inst.pieces + inst.stages]
+        names = [p.name for p in inst.pieces + inst.stages + inst.logs]
         if inst.has_derivatives and not (any(p.der for p in inst.pieces)
                                          and any(p.der for p in inst.stages)):
             names.append("der")
@@ -245,7 +260,7 @@ def layout(plan: Plan) -> Layout:
             inst.every["upd"] = _common_every(updated)
         functions += [(r, name) for name in names]
     return Layout(instances, slot, calls, stage_calls, n_sig, n_xc, n_xd, n_q, n_nz,
-                  code_of_slot, functions, owner)
+                  code_of_slot, functions, owner, log_calls)
 
 
 def _merge_derivatives(plan: Plan, instances: list[Instance], calls, stage_calls) -> None:

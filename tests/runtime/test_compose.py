@@ -125,8 +125,8 @@ def test_auto_composes_only_where_a_compile_must_come_first(tmp_path, monkeypatc
 
 
 def test_the_bit_for_bit_diagram_goes_through_every_shortcut():
-    """The multirate diagram of the first test (rk4) has outputs no block reads (the fused
-    loop computes them at log ticks only), time-only outputs its stages read (the composed
+    """The multirate diagram of the first test (rk4) has outputs no block reads (both loops
+    compute them at log ticks only), time-only outputs its stages read (the composed
     stage pieces keep them at RK4's repeated stage time) and derivatives that follow a piece
     instead of a call of their own, in phase 1 and in the stages: the bit-for-bit tests
     above and test_compiled's cover each of these paths."""
@@ -139,3 +139,4 @@ def test_the_bit_for_bit_diagram_goes_through_every_shortcut():
     insts = plan_build(plan).layout.instances
     assert any(p.der for inst in insts for p in inst.pieces)
     assert any(p.der for inst in insts for p in inst.stages)
+    assert any(inst.logs for inst in insts)
