@@ -7,9 +7,10 @@ background ("tiered"), unless Python would do only a sliver of a long run before
 is ready (then the compile runs here: stepping in Python beside it only slows it on 2
 cores); for a larger batch the interpreter (vectorised over the batch) when
 it would finish before a compile would (about 0.8 s of compile per block), else the
-compile. Where that compile must come first (and background builds are on), the composed
-build (runtime/compose_build.py: per subsystem structure, about 0.5 s per block not built
-before) runs instead, while the fused loop compiles in the background for the next run.
+compile. Where that compile must come first, the composed build (runtime/compose_build.py:
+per subsystem structure, about 0.5 s per block not built before) runs instead when its
+compile and slower steps cost this run less, while the fused loop compiles in the background
+for the next run (with background builds off, as under pytest, nothing outlives the run).
 """
 
 from __future__ import annotations
@@ -57,7 +58,7 @@ def choose(plan: Plan) -> tuple[str, str]:
     while the fused loop compiles in the background for the next run, unless the run is
     long enough that its slower steps would cost more than the compile it saves."""
     backend, why = _choose(plan)
-    if backend != "compiled" or build_cached(plan) or not background_builds():
+    if backend != "compiled" or build_cached(plan):
         return backend, why
     from acsflow.runtime.compose_build import plan_build
 
@@ -69,6 +70,10 @@ def choose(plan: Plan) -> tuple[str, str]:
     extra_s = COMPOSED_EXTRA_S_PER_BLOCK_STEP * len(plan.nodes) * (plan.n_steps + 1) * plan.batch
     if compose_s + extra_s >= fused_s:  # a run long enough to pay for the fused compile
         return backend, why
+    if not background_builds():  # no build may outlive the run: the cheaper one for this run
+        return "composed", (f"no cached build, background builds off: composing per subsystem "
+                            f"(~{compose_s:.0f} s CPU) costs this run less than the fused "
+                            f"loop's compile (~{fused_s:.0f} s CPU)")
     return "composed", (f"no cached build: composing per subsystem (~{compose_s:.0f} s CPU) "
                         f"while the fused loop compiles in the background (~{fused_s:.0f} s "
                         "CPU) for the next run")
@@ -134,7 +139,7 @@ def runner(plan: Plan, backend: str = "compiled", progress: bool = False,
             quiet_note = not progress and why.startswith("not compilable")
             return simulate, f"using the interpreted backend; {why}" if quiet_note else None
         if backend == "composed":
-            return _composed_runner(plan, progress, fused_after=True)
+            return _composed_runner(plan, progress, fused_after=background_builds())
         if backend in ("python", "tiered"):
             def tiered(plan, sinks=(), options=None, tier=backend):
                 return simulate_compiled(plan, sinks, options, tier=tier)

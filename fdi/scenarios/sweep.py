@@ -2,7 +2,7 @@
 
 The FDI studies (thresholds, tables, robustness, campaigns) simulate hundreds of scenarios
 of diagrams/setpoint.yaml or acs.yaml. :func:`simulate` runs them as one batched run
-(runtime/simulator.py: the compiled backend, a progress bar; or on an executor) and keeps
+(runtime/simulator.py: the auto backend, a progress bar; or on an executor) and keeps
 only the logged signals the study needs, as (B, T[, 3]) float arrays without the t = 0
 sample (fdi/signals.py). The run cache (runtime/runcache.py) is keyed by every file the
 loader read, the build key, the parameter values and the signal list, so editing a
@@ -57,7 +57,7 @@ def simulate(diagram: str, cases: list[dict], duration_s: float | None = None,
 
     executor = executor if executor is not None else current_executor()
     t0 = time.perf_counter()
-    sim = Simulator(Source(diagram, REGISTRY_NAME, cases, duration_s), "compiled",
+    sim = Simulator(Source(diagram, REGISTRY_NAME, cases, duration_s), "auto",
                     RunOptions(progress=progress))
 
     def execute(sim):

@@ -116,8 +116,9 @@ def test_auto_composes_only_where_a_compile_must_come_first(tmp_path, monkeypatc
     assert backends.choose(long_axis)[0] == "composed"
     assert backends.choose(longer)[0] == "compiled"  # slower steps would cost more
     assert backends.choose(short)[0] == "python"  # no compile at all
-    monkeypatch.setenv("ACSFLOW_BACKGROUND_BUILD", "0")  # no build may outlive the run
-    assert backends.choose(long_axis)[0] == "compiled"
+    monkeypatch.setenv("ACSFLOW_BACKGROUND_BUILD", "0")  # no build may outlive the run:
+    assert backends.choose(long_axis)[0] == "composed"   # composing costs this run less,
+    assert backends.choose(longer)[0] == "compiled"      # unless its steps would cost more
     monkeypatch.setenv("ACSFLOW_BACKGROUND_BUILD", "1")
     monkeypatch.setattr(backends, "build_cached", lambda plan: True)
     monkeypatch.setattr(backends, "_choose", lambda plan: ("compiled", "cached build"))
