@@ -28,6 +28,8 @@ from __future__ import annotations
 import hashlib
 import inspect
 import os
+import pickle
+import subprocess
 import sys
 import time as _time
 
@@ -39,6 +41,7 @@ from acsflow.runtime.build import (
     _cache_hits,
     _import,
     _inject,
+    _own_modules,
     _remembered,
     _structure_key,
     _ticker,
@@ -124,19 +127,29 @@ class PlanBuild:
             compiling = not self.cached()
             if progress and compiling:
                 print(f"acsflow: composing {self.describe()}", file=sys.stderr)
-            found = {}
+            helpers = _Helpers(self, progress) if compiling else None
+            try:
+                register_compose_ops()
+                glue = _import(self.key, self.base + ".py", f"acsflow_glue_{self.key}")
+                with _ticker("acsflow:   the glue", progress and compiling):
+                    glue.run(*probe)  # it calls the functions by address: needs none of them
+                for key, s in self.structures.items():
+                    names = helpers.mine(key) if helpers else s["functions"]
+                    _structure_functions(key, s, progress, names)
+            finally:
+                if helpers:
+                    helpers.wait(kill=sys.exc_info()[0] is not None)
+            found = {}  # what the helpers compiled is loaded from numba's cache here
             for key, s in self.structures.items():
-                for name, cf in zip(s["functions"], _structure_functions(key, s, progress),
+                for name, cf in zip(s["functions"], _structure_functions(key, s, False),
                                     strict=True):
                     found[key, name] = cf
-            glue = _import(self.key, self.base + ".py", f"acsflow_glue_{self.key}")
-            with _ticker("acsflow:   the glue", progress and compiling):
-                glue.run(*probe)
             _touch(self.base + ".ok")
         self.fn = np.array([found[self.keys[r], name].address
                             for r, name in self.layout.functions], dtype=np.int64)
         self.waited, self.entry = lock.waited, glue.run
-        self.spent = (_time.perf_counter() - started, _all_hits() > hits)
+        served = _all_hits() > hits and not (helpers and helpers.compiled)
+        self.spent = (_time.perf_counter() - started, served)
         return (self.entry, *self.spent)
 
 
@@ -175,12 +188,14 @@ def _signature():
 _CFUNCS: dict[tuple[str, str], object] = {}  # (structure key, function) -> numba cfunc
 
 
-def _structure_functions(key: str, s: dict, progress: bool):
-    """The cfuncs of one structure's functions: loaded from numba's cache or compiled here
-    (one progress line per structure compiled)."""
+def _structure_functions(key: str, s: dict, progress: bool, names=None):
+    """The cfuncs of one structure's functions (``names``, default all): loaded from
+    numba's cache or compiled here (one progress line per structure compiled); the
+    structure is marked built once all its functions are."""
     import numba
 
-    todo = [n for n in s["functions"] if (key, n) not in _CFUNCS]
+    names = s["functions"] if names is None else names
+    todo = [n for n in names if (key, n) not in _CFUNCS]
     if todo:
         register_compose_ops()
         path = s["path"]
@@ -192,8 +207,9 @@ def _structure_functions(key: str, s: dict, progress: bool):
             for name in todo:
                 _CFUNCS[key, name] = numba.cfunc(_signature(), cache=True, nogil=True,
                                                  error_model="numpy")(getattr(module, name))
-        _touch(path[:-3] + ".ok")
-    return [_CFUNCS[key, n] for n in s["functions"]]
+        if all((key, n) in _CFUNCS for n in s["functions"]):
+            _touch(path[:-3] + ".ok")
+    return [_CFUNCS[key, n] for n in names]
 
 
 def _all_hits() -> int:
@@ -202,3 +218,119 @@ def _all_hits() -> int:
     cfuncs = sum(getattr(cf, "cache_hits", 0) for cf in _CFUNCS.values())
     return cfuncs + sum(_cache_hits(m.run) for name, m in _MODULES.items()
                         if name.startswith("acsflow_glue_"))
+
+
+def build_jobs() -> int:
+    """Processes a composed build compiles in: ``$ACSFLOW_BUILD_JOBS``, else the cores this
+    process may use. numba compiles on one core, so the functions of distinct structures
+    (and of one) compile side by side, each helper process writing numba's cache entries,
+    which this process then loads."""
+    try:
+        return max(1, int(os.environ.get("ACSFLOW_BUILD_JOBS", "")))
+    except ValueError:
+        return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (
+            os.cpu_count() or 1)
+
+
+HELPER_START_S = 1.0
+"""**[R]** A helper process's start (Python, numba, the block modules), in the units of
+:func:`_cost` (about seconds of CPU; measured 0.6-1 s on the 2-core EPYC)."""
+
+
+def _cost(source: str) -> dict[str, float]:
+    """Estimated seconds of CPU to compile each function of a generated module: about
+    0.02 s per line (**[R]**, patterns/F1.yaml's structures: acs.p0 2.7 s for its ~120
+    lines, the decision's p0 3.1 s for 30 lines that reach np.interp: rough)."""
+    costs, name = {}, None
+    for line in source.splitlines():
+        if line.startswith("def "):
+            name = line[4:line.index("(")]
+            costs[name] = 0.3
+        elif name and line.startswith("    "):
+            costs[name] += 0.02
+    return costs
+
+
+class _Helpers:
+    """Helper processes compiling a share of a plan's structure functions not yet built,
+    while this process compiles the glue and the rest: the functions are cut by estimated
+    cost (:func:`_cost`, longest first onto the least loaded process, the glue counted on
+    this one). None are started when one process would do as well."""
+
+    def __init__(self, build: PlanBuild, progress: bool):
+        self.build, self.procs, self.log = build, [], None
+        todo = [(key, name) for key, s in build.structures.items()
+                if not os.path.exists(s["path"][:-3] + ".ok")
+                for name in s["functions"] if (key, name) not in _CFUNCS]
+        jobs = min(build_jobs(), len(todo))
+        self.others: set = set()  # (key, name) compiled by a helper
+        if jobs < 2:
+            return
+        costs = {key: _cost(s["source"]) for key, s in build.structures.items()}
+        loads = [sum(_cost(build.glue).values())] + [HELPER_START_S] * (jobs - 1)
+        shares: list[list] = [[] for _ in range(jobs)]
+        for key, name in sorted(todo, key=lambda j: -costs[j[0]].get(j[1], 1.0)):
+            w = loads.index(min(loads))
+            shares[w].append((key, name))
+            loads[w] += costs[key].get(name, 1.0)
+        self.log = open(build.base + ".jobs.log", "wb")  # noqa: SIM115 - closed in wait()
+        for share in shares[1:]:
+            if share:
+                self._start(share)
+        if progress and self.procs:
+            print(f"acsflow:   {len(todo)} functions compile in {len(self.procs) + 1} "
+                  "processes", file=sys.stderr)
+
+    def _start(self, share: list) -> None:
+        structures = self.build.structures
+        keys = sorted({k for k, _ in share})
+        table = [row for k in keys for row in structures[k]["table"]]
+        jobs = [(k, structures[k]["path"], structures[k]["table"], structures[k]["functions"],
+                 [n for kk, n in share if kk == k]) for k in keys]
+        payload = (pickle.dumps({"sys_path": sys.path, "own": _own_modules(table)})
+                   + pickle.dumps(jobs))
+        proc = subprocess.Popen(
+            [sys.executable, "-c", "from acsflow.runtime.compose_build import _helper; _helper()"],
+            stdin=subprocess.PIPE, stdout=subprocess.DEVNULL, stderr=self.log)
+        proc.stdin.write(payload)
+        proc.stdin.close()
+        self.procs.append(proc)
+        self.others |= set(share)
+
+    @property
+    def compiled(self) -> bool:
+        return bool(self.procs)
+
+    def mine(self, key: str) -> list[str]:
+        """The functions of structure ``key`` this process compiles (or loads)."""
+        return [n for n in self.build.structures[key]["functions"]
+                if (key, n) not in self.others]
+
+    def wait(self, kill: bool = False) -> None:
+        """Wait for the helpers (what one failed to compile, this process compiles next);
+        ``kill``: stop them (this process failed or was interrupted)."""
+        try:
+            for proc in self.procs:
+                if kill:
+                    proc.kill()
+                proc.wait()
+        finally:
+            for proc in self.procs:
+                if proc.poll() is None:
+                    proc.kill()
+            if self.log is not None:
+                self.log.close()
+
+
+def _helper() -> None:
+    """A helper process of :class:`_Helpers`: import the blocks of one's own by path, then
+    compile the functions it was given into numba's cache."""
+    from acsflow.runtime.blockmodules import import_module
+
+    context = pickle.load(sys.stdin.buffer)
+    sys.path[:] = context["sys_path"]
+    for path in context["own"]:
+        import_module(path)
+    for key, path, table, functions, names in pickle.load(sys.stdin.buffer):
+        _structure_functions(key, {"path": path, "table": table, "label": key,
+                                   "functions": functions}, False, names)

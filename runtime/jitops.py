@@ -243,7 +243,12 @@ def _register_buffer(overload, types) -> None:
 
         def codegen(context, builder, sig, args):
             double = context.get_value_type(types.float64)
-            slot = cgutils.alloca_once(builder, ir.ArrayType(double, max(size, 1)), zfill=True)
+            with builder.goto_entry_block():
+                slot = builder.alloca(ir.ArrayType(double, max(size, 1)))
+            # zeroed by memset where it is made: a store of a zero [n x double] aggregate
+            # (cgutils.alloca_once's zfill) costs LLVM's InstCombine superlinear time in n
+            # (measured: F1's composed glue, whose xd has 7458, 6.1 s of CPU -> 1.7 s)
+            cgutils.memset(builder, slot, context.get_constant(types.intp, 8 * max(size, 1)), 0)
             ary = make_array(arrty)(context, builder)
             itemsize = context.get_constant(types.intp, 8)
             populate_array(ary, data=cgutils.gep_inbounds(builder, slot, 0, 0),
