@@ -43,7 +43,7 @@ import time as _time
 
 import numpy as np
 
-from acsflow.runtime import codegen
+from acsflow.runtime import codegen, jitops
 from acsflow.runtime.calls import scenario_shaped
 from acsflow.runtime.graph import Plan
 from acsflow.runtime.integrators import INTEGRATORS
@@ -465,7 +465,30 @@ def python_entry(plan: Plan):
     key = paths(plan)[0]
     namespace = exec_python(codegen.generate(plan, key), f"plan_{key}")
     _inject(namespace, _kernel_table(plan), getattr)
+    namespace.update(_scalar=_scalar_py, _fill=_fill_py)
     return namespace["run"]
+
+
+def _scalar_py(v):
+    """``jitops._scalar`` for the Python tier, at once where the kernel returned a float64
+    (most scalar ports): the helpers were 2/5 of its time on axis.yaml."""
+    return v if type(v) is np.float64 else jitops._scalar(v)
+
+
+def _fill_py(dst, v):
+    """``jitops._fill`` for the Python tier, one assignment where ``v`` is a number, an
+    array of ``dst``'s shape or a tuple as long as a 1-D ``dst`` (the same values)."""
+    t = type(v)
+    if t is np.float64 or (t is np.ndarray and v.shape == dst.shape):
+        dst[...] = v
+        return
+    if t is tuple and dst.ndim == 1 and len(v) == dst.shape[0]:
+        try:
+            dst[:] = v  # numbers; a tuple holding arrays raises and takes the general way
+            return
+        except (ValueError, TypeError):
+            pass
+    jitops._fill(dst, v)
 
 
 def exec_python(source: str, name: str) -> dict:
