@@ -32,21 +32,36 @@ REWIRES = {"axis.yaml": ("sensor.y -> error.b", "body.angle -> error.b"),
 """One connection changed per diagram (the ideal sensor bypassed); F1 uses acs.yaml."""
 
 
-def _run(path, duration, cache, backend="auto"):
-    """(wall s, CPU s, engine line) of one acsflow run in a new process."""
+LOGS = {"axis.yaml": "wheel/*.*", "acs.yaml": "wheel_roll/*.*",
+        "patterns/F1.yaml": "acs/wheel_roll/*.*"}
+"""The signals a ``--log`` row adds to what the diagram logs (a subsystem's every output)."""
+
+
+def _run(path, duration, cache, backend="auto", extra=()):
+    """(wall s, CPU s, engine line, the run's closing ``done:`` line) of one acsflow run in
+    a new process; CPU is its user + sys with the helper processes it waits for (a
+    background build is a session of its own, not in it)."""
     env = dict(os.environ, ACSFLOW_CACHE=cache)
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
     # not --quiet: the progress output carries auto's one-line choice
     proc = subprocess.run([ACSFLOW, "run", path, "--duration", str(duration),
-                           "--backend", backend], env=env, capture_output=True, text=True)
+                           "--backend", backend, *extra], env=env, capture_output=True,
+                          text=True)
     wall = time.perf_counter() - t0
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     if proc.returncode:
         raise RuntimeError(proc.stderr[-2000:])
     cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
-    note = next((ln for ln in proc.stderr.splitlines() if "backend auto" in ln), "")
-    return wall, cpu, note.replace("acsflow: backend auto: ", "")
+    lines = proc.stderr.replace("\r", "\n").splitlines()
+    note = next((ln for ln in lines if "backend auto" in ln), "")
+    done = next((ln for ln in lines if ln.startswith("done: ")), "")
+    return wall, cpu, note.replace("acsflow: backend auto: ", ""), done
+
+
+def _engine(done: str) -> str:
+    """'composed, compile 0.46 s, structure 9892fa22011b' from a ``done:`` line."""
+    return done[done.rfind("(") + 1:done.rfind(")")] if "(" in done else done
 
 
 def _wait_build(cache, t0, timeout=1800):
@@ -92,9 +107,14 @@ def measure(cases, log=print, variants=("as is", "rewired")):
                 warm = _run(path, duration, cache)
                 row = dict(diagram=name, variant=label, duration_s=duration,
                            cold_wall_s=cold[0], cold_cpu_s=cold[1], cold_choice=cold[2],
-                           background_s=background, warm_wall_s=warm[0], warm_cpu_s=warm[1],
-                           warm_choice=warm[2])
+                           cold_engine=_engine(cold[3]), background_s=background,
+                           warm_wall_s=warm[0], warm_cpu_s=warm[1], warm_choice=warm[2],
+                           warm_engine=_engine(warm[3]))
                 if label == "as is":
+                    logged = _run(path, duration, cache, extra=("--log", LOGS[name]))
+                    row.update(log=LOGS[name], log_wall_s=logged[0], log_cpu_s=logged[1],
+                               log_engine=_engine(logged[3]))
+                    _wait_build(cache, time.perf_counter())  # its background build, if any
                     blocking = _run(path, duration, tempfile.mkdtemp(dir=tmp), "compiled")
                     row.update(compiled_cold_wall_s=blocking[0], compiled_cold_cpu_s=blocking[1])
                 rows.append(row)
@@ -111,16 +131,54 @@ def main(argv=None):
     if not args.quick:
         cases += [("acs.yaml", 120.0), ("patterns/F1.yaml", 180000.0)]
     rows = measure(cases)
+    out = out_cost(6000.0, 600.0) if args.quick else out_cost()
+    print(json.dumps(out))
     if args.json:
         with open(args.json, "w", encoding="utf-8") as fh:
-            json.dump(rows, fh, indent=1)
-    return rows
+            json.dump(dict(rows=rows, out=out), fh, indent=1)
+    return dict(rows=rows, out=out)
+
+
+def out_cost(long_s: float = 60000.0, short_s: float = 6000.0, repeat: int = 3) -> dict:
+    """Every-step logging to ``--out``, end to end: ``acsflow run benchmarks/single_axis.yaml
+    --backend compiled --quiet --out F.npz`` for ``short_s`` and ``long_s`` (warm, a new
+    process each, best CPU of ``repeat``), the difference per step (start-up cancels) against
+    the hand-written numba loop (peers.py), which keeps its trajectory in memory."""
+    import peers
+
+    path = os.path.join(ROOT, "benchmarks", "single_axis.yaml")
+    with tempfile.TemporaryDirectory(prefix="acsflow-out-") as tmp:
+        cache = os.path.join(tmp, "cache")
+        target = os.path.join(tmp, "r.npz")
+        extra = ("--quiet", "--out", target)
+        _run(path, short_s, cache, "compiled", extra)  # the build, then warm runs only
+        cpu = {d: min(_run(path, d, cache, "compiled", extra)[1] for _ in range(repeat))
+               for d in (short_s, long_s)}
+        size = os.path.getsize(target)
+    steps = (long_s - short_s) / peers.DT
+    peers.fused_numba(10)  # compiled before timing
+    loop = {}
+    for d in (short_s, long_s):
+        n = int(round(d / peers.DT))
+        best = None
+        for _ in range(repeat):
+            c0 = time.process_time()
+            peers.fused_numba(n)
+            best = min(best or 1e9, time.process_time() - c0)
+        loop[d] = best
+    ns = 1e9 * (cpu[long_s] - cpu[short_s]) / steps
+    numba_ns = 1e9 * (loop[long_s] - loop[short_s]) / steps
+    return dict(short_s=short_s, long_s=long_s, cpu_short_s=cpu[short_s],
+                cpu_long_s=cpu[long_s], file_bytes=size, ns_per_step=ns,
+                numba_ns_per_step=numba_ns, ratio=ns / numba_ns)
 
 
 
 
-def render(rows) -> list[str]:
-    """The markdown section for docs/performance.md."""
+def render(result) -> list[str]:
+    """The markdown section for docs/performance.md (``result``: what :func:`main` returns)."""
+    rows = result["rows"] if isinstance(result, dict) else result
+
     def s(x):
         return "-" if x is None else f"{x:.1f} s"
 
@@ -146,6 +204,29 @@ def render(rows) -> list[str]:
                    f"{s(r['cold_wall_s'])} | {s(r['cold_cpu_s'])} | {picked} | "
                    f"{s(r['background_s'])} | {s(r['warm_wall_s'])} | {s(r['warm_cpu_s'])} | "
                    f"{blocking} |")
+    out += ["", "*Engine* = what the run's closing line says stepped it (and its compile, cache "
+            "load or wait). The `--log` column: the as-is run once more, warm, with `--log "
+            "GLOB` added (a logged signal more: the fused loop's key changes, the composed "
+            "glue's does not).", "",
+            "| diagram | cold: engine | warm: engine | `--log` | `--log`: wall / CPU, engine |",
+            "|---|---|---|---|---|"]
+    for r in rows:
+        if "log" in r:
+            out.append(f"| {r['diagram']} | {r['cold_engine']} | {r['warm_engine']} | "
+                       f"`{r['log']}` | {s(r['log_wall_s'])} / {s(r['log_cpu_s'])}, "
+                       f"{r['log_engine']} |")
+    o = result.get("out") if isinstance(result, dict) else None
+    if o:
+        out += ["", "Every-step logging to `--out`, end to end (`out_cost`): `acsflow run "
+                f"benchmarks/single_axis.yaml --duration D --backend compiled --quiet --out "
+                f"F.npz`, D = {o['short_s']:g} s and {o['long_s']:g} s, warm, best CPU of 3, "
+                "the difference per step (start-up cancels); the hand-written numba loop "
+                "(peers.py) keeps its trajectory in memory.", "",
+                "| CPU, short / long | file | acsflow ns/step, write included | hand-written "
+                "numba ns/step | ratio (goal <= 1.5x) |", "|---|---|---|---|---|",
+                f"| {s(o['cpu_short_s'])} / {s(o['cpu_long_s'])} | "
+                f"{o['file_bytes'] / 1e6:.0f} MB | {o['ns_per_step']:.0f} | "
+                f"{o['numba_ns_per_step']:.0f} | {o['ratio']:.2f}x |"]
     return out + [""]
 
 

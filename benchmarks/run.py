@@ -80,6 +80,23 @@ def fmt_s(x):
     return f"{x:,.0f} s ({x / 60:.0f} min)"
 
 
+GENERATED = "## Machine"
+"""The heading from which on docs/performance.md is written by this script: the sessions'
+hand-written sections before it are kept."""
+
+
+def kept_part(path: str) -> str:
+    """What comes before :data:`GENERATED` in the document at ``path`` (its title and the
+    hand-written sections), or a title when there is no such document."""
+    try:
+        with open(path, encoding="utf-8") as fh:
+            text = fh.read()
+    except OSError:
+        return "# Performance\n\n"
+    at = text.find("\n" + GENERATED + "\n")
+    return text[:at + 1] if at >= 0 else "# Performance\n\n"
+
+
 def mark(ok):
     return "**met**" if ok else "**not met**"
 
@@ -87,14 +104,13 @@ def mark(ok):
 def render(m, pr, pl, quick, elapsed, load_after) -> str:
     L = []
     w = L.append
-    w("# Performance")
+    w(GENERATED)
     w("")
     w("Written by `benchmarks/run.py`" + (" --quick (a fast subset: shorter spans, fewer"
                                          " repeats)" if quick else "") +
       f" on {datetime.date.today().isoformat()} in {elapsed / 60:.1f} min; `make bench` "
-      "regenerates it. Raw numbers: `performance.json` next to this file when written there.")
-    w("")
-    w("## Machine")
+      "regenerates this section and the ones after it (what comes before it is kept). Raw "
+      "numbers: `performance.json` next to this file when written there.")
     w("")
     w(f"- CPU: {m['cpu']}, {m['cores']} logical cores ({m['usable_cores']} usable)")
     la, lb = m["load"], load_after
@@ -287,6 +303,7 @@ def main(argv=None) -> int:
     elapsed = time.perf_counter() - t0
     text = render(m, pr, pl, a.quick, elapsed, os.getloadavg())
     os.makedirs(os.path.dirname(os.path.abspath(a.out)), exist_ok=True)
+    text = kept_part(a.out) + text
     with open(a.out, "w") as f:
         f.write(text)
     with open(os.path.splitext(a.out)[0] + ".json", "w") as f:
