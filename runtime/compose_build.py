@@ -29,6 +29,7 @@ import hashlib
 import inspect
 import os
 import pickle
+import shutil
 import subprocess
 import sys
 import time as _time
@@ -127,18 +128,15 @@ class PlanBuild:
             compiling = not self.cached()
             if progress and compiling:
                 print(f"acsflow: composing {self.describe()}", file=sys.stderr)
-            helpers = _Helpers(self, progress) if compiling else None
+            helpers = _Helpers(self, progress)
             try:
                 register_compose_ops()
                 glue = _import(self.key, self.base + ".py", f"acsflow_glue_{self.key}")
                 with _ticker("acsflow:   the glue", progress and compiling):
                     glue.run(*probe)  # it calls the functions by address: needs none of them
-                for key, s in self.structures.items():
-                    names = helpers.mine(key) if helpers else s["functions"]
-                    _structure_functions(key, s, progress, names)
+                helpers.take_part(progress)
             finally:
-                if helpers:
-                    helpers.wait(kill=sys.exc_info()[0] is not None)
+                helpers.wait(kill=sys.exc_info()[0] is not None)
             found = {}  # what the helpers compiled is loaded from numba's cache here
             for key, s in self.structures.items():
                 for name, cf in zip(s["functions"], _structure_functions(key, s, False),
@@ -148,7 +146,7 @@ class PlanBuild:
         self.fn = np.array([found[self.keys[r], name].address
                             for r, name in self.layout.functions], dtype=np.int64)
         self.waited, self.entry = lock.waited, glue.run
-        served = _all_hits() > hits and not (helpers and helpers.compiled)
+        served = _all_hits() > hits and not helpers.compiled
         self.spent = (_time.perf_counter() - started, served)
         return (self.entry, *self.spent)
 
@@ -252,59 +250,58 @@ def _cost(source: str) -> dict[str, float]:
 
 
 class _Helpers:
-    """Helper processes compiling a share of a plan's structure functions not yet built,
-    while this process compiles the glue and the rest: the functions are cut by estimated
-    cost (:func:`_cost`, longest first onto the least loaded process, the glue counted on
-    this one). None are started when one process would do as well."""
+    """Helper processes compiling, beside this one, the structure functions of a plan not
+    yet built. Every process takes the functions in one order, the costliest first
+    (:func:`_cost`), each claiming a function by creating its file in a claims folder
+    (``O_EXCL``: one taker), so the work balances itself; this process compiles the glue
+    first, then takes its part. None are started when one process would do as well."""
 
     def __init__(self, build: PlanBuild, progress: bool):
         self.build, self.procs, self.log = build, [], None
+        costs = {key: _cost(s["source"]) for key, s in build.structures.items()}
         todo = [(key, name) for key, s in build.structures.items()
                 if not os.path.exists(s["path"][:-3] + ".ok")
                 for name in s["functions"] if (key, name) not in _CFUNCS]
-        jobs = min(build_jobs(), len(todo))
-        self.others: set = set()  # (key, name) compiled by a helper
-        if jobs < 2:
+        self.todo = sorted(todo, key=lambda j: -costs[j[0]].get(j[1], 1.0))
+        self.claims = f"{build.base}.claims-{os.getpid()}"
+        helpers = min(build_jobs(), len(todo)) - 1
+        if helpers < 1 or sum(costs[k].get(n, 1.0) for k, n in todo) < 2 * HELPER_START_S:
             return
-        costs = {key: _cost(s["source"]) for key, s in build.structures.items()}
-        loads = [sum(_cost(build.glue).values())] + [HELPER_START_S] * (jobs - 1)
-        shares: list[list] = [[] for _ in range(jobs)]
-        for key, name in sorted(todo, key=lambda j: -costs[j[0]].get(j[1], 1.0)):
-            w = loads.index(min(loads))
-            shares[w].append((key, name))
-            loads[w] += costs[key].get(name, 1.0)
-        self.log = open(build.base + ".jobs.log", "wb")  # noqa: SIM115 - closed in wait()
-        for share in shares[1:]:
-            if share:
-                self._start(share)
-        if progress and self.procs:
-            print(f"acsflow:   {len(todo)} functions compile in {len(self.procs) + 1} "
-                  "processes", file=sys.stderr)
-
-    def _start(self, share: list) -> None:
-        structures = self.build.structures
-        keys = sorted({k for k, _ in share})
-        table = [row for k in keys for row in structures[k]["table"]]
+        os.makedirs(self.claims, exist_ok=True)
+        structures = build.structures
+        table = [row for key in {k for k, _ in todo} for row in structures[key]["table"]]
         jobs = [(k, structures[k]["path"], structures[k]["table"], structures[k]["functions"],
-                 [n for kk, n in share if kk == k]) for k in keys]
+                 n) for k, n in self.todo]
         payload = (pickle.dumps({"sys_path": sys.path, "own": _own_modules(table)})
-                   + pickle.dumps(jobs))
-        proc = subprocess.Popen(
-            [sys.executable, "-c", "from acsflow.runtime.compose_build import _helper; _helper()"],
-            stdin=subprocess.PIPE, stdout=subprocess.DEVNULL, stderr=self.log)
-        proc.stdin.write(payload)
-        proc.stdin.close()
-        self.procs.append(proc)
-        self.others |= set(share)
+                   + pickle.dumps((self.claims, jobs)))
+        self.log = open(build.base + ".jobs.log", "wb")  # noqa: SIM115 - closed in wait()
+        for _ in range(helpers):
+            proc = subprocess.Popen(
+                [sys.executable, "-c",
+                 "from acsflow.runtime.compose_build import _helper; _helper()"],
+                stdin=subprocess.PIPE, stdout=subprocess.DEVNULL, stderr=self.log)
+            proc.stdin.write(payload)
+            proc.stdin.close()
+            self.procs.append(proc)
+        if progress:
+            print(f"acsflow:   {len(todo)} functions compile in {helpers + 1} processes",
+                  file=sys.stderr)
 
     @property
     def compiled(self) -> bool:
         return bool(self.procs)
 
-    def mine(self, key: str) -> list[str]:
-        """The functions of structure ``key`` this process compiles (or loads)."""
-        return [n for n in self.build.structures[key]["functions"]
-                if (key, n) not in self.others]
+    def take_part(self, progress: bool) -> None:
+        """Compile here the functions no helper has claimed (all of them without helpers)."""
+        structures = self.build.structures
+        if not self.procs:
+            for key, s in structures.items():
+                _structure_functions(key, s, progress)
+            return
+        with _ticker(f"acsflow:   {len(self.todo)} functions, this process's part", progress):
+            for key, name in self.todo:
+                if claim(self.claims, key, name):
+                    _structure_functions(key, structures[key], False, [name])
 
     def wait(self, kill: bool = False) -> None:
         """Wait for the helpers (what one failed to compile, this process compiles next);
@@ -320,17 +317,32 @@ class _Helpers:
                     proc.kill()
             if self.log is not None:
                 self.log.close()
+            shutil.rmtree(self.claims, ignore_errors=True)
+
+
+def claim(folder: str, key: str, name: str) -> bool:
+    """True for the one process that claims function ``name`` of structure ``key``."""
+    try:
+        os.close(os.open(os.path.join(folder, f"{key}.{name}"),
+                         os.O_CREAT | os.O_EXCL | os.O_WRONLY))
+        return True
+    except FileExistsError:
+        return False
+    except OSError:  # the folder is gone: the build is over
+        return False
 
 
 def _helper() -> None:
     """A helper process of :class:`_Helpers`: import the blocks of one's own by path, then
-    compile the functions it was given into numba's cache."""
+    compile every function it claims into numba's cache."""
     from acsflow.runtime.blockmodules import import_module
 
     context = pickle.load(sys.stdin.buffer)
     sys.path[:] = context["sys_path"]
     for path in context["own"]:
         import_module(path)
-    for key, path, table, functions, names in pickle.load(sys.stdin.buffer):
-        _structure_functions(key, {"path": path, "table": table, "label": key,
-                                   "functions": functions}, False, names)
+    claims, jobs = pickle.load(sys.stdin.buffer)
+    for key, path, table, functions, name in jobs:
+        if claim(claims, key, name):
+            _structure_functions(key, {"path": path, "table": table, "label": key,
+                                       "functions": functions}, False, [name])

@@ -17,6 +17,7 @@ from acsflow.runtime.compose_engine import probe_args, simulate_composed
 from acsflow.runtime.scheduler import simulate
 
 pytest.importorskip("numba")
+_take_part = compose_build._Helpers.take_part
 
 
 def test_a_helper_process_compiles_a_share_and_the_run_agrees(tmp_path, monkeypatch):
@@ -29,19 +30,30 @@ def test_a_helper_process_compiles_a_share_and_the_run_agrees(tmp_path, monkeypa
     b = PlanBuild(plan)
     functions = [(k, n) for k, s in b.structures.items() for n in s["functions"]]
     assert len(functions) >= 2
+    monkeypatch.setattr(compose_build, "HELPER_START_S", 0.0)  # a helper even for this
     started = []
-    popen = compose_build.subprocess.Popen
+    popen, claim = compose_build.subprocess.Popen, compose_build.claim
 
     def recorded(*args, **kwargs):
         started.append(args[0])
         return popen(*args, **kwargs)
 
+    def leave_the_first(folder, key, name):  # this process leaves the costliest to the helper
+        return (key, name) != first[0] and claim(folder, key, name)
+
+    first = []
     monkeypatch.setattr(compose_build.subprocess, "Popen", recorded)
+    monkeypatch.setattr(compose_build, "claim", leave_the_first)
+    def take_part(self, progress):
+        first.extend(self.todo[:1])
+        _take_part(self, progress)
+
+    monkeypatch.setattr(compose_build._Helpers, "take_part", take_part)
     entry, seconds, served = b.compiled_entry(probe_args(plan))
     assert len(started) == 1 and not served  # one helper; compiled, not served by a cache
     # what the helper compiled, this process loaded from numba's cache: a hit each
     hits = {kn: compose_build._CFUNCS[kn].cache_hits for kn in functions}
-    assert 0 < sum(hits.values()) < len(functions), hits
+    assert hits[first[0]] == 1 and sum(hits.values()) >= 1, hits
     assert all(os.path.exists(s["path"][:-3] + ".ok") for s in b.structures.values())
     result = simulate_composed(plan)
     reference = simulate(plan)
