@@ -55,7 +55,7 @@ def _run(path, duration, cache, backend="auto", extra=()):
     cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
     lines = proc.stderr.replace("\r", "\n").splitlines()
     note = next((ln for ln in lines if "backend auto" in ln), "")
-    done = next((ln for ln in lines if ln.startswith("done: ")), "")
+    done = next((ln[ln.index("done: "):] for ln in lines if "done: " in ln), "")
     return wall, cpu, note.replace("acsflow: backend auto: ", ""), done
 
 
@@ -133,10 +133,12 @@ def main(argv=None):
     rows = measure(cases)
     out = out_cost(6000.0, 600.0) if args.quick else out_cost()
     print(json.dumps(out))
+    own = own_block(6000.0, 600.0) if args.quick else own_block()
+    print(json.dumps(own))
     if args.json:
         with open(args.json, "w", encoding="utf-8") as fh:
-            json.dump(dict(rows=rows, out=out), fh, indent=1)
-    return dict(rows=rows, out=out)
+            json.dump(dict(rows=rows, out=out, own=own), fh, indent=1)
+    return dict(rows=rows, out=out, own=own)
 
 
 def out_cost(long_s: float = 60000.0, short_s: float = 6000.0, repeat: int = 3) -> dict:
@@ -173,6 +175,63 @@ def out_cost(long_s: float = 60000.0, short_s: float = 6000.0, repeat: int = 3) 
                 numba_ns_per_step=numba_ns, ratio=ns / numba_ns)
 
 
+
+
+OWN_LAG = '''"""FirstOrderLag's math as a block of one's own (first_result.own_block)."""
+from acsflow.blocks._core import Block, In, Out, Param, Rate, ShapeOf, StateVar
+
+
+class MyLag(Block):
+    """y follows u with time constant tau_s (FirstOrderLag's kernels, outside the package)."""
+
+    inputs = (In("u", shape=ShapeOf("x0")),)
+    outputs = (Out("y", shape=ShapeOf("x0"), unit="like:u", depends_on=()),)
+    params = (Param("tau_s", 1.0, unit="s", low=0.0, low_open=True),
+              Param("x0", 0.0, unit="like:u", kind="array"))
+    states = (StateVar("x", initial="x0", shape=ShapeOf("x0")),)
+    rate = Rate.continuous()
+
+    @staticmethod
+    def derivative(t, x, u, p):
+        return (u.u - x) / p.tau_s
+
+    @staticmethod
+    def output(t, x, u, p):
+        return (x,)
+
+
+BLOCKS = (MyLag,)
+'''
+
+
+def own_block(long_s: float = 60000.0, short_s: float = 6000.0, repeat: int = 3) -> dict:
+    """A block of one's own against the library block of the same math: single_axis.yaml
+    with its FirstOrderLag replaced by ``MyLag`` (imported by path, :data:`OWN_LAG`), CPU
+    ns/step of ``--backend compiled`` (warm, start-up cancelling as in :func:`out_cost`),
+    and the line ``auto`` prints on the own block's cold run (its background build)."""
+    with tempfile.TemporaryDirectory(prefix="acsflow-own-") as tmp:
+        with open(os.path.join(ROOT, "benchmarks", "single_axis.yaml"), encoding="utf-8") as fh:
+            text = fh.read()
+        with open(os.path.join(tmp, "mylag.py"), "w", encoding="utf-8") as fh:
+            fh.write(OWN_LAG)
+        own = os.path.join(tmp, "own.yaml")
+        with open(own, "w", encoding="utf-8") as fh:
+            fh.write(text.replace("type: FirstOrderLag", "type: MyLag").replace(
+                "schema: 1\n", "schema: 1\nimports: [mylag.py]\n", 1))
+        library = os.path.join(ROOT, "benchmarks", "single_axis.yaml")
+        cache = os.path.join(tmp, "cache")
+        cold = _run(own, 600.0, cache)  # auto, cold: the tier and its background build
+        _wait_build(cache, time.perf_counter())
+        ns = {}
+        for name, path in (("own", own), ("library", library)):
+            _run(path, short_s, cache, "compiled", ("--quiet",))  # built, then warm only
+            cpu = {d: min(_run(path, d, cache, "compiled", ("--quiet",))[1]
+                          for _ in range(repeat)) for d in (short_s, long_s)}
+            ns[name] = 1e9 * (cpu[long_s] - cpu[short_s]) / ((long_s - short_s) / 0.01)
+        again = _run(own, 600.0, cache)
+    return dict(cold_choice=cold[2], cold_engine=_engine(cold[3]),
+                warm_engine=_engine(again[3]), own_ns=ns["own"], library_ns=ns["library"],
+                ratio=ns["own"] / ns["library"])
 
 
 def render(result) -> list[str]:
@@ -227,6 +286,14 @@ def render(result) -> list[str]:
                 f"| {s(o['cpu_short_s'])} / {s(o['cpu_long_s'])} | "
                 f"{o['file_bytes'] / 1e6:.0f} MB | {o['ns_per_step']:.0f} | "
                 f"{o['numba_ns_per_step']:.0f} | {o['ratio']:.2f}x |"]
+    b = result.get("own") if isinstance(result, dict) else None
+    if b:
+        out += ["", "A block of one's own (`own_block`): single_axis.yaml with its FirstOrderLag "
+                "replaced by the same kernels in a file beside the diagram (`imports:`). Cold "
+                f"`auto` (600 s): {b['cold_choice'].split(' (')[0]}, `{b['cold_engine']}`; "
+                f"the next run: `{b['warm_engine']}`. Warm `--backend compiled`, CPU ns/step "
+                f"as above: own block {b['own_ns']:.0f}, library block {b['library_ns']:.0f}: "
+                f"**{b['ratio']:.2f}x** (goal <= 1.2x)."]
     return out + [""]
 
 
