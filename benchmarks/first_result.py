@@ -38,7 +38,7 @@ LOGS = {"axis.yaml": "wheel/*.*", "acs.yaml": "wheel_roll/*.*",
 
 
 def _run(path, duration, cache, backend="auto", extra=()):
-    """(wall s, CPU s, engine line, the run's closing ``done:`` line) of one acsflow run in
+    """(wall s, CPU s, engine line, the run's summary ``done:`` line) of one acsflow run in
     a new process; CPU is its user + sys with the helper processes it waits for (a
     background build is a session of its own, not in it)."""
     env = dict(os.environ, ACSFLOW_CACHE=cache)
@@ -53,7 +53,7 @@ def _run(path, duration, cache, backend="auto", extra=()):
     if proc.returncode:
         raise RuntimeError(proc.stderr[-2000:])
     cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
-    lines = proc.stderr.replace("\r", "\n").splitlines()
+    lines = (proc.stderr + proc.stdout).replace("\r", "\n").splitlines()
     note = next((ln for ln in lines if "backend auto" in ln), "")
     done = next((ln[ln.index("done: "):] for ln in lines if "done: " in ln), "")
     return wall, cpu, note.replace("acsflow: backend auto: ", ""), done
