@@ -15,10 +15,18 @@
   waits for it. Parameter values, initial states, the batch size and which signals are
   logged are run-time data and never trigger a compile.
 * :meth:`PlanBuild.compiled_entry`: the numba glue and its function addresses, loaded from
-  the cache or compiled here, with a line per structure compiled.
+  the cache or compiled here. The structure functions not yet built compile in
+  :func:`build_jobs` processes (``$ACSFLOW_BUILD_JOBS``, default the usable cores: numba
+  compiles on one core): helper processes (:class:`_Helpers`) and this one, which compiles
+  the glue first (it calls the functions by address, so it needs none of them), every
+  process taking the costliest function no other has claimed; then this process loads the
+  helpers' functions from numba's cache. The fused loop's background build (build.py)
+  starts only after, when the run steps.
 
-Measured (docs/performance.md, sessions 8 and 9): a cold build of patterns/F1.yaml
-(11 instances of 5 structures) about 30 s of CPU against about 100 s for the fused loop;
+Measured (docs/performance.md, sessions 8 to 10): a cold build of patterns/F1.yaml
+(11 instances of 5 structures) about 20 s of CPU in two processes of about 10-13 s each
+(session 9: 27 s in one; the glue alone 6.1 s before its stack buffers were zeroed by
+memset, runtime/jitops.py) against about 100 s for the fused loop;
 the price is run speed (axis.yaml 3-4x the fused loop's ns/step), so ``auto`` uses it only
 where no fused build is cached and a compile is needed anyway (runtime/backends.py).
 """
