@@ -133,7 +133,7 @@ def main(argv=None):
     rows = measure(cases)
     out = out_cost(6000.0, 600.0) if args.quick else out_cost()
     print(json.dumps(out))
-    own = own_block(6000.0, 600.0) if args.quick else own_block()
+    own = own_block(2000.0, 2) if args.quick else own_block()
     print(json.dumps(own))
     if args.json:
         with open(args.json, "w", encoding="utf-8") as fh:
@@ -204,11 +204,15 @@ BLOCKS = (MyLag,)
 '''
 
 
-def own_block(long_s: float = 60000.0, short_s: float = 6000.0, repeat: int = 3) -> dict:
+def own_block(span_s: float = 20000.0, repeat: int = 4) -> dict:
     """A block of one's own against the library block of the same math: single_axis.yaml
-    with its FirstOrderLag replaced by ``MyLag`` (imported by path, :data:`OWN_LAG`), CPU
-    ns/step of ``--backend compiled`` (warm, start-up cancelling as in :func:`out_cost`),
-    and the line ``auto`` prints on the own block's cold run (its background build)."""
+    with its FirstOrderLag replaced by ``MyLag`` (imported by path, :data:`OWN_LAG`). The
+    line ``auto`` ends the own block's cold run with (a new process: its background build
+    and the switch), then CPU ns/step of both fused loops in this process (cached builds,
+    one thread, best of ``repeat``, interleaved: start-up noise at load left out)."""
+    from acsflow import api
+    from acsflow.runtime.compiled import simulate_compiled
+
     with tempfile.TemporaryDirectory(prefix="acsflow-own-") as tmp:
         with open(os.path.join(ROOT, "benchmarks", "single_axis.yaml"), encoding="utf-8") as fh:
             text = fh.read()
@@ -218,21 +222,32 @@ def own_block(long_s: float = 60000.0, short_s: float = 6000.0, repeat: int = 3)
         with open(own, "w", encoding="utf-8") as fh:
             fh.write(text.replace("type: FirstOrderLag", "type: MyLag").replace(
                 "schema: 1\n", "schema: 1\nimports: [mylag.py]\n", 1))
-        library = os.path.join(ROOT, "benchmarks", "single_axis.yaml")
         cache = os.path.join(tmp, "cache")
         cold = _run(own, 600.0, cache)  # auto, cold: the tier and its background build
         _wait_build(cache, time.perf_counter())
-        ns = {}
-        for name, path in (("own", own), ("library", library)):
-            _run(path, short_s, cache, "compiled", ("--quiet",))  # built, then warm only
-            cpu = {d: min(_run(path, d, cache, "compiled", ("--quiet",))[1]
-                          for _ in range(repeat)) for d in (short_s, long_s)}
-            ns[name] = 1e9 * (cpu[long_s] - cpu[short_s]) / ((long_s - short_s) / 0.01)
         again = _run(own, 600.0, cache)
+        saved = os.environ.get("ACSFLOW_CACHE")
+        os.environ["ACSFLOW_CACHE"] = cache
+        try:
+            plans = {"own": api.load(own).plan(span_s), "library": api.load(
+                os.path.join(ROOT, "benchmarks", "single_axis.yaml")).plan(span_s)}
+            for plan in plans.values():
+                simulate_compiled(plan)  # built or loaded before timing
+            best = {}
+            for _ in range(repeat):
+                for name, plan in plans.items():
+                    c0 = time.process_time()
+                    simulate_compiled(plan)
+                    best[name] = min(best.get(name, 1e9), time.process_time() - c0)
+        finally:
+            if saved is None:
+                os.environ.pop("ACSFLOW_CACHE")
+            else:
+                os.environ["ACSFLOW_CACHE"] = saved
+    ns = {k: 1e9 * v / (span_s / 0.01) for k, v in best.items()}
     return dict(cold_choice=cold[2], cold_engine=_engine(cold[3]),
-                warm_engine=_engine(again[3]), own_ns=ns["own"], library_ns=ns["library"],
-                ratio=ns["own"] / ns["library"])
-
+                warm_engine=_engine(again[3]), span_s=span_s, own_ns=ns["own"],
+                library_ns=ns["library"], ratio=ns["own"] / ns["library"])
 
 def render(result) -> list[str]:
     """The markdown section for docs/performance.md (``result``: what :func:`main` returns)."""
@@ -291,8 +306,9 @@ def render(result) -> list[str]:
         out += ["", "A block of one's own (`own_block`): single_axis.yaml with its FirstOrderLag "
                 "replaced by the same kernels in a file beside the diagram (`imports:`). Cold "
                 f"`auto` (600 s): {b['cold_choice'].split(' (')[0]}, `{b['cold_engine']}`; "
-                f"the next run: `{b['warm_engine']}`. Warm `--backend compiled`, CPU ns/step "
-                f"as above: own block {b['own_ns']:.0f}, library block {b['library_ns']:.0f}: "
+                f"the next run: `{b['warm_engine']}`. The fused loops in one process, "
+                f"{b['span_s']:g} s, one thread, best CPU of 4, every step logged: own block "
+                f"{b['own_ns']:.0f} ns/step, library block {b['library_ns']:.0f}: "
                 f"**{b['ratio']:.2f}x** (goal <= 1.2x)."]
     return out + [""]
 
