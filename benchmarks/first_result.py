@@ -177,36 +177,22 @@ def out_cost(long_s: float = 60000.0, short_s: float = 6000.0, repeat: int = 3) 
 
 
 
-OWN_LAG = '''"""FirstOrderLag's math as a block of one's own (first_result.own_block)."""
-from acsflow.blocks._core import Block, In, Out, Param, Rate, ShapeOf, StateVar
+def own_lag_module() -> str:
+    """The source of a block module of one's own holding ``MyLag``: FirstOrderLag's class
+    text (its kernels, the same math) under another name, outside the package."""
+    import inspect
 
+    from acsflow.blocks.continuous import FirstOrderLag
 
-class MyLag(Block):
-    """y follows u with time constant tau_s (FirstOrderLag's kernels, outside the package)."""
-
-    inputs = (In("u", shape=ShapeOf("x0")),)
-    outputs = (Out("y", shape=ShapeOf("x0"), unit="like:u", depends_on=()),)
-    params = (Param("tau_s", 1.0, unit="s", low=0.0, low_open=True),
-              Param("x0", 0.0, unit="like:u", kind="array"))
-    states = (StateVar("x", initial="x0", shape=ShapeOf("x0")),)
-    rate = Rate.continuous()
-
-    @staticmethod
-    def derivative(t, x, u, p):
-        return (u.u - x) / p.tau_s
-
-    @staticmethod
-    def output(t, x, u, p):
-        return (x,)
-
-
-BLOCKS = (MyLag,)
-'''
+    body = inspect.getsource(FirstOrderLag).replace("class FirstOrderLag(", "class MyLag(", 1)
+    return ('"""FirstOrderLag\'s kernels as a block of one\'s own (first_result.own_block)."""\n'
+            "from acsflow.blocks._core import Block, In, Out, Param, Rate, ShapeOf, StateVar\n"
+            f"\n\n{body}\n\nBLOCKS = (MyLag,)\n")
 
 
 def own_block(span_s: float = 20000.0, repeat: int = 4) -> dict:
     """A block of one's own against the library block of the same math: single_axis.yaml
-    with its FirstOrderLag replaced by ``MyLag`` (imported by path, :data:`OWN_LAG`). The
+    with its FirstOrderLag replaced by ``MyLag`` (imported by path, :func:`own_lag_module`). The
     line ``auto`` ends the own block's cold run with (a new process: its background build
     and the switch), then CPU ns/step of both fused loops in this process (cached builds,
     one thread, best of ``repeat``, interleaved: start-up noise at load left out)."""
@@ -217,7 +203,7 @@ def own_block(span_s: float = 20000.0, repeat: int = 4) -> dict:
         with open(os.path.join(ROOT, "benchmarks", "single_axis.yaml"), encoding="utf-8") as fh:
             text = fh.read()
         with open(os.path.join(tmp, "mylag.py"), "w", encoding="utf-8") as fh:
-            fh.write(OWN_LAG)
+            fh.write(own_lag_module())
         own = os.path.join(tmp, "own.yaml")
         with open(own, "w", encoding="utf-8") as fh:
             fh.write(text.replace("type: FirstOrderLag", "type: MyLag").replace(
