@@ -136,7 +136,7 @@ class PlanBuild:
             compiling = not self.cached()
             if progress and compiling:
                 print(f"acsflow: composing {self.describe()}", file=sys.stderr)
-            helpers = _Helpers(self, progress)
+            helpers = _Helpers(self)
             try:
                 register_compose_ops()
                 glue = _import(self.key, self.base + ".py", f"acsflow_glue_{self.key}")
@@ -264,7 +264,7 @@ class _Helpers:
     (``O_EXCL``: one taker), so the work balances itself; this process compiles the glue
     first, then takes its part. None are started when one process would do as well."""
 
-    def __init__(self, build: PlanBuild, progress: bool):
+    def __init__(self, build: PlanBuild):
         self.build, self.procs, self.log = build, [], None
         costs = {key: _cost(s["source"]) for key, s in build.structures.items()}
         todo = [(key, name) for key, s in build.structures.items()
@@ -291,25 +291,26 @@ class _Helpers:
             proc.stdin.write(payload)
             proc.stdin.close()
             self.procs.append(proc)
-        if progress:
-            print(f"acsflow:   {len(todo)} functions compile in {helpers + 1} processes",
-                  file=sys.stderr)
 
     @property
     def compiled(self) -> bool:
         return bool(self.procs)
 
     def take_part(self, progress: bool) -> None:
-        """Compile here the functions no helper has claimed (all of them without helpers)."""
+        """Compile here the functions no helper has claimed (all of them without helpers),
+        then wait for the helpers."""
         structures = self.build.structures
         if not self.procs:
             for key, s in structures.items():
                 _structure_functions(key, s, progress)
             return
-        with _ticker(f"acsflow:   {len(self.todo)} functions, this process's part", progress):
+        with _ticker(f"acsflow:   {len(self.todo)} functions in {len(self.procs) + 1} "
+                     "processes", progress):
             for key, name in self.todo:
                 if claim(self.claims, key, name):
                     _structure_functions(key, structures[key], False, [name])
+            for proc in self.procs:
+                proc.wait()
 
     def wait(self, kill: bool = False) -> None:
         """Wait for the helpers (what one failed to compile, this process compiles next);
