@@ -125,7 +125,8 @@ class PlanBuild:
     def compiled_entry(self, probe, progress: bool = False):
         """(numba ``run``, seconds spent compiling, loading or waiting, served by numba's
         cache), for the argument types of ``probe``; ``self.fn`` then holds the addresses
-        the run passes as ``FN``. With ``progress`` a line on stderr per structure compiled."""
+        the run passes as ``FN``. With ``progress`` lines on stderr: the glue, then the
+        functions (one line for them all in several processes, else one per structure)."""
         if self.entry is not None:  # built in this process already: the first run after
             spent, self.spent = self.spent, (0.0, True)  # it reports what the build cost
             return (self.entry, *spent)
