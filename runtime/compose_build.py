@@ -276,13 +276,16 @@ class _Helpers:
         helpers = min(build_jobs(), len(todo)) - 1
         if helpers < 1 or sum(costs[k].get(n, 1.0) for k, n in todo) < 2 * HELPER_START_S:
             return
-        os.makedirs(self.claims, exist_ok=True)
         structures = build.structures
         table = [row for key in {k for k, _ in todo} for row in structures[key]["table"]]
         jobs = [(k, structures[k]["path"], structures[k]["table"], structures[k]["functions"],
                  n) for k, n in self.todo]
-        payload = (pickle.dumps({"sys_path": sys.path, "own": _own_modules(table)})
-                   + pickle.dumps((self.claims, jobs)))
+        try:
+            payload = (pickle.dumps({"sys_path": sys.path, "own": _own_modules(table)})
+                       + pickle.dumps((self.claims, jobs)))
+        except (pickle.PicklingError, TypeError, AttributeError):  # a block made at run
+            return  # time, which no new process can name: this process compiles it all
+        os.makedirs(self.claims, exist_ok=True)
         self.log = open(build.base + ".jobs.log", "wb")  # noqa: SIM115 - closed in wait()
         for _ in range(helpers):
             proc = subprocess.Popen(

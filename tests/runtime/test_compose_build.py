@@ -81,3 +81,33 @@ def test_cost_counts_each_function_of_a_module():
     source = "X = 1\n\ndef p0(a):\n    b = a\n    return b\n\ndef der(a):\n    return a\n"
     costs = _cost(source)
     assert list(costs) == ["p0", "der"] and costs["p0"] > costs["der"] > 0
+
+
+def test_a_block_made_at_run_time_compiles_here(tmp_path, monkeypatch):
+    """A block class no new process can name (made in a function): no helper is started,
+    this process compiles everything, and the run agrees."""
+    from acsflow.blocks.math import Gain
+    from acsflow.blocks.registry import REGISTRY
+
+    class LocalGain(Gain):
+        """Gain, made at run time."""
+
+    monkeypatch.setenv("ACSFLOW_CACHE", str(tmp_path / "cache"))
+    monkeypatch.setenv("ACSFLOW_BUILD_JOBS", "2")
+    monkeypatch.setattr(compose_build, "HELPER_START_S", 0.0)
+    monkeypatch.setattr(compose_build, "_CFUNCS", {})
+    started = []
+    popen = compose_build.subprocess.Popen
+    monkeypatch.setattr(compose_build.subprocess, "Popen",
+                        lambda *a, **k: started.append(a) or popen(*a, **k))
+    diagram = tc.tiny()
+    diagram.simulation(dt=0.01, duration=0.6, integrator="rk4")
+    text = open(diagram.save(str(tmp_path / "d.yaml")), encoding="utf-8").read()
+    (tmp_path / "d.yaml").write_text(text.replace("type: Gain", "type: LocalGain"))
+    plan = tc.plan_of(str(tmp_path / "d.yaml"), registry=dict(REGISTRY, LocalGain=LocalGain))
+    assert plan.node("gain").block is LocalGain
+    result = simulate_composed(plan)
+    assert started == [] and result.meta["compile_cached"] is False
+    reference = simulate(plan)
+    for key in reference.signals:
+        assert result[key].tobytes() == reference[key].tobytes(), key
