@@ -61,7 +61,8 @@ def _run(path, duration, cache, backend="auto", extra=()):
 
 def _engine(done: str) -> str:
     """'composed, compile 0.46 s, structure 9892fa22011b' from a ``done:`` line."""
-    return done[done.rfind("(") + 1:done.rfind(")")] if "(" in done else done
+    at = done.find(" wall (")
+    return done[at + len(" wall ("):done.rfind(")")] if at >= 0 else done
 
 
 def _wait_build(cache, t0, timeout=1800):

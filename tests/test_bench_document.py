@@ -45,5 +45,7 @@ def test_first_result_rows_render():
     assert "`acs/wheel_roll/*.*` | 31.0 s / 30.0 s, composed, compile 0.40 s" in text
     assert "| 93 | 55 | 1.68x |" in text
     assert "own block 65 ns/step, library block 65: **1.00x**" in text
-    assert first_result._engine("done: F1, 1 samples (composed, compile 0.46 s, structure a)") \
-        == "composed, compile 0.46 s, structure a"
+    done = ("done: axis, 21 samples x 1 scenario(s), 7.40 s wall (python (the fused loop goes "
+            "on compiling for the next run), compile 0.04 s, structure d9c44466e619)")
+    assert first_result._engine(done) == ("python (the fused loop goes on compiling for the "
+                                          "next run), compile 0.04 s, structure d9c44466e619")
