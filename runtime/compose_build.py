@@ -15,10 +15,18 @@
   waits for it. Parameter values, initial states, the batch size and which signals are
   logged are run-time data and never trigger a compile.
 * :meth:`PlanBuild.compiled_entry`: the numba glue and its function addresses, loaded from
-  the cache or compiled here, with a line per structure compiled.
+  the cache or compiled here. The structure functions not yet built compile in
+  :func:`build_jobs` processes (``$ACSFLOW_BUILD_JOBS``, default the usable cores: numba
+  compiles on one core): helper processes (:class:`_Helpers`) and this one, which compiles
+  the glue first (it calls the functions by address, so it needs none of them), every
+  process taking the costliest function no other has claimed; then this process loads the
+  helpers' functions from numba's cache. The fused loop's background build (build.py)
+  starts only after, when the run steps.
 
-Measured (docs/performance.md, sessions 8 and 9): a cold build of patterns/F1.yaml
-(11 instances of 5 structures) about 30 s of CPU against about 100 s for the fused loop;
+Measured (docs/performance.md, sessions 8 to 10): a cold build of patterns/F1.yaml
+(11 instances of 5 structures) about 20 s of CPU in two processes of about 10-13 s each
+(session 9: 27 s in one; the glue alone 6.1 s before its stack buffers were zeroed by
+memset, runtime/jitops.py) against about 100 s for the fused loop;
 the price is run speed (axis.yaml 3-4x the fused loop's ns/step), so ``auto`` uses it only
 where no fused build is cached and a compile is needed anyway (runtime/backends.py).
 """
@@ -28,6 +36,9 @@ from __future__ import annotations
 import hashlib
 import inspect
 import os
+import pickle
+import shutil
+import subprocess
 import sys
 import time as _time
 
@@ -39,6 +50,7 @@ from acsflow.runtime.build import (
     _cache_hits,
     _import,
     _inject,
+    _own_modules,
     _remembered,
     _structure_key,
     _ticker,
@@ -113,7 +125,8 @@ class PlanBuild:
     def compiled_entry(self, probe, progress: bool = False):
         """(numba ``run``, seconds spent compiling, loading or waiting, served by numba's
         cache), for the argument types of ``probe``; ``self.fn`` then holds the addresses
-        the run passes as ``FN``. With ``progress`` a line on stderr per structure compiled."""
+        the run passes as ``FN``. With ``progress`` lines on stderr: the glue, then the
+        functions (one line for them all in several processes, else one per structure)."""
         if self.entry is not None:  # built in this process already: the first run after
             spent, self.spent = self.spent, (0.0, True)  # it reports what the build cost
             return (self.entry, *spent)
@@ -124,19 +137,26 @@ class PlanBuild:
             compiling = not self.cached()
             if progress and compiling:
                 print(f"acsflow: composing {self.describe()}", file=sys.stderr)
-            found = {}
+            helpers = _Helpers(self)
+            try:
+                register_compose_ops()
+                glue = _import(self.key, self.base + ".py", f"acsflow_glue_{self.key}")
+                with _ticker("acsflow:   the glue", progress and compiling):
+                    glue.run(*probe)  # it calls the functions by address: needs none of them
+                helpers.take_part(progress)
+            finally:
+                helpers.wait(kill=sys.exc_info()[0] is not None)
+            found = {}  # what the helpers compiled is loaded from numba's cache here
             for key, s in self.structures.items():
-                for name, cf in zip(s["functions"], _structure_functions(key, s, progress),
+                for name, cf in zip(s["functions"], _structure_functions(key, s, False),
                                     strict=True):
                     found[key, name] = cf
-            glue = _import(self.key, self.base + ".py", f"acsflow_glue_{self.key}")
-            with _ticker("acsflow:   the glue", progress and compiling):
-                glue.run(*probe)
             _touch(self.base + ".ok")
         self.fn = np.array([found[self.keys[r], name].address
                             for r, name in self.layout.functions], dtype=np.int64)
         self.waited, self.entry = lock.waited, glue.run
-        self.spent = (_time.perf_counter() - started, _all_hits() > hits)
+        served = _all_hits() > hits and not helpers.compiled
+        self.spent = (_time.perf_counter() - started, served)
         return (self.entry, *self.spent)
 
 
@@ -175,12 +195,14 @@ def _signature():
 _CFUNCS: dict[tuple[str, str], object] = {}  # (structure key, function) -> numba cfunc
 
 
-def _structure_functions(key: str, s: dict, progress: bool):
-    """The cfuncs of one structure's functions: loaded from numba's cache or compiled here
-    (one progress line per structure compiled)."""
+def _structure_functions(key: str, s: dict, progress: bool, names=None):
+    """The cfuncs of one structure's functions (``names``, default all): loaded from
+    numba's cache or compiled here (one progress line per structure compiled); the
+    structure is marked built once all its functions are."""
     import numba
 
-    todo = [n for n in s["functions"] if (key, n) not in _CFUNCS]
+    names = s["functions"] if names is None else names
+    todo = [n for n in names if (key, n) not in _CFUNCS]
     if todo:
         register_compose_ops()
         path = s["path"]
@@ -192,8 +214,9 @@ def _structure_functions(key: str, s: dict, progress: bool):
             for name in todo:
                 _CFUNCS[key, name] = numba.cfunc(_signature(), cache=True, nogil=True,
                                                  error_model="numpy")(getattr(module, name))
-        _touch(path[:-3] + ".ok")
-    return [_CFUNCS[key, n] for n in s["functions"]]
+        if all((key, n) in _CFUNCS for n in s["functions"]):
+            _touch(path[:-3] + ".ok")
+    return [_CFUNCS[key, n] for n in names]
 
 
 def _all_hits() -> int:
@@ -202,3 +225,137 @@ def _all_hits() -> int:
     cfuncs = sum(getattr(cf, "cache_hits", 0) for cf in _CFUNCS.values())
     return cfuncs + sum(_cache_hits(m.run) for name, m in _MODULES.items()
                         if name.startswith("acsflow_glue_"))
+
+
+def build_jobs() -> int:
+    """Processes a composed build compiles in: ``$ACSFLOW_BUILD_JOBS``, else the cores this
+    process may use. numba compiles on one core, so the functions of distinct structures
+    (and of one) compile side by side, each helper process writing numba's cache entries,
+    which this process then loads."""
+    try:
+        return max(1, int(os.environ.get("ACSFLOW_BUILD_JOBS", "")))
+    except ValueError:
+        return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (
+            os.cpu_count() or 1)
+
+
+HELPER_START_S = 1.0
+"""**[R]** A helper process's start (Python, numba, the block modules), in the units of
+:func:`_cost` (about seconds of CPU; measured 0.6-1 s on the 2-core EPYC)."""
+
+
+def _cost(source: str) -> dict[str, float]:
+    """Estimated seconds of CPU to compile each function of a generated module: about
+    0.02 s per line (**[R]**, patterns/F1.yaml's structures: acs.p0 2.7 s for its ~120
+    lines, the decision's p0 3.1 s for 30 lines that reach np.interp: rough)."""
+    costs, name = {}, None
+    for line in source.splitlines():
+        if line.startswith("def "):
+            name = line[4:line.index("(")]
+            costs[name] = 0.3
+        elif name and line.startswith("    "):
+            costs[name] += 0.02
+    return costs
+
+
+class _Helpers:
+    """Helper processes compiling, beside this one, the structure functions of a plan not
+    yet built. Every process takes the functions in one order, the costliest first
+    (:func:`_cost`), each claiming a function by creating its file in a claims folder
+    (``O_EXCL``: one taker), so the work balances itself; this process compiles the glue
+    first, then takes its part. None are started when one process would do as well."""
+
+    def __init__(self, build: PlanBuild):
+        self.build, self.procs, self.log = build, [], None
+        costs = {key: _cost(s["source"]) for key, s in build.structures.items()}
+        todo = [(key, name) for key, s in build.structures.items()
+                if not os.path.exists(s["path"][:-3] + ".ok")
+                for name in s["functions"] if (key, name) not in _CFUNCS]
+        self.todo = sorted(todo, key=lambda j: -costs[j[0]].get(j[1], 1.0))
+        self.claims = f"{build.base}.claims-{os.getpid()}"
+        helpers = min(build_jobs(), len(todo)) - 1
+        if helpers < 1 or sum(costs[k].get(n, 1.0) for k, n in todo) < 2 * HELPER_START_S:
+            return
+        structures = build.structures
+        table = [row for key in {k for k, _ in todo} for row in structures[key]["table"]]
+        jobs = [(k, structures[k]["path"], structures[k]["table"], structures[k]["functions"],
+                 n) for k, n in self.todo]
+        try:
+            payload = (pickle.dumps({"sys_path": sys.path, "own": _own_modules(table)})
+                       + pickle.dumps((self.claims, jobs)))
+        except (pickle.PicklingError, TypeError, AttributeError):  # a block made at run
+            return  # time, which no new process can name: this process compiles it all
+        os.makedirs(self.claims, exist_ok=True)
+        self.log = open(build.base + ".jobs.log", "wb")  # noqa: SIM115 - closed in wait()
+        for _ in range(helpers):
+            proc = subprocess.Popen(
+                [sys.executable, "-c",
+                 "from acsflow.runtime.compose_build import _helper; _helper()"],
+                stdin=subprocess.PIPE, stdout=subprocess.DEVNULL, stderr=self.log)
+            proc.stdin.write(payload)
+            proc.stdin.close()
+            self.procs.append(proc)
+
+    @property
+    def compiled(self) -> bool:
+        return bool(self.procs)
+
+    def take_part(self, progress: bool) -> None:
+        """Compile here the functions no helper has claimed (all of them without helpers),
+        then wait for the helpers."""
+        structures = self.build.structures
+        if not self.procs:
+            for key, s in structures.items():
+                _structure_functions(key, s, progress)
+            return
+        with _ticker(f"acsflow:   {len(self.todo)} functions in {len(self.procs) + 1} "
+                     "processes", progress):
+            for key, name in self.todo:
+                if claim(self.claims, key, name):
+                    _structure_functions(key, structures[key], False, [name])
+            for proc in self.procs:
+                proc.wait()
+
+    def wait(self, kill: bool = False) -> None:
+        """Wait for the helpers (what one failed to compile, this process compiles next);
+        ``kill``: stop them (this process failed or was interrupted)."""
+        try:
+            for proc in self.procs:
+                if kill:
+                    proc.kill()
+                proc.wait()
+        finally:
+            for proc in self.procs:
+                if proc.poll() is None:
+                    proc.kill()
+            if self.log is not None:
+                self.log.close()
+            shutil.rmtree(self.claims, ignore_errors=True)
+
+
+def claim(folder: str, key: str, name: str) -> bool:
+    """True for the one process that claims function ``name`` of structure ``key``."""
+    try:
+        os.close(os.open(os.path.join(folder, f"{key}.{name}"),
+                         os.O_CREAT | os.O_EXCL | os.O_WRONLY))
+        return True
+    except FileExistsError:
+        return False
+    except OSError:  # the folder is gone: the build is over
+        return False
+
+
+def _helper() -> None:
+    """A helper process of :class:`_Helpers`: import the blocks of one's own by path, then
+    compile every function it claims into numba's cache."""
+    from acsflow.runtime.blockmodules import import_module
+
+    context = pickle.load(sys.stdin.buffer)
+    sys.path[:] = context["sys_path"]
+    for path in context["own"]:
+        import_module(path)
+    claims, jobs = pickle.load(sys.stdin.buffer)
+    for key, path, table, functions, name in jobs:
+        if claim(claims, key, name):
+            _structure_functions(key, {"path": path, "table": table, "label": key,
+                                       "functions": functions}, False, [name])
