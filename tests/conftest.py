@@ -5,6 +5,10 @@ import os
 # `--backend auto` compiles in the foreground under pytest: no background build (a process
 # of its own, runtime/build.py) outlives the test that started it.
 os.environ.setdefault("ACSFLOW_BACKGROUND_BUILD", "0")
+# Under pytest-xdist every worker is one compile process already: a composed build starts no
+# helper processes of its own (runtime/compose_build.py build_jobs; its tests set their own).
+if os.environ.get("PYTEST_XDIST_WORKER"):
+    os.environ.setdefault("ACSFLOW_BUILD_JOBS", "1")
 
 
 # Under pytest-xdist (`make test`: `-n auto --dist loadfile --no-loadscope-reorder`) each
