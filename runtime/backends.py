@@ -1,7 +1,7 @@
 """Choosing the backend that runs a plan: compiled where every block allows it.
 
 ``auto`` picks by expected work (one line says why): the cached numba build when there is
-one; for a small batch the generated loop in Python, alone for a short run (about 35 us
+one; for a small batch the generated loop in Python, alone for a short run (about 12 us
 per block and step and scenario, measured) or while the numba build compiles in the
 background ("tiered"), unless Python would do only a sliver of a long run before the build
 is ready (then the compile runs here: stepping in Python beside it only slows it on 2
@@ -24,8 +24,9 @@ from acsflow.runtime.graph import Plan
 from acsflow.runtime.scheduler import simulate
 
 BACKENDS = ("auto", "compiled", "composed", "interpreted")
-PYTHON_S_PER_BLOCK_STEP = 35e-6
-"""Measured: the single-axis diagram (19 blocks) runs 660 us/step in Python at B = 1."""
+PYTHON_S_PER_BLOCK_STEP = 12e-6
+"""Measured (session 10, one thread, CPU, per block and step at B = 1): axis.yaml 8.8 us,
+patterns/F1.yaml 10.6 us, acs.yaml 17.0 us; **[R]** 12 us between them."""
 INTERPRETED_S_PER_BLOCK_STEP = 70e-6
 """Measured: the interpreter runs it at 1.3 ms/step (B = 1; weakly growing with B)."""
 COMPILE_S_PER_BLOCK = 0.8
