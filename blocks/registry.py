@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from acsflow.blocks import (
     array,
+    array_accommodation,
     array_allocation,
     array_momentum,
     array_pointing,
@@ -32,7 +33,7 @@ from acsflow.blocks._core import Block
 
 FAMILIES = (sources, math, continuous, discrete, routing, sinks, wheel, body, control, environment,
             detection, sequential, momentum, playback, array, array_allocation,
-            array_momentum, array_pointing, array_recovery)
+            array_momentum, array_pointing, array_recovery, array_accommodation)
 
 
 def build_registry(*families) -> dict[str, type[Block]]:

@@ -3,7 +3,9 @@
 # allocation by the weighted minimum-norm pseudo-inverse, momentum dumping on the array's
 # total momentum, recovery from per-wheel declarations), with a fourth wheel and the null
 # space it opens: NullSpaceSteering drives the wheel speeds along it towards their initial
-# speeds (the bias) without any body torque. `axes` is the 3x4 spin-axis matrix; its default
+# speeds (the bias) without any body torque, and ShortfallCompensation has the other wheels
+# deliver what a short wheel (its current below its command) did not, every step, before
+# any declaration (accommodation, on with `recovery`). `axes` is the 3x4 spin-axis matrix; its default
 # is the 4-wheel pyramid: azimuths 45, 135, 225, 315 deg, elevation atan(1/sqrt 2) =
 # 35.26 deg [R] (the spin axes along the cube's diagonals, G*G^T = 4/3*I: every body axis
 # gets the same torque and momentum capacity, 2.31x one wheel's torque about its own axis).
@@ -79,6 +81,7 @@ parameters:
   declarations: []
   capability: [0.0, 0.0, 0.0, 0.0]   # identified capability per wheel (0: take it out)
   restore_s: 300.0              # s, flag down this long to restore the wheel [R]
+  shortfall_min: 0.05           # V, a wheel's current this far below its command: short [R]
   disturbance_sigma: [5.68e-5, 5.68e-5, 5.68e-5]
   disturbance_bias: [0.0, 0.0, 0.0]
   disturbance_amplitude: [0.0, 0.0, 0.0]
@@ -101,7 +104,9 @@ outports:
   dump_torque: dump.torque
   setpoint: setpoint.y
   axis_command: pids.command    # PID commands per body axis, V
-  command: allocation.command   # wheel commands, V
+  command: wheel_command.y      # wheel commands (allocation + accommodation), V
+  accommodation: accommodation.command   # the short wheels' torque from the others, V
+  short: accommodation.short    # 1 while a wheel's current misses its command
   torque: torque.y              # wheel reaction torques about their axes, N*m
   body_torque: to_body.y        # G*torque, N*m
   command_avg: command_avg.y    # 6-s averaged wheel command, V
@@ -150,6 +155,11 @@ blocks:
   capability:     {type: Constant, params: {value: $capability}}
   flag_sum:       {type: Sum}       # scheduled + detected declarations
   capability_sum: {type: Sum}       # scheduled + identified capabilities
+  accommodation:  {type: ShortfallCompensation, params: {axes: $axes, enabled: $recovery,
+                   shortfall_min: $shortfall_min, period_s: $dt,
+                   temperature_c: [$w1_temperature_c, $w2_temperature_c, $w3_temperature_c,
+                                   $w4_temperature_c]}}
+  wheel_command:  {type: Sum}       # allocation + accommodation
   recovery:       {type: Reconfiguration, params: {axes: $axes, enabled: $recovery,
                    period_s: $sample_s, restore_s: $restore_s}}
   to_body:        {type: ArrayProjection, params: {axes: $axes}}
@@ -205,7 +215,15 @@ connections:
   - flag_sum.y -> recovery.flag
   - capability.y -> capability_sum.a
   - capability_sum.y -> recovery.capability
-  - allocation.command -> command_split.u
+  - allocation.command -> wheel_command.a
+  - accommodation.command -> wheel_command.b
+  - wheel_command.y -> accommodation.command
+  - wheel_current.y -> accommodation.current
+  - torque.y -> accommodation.torque
+  - trim.y -> accommodation.trim
+  - recovery.weight -> accommodation.weight
+  - wheel_speed.y -> accommodation.speed
+  - wheel_command.y -> command_split.u
   - command_split.a -> w1.command
   - command_split.b -> w2.command
   - command_split.c -> w3.command
@@ -251,13 +269,13 @@ connections:
   - dump.torque -> external.b
   - external.y -> body.disturbance
   # 6-s averages
-  - allocation.command -> command_int.u
+  - wheel_command.y -> command_int.u
   - command_int.y -> command_avg.u
   - torque.y -> torque_int.u
   - torque_int.y -> torque_avg.u
   - wheel_speed.y -> speed_int.u
   - speed_int.y -> speed_avg.u
-  - allocation.command -> command_clip.u
+  - wheel_command.y -> command_clip.u
   - command_clip.y -> clipped_int.u
   - clipped_int.y -> clipped_avg.u
 simulation: {dt: $dt, duration: 600.0, integrator: rk4, seed: 1}
@@ -266,4 +284,5 @@ log:
   signals: [body.angle, body.rate, setpoint.y, pids.command, torque.y, command_avg.y,
             torque_avg.y, wheel_speed.y, wheel_current.y, v_bus.y, i_max.y, clipped_avg.y,
             body.error, body.momentum, dump.torque, allocation.command, to_body.y, nullspace.command,
-            pointing.pointing, pointing.pointing_lost, recovery.weight, recovery.lost]
+            pointing.pointing, pointing.pointing_lost, recovery.weight, recovery.lost,
+            wheel_command.y, accommodation.command, accommodation.short]
