@@ -1,10 +1,11 @@
-"""Accommodation before the declaration: a wheel's shortfall re-allocated to the others.
+"""Accommodation before the declaration: a short wheel's deficit delivered by the others.
 
 A wheel whose motor current falls short of its command (a current limit or a bus-voltage
 fault that binds) stops giving the body the torque the allocation asked of it; until a
 detector declares it, the attitude error it causes is left to the PIDs. ShortfallCompensation
 reads every wheel's own telemetry each control step and has the other wheels deliver what a
-short wheel did not (docs/recovery.md, "Accommodation").
+short wheel did not, each of them correcting its own friction change as its speed moves
+(docs/recovery.md, "Accommodation before the declaration").
 """
 
 from __future__ import annotations
@@ -16,6 +17,9 @@ from acsflow.blocks._core import Block, ColsOf, In, Out, Param, Rate, StateVar
 from acsflow.blocks.array import axes_param, per_wheel_problem
 from acsflow.blocks.array_allocation import allocation_matrix
 from acsflow.blocks.wheel import friction_trim
+
+TELEMETRY = ("current", "torque", "trim", "weight", "speed")
+"""The inputs the outputs read (not ``command``: it is stored for the next step)."""
 
 
 def _wheels(p) -> int:
@@ -57,30 +61,42 @@ def shortfall_command(g, previous, current, torque, trim, weight, speed, tempera
 
 
 class ShortfallCompensation(Block):
-    """A short wheel's missing torque from the others.  c = A_c·Σ_short g_i·s_i
+    """Every wheel gives the body the allocation's model torque.  c_i = Δt_i (following)
+    + (A_c·Σ_short g_k·s_k)_i
 
-    Each control step, per wheel i, from its own telemetry: the command it was given in the
-    last step v_i (clipped to ±v_limit, the block's state), its motor current I_i and its
-    reaction torque τ_i about its spin axis. Wheel i is **short** when its current misses the
-    command, |v_i − I_i/G_d| > ``shortfall_min`` (a healthy driver follows within 1e-8 V:
-    its current lag is e^(−ω_d·dt) = 2e-9 of a step). A short wheel's deficit, in volts of
-    command, is what the allocation's model asked of it minus what it gave the body,
-    s_i = (v_i − t_i) + τ_i/(k_t·G_d) (t_i its friction trim; the model torque is
-    −k_t·G_d·(v_i − t_i)); it includes the friction the wheel sheds while it runs down and
-    is 0 again once the run-down ends at a wheel that is out (v_i = t_i, τ_i = 0). The
-    output is the other wheels' share of that body demand, c = A_c·(Σ_short g_i·s_i) with
-    A_c the weighted minimum-norm allocation (TorqueAllocation's ``allocation_matrix``)
-    over the wheels in use (weight > 0) that are not short: added to the allocation's
-    command, the body gets what the allocation asked for, one step (``period_s``) late,
-    whatever the detectors have declared. A short wheel gets no compensation itself, so
-    nothing circulates; with fewer than three independent carriers the pseudo-inverse drops
-    the direction they cannot torque. c = 0 exactly (bit for bit) while no wheel is short,
-    or with ``enabled: false`` (recovery off).
+    The allocation (TorqueAllocation) models wheel i's reaction torque as −k_t·G_d·(v_i −
+    t_i), t_i its friction trim at its initial speed. Each control step, from each wheel's
+    own telemetry — the command it was given in the last step v_i (clipped to ±v_limit,
+    the block's state), its motor current I_i, its reaction torque τ_i about its spin axis
+    and its speed Ω_i — a wheel is **short** when its current misses its command,
+    |v_i − I_i/G_d| > ``shortfall_min`` (a healthy driver follows within 1e-8 V: its
+    current lag is e^(−ω_d·dt) = 2e-9 of a step; a current limit or a bus fault that binds
+    is short), else **following**:
 
-    **[R]** The control loop reads each wheel's motor current and reaction torque (the
-    tachometer's J·ΔΩ/Δt) every control step, as it sends the command. **[R]**
+    * a following wheel corrects its own friction change off its trim speed: Δt_i =
+      τ_f(Ω_i, T_i)/(k_t·G_d) − t_i (eq 2.21, blocks.wheel.friction_trim), so it gives the
+      model torque at any speed (when it takes a short wheel's momentum and runs from 25
+      to 45 rad/s, its friction grows by 0.008 N·m: the size of the fault it takes over);
+    * a short wheel's deficit, in volts of command, is what the model asked of it minus
+      what it gave, s_k = (v_k − t_k) + τ_k/(k_t·G_d); it includes the friction it sheds
+      while it runs down, and is 0 again once a wheel that is out (v_k = t_k) has run down
+      (τ_k = 0). The body demand Σ_short g_k·s_k goes to the following wheels in use
+      (weight > 0) by the weighted minimum-norm allocation A_c over them
+      (``allocation_matrix``); a short wheel gets nothing itself, so nothing circulates;
+      with fewer than three independent carriers the pseudo-inverse drops the direction
+      they cannot torque.
+
+    Added to the allocation's command, the body gets what the allocation asked for, one
+    step (``period_s``) late, whatever the detectors have declared: the attitude error a
+    short wheel causes before its declaration is gone, not waited for. ``enabled: false``
+    (recovery off) outputs 0.
+
+    **[R]** The control loop reads each wheel's motor current, reaction torque (the
+    tachometer's J·ΔΩ/Δt) and speed every control step, as it sends the command, and knows
+    the friction law and each bearing's temperature (as the FDI observers do). **[R]**
     shortfall_min = 0.05 V (9.5 mA, 0.28 mN·m): far above a healthy driver's 1e-8 V, half
-    the identification's 0.02-A binding margin. G_d, k_t: the wheel's (MotorTorqueControl).
+    the identification's 0.02-A binding margin. G_d, k_t, τ_c, the viscous factor: the
+    wheel's (MotorTorqueControl, BearingFriction).
 
     Example
     -------
@@ -96,9 +112,8 @@ class ShortfallCompensation(Block):
         In("speed", ColsOf("axes"), "rad/s", doc="wheel speeds"),
     )
     outputs = (
-        Out("command", ColsOf("axes"), "V", depends_on=("current", "torque", "trim", "weight", "speed"),
-            doc="compensating wheel commands"),
-        Out("short", ColsOf("axes"), "1", depends_on=("current", "torque", "trim", "weight", "speed"),
+        Out("command", ColsOf("axes"), "V", depends_on=TELEMETRY, doc="added wheel commands"),
+        Out("short", ColsOf("axes"), "1", depends_on=TELEMETRY,
             doc="1 while a wheel's current misses its command"),
     )
     params = (
@@ -128,9 +143,10 @@ class ShortfallCompensation(Block):
         n = p.axes.shape[1]
         if p.enabled < 0.5:
             return (np.zeros(n), np.zeros(n))
-        return shortfall_command(p.axes, x, u.current, u.torque, u.trim, u.weight, u.speed,
-                                 p.temperature_c, p.tau_c, p.viscous_factor, p.gd, p.kt,
-                                 p.shortfall_min)
+        command, short = shortfall_command(p.axes, x, u.current, u.torque, u.trim, u.weight,
+                                           u.speed, p.temperature_c, p.tau_c,
+                                           p.viscous_factor, p.gd, p.kt, p.shortfall_min)
+        return (command, short)
 
     @staticmethod
     def update(t, x, u, p, w):

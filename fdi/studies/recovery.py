@@ -48,7 +48,7 @@ RECOVERED_DEG = 0.1
 HOLD_MIN = 5.0
 SIGNALS = ("acs.pointing", "acs.setpoint", "acs.wheel_speed", "acs.weight", "acs.v_bus",
            "acs.i_max", "flag.y", "capability.y", "v_bus.y", "i_max.y", "identifiable.y",
-           "kind.y")
+           "kind.y", "residual.y", "acs.short", "acs.accommodation")
 
 
 def _classes(full: bool) -> list[tuple[str, str, float]]:

@@ -1,12 +1,13 @@
 """Wheel arrays measured (docs/recovery.md): acs_array3 against acs.yaml, recovery on/off.
 
 Not a test (pytest collects test_*.py only): ``python tests/plant/array_recovery_study.py
-compare|pyramid|three|three-fdi [--out DIR]`` runs the diagrams of diagrams/arrays/ (compiled
-backend; a cold build takes minutes) and prints the tables of docs/recovery.md. Declarations
-come from a schedule (FlagSchedule): DECLARE_MIN after the onset [R] (the physics CUSUM's
-median detection delay on large faults, docs/envelope.md), down DECLARE_MIN after the
-removal; ``three-fdi`` is ``three`` with the detectors setting the flags instead
-(acs_array3_fdi.yaml: a physics CUSUM and FaultIdentifier per wheel).
+compare|pyramid|three|three-fdi|timeline [--out DIR]`` runs the diagrams of diagrams/arrays/
+(compiled backend; a cold build takes minutes) and prints the tables of docs/recovery.md.
+Declarations come from a schedule (FlagSchedule): DECLARE_MIN after the onset [R] (the
+physics CUSUM's median detection delay on large faults, docs/envelope.md), down DECLARE_MIN
+after the removal; ``three-fdi`` is ``three`` with the detectors setting the flags instead
+(acs_array3_fdi.yaml: a physics CUSUM and FaultIdentifier per wheel); ``timeline`` is the
+recovery campaign's w2 current-fault runs (fdi/studies/recovery.py) with their time line.
 Pointing is the angle between each commanded and actual body axis (PointingError.pointing).
 """
 
@@ -172,6 +173,38 @@ def declarations(t_min, flags, wheel: int, onset: float, removal: float) -> dict
                 other_wheel_declarations=int(rise[:, others].sum()))
 
 
+def timeline(out: str | None) -> list[dict]:
+    """The recovery campaign's runs of w2 under the current faults (large, medium; hold and
+    slew; recovery on and off: fdi/studies/recovery.py's runs, diagram and scoring), and
+    the time line of each hold run around the onset: per 6-s sample the physics residual,
+    the flag, the accommodation's short mask and the allocation weight of w2, the pointing."""
+    from acsflow.fdi.studies import recovery as rc
+
+    todo = [r for r in rc.runs() if r.wheel == "w2" and r.label.startswith("current")
+            and r.label != "current small"]
+    sw = rc.simulate(rc.DIAGRAM, rc.run_parameters(todo), rc.DURATION_MIN * 60.0,
+                     signals=rc.SIGNALS, label="recovery_w2_current")
+    t_min = np.asarray(sw.time_s) / 60.0
+    scored = rc.scores(todo, sw)
+    print(rc.table(scored))
+    window = (t_min >= rc.ONSET_MIN - 0.1) & (t_min <= rc.ONSET_MIN + 1.0)
+    for b, r in enumerate(todo):
+        if r.profile != "hold":
+            continue
+        print(f"\n{r.label}, hold, recovery {'on' if r.recovery else 'off'}: "
+              "t (min) | residual w2 (N*m) | flag | short | weight | pointing (deg)")
+        point = np.degrees(np.max(np.abs(sw["acs.pointing"][b]), axis=-1))
+        for k in np.flatnonzero(window):
+            print(f"{t_min[k]:.1f} | {sw['residual.y'][b][k, 1]:.2e} | {sw['flag.y'][b][k, 1]:.0f}"
+                  f" | {sw['acs.short'][b][k, 1]:.0f} | {sw['acs.weight'][b][k, 1]:.2f} | "
+                  f"{point[k]:.3f}")
+    return [dict(run=f"{s.run.label} {s.run.profile} {'on' if s.run.recovery else 'off'}",
+                 declared_min=s.declared_min or float("nan"),
+                 max_pointing_deg=s.max_pointing_deg or float("nan"),
+                 at_declaration_deg=s.at_declaration_deg or float("nan"),
+                 recovered_min=s.recovered_min or float("nan")) for s in scored]
+
+
 def table(rows: list[dict]) -> str:
     keys = list(rows[0])
     fmt = [lambda v: f"{v:.3g}" if isinstance(v, float) else
@@ -183,13 +216,14 @@ def table(rows: list[dict]) -> str:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("study", choices=("compare", "pyramid", "three", "three-fdi"))
+    ap.add_argument("study", choices=("compare", "pyramid", "three", "three-fdi", "timeline"))
     ap.add_argument("--out", default=None, help="folder for the results (.npz)")
     args = ap.parse_args(argv)
     if args.out:
         os.makedirs(args.out, exist_ok=True)
     rows = {"compare": compare, "pyramid": pyramid, "three": three,
-            "three-fdi": lambda out: three(out, detectors=True)}[args.study](args.out)
+            "three-fdi": lambda out: three(out, detectors=True),
+            "timeline": timeline}[args.study](args.out)
     print(table(rows))
     return 0
 

@@ -95,15 +95,23 @@ def test_orthogonal_array_is_acs_yaml_bit_for_bit():
 
 def test_pyramid_holds_pointing_with_a_wheel_out():
     """4-wheel pyramid, wheel 2 at 0.15 A from 6 s (below its friction: it sheds its
-    momentum), declared at 24 s and taken out: the three others hold every body axis within
-    1.5 deg and bring it back under 0.5 deg; wheel 2's weight is 0 from the declaration."""
-    r = _run("acs_array4.yaml", 90.0, dt=0.1, angle0=list(np.radians([2.5, -5.0, 5.0])),
-             w2_current_faults=[[0.1, 100.0, 0.15]], declarations=[[0.4, 100.0, 2]])
+    momentum), declared at 24 s and taken out: the accommodation (ShortfallCompensation)
+    has the three others deliver its deficit from the first step, before the declaration:
+    every body axis within 0.1 deg (recovery off: above 1 deg); wheel 2 is short from the
+    onset and its weight is 0 from the declaration."""
+    sets = dict(angle0=list(np.radians([2.5, -5.0, 5.0])),
+                w2_current_faults=[[0.1, 100.0, 0.15]], declarations=[[0.4, 100.0, 2]])
+    r = _run("acs_array4.yaml", 90.0, dt=0.1, **sets)
     t = np.asarray(r.time)
     point = np.degrees(np.asarray(r["pointing.pointing"]))[:, 0]
     weight = np.asarray(r["recovery.weight"])[:, 0]
     assert np.all(weight[t >= 36.0, 1] == 0.0) and np.all(weight[t < 24.0] == 1.0)
-    assert point.max() < 1.5 and point[t >= 75.0].max() < 0.5
+    short = np.asarray(r["accommodation.short"])[:, 0]
+    assert np.all(short[(t > 7.0) & (t < 24.0), 1] == 1.0) and np.all(short[t < 6.0] == 0.0)
+    assert point.max() < 0.1
+    off = np.degrees(np.asarray(_run("acs_array4.yaml", 90.0, dt=0.1, recovery=False,
+                                     **sets)["pointing.pointing"]))[:, 0]
+    assert off.max() > 1.0
     assert point[t < 6.0].max() < 0.05  # held before the fault
     speed = np.asarray(r["wheel_speed.y"])[:, 0]
     assert speed[-1, 1] < 12.0  # wheel 2 ran down (it cannot hold its friction)
