@@ -48,7 +48,7 @@ RECOVERED_DEG = 0.1
 HOLD_MIN = 5.0
 SIGNALS = ("acs.pointing", "acs.setpoint", "acs.wheel_speed", "acs.weight", "acs.v_bus",
            "acs.i_max", "flag.y", "capability.y", "v_bus.y", "i_max.y", "identifiable.y",
-           "kind.y", "residual.y", "acs.short", "acs.accommodation")
+           "kind.y", "residual.y")
 
 
 def _classes(full: bool) -> list[tuple[str, str, float]]:
@@ -282,9 +282,8 @@ def plot(scored: list[RunScore], path: str) -> None:
 
 def recording(todo: list[Run], sw, path: str, picks: list[int], names=None) -> None:
     """A Rerun recording of the runs ``picks`` (tab ``names``, default from the runs): per
-    run the four wheels' speeds, their flags, the accommodation's short mask, the
-    allocation weights (the reconfiguration), the identified capabilities and the pointing
-    error."""
+    run the four wheels' speeds, their flags, the allocation weights (the reconfiguration),
+    the identified capabilities and the pointing error."""
     import rerun.blueprint as rrb
 
     from acsflow.runtime.results import Results
@@ -292,7 +291,6 @@ def recording(todo: list[Run], sw, path: str, picks: list[int], names=None) -> N
 
     panels = (("speed", "acs.wheel_speed", "wheel speeds (rad/s)", 1.0),
               ("flag", "flag.y", "declarations (flags)", 1.0),
-              ("short", "acs.short", "accommodation: short wheels", 1.0),
               ("weight", "acs.weight", "reconfiguration: allocation weights", 1.0),
               ("capability", "capability.y", "identified capability", 1.0))
     signals, tabs = {}, []

@@ -177,26 +177,28 @@ def timeline(out: str | None) -> list[dict]:
     """The recovery campaign's runs of w2 under the current faults (large, medium; hold and
     slew; recovery on and off: fdi/studies/recovery.py's runs, diagram and scoring), and
     the time line of each hold run around the onset: per 6-s sample the physics residual,
-    the flag, the accommodation's short mask and the allocation weight of w2, the pointing."""
+    the flag and the allocation weight of w2, the pointing (from the campaign's cache: run
+    ``acsflow fdi recovery`` first)."""
     from acsflow.fdi.studies import recovery as rc
 
-    todo = [r for r in rc.runs() if r.wheel == "w2" and r.label.startswith("current")
-            and r.label != "current small"]
-    sw = rc.simulate(rc.DIAGRAM, rc.run_parameters(todo), rc.DURATION_MIN * 60.0,
-                     signals=rc.SIGNALS, label="recovery_w2_current")
-    t_min = np.asarray(sw.time_s) / 60.0
-    scored = rc.scores(todo, sw)
+    every, sweep = rc.campaign_sweep()  # the campaign's cached batch
+    picks = [b for b, r in enumerate(every) if r.wheel == "w2" and r.label in (
+        "current large", "current medium")]
+    todo = [every[b] for b in picks]
+    sw = sweep.select(picks)
+    t_min = np.asarray(sweep.time_s) / 60.0
+    scored = [rc.score(r, t_min, b, sw) for b, r in enumerate(todo)]
     print(rc.table(scored))
     window = (t_min >= rc.ONSET_MIN - 0.1) & (t_min <= rc.ONSET_MIN + 1.0)
     for b, r in enumerate(todo):
         if r.profile != "hold":
             continue
         print(f"\n{r.label}, hold, recovery {'on' if r.recovery else 'off'}: "
-              "t (min) | residual w2 (N*m) | flag | short | weight | pointing (deg)")
+              "t (min) | residual w2 (N*m) | flag | weight | pointing (deg)")
         point = np.degrees(np.max(np.abs(sw["acs.pointing"][b]), axis=-1))
         for k in np.flatnonzero(window):
-            print(f"{t_min[k]:.1f} | {sw['residual.y'][b][k, 1]:.2e} | {sw['flag.y'][b][k, 1]:.0f}"
-                  f" | {sw['acs.short'][b][k, 1]:.0f} | {sw['acs.weight'][b][k, 1]:.2f} | "
+            print(f"{t_min[k]:.1f} | {sw['residual.y'][b][k, 1]:.2e} | "
+                  f"{sw['flag.y'][b][k, 1]:.0f} | {sw['acs.weight'][b][k, 1]:.2f} | "
                   f"{point[k]:.3f}")
     return [dict(run=f"{s.run.label} {s.run.profile} {'on' if s.run.recovery else 'off'}",
                  declared_min=s.declared_min or float("nan"),
