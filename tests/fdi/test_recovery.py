@@ -172,3 +172,20 @@ def test_three_orthogonal_wheels_each_have_their_slot_and_their_flag_reaches_the
         assert src[(f"fdi_{wheel}/identify", "speed")] == ("speed_avg_split", axis)
     assert src[("acs/flag_sum", "b")] == ("flag", "y")
     assert src[("acs/recovery", "capability")] == ("capability", "y")
+
+
+def test_the_accommodation_sits_between_the_allocation_and_the_wheels():
+    """pyramid4_fdi.yaml: the wheels (and the detectors' 6-s command telemetry) get the
+    allocation's command plus ShortfallCompensation's, which reads the wheels' own current,
+    reaction torque and speed and the command the wheels got; on with the recovery."""
+    diagram = load_diagram(scenario_files.ARRAYS["pyramid4"], REGISTRY)
+    src = {(w.dst.path, w.dst.port): (w.src.path, w.src.port) for w in diagram.wires}
+    assert src[("acs/wheel_command", "a")] == ("acs/allocation", "command")
+    assert src[("acs/wheel_command", "b")] == ("acs/accommodation", "command")
+    for port in ("command_split", "command_int", "command_clip"):
+        assert src[(f"acs/{port}", "u")] == ("acs/wheel_command", "y")
+    assert src[("acs/accommodation", "command")] == ("acs/wheel_command", "y")
+    for port, mux in (("current", "wheel_current"), ("torque", "torque"),
+                      ("speed", "wheel_speed"), ("trim", "trim")):
+        assert src[("acs/accommodation", port)] == (f"acs/{mux}", "y")
+    assert src[("acs/accommodation", "weight")] == ("acs/recovery", "weight")
