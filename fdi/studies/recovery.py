@@ -205,17 +205,32 @@ def scores(todo: list[Run], sw) -> list[RunScore]:
     return [score(r, t_min, b, sw) for b, r in enumerate(todo)]
 
 
+def identification_error(s: RunScore) -> float | None:
+    """|identified − true| at the fault's end (V for a bus fault or a loss, A for a current
+    limit) of a detected run the identification calls identifiable, else None."""
+    if s.declared_min is None or not s.identifiable:
+        return None
+    if s.run.kind == "current":
+        return abs(s.i_max - s.run.value)
+    return abs(s.v_bus - s.run.value)
+
+
 def _median(values) -> str:
     v = [x for x in values if x is not None]
     return f"{np.median(v):.1f}" if v else "-"
 
 
+def _deg(value: float | None) -> str:
+    return "-" if value is None else f"{value:.2f} deg"
+
+
 def table(scored: list[RunScore]) -> str:
     """The markdown table: per fault class, recovery on vs off."""
-    lines = ["| fault class | recovery | detected | wrong-wheel decl. | max pointing after decl. "
-             "(deg, max / median) | runs <= 0.5 deg | pointing at decl. (deg, max) | "
-             "median onset -> recovered (min) |",
-             "|---|---|---|---|---|---|---|---|"]
+    lines = ["| fault class | recovery | detected | wrong-wheel decl. | false alarms (per 1000 "
+             "wheel-h) | max pointing after decl. (deg, max / median) | runs <= 0.5 deg | "
+             "pointing at decl. (deg, max) | median onset -> recovered (min) | "
+             "identification error (median / p90) | not identifiable |",
+             "|---|---|---|---|---|---|---|---|---|---|---|"]
     labels = list(dict.fromkeys(s.run.label for s in scored if s.run.wheel))
     for label in labels:
         for rec in (True, False):
@@ -226,10 +241,19 @@ def table(scored: list[RunScore]) -> str:
             worst = f"{max(pts):.2f} / {np.median(pts):.2f}" if pts else "-"
             at = [s.at_declaration_deg for s in det if s.at_declaration_deg is not None]
             at_decl = f"{max(at):.2f}" if at else "-"
+            errs = [e for e in map(identification_error, det) if e is not None]
+            unit = "A" if group[0].run.kind == "current" else "V"
+            ident = f"{np.median(errs):.3f} / {np.percentile(errs, 90):.3f} {unit}" if errs \
+                else "-"
+            alarms = sum(s.false_alarms for s in group)
+            hours = sum(s.healthy_hours for s in group)
             lines.append(f"| {label} | {'on' if rec else 'off'} | {len(det)}/{len(group)} | "
-                         f"{sum(s.wrong_wheel for s in group)} | {worst} | {within}/{len(pts)} | "
-                         f"{at_decl} | {_median(s.recovered_min for s in det)} "
-                         f"({sum(s.recovered_min is not None for s in det)}/{len(det)}) |")
+                         f"{sum(s.wrong_wheel for s in group)} | {alarms} "
+                         f"({1000.0 * alarms / max(hours, 1e-9):.1f}) | {worst} | "
+                         f"{within}/{len(pts)} | {at_decl} | "
+                         f"{_median(s.recovered_min for s in det)} "
+                         f"({sum(s.recovered_min is not None for s in det)}/{len(det)}) | "
+                         f"{ident} | {len(det) - len(errs)}/{len(det)} |")
     return "\n".join(lines)
 
 
@@ -398,12 +422,13 @@ def report(full: bool = False, out: str = os.path.join("out", "fdi"), progress: 
         f"- wrong-wheel declarations: {tot['wrong_wheel']}",
         f"- false alarms: {tot['false_alarms']} in {tot['healthy_wheel_hours']:.0f} healthy "
         f"wheel-hours ({tot['false_alarms_per_1000_h']:.2f} per 1000 wheel-hours)",
-        f"- max pointing error after the declaration: recovery on {tot['max_pointing_on']} deg "
-        f"({tot['within_half_deg_on'][0]}/{tot['within_half_deg_on'][1]} runs <= 0.5 deg), "
-        f"off {tot['max_pointing_off']} deg ({tot['within_half_deg_off'][0]}/"
+        f"- max pointing error after the declaration: recovery on {_deg(tot['max_pointing_on'])}"
+        f" ({tot['within_half_deg_on'][0]}/{tot['within_half_deg_on'][1]} runs <= 0.5 deg), "
+        f"off {_deg(tot['max_pointing_off'])} ({tot['within_half_deg_off'][0]}/"
         f"{tot['within_half_deg_off'][1]})",
         f"- median onset -> recovered pointing (<= {RECOVERED_DEG} deg for {HOLD_MIN:g} min): "
-        f"on {tot['median_recovered_on']} min, off {tot['median_recovered_off']} min", "",
+        f"on {_median([tot['median_recovered_on']])} min, "
+        f"off {_median([tot['median_recovered_off']])} min", "",
         table(scored), ""])
     with open(stem + ".md", "w") as fh:
         fh.write(text)
