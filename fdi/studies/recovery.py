@@ -307,11 +307,11 @@ def plot(scored: list[RunScore], path: str) -> None:
 def recording(todo: list[Run], sw, path: str, picks: list[int], names=None) -> None:
     """A Rerun recording of the runs ``picks`` (tab ``names``, default from the runs): per
     run the four wheels' speeds, their flags, the allocation weights (the reconfiguration),
-    the identified capabilities and the pointing error."""
+    the identified capabilities and the pointing error, each view over the whole run."""
     import rerun.blueprint as rrb
 
     from acsflow.runtime.results import Results
-    from acsflow.runtime.streaming import RerunSink
+    from acsflow.runtime.streaming import RerunSink, blueprint, time_series_view
 
     panels = (("speed", "acs.wheel_speed", "wheel speeds (rad/s)", 1.0),
               ("flag", "flag.y", "declarations (flags)", 1.0),
@@ -326,15 +326,15 @@ def recording(todo: list[Run], sw, path: str, picks: list[int], names=None) -> N
         for panel, key, title, scale in panels:
             for i, w in enumerate(WHEELS):
                 signals[f"{name}/{panel}/{w}"] = scale * sw[key][b][:, i][:, None]
-            views.append(rrb.TimeSeriesView(origin=f"/recovery/{name}/{panel}", name=title))
+            views.append(time_series_view(f"/recovery/{name}/{panel}", title))
         point = np.degrees(sw["acs.pointing"][b])
         for i, axis in enumerate(("x", "y", "z")):
             signals[f"{name}/pointing/{axis}"] = point[:, i][:, None]
-        views.append(rrb.TimeSeriesView(origin=f"/recovery/{name}/pointing",
-                                        name="pointing error per body axis (deg)"))
+        views.append(time_series_view(f"/recovery/{name}/pointing",
+                                      "pointing error per body axis (deg)"))
         tabs.append(rrb.Vertical(*views, name=name))
     results = Results(np.asarray(sw.time_s, float), signals, {}, {})
-    sink = RerunSink("recovery", path=path, blueprint=rrb.Blueprint(rrb.Tabs(*tabs)))
+    sink = RerunSink("recovery", path=path, blueprint=blueprint(rrb.Tabs(*tabs)))
     try:
         sink.write(results, len(results.time))
     finally:
