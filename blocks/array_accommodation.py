@@ -100,7 +100,7 @@ class ShortfallCompensation(Block):
 
     Example
     -------
-    ``accommodation: {type: ShortfallCompensation, params: {axes: $axes, period_s: $dt}}``
+    ``accommodation: {type: ShortfallCompensation, params: {period_s: 0.01}}``
     """
 
     inputs = (
@@ -119,7 +119,7 @@ class ShortfallCompensation(Block):
     params = (
         axes_param(),
         Param("enabled", True, unit="1", kind="bool", doc="accommodation on"),
-        Param("temperature_c", [23.0, 23.0, 23.0, 23.0], unit="degC", kind="array",
+        Param("temperature_c", [23.0, 23.0, 23.0], unit="degC", kind="array",
               doc="bearing temperature per wheel"),
         Param("tau_c", 0.002, unit="N*m", low=0.0, doc="Coulomb friction"),
         Param("viscous_factor", 0.01, unit="1", low=0.0, doc="10^-2 factor of eq 2.21"),

@@ -25,7 +25,8 @@ def healthy(command, speed):
 
 
 def outputs(previous, current, torque, speed, weight=(1.0, 1.0, 1.0, 1.0), **params):
-    h = BlockHarness(ShortfallCompensation, axes=PYRAMID.tolist(), **params)
+    h = BlockHarness(ShortfallCompensation, axes=PYRAMID.tolist(), temperature_c=[T] * 4,
+                     **params)
     return h.outputs(0.0, np.asarray(previous, float), current=current, torque=torque,
                      trim=[TRIM] * 4, weight=list(weight), speed=speed,
                      command=[0.0] * 4)
@@ -110,7 +111,7 @@ def test_disabled_is_zero_and_the_state_is_the_clipped_command():
     current[0] = 0.05
     out = outputs(v, current, torque, [30.0] * 4, enabled=False)
     assert np.all(out["command"] == 0.0) and np.all(out["short"] == 0.0)
-    h = BlockHarness(ShortfallCompensation, axes=PYRAMID.tolist())
+    h = BlockHarness(ShortfallCompensation, axes=PYRAMID.tolist(), temperature_c=[T] * 4)
     x = h.update(0.0, np.zeros(4), None, command=[7.0, -6.0, 1.0, 0.0], current=[0.0] * 4,
                  torque=[0.0] * 4, trim=[TRIM] * 4, weight=[1.0] * 4, speed=[25.0] * 4)
     assert list(x) == [5.0, -5.0, 1.0, 0.0]
@@ -119,8 +120,8 @@ def test_disabled_is_zero_and_the_state_is_the_clipped_command():
 def test_kernels_compile_and_batch(numba_ops):
     inputs = dict(command=[TRIM] * 4, current=[0.05, 0.4, 0.4, 0.4], torque=[0.01, 0, 0, 0],
                   trim=[TRIM] * 4, weight=[1.0] * 4, speed=[25.0, 30.0, 20.0, 25.0])
-    check_numba_scalar(ShortfallCompensation, {"axes": PYRAMID.tolist()}, x=[TRIM] * 4,
-                       **inputs)
+    pyramid = {"axes": PYRAMID.tolist(), "temperature_c": [T] * 4}
+    check_numba_scalar(ShortfallCompensation, pyramid, x=[TRIM] * 4, **inputs)
     check_batched(ShortfallCompensation, [
-        {"params": {"axes": PYRAMID.tolist()}, "inputs": inputs, "x": [TRIM] * 4},
-        {"params": {"axes": PYRAMID.tolist(), "enabled": False}, "inputs": inputs}])
+        {"params": pyramid, "inputs": inputs, "x": [TRIM] * 4},
+        {"params": {**pyramid, "enabled": False}, "inputs": inputs}])
