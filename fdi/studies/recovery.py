@@ -48,7 +48,7 @@ RECOVERED_DEG = 0.1
 HOLD_MIN = 5.0
 SIGNALS = ("acs.pointing", "acs.setpoint", "acs.wheel_speed", "acs.weight", "acs.v_bus",
            "acs.i_max", "flag.y", "capability.y", "v_bus.y", "i_max.y", "identifiable.y",
-           "kind.y")
+           "kind.y", "residual.y")
 
 
 def _classes(full: bool) -> list[tuple[str, str, float]]:
@@ -205,17 +205,32 @@ def scores(todo: list[Run], sw) -> list[RunScore]:
     return [score(r, t_min, b, sw) for b, r in enumerate(todo)]
 
 
+def identification_error(s: RunScore) -> float | None:
+    """|identified − true| at the fault's end (V for a bus fault or a loss, A for a current
+    limit) of a detected run the identification calls identifiable, else None."""
+    if s.declared_min is None or not s.identifiable:
+        return None
+    if s.run.kind == "current":
+        return abs(s.i_max - s.run.value)
+    return abs(s.v_bus - s.run.value)
+
+
 def _median(values) -> str:
     v = [x for x in values if x is not None]
     return f"{np.median(v):.1f}" if v else "-"
 
 
+def _deg(value: float | None) -> str:
+    return "-" if value is None else f"{value:.2f} deg"
+
+
 def table(scored: list[RunScore]) -> str:
     """The markdown table: per fault class, recovery on vs off."""
-    lines = ["| fault class | recovery | detected | wrong-wheel decl. | max pointing after decl. "
-             "(deg, max / median) | runs <= 0.5 deg | pointing at decl. (deg, max) | "
-             "median onset -> recovered (min) |",
-             "|---|---|---|---|---|---|---|---|"]
+    lines = ["| fault class | recovery | detected | wrong-wheel decl. | false alarms (per 1000 "
+             "wheel-h) | max pointing after decl. (deg, max / median) | runs <= 0.5 deg | "
+             "pointing at decl. (deg, max) | median onset -> recovered (min) | "
+             "identification error (median / p90) | not identifiable |",
+             "|---|---|---|---|---|---|---|---|---|---|---|"]
     labels = list(dict.fromkeys(s.run.label for s in scored if s.run.wheel))
     for label in labels:
         for rec in (True, False):
@@ -226,10 +241,19 @@ def table(scored: list[RunScore]) -> str:
             worst = f"{max(pts):.2f} / {np.median(pts):.2f}" if pts else "-"
             at = [s.at_declaration_deg for s in det if s.at_declaration_deg is not None]
             at_decl = f"{max(at):.2f}" if at else "-"
+            errs = [e for e in map(identification_error, det) if e is not None]
+            unit = "A" if group[0].run.kind == "current" else "V"
+            ident = f"{np.median(errs):.3f} / {np.percentile(errs, 90):.3f} {unit}" if errs \
+                else "-"
+            alarms = sum(s.false_alarms for s in group)
+            hours = sum(s.healthy_hours for s in group)
             lines.append(f"| {label} | {'on' if rec else 'off'} | {len(det)}/{len(group)} | "
-                         f"{sum(s.wrong_wheel for s in group)} | {worst} | {within}/{len(pts)} | "
-                         f"{at_decl} | {_median(s.recovered_min for s in det)} "
-                         f"({sum(s.recovered_min is not None for s in det)}/{len(det)}) |")
+                         f"{sum(s.wrong_wheel for s in group)} | {alarms} "
+                         f"({1000.0 * alarms / max(hours, 1e-9):.1f}) | {worst} | "
+                         f"{within}/{len(pts)} | {at_decl} | "
+                         f"{_median(s.recovered_min for s in det)} "
+                         f"({sum(s.recovered_min is not None for s in det)}/{len(det)}) | "
+                         f"{ident} | {len(det) - len(errs)}/{len(det)} |")
     return "\n".join(lines)
 
 
@@ -283,11 +307,11 @@ def plot(scored: list[RunScore], path: str) -> None:
 def recording(todo: list[Run], sw, path: str, picks: list[int], names=None) -> None:
     """A Rerun recording of the runs ``picks`` (tab ``names``, default from the runs): per
     run the four wheels' speeds, their flags, the allocation weights (the reconfiguration),
-    the identified capabilities and the pointing error."""
+    the identified capabilities and the pointing error, each view over the whole run."""
     import rerun.blueprint as rrb
 
     from acsflow.runtime.results import Results
-    from acsflow.runtime.streaming import RerunSink
+    from acsflow.runtime.streaming import RerunSink, blueprint, time_series_view
 
     panels = (("speed", "acs.wheel_speed", "wheel speeds (rad/s)", 1.0),
               ("flag", "flag.y", "declarations (flags)", 1.0),
@@ -302,15 +326,15 @@ def recording(todo: list[Run], sw, path: str, picks: list[int], names=None) -> N
         for panel, key, title, scale in panels:
             for i, w in enumerate(WHEELS):
                 signals[f"{name}/{panel}/{w}"] = scale * sw[key][b][:, i][:, None]
-            views.append(rrb.TimeSeriesView(origin=f"/recovery/{name}/{panel}", name=title))
+            views.append(time_series_view(f"/recovery/{name}/{panel}", title))
         point = np.degrees(sw["acs.pointing"][b])
         for i, axis in enumerate(("x", "y", "z")):
             signals[f"{name}/pointing/{axis}"] = point[:, i][:, None]
-        views.append(rrb.TimeSeriesView(origin=f"/recovery/{name}/pointing",
-                                        name="pointing error per body axis (deg)"))
+        views.append(time_series_view(f"/recovery/{name}/pointing",
+                                      "pointing error per body axis (deg)"))
         tabs.append(rrb.Vertical(*views, name=name))
     results = Results(np.asarray(sw.time_s, float), signals, {}, {})
-    sink = RerunSink("recovery", path=path, blueprint=rrb.Blueprint(rrb.Tabs(*tabs)))
+    sink = RerunSink("recovery", path=path, blueprint=blueprint(rrb.Tabs(*tabs)))
     try:
         sink.write(results, len(results.time))
     finally:
@@ -398,12 +422,13 @@ def report(full: bool = False, out: str = os.path.join("out", "fdi"), progress: 
         f"- wrong-wheel declarations: {tot['wrong_wheel']}",
         f"- false alarms: {tot['false_alarms']} in {tot['healthy_wheel_hours']:.0f} healthy "
         f"wheel-hours ({tot['false_alarms_per_1000_h']:.2f} per 1000 wheel-hours)",
-        f"- max pointing error after the declaration: recovery on {tot['max_pointing_on']} deg "
-        f"({tot['within_half_deg_on'][0]}/{tot['within_half_deg_on'][1]} runs <= 0.5 deg), "
-        f"off {tot['max_pointing_off']} deg ({tot['within_half_deg_off'][0]}/"
+        f"- max pointing error after the declaration: recovery on {_deg(tot['max_pointing_on'])}"
+        f" ({tot['within_half_deg_on'][0]}/{tot['within_half_deg_on'][1]} runs <= 0.5 deg), "
+        f"off {_deg(tot['max_pointing_off'])} ({tot['within_half_deg_off'][0]}/"
         f"{tot['within_half_deg_off'][1]})",
         f"- median onset -> recovered pointing (<= {RECOVERED_DEG} deg for {HOLD_MIN:g} min): "
-        f"on {tot['median_recovered_on']} min, off {tot['median_recovered_off']} min", "",
+        f"on {_median([tot['median_recovered_on']])} min, "
+        f"off {_median([tot['median_recovered_off']])} min", "",
         table(scored), ""])
     with open(stem + ".md", "w") as fh:
         fh.write(text)
