@@ -1,4 +1,4 @@
-"""Run the performance benchmarks (peers.py, plant.py, first_result.py), write docs/performance.md.
+"""The performance benchmarks (peers, plant, first_result, step_cost) -> docs/performance.md.
 
     python benchmarks/run.py --out docs/performance.md          # full (about 10-20 min)
     python benchmarks/run.py --quick --out /tmp/perf.md         # a fast subset (~2 min)
@@ -25,6 +25,7 @@ sys.path.insert(0, HERE)
 import first_result  # noqa: E402
 import peers  # noqa: E402
 import plant  # noqa: E402
+import step_cost  # noqa: E402
 
 PACKAGES = ("acsflow", "numpy", "scipy", "numba", "llvmlite", "control", "networkx",
             "rerun-sdk", "bdsim", "pathsim")
@@ -277,6 +278,19 @@ def render(m, pr, pl, quick, elapsed, load_after) -> str:
               f"{fmt_s(r['without_s'])} | {fmt_s(r['with_s'])} | {100 * r['overhead']:+.1f} % | "
               f"{r['rrd_bytes'] / 1e6:.1f} MB |")
         w("")
+    sc = pl.get("step_cost")
+    if sc:
+        w("### Step cost: composed, fused and hand-written loops side by side")
+        w("")
+        w("`benchmarks/step_cost.py`: CPU ns per base step, one numba thread, the difference "
+          "of a long and a short run of each engine (start-up and compile cancel); best of "
+          "the repeats, the worst beside it.")
+        w("")
+        w("| diagram | engine | ns/step | worst |")
+        w("|---|---|---|---|")
+        for r in sc:
+            w(f"| {r['diagram']} | {r['engine']} | {r['ns_per_step']:.0f} | {max(r['all']):.0f} |")
+        w("")
     for n in pl["notes"]:
         w(f"- not measured: {n}")
     w("")
@@ -300,6 +314,13 @@ def main(argv=None) -> int:
     pl = plant.measure(a.quick)
     print("first result (cold, warm, rewired):")
     pl["first_result"] = first_result.main(["--quick"] if a.quick else [])
+    print("step cost (composed, fused, hand-written; one thread):")
+    import numba
+
+    threads = numba.get_num_threads()
+    numba.set_num_threads(1)
+    pl["step_cost"] = step_cost.measure(quick=a.quick)
+    numba.set_num_threads(threads)
     elapsed = time.perf_counter() - t0
     text = render(m, pr, pl, a.quick, elapsed, os.getloadavg())
     os.makedirs(os.path.dirname(os.path.abspath(a.out)), exist_ok=True)
