@@ -39,8 +39,8 @@ GLUE_S = 2.0
 for F1's 11 instances at load 23, session 9)."""
 COMPOSED_EXTRA_S_PER_BLOCK_STEP = 15e-9
 """**[R]** What a step of the composed build costs beyond the fused loop's, per block and
-scenario; measured (session 9, one thread): F1 1650 against 1070 ns/step (83 blocks: +7
-ns per block), axis.yaml 500 against 140 (21 blocks: +17)."""
+scenario; measured (session 10, one thread, benchmarks/step_cost.py): F1 1490 against 880
+ns/step (86 blocks: +7 ns per block), axis.yaml 377 against 124 (21 blocks: +12)."""
 SHORT_S = 3.0
 """A Python run expected under this many seconds starts no compile."""
 SMALL_BATCH = 4

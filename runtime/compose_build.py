@@ -27,7 +27,7 @@ Measured (docs/performance.md, sessions 8 to 10): a cold build of patterns/F1.ya
 (11 instances of 5 structures) about 20 s of CPU in two processes of about 10-13 s each
 (session 9: 27 s in one; the glue alone 6.1 s before its stack buffers were zeroed by
 memset, runtime/jitops.py) against about 100 s for the fused loop;
-the price is run speed (axis.yaml 3-4x the fused loop's ns/step), so ``auto`` uses it only
+the price is run speed (axis.yaml about 3x the fused loop's ns/step), so ``auto`` uses it only
 where no fused build is cached and a compile is needed anyway (runtime/backends.py).
 """
 
