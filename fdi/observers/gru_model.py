@@ -100,63 +100,38 @@ class GRUObserver(Block):
     one step per sample, h from 0 after ``warmup`` steps on the first sample; the head's
     output is scaled back to N·m.
 
-    Ports
-    -----
-    command : in, float64, shape (), unit V (referenced 6-s averaged command u_r)
-    torque : in, float64, shape (), unit N*m (6-s averaged measured reaction torque)
-    estimate : out, float64, shape (), unit N*m (ŷ)
-    residual : out, float64, shape (), unit N*m (τ − ŷ)
-
-    State
-    -----
-    h : the H hidden values, then the count of samples seen.
-
-    Parameters
-    ----------
-    period_s : float, default 6.0, unit s, > 0 (sample period)
-    hidden : float, default 1, unit 1 (H)
-    w_ih, w_hh, b_ih, b_hh : array, unit 1 (torch's weight_ih_l0 (3H), weight_hh_l0
-        (3H x H, row-major), bias_ih_l0, bias_hh_l0 (3H))
-    head_w : array (H), head_b : float, unit 1 (the linear head)
-    in_lo, in_hi : float, unit V; out_lo, out_hi : float, unit N*m (min-max factors)
-    warmup : float, default 50, unit samples (steps on the first sample before it counts)
-    start_s : float, default 0.0, unit s, >= 0 (samples before it are skipped)
-    model : file (GRU .npz from ``acsflow fdi train-gru``): sets all but period_s, start_s
-
-    Rate
-    ----
-    Discrete, every period_s.
-
-    Feedthrough
-    -----------
-    estimate depends on command; residual on command and torque.
-
     Example
     -------
     ``observer: {type: GRUObserver, params: {period_s: 6.0, start_s: 6.0}}`` (with
     ``model: ../../../models/yaw_gru.npz`` in a diagram file)
     """
 
-    inputs = (In("command", (), "V"), In("torque", (), "N*m"))
-    outputs = (Out("estimate", (), "N*m", depends_on=("command",)),
-               Out("residual", (), "N*m", depends_on=("command", "torque")))
+    inputs = (In("command", (), "V", doc="referenced 6-s averaged command u_r"),
+              In("torque", (), "N*m", doc="6-s averaged measured reaction torque τ"))
+    outputs = (Out("estimate", (), "N*m", depends_on=("command",), doc="ŷ"),
+               Out("residual", (), "N*m", depends_on=("command", "torque"), doc="τ − ŷ"))
     params = (
         Param("period_s", 6.0, unit="s", low=0.0, low_open=True, doc="sample period"),
         Param("hidden", 1.0, unit="1", low=1.0, doc="hidden units H"),
-        Param("w_ih", [0.0, 0.0, 0.0], kind="array", doc="input weights (3H)"),
-        Param("w_hh", [0.0, 0.0, 0.0], kind="array", doc="hidden weights (3H x H)"),
-        Param("b_ih", [0.0, 0.0, 0.0], kind="array", doc="input biases (3H)"),
-        Param("b_hh", [0.0, 0.0, 0.0], kind="array", doc="hidden biases (3H)"),
-        Param("head_w", [0.0], kind="array", doc="head weights (H)"),
-        Param("head_b", 0.0, doc="head bias"),
-        Param("in_lo", -1.0, unit="V", doc="u_r scaling low"),
-        Param("in_hi", 1.0, unit="V", doc="u_r scaling high"),
-        Param("out_lo", -1.0, unit="N*m", doc="torque scaling low"),
-        Param("out_hi", 1.0, unit="N*m", doc="torque scaling high"),
-        Param("warmup", 50.0, unit="samples", low=0.0, doc="steps on the first sample"),
+        Param("w_ih", [0.0, 0.0, 0.0], kind="array", doc="torch's weight_ih_l0 (3H)"),
+        Param("w_hh", [0.0, 0.0, 0.0], kind="array",
+              doc="torch's weight_hh_l0 (3H x H, row-major)"),
+        Param("b_ih", [0.0, 0.0, 0.0], kind="array", doc="torch's bias_ih_l0 (3H)"),
+        Param("b_hh", [0.0, 0.0, 0.0], kind="array", doc="torch's bias_hh_l0 (3H)"),
+        Param("head_w", [0.0], kind="array", doc="the linear head's weights (H)"),
+        Param("head_b", 0.0, doc="the linear head's bias"),
+        Param("in_lo", -1.0, unit="V", doc="min-max scaling of u_r: lo -> −1"),
+        Param("in_hi", 1.0, unit="V", doc="min-max scaling of u_r: hi -> +1"),
+        Param("out_lo", -1.0, unit="N*m", doc="min-max scaling of the torque: lo -> −1"),
+        Param("out_hi", 1.0, unit="N*m", doc="min-max scaling of the torque: hi -> +1"),
+        Param("warmup", 50.0, unit="samples", low=0.0,
+              doc="steps on the first sample before it counts"),
         START,
     )
-    states = (StateVar("h"),)
+    states = (StateVar("h", size=lambda p: np.size(p.head_w) + 1,
+                       doc="the H hidden values, then the count of samples seen"),)
+    files = (FileParam("model", gru_params,
+                       doc="GRU .npz from acsflow fdi train-gru: sets all but period_s, start_s"),)
     rate = Rate.discrete("period_s")
     vectorized = False
 
@@ -171,14 +146,6 @@ class GRUObserver(Block):
                 float(values["out_hi"]) <= float(values["out_lo"]):
             return "in_hi must exceed in_lo and out_hi out_lo"
         return None
-
-    @classmethod
-    def state_size(cls, values) -> int:
-        return int(np.size(values["head_w"])) + 1
-
-    @classmethod
-    def initial_state(cls, values, batch):
-        return np.zeros((batch, int(np.size(values["head_w"][0])) + 1))
 
     @staticmethod
     def output(t, x, u, p):
@@ -233,7 +200,5 @@ def _cell(h, xn, p, n):
         out[i] = (1.0 - z) * c + z * h[i]
     return out
 
-
-GRUObserver.files = (FileParam("model", gru_params, doc="GRU observer file"),)
 
 BLOCKS = (GRUObserver,)

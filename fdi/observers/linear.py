@@ -84,49 +84,26 @@ class LinearWheelObserver(Block):
     are :data:`DEFAULT_6S`, the wheel blocks' defaults for a 6-s sample [R: one
     operating temperature, 23 degC]; ``averaged_model(period_s)`` gives them for another.
 
-    Ports
-    -----
-    command : in, float64, shape (), unit V (referenced 6-s average of the clipped command)
-    torque : in, float64, shape (), unit N*m (6-s averaged measured reaction torque)
-    estimate : out, float64, shape (), unit N*m (ŷ)
-    residual : out, float64, shape (), unit N*m (τ − ŷ)
-
-    State
-    -----
-    x : the discrete model's n states (zero: at rest).
-
-    Parameters
-    ----------
-    period_s : float, default 6.0, unit s, > 0 (sample period)
-    a : array, unit 1 (n x n, row-major), b, c : array (n), d : float (the model)
-    start_s : float, default 0.0, unit s, >= 0 (samples before it are skipped)
-
-    Rate
-    ----
-    Discrete, every period_s.
-
-    Feedthrough
-    -----------
-    estimate depends on command; residual on command and torque.
-
     Example
     -------
     ``residual: {type: LinearWheelObserver, params: {start_s: 6.0}}``
     """
 
     _default = DEFAULT_6S
-    inputs = (In("command", (), "V"), In("torque", (), "N*m"))
-    outputs = (Out("estimate", (), "N*m", depends_on=("command",)),
-               Out("residual", (), "N*m", depends_on=("command", "torque")))
+    inputs = (In("command", (), "V", doc="referenced 6-s average of the clipped command u_r"),
+              In("torque", (), "N*m", doc="6-s averaged measured reaction torque τ"))
+    outputs = (Out("estimate", (), "N*m", depends_on=("command",), doc="ŷ"),
+               Out("residual", (), "N*m", depends_on=("command", "torque"), doc="τ − ŷ"))
     params = (
         Param("period_s", 6.0, unit="s", low=0.0, low_open=True, doc="sample period"),
-        Param("a", _default["a"], kind="array", doc="state matrix, row-major"),
-        Param("b", _default["b"], kind="array", doc="input matrix"),
-        Param("c", _default["c"], kind="array", doc="output matrix"),
-        Param("d", _default["d"], doc="feedthrough"),
+        Param("a", _default["a"], kind="array", doc="state matrix A (n x n, row-major)"),
+        Param("b", _default["b"], kind="array", doc="input matrix B (n)"),
+        Param("c", _default["c"], kind="array", doc="output matrix C (n)"),
+        Param("d", _default["d"], doc="feedthrough D"),
         START,
     )
-    states = (StateVar("x", size=lambda p: np.size(p.b), initial=0.0),)
+    states = (StateVar("x", size=lambda p: np.size(p.b), initial=0.0,
+                       doc="the discrete model's n states (zero: at rest)"),)
     rate = Rate.discrete("period_s")
     vectorized = False
 
@@ -136,10 +113,6 @@ class LinearWheelObserver(Block):
         if np.size(values["a"]) != n * n or np.size(values["c"]) != n:
             return f"a must have {n}x{n} elements and c {n} (b has {n})"
         return None
-
-    @classmethod
-    def initial_state(cls, values, batch):
-        return np.zeros((batch, int(np.size(values["b"][0]))))
 
     @staticmethod
     def output(t, x, u, p):

@@ -10,61 +10,50 @@ from acsflow.fdi.observers import recall as rc
 from acsflow.fdi.observers.model import load_model
 
 
+def observer_params(model_path) -> dict:
+    """ATDNNObserver parameter values (without period_s and sign) from a model file.
+
+    Raises ValueError (one line, naming the file) for an unreadable file or a model with
+    extra inputs, which this block does not take. A ``referenced`` model's command port
+    takes the TrimReference block's output (fdi/observers/reference.py).
+    """
+    model = load_model(model_path)
+    if model.n_extra:
+        raise ValueError(f"{model_path}: the model has {model.n_extra} extra inputs; "
+                         "ATDNNObserver takes only the command")
+    pk = rc.pack(model)
+    return {
+        "layout": pk.layout.tolist(), "weights": pk.weights.tolist(),
+        "delays": pk.delays.tolist(), "biases": pk.biases.tolist(),
+        "input_lags": pk.input_lags.tolist(), "exo_index": pk.exo_index.tolist(),
+        "y_index": pk.y_index, "tau_max": pk.tau_max,
+        "in_lo": pk.in_lo.tolist(), "in_hi": pk.in_hi.tolist(),
+        "out_lo": pk.out_lo, "out_hi": pk.out_hi,
+        "u0": float(model.u0[0]), "y0": float(model.y0),
+    }
+
+
+def _pre_history(p):
+    """The initial history of one scenario's parameters ``p``: every buffer holds the
+    normalised u0, y0 and each layer's static response to them."""
+    u0n = 2.0 * (np.atleast_1d(p.u0) - p.in_lo) / (p.in_hi - p.in_lo) - 1.0
+    y0n = 2.0 * (p.y0 - p.out_lo) / (p.out_hi - p.out_lo) - 1.0
+    return rc.init_state(p.layout, p.weights, p.biases, p.input_lags, p.exo_index,
+                         p.y_index, p.tau_max, u0n, y0n)
+
+
 class ATDNNObserver(Block):
     """Recurrent ATDNN torque estimate.  ŷ(n) = net(u(n−lag−τ), ŷ(n−1−τ)),  r = sign·(torque − ŷ)
 
     The network (fdi/observers/atdnn.py, fdi/observers/recall.py) runs in parallel mode: its
-    y(t−1) input is its
-    own previous estimate, never the measurement. Inputs are scaled to [−1, 1] with the
-    model's min-max factors and the estimate is scaled back to N·m.
+    y(t−1) input is its own previous estimate, never the measurement. Inputs are scaled to
+    [−1, 1] with the model's min-max factors and the estimate is scaled back to N·m.
 
-    Ports
-    -----
-    command : in, float64, scalar, unit V (the period-averaged torque command voltage u)
-    torque : in, float64, scalar, unit N*m (the period-averaged measured reaction torque)
-    estimate : out, float64, scalar, unit N*m (the network's estimate ŷ)
-    residual : out, float64, scalar, unit N*m (sign·(torque − estimate))
-
-    State
-    -----
-    history : float64, 1 + H·(C + N_1 + ... + N_{L−1}) elements, H = ceil(tau_max) + 2: the
-        step counter n, then ring buffers of the last H samples of every layer-1 input
-        (u, ŷ) and of every hidden neuron's output. Initially every buffer holds the
-        pre-history: u0, y0 and each layer's static response to them.
-
-    Parameters
-    ----------
-    period_s : float, default 6.0, unit s, > 0 (sample period; 0.1 min in the thesis)
-    sign : float, default 1.0, unit 1 (+1: residual = torque − estimate; −1: the opposite)
-    layout : array, default [2, 1], unit 1, static (C inputs, then neurons per layer
-        N_1 .. N_L = 1; static: one value per batch, a constant of the compiled loop)
-    weights : array, default [0, 0], unit 1 (layer by layer, each (N_l, M_l) row-major)
-    delays : array, default [0, 0], unit samples (same layout as weights; clamped to
-        [0, tau_max])
-    biases : array, default [0], unit 1 (one per neuron, layer by layer; zeros: none)
-    input_lags : array, default [1, 1], unit samples (fixed lag of each layer-1 input:
-        u's is 1 for u(t−1) or 0 for u(t); ŷ's is 1)
-    exo_index : array, default [0], unit 1 (position of u among the layer-1 inputs)
-    y_index : float, default 1, unit 1 (position of ŷ among the layer-1 inputs; −1: none)
-    tau_max : float, default 200.0, unit samples, >= 1, static (largest delay)
-    in_lo, in_hi : array, default [−1], [1], unit V (min-max scaling of u: lo -> −1, hi -> +1)
-    out_lo, out_hi : float, default −1.0, 1.0, unit N*m (min-max scaling of the torque)
-    u0 : float, default 0.0, unit V (the command before the first sample)
-    y0 : float, default 0.0, unit N*m (ŷ before the first sample)
-    start_s : float, default 0.0, unit s, >= 0 (samples before it are skipped: estimate y0)
-    model : file (an ATDNN model .npz, fdi/observers/model.py): sets every parameter above from
-        layout to y0 (:func:`observer_params`)
-
-    Rate
-    ----
-    Discrete, every period_s: the output at a hit is the estimate for that sample, then the
-    update pushes it into the history.
-
-    Feedthrough
-    -----------
-    estimate depends on command when u's lag is 0 (u(t) input) and some path from u to the
-    output has every delay below 1 sample, else on nothing (state only); residual depends
-    on torque, and on command when estimate does.
+    At a hit of period_s the output is the estimate for that sample, then the update
+    pushes it into the history; before start_s the estimate is y0. The estimate depends on
+    the command within its sample only when u's lag is 0 (a u(t) input) and some path from
+    u to the output has every delay below 1 sample (:meth:`feedthrough_for`); else on the
+    state only.
 
     Example
     -------
@@ -74,34 +63,50 @@ class ATDNNObserver(Block):
     """
 
     inputs = (
-        In("command", unit="V", doc="period-averaged torque command voltage"),
-        In("torque", unit="N*m", doc="period-averaged measured reaction torque"),
+        In("command", unit="V", doc="the period-averaged torque command voltage u"),
+        In("torque", unit="N*m", doc="the period-averaged measured reaction torque"),
     )
     outputs = (
-        Out("estimate", unit="N*m", depends_on=("command",), doc="network estimate"),
-        Out("residual", unit="N*m", depends_on=("command", "torque"), doc="sign*(torque - est)"),
+        Out("estimate", unit="N*m", depends_on=("command",), doc="the network's estimate ŷ"),
+        Out("residual", unit="N*m", depends_on=("command", "torque"),
+            doc="sign·(torque − estimate)"),
     )
     params = (
-        Param("period_s", 6.0, unit="s", low=0.0, low_open=True, doc="sample period"),
-        Param("sign", 1.0, unit="1", doc="residual sign"),
-        Param("layout", [2.0, 1.0], unit="1", kind="array", doc="inputs, neurons per layer",
-              static=True),
-        Param("weights", [0.0, 0.0], unit="1", kind="array", doc="flat weights"),
-        Param("delays", [0.0, 0.0], unit="samples", kind="array", doc="flat delays"),
-        Param("biases", [0.0], unit="1", kind="array", doc="flat biases"),
-        Param("input_lags", [1.0, 1.0], unit="samples", kind="array", doc="layer-1 input lags"),
-        Param("exo_index", [0.0], unit="1", kind="array", doc="position of u"),
-        Param("y_index", 1.0, unit="1", doc="position of y-hat, -1 none"),
-        Param("tau_max", 200.0, unit="samples", low=1.0, doc="largest delay", static=True),
-        Param("in_lo", [-1.0], unit="V", kind="array", doc="u scaling low"),
-        Param("in_hi", [1.0], unit="V", kind="array", doc="u scaling high"),
-        Param("out_lo", -1.0, unit="N*m", doc="torque scaling low"),
-        Param("out_hi", 1.0, unit="N*m", doc="torque scaling high"),
-        Param("u0", 0.0, unit="V", doc="command before the first sample"),
-        Param("y0", 0.0, unit="N*m", doc="estimate before the first sample"),
+        Param("period_s", 6.0, unit="s", low=0.0, low_open=True,
+              doc="sample period; 0.1 min in the thesis"),
+        Param("sign", 1.0, unit="1",
+              doc="+1: residual = torque − estimate; −1: the opposite"),
+        Param("layout", [2.0, 1.0], unit="1", kind="array", static=True,
+              doc="C inputs, then neurons per layer N_1 .. N_L = 1"),
+        Param("weights", [0.0, 0.0], unit="1", kind="array",
+              doc="layer by layer, each (N_l, M_l) row-major"),
+        Param("delays", [0.0, 0.0], unit="samples", kind="array",
+              doc="same layout as weights; clamped to [0, tau_max]"),
+        Param("biases", [0.0], unit="1", kind="array",
+              doc="one per neuron, layer by layer; zeros: none"),
+        Param("input_lags", [1.0, 1.0], unit="samples", kind="array",
+              doc="fixed lag of each layer-1 input: u's is 1 for u(t−1) or 0 for u(t); ŷ's 1"),
+        Param("exo_index", [0.0], unit="1", kind="array",
+              doc="position of u among the layer-1 inputs"),
+        Param("y_index", 1.0, unit="1", doc="position of ŷ among the layer-1 inputs; −1: none"),
+        Param("tau_max", 200.0, unit="samples", low=1.0, static=True, doc="largest delay"),
+        Param("in_lo", [-1.0], unit="V", kind="array", doc="min-max scaling of u: lo -> −1"),
+        Param("in_hi", [1.0], unit="V", kind="array", doc="min-max scaling of u: hi -> +1"),
+        Param("out_lo", -1.0, unit="N*m", doc="min-max scaling of the torque: lo -> −1"),
+        Param("out_hi", 1.0, unit="N*m", doc="min-max scaling of the torque: hi -> +1"),
+        Param("u0", 0.0, unit="V", doc="the command before the first sample"),
+        Param("y0", 0.0, unit="N*m", doc="ŷ before the first sample"),
         START,
     )
-    states = (StateVar("history"),)
+    states = (StateVar(
+        "history", size=lambda p: rc.state_size(p.layout, p.tau_max), initial=_pre_history,
+        doc="1 + H·(C + N_1 + ... + N_{L−1}) elements, H = ceil(tau_max) + 2: the step "
+            "counter n, then ring buffers of the last H samples of every layer-1 input (u, ŷ) "
+            "and of every hidden neuron's output; initially each holds the pre-history: u0, "
+            "y0 and each layer's static response to them"),)
+    files = (FileParam("model", observer_params,
+                       doc="an ATDNN model .npz, fdi/observers/model.py: sets layout to y0 "
+                           "(observer_params)"),)
     rate = Rate.discrete("period_s")
     vectorized = False  # ring buffers and a recurrent network: one scenario per call
 
@@ -125,10 +130,6 @@ class ATDNNObserver(Block):
         return None
 
     @classmethod
-    def state_size(cls, values):
-        return rc.state_size(np.asarray(values["layout"], float).ravel(), float(values["tau_max"]))
-
-    @classmethod
     def feedthrough_for(cls, values):
         lay = np.asarray(values["layout"], float).ravel().astype(int)
         lags = np.asarray(values["input_lags"], float).ravel()
@@ -143,21 +144,6 @@ class ATDNNObserver(Block):
             q += n * m
         direct = ("command",) if live[0] else ()
         return {"estimate": direct, "residual": (*direct, "torque")}
-
-    @classmethod
-    def initial_state(cls, values, batch):
-        rows = []
-        for b in range(batch):
-            lo, hi = values["in_lo"][b].ravel(), values["in_hi"][b].ravel()
-            u0n = 2.0 * (np.atleast_1d(values["u0"][b]) - lo) / (hi - lo) - 1.0
-            olo, ohi = float(values["out_lo"][b]), float(values["out_hi"][b])
-            y0n = 2.0 * (float(values["y0"][b]) - olo) / (ohi - olo) - 1.0
-            rows.append(rc.init_state(
-                values["layout"][b].ravel(), values["weights"][b].ravel(),
-                values["biases"][b].ravel(), values["input_lags"][b].ravel(),
-                values["exo_index"][b].ravel(), float(values["y_index"][b]),
-                float(values["tau_max"][b]), u0n, y0n))
-        return np.stack(rows)
 
     @staticmethod
     def output(t, x, u, p):
@@ -187,31 +173,6 @@ def _step(state, command, p, cur):
     return rc.forward_step(state, un, p.layout, p.weights, p.delays, p.biases,
                            p.input_lags, p.exo_index, p.y_index, p.tau_max, cur)
 
-
-def observer_params(model_path) -> dict:
-    """ATDNNObserver parameter values (without period_s and sign) from a model file.
-
-    Raises ValueError (one line, naming the file) for an unreadable file or a model with
-    extra inputs, which this block does not take. A ``referenced`` model's command port
-    takes the TrimReference block's output (fdi/observers/reference.py).
-    """
-    model = load_model(model_path)
-    if model.n_extra:
-        raise ValueError(f"{model_path}: the model has {model.n_extra} extra inputs; "
-                         "ATDNNObserver takes only the command")
-    pk = rc.pack(model)
-    return {
-        "layout": pk.layout.tolist(), "weights": pk.weights.tolist(),
-        "delays": pk.delays.tolist(), "biases": pk.biases.tolist(),
-        "input_lags": pk.input_lags.tolist(), "exo_index": pk.exo_index.tolist(),
-        "y_index": pk.y_index, "tau_max": pk.tau_max,
-        "in_lo": pk.in_lo.tolist(), "in_hi": pk.in_hi.tolist(),
-        "out_lo": pk.out_lo, "out_hi": pk.out_hi,
-        "u0": float(model.u0[0]), "y0": float(model.y0),
-    }
-
-
-ATDNNObserver.files = (FileParam("model", observer_params, doc="ATDNN model file"),)
 
 BLOCKS = (ATDNNObserver,)
 """The fdi blocks, for a registry built with acsflow.blocks.registry.build_registry."""

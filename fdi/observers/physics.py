@@ -109,65 +109,42 @@ class PhysicsWheelObserver(Block):
     See the module docstring for the law, the correction and the unknown-temperature
     (set-membership) residual.
 
-    Ports
-    -----
-    command : in, float64, shape (), unit V (6-s average of the ±5 V clipped command ū)
-    torque : in, float64, shape (), unit N*m (6-s averaged measured reaction torque τ)
-    speed : in, float64, shape (), unit rad/s (wheel speed sampled at the interval's end)
-    mean_speed : in, float64, shape (), unit rad/s (the interval's mean speed, tachometer;
-        read when mean_speed_known)
-    estimate : out, float64, shape (), unit N*m (τ̂; at temperature_c)
-    residual : out, float64, shape (), unit N*m (τ − τ̂; set-membership when T unknown)
-
-    State
-    -----
-    history : 6 elements: the previous speed, torque, command, the previous differences Δτ,
-    Δū, and 1 once a sample was seen.
-
-    Parameters
-    ----------
-    temperature_c : float, default 23.0, unit degC (telemetered bearing temperature)
-    temperature_known : bool, default true (false: set-membership residual over the range)
-    temperature_low_c, temperature_high_c : float, default 0.0 and 40.0, unit degC (range)
-    tau_c, viscous_factor, kt, gd : the friction and motor constants (TrimReference's)
-    mean_speed_known : bool, default false (true: the viscous term at ``mean_speed``;
-        false: at the trapezoid of the end samples)
-    zero_speed : float, default 0.2, unit rad/s, >= 0 (standstill band: Coulomb torque
-        unknown in ±τ_c when the wheel is this close to 0 at an end of the sample) [R]
-    c_tau : array (2), unit 1; c_u : array (2), unit N*m/V (correction, model file)
-    period_s : float, default 6.0, unit s, > 0 (sample period)
-    start_s : float, default 0.0, unit s, >= 0 (samples before it are skipped)
-
-    Rate
-    ----
-    Discrete, every period_s.
-
-    Feedthrough
-    -----------
-    estimate and residual depend on command, torque, speed and mean_speed.
-
     Example
     -------
     ``observer: {type: PhysicsWheelObserver, params: {temperature_c: 23.0, start_s: 6.0}}``
     (in a diagram also ``model: models/physics.npz``, the correction file)
     """
 
-    inputs = (In("command", (), "V"), In("torque", (), "N*m"), In("speed", (), "rad/s"),
-              In("mean_speed", (), "rad/s"))
-    outputs = (Out("estimate", (), "N*m"), Out("residual", (), "N*m"))
+    inputs = (In("command", (), "V", doc="6-s average of the ±5 V clipped command ū"),
+              In("torque", (), "N*m", doc="6-s averaged measured reaction torque τ"),
+              In("speed", (), "rad/s", doc="wheel speed sampled at the interval's end"),
+              In("mean_speed", (), "rad/s",
+                 doc="the interval's mean speed, tachometer; read when mean_speed_known"))
+    outputs = (Out("estimate", (), "N*m", doc="τ̂, at temperature_c"),
+               Out("residual", (), "N*m", doc="τ − τ̂; set-membership when T is unknown"))
     params = (
         *TRIM_PARAMS,
-        Param("temperature_known", True, unit="1", kind="bool", doc="T telemetered"),
+        Param("temperature_known", True, unit="1", kind="bool",
+              doc="T telemetered; false: set-membership residual over the range"),
         Param("temperature_low_c", 0.0, unit="degC", doc="T range low (T unknown)"),
         Param("temperature_high_c", 40.0, unit="degC", doc="T range high (T unknown)"),
-        Param("mean_speed_known", False, unit="1", kind="bool", doc="mean speed telemetered"),
-        Param("c_tau", [0.0] * N_LAGS, unit="1", kind="array", doc="correction on Δτ"),
-        Param("c_u", [0.0] * N_LAGS, unit="N*m/V", kind="array", doc="correction on Δū"),
-        Param("zero_speed", 0.2, unit="rad/s", low=0.0, doc="standstill band"),
+        Param("mean_speed_known", False, unit="1", kind="bool",
+              doc="true: the viscous term at mean_speed; false: at the trapezoid of the end "
+                  "samples"),
+        Param("c_tau", [0.0] * N_LAGS, unit="1", kind="array",
+              doc="correction on Δτ[k], Δτ[k−1] (model file)"),
+        Param("c_u", [0.0] * N_LAGS, unit="N*m/V", kind="array",
+              doc="correction on Δū[k], Δū[k−1] (model file)"),
+        Param("zero_speed", 0.2, unit="rad/s", low=0.0,
+              doc="standstill band: Coulomb torque unknown in ±τ_c when the wheel is this "
+                  "close to 0 at an end of the sample [R]"),
         Param("period_s", 6.0, unit="s", low=0.0, low_open=True, doc="sample period"),
         START,
     )
-    states = (StateVar("history", size=6, initial=0.0),)
+    states = (StateVar("history", size=6, initial=0.0,
+                       doc="the previous speed, torque, command, the previous differences "
+                           "Δτ, Δū, and 1 once a sample was seen"),)
+    files = (FileParam("model", read_model, doc="correction model file: sets c_tau, c_u"),)
     rate = Rate.discrete("period_s")
     vectorized = False
 
@@ -178,14 +155,6 @@ class PhysicsWheelObserver(Block):
         if values["temperature_low_c"] > values["temperature_high_c"]:
             return "temperature_low_c must not exceed temperature_high_c"
         return None
-
-    @classmethod
-    def state_size(cls, values) -> int:
-        return 6
-
-    @classmethod
-    def initial_state(cls, values, batch):
-        return np.zeros((batch, 6))  # speed, torque, command, dtau, du, started
 
     @staticmethod
     def output(t, x, u, p):
@@ -228,8 +197,6 @@ class PhysicsWheelObserver(Block):
         new[5] = 1.0
         return new
 
-
-PhysicsWheelObserver.files = (FileParam("model", read_model, doc="correction model file"),)
 
 BLOCKS = (PhysicsWheelObserver,)
 

@@ -19,45 +19,20 @@ class TrimReference(Block):
     instead of the raw command. The defaults are the wheel blocks'; T is the telemetered
     bearing temperature (a parameter here).
 
-    Ports
-    -----
-    command : in, float64, shape (), unit V (torque command voltage u)
-    speed : in, float64, shape (), unit rad/s (wheel speed ω averaged over the command's
-        sample interval, e.g. Integrator + DiscreteDerivative like the command; offline,
-        fdi/inputs.interval_mean of the sampled speeds)
-    referenced : out, float64, shape (), unit V (u_ref)
-
-    State
-    -----
-    None.
-
-    Parameters
-    ----------
-    temperature_c : float, default 23.0, unit degC (bearing temperature T)
-    tau_c : float, default 0.002, unit N*m, >= 0 (Coulomb friction τ_c)
-    viscous_factor : float, default 0.01, unit 1, >= 0 (the 10⁻² of eq 2.21)
-    kt : float, default 0.029, unit N*m/A, > 0 (motor torque constant k_t)
-    gd : float, default 0.19, unit A/V, > 0 (driver gain G_d)
-
-    Rate
-    ----
-    Inherited.
-
-    Feedthrough
-    -----------
-    referenced depends on command and speed.
-
     Example
     -------
     ``reference: {type: TrimReference, params: {temperature_c: 23.0}}``
     """
 
     inputs = (
-        In("command", (), "V", doc="torque command voltage"),
-        In("speed", (), "rad/s", doc="measured wheel speed"),
+        In("command", (), "V", doc="torque command voltage u"),
+        In("speed", (), "rad/s",
+           doc="wheel speed ω averaged over the command's sample interval, e.g. Integrator + "
+               "DiscreteDerivative like the command; offline, fdi/observers/inputs.py "
+               "interval_mean of the sampled speeds"),
     )
     outputs = (Out("referenced", (), "V", depends_on=("command", "speed"),
-                   doc="command minus the friction trim"),)
+                   doc="u_ref, the command minus the friction trim"),)
     params = TRIM_PARAMS
     rate = Rate.inherited()
 
