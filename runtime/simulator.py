@@ -105,13 +105,14 @@ class Source:
             else self.registry
 
     def flat(self, scenarios=None):
-        """The flattened diagram (runtime/loader.py) of ``scenarios`` (default all)."""
+        """The flattened diagram (runtime/loader.py) of ``scenarios`` (default all); a
+        batch through the diagram's kept template (runtime/template.py ``kept``)."""
         from acsflow.runtime.loader import load_diagram
-        from acsflow.runtime.template import Template
+        from acsflow.runtime.template import kept
 
         scenarios = list(self.scenarios if scenarios is None else scenarios)
-        template = Template(self.diagram, self.blocks(), self.duration, self.allow_imports,
-                            self.log) if len(scenarios) > 1 else None
+        template = kept(self.diagram, self.blocks(), self.duration, self.allow_imports,
+                        self.log) if len(scenarios) > 1 else None
         return load_diagram(self.diagram, self.blocks(), scenarios, self.duration,
                             self.allow_imports, self.log, template)
 

@@ -16,12 +16,18 @@ per-scenario flatten, bit for bit.
 shape (of the default), kind, default. ``template.batch(scenarios)`` returns the
 FlatDiagram of all scenarios (as ``load_diagram``, which uses a template for a batch);
 the keys are validated once per key set.
+
+:func:`kept` keeps a template per diagram: a later load of the same file (same registry,
+duration, imports, extra logs and working folder) reuses it while every file its
+flattens read (diagrams, data files, block modules) has the same content (sha256, like
+runtime/runcache.py); a changed file gives a new template. At most :data:`KEPT_MAX`.
 """
 
 from __future__ import annotations
 
 import copy
 import hashlib
+import os
 from dataclasses import dataclass, replace
 from typing import Any
 
@@ -29,7 +35,8 @@ import numpy as np
 
 from acsflow.runtime import loader
 from acsflow.runtime.errors import DiagramError
-from acsflow.runtime.loader import UNSET, expr_keys
+from acsflow.runtime.loader import UNSET, expr_keys, is_builder
+from acsflow.runtime.manifest import file_sha256
 from acsflow.runtime.params import ParamError, resolve_params
 from acsflow.runtime.units import split_quantities
 
@@ -166,13 +173,33 @@ class Template:
         self.allow_imports, self.log = allow_imports, tuple(log)
         self.parsed = {} if parsed is None else parsed
         self.traces: dict[str, _Trace | None] = {}
+        self.read: dict[str, str | None] = {}  # every file a flatten read -> its sha256
         self.base = self._trace({})
         self.fallbacks = 0  # scenarios flattened in full (for tests and measurements)
 
     def flatten(self, over: dict):
         """The full flatten of one scenario (runtime/loader.py): every check, every error."""
-        return loader._flatten(self.path, self.registry, over, self.duration, self.parsed,
-                        self.allow_imports, self.log)
+        got = None
+        try:
+            got = loader._flatten(self.path, self.registry, over, self.duration, self.parsed,
+                                  self.allow_imports, self.log)
+            return got
+        finally:
+            self._note_reads(got[0] if got is not None else None)
+
+    def _note_reads(self, fl) -> None:
+        """Keep the digest of every file read since the last flatten (diagrams parsed,
+        data files, and a finished flatten's block modules)."""
+        files = [k if isinstance(k, str) else k[2] for k in self.parsed]
+        if fl is not None:
+            files += fl.files + fl.data_files + fl.modules
+        for f in files:
+            if f not in self.read:
+                self.read[f] = _digest(f)
+
+    def unchanged(self) -> bool:
+        """Every file this template's flattens read still has the content they read."""
+        return all(_digest(f) == d for f, d in self.read.items())
 
     def _trace(self, structural: dict) -> _Trace | None:
         key = _token(sorted((k, _token(v)) for k, v in structural.items()))
@@ -237,3 +264,36 @@ class Template:
                 min(highs) if highs else None, tuple(np.shape(defaults[key])) if has else None,
                 qs[0].kind if qs else "any", defaults.get(key), key in fl.structural))
         return tuple(out)
+
+
+def _digest(path: str) -> str | None:
+    try:
+        return file_sha256(path)
+    except OSError:
+        return None
+
+
+KEPT_MAX = 8
+"""How many templates :func:`kept` keeps (the least recently used go first)."""
+
+_KEPT: dict[tuple, tuple[Template, frozenset]] = {}
+
+
+def kept(path, registry: dict, duration: float | None = None, allow_imports: bool = False,
+         log=()) -> Template:
+    """The template of ``path`` kept from an earlier call with the same arguments and
+    working folder when the registry holds the same blocks and no file it read changed;
+    else a new one, kept (see the module doc). A DiagramBuilder gets a new one."""
+    if is_builder(path):
+        return Template(path, registry, duration, allow_imports, log)
+    key = (os.path.abspath(path), id(registry), duration, allow_imports, tuple(log),
+           os.getcwd())
+    blocks = frozenset(registry.items())
+    template, was = _KEPT.pop(key, (None, None))
+    if template is None or template.registry is not registry or was != blocks or \
+            not template.unchanged():
+        template = Template(path, registry, duration, allow_imports, log)
+    _KEPT[key] = (template, blocks)
+    while len(_KEPT) > KEPT_MAX:
+        del _KEPT[next(iter(_KEPT))]
+    return template

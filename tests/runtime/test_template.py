@@ -108,6 +108,30 @@ def test_the_simulator_loads_a_batch_through_a_template(top, monkeypatch):
     assert_same_batch(flat, per_scenario(top, scenarios[:3]))
 
 
+def test_a_second_load_reuses_the_kept_template_until_a_file_changes(top, tmp_path,
+                                                                    monkeypatch):
+    """The same file loaded again: no flatten; a subsystem file rewritten (same size, so
+    only its content tells) or another registry: a new template, with the new values."""
+    import acsflow.runtime.loader as loader
+    from acsflow.runtime.simulator import Source
+
+    calls = []
+    flatten = loader._flatten
+    monkeypatch.setattr(loader, "_flatten", lambda *a: calls.append(1) or flatten(*a))
+    scenarios = [{"k": float(k)} for k in range(3)]
+    first = Source(top, REGISTRY, scenarios).flat()
+    again = Source(top, REGISTRY, scenarios).flat()
+    assert len(calls) == 1
+    assert_same_batch(again, per_scenario(top, scenarios))
+    assert [p["k"] for p in first.nodes["f/g"].params] == [1.0] * 3
+    calls.clear()
+    (tmp_path / "lag.yaml").write_text(LAG.replace("gain: 1.0", "gain: 3.0"))
+    changed = Source(top, REGISTRY, scenarios).flat()
+    assert len(calls) == 1 and [p["k"] for p in changed.nodes["f/g"].params] == [3.0] * 3
+    Source(top, dict(REGISTRY), scenarios).flat()
+    assert len(calls) == 2
+
+
 @pytest.mark.parametrize("bad, index", [
     ({"tau": -1.0}, 2),  # a bad value reaching a leaf (with its --set origin)
     ({"nope": 1.0}, 1),  # a key nothing takes
