@@ -49,14 +49,15 @@ models: $(STAMP)
 
 # docs/results.md and docs/results/: every study of the FDI issue with the committed
 # observers, side by side with ../shared/reference/thesis_tables (simulations cached in
-# the data cache; the GRU rivals are trained first, into out/models). Needs the thesis's tables
-# in ../shared/reference/thesis_tables (or $ACSFLOW_THESIS_TABLES). Deterministic: a clean
-# clone regenerates the committed files (checked: a clone beside shared/, 15 min).
+# the data cache; the GRU rivals are trained first, into $(OUT)/models as $ACSFLOW_GRU_DIR).
+# Needs the thesis's tables in ../shared/reference/thesis_tables (or $ACSFLOW_THESIS_TABLES).
+# Deterministic: a clean clone regenerates the committed files (checked: a clone beside
+# shared/, 15 min).
 results: $(STAMP)
 	for axis in roll pitch yaw; do \
-	  $(BIN)/acsflow fdi train-gru --axis $$axis || exit 1; \
+	  ACSFLOW_GRU_DIR=$(OUT)/models $(BIN)/acsflow fdi train-gru --axis $$axis || exit 1; \
 	done
-	$(BIN)/python -m acsflow.results_doc
+	ACSFLOW_GRU_DIR=$(OUT)/models $(BIN)/python -m acsflow.results_doc
 
 # The physics detector across the operating envelope (fdi/scenarios/envelope.yaml, docs/envelope.md):
 # design runs (seed 1) -> models/physics.npz, physics_thresholds.npz,

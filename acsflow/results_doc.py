@@ -241,10 +241,10 @@ CAMPAIGN_N, CAMPAIGN_SEED = 40, 1
 def _detectors() -> list[str]:
     """The ATDNN, its rivals (the GRU when `acsflow fdi train-gru` has written it) and the
     ATDNN confirmed by the linear model."""
-    from acsflow.fdi.observers.detectors import GRU_DIR
+    from acsflow.fdi.observers.detectors import gru_dir
 
     names = ["atdnn", "linear", "baseline"]
-    if all(os.path.isfile(os.path.join(GRU_DIR, f"{a}_gru.npz")) for a in AXES):
+    if all(os.path.isfile(os.path.join(gru_dir(), f"{a}_gru.npz")) for a in AXES):
         names.append("gru")
     return names + ["atdnn&linear"]
 

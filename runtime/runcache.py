@@ -36,13 +36,19 @@ ENGINE = os.path.dirname(os.path.abspath(__file__))
 CACHE_VERSION = 1
 
 
-def data_dir() -> str:
-    """Where simulated data are cached by default: $ACSFLOW_DATA, else the user's cache."""
-    given = os.environ.get("ACSFLOW_DATA")
+def user_folder(variable: str, name: str) -> str:
+    """A per-user default folder: ``$variable`` if set, else ``acsflow/name`` in the
+    user's cache folder (``$XDG_CACHE_HOME``, else ``~/.cache``)."""
+    given = os.environ.get(variable)
     if given:
         return given
     base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
-    return os.path.join(base, "acsflow", "data")
+    return os.path.join(base, "acsflow", name)
+
+
+def data_dir() -> str:
+    """Where simulated data are cached by default: $ACSFLOW_DATA, else the user's cache."""
+    return user_folder("ACSFLOW_DATA", "data")
 
 
 def _feed(h, value) -> None:

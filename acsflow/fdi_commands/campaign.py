@@ -30,7 +30,7 @@ from __future__ import annotations
 import os
 
 from acsflow.errors import CLIError
-from acsflow.fdi.observers.detectors import GRU_DIR, MODELS_DIR, SPEC, Detector, known
+from acsflow.fdi.observers.detectors import MODELS_DIR, SPEC, Detector, gru_dir, known
 from acsflow.fdi.plant import AXES
 
 
@@ -41,7 +41,7 @@ def cmd_train_gru(args) -> int:
 
     rec = datasets.records("thesis", args.axis)
     obs = train_gru(rec, seed=args.seed, iters=args.iters, window=200, name=f"{args.axis}_gru")
-    out = args.out or os.path.join(GRU_DIR, f"{args.axis}_gru.npz")
+    out = args.out or os.path.join(gru_dir(), f"{args.axis}_gru.npz")
     os.makedirs(os.path.dirname(os.path.abspath(out)), exist_ok=True)
     save_gru(obs, out)
     print(f"GRU observer ({obs.hidden} hidden) for {args.axis}: train MSE "
@@ -50,10 +50,11 @@ def cmd_train_gru(args) -> int:
 
 
 def run_campaign(n: int, seed: int, names: list[str], models_dir: str, progress: bool = True,
-                 grid=None):
+                 grid=None, gru_models: str | None = None):
     """{detector: CampaignScore}, the scenarios, and per detector the false alarms on the
     unseen fault-free check runs (fdi/studies/one_axis.py) of each axis; ``grid``: the
-    one-axis design and check grid (default the thesis's, one_axis.THESIS)."""
+    one-axis design and check grid (default the thesis's, one_axis.THESIS); ``gru_models``:
+    the GRU rivals' folder (default fdi/observers/detectors.py gru_dir)."""
     from acsflow.fdi.scenarios import campaign
     from acsflow.fdi.studies import one_axis
     from acsflow.fdi.vocabulary import Declaration
@@ -66,7 +67,7 @@ def run_campaign(n: int, seed: int, names: list[str], models_dir: str, progress:
     for axis in AXES:
         cases = [campaign.axis_scenario(s, axis) for s in scenarios]
         for name in names:
-            det = Detector.named(name, models_dir)
+            det = Detector.named(name, models_dir, gru_models=gru_models)
             try:
                 _, curves = one_axis.detector_curves(det, axis, progress=progress, grid=grid)
             except ValueError as exc:
@@ -134,7 +135,7 @@ def cmd_campaign(args) -> int:
         raise CLIError(f"--detectors: {what} (choose from {', '.join(SPEC)}, or A&B: "
                        "A confirmed by B)")
     scores, scenarios, checks = run_campaign(args.n, args.seed, names, args.models,
-                                             not args.quiet)
+                                             not args.quiet, gru_models=args.gru_models)
     text = markdown(scores, scenarios, checks, 3 * len(one_axis.check_cases("yaw")))
     return _report(args.out, f"campaign_{args.seed}.md",
                    f"Monte Carlo campaign (seed {args.seed})", text)
@@ -159,7 +160,8 @@ def add_campaign_commands(sub) -> None:
     p.add_argument("--axis", choices=tuple(PLANT_AXES), required=True)
     p.add_argument("--iters", type=int, default=800)
     p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--out", help=f"model file (default {GRU_DIR}/AXIS_gru.npz)")
+    p.add_argument("--out", help="model file (default AXIS_gru.npz in $ACSFLOW_GRU_DIR, else "
+                                 "~/.cache/acsflow/models)")
     p.set_defaults(func=cmd_train_gru)
 
     p = sub.add_parser("campaign", help="Monte Carlo campaign: random faults, every detector")
@@ -171,6 +173,9 @@ def add_campaign_commands(sub) -> None:
                         "atdnn_envelope, else designed on the one-axis runs)")
     p.add_argument("--models", default=MODELS_DIR,
                    help="folder with the ATDNN models (default: the package's models/)")
+    p.add_argument("--gru-models", default=None,
+                   help="folder with the GRU rivals (default $ACSFLOW_GRU_DIR, else "
+                        "~/.cache/acsflow/models)")
     p.add_argument("--out", default=os.path.join("out", "fdi"), help="output folder")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.add_argument("--envelope", action="store_true",

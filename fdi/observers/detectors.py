@@ -23,11 +23,19 @@ import numpy as np
 
 from acsflow.fdi import plant
 from acsflow.runtime.manifest import REPO
+from acsflow.runtime.runcache import user_folder
 
 DETECTOR_DIR = os.path.join(REPO, "diagrams", "fdi", "detectors")
 MODELS_DIR = os.path.join(REPO, "models")
-GRU_DIR = os.path.join("out", "models")
-"""Where ``acsflow fdi train-gru`` writes the GRU rivals (AXIS_gru.npz); not committed."""
+"""The committed trained files and threshold curves (the default of ``models_dir``)."""
+
+
+def gru_dir() -> str:
+    """Where ``acsflow fdi train-gru`` writes the GRU rivals (AXIS_gru.npz, not committed)
+    and detectors read them by default: ``$ACSFLOW_GRU_DIR``, else the user's cache
+    (``~/.cache/acsflow/models``); ``make results`` sets out/models."""
+    return user_folder("ACSFLOW_GRU_DIR", "models")
+
 NO_FILE = "none"
 """The ``model`` of a generator without a trained file (never read)."""
 
@@ -35,14 +43,14 @@ NO_FILE = "none"
 @dataclass(frozen=True)
 class DetectorSpec:
     """One residual generator: its ``name``, detector ``diagram`` (in detectors/), its
-    ``trained`` file per axis (``{axis}``; None: none; in models/, ``gru_folder``: the GRU's
-    out/models), its threshold ``curves`` per axis in models/, whether those curves are
-    committed (designed on the envelope's runs: fdi/studies/physics_detector.py,
-    atdnn_envelope.py) or designed on the one-axis thesis runs (fdi/studies/one_axis.py),
-    the ``command`` it reads (its diagram's wiring: the 6-s average of the raw command, or
-    ``clipped``: of the command as the wheel's ±5 V clip passes it) and the decision
-    ``rules`` it is scored with, its diagram's own first ('rule': 20-min persistence,
-    'cusum')."""
+    ``trained`` file per axis (``{axis}``; None: none; in models/, ``gru_folder``: in the
+    GRU rivals' folder, :func:`gru_dir`), its threshold ``curves`` per axis in models/,
+    whether those curves are committed (designed on the envelope's runs:
+    fdi/studies/physics_detector.py, atdnn_envelope.py) or designed on the one-axis thesis
+    runs (fdi/studies/one_axis.py), the ``command`` it reads (its diagram's wiring: the 6-s
+    average of the raw command, or ``clipped``: of the command as the wheel's ±5 V clip
+    passes it) and the decision ``rules`` it is scored with, its diagram's own first
+    ('rule': 20-min persistence, 'cusum')."""
 
     name: str
     diagram: str
@@ -120,23 +128,25 @@ def of_file(path: str) -> str:
 @dataclass(frozen=True)
 class Detector:
     """A filling of the slot: one generator ``spec``, or ``spec`` confirmed by ``by`` (a
-    pair); the folder of the trained files (``models_dir``; GRU: out/models) or one
-    ``model`` file for every axis."""
+    pair); the folder of the trained files (``models_dir``; a GRU's: ``gru_models``, default
+    :func:`gru_dir`) or one ``model`` file for every axis."""
 
     spec: DetectorSpec
     by: DetectorSpec | None = None
     models_dir: str = MODELS_DIR
     model: str | None = None
+    gru_models: str | None = None
 
     @staticmethod
-    def named(name: str, models_dir: str = MODELS_DIR, model: str | None = None) -> Detector:
+    def named(name: str, models_dir: str = MODELS_DIR, model: str | None = None,
+              gru_models: str | None = None) -> Detector:
         """The detector the command line names: a spec's name, or ``A&B`` (A confirmed by
         B); KeyError for an unknown name."""
         parts = name.split("&")
         if len(parts) > 2:
             raise KeyError(name)
         return Detector(SPEC[parts[0]], SPEC[parts[1]] if len(parts) == 2 else None,
-                        models_dir, model)
+                        models_dir, model, gru_models)
 
     @property
     def name(self) -> str:
@@ -155,7 +165,8 @@ class Detector:
 
     def part(self, i: int) -> Detector:
         """Generator ``i`` of a confirmed pair as a detector of its own."""
-        return Detector((self.spec, self.by)[i], None, self.models_dir, self.model)
+        return Detector((self.spec, self.by)[i], None, self.models_dir, self.model,
+                        self.gru_models)
 
     def committed_curves(self, axis: str) -> str | None:
         """The committed threshold curves of a single generator on ``axis`` (absolute), or
@@ -173,7 +184,7 @@ class Detector:
         spec = self.spec
         if spec.trained is None:
             return NO_FILE
-        folder = GRU_DIR if spec.gru_folder else self.models_dir
+        folder = (self.gru_models or gru_dir()) if spec.gru_folder else self.models_dir
         path = self.model or os.path.join(folder, spec.trained.format(axis=axis))
         if not os.path.isfile(path):
             raise ValueError(f"{path}: no such model file ({spec.name})")

@@ -11,6 +11,7 @@ from acsflow.fdi.observers.detectors import (
     NO_FILE,
     SPECS,
     Detector,
+    gru_dir,
     of_file,
     three_axis_keys,
 )
@@ -46,6 +47,27 @@ def test_every_spec_line_names_files_that_exist():
     assert [of_file(f"m/roll{end}") for end in ("_gru.npz", "_envelope.npz", ".npz")] == \
         ["gru", "atdnn_envelope", "atdnn"]
     assert Detector.named("physics_cusum&linear").part(1) == Detector(SPECS[4])
+
+
+def test_the_gru_rivals_folder_is_an_argument_with_a_per_user_default(monkeypatch, tmp_path):
+    """Not the checkout: $ACSFLOW_GRU_DIR, else the user's cache; a detector's own
+    ``gru_models`` first; a missing file is named; `fdi campaign --gru-models` sets it."""
+    from acsflow.cli import build_parser
+
+    monkeypatch.setenv("ACSFLOW_GRU_DIR", str(tmp_path / "given"))
+    assert gru_dir() == str(tmp_path / "given")
+    monkeypatch.delenv("ACSFLOW_GRU_DIR")
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
+    assert gru_dir() == str(tmp_path / "xdg" / "acsflow" / "models")
+    (tmp_path / "mine").mkdir()
+    (tmp_path / "mine" / "pitch_gru.npz").write_bytes(b"")
+    det = Detector.named("atdnn&gru", gru_models=str(tmp_path / "mine"))
+    assert det.part(1).model_of("pitch") == str(tmp_path / "mine" / "pitch_gru.npz")
+    assert det.part(0).model_of("pitch") == os.path.join(MODELS_DIR, "pitch.npz")
+    with pytest.raises(ValueError, match=r"xdg/acsflow/models/pitch_gru.npz: no such model"):
+        Detector.named("gru").model_of("pitch")
+    args = build_parser().parse_args(["fdi", "campaign", "--gru-models", "g"])
+    assert args.gru_models == "g"
 
 
 def test_a_confirmed_pair_gives_b_its_own_curves_in_the_slot():
