@@ -4,7 +4,9 @@
 
 * every file the loader read (``FlatDiagram.files``: the diagram, its subsystems, a
   subsystem named by a ``$detector`` override wherever it lies, data files such as
-  models and curves, imported block modules), by content;
+  models and curves, imported block modules), by name and content in the order read,
+  not by folder: a checkout elsewhere (another worktree, a clean clone) hits the runs
+  of this one;
 * the build key: the generated loop's structure key (runtime/build.py: the generated
   source and the code of every kernel and helper it reaches), or for a plan the
   generator refuses the block modules' sources and the wiring; and the sources of the
@@ -106,7 +108,8 @@ def run_key(plan: Plan, keep=()) -> str:
 
     d = plan.diagram
     h = hashlib.sha256(f"v{CACHE_VERSION}".encode())
-    _feed(h, list(diagram_hashes(d.files)["files"].items()))
+    _feed(h, [(os.path.basename(f), digest)
+              for f, digest in diagram_hashes(d.files)["files"].items()])
     _feed(h, [build_key(plan), engine_hash()])
     for n in plan.nodes:
         _feed(h, [n.path, d.nodes[n.path].params if n.path in d.nodes else None, n.x0,

@@ -64,6 +64,18 @@ def test_a_changed_subsystem_file_misses(files):
     assert key() != before
 
 
+def test_the_same_files_in_another_folder_hit(files, monkeypatch):
+    """A copy of the diagram's folder (another checkout) has the same key; the same
+    text under another name does not."""
+    before = key({"sub": "lag.yaml"})
+    (files / "copy").mkdir()
+    for name in ("top.yaml", "lag.yaml"):
+        (files / "copy" / name).write_text((files / name).read_text())
+    monkeypatch.chdir(files / "copy")
+    assert key({"sub": "lag.yaml"}) == before
+    assert key({"sub": "../other/lag2.yaml"}) != before
+
+
 def test_a_relative_override_target_is_hashed(files):
     """``sub: other/lag2.yaml`` (relative to the working folder) names the file that is
     read: editing it misses, although no diagram text names it."""
