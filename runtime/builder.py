@@ -14,9 +14,10 @@
     flat = b.build(REGISTRY)                           # the FlatDiagram load_diagram gives
     text = b.to_yaml()                                 # a file that loads to the same diagram
 
-A builder records its calls as the document a diagram file parses into (yamlfile's
-LineDict/LineList), each entry at the file and line of the call that made it; a file read
-with :meth:`DiagramBuilder.from_file` is the same document at its own lines. Either way the
+A builder records its calls as the document a diagram file parses into (it is a
+runtime/document.py DiagramDocument: yamlfile's LineDict/LineList), each entry at the file
+and line of the call that made it; a file read with :meth:`DiagramBuilder.from_file` (or
+the loader's DiagramDocument.read) is the same document at its own lines. Either way the
 loader (runtime/loader.py) is the one place that checks it: every problem is collected and
 named ``file:line: key`` (for a builder: the Python file and line of the ``add``/``connect``
 call), and graph.resolve then checks shapes, units, drivers, rates and loops. Nothing is
@@ -35,8 +36,9 @@ import yaml
 
 from acsflow.blocks._core import Block
 from acsflow.blocks.registry import REGISTRY
-from acsflow.runtime.loader import SCHEMA, TOP_KEYS, FlatDiagram, PortRef, load_diagram
-from acsflow.runtime.yamlfile import FLOAT_EXPONENT, LineDict, LineList, load_yaml
+from acsflow.runtime.document import SCHEMA, TOP_KEYS, DiagramDocument, PortRef
+from acsflow.runtime.loader import FlatDiagram, load_diagram
+from acsflow.runtime.yamlfile import FLOAT_EXPONENT, LineDict, LineList
 
 
 @dataclass(frozen=True)
@@ -85,8 +87,9 @@ def _at(value, line: int | None):
     return value
 
 
-class DiagramBuilder:
-    """A diagram described call by call; :meth:`build` flattens and checks it (the
+class DiagramBuilder(DiagramDocument):
+    """A diagram described call by call: a DiagramDocument (runtime/document.py) whose
+    entries sit at the lines of the calls; :meth:`build` flattens and checks it (the
     loader's FlatDiagram), :meth:`to_yaml` writes it as a diagram file.
 
     ``folder``: where relative paths (subsystem files, file parameters, imports) start,
@@ -95,11 +98,11 @@ class DiagramBuilder:
 
     def __init__(self, name: str, description: str | None = None, *, folder: str | None = None,
                  header: str = ""):
-        self.file = self._caller()[0]
-        self.folder = os.path.abspath(folder or os.getcwd())
+        file, line = self._caller()
+        super().__init__(file, os.path.abspath(folder or os.getcwd()),
+                         _at({"schema": SCHEMA, "diagram": name}, line))
         self.header = header
         self.notes: dict[tuple[str, str | None], str] = {}  # (section, key) -> comment
-        self.doc = _at({"schema": SCHEMA, "diagram": name}, self._caller()[1])
         if description is not None:
             self._set("description", description)
 
@@ -112,10 +115,10 @@ class DiagramBuilder:
     def from_file(cls, path: str) -> DiagramBuilder:
         """The builder a diagram file stands for (its document at its own lines); a file
         that cannot be parsed raises the loader's one-line DiagramError."""
+        read = DiagramDocument.read(path)
         out = cls.__new__(cls)
-        out.file, out.folder = path, os.path.dirname(os.path.abspath(path))
+        DiagramDocument.__init__(out, read.file, read.folder, read.doc)
         out.header, out.notes = "", {}
-        out.doc = load_yaml(path)
         return out
 
     # ----- the calls -----

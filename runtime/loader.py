@@ -24,9 +24,10 @@ A diagram file (``diagrams/*.yaml``) is data only. Its keys::
 Flattening gives every leaf block a path (``wheel/motor``) and resolves subsystem ports to
 leaf ports. Every problem is collected with its file, line and key before raising.
 
-A diagram built in Python (runtime/builder.py, :func:`is_builder`) is the same document,
-its entries at the Python file and line of the calls that made them: it is flattened and
-checked here exactly as a file is (a builder may also be a subsystem, and a Block class a
+Every diagram is flattened as a document (runtime/document.py DiagramDocument): a file
+is read into one, and a diagram built in Python (runtime/builder.py) is one, its entries at
+the Python file and line of the calls that made them; so both are checked here, the one
+place, with one ``file:line`` (a builder may also be a subsystem, and a Block class a
 block's ``type``).
 
 Paths in a diagram (subsystem files, file parameters such as ``model:``) are relative to the
@@ -46,17 +47,20 @@ from typing import Any
 
 from acsflow.blocks._core import Block, FileParam
 from acsflow.runtime.blockmodules import BlockModuleError, add_blocks
+from acsflow.runtime.document import (  # noqa: F401 (PortRef: the loader's names, re-exported)
+    SCHEMA,
+    TOP_KEYS,
+    DiagramDocument,
+    FileText,
+    PortRef,
+    folder_of,
+)
 from acsflow.runtime.errors import DiagramError, ErrorCollector, Where
 from acsflow.runtime.integrators import INTEGRATORS
 from acsflow.runtime.params import ParamError, resolve_params, suggest
 from acsflow.runtime.units import split_quantities
-from acsflow.runtime.yamlfile import LineDict, line_of, load_yaml
+from acsflow.runtime.yamlfile import LineDict, line_of
 
-SCHEMA = 1
-TOP_KEYS = (
-    "schema", "diagram", "description", "imports", "parameters", "inports", "outports",
-    "blocks", "connections", "simulation", "log",
-)
 SIM_DEFAULTS = {"dt": 0.01, "duration": 10.0, "integrator": "rk4", "seed": 0}
 MAX_DEPTH = 16
 NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
@@ -87,30 +91,10 @@ def find_file(name: str, folder: str) -> tuple[str | None, str]:
     return None, f"{os.path.abspath(first)}, nor {name} in {LIBRARY}/ or a folder under it"
 
 
-class FileText(str):
-    """A string parameter value that remembers the folder of the diagram file writing it,
-    so a file-valued parameter resolves relative to that file (FileParam)."""
-
-    base: str
-
-    def __new__(cls, text: str, base: str):
-        out = super().__new__(cls, text)
-        out.base = base
-        return out
-
-    def __getnewargs__(self):
-        return (str(self), self.base)
-
-
-def folder_of(file: str) -> str:
-    """Where relative paths written in ``file`` start: its folder (a builder's ``folder``)."""
-    return getattr(file, "base", None) or os.path.dirname(os.path.abspath(file))
-
-
-def is_builder(source) -> bool:
-    """A diagram built in Python (runtime/builder.py): its ``doc`` is the document a file
-    parses into, ``file`` names it in errors, ``folder`` starts its relative paths."""
-    return hasattr(source, "doc") and hasattr(source, "folder")
+def is_document(source) -> bool:
+    """A diagram document given as such (runtime/document.py: a DiagramBuilder, or a file
+    read into one) rather than a path."""
+    return isinstance(source, DiagramDocument)
 
 
 def _texts(value, base: str):
@@ -145,17 +129,6 @@ def read_file_param(fp: FileParam, value, cache: dict) -> dict | str:
             cache[key] = str(exc).splitlines()[0] if str(exc) else f"{path}: unreadable"
     got = cache[key]
     return got if isinstance(got, str) else {**got, "__path__": path}
-
-
-@dataclass(frozen=True)
-class PortRef:
-    """A port of a leaf block: ``path`` like ``wheel/motor`` and the port name."""
-
-    path: str
-    port: str
-
-    def __str__(self) -> str:
-        return f"{self.path}.{self.port}"
 
 
 @dataclass
@@ -326,12 +299,12 @@ class _Flattener:
     def load(self, source, prefix: str, given: dict[str, Any], stack: tuple[str, ...],
              where_in_parent: Where | None, given_origins: dict[str, str] | None = None,
              given_exprs: dict | None = None) -> _FileScope | None:
-        """Flatten ``source`` (a file, or a builder: :func:`is_builder`) at ``prefix``; None
+        """Flatten ``source`` (a file, or a document: :func:`is_document`) at ``prefix``; None
         when it cannot be used at all (then the caller marks the block failed: nothing wired
         to it is reported again)."""
         scope = _FileScope()
-        if is_builder(source):
-            file, real = FileText(source.file, source.folder), f"<builder {id(source):x}>"
+        if is_document(source):
+            file, real = FileText(source.file, source.folder), f"<document {id(source):x}>"
         else:
             file, real = source, os.path.realpath(source)
         if real in stack:
@@ -343,9 +316,10 @@ class _Flattener:
             self.errors.add(where_in_parent or Where(file, 1, ""),
                             f"subsystems nested deeper than {MAX_DEPTH} levels")
             return None
-        data = source.doc if is_builder(source) else self.read(file, real)
-        if data is None:
+        document = source if is_document(source) else self.read(file, real)
+        if document is None:
             return None
+        data = document.doc
         if not isinstance(data, dict):
             self.errors.add(Where(file, 1, ""), "a diagram file must be a mapping of keys")
             return None
@@ -388,14 +362,14 @@ class _Flattener:
         self.scopes[prefix] = scope
         return scope
 
-    def read(self, file: str, real: str):
-        """The parsed document of ``file`` (a subsystem used N times is read once), or None
+    def read(self, file: str, real: str) -> DiagramDocument | None:
+        """The document of ``file`` (a subsystem used N times is read once), or None
         (reported)."""
         if os.path.abspath(file) not in self.files:
             self.files.append(os.path.abspath(file))
         if real not in self.parsed:
             try:
-                self.parsed[real] = load_yaml(file)
+                self.parsed[real] = DiagramDocument.read(file)
             except DiagramError as exc:
                 self.parsed[real] = exc
         data = self.parsed[real]
@@ -517,7 +491,7 @@ class _Flattener:
                 self.failed.add(path)
                 return
             kind = sub
-        if isinstance(kind, str) and kind.endswith((".yaml", ".yml")) or is_builder(kind):
+        if isinstance(kind, str) and kind.endswith((".yaml", ".yml")) or is_document(kind):
             value_origins = {k: value_origins.get(k, f"{file}:{line_of(given, k)}")
                              for k in values}
             scope = self.load(kind, f"{path}/", values, stack, here, value_origins, exprs)

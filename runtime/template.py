@@ -35,7 +35,7 @@ import numpy as np
 
 from acsflow.runtime import loader
 from acsflow.runtime.errors import DiagramError
-from acsflow.runtime.loader import UNSET, expr_keys, is_builder
+from acsflow.runtime.loader import UNSET, expr_keys, is_document
 from acsflow.runtime.manifest import file_sha256
 from acsflow.runtime.params import ParamError, resolve_params
 from acsflow.runtime.units import split_quantities
@@ -284,7 +284,7 @@ def kept(path, registry: dict, duration: float | None = None, allow_imports: boo
     """The template of ``path`` kept from an earlier call with the same arguments and
     working folder when the registry holds the same blocks and no file it read changed;
     else a new one, kept (see the module doc). A DiagramBuilder gets a new one."""
-    if is_builder(path):
+    if is_document(path):
         return Template(path, registry, duration, allow_imports, log)
     key = (os.path.abspath(path), id(registry), duration, allow_imports, tuple(log),
            os.getcwd())

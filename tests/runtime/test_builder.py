@@ -70,6 +70,27 @@ def test_every_committed_diagram_round_trips(tmp_path):
         assert _plan_outcome(again) == _plan_outcome(first), path
 
 
+def test_a_file_and_a_builder_are_one_document_type(tmp_path):
+    """The loader flattens documents (runtime/document.py): a file read into one gives the
+    path's diagram, a builder is one, and a broken file's errors name the same file:line
+    whichever way it comes in."""
+    from acsflow.runtime.document import DiagramDocument
+
+    path = os.path.join(ROOT, "diagrams", "axis.yaml")
+    read = DiagramDocument.read(path)
+    assert isinstance(DiagramBuilder.from_file(path), DiagramDocument)
+    assert structure(load_diagram(read, FDI_REGISTRY)) == structure(load_diagram(path,
+                                                                                FDI_REGISTRY))
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("schema: 1\nblocks:\n  c: {type: Constant}\n  g: {type: Gian}\n")
+    with pytest.raises(DiagramError) as as_path:
+        load_diagram(str(bad), REGISTRY)
+    with pytest.raises(DiagramError) as as_document:
+        load_diagram(DiagramDocument.read(str(bad)), REGISTRY)
+    assert str(as_document.value) == str(as_path.value)
+    assert f"{bad}:4" in str(as_path.value) and "unknown block type 'Gian'" in str(as_path.value)
+
+
 def _lag_builder(folder=None) -> DiagramBuilder:
     b = DiagramBuilder("lag", "a step through a gain into a first-order lag", folder=folder)
     k = b.parameter("gain_k", 3.0, note="V/V")
