@@ -20,7 +20,8 @@ the keys are validated once per key set.
 :func:`kept` keeps a template per diagram: a later load of the same file (same registry,
 duration, imports, extra logs and working folder) reuses it while every file its
 flattens read (diagrams, data files, block modules) has the same content (sha256, like
-runtime/runcache.py); a changed file gives a new template. At most :data:`KEPT_MAX`.
+runtime/runcache.py); a changed file gives a new template (a file created since, where
+the loader would now find it first, is not looked for). At most :data:`KEPT_MAX`.
 """
 
 from __future__ import annotations
@@ -190,7 +191,8 @@ class Template:
     def _note_reads(self, fl) -> None:
         """Keep the digest of every file read since the last flatten (diagrams parsed,
         data files, and a finished flatten's block modules)."""
-        files = [k if isinstance(k, str) else k[2] for k in self.parsed]
+        files = [k if isinstance(k, str) else k[2] for k in list(self.parsed)
+                 if isinstance(k, str) or k[0] == "file"]  # loader.read_file_param's keys
         if fl is not None:
             files += fl.files + fl.data_files + fl.modules
         for f in files:
@@ -199,7 +201,7 @@ class Template:
 
     def unchanged(self) -> bool:
         """Every file this template's flattens read still has the content they read."""
-        return all(_digest(f) == d for f, d in self.read.items())
+        return all(_digest(f) == d for f, d in list(self.read.items()))
 
     def _trace(self, structural: dict) -> _Trace | None:
         key = _token(sorted((k, _token(v)) for k, v in structural.items()))
