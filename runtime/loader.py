@@ -320,18 +320,12 @@ class _Flattener:
         if document is None:
             return None
         data = document.doc
+        for where, message in document.problems(file):
+            self.errors.add(where, message)
         if not isinstance(data, dict):
-            self.errors.add(Where(file, 1, ""), "a diagram file must be a mapping of keys")
             return None
         if prefix == "":
             self.top, self.top_file = data, file
-        for key in data:
-            if key not in TOP_KEYS:
-                self.errors.add(self.where(file, data, key, str(key)),
-                                f"unknown key{suggest(str(key), TOP_KEYS)}")
-        if data.get("schema") != SCHEMA:
-            self.errors.add(self.where(file, data, "schema", "schema"),
-                            f"schema must be {SCHEMA}, got {data.get('schema')!r}")
         self.imports(file, data)
         blocks = data.get("blocks", {})
         usable = isinstance(blocks, dict) and bool(blocks)
