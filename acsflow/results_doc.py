@@ -209,11 +209,11 @@ def healthy_axis_section(models_dir: str) -> list[str]:
         det = Detector.named(name, models_dir)
         iso = three_axis.isolation(det)
         decided = views.views(iso)
-        cells = ["/".join(str(sum(d["axis"] == "yaw" for d in declarations(decided, b)))
+        cells = ["/".join(str(sum(d.axis == "yaw" for d in declarations(decided, b)))
                           for b in range(len(iso.cases)))]
         for p in ("F1", "F2"):
             decided = views.views(three_axis.case_study(p, detector=det))
-            t = [f"{d['time_min']:.1f}" for d in declarations(decided, 1) if d["axis"] == "yaw"]
+            t = [f"{d.time_min:.1f}" for d in declarations(decided, 1) if d.axis == "yaw"]
             cells.append(", ".join(t) or "none")
         cells.append(" ".join(f"{g:.2f}" for g in steady_gain(load_model(det.model_of("yaw"))))
                      if name == "atdnn" else "n/a (not an ATDNN)")
