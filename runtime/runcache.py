@@ -4,7 +4,9 @@
 
 * every file the loader read (``FlatDiagram.files``: the diagram, its subsystems, a
   subsystem named by a ``$detector`` override wherever it lies, data files such as
-  models and curves, imported block modules), by content;
+  models and curves, imported block modules), by name and content in the order read,
+  not by folder: a checkout elsewhere (another worktree, a clean clone) hits the runs
+  of this one;
 * the build key: the generated loop's structure key (runtime/build.py: the generated
   source and the code of every kernel and helper it reaches), or for a plan the
   generator refuses the block modules' sources and the wiring; and the sources of the
@@ -36,13 +38,19 @@ ENGINE = os.path.dirname(os.path.abspath(__file__))
 CACHE_VERSION = 1
 
 
-def data_dir() -> str:
-    """Where simulated data are cached by default: $ACSFLOW_DATA, else the user's cache."""
-    given = os.environ.get("ACSFLOW_DATA")
+def user_folder(variable: str, name: str) -> str:
+    """A per-user default folder: ``$variable`` if set, else ``acsflow/name`` in the
+    user's cache folder (``$XDG_CACHE_HOME``, else ``~/.cache``)."""
+    given = os.environ.get(variable)
     if given:
         return given
     base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
-    return os.path.join(base, "acsflow", "data")
+    return os.path.join(base, "acsflow", name)
+
+
+def data_dir() -> str:
+    """Where simulated data are cached by default: $ACSFLOW_DATA, else the user's cache."""
+    return user_folder("ACSFLOW_DATA", "data")
 
 
 def _feed(h, value) -> None:
@@ -100,7 +108,8 @@ def run_key(plan: Plan, keep=()) -> str:
 
     d = plan.diagram
     h = hashlib.sha256(f"v{CACHE_VERSION}".encode())
-    _feed(h, list(diagram_hashes(d.files)["files"].items()))
+    _feed(h, [(os.path.basename(f), digest)
+              for f, digest in diagram_hashes(d.files)["files"].items()])
     _feed(h, [build_key(plan), engine_hash()])
     for n in plan.nodes:
         _feed(h, [n.path, d.nodes[n.path].params if n.path in d.nodes else None, n.x0,
