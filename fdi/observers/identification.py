@@ -225,14 +225,6 @@ class FaultIdentifier(Block):
     rate = Rate.discrete("period_s")
     vectorized = False
 
-    @classmethod
-    def state_size(cls, values) -> int:
-        return N_STATE
-
-    @classmethod
-    def initial_state(cls, values, batch):
-        return np.zeros((batch, N_STATE))
-
     @staticmethod
     def output(t, x, u, p):
         s = counted(x, t >= p.start_s - 1e-9, u.residual, u.command, u.speed, u.flag, p.kt,
