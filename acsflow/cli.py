@@ -212,7 +212,7 @@ def save_results(results, args, partial: str | None = None) -> tuple[str, bool]:
     if partial:
         results.meta["partial"] = partial
         target = partial_path(args.out)
-    size = results.time.nbytes + sum(v.nbytes for v in results.signals.values())
+    size = 8 * results.samples + sum(v.nbytes for v in results.signals.values())
     try:
         written, reason = save_or_fallback(results.save, target, size)
     except OutputError as exc:
@@ -307,7 +307,7 @@ def _run(args) -> int:
                                           "interrupted" if meta.get("interrupted") else None)
     lost = _recording_failed(sinks, args) + _checkpoint_failed(meta, args)
     status = "interrupted" if meta.get("interrupted") else "done"
-    print(f"{status}: {plan.diagram.name}, {len(results.time)} samples x {plan.batch} "
+    print(f"{status}: {plan.diagram.name}, {results.samples} samples x {plan.batch} "
           f"scenario(s), {meta['wall_time_s']:.2f} s wall ({meta.get('engine', meta['backend'])}"
           + (f", compile {meta['compile_time_s']:.2f} s" if "compile_time_s" in meta else "")
           + (f" ({meta['build_wait_s']:.1f} s of it waiting for another process's build)"

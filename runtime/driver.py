@@ -30,7 +30,7 @@ import numpy as np
 from acsflow.runtime import checkpoint
 from acsflow.runtime.graph import Plan
 from acsflow.runtime.probe import kernel_failure
-from acsflow.runtime.results import Results
+from acsflow.runtime.results import Results, TimeAxis
 
 
 class NonFiniteError(RuntimeError):
@@ -62,15 +62,18 @@ class RunOptions:
 class Run:
     """What the driver keeps for one run and shows the engine: plan, options, log arrays
     (T, B, ...), ``results``, ``meta``, ``failed`` flags (B,), and the tick ``k`` and log
-    rows ``filled`` reached (rows below ``filled`` are final)."""
+    rows ``filled`` reached (rows below ``filled`` are final).
+
+    The log arrays are allocated, not filled (``np.empty``: the engine writes every row
+    once); a run that stops keeps only its ``filled`` rows (:func:`truncate`), so no
+    unwritten row is ever shown. The time axis is kept as (0, log step, T): no array."""
 
     def __init__(self, plan: Plan, options: RunOptions, backend: str):
         self.plan, self.options = plan, options
         n_log = plan.n_steps // plan.log_every + 1
-        self.logs = {s.key: np.full((n_log, plan.batch, *s.shape), np.nan)
-                     for s in plan.logged}
+        self.logs = {s.key: np.empty((n_log, plan.batch, *s.shape)) for s in plan.logged}
         self.meta = dict(base_meta(plan), backend=backend)
-        self.results = Results(np.arange(n_log) * (plan.log_every * plan.dt), self.logs,
+        self.results = Results(TimeAxis(0.0, plan.log_every * plan.dt, n_log), self.logs,
                                {s.key: s.unit for s in plan.logged}, self.meta)
         self.failed = np.zeros(plan.batch, dtype=bool)
         self.k = self.filled = self.k1 = 0  # k1: the end of the chunk being run
@@ -165,18 +168,15 @@ def drive(plan: Plan, engine, sinks=(), options: RunOptions | None = None) -> Re
         engine.close()
     meta["failed_scenarios"] = np.flatnonzero(run.failed).tolist()
     meta["wall_time_s"] = _time.perf_counter() - started
-    _flush(sinks, results, len(results.time))
+    _flush(sinks, results, results.samples)
     for sink in sinks:
         sink.close(results)
     return results
 
 
 def truncate(results: Results, filled: int) -> None:
-    """Keep the first ``filled`` log rows."""
-    filled = max(filled, 0)
-    results.time = results.time[:filled]
-    for key in results.signals:
-        results.signals[key] = results.signals[key][:filled]
+    """Keep the first ``filled`` log rows (the rows after them were never written)."""
+    results.head(filled)
 
 
 def _flush(sinks, results: Results, filled: int) -> None:

@@ -34,7 +34,7 @@ class Result(Results):
 
     @classmethod
     def of(cls, results: Results) -> Result:
-        return cls(results.time, results.signals, results.units, results.meta)
+        return cls(results.timeline, results.signals, results.units, results.meta)
 
     @classmethod
     def load(cls, path: str) -> Result:

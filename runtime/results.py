@@ -6,22 +6,72 @@ from __future__ import annotations
 import json
 import os
 import tempfile
-from dataclasses import dataclass, field
-from typing import Any
+import zipfile
+from typing import Any, NamedTuple
 
 import numpy as np
 
 MANIFEST_KEY = "_manifest"
+FORMAT = 2
+"""The .npz layout written: 1 had a ``time`` array; 2 keeps an evenly spaced time axis as
+``time_axis`` (start, step, count) in the manifest instead (``time`` only when uneven)."""
 
 
-@dataclass
+class TimeAxis(NamedTuple):
+    """Evenly spaced sample times ``start + step * k`` for ``k < count`` (s): what a run
+    logs, kept as three numbers; the array is made only when a reader asks for it."""
+
+    start: float
+    step: float
+    count: int
+
+    def values(self) -> np.ndarray:
+        t = np.arange(self.count) * self.step
+        return t + self.start if self.start else t
+
+
 class Results:
-    """``time`` (T,) in s; ``signals[key]`` (T, B, *shape); ``units[key]``; ``meta`` dict."""
+    """``time`` (T,) in s; ``signals[key]`` (T, B, *shape); ``units[key]``; ``meta`` dict.
 
-    time: np.ndarray
-    signals: dict[str, np.ndarray]
-    units: dict[str, str | None]
-    meta: dict[str, Any] = field(default_factory=dict)
+    ``time`` may be given as a :class:`TimeAxis` (``axis``): the array is made on first
+    access; ``samples`` is T without making it."""
+
+    def __init__(self, time, signals: dict[str, np.ndarray], units: dict[str, str | None],
+                 meta: dict[str, Any] | None = None):
+        self.time = time
+        self.signals, self.units = signals, units
+        self.meta = {} if meta is None else meta
+
+    @property
+    def time(self) -> np.ndarray:
+        if self._time is None:
+            self._time = self.axis.values()
+        return self._time
+
+    @time.setter
+    def time(self, value) -> None:
+        self.axis = value if isinstance(value, TimeAxis) else None
+        self._time = None if self.axis is not None else value
+
+    @property
+    def samples(self) -> int:
+        """T, the number of log rows."""
+        return self.axis.count if self.axis is not None else len(self._time)
+
+    @property
+    def timeline(self):
+        """The time as given: a TimeAxis, or the array."""
+        return self.axis if self.axis is not None else self._time
+
+    def head(self, rows: int) -> None:
+        """Keep the first ``rows`` log rows (in place): what a stopped run computed."""
+        rows = min(max(rows, 0), self.samples)
+        if self.axis is not None:
+            self.time = self.axis._replace(count=rows)
+        else:
+            self.time = self._time[:rows]
+        for key in self.signals:
+            self.signals[key] = self.signals[key][:rows]
 
     def __getitem__(self, key: str) -> np.ndarray:
         return self.signals[key]
@@ -39,26 +89,53 @@ class Results:
 
     def scenario(self, b: int) -> Results:
         """The results of scenario ``b`` alone (batch axis of length 1)."""
-        return Results(self.time, {k: v[:, b : b + 1] for k, v in self.signals.items()},
-                       dict(self.units), dict(self.meta))
+        return type(self)(self.timeline,
+                          {k: v[:, b : b + 1] for k, v in self.signals.items()},
+                          dict(self.units), dict(self.meta))
 
     def save(self, path: str, compress: bool = False) -> None:
-        """Write an .npz atomically: keys ``time``, each signal ``block.port``, and the
-        manifest (JSON: units, metadata) under ``_manifest``. Uncompressed by default:
-        zlib measured 5 s for a 16-MB every-step log that the simulation wrote in 0.3 s
-        (``np.load`` reads both)."""
-        manifest = json.dumps({"units": self.units, "meta": self.meta}, default=str)
-        arrays = {"time": self.time, **self.signals, MANIFEST_KEY: np.array(manifest)}
-        write = np.savez_compressed if compress else np.savez
-        atomic_write(path, lambda fh: write(fh, **arrays))
+        """Write an .npz atomically: each signal ``block.port``, and the manifest (JSON:
+        format, units, metadata, the time axis) under ``_manifest``; ``time`` as an array
+        only when it is not a :class:`TimeAxis`. Uncompressed by default (zlib measured 5 s
+        for a 16-MB every-step log that the simulation wrote in 0.3 s), each array written
+        from its memory without a copy (``np.load`` reads both)."""
+        manifest = {"format": FORMAT, "units": self.units, "meta": self.meta}
+        arrays = dict(self.signals)
+        if self.axis is not None:
+            manifest["time_axis"] = list(self.axis)
+        else:
+            arrays = {"time": self.time, **arrays}
+        arrays[MANIFEST_KEY] = np.array(json.dumps(manifest, default=str))
+        if compress:
+            atomic_write(path, lambda fh: np.savez_compressed(fh, **arrays))
+        else:
+            atomic_write(path, lambda fh: write_npz(fh, arrays))
 
-    @staticmethod
-    def load(path: str) -> Results:
+    @classmethod
+    def load(cls, path: str) -> Results:
         with np.load(path, allow_pickle=False) as data:
             manifest = json.loads(str(data[MANIFEST_KEY])) if MANIFEST_KEY in data else {}
             signals = {k: data[k] for k in data.files if k not in ("time", MANIFEST_KEY)}
-            return Results(data["time"], signals, manifest.get("units", {}),
-                           manifest.get("meta", {}))
+            axis = manifest.get("time_axis")
+            time = data["time"] if axis is None else TimeAxis(float(axis[0]),
+                                                              float(axis[1]), int(axis[2]))
+            return cls(time, signals, manifest.get("units", {}), manifest.get("meta", {}))
+
+
+def write_npz(fh, arrays: dict[str, np.ndarray]) -> None:
+    """``np.savez(fh, **arrays)``, the same file, but a C-ordered array goes from its memory
+    to the file in one write (numpy copies it in 16-MB pieces first)."""
+    with zipfile.ZipFile(fh, "w", zipfile.ZIP_STORED, allowZip64=True) as zf:
+        for name, value in arrays.items():
+            arr = np.asanyarray(value)
+            with zf.open(name + ".npy", "w", force_zip64=True) as member:
+                if arr.ndim and arr.flags.c_contiguous and arr.dtype.isnative \
+                        and arr.dtype.kind in "biufc":
+                    np.lib.format.write_array_header_1_0(
+                        member, np.lib.format.header_data_from_array_1_0(arr))
+                    member.write(arr)
+                else:
+                    np.lib.format.write_array(member, arr, allow_pickle=False)
 
 
 def window(time, start_s: float | None = None, end_s: float | None = None):

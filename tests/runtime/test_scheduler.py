@@ -137,7 +137,7 @@ def test_results_save_load_round_trip(tmp_path):
     out = tmp_path / "r.npz"
     r.save(str(out))
     with np.load(out, allow_pickle=False) as raw:
-        assert {"time", "src.y", "sub/amp.y"} <= set(raw.files)
+        assert set(raw.files) == {"_manifest", "src.y", "sub/amp.y"}  # time: in the manifest
     back = Results.load(str(out))
     assert set(back.signals) == {"src.y", "sub/amp.y"}
     np.testing.assert_array_equal(back.time, r.time)
