@@ -21,8 +21,8 @@ def sample() -> Results:
                "v.y": block[:, :, 1:4],
                "flag.y": block[:, :, 4] > 0,
                "c.y": np.ascontiguousarray(block[:, :, 0])}
-    return Results(TimeAxis(0.0, 0.25, 9), signals, {"a.y": "rad", "v.y": None, "flag.y": "1", "c.y": "s"},
-                   {"diagram": "sample", "dt": 0.25})
+    units = {"a.y": "rad", "v.y": None, "flag.y": "1", "c.y": "s"}
+    return Results(TimeAxis(0.0, 0.25, 9), signals, units, {"diagram": "sample", "dt": 0.25})
 
 
 def test_format_2_keeps_the_time_axis_in_the_manifest(tmp_path):
