@@ -34,6 +34,7 @@ import functools
 import math
 import os
 import re
+import sys
 from typing import Any
 
 NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
@@ -45,9 +46,11 @@ class UnitError(ValueError):
 
 @functools.cache
 def registry():
-    """pint's default definitions with the radian as the base unit of an [angle]."""
-    import pint
+    """pint's default definitions with the radian as the base unit of an [angle].
 
+    pint is imported without dask (:func:`_import_pint`), and the parse of the definitions
+    (0.15 s of a run's start) is kept in the cache (:func:`_parsed_definitions`)."""
+    pint = _import_pint()
     folder = os.path.dirname(pint.__file__)
 
     def read(name):
@@ -63,9 +66,54 @@ def registry():
         else:
             lines.append(line)
     ureg = pint.UnitRegistry(None)
-    ureg.load_definitions(lines)
+    parser = ureg._def_parser
+    for definition in parser.iter_parsed_project(_parsed_definitions(parser, lines, pint)):
+        ureg._helper_dispatch_adder(definition)  # what ureg.load_definitions(lines) does
     ureg.formatter.default_sort_func = None  # units in the order written: V*s, N*m
     return ureg
+
+
+def _import_pint():
+    """``import pint`` with dask hidden: pint.compat imports dask.base whenever dask is
+    installed (0.13 s), and no quantity here is a dask array. dask itself stays importable
+    (``--executor dask``): only pint's check sees it missing."""
+    if "pint" in sys.modules or "dask" in sys.modules:
+        import pint
+
+        return pint
+    sys.modules["dask"] = None  # importlib.util.find_spec("dask") -> None
+    try:
+        import pint
+    finally:
+        if sys.modules.get("dask", 0) is None:
+            del sys.modules["dask"]
+    return pint
+
+
+def _parsed_definitions(parser, lines: list[str], pint):
+    """pint's parse of ``lines``, kept as a pickle in the cache directory under the hash of
+    the text, pint's and Python's versions (written atomically: another process reads a
+    whole file or none); parsed again when missing or unreadable."""
+    import hashlib
+    import pickle
+
+    from acsflow.runtime.build import cache_dir
+    from acsflow.runtime.results import atomic_write
+
+    text = "\n".join(lines)
+    key = hashlib.sha256(f"{pint.__version__}|{sys.version}|{text}".encode()).hexdigest()[:16]
+    path = os.path.join(os.path.dirname(cache_dir()), "units", f"definitions-{key}.pickle")
+    try:
+        with open(path, "rb") as fh:
+            return pickle.load(fh)
+    except Exception:  # noqa: BLE001 - missing, unreadable or stale: parse again
+        pass
+    project = parser.parse_string(text)
+    try:
+        atomic_write(path, lambda fh: pickle.dump(project, fh, protocol=pickle.HIGHEST_PROTOCOL))
+    except OSError:
+        pass  # a read-only cache: parse every time
+    return project
 
 
 @functools.cache
