@@ -172,6 +172,15 @@ def _typing_problem(dispatcher, sig) -> str | None:
     return None
 
 
+def numba_version() -> str:
+    """numba's version without importing numba (0.2-0.5 s: a run in Python needs none)."""
+    if "numba" in sys.modules:
+        return sys.modules["numba"].__version__
+    from importlib.metadata import version
+
+    return version("numba")
+
+
 def _structure_key(source: str, plan: Plan, nodes=None, ops: str = "acsflow.runtime.jitops"
                    ) -> str:
     """Hash of the generated source, the numba version and every module whose code ends up
@@ -181,10 +190,8 @@ def _structure_key(source: str, plan: Plan, nodes=None, ops: str = "acsflow.runt
     Only what this plan's kernels reach counts: a kernel function that no kernel of the plan
     calls (e.g. of an FDI module that the CLI imports and an in-process run need not) leaves
     the key alone, so the same diagram is one build whatever else the process imported."""
-    import numba
-
     h = hashlib.sha256(source.encode())
-    h.update(numba.__version__.encode())
+    h.update(numba_version().encode())
     nodes = plan.nodes if nodes is None else nodes
     kernels, seen = [], set()
     for nd in nodes:

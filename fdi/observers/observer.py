@@ -6,6 +6,7 @@ import numpy as np
 
 from acsflow.blocks._core import Block, FileParam, In, Out, Param, Rate, StateVar
 from acsflow.blocks.detection import START
+from acsflow.blocks.ops import kernel_function
 from acsflow.fdi.observers import recall as rc
 from acsflow.fdi.observers.model import load_model
 
@@ -165,9 +166,10 @@ class ATDNNObserver(Block):
         return xn
 
 
-@rc.njit(cache=False)
+@kernel_function
 def _step(state, command, p, cur):
-    """One normalised forward step of one scenario (state unchanged; cur filled)."""
+    """One normalised forward step of one scenario (state unchanged; cur filled); compiled
+    with the kernels that call it (``kernel_function``), numba's ``forward_step`` in Python."""
     un = np.empty(1)
     un[0] = 2.0 * (command - p.in_lo[0]) / (p.in_hi[0] - p.in_lo[0]) - 1.0
     return rc.forward_step(state, un, p.layout, p.weights, p.delays, p.biases,

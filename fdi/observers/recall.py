@@ -16,11 +16,10 @@ import numpy as np
 
 from acsflow.fdi.observers.model import ATDNNModel
 
-try:  # numba is a project dependency; the plain-Python fallback is slow but correct.
-    from numba import njit
-except ImportError:  # pragma: no cover
-    def njit(*args, **kwargs):
-        return args[0] if args and callable(args[0]) else (lambda f: f)
+KERNELS = ("init_state", "forward_step", "push", "_run")
+"""Compiled with numba (``cache=True``) on first use (:func:`__getattr__`): importing this
+module (every run's block registry does) imports no numba."""
+_PLAIN: dict = {}
 
 
 class Packed(NamedTuple):
@@ -67,7 +66,6 @@ def state_size(layout: np.ndarray, tau_max: float) -> int:
     return 1 + history_len(tau_max) * int(np.sum(layout[:-1]))
 
 
-@njit(cache=True)
 def init_state(layout, weights, biases, input_lags, exo_index, y_index, tau_max, x0_exo, y0n):
     """State at n = 0: every buffer holds the pre-history (normalised x0_exo, y0n and the
     static response of each layer to them)."""
@@ -101,7 +99,6 @@ def init_state(layout, weights, biases, input_lags, exo_index, y_index, tau_max,
     return state
 
 
-@njit(cache=True)
 def forward_step(state, exo_n, layout, weights, delays, biases, input_lags, exo_index,
                  y_index, tau_max, cur):
     """ŷ(n) (normalised) from the state (history up to n−1) and exo_n (normalised).
@@ -153,7 +150,6 @@ def forward_step(state, exo_n, layout, weights, delays, biases, input_lags, exo_
     return yhat
 
 
-@njit(cache=True)
 def push(state, cur, layout, tau_max):
     """Write the current rows into the ring buffers and advance n (in place)."""
     H = int(np.ceil(tau_max)) + 2
@@ -169,7 +165,6 @@ def push(state, cur, layout, tau_max):
     state[0] = n + 1
 
 
-@njit(cache=True)
 def _run(states, exo, layout, weights, delays, biases, input_lags, exo_index, y_index, tau_max):
     B, T = exo.shape[0], exo.shape[1]
     out = np.empty((B, T))
@@ -183,6 +178,29 @@ def _run(states, exo, layout, weights, delays, biases, input_lags, exo_index, y_
     return out
 
 
+_PLAIN.update((name, globals().pop(name)) for name in KERNELS)
+
+
+def _compiled() -> None:
+    """Put the numba-compiled kernels in this module's namespace (once)."""
+    if "_run" in globals():
+        return
+    try:  # numba is a project dependency; the plain-Python fallback is slow but correct.
+        from numba import njit
+    except ImportError:  # pragma: no cover
+        def njit(**_):
+            return lambda f: f
+    globals().update((name, njit(cache=True)(fn)) for name, fn in _PLAIN.items())
+
+
+def __getattr__(name: str):
+    """``recall.forward_step`` and the other kernels: compiled on first access (PEP 562)."""
+    if name in _PLAIN:
+        _compiled()
+        return globals()[name]
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
 def recall(model: ATDNNModel, exo, y0=None, exo0=None, normalised: bool = False,
            packed: Packed | None = None) -> np.ndarray:
     """Recurrent estimate ŷ (B, T) of a whole sequence, batched over scenarios.
@@ -192,6 +210,7 @@ def recall(model: ATDNNModel, exo, y0=None, exo0=None, normalised: bool = False,
     output (default the model's y0); ``exo0``: the exogenous pre-history (default: the
     first sample). Returns ŷ in the target's units (normalised when ``normalised``).
     """
+    _compiled()
     pk = packed or pack(model)
     exo = np.asarray(exo, np.float64)
     if exo.ndim == 1:

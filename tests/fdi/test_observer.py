@@ -86,6 +86,9 @@ def _scalar_args(pars, command, torque):
 def test_kernels_compile_with_numba(tmp_path, u_lag):
     import numba
 
+    from acsflow.runtime import jitops
+
+    jitops._register_kernel_functions()  # as the compiled backend does: _step is one
     _, path = _model_file(tmp_path, u_lag=u_lag)
     h, u, p = _scalar_args(dict(observer_params(path), sign=-1.0), 2.5, 0.004)
     assert ATDNNObserver.compiled and not ATDNNObserver.vectorized
