@@ -14,13 +14,25 @@ from __future__ import annotations
 import numpy as np
 
 
+_FLOATS = (float, np.float64)
+_BOOLS = (bool, np.bool_)
+
+
 def where(condition, a, b):
-    """``a`` where ``condition`` holds, else ``b`` (elementwise)."""
+    """``a`` where ``condition`` holds, else ``b`` (elementwise). On one bool and two floats
+    (the compiled loop run by Python) without numpy's array call: the same float64."""
+    if type(condition) in _BOOLS and type(a) in _FLOATS and type(b) in _FLOATS:
+        return np.float64(a if condition else b)
     return np.where(condition, a, b)
 
 
 def clip(value, low, high):
-    """``value`` limited to [low, high] (elementwise); NaN passes through."""
+    """``value`` limited to [low, high] (elementwise); NaN passes through. On floats, the
+    comparisons of numpy's scalar ``maximum``/``minimum`` (the same float64, -0.0 and NaN
+    alike) without the ufunc calls."""
+    if type(value) in _FLOATS and type(low) in _FLOATS and type(high) in _FLOATS:
+        v = value if (value > low or value != value) else low
+        return np.float64(v if (v < high or v != v) else high)
     return np.minimum(np.maximum(value, low), high)
 
 
