@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import numpy as np
 
-
 _FLOATS = (float, np.float64)
 _BOOLS = (bool, np.bool_)
 
