@@ -469,7 +469,9 @@ def cmd_graph(args) -> int:
     return 0
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser(fdi: bool = True) -> argparse.ArgumentParser:
+    """The whole command line; without ``fdi``, no ``acsflow fdi`` commands (their imports
+    and parsers cost a run 0.1 s: :func:`main` leaves them out when another command runs)."""
     parser = argparse.ArgumentParser(prog="acsflow", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
 
@@ -571,10 +573,21 @@ def build_parser() -> argparse.ArgumentParser:
     from acsflow.linearize_cli import add_parser as add_linearize
 
     add_linearize(sub, load_plan)
-    from acsflow.fdi_commands.main import add_fdi_commands
+    if fdi:
+        from acsflow.fdi_commands.main import add_fdi_commands
 
-    add_fdi_commands(sub)
+        add_fdi_commands(sub)
     return parser
+
+
+def _other_command(argv: list[str]) -> bool:
+    """Does ``argv`` name a command other than ``fdi`` first (so the parser needs no FDI
+    commands)? Help or an unknown word builds them all."""
+    return bool(argv) and argv[0] in COMMANDS
+
+
+COMMANDS = ("run", "demo", "check", "blocks", "graph", "rerun", "view")
+"""Commands of this module's parser that never need the FDI commands' parsers."""
 
 
 def _sigterm(signum, frame):
@@ -585,7 +598,7 @@ def main(argv: list[str] | None = None) -> int:
     from acsflow.runtime.errors import DiagramError
     from acsflow.runtime.params import ParamError
 
-    parser = build_parser()
+    parser = build_parser(fdi=not _other_command(sys.argv[1:] if argv is None else argv))
     args = parser.parse_args(argv)
     args.argv = list(sys.argv[1:] if argv is None else argv)  # for the run manifest
     signal.signal(signal.SIGTERM, _sigterm)

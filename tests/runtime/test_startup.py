@@ -9,6 +9,8 @@ import os
 import subprocess
 import sys
 
+import pytest
+
 from acsflow.runtime import units
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
@@ -30,8 +32,23 @@ def test_a_run_in_python_imports_no_numba_and_no_dask(tmp_path):
         f"code = main(['run', 'diagrams/axis.yaml', '--duration', '12', '--quiet', "
         f"'--out', {str(tmp_path / 'r.npz')!r}])\n"
         "print(json.dumps({'code': code, 'numba': 'numba' in sys.modules, "
-        "'dask': 'dask' in sys.modules, 'pint': 'pint' in sys.modules}))", tmp_path / "c")
-    assert got == {"code": 0, "numba": False, "dask": False, "pint": True}
+        "'dask': 'dask' in sys.modules, 'pint': 'pint' in sys.modules, "
+        "'fdi_parsers': 'acsflow.fdi_commands.main' in sys.modules}))", tmp_path / "c")
+    assert got == {"code": 0, "numba": False, "dask": False, "pint": True,
+                   "fdi_parsers": False}
+
+
+def test_the_fdi_parsers_are_built_for_fdi_help_and_unknown_words(capsys):
+    from acsflow.cli import _other_command, main
+
+    assert _other_command(["run", "diagrams/axis.yaml"]) and _other_command(["blocks"])
+    assert not any(_other_command(a) for a in (["fdi", "train"], ["-h"], [], ["runn"]))
+    with pytest.raises(SystemExit) as done:
+        main(["fdi", "--help"])
+    assert done.value.code == 0 and "train" in capsys.readouterr().out
+    with pytest.raises(SystemExit):
+        main(["--help"])
+    assert "fdi" in capsys.readouterr().out
 
 
 def test_pint_without_dask_leaves_dask_importable(tmp_path):
