@@ -136,10 +136,38 @@ def main(argv=None):
     print(json.dumps(out))
     own = own_block(2000.0, 2) if args.quick else own_block()
     print(json.dumps(own))
+    start = startup()
+    print(json.dumps(start))
     if args.json:
         with open(args.json, "w", encoding="utf-8") as fh:
-            json.dump(dict(rows=rows, out=out, own=own), fh, indent=1)
-    return dict(rows=rows, out=out, own=own)
+            json.dump(dict(rows=rows, out=out, own=own, startup=start), fh, indent=1)
+    return dict(rows=rows, out=out, own=own, startup=start)
+
+
+def startup(repeat: int = 3) -> dict:
+    """What a run costs before its first step: ``acsflow run diagrams/axis.yaml --duration
+    0.01 --quiet --out F.npz`` (one step in Python, no compile: background builds off), a
+    new process each, best CPU and wall of ``repeat``; *cold* in a fresh cache each time,
+    *warm* on a cache that holds the parsed unit definitions."""
+    path = os.path.join(ROOT, "diagrams", "axis.yaml")
+    saved = os.environ.get("ACSFLOW_BACKGROUND_BUILD")
+    os.environ["ACSFLOW_BACKGROUND_BUILD"] = "0"
+    try:
+        with tempfile.TemporaryDirectory(prefix="acsflow-start-") as tmp:
+            extra = ("--quiet", "--out", os.path.join(tmp, "r.npz"))
+            cold = [_run(path, 0.01, tempfile.mkdtemp(dir=tmp), extra=extra)
+                    for _ in range(repeat)]
+            warm_cache = tempfile.mkdtemp(dir=tmp)
+            _run(path, 0.01, warm_cache, extra=extra)
+            warm = [_run(path, 0.01, warm_cache, extra=extra) for _ in range(repeat)]
+    finally:
+        if saved is None:
+            os.environ.pop("ACSFLOW_BACKGROUND_BUILD")
+        else:
+            os.environ["ACSFLOW_BACKGROUND_BUILD"] = saved
+    return dict(cold_wall_s=min(r[0] for r in cold), cold_cpu_s=min(r[1] for r in cold),
+                warm_wall_s=min(r[0] for r in warm), warm_cpu_s=min(r[1] for r in warm),
+                engine=_engine(warm[0][3]))
 
 
 def out_cost(long_s: float = 60000.0, short_s: float = 6000.0, repeat: int = 3) -> dict:
@@ -297,6 +325,13 @@ def render(result) -> list[str]:
                 f"{b['span_s']:g} s, one thread, best CPU of 4, every step logged: own block "
                 f"{b['own_ns']:.0f} ns/step, library block {b['library_ns']:.0f}: "
                 f"**{b['ratio']:.2f}x** (goal <= 1.2x)."]
+    st = result.get("startup") if isinstance(result, dict) else None
+    if st:
+        out += ["", "Start-up (`startup`): `acsflow run diagrams/axis.yaml --duration 0.01 "
+                "--quiet --out F.npz`, one step in Python (background builds off), best of 3 "
+                f"new processes: cold cache {st['cold_wall_s']:.2f} s wall / "
+                f"{st['cold_cpu_s']:.2f} s CPU, warm (the parsed unit definitions cached) "
+                f"{st['warm_wall_s']:.2f} / {st['warm_cpu_s']:.2f} s (`{st['engine']}`)."]
     return out + [""]
 
 
