@@ -37,11 +37,11 @@ LOGS = {"axis.yaml": "wheel/*.*", "acs.yaml": "wheel_roll/*.*",
 """The signals a ``--log`` row adds to what the diagram logs (a subsystem's every output)."""
 
 
-def _run(path, duration, cache, backend="auto", extra=()):
+def _run(path, duration, cache, backend="auto", extra=(), env=None):
     """(wall s, CPU s, engine line, the run's summary ``done:`` line) of one acsflow run in
-    a new process; CPU is its user + sys with the helper processes it waits for (a
-    background build is a session of its own, not in it)."""
-    env = dict(os.environ, ACSFLOW_CACHE=cache)
+    a new process (``env``: variables added to this one's); CPU is its user + sys with the
+    helper processes it waits for (a background build is a session of its own, not in it)."""
+    env = dict(os.environ, ACSFLOW_CACHE=cache, **(env or {}))
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
     # not --quiet: the progress output carries auto's one-line choice
@@ -150,21 +150,13 @@ def startup(repeat: int = 3) -> dict:
     new process each, best CPU and wall of ``repeat``; *cold* in a fresh cache each time,
     *warm* on a cache that holds the parsed unit definitions."""
     path = os.path.join(ROOT, "diagrams", "axis.yaml")
-    saved = os.environ.get("ACSFLOW_BACKGROUND_BUILD")
-    os.environ["ACSFLOW_BACKGROUND_BUILD"] = "0"
-    try:
-        with tempfile.TemporaryDirectory(prefix="acsflow-start-") as tmp:
-            extra = ("--quiet", "--out", os.path.join(tmp, "r.npz"))
-            cold = [_run(path, 0.01, tempfile.mkdtemp(dir=tmp), extra=extra)
-                    for _ in range(repeat)]
-            warm_cache = tempfile.mkdtemp(dir=tmp)
-            _run(path, 0.01, warm_cache, extra=extra)
-            warm = [_run(path, 0.01, warm_cache, extra=extra) for _ in range(repeat)]
-    finally:
-        if saved is None:
-            os.environ.pop("ACSFLOW_BACKGROUND_BUILD")
-        else:
-            os.environ["ACSFLOW_BACKGROUND_BUILD"] = saved
+    with tempfile.TemporaryDirectory(prefix="acsflow-start-") as tmp:
+        kw = dict(extra=("--quiet", "--out", os.path.join(tmp, "r.npz")),
+                  env={"ACSFLOW_BACKGROUND_BUILD": "0"})
+        cold = [_run(path, 0.01, tempfile.mkdtemp(dir=tmp), **kw) for _ in range(repeat)]
+        warm_cache = tempfile.mkdtemp(dir=tmp)
+        _run(path, 0.01, warm_cache, **kw)
+        warm = [_run(path, 0.01, warm_cache, **kw) for _ in range(repeat)]
     return dict(cold_wall_s=min(r[0] for r in cold), cold_cpu_s=min(r[1] for r in cold),
                 warm_wall_s=min(r[0] for r in warm), warm_cpu_s=min(r[1] for r in warm),
                 engine=_engine(warm[0][3]))
@@ -329,9 +321,10 @@ def render(result) -> list[str]:
     if st:
         out += ["", "Start-up (`startup`): `acsflow run diagrams/axis.yaml --duration 0.01 "
                 "--quiet --out F.npz`, one step in Python (background builds off), best of 3 "
-                f"new processes: cold cache {st['cold_wall_s']:.2f} s wall / "
-                f"{st['cold_cpu_s']:.2f} s CPU, warm (the parsed unit definitions cached) "
-                f"{st['warm_wall_s']:.2f} / {st['warm_cpu_s']:.2f} s (`{st['engine']}`)."]
+                "new processes; *warm*: the cache holds the parsed unit definitions.", "",
+                "| cache | wall | CPU | engine |", "|---|---|---|---|"]
+        out += [f"| {k} | {st[k + '_wall_s']:.2f} s | {st[k + '_cpu_s']:.2f} s | "
+                f"{st['engine']} |" for k in ("cold", "warm")]
     return out + [""]
 
 
