@@ -25,8 +25,11 @@ class TimeAxis(NamedTuple):
     step: float
     count: int
 
-    def values(self) -> np.ndarray:
-        t = np.arange(self.count) * self.step
+    def values(self, first: int = 0, stop: int | None = None) -> np.ndarray:
+        """The times of samples ``first`` .. ``stop - 1`` (default all): the same values as
+        the whole array's slice (k * step for each integer k, exact)."""
+        stop = self.count if stop is None else min(stop, self.count)
+        t = np.arange(first, stop) * self.step
         return t + self.start if self.start else t
 
 
@@ -62,6 +65,12 @@ class Results:
     def timeline(self):
         """The time as given: a TimeAxis, or the array."""
         return self.axis if self.axis is not None else self._time
+
+    def times(self, start: int, stop: int) -> np.ndarray:
+        """``time[start:stop]`` (the same values) without making the whole array."""
+        if self.axis is None or self._time is not None:
+            return self.time[start:stop]
+        return self.axis.values(start, stop)
 
     def head(self, rows: int) -> None:
         """Keep the first ``rows`` log rows (in place): what a stopped run computed."""

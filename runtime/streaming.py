@@ -226,7 +226,7 @@ class RerunSink:
             batch = next(iter(results.signals.values())).shape[1] if results.signals else 1
             self.parts = scenario_parts(self.scenarios, batch)
             self._names(results)
-        index = [rr.TimeColumn(TIMELINE, duration=results.time[start:stop])]
+        index = [rr.TimeColumn(TIMELINE, duration=results.times(start, stop))]
         for key, values in results.signals.items():
             chunk = values[start:stop]
             for b, part in enumerate(self.parts):

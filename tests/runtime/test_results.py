@@ -110,3 +110,14 @@ def test_acsflow_info_and_export_read_both_formats(tmp_path, capsys, fmt):
     assert rows[0].startswith("time [s],a.y [rad] {s0},a.y [rad] {s1},")
     np.testing.assert_array_equal([float(row.split(",")[0]) for row in rows[1:]],
                                   np.arange(9) * 0.25)
+
+
+def test_times_is_the_slice_of_time_without_making_it():
+    axis = TimeAxis(0.0, 0.01 * 3, 1000)
+    whole = axis.values()
+    for first, stop in ((0, 1000), (0, 10), (7, 513), (999, 1000), (400, 2000), (5, 5)):
+        r = Results(axis, {}, {})
+        assert r.times(first, stop).tobytes() == whole[first:stop].tobytes()
+        assert r._time is None  # never made
+    shifted = TimeAxis(2.5, 0.1, 20)
+    assert shifted.values(3, 9).tobytes() == (2.5 + np.arange(20) * 0.1)[3:9].tobytes()
