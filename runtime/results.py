@@ -98,9 +98,8 @@ class Results:
 
     def scenario(self, b: int) -> Results:
         """The results of scenario ``b`` alone (batch axis of length 1)."""
-        return type(self)(self.timeline,
-                          {k: v[:, b : b + 1] for k, v in self.signals.items()},
-                          dict(self.units), dict(self.meta))
+        return Results(self.timeline, {k: v[:, b : b + 1] for k, v in self.signals.items()},
+                       dict(self.units), dict(self.meta))
 
     def save(self, path: str, compress: bool = False) -> None:
         """Write an .npz atomically: each signal ``block.port``, and the manifest (JSON:

@@ -88,7 +88,7 @@ def test_kernels_compile_with_numba(tmp_path, u_lag):
 
     from acsflow.runtime import jitops
 
-    jitops._register_kernel_functions()  # as the compiled backend does: _step is one
+    jitops.register_ops()  # as the compiled backends do: _step is a kernel_function
     _, path = _model_file(tmp_path, u_lag=u_lag)
     h, u, p = _scalar_args(dict(observer_params(path), sign=-1.0), 2.5, 0.004)
     assert ATDNNObserver.compiled and not ATDNNObserver.vectorized
