@@ -88,3 +88,19 @@ def test_the_time_axis_is_start_plus_step_k(tmp_path):
     assert r._time is None  # not made by the run
     assert r.time.tobytes() == (np.arange(14) * (3 * 0.1)).tobytes()
     np.testing.assert_array_equal(r["g.y"][:, 0], np.arange(0, 41, 3) * 0.1)  # ticks 0, 3, ..
+
+
+def test_the_partial_file_of_a_stopped_run_holds_only_its_filled_rows(tmp_path, capsys):
+    from acsflow.cli import main
+    from acsflow.runtime.results import Results
+
+    overflow(tmp_path)  # writes overflow.yaml
+    out = str(tmp_path / "r.npz")
+    assert main(["run", str(tmp_path / "overflow.yaml"), "--batch", "g.k=1,1e308", "--quiet",
+                 "--backend", "interpreted", "--out", out]) == 2
+    assert "partial results up to the failure written to" in capsys.readouterr().err
+    with np.load(str(tmp_path / "r.partial.npz")) as raw:
+        assert "time" not in raw.files and raw["g.y"].shape == (18, 2)
+    r = Results.load(str(tmp_path / "r.partial.npz"))
+    assert r.axis == TimeAxis(0.0, 0.1, 18) and r.meta["partial"] == "non-finite"
+    np.testing.assert_array_equal(r["g.y"][:, 1], 1e308 * (np.arange(18) * 0.1))
