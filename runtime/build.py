@@ -44,6 +44,7 @@ import time as _time
 import numpy as np
 
 from acsflow.runtime import codegen, jitops
+from acsflow.runtime.cachedir import cache_root
 from acsflow.runtime.calls import scenario_shaped
 from acsflow.runtime.graph import Plan
 from acsflow.runtime.integrators import INTEGRATORS
@@ -58,9 +59,7 @@ SHORTS = (("output", "out"), ("derivative", "der"), ("update", "upd"))
 
 def cache_dir() -> str:
     """Where generated sources (and numba's cache beside them) live."""
-    root = os.environ.get("ACSFLOW_CACHE") or os.path.join(
-        os.path.expanduser("~"), ".cache", "acsflow")
-    return os.path.join(root, "compiled")
+    return os.path.join(cache_root(), "compiled")
 
 
 def kernel(block: type, name: str):

@@ -97,12 +97,12 @@ def _parsed_definitions(parser, lines: list[str], pint):
     import hashlib
     import pickle
 
-    from acsflow.runtime.build import cache_dir
+    from acsflow.runtime.cachedir import cache_root
     from acsflow.runtime.results import atomic_write
 
     text = "\n".join(lines)
     key = hashlib.sha256(f"{pint.__version__}|{sys.version}|{text}".encode()).hexdigest()[:16]
-    path = os.path.join(os.path.dirname(cache_dir()), "units", f"definitions-{key}.pickle")
+    path = os.path.join(cache_root(), "units", f"definitions-{key}.pickle")
     try:
         with open(path, "rb") as fh:
             return pickle.load(fh)
