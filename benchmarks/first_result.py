@@ -132,7 +132,7 @@ def main(argv=None):
     if not args.quick:
         cases += [("acs.yaml", 120.0), ("patterns/F1.yaml", 180000.0)]
     rows = measure(cases)
-    out = out_cost(6000.0, 600.0) if args.quick else out_cost()
+    out = out_cost(repeat=2) if args.quick else out_cost()  # 6000 s against 600 s: noise at load
     print(json.dumps(out))
     own = own_block(2000.0, 2) if args.quick else own_block()
     print(json.dumps(own))
@@ -191,7 +191,7 @@ def out_cost(long_s: float = 60000.0, short_s: float = 6000.0, repeat: int = 3) 
         loop[d] = best
     ns = 1e9 * (cpu[long_s] - cpu[short_s]) / steps
     numba_ns = 1e9 * (loop[long_s] - loop[short_s]) / steps
-    return dict(short_s=short_s, long_s=long_s, cpu_short_s=cpu[short_s],
+    return dict(short_s=short_s, long_s=long_s, repeat=repeat, cpu_short_s=cpu[short_s],
                 cpu_long_s=cpu[long_s], file_bytes=size, ns_per_step=ns,
                 numba_ns_per_step=numba_ns, ratio=ns / numba_ns)
 
@@ -300,7 +300,8 @@ def render(result) -> list[str]:
     if o:
         out += ["", "Every-step logging to `--out`, end to end (`out_cost`): `acsflow run "
                 f"benchmarks/single_axis.yaml --duration D --backend compiled --quiet --out "
-                f"F.npz`, D = {o['short_s']:g} s and {o['long_s']:g} s, warm, best CPU of 3, "
+                f"F.npz`, D = {o['short_s']:g} s and {o['long_s']:g} s, warm, best CPU of "
+                f"{o.get('repeat', 3)}, "
                 "the difference per step (start-up cancels); the hand-written numba loop "
                 "(peers.py) keeps its trajectory in memory.", "",
                 "| CPU, short / long | file | acsflow ns/step, write included | hand-written "
