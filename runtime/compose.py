@@ -53,7 +53,15 @@ from acsflow.runtime.codegen import (
     time_only,
 )
 from acsflow.runtime.graph import DISCRETE, Plan
-from acsflow.runtime.partition import META, Instance, Layout, Piece, integrated, size
+from acsflow.runtime.partition import (
+    META,
+    CoupledSet,
+    Instance,
+    Layout,
+    Piece,
+    integrated,
+    size,
+)
 from acsflow.runtime.shapes import noise_shape, state_shape
 
 HEADER = '''\
@@ -105,10 +113,17 @@ def _view(buffer: str, start: str, shape: tuple) -> str:
 
 
 class _Instance:
-    """Writes the module of one instance structure."""
+    """Writes the module of one instance structure, or (``member``: its index in a coupled
+    set) its stage code inside the set's function: then its names carry the member index
+    (``SB1``, ``m1``, ``out_1_4``, ``o1_4_0``) and its stage state and derivatives are the
+    set function's own constant-size buffers ``sx1`` and ``dd1``."""
 
-    def __init__(self, plan: Plan, inst: Instance):
+    def __init__(self, plan: Plan, inst: Instance, member: int | None = None):
         self.plan, self.inst = plan, inst
+        self.tag = "" if member is None else str(member)  # of the bases and of m
+        self.pre = "" if member is None else f"{member}_"  # of the leaves' names
+        self.buffers = ({"x": ("x", "XB"), "d": ("d", "XB")} if member is None else
+                        {"x": (f"sx{member}", None), "d": (f"dd{member}", None)})
         self.nodes = [plan.nodes[g] for g in inst.nodes]
         self.constants: list[str] = []
         self.ext = {s: e for e, s in enumerate(inst.ext)}
@@ -121,18 +136,18 @@ class _Instance:
         fields = []
         for q in nd.block.params:
             if not q.static:
-                fields.append(_view("q", f"QB + {self.inst.q_off[loc, q.name]}",
+                fields.append(_view("q", f"QB{self.tag} + {self.inst.q_off[loc, q.name]}",
                                     nd.arrays[q.name].shape[1:]))
                 continue
             value = nd.arrays[q.name][0]
             if value.ndim == 0:
                 fields.append(f"np.float64({float(value)!r})")
             else:
-                name = f"S{loc}_{q.name}"
+                name = f"S{self.pre}{loc}_{q.name}"
                 self.constants.append(f"{name} = np.array({value.tolist()!r}, dtype=np.float64)"
                                       f"  # {self.local_path(loc)}.{q.name} (static)")
                 fields.append(name)
-        return f"Par_{loc}(" + "".join(f + ", " for f in fields) + ")"
+        return f"Par_{self.pre}{loc}(" + "".join(f + ", " for f in fields) + ")"
 
     def local_path(self, loc: int) -> str:
         path = self.nodes[loc].path
@@ -150,30 +165,30 @@ class _Instance:
         g, j = src
         shape = self.plan.nodes[g].output_shapes[j]
         if g in self.inst.local:
-            return f"SB + {self.inst.out_off[self.inst.local[g], j]}", shape
-        return f"m[{META + self.ext[src]}]", shape
+            return f"SB{self.tag} + {self.inst.out_off[self.inst.local[g], j]}", shape
+        return f"m{self.tag}[{META + self.ext[src]}]", shape
 
-    def state(self, loc: int, x: str = "x") -> str:
+    def state(self, loc: int, x: str = "x", shape: tuple | None = None) -> str:
+        """Leaf ``loc``'s state (``x``: the integrated one, or ``"d"`` its derivative) as
+        a (nx,) view, or in ``shape``."""
         nd = self.nodes[loc]
-        nx = nd.x0.shape[1]
-        if integrated(nd):
-            return _view(x, f"XB + {self.inst.xc_off[loc]}", (nx,))
-        return _view("xd", f"DB + {self.inst.xd_off[loc]}", (nx,))
+        shape = (nd.x0.shape[1],) if shape is None else shape
+        if not integrated(nd):
+            return _view("xd", f"DB{self.tag} + {self.inst.xd_off[loc]}", shape)
+        buffer, base = self.buffers[x]
+        off = self.inst.xc_off[loc]
+        return _view(buffer, str(off) if base is None else f"{base} + {off}", shape)
 
-    def kernel_state(self, loc: int, x: str = "x") -> str:
+    def kernel_state(self, loc: int) -> str:
         """:meth:`state` as the kernels take it: in the shape the block declares
         (runtime/shapes.state_shape; a float for ()), else the flat (nx,) view."""
         nd = self.nodes[loc]
-        shape = state_shape(nd.block, nd.values)
-        if shape is None:
-            return self.state(loc, x)
-        if integrated(nd):
-            return _view(x, f"XB + {self.inst.xc_off[loc]}", shape)
-        return _view("xd", f"DB + {self.inst.xd_off[loc]}", shape)
+        return self.state(loc, "x", state_shape(nd.block, nd.values))
 
     def inputs(self, loc: int, known: dict) -> str:
         nd = self.nodes[loc]
-        return f"In_{loc}(" + "".join(self.signal(s, known) + ", " for s in nd.inputs) + ")"
+        args = "".join(self.signal(s, known) + ", " for s in nd.inputs)
+        return f"In_{self.pre}{loc}({args})"
 
     # ----- the functions -----
     def prologue(self, emit, name: str, calls, uses=()) -> None:
@@ -197,14 +212,19 @@ class _Instance:
     def par(self, loc: int, pad: str, emit) -> None:
         """Leaf ``loc``'s parameter tuple, built where it is called (under its hit
         condition: nothing is built for a tick on which it does not run)."""
-        emit(f"{pad}par{loc} = {self.params[loc]}  # {self.local_path(loc)} "
+        emit(f"{pad}par{self.pre}{loc} = {self.params[loc]}  # {self.local_path(loc)} "
              f"({self.nodes[loc].block.__name__})")
 
     def piece(self, piece: Piece, emit, stage: bool = False) -> None:
         """A phase-1, stage (``stage``) or log-tick piece: the outputs of its calls, in order
         (then, with ``piece.der``, the instance's derivatives on what it computed)."""
         self.prologue(emit, piece.name, piece.calls, ("d",) if piece.der else ())
-        known: dict = {}  # signals this piece has computed: their local names
+        self.body(piece, emit, stage, {})
+        emit("    return")
+
+    def body(self, piece: Piece, emit, stage: bool, known: dict) -> None:
+        """The lines of :meth:`piece` after its prologue; ``known``: the signals computed
+        so far in the function (their local names), which it extends."""
         kept = piece.kept
         if piece.drop:  # a phase-1 piece: all but the outputs left to the log ticks
             kept = frozenset((loc, j) for loc in piece.calls
@@ -223,16 +243,15 @@ class _Instance:
                 emit("    else:  # the previous stage's time: what depends on time only is in sig")
                 self.call_outputs(loc, "        ", emit, known, kept - timed)
                 for c, j in sorted(timed):
-                    emit(f"        o{c}_{j} = {self.signal((nd.index, j), {})}")
+                    emit(f"        o{self.pre}{c}_{j} = {self.signal((nd.index, j), {})}")
             else:
                 self.call_outputs(loc, "    ", emit, known, kept)
         if piece.der:
             self.derivative_calls(emit, known)
-        emit("    return")
 
     def call_outputs(self, loc: int, pad: str, emit, known: dict, kept) -> None:
         nd = self.nodes[loc]
-        g = nd.index
+        g, i = nd.index, f"{self.pre}{loc}"
         stored = [j for j in range(len(nd.block.outputs)) if kept is None or (loc, j) in kept]
         if not stored:
             return
@@ -242,9 +261,9 @@ class _Instance:
         outs = {}
         for j in stored:
             shape = nd.output_shapes[j]
-            start = f"SB + {self.inst.out_off[loc, j]}"
+            start = f"SB{self.tag} + {self.inst.out_off[loc, j]}"
             if shape != ():
-                emit(f"{pad}o{loc}_{j} = {_view('sig', start, shape)}")
+                emit(f"{pad}o{i}_{j} = {_view('sig', start, shape)}")
             outs[j] = (shape, start)
         if n:  # element by element on floats: no array allocated per call
             element = []
@@ -255,21 +274,21 @@ class _Instance:
                 else:
                     element.append(f"{known[s]}[j]" if s in known else f"sig[{start} + j]")
             emit(f"{pad}for j in range({n}):")
-            emit(f"{pad}    r{loc} = out_{loc}(t_, {x}, In_{loc}("
-                 + "".join(e + ", " for e in element) + f"), par{loc})")
+            emit(f"{pad}    r{i} = out_{i}(t_, {x}, In_{i}("
+                 + "".join(e + ", " for e in element) + f"), par{i})")
             for j in stored:
-                emit(f"{pad}    o{loc}_{j}[j] = r{loc}[{j}]")
+                emit(f"{pad}    o{i}_{j}[j] = r{i}[{j}]")
         else:
-            emit(f"{pad}r{loc} = out_{loc}(t_, {x}, {self.inputs(loc, known)}, par{loc})")
+            emit(f"{pad}r{i} = out_{i}(t_, {x}, {self.inputs(loc, known)}, par{i})")
             for j in stored:
                 shape, start = outs[j]
                 if shape != ():
-                    emit(f"{pad}_fill(o{loc}_{j}, r{loc}[{j}])")
+                    emit(f"{pad}_fill(o{i}_{j}, r{i}[{j}])")
                 else:
-                    emit(f"{pad}o{loc}_{j} = _scalar(r{loc}[{j}])")
-                    emit(f"{pad}sig[{start}] = o{loc}_{j}")
+                    emit(f"{pad}o{i}_{j} = _scalar(r{i}[{j}])")
+                    emit(f"{pad}sig[{start}] = o{i}_{j}")
         for j in stored:
-            known[g, j] = f"o{loc}_{j}"
+            known[g, j] = f"o{i}_{j}"
 
     def derivatives(self, emit) -> None:
         ints = [loc for loc, nd in enumerate(self.nodes) if integrated(nd)]
@@ -281,9 +300,10 @@ class _Instance:
         """The derivatives of the integrated leaves into ``d`` (``known``: signals the
         function has computed already)."""
         for loc in (loc for loc, nd in enumerate(self.nodes) if integrated(nd)):
+            i = f"{self.pre}{loc}"
             self.par(loc, "    ", emit)
-            emit(f"    _fill({self.state(loc, 'd')}, der_{loc}(t_, {self.kernel_state(loc)}, "
-                 f"{self.inputs(loc, known)}, par{loc}))")
+            emit(f"    _fill({self.state(loc, 'd')}, der_{i}(t_, {self.kernel_state(loc)}, "
+                 f"{self.inputs(loc, known)}, par{i}))")
 
     def updates(self, emit) -> list[int]:
         """``upd``; returns the local nodes it updates (none: no ``upd``)."""
@@ -322,7 +342,8 @@ def instance_source(plan: Plan, inst: Instance, key: str = "") -> str:
         lines.append(line)
 
     fns: list[str] = []  # what the module defines, for the reader
-    for piece in inst.pieces + inst.stages + inst.logs:
+    stages = [] if inst.coupled else inst.stages  # else its coupled set's function has them
+    for piece in inst.pieces + stages + inst.logs:
         lines.append("")
         gen.piece(piece, emit, piece in inst.stages)
         fns.append(piece.name)
@@ -341,7 +362,79 @@ def instance_source(plan: Plan, inst: Instance, key: str = "") -> str:
             + "".join(c + "\n" for c in gen.constants) + "\n".join(lines) + "\n")
 
 
-def glue_source(plan: Plan, lay: Layout, keys: list[str], key: str = "") -> str:
+def set_source(plan: Plan, lay: Layout, cset: CoupledSet, key: str = "") -> str:
+    """The module of a coupled set's structure: ``rk(dt, tick, ...)`` (the signature of
+    every structure function, ``dt`` in place of the time) runs the integrator's later
+    stages and the state update of its members, as the glue's stage loop does, with the
+    members' stage pieces written into it in call order: a stage output one member computes
+    and a later one reads stays a local value, and every member's stage state and
+    derivatives are constant-size buffers of the function (registers, where LLVM can),
+    read from and written back to the flat ``x`` and ``d`` at its bases. ``d`` holds the
+    first stage's derivatives (phase 1) on entry and keeps them. Bit for bit the glue's
+    sums (:func:`_integrate`)."""
+    tab = tableau_of(plan.diagram.simulation.integrator)
+    gens = [_Instance(plan, lay.instances[r], member) for member, r in enumerate(cset.members)]
+    lines: list[str] = []
+    emit = lines.append
+    sizes = [META + len(lay.instances[r].ext) for r in cset.members]
+    emit("def rk(dt, tick, sig_p, x_p, xd_p, q_p, nz_p, m_p, d_p):")
+    emit(f"    m = _carray(m_p, {sum(sizes)})")
+    emit("    sig = _carray(sig_p, m[4])")
+    emit("    x = _carray(x_p, m[5])")
+    emit("    xd = _carray(xd_p, m[6])")
+    emit("    q = _carray(q_p, m[7])")
+    emit("    d = _carray(d_p, m[5])")
+    stated = []  # (member, its number of integrated states)
+    for member, r in enumerate(cset.members):
+        emit(f"    m{member} = _at(m, {sum(sizes[:member])}, {sizes[member]})")
+        for name, at in (("SB", 0), ("XB", 1), ("DB", 2), ("QB", 9)):
+            emit(f"    {name}{member} = m{member}[{at}]")
+        n = lay.instances[r].n_xc
+        if n:
+            stated.append((member, n))
+            for buffer in ("sx", "dd", "acc"):
+                emit(f"    {buffer}{member} = _buffer({n})")
+    for member, n in stated:  # the first stage's derivatives, weighted
+        emit(f"    for j in range({n}):")
+        emit(f"        dd{member}[j] = d[XB{member} + j]")
+        emit(f"        acc{member}[j] = {_weighted(tab.b[0], f'dd{member}[j]')}")
+    later = range(1, len(tab.c))
+    emit(f"    for k in range({len(tab.c) - 1}):  # stages 2..{len(tab.c)}")
+    emit(f"        c = {tuple(tab.c[i] for i in later)!r}[k]")
+    emit(f"        a = {tuple(tab.a[i][-1] for i in later)!r}[k]")
+    emit(f"        weight = {tuple(tab.b[i] for i in later)!r}[k]")
+    for member, n in stated:
+        emit(f"        for j in range({n}):")
+        emit(f"            sx{member}[j] = x[XB{member} + j] + a * dt * dd{member}[j]")
+    emit("        t_ = tick * dt + c * dt")
+    known: dict = {}  # the stage outputs computed so far in this stage: local names
+    for member, name in cset.calls:
+        gen = gens[member]
+        piece = next(p for p in gen.inst.stages if p.name == name)
+        emit(f"        # {name} of member {member}")
+        gen.body(piece, lambda line: emit("    " + line), True, known)
+    for member, n in stated:
+        emit(f"        for j in range({n}):")
+        emit(f"            acc{member}[j] = acc{member}[j] + weight * dd{member}[j]")
+    for member, n in stated:
+        emit(f"    for j in range({n}):")
+        emit(f"        x[XB{member} + j] = x[XB{member} + j] + (dt / {tab.den!r}) * acc{member}[j]")
+    emit("    return")
+    leaves = "".join(f"# {member}.{loc}: {gen.local_path(loc)} ({nd.block.__module__}."
+                     f"{nd.block.__qualname__}) rate {nd.kind}/{nd.every}\n"
+                     for member, gen in enumerate(gens) for loc, nd in enumerate(gen.nodes))
+    constants = [c for gen in gens for c in gen.constants]
+    return (HEADER.format(what="Coupled set", key=key, more="")
+            + leaves + "FUNCTIONS = ('rk',)\n"
+            + "".join(c + "\n" for c in constants) + "\n" + "\n".join(lines) + "\n")
+
+
+def _weighted(w, d):
+    return d if w == 1.0 else f"{w!r} * {d}"
+
+
+def glue_source(plan: Plan, lay: Layout, keys: list[str], key: str = "",
+                set_keys: list[str] = ()) -> str:
     """The source of ``run``: the scenario and tick loops calling the pieces in order, each
     function through its address ``FN[i]`` (run-time data: the glue's machine code does not
     contain the pieces, so compiling it costs no more than its own few loops, and every
@@ -364,6 +457,9 @@ def glue_source(plan: Plan, lay: Layout, keys: list[str], key: str = "") -> str:
     for r, inst in enumerate(insts):
         constants.append(f"M{r} = np.array({inst.meta(lay)!r}, dtype=np.int64)"
                          f"  # {inst.label(plan)}: structure {keys[r]}")
+    for i, cset in enumerate(lay.sets):
+        constants.append(f"MS{i} = np.array({cset.meta(lay)!r}, dtype=np.int64)"
+                         f"  # coupled set {set_keys[i]}")
 
     def call(r, name, x, pad, every=1, k="k"):
         fn = funcs.index((r, name))
@@ -382,7 +478,7 @@ def glue_source(plan: Plan, lay: Layout, keys: list[str], key: str = "") -> str:
     emit("    q = Q[b]")
     emit(f"    nz = _buffer({lay.n_nz})  # this tick's noise rows")
     emit(f"    d = _buffer({lay.n_xc})  # the latest derivative")
-    if len(tab.c) > 1:
+    if len(tab.c) > 1 and not lay.sets:
         emit(f"    s = _buffer({lay.n_xc})  # stage state")
         emit(f"    acc = _buffer({lay.n_xc})  # the weighted sum of the stages' derivatives")
     random = [(plan.nodes[g], inst.nz_base + inst.nz_off[loc]) for inst in insts
@@ -433,6 +529,9 @@ def glue_source(plan: Plan, lay: Layout, keys: list[str], key: str = "") -> str:
     sig = ", ".join(FIXED + tuple(a.name for a in args))
     pieces = "".join(f"# FN[{i}]: {insts[r].label(plan)}.{name} (structure {keys[r]})\n"
                      for i, (r, name) in enumerate(funcs))
+    pieces += "".join(f"# FN[{len(funcs) + i}]: coupled set of "
+                      f"{', '.join(insts[r].label(plan) for r in cset.members)}.rk "
+                      f"(structure {set_keys[i]})\n" for i, cset in enumerate(lay.sets))
     return (HEADER.format(what="Glue of plan", key=key, more="")
             + pieces + "".join(c + "\n" for c in constants) + "\n\n" + JIT
             + f"def run(b0, b1, {sig}):\n"
@@ -445,13 +544,15 @@ def _integrate(tab, ders, lay: Layout, call, emit) -> None:
     in its order: ``a * dt`` and ``c * dt`` are the products it forms, so results are
     bit-identical)."""
 
-    def weighted(w, d):
-        return d if w == 1.0 else f"{w!r} * {d}"
-
+    weighted = _weighted
     pad = " " * 8
     for r in ders:  # k1: at (t, x) with this tick's outputs (or in its last phase-1 piece)
         if not any(p.der for p in lay.instances[r].pieces):
             call(r, "der", "xc", pad)
+    for i, _ in enumerate(lay.sets):  # stages 2.. and the update, each set in one call
+        emit(f"{pad}_call(FN[{len(lay.functions) + i}], dt, k, sig, xc, xd, q, nz, MS{i}, d)")
+    if lay.sets:
+        return
     if len(tab.c) == 1:
         emit(f"{pad}for j in range(NXC):")
         emit(f"{pad}    xc[j] = xc[j] + (dt / {tab.den!r}) * {weighted(tab.b[0], 'd[j]')}")

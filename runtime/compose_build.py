@@ -89,14 +89,37 @@ class PlanBuild:
                               for loc, g in enumerate(inst.nodes)],
                     "label": inst.label(plan),
                     "functions": [n for i, n in self.layout.functions if i == r]}
-        text = compose.glue_source(plan, self.layout, self.keys)
+        self.set_keys: list[str] = []  # per coupled set (partition.CoupledSet)
+        for cset in self.layout.sets:
+            members = [self.layout.instances[r] for r in cset.members]
+            text = compose.set_source(plan, self.layout, cset)
+            key = _structure_key(text, plan, [plan.nodes[g] for inst in members
+                                              for g in inst.nodes], OPS)
+            self.set_keys.append(key)
+            if key not in self.structures:
+                self.structures[key] = {
+                    "source": compose.set_source(plan, self.layout, cset, key),
+                    "path": os.path.join(cache_dir(), f"sub_{key}.py"),
+                    "table": [(f"{member}_{loc}", plan.nodes[g].block,
+                               kernels_used(plan.nodes[g]))
+                              for member, inst in enumerate(members)
+                              for loc, g in enumerate(inst.nodes)],
+                    "label": "coupled set of " + ", ".join(i.label(plan) for i in members),
+                    "functions": ["rk"], "blocks": sum(len(i.nodes) for i in members)}
+        text = compose.glue_source(plan, self.layout, self.keys, set_keys=self.set_keys)
         self.key = _glue_key(text)
-        self.glue = compose.glue_source(plan, self.layout, self.keys, self.key)
+        self.glue = compose.glue_source(plan, self.layout, self.keys, self.key, self.set_keys)
         self.base = os.path.join(cache_dir(), f"glue_{self.key}")
         self.waited = 0.0  # seconds the last compiled_entry waited for another process
         self.fn: np.ndarray | None = None
         self.entry = None
         self.spent = (0.0, True)  # (seconds, cache hit) of the build, until a run reports it
+
+    def fn_order(self) -> list[tuple[str, str]]:
+        """(structure key, function) of every entry of the glue's ``FN``, in order: the
+        instances' functions, then the coupled sets' ``rk``."""
+        return ([(self.keys[r], name) for r, name in self.layout.functions]
+                + [(key, "rk") for key in self.set_keys])
 
     def cached(self) -> bool:
         """True when a finished build of this plan's glue is in the cache."""
@@ -106,6 +129,7 @@ class PlanBuild:
         """Blocks in the distinct structures not yet in the cache (what a build compiles)."""
         sizes = {key: len(inst.nodes) for key, inst in zip(self.keys, self.layout.instances,
                                                             strict=True)}
+        sizes.update((key, self.structures[key]["blocks"]) for key in self.set_keys)
         return sum(n for key, n in sizes.items()
                    if not os.path.exists(self.structures[key]["path"][:-3] + ".ok"))
 
@@ -152,8 +176,7 @@ class PlanBuild:
                                     strict=True):
                     found[key, name] = cf
             _touch(self.base + ".ok")
-        self.fn = np.array([found[self.keys[r], name].address
-                            for r, name in self.layout.functions], dtype=np.int64)
+        self.fn = np.array([found[f].address for f in self.fn_order()], dtype=np.int64)
         self.waited, self.entry = lock.waited, glue.run
         served = _all_hits() > hits and not helpers.compiled
         self.spent = (_time.perf_counter() - started, served)

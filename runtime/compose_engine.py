@@ -90,7 +90,7 @@ def probe_args(plan: Plan) -> tuple:
             np.full(batch, -1, dtype=np.int64), np.full(batch, -1, dtype=np.int64),
             plan.log_every, carried["SIG"], carried["XC"], carried["XD"], carried["Q"],
             np.zeros((1, batch, len(logidx))), logidx,
-            np.zeros(len(cbuild.plan_build(plan).layout.functions), dtype=np.int64), *arrays)
+            np.zeros(len(cbuild.plan_build(plan).fn_order()), dtype=np.int64), *arrays)
 
 
 class Composed(Compiled):

@@ -82,6 +82,7 @@ class Instance:
     q_off: dict[tuple[int, str], int] = field(default_factory=dict)  # (local, param) -> offset
     nz_off: dict[int, int] = field(default_factory=dict)  # random local -> its noise row
     every: dict[str, int] = field(default_factory=dict)  # function -> ticks between calls
+    coupled: bool = False  # its stage pieces run inside its coupled set's function
     n_q: int = 0
     n_nz: int = 0
     q_base: int = 0
@@ -106,6 +107,21 @@ class Instance:
     @property
     def has_derivatives(self) -> bool:
         return self.n_xc > 0
+
+
+@dataclass
+class CoupledSet:
+    """Instances whose stage pieces read each other's stage outputs (acs.yaml's own leaves
+    and its three wheels): one function ``rk`` runs the integrator's later stages and the
+    state update of all of them. ``members``: instance indices in first-call order;
+    ``calls``: (member position, stage piece name) in the stages' call order."""
+
+    members: list[int]
+    calls: list[tuple[int, str]]
+
+    def meta(self, layout: Layout) -> list[int]:
+        """Its members' :meth:`Instance.meta`, one after the other."""
+        return [v for r in self.members for v in layout.instances[r].meta(layout)]
 
 
 @dataclass
@@ -136,6 +152,7 @@ class Layout:
 
     owner: dict[int, int] = field(default_factory=dict)  # global node -> instance index
     log_calls: list[tuple[int, str]] = field(default_factory=list)  # at log ticks, in order
+    sets: list[CoupledSet] = field(default_factory=list)  # after ``functions`` in FN
 
 
 def size(shape: tuple) -> int:
@@ -247,8 +264,9 @@ def layout(plan: Plan) -> Layout:
         for piece in inst.stages + inst.logs:
             inst.every[piece.name] = 1
     _merge_derivatives(plan, instances, calls, stage_calls)
+    sets = coupled_sets(plan, instances, owner, stage_calls)
     for r, inst in enumerate(instances):
-        names = [p.name for p in inst.pieces + inst.stages + inst.logs]
+        names = [p.name for p in inst.pieces + (inst.stages * (not inst.coupled)) + inst.logs]
         if inst.has_derivatives and not (any(p.der for p in inst.pieces)
                                          and any(p.der for p in inst.stages)):
             names.append("der")
@@ -260,7 +278,44 @@ def layout(plan: Plan) -> Layout:
             inst.every["upd"] = _common_every(updated)
         functions += [(r, name) for name in names]
     return Layout(instances, slot, calls, stage_calls, n_sig, n_xc, n_xd, n_q, n_nz,
-                  code_of_slot, functions, owner, log_calls)
+                  code_of_slot, functions, owner, log_calls, sets)
+
+
+def coupled_sets(plan: Plan, instances: list[Instance], owner: dict[int, int],
+                 stage_calls: list[tuple[int, str]]) -> list[CoupledSet]:
+    """The instances of the integrator's stages grouped into :class:`CoupledSet` (those
+    linked by a stage output one stage piece computes and another's leaf reads), each
+    member marked ``coupled``; none (the glue's stage loop calls the pieces) for a
+    one-stage integrator or where some instance's derivatives are a function of their own
+    (``der``: not computed by its last stage piece)."""
+    tab = codegen.tableau_of(plan.diagram.simulation.integrator)
+    staged = list(dict.fromkeys(r for r, _ in stage_calls))
+    if (tab is None or len(tab.c) < 2 or not staged or any(
+            inst.has_derivatives and not any(p.der for p in inst.stages) for inst in instances)):
+        return []
+    kept = {(instances[r].nodes[loc], j) for r in staged for p in instances[r].stages
+            for loc, j in p.kept}
+    group = {r: r for r in staged}
+
+    def root(r):
+        while group[r] != r:
+            r = group[r]
+        return r
+
+    for r in staged:
+        for g in instances[r].nodes:
+            for s in plan.nodes[g].inputs:
+                if s in kept and owner[s[0]] != r:
+                    group[root(r)] = root(owner[s[0]])
+    sets: dict[int, CoupledSet] = {}
+    for r in staged:
+        found = sets.setdefault(root(r), CoupledSet([], []))
+        found.members.append(r)
+        instances[r].coupled = True
+    for r, name in stage_calls:
+        found = sets[root(r)]
+        found.calls.append((found.members.index(r), name))
+    return list(sets.values())
 
 
 def _merge_derivatives(plan: Plan, instances: list[Instance], calls, stage_calls) -> None:
