@@ -305,14 +305,25 @@ class _Instance:
             emit(f"    _fill({self.state(loc, 'd')}, der_{i}(t_, {self.kernel_state(loc)}, "
                  f"{self.inputs(loc, known)}, par{i}))")
 
+    def updated(self) -> list[int]:
+        """The local nodes ``upd`` updates (none: no ``upd``)."""
+        return [loc for loc, nd in enumerate(self.nodes)
+                if nd.block.rate.kind == "discrete" and (nd.x0.shape[1] or nd.noise)]
+
     def updates(self, emit) -> list[int]:
         """``upd``; returns the local nodes it updates (none: no ``upd``)."""
-        updated = [loc for loc, nd in enumerate(self.nodes)
-                   if nd.block.rate.kind == "discrete" and (nd.x0.shape[1] or nd.noise)]
+        updated = self.updated()
         if not updated:
             return []
         self.prologue(emit, "upd", updated, ("nz",))
-        for loc in updated:
+        self.update_calls(emit)
+        emit("    return")
+        return updated
+
+    def update_calls(self, emit) -> None:
+        """The lines of ``upd`` after its prologue (``k``: the tick)."""
+        for loc in self.updated():
+            i = f"{self.pre}{loc}"
             nd = self.nodes[loc]
             pad = "    "
             if nd.every > 1:
@@ -321,16 +332,14 @@ class _Instance:
             if nd.noise:
                 off = self.inst.nz_off[loc]
                 w_shape = noise_shape(nd.block, nd.values)  # the kernels' view of the draws
-                row = _view("nz", f"NB + {off}", (nd.noise,) if w_shape is None else w_shape)
+                row = _view("nz", f"NB{self.tag} + {off}",
+                            (nd.noise,) if w_shape is None else w_shape)
             else:
                 row = "_at(nz, 0, 0)"
             state = self.state(loc)
             self.par(loc, pad, emit)
-            emit(f"{pad}_fill({state}, upd_{loc}(t_, {self.kernel_state(loc)}, "
-                 f"{self.inputs(loc, {})}, "
-                 f"par{loc}, {row}))")
-        emit("    return")
-        return updated
+            emit(f"{pad}_fill({state}, upd_{i}(t_, {self.kernel_state(loc)}, "
+                 f"{self.inputs(loc, {})}, par{i}, {row}))")
 
 
 def instance_source(plan: Plan, inst: Instance, key: str = "") -> str:
@@ -342,8 +351,9 @@ def instance_source(plan: Plan, inst: Instance, key: str = "") -> str:
         lines.append(line)
 
     fns: list[str] = []  # what the module defines, for the reader
-    stages = [] if inst.coupled else inst.stages  # else its coupled set's function has them
-    for piece in inst.pieces + stages + inst.logs:
+    for piece in inst.pieces + inst.stages + inst.logs:
+        if piece.name in inst.absorbed:  # its coupled set's function has it
+            continue
         lines.append("")
         gen.piece(piece, emit, piece in inst.stages)
         fns.append(piece.name)
@@ -352,7 +362,7 @@ def instance_source(plan: Plan, inst: Instance, key: str = "") -> str:
         gen.derivatives(emit)
         fns.append("der")
     lines.append("")
-    if gen.updates(emit):
+    if "upd" not in inst.absorbed and gen.updates(emit):
         fns.append("upd")
     leaves = "".join(f"# {loc}: {gen.local_path(loc)} ({nd.block.__module__}."
                      f"{nd.block.__qualname__}) rate {nd.kind}/{nd.every}\n"
@@ -363,38 +373,63 @@ def instance_source(plan: Plan, inst: Instance, key: str = "") -> str:
 
 
 def set_source(plan: Plan, lay: Layout, cset: CoupledSet, key: str = "") -> str:
-    """The module of a coupled set's structure: ``rk(dt, tick, ...)`` (the signature of
-    every structure function, ``dt`` in place of the time) runs the integrator's later
-    stages and the state update of its members, as the glue's stage loop does, with the
-    members' stage pieces written into it in call order: a stage output one member computes
-    and a later one reads stays a local value, and every member's stage state and
-    derivatives are constant-size buffers of the function (registers, where LLVM can),
-    read from and written back to the flat ``x`` and ``d`` at its bases. ``d`` holds the
-    first stage's derivatives (phase 1) on entry and keeps them. Bit for bit the glue's
-    sums (:func:`_integrate`)."""
+    """The module of a coupled set's structure, its members' pieces written into its
+    functions in call order, so that a signal one member computes and a later one reads
+    stays a local value (no call between them, no trip through ``sig``):
+
+    * ``p0``, ``p1``...: runs of its members' phase-1 pieces (:attr:`CoupledSet.phases`);
+    * ``rk(dt, tick, ...)`` (the signature of every structure function, ``dt`` in place of
+      the time): the members' discrete updates, then the integrator's later stages and the
+      state update, as the glue's stage loop does, every member's stage state and
+      derivatives in constant-size buffers of the function (registers, where LLVM can),
+      read from and written back to the flat ``x`` and ``d`` at its bases. ``d`` holds the
+      first stage's derivatives (phase 1) on entry and keeps them. Bit for bit the glue's
+      sums (:func:`_integrate`)."""
     tab = tableau_of(plan.diagram.simulation.integrator)
     gens = [_Instance(plan, lay.instances[r], member) for member, r in enumerate(cset.members)]
+    sizes = [META + len(lay.instances[r].ext) for r in cset.members]
     lines: list[str] = []
     emit = lines.append
-    sizes = [META + len(lay.instances[r].ext) for r in cset.members]
-    emit("def rk(dt, tick, sig_p, x_p, xd_p, q_p, nz_p, m_p, d_p):")
-    emit(f"    m = _carray(m_p, {sum(sizes)})")
-    emit("    sig = _carray(sig_p, m[4])")
-    emit("    x = _carray(x_p, m[5])")
-    emit("    xd = _carray(xd_p, m[6])")
-    emit("    q = _carray(q_p, m[7])")
-    emit("    d = _carray(d_p, m[5])")
+
+    def prologue(head: str) -> None:
+        emit("")
+        emit(head)
+        emit(f"    m = _carray(m_p, {sum(sizes)})")
+        for line in ("sig = _carray(sig_p, m[4])", "x = _carray(x_p, m[5])",
+                     "xd = _carray(xd_p, m[6])", "q = _carray(q_p, m[7])",
+                     "nz = _carray(nz_p, m[8])", "d = _carray(d_p, m[5])"):
+            emit("    " + line)
+        for member in range(len(gens)):
+            emit(f"    m{member} = _at(m, {sum(sizes[:member])}, {sizes[member]})")
+            for name, at in (("SB", 0), ("XB", 1), ("DB", 2), ("NB", 3), ("QB", 9)):
+                emit(f"    {name}{member} = m{member}[{at}]")
+
+    for name, run in cset.phases.items():
+        prologue(f"def {name}(t_, k, sig_p, x_p, xd_p, q_p, nz_p, m_p, d_p):")
+        known: dict = {}  # the signals computed so far in the function: local names
+        for member, piece_name in run:
+            gen = gens[member]
+            gen.buffers = {"x": ("x", f"XB{member}"), "d": ("d", f"XB{member}")}
+            emit(f"    # {piece_name} of member {member}")
+            gen.body(next(p for p in gen.inst.pieces if p.name == piece_name), emit, False,
+                     known)
+        emit("    return")
+    prologue("def rk(dt, tick, sig_p, x_p, xd_p, q_p, nz_p, m_p, d_p):")
+    emit("    # 3. the members' discrete updates (at tick k)")
+    emit("    k = tick")
+    emit("    t_ = tick * dt")
+    for gen in gens:
+        gen.update_calls(emit)
     stated = []  # (member, its number of integrated states)
     for member, r in enumerate(cset.members):
-        emit(f"    m{member} = _at(m, {sum(sizes[:member])}, {sizes[member]})")
-        for name, at in (("SB", 0), ("XB", 1), ("DB", 2), ("QB", 9)):
-            emit(f"    {name}{member} = m{member}[{at}]")
         n = lay.instances[r].n_xc
         if n:
             stated.append((member, n))
             for buffer in ("sx", "dd", "acc"):
                 emit(f"    {buffer}{member} = _buffer({n})")
-    for member, n in stated:  # the first stage's derivatives, weighted
+            gens[member].buffers = {"x": (f"sx{member}", None), "d": (f"dd{member}", None)}
+    emit("    # 4. the integrator: the first stage's derivatives (phase 1), weighted")
+    for member, n in stated:
         emit(f"    for j in range({n}):")
         emit(f"        dd{member}[j] = d[XB{member} + j]")
         emit(f"        acc{member}[j] = {_weighted(tab.b[0], f'dd{member}[j]')}")
@@ -407,26 +442,27 @@ def set_source(plan: Plan, lay: Layout, cset: CoupledSet, key: str = "") -> str:
         emit(f"        for j in range({n}):")
         emit(f"            sx{member}[j] = x[XB{member} + j] + a * dt * dd{member}[j]")
     emit("        t_ = tick * dt + c * dt")
-    known: dict = {}  # the stage outputs computed so far in this stage: local names
+    known = {}  # the stage outputs computed so far in this stage
     for member, name in cset.calls:
         gen = gens[member]
-        piece = next(p for p in gen.inst.stages if p.name == name)
         emit(f"        # {name} of member {member}")
-        gen.body(piece, lambda line: emit("    " + line), True, known)
+        gen.body(next(p for p in gen.inst.stages if p.name == name),
+                 lambda line: emit("    " + line), True, known)
     for member, n in stated:
         emit(f"        for j in range({n}):")
         emit(f"            acc{member}[j] = acc{member}[j] + weight * dd{member}[j]")
     for member, n in stated:
         emit(f"    for j in range({n}):")
-        emit(f"        x[XB{member} + j] = x[XB{member} + j] + (dt / {tab.den!r}) * acc{member}[j]")
+        emit(f"        x[XB{member} + j] = x[XB{member} + j] + (dt / {tab.den!r}) "
+             f"* acc{member}[j]")
     emit("    return")
     leaves = "".join(f"# {member}.{loc}: {gen.local_path(loc)} ({nd.block.__module__}."
                      f"{nd.block.__qualname__}) rate {nd.kind}/{nd.every}\n"
                      for member, gen in enumerate(gens) for loc, nd in enumerate(gen.nodes))
     constants = [c for gen in gens for c in gen.constants]
     return (HEADER.format(what="Coupled set", key=key, more="")
-            + leaves + "FUNCTIONS = ('rk',)\n"
-            + "".join(c + "\n" for c in constants) + "\n" + "\n".join(lines) + "\n")
+            + leaves + f"FUNCTIONS = {(*cset.phases, 'rk')!r}\n"
+            + "".join(c + "\n" for c in constants) + "\n".join(lines) + "\n")
 
 
 def _weighted(w, d):
@@ -457,13 +493,17 @@ def glue_source(plan: Plan, lay: Layout, keys: list[str], key: str = "",
     for r, inst in enumerate(insts):
         constants.append(f"M{r} = np.array({inst.meta(lay)!r}, dtype=np.int64)"
                          f"  # {inst.label(plan)}: structure {keys[r]}")
-    for i, cset in enumerate(lay.sets):
-        constants.append(f"MS{i} = np.array({cset.meta(lay)!r}, dtype=np.int64)"
-                         f"  # coupled set {set_keys[i]}")
+    labels = [inst.label(plan) for inst in insts] + [
+        "coupled set of " + ", ".join(insts[r].label(plan) for r in cset.members)
+        for cset in lay.sets]
+    keys = [*keys, *set_keys]  # per unit: the instances, then the coupled sets
+    for cset in lay.sets:
+        constants.append(f"M{cset.unit} = np.array({cset.meta(lay)!r}, dtype=np.int64)"
+                         f"  # {labels[cset.unit]}: structure {keys[cset.unit]}")
 
-    def call(r, name, x, pad, every=1, k="k"):
+    def call(r, name, x, pad, every=1, k="k", t="t_"):
         fn = funcs.index((r, name))
-        line = f"_call(FN[{fn}], t_, {k}, sig, {x}, xd, q, nz, M{r}, d)  # {insts[r].label(plan)}"
+        line = f"_call(FN[{fn}], {t}, {k}, sig, {x}, xd, q, nz, M{r}, d)  # {labels[r]}"
         if every > 1:
             emit(f"{pad}if k % {every} == 0:")
             pad += "    "
@@ -490,7 +530,7 @@ def glue_source(plan: Plan, lay: Layout, keys: list[str], key: str = "",
     emit("        t_ = k * dt")
     emit("        # 1. outputs in schedule order (discrete leaves only at their hits)")
     for r, name in lay.calls:
-        call(r, name, "xc", " " * 8, insts[r].every[name])
+        call(r, name, "xc", " " * 8, insts[r].every[name] if r < len(insts) else 1)
     emit("        # 2. logging every log_every ticks, then the non-finite check")
     emit("        if k % log_every == 0:")
     for r, name in lay.log_calls:  # the outputs no block reads
@@ -527,11 +567,8 @@ def glue_source(plan: Plan, lay: Layout, keys: list[str], key: str = "",
     emit("    _fill(XD[b], xd)")
     body = "\n".join("    " + line if line else line for line in lines)
     sig = ", ".join(FIXED + tuple(a.name for a in args))
-    pieces = "".join(f"# FN[{i}]: {insts[r].label(plan)}.{name} (structure {keys[r]})\n"
+    pieces = "".join(f"# FN[{i}]: {labels[r]}.{name} (structure {keys[r]})\n"
                      for i, (r, name) in enumerate(funcs))
-    pieces += "".join(f"# FN[{len(funcs) + i}]: coupled set of "
-                      f"{', '.join(insts[r].label(plan) for r in cset.members)}.rk "
-                      f"(structure {set_keys[i]})\n" for i, cset in enumerate(lay.sets))
     return (HEADER.format(what="Glue of plan", key=key, more="")
             + pieces + "".join(c + "\n" for c in constants) + "\n\n" + JIT
             + f"def run(b0, b1, {sig}):\n"
@@ -549,8 +586,8 @@ def _integrate(tab, ders, lay: Layout, call, emit) -> None:
     for r in ders:  # k1: at (t, x) with this tick's outputs (or in its last phase-1 piece)
         if not any(p.der for p in lay.instances[r].pieces):
             call(r, "der", "xc", pad)
-    for i, _ in enumerate(lay.sets):  # stages 2.. and the update, each set in one call
-        emit(f"{pad}_call(FN[{len(lay.functions) + i}], dt, k, sig, xc, xd, q, nz, MS{i}, d)")
+    for cset in lay.sets:  # its updates, stages 2.. and the state update in one call
+        call(cset.unit, "rk", "xc", pad, t="dt")
     if lay.sets:
         return
     if len(tab.c) == 1:

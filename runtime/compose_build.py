@@ -105,7 +105,8 @@ class PlanBuild:
                               for member, inst in enumerate(members)
                               for loc, g in enumerate(inst.nodes)],
                     "label": "coupled set of " + ", ".join(i.label(plan) for i in members),
-                    "functions": ["rk"], "blocks": sum(len(i.nodes) for i in members)}
+                    "functions": [n for u, n in self.layout.functions if u == cset.unit],
+                    "blocks": sum(len(i.nodes) for i in members)}
         text = compose.glue_source(plan, self.layout, self.keys, set_keys=self.set_keys)
         self.key = _glue_key(text)
         self.glue = compose.glue_source(plan, self.layout, self.keys, self.key, self.set_keys)
@@ -117,9 +118,9 @@ class PlanBuild:
 
     def fn_order(self) -> list[tuple[str, str]]:
         """(structure key, function) of every entry of the glue's ``FN``, in order: the
-        instances' functions, then the coupled sets' ``rk``."""
-        return ([(self.keys[r], name) for r, name in self.layout.functions]
-                + [(key, "rk") for key in self.set_keys])
+        functions of the instances, then those of the coupled sets."""
+        units = self.keys + self.set_keys
+        return [(units[r], name) for r, name in self.layout.functions]
 
     def cached(self) -> bool:
         """True when a finished build of this plan's glue is in the cache."""

@@ -82,7 +82,7 @@ class Instance:
     q_off: dict[tuple[int, str], int] = field(default_factory=dict)  # (local, param) -> offset
     nz_off: dict[int, int] = field(default_factory=dict)  # random local -> its noise row
     every: dict[str, int] = field(default_factory=dict)  # function -> ticks between calls
-    coupled: bool = False  # its stage pieces run inside its coupled set's function
+    absorbed: set[str] = field(default_factory=set)  # functions its coupled set's have
     n_q: int = 0
     n_nz: int = 0
     q_base: int = 0
@@ -112,12 +112,17 @@ class Instance:
 @dataclass
 class CoupledSet:
     """Instances whose stage pieces read each other's stage outputs (acs.yaml's own leaves
-    and its three wheels): one function ``rk`` runs the integrator's later stages and the
-    state update of all of them. ``members``: instance indices in first-call order;
-    ``calls``: (member position, stage piece name) in the stages' call order."""
+    and its three wheels), compiled as one structure: ``rk`` runs their discrete updates,
+    the integrator's later stages and the state update; ``p0``, ``p1``...: each a run of
+    consecutive phase-1 pieces of its members called every tick. ``members``: instance
+    indices in first-call order; ``calls``: (member position, stage piece name) in the
+    stages' call order; ``phases``: name -> (member position, phase-1 piece name);
+    ``unit``: its index after the instances in :attr:`Layout.functions`."""
 
     members: list[int]
     calls: list[tuple[int, str]]
+    phases: dict[str, list[tuple[int, str]]] = field(default_factory=dict)
+    unit: int = 0
 
     def meta(self, layout: Layout) -> list[int]:
         """Its members' :meth:`Instance.meta`, one after the other."""
@@ -138,7 +143,8 @@ class Layout:
     n_q: int
     n_nz: int
     code_of_slot: np.ndarray  # slot -> index of its (node, output) in node/output order
-    functions: list[tuple[int, str]]  # every (instance, function) the glue calls: FN's order
+    functions: list[tuple[int, str]]  # every (unit, function) the glue calls: FN's order
+    # (a unit: an instance, or after them a coupled set)
 
     def xc_slice(self, plan: Plan, i: int) -> slice:
         inst = self.instances[self.owner[i]]
@@ -264,9 +270,8 @@ def layout(plan: Plan) -> Layout:
         for piece in inst.stages + inst.logs:
             inst.every[piece.name] = 1
     _merge_derivatives(plan, instances, calls, stage_calls)
-    sets = coupled_sets(plan, instances, owner, stage_calls)
     for r, inst in enumerate(instances):
-        names = [p.name for p in inst.pieces + (inst.stages * (not inst.coupled)) + inst.logs]
+        names = [p.name for p in inst.pieces + inst.stages + inst.logs]
         if inst.has_derivatives and not (any(p.der for p in inst.pieces)
                                          and any(p.der for p in inst.stages)):
             names.append("der")
@@ -277,6 +282,13 @@ def layout(plan: Plan) -> Layout:
             names.append("upd")
             inst.every["upd"] = _common_every(updated)
         functions += [(r, name) for name in names]
+    sets = coupled_sets(plan, instances, owner, stage_calls)
+    for s, cset in enumerate(sets):
+        cset.unit = len(instances) + s
+        calls = _absorb_phases(cset, instances, calls)
+        functions += [(cset.unit, name) for name in (*cset.phases, "rk")]
+    functions = [(r, name) for r, name in functions
+                 if r >= len(instances) or name not in instances[r].absorbed]
     return Layout(instances, slot, calls, stage_calls, n_sig, n_xc, n_xd, n_q, n_nz,
                   code_of_slot, functions, owner, log_calls, sets)
 
@@ -311,11 +323,34 @@ def coupled_sets(plan: Plan, instances: list[Instance], owner: dict[int, int],
     for r in staged:
         found = sets.setdefault(root(r), CoupledSet([], []))
         found.members.append(r)
-        instances[r].coupled = True
+        instances[r].absorbed |= {p.name for p in instances[r].stages} | {"upd"}
     for r, name in stage_calls:
         found = sets[root(r)]
         found.calls.append((found.members.index(r), name))
     return list(sets.values())
+
+
+def _absorb_phases(cset: CoupledSet, instances: list[Instance], calls):
+    """``calls`` with every run of consecutive phase-1 calls of ``cset``'s members that run
+    every tick replaced by one call of the set's function for it (marked absorbed)."""
+    out, run = [], []
+
+    def flush():
+        if run:
+            name = f"p{len(cset.phases)}"
+            cset.phases[name] = list(run)
+            out.append((cset.unit, name))
+            run.clear()
+
+    for r, name in calls:
+        if r in cset.members and instances[r].every[name] == 1:
+            run.append((cset.members.index(r), name))
+            instances[r].absorbed.add(name)
+        else:
+            flush()
+            out.append((r, name))
+    flush()
+    return out
 
 
 def _merge_derivatives(plan: Plan, instances: list[Instance], calls, stage_calls) -> None:
