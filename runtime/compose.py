@@ -448,6 +448,10 @@ def set_source(plan: Plan, lay: Layout, cset: CoupledSet, key: str = "") -> str:
         emit(f"        # {name} of member {member}")
         gen.body(next(p for p in gen.inst.stages if p.name == name),
                  lambda line: emit("    " + line), True, known)
+    for member, gen in enumerate(gens):  # derivatives that follow no stage piece of theirs
+        if gen.inst.has_derivatives and not any(p.der for p in gen.inst.stages):
+            emit(f"        # the derivatives of member {member}")
+            gen.derivative_calls(lambda line: emit("    " + line), known)
     for member, n in stated:
         emit(f"        for j in range({n}):")
         emit(f"            acc{member}[j] = acc{member}[j] + weight * dd{member}[j]")
@@ -501,9 +505,9 @@ def glue_source(plan: Plan, lay: Layout, keys: list[str], key: str = "",
         constants.append(f"M{cset.unit} = np.array({cset.meta(lay)!r}, dtype=np.int64)"
                          f"  # {labels[cset.unit]}: structure {keys[cset.unit]}")
 
-    def call(r, name, x, pad, every=1, k="k", t="t_"):
+    def call(r, name, x, pad, every=1, t="t_"):
         fn = funcs.index((r, name))
-        line = f"_call(FN[{fn}], {t}, {k}, sig, {x}, xd, q, nz, M{r}, d)  # {labels[r]}"
+        line = f"_call(FN[{fn}], {t}, k, sig, {x}, xd, q, nz, M{r}, d)  # {labels[r]}"
         if every > 1:
             emit(f"{pad}if k % {every} == 0:")
             pad += "    "
@@ -518,9 +522,6 @@ def glue_source(plan: Plan, lay: Layout, keys: list[str], key: str = "",
     emit("    q = Q[b]")
     emit(f"    nz = _buffer({lay.n_nz})  # this tick's noise rows")
     emit(f"    d = _buffer({lay.n_xc})  # the latest derivative")
-    if len(tab.c) > 1 and not lay.sets:
-        emit(f"    s = _buffer({lay.n_xc})  # stage state")
-        emit(f"    acc = _buffer({lay.n_xc})  # the weighted sum of the stages' derivatives")
     random = [(plan.nodes[g], inst.nz_base + inst.nz_off[loc]) for inst in insts
               for loc, g in ((lc, inst.nodes[lc]) for lc in inst.random)]
     for nd, _ in random:
@@ -577,41 +578,17 @@ def glue_source(plan: Plan, lay: Layout, keys: list[str], key: str = "",
 
 
 def _integrate(tab, ders, lay: Layout, call, emit) -> None:
-    """Emit one step of the tableau ``tab`` over the flat state (the sums of Tableau.step,
-    in its order: ``a * dt`` and ``c * dt`` are the products it forms, so results are
-    bit-identical)."""
-
-    weighted = _weighted
+    """Emit one step of the tableau ``tab`` over the flat state: the first stage's
+    derivatives, then Euler's update here, or the coupled sets' ``rk`` (the sums of
+    Tableau.step, in its order: ``a * dt`` and ``c * dt`` are the products it forms, so
+    results are bit-identical)."""
     pad = " " * 8
     for r in ders:  # k1: at (t, x) with this tick's outputs (or in its last phase-1 piece)
         if not any(p.der for p in lay.instances[r].pieces):
             call(r, "der", "xc", pad)
-    for cset in lay.sets:  # its updates, stages 2.. and the state update in one call
-        call(cset.unit, "rk", "xc", pad, t="dt")
-    if lay.sets:
-        return
     if len(tab.c) == 1:
         emit(f"{pad}for j in range(NXC):")
-        emit(f"{pad}    xc[j] = xc[j] + (dt / {tab.den!r}) * {weighted(tab.b[0], 'd[j]')}")
-        return
-    emit(f"{pad}for j in range(NXC):")
-    emit(f"{pad}    acc[j] = {weighted(tab.b[0], 'd[j]')}")
-    later = range(1, len(tab.c))
-    emit(f"{pad}for stage in range({len(tab.c) - 1}):  # stages 2..{len(tab.c)}")
-    emit(f"{pad}    c = {tuple(tab.c[i] for i in later)!r}[stage]")
-    emit(f"{pad}    a = {tuple(tab.a[i][-1] for i in later)!r}[stage]")
-    emit(f"{pad}    weight = {tuple(tab.b[i] for i in later)!r}[stage]")
-    emit(f"{pad}    for j in range(NXC):")
-    emit(f"{pad}        s[j] = xc[j] + a * dt * d[j]")
-    emit(f"{pad}    t_ = k * dt + c * dt")
-    for r, name in lay.stage_calls:  # a stage piece takes the stage index for the tick
-        call(r, name, "s", pad + "    ", k="stage")
-    merged = {r for r, inst in enumerate(lay.instances) for p in inst.stages if p.der}
-    for r in ders:
-        if r not in merged:  # else its last stage piece computed them
-            call(r, "der", "s", pad + "    ")
-    emit(f"{pad}    for j in range(NXC):")
-    emit(f"{pad}        acc[j] = acc[j] + weight * d[j]")
-    emit(f"{pad}for j in range(NXC):")
-    emit(f"{pad}    xc[j] = xc[j] + (dt / {tab.den!r}) * acc[j]")
+        emit(f"{pad}    xc[j] = xc[j] + (dt / {tab.den!r}) * {_weighted(tab.b[0], 'd[j]')}")
+    for cset in lay.sets:  # its updates, later stages and state update in one call
+        call(cset.unit, "rk", "xc", pad, t="dt")
 

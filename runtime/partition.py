@@ -247,7 +247,8 @@ def layout(plan: Plan) -> Layout:
                                    frozenset((inst.local[i], j) for i, j in deferred
                                              if owner[i] == r)))
             log_calls.append((r, "log"))
-    kept = stage_reads(plan)
+    tab = codegen.tableau_of(plan.diagram.simulation.integrator)
+    kept = stage_reads(plan) if tab is not None and len(tab.c) > 1 else set()  # later stages
     staged = [i for i in plan.schedule if nodes[i].kind == CONTINUOUS
               and any((i, j) in kept for j in range(len(nodes[i].block.outputs)))]
     stage_calls = []
@@ -272,8 +273,7 @@ def layout(plan: Plan) -> Layout:
     _merge_derivatives(plan, instances, calls, stage_calls)
     for r, inst in enumerate(instances):
         names = [p.name for p in inst.pieces + inst.stages + inst.logs]
-        if inst.has_derivatives and not (any(p.der for p in inst.pieces)
-                                         and any(p.der for p in inst.stages)):
+        if inst.has_derivatives and not any(p.der for p in inst.pieces):  # the first stage's
             names.append("der")
             inst.every["der"] = 1
         updated = [nodes[g] for g in inst.nodes if nodes[g].block.rate.kind == "discrete"
@@ -295,16 +295,15 @@ def layout(plan: Plan) -> Layout:
 
 def coupled_sets(plan: Plan, instances: list[Instance], owner: dict[int, int],
                  stage_calls: list[tuple[int, str]]) -> list[CoupledSet]:
-    """The instances of the integrator's stages grouped into :class:`CoupledSet` (those
-    linked by a stage output one stage piece computes and another's leaf reads), each
-    member marked ``coupled``; none (the glue's stage loop calls the pieces) for a
-    one-stage integrator or where some instance's derivatives are a function of their own
-    (``der``: not computed by its last stage piece)."""
+    """The instances the integrator's later stages evaluate (their stage pieces, their
+    derivatives) grouped into :class:`CoupledSet`: two are in one set when a leaf of one
+    reads a stage output the other computes. Their stage pieces and discrete updates are
+    marked absorbed. None for a one-stage integrator (no later stages)."""
     tab = codegen.tableau_of(plan.diagram.simulation.integrator)
-    staged = list(dict.fromkeys(r for r, _ in stage_calls))
-    if (tab is None or len(tab.c) < 2 or not staged or any(
-            inst.has_derivatives and not any(p.der for p in inst.stages) for inst in instances)):
+    if tab is None or len(tab.c) < 2:
         return []
+    staged = list(dict.fromkeys([r for r, _ in stage_calls] + [
+        r for r, inst in enumerate(instances) if inst.has_derivatives]))
     kept = {(instances[r].nodes[loc], j) for r in staged for p in instances[r].stages
             for loc, j in p.kept}
     group = {r: r for r in staged}

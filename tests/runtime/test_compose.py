@@ -141,3 +141,79 @@ def test_the_bit_for_bit_diagram_goes_through_every_shortcut():
     assert any(p.der for inst in insts for p in inst.pieces)
     assert any(p.der for inst in insts for p in inst.stages)
     assert any(inst.logs for inst in insts)
+
+
+LOOP = """
+schema: 1
+parameters:
+  tau_s: 0.2
+inports:
+  u: [sum.a]
+outports:
+  y: lag.y
+blocks:
+  sum: {type: Sum, params: {sign_b: -1.0}}
+  gain: {type: Gain, params: {k: 3.0}}
+  lag: {type: FirstOrderLag, params: {tau_s: $tau_s, x0: 0.5}}
+  pos: {type: Integrator}
+connections:
+  - sum.y -> gain.u
+  - gain.y -> lag.u
+  - lag.y -> sum.b
+  - lag.y -> pos.u
+"""
+
+TWO = """
+schema: 1
+diagram: two
+blocks:
+  clock: {type: Clock}
+  hold: {type: ZeroOrderHold, params: {period_s: 0.03}}
+  held: {type: Integrator}
+  left: {type: loop.yaml}
+  right: {type: loop.yaml, params: {tau_s: 0.7}}
+  amp: {type: amp.yaml}
+  back: {type: Integrator, params: {x0: 1.0}}
+connections:
+  - clock.y -> hold.u
+  - hold.y -> left.u
+  - hold.y -> right.u
+  - hold.y -> held.u
+  - back.y -> amp.u
+  - amp.y -> back.u
+simulation: {dt: 0.01, duration: 2.0, integrator: rk4}
+log: {signals: [left/lag.y, right/pos.y, held.y, hold.y, back.y], every: 0.02}
+"""
+
+AMP = """
+schema: 1
+inports:
+  u: [gain.u]
+outports:
+  y: gain.y
+blocks:
+  gain: {type: Gain, params: {k: -0.5}}
+"""
+
+
+def test_coupled_sets_run_the_later_stages_in_one_function_and_share_structures(tmp_path):
+    """Two uncoupled loops of one subsystem file: two coupled sets of one structure. The
+    top level's integrators form a set with ``amp`` (``back`` integrates amp's output of its
+    own output, so its derivatives follow amp's stage piece, not its own); ``held`` reads a
+    held signal, re-evaluated at no stage. No stage piece is a function of its own, and the
+    run is the interpreter's bit for bit."""
+    for name, text in (("loop.yaml", LOOP), ("amp.yaml", AMP), ("two.yaml", TWO)):
+        (tmp_path / name).write_text(text)
+    plan = tc.plan_of(str(tmp_path / "two.yaml"), [{"seed": 1}, {"right/gain.k": 1.5}])
+    assert_bits(simulate(plan), simulate_composed(plan))
+    b = plan_build(plan)
+    insts = b.layout.instances
+    assert sorted(sorted(insts[r].path for r in s.members) for s in b.layout.sets) == [
+        ["", "amp"], ["left"], ["right"]]
+    top = next(s for s in b.layout.sets if 0 in s.members)
+    assert not any(p.der for p in insts[0].stages) and insts[0].has_derivatives
+    assert [insts[top.members[m]].path for m, _ in top.calls] == ["", "amp"]
+    left, right = (b.set_keys[i] for i, s in enumerate(b.layout.sets) if 0 not in s.members)
+    assert left == right  # one structure, one build
+    assert not [(r, n) for r, n in b.layout.functions if n.startswith("s") or n == "upd"
+                and r < len(insts) and insts[r].has_derivatives]
