@@ -8,7 +8,8 @@ The plan is cut into subsystem instances and pieces (:mod:`acsflow.runtime.parti
   index for ``k`` and at a repeated stage time keeps the time-only outputs, as the fused
   loop does), the derivatives of its integrated states (after its last phase-1 and stage
   pieces where partition.py merged them, else ``der``) and ``upd`` (its discrete updates,
-  random leaves taking their pre-drawn noise rows in turn). Every piece reads and writes the
+  random leaves taking their pre-drawn noise rows in turn), except the pieces its coupled
+  set's module has (``Instance.absorbed``). Every piece reads and writes the
   scenario's flat buffers: signals ``sig``, integrated states ``x`` (``xc``, or the stage
   state), discrete states ``xd``; its own blocks of them start at the bases in ``m`` and
   what it reads from other instances sits at the slots ``m[4:]``. Its parameters come in as
@@ -16,6 +17,13 @@ The plan is cut into subsystem instances and pieces (:mod:`acsflow.runtime.parti
   (``Param(static=True)``) is a constant of the module. So one module serves every instance
   of the structure and every diagram that uses it; it is compiled and cached under its own
   key.
+* :func:`set_source` writes the module of a *coupled set* (partition.CoupledSet: the
+  instances the integrator's later stages evaluate together, acs.yaml's own leaves and its
+  three wheels): its members' runs of phase-1 pieces, and ``rk``, their discrete updates
+  and the integrator's later stages and state update in one function, a value one member
+  computes and another reads staying a local value. Measured against calling the pieces
+  from the glue's stage loop, and against numba functions per member structure called
+  from ``rk`` (docs/performance.md, session 11).
 * :func:`glue_source` writes ``run(b0, b1, k0, k1, ...)``: ticks ``k0 <= k < k1`` of
   scenarios ``b0 <= b < b1``, each alone, calling the pieces in order, with exactly the
   interpreted scheduler's semantics (runtime/scheduler.py):
@@ -25,20 +33,21 @@ The plan is cut into subsystem instances and pieces (:mod:`acsflow.runtime.parti
      of ``LOG`` (T, B, slots), and unless the scenario has failed already every signal is
      checked for NaN/inf: the first bad one in node/output order and the tick go to
      ``fail_out[b]``/``fail_tick[b]``; with ``stop`` the scenario stops there;
-  3. discrete updates;
+  3. discrete updates (the coupled sets' in their ``rk``);
   4. one step of the integrator's tableau over the flat state, re-evaluating at the stages
-     only the outputs a stage reads (:func:`acsflow.runtime.partition.stage_reads`).
+     only the outputs a stage reads (:func:`acsflow.runtime.partition.stage_reads`): Euler
+     here, a multi-stage tableau in the coupled sets' ``rk``.
 
   What is logged (``LOGIDX``) and how often (``log_every``) are arguments: choosing other
-  signals never changes the code. Bases and slots are module constants of the glue, so
-  LLVM folds them where it inlines a piece.
+  signals never changes the code. Bases and slots are module constants of the glue (the
+  ``M<r>`` arrays it passes).
 
 A ``pointwise`` block (Gain, Sum, ...) on (n,) ports is called n times on floats, one
 element each, so that no array is allocated per call (:func:`pointwise_size`).
 Kernels are the blocks' own staticmethods njit'ed with ``inline='always'`` into their
 piece and injected by :mod:`acsflow.runtime.compose_build` as ``out_<l>``, ``der_<l>``,
-``upd_<l>`` with the tuple classes ``In_<l>``, ``Par_<l>`` (``l``: the leaf's local index):
-the block math exists once.
+``upd_<l>`` with the tuple classes ``In_<l>``, ``Par_<l>`` (``l``: the leaf's local index;
+in a coupled set's module ``<member>_<l>``): the block math exists once.
 """
 
 from __future__ import annotations
@@ -118,10 +127,14 @@ class _Instance:
     (``SB1``, ``m1``, ``out_1_4``, ``o1_4_0``) and its stage state and derivatives are the
     set function's own constant-size buffers ``sx1`` and ``dd1``."""
 
-    def __init__(self, plan: Plan, inst: Instance, member: int | None = None):
+    def __init__(self, plan: Plan, inst: Instance, member: int | None = None,
+                 tag: str | None = None):
         self.plan, self.inst = plan, inst
         self.tag = "" if member is None else str(member)  # of the bases and of m
-        self.pre = "" if member is None else f"{member}_"  # of the leaves' names
+        self.pre = "" if member is None else f"{member}_"  # of its kernels and constants
+        if tag is not None:  # a loop over the members of one structure: its own variables
+            self.tag = tag
+        self.var = f"{self.tag}_" if self.tag else ""  # of the local values
         self.buffers = ({"x": ("x", "XB"), "d": ("d", "XB")} if member is None else
                         {"x": (f"sx{member}", None), "d": (f"dd{member}", None)})
         self.nodes = [plan.nodes[g] for g in inst.nodes]
@@ -212,7 +225,7 @@ class _Instance:
     def par(self, loc: int, pad: str, emit) -> None:
         """Leaf ``loc``'s parameter tuple, built where it is called (under its hit
         condition: nothing is built for a tick on which it does not run)."""
-        emit(f"{pad}par{self.pre}{loc} = {self.params[loc]}  # {self.local_path(loc)} "
+        emit(f"{pad}par{self.var}{loc} = {self.params[loc]}  # {self.local_path(loc)} "
              f"({self.nodes[loc].block.__name__})")
 
     def piece(self, piece: Piece, emit, stage: bool = False) -> None:
@@ -243,7 +256,7 @@ class _Instance:
                 emit("    else:  # the previous stage's time: what depends on time only is in sig")
                 self.call_outputs(loc, "        ", emit, known, kept - timed)
                 for c, j in sorted(timed):
-                    emit(f"        o{self.pre}{c}_{j} = {self.signal((nd.index, j), {})}")
+                    emit(f"        o{self.var}{c}_{j} = {self.signal((nd.index, j), {})}")
             else:
                 self.call_outputs(loc, "    ", emit, known, kept)
         if piece.der:
@@ -251,7 +264,7 @@ class _Instance:
 
     def call_outputs(self, loc: int, pad: str, emit, known: dict, kept) -> None:
         nd = self.nodes[loc]
-        g, i = nd.index, f"{self.pre}{loc}"
+        g, i, v = nd.index, f"{self.pre}{loc}", f"{self.var}{loc}"
         stored = [j for j in range(len(nd.block.outputs)) if kept is None or (loc, j) in kept]
         if not stored:
             return
@@ -263,7 +276,7 @@ class _Instance:
             shape = nd.output_shapes[j]
             start = f"SB{self.tag} + {self.inst.out_off[loc, j]}"
             if shape != ():
-                emit(f"{pad}o{i}_{j} = {_view('sig', start, shape)}")
+                emit(f"{pad}o{v}_{j} = {_view('sig', start, shape)}")
             outs[j] = (shape, start)
         if n:  # element by element on floats: no array allocated per call
             element = []
@@ -274,21 +287,21 @@ class _Instance:
                 else:
                     element.append(f"{known[s]}[j]" if s in known else f"sig[{start} + j]")
             emit(f"{pad}for j in range({n}):")
-            emit(f"{pad}    r{i} = out_{i}(t_, {x}, In_{i}("
-                 + "".join(e + ", " for e in element) + f"), par{i})")
+            emit(f"{pad}    r{v} = out_{i}(t_, {x}, In_{i}("
+                 + "".join(e + ", " for e in element) + f"), par{v})")
             for j in stored:
-                emit(f"{pad}    o{i}_{j}[j] = r{i}[{j}]")
+                emit(f"{pad}    o{v}_{j}[j] = r{v}[{j}]")
         else:
-            emit(f"{pad}r{i} = out_{i}(t_, {x}, {self.inputs(loc, known)}, par{i})")
+            emit(f"{pad}r{v} = out_{i}(t_, {x}, {self.inputs(loc, known)}, par{v})")
             for j in stored:
                 shape, start = outs[j]
                 if shape != ():
-                    emit(f"{pad}_fill(o{i}_{j}, r{i}[{j}])")
+                    emit(f"{pad}_fill(o{v}_{j}, r{v}[{j}])")
                 else:
-                    emit(f"{pad}o{i}_{j} = _scalar(r{i}[{j}])")
-                    emit(f"{pad}sig[{start}] = o{i}_{j}")
+                    emit(f"{pad}o{v}_{j} = _scalar(r{v}[{j}])")
+                    emit(f"{pad}sig[{start}] = o{v}_{j}")
         for j in stored:
-            known[g, j] = f"o{i}_{j}"
+            known[g, j] = f"o{v}_{j}"
 
     def derivatives(self, emit) -> None:
         ints = [loc for loc, nd in enumerate(self.nodes) if integrated(nd)]
@@ -300,10 +313,10 @@ class _Instance:
         """The derivatives of the integrated leaves into ``d`` (``known``: signals the
         function has computed already)."""
         for loc in (loc for loc, nd in enumerate(self.nodes) if integrated(nd)):
-            i = f"{self.pre}{loc}"
+            i, v = f"{self.pre}{loc}", f"{self.var}{loc}"
             self.par(loc, "    ", emit)
             emit(f"    _fill({self.state(loc, 'd')}, der_{i}(t_, {self.kernel_state(loc)}, "
-                 f"{self.inputs(loc, known)}, par{i}))")
+                 f"{self.inputs(loc, known)}, par{v}))")
 
     def updated(self) -> list[int]:
         """The local nodes ``upd`` updates (none: no ``upd``)."""
@@ -323,7 +336,7 @@ class _Instance:
     def update_calls(self, emit) -> None:
         """The lines of ``upd`` after its prologue (``k``: the tick)."""
         for loc in self.updated():
-            i = f"{self.pre}{loc}"
+            i, v = f"{self.pre}{loc}", f"{self.var}{loc}"
             nd = self.nodes[loc]
             pad = "    "
             if nd.every > 1:
@@ -339,7 +352,7 @@ class _Instance:
             state = self.state(loc)
             self.par(loc, pad, emit)
             emit(f"{pad}_fill({state}, upd_{i}(t_, {self.kernel_state(loc)}, "
-                 f"{self.inputs(loc, {})}, par{i}, {row}))")
+                 f"{self.inputs(loc, {})}, par{v}, {row}))")
 
 
 def instance_source(plan: Plan, inst: Instance, key: str = "") -> str:
@@ -380,14 +393,24 @@ def set_source(plan: Plan, lay: Layout, cset: CoupledSet, key: str = "") -> str:
     * ``p0``, ``p1``...: runs of its members' phase-1 pieces (:attr:`CoupledSet.phases`);
     * ``rk(dt, tick, ...)`` (the signature of every structure function, ``dt`` in place of
       the time): the members' discrete updates, then the integrator's later stages and the
-      state update, as the glue's stage loop does, every member's stage state and
+      state update, as the glue's stage loop did, every member's stage state and
       derivatives in constant-size buffers of the function (registers, where LLVM can),
       read from and written back to the flat ``x`` and ``d`` at its bases. ``d`` holds the
       first stage's derivatives (phase 1) on entry and keeps them. Bit for bit the glue's
-      sums (:func:`_integrate`)."""
+      sums (:func:`_integrate`).
+
+    Consecutive members of one structure (acs.yaml's three wheels) called one after the
+    other with the same piece are written once, in a loop over them (``for w in range(3)``,
+    their bases read from ``m`` at run time): their code is compiled once, not three times
+    (what they read from each other's and the other members' outputs then goes through
+    ``sig``)."""
     tab = tableau_of(plan.diagram.simulation.integrator)
-    gens = [_Instance(plan, lay.instances[r], member) for member, r in enumerate(cset.members)]
-    sizes = [META + len(lay.instances[r].ext) for r in cset.members]
+    insts = [lay.instances[r] for r in cset.members]
+    gens = [_Instance(plan, inst, member) for member, inst in enumerate(insts)]
+    sizes = [META + len(inst.ext) for inst in insts]
+    first = _runs_of_one_structure(plan, insts)  # member -> (first member, count)
+    loops = {f: _Instance(plan, insts[f], f, tag=f"L{f}") for f, c in set(first.values())}
+    n_xc = [inst.n_xc for inst in insts]
     lines: list[str] = []
     emit = lines.append
 
@@ -401,18 +424,38 @@ def set_source(plan: Plan, lay: Layout, cset: CoupledSet, key: str = "") -> str:
             emit("    " + line)
         for member in range(len(gens)):
             emit(f"    m{member} = _at(m, {sum(sizes[:member])}, {sizes[member]})")
-            for name, at in (("SB", 0), ("XB", 1), ("DB", 2), ("NB", 3), ("QB", 9)):
-                emit(f"    {name}{member} = m{member}[{at}]")
+            _bases(emit, "    ", str(member))
+
+    def pieces(calls, which: str, pad: str, known: dict, stage: bool) -> None:
+        """The members' ``calls`` (member, piece name) in order, a run over the members of
+        one structure as a loop."""
+        i = 0
+        while i < len(calls):
+            member, name = calls[i]
+            f, count = first.get(member, (member, 1))
+            if member == f and count > 1 and calls[i:i + count] == [
+                    (f + w, name) for w in range(count)]:
+                gen = loops[f]
+                emit(f"{pad}for w in range({count}):  # {name} of members {f}..{f + count - 1}")
+                emit(f"{pad}    m{gen.tag} = _at(m, {sum(sizes[:f])} + w * {sizes[f]}, "
+                     f"{sizes[f]})")
+                _bases(emit, pad + "    ", gen.tag)
+                gen.buffers = _buffers(stage, gen.tag, f"sx{f}", f"dd{f}", f"w * {n_xc[f]}")
+                gen.body(next(p for p in getattr(insts[f], which) if p.name == name),
+                         lambda line, pad=pad: emit(pad + line), stage, {})
+                i += count
+                continue
+            gen = gens[member]
+            gen.buffers = _buffers(stage, str(member), f"sx{f}", f"dd{f}",
+                                   str((member - f) * n_xc[f]))
+            emit(f"{pad}# {name} of member {member}")
+            gen.body(next(p for p in getattr(insts[member], which) if p.name == name),
+                     lambda line, pad=pad: emit(pad + line[4:]), stage, known)
+            i += 1
 
     for name, run in cset.phases.items():
         prologue(f"def {name}(t_, k, sig_p, x_p, xd_p, q_p, nz_p, m_p, d_p):")
-        known: dict = {}  # the signals computed so far in the function: local names
-        for member, piece_name in run:
-            gen = gens[member]
-            gen.buffers = {"x": ("x", f"XB{member}"), "d": ("d", f"XB{member}")}
-            emit(f"    # {piece_name} of member {member}")
-            gen.body(next(p for p in gen.inst.pieces if p.name == piece_name), emit, False,
-                     known)
+        pieces(run, "pieces", "    ", {}, False)
         emit("    return")
     prologue("def rk(dt, tick, sig_p, x_p, xd_p, q_p, nz_p, m_p, d_p):")
     emit("    # 3. the members' discrete updates (at tick k)")
@@ -420,53 +463,80 @@ def set_source(plan: Plan, lay: Layout, cset: CoupledSet, key: str = "") -> str:
     emit("    t_ = tick * dt")
     for gen in gens:
         gen.update_calls(emit)
-    stated = []  # (member, its number of integrated states)
-    for member, r in enumerate(cset.members):
-        n = lay.instances[r].n_xc
-        if n:
-            stated.append((member, n))
+    for member, n in enumerate(n_xc):  # the buffers of a run of one structure: its first's
+        f, count = first.get(member, (member, 1))
+        if n and member == f:
             for buffer in ("sx", "dd", "acc"):
-                emit(f"    {buffer}{member} = _buffer({n})")
-            gens[member].buffers = {"x": (f"sx{member}", None), "d": (f"dd{member}", None)}
+                emit(f"    {buffer}{member} = _buffer({n * count})")
+    stated = [(m, n, f"{first.get(m, (m,))[0]}", (m - first.get(m, (m,))[0]) * n)
+              for m, n in enumerate(n_xc) if n]  # (member, states, buffer, offset in it)
     emit("    # 4. the integrator: the first stage's derivatives (phase 1), weighted")
-    for member, n in stated:
+    for member, n, buf, off in stated:
         emit(f"    for j in range({n}):")
-        emit(f"        dd{member}[j] = d[XB{member} + j]")
-        emit(f"        acc{member}[j] = {_weighted(tab.b[0], f'dd{member}[j]')}")
+        emit(f"        dd{buf}[{off} + j] = d[XB{member} + j]")
+        emit(f"        acc{buf}[{off} + j] = {_weighted(tab.b[0], f'dd{buf}[{off} + j]')}")
     later = range(1, len(tab.c))
     emit(f"    for k in range({len(tab.c) - 1}):  # stages 2..{len(tab.c)}")
     emit(f"        c = {tuple(tab.c[i] for i in later)!r}[k]")
     emit(f"        a = {tuple(tab.a[i][-1] for i in later)!r}[k]")
     emit(f"        weight = {tuple(tab.b[i] for i in later)!r}[k]")
-    for member, n in stated:
+    for member, n, buf, off in stated:
         emit(f"        for j in range({n}):")
-        emit(f"            sx{member}[j] = x[XB{member} + j] + a * dt * dd{member}[j]")
+        emit(f"            sx{buf}[{off} + j] = x[XB{member} + j] + a * dt * dd{buf}[{off} + j]")
     emit("        t_ = tick * dt + c * dt")
-    known = {}  # the stage outputs computed so far in this stage
-    for member, name in cset.calls:
-        gen = gens[member]
-        emit(f"        # {name} of member {member}")
-        gen.body(next(p for p in gen.inst.stages if p.name == name),
-                 lambda line: emit("    " + line), True, known)
+    known: dict = {}  # the stage outputs computed so far in this stage
+    pieces(cset.calls, "stages", "        ", known, True)
     for member, gen in enumerate(gens):  # derivatives that follow no stage piece of theirs
         if gen.inst.has_derivatives and not any(p.der for p in gen.inst.stages):
+            f = first.get(member, (member,))[0]
+            gen.buffers = _buffers(True, str(member), f"sx{f}", f"dd{f}",
+                                   str((member - f) * n_xc[member]))
             emit(f"        # the derivatives of member {member}")
             gen.derivative_calls(lambda line: emit("    " + line), known)
-    for member, n in stated:
+    for _, n, buf, off in stated:
         emit(f"        for j in range({n}):")
-        emit(f"            acc{member}[j] = acc{member}[j] + weight * dd{member}[j]")
-    for member, n in stated:
+        emit(f"            acc{buf}[{off} + j] = acc{buf}[{off} + j] + weight * dd{buf}[{off} + j]")
+    for member, n, buf, off in stated:
         emit(f"    for j in range({n}):")
         emit(f"        x[XB{member} + j] = x[XB{member} + j] + (dt / {tab.den!r}) "
-             f"* acc{member}[j]")
+             f"* acc{buf}[{off} + j]")
     emit("    return")
     leaves = "".join(f"# {member}.{loc}: {gen.local_path(loc)} ({nd.block.__module__}."
                      f"{nd.block.__qualname__}) rate {nd.kind}/{nd.every}\n"
                      for member, gen in enumerate(gens) for loc, nd in enumerate(gen.nodes))
-    constants = [c for gen in gens for c in gen.constants]
+    constants = dict.fromkeys(c for gen in gens for c in gen.constants)
     return (HEADER.format(what="Coupled set", key=key, more="")
             + leaves + f"FUNCTIONS = {(*cset.phases, 'rk')!r}\n"
             + "".join(c + "\n" for c in constants) + "\n".join(lines) + "\n")
+
+
+def _bases(emit, pad: str, tag: str) -> None:
+    for name, at in (("SB", 0), ("XB", 1), ("DB", 2), ("NB", 3), ("QB", 9)):
+        emit(f"{pad}{name}{tag} = m{tag}[{at}]")
+
+
+def _buffers(stage: bool, tag: str, sx: str, dd: str, base: str) -> dict:
+    """Where a member's code finds its integrated state and writes its derivatives: the
+    flat ``x`` and ``d`` at its base (phase 1), or the set's stage buffers at ``base``."""
+    if not stage:
+        return {"x": ("x", f"XB{tag}"), "d": ("d", f"XB{tag}")}
+    return {"x": (sx, base), "d": (dd, base)}
+
+
+def _runs_of_one_structure(plan: Plan, insts: list[Instance]) -> dict[int, tuple[int, int]]:
+    """member -> (the first member, count) of each run of two or more consecutive members
+    of one structure (equal module text)."""
+    texts = [instance_source(plan, inst) for inst in insts]
+    found: dict[int, tuple[int, int]] = {}
+    m = 0
+    while m < len(insts):
+        end = m + 1
+        while end < len(insts) and texts[end] == texts[m]:
+            end += 1
+        if end - m > 1:
+            found.update((k, (m, end - m)) for k in range(m, end))
+        m = end
+    return found
 
 
 def _weighted(w, d):

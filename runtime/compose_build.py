@@ -9,11 +9,13 @@
   :mod:`~acsflow.runtime.jitops`, :mod:`~acsflow.runtime.compose_ops` and the numba version;
   each of its functions is a numba ``cfunc`` (``cache=True``), so three wheels, three
   detectors and every diagram using the same subsystem share one build, and a rewire
-  compiles only the structures it touched plus the glue. The glue calls the functions by
-  address (run-time data). ``sub_<key>.ok`` / ``glue_<key>.ok`` mark finished builds;
-  ``glue_<key>.lock`` is held while one process builds (build.py's lock), so a second one
-  waits for it. Parameter values, initial states, the batch size and which signals are
-  logged are run-time data and never trigger a compile.
+  compiles only the structures it touched plus the glue. A coupled set
+  (partition.CoupledSet, compose.set_source) is one more structure, keyed the same way
+  over its members' blocks: a rewire of one member compiles the set again. The glue calls
+  the functions by address (run-time data). ``sub_<key>.ok`` / ``glue_<key>.ok`` mark
+  finished builds; ``glue_<key>.lock`` is held while one process builds (build.py's
+  lock), so a second one waits for it. Parameter values, initial states, the batch size
+  and which signals are logged are run-time data and never trigger a compile.
 * :meth:`PlanBuild.compiled_entry`: the numba glue and its function addresses, loaded from
   the cache or compiled here. The structure functions not yet built compile in
   :func:`build_jobs` processes (``$ACSFLOW_BUILD_JOBS``, default the usable cores: numba
@@ -23,8 +25,9 @@
   helpers' functions from numba's cache. The fused loop's background build (build.py)
   starts only after, when the run steps.
 
-Measured (docs/performance.md, sessions 8 to 10): a cold build of patterns/F1.yaml
-(11 instances of 5 structures) about 20 s of CPU in two processes of about 10-13 s each
+Measured (docs/performance.md, sessions 8 to 11): a cold build of patterns/F1.yaml
+(11 instances of 5 structures and its coupled set since session 11) about 20-26 s of CPU,
+in two processes of about 10-13 s each
 (session 9: 27 s in one; the glue alone 6.1 s before its stack buffers were zeroed by
 memset, runtime/jitops.py) against about 100 s for the fused loop;
 the price is run speed (axis.yaml about 3x the fused loop's ns/step), so ``auto`` uses it only

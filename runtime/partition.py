@@ -19,6 +19,14 @@ integrator's stages are cut the same way; discrete updates are one piece per ins
 state), and so are derivatives, unless they follow the instance's last phase-1 or stage
 piece in the same function (where no later piece computes what they read).
 
+With a multi-stage integrator (RK4) the instances the later stages evaluate form *coupled
+sets* (:func:`coupled_sets`: linked by a stage output one computes and another reads),
+each compiled as one more structure: one function for the later stages, the state update
+and the members' discrete updates, and one for each run of the members' consecutive
+phase-1 pieces called every tick (their pieces then are *absorbed*: no function of the
+instance's own). Session 10's profile put the glue's stage loop (calls, stage state and
+derivatives through memory) at the heart of the composed loop's cost.
+
 Every signal of the run lives in one flat float64 buffer per scenario (``sig``), every
 integrated state in ``xc`` and every discrete state in ``xd``: an instance owns a contiguous
 block of each (its *bases*), and reads what comes from outside through offsets (its
