@@ -8,7 +8,8 @@ is ready (then the compile runs here: stepping in Python beside it only slows it
 cores); for a larger batch the interpreter (vectorised over the batch) when
 it would finish before a compile would (about 0.8 s of compile per block), else the
 compile. Where that compile must come first, the composed build (runtime/compose_build.py:
-per subsystem structure, about 0.5 s per block not built before) runs instead when its
+per subsystem structure, its compile estimated from the generated functions not built
+before) runs instead when its
 compile and slower steps cost this run less, while the fused loop compiles in the background
 for the next run (with background builds off, as under pytest, nothing outlives the run).
 """
@@ -31,16 +32,14 @@ INTERPRETED_S_PER_BLOCK_STEP = 70e-6
 """Measured: the interpreter runs it at 1.3 ms/step (B = 1; weakly growing with B)."""
 COMPILE_S_PER_BLOCK = 0.8
 """Measured: a cold numba build of the single-axis diagram takes about 15 s of CPU."""
-COMPOSE_S_PER_BLOCK = 0.5
-"""Measured (session 8): patterns/F1.yaml's 5 distinct structures (57 blocks) compose in
-30 s of CPU; a structure built before costs nothing but its load."""
 GLUE_S = 2.0
 """The composed glue of a plan whose structures are all built: about 1-2 s of CPU (7.5 s
 for F1's 11 instances at load 23, session 9)."""
-COMPOSED_EXTRA_S_PER_BLOCK_STEP = 15e-9
+COMPOSED_EXTRA_S_PER_BLOCK_STEP = 6e-9
 """**[R]** What a step of the composed build costs beyond the fused loop's, per block and
-scenario; measured (session 10, one thread, benchmarks/step_cost.py): F1 1490 against 880
-ns/step (86 blocks: +7 ns per block), axis.yaml 377 against 124 (21 blocks: +12)."""
+scenario; measured (session 11, one thread, benchmarks/step_cost.py): F1 1230-1280
+against 880-930 ns/step (86 blocks: +4 ns per block), axis.yaml 233 against 122 (23
+blocks: +5), benchmarks/single_axis.yaml 138 against 72 (10 blocks: +7)."""
 SHORT_S = 3.0
 """A Python run expected under this many seconds starts no compile."""
 SMALL_BATCH = 4
@@ -64,7 +63,7 @@ def choose(plan: Plan) -> tuple[str, str]:
     from acsflow.runtime.compose_build import plan_build
 
     try:
-        compose_s = GLUE_S + COMPOSE_S_PER_BLOCK * plan_build(plan).unbuilt_blocks()
+        compose_s = GLUE_S + plan_build(plan).unbuilt_seconds()
     except Exception:  # noqa: BLE001 - a plan the composed build cannot cut: the fused loop
         return backend, why
     fused_s = COMPILE_S_PER_BLOCK * len(plan.nodes)

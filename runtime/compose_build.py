@@ -108,8 +108,7 @@ class PlanBuild:
                               for member, inst in enumerate(members)
                               for loc, g in enumerate(inst.nodes)],
                     "label": "coupled set of " + ", ".join(i.label(plan) for i in members),
-                    "functions": [n for u, n in self.layout.functions if u == cset.unit],
-                    "blocks": sum(len(i.nodes) for i in members)}
+                    "functions": [n for u, n in self.layout.functions if u == cset.unit]}
         text = compose.glue_source(plan, self.layout, self.keys, set_keys=self.set_keys)
         self.key = _glue_key(text)
         self.glue = compose.glue_source(plan, self.layout, self.keys, self.key, self.set_keys)
@@ -129,21 +128,23 @@ class PlanBuild:
         """True when a finished build of this plan's glue is in the cache."""
         return os.path.exists(self.base + ".ok")
 
-    def unbuilt_blocks(self) -> int:
-        """Blocks in the distinct structures not yet in the cache (what a build compiles)."""
-        sizes = {key: len(inst.nodes) for key, inst in zip(self.keys, self.layout.instances,
-                                                            strict=True)}
-        sizes.update((key, self.structures[key]["blocks"]) for key in self.set_keys)
-        return sum(n for key, n in sizes.items()
-                   if not os.path.exists(self.structures[key]["path"][:-3] + ".ok"))
+    def unbuilt_seconds(self) -> float:
+        """Estimated CPU seconds to compile the functions of the structures not yet in the
+        cache (:func:`_cost`): what a build of this plan compiles."""
+        return sum(_cost(s["source"]).get(name, 1.0) for s in self.structures.values()
+                   if not os.path.exists(s["path"][:-3] + ".ok") for name in s["functions"])
 
     def describe(self) -> str:
-        """'F1 (83 blocks in 11 subsystems of 5 structures, 3 built; glue 504bd0d98503)'."""
-        n_inst, n_struct = len(self.layout.instances), len(self.structures)
+        """'F1 (86 blocks in 11 subsystems of 5 structures and 1 coupled set, 3 of 6
+        built; glue 504bd0d98503)'."""
+        n_inst, n_struct = len(self.layout.instances), len(set(self.keys))
+        n_sets = len(set(self.set_keys))
         built = sum(os.path.exists(s["path"][:-3] + ".ok") for s in self.structures.values())
+        sets = f" and {n_sets} coupled set{'s' * (n_sets != 1)}" if n_sets else ""
         return (f"{self.plan.diagram.name} ({len(self.plan.nodes)} blocks in {n_inst} "
                 f"subsystem{'s' * (n_inst != 1)} of {n_struct} structure"
-                f"{'s' * (n_struct != 1)}, {built} built; glue {self.key[:12]})")
+                f"{'s' * (n_struct != 1)}{sets}, {built} of {len(self.structures)} built; "
+                f"glue {self.key[:12]})")
 
     def write_sources(self) -> None:
         for s in self.structures.values():
@@ -274,7 +275,8 @@ HELPER_START_S = 1.0
 def _cost(source: str) -> dict[str, float]:
     """Estimated seconds of CPU to compile each function of a generated module: about
     0.02 s per line (**[R]**, patterns/F1.yaml's structures: acs.p0 2.7 s for its ~120
-    lines, the decision's p0 3.1 s for 30 lines that reach np.interp: rough)."""
+    lines, the decision's p0 3.1 s for 30 lines that reach np.interp: rough; session 11:
+    18.6 s estimated for F1's build against 21-26 s of CPU measured at load 5-7)."""
     costs, name = {}, None
     for line in source.splitlines():
         if line.startswith("def "):

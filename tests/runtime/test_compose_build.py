@@ -62,7 +62,7 @@ def test_a_helper_process_compiles_a_share_and_the_run_agrees(tmp_path, monkeypa
     # built: a new build of the same plan starts no helper and compiles nothing
     monkeypatch.setattr(compose_build, "_CFUNCS", {})
     again = PlanBuild(plan)
-    assert again.cached() and again.unbuilt_blocks() == 0
+    assert again.cached() and again.unbuilt_seconds() == 0
     again.compiled_entry(probe_args(plan))
     assert len(started) == 1
     assert all(cf.cache_hits == 1 for cf in compose_build._CFUNCS.values())
