@@ -217,3 +217,37 @@ def test_coupled_sets_run_the_later_stages_in_one_function_and_share_structures(
     assert left == right  # one structure, one build
     assert not [(r, n) for r, n in b.layout.functions if n.startswith("s") or n == "upd"
                 and r < len(insts) and insts[r].has_derivatives]
+
+
+PAIR = """
+schema: 1
+diagram: pair
+blocks:
+  a: {type: loop.yaml}
+  b: {type: loop.yaml, params: {tau_s: 0.5}}
+  mix: {type: Sum, params: {sign_b: -1.0}}
+connections:
+  - a.y -> mix.a
+  - b.y -> mix.b
+  - mix.y -> a.u
+  - mix.y -> b.u
+simulation: {dt: 0.01, duration: 2.0, integrator: rk4}
+log: {signals: [a/lag.y, b/lag.y, a/pos.y, b/pos.y, mix.y], every: 0.02}
+"""
+
+
+def test_members_of_one_structure_run_in_a_loop_of_their_set(tmp_path):
+    """Two loops of one file coupled through the top level's Sum: one coupled set, the two
+    loops' pieces written once in a loop over them (their own states, parameters and
+    slots each), bit for bit the interpreter's."""
+    (tmp_path / "loop.yaml").write_text(LOOP)
+    (tmp_path / "pair.yaml").write_text(PAIR)
+    plan = tc.plan_of(str(tmp_path / "pair.yaml"), [{"seed": 1}, {"a/gain.k": 1.5}])
+    reference = simulate(plan)
+    assert_bits(reference, simulate_composed(plan))
+    assert not np.array_equal(reference["a/lag.y"], reference["b/lag.y"])
+    b = plan_build(plan)
+    (cset,) = b.layout.sets
+    assert len(cset.members) == 3
+    source = b.structures[b.set_keys[0]]["source"]
+    assert source.count("for w in range(2):") >= 2  # in phase 1 and in the stages
