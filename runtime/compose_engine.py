@@ -64,10 +64,11 @@ def log_index(plan: Plan) -> np.ndarray:
 
 
 def log_arrays(plan: Plan, n_log: int) -> tuple[np.ndarray, dict]:
-    """One (T, B, slots) NaN-filled buffer for every logged signal, and each signal as a
-    (T, B, *shape) view of its slots (the glue writes the buffer by slot index)."""
+    """One (T, B, slots) buffer for every logged signal, allocated, not filled (the glue
+    writes every row; a run that stops keeps only its final rows: runtime/driver.py), and
+    each signal as a (T, B, *shape) view of its slots (the glue writes them by slot)."""
     sizes = [partition.size(s.shape) for s in plan.logged]
-    buffer = np.full((n_log, plan.batch, sum(sizes)), np.nan)
+    buffer = np.empty((n_log, plan.batch, sum(sizes)))
     logs, start = {}, 0
     for s, n in zip(plan.logged, sizes, strict=True):
         part = buffer[:, :, start] if s.shape == () else buffer[:, :, start:start + n]
