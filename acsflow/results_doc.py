@@ -313,7 +313,7 @@ def refresh_envelope(path: str) -> None:
     :func:`envelope_section`; appended before the notes when the file has none."""
     with open(path, encoding="utf-8") as fh:
         text = fh.read()
-    block = "\n".join(envelope_section()).rstrip() + "\n"
+    block = "\n".join(envelope_section()) + "\n"  # as main() joins it: one blank line after
     lo, hi = (text.find(m) for m in ENVELOPE_MARKERS)
     if lo >= 0 and hi > lo:
         text = text[:lo] + block + text[hi + len(ENVELOPE_MARKERS[1]):].lstrip("\n")
