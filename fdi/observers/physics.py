@@ -27,6 +27,17 @@ interval). Measured necessary: a wheel dwelling at ~0.001 rad/s after a slew lef
 fault-free residual of 1.9e-3 N·m for 1.5 min. The torque ripple at a zero-speed
 crossing (up to B·τ_m ≈ 6e-3 N·m for a sample, phase unknown) stays in the residual.
 
+**[R]** Reversals (``reversal_speed`` > 0; 2 rad/s in the detector files): a wheel driven
+bang-bang by the coupled body under another wheel's lost axis turns round at 0 inside a
+6-s sample (−55 -> +5 -> −55 rad/s every 1.4 min at the ±5 V clip); the ramp's mean sign is
+then wrong by up to 2 (residual spikes of 1-2.9e-3 N·m at each turn, the physics CUSUM's
+last 5 healthy-wheel declarations of the envelope campaign, docs/envelope.md 6.3). The
+Coulomb torque is taken as unknown within ±τ_c where the sample may hold a reversal: the
+end speeds of opposite signs, or an end or the tachometer's mean within ``reversal_speed``
+of 0. ``valid`` is 0 in the samples where the residual is set-membership (standstill or
+reversal). A wheel held at 0 by a fault still shows: its residual is the distance of the
+missing motor torque from ±τ_c.
+
 Temperature: the bearing temperature is telemetered (``temperature_c``). When it is
 unknown (``temperature_known: false``) the residual is the distance of the measured torque
 from the set of healthy torques over ``temperature_low_c``..``temperature_high_c``: zero
@@ -63,16 +74,28 @@ def mean_sign(speed_a, speed_b):
 
 
 @ops.kernel_function
+def coulomb_known(speed_a, speed_b, mean_speed, zero_speed, reversal_speed):
+    """1.0 where the Coulomb term of a sample is the ramp's, 0.0 where it is unknown in ±τ_c:
+    the wheel within ``zero_speed`` (rad/s) of standstill at an end of the sample (it sticks
+    and chatters there), or, with ``reversal_speed`` > 0, the sample may hold a reversal:
+    the end speeds of opposite signs, or an end or the mean speed within ``reversal_speed``
+    (rad/s) of 0 (a wheel in a bang-bang limit cycle turns round at 0 inside the 6 s; the
+    ramp then misses the sign's mean by up to 2, up to 2.9e-3 N·m, docs/envelope.md 6.3)."""
+    low = np.minimum(np.abs(speed_a), np.abs(speed_b))
+    turn = (speed_a * speed_b < 0.0) | (np.minimum(low, np.abs(mean_speed)) < reversal_speed)
+    return ops.where((low < zero_speed) | ((reversal_speed > 0.0) & turn), 0.0, 1.0)
+
+
+@ops.kernel_function
 def law_residual(command, torque, speed_a, speed_b, mean_speed, temperature_c, tau_c,
-                 viscous_factor, kt, gd, zero_speed):
+                 viscous_factor, kt, gd, known):
     """τ − τ̂_law (N·m) of one sample: the law without the correction, its viscous term at
     ``mean_speed`` (rad/s), its Coulomb term over a ramp ``speed_a`` -> ``speed_b``. Where
-    the wheel was within ``zero_speed`` (rad/s) of standstill at either end of the sample,
-    the Coulomb torque may be anything in ±τ_c (it sticks and chatters there): the residual
-    is then the distance from that interval (0 inside it)."""
+    the Coulomb term is not ``known`` (:func:`coulomb_known` 0.0), it may be anything in
+    ±τ_c: the residual is then the distance from that interval (0 inside it)."""
     base = torque + kt * gd * command - viscous_coefficient(temperature_c,
                                                              viscous_factor) * mean_speed
-    stuck = np.minimum(np.abs(speed_a), np.abs(speed_b)) < zero_speed
+    stuck = known < 0.5
     free = base - tau_c * mean_sign(speed_a, speed_b)
     dead = np.sign(base) * np.maximum(np.abs(base) - tau_c, 0.0)
     return ops.where(stuck, dead, free)
@@ -121,7 +144,9 @@ class PhysicsWheelObserver(Block):
               In("mean_speed", (), "rad/s",
                  doc="the interval's mean speed, tachometer; read when mean_speed_known"))
     outputs = (Out("estimate", (), "N*m", doc="τ̂, at temperature_c"),
-               Out("residual", (), "N*m", doc="τ − τ̂; set-membership when T is unknown"))
+               Out("residual", (), "N*m", doc="τ − τ̂; set-membership when T is unknown"),
+               Out("valid", (), "1", doc="1 where the ramp's Coulomb term holds, 0 where the "
+                   "residual is the distance from ±τ_c (standstill, reversal)"))
     params = (
         *TRIM_PARAMS,
         Param("temperature_known", True, unit="1", kind="bool",
@@ -138,6 +163,9 @@ class PhysicsWheelObserver(Block):
         Param("zero_speed", 0.2, unit="rad/s", low=0.0,
               doc="standstill band: Coulomb torque unknown in ±τ_c when the wheel is this "
                   "close to 0 at an end of the sample [R]"),
+        Param("reversal_speed", 0.0, unit="rad/s", low=0.0,
+              doc="reversal band (0: off): Coulomb torque unknown in ±τ_c when the end speeds "
+                  "differ in sign or an end or the mean speed is this close to 0 [R]"),
         Param("period_s", 6.0, unit="s", low=0.0, low_open=True, doc="sample period"),
         START,
     )
@@ -159,29 +187,30 @@ class PhysicsWheelObserver(Block):
     @staticmethod
     def output(t, x, u, p):
         if t < p.start_s - 1e-9:
-            return 0.0, u.torque
+            return 0.0, u.torque, 1.0
         first = x[5] < 0.5
         speed_a = u.speed if first else x[0]
         dtau = 0.0 if first else u.torque - x[1]
         du = 0.0 if first else u.command - x[2]
         corr = p.c_tau[0] * dtau + p.c_tau[1] * x[3] + p.c_u[0] * du + p.c_u[1] * x[4]
         mean = u.mean_speed if p.mean_speed_known > 0.5 else 0.5 * (speed_a + u.speed)
+        known = coulomb_known(speed_a, u.speed, mean, p.zero_speed, p.reversal_speed)
         r = law_residual(u.command, u.torque, speed_a, u.speed, mean, p.temperature_c,
-                         p.tau_c, p.viscous_factor, p.kt, p.gd, p.zero_speed) - corr
+                         p.tau_c, p.viscous_factor, p.kt, p.gd, known) - corr
         estimate = u.torque - r
         if p.temperature_known < 0.5:
             lo = law_residual(u.command, u.torque, speed_a, u.speed, mean, p.temperature_low_c,
-                              p.tau_c, p.viscous_factor, p.kt, p.gd, p.zero_speed) - corr
+                              p.tau_c, p.viscous_factor, p.kt, p.gd, known) - corr
             hi = law_residual(u.command, u.torque, speed_a, u.speed, mean,
                               p.temperature_high_c, p.tau_c, p.viscous_factor, p.kt, p.gd,
-                              p.zero_speed) - corr
+                              known) - corr
             if lo * hi <= 0.0:
                 r = 0.0
             elif abs(lo) < abs(hi):
                 r = lo
             else:
                 r = hi
-        return estimate, r
+        return estimate, r, known
 
     @staticmethod
     def update(t, x, u, p, w):

@@ -1,6 +1,6 @@
 """PhysicsWheelObserver: the healthy wheel's law in a block, its gain against the closed
 form k_t·G_d over the envelope (in the block, and in its detector diagram replayed), the
-set-membership residuals (unknown temperature, standstill), its model file."""
+set-membership residuals (unknown temperature, standstill, reversal), its model file."""
 
 import os
 
@@ -107,6 +107,34 @@ def test_standstill_band_leaves_coulomb_torque_unknown():
         assert np.all(np.abs(r) < 1e-12)
     r, _ = _run(np.full(4, 0.1), -KG * 0.1 + 0.003 + np.zeros(4), speed)
     np.testing.assert_allclose(r, 0.001, atol=1e-6)
+
+
+def test_reversal_band_leaves_coulomb_torque_unknown_where_the_wheel_turns():
+    """A healthy wheel that turns round at 0 inside a sample (a triangle −30 -> +6 -> −30
+    rad/s over 18 s, ends −30, −6, −6, −30): in the middle sample the ends say sgn ω = −1
+    but half of it spins positive, mean(sgn ω) = 0. Without the reversal band the residual
+    there is the ramp's error τ_c·(0 − (−1)) = τ_c; with it, 0 (and ``valid`` 0 there, 1
+    elsewhere). A wheel held at 0 rad/s by a fault (no torque for a 2-V command) still
+    shows: its residual is k_t·G_d·2 V − τ_c."""
+    tau_c = 0.002
+    ends = np.array([-30.0, -6.0, -6.0, -30.0])
+    mean = np.array([-30.0, -18.0, 0.0, -18.0])            # exact means of the triangle
+    sign = np.array([-1.0, -1.0, 0.0, -1.0])               # exact mean of sgn ω per sample
+    u = np.full(4, 2.0)
+    tau = -KG * u + friction_torque(mean, 23.0, 0.0, 0.01) + tau_c * sign
+    law = {"c_tau": [0.0, 0.0], "c_u": [0.0, 0.0], "mean_speed_known": True}
+    off, _ = _run(u, tau, ends, mean, **law)
+    np.testing.assert_allclose(off, [0.0, 0.0, tau_c, 0.0], atol=1e-12)
+    on, _ = _run(u, tau, ends, mean, reversal_speed=2.0, **law)
+    assert np.max(np.abs(on)) < 1e-12
+    h = BlockHarness(PhysicsWheelObserver, **{**law, "reversal_speed": 2.0})
+    x = h.update(0.0, h.initial_state(), command=2.0, torque=tau[0], speed=-30.0,
+                 mean_speed=-30.0)
+    valid = [float(np.ravel(h.outputs(6.0, x, command=2.0, torque=tau[k], speed=ends[k],
+                                      mean_speed=mean[k])["valid"])[0]) for k in (1, 2)]
+    assert valid == [1.0, 0.0]
+    stuck, _ = _run(u, np.zeros(4), np.zeros(4), np.zeros(4), reversal_speed=2.0, **law)
+    np.testing.assert_allclose(stuck[1:], KG * 2.0 - tau_c, rtol=1e-12)
 
 
 def test_model_file_errors_are_one_line(tmp_path):

@@ -17,6 +17,7 @@ parameters:
   temperature_c: 23.0                                # telemetered bearing temperature, degC
   temperature_known: true                            # false: telemetry lost
   mean_speed_known: true                             # false: the trapezoid of the end speeds
+  reversal_speed: 2.0                                # rad/s: Coulomb unknown where the wheel may turn round in a sample (0: off) [R]
   sample_s: 6.0
   start_s: 6.0
 inports:
@@ -39,7 +40,8 @@ outports:
 blocks:
   observer: {type: PhysicsWheelObserver, params: {model: $model, temperature_c: $temperature_c,
              temperature_known: $temperature_known,
-             mean_speed_known: $mean_speed_known, period_s: $sample_s, start_s: $start_s}}
+             mean_speed_known: $mean_speed_known, reversal_speed: $reversal_speed,
+             period_s: $sample_s, start_s: $start_s}}
   decision: {type: ../decision.yaml, params: {curves: $curves, sample_s: $sample_s,
              start_s: $start_s}}
 connections:
