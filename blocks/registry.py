@@ -20,6 +20,7 @@ from acsflow.blocks import (
     detection,
     discrete,
     environment,
+    isolation,
     math,
     momentum,
     playback,
@@ -32,7 +33,7 @@ from acsflow.blocks import (
 from acsflow.blocks._core import Block
 
 FAMILIES = (sources, math, continuous, discrete, routing, sinks, wheel, body, control, environment,
-            detection, sequential, momentum, playback, array, array_allocation,
+            detection, sequential, isolation, momentum, playback, array, array_allocation,
             array_momentum, array_pointing, array_recovery, array_accommodation)
 
 
