@@ -49,7 +49,7 @@ def masking_advanced(x, flag, severity, maskable, t, release_s):
 
 
 class IsolationMask(Block):
-    """Fault-propagation masking.  out_j = f_j·[raised_j or no wheel i ≠ j with s_i > s_j up within release_min]
+    """Fault-propagation masking.  out_j = f_j·[raised_j or no i ≠ j: s_i > s_j, up ≤ release]
 
     Per sample and wheel j with the raw declaration flag f_j and class s_j (0 none, 1
     small, 2 medium, 3 large: the decision blocks' ``severity``): the declaration is

@@ -114,8 +114,12 @@ def cmd_envelope_campaign(args) -> int:
     if args.n < 1 or args.batch < 1:
         raise CLIError("--n and --batch must be at least 1")
     try:
+        only = [int(x) for x in args.only.split(",")] if args.only else None
+    except ValueError:
+        raise CLIError(f"--only {args.only}: give scenario numbers, e.g. 46,79,80") from None
+    try:
         text = envelope_campaign.report(args.n, args.seed, args.batch, args.out, args.png,
-                                        not args.quiet, args.minutes, args.done_only)
+                                        not args.quiet, args.minutes, args.done_only, only)
     except ValueError as exc:
         raise CLIError(str(exc)) from None
     return _report(args.out, f"envelope_campaign_s{args.seed}.md",
@@ -184,6 +188,9 @@ def add_campaign_commands(sub) -> None:
     p.add_argument("--minutes", type=float, default=None,
                    help="--envelope: record length (default the envelope's 3000 min)")
     p.add_argument("--png", default=None, help="--envelope: the delay / false-alarm plot")
+    p.add_argument("--only", default=None,
+                   help="--envelope: just these scenarios (numbers 0..n-1, e.g. 46,79,80), "
+                        "one batch, scored the same way")
     p.add_argument("--done-only", action="store_true",
                    help="--envelope: score the cached batches only (nothing simulated)")
     from acsflow.executor_options import executor_options, on_executor

@@ -20,6 +20,7 @@ envelope_detectors.envelope_cusum) decides the detector's residual with decision
 from __future__ import annotations
 
 import os
+from typing import NamedTuple
 
 from acsflow.fdi.observers.detectors import SPEC, Chain
 from acsflow.fdi.plant import AXES
@@ -38,6 +39,37 @@ CHAINS = tuple(Chain(SPEC[name], rule, env) for name, rule, env in (
 """Every detector x rule of the campaign, in the order of its tables (each by replay of the
 plant's telemetry: with all of them in one diagram, 183 blocks, numba's compile of the
 fused loop had not finished after 10 min of CPU, measured)."""
+
+
+class Isolated(NamedTuple):
+    """A chain whose three wheels' declarations pass the isolation logic
+    (diagrams/fdi/isolation_mask.yaml, IsolationMask: a declaration held while another
+    wheel's of a higher class stands), named ``CHAIN+iso``; scored like the others."""
+
+    chain: Chain
+
+    @property
+    def name(self) -> str:
+        return self.chain.name + "+iso"
+
+    @property
+    def spec(self):
+        return self.chain.spec
+
+    @property
+    def rule(self) -> str:
+        return self.chain.rule
+
+    @property
+    def redesigned(self) -> bool:
+        return self.chain.redesigned
+
+
+ISOLATED = tuple(Isolated(c) for c in CHAINS
+                 if c.name in ("physics", "physics_cusum", "atdnn_envelope"))
+"""The chains also scored through the isolation logic (docs/envelope.md 6.3)."""
+SCORED = CHAINS + ISOLATED
+"""Every row of the campaign's tables: CHAINS, then ISOLATED."""
 
 ACS_SIGNALS = ("angle", "setpoint", "wheel_speed", "wheel_current", "v_bus", "i_max",
                "command_avg", "clipped_avg", "torque_avg", "speed_avg")

@@ -1,5 +1,6 @@
 """The envelope campaign (issue #15): random three-axis envelope scenarios with overlapping
-faults, every detector x rule of fdi/studies/campaign_diagram.py's CHAINS, scored.
+faults, every detector x rule of fdi/studies/campaign_diagram.py's SCORED (CHAINS and their
+ISOLATED twins through the isolation logic), scored.
 
 Scenarios: fdi/scenarios/envelope_campaign.py. Runs: batches of ``batch`` scenarios of
 diagrams/fdi/campaign.yaml (the plant, logging every wheel's 6-s telemetry), each cached
@@ -148,15 +149,34 @@ def chain_outputs(sw, chain: cd.Chain, axis: str, temps: np.ndarray) -> dict:
     return replays.detector(spec.name, axis, tele, temps, curves=curves)
 
 
-def chain_declarations(sw, chain: cd.Chain, temps: np.ndarray) -> list[list[Declaration]]:
-    """Declarations of ``chain`` per scenario of ``sw``, in time order. ``temps`` (B, 3)."""
+def isolated_outputs(outs: list[dict]) -> list[dict]:
+    """A chain's outputs per wheel (AXES order) with each ``flag`` the isolation logic's
+    (fdi/studies/replays.py isolation: IsolationMask on the three wheels' flags and
+    severities)."""
+    from acsflow.fdi.studies import replays
+
+    stack = lambda key: np.stack([o[key] for o in outs], axis=-1)  # noqa: E731
+    raised = replays.isolation(stack("flag"), stack("severity"))["flag"]
+    return [{**o, "flag": raised[..., i]} for i, o in enumerate(outs)]
+
+
+def chain_declarations(sw, chain, temps: np.ndarray) -> dict[str, list[list[Declaration]]]:
+    """Declarations of ``chain`` per scenario of ``sw``, in time order, and of its
+    cd.ISOLATED twin if it has one (by name). ``temps`` (B, 3)."""
     scale = 5.51e-3 if chain.spec.name == "baseline" else 1.0  # the block's
-    out = [[] for _ in range(temps.shape[0])]
-    for i, axis in enumerate(AXES):
-        got = chain_outputs(sw, chain, axis, temps[:, i])
-        for b in range(temps.shape[0]):
-            out[b] += declarations(got, b, scale, sw.time_min, axis)
-    return [sorted(d, key=lambda d: d.time_min) for d in out]
+    outs = [chain_outputs(sw, chain, axis, temps[:, i]) for i, axis in enumerate(AXES)]
+    named = {chain.name: outs}
+    for twin in cd.ISOLATED:
+        if twin.chain == chain:
+            named[twin.name] = isolated_outputs(outs)
+    found = {}
+    for name, per_axis in named.items():
+        out = [[] for _ in range(temps.shape[0])]
+        for axis, got in zip(AXES, per_axis, strict=True):
+            for b in range(temps.shape[0]):
+                out[b] += declarations(got, b, scale, sw.time_min, axis)
+        found[name] = [sorted(d, key=lambda d: d.time_min) for d in out]
+    return found
 
 
 DEEP_RECURSION = 200_000
@@ -202,17 +222,38 @@ def run_batch(cases: list[Scenario], label: str, progress: bool = True,
     sw = deep(simulate, cd.DIAGRAM, over, 60.0 * duration,
               signals=cd.signals(), cache_dir=RUN_DIR, label=label, progress=progress)
     temps = np.array([[s.temperature_c for s in c.axes] for c in cases])
-    declared = {c.name: chain_declarations(sw, c, temps) for c in cd.CHAINS}
+    declared = {}
+    for c in cd.CHAINS:
+        declared.update(chain_declarations(sw, c, temps))
     return BatchResult(declared, [fates(sw, b, c) for b, c in enumerate(cases)])
+
+
+def _batches(cases: list[Scenario], seed: int, batch: int, minutes: float, only=None):
+    """(scenarios, tag) of each batch: ``batch`` at a time, or the scenarios numbered
+    ``only`` (indices into ``cases``) as one batch; ValueError (one line) for a number
+    that is not a scenario of the campaign."""
+    if only:
+        bad = next((i for i in only if not 0 <= i < len(cases)), None)
+        if bad is not None:
+            raise ValueError(f"--only: no scenario {bad} among the campaign's "
+                             f"{len(cases)} (0-{len(cases) - 1})")
+        yield [cases[i] for i in only], \
+            f"campaign_s{seed}_only{'-'.join(map(str, only))}_{minutes:g}min"
+        return
+    for lo in range(0, len(cases), batch):
+        part = cases[lo:lo + batch]
+        yield part, f"campaign_s{seed}_{lo}-{lo + len(part) - 1}_{minutes:g}min"
 
 
 def campaign(n: int, seed: int, batch: int = 10, progress: bool = True,
              duration_min: float | None = None, env_path: str | None = None,
-             done_only: bool = False):
+             done_only: bool = False, only=None):
     """(cases, BatchResult of all) of ``n`` scenarios in batches of ``batch``; each batch's
     reduction cached as JSON (``RUN_DIR/campaign_s{seed}_{first}-{last}_{minutes}.json``,
-    keyed by the scenarios, the diagram and the simulated code, sweep.CODE_FOLDERS).
-    ``done_only``: the cached batches only, nothing simulated (a campaign still running)."""
+    keyed by the scenarios, the diagram, the simulated code, sweep.CODE_FOLDERS, and the
+    scored chains). ``done_only``: the cached batches only, nothing simulated (a campaign
+    still running). ``only``: just the scenarios of these numbers (0..n-1), one batch,
+    simulated and scored the same way (the same scenario's telemetry whatever its batch)."""
     from acsflow.fdi.scenarios.sweep import code_hash
 
     env = envelope.load(env_path) if env_path else envelope.load()
@@ -221,15 +262,13 @@ def campaign(n: int, seed: int, batch: int = 10, progress: bool = True,
 
         env = replace(env, duration_min=float(duration_min))
     cases = ec.draw(env, n, seed)
-    declared = {c.name: [] for c in cd.CHAINS}
+    declared = {c.name: [] for c in cd.SCORED}
     all_fates, kept = [], []
     os.makedirs(RUN_DIR, exist_ok=True)
-    for lo in range(0, n, batch):
-        part = cases[lo:lo + batch]
-        tag = f"campaign_s{seed}_{lo}-{lo + len(part) - 1}_{env.duration_min:g}min"
+    for part, tag in _batches(cases, seed, batch, env.duration_min, only):
         path = os.path.join(RUN_DIR, tag + ".json")
         key = json.dumps(ec.parameters_of(part), sort_keys=True) + cd.text() + \
-            code_hash()
+            code_hash() + ",".join(c.name for c in cd.SCORED)
         res = None
         if os.path.isfile(path):
             with open(path) as fh:
@@ -251,11 +290,11 @@ def campaign(n: int, seed: int, batch: int = 10, progress: bool = True,
 
 
 def summaries(cases, res: BatchResult, grace_min: float = 60.0):
-    """(Summary per chain in CHAINS order, every chain's FaultRows)."""
+    """(Summary per chain in SCORED order, every chain's FaultRows)."""
     from acsflow.fdi.studies import campaign_table as ct
 
     out, rows = [], []
-    for c in cd.CHAINS:
+    for c in cd.SCORED:
         r = ct.fault_rows(c.name, cases, res.declared[c.name], res.fates, grace_min)
         out.append(ct.summarise(c.name, cases, res.declared[c.name], r, grace_min))
         rows += r
@@ -273,7 +312,7 @@ def plot(summ, path: str) -> None:
     fig, ax = plt.subplots(figsize=(7.5, 4.8))
     for s in summ:
         fa = s.score.false_alarms_per_1000h
-        rule = next(c.rule for c in cd.CHAINS if c.name == s.chain)
+        rule = next(c.rule for c in cd.SCORED if c.name == s.chain)
         if not np.isfinite(s.median_delay_min):
             continue
         med = max(s.median_delay_min, 0.05)
@@ -294,12 +333,14 @@ def plot(summ, path: str) -> None:
 
 def report(n: int, seed: int, batch: int = 10, out: str = os.path.join("out", "fdi"),
            png: str | None = None, progress: bool = True, duration_min: float | None = None,
-           done_only: bool = False) -> str:
+           done_only: bool = False, only=None) -> str:
     """Run (or resume) the campaign, write the CSVs (fault rows; declarations) under
-    ``out`` and the plot ``png``, return the markdown."""
+    ``out`` and the plot ``png``, return the markdown. ``only``: those scenarios (their
+    CSV rows numbered 0.. in that order; the header names them)."""
     from acsflow.fdi.studies import campaign_table as ct
 
-    cases, res = campaign(n, seed, batch, progress, duration_min, done_only=done_only)
+    cases, res = campaign(n, seed, batch, progress, duration_min, done_only=done_only,
+                          only=only)
     if not cases:
         raise ValueError(f"no batch of campaign seed {seed} is cached yet")
     summ, rows = summaries(cases, res)
@@ -307,7 +348,7 @@ def report(n: int, seed: int, batch: int = 10, out: str = os.path.join("out", "f
     base = os.path.join(out, f"envelope_campaign_s{seed}")
     ct.write_csv(rows, base + "_faults.csv")
     decl = [Declared(c.name, s, d.axis, d.time_min, d.onset_min, d.magnitude, d.deficit_nm)
-            for c in cd.CHAINS for s, ds in enumerate(res.declared[c.name]) for d in ds]
+            for c in cd.SCORED for s, ds in enumerate(res.declared[c.name]) for d in ds]
     ct.write_csv(decl, base + "_declarations.csv")
     if png:
         plot(summ, png)
@@ -317,10 +358,12 @@ def report(n: int, seed: int, batch: int = 10, out: str = os.path.join("out", "f
     head = (f"{len(cases)} scenarios of {cases[0].duration_min:g} min x 3 axes "
             f"({hours:.0f} axis-hours), {n_faults} faults ({acting} acted >= 1 min, "
             f"{sum(not f.compensable for fs in res.fates for f in fs)} non-compensable), "
-            f"campaign seed {seed}.\n\n")
+            f"campaign seed {seed}"
+            + (f", only scenarios {', '.join(map(str, only))} (CSV rows 0-{len(only) - 1})"
+               if only else "") + ".\n\n")
     lines = ["", "Severity (true class -> declared class: count, detected faults; best "
              "boundaries on these declarations' torque deficits, N*m):", ""]
-    for c in cd.CHAINS:
+    for c in cd.SCORED:
         mine = [r for r in rows if r.chain == c.name]
         m = ct.confusion(mine)
         lo, hi, best = ct.calibrate(mine)

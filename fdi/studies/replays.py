@@ -3,7 +3,8 @@
 The studies simulate the plant once (fdi/scenarios/sweep.py) and run every detector chain
 of diagrams/fdi/ on its logs by replay, one wheel at a time: :func:`detector` plays the
 telemetry into diagrams/fdi/detectors/NAME.yaml (residual generator and its decision),
-:func:`decision` a residual and the setpoint into decision.yaml or decision_cusum.yaml.
+:func:`decision` a residual and the setpoint into decision.yaml or decision_cusum.yaml;
+:func:`isolation` the three wheels' flags and severities into isolation_mask.yaml.
 So the studies compute nothing a block computes: the numbers are the blocks' own, bit for
 bit what the same chain gives in the loop (tests/fdi/test_replay.py).
 
@@ -27,6 +28,7 @@ from acsflow.runtime.manifest import REPO
 FDI_DIR = os.path.join(REPO, "diagrams", "fdi")
 DECISION = os.path.join(FDI_DIR, "decision.yaml")
 DECISION_CUSUM = os.path.join(FDI_DIR, "decision_cusum.yaml")
+ISOLATION = os.path.join(FDI_DIR, "isolation_mask.yaml")
 INPORTS = ("command", "clipped", "torque", "speed", "mean_speed", "setpoint")
 """What a detector reads (every file of detectors/ has these inports). Records without
 ``mean_speed`` (the 6-s mean speed a tachometer telemeters) replay the physics detectors
@@ -75,19 +77,20 @@ def physics_model_file(c_tau, c_u) -> str:
 
 def play(path: str, records: dict, sets: dict | None = None, batch: dict | None = None,
          log=()) -> dict[str, np.ndarray]:
-    """Outputs (B, T) of the subsystem file ``path`` replayed on ``records`` (inport ->
-    (B, T) from t = 6 s), with its parameters ``sets`` and per-scenario ``batch``."""
+    """Outputs (B, T[, n]) of the subsystem file ``path`` replayed on ``records`` (inport ->
+    (B, T) or (B, T, n) from t = 6 s), with its parameters ``sets`` and per-scenario
+    ``batch``."""
     from acsflow.fdi.registry import REGISTRY
     from acsflow.runtime.replay import replay
 
     inputs = {}
     for port, a in records.items():
         a = np.asarray(a, dtype=np.float64)
-        inputs[port] = np.concatenate([a[:, :1], a], axis=1).T  # the t = 0 row, skipped
+        inputs[port] = np.moveaxis(np.concatenate([a[:, :1], a], axis=1), 0, 1)  # t = 0 row
     out = replay(path, inputs, REGISTRY, period=6.0, dt=6.0, sets=sets,
                  batch={k: list(v) for k, v in (batch or {}).items()}, log=log,
                  backend=BACKEND)
-    return {k: np.ascontiguousarray(v[1:].T) for k, v in out.signals.items()}
+    return {k: np.ascontiguousarray(np.moveaxis(v[1:], 0, 1)) for k, v in out.signals.items()}
 
 
 def detector(name: str, axis: str, records: dict, temperature_c, curves: str | None = None,
@@ -126,3 +129,10 @@ def decision_flags(residual, setpoint):
     """``flags_of(curves)`` for thresholds.search_alphas: the (B, T) flags of decision.yaml
     deciding the raw ``residual`` after ``setpoint`` (B, T) with those curves."""
     return lambda th: decision(residual, setpoint, curves_file(th))["flag"] > 0.5
+
+
+def isolation(flag, severity, sets: dict | None = None) -> dict[str, np.ndarray]:
+    """Outputs (B, T, n) of isolation_mask.yaml (IsolationMask) on the wheels' raw ``flag``
+    and ``severity`` (B, T, n: one chain's per-wheel decisions, n = 3 wheels): ``flag``
+    raised, ``held``."""
+    return play(ISOLATION, {"flag": flag, "severity": severity}, sets)

@@ -58,6 +58,8 @@ def test_the_plant_diagram_resolves_and_logs_what_every_chain_reads():
         "atdnn", "linear", "baseline", "physics", "physics_cusum", "atdnn@env", "linear@env",
         "baseline@env", "linear@env_cusum", "atdnn@env_cusum", "atdnn_envelope",
         "atdnn_envelope_cusum"]
+    assert [c.name for c in cd.SCORED] == [c.name for c in cd.CHAINS] + [
+        "physics+iso", "physics_cusum+iso", "atdnn_envelope+iso"]
 
 
 def test_draw_is_reproducible_and_faults_on_a_wheel_do_not_overlap():
@@ -173,8 +175,8 @@ def test_a_two_scenario_short_campaign_runs_and_scores(tmp_path, monkeypatch):
                     length_min=(10.0, 12.0), counts=(1,), weights=(1.0,))
     res = study.run_batch(cases, "short", progress=False)
     summ, rows = study.summaries(cases, res)
-    assert [s.chain for s in summ] == [c.name for c in cd.CHAINS]
-    assert len(rows) == len(cd.CHAINS) * sum(len(c.faults) for c in cases)
+    assert [s.chain for s in summ] == [c.name for c in cd.SCORED]
+    assert len(rows) == len(cd.SCORED) * sum(len(c.faults) for c in cases)
     assert all(np.isfinite(s.score.fault_free_hours) for s in summ)
     assert [len(f) for f in res.fates] == [len(c.faults) for c in cases]
 
