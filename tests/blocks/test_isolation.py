@@ -100,3 +100,24 @@ def test_batched_equals_per_scenario():
          "x": [12.0, -1.0, -1.0, 3.0, 0, 0, 1.0, 0, 0]},
         {"params": {"release_min": 0.0}, "inputs": {"flag": [1, 1, 0], "severity": [3, 1, 0]}}],
         t=30.0)
+
+
+def test_the_isolation_diagram_replayed_on_wheel_records_is_the_block(monkeypatch):
+    """diagrams/fdi/isolation_mask.yaml played on (B, T, 3) flag and severity records
+    (fdi/studies/replays.py isolation, as the envelope campaign runs it) gives, per
+    scenario, the block stepped here: 2 scenarios, wheel 0 large over samples 10-19 and
+    wheel 2 small over 12-59 in the first; the second with the roles of wheels 1 and 2."""
+    from acsflow.fdi.studies import replays
+
+    monkeypatch.setattr(replays, "BACKEND", "interpreted")
+    a = schedule(60, [(0, 10, 19, 3), (2, 12, 59, 1)])
+    b = (a[0][:, [0, 2, 1]], a[1][:, [0, 2, 1]])
+    got = replays.isolation(np.stack([a[0], b[0]]), np.stack([a[1], b[1]]))
+    assert got["flag"].shape == (2, 60, 3)
+    for k, (flags, sev) in enumerate((a, b)):
+        seen = steps({}, flags, sev)  # the block's defaults: release_min 30 > this run
+        want = np.array([s["flag"] for s in seen])
+        np.testing.assert_array_equal(got["flag"][k], want)
+        assert want[:, 0].sum() == 10 and want[:, 1:].sum() == 0   # held for the whole run
+        np.testing.assert_array_equal(got["held"][k].sum(axis=0), [0, 48 * k, 48 * (1 - k)])
+        np.testing.assert_array_equal(got["held"][k], np.array([s["held"] for s in seen]))

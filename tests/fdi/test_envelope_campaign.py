@@ -205,3 +205,9 @@ def test_cli_envelope_bad_input_is_one_line(tmp_path, monkeypatch, capsys):
                      "--out", str(tmp_path)])
     err = capsys.readouterr().err.strip().splitlines()
     assert code == 2 and len(err) == 1 and "no batch of campaign seed 77" in err[0]
+    for only, message in (("2,5", "--only: no scenario 5 among the campaign's 3 (0-2)"),
+                          ("2,x", "--only 2,x: give scenario numbers")):
+        code = cli.main(["fdi", "campaign", "--envelope", "--n", "3", "--only", only,
+                         "--out", str(tmp_path)])
+        err = capsys.readouterr().err.strip().splitlines()
+        assert code == 2 and len(err) == 1 and message in err[0], err
