@@ -62,11 +62,15 @@ def temperatures(scenarios) -> np.ndarray:
 
 def physics_outputs(scenarios, sw, model_file: str, known: bool = True, log=()) -> dict:
     """Outputs (B, T) of diagrams/fdi/detectors/physics.yaml with the correction
-    ``model_file`` on every run of ``sw`` (by replay of its telemetry)."""
+    ``model_file`` on every run of ``sw`` (by replay of its telemetry), as the committed
+    design read them: the viscous term at the trapezoid of the end speeds (no mean-speed
+    record) and no reversal band (``reversal_speed`` 0). Both only shrink a healthy
+    residual (the law's set-membership residual, max(|base| − τ_c, 0), is never larger than
+    the ramp's |base − τ_c·mean sgn|), so the curves designed here stay conservative."""
     u, tau, w, sp = records(sw)
     tele = {"clipped": u, "torque": tau, "speed": w, "setpoint": sp}
     return replays.detector("physics", "yaw", tele, temperatures(scenarios), model=model_file,
-                            sets={"temperature_known": known}, log=log)
+                            sets={"temperature_known": known, "reversal_speed": 0.0}, log=log)
 
 
 def fit_correction(scenarios, sw) -> tuple[np.ndarray, np.ndarray]:
