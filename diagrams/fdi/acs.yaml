@@ -1,9 +1,11 @@
 # FDI of the three-axis ACS (thesis section 4.1.3, the future work's three observers):
 # one detector per wheel (a residual generator slot + the decision chain of Figure 3.8),
 # each reading its own axis of the acs.yaml vectors, so a flag names the faulty wheel
-# (isolation). Used as a subsystem beside ../acs.yaml (patterns/F1.yaml, F2.yaml); the
-# detectors are chosen by the `detector` parameter, the `type:` of the three (detectors/
-# atdnn.yaml, linear.yaml, baseline.yaml, ...; give each its *_curves). Vectors are [roll, pitch, yaw].
+# (isolation; `isolated`: the flags through the fault-propagation masking of
+# isolation_mask.yaml, docs/envelope.md 6.3). Used as a subsystem beside ../acs.yaml
+# (patterns/F1.yaml, F2.yaml); the detectors are chosen by the `detector` parameter, the
+# `type:` of the three (detectors/atdnn.yaml, linear.yaml, baseline.yaml, ...; give each
+# its *_curves). Vectors are [roll, pitch, yaw].
 schema: 1
 diagram: fdi_acs
 description: three detectors, one per wheel, on the coupled ACS's telemetry
@@ -38,6 +40,8 @@ outports:
   flag: flag.y
   onset_min: onset.y
   severity: severity.y   # 0 none, 1 small, 2 medium, 3 large
+  isolated: isolation.flag   # the flags through the isolation logic (isolation_mask.yaml)
+  held: isolation.held       # 1 while a wheel's declaration is held by another's larger one
 blocks:
   command_split: {type: Demux}
   clipped_split: {type: Demux}
@@ -56,6 +60,7 @@ blocks:
   flag: {type: Mux}
   onset: {type: Mux}
   severity: {type: Mux}
+  isolation: {type: isolation_mask.yaml, params: {sample_s: $sample_s}}
 connections:
   - command_split.x -> detect_roll.command
   - clipped_split.x -> detect_roll.clipped
@@ -99,5 +104,7 @@ connections:
   - detect_yaw.flag -> flag.c
   - detect_yaw.onset_min -> onset.c
   - detect_yaw.severity -> severity.c
+  - flag.y -> isolation.flag
+  - severity.y -> isolation.severity
 simulation: {dt: 6.0, duration: 600.0, integrator: euler, seed: 0}
 log: {every: 6.0, signals: [residual.y, filtered.y, flag.y]}
