@@ -1,8 +1,10 @@
 """The envelope campaign's plant diagram and its chains: the three-axis plant once, every
 detector x rule replayed on its telemetry.
 
-:data:`CHAINS` is the one list of what the campaign scores: a generator's DetectorSpec
-(its detector file, trained file and threshold curves per axis), the rule, the curves.
+:data:`CHAINS` is the one list of the campaign's detector chains: a generator's DetectorSpec
+(its detector file, trained file and threshold curves per axis), the rule, the curves;
+:data:`SCORED` adds their :data:`ISOLATED` twins (the three wheels' declarations through
+the isolation logic, diagrams/fdi/isolation_mask.yaml): every row the campaign scores.
 diagrams/fdi/campaign.yaml is the coupled ACS (acs.yaml) logging the 6-s telemetry the
 detectors read (ACS_SIGNALS); every chain runs on each wheel's telemetry by replay
 (fdi/studies/replays.py), so the plant is simulated once per scenario and compiled once,
