@@ -58,6 +58,8 @@ def test_the_plant_diagram_resolves_and_logs_what_every_chain_reads():
         "atdnn", "linear", "baseline", "physics", "physics_cusum", "atdnn@env", "linear@env",
         "baseline@env", "linear@env_cusum", "atdnn@env_cusum", "atdnn_envelope",
         "atdnn_envelope_cusum"]
+    assert [c.name for c in cd.SCORED] == [c.name for c in cd.CHAINS] + [
+        "physics+iso", "physics_cusum+iso", "atdnn_envelope+iso"]
 
 
 def test_draw_is_reproducible_and_faults_on_a_wheel_do_not_overlap():
@@ -173,8 +175,8 @@ def test_a_two_scenario_short_campaign_runs_and_scores(tmp_path, monkeypatch):
                     length_min=(10.0, 12.0), counts=(1,), weights=(1.0,))
     res = study.run_batch(cases, "short", progress=False)
     summ, rows = study.summaries(cases, res)
-    assert [s.chain for s in summ] == [c.name for c in cd.CHAINS]
-    assert len(rows) == len(cd.CHAINS) * sum(len(c.faults) for c in cases)
+    assert [s.chain for s in summ] == [c.name for c in cd.SCORED]
+    assert len(rows) == len(cd.SCORED) * sum(len(c.faults) for c in cases)
     assert all(np.isfinite(s.score.fault_free_hours) for s in summ)
     assert [len(f) for f in res.fates] == [len(c.faults) for c in cases]
 
@@ -203,3 +205,9 @@ def test_cli_envelope_bad_input_is_one_line(tmp_path, monkeypatch, capsys):
                      "--out", str(tmp_path)])
     err = capsys.readouterr().err.strip().splitlines()
     assert code == 2 and len(err) == 1 and "no batch of campaign seed 77" in err[0]
+    for only, message in (("2,5", "--only: no scenario 5 among the campaign's 3 (0-2)"),
+                          ("2,x", "--only 2,x: give scenario numbers")):
+        code = cli.main(["fdi", "campaign", "--envelope", "--n", "3", "--only", only,
+                         "--out", str(tmp_path)])
+        err = capsys.readouterr().err.strip().splitlines()
+        assert code == 2 and len(err) == 1 and message in err[0], err
